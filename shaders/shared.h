@@ -1,0 +1,47 @@
+// Constants and struct layouts shared by the host (build.rs turns every `#define NAME number`
+// into a Rust const in bounce::shared) and the GLSL passes. Keep values plain numbers.
+#ifndef BOUNCE_SHARED_H
+#define BOUNCE_SHARED_H
+
+// Descriptor set 0: per-frame data, used by every pass.
+#define BINDING_FRAME_UBO 0
+// Descriptor set 1 (G-buffer pass): the material's diffuse texture.
+#define BINDING_ALBEDO_TEXTURE 0
+// Descriptor set 1 (direct-light subpass): G-buffer input attachments.
+#define BINDING_IN_NORMAL 0
+#define BINDING_IN_ALBEDO 1
+#define BINDING_IN_POSITION 2
+#define BINDING_IN_LIGHTPOS 3
+#define BINDING_SHADOW_MAP 4
+// Descriptor set 1 (composite pass).
+#define BINDING_DIRECT 0
+#define BINDING_COMPOSITE_ALBEDO 1
+
+// Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
+#define PCF_RADIUS 1
+
+#define PI 3.14159265358979
+
+#ifdef __cplusplus
+#error "shared.h is read by GLSL and by build.rs only"
+#endif
+
+#ifdef GL_core_profile
+// All members are vec4/mat4 so std140 equals the tightly packed #[repr(C)] Rust struct
+// `bounce::renderer::FrameUniforms`.
+struct FrameUniforms {
+    mat4 view_proj;        // camera
+    mat4 inv_view_proj;
+    mat4 light_view_proj;  // spot light (shadow map / RSM)
+    vec4 camera_pos;       // xyz, w = near
+    vec4 light_pos;        // xyz, w = 1
+    vec4 light_dir;        // xyz normalized spot axis, w = unused
+    vec4 light_radiance;   // rgb = intensity * colour (W/sr), a = unused
+    vec4 spot_cos;         // x = cos(inner), y = cos(outer), z = normal offset (texels), w = world texel size at distance 1
+    vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
+    vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
+    vec4 ambient;          // rgb = ambient radiance, a = exposure
+};
+#endif
+
+#endif

@@ -1,0 +1,83 @@
+//! The headless runner: scene + settings → N frames → final images + per-pass statistics.
+//! Used by `bounce render` and by the tests.
+
+use crate::output::{median, PassStat, Stats};
+use crate::renderer::{FrameImages, Renderer, Settings};
+use crate::scene::Scene;
+use crate::gpu::{Context, PassTiming};
+use anyhow::{bail, Result};
+
+pub struct RenderResult {
+    pub images: FrameImages,
+    pub stats: Stats,
+    /// Every frame's raw pass timings.
+    pub frames: Vec<Vec<PassTiming>>,
+}
+
+/// Render `frames` frames of `scene`; images are read back from the last one.
+pub fn render(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) -> Result<RenderResult> {
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let mut renderer = Renderer::new(ctx, scene, settings.clone())?;
+    let mut all = Vec::new();
+    let mut result = Ok(());
+    for i in 0..frames {
+        match renderer.render_frame(ctx, i + 1 == frames) {
+            Ok(t) => all.push(t),
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+    }
+    let images = result.and_then(|_| renderer.read_images());
+    renderer.destroy(ctx);
+    let images = images?;
+    let stats = summarize(ctx, scene, settings, &all);
+    Ok(RenderResult {
+        images,
+        stats,
+        frames: all,
+    })
+}
+
+/// Medians over frames after the first (the first is 2-5× slower on lavapipe).
+pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassTiming>]) -> Stats {
+    let timed: &[Vec<PassTiming>] = if frames.len() > 1 { &frames[1..] } else { frames };
+    let mut passes = Vec::new();
+    if let Some(first) = timed.first() {
+        for (i, p) in first.iter().enumerate() {
+            let v: Vec<f64> = timed
+                .iter()
+                .filter_map(|f| f.get(i).filter(|q| q.name == p.name).map(|q| q.ms))
+                .collect();
+            passes.push(PassStat {
+                name: p.name.clone(),
+                median_ms: median(&v),
+                min_ms: v.iter().copied().fold(f64::INFINITY, f64::min),
+                max_ms: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            });
+        }
+    }
+    let mut map = serde_json::Map::new();
+    for p in &passes {
+        map.insert(p.name.clone(), serde_json::json!(p.median_ms));
+    }
+    Stats {
+        scene: scene.name.clone(),
+        device: ctx.info.name.clone(),
+        device_type: ctx.info.device_type.clone(),
+        width: s.width,
+        height: s.height,
+        triangles: scene.triangle_count(),
+        frames: frames.len() as u32,
+        timed_frames: timed.len() as u32,
+        timestamp_valid_bits: ctx.info.timestamp_valid_bits,
+        timestamp_period_ns: ctx.info.timestamp_period_ns,
+        frame_ms: passes.iter().map(|p| p.median_ms).sum(),
+        passes_ms: map,
+        passes,
+        validation_messages: ctx.validation_message_count(),
+    }
+}

@@ -1,0 +1,399 @@
+//! Command recording through a small safe wrapper, one-shot submission, uploads and
+//! image readback.
+
+use super::{Buffer, Check, Context, Image, VkResult};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+/// A command buffer in the recording state. Created by `Context::record_and_submit`.
+pub struct Cmd<'a> {
+    pub(super) device: &'a ash::Device,
+    pub(super) cb: vk::CommandBuffer,
+}
+
+impl Cmd<'_> {
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.cb
+    }
+
+    pub fn begin_render_pass(
+        &self,
+        render_pass: vk::RenderPass,
+        framebuffer: vk::Framebuffer,
+        extent: vk::Extent2D,
+        clears: &[vk::ClearValue],
+    ) {
+        let info = vk::RenderPassBeginInfo::default()
+            .render_pass(render_pass)
+            .framebuffer(framebuffer)
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent,
+            })
+            .clear_values(clears);
+        // SAFETY: recording state; render pass and framebuffer are compatible.
+        unsafe {
+            self.device
+                .cmd_begin_render_pass(self.cb, &info, vk::SubpassContents::INLINE)
+        };
+        self.set_viewport(extent);
+    }
+
+    pub fn next_subpass(&self) {
+        // SAFETY: inside a render pass with another subpass left.
+        unsafe { self.device.cmd_next_subpass(self.cb, vk::SubpassContents::INLINE) }
+    }
+
+    pub fn end_render_pass(&self) {
+        // SAFETY: inside a render pass, at its last subpass.
+        unsafe { self.device.cmd_end_render_pass(self.cb) }
+    }
+
+    pub fn set_viewport(&self, extent: vk::Extent2D) {
+        let vp = [vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let sc = [vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        }];
+        // SAFETY: recording state; viewport/scissor are dynamic in every pipeline.
+        unsafe {
+            self.device.cmd_set_viewport(self.cb, 0, &vp);
+            self.device.cmd_set_scissor(self.cb, 0, &sc);
+        }
+    }
+
+    pub fn bind_graphics(&self, pipeline: vk::Pipeline) {
+        // SAFETY: recording state; valid pipeline.
+        unsafe {
+            self.device
+                .cmd_bind_pipeline(self.cb, vk::PipelineBindPoint::GRAPHICS, pipeline)
+        }
+    }
+
+    pub fn bind_compute(&self, pipeline: vk::Pipeline) {
+        // SAFETY: recording state; valid pipeline.
+        unsafe {
+            self.device
+                .cmd_bind_pipeline(self.cb, vk::PipelineBindPoint::COMPUTE, pipeline)
+        }
+    }
+
+    pub fn bind_sets(
+        &self,
+        bind_point: vk::PipelineBindPoint,
+        layout: vk::PipelineLayout,
+        first: u32,
+        sets: &[vk::DescriptorSet],
+    ) {
+        // SAFETY: recording state; sets match the layout.
+        unsafe {
+            self.device
+                .cmd_bind_descriptor_sets(self.cb, bind_point, layout, first, sets, &[])
+        }
+    }
+
+    pub fn push_constants(&self, layout: vk::PipelineLayout, data: &[u8]) {
+        // SAFETY: recording state; the layout declares a range covering `data` for all stages.
+        unsafe {
+            self.device.cmd_push_constants(
+                self.cb,
+                layout,
+                vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
+                0,
+                data,
+            )
+        }
+    }
+
+    pub fn bind_vertex_index(&self, vertices: &Buffer, indices: &Buffer) {
+        // SAFETY: recording state; buffers were created with vertex/index usage.
+        unsafe {
+            self.device
+                .cmd_bind_vertex_buffers(self.cb, 0, &[vertices.buffer], &[0]);
+            self.device
+                .cmd_bind_index_buffer(self.cb, indices.buffer, 0, vk::IndexType::UINT32);
+        }
+    }
+
+    pub fn draw_indexed(&self, index_count: u32, first_index: u32) {
+        // SAFETY: recording state inside a render pass with a bound graphics pipeline.
+        unsafe {
+            self.device
+                .cmd_draw_indexed(self.cb, index_count, 1, first_index, 0, 0)
+        }
+    }
+
+    pub fn draw(&self, vertex_count: u32) {
+        // SAFETY: recording state inside a render pass with a bound graphics pipeline.
+        unsafe { self.device.cmd_draw(self.cb, vertex_count, 1, 0, 0) }
+    }
+
+    pub fn dispatch(&self, x: u32, y: u32, z: u32) {
+        // SAFETY: recording state outside a render pass with a bound compute pipeline.
+        unsafe { self.device.cmd_dispatch(self.cb, x, y, z) }
+    }
+
+    /// An image layout transition / memory dependency (synchronization2-free classic form).
+    #[allow(clippy::too_many_arguments)]
+    pub fn image_barrier(
+        &self,
+        image: &Image,
+        old: vk::ImageLayout,
+        new: vk::ImageLayout,
+        src_stage: vk::PipelineStageFlags,
+        src_access: vk::AccessFlags,
+        dst_stage: vk::PipelineStageFlags,
+        dst_access: vk::AccessFlags,
+    ) {
+        let b = [vk::ImageMemoryBarrier::default()
+            .image(image.image)
+            .old_layout(old)
+            .new_layout(new)
+            .src_access_mask(src_access)
+            .dst_access_mask(dst_access)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: image.aspect,
+                base_mip_level: 0,
+                level_count: 1,
+                base_array_layer: 0,
+                layer_count: 1,
+            })];
+        // SAFETY: recording state outside a render pass; valid image.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                self.cb,
+                src_stage,
+                dst_stage,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &b,
+            )
+        }
+    }
+
+    /// Global memory barrier (buffer writes → reads).
+    pub fn memory_barrier(
+        &self,
+        src_stage: vk::PipelineStageFlags,
+        src_access: vk::AccessFlags,
+        dst_stage: vk::PipelineStageFlags,
+        dst_access: vk::AccessFlags,
+    ) {
+        let b = [vk::MemoryBarrier::default()
+            .src_access_mask(src_access)
+            .dst_access_mask(dst_access)];
+        // SAFETY: recording state outside a render pass.
+        unsafe {
+            self.device.cmd_pipeline_barrier(
+                self.cb,
+                src_stage,
+                dst_stage,
+                vk::DependencyFlags::empty(),
+                &b,
+                &[],
+                &[],
+            )
+        }
+    }
+
+    /// Copy a whole colour image (in TRANSFER_SRC_OPTIMAL) to a buffer, tightly packed.
+    pub fn copy_image_to_buffer(&self, image: &Image, buffer: &Buffer) {
+        let region = [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: 0,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: image.aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: image.extent.width,
+                height: image.extent.height,
+                depth: 1,
+            },
+        }];
+        // SAFETY: recording state; the image is in TRANSFER_SRC_OPTIMAL and the buffer is large enough.
+        unsafe {
+            self.device.cmd_copy_image_to_buffer(
+                self.cb,
+                image.image,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer.buffer,
+                &region,
+            )
+        }
+    }
+
+    /// Copy a tightly packed buffer into a whole image (in TRANSFER_DST_OPTIMAL).
+    pub fn copy_buffer_to_image(&self, buffer: &Buffer, image: &Image) {
+        let region = [vk::BufferImageCopy {
+            buffer_offset: 0,
+            buffer_row_length: 0,
+            buffer_image_height: 0,
+            image_subresource: vk::ImageSubresourceLayers {
+                aspect_mask: image.aspect,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            },
+            image_offset: vk::Offset3D::default(),
+            image_extent: vk::Extent3D {
+                width: image.extent.width,
+                height: image.extent.height,
+                depth: 1,
+            },
+        }];
+        // SAFETY: recording state; the image is in TRANSFER_DST_OPTIMAL and the buffer holds it.
+        unsafe {
+            self.device.cmd_copy_buffer_to_image(
+                self.cb,
+                buffer.buffer,
+                image.image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &region,
+            )
+        }
+    }
+
+    pub fn write_timestamp(&self, pool: vk::QueryPool, query: u32) {
+        // SAFETY: recording state; the query was reset in this command buffer.
+        unsafe {
+            self.device.cmd_write_timestamp(
+                self.cb,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                pool,
+                query,
+            )
+        }
+    }
+
+    pub fn reset_queries(&self, pool: vk::QueryPool, count: u32) {
+        // SAFETY: recording state outside a render pass.
+        unsafe { self.device.cmd_reset_query_pool(self.cb, pool, 0, count) }
+    }
+}
+
+impl Context {
+    /// Record commands with `f`, submit them to the queue and wait for completion.
+    pub fn record_and_submit<R>(
+        &self,
+        f: impl FnOnce(&Cmd) -> VkResult<R>,
+    ) -> VkResult<R> {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: valid pool; used from this thread only.
+        let cb = unsafe { self.device.allocate_command_buffers(&alloc) }
+            .check("vkAllocateCommandBuffers")?[0];
+        let result = (|| {
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            // SAFETY: fresh command buffer.
+            unsafe { self.device.begin_command_buffer(cb, &begin) }
+                .check("vkBeginCommandBuffer")?;
+            let cmd = Cmd {
+                device: &self.device,
+                cb,
+            };
+            let r = f(&cmd)?;
+            // SAFETY: recording state.
+            unsafe { self.device.end_command_buffer(cb) }.check("vkEndCommandBuffer")?;
+            // SAFETY: valid device.
+            let fence = unsafe {
+                self.device
+                    .create_fence(&vk::FenceCreateInfo::default(), None)
+            }
+            .check("vkCreateFence")?;
+            let cbs = [cb];
+            let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
+            // SAFETY: the command buffer is executable; the fence is unsignalled.
+            let submitted = unsafe { self.device.queue_submit(self.queue, &submit, fence) }
+                .check("vkQueueSubmit")
+                .and_then(|_| {
+                    // SAFETY: waiting on our own fence.
+                    unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
+                        .check("vkWaitForFences")
+                });
+            // SAFETY: the fence is signalled or the submit failed; it is no longer in use.
+            unsafe { self.device.destroy_fence(fence, None) };
+            submitted.map(|_| r)
+        })();
+        // SAFETY: the submission completed (or never started).
+        unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
+        result
+    }
+
+    /// Upload tightly packed texel data into a new sampled image (ends in SHADER_READ_ONLY).
+    pub fn create_image_with_data(
+        &self,
+        desc: &super::ImageDesc,
+        data: &[u8],
+    ) -> VkResult<Image> {
+        let mut desc = *desc;
+        desc.usage |= vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
+        let image = self.create_image(&desc)?;
+        let staging = self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC);
+        let staging = match staging {
+            Ok(s) => s,
+            Err(e) => {
+                self.destroy_image(image);
+                return Err(e);
+            }
+        };
+        let r = self.record_and_submit(|cmd| {
+            cmd.image_barrier(
+                &image,
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::AccessFlags::empty(),
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            );
+            cmd.copy_buffer_to_image(&staging, &image);
+            cmd.image_barrier(
+                &image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ,
+            );
+            Ok(())
+        });
+        self.destroy_buffer(staging);
+        match r {
+            Ok(()) => Ok(image),
+            Err(e) => {
+                self.destroy_image(image);
+                Err(e)
+            }
+        }
+    }
+
+    /// A host-readable buffer big enough for `image` (bytes per texel given).
+    pub fn create_readback_buffer(&self, image: &Image, bytes_per_texel: u64) -> VkResult<Buffer> {
+        let size = image.extent.width as u64 * image.extent.height as u64 * bytes_per_texel;
+        self.create_buffer(
+            "readback",
+            size,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )
+    }
+}

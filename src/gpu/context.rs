@@ -1,0 +1,436 @@
+//! Instance, physical-device selection, logical device, queue, allocator and the
+//! validation-layer debug messenger (which counts the messages it logs).
+
+use super::{Check, VkError, VkResult};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{c_void, CStr};
+use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    /// Enable `VK_LAYER_KHRONOS_validation` with synchronization validation.
+    pub validation: bool,
+    /// Pick the first device whose name contains this (case-insensitive).
+    pub device_filter: Option<String>,
+    /// Instance extensions needed by a window surface (empty when offscreen).
+    pub surface_extensions: Vec<*const std::ffi::c_char>,
+}
+
+impl ContextOptions {
+    /// Options from the environment: `BOUNCE_VALIDATION=1` turns validation on.
+    pub fn from_env() -> Self {
+        ContextOptions {
+            validation: std::env::var("BOUNCE_VALIDATION").is_ok_and(|v| v != "0" && !v.is_empty()),
+            ..Default::default()
+        }
+    }
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct DeviceInfo {
+    pub name: String,
+    pub device_type: String,
+    pub api_version: String,
+    pub driver_version: u32,
+    pub timestamp_period_ns: f32,
+    pub timestamp_valid_bits: u32,
+    pub max_image_dimension_2d: u32,
+    pub max_color_attachments: u32,
+}
+
+/// Counters shared with the debug messenger callback.
+#[derive(Default)]
+struct MessageCounts {
+    errors: AtomicU64,
+    warnings: AtomicU64,
+    infos: AtomicU64,
+}
+
+pub struct Context {
+    pub(super) entry: ash::Entry,
+    pub(super) instance: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    counts: Box<MessageCounts>,
+    pub(super) physical: vk::PhysicalDevice,
+    pub(super) device: ash::Device,
+    pub(super) queue: vk::Queue,
+    pub(super) queue_family: u32,
+    pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(super) command_pool: vk::CommandPool,
+    pub(super) limits: vk::PhysicalDeviceLimits,
+    pub info: DeviceInfo,
+}
+
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    user: *mut c_void,
+) -> vk::Bool32 {
+    // SAFETY: the layer passes a valid callback-data pointer for the duration of the call,
+    // and `user` is the `MessageCounts` box owned by the `Context`, which outlives the
+    // messenger (the messenger is destroyed first in `Drop`).
+    let (message, counts) = unsafe {
+        let msg = if data.is_null() || (*data).p_message.is_null() {
+            "<no message>".to_string()
+        } else {
+            CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
+        };
+        (msg, &*(user as *const MessageCounts))
+    };
+    if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        counts.errors.fetch_add(1, Ordering::SeqCst);
+        log::error!("[vulkan {types:?}] {message}");
+    } else if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::WARNING) {
+        counts.warnings.fetch_add(1, Ordering::SeqCst);
+        log::warn!("[vulkan {types:?}] {message}");
+    } else {
+        counts.infos.fetch_add(1, Ordering::Relaxed);
+        log::debug!("[vulkan {types:?}] {message}");
+    }
+    vk::FALSE
+}
+
+fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+        vk::PhysicalDeviceType::CPU => "CPU",
+        _ => "other",
+    }
+}
+
+impl Context {
+    pub fn new(opts: &ContextOptions) -> VkResult<Context> {
+        // SAFETY: loading the system Vulkan loader; its symbols are only used through ash.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| VkError::Loader(e.to_string()))?;
+
+        let mut layers = Vec::new();
+        if opts.validation {
+            // SAFETY: plain enumeration call on a loaded entry.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .check("vkEnumerateInstanceLayerProperties")?;
+            let found = available
+                .iter()
+                .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER));
+            if !found {
+                return Err(VkError::Unsupported(
+                    "BOUNCE_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed \
+                     (apt-get install vulkan-validationlayers)"
+                        .into(),
+                ));
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+        }
+        let mut extensions = opts.surface_extensions.clone();
+        if opts.validation {
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+        }
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"bounce")
+            .engine_name(c"bounce")
+            .api_version(vk::API_VERSION_1_2);
+        let enables = [
+            vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION,
+            vk::ValidationFeatureEnableEXT::BEST_PRACTICES,
+        ];
+        // Best-practices is informational noise on lavapipe; keep only sync validation.
+        let enables = &enables[..1];
+        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(enables);
+        let severity = vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+            | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING;
+        let types = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+            | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+            | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE;
+        let counts = Box::new(MessageCounts::default());
+        let counts_ptr = &*counts as *const MessageCounts as *mut c_void;
+        let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(severity)
+            .message_type(types)
+            .pfn_user_callback(Some(debug_callback))
+            .user_data(counts_ptr);
+        let mut create = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if opts.validation {
+            // Chained so that messages from vkCreateInstance/vkDestroyInstance are counted too.
+            create = create.push_next(&mut features).push_next(&mut messenger_info);
+        }
+        // SAFETY: every pointer in `create` refers to locals that live until the call returns.
+        let instance = unsafe { entry.create_instance(&create, None) }.check("vkCreateInstance")?;
+
+        let debug = if opts.validation {
+            let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
+            let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
+                .message_severity(severity)
+                .message_type(types)
+                .pfn_user_callback(Some(debug_callback))
+                .user_data(counts_ptr);
+            // SAFETY: the instance is valid; `counts` outlives the messenger (see Drop).
+            let m = unsafe { loader.create_debug_utils_messenger(&info, None) };
+            match m {
+                Ok(m) => Some((loader, m)),
+                Err(e) => {
+                    // SAFETY: nothing else was created from the instance yet.
+                    unsafe { instance.destroy_instance(None) };
+                    return Err(VkError::Call {
+                        call: "vkCreateDebugUtilsMessengerEXT",
+                        result: e,
+                    });
+                }
+            }
+        } else {
+            None
+        };
+
+        let mut ctx_partial = Partial {
+            instance: Some(instance),
+            debug,
+        };
+        let instance = ctx_partial.instance.as_ref().unwrap().clone();
+        let (physical, props, queue_family) = pick_device(&instance, opts)?;
+
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let mut device_exts = Vec::new();
+        if !opts.surface_extensions.is_empty() {
+            device_exts.push(ash::khr::swapchain::NAME.as_ptr());
+        }
+        let features = vk::PhysicalDeviceFeatures::default();
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&device_exts)
+            .enabled_features(&features);
+        // SAFETY: the physical device came from this instance; the create info is valid.
+        let device = unsafe { instance.create_device(physical, &device_info, None) }
+            .check("vkCreateDevice")?;
+        // SAFETY: family `queue_family` with one queue was requested above.
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+
+        let allocator = match Allocator::new(&AllocatorCreateDesc {
+            instance: instance.clone(),
+            device: device.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        }) {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: nothing was created from the device.
+                unsafe { device.destroy_device(None) };
+                return Err(e.into());
+            }
+        };
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid device and create info.
+        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
+            .check("vkCreateCommandPool")?;
+
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|_| "<unnamed>".into());
+        let info = DeviceInfo {
+            name,
+            device_type: device_type_name(props.device_type).into(),
+            api_version: format!(
+                "{}.{}.{}",
+                vk::api_version_major(props.api_version),
+                vk::api_version_minor(props.api_version),
+                vk::api_version_patch(props.api_version)
+            ),
+            driver_version: props.driver_version,
+            timestamp_period_ns: props.limits.timestamp_period,
+            timestamp_valid_bits: 0, // filled below
+            max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            max_color_attachments: props.limits.max_color_attachments,
+        };
+        // SAFETY: valid physical device.
+        let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
+        let mut info = info;
+        info.timestamp_valid_bits = families[queue_family as usize].timestamp_valid_bits;
+
+        let (instance, debug) = ctx_partial.take();
+        Ok(Context {
+            entry,
+            instance,
+            debug,
+            counts,
+            physical,
+            device,
+            queue,
+            queue_family,
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            command_pool,
+            limits: props.limits,
+            info,
+        })
+    }
+
+    /// Validation errors + warnings reported so far (0 when validation is off).
+    pub fn validation_message_count(&self) -> u64 {
+        self.counts.errors.load(Ordering::SeqCst) + self.counts.warnings.load(Ordering::SeqCst)
+    }
+
+    pub fn validation_enabled(&self) -> bool {
+        self.debug.is_some()
+    }
+
+    pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
+        &self.limits
+    }
+
+    pub fn device(&self) -> &ash::Device {
+        &self.device
+    }
+
+    /// Wait until the device is idle (before destroying resources in use).
+    pub fn wait_idle(&self) -> VkResult<()> {
+        // SAFETY: valid device; no queue is used from another thread.
+        unsafe { self.device.device_wait_idle() }.check("vkDeviceWaitIdle")
+    }
+
+    /// gpu-allocator's current totals: (allocated bytes, number of allocations).
+    pub fn allocation_report(&self) -> (u64, usize) {
+        let alloc = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        let report = alloc.generate_report();
+        (report.total_allocated_bytes, report.allocations.len())
+    }
+
+    pub fn entry(&self) -> &ash::Entry {
+        &self.entry
+    }
+    pub fn instance(&self) -> &ash::Instance {
+        &self.instance
+    }
+    pub fn physical_device(&self) -> vk::PhysicalDevice {
+        self.physical
+    }
+    pub fn queue_family(&self) -> u32 {
+        self.queue_family
+    }
+}
+
+/// Instance + messenger created so far; destroyed if device selection fails.
+struct Partial {
+    instance: Option<ash::Instance>,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+}
+
+impl Partial {
+    fn take(
+        &mut self,
+    ) -> (
+        ash::Instance,
+        Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    ) {
+        (self.instance.take().unwrap(), self.debug.take())
+    }
+}
+
+impl Drop for Partial {
+    fn drop(&mut self) {
+        if let Some(instance) = self.instance.take() {
+            // SAFETY: only the messenger was created from this instance; destroy it first.
+            unsafe {
+                if let Some((loader, m)) = self.debug.take() {
+                    loader.destroy_debug_utils_messenger(m, None);
+                }
+                instance.destroy_instance(None);
+            }
+        }
+    }
+}
+
+fn pick_device(
+    instance: &ash::Instance,
+    opts: &ContextOptions,
+) -> VkResult<(vk::PhysicalDevice, vk::PhysicalDeviceProperties, u32)> {
+    // SAFETY: valid instance.
+    let devices = unsafe { instance.enumerate_physical_devices() }
+        .check("vkEnumeratePhysicalDevices")?;
+    if devices.is_empty() {
+        return Err(VkError::NoDevice(
+            " (install mesa-vulkan-drivers for the lavapipe CPU device)".into(),
+        ));
+    }
+    let mut candidates = Vec::new();
+    let mut names = Vec::new();
+    for pd in devices {
+        // SAFETY: `pd` was enumerated from this instance.
+        let props = unsafe { instance.get_physical_device_properties(pd) };
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        names.push(name.clone());
+        if vk::api_version_minor(props.api_version) < 2 && vk::api_version_major(props.api_version) == 1 {
+            continue;
+        }
+        if let Some(f) = &opts.device_filter {
+            if !name.to_lowercase().contains(&f.to_lowercase()) {
+                continue;
+            }
+        }
+        // SAFETY: valid physical device.
+        let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+        let family = families.iter().position(|f| {
+            f.queue_flags
+                .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+                && f.timestamp_valid_bits > 0
+        });
+        let Some(family) = family else { continue };
+        let rank = match props.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        };
+        candidates.push((rank, pd, props, family as u32));
+    }
+    candidates.sort_by_key(|c| c.0);
+    match candidates.into_iter().next() {
+        Some((_, pd, props, family)) => Ok((pd, props, family)),
+        None => Err(VkError::NoDevice(match &opts.device_filter {
+            Some(f) => format!(
+                " matching --device {f:?} with Vulkan 1.2, a graphics+compute queue and timestamps; devices present: {}",
+                names.join(", ")
+            ),
+            None => format!(
+                " with Vulkan 1.2, a graphics+compute queue and timestamps; devices present: {}",
+                names.join(", ")
+            ),
+        })),
+    }
+}
+
+impl Drop for Context {
+    fn drop(&mut self) {
+        // SAFETY: the owner destroyed every resource made from this context before dropping
+        // it; wait for the GPU, then destroy in reverse creation order. The allocator must go
+        // before the device (gpu-allocator frees its memory blocks in Drop).
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_command_pool(self.command_pool, None);
+            ManuallyDrop::drop(&mut self.allocator);
+            self.device.destroy_device(None);
+            if let Some((loader, m)) = self.debug.take() {
+                loader.destroy_debug_utils_messenger(m, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}

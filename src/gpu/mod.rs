@@ -1,0 +1,56 @@
+//! The Vulkan backend: device, memory, render passes, pipelines, descriptors, command
+//! recording, timestamps and readback. It knows nothing of SSAO, RSMs or scenes; the
+//! techniques in `crate::passes` use the small safe API exported here.
+//!
+//! Every `unsafe` block in the crate lives under this module and carries a `// SAFETY:`
+//! line saying why the call is sound.
+
+mod commands;
+mod context;
+mod pipeline;
+mod resources;
+mod timing;
+
+
+use ash::vk;
+pub use commands::Cmd;
+pub use context::{Context, ContextOptions, DeviceInfo};
+pub use pipeline::{
+    ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc, SubpassDesc,
+    VertexLayout,
+};
+pub use resources::{Buffer, Image, ImageDesc};
+pub use timing::{GpuTimer, PassTiming};
+
+/// Errors from the backend, with the Vulkan call that failed.
+#[derive(Debug, thiserror::Error)]
+pub enum VkError {
+    #[error("Vulkan loader not found ({0}); install libvulkan1 and a driver (mesa-vulkan-drivers)")]
+    Loader(String),
+    #[error("{call} failed: {result}")]
+    Call { call: &'static str, result: vk::Result },
+    #[error("no Vulkan device found{0}")]
+    NoDevice(String),
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    #[error("memory allocation failed: {0}")]
+    Alloc(#[from] gpu_allocator::AllocationError),
+    #[error("invalid SPIR-V for {name}: {source}")]
+    Spirv {
+        name: String,
+        source: std::io::Error,
+    },
+}
+
+pub type VkResult<T> = Result<T, VkError>;
+
+/// Attach the name of the failing call to a raw `vk::Result`.
+pub(crate) trait Check<T> {
+    fn check(self, call: &'static str) -> VkResult<T>;
+}
+
+impl<T> Check<T> for Result<T, vk::Result> {
+    fn check(self, call: &'static str) -> VkResult<T> {
+        self.map_err(|result| VkError::Call { call, result })
+    }
+}

@@ -1,0 +1,497 @@
+//! Render passes, framebuffers, samplers, descriptor sets and pipelines from small
+//! declarative descriptions.
+
+use super::{Check, Context, VkError, VkResult};
+use ash::vk;
+use std::ffi::CStr;
+
+/// One subpass: which attachments (indices into the render pass) it writes and reads.
+#[derive(Clone, Debug, Default)]
+pub struct SubpassDesc {
+    pub colors: Vec<u32>,
+    pub inputs: Vec<u32>,
+    pub depth: Option<u32>,
+}
+
+#[derive(Clone, Debug)]
+pub struct RenderPassDesc {
+    pub attachments: Vec<vk::AttachmentDescription>,
+    pub subpasses: Vec<SubpassDesc>,
+    pub dependencies: Vec<vk::SubpassDependency>,
+}
+
+/// One descriptor-set-layout binding.
+#[derive(Clone, Copy, Debug)]
+pub struct DescriptorBinding {
+    pub binding: u32,
+    pub ty: vk::DescriptorType,
+    pub stages: vk::ShaderStageFlags,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum VertexLayout {
+    /// No vertex buffers (full-screen triangle).
+    None,
+    /// Position only (location 0) from `scene::Vertex`.
+    PositionOnly,
+    /// `scene::Vertex`: position, normal, uv (locations 0-2).
+    Full,
+}
+
+#[derive(Clone, Debug)]
+pub struct GraphicsPipelineDesc<'a> {
+    pub name: &'a str,
+    pub vertex_spv: &'a [u8],
+    pub fragment_spv: Option<&'a [u8]>,
+    pub vertex_layout: VertexLayout,
+    pub layout: vk::PipelineLayout,
+    pub render_pass: vk::RenderPass,
+    pub subpass: u32,
+    pub color_attachments: u32,
+    pub depth_test: bool,
+    pub depth_write: bool,
+    /// (constant factor, slope factor): rasterizer depth bias, for shadow maps.
+    pub depth_bias: Option<(f32, f32)>,
+    pub cull_mode: vk::CullModeFlags,
+}
+
+#[derive(Clone, Debug)]
+pub struct ComputePipelineDesc<'a> {
+    pub name: &'a str,
+    pub spv: &'a [u8],
+    pub layout: vk::PipelineLayout,
+}
+
+const MAIN: &CStr = c"main";
+const VERTEX_STRIDE: u32 = 32; // scene::Vertex: 3 + 3 + 2 floats
+
+impl Context {
+    pub fn create_render_pass(&self, desc: &RenderPassDesc) -> VkResult<vk::RenderPass> {
+        let layout_of = |i: u32, depth: bool| vk::AttachmentReference {
+            attachment: i,
+            layout: if depth {
+                vk::ImageLayout::DEPTH_STENCIL_ATTACHMENT_OPTIMAL
+            } else {
+                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL
+            },
+        };
+        let refs: Vec<_> = desc
+            .subpasses
+            .iter()
+            .map(|s| {
+                let colors: Vec<_> = s.colors.iter().map(|&i| layout_of(i, false)).collect();
+                let inputs: Vec<_> = s
+                    .inputs
+                    .iter()
+                    .map(|&i| vk::AttachmentReference {
+                        attachment: i,
+                        layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    })
+                    .collect();
+                let depth = s.depth.map(|i| layout_of(i, true));
+                (colors, inputs, depth)
+            })
+            .collect();
+        let subpasses: Vec<_> = refs
+            .iter()
+            .map(|(c, i, d)| {
+                let mut sp = vk::SubpassDescription::default()
+                    .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+                    .color_attachments(c)
+                    .input_attachments(i);
+                if let Some(d) = d {
+                    sp = sp.depth_stencil_attachment(d);
+                }
+                sp
+            })
+            .collect();
+        let info = vk::RenderPassCreateInfo::default()
+            .attachments(&desc.attachments)
+            .subpasses(&subpasses)
+            .dependencies(&desc.dependencies);
+        // SAFETY: all arrays referenced by `info` are locals alive for the call.
+        unsafe { self.device.create_render_pass(&info, None) }.check("vkCreateRenderPass")
+    }
+
+    pub fn create_framebuffer(
+        &self,
+        render_pass: vk::RenderPass,
+        views: &[vk::ImageView],
+        extent: vk::Extent2D,
+    ) -> VkResult<vk::Framebuffer> {
+        let info = vk::FramebufferCreateInfo::default()
+            .render_pass(render_pass)
+            .attachments(views)
+            .width(extent.width)
+            .height(extent.height)
+            .layers(1);
+        // SAFETY: views and render pass are valid and compatible (caller's contract).
+        unsafe { self.device.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")
+    }
+
+    /// Nearest or linear sampler, clamp to edge; `compare` makes a shadow sampler.
+    pub fn create_sampler(&self, linear: bool, compare: bool, repeat: bool) -> VkResult<vk::Sampler> {
+        let filter = if linear {
+            vk::Filter::LINEAR
+        } else {
+            vk::Filter::NEAREST
+        };
+        let mode = if repeat {
+            vk::SamplerAddressMode::REPEAT
+        } else {
+            vk::SamplerAddressMode::CLAMP_TO_EDGE
+        };
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(filter)
+            .min_filter(filter)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(mode)
+            .address_mode_v(mode)
+            .address_mode_w(mode)
+            .max_lod(0.0)
+            .compare_enable(compare)
+            .compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        // SAFETY: valid device and create info.
+        unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler")
+    }
+
+    pub fn create_set_layout(
+        &self,
+        bindings: &[DescriptorBinding],
+    ) -> VkResult<vk::DescriptorSetLayout> {
+        let b: Vec<_> = bindings
+            .iter()
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b.binding)
+                    .descriptor_type(b.ty)
+                    .descriptor_count(1)
+                    .stage_flags(b.stages)
+            })
+            .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&b);
+        // SAFETY: valid device; `b` outlives the call.
+        unsafe { self.device.create_descriptor_set_layout(&info, None) }
+            .check("vkCreateDescriptorSetLayout")
+    }
+
+    pub fn create_pipeline_layout(
+        &self,
+        sets: &[vk::DescriptorSetLayout],
+        push_constant_bytes: u32,
+    ) -> VkResult<vk::PipelineLayout> {
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: push_constant_bytes,
+        }];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(sets)
+            .push_constant_ranges(if push_constant_bytes > 0 {
+                &ranges[..]
+            } else {
+                &[]
+            });
+        // SAFETY: valid device and set layouts.
+        unsafe { self.device.create_pipeline_layout(&info, None) }
+            .check("vkCreatePipelineLayout")
+    }
+
+    /// A descriptor pool sized for `max_sets` sets of mixed types.
+    pub fn create_descriptor_pool(&self, max_sets: u32) -> VkResult<vk::DescriptorPool> {
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: max_sets * 2,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                descriptor_count: max_sets * 8,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::INPUT_ATTACHMENT,
+                descriptor_count: max_sets * 8,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_IMAGE,
+                descriptor_count: max_sets * 8,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: max_sets * 8,
+            },
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(max_sets)
+            .pool_sizes(&sizes);
+        // SAFETY: valid device and create info.
+        unsafe { self.device.create_descriptor_pool(&info, None) }
+            .check("vkCreateDescriptorPool")
+    }
+
+    pub fn allocate_set(
+        &self,
+        pool: vk::DescriptorPool,
+        layout: vk::DescriptorSetLayout,
+    ) -> VkResult<vk::DescriptorSet> {
+        let layouts = [layout];
+        let info = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&layouts);
+        // SAFETY: valid pool and layout.
+        let sets = unsafe { self.device.allocate_descriptor_sets(&info) }
+            .check("vkAllocateDescriptorSets")?;
+        Ok(sets[0])
+    }
+
+    pub fn write_uniform_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let w = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+            .buffer_info(&info)];
+        // SAFETY: the set is not in use by a pending command buffer (written at setup).
+        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+    }
+
+    pub fn write_storage_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
+        let info = [vk::DescriptorBufferInfo {
+            buffer,
+            offset: 0,
+            range: vk::WHOLE_SIZE,
+        }];
+        let w = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .buffer_info(&info)];
+        // SAFETY: the set is not in use by a pending command buffer (written at setup).
+        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+    }
+
+    /// Combined image sampler (layout SHADER_READ_ONLY_OPTIMAL), input attachment
+    /// (`sampler` = null) or storage image (layout GENERAL) depending on `ty`.
+    pub fn write_image(
+        &self,
+        set: vk::DescriptorSet,
+        binding: u32,
+        ty: vk::DescriptorType,
+        view: vk::ImageView,
+        sampler: vk::Sampler,
+    ) {
+        let layout = if ty == vk::DescriptorType::STORAGE_IMAGE {
+            vk::ImageLayout::GENERAL
+        } else {
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
+        };
+        let info = [vk::DescriptorImageInfo {
+            sampler,
+            image_view: view,
+            image_layout: layout,
+        }];
+        let w = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(binding)
+            .descriptor_type(ty)
+            .image_info(&info)];
+        // SAFETY: the set is not in use by a pending command buffer (written at setup).
+        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+    }
+
+    fn shader_module(&self, name: &str, spv: &[u8]) -> VkResult<vk::ShaderModule> {
+        let words = ash::util::read_spv(&mut std::io::Cursor::new(spv)).map_err(|source| {
+            VkError::Spirv {
+                name: name.to_string(),
+                source,
+            }
+        })?;
+        let info = vk::ShaderModuleCreateInfo::default().code(&words);
+        // SAFETY: `words` is SPIR-V produced by glslang in build.rs.
+        unsafe { self.device.create_shader_module(&info, None) }.check("vkCreateShaderModule")
+    }
+
+    pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> VkResult<vk::Pipeline> {
+        let vs = self.shader_module(d.name, d.vertex_spv)?;
+        let fs = match d.fragment_spv {
+            Some(spv) => match self.shader_module(d.name, spv) {
+                Ok(m) => Some(m),
+                Err(e) => {
+                    // SAFETY: the module is unused.
+                    unsafe { self.device.destroy_shader_module(vs, None) };
+                    return Err(e);
+                }
+            },
+            None => None,
+        };
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::VERTEX)
+            .module(vs)
+            .name(MAIN)];
+        if let Some(fs) = fs {
+            stages.push(
+                vk::PipelineShaderStageCreateInfo::default()
+                    .stage(vk::ShaderStageFlags::FRAGMENT)
+                    .module(fs)
+                    .name(MAIN),
+            );
+        }
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: VERTEX_STRIDE,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attrs = [
+            vk::VertexInputAttributeDescription {
+                location: 0,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 0,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 1,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 12,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 2,
+                binding: 0,
+                format: vk::Format::R32G32_SFLOAT,
+                offset: 24,
+            },
+        ];
+        let vertex_input = match d.vertex_layout {
+            VertexLayout::None => vk::PipelineVertexInputStateCreateInfo::default(),
+            VertexLayout::PositionOnly => vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&bindings)
+                .vertex_attribute_descriptions(&attrs[..1]),
+            VertexLayout::Full => vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&bindings)
+                .vertex_attribute_descriptions(&attrs),
+        };
+        let ia = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let vp = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let mut rs = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(d.cull_mode)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        if let Some((constant, slope)) = d.depth_bias {
+            rs = rs
+                .depth_bias_enable(true)
+                .depth_bias_constant_factor(constant)
+                .depth_bias_slope_factor(slope);
+        }
+        let ms = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let ds = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(d.depth_test)
+            .depth_write_enable(d.depth_write)
+            .depth_compare_op(vk::CompareOp::LESS);
+        let blend: Vec<_> = (0..d.color_attachments)
+            .map(|_| {
+                vk::PipelineColorBlendAttachmentState::default()
+                    .color_write_mask(vk::ColorComponentFlags::RGBA)
+            })
+            .collect();
+        let cb = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend);
+        let dynamic = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dyn_info = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&ia)
+            .viewport_state(&vp)
+            .rasterization_state(&rs)
+            .multisample_state(&ms)
+            .depth_stencil_state(&ds)
+            .color_blend_state(&cb)
+            .dynamic_state(&dyn_info)
+            .layout(d.layout)
+            .render_pass(d.render_pass)
+            .subpass(d.subpass);
+        // SAFETY: every state struct referenced by `info` is a local alive for the call;
+        // modules are destroyed after creation (allowed once the pipeline exists).
+        let result = unsafe {
+            let r = self
+                .device
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None);
+            self.device.destroy_shader_module(vs, None);
+            if let Some(fs) = fs {
+                self.device.destroy_shader_module(fs, None);
+            }
+            r
+        };
+        match result {
+            Ok(p) => Ok(p[0]),
+            Err((_, e)) => Err(VkError::Call {
+                call: "vkCreateGraphicsPipelines",
+                result: e,
+            }),
+        }
+    }
+
+    pub fn create_compute_pipeline(&self, d: &ComputePipelineDesc) -> VkResult<vk::Pipeline> {
+        let module = self.shader_module(d.name, d.spv)?;
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(MAIN);
+        let info = vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(d.layout);
+        // SAFETY: valid module and layout; the module is destroyed after creation.
+        let result = unsafe {
+            let r = self
+                .device
+                .create_compute_pipelines(vk::PipelineCache::null(), &[info], None);
+            self.device.destroy_shader_module(module, None);
+            r
+        };
+        match result {
+            Ok(p) => Ok(p[0]),
+            Err((_, e)) => Err(VkError::Call {
+                call: "vkCreateComputePipelines",
+                result: e,
+            }),
+        }
+    }
+
+    // Destruction of the small objects above. The caller guarantees the GPU is idle.
+    pub fn destroy_pipeline(&self, p: vk::Pipeline) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_pipeline(p, None) }
+    }
+    pub fn destroy_pipeline_layout(&self, p: vk::PipelineLayout) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_pipeline_layout(p, None) }
+    }
+    pub fn destroy_set_layout(&self, l: vk::DescriptorSetLayout) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_descriptor_set_layout(l, None) }
+    }
+    pub fn destroy_descriptor_pool(&self, p: vk::DescriptorPool) {
+        // SAFETY: not in use (caller's contract); frees its sets too.
+        unsafe { self.device.destroy_descriptor_pool(p, None) }
+    }
+    pub fn destroy_render_pass(&self, r: vk::RenderPass) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_render_pass(r, None) }
+    }
+    pub fn destroy_framebuffer(&self, f: vk::Framebuffer) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_framebuffer(f, None) }
+    }
+    pub fn destroy_sampler(&self, s: vk::Sampler) {
+        // SAFETY: not in use (caller's contract).
+        unsafe { self.device.destroy_sampler(s, None) }
+    }
+}

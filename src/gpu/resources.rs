@@ -1,0 +1,250 @@
+//! Images and buffers, every one backed by gpu-allocator. Owners destroy them explicitly
+//! with `Context::destroy_image` / `destroy_buffer` before the context goes away.
+
+use super::{Check, Context, VkError, VkResult};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+
+#[derive(Clone, Copy, Debug)]
+pub struct ImageDesc {
+    pub name: &'static str,
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub usage: vk::ImageUsageFlags,
+}
+
+pub struct Image {
+    pub name: &'static str,
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    pub format: vk::Format,
+    pub extent: vk::Extent2D,
+    pub aspect: vk::ImageAspectFlags,
+    allocation: Option<Allocation>,
+}
+
+pub struct Buffer {
+    pub buffer: vk::Buffer,
+    pub size: u64,
+    allocation: Option<Allocation>,
+}
+
+fn is_depth(format: vk::Format) -> bool {
+    matches!(
+        format,
+        vk::Format::D32_SFLOAT | vk::Format::D16_UNORM | vk::Format::D24_UNORM_S8_UINT
+    )
+}
+
+impl Context {
+    /// A 2D image with one mip level and a view of its whole aspect.
+    pub fn create_image(&self, desc: &ImageDesc) -> VkResult<Image> {
+        if desc.width == 0 || desc.height == 0 {
+            return Err(VkError::Unsupported(format!(
+                "image {}: zero size {}x{}",
+                desc.name, desc.width, desc.height
+            )));
+        }
+        let max = self.limits.max_image_dimension2_d;
+        if desc.width > max || desc.height > max {
+            return Err(VkError::Unsupported(format!(
+                "image {}: {}x{} exceeds the device limit maxImageDimension2D = {max}",
+                desc.name, desc.width, desc.height
+            )));
+        }
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid device and create info.
+        let image = unsafe { self.device.create_image(&info, None) }.check("vkCreateImage")?;
+        // SAFETY: `image` was just created from this device.
+        let reqs = unsafe { self.device.get_image_memory_requirements(image) };
+        let alloc = self
+            .allocator
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .allocate(&AllocationCreateDesc {
+                name: desc.name,
+                requirements: reqs,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
+        let alloc = match alloc {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the image is unused and unbound.
+                unsafe { self.device.destroy_image(image, None) };
+                return Err(e.into());
+            }
+        };
+        // SAFETY: memory satisfies `reqs`; the image is not yet bound.
+        unsafe {
+            self.device
+                .bind_image_memory(image, alloc.memory(), alloc.offset())
+        }
+        .check("vkBindImageMemory")?;
+        let aspect = if is_depth(desc.format) {
+            vk::ImageAspectFlags::DEPTH
+        } else {
+            vk::ImageAspectFlags::COLOR
+        };
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(image)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: aspect,
+                base_mip_level: 0,
+                level_count: 1,
+                base_array_layer: 0,
+                layer_count: 1,
+            });
+        // SAFETY: valid image with bound memory.
+        let view =
+            unsafe { self.device.create_image_view(&view_info, None) }.check("vkCreateImageView")?;
+        Ok(Image {
+            name: desc.name,
+            image,
+            view,
+            format: desc.format,
+            extent: vk::Extent2D {
+                width: desc.width,
+                height: desc.height,
+            },
+            aspect,
+            allocation: Some(alloc),
+        })
+    }
+
+    pub fn destroy_image(&self, mut img: Image) {
+        // SAFETY: the caller guarantees the GPU no longer uses the image (frames are
+        // waited on before teardown).
+        unsafe {
+            self.device.destroy_image_view(img.view, None);
+            self.device.destroy_image(img.image, None);
+        }
+        if let Some(a) = img.allocation.take() {
+            let _ = self
+                .allocator
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .free(a);
+        }
+    }
+
+    /// A buffer; `host_visible` buffers are persistently mapped (CpuToGpu / GpuToCpu).
+    pub fn create_buffer(
+        &self,
+        name: &'static str,
+        size: u64,
+        usage: vk::BufferUsageFlags,
+        location: MemoryLocation,
+    ) -> VkResult<Buffer> {
+        let info = vk::BufferCreateInfo::default()
+            .size(size.max(4))
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        // SAFETY: valid device and create info.
+        let buffer = unsafe { self.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
+        // SAFETY: `buffer` was just created from this device.
+        let reqs = unsafe { self.device.get_buffer_memory_requirements(buffer) };
+        let alloc = self
+            .allocator
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements: reqs,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
+        let alloc = match alloc {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: the buffer is unused and unbound.
+                unsafe { self.device.destroy_buffer(buffer, None) };
+                return Err(e.into());
+            }
+        };
+        // SAFETY: memory satisfies `reqs`; the buffer is not yet bound.
+        unsafe {
+            self.device
+                .bind_buffer_memory(buffer, alloc.memory(), alloc.offset())
+        }
+        .check("vkBindBufferMemory")?;
+        Ok(Buffer {
+            buffer,
+            size,
+            allocation: Some(alloc),
+        })
+    }
+
+    /// A host-visible buffer filled with `data`.
+    pub fn create_buffer_with_data(
+        &self,
+        name: &'static str,
+        data: &[u8],
+        usage: vk::BufferUsageFlags,
+    ) -> VkResult<Buffer> {
+        let mut b = self.create_buffer(name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+        b.write(0, data)?;
+        Ok(b)
+    }
+
+    pub fn destroy_buffer(&self, mut buf: Buffer) {
+        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
+        unsafe { self.device.destroy_buffer(buf.buffer, None) };
+        if let Some(a) = buf.allocation.take() {
+            let _ = self
+                .allocator
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .free(a);
+        }
+    }
+}
+
+impl Buffer {
+    fn mapped(&self) -> VkResult<&[u8]> {
+        self.allocation
+            .as_ref()
+            .and_then(|a| a.mapped_slice())
+            .ok_or_else(|| VkError::Unsupported("buffer is not host-visible".into()))
+    }
+
+    /// Copy `data` into the mapped buffer at `offset`.
+    pub fn write(&mut self, offset: usize, data: &[u8]) -> VkResult<()> {
+        let slice = self
+            .allocation
+            .as_mut()
+            .and_then(|a| a.mapped_slice_mut())
+            .ok_or_else(|| VkError::Unsupported("buffer is not host-visible".into()))?;
+        let end = offset
+            .checked_add(data.len())
+            .filter(|&e| e <= slice.len())
+            .ok_or_else(|| VkError::Unsupported("buffer write out of range".into()))?;
+        slice[offset..end].copy_from_slice(data);
+        Ok(())
+    }
+
+    /// The mapped contents (host-visible buffers; coherent memory from gpu-allocator).
+    pub fn read(&self) -> VkResult<&[u8]> {
+        let s = self.mapped()?;
+        Ok(&s[..(self.size as usize).min(s.len())])
+    }
+}

@@ -1,0 +1,121 @@
+//! GPU timestamps: a named begin/end pair around every pass.
+//!
+//! `timestampValidBits` is checked (0 → no timing; < 64 → the difference is masked) and
+//! ticks are converted with `timestampPeriod` (ns per tick).
+
+use super::{Check, Cmd, Context, VkError, VkResult};
+use ash::vk;
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassTiming {
+    pub name: String,
+    pub ms: f64,
+}
+
+pub struct GpuTimer {
+    pool: vk::QueryPool,
+    capacity: u32,
+    names: Vec<&'static str>,
+    open: Option<&'static str>,
+    period_ns: f64,
+    mask: u64,
+}
+
+impl GpuTimer {
+    /// A timer for up to `max_passes` passes per frame.
+    pub fn new(ctx: &Context, max_passes: u32) -> VkResult<GpuTimer> {
+        let bits = ctx.info.timestamp_valid_bits;
+        if bits == 0 {
+            return Err(VkError::Unsupported(
+                "the queue reports timestampValidBits = 0: GPU timestamps are unavailable".into(),
+            ));
+        }
+        let period = ctx.limits.timestamp_period as f64;
+        if !(period.is_finite() && period > 0.0) {
+            return Err(VkError::Unsupported(format!(
+                "timestampPeriod = {period} is not a positive number"
+            )));
+        }
+        let capacity = max_passes * 2;
+        let info = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(capacity);
+        // SAFETY: valid device and create info.
+        let pool = unsafe { ctx.device.create_query_pool(&info, None) }
+            .check("vkCreateQueryPool")?;
+        Ok(GpuTimer {
+            pool,
+            capacity,
+            names: Vec::new(),
+            open: None,
+            period_ns: period,
+            mask: if bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << bits) - 1
+            },
+        })
+    }
+
+    /// Start a frame: resets the queries (record outside any render pass).
+    pub fn reset(&mut self, cmd: &Cmd) {
+        self.names.clear();
+        self.open = None;
+        cmd.reset_queries(self.pool, self.capacity);
+    }
+
+    pub fn begin(&mut self, cmd: &Cmd, name: &'static str) {
+        debug_assert!(self.open.is_none(), "pass {name} begun inside {:?}", self.open);
+        let i = self.names.len() as u32;
+        if 2 * i + 1 >= self.capacity {
+            log::warn!("GPU timer full; pass {name} not timed");
+            return;
+        }
+        cmd.write_timestamp(self.pool, 2 * i);
+        self.open = Some(name);
+    }
+
+    pub fn end(&mut self, cmd: &Cmd) {
+        if let Some(name) = self.open.take() {
+            let i = self.names.len() as u32;
+            cmd.write_timestamp(self.pool, 2 * i + 1);
+            self.names.push(name);
+        }
+    }
+
+    /// Read the results of the last submitted frame (after it completed).
+    pub fn results(&self, ctx: &Context) -> VkResult<Vec<PassTiming>> {
+        let n = self.names.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let mut data = vec![0u64; 2 * n];
+        // SAFETY: the queries 0..2n were written by a completed submission.
+        unsafe {
+            ctx.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut data,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .check("vkGetQueryPoolResults")?;
+        Ok(self
+            .names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let ticks = data[2 * i + 1].wrapping_sub(data[2 * i]) & self.mask;
+                PassTiming {
+                    name: name.to_string(),
+                    ms: ticks as f64 * self.period_ns * 1e-6,
+                }
+            })
+            .collect())
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: no pending submission uses the pool (frames are waited on).
+        unsafe { ctx.device.destroy_query_pool(self.pool, None) }
+    }
+}

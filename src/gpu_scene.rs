@@ -1,0 +1,133 @@
+//! The scene on the GPU: one vertex buffer, one index buffer, the material textures and a
+//! descriptor set per texture for the G-buffer pass.
+
+use ash::vk;
+use crate::scene::Scene;
+use crate::shared;
+use crate::gpu::{Buffer, Context, DescriptorBinding, Image, ImageDesc, VkResult};
+
+pub struct GpuScene {
+    pub vertices: Buffer,
+    pub indices: Buffer,
+    /// Texture images; index `scene.textures.len()` is the 1×1 white default.
+    textures: Vec<Image>,
+    pub sampler: vk::Sampler,
+    pub material_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    /// One set per texture (last = default white).
+    texture_sets: Vec<vk::DescriptorSet>,
+    /// Per submesh: (first index, index count, albedo, texture set).
+    pub draws: Vec<Draw>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Draw {
+    pub first_index: u32,
+    pub index_count: u32,
+    pub albedo: [f32; 4],
+    pub set: vk::DescriptorSet,
+}
+
+impl GpuScene {
+    pub fn upload(ctx: &Context, scene: &Scene) -> VkResult<GpuScene> {
+        // Empty scenes still get valid (tiny) buffers so binding them is legal.
+        let vbytes: &[u8] = if scene.vertices.is_empty() {
+            &[0u8; 32]
+        } else {
+            bytemuck::cast_slice(&scene.vertices)
+        };
+        let ibytes: &[u8] = if scene.indices.is_empty() {
+            &[0u8; 4]
+        } else {
+            bytemuck::cast_slice(&scene.indices)
+        };
+        let vertices =
+            ctx.create_buffer_with_data("vertices", vbytes, vk::BufferUsageFlags::VERTEX_BUFFER)?;
+        let indices =
+            ctx.create_buffer_with_data("indices", ibytes, vk::BufferUsageFlags::INDEX_BUFFER)?;
+        let mut textures = Vec::new();
+        for t in &scene.textures {
+            textures.push(ctx.create_image_with_data(
+                &ImageDesc {
+                    name: "albedo texture",
+                    width: t.width,
+                    height: t.height,
+                    format: vk::Format::R8G8B8A8_SRGB,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                &t.rgba8,
+            )?);
+        }
+        textures.push(ctx.create_image_with_data(
+            &ImageDesc {
+                name: "white texture",
+                width: 1,
+                height: 1,
+                format: vk::Format::R8G8B8A8_SRGB,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            },
+            &[255, 255, 255, 255],
+        )?);
+        let sampler = ctx.create_sampler(true, false, true)?;
+        let material_layout = ctx.create_set_layout(&[DescriptorBinding {
+            binding: shared::BINDING_ALBEDO_TEXTURE,
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        }])?;
+        let pool = ctx.create_descriptor_pool(textures.len() as u32)?;
+        let mut texture_sets = Vec::new();
+        for t in &textures {
+            let set = ctx.allocate_set(pool, material_layout)?;
+            ctx.write_image(
+                set,
+                shared::BINDING_ALBEDO_TEXTURE,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                t.view,
+                sampler,
+            );
+            texture_sets.push(set);
+        }
+        let white = *texture_sets.last().expect("white texture set");
+        let draws = scene
+            .submeshes
+            .iter()
+            .filter(|s| s.index_count > 0)
+            .map(|s| {
+                let m = scene.materials.get(s.material);
+                let albedo = m.map(|m| m.albedo).unwrap_or(glam::Vec3::splat(0.8));
+                let set = m
+                    .and_then(|m| m.texture)
+                    .and_then(|t| texture_sets.get(t).copied())
+                    .unwrap_or(white);
+                Draw {
+                    first_index: s.first_index,
+                    index_count: s.index_count,
+                    albedo: [albedo.x, albedo.y, albedo.z, 1.0],
+                    set,
+                }
+            })
+            .collect();
+        Ok(GpuScene {
+            vertices,
+            indices,
+            textures,
+            sampler,
+            material_layout,
+            pool,
+            texture_sets,
+            draws,
+        })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_buffer(self.vertices);
+        ctx.destroy_buffer(self.indices);
+        for t in self.textures {
+            ctx.destroy_image(t);
+        }
+        let _ = self.texture_sets;
+        ctx.destroy_descriptor_pool(self.pool);
+        ctx.destroy_set_layout(self.material_layout);
+        ctx.destroy_sampler(self.sampler);
+    }
+}

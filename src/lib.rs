@@ -1,0 +1,24 @@
+//! bounce: the deferred pipeline of Lin 2010, "Ambient Occlusion and Indirect Illumination
+//! in Screen Space", on raw Vulkan — measured pass by pass.
+//!
+//! Layout: `gpu` is the Vulkan backend (knows nothing of the techniques); `passes` holds one
+//! file per technique; `renderer` orders them into a frame; `scene` loads what is drawn;
+//! `output` writes images and timing reports; `app` is the headless runner the CLI uses.
+
+pub mod app;
+pub mod gpu_scene;
+pub mod output;
+pub mod passes;
+pub mod renderer;
+pub mod scene;
+pub mod gpu;
+
+/// SPIR-V of every shader under `shaders/`, compiled by build.rs.
+pub mod shaders {
+    include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+}
+
+/// Constants shared with GLSL (`shaders/shared.h`).
+pub mod shared {
+    include!(concat!(env!("OUT_DIR"), "/shared_consts.rs"));
+}

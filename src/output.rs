@@ -1,0 +1,129 @@
+//! Images and timing reports: sRGB PNG, linear EXR, the per-pass timing table and the
+//! stats JSON.
+
+use anyhow::{Context as _, Result};
+use std::path::Path;
+
+/// Median of a non-empty list (mean of the middle two for even lengths).
+pub fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = values.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Write RGBA8 (sRGB) as an RGB PNG.
+pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()> {
+    let rgb: Vec<u8> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    image::save_buffer(path, &rgb, width, height, image::ExtendedColorType::Rgb8)
+        .with_context(|| format!("cannot write PNG {}", path.display()))
+}
+
+/// Write linear RGBA32F as an RGB OpenEXR file.
+pub fn write_exr(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<()> {
+    let rgb: Vec<f32> = rgba
+        .chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let img = image::Rgb32FImage::from_raw(width, height, rgb)
+        .context("image buffer has the wrong size")?;
+    img.save_with_format(path, image::ImageFormat::OpenExr)
+        .with_context(|| format!("cannot write EXR {}", path.display()))
+}
+
+/// Read a linear EXR (or an sRGB PNG, decoded to linear) as RGB f32.
+pub fn read_linear_rgb(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
+    let img = image::open(path).with_context(|| format!("cannot read image {}", path.display()))?;
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let (w, h) = (img.width(), img.height());
+    if is_exr {
+        Ok((w, h, img.into_rgb32f().into_raw()))
+    } else {
+        let rgb8 = img.into_rgb8();
+        Ok((w, h, rgb8.into_raw().into_iter().map(srgb_to_linear).collect()))
+    }
+}
+
+pub fn srgb_to_linear(v: u8) -> f32 {
+    let c = v as f32 / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Per-pass timing: the median over the timed frames.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassStat {
+    pub name: String,
+    pub median_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Stats {
+    pub scene: String,
+    pub device: String,
+    pub device_type: String,
+    pub width: u32,
+    pub height: u32,
+    pub triangles: usize,
+    /// Frames rendered; timings are medians over frames 2..=N (all when N = 1).
+    pub frames: u32,
+    pub timed_frames: u32,
+    pub timestamp_valid_bits: u32,
+    pub timestamp_period_ns: f32,
+    /// Pass name → median milliseconds, in frame order.
+    pub passes_ms: serde_json::Map<String, serde_json::Value>,
+    pub passes: Vec<PassStat>,
+    /// Sum of the per-pass medians.
+    pub frame_ms: f64,
+    pub validation_messages: u64,
+}
+
+impl Stats {
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{} at {}x{} on {} ({}), {} triangles; median of {} frame(s)\n",
+            self.scene,
+            self.width,
+            self.height,
+            self.device,
+            self.device_type,
+            self.triangles,
+            self.timed_frames
+        );
+        s += &format!(
+            "{:<16} {:>10} {:>10} {:>10}\n",
+            "pass", "median ms", "min ms", "max ms"
+        );
+        for p in &self.passes {
+            s += &format!(
+                "{:<16} {:>10.3} {:>10.3} {:>10.3}\n",
+                p.name, p.median_ms, p.min_ms, p.max_ms
+            );
+        }
+        s += &format!("{:<16} {:>10.3}\n", "frame (sum)", self.frame_ms);
+        s
+    }
+
+    pub fn write_json(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self)?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("cannot write stats {}", path.display()))
+    }
+}

@@ -1,0 +1,173 @@
+//! Composite (thesis §1.2): final = direct + albedo · ambient, written as linear HDR and
+//! as an sRGB display image (exposure, clamp, sRGB encode by the attachment format).
+
+use ash::vk;
+use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
+use super::PassDecl;
+use crate::shaders;
+use crate::shared;
+use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, Image, ImageDesc};
+use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
+
+pub const DECL: PassDecl = PassDecl {
+    name: "composite",
+    reads: &["direct", "albedo"],
+    writes: &["final_hdr", "final_ldr"],
+};
+
+pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
+
+pub struct Composite {
+    pub hdr: Image,
+    pub ldr: Image,
+    render_pass: vk::RenderPass,
+    framebuffer: vk::Framebuffer,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    sampler: vk::Sampler,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+fn output(format: vk::Format) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+}
+
+impl Composite {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Self> {
+        let extent = targets.extent();
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
+            | vk::ImageUsageFlags::TRANSFER_SRC
+            | vk::ImageUsageFlags::SAMPLED;
+        let hdr = ctx.create_image(&ImageDesc {
+            name: "final hdr",
+            width: extent.width,
+            height: extent.height,
+            format: RADIANCE_FORMAT,
+            usage,
+        })?;
+        let ldr = ctx.create_image(&ImageDesc {
+            name: "final ldr",
+            width: extent.width,
+            height: extent.height,
+            format: LDR_FORMAT,
+            usage,
+        })?;
+        let render_pass = ctx.create_render_pass(&RenderPassDesc {
+            attachments: vec![output(RADIANCE_FORMAT), output(LDR_FORMAT)],
+            subpasses: vec![SubpassDesc {
+                colors: vec![0, 1],
+                ..Default::default()
+            }],
+            dependencies: vec![
+                // Last frame's readback copy finishes before we overwrite.
+                vk::SubpassDependency {
+                    src_subpass: vk::SUBPASS_EXTERNAL,
+                    dst_subpass: 0,
+                    src_stage_mask: vk::PipelineStageFlags::TRANSFER,
+                    dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                    src_access_mask: vk::AccessFlags::empty(),
+                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+                // Outputs are copied out (readback / presentation blit).
+                vk::SubpassDependency {
+                    src_subpass: 0,
+                    dst_subpass: vk::SUBPASS_EXTERNAL,
+                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                    dst_stage_mask: vk::PipelineStageFlags::TRANSFER,
+                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    dst_access_mask: vk::AccessFlags::TRANSFER_READ,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+            ],
+        })?;
+        let framebuffer = ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?;
+        let sampled = |binding| DescriptorBinding {
+            binding,
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        };
+        let set_layout = ctx.create_set_layout(&[
+            sampled(shared::BINDING_DIRECT),
+            sampled(shared::BINDING_COMPOSITE_ALBEDO),
+        ])?;
+        let pool = ctx.create_descriptor_pool(1)?;
+        let set = ctx.allocate_set(pool, set_layout)?;
+        let sampler = ctx.create_sampler(false, false, false)?;
+        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        ctx.write_image(set, shared::BINDING_DIRECT, cis, targets.direct.view, sampler);
+        ctx.write_image(
+            set,
+            shared::BINDING_COMPOSITE_ALBEDO,
+            cis,
+            targets.albedo.view,
+            sampler,
+        );
+        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name: "composite",
+            vertex_spv: shaders::FULLSCREEN_VERT,
+            fragment_spv: Some(shaders::COMPOSITE_FRAG),
+            vertex_layout: VertexLayout::None,
+            layout,
+            render_pass,
+            subpass: 0,
+            color_attachments: 2,
+            depth_test: false,
+            depth_write: false,
+            depth_bias: None,
+            cull_mode: vk::CullModeFlags::NONE,
+        })?;
+        Ok(Composite {
+            hdr,
+            ldr,
+            render_pass,
+            framebuffer,
+            set_layout,
+            pool,
+            set,
+            sampler,
+            layout,
+            pipeline,
+        })
+    }
+
+    pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        cmd.begin_render_pass(self.render_pass, self.framebuffer, self.hdr.extent, &[]);
+        cmd.bind_graphics(self.pipeline);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::GRAPHICS,
+            self.layout,
+            0,
+            &[frame_set, self.set],
+        );
+        cmd.draw(3);
+        cmd.end_render_pass();
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_pipeline(self.pipeline);
+        ctx.destroy_pipeline_layout(self.layout);
+        ctx.destroy_sampler(self.sampler);
+        ctx.destroy_descriptor_pool(self.pool);
+        ctx.destroy_set_layout(self.set_layout);
+        ctx.destroy_framebuffer(self.framebuffer);
+        ctx.destroy_render_pass(self.render_pass);
+        ctx.destroy_image(self.hdr);
+        ctx.destroy_image(self.ldr);
+    }
+}

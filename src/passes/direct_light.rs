@@ -1,0 +1,112 @@
+//! Direct light (thesis §3.2 shadow mapping, Fig. 3.7): Lambertian reflection of the spot
+//! light with cone falloff and a PCF shadow test. Subpass 1 of the deferred render pass:
+//! reads the G-buffer as input attachments and the shadow map as a compare sampler.
+
+use ash::vk;
+use super::gbuffer::DeferredTargets;
+use super::shadow_map::ShadowMap;
+use super::PassDecl;
+use crate::shaders;
+use crate::shared;
+use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, VertexLayout};
+use crate::gpu::VkResult;
+
+pub const DECL: PassDecl = PassDecl {
+    name: "direct_light",
+    reads: &["normal", "albedo", "position", "lightpos", "shadow_depth"],
+    writes: &["direct"],
+};
+
+pub struct DirectLight {
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    shadow_sampler: vk::Sampler,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+impl DirectLight {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        shadow: &ShadowMap,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Self> {
+        let input = |binding| DescriptorBinding {
+            binding,
+            ty: vk::DescriptorType::INPUT_ATTACHMENT,
+            stages: vk::ShaderStageFlags::FRAGMENT,
+        };
+        let set_layout = ctx.create_set_layout(&[
+            input(shared::BINDING_IN_NORMAL),
+            input(shared::BINDING_IN_ALBEDO),
+            input(shared::BINDING_IN_POSITION),
+            input(shared::BINDING_IN_LIGHTPOS),
+            DescriptorBinding {
+                binding: shared::BINDING_SHADOW_MAP,
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                stages: vk::ShaderStageFlags::FRAGMENT,
+            },
+        ])?;
+        let pool = ctx.create_descriptor_pool(1)?;
+        let set = ctx.allocate_set(pool, set_layout)?;
+        let ia = vk::DescriptorType::INPUT_ATTACHMENT;
+        let null = vk::Sampler::null();
+        ctx.write_image(set, shared::BINDING_IN_NORMAL, ia, targets.normal.view, null);
+        ctx.write_image(set, shared::BINDING_IN_ALBEDO, ia, targets.albedo.view, null);
+        ctx.write_image(set, shared::BINDING_IN_POSITION, ia, targets.position.view, null);
+        ctx.write_image(set, shared::BINDING_IN_LIGHTPOS, ia, targets.lightpos.view, null);
+        let shadow_sampler = ctx.create_sampler(true, true, false)?;
+        ctx.write_image(
+            set,
+            shared::BINDING_SHADOW_MAP,
+            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            shadow.depth.view,
+            shadow_sampler,
+        );
+        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name: "direct_light",
+            vertex_spv: shaders::FULLSCREEN_VERT,
+            fragment_spv: Some(shaders::DIRECT_LIGHT_FRAG),
+            vertex_layout: VertexLayout::None,
+            layout,
+            render_pass: targets.render_pass,
+            subpass: 1,
+            color_attachments: 1,
+            depth_test: false,
+            depth_write: false,
+            depth_bias: None,
+            cull_mode: vk::CullModeFlags::NONE,
+        })?;
+        Ok(DirectLight {
+            set_layout,
+            pool,
+            set,
+            shadow_sampler,
+            layout,
+            pipeline,
+        })
+    }
+
+    /// Record subpass 1 (call after `Cmd::next_subpass`).
+    pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        cmd.bind_graphics(self.pipeline);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::GRAPHICS,
+            self.layout,
+            0,
+            &[frame_set, self.set],
+        );
+        cmd.draw(3);
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_pipeline(self.pipeline);
+        ctx.destroy_pipeline_layout(self.layout);
+        ctx.destroy_sampler(self.shadow_sampler);
+        ctx.destroy_descriptor_pool(self.pool);
+        ctx.destroy_set_layout(self.set_layout);
+    }
+}

@@ -1,0 +1,277 @@
+//! G-buffer (thesis Ch. 4, Fig. 4.1-4.2): the scene from the camera into MRT targets —
+//! normal, albedo, world position, light-space position, depth. It is subpass 0 of the
+//! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
+//! attachments without a round trip through memory on tiled GPUs.
+
+use ash::vk;
+use super::PassDecl;
+use crate::gpu_scene::GpuScene;
+use crate::shaders;
+use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
+
+pub const DECL: PassDecl = PassDecl {
+    name: "gbuffer",
+    reads: &["geometry", "textures"],
+    writes: &["normal", "albedo", "position", "lightpos", "depth"],
+};
+
+pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
+pub const ALBEDO_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+/// World positions stay 32-bit float: fp16 would quantize positions to ~1/1000 of their
+/// magnitude and break SSAO/interpolation distance tests at large scene scales.
+pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+/// Linear radiance. 32-bit float: fp16's 65504 limit is reachable with bright lights.
+pub const RADIANCE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// Attachment indices of the deferred render pass.
+pub const ATT_NORMAL: u32 = 0;
+pub const ATT_ALBEDO: u32 = 1;
+pub const ATT_POSITION: u32 = 2;
+pub const ATT_LIGHTPOS: u32 = 3;
+pub const ATT_DEPTH: u32 = 4;
+pub const ATT_DIRECT: u32 = 5;
+
+/// The G-buffer targets plus the direct-light output, all sampled by later passes.
+pub struct DeferredTargets {
+    pub normal: Image,
+    pub albedo: Image,
+    pub position: Image,
+    pub lightpos: Image,
+    pub depth: Image,
+    pub direct: Image,
+    pub render_pass: vk::RenderPass,
+    pub framebuffer: vk::Framebuffer,
+}
+
+fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+}
+
+impl DeferredTargets {
+    pub fn new(ctx: &Context, extent: vk::Extent2D) -> VkResult<Self> {
+        let color = |name, format| {
+            ctx.create_image(&ImageDesc {
+                name,
+                width: extent.width,
+                height: extent.height,
+                format,
+                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+            })
+        };
+        let normal = color("gbuffer normal", NORMAL_FORMAT)?;
+        let albedo = color("gbuffer albedo", ALBEDO_FORMAT)?;
+        let position = color("gbuffer position", POSITION_FORMAT)?;
+        let lightpos = color("gbuffer lightpos", POSITION_FORMAT)?;
+        let direct = color("direct radiance", RADIANCE_FORMAT)?;
+        let depth = ctx.create_image(&ImageDesc {
+            name: "gbuffer depth",
+            width: extent.width,
+            height: extent.height,
+            format: DEPTH_FORMAT,
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+        })?;
+        let all_fragment_reads =
+            vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
+        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
+            | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let render_pass = ctx.create_render_pass(&RenderPassDesc {
+            attachments: vec![
+                color_attachment(NORMAL_FORMAT),
+                color_attachment(ALBEDO_FORMAT),
+                color_attachment(POSITION_FORMAT),
+                color_attachment(POSITION_FORMAT),
+                color_attachment(DEPTH_FORMAT),
+                color_attachment(RADIANCE_FORMAT),
+            ],
+            subpasses: vec![
+                SubpassDesc {
+                    colors: vec![ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS],
+                    inputs: vec![],
+                    depth: Some(ATT_DEPTH),
+                },
+                SubpassDesc {
+                    colors: vec![ATT_DIRECT],
+                    inputs: vec![ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS],
+                    depth: None,
+                },
+            ],
+            dependencies: vec![
+                // Reads of last frame's targets finish before this frame overwrites them.
+                vk::SubpassDependency {
+                    src_subpass: vk::SUBPASS_EXTERNAL,
+                    dst_subpass: 0,
+                    src_stage_mask: all_fragment_reads,
+                    dst_stage_mask: attachment_stages,
+                    src_access_mask: vk::AccessFlags::empty(),
+                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+                vk::SubpassDependency {
+                    src_subpass: vk::SUBPASS_EXTERNAL,
+                    dst_subpass: 1,
+                    src_stage_mask: all_fragment_reads,
+                    dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                    src_access_mask: vk::AccessFlags::empty(),
+                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+                // G-buffer writes → direct-light input-attachment reads (same pixel).
+                vk::SubpassDependency {
+                    src_subpass: 0,
+                    dst_subpass: 1,
+                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                    dst_stage_mask: vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    dst_access_mask: vk::AccessFlags::INPUT_ATTACHMENT_READ,
+                    dependency_flags: vk::DependencyFlags::BY_REGION,
+                },
+                // Everything written here is sampled by later passes.
+                vk::SubpassDependency {
+                    src_subpass: 0,
+                    dst_subpass: vk::SUBPASS_EXTERNAL,
+                    src_stage_mask: attachment_stages,
+                    dst_stage_mask: all_fragment_reads,
+                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE
+                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                    dst_access_mask: vk::AccessFlags::SHADER_READ,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+                vk::SubpassDependency {
+                    src_subpass: 1,
+                    dst_subpass: vk::SUBPASS_EXTERNAL,
+                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                    dst_stage_mask: all_fragment_reads,
+                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+                    dst_access_mask: vk::AccessFlags::SHADER_READ,
+                    dependency_flags: vk::DependencyFlags::empty(),
+                },
+            ],
+        })?;
+        let views = [
+            normal.view,
+            albedo.view,
+            position.view,
+            lightpos.view,
+            depth.view,
+            direct.view,
+        ];
+        let framebuffer = ctx.create_framebuffer(render_pass, &views, extent)?;
+        Ok(DeferredTargets {
+            normal,
+            albedo,
+            position,
+            lightpos,
+            depth,
+            direct,
+            render_pass,
+            framebuffer,
+        })
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.normal.extent
+    }
+
+    /// Begin the deferred render pass (subpass 0 = G-buffer).
+    pub fn begin(&self, cmd: &Cmd) {
+        let zero = vk::ClearValue {
+            color: vk::ClearColorValue {
+                float32: [0.0; 4],
+            },
+        };
+        let clears = [
+            zero,
+            zero,
+            zero,
+            zero,
+            vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            },
+            zero,
+        ];
+        cmd.begin_render_pass(self.render_pass, self.framebuffer, self.extent(), &clears);
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_framebuffer(self.framebuffer);
+        ctx.destroy_render_pass(self.render_pass);
+        for img in [
+            self.normal,
+            self.albedo,
+            self.position,
+            self.lightpos,
+            self.depth,
+            self.direct,
+        ] {
+            ctx.destroy_image(img);
+        }
+    }
+}
+
+/// The G-buffer pipeline (subpass 0).
+pub struct GBuffer {
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+impl GBuffer {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        frame_layout: vk::DescriptorSetLayout,
+        material_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Self> {
+        let layout = ctx.create_pipeline_layout(&[frame_layout, material_layout], 16)?;
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name: "gbuffer",
+            vertex_spv: shaders::GBUFFER_VERT,
+            fragment_spv: Some(shaders::GBUFFER_FRAG),
+            vertex_layout: VertexLayout::Full,
+            layout,
+            render_pass: targets.render_pass,
+            subpass: 0,
+            color_attachments: 4,
+            depth_test: true,
+            depth_write: true,
+            depth_bias: None,
+            cull_mode: vk::CullModeFlags::NONE,
+        })?;
+        Ok(GBuffer { layout, pipeline })
+    }
+
+    /// Record subpass 0 (the render pass must have been begun with `DeferredTargets::begin`).
+    pub fn record(&self, cmd: &Cmd, scene: &GpuScene, frame_set: vk::DescriptorSet) {
+        cmd.bind_graphics(self.pipeline);
+        cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 0, &[frame_set]);
+        cmd.bind_vertex_index(&scene.vertices, &scene.indices);
+        for d in &scene.draws {
+            cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
+            cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
+            cmd.draw_indexed(d.index_count, d.first_index);
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        ctx.destroy_pipeline(self.pipeline);
+        ctx.destroy_pipeline_layout(self.layout);
+    }
+}

@@ -1,0 +1,471 @@
+//! The frame: an ordered list of passes (see `passes`), each recorded between a named
+//! GPU timestamp pair, plus readback of the final images.
+
+use ash::vk;
+use crate::gpu_scene::GpuScene;
+use crate::passes::composite::Composite;
+use crate::passes::direct_light::DirectLight;
+use crate::passes::gbuffer::{DeferredTargets, GBuffer};
+use crate::passes::shadow_map::ShadowMap;
+use crate::passes::{self, PassDecl};
+use crate::scene::{LightKind, Scene};
+use crate::shared;
+use crate::gpu::{Buffer, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
+use glam::{Mat4, Vec3, Vec4};
+use glam::camera::rh::proj::vulkan;
+use glam::camera::rh::view::look_at_mat4;
+
+/// Render settings (what the CLI exposes).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Settings {
+    pub width: u32,
+    pub height: u32,
+    pub shadow_map_size: u32,
+    pub shadows: bool,
+    /// Shadow normal offset in shadow-map texels.
+    pub shadow_normal_offset: f32,
+    /// Ambient radiance (times albedo) added in the composite.
+    pub ambient: f32,
+    /// Multiplier before clamping to the display range.
+    pub exposure: f32,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            width: 512,
+            height: 512,
+            shadow_map_size: 1024,
+            shadows: true,
+            shadow_normal_offset: 1.5,
+            ambient: 0.0,
+            exposure: 1.0,
+        }
+    }
+}
+
+impl Settings {
+    /// Reject sizes the device cannot make, with the limit in the message.
+    pub fn validate(&self, ctx: &Context) -> VkResult<()> {
+        let max = ctx.limits().max_image_dimension2_d;
+        let check = |what: &str, v: u32| {
+            if v == 0 || v > max {
+                Err(crate::gpu::VkError::Unsupported(format!(
+                    "{what} = {v} is outside 1..={max} (the device's maxImageDimension2D)"
+                )))
+            } else {
+                Ok(())
+            }
+        };
+        check("width", self.width)?;
+        check("height", self.height)?;
+        check("shadow map size", self.shadow_map_size)?;
+        if !(self.exposure.is_finite() && self.exposure > 0.0) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "exposure = {} must be a positive number",
+                self.exposure
+            )));
+        }
+        if !(self.ambient.is_finite() && self.ambient >= 0.0) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "ambient = {} must be a non-negative number",
+                self.ambient
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Mirrors `FrameUniforms` in shaders/shared.h (all vec4/mat4 → std140 = repr(C)).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniforms {
+    pub view_proj: Mat4,
+    pub inv_view_proj: Mat4,
+    pub light_view_proj: Mat4,
+    pub camera_pos: Vec4,
+    pub light_pos: Vec4,
+    pub light_dir: Vec4,
+    pub light_radiance: Vec4,
+    pub spot_cos: Vec4,
+    pub screen: Vec4,
+    pub shadow: Vec4,
+    pub ambient: Vec4,
+}
+
+/// Camera view-projection for Vulkan (depth 0..1, y down in NDC so images are upright).
+pub fn camera_view_proj(scene: &Scene, width: u32, height: u32) -> Mat4 {
+    let c = &scene.camera;
+    let view = look_at_mat4(c.eye, c.target, c.up);
+    let proj = vulkan::perspective(
+        c.fov_y_deg.to_radians(),
+        width as f32 / height as f32,
+        c.near,
+        c.far,
+    );
+    proj * view
+}
+
+/// Pixel coordinates (x right, y down, pixel centres at +0.5) of a world point, or None
+/// when it is behind the camera.
+pub fn project_to_pixel(scene: &Scene, width: u32, height: u32, p: Vec3) -> Option<(f32, f32)> {
+    let clip = camera_view_proj(scene, width, height) * p.extend(1.0);
+    if clip.w <= 0.0 {
+        return None;
+    }
+    let ndc = clip.truncate() / clip.w;
+    Some((
+        (ndc.x * 0.5 + 0.5) * width as f32,
+        (ndc.y * 0.5 + 0.5) * height as f32,
+    ))
+}
+
+/// The spot light's view-projection (square frustum enclosing the outer cone) and the
+/// world size of one shadow-map texel at distance 1 from the light.
+pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
+    let Some(light) = scene.lights.first() else {
+        return (Mat4::IDENTITY, 0.0);
+    };
+    let LightKind::Spot {
+        direction,
+        outer_deg,
+        ..
+    } = &light.kind;
+    let dir = direction.normalize_or(Vec3::NEG_Y);
+    // Any up vector not parallel to the axis.
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let view = look_at_mat4(light.position, light.position + dir, up);
+    // Frustum half-angle = outer cone + a margin so PCF taps at the cone edge stay inside.
+    let half = (outer_deg.to_radians() * 1.05 + 0.02).min(85f32.to_radians());
+    let (lo, hi) = scene.bounds();
+    let extent = if lo.is_finite() && hi.is_finite() {
+        // Farthest bounds corner from the light.
+        let mut far: f32 = 0.0;
+        for i in 0..8 {
+            let corner = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            far = far.max(corner.distance(light.position));
+        }
+        far
+    } else {
+        1.0
+    };
+    let far = (extent * 1.01).max(1e-6);
+    // Depth precision guard: near is a fixed fraction of far (ratio 1e-3), so the float
+    // depth buffer resolves the same relative depth at every scene scale.
+    let near = far * 1e-3;
+    let proj = vulkan::perspective(2.0 * half, 1.0, near, far);
+    let texel_world = 2.0 * half.tan() / shadow_size as f32;
+    (proj * view, texel_world)
+}
+
+pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
+    let view_proj = camera_view_proj(scene, s.width, s.height);
+    let (light_vp, texel_world) = light_view_proj(scene, s.shadow_map_size);
+    let (light_pos, light_dir, radiance, cos_inner, cos_outer) = match scene.lights.first() {
+        Some(l) => {
+            let LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+            } = &l.kind;
+            (
+                l.position,
+                direction.normalize_or(Vec3::NEG_Y),
+                l.color * l.intensity,
+                inner_deg.to_radians().cos(),
+                outer_deg.to_radians().cos(),
+            )
+        }
+        None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),
+    };
+    FrameUniforms {
+        view_proj,
+        inv_view_proj: view_proj.inverse(),
+        light_view_proj: light_vp,
+        camera_pos: scene.camera.eye.extend(scene.camera.near),
+        light_pos: light_pos.extend(1.0),
+        light_dir: light_dir.extend(0.0),
+        light_radiance: radiance.extend(0.0),
+        spot_cos: Vec4::new(cos_inner, cos_outer, s.shadow_normal_offset, texel_world),
+        screen: Vec4::new(
+            s.width as f32,
+            s.height as f32,
+            1.0 / s.width as f32,
+            1.0 / s.height as f32,
+        ),
+        shadow: Vec4::new(
+            s.shadow_map_size as f32,
+            1.0 / s.shadow_map_size as f32,
+            if s.shadows { 1.0 } else { 0.0 },
+            0.0,
+        ),
+        ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
+    }
+}
+
+/// The final images of a frame, read back from the GPU.
+pub struct FrameImages {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGBA, row-major, top row first.
+    pub hdr: Vec<f32>,
+    /// sRGB-encoded RGBA8.
+    pub ldr: Vec<u8>,
+}
+
+pub struct Renderer {
+    pub settings: Settings,
+    scene: GpuScene,
+    frame_layout: vk::DescriptorSetLayout,
+    frame_pool: vk::DescriptorPool,
+    frame_set: vk::DescriptorSet,
+    frame_ubo: Buffer,
+    shadow: ShadowMap,
+    targets: DeferredTargets,
+    gbuffer: GBuffer,
+    direct: DirectLight,
+    composite: Composite,
+    timer: GpuTimer,
+    readback_hdr: Buffer,
+    readback_ldr: Buffer,
+    uniforms: FrameUniforms,
+}
+
+impl Renderer {
+    /// The frame's passes in order.
+    pub const PASSES: [PassDecl; 4] = [
+        passes::shadow_map::DECL,
+        passes::gbuffer::DECL,
+        passes::direct_light::DECL,
+        passes::composite::DECL,
+    ];
+
+    pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
+        settings.validate(ctx)?;
+        let gpu_scene = GpuScene::upload(ctx, scene)?;
+        let mut owned = Owned::default();
+        owned.scene = Some(gpu_scene);
+        let r = (|| -> VkResult<Renderer> {
+            let frame_layout = ctx.create_set_layout(&[DescriptorBinding {
+                binding: shared::BINDING_FRAME_UBO,
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                stages: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
+            }])?;
+            owned.frame_layout = Some(frame_layout);
+            let frame_pool = ctx.create_descriptor_pool(1)?;
+            owned.frame_pool = Some(frame_pool);
+            let frame_set = ctx.allocate_set(frame_pool, frame_layout)?;
+            let uniforms = frame_uniforms(scene, &settings);
+            let frame_ubo = ctx.create_buffer_with_data(
+                "frame uniforms",
+                bytemuck::bytes_of(&uniforms),
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+            )?;
+            ctx.write_uniform_buffer(frame_set, shared::BINDING_FRAME_UBO, frame_ubo.buffer);
+            owned.buffers.push(frame_ubo);
+            let extent = vk::Extent2D {
+                width: settings.width,
+                height: settings.height,
+            };
+            let shadow = ShadowMap::new(ctx, settings.shadow_map_size, frame_layout)?;
+            owned.shadow = Some(shadow);
+            let targets = DeferredTargets::new(ctx, extent)?;
+            owned.targets = Some(targets);
+            let t = owned.targets.as_ref().unwrap();
+            let material_layout = owned.scene.as_ref().unwrap().material_layout;
+            let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
+            owned.gbuffer = Some(gbuffer);
+            let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
+            owned.direct = Some(direct);
+            let composite = Composite::new(ctx, t, frame_layout)?;
+            owned.composite = Some(composite);
+            let timer = GpuTimer::new(ctx, 16)?;
+            owned.timer = Some(timer);
+            let c = owned.composite.as_ref().unwrap();
+            let readback_hdr = ctx.create_readback_buffer(&c.hdr, 16)?;
+            owned.buffers.push(readback_hdr);
+            let readback_ldr = ctx.create_readback_buffer(&c.ldr, 4)?;
+            owned.buffers.push(readback_ldr);
+            let readback_ldr = owned.buffers.pop().unwrap();
+            let readback_hdr = owned.buffers.pop().unwrap();
+            let frame_ubo = owned.buffers.pop().unwrap();
+            Ok(Renderer {
+                settings: settings.clone(),
+                scene: owned.scene.take().unwrap(),
+                frame_layout: owned.frame_layout.take().unwrap(),
+                frame_pool: owned.frame_pool.take().unwrap(),
+                frame_set,
+                frame_ubo,
+                shadow: owned.shadow.take().unwrap(),
+                targets: owned.targets.take().unwrap(),
+                gbuffer: owned.gbuffer.take().unwrap(),
+                direct: owned.direct.take().unwrap(),
+                composite: owned.composite.take().unwrap(),
+                timer: owned.timer.take().unwrap(),
+                readback_hdr,
+                readback_ldr,
+                uniforms,
+            })
+        })();
+        if r.is_err() {
+            owned.destroy(ctx);
+        }
+        r
+    }
+
+    /// Update camera/light uniforms for a changed scene (same geometry).
+    pub fn update_uniforms(&mut self, scene: &Scene) -> VkResult<()> {
+        self.uniforms = frame_uniforms(scene, &self.settings);
+        self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms))
+    }
+
+    /// Record, submit and wait for one frame; returns the per-pass GPU times.
+    /// With `readback`, the final images are copied to host memory as part of the frame.
+    pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
+        let Renderer {
+            scene,
+            frame_set,
+            shadow,
+            targets,
+            gbuffer,
+            direct,
+            composite,
+            timer,
+            readback_hdr,
+            readback_ldr,
+            ..
+        } = self;
+        let frame_set = *frame_set;
+        ctx.record_and_submit(|cmd| {
+            timer.reset(cmd);
+            timer.begin(cmd, passes::shadow_map::DECL.name);
+            shadow.record(cmd, scene, frame_set);
+            timer.end(cmd);
+
+            timer.begin(cmd, passes::gbuffer::DECL.name);
+            targets.begin(cmd);
+            gbuffer.record(cmd, scene, frame_set);
+            timer.end(cmd);
+            cmd.next_subpass();
+            timer.begin(cmd, passes::direct_light::DECL.name);
+            direct.record(cmd, frame_set);
+            cmd.end_render_pass();
+            timer.end(cmd);
+
+            timer.begin(cmd, passes::composite::DECL.name);
+            composite.record(cmd, frame_set);
+            timer.end(cmd);
+
+            if readback {
+                cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
+                cmd.copy_image_to_buffer(&composite.ldr, readback_ldr);
+                cmd.memory_barrier(
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::PipelineStageFlags::HOST,
+                    vk::AccessFlags::HOST_READ,
+                );
+            }
+            Ok(())
+        })?;
+        timer.results(ctx)
+    }
+
+    /// The final images of the last frame rendered with `readback = true`.
+    pub fn read_images(&self) -> VkResult<FrameImages> {
+        let hdr: Vec<f32> = bytemuck::pod_collect_to_vec(self.readback_hdr.read()?);
+        let ldr = self.readback_ldr.read()?.to_vec();
+        Ok(FrameImages {
+            width: self.settings.width,
+            height: self.settings.height,
+            hdr,
+            ldr,
+        })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        let Renderer {
+            scene,
+            frame_layout,
+            frame_pool,
+            frame_ubo,
+            shadow,
+            targets,
+            gbuffer,
+            direct,
+            composite,
+            timer,
+            readback_hdr,
+            readback_ldr,
+            ..
+        } = self;
+        timer.destroy(ctx);
+        composite.destroy(ctx);
+        direct.destroy(ctx);
+        gbuffer.destroy(ctx);
+        targets.destroy(ctx);
+        shadow.destroy(ctx);
+        ctx.destroy_buffer(readback_hdr);
+        ctx.destroy_buffer(readback_ldr);
+        ctx.destroy_buffer(frame_ubo);
+        ctx.destroy_descriptor_pool(frame_pool);
+        ctx.destroy_set_layout(frame_layout);
+        scene.destroy(ctx);
+    }
+}
+
+/// Partially built renderer parts, for cleanup when construction fails half-way.
+#[derive(Default)]
+struct Owned {
+    scene: Option<GpuScene>,
+    frame_layout: Option<vk::DescriptorSetLayout>,
+    frame_pool: Option<vk::DescriptorPool>,
+    buffers: Vec<Buffer>,
+    shadow: Option<ShadowMap>,
+    targets: Option<DeferredTargets>,
+    gbuffer: Option<GBuffer>,
+    direct: Option<DirectLight>,
+    composite: Option<Composite>,
+    timer: Option<GpuTimer>,
+}
+
+impl Owned {
+    fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        if let Some(t) = self.timer {
+            t.destroy(ctx);
+        }
+        if let Some(c) = self.composite {
+            c.destroy(ctx);
+        }
+        if let Some(d) = self.direct {
+            d.destroy(ctx);
+        }
+        if let Some(g) = self.gbuffer {
+            g.destroy(ctx);
+        }
+        if let Some(t) = self.targets {
+            t.destroy(ctx);
+        }
+        if let Some(s) = self.shadow {
+            s.destroy(ctx);
+        }
+        for b in self.buffers {
+            ctx.destroy_buffer(b);
+        }
+        if let Some(p) = self.frame_pool {
+            ctx.destroy_descriptor_pool(p);
+        }
+        if let Some(l) = self.frame_layout {
+            ctx.destroy_set_layout(l);
+        }
+        if let Some(s) = self.scene {
+            s.destroy(ctx);
+        }
+    }
+}

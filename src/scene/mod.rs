@@ -1,0 +1,163 @@
+//! Scene description: geometry (triangles with per-vertex normals and UVs), materials,
+//! the camera and the lights. Loaded from a TOML scene file that references OBJ/MTL
+//! models, or built in (`Scene::default_scene`, needs no file).
+//!
+//! Everything here is plain CPU data; the Vulkan side uploads it.
+
+use glam::Vec3;
+use std::path::PathBuf;
+
+pub mod default;
+mod obj;
+mod toml_file;
+
+pub use toml_file::load_scene_file;
+
+/// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    pub pos: [f32; 3],
+    pub normal: [f32; 3],
+    /// Texture coordinate with (0, 0) at the top-left texel of the image (first row in
+    /// `Texture::rgba8`); OBJ `vt` coordinates (origin bottom-left) are flipped on load.
+    pub uv: [f32; 2],
+}
+
+/// RGBA8 texture, sRGB-encoded as stored in the file.
+#[derive(Clone, Debug)]
+pub struct Texture {
+    pub path: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub rgba8: Vec<u8>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    /// Linear diffuse reflectance (MTL `Kd`, or the scene file's albedo override).
+    pub albedo: Vec3,
+    /// Index into `Scene::textures` (MTL `map_Kd`), multiplied with `albedo`.
+    pub texture: Option<usize>,
+}
+
+/// A run of indices drawn with one material.
+#[derive(Clone, Debug)]
+pub struct Submesh {
+    pub name: String,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub material: usize,
+    pub bounds_min: Vec3,
+    pub bounds_max: Vec3,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// Spot light: full intensity inside `inner_deg` (half-angle), linear falloff to zero
+    /// at `outer_deg` (half-angle), both in (0, 90].
+    Spot {
+        direction: Vec3,
+        inner_deg: f32,
+        outer_deg: f32,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    pub position: Vec3,
+    pub kind: LightKind,
+    /// Radiant intensity in W/sr along the axis (times `color`).
+    pub intensity: f32,
+    pub color: Vec3,
+}
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub vertices: Vec<Vertex>,
+    pub indices: Vec<u32>,
+    pub submeshes: Vec<Submesh>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+}
+
+/// Every way loading a scene can fail. Messages name the file (and line / field).
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("cannot read scene file {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("scene file {path}: {message}")]
+    Toml { path: PathBuf, message: String },
+    #[error("scene file {path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    #[error("model {path}: {message}")]
+    Model { path: PathBuf, message: String },
+}
+
+impl Scene {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// Axis-aligned bounds of all geometry.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for v in &self.vertices {
+            let p = Vec3::from(v.pos);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        (lo, hi)
+    }
+
+    /// The built-in Cornell-style "three colour walls" room with two boxes and a spot light.
+    pub fn default_scene() -> Scene {
+        default::build()
+    }
+
+    /// The same scene uniformly scaled about the origin by `s`: geometry, camera (eye,
+    /// target, near, far) and light position. Light intensity is scaled by `s²` so the
+    /// irradiance at corresponding points is unchanged.
+    pub fn scaled(&self, s: f32) -> Scene {
+        let mut out = self.clone();
+        for v in &mut out.vertices {
+            v.pos = (Vec3::from(v.pos) * s).into();
+        }
+        for m in &mut out.submeshes {
+            m.bounds_min *= s;
+            m.bounds_max *= s;
+        }
+        out.camera.eye *= s;
+        out.camera.target *= s;
+        out.camera.near *= s;
+        out.camera.far *= s;
+        for l in &mut out.lights {
+            l.position *= s;
+            l.intensity *= s * s;
+        }
+        out
+    }
+}
