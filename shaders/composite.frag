@@ -1,15 +1,54 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Composite: final = direct + albedo * ambient; writes the linear HDR image and, through
-// an sRGB attachment, the tone-mapped (exposure + clamp) display image.
+// Composite (thesis 1.2): final = direct + albedo * ambient * AO, written as linear HDR
+// and, through an sRGB attachment, as the display image (exposure + clamp).
+// With --view, one intermediate buffer is written instead: the HDR target gets its raw
+// values (AO in [0,1], normals in [-1,1], distance to the camera, world position), the
+// display target a visualization of them.
 #include "frame.glsl"
 layout(set = 1, binding = BINDING_DIRECT) uniform sampler2D direct_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_ALBEDO) uniform sampler2D albedo_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_AO) uniform sampler2D ao_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_AO_RAW) uniform sampler2D ao_raw_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_NORMAL) uniform sampler2D normal_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_POSITION) uniform sampler2D position_tex;
 layout(location = 0) out vec4 out_hdr;
 layout(location = 1) out vec4 out_ldr;
+
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec3 c = texelFetch(direct_tex, p, 0).rgb + texelFetch(albedo_tex, p, 0).rgb * frame.ambient.rgb;
-    out_hdr = vec4(c, 1.0);
-    out_ldr = vec4(clamp(c * frame.ambient.a, 0.0, 1.0), 1.0);
+    int mode = int(frame.view.x + 0.5);
+    bool ao_on = frame.view.y > 0.5;
+    vec3 albedo = texelFetch(albedo_tex, p, 0).rgb;
+    float ao = ao_on ? texelFetch(ao_tex, p, 0).r : 1.0;
+    vec3 hdr;
+    vec3 ldr;
+    if (mode == VIEW_DIRECT) {
+        hdr = texelFetch(direct_tex, p, 0).rgb;
+        ldr = hdr * frame.ambient.a;
+    } else if (mode == VIEW_AO) {
+        hdr = vec3(ao);
+        ldr = hdr;
+    } else if (mode == VIEW_AO_RAW) {
+        hdr = vec3(ao_on ? texelFetch(ao_raw_tex, p, 0).r : 1.0);
+        ldr = hdr;
+    } else if (mode == VIEW_NORMAL) {
+        hdr = texelFetch(normal_tex, p, 0).xyz;
+        ldr = hdr * 0.5 + 0.5;
+    } else if (mode == VIEW_DEPTH) {
+        hdr = vec3(texelFetch(position_tex, p, 0).w);
+        ldr = hdr / frame.view.z;
+    } else if (mode == VIEW_ALBEDO) {
+        hdr = albedo;
+        ldr = hdr;
+    } else if (mode == VIEW_POSITION) {
+        hdr = texelFetch(position_tex, p, 0).xyz;
+        vec3 extent = max(frame.bounds_max.xyz - frame.bounds_min.xyz, vec3(1e-30));
+        ldr = (hdr - frame.bounds_min.xyz) / extent;
+    } else {
+        hdr = texelFetch(direct_tex, p, 0).rgb + albedo * frame.ambient.rgb * ao;
+        ldr = hdr * frame.ambient.a;
+    }
+    out_hdr = vec4(hdr, 1.0);
+    out_ldr = vec4(clamp(ldr, 0.0, 1.0), 1.0);
 }

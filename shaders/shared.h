@@ -16,6 +16,38 @@
 // Descriptor set 1 (composite pass).
 #define BINDING_DIRECT 0
 #define BINDING_COMPOSITE_ALBEDO 1
+#define BINDING_COMPOSITE_AO 2
+#define BINDING_COMPOSITE_AO_RAW 3
+#define BINDING_COMPOSITE_NORMAL 4
+#define BINDING_COMPOSITE_POSITION 5
+// Descriptor set 1 (SSAO, thesis 3.1).
+#define BINDING_SSAO_DEPTH 0
+#define BINDING_SSAO_NORMAL 1
+#define BINDING_SSAO_NOISE 2
+#define BINDING_SSAO_KERNEL 3
+#define BINDING_SSAO_OUT 4
+// Descriptor set 1 (SSAO blur).
+#define BINDING_BLUR_IN 0
+#define BINDING_BLUR_DEPTH 1
+#define BINDING_BLUR_NORMAL 2
+#define BINDING_BLUR_OUT 3
+
+// SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
+// and the blur modes.
+#define MAX_SSAO_SAMPLES 64
+#define SSAO_NOISE_SIZE 4
+#define BLUR_BOX 0
+#define BLUR_BILATERAL 1
+
+// Buffer views written by the composite pass (`bounce render --view`).
+#define VIEW_FINAL 0
+#define VIEW_DIRECT 1
+#define VIEW_AO 2
+#define VIEW_AO_RAW 3
+#define VIEW_NORMAL 4
+#define VIEW_DEPTH 5
+#define VIEW_ALBEDO 6
+#define VIEW_POSITION 7
 
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
@@ -41,6 +73,9 @@ struct FrameUniforms {
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
     vec4 ambient;          // rgb = ambient radiance, a = exposure
+    vec4 view;             // x = VIEW_* mode, y = AO enabled (0/1), z = camera far, w = unused
+    vec4 bounds_min;       // scene bounds (xyz), for the position view
+    vec4 bounds_max;
 };
 #endif
 

@@ -1,7 +1,8 @@
 //! `bounce`: render, measure and compare the thesis pipeline from the command line.
 
 use anyhow::{bail, Context as _, Result};
-use bounce::renderer::Settings;
+use bounce::passes::ssao::{Blur, SsaoSettings};
+use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
 use bounce::gpu::{Context, ContextOptions};
 use clap::{Args, Parser, Subcommand};
@@ -68,6 +69,20 @@ struct RenderArgs {
     /// Exposure multiplier applied before clamping to the display range.
     #[arg(long, default_value_t = 1.0)]
     exposure: f32,
+    /// SSAO samples per pixel (4-64).
+    #[arg(long, default_value_t = 16)]
+    ssao_samples: u32,
+    /// SSAO world-space radius (default: 10 % of the scene's bounding-box diagonal).
+    #[arg(long)]
+    ssao_radius: Option<f32>,
+    /// Blur removing the 4×4 noise pattern: the thesis' box or the edge-aware bilateral.
+    #[arg(long, value_enum, default_value = "bilateral")]
+    ssao_blur: Blur,
+    #[arg(long)]
+    no_ssao: bool,
+    /// Write this buffer instead of the final image.
+    #[arg(long, value_enum, default_value = "final")]
+    view: View,
     /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
     #[arg(long, default_value_t = 1.0)]
     scale: f32,
@@ -114,6 +129,14 @@ fn render(a: RenderArgs) -> Result<()> {
         shadows: !a.no_shadows,
         ambient: a.ambient,
         exposure: a.exposure,
+        ssao: SsaoSettings {
+            enabled: !a.no_ssao,
+            samples: a.ssao_samples,
+            radius: a.ssao_radius.map(|r| r * a.scale),
+            blur: a.ssao_blur,
+            ..SsaoSettings::default()
+        },
+        view: a.view,
         ..Settings::default()
     };
     eprintln!(

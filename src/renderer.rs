@@ -7,6 +7,7 @@ use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::gbuffer::{DeferredTargets, GBuffer};
 use crate::passes::shadow_map::ShadowMap;
+use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::{self, PassDecl};
 use crate::scene::{LightKind, Scene};
 use crate::shared;
@@ -28,6 +29,40 @@ pub struct Settings {
     pub ambient: f32,
     /// Multiplier before clamping to the display range.
     pub exposure: f32,
+    pub ssao: SsaoSettings,
+    /// Which buffer the composite writes.
+    pub view: View,
+}
+
+/// Buffers `bounce render --view` can write instead of the final image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum View {
+    Final,
+    Direct,
+    /// Blurred AO.
+    Ao,
+    /// AO before the blur (thesis Fig. 3.4b).
+    AoRaw,
+    Normal,
+    /// Distance to the camera.
+    Depth,
+    Albedo,
+    Position,
+}
+
+impl View {
+    fn mode(self) -> u32 {
+        match self {
+            View::Final => shared::VIEW_FINAL,
+            View::Direct => shared::VIEW_DIRECT,
+            View::Ao => shared::VIEW_AO,
+            View::AoRaw => shared::VIEW_AO_RAW,
+            View::Normal => shared::VIEW_NORMAL,
+            View::Depth => shared::VIEW_DEPTH,
+            View::Albedo => shared::VIEW_ALBEDO,
+            View::Position => shared::VIEW_POSITION,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -40,6 +75,8 @@ impl Default for Settings {
             shadow_normal_offset: 1.5,
             ambient: 0.0,
             exposure: 1.0,
+            ssao: SsaoSettings::default(),
+            view: View::Final,
         }
     }
 }
@@ -66,6 +103,21 @@ impl Settings {
                 self.exposure
             )));
         }
+        let ssao = &self.ssao;
+        if !(4..=shared::MAX_SSAO_SAMPLES).contains(&ssao.samples) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "SSAO samples = {} is outside 4..={}",
+                ssao.samples,
+                shared::MAX_SSAO_SAMPLES
+            )));
+        }
+        if let Some(r) = ssao.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(crate::gpu::VkError::Unsupported(format!(
+                    "SSAO radius = {r} must be a positive number"
+                )));
+            }
+        }
         if !(self.ambient.is_finite() && self.ambient >= 0.0) {
             return Err(crate::gpu::VkError::Unsupported(format!(
                 "ambient = {} must be a non-negative number",
@@ -91,6 +143,9 @@ pub struct FrameUniforms {
     pub screen: Vec4,
     pub shadow: Vec4,
     pub ambient: Vec4,
+    pub view: Vec4,
+    pub bounds_min: Vec4,
+    pub bounds_max: Vec4,
 }
 
 /// Camera view-projection for Vulkan (depth 0..1, y down in NDC so images are upright).
@@ -162,8 +217,30 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
     (proj * view, texel_world)
 }
 
+/// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
+/// diagonal (so the default scales with the scene).
+pub fn ssao_radius(scene: &Scene, s: &Settings) -> f32 {
+    s.ssao.radius.unwrap_or_else(|| {
+        let (lo, hi) = scene.bounds();
+        let d = (hi - lo).length();
+        if d.is_finite() && d > 0.0 {
+            0.1 * d
+        } else {
+            1.0
+        }
+    })
+}
+
 pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
     let view_proj = camera_view_proj(scene, s.width, s.height);
+    let bounds = {
+        let (lo, hi) = scene.bounds();
+        if lo.is_finite() && hi.is_finite() {
+            (lo, hi)
+        } else {
+            (Vec3::ZERO, Vec3::ONE)
+        }
+    };
     let (light_vp, texel_world) = light_view_proj(scene, s.shadow_map_size);
     let (light_pos, light_dir, radiance, cos_inner, cos_outer) = match scene.lights.first() {
         Some(l) => {
@@ -204,6 +281,14 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             0.0,
         ),
         ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
+        view: Vec4::new(
+            s.view.mode() as f32,
+            if s.ssao.enabled { 1.0 } else { 0.0 },
+            scene.camera.far,
+            0.0,
+        ),
+        bounds_min: bounds.0.extend(0.0),
+        bounds_max: bounds.1.extend(0.0),
     }
 }
 
@@ -228,6 +313,7 @@ pub struct Renderer {
     targets: DeferredTargets,
     gbuffer: GBuffer,
     direct: DirectLight,
+    ssao: Ssao,
     composite: Composite,
     timer: GpuTimer,
     readback_hdr: Buffer,
@@ -237,10 +323,12 @@ pub struct Renderer {
 
 impl Renderer {
     /// The frame's passes in order.
-    pub const PASSES: [PassDecl; 4] = [
+    pub const PASSES: [PassDecl; 6] = [
         passes::shadow_map::DECL,
         passes::gbuffer::DECL,
         passes::direct_light::DECL,
+        passes::ssao::DECL,
+        passes::ssao::BLUR_DECL,
         passes::composite::DECL,
     ];
 
@@ -281,7 +369,10 @@ impl Renderer {
             owned.gbuffer = Some(gbuffer);
             let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
             owned.direct = Some(direct);
-            let composite = Composite::new(ctx, t, frame_layout)?;
+            let radius = ssao_radius(scene, &settings);
+            let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
+            owned.ssao = Some(ssao);
+            let composite = Composite::new(ctx, t, owned.ssao.as_ref().unwrap(), frame_layout)?;
             owned.composite = Some(composite);
             let timer = GpuTimer::new(ctx, 16)?;
             owned.timer = Some(timer);
@@ -304,6 +395,7 @@ impl Renderer {
                 targets: owned.targets.take().unwrap(),
                 gbuffer: owned.gbuffer.take().unwrap(),
                 direct: owned.direct.take().unwrap(),
+                ssao: owned.ssao.take().unwrap(),
                 composite: owned.composite.take().unwrap(),
                 timer: owned.timer.take().unwrap(),
                 readback_hdr,
@@ -333,6 +425,7 @@ impl Renderer {
             targets,
             gbuffer,
             direct,
+            ssao,
             composite,
             timer,
             readback_hdr,
@@ -355,6 +448,15 @@ impl Renderer {
             direct.record(cmd, frame_set);
             cmd.end_render_pass();
             timer.end(cmd);
+
+            if ssao.enabled() {
+                timer.begin(cmd, passes::ssao::DECL.name);
+                ssao.record(cmd, frame_set);
+                timer.end(cmd);
+                timer.begin(cmd, passes::ssao::BLUR_DECL.name);
+                ssao.record_blur(cmd, frame_set);
+                timer.end(cmd);
+            }
 
             timer.begin(cmd, passes::composite::DECL.name);
             composite.record(cmd, frame_set);
@@ -398,6 +500,7 @@ impl Renderer {
             targets,
             gbuffer,
             direct,
+            ssao,
             composite,
             timer,
             readback_hdr,
@@ -406,6 +509,7 @@ impl Renderer {
         } = self;
         timer.destroy(ctx);
         composite.destroy(ctx);
+        ssao.destroy(ctx);
         direct.destroy(ctx);
         gbuffer.destroy(ctx);
         targets.destroy(ctx);
@@ -430,6 +534,7 @@ struct Owned {
     targets: Option<DeferredTargets>,
     gbuffer: Option<GBuffer>,
     direct: Option<DirectLight>,
+    ssao: Option<Ssao>,
     composite: Option<Composite>,
     timer: Option<GpuTimer>,
 }
@@ -442,6 +547,9 @@ impl Owned {
         }
         if let Some(c) = self.composite {
             c.destroy(ctx);
+        }
+        if let Some(s) = self.ssao {
+            s.destroy(ctx);
         }
         if let Some(d) = self.direct {
             d.destroy(ctx);

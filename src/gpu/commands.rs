@@ -268,6 +268,28 @@ impl Cmd<'_> {
         }
     }
 
+    /// Fill a colour image (in GENERAL layout) with one value.
+    pub fn clear_color_general(&self, image: &Image, value: [f32; 4]) {
+        let range = [vk::ImageSubresourceRange {
+            aspect_mask: image.aspect,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        }];
+        // SAFETY: recording state outside a render pass; the image is in GENERAL layout
+        // and was created with TRANSFER_DST usage.
+        unsafe {
+            self.device.cmd_clear_color_image(
+                self.cb,
+                image.image,
+                vk::ImageLayout::GENERAL,
+                &vk::ClearColorValue { float32: value },
+                &range,
+            )
+        }
+    }
+
     pub fn write_timestamp(&self, pool: vk::QueryPool, query: u32) {
         // SAFETY: recording state; the query was reset in this command buffer.
         unsafe {

@@ -274,6 +274,28 @@ impl Context {
         unsafe { self.device.update_descriptor_sets(&w, &[]) };
     }
 
+    /// Combined image sampler for an image kept in GENERAL layout (compute outputs).
+    pub fn write_sampled_general(
+        &self,
+        set: vk::DescriptorSet,
+        binding: u32,
+        view: vk::ImageView,
+        sampler: vk::Sampler,
+    ) {
+        let info = [vk::DescriptorImageInfo {
+            sampler,
+            image_view: view,
+            image_layout: vk::ImageLayout::GENERAL,
+        }];
+        let w = [vk::WriteDescriptorSet::default()
+            .dst_set(set)
+            .dst_binding(binding)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .image_info(&info)];
+        // SAFETY: the set is not in use by a pending command buffer (written at setup).
+        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+    }
+
     /// Combined image sampler (layout SHADER_READ_ONLY_OPTIMAL), input attachment
     /// (`sampler` = null) or storage image (layout GENERAL) depending on `ty`.
     pub fn write_image(

@@ -1,8 +1,10 @@
-//! Composite (thesis §1.2): final = direct + albedo · ambient, written as linear HDR and
-//! as an sRGB display image (exposure, clamp, sRGB encode by the attachment format).
+//! Composite (thesis §1.2): final = direct + albedo · ambient · AO, written as linear HDR
+//! and as an sRGB display image (exposure, clamp, sRGB encode by the attachment format).
+//! Also writes the buffer views of `bounce render --view`.
 
 use ash::vk;
 use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
+use super::ssao::Ssao;
 use super::PassDecl;
 use crate::shaders;
 use crate::shared;
@@ -11,7 +13,7 @@ use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
 
 pub const DECL: PassDecl = PassDecl {
     name: "composite",
-    reads: &["direct", "albedo"],
+    reads: &["direct", "albedo", "ao"],
     writes: &["final_hdr", "final_ldr"],
 };
 
@@ -46,6 +48,7 @@ impl Composite {
     pub fn new(
         ctx: &Context,
         targets: &DeferredTargets,
+        ssao: &Ssao,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let extent = targets.extent();
@@ -104,6 +107,10 @@ impl Composite {
         let set_layout = ctx.create_set_layout(&[
             sampled(shared::BINDING_DIRECT),
             sampled(shared::BINDING_COMPOSITE_ALBEDO),
+            sampled(shared::BINDING_COMPOSITE_AO),
+            sampled(shared::BINDING_COMPOSITE_AO_RAW),
+            sampled(shared::BINDING_COMPOSITE_NORMAL),
+            sampled(shared::BINDING_COMPOSITE_POSITION),
         ])?;
         let pool = ctx.create_descriptor_pool(1)?;
         let set = ctx.allocate_set(pool, set_layout)?;
@@ -115,6 +122,22 @@ impl Composite {
             shared::BINDING_COMPOSITE_ALBEDO,
             cis,
             targets.albedo.view,
+            sampler,
+        );
+        ctx.write_sampled_general(set, shared::BINDING_COMPOSITE_AO, ssao.ao.view, sampler);
+        ctx.write_sampled_general(set, shared::BINDING_COMPOSITE_AO_RAW, ssao.ao_raw.view, sampler);
+        ctx.write_image(
+            set,
+            shared::BINDING_COMPOSITE_NORMAL,
+            cis,
+            targets.normal.view,
+            sampler,
+        );
+        ctx.write_image(
+            set,
+            shared::BINDING_COMPOSITE_POSITION,
+            cis,
+            targets.position.view,
             sampler,
         );
         let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;

@@ -5,12 +5,15 @@
 //! | `shadow_map`   | scene geometry                 | shadow depth (spot light)            |
 //! | `gbuffer`      | scene geometry, textures       | normal, albedo, position, light-pos, depth |
 //! | `direct_light` | G-buffer (input attachments), shadow depth | direct radiance          |
-//! | `composite`    | direct radiance, albedo        | final HDR, final sRGB                |
+//! | `ssao`         | depth, normal                  | raw AO                               |
+//! | `ssao_blur`    | raw AO, depth, normal          | AO                                   |
+//! | `composite`    | direct radiance, albedo, AO    | final HDR, final sRGB                |
 
 pub mod composite;
 pub mod direct_light;
 pub mod gbuffer;
 pub mod shadow_map;
+pub mod ssao;
 
 /// A pass as the frame sees it: a name and the named resources it reads and writes.
 #[derive(Clone, Copy, Debug)]

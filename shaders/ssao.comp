@@ -1,0 +1,85 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Screen-space ambient occlusion (thesis 3.1, Fig. 3.1-3.4; Filion & McNaughton 2008).
+//
+// For each pixel: reconstruct the surface point x from the depth buffer, take N kernel
+// samples s_i = x + R * TBN * k_i in the hemisphere around the normal, the tangent frame
+// rotated per pixel by the 4x4 noise texture. A sample is occluded when the visible surface
+// p at its screen position is in front of it. The kernel directions are cosine-distributed
+// and the lengths |k_i| uniform in (0, 1], so the expected fraction of occluded samples is
+// E_w[1 - t(w)/R] over cosine-weighted directions: the same linear falloff the ray-traced
+// reference (`bounce reference ao`) integrates.
+// Two non-boolean weights: the range term fades occluders farther than R from x to zero at
+// 2R (a foreground object far in front is not an occluder), and the normal term removes
+// occluders that lie in x's tangent plane (self-occlusion on flat and gently curved
+// surfaces).
+#include "frame.glsl"
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = BINDING_SSAO_DEPTH) uniform sampler2D depth_tex;
+layout(set = 1, binding = BINDING_SSAO_NORMAL) uniform sampler2D normal_tex;
+layout(set = 1, binding = BINDING_SSAO_NOISE) uniform sampler2D noise_tex;
+layout(set = 1, binding = BINDING_SSAO_KERNEL, std140) uniform Kernel {
+    vec4 kernel[MAX_SSAO_SAMPLES]; // xyz tangent space (z along the normal), |xyz| <= 1
+};
+layout(set = 1, binding = BINDING_SSAO_OUT, r32f) uniform writeonly image2D ao_out;
+layout(push_constant) uniform Params {
+    float radius;      // world units
+    float bias;        // fraction of the radius
+    uint samples;
+    float normal_sin;  // sine of the smallest elevation an occluder needs above the tangent plane
+} pc;
+
+vec3 reconstruct(ivec2 p, float depth) {
+    vec2 ndc = (vec2(p) + 0.5) * frame.screen.zw * 2.0 - 1.0;
+    vec4 w = frame.inv_view_proj * vec4(ndc, depth, 1.0);
+    return w.xyz / w.w;
+}
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = ivec2(frame.screen.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    float d = texelFetch(depth_tex, p, 0).r;
+    vec4 nrm = texelFetch(normal_tex, p, 0);
+    // Background: nothing to occlude; AO = 1 keeps the buffer finite everywhere.
+    if (nrm.w < 0.5 || d >= 1.0) {
+        imageStore(ao_out, p, vec4(1.0));
+        return;
+    }
+    vec3 eye = frame.camera_pos.xyz;
+    vec3 x = reconstruct(p, d);
+    vec3 n = normalize(nrm.xyz);
+    vec2 rot = texelFetch(noise_tex, p % SSAO_NOISE_SIZE, 0).xy;
+    vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+    vec3 t0 = normalize(cross(a, n));
+    vec3 b0 = cross(n, t0);
+    vec3 t = t0 * rot.x + b0 * rot.y;
+    vec3 b = cross(n, t);
+    float R = pc.radius;
+    float occlusion = 0.0;
+    uint count = min(pc.samples, uint(MAX_SSAO_SAMPLES));
+    for (uint i = 0u; i < count; ++i) {
+        vec3 k = kernel[i].xyz;
+        vec3 s = x + (t * k.x + b * k.y + n * k.z) * R;
+        vec4 c = frame.view_proj * vec4(s, 1.0);
+        if (c.w <= 0.0) continue;
+        vec2 uv = (c.xy / c.w) * 0.5 + 0.5;
+        // Off-screen samples count as unoccluded (the screen-space method cannot see there).
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        ivec2 q = clamp(ivec2(uv * frame.screen.xy), ivec2(0), size - 1);
+        float dq = texelFetch(depth_tex, q, 0).r;
+        if (dq >= 1.0) continue;
+        vec3 occ = reconstruct(q, dq);
+        // Bias relative to R so the result does not change with the scene's scale.
+        if (distance(occ, eye) >= distance(s, eye) - pc.bias * R) continue;
+        vec3 v = occ - x;
+        float dist = length(v);
+        // Guard: an occluder at x itself has no direction.
+        if (dist <= 1e-6 * R) continue;
+        float range = clamp(2.0 - dist / R, 0.0, 1.0);
+        float normal_term = clamp(dot(n, v / dist) / pc.normal_sin, 0.0, 1.0);
+        occlusion += range * normal_term;
+    }
+    float ao = 1.0 - occlusion / float(max(count, 1u));
+    imageStore(ao_out, p, vec4(clamp(ao, 0.0, 1.0)));
+}

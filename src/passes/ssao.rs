@@ -1,0 +1,383 @@
+//! Screen-space ambient occlusion (thesis §3.1) and its blur. Shaders: `ssao.comp`,
+//! `ssao_blur.comp` (the shader headers explain the estimator and why its expectation
+//! equals the linear-falloff AO that `bounce reference ao` ray-traces).
+
+use super::gbuffer::DeferredTargets;
+use super::PassDecl;
+use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
+use crate::gpu::VkResult;
+use crate::shaders;
+use crate::shared;
+use ash::vk;
+
+pub const DECL: PassDecl = PassDecl {
+    name: "ssao",
+    reads: &["depth", "normal"],
+    writes: &["ao_raw"],
+};
+
+pub const BLUR_DECL: PassDecl = PassDecl {
+    name: "ssao_blur",
+    reads: &["ao_raw", "depth", "normal"],
+    writes: &["ao"],
+};
+
+/// Which blur removes the 4×4 noise pattern.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Blur {
+    /// The thesis' plain 4×4 average.
+    Box,
+    /// 4×4 average over pixels of the same surface only (no halos).
+    Bilateral,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SsaoSettings {
+    pub enabled: bool,
+    /// Samples per pixel, 4..=64.
+    pub samples: u32,
+    /// World-space radius; `None` = 10 % of the scene's bounding-box diagonal.
+    pub radius: Option<f32>,
+    pub blur: Blur,
+    /// Self-occlusion bias as a fraction of the radius.
+    pub bias: f32,
+}
+
+impl Default for SsaoSettings {
+    fn default() -> Self {
+        SsaoSettings {
+            enabled: true,
+            samples: 16,
+            radius: None,
+            blur: Blur::Bilateral,
+            bias: 0.02,
+        }
+    }
+}
+
+/// Sine of the smallest elevation above the tangent plane an occluder needs to count
+/// fully (the normal term; about 6°).
+const NORMAL_SIN: f32 = 0.1;
+/// Bilateral blur: plane-distance tolerance (fraction of the radius) and normal power.
+const PLANE_TOLERANCE: f32 = 0.1;
+const NORMAL_POWER: f32 = 8.0;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct SsaoParams {
+    radius: f32,
+    bias: f32,
+    samples: u32,
+    normal_sin: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct BlurParams {
+    radius: f32,
+    mode: u32,
+    plane_tolerance: f32,
+    normal_power: f32,
+}
+
+fn radical_inverse(mut i: u32, base: u32) -> f32 {
+    let (mut f, mut r) = (1.0f64, 0.0f64);
+    while i > 0 {
+        f /= base as f64;
+        r += f * (i % base) as f64;
+        i /= base;
+    }
+    r as f32
+}
+
+/// The sample kernel in tangent space (z along the normal): cosine-distributed directions
+/// (Hammersley points) with lengths uniform in (0, 1] (radical inverse in base 3), so that
+/// the fraction of occluded samples estimates AO with the linear falloff.
+pub fn kernel(samples: u32) -> Vec<[f32; 4]> {
+    let n = samples.max(1);
+    (0..n)
+        .map(|i| {
+            let u1 = (i as f32 + 0.5) / n as f32;
+            let u2 = radical_inverse(i, 2);
+            let r = u1.sqrt();
+            let phi = 2.0 * std::f32::consts::PI * u2;
+            let z = (1.0 - u1).max(0.0).sqrt();
+            let len = radical_inverse(i + 1, 3).max(0.5 / n as f32);
+            [r * phi.cos() * len, r * phi.sin() * len, z * len, 0.0]
+        })
+        .collect()
+}
+
+/// 16 rotations of the tangent frame, one per pixel of the 4×4 tile: distinct angles
+/// (k + 0.5)/16 · 2π in a fixed scrambled order, stored as (cos, sin).
+pub fn noise() -> Vec<[f32; 2]> {
+    const ORDER: [u32; 16] = [0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5];
+    ORDER
+        .iter()
+        .map(|&k| {
+            let a = (k as f32 + 0.5) / 16.0 * 2.0 * std::f32::consts::PI;
+            [a.cos(), a.sin()]
+        })
+        .collect()
+}
+
+pub struct Ssao {
+    pub ao_raw: Image,
+    pub ao: Image,
+    noise: Image,
+    kernel: Buffer,
+    samplers: [vk::Sampler; 2],
+    set_layouts: [vk::DescriptorSetLayout; 2],
+    pool: vk::DescriptorPool,
+    sets: [vk::DescriptorSet; 2],
+    layouts: [vk::PipelineLayout; 2],
+    pipelines: [vk::Pipeline; 2],
+    params: SsaoParams,
+    blur: BlurParams,
+    enabled: bool,
+}
+
+impl Ssao {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        frame_layout: vk::DescriptorSetLayout,
+        settings: &SsaoSettings,
+        radius: f32,
+    ) -> VkResult<Self> {
+        let extent = targets.extent();
+        let ao_image = |name| {
+            ctx.create_image(&ImageDesc {
+                name,
+                width: extent.width,
+                height: extent.height,
+                format: vk::Format::R32_SFLOAT,
+                usage: vk::ImageUsageFlags::STORAGE
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_DST,
+            })
+        };
+        let ao_raw = ao_image("ao raw")?;
+        let ao = ao_image("ao")?;
+        // Both AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
+        ctx.record_and_submit(|cmd| {
+            for img in [&ao_raw, &ao] {
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::AccessFlags::empty(),
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                );
+                cmd.clear_color_general(img, [1.0; 4]);
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::GENERAL,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                );
+            }
+            Ok(())
+        })?;
+        let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
+        let noise = ctx.create_image_with_data(
+            &ImageDesc {
+                name: "ssao noise",
+                width: shared::SSAO_NOISE_SIZE,
+                height: shared::SSAO_NOISE_SIZE,
+                format: vk::Format::R32G32_SFLOAT,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            },
+            bytemuck::cast_slice(&noise_data),
+        )?;
+        let mut k = kernel(settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES));
+        k.resize(shared::MAX_SSAO_SAMPLES as usize, [0.0; 4]);
+        let kernel = ctx.create_buffer_with_data(
+            "ssao kernel",
+            bytemuck::cast_slice(&k),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?;
+        let nearest = ctx.create_sampler(false, false, false)?;
+        let repeat = ctx.create_sampler(false, false, true)?;
+        let sampled = |binding| DescriptorBinding {
+            binding,
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        };
+        let storage = |binding| DescriptorBinding {
+            binding,
+            ty: vk::DescriptorType::STORAGE_IMAGE,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        };
+        let ssao_layout = ctx.create_set_layout(&[
+            sampled(shared::BINDING_SSAO_DEPTH),
+            sampled(shared::BINDING_SSAO_NORMAL),
+            sampled(shared::BINDING_SSAO_NOISE),
+            DescriptorBinding {
+                binding: shared::BINDING_SSAO_KERNEL,
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                stages: vk::ShaderStageFlags::COMPUTE,
+            },
+            storage(shared::BINDING_SSAO_OUT),
+        ])?;
+        let blur_layout = ctx.create_set_layout(&[
+            sampled(shared::BINDING_BLUR_IN),
+            sampled(shared::BINDING_BLUR_DEPTH),
+            sampled(shared::BINDING_BLUR_NORMAL),
+            storage(shared::BINDING_BLUR_OUT),
+        ])?;
+        let pool = ctx.create_descriptor_pool(2)?;
+        let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
+        let blur_set = ctx.allocate_set(pool, blur_layout)?;
+        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let st = vk::DescriptorType::STORAGE_IMAGE;
+        ctx.write_image(ssao_set, shared::BINDING_SSAO_DEPTH, cis, targets.depth.view, nearest);
+        ctx.write_image(ssao_set, shared::BINDING_SSAO_NORMAL, cis, targets.normal.view, nearest);
+        ctx.write_image(ssao_set, shared::BINDING_SSAO_NOISE, cis, noise.view, repeat);
+        ctx.write_uniform_buffer(ssao_set, shared::BINDING_SSAO_KERNEL, kernel.buffer);
+        ctx.write_image(ssao_set, shared::BINDING_SSAO_OUT, st, ao_raw.view, vk::Sampler::null());
+        ctx.write_sampled_general(blur_set, shared::BINDING_BLUR_IN, ao_raw.view, nearest);
+        ctx.write_image(blur_set, shared::BINDING_BLUR_DEPTH, cis, targets.depth.view, nearest);
+        ctx.write_image(blur_set, shared::BINDING_BLUR_NORMAL, cis, targets.normal.view, nearest);
+        ctx.write_image(blur_set, shared::BINDING_BLUR_OUT, st, ao.view, vk::Sampler::null());
+        let ssao_pl = ctx.create_pipeline_layout(&[frame_layout, ssao_layout], 16)?;
+        let blur_pl = ctx.create_pipeline_layout(&[frame_layout, blur_layout], 16)?;
+        let ssao_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "ssao",
+            spv: shaders::SSAO_COMP,
+            layout: ssao_pl,
+        })?;
+        let blur_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "ssao_blur",
+            spv: shaders::SSAO_BLUR_COMP,
+            layout: blur_pl,
+        })?;
+        Ok(Ssao {
+            ao_raw,
+            ao,
+            noise,
+            kernel,
+            samplers: [nearest, repeat],
+            set_layouts: [ssao_layout, blur_layout],
+            pool,
+            sets: [ssao_set, blur_set],
+            layouts: [ssao_pl, blur_pl],
+            pipelines: [ssao_pipe, blur_pipe],
+            params: SsaoParams {
+                radius,
+                bias: settings.bias,
+                samples: settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES),
+                normal_sin: NORMAL_SIN,
+            },
+            blur: BlurParams {
+                radius,
+                mode: match settings.blur {
+                    Blur::Box => shared::BLUR_BOX,
+                    Blur::Bilateral => shared::BLUR_BILATERAL,
+                },
+                plane_tolerance: PLANE_TOLERANCE,
+                normal_power: NORMAL_POWER,
+            },
+            enabled: settings.enabled,
+        })
+    }
+
+    pub fn enabled(&self) -> bool {
+        self.enabled
+    }
+
+    fn groups(&self) -> (u32, u32) {
+        let e = self.ao.extent;
+        (e.width.div_ceil(8), e.height.div_ceil(8))
+    }
+
+    /// The SSAO estimate into `ao_raw`.
+    pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        // Last frame's reads of ao_raw (blur) finish before we overwrite it.
+        cmd.image_barrier(
+            &self.ao_raw,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::GENERAL,
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::AccessFlags::empty(),
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+        );
+        cmd.bind_compute(self.pipelines[0]);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::COMPUTE,
+            self.layouts[0],
+            0,
+            &[frame_set, self.sets[0]],
+        );
+        cmd.push_constants(self.layouts[0], bytemuck::bytes_of(&self.params));
+        let (gx, gy) = self.groups();
+        cmd.dispatch(gx, gy, 1);
+    }
+
+    /// The 4×4 blur from `ao_raw` into `ao`.
+    pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        cmd.image_barrier(
+            &self.ao_raw,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::GENERAL,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::AccessFlags::SHADER_READ,
+        );
+        cmd.image_barrier(
+            &self.ao,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::GENERAL,
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::AccessFlags::empty(),
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+        );
+        cmd.bind_compute(self.pipelines[1]);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::COMPUTE,
+            self.layouts[1],
+            0,
+            &[frame_set, self.sets[1]],
+        );
+        cmd.push_constants(self.layouts[1], bytemuck::bytes_of(&self.blur));
+        let (gx, gy) = self.groups();
+        cmd.dispatch(gx, gy, 1);
+        cmd.image_barrier(
+            &self.ao,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::GENERAL,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_READ,
+        );
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.pipelines {
+            ctx.destroy_pipeline(p);
+        }
+        for l in self.layouts {
+            ctx.destroy_pipeline_layout(l);
+        }
+        ctx.destroy_descriptor_pool(self.pool);
+        for l in self.set_layouts {
+            ctx.destroy_set_layout(l);
+        }
+        for s in self.samplers {
+            ctx.destroy_sampler(s);
+        }
+        ctx.destroy_buffer(self.kernel);
+        ctx.destroy_image(self.noise);
+        ctx.destroy_image(self.ao_raw);
+        ctx.destroy_image(self.ao);
+    }
+}

@@ -1,0 +1,126 @@
+//! Shared helpers for the integration tests: one Vulkan device at a time (the Debian
+//! validation layer 1.3.239 can crash when devices are created in parallel threads),
+//! validation + synchronization validation always on, and image-region statistics.
+#![allow(dead_code)]
+
+use bounce::gpu::{Context, ContextOptions};
+use bounce::renderer::{project_to_pixel, FrameImages};
+use bounce::scene::Scene;
+use glam::{Mat3, Vec3};
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
+
+static DEVICE_LOCK: Mutex<()> = Mutex::new(());
+
+/// Serialize every test that touches Vulkan.
+pub fn device_lock() -> MutexGuard<'static, ()> {
+    DEVICE_LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A validated context (lavapipe on CI). Fails the test if the layer is missing.
+pub fn context() -> Context {
+    let _ = env_logger::builder().is_test(true).try_init();
+    let opts = ContextOptions {
+        validation: true,
+        ..Default::default()
+    };
+    Context::new(&opts).expect("Vulkan context with VK_LAYER_KHRONOS_validation")
+}
+
+pub fn assets_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
+}
+
+pub fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// Mean linear RGB of the (2r+1)² window around pixel (x, y).
+pub fn window_mean(img: &FrameImages, x: f32, y: f32, r: i32) -> Vec3 {
+    let (cx, cy) = (x.floor() as i32, y.floor() as i32);
+    let mut sum = Vec3::ZERO;
+    let mut n = 0.0;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (px, py) = (cx + dx, cy + dy);
+            assert!(
+                px >= 0 && py >= 0 && (px as u32) < img.width && (py as u32) < img.height,
+                "window ({x}, {y}) ± {r} leaves the image"
+            );
+            let i = 4 * (py as usize * img.width as usize + px as usize);
+            sum += Vec3::new(img.hdr[i], img.hdr[i + 1], img.hdr[i + 2]);
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+/// Mean linear RGB around the projection of world point `p`.
+pub fn world_mean(scene: &Scene, img: &FrameImages, p: Vec3, r: i32) -> Vec3 {
+    let (x, y) = project_to_pixel(scene, img.width, img.height, p).expect("point in front");
+    window_mean(img, x, y, r)
+}
+
+pub fn luminance(c: Vec3) -> f32 {
+    0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
+}
+
+/// An oriented box: centre, full size, rotation about +y (degrees).
+#[derive(Clone, Copy)]
+pub struct Obb {
+    pub center: Vec3,
+    pub size: Vec3,
+    pub yaw_deg: f32,
+}
+
+impl Obb {
+    /// Does the segment a→b pass through the box (slab test in box space)?
+    pub fn hits_segment(&self, a: Vec3, b: Vec3) -> bool {
+        let inv = Mat3::from_rotation_y(-self.yaw_deg.to_radians());
+        let la = inv * (a - self.center);
+        let lb = inv * (b - self.center);
+        let d = lb - la;
+        let h = self.size * 0.5;
+        let (mut t0, mut t1) = (0.0f32, 1.0f32);
+        for k in 0..3 {
+            if d[k].abs() < 1e-9 {
+                if la[k].abs() > h[k] {
+                    return false;
+                }
+            } else {
+                let mut ta = (-h[k] - la[k]) / d[k];
+                let mut tb = (h[k] - la[k]) / d[k];
+                if ta > tb {
+                    std::mem::swap(&mut ta, &mut tb);
+                }
+                t0 = t0.max(ta);
+                t1 = t1.min(tb);
+                if t0 > t1 {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+pub fn default_boxes() -> [Obb; 2] {
+    use bounce::scene::default::*;
+    [
+        Obb {
+            center: SHORT_BOX_CENTER,
+            size: SHORT_BOX_SIZE,
+            yaw_deg: SHORT_BOX_YAW_DEG,
+        },
+        Obb {
+            center: TALL_BOX_CENTER,
+            size: TALL_BOX_SIZE,
+            yaw_deg: TALL_BOX_YAW_DEG,
+        },
+    ]
+}
+
+/// Count of NaN/Inf values.
+pub fn non_finite(values: &[f32]) -> usize {
+    values.iter().filter(|v| !v.is_finite()).count()
+}
