@@ -99,8 +99,8 @@ fn shared_consts(header: &Path) -> String {
         };
         if value.parse::<u32>().is_ok() {
             writeln!(rs, "pub const {name}: u32 = {value};").unwrap();
-        } else if value.parse::<f32>().is_ok() {
-            writeln!(rs, "pub const {name}: f32 = {value};").unwrap();
+        } else if let Ok(v) = value.parse::<f32>() {
+            writeln!(rs, "pub const {name}: f32 = {v:?};").unwrap();
         }
     }
     rs

@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Composite (thesis 1.2): final = direct + albedo * ambient * AO, written as linear HDR
+// Composite (thesis 1.2): final = direct + albedo/pi * E_indirect * AO + albedo * ambient * AO
+// (E_indirect is irradiance, so albedo/pi turns it into reflected radiance), written as linear HDR
 // and, through an sRGB attachment, as the display image (exposure + clamp).
 // With --view, one intermediate buffer is written instead: the HDR target gets its raw
 // values (AO in [0,1], normals in [-1,1], distance to the camera, world position), the
@@ -12,6 +13,11 @@ layout(set = 1, binding = BINDING_COMPOSITE_AO) uniform sampler2D ao_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_AO_RAW) uniform sampler2D ao_raw_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_NORMAL) uniform sampler2D normal_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_POSITION) uniform sampler2D position_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_INDIRECT) uniform sampler2D indirect_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_LOWRES) uniform sampler2D lowres_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_POS) uniform sampler2D rsm_pos_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_NORMAL) uniform sampler2D rsm_normal_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_FLUX) uniform sampler2D rsm_flux_tex;
 layout(location = 0) out vec4 out_hdr;
 layout(location = 1) out vec4 out_ldr;
 
@@ -45,8 +51,37 @@ void main() {
         hdr = texelFetch(position_tex, p, 0).xyz;
         vec3 extent = max(frame.bounds_max.xyz - frame.bounds_min.xyz, vec3(1e-30));
         ldr = (hdr - frame.bounds_min.xyz) / extent;
+    } else if (mode == VIEW_RSM_FLUX || mode == VIEW_RSM_NORMAL || mode == VIEW_RSM_POSITION) {
+        // The RSM stretched over the image (nearest texel).
+        ivec2 rs = textureSize(rsm_flux_tex, 0);
+        ivec2 t = min(ivec2((vec2(p) + 0.5) * frame.screen.zw * vec2(rs)), rs - 1);
+        if (mode == VIEW_RSM_FLUX) {
+            hdr = texelFetch(rsm_flux_tex, t, 0).rgb;
+            // Normalized for display by the brightest possible texel flux scale.
+            ldr = hdr / max(frame.light_radiance.rgb * frame.spot_cos.w * frame.spot_cos.w, vec3(1e-30));
+        } else if (mode == VIEW_RSM_NORMAL) {
+            hdr = texelFetch(rsm_normal_tex, t, 0).xyz;
+            ldr = hdr * 0.5 + 0.5;
+        } else {
+            hdr = texelFetch(rsm_pos_tex, t, 0).xyz;
+            vec3 extent = max(frame.bounds_max.xyz - frame.bounds_min.xyz, vec3(1e-30));
+            ldr = (hdr - frame.bounds_min.xyz) / extent;
+        }
+    } else if (mode == VIEW_INDIRECT_LOWRES) {
+        ivec2 ls = textureSize(lowres_tex, 0);
+        ivec2 t = min(p / int(frame.indirect.y), ls - 1);
+        hdr = texelFetch(lowres_tex, t, 0).rgb;
+        ldr = hdr * frame.ambient.a;
+    } else if (mode == VIEW_INDIRECT) {
+        hdr = texelFetch(indirect_tex, p, 0).rgb;
+        ldr = hdr * frame.ambient.a;
+    } else if (mode == VIEW_FALLBACK_MASK) {
+        hdr = vec3(texelFetch(indirect_tex, p, 0).a);
+        ldr = hdr;
     } else {
-        hdr = texelFetch(direct_tex, p, 0).rgb + albedo * frame.ambient.rgb * ao;
+        vec3 indirect = frame.indirect.x > 0.5 ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);
+        hdr = texelFetch(direct_tex, p, 0).rgb
+            + albedo * (indirect * (frame.interp.w / PI) + frame.ambient.rgb) * ao;
         ldr = hdr * frame.ambient.a;
     }
     out_hdr = vec4(hdr, 1.0);

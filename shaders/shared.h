@@ -32,6 +32,29 @@
 #define BINDING_BLUR_NORMAL 2
 #define BINDING_BLUR_OUT 3
 
+// Descriptor set 1 (indirect light, thesis 3.3-3.4): inputs shared by every indirect pass.
+#define BINDING_IND_GPOS 0
+#define BINDING_IND_GNORMAL 1
+#define BINDING_IND_RSM_POS 2
+#define BINDING_IND_RSM_NORMAL 3
+#define BINDING_IND_RSM_FLUX 4
+#define BINDING_IND_PATTERN 5
+#define BINDING_IND_LOWRES 6
+#define BINDING_IND_OUT 7
+#define BINDING_IND_LIST 8
+#define BINDING_IND_COUNTERS 9
+#define BINDING_IND_ARGS 10
+// Composite: indirect inputs and RSM views.
+#define BINDING_COMPOSITE_INDIRECT 6
+#define BINDING_COMPOSITE_LOWRES 7
+#define BINDING_COMPOSITE_RSM_POS 8
+#define BINDING_COMPOSITE_RSM_NORMAL 9
+#define BINDING_COMPOSITE_RSM_FLUX 10
+
+// Indirect light: most RSM samples per pixel, the fallback workgroup size.
+#define MAX_RSM_SAMPLES 1024
+#define FALLBACK_GROUP 64
+
 // SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
 // and the blur modes.
 #define MAX_SSAO_SAMPLES 64
@@ -48,6 +71,12 @@
 #define VIEW_DEPTH 5
 #define VIEW_ALBEDO 6
 #define VIEW_POSITION 7
+#define VIEW_RSM_FLUX 8
+#define VIEW_RSM_NORMAL 9
+#define VIEW_RSM_POSITION 10
+#define VIEW_INDIRECT_LOWRES 11
+#define VIEW_INDIRECT 12
+#define VIEW_FALLBACK_MASK 13
 
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
@@ -76,6 +105,8 @@ struct FrameUniforms {
     vec4 view;             // x = VIEW_* mode, y = AO enabled (0/1), z = camera far, w = unused
     vec4 bounds_min;       // scene bounds (xyz), for the position view
     vec4 bounds_max;
+    vec4 indirect;         // x = enabled (0/1), y = low-res scale (pixels per sample), z = RSM size, w = sample count
+    vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
 };
 #endif
 

@@ -1,10 +1,10 @@
 //! The headless runner: scene + settings → N frames → final images + per-pass statistics.
 //! Used by `bounce render` and by the tests.
 
+use crate::gpu::{Context, PassTiming};
 use crate::output::{median, PassStat, Stats};
 use crate::renderer::{FrameImages, Renderer, Settings};
 use crate::scene::Scene;
-use crate::gpu::{Context, PassTiming};
 use anyhow::{bail, Result};
 
 pub struct RenderResult {
@@ -15,15 +15,24 @@ pub struct RenderResult {
 }
 
 /// Render `frames` frames of `scene`; images are read back from the last one.
-pub fn render(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) -> Result<RenderResult> {
+pub fn render(
+    ctx: &Context,
+    scene: &Scene,
+    settings: &Settings,
+    frames: u32,
+) -> Result<RenderResult> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
     let mut renderer = Renderer::new(ctx, scene, settings.clone())?;
     let mut all = Vec::new();
+    let mut wall = Vec::new();
     let mut result = Ok(());
     for i in 0..frames {
-        match renderer.render_frame(ctx, i + 1 == frames) {
+        let t0 = std::time::Instant::now();
+        let r = renderer.render_frame(ctx, i + 1 == frames);
+        wall.push(t0.elapsed().as_secs_f64() * 1e3);
+        match r {
             Ok(t) => all.push(t),
             Err(e) => {
                 result = Err(e);
@@ -32,9 +41,19 @@ pub fn render(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) ->
         }
     }
     let images = result.and_then(|_| renderer.read_images());
+    let fallback = renderer.fallback_stats();
     renderer.destroy(ctx);
     let images = images?;
-    let stats = summarize(ctx, scene, settings, &all);
+    let fallback = fallback?;
+    let mut stats = summarize(ctx, scene, settings, &all);
+    stats.fallback_fraction = fallback.fraction;
+    stats.fallback_pixels = fallback.pixels;
+    let timed_wall = if wall.len() > 1 {
+        &wall[1..]
+    } else {
+        &wall[..]
+    };
+    stats.frame_wall_ms = median(timed_wall);
     Ok(RenderResult {
         images,
         stats,
@@ -44,7 +63,11 @@ pub fn render(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) ->
 
 /// Medians over frames after the first (the first is 2-5× slower on lavapipe).
 pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassTiming>]) -> Stats {
-    let timed: &[Vec<PassTiming>] = if frames.len() > 1 { &frames[1..] } else { frames };
+    let timed: &[Vec<PassTiming>] = if frames.len() > 1 {
+        &frames[1..]
+    } else {
+        frames
+    };
     let mut passes = Vec::new();
     if let Some(first) = timed.first() {
         for (i, p) in first.iter().enumerate() {
@@ -79,5 +102,8 @@ pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassT
         passes_ms: map,
         passes,
         validation_messages: ctx.validation_message_count(),
+        fallback_fraction: 0.0,
+        fallback_pixels: 0,
+        frame_wall_ms: f64::NAN,
     }
 }

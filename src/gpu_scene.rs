@@ -1,10 +1,10 @@
 //! The scene on the GPU: one vertex buffer, one index buffer, the material textures and a
 //! descriptor set per texture for the G-buffer pass.
 
-use ash::vk;
+use crate::gpu::{Buffer, Context, DescriptorBinding, Image, ImageDesc, VkResult};
 use crate::scene::Scene;
 use crate::shared;
-use crate::gpu::{Buffer, Context, DescriptorBinding, Image, ImageDesc, VkResult};
+use ash::vk;
 
 pub struct GpuScene {
     pub vertices: Buffer,

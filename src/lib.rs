@@ -6,12 +6,14 @@
 //! `output` writes images and timing reports; `app` is the headless runner the CLI uses.
 
 pub mod app;
+pub mod compare;
+pub mod gpu;
 pub mod gpu_scene;
 pub mod output;
 pub mod passes;
+pub mod reference;
 pub mod renderer;
 pub mod scene;
-pub mod gpu;
 
 /// SPIR-V of every shader under `shaders/`, compiled by build.rs.
 pub mod shaders {
@@ -19,6 +21,7 @@ pub mod shaders {
 }
 
 /// Constants shared with GLSL (`shaders/shared.h`).
+#[allow(clippy::approx_constant)]
 pub mod shared {
     include!(concat!(env!("OUT_DIR"), "/shared_consts.rs"));
 }

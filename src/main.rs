@@ -1,16 +1,21 @@
 //! `bounce`: render, measure and compare the thesis pipeline from the command line.
 
 use anyhow::{bail, Context as _, Result};
+use bounce::gpu::{Context, ContextOptions};
+use bounce::passes::indirect::{IndirectSettings, Weights};
 use bounce::passes::ssao::{Blur, SsaoSettings};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
-use bounce::gpu::{Context, ContextOptions};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "bounce", version, about = "SSAO + one-bounce indirect light (Lin 2010) on Vulkan")]
+#[command(
+    name = "bounce",
+    version,
+    about = "SSAO + one-bounce indirect light (Lin 2010) on Vulkan"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -58,9 +63,35 @@ struct RenderArgs {
     /// Pick the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long)]
     device: Option<String>,
-    /// Shadow map resolution (square).
-    #[arg(long, default_value_t = 1024)]
-    shadow_size: u32,
+    /// Shadow map / reflective shadow map resolution (square).
+    #[arg(long = "rsm-size", alias = "shadow-size", default_value_t = 512)]
+    rsm_size: u32,
+    /// Eq. 3 samples per indirect gather.
+    #[arg(long, default_value_t = 200)]
+    rsm_samples: u32,
+    /// r_max of Eq. 3 in RSM texture units (fraction of the map).
+    #[arg(long, default_value_t = 0.3)]
+    rsm_radius: f32,
+    /// Sample weights: the thesis' ξ1² or the unbiased ξ1.
+    #[arg(long, value_enum, default_value = "thesis")]
+    rsm_weights: Weights,
+    /// Indirect resolution: 1/16, 1/8, 1/4, 1/2 or 1 (samples per pixel along each axis).
+    #[arg(long, default_value = "1/8", value_parser = parse_scale)]
+    indirect_scale: u32,
+    #[arg(long)]
+    no_indirect: bool,
+    /// Gather at every pixel instead of interpolating from the low-resolution samples.
+    #[arg(long)]
+    no_interpolation: bool,
+    /// Interpolation: largest distance to a low-res sample, in low-res spacings.
+    #[arg(long, default_value_t = 2.0)]
+    interp_position: f32,
+    /// Interpolation: largest normal difference to a low-res sample, degrees.
+    #[arg(long, default_value_t = 25.0)]
+    interp_normal: f32,
+    /// Multiplier of the indirect term.
+    #[arg(long, default_value_t = 1.0)]
+    indirect_intensity: f32,
     #[arg(long)]
     no_shadows: bool,
     /// Ambient radiance added as albedo · ambient.
@@ -88,6 +119,19 @@ struct RenderArgs {
     scale: f32,
 }
 
+/// "1/8" → 8, "1" → 1.
+fn parse_scale(s: &str) -> Result<u32, String> {
+    let d = match s.trim().split_once('/') {
+        Some((n, d)) if n.trim() == "1" => d.trim(),
+        Some(_) => return Err(format!("{s:?}: expected 1/N")),
+        None => s.trim(),
+    };
+    match d.parse::<u32>() {
+        Ok(v @ (1 | 2 | 4 | 8 | 16)) => Ok(v),
+        _ => Err(format!("{s:?}: expected one of 1/16, 1/8, 1/4, 1/2, 1")),
+    }
+}
+
 /// `--assets` or `../shared/assets` (from the working directory, then from the source tree).
 fn assets_root(arg: &Option<PathBuf>) -> PathBuf {
     if let Some(p) = arg {
@@ -104,7 +148,10 @@ fn load_scene(name: &str, assets: &Option<PathBuf>) -> Result<Scene> {
     if name == "default" {
         return Ok(Scene::default_scene());
     }
-    Ok(bounce::scene::load_scene_file(Path::new(name), &assets_root(assets))?)
+    Ok(bounce::scene::load_scene_file(
+        Path::new(name),
+        &assets_root(assets),
+    )?)
 }
 
 fn context(device: Option<String>) -> Result<Context> {
@@ -125,7 +172,7 @@ fn render(a: RenderArgs) -> Result<()> {
     let settings = Settings {
         width: a.width,
         height: a.height,
-        shadow_map_size: a.shadow_size,
+        shadow_map_size: a.rsm_size,
         shadows: !a.no_shadows,
         ambient: a.ambient,
         exposure: a.exposure,
@@ -135,6 +182,17 @@ fn render(a: RenderArgs) -> Result<()> {
             radius: a.ssao_radius.map(|r| r * a.scale),
             blur: a.ssao_blur,
             ..SsaoSettings::default()
+        },
+        indirect: IndirectSettings {
+            enabled: !a.no_indirect,
+            samples: a.rsm_samples,
+            radius: a.rsm_radius,
+            scale: a.indirect_scale,
+            interpolation: !a.no_interpolation,
+            position_threshold: a.interp_position,
+            normal_threshold_deg: a.interp_normal,
+            weights: a.rsm_weights,
+            intensity: a.indirect_intensity,
         },
         view: a.view,
         ..Settings::default()

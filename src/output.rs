@@ -52,7 +52,11 @@ pub fn read_linear_rgb(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
         Ok((w, h, img.into_rgb32f().into_raw()))
     } else {
         let rgb8 = img.into_rgb8();
-        Ok((w, h, rgb8.into_raw().into_iter().map(srgb_to_linear).collect()))
+        Ok((
+            w,
+            h,
+            rgb8.into_raw().into_iter().map(srgb_to_linear).collect(),
+        ))
     }
 }
 
@@ -93,6 +97,12 @@ pub struct Stats {
     /// Sum of the per-pass medians.
     pub frame_ms: f64,
     pub validation_messages: u64,
+    /// Fraction of pixels the indirect interpolation could not serve (last frame).
+    pub fallback_fraction: f64,
+    pub fallback_pixels: u32,
+    /// Median CPU wall time of record + submit + wait per frame (includes readback on the
+    /// last frame when it is the only one).
+    pub frame_wall_ms: f64,
 }
 
 impl Stats {
@@ -108,16 +118,22 @@ impl Stats {
             self.timed_frames
         );
         s += &format!(
-            "{:<16} {:>10} {:>10} {:>10}\n",
+            "{:<22} {:>10} {:>10} {:>10}\n",
             "pass", "median ms", "min ms", "max ms"
         );
         for p in &self.passes {
             s += &format!(
-                "{:<16} {:>10.3} {:>10.3} {:>10.3}\n",
+                "{:<22} {:>10.3} {:>10.3} {:>10.3}\n",
                 p.name, p.median_ms, p.min_ms, p.max_ms
             );
         }
-        s += &format!("{:<16} {:>10.3}\n", "frame (sum)", self.frame_ms);
+        s += &format!("{:<22} {:>10.3}\n", "frame (sum)", self.frame_ms);
+        s += &format!("{:<22} {:>10.3}\n", "frame (CPU wall)", self.frame_wall_ms);
+        s += &format!(
+            "indirect fallback: {} pixels ({:.2} %)\n",
+            self.fallback_pixels,
+            100.0 * self.fallback_fraction
+        );
         s
     }
 

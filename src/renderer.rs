@@ -1,20 +1,21 @@
 //! The frame: an ordered list of passes (see `passes`), each recorded between a named
 //! GPU timestamp pair, plus readback of the final images.
 
-use ash::vk;
+use crate::gpu::{Buffer, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::gbuffer::{DeferredTargets, GBuffer};
-use crate::passes::shadow_map::ShadowMap;
+use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
+use crate::passes::rsm::Rsm;
 use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::{self, PassDecl};
 use crate::scene::{LightKind, Scene};
 use crate::shared;
-use crate::gpu::{Buffer, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
-use glam::{Mat4, Vec3, Vec4};
+use ash::vk;
 use glam::camera::rh::proj::vulkan;
 use glam::camera::rh::view::look_at_mat4;
+use glam::{Mat4, Vec3, Vec4};
 
 /// Render settings (what the CLI exposes).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -30,6 +31,7 @@ pub struct Settings {
     /// Multiplier before clamping to the display range.
     pub exposure: f32,
     pub ssao: SsaoSettings,
+    pub indirect: IndirectSettings,
     /// Which buffer the composite writes.
     pub view: View,
 }
@@ -48,6 +50,16 @@ pub enum View {
     Depth,
     Albedo,
     Position,
+    /// RSM reflected flux (thesis Fig. 3.6), stretched over the image.
+    RsmFlux,
+    RsmNormal,
+    RsmPosition,
+    /// Indirect irradiance at the low-resolution samples (thesis Fig. 3.10a).
+    IndirectLowres,
+    /// Indirect irradiance after interpolation and fallback (thesis Fig. 3.10b).
+    Indirect,
+    /// 1 where the interpolation failed and the fallback gathered.
+    FallbackMask,
 }
 
 impl View {
@@ -61,6 +73,12 @@ impl View {
             View::Depth => shared::VIEW_DEPTH,
             View::Albedo => shared::VIEW_ALBEDO,
             View::Position => shared::VIEW_POSITION,
+            View::RsmFlux => shared::VIEW_RSM_FLUX,
+            View::RsmNormal => shared::VIEW_RSM_NORMAL,
+            View::RsmPosition => shared::VIEW_RSM_POSITION,
+            View::IndirectLowres => shared::VIEW_INDIRECT_LOWRES,
+            View::Indirect => shared::VIEW_INDIRECT,
+            View::FallbackMask => shared::VIEW_FALLBACK_MASK,
         }
     }
 }
@@ -70,12 +88,13 @@ impl Default for Settings {
         Settings {
             width: 512,
             height: 512,
-            shadow_map_size: 1024,
+            shadow_map_size: 512,
             shadows: true,
             shadow_normal_offset: 1.5,
             ambient: 0.0,
             exposure: 1.0,
             ssao: SsaoSettings::default(),
+            indirect: IndirectSettings::default(),
             view: View::Final,
         }
     }
@@ -118,6 +137,9 @@ impl Settings {
                 )));
             }
         }
+        self.indirect
+            .validate()
+            .map_err(crate::gpu::VkError::Unsupported)?;
         if !(self.ambient.is_finite() && self.ambient >= 0.0) {
             return Err(crate::gpu::VkError::Unsupported(format!(
                 "ambient = {} must be a non-negative number",
@@ -146,6 +168,8 @@ pub struct FrameUniforms {
     pub view: Vec4,
     pub bounds_min: Vec4,
     pub bounds_max: Vec4,
+    pub indirect: Vec4,
+    pub interp: Vec4,
 }
 
 /// Camera view-projection for Vulkan (depth 0..1, y down in NDC so images are upright).
@@ -289,7 +313,49 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         bounds_min: bounds.0.extend(0.0),
         bounds_max: bounds.1.extend(0.0),
+        indirect: Vec4::new(
+            if s.indirect.enabled { 1.0 } else { 0.0 },
+            if s.indirect.interpolation {
+                s.indirect.scale as f32
+            } else {
+                1.0
+            },
+            s.shadow_map_size as f32,
+            s.indirect.samples as f32,
+        ),
+        interp: Vec4::new(
+            s.indirect.position_threshold,
+            s.indirect.normal_threshold_deg.to_radians().cos(),
+            2.0 * (scene.camera.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32,
+            s.indirect.intensity,
+        ),
     }
+}
+
+/// The frame's passes for these settings, in recording order.
+pub fn frame_plan(s: &Settings) -> Vec<PassDecl> {
+    let mut v = vec![if s.indirect.enabled {
+        passes::rsm::DECL
+    } else {
+        passes::rsm::SHADOW_ONLY_DECL
+    }];
+    v.push(passes::gbuffer::DECL);
+    v.push(passes::direct_light::DECL);
+    if s.ssao.enabled {
+        v.push(passes::ssao::DECL);
+        v.push(passes::ssao::BLUR_DECL);
+    }
+    if s.indirect.enabled {
+        if s.indirect.interpolation {
+            v.push(passes::indirect::GATHER_DECL);
+            v.push(passes::indirect::INTERPOLATE_DECL);
+            v.push(passes::indirect::FALLBACK_DECL);
+        } else {
+            v.push(passes::indirect::FULL_GATHER_DECL);
+        }
+    }
+    v.push(passes::composite::DECL);
+    v
 }
 
 /// The final images of a frame, read back from the GPU.
@@ -309,7 +375,8 @@ pub struct Renderer {
     frame_pool: vk::DescriptorPool,
     frame_set: vk::DescriptorSet,
     frame_ubo: Buffer,
-    shadow: ShadowMap,
+    shadow: Rsm,
+    indirect: Option<Indirect>,
     targets: DeferredTargets,
     gbuffer: GBuffer,
     direct: DirectLight,
@@ -322,21 +389,18 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// The frame's passes in order.
-    pub const PASSES: [PassDecl; 6] = [
-        passes::shadow_map::DECL,
-        passes::gbuffer::DECL,
-        passes::direct_light::DECL,
-        passes::ssao::DECL,
-        passes::ssao::BLUR_DECL,
-        passes::composite::DECL,
-    ];
+    /// The passes this renderer records, in order.
+    pub fn passes(&self) -> Vec<PassDecl> {
+        frame_plan(&self.settings)
+    }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
         settings.validate(ctx)?;
         let gpu_scene = GpuScene::upload(ctx, scene)?;
-        let mut owned = Owned::default();
-        owned.scene = Some(gpu_scene);
+        let mut owned = Owned {
+            scene: Some(gpu_scene),
+            ..Owned::default()
+        };
         let r = (|| -> VkResult<Renderer> {
             let frame_layout = ctx.create_set_layout(&[DescriptorBinding {
                 binding: shared::BINDING_FRAME_UBO,
@@ -359,12 +423,28 @@ impl Renderer {
                 width: settings.width,
                 height: settings.height,
             };
-            let shadow = ShadowMap::new(ctx, settings.shadow_map_size, frame_layout)?;
+            let material_layout = owned.scene.as_ref().unwrap().material_layout;
+            let shadow = Rsm::new(
+                ctx,
+                settings.shadow_map_size,
+                settings.indirect.enabled,
+                frame_layout,
+                material_layout,
+            )?;
             owned.shadow = Some(shadow);
             let targets = DeferredTargets::new(ctx, extent)?;
             owned.targets = Some(targets);
             let t = owned.targets.as_ref().unwrap();
-            let material_layout = owned.scene.as_ref().unwrap().material_layout;
+            if settings.indirect.enabled {
+                let rsm = owned.shadow.as_ref().unwrap();
+                owned.indirect = Some(Indirect::new(
+                    ctx,
+                    t,
+                    rsm,
+                    frame_layout,
+                    &settings.indirect,
+                )?);
+            }
             let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
             owned.gbuffer = Some(gbuffer);
             let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
@@ -372,7 +452,14 @@ impl Renderer {
             let radius = ssao_radius(scene, &settings);
             let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
             owned.ssao = Some(ssao);
-            let composite = Composite::new(ctx, t, owned.ssao.as_ref().unwrap(), frame_layout)?;
+            let composite = Composite::new(
+                ctx,
+                t,
+                owned.ssao.as_ref().unwrap(),
+                owned.shadow.as_ref().unwrap(),
+                owned.indirect.as_ref(),
+                frame_layout,
+            )?;
             owned.composite = Some(composite);
             let timer = GpuTimer::new(ctx, 16)?;
             owned.timer = Some(timer);
@@ -392,6 +479,7 @@ impl Renderer {
                 frame_set,
                 frame_ubo,
                 shadow: owned.shadow.take().unwrap(),
+                indirect: owned.indirect.take(),
                 targets: owned.targets.take().unwrap(),
                 gbuffer: owned.gbuffer.take().unwrap(),
                 direct: owned.direct.take().unwrap(),
@@ -422,6 +510,7 @@ impl Renderer {
             scene,
             frame_set,
             shadow,
+            indirect,
             targets,
             gbuffer,
             direct,
@@ -435,7 +524,7 @@ impl Renderer {
         let frame_set = *frame_set;
         ctx.record_and_submit(|cmd| {
             timer.reset(cmd);
-            timer.begin(cmd, passes::shadow_map::DECL.name);
+            timer.begin(cmd, shadow.decl().name);
             shadow.record(cmd, scene, frame_set);
             timer.end(cmd);
 
@@ -458,6 +547,10 @@ impl Renderer {
                 timer.end(cmd);
             }
 
+            if let Some(ind) = indirect.as_ref() {
+                ind.record(cmd, frame_set, timer);
+            }
+
             timer.begin(cmd, passes::composite::DECL.name);
             composite.record(cmd, frame_set);
             timer.end(cmd);
@@ -475,6 +568,30 @@ impl Renderer {
             Ok(())
         })?;
         timer.results(ctx)
+    }
+
+    /// Fallback statistics of the last frame (zero without indirect light).
+    pub fn fallback_stats(&self) -> VkResult<FallbackStats> {
+        match &self.indirect {
+            Some(i) => i.fallback_stats(),
+            None => Ok(FallbackStats::default()),
+        }
+    }
+
+    /// Exact-model indirect irradiance (Eq. 2 over every RSM texel) for the last rendered
+    /// frame's G-buffer and RSM, as RGBA f32 per pixel (alpha 1 on geometry).
+    pub fn exact_indirect(
+        &self,
+        ctx: &Context,
+        tile: u32,
+        progress: impl FnMut(u32, u32),
+    ) -> VkResult<Vec<f32>> {
+        match &self.indirect {
+            Some(i) => i.exact(ctx, self.frame_set, tile, progress),
+            None => Err(crate::gpu::VkError::Unsupported(
+                "the exact indirect reference needs indirect light enabled".into(),
+            )),
+        }
     }
 
     /// The final images of the last frame rendered with `readback = true`.
@@ -497,6 +614,7 @@ impl Renderer {
             frame_pool,
             frame_ubo,
             shadow,
+            indirect,
             targets,
             gbuffer,
             direct,
@@ -512,6 +630,9 @@ impl Renderer {
         ssao.destroy(ctx);
         direct.destroy(ctx);
         gbuffer.destroy(ctx);
+        if let Some(i) = indirect {
+            i.destroy(ctx);
+        }
         targets.destroy(ctx);
         shadow.destroy(ctx);
         ctx.destroy_buffer(readback_hdr);
@@ -530,7 +651,8 @@ struct Owned {
     frame_layout: Option<vk::DescriptorSetLayout>,
     frame_pool: Option<vk::DescriptorPool>,
     buffers: Vec<Buffer>,
-    shadow: Option<ShadowMap>,
+    shadow: Option<Rsm>,
+    indirect: Option<Indirect>,
     targets: Option<DeferredTargets>,
     gbuffer: Option<GBuffer>,
     direct: Option<DirectLight>,
@@ -556,6 +678,9 @@ impl Owned {
         }
         if let Some(g) = self.gbuffer {
             g.destroy(ctx);
+        }
+        if let Some(i) = self.indirect {
+            i.destroy(ctx);
         }
         if let Some(t) = self.targets {
             t.destroy(ctx);

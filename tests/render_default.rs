@@ -5,7 +5,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::renderer::{project_to_pixel, Renderer, Settings};
+use bounce::renderer::{frame_plan, project_to_pixel, Renderer, Settings};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
 use common::*;
@@ -29,15 +29,24 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     assert_eq!(non_finite(&r.images.hdr), 0, "NaN/Inf in the linear output");
     // Every listed pass ran and has a finite, positive time.
     let names: Vec<_> = r.stats.passes.iter().map(|p| p.name.as_str()).collect();
-    let expected: Vec<_> = Renderer::PASSES.iter().map(|p| p.name).collect();
+    let expected: Vec<_> = frame_plan(&settings(256, 256)).iter().map(|p| p.name).collect();
     assert_eq!(names, expected);
     for p in &r.stats.passes {
-        assert!(p.median_ms.is_finite() && p.median_ms > 0.0, "{}: {} ms", p.name, p.median_ms);
+        assert!(
+            p.median_ms.is_finite() && p.median_ms > 0.0,
+            "{}: {} ms",
+            p.name,
+            p.median_ms
+        );
     }
     assert_eq!(r.stats.triangles, DEFAULT_SCENE_TRIANGLES);
     assert!(r.stats.timestamp_valid_bits > 0);
     drop(r);
-    assert_eq!(ctx.validation_message_count(), 0, "validation messages during render");
+    assert_eq!(
+        ctx.validation_message_count(),
+        0,
+        "validation messages during render"
+    );
     drop(ctx); // teardown messages (leaks) would be counted too, but the context is gone;
                // the CLI test below checks the whole process instead.
 }
@@ -47,19 +56,33 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
-    let img = render(&ctx, &scene, &settings(256, 256), 1).expect("render").images;
+    let img = render(&ctx, &scene, &settings(256, 256), 1)
+        .expect("render")
+        .images;
 
     // Lower walls are inside the spot cone: the left is red-dominant, the right green.
     let left = world_mean(&scene, &img, Vec3::new(ROOM_MIN.x + 1e-3, 0.5, 0.4), 2);
     let right = world_mean(&scene, &img, Vec3::new(ROOM_MAX.x - 1e-3, 0.5, 0.4), 2);
-    assert!(left.x > 2.0 * left.y && left.x > 2.0 * left.z && left.x > 0.02, "left wall {left}");
-    assert!(right.y > 1.5 * right.x && right.y > 2.0 * right.z && right.y > 0.02, "right wall {right}");
+    assert!(
+        left.x > 2.0 * left.y && left.x > 2.0 * left.z && left.x > 0.02,
+        "left wall {left}"
+    );
+    assert!(
+        right.y > 1.5 * right.x && right.y > 2.0 * right.z && right.y > 0.02,
+        "right wall {right}"
+    );
 
     // Outside the cone: the ceiling (behind the downward spot) and the top of the back wall.
     let ceiling = world_mean(&scene, &img, Vec3::new(0.0, ROOM_MAX.y - 1e-3, -0.6), 2);
     let back_top = world_mean(&scene, &img, Vec3::new(0.0, 1.9, ROOM_MIN.z + 1e-3), 2);
-    assert!(luminance(ceiling) < 1e-3, "ceiling outside the cone is lit: {ceiling}");
-    assert!(luminance(back_top) < 1e-3, "top of the back wall is lit: {back_top}");
+    assert!(
+        luminance(ceiling) < 1e-3,
+        "ceiling outside the cone is lit: {ceiling}"
+    );
+    assert!(
+        luminance(back_top) < 1e-3,
+        "top of the back wall is lit: {back_top}"
+    );
 
     // Box shadow on the floor: find a floor point the camera sees whose light ray is blocked
     // by a box (with a 5 cm margin against the penumbra) and a lit point within 25 cm.
@@ -69,9 +92,15 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let shadowed = |p: Vec3| boxes.iter().any(|b| b.hits_segment(p, light));
     let seen = |p: Vec3| !boxes.iter().any(|b| b.hits_segment(p, eye));
     let around = |p: Vec3, f: &dyn Fn(Vec3) -> bool| {
-        [(0.0, 0.0), (0.05, 0.0), (-0.05, 0.0), (0.0, 0.05), (0.0, -0.05)]
-            .iter()
-            .all(|&(dx, dz)| f(p + Vec3::new(dx, 0.0, dz)))
+        [
+            (0.0, 0.0),
+            (0.05, 0.0),
+            (-0.05, 0.0),
+            (0.0, 0.05),
+            (0.0, -0.05),
+        ]
+        .iter()
+        .all(|&(dx, dz)| f(p + Vec3::new(dx, 0.0, dz)))
     };
     let mut pair = None;
     'search: for i in 0..40 {
@@ -80,9 +109,20 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
             if !(around(p, &shadowed) && around(p, &seen)) {
                 continue;
             }
-            for (dx, dz) in [(0.2, 0.0), (-0.2, 0.0), (0.0, 0.2), (0.0, -0.2), (0.25, 0.0), (0.0, 0.25)] {
+            for (dx, dz) in [
+                (0.2, 0.0),
+                (-0.2, 0.0),
+                (0.0, 0.2),
+                (0.0, -0.2),
+                (0.25, 0.0),
+                (0.0, 0.25),
+            ] {
                 let q = p + Vec3::new(dx, 0.0, dz);
-                if q.x.abs() < 0.9 && q.z.abs() < 0.9 && around(q, &|x| !shadowed(x)) && around(q, &seen) {
+                if q.x.abs() < 0.9
+                    && q.z.abs() < 0.9
+                    && around(q, &|x| !shadowed(x))
+                    && around(q, &seen)
+                {
                     pair = Some((p, q));
                     break 'search;
                 }
@@ -94,7 +134,10 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let lit = luminance(world_mean(&scene, &img, q, 1));
     eprintln!("shadowed floor {p}: {dark:.5}, lit floor {q}: {lit:.5}; left {left}, right {right}");
     assert!(lit > 0.01, "lit floor at {q} is dark: {lit}");
-    assert!(lit >= 3.0 * dark, "shadowed floor {p}: {dark}, lit floor {q}: {lit}");
+    assert!(
+        lit >= 3.0 * dark,
+        "shadowed floor {p}: {dark}, lit floor {q}: {lit}"
+    );
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
@@ -103,9 +146,17 @@ fn two_renders_are_bit_identical() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
-    let a = render(&ctx, &scene, &settings(128, 96), 2).expect("render a").images;
-    let b = render(&ctx, &scene, &settings(128, 96), 2).expect("render b").images;
-    assert!(a.hdr.iter().zip(&b.hdr).all(|(x, y)| x.to_bits() == y.to_bits()));
+    let a = render(&ctx, &scene, &settings(128, 96), 2)
+        .expect("render a")
+        .images;
+    let b = render(&ctx, &scene, &settings(128, 96), 2)
+        .expect("render b")
+        .images;
+    assert!(a
+        .hdr
+        .iter()
+        .zip(&b.hdr)
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_eq!(a.ldr, b.ldr);
     assert_eq!(ctx.validation_message_count(), 0);
 }

@@ -41,7 +41,10 @@ impl Cmd<'_> {
 
     pub fn next_subpass(&self) {
         // SAFETY: inside a render pass with another subpass left.
-        unsafe { self.device.cmd_next_subpass(self.cb, vk::SubpassContents::INLINE) }
+        unsafe {
+            self.device
+                .cmd_next_subpass(self.cb, vk::SubpassContents::INLINE)
+        }
     }
 
     pub fn end_render_pass(&self) {
@@ -208,6 +211,11 @@ impl Cmd<'_> {
 
     /// Copy a whole colour image (in TRANSFER_SRC_OPTIMAL) to a buffer, tightly packed.
     pub fn copy_image_to_buffer(&self, image: &Image, buffer: &Buffer) {
+        self.copy_image_to_buffer_in(image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer)
+    }
+
+    /// Copy a whole colour image in `layout` (TRANSFER_SRC_OPTIMAL or GENERAL) to a buffer.
+    pub fn copy_image_to_buffer_in(&self, image: &Image, layout: vk::ImageLayout, buffer: &Buffer) {
         let region = [vk::BufferImageCopy {
             buffer_offset: 0,
             buffer_row_length: 0,
@@ -225,12 +233,12 @@ impl Cmd<'_> {
                 depth: 1,
             },
         }];
-        // SAFETY: recording state; the image is in TRANSFER_SRC_OPTIMAL and the buffer is large enough.
+        // SAFETY: recording state; the image is in `layout` and the buffer is large enough.
         unsafe {
             self.device.cmd_copy_image_to_buffer(
                 self.cb,
                 image.image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                layout,
                 buffer.buffer,
                 &region,
             )
@@ -266,6 +274,36 @@ impl Cmd<'_> {
                 &region,
             )
         }
+    }
+
+    /// Fill a buffer with a 32-bit value.
+    pub fn fill_buffer(&self, buffer: &Buffer, value: u32) {
+        // SAFETY: recording state outside a render pass; TRANSFER_DST usage (caller's contract).
+        unsafe {
+            self.device
+                .cmd_fill_buffer(self.cb, buffer.buffer, 0, vk::WHOLE_SIZE, value)
+        }
+    }
+
+    /// Copy the first `size` bytes of `src` to `dst`.
+    pub fn copy_buffer(&self, src: &Buffer, dst: &Buffer, size: u64) {
+        let region = [vk::BufferCopy {
+            src_offset: 0,
+            dst_offset: 0,
+            size,
+        }];
+        // SAFETY: recording state outside a render pass; both buffers hold `size` bytes.
+        unsafe {
+            self.device
+                .cmd_copy_buffer(self.cb, src.buffer, dst.buffer, &region)
+        }
+    }
+
+    /// A dispatch whose group counts are read from `args` (three u32) on the GPU.
+    pub fn dispatch_indirect(&self, args: &Buffer) {
+        // SAFETY: recording state outside a render pass with a bound compute pipeline;
+        // `args` has INDIRECT_BUFFER usage and holds a VkDispatchIndirectCommand.
+        unsafe { self.device.cmd_dispatch_indirect(self.cb, args.buffer, 0) }
     }
 
     /// Fill a colour image (in GENERAL layout) with one value.
@@ -310,10 +348,7 @@ impl Cmd<'_> {
 
 impl Context {
     /// Record commands with `f`, submit them to the queue and wait for completion.
-    pub fn record_and_submit<R>(
-        &self,
-        f: impl FnOnce(&Cmd) -> VkResult<R>,
-    ) -> VkResult<R> {
+    pub fn record_and_submit<R>(&self, f: impl FnOnce(&Cmd) -> VkResult<R>) -> VkResult<R> {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
@@ -360,15 +395,12 @@ impl Context {
     }
 
     /// Upload tightly packed texel data into a new sampled image (ends in SHADER_READ_ONLY).
-    pub fn create_image_with_data(
-        &self,
-        desc: &super::ImageDesc,
-        data: &[u8],
-    ) -> VkResult<Image> {
+    pub fn create_image_with_data(&self, desc: &super::ImageDesc, data: &[u8]) -> VkResult<Image> {
         let mut desc = *desc;
         desc.usage |= vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
         let image = self.create_image(&desc)?;
-        let staging = self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC);
+        let staging =
+            self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC);
         let staging = match staging {
             Ok(s) => s,
             Err(e) => {

@@ -79,7 +79,9 @@ unsafe extern "system" fn debug_callback(
         let msg = if data.is_null() || (*data).p_message.is_null() {
             "<no message>".to_string()
         } else {
-            CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
+            CStr::from_ptr((*data).p_message)
+                .to_string_lossy()
+                .into_owned()
         };
         (msg, &*(user as *const MessageCounts))
     };
@@ -142,7 +144,8 @@ impl Context {
         ];
         // Best-practices is informational noise on lavapipe; keep only sync validation.
         let enables = &enables[..1];
-        let mut features = vk::ValidationFeaturesEXT::default().enabled_validation_features(enables);
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(enables);
         let severity = vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
             | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING;
         let types = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -161,7 +164,9 @@ impl Context {
             .enabled_extension_names(&extensions);
         if opts.validation {
             // Chained so that messages from vkCreateInstance/vkDestroyInstance are counted too.
-            create = create.push_next(&mut features).push_next(&mut messenger_info);
+            create = create
+                .push_next(&mut features)
+                .push_next(&mut messenger_info);
         }
         // SAFETY: every pointer in `create` refers to locals that live until the call returns.
         let instance = unsafe { entry.create_instance(&create, None) }.check("vkCreateInstance")?;
@@ -235,8 +240,8 @@ impl Context {
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: valid device and create info.
-        let command_pool = unsafe { device.create_command_pool(&pool_info, None) }
-            .check("vkCreateCommandPool")?;
+        let command_pool =
+            unsafe { device.create_command_pool(&pool_info, None) }.check("vkCreateCommandPool")?;
 
         let name = props
             .device_name_as_c_str()
@@ -359,8 +364,8 @@ fn pick_device(
     opts: &ContextOptions,
 ) -> VkResult<(vk::PhysicalDevice, vk::PhysicalDeviceProperties, u32)> {
     // SAFETY: valid instance.
-    let devices = unsafe { instance.enumerate_physical_devices() }
-        .check("vkEnumeratePhysicalDevices")?;
+    let devices =
+        unsafe { instance.enumerate_physical_devices() }.check("vkEnumeratePhysicalDevices")?;
     if devices.is_empty() {
         return Err(VkError::NoDevice(
             " (install mesa-vulkan-drivers for the lavapipe CPU device)".into(),
@@ -376,7 +381,9 @@ fn pick_device(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         names.push(name.clone());
-        if vk::api_version_minor(props.api_version) < 2 && vk::api_version_major(props.api_version) == 1 {
+        if vk::api_version_minor(props.api_version) < 2
+            && vk::api_version_major(props.api_version) == 1
+        {
             continue;
         }
         if let Some(f) = &opts.device_filter {

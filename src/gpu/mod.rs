@@ -11,7 +11,6 @@ mod pipeline;
 mod resources;
 mod timing;
 
-
 use ash::vk;
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo};
@@ -25,10 +24,15 @@ pub use timing::{GpuTimer, PassTiming};
 /// Errors from the backend, with the Vulkan call that failed.
 #[derive(Debug, thiserror::Error)]
 pub enum VkError {
-    #[error("Vulkan loader not found ({0}); install libvulkan1 and a driver (mesa-vulkan-drivers)")]
+    #[error(
+        "Vulkan loader not found ({0}); install libvulkan1 and a driver (mesa-vulkan-drivers)"
+    )]
     Loader(String),
     #[error("{call} failed: {result}")]
-    Call { call: &'static str, result: vk::Result },
+    Call {
+        call: &'static str,
+        result: vk::Result,
+    },
     #[error("no Vulkan device found{0}")]
     NoDevice(String),
     #[error("unsupported: {0}")]

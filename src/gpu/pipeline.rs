@@ -130,7 +130,12 @@ impl Context {
     }
 
     /// Nearest or linear sampler, clamp to edge; `compare` makes a shadow sampler.
-    pub fn create_sampler(&self, linear: bool, compare: bool, repeat: bool) -> VkResult<vk::Sampler> {
+    pub fn create_sampler(
+        &self,
+        linear: bool,
+        compare: bool,
+        repeat: bool,
+    ) -> VkResult<vk::Sampler> {
         let filter = if linear {
             vk::Filter::LINEAR
         } else {
@@ -193,8 +198,7 @@ impl Context {
                 &[]
             });
         // SAFETY: valid device and set layouts.
-        unsafe { self.device.create_pipeline_layout(&info, None) }
-            .check("vkCreatePipelineLayout")
+        unsafe { self.device.create_pipeline_layout(&info, None) }.check("vkCreatePipelineLayout")
     }
 
     /// A descriptor pool sized for `max_sets` sets of mixed types.
@@ -225,8 +229,7 @@ impl Context {
             .max_sets(max_sets)
             .pool_sizes(&sizes);
         // SAFETY: valid device and create info.
-        unsafe { self.device.create_descriptor_pool(&info, None) }
-            .check("vkCreateDescriptorPool")
+        unsafe { self.device.create_descriptor_pool(&info, None) }.check("vkCreateDescriptorPool")
     }
 
     pub fn allocate_set(
@@ -282,10 +285,22 @@ impl Context {
         view: vk::ImageView,
         sampler: vk::Sampler,
     ) {
+        self.write_sampled(set, binding, view, sampler, vk::ImageLayout::GENERAL)
+    }
+
+    /// Combined image sampler for an image in `layout` when it is read.
+    pub fn write_sampled(
+        &self,
+        set: vk::DescriptorSet,
+        binding: u32,
+        view: vk::ImageView,
+        sampler: vk::Sampler,
+        layout: vk::ImageLayout,
+    ) {
         let info = [vk::DescriptorImageInfo {
             sampler,
             image_view: view,
-            image_layout: vk::ImageLayout::GENERAL,
+            image_layout: layout,
         }];
         let w = [vk::WriteDescriptorSet::default()
             .dst_set(set)

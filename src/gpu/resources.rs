@@ -114,8 +114,8 @@ impl Context {
                 layer_count: 1,
             });
         // SAFETY: valid image with bound memory.
-        let view =
-            unsafe { self.device.create_image_view(&view_info, None) }.check("vkCreateImageView")?;
+        let view = unsafe { self.device.create_image_view(&view_info, None) }
+            .check("vkCreateImageView")?;
         Ok(Image {
             name: desc.name,
             image,

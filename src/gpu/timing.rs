@@ -41,8 +41,8 @@ impl GpuTimer {
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(capacity);
         // SAFETY: valid device and create info.
-        let pool = unsafe { ctx.device.create_query_pool(&info, None) }
-            .check("vkCreateQueryPool")?;
+        let pool =
+            unsafe { ctx.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?;
         Ok(GpuTimer {
             pool,
             capacity,
@@ -65,7 +65,11 @@ impl GpuTimer {
     }
 
     pub fn begin(&mut self, cmd: &Cmd, name: &'static str) {
-        debug_assert!(self.open.is_none(), "pass {name} begun inside {:?}", self.open);
+        debug_assert!(
+            self.open.is_none(),
+            "pass {name} begun inside {:?}",
+            self.open
+        );
         let i = self.names.len() as u32;
         if 2 * i + 1 >= self.capacity {
             log::warn!("GPU timer full; pass {name} not timed");

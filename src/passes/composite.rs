@@ -2,24 +2,27 @@
 //! and as an sRGB display image (exposure, clamp, sRGB encode by the attachment format).
 //! Also writes the buffer views of `bounce render --view`.
 
-use ash::vk;
 use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
+use super::indirect::Indirect;
+use super::rsm::Rsm;
 use super::ssao::Ssao;
 use super::PassDecl;
-use crate::shaders;
-use crate::shared;
 use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
+use crate::shaders;
+use crate::shared;
+use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "composite",
-    reads: &["direct", "albedo", "ao"],
+    reads: &["direct", "albedo", "ao", "indirect"],
     writes: &["final_hdr", "final_ldr"],
 };
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
 pub struct Composite {
+    dummy: Image,
     pub hdr: Image,
     pub ldr: Image,
     render_pass: vk::RenderPass,
@@ -49,8 +52,21 @@ impl Composite {
         ctx: &Context,
         targets: &DeferredTargets,
         ssao: &Ssao,
+        rsm: &Rsm,
+        indirect: Option<&Indirect>,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
+        // Inputs that this frame does not produce are bound to a 1×1 zero image.
+        let dummy = ctx.create_image_with_data(
+            &ImageDesc {
+                name: "composite dummy",
+                width: 1,
+                height: 1,
+                format: RADIANCE_FORMAT,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            },
+            &[0u8; 16],
+        )?;
         let extent = targets.extent();
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::TRANSFER_SRC
@@ -111,12 +127,23 @@ impl Composite {
             sampled(shared::BINDING_COMPOSITE_AO_RAW),
             sampled(shared::BINDING_COMPOSITE_NORMAL),
             sampled(shared::BINDING_COMPOSITE_POSITION),
+            sampled(shared::BINDING_COMPOSITE_INDIRECT),
+            sampled(shared::BINDING_COMPOSITE_LOWRES),
+            sampled(shared::BINDING_COMPOSITE_RSM_POS),
+            sampled(shared::BINDING_COMPOSITE_RSM_NORMAL),
+            sampled(shared::BINDING_COMPOSITE_RSM_FLUX),
         ])?;
         let pool = ctx.create_descriptor_pool(1)?;
         let set = ctx.allocate_set(pool, set_layout)?;
         let sampler = ctx.create_sampler(false, false, false)?;
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        ctx.write_image(set, shared::BINDING_DIRECT, cis, targets.direct.view, sampler);
+        ctx.write_image(
+            set,
+            shared::BINDING_DIRECT,
+            cis,
+            targets.direct.view,
+            sampler,
+        );
         ctx.write_image(
             set,
             shared::BINDING_COMPOSITE_ALBEDO,
@@ -125,7 +152,12 @@ impl Composite {
             sampler,
         );
         ctx.write_sampled_general(set, shared::BINDING_COMPOSITE_AO, ssao.ao.view, sampler);
-        ctx.write_sampled_general(set, shared::BINDING_COMPOSITE_AO_RAW, ssao.ao_raw.view, sampler);
+        ctx.write_sampled_general(
+            set,
+            shared::BINDING_COMPOSITE_AO_RAW,
+            ssao.ao_raw.view,
+            sampler,
+        );
         ctx.write_image(
             set,
             shared::BINDING_COMPOSITE_NORMAL,
@@ -140,6 +172,21 @@ impl Composite {
             targets.position.view,
             sampler,
         );
+        let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        let general = vk::ImageLayout::GENERAL;
+        let (ind, low, il) = match indirect {
+            Some(i) => (i.indirect.view, i.lowres.view, general),
+            None => (dummy.view, dummy.view, ro),
+        };
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_INDIRECT, ind, sampler, il);
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_LOWRES, low, sampler, il);
+        let (rp, rn, rf) = match &rsm.targets {
+            Some(t) => (t.position.view, t.normal.view, t.flux.view),
+            None => (dummy.view, dummy.view, dummy.view),
+        };
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_POS, rp, sampler, ro);
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_NORMAL, rn, sampler, ro);
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_FLUX, rf, sampler, ro);
         let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "composite",
@@ -156,6 +203,7 @@ impl Composite {
             cull_mode: vk::CullModeFlags::NONE,
         })?;
         Ok(Composite {
+            dummy,
             hdr,
             ldr,
             render_pass,
@@ -190,6 +238,7 @@ impl Composite {
         ctx.destroy_set_layout(self.set_layout);
         ctx.destroy_framebuffer(self.framebuffer);
         ctx.destroy_render_pass(self.render_pass);
+        ctx.destroy_image(self.dummy);
         ctx.destroy_image(self.hdr);
         ctx.destroy_image(self.ldr);
     }

@@ -2,14 +2,14 @@
 //! light with cone falloff and a PCF shadow test. Subpass 1 of the deferred render pass:
 //! reads the G-buffer as input attachments and the shadow map as a compare sampler.
 
-use ash::vk;
 use super::gbuffer::DeferredTargets;
-use super::shadow_map::ShadowMap;
+use super::rsm::Rsm;
 use super::PassDecl;
+use crate::gpu::VkResult;
+use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, VertexLayout};
 use crate::shaders;
 use crate::shared;
-use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, VertexLayout};
-use crate::gpu::VkResult;
+use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "direct_light",
@@ -30,7 +30,7 @@ impl DirectLight {
     pub fn new(
         ctx: &Context,
         targets: &DeferredTargets,
-        shadow: &ShadowMap,
+        shadow: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let input = |binding| DescriptorBinding {
@@ -53,10 +53,34 @@ impl DirectLight {
         let set = ctx.allocate_set(pool, set_layout)?;
         let ia = vk::DescriptorType::INPUT_ATTACHMENT;
         let null = vk::Sampler::null();
-        ctx.write_image(set, shared::BINDING_IN_NORMAL, ia, targets.normal.view, null);
-        ctx.write_image(set, shared::BINDING_IN_ALBEDO, ia, targets.albedo.view, null);
-        ctx.write_image(set, shared::BINDING_IN_POSITION, ia, targets.position.view, null);
-        ctx.write_image(set, shared::BINDING_IN_LIGHTPOS, ia, targets.lightpos.view, null);
+        ctx.write_image(
+            set,
+            shared::BINDING_IN_NORMAL,
+            ia,
+            targets.normal.view,
+            null,
+        );
+        ctx.write_image(
+            set,
+            shared::BINDING_IN_ALBEDO,
+            ia,
+            targets.albedo.view,
+            null,
+        );
+        ctx.write_image(
+            set,
+            shared::BINDING_IN_POSITION,
+            ia,
+            targets.position.view,
+            null,
+        );
+        ctx.write_image(
+            set,
+            shared::BINDING_IN_LIGHTPOS,
+            ia,
+            targets.lightpos.view,
+            null,
+        );
         let shadow_sampler = ctx.create_sampler(true, true, false)?;
         ctx.write_image(
             set,

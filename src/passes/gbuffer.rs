@@ -3,12 +3,12 @@
 //! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
 //! attachments without a round trip through memory on tiled GPUs.
 
-use ash::vk;
 use super::PassDecl;
-use crate::gpu_scene::GpuScene;
-use crate::shaders;
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
+use crate::gpu_scene::GpuScene;
+use crate::shaders;
+use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "gbuffer",
@@ -191,9 +191,7 @@ impl DeferredTargets {
     /// Begin the deferred render pass (subpass 0 = G-buffer).
     pub fn begin(&self, cmd: &Cmd) {
         let zero = vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: [0.0; 4],
-            },
+            color: vk::ClearColorValue { float32: [0.0; 4] },
         };
         let clears = [
             zero,
@@ -261,7 +259,12 @@ impl GBuffer {
     /// Record subpass 0 (the render pass must have been begun with `DeferredTargets::begin`).
     pub fn record(&self, cmd: &Cmd, scene: &GpuScene, frame_set: vk::DescriptorSet) {
         cmd.bind_graphics(self.pipeline);
-        cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 0, &[frame_set]);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::GRAPHICS,
+            self.layout,
+            0,
+            &[frame_set],
+        );
         cmd.bind_vertex_index(&scene.vertices, &scene.indices);
         for d in &scene.draws {
             cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);

@@ -2,17 +2,21 @@
 //!
 //! | pass           | reads                          | writes                               |
 //! |----------------|--------------------------------|--------------------------------------|
-//! | `shadow_map`   | scene geometry                 | shadow depth (spot light)            |
+//! | `rsm`          | scene geometry, textures       | shadow depth, RSM position/normal/flux (`shadow_map`: depth only) |
 //! | `gbuffer`      | scene geometry, textures       | normal, albedo, position, light-pos, depth |
 //! | `direct_light` | G-buffer (input attachments), shadow depth | direct radiance          |
 //! | `ssao`         | depth, normal                  | raw AO                               |
 //! | `ssao_blur`    | raw AO, depth, normal          | AO                                   |
-//! | `composite`    | direct radiance, albedo, AO    | final HDR, final sRGB                |
+//! | `indirect_gather` | position, normal, RSM       | low-res indirect irradiance          |
+//! | `indirect_interpolate` | low-res indirect, position, normal | indirect, fallback list     |
+//! | `indirect_fallback` | fallback list, position, normal, RSM | indirect                  |
+//! | `composite`    | direct, albedo, AO, indirect   | final HDR, final sRGB                |
 
 pub mod composite;
 pub mod direct_light;
 pub mod gbuffer;
-pub mod shadow_map;
+pub mod indirect;
+pub mod rsm;
 pub mod ssao;
 
 /// A pass as the frame sees it: a name and the named resources it reads and writes.

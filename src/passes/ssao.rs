@@ -4,8 +4,8 @@
 
 use super::gbuffer::DeferredTargets;
 use super::PassDecl;
-use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
 use crate::gpu::VkResult;
+use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -178,7 +178,8 @@ impl Ssao {
                     vk::ImageLayout::GENERAL,
                     vk::PipelineStageFlags::TRANSFER,
                     vk::AccessFlags::TRANSFER_WRITE,
-                    vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::PipelineStageFlags::COMPUTE_SHADER
+                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
                     vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
                 );
             }
@@ -236,15 +237,57 @@ impl Ssao {
         let blur_set = ctx.allocate_set(pool, blur_layout)?;
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let st = vk::DescriptorType::STORAGE_IMAGE;
-        ctx.write_image(ssao_set, shared::BINDING_SSAO_DEPTH, cis, targets.depth.view, nearest);
-        ctx.write_image(ssao_set, shared::BINDING_SSAO_NORMAL, cis, targets.normal.view, nearest);
-        ctx.write_image(ssao_set, shared::BINDING_SSAO_NOISE, cis, noise.view, repeat);
+        ctx.write_image(
+            ssao_set,
+            shared::BINDING_SSAO_DEPTH,
+            cis,
+            targets.depth.view,
+            nearest,
+        );
+        ctx.write_image(
+            ssao_set,
+            shared::BINDING_SSAO_NORMAL,
+            cis,
+            targets.normal.view,
+            nearest,
+        );
+        ctx.write_image(
+            ssao_set,
+            shared::BINDING_SSAO_NOISE,
+            cis,
+            noise.view,
+            repeat,
+        );
         ctx.write_uniform_buffer(ssao_set, shared::BINDING_SSAO_KERNEL, kernel.buffer);
-        ctx.write_image(ssao_set, shared::BINDING_SSAO_OUT, st, ao_raw.view, vk::Sampler::null());
+        ctx.write_image(
+            ssao_set,
+            shared::BINDING_SSAO_OUT,
+            st,
+            ao_raw.view,
+            vk::Sampler::null(),
+        );
         ctx.write_sampled_general(blur_set, shared::BINDING_BLUR_IN, ao_raw.view, nearest);
-        ctx.write_image(blur_set, shared::BINDING_BLUR_DEPTH, cis, targets.depth.view, nearest);
-        ctx.write_image(blur_set, shared::BINDING_BLUR_NORMAL, cis, targets.normal.view, nearest);
-        ctx.write_image(blur_set, shared::BINDING_BLUR_OUT, st, ao.view, vk::Sampler::null());
+        ctx.write_image(
+            blur_set,
+            shared::BINDING_BLUR_DEPTH,
+            cis,
+            targets.depth.view,
+            nearest,
+        );
+        ctx.write_image(
+            blur_set,
+            shared::BINDING_BLUR_NORMAL,
+            cis,
+            targets.normal.view,
+            nearest,
+        );
+        ctx.write_image(
+            blur_set,
+            shared::BINDING_BLUR_OUT,
+            st,
+            ao.view,
+            vk::Sampler::null(),
+        );
         let ssao_pl = ctx.create_pipeline_layout(&[frame_layout, ssao_layout], 16)?;
         let blur_pl = ctx.create_pipeline_layout(&[frame_layout, blur_layout], 16)?;
         let ssao_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
@@ -318,10 +361,8 @@ impl Ssao {
         cmd.push_constants(self.layouts[0], bytemuck::bytes_of(&self.params));
         let (gx, gy) = self.groups();
         cmd.dispatch(gx, gy, 1);
-    }
-
-    /// The 4×4 blur from `ao_raw` into `ao`.
-    pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        // The pass ends when its writes are available (timestamps follow this barrier, so
+        // the pass's time includes its completion on every driver).
         cmd.image_barrier(
             &self.ao_raw,
             vk::ImageLayout::GENERAL,
@@ -331,6 +372,10 @@ impl Ssao {
             vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
             vk::AccessFlags::SHADER_READ,
         );
+    }
+
+    /// The 4×4 blur from `ao_raw` into `ao`.
+    pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         cmd.image_barrier(
             &self.ao,
             vk::ImageLayout::GENERAL,

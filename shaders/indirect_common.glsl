@@ -1,0 +1,49 @@
+// Indirect irradiance from RSM pixel lights (thesis 3.3, Eq. 1-3). Shared by the gather,
+// the fallback and the exact-model reference.
+#include "frame.glsl"
+
+layout(set = 1, binding = BINDING_IND_GPOS) uniform sampler2D g_position;
+layout(set = 1, binding = BINDING_IND_GNORMAL) uniform sampler2D g_normal;
+layout(set = 1, binding = BINDING_IND_RSM_POS) uniform sampler2D rsm_position;
+layout(set = 1, binding = BINDING_IND_RSM_NORMAL) uniform sampler2D rsm_normal;
+layout(set = 1, binding = BINDING_IND_RSM_FLUX) uniform sampler2D rsm_flux;
+// Eq. 3 sample pattern: xy = r_max * xi1 * (sin 2 pi xi2, cos 2 pi xi2) in RSM uv units,
+// z = the sample's weight (xi1^2 or xi1, with the disc normalization folded in).
+layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
+    vec4 pattern[];
+};
+
+// Eq. 1 with the 1/pi of a diffuse pixel light, so the result is irradiance (W/m^2):
+//   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4).
+// Singularity guard: |x - x_p|^2 is clamped from below by the area the pixel light stands
+// for (flux.a), so E_p <= Phi_p / (pi A_p): a receiver on or next to the VPL gets at most
+// the patch's own exitance / pi instead of infinity, at every scene scale. Empty texels
+// (no geometry, flux.a = 0) contribute nothing, so 0/0 never happens.
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec2 texel) {
+    vec4 flux = texelFetch(rsm_flux, texel, 0);
+    if (!(flux.a > 0.0)) return vec3(0.0);
+    vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    vec3 d = x - xp;
+    float d2 = max(dot(d, d), flux.a);
+    float cp = max(dot(np, d), 0.0);
+    float cx = max(dot(n, -d), 0.0);
+    return flux.rgb * (cp * cx / (PI * d2 * d2));
+}
+
+// Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the RSM.
+vec3 gather(vec3 x, vec3 n) {
+    vec4 lp = frame.light_view_proj * vec4(x, 1.0);
+    if (lp.w <= 0.0) return vec3(0.0);
+    vec2 st = (lp.xy / lp.w) * 0.5 + 0.5;
+    int size = int(frame.indirect.z);
+    uint count = uint(frame.indirect.w);
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        vec4 s = pattern[i];
+        vec2 uv = st + s.xy;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        e += s.z * vpl_irradiance(x, n, ivec2(uv * float(size)));
+    }
+    return e;
+}

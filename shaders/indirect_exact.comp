@@ -1,0 +1,26 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Exact-model reference (`bounce reference indirect`): Eq. 2 summed over EVERY RSM texel
+// at every full-resolution pixel, no sampling, no interpolation. Dispatched tile by tile
+// (one submission each) so no single submission runs long enough to trip a timeout.
+#include "indirect_common.glsl"
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
+layout(push_constant) uniform Tile { ivec2 origin; } tile;
+void main() {
+    ivec2 p = tile.origin + ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = ivec2(frame.screen.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    vec4 nrm = texelFetch(g_normal, p, 0);
+    if (nrm.w < 0.5) {
+        imageStore(out_e, p, vec4(0.0));
+        return;
+    }
+    vec3 x = texelFetch(g_position, p, 0).xyz;
+    int n = int(frame.indirect.z);
+    vec3 e = vec3(0.0);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+            e += vpl_irradiance(x, nrm.xyz, ivec2(i, j));
+    imageStore(out_e, p, vec4(e, 1.0));
+}

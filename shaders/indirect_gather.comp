@@ -1,0 +1,23 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Indirect gather (thesis 3.3) on a grid of one sample per `scale` x `scale` pixels
+// (thesis 3.4: "compute the indirect illumination for a low-resolution camera view").
+// Sample (i, j) shades the G-buffer pixel at the centre of its block.
+#include "indirect_common.glsl"
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
+
+void main() {
+    ivec2 q = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(q, imageSize(out_e)))) return;
+    int scale = int(frame.indirect.y);
+    ivec2 size = ivec2(frame.screen.xy);
+    ivec2 p = min(q * scale + scale / 2, size - 1);
+    vec4 nrm = texelFetch(g_normal, p, 0);
+    if (nrm.w < 0.5) {
+        imageStore(out_e, q, vec4(0.0)); // no geometry: unusable for interpolation
+        return;
+    }
+    vec3 x = texelFetch(g_position, p, 0).xyz;
+    imageStore(out_e, q, vec4(gather(x, nrm.xyz), 1.0));
+}

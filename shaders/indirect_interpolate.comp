@@ -1,0 +1,63 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Screen-space interpolation (thesis 3.4): every full-resolution pixel takes the four
+// surrounding low-resolution samples, keeps those whose world position is near (within
+// `interp.x` low-res spacings of this pixel's footprint) and whose normal is similar
+// (cosine >= interp.y), and renormalizes the bilinear weights over the kept ones.
+// Pixels with no usable sample are appended to a compacted list for the fallback gather;
+// their alpha is 1 in the output (the fallback mask).
+#include "frame.glsl"
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = BINDING_IND_GPOS) uniform sampler2D g_position;
+layout(set = 1, binding = BINDING_IND_GNORMAL) uniform sampler2D g_normal;
+layout(set = 1, binding = BINDING_IND_LOWRES) uniform sampler2D lowres;
+layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
+layout(set = 1, binding = BINDING_IND_LIST, std430) writeonly buffer List { uint list[]; };
+layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer Counters {
+    uint fallback_count;
+    uint fallback_invocations;
+};
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = ivec2(frame.screen.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    vec4 nrm = texelFetch(g_normal, p, 0);
+    if (nrm.w < 0.5) {
+        imageStore(out_e, p, vec4(0.0));
+        return;
+    }
+    vec3 x = texelFetch(g_position, p, 0).xyz;
+    vec3 n = nrm.xyz;
+    int scale = int(frame.indirect.y);
+    ivec2 lsize = textureSize(lowres, 0);
+    vec2 f = (vec2(p) + 0.5) / float(scale) - 0.5;
+    ivec2 i0 = ivec2(floor(f));
+    vec2 t = f - vec2(i0);
+    // World size of one low-res spacing at this pixel: footprint grows with distance.
+    float spacing = float(scale) * frame.interp.z * distance(x, frame.camera_pos.xyz);
+    float max_dist = frame.interp.x * spacing;
+    vec3 sum = vec3(0.0);
+    float wsum = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        ivec2 o = ivec2(k & 1, k >> 1);
+        ivec2 q = clamp(i0 + o, ivec2(0), lsize - 1);
+        vec4 e = texelFetch(lowres, q, 0);
+        if (e.a < 0.5) continue;
+        ivec2 sp = min(q * scale + scale / 2, size - 1);
+        vec3 xs = texelFetch(g_position, sp, 0).xyz;
+        vec3 ns = texelFetch(g_normal, sp, 0).xyz;
+        if (distance(xs, x) > max_dist || dot(ns, n) < frame.interp.y) continue;
+        // Bilinear weight, kept strictly positive so an accepted sample always counts.
+        float w = max((o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y), 1e-4);
+        sum += w * e.rgb;
+        wsum += w;
+    }
+    if (wsum > 0.0) {
+        imageStore(out_e, p, vec4(sum / wsum, 0.0));
+    } else {
+        uint slot = atomicAdd(fallback_count, 1u);
+        list[slot] = uint(p.y) * uint(size.x) + uint(p.x);
+        imageStore(out_e, p, vec4(0.0, 0.0, 0.0, 1.0));
+    }
+}

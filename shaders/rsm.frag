@@ -1,0 +1,47 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Reflective shadow map (thesis 3.2, Fig. 3.5-3.6): world position, normal and reflected
+// flux of the surface seen through each texel; the depth attachment is the shadow map.
+//
+// Flux = albedo * I * spot(angle) * solid angle of the texel, where the solid angle of a
+// texel of a perspective map with half-angle h and N texels is (2 tan h / N)^2 cos^3(a), a
+// the angle to the map's axis. The texels' solid angles sum to the frustum's, so the
+// indirect light does not change with the RSM resolution.
+// flux.a = the world area of the patch the texel sees (solid angle * d^2 / cos), used by
+// the gather as the guard against the 1/|x - x_p|^4 singularity.
+#include "frame.glsl"
+layout(set = 1, binding = BINDING_ALBEDO_TEXTURE) uniform sampler2D albedo_tex;
+layout(push_constant) uniform Material {
+    vec4 albedo;
+} material;
+layout(location = 0) in vec3 in_world;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 0) out vec4 out_position; // xyz world, w = 1 where geometry
+layout(location = 1) out vec4 out_normal;   // xyz, facing the light
+layout(location = 2) out vec4 out_flux;     // rgb reflected flux (W), a = patch area
+
+void main() {
+    vec3 d = in_world - frame.light_pos.xyz;
+    float dist2 = max(dot(d, d), 1e-30);
+    vec3 l = d * inversesqrt(dist2);
+    vec3 n = in_normal;
+    float len2 = dot(n, n);
+    n = len2 > 1e-12 ? n * inversesqrt(len2) : -l;
+    // Two-sided: the normal faces the light.
+    if (dot(n, l) > 0.0) n = -n;
+    float cos_surface = max(dot(n, -l), 0.0);
+    float cos_axis = max(dot(l, frame.light_dir.xyz), 0.0);
+    float ang = acos(clamp(dot(l, frame.light_dir.xyz), -1.0, 1.0));
+    float inner = acos(frame.spot_cos.x), outer = acos(frame.spot_cos.y);
+    float spot = clamp((outer - ang) / max(outer - inner, 1e-6), 0.0, 1.0);
+    float texel = frame.spot_cos.w; // 2 tan(h) / N
+    float omega = texel * texel * cos_axis * cos_axis * cos_axis;
+    vec3 albedo = material.albedo.rgb * texture(albedo_tex, in_uv).rgb;
+    vec3 flux = albedo * frame.light_radiance.rgb * spot * omega;
+    // Patch area; a grazing patch is capped at 20x its facing area.
+    float area = omega * dist2 / max(cos_surface, 0.05);
+    out_position = vec4(in_world, 1.0);
+    out_normal = vec4(n, 0.0);
+    out_flux = vec4(cos_surface > 0.0 ? flux : vec3(0.0), area);
+}

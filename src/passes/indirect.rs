@@ -1,0 +1,628 @@
+//! One-bounce indirect light from the reflective shadow map (thesis §3.3-3.4):
+//! - `indirect_gather`: Eq. 1-3 at one sample per `scale`×`scale` pixels;
+//! - `indirect_interpolate`: geometry-aware bilinear interpolation to full resolution,
+//!   compacting the pixels it cannot interpolate into a list;
+//! - `indirect_fallback`: the full gather for exactly those pixels (indirect dispatch whose
+//!   group count is computed on the GPU, so it does no work when nothing failed);
+//! - the exact-model reference (`bounce reference indirect`): Eq. 2 over every RSM texel.
+//!
+//! Shaders: `indirect_common.glsl` (Eq. 1 and the Eq. 3 gather), `indirect_gather.comp`,
+//! `indirect_interpolate.comp`, `indirect_args.comp`, `indirect_fallback.comp`,
+//! `indirect_exact.comp`.
+
+use super::gbuffer::DeferredTargets;
+use super::rsm::Rsm;
+use super::PassDecl;
+use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
+use crate::gpu::{VkError, VkResult};
+use crate::shaders;
+use crate::shared;
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+pub const GATHER_DECL: PassDecl = PassDecl {
+    name: "indirect_gather",
+    reads: &[
+        "position",
+        "normal",
+        "rsm_position",
+        "rsm_normal",
+        "rsm_flux",
+    ],
+    writes: &["indirect_lowres"],
+};
+pub const INTERPOLATE_DECL: PassDecl = PassDecl {
+    name: "indirect_interpolate",
+    reads: &["indirect_lowres", "position", "normal"],
+    writes: &["indirect", "fallback_list"],
+};
+pub const FALLBACK_DECL: PassDecl = PassDecl {
+    name: "indirect_fallback",
+    reads: &[
+        "fallback_list",
+        "position",
+        "normal",
+        "rsm_position",
+        "rsm_normal",
+        "rsm_flux",
+    ],
+    writes: &["indirect"],
+};
+/// The gather at full resolution (`--no-interpolation`).
+pub const FULL_GATHER_DECL: PassDecl = PassDecl {
+    name: "indirect_gather",
+    reads: &[
+        "position",
+        "normal",
+        "rsm_position",
+        "rsm_normal",
+        "rsm_flux",
+    ],
+    writes: &["indirect"],
+};
+
+/// How the Eq. 3 samples are weighted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Weights {
+    /// The thesis (and Dachsbacher & Stamminger 2005): ξ1², normalized so a constant
+    /// irradiance over the disc is summed exactly.
+    Thesis,
+    /// ξ1, the inverse of the pattern's density: an unbiased estimate of the disc's sum.
+    Unbiased,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct IndirectSettings {
+    pub enabled: bool,
+    /// Eq. 3 samples per gather (1..=1024).
+    pub samples: u32,
+    /// r_max of Eq. 3 in RSM texture units (fraction of the map's width).
+    pub radius: f32,
+    /// Pixels per low-resolution sample along each axis (1, 2, 4, 8, 16).
+    pub scale: u32,
+    pub interpolation: bool,
+    /// Interpolation: a low-res sample is near when within this many low-res spacings of
+    /// the pixel (a spacing = `scale` pixel footprints at the pixel's distance).
+    pub position_threshold: f32,
+    /// Interpolation: largest angle between the pixel's and the sample's normals (degrees).
+    pub normal_threshold_deg: f32,
+    pub weights: Weights,
+    /// Multiplier of the indirect term in the composite.
+    pub intensity: f32,
+}
+
+impl Default for IndirectSettings {
+    fn default() -> Self {
+        IndirectSettings {
+            enabled: true,
+            samples: 200,
+            radius: 0.3,
+            scale: 8,
+            interpolation: true,
+            position_threshold: 2.0,
+            normal_threshold_deg: 25.0,
+            weights: Weights::Thesis,
+            intensity: 1.0,
+        }
+    }
+}
+
+impl IndirectSettings {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(1..=shared::MAX_RSM_SAMPLES).contains(&self.samples) {
+            return Err(format!(
+                "RSM samples = {} is outside 1..={}",
+                self.samples,
+                shared::MAX_RSM_SAMPLES
+            ));
+        }
+        if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 1.5) {
+            return Err(format!(
+                "RSM radius = {} must be in (0, 1.5] (RSM texture units)",
+                self.radius
+            ));
+        }
+        if ![1, 2, 4, 8, 16].contains(&self.scale) {
+            return Err(format!(
+                "indirect scale 1/{} must be one of 1, 1/2, 1/4, 1/8, 1/16",
+                self.scale
+            ));
+        }
+        if !(self.position_threshold.is_finite() && self.position_threshold > 0.0) {
+            return Err(format!(
+                "position threshold = {} must be positive",
+                self.position_threshold
+            ));
+        }
+        if !(self.normal_threshold_deg.is_finite()
+            && (0.0..=180.0).contains(&self.normal_threshold_deg))
+        {
+            return Err(format!(
+                "normal threshold = {}° must be in [0, 180]",
+                self.normal_threshold_deg
+            ));
+        }
+        if !(self.intensity.is_finite() && self.intensity >= 0.0) {
+            return Err(format!(
+                "indirect intensity = {} must be >= 0",
+                self.intensity
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn radical_inverse2(mut i: u32) -> f32 {
+    i = i.reverse_bits();
+    (i as f64 / 4294967296.0) as f32
+}
+
+/// The Eq. 3 pattern for an RSM of `rsm_size`² texels: (offset.x, offset.y, weight, ξ1),
+/// ξ1 stratified and ξ2 a radical inverse (Hammersley), weights with the normalization
+/// folded in (see `Weights`).
+pub fn pattern(s: &IndirectSettings, rsm_size: u32) -> Vec<[f32; 4]> {
+    let n = s.samples.max(1);
+    let texels_per_uv2 = (rsm_size as f64) * (rsm_size as f64);
+    let r = s.radius as f64;
+    (0..n)
+        .map(|i| {
+            let xi1 = (i as f64 + 0.5) / n as f64;
+            let xi2 = radical_inverse2(i) as f64;
+            let a = 2.0 * std::f64::consts::PI * xi2;
+            let w = match s.weights {
+                // E[ξ1²] = 1/3 → 3πr²N²/Ns makes a constant sum exact over the disc.
+                Weights::Thesis => {
+                    xi1 * xi1 * 3.0 * std::f64::consts::PI * r * r * texels_per_uv2 / n as f64
+                }
+                // Area density of the pattern is 1/(2π r² ξ1).
+                Weights::Unbiased => {
+                    xi1 * 2.0 * std::f64::consts::PI * r * r * texels_per_uv2 / n as f64
+                }
+            };
+            [
+                (r * xi1 * a.sin()) as f32,
+                (r * xi1 * a.cos()) as f32,
+                w as f32,
+                xi1 as f32,
+            ]
+        })
+        .collect()
+}
+
+/// Fallback statistics of the last frame.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct FallbackStats {
+    /// Pixels the interpolation could not serve.
+    pub pixels: u32,
+    /// Fallback shader invocations that did work (equals `pixels`).
+    pub invocations: u32,
+    /// `pixels` / all pixels.
+    pub fraction: f64,
+}
+
+pub struct Indirect {
+    pub settings: IndirectSettings,
+    pub lowres: Image,
+    pub indirect: Image,
+    pattern: Buffer,
+    list: Buffer,
+    counters: Buffer,
+    counters_host: Buffer,
+    args: Buffer,
+    sampler: vk::Sampler,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    /// [0]: output = lowres (gather); [1]: output = indirect (the rest).
+    sets: [vk::DescriptorSet; 2],
+    layout: vk::PipelineLayout,
+    gather: vk::Pipeline,
+    interpolate: vk::Pipeline,
+    args_pipe: vk::Pipeline,
+    fallback: vk::Pipeline,
+    exact: vk::Pipeline,
+    pixels: u32,
+}
+
+fn general_image(ctx: &Context, name: &'static str, w: u32, h: u32) -> VkResult<Image> {
+    ctx.create_image(&ImageDesc {
+        name,
+        width: w,
+        height: h,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        usage: vk::ImageUsageFlags::STORAGE
+            | vk::ImageUsageFlags::SAMPLED
+            | vk::ImageUsageFlags::TRANSFER_DST
+            | vk::ImageUsageFlags::TRANSFER_SRC,
+    })
+}
+
+impl Indirect {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        rsm: &Rsm,
+        frame_layout: vk::DescriptorSetLayout,
+        settings: &IndirectSettings,
+    ) -> VkResult<Self> {
+        settings.validate().map_err(VkError::Unsupported)?;
+        let Some(rsm_t) = &rsm.targets else {
+            return Err(VkError::Unsupported(
+                "indirect light needs the RSM's flux targets".into(),
+            ));
+        };
+        let extent = targets.extent();
+        let scale = if settings.interpolation {
+            settings.scale
+        } else {
+            1
+        };
+        let (lw, lh) = (extent.width.div_ceil(scale), extent.height.div_ceil(scale));
+        let lowres = general_image(ctx, "indirect lowres", lw, lh)?;
+        let indirect = general_image(ctx, "indirect", extent.width, extent.height)?;
+        ctx.record_and_submit(|cmd| {
+            for img in [&lowres, &indirect] {
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::AccessFlags::empty(),
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                );
+                cmd.clear_color_general(img, [0.0; 4]);
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::GENERAL,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::PipelineStageFlags::COMPUTE_SHADER
+                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                );
+            }
+            Ok(())
+        })?;
+        let pat = pattern(settings, rsm.size());
+        let pattern = ctx.create_buffer_with_data(
+            "rsm pattern",
+            bytemuck::cast_slice(&pat),
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+        )?;
+        let pixels = extent.width * extent.height;
+        let list = ctx.create_buffer(
+            "fallback list",
+            pixels as u64 * 4,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        let counters = ctx.create_buffer(
+            "fallback counters",
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let counters_host = ctx.create_buffer(
+            "fallback counters readback",
+            16,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let args = ctx.create_buffer(
+            "fallback dispatch args",
+            16,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
+            MemoryLocation::GpuOnly,
+        )?;
+        let sampler = ctx.create_sampler(false, false, false)?;
+        let b = |binding, ty| DescriptorBinding {
+            binding,
+            ty,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        };
+        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let ssbo = vk::DescriptorType::STORAGE_BUFFER;
+        let set_layout = ctx.create_set_layout(&[
+            b(shared::BINDING_IND_GPOS, cis),
+            b(shared::BINDING_IND_GNORMAL, cis),
+            b(shared::BINDING_IND_RSM_POS, cis),
+            b(shared::BINDING_IND_RSM_NORMAL, cis),
+            b(shared::BINDING_IND_RSM_FLUX, cis),
+            b(shared::BINDING_IND_PATTERN, ssbo),
+            b(shared::BINDING_IND_LOWRES, cis),
+            b(shared::BINDING_IND_OUT, vk::DescriptorType::STORAGE_IMAGE),
+            b(shared::BINDING_IND_LIST, ssbo),
+            b(shared::BINDING_IND_COUNTERS, ssbo),
+            b(shared::BINDING_IND_ARGS, ssbo),
+        ])?;
+        let pool = ctx.create_descriptor_pool(2)?;
+        let sets = [
+            ctx.allocate_set(pool, set_layout)?,
+            ctx.allocate_set(pool, set_layout)?,
+        ];
+        for (k, &set) in sets.iter().enumerate() {
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_GPOS,
+                cis,
+                targets.position.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_GNORMAL,
+                cis,
+                targets.normal.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_RSM_POS,
+                cis,
+                rsm_t.position.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_RSM_NORMAL,
+                cis,
+                rsm_t.normal.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_RSM_FLUX,
+                cis,
+                rsm_t.flux.view,
+                sampler,
+            );
+            ctx.write_storage_buffer(set, shared::BINDING_IND_PATTERN, pattern.buffer);
+            ctx.write_storage_buffer(set, shared::BINDING_IND_LIST, list.buffer);
+            ctx.write_storage_buffer(set, shared::BINDING_IND_COUNTERS, counters.buffer);
+            ctx.write_storage_buffer(set, shared::BINDING_IND_ARGS, args.buffer);
+            let out = if k == 0 { &lowres } else { &indirect };
+            ctx.write_image(
+                set,
+                shared::BINDING_IND_OUT,
+                vk::DescriptorType::STORAGE_IMAGE,
+                out.view,
+                vk::Sampler::null(),
+            );
+            // Every binding is written in both sets (lavapipe reads the whole set at bind
+            // time); the gather's set points its unused low-res input at the full-res image.
+            let low_in = if k == 1 { &lowres } else { &indirect };
+            ctx.write_sampled_general(set, shared::BINDING_IND_LOWRES, low_in.view, sampler);
+        }
+        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 16)?;
+        let pipe =
+            |name, spv| ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout });
+        let gather = pipe("indirect_gather", shaders::INDIRECT_GATHER_COMP)?;
+        let interpolate = pipe("indirect_interpolate", shaders::INDIRECT_INTERPOLATE_COMP)?;
+        let args_pipe = pipe("indirect_args", shaders::INDIRECT_ARGS_COMP)?;
+        let fallback = pipe("indirect_fallback", shaders::INDIRECT_FALLBACK_COMP)?;
+        let exact = pipe("indirect_exact", shaders::INDIRECT_EXACT_COMP)?;
+        Ok(Indirect {
+            settings: settings.clone(),
+            lowres,
+            indirect,
+            pattern,
+            list,
+            counters,
+            counters_host,
+            args,
+            sampler,
+            set_layout,
+            pool,
+            sets,
+            layout,
+            gather,
+            interpolate,
+            args_pipe,
+            fallback,
+            exact,
+            pixels,
+        })
+    }
+
+    /// Pixels per low-res sample actually used (1 without interpolation).
+    pub fn scale(&self) -> u32 {
+        if self.settings.interpolation {
+            self.settings.scale
+        } else {
+            1
+        }
+    }
+
+    fn bind(&self, cmd: &Cmd, frame_set: vk::DescriptorSet, set: usize, pipeline: vk::Pipeline) {
+        cmd.bind_compute(pipeline);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::COMPUTE,
+            self.layout,
+            0,
+            &[frame_set, self.sets[set]],
+        );
+    }
+
+    fn compute_to_compute(cmd: &Cmd) {
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+        );
+    }
+
+    /// Record the frame's indirect passes, each between its own timestamps.
+    pub fn record(
+        &self,
+        cmd: &Cmd,
+        frame_set: vk::DescriptorSet,
+        timer: &mut crate::gpu::GpuTimer,
+    ) {
+        // Last frame's reads (composite, readback copies, indirect args) finish before
+        // this frame's writes; then the counters start at zero.
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::FRAGMENT_SHADER
+                | vk::PipelineStageFlags::COMPUTE_SHADER
+                | vk::PipelineStageFlags::DRAW_INDIRECT
+                | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::empty(),
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::empty(),
+        );
+        let ext = self.indirect.extent;
+        if !self.settings.interpolation {
+            timer.begin(cmd, FULL_GATHER_DECL.name);
+            self.bind(cmd, frame_set, 1, self.gather);
+            cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
+        } else {
+            cmd.fill_buffer(&self.counters, 0);
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+            );
+            timer.begin(cmd, GATHER_DECL.name);
+            self.bind(cmd, frame_set, 0, self.gather);
+            let le = self.lowres.extent;
+            cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
+            // Each pass's outgoing barrier precedes its end timestamp, so its time includes
+            // its completion (lavapipe runs dispatches asynchronously until a barrier).
+            Self::compute_to_compute(cmd);
+            timer.end(cmd);
+            timer.begin(cmd, INTERPOLATE_DECL.name);
+            self.bind(cmd, frame_set, 1, self.interpolate);
+            cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
+            Self::compute_to_compute(cmd);
+            timer.end(cmd);
+            timer.begin(cmd, FALLBACK_DECL.name);
+            self.bind(cmd, frame_set, 1, self.args_pipe);
+            cmd.dispatch(1, 1, 1);
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+                vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::INDIRECT_COMMAND_READ | vk::AccessFlags::SHADER_READ,
+            );
+            self.bind(cmd, frame_set, 1, self.fallback);
+            cmd.dispatch_indirect(&self.args);
+        }
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::FRAGMENT_SHADER
+                | vk::PipelineStageFlags::COMPUTE_SHADER
+                | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ,
+        );
+        timer.end(cmd);
+        if self.settings.interpolation {
+            cmd.copy_buffer(&self.counters, &self.counters_host, 8);
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::HOST,
+                vk::AccessFlags::HOST_READ,
+            );
+        }
+    }
+
+    /// Fallback counters of the last completed frame.
+    pub fn fallback_stats(&self) -> VkResult<FallbackStats> {
+        if !self.settings.interpolation {
+            return Ok(FallbackStats::default());
+        }
+        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..8]);
+        Ok(FallbackStats {
+            pixels: c[0],
+            invocations: c[1],
+            fraction: c[0] as f64 / self.pixels.max(1) as f64,
+        })
+    }
+
+    /// Exact-model indirect irradiance over every RSM texel, tile by tile (one submission
+    /// per tile), into the `indirect` image; returns it as RGBA f32. Needs a rendered frame
+    /// (G-buffer and RSM) first. `progress(done, total)` is called after each tile.
+    pub fn exact(
+        &self,
+        ctx: &Context,
+        frame_set: vk::DescriptorSet,
+        tile: u32,
+        mut progress: impl FnMut(u32, u32),
+    ) -> VkResult<Vec<f32>> {
+        let ext = self.indirect.extent;
+        let tile = tile.max(8);
+        let (tx, ty) = (ext.width.div_ceil(tile), ext.height.div_ceil(tile));
+        for j in 0..ty {
+            for i in 0..tx {
+                ctx.record_and_submit(|cmd| {
+                    cmd.memory_barrier(
+                        vk::PipelineStageFlags::FRAGMENT_SHADER
+                            | vk::PipelineStageFlags::COMPUTE_SHADER
+                            | vk::PipelineStageFlags::TRANSFER,
+                        vk::AccessFlags::empty(),
+                        vk::PipelineStageFlags::COMPUTE_SHADER,
+                        vk::AccessFlags::empty(),
+                    );
+                    self.bind(cmd, frame_set, 1, self.exact);
+                    let origin = [(i * tile) as i32, (j * tile) as i32, 0, 0];
+                    cmd.push_constants(self.layout, bytemuck::cast_slice(&origin));
+                    cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);
+                    Ok(())
+                })?;
+                progress(j * tx + i + 1, tx * ty);
+            }
+        }
+        let readback = ctx.create_readback_buffer(&self.indirect, 16)?;
+        let r = ctx.record_and_submit(|cmd| {
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ,
+            );
+            cmd.copy_image_to_buffer_in(&self.indirect, vk::ImageLayout::GENERAL, &readback);
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::HOST,
+                vk::AccessFlags::HOST_READ,
+            );
+            Ok(())
+        });
+        let out = r.and_then(|_| readback.read().map(bytemuck::pod_collect_to_vec));
+        ctx.destroy_buffer(readback);
+        out
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in [
+            self.gather,
+            self.interpolate,
+            self.args_pipe,
+            self.fallback,
+            self.exact,
+        ] {
+            ctx.destroy_pipeline(p);
+        }
+        ctx.destroy_pipeline_layout(self.layout);
+        ctx.destroy_descriptor_pool(self.pool);
+        ctx.destroy_set_layout(self.set_layout);
+        ctx.destroy_sampler(self.sampler);
+        for b in [
+            self.pattern,
+            self.list,
+            self.counters,
+            self.counters_host,
+            self.args,
+        ] {
+            ctx.destroy_buffer(b);
+        }
+        ctx.destroy_image(self.lowres);
+        ctx.destroy_image(self.indirect);
+    }
+}

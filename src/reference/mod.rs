@@ -1,0 +1,4 @@
+//! CPU ground-truth renderers the GPU passes are measured against.
+
+pub mod ao;
+pub mod bvh;

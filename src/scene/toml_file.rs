@@ -1,0 +1,1115 @@
+//! TOML scene files.
+//!
+//! ```toml
+//! name = "bunny-room"              # optional; default: the file stem
+//! include_default_room = true      # optional (default false): start from the built-in
+//!                                  # room (walls, floor, ceiling; no boxes)
+//! [camera]
+//! eye = [0, 1, 3.4]
+//! target = [0, 1, 0]
+//! up = [0, 1, 0]                   # optional, default +y
+//! fov = 40.0                       # vertical, degrees, in (0, 180)
+//! near = 0.05                      # optional, default 0.01 × scene size
+//! far = 50.0                       # optional, default 10 × scene size
+//!
+//! [[light]]                        # at least one
+//! type = "spot"                    # optional; only "spot" exists
+//! position = [-0.4, 1.9, 0.6]
+//! direction = [0.3, -1, -0.4]      # normalized on load; must not be zero
+//! inner = 28.0                     # half-angles in degrees, 0 < inner <= outer <= 90
+//! outer = 38.0
+//! intensity = 6.0                  # W/sr, >= 0
+//! color = [1, 1, 1]                # optional, default white
+//!
+//! [[model]]                        # any number (zero is fine)
+//! path = "@assets/stanford-bunny/stanford-bunny.obj"  # "@assets/…": relative to the
+//!                                  # assets root; otherwise relative to this file
+//! translate = [0, 0, 0]            # optional
+//! rotate = [0, 0, 0]               # optional, degrees, applied about X, then Y, then Z
+//! scale = 1.0                      # optional, number or [sx, sy, sz], all > 0
+//! albedo = [0.8, 0.8, 0.8]         # optional: replaces Kd and map_Kd of every material
+//! ```
+//!
+//! The transform `translate · Rz · Ry · Rx · scale` is baked into the vertex positions;
+//! normals get its inverse transpose (renormalized). "Scene size" for the near/far
+//! defaults is the larger of the geometry's bounding-box diagonal and the distance from
+//! the eye to the farthest bounding-box corner (near uses the diagonal alone).
+
+use super::obj::{load_obj, LoadedModel};
+use super::{default, Camera, Light, LightKind, Scene, SceneError, Submesh, Vertex};
+use glam::{Mat3, Vec3};
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::Deserialize;
+use std::collections::HashMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Prefix of model paths that are relative to the assets root instead of the scene file.
+pub const ASSETS_PREFIX: &str = "@assets/";
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneDef {
+    name: Option<String>,
+    #[serde(default)]
+    include_default_room: bool,
+    camera: CameraDef,
+    #[serde(default)]
+    light: Vec<LightDef>,
+    #[serde(default)]
+    model: Vec<ModelDef>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraDef {
+    eye: Vec<f64>,
+    target: Vec<f64>,
+    up: Option<Vec<f64>>,
+    fov: f64,
+    near: Option<f64>,
+    far: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightDef {
+    #[serde(rename = "type")]
+    kind: Option<String>,
+    position: Vec<f64>,
+    direction: Vec<f64>,
+    inner: f64,
+    outer: f64,
+    intensity: f64,
+    color: Option<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelDef {
+    path: String,
+    translate: Option<Vec<f64>>,
+    rotate: Option<Vec<f64>>,
+    scale: Option<ScaleDef>,
+    albedo: Option<Vec<f64>>,
+}
+
+/// `scale = 2.0` or `scale = [1, 2, 1]`.
+enum ScaleDef {
+    Uniform(f64),
+    PerAxis(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for ScaleDef {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ScaleDef;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of 3 numbers")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<ScaleDef, E> {
+                Ok(ScaleDef::Uniform(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<ScaleDef, E> {
+                Ok(ScaleDef::Uniform(v as f64))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<ScaleDef, E> {
+                Ok(ScaleDef::Uniform(v))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ScaleDef, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(ScaleDef::PerAxis(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Loads a TOML scene file (see the module docs for the format) and every model it
+/// references. Model paths starting with `@assets/` are resolved against `assets_root`,
+/// others against the scene file's directory.
+///
+/// Errors: `Io` (cannot read the scene file), `Toml` (syntax, unknown key, wrong type;
+/// the message has toml's line/column), `Invalid` (a value out of range, naming the
+/// field, e.g. `camera.fov`, `light[0].outer`, `model[1].scale`), `Model` (a model file
+/// that cannot be loaded, naming the resolved path).
+pub fn load_scene_file(path: &Path, assets_root: &Path) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let def: SceneDef = toml::from_str(&text).map_err(|e| SceneError::Toml {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    let v = Validator { path };
+
+    let camera = v.camera(&def.camera)?;
+    if def.light.is_empty() {
+        return Err(v.invalid("light", "at least one [[light]] is required".to_owned()));
+    }
+    let lights = def
+        .light
+        .iter()
+        .enumerate()
+        .map(|(i, l)| v.light(i, l))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut scene = Scene {
+        name: def.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scene".to_owned())
+        }),
+        vertices: Vec::new(),
+        indices: Vec::new(),
+        submeshes: Vec::new(),
+        materials: Vec::new(),
+        textures: Vec::new(),
+        camera: Camera {
+            eye: camera.eye,
+            target: camera.target,
+            up: camera.up,
+            fov_y_deg: camera.fov_y_deg,
+            near: 0.0,
+            far: 0.0,
+        },
+        lights,
+    };
+    if def.include_default_room {
+        let (vertices, indices, submeshes, materials) = default::room();
+        scene.vertices = vertices;
+        scene.indices = indices;
+        scene.submeshes = submeshes;
+        scene.materials = materials;
+    }
+
+    let scene_dir = path.parent().unwrap_or(Path::new(""));
+    for (i, m) in def.model.iter().enumerate() {
+        let placement = v.model(i, m)?;
+        let file = resolve_model_path(&m.path, scene_dir, assets_root);
+        if file
+            .extension()
+            .is_none_or(|e| !e.eq_ignore_ascii_case("obj"))
+        {
+            return Err(v.invalid(
+                &format!("model[{i}].path"),
+                format!(
+                    "unsupported model format {} (only .obj files can be loaded)",
+                    file.display()
+                ),
+            ));
+        }
+        let loaded = load_obj(&file)?;
+        append_model(&mut scene, loaded, &placement)
+            .map_err(|message| v.invalid(&format!("model[{i}]"), message))?;
+    }
+
+    let (near, far) = v.near_far(&def.camera, &scene)?;
+    scene.camera.near = near;
+    scene.camera.far = far;
+    Ok(scene)
+}
+
+/// `@assets/x` → `assets_root/x`; anything else relative to the scene file's directory
+/// (absolute paths stay absolute). Backslashes are treated as separators.
+fn resolve_model_path(spec: &str, scene_dir: &Path, assets_root: &Path) -> PathBuf {
+    let spec = spec.replace('\\', "/");
+    match spec.strip_prefix(ASSETS_PREFIX) {
+        Some(rest) => assets_root.join(rest),
+        None => scene_dir.join(spec),
+    }
+}
+
+/// A model's validated transform and albedo override.
+struct Placement {
+    translate: Vec3,
+    /// Rotation (Rz · Ry · Rx) times scale.
+    linear: Mat3,
+    /// Inverse transpose of `linear`.
+    normal: Mat3,
+    albedo: Option<Vec3>,
+}
+
+/// Camera fields that do not depend on the geometry.
+struct CameraParts {
+    eye: Vec3,
+    target: Vec3,
+    up: Vec3,
+    fov_y_deg: f32,
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+}
+
+impl Validator<'_> {
+    fn invalid(&self, field: &str, message: String) -> SceneError {
+        SceneError::Invalid {
+            path: self.path.to_owned(),
+            field: field.to_owned(),
+            message,
+        }
+    }
+
+    fn number(&self, field: &str, x: f64) -> Result<f32, SceneError> {
+        let f = x as f32;
+        if f.is_finite() {
+            Ok(f)
+        } else {
+            Err(self.invalid(field, format!("must be a finite number, got {x}")))
+        }
+    }
+
+    fn vec3(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
+        if v.len() != 3 {
+            return Err(self.invalid(
+                field,
+                format!("expected exactly 3 numbers [x, y, z], got {}", v.len()),
+            ));
+        }
+        let mut out = [0.0f32; 3];
+        for (o, &x) in out.iter_mut().zip(v) {
+            *o = x as f32;
+        }
+        if out.iter().all(|x| x.is_finite()) {
+            Ok(Vec3::from(out))
+        } else {
+            Err(self.invalid(field, format!("all components must be finite, got {v:?}")))
+        }
+    }
+
+    /// A colour / albedo: 3 finite components >= 0 (and <= 1 when `at_most_one`).
+    fn color(&self, field: &str, v: &[f64], at_most_one: bool) -> Result<Vec3, SceneError> {
+        let c = self.vec3(field, v)?;
+        if c.min_element() < 0.0 || (at_most_one && c.max_element() > 1.0) {
+            let range = if at_most_one { "in [0, 1]" } else { ">= 0" };
+            return Err(self.invalid(field, format!("components must be {range}, got {v:?}")));
+        }
+        Ok(c)
+    }
+
+    fn camera(&self, c: &CameraDef) -> Result<CameraParts, SceneError> {
+        let eye = self.vec3("camera.eye", &c.eye)?;
+        let target = self.vec3("camera.target", &c.target)?;
+        let up = match &c.up {
+            Some(u) => self.vec3("camera.up", u)?,
+            None => Vec3::Y,
+        };
+        let Some(view) = (target - eye).try_normalize() else {
+            return Err(self.invalid("camera.target", "must differ from camera.eye".to_owned()));
+        };
+        let Some(up) = up.try_normalize() else {
+            return Err(self.invalid("camera.up", "must not be zero".to_owned()));
+        };
+        if view.cross(up).length() < 1e-4 {
+            return Err(self.invalid(
+                "camera.up",
+                "is parallel to the view direction (target - eye)".to_owned(),
+            ));
+        }
+        let fov = self.number("camera.fov", c.fov)?;
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(self.invalid(
+                "camera.fov",
+                format!("must be in (0, 180) degrees exclusive, got {}", c.fov),
+            ));
+        }
+        Ok(CameraParts {
+            eye,
+            target,
+            up,
+            fov_y_deg: fov,
+        })
+    }
+
+    /// Near/far: given values or defaults from the scene's size; 0 < near < far.
+    fn near_far(&self, c: &CameraDef, scene: &Scene) -> Result<(f32, f32), SceneError> {
+        let (lo, hi) = scene.bounds();
+        let diag = (hi - lo).length();
+        let (extent, reach) = if diag.is_finite() && diag > 1e-6 {
+            let corners = (0..8).map(|k| {
+                Vec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                )
+            });
+            let reach = corners
+                .map(|p| (p - scene.camera.eye).length())
+                .fold(0.0f32, f32::max);
+            (diag, reach)
+        } else {
+            (1.0, 0.0)
+        };
+        let near = match c.near {
+            Some(n) => self.number("camera.near", n)?,
+            None => 0.01 * extent,
+        };
+        let far = match c.far {
+            Some(f) => self.number("camera.far", f)?,
+            None => 10.0 * extent.max(reach),
+        };
+        if near <= 0.0 {
+            return Err(self.invalid("camera.near", format!("must be > 0, got {near}")));
+        }
+        if far <= near || !far.is_finite() {
+            return Err(self.invalid(
+                "camera.far",
+                format!("must be greater than camera.near ({near}), got {far}"),
+            ));
+        }
+        Ok((near, far))
+    }
+
+    fn light(&self, i: usize, l: &LightDef) -> Result<Light, SceneError> {
+        let f = |name: &str| format!("light[{i}].{name}");
+        let kind = l.kind.as_deref().unwrap_or("spot");
+        if kind != "spot" {
+            return Err(self.invalid(
+                &f("type"),
+                format!("unknown light type \"{kind}\" (supported: \"spot\")"),
+            ));
+        }
+        let position = self.vec3(&f("position"), &l.position)?;
+        let direction = self
+            .vec3(&f("direction"), &l.direction)?
+            .try_normalize()
+            .ok_or_else(|| self.invalid(&f("direction"), "must not be zero".to_owned()))?;
+        let inner = self.number(&f("inner"), l.inner)?;
+        let outer = self.number(&f("outer"), l.outer)?;
+        if inner <= 0.0 {
+            return Err(self.invalid(&f("inner"), format!("must be > 0 degrees, got {inner}")));
+        }
+        if outer > 90.0 {
+            return Err(self.invalid(
+                &f("outer"),
+                format!("must be <= 90 degrees (a half-angle), got {outer}"),
+            ));
+        }
+        if inner > outer {
+            return Err(self.invalid(
+                &f("inner"),
+                format!("must be <= outer ({outer}), got {inner}"),
+            ));
+        }
+        let intensity = self.number(&f("intensity"), l.intensity)?;
+        if intensity < 0.0 {
+            return Err(self.invalid(&f("intensity"), format!("must be >= 0, got {intensity}")));
+        }
+        let color = match &l.color {
+            Some(c) => self.color(&f("color"), c, false)?,
+            None => Vec3::ONE,
+        };
+        Ok(Light {
+            position,
+            kind: LightKind::Spot {
+                direction,
+                inner_deg: inner,
+                outer_deg: outer,
+            },
+            intensity,
+            color,
+        })
+    }
+
+    fn model(&self, i: usize, m: &ModelDef) -> Result<Placement, SceneError> {
+        let f = |name: &str| format!("model[{i}].{name}");
+        if m.path.trim().is_empty() {
+            return Err(self.invalid(&f("path"), "must not be empty".to_owned()));
+        }
+        let translate = match &m.translate {
+            Some(t) => self.vec3(&f("translate"), t)?,
+            None => Vec3::ZERO,
+        };
+        let rotate = match &m.rotate {
+            Some(r) => self.vec3(&f("rotate"), r)?,
+            None => Vec3::ZERO,
+        };
+        let scale = match &m.scale {
+            None => Vec3::ONE,
+            Some(ScaleDef::Uniform(s)) => Vec3::splat(self.number(&f("scale"), *s)?),
+            Some(ScaleDef::PerAxis(v)) => self.vec3(&f("scale"), v)?,
+        };
+        if scale.min_element() <= 0.0 {
+            return Err(self.invalid(
+                &f("scale"),
+                format!("scale must be > 0 (every component), got {}", scale),
+            ));
+        }
+        let albedo = match &m.albedo {
+            Some(a) => Some(self.color(&f("albedo"), a, true)?),
+            None => None,
+        };
+        let r = Mat3::from_rotation_z(rotate.z.to_radians())
+            * Mat3::from_rotation_y(rotate.y.to_radians())
+            * Mat3::from_rotation_x(rotate.x.to_radians());
+        Ok(Placement {
+            translate,
+            linear: r * Mat3::from_diagonal(scale),
+            // (R S)^-T = R S^-1 for a rotation R and a diagonal S.
+            normal: r * Mat3::from_diagonal(scale.recip()),
+            albedo,
+        })
+    }
+}
+
+/// Appends a loaded model to the scene with its placement baked in. Textures already in
+/// the scene (same path) are shared. Errors are messages for an `Invalid` on the model.
+fn append_model(scene: &mut Scene, m: LoadedModel, p: &Placement) -> Result<(), String> {
+    let base_vertex = scene.vertices.len();
+    let base_index = scene.indices.len();
+    if base_vertex + m.vertices.len() > u32::MAX as usize
+        || base_index + m.indices.len() > u32::MAX as usize
+    {
+        return Err("the scene has too many vertices or indices (more than 2^32)".to_owned());
+    }
+    let mut transformed = Vec::with_capacity(m.vertices.len());
+    for v in &m.vertices {
+        let pos = p.linear * Vec3::from(v.pos) + p.translate;
+        if !pos.is_finite() {
+            return Err(
+                "transformed vertex positions are not finite (scale too large?)".to_owned(),
+            );
+        }
+        let normal = (p.normal * Vec3::from(v.normal))
+            .try_normalize()
+            .unwrap_or(Vec3::Y);
+        transformed.push(Vertex {
+            pos: pos.into(),
+            normal: normal.into(),
+            uv: v.uv,
+        });
+    }
+    scene.vertices.extend(transformed);
+    scene
+        .indices
+        .extend(m.indices.iter().map(|&i| i + base_vertex as u32));
+
+    // Textures: share by path with what the scene already has.
+    let mut texture_map = Vec::with_capacity(m.textures.len());
+    let mut existing: HashMap<PathBuf, usize> = scene
+        .textures
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (t.path.clone(), i))
+        .collect();
+    for t in m.textures {
+        let idx = match existing.get(&t.path) {
+            Some(&i) => i,
+            None => {
+                scene.textures.push(t);
+                let i = scene.textures.len() - 1;
+                existing.insert(scene.textures[i].path.clone(), i);
+                i
+            }
+        };
+        texture_map.push(idx);
+    }
+
+    let base_material = scene.materials.len();
+    for mut mat in m.materials {
+        match p.albedo {
+            Some(a) => {
+                mat.albedo = a;
+                mat.texture = None;
+            }
+            None => mat.texture = mat.texture.and_then(|t| texture_map.get(t).copied()),
+        }
+        scene.materials.push(mat);
+    }
+
+    for s in m.submeshes {
+        let first = s.first_index as usize;
+        let range = first..first + s.index_count as usize;
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for &i in m.indices.get(range).unwrap_or(&[]) {
+            if let Some(v) = scene.vertices.get(base_vertex + i as usize) {
+                lo = lo.min(Vec3::from(v.pos));
+                hi = hi.max(Vec3::from(v.pos));
+            }
+        }
+        scene.submeshes.push(Submesh {
+            name: s.name,
+            first_index: s.first_index + base_index as u32,
+            index_count: s.index_count,
+            material: s.material + base_material,
+            bounds_min: lo,
+            bounds_max: hi,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::obj::tests::{capture_warnings, temp_files};
+    use super::*;
+
+    const CAMERA: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n";
+    const LIGHT: &str = "[[light]]\ntype = \"spot\"\nposition = [0, 1.9, 0]\n\
+                         direction = [0, -1, 0]\ninner = 30.0\nouter = 40.0\nintensity = 10.0\n";
+    const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+    fn manifest() -> &'static Path {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    fn assets() -> PathBuf {
+        manifest().join("../shared/assets")
+    }
+
+    /// Loads `toml` written as `scene.toml` next to `files`.
+    fn load(toml: &str, files: &[(&str, &[u8])]) -> Result<Scene, SceneError> {
+        let mut all = vec![("scene.toml", toml.as_bytes())];
+        all.extend_from_slice(files);
+        let dir = temp_files(&all);
+        load_scene_file(&dir.path().join("scene.toml"), &dir.path().join("assets"))
+    }
+
+    fn ok(toml: &str, files: &[(&str, &[u8])]) -> Scene {
+        load(toml, files).unwrap_or_else(|e| panic!("{e}\n{toml}"))
+    }
+
+    fn invalid(toml: &str, expect_field: &str, words: &[&str]) {
+        match load(toml, &[("t.obj", TRI.as_bytes())]) {
+            Err(SceneError::Invalid {
+                path,
+                field,
+                message,
+            }) => {
+                assert!(path.ends_with("scene.toml"));
+                assert_eq!(field, expect_field, "message: {message}");
+                for w in words {
+                    assert!(message.contains(w), "{message:?} lacks {w:?}");
+                }
+            }
+            other => panic!("expected Invalid {expect_field}, got {other:?}\n{toml}"),
+        }
+    }
+
+    fn toml_err(toml: &str, words: &[&str]) {
+        match load(toml, &[]) {
+            Err(SceneError::Toml { path, message }) => {
+                assert!(path.ends_with("scene.toml"));
+                for w in words {
+                    assert!(message.contains(w), "{message:?} lacks {w:?}");
+                }
+            }
+            other => panic!("expected Toml error, got {other:?}\n{toml}"),
+        }
+    }
+
+    fn base() -> String {
+        format!("{CAMERA}{LIGHT}")
+    }
+
+    #[test]
+    fn minimal_scene_and_defaults() {
+        let s = ok(&base(), &[]);
+        assert_eq!(s.name, "scene");
+        assert_eq!(s.triangle_count(), 0);
+        assert_eq!(s.lights.len(), 1);
+        assert_eq!(s.camera.up, Vec3::Y);
+        assert!(s.camera.near > 0.0 && s.camera.far > s.camera.near);
+        let s = ok(
+            &format!("name = \"x\"\ninclude_default_room = true\n{}", base()),
+            &[],
+        );
+        assert_eq!(s.name, "x");
+        assert_eq!(s.triangle_count(), default::ROOM_TRIANGLES);
+        let diag = (default::ROOM_MAX - default::ROOM_MIN).length();
+        assert!((s.camera.near - 0.01 * diag).abs() < 1e-6);
+        assert!(s.camera.far >= 10.0 * diag);
+    }
+
+    #[test]
+    fn missing_scene_file() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let p = dir.path().join("absent.toml");
+        match load_scene_file(&p, dir.path()) {
+            Err(e @ SceneError::Io { .. }) => assert!(e.to_string().contains("absent.toml")),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn syntax_error() {
+        toml_err(&format!("{}fov = = 3\n", base()), &["line"]);
+        toml_err("[camera\n", &["line 1"]);
+    }
+
+    #[test]
+    fn unknown_keys() {
+        toml_err(&format!("colour = 1\n{}", base()), &["colour"]);
+        toml_err(&format!("{CAMERA}fovy = 3\n{LIGHT}"), &["fovy"]);
+        toml_err(&format!("{}colour = [1, 1, 1]\n", base()), &["colour"]);
+        toml_err(
+            &format!("{}[[model]]\npath = \"t.obj\"\nscael = 2\n", base()),
+            &["scael"],
+        );
+        toml_err(&format!("{}[lights]\nx = 1\n", base()), &["lights"]);
+    }
+
+    #[test]
+    fn wrong_types_and_missing_fields() {
+        toml_err(
+            &format!("[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = \"wide\"\n{LIGHT}"),
+            &["fov", "line 4"],
+        );
+        toml_err(
+            &format!("{}[[model]]\npath = \"t.obj\"\nscale = \"big\"\n", base()),
+            &["scale", "a number or an array of 3 numbers"],
+        );
+        toml_err(
+            &format!("[camera]\neye = [0, 1, 3.4]\nfov = 40\n{LIGHT}"),
+            &["target"],
+        );
+        toml_err(
+            &format!("{}include_default_room = \"yes\"\n", base()),
+            &["include_default_room"],
+        );
+        toml_err(LIGHT, &["camera"]);
+    }
+
+    #[test]
+    fn fov_range() {
+        for bad in ["0", "0.0", "180", "180.0", "-5", "nan", "inf"] {
+            let t = format!("[camera]\neye = [0, 1, 3]\ntarget = [0, 1, 0]\nfov = {bad}\n{LIGHT}");
+            invalid(&t, "camera.fov", &[]);
+        }
+        let t = format!("[camera]\neye = [0, 1, 3]\ntarget = [0, 1, 0]\nfov = 179.5\n{LIGHT}");
+        assert_eq!(ok(&t, &[]).camera.fov_y_deg, 179.5);
+    }
+
+    #[test]
+    fn camera_checks() {
+        let cam = |extra: &str| {
+            format!("[camera]\neye = [0, 1, 3]\ntarget = [0, 1, 0]\nfov = 40\n{extra}\n{LIGHT}")
+        };
+        invalid(&cam("near = 0"), "camera.near", &["> 0"]);
+        invalid(&cam("near = 2\nfar = 1"), "camera.far", &["greater"]);
+        invalid(&cam("near = 1\nfar = 1"), "camera.far", &[]);
+        invalid(&cam("up = [0, 0, 0]"), "camera.up", &["zero"]);
+        invalid(&cam("up = [0, 0, 2]"), "camera.up", &["parallel"]);
+        invalid(&cam("up = [0, 1]"), "camera.up", &["3"]);
+        invalid(
+            &format!("[camera]\neye = [0, 1, 0]\ntarget = [0, 1, 0]\nfov = 40\n{LIGHT}"),
+            "camera.target",
+            &["eye"],
+        );
+        invalid(
+            &format!("[camera]\neye = [0, 1, 3, 4]\ntarget = [0, 1, 0]\nfov = 40\n{LIGHT}"),
+            "camera.eye",
+            &["exactly 3", "got 4"],
+        );
+        invalid(
+            &format!("[camera]\neye = [0, nan, 3]\ntarget = [0, 1, 0]\nfov = 40\n{LIGHT}"),
+            "camera.eye",
+            &["finite"],
+        );
+        let s = ok(&cam("near = 0.5\nfar = 7\nup = [0, 2, 0]"), &[]);
+        assert_eq!((s.camera.near, s.camera.far), (0.5, 7.0));
+        assert_eq!(s.camera.up, Vec3::Y);
+    }
+
+    #[test]
+    fn light_checks() {
+        let light = |body: &str| format!("{CAMERA}[[light]]\n{body}\n");
+        let full = |over: &[(&str, &str)]| {
+            let mut kv = vec![
+                ("type", "\"spot\""),
+                ("position", "[0, 1.9, 0]"),
+                ("direction", "[0, -1, 0]"),
+                ("inner", "30"),
+                ("outer", "40"),
+                ("intensity", "10"),
+            ];
+            for (k, v) in over {
+                kv.retain(|(k2, _)| k2 != k);
+                if !v.is_empty() {
+                    kv.push((k, v));
+                }
+            }
+            light(
+                &kv.iter()
+                    .map(|(k, v)| format!("{k} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join("\n"),
+            )
+        };
+        invalid(CAMERA, "light", &["at least one"]);
+        invalid(
+            &full(&[("type", "\"point\"")]),
+            "light[0].type",
+            &["point", "spot"],
+        );
+        invalid(
+            &full(&[("direction", "[0, 0, 0]")]),
+            "light[0].direction",
+            &["zero"],
+        );
+        invalid(
+            &full(&[("direction", "[0, -1]")]),
+            "light[0].direction",
+            &["3"],
+        );
+        invalid(&full(&[("inner", "0")]), "light[0].inner", &["> 0"]);
+        invalid(&full(&[("inner", "50")]), "light[0].inner", &["outer"]);
+        invalid(&full(&[("outer", "91")]), "light[0].outer", &["90"]);
+        invalid(
+            &full(&[("intensity", "-1")]),
+            "light[0].intensity",
+            &[">= 0"],
+        );
+        invalid(
+            &full(&[("intensity", "inf")]),
+            "light[0].intensity",
+            &["finite"],
+        );
+        invalid(
+            &full(&[("color", "[1, -1, 1]")]),
+            "light[0].color",
+            &[">= 0"],
+        );
+        invalid(
+            &full(&[("position", "[0, 1, nan]")]),
+            "light[0].position",
+            &["finite"],
+        );
+        toml_err(&full(&[("outer", "")]), &["outer"]);
+        // Second light named by its index.
+        let two = format!("{}[[light]]\nposition = [0, 1, 0]\ndirection = [1, 0, 0]\ninner = 10\nouter = 100\nintensity = 1\n", base());
+        invalid(&two, "light[1].outer", &[]);
+
+        let s = ok(
+            &full(&[
+                ("inner", "40"),
+                ("direction", "[0, -2, 0]"),
+                ("color", "[1, 0.5, 0]"),
+                ("type", ""),
+            ]),
+            &[],
+        );
+        let l = &s.lights[0];
+        assert_eq!(l.color, Vec3::new(1.0, 0.5, 0.0));
+        assert_eq!(
+            l.kind,
+            LightKind::Spot {
+                direction: Vec3::NEG_Y,
+                inner_deg: 40.0,
+                outer_deg: 40.0
+            }
+        );
+    }
+
+    #[test]
+    fn model_checks() {
+        let model = |extra: &str| format!("{}[[model]]\npath = \"t.obj\"\n{extra}\n", base());
+        for bad in ["0", "-1", "0.0", "[1, 0, 1]", "[1, -2, 1]"] {
+            invalid(
+                &model(&format!("scale = {bad}")),
+                "model[0].scale",
+                &["scale must be > 0"],
+            );
+        }
+        invalid(&model("scale = [1, 2]"), "model[0].scale", &["3"]);
+        invalid(&model("scale = nan"), "model[0].scale", &["finite"]);
+        invalid(&model("translate = [1, 2]"), "model[0].translate", &["3"]);
+        invalid(
+            &model("rotate = [0, inf, 0]"),
+            "model[0].rotate",
+            &["finite"],
+        );
+        invalid(
+            &model("albedo = [1.5, 0, 0]"),
+            "model[0].albedo",
+            &["[0, 1]"],
+        );
+        invalid(
+            &format!(
+                "{}[[model]]\npath = \"t.obj\"\n[[model]]\npath = \"\"\n",
+                base()
+            ),
+            "model[1].path",
+            &["empty"],
+        );
+        invalid(
+            &format!("{}[[model]]\npath = \"t.ply\"\n", base()),
+            "model[0].path",
+            &["t.ply", ".obj"],
+        );
+        invalid(
+            &model("scale = 3e38\ntranslate = [3e38, 0, 0]"),
+            "model[0]",
+            &["not finite"],
+        );
+    }
+
+    #[test]
+    fn missing_model() {
+        let t = format!("{}[[model]]\npath = \"sub/missing.obj\"\n", base());
+        match load(&t, &[]) {
+            Err(e @ SceneError::Model { .. }) => {
+                let SceneError::Model { ref path, .. } = e else {
+                    unreachable!()
+                };
+                assert!(path.ends_with("sub/missing.obj"), "{path:?}");
+                assert!(e.to_string().contains("missing.obj"));
+            }
+            other => panic!("{other:?}"),
+        }
+        // A broken model's error comes through with its line.
+        let t = format!("{}[[model]]\npath = \"bad.obj\"\n", base());
+        match load(&t, &[("bad.obj", b"v 0 0 0\nf 1 2\n")]) {
+            Err(SceneError::Model { path, message }) => {
+                assert!(path.ends_with("bad.obj"));
+                assert!(message.contains("line 2"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn assets_prefix_and_relative_paths() {
+        let t = format!(
+            "{}[[model]]\npath = \"@assets/a/t.obj\"\n[[model]]\npath = \"models\\\\t.obj\"\n",
+            base()
+        );
+        let s = ok(
+            &t,
+            &[
+                ("assets/a/t.obj", TRI.as_bytes()),
+                ("models/t.obj", TRI.as_bytes()),
+            ],
+        );
+        assert_eq!(s.triangle_count(), 2);
+        assert_eq!(s.submeshes.len(), 2);
+        assert_eq!(s.submeshes[1].first_index, 3);
+        assert_eq!(s.indices[3..6], [3, 4, 5]);
+        assert_eq!(s.materials.len(), 2);
+        assert_eq!(s.submeshes[1].material, 1);
+    }
+
+    #[test]
+    fn transforms_are_baked() {
+        let t = format!(
+            "{}[[model]]\npath = \"t.obj\"\ntranslate = [1, 2, 3]\nrotate = [0, 90, 0]\nscale = [2, 1, 1]\nalbedo = [0.1, 0.2, 0.3]\n",
+            base()
+        );
+        let s = ok(&t, &[("t.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 1\nf 1 2 3\n")]);
+        let p: Vec<Vec3> = s.vertices.iter().map(|v| Vec3::from(v.pos)).collect();
+        // Scale x by 2, then rotate 90° about y (x -> -z, z -> x), then translate.
+        let expect = [
+            Vec3::new(1.0, 2.0, 3.0),
+            Vec3::new(1.0, 2.0, 1.0),
+            Vec3::new(2.0, 3.0, 3.0),
+        ];
+        for (a, b) in p.iter().zip(expect) {
+            assert!((*a - b).length() < 1e-5, "{a} vs {b}");
+        }
+        // The normal stays perpendicular to the transformed triangle and is unit length.
+        let geo = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        for v in &s.vertices {
+            let n = Vec3::from(v.normal);
+            assert!((n.length() - 1.0).abs() < 1e-5);
+            assert!((n - geo).length() < 1e-5, "{n} vs {geo}");
+        }
+        assert_eq!(s.materials[0].albedo, Vec3::new(0.1, 0.2, 0.3));
+        let m = &s.submeshes[0];
+        assert!((m.bounds_min - Vec3::new(1.0, 2.0, 1.0)).length() < 1e-5);
+        assert!((m.bounds_max - Vec3::new(2.0, 3.0, 3.0)).length() < 1e-5);
+        // Rotation order: X first, then Y, then Z.
+        let t = format!(
+            "{}[[model]]\npath = \"t.obj\"\nrotate = [90, 90, 0]\n",
+            base()
+        );
+        let s = ok(&t, &[("t.obj", b"v 0 1 0\nv 0 1 0\nv 0 1 0\nf 1 2 3\n")]);
+        // y --Rx(90)--> z --Ry(90)--> x
+        assert!((Vec3::from(s.vertices[0].pos) - Vec3::X).length() < 1e-5);
+    }
+
+    #[test]
+    fn shared_textures_and_missing_mtl_warning() {
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nusemtl a\nf 1/1 2/1 3/1\n";
+        let png = {
+            let img = image::RgbaImage::from_pixel(1, 1, image::Rgba([1, 2, 3, 4]));
+            let mut buf = std::io::Cursor::new(Vec::new());
+            img.write_to(&mut buf, image::ImageFormat::Png)
+                .expect("png");
+            buf.into_inner()
+        };
+        let t = format!(
+            "{}[[model]]\npath = \"a.obj\"\n[[model]]\npath = \"b.obj\"\n[[model]]\npath = \"c.obj\"\nalbedo = [0.5, 0.5, 0.5]\n",
+            base()
+        );
+        let files: &[(&str, &[u8])] = &[
+            ("a.obj", obj.as_bytes()),
+            ("b.obj", obj.as_bytes()),
+            ("c.obj", obj.as_bytes()),
+            ("m.mtl", b"newmtl a\nmap_Kd t.png\n"),
+            ("t.png", &png),
+        ];
+        let s = ok(&t, files);
+        assert_eq!(s.textures.len(), 1);
+        assert_eq!(s.materials.len(), 3);
+        assert_eq!(s.materials[0].texture, Some(0));
+        assert_eq!(s.materials[1].texture, Some(0));
+        assert_eq!(
+            s.materials[2].texture, None,
+            "albedo override drops the texture"
+        );
+        assert_eq!(s.materials[2].albedo, Vec3::splat(0.5));
+
+        let t = format!("{}[[model]]\npath = \"a.obj\"\n", base());
+        let (r, warnings) = capture_warnings(|| load(&t, &[("a.obj", obj.as_bytes())]));
+        assert_eq!(r.expect("load").triangle_count(), 1);
+        warnings.assert_mentions("m.mtl");
+    }
+
+    // ---- the shipped scene files ----
+
+    fn scene_file(name: &str) -> Option<Scene> {
+        let assets = assets();
+        if !assets.is_dir() {
+            println!("skipping {name}: {} not found", assets.display());
+            return None;
+        }
+        let p = manifest().join("scenes").join(name);
+        let t = std::time::Instant::now();
+        let s = load_scene_file(&p, &assets).unwrap_or_else(|e| panic!("{e}"));
+        println!(
+            "{name}: {} triangles, {} textures, bounds {:?}, loaded in {:?}",
+            s.triangle_count(),
+            s.textures.len(),
+            s.bounds(),
+            t.elapsed()
+        );
+        Some(s)
+    }
+
+    /// Fraction of the vertices of `s` (from index `first_vertex` on) inside the view
+    /// frustum for a 16:9 and a 1:1 viewport.
+    fn visible_fraction(s: &Scene, first_vertex: usize) -> (f32, f32) {
+        let c = &s.camera;
+        let f = (c.target - c.eye).normalize();
+        let r = f.cross(c.up).normalize();
+        let u = r.cross(f);
+        let tan_half = (c.fov_y_deg.to_radians() * 0.5).tan();
+        let mut inside = [0usize; 2];
+        let verts = &s.vertices[first_vertex..];
+        for v in verts {
+            let d = Vec3::from(v.pos) - c.eye;
+            let (x, y, z) = (d.dot(r), d.dot(u), d.dot(f));
+            for (k, aspect) in [16.0 / 9.0, 1.0].into_iter().enumerate() {
+                if z > c.near
+                    && z < c.far
+                    && y.abs() <= z * tan_half
+                    && x.abs() <= z * tan_half * aspect
+                {
+                    inside[k] += 1;
+                }
+            }
+        }
+        let n = verts.len().max(1) as f32;
+        (inside[0] as f32 / n, inside[1] as f32 / n)
+    }
+
+    /// The model part of a room scene stands on the floor inside the room and is fully
+    /// in view.
+    fn check_room_scene(s: &Scene, height: std::ops::Range<f32>) {
+        let room_vertices = default::room().0.len();
+        let lo = s.vertices[room_vertices..]
+            .iter()
+            .fold(Vec3::INFINITY, |a, v| a.min(Vec3::from(v.pos)));
+        let hi = s.vertices[room_vertices..]
+            .iter()
+            .fold(Vec3::NEG_INFINITY, |a, v| a.max(Vec3::from(v.pos)));
+        println!("  model bounds {lo} .. {hi}");
+        assert!(
+            lo.y.abs() < 0.01,
+            "model stands on the floor: min y {}",
+            lo.y
+        );
+        assert!(
+            height.contains(&(hi.y - lo.y)),
+            "model height {}",
+            hi.y - lo.y
+        );
+        assert!(lo.cmpgt(default::ROOM_MIN).all() && hi.cmplt(default::ROOM_MAX).all());
+        let (wide, square) = visible_fraction(s, room_vertices);
+        assert_eq!((wide, square), (1.0, 1.0), "model fully in view");
+    }
+
+    #[test]
+    fn bunny_scene() {
+        let Some(s) = scene_file("bunny.toml") else {
+            return;
+        };
+        let obj = assets().join("stanford-bunny/stanford-bunny.obj");
+        let faces = std::fs::read_to_string(&obj)
+            .expect("bunny obj")
+            .lines()
+            .filter(|l| l.starts_with("f "))
+            .count();
+        assert_eq!(faces, 69_451);
+        assert_eq!(s.triangle_count(), default::ROOM_TRIANGLES + faces);
+        check_room_scene(&s, 0.5..0.9);
+        let room_vertices = default::room().0.len();
+        let lo = s.vertices[room_vertices..]
+            .iter()
+            .fold(Vec3::INFINITY, |a, v| a.min(Vec3::from(v.pos)));
+        let hi = s.vertices[room_vertices..]
+            .iter()
+            .fold(Vec3::NEG_INFINITY, |a, v| a.max(Vec3::from(v.pos)));
+        let width = (hi.x - lo.x).max(hi.z - lo.z);
+        assert!((0.7..0.9).contains(&width), "bunny ~0.8 m wide: {width}");
+    }
+
+    #[test]
+    fn buddha_scene() {
+        let Some(s) = scene_file("buddha.toml") else {
+            return;
+        };
+        assert_eq!(s.triangle_count(), default::ROOM_TRIANGLES + 100_000);
+        check_room_scene(&s, 1.15..1.25);
+    }
+
+    #[test]
+    fn car_scene() {
+        let Some(s) = scene_file("car.toml") else {
+            return;
+        };
+        assert!(!s.textures.is_empty());
+        assert_eq!(s.textures.len(), 1, "Blue.png shared by body and tyres");
+        check_room_scene(&s, 0.3..0.7);
+    }
+
+    #[test]
+    fn other_scenes() {
+        for name in ["cornell-box.toml", "windmill.toml", "sponza.toml"] {
+            let Some(s) = scene_file(name) else { return };
+            assert!(s.triangle_count() > 0);
+            assert!(!s.lights.is_empty());
+            let (wide, square) = visible_fraction(&s, 0);
+            println!("  {name}: visible fraction 16:9 {wide:.3}, 1:1 {square:.3}");
+            if name != "sponza.toml" {
+                assert!(wide > 0.99 && square > 0.95, "{name} framed");
+            }
+            // Lights of the enclosed scenes sit inside the geometry's bounds.
+            if name != "windmill.toml" {
+                let (lo, hi) = s.bounds();
+                for l in &s.lights {
+                    assert!(
+                        l.position.cmpge(lo).all() && l.position.cmple(hi).all(),
+                        "{name}"
+                    );
+                }
+            }
+        }
+    }
+}

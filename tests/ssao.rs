@@ -1,0 +1,188 @@
+//! SSAO (thesis §3.1) on the built-in scene: open floor unoccluded, corners and box bases
+//! occluded, no halo behind a box with the bilateral blur, scale invariance, finite values.
+
+mod common;
+
+use bounce::app::render;
+use bounce::passes::ssao::{Blur, SsaoSettings};
+use bounce::renderer::{project_to_pixel, Settings, View};
+use bounce::scene::default::*;
+use bounce::scene::Scene;
+use common::*;
+use glam::{Mat3, Vec3};
+
+fn settings(size: u32, view: View, blur: Blur, radius: Option<f32>) -> Settings {
+    Settings {
+        width: size,
+        height: size,
+        view,
+        ssao: SsaoSettings {
+            blur,
+            radius,
+            ..SsaoSettings::default()
+        },
+        ..Settings::default()
+    }
+}
+
+/// AO (red channel of the AO view) for every pixel.
+fn ao_image(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> (Vec<f32>, u32) {
+    let img = render(ctx, scene, s, 1).expect("render").images;
+    (img.hdr.chunks_exact(4).map(|p| p[0]).collect(), img.width)
+}
+
+fn ao_at(scene: &Scene, ao: &[f32], size: u32, p: Vec3, r: i32) -> f32 {
+    let (x, y) = project_to_pixel(scene, size, size, p).expect("in front");
+    let (cx, cy) = (x as i32, y as i32);
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            sum += ao[((cy + dy) as u32 * size + (cx + dx) as u32) as usize];
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+/// A floor point `gap` in front of the short box's +z face (box-local), at its middle.
+fn short_box_base(gap: f32) -> Vec3 {
+    let rot = Mat3::from_rotation_y(SHORT_BOX_YAW_DEG.to_radians());
+    let local = Vec3::new(0.0, -SHORT_BOX_SIZE.y * 0.5, SHORT_BOX_SIZE.z * 0.5 + gap);
+    let p = SHORT_BOX_CENTER + rot * local;
+    Vec3::new(p.x, 1e-3, p.z)
+}
+
+#[test]
+fn open_floor_corners_and_box_bases() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 256;
+    let (ao, _) = ao_image(
+        &ctx,
+        &scene,
+        &settings(size, View::Ao, Blur::Bilateral, None),
+    );
+    let open = ao_at(&scene, &ao, size, Vec3::new(-0.35, 1e-3, 0.6), 2);
+    let corner_left = ao_at(
+        &scene,
+        &ao,
+        size,
+        Vec3::new(ROOM_MIN.x + 0.03, 1e-3, 0.5),
+        1,
+    );
+    let corner_right = ao_at(
+        &scene,
+        &ao,
+        size,
+        Vec3::new(ROOM_MAX.x - 0.03, 1e-3, 0.5),
+        1,
+    );
+    let base = ao_at(&scene, &ao, size, short_box_base(0.03), 1);
+    eprintln!("open floor {open:.3}, left corner {corner_left:.3}, right corner {corner_right:.3}, short box base {base:.3}");
+    assert!(open >= 0.9, "open floor AO {open}");
+    // Margin: corners and box bases at least 0.15 below the open floor.
+    for (name, v) in [
+        ("left corner", corner_left),
+        ("right corner", corner_right),
+        ("box base", base),
+    ] {
+        assert!(
+            v <= open - 0.15,
+            "{name} AO {v} not clearly below open floor {open}"
+        );
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn no_halo_on_the_back_wall_behind_the_short_box() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 256;
+    // Find the first back-wall pixel above the short box's silhouette in the column of
+    // the box's centre, using the world-position view.
+    let pos = render(
+        &ctx,
+        &scene,
+        &settings(size, View::Position, Blur::Bilateral, None),
+        1,
+    )
+    .unwrap()
+    .images;
+    let (cx, cy) = project_to_pixel(&scene, size, size, SHORT_BOX_CENTER + Vec3::Y * 0.29).unwrap();
+    let (cx, mut y) = (cx as u32, cy as u32);
+    let z_at = |y: u32| pos.hdr[4 * (y * size + cx) as usize + 2];
+    while y > 0 && z_at(y) > ROOM_MIN.z + 1e-3 {
+        y -= 1;
+    }
+    assert!(y > 10, "no back wall above the short box");
+    let halo_y = y - 2; // two pixels above the silhouette, on the wall
+    let open_y = halo_y - 40; // the same wall higher up, far from any box
+    for blur in [Blur::Bilateral, Blur::Box] {
+        let (ao, _) = ao_image(&ctx, &scene, &settings(size, View::Ao, blur, None));
+        let at = |y: u32| ao[(y * size + cx) as usize];
+        let (halo, open) = (at(halo_y), at(open_y));
+        eprintln!("{blur:?}: wall behind box {halo:.3}, open wall {open:.3} (column {cx}, rows {halo_y}/{open_y})");
+        if blur == Blur::Bilateral {
+            assert!(
+                (halo - open).abs() <= 0.05,
+                "halo: {halo} vs open wall {open}"
+            );
+        }
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn scale_invariance_by_100() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 128;
+    let r = 0.3;
+    let (a, _) = ao_image(
+        &ctx,
+        &scene,
+        &settings(size, View::Ao, Blur::Bilateral, Some(r)),
+    );
+    let big = scene.scaled(100.0);
+    let (b, _) = ao_image(
+        &ctx,
+        &big,
+        &settings(size, View::Ao, Blur::Bilateral, Some(r * 100.0)),
+    );
+    let mad: f32 = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f32>() / a.len() as f32;
+    eprintln!("mean |AO(1) - AO(100)| = {mad:.5}");
+    assert!(mad < 0.01, "mean absolute difference {mad}");
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn ao_is_finite_everywhere_and_one_on_background() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 96; // not a multiple of the 8×8 workgroup or the 4×4 noise tile: border paths
+    for view in [View::AoRaw, View::Ao] {
+        for blur in [Blur::Box, Blur::Bilateral] {
+            let s = Settings {
+                width: size + 5,
+                height: size,
+                ..settings(size, view, blur, None)
+            };
+            let img = render(&ctx, &scene, &s, 1).unwrap().images;
+            let ao: Vec<f32> = img.hdr.chunks_exact(4).map(|p| p[0]).collect();
+            assert_eq!(non_finite(&ao), 0);
+            assert!(
+                ao.iter().all(|v| (0.0..=1.0).contains(v)),
+                "{view:?} {blur:?} out of [0,1]"
+            );
+            // The top-left corner looks past the room: background, AO exactly 1.
+            assert_eq!(ao[0], 1.0);
+        }
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}
