@@ -15,27 +15,45 @@ layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
 
 // Eq. 1 with the 1/pi of a diffuse pixel light, so the result is irradiance (W/m^2):
 //   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4).
-// Singularity guard: |x - x_p|^2 is clamped from below by the area the pixel light stands
-// for (flux.a), so E_p <= Phi_p / (pi A_p): a receiver on or next to the VPL gets at most
-// the patch's own exitance / pi instead of infinity, at every scene scale. Empty texels
-// (no geometry, flux.a = 0) contribute nothing, so 0/0 never happens.
+// Singularity guard: the pixel light stands for a patch of area A_p (flux.a), so the
+// distance term is softened to |d|^2 (|d|^2 + A_p/pi): exact on the axis of a disc of
+// that area, unchanged when |d|^2 >> A_p, and bounded by the patch's exitance Phi_p/A_p
+// as x -> x_p (the cosine factors over |d|^2 are <= 1). |d| = 0 exactly and empty texels
+// (no geometry, flux.a = 0) contribute nothing, so 0/0 never happens; A_p scales with the
+// scene, so the guard does too.
 vec3 vpl_irradiance(vec3 x, vec3 n, ivec2 texel) {
     vec4 flux = texelFetch(rsm_flux, texel, 0);
     if (!(flux.a > 0.0)) return vec3(0.0);
     vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
     vec3 d = x - xp;
-    float d2 = max(dot(d, d), flux.a);
+    float dd = dot(d, d);
+    if (!(dd > 0.0)) return vec3(0.0);
     float cp = max(dot(np, d), 0.0);
     float cx = max(dot(n, -d), 0.0);
-    return flux.rgb * (cp * cx / (PI * d2 * d2));
+    return flux.rgb * (cp * cx / (PI * dd * (dd + flux.a * (1.0 / PI))));
 }
 
 // Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the RSM.
-vec3 gather(vec3 x, vec3 n) {
+// Receivers outside the light's frustum (upper walls, the ceiling behind a downward spot)
+// have no projection in the map; the thesis would give them no indirect light. We centre
+// the pattern on the map's border texel nearest to them instead: clamped (s, t) in front
+// of the light, and the border point in the direction of x around the light's axis behind
+// it (lp.xy is that direction when lp.w <= 0).
+vec2 rsm_coordinate(vec3 x) {
     vec4 lp = frame.light_view_proj * vec4(x, 1.0);
-    if (lp.w <= 0.0) return vec3(0.0);
-    vec2 st = (lp.xy / lp.w) * 0.5 + 0.5;
+    vec2 st;
+    if (lp.w > 0.0) {
+        st = (lp.xy / lp.w) * 0.5 + 0.5;
+    } else {
+        vec2 d = lp.xy;
+        st = 0.5 + 0.5 * d / max(max(abs(d.x), abs(d.y)), 1e-30);
+    }
+    return clamp(st, vec2(0.0), vec2(1.0));
+}
+
+vec3 gather(vec3 x, vec3 n) {
+    vec2 st = rsm_coordinate(x);
     int size = int(frame.indirect.z);
     uint count = uint(frame.indirect.w);
     vec3 e = vec3(0.0);

@@ -2,11 +2,18 @@
 #extension GL_GOOGLE_include_directive : require
 // Exact-model reference (`bounce reference indirect`): Eq. 2 summed over EVERY RSM texel
 // at every full-resolution pixel, no sampling, no interpolation. Dispatched tile by tile
-// (one submission each) so no single submission runs long enough to trip a timeout.
+// (one submission each) so no single submission runs long enough to trip a timeout, and
+// over the RSM in bands of rows accumulated into the output: llvmpipe (lavapipe) silently
+// stops a shader invocation's loops after about 2^17 iterations, which truncated the sum
+// for RSMs larger than ~362^2 when one invocation looped over every texel.
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
-layout(push_constant) uniform Tile { ivec2 origin; } tile;
+layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform image2D out_e;
+layout(push_constant) uniform Tile {
+    ivec2 origin; // first pixel of the tile
+    int row0;     // first RSM row of this band
+    int rows;     // rows in this band
+} tile;
 void main() {
     ivec2 p = tile.origin + ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = ivec2(frame.screen.xy);
@@ -18,8 +25,9 @@ void main() {
     }
     vec3 x = texelFetch(g_position, p, 0).xyz;
     int n = int(frame.indirect.z);
-    vec3 e = vec3(0.0);
-    for (int j = 0; j < n; ++j)
+    vec3 e = tile.row0 == 0 ? vec3(0.0) : imageLoad(out_e, p).rgb;
+    int end = min(tile.row0 + tile.rows, n);
+    for (int j = tile.row0; j < end; ++j)
         for (int i = 0; i < n; ++i)
             e += vpl_irradiance(x, nrm.xyz, ivec2(i, j));
     imageStore(out_e, p, vec4(e, 1.0));

@@ -107,3 +107,51 @@ pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassT
         frame_wall_ms: f64::NAN,
     }
 }
+
+/// The sampled + interpolated indirect irradiance of one frame (RGBA per pixel, the
+/// `indirect` view) and the exact-model irradiance for the same G-buffer and RSM.
+pub struct IndirectPair {
+    pub width: u32,
+    pub height: u32,
+    pub sampled: Vec<f32>,
+    pub exact: Vec<f32>,
+    /// Geometry mask (true where a surface is visible).
+    pub mask: Vec<bool>,
+}
+
+/// Render one frame and evaluate the exact model (`progress(done, total)` per tile).
+pub fn indirect_pair(
+    ctx: &Context,
+    scene: &Scene,
+    settings: &Settings,
+    tile: u32,
+    progress: impl FnMut(u32, u32),
+) -> Result<IndirectPair> {
+    let mut s = settings.clone();
+    s.view = crate::renderer::View::Indirect;
+    if !s.indirect.enabled {
+        bail!("the indirect reference needs indirect light (remove --no-indirect)");
+    }
+    let mut renderer = Renderer::new(ctx, scene, s)?;
+    let r = renderer
+        .render_frame(ctx, true)
+        .and_then(|_| renderer.read_images())
+        .and_then(|img| Ok((img, renderer.exact_indirect(ctx, tile, progress)?)));
+    renderer.destroy(ctx);
+    let (img, exact) = r?;
+    let mask = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
+    Ok(IndirectPair {
+        width: img.width,
+        height: img.height,
+        sampled: img.hdr,
+        exact,
+        mask,
+    })
+}
+
+/// RGB of an RGBA buffer.
+pub fn rgb(rgba: &[f32]) -> Vec<f32> {
+    rgba.chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect()
+}

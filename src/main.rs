@@ -25,8 +25,60 @@ struct Cli {
 enum Command {
     /// Render N frames offscreen: PNG (+ EXR) of the last, per-pass GPU timing table.
     Render(RenderArgs),
+    /// Ground truth for the same camera: ray-traced AO (CPU) or the exact indirect model (GPU).
+    #[command(subcommand)]
+    Reference(ReferenceCommand),
+    /// RMSE, PSNR and mean absolute error between two images (linear EXR or sRGB PNG).
+    Compare(CompareArgs),
     /// List the Vulkan devices and which one would be picked.
     Devices(DeviceArgs),
+}
+
+#[derive(Subcommand)]
+enum ReferenceCommand {
+    /// Ray-traced ambient occlusion with the same radius and falloff as SSAO (CPU, BVH,
+    /// all cores). Writes an EXR (or PNG) of AO per pixel.
+    Ao(ReferenceAoArgs),
+    /// Eq. 2 over every RSM texel at every pixel (GPU, tile by tile). Writes the exact
+    /// indirect irradiance as EXR and prints the sampled + interpolated result's error.
+    Indirect(ReferenceIndirectArgs),
+}
+
+#[derive(Args)]
+struct ReferenceAoArgs {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Cosine-weighted rays per pixel.
+    #[arg(long, default_value_t = 256)]
+    rays: u32,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+#[derive(Args)]
+struct ReferenceIndirectArgs {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Pixels per tile edge (one GPU submission per tile).
+    #[arg(long, default_value_t = 32)]
+    tile: u32,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image under test.
+    a: PathBuf,
+    /// The reference.
+    b: PathBuf,
+    /// Only pixels whose mask value (red channel) is above 0.5.
+    #[arg(long)]
+    mask: Option<PathBuf>,
+    /// Write the statistics as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write |A − B| (mean over channels) as a PNG, scaled so the largest difference is white.
+    #[arg(long)]
+    diff: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -36,7 +88,7 @@ struct DeviceArgs {
     device: Option<String>,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 struct RenderArgs {
     /// Scene file (TOML) or `default` for the built-in three-colour room.
     #[arg(long, default_value = "default")]
@@ -70,10 +122,10 @@ struct RenderArgs {
     #[arg(long, default_value_t = 200)]
     rsm_samples: u32,
     /// r_max of Eq. 3 in RSM texture units (fraction of the map).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 1.0)]
     rsm_radius: f32,
-    /// Sample weights: the thesis' ξ1² or the unbiased ξ1.
-    #[arg(long, value_enum, default_value = "thesis")]
+    /// Sample weights: the thesis' ξ1² or the unbiased ξ1 (default; 3-4× less error).
+    #[arg(long, value_enum, default_value = "unbiased")]
     rsm_weights: Weights,
     /// Indirect resolution: 1/16, 1/8, 1/4, 1/2 or 1 (samples per pixel along each axis).
     #[arg(long, default_value = "1/8", value_parser = parse_scale)]
@@ -160,7 +212,7 @@ fn context(device: Option<String>) -> Result<Context> {
     Context::new(&opts).context("cannot initialise Vulkan")
 }
 
-fn render(a: RenderArgs) -> Result<()> {
+fn scene_of(a: &RenderArgs) -> Result<Scene> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
         bail!("--scale = {} must be a positive number", a.scale);
     }
@@ -168,8 +220,11 @@ fn render(a: RenderArgs) -> Result<()> {
     if a.scale != 1.0 {
         scene = scene.scaled(a.scale);
     }
-    let ctx = context(a.device)?;
-    let settings = Settings {
+    Ok(scene)
+}
+
+fn settings_of(a: &RenderArgs) -> Settings {
+    Settings {
         width: a.width,
         height: a.height,
         shadow_map_size: a.rsm_size,
@@ -196,7 +251,37 @@ fn render(a: RenderArgs) -> Result<()> {
         },
         view: a.view,
         ..Settings::default()
-    };
+    }
+}
+
+fn check_validation(ctx: &Context) -> Result<()> {
+    if ctx.validation_enabled() {
+        let n = ctx.validation_message_count();
+        eprintln!("validation: {n} message(s)");
+        if n > 0 {
+            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
+        }
+    }
+    Ok(())
+}
+
+fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    let scene = scene_of(&a)?;
+    let settings = settings_of(&a);
+    let ctx = context(a.device.clone())?;
     eprintln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,
@@ -218,12 +303,154 @@ fn render(a: RenderArgs) -> Result<()> {
         r.stats.write_json(path)?;
         eprintln!("wrote {}", path.display());
     }
-    if ctx.validation_enabled() {
-        let n = ctx.validation_message_count();
-        eprintln!("validation: {n} message(s)");
-        if n > 0 {
-            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
+    check_validation(&ctx)
+}
+
+fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
+    let r = &a.render;
+    let scene = scene_of(r)?;
+    let settings = settings_of(r);
+    let params = bounce::reference::ao::AoParams {
+        radius: bounce::renderer::ssao_radius(&scene, &settings),
+        rays_per_pixel: a.rays,
+        seed: a.seed,
+    };
+    params.validate().map_err(anyhow::Error::msg)?;
+    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
+        bail!(
+            "--width/--height = {}x{} must be within 1..=16384",
+            r.width,
+            r.height
+        );
+    }
+    eprintln!(
+        "reference AO: {} ({} triangles) at {}x{}, radius {}, {} rays/pixel",
+        scene.name,
+        scene.triangle_count(),
+        r.width,
+        r.height,
+        params.radius,
+        params.rays_per_pixel
+    );
+    let t0 = std::time::Instant::now();
+    let ao = bounce::reference::ao::reference_ao(&scene, r.width, r.height, &params, true);
+    eprintln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
+    bounce::compare::write_ao_images(&r.out, r.width, r.height, &ao)?;
+    eprintln!("wrote {}", r.out.display());
+    if let Some(exr) = &r.exr {
+        bounce::compare::write_ao_images(exr, r.width, r.height, &ao)?;
+        eprintln!("wrote {}", exr.display());
+    }
+    Ok(())
+}
+
+fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
+    let r = &a.render;
+    let scene = scene_of(r)?;
+    let settings = settings_of(r);
+    let ctx = context(r.device.clone())?;
+    eprintln!(
+        "exact indirect: {} at {}x{}, RSM {}² = {} pixel lights per pixel",
+        scene.name,
+        r.width,
+        r.height,
+        settings.shadow_map_size,
+        settings.shadow_map_size as u64 * settings.shadow_map_size as u64
+    );
+    let tiles = (r.width.div_ceil(a.tile.max(8)) * r.height.div_ceil(a.tile.max(8))) as u64;
+    let pb = progress_bar(tiles, "exact model");
+    let t0 = std::time::Instant::now();
+    let pair = bounce::app::indirect_pair(&ctx, &scene, &settings, a.tile, |done, _| {
+        pb.set_position(done as u64)
+    })?;
+    pb.finish_and_clear();
+    eprintln!("evaluated in {:.2} s", t0.elapsed().as_secs_f64());
+    let out = if r.out.extension().is_some_and(|e| e == "png") {
+        r.out.with_extension("exr")
+    } else {
+        r.out.clone()
+    };
+    bounce::output::write_exr(&out, pair.width, pair.height, &pair.exact)?;
+    eprintln!("wrote {}", out.display());
+    // Display previews (exposure, clamp, sRGB) of the exact and the sampled result.
+    for (suffix, data) in [("", &pair.exact), ("-sampled", &pair.sampled)] {
+        let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+        let png = out.with_file_name(format!("{stem}{suffix}.png"));
+        let ldr = bounce::output::to_srgb8(data, r.exposure);
+        bounce::output::write_png(&png, pair.width, pair.height, &ldr)?;
+        eprintln!("wrote {}", png.display());
+    }
+    let e = bounce::compare::compare(
+        &bounce::app::rgb(&pair.sampled),
+        &bounce::app::rgb(&pair.exact),
+        3,
+        Some(&pair.mask),
+    )
+    .map_err(anyhow::Error::msg)?;
+    let mean = |v: &[f32]| {
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for (p, &m) in v.chunks_exact(4).zip(&pair.mask) {
+            if m {
+                sum += (p[0] + p[1] + p[2]) as f64 / 3.0;
+                n += 1;
+            }
         }
+        sum / n.max(1) as f64
+    };
+    println!(
+        "mean irradiance: sampled {:.5}, exact {:.5} (W/m²)",
+        mean(&pair.sampled),
+        mean(&pair.exact)
+    );
+    println!(
+        "sampled ({} samples, 1/{} resolution, {:?} weights) vs exact: {e}",
+        settings.indirect.samples,
+        if settings.indirect.interpolation {
+            settings.indirect.scale
+        } else {
+            1
+        },
+        settings.indirect.weights
+    );
+    check_validation(&ctx)
+}
+
+fn compare(a: CompareArgs) -> Result<()> {
+    let (wa, ha, ca, va) = bounce::compare::read_image_channels(&a.a)?;
+    let (wb, hb, _, vb) = bounce::compare::read_image_channels(&a.b)?;
+    if (wa, ha) != (wb, hb) {
+        bail!(
+            "{} is {wa}x{ha} but {} is {wb}x{hb}",
+            a.a.display(),
+            a.b.display()
+        );
+    }
+    let mask = match &a.mask {
+        Some(m) => Some(bounce::compare::read_mask(m, wa, ha)?),
+        None => None,
+    };
+    let e = bounce::compare::compare(&va, &vb, ca, mask.as_deref()).map_err(anyhow::Error::msg)?;
+    println!("{e}");
+    if let Some(d) = &a.diff {
+        let diff: Vec<f32> = va
+            .chunks_exact(ca)
+            .zip(vb.chunks_exact(ca))
+            .map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()).sum::<f32>() / ca as f32)
+            .collect();
+        let max = diff.iter().copied().fold(0.0f32, f32::max).max(1e-30);
+        let rgba: Vec<u8> = diff
+            .iter()
+            .flat_map(|&v| {
+                let g = (v / max * 255.0 + 0.5) as u8;
+                [g, g, g, 255]
+            })
+            .collect();
+        bounce::output::write_png(d, wa, ha, &rgba)?;
+        eprintln!("wrote {} (white = {max})", d.display());
+    }
+    if let Some(j) = &a.json {
+        std::fs::write(j, serde_json::to_string_pretty(&e)? + "\n")
+            .with_context(|| format!("cannot write {}", j.display()))?;
     }
     Ok(())
 }
@@ -246,6 +473,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => render(a),
+        Command::Reference(ReferenceCommand::Ao(a)) => reference_ao(a),
+        Command::Reference(ReferenceCommand::Indirect(a)) => reference_indirect(a),
+        Command::Compare(a) => compare(a),
         Command::Devices(a) => devices(a),
     };
     match result {

@@ -60,6 +60,22 @@ pub fn read_linear_rgb(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
     }
 }
 
+/// Linear RGBA f32 → sRGB RGBA8 (exposure, clamp, sRGB transfer function).
+pub fn to_srgb8(rgba: &[f32], exposure: f32) -> Vec<u8> {
+    let enc = |c: f32| {
+        let c = (c * exposure).clamp(0.0, 1.0);
+        let s = if c <= 0.0031308 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0 + 0.5) as u8
+    };
+    rgba.chunks_exact(4)
+        .flat_map(|p| [enc(p[0]), enc(p[1]), enc(p[2]), 255])
+        .collect()
+}
+
 pub fn srgb_to_linear(v: u8) -> f32 {
     let c = v as f32 / 255.0;
     if c <= 0.04045 {

@@ -199,6 +199,12 @@ pub fn project_to_pixel(scene: &Scene, width: u32, height: u32, p: Vec3) -> Opti
     ))
 }
 
+/// Half-angle (radians) of the spot light's shadow/RSM frustum: the outer cone plus a
+/// margin so PCF taps at the cone's edge stay inside, at most 85°.
+pub fn light_frustum_half_angle(outer_deg: f32) -> f32 {
+    (outer_deg.to_radians() * 1.05 + 0.02).min(85f32.to_radians())
+}
+
 /// The spot light's view-projection (square frustum enclosing the outer cone) and the
 /// world size of one shadow-map texel at distance 1 from the light.
 pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
@@ -214,8 +220,7 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
     // Any up vector not parallel to the axis.
     let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     let view = look_at_mat4(light.position, light.position + dir, up);
-    // Frustum half-angle = outer cone + a margin so PCF taps at the cone edge stay inside.
-    let half = (outer_deg.to_radians() * 1.05 + 0.02).min(85f32.to_radians());
+    let half = light_frustum_half_angle(*outer_deg);
     let (lo, hi) = scene.bounds();
     let extent = if lo.is_finite() && hi.is_finite() {
         // Farthest bounds corner from the light.

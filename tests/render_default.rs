@@ -29,7 +29,10 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     assert_eq!(non_finite(&r.images.hdr), 0, "NaN/Inf in the linear output");
     // Every listed pass ran and has a finite, positive time.
     let names: Vec<_> = r.stats.passes.iter().map(|p| p.name.as_str()).collect();
-    let expected: Vec<_> = frame_plan(&settings(256, 256)).iter().map(|p| p.name).collect();
+    let expected: Vec<_> = frame_plan(&settings(256, 256))
+        .iter()
+        .map(|p| p.name)
+        .collect();
     assert_eq!(names, expected);
     for p in &r.stats.passes {
         assert!(

@@ -96,12 +96,12 @@ impl Default for IndirectSettings {
         IndirectSettings {
             enabled: true,
             samples: 200,
-            radius: 0.3,
+            radius: 1.0,
             scale: 8,
             interpolation: true,
             position_threshold: 2.0,
             normal_threshold_deg: 25.0,
-            weights: Weights::Thesis,
+            weights: Weights::Unbiased,
             intensity: 1.0,
         }
     }
@@ -200,8 +200,12 @@ pub struct FallbackStats {
     pub fraction: f64,
 }
 
+/// Most RSM texels one exact-model invocation sums per dispatch.
+const EXACT_LOOP_BUDGET: u32 = 32768;
+
 pub struct Indirect {
     pub settings: IndirectSettings,
+    rsm_size: u32,
     pub lowres: Image,
     pub indirect: Image,
     pattern: Buffer,
@@ -406,6 +410,7 @@ impl Indirect {
         let exact = pipe("indirect_exact", shaders::INDIRECT_EXACT_COMP)?;
         Ok(Indirect {
             settings: settings.clone(),
+            rsm_size: rsm.size(),
             lowres,
             indirect,
             pattern,
@@ -557,21 +562,34 @@ impl Indirect {
         let ext = self.indirect.extent;
         let tile = tile.max(8);
         let (tx, ty) = (ext.width.div_ceil(tile), ext.height.div_ceil(tile));
+        // Bands of RSM rows: at most EXACT_LOOP_BUDGET texels per invocation and dispatch
+        // (see indirect_exact.comp for why).
+        let n = self.rsm_size;
+        let rows = (EXACT_LOOP_BUDGET / n).max(1);
         for j in 0..ty {
             for i in 0..tx {
                 ctx.record_and_submit(|cmd| {
-                    cmd.memory_barrier(
-                        vk::PipelineStageFlags::FRAGMENT_SHADER
-                            | vk::PipelineStageFlags::COMPUTE_SHADER
-                            | vk::PipelineStageFlags::TRANSFER,
-                        vk::AccessFlags::empty(),
-                        vk::PipelineStageFlags::COMPUTE_SHADER,
-                        vk::AccessFlags::empty(),
-                    );
-                    self.bind(cmd, frame_set, 1, self.exact);
-                    let origin = [(i * tile) as i32, (j * tile) as i32, 0, 0];
-                    cmd.push_constants(self.layout, bytemuck::cast_slice(&origin));
-                    cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);
+                    let mut row0 = 0;
+                    while row0 < n {
+                        cmd.memory_barrier(
+                            vk::PipelineStageFlags::FRAGMENT_SHADER
+                                | vk::PipelineStageFlags::COMPUTE_SHADER
+                                | vk::PipelineStageFlags::TRANSFER,
+                            vk::AccessFlags::SHADER_WRITE,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                        );
+                        self.bind(cmd, frame_set, 1, self.exact);
+                        let pc = [
+                            (i * tile) as i32,
+                            (j * tile) as i32,
+                            row0 as i32,
+                            rows as i32,
+                        ];
+                        cmd.push_constants(self.layout, bytemuck::cast_slice(&pc));
+                        cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);
+                        row0 += rows;
+                    }
                     Ok(())
                 })?;
                 progress(j * tx + i + 1, tx * ty);
@@ -579,13 +597,25 @@ impl Indirect {
         }
         let readback = ctx.create_readback_buffer(&self.indirect, 16)?;
         let r = ctx.record_and_submit(|cmd| {
-            cmd.memory_barrier(
+            cmd.image_barrier(
+                &self.indirect,
+                vk::ImageLayout::GENERAL,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::AccessFlags::SHADER_WRITE,
                 vk::PipelineStageFlags::TRANSFER,
                 vk::AccessFlags::TRANSFER_READ,
             );
-            cmd.copy_image_to_buffer_in(&self.indirect, vk::ImageLayout::GENERAL, &readback);
+            cmd.copy_image_to_buffer(&self.indirect, &readback);
+            cmd.image_barrier(
+                &self.indirect,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                vk::ImageLayout::GENERAL,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::empty(),
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+            );
             cmd.memory_barrier(
                 vk::PipelineStageFlags::TRANSFER,
                 vk::AccessFlags::TRANSFER_WRITE,

@@ -11,7 +11,8 @@ pub mod default;
 mod obj;
 mod toml_file;
 
-pub use toml_file::load_scene_file;
+pub use obj::{load_obj_bytes, parse_mtl_bytes, LoadedModel};
+pub use toml_file::{load_scene_file, load_scene_str};
 
 /// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).
 #[repr(C)]
@@ -99,10 +100,12 @@ pub struct Scene {
 /// Every way loading a scene can fail. Messages name the file (and line / field).
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("cannot read scene file {path}: {source}")]
+    // The I/O error is part of the message, not a `source()`: `anyhow`'s `{:#}` would
+    // print it twice otherwise.
+    #[error("cannot read scene file {path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error("scene file {path}: {message}")]
     Toml { path: PathBuf, message: String },

@@ -30,7 +30,7 @@ pub(crate) const DEFAULT_MATERIAL_NAME: &str = "default";
 /// `vertices`, `Submesh::first_index` indexes `indices`, `Submesh::material` indexes
 /// `materials` and `Material::texture` indexes `textures` (all local to this model).
 #[derive(Clone, Debug, Default)]
-pub(crate) struct LoadedModel {
+pub struct LoadedModel {
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
     pub submeshes: Vec<Submesh>,
@@ -45,12 +45,22 @@ pub(crate) struct LoadedModel {
 /// (relative) before the first element, a malformed or non-finite vertex coordinate.
 /// Messages name the offending line.
 pub(crate) fn load_obj(path: &Path) -> Result<LoadedModel, SceneError> {
+    let bytes = std::fs::read(path).map_err(|e| SceneError::Model {
+        path: path.to_owned(),
+        message: format!("cannot read file: {e}"),
+    })?;
+    load_obj_bytes(path, &bytes)
+}
+
+/// `load_obj` on the contents `bytes` of an OBJ file at `path`: `path` names the file in
+/// messages, and its directory is where `mtllib` files are looked up (they, and their
+/// textures, are still read from disk).
+pub fn load_obj_bytes(path: &Path, bytes: &[u8]) -> Result<LoadedModel, SceneError> {
     let err = |message: String| SceneError::Model {
         path: path.to_owned(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read file: {e}")))?;
-    let text = decode_text(&bytes).map_err(err)?;
+    let text = decode_text(bytes).map_err(err)?;
     let scan = prescan(&text).map_err(err)?;
 
     let dir = path.parent().unwrap_or(Path::new(""));
@@ -666,7 +676,12 @@ impl MtlLoader<'_> {
 /// Reads one MTL file, dropping (with a warning) the lines tobj would reject or panic on.
 fn read_mtl(file: &Path) -> Result<Vec<tobj::Material>, String> {
     let bytes = std::fs::read(file).map_err(|e| format!("cannot read file: {e}"))?;
-    let text = String::from_utf8_lossy(&bytes);
+    parse_mtl(file, &bytes)
+}
+
+/// Parses the contents of the MTL file `file` (named in warnings).
+fn parse_mtl(file: &Path, bytes: &[u8]) -> Result<Vec<tobj::Material>, String> {
+    let text = String::from_utf8_lossy(bytes);
     let mut clean = String::with_capacity(text.len());
     for (idx, line) in text.lines().enumerate() {
         match sanitize_mtl_line(line) {
@@ -684,6 +699,12 @@ fn read_mtl(file: &Path) -> Result<Vec<tobj::Material>, String> {
         Ok((materials, _)) => Ok(materials),
         Err(e) => Err(format!("malformed MTL file ({e})")),
     }
+}
+
+/// The MTL parser on in-memory contents, for fuzzing and tests: the number of materials,
+/// or the message a failing file is warned about. Never panics.
+pub fn parse_mtl_bytes(file: &Path, bytes: &[u8]) -> Result<usize, String> {
+    parse_mtl(file, bytes).map(|m| m.len())
 }
 
 /// `Ok(None)`: keep the line; `Ok(Some(s))`: replace it; `Err`: drop it.

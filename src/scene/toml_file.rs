@@ -138,11 +138,18 @@ impl<'de> Deserialize<'de> for ScaleDef {
 /// field, e.g. `camera.fov`, `light[0].outer`, `model[1].scale`), `Model` (a model file
 /// that cannot be loaded, naming the resolved path).
 pub fn load_scene_file(path: &Path, assets_root: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
         path: path.to_owned(),
-        source,
+        error,
     })?;
-    let def: SceneDef = toml::from_str(&text).map_err(|e| SceneError::Toml {
+    load_scene_str(&text, path, assets_root)
+}
+
+/// `load_scene_file` on the contents `text` of a scene file at `path`: `path` names the
+/// file in messages, gives the default scene name, and relative model paths are resolved
+/// against its directory (the models are read from disk).
+pub fn load_scene_str(text: &str, path: &Path, assets_root: &Path) -> Result<Scene, SceneError> {
+    let def: SceneDef = toml::from_str(text).map_err(|e| SceneError::Toml {
         path: path.to_owned(),
         message: e.to_string(),
     })?;

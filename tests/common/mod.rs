@@ -19,7 +19,10 @@ pub fn device_lock() -> MutexGuard<'static, ()> {
 
 /// A validated context (lavapipe on CI). Fails the test if the layer is missing.
 pub fn context() -> Context {
-    let _ = env_logger::builder().is_test(true).try_init();
+    // Validation messages are logged at warn/error: show them in the test output.
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .is_test(true)
+        .try_init();
     let opts = ContextOptions {
         validation: true,
         ..Default::default()

@@ -1,0 +1,462 @@
+//! `bounce render` on bad input: every case exits with 1 (our error) or 2 (clap's), prints
+//! an `error: ...` naming the problem (file, line or field), and never panics. Missing
+//! MTL files and textures are warnings; an empty scene renders. The real binary runs in a
+//! child process with `BOUNCE_VALIDATION=1`, in a temp dir, at tiny sizes and one frame.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const CAMERA: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n";
+const LIGHT: &str = "[[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
+                     inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
+const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+
+struct Output {
+    code: i32,
+    stdout: String,
+    stderr: String,
+    /// The command line, for failure messages.
+    what: String,
+}
+
+impl Output {
+    /// Asserts a clean failure (exit 1 or 2, no panic) whose stderr has every part.
+    fn fails_with(&self, parts: &[&str]) -> &Self {
+        self.no_panic();
+        assert!(
+            self.code == 1 || self.code == 2,
+            "{}: expected exit 1 or 2, got {}\nstderr:\n{}",
+            self.what,
+            self.code,
+            self.stderr
+        );
+        assert!(
+            self.stderr.contains("error: "),
+            "{}: no 'error: ' line\nstderr:\n{}",
+            self.what,
+            self.stderr
+        );
+        self.mentions(parts)
+    }
+
+    /// Asserts exit 0 (and no panic) and that stderr has every part.
+    fn succeeds_with(&self, parts: &[&str]) -> &Self {
+        self.no_panic();
+        assert_eq!(
+            self.code, 0,
+            "{}: expected success\nstderr:\n{}",
+            self.what, self.stderr
+        );
+        assert!(
+            self.stderr.contains("validation: 0 message(s)"),
+            "{}: validation did not run clean\nstderr:\n{}",
+            self.what,
+            self.stderr
+        );
+        self.mentions(parts)
+    }
+
+    fn mentions(&self, parts: &[&str]) -> &Self {
+        for p in parts {
+            assert!(
+                self.stderr.contains(p),
+                "{}: stderr lacks {p:?}\nstderr:\n{}",
+                self.what,
+                self.stderr
+            );
+        }
+        self
+    }
+
+    fn no_panic(&self) {
+        assert!(
+            !self.stderr.contains("panicked") && self.code != 101,
+            "{}: panicked (exit {})\nstderr:\n{}",
+            self.what,
+            self.code,
+            self.stderr
+        );
+    }
+
+    fn exit_code(&self, code: i32) -> &Self {
+        assert_eq!(self.code, code, "{}\nstderr:\n{}", self.what, self.stderr);
+        self
+    }
+}
+
+/// A temp dir with files in it, where the binary runs.
+struct Dir(tempfile::TempDir);
+
+impl Dir {
+    fn new(files: &[(&str, &[u8])]) -> Dir {
+        let d = Dir(tempfile::tempdir().expect("tempdir"));
+        for (name, data) in files {
+            d.write(name, data);
+        }
+        d
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.path().join(name)
+    }
+
+    fn write(&self, name: &str, data: &[u8]) -> PathBuf {
+        let p = self.path(name);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent).expect("mkdir");
+        }
+        std::fs::write(&p, data).expect("write");
+        p
+    }
+
+    /// `bounce render --out DIR/out.png --width 16 --height 16 --frames 1 ARGS` (later
+    /// options override the defaults) in this dir.
+    fn render(&self, args: &[&str]) -> Output {
+        let out = self.path("out.png");
+        let mut full: Vec<String> = vec![
+            "render".into(),
+            "--out".into(),
+            out.display().to_string(),
+            "--assets".into(),
+            self.0.path().display().to_string(),
+        ];
+        for (flag, default) in [("--width", "16"), ("--height", "16"), ("--frames", "1")] {
+            if !args.contains(&flag) {
+                full.extend([flag.into(), default.into()]);
+            }
+        }
+        full.extend(args.iter().map(|s| s.to_string()));
+        run(self.0.path(), &full)
+    }
+
+    /// Renders the scene file `toml` written as `scene.toml` (with `args`).
+    fn render_scene(&self, toml: &str, args: &[&str]) -> Output {
+        let scene = self.write("scene.toml", toml.as_bytes());
+        let scene = scene.display().to_string();
+        let mut all = vec!["--scene", scene.as_str()];
+        all.extend_from_slice(args);
+        self.render(&all)
+    }
+}
+
+fn run(cwd: &Path, args: &[String]) -> Output {
+    let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(cwd)
+        .env("BOUNCE_VALIDATION", "1")
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("run bounce");
+    let what = format!("bounce {}", args.join(" "));
+    let code = out
+        .status
+        .code()
+        .unwrap_or_else(|| panic!("{what}: killed by a signal ({:?})", out.status));
+    Output {
+        code,
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        what,
+    }
+}
+
+fn base() -> String {
+    format!("{CAMERA}{LIGHT}")
+}
+
+/// A scene with the camera `fov` line replaced.
+fn with_fov(fov: &str) -> String {
+    base().replace("fov = 40.0", &format!("fov = {fov}"))
+}
+
+/// A scene referencing the model `bad.obj` with contents `obj`; asserts the error names
+/// the OBJ file and has every part.
+fn bad_obj(obj: &[u8], parts: &[&str]) {
+    let d = Dir::new(&[("models/bad.obj", obj)]);
+    let toml = format!("{}[[model]]\npath = \"models/bad.obj\"\n", base());
+    let obj_path = d.path("models/bad.obj").display().to_string();
+    let mut all = vec![obj_path.as_str()];
+    all.extend_from_slice(parts);
+    d.render_scene(&toml, &[]).fails_with(&all).exit_code(1);
+}
+
+// ---- 1, 2: missing files ----
+
+#[test]
+fn missing_scene_file_names_the_path() {
+    let d = Dir::new(&[]);
+    let o = d.render(&["--scene", "/nonexistent/x.toml"]);
+    o.fails_with(&["cannot read scene file /nonexistent/x.toml", "(os error 2)"])
+        .exit_code(1);
+    assert_eq!(
+        o.stderr.matches("(os error 2)").count(),
+        1,
+        "the OS error is printed once:\n{}",
+        o.stderr
+    );
+}
+
+#[test]
+fn missing_obj_names_the_obj_path() {
+    let d = Dir::new(&[]);
+    let toml = format!("{}[[model]]\npath = \"models/missing.obj\"\n", base());
+    let obj = d.path("models/missing.obj").display().to_string();
+    d.render_scene(&toml, &[])
+        .fails_with(&[&obj, "cannot read file"])
+        .exit_code(1);
+    // `@assets/` paths are resolved against --assets and named resolved.
+    let toml = format!("{}[[model]]\npath = \"@assets/gone/x.obj\"\n", base());
+    let obj = d.path("gone/x.obj").display().to_string();
+    d.render_scene(&toml, &[]).fails_with(&[&obj]).exit_code(1);
+}
+
+// ---- 3: malformed OBJ ----
+
+#[test]
+fn obj_binary_garbage() {
+    // A NUL byte on line 3: binary data.
+    bad_obj(
+        b"\x7fELF\x02\x01\x01\n\xff\xfe\xfd\n\x03\x00\x3e\x00",
+        &["line 3", "binary data"],
+    );
+    // No NUL, but not UTF-8 (a JPEG header) on line 1.
+    bad_obj(
+        b"\xff\xd8\xff\xe0\x10JFIF\nv 0 0 0\n",
+        &["line 1", "not valid UTF-8"],
+    );
+}
+
+#[test]
+fn obj_truncated_face() {
+    bad_obj(
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
+        &["line 4", "fewer than 3"],
+    );
+}
+
+#[test]
+fn obj_index_out_of_range() {
+    bad_obj(
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n",
+        &["line 5", "vertex index 4 out of range"],
+    );
+}
+
+#[test]
+fn obj_index_zero() {
+    bad_obj(
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+        &["line 4", "index 0", "start at 1"],
+    );
+}
+
+#[test]
+fn obj_negative_index_before_start() {
+    bad_obj(
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+        &["line 4", "-4", "before the first vertex"],
+    );
+}
+
+#[test]
+fn obj_nan_vertex() {
+    bad_obj(
+        b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n",
+        &["line 2", "not finite"],
+    );
+}
+
+// ---- 4, 5: TOML errors ----
+
+#[test]
+fn unknown_top_level_key() {
+    let d = Dir::new(&[]);
+    d.render_scene(&format!("bogus_key = 1\n{}", base()), &[])
+        .fails_with(&["scene.toml", "line 1", "unknown field `bogus_key`"])
+        .exit_code(1);
+}
+
+#[test]
+fn unknown_camera_key() {
+    let d = Dir::new(&[]);
+    d.render_scene(&format!("{CAMERA}fovy = 40\n{LIGHT}"), &[])
+        .fails_with(&["scene.toml", "line 5", "unknown field `fovy`"])
+        .exit_code(1);
+}
+
+#[test]
+fn toml_syntax_error() {
+    let d = Dir::new(&[]);
+    d.render_scene(&format!("{}[[model]\npath = \"x.obj\"\n", base()), &[])
+        .fails_with(&["scene.toml", "line 11"])
+        .exit_code(1);
+}
+
+#[test]
+fn toml_wrong_type() {
+    let d = Dir::new(&[]);
+    d.render_scene(&with_fov("\"wide\""), &[])
+        .fails_with(&["scene.toml", "line 4", "fov = \"wide\"", "invalid type"])
+        .exit_code(1);
+}
+
+// ---- 6: invalid numbers ----
+
+#[test]
+fn width_negative_is_a_usage_error() {
+    let d = Dir::new(&[]);
+    d.render(&["--width", "-5"])
+        .fails_with(&["-5"])
+        .exit_code(2);
+}
+
+#[test]
+fn width_or_height_zero() {
+    let d = Dir::new(&[]);
+    d.render(&["--width", "0"])
+        .fails_with(&["width = 0"])
+        .exit_code(1);
+    d.render(&["--height", "0"])
+        .fails_with(&["height = 0"])
+        .exit_code(1);
+}
+
+#[test]
+fn width_above_the_device_limit() {
+    let d = Dir::new(&[]);
+    d.render(&["--width", "100000"])
+        .fails_with(&["100000", "maxImageDimension2D"])
+        .exit_code(1);
+}
+
+#[test]
+fn fov_zero_and_180() {
+    let d = Dir::new(&[]);
+    for fov in ["0", "180", "0.0", "-10", "200"] {
+        d.render_scene(&with_fov(fov), &[])
+            .fails_with(&["scene.toml", "camera.fov", "(0, 180)"])
+            .exit_code(1);
+    }
+}
+
+#[test]
+fn model_scale_zero_or_negative() {
+    let d = Dir::new(&[("t.obj", TRI.as_bytes())]);
+    for scale in ["0", "-1", "[1, 0, 1]", "[1, -2, 1]"] {
+        let toml = format!("{}[[model]]\npath = \"t.obj\"\nscale = {scale}\n", base());
+        d.render_scene(&toml, &[])
+            .fails_with(&["scene.toml", "model[0].scale", "> 0"])
+            .exit_code(1);
+    }
+}
+
+#[test]
+fn frames_zero() {
+    let d = Dir::new(&[]);
+    d.render(&["--frames", "0"])
+        .fails_with(&["--frames"])
+        .exit_code(1);
+}
+
+#[test]
+fn ssao_samples_too_many() {
+    let d = Dir::new(&[]);
+    d.render(&["--ssao-samples", "1000"])
+        .fails_with(&["SSAO samples", "1000", "4..=64"])
+        .exit_code(1);
+}
+
+#[test]
+fn rsm_samples_too_many() {
+    let d = Dir::new(&[]);
+    d.render(&["--rsm-samples", "100000"])
+        .fails_with(&["RSM samples", "100000"])
+        .exit_code(1);
+}
+
+#[test]
+fn indirect_scale_not_a_power_of_two() {
+    let d = Dir::new(&[]);
+    d.render(&["--indirect-scale", "1/3"])
+        .fails_with(&["--indirect-scale", "1/3", "1/16, 1/8, 1/4, 1/2, 1"])
+        .exit_code(2);
+}
+
+#[test]
+fn scale_nan() {
+    let d = Dir::new(&[]);
+    for s in ["nan", "0", "-2", "inf"] {
+        d.render(&["--scale", s])
+            .fails_with(&["--scale"])
+            .exit_code(1);
+    }
+}
+
+// ---- 7: warnings only ----
+
+#[test]
+fn missing_mtl_is_a_warning() {
+    let obj = "mtllib nomtl.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    let d = Dir::new(&[("m.obj", obj.as_bytes())]);
+    let toml = format!("{}[[model]]\npath = \"m.obj\"\n", base());
+    d.render_scene(&toml, &[])
+        .succeeds_with(&["WARN", "nomtl.mtl"]);
+    assert!(d.path("out.png").is_file());
+}
+
+#[test]
+fn missing_texture_is_a_warning() {
+    let obj = "mtllib t.mtl\nusemtl a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n";
+    let mtl = "newmtl a\nKd 1 0 0\nmap_Kd notex.png\n";
+    let d = Dir::new(&[("t.obj", obj.as_bytes()), ("t.mtl", mtl.as_bytes())]);
+    let toml = format!("{}[[model]]\npath = \"t.obj\"\n", base());
+    d.render_scene(&toml, &[])
+        .succeeds_with(&["WARN", "notex.png"]);
+    assert!(d.path("out.png").is_file());
+}
+
+// ---- 8: empty scene ----
+
+#[test]
+fn empty_scene_renders_the_background() {
+    let d = Dir::new(&[]);
+    d.render_scene(&base(), &[])
+        .succeeds_with(&["(0 triangles)"]);
+    let img = image::open(d.path("out.png")).expect("out.png").to_rgba8();
+    assert_eq!(img.dimensions(), (16, 16));
+    let first = *img.get_pixel(0, 0);
+    assert!(
+        img.pixels().all(|p| *p == first),
+        "an empty scene is background only"
+    );
+}
+
+// ---- stats ----
+
+#[test]
+fn stats_json_has_positive_pass_times_and_validation_is_clean() {
+    let d = Dir::new(&[]);
+    let stats = d.path("s.json").display().to_string();
+    let o = d.render(&[
+        "--scene", "default", "--width", "64", "--height", "64", "--stats", &stats,
+    ]);
+    o.succeeds_with(&["validation: 0 message(s)"]);
+    assert!(
+        o.stdout.contains("composite"),
+        "timing table on stdout:\n{}",
+        o.stdout
+    );
+    let text = std::fs::read_to_string(&stats).expect("stats json");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let passes = json["passes_ms"].as_object().expect("passes_ms object");
+    assert!(!passes.is_empty(), "no passes in {text}");
+    for (name, ms) in passes {
+        let ms = ms
+            .as_f64()
+            .unwrap_or_else(|| panic!("{name}: {ms} is not a number"));
+        assert!(ms.is_finite() && ms > 0.0, "{name}: {ms} ms");
+    }
+    assert_eq!(json["width"], 64);
+    assert_eq!(json["height"], 64);
+    assert_eq!(json["validation_messages"], 0);
+}

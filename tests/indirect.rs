@@ -1,0 +1,392 @@
+//! One-bounce indirect light (thesis §3.2-3.4) against exact answers: colour bleeding,
+//! an analytic point-to-patch form factor, RSM-resolution independence, the sampled +
+//! interpolated result against the exact model, the fallback, and the singular cases.
+
+mod common;
+
+use bounce::app::{indirect_pair, render, rgb};
+use bounce::compare::compare;
+use bounce::passes::indirect::IndirectSettings;
+use bounce::renderer::{light_frustum_half_angle, project_to_pixel, Settings, View};
+use bounce::scene::default::*;
+use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
+use common::*;
+use glam::{Vec3, Vec4Swizzles};
+
+fn settings(w: u32, h: u32, rsm: u32) -> Settings {
+    Settings {
+        width: w,
+        height: h,
+        shadow_map_size: rsm,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn colour_bleeding_from_the_red_and_green_walls() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let s = Settings {
+        view: View::Indirect,
+        ..settings(256, 256, 512)
+    };
+    let img = render(&ctx, &scene, &s, 1).unwrap().images;
+    // White floor 10 cm from each coloured wall, in front of the boxes.
+    let near_red = world_mean(&scene, &img, Vec3::new(ROOM_MIN.x + 0.1, 1e-3, 0.6), 2);
+    let near_green = world_mean(&scene, &img, Vec3::new(ROOM_MAX.x - 0.1, 1e-3, 0.6), 2);
+    eprintln!("indirect irradiance: near red wall {near_red}, near green wall {near_green}");
+    assert!(
+        near_red.x > 1.5 * near_red.y,
+        "near the red wall: {near_red}"
+    );
+    assert!(
+        near_green.y > 1.5 * near_green.x,
+        "near the green wall: {near_green}"
+    );
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+/// Two-triangle quad with corners a, b, c, d (counter-clockwise seen from `n`).
+fn quad(v: &mut Vec<Vertex>, i: &mut Vec<u32>, corners: [Vec3; 4], n: Vec3) {
+    let base = v.len() as u32;
+    for c in corners {
+        v.push(Vertex {
+            pos: c.into(),
+            normal: n.into(),
+            uv: [0.0, 0.0],
+        });
+    }
+    i.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+}
+
+/// Irradiance at a point from a uniformly emitting parallel square (side 2a, centred below
+/// at height h, offset (ox, oz)): exitance × the point-to-rectangle form factor, summed
+/// from the standard corner formula for the four rectangles meeting under the point.
+fn patch_form_factor(a: f64, h: f64, ox: f64, oz: f64) -> f64 {
+    // F for a point at height h above a corner of a w×l rectangle.
+    let corner = |w: f64, l: f64| {
+        let (x, y) = (w / h, l / h);
+        let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+        (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * std::f64::consts::PI)
+    };
+    // Signed rectangles: [x0, x1] × [z0, z1] relative to the point.
+    let (x0, x1, z0, z1) = (-a - ox, a - ox, -a - oz, a - oz);
+    let f = |x: f64, z: f64| corner(x.abs(), z.abs()) * x.signum() * z.signum();
+    f(x1, z1) - f(x0, z1) - f(x1, z0) + f(x0, z0)
+}
+
+#[test]
+fn exact_model_matches_the_analytic_patch_form_factor() {
+    let _g = device_lock();
+    let ctx = context();
+    // A 4 cm white square on the floor, lit from 0.3 m above by a narrow spot; a large
+    // ceiling 0.6 m above it (behind the light, so neither lit nor in the RSM) receives.
+    let (half, light_h, ceiling_h, albedo, intensity) = (0.02f32, 0.3f32, 0.6f32, 0.8f32, 2.0f32);
+    let mut v = Vec::new();
+    let mut i = Vec::new();
+    quad(
+        &mut v,
+        &mut i,
+        [
+            Vec3::new(-half, 0.0, half),
+            Vec3::new(half, 0.0, half),
+            Vec3::new(half, 0.0, -half),
+            Vec3::new(-half, 0.0, -half),
+        ],
+        Vec3::Y,
+    );
+    let c = 3.0;
+    quad(
+        &mut v,
+        &mut i,
+        [
+            Vec3::new(-c, ceiling_h, -c),
+            Vec3::new(c, ceiling_h, -c),
+            Vec3::new(c, ceiling_h, c),
+            Vec3::new(-c, ceiling_h, c),
+        ],
+        Vec3::NEG_Y,
+    );
+    let sub = |name: &str, first, material| Submesh {
+        name: name.into(),
+        first_index: first,
+        index_count: 6,
+        material,
+        bounds_min: Vec3::splat(-c),
+        bounds_max: Vec3::splat(c),
+    };
+    let scene = Scene {
+        name: "patch".into(),
+        vertices: v,
+        indices: i,
+        submeshes: vec![sub("patch", 0, 0), sub("ceiling", 6, 1)],
+        materials: vec![
+            Material {
+                name: "patch".into(),
+                albedo: Vec3::splat(albedo),
+                texture: None,
+            },
+            Material {
+                name: "ceiling".into(),
+                albedo: Vec3::splat(0.5),
+                texture: None,
+            },
+        ],
+        textures: vec![],
+        camera: Camera {
+            eye: Vec3::new(0.0, 0.05, 0.0),
+            target: Vec3::new(0.0, ceiling_h, 0.0),
+            up: Vec3::NEG_Z,
+            fov_y_deg: 90.0,
+            near: 0.01,
+            far: 10.0,
+        },
+        lights: vec![Light {
+            position: Vec3::new(0.0, light_h, 0.0),
+            kind: LightKind::Spot {
+                direction: Vec3::NEG_Y,
+                inner_deg: 14.0,
+                outer_deg: 15.0,
+            },
+            intensity,
+            color: Vec3::ONE,
+        }],
+    };
+    // Exitance of the patch: albedo · I · cos³ / h² (spot = 1 inside the inner cone; the
+    // patch spans ±5.4°, so cos³ varies < 1.3 % across it — the numeric integral below
+    // includes it, the closed form uses the centre value, and both must agree within 1 %).
+    let exitance = |x: f64, z: f64| {
+        let d2 = x * x + z * z + (light_h as f64).powi(2);
+        let cos = light_h as f64 / d2.sqrt();
+        albedo as f64 * intensity as f64 * cos / d2
+    };
+    let size = 64;
+    let mut errors = Vec::new();
+    for rsm in [32u32, 256] {
+        let pair = indirect_pair(&ctx, &scene, &settings(size, size, rsm), 16, |_, _| {}).unwrap();
+        let mut worst: f64 = 0.0;
+        for (px, pz) in [(0.0f32, 0.0f32), (0.15, 0.0), (0.1, 0.2), (-0.3, 0.1)] {
+            let p = Vec3::new(px, ceiling_h, pz);
+            let (x, y) = project_to_pixel(&scene, size, size, p).unwrap();
+            let (xi, yi) = (x as u32, y as u32);
+            // The pixel centre's own ceiling point (unproject the pixel centre).
+            let ndc = glam::Vec2::new(
+                (xi as f32 + 0.5) / size as f32 * 2.0 - 1.0,
+                (yi as f32 + 0.5) / size as f32 * 2.0 - 1.0,
+            );
+            let inv = bounce::renderer::camera_view_proj(&scene, size, size).inverse();
+            let a = inv * glam::Vec4::new(ndc.x, ndc.y, 0.0, 1.0);
+            let b = inv * glam::Vec4::new(ndc.x, ndc.y, 1.0, 1.0);
+            let (a, b) = (a.xyz() / a.w, b.xyz() / b.w);
+            let t = (ceiling_h - a.y) / (b.y - a.y);
+            let q = a + (b - a) * t;
+            // Numeric integral of exitance × point-to-patch kernel (200² cells) and the
+            // closed form with the centre exitance, which must agree with each other.
+            let n = 200;
+            let mut numeric = 0.0f64;
+            let h = ceiling_h as f64;
+            for j in 0..n {
+                for k in 0..n {
+                    let x = -half as f64 + (j as f64 + 0.5) / n as f64 * 2.0 * half as f64;
+                    let z = -half as f64 + (k as f64 + 0.5) / n as f64 * 2.0 * half as f64;
+                    let d2 = (x - q.x as f64).powi(2) + (z - q.z as f64).powi(2) + h * h;
+                    let cos2 = h * h / d2;
+                    let da = (2.0 * half as f64 / n as f64).powi(2);
+                    numeric += exitance(x, z) * cos2 / (std::f64::consts::PI * d2) * da;
+                }
+            }
+            let closed = exitance(0.0, 0.0)
+                * patch_form_factor(half as f64, h, -(q.x as f64), -(q.z as f64));
+            assert!(
+                (numeric - closed).abs() / closed < 0.01,
+                "numeric {numeric} vs closed {closed}"
+            );
+            let got = pair.exact[4 * (yi * size + xi) as usize] as f64;
+            let rel = (got - closed).abs() / closed;
+            eprintln!("RSM {rsm}: ceiling {q}: exact model {got:.6}, analytic {numeric:.6} (closed form {closed:.6}), rel. error {rel:.4}");
+            worst = worst.max(rel);
+        }
+        errors.push(worst);
+    }
+    assert!(
+        errors[1] < 0.02,
+        "RSM 256: worst relative error {}",
+        errors[1]
+    );
+    assert!(
+        errors[1] < errors[0],
+        "error does not shrink with RSM resolution: {errors:?}"
+    );
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+/// Distance from `p` to the nearest surface of the default scene other than the one `p`
+/// lies on (room planes and the two boxes): how close the pixel is to a crease.
+fn crease_distance(p: Vec3) -> f32 {
+    let mut d = f32::INFINITY;
+    let planes = [
+        p.y - ROOM_MIN.y,
+        ROOM_MAX.y - p.y,
+        p.x - ROOM_MIN.x,
+        ROOM_MAX.x - p.x,
+        p.z - ROOM_MIN.z,
+    ];
+    for v in planes {
+        if v.abs() > 2e-3 {
+            d = d.min(v.abs());
+        }
+    }
+    for b in default_boxes() {
+        let inv = glam::Mat3::from_rotation_y(-b.yaw_deg.to_radians());
+        let l = inv * (p - b.center);
+        let q = (l.abs() - b.size * 0.5).max(Vec3::ZERO);
+        let outside = q.length();
+        if outside > 2e-3 {
+            d = d.min(outside);
+        }
+    }
+    d
+}
+
+#[test]
+fn exact_model_is_independent_of_rsm_resolution() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 64;
+    let a = indirect_pair(&ctx, &scene, &settings(size, size, 128), 32, |_, _| {}).unwrap();
+    let b = indirect_pair(&ctx, &scene, &settings(size, size, 512), 32, |_, _| {}).unwrap();
+    let all = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&b.mask)).unwrap();
+    // Away from creases: more than two RSM-128 texels (≈ 5 cm each on the floor) from
+    // another surface, where a texel-sized pixel light next to the receiver dominates.
+    let pos = render(
+        &ctx,
+        &scene,
+        &Settings {
+            view: View::Position,
+            ..settings(size, size, 128)
+        },
+        1,
+    )
+    .unwrap()
+    .images;
+    let away: Vec<bool> = pos
+        .hdr
+        .chunks_exact(4)
+        .zip(&b.mask)
+        .map(|(p, &m)| m && crease_distance(Vec3::new(p[0], p[1], p[2])) > 0.1)
+        .collect();
+    let bulk = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&away)).unwrap();
+    eprintln!(
+        "RSM 128 vs 512, all geometry: {all}\nRSM 128 vs 512, > 10 cm from creases ({} px): {bulk}",
+        bulk.pixels
+    );
+    // The mean irradiance (total power) agrees closely everywhere.
+    let mean = |v: &[f32], m: &[bool]| {
+        let s: f64 = v
+            .chunks_exact(4)
+            .zip(m)
+            .filter(|(_, &k)| k)
+            .map(|(p, _)| p[0] as f64)
+            .sum();
+        s / m.iter().filter(|&&k| k).count() as f64
+    };
+    let (ma, mb) = (mean(&a.exact, &b.mask), mean(&b.exact, &b.mask));
+    assert!((ma - mb).abs() / mb < 0.01, "mean irradiance {ma} vs {mb}");
+    assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
+    // Measured 4.4-5.0 % over all pixels (crease pixels, see the note in
+    // indirect_common.glsl); fail if that grows by 25 %.
+    assert!(all.rel_rmse < 0.0625, "all geometry: {all}");
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn sampled_and_interpolated_against_the_exact_model() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
+    // r_max = 1: relative RMSE 0.194 at 200 samples and 0.172 at 400. Bounds = +25 %.
+    for (samples, bound) in [(200u32, 0.194 * 1.25), (400, 0.172 * 1.25)] {
+        let s = Settings {
+            indirect: IndirectSettings {
+                samples,
+                ..IndirectSettings::default()
+            },
+            ..settings(128, 128, 256)
+        };
+        let pair = indirect_pair(&ctx, &scene, &s, 32, |_, _| {}).unwrap();
+        let e = compare(&rgb(&pair.sampled), &rgb(&pair.exact), 3, Some(&pair.mask)).unwrap();
+        eprintln!("{samples} samples vs exact: {e}");
+        assert!(
+            e.rel_rmse < bound,
+            "{samples} samples: rel. RMSE {} ≥ {bound}",
+            e.rel_rmse
+        );
+        assert_eq!(non_finite(&pair.sampled), 0);
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn fallback_fraction_and_skipped_fallback() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut r = bounce::renderer::Renderer::new(&ctx, &scene, settings(256, 256, 256)).unwrap();
+    r.render_frame(&ctx, false).unwrap();
+    let fb = r.fallback_stats().unwrap();
+    r.destroy(&ctx);
+    eprintln!("default scene fallback: {fb:?}");
+    assert!(fb.fraction < 0.10 && fb.pixels > 0, "{fb:?}");
+    assert_eq!(
+        fb.invocations, fb.pixels,
+        "every failed pixel gathered exactly once"
+    );
+
+    // Looking straight at the upper back wall: every pixel interpolates, and the
+    // indirect dispatch runs zero workgroups (no fallback invocation at all).
+    let mut wall = scene.clone();
+    wall.camera.eye = Vec3::new(0.5, 1.6, 0.0);
+    wall.camera.target = Vec3::new(0.5, 1.6, -1.0);
+    wall.camera.fov_y_deg = 30.0;
+    let mut r = bounce::renderer::Renderer::new(&ctx, &wall, settings(256, 256, 256)).unwrap();
+    r.render_frame(&ctx, false).unwrap();
+    let fb = r.fallback_stats().unwrap();
+    r.destroy(&ctx);
+    eprintln!("wall view fallback: {fb:?}");
+    assert_eq!((fb.pixels, fb.invocations), (0, 0));
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
+    let _g = device_lock();
+    let ctx = context();
+    // The camera is the light: same position, direction, frustum and resolution as the
+    // RSM, so every lit pixel's position equals its RSM texel's position (|x − x_p| = 0),
+    // and the map's border texels see no geometry (zero flux, zero area).
+    let mut scene = Scene::default_scene();
+    let light = scene.lights[0].clone();
+    let LightKind::Spot {
+        direction,
+        outer_deg,
+        ..
+    } = light.kind;
+    scene.camera.eye = light.position;
+    scene.camera.target = light.position + direction;
+    scene.camera.up = Vec3::Y;
+    scene.camera.fov_y_deg = 2.0 * light_frustum_half_angle(outer_deg).to_degrees();
+    let size = 64;
+    let pair = indirect_pair(&ctx, &scene, &settings(size, size, size), 16, |_, _| {}).unwrap();
+    assert_eq!(non_finite(&pair.exact), 0, "exact model");
+    assert_eq!(non_finite(&pair.sampled), 0, "sampled");
+    assert!(pair.exact.iter().chain(&pair.sampled).all(|&v| v >= 0.0));
+    let lit = pair.mask.iter().filter(|&&m| m).count();
+    assert!(
+        lit > size as usize * size as usize / 2,
+        "the view should be mostly geometry"
+    );
+    assert_eq!(ctx.validation_message_count(), 0);
+}
