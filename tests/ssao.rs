@@ -186,3 +186,35 @@ fn ao_is_finite_everywhere_and_one_on_background() {
     }
     assert_eq!(ctx.validation_message_count(), 0);
 }
+
+#[test]
+fn ssao_against_the_ray_traced_reference() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 128;
+    let s = settings(size, View::Ao, Blur::Bilateral, None);
+    let radius = bounce::renderer::ssao_radius(&scene, &s);
+    let (ssao, _) = ao_image(&ctx, &scene, &s);
+    let params = bounce::reference::ao::AoParams {
+        radius,
+        rays_per_pixel: 256,
+        seed: 1,
+    };
+    let reference = bounce::reference::ao::reference_ao(&scene, size, size, &params, false);
+    // Geometry pixels only (both are exactly 1 on the background).
+    let normals = render(&ctx, &scene, &settings(size, View::Normal, Blur::Bilateral, None), 1)
+        .unwrap()
+        .images;
+    let mask: Vec<bool> = normals
+        .hdr
+        .chunks_exact(4)
+        .map(|p| p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > 0.5)
+        .collect();
+    let e = bounce::compare::compare(&ssao, &reference, 1, Some(&mask)).unwrap();
+    eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
+    // Measured MAE 0.0227 on geometry pixels (this machine, lavapipe); fail if it grows
+    // by more than 25 %.
+    assert!(e.mae < 0.0227 * 1.25, "MAE {}", e.mae);
+    assert_eq!(ctx.validation_message_count(), 0);
+}
