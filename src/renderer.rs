@@ -1,7 +1,7 @@
 //! The frame: an ordered list of passes (see `passes`), each recorded between a named
 //! GPU timestamp pair, plus readback of the final images.
 
-use crate::gpu::{Buffer, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
+use crate::gpu::{Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -511,6 +511,18 @@ impl Renderer {
     /// Record, submit and wait for one frame; returns the per-pass GPU times.
     /// With `readback`, the final images are copied to host memory as part of the frame.
     pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
+        ctx.record_and_submit(|cmd| {
+            self.record(cmd, readback);
+            Ok(())
+        })?;
+        self.timer.results(ctx)
+    }
+
+    /// Record one whole frame into `cmd` (for callers that submit themselves, such as the
+    /// window, which adds a blit of `display_image()` to the swapchain). After the frame,
+    /// `display_image()` is in TRANSFER_SRC_OPTIMAL layout; read the timings with
+    /// `timings()` once the submission completed.
+    pub fn record(&mut self, cmd: &Cmd, readback: bool) {
         let Renderer {
             scene,
             frame_set,
@@ -527,7 +539,7 @@ impl Renderer {
             ..
         } = self;
         let frame_set = *frame_set;
-        ctx.record_and_submit(|cmd| {
+        {
             timer.reset(cmd);
             timer.begin(cmd, shadow.decl().name);
             shadow.record(cmd, scene, frame_set);
@@ -570,9 +582,17 @@ impl Renderer {
                     vk::AccessFlags::HOST_READ,
                 );
             }
-            Ok(())
-        })?;
-        timer.results(ctx)
+        }
+    }
+
+    /// Per-pass GPU times of the last completed frame.
+    pub fn timings(&self, ctx: &Context) -> VkResult<Vec<PassTiming>> {
+        self.timer.results(ctx)
+    }
+
+    /// The tone-mapped sRGB image of the last frame (R8G8B8A8_SRGB, TRANSFER_SRC_OPTIMAL).
+    pub fn display_image(&self) -> &crate::gpu::Image {
+        &self.composite.ldr
     }
 
     /// Fallback statistics of the last frame (zero without indirect light).
