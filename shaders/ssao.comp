@@ -42,7 +42,7 @@ void main() {
     float d = texelFetch(depth_tex, p, 0).r;
     vec4 nrm = texelFetch(normal_tex, p, 0);
     // Background: nothing to occlude; AO = 1 keeps the buffer finite everywhere.
-    if (nrm.w < 0.5 || d >= 1.0) {
+    if (nrm.w < 0.5 || d <= 0.0) {
         imageStore(ao_out, p, vec4(1.0));
         return;
     }
@@ -68,7 +68,7 @@ void main() {
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         ivec2 q = clamp(ivec2(uv * frame.screen.xy), ivec2(0), size - 1);
         float dq = texelFetch(depth_tex, q, 0).r;
-        if (dq >= 1.0) continue;
+        if (dq <= 0.0) continue;
         vec3 occ = reconstruct(q, dq);
         // Bias relative to R so the result does not change with the scene's scale.
         if (distance(occ, eye) >= distance(s, eye) - pc.bias * R) continue;

@@ -30,7 +30,7 @@ void main() {
     if (any(greaterThanEqual(p, size))) return;
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
-    if (nc.w < 0.5 || dc >= 1.0) {
+    if (nc.w < 0.5 || dc <= 0.0) {
         imageStore(ao_out, p, vec4(1.0));
         return;
     }
@@ -45,7 +45,7 @@ void main() {
             if (pc.mode == BLUR_BILATERAL) {
                 vec4 nq = texelFetch(normal_tex, q, 0);
                 float dq = texelFetch(depth_tex, q, 0).r;
-                if (nq.w < 0.5 || dq >= 1.0) continue;
+                if (nq.w < 0.5 || dq <= 0.0) continue;
                 vec3 xq = reconstruct(q, dq);
                 float plane = abs(dot(nc.xyz, xq - xc)) / (pc.plane_tolerance * pc.radius);
                 w = pow(max(dot(nc.xyz, nq.xyz), 0.0), pc.normal_power) * exp(-plane * plane);

@@ -172,15 +172,18 @@ pub struct FrameUniforms {
     pub interp: Vec4,
 }
 
-/// Camera view-projection for Vulkan (depth 0..1, y down in NDC so images are upright).
+/// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
+/// Z: depth 1 at the near plane, 0 at the far plane (the standard matrix with near and far
+/// swapped). Depth-precision guard: with a float depth buffer this keeps near/far ratios of
+/// 10⁶ free of z-fighting and of SSAO reconstruction banding.
 pub fn camera_view_proj(scene: &Scene, width: u32, height: u32) -> Mat4 {
     let c = &scene.camera;
     let view = look_at_mat4(c.eye, c.target, c.up);
     let proj = vulkan::perspective(
         c.fov_y_deg.to_radians(),
         width as f32 / height as f32,
-        c.near,
         c.far,
+        c.near,
     );
     proj * view
 }

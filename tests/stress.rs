@@ -41,11 +41,16 @@ fn rgb(img: &bounce::renderer::FrameImages) -> Vec<f32> {
 
 /// Every buffer finite and the final image equal to scale 1 within `tol` relative RMSE.
 fn scale_sweep(ctx: &bounce::gpu::Context, scene: &Scene, size: u32, scales: &[f32], tol: f64) {
-    let base = render(ctx, scene, &settings(size, View::Final), 1).unwrap().images;
+    let base = render(ctx, scene, &settings(size, View::Final), 1)
+        .unwrap()
+        .images;
+    assert_not_blank(&base, "scale 1");
     for &s in scales {
         let scaled = scene.scaled(s);
         for view in VIEWS {
-            let img = render(ctx, &scaled, &settings(size, view), 1).unwrap().images;
+            let img = render(ctx, &scaled, &settings(size, view), 1)
+                .unwrap()
+                .images;
             assert_eq!(non_finite(&img.hdr), 0, "scale {s}: NaN/Inf in {view:?}");
             if view == View::Final {
                 let e = compare(&rgb(&img), &rgb(&base), 3, None).unwrap();
@@ -61,7 +66,13 @@ fn default_scene_is_the_same_at_every_scale() {
     let _g = device_lock();
     let ctx = context();
     // Measured: relative RMSE ≤ 0.0017 from 10⁻³ to 10⁴ (0.018 at 10⁶; 10⁸ fails).
-    scale_sweep(&ctx, &Scene::default_scene(), 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
+    scale_sweep(
+        &ctx,
+        &Scene::default_scene(),
+        96,
+        &[1e-3, 1e-1, 1e2, 1e4],
+        0.01,
+    );
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
@@ -69,7 +80,10 @@ fn default_scene_is_the_same_at_every_scale() {
 fn bunny_scene_is_the_same_at_every_scale() {
     let assets = assets_dir();
     if !assets.join("stanford-bunny").is_dir() {
-        eprintln!("skipped: {} not found (the shared assets are absent)", assets.display());
+        eprintln!(
+            "skipped: {} not found (the shared assets are absent)",
+            assets.display()
+        );
         return;
     }
     let _g = device_lock();
@@ -119,15 +133,60 @@ fn singular_lights_and_cameras_stay_finite() {
         for view in [View::Final, View::Indirect, View::RsmFlux, View::Ao] {
             let img = render(&ctx, scene, &settings(64, view), 1).unwrap().images;
             assert_eq!(non_finite(&img.hdr), 0, "{name}: NaN/Inf in {view:?}");
-            assert!(img.hdr.iter().all(|&v| v >= 0.0 || view == View::RsmNormal), "{name}: negative");
+            if view == View::Ao {
+                assert_not_blank(&img, name);
+            }
+            assert!(
+                img.hdr.iter().all(|&v| v >= 0.0 || view == View::RsmNormal),
+                "{name}: negative"
+            );
         }
     }
     // With the light inside the closed box, no direct light reaches the room outside,
     // except where the shadow's normal-offset bias looks past the box's edge at its
     // contact line with the floor (measured: 2 of 4096 pixels). Indirect light does leak:
     // RSM pixel lights have no visibility (thesis Fig. 3.8).
-    let img = render(&ctx, &cases[0].1, &settings(64, View::Direct), 1).unwrap().images;
-    let lit = img.hdr.chunks_exact(4).filter(|p| p[0] + p[1] + p[2] > 1e-6).count();
-    assert!(lit <= 8, "direct light leaks out of the closed box at {lit} pixels");
+    let img = render(&ctx, &cases[0].1, &settings(64, View::Direct), 1)
+        .unwrap()
+        .images;
+    let lit = img
+        .hdr
+        .chunks_exact(4)
+        .filter(|p| p[0] + p[1] + p[2] > 1e-6)
+        .count();
+    assert!(
+        lit <= 8,
+        "direct light leaks out of the closed box at {lit} pixels"
+    );
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn depth_range_up_to_a_million() {
+    let _g = device_lock();
+    let ctx = context();
+    let base = Scene::default_scene();
+    let with_ratio = |ratio: f32| {
+        let mut s = base.clone();
+        s.camera.far = 20.0;
+        s.camera.near = 20.0 / ratio;
+        s
+    };
+    let reference = with_ratio(100.0);
+    for view in [View::Ao, View::Indirect, View::Final] {
+        let a = render(&ctx, &reference, &settings(128, view), 1)
+            .unwrap()
+            .images;
+        assert_not_blank(&a, "near/far 1:100");
+        for ratio in [1e4f32, 1e6] {
+            let b = render(&ctx, &with_ratio(ratio), &settings(128, view), 1)
+                .unwrap()
+                .images;
+            let e = compare(&rgb(&b), &rgb(&a), 3, None).unwrap();
+            eprintln!("near/far 1:{ratio:e} vs 1:100, {view:?}: {e}");
+            assert_eq!(non_finite(&b.hdr), 0);
+            assert!(e.rel_rmse < 0.05, "{view:?} at 1:{ratio}: {e}");
+        }
+    }
     assert_eq!(ctx.validation_message_count(), 0);
 }

@@ -50,6 +50,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub color_attachments: u32,
     pub depth_test: bool,
     pub depth_write: bool,
+    /// Reversed Z (near = 1, far = 0): the depth test passes GREATER instead of LESS.
+    pub reversed_z: bool,
     /// (constant factor, slope factor): rasterizer depth bias, for shadow maps.
     pub depth_bias: Option<(f32, f32)>,
     pub cull_mode: vk::CullModeFlags,
@@ -432,7 +434,11 @@ impl Context {
         let ds = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(d.depth_test)
             .depth_write_enable(d.depth_write)
-            .depth_compare_op(vk::CompareOp::LESS);
+            .depth_compare_op(if d.reversed_z {
+                vk::CompareOp::GREATER
+            } else {
+                vk::CompareOp::LESS
+            });
         let blend: Vec<_> = (0..d.color_attachments)
             .map(|_| {
                 vk::PipelineColorBlendAttachmentState::default()

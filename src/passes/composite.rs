@@ -199,6 +199,7 @@ impl Composite {
             color_attachments: 2,
             depth_test: false,
             depth_write: false,
+            reversed_z: false,
             depth_bias: None,
             cull_mode: vk::CullModeFlags::NONE,
         })?;

@@ -101,6 +101,7 @@ impl DirectLight {
             color_attachments: 1,
             depth_test: false,
             depth_write: false,
+            reversed_z: false,
             depth_bias: None,
             cull_mode: vk::CullModeFlags::NONE,
         })?;

@@ -21,6 +21,9 @@ pub const ALBEDO_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
 /// World positions stay 32-bit float: fp16 would quantize positions to ~1/1000 of their
 /// magnitude and break SSAO/interpolation distance tests at large scene scales.
 pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// Float depth with reversed Z (near = 1, far = 0; see `renderer::camera_view_proj`): the
+/// float's exponent then spends its precision where perspective depth needs it, so
+/// near/far ratios up to 10⁶ reconstruct positions without banding (tests/stress.rs).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 /// Linear radiance. 32-bit float: fp16's 65504 limit is reachable with bright lights.
 pub const RADIANCE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -198,9 +201,10 @@ impl DeferredTargets {
             zero,
             zero,
             zero,
+            // Reversed Z: the far plane (and the background) is depth 0.
             vk::ClearValue {
                 depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 1.0,
+                    depth: 0.0,
                     stencil: 0,
                 },
             },
@@ -250,6 +254,7 @@ impl GBuffer {
             color_attachments: 4,
             depth_test: true,
             depth_write: true,
+            reversed_z: true,
             depth_bias: None,
             cull_mode: vk::CullModeFlags::NONE,
         })?;

@@ -156,6 +156,7 @@ impl Rsm {
                 color_attachments: 3,
                 depth_test: true,
                 depth_write: true,
+                reversed_z: false,
                 depth_bias: Some(DEPTH_BIAS),
                 cull_mode: vk::CullModeFlags::NONE,
             })?;
@@ -173,6 +174,7 @@ impl Rsm {
                 color_attachments: 0,
                 depth_test: true,
                 depth_write: true,
+                reversed_z: false,
                 depth_bias: Some(DEPTH_BIAS),
                 cull_mode: vk::CullModeFlags::NONE,
             })?;

@@ -23,7 +23,7 @@
 //! - Pixel (i, j) is column i (x right), row j (y down, row 0 = top), centre at
 //!   NDC ((i + 0.5)/w·2 − 1, (j + 0.5)/h·2 − 1) — Vulkan NDC has y down, matching
 //!   `renderer::project_to_pixel`. The primary ray is the segment between the unprojected
-//!   NDC depths 0 and 1 (near and far plane), unprojected in f64, so geometry clipped by the
+//!   NDC depths 1 and 0 (near and far plane: the camera uses reversed Z), unprojected in f64, so geometry clipped by the
 //!   rasterizer's near/far planes is not hit here either. Both faces of a triangle are hit
 //!   (the G-buffer pass draws without culling).
 //! - The hit point is rebuilt from the barycentrics (it lies on the triangle's plane).
@@ -147,12 +147,13 @@ impl PrimaryRays {
     fn ray(&self, i: u32, j: u32) -> Option<(Vec3, Vec3, f32)> {
         let ndc_x = (i as f64 + 0.5) / self.width * 2.0 - 1.0;
         let ndc_y = (j as f64 + 0.5) / self.height * 2.0 - 1.0;
+        // The camera uses reversed Z (near plane at depth 1, far plane at depth 0).
         let near = self
             .inv_view_proj
-            .project_point3(DVec3::new(ndc_x, ndc_y, 0.0));
+            .project_point3(DVec3::new(ndc_x, ndc_y, 1.0));
         let far = self
             .inv_view_proj
-            .project_point3(DVec3::new(ndc_x, ndc_y, 1.0));
+            .project_point3(DVec3::new(ndc_x, ndc_y, 0.0));
         let d = far - near;
         let len = d.length();
         if !(near.is_finite() && far.is_finite() && len > 0.0) {

@@ -127,3 +127,17 @@ pub fn default_boxes() -> [Obb; 2] {
 pub fn non_finite(values: &[f32]) -> usize {
     values.iter().filter(|v| !v.is_finite()).count()
 }
+
+/// Fails when an image is (nearly) empty, so comparisons cannot pass vacuously.
+pub fn assert_not_blank(img: &FrameImages, what: &str) {
+    let lit = img
+        .hdr
+        .chunks_exact(4)
+        .filter(|p| p[0] + p[1] + p[2] > 1e-4)
+        .count();
+    let n = (img.width * img.height) as usize;
+    assert!(
+        lit * 4 > n,
+        "{what}: only {lit} of {n} pixels are non-black"
+    );
+}
