@@ -6,6 +6,7 @@
 //! `output` writes images and timing reports; `app` is the headless runner the CLI uses.
 
 pub mod app;
+pub mod bench;
 pub mod compare;
 pub mod gpu;
 pub mod gpu_scene;
@@ -14,6 +15,7 @@ pub mod passes;
 pub mod reference;
 pub mod renderer;
 pub mod scene;
+pub mod view;
 
 /// SPIR-V of every shader under `shaders/`, compiled by build.rs.
 pub mod shaders {

@@ -32,6 +32,12 @@ enum Command {
     Compare(CompareArgs),
     /// List the Vulkan devices and which one would be picked.
     Devices(DeviceArgs),
+    /// Interactive window: the same frame as `render`, presented live, with controls
+    /// (H prints them), live per-pass timings and `--script` for unattended runs.
+    View(ViewArgs),
+    /// Frame time vs error over a sweep of settings (CSV, JSON, Pareto plot, markdown);
+    /// `--preset thesis` reproduces the thesis' Table 5.1, `--quick` is a CI smoke run.
+    Bench(bounce::bench::BenchArgs),
 }
 
 #[derive(Subcommand)]
@@ -79,6 +85,20 @@ struct CompareArgs {
     /// Write |A − B| (mean over channels) as a PNG, scaled so the largest difference is white.
     #[arg(long)]
     diff: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct ViewArgs {
+    /// The frame settings of `render` (--width/--height: the initial window size; the
+    /// render resolution follows the window). --out/--exr/--stats/--frames are unused.
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Present without vsync (MAILBOX, else IMMEDIATE) for profiling; default FIFO.
+    #[arg(long)]
+    no_vsync: bool,
+    /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
+    #[arg(long)]
+    script: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -468,6 +488,26 @@ fn devices(a: DeviceArgs) -> Result<()> {
     Ok(())
 }
 
+fn view(a: ViewArgs) -> Result<()> {
+    let scene = scene_of(&a.render)?;
+    let settings = settings_of(&a.render);
+    let script = a
+        .script
+        .as_deref()
+        .map(bounce::view::Script::load)
+        .transpose()?;
+    let mut context = ContextOptions::from_env();
+    context.device_filter = a.render.device.clone();
+    bounce::view::run(bounce::view::ViewOptions {
+        scene,
+        settings,
+        vsync: !a.no_vsync,
+        script,
+        context,
+    })?;
+    Ok(())
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
@@ -477,6 +517,11 @@ fn main() -> ExitCode {
         Command::Reference(ReferenceCommand::Indirect(a)) => reference_indirect(a),
         Command::Compare(a) => compare(a),
         Command::Devices(a) => devices(a),
+        Command::View(a) => view(a),
+        Command::Bench(a) => {
+            let assets = assets_root(&a.assets);
+            bounce::bench::run_cli(a, &assets)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -197,6 +197,20 @@ fn missing_scene_file_names_the_path() {
 }
 
 #[test]
+fn scene_file_that_is_not_text_names_the_path() {
+    let d = Dir::new(&[("bin.toml", b"\x89PNG\r\n\x1a\n\xff\xfe")]);
+    let bin = d.path("bin.toml").display().to_string();
+    d.render(&["--scene", &bin])
+        .fails_with(&["cannot read scene file", &bin, "UTF-8"])
+        .exit_code(1);
+    // A directory.
+    let dir = d.path("").display().to_string();
+    d.render(&["--scene", &dir])
+        .fails_with(&["cannot read scene file", &dir])
+        .exit_code(1);
+}
+
+#[test]
 fn missing_obj_names_the_obj_path() {
     let d = Dir::new(&[]);
     let toml = format!("{}[[model]]\npath = \"models/missing.obj\"\n", base());
@@ -386,8 +400,9 @@ fn indirect_scale_not_a_power_of_two() {
 fn scale_nan() {
     let d = Dir::new(&[]);
     for s in ["nan", "0", "-2", "inf"] {
-        d.render(&["--scale", s])
-            .fails_with(&["--scale"])
+        // `--scale=-2`: as a separate word, clap takes "-2" for an unknown flag.
+        d.render(&[&format!("--scale={s}")])
+            .fails_with(&["--scale", "must be a positive number"])
             .exit_code(1);
     }
 }

@@ -59,9 +59,14 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
-    let img = render(&ctx, &scene, &settings(256, 256), 1)
-        .expect("render")
-        .images;
+    // The direct-light buffer: the foundation's shading (indirect light, which reaches the
+    // ceiling and fills shadows, is tested in tests/indirect.rs).
+    let s = Settings {
+        view: bounce::renderer::View::Direct,
+        ..settings(256, 256)
+    };
+    let img = render(&ctx, &scene, &s, 1).expect("render").images;
+    assert_not_blank(&img, "direct light");
 
     // Lower walls are inside the spot cone: the left is red-dominant, the right green.
     let left = world_mean(&scene, &img, Vec3::new(ROOM_MIN.x + 1e-3, 0.5, 0.4), 2);

@@ -203,9 +203,14 @@ fn ssao_against_the_ray_traced_reference() {
     };
     let reference = bounce::reference::ao::reference_ao(&scene, size, size, &params, false);
     // Geometry pixels only (both are exactly 1 on the background).
-    let normals = render(&ctx, &scene, &settings(size, View::Normal, Blur::Bilateral, None), 1)
-        .unwrap()
-        .images;
+    let normals = render(
+        &ctx,
+        &scene,
+        &settings(size, View::Normal, Blur::Bilateral, None),
+        1,
+    )
+    .unwrap()
+    .images;
     let mask: Vec<bool> = normals
         .hdr
         .chunks_exact(4)

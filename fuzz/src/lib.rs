@@ -45,6 +45,170 @@ pub fn scene(data: &[u8]) -> Option<Result<Scene, SceneError>> {
     Some(r)
 }
 
+/// Fuzz target `scene_values`: the bytes choose the numbers (and a few switches) of an
+/// otherwise well-formed scene file, which then goes through `scene`. Unlike `scene`,
+/// whose inputs mostly stop at TOML syntax errors, this reaches the range checks and the
+/// invariants behind them. Returns the generated TOML too (for regression files).
+pub fn scene_values(data: &[u8]) -> (String, Result<Scene, SceneError>) {
+    let text = scene_toml_from_bytes(data);
+    let r = scene(text.as_bytes()).expect("generated TOML is UTF-8");
+    (text, r)
+}
+
+/// Reads choices from the fuzz input; zeros once it runs out.
+struct Bytes<'a>(&'a [u8]);
+
+impl Bytes<'_> {
+    fn byte(&mut self) -> u8 {
+        match self.0.split_first() {
+            Some((&b, rest)) => {
+                self.0 = rest;
+                b
+            }
+            None => 0,
+        }
+    }
+
+    /// A number: mostly from a list of edge cases, otherwise any f64 bit pattern.
+    fn number(&mut self) -> f64 {
+        const SPECIAL: &[f64] = &[
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            2.0,
+            10.0,
+            40.0,
+            89.9999,
+            90.0,
+            90.0001,
+            179.9999,
+            180.0,
+            1e-3,
+            1e-7,
+            1e-20,
+            1e-38,
+            1e-40,
+            1e-45,
+            1e-300,
+            1e6,
+            1e17,
+            1e18,
+            1.01e18,
+            1e19,
+            1e30,
+            3e38,
+            3.4e38,
+            3.5e38,
+            1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let sel = self.byte() as usize;
+        if sel < 2 * SPECIAL.len() {
+            let x = SPECIAL[sel % SPECIAL.len()];
+            if sel >= SPECIAL.len() {
+                -x
+            } else {
+                x
+            }
+        } else if sel < 240 {
+            // A small integer-ish value.
+            (self.byte() as i8) as f64 * 0.25
+        } else {
+            let mut b = [0u8; 8];
+            for x in &mut b {
+                *x = self.byte();
+            }
+            f64::from_le_bytes(b)
+        }
+    }
+
+    fn vec3(&mut self) -> String {
+        format!(
+            "[{}, {}, {}]",
+            toml_f64(self.number()),
+            toml_f64(self.number()),
+            toml_f64(self.number())
+        )
+    }
+
+    /// `key = value` with probability 3/4 when `optional`.
+    fn line(
+        &mut self,
+        out: &mut String,
+        key: &str,
+        optional: bool,
+        value: impl FnOnce(&mut Self) -> String,
+    ) {
+        if optional && self.byte().is_multiple_of(4) {
+            return;
+        }
+        let v = value(self);
+        out.push_str(&format!("{key} = {v}\n"));
+    }
+}
+
+/// An f64 as a TOML float (`nan`, `inf`, exponent notation as Rust's Debug writes it).
+fn toml_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".to_owned()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.to_owned()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// A scene file whose numbers, optional keys and models come from `data`.
+pub fn scene_toml_from_bytes(data: &[u8]) -> String {
+    let mut b = Bytes(data);
+    let mut t = String::new();
+    if !b.byte().is_multiple_of(2) {
+        t.push_str("include_default_room = true\n");
+    }
+    t.push_str("[camera]\n");
+    b.line(&mut t, "eye", false, Bytes::vec3);
+    b.line(&mut t, "target", false, Bytes::vec3);
+    b.line(&mut t, "up", true, Bytes::vec3);
+    b.line(&mut t, "fov", false, |b| toml_f64(b.number()));
+    b.line(&mut t, "near", true, |b| toml_f64(b.number()));
+    b.line(&mut t, "far", true, |b| toml_f64(b.number()));
+    for _ in 0..1 + b.byte() % 2 {
+        t.push_str("[[light]]\n");
+        b.line(&mut t, "position", false, Bytes::vec3);
+        b.line(&mut t, "direction", false, Bytes::vec3);
+        b.line(&mut t, "inner", false, |b| toml_f64(b.number()));
+        b.line(&mut t, "outer", false, |b| toml_f64(b.number()));
+        b.line(&mut t, "intensity", false, |b| toml_f64(b.number()));
+        b.line(&mut t, "color", true, Bytes::vec3);
+    }
+    for _ in 0..b.byte() % 4 {
+        t.push_str("[[model]]\n");
+        let path = if b.byte().is_multiple_of(2) {
+            "tri.obj"
+        } else {
+            "@assets/quad.obj"
+        };
+        t.push_str(&format!("path = \"{path}\"\n"));
+        b.line(&mut t, "translate", true, Bytes::vec3);
+        b.line(&mut t, "rotate", true, Bytes::vec3);
+        b.line(&mut t, "scale", true, |b| {
+            if b.byte().is_multiple_of(2) {
+                toml_f64(b.number())
+            } else {
+                b.vec3()
+            }
+        });
+        b.line(&mut t, "albedo", true, Bytes::vec3);
+    }
+    t
+}
+
 fn check_geometry(
     vertices: &[Vertex],
     indices: &[u32],
@@ -116,26 +280,37 @@ pub fn check_scene(s: &Scene) {
         &s.materials,
         &s.textures,
     );
+    let far_out =
+        |p: [f32; 3]| p.iter().map(|&x| x as f64 * x as f64).sum::<f64>().sqrt() > 1.01e18;
+    for v in &s.vertices {
+        assert!(!far_out(v.pos), "vertex {:?} beyond MAX_COORDINATE", v.pos);
+    }
     let c = &s.camera;
     assert!(c.eye.is_finite() && c.target.is_finite() && c.up.is_finite());
-    assert!(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0, "fov {}", c.fov_y_deg);
+    assert!(
+        c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0,
+        "fov {}",
+        c.fov_y_deg
+    );
     assert!(
         c.near > 0.0 && c.far > c.near && c.far.is_finite(),
         "near {} far {}",
         c.near,
         c.far
     );
-    // The matrices the renderer builds (`renderer::camera_view_proj`), for the widest
-    // aspect ratio a device allows (16384 × 1).
-    let view = glam::camera::rh::view::look_at_mat4(c.eye, c.target, c.up);
-    let proj = glam::camera::rh::proj::vulkan::perspective(
-        c.fov_y_deg.to_radians(),
-        1.0 / 16384.0,
-        c.near,
-        c.far,
+    // The matrices the renderer builds, for the widest and the tallest image.
+    for (w, h) in [(16384, 1), (1, 16384)] {
+        let m = bounce::renderer::camera_view_proj(s, w, h);
+        assert!(
+            m.is_finite(),
+            "camera view-projection at {w}x{h}: {m} for {c:?}"
+        );
+    }
+    let (m, texel) = bounce::renderer::light_view_proj(s, 512);
+    assert!(
+        m.is_finite() && texel.is_finite(),
+        "light view-projection {m}, texel {texel}"
     );
-    assert!(view.is_finite(), "camera view matrix is not finite: {c:?}");
-    assert!(proj.is_finite(), "camera projection is not finite: {c:?}");
     assert!(!s.lights.is_empty());
     for l in &s.lights {
         assert!(l.position.is_finite() && l.color.is_finite());

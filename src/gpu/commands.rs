@@ -5,6 +5,27 @@ use super::{Buffer, Check, Context, Image, VkResult};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+/// A tightly packed buffer ↔ whole-image copy region.
+fn whole_image_copy(image: &Image) -> vk::BufferImageCopy {
+    vk::BufferImageCopy {
+        buffer_offset: 0,
+        buffer_row_length: 0,
+        buffer_image_height: 0,
+        image_subresource: vk::ImageSubresourceLayers {
+            aspect_mask: image.aspect,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        },
+        image_offset: vk::Offset3D::default(),
+        image_extent: vk::Extent3D {
+            width: image.extent.width,
+            height: image.extent.height,
+            depth: 1,
+        },
+    }
+}
+
 /// A command buffer in the recording state. Created by `Context::record_and_submit`.
 pub struct Cmd<'a> {
     pub(super) device: &'a ash::Device,
@@ -211,34 +232,13 @@ impl Cmd<'_> {
 
     /// Copy a whole colour image (in TRANSFER_SRC_OPTIMAL) to a buffer, tightly packed.
     pub fn copy_image_to_buffer(&self, image: &Image, buffer: &Buffer) {
-        self.copy_image_to_buffer_in(image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, buffer)
-    }
-
-    /// Copy a whole colour image in `layout` (TRANSFER_SRC_OPTIMAL or GENERAL) to a buffer.
-    pub fn copy_image_to_buffer_in(&self, image: &Image, layout: vk::ImageLayout, buffer: &Buffer) {
-        let region = [vk::BufferImageCopy {
-            buffer_offset: 0,
-            buffer_row_length: 0,
-            buffer_image_height: 0,
-            image_subresource: vk::ImageSubresourceLayers {
-                aspect_mask: image.aspect,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            },
-            image_offset: vk::Offset3D::default(),
-            image_extent: vk::Extent3D {
-                width: image.extent.width,
-                height: image.extent.height,
-                depth: 1,
-            },
-        }];
-        // SAFETY: recording state; the image is in `layout` and the buffer is large enough.
+        let region = [whole_image_copy(image)];
+        // SAFETY: recording state; the image is in TRANSFER_SRC_OPTIMAL and the buffer is large enough.
         unsafe {
             self.device.cmd_copy_image_to_buffer(
                 self.cb,
                 image.image,
-                layout,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 buffer.buffer,
                 &region,
             )
@@ -247,23 +247,7 @@ impl Cmd<'_> {
 
     /// Copy a tightly packed buffer into a whole image (in TRANSFER_DST_OPTIMAL).
     pub fn copy_buffer_to_image(&self, buffer: &Buffer, image: &Image) {
-        let region = [vk::BufferImageCopy {
-            buffer_offset: 0,
-            buffer_row_length: 0,
-            buffer_image_height: 0,
-            image_subresource: vk::ImageSubresourceLayers {
-                aspect_mask: image.aspect,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            },
-            image_offset: vk::Offset3D::default(),
-            image_extent: vk::Extent3D {
-                width: image.extent.width,
-                height: image.extent.height,
-                depth: 1,
-            },
-        }];
+        let region = [whole_image_copy(image)];
         // SAFETY: recording state; the image is in TRANSFER_DST_OPTIMAL and the buffer holds it.
         unsafe {
             self.device.cmd_copy_buffer_to_image(
@@ -438,6 +422,36 @@ impl Context {
                 Err(e)
             }
         }
+    }
+
+    /// Move fresh colour images into GENERAL layout (where compute passes keep their
+    /// storage images) and fill them with `value`, ready for shader reads and writes.
+    pub fn init_general_images(&self, images: &[&Image], value: [f32; 4]) -> VkResult<()> {
+        self.record_and_submit(|cmd| {
+            for img in images {
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TOP_OF_PIPE,
+                    vk::AccessFlags::empty(),
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                );
+                cmd.clear_color_general(img, value);
+                cmd.image_barrier(
+                    img,
+                    vk::ImageLayout::GENERAL,
+                    vk::ImageLayout::GENERAL,
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_WRITE,
+                    vk::PipelineStageFlags::COMPUTE_SHADER
+                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                );
+            }
+            Ok(())
+        })
     }
 
     /// A host-readable buffer big enough for `image` (bytes per texel given).

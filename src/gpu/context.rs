@@ -7,7 +7,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_void, CStr};
 use std::mem::ManuallyDrop;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -51,11 +51,24 @@ struct MessageCounts {
     infos: AtomicU64,
 }
 
+/// A handle on the validation counters that outlives the `Context`: messages the layer
+/// reports while the device and instance are destroyed (leaked objects are reported at
+/// `vkDestroyDevice`) are counted too, and can be read after the context was dropped.
+#[derive(Clone)]
+pub struct ValidationCounter(Arc<MessageCounts>);
+
+impl ValidationCounter {
+    /// Validation errors + warnings reported so far.
+    pub fn count(&self) -> u64 {
+        self.0.errors.load(Ordering::SeqCst) + self.0.warnings.load(Ordering::SeqCst)
+    }
+}
+
 pub struct Context {
     pub(super) entry: ash::Entry,
     pub(super) instance: ash::Instance,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-    counts: Box<MessageCounts>,
+    counts: Arc<MessageCounts>,
     pub(super) physical: vk::PhysicalDevice,
     pub(super) device: ash::Device,
     pub(super) queue: vk::Queue,
@@ -73,7 +86,7 @@ unsafe extern "system" fn debug_callback(
     user: *mut c_void,
 ) -> vk::Bool32 {
     // SAFETY: the layer passes a valid callback-data pointer for the duration of the call,
-    // and `user` is the `MessageCounts` box owned by the `Context`, which outlives the
+    // and `user` is the `MessageCounts` `Arc` held by the `Context`, which outlives the
     // messenger (the messenger is destroyed first in `Drop`).
     let (message, counts) = unsafe {
         let msg = if data.is_null() || (*data).p_message.is_null() {
@@ -151,8 +164,8 @@ impl Context {
         let types = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
             | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
             | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE;
-        let counts = Box::new(MessageCounts::default());
-        let counts_ptr = &*counts as *const MessageCounts as *mut c_void;
+        let counts = Arc::new(MessageCounts::default());
+        let counts_ptr = Arc::as_ptr(&counts) as *mut c_void;
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(severity)
             .message_type(types)
@@ -287,6 +300,11 @@ impl Context {
     /// Validation errors + warnings reported so far (0 when validation is off).
     pub fn validation_message_count(&self) -> u64 {
         self.counts.errors.load(Ordering::SeqCst) + self.counts.warnings.load(Ordering::SeqCst)
+    }
+
+    /// The counters behind `validation_message_count`, readable after the context is gone.
+    pub fn validation_counter(&self) -> ValidationCounter {
+        ValidationCounter(Arc::clone(&self.counts))
     }
 
     pub fn validation_enabled(&self) -> bool {

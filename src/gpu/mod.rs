@@ -9,16 +9,21 @@ mod commands;
 mod context;
 mod pipeline;
 mod resources;
+mod swapchain;
 mod timing;
 
 use ash::vk;
 pub use commands::Cmd;
-pub use context::{Context, ContextOptions, DeviceInfo};
+pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter};
 pub use pipeline::{
-    ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc, SubpassDesc,
-    VertexLayout,
+    attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc,
+    SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Image, ImageDesc};
+pub use swapchain::{
+    pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
+    FRAMES_IN_FLIGHT,
+};
 pub use timing::{GpuTimer, PassTiming};
 
 /// Errors from the backend, with the Vulkan call that failed.

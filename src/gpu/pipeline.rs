@@ -20,6 +20,24 @@ pub struct RenderPassDesc {
     pub dependencies: Vec<vk::SubpassDependency>,
 }
 
+/// A single-sample attachment that starts UNDEFINED (contents discarded or cleared by
+/// `load`), is stored, and ends in `final_layout`.
+pub fn attachment(
+    format: vk::Format,
+    load: vk::AttachmentLoadOp,
+    final_layout: vk::ImageLayout,
+) -> vk::AttachmentDescription {
+    vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(load)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::UNDEFINED)
+        .final_layout(final_layout)
+}
+
 /// One descriptor-set-layout binding.
 #[derive(Clone, Copy, Debug)]
 pub struct DescriptorBinding {

@@ -36,15 +36,11 @@ pub struct Composite {
 }
 
 fn output(format: vk::Format) -> vk::AttachmentDescription {
-    vk::AttachmentDescription::default()
-        .format(format)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+    crate::gpu::attachment(
+        format,
+        vk::AttachmentLoadOp::DONT_CARE,
+        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+    )
 }
 
 impl Composite {

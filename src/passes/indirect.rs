@@ -263,31 +263,7 @@ impl Indirect {
         let (lw, lh) = (extent.width.div_ceil(scale), extent.height.div_ceil(scale));
         let lowres = general_image(ctx, "indirect lowres", lw, lh)?;
         let indirect = general_image(ctx, "indirect", extent.width, extent.height)?;
-        ctx.record_and_submit(|cmd| {
-            for img in [&lowres, &indirect] {
-                cmd.image_barrier(
-                    img,
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::AccessFlags::empty(),
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                );
-                cmd.clear_color_general(img, [0.0; 4]);
-                cmd.image_barrier(
-                    img,
-                    vk::ImageLayout::GENERAL,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::PipelineStageFlags::COMPUTE_SHADER
-                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-                );
-            }
-            Ok(())
-        })?;
+        ctx.init_general_images(&[&lowres, &indirect], [0.0; 4])?;
         let pat = pattern(settings, rsm.size());
         let pattern = ctx.create_buffer_with_data(
             "rsm pattern",

@@ -49,15 +49,11 @@ pub struct Rsm {
 }
 
 fn attachment(format: vk::Format) -> vk::AttachmentDescription {
-    vk::AttachmentDescription::default()
-        .format(format)
-        .samples(vk::SampleCountFlags::TYPE_1)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
-        .store_op(vk::AttachmentStoreOp::STORE)
-        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
-        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::UNDEFINED)
-        .final_layout(vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
+    crate::gpu::attachment(
+        format,
+        vk::AttachmentLoadOp::CLEAR,
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    )
 }
 
 impl Rsm {

@@ -160,31 +160,7 @@ impl Ssao {
         let ao_raw = ao_image("ao raw")?;
         let ao = ao_image("ao")?;
         // Both AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
-        ctx.record_and_submit(|cmd| {
-            for img in [&ao_raw, &ao] {
-                cmd.image_barrier(
-                    img,
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::AccessFlags::empty(),
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                );
-                cmd.clear_color_general(img, [1.0; 4]);
-                cmd.image_barrier(
-                    img,
-                    vk::ImageLayout::GENERAL,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::PipelineStageFlags::COMPUTE_SHADER
-                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-                );
-            }
-            Ok(())
-        })?;
+        ctx.init_general_images(&[&ao_raw, &ao], [1.0; 4])?;
         let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
         let noise = ctx.create_image_with_data(
             &ImageDesc {

@@ -13,7 +13,7 @@
 //!   at the top left, so v is flipped (`uv = (u, 1 - v)`).
 
 use super::{Material, SceneError, Submesh, Texture, Vertex};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::borrow::Cow;
 use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
@@ -493,16 +493,30 @@ fn scan_line(
         }
         // Polylines: not drawn; tobj would turn long ones into faces.
         "l" => Ok(LineAction::Replace(String::new())),
-        "usemtl" => {
-            // Exactly how tobj extracts the name.
-            let name = line.split_once(' ').unwrap_or_default().1.trim();
-            if name.is_empty() {
-                return Err(format!("line {line_no}: 'usemtl' without a material name"));
+        // tobj takes these names from the raw line: after the first ' ' (usemtl, mtllib)
+        // or the first character (o, g). Leading whitespace or a tab after the keyword
+        // would garble them ("  usemtl red" names material "usemtl red"), so such lines
+        // are rewritten to "key name".
+        "usemtl" | "mtllib" | "o" | "g" => {
+            let name = line.trim_start()[key.len()..].trim();
+            if key == "usemtl" {
+                if name.is_empty() {
+                    return Err(format!("line {line_no}: 'usemtl' without a material name"));
+                }
+                if seen_materials.insert(name.to_owned()) {
+                    used_materials.push(name.to_owned());
+                }
             }
-            if seen_materials.insert(name.to_owned()) {
-                used_materials.push(name.to_owned());
-            }
-            Ok(LineAction::Keep)
+            let canonical = if name.is_empty() {
+                key.to_owned()
+            } else {
+                format!("{key} {name}")
+            };
+            Ok(if canonical == line {
+                LineAction::Keep
+            } else {
+                LineAction::Replace(canonical)
+            })
         }
         _ => Ok(LineAction::Keep),
     }
@@ -584,30 +598,34 @@ fn describe_tobj_error(e: &tobj::LoadError) -> String {
 /// zero / non-finite, uses the area-weighted sum of the adjacent face normals; where that
 /// vanishes too (only degenerate or cancelling faces), the first non-degenerate adjacent
 /// face's normal, else +Y.
+///
+/// Computed in f64: in f32 the cross product of a tiny triangle's edges (or a tiny file
+/// normal) is subnormal and normalizes to a vector that is not unit length, and that of
+/// a huge one overflows (both found by the `obj` fuzz target).
 fn fix_normals(verts: &mut [Vertex], tris: &[u32], recompute: bool) {
-    let usable = |n: [f32; 3]| Vec3::from(n).try_normalize();
+    let usable = |n: [f32; 3]| unit(Vec3::from(n).as_dvec3());
     if !recompute && verts.iter().all(|v| usable(v.normal).is_some()) {
         for v in verts.iter_mut() {
             v.normal = usable(v.normal).unwrap_or(Vec3::Y).into();
         }
         return;
     }
-    let mut sum = vec![Vec3::ZERO; verts.len()];
-    let mut first = vec![Vec3::ZERO; verts.len()];
+    let mut sum = vec![DVec3::ZERO; verts.len()];
+    let mut first = vec![DVec3::ZERO; verts.len()];
     for t in tris.chunks_exact(3) {
         let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
         let (Some(pa), Some(pb), Some(pc)) = (verts.get(a), verts.get(b), verts.get(c)) else {
             continue;
         };
-        let (pa, pb, pc) = (Vec3::from(pa.pos), Vec3::from(pb.pos), Vec3::from(pc.pos));
+        let [pa, pb, pc] = [pa, pb, pc].map(|v| Vec3::from(v.pos).as_dvec3());
         // |cross| = 2 × area: area weighting for free.
         let n = (pb - pa).cross(pc - pa);
-        if !n.is_finite() || n == Vec3::ZERO {
+        if !n.is_finite() || n == DVec3::ZERO {
             continue;
         }
         for k in [a, b, c] {
             sum[k] += n;
-            if first[k] == Vec3::ZERO {
+            if first[k] == DVec3::ZERO {
                 first[k] = n;
             }
         }
@@ -615,11 +633,16 @@ fn fix_normals(verts: &mut [Vertex], tris: &[u32], recompute: bool) {
     for (i, v) in verts.iter_mut().enumerate() {
         let own = if recompute { None } else { usable(v.normal) };
         let n = own
-            .or_else(|| sum[i].try_normalize())
-            .or_else(|| first[i].try_normalize())
+            .or_else(|| unit(sum[i]))
+            .or_else(|| unit(first[i]))
             .unwrap_or(Vec3::Y);
         v.normal = n.into();
     }
+}
+
+/// `n` normalized (in f64) and rounded to f32, or `None` when `n` is zero or not finite.
+pub(crate) fn unit(n: DVec3) -> Option<Vec3> {
+    n.try_normalize().map(DVec3::as_vec3)
 }
 
 /// The `mtllib` callback for tobj: reads MTL files leniently and remembers the directory
@@ -684,7 +707,7 @@ fn parse_mtl(file: &Path, bytes: &[u8]) -> Result<Vec<tobj::Material>, String> {
     let text = String::from_utf8_lossy(bytes);
     let mut clean = String::with_capacity(text.len());
     for (idx, line) in text.lines().enumerate() {
-        match sanitize_mtl_line(line) {
+        match sanitize_mtl_line(line, idx + 1) {
             Ok(Some(fixed)) => clean.push_str(&fixed),
             Ok(None) => clean.push_str(line),
             Err(why) => log::warn!(
@@ -708,12 +731,17 @@ pub fn parse_mtl_bytes(file: &Path, bytes: &[u8]) -> Result<usize, String> {
 }
 
 /// `Ok(None)`: keep the line; `Ok(Some(s))`: replace it; `Err`: drop it.
-fn sanitize_mtl_line(line: &str) -> Result<Option<String>, String> {
+fn sanitize_mtl_line(line: &str, line_no: usize) -> Result<Option<String>, String> {
     let mut it = line.split_whitespace();
     let Some(key) = it.next() else {
         return Ok(None);
     };
     match key {
+        // tobj fails the whole file on a nameless material (found by the `mtl` fuzz
+        // target); give it a name no `usemtl` can refer to, so the others survive.
+        "newmtl" if it.next().is_none() => {
+            Ok(Some(format!("newmtl (unnamed material on line {line_no})")))
+        }
         "Ka" | "Kd" | "Ks" | "Ke" => {
             let (w, n) = words::<3>(it);
             let mut c = [0.0f32; 3];
@@ -1145,6 +1173,28 @@ pub(crate) mod tests {
         }
     }
 
+    /// Found by the `obj` fuzz target: a tiny triangle (w = 1e21 divides a vertex down to
+    /// 1e-21) has a subnormal f32 cross product that normalized to length 0.9997.
+    #[test]
+    fn tiny_and_huge_triangles_have_unit_normals() {
+        for obj in [
+            "v 0 0 0\nv 1 0 0 999999999999999999995\nv 0 1 1\nf -3 3 2\n",
+            "v 0 0 0\nv 1e-22 0 0\nv 0 1e-22 0\nf 1 2 3\n",
+            "v 0 0 0\nv 1e-40 0 0\nv 0 1e-40 0\nf 1 2 3\n",
+            "v 0 0 0\nv 3e38 0 0\nv 0 3e38 0\nf 1 2 3\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1e-22\nf 1//1 2//1 3//1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 3e38 3e38\nf 1//1 2//1 3//1\n",
+        ] {
+            let m = load_str(obj).unwrap_or_else(|e| panic!("{e}\n{obj}"));
+            for v in &m.vertices {
+                let n = Vec3::from(v.normal);
+                assert!((n.length() - 1.0).abs() < 1e-6, "{n} for\n{obj}");
+            }
+        }
+        let m = load_str("v 0 0 0\nv 1e-40 0 0\nv 0 1e-40 0\nf 1 2 3\n").expect("load");
+        assert_eq!(m.vertices[0].normal, [0.0, 0.0, 1.0]);
+    }
+
     #[test]
     fn file_normals_are_normalized() {
         let m = load_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 5\nf 1//1 2//1 3//1\n").expect("load");
@@ -1229,14 +1279,46 @@ pub(crate) mod tests {
         warnings.assert_mentions("bad.png");
     }
 
+    /// tobj reads these names by byte offsets into the raw line.
+    #[test]
+    fn names_after_leading_whitespace_or_tabs() {
+        let obj =
+            "  mtllib\tm.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n\t g  grp \n \tusemtl\tred\nf 1 2 3\n";
+        let mtl = "newmtl red\nKd 1 0 0\n";
+        let dir = temp_files(&[("m.obj", obj.as_bytes()), ("m.mtl", mtl.as_bytes())]);
+        let (r, warnings) = capture_warnings(|| load_obj(&dir.path().join("m.obj")));
+        let m = r.expect("load");
+        warnings.assert_empty();
+        assert_eq!(m.submeshes[0].name, "grp");
+        let mat = &m.materials[m.submeshes[0].material];
+        assert_eq!((mat.name.as_str(), mat.albedo), ("red", Vec3::X));
+    }
+
+    /// Found by the `mtl` fuzz target: one nameless `newmtl` made tobj reject the whole
+    /// file, dropping every material in it.
+    #[test]
+    fn nameless_material_does_not_drop_the_others() {
+        let mtl = b"newmtl red\nKd 1 0 0\nnewmtl\nKd 0 1 0\nnewmtl \t\nnewmtl blue\nKd 0 0 1\n";
+        let n = parse_mtl_bytes(Path::new("m.mtl"), mtl).expect("parse");
+        assert_eq!(n, 4);
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl blue\nf 1 2 3\n";
+        let dir = temp_files(&[("m.obj", obj.as_bytes()), ("m.mtl", mtl)]);
+        let m = load_obj(&dir.path().join("m.obj")).expect("load");
+        assert_eq!(m.materials[0].albedo, Vec3::Z);
+    }
+
     #[test]
     fn malformed_mtl_is_a_warning() {
-        let mtl = b"newmtl\nKd 1 0 0\n\xff\xfe garbage\n";
+        // A nameless material, binary garbage, a colour with 2 numbers, a texture
+        // statement without a file: none of the OBJ's materials is defined.
+        let mtl = b"newmtl\nKd 1 0 0\n\xff\xfe garbage\nKs 1 2\nmap_Kd\n";
         let dir = temp_files(&[("m.obj", TRI_WITH_MTL.as_bytes()), ("m.mtl", mtl)]);
         let (r, warnings) = capture_warnings(|| load_obj(&dir.path().join("m.obj")));
         let m = r.expect("load");
         assert!(m.materials.iter().all(|x| x.albedo == DEFAULT_ALBEDO));
-        warnings.assert_mentions("m.mtl");
+        warnings.assert_mentions("m.mtl line 4");
+        warnings.assert_mentions("m.mtl line 5");
+        warnings.assert_mentions("material 'red' is not defined");
     }
 
     /// Mutated versions of a valid file: any result is fine, panics are not.

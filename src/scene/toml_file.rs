@@ -30,14 +30,19 @@
 //! albedo = [0.8, 0.8, 0.8]         # optional: replaces Kd and map_Kd of every material
 //! ```
 //!
+//! Positions (camera eye and target, light positions, transformed vertices) must be
+//! within `MAX_COORDINATE` of the origin, so that every distance and matrix the renderer
+//! computes from them in 32-bit floats is finite.
+//!
 //! The transform `translate · Rz · Ry · Rx · scale` is baked into the vertex positions;
 //! normals get its inverse transpose (renormalized). "Scene size" for the near/far
 //! defaults is the larger of the geometry's bounding-box diagonal and the distance from
 //! the eye to the farthest bounding-box corner (near uses the diagonal alone).
 
-use super::obj::{load_obj, LoadedModel};
+use super::obj::{load_obj, unit, LoadedModel};
 use super::{default, Camera, Light, LightKind, Scene, SceneError, Submesh, Vertex};
-use glam::{Mat3, Vec3};
+use glam::camera::rh::proj::vulkan;
+use glam::{DMat3, Mat3, Vec3};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
 use std::collections::HashMap;
@@ -46,6 +51,13 @@ use std::path::{Path, PathBuf};
 
 /// Prefix of model paths that are relative to the assets root instead of the scene file.
 pub const ASSETS_PREFIX: &str = "@assets/";
+
+/// Largest distance from the origin of any position in a scene (1e18; squared lengths of
+/// vectors up to twice this are still finite in `f32`).
+pub const MAX_COORDINATE: f32 = 1e18;
+
+/// Widest image aspect ratio the renderer may be asked for (maxImageDimension2D × 1).
+const MAX_ASPECT: f32 = 16384.0;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -222,6 +234,20 @@ pub fn load_scene_str(text: &str, path: &Path, assets_root: &Path) -> Result<Sce
     Ok(scene)
 }
 
+/// `Err(message)` unless `p` is finite and at most `MAX_COORDINATE` from the origin.
+fn check_position(p: Vec3) -> Result<(), String> {
+    // In f64: the f32 length of a finite vector can overflow.
+    if p.is_finite() && p.as_dvec3().length() <= MAX_COORDINATE as f64 {
+        Ok(())
+    } else {
+        // Debug: large and small numbers in exponent notation.
+        Err(format!(
+            "{:?} is too far from the origin (at most {MAX_COORDINATE:e} allowed)",
+            p.to_array()
+        ))
+    }
+}
+
 /// `@assets/x` → `assets_root/x`; anything else relative to the scene file's directory
 /// (absolute paths stay absolute). Backslashes are treated as separators.
 fn resolve_model_path(spec: &str, scene_dir: &Path, assets_root: &Path) -> PathBuf {
@@ -237,8 +263,8 @@ struct Placement {
     translate: Vec3,
     /// Rotation (Rz · Ry · Rx) times scale.
     linear: Mat3,
-    /// Inverse transpose of `linear`.
-    normal: Mat3,
+    /// Inverse transpose of `linear`, in f64 (1 / scale overflows f32 for a tiny scale).
+    normal: DMat3,
     albedo: Option<Vec3>,
 }
 
@@ -290,6 +316,20 @@ impl Validator<'_> {
         }
     }
 
+    /// A point: 3 finite components, at most `MAX_COORDINATE` from the origin.
+    fn position(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
+        let p = self.vec3(field, v)?;
+        check_position(p).map_err(|m| self.invalid(field, m))?;
+        Ok(p)
+    }
+
+    /// A direction: 3 finite components, not all zero; normalized (in f64, so that huge
+    /// or tiny components normalize too).
+    fn direction(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
+        let d = self.vec3(field, v)?;
+        unit(d.as_dvec3()).ok_or_else(|| self.invalid(field, "must not be zero".to_owned()))
+    }
+
     /// A colour / albedo: 3 finite components >= 0 (and <= 1 when `at_most_one`).
     fn color(&self, field: &str, v: &[f64], at_most_one: bool) -> Result<Vec3, SceneError> {
         let c = self.vec3(field, v)?;
@@ -301,17 +341,18 @@ impl Validator<'_> {
     }
 
     fn camera(&self, c: &CameraDef) -> Result<CameraParts, SceneError> {
-        let eye = self.vec3("camera.eye", &c.eye)?;
-        let target = self.vec3("camera.target", &c.target)?;
+        let eye = self.position("camera.eye", &c.eye)?;
+        let target = self.position("camera.target", &c.target)?;
         let up = match &c.up {
-            Some(u) => self.vec3("camera.up", u)?,
+            Some(u) => self.direction("camera.up", u)?,
             None => Vec3::Y,
         };
         let Some(view) = (target - eye).try_normalize() else {
-            return Err(self.invalid("camera.target", "must differ from camera.eye".to_owned()));
-        };
-        let Some(up) = up.try_normalize() else {
-            return Err(self.invalid("camera.up", "must not be zero".to_owned()));
+            return Err(self.invalid(
+                "camera.target",
+                "must differ from camera.eye (they are equal, or too close to give a view direction)"
+                    .to_owned(),
+            ));
         };
         if view.cross(up).length() < 1e-4 {
             return Err(self.invalid(
@@ -370,6 +411,28 @@ impl Validator<'_> {
                 format!("must be greater than camera.near ({near}), got {far}"),
             ));
         }
+        // The renderer's projection (for the widest aspect ratio) must be finite: this
+        // rejects a tiny fov, and near/far so large or so close that 1 / (far - near) or
+        // near · far overflows.
+        let fov = scene.camera.fov_y_deg.to_radians();
+        if !vulkan::perspective(fov, 1.0 / MAX_ASPECT, 1.0, 2.0).is_finite() {
+            return Err(self.invalid(
+                "camera.fov",
+                format!(
+                    "{:?} degrees is too small (the projection matrix is not finite)",
+                    scene.camera.fov_y_deg
+                ),
+            ));
+        }
+        if !vulkan::perspective(fov, 1.0 / MAX_ASPECT, near, far).is_finite() {
+            return Err(self.invalid(
+                "camera.far",
+                format!(
+                    "camera.near = {near:?} and camera.far = {far:?} give a projection matrix \
+                     that is not finite (values too large, or too close to each other)"
+                ),
+            ));
+        }
         Ok((near, far))
     }
 
@@ -382,11 +445,8 @@ impl Validator<'_> {
                 format!("unknown light type \"{kind}\" (supported: \"spot\")"),
             ));
         }
-        let position = self.vec3(&f("position"), &l.position)?;
-        let direction = self
-            .vec3(&f("direction"), &l.direction)?
-            .try_normalize()
-            .ok_or_else(|| self.invalid(&f("direction"), "must not be zero".to_owned()))?;
+        let position = self.position(&f("position"), &l.position)?;
+        let direction = self.direction(&f("direction"), &l.direction)?;
         let inner = self.number(&f("inner"), l.inner)?;
         let outer = self.number(&f("outer"), l.outer)?;
         if inner <= 0.0 {
@@ -459,7 +519,7 @@ impl Validator<'_> {
             translate,
             linear: r * Mat3::from_diagonal(scale),
             // (R S)^-T = R S^-1 for a rotation R and a diagonal S.
-            normal: r * Mat3::from_diagonal(scale.recip()),
+            normal: r.as_dmat3() * DMat3::from_diagonal(scale.as_dvec3().recip()),
             albedo,
         })
     }
@@ -478,14 +538,12 @@ fn append_model(scene: &mut Scene, m: LoadedModel, p: &Placement) -> Result<(), 
     let mut transformed = Vec::with_capacity(m.vertices.len());
     for v in &m.vertices {
         let pos = p.linear * Vec3::from(v.pos) + p.translate;
-        if !pos.is_finite() {
-            return Err(
-                "transformed vertex positions are not finite (scale too large?)".to_owned(),
-            );
+        if let Err(why) = check_position(pos) {
+            return Err(format!(
+                "transformed vertex position: {why} (scale or translate too large?)"
+            ));
         }
-        let normal = (p.normal * Vec3::from(v.normal))
-            .try_normalize()
-            .unwrap_or(Vec3::Y);
+        let normal = unit(p.normal * Vec3::from(v.normal).as_dvec3()).unwrap_or(Vec3::Y);
         transformed.push(Vertex {
             pos: pos.into(),
             normal: normal.into(),
@@ -724,6 +782,65 @@ mod tests {
         assert_eq!(s.camera.up, Vec3::Y);
     }
 
+    /// Values that are finite but would make the renderer's f32 matrices non-finite.
+    #[test]
+    fn camera_values_the_renderer_cannot_use() {
+        let cam = |eye: &str, target: &str, extra: &str| {
+            format!("[camera]\neye = {eye}\ntarget = {target}\nfov = 40\n{extra}\n{LIGHT}")
+        };
+        // Far apart: target - eye overflows f32 (was "must differ from camera.eye").
+        invalid(
+            &cam("[3e38, 1, 3]", "[-3e38, 1, 0]", ""),
+            "camera.eye",
+            &["too far from the origin"],
+        );
+        // Close together but huge: the f32 length of target - eye overflowed.
+        invalid(
+            &cam("[3e38, 3e38, 3e38]", "[3e38, 3e38, 2.9e38]", ""),
+            "camera.eye",
+            &["too far from the origin", "1e18"],
+        );
+        invalid(
+            &cam("[0, 1, 3]", "[0, 1, 1e19]", ""),
+            "camera.target",
+            &["too far"],
+        );
+        invalid(
+            &cam("[0, 0, 0]", "[1e-30, 0, 0]", ""),
+            "camera.target",
+            &["too close"],
+        );
+        // A tiny fov gives an infinite projection (used to render NaN silently).
+        invalid(
+            &format!("[camera]\neye = [0, 1, 3]\ntarget = [0, 1, 0]\nfov = 1e-40\n{LIGHT}"),
+            "camera.fov",
+            &["too small"],
+        );
+        // near · far / (far - near) overflows.
+        invalid(
+            &cam("[0, 1, 3]", "[0, 1, 0]", "near = 3e38\nfar = 3.4e38"),
+            "camera.far",
+            &["not finite"],
+        );
+        invalid(
+            &cam("[0, 1, 3]", "[0, 1, 0]", "near = 1e30\nfar = 1.0000001e30"),
+            "camera.far",
+            &["not finite"],
+        );
+        // Huge or tiny components of a direction normalize fine.
+        let s = ok(&cam("[0, 1, 3]", "[0, 1, 0]", "up = [0, 1e30, 0]"), &[]);
+        assert_eq!(s.camera.up, Vec3::Y);
+        let s = ok(&cam("[0, 1, 3]", "[0, 1, 0]", "up = [0, 1e-40, 0]"), &[]);
+        assert_eq!(s.camera.up, Vec3::Y);
+        // Large but usable.
+        let s = ok(
+            &cam("[1e17, 0, 0]", "[0, 0, 0]", "near = 1e10\nfar = 1e18"),
+            &[],
+        );
+        assert!(crate::renderer::camera_view_proj(&s, 16384, 1).is_finite());
+        assert!(crate::renderer::camera_view_proj(&s, 1, 16384).is_finite());
+    }
+
     #[test]
     fn light_checks() {
         let light = |body: &str| format!("{CAMERA}[[light]]\n{body}\n");
@@ -788,6 +905,17 @@ mod tests {
             "light[0].position",
             &["finite"],
         );
+        invalid(
+            &full(&[("position", "[0, 3e38, 3e38]")]),
+            "light[0].position",
+            &["too far from the origin"],
+        );
+        // Was "must not be zero": the f32 length overflowed / underflowed.
+        for d in ["[1e30, -1e30, 0]", "[0, -1e-40, 0]"] {
+            let s = ok(&full(&[("direction", d)]), &[]);
+            let LightKind::Spot { direction, .. } = s.lights[0].kind;
+            assert!((direction.length() - 1.0).abs() < 1e-6, "{d}: {direction}");
+        }
         toml_err(&full(&[("outer", "")]), &["outer"]);
         // Second light named by its index.
         let two = format!("{}[[light]]\nposition = [0, 1, 0]\ndirection = [1, 0, 0]\ninner = 10\nouter = 100\nintensity = 1\n", base());
@@ -853,8 +981,19 @@ mod tests {
         invalid(
             &model("scale = 3e38\ntranslate = [3e38, 0, 0]"),
             "model[0]",
-            &["not finite"],
+            &["too far from the origin"],
         );
+        // Finite, but beyond MAX_COORDINATE: the renderer's light frustum would overflow.
+        invalid(&model("scale = 1e38"), "model[0]", &["too far", "scale"]);
+        invalid(&model("translate = [0, 2e18, 0]"), "model[0]", &["too far"]);
+        // A tiny scale: 1 / scale overflows f32; the normals stay right.
+        let s = ok(
+            &model("scale = [1, 1, 1e-40]"),
+            &[("t.obj", TRI.as_bytes())],
+        );
+        assert!(s.vertices.iter().all(|v| v.normal == [0.0, 0.0, 1.0]));
+        let s = ok(&model("scale = 1e17"), &[("t.obj", TRI.as_bytes())]);
+        assert!(crate::renderer::light_view_proj(&s, 512).0.is_finite());
     }
 
     #[test]

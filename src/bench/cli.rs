@@ -1,0 +1,252 @@
+//! `bounce bench` command-line arguments and driver.
+
+use super::{run, Axis, BenchOptions, Config, Preset, ProgressMode, TimeBasis};
+use crate::gpu::{Context, ContextOptions};
+use anyhow::{bail, Context as _, Result};
+use std::path::{Path, PathBuf};
+
+/// `bounce bench`: frame time and image error over a sweep of settings.
+#[derive(clap::Args, Clone, Debug)]
+pub struct BenchArgs {
+    /// Scenes, comma-separated: `default` (the built-in room), a scene file, or a name in
+    /// scenes/ (car, windmill, bunny, buddha, cornell-box, sponza). Default: `default`;
+    /// for --preset thesis: car,windmill,bunny,buddha.
+    #[arg(long, value_delimiter = ',')]
+    pub scenes: Option<Vec<String>>,
+    /// Root for `@assets/...` model paths in scene files.
+    #[arg(long)]
+    pub assets: Option<PathBuf>,
+    /// sweep: one axis at a time around the base; quick: a CI smoke run (default scene,
+    /// 96×96, RSM 128, 9 rows); thesis: Table 5.1 + the sweep of its four scenes.
+    #[arg(long, value_enum, default_value = "sweep")]
+    pub preset: Preset,
+    /// Same as --preset quick.
+    #[arg(long)]
+    pub quick: bool,
+    /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
+    /// ssao-samples, rsm-size, interpolation, blur, weights. (Not for --quick.)
+    #[arg(long, value_delimiter = ',')]
+    pub axes: Option<Vec<String>>,
+    /// Leave out the thesis' configurations (200 / 400 samples, ξ1² weights, box blur).
+    #[arg(long)]
+    pub no_thesis_configs: bool,
+    /// Timed frames per configuration, after one warm-up frame (default 5; quick 3).
+    #[arg(long)]
+    pub frames: Option<u32>,
+    /// Sweep resolution (default 512×512; quick 96×96; thesis 256×256).
+    #[arg(long)]
+    pub width: Option<u32>,
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// RSM size of the base configuration (default 256; quick 128).
+    #[arg(long)]
+    pub rsm_size: Option<u32>,
+    /// Table 5.1: width of the reduced resolution the errors are measured at (the height
+    /// keeps the aspect ratio).
+    #[arg(long, default_value_t = 256)]
+    pub table_error_width: u32,
+    /// Rays per pixel of the ray-traced AO reference.
+    #[arg(long, default_value_t = 256)]
+    pub ao_rays: u32,
+    #[arg(long, default_value_t = 1)]
+    pub ao_seed: u64,
+    /// Pixels per tile edge of the exact indirect model (one submission per tile).
+    #[arg(long, default_value_t = 32)]
+    pub tile: u32,
+    /// Ambient radiance added as albedo · ambient · AO.
+    #[arg(long, default_value_t = 0.0)]
+    pub ambient: f32,
+    /// Exposure before tone mapping (FLIP compares the tone-mapped images).
+    #[arg(long, default_value_t = 1.0)]
+    pub exposure: f32,
+    /// Output directory: bench.csv, bench.json, pareto.png, summary.md / results.md.
+    #[arg(long, default_value = "target/bounce-bench")]
+    pub out: PathBuf,
+    /// Reference cache directory.
+    #[arg(long, default_value = "target/bounce-cache")]
+    pub cache: PathBuf,
+    /// Frame time of the plot and tables: gpu (sum of pass timestamps), wall (CPU
+    /// record + submit + wait), auto (wall on a CPU device such as lavapipe, whose
+    /// timestamps miss compute work; gpu otherwise).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub time: TimeBasis,
+    /// Pick the first Vulkan device whose name contains this (case-insensitive).
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+fn parse_axes(list: &[String]) -> Result<Vec<Axis>> {
+    use clap::ValueEnum;
+    let mut v = Vec::new();
+    for a in list {
+        match a.trim() {
+            "all" => v.extend(Axis::ALL),
+            "none" | "" => {}
+            s => match Axis::from_str(s, true) {
+                Ok(x) => {
+                    if !v.contains(&x) {
+                        v.push(x)
+                    }
+                }
+                Err(_) => {
+                    let names: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
+                    bail!(
+                        "--axes: unknown axis {s:?} (expected all, none or {})",
+                        names.join(", ")
+                    )
+                }
+            },
+        }
+    }
+    Ok(v)
+}
+
+/// Options for `a` (without touching the device or the scenes).
+pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
+    let preset = if a.quick { Preset::Quick } else { a.preset };
+    if a.quick && a.preset != Preset::Sweep && a.preset != Preset::Quick {
+        bail!("--quick conflicts with --preset {:?}", a.preset);
+    }
+    let mut o = BenchOptions::preset(preset);
+    let scenes = a.scenes.clone().unwrap_or_else(|| match preset {
+        Preset::Thesis => ["car", "windmill", "bunny", "buddha"]
+            .map(String::from)
+            .to_vec(),
+        _ => vec!["default".into()],
+    });
+    if scenes.is_empty() {
+        bail!("--scenes: no scene given");
+    }
+    if let Some(w) = a.width {
+        o.width = w;
+    }
+    if let Some(h) = a.height {
+        o.height = h;
+    }
+    if let Some(f) = a.frames {
+        if f == 0 {
+            bail!("--frames must be at least 1");
+        }
+        o.frames = f;
+    }
+    let rsm = a
+        .rsm_size
+        .unwrap_or(if preset == Preset::Quick { 128 } else { 256 });
+    let base = Config::base(rsm);
+    if preset == Preset::Quick {
+        if a.axes.is_some() {
+            bail!("--axes does not apply to --quick (its rows are fixed)");
+        }
+        o.configs = super::quick_configs(&base);
+        if a.no_thesis_configs {
+            o.configs.retain(|c| !c.thesis);
+        }
+    } else {
+        let axes = match &a.axes {
+            Some(list) => parse_axes(list)?,
+            None => Axis::ALL.to_vec(),
+        };
+        o.configs = super::sweep(&base, &axes, !a.no_thesis_configs);
+        if axes.is_empty() && a.axes.is_some() && preset == Preset::Thesis {
+            // `--axes none` with the thesis preset: Table 5.1 only.
+            o.configs.clear();
+        }
+    }
+    if preset == Preset::Thesis {
+        o.table_configs = super::table_configs(rsm);
+        let ew = a.table_error_width;
+        if ew == 0 {
+            bail!("--table-error-width must be positive");
+        }
+        for t in &mut o.table {
+            t.error_width = ew.min(t.width);
+            t.error_height =
+                ((t.height as u64 * t.error_width as u64) / t.width as u64).max(1) as u32;
+        }
+    }
+    o.ao_rays = a.ao_rays;
+    o.ao_seed = a.ao_seed;
+    o.tile = a.tile.max(8);
+    o.ambient = a.ambient;
+    o.exposure = a.exposure;
+    o.cache_dir = a.cache.clone();
+    o.out_dir = Some(a.out.clone());
+    o.progress = ProgressMode::Auto;
+    o.time_basis = a.time;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    o.command_line = format!("bounce {}", args.join(" "));
+    Ok((o, scenes))
+}
+
+/// Run `bounce bench` (`assets`: the root for `@assets/` paths).
+pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
+    let (opts, names) = options(&a)?;
+    let needs_assets = names.iter().any(|n| n != "default");
+    if needs_assets && !assets.is_dir() {
+        bail!(
+            "the assets directory {} does not exist (pass --assets DIR)",
+            assets.display()
+        );
+    }
+    let mut scenes = Vec::new();
+    for n in &names {
+        let t0 = std::time::Instant::now();
+        let s = super::load_scene(n, assets).with_context(|| format!("scene {n}"))?;
+        eprintln!(
+            "loaded {} ({} triangles) in {:.1} s",
+            s.name,
+            s.triangle_count(),
+            t0.elapsed().as_secs_f64()
+        );
+        scenes.push(s);
+    }
+    let mut copts = ContextOptions::from_env();
+    copts.device_filter = a.device.clone();
+    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    eprintln!(
+        "bench ({:?}): {} scene(s) × {} row(s) = {} rows on {}, {} timed frame(s) each; cache {}",
+        opts.preset,
+        scenes.len(),
+        opts.row_count(1),
+        opts.row_count(scenes.len()),
+        ctx.info.name,
+        opts.frames,
+        opts.cache_dir.display()
+    );
+    let report = run(&ctx, &scenes, &opts)?;
+    for r in &report.rows {
+        println!(
+            "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
+            r.scene,
+            r.group,
+            r.config.name,
+            r.width,
+            r.height,
+            r.time_ms,
+            100.0 * r.fallback_fraction,
+            r.ao.rel_rmse,
+            r.indirect.rel_rmse,
+            r.final_image.errors.rel_rmse,
+            r.final_image.flip,
+            if r.pareto { "  pareto" } else { "" }
+        );
+    }
+    eprintln!(
+        "{} rows in {:.1} s; references: {} computed, {} read from the cache",
+        report.rows.len(),
+        report.meta.seconds,
+        report.references_computed(),
+        report.references.len() - report.references_computed()
+    );
+    for p in &report.outputs {
+        eprintln!("wrote {}", p.display());
+    }
+    if ctx.validation_enabled() {
+        let n = ctx.validation_message_count();
+        eprintln!("validation: {n} message(s)");
+        if n > 0 {
+            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
+        }
+    }
+    Ok(())
+}

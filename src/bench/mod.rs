@@ -1,0 +1,703 @@
+//! `bounce bench`: frame time against image error over a sweep of the thesis' settings.
+//!
+//! For each scene and configuration: render `frames` timed frames after one warm-up frame
+//! (median GPU time of every pass and of the frame, median CPU wall time, fallback
+//! fraction), then read back the final image, the blurred AO and the indirect irradiance
+//! and measure them against the references (`reference`): ray-traced AO, the exact-model
+//! indirect irradiance (Eq. 2 over every RSM texel of the row's own RSM) and the final
+//! image composed from them with the row's direct light and albedo, as the renderer's
+//! composite does. Errors: RMSE, relative RMSE, PSNR (over the geometry mask) and the mean
+//! NVIDIA FLIP of the tone-mapped sRGB final image.
+//!
+//! The sweep varies one axis at a time around a base configuration (`sweep`), never the
+//! Cartesian product. Outputs (`report`, `plot`): `bench.csv` and `bench.json` with every
+//! row, `pareto.png` (frame time against final-image FLIP per scene, the Pareto-optimal
+//! configurations and the thesis' ones marked), `summary.md`, and for the thesis preset
+//! `results.md` with the reproduction of the thesis' Table 5.1.
+
+mod cli;
+pub mod metrics;
+pub mod plot;
+pub mod reference;
+pub mod report;
+pub mod sweep;
+
+pub use cli::{run_cli, BenchArgs};
+pub use metrics::Errors;
+pub use reference::{RefEvent, RefKind, ReferenceCache};
+pub use sweep::{quick_configs, sweep, table_configs, thesis_configs, Axis, Config};
+
+use crate::gpu::{Context, PassTiming};
+use crate::renderer::{Renderer, Settings, View};
+use crate::scene::Scene;
+use anyhow::{Context as _, Result};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Which set of rows a run measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Preset {
+    /// One axis at a time around the base, plus the thesis' configurations.
+    Sweep,
+    /// A CI smoke run: the default scene at 96×96, RSM 128, a handful of rows.
+    Quick,
+    /// Table 5.1 (car, windmill, bunny, Buddha at 512×512 and 1024×768) plus the sweep
+    /// of those scenes at 256×256 for the Pareto plot.
+    Thesis,
+}
+
+/// Table 5.1 resolution: timings at `width × height`, errors at the reduced
+/// `error_width × error_height` (the exact model at full resolution is too slow here).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct TableResolution {
+    pub width: u32,
+    pub height: u32,
+    pub error_width: u32,
+    pub error_height: u32,
+}
+
+/// Which frame time the plot, the Pareto front and the tables use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum TimeBasis {
+    /// `wall` on a CPU device (lavapipe), `gpu` otherwise.
+    Auto,
+    /// Sum of the per-pass median GPU times (timestamps).
+    Gpu,
+    /// Median CPU wall time of record + submit + wait. On lavapipe the timestamps miss
+    /// compute work (the full-resolution gather of `interpolation=off` is not inside any
+    /// timestamp pair: 88 ms of timestamps vs 399 ms of wall time at 512²), so the wall
+    /// time is the honest frame time there.
+    Wall,
+}
+
+impl TimeBasis {
+    /// `Auto` resolved for a device.
+    pub fn resolve(self, ctx: &Context) -> TimeBasis {
+        match self {
+            TimeBasis::Auto if ctx.info.device_type.to_ascii_uppercase().contains("CPU") => {
+                TimeBasis::Wall
+            }
+            TimeBasis::Auto => TimeBasis::Gpu,
+            t => t,
+        }
+    }
+}
+
+/// How progress is shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProgressMode {
+    /// A progress bar when stderr is a terminal, one line per row otherwise.
+    Auto,
+    /// Nothing.
+    Hidden,
+}
+
+/// Everything a run needs besides the device and the scenes.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub preset: Preset,
+    /// Resolution of the sweep rows (timings and errors).
+    pub width: u32,
+    pub height: u32,
+    /// Timed frames per row (after one warm-up frame).
+    pub frames: u32,
+    /// The sweep rows (may be empty).
+    pub configs: Vec<Config>,
+    /// Table 5.1 part: resolutions × `table_configs` (empty: none).
+    pub table: Vec<TableResolution>,
+    pub table_configs: Vec<Config>,
+    pub ao_rays: u32,
+    pub ao_seed: u64,
+    /// Tile edge of the exact model's submissions.
+    pub tile: u32,
+    pub ambient: f32,
+    pub exposure: f32,
+    pub cache_dir: PathBuf,
+    /// Where the CSV, JSON, plot and markdown go (None: nothing is written).
+    pub out_dir: Option<PathBuf>,
+    pub progress: ProgressMode,
+    pub time_basis: TimeBasis,
+    /// The command line recorded in the outputs.
+    pub command_line: String,
+}
+
+impl BenchOptions {
+    /// The defaults of a preset (`--axes` etc. then adjust `configs`).
+    pub fn preset(preset: Preset) -> BenchOptions {
+        let common = BenchOptions {
+            preset,
+            width: 512,
+            height: 512,
+            frames: 5,
+            configs: sweep(&Config::base(256), &Axis::ALL, true),
+            table: Vec::new(),
+            table_configs: Vec::new(),
+            ao_rays: 256,
+            ao_seed: 1,
+            tile: 32,
+            ambient: 0.0,
+            exposure: 1.0,
+            cache_dir: PathBuf::from("target/bounce-cache"),
+            out_dir: Some(PathBuf::from("target/bounce-bench")),
+            progress: ProgressMode::Auto,
+            time_basis: TimeBasis::Auto,
+            command_line: String::new(),
+        };
+        match preset {
+            Preset::Sweep => common,
+            Preset::Quick => BenchOptions {
+                width: 96,
+                height: 96,
+                frames: 3,
+                configs: quick_configs(&Config::base(128)),
+                ..common
+            },
+            Preset::Thesis => BenchOptions {
+                width: 256,
+                height: 256,
+                table: vec![
+                    TableResolution {
+                        width: 512,
+                        height: 512,
+                        error_width: 256,
+                        error_height: 256,
+                    },
+                    TableResolution {
+                        width: 1024,
+                        height: 768,
+                        error_width: 256,
+                        error_height: 192,
+                    },
+                ],
+                table_configs: table_configs(256),
+                ..common
+            },
+        }
+    }
+
+    /// Number of rows a run over `scenes` scenes measures.
+    pub fn row_count(&self, scenes: usize) -> usize {
+        scenes * (self.configs.len() + self.table.len() * self.table_configs.len())
+    }
+}
+
+/// Median GPU time of one pass.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassTime {
+    pub name: String,
+    pub ms: f64,
+}
+
+/// The final image's errors: the RMSE family and FLIP.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct FinalErrors {
+    #[serde(flatten)]
+    pub errors: Errors,
+    /// Mean FLIP over the geometry pixels of the tone-mapped sRGB image.
+    pub flip: f64,
+}
+
+/// One measured configuration of one scene.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Row {
+    pub scene: String,
+    /// Triangles of the scene.
+    pub faces: usize,
+    /// `sweep` or `table` (Table 5.1).
+    pub group: String,
+    pub config: Config,
+    /// Timing resolution.
+    pub width: u32,
+    pub height: u32,
+    pub frames: u32,
+    /// The frame time the plot, Pareto front and tables use (`Meta::time_basis`).
+    pub time_ms: f64,
+    /// Sum of the per-pass median GPU times.
+    pub frame_ms: f64,
+    /// Median CPU wall time of record + submit + wait.
+    pub frame_wall_ms: f64,
+    /// Median GPU time per pass, in frame order.
+    pub passes: Vec<PassTime>,
+    /// Fraction of pixels the interpolation could not serve (timing resolution).
+    pub fallback_fraction: f64,
+    /// Resolution the errors were measured at.
+    pub error_width: u32,
+    pub error_height: u32,
+    pub ao: Errors,
+    pub indirect: Errors,
+    #[serde(rename = "final")]
+    pub final_image: FinalErrors,
+    /// On the Pareto front of its scene's sweep (frame time, final FLIP).
+    pub pareto: bool,
+}
+
+impl Row {
+    /// Median time of a pass, if the frame has it.
+    pub fn pass_ms(&self, name: &str) -> Option<f64> {
+        self.passes.iter().find(|p| p.name == name).map(|p| p.ms)
+    }
+}
+
+/// Facts about a run recorded in every output.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Meta {
+    pub command: String,
+    pub preset: Preset,
+    pub device: String,
+    pub device_type: String,
+    pub date_utc: String,
+    /// What `Row::time_ms` is (resolved: gpu or wall).
+    pub time_basis: TimeBasis,
+    pub frames: u32,
+    pub ao_rays: u32,
+    pub ao_seed: u64,
+    pub ambient: f32,
+    pub exposure: f32,
+    pub sweep_width: u32,
+    pub sweep_height: u32,
+    pub table: Vec<TableResolution>,
+    pub seconds: f64,
+    pub validation_messages: u64,
+}
+
+/// What a run measured and wrote.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    pub meta: Meta,
+    pub rows: Vec<Row>,
+    /// Every reference lookup (computed or read from the cache).
+    pub references: Vec<RefEvent>,
+    /// Files written.
+    pub outputs: Vec<PathBuf>,
+}
+
+impl BenchReport {
+    /// References computed in this run (not read from the cache).
+    pub fn references_computed(&self) -> usize {
+        self.references.iter().filter(|e| e.computed).count()
+    }
+}
+
+/// Progress over the rows of a run: an indicatif bar with ETA on a terminal, one line
+/// per row otherwise.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    lines: bool,
+    total: u64,
+    done: std::cell::Cell<u64>,
+    start: Instant,
+}
+
+impl Progress {
+    pub fn new(total: u64, mode: ProgressMode) -> Progress {
+        let tty = std::io::stderr().is_terminal();
+        let bar = (mode == ProgressMode::Auto && tty).then(|| {
+            let pb = indicatif::ProgressBar::new(total);
+            pb.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} [{bar:30}] {pos}/{len} configs, {elapsed} elapsed, ETA {eta}  {wide_msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            pb.enable_steady_tick(std::time::Duration::from_millis(250));
+            pb
+        });
+        Progress {
+            bar,
+            lines: mode == ProgressMode::Auto && !tty,
+            total,
+            done: std::cell::Cell::new(0),
+            start: Instant::now(),
+        }
+    }
+
+    fn message(&self, msg: &str) {
+        if let Some(b) = &self.bar {
+            b.set_message(msg.to_string());
+        }
+    }
+
+    fn println(&self, line: &str) {
+        if let Some(b) = &self.bar {
+            b.println(line);
+        } else if self.lines {
+            eprintln!("{line}");
+        }
+    }
+
+    fn row_done(&self, row: &Row) {
+        let done = self.done.get() + 1;
+        self.done.set(done);
+        if let Some(b) = &self.bar {
+            b.inc(1);
+        }
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let eta = elapsed / done as f64 * (self.total - done) as f64;
+        self.println(&format!(
+            "[{done}/{}] {} {} {}x{}: frame {:.2} ms (GPU {:.2} ms), fallback {:.2} %, FLIP {:.4}, final rel RMSE {:.4} ({:.0} s elapsed, ETA {:.0} s)",
+            self.total,
+            row.scene,
+            row.config.name,
+            row.width,
+            row.height,
+            row.time_ms,
+            row.frame_ms,
+            100.0 * row.fallback_fraction,
+            row.final_image.flip,
+            row.final_image.errors.rel_rmse,
+            elapsed,
+            eta
+        ));
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl reference::RefProgress for Progress {
+    fn reference_started(&self, what: &str) {
+        self.message(what);
+        if self.lines {
+            eprintln!("computing reference: {what}");
+        }
+    }
+    fn reference_tiles(&self, done: u32, total: u32) {
+        if let Some(b) = &self.bar {
+            b.set_message(format!("exact model: tile {done}/{total}"));
+        }
+    }
+}
+
+/// The images a row is measured by (at the error resolution).
+struct RowImages {
+    /// Final linear RGB.
+    final_rgb: Vec<f32>,
+    /// Blurred AO, one value per pixel.
+    ao: Vec<f32>,
+    /// Indirect irradiance RGB (zeros without indirect light).
+    indirect: Vec<f32>,
+}
+
+/// Read back the final image, then the AO and indirect views, from `r` (left on the
+/// last view).
+fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> {
+    let indirect_on = r.settings.indirect.enabled;
+    let mut view = |v: View| -> Result<Vec<f32>> {
+        r.settings.view = v;
+        r.update_uniforms(scene)?;
+        r.render_frame(ctx, true)?;
+        Ok(r.read_images()?.hdr)
+    };
+    let final_rgb = crate::app::rgb(&view(View::Final)?);
+    let ao = view(View::Ao)?.chunks_exact(4).map(|p| p[0]).collect();
+    let indirect = if indirect_on {
+        crate::app::rgb(&view(View::Indirect)?)
+    } else {
+        vec![0.0; final_rgb.len()]
+    };
+    Ok(RowImages {
+        final_rgb,
+        ao,
+        indirect,
+    })
+}
+
+/// Timed frames of one configuration.
+struct Timing {
+    passes: Vec<PassTime>,
+    frame_ms: f64,
+    frame_wall_ms: f64,
+    fallback_fraction: f64,
+}
+
+fn time_frames(
+    ctx: &Context,
+    scene: &Scene,
+    r: &mut Renderer,
+    settings: &Settings,
+    frames: u32,
+) -> Result<Timing> {
+    let mut all: Vec<Vec<PassTiming>> = Vec::new();
+    let mut wall = Vec::new();
+    // Frame 0 is the warm-up (2-5× slower on lavapipe); `summarize` skips it.
+    for _ in 0..=frames {
+        let t0 = Instant::now();
+        all.push(r.render_frame(ctx, false)?);
+        wall.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let fallback = r.fallback_stats()?;
+    let stats = crate::app::summarize(ctx, scene, settings, &all);
+    Ok(Timing {
+        passes: stats
+            .passes
+            .iter()
+            .map(|p| PassTime {
+                name: p.name.clone(),
+                ms: p.median_ms,
+            })
+            .collect(),
+        frame_ms: stats.frame_ms,
+        frame_wall_ms: crate::output::median(&wall[1..]),
+        fallback_fraction: fallback.fraction,
+    })
+}
+
+/// Render `f` with a renderer for `settings`, destroying it afterwards either way.
+fn with_renderer<T>(
+    ctx: &Context,
+    scene: &Scene,
+    settings: &Settings,
+    f: impl FnOnce(&mut Renderer) -> Result<T>,
+) -> Result<T> {
+    let mut r = Renderer::new(ctx, scene, settings.clone())?;
+    let out = f(&mut r);
+    r.destroy(ctx);
+    out
+}
+
+/// One row (see the module doc).
+#[allow(clippy::too_many_arguments)]
+fn measure(
+    ctx: &Context,
+    scene: &Scene,
+    config: &Config,
+    group: &str,
+    (width, height): (u32, u32),
+    (ew, eh): (u32, u32),
+    opts: &BenchOptions,
+    cache: &mut ReferenceCache,
+    progress: &Progress,
+) -> Result<Row> {
+    let ts = config.settings(width, height, opts.ambient, opts.exposure);
+    let es = config.settings(ew, eh, opts.ambient, opts.exposure);
+    let ao_ref = cache.ao(scene, &es, opts.ao_rays, opts.ao_seed, progress)?;
+    let ind_ref = cache.indirect(ctx, scene, &es, opts.tile, progress)?;
+    progress.message(&format!("{}: {}", scene.name, config.name));
+    let same = (width, height) == (ew, eh);
+    let (timing, images) = with_renderer(ctx, scene, &ts, |r| {
+        let t = time_frames(ctx, scene, r, &ts, opts.frames)?;
+        let images = if same {
+            Some(capture(ctx, r, scene)?)
+        } else {
+            None
+        };
+        Ok((t, images))
+    })?;
+    let images = match images {
+        Some(i) => i,
+        None => with_renderer(ctx, scene, &es, |r| capture(ctx, r, scene))?,
+    };
+    let mask = &ind_ref.mask;
+    let ao = metrics::errors(&images.ao, &ao_ref.ao, 1, mask).context("AO error")?;
+    let indirect =
+        metrics::errors(&images.indirect, &ind_ref.exact, 3, mask).context("indirect error")?;
+    let reference = ind_ref.compose(&ao_ref.ao, es.indirect.intensity, es.ambient);
+    let final_errors =
+        metrics::errors(&images.final_rgb, &reference, 3, mask).context("final error")?;
+    let flip = metrics::flip_mean(&images.final_rgb, &reference, ew, eh, es.exposure, mask);
+    Ok(Row {
+        scene: scene.name.clone(),
+        faces: scene.triangle_count(),
+        group: group.into(),
+        config: config.clone(),
+        width,
+        height,
+        frames: opts.frames,
+        time_ms: match opts.time_basis.resolve(ctx) {
+            TimeBasis::Gpu => timing.frame_ms,
+            _ => timing.frame_wall_ms,
+        },
+        frame_ms: timing.frame_ms,
+        frame_wall_ms: timing.frame_wall_ms,
+        passes: timing.passes,
+        fallback_fraction: timing.fallback_fraction,
+        error_width: ew,
+        error_height: eh,
+        ao,
+        indirect,
+        final_image: FinalErrors {
+            errors: final_errors,
+            flip,
+        },
+        pareto: false,
+    })
+}
+
+/// Mark the rows on the Pareto front (lower `time_ms`, lower final FLIP) of each
+/// scene's sweep group.
+pub fn mark_pareto(rows: &mut [Row]) {
+    /// (time, error, group key) of a row.
+    type Point = (f64, f64, (String, String, u32, u32));
+    let snapshot: Vec<Point> = rows
+        .iter()
+        .map(|r| {
+            let key = (r.scene.clone(), r.group.clone(), r.width, r.height);
+            (r.time_ms, r.final_image.flip, key)
+        })
+        .collect();
+    for (i, r) in rows.iter_mut().enumerate() {
+        let (t, e, k) = &snapshot[i];
+        r.pareto = r.group == "sweep"
+            && t.is_finite()
+            && e.is_finite()
+            && !snapshot.iter().enumerate().any(|(j, (t2, e2, k2))| {
+                j != i && k2 == k && t2 <= t && e2 <= e && (t2 < t || e2 < e)
+            });
+    }
+}
+
+/// Measure every row of `opts` for `scenes` on `ctx`, then write the outputs (when
+/// `opts.out_dir` is set).
+pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<BenchReport> {
+    let t0 = Instant::now();
+    let mut cache = ReferenceCache::new(&opts.cache_dir)?;
+    let progress = Progress::new(opts.row_count(scenes.len()) as u64, opts.progress);
+    let mut rows = Vec::new();
+    for scene in scenes {
+        for c in &opts.configs {
+            let size = (opts.width, opts.height);
+            let row = measure(
+                ctx, scene, c, "sweep", size, size, opts, &mut cache, &progress,
+            )
+            .with_context(|| format!("{}: {}", scene.name, c.name))?;
+            progress.row_done(&row);
+            rows.push(row);
+        }
+        for t in &opts.table {
+            for c in &opts.table_configs {
+                let row = measure(
+                    ctx,
+                    scene,
+                    c,
+                    "table",
+                    (t.width, t.height),
+                    (t.error_width, t.error_height),
+                    opts,
+                    &mut cache,
+                    &progress,
+                )
+                .with_context(|| {
+                    format!("{}: {} at {}x{}", scene.name, c.name, t.width, t.height)
+                })?;
+                progress.row_done(&row);
+                rows.push(row);
+            }
+        }
+        cache.clear_memory();
+    }
+    progress.finish();
+    mark_pareto(&mut rows);
+    let mut report = BenchReport {
+        meta: Meta {
+            command: opts.command_line.clone(),
+            preset: opts.preset,
+            device: ctx.info.name.clone(),
+            device_type: ctx.info.device_type.clone(),
+            date_utc: utc_date(),
+            time_basis: opts.time_basis.resolve(ctx),
+            frames: opts.frames,
+            ao_rays: opts.ao_rays,
+            ao_seed: opts.ao_seed,
+            ambient: opts.ambient,
+            exposure: opts.exposure,
+            sweep_width: opts.width,
+            sweep_height: opts.height,
+            table: opts.table.clone(),
+            seconds: t0.elapsed().as_secs_f64(),
+            validation_messages: ctx.validation_message_count(),
+        },
+        rows,
+        references: cache.events.clone(),
+        outputs: Vec::new(),
+    };
+    if let Some(dir) = &opts.out_dir {
+        report.outputs = report::write_all(&report, dir)?;
+    }
+    Ok(report)
+}
+
+/// Today's date (UTC) as YYYY-MM-DD.
+pub fn utc_date() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// Days since 1970-01-01 → (year, month, day) (H. Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    (y, m, d)
+}
+
+/// Resolve a `--scenes` entry: `default`, a path to a scene file, or the name of a file
+/// in `scenes/` (`car` → `scenes/car.toml`, looked up in the working directory, then in
+/// the source tree).
+pub fn scene_path(name: &str) -> Option<PathBuf> {
+    if name == "default" {
+        return None;
+    }
+    let p = Path::new(name);
+    if p.extension().is_some() || p.components().count() > 1 {
+        return Some(p.to_path_buf());
+    }
+    let file = format!("{name}.toml");
+    let local = Path::new("scenes").join(&file);
+    if local.is_file() {
+        return Some(local);
+    }
+    Some(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(file),
+    )
+}
+
+/// Load a `--scenes` entry (see `scene_path`).
+pub fn load_scene(name: &str, assets: &Path) -> Result<Scene> {
+    match scene_path(name) {
+        None => Ok(Scene::default_scene()),
+        Some(p) => Ok(crate::scene::load_scene_file(&p, assets)?),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+    }
+
+    #[test]
+    fn presets_and_scene_paths() {
+        let q = BenchOptions::preset(Preset::Quick);
+        assert!(q.configs.len() >= 5 && q.configs.len() <= 10);
+        assert_eq!((q.width, q.height), (96, 96));
+        assert!(q.table.is_empty());
+        let t = BenchOptions::preset(Preset::Thesis);
+        assert_eq!(t.table.len(), 2);
+        assert_eq!(t.row_count(4), 4 * (t.configs.len() + 6));
+        assert_eq!(scene_path("default"), None);
+        assert!(scene_path("car").unwrap().ends_with("scenes/car.toml"));
+        assert_eq!(scene_path("x/y.toml").unwrap(), PathBuf::from("x/y.toml"));
+    }
+}

@@ -1,0 +1,197 @@
+//! The Pareto plot (plotters, bitmap backend, PNG written with `image`): frame time
+//! against final-image FLIP for the sweep rows, one colour per scene, each scene's
+//! Pareto-optimal configurations filled and joined, the thesis' configurations drawn as
+//! labelled squares.
+//!
+//! Text uses an embedded subset of DejaVu Sans (`DejaVuSans-subset.ttf`, licence in
+//! `DejaVuSans-LICENSE.txt`), so no system fonts are needed.
+
+use super::{Row, TimeBasis};
+use anyhow::{anyhow, Context as _, Result};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("DejaVuSans-subset.ttf");
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_err() {
+            log::warn!("the embedded plot font could not be loaded");
+        }
+    });
+}
+
+/// Plot size in pixels.
+pub const WIDTH: u32 = 1000;
+pub const HEIGHT: u32 = 680;
+
+/// One colour per scene (colour-blind-friendly Okabe-Ito order).
+const COLOURS: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(120, 120, 120),
+];
+
+/// Draw the plot of the `sweep` rows to `path`; Ok(false) (nothing written) when there
+/// is no sweep row with finite time and error.
+pub fn pareto_plot(path: &Path, rows: &[Row], basis: TimeBasis) -> Result<bool> {
+    let rows: Vec<&Row> = rows
+        .iter()
+        .filter(|r| {
+            r.group == "sweep"
+                && r.time_ms.is_finite()
+                && r.time_ms > 0.0
+                && r.final_image.flip.is_finite()
+        })
+        .collect();
+    if rows.is_empty() {
+        return Ok(false);
+    }
+    register_font();
+    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    draw(&mut buf, &rows, basis).map_err(|e| anyhow!("cannot draw the Pareto plot: {e}"))?;
+    image::save_buffer(path, &buf, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(true)
+}
+
+/// 1-2-5 ticks per decade inside [lo, hi], or finer ones when that gives fewer than 4.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let in_range = |mults: &[f64]| -> Vec<f64> {
+        let mut v = Vec::new();
+        let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+        for k in k0..=k1 {
+            for m in mults {
+                let t = m * 10f64.powi(k);
+                if t >= lo && t <= hi {
+                    v.push(t);
+                }
+            }
+        }
+        v
+    };
+    let v = in_range(&[1.0, 2.0, 5.0]);
+    if v.len() >= 4 {
+        return v;
+    }
+    let v = in_range(&[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+    if v.len() >= 3 {
+        return v;
+    }
+    // Less than a factor 1.5 wide: evenly spaced.
+    (0..=4).map(|i| lo + (hi - lo) * i as f64 / 4.0).collect()
+}
+
+fn tick_label(v: f64) -> String {
+    if v >= 10.0 {
+        format!("{v:.0}")
+    } else if v >= 1.0 {
+        let s = format!("{v:.1}");
+        s.trim_end_matches(".0").to_string()
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let root = BitMapBackend::with_buffer(buf, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+
+    let tmin = rows.iter().map(|r| r.time_ms).fold(f64::INFINITY, f64::min);
+    let tmax = rows.iter().map(|r| r.time_ms).fold(0.0, f64::max);
+    let fmax = rows.iter().map(|r| r.final_image.flip).fold(0.0, f64::max);
+    let (x0, x1) = (tmin / 1.15, tmax * 1.15);
+    // Headroom above the highest point for the legend.
+    let y1 = (fmax * 1.5).max(1e-4);
+    let (w, h) = (rows[0].width, rows[0].height);
+    let caption = format!("Frame time vs final-image error ({w}x{h}, lavapipe)");
+
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, (FAMILY, 24))
+        .margin(18)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d((x0..x1).log_scale().with_key_points(ticks(x0, x1)), 0.0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc(match basis {
+            TimeBasis::Gpu => "frame time, ms (sum of per-pass median GPU times, log scale)",
+            _ => "frame time, ms (median CPU wall time per frame, log scale)",
+        })
+        .y_desc("mean FLIP of the final image vs reference")
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| format!("{v:.3}"))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    for (i, scene) in scenes.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let pts: Vec<&&Row> = rows.iter().filter(|r| r.scene == *scene).collect();
+        let xy = |r: &Row| (r.time_ms, r.final_image.flip);
+        // Every configuration: hollow circle.
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|r| Circle::new(xy(r), 4, colour.stroke_width(2))),
+            )
+            .map_err(|x| e(&x))?
+            .label(format!("{scene} ({} faces)", pts[0].faces))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+        // The front: joined, filled.
+        let mut front: Vec<(f64, f64)> = pts.iter().filter(|r| r.pareto).map(|r| xy(r)).collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(front.clone(), colour.stroke_width(2)))
+            .map_err(|x| e(&x))?;
+        chart
+            .draw_series(front.iter().map(|&p| Circle::new(p, 6, colour.filled())))
+            .map_err(|x| e(&x))?;
+        // The thesis' configurations: labelled squares.
+        chart
+            .draw_series(pts.iter().filter(|r| r.config.thesis).map(|r| {
+                EmptyElement::at(xy(r))
+                    + Rectangle::new([(-7, -7), (7, 7)], BLACK.stroke_width(2))
+                    + Text::new(r.config.name.clone(), (9, -16), (FAMILY, 14).into_font())
+            }))
+            .map_err(|x| e(&x))?;
+    }
+    // Legend entries for the markers.
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(|x| e(&x))?
+        .label("Pareto-optimal (joined)")
+        .legend(|(x, y)| Circle::new((x + 10, y), 6, BLACK.filled()));
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(|x| e(&x))?
+        .label("thesis configuration (ξ1² weights, box blur)")
+        .legend(|(x, y)| Rectangle::new([(x + 3, y - 7), (x + 17, y + 7)], BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}

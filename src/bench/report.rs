@@ -1,0 +1,747 @@
+//! The bench's outputs: `bench.csv` and `bench.json` with every row, `pareto.png`, and
+//! markdown — `summary.md` (one table per scene) or, when the run has Table 5.1 rows,
+//! `results.md` (the reproduction of Table 5.1, the geometry-independence table, the
+//! Pareto plot and the sweep tables).
+
+use super::{BenchReport, Row};
+use crate::passes::indirect::Weights;
+use crate::passes::ssao::Blur;
+use anyhow::{Context as _, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Pass names in first-seen frame order over all rows.
+pub fn pass_names(rows: &[Row]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in rows {
+        for (i, p) in r.passes.iter().enumerate() {
+            if !names.contains(&p.name) {
+                // Keep frame order: insert after the previous pass of this row.
+                let at = if i == 0 {
+                    0
+                } else {
+                    names
+                        .iter()
+                        .position(|n| *n == r.passes[i - 1].name)
+                        .map_or(names.len(), |k| k + 1)
+                };
+                names.insert(at, p.name.clone());
+            }
+        }
+    }
+    names
+}
+
+fn weights_name(w: Weights) -> &'static str {
+    match w {
+        Weights::Thesis => "thesis",
+        Weights::Unbiased => "unbiased",
+    }
+}
+
+fn blur_name(b: Blur) -> &'static str {
+    match b {
+        Blur::Box => "box",
+        Blur::Bilateral => "bilateral",
+    }
+}
+
+fn res_name(scale: u32, interpolation: bool) -> String {
+    if !interpolation || scale == 1 {
+        "1".into()
+    } else {
+        format!("1/{scale}")
+    }
+}
+
+/// The CSV header.
+pub fn csv_header(passes: &[String]) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "scene",
+        "faces",
+        "group",
+        "config",
+        "axis",
+        "thesis",
+        "indirect",
+        "rsm_samples",
+        "indirect_res",
+        "interpolation",
+        "weights",
+        "ssao_samples",
+        "blur",
+        "rsm_size",
+        "width",
+        "height",
+        "frames",
+        "time_ms",
+        "frame_ms",
+        "frame_wall_ms",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    h.extend(passes.iter().map(|p| format!("{p}_ms")));
+    for s in [
+        "fallback_fraction",
+        "error_width",
+        "error_height",
+        "ao_rmse",
+        "ao_rel_rmse",
+        "ao_psnr_db",
+        "ao_mae",
+        "indirect_rmse",
+        "indirect_rel_rmse",
+        "indirect_psnr_db",
+        "indirect_mae",
+        "final_rmse",
+        "final_rel_rmse",
+        "final_psnr_db",
+        "final_mae",
+        "final_flip",
+        "pareto",
+    ] {
+        h.push(s.into());
+    }
+    h
+}
+
+/// Write every row as CSV (times in ms; a pass a row does not run is an empty cell).
+pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
+    let passes = pass_names(rows);
+    let mut w =
+        csv::Writer::from_path(path).with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_record(csv_header(&passes))?;
+    for r in rows {
+        let c = &r.config;
+        let mut rec: Vec<String> = vec![
+            r.scene.clone(),
+            r.faces.to_string(),
+            r.group.clone(),
+            c.name.clone(),
+            c.axis.clone(),
+            c.thesis.to_string(),
+            c.indirect.to_string(),
+            c.rsm_samples.to_string(),
+            res_name(c.indirect_scale, c.interpolation),
+            c.interpolation.to_string(),
+            weights_name(c.weights).into(),
+            c.ssao_samples.to_string(),
+            blur_name(c.blur).into(),
+            c.rsm_size.to_string(),
+            r.width.to_string(),
+            r.height.to_string(),
+            r.frames.to_string(),
+            r.time_ms.to_string(),
+            r.frame_ms.to_string(),
+            r.frame_wall_ms.to_string(),
+        ];
+        for p in &passes {
+            rec.push(r.pass_ms(p).map(|v| v.to_string()).unwrap_or_default());
+        }
+        let f = &r.final_image;
+        for v in [
+            r.fallback_fraction,
+            r.error_width as f64,
+            r.error_height as f64,
+            r.ao.rmse,
+            r.ao.rel_rmse,
+            r.ao.psnr_db,
+            r.ao.mae,
+            r.indirect.rmse,
+            r.indirect.rel_rmse,
+            r.indirect.psnr_db,
+            r.indirect.mae,
+            f.errors.rmse,
+            f.errors.rel_rmse,
+            f.errors.psnr_db,
+            f.errors.mae,
+            f.flip,
+        ] {
+            rec.push(v.to_string());
+        }
+        rec.push(r.pareto.to_string());
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Write the whole report (meta, rows, reference lookups) as JSON.
+pub fn write_json(path: &Path, report: &BenchReport) -> Result<()> {
+    let text = serde_json::to_string_pretty(report)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Write every output into `dir`; returns the files written.
+pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut out = Vec::new();
+    let csv = dir.join("bench.csv");
+    write_csv(&csv, &report.rows)?;
+    out.push(csv);
+    let plot = dir.join("pareto.png");
+    if super::plot::pareto_plot(&plot, &report.rows, report.meta.time_basis)? {
+        out.push(plot);
+    }
+    let has_table = report.rows.iter().any(|r| r.group == "table");
+    let md = if has_table {
+        dir.join("results.md")
+    } else {
+        dir.join("summary.md")
+    };
+    let text = if has_table {
+        results_markdown(report)
+    } else {
+        summary_markdown(report)
+    };
+    std::fs::write(&md, text).with_context(|| format!("cannot write {}", md.display()))?;
+    out.push(md);
+    let json = dir.join("bench.json");
+    // The JSON lists the outputs too.
+    let mut with_outputs = report.clone();
+    with_outputs.outputs = out.clone();
+    with_outputs.outputs.push(json.clone());
+    write_json(&json, &with_outputs)?;
+    out.push(json);
+    Ok(out)
+}
+
+fn fmt_ms(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.2}"),
+        _ => "–".into(),
+    }
+}
+
+fn sum_passes(r: &Row, names: &[&str]) -> Option<f64> {
+    let v: Vec<f64> = names.iter().filter_map(|n| r.pass_ms(n)).collect();
+    (!v.is_empty()).then(|| v.iter().sum())
+}
+
+fn ssao_ms(r: &Row) -> Option<f64> {
+    sum_passes(r, &["ssao", "ssao_blur"])
+}
+
+fn indirect_ms(r: &Row) -> Option<f64> {
+    sum_passes(
+        r,
+        &[
+            "indirect_gather",
+            "indirect_interpolate",
+            "indirect_fallback",
+        ],
+    )
+}
+
+fn header(report: &BenchReport, title: &str) -> String {
+    let m = &report.meta;
+    let mut s = format!("# {title}\n\n");
+    let _ = writeln!(s, "- Command: `{}`", m.command);
+    let _ = writeln!(s, "- Device: {} ({})", m.device, m.device_type);
+    let _ = writeln!(s, "- Date (UTC): {}", m.date_utc);
+    let _ = writeln!(
+        s,
+        "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians); validation messages: {}",
+        m.seconds, m.frames, m.validation_messages
+    );
+    let _ = writeln!(
+        s,
+        "- Frame time (\"frame ms\", fps, plot, Pareto front): {}; \"GPU ms\" is the sum of the per-pass median GPU timestamps",
+        match m.time_basis {
+            super::TimeBasis::Gpu => "the sum of the per-pass median GPU times",
+            _ => "the median CPU wall time of record + submit + wait per frame. On lavapipe the GPU timestamps \
+                  miss compute work (they are taken in the rasterizer's command stream while compute dispatches \
+                  run synchronously): the full-resolution gather of `interpolation=off` falls outside every \
+                  timestamp pair and the low-resolution gather's time shows up under `indirect_fallback`. \
+                  Per-pass times are reported as measured, with that caveat",
+        }
+    );
+    if m.device_type.to_ascii_lowercase().contains("cpu") || m.device.contains("llvmpipe") {
+        s += "- **These are lavapipe (CPU) numbers**: Mesa's software Vulkan rasterizer on a 2-core \
+              CPU, not a GPU. Absolute times are 1-3 orders of magnitude above a GPU's and the ratios \
+              between passes differ from a GPU's (no fixed-function rasterizer, no texture caches).\n";
+    }
+    s += "\n";
+    s
+}
+
+fn sweep_table(rows: &[&Row]) -> String {
+    let mut s = String::from(
+        "| config | frame ms | GPU ms | SSAO ms | indirect ms | fallback % | AO rel RMSE | indirect rel RMSE | final rel RMSE | final PSNR dB | FLIP | Pareto |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+    );
+    for r in rows {
+        let f = &r.final_image;
+        let name = if r.config.thesis {
+            format!("**{}**", r.config.name)
+        } else {
+            r.config.name.clone()
+        };
+        let _ = writeln!(
+            s,
+            "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {} |",
+            r.time_ms,
+            r.frame_ms,
+            fmt_ms(ssao_ms(r)),
+            fmt_ms(indirect_ms(r)),
+            100.0 * r.fallback_fraction,
+            r.ao.rel_rmse,
+            r.indirect.rel_rmse,
+            f.errors.rel_rmse,
+            f.errors.psnr_db,
+            f.flip,
+            if r.pareto { "●" } else { "" }
+        );
+    }
+    s
+}
+
+/// Scenes in first-seen order.
+fn scenes(rows: &[Row]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in rows {
+        if !v.contains(&r.scene) {
+            v.push(r.scene.clone());
+        }
+    }
+    v
+}
+
+fn sweep_rows<'a>(rows: &'a [Row], scene: &str) -> Vec<&'a Row> {
+    rows.iter()
+        .filter(|r| r.group == "sweep" && r.scene == scene)
+        .collect()
+}
+
+/// The sweep tables, one per scene, and the Pareto discussion.
+fn sweep_sections(report: &BenchReport) -> String {
+    let mut s = String::new();
+    for scene in scenes(&report.rows) {
+        let rows = sweep_rows(&report.rows, &scene);
+        if rows.is_empty() {
+            continue;
+        }
+        let r0 = rows[0];
+        let _ = writeln!(
+            s,
+            "### {scene} ({} faces), {}x{}\n",
+            r0.faces, r0.width, r0.height
+        );
+        s += &sweep_table(&rows);
+        s += "\n";
+    }
+    s
+}
+
+/// Pareto-optimal configurations per scene and where the thesis' ones stand.
+fn pareto_text(report: &BenchReport) -> String {
+    let mut s = String::new();
+    for scene in scenes(&report.rows) {
+        let rows = sweep_rows(&report.rows, &scene);
+        if rows.is_empty() {
+            continue;
+        }
+        let mut front: Vec<&Row> = rows.iter().copied().filter(|r| r.pareto).collect();
+        front.sort_by(|a, b| a.time_ms.total_cmp(&b.time_ms));
+        let names: Vec<String> = front
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} ({:.1} ms, FLIP {:.4})",
+                    r.config.name, r.time_ms, r.final_image.flip
+                )
+            })
+            .collect();
+        let _ = writeln!(s, "- **{scene}** — Pareto-optimal: {}.", names.join(", "));
+        for t in rows.iter().filter(|r| r.config.thesis) {
+            let (ms, flip) = (t.time_ms, t.final_image.flip);
+            if t.pareto {
+                let _ = writeln!(
+                    s,
+                    "  - {} ({ms:.1} ms, FLIP {flip:.4}) is on the front.",
+                    t.config.name
+                );
+                continue;
+            }
+            // The front's best error at no more time, and its fastest at no more error.
+            let better = front
+                .iter()
+                .filter(|f| f.time_ms <= ms)
+                .min_by(|a, b| a.final_image.flip.total_cmp(&b.final_image.flip));
+            let faster = front
+                .iter()
+                .filter(|f| f.final_image.flip <= flip)
+                .min_by(|a, b| a.time_ms.total_cmp(&b.time_ms));
+            let mut parts = Vec::new();
+            if let Some(b) = better {
+                parts.push(format!(
+                    "{} reaches FLIP {:.4} ({:+.0} %) in {:.1} ms",
+                    b.config.name,
+                    b.final_image.flip,
+                    100.0 * (b.final_image.flip / flip - 1.0),
+                    b.time_ms
+                ));
+            }
+            if let Some(f) = faster {
+                parts.push(format!(
+                    "{} matches its error in {:.1} ms ({:+.0} %)",
+                    f.config.name,
+                    f.time_ms,
+                    100.0 * (f.time_ms / ms - 1.0)
+                ));
+            }
+            let _ = writeln!(
+                s,
+                "  - {} ({ms:.1} ms, FLIP {flip:.4}) is dominated: {}.",
+                t.config.name,
+                parts.join("; ")
+            );
+        }
+    }
+    s
+}
+
+const REFERENCES_NOTE: &str = "References: AO is ray traced on the CPU (`reference::ao`, the same radius and \
+linear falloff as SSAO); the indirect reference is the exact model, Eq. 2 summed over every texel of the row's own \
+RSM at every pixel (GPU), so the indirect error is the error of sampling (Eq. 3) and interpolation against the \
+model they approximate, not against a path tracer; the reference final image is composed like the renderer's \
+composite, direct + albedo · (E_exact · intensity/π + ambient) · AO_ref, with the direct light and albedo of the \
+same RSM size. RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over \
+the pixels covered by geometry; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB \
+final images, averaged over the same pixels.\n";
+
+/// `summary.md`: header and one sweep table per scene.
+pub fn summary_markdown(report: &BenchReport) -> String {
+    let mut s = header(report, &format!("bounce bench ({:?})", report.meta.preset));
+    s += REFERENCES_NOTE;
+    s += "\n## Sweep\n\n";
+    s += &sweep_sections(report);
+    s += "## Pareto front (frame time vs final-image FLIP)\n\n![Pareto plot](pareto.png)\n\n";
+    s += &pareto_text(report);
+    s
+}
+
+/// Thesis Table 5.1 (Lin 2010): scene → (faces, [(resolution, DL+SSAO fps, [(RSM
+/// samples, low-res, fps, +%)])]).
+type ThesisScene = (
+    &'static str,
+    u32,
+    [(&'static str, u32, [(u32, &'static str, u32, u32); 2]); 2],
+);
+const THESIS: [(&str, ThesisScene); 4] = [
+    (
+        "car",
+        (
+            "Ford",
+            11_878,
+            [
+                (
+                    "512x512",
+                    724,
+                    [(200, "64x64", 288, 60), (400, "64x64", 146, 79)],
+                ),
+                (
+                    "1024x768",
+                    433,
+                    [(200, "128x96", 66, 84), (400, "128x96", 38, 91)],
+                ),
+            ],
+        ),
+    ),
+    (
+        "windmill",
+        (
+            "Windmill",
+            50_176,
+            [
+                (
+                    "512x512",
+                    592,
+                    [(200, "64x64", 366, 38), (400, "64x64", 190, 68)],
+                ),
+                (
+                    "1024x768",
+                    383,
+                    [(200, "128x96", 120, 68), (400, "128x96", 67, 82)],
+                ),
+            ],
+        ),
+    ),
+    (
+        "bunny",
+        (
+            "Bunny",
+            130_196,
+            [
+                (
+                    "512x512",
+                    411,
+                    [(200, "64x64", 349, 15), (400, "64x64", 181, 53)],
+                ),
+                (
+                    "1024x768",
+                    265,
+                    [(200, "128x96", 76, 71), (400, "128x96", 47, 82)],
+                ),
+            ],
+        ),
+    ),
+    (
+        "buddha",
+        (
+            "Buddha",
+            86_138,
+            [
+                (
+                    "512x512",
+                    452,
+                    [(200, "64x64", 347, 23), (400, "64x64", 181, 60)],
+                ),
+                (
+                    "1024x768",
+                    310,
+                    [(200, "128x96", 74, 77), (400, "128x96", 50, 83)],
+                ),
+            ],
+        ),
+    ),
+];
+
+fn thesis_entry(scene: &str, res: &str, samples: u32) -> Option<(u32, u32, u32)> {
+    let (_, (_, _, table)) = THESIS.iter().find(|(k, _)| *k == scene)?;
+    let (_, dl, ind) = table.iter().find(|(r, _, _)| *r == res)?;
+    let (_, _, fps, pct) = ind.iter().find(|(n, ..)| *n == samples)?;
+    Some((*dl, *fps, *pct))
+}
+
+/// The thesis' "+%": the fps drop from DL + SSAO to indirect, (fps_dl − fps_ind)/fps_dl.
+pub fn fps_drop_percent(dl_ms: f64, ind_ms: f64) -> f64 {
+    let (a, b) = (1000.0 / dl_ms, 1000.0 / ind_ms);
+    (a - b) / a * 100.0
+}
+
+fn table51(report: &BenchReport) -> String {
+    let mut s = String::from(
+        "| Scene (faces) | Resolution | SSAO samples | DL+SSAO ms (fps) | RSM samples | Low-res | Indirect ms (fps) | +% | Thesis fps DL / ind / +% | AO rel RMSE | Indirect rel RMSE | Final rel RMSE | Final PSNR dB | FLIP |\n\
+         |---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let rows: Vec<&Row> = report.rows.iter().filter(|r| r.group == "table").collect();
+    for scene in scenes(&report.rows) {
+        for t in &report.meta.table {
+            let at = |r: &&&Row| r.scene == scene && (r.width, r.height) == (t.width, t.height);
+            let here: Vec<&&Row> = rows.iter().filter(at).collect();
+            let Some(dl) = here.iter().find(|r| !r.config.indirect) else {
+                continue;
+            };
+            let res = format!("{}x{}", t.width, t.height);
+            for (k, r) in here.iter().filter(|r| r.config.indirect).enumerate() {
+                let c = &r.config;
+                let low = format!(
+                    "{}x{}",
+                    t.width.div_ceil(c.indirect_scale),
+                    t.height.div_ceil(c.indirect_scale)
+                );
+                let thesis = thesis_entry(&scene, &res, c.rsm_samples)
+                    .map(|(a, b, p)| format!("{a} / {b} / {p}"))
+                    .unwrap_or_else(|| "–".into());
+                let f = &r.final_image;
+                let (scene_cell, res_cell, dl_cell, ssao_cell) = if k == 0 {
+                    (
+                        format!("{scene} ({})", r.faces),
+                        res.clone(),
+                        format!("{:.1} ({:.1})", dl.time_ms, 1000.0 / dl.time_ms),
+                        dl.config.ssao_samples.to_string(),
+                    )
+                } else {
+                    Default::default()
+                };
+                let _ = writeln!(
+                    s,
+                    "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} |",
+                    c.rsm_samples,
+                    r.time_ms,
+                    1000.0 / r.time_ms,
+                    fps_drop_percent(dl.time_ms, r.time_ms),
+                    r.ao.rel_rmse,
+                    r.indirect.rel_rmse,
+                    f.errors.rel_rmse,
+                    f.errors.psnr_db,
+                    f.flip
+                );
+            }
+        }
+    }
+    s
+}
+
+fn geometry_table(report: &BenchReport) -> String {
+    let mut s = String::new();
+    let passes = [
+        ("rsm", "RSM"),
+        ("gbuffer", "G-buffer"),
+        ("ssao", "SSAO"),
+        ("ssao_blur", "SSAO blur"),
+        ("indirect_gather", "gather"),
+        ("indirect_interpolate", "interpolation"),
+        ("indirect_fallback", "fallback"),
+        ("composite", "composite"),
+    ];
+    for t in &report.meta.table {
+        let mut rows: Vec<&Row> = report
+            .rows
+            .iter()
+            .filter(|r| {
+                r.group == "table"
+                    && (r.width, r.height) == (t.width, t.height)
+                    && r.config.indirect
+                    && r.config.rsm_samples == 200
+            })
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        rows.sort_by_key(|r| r.faces);
+        let _ = writeln!(
+            s,
+            "**{}x{}, 200 RSM samples at 1/8 resolution** (median ms per pass):\n",
+            t.width, t.height
+        );
+        s += "| Scene | Faces |";
+        for (_, label) in passes {
+            let _ = write!(s, " {label} |");
+        }
+        s += " fallback % | GPU sum | wall |\n|---|---:|";
+        s += &"---:|".repeat(passes.len() + 3);
+        s += "\n";
+        for r in &rows {
+            let _ = write!(s, "| {} | {} |", r.scene, r.faces);
+            for (name, _) in passes {
+                let _ = write!(s, " {} |", fmt_ms(r.pass_ms(name)));
+            }
+            let _ = writeln!(
+                s,
+                " {:.2} | {:.2} | {:.2} |",
+                100.0 * r.fallback_fraction,
+                r.frame_ms,
+                r.frame_wall_ms
+            );
+        }
+        // Spread (max / min) of each pass over the scenes.
+        let _ = write!(s, "| max/min | {:.1}× |", {
+            let f: Vec<f64> = rows.iter().map(|r| r.faces as f64).collect();
+            spread(&f)
+        });
+        for (name, _) in passes {
+            let v: Vec<f64> = rows.iter().filter_map(|r| r.pass_ms(name)).collect();
+            let _ = write!(s, " {:.1}× |", spread(&v));
+        }
+        let fr: Vec<f64> = rows.iter().map(|r| r.frame_ms).collect();
+        let fw: Vec<f64> = rows.iter().map(|r| r.frame_wall_ms).collect();
+        let _ = writeln!(s, " | {:.1}× | {:.1}× |\n", spread(&fr), spread(&fw));
+    }
+    s
+}
+
+fn spread(v: &[f64]) -> f64 {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if lo > 0.0 {
+        hi / lo
+    } else {
+        f64::NAN
+    }
+}
+
+/// `results.md`: Table 5.1 reproduced, the geometry-independence table, the Pareto plot
+/// and the sweep tables.
+pub fn results_markdown(report: &BenchReport) -> String {
+    let m = &report.meta;
+    let mut s = header(
+        report,
+        "Results: Table 5.1 of Lin 2010 on lavapipe, and a frame-time/error sweep",
+    );
+    let table_rows: Vec<&Row> = report.rows.iter().filter(|r| r.group == "table").collect();
+    let cfg = table_rows
+        .iter()
+        .find(|r| r.config.indirect)
+        .map(|r| &r.config);
+    s += "## Table 5.1, reproduced\n\n";
+    if let Some(c) = cfg {
+        let errs: Vec<String> = m
+            .table
+            .iter()
+            .map(|t| {
+                format!(
+                    "{}x{} at {}x{}",
+                    t.width, t.height, t.error_width, t.error_height
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "Timings at full resolution; RSM {}² (the thesis does not state its RSM size), SSAO {} samples with the \
+             thesis' {} blur, the thesis' ξ1² sample weights (`--rsm-weights {}`), interpolation from 1/{} resolution. \
+             **The error columns are measured at a reduced resolution** — {} (same settings, same RSM; the exact \
+             reference at full resolution would take hours here) — and the thesis has no error columns. \
+             fps = 1000 / frame ms ({}); \"+%\" is computed as in the thesis, the fps drop \
+             (fps_DL − fps_ind) / fps_DL · 100. The thesis' own numbers (GTX 295, its face counts: Ford 11,878, \
+             Windmill 50,176, Bunny 130,196, Buddha 86,138) are given for comparison.\n",
+            c.rsm_size,
+            c.ssao_samples,
+            blur_name(c.blur),
+            weights_name(c.weights),
+            c.indirect_scale,
+            errs.join(", "),
+            match m.time_basis {
+                super::TimeBasis::Gpu => "sum of the per-pass median GPU times",
+                _ => "median CPU wall time per frame, see above",
+            }
+        );
+    }
+    s += &table51(report);
+    s += "\n## Geometry independence (thesis §5: \"the performance does not depend on the geometry complexity\")\n\n";
+    s += "Per-pass GPU time of the 200-sample configuration against the face count. The screen-space passes \
+          (SSAO, blur, gather, interpolation, fallback, composite) should not depend on the face count; the RSM and \
+          G-buffer passes rasterize the geometry and do. The last row is each column's spread (max / min) over the \
+          scenes.\n\n";
+    s += &geometry_table(report);
+    if report.rows.iter().any(|r| r.group == "sweep") {
+        let _ = writeln!(
+            s,
+            "## Frame time against final-image error (sweep at {}x{})\n",
+            m.sweep_width, m.sweep_height
+        );
+        s += "One axis at a time around the base configuration (200 RSM samples, 1/8 resolution with \
+              interpolation, unbiased weights, SSAO 16 with the bilateral blur, RSM 256²), plus the thesis' \
+              configurations (**bold**; ξ1² weights, box blur). Filled markers: Pareto-optimal (no other \
+              configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
+              ![Pareto plot: frame time against final-image FLIP](pareto.png)\n\n";
+        s += &pareto_text(report);
+        s += "\n";
+        s += &sweep_sections(report);
+    }
+    s += "## Method\n\n";
+    s += REFERENCES_NOTE;
+    let computed = report.references_computed();
+    let _ = writeln!(
+        s,
+        "\nReferences: {} looked up, {computed} computed in this run, the others read from the cache.",
+        report.references.len()
+    );
+    s += "Every row is in `bench.csv` / `bench.json` (all passes, fallback fraction, all error measures).\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fps_drop_is_the_thesis_formula() {
+        // Ford 512x512: 724 fps DL, 288 fps indirect → 60 %.
+        let p = fps_drop_percent(1000.0 / 724.0, 1000.0 / 288.0);
+        assert!((p - 60.2).abs() < 0.1, "{p}");
+        assert_eq!(thesis_entry("bunny", "1024x768", 400), Some((265, 47, 82)));
+    }
+}

@@ -1,0 +1,349 @@
+//! The configurations a bench run measures: a base configuration, one-axis-at-a-time
+//! variations around it (never the Cartesian product), the thesis' configurations, the
+//! `--quick` preset's handful and the rows of the thesis' Table 5.1.
+
+use crate::passes::indirect::{IndirectSettings, Weights};
+use crate::passes::ssao::{Blur, SsaoSettings};
+use crate::renderer::{Settings, View};
+
+/// One measured configuration: the settings the thesis varies (everything else is the
+/// renderer's default).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Config {
+    /// Row label: `base`, `rsm-samples=25`, `thesis-200`, `dl+ssao`, …
+    pub name: String,
+    /// The axis this row varies (`base`, `thesis`, `table` or an [`Axis`] name).
+    pub axis: String,
+    /// One of the thesis' own configurations (highlighted in the plot).
+    pub thesis: bool,
+    /// One-bounce indirect light on (off: the thesis' "DL + SSAO" column).
+    pub indirect: bool,
+    /// Eq. 3 samples per gather.
+    pub rsm_samples: u32,
+    /// Pixels per low-resolution indirect sample along each axis (1/scale resolution).
+    pub indirect_scale: u32,
+    pub interpolation: bool,
+    pub weights: Weights,
+    pub ssao_samples: u32,
+    pub blur: Blur,
+    /// Shadow map = RSM size (square).
+    pub rsm_size: u32,
+}
+
+impl Config {
+    /// The bench's base: the renderer's defaults (200 samples, 1/8 resolution, SSAO 16
+    /// bilateral, interpolation on, unbiased weights) with the given RSM size.
+    pub fn base(rsm_size: u32) -> Config {
+        let ind = IndirectSettings::default();
+        let ssao = SsaoSettings::default();
+        Config {
+            name: "base".into(),
+            axis: "base".into(),
+            thesis: false,
+            indirect: true,
+            rsm_samples: ind.samples,
+            indirect_scale: ind.scale,
+            interpolation: ind.interpolation,
+            weights: ind.weights,
+            ssao_samples: ssao.samples,
+            blur: ssao.blur,
+            rsm_size,
+        }
+    }
+
+    /// The parameters that make two rows the same measurement (name and axis excluded).
+    fn key(&self) -> (bool, u32, u32, bool, Weights, u32, Blur, u32) {
+        (
+            self.indirect,
+            self.rsm_samples,
+            // Without interpolation the gather runs at every pixel whatever the scale.
+            if self.interpolation {
+                self.indirect_scale
+            } else {
+                1
+            },
+            self.interpolation,
+            self.weights,
+            self.ssao_samples,
+            self.blur,
+            self.rsm_size,
+        )
+    }
+
+    /// Same measurement as `other` (ignoring names).
+    pub fn same_as(&self, other: &Config) -> bool {
+        self.key() == other.key()
+    }
+
+    /// Renderer settings for this configuration at `width × height`.
+    pub fn settings(&self, width: u32, height: u32, ambient: f32, exposure: f32) -> Settings {
+        Settings {
+            width,
+            height,
+            shadow_map_size: self.rsm_size,
+            ambient,
+            exposure,
+            ssao: SsaoSettings {
+                enabled: true,
+                samples: self.ssao_samples,
+                blur: self.blur,
+                ..SsaoSettings::default()
+            },
+            indirect: IndirectSettings {
+                enabled: self.indirect,
+                samples: self.rsm_samples,
+                scale: self.indirect_scale,
+                interpolation: self.interpolation,
+                weights: self.weights,
+                ..IndirectSettings::default()
+            },
+            view: View::Final,
+            ..Settings::default()
+        }
+    }
+
+    /// This configuration with one axis set to `value` (named `axis=value`).
+    pub fn with(&self, axis: Axis, value: AxisValue) -> Config {
+        let mut c = self.clone();
+        match value {
+            AxisValue::Number(v) => match axis {
+                Axis::RsmSamples => c.rsm_samples = v,
+                Axis::IndirectRes => c.indirect_scale = v,
+                Axis::SsaoSamples => c.ssao_samples = v,
+                Axis::RsmSize => c.rsm_size = v,
+                _ => unreachable!("numeric value for {axis:?}"),
+            },
+            AxisValue::Flag(on) => c.interpolation = on,
+            AxisValue::Blur(b) => c.blur = b,
+            AxisValue::Weights(w) => c.weights = w,
+        }
+        c.axis = axis.name().into();
+        c.name = format!("{}={}", axis.name(), value.label(axis));
+        c.thesis = false;
+        c
+    }
+}
+
+/// A swept parameter (`--axes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Axis {
+    /// RSM samples per gather: 25, 50, 100, 200, 400, 800.
+    RsmSamples,
+    /// Indirect resolution: 1/16, 1/8, 1/4, 1/2, 1.
+    IndirectRes,
+    /// SSAO samples: 4, 8, 16, 32.
+    SsaoSamples,
+    /// RSM (= shadow map) size: 128, 256, 512.
+    RsmSize,
+    /// Screen-space interpolation on / off (off = gather at every pixel).
+    Interpolation,
+    /// SSAO blur: box (thesis) / bilateral.
+    Blur,
+    /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
+    Weights,
+}
+
+/// One value of an axis.
+#[derive(Clone, Copy, Debug)]
+pub enum AxisValue {
+    Number(u32),
+    Flag(bool),
+    Blur(Blur),
+    Weights(Weights),
+}
+
+impl AxisValue {
+    fn label(self, axis: Axis) -> String {
+        match self {
+            AxisValue::Number(v) if axis == Axis::IndirectRes => {
+                if v == 1 {
+                    "1".into()
+                } else {
+                    format!("1/{v}")
+                }
+            }
+            AxisValue::Number(v) => v.to_string(),
+            AxisValue::Flag(on) => if on { "on" } else { "off" }.into(),
+            AxisValue::Blur(Blur::Box) => "box".into(),
+            AxisValue::Blur(Blur::Bilateral) => "bilateral".into(),
+            AxisValue::Weights(Weights::Thesis) => "thesis".into(),
+            AxisValue::Weights(Weights::Unbiased) => "unbiased".into(),
+        }
+    }
+}
+
+impl Axis {
+    pub const ALL: [Axis; 7] = [
+        Axis::RsmSamples,
+        Axis::IndirectRes,
+        Axis::SsaoSamples,
+        Axis::RsmSize,
+        Axis::Interpolation,
+        Axis::Blur,
+        Axis::Weights,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::RsmSamples => "rsm-samples",
+            Axis::IndirectRes => "indirect-res",
+            Axis::SsaoSamples => "ssao-samples",
+            Axis::RsmSize => "rsm-size",
+            Axis::Interpolation => "interpolation",
+            Axis::Blur => "blur",
+            Axis::Weights => "weights",
+        }
+    }
+
+    /// The values the sweep visits, in order.
+    pub fn values(self) -> Vec<AxisValue> {
+        let numbers = |v: &[u32]| v.iter().map(|&n| AxisValue::Number(n)).collect();
+        match self {
+            Axis::RsmSamples => numbers(&[25, 50, 100, 200, 400, 800]),
+            Axis::IndirectRes => numbers(&[16, 8, 4, 2, 1]),
+            Axis::SsaoSamples => numbers(&[4, 8, 16, 32]),
+            Axis::RsmSize => numbers(&[128, 256, 512]),
+            Axis::Interpolation => vec![AxisValue::Flag(true), AxisValue::Flag(false)],
+            Axis::Blur => vec![AxisValue::Blur(Blur::Box), AxisValue::Blur(Blur::Bilateral)],
+            Axis::Weights => vec![
+                AxisValue::Weights(Weights::Thesis),
+                AxisValue::Weights(Weights::Unbiased),
+            ],
+        }
+    }
+}
+
+/// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
+/// 1/8 resolution with interpolation, the thesis' ξ1² weights, SSAO 16 with the thesis'
+/// box blur.
+pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
+    [200, 400]
+        .into_iter()
+        .map(|n| Config {
+            name: format!("thesis-{n}"),
+            axis: "thesis".into(),
+            thesis: true,
+            rsm_samples: n,
+            indirect_scale: 8,
+            interpolation: true,
+            weights: Weights::Thesis,
+            ssao_samples: 16,
+            blur: Blur::Box,
+            ..Config::base(rsm_size)
+        })
+        .collect()
+}
+
+/// The thesis' "DL + SSAO" column: direct light with SSAO 16 (box blur), no indirect.
+pub fn dl_ssao_config(rsm_size: u32) -> Config {
+    Config {
+        name: "dl+ssao".into(),
+        axis: "table".into(),
+        indirect: false,
+        ..thesis_configs(rsm_size).remove(0)
+    }
+}
+
+/// Push `c` unless an identical measurement is already listed.
+fn push_unique(v: &mut Vec<Config>, c: Config) {
+    if !v.iter().any(|o| o.same_as(&c)) {
+        v.push(c);
+    }
+}
+
+/// The base, then each axis in `axes` varied on its own around the base (the base itself
+/// is measured once), then (with `thesis`) the thesis' configurations.
+pub fn sweep(base: &Config, axes: &[Axis], thesis: bool) -> Vec<Config> {
+    let mut v = vec![base.clone()];
+    for &axis in axes {
+        for value in axis.values() {
+            push_unique(&mut v, base.with(axis, value));
+        }
+    }
+    if thesis {
+        for c in thesis_configs(base.rsm_size) {
+            push_unique(&mut v, c);
+        }
+    }
+    v
+}
+
+/// The `--quick` preset's rows: the base, the sample-count extremes, one other
+/// resolution, interpolation off, the cheapest SSAO, the box blur and the thesis' two.
+pub fn quick_configs(base: &Config) -> Vec<Config> {
+    let mut v = vec![base.clone()];
+    for (axis, value) in [
+        (Axis::RsmSamples, AxisValue::Number(25)),
+        (Axis::RsmSamples, AxisValue::Number(800)),
+        (Axis::IndirectRes, AxisValue::Number(2)),
+        (Axis::Interpolation, AxisValue::Flag(false)),
+        (Axis::SsaoSamples, AxisValue::Number(4)),
+        (Axis::Blur, AxisValue::Blur(Blur::Box)),
+    ] {
+        push_unique(&mut v, base.with(axis, value));
+    }
+    for c in thesis_configs(base.rsm_size) {
+        push_unique(&mut v, c);
+    }
+    v
+}
+
+/// Table 5.1's rows for one resolution: DL + SSAO, then 200 and 400 RSM samples.
+pub fn table_configs(rsm_size: u32) -> Vec<Config> {
+    let mut v = vec![dl_ssao_config(rsm_size)];
+    for mut c in thesis_configs(rsm_size) {
+        c.axis = "table".into();
+        v.push(c);
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
+        let base = Config::base(256);
+        let v = sweep(&base, &Axis::ALL, true);
+        // 6 + 5 + 4 + 3 + 2 + 2 + 2 values, each axis contains the base once → minus 7,
+        // plus the base, plus 2 thesis configurations.
+        assert_eq!(v.len(), 24 - 7 + 1 + 2, "{:#?}", v);
+        assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
+        for (i, a) in v.iter().enumerate() {
+            for b in &v[i + 1..] {
+                assert!(!a.same_as(b), "{} and {} are the same", a.name, b.name);
+            }
+        }
+        let names: Vec<&str> = v.iter().map(|c| c.name.as_str()).collect();
+        for n in [
+            "base",
+            "rsm-samples=25",
+            "indirect-res=1/16",
+            "indirect-res=1",
+        ] {
+            assert!(names.contains(&n), "{names:?}");
+        }
+        assert!(names.contains(&"interpolation=off") && names.contains(&"thesis-400"));
+        let only = sweep(&base, &[Axis::RsmSamples], false);
+        assert_eq!(only.len(), 6);
+        assert!(only
+            .iter()
+            .all(|c| c.blur == base.blur && c.rsm_size == 256));
+    }
+
+    #[test]
+    fn settings_follow_the_config() {
+        let c = Config::base(128).with(Axis::IndirectRes, AxisValue::Number(2));
+        let s = c.settings(96, 64, 0.1, 1.5);
+        assert_eq!((s.width, s.height, s.shadow_map_size), (96, 64, 128));
+        assert_eq!(s.indirect.scale, 2);
+        assert_eq!((s.ambient, s.exposure), (0.1, 1.5));
+        let t = table_configs(256);
+        assert_eq!(t.len(), 3);
+        assert!(!t[0].indirect && t[1].rsm_samples == 200 && t[2].rsm_samples == 400);
+        assert!(t
+            .iter()
+            .all(|c| c.blur == Blur::Box && c.ssao_samples == 16));
+    }
+}

@@ -1,0 +1,730 @@
+//! The winit application: window, presenter, renderer, input and the frame loop.
+//!
+//! One loop tick per `about_to_wait`: run the script commands due, apply held keys, then
+//! render a frame unless the window is 0×0. A frame: (re)create the swapchain if needed,
+//! (re)create the renderer if the swapchain size or the settings changed, wait for the
+//! previous frame (the renderer's uniform buffer, query pool and targets exist once, so
+//! its frames cannot overlap on the GPU), read that frame's timings, update uniforms,
+//! acquire, record `Renderer::record` + the blit, submit, present.
+
+use super::input::{
+    action_for, cycle_view, fly_axis, light_aim, light_offset, light_translate, scene_size, Action,
+    CameraMode, CameraRig, HELP,
+};
+use super::script::{Command, Script};
+use super::trace::{FrameRecord, PassTable, TraceRing};
+use super::ViewOptions;
+use crate::gpu::{Acquired, BlitSource, Buffer, Context, Presented, Presenter};
+use crate::renderer::{Renderer, Settings};
+use crate::scene::Scene;
+use anyhow::{Context as _, Result};
+use glam::Vec3;
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+/// Light move step: this fraction of the scene's diagonal per key press.
+const LIGHT_STEP: f32 = 0.02;
+/// Light aim step per key press, degrees.
+const AIM_STEP_DEG: f32 = 2.0;
+/// A scripted movement-key press moves for this long.
+const SCRIPT_KEY_SECONDS: f32 = 1.0 / 30.0;
+/// Tick interval while paused (0×0 window).
+const PAUSED_TICK: Duration = Duration::from_millis(16);
+
+pub(super) struct App {
+    ctx: Option<Context>,
+    vsync: bool,
+    initial_scene: Scene,
+    scene: Scene,
+    /// Wanted settings (the size is replaced by the swapchain's).
+    settings: Settings,
+    window: Option<Arc<Window>>,
+    presenter: Option<Presenter<Window>>,
+    renderer: Option<Renderer>,
+    renderer_dirty: bool,
+    uniforms_dirty: bool,
+    swapchain_dirty: bool,
+    /// Window size as last reported (0×0 while minimised).
+    size: PhysicalSize<u32>,
+    /// `minimize` from a script: the size stays 0×0 until `restore`.
+    script_minimized: bool,
+    /// The window system says the window is not visible: render as if 0×0.
+    occluded: bool,
+    rig: CameraRig,
+    held: HashSet<KeyCode>,
+    shift: bool,
+    dragging: bool,
+    cursor: Option<(f64, f64)>,
+    script: Option<Script>,
+    tick: u64,
+    last_tick: Instant,
+    presented: u64,
+    paused: bool,
+    screenshots: Vec<PathBuf>,
+    shot_counter: u32,
+    trace_counter: u32,
+    trace: TraceRing,
+    table: PassTable,
+    /// (presented-frame index, tick start, submit time, CPU duration) of the frame whose
+    /// timings are still to be read.
+    pending: Option<(u64, f64, f64, f64, u32, u32)>,
+    t0: Instant,
+    window_start: Instant,
+    window_frames: u32,
+    error: Option<anyhow::Error>,
+    quit: bool,
+}
+
+impl App {
+    pub(super) fn new(ctx: Context, opts: ViewOptions) -> App {
+        let rig = CameraRig::new(&opts.scene.camera, scene_size(&opts.scene));
+        let now = Instant::now();
+        App {
+            ctx: Some(ctx),
+            vsync: opts.vsync,
+            initial_scene: opts.scene.clone(),
+            scene: opts.scene,
+            settings: opts.settings,
+            window: None,
+            presenter: None,
+            renderer: None,
+            renderer_dirty: true,
+            uniforms_dirty: false,
+            swapchain_dirty: true,
+            size: PhysicalSize::new(0, 0),
+            script_minimized: false,
+            occluded: false,
+            rig,
+            held: HashSet::new(),
+            shift: false,
+            dragging: false,
+            cursor: None,
+            script: opts.script,
+            tick: 0,
+            last_tick: now,
+            presented: 0,
+            paused: false,
+            screenshots: Vec::new(),
+            shot_counter: 0,
+            trace_counter: 0,
+            trace: TraceRing::default(),
+            table: PassTable::default(),
+            pending: None,
+            t0: now,
+            window_start: now,
+            window_frames: 0,
+            error: None,
+            quit: false,
+        }
+    }
+
+    pub(super) fn presented(&self) -> u64 {
+        self.presented
+    }
+
+    pub(super) fn take_error(&mut self) -> Option<anyhow::Error> {
+        self.error.take()
+    }
+
+    /// Free the renderer, the swapchain and the surface, then the window. Idempotent.
+    pub(super) fn teardown(&mut self) {
+        if let Some(ctx) = &self.ctx {
+            if let Some(p) = &self.presenter {
+                let _ = p.wait_frames(ctx);
+            }
+            let _ = ctx.wait_idle();
+            if let Some(r) = self.renderer.take() {
+                r.destroy(ctx);
+            }
+            if let Some(p) = self.presenter.take() {
+                p.destroy(ctx);
+            }
+        }
+        self.window = None;
+    }
+
+    fn us(&self, t: Instant) -> f64 {
+        t.duration_since(self.t0).as_secs_f64() * 1e6
+    }
+
+    fn fail(&mut self, el: &ActiveEventLoop, e: anyhow::Error) {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+        self.teardown();
+        el.exit();
+    }
+
+    fn create_window(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let attrs = Window::default_attributes()
+            .with_title("bounce view")
+            .with_inner_size(PhysicalSize::new(
+                self.settings.width.max(1),
+                self.settings.height.max(1),
+            ));
+        let window = Arc::new(
+            el.create_window(attrs)
+                .context("cannot create the window")?,
+        );
+        let ctx = self.ctx.as_ref().expect("context");
+        let presenter = Presenter::new(ctx, Arc::clone(&window), self.vsync)
+            .context("cannot present to the window")?;
+        self.size = window.inner_size();
+        println!("{HELP}");
+        println!(
+            "device: {} ({}), {} {:?}, vsync {}",
+            ctx.info.name,
+            ctx.info.device_type,
+            if self.vsync {
+                "present mode"
+            } else {
+                "no vsync:"
+            },
+            presenter.present_mode(),
+            if self.vsync { "on" } else { "off" }
+        );
+        self.presenter = Some(presenter);
+        self.window = Some(window);
+        self.swapchain_dirty = true;
+        Ok(())
+    }
+
+    /// The one handler for window size changes: real `Resized` events and scripted
+    /// `minimize` (0×0) / `restore`.
+    fn on_resize(&mut self, size: PhysicalSize<u32>) {
+        if size != self.size {
+            self.size = size;
+            self.swapchain_dirty = true;
+        }
+    }
+
+    fn camera_changed(&mut self) {
+        self.rig.write(&mut self.scene.camera);
+        self.uniforms_dirty = true;
+    }
+
+    fn set_title(&self, text: &str) {
+        if let Some(w) = &self.window {
+            w.set_title(text);
+        }
+    }
+
+    fn status(&self) -> String {
+        let s = &self.settings;
+        format!(
+            "{}x{} view {:?}, SSAO {} ({} samples), indirect {} ({} samples, interpolation {}), shadows {}, camera {:?}",
+            s.width,
+            s.height,
+            s.view,
+            on_off(s.ssao.enabled),
+            s.ssao.samples,
+            on_off(s.indirect.enabled),
+            s.indirect.samples,
+            on_off(s.indirect.interpolation),
+            on_off(s.shadows),
+            self.rig.mode
+        )
+    }
+
+    fn action(&mut self, a: Action) -> Result<()> {
+        let s = &mut self.settings;
+        let mut rebuild = true;
+        match a {
+            Action::ToggleSsao => s.ssao.enabled = !s.ssao.enabled,
+            Action::ToggleIndirect => s.indirect.enabled = !s.indirect.enabled,
+            Action::ToggleInterpolation => s.indirect.interpolation = !s.indirect.interpolation,
+            Action::ToggleShadows => s.shadows = !s.shadows,
+            Action::CycleView(step) => s.view = cycle_view(s.view, step),
+            Action::SsaoSamples(up) => {
+                let max = crate::shared::MAX_SSAO_SAMPLES;
+                s.ssao.samples = if up {
+                    (s.ssao.samples * 2).min(max)
+                } else {
+                    (s.ssao.samples / 2).max(4)
+                };
+            }
+            Action::RsmSamples(up) => {
+                let max = crate::shared::MAX_RSM_SAMPLES;
+                s.indirect.samples = if up {
+                    (s.indirect.samples * 2).min(max)
+                } else {
+                    (s.indirect.samples / 2).max(1)
+                };
+            }
+            Action::ToggleOrbit => {
+                self.rig.toggle_mode();
+                rebuild = false;
+            }
+            Action::Reset => {
+                self.scene = self.initial_scene.clone();
+                self.rig = CameraRig::new(&self.scene.camera, scene_size(&self.scene));
+                self.uniforms_dirty = true;
+                rebuild = false;
+            }
+            Action::LightMove(local) => {
+                let step = LIGHT_STEP * scene_size(&self.scene);
+                let d = light_offset(&self.rig, local) * step;
+                self.uniforms_dirty |= light_translate(&mut self.scene, d);
+                return Ok(());
+            }
+            Action::LightAim(yaw, pitch) => {
+                self.uniforms_dirty |=
+                    light_aim(&mut self.scene, yaw * AIM_STEP_DEG, pitch * AIM_STEP_DEG);
+                return Ok(());
+            }
+            Action::Screenshot => {
+                self.shot_counter += 1;
+                self.screenshots.push(PathBuf::from(format!(
+                    "bounce-view-{:03}.png",
+                    self.shot_counter
+                )));
+                return Ok(());
+            }
+            Action::Trace => {
+                self.trace_counter += 1;
+                let p = PathBuf::from(format!("bounce-trace-{:03}.json", self.trace_counter));
+                return self.write_trace(&p);
+            }
+            Action::Help => {
+                println!("{HELP}\nnow: {}", self.status());
+                return Ok(());
+            }
+            Action::Quit => {
+                self.quit = true;
+                return Ok(());
+            }
+        }
+        if rebuild {
+            self.renderer_dirty = true;
+        }
+        println!("{}", self.status());
+        Ok(())
+    }
+
+    /// A key press, from the keyboard or a script.
+    fn key(&mut self, key: KeyCode, shift: bool, repeat: bool, scripted: bool) -> Result<()> {
+        if let Some(axis) = fly_axis(key) {
+            if scripted {
+                self.rig.fly(axis, SCRIPT_KEY_SECONDS);
+                self.camera_changed();
+            } else {
+                self.held.insert(key);
+            }
+            return Ok(());
+        }
+        match action_for(key, shift) {
+            // Only light moves repeat while held.
+            Some(a @ (Action::LightMove(_) | Action::LightAim(..))) => self.action(a),
+            Some(a) if !repeat => self.action(a),
+            _ => Ok(()),
+        }
+    }
+
+    fn write_trace(&self, path: &std::path::Path) -> Result<()> {
+        let device = self
+            .ctx
+            .as_ref()
+            .map(|c| c.info.name.clone())
+            .unwrap_or_default();
+        let json = self.trace.chrome_trace(&device);
+        std::fs::write(path, serde_json::to_string(&json)? + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        println!(
+            "wrote {} ({} frames of per-pass timings)",
+            path.display(),
+            self.trace.len()
+        );
+        Ok(())
+    }
+
+    fn command(&mut self, c: Command) -> Result<()> {
+        match c {
+            Command::Key { key, shift } => self.key(key, shift, false, true)?,
+            Command::Resize(w, h) => {
+                if let Some(win) = &self.window {
+                    let size = PhysicalSize::new(w, h);
+                    if let Some(now) = win.request_inner_size(size) {
+                        self.on_resize(now);
+                    }
+                }
+            }
+            Command::Minimize => {
+                self.script_minimized = true;
+                self.on_resize(PhysicalSize::new(0, 0));
+            }
+            Command::Restore => {
+                self.script_minimized = false;
+                if let Some(win) = &self.window {
+                    let size = win.inner_size();
+                    self.on_resize(size);
+                }
+            }
+            Command::CameraMove(d) => {
+                self.rig.translate(d);
+                self.camera_changed();
+            }
+            Command::CameraTurn(y, p) => {
+                self.rig.turn(y, p);
+                self.camera_changed();
+            }
+            Command::Orbit(y, p) => {
+                self.rig.orbit(y, p);
+                self.camera_changed();
+            }
+            Command::Drag(dx, dy) => {
+                self.rig.drag(dx, dy);
+                self.camera_changed();
+            }
+            Command::Scroll(lines) => {
+                self.rig.scroll(lines);
+                if self.rig.mode == CameraMode::Orbit {
+                    self.camera_changed();
+                }
+            }
+            Command::LightMove(d) => {
+                self.uniforms_dirty |= light_translate(&mut self.scene, d);
+            }
+            Command::LightAim(y, p) => {
+                self.uniforms_dirty |= light_aim(&mut self.scene, y, p);
+            }
+            Command::View(v) => {
+                self.settings.view = v;
+                self.renderer_dirty = true;
+                println!("{}", self.status());
+            }
+            Command::Screenshot(p) => self.screenshots.push(p),
+            Command::Trace(p) => self.write_trace(&p)?,
+            Command::Quit => self.quit = true,
+        }
+        Ok(())
+    }
+
+    fn tick(&mut self) -> Result<()> {
+        let start = Instant::now();
+        let dt = start.duration_since(self.last_tick).as_secs_f32().min(0.1);
+        self.last_tick = start;
+        if let Some(script) = &mut self.script {
+            let due = script.take_due(self.tick);
+            for t in due {
+                self.command(t.command)
+                    .with_context(|| format!("script line {}", t.line))?;
+            }
+        }
+        self.tick += 1;
+        if self.quit {
+            return Ok(());
+        }
+        let axis: Vec3 = self.held.iter().filter_map(|k| fly_axis(*k)).sum();
+        if axis != Vec3::ZERO {
+            self.rig.fly(axis.normalize(), dt);
+            self.camera_changed();
+        }
+        self.frame(start)
+    }
+
+    fn frame(&mut self, start: Instant) -> Result<()> {
+        let ctx = self.ctx.as_ref().expect("context");
+        let Some(presenter) = self.presenter.as_mut() else {
+            return Ok(());
+        };
+        let size = if self.script_minimized || self.occluded {
+            PhysicalSize::new(0, 0)
+        } else {
+            self.size
+        };
+        if size.width == 0 || size.height == 0 {
+            if presenter.is_active() {
+                // Same path as any resize: no swapchain while 0×0.
+                presenter.recreate(ctx, ash::vk::Extent2D::default())?;
+                println!("paused (window is 0x0)");
+            }
+            self.paused = true;
+            return Ok(());
+        }
+        if self.swapchain_dirty || !presenter.is_active() {
+            let extent = ash::vk::Extent2D {
+                width: size.width,
+                height: size.height,
+            };
+            let ok = presenter.recreate(ctx, extent)?;
+            self.swapchain_dirty = false;
+            if !ok {
+                self.paused = true;
+                return Ok(());
+            }
+            if self.paused {
+                println!("resumed");
+            }
+        }
+        self.paused = false;
+        let extent = presenter.extent();
+        let stale = match &self.renderer {
+            Some(r) => r.settings.width != extent.width || r.settings.height != extent.height,
+            None => true,
+        };
+        if stale || self.renderer_dirty {
+            presenter.wait_frames(ctx)?;
+            if let Some(r) = self.renderer.take() {
+                r.destroy(ctx);
+            }
+            self.settings.width = extent.width;
+            self.settings.height = extent.height;
+            let t = Instant::now();
+            let r = Renderer::new(ctx, &self.scene, self.settings.clone())
+                .context("cannot create the renderer")?;
+            println!(
+                "renderer {}x{} built in {:.0} ms",
+                extent.width,
+                extent.height,
+                t.elapsed().as_secs_f64() * 1e3
+            );
+            self.renderer = Some(r);
+            self.renderer_dirty = false;
+            self.uniforms_dirty = false;
+            self.pending = None;
+        }
+        let renderer = self.renderer.as_mut().expect("renderer");
+        // The renderer's resources are single-buffered: its previous frame must be done.
+        presenter.wait_frames(ctx)?;
+        if let Some((index, cpu_start, submit, cpu_dur, w, h)) = self.pending.take() {
+            let passes = renderer.timings(ctx)?;
+            self.table.add(&passes);
+            self.trace.push(FrameRecord {
+                index,
+                width: w,
+                height: h,
+                cpu_start_us: cpu_start,
+                cpu_dur_us: cpu_dur,
+                submit_us: submit,
+                passes,
+            });
+        }
+        if self.uniforms_dirty {
+            renderer.update_uniforms(&self.scene)?;
+            self.uniforms_dirty = false;
+        }
+        let frame = match presenter.acquire(ctx)? {
+            Acquired::Frame(f) => f,
+            Acquired::OutOfDate => {
+                self.swapchain_dirty = true;
+                return Ok(());
+            }
+            Acquired::Paused => return Ok(()),
+        };
+        let capture: Option<Buffer> = if self.screenshots.is_empty() {
+            None
+        } else {
+            presenter.create_capture_buffer(ctx)?
+        };
+        // Without a capturable swapchain, screenshots read the renderer's image back.
+        let readback = !self.screenshots.is_empty() && capture.is_none();
+        let src = BlitSource::from(renderer.display_image());
+        let submit = Instant::now();
+        let presented = presenter.draw(ctx, frame, src, capture.as_ref(), |cmd| {
+            renderer.record(cmd, readback)
+        });
+        let presented = match presented {
+            Ok(p) => p,
+            Err(e) => {
+                if let Some(b) = capture {
+                    let _ = presenter.wait_frames(ctx);
+                    ctx.destroy_buffer(b);
+                }
+                return Err(e.into());
+            }
+        };
+        if presented == Presented::NeedsRecreate {
+            self.swapchain_dirty = true;
+        }
+        let end = Instant::now();
+        self.pending = Some((
+            self.presented,
+            start.duration_since(self.t0).as_secs_f64() * 1e6,
+            submit.duration_since(self.t0).as_secs_f64() * 1e6,
+            end.duration_since(start).as_secs_f64() * 1e6,
+            extent.width,
+            extent.height,
+        ));
+        self.presented += 1;
+        self.window_frames += 1;
+
+        if !self.screenshots.is_empty() {
+            presenter.wait_frames(ctx)?;
+            let rgba = match &capture {
+                Some(b) => presenter.capture_rgba(b),
+                None => renderer.read_images().map(|i| i.ldr),
+            };
+            if let Some(b) = capture {
+                ctx.destroy_buffer(b);
+            }
+            let rgba = rgba?;
+            for p in std::mem::take(&mut self.screenshots) {
+                crate::output::write_png(&p, extent.width, extent.height, &rgba)?;
+                println!(
+                    "wrote {} ({}x{}, {:?})",
+                    p.display(),
+                    extent.width,
+                    extent.height,
+                    self.settings.view
+                );
+            }
+        }
+        self.report(end);
+        Ok(())
+    }
+
+    /// Window title (fps, frame ms, GPU ms) and the per-pass table, once a second.
+    fn report(&mut self, now: Instant) {
+        let el = now.duration_since(self.window_start).as_secs_f64();
+        if el < 1.0 && self.presented > 1 {
+            return;
+        }
+        let fps = self.window_frames as f64 / el.max(1e-9);
+        let gpu = self.table.gpu_ms();
+        let s = &self.settings;
+        self.set_title(&format!(
+            "bounce view - {fps:.1} fps, {:.1} ms/frame (GPU {gpu:.1} ms) - {}x{} {:?}",
+            1e3 / fps.max(1e-9),
+            s.width,
+            s.height,
+            s.view
+        ));
+        if self.table.frames() > 0 {
+            let header = format!(
+                "[{:.1} s] {fps:.1} fps, {:.2} ms/frame, {}x{}, view {:?}; per-pass GPU ms (mean of {} frames):",
+                self.us(now) * 1e-6,
+                1e3 / fps.max(1e-9),
+                s.width,
+                s.height,
+                s.view,
+                self.table.frames()
+            );
+            print!("{}", self.table.take_table(&header));
+        }
+        self.window_start = now;
+        self.window_frames = 0;
+    }
+}
+
+fn on_off(b: bool) -> &'static str {
+    if b {
+        "on"
+    } else {
+        "off"
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.window.is_some() || self.error.is_some() {
+            return;
+        }
+        if let Err(e) = self.create_window(el) {
+            self.fail(el, e);
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let r = match event {
+            WindowEvent::CloseRequested => {
+                self.quit = true;
+                Ok(())
+            }
+            WindowEvent::Resized(size) => {
+                if !self.script_minimized {
+                    self.on_resize(size);
+                }
+                Ok(())
+            }
+            WindowEvent::Occluded(hidden) => {
+                self.occluded = hidden;
+                Ok(())
+            }
+            WindowEvent::ModifiersChanged(m) => {
+                self.shift = m.state().shift_key();
+                Ok(())
+            }
+            WindowEvent::KeyboardInput { event, .. } => match event.physical_key {
+                PhysicalKey::Code(code) => match event.state {
+                    ElementState::Pressed => self.key(code, self.shift, event.repeat, false),
+                    ElementState::Released => {
+                        self.held.remove(&code);
+                        Ok(())
+                    }
+                },
+                PhysicalKey::Unidentified(_) => Ok(()),
+            },
+            WindowEvent::Focused(false) => {
+                self.held.clear();
+                self.dragging = false;
+                Ok(())
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                self.dragging = state == ElementState::Pressed;
+                Ok(())
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let (true, Some((x, y))) = (self.dragging, self.cursor) {
+                    self.rig
+                        .drag((position.x - x) as f32, (position.y - y) as f32);
+                    self.camera_changed();
+                }
+                self.cursor = Some((position.x, position.y));
+                Ok(())
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                self.rig.scroll(lines);
+                if self.rig.mode == CameraMode::Orbit {
+                    self.camera_changed();
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        };
+        if let Err(e) = r {
+            self.fail(el, e);
+        }
+    }
+
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        if self.error.is_some() {
+            return;
+        }
+        if !self.quit {
+            if let Err(e) = self.tick() {
+                self.fail(el, e);
+                return;
+            }
+        }
+        if self.quit {
+            self.teardown();
+            el.exit();
+            return;
+        }
+        el.set_control_flow(if self.paused {
+            ControlFlow::WaitUntil(Instant::now() + PAUSED_TICK)
+        } else {
+            ControlFlow::Poll
+        });
+    }
+
+    fn exiting(&mut self, _el: &ActiveEventLoop) {
+        self.teardown();
+    }
+}

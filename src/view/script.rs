@@ -1,0 +1,294 @@
+//! `bounce view --script FILE`: timed input for unattended runs.
+//!
+//! One command per line, `frame N COMMAND ARGS...`; `#` starts a comment; blank lines are
+//! skipped. N counts ticks of the demo's main loop from 0 — one tick per rendered frame,
+//! and ticks go on (about 60 per second) while rendering is paused at 0×0, so `restore`
+//! after `minimize` is reached. Commands of one tick run in file order, before that tick's
+//! frame is rendered. Lines need not be sorted (they are, stably, by frame).
+//!
+//! | command | effect |
+//! |---|---|
+//! | `key NAME` | press NAME once (same handler as the keyboard; `Shift+NAME` holds Shift). Movement keys (WASDQE) move for 1/30 s |
+//! | `resize W H` | ask the window system for a W×H window (a real resize) |
+//! | `minimize` / `restore` | a 0×0 resize / back to the window's size, through the same handler as a real `Resized` event |
+//! | `camera_move DX DY DZ` | move eye and target by a world offset |
+//! | `camera_turn YAW PITCH` | turn the camera (degrees, yaw right, pitch up) |
+//! | `orbit YAW PITCH` | move the eye around the target (degrees) |
+//! | `drag DX DY` | a left-button mouse drag of DX, DY pixels (look / orbit) |
+//! | `scroll LINES` | mouse wheel |
+//! | `light_move DX DY DZ` | move the light by a world offset |
+//! | `light_aim YAW PITCH` | turn the spot light's axis (degrees) |
+//! | `view NAME` | show a buffer (`final`, `albedo`, `ao-raw`, … as `bounce render --view`) |
+//! | `screenshot PATH` | PNG of the next presented frame |
+//! | `trace PATH` | Chrome trace JSON of the last 120 frames |
+//! | `quit` | close the window and exit |
+
+use super::input::parse_key;
+use crate::renderer::View;
+use clap::ValueEnum;
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use winit::keyboard::KeyCode;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    Key { key: KeyCode, shift: bool },
+    Resize(u32, u32),
+    Minimize,
+    Restore,
+    CameraMove(Vec3),
+    CameraTurn(f32, f32),
+    Orbit(f32, f32),
+    Drag(f32, f32),
+    Scroll(f32),
+    LightMove(Vec3),
+    LightAim(f32, f32),
+    View(View),
+    Screenshot(PathBuf),
+    Trace(PathBuf),
+    Quit,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timed {
+    pub frame: u64,
+    pub command: Command,
+    /// 1-based line in the file (for messages).
+    pub line: usize,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Script {
+    commands: Vec<Timed>,
+    next: usize,
+}
+
+impl Script {
+    pub fn load(path: &Path) -> anyhow::Result<Script> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read script {}: {e}", path.display()))?;
+        Script::parse(&text).map_err(|e| anyhow::anyhow!("script {}:{e}", path.display()))
+    }
+
+    /// Parse script text; errors read `LINE: message`.
+    pub fn parse(text: &str) -> Result<Script, String> {
+        let mut commands = Vec::new();
+        for (i, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let t = parse_line(line).map_err(|e| format!("{}: {e} (in {line:?})", i + 1))?;
+            commands.push(Timed {
+                frame: t.0,
+                command: t.1,
+                line: i + 1,
+            });
+        }
+        commands.sort_by_key(|t| t.frame);
+        Ok(Script { commands, next: 0 })
+    }
+
+    pub fn commands(&self) -> &[Timed] {
+        &self.commands
+    }
+
+    /// Commands due at or before `frame` that have not run yet, in order.
+    pub fn take_due(&mut self, frame: u64) -> Vec<Timed> {
+        let start = self.next;
+        while self.next < self.commands.len() && self.commands[self.next].frame <= frame {
+            self.next += 1;
+        }
+        self.commands[start..self.next].to_vec()
+    }
+
+    pub fn finished(&self) -> bool {
+        self.next >= self.commands.len()
+    }
+}
+
+fn parse_line(line: &str) -> Result<(u64, Command), String> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    if words.len() < 3 || words[0] != "frame" {
+        return Err("expected `frame N COMMAND ARGS...`".into());
+    }
+    let frame: u64 = words[1]
+        .parse()
+        .map_err(|_| format!("frame number {:?} is not a non-negative integer", words[1]))?;
+    let (cmd, args) = (words[2], &words[3..]);
+    let want = |n: usize| -> Result<(), String> {
+        if args.len() == n {
+            Ok(())
+        } else {
+            Err(format!("`{cmd}` takes {n} argument(s), got {}", args.len()))
+        }
+    };
+    let num = |s: &str| -> Result<f32, String> {
+        s.parse::<f32>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("{s:?} is not a number"))
+    };
+    let vec3 = || -> Result<Vec3, String> {
+        want(3)?;
+        Ok(Vec3::new(num(args[0])?, num(args[1])?, num(args[2])?))
+    };
+    let pair = || -> Result<(f32, f32), String> {
+        want(2)?;
+        Ok((num(args[0])?, num(args[1])?))
+    };
+    let command = match cmd {
+        "key" => {
+            want(1)?;
+            let (key, shift) =
+                parse_key(args[0]).ok_or_else(|| format!("unknown key {:?}", args[0]))?;
+            Command::Key { key, shift }
+        }
+        "resize" => {
+            want(2)?;
+            let dim = |s: &str| -> Result<u32, String> {
+                s.parse::<u32>()
+                    .ok()
+                    .filter(|v| (1..=16384).contains(v))
+                    .ok_or_else(|| format!("size {s:?} is not in 1..=16384"))
+            };
+            Command::Resize(dim(args[0])?, dim(args[1])?)
+        }
+        "minimize" => {
+            want(0)?;
+            Command::Minimize
+        }
+        "restore" => {
+            want(0)?;
+            Command::Restore
+        }
+        "camera_move" => Command::CameraMove(vec3()?),
+        "camera_turn" => {
+            let (a, b) = pair()?;
+            Command::CameraTurn(a, b)
+        }
+        "orbit" => {
+            let (a, b) = pair()?;
+            Command::Orbit(a, b)
+        }
+        "drag" => {
+            let (a, b) = pair()?;
+            Command::Drag(a, b)
+        }
+        "scroll" => {
+            want(1)?;
+            Command::Scroll(num(args[0])?)
+        }
+        "light_move" => Command::LightMove(vec3()?),
+        "light_aim" => {
+            let (a, b) = pair()?;
+            Command::LightAim(a, b)
+        }
+        "view" => {
+            want(1)?;
+            Command::View(
+                View::from_str(args[0], true).map_err(|_| format!("unknown view {:?}", args[0]))?,
+            )
+        }
+        "screenshot" | "trace" => {
+            if args.is_empty() {
+                return Err(format!("`{cmd}` takes a path"));
+            }
+            // Paths may contain spaces: the rest of the line.
+            let path = PathBuf::from(args.join(" "));
+            if cmd == "trace" {
+                Command::Trace(path)
+            } else {
+                Command::Screenshot(path)
+            }
+        }
+        "quit" => {
+            want(0)?;
+            Command::Quit
+        }
+        other => return Err(format!("unknown command {other:?}")),
+    };
+    Ok((frame, command))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_command() {
+        let s = Script::parse(
+            "# demo\n\
+             frame 10 key I\n\
+             frame 20 resize 320 200   # midway\n\
+             frame 30 light_move 0.1 0 0\n\
+             frame 40 minimize\n\
+             frame 45 restore\n\
+             frame 50 screenshot out dir/shot.png\n\
+             frame 51 view ao-raw\n\
+             frame 52 key Shift+Left\n\
+             frame 53 camera_move 0 0 -0.5\n\
+             frame 54 drag 10 -5\n\
+             frame 55 scroll 2\n\
+             frame 56 light_aim 5 -5\n\
+             frame 57 trace t.json\n\
+             frame 58 camera_turn 1 2\n\
+             frame 59 orbit 3 4\n\
+             frame 60 quit\n",
+        )
+        .unwrap();
+        let c: Vec<&Command> = s.commands().iter().map(|t| &t.command).collect();
+        assert_eq!(c.len(), 16);
+        assert_eq!(
+            c[0],
+            &Command::Key {
+                key: KeyCode::KeyI,
+                shift: false
+            }
+        );
+        assert_eq!(c[1], &Command::Resize(320, 200));
+        assert_eq!(c[2], &Command::LightMove(Vec3::new(0.1, 0.0, 0.0)));
+        assert_eq!(c[3], &Command::Minimize);
+        assert_eq!(c[5], &Command::Screenshot("out dir/shot.png".into()));
+        assert_eq!(c[6], &Command::View(View::AoRaw));
+        assert_eq!(
+            c[7],
+            &Command::Key {
+                key: KeyCode::ArrowLeft,
+                shift: true
+            }
+        );
+        assert_eq!(c[15], &Command::Quit);
+        assert_eq!(s.commands()[1].line, 3);
+    }
+
+    #[test]
+    fn runs_due_commands_in_order() {
+        let mut s = Script::parse("frame 5 quit\nframe 2 minimize\nframe 2 restore\n").unwrap();
+        assert!(s.take_due(1).is_empty());
+        let due: Vec<Command> = s.take_due(3).into_iter().map(|t| t.command).collect();
+        assert_eq!(due, vec![Command::Minimize, Command::Restore]);
+        assert!(!s.finished());
+        assert_eq!(s.take_due(100).len(), 1);
+        assert!(s.finished());
+        assert!(s.take_due(200).is_empty());
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        for (text, part) in [
+            ("frame x quit", "1: frame number"),
+            ("\nframe 1 jump", "2: unknown command \"jump\""),
+            ("frame 1 key Ctrl+Q", "unknown key"),
+            ("frame 1 resize 0 10", "not in 1..=16384"),
+            ("frame 1 light_move 1 2", "takes 3 argument(s), got 2"),
+            ("frame 1 view nope", "unknown view"),
+            ("frame 1 screenshot", "takes a path"),
+            ("key I", "expected `frame N"),
+            ("frame 1 light_move 1 nan 0", "not a number"),
+        ] {
+            let e = Script::parse(text).unwrap_err();
+            assert!(e.contains(part), "{text:?}: {e}");
+        }
+    }
+}

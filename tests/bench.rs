@@ -1,0 +1,243 @@
+//! `bounce bench`: the quick preset's outputs (CSV rows, finite times and errors, JSON,
+//! a non-blank Pareto plot), error against the exact model falling with the RSM sample
+//! count, and the reference cache (reused, then invalidated by a changed scene).
+//! Vulkan use is serialized (`common::device_lock`) and validated.
+
+mod common;
+
+use bounce::bench::{self, Axis, BenchOptions, Config, Preset, ProgressMode, RefKind};
+use bounce::scene::Scene;
+use common::*;
+use std::path::Path;
+use std::process::Command;
+use std::time::Instant;
+
+fn options(dir: &Path) -> BenchOptions {
+    let mut o = BenchOptions::preset(Preset::Quick);
+    o.cache_dir = dir.join("cache");
+    o.out_dir = None;
+    o.progress = ProgressMode::Hidden;
+    o.command_line = "tests/bench.rs".into();
+    o
+}
+
+fn is_time_column(name: &str) -> bool {
+    name.ends_with("_ms")
+}
+
+fn is_error_column(name: &str) -> bool {
+    ["ao_", "indirect_", "final_"]
+        .iter()
+        .any(|p| name.starts_with(p))
+        && ["rmse", "psnr_db", "mae", "flip"]
+            .iter()
+            .any(|s| name.ends_with(s))
+}
+
+#[test]
+fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
+    let _g = device_lock();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let t0 = Instant::now();
+    let status = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(["bench", "--quick", "--out"])
+        .arg(&out)
+        .arg("--cache")
+        .arg(dir.path().join("cache"))
+        .env("BOUNCE_VALIDATION", "1")
+        .status()
+        .expect("run bounce bench");
+    eprintln!("bounce bench --quick: {:.1} s", t0.elapsed().as_secs_f64());
+    assert!(status.success(), "bounce bench --quick failed: {status}");
+
+    // CSV: one row per configuration, every time finite and > 0, every error finite.
+    let configs = BenchOptions::preset(Preset::Quick).configs;
+    let mut rd = csv::Reader::from_path(out.join("bench.csv")).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let records: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    assert_eq!(records.len(), configs.len(), "one row per configuration");
+    let names: Vec<&str> = records.iter().map(|r| &r[col("config")]).collect();
+    let expected: Vec<&str> = configs.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, expected);
+    assert!(
+        header.iter().any(|h| h == "indirect_gather_ms"),
+        "{header:?}"
+    );
+    let error_columns = header.iter().filter(|h| is_error_column(h)).count();
+    assert!(error_columns >= 13, "{header:?}");
+    for r in &records {
+        for (h, v) in header.iter().zip(r.iter()) {
+            let must =
+                ["time_ms", "frame_ms", "frame_wall_ms", "composite_ms"].contains(&h.as_str());
+            if is_time_column(h) && (must || !v.is_empty()) {
+                let t: f64 = v.parse().unwrap_or(f64::NAN);
+                assert!(
+                    t.is_finite() && t > 0.0,
+                    "{}: {h} = {v:?}",
+                    &r[col("config")]
+                );
+            }
+            if is_error_column(h) {
+                let e: f64 = v.parse().unwrap_or(f64::NAN);
+                assert!(
+                    e.is_finite() && e >= 0.0,
+                    "{}: {h} = {v:?}",
+                    &r[col("config")]
+                );
+            }
+        }
+        let f: f64 = r[col("fallback_fraction")].parse().unwrap();
+        assert!((0.0..=1.0).contains(&f));
+    }
+    assert!(records.iter().any(|r| &r[col("pareto")] == "true"));
+
+    // JSON: the same rows.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), configs.len());
+    assert_eq!(json["meta"]["validation_messages"], 0);
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("| base |") && md.contains("pareto.png"), "{md}");
+
+    // The plot is not blank: many colours, a fair share of non-white pixels, and the
+    // scene's series colour.
+    let img = image::open(out.join("pareto.png")).unwrap().into_rgb8();
+    assert!(img.width() >= 640 && img.height() >= 400);
+    let mut colours = std::collections::HashSet::new();
+    let (mut ink, mut series) = (0usize, 0usize);
+    for p in img.pixels() {
+        colours.insert(p.0);
+        if p.0 != [255, 255, 255] {
+            ink += 1;
+        }
+        // Blue-ish: the first series colour (0, 114, 178) and its antialiased edges.
+        if p.0[2] > 120 && p.0[0] < 90 {
+            series += 1;
+        }
+    }
+    let n = (img.width() * img.height()) as usize;
+    eprintln!(
+        "pareto.png: {} colours, {:.1} % ink, {series} series pixels",
+        colours.len(),
+        100.0 * ink as f64 / n as f64
+    );
+    assert!(colours.len() > 50, "{} colours", colours.len());
+    assert!(ink * 50 > n, "only {ink} of {n} pixels are not white");
+    assert!(series > 200, "{series} pixels of the series colour");
+}
+
+#[test]
+fn more_rsm_samples_never_increase_the_indirect_error() {
+    let _g = device_lock();
+    let ctx = context();
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = options(dir.path());
+    o.frames = 1;
+    o.configs = bench::sweep(&Config::base(128), &[Axis::RsmSamples], false);
+    o.configs.retain(|c| c.rsm_samples <= 400);
+    o.configs.sort_by_key(|c| c.rsm_samples);
+    let report = bench::run(&ctx, &[Scene::default_scene()], &o).unwrap();
+    let e: Vec<(u32, f64)> = report
+        .rows
+        .iter()
+        .map(|r| (r.config.rsm_samples, r.indirect.rel_rmse))
+        .collect();
+    eprintln!("indirect rel RMSE against the exact model by RSM samples: {e:?}");
+    assert_eq!(
+        e.iter().map(|x| x.0).collect::<Vec<_>>(),
+        [25, 50, 100, 200, 400]
+    );
+    // Monotone within 3 % (the stratified patterns of different counts are different
+    // point sets; near the interpolation-limited floor their errors may tie).
+    for w in e.windows(2) {
+        assert!(
+            w[1].1 <= w[0].1 * 1.03,
+            "{} samples: {} > {} samples: {}",
+            w[1].0,
+            w[1].1,
+            w[0].0,
+            w[0].1
+        );
+    }
+    assert!(
+        e[4].1 < 0.5 * e[0].1,
+        "400 samples must clearly beat 25: {e:?}"
+    );
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn references_are_reused_then_invalidated_when_the_scene_changes() {
+    let _g = device_lock();
+    let ctx = context();
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = options(dir.path());
+    o.frames = 1;
+    o.configs = vec![Config::base(128)];
+    let scene = Scene::default_scene();
+    let kinds = |r: &bench::BenchReport, computed: bool| -> Vec<RefKind> {
+        r.references
+            .iter()
+            .filter(|e| e.computed == computed)
+            .map(|e| e.kind)
+            .collect()
+    };
+
+    let first = bench::run(&ctx, std::slice::from_ref(&scene), &o).unwrap();
+    assert_eq!(kinds(&first, true), [RefKind::Ao, RefKind::Indirect]);
+    for e in &first.references {
+        assert!(e.path.is_file(), "{} missing", e.path.display());
+    }
+
+    let second = bench::run(&ctx, std::slice::from_ref(&scene), &o).unwrap();
+    assert_eq!(second.references_computed(), 0, "{:#?}", second.references);
+    assert_eq!(kinds(&second, false), [RefKind::Ao, RefKind::Indirect]);
+    let (a, b) = (&first.rows[0], &second.rows[0]);
+    assert_eq!(
+        a.indirect.rmse, b.indirect.rmse,
+        "same reference, same image"
+    );
+    assert_eq!(a.ao.rmse, b.ao.rmse);
+
+    // Moving the light changes the exact indirect (and the direct light) but not AO.
+    let mut lit = scene.clone();
+    lit.lights[0].position.x += 0.2;
+    let third = bench::run(&ctx, std::slice::from_ref(&lit), &o).unwrap();
+    assert_eq!(kinds(&third, true), [RefKind::Indirect]);
+    assert_eq!(kinds(&third, false), [RefKind::Ao]);
+    assert_ne!(third.rows[0].indirect.rmse, a.indirect.rmse);
+
+    // Moving the camera changes both.
+    let mut moved = scene.clone();
+    moved.camera.eye.x += 0.1;
+    let fourth = bench::run(&ctx, std::slice::from_ref(&moved), &o).unwrap();
+    assert_eq!(kinds(&fourth, true), [RefKind::Ao, RefKind::Indirect]);
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+#[test]
+fn named_scene_files_load_and_measure() {
+    let assets = assets_dir();
+    if !assets.is_dir() {
+        eprintln!(
+            "skipped: the shared assets directory {} is absent",
+            assets.display()
+        );
+        return;
+    }
+    let scene = bench::load_scene("car", &assets).unwrap();
+    assert!(scene.triangle_count() > 2_000, "{}", scene.triangle_count());
+    let _g = device_lock();
+    let ctx = context();
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = options(dir.path());
+    (o.width, o.height, o.frames, o.ao_rays) = (48, 32, 1, 64);
+    o.configs = vec![Config::base(128)];
+    let r = bench::run(&ctx, &[scene], &o).unwrap();
+    let row = &r.rows[0];
+    assert_eq!((row.scene.as_str(), row.faces > 2_000), ("car", true));
+    assert!(row.final_image.flip.is_finite() && row.indirect.rel_rmse.is_finite());
+    assert_eq!(ctx.validation_message_count(), 0);
+}

@@ -1,0 +1,117 @@
+//! Inputs found by fuzzing the scene loader (`fuzz/`, see fuzz/README.md), kept in
+//! `tests/fuzz_regressions/` and run through exactly what the fuzz targets run
+//! (`fuzz/src/lib.rs`: load next to the fixtures in `fuzz/fixtures/`, then check the
+//! invariants the renderer relies on). Each file has an expected outcome below; every
+//! file in the directory must be listed, and all failures are reported together.
+//!
+//! File names: `<target>-<what>.<ext>` for the targets `obj`, `mtl`, `scene` and
+//! `scene_values` (binary input: the numbers of a generated scene file).
+
+#[path = "../fuzz/src/lib.rs"]
+mod fuzz;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+/// The expected outcome: loads, or fails with this substring in the error message.
+enum Expect {
+    Loads,
+    Fails(&'static str),
+}
+use Expect::*;
+
+const CASES: &[(&str, Expect)] = &[
+    // `obj` target crasher: w = 1e21 makes a 1e-21 triangle whose f32 cross product is
+    // subnormal; its normal normalized to length 0.9997 (now computed in f64).
+    ("obj-tiny-triangle-normal.obj", Loads),
+    // `mtl` target: a nameless `newmtl` made tobj reject the whole MTL file (every
+    // material lost, with only a warning); it now gets a placeholder name.
+    ("mtl-nameless-material.mtl", Loads),
+    ("mtl-nameless-and-garbage.mtl", Loads),
+    // Nasty inputs from the `obj` corpus: a CR inside a line (whitespace to both the
+    // pre-scan and tobj: "9999999999\r99999990" is x, w), a coordinate that underflows
+    // to 0 next to a 1e7 one, and names after indentation / tabs (which tobj reads by
+    // byte offset: now rewritten to "key name").
+    ("obj-cr-inside-lines.obj", Loads),
+    ("obj-underflowing-coordinate.obj", Loads),
+    ("obj-indented-names.obj", Loads),
+    // Found by the invariant checks of the `scene` target (loads that succeeded but gave
+    // the renderer non-finite matrices, or failed with a misleading message).
+    (
+        "scene-fov-tiny.toml",
+        Fails("camera.fov: 1e-40 degrees is too small"),
+    ),
+    (
+        "scene-eye-target-far-apart.toml",
+        Fails("camera.eye: [3e38, 1.0, 3.0] is too far from the origin"),
+    ),
+    (
+        "scene-near-far-overflow.toml",
+        Fails("camera.far: camera.near = 3e38 and camera.far = 3.4e38"),
+    ),
+    (
+        "scene-model-scale-1e38.toml",
+        Fails("model[0]: transformed vertex position"),
+    ),
+    ("scene-huge-and-tiny-directions.toml", Loads),
+];
+
+fn run(name: &str, data: &[u8]) -> Result<(), String> {
+    let kind = name.split('-').next().unwrap_or_default();
+    let result: Result<(), String> = match kind {
+        "obj" => fuzz::obj(data).map(|_| ()).map_err(|e| e.to_string()),
+        "mtl" => fuzz::mtl(data).map(|_| ()),
+        "scene_values" => fuzz::scene_values(data)
+            .1
+            .map(|_| ())
+            .map_err(|e| e.to_string()),
+        "scene" => match fuzz::scene(data) {
+            Some(r) => r.map(|_| ()).map_err(|e| e.to_string()),
+            None => Err("not UTF-8".to_owned()),
+        },
+        _ => panic!("{name}: unknown target {kind:?} (obj, mtl, scene or scene_values)"),
+    };
+    result
+}
+
+#[test]
+fn fuzz_regressions_load_without_panicking() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_regressions");
+    let mut failures = Vec::new();
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .expect("tests/fuzz_regressions")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    for f in &files {
+        if !CASES.iter().any(|(n, _)| n == f) {
+            failures.push(format!("{f}: not listed in CASES"));
+        }
+    }
+    for (name, expect) in CASES {
+        let data = match std::fs::read(dir.join(name)) {
+            Ok(d) => d,
+            Err(e) => {
+                failures.push(format!("{name}: cannot read: {e}"));
+                continue;
+            }
+        };
+        match (catch_unwind(AssertUnwindSafe(|| run(name, &data))), expect) {
+            (Err(p), _) => {
+                let msg = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
+                failures.push(format!("{name}: panicked: {msg}"));
+            }
+            (Ok(Ok(())), Loads) => {}
+            (Ok(Err(e)), Fails(part)) if e.contains(part) => {}
+            (Ok(r), Loads) => failures.push(format!("{name}: expected it to load, got {r:?}")),
+            (Ok(r), Fails(part)) => failures.push(format!(
+                "{name}: expected an error with {part:?}, got {r:?}"
+            )),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -1,0 +1,306 @@
+//! `bounce view` end to end: the real binary in a child process, under X (the test starts
+//! its own Xvfb on a free display when DISPLAY is unset; without Xvfb the tests are
+//! skipped with a printed reason), on lavapipe with `BOUNCE_VALIDATION=1`, driven by
+//! `--script`. Runs one child at a time (the validation layer and two cores).
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// An Xvfb started for one test; killed on drop.
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The display to use: $DISPLAY, or a fresh Xvfb (`-displayfd` picks a free number).
+/// None (after printing why) when there is neither.
+fn display() -> Option<(String, Option<Xvfb>)> {
+    if let Some(d) = std::env::var_os("DISPLAY").filter(|d| !d.is_empty()) {
+        return Some((d.to_string_lossy().into_owned(), None));
+    }
+    let child = Command::new("Xvfb")
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1280x1024x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn();
+    let mut child = match child {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!(
+                "SKIPPED: DISPLAY is unset and Xvfb cannot be started ({e}); \
+                 install it with scripts/deps.sh (package xvfb)"
+            );
+            return None;
+        }
+    };
+    let mut line = String::new();
+    let stdout = child.stdout.take().expect("piped stdout");
+    let _ = BufReader::new(stdout).read_line(&mut line);
+    let n = line.trim();
+    if n.is_empty() || n.parse::<u32>().is_err() {
+        let _ = child.kill();
+        let _ = child.wait();
+        eprintln!("SKIPPED: Xvfb did not report a display number ({line:?})");
+        return None;
+    }
+    Some((format!(":{n}"), Some(Xvfb(child))))
+}
+
+struct Run {
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    secs: f64,
+}
+
+impl Run {
+    fn assert_clean(&self, what: &str) {
+        assert_eq!(
+            self.code,
+            Some(0),
+            "{what}: exit status\nstdout:\n{}\nstderr:\n{}",
+            self.stdout,
+            self.stderr
+        );
+        assert!(
+            self.stderr.contains("validation: 0 message(s)"),
+            "{what}: validation not clean\nstderr:\n{}",
+            self.stderr
+        );
+        assert!(!self.stderr.contains("panicked"), "{what}: {}", self.stderr);
+    }
+
+    fn frames_presented(&self) -> u64 {
+        self.stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("frames presented: "))
+            .and_then(|n| n.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no 'frames presented' line:\n{}", self.stdout))
+    }
+}
+
+fn bounce(dir: &Path, display: &str, args: &[&str]) -> Run {
+    let t0 = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(dir)
+        .env("DISPLAY", display)
+        .env("BOUNCE_VALIDATION", "1")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("RUST_LOG")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn bounce");
+    // Read both pipes on threads so a full pipe cannot stall the child.
+    let mut out = child.stdout.take().unwrap();
+    let mut err = child.stderr.take().unwrap();
+    let t_out = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut out, &mut s);
+        s
+    });
+    let t_err = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = std::io::Read::read_to_string(&mut err, &mut s);
+        s
+    });
+    let limit = Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break Some(s);
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let run = Run {
+        code: status.and_then(|s| s.code()),
+        stdout: t_out.join().unwrap(),
+        stderr: t_err.join().unwrap(),
+        secs: t0.elapsed().as_secs_f64(),
+    };
+    assert!(
+        status.is_some(),
+        "bounce {args:?} timed out after {limit:?}\nstdout:\n{}\nstderr:\n{}",
+        run.stdout,
+        run.stderr
+    );
+    run
+}
+
+fn view(dir: &Path, display: &str, script: &str, extra: &[&str]) -> Run {
+    let path = dir.join("script.txt");
+    std::fs::write(&path, script).unwrap();
+    let mut args = vec!["view", "--script", path.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let run = bounce(dir, display, &args);
+    eprintln!("bounce view {extra:?}: {:.1} s", run.secs);
+    run
+}
+
+fn rgb(path: &Path) -> image::RgbImage {
+    image::open(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()))
+        .into_rgb8()
+}
+
+fn setup() -> Option<(
+    std::sync::MutexGuard<'static, ()>,
+    tempfile::TempDir,
+    String,
+    Option<Xvfb>,
+)> {
+    let guard = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    let (display, xvfb) = display()?;
+    let dir = tempfile::tempdir().unwrap();
+    Some((guard, dir, display, xvfb))
+}
+
+/// ~60 frames with a real resize midway, a light move, an indirect toggle and a trace:
+/// exit 0, no validation message (teardown included), most frames presented, the
+/// post-resize screenshot has the new size, the trace is Chrome's format.
+#[test]
+fn scripted_run_with_resize_and_light_move_is_clean() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let script = "\
+        frame 10 key I\n\
+        frame 20 resize 320 200\n\
+        frame 30 light_move 0.1 0 0\n\
+        frame 31 key Shift+Left\n\
+        frame 40 screenshot after-resize.png\n\
+        frame 50 trace trace.json\n\
+        frame 60 quit\n";
+    let r = view(
+        dir.path(),
+        &display,
+        script,
+        &["--width", "256", "--height", "192", "--no-vsync"],
+    );
+    r.assert_clean("scripted run");
+    let n = r.frames_presented();
+    // 60 ticks render; a resize may cost a tick or two (out-of-date swapchain).
+    assert!(
+        (50..=60).contains(&n),
+        "frames presented: {n}\n{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains("per-pass GPU ms"), "{}", r.stdout);
+    let shot = rgb(&dir.path().join("after-resize.png"));
+    assert_eq!(
+        shot.dimensions(),
+        (320, 200),
+        "render size follows the window"
+    );
+    let trace: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
+            .unwrap();
+    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    let gpu: Vec<&serde_json::Value> = events
+        .iter()
+        .filter(|e| e["ph"] == "X" && e["cat"] == "gpu")
+        .collect();
+    assert!(gpu.iter().any(|e| e["name"] == "gbuffer"));
+    assert!(gpu.iter().any(|e| e["name"] == "composite"));
+    for e in &gpu {
+        assert!(e["ts"].as_f64().unwrap() >= 0.0);
+        assert!(e["dur"].as_f64().unwrap() >= 0.0);
+    }
+    // 49 frames were presented before tick 50 (its own frame is not timed yet).
+    let frames = events
+        .iter()
+        .filter(|e| e["ph"] == "X" && e["cat"] == "cpu")
+        .count();
+    assert!((40..=50).contains(&frames), "{frames} frames in the trace");
+}
+
+/// A screenshot of the start view equals `bounce render` of the same view, size and
+/// scene: per RGB channel in 8-bit sRGB code values, mean |diff| < 1 and max < 8.
+#[test]
+fn screenshot_equals_offscreen_render() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let size = ["--width", "256", "--height", "192"];
+    let r = view(
+        dir.path(),
+        &display,
+        "frame 3 screenshot view.png\nframe 4 quit\n",
+        &size,
+    );
+    r.assert_clean("screenshot run");
+    let mut args = vec!["render", "--frames", "2", "--out", "render.png"];
+    args.extend_from_slice(&size);
+    let off = bounce(dir.path(), &display, &args);
+    assert_eq!(off.code, Some(0), "{}", off.stderr);
+    let a = rgb(&dir.path().join("view.png"));
+    let b = rgb(&dir.path().join("render.png"));
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (mut sum, mut max) = (0u64, 0u8);
+    for (p, q) in a.as_raw().iter().zip(b.as_raw()) {
+        let d = p.abs_diff(*q);
+        sum += d as u64;
+        max = max.max(d);
+    }
+    let mean = sum as f64 / a.as_raw().len() as f64;
+    eprintln!("view vs render: mean |diff| {mean:.4}/255, max {max}/255");
+    assert!(mean < 1.0, "mean |diff| {mean}/255");
+    assert!(max < 8, "max |diff| {max}/255");
+}
+
+/// `minimize` (a 0×0 resize through the real resize handler) pauses rendering; `restore`
+/// resumes it; no error, no validation message; the frames of the paused ticks are not
+/// presented.
+#[test]
+fn minimize_and_restore_pause_without_errors() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let script = "\
+        frame 5 minimize\n\
+        frame 15 restore\n\
+        frame 25 screenshot restored.png\n\
+        frame 30 quit\n";
+    let r = view(
+        dir.path(),
+        &display,
+        script,
+        &["--width", "160", "--height", "120"],
+    );
+    r.assert_clean("minimize/restore");
+    assert!(r.stdout.contains("paused (window is 0x0)"), "{}", r.stdout);
+    assert!(r.stdout.contains("resumed"), "{}", r.stdout);
+    let n = r.frames_presented();
+    // Ticks 0-4 and 15-29 render: 20 frames (fewer if an acquire was out of date).
+    assert!(
+        (16..=20).contains(&n),
+        "frames presented: {n}\n{}",
+        r.stdout
+    );
+    assert_eq!(
+        rgb(&dir.path().join("restored.png")).dimensions(),
+        (160, 120)
+    );
+}
