@@ -15,9 +15,10 @@ layout(set = 1, binding = BINDING_COMPOSITE_NORMAL) uniform sampler2D normal_tex
 layout(set = 1, binding = BINDING_COMPOSITE_POSITION) uniform sampler2D position_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_INDIRECT) uniform sampler2D indirect_tex;
 layout(set = 1, binding = BINDING_COMPOSITE_LOWRES) uniform sampler2D lowres_tex;
-layout(set = 1, binding = BINDING_COMPOSITE_RSM_POS) uniform sampler2D rsm_pos_tex;
-layout(set = 1, binding = BINDING_COMPOSITE_RSM_NORMAL) uniform sampler2D rsm_normal_tex;
-layout(set = 1, binding = BINDING_COMPOSITE_RSM_FLUX) uniform sampler2D rsm_flux_tex;
+// RSM layers: one (spot light) or the six cube faces (point light).
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_POS) uniform sampler2DArray rsm_pos_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_NORMAL) uniform sampler2DArray rsm_normal_tex;
+layout(set = 1, binding = BINDING_COMPOSITE_RSM_FLUX) uniform sampler2DArray rsm_flux_tex;
 layout(location = 0) out vec4 out_hdr;
 layout(location = 1) out vec4 out_ldr;
 
@@ -52,9 +53,19 @@ void main() {
         vec3 extent = max(frame.bounds_max.xyz - frame.bounds_min.xyz, vec3(1e-30));
         ldr = (hdr - frame.bounds_min.xyz) / extent;
     } else if (mode == VIEW_RSM_FLUX || mode == VIEW_RSM_NORMAL || mode == VIEW_RSM_POSITION) {
-        // The RSM stretched over the image (nearest texel).
-        ivec2 rs = textureSize(rsm_flux_tex, 0);
-        ivec2 t = min(ivec2((vec2(p) + 0.5) * frame.screen.zw * vec2(rs)), rs - 1);
+        // The RSM stretched over the image (nearest texel). A point light's six faces
+        // are shown as a 3 x 2 atlas: +X -X +Y in the top row, -Y +Z -Z below.
+        ivec3 size = textureSize(rsm_flux_tex, 0);
+        ivec2 rs = size.xy;
+        ivec3 t;
+        if (size.z == CUBE_FACES) {
+            vec2 a = (vec2(p) + 0.5) * frame.screen.zw * vec2(3.0, 2.0);
+            ivec2 cell = min(ivec2(a), ivec2(2, 1));
+            ivec2 local = min(ivec2((a - vec2(cell)) * vec2(rs)), rs - 1);
+            t = ivec3(local, cell.y * 3 + cell.x);
+        } else {
+            t = ivec3(min(ivec2((vec2(p) + 0.5) * frame.screen.zw * vec2(rs)), rs - 1), 0);
+        }
         if (mode == VIEW_RSM_FLUX) {
             hdr = texelFetch(rsm_flux_tex, t, 0).rgb;
             // Normalized for display by the brightest possible texel flux scale.

@@ -3,3 +3,25 @@
 layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
     FrameUniforms frame;
 };
+
+// Point light helpers (see LIGHT_POINT in shared.h).
+bool is_point_light() {
+    return frame.light_kind.x > 0.5;
+}
+
+// The cube face (0..5 = +X -X +Y -Y +Z -Z) whose frustum contains direction d from the
+// light: the axis of d's largest component (ties go to x, then y; d = 0 gives face 0,
+// whose projection then has w = 0 — callers guard that).
+int cube_face(vec3 d) {
+    vec3 a = abs(d);
+    if (a.x >= a.y && a.x >= a.z) return d.x >= 0.0 ? 0 : 1;
+    if (a.y >= a.z) return d.y >= 0.0 ? 2 : 3;
+    return d.z >= 0.0 ? 4 : 5;
+}
+
+// Axis of cube face `face` (renderer::CUBE_FACE_AXES).
+vec3 cube_face_axis(int face) {
+    vec3 axis = vec3(0.0);
+    axis[face >> 1] = (face & 1) == 0 ? 1.0 : -1.0;
+    return axis;
+}

@@ -1,7 +1,13 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Reflective shadow map (thesis 3.2): the scene from the spot light.
+// Reflective shadow map (thesis 3.2): the scene from the light. A spot light renders one
+// pass (face 0, face_view_proj[0] = light_view_proj); a point light one pass per cube
+// face, into array layer `face`.
 #include "frame.glsl"
+layout(push_constant) uniform Push {
+    vec4 albedo; // the fragment shader's material albedo
+    int face;    // cube face / array layer being rendered
+} pc;
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_uv;
@@ -12,5 +18,5 @@ void main() {
     out_world = in_pos;
     out_normal = in_normal;
     out_uv = in_uv;
-    gl_Position = frame.light_view_proj * vec4(in_pos, 1.0);
+    gl_Position = frame.face_view_proj[pc.face] * vec4(in_pos, 1.0);
 }

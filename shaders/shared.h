@@ -81,6 +81,13 @@
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
 
+// Light kinds (FrameUniforms.light_kind.x). A spot light has one shadow map / RSM layer;
+// a point light has CUBE_FACES layers, one per cube face, in the order +X -X +Y -Y +Z -Z,
+// each a 90-degree square frustum along its axis (face_view_proj[face]).
+#define LIGHT_SPOT 0
+#define LIGHT_POINT 1
+#define CUBE_FACES 6
+
 #define PI 3.14159265358979
 
 #ifdef __cplusplus
@@ -93,12 +100,12 @@
 struct FrameUniforms {
     mat4 view_proj;        // camera
     mat4 inv_view_proj;
-    mat4 light_view_proj;  // spot light (shadow map / RSM)
+    mat4 light_view_proj;  // spot light (shadow map / RSM); point light: face_view_proj[0]
     vec4 camera_pos;       // xyz, w = near
     vec4 light_pos;        // xyz, w = 1
-    vec4 light_dir;        // xyz normalized spot axis, w = unused
+    vec4 light_dir;        // xyz normalized spot axis (point light: zero), w = unused
     vec4 light_radiance;   // rgb = intensity * colour (W/sr), a = unused
-    vec4 spot_cos;         // x = cos(inner), y = cos(outer), z = normal offset (texels), w = world texel size at distance 1
+    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels), w = world texel size at distance 1 (2 tan(h) / N; point light 2 / N)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
     vec4 ambient;          // rgb = ambient radiance, a = exposure
@@ -107,6 +114,8 @@ struct FrameUniforms {
     vec4 bounds_max;
     vec4 indirect;         // x = enabled (0/1), y = low-res scale (pixels per sample), z = RSM size, w = sample count
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
+    vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES), zw = unused
+    mat4 face_view_proj[CUBE_FACES]; // point light: cube face k's view-projection; spot: [0] = light_view_proj, the rest unused
 };
 #endif
 

@@ -116,9 +116,9 @@ struct RenderArgs {
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     width: u32,
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     height: u32,
     /// sRGB PNG of the final image.
     #[arg(long, default_value = "out.png")]
@@ -130,19 +130,24 @@ struct RenderArgs {
     #[arg(long)]
     stats: Option<PathBuf>,
     /// Frames to render; timings are medians over frames after the first.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
     frames: u32,
     /// Pick the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long)]
     device: Option<String>,
     /// Shadow map / reflective shadow map resolution (square).
-    #[arg(long = "rsm-size", alias = "shadow-size", default_value_t = 512)]
+    #[arg(
+        long = "rsm-size",
+        alias = "shadow-size",
+        default_value_t = 512,
+        allow_negative_numbers = true
+    )]
     rsm_size: u32,
     /// Eq. 3 samples per indirect gather.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
     rsm_samples: u32,
     /// r_max of Eq. 3 in RSM texture units (fraction of the map).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     rsm_radius: f32,
     /// Sample weights: the thesis' ξ1² or the unbiased ξ1 (default; 3-4× less error).
     #[arg(long, value_enum, default_value = "unbiased")]
@@ -156,27 +161,27 @@ struct RenderArgs {
     #[arg(long)]
     no_interpolation: bool,
     /// Interpolation: largest distance to a low-res sample, in low-res spacings.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     interp_position: f32,
     /// Interpolation: largest normal difference to a low-res sample, degrees.
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
     interp_normal: f32,
     /// Multiplier of the indirect term.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     indirect_intensity: f32,
     #[arg(long)]
     no_shadows: bool,
     /// Ambient radiance added as albedo · ambient.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     ambient: f32,
     /// Exposure multiplier applied before clamping to the display range.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     exposure: f32,
     /// SSAO samples per pixel (4-64).
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
     ssao_samples: u32,
     /// SSAO world-space radius (default: 10 % of the scene's bounding-box diagonal).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     ssao_radius: Option<f32>,
     /// Blur removing the 4×4 noise pattern: the thesis' box or the edge-aware bilateral.
     #[arg(long, value_enum, default_value = "bilateral")]
@@ -187,7 +192,7 @@ struct RenderArgs {
     #[arg(long, value_enum, default_value = "final")]
     view: View,
     /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     scale: f32,
 }
 
@@ -239,6 +244,19 @@ fn scene_of(a: &RenderArgs) -> Result<Scene> {
     let mut scene = load_scene(&a.scene, &a.assets)?;
     if a.scale != 1.0 {
         scene = scene.scaled(a.scale);
+        // The loader bounds coordinates by MAX_COORDINATE; the scaled scene must obey too.
+        let (lo, hi) = scene.bounds();
+        let far = lo
+            .abs()
+            .max(hi.abs())
+            .max_element()
+            .max(scene.camera.eye.abs().max_element());
+        let max = bounce::scene::MAX_COORDINATE;
+        if !(far.is_finite() && far as f64 <= max as f64)
+            || !(scene.camera.near.is_finite() && scene.camera.near > 0.0)
+        {
+            bail!("--scale {} puts the scene {far:e} from the origin (the limit is {max:e}) or makes the camera's near plane vanish", a.scale);
+        }
     }
     Ok(scene)
 }
@@ -302,6 +320,16 @@ fn render(a: RenderArgs) -> Result<()> {
     let scene = scene_of(&a)?;
     let settings = settings_of(&a);
     let ctx = context(a.device.clone())?;
+    settings.validate(&ctx)?;
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "--out {}: directory {} does not exist",
+                a.out.display(),
+                dir.display()
+            );
+        }
+    }
     eprintln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,

@@ -14,7 +14,7 @@ use crate::scene::{LightKind, Scene};
 use crate::shared;
 use ash::vk;
 use glam::camera::rh::proj::vulkan;
-use glam::camera::rh::view::look_at_mat4;
+use glam::camera::rh::view::{look_at_mat4, look_to_mat4};
 use glam::{Mat4, Vec3, Vec4};
 
 /// Render settings (what the CLI exposes).
@@ -50,7 +50,9 @@ pub enum View {
     Depth,
     Albedo,
     Position,
-    /// RSM reflected flux (thesis Fig. 3.6), stretched over the image.
+    /// RSM reflected flux (thesis Fig. 3.6), stretched over the image. For a point light
+    /// (this and the other RSM views) the six cube faces as a 3×2 atlas: +X −X +Y on top,
+    /// −Y +Z −Z below.
     RsmFlux,
     RsmNormal,
     RsmPosition,
@@ -170,6 +172,11 @@ pub struct FrameUniforms {
     pub bounds_max: Vec4,
     pub indirect: Vec4,
     pub interp: Vec4,
+    /// x = `shared::LIGHT_SPOT` / `LIGHT_POINT`, y = shadow map / RSM layers.
+    pub light_kind: Vec4,
+    /// Point light: cube face k's view-projection (`CUBE_FACE_AXES[k]`); spot light:
+    /// [0] = `light_view_proj`, the rest identity (unused).
+    pub face_view_proj: [Mat4; 6],
 }
 
 /// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
@@ -208,22 +215,9 @@ pub fn light_frustum_half_angle(outer_deg: f32) -> f32 {
     (outer_deg.to_radians() * 1.05 + 0.02).min(85f32.to_radians())
 }
 
-/// The spot light's view-projection (square frustum enclosing the outer cone) and the
-/// world size of one shadow-map texel at distance 1 from the light.
-pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
-    let Some(light) = scene.lights.first() else {
-        return (Mat4::IDENTITY, 0.0);
-    };
-    let LightKind::Spot {
-        direction,
-        outer_deg,
-        ..
-    } = &light.kind;
-    let dir = direction.normalize_or(Vec3::NEG_Y);
-    // Any up vector not parallel to the axis.
-    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-    let view = look_at_mat4(light.position, light.position + dir, up);
-    let half = light_frustum_half_angle(*outer_deg);
+/// Near and far planes of the light's frusta: far just beyond the scene-bounds corner
+/// farthest from the light at `position`.
+fn light_depth_range(scene: &Scene, position: Vec3) -> (f32, f32) {
     let (lo, hi) = scene.bounds();
     let extent = if lo.is_finite() && hi.is_finite() {
         // Farthest bounds corner from the light.
@@ -234,7 +228,7 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
                 if i & 2 == 0 { lo.y } else { hi.y },
                 if i & 4 == 0 { lo.z } else { hi.z },
             );
-            far = far.max(corner.distance(light.position));
+            far = far.max(corner.distance(position));
         }
         far
     } else {
@@ -244,9 +238,101 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
     // Depth precision guard: near is a fixed fraction of far (ratio 1e-3), so the float
     // depth buffer resolves the same relative depth at every scene scale.
     let near = far * 1e-3;
+    (near, far)
+}
+
+/// Axes of a point light's cube faces, in layer order (+X −X +Y −Y +Z −Z; `cube_face`
+/// and `cube_face_axis` in shaders/frame.glsl).
+pub const CUBE_FACE_AXES: [Vec3; 6] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+];
+
+/// The cube face (index into `CUBE_FACE_AXES`) that sees direction `d` from a point
+/// light: its major axis, ties to x then y (as `cube_face` in shaders/frame.glsl).
+pub fn cube_face(d: Vec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        if d.x >= 0.0 {
+            0
+        } else {
+            1
+        }
+    } else if a.y >= a.z {
+        if d.y >= 0.0 {
+            2
+        } else {
+            3
+        }
+    } else if d.z >= 0.0 {
+        4
+    } else {
+        5
+    }
+}
+
+/// View-projections of a point light's six cube faces: 90° square frusta along
+/// `CUBE_FACE_AXES` from the light's position (up +y for the side faces, +z / −z looking
+/// up / down), with the spot light's near/far rule.
+pub fn cube_face_view_projs(scene: &Scene, position: Vec3) -> [Mat4; 6] {
+    let (near, far) = light_depth_range(scene, position);
+    let mut proj = vulkan::perspective(std::f32::consts::FRAC_PI_2, 1.0, near, far);
+    // Exactly 90°: 1 / tan(π/4) is 1.0000001 in f32, which would leave the faces' frusta
+    // a hair narrower than their cube faces.
+    proj.x_axis.x = 1.0;
+    proj.y_axis.y = proj.y_axis.y.signum();
+    std::array::from_fn(|k| {
+        let up = match k {
+            2 => Vec3::Z,
+            3 => Vec3::NEG_Z,
+            _ => Vec3::Y,
+        };
+        proj * look_to_mat4(position, CUBE_FACE_AXES[k], up)
+    })
+}
+
+/// The light's view-projection and the world size of one shadow-map texel at distance 1
+/// from the light. Spot light: the square frustum enclosing the outer cone; point light:
+/// cube face 0 (`cube_face_view_projs` has all six) and 2 / N.
+pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
+    let Some(light) = scene.lights.first() else {
+        return (Mat4::IDENTITY, 0.0);
+    };
+    let (direction, outer_deg) = match &light.kind {
+        LightKind::Spot {
+            direction,
+            outer_deg,
+            ..
+        } => (direction, outer_deg),
+        LightKind::Point => {
+            let faces = cube_face_view_projs(scene, light.position);
+            return (faces[0], 2.0 / shadow_size as f32);
+        }
+    };
+    let dir = direction.normalize_or(Vec3::NEG_Y);
+    // Any up vector not parallel to the axis.
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    // look_to, not look_at(position + dir): far from the origin, position + dir rounds
+    // back to position in f32 and the view matrix would be NaN.
+    let view = look_to_mat4(light.position, dir, up);
+    let half = light_frustum_half_angle(*outer_deg);
+    let (near, far) = light_depth_range(scene, light.position);
     let proj = vulkan::perspective(2.0 * half, 1.0, near, far);
     let texel_world = 2.0 * half.tan() / shadow_size as f32;
     (proj * view, texel_world)
+}
+
+/// Shadow map / RSM layers for the scene's light: 1 (spot light, or no light) or
+/// `shared::CUBE_FACES` (point light).
+pub fn light_layers(scene: &Scene) -> u32 {
+    match scene.lights.first().map(|l| &l.kind) {
+        Some(LightKind::Point) => shared::CUBE_FACES,
+        _ => 1,
+    }
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -274,21 +360,29 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         }
     };
     let (light_vp, texel_world) = light_view_proj(scene, s.shadow_map_size);
+    let mut face_view_proj = [Mat4::IDENTITY; 6];
+    face_view_proj[0] = light_vp;
+    let mut kind = shared::LIGHT_SPOT;
     let (light_pos, light_dir, radiance, cos_inner, cos_outer) = match scene.lights.first() {
-        Some(l) => {
-            let LightKind::Spot {
+        Some(l) => match &l.kind {
+            LightKind::Spot {
                 direction,
                 inner_deg,
                 outer_deg,
-            } = &l.kind;
-            (
+            } => (
                 l.position,
                 direction.normalize_or(Vec3::NEG_Y),
                 l.color * l.intensity,
                 inner_deg.to_radians().cos(),
                 outer_deg.to_radians().cos(),
-            )
-        }
+            ),
+            LightKind::Point => {
+                kind = shared::LIGHT_POINT;
+                face_view_proj = cube_face_view_projs(scene, l.position);
+                // No axis and no cone (the shaders skip both for a point light).
+                (l.position, Vec3::ZERO, l.color * l.intensity, -1.0, -1.0)
+            }
+        },
         None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),
     };
     FrameUniforms {
@@ -337,6 +431,8 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             2.0 * (scene.camera.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32,
             s.indirect.intensity,
         ),
+        light_kind: Vec4::new(kind as f32, light_layers(scene) as f32, 0.0, 0.0),
+        face_view_proj,
     }
 }
 
@@ -432,9 +528,11 @@ impl Renderer {
                 height: settings.height,
             };
             let material_layout = owned.scene.as_ref().unwrap().material_layout;
+            let layers = light_layers(scene);
             let shadow = Rsm::new(
                 ctx,
                 settings.shadow_map_size,
+                layers,
                 settings.indirect.enabled,
                 frame_layout,
                 material_layout,
@@ -505,8 +603,14 @@ impl Renderer {
         r
     }
 
-    /// Update camera/light uniforms for a changed scene (same geometry).
+    /// Update camera/light uniforms for a changed scene (same geometry, same light kind:
+    /// a spot and a point light have different shadow-map layer counts).
     pub fn update_uniforms(&mut self, scene: &Scene) -> VkResult<()> {
+        if light_layers(scene) != self.shadow.layers() {
+            return Err(crate::gpu::VkError::Unsupported(
+                "the light changed between spot and point; create a new renderer".into(),
+            ));
+        }
         self.uniforms = frame_uniforms(scene, &self.settings);
         self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms))
     }
@@ -615,7 +719,25 @@ impl Renderer {
         progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, progress),
+            Some(i) => i.exact(ctx, self.frame_set, tile, false, progress),
+            None => Err(crate::gpu::VkError::Unsupported(
+                "the exact indirect reference needs indirect light enabled".into(),
+            )),
+        }
+    }
+
+    /// `exact_indirect` restricted, for a point light, to the RSM texels of each
+    /// receiver's own cube face — the texels the gather can reach. Its shortfall from
+    /// `exact_indirect` is the cost of not gathering across cube edges. (Spot light: the
+    /// same as `exact_indirect`.)
+    pub fn exact_indirect_own_face(
+        &self,
+        ctx: &Context,
+        tile: u32,
+        progress: impl FnMut(u32, u32),
+    ) -> VkResult<Vec<f32>> {
+        match &self.indirect {
+            Some(i) => i.exact(ctx, self.frame_set, tile, true, progress),
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),
             )),

@@ -54,6 +54,8 @@ const CASES: &[(&str, Expect)] = &[
         Fails("model[0]: transformed vertex position"),
     ),
     ("scene-huge-and-tiny-directions.toml", Loads),
+    // Hand-made from `scene_values` corpus entries: every value at the edge of the range.
+    ("scene-extreme-but-valid.toml", Loads),
 ];
 
 fn run(name: &str, data: &[u8]) -> Result<(), String> {

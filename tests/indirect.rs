@@ -373,7 +373,10 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         direction,
         outer_deg,
         ..
-    } = light.kind;
+    } = light.kind
+    else {
+        unreachable!("the default light is a spot light")
+    };
     scene.camera.eye = light.position;
     scene.camera.target = light.position + direction;
     scene.camera.up = Vec3::Y;

@@ -205,7 +205,10 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
     let assets = assets_dir();
     let obj = assets.join("stanford-bunny/stanford-bunny.obj");
     if !obj.is_file() {
-        eprintln!("skipped: {} not found (the shared assets are absent)", obj.display());
+        eprintln!(
+            "skipped: {} not found (the shared assets are absent)",
+            obj.display()
+        );
         return;
     }
     let _g = device_lock();
@@ -214,7 +217,11 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
     let text = std::fs::read_to_string(&obj).unwrap();
     let faces = text.lines().filter(|l| l.starts_with("f ")).count();
     let r = render(&ctx, &scene, &settings(128, 128), 2).expect("render the bunny");
-    assert_eq!(r.stats.triangles, ROOM_TRIANGLES + faces, "room + the OBJ's faces");
+    assert_eq!(
+        r.stats.triangles,
+        ROOM_TRIANGLES + faces,
+        "room + the OBJ's faces"
+    );
     assert_eq!(non_finite(&r.images.hdr), 0);
     assert_not_blank(&r.images, "bunny");
     assert_eq!(ctx.validation_message_count(), 0);

@@ -316,12 +316,14 @@ pub fn check_scene(s: &Scene) {
         assert!(l.position.is_finite() && l.color.is_finite());
         assert!(l.intensity.is_finite() && l.intensity >= 0.0);
         assert!(l.color.min_element() >= 0.0);
-        let LightKind::Spot {
+        if let LightKind::Spot {
             direction,
             inner_deg,
             outer_deg,
-        } = &l.kind;
-        assert!(direction.is_finite() && (direction.length() - 1.0).abs() < 1e-4);
-        assert!(*inner_deg > 0.0 && inner_deg <= outer_deg && *outer_deg <= 90.0);
+        } = &l.kind
+        {
+            assert!(direction.is_finite() && (direction.length() - 1.0).abs() < 1e-4);
+            assert!(*inner_deg > 0.0 && inner_deg <= outer_deg && *outer_deg <= 90.0);
+        }
     }
 }

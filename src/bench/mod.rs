@@ -259,6 +259,11 @@ pub struct Meta {
     pub table: Vec<TableResolution>,
     pub seconds: f64,
     pub validation_messages: u64,
+    /// Logical CPUs of the machine.
+    pub cpus: usize,
+    /// 1-minute load average (/proc/loadavg) at the start and the end of the run: other
+    /// work on the machine inflates lavapipe's times.
+    pub load_average: [f64; 2],
 }
 
 /// What a run measured and wrote.
@@ -555,6 +560,7 @@ pub fn mark_pareto(rows: &mut [Row]) {
 /// `opts.out_dir` is set).
 pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<BenchReport> {
     let t0 = Instant::now();
+    let load0 = load_average();
     let mut cache = ReferenceCache::new(&opts.cache_dir)?;
     let progress = Progress::new(opts.row_count(scenes.len()) as u64, opts.progress);
     let mut rows = Vec::new();
@@ -610,6 +616,8 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
             table: opts.table.clone(),
             seconds: t0.elapsed().as_secs_f64(),
             validation_messages: ctx.validation_message_count(),
+            cpus: std::thread::available_parallelism().map_or(0, |n| n.get()),
+            load_average: [load0, load_average()],
         },
         rows,
         references: cache.events.clone(),
@@ -619,6 +627,14 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
         report.outputs = report::write_all(&report, dir)?;
     }
     Ok(report)
+}
+
+/// The 1-minute load average (NaN where /proc/loadavg is unavailable).
+pub fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(f64::NAN)
 }
 
 /// Today's date (UTC) as YYYY-MM-DD.

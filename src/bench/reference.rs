@@ -97,13 +97,19 @@ pub fn scene_hash(scene: &Scene) -> u64 {
         h.f32s(&l.position.to_array())
             .f32s(&l.color.to_array())
             .f32s(&[l.intensity]);
-        let LightKind::Spot {
-            direction,
-            inner_deg,
-            outer_deg,
-        } = &l.kind;
-        h.f32s(&direction.to_array())
-            .f32s(&[*inner_deg, *outer_deg]);
+        match &l.kind {
+            LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+            } => {
+                h.f32s(&direction.to_array())
+                    .f32s(&[*inner_deg, *outer_deg]);
+            }
+            LightKind::Point => {
+                h.u64(u64::MAX);
+            }
+        }
     }
     h.finish()
 }

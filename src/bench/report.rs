@@ -242,6 +242,12 @@ fn header(report: &BenchReport, title: &str) -> String {
     let _ = writeln!(s, "- Date (UTC): {}", m.date_utc);
     let _ = writeln!(
         s,
+        "- Machine load: 1-minute load average {:.1} at the start, {:.1} at the end, on {} logical CPUs \
+         (a load above the CPU count means other work shared the CPUs and inflated the times)",
+        m.load_average[0], m.load_average[1], m.cpus
+    );
+    let _ = writeln!(
+        s,
         "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians); validation messages: {}",
         m.seconds, m.frames, m.validation_messages
     );

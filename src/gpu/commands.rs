@@ -5,7 +5,8 @@ use super::{Buffer, Check, Context, Image, VkResult};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-/// A tightly packed buffer ↔ whole-image copy region.
+/// A tightly packed buffer ↔ whole-image copy region (every array layer, one after the
+/// other).
 fn whole_image_copy(image: &Image) -> vk::BufferImageCopy {
     vk::BufferImageCopy {
         buffer_offset: 0,
@@ -15,7 +16,7 @@ fn whole_image_copy(image: &Image) -> vk::BufferImageCopy {
             aspect_mask: image.aspect,
             mip_level: 0,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: image.layers,
         },
         image_offset: vk::Offset3D::default(),
         image_extent: vk::Extent3D {
@@ -136,6 +137,21 @@ impl Cmd<'_> {
         }
     }
 
+    /// Push constants at byte `offset` (a multiple of 4; the layout's range covers it).
+    pub fn push_constants_at(&self, layout: vk::PipelineLayout, offset: u32, data: &[u8]) {
+        // SAFETY: recording state; the layout declares a range covering `offset..offset +
+        // data.len()` for all stages (caller's contract).
+        unsafe {
+            self.device.cmd_push_constants(
+                self.cb,
+                layout,
+                vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
+                offset,
+                data,
+            )
+        }
+    }
+
     pub fn bind_vertex_index(&self, vertices: &Buffer, indices: &Buffer) {
         // SAFETY: recording state; buffers were created with vertex/index usage.
         unsafe {
@@ -189,7 +205,7 @@ impl Cmd<'_> {
                 base_mip_level: 0,
                 level_count: 1,
                 base_array_layer: 0,
-                layer_count: 1,
+                layer_count: image.layers,
             })];
         // SAFETY: recording state outside a render pass; valid image.
         unsafe {
@@ -297,7 +313,7 @@ impl Cmd<'_> {
             base_mip_level: 0,
             level_count: 1,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: image.layers,
         }];
         // SAFETY: recording state outside a render pass; the image is in GENERAL layout
         // and was created with TRANSFER_DST usage.
@@ -383,6 +399,26 @@ impl Context {
         let mut desc = *desc;
         desc.usage |= vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
         let image = self.create_image(&desc)?;
+        self.upload_image(image, data)
+    }
+
+    /// `create_image_with_data` for a 2D-array image (`create_array_image`); `data` holds
+    /// the layers one after the other.
+    pub fn create_array_image_with_data(
+        &self,
+        desc: &super::ImageDesc,
+        layers: u32,
+        data: &[u8],
+    ) -> VkResult<Image> {
+        let mut desc = *desc;
+        desc.usage |= vk::ImageUsageFlags::TRANSFER_DST | vk::ImageUsageFlags::SAMPLED;
+        let image = self.create_array_image(&desc, layers)?;
+        self.upload_image(image, data)
+    }
+
+    /// Copy `data` into every layer of a fresh image and leave it in SHADER_READ_ONLY
+    /// (destroys the image on failure).
+    fn upload_image(&self, image: Image, data: &[u8]) -> VkResult<Image> {
         let staging =
             self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC);
         let staging = match staging {
@@ -456,7 +492,10 @@ impl Context {
 
     /// A host-readable buffer big enough for `image` (bytes per texel given).
     pub fn create_readback_buffer(&self, image: &Image, bytes_per_texel: u64) -> VkResult<Buffer> {
-        let size = image.extent.width as u64 * image.extent.height as u64 * bytes_per_texel;
+        let size = image.extent.width as u64
+            * image.extent.height as u64
+            * image.layers as u64
+            * bytes_per_texel;
         self.create_buffer(
             "readback",
             size,

@@ -18,10 +18,14 @@ pub struct ImageDesc {
 pub struct Image {
     pub name: &'static str,
     pub image: vk::Image,
+    /// A view of every layer: TYPE_2D for `create_image`, TYPE_2D_ARRAY for
+    /// `create_array_image` (also with one layer).
     pub view: vk::ImageView,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     pub aspect: vk::ImageAspectFlags,
+    /// Array layers (1 for `create_image`).
+    pub layers: u32,
     allocation: Option<Allocation>,
 }
 
@@ -41,6 +45,29 @@ fn is_depth(format: vk::Format) -> bool {
 impl Context {
     /// A 2D image with one mip level and a view of its whole aspect.
     pub fn create_image(&self, desc: &ImageDesc) -> VkResult<Image> {
+        self.create_layered_image(desc, 1, vk::ImageViewType::TYPE_2D)
+    }
+
+    /// A 2D-array image of `layers` layers (one mip level) and a TYPE_2D_ARRAY view of all
+    /// of them (sampled as `sampler2DArray`; `create_layer_view` gives one layer as a
+    /// render target).
+    pub fn create_array_image(&self, desc: &ImageDesc, layers: u32) -> VkResult<Image> {
+        let max = self.limits.max_image_array_layers;
+        if layers == 0 || layers > max {
+            return Err(VkError::Unsupported(format!(
+                "image {}: {layers} layers is outside 1..={max} (maxImageArrayLayers)",
+                desc.name
+            )));
+        }
+        self.create_layered_image(desc, layers, vk::ImageViewType::TYPE_2D_ARRAY)
+    }
+
+    fn create_layered_image(
+        &self,
+        desc: &ImageDesc,
+        layers: u32,
+        view_type: vk::ImageViewType,
+    ) -> VkResult<Image> {
         if desc.width == 0 || desc.height == 0 {
             return Err(VkError::Unsupported(format!(
                 "image {}: zero size {}x{}",
@@ -63,7 +90,7 @@ impl Context {
                 depth: 1,
             })
             .mip_levels(1)
-            .array_layers(1)
+            .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
@@ -104,14 +131,14 @@ impl Context {
         };
         let view_info = vk::ImageViewCreateInfo::default()
             .image(image)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(view_type)
             .format(desc.format)
             .subresource_range(vk::ImageSubresourceRange {
                 aspect_mask: aspect,
                 base_mip_level: 0,
                 level_count: 1,
                 base_array_layer: 0,
-                layer_count: 1,
+                layer_count: layers,
             });
         // SAFETY: valid image with bound memory.
         let view = unsafe { self.device.create_image_view(&view_info, None) }
@@ -126,8 +153,38 @@ impl Context {
                 height: desc.height,
             },
             aspect,
+            layers,
             allocation: Some(alloc),
         })
+    }
+
+    /// A TYPE_2D view of array layer `layer` of `img` (a framebuffer attachment that
+    /// renders into that layer). Destroy it with `destroy_image_view` before the image.
+    pub fn create_layer_view(&self, img: &Image, layer: u32) -> VkResult<vk::ImageView> {
+        if layer >= img.layers {
+            return Err(VkError::Unsupported(format!(
+                "image {}: layer {layer} of {}",
+                img.name, img.layers
+            )));
+        }
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(img.image)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(img.format)
+            .subresource_range(vk::ImageSubresourceRange {
+                aspect_mask: img.aspect,
+                base_mip_level: 0,
+                level_count: 1,
+                base_array_layer: layer,
+                layer_count: 1,
+            });
+        // SAFETY: valid image with bound memory; `layer` is one of its layers.
+        unsafe { self.device.create_image_view(&view_info, None) }.check("vkCreateImageView")
+    }
+
+    pub fn destroy_image_view(&self, view: vk::ImageView) {
+        // SAFETY: the caller guarantees the GPU no longer uses the view.
+        unsafe { self.device.destroy_image_view(view, None) }
     }
 
     pub fn destroy_image(&self, mut img: Image) {

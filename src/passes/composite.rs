@@ -23,6 +23,8 @@ pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
 pub struct Composite {
     dummy: Image,
+    /// 1×1, one-layer 2D-array stand-in for the RSM (`sampler2DArray`) inputs.
+    dummy_array: Image,
     pub hdr: Image,
     pub ldr: Image,
     render_pass: vk::RenderPass,
@@ -61,6 +63,17 @@ impl Composite {
                 format: RADIANCE_FORMAT,
                 usage: vk::ImageUsageFlags::SAMPLED,
             },
+            &[0u8; 16],
+        )?;
+        let dummy_array = ctx.create_array_image_with_data(
+            &ImageDesc {
+                name: "composite dummy array",
+                width: 1,
+                height: 1,
+                format: RADIANCE_FORMAT,
+                usage: vk::ImageUsageFlags::SAMPLED,
+            },
+            1,
             &[0u8; 16],
         )?;
         let extent = targets.extent();
@@ -178,7 +191,7 @@ impl Composite {
         ctx.write_sampled(set, shared::BINDING_COMPOSITE_LOWRES, low, sampler, il);
         let (rp, rn, rf) = match &rsm.targets {
             Some(t) => (t.position.view, t.normal.view, t.flux.view),
-            None => (dummy.view, dummy.view, dummy.view),
+            None => (dummy_array.view, dummy_array.view, dummy_array.view),
         };
         ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_POS, rp, sampler, ro);
         ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_NORMAL, rn, sampler, ro);
@@ -201,6 +214,7 @@ impl Composite {
         })?;
         Ok(Composite {
             dummy,
+            dummy_array,
             hdr,
             ldr,
             render_pass,
@@ -236,6 +250,7 @@ impl Composite {
         ctx.destroy_framebuffer(self.framebuffer);
         ctx.destroy_render_pass(self.render_pass);
         ctx.destroy_image(self.dummy);
+        ctx.destroy_image(self.dummy_array);
         ctx.destroy_image(self.hdr);
         ctx.destroy_image(self.ldr);
     }

@@ -206,6 +206,8 @@ const EXACT_LOOP_BUDGET: u32 = 32768;
 pub struct Indirect {
     pub settings: IndirectSettings,
     rsm_size: u32,
+    /// RSM layers: 1 (spot light) or 6 cube faces (point light).
+    rsm_layers: u32,
     pub lowres: Image,
     pub indirect: Image,
     pattern: Buffer,
@@ -376,7 +378,8 @@ impl Indirect {
             let low_in = if k == 1 { &lowres } else { &indirect };
             ctx.write_sampled_general(set, shared::BINDING_IND_LOWRES, low_in.view, sampler);
         }
-        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 16)?;
+        // Push constants: the exact model's tile (5 ints).
+        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 32)?;
         let pipe =
             |name, spv| ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout });
         let gather = pipe("indirect_gather", shaders::INDIRECT_GATHER_COMP)?;
@@ -387,6 +390,7 @@ impl Indirect {
         Ok(Indirect {
             settings: settings.clone(),
             rsm_size: rsm.size(),
+            rsm_layers: rsm.layers(),
             lowres,
             indirect,
             pattern,
@@ -525,28 +529,33 @@ impl Indirect {
         })
     }
 
-    /// Exact-model indirect irradiance over every RSM texel, tile by tile (one submission
-    /// per tile), into the `indirect` image; returns it as RGBA f32. Needs a rendered frame
-    /// (G-buffer and RSM) first. `progress(done, total)` is called after each tile.
+    /// Exact-model indirect irradiance over every RSM texel (all six cube faces for a
+    /// point light), tile by tile (one submission per tile), into the `indirect` image;
+    /// returns it as RGBA f32. Needs a rendered frame (G-buffer and RSM) first.
+    /// `progress(done, total)` is called after each tile. With `own_face_only`, a point
+    /// light's sum covers only the receiver's own cube face (what the gather can reach).
     pub fn exact(
         &self,
         ctx: &Context,
         frame_set: vk::DescriptorSet,
         tile: u32,
+        own_face_only: bool,
         mut progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         let ext = self.indirect.extent;
         let tile = tile.max(8);
         let (tx, ty) = (ext.width.div_ceil(tile), ext.height.div_ceil(tile));
-        // Bands of RSM rows: at most EXACT_LOOP_BUDGET texels per invocation and dispatch
-        // (see indirect_exact.comp for why).
+        // Bands of RSM rows (the layers stacked: layers × N rows): at most
+        // EXACT_LOOP_BUDGET texels per invocation and dispatch (see indirect_exact.comp
+        // for why).
         let n = self.rsm_size;
+        let total_rows = n * self.rsm_layers;
         let rows = (EXACT_LOOP_BUDGET / n).max(1);
         for j in 0..ty {
             for i in 0..tx {
                 ctx.record_and_submit(|cmd| {
                     let mut row0 = 0;
-                    while row0 < n {
+                    while row0 < total_rows {
                         cmd.memory_barrier(
                             vk::PipelineStageFlags::FRAGMENT_SHADER
                                 | vk::PipelineStageFlags::COMPUTE_SHADER
@@ -561,6 +570,7 @@ impl Indirect {
                             (j * tile) as i32,
                             row0 as i32,
                             rows as i32,
+                            own_face_only as i32,
                         ];
                         cmd.push_constants(self.layout, bytemuck::cast_slice(&pc));
                         cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);

@@ -1,13 +1,23 @@
-//! Reflective shadow map from the spot light (thesis §3.2, Fig. 3.5-3.7): MRT world
+//! Reflective shadow map from the light (thesis §3.2, Fig. 3.5-3.7): MRT world
 //! position, normal and reflected flux, with the depth attachment serving as the shadow
 //! map. When indirect light is off only the depth is rendered (a plain shadow map).
 //! Shaders: `rsm.vert`/`rsm.frag`, depth-only `shadow_map.vert`.
+//!
+//! Every target is a 2D-array image: one layer for a spot light; for a point light six
+//! layers, the cube faces +X −X +Y −Y +Z −Z (`renderer::CUBE_FACE_AXES`), each N×N with a
+//! 90° square frustum. The faces are rendered in six passes over the geometry, one
+//! framebuffer of per-layer views each, the face index in a push constant selecting
+//! `face_view_proj[face]`. (Lavapipe offers multiview with 6 views, which would draw all
+//! faces in one pass, but with Mesa 22.3's lavapipe a multiview cube pass lost and
+//! garbled triangles that the same face's matrix renders correctly without multiview, so
+//! the faces are separate passes.)
 
 use super::PassDecl;
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
-use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
+use crate::gpu::{SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::shaders;
+use crate::shared;
 use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
@@ -40,13 +50,22 @@ pub struct RsmTargets {
 }
 
 pub struct Rsm {
+    /// The shadow map (`layers` layers).
     pub depth: Image,
     pub targets: Option<RsmTargets>,
     render_pass: vk::RenderPass,
-    framebuffer: vk::Framebuffer,
+    /// Per layer: the attachments' views of that layer.
+    layer_views: Vec<vk::ImageView>,
+    /// One framebuffer per layer (cube face).
+    framebuffers: Vec<vk::Framebuffer>,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
 }
+
+/// Push constants of the RSM / shadow-map pipelines: the material albedo (vec4, RSM only)
+/// at 0, the face index (int) at `FACE_OFFSET`.
+const PUSH_BYTES: u32 = 32;
+const FACE_OFFSET: u32 = 16;
 
 fn attachment(format: vk::Format) -> vk::AttachmentDescription {
     crate::gpu::attachment(
@@ -57,46 +76,80 @@ fn attachment(format: vk::Format) -> vk::AttachmentDescription {
 }
 
 impl Rsm {
+    /// `layers`: 1 (spot light) or `shared::CUBE_FACES` (point light).
     pub fn new(
         ctx: &Context,
         size: u32,
+        layers: u32,
         with_flux: bool,
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
-        let depth = ctx.create_image(&ImageDesc {
-            name: "shadow depth",
-            width: size,
-            height: size,
-            format: vk::Format::D32_SFLOAT,
-            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-        })?;
-        let color = |name, format| {
-            ctx.create_image(&ImageDesc {
-                name,
-                width: size,
-                height: size,
-                format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            })
-        };
+        if layers != 1 && layers != shared::CUBE_FACES {
+            return Err(VkError::Unsupported(format!(
+                "RSM layers = {layers}: must be 1 (spot light) or {} (point light)",
+                shared::CUBE_FACES
+            )));
+        }
+        let mut owned: Vec<Image> = Vec::new();
+        let made = (|| -> VkResult<()> {
+            owned.push(ctx.create_array_image(
+                &ImageDesc {
+                    name: "shadow depth",
+                    width: size,
+                    height: size,
+                    format: vk::Format::D32_SFLOAT,
+                    usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                        | vk::ImageUsageFlags::SAMPLED,
+                },
+                layers,
+            )?);
+            if with_flux {
+                for (name, format) in [
+                    ("rsm position", POSITION_FORMAT),
+                    ("rsm normal", NORMAL_FORMAT),
+                    ("rsm flux", FLUX_FORMAT),
+                ] {
+                    owned.push(ctx.create_array_image(
+                        &ImageDesc {
+                            name,
+                            width: size,
+                            height: size,
+                            format,
+                            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
+                                | vk::ImageUsageFlags::SAMPLED,
+                        },
+                        layers,
+                    )?);
+                }
+            }
+            Ok(())
+        })();
+        if let Err(e) = made {
+            for img in owned {
+                ctx.destroy_image(img);
+            }
+            return Err(e);
+        }
+        let mut images = owned.into_iter();
+        let depth = images.next().unwrap();
         let targets = if with_flux {
             Some(RsmTargets {
-                position: color("rsm position", POSITION_FORMAT)?,
-                normal: color("rsm normal", NORMAL_FORMAT)?,
-                flux: color("rsm flux", FLUX_FORMAT)?,
+                position: images.next().unwrap(),
+                normal: images.next().unwrap(),
+                flux: images.next().unwrap(),
             })
         } else {
             None
         };
         let mut attachments = vec![attachment(vk::Format::D32_SFLOAT)];
         let mut colors = Vec::new();
-        let mut views = vec![depth.view];
+        let mut images = vec![&depth];
         if let Some(t) = &targets {
             for (i, img) in [&t.position, &t.normal, &t.flux].into_iter().enumerate() {
                 attachments.push(attachment(img.format));
                 colors.push(i as u32 + 1);
-                views.push(img.view);
+                images.push(img);
             }
         }
         let stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
@@ -138,9 +191,20 @@ impl Rsm {
             ],
         })?;
         let extent = depth.extent;
-        let framebuffer = ctx.create_framebuffer(render_pass, &views, extent)?;
+        let mut layer_views = Vec::new();
+        let mut framebuffers = Vec::new();
+        for layer in 0..layers {
+            let mut views = Vec::new();
+            for img in &images {
+                let v = ctx.create_layer_view(img, layer)?;
+                layer_views.push(v);
+                views.push(v);
+            }
+            framebuffers.push(ctx.create_framebuffer(render_pass, &views, extent)?);
+        }
         let (layout, pipeline) = if with_flux {
-            let layout = ctx.create_pipeline_layout(&[frame_layout, material_layout], 16)?;
+            let layout =
+                ctx.create_pipeline_layout(&[frame_layout, material_layout], PUSH_BYTES)?;
             let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
                 name: "rsm",
                 vertex_spv: shaders::RSM_VERT,
@@ -158,7 +222,7 @@ impl Rsm {
             })?;
             (layout, pipeline)
         } else {
-            let layout = ctx.create_pipeline_layout(&[frame_layout], 0)?;
+            let layout = ctx.create_pipeline_layout(&[frame_layout], PUSH_BYTES)?;
             let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
                 name: "shadow_map",
                 vertex_spv: shaders::SHADOW_MAP_VERT,
@@ -180,7 +244,8 @@ impl Rsm {
             depth,
             targets,
             render_pass,
-            framebuffer,
+            layer_views,
+            framebuffers,
             layout,
             pipeline,
         })
@@ -194,8 +259,14 @@ impl Rsm {
         }
     }
 
+    /// Texels per side (of each cube face for a point light).
     pub fn size(&self) -> u32 {
         self.depth.extent.width
+    }
+
+    /// 1 (spot light) or `shared::CUBE_FACES` (point light).
+    pub fn layers(&self) -> u32 {
+        self.depth.layers
     }
 
     pub fn record(&self, cmd: &Cmd, scene: &GpuScene, frame_set: vk::DescriptorSet) {
@@ -211,35 +282,39 @@ impl Rsm {
             };
             clears.extend([zero; 3]);
         }
-        cmd.begin_render_pass(
-            self.render_pass,
-            self.framebuffer,
-            self.depth.extent,
-            &clears,
-        );
-        cmd.bind_graphics(self.pipeline);
-        cmd.bind_sets(
-            vk::PipelineBindPoint::GRAPHICS,
-            self.layout,
-            0,
-            &[frame_set],
-        );
-        cmd.bind_vertex_index(&scene.vertices, &scene.indices);
-        let with_flux = self.targets.is_some();
-        for d in &scene.draws {
-            if with_flux {
-                cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
-                cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
+        // One pass per layer (a point light's six cube faces), each over all geometry.
+        for (face, &framebuffer) in self.framebuffers.iter().enumerate() {
+            cmd.begin_render_pass(self.render_pass, framebuffer, self.depth.extent, &clears);
+            cmd.bind_graphics(self.pipeline);
+            cmd.bind_sets(
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[frame_set],
+            );
+            cmd.push_constants_at(self.layout, FACE_OFFSET, bytemuck::bytes_of(&(face as i32)));
+            cmd.bind_vertex_index(&scene.vertices, &scene.indices);
+            let with_flux = self.targets.is_some();
+            for d in &scene.draws {
+                if with_flux {
+                    cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
+                    cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
+                }
+                cmd.draw_indexed(d.index_count, d.first_index);
             }
-            cmd.draw_indexed(d.index_count, d.first_index);
+            cmd.end_render_pass();
         }
-        cmd.end_render_pass();
     }
 
     pub fn destroy(self, ctx: &Context) {
         ctx.destroy_pipeline(self.pipeline);
         ctx.destroy_pipeline_layout(self.layout);
-        ctx.destroy_framebuffer(self.framebuffer);
+        for f in self.framebuffers {
+            ctx.destroy_framebuffer(f);
+        }
+        for v in self.layer_views {
+            ctx.destroy_image_view(v);
+        }
         ctx.destroy_render_pass(self.render_pass);
         ctx.destroy_image(self.depth);
         if let Some(t) = self.targets {

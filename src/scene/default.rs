@@ -207,6 +207,17 @@ pub fn light() -> Light {
     }
 }
 
+/// A white point light of `intensity` W/sr at `position` (the built-in scene has a spot
+/// light; tests swap this in).
+pub fn point_light(position: Vec3, intensity: f32) -> Light {
+    Light {
+        position,
+        kind: LightKind::Point,
+        intensity,
+        color: LIGHT_COLOR,
+    }
+}
+
 /// The whole built-in scene (room, two boxes, camera, one spot light).
 pub(crate) fn build() -> Scene {
     let mut b = Builder::default();
@@ -390,7 +401,6 @@ mod tests {
         let l = &s.lights[0];
         assert_eq!(l.position, LIGHT_POSITION);
         assert_eq!((l.intensity, l.color), (LIGHT_INTENSITY, LIGHT_COLOR));
-        #[allow(irrefutable_let_patterns)]
         let LightKind::Spot {
             direction,
             inner_deg,

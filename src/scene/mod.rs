@@ -12,7 +12,7 @@ mod obj;
 mod toml_file;
 
 pub use obj::{load_obj_bytes, parse_mtl_bytes, LoadedModel};
-pub use toml_file::{load_scene_file, load_scene_str};
+pub use toml_file::{load_scene_file, load_scene_str, MAX_COORDINATE};
 
 /// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).
 #[repr(C)]
@@ -74,13 +74,17 @@ pub enum LightKind {
         inner_deg: f32,
         outer_deg: f32,
     },
+    /// Point light: the same radiant intensity in every direction (omnidirectional; shadow
+    /// map and RSM are cube maps, six 90° faces).
+    Point,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     pub position: Vec3,
     pub kind: LightKind,
-    /// Radiant intensity in W/sr along the axis (times `color`).
+    /// Radiant intensity in W/sr (times `color`): along the axis for a spot light, in
+    /// every direction for a point light.
     pub intensity: f32,
     pub color: Vec3,
 }

@@ -12,13 +12,13 @@
 //! near = 0.05                      # optional, default 0.01 × scene size
 //! far = 50.0                       # optional, default 10 × scene size
 //!
-//! [[light]]                        # at least one
-//! type = "spot"                    # optional; only "spot" exists
+//! [[light]]                        # at least one (the renderer uses the first)
+//! type = "spot"                    # optional: "spot" (default) or "point"
 //! position = [-0.4, 1.9, 0.6]
-//! direction = [0.3, -1, -0.4]      # normalized on load; must not be zero
-//! inner = 28.0                     # half-angles in degrees, 0 < inner <= outer <= 90
-//! outer = 38.0
-//! intensity = 6.0                  # W/sr, >= 0
+//! direction = [0.3, -1, -0.4]      # spot only: normalized on load; must not be zero
+//! inner = 28.0                     # spot only: half-angles in degrees,
+//! outer = 38.0                     #   0 < inner <= outer <= 90
+//! intensity = 6.0                  # W/sr (a point light's in every direction), >= 0
 //! color = [1, 1, 1]                # optional, default white
 //!
 //! [[model]]                        # any number (zero is fine)
@@ -89,9 +89,10 @@ struct LightDef {
     #[serde(rename = "type")]
     kind: Option<String>,
     position: Vec<f64>,
-    direction: Vec<f64>,
-    inner: f64,
-    outer: f64,
+    // Required for a spot light, rejected for a point light (checked in `Validator::light`).
+    direction: Option<Vec<f64>>,
+    inner: Option<f64>,
+    outer: Option<f64>,
     intensity: f64,
     color: Option<Vec<f64>>,
 }
@@ -439,16 +440,62 @@ impl Validator<'_> {
     fn light(&self, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         let f = |name: &str| format!("light[{i}].{name}");
         let kind = l.kind.as_deref().unwrap_or("spot");
-        if kind != "spot" {
+        if kind != "spot" && kind != "point" {
             return Err(self.invalid(
                 &f("type"),
-                format!("unknown light type \"{kind}\" (supported: \"spot\")"),
+                format!("unknown light type \"{kind}\" (supported: \"spot\", \"point\")"),
             ));
         }
         let position = self.position(&f("position"), &l.position)?;
-        let direction = self.direction(&f("direction"), &l.direction)?;
-        let inner = self.number(&f("inner"), l.inner)?;
-        let outer = self.number(&f("outer"), l.outer)?;
+        let kind = if kind == "point" {
+            let cone = [
+                ("direction", l.direction.is_some()),
+                ("inner", l.inner.is_some()),
+                ("outer", l.outer.is_some()),
+            ];
+            if let Some((name, _)) = cone.iter().find(|(_, given)| *given) {
+                return Err(self.invalid(
+                    &f(name),
+                    "is not allowed for a point light (it shines in every direction; \
+                     direction, inner and outer are spot-light settings)"
+                        .to_owned(),
+                ));
+            }
+            LightKind::Point
+        } else {
+            self.spot(&f, l)?
+        };
+        let intensity = self.number(&f("intensity"), l.intensity)?;
+        if intensity < 0.0 {
+            return Err(self.invalid(&f("intensity"), format!("must be >= 0, got {intensity}")));
+        }
+        let color = match &l.color {
+            Some(c) => self.color(&f("color"), c, false)?,
+            None => Vec3::ONE,
+        };
+        Ok(Light {
+            position,
+            kind,
+            intensity,
+            color,
+        })
+    }
+
+    /// The cone of a spot light: `direction`, `inner` and `outer` are required.
+    fn spot(&self, f: &dyn Fn(&str) -> String, l: &LightDef) -> Result<LightKind, SceneError> {
+        let required = |name: &str| {
+            self.invalid(
+                &f(name),
+                "is required for a spot light (or set type = \"point\")".to_owned(),
+            )
+        };
+        let direction = l
+            .direction
+            .as_deref()
+            .ok_or_else(|| required("direction"))?;
+        let direction = self.direction(&f("direction"), direction)?;
+        let inner = self.number(&f("inner"), l.inner.ok_or_else(|| required("inner"))?)?;
+        let outer = self.number(&f("outer"), l.outer.ok_or_else(|| required("outer"))?)?;
         if inner <= 0.0 {
             return Err(self.invalid(&f("inner"), format!("must be > 0 degrees, got {inner}")));
         }
@@ -464,23 +511,10 @@ impl Validator<'_> {
                 format!("must be <= outer ({outer}), got {inner}"),
             ));
         }
-        let intensity = self.number(&f("intensity"), l.intensity)?;
-        if intensity < 0.0 {
-            return Err(self.invalid(&f("intensity"), format!("must be >= 0, got {intensity}")));
-        }
-        let color = match &l.color {
-            Some(c) => self.color(&f("color"), c, false)?,
-            None => Vec3::ONE,
-        };
-        Ok(Light {
-            position,
-            kind: LightKind::Spot {
-                direction,
-                inner_deg: inner,
-                outer_deg: outer,
-            },
-            intensity,
-            color,
+        Ok(LightKind::Spot {
+            direction,
+            inner_deg: inner,
+            outer_deg: outer,
         })
     }
 
@@ -868,9 +902,9 @@ mod tests {
         };
         invalid(CAMERA, "light", &["at least one"]);
         invalid(
-            &full(&[("type", "\"point\"")]),
+            &full(&[("type", "\"area\"")]),
             "light[0].type",
-            &["point", "spot"],
+            &["area", "spot", "point"],
         );
         invalid(
             &full(&[("direction", "[0, 0, 0]")]),
@@ -913,10 +947,26 @@ mod tests {
         // Was "must not be zero": the f32 length overflowed / underflowed.
         for d in ["[1e30, -1e30, 0]", "[0, -1e-40, 0]"] {
             let s = ok(&full(&[("direction", d)]), &[]);
-            let LightKind::Spot { direction, .. } = s.lights[0].kind;
+            let LightKind::Spot { direction, .. } = s.lights[0].kind else {
+                panic!("{d}: not a spot light");
+            };
             assert!((direction.length() - 1.0).abs() < 1e-6, "{d}: {direction}");
         }
-        toml_err(&full(&[("outer", "")]), &["outer"]);
+        // A spot light needs its cone (the fields are optional in the file because a point
+        // light has none).
+        for field in ["direction", "inner", "outer"] {
+            invalid(
+                &full(&[(field, "")]),
+                &format!("light[0].{field}"),
+                &["required", "spot light", "point"],
+            );
+            invalid(
+                &full(&[(field, ""), ("type", "")]),
+                &format!("light[0].{field}"),
+                &["required"],
+            );
+        }
+        toml_err(&full(&[("outer", "\"wide\"")]), &["outer"]);
         // Second light named by its index.
         let two = format!("{}[[light]]\nposition = [0, 1, 0]\ndirection = [1, 0, 0]\ninner = 10\nouter = 100\nintensity = 1\n", base());
         invalid(&two, "light[1].outer", &[]);
@@ -940,6 +990,88 @@ mod tests {
                 outer_deg: 40.0
             }
         );
+    }
+
+    #[test]
+    fn point_light_checks() {
+        let point = |body: &str| {
+            format!("{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, 1.5, 0]\n{body}\n")
+        };
+        // Minimal: position and intensity; colour defaults to white.
+        let s = ok(&point("intensity = 2.0"), &[]);
+        assert_eq!(
+            s.lights[0],
+            Light {
+                position: Vec3::new(0.0, 1.5, 0.0),
+                kind: LightKind::Point,
+                intensity: 2.0,
+                color: Vec3::ONE,
+            }
+        );
+        let s = ok(&point("intensity = 0\ncolor = [1, 0.5, 0.25]"), &[]);
+        assert_eq!(s.lights[0].kind, LightKind::Point);
+        assert_eq!(s.lights[0].color, Vec3::new(1.0, 0.5, 0.25));
+        // The cone fields are spot-light settings: rejected, naming the field.
+        for (field, value) in [
+            ("direction", "[0, -1, 0]"),
+            ("inner", "30"),
+            ("outer", "40"),
+        ] {
+            invalid(
+                &point(&format!("intensity = 1\n{field} = {value}")),
+                &format!("light[0].{field}"),
+                &["not allowed", "point light"],
+            );
+        }
+        // The other checks apply as for a spot light.
+        invalid(&point("intensity = -1"), "light[0].intensity", &[">= 0"]);
+        invalid(
+            &point("intensity = 1\ncolor = [1, -1, 1]"),
+            "light[0].color",
+            &[">= 0"],
+        );
+        toml_err(&point(""), &["intensity"]);
+        toml_err(&point("intensity = 1\nradius = 2"), &["radius"]);
+        invalid(
+            &format!(
+                "{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, nan, 0]\nintensity = 1\n"
+            ),
+            "light[0].position",
+            &["finite"],
+        );
+        // A point light after a spot light is named by its index.
+        let two = format!(
+            "{}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\nouter = 40\n",
+            base()
+        );
+        invalid(&two, "light[1].outer", &["point light"]);
+    }
+
+    #[test]
+    fn point_light_room_scene_file() {
+        let path = manifest().join("scenes/point-light-room.toml");
+        let s = load_scene_file(&path, &assets()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.lights[0].kind, LightKind::Point);
+        // The room plus the built-in scene's two boxes, in the same places.
+        assert_eq!(s.triangle_count(), default::DEFAULT_SCENE_TRIANGLES);
+        let d = Scene::default_scene();
+        let (lo, hi) = s.bounds();
+        let (dlo, dhi) = d.bounds();
+        assert!((lo - dlo).abs().max_element() < 1e-6 && (hi - dhi).abs().max_element() < 1e-6);
+        for name in ["short_box", "tall_box"] {
+            let b = d.submeshes.iter().find(|m| m.name == name).unwrap();
+            let found = s.submeshes.iter().any(|m| {
+                (m.bounds_min - b.bounds_min).abs().max_element() < 1e-5
+                    && (m.bounds_max - b.bounds_max).abs().max_element() < 1e-5
+            });
+            assert!(
+                found,
+                "{name} not rebuilt at {} .. {}",
+                b.bounds_min, b.bounds_max
+            );
+        }
+        assert_eq!(s.camera.eye, d.camera.eye);
+        assert_eq!(s.camera.target, d.camera.target);
     }
 
     #[test]

@@ -376,7 +376,6 @@ pub fn light_aim(scene: &mut Scene, yaw_deg: f32, pitch_deg: f32) -> bool {
     let Some(l) = scene.lights.first_mut() else {
         return false;
     };
-    #[allow(irrefutable_let_patterns)]
     if let LightKind::Spot { direction: dir, .. } = &mut l.kind {
         let (y, p) = yaw_pitch(*dir);
         let p = (p + pitch_deg.to_radians()).clamp(-MAX_PITCH, MAX_PITCH);
@@ -465,9 +464,13 @@ mod tests {
         let p0 = s.lights[0].position;
         assert!(light_translate(&mut s, Vec3::new(0.1, 0.0, 0.0)));
         assert!((s.lights[0].position - p0 - Vec3::new(0.1, 0.0, 0.0)).length() < 1e-6);
-        let LightKind::Spot { direction: d0, .. } = s.lights[0].kind.clone();
+        let LightKind::Spot { direction: d0, .. } = s.lights[0].kind.clone() else {
+            unreachable!()
+        };
         assert!(light_aim(&mut s, 0.0, 10.0));
-        let LightKind::Spot { direction: d1, .. } = s.lights[0].kind.clone();
+        let LightKind::Spot { direction: d1, .. } = s.lights[0].kind.clone() else {
+            unreachable!()
+        };
         assert!((d1.length() - 1.0).abs() < 1e-5);
         assert!(d1.normalize().y > d0.normalize().y + 0.01, "{d0} -> {d1}");
     }
