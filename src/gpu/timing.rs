@@ -1,5 +1,8 @@
 //! GPU timestamps: a named begin/end pair around every pass.
 //!
+//! A pass's time is measured from the previous pass's end timestamp to its own (see
+//! `results`), so the per-pass times add up to the frame.
+//!
 //! `timestampValidBits` is checked (0 → no timing; < 64 → the difference is masked) and
 //! ticks are converted with `timestampPeriod` (ns per tick).
 
@@ -109,7 +112,14 @@ impl GpuTimer {
             .iter()
             .enumerate()
             .map(|(i, name)| {
-                let ticks = data[2 * i + 1].wrapping_sub(data[2 * i]) & self.mask;
+                // A pass runs from the end of the previous pass to its own end. Passes are
+                // recorded back to back, so on a GPU this equals end − begin plus the barrier
+                // between them; on lavapipe it is the only correct reading: llvmpipe takes a
+                // timestamp when its rasterizer flushes, while compute dispatches execute
+                // when they are recorded into the queue thread, so a compute pass's work
+                // lands between the previous pass's end and its own begin timestamp.
+                let start = if i == 0 { data[0] } else { data[2 * i - 1] };
+                let ticks = data[2 * i + 1].wrapping_sub(start) & self.mask;
                 PassTiming {
                     name: name.to_string(),
                     ms: ticks as f64 * self.period_ns * 1e-6,
