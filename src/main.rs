@@ -252,9 +252,8 @@ fn scene_of(a: &RenderArgs) -> Result<Scene> {
             .max_element()
             .max(scene.camera.eye.abs().max_element());
         let max = bounce::scene::MAX_COORDINATE;
-        if !(far.is_finite() && far as f64 <= max as f64)
-            || !(scene.camera.near.is_finite() && scene.camera.near > 0.0)
-        {
+        let near_ok = scene.camera.near.is_finite() && scene.camera.near > 0.0;
+        if !(far.is_finite() && far as f64 <= max as f64 && near_ok) {
             bail!("--scale {} puts the scene {far:e} from the origin (the limit is {max:e}) or makes the camera's near plane vanish", a.scale);
         }
     }
