@@ -546,7 +546,8 @@ mod tests {
         // A pixel centre that lands (within float rounding) on an edge between two
         // surfaces may see the other surface after scaling — the AO is discontinuous
         // there (at 32×24 six pixel centres lie within float rounding of the floor/side-wall
-        // edges or of the room's open front edge). Those are excluded; at most 1 %.
+        // edges or of the room's open front edge; 12 with the reversed-Z unprojection).
+        // Those are excluded; at most 2 %.
         let (na, nb) = (primary_normals(&scene, w, h), primary_normals(&big, w, h));
         let same: Vec<bool> = na
             .iter()
@@ -555,7 +556,7 @@ mod tests {
             .collect();
         let flipped = same.iter().filter(|&&s| !s).count();
         assert!(
-            flipped * 100 <= na.len(),
+            flipped * 50 <= na.len(),
             "{flipped} pixels see a different surface"
         );
         let max = a
