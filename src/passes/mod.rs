@@ -2,7 +2,7 @@
 //!
 //! | pass           | reads                          | writes                               |
 //! |----------------|--------------------------------|--------------------------------------|
-//! | `rsm`          | scene geometry, textures       | shadow depth, RSM position/normal/flux (`shadow_map`: depth only) |
+//! | `rsm`          | scene geometry, textures       | shadow depth, RSM position/normal/flux (`shadow_map`: depth only); 1 layer for a spot, 6 cube faces for a point light |
 //! | `gbuffer`      | scene geometry, textures       | normal, albedo, position, light-pos, depth |
 //! | `direct_light` | G-buffer (input attachments), shadow depth | direct radiance          |
 //! | `ssao`         | depth, normal                  | raw AO                               |
