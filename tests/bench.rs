@@ -126,6 +126,38 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
     assert!(colours.len() > 50, "{} colours", colours.len());
     assert!(ink * 50 > n, "only {ink} of {n} pixels are not white");
     assert!(series > 200, "{series} pixels of the series colour");
+
+    // --replot rebuilds the same CSV from the JSON without measuring.
+    let again = dir.path().join("replot");
+    let status = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(["bench", "--replot"])
+        .arg(out.join("bench.json"))
+        .arg("--out")
+        .arg(&again)
+        .status()
+        .expect("run bounce bench --replot");
+    assert!(status.success());
+    // Same cells (numbers to 1e-12: serde_json's float parsing is not bit-exact).
+    let cells = |p: &Path| -> Vec<Vec<String>> {
+        let mut rd = csv::Reader::from_path(p).unwrap();
+        rd.records()
+            .map(|r| r.unwrap().iter().map(String::from).collect())
+            .collect()
+    };
+    let (a, b) = (
+        cells(&out.join("bench.csv")),
+        cells(&again.join("bench.csv")),
+    );
+    assert_eq!(a.len(), b.len());
+    for (ra, rb) in a.iter().zip(&b) {
+        for (x, y) in ra.iter().zip(rb) {
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                (Ok(p), Ok(q)) => assert!((p - q).abs() <= 1e-12 * p.abs().max(1.0), "{x} {y}"),
+                _ => assert_eq!(x, y),
+            }
+        }
+    }
+    assert!(again.join("pareto.png").is_file() && again.join("summary.md").is_file());
 }
 
 #[test]

@@ -65,14 +65,17 @@ pub struct BenchArgs {
     /// Reference cache directory.
     #[arg(long, default_value = "target/bounce-cache")]
     pub cache: PathBuf,
-    /// Frame time of the plot and tables: gpu (sum of pass timestamps), wall (CPU
-    /// record + submit + wait), auto (wall on a CPU device such as lavapipe, whose
-    /// timestamps miss compute work; gpu otherwise).
-    #[arg(long, value_enum, default_value = "auto")]
+    /// Frame time of the plot, the Pareto front and the tables: gpu (sum of the per-pass
+    /// median GPU times) or wall (median CPU time of record + submit + wait).
+    #[arg(long, value_enum, default_value = "gpu")]
     pub time: TimeBasis,
     /// Pick the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long)]
     pub device: Option<String>,
+    /// Measure nothing: redraw the plot and rewrite the CSV and markdown in --out from
+    /// this bench.json (e.g. after a change to the report's layout).
+    #[arg(long)]
+    pub replot: Option<PathBuf>,
 }
 
 fn parse_axes(list: &[String]) -> Result<Vec<Axis>> {
@@ -180,6 +183,14 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
 
 /// Run `bounce bench` (`assets`: the root for `@assets/` paths).
 pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
+    if let Some(json) = &a.replot {
+        let mut report = super::report::read_json(json)?;
+        super::mark_pareto(&mut report.rows);
+        for p in super::report::write_all(&report, &a.out)? {
+            eprintln!("wrote {}", p.display());
+        }
+        return Ok(());
+    }
     let (opts, names) = options(&a)?;
     let needs_assets = names.iter().any(|n| n != "default");
     if needs_assets && !assets.is_dir() {

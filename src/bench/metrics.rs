@@ -5,14 +5,25 @@
 use anyhow::Result;
 
 /// RMSE-family errors of one image against its reference.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Errors {
+    #[serde(deserialize_with = "f64_or_nan")]
     pub rmse: f64,
     /// RMSE / RMS of the reference.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub rel_rmse: f64,
-    /// 20·log10(peak / RMSE), peak = max(1, largest reference value).
+    /// 20·log10(peak / RMSE), peak = max(1, largest reference value); +∞ (JSON null)
+    /// for identical images.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub psnr_db: f64,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub mae: f64,
+}
+
+/// JSON has no NaN or ∞: serde_json writes them as null, read back as NaN.
+pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    use serde::Deserialize;
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// `channels` values per pixel (1 or 3), over the pixels where `mask` is true.

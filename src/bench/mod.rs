@@ -23,6 +23,7 @@ pub mod report;
 pub mod sweep;
 
 pub use cli::{run_cli, BenchArgs};
+use metrics::f64_or_nan;
 pub use metrics::Errors;
 pub use reference::{RefEvent, RefKind, ReferenceCache};
 pub use sweep::{quick_configs, sweep, table_configs, thesis_configs, Axis, Config};
@@ -36,7 +37,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Which set of rows a run measures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 pub enum Preset {
     /// One axis at a time around the base, plus the thesis' configurations.
     Sweep,
@@ -49,7 +52,7 @@ pub enum Preset {
 
 /// Table 5.1 resolution: timings at `width × height`, errors at the reduced
 /// `error_width × error_height` (the exact model at full resolution is too slow here).
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct TableResolution {
     pub width: u32,
     pub height: u32,
@@ -58,30 +61,15 @@ pub struct TableResolution {
 }
 
 /// Which frame time the plot, the Pareto front and the tables use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 pub enum TimeBasis {
-    /// `wall` on a CPU device (lavapipe), `gpu` otherwise.
-    Auto,
-    /// Sum of the per-pass median GPU times (timestamps).
+    /// Sum of the per-pass median GPU times (timestamps; each pass runs from the previous
+    /// pass's end timestamp to its own, so on lavapipe too they add up to the frame).
     Gpu,
-    /// Median CPU wall time of record + submit + wait. On lavapipe the timestamps miss
-    /// compute work (the full-resolution gather of `interpolation=off` is not inside any
-    /// timestamp pair: 88 ms of timestamps vs 399 ms of wall time at 512²), so the wall
-    /// time is the honest frame time there.
+    /// Median CPU wall time of record + submit + wait per frame.
     Wall,
-}
-
-impl TimeBasis {
-    /// `Auto` resolved for a device.
-    pub fn resolve(self, ctx: &Context) -> TimeBasis {
-        match self {
-            TimeBasis::Auto if ctx.info.device_type.to_ascii_uppercase().contains("CPU") => {
-                TimeBasis::Wall
-            }
-            TimeBasis::Auto => TimeBasis::Gpu,
-            t => t,
-        }
-    }
 }
 
 /// How progress is shown.
@@ -141,7 +129,7 @@ impl BenchOptions {
             cache_dir: PathBuf::from("target/bounce-cache"),
             out_dir: Some(PathBuf::from("target/bounce-bench")),
             progress: ProgressMode::Auto,
-            time_basis: TimeBasis::Auto,
+            time_basis: TimeBasis::Gpu,
             command_line: String::new(),
         };
         match preset {
@@ -183,23 +171,25 @@ impl BenchOptions {
 }
 
 /// Median GPU time of one pass.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct PassTime {
     pub name: String,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub ms: f64,
 }
 
 /// The final image's errors: the RMSE family and FLIP.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct FinalErrors {
     #[serde(flatten)]
     pub errors: Errors,
     /// Mean FLIP over the geometry pixels of the tone-mapped sRGB image.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub flip: f64,
 }
 
 /// One measured configuration of one scene.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     pub scene: String,
     /// Triangles of the scene.
@@ -212,14 +202,18 @@ pub struct Row {
     pub height: u32,
     pub frames: u32,
     /// The frame time the plot, Pareto front and tables use (`Meta::time_basis`).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub time_ms: f64,
     /// Sum of the per-pass median GPU times.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub frame_ms: f64,
     /// Median CPU wall time of record + submit + wait.
+    #[serde(deserialize_with = "f64_or_nan")]
     pub frame_wall_ms: f64,
     /// Median GPU time per pass, in frame order.
     pub passes: Vec<PassTime>,
     /// Fraction of pixels the interpolation could not serve (timing resolution).
+    #[serde(deserialize_with = "f64_or_nan")]
     pub fallback_fraction: f64,
     /// Resolution the errors were measured at.
     pub error_width: u32,
@@ -240,14 +234,14 @@ impl Row {
 }
 
 /// Facts about a run recorded in every output.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Meta {
     pub command: String,
     pub preset: Preset,
     pub device: String,
     pub device_type: String,
     pub date_utc: String,
-    /// What `Row::time_ms` is (resolved: gpu or wall).
+    /// What `Row::time_ms` is.
     pub time_basis: TimeBasis,
     pub frames: u32,
     pub ao_rays: u32,
@@ -257,17 +251,20 @@ pub struct Meta {
     pub sweep_width: u32,
     pub sweep_height: u32,
     pub table: Vec<TableResolution>,
+    #[serde(deserialize_with = "f64_or_nan")]
     pub seconds: f64,
     pub validation_messages: u64,
     /// Logical CPUs of the machine.
+    #[serde(default)]
     pub cpus: usize,
     /// 1-minute load average (/proc/loadavg) at the start and the end of the run: other
     /// work on the machine inflates lavapipe's times.
+    #[serde(deserialize_with = "f64x2_or_nan", default = "nan2")]
     pub load_average: [f64; 2],
 }
 
 /// What a run measured and wrote.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BenchReport {
     pub meta: Meta,
     pub rows: Vec<Row>,
@@ -513,9 +510,9 @@ fn measure(
         width,
         height,
         frames: opts.frames,
-        time_ms: match opts.time_basis.resolve(ctx) {
+        time_ms: match opts.time_basis {
             TimeBasis::Gpu => timing.frame_ms,
-            _ => timing.frame_wall_ms,
+            TimeBasis::Wall => timing.frame_wall_ms,
         },
         frame_ms: timing.frame_ms,
         frame_wall_ms: timing.frame_wall_ms,
@@ -605,7 +602,7 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
             device: ctx.info.name.clone(),
             device_type: ctx.info.device_type.clone(),
             date_utc: utc_date(),
-            time_basis: opts.time_basis.resolve(ctx),
+            time_basis: opts.time_basis,
             frames: opts.frames,
             ao_rays: opts.ao_rays,
             ao_seed: opts.ao_seed,
@@ -627,6 +624,16 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
         report.outputs = report::write_all(&report, dir)?;
     }
     Ok(report)
+}
+
+fn nan2() -> [f64; 2] {
+    [f64::NAN; 2]
+}
+
+fn f64x2_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    use serde::Deserialize;
+    let v = <[Option<f64>; 2]>::deserialize(d)?;
+    Ok(v.map(|x| x.unwrap_or(f64::NAN)))
 }
 
 /// The 1-minute load average (NaN where /proc/loadavg is unavailable).

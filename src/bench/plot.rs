@@ -100,6 +100,18 @@ fn tick_label(v: f64) -> String {
     }
 }
 
+fn flip_label(v: f64) -> String {
+    if v >= 0.1 {
+        format!("{v:.2}")
+    } else if v >= 0.01 {
+        format!("{v:.3}")
+    } else if v >= 0.001 {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
 fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let root = BitMapBackend::with_buffer(buf, (WIDTH, HEIGHT)).into_drawing_area();
@@ -108,9 +120,18 @@ fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
     let tmin = rows.iter().map(|r| r.time_ms).fold(f64::INFINITY, f64::min);
     let tmax = rows.iter().map(|r| r.time_ms).fold(0.0, f64::max);
     let fmax = rows.iter().map(|r| r.final_image.flip).fold(0.0, f64::max);
+    let fmin = rows
+        .iter()
+        .map(|r| r.final_image.flip)
+        .filter(|&f| f > 0.0)
+        .fold(f64::INFINITY, f64::min);
     let (x0, x1) = (tmin / 1.15, tmax * 1.15);
-    // Headroom above the highest point for the legend.
-    let y1 = (fmax * 1.5).max(1e-4);
+    // Log error axis (scenes differ by orders of magnitude), with the top quarter free
+    // for the legend.
+    let fmax = fmax.max(1e-5);
+    let y0 = (fmin.min(fmax) / 1.4).max(1e-6);
+    let (lo, hi) = (y0.log10(), fmax.log10().max(y0.log10() + 0.3));
+    let y1 = 10f64.powf(hi + 0.4 * (hi - lo));
     let (w, h) = (rows[0].width, rows[0].height);
     let caption = format!("Frame time vs final-image error ({w}x{h}, lavapipe)");
 
@@ -119,19 +140,22 @@ fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
         .margin(18)
         .x_label_area_size(50)
         .y_label_area_size(75)
-        .build_cartesian_2d((x0..x1).log_scale().with_key_points(ticks(x0, x1)), 0.0..y1)
+        .build_cartesian_2d(
+            (x0..x1).log_scale().with_key_points(ticks(x0, x1)),
+            (y0..y1).log_scale().with_key_points(ticks(y0, y1)),
+        )
         .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
         .x_desc(match basis {
             TimeBasis::Gpu => "frame time, ms (sum of per-pass median GPU times, log scale)",
-            _ => "frame time, ms (median CPU wall time per frame, log scale)",
+            TimeBasis::Wall => "frame time, ms (median CPU wall time per frame, log scale)",
         })
-        .y_desc("mean FLIP of the final image vs reference")
+        .y_desc("mean FLIP of the final image vs reference (log scale)")
         .label_style((FAMILY, 15))
         .axis_desc_style((FAMILY, 17))
         .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| format!("{v:.3}"))
+        .y_label_formatter(&|v| flip_label(*v))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|x| e(&x))?;
@@ -169,7 +193,16 @@ fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
             .draw_series(pts.iter().filter(|r| r.config.thesis).map(|r| {
                 EmptyElement::at(xy(r))
                     + Rectangle::new([(-7, -7), (7, 7)], BLACK.stroke_width(2))
-                    + Text::new(r.config.name.clone(), (9, -16), (FAMILY, 14).into_font())
+                    + Text::new(
+                        r.config.name.clone(),
+                        // 400 below the marker, the others above: the two often coincide.
+                        if r.config.rsm_samples >= 400 {
+                            (9, 4)
+                        } else {
+                            (9, -18)
+                        },
+                        (FAMILY, 14).into_font(),
+                    )
             }))
             .map_err(|x| e(&x))?;
     }

@@ -135,7 +135,7 @@ fn shader_hash() -> u64 {
 }
 
 /// Which reference.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum RefKind {
     /// Ray-traced AO.
     Ao,
@@ -145,7 +145,7 @@ pub enum RefKind {
 
 /// One reference lookup: what was asked, whether it was computed (else loaded from disk
 /// or reused from memory) and how long that took.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RefEvent {
     pub kind: RefKind,
     pub scene: String,

@@ -173,6 +173,13 @@ pub fn write_json(path: &Path, report: &BenchReport) -> Result<()> {
     std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// Read a `bench.json` written by `write_json`.
+pub fn read_json(path: &Path) -> Result<BenchReport> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a bench.json", path.display()))
+}
+
 /// Write every output into `dir`; returns the files written.
 pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -253,14 +260,12 @@ fn header(report: &BenchReport, title: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "- Frame time (\"frame ms\", fps, plot, Pareto front): {}; \"GPU ms\" is the sum of the per-pass median GPU timestamps",
+        "- Frame time (fps, plot, Pareto front): {}; the tables and the CSV have both the GPU sum \
+         (\"GPU ms\", `frame_ms`) and the CPU wall time (\"wall ms\", `frame_wall_ms`)",
         match m.time_basis {
-            super::TimeBasis::Gpu => "the sum of the per-pass median GPU times",
-            _ => "the median CPU wall time of record + submit + wait per frame. On lavapipe the GPU timestamps \
-                  miss compute work (they are taken in the rasterizer's command stream while compute dispatches \
-                  run synchronously): the full-resolution gather of `interpolation=off` falls outside every \
-                  timestamp pair and the low-resolution gather's time shows up under `indirect_fallback`. \
-                  Per-pass times are reported as measured, with that caveat",
+            super::TimeBasis::Gpu => "the sum of the per-pass median GPU times (timestamps)",
+            super::TimeBasis::Wall =>
+                "the median CPU wall time of record + submit + wait per frame",
         }
     );
     if m.device_type.to_ascii_lowercase().contains("cpu") || m.device.contains("llvmpipe") {
@@ -274,7 +279,7 @@ fn header(report: &BenchReport, title: &str) -> String {
 
 fn sweep_table(rows: &[&Row]) -> String {
     let mut s = String::from(
-        "| config | frame ms | GPU ms | SSAO ms | indirect ms | fallback % | AO rel RMSE | indirect rel RMSE | final rel RMSE | final PSNR dB | FLIP | Pareto |\n\
+        "| config | GPU ms | wall ms | SSAO ms | indirect ms | fallback % | AO rel RMSE | indirect rel RMSE | final rel RMSE | final PSNR dB | FLIP | Pareto |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
     );
     for r in rows {
@@ -287,8 +292,8 @@ fn sweep_table(rows: &[&Row]) -> String {
         let _ = writeln!(
             s,
             "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {} |",
-            r.time_ms,
             r.frame_ms,
+            r.frame_wall_ms,
             fmt_ms(ssao_ms(r)),
             fmt_ms(indirect_ms(r)),
             100.0 * r.fallback_fraction,
@@ -338,6 +343,29 @@ fn sweep_sections(report: &BenchReport) -> String {
         s += "\n";
     }
     s
+}
+
+/// Timing noise, estimated from two rows that do the same work: `base` and
+/// `weights=thesis` differ only in the Eq. 3 sample weights.
+fn noise_text(report: &BenchReport) -> String {
+    let mut parts = Vec::new();
+    for scene in scenes(&report.rows) {
+        let rows = sweep_rows(&report.rows, &scene);
+        let find = |n: &str| rows.iter().find(|r| r.config.name == n);
+        if let (Some(a), Some(b)) = (find("base"), find("weights=thesis")) {
+            let d = (a.time_ms - b.time_ms).abs() / a.time_ms.min(b.time_ms);
+            parts.push(format!("{:.0} % ({scene})", 100.0 * d));
+        }
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "Timing noise: `base` and `weights=thesis` do identical work (they differ only in the Eq. 3 \
+         weights), yet their frame times differ by {} in this run; smaller differences between rows are \
+         not significant. The errors are deterministic.\n\n",
+        parts.join(", ")
+    )
 }
 
 /// Pareto-optimal configurations per scene and where the thesis' ones stand.
@@ -424,6 +452,7 @@ pub fn summary_markdown(report: &BenchReport) -> String {
     s += "\n## Sweep\n\n";
     s += &sweep_sections(report);
     s += "## Pareto front (frame time vs final-image FLIP)\n\n![Pareto plot](pareto.png)\n\n";
+    s += &noise_text(report);
     s += &pareto_text(report);
     s
 }
@@ -701,7 +730,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
             errs.join(", "),
             match m.time_basis {
                 super::TimeBasis::Gpu => "sum of the per-pass median GPU times",
-                _ => "median CPU wall time per frame, see above",
+                super::TimeBasis::Wall => "median CPU wall time per frame",
             }
         );
     }
@@ -723,6 +752,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
               configurations (**bold**; ξ1² weights, box blur). Filled markers: Pareto-optimal (no other \
               configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
               ![Pareto plot: frame time against final-image FLIP](pareto.png)\n\n";
+        s += &noise_text(report);
         s += &pareto_text(report);
         s += "\n";
         s += &sweep_sections(report);

@@ -8,7 +8,7 @@ use crate::renderer::{Settings, View};
 
 /// One measured configuration: the settings the thesis varies (everything else is the
 /// renderer's default).
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Config {
     /// Row label: `base`, `rsm-samples=25`, `thesis-200`, `dl+ssao`, …
     pub name: String,
@@ -23,11 +23,33 @@ pub struct Config {
     /// Pixels per low-resolution indirect sample along each axis (1/scale resolution).
     pub indirect_scale: u32,
     pub interpolation: bool,
+    #[serde(deserialize_with = "de_weights")]
     pub weights: Weights,
     pub ssao_samples: u32,
+    #[serde(deserialize_with = "de_blur")]
     pub blur: Blur,
     /// Shadow map = RSM size (square).
     pub rsm_size: u32,
+}
+
+/// `Weights` as serialized ("Thesis" / "Unbiased").
+fn de_weights<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Weights, D::Error> {
+    use serde::Deserialize;
+    match String::deserialize(d)?.as_str() {
+        "Thesis" => Ok(Weights::Thesis),
+        "Unbiased" => Ok(Weights::Unbiased),
+        s => Err(serde::de::Error::custom(format!("unknown weights {s:?}"))),
+    }
+}
+
+/// `Blur` as serialized ("Box" / "Bilateral").
+fn de_blur<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Blur, D::Error> {
+    use serde::Deserialize;
+    match String::deserialize(d)?.as_str() {
+        "Box" => Ok(Blur::Box),
+        "Bilateral" => Ok(Blur::Bilateral),
+        s => Err(serde::de::Error::custom(format!("unknown blur {s:?}"))),
+    }
 }
 
 impl Config {
