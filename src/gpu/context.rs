@@ -182,7 +182,22 @@ impl Context {
                 .push_next(&mut messenger_info);
         }
         // SAFETY: every pointer in `create` refers to locals that live until the call returns.
-        let instance = unsafe { entry.create_instance(&create, None) }.check("vkCreateInstance")?;
+        let instance = match unsafe { entry.create_instance(&create, None) } {
+            Ok(i) => i,
+            Err(vk::Result::ERROR_INCOMPATIBLE_DRIVER) => {
+                return Err(VkError::NoDevice(
+                    ": the Vulkan loader found no driver (install mesa-vulkan-drivers for the \
+                     lavapipe CPU device, or a GPU driver)"
+                        .into(),
+                ))
+            }
+            Err(e) => {
+                return Err(VkError::Call {
+                    call: "vkCreateInstance",
+                    result: e,
+                })
+            }
+        };
 
         let debug = if opts.validation {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
