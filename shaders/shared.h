@@ -51,6 +51,9 @@
 #define BINDING_COMPOSITE_RSM_NORMAL 9
 #define BINDING_COMPOSITE_RSM_FLUX 10
 
+// BOUNCE_CHECK_FINITE: most buffers checked per frame.
+#define MAX_CHECKED_BUFFERS 32
+
 // Indirect light: most RSM samples per pixel, the fallback workgroup size.
 #define MAX_RSM_SAMPLES 1024
 #define FALLBACK_GROUP 64

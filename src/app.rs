@@ -21,6 +21,17 @@ pub fn render(
     settings: &Settings,
     frames: u32,
 ) -> Result<RenderResult> {
+    render_observed(ctx, scene, settings, frames, |_| {})
+}
+
+/// `render`, calling `after_frame(i)` after frame `i` completed (used by the leak check).
+pub fn render_observed(
+    ctx: &Context,
+    scene: &Scene,
+    settings: &Settings,
+    frames: u32,
+    mut after_frame: impl FnMut(u32),
+) -> Result<RenderResult> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
@@ -39,6 +50,7 @@ pub fn render(
                 break;
             }
         }
+        after_frame(i);
     }
     let images = result.and_then(|_| renderer.read_images());
     let fallback = renderer.fallback_stats();
@@ -154,4 +166,11 @@ pub fn rgb(rgba: &[f32]) -> Vec<f32> {
     rgba.chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect()
+}
+
+/// Resident set size of this process in bytes (Linux `/proc/self/statm`), if available.
+pub fn resident_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = text.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
 }

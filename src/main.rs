@@ -191,6 +191,10 @@ struct RenderArgs {
     /// Write this buffer instead of the final image.
     #[arg(long, value_enum, default_value = "final")]
     view: View,
+    /// Long-run check: after a warm-up of min(100, frames/10) frames, resident memory and
+    /// gpu-allocator's allocations must stay flat (≤ 16 MiB growth, same allocation count).
+    #[arg(long)]
+    check_leaks: bool,
     /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     scale: f32,
@@ -291,9 +295,14 @@ fn settings_of(a: &RenderArgs) -> Settings {
     }
 }
 
-fn check_validation(ctx: &Context) -> Result<()> {
-    if ctx.validation_enabled() {
-        let n = ctx.validation_message_count();
+/// Destroy the context, then report the validation messages of the whole run, including
+/// those the layer emits at vkDestroyDevice (leaked objects).
+fn check_validation(ctx: Context) -> Result<()> {
+    let enabled = ctx.validation_enabled();
+    let counter = ctx.validation_counter();
+    drop(ctx);
+    if enabled {
+        let n = counter.count();
         eprintln!("validation: {n} message(s)");
         if n > 0 {
             bail!("{n} Vulkan validation message(s) were reported (see the log above)");
@@ -338,7 +347,32 @@ fn render(a: RenderArgs) -> Result<()> {
         ctx.info.name,
         a.frames
     );
-    let r = bounce::app::render(&ctx, &scene, &settings, a.frames)?;
+    let warm = (a.frames / 10).clamp(1, 100);
+    let mut baseline = None;
+    let mut last = None;
+    let progress = a.frames >= 1000;
+    let r = bounce::app::render_observed(&ctx, &scene, &settings, a.frames, |i| {
+        if !a.check_leaks {
+            return;
+        }
+        let probe = (
+            bounce::app::resident_bytes().unwrap_or(0),
+            ctx.allocation_report(),
+        );
+        if i + 1 == warm {
+            baseline = Some(probe);
+        } else if i + 1 == a.frames {
+            last = Some(probe);
+        }
+        if progress && (i + 1) % 1000 == 0 {
+            eprintln!(
+                "frame {}/{}: resident {} MiB",
+                i + 1,
+                a.frames,
+                probe.0 >> 20
+            );
+        }
+    })?;
     bounce::output::write_png(&a.out, r.images.width, r.images.height, &r.images.ldr)?;
     eprintln!("wrote {}", a.out.display());
     if let Some(exr) = &a.exr {
@@ -350,7 +384,28 @@ fn render(a: RenderArgs) -> Result<()> {
         r.stats.write_json(path)?;
         eprintln!("wrote {}", path.display());
     }
-    check_validation(&ctx)
+    if a.check_leaks {
+        let (Some((rss0, (bytes0, n0))), Some((rss1, (bytes1, n1)))) = (baseline, last) else {
+            bail!("--check-leaks needs more than {warm} frames");
+        };
+        let growth = rss1 as i64 - rss0 as i64;
+        println!(
+            "leak check over frames {warm}..{}: resident {} → {} MiB ({:+} KiB), \
+             gpu-allocator {} → {} allocations, {} → {} bytes",
+            a.frames,
+            rss0 >> 20,
+            rss1 >> 20,
+            growth / 1024,
+            n0,
+            n1,
+            bytes0,
+            bytes1
+        );
+        if growth > 16 << 20 || n1 != n0 || bytes1 != bytes0 {
+            bail!("memory grew during the run (see the leak check line above)");
+        }
+    }
+    check_validation(ctx)
 }
 
 fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
@@ -459,7 +514,7 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
         },
         settings.indirect.weights
     );
-    check_validation(&ctx)
+    check_validation(ctx)
 }
 
 fn compare(a: CompareArgs) -> Result<()> {

@@ -3,6 +3,7 @@
 
 use crate::gpu::{Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
+use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::gbuffer::{DeferredTargets, GBuffer};
@@ -490,6 +491,8 @@ pub struct Renderer {
     readback_hdr: Buffer,
     readback_ldr: Buffer,
     uniforms: FrameUniforms,
+    /// BOUNCE_CHECK_FINITE=1: NaN/Inf counting over every intermediate buffer.
+    check: Option<CheckFinite>,
 }
 
 impl Renderer {
@@ -595,12 +598,109 @@ impl Renderer {
                 readback_hdr,
                 readback_ldr,
                 uniforms,
+                check: None,
             })
         })();
         if r.is_err() {
             owned.destroy(ctx);
         }
-        r
+        let mut r = r?;
+        if passes::check_finite::enabled_by_env() {
+            match CheckFinite::new(ctx, &r.checked_buffers()) {
+                Ok(c) => r.check = Some(c),
+                Err(e) => {
+                    r.destroy(ctx);
+                    return Err(e);
+                }
+            }
+        }
+        Ok(r)
+    }
+
+    /// Every intermediate buffer, with its layout after the frame (for BOUNCE_CHECK_FINITE).
+    fn checked_buffers(&self) -> Vec<Checked<'_>> {
+        let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        let general = vk::ImageLayout::GENERAL;
+        let t = &self.targets;
+        let mut v = vec![
+            Checked {
+                name: "gbuffer normal",
+                image: &t.normal,
+                layout: ro,
+            },
+            Checked {
+                name: "gbuffer albedo",
+                image: &t.albedo,
+                layout: ro,
+            },
+            Checked {
+                name: "gbuffer position",
+                image: &t.position,
+                layout: ro,
+            },
+            Checked {
+                name: "gbuffer light-space position",
+                image: &t.lightpos,
+                layout: ro,
+            },
+            Checked {
+                name: "gbuffer depth",
+                image: &t.depth,
+                layout: ro,
+            },
+            Checked {
+                name: "direct light",
+                image: &t.direct,
+                layout: ro,
+            },
+            Checked {
+                name: "shadow depth",
+                image: &self.shadow.depth,
+                layout: ro,
+            },
+        ];
+        if self.ssao.enabled() {
+            v.push(Checked {
+                name: "ao raw",
+                image: &self.ssao.ao_raw,
+                layout: general,
+            });
+            v.push(Checked {
+                name: "ao",
+                image: &self.ssao.ao,
+                layout: general,
+            });
+        }
+        if let Some(r) = &self.shadow.targets {
+            v.push(Checked {
+                name: "rsm position",
+                image: &r.position,
+                layout: ro,
+            });
+            v.push(Checked {
+                name: "rsm normal",
+                image: &r.normal,
+                layout: ro,
+            });
+            v.push(Checked {
+                name: "rsm flux",
+                image: &r.flux,
+                layout: ro,
+            });
+        }
+        if let Some(i) = &self.indirect {
+            v.push(Checked {
+                name: "indirect lowres",
+                image: &i.lowres,
+                layout: general,
+            });
+            v.push(Checked {
+                name: "indirect",
+                image: &i.indirect,
+                layout: general,
+            });
+        }
+        v
     }
 
     /// Update camera/light uniforms for a changed scene (same geometry, same light kind:
@@ -622,6 +722,22 @@ impl Renderer {
             self.record(cmd, readback);
             Ok(())
         })?;
+        if let Some(check) = &self.check {
+            check.result()?;
+            if readback {
+                let bad = self
+                    .readback_hdr
+                    .read()?
+                    .chunks_exact(4)
+                    .filter(|b| !f32::from_ne_bytes([b[0], b[1], b[2], b[3]]).is_finite());
+                let n = bad.count();
+                if n > 0 {
+                    return Err(crate::gpu::VkError::NonFinite(format!(
+                        "final hdr ({n} values)"
+                    )));
+                }
+            }
+        }
         self.timer.results(ctx)
     }
 
@@ -643,6 +759,7 @@ impl Renderer {
             timer,
             readback_hdr,
             readback_ldr,
+            check,
             ..
         } = self;
         let frame_set = *frame_set;
@@ -678,6 +795,10 @@ impl Renderer {
             timer.begin(cmd, passes::composite::DECL.name);
             composite.record(cmd, frame_set);
             timer.end(cmd);
+
+            if let Some(check) = check.as_ref() {
+                check.record(cmd);
+            }
 
             if readback {
                 cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
@@ -773,8 +894,12 @@ impl Renderer {
             timer,
             readback_hdr,
             readback_ldr,
+            check,
             ..
         } = self;
+        if let Some(c) = check {
+            c.destroy(ctx);
+        }
         timer.destroy(ctx);
         composite.destroy(ctx);
         ssao.destroy(ctx);

@@ -480,7 +480,9 @@ fn stats_json_has_positive_pass_times_and_validation_is_clean() {
 fn no_vulkan_driver_is_a_clear_error() {
     // Point the loader at a driver manifest that does not exist: no device at all.
     let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args(["render", "--width", "16", "--height", "16", "--frames", "1", "--out"])
+        .args([
+            "render", "--width", "16", "--height", "16", "--frames", "1", "--out",
+        ])
         .arg(std::env::temp_dir().join("bounce-no-driver.png"))
         .env("VK_ICD_FILENAMES", "/nonexistent/no-driver.json")
         .env("VK_DRIVER_FILES", "/nonexistent/no-driver.json")

@@ -190,3 +190,96 @@ fn depth_range_up_to_a_million() {
     }
     assert_eq!(ctx.validation_message_count(), 0);
 }
+
+#[test]
+fn the_finite_check_names_the_buffer_that_went_bad() {
+    let _g = device_lock();
+    let ctx = context(); // sets BOUNCE_CHECK_FINITE=1
+    let mut scene = Scene::default_scene();
+    scene.lights[0].intensity = f32::INFINITY; // bypasses the loader's checks on purpose
+    let err = match render(&ctx, &scene, &settings(32, View::Final), 1) {
+        Ok(_) => panic!("an infinite light rendered without a non-finite error"),
+        Err(e) => format!("{e:#}"),
+    };
+    eprintln!("{err}");
+    assert!(err.contains("non-finite"), "{err}");
+    assert!(
+        err.contains("direct light"),
+        "the first bad buffer is named: {err}"
+    );
+    // The same frame with a finite light passes the check.
+    render(&ctx, &Scene::default_scene(), &settings(32, View::Final), 1).expect("finite frame");
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
+/// The 10,000-frame run (`bounce render --frames 10000 --check-leaks`): resident memory and
+/// gpu-allocator's allocations flat after warm-up, zero validation messages including the
+/// leak reports at device teardown. About 2.5 min on lavapipe, so `.ci/run` runs it
+/// explicitly (`cargo test --test stress -- --ignored`).
+#[test]
+#[ignore]
+fn ten_thousand_frames_without_leaks() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args([
+            "render",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--frames",
+            "10000",
+            "--check-leaks",
+        ])
+        .arg("--out")
+        .arg(std::env::temp_dir().join("bounce-long-run.png"))
+        .env("BOUNCE_VALIDATION", "1")
+        .output()
+        .expect("run bounce");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stdout}{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(
+        stdout.contains("leak check over frames 100..10000"),
+        "{stdout}"
+    );
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+}
+
+#[test]
+fn degenerate_geometry_renders_finite() {
+    let _g = device_lock();
+    let ctx = context();
+    let dir = tempfile::tempdir().unwrap();
+    // Zero-area triangles (repeated and collinear vertices), duplicate vertices, a face
+    // with missing normals, zero-length normals, inverted winding, and a lone triangle.
+    let obj = "v -1 0 -1\\nv 1 0 -1\\nv 1 0 1\\nv -1 0 1\\nv -1 0 1\\nv 0 0 0\\nv 0.5 0 0.5\\n\
+               v 0 0.5 0\\nv 0.2 0.5 0\\nv 0 0.7 0\\n\
+               vn 0 0 0\\nvn 0 1 0\\n\
+               f 1//2 2//2 3//2\\nf 1//2 3//2 4//2\\n\
+               f 4//1 5//1 4//1\\nf 6//1 7//1 3//1\\n\
+               f 10//1 9//1 8//1\\n";
+    let obj = obj.replace("\\n", "\n");
+    std::fs::write(dir.path().join("bad.obj"), obj).unwrap();
+    let single = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    std::fs::write(dir.path().join("single.obj"), single).unwrap();
+    for model in ["bad.obj", "single.obj"] {
+        let toml = format!(
+            "[camera]\neye = [0, 1.5, 2.5]\ntarget = [0, 0.2, 0]\nfov = 50\n\
+             [[light]]\ntype = \"spot\"\nposition = [0, 1.8, 0.3]\ndirection = [0, -1, 0]\n\
+             inner = 40\nouter = 60\nintensity = 5\n\
+             [[model]]\npath = \"{model}\"\n"
+        );
+        let path = dir.path().join("scene.toml");
+        std::fs::write(&path, toml).unwrap();
+        let scene = bounce::scene::load_scene_file(&path, dir.path()).unwrap();
+        for view in [View::Final, View::Normal, View::Ao, View::Indirect] {
+            // BOUNCE_CHECK_FINITE is on: any NaN/Inf in any buffer fails the frame.
+            let img = render(&ctx, &scene, &settings(64, view), 1)
+                .unwrap_or_else(|e| panic!("{model} {view:?}: {e:#}"))
+                .images;
+            assert_eq!(non_finite(&img.hdr), 0, "{model} {view:?}");
+        }
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}

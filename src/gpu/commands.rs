@@ -349,17 +349,47 @@ impl Cmd<'_> {
 impl Context {
     /// Record commands with `f`, submit them to the queue and wait for completion.
     pub fn record_and_submit<R>(&self, f: impl FnOnce(&Cmd) -> VkResult<R>) -> VkResult<R> {
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.command_pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: valid pool; used from this thread only.
-        let cb = unsafe { self.device.allocate_command_buffers(&alloc) }
-            .check("vkAllocateCommandBuffers")?[0];
+        // One command buffer and fence are reused from submission to submission (creating
+        // and freeing them every frame made the validation layer's memory grow ~13 KB per
+        // frame in 10,000-frame runs). A nested call finds the slot empty and makes its own.
+        let cached = self
+            .submit_slot
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take();
+        let (cb, fence) = match cached {
+            Some(slot) => slot,
+            None => {
+                let alloc = vk::CommandBufferAllocateInfo::default()
+                    .command_pool(self.command_pool)
+                    .level(vk::CommandBufferLevel::PRIMARY)
+                    .command_buffer_count(1);
+                // SAFETY: valid pool; used from this thread only.
+                let cb = unsafe { self.device.allocate_command_buffers(&alloc) }
+                    .check("vkAllocateCommandBuffers")?[0];
+                // SAFETY: valid device.
+                let fence = match unsafe {
+                    self.device
+                        .create_fence(&vk::FenceCreateInfo::default(), None)
+                } {
+                    Ok(f) => f,
+                    Err(e) => {
+                        // SAFETY: the command buffer was never used.
+                        unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
+                        return Err(super::VkError::Call {
+                            call: "vkCreateFence",
+                            result: e,
+                        });
+                    }
+                };
+                (cb, fence)
+            }
+        };
         let result = (|| {
             let begin = vk::CommandBufferBeginInfo::default()
                 .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            // SAFETY: fresh command buffer.
+            // SAFETY: the command buffer is not pending (its last submission was waited on);
+            // the pool allows resetting individual buffers, and begin resets it implicitly.
             unsafe { self.device.begin_command_buffer(cb, &begin) }
                 .check("vkBeginCommandBuffer")?;
             let cmd = Cmd {
@@ -369,28 +399,30 @@ impl Context {
             let r = f(&cmd)?;
             // SAFETY: recording state.
             unsafe { self.device.end_command_buffer(cb) }.check("vkEndCommandBuffer")?;
-            // SAFETY: valid device.
-            let fence = unsafe {
-                self.device
-                    .create_fence(&vk::FenceCreateInfo::default(), None)
-            }
-            .check("vkCreateFence")?;
+            // SAFETY: the fence is not in use by a pending submission.
+            unsafe { self.device.reset_fences(&[fence]) }.check("vkResetFences")?;
             let cbs = [cb];
             let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
             // SAFETY: the command buffer is executable; the fence is unsignalled.
-            let submitted = unsafe { self.device.queue_submit(self.queue, &submit, fence) }
-                .check("vkQueueSubmit")
-                .and_then(|_| {
-                    // SAFETY: waiting on our own fence.
-                    unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
-                        .check("vkWaitForFences")
-                });
-            // SAFETY: the fence is signalled or the submit failed; it is no longer in use.
-            unsafe { self.device.destroy_fence(fence, None) };
-            submitted.map(|_| r)
+            unsafe { self.device.queue_submit(self.queue, &submit, fence) }
+                .check("vkQueueSubmit")?;
+            // SAFETY: waiting on our own fence.
+            unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
+                .check("vkWaitForFences")?;
+            Ok(r)
         })();
-        // SAFETY: the submission completed (or never started).
-        unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
+        let mut slot = self.submit_slot.lock().unwrap_or_else(|p| p.into_inner());
+        if result.is_ok() && slot.is_none() {
+            *slot = Some((cb, fence));
+        } else {
+            // SAFETY: after a failure (or when another slot is already cached) wait for the
+            // device so nothing is pending, then free this command buffer and fence.
+            unsafe {
+                let _ = self.device.device_wait_idle();
+                self.device.destroy_fence(fence, None);
+                self.device.free_command_buffers(self.command_pool, &[cb]);
+            }
+        }
         result
     }
 

@@ -75,6 +75,8 @@ pub struct Context {
     pub(super) queue_family: u32,
     pub(super) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(super) command_pool: vk::CommandPool,
+    /// The command buffer and fence `record_and_submit` reuses.
+    pub(super) submit_slot: Mutex<Option<(vk::CommandBuffer, vk::Fence)>>,
     pub(super) limits: vk::PhysicalDeviceLimits,
     pub info: DeviceInfo,
 }
@@ -307,6 +309,7 @@ impl Context {
             queue_family,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             command_pool,
+            submit_slot: Mutex::new(None),
             limits: props.limits,
             info,
         })
@@ -464,6 +467,15 @@ impl Drop for Context {
         // before the device (gpu-allocator frees its memory blocks in Drop).
         unsafe {
             let _ = self.device.device_wait_idle();
+            if let Some((cb, fence)) = self
+                .submit_slot
+                .get_mut()
+                .unwrap_or_else(|p| p.into_inner())
+                .take()
+            {
+                self.device.destroy_fence(fence, None);
+                self.device.free_command_buffers(self.command_pool, &[cb]);
+            }
             self.device.destroy_command_pool(self.command_pool, None);
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);

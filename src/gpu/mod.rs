@@ -42,6 +42,9 @@ pub enum VkError {
     NoDevice(String),
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// A frame produced NaN/Inf (BOUNCE_CHECK_FINITE=1).
+    #[error("non-finite values: {0}")]
+    NonFinite(String),
     #[error("memory allocation failed: {0}")]
     Alloc(#[from] gpu_allocator::AllocationError),
     #[error("invalid SPIR-V for {name}: {source}")]

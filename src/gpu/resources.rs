@@ -26,6 +26,8 @@ pub struct Image {
     pub aspect: vk::ImageAspectFlags,
     /// Array layers (1 for `create_image`).
     pub layers: u32,
+    /// The type of `view`.
+    pub view_type: vk::ImageViewType,
     allocation: Option<Allocation>,
 }
 
@@ -154,6 +156,7 @@ impl Context {
             },
             aspect,
             layers,
+            view_type,
             allocation: Some(alloc),
         })
     }

@@ -12,6 +12,7 @@
 //! | `indirect_fallback` | fallback list, position, normal, RSM | indirect                  |
 //! | `composite`    | direct, albedo, AO, indirect   | final HDR, final sRGB                |
 
+pub mod check_finite;
 pub mod composite;
 pub mod direct_light;
 pub mod gbuffer;

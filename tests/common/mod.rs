@@ -19,6 +19,9 @@ pub fn device_lock() -> MutexGuard<'static, ()> {
 
 /// A validated context (lavapipe on CI). Fails the test if the layer is missing.
 pub fn context() -> Context {
+    // Every renderer the tests create counts NaN/Inf in every intermediate buffer and fails
+    // the frame naming the buffer (the renderer reads this when it is created).
+    std::env::set_var("BOUNCE_CHECK_FINITE", "1");
     // Validation messages are logged at warn/error: show them in the test output.
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
         .is_test(true)

@@ -1,0 +1,198 @@
+//! `BOUNCE_CHECK_FINITE=1`: after the frame, a small compute pass counts the texels of every
+//! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
+//! buffers that had any. The final HDR image is checked on the host when it is read back.
+
+use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image};
+use crate::gpu::{VkError, VkResult};
+use crate::shaders;
+use crate::shared;
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+/// Is the check requested by the environment?
+pub fn enabled_by_env() -> bool {
+    std::env::var("BOUNCE_CHECK_FINITE").is_ok_and(|v| !v.is_empty() && v != "0")
+}
+
+/// One buffer to check: its name, image, and the layout it is in after the frame.
+pub struct Checked<'a> {
+    pub name: &'static str,
+    pub image: &'a Image,
+    pub layout: vk::ImageLayout,
+}
+
+pub struct CheckFinite {
+    names: Vec<&'static str>,
+    /// (set, layered, extent, layers) per checked image.
+    dispatches: Vec<(vk::DescriptorSet, bool, vk::Extent2D, u32)>,
+    counts: Buffer,
+    counts_host: Buffer,
+    sampler: vk::Sampler,
+    set_layouts: [vk::DescriptorSetLayout; 2],
+    pool: vk::DescriptorPool,
+    layouts: [vk::PipelineLayout; 2],
+    pipelines: [vk::Pipeline; 2],
+}
+
+impl CheckFinite {
+    pub fn new(ctx: &Context, images: &[Checked]) -> VkResult<Self> {
+        if images.len() > shared::MAX_CHECKED_BUFFERS as usize {
+            return Err(VkError::Unsupported(format!(
+                "{} buffers to check, at most {}",
+                images.len(),
+                shared::MAX_CHECKED_BUFFERS
+            )));
+        }
+        let bytes = 4 * shared::MAX_CHECKED_BUFFERS as u64;
+        let counts = ctx.create_buffer(
+            "finite-check counts",
+            bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER
+                | vk::BufferUsageFlags::TRANSFER_DST
+                | vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::GpuOnly,
+        )?;
+        let counts_host = ctx.create_buffer(
+            "finite-check counts readback",
+            bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let sampler = ctx.create_sampler(false, false, false)?;
+        let bindings = [
+            DescriptorBinding {
+                binding: 0,
+                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                stages: vk::ShaderStageFlags::COMPUTE,
+            },
+            DescriptorBinding {
+                binding: 1,
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                stages: vk::ShaderStageFlags::COMPUTE,
+            },
+        ];
+        // Same bindings; separate layouts keep the 2D and array pipelines independent.
+        let set_layouts = [
+            ctx.create_set_layout(&bindings)?,
+            ctx.create_set_layout(&bindings)?,
+        ];
+        let pool = ctx.create_descriptor_pool(images.len().max(1) as u32)?;
+        let layouts = [
+            ctx.create_pipeline_layout(&[set_layouts[0]], 16)?,
+            ctx.create_pipeline_layout(&[set_layouts[1]], 16)?,
+        ];
+        let pipelines = [
+            ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name: "check_finite",
+                spv: shaders::CHECK_FINITE_COMP,
+                layout: layouts[0],
+            })?,
+            ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name: "check_finite_array",
+                spv: shaders::CHECK_FINITE_ARRAY_COMP,
+                layout: layouts[1],
+            })?,
+        ];
+        let mut dispatches = Vec::new();
+        let mut names = Vec::new();
+        for c in images {
+            let layered =
+                c.image.layers > 1 || c.image.view_type == vk::ImageViewType::TYPE_2D_ARRAY;
+            let set = ctx.allocate_set(pool, set_layouts[layered as usize])?;
+            ctx.write_sampled(set, 0, c.image.view, sampler, c.layout);
+            ctx.write_storage_buffer(set, 1, counts.buffer);
+            dispatches.push((set, layered, c.image.extent, c.image.layers.max(1)));
+            names.push(c.name);
+        }
+        Ok(CheckFinite {
+            names,
+            dispatches,
+            counts,
+            counts_host,
+            sampler,
+            set_layouts,
+            pool,
+            layouts,
+            pipelines,
+        })
+    }
+
+    /// Record the checks (after every checked buffer was written and made visible to
+    /// compute reads) and the copy of the counts to the host.
+    pub fn record(&self, cmd: &Cmd) {
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::empty(),
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
+        cmd.fill_buffer(&self.counts, 0);
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+        );
+        for (slot, &(set, layered, extent, layers)) in self.dispatches.iter().enumerate() {
+            let k = layered as usize;
+            cmd.bind_compute(self.pipelines[k]);
+            cmd.bind_sets(vk::PipelineBindPoint::COMPUTE, self.layouts[k], 0, &[set]);
+            cmd.push_constants(self.layouts[k], bytemuck::bytes_of(&[slot as u32, 0, 0, 0]));
+            cmd.dispatch(extent.width.div_ceil(8), extent.height.div_ceil(8), layers);
+        }
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_READ,
+        );
+        cmd.copy_buffer(
+            &self.counts,
+            &self.counts_host,
+            4 * self.names.len().max(1) as u64,
+        );
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::HOST,
+            vk::AccessFlags::HOST_READ,
+        );
+    }
+
+    /// After the frame completed: Err naming every buffer with non-finite texels.
+    pub fn result(&self) -> VkResult<()> {
+        let n = self.names.len();
+        if n == 0 {
+            return Ok(());
+        }
+        let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counts_host.read()?[..4 * n]);
+        let bad: Vec<String> = self
+            .names
+            .iter()
+            .zip(&counts)
+            .filter(|(_, &c)| c > 0)
+            .map(|(name, c)| format!("{name} ({c} texels)"))
+            .collect();
+        if bad.is_empty() {
+            Ok(())
+        } else {
+            Err(VkError::NonFinite(bad.join(", ")))
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.pipelines {
+            ctx.destroy_pipeline(p);
+        }
+        for l in self.layouts {
+            ctx.destroy_pipeline_layout(l);
+        }
+        ctx.destroy_descriptor_pool(self.pool);
+        for l in self.set_layouts {
+            ctx.destroy_set_layout(l);
+        }
+        ctx.destroy_sampler(self.sampler);
+        ctx.destroy_buffer(self.counts);
+        ctx.destroy_buffer(self.counts_host);
+    }
+}
