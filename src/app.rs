@@ -88,7 +88,7 @@ pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassT
                 .filter_map(|f| f.get(i).filter(|q| q.name == p.name).map(|q| q.ms))
                 .collect();
             passes.push(PassStat {
-                name: p.name.clone(),
+                name: p.name.to_string(),
                 median_ms: median(&v),
                 min_ms: v.iter().copied().fold(f64::INFINITY, f64::min),
                 max_ms: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),

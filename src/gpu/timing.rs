@@ -11,7 +11,8 @@ use ash::vk;
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PassTiming {
-    pub name: String,
+    /// The pass's declared name (static: long runs store every frame's timings).
+    pub name: &'static str,
     pub ms: f64,
 }
 
@@ -121,7 +122,7 @@ impl GpuTimer {
                 let start = if i == 0 { data[0] } else { data[2 * i - 1] };
                 let ticks = data[2 * i + 1].wrapping_sub(start) & self.mask;
                 PassTiming {
-                    name: name.to_string(),
+                    name,
                     ms: ticks as f64 * self.period_ns * 1e-6,
                 }
             })

@@ -122,7 +122,7 @@ impl PassTable {
                     r.1 += p.ms;
                     r.2 += 1;
                 }
-                None => self.rows.push((p.name.clone(), p.ms, 1)),
+                None => self.rows.push((p.name.to_string(), p.ms, 1)),
             }
         }
     }
@@ -162,11 +162,11 @@ mod tests {
             submit_us: 1000.0 * i as f64 + 100.0,
             passes: vec![
                 PassTiming {
-                    name: "rsm".into(),
+                    name: "rsm",
                     ms: 0.25,
                 },
                 PassTiming {
-                    name: "gbuffer".into(),
+                    name: "gbuffer",
                     ms: 0.5,
                 },
             ],
