@@ -24,6 +24,9 @@ pub fn render(
     render_observed(ctx, scene, settings, frames, |_| {})
 }
 
+/// Frames whose timings a run keeps (after the first); longer runs keep the latest ones.
+pub const MAX_KEPT_FRAMES: usize = 1000;
+
 /// `render`, calling `after_frame(i)` after frame `i` completed (used by the leak check).
 pub fn render_observed(
     ctx: &Context,
@@ -44,7 +47,15 @@ pub fn render_observed(
         let r = renderer.render_frame(ctx, i + 1 == frames);
         wall.push(t0.elapsed().as_secs_f64() * 1e3);
         match r {
-            Ok(t) => all.push(t),
+            Ok(t) => {
+                // Long runs keep the first frame and the most recent MAX_KEPT_FRAMES (so a
+                // 10,000-frame leak check holds a bounded record); medians use those.
+                if all.len() > MAX_KEPT_FRAMES {
+                    all.remove(1);
+                    wall.remove(1);
+                }
+                all.push(t)
+            }
             Err(e) => {
                 result = Err(e);
                 break;
@@ -58,6 +69,7 @@ pub fn render_observed(
     let images = images?;
     let fallback = fallback?;
     let mut stats = summarize(ctx, scene, settings, &all);
+    stats.frames = frames;
     stats.fallback_fraction = fallback.fraction;
     stats.fallback_pixels = fallback.pixels;
     let timed_wall = if wall.len() > 1 {

@@ -129,6 +129,10 @@ fn singular_lights_and_cameras_stay_finite() {
         }
         cases.push((name, s));
     }
+    // A light of 10²⁵ W/sr: RSM texels of huge flux next to empty (zero-flux) ones.
+    let mut s = base.clone();
+    s.lights[0].intensity = 1e25;
+    cases.push(("huge flux next to zero flux", s));
     for (name, scene) in &cases {
         for view in [View::Final, View::Indirect, View::RsmFlux, View::Ao] {
             let img = render(&ctx, scene, &settings(64, view), 1).unwrap().images;
