@@ -89,7 +89,7 @@ fn bunny_scene_is_the_same_at_every_scale() {
     let _g = device_lock();
     let ctx = context();
     let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
-    scale_sweep(&ctx, &scene, 96, &[1e-3, 1e4], 0.01);
+    scale_sweep(&ctx, &scene, 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
