@@ -879,43 +879,25 @@ impl Renderer {
 
     pub fn destroy(self, ctx: &Context) {
         let _ = ctx.wait_idle();
-        let Renderer {
-            scene,
-            frame_layout,
-            frame_pool,
-            frame_ubo,
-            shadow,
-            indirect,
-            targets,
-            gbuffer,
-            direct,
-            ssao,
-            composite,
-            timer,
-            readback_hdr,
-            readback_ldr,
-            check,
-            ..
-        } = self;
-        if let Some(c) = check {
+        if let Some(c) = self.check {
             c.destroy(ctx);
         }
-        timer.destroy(ctx);
-        composite.destroy(ctx);
-        ssao.destroy(ctx);
-        direct.destroy(ctx);
-        gbuffer.destroy(ctx);
-        if let Some(i) = indirect {
-            i.destroy(ctx);
+        // One teardown order for a whole renderer and for a half-built one.
+        Owned {
+            scene: Some(self.scene),
+            frame_layout: Some(self.frame_layout),
+            frame_pool: Some(self.frame_pool),
+            buffers: vec![self.readback_hdr, self.readback_ldr, self.frame_ubo],
+            shadow: Some(self.shadow),
+            indirect: self.indirect,
+            targets: Some(self.targets),
+            gbuffer: Some(self.gbuffer),
+            direct: Some(self.direct),
+            ssao: Some(self.ssao),
+            composite: Some(self.composite),
+            timer: Some(self.timer),
         }
-        targets.destroy(ctx);
-        shadow.destroy(ctx);
-        ctx.destroy_buffer(readback_hdr);
-        ctx.destroy_buffer(readback_ldr);
-        ctx.destroy_buffer(frame_ubo);
-        ctx.destroy_descriptor_pool(frame_pool);
-        ctx.destroy_set_layout(frame_layout);
-        scene.destroy(ctx);
+        .destroy(ctx);
     }
 }
 
