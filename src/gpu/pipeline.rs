@@ -268,21 +268,20 @@ impl Context {
     }
 
     pub fn write_uniform_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
-        let info = [vk::DescriptorBufferInfo {
-            buffer,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
-        let w = [vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-            .buffer_info(&info)];
-        // SAFETY: the set is not in use by a pending command buffer (written at setup).
-        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+        self.write_buffer(set, binding, buffer, vk::DescriptorType::UNIFORM_BUFFER)
     }
 
     pub fn write_storage_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
+        self.write_buffer(set, binding, buffer, vk::DescriptorType::STORAGE_BUFFER)
+    }
+
+    fn write_buffer(
+        &self,
+        set: vk::DescriptorSet,
+        binding: u32,
+        buffer: vk::Buffer,
+        ty: vk::DescriptorType,
+    ) {
         let info = [vk::DescriptorBufferInfo {
             buffer,
             offset: 0,
@@ -291,7 +290,7 @@ impl Context {
         let w = [vk::WriteDescriptorSet::default()
             .dst_set(set)
             .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_type(ty)
             .buffer_info(&info)];
         // SAFETY: the set is not in use by a pending command buffer (written at setup).
         unsafe { self.device.update_descriptor_sets(&w, &[]) };
