@@ -163,45 +163,8 @@ fn room_is_lit_on_every_wall_and_the_tall_box_casts_a_shadow() {
     // sees whose segment to the light passes through the tall box (5 cm margin against the
     // penumbra), and a lit floor point within 25 cm of it.
     let tall = [tall_box()];
-    let around = |p: Vec3, f: &dyn Fn(Vec3) -> bool| {
-        [
-            (0.0, 0.0),
-            (0.05, 0.0),
-            (-0.05, 0.0),
-            (0.0, 0.05),
-            (0.0, -0.05),
-        ]
-        .iter()
-        .all(|&(dx, dz)| f(p + Vec3::new(dx, 0.0, dz)))
-    };
-    let mut pair = None;
-    'search: for i in 0..40 {
-        for j in 0..40 {
-            let p = Vec3::new(-0.9 + 0.045 * i as f32, e, -0.9 + 0.045 * j as f32);
-            if !(around(p, &|x| shadowed(x, &tall)) && around(p, &seen)) {
-                continue;
-            }
-            for (dx, dz) in [
-                (0.2, 0.0),
-                (-0.2, 0.0),
-                (0.0, 0.2),
-                (0.0, -0.2),
-                (0.25, 0.0),
-                (0.0, 0.25),
-            ] {
-                let q = p + Vec3::new(dx, 0.0, dz);
-                if q.x.abs() < 0.9
-                    && q.z.abs() < 0.9
-                    && around(q, &|x| !shadowed(x, &boxes))
-                    && around(q, &seen)
-                {
-                    pair = Some((p, q));
-                    break 'search;
-                }
-            }
-        }
-    }
-    let (p, q) = pair.expect("a visible floor point in the tall box's shadow next to a lit one");
+    let (p, q) = floor_shadow_pair(e, &|x| shadowed(x, &tall), &|x| !shadowed(x, &boxes), &seen)
+        .expect("a visible floor point in the tall box's shadow next to a lit one");
     // Away from the light: the shadow lies on the far side of the box.
     let to_box = (tall_box().center - LIGHT_POS).with_y(0.0);
     assert!((p - LIGHT_POS).with_y(0.0).dot(to_box) > to_box.length_squared());

@@ -99,45 +99,8 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let eye = scene.camera.eye;
     let shadowed = |p: Vec3| boxes.iter().any(|b| b.hits_segment(p, light));
     let seen = |p: Vec3| !boxes.iter().any(|b| b.hits_segment(p, eye));
-    let around = |p: Vec3, f: &dyn Fn(Vec3) -> bool| {
-        [
-            (0.0, 0.0),
-            (0.05, 0.0),
-            (-0.05, 0.0),
-            (0.0, 0.05),
-            (0.0, -0.05),
-        ]
-        .iter()
-        .all(|&(dx, dz)| f(p + Vec3::new(dx, 0.0, dz)))
-    };
-    let mut pair = None;
-    'search: for i in 0..40 {
-        for j in 0..40 {
-            let p = Vec3::new(-0.9 + 0.045 * i as f32, 1e-3, -0.9 + 0.045 * j as f32);
-            if !(around(p, &shadowed) && around(p, &seen)) {
-                continue;
-            }
-            for (dx, dz) in [
-                (0.2, 0.0),
-                (-0.2, 0.0),
-                (0.0, 0.2),
-                (0.0, -0.2),
-                (0.25, 0.0),
-                (0.0, 0.25),
-            ] {
-                let q = p + Vec3::new(dx, 0.0, dz);
-                if q.x.abs() < 0.9
-                    && q.z.abs() < 0.9
-                    && around(q, &|x| !shadowed(x))
-                    && around(q, &seen)
-                {
-                    pair = Some((p, q));
-                    break 'search;
-                }
-            }
-        }
-    }
-    let (p, q) = pair.expect("a visible shadowed floor point next to a lit one");
+    let (p, q) = floor_shadow_pair(1e-3, &shadowed, &|x| !shadowed(x), &seen)
+        .expect("a visible shadowed floor point next to a lit one");
     let dark = luminance(world_mean(&scene, &img, p, 1));
     let lit = luminance(world_mean(&scene, &img, q, 1));
     eprintln!("shadowed floor {p}: {dark:.5}, lit floor {q}: {lit:.5}; left {left}, right {right}");

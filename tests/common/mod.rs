@@ -144,3 +144,47 @@ pub fn assert_not_blank(img: &FrameImages, what: &str) {
         "{what}: only {lit} of {n} pixels are non-black"
     );
 }
+
+/// Search the default room's floor (at height `y`) for a point the camera sees (`seen`)
+/// that is `shadowed` with a 5 cm margin against the penumbra, and a point within 25 cm of
+/// it that is `lit` with the same margin.
+pub fn floor_shadow_pair(
+    y: f32,
+    shadowed: &dyn Fn(Vec3) -> bool,
+    lit: &dyn Fn(Vec3) -> bool,
+    seen: &dyn Fn(Vec3) -> bool,
+) -> Option<(Vec3, Vec3)> {
+    let around = |p: Vec3, f: &dyn Fn(Vec3) -> bool| {
+        [
+            (0.0, 0.0),
+            (0.05, 0.0),
+            (-0.05, 0.0),
+            (0.0, 0.05),
+            (0.0, -0.05),
+        ]
+        .iter()
+        .all(|&(dx, dz)| f(p + Vec3::new(dx, 0.0, dz)))
+    };
+    for i in 0..40 {
+        for j in 0..40 {
+            let p = Vec3::new(-0.9 + 0.045 * i as f32, y, -0.9 + 0.045 * j as f32);
+            if !(around(p, shadowed) && around(p, seen)) {
+                continue;
+            }
+            for (dx, dz) in [
+                (0.2, 0.0),
+                (-0.2, 0.0),
+                (0.0, 0.2),
+                (0.0, -0.2),
+                (0.25, 0.0),
+                (0.0, 0.25),
+            ] {
+                let q = p + Vec3::new(dx, 0.0, dz);
+                if q.x.abs() < 0.9 && q.z.abs() < 0.9 && around(q, lit) && around(q, seen) {
+                    return Some((p, q));
+                }
+            }
+        }
+    }
+    None
+}
