@@ -66,9 +66,13 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
 
 void main() {
     vec4 nrm = subpassLoad(in_normal);
-    if (nrm.w < 0.5) { // background
-        out_direct = vec4(0.0);
-        return;
+    bool bg = nrm.w < 0.5;
+    if (bg) {
+        if (skip_background()) {
+            out_direct = vec4(0.0);
+            return;
+        }
+        nrm = vec4(0.0, 1.0, 0.0, 1.0); // measurement mode: result discarded below
     }
     vec3 n = nrm.xyz;
     vec3 albedo = subpassLoad(in_albedo).rgb;
@@ -98,5 +102,5 @@ void main() {
     }
     float vis = shadow_visibility(lp, x, n);
     vec3 irradiance = frame.light_radiance.rgb * spot * n_dot_l / d2;
-    out_direct = vec4(albedo / PI * irradiance * vis, 1.0);
+    out_direct = bg ? vec4(0.0) : vec4(albedo / PI * irradiance * vis, 1.0);
 }

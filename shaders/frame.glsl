@@ -5,6 +5,13 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
 };
 
 // Point light helpers (see LIGHT_POINT in shared.h).
+// Screen-space passes return at once on background pixels (frame.view.w = 1, the
+// default). With `--no-background-skip` (0) they do their work on a stand-in surface and
+// discard it, so the saving can be measured; the image is the same either way.
+bool skip_background() {
+    return frame.view.w > 0.5;
+}
+
 bool is_point_light() {
     return frame.light_kind.x > 0.5;
 }

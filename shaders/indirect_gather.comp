@@ -14,10 +14,13 @@ void main() {
     ivec2 size = ivec2(frame.screen.xy);
     ivec2 p = min(q * scale + scale / 2, size - 1);
     vec4 nrm = texelFetch(g_normal, p, 0);
-    if (nrm.w < 0.5) {
+    bool bg = nrm.w < 0.5;
+    if (bg && skip_background()) {
         imageStore(out_e, q, vec4(0.0)); // no geometry: unusable for interpolation
         return;
     }
     vec3 x = texelFetch(g_position, p, 0).xyz;
-    imageStore(out_e, q, vec4(gather(x, nrm.xyz), 1.0));
+    vec3 e = gather(x, bg ? vec3(0.0, 0.0, 1.0) : nrm.xyz);
+    // Measurement mode computes the background too and discards it.
+    imageStore(out_e, q, bg ? vec4(0.0) : vec4(e, 1.0));
 }

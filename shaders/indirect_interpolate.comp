@@ -23,9 +23,13 @@ void main() {
     ivec2 size = ivec2(frame.screen.xy);
     if (any(greaterThanEqual(p, size))) return;
     vec4 nrm = texelFetch(g_normal, p, 0);
-    if (nrm.w < 0.5) {
-        imageStore(out_e, p, vec4(0.0));
-        return;
+    bool bg = nrm.w < 0.5;
+    if (bg) {
+        if (skip_background()) {
+            imageStore(out_e, p, vec4(0.0));
+            return;
+        }
+        nrm = vec4(0.0, 0.0, 1.0, 1.0); // measurement mode: result discarded below
     }
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = nrm.xyz;
@@ -53,7 +57,9 @@ void main() {
         sum += w * e.rgb;
         wsum += w;
     }
-    if (wsum > 0.0) {
+    if (bg) {
+        imageStore(out_e, p, vec4(0.0)); // never a fallback pixel
+    } else if (wsum > 0.0) {
         imageStore(out_e, p, vec4(sum / wsum, 0.0));
     } else {
         uint slot = atomicAdd(fallback_count, 1u);

@@ -42,9 +42,14 @@ void main() {
     float d = texelFetch(depth_tex, p, 0).r;
     vec4 nrm = texelFetch(normal_tex, p, 0);
     // Background: nothing to occlude; AO = 1 keeps the buffer finite everywhere.
-    if (nrm.w < 0.5 || d <= 0.0) {
-        imageStore(ao_out, p, vec4(1.0));
-        return;
+    bool bg = nrm.w < 0.5 || d <= 0.0;
+    if (bg) {
+        if (skip_background()) {
+            imageStore(ao_out, p, vec4(1.0));
+            return;
+        }
+        d = 0.5; // measurement mode: a stand-in surface, result discarded below
+        nrm = vec4(0.0, 0.0, 1.0, 1.0);
     }
     vec3 eye = frame.camera_pos.xyz;
     vec3 x = reconstruct(p, d);
@@ -81,5 +86,5 @@ void main() {
         occlusion += range * normal_term;
     }
     float ao = 1.0 - occlusion / float(max(count, 1u));
-    imageStore(ao_out, p, vec4(clamp(ao, 0.0, 1.0)));
+    imageStore(ao_out, p, vec4(bg ? 1.0 : clamp(ao, 0.0, 1.0)));
 }

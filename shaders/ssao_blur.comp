@@ -30,9 +30,14 @@ void main() {
     if (any(greaterThanEqual(p, size))) return;
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
-    if (nc.w < 0.5 || dc <= 0.0) {
-        imageStore(ao_out, p, vec4(1.0));
-        return;
+    bool bg = nc.w < 0.5 || dc <= 0.0;
+    if (bg) {
+        if (skip_background()) {
+            imageStore(ao_out, p, vec4(1.0));
+            return;
+        }
+        dc = 0.5; // measurement mode: a stand-in surface, result discarded below
+        nc = vec4(0.0, 0.0, 1.0, 1.0);
     }
     vec3 xc = reconstruct(p, dc);
     float sum = 0.0;
@@ -55,5 +60,5 @@ void main() {
         }
     }
     // The centre pixel always has weight 1 in both modes, so wsum >= 1 for geometry.
-    imageStore(ao_out, p, vec4(sum / max(wsum, 1e-6)));
+    imageStore(ao_out, p, vec4(bg ? 1.0 : sum / max(wsum, 1e-6)));
 }

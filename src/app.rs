@@ -1,6 +1,8 @@
 //! The headless runner: scene + settings → N frames → final images + per-pass statistics.
 //! Used by `bounce render` and by the tests.
 
+use crate::culling::ViewCull;
+use crate::frame_plan::{PassStatus, PlannedPass};
 use crate::gpu::{Context, PassTiming};
 use crate::output::{median, PassStat, Stats};
 use crate::renderer::{FrameImages, Renderer, Settings};
@@ -27,23 +29,90 @@ pub fn render(
 /// Frames whose timings a run keeps (after the first); longer runs keep the latest ones.
 pub const MAX_KEPT_FRAMES: usize = 1000;
 
+/// A camera path for `bounce render --frames N`: the camera orbits its target about its
+/// up vector by `orbit_deg` over the run (frame i at orbit_deg · i / (N − 1)). Only the
+/// camera moves, so the shadow map and RSM are reused (see `Settings::cache_light`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraPath {
+    pub orbit_deg: f32,
+}
+
+impl CameraPath {
+    pub fn is_static(&self) -> bool {
+        self.orbit_deg == 0.0
+    }
+
+    /// The camera of frame `i` of `frames`.
+    pub fn camera(
+        &self,
+        start: &crate::scene::Camera,
+        i: u32,
+        frames: u32,
+    ) -> crate::scene::Camera {
+        let t = if frames > 1 {
+            i as f32 / (frames - 1) as f32
+        } else {
+            0.0
+        };
+        let axis = start.up.normalize_or(glam::Vec3::Y);
+        let rot = glam::Quat::from_axis_angle(axis, (self.orbit_deg * t).to_radians());
+        let mut c = start.clone();
+        c.eye = start.target + rot * (start.eye - start.target);
+        c
+    }
+}
+
 /// `render`, calling `after_frame(i)` after frame `i` completed (used by the leak check).
 pub fn render_observed(
     ctx: &Context,
     scene: &Scene,
     settings: &Settings,
     frames: u32,
+    after_frame: impl FnMut(u32),
+) -> Result<RenderResult> {
+    render_path(
+        ctx,
+        scene,
+        settings,
+        frames,
+        CameraPath::default(),
+        after_frame,
+    )
+}
+
+/// `render_observed` with the camera moving along `path`.
+pub fn render_path(
+    ctx: &Context,
+    scene: &Scene,
+    settings: &Settings,
+    frames: u32,
+    path: CameraPath,
     mut after_frame: impl FnMut(u32),
 ) -> Result<RenderResult> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
+    if !path.orbit_deg.is_finite() {
+        bail!(
+            "--orbit = {} must be a finite number of degrees",
+            path.orbit_deg
+        );
+    }
     let mut renderer = Renderer::new(ctx, scene, settings.clone())?;
+    // The moving camera's scene (only the camera changes; cloned once).
+    let mut moving = (!path.is_static()).then(|| scene.clone());
     let mut all = Vec::new();
     let mut wall = Vec::new();
     let mut result = Ok(());
     for i in 0..frames {
         let t0 = std::time::Instant::now();
+        if let Some(m) = moving.as_mut() {
+            m.camera = path.camera(&scene.camera, i, frames);
+            if let Err(e) = renderer.update_uniforms(m) {
+                result = Err(e);
+                break;
+            }
+        }
         let r = renderer.render_frame(ctx, i + 1 == frames);
         wall.push(t0.elapsed().as_secs_f64() * 1e3);
         match r {
@@ -65,10 +134,12 @@ pub fn render_observed(
     }
     let images = result.and_then(|_| renderer.read_images());
     let fallback = renderer.fallback_stats();
+    let plan = renderer.last_plan().to_vec();
+    let culling = renderer.last_culling().to_vec();
     renderer.destroy(ctx);
     let images = images?;
     let fallback = fallback?;
-    let mut stats = summarize(ctx, scene, settings, &all);
+    let mut stats = summarize(ctx, scene, settings, &all, &plan, &culling);
     stats.frames = frames;
     stats.fallback_fraction = fallback.fraction;
     stats.fallback_pixels = fallback.pixels;
@@ -85,32 +156,66 @@ pub fn render_observed(
     })
 }
 
-/// Medians over frames after the first (the first is 2-5× slower on lavapipe).
-pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassTiming>]) -> Stats {
+/// Medians over frames after the first (the first is 2-5× slower on lavapipe). `plan` is
+/// the last frame's plan (every pass with its status); a pass's times are medians over
+/// the timed frames in which it ran, and the frame time is the median of the per-frame
+/// sums (so a pass that ran in only some frames — a light that moved now and then — counts
+/// as often as it ran).
+pub fn summarize(
+    ctx: &Context,
+    scene: &Scene,
+    s: &Settings,
+    frames: &[Vec<PassTiming>],
+    plan: &[PlannedPass],
+    culling: &[ViewCull],
+) -> Stats {
     let timed: &[Vec<PassTiming>] = if frames.len() > 1 {
         &frames[1..]
     } else {
         frames
     };
-    let mut passes = Vec::new();
-    if let Some(first) = timed.first() {
-        for (i, p) in first.iter().enumerate() {
-            let v: Vec<f64> = timed
-                .iter()
-                .filter_map(|f| f.get(i).filter(|q| q.name == p.name).map(|q| q.ms))
-                .collect();
-            passes.push(PassStat {
-                name: p.name.to_string(),
-                median_ms: median(&v),
-                min_ms: v.iter().copied().fold(f64::INFINITY, f64::min),
-                max_ms: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            });
+    // Every planned pass, plus any timed pass the plan does not list.
+    let mut rows: Vec<(&'static str, Option<&PassStatus>)> = plan
+        .iter()
+        .map(|p| (p.decl.name, Some(&p.status)))
+        .collect();
+    for f in timed {
+        for t in f {
+            if !rows.iter().any(|(n, _)| *n == t.name) {
+                rows.push((t.name, None));
+            }
         }
     }
+    let mut passes = Vec::new();
+    for (name, status) in rows {
+        let v: Vec<f64> = timed
+            .iter()
+            .filter_map(|f| f.iter().find(|q| q.name == name).map(|q| q.ms))
+            .collect();
+        let (median_ms, min_ms, max_ms) = if v.is_empty() {
+            (f64::NAN, f64::NAN, f64::NAN)
+        } else {
+            (
+                median(&v),
+                v.iter().copied().fold(f64::INFINITY, f64::min),
+                v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        };
+        passes.push(PassStat {
+            name: name.to_string(),
+            status: status.map_or("run", |s| s.label()).to_string(),
+            reason: status.and_then(|s| s.reason()).map(str::to_string),
+            frames_run: v.len() as u32,
+            median_ms,
+            min_ms,
+            max_ms,
+        });
+    }
     let mut map = serde_json::Map::new();
-    for p in &passes {
+    for p in passes.iter().filter(|p| p.frames_run > 0) {
         map.insert(p.name.clone(), serde_json::json!(p.median_ms));
     }
+    let sums: Vec<f64> = timed.iter().map(|f| f.iter().map(|t| t.ms).sum()).collect();
     Stats {
         scene: scene.name.clone(),
         device: ctx.info.name.clone(),
@@ -122,9 +227,10 @@ pub fn summarize(ctx: &Context, scene: &Scene, s: &Settings, frames: &[Vec<PassT
         timed_frames: timed.len() as u32,
         timestamp_valid_bits: ctx.info.timestamp_valid_bits,
         timestamp_period_ns: ctx.info.timestamp_period_ns,
-        frame_ms: passes.iter().map(|p| p.median_ms).sum(),
+        frame_ms: if sums.is_empty() { 0.0 } else { median(&sums) },
         passes_ms: map,
         passes,
+        culling: culling.to_vec(),
         validation_messages: ctx.validation_message_count(),
         fallback_fraction: 0.0,
         fallback_pixels: 0,

@@ -26,6 +26,9 @@ pub struct Draw {
     pub index_count: u32,
     pub albedo: [f32; 4],
     pub set: vk::DescriptorSet,
+    /// World-space bounds of the submesh (for frustum culling).
+    pub bounds_min: glam::Vec3,
+    pub bounds_max: glam::Vec3,
 }
 
 impl GpuScene {
@@ -104,6 +107,8 @@ impl GpuScene {
                     index_count: s.index_count,
                     albedo: [albedo.x, albedo.y, albedo.z, 1.0],
                     set,
+                    bounds_min: s.bounds_min,
+                    bounds_max: s.bounds_max,
                 }
             })
             .collect();
@@ -117,6 +122,30 @@ impl GpuScene {
             texture_sets,
             draws,
         })
+    }
+
+    /// Replace the vertex positions/normals (same topology: vertex count, indices and
+    /// submeshes unchanged) and the submeshes' bounds, e.g. after moving an object.
+    pub fn update_vertices(&mut self, ctx: &Context, scene: &Scene) -> VkResult<()> {
+        let n = self.vertices.size / std::mem::size_of::<crate::scene::Vertex>() as u64;
+        if scene.vertices.len() as u64 != n || scene.submeshes.len() < self.draws.len() {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "update_geometry: the scene has {} vertices, the renderer {n}; a new topology needs a new renderer",
+                scene.vertices.len()
+            )));
+        }
+        let fresh = ctx.create_buffer_with_data(
+            "vertices",
+            bytemuck::cast_slice(&scene.vertices),
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+        )?;
+        ctx.destroy_buffer(std::mem::replace(&mut self.vertices, fresh));
+        let live = scene.submeshes.iter().filter(|s| s.index_count > 0);
+        for (d, s) in self.draws.iter_mut().zip(live) {
+            d.bounds_min = s.bounds_min;
+            d.bounds_max = s.bounds_max;
+        }
+        Ok(())
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -8,6 +8,8 @@
 pub mod app;
 pub mod bench;
 pub mod compare;
+pub mod culling;
+pub mod frame_plan;
 pub mod gpu;
 pub mod gpu_scene;
 pub mod output;

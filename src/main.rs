@@ -198,6 +198,21 @@ struct RenderArgs {
     /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     scale: f32,
+    /// Camera path: orbit the camera about its target by this many degrees over the
+    /// frames (camera-only motion; the shadow map and RSM are reused).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    orbit: f32,
+    /// Re-render the shadow map and RSM every frame even when the light, the geometry and
+    /// the RSM settings are unchanged.
+    #[arg(long)]
+    no_light_cache: bool,
+    /// Draw every submesh in every view (no frustum culling).
+    #[arg(long)]
+    no_culling: bool,
+    /// Let the screen-space passes do (and discard) their work on background pixels; for
+    /// measuring what skipping them saves.
+    #[arg(long)]
+    no_background_skip: bool,
 }
 
 /// "1/8" → 8, "1" → 1.
@@ -291,6 +306,9 @@ fn settings_of(a: &RenderArgs) -> Settings {
             intensity: a.indirect_intensity,
         },
         view: a.view,
+        cull: !a.no_culling,
+        cache_light: !a.no_light_cache,
+        skip_background: !a.no_background_skip,
         ..Settings::default()
     }
 }
@@ -351,7 +369,8 @@ fn render(a: RenderArgs) -> Result<()> {
     let mut baseline = None;
     let mut last = None;
     let progress = a.frames >= 1000;
-    let r = bounce::app::render_observed(&ctx, &scene, &settings, a.frames, |i| {
+    let path = bounce::app::CameraPath { orbit_deg: a.orbit };
+    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
         if !a.check_leaks {
             return;
         }

@@ -89,6 +89,12 @@ pub fn srgb_to_linear(v: u8) -> f32 {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PassStat {
     pub name: String,
+    /// "run", "skipped" or "cached" in the last frame.
+    pub status: String,
+    /// Why it was skipped or cached.
+    pub reason: Option<String>,
+    /// Timed frames in which it ran (its times are medians over those; NaN → null when 0).
+    pub frames_run: u32,
     pub median_ms: f64,
     pub min_ms: f64,
     pub max_ms: f64,
@@ -110,6 +116,8 @@ pub struct Stats {
     /// Pass name → median milliseconds, in frame order.
     pub passes_ms: serde_json::Map<String, serde_json::Value>,
     pub passes: Vec<PassStat>,
+    /// Drawn and culled triangles per view in the last frame.
+    pub culling: Vec<crate::culling::ViewCull>,
     /// Sum of the per-pass medians.
     pub frame_ms: f64,
     pub validation_messages: u64,
@@ -134,14 +142,25 @@ impl Stats {
             self.timed_frames
         );
         s += &format!(
-            "{:<22} {:>10} {:>10} {:>10}\n",
-            "pass", "median ms", "min ms", "max ms"
+            "{:<22} {:>10} {:>10} {:>10}  {}\n",
+            "pass", "median ms", "min ms", "max ms", "status"
         );
         for p in &self.passes {
-            s += &format!(
-                "{:<22} {:>10.3} {:>10.3} {:>10.3}\n",
-                p.name, p.median_ms, p.min_ms, p.max_ms
-            );
+            let status = match &p.reason {
+                Some(r) => format!("{} ({r})", p.status),
+                None => p.status.clone(),
+            };
+            if p.frames_run == 0 {
+                s += &format!(
+                    "{:<22} {:>10} {:>10} {:>10}  {status}\n",
+                    p.name, "-", "-", "-"
+                );
+            } else {
+                s += &format!(
+                    "{:<22} {:>10.3} {:>10.3} {:>10.3}  {status}\n",
+                    p.name, p.median_ms, p.min_ms, p.max_ms
+                );
+            }
         }
         s += &format!("{:<22} {:>10.3}\n", "frame (sum)", self.frame_ms);
         s += &format!("{:<22} {:>10.3}\n", "frame (CPU wall)", self.frame_wall_ms);
@@ -150,6 +169,12 @@ impl Stats {
             self.fallback_pixels,
             100.0 * self.fallback_fraction
         );
+        for c in &self.culling {
+            s += &format!(
+                "culling {:<12} drawn {:>9} triangles, culled {:>9}\n",
+                c.view, c.drawn_triangles, c.culled_triangles
+            );
+        }
         s
     }
 

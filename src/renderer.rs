@@ -1,6 +1,8 @@
 //! The frame: an ordered list of passes (see `passes`), each recorded between a named
 //! GPU timestamp pair, plus readback of the final images.
 
+use crate::culling::{cull, ViewCull};
+use crate::frame_plan::{prune, PassStatus, PlannedPass, Stage, SyncState};
 use crate::gpu::{Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::passes::check_finite::{CheckFinite, Checked};
@@ -35,6 +37,14 @@ pub struct Settings {
     pub indirect: IndirectSettings,
     /// Which buffer the composite writes.
     pub view: View,
+    /// Frustum-cull submeshes per view (camera, light faces) by their bounds.
+    pub cull: bool,
+    /// Reuse the shadow map / RSM while the light, the geometry and the RSM settings are
+    /// unchanged (camera-only motion).
+    pub cache_light: bool,
+    /// Screen-space passes return at once on background pixels (off only to measure what
+    /// that saves: the work is then done and discarded, the image is the same).
+    pub skip_background: bool,
 }
 
 /// Buffers `bounce render --view` can write instead of the final image.
@@ -99,6 +109,9 @@ impl Default for Settings {
             ssao: SsaoSettings::default(),
             indirect: IndirectSettings::default(),
             view: View::Final,
+            cull: true,
+            cache_light: true,
+            skip_background: true,
         }
     }
 }
@@ -412,7 +425,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             s.view.mode() as f32,
             if s.ssao.enabled { 1.0 } else { 0.0 },
             scene.camera.far,
-            0.0,
+            if s.skip_background { 1.0 } else { 0.0 },
         ),
         bounds_min: bounds.0.extend(0.0),
         bounds_max: bounds.1.extend(0.0),
@@ -437,31 +450,107 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
     }
 }
 
-/// The frame's passes for these settings, in recording order.
-pub fn frame_plan(s: &Settings) -> Vec<PassDecl> {
-    let mut v = vec![if s.indirect.enabled {
-        passes::rsm::DECL
-    } else {
-        passes::rsm::SHADOW_ONLY_DECL
-    }];
-    v.push(passes::gbuffer::DECL);
-    v.push(passes::direct_light::DECL);
-    if s.ssao.enabled {
-        v.push(passes::ssao::DECL);
-        v.push(passes::ssao::BLUR_DECL);
-    }
-    if s.indirect.enabled {
-        if s.indirect.interpolation {
-            v.push(passes::indirect::GATHER_DECL);
-            v.push(passes::indirect::INTERPOLATE_DECL);
-            v.push(passes::indirect::FALLBACK_DECL);
-        } else {
-            v.push(passes::indirect::FULL_GATHER_DECL);
+/// The resources the composite shows for the view (what the frame plan keeps alive).
+pub fn view_reads(s: &Settings) -> Vec<&'static str> {
+    match s.view {
+        View::Final => {
+            let mut v = vec!["direct", "albedo"];
+            if s.ssao.enabled {
+                v.push("ao");
+            }
+            if s.indirect.enabled {
+                v.push("indirect");
+            }
+            v
         }
+        View::Direct => vec!["direct"],
+        View::Ao => vec!["ao"],
+        View::AoRaw => vec!["ao_raw"],
+        View::Normal => vec!["normal"],
+        View::Depth | View::Position => vec!["position"],
+        View::Albedo => vec!["albedo"],
+        View::RsmFlux => vec!["rsm_flux"],
+        View::RsmNormal => vec!["rsm_normal"],
+        View::RsmPosition => vec!["rsm_position"],
+        View::IndirectLowres => vec!["indirect_lowres"],
+        View::Indirect | View::FallbackMask => vec!["indirect"],
     }
-    v.push(passes::composite::DECL);
+}
+
+/// Every pass a frame can have, in recording order, with what these settings make of it:
+/// run, or skipped with the reason (AO off, indirect off, shadows and indirect off, a view
+/// that does not show the pass's outputs). Skipped passes are never recorded; those
+/// skipped by the settings are not allocated either. The renderer adds, per frame, the
+/// light's cache and empty-frustum decisions (`Renderer::last_plan`).
+pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
+    let pass = |decl, off: Option<&'static str>| PlannedPass {
+        decl,
+        status: match off {
+            Some(why) => PassStatus::Skipped(why),
+            None => PassStatus::Run,
+        },
+    };
+    let ind = s.indirect.enabled;
+    let mut v = vec![pass(
+        if ind {
+            passes::rsm::DECL
+        } else {
+            passes::rsm::SHADOW_ONLY_DECL
+        },
+        (!s.shadows && !ind).then_some("shadows and indirect light are off"),
+    )];
+    v.push(pass(passes::gbuffer::DECL, None));
+    v.push(pass(passes::direct_light::DECL, None));
+    let ao_off = (!s.ssao.enabled).then_some("SSAO is off");
+    v.push(pass(passes::ssao::DECL, ao_off));
+    v.push(pass(passes::ssao::BLUR_DECL, ao_off));
+    let ind_off = (!ind).then_some("indirect light is off");
+    if s.indirect.interpolation {
+        v.push(pass(passes::indirect::GATHER_DECL, ind_off));
+        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
+        v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
+    } else {
+        v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
+    }
+    prune(&mut v, &view_reads(s), "the view does not show its outputs");
+    v.push(pass(passes::composite::DECL, None));
     v
 }
+
+/// Why the light pass is skipped when there is nothing for it to do.
+const NO_LIGHT: &str = "the scene has no light";
+const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
+
+/// The readback of the final images (not timed).
+const READBACK_DECL: PassDecl = PassDecl {
+    name: "readback",
+    stage: Stage::Transfer,
+    reads: &["final_hdr", "final_ldr"],
+    writes: &["readback"],
+};
+
+/// BOUNCE_CHECK_FINITE's pass over every intermediate buffer (not timed).
+const CHECK_DECL: PassDecl = PassDecl {
+    name: "check_finite",
+    stage: Stage::Compute,
+    reads: &[
+        "normal",
+        "albedo",
+        "position",
+        "lightpos",
+        "depth",
+        "direct",
+        "shadow_depth",
+        "ao_raw",
+        "ao",
+        "rsm_position",
+        "rsm_normal",
+        "rsm_flux",
+        "indirect_lowres",
+        "indirect",
+    ],
+    writes: &["check_counts"],
+};
 
 /// The final images of a frame, read back from the GPU.
 pub struct FrameImages {
@@ -485,7 +574,8 @@ pub struct Renderer {
     targets: DeferredTargets,
     gbuffer: GBuffer,
     direct: DirectLight,
-    ssao: Ssao,
+    /// None when AO is off (no AO targets are allocated).
+    ssao: Option<Ssao>,
     composite: Composite,
     timer: GpuTimer,
     readback_hdr: Buffer,
@@ -493,12 +583,41 @@ pub struct Renderer {
     uniforms: FrameUniforms,
     /// BOUNCE_CHECK_FINITE=1: NaN/Inf counting over every intermediate buffer.
     check: Option<CheckFinite>,
+    /// Access history of the named resources (barriers, across frames).
+    sync: SyncState,
+    /// What the shadow map / RSM hold: None = never written; Some(empty) = cleared;
+    /// otherwise the `light_key` they were rendered with.
+    light_content: Option<Vec<u8>>,
+    /// Whether the deferred targets were ever written (a view that prunes the G-buffer
+    /// clears them once so that every sampled image has a defined layout).
+    targets_written: bool,
+    /// Bumped by `update_geometry`; part of the light key.
+    geometry_version: u64,
+    has_light: bool,
+    last_plan: Vec<PlannedPass>,
+    last_culling: Vec<ViewCull>,
 }
 
 impl Renderer {
-    /// The passes this renderer records, in order.
+    /// The passes this renderer's settings run, in order (before the per-frame cache and
+    /// empty-light decisions; see `last_plan`).
     pub fn passes(&self) -> Vec<PassDecl> {
         frame_plan(&self.settings)
+            .into_iter()
+            .filter(|p| p.status == PassStatus::Run)
+            .map(|p| p.decl)
+            .collect()
+    }
+
+    /// Every pass of the last recorded frame with its status (run / skipped / cached).
+    pub fn last_plan(&self) -> &[PlannedPass] {
+        &self.last_plan
+    }
+
+    /// Drawn and culled triangles per view of the last recorded frame (camera; the light
+    /// or its cube faces when the shadow map / RSM was rendered).
+    pub fn last_culling(&self) -> &[ViewCull] {
+        &self.last_culling
     }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
@@ -558,13 +677,15 @@ impl Renderer {
             owned.gbuffer = Some(gbuffer);
             let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
             owned.direct = Some(direct);
-            let radius = ssao_radius(scene, &settings);
-            let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
-            owned.ssao = Some(ssao);
+            if settings.ssao.enabled {
+                let radius = ssao_radius(scene, &settings);
+                let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
+                owned.ssao = Some(ssao);
+            }
             let composite = Composite::new(
                 ctx,
                 t,
-                owned.ssao.as_ref().unwrap(),
+                owned.ssao.as_ref(),
                 owned.shadow.as_ref().unwrap(),
                 owned.indirect.as_ref(),
                 frame_layout,
@@ -592,13 +713,20 @@ impl Renderer {
                 targets: owned.targets.take().unwrap(),
                 gbuffer: owned.gbuffer.take().unwrap(),
                 direct: owned.direct.take().unwrap(),
-                ssao: owned.ssao.take().unwrap(),
+                ssao: owned.ssao.take(),
                 composite: owned.composite.take().unwrap(),
                 timer: owned.timer.take().unwrap(),
                 readback_hdr,
                 readback_ldr,
                 uniforms,
                 check: None,
+                sync: SyncState::default(),
+                light_content: None,
+                targets_written: false,
+                geometry_version: 0,
+                has_light: !scene.lights.is_empty(),
+                last_plan: Vec::new(),
+                last_culling: Vec::new(),
             })
         })();
         if r.is_err() {
@@ -659,15 +787,15 @@ impl Renderer {
                 layout: ro,
             },
         ];
-        if self.ssao.enabled() {
+        if let Some(ssao) = &self.ssao {
             v.push(Checked {
                 name: "ao raw",
-                image: &self.ssao.ao_raw,
+                image: &ssao.ao_raw,
                 layout: general,
             });
             v.push(Checked {
                 name: "ao",
-                image: &self.ssao.ao,
+                image: &ssao.ao,
                 layout: general,
             });
         }
@@ -712,7 +840,78 @@ impl Renderer {
             ));
         }
         self.uniforms = frame_uniforms(scene, &self.settings);
+        self.has_light = !scene.lights.is_empty();
         self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms))
+    }
+
+    /// New vertex data for the same topology (an object moved, scaled or deformed): the
+    /// vertex buffer is replaced, the uniforms (bounds, light depth range) recomputed, and
+    /// the cached shadow map / RSM invalidated.
+    pub fn update_geometry(&mut self, ctx: &Context, scene: &Scene) -> VkResult<()> {
+        ctx.wait_idle()?;
+        self.scene.update_vertices(ctx, scene)?;
+        self.geometry_version += 1;
+        self.update_uniforms(scene)
+    }
+
+    /// Everything the shadow map and RSM depend on besides the (fixed) settings and
+    /// materials: the light's uniforms and the geometry version.
+    fn light_key(&self) -> Vec<u8> {
+        let u = &self.uniforms;
+        let mut k = Vec::with_capacity(640);
+        k.extend_from_slice(bytemuck::bytes_of(&u.light_view_proj));
+        for v in [
+            &u.light_pos,
+            &u.light_dir,
+            &u.light_radiance,
+            &u.spot_cos,
+            &u.shadow,
+            &u.light_kind,
+        ] {
+            k.extend_from_slice(bytemuck::bytes_of(v));
+        }
+        k.extend_from_slice(bytemuck::cast_slice(&u.face_view_proj));
+        k.extend_from_slice(&self.geometry_version.to_le_bytes());
+        k
+    }
+
+    /// This frame's plan (settings plus the light's cache and empty-frustum decisions)
+    /// and the per-view draw lists (camera; each light layer).
+    fn plan_frame(&mut self) -> (Vec<PlannedPass>, Vec<bool>, Vec<Vec<bool>>) {
+        let mut plan = frame_plan(&self.settings);
+        let draws = &self.scene.draws;
+        let cull_on = self.settings.cull;
+        let (camera, cam_stats) = cull(draws, &self.uniforms.view_proj, cull_on, "camera");
+        let mut culling = vec![cam_stats];
+        let mut light = Vec::new();
+        if plan[0].status == PassStatus::Run {
+            let key = self.light_key();
+            if self.settings.cache_light && self.light_content.as_ref() == Some(&key) {
+                plan[0].status = PassStatus::Cached("light, geometry and RSM settings unchanged");
+            } else {
+                let layers = self.shadow.layers() as usize;
+                let mut drawn = 0;
+                for face in 0..layers {
+                    let name = if layers == 1 {
+                        "light".to_string()
+                    } else {
+                        format!("light face {face}")
+                    };
+                    let vp = &self.uniforms.face_view_proj[face];
+                    let (vis, st) = cull(draws, vp, cull_on, &name);
+                    drawn += st.drawn_triangles;
+                    culling.push(st);
+                    light.push(vis);
+                }
+                if !self.has_light {
+                    plan[0].status = PassStatus::Skipped(NO_LIGHT);
+                } else if drawn == 0 {
+                    plan[0].status = PassStatus::Skipped(EMPTY_LIGHT);
+                }
+            }
+        }
+        self.last_culling = culling;
+        (plan, camera, light)
     }
 
     /// Record, submit and wait for one frame; returns the per-pass GPU times.
@@ -746,6 +945,13 @@ impl Renderer {
     /// `display_image()` is in TRANSFER_SRC_OPTIMAL layout; read the timings with
     /// `timings()` once the submission completed.
     pub fn record(&mut self, cmd: &Cmd, readback: bool) {
+        let (plan, camera, light) = self.plan_frame();
+        let key = self.light_key();
+        let runs = |name: &str| {
+            plan.iter()
+                .any(|p| p.decl.name == name && p.status == PassStatus::Run)
+        };
+        let direct_runs = runs(passes::direct_light::DECL.name);
         let Renderer {
             scene,
             frame_set,
@@ -760,57 +966,131 @@ impl Renderer {
             readback_hdr,
             readback_ldr,
             check,
+            sync,
+            light_content,
+            targets_written,
             ..
         } = self;
         let frame_set = *frame_set;
-        {
-            timer.reset(cmd);
-            timer.begin(cmd, shadow.decl().name);
-            shadow.record(cmd, scene, frame_set);
-            timer.end(cmd);
-
-            timer.begin(cmd, passes::gbuffer::DECL.name);
-            targets.begin(cmd);
-            gbuffer.record(cmd, scene, frame_set);
-            timer.end(cmd);
-            cmd.next_subpass();
-            timer.begin(cmd, passes::direct_light::DECL.name);
-            direct.record(cmd, frame_set);
-            cmd.end_render_pass();
-            timer.end(cmd);
-
-            if ssao.enabled() {
-                timer.begin(cmd, passes::ssao::DECL.name);
-                ssao.record(cmd, frame_set);
-                timer.end(cmd);
-                timer.begin(cmd, passes::ssao::BLUR_DECL.name);
-                ssao.record_blur(cmd, frame_set);
-                timer.end(cmd);
+        // The barrier a pass (or a render pass's subpasses) needs, from the declarations.
+        let barrier = |decls: &[&PassDecl], sync: &mut SyncState| {
+            if let Some(b) = sync.before_all(decls) {
+                cmd.memory_barrier(b.src_stage, b.src_access, b.dst_stage, b.dst_access);
             }
-
-            if let Some(ind) = indirect.as_ref() {
-                ind.record(cmd, frame_set, timer);
-            }
-
-            timer.begin(cmd, passes::composite::DECL.name);
-            composite.record(cmd, frame_set);
-            timer.end(cmd);
-
-            if let Some(check) = check.as_ref() {
-                check.record(cmd);
-            }
-
-            if readback {
-                cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
-                cmd.copy_image_to_buffer(&composite.ldr, readback_ldr);
-                cmd.memory_barrier(
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::PipelineStageFlags::HOST,
-                    vk::AccessFlags::HOST_READ,
-                );
+        };
+        timer.reset(cmd);
+        for p in &plan {
+            let decl = &p.decl;
+            let name = decl.name;
+            let run = p.status == PassStatus::Run;
+            match name {
+                "rsm" | "shadow_map" => {
+                    if run {
+                        barrier(&[decl], sync);
+                        timer.begin(cmd, name);
+                        shadow.record(cmd, scene, frame_set, &light);
+                        timer.end(cmd);
+                        *light_content = Some(key.clone());
+                    } else if let PassStatus::Skipped(why) = p.status {
+                        // Not recorded, but its targets are sampled: they must hold "no
+                        // occluder, no flux" (an empty light) or at least be defined.
+                        let empty_light = why == NO_LIGHT || why == EMPTY_LIGHT;
+                        let clear = if empty_light {
+                            light_content.as_deref() != Some(&[])
+                        } else {
+                            light_content.is_none()
+                        };
+                        if clear {
+                            barrier(&[decl], sync);
+                            let none = vec![vec![false; scene.draws.len()]; 6];
+                            shadow.record(cmd, scene, frame_set, &none);
+                            *light_content = Some(Vec::new());
+                        }
+                    }
+                }
+                "gbuffer" => {
+                    // Subpass 0 of the deferred render pass; direct_light is subpass 1.
+                    if !run && *targets_written {
+                        continue;
+                    }
+                    let mut decls = vec![decl];
+                    if direct_runs {
+                        decls.push(&passes::direct_light::DECL);
+                    }
+                    barrier(&decls, sync);
+                    if run {
+                        timer.begin(cmd, name);
+                    }
+                    targets.begin(cmd);
+                    if run {
+                        gbuffer.record(cmd, scene, frame_set, &camera);
+                        timer.end(cmd);
+                    }
+                    cmd.next_subpass();
+                    if direct_runs {
+                        timer.begin(cmd, passes::direct_light::DECL.name);
+                        direct.record(cmd, frame_set);
+                    }
+                    cmd.end_render_pass();
+                    if direct_runs {
+                        timer.end(cmd);
+                    }
+                    *targets_written = true;
+                }
+                "composite" => {
+                    barrier(&[decl], sync);
+                    timer.begin(cmd, name);
+                    composite.record(cmd, frame_set);
+                    timer.end(cmd);
+                }
+                _ if !run => {}
+                "direct_light" => {} // recorded with the G-buffer
+                "ssao" | "ssao_blur" => {
+                    let Some(ssao) = ssao.as_ref() else { continue };
+                    barrier(&[decl], sync);
+                    timer.begin(cmd, name);
+                    if name == "ssao" {
+                        ssao.record(cmd, frame_set);
+                    } else {
+                        ssao.record_blur(cmd, frame_set);
+                    }
+                    timer.end(cmd);
+                }
+                _ => {
+                    let Some(ind) = indirect.as_ref() else {
+                        continue;
+                    };
+                    barrier(&[decl], sync);
+                    timer.begin(cmd, name);
+                    match name {
+                        "indirect_gather" if !ind.interpolates() => {
+                            ind.record_full_gather(cmd, frame_set)
+                        }
+                        "indirect_gather" => ind.record_gather(cmd, frame_set),
+                        "indirect_interpolate" => ind.record_interpolate(cmd, frame_set),
+                        "indirect_fallback" => ind.record_fallback(cmd, frame_set),
+                        other => unreachable!("pass {other} has no recorder"),
+                    }
+                    timer.end(cmd);
+                }
             }
         }
+        if let Some(check) = check.as_ref() {
+            barrier(&[&CHECK_DECL], sync);
+            check.record(cmd);
+        }
+        if readback {
+            barrier(&[&READBACK_DECL], sync);
+            cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
+            cmd.copy_image_to_buffer(&composite.ldr, readback_ldr);
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::HOST,
+                vk::AccessFlags::HOST_READ,
+            );
+        }
+        self.last_plan = plan;
     }
 
     /// Per-pass GPU times of the last completed frame.
@@ -893,7 +1173,7 @@ impl Renderer {
             targets: Some(self.targets),
             gbuffer: Some(self.gbuffer),
             direct: Some(self.direct),
-            ssao: Some(self.ssao),
+            ssao: self.ssao,
             composite: Some(self.composite),
             timer: Some(self.timer),
         }

@@ -5,6 +5,7 @@
 mod common;
 
 use bounce::app::render;
+use bounce::frame_plan::PassStatus;
 use bounce::renderer::{frame_plan, project_to_pixel, Renderer, Settings};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
@@ -27,19 +28,27 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     let r = render(&ctx, &scene, &settings(256, 256), 3).expect("render");
     assert_eq!(r.images.hdr.len(), 256 * 256 * 4);
     assert_eq!(non_finite(&r.images.hdr), 0, "NaN/Inf in the linear output");
-    // Every listed pass ran and has a finite, positive time.
+    // Every pass of the plan is listed; those that ran in the timed frames (2 and 3)
+    // have a finite, positive time. The static camera reuses the RSM after frame 1.
     let names: Vec<_> = r.stats.passes.iter().map(|p| p.name.as_str()).collect();
     let expected: Vec<_> = frame_plan(&settings(256, 256))
         .iter()
-        .map(|p| p.name)
+        .filter(|p| p.status == PassStatus::Run)
+        .map(|p| p.decl.name)
         .collect();
     assert_eq!(names, expected);
     for p in &r.stats.passes {
+        if p.name == "rsm" {
+            assert_eq!((p.status.as_str(), p.frames_run), ("cached", 0), "{p:?}");
+            continue;
+        }
+        assert_eq!(p.status, "run", "{p:?}");
         assert!(
-            p.median_ms.is_finite() && p.median_ms > 0.0,
-            "{}: {} ms",
+            p.median_ms.is_finite() && p.median_ms > 0.0 && p.frames_run == 2,
+            "{}: {} ms over {} frames",
             p.name,
-            p.median_ms
+            p.median_ms,
+            p.frames_run
         );
     }
     assert_eq!(r.stats.triangles, DEFAULT_SCENE_TRIANGLES);

@@ -433,11 +433,12 @@ fn time_frames(
         wall.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let fallback = r.fallback_stats()?;
-    let stats = crate::app::summarize(ctx, scene, settings, &all);
+    let stats = crate::app::summarize(ctx, scene, settings, &all, r.last_plan(), r.last_culling());
     Ok(Timing {
         passes: stats
             .passes
             .iter()
+            .filter(|p| p.frames_run > 0)
             .map(|p| PassTime {
                 name: p.name.clone(),
                 ms: p.median_ms,

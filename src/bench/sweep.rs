@@ -120,6 +120,9 @@ impl Config {
                 ..IndirectSettings::default()
             },
             view: View::Final,
+            // The sweeps measure what every pass costs in a full frame: a static camera
+            // would otherwise reuse the RSM after the warm-up frame.
+            cache_light: false,
             ..Settings::default()
         }
     }

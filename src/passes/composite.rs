@@ -6,7 +6,7 @@ use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
 use super::indirect::Indirect;
 use super::rsm::Rsm;
 use super::ssao::Ssao;
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
 use crate::shaders;
@@ -15,7 +15,21 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "composite",
-    reads: &["direct", "albedo", "ao", "indirect"],
+    stage: Stage::Graphics,
+    // Everything it samples (which of them a view shows: `renderer::view_reads`).
+    reads: &[
+        "direct",
+        "albedo",
+        "normal",
+        "position",
+        "ao",
+        "ao_raw",
+        "indirect",
+        "indirect_lowres",
+        "rsm_position",
+        "rsm_normal",
+        "rsm_flux",
+    ],
     writes: &["final_hdr", "final_ldr"],
 };
 
@@ -49,7 +63,7 @@ impl Composite {
     pub fn new(
         ctx: &Context,
         targets: &DeferredTargets,
-        ssao: &Ssao,
+        ssao: Option<&Ssao>,
         rsm: &Rsm,
         indirect: Option<&Indirect>,
         frame_layout: vk::DescriptorSetLayout,
@@ -160,13 +174,17 @@ impl Composite {
             targets.albedo.view,
             sampler,
         );
-        ctx.write_sampled_general(set, shared::BINDING_COMPOSITE_AO, ssao.ao.view, sampler);
-        ctx.write_sampled_general(
-            set,
-            shared::BINDING_COMPOSITE_AO_RAW,
-            ssao.ao_raw.view,
-            sampler,
-        );
+        // AO off: no AO targets exist; the shader uses AO = 1 (frame.view.y = 0).
+        let (ao, ao_raw, al) = match ssao {
+            Some(s) => (s.ao.view, s.ao_raw.view, vk::ImageLayout::GENERAL),
+            None => (
+                dummy.view,
+                dummy.view,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            ),
+        };
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_AO, ao, sampler, al);
+        ctx.write_sampled(set, shared::BINDING_COMPOSITE_AO_RAW, ao_raw, sampler, al);
         ctx.write_image(
             set,
             shared::BINDING_COMPOSITE_NORMAL,

@@ -4,7 +4,7 @@
 
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, VertexLayout};
 use crate::shaders;
@@ -13,6 +13,7 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "direct_light",
+    stage: Stage::Graphics,
     reads: &["normal", "albedo", "position", "lightpos", "shadow_depth"],
     writes: &["direct"],
 };

@@ -3,7 +3,7 @@
 //! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
 //! attachments without a round trip through memory on tiled GPUs.
 
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
 use crate::gpu_scene::GpuScene;
@@ -12,6 +12,7 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "gbuffer",
+    stage: Stage::Graphics,
     reads: &["geometry", "textures"],
     writes: &["normal", "albedo", "position", "lightpos", "depth"],
 };
@@ -258,7 +259,14 @@ impl GBuffer {
     }
 
     /// Record subpass 0 (the render pass must have been begun with `DeferredTargets::begin`).
-    pub fn record(&self, cmd: &Cmd, scene: &GpuScene, frame_set: vk::DescriptorSet) {
+    /// Only the draws that `visible` marks (frustum culling) are recorded.
+    pub fn record(
+        &self,
+        cmd: &Cmd,
+        scene: &GpuScene,
+        frame_set: vk::DescriptorSet,
+        visible: &[bool],
+    ) {
         cmd.bind_graphics(self.pipeline);
         cmd.bind_sets(
             vk::PipelineBindPoint::GRAPHICS,
@@ -267,7 +275,7 @@ impl GBuffer {
             &[frame_set],
         );
         cmd.bind_vertex_index(&scene.vertices, &scene.indices);
-        for d in &scene.draws {
+        for (d, _) in scene.draws.iter().zip(visible).filter(|(_, &v)| v) {
             cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
             cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
             cmd.draw_indexed(d.index_count, d.first_index);

@@ -12,7 +12,7 @@
 
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
@@ -22,6 +22,7 @@ use gpu_allocator::MemoryLocation;
 
 pub const GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
+    stage: Stage::Compute,
     reads: &[
         "position",
         "normal",
@@ -33,24 +34,28 @@ pub const GATHER_DECL: PassDecl = PassDecl {
 };
 pub const INTERPOLATE_DECL: PassDecl = PassDecl {
     name: "indirect_interpolate",
+    stage: Stage::Compute,
     reads: &["indirect_lowres", "position", "normal"],
-    writes: &["indirect", "fallback_list"],
+    writes: &["indirect", "fallback_list", "fallback_counters"],
 };
 pub const FALLBACK_DECL: PassDecl = PassDecl {
     name: "indirect_fallback",
+    stage: Stage::Compute,
     reads: &[
         "fallback_list",
+        "fallback_counters",
         "position",
         "normal",
         "rsm_position",
         "rsm_normal",
         "rsm_flux",
     ],
-    writes: &["indirect"],
+    writes: &["indirect", "fallback_args"],
 };
 /// The gather at full resolution (`--no-interpolation`).
 pub const FULL_GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
+    stage: Stage::Compute,
     reads: &[
         "position",
         "normal",
@@ -412,6 +417,11 @@ impl Indirect {
         })
     }
 
+    /// Whether the low-resolution gather + interpolation + fallback path is used.
+    pub fn interpolates(&self) -> bool {
+        self.settings.interpolation
+    }
+
     /// Pixels per low-res sample actually used (1 without interpolation).
     pub fn scale(&self) -> u32 {
         if self.settings.interpolation {
@@ -431,89 +441,64 @@ impl Indirect {
         );
     }
 
-    fn compute_to_compute(cmd: &Cmd) {
+    /// `--no-interpolation`: the gather at every pixel, into `indirect`.
+    pub fn record_full_gather(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        let ext = self.indirect.extent;
+        self.bind(cmd, frame_set, 1, self.gather);
+        cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
+    }
+
+    /// The gather at the low-resolution samples, into `lowres`.
+    pub fn record_gather(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        self.bind(cmd, frame_set, 0, self.gather);
+        let le = self.lowres.extent;
+        cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
+    }
+
+    /// Geometry-aware interpolation into `indirect`, appending the pixels it cannot serve
+    /// to the fallback list (the counters start at zero).
+    pub fn record_interpolate(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        cmd.fill_buffer(&self.counters, 0);
+        // Within the pass: the cleared counters before the shader's atomics.
         cmd.memory_barrier(
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
             vk::PipelineStageFlags::COMPUTE_SHADER,
             vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
         );
+        let ext = self.indirect.extent;
+        self.bind(cmd, frame_set, 1, self.interpolate);
+        cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
     }
 
-    /// Record the frame's indirect passes, each between its own timestamps.
-    pub fn record(
-        &self,
-        cmd: &Cmd,
-        frame_set: vk::DescriptorSet,
-        timer: &mut crate::gpu::GpuTimer,
-    ) {
-        // Last frame's reads (composite, readback copies, indirect args) finish before
-        // this frame's writes; then the counters start at zero.
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::FRAGMENT_SHADER
-                | vk::PipelineStageFlags::COMPUTE_SHADER
-                | vk::PipelineStageFlags::DRAW_INDIRECT
-                | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::empty(),
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::empty(),
-        );
-        let ext = self.indirect.extent;
-        if !self.settings.interpolation {
-            timer.begin(cmd, FULL_GATHER_DECL.name);
-            self.bind(cmd, frame_set, 1, self.gather);
-            cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
-        } else {
-            cmd.fill_buffer(&self.counters, 0);
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-            );
-            timer.begin(cmd, GATHER_DECL.name);
-            self.bind(cmd, frame_set, 0, self.gather);
-            let le = self.lowres.extent;
-            cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
-            // Each pass's outgoing barrier precedes its end timestamp, so its time includes
-            // its completion (lavapipe runs dispatches asynchronously until a barrier).
-            Self::compute_to_compute(cmd);
-            timer.end(cmd);
-            timer.begin(cmd, INTERPOLATE_DECL.name);
-            self.bind(cmd, frame_set, 1, self.interpolate);
-            cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
-            Self::compute_to_compute(cmd);
-            timer.end(cmd);
-            timer.begin(cmd, FALLBACK_DECL.name);
-            self.bind(cmd, frame_set, 1, self.args_pipe);
-            cmd.dispatch(1, 1, 1);
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::INDIRECT_COMMAND_READ | vk::AccessFlags::SHADER_READ,
-            );
-            self.bind(cmd, frame_set, 1, self.fallback);
-            cmd.dispatch_indirect(&self.args);
-        }
+    /// The full gather for the listed pixels: an indirect dispatch whose group count a
+    /// one-invocation shader computes from the list length on the GPU (zero groups when
+    /// nothing failed); then the counters are copied for `fallback_stats`.
+    pub fn record_fallback(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        self.bind(cmd, frame_set, 1, self.args_pipe);
+        cmd.dispatch(1, 1, 1);
+        // Within the pass: the arguments before the indirect dispatch reads them.
         cmd.memory_barrier(
             vk::PipelineStageFlags::COMPUTE_SHADER,
             vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::FRAGMENT_SHADER
-                | vk::PipelineStageFlags::COMPUTE_SHADER
-                | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::SHADER_READ | vk::AccessFlags::TRANSFER_READ,
+            vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::INDIRECT_COMMAND_READ | vk::AccessFlags::SHADER_READ,
         );
-        timer.end(cmd);
-        if self.settings.interpolation {
-            cmd.copy_buffer(&self.counters, &self.counters_host, 8);
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::HOST,
-                vk::AccessFlags::HOST_READ,
-            );
-        }
+        self.bind(cmd, frame_set, 1, self.fallback);
+        cmd.dispatch_indirect(&self.args);
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::COMPUTE_SHADER,
+            vk::AccessFlags::SHADER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_READ,
+        );
+        cmd.copy_buffer(&self.counters, &self.counters_host, 8);
+        cmd.memory_barrier(
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::HOST,
+            vk::AccessFlags::HOST_READ,
+        );
     }
 
     /// Fallback counters of the last completed frame.

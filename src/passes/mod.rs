@@ -20,10 +20,15 @@ pub mod indirect;
 pub mod rsm;
 pub mod ssao;
 
-/// A pass as the frame sees it: a name and the named resources it reads and writes.
-#[derive(Clone, Copy, Debug)]
+pub use crate::frame_plan::Stage;
+
+/// A pass as the frame sees it: a name, the kind of work it records (which decides the
+/// pipeline stages of its accesses) and the named resources it reads and writes. The
+/// frame plan (`frame_plan`) prunes passes and places barriers from these declarations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PassDecl {
     pub name: &'static str,
+    pub stage: Stage,
     pub reads: &'static [&'static str],
     pub writes: &'static [&'static str],
 }

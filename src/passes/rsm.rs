@@ -12,7 +12,7 @@
 //! garbled triangles that the same face's matrix renders correctly without multiview, so
 //! the faces are separate passes.)
 
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::gpu_scene::GpuScene;
@@ -22,12 +22,14 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "rsm",
+    stage: Stage::Graphics,
     reads: &["geometry", "textures"],
     writes: &["shadow_depth", "rsm_position", "rsm_normal", "rsm_flux"],
 };
 
 pub const SHADOW_ONLY_DECL: PassDecl = PassDecl {
     name: "shadow_map",
+    stage: Stage::Graphics,
     reads: &["geometry"],
     writes: &["shadow_depth"],
 };
@@ -269,7 +271,15 @@ impl Rsm {
         self.depth.layers
     }
 
-    pub fn record(&self, cmd: &Cmd, scene: &GpuScene, frame_set: vk::DescriptorSet) {
+    /// Record the pass: per layer (cube face), the draws that `visible[layer]` marks
+    /// (frustum culling); an empty list only clears that layer.
+    pub fn record(
+        &self,
+        cmd: &Cmd,
+        scene: &GpuScene,
+        frame_set: vk::DescriptorSet,
+        visible: &[Vec<bool>],
+    ) {
         let mut clears = vec![vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
                 depth: 1.0,
@@ -295,7 +305,11 @@ impl Rsm {
             cmd.push_constants_at(self.layout, FACE_OFFSET, bytemuck::bytes_of(&(face as i32)));
             cmd.bind_vertex_index(&scene.vertices, &scene.indices);
             let with_flux = self.targets.is_some();
-            for d in &scene.draws {
+            let keep = visible.get(face);
+            for (i, d) in scene.draws.iter().enumerate() {
+                if keep.and_then(|k| k.get(i)) == Some(&false) {
+                    continue;
+                }
                 if with_flux {
                     cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
                     cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));

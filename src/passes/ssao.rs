@@ -3,7 +3,7 @@
 //! equals the linear-falloff AO that `bounce reference ao` ray-traces).
 
 use super::gbuffer::DeferredTargets;
-use super::PassDecl;
+use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
 use crate::shaders;
@@ -12,12 +12,14 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "ssao",
+    stage: Stage::Compute,
     reads: &["depth", "normal"],
     writes: &["ao_raw"],
 };
 
 pub const BLUR_DECL: PassDecl = PassDecl {
     name: "ssao_blur",
+    stage: Stage::Compute,
     reads: &["ao_raw", "depth", "normal"],
     writes: &["ao"],
 };
@@ -315,18 +317,8 @@ impl Ssao {
         (e.width.div_ceil(8), e.height.div_ceil(8))
     }
 
-    /// The SSAO estimate into `ao_raw`.
+    /// The SSAO estimate into `ao_raw`. (Barriers come from the frame plan.)
     pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        // Last frame's reads of ao_raw (blur) finish before we overwrite it.
-        cmd.image_barrier(
-            &self.ao_raw,
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::AccessFlags::empty(),
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-        );
         cmd.bind_compute(self.pipelines[0]);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
@@ -337,30 +329,10 @@ impl Ssao {
         cmd.push_constants(self.layouts[0], bytemuck::bytes_of(&self.params));
         let (gx, gy) = self.groups();
         cmd.dispatch(gx, gy, 1);
-        // The pass ends when its writes are available (timestamps follow this barrier, so
-        // the pass's time includes its completion on every driver).
-        cmd.image_barrier(
-            &self.ao_raw,
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::AccessFlags::SHADER_READ,
-        );
     }
 
     /// The 4×4 blur from `ao_raw` into `ao`.
     pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        cmd.image_barrier(
-            &self.ao,
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::FRAGMENT_SHADER,
-            vk::AccessFlags::empty(),
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-        );
         cmd.bind_compute(self.pipelines[1]);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
@@ -371,15 +343,6 @@ impl Ssao {
         cmd.push_constants(self.layouts[1], bytemuck::bytes_of(&self.blur));
         let (gx, gy) = self.groups();
         cmd.dispatch(gx, gy, 1);
-        cmd.image_barrier(
-            &self.ao,
-            vk::ImageLayout::GENERAL,
-            vk::ImageLayout::GENERAL,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_READ,
-        );
     }
 
     pub fn destroy(self, ctx: &Context) {
