@@ -67,13 +67,12 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
 void main() {
     vec4 nrm = subpassLoad(in_normal);
     bool bg = nrm.w < 0.5;
-    if (bg) {
-        if (skip_background()) {
-            out_direct = vec4(0.0);
-            return;
-        }
-        nrm = vec4(0.0, 1.0, 0.0, 1.0); // measurement mode: result discarded below
+    if (bg && skip_background()) {
+        out_direct = vec4(0.0);
+        return;
     }
+    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
+    nrm = bg ? vec4(0.0, 1.0, 0.0, 1.0) : nrm;
     vec3 n = nrm.xyz;
     vec3 albedo = subpassLoad(in_albedo).rgb;
     vec3 x = subpassLoad(in_position).xyz;

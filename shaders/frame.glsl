@@ -8,6 +8,10 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
 // Screen-space passes return at once on background pixels (frame.view.w = 1, the
 // default). With `--no-background-skip` (0) they do their work on a stand-in surface and
 // discard it, so the saving can be measured; the image is the same either way.
+// Lavapipe (Mesa 22.3): write the stand-in with selects after a single early return, not
+// as assignments inside a nested `if (bg) { if (skip) return; ... }` — that form made
+// llvmpipe spend ~65 ms per SSAO dispatch at 96x96 with the shader cache disabled
+// (MESA_SHADER_CACHE_DISABLE=true; 1.6 ms with the select form).
 bool skip_background() {
     return frame.view.w > 0.5;
 }

@@ -24,13 +24,12 @@ void main() {
     if (any(greaterThanEqual(p, size))) return;
     vec4 nrm = texelFetch(g_normal, p, 0);
     bool bg = nrm.w < 0.5;
-    if (bg) {
-        if (skip_background()) {
-            imageStore(out_e, p, vec4(0.0));
-            return;
-        }
-        nrm = vec4(0.0, 0.0, 1.0, 1.0); // measurement mode: result discarded below
+    if (bg && skip_background()) {
+        imageStore(out_e, p, vec4(0.0));
+        return;
     }
+    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
+    nrm = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nrm;
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = nrm.xyz;
     int scale = int(frame.indirect.y);

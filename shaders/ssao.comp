@@ -43,14 +43,13 @@ void main() {
     vec4 nrm = texelFetch(normal_tex, p, 0);
     // Background: nothing to occlude; AO = 1 keeps the buffer finite everywhere.
     bool bg = nrm.w < 0.5 || d <= 0.0;
-    if (bg) {
-        if (skip_background()) {
-            imageStore(ao_out, p, vec4(1.0));
-            return;
-        }
-        d = 0.5; // measurement mode: a stand-in surface, result discarded below
-        nrm = vec4(0.0, 0.0, 1.0, 1.0);
+    if (bg && skip_background()) {
+        imageStore(ao_out, p, vec4(1.0));
+        return;
     }
+    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
+    d = bg ? 0.5 : d;
+    nrm = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nrm;
     vec3 eye = frame.camera_pos.xyz;
     vec3 x = reconstruct(p, d);
     vec3 n = normalize(nrm.xyz);

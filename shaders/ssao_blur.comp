@@ -31,14 +31,13 @@ void main() {
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
     bool bg = nc.w < 0.5 || dc <= 0.0;
-    if (bg) {
-        if (skip_background()) {
-            imageStore(ao_out, p, vec4(1.0));
-            return;
-        }
-        dc = 0.5; // measurement mode: a stand-in surface, result discarded below
-        nc = vec4(0.0, 0.0, 1.0, 1.0);
+    if (bg && skip_background()) {
+        imageStore(ao_out, p, vec4(1.0));
+        return;
     }
+    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
+    dc = bg ? 0.5 : dc;
+    nc = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nc;
     vec3 xc = reconstruct(p, dc);
     float sum = 0.0;
     float wsum = 0.0;

@@ -45,6 +45,10 @@ pub struct Settings {
     /// Screen-space passes return at once on background pixels (off only to measure what
     /// that saves: the work is then done and discarded, the image is the same).
     pub skip_background: bool,
+    /// Skip (and do not allocate) passes whose outputs nobody consumes. Off only to check
+    /// that pruning does not change the image: every pass the frame can have is then
+    /// allocated and recorded, and the composite ignores what it does not show.
+    pub prune: bool,
 }
 
 /// Buffers `bounce render --view` can write instead of the final image.
@@ -112,6 +116,7 @@ impl Default for Settings {
             cull: true,
             cache_light: true,
             skip_background: true,
+            prune: true,
         }
     }
 }
@@ -485,12 +490,12 @@ pub fn view_reads(s: &Settings) -> Vec<&'static str> {
 pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     let pass = |decl, off: Option<&'static str>| PlannedPass {
         decl,
-        status: match off {
+        status: match off.filter(|_| s.prune) {
             Some(why) => PassStatus::Skipped(why),
             None => PassStatus::Run,
         },
     };
-    let ind = s.indirect.enabled;
+    let ind = s.indirect.enabled || !s.prune;
     let mut v = vec![pass(
         if ind {
             passes::rsm::DECL
@@ -502,9 +507,9 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     v.push(pass(passes::gbuffer::DECL, None));
     v.push(pass(passes::direct_light::DECL, None));
     let ao_off = (!s.ssao.enabled).then_some("SSAO is off");
+    let ind_off = (!s.indirect.enabled).then_some("indirect light is off");
     v.push(pass(passes::ssao::DECL, ao_off));
     v.push(pass(passes::ssao::BLUR_DECL, ao_off));
-    let ind_off = (!ind).then_some("indirect light is off");
     if s.indirect.interpolation {
         v.push(pass(passes::indirect::GATHER_DECL, ind_off));
         v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
@@ -512,7 +517,9 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     } else {
         v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
     }
-    prune(&mut v, &view_reads(s), "the view does not show its outputs");
+    if s.prune {
+        prune(&mut v, &view_reads(s), "the view does not show its outputs");
+    }
     v.push(pass(passes::composite::DECL, None));
     v
 }
@@ -651,11 +658,12 @@ impl Renderer {
             };
             let material_layout = owned.scene.as_ref().unwrap().material_layout;
             let layers = light_layers(scene);
+            let with_indirect = settings.indirect.enabled || !settings.prune;
             let shadow = Rsm::new(
                 ctx,
                 settings.shadow_map_size,
                 layers,
-                settings.indirect.enabled,
+                with_indirect,
                 frame_layout,
                 material_layout,
             )?;
@@ -663,7 +671,7 @@ impl Renderer {
             let targets = DeferredTargets::new(ctx, extent)?;
             owned.targets = Some(targets);
             let t = owned.targets.as_ref().unwrap();
-            if settings.indirect.enabled {
+            if with_indirect {
                 let rsm = owned.shadow.as_ref().unwrap();
                 owned.indirect = Some(Indirect::new(
                     ctx,
@@ -677,7 +685,7 @@ impl Renderer {
             owned.gbuffer = Some(gbuffer);
             let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
             owned.direct = Some(direct);
-            if settings.ssao.enabled {
+            if settings.ssao.enabled || !settings.prune {
                 let radius = ssao_radius(scene, &settings);
                 let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
                 owned.ssao = Some(ssao);

@@ -72,6 +72,13 @@ pub struct BenchArgs {
     /// Pick the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long)]
     pub device: Option<String>,
+    /// Measure the frame plan's savings instead of a sweep (camera-only motion with the
+    /// cached RSM, AO-off / indirect-off plans, culling, background skip) at --width ×
+    /// --height (default 512×512), --frames timed frames (default 9); writes plan.md.
+    /// The culling row uses the first --scenes entry when given, else the default scene
+    /// with tessellated panels behind the camera.
+    #[arg(long)]
+    pub plan: bool,
     /// Measure nothing: redraw the plot and rewrite the CSV and markdown in --out from
     /// this bench.json (e.g. after a change to the report's layout).
     #[arg(long)]
@@ -191,6 +198,9 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         }
         return Ok(());
     }
+    if a.plan {
+        return run_plan(&a, assets);
+    }
     let (opts, names) = options(&a)?;
     let needs_assets = names.iter().any(|n| n != "default");
     if needs_assets && !assets.is_dir() {
@@ -258,6 +268,46 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         if n > 0 {
             bail!("{n} Vulkan validation message(s) were reported (see the log above)");
         }
+    }
+    Ok(())
+}
+
+/// `bounce bench --plan`.
+fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
+    let culling_scene = match a.scenes.as_ref().and_then(|v| v.first()) {
+        Some(n) if n != "default" => {
+            if !assets.is_dir() {
+                bail!(
+                    "the assets directory {} does not exist (pass --assets DIR)",
+                    assets.display()
+                );
+            }
+            let s = super::load_scene(n, assets).with_context(|| format!("scene {n}"))?;
+            Some((s.name.clone(), s))
+        }
+        _ => None,
+    };
+    let frames = a.frames.unwrap_or(9);
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let mut copts = ContextOptions::from_env();
+    copts.device_filter = a.device.clone();
+    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let md = super::plan::run(
+        &ctx,
+        a.width.unwrap_or(512),
+        a.height.unwrap_or(512),
+        frames,
+        culling_scene,
+        &a.out,
+    )?;
+    print!("{md}");
+    if ctx.validation_enabled() && ctx.validation_message_count() > 0 {
+        bail!(
+            "{} Vulkan validation message(s) were reported (see the log above)",
+            ctx.validation_message_count()
+        );
     }
     Ok(())
 }

@@ -17,6 +17,7 @@
 
 mod cli;
 pub mod metrics;
+pub mod plan;
 pub mod plot;
 pub mod reference;
 pub mod report;

@@ -350,6 +350,13 @@ impl Context {
         (report.total_allocated_bytes, report.allocations.len())
     }
 
+    /// Names of gpu-allocator's live allocations (images and buffers, named at creation).
+    pub fn allocation_names(&self) -> Vec<String> {
+        let alloc = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        let report = alloc.generate_report();
+        report.allocations.into_iter().map(|a| a.name).collect()
+    }
+
     pub fn entry(&self) -> &ash::Entry {
         &self.entry
     }

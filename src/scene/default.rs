@@ -248,6 +248,38 @@ pub(crate) fn build() -> Scene {
     }
 }
 
+/// Triangles of one panel of `with_offscreen_panels`.
+pub const OFFSCREEN_PANEL_TRIANGLES: usize = 2 * 64 * 64;
+
+/// The built-in scene plus `n` finely tessellated panels (64×64 quads each, one submesh
+/// each) behind the camera and outside the spot light's frustum: geometry that culling
+/// removes from every view without changing the image (for `bounce bench --plan`).
+pub fn with_offscreen_panels(n: usize) -> Scene {
+    let mut scene = build();
+    let mut b = Builder {
+        vertices: std::mem::take(&mut scene.vertices),
+        indices: std::mem::take(&mut scene.indices),
+        submeshes: std::mem::take(&mut scene.submeshes),
+        materials: std::mem::take(&mut scene.materials),
+    };
+    for k in 0..n {
+        let (fi, fv) = (b.indices.len(), b.vertices.len());
+        let origin = Vec3::new(
+            -2.0 + (k % 5) as f32,
+            (k / 5 % 4) as f32,
+            CAMERA_EYE.z + 1.0 + (k / 20) as f32,
+        );
+        b.grid(origin, Vec3::X * 0.8, Vec3::Y * 0.8, Vec3::Z, 64);
+        b.finish(&format!("offscreen_panel_{k}"), WHITE, fi, fv);
+    }
+    scene.vertices = b.vertices;
+    scene.indices = b.indices;
+    scene.submeshes = b.submeshes;
+    scene.materials = b.materials;
+    scene.name = format!("default + {n} panels behind the camera");
+    scene
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
