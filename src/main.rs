@@ -213,6 +213,10 @@ struct RenderArgs {
     /// measuring what skipping them saves.
     #[arg(long)]
     no_background_skip: bool,
+    /// Record and allocate every pass even when nothing consumes its outputs (AO off,
+    /// indirect off, a buffer view): the reference the pruned frame must equal.
+    #[arg(long)]
+    no_prune: bool,
 }
 
 /// "1/8" → 8, "1" → 1.
@@ -309,6 +313,7 @@ fn settings_of(a: &RenderArgs) -> Settings {
         cull: !a.no_culling,
         cache_light: !a.no_light_cache,
         skip_background: !a.no_background_skip,
+        prune: !a.no_prune,
         ..Settings::default()
     }
 }

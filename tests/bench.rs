@@ -273,3 +273,40 @@ fn named_scene_files_load_and_measure() {
     assert!(row.final_image.flip.is_finite() && row.indirect.rel_rmse.is_finite());
     assert_eq!(ctx.validation_message_count(), 0);
 }
+
+#[test]
+fn plan_bench_reports_every_comparison_with_finite_ratios() {
+    let _g = device_lock();
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args([
+            "bench", "--plan", "--width", "48", "--height", "48", "--frames", "1",
+        ])
+        .arg("--out")
+        .arg(dir.path())
+        .env("BOUNCE_VALIDATION", "1")
+        .output()
+        .expect("run bounce bench --plan");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "bounce bench --plan failed: {stderr}");
+    let md = std::fs::read_to_string(dir.path().join("plan.md")).unwrap();
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| comparison"))
+        .collect();
+    assert_eq!(rows.len(), 5, "{md}");
+    for r in &rows {
+        let cells: Vec<&str> = r.split('|').map(str::trim).collect();
+        for c in &cells[2..8] {
+            let v: f64 = c.parse().unwrap_or_else(|_| panic!("{c:?} in {r}"));
+            assert!(v.is_finite() && v > 0.0, "{r}");
+        }
+    }
+    // The cached row runs no RSM pass; the culled row culls the panels in both views.
+    assert!(md.contains("- **orbit, RSM cached**: gbuffer,"), "{md}");
+    let panels = (20 * bounce::scene::default::OFFSCREEN_PANEL_TRIANGLES).to_string();
+    assert!(
+        md.contains(&format!("camera: 664 drawn / {panels} culled")),
+        "{md}"
+    );
+}

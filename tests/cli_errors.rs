@@ -373,6 +373,14 @@ fn frames_zero() {
 }
 
 #[test]
+fn orbit_not_a_number() {
+    let d = Dir::new(&[]);
+    d.render(&["--orbit", "nan", "--frames", "2"])
+        .fails_with(&["--orbit", "finite"])
+        .exit_code(1);
+}
+
+#[test]
 fn ssao_samples_too_many() {
     let d = Dir::new(&[]);
     d.render(&["--ssao-samples", "1000"])

@@ -608,6 +608,14 @@ impl App {
                 self.table.frames()
             );
             print!("{}", self.table.take_table(&header));
+            // Passes the plan did not run in the last frame (skipped, or cached: the RSM
+            // while only the camera moves).
+            if let Some(r) = &self.renderer {
+                for p in r.last_plan().iter().filter(|p| p.status.reason().is_some()) {
+                    let why = p.status.reason().unwrap_or_default();
+                    println!("  {:<22} {} ({why})", p.decl.name, p.status.label());
+                }
+            }
         }
         self.window_start = now;
         self.window_frames = 0;

@@ -140,7 +140,11 @@ impl PassTable {
     pub fn take_table(&mut self, header: &str) -> String {
         let mut s = format!("{header}\n");
         for (name, sum, n) in &self.rows {
-            s += &format!("  {name:<22} {:>8.3} ms\n", sum / (*n).max(1) as f64);
+            s += &format!("  {name:<22} {:>8.3} ms", sum / (*n).max(1) as f64);
+            if *n < self.frames {
+                s += &format!("  (ran in {n} of {} frames)", self.frames);
+            }
+            s += "\n";
         }
         s += &format!("  {:<22} {:>8.3} ms\n", "GPU total", self.gpu_ms());
         *self = PassTable::default();
