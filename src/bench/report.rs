@@ -197,11 +197,18 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     } else {
         dir.join("summary.md")
     };
-    let text = if has_table {
+    let mut text = if has_table {
         results_markdown(report)
     } else {
         summary_markdown(report)
     };
+    // The frame-plan measurements (`bounce bench --plan --out DIR`) join the results.
+    if let Ok(plan) = std::fs::read_to_string(dir.join("plan.md")) {
+        if has_table {
+            text += "\n";
+            text += &plan;
+        }
+    }
     std::fs::write(&md, text).with_context(|| format!("cannot write {}", md.display()))?;
     out.push(md);
     let json = dir.join("bench.json");
