@@ -236,6 +236,42 @@ fn scripted_run_with_resize_and_light_move_is_clean() {
     assert!((40..=50).contains(&frames), "{frames} frames in the trace");
 }
 
+/// Camera-only motion reuses the shadow map / RSM: over 20 frames of orbiting the trace has
+/// no `rsm` pass; the light move after them re-renders it exactly once.
+#[test]
+fn orbiting_the_camera_reuses_the_rsm_until_the_light_moves() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let mut script = String::new();
+    for f in 5..25 {
+        script += &format!("frame {f} orbit 3 0\n");
+    }
+    script += "frame 30 light_move 0.1 0 0\nframe 36 trace trace.json\nframe 37 quit\n";
+    let r = view(
+        dir.path(),
+        &display,
+        &script,
+        &["--width", "128", "--height", "96", "--no-vsync"],
+    );
+    r.assert_clean("orbit run");
+    let trace: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
+            .unwrap();
+    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    let count = |name: &str| {
+        events
+            .iter()
+            .filter(|e| e["ph"] == "X" && e["cat"] == "gpu" && e["name"] == name)
+            .count()
+    };
+    let (rsm, gbuffer) = (count("rsm"), count("gbuffer"));
+    eprintln!("trace: {gbuffer} G-buffer passes, {rsm} RSM passes");
+    assert!(gbuffer >= 30, "{gbuffer} frames traced");
+    // The first frame and the frame after the light move.
+    assert_eq!(rsm, 2, "RSM passes in {gbuffer} frames");
+}
+
 /// A screenshot of the start view equals `bounce render` of the same view, size and
 /// scene: per RGB channel in 8-bit sRGB code values, mean |diff| < 1 and max < 8.
 #[test]
