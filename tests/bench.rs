@@ -294,7 +294,7 @@ fn plan_bench_reports_every_comparison_with_finite_ratios() {
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| comparison"))
         .collect();
-    assert_eq!(rows.len(), 5, "{md}");
+    assert_eq!(rows.len(), 6, "{md}");
     for r in &rows {
         let cells: Vec<&str> = r.split('|').map(str::trim).collect();
         for c in &cells[2..8] {

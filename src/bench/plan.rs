@@ -132,6 +132,29 @@ pub fn run(
     pairs.push(("AO-off plan / full plan".into(), ao_off, full.clone()));
     pairs.push(("indirect-off plan / full plan".into(), ind_off, full));
 
+    say("a one-buffer view, pruned vs unpruned");
+    let normal = Settings {
+        view: crate::renderer::View::Normal,
+        ..base.clone()
+    };
+    let pruned = measure(ctx, &scene, &normal, frames, stat, "view normal, pruned")?;
+    let unpruned = measure(
+        ctx,
+        &scene,
+        &Settings {
+            prune: false,
+            ..normal
+        },
+        frames,
+        stat,
+        "view normal, unpruned",
+    )?;
+    pairs.push((
+        "`--view normal`: pruned / unpruned".into(),
+        pruned,
+        unpruned,
+    ));
+
     let (cname, cscene) = culling_scene.unwrap_or_else(|| {
         (
             "default + 20 tessellated panels behind the camera".into(),
@@ -177,7 +200,7 @@ pub fn run(
          {frames} timed frames per row after one warm-up, one run (load average {:.1}). \
          GPU = median of the per-frame sum of pass times; wall = median CPU time per frame. \
          Every row pair renders the same image (tests/frame_plan.rs checks each bit-exactly), \
-         except AO-off / indirect-off, which drop a term.\n",
+         except AO-off / indirect-off, which drop a term. The baseline of the AO-off, indirect-off and view rows re-renders the RSM every frame too (`--no-light-cache`), so they measure pruning alone.\n",
         ctx.info.name,
         ctx.info.device_type,
         super::load_average()
