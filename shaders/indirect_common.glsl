@@ -14,25 +14,204 @@ layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
     vec4 pattern[];
 };
 
+// Near field: texels with |x - x_p|^2 < NEAR_FIELD_K * A_p are summed as their footprint
+// polygon (texel_footprint_irradiance) instead of as a point. Measured in tests/indirect.rs
+// (exact_model_is_independent_of_rsm_resolution, RSM 128 vs 512 over all geometry):
+// k = 4, 16, 36 give 2.61, 2.55, 2.53 % (point form only: 4.99 %); 4 is the cheapest.
+#define NEAR_FIELD_K 4.0
+// The near texels are looked for within this many texels (in x and y) of the receiver's
+// projection into each RSM layer. |x - x_p| < sqrt(k A_p) puts x_p within sqrt(k / cos)
+// texels of it (cos: the patch's cosine to the light), so 2 covers k = 4 for cos = 1;
+// near texels further away in the map (grazing patches) keep the point form.
+#define NEAR_FIELD_WINDOW 2
+// Guard for the footprint: every corner ray must meet the patch's plane at a cosine of at
+// least this (the RSM's own grazing cap, rsm.frag), so the corners stay within 20x the
+// centre's distance along the plane normal; otherwise the texel keeps the point form.
+#define FOOTPRINT_MIN_COS 0.05
+
+// One corner of the footprint (relative to x_p): where the ray from the light through the
+// homogeneous point h meets the plane np.(y - l) = plane. False where unusable.
+bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
+    y = vec3(0.0);
+    // Guard: w > 0 for every point strictly between the near and far planes (NDC depth
+    // 0.5); w <= 0 would be a matrix that is not a light's projection.
+    if (!(h.w > 0.0)) return false;
+    vec3 dir = h.xyz / h.w - l;
+    float nd = dot(np, dir);
+    // Guard (FOOTPRINT_MIN_COS): the ray meets the plane in front of the light and not at a
+    // grazing angle, so t = plane / nd is finite and at most 20x the centre's; this also
+    // rejects |dir| = 0 and NaN.
+    if (!(nd < 0.0 && -nd >= FOOTPRINT_MIN_COS * length(dir))) return false;
+    y = dir * (plane / nd) - (xp - l);
+    return true;
+}
+
+// Sutherland-Hodgman step against the receiver's tangent plane for the edge a -> b
+// (relative to x, signed heights sa, sb along n): appends a if it is in front, and the
+// crossing point if the edge crosses.
+void clip_edge(vec3 a, vec3 b, float sa, float sb, inout vec3 r[5], inout int m) {
+    if (sa > 0.0) r[m++] = a;
+    // Guard: the signs differ, so sa != sb and the division is finite.
+    if ((sa > 0.0) != (sb > 0.0)) r[m++] = a + (b - a) * (sa / (sa - sb));
+}
+
+// One edge of Lambert's contour integral: gamma n.normalize(a x b).
+float contour_edge(vec3 n, vec3 a, vec3 b) {
+    vec3 c = cross(a, b);
+    float cl = length(c);
+    // Guard: coincident or collinear corners (a clipped corner on an existing one) span no
+    // angle: the edge adds nothing (its gamma -> 0), instead of 0/0.
+    if (!(cl > 0.0)) return 0.0;
+    return atan(cl, dot(a, b)) * dot(n, c) / cl;
+}
+
+// Written without loops: llvmpipe counts every loop iteration against its per-invocation
+// limit (NOTES-vulkan.md), and loops here inside the exact model's texel loop truncated it.
+bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ivec3 texel,
+                                out vec3 e) {
+    e = vec3(0.0);
+    vec3 l = frame.light_pos.xyz;
+    // x behind (or on) the emitter's plane receives nothing; this also keeps x off the
+    // polygon, so no corner below is at x.
+    // Guard: "on" includes within f32 position noise of the plane (1e-5 of the light
+    // distance or of the coordinates). A receiver on the emitter's own surface (its G-buffer
+    // normal ~1 degree off n_p) would otherwise see the polygon's winding sum jump to
+    // ~pi: when x is numerically in the plane and over the quad, every r_i x r_i+1 is
+    // parallel to n_p and the clipped polygon's angles sum to pi or 2 pi (E ~ Phi / (2A)
+    // instead of ~0; measured on the tall box's faces at RSM 512).
+    vec3 d = x - xp;
+    vec3 ax = abs(x);
+    float tol = 1e-5 * max(length(xp - l), max(ax.x, max(ax.y, ax.z)));
+    if (!(dot(np, d) > tol)) return true;
+    float size = frame.indirect.z;
+    // Corner rays: the inverse view-projection is linear in NDC, so the corners' homogeneous
+    // points are the centre's +- half a texel (1/N in NDC) along its first two columns.
+    mat4 inv = frame.inv_face_view_proj[texel.z];
+    vec2 ndc = (vec2(texel.xy) + 0.5) * (2.0 / size) - 1.0;
+    vec4 hc = inv * vec4(ndc, 0.5, 1.0);
+    vec4 hx = inv[0] * (1.0 / size);
+    vec4 hy = inv[1] * (1.0 / size);
+    // The plane: np.(y - l) = plane, negative (the RSM's normal faces the light).
+    float plane = dot(np, xp - l);
+    vec3 y0, y1, y2, y3;
+    if (!(footprint_corner(hc - hx - hy, l, xp, np, plane, y0) &&
+          footprint_corner(hc + hx - hy, l, xp, np, plane, y1) &&
+          footprint_corner(hc + hx + hy, l, xp, np, plane, y2) &&
+          footprint_corner(hc - hx + hy, l, xp, np, plane, y3)))
+        return false;
+    // Guard: a quad of zero area (degenerate matrix) has no exitance.
+    float area = 0.5 * length(cross(y2 - y0, y3 - y1));
+    if (!(area > 0.0)) return false;
+    // Corners relative to x, clipped to the receiver's side (at most 5 corners).
+    y0 -= d;
+    y1 -= d;
+    y2 -= d;
+    y3 -= d;
+    float s0 = dot(n, y0), s1 = dot(n, y1), s2 = dot(n, y2), s3 = dot(n, y3);
+    vec3 r[5];
+    int m = 0;
+    clip_edge(y0, y1, s0, s1, r, m);
+    clip_edge(y1, y2, s1, s2, r, m);
+    clip_edge(y2, y3, s2, s3, r, m);
+    clip_edge(y3, y0, s3, s0, r, m);
+    if (m < 3) return true; // wholly behind the receiver
+    float sum = contour_edge(n, r[0], r[1]) + contour_edge(n, r[1], r[2]);
+    if (m == 3) {
+        sum += contour_edge(n, r[2], r[0]);
+    } else if (m == 4) {
+        sum += contour_edge(n, r[2], r[3]) + contour_edge(n, r[3], r[0]);
+    } else {
+        sum += contour_edge(n, r[2], r[3]) + contour_edge(n, r[3], r[4]) +
+               contour_edge(n, r[4], r[0]);
+    }
+    e = flux.rgb * (abs(sum) / (2.0 * PI * area));
+    return true;
+}
+
 // Eq. 1 with the 1/pi of a diffuse pixel light, so the result is irradiance (W/m^2):
-//   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4).
+//   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4),
+// for d = x - x_p, dd = |d|^2 > 0.
 // Singularity guard: the pixel light stands for a patch of area A_p (flux.a), so the
 // distance term is softened to |d|^2 (|d|^2 + A_p/pi): exact on the axis of a disc of
 // that area, unchanged when |d|^2 >> A_p, and bounded by the patch's exitance Phi_p/A_p
-// as x -> x_p (the cosine factors over |d|^2 are <= 1). |d| = 0 exactly and empty texels
-// (no geometry, flux.a = 0) contribute nothing, so 0/0 never happens; A_p scales with the
-// scene, so the guard does too.
-vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
+// as x -> x_p (the cosine factors over |d|^2 are <= 1). A_p scales with the scene, so the
+// guard does too. (Near texels are summed by near_field below instead.)
+vec3 vpl_point(vec3 n, vec3 np, vec4 flux, vec3 d, float dd) {
+    float cp = max(dot(np, d), 0.0);
+    float cx = max(dot(n, -d), 0.0);
+    return flux.rgb * (cp * cx / (PI * dd * (dd + flux.a * (1.0 / PI))));
+}
+
+// The texel of `layer` that x projects into, centre of its near-field window; far outside
+// the map (no window) where x is behind the layer's light plane.
+ivec2 near_centre(vec3 x, int layer) {
+    float size = frame.indirect.z;
+    vec4 lp = frame.face_view_proj[layer] * vec4(x, 1.0);
+    // Guard: x behind the layer's light plane (w <= 0) has no near texel in it (those
+    // project with w > 0 next to x); the clamp keeps int() finite for w -> 0.
+    if (!(lp.w > 0.0)) return ivec2(-8 * NEAR_FIELD_WINDOW);
+    vec2 c = clamp((lp.xy / lp.w * 0.5 + 0.5) * size, vec2(-4.0 * NEAR_FIELD_WINDOW),
+                   vec2(size + 4.0 * NEAR_FIELD_WINDOW));
+    return ivec2(floor(c));
+}
+
+// A near texel: in the window around `centre` and |d|^2 < NEAR_FIELD_K A_p. Summed by
+// near_field (as its footprint), skipped by the sums of vpl_irradiance, so every texel is
+// counted once and every sum stays >= 0.
+bool is_near(ivec3 texel, ivec2 centre, float dd, float area) {
+    return dd < NEAR_FIELD_K * area && all(lessThanEqual(abs(texel.xy - centre),
+                                                         ivec2(NEAR_FIELD_WINDOW)));
+}
+
+// Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
+// near_centre(x, texel.z)). |d| = 0 exactly and empty texels (no geometry, flux.a = 0)
+// contribute nothing, so 0/0 never happens.
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec4 flux = texelFetch(rsm_flux, texel, 0);
     if (!(flux.a > 0.0)) return vec3(0.0);
     vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
     vec3 d = x - xp;
     float dd = dot(d, d);
-    if (!(dd > 0.0)) return vec3(0.0);
-    float cp = max(dot(np, d), 0.0);
-    float cx = max(dot(n, -d), 0.0);
-    return flux.rgb * (cp * cx / (PI * dd * (dd + flux.a * (1.0 / PI))));
+    if (!(dd > 0.0) || is_near(texel, centre, dd, flux.a)) return vec3(0.0);
+    return vpl_point(n, np, flux, d, dd);
+}
+
+// A near texel's irradiance: its footprint's (texel_footprint_irradiance), or the point
+// form where the footprint is unusable; 0 for every other texel (same guards as
+// vpl_irradiance).
+vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
+    vec4 flux = texelFetch(rsm_flux, texel, 0);
+    if (!(flux.a > 0.0)) return vec3(0.0);
+    vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    vec3 d = x - xp;
+    float dd = dot(d, d);
+    if (!(dd > 0.0) || !is_near(texel, centre, dd, flux.a)) return vec3(0.0);
+    vec3 e;
+    if (texel_footprint_irradiance(x, n, xp, np, flux, texel, e)) return e;
+    return vpl_point(n, np, flux, d, dd);
+}
+
+// The near-field term added to every sum of vpl_irradiance (exact model, gather,
+// fallback): the near texels of the NEAR_FIELD_WINDOW window around x's projection into
+// each layer (`layer` >= 0: that layer only), summed exactly. The footprint's cost is paid
+// only here: llvmpipe runs both sides of a branch for every lane, so evaluating it inside
+// the per-texel sums made the exact model ~20x slower even though few texels are near.
+vec3 near_field(vec3 x, vec3 n, int layer) {
+    int size = int(frame.indirect.z);
+    int layers = int(frame.light_kind.y);
+    vec3 e = vec3(0.0);
+    for (int k = 0; k < layers; ++k) {
+        if (layer >= 0 && k != layer) continue;
+        ivec2 c = near_centre(x, k);
+        ivec2 lo = max(c - NEAR_FIELD_WINDOW, ivec2(0));
+        ivec2 hi = min(c + NEAR_FIELD_WINDOW, ivec2(size - 1));
+        for (int j = lo.y; j <= hi.y; ++j)
+            for (int i = lo.x; i <= hi.x; ++i)
+                e += near_irradiance(x, n, ivec3(i, j, k), c);
+    }
+    return e;
 }
 
 // Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the RSM;
@@ -73,12 +252,13 @@ vec3 gather(vec3 x, vec3 n) {
     int layer = int(c.z);
     int size = int(frame.indirect.z);
     uint count = uint(frame.indirect.w);
+    ivec2 centre = near_centre(x, layer);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
         vec4 s = pattern[i];
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer));
+        e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
     }
-    return e;
+    return e + near_field(x, n, -1);
 }

@@ -38,8 +38,11 @@ void main() {
     for (int j = tile.row0; j < end; ++j) {
         int layer = j / n;
         if (own >= 0 && layer != own) continue;
+        ivec2 centre = near_centre(x, layer);
         for (int i = 0; i < n; ++i)
-            e += vpl_irradiance(x, nrm.xyz, ivec3(i, j - layer * n, layer));
+            e += vpl_irradiance(x, nrm.xyz, ivec3(i, j - layer * n, layer), centre);
     }
+    // The near texels (skipped above, indirect_common.glsl), once, with the first band.
+    if (tile.row0 == 0) e += near_field(x, nrm.xyz, own);
     imageStore(out_e, p, vec4(e, 1.0));
 }

@@ -119,6 +119,7 @@ struct FrameUniforms {
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
     vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES), zw = unused
     mat4 face_view_proj[CUBE_FACES]; // point light: cube face k's view-projection; spot: [0] = light_view_proj, the rest unused
+    mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
 };
 #endif
 

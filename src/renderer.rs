@@ -178,6 +178,9 @@ pub struct FrameUniforms {
     /// Point light: cube face k's view-projection (`CUBE_FACE_AXES[k]`); spot light:
     /// [0] = `light_view_proj`, the rest identity (unused).
     pub face_view_proj: [Mat4; 6],
+    /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
+    /// indirect term); spot light: [0] only, the rest identity.
+    pub inv_face_view_proj: [Mat4; 6],
 }
 
 /// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
@@ -434,6 +437,13 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         light_kind: Vec4::new(kind as f32, light_layers(scene) as f32, 0.0, 0.0),
         face_view_proj,
+        inv_face_view_proj: std::array::from_fn(|k| {
+            if k == 0 || kind == shared::LIGHT_POINT {
+                face_view_proj[k].as_dmat4().inverse().as_mat4()
+            } else {
+                Mat4::IDENTITY
+            }
+        }),
     }
 }
 

@@ -294,10 +294,15 @@ fn exact_model_is_independent_of_rsm_resolution() {
     };
     let (ma, mb) = (mean(&a.exact, &b.mask), mean(&b.exact, &b.mask));
     assert!((ma - mb).abs() / mb < 0.01, "mean irradiance {ma} vs {mb}");
+    // Measured: 2.61 % over all geometry, 1.39 % away from creases (with the point form
+    // alone at every texel: 4.99 % and 1.39 %, the difference all crease pixels, where a
+    // texel-sized pixel light sits next to the receiver; the near-field footprint in
+    // indirect_common.glsl removes it). NEAR_FIELD_K = 4, 16, 36 gave 2.61, 2.55, 2.53 %.
+    // What is left is texels straddling a crease (their flux sits on one surface). The
+    // all-geometry figure also guards the footprint's on-the-plane tolerance: without it
+    // the tall box's faces received light from their own texels (15.8 %).
     assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
-    // Measured 4.4-5.0 % over all pixels (crease pixels, see the note in
-    // indirect_common.glsl); fail if that grows by 25 %.
-    assert!(all.rel_rmse < 0.0625, "all geometry: {all}");
+    assert!(all.rel_rmse < 0.03, "all geometry: {all}");
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
@@ -307,8 +312,9 @@ fn sampled_and_interpolated_against_the_exact_model() {
     let ctx = context();
     let scene = Scene::default_scene();
     // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
-    // r_max = 1: relative RMSE 0.194 at 200 samples and 0.172 at 400. Bounds = +25 %.
-    for (samples, bound) in [(200u32, 0.194 * 1.25), (400, 0.172 * 1.25)] {
+    // r_max = 1: relative RMSE 0.192 at 200 samples and 0.172 at 400 (0.194 and 0.172
+    // before the near-field footprint). Bounds = +25 %.
+    for (samples, bound) in [(200u32, 0.192 * 1.25), (400, 0.172 * 1.25)] {
         let s = Settings {
             indirect: IndirectSettings {
                 samples,
@@ -366,7 +372,12 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
     let ctx = context();
     // The camera is the light: same position, direction, frustum and resolution as the
     // RSM, so every lit pixel's position equals its RSM texel's position (|x − x_p| = 0),
-    // and the map's border texels see no geometry (zero flux, zero area).
+    // and the map's border texels see no geometry (zero flux, zero area). Guards provoked
+    // (indirect_common.glsl): |d| = 0 and flux.a = 0 in vpl_irradiance and near_correction;
+    // in the near-field footprint, receivers on the emitter's plane (every neighbouring
+    // texel of the same surface, within the f32 tolerance) and clipped corners on the
+    // receiver's plane; where a wall is seen edge-on, corner rays at grazing angles
+    // (FOOTPRINT_MIN_COS) can occur too.
     let mut scene = Scene::default_scene();
     let light = scene.lights[0].clone();
     let LightKind::Spot {

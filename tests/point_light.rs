@@ -564,11 +564,16 @@ fn receiver_at_the_point_light_stays_finite() {
 #[test]
 fn frame_uniforms_keep_the_std140_layout() {
     // shaders/shared.h: every member a vec4 or mat4, so std140 equals repr(C); the face
-    // matrices follow the 17 members before them (3 mat4 + 14 vec4 = 416 bytes).
+    // matrices follow the 17 members before them (3 mat4 + 14 vec4 = 416 bytes), then
+    // their inverses.
     use bounce::renderer::FrameUniforms;
     assert_eq!(std::mem::offset_of!(FrameUniforms, light_kind), 400);
     assert_eq!(std::mem::offset_of!(FrameUniforms, face_view_proj), 416);
-    assert_eq!(std::mem::size_of::<FrameUniforms>(), 416 + 6 * 64);
+    assert_eq!(
+        std::mem::offset_of!(FrameUniforms, inv_face_view_proj),
+        416 + 6 * 64
+    );
+    assert_eq!(std::mem::size_of::<FrameUniforms>(), 416 + 12 * 64);
     let u = bounce::renderer::frame_uniforms(&point_scene(), &settings(64, 64, 32));
     assert_eq!(u.light_kind.x as u32, bounce::shared::LIGHT_POINT);
     assert_eq!(u.light_kind.y as u32, bounce::shared::CUBE_FACES);
@@ -585,6 +590,12 @@ fn frame_uniforms_keep_the_std140_layout() {
     assert_eq!(spot.light_kind.x as u32, bounce::shared::LIGHT_SPOT);
     assert_eq!(spot.light_kind.y, 1.0);
     assert_eq!(spot.face_view_proj[0], spot.light_view_proj);
+    // The inverses (texel footprints in the near-field indirect term).
+    for (m, inv) in u.face_view_proj.iter().zip(&u.inv_face_view_proj) {
+        assert!((*m * *inv).abs_diff_eq(glam::Mat4::IDENTITY, 1e-4));
+    }
+    assert!((spot.face_view_proj[0] * spot.inv_face_view_proj[0])
+        .abs_diff_eq(glam::Mat4::IDENTITY, 1e-4));
 }
 
 #[test]
