@@ -195,15 +195,14 @@ vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
 
 // The near-field term added to every sum of vpl_irradiance (exact model, gather,
 // fallback): the near texels of the NEAR_FIELD_WINDOW window around x's projection into
-// each layer (`layer` >= 0: that layer only), summed exactly. The footprint's cost is paid
+// each layer, summed exactly. The footprint's cost is paid
 // only here: llvmpipe runs both sides of a branch for every lane, so evaluating it inside
 // the per-texel sums made the exact model ~20x slower even though few texels are near.
-vec3 near_field(vec3 x, vec3 n, int layer) {
+vec3 near_field(vec3 x, vec3 n) {
     int size = int(frame.indirect.z);
     int layers = int(frame.light_kind.y);
     vec3 e = vec3(0.0);
     for (int k = 0; k < layers; ++k) {
-        if (layer >= 0 && k != layer) continue;
         ivec2 c = near_centre(x, k);
         ivec2 lo = max(c - NEAR_FIELD_WINDOW, ivec2(0));
         ivec2 hi = min(c + NEAR_FIELD_WINDOW, ivec2(size - 1));
@@ -214,27 +213,14 @@ vec3 near_field(vec3 x, vec3 n, int layer) {
     return e;
 }
 
-// Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the RSM;
-// returns (s, t, layer).
-// Spot light: receivers outside the light's frustum (upper walls, the ceiling behind a
-// downward spot) have no projection in the map; the thesis would give them no indirect
-// light. We centre the pattern on the map's border texel nearest to them instead: clamped
-// (s, t) in front of the light, and the border point in the direction of x around the
-// light's axis behind it (lp.xy is that direction when lp.w <= 0).
-// Point light: every receiver projects into the cube face of its major axis (the face
-// that sees it); the pattern is centred there and stays in that face. Limitation: samples
-// that fall outside the face are skipped like samples outside a spot light's map, so the
-// pixel lights just across a cube edge (on the neighbouring face) are never gathered,
-// however near they are (cost measured against the exact model in tests/point_light.rs).
+// Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the
+// spot light's RSM; returns (s, t, layer 0).
+// Receivers outside the light's frustum (upper walls, the ceiling behind a downward spot)
+// have no projection in the map; the thesis would give them no indirect light. We centre
+// the pattern on the map's border texel nearest to them instead: clamped (s, t) in front
+// of the light, and the border point in the direction of x around the light's axis behind
+// it (lp.xy is that direction when lp.w <= 0).
 vec3 rsm_coordinate(vec3 x) {
-    if (is_point_light()) {
-        int face = cube_face(x - frame.light_pos.xyz);
-        vec4 lp = frame.face_view_proj[face] * vec4(x, 1.0);
-        // Guard: lp.w (the distance along the face axis) is 0 only for a receiver at the
-        // light position itself, which has no direction: use the face's centre.
-        vec2 st = lp.w > 0.0 ? (lp.xy / lp.w) * 0.5 + 0.5 : vec2(0.5);
-        return vec3(clamp(st, vec2(0.0), vec2(1.0)), float(face));
-    }
     vec4 lp = frame.light_view_proj * vec4(x, 1.0);
     vec2 st;
     if (lp.w > 0.0) {
@@ -246,7 +232,51 @@ vec3 rsm_coordinate(vec3 x) {
     return vec3(clamp(st, vec2(0.0), vec2(1.0)), 0.0);
 }
 
+// Point light: the Eq. 3 pattern laid on the sphere of directions around u, the
+// receiver's direction from the light, so it reaches every cube face. Azimuthal
+// equidistant map: offset o (RSM uv units) -> the direction at angle rho = pi |o| from u,
+// azimuth that of o; |o| = 1 is the antipode, so r_max = 1 covers the whole sphere.
+// Each sample fetches the texel of the cube face its direction falls in, weighted by
+// (solid angle the sample stands for) / (that texel's solid angle), so the estimate of
+// the sum over all six faces stays unbiased: the pattern weight s.z is a uv area of
+// s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
+// coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
+//   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
+vec3 gather_point(vec3 x, vec3 n) {
+    vec3 l = frame.light_pos.xyz;
+    vec3 u = x - l;
+    float ul = length(u);
+    // Guard: a receiver at the light has no direction; any will do (+x).
+    u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0);
+    vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
+    vec3 t2 = cross(u, t1);
+    int size = int(frame.indirect.z);
+    uint count = uint(frame.indirect.w);
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        vec4 s = pattern[i];
+        float o = length(s.xy);
+        float rho = PI * o;
+        // Guard: offsets at or past the antipode (r_max > 1) are skipped: |o| = 1 already
+        // covers the sphere, and sin(rho) < 0 beyond it. o = 0 is u itself (no 0/0).
+        if (!(rho < PI)) continue;
+        vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
+        float jac = o > 0.0 ? sin(rho) / rho : 1.0;
+        int face = cube_face(dir);
+        // w = dir's component along the face axis, its largest: >= |dir| / sqrt(3) > 0.
+        vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
+        ivec2 t = clamp(ivec2((lp.xy / lp.w * 0.5 + 0.5) * float(size)), ivec2(0),
+                        ivec2(size - 1));
+        vec2 ab = (vec2(t) + 0.5) * (2.0 / float(size)) - 1.0;
+        float q = 1.0 + dot(ab, ab);
+        float w = s.z * (PI * PI / 4.0) * jac * q * sqrt(q);
+        e += w * vpl_irradiance(x, n, ivec3(t, face), near_centre(x, face));
+    }
+    return e + near_field(x, n);
+}
+
 vec3 gather(vec3 x, vec3 n) {
+    if (is_point_light()) return gather_point(x, n);
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);
@@ -260,5 +290,5 @@ vec3 gather(vec3 x, vec3 n) {
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
     }
-    return e + near_field(x, n, -1);
+    return e + near_field(x, n);
 }

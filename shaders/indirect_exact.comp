@@ -8,9 +8,6 @@
 // for RSMs larger than ~362^2 when one invocation looped over every texel.
 // A point light's six cube faces are summed as one map of 6N rows (row j = row j % N of
 // layer j / N), banded the same way.
-// With `own_face` set, only the texels of the receiver's own cube face are summed (the
-// texels the point-light gather can reach): the difference to the full sum is what not
-// gathering across cube edges costs.
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform image2D out_e;
@@ -18,7 +15,6 @@ layout(push_constant) uniform Tile {
     ivec2 origin; // first pixel of the tile
     int row0;     // first row (of layers x N) of this band
     int rows;     // rows in this band
-    int own_face; // 1: only the layer rsm_coordinate(x) picks
 } tile;
 void main() {
     ivec2 p = tile.origin + ivec2(gl_GlobalInvocationID.xy);
@@ -32,17 +28,15 @@ void main() {
     vec3 x = texelFetch(g_position, p, 0).xyz;
     int n = int(frame.indirect.z);
     int layers = int(frame.light_kind.y);
-    int own = tile.own_face != 0 ? int(rsm_coordinate(x).z) : -1;
     vec3 e = tile.row0 == 0 ? vec3(0.0) : imageLoad(out_e, p).rgb;
     int end = min(tile.row0 + tile.rows, n * layers);
     for (int j = tile.row0; j < end; ++j) {
         int layer = j / n;
-        if (own >= 0 && layer != own) continue;
         ivec2 centre = near_centre(x, layer);
         for (int i = 0; i < n; ++i)
             e += vpl_irradiance(x, nrm.xyz, ivec3(i, j - layer * n, layer), centre);
     }
     // The near texels (skipped above, indirect_common.glsl), once, with the first band.
-    if (tile.row0 == 0) e += near_field(x, nrm.xyz, own);
+    if (tile.row0 == 0) e += near_field(x, nrm.xyz);
     imageStore(out_e, p, vec4(e, 1.0));
 }

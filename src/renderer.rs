@@ -850,25 +850,7 @@ impl Renderer {
         progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, false, progress),
-            None => Err(crate::gpu::VkError::Unsupported(
-                "the exact indirect reference needs indirect light enabled".into(),
-            )),
-        }
-    }
-
-    /// `exact_indirect` restricted, for a point light, to the RSM texels of each
-    /// receiver's own cube face — the texels the gather can reach. Its shortfall from
-    /// `exact_indirect` is the cost of not gathering across cube edges. (Spot light: the
-    /// same as `exact_indirect`.)
-    pub fn exact_indirect_own_face(
-        &self,
-        ctx: &Context,
-        tile: u32,
-        progress: impl FnMut(u32, u32),
-    ) -> VkResult<Vec<f32>> {
-        match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, true, progress),
+            Some(i) => i.exact(ctx, self.frame_set, tile, progress),
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),
             )),

@@ -1,7 +1,7 @@
 //! Point light (omnidirectional; cube shadow map + cube RSM, six 90° faces) on lavapipe
 //! with validation on: the lit room and the tall box's shadow, colour bleeding, the exact
-//! model's RSM-resolution independence and the sampled gather against it (and what not
-//! gathering across cube edges costs), a light inside a closed box, and the numerical
+//! model's RSM-resolution independence and the sampled gather (which reaches every cube
+//! face) against it, a light inside a closed box, and the numerical
 //! guards (face seams, a receiver at the light, exact 90° faces).
 
 mod common;
@@ -9,7 +9,7 @@ mod common;
 use bounce::app::{indirect_pair, render, rgb};
 use bounce::compare::compare;
 use bounce::renderer::{
-    cube_face, cube_face_view_projs, project_to_pixel, Renderer, Settings, View, CUBE_FACE_AXES,
+    cube_face, cube_face_view_projs, project_to_pixel, Settings, View, CUBE_FACE_AXES,
 };
 use bounce::scene::default::*;
 use bounce::scene::{LightKind, Material, Scene, Submesh, Vertex};
@@ -191,13 +191,17 @@ fn colour_bleeding_with_the_point_light() {
     let near_red = world_mean(&scene, &img, Vec3::new(ROOM_MIN.x + 0.1, 1e-3, 0.6), 2);
     let near_green = world_mean(&scene, &img, Vec3::new(ROOM_MAX.x - 0.1, 1e-3, 0.6), 2);
     eprintln!("indirect irradiance: near red wall {near_red}, near green wall {near_green}");
+    // The whole white room lights these points too (the gather reaches every cube face),
+    // so the tint is mild: measured red/green 1.18 near the red wall and green/red 1.02
+    // near the green wall (the exact model at 96², RSM 6×96²: 1.24 and 1.01; the 1.5x
+    // the spot-light test asks for held here only while the gather stayed in the
+    // receiver's own cube face and missed most of the white light). Asserted: each point
+    // is tinted towards its wall's colour, relative to the other point, by > 10 %.
+    let (rg_red, rg_green) = (near_red.x / near_red.y, near_green.x / near_green.y);
+    assert!(rg_red > 1.1, "near the red wall: {near_red}");
     assert!(
-        near_red.x > 1.5 * near_red.y,
-        "near the red wall: {near_red}"
-    );
-    assert!(
-        near_green.y > 1.5 * near_green.x,
-        "near the green wall: {near_green}"
+        rg_red > 1.1 * rg_green && 1.0 / rg_green > 1.1 / rg_red,
+        "near the green wall: {near_green} (near the red wall {near_red})"
     );
     assert_eq!(ctx.validation_message_count(), 0);
 }
@@ -261,47 +265,23 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
     let pair = indirect_pair(&ctx, &scene, &s, 32, |_, _| {}).unwrap();
     assert_eq!(non_finite(&pair.sampled), 0);
     let e = compare(&rgb(&pair.sampled), &rgb(&pair.exact), 3, Some(&pair.mask)).unwrap();
-    eprintln!(
-        "point light, 200 samples + interpolation vs exact: {e}; mean {:.5} vs {:.5}",
-        mean_red(&pair.sampled, &pair.mask),
-        mean_red(&pair.exact, &pair.mask)
-    );
+    eprintln!("point light, 200 samples + interpolation vs exact: {e}");
 
-    // What the gather's limitation costs: it centres the pattern in the receiver's own
-    // cube face and skips samples outside it, so only that face's pixel lights are ever
-    // gathered. The exact sum over the own face only, against the full sum over all six:
-    let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
-    r.render_frame(&ctx, false).unwrap();
-    let full = r.exact_indirect(&ctx, 32, |_, _| {});
-    let own = r.exact_indirect_own_face(&ctx, 32, |_, _| {});
-    r.destroy(&ctx);
-    let (full, own) = (full.unwrap(), own.unwrap());
-    assert_eq!(full, pair.exact, "exact model is deterministic");
-    assert_eq!(non_finite(&own), 0);
-    assert!(own
-        .chunks_exact(4)
-        .zip(full.chunks_exact(4))
-        .all(|(o, f)| o[0] <= f[0] * (1.0 + 1e-5) + 1e-12));
-    let (mo, mf) = (mean_red(&own, &pair.mask), mean_red(&full, &pair.mask));
-    let lost = 1.0 - mo / mf;
-    let c = compare(&rgb(&own), &rgb(&full), 3, Some(&pair.mask)).unwrap();
-    eprintln!(
-        "exact over the own cube face only vs all six faces: mean {mo:.5} vs {mf:.5} \
-         ({:.1} % lost); {c}",
-        100.0 * lost
+    let (ms, me) = (
+        mean_red(&pair.sampled, &pair.mask),
+        mean_red(&pair.exact, &pair.mask),
     );
-    // And the gather against what it can reach (the own-face exact sum).
-    let g = compare(&rgb(&pair.sampled), &rgb(&own), 3, Some(&pair.mask)).unwrap();
-    eprintln!("200 samples + interpolation vs the own-face exact sum: {g}");
-    // Measured: rel. RMSE 0.828 against the full exact model, almost all of it the
-    // limitation: the own face holds 20 % of the irradiance (79.8 % lost, rel. RMSE
-    // 0.819) — in a closed room a receiver's own face sees mostly its own surface, which
-    // sends it nothing (cosine 0), while the walls that light it lie in the other faces.
-    // Against the own-face sum the gather's error is 0.284 (the spot light's is 0.19-0.22).
-    // Bounds: the measured values + 25 %, and the lost fraction within ±5 points.
-    assert!(e.rel_rmse < 0.828 * 1.25, "vs exact: {e}");
-    assert!((lost - 0.798).abs() < 0.05, "lost {lost}");
-    assert!(g.rel_rmse < 0.284 * 1.25, "vs own-face exact: {g}");
+    // The gather lays its pattern on the sphere of directions around the receiver's and
+    // fetches from whichever cube face each sample falls in (indirect_common.glsl,
+    // gather_point), so it estimates the sum over all six faces. Measured: rel. RMSE
+    // 0.118 against the full exact model, mean 1.006 of it (before, centred in the
+    // receiver's own face and skipping samples outside it: 0.828 and 0.196 — in a closed
+    // room a receiver's own face sees mostly its own surface, which sends it nothing, while
+    // the walls that light it lie in the other faces). Bounds: the measured error + 25 %,
+    // the mean within 5 % of the exact model's.
+    assert!(e.rel_rmse < 0.118 * 1.25, "vs exact: {e}");
+    eprintln!("mean irradiance: sampled {ms:.5}, exact {me:.5}");
+    assert!((ms / me - 1.0).abs() < 0.05, "mean {ms} vs exact {me}");
     assert_eq!(ctx.validation_message_count(), 0);
 }
 

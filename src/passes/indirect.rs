@@ -378,7 +378,7 @@ impl Indirect {
             let low_in = if k == 1 { &lowres } else { &indirect };
             ctx.write_sampled_general(set, shared::BINDING_IND_LOWRES, low_in.view, sampler);
         }
-        // Push constants: the exact model's tile (5 ints).
+        // Push constants: the exact model's tile (4 ints).
         let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 32)?;
         let pipe =
             |name, spv| ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout });
@@ -532,14 +532,12 @@ impl Indirect {
     /// Exact-model indirect irradiance over every RSM texel (all six cube faces for a
     /// point light), tile by tile (one submission per tile), into the `indirect` image;
     /// returns it as RGBA f32. Needs a rendered frame (G-buffer and RSM) first.
-    /// `progress(done, total)` is called after each tile. With `own_face_only`, a point
-    /// light's sum covers only the receiver's own cube face (what the gather can reach).
+    /// `progress(done, total)` is called after each tile.
     pub fn exact(
         &self,
         ctx: &Context,
         frame_set: vk::DescriptorSet,
         tile: u32,
-        own_face_only: bool,
         mut progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         let ext = self.indirect.extent;
@@ -570,7 +568,6 @@ impl Indirect {
                             (j * tile) as i32,
                             row0 as i32,
                             rows as i32,
-                            own_face_only as i32,
                         ];
                         cmd.push_constants(self.layout, bytemuck::cast_slice(&pc));
                         cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);
