@@ -29,6 +29,18 @@ layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
 // centre's distance along the plane normal; otherwise the texel keeps the point form.
 #define FOOTPRINT_MIN_COS 0.05
 
+// Guard: a receiver within this distance of an emitter's plane counts as on it (f32
+// position noise: 1e-5 of its distance to the light or of its coordinates). A receiver on
+// the emitter's own surface (its G-buffer normal ~1 degree off n_p) would otherwise see
+// the footprint's winding sum jump to ~pi: when x is numerically in the plane and over the
+// quad, every r_i x r_i+1 is parallel to n_p and the clipped polygon's angles sum to pi or
+// 2 pi (E ~ Phi / (2A) instead of ~0; measured on the tall box's faces at RSM 512, 15.8 %
+// rel. RMSE in exact_model_is_independent_of_rsm_resolution).
+float plane_tolerance(vec3 x) {
+    vec3 ax = abs(x);
+    return 1e-5 * max(length(x - frame.light_pos.xyz), max(ax.x, max(ax.y, ax.z)));
+}
+
 // One corner of the footprint (relative to x_p): where the ray from the light through the
 // homogeneous point h meets the plane np.(y - l) = plane. False where unusable.
 bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
@@ -71,18 +83,11 @@ bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ive
                                 out vec3 e) {
     e = vec3(0.0);
     vec3 l = frame.light_pos.xyz;
-    // x behind (or on) the emitter's plane receives nothing; this also keeps x off the
-    // polygon, so no corner below is at x.
-    // Guard: "on" includes within f32 position noise of the plane (1e-5 of the light
-    // distance or of the coordinates). A receiver on the emitter's own surface (its G-buffer
-    // normal ~1 degree off n_p) would otherwise see the polygon's winding sum jump to
-    // ~pi: when x is numerically in the plane and over the quad, every r_i x r_i+1 is
-    // parallel to n_p and the clipped polygon's angles sum to pi or 2 pi (E ~ Phi / (2A)
-    // instead of ~0; measured on the tall box's faces at RSM 512).
+    // x behind (or on, within plane_tolerance) the emitter's plane receives nothing; this
+    // also keeps x off the polygon, so no corner below is at x. (near_field passes only
+    // texels with x in front; kept for any other caller.)
     vec3 d = x - xp;
-    vec3 ax = abs(x);
-    float tol = 1e-5 * max(length(xp - l), max(ax.x, max(ax.y, ax.z)));
-    if (!(dot(np, d) > tol)) return true;
+    if (!(dot(np, d) > plane_tolerance(x))) return true;
     float size = frame.indirect.z;
     // Corner rays: the inverse view-projection is linear in NDC, so the corners' homogeneous
     // points are the centre's +- half a texel (1/N in NDC) along its first two columns.
@@ -155,12 +160,13 @@ ivec2 near_centre(vec3 x, int layer) {
     return ivec2(floor(c));
 }
 
-// A near texel: in the window around `centre` and |d|^2 < NEAR_FIELD_K A_p. Summed by
-// near_field (as its footprint), skipped by the sums of vpl_irradiance, so every texel is
-// counted once and every sum stays >= 0.
-bool is_near(ivec3 texel, ivec2 centre, float dd, float area) {
-    return dd < NEAR_FIELD_K * area && all(lessThanEqual(abs(texel.xy - centre),
-                                                         ivec2(NEAR_FIELD_WINDOW)));
+// A near texel: in the window around `centre`, x in front of its plane (beyond
+// plane_tolerance: on-plane texels send ~0 either way) and |d|^2 < NEAR_FIELD_K A_p.
+// Summed by near_field (as its footprint), skipped by the sums of vpl_irradiance, so every
+// texel is counted once and every sum stays >= 0.
+bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float area) {
+    return dd < NEAR_FIELD_K * area && dot(np, d) > plane_tolerance(x) &&
+           all(lessThanEqual(abs(texel.xy - centre), ivec2(NEAR_FIELD_WINDOW)));
 }
 
 // Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
@@ -173,7 +179,7 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
     vec3 d = x - xp;
     float dd = dot(d, d);
-    if (!(dd > 0.0) || is_near(texel, centre, dd, flux.a)) return vec3(0.0);
+    if (!(dd > 0.0) || is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
     return vpl_point(n, np, flux, d, dd);
 }
 
@@ -187,17 +193,33 @@ vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
     vec3 d = x - xp;
     float dd = dot(d, d);
-    if (!(dd > 0.0) || !is_near(texel, centre, dd, flux.a)) return vec3(0.0);
+    if (!(dd > 0.0) || !is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
     vec3 e;
     if (texel_footprint_irradiance(x, n, xp, np, flux, texel, e)) return e;
     return vpl_point(n, np, flux, d, dd);
 }
 
+// Is `texel` near x (near_irradiance's tests without the footprint)?
+bool near_texel(vec3 x, ivec3 texel, ivec2 centre) {
+    vec4 flux = texelFetch(rsm_flux, texel, 0);
+    vec3 d = x - texelFetch(rsm_position, texel, 0).xyz;
+    float dd = dot(d, d);
+    return flux.a > 0.0 && dd > 0.0 &&
+           is_near(texel, centre, x, texelFetch(rsm_normal, texel, 0).xyz, d, dd, flux.a);
+}
+
 // The near-field term added to every sum of vpl_irradiance (exact model, gather,
 // fallback): the near texels of the NEAR_FIELD_WINDOW window around x's projection into
-// each layer, summed exactly. The footprint's cost is paid
-// only here: llvmpipe runs both sides of a branch for every lane, so evaluating it inside
-// the per-texel sums made the exact model ~20x slower even though few texels are near.
+// each layer, summed exactly. The footprint's cost is paid only here, and only per near
+// texel: llvmpipe runs both sides of a branch for every lane (evaluating the footprint
+// inside the per-texel sums made the exact model ~20x slower though few texels are near),
+// but runs a loop only while some lane is still in it. So a first pass marks the near
+// texels of the window in a bit mask, and the footprints loop over its set bits: no
+// footprint at all where no lane of the group is near a crease.
+#define NEAR_FIELD_SPAN (2 * NEAR_FIELD_WINDOW + 1)
+#if NEAR_FIELD_SPAN * NEAR_FIELD_SPAN > 32
+#error "the near-field window's mask has 32 bits"
+#endif
 vec3 near_field(vec3 x, vec3 n) {
     int size = int(frame.indirect.z);
     int layers = int(frame.light_kind.y);
@@ -206,9 +228,18 @@ vec3 near_field(vec3 x, vec3 n) {
         ivec2 c = near_centre(x, k);
         ivec2 lo = max(c - NEAR_FIELD_WINDOW, ivec2(0));
         ivec2 hi = min(c + NEAR_FIELD_WINDOW, ivec2(size - 1));
+        uint mask = 0u;
         for (int j = lo.y; j <= hi.y; ++j)
             for (int i = lo.x; i <= hi.x; ++i)
-                e += near_irradiance(x, n, ivec3(i, j, k), c);
+                if (near_texel(x, ivec3(i, j, k), c))
+                    mask |= 1u << uint((j - c.y + NEAR_FIELD_WINDOW) * NEAR_FIELD_SPAN +
+                                       (i - c.x + NEAR_FIELD_WINDOW));
+        while (mask != 0u) {
+            int b = findLSB(mask);
+            mask &= mask - 1u;
+            ivec2 t = c + ivec2(b % NEAR_FIELD_SPAN, b / NEAR_FIELD_SPAN) - NEAR_FIELD_WINDOW;
+            e += near_irradiance(x, n, ivec3(t, k), c);
+        }
     }
     return e;
 }
