@@ -501,9 +501,10 @@ fn no_seams_at_cube_face_edges() {
 #[test]
 fn receiver_at_the_point_light_stays_finite() {
     // Guards: a receiver exactly at the light position has no direction from it. The
-    // gather's rsm_coordinate (indirect_common.glsl) would divide by lp.w = 0; the
-    // direct light clamps d² (direct_light.frag); the RSM sees the light's own surface
-    // edge-on or closer than the near plane. Put the light exactly at the G-buffer
+    // point-light gather (gather_point, indirect_common.glsl) would normalize u = 0 and
+    // the near-field window (near_centre) divide by lp.w = 0 in every face; the direct
+    // light clamps d² (direct_light.frag); the RSM sees the light's own surface edge-on or
+    // closer than the near plane. Put the light exactly at the G-buffer
     // position of a floor pixel (the G-buffer does not depend on the light, so that pixel
     // is then exactly at the light).
     let _g = device_lock();
