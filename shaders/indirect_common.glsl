@@ -77,8 +77,18 @@ float contour_edge(vec3 n, vec3 a, vec3 b) {
     return atan(cl, dot(a, b)) * dot(n, c) / cl;
 }
 
-// Written without loops: llvmpipe counts every loop iteration against its per-invocation
-// limit (NOTES-vulkan.md), and loops here inside the exact model's texel loop truncated it.
+// Irradiance at x (normal n) from the RSM texel's footprint: the patch on the plane through
+// x_p with normal n_p that the texel's four corner rays from the light cut out, emitting
+// its flux Phi uniformly (exitance Phi / A, A = the quad's area). The quad is clipped to
+// the receiver's side of its tangent plane (n.(y - x) > 0) and Lambert's contour formula
+// gives the point-to-polygon form factor F = 1/(2 pi) |sum_i gamma_i n.normalize(r_i x
+// r_i+1)| (r_i = corner i - x, gamma_i the angle between r_i and r_i+1; the absolute value
+// takes care of the winding). Exact for a planar, uniformly emitting patch and bounded by
+// Phi / A as x -> x_p (F <= 1). Returns false where the footprint is unusable (see the
+// guards); the caller then sums the texel as a point.
+// Written without loops: a first version with loops, evaluated per texel inside the exact
+// model's texel loop, came out at half the expected sum (as if llvmpipe's per-invocation
+// loop-iteration limit, NOTES-vulkan.md, had cut it short).
 bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ivec3 texel,
                                 out vec3 e) {
     e = vec3(0.0);
