@@ -14,48 +14,254 @@ layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
     vec4 pattern[];
 };
 
+// Near field: texels with |x - x_p|^2 < NEAR_FIELD_K * A_p are summed as their footprint
+// polygon (texel_footprint_irradiance) instead of as a point. Measured in tests/indirect.rs
+// (exact_model_is_independent_of_rsm_resolution, RSM 128 vs 512 over all geometry):
+// k = 4, 16, 36 give 2.61, 2.55, 2.53 % (point form only: 4.99 %); 4 is the cheapest.
+#define NEAR_FIELD_K 4.0
+// The near texels are looked for within this many texels (in x and y) of the receiver's
+// projection into each RSM layer. |x - x_p| < sqrt(k A_p) puts x_p within sqrt(k / cos)
+// texels of it (cos: the patch's cosine to the light), so 2 covers k = 4 for cos = 1;
+// near texels further away in the map (grazing patches) keep the point form.
+#define NEAR_FIELD_WINDOW 2
+// Guard for the footprint: every corner ray must meet the patch's plane at a cosine of at
+// least this (the RSM's own grazing cap, rsm.frag), so the corners stay within 20x the
+// centre's distance along the plane normal; otherwise the texel keeps the point form.
+#define FOOTPRINT_MIN_COS 0.05
+
+// Guard: a receiver within this distance of an emitter's plane counts as on it (f32
+// position noise: 1e-5 of its distance to the light or of its coordinates). A receiver on
+// the emitter's own surface (its G-buffer normal ~1 degree off n_p) would otherwise see
+// the footprint's winding sum jump to ~pi: when x is numerically in the plane and over the
+// quad, every r_i x r_i+1 is parallel to n_p and the clipped polygon's angles sum to pi or
+// 2 pi (E ~ Phi / (2A) instead of ~0; measured on the tall box's faces at RSM 512, 15.8 %
+// rel. RMSE in exact_model_is_independent_of_rsm_resolution).
+float plane_tolerance(vec3 x) {
+    vec3 ax = abs(x);
+    return 1e-5 * max(length(x - frame.light_pos.xyz), max(ax.x, max(ax.y, ax.z)));
+}
+
+// One corner of the footprint (relative to x_p): where the ray from the light through the
+// homogeneous point h meets the plane np.(y - l) = plane. False where unusable.
+bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
+    y = vec3(0.0);
+    // Guard: w > 0 for every point strictly between the near and far planes (NDC depth
+    // 0.5); w <= 0 would be a matrix that is not a light's projection.
+    if (!(h.w > 0.0)) return false;
+    vec3 dir = h.xyz / h.w - l;
+    float nd = dot(np, dir);
+    // Guard (FOOTPRINT_MIN_COS): the ray meets the plane in front of the light and not at a
+    // grazing angle, so t = plane / nd is finite and at most 20x the centre's; this also
+    // rejects |dir| = 0 and NaN.
+    if (!(nd < 0.0 && -nd >= FOOTPRINT_MIN_COS * length(dir))) return false;
+    y = dir * (plane / nd) - (xp - l);
+    return true;
+}
+
+// Sutherland-Hodgman step against the receiver's tangent plane for the edge a -> b
+// (relative to x, signed heights sa, sb along n): appends a if it is in front, and the
+// crossing point if the edge crosses.
+void clip_edge(vec3 a, vec3 b, float sa, float sb, inout vec3 r[5], inout int m) {
+    if (sa > 0.0) r[m++] = a;
+    // Guard: the signs differ, so sa != sb and the division is finite.
+    if ((sa > 0.0) != (sb > 0.0)) r[m++] = a + (b - a) * (sa / (sa - sb));
+}
+
+// One edge of Lambert's contour integral: gamma n.normalize(a x b).
+float contour_edge(vec3 n, vec3 a, vec3 b) {
+    vec3 c = cross(a, b);
+    float cl = length(c);
+    // Guard: coincident or collinear corners (a clipped corner on an existing one) span no
+    // angle: the edge adds nothing (its gamma -> 0), instead of 0/0.
+    if (!(cl > 0.0)) return 0.0;
+    return atan(cl, dot(a, b)) * dot(n, c) / cl;
+}
+
+// Irradiance at x (normal n) from the RSM texel's footprint: the patch on the plane through
+// x_p with normal n_p that the texel's four corner rays from the light cut out, emitting
+// its flux Phi uniformly (exitance Phi / A, A = the quad's area). The quad is clipped to
+// the receiver's side of its tangent plane (n.(y - x) > 0) and Lambert's contour formula
+// gives the point-to-polygon form factor F = 1/(2 pi) |sum_i gamma_i n.normalize(r_i x
+// r_i+1)| (r_i = corner i - x, gamma_i the angle between r_i and r_i+1; the absolute value
+// takes care of the winding). Exact for a planar, uniformly emitting patch and bounded by
+// Phi / A as x -> x_p (F <= 1). Returns false where the footprint is unusable (see the
+// guards); the caller then sums the texel as a point.
+// Written without loops: a first version with loops, evaluated per texel inside the exact
+// model's texel loop, came out at half the expected sum (as if llvmpipe's per-invocation
+// loop-iteration limit, NOTES-vulkan.md, had cut it short).
+bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ivec3 texel,
+                                out vec3 e) {
+    e = vec3(0.0);
+    vec3 l = frame.light_pos.xyz;
+    // x behind (or on, within plane_tolerance) the emitter's plane receives nothing; this
+    // also keeps x off the polygon, so no corner below is at x. (near_field passes only
+    // texels with x in front; kept for any other caller.)
+    vec3 d = x - xp;
+    if (!(dot(np, d) > plane_tolerance(x))) return true;
+    float size = frame.indirect.z;
+    // Corner rays: the inverse view-projection is linear in NDC, so the corners' homogeneous
+    // points are the centre's +- half a texel (1/N in NDC) along its first two columns.
+    mat4 inv = frame.inv_face_view_proj[texel.z];
+    vec2 ndc = (vec2(texel.xy) + 0.5) * (2.0 / size) - 1.0;
+    vec4 hc = inv * vec4(ndc, 0.5, 1.0);
+    vec4 hx = inv[0] * (1.0 / size);
+    vec4 hy = inv[1] * (1.0 / size);
+    // The plane: np.(y - l) = plane, negative (the RSM's normal faces the light).
+    float plane = dot(np, xp - l);
+    vec3 y0, y1, y2, y3;
+    if (!(footprint_corner(hc - hx - hy, l, xp, np, plane, y0) &&
+          footprint_corner(hc + hx - hy, l, xp, np, plane, y1) &&
+          footprint_corner(hc + hx + hy, l, xp, np, plane, y2) &&
+          footprint_corner(hc - hx + hy, l, xp, np, plane, y3)))
+        return false;
+    // Guard: a quad of zero area (degenerate matrix) has no exitance.
+    float area = 0.5 * length(cross(y2 - y0, y3 - y1));
+    if (!(area > 0.0)) return false;
+    // Corners relative to x, clipped to the receiver's side (at most 5 corners).
+    y0 -= d;
+    y1 -= d;
+    y2 -= d;
+    y3 -= d;
+    float s0 = dot(n, y0), s1 = dot(n, y1), s2 = dot(n, y2), s3 = dot(n, y3);
+    vec3 r[5];
+    int m = 0;
+    clip_edge(y0, y1, s0, s1, r, m);
+    clip_edge(y1, y2, s1, s2, r, m);
+    clip_edge(y2, y3, s2, s3, r, m);
+    clip_edge(y3, y0, s3, s0, r, m);
+    if (m < 3) return true; // wholly behind the receiver
+    float sum = contour_edge(n, r[0], r[1]) + contour_edge(n, r[1], r[2]);
+    if (m == 3) {
+        sum += contour_edge(n, r[2], r[0]);
+    } else if (m == 4) {
+        sum += contour_edge(n, r[2], r[3]) + contour_edge(n, r[3], r[0]);
+    } else {
+        sum += contour_edge(n, r[2], r[3]) + contour_edge(n, r[3], r[4]) +
+               contour_edge(n, r[4], r[0]);
+    }
+    e = flux.rgb * (abs(sum) / (2.0 * PI * area));
+    return true;
+}
+
 // Eq. 1 with the 1/pi of a diffuse pixel light, so the result is irradiance (W/m^2):
-//   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4).
+//   E_p = Phi_p max(0, n_p.(x - x_p)) max(0, n.(x_p - x)) / (pi |x - x_p|^4),
+// for d = x - x_p, dd = |d|^2 > 0.
 // Singularity guard: the pixel light stands for a patch of area A_p (flux.a), so the
 // distance term is softened to |d|^2 (|d|^2 + A_p/pi): exact on the axis of a disc of
 // that area, unchanged when |d|^2 >> A_p, and bounded by the patch's exitance Phi_p/A_p
-// as x -> x_p (the cosine factors over |d|^2 are <= 1). |d| = 0 exactly and empty texels
-// (no geometry, flux.a = 0) contribute nothing, so 0/0 never happens; A_p scales with the
-// scene, so the guard does too.
-vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel) {
+// as x -> x_p (the cosine factors over |d|^2 are <= 1). A_p scales with the scene, so the
+// guard does too. (Near texels are summed by near_field below instead.)
+vec3 vpl_point(vec3 n, vec3 np, vec4 flux, vec3 d, float dd) {
+    float cp = max(dot(np, d), 0.0);
+    float cx = max(dot(n, -d), 0.0);
+    return flux.rgb * (cp * cx / (PI * dd * (dd + flux.a * (1.0 / PI))));
+}
+
+// The texel of `layer` that x projects into, centre of its near-field window; far outside
+// the map (no window) where x is behind the layer's light plane.
+ivec2 near_centre(vec3 x, int layer) {
+    float size = frame.indirect.z;
+    vec4 lp = frame.face_view_proj[layer] * vec4(x, 1.0);
+    // Guard: x behind the layer's light plane (w <= 0) has no near texel in it (those
+    // project with w > 0 next to x); the clamp keeps int() finite for w -> 0.
+    if (!(lp.w > 0.0)) return ivec2(-8 * NEAR_FIELD_WINDOW);
+    vec2 c = clamp((lp.xy / lp.w * 0.5 + 0.5) * size, vec2(-4.0 * NEAR_FIELD_WINDOW),
+                   vec2(size + 4.0 * NEAR_FIELD_WINDOW));
+    return ivec2(floor(c));
+}
+
+// A near texel: in the window around `centre`, x in front of its plane (beyond
+// plane_tolerance: on-plane texels send ~0 either way) and |d|^2 < NEAR_FIELD_K A_p.
+// Summed by near_field (as its footprint), skipped by the sums of vpl_irradiance, so every
+// texel is counted once and every sum stays >= 0.
+bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float area) {
+    return dd < NEAR_FIELD_K * area && dot(np, d) > plane_tolerance(x) &&
+           all(lessThanEqual(abs(texel.xy - centre), ivec2(NEAR_FIELD_WINDOW)));
+}
+
+// Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
+// near_centre(x, texel.z)). |d| = 0 exactly and empty texels (no geometry, flux.a = 0)
+// contribute nothing, so 0/0 never happens.
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec4 flux = texelFetch(rsm_flux, texel, 0);
     if (!(flux.a > 0.0)) return vec3(0.0);
     vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
     vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
     vec3 d = x - xp;
     float dd = dot(d, d);
-    if (!(dd > 0.0)) return vec3(0.0);
-    float cp = max(dot(np, d), 0.0);
-    float cx = max(dot(n, -d), 0.0);
-    return flux.rgb * (cp * cx / (PI * dd * (dd + flux.a * (1.0 / PI))));
+    if (!(dd > 0.0) || is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
+    return vpl_point(n, np, flux, d, dd);
 }
 
-// Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the RSM;
-// returns (s, t, layer).
-// Spot light: receivers outside the light's frustum (upper walls, the ceiling behind a
-// downward spot) have no projection in the map; the thesis would give them no indirect
-// light. We centre the pattern on the map's border texel nearest to them instead: clamped
-// (s, t) in front of the light, and the border point in the direction of x around the
-// light's axis behind it (lp.xy is that direction when lp.w <= 0).
-// Point light: every receiver projects into the cube face of its major axis (the face
-// that sees it); the pattern is centred there and stays in that face. Limitation: samples
-// that fall outside the face are skipped like samples outside a spot light's map, so the
-// pixel lights just across a cube edge (on the neighbouring face) are never gathered,
-// however near they are (cost measured against the exact model in tests/point_light.rs).
-vec3 rsm_coordinate(vec3 x) {
-    if (is_point_light()) {
-        int face = cube_face(x - frame.light_pos.xyz);
-        vec4 lp = frame.face_view_proj[face] * vec4(x, 1.0);
-        // Guard: lp.w (the distance along the face axis) is 0 only for a receiver at the
-        // light position itself, which has no direction: use the face's centre.
-        vec2 st = lp.w > 0.0 ? (lp.xy / lp.w) * 0.5 + 0.5 : vec2(0.5);
-        return vec3(clamp(st, vec2(0.0), vec2(1.0)), float(face));
+// A near texel's irradiance: its footprint's (texel_footprint_irradiance), or the point
+// form where the footprint is unusable; 0 for every other texel (same guards as
+// vpl_irradiance).
+vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
+    vec4 flux = texelFetch(rsm_flux, texel, 0);
+    if (!(flux.a > 0.0)) return vec3(0.0);
+    vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
+    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
+    vec3 d = x - xp;
+    float dd = dot(d, d);
+    if (!(dd > 0.0) || !is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
+    vec3 e;
+    if (texel_footprint_irradiance(x, n, xp, np, flux, texel, e)) return e;
+    return vpl_point(n, np, flux, d, dd);
+}
+
+// Is `texel` near x (near_irradiance's tests without the footprint)?
+bool near_texel(vec3 x, ivec3 texel, ivec2 centre) {
+    vec4 flux = texelFetch(rsm_flux, texel, 0);
+    vec3 d = x - texelFetch(rsm_position, texel, 0).xyz;
+    float dd = dot(d, d);
+    return flux.a > 0.0 && dd > 0.0 &&
+           is_near(texel, centre, x, texelFetch(rsm_normal, texel, 0).xyz, d, dd, flux.a);
+}
+
+// The near-field term added to every sum of vpl_irradiance (exact model, gather,
+// fallback): the near texels of the NEAR_FIELD_WINDOW window around x's projection into
+// each layer, summed exactly. The footprint's cost is paid only here, and only per near
+// texel: llvmpipe runs both sides of a branch for every lane (evaluating the footprint
+// inside the per-texel sums made the exact model ~20x slower though few texels are near),
+// but runs a loop only while some lane is still in it. So a first pass marks the near
+// texels of the window in a bit mask, and the footprints loop over its set bits: no
+// footprint at all where no lane of the group is near a crease.
+#define NEAR_FIELD_SPAN (2 * NEAR_FIELD_WINDOW + 1)
+#if NEAR_FIELD_SPAN * NEAR_FIELD_SPAN > 32
+#error "the near-field window's mask has 32 bits"
+#endif
+vec3 near_field(vec3 x, vec3 n) {
+    int size = int(frame.indirect.z);
+    int layers = int(frame.light_kind.y);
+    vec3 e = vec3(0.0);
+    for (int k = 0; k < layers; ++k) {
+        ivec2 c = near_centre(x, k);
+        ivec2 lo = max(c - NEAR_FIELD_WINDOW, ivec2(0));
+        ivec2 hi = min(c + NEAR_FIELD_WINDOW, ivec2(size - 1));
+        uint mask = 0u;
+        for (int j = lo.y; j <= hi.y; ++j)
+            for (int i = lo.x; i <= hi.x; ++i)
+                if (near_texel(x, ivec3(i, j, k), c))
+                    mask |= 1u << uint((j - c.y + NEAR_FIELD_WINDOW) * NEAR_FIELD_SPAN +
+                                       (i - c.x + NEAR_FIELD_WINDOW));
+        while (mask != 0u) {
+            int b = findLSB(mask);
+            mask &= mask - 1u;
+            ivec2 t = c + ivec2(b % NEAR_FIELD_SPAN, b / NEAR_FIELD_SPAN) - NEAR_FIELD_WINDOW;
+            e += near_irradiance(x, n, ivec3(t, k), c);
+        }
     }
+    return e;
+}
+
+// Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the
+// spot light's RSM; returns (s, t, layer 0).
+// Receivers outside the light's frustum (upper walls, the ceiling behind a downward spot)
+// have no projection in the map; the thesis would give them no indirect light. We centre
+// the pattern on the map's border texel nearest to them instead: clamped (s, t) in front
+// of the light, and the border point in the direction of x around the light's axis behind
+// it (lp.xy is that direction when lp.w <= 0).
+vec3 rsm_coordinate(vec3 x) {
     vec4 lp = frame.light_view_proj * vec4(x, 1.0);
     vec2 st;
     if (lp.w > 0.0) {
@@ -67,18 +273,63 @@ vec3 rsm_coordinate(vec3 x) {
     return vec3(clamp(st, vec2(0.0), vec2(1.0)), 0.0);
 }
 
-vec3 gather(vec3 x, vec3 n) {
-    vec3 c = rsm_coordinate(x);
-    vec2 st = c.xy;
-    int layer = int(c.z);
+// Point light: the Eq. 3 pattern laid on the sphere of directions around u, the
+// receiver's direction from the light, so it reaches every cube face. Azimuthal
+// equidistant map: offset o (RSM uv units) -> the direction at angle rho = pi |o| from u,
+// azimuth that of o; |o| = 1 is the antipode, so r_max = 1 covers the whole sphere.
+// Each sample fetches the texel of the cube face its direction falls in, weighted by
+// (solid angle the sample stands for) / (that texel's solid angle), so the estimate of
+// the sum over all six faces stays unbiased: the pattern weight s.z is a uv area of
+// s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
+// coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
+//   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
+vec3 gather_point(vec3 x, vec3 n) {
+    vec3 l = frame.light_pos.xyz;
+    vec3 u = x - l;
+    float ul = length(u);
+    // Guard: a receiver at the light has no direction; any will do (+x).
+    u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0);
+    vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
+    vec3 t2 = cross(u, t1);
     int size = int(frame.indirect.z);
     uint count = uint(frame.indirect.w);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
         vec4 s = pattern[i];
+        float o = length(s.xy);
+        float rho = PI * o;
+        // Guard: offsets at or past the antipode (r_max > 1) are skipped: |o| = 1 already
+        // covers the sphere, and sin(rho) < 0 beyond it. o = 0 is u itself (no 0/0).
+        if (!(rho < PI)) continue;
+        vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
+        float jac = o > 0.0 ? sin(rho) / rho : 1.0;
+        int face = cube_face(dir);
+        // w = dir's component along the face axis, its largest: >= |dir| / sqrt(3) > 0.
+        vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
+        ivec2 t = clamp(ivec2((lp.xy / lp.w * 0.5 + 0.5) * float(size)), ivec2(0),
+                        ivec2(size - 1));
+        vec2 ab = (vec2(t) + 0.5) * (2.0 / float(size)) - 1.0;
+        float q = 1.0 + dot(ab, ab);
+        float w = s.z * (PI * PI / 4.0) * jac * q * sqrt(q);
+        e += w * vpl_irradiance(x, n, ivec3(t, face), near_centre(x, face));
+    }
+    return e + near_field(x, n);
+}
+
+vec3 gather(vec3 x, vec3 n) {
+    if (is_point_light()) return gather_point(x, n);
+    vec3 c = rsm_coordinate(x);
+    vec2 st = c.xy;
+    int layer = int(c.z);
+    int size = int(frame.indirect.z);
+    uint count = uint(frame.indirect.w);
+    ivec2 centre = near_centre(x, layer);
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        vec4 s = pattern[i];
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer));
+        e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
     }
-    return e;
+    return e + near_field(x, n);
 }

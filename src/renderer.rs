@@ -196,6 +196,9 @@ pub struct FrameUniforms {
     /// Point light: cube face k's view-projection (`CUBE_FACE_AXES[k]`); spot light:
     /// [0] = `light_view_proj`, the rest identity (unused).
     pub face_view_proj: [Mat4; 6],
+    /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
+    /// indirect term); spot light: [0] only, the rest identity.
+    pub inv_face_view_proj: [Mat4; 6],
 }
 
 /// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
@@ -452,6 +455,13 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         light_kind: Vec4::new(kind as f32, light_layers(scene) as f32, 0.0, 0.0),
         face_view_proj,
+        inv_face_view_proj: std::array::from_fn(|k| {
+            if k == 0 || kind == shared::LIGHT_POINT {
+                face_view_proj[k].as_dmat4().inverse().as_mat4()
+            } else {
+                Mat4::IDENTITY
+            }
+        }),
     }
 }
 
@@ -1128,25 +1138,7 @@ impl Renderer {
         progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, false, progress),
-            None => Err(crate::gpu::VkError::Unsupported(
-                "the exact indirect reference needs indirect light enabled".into(),
-            )),
-        }
-    }
-
-    /// `exact_indirect` restricted, for a point light, to the RSM texels of each
-    /// receiver's own cube face — the texels the gather can reach. Its shortfall from
-    /// `exact_indirect` is the cost of not gathering across cube edges. (Spot light: the
-    /// same as `exact_indirect`.)
-    pub fn exact_indirect_own_face(
-        &self,
-        ctx: &Context,
-        tile: u32,
-        progress: impl FnMut(u32, u32),
-    ) -> VkResult<Vec<f32>> {
-        match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, true, progress),
+            Some(i) => i.exact(ctx, self.frame_set, tile, progress),
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),
             )),
