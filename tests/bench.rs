@@ -294,10 +294,11 @@ fn plan_bench_reports_every_comparison_with_finite_ratios() {
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| comparison"))
         .collect();
-    assert_eq!(rows.len(), 6, "{md}");
+    assert_eq!(rows.len(), 7, "{md}");
     for r in &rows {
         let cells: Vec<&str> = r.split('|').map(str::trim).collect();
         for c in &cells[2..8] {
+            // (The geometry columns may be 0: `--view normal` has no light pass.)
             let v: f64 = c.parse().unwrap_or_else(|_| panic!("{c:?} in {r}"));
             assert!(v.is_finite() && v > 0.0, "{r}");
         }
