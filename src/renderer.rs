@@ -895,7 +895,7 @@ impl Renderer {
 
     /// This frame's plan (settings plus the light's cache and empty-frustum decisions)
     /// and the per-view draw lists (camera; each light layer).
-    fn plan_frame(&mut self) -> (Vec<PlannedPass>, Vec<bool>, Vec<Vec<bool>>) {
+    fn plan_frame(&mut self, key: &[u8]) -> (Vec<PlannedPass>, Vec<bool>, Vec<Vec<bool>>) {
         let mut plan = frame_plan(&self.settings);
         let draws = &self.scene.draws;
         let cull_on = self.settings.cull;
@@ -903,8 +903,7 @@ impl Renderer {
         let mut culling = vec![cam_stats];
         let mut light = Vec::new();
         if plan[0].status == PassStatus::Run {
-            let key = self.light_key();
-            if self.settings.cache_light && self.light_content.as_ref() == Some(&key) {
+            if self.settings.cache_light && self.light_content.as_deref() == Some(key) {
                 plan[0].status = PassStatus::Cached("light, geometry and RSM settings unchanged");
             } else {
                 let layers = self.shadow.layers() as usize;
@@ -963,8 +962,8 @@ impl Renderer {
     /// `display_image()` is in TRANSFER_SRC_OPTIMAL layout; read the timings with
     /// `timings()` once the submission completed.
     pub fn record(&mut self, cmd: &Cmd, readback: bool) {
-        let (plan, camera, light) = self.plan_frame();
         let key = self.light_key();
+        let (plan, camera, light) = self.plan_frame(&key);
         let runs = |name: &str| {
             plan.iter()
                 .any(|p| p.decl.name == name && p.status == PassStatus::Run)
