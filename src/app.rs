@@ -201,8 +201,12 @@ pub fn summarize(
                 v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             )
         };
+        let first_frame_ms = (frames.len() > 1)
+            .then(|| frames[0].iter().find(|q| q.name == name).map(|q| q.ms))
+            .flatten();
         passes.push(PassStat {
             name: name.to_string(),
+            first_frame_ms,
             status: status.map_or("run", |s| s.label()).to_string(),
             reason: status.and_then(|s| s.reason()).map(str::to_string),
             frames_run: v.len() as u32,

@@ -95,6 +95,9 @@ pub struct PassStat {
     pub reason: Option<String>,
     /// Timed frames in which it ran (its times are medians over those; NaN → null when 0).
     pub frames_run: u32,
+    /// Its time in the first (untimed, warm-up) frame, when it ran there: a pass cached
+    /// for the rest of the run (the RSM under a static light) was timed only there.
+    pub first_frame_ms: Option<f64>,
     pub median_ms: f64,
     pub min_ms: f64,
     pub max_ms: f64,
@@ -151,8 +154,12 @@ impl Stats {
                 None => p.status.clone(),
             };
             if p.frames_run == 0 {
+                let first = match p.first_frame_ms {
+                    Some(ms) => format!("; ran in frame 1: {ms:.3} ms"),
+                    None => String::new(),
+                };
                 s += &format!(
-                    "{:<22} {:>10} {:>10} {:>10}  {status}\n",
+                    "{:<22} {:>10} {:>10} {:>10}  {status}{first}\n",
                     p.name, "-", "-", "-"
                 );
             } else {

@@ -40,6 +40,7 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     for p in &r.stats.passes {
         if p.name == "rsm" {
             assert_eq!((p.status.as_str(), p.frames_run), ("cached", 0), "{p:?}");
+            assert!(p.first_frame_ms.is_some_and(|ms| ms > 0.0), "{p:?}");
             continue;
         }
         assert_eq!(p.status, "run", "{p:?}");
