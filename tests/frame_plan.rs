@@ -6,7 +6,7 @@
 
 mod common;
 
-use bounce::app::render;
+use bounce::app::{render, RenderResult};
 use bounce::frame_plan::PassStatus;
 use bounce::renderer::{FrameImages, Renderer, Settings, View};
 use bounce::scene::{default::*, LightKind, Scene, Submesh};
@@ -65,6 +65,24 @@ fn fresh(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> FrameImages
     render(ctx, scene, s, 1).expect("render").images
 }
 
+/// `frames` frames with `s` and with the same settings unpruned; asserts the images equal.
+fn pruned_and_unpruned(
+    ctx: &bounce::gpu::Context,
+    scene: &Scene,
+    s: &Settings,
+    frames: u32,
+    what: &str,
+) -> (RenderResult, RenderResult) {
+    let pruned = render(ctx, scene, s, frames).unwrap();
+    let unpruned = Settings {
+        prune: false,
+        ..s.clone()
+    };
+    let full = render(ctx, scene, &unpruned, frames).unwrap();
+    assert_same(&pruned.images, &full.images, what);
+    (pruned, full)
+}
+
 #[test]
 fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
     let _g = device_lock();
@@ -72,18 +90,7 @@ fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
     let scene = Scene::default_scene();
     let mut s = settings();
     s.ssao.enabled = false;
-    let pruned = render(&ctx, &scene, &s, 2).unwrap();
-    let full = render(
-        &ctx,
-        &scene,
-        &Settings {
-            prune: false,
-            ..s.clone()
-        },
-        2,
-    )
-    .unwrap();
-    assert_same(&pruned.images, &full.images, "AO off, pruned vs unpruned");
+    let (pruned, full) = pruned_and_unpruned(&ctx, &scene, &s, 2, "AO off, pruned vs unpruned");
     let t = timed(&pruned);
     assert!(!t.contains(&"ssao") && !t.contains(&"ssao_blur"), "{t:?}");
     assert!(timed(&full).contains(&"ssao"));
@@ -119,22 +126,7 @@ fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
     let scene = Scene::default_scene();
     let mut s = settings();
     s.indirect.enabled = false;
-    let pruned = render(&ctx, &scene, &s, 1).unwrap();
-    let full = render(
-        &ctx,
-        &scene,
-        &Settings {
-            prune: false,
-            ..s.clone()
-        },
-        1,
-    )
-    .unwrap();
-    assert_same(
-        &pruned.images,
-        &full.images,
-        "indirect off, pruned vs unpruned",
-    );
+    let (pruned, _) = pruned_and_unpruned(&ctx, &scene, &s, 1, "indirect off, pruned vs unpruned");
     let t = timed(&pruned);
     assert!(t.contains(&"shadow_map") && !t.contains(&"rsm"), "{t:?}");
     assert!(!t.iter().any(|n| n.starts_with("indirect")), "{t:?}");
@@ -189,19 +181,8 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
     ];
     for (view, expected) in cases {
         let s = Settings { view, ..settings() };
-        let pruned = render(&ctx, &scene, &s, 1).unwrap();
-        let full = render(
-            &ctx,
-            &scene,
-            &Settings {
-                prune: false,
-                ..s.clone()
-            },
-            1,
-        )
-        .unwrap();
+        let (pruned, _) = pruned_and_unpruned(&ctx, &scene, &s, 1, &format!("{view:?}"));
         assert_eq!(timed(&pruned), expected, "{view:?}");
-        assert_same(&pruned.images, &full.images, &format!("{view:?}"));
         for p in &pruned.stats.passes {
             if !expected.contains(&p.name.as_str()) {
                 assert_eq!(

@@ -20,16 +20,19 @@ use crate::shared;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+/// What every gather reads: the receiver's G-buffer and the RSM.
+const GATHER_READS: &[&str] = &[
+    "position",
+    "normal",
+    "rsm_position",
+    "rsm_normal",
+    "rsm_flux",
+];
+
 pub const GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
     stage: Stage::Compute,
-    reads: &[
-        "position",
-        "normal",
-        "rsm_position",
-        "rsm_normal",
-        "rsm_flux",
-    ],
+    reads: GATHER_READS,
     writes: &["indirect_lowres"],
 };
 pub const INTERPOLATE_DECL: PassDecl = PassDecl {
@@ -56,13 +59,7 @@ pub const FALLBACK_DECL: PassDecl = PassDecl {
 pub const FULL_GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
     stage: Stage::Compute,
-    reads: &[
-        "position",
-        "normal",
-        "rsm_position",
-        "rsm_normal",
-        "rsm_flux",
-    ],
+    reads: GATHER_READS,
     writes: &["indirect"],
 };
 
