@@ -65,6 +65,14 @@ fn fresh(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> FrameImages
     render(ctx, scene, s, 1).expect("render").images
 }
 
+/// Names of the allocations a live renderer for `s` holds.
+fn allocations(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> Vec<String> {
+    let r = Renderer::new(ctx, scene, s.clone()).unwrap();
+    let names = ctx.allocation_names();
+    r.destroy(ctx);
+    names
+}
+
 /// `frames` frames with `s` and with the same settings unpruned; asserts the images equal.
 fn pruned_and_unpruned(
     ctx: &bounce::gpu::Context,
@@ -104,17 +112,12 @@ fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
         (row.status.as_str(), row.reason.as_deref(), row.frames_run),
         ("skipped", Some("SSAO is off"), 0)
     );
-    // Allocations of a live renderer.
-    let r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
-    let names = ctx.allocation_names();
-    r.destroy(&ctx);
+    let names = allocations(&ctx, &scene, &s);
     assert!(
         !names.iter().any(|n| n == "ao" || n == "ao raw"),
         "AO targets allocated: {names:?}"
     );
-    let r = Renderer::new(&ctx, &scene, Settings { prune: false, ..s }).unwrap();
-    let unpruned = ctx.allocation_names();
-    r.destroy(&ctx);
+    let unpruned = allocations(&ctx, &scene, &Settings { prune: false, ..s });
     assert!(unpruned.iter().any(|n| n == "ao raw"), "{unpruned:?}");
     assert_eq!(ctx.validation_message_count(), 0);
 }
@@ -130,9 +133,7 @@ fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
     let t = timed(&pruned);
     assert!(t.contains(&"shadow_map") && !t.contains(&"rsm"), "{t:?}");
     assert!(!t.iter().any(|n| n.starts_with("indirect")), "{t:?}");
-    let r = Renderer::new(&ctx, &scene, s).unwrap();
-    let names = ctx.allocation_names();
-    r.destroy(&ctx);
+    let names = allocations(&ctx, &scene, &s);
     for gone in [
         "rsm position",
         "rsm normal",
