@@ -44,33 +44,44 @@ impl GpuScene {
         } else {
             bytemuck::cast_slice(&scene.indices)
         };
-        let vertices =
-            ctx.create_buffer_with_data("vertices", vbytes, vk::BufferUsageFlags::VERTEX_BUFFER)?;
-        let indices =
-            ctx.create_buffer_with_data("indices", ibytes, vk::BufferUsageFlags::INDEX_BUFFER)?;
-        let mut textures = Vec::new();
-        for t in &scene.textures {
-            textures.push(ctx.create_image_with_data(
+        // Destroyed again if a later one fails (no leak from a part-built upload).
+        let ((), mut built) = ctx.build(|b| {
+            b.buffer(ctx.create_buffer_with_data(
+                "vertices",
+                vbytes,
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+            )?);
+            b.buffer(ctx.create_buffer_with_data(
+                "indices",
+                ibytes,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+            )?);
+            for t in &scene.textures {
+                b.image(ctx.create_image_with_data(
+                    &ImageDesc {
+                        name: "albedo texture",
+                        width: t.width,
+                        height: t.height,
+                        format: vk::Format::R8G8B8A8_SRGB,
+                        usage: vk::ImageUsageFlags::SAMPLED,
+                    },
+                    &t.rgba8,
+                )?);
+            }
+            b.image(ctx.create_image_with_data(
                 &ImageDesc {
-                    name: "albedo texture",
-                    width: t.width,
-                    height: t.height,
+                    name: "white texture",
+                    width: 1,
+                    height: 1,
                     format: vk::Format::R8G8B8A8_SRGB,
                     usage: vk::ImageUsageFlags::SAMPLED,
                 },
-                &t.rgba8,
+                &[255, 255, 255, 255],
             )?);
-        }
-        textures.push(ctx.create_image_with_data(
-            &ImageDesc {
-                name: "white texture",
-                width: 1,
-                height: 1,
-                format: vk::Format::R8G8B8A8_SRGB,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            },
-            &[255, 255, 255, 255],
-        )?);
+            Ok(())
+        })?;
+        let [vertices, indices] = built.take_buffers();
+        let textures = std::mem::take(&mut built.images);
         let sampler = ctx.create_sampler(true, false, true)?;
         let material_layout = ctx.create_set_layout(&[DescriptorBinding {
             binding: shared::BINDING_ALBEDO_TEXTURE,

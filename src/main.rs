@@ -255,8 +255,11 @@ fn load_scene(name: &str, assets: &Option<PathBuf>) -> Result<Scene> {
 }
 
 fn context(device: Option<String>) -> Result<Context> {
-    let mut opts = ContextOptions::from_env();
+    let mut opts = ContextOptions::from_env_checked()?;
     opts.device_filter = device;
+    // Every exit path, failures included, reports the validation count (printed at drop,
+    // after vkDestroyDevice).
+    opts.report_on_drop = true;
     Context::new(&opts).context("cannot initialise Vulkan")
 }
 
@@ -323,10 +326,9 @@ fn settings_of(a: &RenderArgs) -> Settings {
 fn check_validation(ctx: Context) -> Result<()> {
     let enabled = ctx.validation_enabled();
     let counter = ctx.validation_counter();
-    drop(ctx);
+    drop(ctx); // prints `validation: N message(s)` (report_on_drop)
     if enabled {
         let n = counter.count();
-        eprintln!("validation: {n} message(s)");
         if n > 0 {
             bail!("{n} Vulkan validation message(s) were reported (see the log above)");
         }

@@ -639,6 +639,9 @@ impl Renderer {
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
         settings.validate(ctx)?;
+        // Before any allocation: sizes whose targets cannot fit in the device's memory.
+        crate::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
+            .map_err(crate::gpu::VkError::Unsupported)?;
         let gpu_scene = GpuScene::upload(ctx, scene)?;
         let mut owned = Owned {
             scene: Some(gpu_scene),

@@ -197,7 +197,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
         e[4].1 < 0.5 * e[0].1,
         "400 samples must clearly beat 25: {e:?}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -246,17 +246,17 @@ fn references_are_reused_then_invalidated_when_the_scene_changes() {
     moved.camera.eye.x += 0.1;
     let fourth = bench::run(&ctx, std::slice::from_ref(&moved), &o).unwrap();
     assert_eq!(kinds(&fourth, true), [RefKind::Ao, RefKind::Indirect]);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
 fn named_scene_files_load_and_measure() {
     let assets = assets_dir();
     if !assets.is_dir() {
-        eprintln!(
-            "skipped: the shared assets directory {} is absent",
+        skip(&format!(
+            "the shared assets directory {} is absent",
             assets.display()
-        );
+        ));
         return;
     }
     let scene = bench::load_scene("car", &assets).unwrap();
@@ -271,7 +271,7 @@ fn named_scene_files_load_and_measure() {
     let row = &r.rows[0];
     assert_eq!((row.scene.as_str(), row.faces > 2_000), ("car", true));
     assert!(row.final_image.flip.is_finite() && row.indirect.rel_rmse.is_finite());
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]

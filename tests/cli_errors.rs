@@ -20,9 +20,12 @@ struct Output {
 }
 
 impl Output {
-    /// Asserts a clean failure (exit 1 or 2, no panic) whose stderr has every part.
+    /// Asserts a clean failure (exit 1 or 2, no panic, no validation message) whose stderr
+    /// has every part. A failure after the Vulkan context was created still reports
+    /// `validation: 0 message(s)` (the count is printed when the context is dropped).
     fn fails_with(&self, parts: &[&str]) -> &Self {
         self.no_panic();
+        self.no_validation_messages();
         assert!(
             self.code == 1 || self.code == 2,
             "{}: expected exit 1 or 2, got {}\nstderr:\n{}",
@@ -42,6 +45,7 @@ impl Output {
     /// Asserts exit 0 (and no panic) and that stderr has every part.
     fn succeeds_with(&self, parts: &[&str]) -> &Self {
         self.no_panic();
+        self.no_validation_messages();
         assert_eq!(
             self.code, 0,
             "{}: expected success\nstderr:\n{}",
@@ -65,6 +69,37 @@ impl Output {
                 self.stderr
             );
         }
+        self
+    }
+
+    /// No `[vulkan ...]` message was logged and any `validation: N message(s)` line says 0.
+    fn no_validation_messages(&self) {
+        assert!(
+            !self.stderr.contains("[vulkan"),
+            "{}: validation messages\nstderr:\n{}",
+            self.what,
+            self.stderr
+        );
+        for line in self.stderr.lines() {
+            if let Some(rest) = line.trim().strip_prefix("validation: ") {
+                assert!(
+                    rest.starts_with("0 "),
+                    "{}: {line}\nstderr:\n{}",
+                    self.what,
+                    self.stderr
+                );
+            }
+        }
+    }
+
+    /// A failure after the Vulkan device was created: it reports a clean validation count.
+    fn validated(&self) -> &Self {
+        assert!(
+            self.stderr.contains("validation: 0 message(s)"),
+            "{}: no validation count on the failure path\nstderr:\n{}",
+            self.what,
+            self.stderr
+        );
         self
     }
 
@@ -112,6 +147,11 @@ impl Dir {
     /// `bounce render --out DIR/out.png --width 16 --height 16 --frames 1 ARGS` (later
     /// options override the defaults) in this dir.
     fn render(&self, args: &[&str]) -> Output {
+        self.render_env(args, &[])
+    }
+
+    /// `render` with extra environment variables.
+    fn render_env(&self, args: &[&str], env: &[(&str, &str)]) -> Output {
         let out = self.path("out.png");
         let mut full: Vec<String> = vec![
             "render".into(),
@@ -126,7 +166,7 @@ impl Dir {
             }
         }
         full.extend(args.iter().map(|s| s.to_string()));
-        run(self.0.path(), &full)
+        run_env(self.0.path(), &full, env)
     }
 
     /// Renders the scene file `toml` written as `scene.toml` (with `args`).
@@ -139,12 +179,13 @@ impl Dir {
     }
 }
 
-fn run(cwd: &Path, args: &[String]) -> Output {
+fn run_env(cwd: &Path, args: &[String], env: &[(&str, &str)]) -> Output {
     let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
         .args(args)
         .current_dir(cwd)
         .env("BOUNCE_VALIDATION", "1")
         .env_remove("RUST_LOG")
+        .envs(env.iter().copied())
         .output()
         .expect("run bounce");
     let what = format!("bounce {}", args.join(" "));
@@ -329,9 +370,11 @@ fn width_or_height_zero() {
     let d = Dir::new(&[]);
     d.render(&["--width", "0"])
         .fails_with(&["width = 0"])
+        .validated()
         .exit_code(1);
     d.render(&["--height", "0"])
         .fails_with(&["height = 0"])
+        .validated()
         .exit_code(1);
 }
 
@@ -340,7 +383,150 @@ fn width_above_the_device_limit() {
     let d = Dir::new(&[]);
     d.render(&["--width", "100000"])
         .fails_with(&["100000", "maxImageDimension2D"])
+        .validated()
         .exit_code(1);
+}
+
+// ---- 6b: settings checked against the device (each after the context exists, so each
+// also reports a clean validation count) ----
+
+#[test]
+fn rsm_size_zero() {
+    let d = Dir::new(&[]);
+    d.render(&["--rsm-size", "0"])
+        .fails_with(&["shadow map size = 0", "maxImageDimension2D"])
+        .validated()
+        .exit_code(1);
+}
+
+#[test]
+fn ssao_samples_below_four_and_rsm_samples_zero() {
+    let d = Dir::new(&[]);
+    for n in ["0", "3"] {
+        d.render(&["--ssao-samples", n])
+            .fails_with(&[&format!("SSAO samples = {n}"), "4..=64"])
+            .validated()
+            .exit_code(1);
+    }
+    d.render(&["--rsm-samples", "0"])
+        .fails_with(&["RSM samples = 0", "1..="])
+        .validated()
+        .exit_code(1);
+}
+
+#[test]
+fn rsm_radius_out_of_range() {
+    let d = Dir::new(&[]);
+    for r in ["0", "-0.5", "2", "nan", "inf"] {
+        d.render(&[&format!("--rsm-radius={r}")])
+            .fails_with(&["RSM radius", "(0, 1.5]"])
+            .validated()
+            .exit_code(1);
+    }
+}
+
+#[test]
+fn interpolation_thresholds_out_of_range() {
+    let d = Dir::new(&[]);
+    for t in ["0", "-1", "nan"] {
+        d.render(&[&format!("--interp-position={t}")])
+            .fails_with(&["position threshold", "must be positive"])
+            .validated()
+            .exit_code(1);
+    }
+    for t in ["-1", "181", "nan"] {
+        d.render(&[&format!("--interp-normal={t}")])
+            .fails_with(&["normal threshold", "[0, 180]"])
+            .validated()
+            .exit_code(1);
+    }
+}
+
+#[test]
+fn exposure_and_ambient_out_of_range() {
+    let d = Dir::new(&[]);
+    for e in ["0", "-1", "nan", "inf"] {
+        d.render(&[&format!("--exposure={e}")])
+            .fails_with(&["exposure", "must be a positive number"])
+            .validated()
+            .exit_code(1);
+    }
+    for a in ["-0.1", "nan", "inf"] {
+        d.render(&[&format!("--ambient={a}")])
+            .fails_with(&["ambient", "must be a non-negative number"])
+            .validated()
+            .exit_code(1);
+    }
+}
+
+#[test]
+fn device_matching_nothing_lists_the_devices() {
+    let d = Dir::new(&[]);
+    d.render(&["--device", "no-such-gpu-xyz"])
+        .fails_with(&["no Vulkan device", "no-such-gpu-xyz", "devices present"])
+        .exit_code(1);
+}
+
+// ---- 6c: faults ----
+
+#[test]
+fn sizes_that_cannot_fit_in_gpu_memory_fail_before_allocating() {
+    let d = Dir::new(&[]);
+    // 16384² screen targets: ~35 GB; a point light's cube RSM at 16384: ~70 GB.
+    d.render(&["--width", "16384", "--height", "16384"])
+        .fails_with(&["GPU memory", "GiB", "heap"])
+        .validated()
+        .exit_code(1);
+    let toml =
+        format!("{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, 1.5, 0]\nintensity = 10.0\n");
+    d.render_scene(&toml, &["--rsm-size", "16384"])
+        .fails_with(&["GPU memory", "16384² × 6", "heap"])
+        .validated()
+        .exit_code(1);
+}
+
+#[test]
+fn injected_allocation_failures_fail_cleanly_at_every_stage() {
+    // The N-th allocation fails: the first (frame uniforms, scene buffers) through the
+    // last (readback buffers, the exact reference's staging). Each is a clean error with
+    // no leaked object (the validation layer reports leaks at vkDestroyDevice).
+    let d = Dir::new(&[]);
+    for n in ["0", "1", "3", "7", "12", "20", "30"] {
+        d.render_env(
+            &["--width", "32", "--height", "32"],
+            &[("BOUNCE_FAIL_ALLOC_AFTER", n)],
+        )
+        .fails_with(&[
+            "out of device memory",
+            &format!("BOUNCE_FAIL_ALLOC_AFTER={n}"),
+        ])
+        .validated()
+        .exit_code(1);
+    }
+    // Far more than a frame needs: the render succeeds.
+    d.render_env(&[], &[("BOUNCE_FAIL_ALLOC_AFTER", "100000")])
+        .succeeds_with(&[]);
+    d.render_env(&[], &[("BOUNCE_FAIL_ALLOC_AFTER", "many")])
+        .fails_with(&["BOUNCE_FAIL_ALLOC_AFTER", "\"many\""])
+        .exit_code(1);
+}
+
+#[test]
+fn fence_timeout_is_a_clear_error() {
+    let d = Dir::new(&[]);
+    // 1 µs: the first submission (an upload) cannot finish in time on any device.
+    d.render_env(
+        &["--width", "64", "--height", "64"],
+        &[("BOUNCE_FENCE_TIMEOUT_S", "0.000001")],
+    )
+    .fails_with(&["did not finish", "BOUNCE_FENCE_TIMEOUT_S", "hung"])
+    .validated()
+    .exit_code(1);
+    for bad in ["0", "-1", "soon", "nan"] {
+        d.render_env(&[], &[("BOUNCE_FENCE_TIMEOUT_S", bad)])
+            .fails_with(&["BOUNCE_FENCE_TIMEOUT_S", "positive number of seconds"])
+            .exit_code(1);
+    }
 }
 
 #[test]

@@ -119,7 +119,7 @@ fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
     );
     let unpruned = allocations(&ctx, &scene, &Settings { prune: false, ..s });
     assert!(unpruned.iter().any(|n| n == "ao raw"), "{unpruned:?}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -148,7 +148,7 @@ fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
         );
     }
     assert!(names.iter().any(|n| n == "shadow depth"));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -194,7 +194,7 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
             }
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -223,7 +223,7 @@ fn camera_motion_reuses_the_rsm_and_matches_a_full_render() {
         },
     );
     assert_same(&moved, &reference, "cached RSM vs full re-render");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Translate the vertices of submesh `name` by `d` (and its bounds).
@@ -293,7 +293,7 @@ fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
     frame(&ctx, &mut r);
     assert_eq!(status(&r, "rsm"), &PassStatus::Run);
     r.destroy(&ctx);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// The default scene plus a copy of the short box 3 m behind the camera.
@@ -358,7 +358,7 @@ fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing()
         .unwrap();
     assert!(light.culled_triangles >= BOX_TRIANGLES as u64, "{light:?}");
     assert_same(&culled.images, &all.images, "culled vs unculled");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -401,7 +401,7 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
     let img = frame(&ctx, &mut r);
     assert_same(&img, &all, "light away again");
     r.destroy(&ctx);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -432,5 +432,5 @@ fn skipping_background_pixels_changes_nothing() {
         .filter(|p| p[..3] == [0.0; 3])
         .count();
     assert!(sky > 128 * 128 / 2, "only {sky} background pixels");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

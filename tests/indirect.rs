@@ -44,7 +44,7 @@ fn colour_bleeding_from_the_red_and_green_walls() {
         near_green.y > 1.5 * near_green.x,
         "near the green wall: {near_green}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Two-triangle quad with corners a, b, c, d (counter-clockwise seen from `n`).
@@ -218,7 +218,7 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
         errors[1] < errors[0],
         "error does not shrink with RSM resolution: {errors:?}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Distance from `p` to the nearest surface of the default scene other than the one `p`
@@ -303,7 +303,7 @@ fn exact_model_is_independent_of_rsm_resolution() {
     // the tall box's faces received light from their own texels (15.8 %).
     assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
     assert!(all.rel_rmse < 0.03, "all geometry: {all}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -332,7 +332,7 @@ fn sampled_and_interpolated_against_the_exact_model() {
         );
         assert_eq!(non_finite(&pair.sampled), 0);
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -363,7 +363,7 @@ fn fallback_fraction_and_skipped_fallback() {
     r.destroy(&ctx);
     eprintln!("wall view fallback: {fb:?}");
     assert_eq!((fb.pixels, fb.invocations), (0, 0));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -420,5 +420,5 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
     assert_eq!(non_finite(&pair.exact), 0, "exact model, grazing");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled, grazing");
     assert!(pair.exact.iter().chain(&pair.sampled).all(|&v| v >= 0.0));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

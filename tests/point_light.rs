@@ -173,7 +173,7 @@ fn room_is_lit_on_every_wall_and_the_tall_box_casts_a_shadow() {
     eprintln!("tall box shadow on the floor at {p}: {dark:.5}, lit floor at {q}: {lit:.5}");
     assert!(lit > 0.01, "lit floor at {q} is dark: {lit}");
     assert!(lit >= 3.0 * dark, "shadowed {p}: {dark}, lit {q}: {lit}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -203,7 +203,7 @@ fn colour_bleeding_with_the_point_light() {
         rg_red > 1.1 * rg_green && 1.0 / rg_green > 1.1 / rg_red,
         "near the green wall: {near_green} (near the red wall {near_red})"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Mean red irradiance over the masked pixels.
@@ -282,7 +282,7 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
     assert!(e.rel_rmse < 0.118 * 1.25, "vs exact: {e}");
     eprintln!("mean irradiance: sampled {ms:.5}, exact {me:.5}");
     assert!((ms / me - 1.0).abs() < 0.05, "mean {ms} vs exact {me}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Adds a closed axis-aligned box (12 triangles, outward normals, CCW from outside) as
@@ -390,7 +390,7 @@ fn point_light_inside_a_closed_box_lights_nothing_outside() {
         "indirect light through the closed box (no RSM visibility): {leak} of {} pixels",
         128 * 128
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Direct radiance of a Lambertian receiver at `x` (normal `n`, albedo `a`) from the
@@ -495,7 +495,7 @@ fn no_seams_at_cube_face_edges() {
         "{checked} / {edge_pixels}"
     );
     assert!(worst < 0.02, "direct light off by {worst} (seam?)");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -539,7 +539,7 @@ fn receiver_at_the_point_light_stays_finite() {
     let pair = indirect_pair(&ctx, &scene, &s, 16, |_, _| {}).unwrap();
     assert_eq!(non_finite(&pair.exact), 0, "exact model");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]

@@ -55,13 +55,7 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     assert_eq!(r.stats.triangles, DEFAULT_SCENE_TRIANGLES);
     assert!(r.stats.timestamp_valid_bits > 0);
     drop(r);
-    assert_eq!(
-        ctx.validation_message_count(),
-        0,
-        "validation messages during render"
-    );
-    drop(ctx); // teardown messages (leaks) would be counted too, but the context is gone;
-               // the CLI test below checks the whole process instead.
+    finish(ctx);
 }
 
 #[test]
@@ -119,7 +113,7 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
         lit >= 3.0 * dark,
         "shadowed floor {p}: {dark}, lit floor {q}: {lit}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -139,7 +133,7 @@ fn two_renders_are_bit_identical() {
         .zip(&b.hdr)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_eq!(a.ldr, b.ldr);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -170,7 +164,7 @@ fn absurd_sizes_are_rejected_with_the_limit() {
         };
         assert!(err.contains("maxImageDimension2D"), "{err}");
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -178,10 +172,10 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
     let assets = assets_dir();
     let obj = assets.join("stanford-bunny/stanford-bunny.obj");
     if !obj.is_file() {
-        eprintln!(
-            "skipped: {} not found (the shared assets are absent)",
+        skip(&format!(
+            "{} not found (the shared assets are absent)",
             obj.display()
-        );
+        ));
         return;
     }
     let _g = device_lock();
@@ -197,5 +191,5 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
     );
     assert_eq!(non_finite(&r.images.hdr), 0);
     assert_not_blank(&r.images, "bunny");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

@@ -93,7 +93,7 @@ fn open_floor_corners_and_box_bases() {
             "{name} AO {v} not clearly below open floor {open}"
         );
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -133,7 +133,7 @@ fn no_halo_on_the_back_wall_behind_the_short_box() {
             );
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -157,7 +157,7 @@ fn scale_invariance_by_100() {
     let mad: f32 = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f32>() / a.len() as f32;
     eprintln!("mean |AO(1) - AO(100)| = {mad:.5}");
     assert!(mad < 0.01, "mean absolute difference {mad}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -184,7 +184,7 @@ fn ao_is_finite_everywhere_and_one_on_background() {
             assert_eq!(ao[0], 1.0);
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -221,5 +221,5 @@ fn ssao_against_the_ray_traced_reference() {
     // Measured MAE 0.0227 on geometry pixels (this machine, lavapipe); fail if it grows
     // by more than 25 %.
     assert!(e.mae < 0.0227 * 1.25, "MAE {}", e.mae);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

@@ -73,24 +73,24 @@ fn default_scene_is_the_same_at_every_scale() {
         &[1e-3, 1e-1, 1e2, 1e4],
         0.01,
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
 fn bunny_scene_is_the_same_at_every_scale() {
     let assets = assets_dir();
     if !assets.join("stanford-bunny").is_dir() {
-        eprintln!(
-            "skipped: {} not found (the shared assets are absent)",
+        skip(&format!(
+            "{} not found (the shared assets are absent)",
             assets.display()
-        );
+        ));
         return;
     }
     let _g = device_lock();
     let ctx = context();
     let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
     scale_sweep(&ctx, &scene, 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -162,7 +162,7 @@ fn singular_lights_and_cameras_stay_finite() {
         lit <= 8,
         "direct light leaks out of the closed box at {lit} pixels"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -192,7 +192,7 @@ fn depth_range_up_to_a_million() {
             assert!(e.rel_rmse < 0.05, "{view:?} at 1:{ratio}: {e}");
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -213,7 +213,7 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
     );
     // The same frame with a finite light passes the check.
     render(&ctx, &Scene::default_scene(), &settings(32, View::Final), 1).expect("finite frame");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// The 10,000-frame run (`bounce render --frames 10000 --check-leaks`): resident memory and
@@ -285,5 +285,5 @@ fn degenerate_geometry_renders_finite() {
             assert_eq!(non_finite(&img.hdr), 0, "{model} {view:?}");
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

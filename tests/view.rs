@@ -1,7 +1,9 @@
 //! `bounce view` end to end: the real binary in a child process, under X (the test starts
 //! its own Xvfb on a free display when DISPLAY is unset; without Xvfb the tests are
-//! skipped with a printed reason), on lavapipe with `BOUNCE_VALIDATION=1`, driven by
-//! `--script`. Runs one child at a time (the validation layer and two cores).
+//! skipped with a printed reason, or fail with BOUNCE_REQUIRE_ASSETS=1), on lavapipe
+//! with `BOUNCE_VALIDATION=1`, driven by `--script`. Runs one child at a time (the validation layer and two cores).
+
+mod common;
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -43,10 +45,10 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     let mut child = match child {
         Ok(c) => c,
         Err(e) => {
-            eprintln!(
-                "SKIPPED: DISPLAY is unset and Xvfb cannot be started ({e}); \
+            common::skip(&format!(
+                "DISPLAY is unset and Xvfb cannot be started ({e}); \
                  install it with scripts/deps.sh (package xvfb)"
-            );
+            ));
             return None;
         }
     };
@@ -57,7 +59,7 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     if n.is_empty() || n.parse::<u32>().is_err() {
         let _ = child.kill();
         let _ = child.wait();
-        eprintln!("SKIPPED: Xvfb did not report a display number ({line:?})");
+        common::skip(&format!("Xvfb did not report a display number ({line:?})"));
         return None;
     }
     Some((format!(":{n}"), Some(Xvfb(child))))

@@ -406,9 +406,7 @@ impl Context {
             // SAFETY: the command buffer is executable; the fence is unsignalled.
             unsafe { self.device.queue_submit(self.queue, &submit, fence) }
                 .check("vkQueueSubmit")?;
-            // SAFETY: waiting on our own fence.
-            unsafe { self.device.wait_for_fences(&[fence], true, u64::MAX) }
-                .check("vkWaitForFences")?;
+            self.wait_fences(&[fence], "a submission")?;
             Ok(r)
         })();
         let mut slot = self.submit_slot.lock().unwrap_or_else(|p| p.into_inner());

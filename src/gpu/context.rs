@@ -6,8 +6,9 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_void, CStr};
 use std::mem::ManuallyDrop;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -19,7 +20,21 @@ pub struct ContextOptions {
     pub device_filter: Option<String>,
     /// Instance extensions needed by a window surface (empty when offscreen).
     pub surface_extensions: Vec<*const std::ffi::c_char>,
+    /// Fault injection (`BOUNCE_FAIL_ALLOC_AFTER=N`): the first N image/buffer memory
+    /// allocations succeed, every later one fails as if the device were out of memory.
+    pub fail_alloc_after: Option<u64>,
+    /// How long a fence wait may take before it is an error (`BOUNCE_FENCE_TIMEOUT_S`;
+    /// `None`: `DEFAULT_FENCE_TIMEOUT`).
+    pub fence_timeout: Option<Duration>,
+    /// Print `validation: N message(s)` to stderr when the context is dropped (after the
+    /// device and instance are destroyed), on every exit path of the CLI.
+    pub report_on_drop: bool,
 }
+
+/// Fence waits give up after this long by default: a GPU hang (or a lost device) is an
+/// error instead of a hung process. Generous: the longest single submission in the suite
+/// (an exact-model tile on lavapipe) takes a few seconds.
+pub const DEFAULT_FENCE_TIMEOUT: Duration = Duration::from_secs(60);
 
 impl ContextOptions {
     /// Options from the environment: `BOUNCE_VALIDATION=1` turns validation on.
@@ -28,6 +43,31 @@ impl ContextOptions {
             validation: std::env::var("BOUNCE_VALIDATION").is_ok_and(|v| v != "0" && !v.is_empty()),
             ..Default::default()
         }
+    }
+
+    /// `from_env` plus the fault-injection and timeout variables, which are errors when
+    /// malformed: `BOUNCE_FAIL_ALLOC_AFTER` (a count) and `BOUNCE_FENCE_TIMEOUT_S`
+    /// (positive seconds).
+    pub fn from_env_checked() -> VkResult<Self> {
+        let mut o = Self::from_env();
+        if let Ok(v) = std::env::var("BOUNCE_FAIL_ALLOC_AFTER") {
+            o.fail_alloc_after = Some(v.trim().parse().map_err(|_| {
+                VkError::Unsupported(format!(
+                    "BOUNCE_FAIL_ALLOC_AFTER = {v:?} is not a count of allocations"
+                ))
+            })?);
+        }
+        if let Ok(v) = std::env::var("BOUNCE_FENCE_TIMEOUT_S") {
+            let s: f64 = v.trim().parse().unwrap_or(f64::NAN);
+            // Guard: a positive, finite number of seconds that Duration can hold.
+            if !(s > 0.0 && s < 1e9) {
+                return Err(VkError::Unsupported(format!(
+                    "BOUNCE_FENCE_TIMEOUT_S = {v:?} must be a positive number of seconds"
+                )));
+            }
+            o.fence_timeout = Some(Duration::from_secs_f64(s));
+        }
+        Ok(o)
     }
 }
 
@@ -49,6 +89,16 @@ struct MessageCounts {
     errors: AtomicU64,
     warnings: AtomicU64,
     infos: AtomicU64,
+}
+
+/// Counters of the backend's own bookkeeping: live Vulkan objects created through this
+/// API (every `create_*` adds one per handle, every `destroy_*` removes it; the context's
+/// internal command pool and submission slot are not counted) and memory allocations
+/// made so far (for `BOUNCE_FAIL_ALLOC_AFTER`).
+#[derive(Default)]
+pub(super) struct ObjectCounts {
+    pub(super) live: AtomicI64,
+    pub(super) allocations_made: AtomicU64,
 }
 
 /// A handle on the validation counters that outlives the `Context`: messages the layer
@@ -78,6 +128,10 @@ pub struct Context {
     /// The command buffer and fence `record_and_submit` reuses.
     pub(super) submit_slot: Mutex<Option<(vk::CommandBuffer, vk::Fence)>>,
     pub(super) limits: vk::PhysicalDeviceLimits,
+    pub(super) objects: ObjectCounts,
+    pub(super) fail_alloc_after: Option<u64>,
+    pub(super) fence_timeout: Duration,
+    report_on_drop: bool,
     pub info: DeviceInfo,
 }
 
@@ -311,6 +365,10 @@ impl Context {
             command_pool,
             submit_slot: Mutex::new(None),
             limits: props.limits,
+            objects: ObjectCounts::default(),
+            fail_alloc_after: opts.fail_alloc_after,
+            fence_timeout: opts.fence_timeout.unwrap_or(DEFAULT_FENCE_TIMEOUT),
+            report_on_drop: opts.report_on_drop,
             info,
         })
     }
@@ -327,6 +385,108 @@ impl Context {
 
     pub fn validation_enabled(&self) -> bool {
         self.debug.is_some()
+    }
+
+    /// Vulkan objects created through this API and not yet destroyed (images and their
+    /// views, buffers, samplers, render passes, framebuffers, layouts, pools, pipelines,
+    /// query pools; not the presenter's swapchain objects). Zero once every owner tore
+    /// down.
+    pub fn live_object_count(&self) -> i64 {
+        self.objects.live.load(Ordering::SeqCst)
+    }
+
+    /// Wait for `fences`, at most the fence timeout (`BOUNCE_FENCE_TIMEOUT_S`, default
+    /// `DEFAULT_FENCE_TIMEOUT`): a hung GPU or a lost device is a clear error, not a hang.
+    pub(super) fn wait_fences(&self, fences: &[vk::Fence], what: &str) -> VkResult<()> {
+        let ns = u64::try_from(self.fence_timeout.as_nanos()).unwrap_or(u64::MAX);
+        // SAFETY: the caller's own fences, each signalled or pending on a submitted batch.
+        match unsafe { self.device.wait_for_fences(fences, true, ns) } {
+            Ok(()) => Ok(()),
+            Err(vk::Result::TIMEOUT) => Err(VkError::Gpu(format!(
+                "the GPU did not finish {what} within {:?} (BOUNCE_FENCE_TIMEOUT_S); the \
+                 device may be hung",
+                self.fence_timeout
+            ))),
+            Err(vk::Result::ERROR_DEVICE_LOST) => Err(VkError::Gpu(format!(
+                "the Vulkan device was lost while waiting for {what} (driver crash, GPU \
+                 reset or hang)"
+            ))),
+            Err(result) => Err(VkError::Call {
+                call: "vkWaitForFences",
+                result,
+            }),
+        }
+    }
+
+    /// Count `n` objects created (negative: destroyed).
+    pub(super) fn count_objects(&self, n: i64) {
+        self.objects.live.fetch_add(n, Ordering::SeqCst);
+    }
+
+    /// The fault-injection hook, called before every memory allocation: an error once
+    /// `BOUNCE_FAIL_ALLOC_AFTER` allocations were made.
+    pub(super) fn injected_alloc_failure(&self, name: &str) -> VkResult<()> {
+        let made = self.objects.allocations_made.fetch_add(1, Ordering::SeqCst);
+        match self.fail_alloc_after {
+            Some(n) if made >= n => Err(VkError::InjectedAllocFailure {
+                n,
+                name: name.to_string(),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// The largest DEVICE_LOCAL memory heap, in bytes (what `Renderer::new` checks its
+    /// memory estimate against).
+    pub fn device_local_heap_bytes(&self) -> u64 {
+        // SAFETY: valid physical device of this instance.
+        let mem = unsafe {
+            self.instance
+                .get_physical_device_memory_properties(self.physical)
+        };
+        mem.memory_heaps_as_slice()
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Positive control for the validation counter: one deliberately invalid call (a
+    /// sampler with anisotropy enabled although the `samplerAnisotropy` feature was not
+    /// enabled, VUID-VkSamplerCreateInfo-anisotropyEnable-01070). Harmless to the driver;
+    /// the sampler is destroyed again. Test-only.
+    #[doc(hidden)]
+    pub fn provoke_invalid_call(&self) -> VkResult<()> {
+        let info = vk::SamplerCreateInfo::default()
+            .anisotropy_enable(true)
+            .max_anisotropy(2.0)
+            .max_lod(0.0);
+        // SAFETY: a valid create info apart from the feature it needs (the point of the
+        // call); lavapipe supports anisotropy, so the driver creates the sampler.
+        let s = unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler")?;
+        // SAFETY: the sampler was never used.
+        unsafe { self.device.destroy_sampler(s, None) };
+        Ok(())
+    }
+
+    /// Positive control for synchronization validation: two transfer writes to the same
+    /// buffer with no barrier between them (SYNC-HAZARD-WRITE-AFTER-WRITE). Test-only.
+    #[doc(hidden)]
+    pub fn provoke_write_after_write(&self) -> VkResult<()> {
+        let b = self.create_buffer(
+            "waw control",
+            256,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            gpu_allocator::MemoryLocation::GpuOnly,
+        )?;
+        let r = self.record_and_submit(|cmd| {
+            cmd.fill_buffer(&b, 1);
+            cmd.fill_buffer(&b, 2);
+            Ok(())
+        });
+        self.destroy_buffer(b);
+        r
     }
 
     pub fn limits(&self) -> &vk::PhysicalDeviceLimits {
@@ -472,6 +632,7 @@ impl Drop for Context {
         // SAFETY: the owner destroyed every resource made from this context before dropping
         // it; wait for the GPU, then destroy in reverse creation order. The allocator must go
         // before the device (gpu-allocator frees its memory blocks in Drop).
+        let validated = self.debug.is_some();
         unsafe {
             let _ = self.device.device_wait_idle();
             if let Some((cb, fence)) = self
@@ -490,6 +651,13 @@ impl Drop for Context {
                 loader.destroy_debug_utils_messenger(m, None);
             }
             self.instance.destroy_instance(None);
+        }
+        if self.report_on_drop && validated {
+            eprintln!(
+                "validation: {} message(s)",
+                self.counts.errors.load(Ordering::SeqCst)
+                    + self.counts.warnings.load(Ordering::SeqCst)
+            );
         }
     }
 }

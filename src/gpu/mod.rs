@@ -14,12 +14,12 @@ mod timing;
 
 use ash::vk;
 pub use commands::Cmd;
-pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter};
+pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc,
     SubpassDesc, VertexLayout,
 };
-pub use resources::{Buffer, Image, ImageDesc};
+pub use resources::{Buffer, Built, Image, ImageDesc};
 pub use swapchain::{
     pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
     FRAMES_IN_FLIGHT,
@@ -47,6 +47,12 @@ pub enum VkError {
     NonFinite(String),
     #[error("memory allocation failed: {0}")]
     Alloc(#[from] gpu_allocator::AllocationError),
+    /// `BOUNCE_FAIL_ALLOC_AFTER=N` (fault injection): allocation N + 1 failed.
+    #[error("memory allocation failed: out of device memory for {name} (injected by BOUNCE_FAIL_ALLOC_AFTER={n})")]
+    InjectedAllocFailure { n: u64, name: String },
+    /// A fence wait ran past `BOUNCE_FENCE_TIMEOUT_S` (or the device was lost).
+    #[error("{0}")]
+    Gpu(String),
     #[error("invalid SPIR-V for {name}: {source}")]
     Spirv {
         name: String,

@@ -130,7 +130,9 @@ impl Context {
             .subpasses(&subpasses)
             .dependencies(&desc.dependencies);
         // SAFETY: all arrays referenced by `info` are locals alive for the call.
-        unsafe { self.device.create_render_pass(&info, None) }.check("vkCreateRenderPass")
+        self.counted(
+            unsafe { self.device.create_render_pass(&info, None) }.check("vkCreateRenderPass"),
+        )
     }
 
     pub fn create_framebuffer(
@@ -146,7 +148,9 @@ impl Context {
             .height(extent.height)
             .layers(1);
         // SAFETY: views and render pass are valid and compatible (caller's contract).
-        unsafe { self.device.create_framebuffer(&info, None) }.check("vkCreateFramebuffer")
+        self.counted(
+            unsafe { self.device.create_framebuffer(&info, None) }.check("vkCreateFramebuffer"),
+        )
     }
 
     /// Nearest or linear sampler, clamp to edge; `compare` makes a shadow sampler.
@@ -177,7 +181,7 @@ impl Context {
             .compare_enable(compare)
             .compare_op(vk::CompareOp::LESS_OR_EQUAL);
         // SAFETY: valid device and create info.
-        unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler")
+        self.counted(unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler"))
     }
 
     pub fn create_set_layout(
@@ -196,8 +200,10 @@ impl Context {
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&b);
         // SAFETY: valid device; `b` outlives the call.
-        unsafe { self.device.create_descriptor_set_layout(&info, None) }
-            .check("vkCreateDescriptorSetLayout")
+        self.counted(
+            unsafe { self.device.create_descriptor_set_layout(&info, None) }
+                .check("vkCreateDescriptorSetLayout"),
+        )
     }
 
     pub fn create_pipeline_layout(
@@ -218,7 +224,10 @@ impl Context {
                 &[]
             });
         // SAFETY: valid device and set layouts.
-        unsafe { self.device.create_pipeline_layout(&info, None) }.check("vkCreatePipelineLayout")
+        self.counted(
+            unsafe { self.device.create_pipeline_layout(&info, None) }
+                .check("vkCreatePipelineLayout"),
+        )
     }
 
     /// A descriptor pool sized for `max_sets` sets of mixed types.
@@ -249,7 +258,10 @@ impl Context {
             .max_sets(max_sets)
             .pool_sizes(&sizes);
         // SAFETY: valid device and create info.
-        unsafe { self.device.create_descriptor_pool(&info, None) }.check("vkCreateDescriptorPool")
+        self.counted(
+            unsafe { self.device.create_descriptor_pool(&info, None) }
+                .check("vkCreateDescriptorPool"),
+        )
     }
 
     pub fn allocate_set(
@@ -491,7 +503,10 @@ impl Context {
             r
         };
         match result {
-            Ok(p) => Ok(p[0]),
+            Ok(p) => {
+                self.count_objects(1);
+                Ok(p[0])
+            }
             Err((_, e)) => Err(VkError::Call {
                 call: "vkCreateGraphicsPipelines",
                 result: e,
@@ -517,7 +532,10 @@ impl Context {
             r
         };
         match result {
-            Ok(p) => Ok(p[0]),
+            Ok(p) => {
+                self.count_objects(1);
+                Ok(p[0])
+            }
             Err((_, e)) => Err(VkError::Call {
                 call: "vkCreateComputePipelines",
                 result: e,
@@ -527,31 +545,48 @@ impl Context {
 
     // Destruction of the small objects above. The caller guarantees the GPU is idle.
     pub fn destroy_pipeline(&self, p: vk::Pipeline) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_pipeline(p, None) }
     }
     pub fn destroy_pipeline_layout(&self, p: vk::PipelineLayout) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_pipeline_layout(p, None) }
     }
     pub fn destroy_set_layout(&self, l: vk::DescriptorSetLayout) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_descriptor_set_layout(l, None) }
     }
     pub fn destroy_descriptor_pool(&self, p: vk::DescriptorPool) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract); frees its sets too.
         unsafe { self.device.destroy_descriptor_pool(p, None) }
     }
     pub fn destroy_render_pass(&self, r: vk::RenderPass) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_render_pass(r, None) }
     }
     pub fn destroy_framebuffer(&self, f: vk::Framebuffer) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_framebuffer(f, None) }
     }
     pub fn destroy_sampler(&self, s: vk::Sampler) {
+        self.count_objects(-1);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_sampler(s, None) }
+    }
+}
+
+impl Context {
+    /// Count a successfully created object (see `live_object_count`).
+    fn counted<T>(&self, r: VkResult<T>) -> VkResult<T> {
+        if r.is_ok() {
+            self.count_objects(1);
+        }
+        r
     }
 }

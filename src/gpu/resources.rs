@@ -101,31 +101,39 @@ impl Context {
         let image = unsafe { self.device.create_image(&info, None) }.check("vkCreateImage")?;
         // SAFETY: `image` was just created from this device.
         let reqs = unsafe { self.device.get_image_memory_requirements(image) };
-        let alloc = self
-            .allocator
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .allocate(&AllocationCreateDesc {
-                name: desc.name,
-                requirements: reqs,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
+        let alloc = self.injected_alloc_failure(desc.name).and_then(|()| {
+            self.allocator
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .allocate(&AllocationCreateDesc {
+                    name: desc.name,
+                    requirements: reqs,
+                    location: MemoryLocation::GpuOnly,
+                    linear: false,
+                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+                })
+                .map_err(VkError::from)
+        });
         let alloc = match alloc {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: the image is unused and unbound.
                 unsafe { self.device.destroy_image(image, None) };
-                return Err(e.into());
+                return Err(e);
             }
         };
         // SAFETY: memory satisfies `reqs`; the image is not yet bound.
-        unsafe {
+        let bound = unsafe {
             self.device
                 .bind_image_memory(image, alloc.memory(), alloc.offset())
         }
-        .check("vkBindImageMemory")?;
+        .check("vkBindImageMemory");
+        if let Err(e) = bound {
+            // SAFETY: the image is unused.
+            unsafe { self.device.destroy_image(image, None) };
+            self.free_allocation(alloc);
+            return Err(e);
+        }
         let aspect = if is_depth(desc.format) {
             vk::ImageAspectFlags::DEPTH
         } else {
@@ -143,8 +151,19 @@ impl Context {
                 layer_count: layers,
             });
         // SAFETY: valid image with bound memory.
-        let view = unsafe { self.device.create_image_view(&view_info, None) }
-            .check("vkCreateImageView")?;
+        let view = match unsafe { self.device.create_image_view(&view_info, None) } {
+            Ok(v) => v,
+            Err(result) => {
+                // SAFETY: the image is unused.
+                unsafe { self.device.destroy_image(image, None) };
+                self.free_allocation(alloc);
+                return Err(VkError::Call {
+                    call: "vkCreateImageView",
+                    result,
+                });
+            }
+        };
+        self.count_objects(2);
         Ok(Image {
             name: desc.name,
             image,
@@ -182,15 +201,28 @@ impl Context {
                 layer_count: 1,
             });
         // SAFETY: valid image with bound memory; `layer` is one of its layers.
-        unsafe { self.device.create_image_view(&view_info, None) }.check("vkCreateImageView")
+        let v = unsafe { self.device.create_image_view(&view_info, None) }
+            .check("vkCreateImageView")?;
+        self.count_objects(1);
+        Ok(v)
     }
 
     pub fn destroy_image_view(&self, view: vk::ImageView) {
+        self.count_objects(-1);
         // SAFETY: the caller guarantees the GPU no longer uses the view.
         unsafe { self.device.destroy_image_view(view, None) }
     }
 
+    fn free_allocation(&self, a: Allocation) {
+        let _ = self
+            .allocator
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .free(a);
+    }
+
     pub fn destroy_image(&self, mut img: Image) {
+        self.count_objects(-2);
         // SAFETY: the caller guarantees the GPU no longer uses the image (frames are
         // waited on before teardown).
         unsafe {
@@ -222,31 +254,40 @@ impl Context {
         let buffer = unsafe { self.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
         // SAFETY: `buffer` was just created from this device.
         let reqs = unsafe { self.device.get_buffer_memory_requirements(buffer) };
-        let alloc = self
-            .allocator
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements: reqs,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
+        let alloc = self.injected_alloc_failure(name).and_then(|()| {
+            self.allocator
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .allocate(&AllocationCreateDesc {
+                    name,
+                    requirements: reqs,
+                    location,
+                    linear: true,
+                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+                })
+                .map_err(VkError::from)
+        });
         let alloc = match alloc {
             Ok(a) => a,
             Err(e) => {
                 // SAFETY: the buffer is unused and unbound.
                 unsafe { self.device.destroy_buffer(buffer, None) };
-                return Err(e.into());
+                return Err(e);
             }
         };
         // SAFETY: memory satisfies `reqs`; the buffer is not yet bound.
-        unsafe {
+        let bound = unsafe {
             self.device
                 .bind_buffer_memory(buffer, alloc.memory(), alloc.offset())
         }
-        .check("vkBindBufferMemory")?;
+        .check("vkBindBufferMemory");
+        if let Err(e) = bound {
+            // SAFETY: the buffer is unused.
+            unsafe { self.device.destroy_buffer(buffer, None) };
+            self.free_allocation(alloc);
+            return Err(e);
+        }
+        self.count_objects(1);
         Ok(Buffer {
             buffer,
             size,
@@ -262,11 +303,17 @@ impl Context {
         usage: vk::BufferUsageFlags,
     ) -> VkResult<Buffer> {
         let mut b = self.create_buffer(name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
-        b.write(0, data)?;
-        Ok(b)
+        match b.write(0, data) {
+            Ok(()) => Ok(b),
+            Err(e) => {
+                self.destroy_buffer(b);
+                Err(e)
+            }
+        }
     }
 
     pub fn destroy_buffer(&self, mut buf: Buffer) {
+        self.count_objects(-1);
         // SAFETY: the caller guarantees the GPU no longer uses the buffer.
         unsafe { self.device.destroy_buffer(buf.buffer, None) };
         if let Some(a) = buf.allocation.take() {
@@ -306,5 +353,70 @@ impl Buffer {
     pub fn read(&self) -> VkResult<&[u8]> {
         let s = self.mapped()?;
         Ok(&s[..(self.size as usize).min(s.len())])
+    }
+}
+
+/// The images and buffers a constructor has made so far: `Context::build` destroys them
+/// all when the constructor fails half-way (an allocation failing, say), so a part-built
+/// pass leaks nothing.
+#[derive(Default)]
+pub struct Built {
+    pub images: Vec<Image>,
+    pub buffers: Vec<Buffer>,
+}
+
+impl Built {
+    /// Keep `img`; returns its index in `images`.
+    pub fn image(&mut self, img: Image) -> usize {
+        self.images.push(img);
+        self.images.len() - 1
+    }
+
+    /// Keep `buf`; returns its index in `buffers`.
+    pub fn buffer(&mut self, buf: Buffer) -> usize {
+        self.buffers.push(buf);
+        self.buffers.len() - 1
+    }
+
+    /// The images in creation order (for destructuring once construction succeeded).
+    pub fn take_images<const N: usize>(&mut self) -> [Image; N] {
+        let v = std::mem::take(&mut self.images);
+        match <[Image; N]>::try_from(v) {
+            Ok(a) => a,
+            Err(v) => panic!("Built: {} images, expected {N}", v.len()),
+        }
+    }
+
+    /// The buffers in creation order.
+    pub fn take_buffers<const N: usize>(&mut self) -> [Buffer; N] {
+        let v = std::mem::take(&mut self.buffers);
+        match <[Buffer; N]>::try_from(v) {
+            Ok(a) => a,
+            Err(v) => panic!("Built: {} buffers, expected {N}", v.len()),
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for b in self.buffers.into_iter().rev() {
+            ctx.destroy_buffer(b);
+        }
+        for i in self.images.into_iter().rev() {
+            ctx.destroy_image(i);
+        }
+    }
+}
+
+impl Context {
+    /// Run a constructor that creates images and buffers into `Built`; if it fails,
+    /// every one it created is destroyed before the error is returned.
+    pub fn build<T>(&self, f: impl FnOnce(&mut Built) -> VkResult<T>) -> VkResult<(T, Built)> {
+        let mut b = Built::default();
+        match f(&mut b) {
+            Ok(t) => Ok((t, b)),
+            Err(e) => {
+                b.destroy(self);
+                Err(e)
+            }
+        }
     }
 }

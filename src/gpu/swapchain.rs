@@ -291,8 +291,8 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         if fences.is_empty() {
             return Ok(());
         }
-        // SAFETY: our own fences; each is signalled or pending on a submitted batch.
-        unsafe { ctx.device.wait_for_fences(&fences, true, u64::MAX) }.check("vkWaitForFences")
+        // Our own fences; each is signalled or pending on a submitted batch.
+        ctx.wait_fences(&fences, "the frames in flight")
     }
 
     /// (Re)create the swapchain for a window of `size` (used where the surface leaves the
@@ -416,9 +416,8 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             return Ok(Acquired::Paused);
         }
         let f = &self.frames[self.slot];
-        // SAFETY: our own fence (signalled at creation or by this slot's last submit).
-        unsafe { ctx.device.wait_for_fences(&[f.in_flight], true, u64::MAX) }
-            .check("vkWaitForFences")?;
+        // Our own fence (signalled at creation or by this slot's last submit).
+        ctx.wait_fences(&[f.in_flight], "the previous frame")?;
         // SAFETY: valid swapchain; the semaphore is unsignalled (its last acquire was
         // waited on by the submit this fence guards, or the acquire failed).
         let r = unsafe {

@@ -47,6 +47,7 @@ impl GpuTimer {
         // SAFETY: valid device and create info.
         let pool =
             unsafe { ctx.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?;
+        ctx.count_objects(1);
         Ok(GpuTimer {
             pool,
             capacity,
@@ -130,6 +131,7 @@ impl GpuTimer {
     }
 
     pub fn destroy(self, ctx: &Context) {
+        ctx.count_objects(-1);
         // SAFETY: no pending submission uses the pool (frames are waited on).
         unsafe { ctx.device.destroy_query_pool(self.pool, None) }
     }

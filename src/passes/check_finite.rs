@@ -44,20 +44,25 @@ impl CheckFinite {
             )));
         }
         let bytes = 4 * shared::MAX_CHECKED_BUFFERS as u64;
-        let counts = ctx.create_buffer(
-            "finite-check counts",
-            bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_DST
-                | vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::GpuOnly,
-        )?;
-        let counts_host = ctx.create_buffer(
-            "finite-check counts readback",
-            bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
+        // Destroyed again if the second fails (no leak from a part-built pass).
+        let ((), mut built) = ctx.build(|b| {
+            b.buffer(ctx.create_buffer(
+                "finite-check counts",
+                bytes,
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_DST
+                    | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?);
+            b.buffer(ctx.create_buffer(
+                "finite-check counts readback",
+                bytes,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?);
+            Ok(())
+        })?;
+        let [counts, counts_host] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
         let bindings = [
             DescriptorBinding {

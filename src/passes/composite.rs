@@ -68,46 +68,51 @@ impl Composite {
         indirect: Option<&Indirect>,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
-        // Inputs that this frame does not produce are bound to a 1×1 zero image.
-        let dummy = ctx.create_image_with_data(
-            &ImageDesc {
-                name: "composite dummy",
-                width: 1,
-                height: 1,
-                format: RADIANCE_FORMAT,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            },
-            &[0u8; 16],
-        )?;
-        let dummy_array = ctx.create_array_image_with_data(
-            &ImageDesc {
-                name: "composite dummy array",
-                width: 1,
-                height: 1,
-                format: RADIANCE_FORMAT,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            },
-            1,
-            &[0u8; 16],
-        )?;
         let extent = targets.extent();
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::SAMPLED;
-        let hdr = ctx.create_image(&ImageDesc {
-            name: "final hdr",
-            width: extent.width,
-            height: extent.height,
-            format: RADIANCE_FORMAT,
-            usage,
+        // Destroyed again if a later one fails (no leak from a part-built pass).
+        let ((), mut built) = ctx.build(|b| {
+            // Inputs that this frame does not produce are bound to a 1×1 zero image.
+            b.image(ctx.create_image_with_data(
+                &ImageDesc {
+                    name: "composite dummy",
+                    width: 1,
+                    height: 1,
+                    format: RADIANCE_FORMAT,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                &[0u8; 16],
+            )?);
+            b.image(ctx.create_array_image_with_data(
+                &ImageDesc {
+                    name: "composite dummy array",
+                    width: 1,
+                    height: 1,
+                    format: RADIANCE_FORMAT,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                1,
+                &[0u8; 16],
+            )?);
+            b.image(ctx.create_image(&ImageDesc {
+                name: "final hdr",
+                width: extent.width,
+                height: extent.height,
+                format: RADIANCE_FORMAT,
+                usage,
+            })?);
+            b.image(ctx.create_image(&ImageDesc {
+                name: "final ldr",
+                width: extent.width,
+                height: extent.height,
+                format: LDR_FORMAT,
+                usage,
+            })?);
+            Ok(())
         })?;
-        let ldr = ctx.create_image(&ImageDesc {
-            name: "final ldr",
-            width: extent.width,
-            height: extent.height,
-            format: LDR_FORMAT,
-            usage,
-        })?;
+        let [dummy, dummy_array, hdr, ldr] = built.take_images();
         let render_pass = ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![output(RADIANCE_FORMAT), output(LDR_FORMAT)],
             subpasses: vec![SubpassDesc {

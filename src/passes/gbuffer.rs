@@ -71,18 +71,23 @@ impl DeferredTargets {
                     | vk::ImageUsageFlags::TRANSFER_SRC,
             })
         };
-        let normal = color("gbuffer normal", NORMAL_FORMAT)?;
-        let albedo = color("gbuffer albedo", ALBEDO_FORMAT)?;
-        let position = color("gbuffer position", POSITION_FORMAT)?;
-        let lightpos = color("gbuffer lightpos", POSITION_FORMAT)?;
-        let direct = color("direct radiance", RADIANCE_FORMAT)?;
-        let depth = ctx.create_image(&ImageDesc {
-            name: "gbuffer depth",
-            width: extent.width,
-            height: extent.height,
-            format: DEPTH_FORMAT,
-            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+        // Destroyed again if a later one fails (no leak from a part-built G-buffer).
+        let ((), mut built) = ctx.build(|b| {
+            b.image(color("gbuffer normal", NORMAL_FORMAT)?);
+            b.image(color("gbuffer albedo", ALBEDO_FORMAT)?);
+            b.image(color("gbuffer position", POSITION_FORMAT)?);
+            b.image(color("gbuffer lightpos", POSITION_FORMAT)?);
+            b.image(color("direct radiance", RADIANCE_FORMAT)?);
+            b.image(ctx.create_image(&ImageDesc {
+                name: "gbuffer depth",
+                width: extent.width,
+                height: extent.height,
+                format: DEPTH_FORMAT,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            })?);
+            Ok(())
         })?;
+        let [normal, albedo, position, lightpos, direct, depth] = built.take_images();
         let all_fragment_reads =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
         let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT

@@ -265,42 +265,48 @@ impl Indirect {
             1
         };
         let (lw, lh) = (extent.width.div_ceil(scale), extent.height.div_ceil(scale));
-        let lowres = general_image(ctx, "indirect lowres", lw, lh)?;
-        let indirect = general_image(ctx, "indirect", extent.width, extent.height)?;
-        ctx.init_general_images(&[&lowres, &indirect], [0.0; 4])?;
-        let pat = pattern(settings, rsm.size());
-        let pattern = ctx.create_buffer_with_data(
-            "rsm pattern",
-            bytemuck::cast_slice(&pat),
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-        )?;
-        let pixels = extent.width * extent.height;
-        let list = ctx.create_buffer(
-            "fallback list",
-            pixels as u64 * 4,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            MemoryLocation::GpuOnly,
-        )?;
-        let counters = ctx.create_buffer(
-            "fallback counters",
-            16,
-            vk::BufferUsageFlags::STORAGE_BUFFER
-                | vk::BufferUsageFlags::TRANSFER_DST
-                | vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::GpuOnly,
-        )?;
-        let counters_host = ctx.create_buffer(
-            "fallback counters readback",
-            16,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let args = ctx.create_buffer(
-            "fallback dispatch args",
-            16,
-            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
-            MemoryLocation::GpuOnly,
-        )?;
+        // Destroyed again if a later one fails (no leak from a part-built pass).
+        let (pixels, mut built) = ctx.build(|b| {
+            let lo = b.image(general_image(ctx, "indirect lowres", lw, lh)?);
+            let full = b.image(general_image(ctx, "indirect", extent.width, extent.height)?);
+            ctx.init_general_images(&[&b.images[lo], &b.images[full]], [0.0; 4])?;
+            let pat = pattern(settings, rsm.size());
+            b.buffer(ctx.create_buffer_with_data(
+                "rsm pattern",
+                bytemuck::cast_slice(&pat),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            )?);
+            let pixels = extent.width * extent.height;
+            b.buffer(ctx.create_buffer(
+                "fallback list",
+                pixels as u64 * 4,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+            )?);
+            b.buffer(ctx.create_buffer(
+                "fallback counters",
+                16,
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_DST
+                    | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?);
+            b.buffer(ctx.create_buffer(
+                "fallback counters readback",
+                16,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?);
+            b.buffer(ctx.create_buffer(
+                "fallback dispatch args",
+                16,
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
+                MemoryLocation::GpuOnly,
+            )?);
+            Ok(pixels)
+        })?;
+        let [lowres, indirect] = built.take_images();
+        let [pattern, list, counters, counters_host, args] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
         let b = |binding, ty| DescriptorBinding {
             binding,

@@ -159,28 +159,34 @@ impl Ssao {
                     | vk::ImageUsageFlags::TRANSFER_DST,
             })
         };
-        let ao_raw = ao_image("ao raw")?;
-        let ao = ao_image("ao")?;
-        // Both AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
-        ctx.init_general_images(&[&ao_raw, &ao], [1.0; 4])?;
-        let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
-        let noise = ctx.create_image_with_data(
-            &ImageDesc {
-                name: "ssao noise",
-                width: shared::SSAO_NOISE_SIZE,
-                height: shared::SSAO_NOISE_SIZE,
-                format: vk::Format::R32G32_SFLOAT,
-                usage: vk::ImageUsageFlags::SAMPLED,
-            },
-            bytemuck::cast_slice(&noise_data),
-        )?;
-        let mut k = kernel(settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES));
-        k.resize(shared::MAX_SSAO_SAMPLES as usize, [0.0; 4]);
-        let kernel = ctx.create_buffer_with_data(
-            "ssao kernel",
-            bytemuck::cast_slice(&k),
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-        )?;
+        // Destroyed again if a later one fails (no leak from a part-built pass).
+        let ((), mut built) = ctx.build(|b| {
+            let raw = b.image(ao_image("ao raw")?);
+            let blurred = b.image(ao_image("ao")?);
+            // Both AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
+            ctx.init_general_images(&[&b.images[raw], &b.images[blurred]], [1.0; 4])?;
+            let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
+            b.image(ctx.create_image_with_data(
+                &ImageDesc {
+                    name: "ssao noise",
+                    width: shared::SSAO_NOISE_SIZE,
+                    height: shared::SSAO_NOISE_SIZE,
+                    format: vk::Format::R32G32_SFLOAT,
+                    usage: vk::ImageUsageFlags::SAMPLED,
+                },
+                bytemuck::cast_slice(&noise_data),
+            )?);
+            let mut k = kernel(settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES));
+            k.resize(shared::MAX_SSAO_SAMPLES as usize, [0.0; 4]);
+            b.buffer(ctx.create_buffer_with_data(
+                "ssao kernel",
+                bytemuck::cast_slice(&k),
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+            )?);
+            Ok(())
+        })?;
+        let [ao_raw, ao, noise] = built.take_images();
+        let [kernel] = built.take_buffers();
         let nearest = ctx.create_sampler(false, false, false)?;
         let repeat = ctx.create_sampler(false, false, true)?;
         let sampled = |binding| DescriptorBinding {

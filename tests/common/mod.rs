@@ -33,6 +33,47 @@ pub fn context() -> Context {
     Context::new(&opts).expect("Vulkan context with VK_LAYER_KHRONOS_validation")
 }
 
+/// The end of every in-process GPU test: asserts that every Vulkan object made through the
+/// backend was destroyed and gpu-allocator holds nothing, then drops the context and
+/// asserts zero validation messages over its whole life, including those the layer emits
+/// at vkDestroyDevice / vkDestroyInstance (leaked objects).
+pub fn finish(ctx: Context) {
+    assert_eq!(
+        ctx.live_object_count(),
+        0,
+        "Vulkan objects still alive at the end of the test"
+    );
+    assert_eq!(
+        ctx.allocation_report().1,
+        0,
+        "gpu-allocator allocations still alive: {:?}",
+        ctx.allocation_names()
+    );
+    let counter = ctx.validation_counter();
+    drop(ctx);
+    assert_eq!(
+        counter.count(),
+        0,
+        "validation messages (see the log above), counted after the device was destroyed"
+    );
+}
+
+/// `BOUNCE_REQUIRE_ASSETS=1` (set by `.ci/run`) turns every skip for a missing asset or
+/// a missing X server into a failure.
+pub fn assets_required() -> bool {
+    std::env::var("BOUNCE_REQUIRE_ASSETS").is_ok_and(|v| !v.is_empty() && v != "0")
+}
+
+/// Skip a test for a missing prerequisite (prints why), or fail it with
+/// `BOUNCE_REQUIRE_ASSETS=1`.
+pub fn skip(why: &str) {
+    assert!(
+        !assets_required(),
+        "BOUNCE_REQUIRE_ASSETS=1 and {why}: this test may not be skipped"
+    );
+    eprintln!("skipped: {why}");
+}
+
 pub fn assets_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
 }

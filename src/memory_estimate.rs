@@ -1,0 +1,120 @@
+//! GPU memory a renderer will need, estimated from the settings before anything is
+//! allocated: a legal but impossible size (16384², or a point light's cube RSM at 16384)
+//! is a clear error naming the estimate and the device's heap, instead of an
+//! out-of-memory failure (or the host swapping, on lavapipe) half-way through creation.
+//!
+//! The figures are the targets' texel sizes (formats in `crate::passes`), so the estimate
+//! is a lower bound: the driver's alignment and the allocator's blocks come on top.
+
+use crate::renderer::Settings;
+use crate::scene::Scene;
+
+/// Bytes per screen pixel: G-buffer normal (rgba16f, 8) + albedo (rgba8, 4) + world and
+/// light-space position (rgba32f, 2 × 16) + depth (d32, 4); direct radiance (rgba32f, 16);
+/// AO raw and blurred (r32f, 2 × 4); full-resolution indirect (rgba32f, 16) and its
+/// fallback list (u32, 4); composite HDR (rgba32f, 16) and LDR (rgba8, 4); the host
+/// readbacks of both (16 + 4).
+const SCREEN_BYTES_PER_PIXEL: u64 = 8 + 4 + 2 * 16 + 4 + 16 + 2 * 4 + 16 + 4 + 16 + 4 + 16 + 4;
+
+/// Bytes per RSM texel and layer: shadow depth (d32, 4), RSM position (rgba32f, 16),
+/// normal (rgba16f, 8), flux (rgba32f, 16).
+const RSM_BYTES_PER_TEXEL: u64 = 4 + 16 + 8 + 16;
+
+/// Bytes per scene vertex (position, normal, uv: 32) and per index (4).
+const VERTEX_BYTES: u64 = 32;
+const INDEX_BYTES: u64 = 4;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MemoryEstimate {
+    pub screen: u64,
+    pub rsm: u64,
+    pub geometry: u64,
+    /// RSM layers (1 spot, 6 point).
+    pub layers: u32,
+}
+
+impl MemoryEstimate {
+    pub fn total(&self) -> u64 {
+        self.screen + self.rsm + self.geometry
+    }
+}
+
+/// The estimate for `settings` rendering `scene` (textures are not counted: they are
+/// limited per image by maxImageDimension2D and uploaded one at a time).
+pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
+    let layers = crate::renderer::light_layers(scene);
+    let pixels = settings.width as u64 * settings.height as u64;
+    let texels = settings.shadow_map_size as u64 * settings.shadow_map_size as u64;
+    MemoryEstimate {
+        screen: pixels * SCREEN_BYTES_PER_PIXEL,
+        rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL,
+        geometry: scene.vertices.len() as u64 * VERTEX_BYTES
+            + scene.indices.len() as u64 * INDEX_BYTES,
+        layers,
+    }
+}
+
+fn gib(b: u64) -> f64 {
+    b as f64 / (1u64 << 30) as f64
+}
+
+/// An error when the estimate exceeds `heap` bytes (the device's largest DEVICE_LOCAL
+/// heap), naming both.
+pub fn check(scene: &Scene, settings: &Settings, heap: u64) -> Result<MemoryEstimate, String> {
+    let e = estimate(scene, settings);
+    // Guard: a device that reports no DEVICE_LOCAL heap is not checked (nothing to compare).
+    if heap > 0 && e.total() > heap {
+        return Err(format!(
+            "{}x{} with a {}² × {} shadow map / RSM needs about {:.1} GiB of GPU memory \
+             (screen targets {:.1} GiB, shadow map and RSM {:.1} GiB, geometry {:.2} GiB), \
+             but the device's largest memory heap is {:.1} GiB: lower --width/--height or \
+             --rsm-size",
+            settings.width,
+            settings.height,
+            settings.shadow_map_size,
+            e.layers,
+            gib(e.total()),
+            gib(e.screen),
+            gib(e.rsm),
+            gib(e.geometry),
+            gib(heap)
+        ));
+    }
+    Ok(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn impossible_sizes_exceed_a_64_gib_heap_and_the_default_fits_in_1() {
+        let scene = Scene::default_scene();
+        let heap = 64 << 30;
+        let huge = Settings {
+            width: 16384,
+            height: 16384,
+            ..Settings::default()
+        };
+        let err = check(&scene, &huge, heap).unwrap_err();
+        assert!(
+            err.contains("16384x16384") && err.contains("64.0 GiB"),
+            "{err}"
+        );
+        // A point light at RSM 16384: 6 × 16384² × 44 bytes = 66 GiB.
+        let mut point = scene.clone();
+        point.lights[0].kind = crate::scene::LightKind::Point;
+        let rsm = Settings {
+            shadow_map_size: 16384,
+            ..Settings::default()
+        };
+        let e = check(&point, &rsm, heap).unwrap_err();
+        assert!(e.contains("16384² × 6"), "{e}");
+        assert!(
+            check(&scene, &rsm, heap).is_ok(),
+            "the spot light's is 11 GiB"
+        );
+        let d = check(&scene, &Settings::default(), 1 << 30).unwrap();
+        assert!(d.total() < 1 << 30, "{d:?}");
+    }
+}
