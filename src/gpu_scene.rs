@@ -31,6 +31,29 @@ pub struct Draw {
     pub bounds_max: glam::Vec3,
 }
 
+/// A texture larger than the device's maxImageDimension2D is downscaled (keeping its
+/// aspect ratio, triangle filter) to fit, with a warning naming the file and both sizes;
+/// None when it fits as it is.
+fn fit_texture(t: &crate::scene::Texture, max: u32) -> Option<(u32, u32, Vec<u8>)> {
+    if t.width <= max && t.height <= max {
+        return None;
+    }
+    let k = max as f64 / t.width.max(t.height) as f64;
+    // Guard: at least one texel per side (a 100000×1 strip stays 1 texel high).
+    let w = ((t.width as f64 * k).round() as u32).clamp(1, max);
+    let h = ((t.height as f64 * k).round() as u32).clamp(1, max);
+    log::warn!(
+        "texture {}: {}x{} exceeds the device limit maxImageDimension2D = {max}; \
+         downscaled to {w}x{h}",
+        t.path.display(),
+        t.width,
+        t.height
+    );
+    let img = image::RgbaImage::from_raw(t.width, t.height, t.rgba8.clone())?;
+    let small = image::imageops::resize(&img, w, h, image::imageops::FilterType::Triangle);
+    Some((w, h, small.into_raw()))
+}
+
 impl GpuScene {
     pub fn upload(ctx: &Context, scene: &Scene) -> VkResult<GpuScene> {
         // Empty scenes still get valid (tiny) buffers so binding them is legal.
@@ -56,16 +79,22 @@ impl GpuScene {
                 ibytes,
                 vk::BufferUsageFlags::INDEX_BUFFER,
             )?);
+            let max = ctx.limits().max_image_dimension2_d;
             for t in &scene.textures {
+                let fitted = fit_texture(t, max);
+                let (width, height, rgba8) = match &fitted {
+                    Some((w, h, data)) => (*w, *h, &data[..]),
+                    None => (t.width, t.height, &t.rgba8[..]),
+                };
                 b.image(ctx.create_image_with_data(
                     &ImageDesc {
                         name: "albedo texture",
-                        width: t.width,
-                        height: t.height,
+                        width,
+                        height,
                         format: vk::Format::R8G8B8A8_SRGB,
                         usage: vk::ImageUsageFlags::SAMPLED,
                     },
-                    &t.rgba8,
+                    rgba8,
                 )?);
             }
             b.image(ctx.create_image_with_data(

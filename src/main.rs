@@ -112,7 +112,7 @@ struct DeviceArgs {
 struct RenderArgs {
     /// Scene file (TOML) or `default` for the built-in three-colour room.
     #[arg(long, default_value = "default")]
-    scene: String,
+    scene: PathBuf,
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
@@ -244,14 +244,12 @@ fn assets_root(arg: &Option<PathBuf>) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
 }
 
-fn load_scene(name: &str, assets: &Option<PathBuf>) -> Result<Scene> {
-    if name == "default" {
+fn load_scene(name: &Path, assets: &Option<PathBuf>) -> Result<Scene> {
+    // A PathBuf, so that a non-UTF-8 file name reaches the loader (and its messages).
+    if name == Path::new("default") {
         return Ok(Scene::default_scene());
     }
-    Ok(bounce::scene::load_scene_file(
-        Path::new(name),
-        &assets_root(assets),
-    )?)
+    Ok(bounce::scene::load_scene_file(name, &assets_root(assets))?)
 }
 
 fn context(device: Option<String>) -> Result<Context> {

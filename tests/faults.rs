@@ -1,0 +1,299 @@
+//! Tests that prove the checks can fail: positive controls for the validation counter
+//! (one invalid call, one write-after-write hazard), and faults — allocation failures at
+//! every stage of renderer creation, fence timeouts, impossible memory sizes, textures
+//! over the device limit, non-UTF-8 paths.
+
+mod common;
+
+use bounce::app::render;
+use bounce::gpu::{Context, ContextOptions};
+use bounce::renderer::{Renderer, Settings};
+use bounce::scene::Scene;
+use common::*;
+use std::time::Duration;
+
+fn small() -> Settings {
+    Settings {
+        width: 32,
+        height: 32,
+        shadow_map_size: 64,
+        ..Settings::default()
+    }
+}
+
+fn context_with(opts: ContextOptions) -> Context {
+    std::env::set_var("BOUNCE_CHECK_FINITE", "1");
+    Context::new(&ContextOptions {
+        validation: true,
+        ..opts
+    })
+    .expect("validated context")
+}
+
+#[test]
+fn the_validation_counter_sees_an_invalid_call() {
+    let _g = device_lock();
+    let ctx = context();
+    let counter = ctx.validation_counter();
+    ctx.provoke_invalid_call().unwrap();
+    let n = counter.count();
+    drop(ctx);
+    assert!(n >= 1, "an invalid vkCreateSampler went unreported");
+}
+
+#[test]
+fn the_validation_counter_sees_a_write_after_write_hazard() {
+    let _g = device_lock();
+    let ctx = context();
+    let counter = ctx.validation_counter();
+    assert_eq!(counter.count(), 0);
+    ctx.provoke_write_after_write().unwrap();
+    let n = counter.count();
+    drop(ctx);
+    assert!(n >= 1, "two unsynchronized vkCmdFillBuffer went unreported");
+}
+
+#[test]
+fn the_validation_counter_sees_a_leak_at_device_teardown() {
+    // What finish(ctx) relies on: a buffer never destroyed is reported by the layer at
+    // vkDestroyDevice, i.e. only after the context is dropped.
+    let _g = device_lock();
+    let ctx = context();
+    let counter = ctx.validation_counter();
+    let b = ctx
+        .create_buffer(
+            "leaked on purpose",
+            64,
+            ash::vk::BufferUsageFlags::TRANSFER_DST,
+            gpu_allocator::MemoryLocation::GpuOnly,
+        )
+        .unwrap();
+    assert_eq!(ctx.live_object_count(), 1);
+    std::mem::forget(b);
+    assert_eq!(
+        counter.count(),
+        0,
+        "nothing reported while the device lives"
+    );
+    drop(ctx);
+    assert!(counter.count() >= 1, "the leaked buffer went unreported");
+}
+
+#[test]
+fn allocation_failures_at_every_stage_are_clean_errors_without_leaks() {
+    let _g = device_lock();
+    let scene = Scene::default_scene();
+    // How many allocations one renderer makes (creation + one frame).
+    let ctx = context();
+    let before = ctx.allocation_report().1;
+    let mut r = Renderer::new(&ctx, &scene, small()).unwrap();
+    r.render_frame(&ctx, true).unwrap();
+    let total = ctx.allocation_report().1 - before;
+    r.destroy(&ctx);
+    finish(ctx);
+    assert!(total > 20, "only {total} allocations");
+    // Fail the N-th for every N up to there (scene upload, light pass, G-buffer, SSAO,
+    // indirect, composite, finite check, readback; staging buffers inside uploads).
+    for n in 0..=total as u64 + 4 {
+        let ctx = context_with(ContextOptions {
+            fail_alloc_after: Some(n),
+            ..Default::default()
+        });
+        let r = render(&ctx, &scene, &small(), 1);
+        match r {
+            Err(e) => {
+                let msg = format!("{e:#}");
+                assert!(
+                    msg.contains("out of device memory")
+                        && msg.contains(&format!("BOUNCE_FAIL_ALLOC_AFTER={n}")),
+                    "N = {n}: {msg}"
+                );
+            }
+            // Past the last allocation the render succeeds (each frame's readback buffers
+            // are made once, at creation).
+            Ok(_) => assert!(n >= total as u64, "N = {n} succeeded"),
+        }
+        finish(ctx);
+    }
+}
+
+#[test]
+fn a_fence_wait_past_its_timeout_is_an_error() {
+    let _g = device_lock();
+    let ctx = context_with(ContextOptions {
+        fence_timeout: Some(Duration::from_nanos(1)),
+        ..Default::default()
+    });
+    let msg = match render(&ctx, &Scene::default_scene(), &small(), 1) {
+        Ok(_) => panic!("rendered within 1 ns"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(
+        msg.contains("did not finish") && msg.contains("BOUNCE_FENCE_TIMEOUT_S"),
+        "{msg}"
+    );
+    finish(ctx);
+}
+
+#[test]
+fn sizes_beyond_the_heap_fail_before_any_allocation() {
+    let _g = device_lock();
+    let ctx = context();
+    let heap = ctx.device_local_heap_bytes();
+    assert!(heap > 0);
+    let mut point = Scene::default_scene();
+    point.lights[0].kind = bounce::scene::LightKind::Point;
+    for (scene, s) in [
+        (
+            Scene::default_scene(),
+            Settings {
+                width: 16384,
+                height: 16384,
+                ..small()
+            },
+        ),
+        (
+            point,
+            Settings {
+                shadow_map_size: 16384,
+                ..small()
+            },
+        ),
+    ] {
+        let before = ctx.allocation_report().1;
+        let e = Renderer::new(&ctx, &scene, s).err().expect("an error");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("GiB of GPU memory") && msg.contains("largest memory heap"),
+            "{msg}"
+        );
+        assert_eq!(
+            ctx.allocation_report().1,
+            before,
+            "allocated before failing"
+        );
+    }
+    finish(ctx);
+}
+
+const SCENE: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n\
+                     [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
+                     inner = 30.0\nouter = 40.0\nintensity = 10.0\n\
+                     [[model]]\npath = \"m.obj\"\n";
+const TEXTURED_OBJ: &str = "mtllib m.mtl\nusemtl tex\nv -1 0 -1\nv 1 0 -1\nv 0 1.5 -1\n\
+                            vt 0 0\nvt 1 0\nvt 0.5 1\nf 1/1 2/2 3/3\n";
+
+fn bounce(args: &[&std::ffi::OsStr]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .env("BOUNCE_VALIDATION", "1")
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("run bounce");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.contains("[vulkan"), "{stderr}");
+    (out.status.code().expect("exit code"), stderr)
+}
+
+#[cfg(unix)]
+#[test]
+fn non_utf8_paths_are_read_and_written() {
+    use std::ffi::{OsStr, OsString};
+    use std::os::unix::ffi::{OsStrExt, OsStringExt};
+    let tmp = tempfile::tempdir().unwrap();
+    // A directory, a scene file and output files whose names are not UTF-8.
+    let dir = tmp.path().join(OsStr::from_bytes(b"d\xff"));
+    std::fs::create_dir(&dir).unwrap();
+    let scene = dir.join(OsStr::from_bytes(b"scene\xfc.toml"));
+    std::fs::write(&scene, SCENE.replace("m.obj", "tri.obj")).unwrap();
+    std::fs::write(
+        dir.join("tri.obj"),
+        "v 0 0 -1\nv 1 0 -1\nv 0 1 -1\nf 1 2 3\n",
+    )
+    .unwrap();
+    let name = |n: &[u8]| dir.join(OsString::from_vec(n.to_vec()));
+    let (png, exr, json) = (name(b"o\xfd.png"), name(b"o\xfd.exr"), name(b"s\xfd.json"));
+    let args: Vec<&OsStr> = [
+        OsStr::new("render"),
+        OsStr::new("--width"),
+        OsStr::new("16"),
+        OsStr::new("--height"),
+        OsStr::new("16"),
+        OsStr::new("--frames"),
+        OsStr::new("1"),
+        OsStr::new("--scene"),
+        scene.as_os_str(),
+        OsStr::new("--out"),
+        png.as_os_str(),
+        OsStr::new("--exr"),
+        exr.as_os_str(),
+        OsStr::new("--stats"),
+        json.as_os_str(),
+    ]
+    .to_vec();
+    let (code, stderr) = bounce(&args);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    for f in [&png, &exr, &json] {
+        assert!(f.is_file(), "{} not written", f.display());
+    }
+    // A missing non-UTF-8 scene file: the error shows its name (lossily).
+    let missing = dir.join(OsStr::from_bytes(b"missing\xfc.toml"));
+    let mut args = args;
+    args[8] = missing.as_os_str();
+    let (code, stderr) = bounce(&args);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("error: cannot read scene file") && stderr.contains("missing\u{fffd}.toml"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_texture_over_the_device_limit_is_downscaled_with_a_warning() {
+    // lavapipe's maxImageDimension2D is 16384: a 16400×2 texture is over it (as is any
+    // texture wider than the limit on any device that reports 16384 or less).
+    let limit = {
+        let _g = device_lock();
+        let ctx = context();
+        let l = ctx.limits().max_image_dimension2_d;
+        finish(ctx);
+        l
+    };
+    let w = limit + 16;
+    let tmp = tempfile::tempdir().unwrap();
+    let img = image::RgbaImage::from_fn(w, 2, |x, _| image::Rgba([255, (x % 256) as u8, 0, 255]));
+    img.save(tmp.path().join("wide.png")).unwrap();
+    std::fs::write(
+        tmp.path().join("m.mtl"),
+        "newmtl tex\nKd 1 1 1\nmap_Kd wide.png\n",
+    )
+    .unwrap();
+    std::fs::write(tmp.path().join("m.obj"), TEXTURED_OBJ).unwrap();
+    let scene = tmp.path().join("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = tmp.path().join("out.png");
+    let (code, stderr) = bounce(&[
+        "render".as_ref(),
+        "--width".as_ref(),
+        "16".as_ref(),
+        "--height".as_ref(),
+        "16".as_ref(),
+        "--frames".as_ref(),
+        "1".as_ref(),
+        "--scene".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let expected = format!(
+        "{w}x2 exceeds the device limit maxImageDimension2D = {limit}; downscaled to {limit}x2"
+    );
+    assert!(
+        stderr.contains("wide.png") && stderr.contains(&expected),
+        "{stderr}"
+    );
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+}
