@@ -29,6 +29,18 @@ layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
 // centre's distance along the plane normal; otherwise the texel keeps the point form.
 #define FOOTPRINT_MIN_COS 0.05
 
+#ifdef COUNT_GUARDS
+// Debug counters (the exact model only, indirect_exact.comp): how often a guard branch
+// ran, so the test that provokes it can assert that it did (Indirect::guard_counts).
+// Slots 0 and 1 are the fallback's (indirect_interpolate.comp, indirect_fallback.comp).
+layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer GuardCounters {
+    uint guard_fallback_count;
+    uint guard_fallback_invocations;
+    uint footprint_grazing; // corner rays rejected by FOOTPRINT_MIN_COS
+    uint background_worked;
+};
+#endif
+
 // Guard: a receiver within this distance of an emitter's plane counts as on it (f32
 // position noise: 1e-5 of its distance to the light or of its coordinates). A receiver on
 // the emitter's own surface (its G-buffer normal ~1 degree off n_p) would otherwise see
@@ -53,7 +65,12 @@ bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y)
     // Guard (FOOTPRINT_MIN_COS): the ray meets the plane in front of the light and not at a
     // grazing angle, so t = plane / nd is finite and at most 20x the centre's; this also
     // rejects |dir| = 0 and NaN.
-    if (!(nd < 0.0 && -nd >= FOOTPRINT_MIN_COS * length(dir))) return false;
+    if (!(nd < 0.0 && -nd >= FOOTPRINT_MIN_COS * length(dir))) {
+#ifdef COUNT_GUARDS
+        if (nd < 0.0) atomicAdd(footprint_grazing, 1u);
+#endif
+        return false;
+    }
     y = dir * (plane / nd) - (xp - l);
     return true;
 }

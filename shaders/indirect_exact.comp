@@ -8,6 +8,7 @@
 // for RSMs larger than ~362^2 when one invocation looped over every texel.
 // A point light's six cube faces are summed as one map of 6N rows (row j = row j % N of
 // layer j / N), banded the same way.
+#define COUNT_GUARDS
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform image2D out_e;

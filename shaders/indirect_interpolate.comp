@@ -16,6 +16,8 @@ layout(set = 1, binding = BINDING_IND_LIST, std430) writeonly buffer List { uint
 layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer Counters {
     uint fallback_count;
     uint fallback_invocations;
+    uint footprint_grazing; // the exact model's (indirect_common.glsl, COUNT_GUARDS)
+    uint background_worked; // background pixels interpolated (--no-background-skip)
 };
 
 void main() {
@@ -28,7 +30,9 @@ void main() {
         imageStore(out_e, p, vec4(0.0));
         return;
     }
-    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
+    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below;
+    // counted, so tests can see that the work was done.
+    if (bg) atomicAdd(background_worked, 1u);
     nrm = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nrm;
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = nrm.xyz;

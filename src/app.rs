@@ -251,6 +251,8 @@ pub struct IndirectPair {
     pub exact: Vec<f32>,
     /// Geometry mask (true where a surface is visible).
     pub mask: Vec<bool>,
+    /// Footprint corner rays the exact model rejected as grazing (FOOTPRINT_MIN_COS).
+    pub footprint_grazing: u32,
 }
 
 /// Render one frame and evaluate the exact model (`progress(done, total)` per tile).
@@ -270,9 +272,10 @@ pub fn indirect_pair(
     let r = renderer
         .render_frame(ctx, true)
         .and_then(|_| renderer.read_images())
-        .and_then(|img| Ok((img, renderer.exact_indirect(ctx, tile, progress)?)));
+        .and_then(|img| Ok((img, renderer.exact_indirect(ctx, tile, progress)?)))
+        .and_then(|(img, exact)| Ok((img, exact, renderer.footprint_grazing_count()?)));
     renderer.destroy(ctx);
-    let (img, exact) = r?;
+    let (img, exact, footprint_grazing) = r?;
     let mask = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
     Ok(IndirectPair {
         width: img.width,
@@ -280,6 +283,7 @@ pub fn indirect_pair(
         sampled: img.hdr,
         exact,
         mask,
+        footprint_grazing,
     })
 }
 

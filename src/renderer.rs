@@ -1133,6 +1133,14 @@ impl Renderer {
 
     /// Exact-model indirect irradiance (Eq. 2 over every RSM texel) for the last rendered
     /// frame's G-buffer and RSM, as RGBA f32 per pixel (alpha 1 on geometry).
+    /// Footprint corner rays the last `exact_indirect` rejected as grazing (0 without
+    /// indirect light).
+    pub fn footprint_grazing_count(&self) -> VkResult<u32> {
+        self.indirect
+            .as_ref()
+            .map_or(Ok(0), |i| i.footprint_grazing_count())
+    }
+
     pub fn exact_indirect(
         &self,
         ctx: &Context,

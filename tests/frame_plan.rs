@@ -88,6 +88,19 @@ fn pruned_and_unpruned(
     };
     let full = render(ctx, scene, &unpruned, frames).unwrap();
     assert_same(&pruned.images, &full.images, what);
+    // The unpruned run really ran more: no pass skipped, and every pass the pruned run
+    // timed plus at least one more (else pruned would be compared with pruned); the
+    // depth-only light pass `shadow_map` is the unpruned `rsm`.
+    for p in &full.stats.passes {
+        assert_ne!(p.status, "skipped", "{what}: unpruned run skipped {}", p.name);
+    }
+    let (tp, tf) = (timed(&pruned), timed(&full));
+    assert!(
+        tp.iter()
+            .all(|&n| tf.contains(&if n == "shadow_map" { "rsm" } else { n }))
+            && tf.len() > tp.len(),
+        "{what}: pruned timed {tp:?}, unpruned {tf:?}"
+    );
     (pruned, full)
 }
 
@@ -379,15 +392,20 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
         &PassStatus::Skipped("the light's frusta contain no geometry")
     );
     assert!(!r.timings(&ctx).unwrap().iter().any(|p| p.name == "rsm"));
-    // The same frame drawing everything into the (empty) light frustum.
-    let all = fresh(
+    // The same frame drawing everything into the (empty) light frustum: asserted to have
+    // run the pass (else skipped would be compared with skipped).
+    let full = render(
         &ctx,
         &scene,
         &Settings {
             cull: false,
             ..s.clone()
         },
-    );
+        1,
+    )
+    .unwrap();
+    assert!(timed(&full).contains(&"rsm"), "{:?}", timed(&full));
+    let all = full.images;
     assert_same(&img, &all, "skipped vs rendered empty light pass");
     // Aimed back into the room, the pass runs again and the image is the full render's.
     let mut back = scene.clone();
@@ -399,6 +417,10 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
     // And away again: the stale RSM is cleared, not reused.
     r.update_uniforms(&scene).unwrap();
     let img = frame(&ctx, &mut r);
+    assert_eq!(
+        status(&r, "rsm"),
+        &PassStatus::Skipped("the light's frusta contain no geometry")
+    );
     assert_same(&img, &all, "light away again");
     r.destroy(&ctx);
     finish(ctx);
@@ -413,18 +435,23 @@ fn skipping_background_pixels_changes_nothing() {
     scene.camera.eye = Vec3::new(0.0, 1.0, 9.0);
     let s = settings();
     let skip = render(&ctx, &scene, &s, 1).unwrap();
-    let work = render(
-        &ctx,
-        &scene,
-        &Settings {
-            skip_background: false,
-            ..s
-        },
-        1,
-    )
-    .unwrap();
+    let work_settings = Settings {
+        skip_background: false,
+        ..s.clone()
+    };
+    let work = render(&ctx, &scene, &work_settings, 1).unwrap();
     assert_same(&skip.images, &work.images, "background skip on vs off");
     assert_eq!(skip.stats.fallback_pixels, work.stats.fallback_pixels);
+    // The interpolation counts the background pixels it worked on: none with the skip,
+    // every one without (else skip would be compared with skip).
+    let worked = |s: &Settings| {
+        let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+        frame(&ctx, &mut r);
+        let n = r.fallback_stats().unwrap().background_worked;
+        r.destroy(&ctx);
+        n
+    };
+    let (on, off) = (worked(&s), worked(&work_settings));
     let sky = skip
         .images
         .hdr
@@ -432,5 +459,6 @@ fn skipping_background_pixels_changes_nothing() {
         .filter(|p| p[..3] == [0.0; 3])
         .count();
     assert!(sky > 128 * 128 / 2, "only {sky} background pixels");
+    assert_eq!((on, off as usize), (0, sky), "background pixels interpolated");
     finish(ctx);
 }

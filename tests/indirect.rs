@@ -407,8 +407,8 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
     // wall, so the floor next to the wall is lit at a cosine of ~0.005. Receivers on the
     // wall just above the floor have those floor texels as near texels, whose corner rays
     // meet the floor's plane below FOOTPRINT_MIN_COS: the footprint is unusable and the
-    // texel is summed as a point (7 of the 192² pixels at RSM 128 take that fallback,
-    // counted by making it return a marker value; none at RSM 64).
+    // texel is summed as a point. The exact model counts every corner ray the guard
+    // rejects (indirect_common.glsl, COUNT_GUARDS): asserted > 0, so the branch ran.
     let mut scene = Scene::default_scene();
     scene.lights[0].position = Vec3::new(0.0, 0.01, 0.9);
     scene.lights[0].kind = LightKind::Spot {
@@ -417,6 +417,11 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         outer_deg: 30.0,
     };
     let pair = indirect_pair(&ctx, &scene, &settings(192, 192, 128), 32, |_, _| {}).unwrap();
+    eprintln!("grazing footprint corner rays rejected: {}", pair.footprint_grazing);
+    assert!(
+        pair.footprint_grazing > 0,
+        "the FOOTPRINT_MIN_COS guard never ran"
+    );
     assert_eq!(non_finite(&pair.exact), 0, "exact model, grazing");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled, grazing");
     assert!(pair.exact.iter().chain(&pair.sampled).all(|&v| v >= 0.0));

@@ -285,6 +285,37 @@ impl Cmd<'_> {
         }
     }
 
+    /// Fill `size` bytes of a buffer from `offset` (both multiples of 4) with a value.
+    pub fn fill_buffer_range(&self, buffer: &Buffer, offset: u64, size: u64, value: u32) {
+        // SAFETY: recording state outside a render pass; TRANSFER_DST usage and the range
+        // inside the buffer (caller's contract).
+        unsafe {
+            self.device
+                .cmd_fill_buffer(self.cb, buffer.buffer, offset, size, value)
+        }
+    }
+
+    /// Copy `size` bytes from `src` at `src_offset` to `dst` at `dst_offset`.
+    pub fn copy_buffer_region(
+        &self,
+        src: &Buffer,
+        src_offset: u64,
+        dst: &Buffer,
+        dst_offset: u64,
+        size: u64,
+    ) {
+        let region = [vk::BufferCopy {
+            src_offset,
+            dst_offset,
+            size,
+        }];
+        // SAFETY: recording state outside a render pass; both ranges lie inside the buffers.
+        unsafe {
+            self.device
+                .cmd_copy_buffer(self.cb, src.buffer, dst.buffer, &region)
+        }
+    }
+
     /// Copy the first `size` bytes of `src` to `dst`.
     pub fn copy_buffer(&self, src: &Buffer, dst: &Buffer, size: u64) {
         let region = [vk::BufferCopy {

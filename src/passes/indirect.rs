@@ -200,6 +200,8 @@ pub struct FallbackStats {
     pub invocations: u32,
     /// `pixels` / all pixels.
     pub fraction: f64,
+    /// Background pixels the interpolation worked on (0 unless --no-background-skip).
+    pub background_worked: u32,
 }
 
 /// Most RSM texels one exact-model invocation sums per dispatch.
@@ -495,7 +497,7 @@ impl Indirect {
             vk::PipelineStageFlags::TRANSFER,
             vk::AccessFlags::TRANSFER_READ,
         );
-        cmd.copy_buffer(&self.counters, &self.counters_host, 8);
+        cmd.copy_buffer(&self.counters, &self.counters_host, 16);
         cmd.memory_barrier(
             vk::PipelineStageFlags::TRANSFER,
             vk::AccessFlags::TRANSFER_WRITE,
@@ -509,10 +511,11 @@ impl Indirect {
         if !self.settings.interpolation {
             return Ok(FallbackStats::default());
         }
-        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..8]);
+        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..16]);
         Ok(FallbackStats {
             pixels: c[0],
             invocations: c[1],
+            background_worked: c[3],
             fraction: c[0] as f64 / self.pixels.max(1) as f64,
         })
     }
@@ -540,6 +543,24 @@ impl Indirect {
         for j in 0..ty {
             for i in 0..tx {
                 ctx.record_and_submit(|cmd| {
+                    if i == 0 && j == 0 {
+                        // The guard counter (slot 2) starts at zero, after the last
+                        // frame's accesses to the counters.
+                        cmd.memory_barrier(
+                            vk::PipelineStageFlags::COMPUTE_SHADER
+                                | vk::PipelineStageFlags::TRANSFER,
+                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+                            vk::PipelineStageFlags::TRANSFER,
+                            vk::AccessFlags::TRANSFER_WRITE,
+                        );
+                        cmd.fill_buffer_range(&self.counters, 8, 4, 0);
+                        cmd.memory_barrier(
+                            vk::PipelineStageFlags::TRANSFER,
+                            vk::AccessFlags::TRANSFER_WRITE,
+                            vk::PipelineStageFlags::COMPUTE_SHADER,
+                            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                        );
+                    }
                     let mut row0 = 0;
                     while row0 < total_rows {
                         cmd.memory_barrier(
@@ -578,6 +599,14 @@ impl Indirect {
                 vk::AccessFlags::TRANSFER_READ,
             );
             cmd.copy_image_to_buffer(&self.indirect, &readback);
+            // The guard counter of the exact model (slot 2) for `footprint_grazing_count`.
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::TRANSFER_WRITE,
+            );
+            cmd.copy_buffer_region(&self.counters, 8, &self.counters_host, 8, 4);
             cmd.image_barrier(
                 &self.indirect,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
@@ -598,6 +627,13 @@ impl Indirect {
         let out = r.and_then(|_| readback.read().map(bytemuck::pod_collect_to_vec));
         ctx.destroy_buffer(readback);
         out
+    }
+
+    /// How many footprint corner rays the last `exact` call rejected as grazing
+    /// (FOOTPRINT_MIN_COS in indirect_common.glsl): the guard reports that it ran.
+    pub fn footprint_grazing_count(&self) -> VkResult<u32> {
+        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..16]);
+        Ok(c[2])
     }
 
     pub fn destroy(self, ctx: &Context) {
