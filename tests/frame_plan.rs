@@ -92,7 +92,11 @@ fn pruned_and_unpruned(
     // timed plus at least one more (else pruned would be compared with pruned); the
     // depth-only light pass `shadow_map` is the unpruned `rsm`.
     for p in &full.stats.passes {
-        assert_ne!(p.status, "skipped", "{what}: unpruned run skipped {}", p.name);
+        assert_ne!(
+            p.status, "skipped",
+            "{what}: unpruned run skipped {}",
+            p.name
+        );
     }
     let (tp, tf) = (timed(&pruned), timed(&full));
     assert!(
@@ -459,6 +463,10 @@ fn skipping_background_pixels_changes_nothing() {
         .filter(|p| p[..3] == [0.0; 3])
         .count();
     assert!(sky > 128 * 128 / 2, "only {sky} background pixels");
-    assert_eq!((on, off as usize), (0, sky), "background pixels interpolated");
+    assert_eq!(
+        (on, off as usize),
+        (0, sky),
+        "background pixels interpolated"
+    );
     finish(ctx);
 }

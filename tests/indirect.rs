@@ -313,8 +313,11 @@ fn sampled_and_interpolated_against_the_exact_model() {
     let scene = Scene::default_scene();
     // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
     // r_max = 1: relative RMSE 0.192 at 200 samples and 0.172 at 400 (0.194 and 0.172
-    // before the near-field footprint). Bounds = +25 %.
-    for (samples, bound) in [(200u32, 0.192 * 1.25), (400, 0.172 * 1.25)] {
+    // before the near-field footprint). Regression bounds on those measurements.
+    for (samples, bound) in [
+        (200u32, regression_bound(0.192)),
+        (400, regression_bound(0.172)),
+    ] {
         let s = Settings {
             indirect: IndirectSettings {
                 samples,
@@ -417,7 +420,10 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         outer_deg: 30.0,
     };
     let pair = indirect_pair(&ctx, &scene, &settings(192, 192, 128), 32, |_, _| {}).unwrap();
-    eprintln!("grazing footprint corner rays rejected: {}", pair.footprint_grazing);
+    eprintln!(
+        "grazing footprint corner rays rejected: {}",
+        pair.footprint_grazing
+    );
     assert!(
         pair.footprint_grazing > 0,
         "the FOOTPRINT_MIN_COS guard never ran"

@@ -190,18 +190,33 @@ fn colour_bleeding_with_the_point_light() {
     // White floor 10 cm from each coloured wall, in front of the boxes.
     let near_red = world_mean(&scene, &img, Vec3::new(ROOM_MIN.x + 0.1, 1e-3, 0.6), 2);
     let near_green = world_mean(&scene, &img, Vec3::new(ROOM_MAX.x - 0.1, 1e-3, 0.6), 2);
-    eprintln!("indirect irradiance: near red wall {near_red}, near green wall {near_green}");
+    let middle = world_mean(
+        &scene,
+        &img,
+        Vec3::new(0.5 * (ROOM_MIN.x + ROOM_MAX.x), 1e-3, 0.6),
+        2,
+    );
+    eprintln!("indirect irradiance: near red wall {near_red}, near green wall {near_green}, middle {middle}");
     // The whole white room lights these points too (the gather reaches every cube face),
     // so the tint is mild: measured red/green 1.18 near the red wall and green/red 1.02
     // near the green wall (the exact model at 96², RSM 6×96²: 1.24 and 1.01; the 1.5x
     // the spot-light test asks for held here only while the gather stayed in the
-    // receiver's own cube face and missed most of the white light). Asserted: each point
-    // is tinted towards its wall's colour, relative to the other point, by > 10 %.
-    let (rg_red, rg_green) = (near_red.x / near_red.y, near_green.x / near_green.y);
-    assert!(rg_red > 1.1, "near the red wall: {near_red}");
+    // receiver's own cube face and missed most of the white light).
+    // Two independent claims, each against the floor's middle (the same distance from
+    // both walls): measured red/green 1.178 near the red wall vs 1.077 in the middle (+9 %),
+    // green/red 0.983 near the green wall vs 0.929 in the middle (+6 %). Asserted: +5 %
+    // and +3 %. (Comparing the two wall points with each other is one inequality, however
+    // it is written.)
+    let rg = |c: Vec3| c.x / c.y;
+    let gr = |c: Vec3| c.y / c.x;
+    assert!(rg(near_red) > 1.1, "near the red wall: {near_red}");
     assert!(
-        rg_red > 1.1 * rg_green && 1.0 / rg_green > 1.1 / rg_red,
-        "near the green wall: {near_green} (near the red wall {near_red})"
+        rg(near_red) > 1.05 * rg(middle),
+        "near the red wall {near_red} vs the middle {middle}"
+    );
+    assert!(
+        gr(near_green) > 1.03 * gr(middle),
+        "near the green wall {near_green} vs the middle {middle}"
     );
     finish(ctx);
 }
@@ -277,9 +292,9 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
     // 0.118 against the full exact model, mean 1.006 of it (before, centred in the
     // receiver's own face and skipping samples outside it: 0.828 and 0.196 — in a closed
     // room a receiver's own face sees mostly its own surface, which sends it nothing, while
-    // the walls that light it lie in the other faces). Bounds: the measured error + 25 %,
-    // the mean within 5 % of the exact model's.
-    assert!(e.rel_rmse < 0.118 * 1.25, "vs exact: {e}");
+    // the walls that light it lie in the other faces). Asserted: a regression bound on the
+    // measured error (0.118), and the mean within 5 % of the exact model's.
+    assert!(e.rel_rmse < regression_bound(0.118), "vs exact: {e}");
     eprintln!("mean irradiance: sampled {ms:.5}, exact {me:.5}");
     assert!((ms / me - 1.0).abs() < 0.05, "mean {ms} vs exact {me}");
     finish(ctx);

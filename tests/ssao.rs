@@ -121,18 +121,41 @@ fn no_halo_on_the_back_wall_behind_the_short_box() {
     assert!(y > 10, "no back wall above the short box");
     let halo_y = y - 2; // two pixels above the silhouette, on the wall
     let open_y = halo_y - 40; // the same wall higher up, far from any box
+    let mut images = Vec::new();
     for blur in [Blur::Bilateral, Blur::Box] {
         let (ao, _) = ao_image(&ctx, &scene, &settings(size, View::Ao, blur, None));
         let at = |y: u32| ao[(y * size + cx) as usize];
         let (halo, open) = (at(halo_y), at(open_y));
         eprintln!("{blur:?}: wall behind box {halo:.3}, open wall {open:.3} (column {cx}, rows {halo_y}/{open_y})");
-        if blur == Blur::Bilateral {
-            assert!(
-                (halo - open).abs() <= 0.05,
-                "halo: {halo} vs open wall {open}"
-            );
-        }
+        // Neither blur shows a halo here (measured 1.000 vs 1.000 for both): the SSAO
+        // range check already removed the box as an occluder of the wall, so there is
+        // nothing for a blur to smear. Asserted for both.
+        assert!(
+            (halo - open).abs() <= 0.05,
+            "{blur:?} halo: {halo} vs open wall {open}"
+        );
+        images.push(ao);
     }
+    // The box blur is a different filter: it mixes AO across depth edges, which the
+    // bilateral blur does not (else the comparison above compared one filter with itself).
+    let (bilateral, boxed) = (&images[0], &images[1]);
+    let max_diff = bilateral
+        .iter()
+        .zip(boxed)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    let differing = bilateral
+        .iter()
+        .zip(boxed)
+        .filter(|(a, b)| (*a - *b).abs() > 0.02)
+        .count();
+    eprintln!(
+        "box vs bilateral: max |difference| {max_diff:.3}, {differing} pixels differ by > 0.02"
+    );
+    assert!(
+        max_diff > 0.05 && differing > 100,
+        "box {max_diff} / {differing}"
+    );
     finish(ctx);
 }
 
@@ -218,8 +241,7 @@ fn ssao_against_the_ray_traced_reference() {
         .collect();
     let e = bounce::compare::compare(&ssao, &reference, 1, Some(&mask)).unwrap();
     eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
-    // Measured MAE 0.0227 on geometry pixels (this machine, lavapipe); fail if it grows
-    // by more than 25 %.
-    assert!(e.mae < 0.0227 * 1.25, "MAE {}", e.mae);
+    // A regression bound on the measured MAE (0.0227 on geometry pixels, lavapipe).
+    assert!(e.mae < regression_bound(0.0227), "MAE {}", e.mae);
     finish(ctx);
 }

@@ -74,6 +74,13 @@ pub fn skip(why: &str) {
     eprintln!("skipped: {why}");
 }
 
+/// A regression bound, not an accuracy claim (accuracy is the bench's, against ground
+/// truth): the value measured on lavapipe when the test was written, + 25 %. Each call
+/// site states the measured value.
+pub fn regression_bound(measured: f64) -> f64 {
+    measured * 1.25
+}
+
 pub fn assets_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
 }
