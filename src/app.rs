@@ -300,3 +300,154 @@ pub fn resident_bytes() -> Option<u64> {
     let pages: u64 = text.split_whitespace().nth(1)?.parse().ok()?;
     Some(pages * 4096)
 }
+
+/// `bounce render --check-leaks`: after a warm-up (a tenth of the frames, 1 to 100), every
+/// frame's resident memory, gpu-allocator allocations (count and bytes) and live Vulkan
+/// objects (`Context::live_object_count`) are recorded. The run leaks if the
+/// least-squares slope of resident memory exceeds `MAX_RSS_SLOPE` bytes per frame, or if
+/// the allocations or the live objects are not the same in every frame.
+pub struct LeakCheck {
+    pub warm: u32,
+    frames: u32,
+    /// Running least-squares sums over (frame, resident bytes − the first sample): O(1)
+    /// memory, so the check itself does not grow (a Vec of samples grew RSS by exactly
+    /// 16 bytes per frame).
+    rss: SlopeSums,
+    rss_first_last: Option<(u64, u64)>,
+    /// (allocations, bytes, live objects) of the first sampled frame and the frames that differ.
+    first: Option<(usize, u64, i64)>,
+    changed: Vec<(u32, usize, u64, i64)>,
+}
+
+/// Resident-memory growth allowed per frame (least-squares slope). 16 bytes × 10,000
+/// frames = 160 KB, against the 4 KiB page granularity of the samples.
+pub const MAX_RSS_SLOPE: f64 = 16.0;
+
+impl LeakCheck {
+    pub fn new(frames: u32) -> Self {
+        LeakCheck {
+            warm: (frames / 10).clamp(1, 100),
+            frames,
+            rss: SlopeSums::default(),
+            rss_first_last: None,
+            first: None,
+            changed: Vec::new(),
+        }
+    }
+
+    /// Call after frame `i` (0-based) completed.
+    pub fn observe(&mut self, ctx: &Context, i: u32) {
+        if i + 1 < self.warm {
+            return;
+        }
+        if let Some(r) = resident_bytes() {
+            let first = self.rss_first_last.map_or(r, |f| f.0);
+            self.rss_first_last = Some((first, r));
+            self.rss.add(i as f64, r as f64 - first as f64);
+        }
+        let (bytes, n) = ctx.allocation_report();
+        let now = (n, bytes, ctx.live_object_count());
+        match self.first {
+            None => self.first = Some(now),
+            Some(f) if f != now && self.changed.len() < 10 => {
+                self.changed.push((i, now.0, now.1, now.2))
+            }
+            Some(_) => {}
+        }
+    }
+
+    /// Least-squares slope of resident bytes per frame over the sampled frames.
+    pub fn rss_slope(&self) -> f64 {
+        self.rss.slope()
+    }
+
+    /// The report line; an error when something grew.
+    pub fn verdict(&self) -> Result<String> {
+        let Some((n0, b0, o0)) = self.first else {
+            bail!("--check-leaks needs more than {} frames", self.warm);
+        };
+        let Some((r0, r1)) = self.rss_first_last.map(|(a, b)| (a as f64, b as f64)) else {
+            bail!("--check-leaks: resident memory is not readable (/proc/self/statm)");
+        };
+        let slope = self.rss_slope();
+        let line = format!(
+            "leak check over frames {}..{}: resident {:.1} → {:.1} MiB, least-squares slope \
+             {slope:+.2} bytes/frame (limit {MAX_RSS_SLOPE}); gpu-allocator {n0} allocations, \
+             {b0} bytes; {o0} live Vulkan objects{}",
+            self.warm,
+            self.frames,
+            r0 / 1048576.0,
+            r1 / 1048576.0,
+            if self.changed.is_empty() {
+                ", constant".to_string()
+            } else {
+                format!(
+                    "; changed at (frame, allocations, bytes, objects): {:?}",
+                    self.changed
+                )
+            }
+        );
+        if slope > MAX_RSS_SLOPE || !self.changed.is_empty() {
+            bail!("{line}\nmemory or Vulkan objects grew during the run");
+        }
+        Ok(line)
+    }
+}
+
+/// Running sums for the least-squares slope of y over x.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SlopeSums {
+    n: f64,
+    x: f64,
+    y: f64,
+    xy: f64,
+    xx: f64,
+}
+
+impl SlopeSums {
+    pub fn add(&mut self, x: f64, y: f64) {
+        self.n += 1.0;
+        self.x += x;
+        self.y += y;
+        self.xy += x * y;
+        self.xx += x * x;
+    }
+
+    /// The slope (0 for fewer than two distinct x).
+    pub fn slope(&self) -> f64 {
+        let sxx = self.xx - self.x * self.x / self.n;
+        let sxy = self.xy - self.x * self.y / self.n;
+        // Guard: no points, or every x equal, has no slope.
+        if self.n >= 2.0 && sxx > 0.0 {
+            sxy / sxx
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Slope of the least-squares line through `(x, y)` points (0 for fewer than two).
+pub fn least_squares_slope(p: &[(f64, f64)]) -> f64 {
+    let mut s = SlopeSums::default();
+    for &(x, y) in p {
+        s.add(x, y);
+    }
+    s.slope()
+}
+
+#[cfg(test)]
+mod leak_tests {
+    use super::least_squares_slope;
+
+    #[test]
+    fn slope_of_a_line_with_page_steps() {
+        // 4 KiB steps every 256 frames: 16 bytes/frame.
+        let p: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (i as f64, (i / 256 * 4096) as f64))
+            .collect();
+        assert!((least_squares_slope(&p) - 16.0).abs() < 0.5);
+        let flat: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, 7.0)).collect();
+        assert_eq!(least_squares_slope(&flat), 0.0);
+        assert_eq!(least_squares_slope(&[(1.0, 2.0)]), 0.0);
+    }
+}

@@ -370,30 +370,20 @@ fn render(a: RenderArgs) -> Result<()> {
         ctx.info.name,
         a.frames
     );
-    let warm = (a.frames / 10).clamp(1, 100);
-    let mut baseline = None;
-    let mut last = None;
+    let mut leaks = bounce::app::LeakCheck::new(a.frames);
     let progress = a.frames >= 1000;
     let path = bounce::app::CameraPath { orbit_deg: a.orbit };
     let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
         if !a.check_leaks {
             return;
         }
-        let probe = (
-            bounce::app::resident_bytes().unwrap_or(0),
-            ctx.allocation_report(),
-        );
-        if i + 1 == warm {
-            baseline = Some(probe);
-        } else if i + 1 == a.frames {
-            last = Some(probe);
-        }
+        leaks.observe(&ctx, i);
         if progress && (i + 1) % 1000 == 0 {
             eprintln!(
                 "frame {}/{}: resident {} MiB",
                 i + 1,
                 a.frames,
-                probe.0 >> 20
+                bounce::app::resident_bytes().unwrap_or(0) >> 20
             );
         }
     })?;
@@ -409,25 +399,7 @@ fn render(a: RenderArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     if a.check_leaks {
-        let (Some((rss0, (bytes0, n0))), Some((rss1, (bytes1, n1)))) = (baseline, last) else {
-            bail!("--check-leaks needs more than {warm} frames");
-        };
-        let growth = rss1 as i64 - rss0 as i64;
-        println!(
-            "leak check over frames {warm}..{}: resident {} → {} MiB ({:+} KiB), \
-             gpu-allocator {} → {} allocations, {} → {} bytes",
-            a.frames,
-            rss0 >> 20,
-            rss1 >> 20,
-            growth / 1024,
-            n0,
-            n1,
-            bytes0,
-            bytes1
-        );
-        if growth > 16 << 20 || n1 != n0 || bytes1 != bytes0 {
-            bail!("memory grew during the run (see the leak check line above)");
-        }
+        println!("{}", leaks.verdict()?);
     }
     check_validation(ctx)
 }

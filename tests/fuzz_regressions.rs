@@ -117,3 +117,58 @@ fn fuzz_regressions_load_without_panicking() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Every seed of every target (`fuzz/seeds/<target>/`) runs through its target here too:
+/// none may panic, and each seed is a valid input that loads (a seed that failed would
+/// start the fuzzer from a syntax error).
+#[test]
+fn fuzz_seeds_load_without_panicking() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    let mut failures = Vec::new();
+    let mut count = 0;
+    let mut targets: Vec<_> = std::fs::read_dir(&root)
+        .expect("fuzz/seeds")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    targets.sort();
+    for dir in targets {
+        let target = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let mut seeds: Vec<_> = std::fs::read_dir(&dir)
+            .expect("seed dir")
+            .map(|e| e.expect("entry").path())
+            .collect();
+        seeds.sort();
+        for seed in seeds {
+            let data = std::fs::read(&seed).expect("seed");
+            let name = format!("{target}-{}", seed.file_name().unwrap().to_string_lossy());
+            count += 1;
+            match catch_unwind(AssertUnwindSafe(|| run(&name, &data))) {
+                Err(_) => failures.push(format!("{name}: panicked")),
+                Ok(Err(e)) => failures.push(format!("{name}: does not load: {e}")),
+                Ok(Ok(())) => {}
+            }
+        }
+    }
+    assert!(
+        count >= 8,
+        "only {count} seeds found under {}",
+        root.display()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The fixtures the targets rely on are committed and reached: the `obj` seed that uses
+/// `usemtl tex` decodes `fuzz/fixtures/t.png` through `m.mtl`, so texture decoding is
+/// fuzzed (a missing t.png would only be a warning and an untextured material).
+#[test]
+fn fuzz_fixtures_are_present_and_the_texture_is_decoded() {
+    let fixtures = fuzz::fixtures();
+    for f in ["t.png", "m.mtl", "tri.obj", "assets/quad.obj"] {
+        assert!(fixtures.join(f).is_file(), "fuzz/fixtures/{f} is missing");
+    }
+    let seed = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/obj/full.obj"))
+        .unwrap();
+    let m = fuzz::obj(&seed).expect("the full.obj seed loads");
+    assert_eq!(m.textures.len(), 1, "t.png was not decoded");
+    assert_eq!((m.textures[0].width, m.textures[0].height), (4, 4));
+}

@@ -216,10 +216,12 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
     finish(ctx);
 }
 
-/// The 10,000-frame run (`bounce render --frames 10000 --check-leaks`): resident memory and
-/// gpu-allocator's allocations flat after warm-up, zero validation messages including the
-/// leak reports at device teardown. About 2.5 min on lavapipe, so `.ci/run` runs it
-/// explicitly (`cargo test --test stress -- --ignored`).
+/// The 10,000-frame run (`bounce render --frames 10000 --orbit 360 --no-light-cache
+/// --check-leaks`): after warm-up, the least-squares slope of resident memory is at most
+/// 16 bytes/frame and gpu-allocator's allocations and the live Vulkan objects are the same
+/// in every frame; zero validation messages including the leak reports at device teardown.
+/// About 45 s at 32×32 on lavapipe, so `.ci/run` runs it explicitly (`cargo test --test
+/// stress -- --ignored`).
 #[test]
 #[ignore]
 fn ten_thousand_frames_without_leaks() {
@@ -232,6 +234,14 @@ fn ten_thousand_frames_without_leaks() {
             "32",
             "--frames",
             "10000",
+            // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
+            // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
+            // the run at ~45 s.
+            "--orbit",
+            "360",
+            "--no-light-cache",
+            "--rsm-size",
+            "64",
             "--check-leaks",
         ])
         .arg("--out")
@@ -243,9 +253,23 @@ fn ten_thousand_frames_without_leaks() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}{stderr}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
+    // The verdict line: least-squares slope of resident memory <= 16 bytes/frame, and
+    // gpu-allocator's allocations and the live Vulkan objects the same in every frame.
     assert!(
-        stdout.contains("leak check over frames 100..10000"),
+        stdout.contains("leak check over frames 100..10000")
+            && stdout.contains("least-squares slope")
+            && stdout.contains("live Vulkan objects, constant"),
         "{stdout}"
+    );
+    let plan = stdout
+        .lines()
+        .filter(|l| {
+            l.starts_with("rsm ") || l.starts_with("ssao ") || l.starts_with("indirect_gather ")
+        })
+        .collect::<Vec<_>>();
+    assert!(
+        plan.len() == 3 && plan.iter().all(|l| l.trim_end().ends_with("run")),
+        "every pass must run every frame: {plan:?}"
     );
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
 }
