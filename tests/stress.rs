@@ -311,3 +311,99 @@ fn degenerate_geometry_renders_finite() {
     }
     finish(ctx);
 }
+
+/// A flat grid OBJ of `n` × `n` quads (2 n² faces, (n + 1)² vertices) in the floor plane.
+fn grid_obj(path: &std::path::Path, n: u32) {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (
+                i as f32 / n as f32 * 2.0 - 1.0,
+                j as f32 / n as f32 * 2.0 - 1.0,
+            );
+            writeln!(w, "v {x:.5} 0 {z:.5}").unwrap();
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            let (b, c) = (a + 1, a + n + 1);
+            writeln!(w, "f {a} {c} {b}\nf {b} {c} {}", c + 1).unwrap();
+        }
+    }
+    w.flush().unwrap();
+}
+
+/// `bounce render` of a grid of 2 n² faces at 64×64 under GNU time: (faces, peak resident
+/// set size in bytes).
+fn render_grid_peak(n: u32) -> (u64, u64) {
+    let time = std::path::Path::new("/usr/bin/time");
+    if !time.is_file() {
+        skip("/usr/bin/time (GNU time, package `time`) is not installed");
+        return (0, 0);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    grid_obj(&dir.path().join("grid.obj"), n);
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 0, 0]\nfov = 40.0\n\
+         [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
+         inner = 30.0\nouter = 40.0\nintensity = 10.0\n\
+         [[model]]\npath = \"grid.obj\"\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(time)
+        .arg("-v")
+        .arg(env!("CARGO_BIN_EXE_bounce"))
+        .args(["render", "--width", "64", "--height", "64", "--frames", "1"])
+        .arg("--scene")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.path().join("out.png"))
+        .env("BOUNCE_VALIDATION", "1")
+        .output()
+        .expect("run bounce under /usr/bin/time");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let faces = 2 * n as u64 * n as u64;
+    assert!(stderr.contains(&format!("({faces} triangles)")), "{stderr}");
+    let kb: u64 = stderr
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("Maximum resident set size (kbytes): ")
+        })
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no peak memory in {stderr}"));
+    eprintln!("{faces} faces: peak resident {} MB", kb / 1000);
+    (faces, kb * 1024)
+}
+
+/// Peak memory of a large OBJ: at most 300 MB (the process with the validation layer)
+/// + 200 bytes per face (measured: 175 MB for 100,352 faces).
+#[test]
+fn a_100k_face_obj_loads_within_its_memory_bound() {
+    let (faces, peak) = render_grid_peak(224);
+    if faces > 0 {
+        assert!(
+            peak < 300_000_000 + 200 * faces,
+            "{faces} faces: peak {peak} bytes"
+        );
+    }
+}
+
+/// The README's figure: a 10-million-face OBJ (359 MB, 5 M vertices) loads and renders
+/// within 2.5 GB peak resident memory (measured 1.98 GB, 29 s in the test profile).
+/// `.ci/run` runs it with the other ignored tests.
+#[test]
+#[ignore]
+fn a_10_million_face_obj_loads_within_2_5_gb() {
+    let (faces, peak) = render_grid_peak(2237);
+    if faces > 0 {
+        assert!(faces >= 10_000_000);
+        assert!(peak < 2_500_000_000, "{faces} faces: peak {peak} bytes");
+    }
+}
