@@ -574,7 +574,7 @@ fn view(a: ViewArgs) -> Result<()> {
         .as_deref()
         .map(bounce::view::Script::load)
         .transpose()?;
-    let mut context = ContextOptions::from_env();
+    let mut context = ContextOptions::from_env_checked()?;
     context.device_filter = a.render.device.clone();
     bounce::view::run(bounce::view::ViewOptions {
         scene,

@@ -88,9 +88,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn impossible_sizes_exceed_a_64_gib_heap_and_the_default_fits_in_1() {
+    fn impossible_sizes_exceed_a_16_gib_heap_and_the_default_fits_in_1() {
         let scene = Scene::default_scene();
-        let heap = 64 << 30;
+        let heap = 16 << 30;
         let huge = Settings {
             width: 16384,
             height: 16384,
@@ -98,7 +98,7 @@ mod tests {
         };
         let err = check(&scene, &huge, heap).unwrap_err();
         assert!(
-            err.contains("16384x16384") && err.contains("64.0 GiB"),
+            err.contains("16384x16384") && err.contains("16.0 GiB"),
             "{err}"
         );
         // A point light at RSM 16384: 6 × 16384² × 44 bytes = 66 GiB.
