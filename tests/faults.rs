@@ -81,12 +81,23 @@ fn the_validation_counter_sees_a_leak_at_device_teardown() {
 
 #[test]
 fn allocation_failures_at_every_stage_are_clean_errors_without_leaks() {
+    allocation_failures_without_leaks(&Scene::default_scene());
+}
+
+#[test]
+fn allocation_failures_with_a_point_light_are_clean_errors_without_leaks() {
+    // Cube shadow map and RSM (6 layers, layer views and framebuffers per face).
+    let mut scene = Scene::default_scene();
+    scene.lights[0].kind = bounce::scene::LightKind::Point;
+    allocation_failures_without_leaks(&scene);
+}
+
+fn allocation_failures_without_leaks(scene: &Scene) {
     let _g = device_lock();
-    let scene = Scene::default_scene();
     // How many allocations one renderer makes (creation + one frame).
     let ctx = context();
     let before = ctx.allocation_report().1;
-    let mut r = Renderer::new(&ctx, &scene, small()).unwrap();
+    let mut r = Renderer::new(&ctx, scene, small()).unwrap();
     r.render_frame(&ctx, true).unwrap();
     let total = ctx.allocation_report().1 - before;
     r.destroy(&ctx);
@@ -99,7 +110,7 @@ fn allocation_failures_at_every_stage_are_clean_errors_without_leaks() {
             fail_alloc_after: Some(n),
             ..Default::default()
         });
-        let r = render(&ctx, &scene, &small(), 1);
+        let r = render(&ctx, scene, &small(), 1);
         match r {
             Err(e) => {
                 let msg = format!("{e:#}");
