@@ -48,6 +48,11 @@ enum ReferenceCommand {
     /// Eq. 2 over every RSM texel at every pixel (GPU, tile by tile). Writes the exact
     /// indirect irradiance as EXR and prints the sampled + interpolated result's error.
     Indirect(ReferenceIndirectArgs),
+    /// Physical ground truth (CPU path tracer, all cores): direct light and exactly one
+    /// diffuse bounce, both with shadow rays. Writes the final radiance to --exr and,
+    /// beside it, NAME.direct.exr, NAME.indirect.exr (radiance) and NAME.irradiance.exr
+    /// (the E_indirect of `--view indirect`), and prints its own noise estimate.
+    Groundtruth(ReferenceGtArgs),
 }
 
 #[derive(Args)]
@@ -68,6 +73,21 @@ struct ReferenceIndirectArgs {
     /// Pixels per tile edge (one GPU submission per tile).
     #[arg(long, default_value_t = 32)]
     tile: u32,
+}
+
+#[derive(Args)]
+struct ReferenceGtArgs {
+    #[command(flatten)]
+    render: RenderArgs,
+    /// Samples per pixel (bounce paths; split into two halves for the noise estimate).
+    #[arg(long, default_value_t = 1024, allow_negative_numbers = true)]
+    spp: u32,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Camera rays through pixel centres (as the rasterized G-buffer) or spread uniformly
+    /// over each pixel (an anti-aliased image, to compare with a box-filtered renderer).
+    #[arg(long, value_enum, default_value = "center")]
+    pixel_filter: bounce::reference::groundtruth::PixelFilter,
 }
 
 #[derive(Args)]
@@ -541,6 +561,74 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
     check_validation(ctx)
 }
 
+fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
+    use bounce::reference::groundtruth::{self, GtParams};
+    let r = &a.render;
+    let scene = scene_of(r)?;
+    let params = GtParams {
+        spp: a.spp,
+        seed: a.seed,
+        filter: a.pixel_filter,
+    };
+    params.validate().map_err(anyhow::Error::msg)?;
+    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
+        bail!(
+            "--width/--height = {}x{} must be within 1..=16384",
+            r.width,
+            r.height
+        );
+    }
+    let exr = r.exr.clone().unwrap_or_else(|| r.out.with_extension("exr"));
+    if let Some(dir) = exr.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "{}: directory {} does not exist",
+                exr.display(),
+                dir.display()
+            );
+        }
+    }
+    if r.ambient != 0.0 {
+        eprintln!("note: the ground truth has no ambient term (--ambient is ignored)");
+    }
+    if scene.lights.is_empty() {
+        eprintln!("note: the scene has no light; the ground truth is black");
+    }
+    eprintln!(
+        "ground truth: {} ({} triangles) at {}x{}, {} samples/pixel ({:?} pixel filter)",
+        scene.name,
+        scene.triangle_count(),
+        r.width,
+        r.height,
+        params.half() * 2,
+        params.filter
+    );
+    let gt = groundtruth::render(&scene, r.width, r.height, &params, true);
+    eprintln!(
+        "traced {:.3e} rays in {:.1} s ({:.2} Mrays/s)",
+        gt.rays as f64,
+        gt.seconds,
+        gt.rays_per_second() / 1e6
+    );
+    for p in gt.write_exrs(&exr)? {
+        eprintln!("wrote {}", p.display());
+    }
+    let png = exr.with_extension("png");
+    bounce::output::write_png(
+        &png,
+        gt.width,
+        gt.height,
+        &bounce::output::to_srgb8(&gt.final_rgba, r.exposure),
+    )?;
+    eprintln!("wrote {}", png.display());
+    println!(
+        "noise (relative RMS error of the {}-sample image, from its two halves): \
+         final {:.4}, direct {:.4}, indirect {:.4}, irradiance {:.4}",
+        gt.spp, gt.noise.final_image, gt.noise.direct, gt.noise.indirect, gt.noise.irradiance
+    );
+    Ok(())
+}
+
 fn compare(a: CompareArgs) -> Result<()> {
     let (wa, ha, ca, va) = bounce::compare::read_image_channels(&a.a)?;
     let (wb, hb, _, vb) = bounce::compare::read_image_channels(&a.b)?;
@@ -621,6 +709,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render(a),
         Command::Reference(ReferenceCommand::Ao(a)) => reference_ao(a),
         Command::Reference(ReferenceCommand::Indirect(a)) => reference_indirect(a),
+        Command::Reference(ReferenceCommand::Groundtruth(a)) => reference_groundtruth(a),
         Command::Compare(a) => compare(a),
         Command::Devices(a) => devices(a),
         Command::View(a) => view(a),

@@ -125,7 +125,7 @@ pub fn reference_ao(
 }
 
 /// Camera rays through pixel centres, from the inverse of `camera_view_proj`.
-struct PrimaryRays {
+pub(crate) struct PrimaryRays {
     inv_view_proj: glam::DMat4,
     eye: Vec3,
     width: f64,
@@ -133,7 +133,7 @@ struct PrimaryRays {
 }
 
 impl PrimaryRays {
-    fn new(scene: &Scene, width: u32, height: u32) -> PrimaryRays {
+    pub(crate) fn new(scene: &Scene, width: u32, height: u32) -> PrimaryRays {
         let vp = crate::renderer::camera_view_proj(scene, width, height).as_dmat4();
         PrimaryRays {
             inv_view_proj: vp.inverse(),
@@ -143,10 +143,17 @@ impl PrimaryRays {
         }
     }
 
-    /// (origin on the near plane, unit direction, distance to the far plane).
+    /// (origin on the near plane, unit direction, distance to the far plane) of the ray
+    /// through the centre of pixel (i, j).
     fn ray(&self, i: u32, j: u32) -> Option<(Vec3, Vec3, f32)> {
-        let ndc_x = (i as f64 + 0.5) / self.width * 2.0 - 1.0;
-        let ndc_y = (j as f64 + 0.5) / self.height * 2.0 - 1.0;
+        self.ray_at(i as f64 + 0.5, j as f64 + 0.5)
+    }
+
+    /// The same through the point (x, y) of the image, in pixels (x right, y down; the
+    /// centre of pixel (i, j) is (i + 0.5, j + 0.5)).
+    pub(crate) fn ray_at(&self, x: f64, y: f64) -> Option<(Vec3, Vec3, f32)> {
+        let ndc_x = x / self.width * 2.0 - 1.0;
+        let ndc_y = y / self.height * 2.0 - 1.0;
         // The camera uses reversed Z (near plane at depth 1, far plane at depth 0).
         let near = self
             .inv_view_proj
@@ -181,7 +188,14 @@ impl PrimaryRays {
 
 /// The G-buffer shader's normal: the interpolated normal normalized, or the geometric
 /// normal when it vanishes (or +y when that does too), flipped to face the eye.
-fn shading_normal(interp: Vec3, pa: Vec3, pb: Vec3, pc: Vec3, x: Vec3, eye: Vec3) -> Vec3 {
+pub(crate) fn shading_normal(
+    interp: Vec3,
+    pa: Vec3,
+    pb: Vec3,
+    pc: Vec3,
+    x: Vec3,
+    eye: Vec3,
+) -> Vec3 {
     let mut n = interp;
     let mut len2 = n.length_squared();
     // (NaN-safe: a NaN length also takes the fallback.)
@@ -248,7 +262,7 @@ pub(crate) fn ao_estimate(
 }
 
 /// Orthonormal basis (t, b) around unit n (Duff et al. 2017, branchless).
-fn onb(n: Vec3) -> (Vec3, Vec3) {
+pub(crate) fn onb(n: Vec3) -> (Vec3, Vec3) {
     let sign = 1.0f32.copysign(n.z);
     let a = -1.0 / (sign + n.z);
     let b = n.x * n.y * a;

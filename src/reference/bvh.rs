@@ -327,6 +327,52 @@ impl Bvh {
         self.intersect(origin, dir, t_min, t_max).map(|h| h.t)
     }
 
+    /// Whether any triangle is hit with `t_min < t < t_max` (shadow rays): the traversal
+    /// stops at the first hit found, in no particular order, so it is cheaper than
+    /// [`Bvh::intersect`].
+    pub fn any_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> bool {
+        if self.tris.is_empty() || t_max.is_nan() || t_min.is_nan() || t_max <= t_min {
+            return false;
+        }
+        let safe = |d: f32| {
+            if d.abs() < 1e-30 {
+                1e-30f32.copysign(d)
+            } else {
+                d
+            }
+        };
+        let inv = Vec3::new(1.0 / safe(dir.x), 1.0 / safe(dir.y), 1.0 / safe(dir.z));
+        // An explicit stack; a tree deeper than it (pathological) falls back to the
+        // closest-hit query, which handles any depth.
+        let mut stack = [0u32; 64];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.nodes[stack[sp] as usize];
+            if slab(node, origin, inv, t_min, t_max).is_none() {
+                continue;
+            }
+            if node.count > 0 {
+                let first = node.left_or_first as usize;
+                let tris = &self.tris[first..first + node.count as usize];
+                if tris
+                    .iter()
+                    .any(|tri| intersect_tri(tri, origin, dir, t_min, t_max).is_some())
+                {
+                    return true;
+                }
+            } else {
+                if sp + 2 > stack.len() {
+                    return self.intersect(origin, dir, t_min, t_max).is_some();
+                }
+                stack[sp] = node.left_or_first;
+                stack[sp + 1] = node.left_or_first + 1;
+                sp += 2;
+            }
+        }
+        false
+    }
+
     /// Closest hit by testing every triangle (for tests and debugging).
     pub fn intersect_brute_force(
         &self,
@@ -572,6 +618,8 @@ mod tests {
             let a = bvh.intersect(o, d, t0, t1);
             let b = bvh.intersect_brute_force(o, d, t0, t1);
             assert_eq!(a.map(|h| h.t), b.map(|h| h.t));
+            // The shadow-ray query agrees with the closest-hit one on every range.
+            assert_eq!(bvh.any_hit(o, d, t0, t1), a.is_some());
             if let Some(h) = a {
                 assert!(h.t > t0 && h.t < t1);
             }

@@ -2,3 +2,4 @@
 
 pub mod ao;
 pub mod bvh;
+pub mod groundtruth;

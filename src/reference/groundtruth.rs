@@ -1,0 +1,996 @@
+//! Physical ground truth: a CPU path tracer for direct light plus exactly one diffuse
+//! bounce, with full visibility — the reference the whole pipeline (shadow map, RSM
+//! gather, interpolation, SSAO) is measured against. It shares no code with the GPU path:
+//! only the scene data, the camera matrix and the light's definition.
+//!
+//! What it computes, per pixel (x the surface seen through the pixel, n its normal):
+//! - **direct** radiance `ρ(x)/π · E_d(x)`, with `E_d(x) = I·c · spot(x) · max(0, n·l) /
+//!   d² · V(x, light)`: the renderer's light exactly (intensity `I` in W/sr times the
+//!   colour `c`; the spot's factor is linear in the angle from full at the inner half-angle
+//!   to zero at the outer one; a point light has factor 1), and visibility `V` by a shadow
+//!   ray instead of a shadow map.
+//! - **irradiance** `E_i(x) = ∫ L(y → x) cos θ dω` over the hemisphere around n, where y is
+//!   the first surface along ω and `L(y → x) = ρ(y)/π · E_d(y)` is its directly lit
+//!   radiance (one bounce: next-event estimation at y, with its own shadow ray). Sampled
+//!   with cosine-weighted directions, so each sample contributes `ρ(y) · E_d(y)`.
+//!   This is the `E_indirect` that `bounce render --view indirect` shows.
+//! - **indirect** radiance `ρ(x)/π · E_i(x)`, and **final** = direct + indirect (no
+//!   ambient term and no AO: those are the renderer's approximations, not physics).
+//!
+//! Conventions matched to the rasterizer: camera rays through pixel centres (the G-buffer
+//! samples pixel centres; `PixelFilter::Box` jitters them over the pixel instead, for an
+//! anti-aliased image to compare with a box-filtered path tracer such as Mitsuba); both
+//! faces of every triangle are hit and shade alike, the normal facing whoever looks at the
+//! surface (the camera, or x for a bounce vertex y), as the G-buffer and the RSM do;
+//! albedo = material albedo × texture, the texture sampled bilinearly with REPEAT wrap in
+//! linear space (sRGB decoded per texel before filtering, as the GPU's sRGB sampler does),
+//! at float precision. Only the scene's first light is used, like the renderer.
+//!
+//! Sampling: each pixel's samples come in two independent halves (each an unbiased
+//! estimate with its own random shift of a rank-1 lattice, the R2/R4 sequence); their
+//! difference gives the noise estimate that every comparison quotes. Per-pixel random
+//! streams make the result deterministic for a seed, whatever the thread count.
+
+use super::ao::{onb, shading_normal, Pcg32, PrimaryRays};
+use super::bvh::Bvh;
+use crate::scene::{LightKind, Scene};
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Most samples per pixel accepted.
+pub const MAX_SPP: u32 = 1 << 20;
+
+/// Self-intersection guard: secondary rays start `EPS_REL × (scene bounding-box diagonal)`
+/// off the surface along its geometric normal and ignore hits closer than that, so a ray
+/// never re-hits the triangle it leaves (float rounding of the hit point is ~1e-7 of the
+/// coordinates). Relative to the scene so a scaled scene gives the same image; the bias it
+/// adds (light reaching a point from 1e-5 of the scene away) is far below the noise.
+const EPS_REL: f32 = 1e-5;
+
+/// Where in the pixel camera rays start.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+pub enum PixelFilter {
+    /// Through the pixel centre (what the rasterized G-buffer sees).
+    Center,
+    /// Uniformly over the pixel (an anti-aliased, box-filtered image).
+    Box,
+}
+
+/// Parameters of a ground-truth render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GtParams {
+    /// Samples per pixel, split into two halves (an odd count is rounded up).
+    pub spp: u32,
+    pub seed: u64,
+    pub filter: PixelFilter,
+}
+
+impl GtParams {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(2..=MAX_SPP).contains(&self.spp) {
+            return Err(format!(
+                "--spp = {} must be within 2..={MAX_SPP} (two halves of at least one sample \
+                 each give the noise estimate)",
+                self.spp
+            ));
+        }
+        Ok(())
+    }
+
+    /// Samples in each of the two halves.
+    pub fn half(&self) -> u32 {
+        self.spp.div_ceil(2)
+    }
+}
+
+/// Relative noise of each image: ‖(A − B)/2‖ / ‖(A + B)/2‖ over the geometry pixels, A and
+/// B the two independent half-sample images — an estimate of the relative RMS error of the
+/// full-sample image. 0 for an image computed without sampling (direct light through the
+/// pixel centre).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GtNoise {
+    pub direct: f64,
+    pub indirect: f64,
+    pub irradiance: f64,
+    #[serde(rename = "final")]
+    pub final_image: f64,
+}
+
+/// A rendered ground truth: linear RGBA images (alpha 1), row-major, top row first.
+#[derive(Clone, Debug)]
+pub struct GroundTruth {
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub filter: PixelFilter,
+    /// Direct radiance.
+    pub direct: Vec<f32>,
+    /// One-bounce indirect radiance, ρ/π · irradiance.
+    pub indirect: Vec<f32>,
+    /// One-bounce indirect irradiance E_i (what `--view indirect` shows).
+    pub irradiance: Vec<f32>,
+    /// direct + indirect.
+    pub final_rgba: Vec<f32>,
+    /// Albedo at float precision (what the G-buffer stores in 8 bits).
+    pub albedo: Vec<f32>,
+    /// Pixels whose centre ray hits geometry (the G-buffer's coverage).
+    pub mask: Vec<bool>,
+    /// Fraction of a pixel's direct-light shadow rays that reached the light, among
+    /// surfaces facing it and inside the cone (1 where no shadow ray was needed).
+    pub light_visibility: Vec<f32>,
+    pub noise: GtNoise,
+    /// Rays traced (camera, bounce and shadow rays).
+    pub rays: u64,
+    pub seconds: f64,
+}
+
+impl GroundTruth {
+    /// Rays per second of the run.
+    pub fn rays_per_second(&self) -> f64 {
+        self.rays as f64 / self.seconds.max(1e-9)
+    }
+
+    /// `gt.exr` → `gt.direct.exr` (and `indirect`, `irradiance`): the files written beside
+    /// the final image.
+    pub fn sibling(path: &Path, what: &str) -> PathBuf {
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        path.with_file_name(format!("{stem}.{what}.exr"))
+    }
+
+    /// Write the final image to `path` and the parts beside it; returns the paths.
+    pub fn write_exrs(&self, path: &Path) -> anyhow::Result<Vec<PathBuf>> {
+        let mut out = vec![path.to_path_buf()];
+        crate::output::write_exr(path, self.width, self.height, &self.final_rgba)?;
+        for (what, data) in [
+            ("direct", &self.direct),
+            ("indirect", &self.indirect),
+            ("irradiance", &self.irradiance),
+        ] {
+            let p = Self::sibling(path, what);
+            crate::output::write_exr(&p, self.width, self.height, data)?;
+            out.push(p);
+        }
+        Ok(out)
+    }
+}
+
+/// The scene's first light as the renderer evaluates it.
+struct GtLight {
+    position: Vec3,
+    /// Radiant intensity × colour (W/sr).
+    radiance: Vec3,
+    /// Spot: (unit axis, inner, outer half-angle in radians).
+    spot: Option<(Vec3, f32, f32)>,
+}
+
+impl GtLight {
+    fn of(scene: &Scene) -> Option<GtLight> {
+        let l = scene.lights.first()?;
+        let spot = match &l.kind {
+            LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+            } => Some((
+                direction.normalize_or(Vec3::NEG_Y),
+                inner_deg.to_radians(),
+                outer_deg.to_radians(),
+            )),
+            LightKind::Point => None,
+        };
+        Some(GtLight {
+            position: l.position,
+            radiance: l.color * l.intensity,
+            spot,
+        })
+    }
+
+    /// The cone factor towards unit direction `l` (from the light): linear in the angle,
+    /// 1 inside the inner half-angle, 0 beyond the outer one.
+    fn factor(&self, l: Vec3) -> f32 {
+        match self.spot {
+            None => 1.0,
+            Some((axis, inner, outer)) => {
+                let ang = l.dot(axis).clamp(-1.0, 1.0).acos();
+                // Guard: inner = outer (a hard-edged cone) divides by at least 1e-6 rad.
+                ((outer - ang) / (outer - inner).max(1e-6)).clamp(0.0, 1.0)
+            }
+        }
+    }
+}
+
+/// A texture decoded to linear RGB.
+struct LinearTexture {
+    width: usize,
+    height: usize,
+    texels: Vec<Vec3>,
+}
+
+impl LinearTexture {
+    fn new(t: &crate::scene::Texture) -> LinearTexture {
+        let lut: Vec<f32> = (0..=255u8).map(crate::output::srgb_to_linear).collect();
+        let texels = t
+            .rgba8
+            .chunks_exact(4)
+            .map(|p| Vec3::new(lut[p[0] as usize], lut[p[1] as usize], lut[p[2] as usize]))
+            .collect();
+        LinearTexture {
+            width: t.width as usize,
+            height: t.height as usize,
+            texels,
+        }
+    }
+
+    /// Bilinear with REPEAT wrap, texel centres at (i + 0.5)/w (the GPU sampler's rules).
+    fn sample(&self, uv: Vec2) -> Vec3 {
+        if self.texels.len() < self.width * self.height || self.width == 0 || self.height == 0 {
+            return Vec3::ONE;
+        }
+        // Guard: a non-finite texture coordinate reads texel (0, 0).
+        let uv = if uv.is_finite() { uv } else { Vec2::ZERO };
+        let x = uv.x as f64 * self.width as f64 - 0.5;
+        let y = uv.y as f64 * self.height as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let at = |i: f64, j: f64| {
+            let i = (i as i64).rem_euclid(self.width as i64) as usize;
+            let j = (j as i64).rem_euclid(self.height as i64) as usize;
+            self.texels[j * self.width + i]
+        };
+        let top = at(x0, y0).lerp(at(x0 + 1.0, y0), fx);
+        let bottom = at(x0, y0 + 1.0).lerp(at(x0 + 1.0, y0 + 1.0), fx);
+        top.lerp(bottom, fy)
+    }
+}
+
+/// A surface point as shaded: position, shading normal and geometric normal (both facing
+/// the viewer), albedo.
+#[derive(Clone, Copy, Debug)]
+struct Surface {
+    p: Vec3,
+    n: Vec3,
+    ng: Vec3,
+    albedo: Vec3,
+}
+
+/// The scene prepared for tracing: the BVH over the drawn triangles, their materials, the
+/// light.
+pub struct Tracer<'a> {
+    scene: &'a Scene,
+    bvh: Bvh,
+    /// Index-buffer indices of the drawn triangles (the submeshes' ranges, concatenated);
+    /// BVH triangle k is `drawn[3k..3k+3]`.
+    drawn: Vec<u32>,
+    /// Albedo and texture of drawn triangle k.
+    tri_material: Vec<(Vec3, Option<u32>)>,
+    textures: Vec<LinearTexture>,
+    light: Option<GtLight>,
+    eps: f32,
+    rays: AtomicU64,
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a Scene) -> Tracer<'a> {
+        let mut drawn = Vec::new();
+        let mut tri_material = Vec::new();
+        for s in scene.submeshes.iter().filter(|s| s.index_count > 0) {
+            let (a, b) = (
+                s.first_index as usize,
+                (s.first_index + s.index_count) as usize,
+            );
+            let Some(range) = scene.indices.get(a..b.min(scene.indices.len())) else {
+                continue;
+            };
+            let range = &range[..range.len() / 3 * 3];
+            drawn.extend_from_slice(range);
+            // The G-buffer's material rules: no material → albedo 0.8, no texture → white.
+            let m = scene.materials.get(s.material);
+            let albedo = m.map_or(Vec3::splat(0.8), |m| m.albedo);
+            let tex = m
+                .and_then(|m| m.texture)
+                .filter(|&t| t < scene.textures.len())
+                .map(|t| t as u32);
+            tri_material.extend(std::iter::repeat_n((albedo, tex), range.len() / 3));
+        }
+        let positions: Vec<Vec3> = scene.vertices.iter().map(|v| Vec3::from(v.pos)).collect();
+        let bvh = Bvh::build(&positions, &drawn);
+        let (lo, hi) = scene.bounds();
+        let diag = (hi - lo).length();
+        let eps = if diag.is_finite() && diag > 0.0 {
+            EPS_REL * diag
+        } else {
+            1e-6
+        };
+        Tracer {
+            scene,
+            bvh,
+            drawn,
+            tri_material,
+            textures: scene.textures.iter().map(LinearTexture::new).collect(),
+            light: GtLight::of(scene),
+            eps,
+            rays: AtomicU64::new(0),
+        }
+    }
+
+    fn count(&self, n: u64) {
+        self.rays.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// The first surface along the ray, shaded for a viewer at `viewer`.
+    fn trace(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32, viewer: Vec3) -> Option<Surface> {
+        self.count(1);
+        let hit = self.bvh.intersect(o, d, t_min, t_max)?;
+        let k = hit.triangle as usize * 3;
+        let vtx = |c: usize| &self.scene.vertices[self.drawn[k + c] as usize];
+        let (a, b, c) = (vtx(0), vtx(1), vtx(2));
+        let w0 = 1.0 - hit.u - hit.v;
+        let (pa, pb, pc) = (Vec3::from(a.pos), Vec3::from(b.pos), Vec3::from(c.pos));
+        let p = pa * w0 + pb * hit.u + pc * hit.v;
+        let interp =
+            Vec3::from(a.normal) * w0 + Vec3::from(b.normal) * hit.u + Vec3::from(c.normal) * hit.v;
+        let n = shading_normal(interp, pa, pb, pc, p, viewer);
+        let mut ng = (pb - pa).cross(pc - pa).normalize_or(n);
+        if ng.dot(viewer - p) < 0.0 {
+            ng = -ng;
+        }
+        let (albedo, tex) = self.tri_material[hit.triangle as usize];
+        let albedo = match tex {
+            Some(t) => {
+                let uv =
+                    Vec2::from(a.uv) * w0 + Vec2::from(b.uv) * hit.u + Vec2::from(c.uv) * hit.v;
+                albedo * self.textures[t as usize].sample(uv)
+            }
+            None => albedo,
+        };
+        Some(Surface { p, n, ng, albedo })
+    }
+
+    /// Direct irradiance at `s` with its shadow ray: (E_d, whether a shadow ray was cast and
+    /// reached the light).
+    fn direct_irradiance(&self, s: &Surface) -> (Vec3, Option<bool>) {
+        let Some(light) = &self.light else {
+            return (Vec3::ZERO, None);
+        };
+        let to = light.position - s.p;
+        // Guard: a receiver at the light position has no direction (the GPU clamps d² to
+        // 1e-20 the same way).
+        let d2 = to.length_squared().max(1e-20);
+        let d = d2.sqrt();
+        let l = to / d;
+        let cos = s.n.dot(l);
+        if !(cos > 0.0) {
+            return (Vec3::ZERO, None);
+        }
+        let f = light.factor(-l);
+        if f <= 0.0 {
+            return (Vec3::ZERO, None);
+        }
+        let origin = s.p + s.ng * self.eps;
+        let t_max = (to - s.ng * self.eps).length() - self.eps;
+        self.count(1);
+        if t_max > self.eps && self.bvh.any_hit(origin, l, self.eps, t_max) {
+            return (Vec3::ZERO, Some(false));
+        }
+        (light.radiance * (f * cos / d2), Some(true))
+    }
+
+    /// One cosine-weighted bounce sample of the irradiance at `x` from direction sample
+    /// `u`: ρ(y) · E_d(y) for the surface y it reaches (0 for a miss or a direction below
+    /// the geometric surface).
+    fn bounce(&self, x: &Surface, u: Vec2) -> Vec3 {
+        let r = u.x.sqrt();
+        let phi = std::f32::consts::TAU * u.y;
+        let (t, b) = onb(x.n);
+        let z = (1.0 - u.x).max(0.0).sqrt();
+        let dir = (t * (r * phi.cos()) + b * (r * phi.sin()) + x.n * z).normalize_or(x.n);
+        // A shading normal tilted from the geometric one can send a direction into the
+        // surface: it reaches nothing (the surface itself is in the way).
+        if dir.dot(x.ng) <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let origin = x.p + x.ng * self.eps;
+        match self.trace(origin, dir, self.eps, f32::INFINITY, x.p) {
+            Some(y) => y.albedo * self.direct_irradiance(&y).0,
+            None => Vec3::ZERO,
+        }
+    }
+
+    /// Monte-Carlo irradiance at a point with unit normal `n` (facing the side that
+    /// receives), `samples` cosine-weighted bounce samples from a lattice shifted by
+    /// `rng`: for tests and point queries.
+    pub fn irradiance_at(&self, p: Vec3, n: Vec3, samples: u32, seed: u64) -> Vec3 {
+        let x = Surface {
+            p,
+            n,
+            ng: n,
+            albedo: Vec3::ONE,
+        };
+        let mut rng = Pcg32::for_pixel(seed, 0);
+        let shift = Vec2::new(rng.next_f64() as f32, rng.next_f64() as f32);
+        let mut sum = Vec3::ZERO;
+        for k in 0..samples {
+            sum += self.bounce(&x, lattice2(shift, k));
+        }
+        sum / samples.max(1) as f32
+    }
+}
+
+const R2: [f64; 2] = [0.754_877_666_246_692_7, 0.569_840_290_998_053_3];
+/// The R4 sequence's steps: 1/g^k for g the root of x⁵ = x + 1.
+const R4: [f64; 4] = [
+    0.856_674_883_855_672_2,
+    0.733_891_856_627_126_3,
+    0.628_708_271_237_202_3,
+    0.538_600_158_898_506_6,
+];
+
+/// Point k of the R2 lattice shifted by `shift` (Cranley–Patterson).
+fn lattice2(shift: Vec2, k: u32) -> Vec2 {
+    let f = |s: f32, a: f64| ((s as f64 + k as f64 * a).fract()) as f32;
+    Vec2::new(f(shift.x, R2[0]), f(shift.y, R2[1]))
+}
+
+fn lattice4(shift: [f32; 4], k: u32) -> [f32; 4] {
+    std::array::from_fn(|d| ((shift[d] as f64 + k as f64 * R4[d]).fract()) as f32)
+}
+
+/// Per pixel: the two halves' sums (direct radiance, irradiance, indirect radiance), the
+/// centre's coverage, the albedo and the shadow rays' success fraction.
+#[derive(Clone, Copy, Default)]
+struct PixelResult {
+    direct: [Vec3; 2],
+    irradiance: [Vec3; 2],
+    indirect: [Vec3; 2],
+    albedo: Vec3,
+    covered: bool,
+    visibility: f32,
+}
+
+/// Render the ground truth of `scene` seen by its camera at `width × height`. With
+/// `progress`, a bar with ETA (one tick per row) is drawn to stderr.
+///
+/// # Panics
+/// When `p` fails [`GtParams::validate`].
+pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bool) -> GroundTruth {
+    if let Err(e) = p.validate() {
+        panic!("groundtruth::render: {e}");
+    }
+    let t0 = Instant::now();
+    let tracer = Tracer::new(scene);
+    let camera = PrimaryRays::new(scene, width, height);
+    let (w, h) = (width as usize, height as usize);
+    let half = p.half();
+    let bar = progress.then(|| {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(height as u64),
+            indicatif::ProgressDrawTarget::stderr(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "ground truth [{elapsed_precise}] {wide_bar} {pos}/{len} rows  ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let eye = scene.camera.eye;
+    let mut pixels = vec![PixelResult::default(); w * h];
+    pixels
+        .par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(j, row)| {
+            for (i, out) in row.iter_mut().enumerate() {
+                let mut rng = Pcg32::for_pixel(p.seed, (j * w + i) as u64);
+                *out = pixel(&tracer, &camera, eye, i, j, half, p.filter, &mut rng);
+            }
+            if let Some(bar) = &bar {
+                bar.inc(1);
+            }
+        });
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let inv = 1.0 / half as f32;
+    let mut gt = GroundTruth {
+        width,
+        height,
+        spp: 2 * half,
+        filter: p.filter,
+        direct: Vec::with_capacity(4 * w * h),
+        indirect: Vec::with_capacity(4 * w * h),
+        irradiance: Vec::with_capacity(4 * w * h),
+        final_rgba: Vec::with_capacity(4 * w * h),
+        albedo: Vec::with_capacity(4 * w * h),
+        mask: pixels.iter().map(|q| q.covered).collect(),
+        light_visibility: pixels.iter().map(|q| q.visibility).collect(),
+        noise: GtNoise::default(),
+        rays: 0,
+        seconds: 0.0,
+    };
+    let mean = |v: [Vec3; 2]| (v[0] + v[1]) * (0.5 * inv);
+    for q in &pixels {
+        let push = |dst: &mut Vec<f32>, c: Vec3| dst.extend_from_slice(&[c.x, c.y, c.z, 1.0]);
+        push(&mut gt.direct, mean(q.direct));
+        push(&mut gt.indirect, mean(q.indirect));
+        push(&mut gt.irradiance, mean(q.irradiance));
+        push(&mut gt.final_rgba, mean(q.direct) + mean(q.indirect));
+        push(&mut gt.albedo, q.albedo);
+    }
+    let noise = |halves: &dyn Fn(&PixelResult) -> [Vec3; 2]| {
+        let (mut err, mut sig) = (0.0f64, 0.0f64);
+        for q in pixels.iter().filter(|q| q.covered) {
+            let [a, b] = halves(q);
+            let (a, b) = (a * inv, b * inv);
+            err += ((a - b) * 0.5).length_squared() as f64;
+            sig += ((a + b) * 0.5).length_squared() as f64;
+        }
+        if sig > 0.0 {
+            (err / sig).sqrt()
+        } else {
+            0.0
+        }
+    };
+    gt.noise = GtNoise {
+        direct: noise(&|q| q.direct),
+        indirect: noise(&|q| q.indirect),
+        irradiance: noise(&|q| q.irradiance),
+        final_image: noise(&|q| [q.direct[0] + q.indirect[0], q.direct[1] + q.indirect[1]]),
+    };
+    gt.rays = tracer.rays.load(Ordering::Relaxed);
+    gt.seconds = t0.elapsed().as_secs_f64();
+    gt
+}
+
+/// One pixel's two halves of `half` samples each.
+#[allow(clippy::too_many_arguments)]
+fn pixel(
+    tracer: &Tracer,
+    camera: &PrimaryRays,
+    eye: Vec3,
+    i: usize,
+    j: usize,
+    half: u32,
+    filter: PixelFilter,
+    rng: &mut Pcg32,
+) -> PixelResult {
+    let mut out = PixelResult {
+        visibility: 1.0,
+        ..PixelResult::default()
+    };
+    let primary = |x: f64, y: f64| {
+        let (o, d, t_max) = camera.ray_at(x, y)?;
+        tracer.trace(o, d, 0.0, t_max, eye)
+    };
+    let centre = primary(i as f64 + 0.5, j as f64 + 0.5);
+    out.covered = centre.is_some();
+    out.albedo = centre.map_or(Vec3::ZERO, |s| s.albedo);
+    let (mut shadow_rays, mut lit) = (0u32, 0u32);
+    let mut visible = |v: Option<bool>| {
+        if let Some(v) = v {
+            shadow_rays += 1;
+            lit += v as u32;
+        }
+    };
+    match filter {
+        PixelFilter::Center => {
+            let Some(x) = centre else {
+                return out;
+            };
+            let (e, v) = tracer.direct_irradiance(&x);
+            visible(v);
+            let direct = x.albedo / std::f32::consts::PI * e * half as f32;
+            for h in 0..2 {
+                let shift = Vec2::new(rng.next_f64() as f32, rng.next_f64() as f32);
+                let mut e = Vec3::ZERO;
+                for k in 0..half {
+                    e += tracer.bounce(&x, lattice2(shift, k));
+                }
+                out.direct[h] = direct;
+                out.irradiance[h] = e;
+                out.indirect[h] = x.albedo / std::f32::consts::PI * e;
+            }
+        }
+        PixelFilter::Box => {
+            for h in 0..2 {
+                let shift: [f32; 4] = std::array::from_fn(|_| rng.next_f64() as f32);
+                for k in 0..half {
+                    let u = lattice4(shift, k);
+                    let Some(x) = primary(i as f64 + u[0] as f64, j as f64 + u[1] as f64) else {
+                        continue;
+                    };
+                    let (e_d, v) = tracer.direct_irradiance(&x);
+                    visible(v);
+                    let e = tracer.bounce(&x, Vec2::new(u[2], u[3]));
+                    out.direct[h] += x.albedo / std::f32::consts::PI * e_d;
+                    out.irradiance[h] += e;
+                    out.indirect[h] += x.albedo / std::f32::consts::PI * e;
+                }
+            }
+        }
+    }
+    if shadow_rays > 0 {
+        out.visibility = lit as f32 / shadow_rays as f32;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Camera, Light, Material, Submesh, Vertex};
+
+    fn scene(camera: Camera, light: Light) -> Scene {
+        Scene {
+            name: "test".into(),
+            vertices: Vec::new(),
+            indices: Vec::new(),
+            submeshes: Vec::new(),
+            materials: Vec::new(),
+            textures: Vec::new(),
+            camera,
+            lights: vec![light],
+        }
+    }
+
+    /// Append triangles `tris` (vertex positions with normals) as one submesh of albedo `a`.
+    fn add_mesh(s: &mut Scene, verts: Vec<(Vec3, Vec3)>, idx: Vec<u32>, a: Vec3) {
+        let base = s.vertices.len() as u32;
+        let first = s.indices.len() as u32;
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for (p, n) in verts {
+            lo = lo.min(p);
+            hi = hi.max(p);
+            s.vertices.push(Vertex {
+                pos: p.into(),
+                normal: n.into(),
+                uv: [0.0, 0.0],
+            });
+        }
+        s.indices.extend(idx.iter().map(|k| k + base));
+        s.materials.push(Material {
+            name: format!("m{}", s.materials.len()),
+            albedo: a,
+            texture: None,
+        });
+        s.submeshes.push(Submesh {
+            name: format!("s{}", s.submeshes.len()),
+            first_index: first,
+            index_count: idx.len() as u32,
+            material: s.materials.len() - 1,
+            bounds_min: lo,
+            bounds_max: hi,
+        });
+    }
+
+    /// The quad o + s·e1 + t·e2 (s, t ∈ [0, 1]) split into `n × n` cells.
+    fn add_plate(s: &mut Scene, o: Vec3, e1: Vec3, e2: Vec3, n: u32, a: Vec3) {
+        let normal = e1.cross(e2).normalize();
+        let mut v = Vec::new();
+        let mut idx = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                v.push((
+                    o + e1 * (i as f32 / n as f32) + e2 * (j as f32 / n as f32),
+                    normal,
+                ));
+            }
+        }
+        for j in 0..n {
+            for i in 0..n {
+                let k = j * (n + 1) + i;
+                idx.extend([k, k + 1, k + n + 2, k, k + n + 2, k + n + 1]);
+            }
+        }
+        add_mesh(s, v, idx, a);
+    }
+
+    fn spot(position: Vec3, direction: Vec3, inner: f32, outer: f32, i: f32) -> Light {
+        Light {
+            position,
+            kind: LightKind::Spot {
+                direction,
+                inner_deg: inner,
+                outer_deg: outer,
+            },
+            intensity: i,
+            color: Vec3::ONE,
+        }
+    }
+
+    /// The spot's cone factor, written out again for the tests (linear in angle).
+    fn cone(axis: Vec3, inner_deg: f64, outer_deg: f64, l: glam::DVec3) -> f64 {
+        let ang = l
+            .normalize()
+            .dot(axis.as_dvec3().normalize())
+            .clamp(-1.0, 1.0)
+            .acos();
+        let (a, b) = (inner_deg.to_radians(), outer_deg.to_radians());
+        ((b - ang) / (b - a)).clamp(0.0, 1.0)
+    }
+
+    /// A closed diffuse sphere with a point light at its centre: the one-bounce irradiance
+    /// is ρ·E_direct everywhere (a closed enclosure of uniform radiance L gives E = πL, and
+    /// L = ρ/π · E_direct with E_direct = I/R² on the whole sphere).
+    #[test]
+    fn closed_sphere_with_a_point_light_at_its_centre() {
+        let (radius, albedo, intensity) = (2.0f32, 0.6f32, 3.0f32);
+        let mut s = scene(
+            Camera {
+                eye: Vec3::new(0.3, -0.2, 0.1),
+                target: Vec3::new(1.0, 0.3, 0.5),
+                up: Vec3::Y,
+                fov_y_deg: 100.0,
+                near: 0.01,
+                far: 10.0,
+            },
+            Light {
+                position: Vec3::ZERO,
+                kind: LightKind::Point,
+                intensity,
+                color: Vec3::ONE,
+            },
+        );
+        let (rings, segs) = (64u32, 128u32);
+        let mut v = Vec::new();
+        for r in 0..=rings {
+            let th = std::f32::consts::PI * r as f32 / rings as f32;
+            for k in 0..=segs {
+                let ph = std::f32::consts::TAU * k as f32 / segs as f32;
+                let n = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
+                v.push((n * radius, n));
+            }
+        }
+        let mut idx = Vec::new();
+        for r in 0..rings {
+            for k in 0..segs {
+                let a = r * (segs + 1) + k;
+                let b = a + segs + 1;
+                idx.extend([a, b, a + 1, a + 1, b, b + 1]);
+            }
+        }
+        add_mesh(&mut s, v, idx, Vec3::splat(albedo));
+        // 256 samples: one lost to a direction under a flat triangle's plane (the shading
+        // normal is tilted up to 1.4° from it; P ≈ 6e-4 per sample) costs 0.4 % of a pixel.
+        let p = GtParams {
+            spp: 256,
+            seed: 3,
+            filter: PixelFilter::Center,
+        };
+        let gt = render(&s, 24, 24, &p, false);
+        assert!(gt.mask.iter().all(|&m| m), "the camera is enclosed");
+        let expected = albedo * intensity / (radius * radius);
+        let mut worst = 0.0f32;
+        let mut sum = 0.0f64;
+        for (k, px) in gt.irradiance.chunks_exact(4).enumerate() {
+            // The direct irradiance at this pixel's (tessellated) surface point, from the
+            // direct radiance: E_d = π L_d / ρ.
+            let e_direct = gt.direct[4 * k] * std::f32::consts::PI / albedo;
+            assert!((e_direct / (intensity / (radius * radius)) - 1.0).abs() < 0.01);
+            let rel = (px[0] / expected - 1.0).abs();
+            worst = worst.max(rel);
+            sum += px[0] as f64;
+        }
+        let mean = sum / (24.0 * 24.0) / expected as f64;
+        eprintln!(
+            "sphere: mean E_i / (ρ E_d) = {mean:.5}, worst pixel {worst:.4}, noise {:?}",
+            gt.noise
+        );
+        // Tessellation (flat triangles 1.4° wide) and sampling keep every pixel within 1 %.
+        assert!((mean - 1.0).abs() < 0.005, "mean ratio {mean}");
+        assert!(worst < 0.01, "worst pixel off by {worst}");
+        assert!(gt.noise.irradiance < 0.005, "noise {:?}", gt.noise);
+        assert_eq!(
+            gt.noise.direct, 0.0,
+            "pixel-centre direct light is not sampled"
+        );
+    }
+
+    /// A white square patch on the floor lit by a spot from above, a large ceiling above
+    /// the light receiving: the irradiance there is the patch's exitance integrated with
+    /// the point-to-area kernel (numerically, 400² cells), the same case as the exact
+    /// model's analytic test in tests/indirect.rs but with a larger patch (form factor
+    /// ~0.03) so a few hundred thousand samples settle it.
+    #[test]
+    fn patch_form_factor() {
+        let (half, light_h, ceiling_h, albedo, intensity) =
+            (0.1f32, 0.3f32, 0.6f32, 0.8f32, 2.0f32);
+        let mut s = scene(
+            Camera {
+                eye: Vec3::new(0.0, 0.05, 0.0),
+                target: Vec3::new(0.0, 1.0, 0.0),
+                up: Vec3::NEG_Z,
+                fov_y_deg: 90.0,
+                near: 0.01,
+                far: 10.0,
+            },
+            spot(
+                Vec3::new(0.0, light_h, 0.0),
+                Vec3::NEG_Y,
+                40.0,
+                45.0,
+                intensity,
+            ),
+        );
+        let e1 = Vec3::new(2.0 * half, 0.0, 0.0);
+        let e2 = Vec3::new(0.0, 0.0, 2.0 * half);
+        add_plate(
+            &mut s,
+            Vec3::new(-half, 0.0, -half),
+            e1,
+            e2,
+            1,
+            Vec3::splat(albedo),
+        );
+        let c = 3.0;
+        add_plate(
+            &mut s,
+            Vec3::new(-c, ceiling_h, -c),
+            Vec3::new(2.0 * c, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 2.0 * c),
+            1,
+            Vec3::splat(0.5),
+        );
+        let tracer = Tracer::new(&s);
+        let exitance = |x: f64, z: f64| {
+            let l = glam::DVec3::new(x, -(light_h as f64), z);
+            let d2 = l.length_squared();
+            let cos = light_h as f64 / d2.sqrt();
+            let f = cone(Vec3::NEG_Y, 40.0, 45.0, l);
+            albedo as f64 * intensity as f64 * f * cos / d2
+        };
+        for (px, pz) in [(0.0f64, 0.0f64), (0.15, 0.0), (0.1, 0.2), (-0.3, 0.1)] {
+            let n = 400;
+            let h = ceiling_h as f64;
+            let da = (2.0 * half as f64 / n as f64).powi(2);
+            let mut numeric = 0.0;
+            for j in 0..n {
+                for k in 0..n {
+                    let x = -half as f64 + (j as f64 + 0.5) / n as f64 * 2.0 * half as f64;
+                    let z = -half as f64 + (k as f64 + 0.5) / n as f64 * 2.0 * half as f64;
+                    let d2 = (x - px).powi(2) + (z - pz).powi(2) + h * h;
+                    numeric += exitance(x, z) * (h * h / d2) / (std::f64::consts::PI * d2) * da;
+                }
+            }
+            let q = Vec3::new(px as f32, ceiling_h, pz as f32);
+            let got = tracer.irradiance_at(q, Vec3::NEG_Y, 400_000, 5).x as f64;
+            let rel = (got - numeric).abs() / numeric;
+            eprintln!(
+                "ceiling ({px}, {pz}): path tracer {got:.6}, integral {numeric:.6}, rel {rel:.4}"
+            );
+            // Measured ≤ 0.08 % (400k stratified samples; the integral is exact to 1e-5).
+            assert!(rel < 0.005, "ceiling ({px}, {pz}): {got} vs {numeric}");
+        }
+    }
+
+    /// A crease: a floor plate meeting a wall plate at a right angle, lit by a spot; the
+    /// one-bounce irradiance on the floor near the crease (the RSM gather's near field) is
+    /// the wall's directly lit exitance integrated with the point-to-area kernel over the
+    /// wall (2000² cells), and the floor is planar, so the wall is its only source.
+    #[test]
+    fn crease_near_field() {
+        let (albedo, intensity) = (0.7f32, 1.5f64);
+        let light_pos = Vec3::new(0.5, 0.5, 0.1);
+        let axis = Vec3::new(-1.0, -0.6, 0.0);
+        let mut s = scene(
+            Camera {
+                eye: Vec3::new(1.5, 1.0, 0.0),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y_deg: 60.0,
+                near: 0.01,
+                far: 10.0,
+            },
+            spot(light_pos, axis, 50.0, 70.0, intensity as f32),
+        );
+        // Floor y = 0, x ∈ [0, 1]; wall x = 0, y ∈ [0, 1]; both z ∈ [-0.5, 0.5].
+        add_plate(
+            &mut s,
+            Vec3::new(0.0, 0.0, -0.5),
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            4,
+            Vec3::splat(0.5),
+        );
+        add_plate(
+            &mut s,
+            Vec3::new(0.0, 0.0, -0.5),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+            4,
+            Vec3::splat(albedo),
+        );
+        let tracer = Tracer::new(&s);
+        let lp = light_pos.as_dvec3();
+        // Exitance of wall point (0, y, z): ρ · I · cone · cos / d².
+        let exitance = |y: f64, z: f64| {
+            let to = lp - glam::DVec3::new(0.0, y, z);
+            let d2 = to.length_squared();
+            let cos = to.x / d2.sqrt();
+            albedo as f64 * intensity * cone(axis, 50.0, 70.0, -to) * cos.max(0.0) / d2
+        };
+        for a in [0.02f64, 0.05, 0.15, 0.4] {
+            let n = 2000;
+            let d = 1.0 / n as f64;
+            let mut numeric = 0.0;
+            for j in 0..n {
+                let y = (j as f64 + 0.5) * d;
+                for k in 0..n {
+                    let z = -0.5 + (k as f64 + 0.5) * d;
+                    // Receiver (a, 0, 0) with normal +y; wall point (0, y, z), normal +x.
+                    let r2 = a * a + y * y + z * z;
+                    let kernel = (y * a) / (r2 * r2); // cos_x cos_y / r²
+                    numeric += exitance(y, z) / std::f64::consts::PI * kernel * d * d;
+                }
+            }
+            let q = Vec3::new(a as f32, 0.0, 0.0);
+            let got = tracer.irradiance_at(q, Vec3::Y, 200_000, 9).x as f64;
+            let rel = (got - numeric).abs() / numeric;
+            eprintln!("crease at {a}: path tracer {got:.6}, integral {numeric:.6}, rel {rel:.4}");
+            // Measured ≤ 0.01 % at 0.05 ... 0.4 from the crease.
+            assert!(rel < 0.005, "floor {a} from the crease: {got} vs {numeric}");
+        }
+    }
+
+    #[test]
+    fn textures_are_sampled_like_the_gpu_sampler() {
+        let t = crate::scene::Texture {
+            path: "t".into(),
+            width: 2,
+            height: 1,
+            rgba8: vec![0, 0, 0, 255, 255, 255, 255, 255],
+        };
+        let lt = LinearTexture::new(&t);
+        // Texel centres give the texels; halfway between them the linear mean; REPEAT
+        // wraps u = 0 between the last and the first texel.
+        assert_eq!(lt.sample(Vec2::new(0.25, 0.5)), Vec3::ZERO);
+        assert_eq!(lt.sample(Vec2::new(0.75, 0.5)), Vec3::ONE);
+        assert!((lt.sample(Vec2::new(0.5, 0.5)).x - 0.5).abs() < 1e-6);
+        assert!((lt.sample(Vec2::new(0.0, 0.5)).x - 0.5).abs() < 1e-6);
+        assert!((lt.sample(Vec2::new(1.25, 7.5)).x).abs() < 1e-6);
+        // Guard: NaN coordinates read texel (0, 0)'s neighbourhood, finite.
+        assert!(lt.sample(Vec2::new(f32::NAN, 0.5)).is_finite());
+    }
+
+    #[test]
+    fn halves_are_independent_and_the_seed_is_deterministic() {
+        let s = Scene::default_scene();
+        let p = GtParams {
+            spp: 8,
+            seed: 1,
+            filter: PixelFilter::Center,
+        };
+        let a = render(&s, 16, 16, &p, false);
+        let b = render(&s, 16, 16, &p, false);
+        assert_eq!(a.irradiance, b.irradiance, "same seed, same image");
+        assert!(a.noise.irradiance > 0.0 && a.noise.irradiance.is_finite());
+        let c = render(
+            &s,
+            16,
+            16,
+            &GtParams {
+                seed: 2,
+                ..p.clone()
+            },
+            false,
+        );
+        assert_ne!(a.irradiance, c.irradiance);
+        assert!(GtParams {
+            spp: 1,
+            ..p.clone()
+        }
+        .validate()
+        .is_err());
+        assert!(GtParams {
+            spp: MAX_SPP + 1,
+            ..p
+        }
+        .validate()
+        .is_err());
+    }
+}
