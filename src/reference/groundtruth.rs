@@ -120,6 +120,10 @@ pub struct GroundTruth {
     pub albedo: Vec<f32>,
     /// Pixels whose centre ray hits geometry (the G-buffer's coverage).
     pub mask: Vec<bool>,
+    /// The centre ray's surface: shading normal (facing the camera) and distance to the
+    /// eye, for masks (0 where the ray misses).
+    pub normal: Vec<Vec3>,
+    pub distance: Vec<f32>,
     /// Fraction of a pixel's direct-light shadow rays that reached the light, among
     /// surfaces facing it and inside the cone (1 where no shadow ray was needed).
     pub light_visibility: Vec<f32>,
@@ -140,6 +144,38 @@ impl GroundTruth {
     pub fn sibling(path: &Path, what: &str) -> PathBuf {
         let stem = path.file_stem().unwrap_or_default().to_string_lossy();
         path.with_file_name(format!("{stem}.{what}.exr"))
+    }
+
+    /// Interior pixels: covered, and every pixel within `radius` is covered with a normal
+    /// within 10° of this one and a distance to the eye within 2 % — away from silhouettes,
+    /// creases and depth steps, where a pixel-centre rasterizer and a filtered or
+    /// differently-biased reference legitimately differ.
+    pub fn interior_mask(&self, radius: i32) -> Vec<bool> {
+        let (w, h) = (self.width as i32, self.height as i32);
+        let cos_max = 10f32.to_radians().cos();
+        let mut out = vec![false; self.mask.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let k = (y * w + x) as usize;
+                if !self.mask[k] {
+                    continue;
+                }
+                let (n, d) = (self.normal[k], self.distance[k]);
+                out[k] = (-radius..=radius).all(|dy| {
+                    (-radius..=radius).all(|dx| {
+                        let (u, v) = (x + dx, y + dy);
+                        if u < 0 || v < 0 || u >= w || v >= h {
+                            return false;
+                        }
+                        let q = (v * w + u) as usize;
+                        self.mask[q]
+                            && self.normal[q].dot(n) >= cos_max
+                            && (self.distance[q] - d).abs() <= 0.02 * d
+                    })
+                });
+            }
+        }
+        out
     }
 
     /// Write the final image to `path` and the parts beside it; returns the paths.
@@ -449,6 +485,8 @@ struct PixelResult {
     indirect: [Vec3; 2],
     albedo: Vec3,
     covered: bool,
+    normal: Vec3,
+    distance: f32,
     visibility: f32,
 }
 
@@ -508,6 +546,8 @@ pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bo
         final_rgba: Vec::with_capacity(4 * w * h),
         albedo: Vec::with_capacity(4 * w * h),
         mask: pixels.iter().map(|q| q.covered).collect(),
+        normal: pixels.iter().map(|q| q.normal).collect(),
+        distance: pixels.iter().map(|q| q.distance).collect(),
         light_visibility: pixels.iter().map(|q| q.visibility).collect(),
         noise: GtNoise::default(),
         rays: 0,
@@ -569,7 +609,11 @@ fn pixel(
     };
     let centre = primary(i as f64 + 0.5, j as f64 + 0.5);
     out.covered = centre.is_some();
-    out.albedo = centre.map_or(Vec3::ZERO, |s| s.albedo);
+    if let Some(c) = &centre {
+        out.albedo = c.albedo;
+        out.normal = c.n;
+        out.distance = c.p.distance(eye);
+    }
     let (mut shadow_rays, mut lit) = (0u32, 0u32);
     let mut visible = |v: Option<bool>| {
         if let Some(v) = v {

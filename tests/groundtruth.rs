@@ -1,0 +1,180 @@
+//! The path-traced ground truth (`bounce reference groundtruth`) against the GPU where the
+//! two must agree (direct light away from shadow edges and silhouettes), and its CLI: the
+//! four EXRs, the noise line, and bad input.
+
+mod common;
+
+use bounce::app::render;
+use bounce::reference::groundtruth::{self, GtParams, PixelFilter};
+use bounce::renderer::{Settings, View};
+use bounce::scene::Scene;
+use common::*;
+use std::process::Command;
+
+/// Relative RMSE of the GPU's direct light against the ground truth's on pixels that are
+/// interior (no silhouette or crease within 2 pixels), fully lit with fully lit
+/// neighbours (no shadow edge, where PCF and a shadow ray differ) and inside the inner
+/// cone's neighbourhood (direct > 0).
+fn direct_error(scene: &Scene, size: u32) -> (f64, usize) {
+    let _g = device_lock();
+    let ctx = context();
+    let settings = Settings {
+        width: size,
+        height: size,
+        view: View::Direct,
+        ..Settings::default()
+    };
+    let gpu = render(&ctx, scene, &settings, 1)
+        .expect("render")
+        .images
+        .hdr;
+    assert_eq!(ctx.validation_message_count(), 0);
+    let gt = groundtruth::render(
+        scene,
+        size,
+        size,
+        &GtParams {
+            spp: 2,
+            seed: 1,
+            filter: PixelFilter::Center,
+        },
+        false,
+    );
+    let interior = gt.interior_mask(2);
+    let s = size as i32;
+    let lit = |x: i32, y: i32| {
+        (-2..=2).all(|dy| {
+            (-2..=2).all(|dx| {
+                let (u, v) = (x + dx, y + dy);
+                u >= 0 && v >= 0 && u < s && v < s && {
+                    let k = (v * s + u) as usize;
+                    gt.light_visibility[k] == 1.0 && gt.direct[4 * k] > 0.0
+                }
+            })
+        })
+    };
+    let (mut err, mut sig, mut n) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..s {
+        for x in 0..s {
+            let k = (y * s + x) as usize;
+            if !(interior[k] && lit(x, y)) {
+                continue;
+            }
+            for c in 0..3 {
+                let (a, b) = (gpu[4 * k + c] as f64, gt.direct[4 * k + c] as f64);
+                err += (a - b) * (a - b);
+                sig += b * b;
+            }
+            n += 1;
+        }
+    }
+    ((err / sig.max(1e-30)).sqrt(), n)
+}
+
+#[test]
+fn direct_light_matches_the_gpu_direct_pass_on_unshadowed_pixels() {
+    let (rel, n) = direct_error(&Scene::default_scene(), 96);
+    eprintln!("default scene: direct rel RMSE {rel:.5} over {n} unshadowed interior pixels");
+    // The spot lights about a tenth of the view with no shadow edge nearby.
+    assert!(n > 500, "too few pixels compared ({n})");
+    // The GPU stores albedo in 8 bits (≤ 0.2 % on the room's albedos) and filters the
+    // shadow map; on fully lit interior pixels the two agree within 1 %.
+    assert!(rel < 0.01, "direct light rel RMSE {rel}");
+}
+
+#[test]
+fn point_light_direct_light_matches_too() {
+    let path = scenes_dir().join("point-light-room.toml");
+    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("point-light-room");
+    let (rel, n) = direct_error(&scene, 96);
+    eprintln!("point-light-room: direct rel RMSE {rel:.5} over {n} pixels");
+    assert!(n > 96 * 96 / 8, "too few pixels compared ({n})");
+    assert!(rel < 0.01, "direct light rel RMSE {rel}");
+}
+
+fn bounce(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run bounce")
+}
+
+#[test]
+fn cli_writes_four_exrs_and_states_its_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bounce(
+        dir.path(),
+        &[
+            "reference",
+            "groundtruth",
+            "--width",
+            "24",
+            "--height",
+            "16",
+            "--spp",
+            "16",
+            "--exr",
+            "gt.exr",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "stderr:\n{stderr}");
+    for f in [
+        "gt.exr",
+        "gt.direct.exr",
+        "gt.indirect.exr",
+        "gt.irradiance.exr",
+        "gt.png",
+    ] {
+        assert!(
+            dir.path().join(f).is_file(),
+            "{f} missing; stderr:\n{stderr}"
+        );
+    }
+    assert!(stderr.contains("Mrays/s"), "{stderr}");
+    assert!(
+        stdout.contains("noise") && stdout.contains("indirect"),
+        "{stdout}"
+    );
+    // final = direct + indirect, pixel by pixel.
+    let read = |f: &str| {
+        bounce::output::read_linear_rgb(&dir.path().join(f))
+            .unwrap()
+            .2
+    };
+    let (fin, d, i) = (
+        read("gt.exr"),
+        read("gt.direct.exr"),
+        read("gt.indirect.exr"),
+    );
+    assert_eq!(fin.len(), 24 * 16 * 3);
+    for k in 0..fin.len() {
+        assert!((fin[k] - d[k] - i[k]).abs() <= 1e-5 * fin[k].abs().max(1.0));
+    }
+    assert!(i.iter().any(|&v| v > 0.0), "some indirect light");
+}
+
+#[test]
+fn cli_rejects_bad_sample_counts_and_missing_directories() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expect) in [
+        (vec!["--width", "8", "--spp", "0"], "--spp = 0"),
+        (vec!["--width", "8", "--spp", "-3"], "--spp"),
+        (
+            vec!["--width", "8", "--exr", "no/such/dir/gt.exr"],
+            "does not exist",
+        ),
+        (vec!["--width", "0"], "--width/--height"),
+    ] {
+        let mut all = vec!["reference", "groundtruth", "--height", "8"];
+        all.extend(args.iter());
+        let out = bounce(dir.path(), &all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let code = out.status.code().unwrap_or(-1);
+        assert!(code == 1 || code == 2, "{all:?}: exit {code}\n{stderr}");
+        assert!(stderr.contains(expect), "{all:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{all:?}: {stderr}");
+    }
+}
