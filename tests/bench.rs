@@ -1,6 +1,7 @@
-//! `bounce bench`: the quick preset's outputs (CSV rows, finite times and errors, JSON,
-//! a non-blank Pareto plot), error against the exact model falling with the RSM sample
-//! count, and the reference cache (reused, then invalidated by a changed scene).
+//! `bounce bench`: the quick preset's outputs (CSV rows, finite times and errors against
+//! the ground truth and the exact model, JSON, a non-blank Pareto plot), error against
+//! the exact model falling with the RSM sample count, one fixed reference for rows of
+//! every RSM size, and the reference cache (reused, then invalidated by a changed scene).
 //! Vulkan use is serialized (`common::device_lock`) and validated.
 
 mod common;
@@ -26,9 +27,8 @@ fn is_time_column(name: &str) -> bool {
 }
 
 fn is_error_column(name: &str) -> bool {
-    ["ao_", "indirect_", "final_"]
-        .iter()
-        .any(|p| name.starts_with(p))
+    let name = name.strip_suffix("_interior").unwrap_or(name);
+    ["gt_", "exact_"].iter().any(|p| name.starts_with(p))
         && ["rmse", "psnr_db", "mae", "flip"]
             .iter()
             .any(|s| name.ends_with(s))
@@ -66,7 +66,23 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
         "{header:?}"
     );
     let error_columns = header.iter().filter(|h| is_error_column(h)).count();
-    assert!(error_columns >= 13, "{header:?}");
+    // 5 images × 5 metrics × (all, interior) against the ground truth, 9 against the
+    // exact model.
+    assert_eq!(error_columns, 59, "{header:?}");
+    for name in [
+        "gt_final_flip",
+        "gt_final_rel_rmse",
+        "gt_final_flip_interior",
+        "gt_indirect_rel_rmse",
+        "gt_indirect_ao_rel_rmse",
+        "gt_direct_rel_rmse",
+        "gt_ao_rel_rmse_interior",
+        "gt_noise_indirect",
+        "exact_indirect_rel_rmse",
+        "exact_final_flip",
+    ] {
+        assert!(header.iter().any(|h| h == name), "no {name} in {header:?}");
+    }
     for r in &records {
         for (h, v) in header.iter().zip(r.iter()) {
             let must =
@@ -174,7 +190,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     let e: Vec<(u32, f64)> = report
         .rows
         .iter()
-        .map(|r| (r.config.rsm_samples, r.indirect.rel_rmse))
+        .map(|r| (r.config.rsm_samples, r.exact_indirect.rel_rmse))
         .collect();
     eprintln!("indirect rel RMSE against the exact model by RSM samples: {e:?}");
     assert_eq!(
@@ -200,6 +216,63 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
+/// One ground truth and one exact model per scene and resolution, whatever the rows'
+/// RSM sizes: rows that differ only in RSM size are measured against the same references
+/// (before, each row's exact model used its own RSM, so `rsm-size=128` was "exact" against
+/// itself and always Pareto-optimal). The front ranks by the ground-truth FLIP.
+#[test]
+fn one_fixed_reference_for_rows_of_every_rsm_size() {
+    let _g = device_lock();
+    let ctx = context();
+    let dir = tempfile::tempdir().unwrap();
+    let mut o = options(dir.path());
+    (o.frames, o.width, o.height) = (1, 64, 64);
+    let mut small = Config::base(64);
+    small.name = "rsm-size=64".into();
+    o.configs = vec![Config::base(128), small, Config::base(256)];
+    o.configs[2].name = "rsm-size=256".into();
+    let report = bench::run(&ctx, &[Scene::default_scene()], &o).unwrap();
+    let computed = |k: RefKind| {
+        report
+            .references
+            .iter()
+            .filter(|e| e.kind == k && e.computed)
+            .count()
+    };
+    assert_eq!(
+        computed(RefKind::GroundTruth),
+        1,
+        "{:#?}",
+        report.references
+    );
+    assert_eq!(computed(RefKind::Indirect), 1, "{:#?}", report.references);
+    let e: Vec<(u32, f64, f64)> = report
+        .rows
+        .iter()
+        .map(|r| {
+            (
+                r.config.rsm_size,
+                r.exact_indirect.rel_rmse,
+                r.gt.indirect.all.errors.rel_rmse,
+            )
+        })
+        .collect();
+    eprintln!("(RSM size, sampling error vs exact at RSM 128, error vs ground truth): {e:?}");
+    // Against one fixed reference, a coarser RSM is no longer error-free: RSM 64's
+    // sampling error is above RSM 128's, whose own RSM is the reference's.
+    assert!(e[1].1 > e[0].1, "{e:?}");
+    for r in &report.rows {
+        assert!(r.gt_noise.irradiance > 0.0 && r.gt_noise.irradiance < 0.2);
+        // The front is by ground-truth FLIP: no row dominates a marked one.
+        if r.pareto {
+            let key = |x: &bench::Row| (x.time_ms, x.gt.final_image.all.flip);
+            let (t, f) = key(r);
+            assert!(!report.rows.iter().any(|q| key(q).0 < t && key(q).1 < f));
+        }
+    }
+    assert_eq!(ctx.validation_message_count(), 0);
+}
+
 #[test]
 fn references_are_reused_then_invalidated_when_the_scene_changes() {
     let _g = device_lock();
@@ -218,34 +291,50 @@ fn references_are_reused_then_invalidated_when_the_scene_changes() {
     };
 
     let first = bench::run(&ctx, std::slice::from_ref(&scene), &o).unwrap();
-    assert_eq!(kinds(&first, true), [RefKind::Ao, RefKind::Indirect]);
+    assert_eq!(
+        kinds(&first, true),
+        [RefKind::Ao, RefKind::Indirect, RefKind::GroundTruth]
+    );
     for e in &first.references {
         assert!(e.path.is_file(), "{} missing", e.path.display());
     }
 
     let second = bench::run(&ctx, std::slice::from_ref(&scene), &o).unwrap();
     assert_eq!(second.references_computed(), 0, "{:#?}", second.references);
-    assert_eq!(kinds(&second, false), [RefKind::Ao, RefKind::Indirect]);
+    assert_eq!(
+        kinds(&second, false),
+        [RefKind::Ao, RefKind::Indirect, RefKind::GroundTruth]
+    );
     let (a, b) = (&first.rows[0], &second.rows[0]);
     assert_eq!(
-        a.indirect.rmse, b.indirect.rmse,
+        a.exact_indirect.rmse, b.exact_indirect.rmse,
         "same reference, same image"
     );
-    assert_eq!(a.ao.rmse, b.ao.rmse);
+    assert_eq!(
+        a.gt.final_image.all.errors.rmse,
+        b.gt.final_image.all.errors.rmse
+    );
+    assert_eq!(a.gt.ao.all.errors.rmse, b.gt.ao.all.errors.rmse);
 
     // Moving the light changes the exact indirect (and the direct light) but not AO.
     let mut lit = scene.clone();
     lit.lights[0].position.x += 0.2;
     let third = bench::run(&ctx, std::slice::from_ref(&lit), &o).unwrap();
-    assert_eq!(kinds(&third, true), [RefKind::Indirect]);
+    assert_eq!(
+        kinds(&third, true),
+        [RefKind::Indirect, RefKind::GroundTruth]
+    );
     assert_eq!(kinds(&third, false), [RefKind::Ao]);
-    assert_ne!(third.rows[0].indirect.rmse, a.indirect.rmse);
+    assert_ne!(third.rows[0].exact_indirect.rmse, a.exact_indirect.rmse);
 
     // Moving the camera changes both.
     let mut moved = scene.clone();
     moved.camera.eye.x += 0.1;
     let fourth = bench::run(&ctx, std::slice::from_ref(&moved), &o).unwrap();
-    assert_eq!(kinds(&fourth, true), [RefKind::Ao, RefKind::Indirect]);
+    assert_eq!(
+        kinds(&fourth, true),
+        [RefKind::Ao, RefKind::Indirect, RefKind::GroundTruth]
+    );
     assert_eq!(ctx.validation_message_count(), 0);
 }
 
@@ -270,7 +359,7 @@ fn named_scene_files_load_and_measure() {
     let r = bench::run(&ctx, &[scene], &o).unwrap();
     let row = &r.rows[0];
     assert_eq!((row.scene.as_str(), row.faces > 2_000), ("car", true));
-    assert!(row.final_image.flip.is_finite() && row.indirect.rel_rmse.is_finite());
+    assert!(row.gt.final_image.all.flip.is_finite() && row.exact_indirect.rel_rmse.is_finite());
     assert_eq!(ctx.validation_message_count(), 0);
 }
 

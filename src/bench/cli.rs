@@ -50,6 +50,16 @@ pub struct BenchArgs {
     pub ao_rays: u32,
     #[arg(long, default_value_t = 1)]
     pub ao_seed: u64,
+    /// Samples per pixel of the path-traced ground truth (default 2048; 128 with
+    /// --quick): one fixed reference per scene and resolution, cached under --cache.
+    #[arg(long)]
+    pub gt_spp: Option<u32>,
+    #[arg(long, default_value_t = 1)]
+    pub gt_seed: u64,
+    /// What the Pareto front and the plot rank by: FLIP of the final image against the
+    /// path-traced ground truth, or against the exact RSM model.
+    #[arg(long, value_enum, default_value = "gt-flip")]
+    pub pareto_metric: super::ParetoMetric,
     /// Pixels per tile edge of the exact indirect model (one submission per tile).
     #[arg(long, default_value_t = 32)]
     pub tile: u32,
@@ -176,6 +186,19 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     }
     o.ao_rays = a.ao_rays;
     o.ao_seed = a.ao_seed;
+    if let Some(spp) = a.gt_spp {
+        crate::reference::groundtruth::GtParams {
+            spp,
+            seed: a.gt_seed,
+            filter: crate::reference::groundtruth::PixelFilter::Center,
+        }
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}", e.replace("--spp", "--gt-spp")))?;
+        o.gt_spp = spp;
+    }
+    o.gt_seed = a.gt_seed;
+    o.exact_rsm = rsm;
+    o.pareto_metric = a.pareto_metric;
     o.tile = a.tile.max(8);
     o.ambient = a.ambient;
     o.exposure = a.exposure;
@@ -192,7 +215,7 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
 pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     if let Some(json) = &a.replot {
         let mut report = super::report::read_json(json)?;
-        super::mark_pareto(&mut report.rows);
+        super::mark_pareto(&mut report.rows, report.meta.pareto_metric);
         for p in super::report::write_all(&report, &a.out)? {
             eprintln!("wrote {}", p.display());
         }
@@ -237,7 +260,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     let report = run(&ctx, &scenes, &opts)?;
     for r in &report.rows {
         println!(
-            "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
+            "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  vs ground truth: AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
             r.scene,
             r.group,
             r.config.name,
@@ -245,10 +268,10 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
             r.height,
             r.time_ms,
             100.0 * r.fallback_fraction,
-            r.ao.rel_rmse,
-            r.indirect.rel_rmse,
-            r.final_image.errors.rel_rmse,
-            r.final_image.flip,
+            r.gt.ao.all.errors.rel_rmse,
+            r.gt.indirect.all.errors.rel_rmse,
+            r.gt.final_image.all.errors.rel_rmse,
+            r.gt.final_image.all.flip,
             if r.pareto { "  pareto" } else { "" }
         );
     }

@@ -51,6 +51,35 @@ pub fn tone_map(rgb: &[f32], exposure: f32) -> Vec<u8> {
         .collect()
 }
 
+/// Errors of `test` against `reference` on every pixel of `mask` and on those of
+/// `interior`, FLIP included (a 1-channel image is compared as grey RGB).
+pub fn gt_pair(
+    test: &[f32],
+    reference: &[f32],
+    channels: usize,
+    (width, height): (u32, u32),
+    exposure: f32,
+    (mask, interior): (&[bool], &[bool]),
+) -> Result<super::GtPair> {
+    let grey = |v: &[f32]| -> Vec<f32> { v.iter().flat_map(|&x| [x, x, x]).collect() };
+    let (t3, r3) = if channels == 1 {
+        (grey(test), grey(reference))
+    } else {
+        (test.to_vec(), reference.to_vec())
+    };
+    let flips = flip_means(&t3, &r3, width, height, exposure, &[mask, interior]);
+    Ok(super::GtPair {
+        all: super::FinalErrors {
+            errors: errors(test, reference, channels, mask)?,
+            flip: flips[0],
+        },
+        interior: super::FinalErrors {
+            errors: errors(test, reference, channels, interior)?,
+            flip: flips[1],
+        },
+    })
+}
+
 /// Mean FLIP error (0 = identical, 1 = maximal) of the tone-mapped `test` against the
 /// tone-mapped `reference` (both linear RGB, `width × height`), averaged over the pixels
 /// inside `mask` (FLIP itself sees the whole image, so edges against the background
@@ -63,21 +92,38 @@ pub fn flip_mean(
     exposure: f32,
     mask: &[bool],
 ) -> f64 {
+    flip_means(test, reference, width, height, exposure, &[mask])[0]
+}
+
+/// `flip_mean` over several masks from one FLIP map.
+pub fn flip_means(
+    test: &[f32],
+    reference: &[f32],
+    width: u32,
+    height: u32,
+    exposure: f32,
+    masks: &[&[bool]],
+) -> Vec<f64> {
     let t = nv_flip::FlipImageRgb8::with_data(width, height, &tone_map(test, exposure));
     let r = nv_flip::FlipImageRgb8::with_data(width, height, &tone_map(reference, exposure));
     let map = nv_flip::flip(r, t, nv_flip::DEFAULT_PIXELS_PER_DEGREE).to_vec();
-    let (mut sum, mut n) = (0.0f64, 0usize);
-    for (&e, &m) in map.iter().zip(mask) {
-        if m {
-            sum += e as f64;
-            n += 1;
-        }
-    }
-    if n == 0 {
-        f64::NAN
-    } else {
-        sum / n as f64
-    }
+    masks
+        .iter()
+        .map(|mask| {
+            let (mut sum, mut n) = (0.0f64, 0usize);
+            for (&e, &m) in map.iter().zip(mask.iter()) {
+                if m {
+                    sum += e as f64;
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                f64::NAN
+            } else {
+                sum / n as f64
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -2,12 +2,21 @@
 //!
 //! For each scene and configuration: render `frames` timed frames after one warm-up frame
 //! (median GPU time of every pass and of the frame, median CPU wall time, fallback
-//! fraction), then read back the final image, the blurred AO and the indirect irradiance
-//! and measure them against the references (`reference`): ray-traced AO, the exact-model
-//! indirect irradiance (Eq. 2 over every RSM texel of the row's own RSM) and the final
-//! image composed from them with the row's direct light and albedo, as the renderer's
-//! composite does. Errors: RMSE, relative RMSE, PSNR (over the geometry mask) and the mean
-//! NVIDIA FLIP of the tone-mapped sRGB final image.
+//! fraction), then read back the final image, the direct light, the blurred AO and the
+//! indirect irradiance and measure them against the references (`reference`):
+//! - the **ground truth** (`gt_*` columns): one path-traced image per scene and
+//!   resolution (direct light + one diffuse bounce with visibility, fixed sample count),
+//!   independent of every row's settings; the final image, the direct light, the indirect
+//!   irradiance (no AO), the indirect term as composited (final − direct: albedo · E/π ·
+//!   AO), and the AO against the ray-traced AO;
+//! - the **exact model** (`exact_*` columns, the sampling and interpolation error): Eq. 2
+//!   over every RSM texel at one fixed RSM size for all rows (`BenchOptions::exact_rsm`),
+//!   and the final image composed from it as the renderer's composite does.
+//!
+//! Errors: RMSE, relative RMSE, PSNR, MAE and the mean NVIDIA FLIP of the tone-mapped
+//! sRGB image, on all geometry pixels and (ground truth) on interior pixels — away from
+//! silhouettes, creases and depth steps, where a pixel-centre rasterizer and a
+//! path-traced reference legitimately differ by a pixel's worth of geometry.
 //!
 //! The sweep varies one axis at a time around a base configuration (`sweep`), never the
 //! Cartesian product. Outputs (`report`, `plot`): `bench.csv` and `bench.json` with every
@@ -26,7 +35,7 @@ pub mod sweep;
 pub use cli::{run_cli, BenchArgs};
 use metrics::f64_or_nan;
 pub use metrics::Errors;
-pub use reference::{RefEvent, RefKind, ReferenceCache};
+pub use reference::{GtRef, RefEvent, RefKind, ReferenceCache};
 pub use sweep::{quick_configs, sweep, table_configs, thesis_configs, Axis, Config};
 
 use crate::gpu::{Context, PassTiming};
@@ -73,6 +82,17 @@ pub enum TimeBasis {
     Wall,
 }
 
+/// The error the Pareto front and the plot rank rows by.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+pub enum ParetoMetric {
+    /// FLIP of the final image against the path-traced ground truth (all geometry pixels).
+    GtFlip,
+    /// FLIP of the final image against the exact model (the thesis' own physics).
+    ExactFlip,
+}
+
 /// How progress is shown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ProgressMode {
@@ -98,6 +118,12 @@ pub struct BenchOptions {
     pub table_configs: Vec<Config>,
     pub ao_rays: u32,
     pub ao_seed: u64,
+    /// Samples per pixel of the ground truth (one fixed setting for every row).
+    pub gt_spp: u32,
+    pub gt_seed: u64,
+    /// RSM size of the exact model, the same for every row.
+    pub exact_rsm: u32,
+    pub pareto_metric: ParetoMetric,
     /// Tile edge of the exact model's submissions.
     pub tile: u32,
     pub ambient: f32,
@@ -124,6 +150,10 @@ impl BenchOptions {
             table_configs: Vec::new(),
             ao_rays: 256,
             ao_seed: 1,
+            gt_spp: 2048,
+            gt_seed: 1,
+            exact_rsm: 256,
+            pareto_metric: ParetoMetric::GtFlip,
             tile: 32,
             ambient: 0.0,
             exposure: 1.0,
@@ -140,6 +170,8 @@ impl BenchOptions {
                 height: 96,
                 frames: 3,
                 configs: quick_configs(&Config::base(128)),
+                gt_spp: 128,
+                exact_rsm: 128,
                 ..common
             },
             Preset::Thesis => BenchOptions {
@@ -189,6 +221,43 @@ pub struct FinalErrors {
     pub flip: f64,
 }
 
+/// Errors of one image against the ground truth, on every geometry pixel and on the
+/// interior pixels only.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct GtPair {
+    pub all: FinalErrors,
+    pub interior: FinalErrors,
+}
+
+/// A row's errors against the ground truth.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct GtErrors {
+    #[serde(rename = "final")]
+    pub final_image: GtPair,
+    /// Direct light (the shadow-map error).
+    pub direct: GtPair,
+    /// Indirect irradiance E (`--view indirect`) against the path-traced E: no AO.
+    pub indirect: GtPair,
+    /// The indirect term as composited, final − direct = albedo · (E/π + ambient) · AO,
+    /// against the path-traced indirect radiance.
+    pub indirect_ao: GtPair,
+    /// AO against the ray-traced AO.
+    pub ao: GtPair,
+}
+
+impl GtErrors {
+    /// (column name, pair) of every image, in column order.
+    pub fn images(&self) -> [(&'static str, &GtPair); 5] {
+        [
+            ("final", &self.final_image),
+            ("direct", &self.direct),
+            ("indirect", &self.indirect),
+            ("indirect_ao", &self.indirect_ao),
+            ("ao", &self.ao),
+        ]
+    }
+}
+
 /// One measured configuration of one scene.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Row {
@@ -219,15 +288,27 @@ pub struct Row {
     /// Resolution the errors were measured at.
     pub error_width: u32,
     pub error_height: u32,
-    pub ao: Errors,
-    pub indirect: Errors,
-    #[serde(rename = "final")]
-    pub final_image: FinalErrors,
-    /// On the Pareto front of its scene's sweep (frame time, final FLIP).
+    /// Against the path-traced ground truth.
+    pub gt: GtErrors,
+    /// The ground truth's own noise (relative RMS error, from its two halves).
+    pub gt_noise: crate::reference::groundtruth::GtNoise,
+    /// Sampling + interpolation error: indirect irradiance against the exact model.
+    pub exact_indirect: Errors,
+    /// The final image against the one composed from the exact model.
+    pub exact_final: FinalErrors,
+    /// On the Pareto front of its scene's sweep (frame time, `Meta::pareto_metric`).
     pub pareto: bool,
 }
 
 impl Row {
+    /// The error the Pareto front ranks by.
+    pub fn pareto_error(&self, m: ParetoMetric) -> f64 {
+        match m {
+            ParetoMetric::GtFlip => self.gt.final_image.all.flip,
+            ParetoMetric::ExactFlip => self.exact_final.flip,
+        }
+    }
+
     /// Median time of a pass, if the frame has it.
     pub fn pass_ms(&self, name: &str) -> Option<f64> {
         self.passes.iter().find(|p| p.name == name).map(|p| p.ms)
@@ -247,6 +328,12 @@ pub struct Meta {
     pub frames: u32,
     pub ao_rays: u32,
     pub ao_seed: u64,
+    #[serde(default)]
+    pub gt_spp: u32,
+    #[serde(default)]
+    pub exact_rsm: u32,
+    #[serde(default = "default_metric")]
+    pub pareto_metric: ParetoMetric,
     pub ambient: f32,
     pub exposure: f32,
     pub sweep_width: u32,
@@ -339,7 +426,7 @@ impl Progress {
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = elapsed / done as f64 * (self.total - done) as f64;
         self.println(&format!(
-            "[{done}/{}] {} {} {}x{}: frame {:.2} ms (GPU {:.2} ms), fallback {:.2} %, FLIP {:.4}, final rel RMSE {:.4} ({:.0} s elapsed, ETA {:.0} s)",
+            "[{done}/{}] {} {} {}x{}: frame {:.2} ms (GPU {:.2} ms), fallback {:.2} %, GT FLIP {:.4}, GT indirect rel RMSE {:.4} ({:.0} s elapsed, ETA {:.0} s)",
             self.total,
             row.scene,
             row.config.name,
@@ -348,8 +435,8 @@ impl Progress {
             row.time_ms,
             row.frame_ms,
             100.0 * row.fallback_fraction,
-            row.final_image.flip,
-            row.final_image.errors.rel_rmse,
+            row.gt.final_image.all.flip,
+            row.gt.indirect.all.errors.rel_rmse,
             elapsed,
             eta
         ));
@@ -380,6 +467,8 @@ impl reference::RefProgress for Progress {
 struct RowImages {
     /// Final linear RGB.
     final_rgb: Vec<f32>,
+    /// Direct light RGB.
+    direct: Vec<f32>,
     /// Blurred AO, one value per pixel.
     ao: Vec<f32>,
     /// Indirect irradiance RGB (zeros without indirect light).
@@ -397,6 +486,7 @@ fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> 
         Ok(r.read_images()?.hdr)
     };
     let final_rgb = crate::app::rgb(&view(View::Final)?);
+    let direct = crate::app::rgb(&view(View::Direct)?);
     let ao = view(View::Ao)?.chunks_exact(4).map(|p| p[0]).collect();
     let indirect = if indirect_on {
         crate::app::rgb(&view(View::Indirect)?)
@@ -405,6 +495,7 @@ fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> 
     };
     Ok(RowImages {
         final_rgb,
+        direct,
         ao,
         indirect,
     })
@@ -480,7 +571,12 @@ fn measure(
     let ts = config.settings(width, height, opts.ambient, opts.exposure);
     let es = config.settings(ew, eh, opts.ambient, opts.exposure);
     let ao_ref = cache.ao(scene, &es, opts.ao_rays, opts.ao_seed, progress)?;
-    let ind_ref = cache.indirect(ctx, scene, &es, opts.tile, progress)?;
+    // One exact model for every row: the row's own RSM size would make each row's
+    // reference a different one (and an RSM-size row look error-free against itself).
+    let mut exact_settings = es.clone();
+    exact_settings.shadow_map_size = opts.exact_rsm;
+    let ind_ref = cache.indirect(ctx, scene, &exact_settings, opts.tile, progress)?;
+    let gt_ref = cache.groundtruth(scene, (ew, eh), opts.gt_spp, opts.gt_seed, progress)?;
     progress.message(&format!("{}: {}", scene.name, config.name));
     let same = (width, height) == (ew, eh);
     let (timing, images) = with_renderer(ctx, scene, &ts, |r| {
@@ -497,13 +593,36 @@ fn measure(
         None => with_renderer(ctx, scene, &es, |r| capture(ctx, r, scene))?,
     };
     let mask = &ind_ref.mask;
-    let ao = metrics::errors(&images.ao, &ao_ref.ao, 1, mask).context("AO error")?;
-    let indirect =
+    let exact_indirect =
         metrics::errors(&images.indirect, &ind_ref.exact, 3, mask).context("indirect error")?;
     let reference = ind_ref.compose(&ao_ref.ao, es.indirect.intensity, es.ambient);
     let final_errors =
         metrics::errors(&images.final_rgb, &reference, 3, mask).context("final error")?;
     let flip = metrics::flip_mean(&images.final_rgb, &reference, ew, eh, es.exposure, mask);
+    let pair = |what: &str, test: &[f32], reference: &[f32], channels: usize| {
+        metrics::gt_pair(
+            test,
+            reference,
+            channels,
+            (ew, eh),
+            es.exposure,
+            (&gt_ref.mask, &gt_ref.interior),
+        )
+        .with_context(|| format!("ground-truth {what} error"))
+    };
+    let indirect_term: Vec<f32> = images
+        .final_rgb
+        .iter()
+        .zip(&images.direct)
+        .map(|(f, d)| f - d)
+        .collect();
+    let gt = GtErrors {
+        final_image: pair("final", &images.final_rgb, &gt_ref.final_rgb, 3)?,
+        direct: pair("direct", &images.direct, &gt_ref.direct, 3)?,
+        indirect: pair("indirect", &images.indirect, &gt_ref.irradiance, 3)?,
+        indirect_ao: pair("indirect (AO)", &indirect_term, &gt_ref.indirect, 3)?,
+        ao: pair("AO", &images.ao, &ao_ref.ao, 1)?,
+    };
     Ok(Row {
         scene: scene.name.clone(),
         faces: scene.triangle_count(),
@@ -522,9 +641,10 @@ fn measure(
         fallback_fraction: timing.fallback_fraction,
         error_width: ew,
         error_height: eh,
-        ao,
-        indirect,
-        final_image: FinalErrors {
+        gt,
+        gt_noise: gt_ref.noise,
+        exact_indirect,
+        exact_final: FinalErrors {
             errors: final_errors,
             flip,
         },
@@ -532,16 +652,16 @@ fn measure(
     })
 }
 
-/// Mark the rows on the Pareto front (lower `time_ms`, lower final FLIP) of each
+/// Mark the rows on the Pareto front (lower `time_ms`, lower error by `metric`) of each
 /// scene's sweep group.
-pub fn mark_pareto(rows: &mut [Row]) {
+pub fn mark_pareto(rows: &mut [Row], metric: ParetoMetric) {
     /// (time, error, group key) of a row.
     type Point = (f64, f64, (String, String, u32, u32));
     let snapshot: Vec<Point> = rows
         .iter()
         .map(|r| {
             let key = (r.scene.clone(), r.group.clone(), r.width, r.height);
-            (r.time_ms, r.final_image.flip, key)
+            (r.time_ms, r.pareto_error(metric), key)
         })
         .collect();
     for (i, r) in rows.iter_mut().enumerate() {
@@ -596,7 +716,7 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
         cache.clear_memory();
     }
     progress.finish();
-    mark_pareto(&mut rows);
+    mark_pareto(&mut rows, opts.pareto_metric);
     let mut report = BenchReport {
         meta: Meta {
             command: opts.command_line.clone(),
@@ -608,6 +728,9 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
             frames: opts.frames,
             ao_rays: opts.ao_rays,
             ao_seed: opts.ao_seed,
+            gt_spp: opts.gt_spp,
+            exact_rsm: opts.exact_rsm,
+            pareto_metric: opts.pareto_metric,
             ambient: opts.ambient,
             exposure: opts.exposure,
             sweep_width: opts.width,
@@ -626,6 +749,10 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
         report.outputs = report::write_all(&report, dir)?;
     }
     Ok(report)
+}
+
+fn default_metric() -> ParetoMetric {
+    ParetoMetric::GtFlip
 }
 
 fn nan2() -> [f64; 2] {

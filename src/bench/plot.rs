@@ -6,7 +6,7 @@
 //! Text uses an embedded subset of DejaVu Sans (`DejaVuSans-subset.ttf`, licence in
 //! `DejaVuSans-LICENSE.txt`), so no system fonts are needed.
 
-use super::{Row, TimeBasis};
+use super::{ParetoMetric, Row, TimeBasis};
 use anyhow::{anyhow, Context as _, Result};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -41,14 +41,19 @@ const COLOURS: [RGBColor; 7] = [
 
 /// Draw the plot of the `sweep` rows to `path`; Ok(false) (nothing written) when there
 /// is no sweep row with finite time and error.
-pub fn pareto_plot(path: &Path, rows: &[Row], basis: TimeBasis) -> Result<bool> {
+pub fn pareto_plot(
+    path: &Path,
+    rows: &[Row],
+    basis: TimeBasis,
+    metric: ParetoMetric,
+) -> Result<bool> {
     let rows: Vec<&Row> = rows
         .iter()
         .filter(|r| {
             r.group == "sweep"
                 && r.time_ms.is_finite()
                 && r.time_ms > 0.0
-                && r.final_image.flip.is_finite()
+                && r.pareto_error(metric).is_finite()
         })
         .collect();
     if rows.is_empty() {
@@ -56,7 +61,8 @@ pub fn pareto_plot(path: &Path, rows: &[Row], basis: TimeBasis) -> Result<bool> 
     }
     register_font();
     let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
-    draw(&mut buf, &rows, basis).map_err(|e| anyhow!("cannot draw the Pareto plot: {e}"))?;
+    draw(&mut buf, &rows, basis, metric)
+        .map_err(|e| anyhow!("cannot draw the Pareto plot: {e}"))?;
     image::save_buffer(path, &buf, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8)
         .with_context(|| format!("cannot write {}", path.display()))?;
     Ok(true)
@@ -112,17 +118,25 @@ fn flip_label(v: f64) -> String {
     }
 }
 
-fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
+fn draw(
+    buf: &mut [u8],
+    rows: &[&Row],
+    basis: TimeBasis,
+    metric: ParetoMetric,
+) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let root = BitMapBackend::with_buffer(buf, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
 
     let tmin = rows.iter().map(|r| r.time_ms).fold(f64::INFINITY, f64::min);
     let tmax = rows.iter().map(|r| r.time_ms).fold(0.0, f64::max);
-    let fmax = rows.iter().map(|r| r.final_image.flip).fold(0.0, f64::max);
+    let fmax = rows
+        .iter()
+        .map(|r| r.pareto_error(metric))
+        .fold(0.0, f64::max);
     let fmin = rows
         .iter()
-        .map(|r| r.final_image.flip)
+        .map(|r| r.pareto_error(metric))
         .filter(|&f| f > 0.0)
         .fold(f64::INFINITY, f64::min);
     let (x0, x1) = (tmin / 1.15, tmax * 1.15);
@@ -151,7 +165,12 @@ fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
             TimeBasis::Gpu => "frame time, ms (sum of per-pass median GPU times, log scale)",
             TimeBasis::Wall => "frame time, ms (median CPU wall time per frame, log scale)",
         })
-        .y_desc("mean FLIP of the final image vs reference (log scale)")
+        .y_desc(match metric {
+            ParetoMetric::GtFlip => {
+                "mean FLIP of the final image vs path-traced ground truth (log)"
+            }
+            ParetoMetric::ExactFlip => "mean FLIP of the final image vs the exact RSM model (log)",
+        })
         .label_style((FAMILY, 15))
         .axis_desc_style((FAMILY, 17))
         .x_label_formatter(&|v| tick_label(*v))
@@ -169,7 +188,7 @@ fn draw(buf: &mut [u8], rows: &[&Row], basis: TimeBasis) -> Result<(), String> {
     for (i, scene) in scenes.iter().enumerate() {
         let colour = COLOURS[i % COLOURS.len()];
         let pts: Vec<&&Row> = rows.iter().filter(|r| r.scene == *scene).collect();
-        let xy = |r: &Row| (r.time_ms, r.final_image.flip);
+        let xy = |r: &Row| (r.time_ms, r.pareto_error(metric));
         // Every configuration: hollow circle.
         chart
             .draw_series(

@@ -8,6 +8,11 @@
 //!   materials, camera and light, the resolution, the RSM size, the shadow settings and the
 //!   SPIR-V of the shaders that produce them.
 //!
+//! - the physical ground truth (`reference::groundtruth`, CPU path tracer: direct light and
+//!   one diffuse bounce with visibility), keyed by the scene, the resolution and its fixed
+//!   sample count and seed — one per scene and resolution, independent of every row's
+//!   settings (RSM size included).
+//!
 //! A key is a readable string; the file name carries its 64-bit FNV-1a hash and the file
 //! stores the whole key, so a hash collision is detected and recomputed, not reused.
 
@@ -141,6 +146,8 @@ pub enum RefKind {
     Ao,
     /// Exact-model indirect irradiance + direct light + albedo.
     Indirect,
+    /// Path-traced ground truth.
+    GroundTruth,
 }
 
 /// One reference lookup: what was asked, whether it was computed (else loaded from disk
@@ -190,6 +197,23 @@ impl IndirectRef {
     }
 }
 
+/// The path-traced ground truth of one view (RGB each), its masks and its noise.
+pub struct GtRef {
+    pub width: u32,
+    pub height: u32,
+    pub spp: u32,
+    pub final_rgb: Vec<f32>,
+    pub direct: Vec<f32>,
+    /// Indirect radiance ρ/π · E.
+    pub indirect: Vec<f32>,
+    /// Indirect irradiance E.
+    pub irradiance: Vec<f32>,
+    /// Centre-ray coverage, and interior pixels (`GroundTruth::interior_mask(1)`).
+    pub mask: Vec<bool>,
+    pub interior: Vec<bool>,
+    pub noise: crate::reference::groundtruth::GtNoise,
+}
+
 /// Progress callbacks of a reference computation.
 pub trait RefProgress {
     /// A reference is being computed (`what` describes it).
@@ -203,6 +227,7 @@ pub struct ReferenceCache {
     dir: PathBuf,
     ao: HashMap<String, Arc<AoRef>>,
     indirect: HashMap<String, Arc<IndirectRef>>,
+    gt: HashMap<String, Arc<GtRef>>,
     /// Every lookup, in order.
     pub events: Vec<RefEvent>,
 }
@@ -227,6 +252,7 @@ impl ReferenceCache {
             dir: dir.to_path_buf(),
             ao: HashMap::new(),
             indirect: HashMap::new(),
+            gt: HashMap::new(),
             events: Vec::new(),
         })
     }
@@ -239,6 +265,7 @@ impl ReferenceCache {
     pub fn clear_memory(&mut self) {
         self.ao.clear();
         self.indirect.clear();
+        self.gt.clear();
     }
 
     fn path(&self, prefix: &str, scene: &Scene, key: &str) -> PathBuf {
@@ -412,6 +439,120 @@ impl ReferenceCache {
         });
         let r = Arc::new(r);
         self.indirect.insert(key, r.clone());
+        Ok(r)
+    }
+}
+
+impl ReferenceCache {
+    /// The ground-truth key for `scene` at `width × height` with `spp` samples and `seed`.
+    pub fn gt_key(scene: &Scene, width: u32, height: u32, spp: u32, seed: u64) -> String {
+        format!(
+            "groundtruth v{REFERENCE_VERSION}.{} scene {:016x} {width}x{height} spp {spp} seed {seed} filter center",
+            crate::reference::groundtruth::GT_VERSION,
+            scene_hash(scene),
+        )
+    }
+
+    /// The path-traced ground truth of `scene` at `width × height` (pixel centres), with
+    /// `spp` samples per pixel.
+    pub fn groundtruth(
+        &mut self,
+        scene: &Scene,
+        (width, height): (u32, u32),
+        spp: u32,
+        seed: u64,
+        progress: &dyn RefProgress,
+    ) -> Result<Arc<GtRef>> {
+        use crate::reference::groundtruth::{self as gt, GtNoise, GtParams, PixelFilter};
+        let key = Self::gt_key(scene, width, height, spp, seed);
+        if let Some(r) = self.gt.get(&key) {
+            return Ok(r.clone());
+        }
+        let path = self.path("groundtruth", scene, &key);
+        let noise_path = path.with_extension("noise.json");
+        let t0 = std::time::Instant::now();
+        let noise: Option<GtNoise> = std::fs::read_to_string(&noise_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let loaded = noise.and_then(|noise| {
+            let (w, h, mut planes) = read_planes(&path, &key)?;
+            if (w, h) != (width, height) {
+                return None;
+            }
+            let mut take = |name: &str, channels: u32| {
+                let i = planes.iter().position(|p| p.0 == name && p.1 == channels)?;
+                Some(std::mem::take(&mut planes[i].2))
+            };
+            let flag = |v: Vec<f32>| v.iter().map(|&m| m > 0.5).collect();
+            Some(GtRef {
+                width,
+                height,
+                spp,
+                final_rgb: take("final", 3)?,
+                direct: take("direct", 3)?,
+                indirect: take("indirect", 3)?,
+                irradiance: take("irradiance", 3)?,
+                mask: flag(take("mask", 1)?),
+                interior: flag(take("interior", 1)?),
+                noise,
+            })
+        });
+        let (r, computed) = match loaded {
+            Some(r) => (r, false),
+            None => {
+                progress.reference_started(&format!(
+                    "{}: ground truth {width}x{height}, {spp} samples/pixel",
+                    scene.name
+                ));
+                let params = GtParams {
+                    spp,
+                    seed,
+                    filter: PixelFilter::Center,
+                };
+                params.validate().map_err(anyhow::Error::msg)?;
+                let g = gt::render(scene, width, height, &params, false);
+                let flags = |m: &[bool]| m.iter().map(|&b| b as u8 as f32).collect::<Vec<_>>();
+                let r = GtRef {
+                    width,
+                    height,
+                    spp: g.spp,
+                    final_rgb: rgb(&g.final_rgba),
+                    direct: rgb(&g.direct),
+                    indirect: rgb(&g.indirect),
+                    irradiance: rgb(&g.irradiance),
+                    interior: g.interior_mask(1),
+                    mask: g.mask.clone(),
+                    noise: g.noise,
+                };
+                write_planes(
+                    &path,
+                    &key,
+                    width,
+                    height,
+                    &[
+                        ("final", 3, &r.final_rgb),
+                        ("direct", 3, &r.direct),
+                        ("indirect", 3, &r.indirect),
+                        ("irradiance", 3, &r.irradiance),
+                        ("mask", 1, &flags(&r.mask)),
+                        ("interior", 1, &flags(&r.interior)),
+                    ],
+                )?;
+                std::fs::write(&noise_path, serde_json::to_string(&r.noise)?)
+                    .with_context(|| format!("cannot write {}", noise_path.display()))?;
+                (r, true)
+            }
+        };
+        self.events.push(RefEvent {
+            kind: RefKind::GroundTruth,
+            scene: scene.name.clone(),
+            key: key.clone(),
+            path,
+            computed,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+        let r = Arc::new(r);
+        self.gt.insert(key, r.clone());
         Ok(r)
     }
 }

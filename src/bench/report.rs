@@ -3,7 +3,7 @@
 //! `results.md` (the reproduction of Table 5.1, the geometry-independence table, the
 //! Pareto plot and the sweep tables).
 
-use super::{BenchReport, Row};
+use super::{BenchReport, FinalErrors, Row};
 use crate::passes::indirect::Weights;
 use crate::passes::ssao::Blur;
 use anyhow::{Context as _, Result};
@@ -82,28 +82,40 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
     .map(|s| s.to_string())
     .collect();
     h.extend(passes.iter().map(|p| format!("{p}_ms")));
-    for s in [
-        "fallback_fraction",
-        "error_width",
-        "error_height",
-        "ao_rmse",
-        "ao_rel_rmse",
-        "ao_psnr_db",
-        "ao_mae",
-        "indirect_rmse",
-        "indirect_rel_rmse",
-        "indirect_psnr_db",
-        "indirect_mae",
-        "final_rmse",
-        "final_rel_rmse",
-        "final_psnr_db",
-        "final_mae",
-        "final_flip",
-        "pareto",
-    ] {
+    for s in ["fallback_fraction", "error_width", "error_height"] {
         h.push(s.into());
     }
+    for (img, _) in super::GtErrors::default().images() {
+        for suffix in ["", "_interior"] {
+            for m in METRICS {
+                h.push(format!("gt_{img}_{m}{suffix}"));
+            }
+        }
+    }
+    for s in ["gt_noise_final", "gt_noise_indirect", "gt_noise_irradiance"] {
+        h.push(s.into());
+    }
+    for img in ["exact_indirect", "exact_final"] {
+        for m in &METRICS[..4] {
+            h.push(format!("{img}_{m}"));
+        }
+    }
+    h.push("exact_final_flip".into());
+    h.push("pareto".into());
     h
+}
+
+/// The error columns of one image, in order.
+const METRICS: [&str; 5] = ["rmse", "rel_rmse", "psnr_db", "mae", "flip"];
+
+fn metric_values(e: &FinalErrors) -> [f64; 5] {
+    [
+        e.errors.rmse,
+        e.errors.rel_rmse,
+        e.errors.psnr_db,
+        e.errors.mae,
+        e.flip,
+    ]
 }
 
 /// Write every row as CSV (times in ms; a pass a row does not run is an empty cell).
@@ -139,27 +151,24 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         for p in &passes {
             rec.push(r.pass_ms(p).map(|v| v.to_string()).unwrap_or_default());
         }
-        let f = &r.final_image;
-        for v in [
+        let mut values = vec![
             r.fallback_fraction,
             r.error_width as f64,
             r.error_height as f64,
-            r.ao.rmse,
-            r.ao.rel_rmse,
-            r.ao.psnr_db,
-            r.ao.mae,
-            r.indirect.rmse,
-            r.indirect.rel_rmse,
-            r.indirect.psnr_db,
-            r.indirect.mae,
-            f.errors.rmse,
-            f.errors.rel_rmse,
-            f.errors.psnr_db,
-            f.errors.mae,
-            f.flip,
-        ] {
-            rec.push(v.to_string());
+        ];
+        for (_, pair) in r.gt.images() {
+            values.extend(metric_values(&pair.all));
+            values.extend(metric_values(&pair.interior));
         }
+        values.extend([
+            r.gt_noise.final_image,
+            r.gt_noise.indirect,
+            r.gt_noise.irradiance,
+        ]);
+        let ex = &r.exact_indirect;
+        values.extend([ex.rmse, ex.rel_rmse, ex.psnr_db, ex.mae]);
+        values.extend(metric_values(&r.exact_final));
+        rec.extend(values.iter().map(|v| v.to_string()));
         rec.push(r.pareto.to_string());
         w.write_record(&rec)?;
     }
@@ -188,7 +197,12 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     write_csv(&csv, &report.rows)?;
     out.push(csv);
     let plot = dir.join("pareto.png");
-    if super::plot::pareto_plot(&plot, &report.rows, report.meta.time_basis)? {
+    if super::plot::pareto_plot(
+        &plot,
+        &report.rows,
+        report.meta.time_basis,
+        report.meta.pareto_metric,
+    )? {
         out.push(plot);
     }
     let has_table = report.rows.iter().any(|r| r.group == "table");
@@ -286,11 +300,11 @@ fn header(report: &BenchReport, title: &str) -> String {
 
 fn sweep_table(rows: &[&Row]) -> String {
     let mut s = String::from(
-        "| config | GPU ms | wall ms | SSAO ms | indirect ms | fallback % | AO rel RMSE | indirect rel RMSE | final rel RMSE | final PSNR dB | FLIP | Pareto |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+        "| config | GPU ms | wall ms | SSAO ms | indirect ms | fallback % | GT final FLIP | GT final rel RMSE (interior) | GT indirect rel RMSE (interior) | GT direct rel RMSE (interior) | AO rel RMSE | sampling: indirect rel RMSE vs exact | Pareto |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
     );
     for r in rows {
-        let f = &r.final_image;
+        let g = &r.gt;
         let name = if r.config.thesis {
             format!("**{}**", r.config.name)
         } else {
@@ -298,17 +312,21 @@ fn sweep_table(rows: &[&Row]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {} |",
+            "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} | {} |",
             r.frame_ms,
             r.frame_wall_ms,
             fmt_ms(ssao_ms(r)),
             fmt_ms(indirect_ms(r)),
             100.0 * r.fallback_fraction,
-            r.ao.rel_rmse,
-            r.indirect.rel_rmse,
-            f.errors.rel_rmse,
-            f.errors.psnr_db,
-            f.flip,
+            g.final_image.all.flip,
+            g.final_image.all.errors.rel_rmse,
+            g.final_image.interior.errors.rel_rmse,
+            g.indirect.all.errors.rel_rmse,
+            g.indirect.interior.errors.rel_rmse,
+            g.direct.all.errors.rel_rmse,
+            g.direct.interior.errors.rel_rmse,
+            g.ao.all.errors.rel_rmse,
+            r.exact_indirect.rel_rmse,
             if r.pareto { "●" } else { "" }
         );
     }
@@ -377,6 +395,8 @@ fn noise_text(report: &BenchReport) -> String {
 
 /// Pareto-optimal configurations per scene and where the thesis' ones stand.
 fn pareto_text(report: &BenchReport) -> String {
+    let metric = report.meta.pareto_metric;
+    let err = |r: &Row| r.pareto_error(metric);
     let mut s = String::new();
     for scene in scenes(&report.rows) {
         let rows = sweep_rows(&report.rows, &scene);
@@ -390,13 +410,15 @@ fn pareto_text(report: &BenchReport) -> String {
             .map(|r| {
                 format!(
                     "{} ({:.1} ms, FLIP {:.4})",
-                    r.config.name, r.time_ms, r.final_image.flip
+                    r.config.name,
+                    r.time_ms,
+                    err(r)
                 )
             })
             .collect();
         let _ = writeln!(s, "- **{scene}** — Pareto-optimal: {}.", names.join(", "));
         for t in rows.iter().filter(|r| r.config.thesis) {
-            let (ms, flip) = (t.time_ms, t.final_image.flip);
+            let (ms, flip) = (t.time_ms, err(t));
             if t.pareto {
                 let _ = writeln!(
                     s,
@@ -409,18 +431,18 @@ fn pareto_text(report: &BenchReport) -> String {
             let better = front
                 .iter()
                 .filter(|f| f.time_ms <= ms)
-                .min_by(|a, b| a.final_image.flip.total_cmp(&b.final_image.flip));
+                .min_by(|a, b| err(a).total_cmp(&err(b)));
             let faster = front
                 .iter()
-                .filter(|f| f.final_image.flip <= flip)
+                .filter(|f| err(f) <= flip)
                 .min_by(|a, b| a.time_ms.total_cmp(&b.time_ms));
             let mut parts = Vec::new();
             if let Some(b) = better {
                 parts.push(format!(
                     "{} reaches FLIP {:.4} ({:+.0} %) in {:.1} ms",
                     b.config.name,
-                    b.final_image.flip,
-                    100.0 * (b.final_image.flip / flip - 1.0),
+                    err(b),
+                    100.0 * (err(b) / flip - 1.0),
                     b.time_ms
                 ));
             }
@@ -443,14 +465,21 @@ fn pareto_text(report: &BenchReport) -> String {
     s
 }
 
-const REFERENCES_NOTE: &str = "References: AO is ray traced on the CPU (`reference::ao`, the same radius and \
-linear falloff as SSAO); the indirect reference is the exact model, Eq. 2 summed over every texel of the row's own \
-RSM at every pixel (GPU), so the indirect error is the error of sampling (Eq. 3) and interpolation against the \
-model they approximate, not against a path tracer; the reference final image is composed like the renderer's \
-composite, direct + albedo · (E_exact · intensity/π + ambient) · AO_ref, with the direct light and albedo of the \
-same RSM size. RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over \
-the pixels covered by geometry; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB \
-final images, averaged over the same pixels.\n";
+const REFERENCES_NOTE: &str = "References. **Ground truth** (`gt_*`, the errors that rank rows): one path-traced \
+image per scene and resolution (`bounce reference groundtruth`: CPU, direct light and exactly one diffuse bounce, \
+both with shadow rays, rays through pixel centres, float albedo), rendered once with a fixed sample count and \
+independent of every row's settings; its own noise (relative RMS error from its two half-sample images) is listed \
+with it. Rows are compared on the final image, the direct light (shadow-map error), the indirect irradiance E \
+(`--view indirect`, no AO), the indirect term as composited (final − direct = albedo · E/π · AO) against the true \
+indirect radiance, and the AO against the ray-traced AO (`reference::ao`, the same radius and linear falloff as \
+SSAO). Each on all geometry pixels and, in parentheses or the `_interior` columns, on interior pixels (no \
+silhouette, crease or depth step within one pixel), where a pixel-centre rasterizer and the reference are \
+comparable pixel for pixel. **Sampling error** (`exact_*`): the indirect irradiance against the exact model, Eq. 2 \
+summed over every texel of an RSM of one fixed size for all rows, i.e. the error of sampling (Eq. 3) and \
+interpolation against the model they approximate, blind to the model's own bias (no visibility for pixel \
+lights). RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over the \
+pixels named; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB images, averaged \
+over the same pixels.\n";
 
 /// `summary.md`: header and one sweep table per scene.
 pub fn summary_markdown(report: &BenchReport) -> String {
@@ -565,7 +594,7 @@ pub fn fps_drop_percent(dl_ms: f64, ind_ms: f64) -> f64 {
 
 fn table51(report: &BenchReport) -> String {
     let mut s = String::from(
-        "| Scene (faces) | Resolution | SSAO samples | DL+SSAO ms (fps) | RSM samples | Low-res | Indirect ms (fps) | +% | Thesis fps DL / ind / +% | AO rel RMSE | Indirect rel RMSE | Final rel RMSE | Final PSNR dB | FLIP |\n\
+        "| Scene (faces) | Resolution | SSAO samples | DL+SSAO ms (fps) | RSM samples | Low-res | Indirect ms (fps) | +% | Thesis fps DL / ind / +% | AO rel RMSE | GT indirect rel RMSE (interior) | GT final rel RMSE (interior) | GT final FLIP | sampling: indirect vs exact |\n\
          |---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let rows: Vec<&Row> = report.rows.iter().filter(|r| r.group == "table").collect();
@@ -587,7 +616,7 @@ fn table51(report: &BenchReport) -> String {
                 let thesis = thesis_entry(&scene, &res, c.rsm_samples)
                     .map(|(a, b, p)| format!("{a} / {b} / {p}"))
                     .unwrap_or_else(|| "–".into());
-                let f = &r.final_image;
+                let g = &r.gt;
                 let (scene_cell, res_cell, dl_cell, ssao_cell) = if k == 0 {
                     (
                         format!("{scene} ({})", r.faces),
@@ -600,16 +629,18 @@ fn table51(report: &BenchReport) -> String {
                 };
                 let _ = writeln!(
                     s,
-                    "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} |",
+                    "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} |",
                     c.rsm_samples,
                     r.time_ms,
                     1000.0 / r.time_ms,
                     fps_drop_percent(dl.time_ms, r.time_ms),
-                    r.ao.rel_rmse,
-                    r.indirect.rel_rmse,
-                    f.errors.rel_rmse,
-                    f.errors.psnr_db,
-                    f.flip
+                    g.ao.all.errors.rel_rmse,
+                    g.indirect.all.errors.rel_rmse,
+                    g.indirect.interior.errors.rel_rmse,
+                    g.final_image.all.errors.rel_rmse,
+                    g.final_image.interior.errors.rel_rmse,
+                    g.final_image.all.flip,
+                    r.exact_indirect.rel_rmse
                 );
             }
         }

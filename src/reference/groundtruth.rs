@@ -40,6 +40,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+/// Bump when what the ground truth computes changes (invalidates cached references).
+pub const GT_VERSION: u32 = 1;
+
 /// Most samples per pixel accepted.
 pub const MAX_SPP: u32 = 1 << 20;
 
