@@ -403,7 +403,7 @@ impl<'a> Tracer<'a> {
         let d = d2.sqrt();
         let l = to / d;
         let cos = s.n.dot(l);
-        if !(cos > 0.0) {
+        if cos.is_nan() || cos <= 0.0 {
             return (Vec3::ZERO, None);
         }
         let f = light.factor(-l);
