@@ -296,6 +296,15 @@ pub struct Row {
     pub exact_indirect: Errors,
     /// The final image against the one composed from the exact model.
     pub exact_final: FinalErrors,
+    /// Model bias: the exact model's irradiance (the RSM sum without visibility) against
+    /// the ground truth's — the floor no sampling setting can get below.
+    pub model_bias: GtPair,
+    /// Mean indirect irradiance over the geometry pixels, relative to the ground truth's:
+    /// this row's, and the exact model's (1 = the right amount of bounced light).
+    #[serde(deserialize_with = "f64_or_nan")]
+    pub indirect_ratio: f64,
+    #[serde(deserialize_with = "f64_or_nan")]
+    pub model_ratio: f64,
     /// On the Pareto front of its scene's sweep (frame time, `Meta::pareto_metric`).
     pub pareto: bool,
 }
@@ -616,6 +625,23 @@ fn measure(
         .zip(&images.direct)
         .map(|(f, d)| f - d)
         .collect();
+    let mean = |v: &[f32]| {
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for (p, &m) in v.chunks_exact(3).zip(&gt_ref.mask) {
+            if m {
+                sum += (p[0] + p[1] + p[2]) as f64;
+                n += 1;
+            }
+        }
+        sum / n.max(1) as f64
+    };
+    let truth = mean(&gt_ref.irradiance);
+    let (indirect_ratio, model_ratio) = if truth > 0.0 {
+        (mean(&images.indirect) / truth, mean(&ind_ref.exact) / truth)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    let model_bias = pair("model bias", &ind_ref.exact, &gt_ref.irradiance, 3)?;
     let gt = GtErrors {
         final_image: pair("final", &images.final_rgb, &gt_ref.final_rgb, 3)?,
         direct: pair("direct", &images.direct, &gt_ref.direct, 3)?,
@@ -648,6 +674,9 @@ fn measure(
             errors: final_errors,
             flip,
         },
+        model_bias,
+        indirect_ratio,
+        model_ratio,
         pareto: false,
     })
 }

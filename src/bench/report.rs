@@ -289,6 +289,17 @@ fn header(report: &BenchReport, title: &str) -> String {
                 "the median CPU wall time of record + submit + wait per frame",
         }
     );
+    let _ = writeln!(
+        s,
+        "- References: path-traced ground truth with {} samples per pixel (pixel centres; its noise is \
+         in the error budget and the `gt_noise_*` columns), exact RSM model at RSM {}²; Pareto front by {}",
+        m.gt_spp,
+        m.exact_rsm,
+        match m.pareto_metric {
+            super::ParetoMetric::GtFlip => "the final image's FLIP against the ground truth",
+            super::ParetoMetric::ExactFlip => "the final image's FLIP against the exact model",
+        }
+    );
     if m.device_type.to_ascii_lowercase().contains("cpu") || m.device.contains("llvmpipe") {
         s += "- **These are lavapipe (CPU) numbers**: Mesa's software Vulkan rasterizer on a 2-core \
               CPU, not a GPU. Absolute times are 1-3 orders of magnitude above a GPU's and the ratios \
@@ -481,10 +492,63 @@ lights). RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1,
 pixels named; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB images, averaged \
 over the same pixels.\n";
 
+/// The error budget of each scene's base configuration (the sweep's `base` row, else the
+/// first indirect Table 5.1 row): what the ground truth's error is made of.
+fn error_budget(report: &BenchReport) -> String {
+    let mut s = String::from(
+        "| scene | at | config | GT noise (indirect) | model bias: exact vs GT, indirect rel RMSE (interior) | \
+         exact / GT light | sampling + interpolation: row vs exact | total: row vs GT, indirect rel RMSE (interior) | \
+         row / GT light | shadow map: direct vs GT (interior) | AO vs ray-traced | final vs GT: rel RMSE (interior), FLIP |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for scene in scenes(&report.rows) {
+        let here: Vec<&Row> = report.rows.iter().filter(|r| r.scene == scene).collect();
+        let base = here
+            .iter()
+            .find(|r| r.group == "sweep" && r.config.name == "base")
+            .or_else(|| here.iter().find(|r| r.config.indirect));
+        let Some(r) = base else { continue };
+        let g = &r.gt;
+        let _ = writeln!(
+            s,
+            "| {scene} | {}x{} | {} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.4} | {:.4} ({:.4}), {:.4} |",
+            r.error_width,
+            r.error_height,
+            r.config.name,
+            r.gt_noise.irradiance,
+            r.model_bias.all.errors.rel_rmse,
+            r.model_bias.interior.errors.rel_rmse,
+            r.model_ratio,
+            r.exact_indirect.rel_rmse,
+            g.indirect.all.errors.rel_rmse,
+            g.indirect.interior.errors.rel_rmse,
+            r.indirect_ratio,
+            g.direct.all.errors.rel_rmse,
+            g.direct.interior.errors.rel_rmse,
+            g.ao.all.errors.rel_rmse,
+            g.final_image.all.errors.rel_rmse,
+            g.final_image.interior.errors.rel_rmse,
+            g.final_image.all.flip,
+        );
+    }
+    s
+}
+
+const BUDGET_NOTE: &str = "What each scene's indirect-light error against the path-traced ground truth is made of, \
+for its base configuration: the **model bias** (the exact RSM model — Eq. 2 over every texel, pixel lights without \
+visibility — against the ground truth: no sample count gets below it), the **sampling and interpolation** error \
+(the row against the exact model), and their **total** (the row against the ground truth); beside them the \
+**shadow-map** error of the direct light and the **AO** error. \"light\" columns: mean indirect irradiance over the \
+geometry relative to the ground truth's (above 1: light leaks through occluders). The ground truth's own noise is \
+the first column: differences below it are not significant.\n\n";
+
 /// `summary.md`: header and one sweep table per scene.
 pub fn summary_markdown(report: &BenchReport) -> String {
     let mut s = header(report, &format!("bounce bench ({:?})", report.meta.preset));
     s += REFERENCES_NOTE;
+    s += "\n## Error budget against the ground truth\n\n";
+    s += BUDGET_NOTE;
+    s += &error_budget(report);
     s += "\n## Sweep\n\n";
     s += &sweep_sections(report);
     s += "## Pareto front (frame time vs final-image FLIP)\n\n![Pareto plot](pareto.png)\n\n";
@@ -755,8 +819,9 @@ pub fn results_markdown(report: &BenchReport) -> String {
             s,
             "Timings at full resolution; RSM {}² (the thesis does not state its RSM size), SSAO {} samples with the \
              thesis' {} blur, the thesis' ξ1² sample weights (`--rsm-weights {}`), interpolation from 1/{} resolution. \
-             **The error columns are measured at a reduced resolution** — {} (same settings, same RSM; the exact \
-             reference at full resolution would take hours here) — and the thesis has no error columns. \
+             **The error columns are measured at a reduced resolution** — {} (same settings) — against the \
+             path-traced ground truth (indirect irradiance and final image; in parentheses on interior pixels) and, in \
+             the last column, against the exact RSM model (the sampling error); the thesis has no error columns. \
              fps = 1000 / frame ms ({}); \"+%\" is computed as in the thesis, the fps drop \
              (fps_DL − fps_ind) / fps_DL · 100. The thesis' own numbers (GTX 295, its face counts: Ford 11,878, \
              Windmill 50,176, Bunny 130,196, Buddha 86,138) are given for comparison.\n",
@@ -773,6 +838,9 @@ pub fn results_markdown(report: &BenchReport) -> String {
         );
     }
     s += &table51(report);
+    s += "\n## Error budget against the ground truth\n\n";
+    s += BUDGET_NOTE;
+    s += &error_budget(report);
     s += "\n## Geometry independence (thesis §5: \"the performance does not depend on the geometry complexity\")\n\n";
     s += "Per-pass GPU time of the 200-sample configuration against the face count. The screen-space passes \
           (SSAO, blur, gather, interpolation, fallback, composite) should not depend on the face count; the RSM and \
@@ -789,7 +857,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
               interpolation, unbiased weights, SSAO 16 with the bilateral blur, RSM 256²), plus the thesis' \
               configurations (**bold**; ξ1² weights, box blur). Filled markers: Pareto-optimal (no other \
               configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
-              ![Pareto plot: frame time against final-image FLIP](pareto.png)\n\n";
+              ![Pareto plot: frame time against final-image FLIP vs the ground truth](pareto.png)\n\n";
         s += &noise_text(report);
         s += &pareto_text(report);
         s += "\n";
