@@ -226,7 +226,7 @@ fn one_fixed_reference_for_rows_of_every_rsm_size() {
     let ctx = context();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
-    (o.frames, o.width, o.height) = (1, 64, 64);
+    (o.frames, o.width, o.height, o.rounds) = (1, 64, 64, 2);
     let mut small = Config::base(64);
     small.name = "rsm-size=64".into();
     o.configs = vec![Config::base(128), small, Config::base(256)];
@@ -262,6 +262,13 @@ fn one_fixed_reference_for_rows_of_every_rsm_size() {
     // sampling error is above RSM 128's, whose own RSM is the reference's.
     assert!(e[1].1 > e[0].1, "{e:?}");
     for r in &report.rows {
+        // Two timing rounds: the reported time is their median, between min and max.
+        assert_eq!(r.round_ms.len(), 2);
+        assert!(
+            r.time_min_ms <= r.time_ms && r.time_ms <= r.time_max_ms,
+            "{r:?}"
+        );
+        assert!(r.time_min_ms > 0.0 && r.passes.iter().all(|p| p.ms > 0.0));
         assert!(r.gt_noise.irradiance > 0.0 && r.gt_noise.irradiance < 0.2);
         // The front is by ground-truth FLIP: no row dominates a marked one.
         if r.pareto {

@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// Timed frames per configuration, after one warm-up frame (default 5; quick 3).
     #[arg(long)]
     pub frames: Option<u32>,
+    /// Timing rounds: every row is timed once per round, alternating over all rows, and
+    /// reports the median, minimum and maximum (default 3; 1 with --quick).
+    #[arg(long)]
+    pub rounds: Option<u32>,
     /// Sweep resolution (default 512×512; quick 96×96; thesis 256×256).
     #[arg(long)]
     pub width: Option<u32>,
@@ -148,6 +152,12 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
             bail!("--frames must be at least 1");
         }
         o.frames = f;
+    }
+    if let Some(r) = a.rounds {
+        if !(1..=100).contains(&r) {
+            bail!("--rounds = {r} must be within 1..=100");
+        }
+        o.rounds = r;
     }
     let rsm = a
         .rsm_size

@@ -111,6 +111,10 @@ pub struct BenchOptions {
     pub height: u32,
     /// Timed frames per row (after one warm-up frame).
     pub frames: u32,
+    /// Timing rounds: every row is timed once per round, the rounds alternating over all
+    /// rows (so slow drift of the machine's load spreads over every row), and reports the
+    /// median, minimum and maximum of its rounds. Errors are measured once.
+    pub rounds: u32,
     /// The sweep rows (may be empty).
     pub configs: Vec<Config>,
     /// Table 5.1 part: resolutions × `table_configs` (empty: none).
@@ -145,6 +149,7 @@ impl BenchOptions {
             width: 512,
             height: 512,
             frames: 5,
+            rounds: 3,
             configs: sweep(&Config::base(256), &Axis::ALL, true),
             table: Vec::new(),
             table_configs: Vec::new(),
@@ -169,6 +174,7 @@ impl BenchOptions {
                 width: 96,
                 height: 96,
                 frames: 3,
+                rounds: 1,
                 configs: quick_configs(&Config::base(128)),
                 gt_spp: 128,
                 exact_rsm: 128,
@@ -271,9 +277,17 @@ pub struct Row {
     pub width: u32,
     pub height: u32,
     pub frames: u32,
-    /// The frame time the plot, Pareto front and tables use (`Meta::time_basis`).
+    /// The frame time the plot, Pareto front and tables use (`Meta::time_basis`): the
+    /// median over the rounds of each round's median frame.
     #[serde(deserialize_with = "f64_or_nan")]
     pub time_ms: f64,
+    /// The fastest and the slowest round, and every round's time (same basis).
+    #[serde(deserialize_with = "f64_or_nan", default = "nan")]
+    pub time_min_ms: f64,
+    #[serde(deserialize_with = "f64_or_nan", default = "nan")]
+    pub time_max_ms: f64,
+    #[serde(default)]
+    pub round_ms: Vec<f64>,
     /// Sum of the per-pass median GPU times.
     #[serde(deserialize_with = "f64_or_nan")]
     pub frame_ms: f64,
@@ -310,6 +324,46 @@ pub struct Row {
 }
 
 impl Row {
+    /// Set the times from one or more rounds: each figure is the median over the rounds
+    /// (of the per-round medians), with the basis' minimum and maximum.
+    fn set_timing(&mut self, rounds: &[Timing], basis: TimeBasis) {
+        let med = |f: &dyn Fn(&Timing) -> f64| {
+            crate::output::median(&rounds.iter().map(f).collect::<Vec<_>>())
+        };
+        let of = |t: &Timing| match basis {
+            TimeBasis::Gpu => t.frame_ms,
+            TimeBasis::Wall => t.frame_wall_ms,
+        };
+        self.round_ms = rounds.iter().map(of).collect();
+        self.time_ms = med(&of);
+        self.time_min_ms = self.round_ms.iter().copied().fold(f64::INFINITY, f64::min);
+        self.time_max_ms = self
+            .round_ms
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.frame_ms = med(&|t| t.frame_ms);
+        self.frame_wall_ms = med(&|t| t.frame_wall_ms);
+        self.passes = rounds
+            .first()
+            .map(|first| {
+                first
+                    .passes
+                    .iter()
+                    .map(|p| PassTime {
+                        name: p.name.clone(),
+                        ms: med(&|t| {
+                            t.passes
+                                .iter()
+                                .find(|q| q.name == p.name)
+                                .map_or(f64::NAN, |q| q.ms)
+                        }),
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+    }
+
     /// The error the Pareto front ranks by.
     pub fn pareto_error(&self, m: ParetoMetric) -> f64 {
         match m {
@@ -335,6 +389,9 @@ pub struct Meta {
     /// What `Row::time_ms` is.
     pub time_basis: TimeBasis,
     pub frames: u32,
+    /// Timing rounds per row (`BenchOptions::rounds`).
+    #[serde(default)]
+    pub rounds: u32,
     pub ao_rays: u32,
     pub ao_seed: u64,
     #[serde(default)]
@@ -511,6 +568,7 @@ fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> 
 }
 
 /// Timed frames of one configuration.
+#[derive(Clone)]
 struct Timing {
     passes: Vec<PassTime>,
     frame_ms: f64,
@@ -576,7 +634,7 @@ fn measure(
     opts: &BenchOptions,
     cache: &mut ReferenceCache,
     progress: &Progress,
-) -> Result<Row> {
+) -> Result<(Row, Timing)> {
     let ts = config.settings(width, height, opts.ambient, opts.exposure);
     let es = config.settings(ew, eh, opts.ambient, opts.exposure);
     let ao_ref = cache.ao(scene, &es, opts.ao_rays, opts.ao_seed, progress)?;
@@ -649,7 +707,7 @@ fn measure(
         indirect_ao: pair("indirect (AO)", &indirect_term, &gt_ref.indirect, 3)?,
         ao: pair("AO", &images.ao, &ao_ref.ao, 1)?,
     };
-    Ok(Row {
+    let mut row = Row {
         scene: scene.name.clone(),
         faces: scene.triangle_count(),
         group: group.into(),
@@ -657,13 +715,13 @@ fn measure(
         width,
         height,
         frames: opts.frames,
-        time_ms: match opts.time_basis {
-            TimeBasis::Gpu => timing.frame_ms,
-            TimeBasis::Wall => timing.frame_wall_ms,
-        },
-        frame_ms: timing.frame_ms,
-        frame_wall_ms: timing.frame_wall_ms,
-        passes: timing.passes,
+        time_ms: f64::NAN,
+        time_min_ms: f64::NAN,
+        time_max_ms: f64::NAN,
+        round_ms: Vec::new(),
+        frame_ms: f64::NAN,
+        frame_wall_ms: f64::NAN,
+        passes: Vec::new(),
         fallback_fraction: timing.fallback_fraction,
         error_width: ew,
         error_height: eh,
@@ -678,7 +736,9 @@ fn measure(
         indirect_ratio,
         model_ratio,
         pareto: false,
-    })
+    };
+    row.set_timing(std::slice::from_ref(&timing), opts.time_basis);
+    Ok((row, timing))
 }
 
 /// Mark the rows on the Pareto front (lower `time_ms`, lower error by `metric`) of each
@@ -711,38 +771,50 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
     let load0 = load_average();
     let mut cache = ReferenceCache::new(&opts.cache_dir)?;
     let progress = Progress::new(opts.row_count(scenes.len()) as u64, opts.progress);
-    let mut rows = Vec::new();
-    for scene in scenes {
+    // Every row in order: (scene index, configuration, group, timing size, error size).
+    let mut plan: Vec<(usize, &Config, &str, (u32, u32), (u32, u32))> = Vec::new();
+    for (k, _) in scenes.iter().enumerate() {
+        let size = (opts.width, opts.height);
         for c in &opts.configs {
-            let size = (opts.width, opts.height);
-            let row = measure(
-                ctx, scene, c, "sweep", size, size, opts, &mut cache, &progress,
-            )
-            .with_context(|| format!("{}: {}", scene.name, c.name))?;
-            progress.row_done(&row);
-            rows.push(row);
+            plan.push((k, c, "sweep", size, size));
         }
         for t in &opts.table {
             for c in &opts.table_configs {
-                let row = measure(
-                    ctx,
-                    scene,
-                    c,
-                    "table",
-                    (t.width, t.height),
-                    (t.error_width, t.error_height),
-                    opts,
-                    &mut cache,
-                    &progress,
-                )
-                .with_context(|| {
-                    format!("{}: {} at {}x{}", scene.name, c.name, t.width, t.height)
-                })?;
-                progress.row_done(&row);
-                rows.push(row);
+                let e = (t.error_width, t.error_height);
+                plan.push((k, c, "table", (t.width, t.height), e));
             }
         }
-        cache.clear_memory();
+    }
+    let mut rows = Vec::new();
+    let mut timings: Vec<Vec<Timing>> = Vec::new();
+    for (i, &(k, c, group, size, esize)) in plan.iter().enumerate() {
+        let scene = &scenes[k];
+        let (row, timing) = measure(
+            ctx, scene, c, group, size, esize, opts, &mut cache, &progress,
+        )
+        .with_context(|| format!("{}: {} at {}x{}", scene.name, c.name, size.0, size.1))?;
+        progress.row_done(&row);
+        rows.push(row);
+        timings.push(vec![timing]);
+        if plan.get(i + 1).is_none_or(|next| next.0 != k) {
+            cache.clear_memory();
+        }
+    }
+    // Rounds 2..: time every row again, in the same order.
+    for round in 2..=opts.rounds {
+        progress.message(&format!("timing round {round}/{}", opts.rounds));
+        for (i, &(k, c, _, (w, h), _)) in plan.iter().enumerate() {
+            let scene = &scenes[k];
+            let ts = c.settings(w, h, opts.ambient, opts.exposure);
+            let t = with_renderer(ctx, scene, &ts, |r| {
+                time_frames(ctx, scene, r, &ts, opts.frames)
+            })
+            .with_context(|| format!("{}: {} round {round}", scene.name, c.name))?;
+            timings[i].push(t);
+        }
+    }
+    for (row, t) in rows.iter_mut().zip(&timings) {
+        row.set_timing(t, opts.time_basis);
     }
     progress.finish();
     mark_pareto(&mut rows, opts.pareto_metric);
@@ -755,6 +827,7 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
             date_utc: utc_date(),
             time_basis: opts.time_basis,
             frames: opts.frames,
+            rounds: opts.rounds,
             ao_rays: opts.ao_rays,
             ao_seed: opts.ao_seed,
             gt_spp: opts.gt_spp,
@@ -778,6 +851,10 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
         report.outputs = report::write_all(&report, dir)?;
     }
     Ok(report)
+}
+
+fn nan() -> f64 {
+    f64::NAN
 }
 
 fn default_metric() -> ParetoMetric {

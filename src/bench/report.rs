@@ -75,6 +75,9 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "height",
         "frames",
         "time_ms",
+        "time_min_ms",
+        "time_max_ms",
+        "rounds",
         "frame_ms",
         "frame_wall_ms",
     ]
@@ -145,6 +148,9 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             r.height.to_string(),
             r.frames.to_string(),
             r.time_ms.to_string(),
+            r.time_min_ms.to_string(),
+            r.time_max_ms.to_string(),
+            r.round_ms.len().to_string(),
             r.frame_ms.to_string(),
             r.frame_wall_ms.to_string(),
         ];
@@ -276,8 +282,10 @@ fn header(report: &BenchReport, title: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians); validation messages: {}",
-        m.seconds, m.frames, m.validation_messages
+        "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians), in {} round(s) \
+         alternating over all rows (times: the median of the rounds; `time_min_ms`/`time_max_ms` in the CSV); \
+         validation messages: {}",
+        m.seconds, m.frames, m.rounds.max(1), m.validation_messages
     );
     let _ = writeln!(
         s,
@@ -311,8 +319,8 @@ fn header(report: &BenchReport, title: &str) -> String {
 
 fn sweep_table(rows: &[&Row]) -> String {
     let mut s = String::from(
-        "| config | GPU ms | wall ms | SSAO ms | indirect ms | fallback % | GT final FLIP | GT final rel RMSE (interior) | GT indirect rel RMSE (interior) | GT direct rel RMSE (interior) | AO rel RMSE | sampling: indirect rel RMSE vs exact | Pareto |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+        "| config | GPU ms | wall ms | rounds min–max ms | SSAO ms | indirect ms | fallback % | GT final FLIP | GT final rel RMSE (interior) | GT indirect rel RMSE (interior) | GT direct rel RMSE (interior) | AO rel RMSE | sampling: indirect rel RMSE vs exact | Pareto |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
     );
     for r in rows {
         let g = &r.gt;
@@ -323,9 +331,11 @@ fn sweep_table(rows: &[&Row]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} | {} |",
+            "| {name} | {:.2} | {:.2} | {:.2}–{:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} | {} |",
             r.frame_ms,
             r.frame_wall_ms,
+            r.time_min_ms,
+            r.time_max_ms,
             fmt_ms(ssao_ms(r)),
             fmt_ms(indirect_ms(r)),
             100.0 * r.fallback_fraction,
