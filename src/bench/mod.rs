@@ -764,6 +764,9 @@ pub fn mark_pareto(rows: &mut [Row], metric: ParetoMetric) {
     }
 }
 
+/// A row to measure: (scene index, configuration, group, timing size, error size).
+type PlannedRow<'a> = (usize, &'a Config, &'static str, (u32, u32), (u32, u32));
+
 /// Measure every row of `opts` for `scenes` on `ctx`, then write the outputs (when
 /// `opts.out_dir` is set).
 pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<BenchReport> {
@@ -771,8 +774,7 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
     let load0 = load_average();
     let mut cache = ReferenceCache::new(&opts.cache_dir)?;
     let progress = Progress::new(opts.row_count(scenes.len()) as u64, opts.progress);
-    // Every row in order: (scene index, configuration, group, timing size, error size).
-    let mut plan: Vec<(usize, &Config, &str, (u32, u32), (u32, u32))> = Vec::new();
+    let mut plan: Vec<PlannedRow> = Vec::new();
     for (k, _) in scenes.iter().enumerate() {
         let size = (opts.width, opts.height);
         for c in &opts.configs {
