@@ -3,7 +3,7 @@
 //! `results.md` (the reproduction of Table 5.1, the geometry-independence table, the
 //! Pareto plot and the sweep tables).
 
-use super::{BenchReport, Row};
+use super::{BenchReport, FinalErrors, Row};
 use crate::passes::indirect::Weights;
 use crate::passes::ssao::Blur;
 use anyhow::{Context as _, Result};
@@ -75,6 +75,9 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "height",
         "frames",
         "time_ms",
+        "time_min_ms",
+        "time_max_ms",
+        "rounds",
         "frame_ms",
         "frame_wall_ms",
     ]
@@ -82,28 +85,40 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
     .map(|s| s.to_string())
     .collect();
     h.extend(passes.iter().map(|p| format!("{p}_ms")));
-    for s in [
-        "fallback_fraction",
-        "error_width",
-        "error_height",
-        "ao_rmse",
-        "ao_rel_rmse",
-        "ao_psnr_db",
-        "ao_mae",
-        "indirect_rmse",
-        "indirect_rel_rmse",
-        "indirect_psnr_db",
-        "indirect_mae",
-        "final_rmse",
-        "final_rel_rmse",
-        "final_psnr_db",
-        "final_mae",
-        "final_flip",
-        "pareto",
-    ] {
+    for s in ["fallback_fraction", "error_width", "error_height"] {
         h.push(s.into());
     }
+    for (img, _) in super::GtErrors::default().images() {
+        for suffix in ["", "_interior"] {
+            for m in METRICS {
+                h.push(format!("gt_{img}_{m}{suffix}"));
+            }
+        }
+    }
+    for s in ["gt_noise_final", "gt_noise_indirect", "gt_noise_irradiance"] {
+        h.push(s.into());
+    }
+    for img in ["exact_indirect", "exact_final"] {
+        for m in &METRICS[..4] {
+            h.push(format!("{img}_{m}"));
+        }
+    }
+    h.push("exact_final_flip".into());
+    h.push("pareto".into());
     h
+}
+
+/// The error columns of one image, in order.
+const METRICS: [&str; 5] = ["rmse", "rel_rmse", "psnr_db", "mae", "flip"];
+
+fn metric_values(e: &FinalErrors) -> [f64; 5] {
+    [
+        e.errors.rmse,
+        e.errors.rel_rmse,
+        e.errors.psnr_db,
+        e.errors.mae,
+        e.flip,
+    ]
 }
 
 /// Write every row as CSV (times in ms; a pass a row does not run is an empty cell).
@@ -133,33 +148,33 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             r.height.to_string(),
             r.frames.to_string(),
             r.time_ms.to_string(),
+            r.time_min_ms.to_string(),
+            r.time_max_ms.to_string(),
+            r.round_ms.len().to_string(),
             r.frame_ms.to_string(),
             r.frame_wall_ms.to_string(),
         ];
         for p in &passes {
             rec.push(r.pass_ms(p).map(|v| v.to_string()).unwrap_or_default());
         }
-        let f = &r.final_image;
-        for v in [
+        let mut values = vec![
             r.fallback_fraction,
             r.error_width as f64,
             r.error_height as f64,
-            r.ao.rmse,
-            r.ao.rel_rmse,
-            r.ao.psnr_db,
-            r.ao.mae,
-            r.indirect.rmse,
-            r.indirect.rel_rmse,
-            r.indirect.psnr_db,
-            r.indirect.mae,
-            f.errors.rmse,
-            f.errors.rel_rmse,
-            f.errors.psnr_db,
-            f.errors.mae,
-            f.flip,
-        ] {
-            rec.push(v.to_string());
+        ];
+        for (_, pair) in r.gt.images() {
+            values.extend(metric_values(&pair.all));
+            values.extend(metric_values(&pair.interior));
         }
+        values.extend([
+            r.gt_noise.final_image,
+            r.gt_noise.indirect,
+            r.gt_noise.irradiance,
+        ]);
+        let ex = &r.exact_indirect;
+        values.extend([ex.rmse, ex.rel_rmse, ex.psnr_db, ex.mae]);
+        values.extend(metric_values(&r.exact_final));
+        rec.extend(values.iter().map(|v| v.to_string()));
         rec.push(r.pareto.to_string());
         w.write_record(&rec)?;
     }
@@ -188,7 +203,12 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     write_csv(&csv, &report.rows)?;
     out.push(csv);
     let plot = dir.join("pareto.png");
-    if super::plot::pareto_plot(&plot, &report.rows, report.meta.time_basis)? {
+    if super::plot::pareto_plot(
+        &plot,
+        &report.rows,
+        report.meta.time_basis,
+        report.meta.pareto_metric,
+    )? {
         out.push(plot);
     }
     let has_table = report.rows.iter().any(|r| r.group == "table");
@@ -262,8 +282,10 @@ fn header(report: &BenchReport, title: &str) -> String {
     );
     let _ = writeln!(
         s,
-        "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians); validation messages: {}",
-        m.seconds, m.frames, m.validation_messages
+        "- Run time: {:.0} s; {} timed frame(s) per row after one warm-up frame (medians), in {} round(s) \
+         alternating over all rows (times: the median of the rounds; `time_min_ms`/`time_max_ms` in the CSV); \
+         validation messages: {}",
+        m.seconds, m.frames, m.rounds.max(1), m.validation_messages
     );
     let _ = writeln!(
         s,
@@ -273,6 +295,17 @@ fn header(report: &BenchReport, title: &str) -> String {
             super::TimeBasis::Gpu => "the sum of the per-pass median GPU times (timestamps)",
             super::TimeBasis::Wall =>
                 "the median CPU wall time of record + submit + wait per frame",
+        }
+    );
+    let _ = writeln!(
+        s,
+        "- References: path-traced ground truth with {} samples per pixel (pixel centres; its noise is \
+         in the error budget and the `gt_noise_*` columns), exact RSM model at RSM {}²; Pareto front by {}",
+        m.gt_spp,
+        m.exact_rsm,
+        match m.pareto_metric {
+            super::ParetoMetric::GtFlip => "the final image's FLIP against the ground truth",
+            super::ParetoMetric::ExactFlip => "the final image's FLIP against the exact model",
         }
     );
     if m.device_type.to_ascii_lowercase().contains("cpu") || m.device.contains("llvmpipe") {
@@ -286,11 +319,11 @@ fn header(report: &BenchReport, title: &str) -> String {
 
 fn sweep_table(rows: &[&Row]) -> String {
     let mut s = String::from(
-        "| config | GPU ms | wall ms | SSAO ms | indirect ms | fallback % | AO rel RMSE | indirect rel RMSE | final rel RMSE | final PSNR dB | FLIP | Pareto |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
+        "| config | GPU ms | wall ms | rounds min–max ms | SSAO ms | indirect ms | fallback % | GT final FLIP | GT final rel RMSE (interior) | GT indirect rel RMSE (interior) | GT direct rel RMSE (interior) | AO rel RMSE | sampling: indirect rel RMSE vs exact | Pareto |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|:---:|\n",
     );
     for r in rows {
-        let f = &r.final_image;
+        let g = &r.gt;
         let name = if r.config.thesis {
             format!("**{}**", r.config.name)
         } else {
@@ -298,17 +331,23 @@ fn sweep_table(rows: &[&Row]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {name} | {:.2} | {:.2} | {} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} | {} |",
+            "| {name} | {:.2} | {:.2} | {:.2}–{:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} | {} |",
             r.frame_ms,
             r.frame_wall_ms,
+            r.time_min_ms,
+            r.time_max_ms,
             fmt_ms(ssao_ms(r)),
             fmt_ms(indirect_ms(r)),
             100.0 * r.fallback_fraction,
-            r.ao.rel_rmse,
-            r.indirect.rel_rmse,
-            f.errors.rel_rmse,
-            f.errors.psnr_db,
-            f.flip,
+            g.final_image.all.flip,
+            g.final_image.all.errors.rel_rmse,
+            g.final_image.interior.errors.rel_rmse,
+            g.indirect.all.errors.rel_rmse,
+            g.indirect.interior.errors.rel_rmse,
+            g.direct.all.errors.rel_rmse,
+            g.direct.interior.errors.rel_rmse,
+            g.ao.all.errors.rel_rmse,
+            r.exact_indirect.rel_rmse,
             if r.pareto { "●" } else { "" }
         );
     }
@@ -377,6 +416,8 @@ fn noise_text(report: &BenchReport) -> String {
 
 /// Pareto-optimal configurations per scene and where the thesis' ones stand.
 fn pareto_text(report: &BenchReport) -> String {
+    let metric = report.meta.pareto_metric;
+    let err = |r: &Row| r.pareto_error(metric);
     let mut s = String::new();
     for scene in scenes(&report.rows) {
         let rows = sweep_rows(&report.rows, &scene);
@@ -390,13 +431,15 @@ fn pareto_text(report: &BenchReport) -> String {
             .map(|r| {
                 format!(
                     "{} ({:.1} ms, FLIP {:.4})",
-                    r.config.name, r.time_ms, r.final_image.flip
+                    r.config.name,
+                    r.time_ms,
+                    err(r)
                 )
             })
             .collect();
         let _ = writeln!(s, "- **{scene}** — Pareto-optimal: {}.", names.join(", "));
         for t in rows.iter().filter(|r| r.config.thesis) {
-            let (ms, flip) = (t.time_ms, t.final_image.flip);
+            let (ms, flip) = (t.time_ms, err(t));
             if t.pareto {
                 let _ = writeln!(
                     s,
@@ -409,18 +452,18 @@ fn pareto_text(report: &BenchReport) -> String {
             let better = front
                 .iter()
                 .filter(|f| f.time_ms <= ms)
-                .min_by(|a, b| a.final_image.flip.total_cmp(&b.final_image.flip));
+                .min_by(|a, b| err(a).total_cmp(&err(b)));
             let faster = front
                 .iter()
-                .filter(|f| f.final_image.flip <= flip)
+                .filter(|f| err(f) <= flip)
                 .min_by(|a, b| a.time_ms.total_cmp(&b.time_ms));
             let mut parts = Vec::new();
             if let Some(b) = better {
                 parts.push(format!(
                     "{} reaches FLIP {:.4} ({:+.0} %) in {:.1} ms",
                     b.config.name,
-                    b.final_image.flip,
-                    100.0 * (b.final_image.flip / flip - 1.0),
+                    err(b),
+                    100.0 * (err(b) / flip - 1.0),
                     b.time_ms
                 ));
             }
@@ -443,19 +486,79 @@ fn pareto_text(report: &BenchReport) -> String {
     s
 }
 
-const REFERENCES_NOTE: &str = "References: AO is ray traced on the CPU (`reference::ao`, the same radius and \
-linear falloff as SSAO); the indirect reference is the exact model, Eq. 2 summed over every texel of the row's own \
-RSM at every pixel (GPU), so the indirect error is the error of sampling (Eq. 3) and interpolation against the \
-model they approximate, not against a path tracer; the reference final image is composed like the renderer's \
-composite, direct + albedo · (E_exact · intensity/π + ambient) · AO_ref, with the direct light and albedo of the \
-same RSM size. RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over \
-the pixels covered by geometry; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB \
-final images, averaged over the same pixels.\n";
+const REFERENCES_NOTE: &str = "References. **Ground truth** (`gt_*`, the errors that rank rows): one path-traced \
+image per scene and resolution (`bounce reference groundtruth`: CPU, direct light and exactly one diffuse bounce, \
+both with shadow rays, rays through pixel centres, float albedo), rendered once with a fixed sample count and \
+independent of every row's settings; its own noise (relative RMS error from its two half-sample images) is listed \
+with it. Rows are compared on the final image, the direct light (shadow-map error), the indirect irradiance E \
+(`--view indirect`, no AO), the indirect term as composited (final − direct = albedo · E/π · AO) against the true \
+indirect radiance, and the AO against the ray-traced AO (`reference::ao`, the same radius and linear falloff as \
+SSAO). Each on all geometry pixels and, in parentheses or the `_interior` columns, on interior pixels (no \
+silhouette, crease or depth step within one pixel), where a pixel-centre rasterizer and the reference are \
+comparable pixel for pixel. **Sampling error** (`exact_*`): the indirect irradiance against the exact model, Eq. 2 \
+summed over every texel of an RSM of one fixed size for all rows, i.e. the error of sampling (Eq. 3) and \
+interpolation against the model they approximate, blind to the model's own bias (no visibility for pixel \
+lights). RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over the \
+pixels named; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB images, averaged \
+over the same pixels.\n";
+
+/// The error budget of each scene's base configuration (the sweep's `base` row, else the
+/// first indirect Table 5.1 row): what the ground truth's error is made of.
+fn error_budget(report: &BenchReport) -> String {
+    let mut s = String::from(
+        "| scene | at | config | GT noise (indirect) | model bias: exact vs GT, indirect rel RMSE (interior) | \
+         exact / GT light | sampling + interpolation: row vs exact | total: row vs GT, indirect rel RMSE (interior) | \
+         row / GT light | shadow map: direct vs GT (interior) | AO vs ray-traced | final vs GT: rel RMSE (interior), FLIP |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for scene in scenes(&report.rows) {
+        let here: Vec<&Row> = report.rows.iter().filter(|r| r.scene == scene).collect();
+        let base = here
+            .iter()
+            .find(|r| r.group == "sweep" && r.config.name == "base")
+            .or_else(|| here.iter().find(|r| r.config.indirect));
+        let Some(r) = base else { continue };
+        let g = &r.gt;
+        let _ = writeln!(
+            s,
+            "| {scene} | {}x{} | {} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.4} | {:.4} ({:.4}), {:.4} |",
+            r.error_width,
+            r.error_height,
+            r.config.name,
+            r.gt_noise.irradiance,
+            r.model_bias.all.errors.rel_rmse,
+            r.model_bias.interior.errors.rel_rmse,
+            r.model_ratio,
+            r.exact_indirect.rel_rmse,
+            g.indirect.all.errors.rel_rmse,
+            g.indirect.interior.errors.rel_rmse,
+            r.indirect_ratio,
+            g.direct.all.errors.rel_rmse,
+            g.direct.interior.errors.rel_rmse,
+            g.ao.all.errors.rel_rmse,
+            g.final_image.all.errors.rel_rmse,
+            g.final_image.interior.errors.rel_rmse,
+            g.final_image.all.flip,
+        );
+    }
+    s
+}
+
+const BUDGET_NOTE: &str = "What each scene's indirect-light error against the path-traced ground truth is made of, \
+for its base configuration: the **model bias** (the exact RSM model — Eq. 2 over every texel, pixel lights without \
+visibility — against the ground truth: no sample count gets below it), the **sampling and interpolation** error \
+(the row against the exact model), and their **total** (the row against the ground truth); beside them the \
+**shadow-map** error of the direct light and the **AO** error. \"light\" columns: mean indirect irradiance over the \
+geometry relative to the ground truth's (above 1: light leaks through occluders). The ground truth's own noise is \
+the first column: differences below it are not significant.\n\n";
 
 /// `summary.md`: header and one sweep table per scene.
 pub fn summary_markdown(report: &BenchReport) -> String {
     let mut s = header(report, &format!("bounce bench ({:?})", report.meta.preset));
     s += REFERENCES_NOTE;
+    s += "\n## Error budget against the ground truth\n\n";
+    s += BUDGET_NOTE;
+    s += &error_budget(report);
     s += "\n## Sweep\n\n";
     s += &sweep_sections(report);
     s += "## Pareto front (frame time vs final-image FLIP)\n\n![Pareto plot](pareto.png)\n\n";
@@ -565,7 +668,7 @@ pub fn fps_drop_percent(dl_ms: f64, ind_ms: f64) -> f64 {
 
 fn table51(report: &BenchReport) -> String {
     let mut s = String::from(
-        "| Scene (faces) | Resolution | SSAO samples | DL+SSAO ms (fps) | RSM samples | Low-res | Indirect ms (fps) | +% | Thesis fps DL / ind / +% | AO rel RMSE | Indirect rel RMSE | Final rel RMSE | Final PSNR dB | FLIP |\n\
+        "| Scene (faces) | Resolution | SSAO samples | DL+SSAO ms (fps) | RSM samples | Low-res | Indirect ms (fps) | +% | Thesis fps DL / ind / +% | AO rel RMSE | GT indirect rel RMSE (interior) | GT final rel RMSE (interior) | GT final FLIP | sampling: indirect vs exact |\n\
          |---|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let rows: Vec<&Row> = report.rows.iter().filter(|r| r.group == "table").collect();
@@ -587,7 +690,7 @@ fn table51(report: &BenchReport) -> String {
                 let thesis = thesis_entry(&scene, &res, c.rsm_samples)
                     .map(|(a, b, p)| format!("{a} / {b} / {p}"))
                     .unwrap_or_else(|| "–".into());
-                let f = &r.final_image;
+                let g = &r.gt;
                 let (scene_cell, res_cell, dl_cell, ssao_cell) = if k == 0 {
                     (
                         format!("{scene} ({})", r.faces),
@@ -600,16 +703,18 @@ fn table51(report: &BenchReport) -> String {
                 };
                 let _ = writeln!(
                     s,
-                    "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} |",
+                    "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} |",
                     c.rsm_samples,
                     r.time_ms,
                     1000.0 / r.time_ms,
                     fps_drop_percent(dl.time_ms, r.time_ms),
-                    r.ao.rel_rmse,
-                    r.indirect.rel_rmse,
-                    f.errors.rel_rmse,
-                    f.errors.psnr_db,
-                    f.flip
+                    g.ao.all.errors.rel_rmse,
+                    g.indirect.all.errors.rel_rmse,
+                    g.indirect.interior.errors.rel_rmse,
+                    g.final_image.all.errors.rel_rmse,
+                    g.final_image.interior.errors.rel_rmse,
+                    g.final_image.all.flip,
+                    r.exact_indirect.rel_rmse
                 );
             }
         }
@@ -724,8 +829,9 @@ pub fn results_markdown(report: &BenchReport) -> String {
             s,
             "Timings at full resolution; RSM {}² (the thesis does not state its RSM size), SSAO {} samples with the \
              thesis' {} blur, the thesis' ξ1² sample weights (`--rsm-weights {}`), interpolation from 1/{} resolution. \
-             **The error columns are measured at a reduced resolution** — {} (same settings, same RSM; the exact \
-             reference at full resolution would take hours here) — and the thesis has no error columns. \
+             **The error columns are measured at a reduced resolution** — {} (same settings) — against the \
+             path-traced ground truth (indirect irradiance and final image; in parentheses on interior pixels) and, in \
+             the last column, against the exact RSM model (the sampling error); the thesis has no error columns. \
              fps = 1000 / frame ms ({}); \"+%\" is computed as in the thesis, the fps drop \
              (fps_DL − fps_ind) / fps_DL · 100. The thesis' own numbers (GTX 295, its face counts: Ford 11,878, \
              Windmill 50,176, Bunny 130,196, Buddha 86,138) are given for comparison.\n",
@@ -742,6 +848,9 @@ pub fn results_markdown(report: &BenchReport) -> String {
         );
     }
     s += &table51(report);
+    s += "\n## Error budget against the ground truth\n\n";
+    s += BUDGET_NOTE;
+    s += &error_budget(report);
     s += "\n## Geometry independence (thesis §5: \"the performance does not depend on the geometry complexity\")\n\n";
     s += "Per-pass GPU time of the 200-sample configuration against the face count. The screen-space passes \
           (SSAO, blur, gather, interpolation, fallback, composite) should not depend on the face count; the RSM and \
@@ -758,7 +867,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
               interpolation, unbiased weights, SSAO 16 with the bilateral blur, RSM 256²), plus the thesis' \
               configurations (**bold**; ξ1² weights, box blur). Filled markers: Pareto-optimal (no other \
               configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
-              ![Pareto plot: frame time against final-image FLIP](pareto.png)\n\n";
+              ![Pareto plot: frame time against final-image FLIP vs the ground truth](pareto.png)\n\n";
         s += &noise_text(report);
         s += &pareto_text(report);
         s += "\n";
