@@ -435,6 +435,22 @@ pub fn least_squares_slope(p: &[(f64, f64)]) -> f64 {
     s.slope()
 }
 
+/// Destroy the context, then fail if the validation layer reported anything during the
+/// whole run, including at `vkDestroyDevice` (leaked objects). A context created with
+/// `report_on_drop` prints `validation: N message(s)` as it drops.
+pub fn finish_validation(ctx: crate::gpu::Context) -> Result<()> {
+    let enabled = ctx.validation_enabled();
+    let counter = ctx.validation_counter();
+    drop(ctx);
+    if enabled {
+        let n = counter.count();
+        if n > 0 {
+            anyhow::bail!("{n} Vulkan validation message(s) were reported (see the log above)");
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod leak_tests {
     use super::least_squares_slope;

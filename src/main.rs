@@ -342,16 +342,7 @@ fn settings_of(a: &RenderArgs) -> Settings {
 /// Destroy the context, then report the validation messages of the whole run, including
 /// those the layer emits at vkDestroyDevice (leaked objects).
 fn check_validation(ctx: Context) -> Result<()> {
-    let enabled = ctx.validation_enabled();
-    let counter = ctx.validation_counter();
-    drop(ctx); // prints `validation: N message(s)` (report_on_drop)
-    if enabled {
-        let n = counter.count();
-        if n > 0 {
-            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
-        }
-    }
-    Ok(())
+    bounce::app::finish_validation(ctx)
 }
 
 fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {

@@ -254,8 +254,9 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         );
         scenes.push(s);
     }
-    let mut copts = ContextOptions::from_env();
+    let mut copts = ContextOptions::from_env_checked()?;
     copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
     eprintln!(
         "bench ({:?}): {} scene(s) × {} row(s) = {} rows on {}, {} timed frame(s) each; cache {}",
@@ -295,14 +296,8 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     for p in &report.outputs {
         eprintln!("wrote {}", p.display());
     }
-    if ctx.validation_enabled() {
-        let n = ctx.validation_message_count();
-        eprintln!("validation: {n} message(s)");
-        if n > 0 {
-            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
-        }
-    }
-    Ok(())
+    // Counted after the device is destroyed, so leaked objects count too.
+    crate::app::finish_validation(ctx)
 }
 
 /// `bounce bench --plan`.
@@ -324,8 +319,9 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
-    let mut copts = ContextOptions::from_env();
+    let mut copts = ContextOptions::from_env_checked()?;
     copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
     let md = super::plan::run(
         &ctx,
@@ -336,11 +332,5 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
         &a.out,
     )?;
     print!("{md}");
-    if ctx.validation_enabled() && ctx.validation_message_count() > 0 {
-        bail!(
-            "{} Vulkan validation message(s) were reported (see the log above)",
-            ctx.validation_message_count()
-        );
-    }
-    Ok(())
+    crate::app::finish_validation(ctx)
 }
