@@ -6,6 +6,9 @@
 //!   `shaders/shared.h` as a Rust constant, so host and GLSL share one header.
 //!
 //! A shader error fails the build and prints glslang's `file:line:` message.
+//!
+//! It also sets `BOUNCE_VERSION` (what `bounce --version` prints): the package version
+//! and the commit (`git rev-parse --short HEAD`; "unknown" outside a git checkout).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,6 +21,7 @@ fn main() {
     println!("cargo:rerun-if-changed=shaders");
     println!("cargo:rerun-if-env-changed=GLSLANG_VALIDATOR");
     let glslang = std::env::var("GLSLANG_VALIDATOR").unwrap_or_else(|_| "glslangValidator".into());
+    version(&manifest);
 
     let mut entries: Vec<PathBuf> = std::fs::read_dir(&shader_dir)
         .expect("shaders/ directory missing")
@@ -83,6 +87,40 @@ fn main() {
         shared_consts(&shader_dir.join("shared.h")),
     )
     .unwrap();
+}
+
+/// `BOUNCE_VERSION` = "0.1.0 (commit abc1234)", rebuilt when HEAD moves.
+fn version(manifest: &Path) {
+    let git = |args: &[&str]| -> Option<String> {
+        let o = Command::new("git")
+            .args(args)
+            .current_dir(manifest)
+            .output()
+            .ok()?;
+        let s = String::from_utf8(o.stdout).ok()?.trim().to_owned();
+        (o.status.success() && !s.is_empty()).then_some(s)
+    };
+    let commit = git(&["rev-parse", "--short", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    // HEAD, the branch it points to and packed-refs: a new commit touches one of them.
+    for what in ["HEAD", "packed-refs"] {
+        if let Some(p) = git(&["rev-parse", "--git-path", what]).map(|p| manifest.join(p)) {
+            // A missing file would rerun this script (and glslang) on every build.
+            if p.exists() {
+                println!("cargo:rerun-if-changed={}", p.display());
+            }
+        }
+    }
+    if let Some(r) = git(&["symbolic-ref", "-q", "HEAD"]) {
+        if let Some(p) = git(&["rev-parse", "--git-path", &r]).map(|p| manifest.join(p)) {
+            if p.exists() {
+                println!("cargo:rerun-if-changed={}", p.display());
+            }
+        }
+    }
+    println!(
+        "cargo:rustc-env=BOUNCE_VERSION={} (commit {commit})",
+        std::env::var("CARGO_PKG_VERSION").unwrap_or_default()
+    );
 }
 
 /// `#define NAME 123` → `pub const NAME: u32 = 123;`, `#define NAME 1.5` → `f32`.

@@ -2,7 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // Composite (thesis 1.2): final = direct + albedo/pi * E_indirect * AO + albedo * ambient * AO
 // (E_indirect is irradiance, so albedo/pi turns it into reflected radiance), written as linear HDR
-// and, through an sRGB attachment, as the display image (exposure + clamp).
+// and, through an sRGB attachment, as the display image: exposure, then the tone mapping
+// (frame.bounds_min.w = TONEMAP_*; none = clamp), then the sRGB encode of the attachment.
+// The HDR target is never tone mapped (it is what the measurements use).
 // With --view, one intermediate buffer is written instead: the HDR target gets its raw
 // values (AO in [0,1], normals in [-1,1], distance to the camera, world position), the
 // display target a visualization of them.
@@ -22,6 +24,19 @@ layout(set = 1, binding = BINDING_COMPOSITE_RSM_FLUX) uniform sampler2DArray rsm
 layout(location = 0) out vec4 out_hdr;
 layout(location = 1) out vec4 out_ldr;
 
+// The display curve on exposed linear radiance; bounce::output::Tonemap::apply is its host copy.
+vec3 tonemap(vec3 x) {
+    int mode = int(frame.bounds_min.w + 0.5);
+    x = max(x, vec3(0.0));
+    if (mode == TONEMAP_REINHARD) {
+        return x / (1.0 + x);
+    } else if (mode == TONEMAP_ACES) {
+        // Narkowicz 2015, "ACES Filmic Tone Mapping Curve".
+        return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
+    }
+    return x;
+}
+
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     int mode = int(frame.view.x + 0.5);
@@ -32,7 +47,7 @@ void main() {
     vec3 ldr;
     if (mode == VIEW_DIRECT) {
         hdr = texelFetch(direct_tex, p, 0).rgb;
-        ldr = hdr * frame.ambient.a;
+        ldr = tonemap(hdr * frame.ambient.a);
     } else if (mode == VIEW_AO) {
         hdr = vec3(ao);
         ldr = hdr;
@@ -82,10 +97,10 @@ void main() {
         ivec2 ls = textureSize(lowres_tex, 0);
         ivec2 t = min(p / int(frame.indirect.y), ls - 1);
         hdr = texelFetch(lowres_tex, t, 0).rgb;
-        ldr = hdr * frame.ambient.a;
+        ldr = tonemap(hdr * frame.ambient.a);
     } else if (mode == VIEW_INDIRECT) {
         hdr = texelFetch(indirect_tex, p, 0).rgb;
-        ldr = hdr * frame.ambient.a;
+        ldr = tonemap(hdr * frame.ambient.a);
     } else if (mode == VIEW_FALLBACK_MASK) {
         hdr = vec3(texelFetch(indirect_tex, p, 0).a);
         ldr = hdr;
@@ -93,7 +108,7 @@ void main() {
         vec3 indirect = frame.indirect.x > 0.5 ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);
         hdr = texelFetch(direct_tex, p, 0).rgb
             + albedo * (indirect * (frame.interp.w / PI) + frame.ambient.rgb) * ao;
-        ldr = hdr * frame.ambient.a;
+        ldr = tonemap(hdr * frame.ambient.a);
     }
     out_hdr = vec4(hdr, 1.0);
     out_ldr = vec4(clamp(ldr, 0.0, 1.0), 1.0);

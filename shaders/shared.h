@@ -81,6 +81,11 @@
 #define VIEW_INDIRECT 12
 #define VIEW_FALLBACK_MASK 13
 
+// Tone mapping of the display image (FrameUniforms.bounds_min.w; bounce::output::Tonemap).
+#define TONEMAP_NONE 0
+#define TONEMAP_REINHARD 1
+#define TONEMAP_ACES 2
+
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
 
@@ -113,7 +118,7 @@ struct FrameUniforms {
     vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
     vec4 ambient;          // rgb = ambient radiance, a = exposure
     vec4 view;             // x = VIEW_* mode, y = AO enabled (0/1), z = camera far, w = unused
-    vec4 bounds_min;       // scene bounds (xyz), for the position view
+    vec4 bounds_min;       // scene bounds (xyz), for the position view; w = TONEMAP_* of the display image
     vec4 bounds_max;
     vec4 indirect;         // x = enabled (0/1), y = low-res scale (pixels per sample), z = RSM size, w = sample count
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale

@@ -9,6 +9,7 @@ pub mod app;
 pub mod bench;
 pub mod compare;
 pub mod culling;
+pub mod env;
 pub mod frame_plan;
 pub mod gpu;
 pub mod gpu_scene;

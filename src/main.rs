@@ -13,8 +13,9 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "bounce",
-    version,
-    about = "SSAO + one-bounce indirect light (Lin 2010) on Vulkan"
+    version = env!("BOUNCE_VERSION"),
+    about = "SSAO + one-bounce indirect light (Lin 2010) on Vulkan",
+    after_help = bounce::env::help()
 )]
 struct Cli {
     #[command(subcommand)]
@@ -30,7 +31,8 @@ enum Command {
     Reference(ReferenceCommand),
     /// RMSE, PSNR and mean absolute error between two images (linear EXR or sRGB PNG).
     Compare(CompareArgs),
-    /// List the Vulkan devices and which one would be picked.
+    /// List every Vulkan device (type, driver, Vulkan version, timestamps) and which one
+    /// would be picked.
     Devices(DeviceArgs),
     /// Interactive window: the same frame as `render`, presented live, with controls
     /// (H prints them), live per-pass timings and `--script` for unattended runs.
@@ -57,6 +59,7 @@ struct ReferenceAoArgs {
     /// Cosine-weighted rays per pixel.
     #[arg(long, default_value_t = 256)]
     rays: u32,
+    /// Seed of the ray directions (the same seed gives the same image).
     #[arg(long, default_value_t = 1)]
     seed: u64,
 }
@@ -79,7 +82,7 @@ struct CompareArgs {
     /// Only pixels whose mask value (red channel) is above 0.5.
     #[arg(long)]
     mask: Option<PathBuf>,
-    /// Write the statistics as JSON.
+    /// Write the statistics as JSON (`-`: to stdout instead of the text line).
     #[arg(long)]
     json: Option<PathBuf>,
     /// Write |A − B| (mean over channels) as a PNG, scaled so the largest difference is white.
@@ -110,23 +113,28 @@ struct DeviceArgs {
 
 #[derive(Args, Clone)]
 struct RenderArgs {
-    /// Scene file (TOML) or `default` for the built-in three-colour room.
+    /// `default` (the built-in three-colour room), a .toml, .gltf, .glb or .obj file, or
+    /// the name of a file in scenes/ (`bunny` → scenes/bunny.toml).
     #[arg(long, default_value = "default")]
     scene: String,
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
+    /// Image width in pixels.
     #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     width: u32,
+    /// Image height in pixels.
     #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     height: u32,
-    /// sRGB PNG of the final image.
+    /// The image; its extension picks the format: .png = the sRGB display image
+    /// (exposure, tone mapping), .exr = the linear HDR image.
     #[arg(long, default_value = "out.png")]
     out: PathBuf,
-    /// Linear OpenEXR of the final image.
+    /// Also the linear HDR image as OpenEXR (must end in .exr).
     #[arg(long)]
     exr: Option<PathBuf>,
-    /// Per-pass timings and run facts as JSON.
+    /// Per-pass timings and run facts as JSON (docs/stats-format.md); `-` writes it to
+    /// stdout (the timing table then goes to stderr).
     #[arg(long)]
     stats: Option<PathBuf>,
     /// Frames to render; timings are medians over frames after the first.
@@ -155,6 +163,7 @@ struct RenderArgs {
     /// Indirect resolution: 1/16, 1/8, 1/4, 1/2 or 1 (samples per pixel along each axis).
     #[arg(long, default_value = "1/8", value_parser = parse_scale)]
     indirect_scale: u32,
+    /// No indirect light (no RSM colour targets, no indirect passes).
     #[arg(long)]
     no_indirect: bool,
     /// Gather at every pixel instead of interpolating from the low-resolution samples.
@@ -169,14 +178,20 @@ struct RenderArgs {
     /// Multiplier of the indirect term.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     indirect_intensity: f32,
+    /// No shadow map test in the direct light.
     #[arg(long)]
     no_shadows: bool,
     /// Ambient radiance added as albedo · ambient.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     ambient: f32,
-    /// Exposure multiplier applied before clamping to the display range.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    exposure: f32,
+    /// Exposure multiplier of the display (PNG) image, before tone mapping; the HDR
+    /// (EXR) image stays linear. Default: the scene file's `[display] exposure`, else 1.
+    #[arg(long, allow_negative_numbers = true)]
+    exposure: Option<f32>,
+    /// Tone mapping of the display image: none (clamp; for measurement), reinhard or
+    /// aces. Default: the scene file's `[display] tonemap`, else none.
+    #[arg(long, value_enum)]
+    tonemap: Option<bounce::output::Tonemap>,
     /// SSAO samples per pixel (4-64).
     #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
     ssao_samples: u32,
@@ -186,6 +201,7 @@ struct RenderArgs {
     /// Blur removing the 4×4 noise pattern: the thesis' box or the edge-aware bilateral.
     #[arg(long, value_enum, default_value = "bilateral")]
     ssao_blur: Blur,
+    /// No ambient occlusion (no SSAO passes or targets).
     #[arg(long)]
     no_ssao: bool,
     /// Write this buffer instead of the final image.
@@ -244,27 +260,20 @@ fn assets_root(arg: &Option<PathBuf>) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
 }
 
-fn load_scene(name: &str, assets: &Option<PathBuf>) -> Result<Scene> {
-    if name == "default" {
-        return Ok(Scene::default_scene());
-    }
-    Ok(bounce::scene::load_scene_file(
-        Path::new(name),
-        &assets_root(assets),
-    )?)
-}
-
 fn context(device: Option<String>) -> Result<Context> {
     let mut opts = ContextOptions::from_env();
     opts.device_filter = device;
     Context::new(&opts).context("cannot initialise Vulkan")
 }
 
-fn scene_of(a: &RenderArgs) -> Result<Scene> {
+/// The scene and its file's display settings (`[display]`).
+fn scene_of(a: &RenderArgs) -> Result<(Scene, bounce::scene::Display)> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
         bail!("--scale = {} must be a positive number", a.scale);
     }
-    let mut scene = load_scene(&a.scene, &a.assets)?;
+    let loaded = bounce::scene::load(&a.scene, &assets_root(&a.assets))?;
+    let display = loaded.display;
+    let mut scene = loaded.scene;
     if a.scale != 1.0 {
         scene = scene.scaled(a.scale);
         // The loader bounds coordinates by MAX_COORDINATE; the scaled scene must obey too.
@@ -280,17 +289,19 @@ fn scene_of(a: &RenderArgs) -> Result<Scene> {
             bail!("--scale {} puts the scene {far:e} from the origin (the limit is {max:e}) or makes the camera's near plane vanish", a.scale);
         }
     }
-    Ok(scene)
+    Ok((scene, display))
 }
 
-fn settings_of(a: &RenderArgs) -> Settings {
+/// The settings from the flags; exposure and tone mapping fall back to the scene file's.
+fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
     Settings {
         width: a.width,
         height: a.height,
         shadow_map_size: a.rsm_size,
         shadows: !a.no_shadows,
         ambient: a.ambient,
-        exposure: a.exposure,
+        exposure: a.exposure.or(display.exposure).unwrap_or(1.0),
+        tonemap: a.tonemap.or(display.tonemap).unwrap_or_default(),
         ssao: SsaoSettings {
             enabled: !a.no_ssao,
             samples: a.ssao_samples,
@@ -347,20 +358,34 @@ fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
     pb
 }
 
-fn render(a: RenderArgs) -> Result<()> {
-    let scene = scene_of(&a)?;
-    let settings = settings_of(&a);
-    let ctx = context(a.device.clone())?;
-    settings.validate(&ctx)?;
-    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
+/// Checks the outputs of `render`-like commands before any work: formats from the
+/// extensions, writable directories, no path given twice.
+fn check_render_outputs(a: &RenderArgs) -> Result<()> {
+    bounce::output::ImageFormat::of("--out", &a.out)?;
+    if let Some(exr) = &a.exr {
+        if bounce::output::ImageFormat::of("--exr", exr)? != bounce::output::ImageFormat::Exr {
             bail!(
-                "--out {}: directory {} does not exist",
-                a.out.display(),
-                dir.display()
+                "--exr {}: the linear HDR image must be written as .exr (use --out for a PNG)",
+                exr.display()
             );
         }
     }
+    let mut outputs: Vec<(&str, &Path)> = vec![("--out", a.out.as_path())];
+    if let Some(p) = &a.exr {
+        outputs.push(("--exr", p));
+    }
+    if let Some(p) = &a.stats {
+        outputs.push(("--stats", p));
+    }
+    bounce::output::check_outputs(&outputs)
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    check_render_outputs(&a)?;
+    let (scene, display) = scene_of(&a)?;
+    let settings = settings_of(&a, display);
+    let ctx = context(a.device.clone())?;
+    settings.validate(&ctx)?;
     eprintln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,
@@ -397,25 +422,37 @@ fn render(a: RenderArgs) -> Result<()> {
             );
         }
     })?;
-    bounce::output::write_png(&a.out, r.images.width, r.images.height, &r.images.ldr)?;
+    bounce::output::write_image(
+        &a.out,
+        r.images.width,
+        r.images.height,
+        &r.images.ldr,
+        &r.images.hdr,
+    )?;
     eprintln!("wrote {}", a.out.display());
     if let Some(exr) = &a.exr {
         bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
         eprintln!("wrote {}", exr.display());
     }
-    print!("{}", r.stats.table());
+    if a.stats.as_deref().is_some_and(bounce::output::is_stdout) {
+        eprint!("{}", r.stats.table());
+    } else {
+        bounce::output::print_stdout(&r.stats.table());
+    }
     if let Some(path) = &a.stats {
         r.stats.write_json(path)?;
-        eprintln!("wrote {}", path.display());
+        if !bounce::output::is_stdout(path) {
+            eprintln!("wrote {}", path.display());
+        }
     }
     if a.check_leaks {
         let (Some((rss0, (bytes0, n0))), Some((rss1, (bytes1, n1)))) = (baseline, last) else {
             bail!("--check-leaks needs more than {warm} frames");
         };
         let growth = rss1 as i64 - rss0 as i64;
-        println!(
+        bounce::output::print_stdout(&format!(
             "leak check over frames {warm}..{}: resident {} → {} MiB ({:+} KiB), \
-             gpu-allocator {} → {} allocations, {} → {} bytes",
+             gpu-allocator {} → {} allocations, {} → {} bytes\n",
             a.frames,
             rss0 >> 20,
             rss1 >> 20,
@@ -424,7 +461,7 @@ fn render(a: RenderArgs) -> Result<()> {
             n1,
             bytes0,
             bytes1
-        );
+        ));
         if growth > 16 << 20 || n1 != n0 || bytes1 != bytes0 {
             bail!("memory grew during the run (see the leak check line above)");
         }
@@ -434,8 +471,9 @@ fn render(a: RenderArgs) -> Result<()> {
 
 fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     let r = &a.render;
-    let scene = scene_of(r)?;
-    let settings = settings_of(r);
+    check_render_outputs(r)?;
+    let (scene, display) = scene_of(r)?;
+    let settings = settings_of(r, display);
     let params = bounce::reference::ao::AoParams {
         radius: bounce::renderer::ssao_radius(&scene, &settings),
         rays_per_pixel: a.rays,
@@ -472,8 +510,9 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
 
 fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
     let r = &a.render;
-    let scene = scene_of(r)?;
-    let settings = settings_of(r);
+    check_render_outputs(r)?;
+    let (scene, display) = scene_of(r)?;
+    let settings = settings_of(r, display);
     let ctx = context(r.device.clone())?;
     eprintln!(
         "exact indirect: {} at {}x{}, RSM {}² = {} pixel lights per pixel",
@@ -502,7 +541,7 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
     for (suffix, data) in [("", &pair.exact), ("-sampled", &pair.sampled)] {
         let stem = out.file_stem().unwrap_or_default().to_string_lossy();
         let png = out.with_file_name(format!("{stem}{suffix}.png"));
-        let ldr = bounce::output::to_srgb8(data, r.exposure);
+        let ldr = bounce::output::to_srgb8_tonemapped(data, settings.exposure, settings.tonemap);
         bounce::output::write_png(&png, pair.width, pair.height, &ldr)?;
         eprintln!("wrote {}", png.display());
     }
@@ -523,13 +562,13 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
         }
         sum / n.max(1) as f64
     };
-    println!(
-        "mean irradiance: sampled {:.5}, exact {:.5} (W/m²)",
+    bounce::output::print_stdout(&format!(
+        "mean irradiance: sampled {:.5}, exact {:.5} (W/m²)\n",
         mean(&pair.sampled),
         mean(&pair.exact)
-    );
-    println!(
-        "sampled ({} samples, 1/{} resolution, {:?} weights) vs exact: {e}",
+    ));
+    bounce::output::print_stdout(&format!(
+        "sampled ({} samples, 1/{} resolution, {:?} weights) vs exact: {e}\n",
         settings.indirect.samples,
         if settings.indirect.interpolation {
             settings.indirect.scale
@@ -537,11 +576,27 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
             1
         },
         settings.indirect.weights
-    );
+    ));
     check_validation(ctx)
 }
 
 fn compare(a: CompareArgs) -> Result<()> {
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &a.json {
+        outputs.push(("--json", p));
+    }
+    if let Some(p) = &a.diff {
+        if bounce::output::ImageFormat::of("--diff", p)? != bounce::output::ImageFormat::Png {
+            bail!("--diff {}: the difference image is a PNG", p.display());
+        }
+        outputs.push(("--diff", p));
+    }
+    bounce::output::check_outputs(&outputs)?;
+    for (flag, p) in &outputs {
+        if [&a.a, &a.b].iter().any(|i| i.as_path() == *p) {
+            bail!("{flag} {} would overwrite an input image", p.display());
+        }
+    }
     let (wa, ha, ca, va) = bounce::compare::read_image_channels(&a.a)?;
     let (wb, hb, _, vb) = bounce::compare::read_image_channels(&a.b)?;
     if (wa, ha) != (wb, hb) {
@@ -556,7 +611,9 @@ fn compare(a: CompareArgs) -> Result<()> {
         None => None,
     };
     let e = bounce::compare::compare(&va, &vb, ca, mask.as_deref()).map_err(anyhow::Error::msg)?;
-    println!("{e}");
+    if !a.json.as_deref().is_some_and(bounce::output::is_stdout) {
+        bounce::output::print_stdout(&format!("{e}\n"));
+    }
     if let Some(d) = &a.diff {
         let diff: Vec<f32> = va
             .chunks_exact(ca)
@@ -575,28 +632,51 @@ fn compare(a: CompareArgs) -> Result<()> {
         eprintln!("wrote {} (white = {max})", d.display());
     }
     if let Some(j) = &a.json {
-        std::fs::write(j, serde_json::to_string_pretty(&e)? + "\n")
-            .with_context(|| format!("cannot write {}", j.display()))?;
+        bounce::output::write_text(j, &(serde_json::to_string_pretty(&e)? + "\n"))?;
     }
     Ok(())
 }
 
 fn devices(a: DeviceArgs) -> Result<()> {
-    let ctx = context(a.device)?;
-    println!(
-        "selected: {} ({}, Vulkan {}), timestampValidBits = {}, timestampPeriod = {} ns",
-        ctx.info.name,
-        ctx.info.device_type,
-        ctx.info.api_version,
-        ctx.info.timestamp_valid_bits,
-        ctx.info.timestamp_period_ns
-    );
+    let mut opts = ContextOptions::from_env();
+    opts.device_filter = a.device.clone();
+    let list = bounce::gpu::list_devices(&opts).context("cannot list the Vulkan devices")?;
+    let mut text = String::new();
+    for (i, d) in list.iter().enumerate() {
+        let mark = if d.picked { "*" } else { " " };
+        let ts = if d.timestamp_valid_bits > 0 {
+            format!(
+                "timestamps: {} bits, {} ns/tick",
+                d.timestamp_valid_bits, d.timestamp_period_ns
+            )
+        } else {
+            "timestamps: none".to_owned()
+        };
+        let why = d
+            .unusable
+            .as_deref()
+            .map(|w| format!(" (unusable: {w})"))
+            .unwrap_or_default();
+        text += &format!(
+            "{mark} {i}: {} — {}, driver {}, Vulkan {}, {ts}{why}\n",
+            d.name, d.device_type, d.driver, d.api_version
+        );
+    }
+    match list.iter().find(|d| d.picked) {
+        Some(d) => text += &format!("* = picked: {}\n", d.name),
+        None => text += "no device is usable with these options\n",
+    }
+    bounce::output::print_stdout(&text);
+    if !list.iter().any(|d| d.picked) {
+        // The same error `render` would give.
+        context(a.device)?;
+    }
     Ok(())
 }
 
 fn view(a: ViewArgs) -> Result<()> {
-    let scene = scene_of(&a.render)?;
-    let settings = settings_of(&a.render);
+    let (scene, display) = scene_of(&a.render)?;
+    let settings = settings_of(&a.render, display);
     let script = a
         .script
         .as_deref()
@@ -617,6 +697,10 @@ fn view(a: ViewArgs) -> Result<()> {
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
+    if let Err(e) = bounce::env::check() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         Command::Render(a) => render(a),
         Command::Reference(ReferenceCommand::Ao(a)) => reference_ao(a),

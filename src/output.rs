@@ -1,8 +1,245 @@
 //! Images and timing reports: sRGB PNG, linear EXR, the per-pass timing table and the
-//! stats JSON.
+//! stats JSON (docs/stats-format.md); the display transform (exposure, tone mapping);
+//! output paths checked before any work and written atomically; stdout that tolerates a
+//! closed pipe.
 
-use anyhow::{Context as _, Result};
-use std::path::Path;
+use anyhow::{bail, Context as _, Result};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Tone mapping of the display (PNG) image, after exposure; the HDR (EXR) image stays
+/// linear. The numbers are `FrameUniforms.bounds_min.w` (shaders/composite.frag).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Tonemap {
+    /// Linear: clamp to [0, 1] (for measurement).
+    #[default]
+    None,
+    /// x / (1 + x) per channel.
+    Reinhard,
+    /// Narkowicz's fit of the ACES filmic curve.
+    Aces,
+}
+
+impl Tonemap {
+    /// The shader's mode number.
+    pub fn mode(self) -> u32 {
+        match self {
+            Tonemap::None => 0,
+            Tonemap::Reinhard => 1,
+            Tonemap::Aces => 2,
+        }
+    }
+
+    /// The curve on one linear channel (host copy of shaders/composite.frag's, for
+    /// tests and CPU previews); the result is clamped to [0, 1].
+    pub fn apply(self, x: f32) -> f32 {
+        let x = x.max(0.0);
+        let y = match self {
+            Tonemap::None => x,
+            Tonemap::Reinhard => x / (1.0 + x),
+            Tonemap::Aces => (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14),
+        };
+        y.clamp(0.0, 1.0)
+    }
+}
+
+impl std::str::FromStr for Tonemap {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Tonemap::None),
+            "reinhard" => Ok(Tonemap::Reinhard),
+            "aces" => Ok(Tonemap::Aces),
+            _ => Err(format!(
+                "unknown tone mapping \"{s}\" (supported: \"none\", \"reinhard\", \"aces\")"
+            )),
+        }
+    }
+}
+
+/// What an output path holds, from its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// sRGB 8-bit PNG: the display image (exposure, tone mapping, clamp).
+    Png,
+    /// Linear RGB float OpenEXR: the HDR image.
+    Exr,
+}
+
+impl ImageFormat {
+    /// `.png` or `.exr` (case-insensitive); anything else is an error naming the flag.
+    pub fn of(flag: &str, path: &Path) -> Result<ImageFormat> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(ImageFormat::Png),
+            Some("exr") => Ok(ImageFormat::Exr),
+            _ => bail!(
+                "{flag} {}: unsupported image format (the extension picks it: .png for the \
+                 sRGB display image, .exr for the linear HDR image)",
+                path.display()
+            ),
+        }
+    }
+}
+
+/// Where `--stats -`-style outputs go.
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Checks every output before any work is done: each (flag, path) must be writable (its
+/// directory exists and accepts a new file; the path is not a directory), and no two
+/// outputs may name the same file. `-` (stdout) may be given once.
+pub fn check_outputs(outputs: &[(&str, &Path)]) -> Result<()> {
+    let mut seen: Vec<(&str, PathBuf)> = Vec::new();
+    for &(flag, path) in outputs {
+        let key = if is_stdout(path) {
+            PathBuf::from("-")
+        } else {
+            check_writable(flag, path)?;
+            normalized(path)
+        };
+        if let Some((other, _)) = seen.iter().find(|(_, k)| *k == key) {
+            bail!(
+                "{other} and {flag} both name {}: give each output its own path",
+                path.display()
+            );
+        }
+        seen.push((flag, key));
+    }
+    Ok(())
+}
+
+/// The path with its directory made absolute and canonical (the file need not exist).
+fn normalized(path: &Path) -> PathBuf {
+    let dir = parent_dir(path);
+    let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    match path.file_name() {
+        Some(f) => dir.join(f),
+        None => dir,
+    }
+}
+
+fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// A clear error unless a file can be created at `path` (probed with a temporary file
+/// in its directory, removed at once).
+fn check_writable(flag: &str, path: &Path) -> Result<()> {
+    let dir = parent_dir(path);
+    if path.file_name().is_none() || path.is_dir() {
+        bail!("{flag} {}: is a directory, not a file name", path.display());
+    }
+    if !dir.is_dir() {
+        bail!(
+            "{flag} {}: directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    let probe = temp_name(path);
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => bail!(
+            "{flag} {}: cannot write to directory {}: {e}",
+            path.display(),
+            dir.display()
+        ),
+    }
+}
+
+/// `dir/.NAME.PID.tmp`: the temporary file an atomic write renames onto `path`.
+fn temp_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same directory, then a
+/// rename, so a reader never sees a partial file and a failed write leaves the old one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temp_name(path);
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        bail!("cannot write {}: {e}", path.display());
+    }
+    Ok(())
+}
+
+/// Writes text to stdout (`-`) or atomically to a file.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    if is_stdout(path) {
+        print_stdout(text);
+        Ok(())
+    } else {
+        write_atomic(path, text.as_bytes())
+    }
+}
+
+/// Prints to stdout; a closed pipe (`bounce devices | head -1`) silently drops the rest,
+/// so the command finishes its work and exits with its usual status.
+pub fn print_stdout(text: &str) {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static CLOSED: AtomicBool = AtomicBool::new(false);
+    if CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            CLOSED.store(true, Ordering::Relaxed);
+        } else {
+            eprintln!("warning: cannot write to stdout: {e}");
+        }
+    }
+}
+
+/// Writes an image in the format `path`'s extension names: the sRGB `ldr` (RGBA8) to a
+/// PNG, the linear `hdr` (RGBA32F) to an EXR.
+pub fn write_image(path: &Path, width: u32, height: u32, ldr: &[u8], hdr: &[f32]) -> Result<()> {
+    match ImageFormat::of("output", path)? {
+        ImageFormat::Png => write_png(path, width, height, ldr),
+        ImageFormat::Exr => write_exr(path, width, height, hdr),
+    }
+}
+
+/// Encodes an image buffer with `format` and writes it atomically.
+pub fn save_atomic(
+    path: &Path,
+    pixels: &[u8],
+    width: u32,
+    height: u32,
+    color: image::ExtendedColorType,
+    format: image::ImageFormat,
+    what: &str,
+) -> Result<()> {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image::write_buffer_with_format(&mut bytes, pixels, width, height, color, format)
+        .with_context(|| format!("cannot encode {what} {}", path.display()))?;
+    write_atomic(path, bytes.get_ref())
+}
 
 /// Median of a non-empty list (mean of the middle two for even lengths).
 pub fn median(values: &[f64]) -> f64 {
@@ -25,8 +262,15 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect();
-    image::save_buffer(path, &rgb, width, height, image::ExtendedColorType::Rgb8)
-        .with_context(|| format!("cannot write PNG {}", path.display()))
+    save_atomic(
+        path,
+        &rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+        "PNG",
+    )
 }
 
 /// Write linear RGBA32F as an RGB OpenEXR file.
@@ -35,10 +279,18 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect();
-    let img = image::Rgb32FImage::from_raw(width, height, rgb)
-        .context("image buffer has the wrong size")?;
-    img.save_with_format(path, image::ImageFormat::OpenExr)
-        .with_context(|| format!("cannot write EXR {}", path.display()))
+    if rgb.len() != 3 * width as usize * height as usize {
+        bail!("image buffer has the wrong size for {width}x{height}");
+    }
+    save_atomic(
+        path,
+        bytemuck::cast_slice(&rgb),
+        width,
+        height,
+        image::ExtendedColorType::Rgb32F,
+        image::ImageFormat::OpenExr,
+        "EXR",
+    )
 }
 
 /// Read a linear EXR (or an sRGB PNG, decoded to linear) as RGB f32.
@@ -62,8 +314,14 @@ pub fn read_linear_rgb(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
 
 /// Linear RGBA f32 → sRGB RGBA8 (exposure, clamp, sRGB transfer function).
 pub fn to_srgb8(rgba: &[f32], exposure: f32) -> Vec<u8> {
+    to_srgb8_tonemapped(rgba, exposure, Tonemap::None)
+}
+
+/// Linear RGBA f32 → sRGB RGBA8: exposure, tone mapping, clamp, sRGB transfer function
+/// (the host copy of the composite's display transform).
+pub fn to_srgb8_tonemapped(rgba: &[f32], exposure: f32, tonemap: Tonemap) -> Vec<u8> {
     let enc = |c: f32| {
-        let c = (c * exposure).clamp(0.0, 1.0);
+        let c = tonemap.apply(c * exposure);
         let s = if c <= 0.0031308 {
             12.92 * c
         } else {
@@ -185,9 +443,10 @@ impl Stats {
         s
     }
 
+    /// Writes the JSON to `path`, or to stdout when `path` is `-`.
     pub fn write_json(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self)?;
-        std::fs::write(path, text + "\n")
+        write_text(path, &(text + "\n"))
             .with_context(|| format!("cannot write stats {}", path.display()))
     }
 }

@@ -31,8 +31,10 @@ pub struct Settings {
     pub shadow_normal_offset: f32,
     /// Ambient radiance (times albedo) added in the composite.
     pub ambient: f32,
-    /// Multiplier before clamping to the display range.
+    /// Multiplier of the display image before tone mapping (the HDR image is linear).
     pub exposure: f32,
+    /// Tone mapping of the display image (`bounds_min.w` in the uniforms).
+    pub tonemap: crate::output::Tonemap,
     pub ssao: SsaoSettings,
     pub indirect: IndirectSettings,
     /// Which buffer the composite writes.
@@ -110,6 +112,7 @@ impl Default for Settings {
             shadow_normal_offset: 1.5,
             ambient: 0.0,
             exposure: 1.0,
+            tonemap: crate::output::Tonemap::None,
             ssao: SsaoSettings::default(),
             indirect: IndirectSettings::default(),
             view: View::Final,
@@ -435,7 +438,8 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             scene.camera.far,
             if s.skip_background { 1.0 } else { 0.0 },
         ),
-        bounds_min: bounds.0.extend(0.0),
+        // w: the display tone mapping (not part of the light key).
+        bounds_min: bounds.0.extend(s.tonemap.mode() as f32),
         bounds_max: bounds.1.extend(0.0),
         indirect: Vec4::new(
             if s.indirect.enabled { 1.0 } else { 0.0 },

@@ -670,35 +670,14 @@ fn civil_from_days(z: i64) -> (i64, u32, u32) {
     (y, m, d)
 }
 
-/// Resolve a `--scenes` entry: `default`, a path to a scene file, or the name of a file
-/// in `scenes/` (`car` → `scenes/car.toml`, looked up in the working directory, then in
-/// the source tree).
+/// Resolve a `--scenes` entry: the one resolver of `--scene` (`crate::scene::scene_path`).
 pub fn scene_path(name: &str) -> Option<PathBuf> {
-    if name == "default" {
-        return None;
-    }
-    let p = Path::new(name);
-    if p.extension().is_some() || p.components().count() > 1 {
-        return Some(p.to_path_buf());
-    }
-    let file = format!("{name}.toml");
-    let local = Path::new("scenes").join(&file);
-    if local.is_file() {
-        return Some(local);
-    }
-    Some(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenes")
-            .join(file),
-    )
+    crate::scene::scene_path(name)
 }
 
-/// Load a `--scenes` entry (see `scene_path`).
+/// Load a `--scenes` entry (see `crate::scene::load`).
 pub fn load_scene(name: &str, assets: &Path) -> Result<Scene> {
-    match scene_path(name) {
-        None => Ok(Scene::default_scene()),
-        Some(p) => Ok(crate::scene::load_scene_file(&p, assets)?),
-    }
+    Ok(crate::scene::load(name, assets)?.scene)
 }
 
 #[cfg(test)]

@@ -22,10 +22,11 @@ pub struct ContextOptions {
 }
 
 impl ContextOptions {
-    /// Options from the environment: `BOUNCE_VALIDATION=1` turns validation on.
+    /// Options from the environment: `BOUNCE_VALIDATION` (a boolean, `crate::env`)
+    /// turns validation on.
     pub fn from_env() -> Self {
         ContextOptions {
-            validation: std::env::var("BOUNCE_VALIDATION").is_ok_and(|v| v != "0" && !v.is_empty()),
+            validation: crate::env::flag("BOUNCE_VALIDATION"),
             ..Default::default()
         }
     }
@@ -113,7 +114,7 @@ unsafe extern "system" fn debug_callback(
     vk::FALSE
 }
 
-fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
+pub(super) fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
     match t {
         vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
         vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
@@ -402,7 +403,7 @@ impl Drop for Partial {
     }
 }
 
-fn pick_device(
+pub(super) fn pick_device(
     instance: &ash::Instance,
     opts: &ContextOptions,
 ) -> VkResult<(vk::PhysicalDevice, vk::PhysicalDeviceProperties, u32)> {

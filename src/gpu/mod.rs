@@ -7,6 +7,7 @@
 
 mod commands;
 mod context;
+mod devices;
 mod pipeline;
 mod resources;
 mod swapchain;
@@ -15,6 +16,7 @@ mod timing;
 use ash::vk;
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter};
+pub use devices::{list_devices, DeviceListing};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc,
     SubpassDesc, VertexLayout,

@@ -11,7 +11,7 @@ use gpu_allocator::MemoryLocation;
 
 /// Is the check requested by the environment?
 pub fn enabled_by_env() -> bool {
-    std::env::var("BOUNCE_CHECK_FINITE").is_ok_and(|v| !v.is_empty() && v != "0")
+    crate::env::flag("BOUNCE_CHECK_FINITE")
 }
 
 /// One buffer to check: its name, image, and the layout it is in after the frame.

@@ -1,6 +1,8 @@
 //! Scene description: geometry (triangles with per-vertex normals and UVs), materials,
-//! the camera and the lights. Loaded from a TOML scene file that references OBJ/MTL
-//! models, or built in (`Scene::default_scene`, needs no file).
+//! the camera and the light. Loaded from a TOML scene file that references OBJ/MTL or
+//! glTF models, from a glTF or OBJ file alone, or built in (`Scene::default_scene`, needs
+//! no file). `load` (src/scene/resolve.rs) turns a `--scene` argument into a scene.
+//! The file format is documented in docs/scene-format.md.
 //!
 //! Everything here is plain CPU data; the Vulkan side uploads it.
 
@@ -8,11 +10,26 @@ use glam::Vec3;
 use std::path::PathBuf;
 
 pub mod default;
+mod gltf;
 mod obj;
+mod resolve;
 mod toml_file;
 
+pub use self::gltf::{load_gltf, load_gltf_bytes, GltfCamera, GltfFile, GltfLight};
 pub use obj::{load_obj_bytes, parse_mtl_bytes, LoadedModel};
+pub use resolve::{
+    auto_camera, auto_light, load, load_gltf_scene, load_obj_scene, scene_path, LoadedScene,
+    SCENE_EXTENSIONS,
+};
 pub use toml_file::{load_scene_file, load_scene_str, MAX_COORDINATE};
+
+/// What a scene file asks of the display image (`[display]` in TOML); the command line
+/// overrides it. `None`: not set (exposure 1, no tone mapping).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Display {
+    pub exposure: Option<f32>,
+    pub tonemap: Option<crate::output::Tonemap>,
+}
 
 /// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).
 #[repr(C)]

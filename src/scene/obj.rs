@@ -602,7 +602,7 @@ fn describe_tobj_error(e: &tobj::LoadError) -> String {
 /// Computed in f64: in f32 the cross product of a tiny triangle's edges (or a tiny file
 /// normal) is subnormal and normalizes to a vector that is not unit length, and that of
 /// a huge one overflows (both found by the `obj` fuzz target).
-fn fix_normals(verts: &mut [Vertex], tris: &[u32], recompute: bool) {
+pub(crate) fn fix_normals(verts: &mut [Vertex], tris: &[u32], recompute: bool) {
     let usable = |n: [f32; 3]| unit(Vec3::from(n).as_dvec3());
     if !recompute && verts.iter().all(|v| usable(v.normal).is_some()) {
         for v in verts.iter_mut() {

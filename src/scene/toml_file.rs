@@ -40,7 +40,8 @@
 //! the eye to the farthest bounding-box corner (near uses the diagonal alone).
 
 use super::obj::{load_obj, unit, LoadedModel};
-use super::{default, Camera, Light, LightKind, Scene, SceneError, Submesh, Vertex};
+use super::{default, Camera, Display, Light, LightKind, Scene, SceneError, Submesh, Vertex};
+use crate::output::Tonemap;
 use glam::camera::rh::proj::vulkan;
 use glam::{DMat3, Mat3, Vec3};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -70,6 +71,15 @@ struct SceneDef {
     light: Vec<LightDef>,
     #[serde(default)]
     model: Vec<ModelDef>,
+    display: Option<DisplayDef>,
+}
+
+/// `[display]`: how the display (PNG) image is made from the linear HDR one.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DisplayDef {
+    exposure: Option<f64>,
+    tonemap: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -162,6 +172,26 @@ pub fn load_scene_file(path: &Path, assets_root: &Path) -> Result<Scene, SceneEr
 /// file in messages, gives the default scene name, and relative model paths are resolved
 /// against its directory (the models are read from disk).
 pub fn load_scene_str(text: &str, path: &Path, assets_root: &Path) -> Result<Scene, SceneError> {
+    load_scene_str_display(text, path, assets_root).map(|(s, _)| s)
+}
+
+/// `load_scene_file` that also returns the file's `[display]` settings.
+pub(crate) fn load_scene_file_display(
+    path: &Path,
+    assets_root: &Path,
+) -> Result<(Scene, Display), SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
+    load_scene_str_display(&text, path, assets_root)
+}
+
+fn load_scene_str_display(
+    text: &str,
+    path: &Path,
+    assets_root: &Path,
+) -> Result<(Scene, Display), SceneError> {
     let def: SceneDef = toml::from_str(text).map_err(|e| SceneError::Toml {
         path: path.to_owned(),
         message: e.to_string(),
@@ -178,6 +208,10 @@ pub fn load_scene_str(text: &str, path: &Path, assets_root: &Path) -> Result<Sce
         .enumerate()
         .map(|(i, l)| v.light(i, l))
         .collect::<Result<Vec<_>, _>>()?;
+    if lights.len() > 1 {
+        return Err(too_many_lights(path, "light", lights.len()));
+    }
+    let display = v.display(def.display.as_ref())?;
 
     let mut scene = Scene {
         name: def.name.clone().unwrap_or_else(|| {
@@ -212,31 +246,95 @@ pub fn load_scene_str(text: &str, path: &Path, assets_root: &Path) -> Result<Sce
     for (i, m) in def.model.iter().enumerate() {
         let placement = v.model(i, m)?;
         let file = resolve_model_path(&m.path, scene_dir, assets_root);
-        if file
+        let ext = file
             .extension()
-            .is_none_or(|e| !e.eq_ignore_ascii_case("obj"))
-        {
-            return Err(v.invalid(
-                &format!("model[{i}].path"),
-                format!(
-                    "unsupported model format {} (only .obj files can be loaded)",
-                    file.display()
-                ),
-            ));
-        }
-        let loaded = load_obj(&file)?;
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        let loaded = match ext.as_deref() {
+            Some("obj") => load_obj(&file)?,
+            Some("gltf" | "glb") => {
+                let g = super::gltf::load_gltf(&file)?;
+                if g.camera.is_some() || !g.lights.is_empty() {
+                    log::info!(
+                        "{}: model[{i}] {}: its cameras and lights are not used (the scene file sets them)",
+                        path.display(),
+                        file.display()
+                    );
+                }
+                g.model
+            }
+            _ => {
+                return Err(v.invalid(
+                    &format!("model[{i}].path"),
+                    format!(
+                        "unsupported model format {} (.obj, .gltf and .glb files can be loaded)",
+                        file.display()
+                    ),
+                ))
+            }
+        };
         append_model(&mut scene, loaded, &placement)
             .map_err(|message| v.invalid(&format!("model[{i}]"), message))?;
     }
 
-    let (near, far) = v.near_far(&def.camera, &scene)?;
+    let (near, far) = v.near_far(def.camera.near, def.camera.far, &scene)?;
     scene.camera.near = near;
     scene.camera.far = far;
-    Ok(scene)
+    Ok((scene, display))
+}
+
+/// The error for a scene with more than one light (`field` names where they are).
+pub(crate) fn too_many_lights(path: &Path, field: &str, n: usize) -> SceneError {
+    SceneError::Invalid {
+        path: path.to_owned(),
+        field: field.to_owned(),
+        message: format!(
+            "the scene has {n} lights, but the renderer draws exactly one light per scene \
+             (it would silently use the first); remove all but one"
+        ),
+    }
+}
+
+/// Validates a camera from another format (glTF) as the TOML `[camera]` is validated
+/// (messages name `camera.*`), and sets its near/far planes (defaults from the scene's
+/// size where `None`). The scene's geometry must already be in place.
+pub(crate) fn finish_camera(
+    path: &Path,
+    cam: &super::gltf::GltfCamera,
+    scene: &mut Scene,
+) -> Result<(), SceneError> {
+    let v = Validator { path };
+    let arr = |p: Vec3| p.to_array().map(f64::from).to_vec();
+    let def = CameraDef {
+        eye: arr(cam.eye),
+        target: arr(cam.target),
+        up: Some(arr(cam.up)),
+        fov: cam.fov_y_deg as f64,
+        near: Some(cam.near as f64),
+        far: cam.far.map(f64::from),
+    };
+    let c = v.camera(&def)?;
+    scene.camera = Camera {
+        eye: c.eye,
+        target: c.target,
+        up: c.up,
+        fov_y_deg: c.fov_y_deg,
+        near: 0.0,
+        far: 0.0,
+    };
+    let (near, far) = v.near_far(def.near, def.far, scene)?;
+    scene.camera.near = near;
+    scene.camera.far = far;
+    Ok(())
+}
+
+/// Near/far planes from the scene's size (the TOML defaults), for a camera the loader
+/// placed itself.
+pub(crate) fn default_near_far(path: &Path, scene: &Scene) -> Result<(f32, f32), SceneError> {
+    Validator { path }.near_far(None, None, scene)
 }
 
 /// `Err(message)` unless `p` is finite and at most `MAX_COORDINATE` from the origin.
-fn check_position(p: Vec3) -> Result<(), String> {
+pub(crate) fn check_position(p: Vec3) -> Result<(), String> {
     // In f64: the f32 length of a finite vector can overflow.
     if p.is_finite() && p.as_dvec3().length() <= MAX_COORDINATE as f64 {
         Ok(())
@@ -377,7 +475,12 @@ impl Validator<'_> {
     }
 
     /// Near/far: given values or defaults from the scene's size; 0 < near < far.
-    fn near_far(&self, c: &CameraDef, scene: &Scene) -> Result<(f32, f32), SceneError> {
+    fn near_far(
+        &self,
+        near: Option<f64>,
+        far: Option<f64>,
+        scene: &Scene,
+    ) -> Result<(f32, f32), SceneError> {
         let (lo, hi) = scene.bounds();
         let diag = (hi - lo).length();
         let (extent, reach) = if diag.is_finite() && diag > 1e-6 {
@@ -395,11 +498,11 @@ impl Validator<'_> {
         } else {
             (1.0, 0.0)
         };
-        let near = match c.near {
+        let near = match near {
             Some(n) => self.number("camera.near", n)?,
             None => 0.01 * extent,
         };
-        let far = match c.far {
+        let far = match far {
             Some(f) => self.number("camera.far", f)?,
             None => 10.0 * extent.max(reach),
         };
@@ -435,6 +538,30 @@ impl Validator<'_> {
             ));
         }
         Ok((near, far))
+    }
+
+    fn display(&self, d: Option<&DisplayDef>) -> Result<Display, SceneError> {
+        let Some(d) = d else {
+            return Ok(Display::default());
+        };
+        let exposure = match d.exposure {
+            None => None,
+            Some(e) => {
+                let e = self.number("display.exposure", e)?;
+                if e <= 0.0 {
+                    return Err(self.invalid("display.exposure", format!("must be > 0, got {e}")));
+                }
+                Some(e)
+            }
+        };
+        let tonemap = match d.tonemap.as_deref() {
+            None => None,
+            Some(t) => Some(
+                t.parse::<Tonemap>()
+                    .map_err(|m| self.invalid("display.tonemap", m))?,
+            ),
+        };
+        Ok(Display { exposure, tonemap })
     }
 
     fn light(&self, i: usize, l: &LightDef) -> Result<Light, SceneError> {

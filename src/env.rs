@@ -1,0 +1,94 @@
+//! The `BOUNCE_*` environment switches, parsed as booleans in one place: `1`, `true`,
+//! `yes`, `on` turn a switch on; `0`, `false`, `no`, `off` and the empty string turn it
+//! off (case-insensitive). Anything else is an error at start-up (`check`) and, where a
+//! library reads a switch directly, a warning and "off". `bounce --help` lists them.
+
+/// Every switch: name and what it does.
+pub const SWITCHES: &[(&str, &str)] = &[
+    (
+        "BOUNCE_VALIDATION",
+        "VK_LAYER_KHRONOS_validation with synchronization validation; prints the message count at exit and fails the run when it is not zero",
+    ),
+    (
+        "BOUNCE_CHECK_FINITE",
+        "after every frame, count NaN/Inf texels in every intermediate buffer and fail the frame naming them",
+    ),
+];
+
+/// `Some(true/false)` for the accepted spellings, `None` for anything else.
+pub fn parse_bool(value: &str) -> Option<bool> {
+    match value.trim().to_ascii_lowercase().as_str() {
+        "1" | "true" | "yes" | "on" => Some(true),
+        "0" | "false" | "no" | "off" | "" => Some(false),
+        _ => None,
+    }
+}
+
+/// The switch `name`'s value; unset is off. An unparsable value warns and counts as off
+/// (the CLI rejects it before this is reached, see `check`).
+pub fn flag(name: &str) -> bool {
+    match std::env::var(name) {
+        Err(_) => false,
+        Ok(v) => parse_bool(&v).unwrap_or_else(|| {
+            log::warn!("{name}={v:?} is not a boolean (1/true/yes/on or 0/false/no/off); treating it as off");
+            false
+        }),
+    }
+}
+
+/// Every set switch must parse; also warns about `BOUNCE_*` variables that are not
+/// switches (a typo would otherwise be silently ignored).
+pub fn check() -> Result<(), String> {
+    for (name, value) in std::env::vars_os() {
+        let Some(name) = name.to_str() else { continue };
+        if !name.starts_with("BOUNCE_") {
+            continue;
+        }
+        if !SWITCHES.iter().any(|(n, _)| *n == name) {
+            log::warn!(
+                "{name} is not a bounce switch (known: {}); ignored",
+                SWITCHES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            continue;
+        }
+        let v = value.to_string_lossy();
+        if parse_bool(&v).is_none() {
+            return Err(format!(
+                "{name}={v:?} is not a boolean: use 1, true, yes, on or 0, false, no, off"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The text `bounce --help` ends with.
+pub fn help() -> String {
+    let mut s = String::from("Environment (booleans: 1/true/yes/on, 0/false/no/off):\n");
+    for (name, what) in SWITCHES {
+        s += &format!("  {name:<20} {what}\n");
+    }
+    s += "  RUST_LOG             log level: warn (default), info (device, scene, pass plan, timings), debug (allocations, per-frame detail)\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn booleans() {
+        for on in ["1", "true", "TRUE", "yes", "On", " on "] {
+            assert_eq!(parse_bool(on), Some(true), "{on}");
+        }
+        for off in ["0", "false", "No", "off", ""] {
+            assert_eq!(parse_bool(off), Some(false), "{off}");
+        }
+        for bad in ["2", "enable", "tru", "-1"] {
+            assert_eq!(parse_bool(bad), None, "{bad}");
+        }
+    }
+}

@@ -1,0 +1,247 @@
+//! The one place a `--scene` / `--scenes` argument becomes a scene: `default`, a path to
+//! a `.toml`, `.gltf`, `.glb` or `.obj` file, or the bare name of a file in `scenes/`
+//! (`bunny` → `scenes/bunny.toml`, looked up in the working directory, then in the
+//! source tree). Used by `render`, `view`, `reference` and `bench`.
+//!
+//! A glTF file without a camera, or an OBJ file, gets a camera that frames the geometry;
+//! one without a light gets a spot light near the camera (see `auto_camera` and
+//! `auto_light`).
+
+use super::{Camera, Display, Light, LightKind, Scene, SceneError};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// A loaded scene and what its file asks of the display image.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub scene: Scene,
+    pub display: Display,
+    /// The file it came from (`None` for the built-in scene).
+    pub path: Option<PathBuf>,
+}
+
+/// Extensions a scene file may have.
+pub const SCENE_EXTENSIONS: &[&str] = &["toml", "gltf", "glb", "obj"];
+
+/// Resolves a scene argument to a file: `None` for `default`; a name with an extension
+/// or a directory part is a path; a bare name is `scenes/NAME.toml` (working directory
+/// first, then the source tree).
+pub fn scene_path(name: &str) -> Option<PathBuf> {
+    if name == "default" {
+        return None;
+    }
+    let p = Path::new(name);
+    if p.extension().is_some() || p.components().count() > 1 {
+        return Some(p.to_path_buf());
+    }
+    let file = format!("{name}.toml");
+    let local = Path::new("scenes").join(&file);
+    if local.is_file() {
+        return Some(local);
+    }
+    Some(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(file),
+    )
+}
+
+/// Names of the scene files shipped in `scenes/` (for messages).
+fn shipped_names() -> Vec<String> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|it| {
+            it.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    let p = e.path();
+                    if p.extension()? != "toml" {
+                        return None;
+                    }
+                    Some(p.file_stem()?.to_string_lossy().into_owned())
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Loads a scene argument (see `scene_path`); `assets_root` resolves `@assets/` paths.
+pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
+    let Some(path) = scene_path(name) else {
+        return Ok(LoadedScene {
+            scene: Scene::default_scene(),
+            display: Display::default(),
+            path: None,
+        });
+    };
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let (scene, display) = match ext.as_deref() {
+        Some("toml") => {
+            if !path.is_file() && Path::new(name).extension().is_none() {
+                return Err(SceneError::Invalid {
+                    path,
+                    field: "--scene".to_owned(),
+                    message: format!(
+                        "no scene named {name:?} (shipped scenes: default, {})",
+                        shipped_names().join(", ")
+                    ),
+                });
+            }
+            super::toml_file::load_scene_file_display(&path, assets_root)?
+        }
+        Some("gltf" | "glb") => (load_gltf_scene(&path)?, Display::default()),
+        Some("obj") => (load_obj_scene(&path)?, Display::default()),
+        _ => {
+            return Err(SceneError::Invalid {
+                path,
+                field: "--scene".to_owned(),
+                message: format!(
+                    "unknown scene file type (expected one of .{}, or a name from scenes/)",
+                    SCENE_EXTENSIONS.join(", .")
+                ),
+            })
+        }
+    };
+    log::info!(
+        "scene {}: {} triangles, {} vertices, {} submeshes, {} materials, {} textures, {} light(s)",
+        scene.name,
+        scene.triangle_count(),
+        scene.vertices.len(),
+        scene.submeshes.len(),
+        scene.materials.len(),
+        scene.textures.len(),
+        scene.lights.len()
+    );
+    Ok(LoadedScene {
+        scene,
+        display,
+        path: Some(path),
+    })
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".to_owned())
+}
+
+fn empty_scene(path: &Path, model: super::LoadedModel) -> Scene {
+    Scene {
+        name: stem(path),
+        vertices: model.vertices,
+        indices: model.indices,
+        submeshes: model.submeshes,
+        materials: model.materials,
+        textures: model.textures,
+        camera: Camera {
+            eye: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.01,
+            far: 100.0,
+        },
+        lights: Vec::new(),
+    }
+}
+
+/// A glTF file as a whole scene: its geometry, its first perspective camera (else
+/// `auto_camera`) and its one light (else `auto_light`; more than one is an error).
+pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
+    let g = super::gltf::load_gltf(path)?;
+    if g.lights.len() > 1 {
+        let names: Vec<&str> = g.lights.iter().map(|l| l.name.as_str()).collect();
+        return Err(super::toml_file::too_many_lights(
+            path,
+            &format!("KHR_lights_punctual ({})", names.join(", ")),
+            g.lights.len(),
+        ));
+    }
+    let mut scene = empty_scene(path, g.model);
+    match &g.camera {
+        Some(c) => super::toml_file::finish_camera(path, c, &mut scene)?,
+        None => {
+            log::info!(
+                "{}: no perspective camera; framing the geometry",
+                path.display()
+            );
+            auto_frame(path, &mut scene)?;
+        }
+    }
+    scene.lights = match g.lights.into_iter().next() {
+        Some(l) => vec![l.light],
+        None => {
+            log::info!(
+                "{}: no light; adding a spot light at the camera",
+                path.display()
+            );
+            vec![auto_light(&scene)]
+        }
+    };
+    Ok(scene)
+}
+
+/// An OBJ file as a whole scene, with `auto_camera` and `auto_light`.
+pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
+    let m = super::obj::load_obj(path)?;
+    let mut scene = empty_scene(path, m);
+    auto_frame(path, &mut scene)?;
+    scene.lights = vec![auto_light(&scene)];
+    Ok(scene)
+}
+
+fn auto_frame(path: &Path, scene: &mut Scene) -> Result<(), SceneError> {
+    scene.camera = auto_camera(scene);
+    let (near, far) = super::toml_file::default_near_far(path, scene)?;
+    scene.camera.near = near;
+    scene.camera.far = far;
+    Ok(())
+}
+
+/// A 40° camera on the +Z side of the geometry, slightly above its centre, at the
+/// distance where the bounding sphere fills the view.
+pub fn auto_camera(scene: &Scene) -> Camera {
+    let (lo, hi) = scene.bounds();
+    let (center, radius) = if lo.is_finite() && hi.is_finite() {
+        ((lo + hi) * 0.5, ((hi - lo).length() * 0.5).max(1e-6))
+    } else {
+        (Vec3::ZERO, 1.0)
+    };
+    let fov = 40.0f32;
+    let dist = radius / (fov.to_radians() * 0.5).sin();
+    let dir = Vec3::new(0.0, 0.3, 1.0).normalize();
+    Camera {
+        eye: center + dir * dist,
+        target: center,
+        up: Vec3::Y,
+        fov_y_deg: fov,
+        near: 0.01 * radius,
+        far: 10.0 * (dist + radius),
+    }
+}
+
+/// A 35°/45° spot light a little above and to the left of the camera, aimed at its
+/// target, with an intensity that gives irradiance π at the target (a white surface
+/// facing it then has radiance 1).
+pub fn auto_light(scene: &Scene) -> Light {
+    let c = &scene.camera;
+    let view = c.target - c.eye;
+    let dist = view.length().max(1e-6);
+    let right = view.cross(c.up).normalize_or(Vec3::X);
+    let up = right.cross(view).normalize_or(Vec3::Y);
+    let position = c.eye + (up * 0.25 - right * 0.15) * dist;
+    let to_target = c.target - position;
+    Light {
+        position,
+        kind: LightKind::Spot {
+            direction: to_target.normalize_or(Vec3::NEG_Y),
+            inner_deg: 35.0,
+            outer_deg: 45.0,
+        },
+        intensity: std::f32::consts::PI * to_target.length_squared(),
+        color: Vec3::ONE,
+    }
+}
