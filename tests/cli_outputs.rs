@@ -1,0 +1,290 @@
+//! The command line as a Unix tool: output formats from extensions, every output path
+//! checked before any work, atomic writes, `--stats -`, quiet broken pipes, one path per
+//! output; `--scene` names; the one-light rule; boolean environment switches; `--help`,
+//! `--version` and `devices`. The real binary runs in a child process, at 16×16.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const SCENE: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n\
+                     [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
+                     inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
+
+struct Run {
+    code: i32,
+    stdout: String,
+    stderr: String,
+    elapsed: Duration,
+    what: String,
+}
+
+impl Run {
+    fn ok(&self) -> &Self {
+        self.no_panic();
+        assert_eq!(self.code, 0, "{}\nstderr:\n{}", self.what, self.stderr);
+        self
+    }
+    fn fails_with(&self, parts: &[&str]) -> &Self {
+        self.no_panic();
+        assert!(
+            self.code == 1 || self.code == 2,
+            "{}: exit {}\n{}",
+            self.what,
+            self.code,
+            self.stderr
+        );
+        assert!(self.stderr.contains("error"), "{}: {}", self.what, self.stderr);
+        for p in parts {
+            assert!(
+                self.stderr.contains(p),
+                "{}: stderr lacks {p:?}:\n{}",
+                self.what,
+                self.stderr
+            );
+        }
+        self
+    }
+    fn no_panic(&self) {
+        assert!(
+            !self.stderr.contains("panicked") && self.code != 101,
+            "{}: panicked\n{}",
+            self.what,
+            self.stderr
+        );
+    }
+    /// The check happened before any Vulkan or rendering work.
+    fn before_rendering(&self) -> &Self {
+        assert!(!self.stderr.contains("rendering "), "{}", self.stderr);
+        assert!(
+            self.elapsed < Duration::from_secs(1),
+            "{}: took {:?}",
+            self.what,
+            self.elapsed
+        );
+        self
+    }
+}
+
+fn bounce(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Run {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bounce"));
+    c.args(args)
+        .current_dir(cwd)
+        .env("BOUNCE_VALIDATION", "1")
+        .env_remove("RUST_LOG");
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let t0 = Instant::now();
+    let out = c.output().expect("run bounce");
+    let what = format!("bounce {}", args.join(" "));
+    Run {
+        code: out
+            .status
+            .code()
+            .unwrap_or_else(|| panic!("{what}: killed by {:?}", out.status)),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        elapsed: t0.elapsed(),
+        what,
+    }
+}
+
+fn render(dir: &Path, args: &[&str]) -> Run {
+    let mut all = vec!["render", "--width", "16", "--height", "16", "--frames", "1"];
+    all.extend_from_slice(args);
+    bounce(dir, &all, &[])
+}
+
+fn temp() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+#[test]
+fn out_exr_writes_an_exr_and_png_a_png() {
+    let d = temp();
+    let exr = d.path().join("x.exr");
+    let png = d.path().join("y.png");
+    render(d.path(), &["--out", &s(&exr)]).ok();
+    let bytes = std::fs::read(&exr).unwrap();
+    assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "EXR magic");
+    let (w, h, px) = bounce::output::read_linear_rgb(&exr).unwrap();
+    assert_eq!((w, h), (16, 16));
+    // Linear HDR: some lit pixel, no clamping to a display range needed.
+    assert!(px.iter().any(|&v| v > 0.0));
+    render(d.path(), &["--out", &s(&png)]).ok();
+    assert_eq!(&std::fs::read(&png).unwrap()[..4], b"\x89PNG");
+    // Atomic writes leave no temporary files behind.
+    let leftovers: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn bad_outputs_are_refused_before_rendering() {
+    let d = temp();
+    let p = |n: &str| s(&d.path().join(n));
+    render(d.path(), &["--out", &p("x.jpg")])
+        .fails_with(&["--out", "x.jpg", "unsupported image format", ".exr"])
+        .before_rendering();
+    render(d.path(), &["--exr", &p("x.png")])
+        .fails_with(&["--exr", "must be written as .exr"])
+        .before_rendering();
+    render(d.path(), &["--out", "/nonexistent-dir/x.png"])
+        .fails_with(&["--out", "/nonexistent-dir", "does not exist"])
+        .before_rendering();
+    // Even root cannot create files in /proc.
+    render(d.path(), &["--stats", "/proc/bounce-stats.json"])
+        .fails_with(&["--stats", "cannot write to directory /proc"])
+        .before_rendering();
+    std::fs::create_dir(d.path().join("sub")).unwrap();
+    render(d.path(), &["--out", &p("sub")])
+        .fails_with(&["unsupported image format"])
+        .before_rendering();
+    render(d.path(), &["--out", &p("a.exr"), "--exr", &p("a.exr")])
+        .fails_with(&["--out and --exr both name", "a.exr"])
+        .before_rendering();
+    render(d.path(), &["--out", &p("a.png"), "--stats", "./a.png"])
+        .fails_with(&["--out and --stats both name"])
+        .before_rendering();
+    // Nothing was created by the refused runs.
+    assert!(!d.path().join("a.png").exists() && !d.path().join("x.jpg").exists());
+}
+
+#[test]
+fn stats_dash_writes_json_to_stdout_and_the_table_to_stderr() {
+    let d = temp();
+    let r = render(d.path(), &["--out", &s(&d.path().join("o.png")), "--stats", "-"]);
+    r.ok();
+    let v: serde_json::Value = serde_json::from_str(&r.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}):\n{}", r.stdout));
+    assert_eq!(v["width"], 16);
+    assert!(v["passes"].as_array().is_some_and(|p| !p.is_empty()));
+    assert!(r.stderr.contains("frame (sum)"), "{}", r.stderr);
+    assert!(!d.path().join("-").exists());
+}
+
+/// Runs with stdout a pipe whose reading end is closed before the child writes.
+fn closed_pipe(dir: &Path, args: &[&str]) -> (i32, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("RUST_LOG")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    let status = child.wait().unwrap();
+    (status.code().unwrap_or(-1), err)
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_with_the_usual_status() {
+    let d = temp();
+    let out = s(&d.path().join("o.png"));
+    for args in [
+        vec!["devices"],
+        vec!["render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out],
+    ] {
+        let (code, err) = closed_pipe(d.path(), &args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{args:?}: {err}");
+    }
+    assert!(Path::new(&out).is_file(), "render still wrote its image");
+    let (code, err) = closed_pipe(d.path(), &["compare", &out, &out]);
+    assert_eq!(code, 0, "compare: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn scene_names_resolve_like_bench() {
+    let d = temp();
+    let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets");
+    bounce(d.path(), &["render", "--scene", "nonesuch", "--out", "o.png"], &[])
+        .fails_with(&["no scene named \"nonesuch\"", "bunny", "windmill"])
+        .before_rendering();
+    bounce(d.path(), &["render", "--scene", "x.fbx", "--out", "o.png"], &[])
+        .fails_with(&["unknown scene file type", ".glb"]);
+    if !assets.join("stanford-bunny").is_dir() {
+        println!("skipping the bunny render: {} not found", assets.display());
+        return;
+    }
+    let a = s(&assets);
+    render(d.path(), &["--scene", "bunny", "--assets", &a, "--out", "o.png"])
+        .ok();
+}
+
+#[test]
+fn more_than_one_light_is_refused_naming_the_file_and_the_count() {
+    let d = temp();
+    let toml = format!("{SCENE}{}", SCENE.split("[[light]]").nth(1).map(|l| format!("[[light]]{l}")).unwrap());
+    let p = d.path().join("two.toml");
+    std::fs::write(&p, toml).unwrap();
+    render(d.path(), &["--scene", &s(&p)])
+        .fails_with(&["two.toml", "light", "2 lights", "exactly one"])
+        .before_rendering();
+}
+
+#[test]
+fn display_settings_from_flags_and_scene_files() {
+    let d = temp();
+    render(d.path(), &["--tonemap", "filmic"]).fails_with(&["--tonemap", "reinhard", "aces"]);
+    render(d.path(), &["--exposure", "0"]).fails_with(&["exposure"]);
+    let p = d.path().join("t.toml");
+    std::fs::write(&p, format!("{SCENE}[display]\ntonemap = \"filmic\"\n")).unwrap();
+    render(d.path(), &["--scene", &s(&p)]).fails_with(&["t.toml", "display.tonemap", "filmic"]);
+    std::fs::write(&p, format!("{SCENE}[display]\nexposure = -1\n")).unwrap();
+    render(d.path(), &["--scene", &s(&p)]).fails_with(&["display.exposure", "> 0"]);
+    std::fs::write(&p, format!("{SCENE}[display]\ngamma = 2\n")).unwrap();
+    render(d.path(), &["--scene", &s(&p)]).fails_with(&["gamma"]);
+}
+
+#[test]
+fn environment_switches_are_booleans() {
+    let d = temp();
+    let out = s(&d.path().join("o.png"));
+    let args = ["render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out];
+    bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "maybe")])
+        .fails_with(&["BOUNCE_VALIDATION", "\"maybe\"", "not a boolean"])
+        .before_rendering();
+    bounce(d.path(), &args, &[("BOUNCE_CHECK_FINITE", "2")])
+        .fails_with(&["BOUNCE_CHECK_FINITE", "not a boolean"]);
+    // "false" is off: no validation layer, so no message count at exit.
+    let r = bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "false")]);
+    r.ok();
+    assert!(!r.stderr.contains("validation:"), "{}", r.stderr);
+    let r = bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "yes")]);
+    r.ok();
+    assert!(r.stderr.contains("validation: 0 message(s)"), "{}", r.stderr);
+}
+
+#[test]
+fn help_version_and_devices() {
+    let d = temp();
+    let r = bounce(d.path(), &["--help"], &[]);
+    r.ok();
+    for part in ["BOUNCE_VALIDATION", "BOUNCE_CHECK_FINITE", "RUST_LOG", "1/true/yes/on"] {
+        assert!(r.stdout.contains(part), "--help lacks {part}:\n{}", r.stdout);
+    }
+    let r = bounce(d.path(), &["--version"], &[]);
+    r.ok();
+    assert!(r.stdout.contains("(commit "), "{}", r.stdout);
+    let r = bounce(d.path(), &["devices"], &[]);
+    r.ok();
+    for part in ["driver", "Vulkan 1.", "timestamps", "* = picked"] {
+        assert!(r.stdout.contains(part), "devices lacks {part}:\n{}", r.stdout);
+    }
+    bounce(d.path(), &["devices", "--device", "no-such-gpu"], &[])
+        .fails_with(&["no-such-gpu"]);
+}
