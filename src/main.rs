@@ -263,7 +263,46 @@ fn assets_root(arg: &Option<PathBuf>) -> PathBuf {
 fn context(device: Option<String>) -> Result<Context> {
     let mut opts = ContextOptions::from_env();
     opts.device_filter = device;
-    Context::new(&opts).context("cannot initialise Vulkan")
+    let ctx = Context::new(&opts).context("cannot initialise Vulkan")?;
+    let i = &ctx.info;
+    log::info!(
+        "device: {} ({}, Vulkan {}, driverVersion {:#x}), timestamps {} bits × {} ns, validation {}",
+        i.name,
+        i.device_type,
+        i.api_version,
+        i.driver_version,
+        i.timestamp_valid_bits,
+        i.timestamp_period_ns,
+        if ctx.validation_enabled() { "on" } else { "off" }
+    );
+    Ok(ctx)
+}
+
+/// `RUST_LOG=info`: the settings and the frame plan before the first frame.
+fn log_plan(settings: &Settings) {
+    log::info!(
+        "settings: {}x{}, RSM {}, SSAO {} ({} samples), indirect {} ({} samples, 1/{}), exposure {}, tonemap {:?}, view {:?}",
+        settings.width,
+        settings.height,
+        settings.shadow_map_size,
+        settings.ssao.enabled,
+        settings.ssao.samples,
+        settings.indirect.enabled,
+        settings.indirect.samples,
+        settings.indirect.scale,
+        settings.exposure,
+        settings.tonemap,
+        settings.view
+    );
+    for p in bounce::renderer::frame_plan(settings) {
+        log::info!(
+            "pass plan: {:<22} {:?} reads {:?} writes {:?}",
+            p.decl.name,
+            p.status,
+            p.decl.reads,
+            p.decl.writes
+        );
+    }
 }
 
 /// The scene and its file's display settings (`[display]`).
@@ -400,7 +439,18 @@ fn render(a: RenderArgs) -> Result<()> {
     let mut last = None;
     let progress = a.frames >= 1000;
     let path = bounce::app::CameraPath { orbit_deg: a.orbit };
+    log_plan(&settings);
     let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
+        if i == 0 && log::log_enabled!(log::Level::Info) {
+            let (bytes, n) = ctx.allocation_report();
+            log::info!(
+                "allocations after frame 1: {n} ({:.1} MiB)",
+                bytes as f64 / 1048576.0
+            );
+            for name in ctx.allocation_names() {
+                log::debug!("allocation: {name}");
+            }
+        }
         if !a.check_leaks {
             return;
         }
@@ -422,6 +472,22 @@ fn render(a: RenderArgs) -> Result<()> {
             );
         }
     })?;
+    for (i, f) in r.frames.iter().enumerate() {
+        let total: f64 = f.iter().map(|p| p.ms).sum();
+        log::debug!(
+            "frame {}: {total:.3} ms GPU: {}",
+            i + 1,
+            f.iter()
+                .map(|p| format!("{} {:.3}", p.name, p.ms))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    log::info!(
+        "timings: frame {:.3} ms (sum of pass medians), {:.3} ms CPU wall",
+        r.stats.frame_ms,
+        r.stats.frame_wall_ms
+    );
     bounce::output::write_image(
         &a.out,
         r.images.width,

@@ -27,6 +27,15 @@ pub fn obj(data: &[u8]) -> Result<LoadedModel, SceneError> {
     Ok(m)
 }
 
+/// Fuzz target `gltf`: the bytes as the glTF file `fixtures/fuzz.glb` (JSON or binary;
+/// external URIs resolve in `fixtures/`), loaded as a whole scene (camera and light
+/// from the file or placed by the loader).
+pub fn gltf(data: &[u8]) -> Result<Scene, SceneError> {
+    let s = bounce::scene::load_gltf_scene_bytes(&fixtures().join("fuzz.glb"), data)?;
+    check_scene(&s);
+    Ok(s)
+}
+
 /// Fuzz target `mtl`: the bytes as an MTL file; the number of materials parsed.
 pub fn mtl(data: &[u8]) -> Result<usize, String> {
     parse_mtl_bytes(&fixtures().join("fuzz.mtl"), data)

@@ -323,6 +323,12 @@ impl Loader<'_> {
     ) -> Result<(), SceneError> {
         use gltf::khr_lights_punctual::Kind;
         let position = world.transform_point3(glam::DVec3::ZERO).as_vec3();
+        if let Err(why) = super::toml_file::check_position(position) {
+            return Err(self.err(format!(
+                "/extensions/KHR_lights_punctual/lights/{}: position {why}",
+                l.index()
+            )));
+        }
         let kind = match l.kind() {
             Kind::Directional => {
                 self.skipped.add("directional lights");

@@ -18,8 +18,8 @@ mod toml_file;
 pub use self::gltf::{load_gltf, load_gltf_bytes, GltfCamera, GltfFile, GltfLight};
 pub use obj::{load_obj_bytes, parse_mtl_bytes, LoadedModel};
 pub use resolve::{
-    auto_camera, auto_light, load, load_gltf_scene, load_obj_scene, scene_path, LoadedScene,
-    SCENE_EXTENSIONS,
+    auto_camera, auto_light, load, load_gltf_scene, load_gltf_scene_bytes, load_obj_scene,
+    scene_path, LoadedScene, SCENE_EXTENSIONS,
 };
 pub use toml_file::{load_scene_file, load_scene_str, MAX_COORDINATE};
 

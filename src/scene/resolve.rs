@@ -69,8 +69,10 @@ fn shipped_names() -> Vec<String> {
 /// Loads a scene argument (see `scene_path`); `assets_root` resolves `@assets/` paths.
 pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
     let Some(path) = scene_path(name) else {
+        let scene = Scene::default_scene();
+        log_scene(&scene);
         return Ok(LoadedScene {
-            scene: Scene::default_scene(),
+            scene,
             display: Display::default(),
             path: None,
         });
@@ -105,21 +107,33 @@ pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
             })
         }
     };
+    log_scene(&scene);
+    Ok(LoadedScene {
+        scene,
+        display,
+        path: Some(path),
+    })
+}
+
+/// `RUST_LOG=info`: what was loaded.
+fn log_scene(scene: &Scene) {
+    let (lo, hi) = scene.bounds();
     log::info!(
-        "scene {}: {} triangles, {} vertices, {} submeshes, {} materials, {} textures, {} light(s)",
+        "scene {}: {} triangles, {} vertices, {} submeshes, {} materials, {} textures \
+         ({:.1} MiB), {} light(s), bounds {lo} .. {hi}",
         scene.name,
         scene.triangle_count(),
         scene.vertices.len(),
         scene.submeshes.len(),
         scene.materials.len(),
         scene.textures.len(),
+        scene.textures.iter().map(|t| t.rgba8.len()).sum::<usize>() as f64 / 1048576.0,
         scene.lights.len()
     );
-    Ok(LoadedScene {
-        scene,
-        display,
-        path: Some(path),
-    })
+    log::info!("camera: {:?}", scene.camera);
+    for l in &scene.lights {
+        log::info!("light: {l:?}");
+    }
 }
 
 fn stem(path: &Path) -> String {
@@ -151,7 +165,16 @@ fn empty_scene(path: &Path, model: super::LoadedModel) -> Scene {
 /// A glTF file as a whole scene: its geometry, its first perspective camera (else
 /// `auto_camera`) and its one light (else `auto_light`; more than one is an error).
 pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
-    let g = super::gltf::load_gltf(path)?;
+    let bytes = std::fs::read(path).map_err(|e| SceneError::Model {
+        path: path.to_owned(),
+        message: format!("cannot read file: {e}"),
+    })?;
+    load_gltf_scene_bytes(path, &bytes)
+}
+
+/// `load_gltf_scene` on the contents `bytes` of a file at `path`.
+pub fn load_gltf_scene_bytes(path: &Path, bytes: &[u8]) -> Result<Scene, SceneError> {
+    let g = super::gltf::load_gltf_bytes(path, bytes)?;
     if g.lights.len() > 1 {
         let names: Vec<&str> = g.lights.iter().map(|l| l.name.as_str()).collect();
         return Err(super::toml_file::too_many_lights(
