@@ -1500,7 +1500,12 @@ mod tests {
             let Some(s) = scene_file(name) else { return };
             assert!(s.triangle_count() > 0);
             assert!(!s.lights.is_empty());
-            let (wide, square) = visible_fraction(&s, 0);
+            let mut model = s.clone();
+            if name == "windmill.toml" {
+                // The last model is the ground slab, wider than any view.
+                model.vertices.truncate(model.vertices.len() - 24);
+            }
+            let (wide, square) = visible_fraction(&model, 0);
             println!("  {name}: visible fraction 16:9 {wide:.3}, 1:1 {square:.3}");
             if name != "sponza.toml" {
                 assert!(wide > 0.99 && square > 0.95, "{name} framed");
