@@ -35,7 +35,12 @@ impl Run {
             self.code,
             self.stderr
         );
-        assert!(self.stderr.contains("error"), "{}: {}", self.what, self.stderr);
+        assert!(
+            self.stderr.contains("error"),
+            "{}: {}",
+            self.what,
+            self.stderr
+        );
         for p in parts {
             assert!(
                 self.stderr.contains(p),
@@ -162,7 +167,10 @@ fn bad_outputs_are_refused_before_rendering() {
 #[test]
 fn stats_dash_writes_json_to_stdout_and_the_table_to_stderr() {
     let d = temp();
-    let r = render(d.path(), &["--out", &s(&d.path().join("o.png")), "--stats", "-"]);
+    let r = render(
+        d.path(),
+        &["--out", &s(&d.path().join("o.png")), "--stats", "-"],
+    );
     r.ok();
     let v: serde_json::Value = serde_json::from_str(&r.stdout)
         .unwrap_or_else(|e| panic!("stdout is not JSON ({e}):\n{}", r.stdout));
@@ -184,7 +192,12 @@ fn closed_pipe(dir: &Path, args: &[&str]) -> (i32, String) {
         .unwrap();
     drop(child.stdout.take());
     let mut err = String::new();
-    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
     let status = child.wait().unwrap();
     (status.code().unwrap_or(-1), err)
 }
@@ -195,11 +208,16 @@ fn a_closed_stdout_ends_quietly_with_the_usual_status() {
     let out = s(&d.path().join("o.png"));
     for args in [
         vec!["devices"],
-        vec!["render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out],
+        vec![
+            "render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out,
+        ],
     ] {
         let (code, err) = closed_pipe(d.path(), &args);
         assert_eq!(code, 0, "{args:?}: {err}");
-        assert!(!err.contains("panicked") && !err.contains("Broken pipe"), "{args:?}: {err}");
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{args:?}: {err}"
+        );
     }
     assert!(Path::new(&out).is_file(), "render still wrote its image");
     let (code, err) = closed_pipe(d.path(), &["compare", &out, &out]);
@@ -211,24 +229,42 @@ fn a_closed_stdout_ends_quietly_with_the_usual_status() {
 fn scene_names_resolve_like_bench() {
     let d = temp();
     let assets = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/assets");
-    bounce(d.path(), &["render", "--scene", "nonesuch", "--out", "o.png"], &[])
-        .fails_with(&["no scene named \"nonesuch\"", "bunny", "windmill"])
-        .before_rendering();
-    bounce(d.path(), &["render", "--scene", "x.fbx", "--out", "o.png"], &[])
-        .fails_with(&["unknown scene file type", ".glb"]);
+    bounce(
+        d.path(),
+        &["render", "--scene", "nonesuch", "--out", "o.png"],
+        &[],
+    )
+    .fails_with(&["no scene named \"nonesuch\"", "bunny", "windmill"])
+    .before_rendering();
+    bounce(
+        d.path(),
+        &["render", "--scene", "x.fbx", "--out", "o.png"],
+        &[],
+    )
+    .fails_with(&["unknown scene file type", ".glb"]);
     if !assets.join("stanford-bunny").is_dir() {
         println!("skipping the bunny render: {} not found", assets.display());
         return;
     }
     let a = s(&assets);
-    render(d.path(), &["--scene", "bunny", "--assets", &a, "--out", "o.png"])
-        .ok();
+    render(
+        d.path(),
+        &["--scene", "bunny", "--assets", &a, "--out", "o.png"],
+    )
+    .ok();
 }
 
 #[test]
 fn more_than_one_light_is_refused_naming_the_file_and_the_count() {
     let d = temp();
-    let toml = format!("{SCENE}{}", SCENE.split("[[light]]").nth(1).map(|l| format!("[[light]]{l}")).unwrap());
+    let toml = format!(
+        "{SCENE}{}",
+        SCENE
+            .split("[[light]]")
+            .nth(1)
+            .map(|l| format!("[[light]]{l}"))
+            .unwrap()
+    );
     let p = d.path().join("two.toml");
     std::fs::write(&p, toml).unwrap();
     render(d.path(), &["--scene", &s(&p)])
@@ -254,7 +290,9 @@ fn display_settings_from_flags_and_scene_files() {
 fn environment_switches_are_booleans() {
     let d = temp();
     let out = s(&d.path().join("o.png"));
-    let args = ["render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out];
+    let args = [
+        "render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out,
+    ];
     bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "maybe")])
         .fails_with(&["BOUNCE_VALIDATION", "\"maybe\"", "not a boolean"])
         .before_rendering();
@@ -266,7 +304,11 @@ fn environment_switches_are_booleans() {
     assert!(!r.stderr.contains("validation:"), "{}", r.stderr);
     let r = bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "yes")]);
     r.ok();
-    assert!(r.stderr.contains("validation: 0 message(s)"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("validation: 0 message(s)"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]
@@ -274,8 +316,17 @@ fn help_version_and_devices() {
     let d = temp();
     let r = bounce(d.path(), &["--help"], &[]);
     r.ok();
-    for part in ["BOUNCE_VALIDATION", "BOUNCE_CHECK_FINITE", "RUST_LOG", "1/true/yes/on"] {
-        assert!(r.stdout.contains(part), "--help lacks {part}:\n{}", r.stdout);
+    for part in [
+        "BOUNCE_VALIDATION",
+        "BOUNCE_CHECK_FINITE",
+        "RUST_LOG",
+        "1/true/yes/on",
+    ] {
+        assert!(
+            r.stdout.contains(part),
+            "--help lacks {part}:\n{}",
+            r.stdout
+        );
     }
     let r = bounce(d.path(), &["--version"], &[]);
     r.ok();
@@ -283,8 +334,56 @@ fn help_version_and_devices() {
     let r = bounce(d.path(), &["devices"], &[]);
     r.ok();
     for part in ["driver", "Vulkan 1.", "timestamps", "* = picked"] {
-        assert!(r.stdout.contains(part), "devices lacks {part}:\n{}", r.stdout);
+        assert!(
+            r.stdout.contains(part),
+            "devices lacks {part}:\n{}",
+            r.stdout
+        );
     }
-    bounce(d.path(), &["devices", "--device", "no-such-gpu"], &[])
-        .fails_with(&["no-such-gpu"]);
+    bounce(d.path(), &["devices", "--device", "no-such-gpu"], &[]).fails_with(&["no-such-gpu"]);
+}
+
+#[test]
+fn every_flag_has_help_text() {
+    let d = temp();
+    let commands: &[&[&str]] = &[
+        &["render"],
+        &["reference", "ao"],
+        &["reference", "indirect"],
+        &["compare"],
+        &["devices"],
+        &["view"],
+        &["bench"],
+    ];
+    for c in commands {
+        let mut args = c.to_vec();
+        args.push("--help");
+        let r = bounce(d.path(), &args, &[]);
+        r.ok();
+        let lines: Vec<&str> = r.stdout.lines().collect();
+        let mut flags = 0;
+        for (i, l) in lines.iter().enumerate() {
+            let t = l.trim_start();
+            let is_flag = t.starts_with("--") || (t.starts_with('-') && t.get(2..4) == Some(", "));
+            if !is_flag {
+                continue;
+            }
+            flags += 1;
+            // clap puts the help after the flag, or on the next line when it is long.
+            let same_line = t.split("  ").filter(|p| !p.trim().is_empty()).count() > 1;
+            let next = lines.get(i + 1).map(|n| n.trim_start()).unwrap_or("");
+            let next_line = !next.is_empty() && !next.starts_with('-');
+            assert!(
+                same_line || next_line,
+                "bounce {}: {t:?} has no help text",
+                c.join(" ")
+            );
+        }
+        assert!(
+            flags > 0,
+            "bounce {}: no flags parsed from\n{}",
+            c.join(" "),
+            r.stdout
+        );
+    }
 }

@@ -4,8 +4,8 @@
 //! invariants the renderer relies on). Each file has an expected outcome below; every
 //! file in the directory must be listed, and all failures are reported together.
 //!
-//! File names: `<target>-<what>.<ext>` for the targets `obj`, `mtl`, `scene` and
-//! `scene_values` (binary input: the numbers of a generated scene file).
+//! File names: `<target>-<what>.<ext>` for the targets `obj`, `mtl`, `scene`,
+//! `scene_values` (binary input: the numbers of a generated scene file) and `gltf`.
 
 #[path = "../fuzz/src/lib.rs"]
 mod fuzz;
@@ -54,6 +54,17 @@ const CASES: &[(&str, Expect)] = &[
         Fails("model[0]: transformed vertex position"),
     ),
     ("scene-huge-and-tiny-directions.toml", Loads),
+    // `gltf` target: gltf-json's validation indexed `accessors` with a POSITION index
+    // before checking it (a panic); the auto camera of a model 1e11 from the origin
+    // rounded to a view direction parallel to up (non-finite matrices).
+    (
+        "gltf-position-accessor-out-of-range.gltf",
+        Fails("/meshes/0/primitives/0/attributes/POSITION: accessor 7 does not exist"),
+    ),
+    (
+        "gltf-auto-camera-far-from-origin.gltf",
+        Fails("camera placed to frame the geometry"),
+    ),
     // Hand-made from `scene_values` corpus entries: every value at the edge of the range.
     ("scene-extreme-but-valid.toml", Loads),
 ];
@@ -63,6 +74,7 @@ fn run(name: &str, data: &[u8]) -> Result<(), String> {
     let result: Result<(), String> = match kind {
         "obj" => fuzz::obj(data).map(|_| ()).map_err(|e| e.to_string()),
         "mtl" => fuzz::mtl(data).map(|_| ()),
+        "gltf" => fuzz::gltf(data).map(|_| ()).map_err(|e| e.to_string()),
         "scene_values" => fuzz::scene_values(data)
             .1
             .map(|_| ())
@@ -71,7 +83,7 @@ fn run(name: &str, data: &[u8]) -> Result<(), String> {
             Some(r) => r.map(|_| ()).map_err(|e| e.to_string()),
             None => Err("not UTF-8".to_owned()),
         },
-        _ => panic!("{name}: unknown target {kind:?} (obj, mtl, scene or scene_values)"),
+        _ => panic!("{name}: unknown target {kind:?} (obj, mtl, scene, scene_values or gltf)"),
     };
     result
 }

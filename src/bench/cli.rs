@@ -36,6 +36,7 @@ pub struct BenchArgs {
     /// Sweep resolution (default 512×512; quick 96×96; thesis 256×256).
     #[arg(long)]
     pub width: Option<u32>,
+    /// Sweep resolution height (see --width).
     #[arg(long)]
     pub height: Option<u32>,
     /// RSM size of the base configuration (default 256; quick 128).

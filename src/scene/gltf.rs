@@ -109,6 +109,24 @@ pub fn load_gltf_bytes(path: &Path, bytes: &[u8]) -> Result<GltfFile, SceneError
             e.inner()
         ))
     })?;
+    // gltf-json's validation indexes `accessors` with a primitive's POSITION before it
+    // checks indices (a panic for an index out of range, found by the `gltf` fuzz
+    // target): check those first.
+    for (mi, m) in root.meshes.iter().enumerate() {
+        for (pi, p) in m.primitives.iter().enumerate() {
+            let pos = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if let Some(a) = p.attributes.get(&pos) {
+                if a.value() >= root.accessors.len() {
+                    return Err(err(format!(
+                        "/meshes/{mi}/primitives/{pi}/attributes/POSITION: accessor {} does not \
+                         exist (the file has {})",
+                        a.value(),
+                        root.accessors.len()
+                    )));
+                }
+            }
+        }
+    }
     let document = gltf::Document::from_json(root).map_err(|e| match e {
         gltf::Error::Validation(list) => {
             let items: Vec<String> = list

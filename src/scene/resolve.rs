@@ -216,12 +216,30 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
     Ok(scene)
 }
 
+/// Places `auto_camera` and validates it like a file's camera (far from the origin, f32
+/// rounding can make the eye and the target coincide: found by the `gltf` fuzz target).
 fn auto_frame(path: &Path, scene: &mut Scene) -> Result<(), SceneError> {
-    scene.camera = auto_camera(scene);
-    let (near, far) = super::toml_file::default_near_far(path, scene)?;
-    scene.camera.near = near;
-    scene.camera.far = far;
-    Ok(())
+    let c = auto_camera(scene);
+    let cam = super::gltf::GltfCamera {
+        eye: c.eye,
+        target: c.target,
+        up: c.up,
+        fov_y_deg: c.fov_y_deg,
+        near: super::toml_file::default_near_far(path, scene)?.0,
+        far: None,
+    };
+    super::toml_file::finish_camera(path, &cam, scene).map_err(|e| match e {
+        SceneError::Invalid {
+            path,
+            field,
+            message,
+        } => SceneError::Invalid {
+            path,
+            field: format!("{field} (of the camera placed to frame the geometry)"),
+            message,
+        },
+        other => other,
+    })
 }
 
 /// A 40° camera on the +Z side of the geometry, slightly above its centre, at the
