@@ -7,7 +7,7 @@
 //!
 //! A shader error fails the build and prints glslang's `file:line:` message.
 //!
-//! It also sets `BOUNCE_VERSION` (what `bounce --version` prints): the package version
+//! It also sets `VERSION_WITH_COMMIT` (what `bounce --version` prints): the package version
 //! and the commit (`git rev-parse --short HEAD`; "unknown" outside a git checkout).
 
 use std::fmt::Write as _;
@@ -89,7 +89,7 @@ fn main() {
     .unwrap();
 }
 
-/// `BOUNCE_VERSION` = "0.1.0 (commit abc1234)", rebuilt when HEAD moves.
+/// `VERSION_WITH_COMMIT` = "0.1.0 (commit abc1234)", rebuilt when HEAD moves.
 fn version(manifest: &Path) {
     let git = |args: &[&str]| -> Option<String> {
         let o = Command::new("git")
@@ -118,7 +118,7 @@ fn version(manifest: &Path) {
         }
     }
     println!(
-        "cargo:rustc-env=BOUNCE_VERSION={} (commit {commit})",
+        "cargo:rustc-env=VERSION_WITH_COMMIT={} (commit {commit})",
         std::env::var("CARGO_PKG_VERSION").unwrap_or_default()
     );
 }

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "bounce",
-    version = env!("BOUNCE_VERSION"),
+    version = env!("VERSION_WITH_COMMIT"),
     about = "SSAO + one-bounce indirect light (Lin 2010) on Vulkan",
     after_help = bounce::env::help()
 )]

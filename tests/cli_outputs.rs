@@ -387,3 +387,40 @@ fn every_flag_has_help_text() {
         );
     }
 }
+
+#[test]
+fn rust_log_info_and_debug_say_what_happens() {
+    let d = temp();
+    let out = s(&d.path().join("o.png"));
+    let args = [
+        "render", "--width", "16", "--height", "16", "--frames", "2", "--out", &out,
+    ];
+    let quiet = bounce(d.path(), &args, &[]);
+    quiet.ok();
+    assert!(!quiet.stderr.contains(" INFO "), "{}", quiet.stderr);
+    let info = bounce(d.path(), &args, &[("RUST_LOG", "info")]);
+    info.ok();
+    for part in [
+        "device: ",
+        "scene default: 664 triangles",
+        "settings: 16x16",
+        "pass plan: gbuffer",
+        "allocations after frame 1: ",
+        "timings: frame ",
+    ] {
+        assert!(
+            info.stderr.contains(part),
+            "RUST_LOG=info lacks {part:?}:\n{}",
+            info.stderr
+        );
+    }
+    let debug = bounce(d.path(), &args, &[("RUST_LOG", "debug")]);
+    debug.ok();
+    for part in ["allocation: ", "frame 2: "] {
+        assert!(
+            debug.stderr.contains(part),
+            "RUST_LOG=debug lacks {part:?}:\n{}",
+            debug.stderr
+        );
+    }
+}

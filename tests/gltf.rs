@@ -294,6 +294,11 @@ fn malformed_files_are_errors_naming_the_json_pointer() {
             &["/accessors/1", "index accessor", "outside buffer view 1"],
         ),
         ("json.gltf", "{ not json".to_owned(), &["not valid JSON"]),
+        (
+            "cycle.gltf",
+            embedded(r#"{"mesh": 0, "children": [0]}"#, ""),
+            &["/nodes/0", "reached twice"],
+        ),
         ("trunc.glb", "glTF\u{2}\0\0\0".to_owned(), &["binary glTF"]),
     ];
     for (name, text, parts) in cases {

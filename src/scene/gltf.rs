@@ -25,8 +25,8 @@ use gltf::mesh::Mode;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
-/// Deepest node hierarchy followed (a guard against absurd or cyclic files: the glTF
-/// schema check does not reject a node that is its own descendant).
+/// Deepest node hierarchy followed (the traversal recurses; cycles and shared nodes are
+/// caught by `Loader::visited`, this bounds the stack for an absurdly deep chain).
 const MAX_NODE_DEPTH: usize = 256;
 
 /// A perspective camera found in the file, in world space.
@@ -167,6 +167,7 @@ pub fn load_gltf_bytes(path: &Path, bytes: &[u8]) -> Result<GltfFile, SceneError
         skipped: &mut skipped,
         materials: HashMap::new(),
         textures: HashMap::new(),
+        visited: vec![false; document.nodes().len()],
     };
     let scene = document
         .default_scene()
@@ -256,6 +257,9 @@ struct Loader<'a> {
     materials: HashMap<Option<usize>, usize>,
     /// glTF texture index → index into `out.model.textures` (None: could not be loaded).
     textures: HashMap<usize, Option<usize>>,
+    /// Nodes already drawn: glTF allows one parent per node, and a file that shares a
+    /// node (or makes a cycle) would otherwise be traversed exponentially often.
+    visited: Vec<bool>,
 }
 
 /// The element size in bytes of an accessor's (type, component) pair.
@@ -274,7 +278,14 @@ impl Loader<'_> {
     fn node(&mut self, node: &gltf::Node, parent: DMat4, depth: usize) -> Result<(), SceneError> {
         if depth > MAX_NODE_DEPTH {
             return Err(self.err(format!(
-                "/nodes/{}: the node hierarchy is deeper than {MAX_NODE_DEPTH} levels (a cycle?)",
+                "/nodes/{}: the node hierarchy is deeper than {MAX_NODE_DEPTH} levels",
+                node.index()
+            )));
+        }
+        if std::mem::replace(&mut self.visited[node.index()], true) {
+            return Err(self.err(format!(
+                "/nodes/{}: reached twice in the scene (a node may have only one parent, \
+                 and a scene may list a root once)",
                 node.index()
             )));
         }

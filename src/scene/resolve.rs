@@ -97,6 +97,10 @@ pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
         Some("gltf" | "glb") => (load_gltf_scene(&path)?, Display::default()),
         Some("obj") => (load_obj_scene(&path)?, Display::default()),
         _ => {
+            // A directory or a missing file: the read error says so.
+            if let Err(error) = std::fs::read(&path) {
+                return Err(SceneError::Io { path, error });
+            }
             return Err(SceneError::Invalid {
                 path,
                 field: "--scene".to_owned(),
@@ -104,7 +108,7 @@ pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
                     "unknown scene file type (expected one of .{}, or a name from scenes/)",
                     SCENE_EXTENSIONS.join(", .")
                 ),
-            })
+            });
         }
     };
     log_scene(&scene);

@@ -1,4 +1,4 @@
-//! TOML scene files.
+//! TOML scene files (every key is documented in docs/scene-format.md).
 //!
 //! ```toml
 //! name = "bunny-room"              # optional; default: the file stem
@@ -12,7 +12,7 @@
 //! near = 0.05                      # optional, default 0.01 × scene size
 //! far = 50.0                       # optional, default 10 × scene size
 //!
-//! [[light]]                        # at least one (the renderer uses the first)
+//! [[light]]                        # exactly one (a second is an error)
 //! type = "spot"                    # optional: "spot" (default) or "point"
 //! position = [-0.4, 1.9, 0.6]
 //! direction = [0.3, -1, -0.4]      # spot only: normalized on load; must not be zero
@@ -28,6 +28,10 @@
 //! rotate = [0, 0, 0]               # optional, degrees, applied about X, then Y, then Z
 //! scale = 1.0                      # optional, number or [sx, sy, sz], all > 0
 //! albedo = [0.8, 0.8, 0.8]         # optional: replaces Kd and map_Kd of every material
+//!                                  # (.obj, .gltf and .glb models)
+//! [display]                        # optional: the display (PNG) image only
+//! exposure = 1.0                   # > 0
+//! tonemap = "aces"                 # "none", "reinhard" or "aces"
 //! ```
 //!
 //! Positions (camera eye and target, light positions, transformed vertices) must be
