@@ -97,9 +97,11 @@ pub fn load(name: &str, assets_root: &Path) -> Result<LoadedScene, SceneError> {
         Some("gltf" | "glb") => (load_gltf_scene(&path)?, Display::default()),
         Some("obj") => (load_obj_scene(&path)?, Display::default()),
         _ => {
-            // A directory or a missing file: the read error says so.
-            if let Err(error) = std::fs::read(&path) {
-                return Err(SceneError::Io { path, error });
+            // No extension (a directory, `dir/`): the read error says what is wrong.
+            if path.extension().is_none() {
+                if let Err(error) = std::fs::read(&path) {
+                    return Err(SceneError::Io { path, error });
+                }
             }
             return Err(SceneError::Invalid {
                 path,
