@@ -37,10 +37,11 @@ pub struct ContextOptions {
 pub const DEFAULT_FENCE_TIMEOUT: Duration = Duration::from_secs(60);
 
 impl ContextOptions {
-    /// Options from the environment: `BOUNCE_VALIDATION=1` turns validation on.
+    /// Options from the environment: `BOUNCE_VALIDATION` (a boolean, `crate::env`)
+    /// turns validation on.
     pub fn from_env() -> Self {
         ContextOptions {
-            validation: std::env::var("BOUNCE_VALIDATION").is_ok_and(|v| v != "0" && !v.is_empty()),
+            validation: crate::env::flag("BOUNCE_VALIDATION"),
             ..Default::default()
         }
     }
@@ -167,7 +168,7 @@ unsafe extern "system" fn debug_callback(
     vk::FALSE
 }
 
-fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
+pub(super) fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
     match t {
         vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
         vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
@@ -562,7 +563,7 @@ impl Drop for Partial {
     }
 }
 
-fn pick_device(
+pub(super) fn pick_device(
     instance: &ash::Instance,
     opts: &ContextOptions,
 ) -> VkResult<(vk::PhysicalDevice, vk::PhysicalDeviceProperties, u32)> {
