@@ -114,8 +114,31 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), configs.len());
     assert_eq!(json["meta"]["validation_messages"], 0);
+    // Every record names the build, the device's driver, the date, the load and the
+    // settings it ran with.
+    let meta = &json["meta"];
+    assert!(
+        meta["version"].as_str().unwrap().contains("commit"),
+        "{meta}"
+    );
+    assert!(!meta["driver"].as_str().unwrap().is_empty(), "{meta}");
+    assert_eq!(meta["rounds"], 1);
+    assert_eq!(meta["gt_spp"], 128);
+    for key in [
+        "date_utc",
+        "load_average",
+        "frames",
+        "exact_rsm",
+        "pareto_metric",
+    ] {
+        assert!(!meta[key].is_null(), "meta.{key} missing: {meta}");
+    }
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(md.contains("| base |") && md.contains("pareto.png"), "{md}");
+    assert!(
+        md.contains("- bounce 0.") && md.contains("driver") && md.contains("Error budget"),
+        "{md}"
+    );
 
     // The plot is not blank: many colours, a fair share of non-white pixels, and the
     // scene's series colour.

@@ -382,9 +382,15 @@ impl Row {
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Meta {
     pub command: String,
+    /// `bounce --version`: the package version and the commit it was built from.
+    #[serde(default)]
+    pub version: String,
     pub preset: Preset,
     pub device: String,
     pub device_type: String,
+    /// The driver's name and version.
+    #[serde(default)]
+    pub driver: String,
     pub date_utc: String,
     /// What `Row::time_ms` is.
     pub time_basis: TimeBasis,
@@ -823,9 +829,11 @@ pub fn run(ctx: &Context, scenes: &[Scene], opts: &BenchOptions) -> Result<Bench
     let mut report = BenchReport {
         meta: Meta {
             command: opts.command_line.clone(),
+            version: env!("VERSION_WITH_COMMIT").to_string(),
             preset: opts.preset,
             device: ctx.info.name.clone(),
             device_type: ctx.info.device_type.clone(),
+            driver: ctx.info.driver.clone(),
             date_utc: utc_date(),
             time_basis: opts.time_basis,
             frames: opts.frames,

@@ -272,7 +272,12 @@ fn header(report: &BenchReport, title: &str) -> String {
     let m = &report.meta;
     let mut s = format!("# {title}\n\n");
     let _ = writeln!(s, "- Command: `{}`", m.command);
-    let _ = writeln!(s, "- Device: {} ({})", m.device, m.device_type);
+    let _ = writeln!(s, "- bounce {}", m.version);
+    let _ = writeln!(
+        s,
+        "- Device: {} ({}), driver {}",
+        m.device, m.device_type, m.driver
+    );
     let _ = writeln!(s, "- Date (UTC): {}", m.date_utc);
     let _ = writeln!(
         s,

@@ -78,6 +78,8 @@ pub struct DeviceInfo {
     pub device_type: String,
     pub api_version: String,
     pub driver_version: u32,
+    /// The driver's name and version string (`bounce devices` shows the same).
+    pub driver: String,
     pub timestamp_period_ns: f32,
     pub timestamp_valid_bits: u32,
     pub max_image_dimension_2d: u32,
@@ -342,6 +344,7 @@ impl Context {
                 vk::api_version_patch(props.api_version)
             ),
             driver_version: props.driver_version,
+            driver: super::devices::driver_string(&instance, physical, &props),
             timestamp_period_ns: props.limits.timestamp_period,
             timestamp_valid_bits: 0, // filled below
             max_image_dimension_2d: props.limits.max_image_dimension2_d,

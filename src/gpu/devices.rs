@@ -39,6 +39,34 @@ pub fn list_devices(opts: &ContextOptions) -> VkResult<Vec<DeviceListing>> {
     result
 }
 
+/// The driver's name and version (VkPhysicalDeviceDriverProperties, e.g. "llvmpipe Mesa
+/// 22.3.6 (LLVM 15.0.6)"), or the raw driverVersion for a pre-1.2 device.
+pub(super) fn driver_string(
+    instance: &ash::Instance,
+    pd: vk::PhysicalDevice,
+    props: &vk::PhysicalDeviceProperties,
+) -> String {
+    let v = props.api_version;
+    let (major, minor) = (vk::api_version_major(v), vk::api_version_minor(v));
+    if major > 1 || minor >= 2 {
+        let mut drv = vk::PhysicalDeviceDriverProperties::default();
+        let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut drv);
+        // SAFETY: a Vulkan 1.2 device and instance; `drv` outlives the call.
+        unsafe { instance.get_physical_device_properties2(pd, &mut p2) };
+        let name = drv
+            .driver_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned());
+        let info = drv
+            .driver_info_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned());
+        format!("{} {}", name.unwrap_or_default(), info.unwrap_or_default())
+            .trim()
+            .to_owned()
+    } else {
+        format!("driverVersion {:#x}", props.driver_version)
+    }
+}
+
 fn listings(instance: &ash::Instance, opts: &ContextOptions) -> VkResult<Vec<DeviceListing>> {
     let picked = pick_device(instance, opts).ok().map(|(pd, _, _)| pd);
     // SAFETY: valid instance.
@@ -50,23 +78,7 @@ fn listings(instance: &ash::Instance, opts: &ContextOptions) -> VkResult<Vec<Dev
         let props = unsafe { instance.get_physical_device_properties(pd) };
         let v = props.api_version;
         let (major, minor) = (vk::api_version_major(v), vk::api_version_minor(v));
-        let driver = if major > 1 || minor >= 2 {
-            let mut drv = vk::PhysicalDeviceDriverProperties::default();
-            let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut drv);
-            // SAFETY: a Vulkan 1.2 device and instance; `drv` outlives the call.
-            unsafe { instance.get_physical_device_properties2(pd, &mut p2) };
-            let name = drv
-                .driver_name_as_c_str()
-                .map(|s| s.to_string_lossy().into_owned());
-            let info = drv
-                .driver_info_as_c_str()
-                .map(|s| s.to_string_lossy().into_owned());
-            format!("{} {}", name.unwrap_or_default(), info.unwrap_or_default())
-                .trim()
-                .to_owned()
-        } else {
-            format!("driverVersion {:#x}", props.driver_version)
-        };
+        let driver = driver_string(instance, pd, &props);
         // SAFETY: valid physical device.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
         let bits = families
