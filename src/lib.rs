@@ -12,6 +12,7 @@ pub mod culling;
 pub mod frame_plan;
 pub mod gpu;
 pub mod gpu_scene;
+pub mod mitsuba;
 pub mod output;
 pub mod passes;
 pub mod reference;

@@ -38,6 +38,31 @@ enum Command {
     /// Frame time vs error over a sweep of settings (CSV, JSON, Pareto plot, markdown);
     /// `--preset thesis` reproduces the thesis' Table 5.1, `--quick` is a CI smoke run.
     Bench(bounce::bench::BenchArgs),
+    /// Write the scene as a Mitsuba 3 scene (XML, PLY meshes, textures) to cross-check
+    /// `reference` against Mitsuba's path tracer (docs/ground-truth.md).
+    ExportMitsuba(ExportMitsubaArgs),
+}
+
+#[derive(Args)]
+struct ExportMitsubaArgs {
+    /// Scene file (TOML) or `default` for the built-in three-colour room.
+    scene: String,
+    /// Root for `@assets/...` model paths in scene files.
+    #[arg(long)]
+    assets: Option<PathBuf>,
+    /// Output folder (created): scene.xml, meshes/, textures/.
+    #[arg(long)]
+    out: PathBuf,
+    /// Film size and samples per pixel (overridable: `-D resx=`, `-D resy=`, `-D spp=`).
+    #[arg(long, default_value_t = 256, allow_negative_numbers = true)]
+    width: u32,
+    #[arg(long, default_value_t = 256, allow_negative_numbers = true)]
+    height: u32,
+    #[arg(long, default_value_t = 1024, allow_negative_numbers = true)]
+    spp: u32,
+    /// 3 = direct light + one diffuse bounce, 2 = direct light only (`-D max_depth=`).
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    max_depth: u32,
 }
 
 #[derive(Subcommand)]
@@ -614,6 +639,29 @@ fn view(a: ViewArgs) -> Result<()> {
     Ok(())
 }
 
+fn export_mitsuba(a: ExportMitsubaArgs) -> Result<()> {
+    let scene = load_scene(&a.scene, &a.assets)?;
+    let opts = bounce::mitsuba::ExportOptions {
+        width: a.width,
+        height: a.height,
+        spp: a.spp,
+        max_depth: a.max_depth,
+    };
+    let s = bounce::mitsuba::export(&scene, &a.out, &opts)?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "wrote {}: {} meshes ({} vertices, {} triangles), {} textures",
+        a.out.join(&s.xml).display(),
+        s.meshes.len(),
+        s.vertices,
+        s.triangles,
+        s.textures.len()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
@@ -624,6 +672,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => compare(a),
         Command::Devices(a) => devices(a),
         Command::View(a) => view(a),
+        Command::ExportMitsuba(a) => export_mitsuba(a),
         Command::Bench(a) => {
             let assets = assets_root(&a.assets);
             bounce::bench::run_cli(a, &assets)
