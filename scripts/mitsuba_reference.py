@@ -21,8 +21,9 @@ compare: rel RMSE (RMSE / RMS of the Mitsuba image, all channels) and mean ratio
 Mitsuba images, on both masks, next to the noise of both references.
 
     python3 scripts/mitsuba_reference.py render /tmp/mi-default --spp 4096
-    python3 scripts/mitsuba_reference.py compare /tmp/mi-default/mi gt.exr \
-        --gt-noise final=0.004,direct=0.002,indirect=0.015
+    bounce reference groundtruth --ambient 0 --width 256 --height 256 --spp 8192 \
+        --pixel-filter box --exr gt.exr > gt.log
+    python3 scripts/mitsuba_reference.py compare /tmp/mi-default/mi gt.exr --gt-log gt.log
 """
 
 import argparse
@@ -225,40 +226,65 @@ def cmd_compare(a):
     with open(f"{a.prefix}.noise.json") as f:
         mi_noise = json.load(f)["noise"]
     gt_noise = {}
+    if a.gt_log:
+        # The line `bounce reference groundtruth` prints: "noise (...): final 0.0188,
+        # direct 0.0031, indirect 0.0765, irradiance 0.0800".
+        with open(a.gt_log) as f:
+            line = next((l for l in f if l.startswith("noise (")), None)
+        if line is None:
+            sys.exit(f"error: {a.gt_log} has no 'noise (...)' line of reference groundtruth")
+        for part in line.split(":", 1)[1].split(","):
+            k, v = part.split()
+            gt_noise[k] = float(v)
     for part in filter(None, (a.gt_noise or "").split(",")):
         k, _, v = part.partition("=")
         gt_noise[k.strip()] = float(v)
-    base = a.gt[:-4] if a.gt.endswith(".exr") else a.gt
-    gt_files = {"final": a.gt, "direct": f"{base}.direct.exr", "indirect": f"{base}.indirect.exr"}
+    def gt_files(path):
+        base = path[:-4] if path.endswith(".exr") else path
+        return {"final": path, "direct": f"{base}.direct.exr", "indirect": f"{base}.indirect.exr"}
+
+    if len(a.gt) > 2:
+        sys.exit("error: give one gt.exr, or two from runs with different --seed")
     mks = {k: read_exr(f"{a.prefix}.mask.{k}.exr")[..., 0] > 0.5 for k in ("geometry", "interior")}
     rows = []
     for q in ("direct", "indirect", "final"):
         m_img = read_exr(f"{a.prefix}.{q}.exr")
-        g_img = read_exr(gt_files[q])
-        if m_img.shape != g_img.shape:
-            sys.exit(f"error: {gt_files[q]} is {g_img.shape[1]}x{g_img.shape[0]}, "
-                     f"the Mitsuba image {m_img.shape[1]}x{m_img.shape[0]}")
+        g_runs = []
+        for path in a.gt:
+            f = gt_files(path)[q]
+            g = read_exr(f)
+            if m_img.shape != g.shape:
+                sys.exit(f"error: {f} is {g.shape[1]}x{g.shape[0]}, "
+                         f"the Mitsuba image {m_img.shape[1]}x{m_img.shape[0]}")
+            g_runs.append(g)
+        g_img = sum(g_runs) / len(g_runs)
         for mk, m in mks.items():
             d, r = g_img[m], m_img[m]
             rms = float(np.sqrt(np.mean(r**2)))
             rel = float(np.sqrt(np.mean((d - r) ** 2))) / rms
             ratio = float(d.mean() / r.mean())
             n_mi = mi_noise[q][mk]
-            n_gt = gt_noise.get(q)
+            # Two runs: bounce's noise on this very mask, from their difference (the
+            # noise of their mean); one run: the figure it printed (geometry pixels).
+            n_gt = rel_noise(*g_runs, m) if len(g_runs) == 2 else gt_noise.get(q)
             comb = math.sqrt(n_mi**2 + n_gt**2) if n_gt is not None else float("nan")
+            # Without bias, rel RMSE² ≈ noise_mi² + noise_gt²; what is left over bounds
+            # the systematic difference.
+            excess = math.sqrt(max(0.0, rel**2 - comb**2)) if n_gt is not None else float("nan")
             rows.append(dict(quantity=q, mask=mk, pixels=int(m.sum()), rel_rmse=rel,
                              mean_ratio=ratio, noise_mitsuba=n_mi, noise_bounce=n_gt,
-                             combined_noise=comb))
+                             combined_noise=comb, excess=excess))
     print("| quantity | pixels | rel RMSE | mean ratio bounce/Mitsuba | noise Mitsuba | "
-          "noise bounce | combined | within |")
-    print("|---|---|---:|---:|---:|---:|---:|---|")
+          "noise bounce | combined noise | sqrt(RMSE² − noise²) | within |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---|")
     for r in rows:
         nb = "?" if r["noise_bounce"] is None else f"{100 * r['noise_bounce']:.2f} %"
+        # "Within" allows 10 % for the uncertainty of the two-half noise estimates.
         within = "?" if math.isnan(r["combined_noise"]) else (
-            "yes" if r["rel_rmse"] <= 1.5 * r["combined_noise"] else "NO")
+            "yes" if r["rel_rmse"] <= 1.1 * r["combined_noise"] else "NO")
         print(f"| {r['quantity']} | {r['mask']} ({r['pixels']}) | {100 * r['rel_rmse']:.2f} % | "
               f"{r['mean_ratio']:.4f} | {100 * r['noise_mitsuba']:.2f} % | {nb} | "
-              f"{100 * r['combined_noise']:.2f} % | {within} |")
+              f"{100 * r['combined_noise']:.2f} % | {100 * r['excess']:.2f} % | {within} |")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=2)
@@ -281,8 +307,12 @@ def main():
     r.set_defaults(func=cmd_render)
     c = sub.add_parser("compare", help="compare bounce's groundtruth EXRs with Mitsuba's")
     c.add_argument("prefix", help="the prefix `render` wrote (e.g. /tmp/mi-default/mi)")
-    c.add_argument("gt", help="gt.exr of `bounce reference groundtruth` (.direct/.indirect beside)")
+    c.add_argument("gt", nargs="+", help="gt.exr of `bounce reference groundtruth` "
+                   "(.direct/.indirect beside); two runs with different --seed give bounce's "
+                   "noise on each mask and are averaged")
     c.add_argument("--gt-noise", help="bounce's noise, e.g. final=0.004,direct=0.002,indirect=0.015")
+    c.add_argument("--gt-log", help="a file with the stdout of reference groundtruth "
+                   "(its 'noise (...)' line gives bounce's noise)")
     c.add_argument("--json", help="write the rows as JSON")
     c.set_defaults(func=cmd_compare)
     a = p.parse_args()
