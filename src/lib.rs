@@ -3,7 +3,8 @@
 //!
 //! Layout: `gpu` is the Vulkan backend (knows nothing of the techniques); `passes` holds one
 //! file per technique; `renderer` orders them into a frame; `scene` loads what is drawn;
-//! `output` writes images and timing reports; `app` is the headless runner the CLI uses.
+//! `output` writes images and timing reports; `app` is the headless runner the CLI uses;
+//! `mitsuba` writes a scene for Mitsuba 3 (the cross-check of `reference`).
 
 pub mod app;
 pub mod bench;
