@@ -13,6 +13,7 @@ pub mod culling;
 pub mod frame_plan;
 pub mod gpu;
 pub mod gpu_scene;
+pub mod memory_estimate;
 pub mod mitsuba;
 pub mod output;
 pub mod passes;

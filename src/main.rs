@@ -157,7 +157,7 @@ struct DeviceArgs {
 struct RenderArgs {
     /// Scene file (TOML) or `default` for the built-in three-colour room.
     #[arg(long, default_value = "default")]
-    scene: String,
+    scene: PathBuf,
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
@@ -289,19 +289,20 @@ fn assets_root(arg: &Option<PathBuf>) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/assets")
 }
 
-fn load_scene(name: &str, assets: &Option<PathBuf>) -> Result<Scene> {
-    if name == "default" {
+fn load_scene(name: &Path, assets: &Option<PathBuf>) -> Result<Scene> {
+    // A PathBuf, so that a non-UTF-8 file name reaches the loader (and its messages).
+    if name == Path::new("default") {
         return Ok(Scene::default_scene());
     }
-    Ok(bounce::scene::load_scene_file(
-        Path::new(name),
-        &assets_root(assets),
-    )?)
+    Ok(bounce::scene::load_scene_file(name, &assets_root(assets))?)
 }
 
 fn context(device: Option<String>) -> Result<Context> {
-    let mut opts = ContextOptions::from_env();
+    let mut opts = ContextOptions::from_env_checked()?;
     opts.device_filter = device;
+    // Every exit path, failures included, reports the validation count (printed at drop,
+    // after vkDestroyDevice).
+    opts.report_on_drop = true;
     Context::new(&opts).context("cannot initialise Vulkan")
 }
 
@@ -366,17 +367,7 @@ fn settings_of(a: &RenderArgs) -> Settings {
 /// Destroy the context, then report the validation messages of the whole run, including
 /// those the layer emits at vkDestroyDevice (leaked objects).
 fn check_validation(ctx: Context) -> Result<()> {
-    let enabled = ctx.validation_enabled();
-    let counter = ctx.validation_counter();
-    drop(ctx);
-    if enabled {
-        let n = counter.count();
-        eprintln!("validation: {n} message(s)");
-        if n > 0 {
-            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
-        }
-    }
-    Ok(())
+    bounce::app::finish_validation(ctx)
 }
 
 fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
@@ -415,30 +406,20 @@ fn render(a: RenderArgs) -> Result<()> {
         ctx.info.name,
         a.frames
     );
-    let warm = (a.frames / 10).clamp(1, 100);
-    let mut baseline = None;
-    let mut last = None;
+    let mut leaks = bounce::app::LeakCheck::new(a.frames);
     let progress = a.frames >= 1000;
     let path = bounce::app::CameraPath { orbit_deg: a.orbit };
     let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
         if !a.check_leaks {
             return;
         }
-        let probe = (
-            bounce::app::resident_bytes().unwrap_or(0),
-            ctx.allocation_report(),
-        );
-        if i + 1 == warm {
-            baseline = Some(probe);
-        } else if i + 1 == a.frames {
-            last = Some(probe);
-        }
+        leaks.observe(&ctx, i);
         if progress && (i + 1) % 1000 == 0 {
             eprintln!(
                 "frame {}/{}: resident {} MiB",
                 i + 1,
                 a.frames,
-                probe.0 >> 20
+                bounce::app::resident_bytes().unwrap_or(0) >> 20
             );
         }
     })?;
@@ -454,25 +435,7 @@ fn render(a: RenderArgs) -> Result<()> {
         eprintln!("wrote {}", path.display());
     }
     if a.check_leaks {
-        let (Some((rss0, (bytes0, n0))), Some((rss1, (bytes1, n1)))) = (baseline, last) else {
-            bail!("--check-leaks needs more than {warm} frames");
-        };
-        let growth = rss1 as i64 - rss0 as i64;
-        println!(
-            "leak check over frames {warm}..{}: resident {} → {} MiB ({:+} KiB), \
-             gpu-allocator {} → {} allocations, {} → {} bytes",
-            a.frames,
-            rss0 >> 20,
-            rss1 >> 20,
-            growth / 1024,
-            n0,
-            n1,
-            bytes0,
-            bytes1
-        );
-        if growth > 16 << 20 || n1 != n0 || bytes1 != bytes0 {
-            bail!("memory grew during the run (see the leak check line above)");
-        }
+        println!("{}", leaks.verdict()?);
     }
     check_validation(ctx)
 }
@@ -715,7 +678,7 @@ fn view(a: ViewArgs) -> Result<()> {
         .as_deref()
         .map(bounce::view::Script::load)
         .transpose()?;
-    let mut context = ContextOptions::from_env();
+    let mut context = ContextOptions::from_env_checked()?;
     context.device_filter = a.render.device.clone();
     bounce::view::run(bounce::view::ViewOptions {
         scene,

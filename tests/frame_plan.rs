@@ -88,6 +88,23 @@ fn pruned_and_unpruned(
     };
     let full = render(ctx, scene, &unpruned, frames).unwrap();
     assert_same(&pruned.images, &full.images, what);
+    // The unpruned run really ran more: no pass skipped, and every pass the pruned run
+    // timed plus at least one more (else pruned would be compared with pruned); the
+    // depth-only light pass `shadow_map` is the unpruned `rsm`.
+    for p in &full.stats.passes {
+        assert_ne!(
+            p.status, "skipped",
+            "{what}: unpruned run skipped {}",
+            p.name
+        );
+    }
+    let (tp, tf) = (timed(&pruned), timed(&full));
+    assert!(
+        tp.iter()
+            .all(|&n| tf.contains(&if n == "shadow_map" { "rsm" } else { n }))
+            && tf.len() > tp.len(),
+        "{what}: pruned timed {tp:?}, unpruned {tf:?}"
+    );
     (pruned, full)
 }
 
@@ -119,7 +136,7 @@ fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
     );
     let unpruned = allocations(&ctx, &scene, &Settings { prune: false, ..s });
     assert!(unpruned.iter().any(|n| n == "ao raw"), "{unpruned:?}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -148,7 +165,7 @@ fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
         );
     }
     assert!(names.iter().any(|n| n == "shadow depth"));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -194,7 +211,7 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
             }
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -223,7 +240,7 @@ fn camera_motion_reuses_the_rsm_and_matches_a_full_render() {
         },
     );
     assert_same(&moved, &reference, "cached RSM vs full re-render");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Translate the vertices of submesh `name` by `d` (and its bounds).
@@ -293,7 +310,7 @@ fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
     frame(&ctx, &mut r);
     assert_eq!(status(&r, "rsm"), &PassStatus::Run);
     r.destroy(&ctx);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// The default scene plus a copy of the short box 3 m behind the camera.
@@ -358,7 +375,7 @@ fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing()
         .unwrap();
     assert!(light.culled_triangles >= BOX_TRIANGLES as u64, "{light:?}");
     assert_same(&culled.images, &all.images, "culled vs unculled");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -379,15 +396,20 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
         &PassStatus::Skipped("the light's frusta contain no geometry")
     );
     assert!(!r.timings(&ctx).unwrap().iter().any(|p| p.name == "rsm"));
-    // The same frame drawing everything into the (empty) light frustum.
-    let all = fresh(
+    // The same frame drawing everything into the (empty) light frustum: asserted to have
+    // run the pass (else skipped would be compared with skipped).
+    let full = render(
         &ctx,
         &scene,
         &Settings {
             cull: false,
             ..s.clone()
         },
-    );
+        1,
+    )
+    .unwrap();
+    assert!(timed(&full).contains(&"rsm"), "{:?}", timed(&full));
+    let all = full.images;
     assert_same(&img, &all, "skipped vs rendered empty light pass");
     // Aimed back into the room, the pass runs again and the image is the full render's.
     let mut back = scene.clone();
@@ -399,9 +421,13 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
     // And away again: the stale RSM is cleared, not reused.
     r.update_uniforms(&scene).unwrap();
     let img = frame(&ctx, &mut r);
+    assert_eq!(
+        status(&r, "rsm"),
+        &PassStatus::Skipped("the light's frusta contain no geometry")
+    );
     assert_same(&img, &all, "light away again");
     r.destroy(&ctx);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -413,18 +439,23 @@ fn skipping_background_pixels_changes_nothing() {
     scene.camera.eye = Vec3::new(0.0, 1.0, 9.0);
     let s = settings();
     let skip = render(&ctx, &scene, &s, 1).unwrap();
-    let work = render(
-        &ctx,
-        &scene,
-        &Settings {
-            skip_background: false,
-            ..s
-        },
-        1,
-    )
-    .unwrap();
+    let work_settings = Settings {
+        skip_background: false,
+        ..s.clone()
+    };
+    let work = render(&ctx, &scene, &work_settings, 1).unwrap();
     assert_same(&skip.images, &work.images, "background skip on vs off");
     assert_eq!(skip.stats.fallback_pixels, work.stats.fallback_pixels);
+    // The interpolation counts the background pixels it worked on: none with the skip,
+    // every one without (else skip would be compared with skip).
+    let worked = |s: &Settings| {
+        let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+        frame(&ctx, &mut r);
+        let n = r.fallback_stats().unwrap().background_worked;
+        r.destroy(&ctx);
+        n
+    };
+    let (on, off) = (worked(&s), worked(&work_settings));
     let sky = skip
         .images
         .hdr
@@ -432,5 +463,10 @@ fn skipping_background_pixels_changes_nothing() {
         .filter(|p| p[..3] == [0.0; 3])
         .count();
     assert!(sky > 128 * 128 / 2, "only {sky} background pixels");
-    assert_eq!(ctx.validation_message_count(), 0);
+    assert_eq!(
+        (on, off as usize),
+        (0, sky),
+        "background pixels interpolated"
+    );
+    finish(ctx);
 }

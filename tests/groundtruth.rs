@@ -28,7 +28,7 @@ fn direct_error(scene: &Scene, size: u32) -> (f64, usize) {
         .expect("render")
         .images
         .hdr;
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
     let gt = groundtruth::render(
         scene,
         size,

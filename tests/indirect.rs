@@ -44,7 +44,7 @@ fn colour_bleeding_from_the_red_and_green_walls() {
         near_green.y > 1.5 * near_green.x,
         "near the green wall: {near_green}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Two-triangle quad with corners a, b, c, d (counter-clockwise seen from `n`).
@@ -218,7 +218,7 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
         errors[1] < errors[0],
         "error does not shrink with RSM resolution: {errors:?}"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 /// Distance from `p` to the nearest surface of the default scene other than the one `p`
@@ -303,7 +303,7 @@ fn exact_model_is_independent_of_rsm_resolution() {
     // the tall box's faces received light from their own texels (15.8 %).
     assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
     assert!(all.rel_rmse < 0.03, "all geometry: {all}");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -313,8 +313,11 @@ fn sampled_and_interpolated_against_the_exact_model() {
     let scene = Scene::default_scene();
     // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
     // r_max = 1: relative RMSE 0.192 at 200 samples and 0.172 at 400 (0.194 and 0.172
-    // before the near-field footprint). Bounds = +25 %.
-    for (samples, bound) in [(200u32, 0.192 * 1.25), (400, 0.172 * 1.25)] {
+    // before the near-field footprint). Regression bounds on those measurements.
+    for (samples, bound) in [
+        (200u32, regression_bound(0.192)),
+        (400, regression_bound(0.172)),
+    ] {
         let s = Settings {
             indirect: IndirectSettings {
                 samples,
@@ -332,7 +335,7 @@ fn sampled_and_interpolated_against_the_exact_model() {
         );
         assert_eq!(non_finite(&pair.sampled), 0);
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -363,7 +366,7 @@ fn fallback_fraction_and_skipped_fallback() {
     r.destroy(&ctx);
     eprintln!("wall view fallback: {fb:?}");
     assert_eq!((fb.pixels, fb.invocations), (0, 0));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -407,8 +410,8 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
     // wall, so the floor next to the wall is lit at a cosine of ~0.005. Receivers on the
     // wall just above the floor have those floor texels as near texels, whose corner rays
     // meet the floor's plane below FOOTPRINT_MIN_COS: the footprint is unusable and the
-    // texel is summed as a point (7 of the 192² pixels at RSM 128 take that fallback,
-    // counted by making it return a marker value; none at RSM 64).
+    // texel is summed as a point. The exact model counts every corner ray the guard
+    // rejects (indirect_common.glsl, COUNT_GUARDS): asserted > 0, so the branch ran.
     let mut scene = Scene::default_scene();
     scene.lights[0].position = Vec3::new(0.0, 0.01, 0.9);
     scene.lights[0].kind = LightKind::Spot {
@@ -417,8 +420,16 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         outer_deg: 30.0,
     };
     let pair = indirect_pair(&ctx, &scene, &settings(192, 192, 128), 32, |_, _| {}).unwrap();
+    eprintln!(
+        "grazing footprint corner rays rejected: {}",
+        pair.footprint_grazing
+    );
+    assert!(
+        pair.footprint_grazing > 0,
+        "the FOOTPRINT_MIN_COS guard never ran"
+    );
     assert_eq!(non_finite(&pair.exact), 0, "exact model, grazing");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled, grazing");
     assert!(pair.exact.iter().chain(&pair.sampled).all(|&v| v >= 0.0));
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }

@@ -73,24 +73,24 @@ fn default_scene_is_the_same_at_every_scale() {
         &[1e-3, 1e-1, 1e2, 1e4],
         0.01,
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
 fn bunny_scene_is_the_same_at_every_scale() {
     let assets = assets_dir();
     if !assets.join("stanford-bunny").is_dir() {
-        eprintln!(
-            "skipped: {} not found (the shared assets are absent)",
+        skip(&format!(
+            "{} not found (the shared assets are absent)",
             assets.display()
-        );
+        ));
         return;
     }
     let _g = device_lock();
     let ctx = context();
     let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
     scale_sweep(&ctx, &scene, 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -162,7 +162,7 @@ fn singular_lights_and_cameras_stay_finite() {
         lit <= 8,
         "direct light leaks out of the closed box at {lit} pixels"
     );
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -192,7 +192,7 @@ fn depth_range_up_to_a_million() {
             assert!(e.rel_rmse < 0.05, "{view:?} at 1:{ratio}: {e}");
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
 #[test]
@@ -213,13 +213,15 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
     );
     // The same frame with a finite light passes the check.
     render(&ctx, &Scene::default_scene(), &settings(32, View::Final), 1).expect("finite frame");
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
 }
 
-/// The 10,000-frame run (`bounce render --frames 10000 --check-leaks`): resident memory and
-/// gpu-allocator's allocations flat after warm-up, zero validation messages including the
-/// leak reports at device teardown. About 2.5 min on lavapipe, so `.ci/run` runs it
-/// explicitly (`cargo test --test stress -- --ignored`).
+/// The 10,000-frame run (`bounce render --frames 10000 --orbit 360 --no-light-cache
+/// --check-leaks`): after warm-up, the least-squares slope of resident memory is at most
+/// 16 bytes/frame and gpu-allocator's allocations and the live Vulkan objects are the same
+/// in every frame; zero validation messages including the leak reports at device teardown.
+/// About 45 s at 32×32 on lavapipe, so `.ci/run` runs it explicitly (`cargo test --test
+/// stress -- --ignored`).
 #[test]
 #[ignore]
 fn ten_thousand_frames_without_leaks() {
@@ -232,6 +234,14 @@ fn ten_thousand_frames_without_leaks() {
             "32",
             "--frames",
             "10000",
+            // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
+            // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
+            // the run at ~45 s.
+            "--orbit",
+            "360",
+            "--no-light-cache",
+            "--rsm-size",
+            "64",
             "--check-leaks",
         ])
         .arg("--out")
@@ -243,9 +253,23 @@ fn ten_thousand_frames_without_leaks() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}{stderr}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
+    // The verdict line: least-squares slope of resident memory <= 16 bytes/frame, and
+    // gpu-allocator's allocations and the live Vulkan objects the same in every frame.
     assert!(
-        stdout.contains("leak check over frames 100..10000"),
+        stdout.contains("leak check over frames 100..10000")
+            && stdout.contains("least-squares slope")
+            && stdout.contains("live Vulkan objects, constant"),
         "{stdout}"
+    );
+    let plan = stdout
+        .lines()
+        .filter(|l| {
+            l.starts_with("rsm ") || l.starts_with("ssao ") || l.starts_with("indirect_gather ")
+        })
+        .collect::<Vec<_>>();
+    assert!(
+        plan.len() == 3 && plan.iter().all(|l| l.trim_end().ends_with("run")),
+        "every pass must run every frame: {plan:?}"
     );
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
 }
@@ -285,5 +309,101 @@ fn degenerate_geometry_renders_finite() {
             assert_eq!(non_finite(&img.hdr), 0, "{model} {view:?}");
         }
     }
-    assert_eq!(ctx.validation_message_count(), 0);
+    finish(ctx);
+}
+
+/// A flat grid OBJ of `n` × `n` quads (2 n² faces, (n + 1)² vertices) in the floor plane.
+fn grid_obj(path: &std::path::Path, n: u32) {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (
+                i as f32 / n as f32 * 2.0 - 1.0,
+                j as f32 / n as f32 * 2.0 - 1.0,
+            );
+            writeln!(w, "v {x:.5} 0 {z:.5}").unwrap();
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i + 1;
+            let (b, c) = (a + 1, a + n + 1);
+            writeln!(w, "f {a} {c} {b}\nf {b} {c} {}", c + 1).unwrap();
+        }
+    }
+    w.flush().unwrap();
+}
+
+/// `bounce render` of a grid of 2 n² faces at 64×64 under GNU time: (faces, peak resident
+/// set size in bytes).
+fn render_grid_peak(n: u32) -> (u64, u64) {
+    let time = std::path::Path::new("/usr/bin/time");
+    if !time.is_file() {
+        skip("/usr/bin/time (GNU time, package `time`) is not installed");
+        return (0, 0);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    grid_obj(&dir.path().join("grid.obj"), n);
+    let scene = dir.path().join("scene.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 0, 0]\nfov = 40.0\n\
+         [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
+         inner = 30.0\nouter = 40.0\nintensity = 10.0\n\
+         [[model]]\npath = \"grid.obj\"\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(time)
+        .arg("-v")
+        .arg(env!("CARGO_BIN_EXE_bounce"))
+        .args(["render", "--width", "64", "--height", "64", "--frames", "1"])
+        .arg("--scene")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.path().join("out.png"))
+        .env("BOUNCE_VALIDATION", "1")
+        .output()
+        .expect("run bounce under /usr/bin/time");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let faces = 2 * n as u64 * n as u64;
+    assert!(stderr.contains(&format!("({faces} triangles)")), "{stderr}");
+    let kb: u64 = stderr
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("Maximum resident set size (kbytes): ")
+        })
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no peak memory in {stderr}"));
+    eprintln!("{faces} faces: peak resident {} MB", kb / 1000);
+    (faces, kb * 1024)
+}
+
+/// Peak memory of a large OBJ: at most 300 MB (the process with the validation layer)
+/// + 200 bytes per face (measured: 175 MB for 100,352 faces).
+#[test]
+fn a_100k_face_obj_loads_within_its_memory_bound() {
+    let (faces, peak) = render_grid_peak(224);
+    if faces > 0 {
+        assert!(
+            peak < 300_000_000 + 200 * faces,
+            "{faces} faces: peak {peak} bytes"
+        );
+    }
+}
+
+/// The README's figure: a 10-million-face OBJ (359 MB, 5 M vertices) loads and renders
+/// within 2.5 GB peak resident memory (measured 1.98 GB, 29 s in the test profile).
+/// `.ci/run` runs it with the other ignored tests.
+#[test]
+#[ignore]
+fn a_10_million_face_obj_loads_within_2_5_gb() {
+    let (faces, peak) = render_grid_peak(2237);
+    if faces > 0 {
+        assert!(faces >= 10_000_000);
+        assert!(peak < 2_500_000_000, "{faces} faces: peak {peak} bytes");
+    }
 }

@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// Timed frames per configuration, after one warm-up frame (default 5; quick 3).
     #[arg(long)]
     pub frames: Option<u32>,
+    /// Timing rounds: every row is timed once per round, alternating over all rows, and
+    /// reports the median, minimum and maximum (default 3; 1 with --quick).
+    #[arg(long)]
+    pub rounds: Option<u32>,
     /// Sweep resolution (default 512×512; quick 96×96; thesis 256×256).
     #[arg(long)]
     pub width: Option<u32>,
@@ -50,6 +54,16 @@ pub struct BenchArgs {
     pub ao_rays: u32,
     #[arg(long, default_value_t = 1)]
     pub ao_seed: u64,
+    /// Samples per pixel of the path-traced ground truth (default 2048; 128 with
+    /// --quick): one fixed reference per scene and resolution, cached under --cache.
+    #[arg(long)]
+    pub gt_spp: Option<u32>,
+    #[arg(long, default_value_t = 1)]
+    pub gt_seed: u64,
+    /// What the Pareto front and the plot rank by: FLIP of the final image against the
+    /// path-traced ground truth, or against the exact RSM model.
+    #[arg(long, value_enum, default_value = "gt-flip")]
+    pub pareto_metric: super::ParetoMetric,
     /// Pixels per tile edge of the exact indirect model (one submission per tile).
     #[arg(long, default_value_t = 32)]
     pub tile: u32,
@@ -139,6 +153,12 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
         }
         o.frames = f;
     }
+    if let Some(r) = a.rounds {
+        if !(1..=100).contains(&r) {
+            bail!("--rounds = {r} must be within 1..=100");
+        }
+        o.rounds = r;
+    }
     let rsm = a
         .rsm_size
         .unwrap_or(if preset == Preset::Quick { 128 } else { 256 });
@@ -176,6 +196,19 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     }
     o.ao_rays = a.ao_rays;
     o.ao_seed = a.ao_seed;
+    if let Some(spp) = a.gt_spp {
+        crate::reference::groundtruth::GtParams {
+            spp,
+            seed: a.gt_seed,
+            filter: crate::reference::groundtruth::PixelFilter::Center,
+        }
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}", e.replace("--spp", "--gt-spp")))?;
+        o.gt_spp = spp;
+    }
+    o.gt_seed = a.gt_seed;
+    o.exact_rsm = rsm;
+    o.pareto_metric = a.pareto_metric;
     o.tile = a.tile.max(8);
     o.ambient = a.ambient;
     o.exposure = a.exposure;
@@ -192,7 +225,7 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
 pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     if let Some(json) = &a.replot {
         let mut report = super::report::read_json(json)?;
-        super::mark_pareto(&mut report.rows);
+        super::mark_pareto(&mut report.rows, report.meta.pareto_metric);
         for p in super::report::write_all(&report, &a.out)? {
             eprintln!("wrote {}", p.display());
         }
@@ -221,8 +254,9 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         );
         scenes.push(s);
     }
-    let mut copts = ContextOptions::from_env();
+    let mut copts = ContextOptions::from_env_checked()?;
     copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
     eprintln!(
         "bench ({:?}): {} scene(s) × {} row(s) = {} rows on {}, {} timed frame(s) each; cache {}",
@@ -237,7 +271,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     let report = run(&ctx, &scenes, &opts)?;
     for r in &report.rows {
         println!(
-            "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
+            "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  vs ground truth: AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
             r.scene,
             r.group,
             r.config.name,
@@ -245,10 +279,10 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
             r.height,
             r.time_ms,
             100.0 * r.fallback_fraction,
-            r.ao.rel_rmse,
-            r.indirect.rel_rmse,
-            r.final_image.errors.rel_rmse,
-            r.final_image.flip,
+            r.gt.ao.all.errors.rel_rmse,
+            r.gt.indirect.all.errors.rel_rmse,
+            r.gt.final_image.all.errors.rel_rmse,
+            r.gt.final_image.all.flip,
             if r.pareto { "  pareto" } else { "" }
         );
     }
@@ -262,14 +296,8 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     for p in &report.outputs {
         eprintln!("wrote {}", p.display());
     }
-    if ctx.validation_enabled() {
-        let n = ctx.validation_message_count();
-        eprintln!("validation: {n} message(s)");
-        if n > 0 {
-            bail!("{n} Vulkan validation message(s) were reported (see the log above)");
-        }
-    }
-    Ok(())
+    // Counted after the device is destroyed, so leaked objects count too.
+    crate::app::finish_validation(ctx)
 }
 
 /// `bounce bench --plan`.
@@ -291,8 +319,9 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
-    let mut copts = ContextOptions::from_env();
+    let mut copts = ContextOptions::from_env_checked()?;
     copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
     let md = super::plan::run(
         &ctx,
@@ -303,11 +332,5 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
         &a.out,
     )?;
     print!("{md}");
-    if ctx.validation_enabled() && ctx.validation_message_count() > 0 {
-        bail!(
-            "{} Vulkan validation message(s) were reported (see the log above)",
-            ctx.validation_message_count()
-        );
-    }
-    Ok(())
+    crate::app::finish_validation(ctx)
 }

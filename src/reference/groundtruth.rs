@@ -40,6 +40,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+/// Bump when what the ground truth computes changes (invalidates cached references).
+pub const GT_VERSION: u32 = 1;
+
 /// Most samples per pixel accepted.
 pub const MAX_SPP: u32 = 1 << 20;
 
@@ -400,7 +403,7 @@ impl<'a> Tracer<'a> {
         let d = d2.sqrt();
         let l = to / d;
         let cos = s.n.dot(l);
-        if !(cos > 0.0) {
+        if cos.is_nan() || cos <= 0.0 {
             return (Vec3::ZERO, None);
         }
         let f = light.factor(-l);
