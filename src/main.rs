@@ -46,7 +46,7 @@ enum Command {
 #[derive(Args)]
 struct ExportMitsubaArgs {
     /// Scene file (TOML) or `default` for the built-in three-colour room.
-    scene: String,
+    scene: PathBuf,
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
