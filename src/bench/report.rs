@@ -222,6 +222,14 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     } else {
         summary_markdown(report)
     };
+    // Hand-written conclusions kept beside the results (`conclusions.md`) follow the
+    // error budget's numbers, so they are read, not generated.
+    if let Ok(c) = std::fs::read_to_string(dir.join("conclusions.md")) {
+        if has_table {
+            text += "\n";
+            text += &c;
+        }
+    }
     // The frame-plan measurements (`bounce bench --plan --out DIR`) join the results.
     if let Ok(plan) = std::fs::read_to_string(dir.join("plan.md")) {
         if has_table {
