@@ -545,6 +545,18 @@ fn render(a: RenderArgs) -> Result<()> {
     check_validation(ctx)
 }
 
+/// The CPU references allocate per pixel on the host: the same size limit as the GPU's.
+fn check_reference_size(r: &RenderArgs) -> Result<()> {
+    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
+        bail!(
+            "--width/--height = {}x{} must be within 1..=16384",
+            r.width,
+            r.height
+        );
+    }
+    Ok(())
+}
+
 fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     let r = &a.render;
     check_render_outputs(r)?;
@@ -556,13 +568,7 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
         seed: a.seed,
     };
     params.validate().map_err(anyhow::Error::msg)?;
-    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
-        bail!(
-            "--width/--height = {}x{} must be within 1..=16384",
-            r.width,
-            r.height
-        );
-    }
+    check_reference_size(r)?;
     eprintln!(
         "reference AO: {} ({} triangles) at {}x{}, radius {}, {} rays/pixel",
         scene.name,
@@ -666,13 +672,7 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
         filter: a.pixel_filter,
     };
     params.validate().map_err(anyhow::Error::msg)?;
-    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
-        bail!(
-            "--width/--height = {}x{} must be within 1..=16384",
-            r.width,
-            r.height
-        );
-    }
+    check_reference_size(r)?;
     // The final image and its parts beside it (gt.exr → gt.direct.exr, …) and a PNG
     // preview, all checked before the (long) render.
     let exr = r.exr.clone().unwrap_or_else(|| r.out.with_extension("exr"));

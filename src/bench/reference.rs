@@ -261,6 +261,26 @@ impl ReferenceCache {
         &self.dir
     }
 
+    /// Log one lookup.
+    fn record(
+        &mut self,
+        kind: RefKind,
+        scene: &Scene,
+        key: &str,
+        path: PathBuf,
+        computed: bool,
+        t0: std::time::Instant,
+    ) {
+        self.events.push(RefEvent {
+            kind,
+            scene: scene.name.clone(),
+            key: key.to_string(),
+            path,
+            computed,
+            seconds: t0.elapsed().as_secs_f64(),
+        });
+    }
+
     /// Forget the in-memory copies (the files stay).
     pub fn clear_memory(&mut self) {
         self.ao.clear();
@@ -355,14 +375,7 @@ impl ReferenceCache {
                 )
             }
         };
-        self.events.push(RefEvent {
-            kind: RefKind::Ao,
-            scene: scene.name.clone(),
-            key: key.clone(),
-            path,
-            computed,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
+        self.record(RefKind::Ao, scene, &key, path, computed, t0);
         let r = Arc::new(r);
         self.ao.insert(key, r.clone());
         Ok(r)
@@ -429,14 +442,7 @@ impl ReferenceCache {
                 (r, true)
             }
         };
-        self.events.push(RefEvent {
-            kind: RefKind::Indirect,
-            scene: scene.name.clone(),
-            key: key.clone(),
-            path,
-            computed,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
+        self.record(RefKind::Indirect, scene, &key, path, computed, t0);
         let r = Arc::new(r);
         self.indirect.insert(key, r.clone());
         Ok(r)
@@ -543,14 +549,7 @@ impl ReferenceCache {
                 (r, true)
             }
         };
-        self.events.push(RefEvent {
-            kind: RefKind::GroundTruth,
-            scene: scene.name.clone(),
-            key: key.clone(),
-            path,
-            computed,
-            seconds: t0.elapsed().as_secs_f64(),
-        });
+        self.record(RefKind::GroundTruth, scene, &key, path, computed, t0);
         let r = Arc::new(r);
         self.gt.insert(key, r.clone());
         Ok(r)
