@@ -11,113 +11,9 @@ const LIGHT: &str = "[[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n
                      inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
 const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
-struct Output {
-    code: i32,
-    stdout: String,
-    stderr: String,
-    /// The command line, for failure messages.
-    what: String,
-}
+mod common;
 
-impl Output {
-    /// Asserts a clean failure (exit 1 or 2, no panic, no validation message) whose stderr
-    /// has every part. A failure after the Vulkan context was created still reports
-    /// `validation: 0 message(s)` (the count is printed when the context is dropped).
-    fn fails_with(&self, parts: &[&str]) -> &Self {
-        self.no_panic();
-        self.no_validation_messages();
-        assert!(
-            self.code == 1 || self.code == 2,
-            "{}: expected exit 1 or 2, got {}\nstderr:\n{}",
-            self.what,
-            self.code,
-            self.stderr
-        );
-        assert!(
-            self.stderr.contains("error: "),
-            "{}: no 'error: ' line\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
-        self.mentions(parts)
-    }
-
-    /// Asserts exit 0 (and no panic) and that stderr has every part.
-    fn succeeds_with(&self, parts: &[&str]) -> &Self {
-        self.no_panic();
-        self.no_validation_messages();
-        assert_eq!(
-            self.code, 0,
-            "{}: expected success\nstderr:\n{}",
-            self.what, self.stderr
-        );
-        assert!(
-            self.stderr.contains("validation: 0 message(s)"),
-            "{}: validation did not run clean\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
-        self.mentions(parts)
-    }
-
-    fn mentions(&self, parts: &[&str]) -> &Self {
-        for p in parts {
-            assert!(
-                self.stderr.contains(p),
-                "{}: stderr lacks {p:?}\nstderr:\n{}",
-                self.what,
-                self.stderr
-            );
-        }
-        self
-    }
-
-    /// No `[vulkan ...]` message was logged and any `validation: N message(s)` line says 0.
-    fn no_validation_messages(&self) {
-        assert!(
-            !self.stderr.contains("[vulkan"),
-            "{}: validation messages\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
-        for line in self.stderr.lines() {
-            if let Some(rest) = line.trim().strip_prefix("validation: ") {
-                assert!(
-                    rest.starts_with("0 "),
-                    "{}: {line}\nstderr:\n{}",
-                    self.what,
-                    self.stderr
-                );
-            }
-        }
-    }
-
-    /// A failure after the Vulkan device was created: it reports a clean validation count.
-    fn validated(&self) -> &Self {
-        assert!(
-            self.stderr.contains("validation: 0 message(s)"),
-            "{}: no validation count on the failure path\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
-        self
-    }
-
-    fn no_panic(&self) {
-        assert!(
-            !self.stderr.contains("panicked") && self.code != 101,
-            "{}: panicked (exit {})\nstderr:\n{}",
-            self.what,
-            self.code,
-            self.stderr
-        );
-    }
-
-    fn exit_code(&self, code: i32) -> &Self {
-        assert_eq!(self.code, code, "{}\nstderr:\n{}", self.what, self.stderr);
-        self
-    }
-}
+use common::cli::Run as Output;
 
 /// A temp dir with files in it, where the binary runs.
 struct Dir(tempfile::TempDir);
@@ -180,25 +76,7 @@ impl Dir {
 }
 
 fn run_env(cwd: &Path, args: &[String], env: &[(&str, &str)]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args(args)
-        .current_dir(cwd)
-        .env("BOUNCE_VALIDATION", "1")
-        .env_remove("RUST_LOG")
-        .envs(env.iter().copied())
-        .output()
-        .expect("run bounce");
-    let what = format!("bounce {}", args.join(" "));
-    let code = out
-        .status
-        .code()
-        .unwrap_or_else(|| panic!("{what}: killed by a signal ({:?})", out.status));
-    Output {
-        code,
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        what,
-    }
+    common::cli::run(cwd, args, env)
 }
 
 fn base() -> String {

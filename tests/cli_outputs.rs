@@ -6,94 +6,17 @@
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 const SCENE: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n\
                      [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
                      inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
 
-struct Run {
-    code: i32,
-    stdout: String,
-    stderr: String,
-    elapsed: Duration,
-    what: String,
-}
+mod common;
 
-impl Run {
-    fn ok(&self) -> &Self {
-        self.no_panic();
-        assert_eq!(self.code, 0, "{}\nstderr:\n{}", self.what, self.stderr);
-        self
-    }
-    fn fails_with(&self, parts: &[&str]) -> &Self {
-        self.no_panic();
-        assert!(
-            self.code == 1 || self.code == 2,
-            "{}: exit {}\n{}",
-            self.what,
-            self.code,
-            self.stderr
-        );
-        assert!(
-            self.stderr.contains("error"),
-            "{}: {}",
-            self.what,
-            self.stderr
-        );
-        for p in parts {
-            assert!(
-                self.stderr.contains(p),
-                "{}: stderr lacks {p:?}:\n{}",
-                self.what,
-                self.stderr
-            );
-        }
-        self
-    }
-    fn no_panic(&self) {
-        assert!(
-            !self.stderr.contains("panicked") && self.code != 101,
-            "{}: panicked\n{}",
-            self.what,
-            self.stderr
-        );
-    }
-    /// The check happened before any Vulkan or rendering work.
-    fn before_rendering(&self) -> &Self {
-        assert!(!self.stderr.contains("rendering "), "{}", self.stderr);
-        assert!(
-            self.elapsed < Duration::from_secs(1),
-            "{}: took {:?}",
-            self.what,
-            self.elapsed
-        );
-        self
-    }
-}
+use common::cli::Run;
 
 fn bounce(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Run {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bounce"));
-    c.args(args)
-        .current_dir(cwd)
-        .env("BOUNCE_VALIDATION", "1")
-        .env_remove("RUST_LOG");
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    let t0 = Instant::now();
-    let out = c.output().expect("run bounce");
-    let what = format!("bounce {}", args.join(" "));
-    Run {
-        code: out
-            .status
-            .code()
-            .unwrap_or_else(|| panic!("{what}: killed by {:?}", out.status)),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        elapsed: t0.elapsed(),
-        what,
-    }
+    common::cli::run(cwd, args, env)
 }
 
 fn render(dir: &Path, args: &[&str]) -> Run {

@@ -3,6 +3,8 @@
 //! validation + synchronization validation always on, and image-region statistics.
 #![allow(dead_code)]
 
+pub mod cli;
+
 use bounce::gpu::{Context, ContextOptions};
 use bounce::renderer::{project_to_pixel, FrameImages};
 use bounce::scene::Scene;
