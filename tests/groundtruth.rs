@@ -9,7 +9,6 @@ use bounce::reference::groundtruth::{self, GtParams, PixelFilter};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
 use common::*;
-use std::process::Command;
 
 /// Relative RMSE of the GPU's direct light against the ground truth's on pixels that are
 /// interior (no silhouette or crease within 2 pixels), fully lit with fully lit
@@ -92,18 +91,10 @@ fn point_light_direct_light_matches_too() {
     assert!(rel < 0.01, "direct light rel RMSE {rel}");
 }
 
-fn bounce(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run bounce")
-}
-
 #[test]
 fn cli_writes_four_exrs_and_states_its_noise() {
     let dir = tempfile::tempdir().unwrap();
-    let out = bounce(
+    let out = common::cli::run(
         dir.path(),
         &[
             "reference",
@@ -117,10 +108,10 @@ fn cli_writes_four_exrs_and_states_its_noise() {
             "--exr",
             "gt.exr",
         ],
+        &[],
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "stderr:\n{stderr}");
+    out.ok();
+    let (stderr, stdout) = (&out.stderr, &out.stdout);
     for f in [
         "gt.exr",
         "gt.direct.exr",
@@ -170,11 +161,8 @@ fn cli_rejects_bad_sample_counts_and_missing_directories() {
     ] {
         let mut all = vec!["reference", "groundtruth", "--height", "8"];
         all.extend(args.iter());
-        let out = bounce(dir.path(), &all);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        let code = out.status.code().unwrap_or(-1);
-        assert!(code == 1 || code == 2, "{all:?}: exit {code}\n{stderr}");
-        assert!(stderr.contains(expect), "{all:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{all:?}: {stderr}");
+        common::cli::run(dir.path(), &all, &[])
+            .fails_with(&[expect])
+            .before_rendering();
     }
 }
