@@ -15,6 +15,24 @@ pub const SWITCHES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The `BOUNCE_*` variables that carry a value rather than a boolean: name and meaning.
+/// They are parsed (and a bad value refused) where they are read,
+/// `ContextOptions::from_env_checked`.
+pub const VALUES: &[(&str, &str)] = &[
+    (
+        "BOUNCE_FENCE_TIMEOUT_S",
+        "seconds a GPU submission may take before the run fails as hung (default 60)",
+    ),
+    (
+        "BOUNCE_FAIL_ALLOC_AFTER",
+        "fault injection: every image/buffer allocation after the first N fails as out of memory",
+    ),
+    (
+        "BOUNCE_REQUIRE_ASSETS",
+        "tests only: a missing ../shared/assets or X server fails a test instead of skipping it",
+    ),
+];
+
 /// `Some(true/false)` for the accepted spellings, `None` for anything else.
 pub fn parse_bool(value: &str) -> Option<bool> {
     match value.trim().to_ascii_lowercase().as_str() {
@@ -44,11 +62,15 @@ pub fn check() -> Result<(), String> {
         if !name.starts_with("BOUNCE_") {
             continue;
         }
+        if VALUES.iter().any(|(n, _)| *n == name) {
+            continue;
+        }
         if !SWITCHES.iter().any(|(n, _)| *n == name) {
             log::warn!(
                 "{name} is not a bounce switch (known: {}); ignored",
                 SWITCHES
                     .iter()
+                    .chain(VALUES)
                     .map(|(n, _)| *n)
                     .collect::<Vec<_>>()
                     .join(", ")
@@ -68,16 +90,33 @@ pub fn check() -> Result<(), String> {
 /// The text `bounce --help` ends with.
 pub fn help() -> String {
     let mut s = String::from("Environment (booleans: 1/true/yes/on, 0/false/no/off):\n");
-    for (name, what) in SWITCHES {
-        s += &format!("  {name:<20} {what}\n");
+    for (name, what) in SWITCHES.iter().chain(VALUES) {
+        s += &format!("  {name:<24} {what}\n");
     }
-    s += "  RUST_LOG             log level: warn (default), info (device, scene, pass plan, timings), debug (allocations, per-frame detail)\n";
+    s += "  RUST_LOG                 log level: warn (default), info (device, scene, pass plan, timings), debug (allocations, per-frame detail)\n";
     s
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every `BOUNCE_*` variable the code reads is known here, so none draws the
+    /// "not a bounce switch" warning (the test-only one included).
+    #[test]
+    fn every_variable_read_is_known() {
+        let known: Vec<&str> = SWITCHES.iter().chain(VALUES).map(|(n, _)| *n).collect();
+        for name in [
+            "BOUNCE_VALIDATION",
+            "BOUNCE_CHECK_FINITE",
+            "BOUNCE_FENCE_TIMEOUT_S",
+            "BOUNCE_FAIL_ALLOC_AFTER",
+            "BOUNCE_REQUIRE_ASSETS",
+        ] {
+            assert!(known.contains(&name), "{name}");
+            assert!(help().contains(name), "{name} missing from --help");
+        }
+    }
 
     #[test]
     fn booleans() {
