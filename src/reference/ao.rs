@@ -327,16 +327,7 @@ mod tests {
     use crate::scene::{Camera, Vertex};
 
     fn empty_scene(camera: Camera) -> Scene {
-        Scene {
-            name: "test".into(),
-            vertices: Vec::new(),
-            indices: Vec::new(),
-            submeshes: Vec::new(),
-            materials: Vec::new(),
-            textures: Vec::new(),
-            camera,
-            lights: Vec::new(),
-        }
+        Scene::empty(camera)
     }
 
     /// Append the quad `o + s·e1 + t·e2`, s, t ∈ [0, 1], with vertex normal `n`.

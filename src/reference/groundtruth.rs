@@ -674,14 +674,8 @@ mod tests {
 
     fn scene(camera: Camera, light: Light) -> Scene {
         Scene {
-            name: "test".into(),
-            vertices: Vec::new(),
-            indices: Vec::new(),
-            submeshes: Vec::new(),
-            materials: Vec::new(),
-            textures: Vec::new(),
-            camera,
             lights: vec![light],
+            ..Scene::empty(camera)
         }
     }
 

@@ -141,6 +141,20 @@ pub enum SceneError {
 }
 
 impl Scene {
+    /// A scene with `camera`, no geometry and no light (for building scenes in code).
+    pub fn empty(camera: Camera) -> Scene {
+        Scene {
+            name: "scene".into(),
+            vertices: Vec::new(),
+            indices: Vec::new(),
+            submeshes: Vec::new(),
+            materials: Vec::new(),
+            textures: Vec::new(),
+            camera,
+            lights: Vec::new(),
+        }
+    }
+
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }
