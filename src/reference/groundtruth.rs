@@ -406,6 +406,8 @@ impl<'a> Tracer<'a> {
         if cos.is_nan() || cos <= 0.0 {
             return (Vec3::ZERO, None);
         }
+        // (A hard-edged cone, inner = outer, is guarded in `factor`; a receiver at the
+        // light by the d² clamp above: receivers_at_the_light_and_hard_edged_cones_stay_finite.)
         let f = light.factor(-l);
         if f <= 0.0 {
             return (Vec3::ZERO, None);
@@ -976,6 +978,66 @@ mod tests {
             // Measured ≤ 0.01 % at 0.05 ... 0.4 from the crease.
             assert!(rel < 0.005, "floor {a} from the crease: {got} vs {numeric}");
         }
+    }
+
+    /// The guards at the light: a receiver at (or 1e-12 from) the light position stays
+    /// finite (d² ≥ 1e-20), and a hard-edged cone (inner = outer) is a step, not a NaN.
+    #[test]
+    fn receivers_at_the_light_and_hard_edged_cones_stay_finite() {
+        let cam = Camera {
+            eye: Vec3::new(0.0, 2.0, 0.0),
+            target: Vec3::ZERO,
+            up: Vec3::Z,
+            fov_y_deg: 60.0,
+            near: 0.01,
+            far: 10.0,
+        };
+        let mut s = scene(cam, spot(Vec3::ZERO, Vec3::Y, 30.0, 30.0, 1.0));
+        add_plate(
+            &mut s,
+            Vec3::new(-1.0, -1.0, -1.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 2.0),
+            1,
+            Vec3::ONE,
+        );
+        let t = Tracer::new(&s);
+        let light = t.light.as_ref().unwrap();
+        assert_eq!(light.factor(Vec3::Y), 1.0);
+        assert_eq!(light.factor(Vec3::new(1.0, 0.1, 0.0).normalize()), 0.0);
+        let edge = Vec3::new(30f32.to_radians().sin(), 30f32.to_radians().cos(), 0.0);
+        assert!(light.factor(edge).is_finite());
+        for offset in [0.0, 1e-12, 1e-3] {
+            let x = Surface {
+                p: Vec3::new(0.0, offset, 0.0),
+                n: Vec3::NEG_Y,
+                ng: Vec3::NEG_Y,
+                albedo: Vec3::ONE,
+            };
+            let (e, _) = t.direct_irradiance(&x);
+            assert!(e.is_finite(), "offset {offset}: {e}");
+        }
+        // 1e-3 below the light, facing it: behind the upward spot's cone, so unlit.
+        let x = Surface {
+            p: Vec3::new(0.0, -1e-3, 0.0),
+            n: Vec3::Y,
+            ng: Vec3::Y,
+            albedo: Vec3::ONE,
+        };
+        let (e, _) = t.direct_irradiance(&x);
+        assert_eq!(e, Vec3::ZERO, "behind the spot's cone: unlit");
+        let gt = render(
+            &s,
+            16,
+            16,
+            &GtParams {
+                spp: 4,
+                seed: 1,
+                filter: PixelFilter::Box,
+            },
+            false,
+        );
+        assert!(gt.final_rgba.iter().all(|v| v.is_finite()));
     }
 
     #[test]
