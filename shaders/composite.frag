@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Composite (thesis 1.2): final = direct + albedo/pi * E_indirect * AO + albedo * ambient * AO
+// (--ao-on ambient: the first AO factor is dropped)
 // (E_indirect is irradiance, so albedo/pi turns it into reflected radiance), written as linear HDR
 // and, through an sRGB attachment, as the display image: exposure, then the tone mapping
 // (frame.bounds_min.w = TONEMAP_*; none = clamp), then the sRGB encode of the attachment.
@@ -106,8 +107,11 @@ void main() {
         ldr = hdr;
     } else {
         vec3 indirect = frame.indirect.x > 0.5 ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);
+        // frame.technique.w: AO on the indirect term too (the thesis, 1) or on the
+        // ambient term only (0; bounce::passes::composite::AoTerm).
+        float ao_indirect = frame.technique.w > 0.5 ? ao : 1.0;
         hdr = texelFetch(direct_tex, p, 0).rgb
-            + albedo * (indirect * (frame.interp.w / PI) + frame.ambient.rgb) * ao;
+            + albedo * (indirect * (frame.interp.w / PI) * ao_indirect + frame.ambient.rgb * ao);
         ldr = tonemap(hdr * frame.ambient.a);
     }
     out_hdr = vec4(hdr, 1.0);

@@ -196,6 +196,87 @@ bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float
            all(lessThanEqual(abs(texel.xy - centre), ivec2(NEAR_FIELD_WINDOW)));
 }
 
+// Visibility of the pixel light at xp from the receiver x (beyond the thesis, issue 13;
+// `--visibility rsm|rsm-camera`). Eq. 1 has none, so light leaks through every object
+// between them. The segment xp -> x is tested at frame.technique.x points y (t = (i +
+// 1/2) / steps, endpoints excluded). A depth map stores only the first surface along each
+// ray, so "behind a surface" is either inside an object or in the air that the object
+// hides; the tests below tell them apart as well as one or two views can:
+// - light (VISIBILITY_RSM): the light sees a surface s in front of y along its ray, and y
+//   lies behind s by more than eps_l and less than the thickness frame.technique.y (an
+//   assumed object depth: shadowed air further behind an occluder counts as air);
+// - camera (VISIBILITY_RSM_CAMERA, in addition): the camera's G-buffer also has a surface
+//   in front of y at y's pixel (by more than eps_c). Air behind an occluder as seen from
+//   the light is mostly visible from the camera, so the point is hidden only where both
+//   views agree that it is inside something.
+// Guards: y outside a map (w <= 0, uv outside [0, 1)) or over an empty texel / background
+// pixel tells nothing and counts as visible (a leak rather than a false shadow). eps_l =
+// 2 RSM texel footprints at s's distance and eps_c = 2 pixel footprints at the camera
+// surface's distance: each map is sampled at texel centres, so a sloped surface's depth
+// varies by about a footprint within a texel, and receivers and pixel lights on one
+// surface must stay visible.
+bool behind_light_surface(vec3 y, vec3 l, float thickness) {
+    int layer = is_point_light() ? cube_face(y - l) : 0;
+    vec4 h = frame.face_view_proj[layer] * vec4(y, 1.0);
+    if (!(h.w > 0.0)) return false;
+    vec2 uv = h.xy / h.w * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
+    vec4 s = texelFetch(rsm_position, ivec3(ivec2(uv * frame.indirect.z), layer), 0);
+    if (!(s.w > 0.5)) return false;
+    float ds = length(s.xyz - l);
+    float behind = length(y - l) - ds;
+    return behind > 2.0 * frame.spot_cos.w * ds && behind < thickness;
+}
+
+bool behind_camera_surface(vec3 y) {
+    vec4 h = frame.view_proj * vec4(y, 1.0);
+    if (!(h.w > 0.0)) return false;
+    vec2 uv = h.xy / h.w * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
+    vec4 g = texelFetch(g_position, ivec2(uv * frame.screen.xy), 0);
+    if (!(g.w > 0.0)) return false; // background (cleared to 0)
+    return length(y - frame.camera_pos.xyz) - g.w > 2.0 * frame.interp.z * g.w;
+}
+
+float vpl_visibility(vec3 x, vec3 xp) {
+    int steps = min(int(frame.technique.x), MAX_VISIBILITY_STEPS);
+    float thickness = frame.technique.y;
+    bool camera = int(frame.technique2.x + 0.5) == VISIBILITY_RSM_CAMERA;
+    vec3 l = frame.light_pos.xyz;
+    for (int i = 0; i < steps; ++i) {
+        vec3 y = mix(xp, x, (float(i) + 0.5) / float(steps));
+        if (behind_light_surface(y, l, thickness) && (!camera || behind_camera_surface(y)))
+            return 0.0;
+    }
+    return 1.0;
+}
+
+// Per-pixel decorrelation of the Eq. 3 pattern (beyond the thesis, issue 13;
+// `--rotate`): pixel p uses the pattern rotated by 2 pi (k + 1/2) / 16 and each sample's
+// xi1 moved within its stratum to (i + u_k) / n, k = the 4x4 Bayer index of p and u_k =
+// ((11 k) mod 16 + 1/2) / 16 (11 is odd, so k -> 11 k mod 16 permutes the 16 cells). The
+// offset scales by f = xi1' / xi1 and the weight by f (unbiased weights: the pattern's
+// density is 1 / xi1) or f^2 (the thesis' xi1^2): frame.technique.z = that exponent, 0 =
+// no rotation. Returns (sin, cos, shift, exponent) for pattern_sample.
+vec4 pattern_rotation(ivec2 p) {
+    const int bayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+    int k = bayer[(p.y & 3) * 4 + (p.x & 3)];
+    float a = 2.0 * PI * (float(k) + 0.5) / 16.0;
+    float u = (float((k * 11) & 15) + 0.5) / 16.0;
+    return vec4(sin(a), cos(a), u - 0.5, frame.technique.z);
+}
+
+// Sample i of `count` of the pattern, rotated and jittered by `rot` (pattern_rotation).
+// xi1 = s.w = (i + 1/2) / count > 0, so f is finite; xi1' stays in its stratum (0, 1].
+vec4 pattern_sample(uint i, uint count, vec4 rot) {
+    vec4 s = pattern[i];
+    if (!(rot.w > 0.5)) return s;
+    float xi1 = s.w + rot.z / float(count);
+    float f = xi1 / s.w;
+    vec2 o = f * vec2(rot.y * s.x + rot.x * s.y, -rot.x * s.x + rot.y * s.y);
+    return vec4(o, s.z * (rot.w > 1.5 ? f * f : f), xi1);
+}
+
 // Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
 // near_centre(x, texel.z)). |d| = 0 exactly and empty texels (no geometry, flux.a = 0)
 // contribute nothing, so 0/0 never happens.
@@ -207,7 +288,11 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec3 d = x - xp;
     float dd = dot(d, d);
     if (!(dd > 0.0) || is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
-    return vpl_point(n, np, flux, d, dd);
+    vec3 e = vpl_point(n, np, flux, d, dd);
+    // Visibility only where there is light to hide (llvmpipe runs the march for the whole
+    // group either way, but skips it where no lane of the group has light from this texel).
+    if (frame.technique.x > 0.5 && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, xp);
+    return e;
 }
 
 // A near texel's irradiance: its footprint's (texel_footprint_irradiance), or the point
@@ -300,7 +385,7 @@ vec3 rsm_coordinate(vec3 x) {
 // s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
 // coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
 //   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
-vec3 gather_point(vec3 x, vec3 n) {
+vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
     vec3 l = frame.light_pos.xyz;
     vec3 u = x - l;
     float ul = length(u);
@@ -312,7 +397,7 @@ vec3 gather_point(vec3 x, vec3 n) {
     uint count = uint(frame.indirect.w);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
-        vec4 s = pattern[i];
+        vec4 s = pattern_sample(i, count, rot);
         float o = length(s.xy);
         float rho = PI * o;
         // Guard: offsets at or past the antipode (r_max > 1) are skipped: |o| = 1 already
@@ -333,8 +418,10 @@ vec3 gather_point(vec3 x, vec3 n) {
     return e + near_field(x, n);
 }
 
-vec3 gather(vec3 x, vec3 n) {
-    if (is_point_light()) return gather_point(x, n);
+// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate).
+vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
+    vec4 rot = pattern_rotation(pixel);
+    if (is_point_light()) return gather_point(x, n, rot);
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);
@@ -343,7 +430,7 @@ vec3 gather(vec3 x, vec3 n) {
     ivec2 centre = near_centre(x, layer);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
-        vec4 s = pattern[i];
+        vec4 s = pattern_sample(i, count, rot);
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);

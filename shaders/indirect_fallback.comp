@@ -19,5 +19,8 @@ void main() {
     ivec2 p = ivec2(list[i] % w, list[i] / w);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
-    imageStore(out_e, p, vec4(gather(x, n), 1.0));
+    // One rotation for every fallback pixel (not its own): the fallback is not denoised, and
+    // a per-pixel rotation would leave its thin edge lines speckled; a shared one keeps their
+    // error smooth along the line, as without --rotate.
+    imageStore(out_e, p, vec4(gather(x, n, ivec2(0)), 1.0));
 }

@@ -20,6 +20,12 @@ layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer Counters {
     uint background_worked; // background pixels interpolated (--no-background-skip)
 };
 
+// --interp-test plane: a pixel whose accepted samples carry less than this share of its
+// bilinear weight lies nearer to rejected samples (another surface: a crease, an edge)
+// than to accepted ones; irradiance changes fastest there (a concave crease darkens within
+// a low-res spacing), so it goes to the fallback instead of being extrapolated.
+#define PLANE_MIN_WEIGHT 0.5
+
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = ivec2(frame.screen.xy);
@@ -54,7 +60,20 @@ void main() {
         ivec2 sp = min(q * scale + scale / 2, size - 1);
         vec3 xs = texelFetch(g_position, sp, 0).xyz;
         vec3 ns = texelFetch(g_normal, sp, 0).xyz;
-        if (distance(xs, x) > max_dist || dot(ns, n) < frame.interp.y) continue;
+        // --interp-test plane (frame.technique2.y = 1; beyond the thesis): the spacing
+        // grows as 1 / cos of the angle between the surface and the view ray (a pixel's
+        // footprint on a wall seen at a grazing angle is that much longer), and a sample
+        // must also lie on this pixel's tangent plane (within max_dist / 2 along n). The
+        // thesis' test (distance, 0) assumes surfaces face the camera and leaves one
+        // column (or row) of samples per pixel on grazing walls: streaks.
+        // Guard: cos >= 0.25 bounds the widened threshold to 4x.
+        bool far = distance(xs, x) > max_dist;
+        if (frame.technique2.y > 0.5) {
+            float c = abs(dot(n, normalize(frame.camera_pos.xyz - x)));
+            far = abs(dot(n, xs - x)) > 0.5 * max_dist ||
+                  distance(xs, x) > max_dist / max(c, 0.25);
+        }
+        if (far || dot(ns, n) < frame.interp.y) continue;
         // Bilinear weight, kept strictly positive so an accepted sample always counts.
         float w = max((o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y), 1e-4);
         sum += w * e.rgb;
@@ -62,7 +81,7 @@ void main() {
     }
     if (bg) {
         imageStore(out_e, p, vec4(0.0)); // never a fallback pixel
-    } else if (wsum > 0.0) {
+    } else if (wsum > (frame.technique2.y > 0.5 ? PLANE_MIN_WEIGHT : 0.0)) {
         imageStore(out_e, p, vec4(sum / wsum, 0.0));
     } else {
         uint slot = atomicAdd(fallback_count, 1u);

@@ -57,6 +57,18 @@
 // Indirect light: most RSM samples per pixel, the fallback workgroup size.
 #define MAX_RSM_SAMPLES 1024
 #define FALLBACK_GROUP 64
+// Most visibility march steps per pixel light (indirect_common.glsl, vpl_visibility).
+#define MAX_VISIBILITY_STEPS 16
+// Visibility tests (FrameUniforms.technique2.x; bounce::passes::indirect::Visibility).
+#define VISIBILITY_RSM 1
+#define VISIBILITY_RSM_CAMERA 2
+// Low-resolution joint bilateral denoise (indirect_denoise.comp): radius and spatial
+// Gaussian sigma in low-res samples. Measured on the default scene at 256², RSM 256, 200
+// samples, indirect rel RMSE against the ground truth: no denoise 14.8 %; radius 1 with
+// sigma 0.5 / 0.67 / 0.8 / 1.0: 13.3 / 13.2 / 13.5 / 14.0 %; radius 2 with sigma 0.8 / 1.0
+// / 1.33: 13.7 / 14.6 / 16.1 % (wider filters blur the indirect shadows away).
+#define DENOISE_RADIUS 1
+#define DENOISE_SIGMA 0.67
 
 // SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
 // and the blur modes.
@@ -125,6 +137,8 @@ struct FrameUniforms {
     vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES), zw = unused
     mat4 face_view_proj[CUBE_FACES]; // point light: cube face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
+    vec4 technique;        // beyond the thesis (issue 13): x = visibility march steps (0: off), y = visibility thickness (world units), z = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), w = AO on the indirect term (1) or only on the ambient term (0)
+    vec4 technique2;       // x = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off), y = interpolation test: 0 = distance (thesis), 1 = tangent plane, zw = unused
 };
 #endif
 

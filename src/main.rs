@@ -2,7 +2,9 @@
 
 use anyhow::{bail, Context as _, Result};
 use bounce::gpu::{Context, ContextOptions};
-use bounce::passes::indirect::{IndirectSettings, Weights};
+use bounce::passes::composite::AoTerm;
+use bounce::passes::gbuffer::AlbedoFormat;
+use bounce::passes::indirect::{IndirectSettings, InterpTest, Visibility, Weights};
 use bounce::passes::ssao::{Blur, SsaoSettings};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
@@ -223,6 +225,35 @@ struct RenderArgs {
     /// Multiplier of the indirect term.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     indirect_intensity: f32,
+    /// Visibility of the pixel lights: off (the thesis: light leaks through objects) or
+    /// rsm (march each pixel light's segment to the receiver through the RSM).
+    #[arg(long, value_enum, default_value_t = IndirectSettings::default().visibility)]
+    visibility: Visibility,
+    /// Points tested along each segment with --visibility rsm (1-16).
+    #[arg(long, default_value_t = IndirectSettings::default().visibility_steps, allow_negative_numbers = true)]
+    visibility_steps: u32,
+    /// How far behind the light's visible surface a point counts as inside an object,
+    /// as a fraction of the scene's bounding-box diagonal (0-1].
+    #[arg(long, default_value_t = IndirectSettings::default().visibility_thickness, allow_negative_numbers = true)]
+    visibility_thickness: f32,
+    /// Rotate the Eq. 3 pattern per pixel (4×4 interleave), decorrelating neighbours'
+    /// noise: true or false.
+    #[arg(long, default_value_t = IndirectSettings::default().rotate, action = clap::ArgAction::Set)]
+    rotate: bool,
+    /// Joint bilateral filter (position, normal) of the low-resolution indirect samples
+    /// before the interpolation: true or false.
+    #[arg(long, default_value_t = IndirectSettings::default().denoise, action = clap::ArgAction::Set)]
+    denoise: bool,
+    /// Interpolation's position test: distance (the thesis) or plane (tangent plane; no
+    /// streaks on walls seen at grazing angles).
+    #[arg(long, value_enum, default_value_t = IndirectSettings::default().interp_test)]
+    interp_test: InterpTest,
+    /// Precision of the G-buffer albedo: unorm (8-bit linear), srgb (8-bit sRGB) or f16.
+    #[arg(long, value_enum, default_value_t = Settings::default().albedo)]
+    albedo: AlbedoFormat,
+    /// Which terms the AO darkens: all (indirect and ambient, the thesis) or ambient.
+    #[arg(long, value_enum, default_value_t = Settings::default().ao_term)]
+    ao_on: AoTerm,
     /// No shadow map test in the direct light.
     #[arg(long)]
     no_shadows: bool,
@@ -406,7 +437,15 @@ fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
             normal_threshold_deg: a.interp_normal,
             weights: a.rsm_weights,
             intensity: a.indirect_intensity,
+            visibility: a.visibility,
+            visibility_steps: a.visibility_steps,
+            visibility_thickness: a.visibility_thickness,
+            rotate: a.rotate,
+            denoise: a.denoise,
+            interp_test: a.interp_test,
         },
+        albedo: a.albedo,
+        ao_term: a.ao_on,
         view: a.view,
         cull: !a.no_culling,
         cache_light: !a.no_light_cache,

@@ -37,6 +37,10 @@ pub struct Settings {
     pub tonemap: crate::output::Tonemap,
     pub ssao: SsaoSettings,
     pub indirect: IndirectSettings,
+    /// Precision of the G-buffer's albedo target.
+    pub albedo: crate::passes::gbuffer::AlbedoFormat,
+    /// Which terms the ambient occlusion darkens in the composite.
+    pub ao_term: crate::passes::composite::AoTerm,
     /// Which buffer the composite writes.
     pub view: View,
     /// Frustum-cull submeshes per view (camera, light faces) by their bounds.
@@ -115,6 +119,8 @@ impl Default for Settings {
             tonemap: crate::output::Tonemap::None,
             ssao: SsaoSettings::default(),
             indirect: IndirectSettings::default(),
+            albedo: crate::passes::gbuffer::AlbedoFormat::Srgb,
+            ao_term: crate::passes::composite::AoTerm::Ambient,
             view: View::Final,
             cull: true,
             cache_light: true,
@@ -125,6 +131,19 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The final image does not use the AO: it darkens only the ambient term
+    /// (`--ao-on ambient`) and there is none. SSAO is then skipped and not allocated.
+    pub fn ao_unused(&self) -> bool {
+        self.ao_term == crate::passes::composite::AoTerm::Ambient
+            && self.ambient == 0.0
+            && self.view == View::Final
+    }
+
+    /// SSAO runs and the composite reads it.
+    pub fn ao_used(&self) -> bool {
+        self.ssao.enabled && !self.ao_unused()
+    }
+
     /// Reject sizes the device cannot make, with the limit in the message.
     pub fn validate(&self, ctx: &Context) -> VkResult<()> {
         let max = ctx.limits().max_image_dimension2_d;
@@ -202,6 +221,13 @@ pub struct FrameUniforms {
     /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
     /// indirect term); spot light: [0] only, the rest identity.
     pub inv_face_view_proj: [Mat4; 6],
+    /// Beyond the thesis (issue 13): x = visibility march steps (0: off), y = visibility
+    /// thickness in world units, z = per-pixel pattern rotation (0/1), w = AO on the
+    /// indirect term (1) or on the ambient term only (0).
+    pub technique: Vec4,
+    /// x = `shared::VISIBILITY_RSM` / `VISIBILITY_RSM_CAMERA` (0: off), y = interpolation
+    /// test (0 distance, 1 tangent plane), zw unused.
+    pub technique2: Vec4,
 }
 
 /// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
@@ -434,7 +460,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
         view: Vec4::new(
             s.view.mode() as f32,
-            if s.ssao.enabled { 1.0 } else { 0.0 },
+            if s.ao_used() { 1.0 } else { 0.0 },
             scene.camera.far,
             if s.skip_background { 1.0 } else { 0.0 },
         ),
@@ -466,6 +492,37 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
                 Mat4::IDENTITY
             }
         }),
+        technique: Vec4::new(
+            match s.indirect.visibility {
+                crate::passes::indirect::Visibility::Off => 0.0,
+                _ => s.indirect.visibility_steps as f32,
+            },
+            s.indirect.visibility_thickness * (bounds.1 - bounds.0).length(),
+            match (s.indirect.rotate, s.indirect.weights) {
+                (false, _) => 0.0,
+                (true, crate::passes::indirect::Weights::Unbiased) => 1.0,
+                (true, crate::passes::indirect::Weights::Thesis) => 2.0,
+            },
+            match s.ao_term {
+                crate::passes::composite::AoTerm::All => 1.0,
+                crate::passes::composite::AoTerm::Ambient => 0.0,
+            },
+        ),
+        technique2: Vec4::new(
+            match s.indirect.visibility {
+                crate::passes::indirect::Visibility::Off => 0.0,
+                crate::passes::indirect::Visibility::Rsm => shared::VISIBILITY_RSM as f32,
+                crate::passes::indirect::Visibility::RsmCamera => {
+                    shared::VISIBILITY_RSM_CAMERA as f32
+                }
+            },
+            match s.indirect.interp_test {
+                crate::passes::indirect::InterpTest::Distance => 0.0,
+                crate::passes::indirect::InterpTest::Plane => 1.0,
+            },
+            0.0,
+            0.0,
+        ),
     }
 }
 
@@ -474,7 +531,7 @@ pub fn view_reads(s: &Settings) -> Vec<&'static str> {
     match s.view {
         View::Final => {
             let mut v = vec!["direct", "albedo"];
-            if s.ssao.enabled {
+            if s.ao_used() {
                 v.push("ao");
             }
             if s.indirect.enabled {
@@ -520,11 +577,22 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     )];
     v.push(pass(passes::gbuffer::DECL, None));
     v.push(pass(passes::direct_light::DECL, None));
-    let ao_off = (!s.ssao.enabled).then_some("SSAO is off");
+    let ao_off = if !s.ssao.enabled {
+        Some("SSAO is off")
+    } else if s.ao_unused() {
+        Some("AO darkens only the ambient term (--ao-on ambient), which is 0")
+    } else {
+        None
+    };
     let ind_off = (!s.indirect.enabled).then_some("indirect light is off");
     v.push(pass(passes::ssao::DECL, ao_off));
     v.push(pass(passes::ssao::BLUR_DECL, ao_off));
-    if s.indirect.interpolation {
+    if s.indirect.interpolation && s.indirect.denoise {
+        v.push(pass(passes::indirect::GATHER_RAW_DECL, ind_off));
+        v.push(pass(passes::indirect::DENOISE_DECL, ind_off));
+        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
+        v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
+    } else if s.indirect.interpolation {
         v.push(pass(passes::indirect::GATHER_DECL, ind_off));
         v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
         v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
@@ -685,7 +753,7 @@ impl Renderer {
                 material_layout,
             )?;
             owned.shadow = Some(shadow);
-            let targets = DeferredTargets::new(ctx, extent)?;
+            let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
             owned.targets = Some(targets);
             let t = owned.targets.as_ref().unwrap();
             if with_indirect {
@@ -702,7 +770,7 @@ impl Renderer {
             owned.gbuffer = Some(gbuffer);
             let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
             owned.direct = Some(direct);
-            if settings.ssao.enabled || !settings.prune {
+            if settings.ao_used() || !settings.prune {
                 let radius = ssao_radius(scene, &settings);
                 let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
                 owned.ssao = Some(ssao);
@@ -1091,6 +1159,7 @@ impl Renderer {
                             ind.record_full_gather(cmd, frame_set)
                         }
                         "indirect_gather" => ind.record_gather(cmd, frame_set),
+                        "indirect_denoise" => ind.record_denoise(cmd, frame_set),
                         "indirect_interpolate" => ind.record_interpolate(cmd, frame_set),
                         "indirect_fallback" => ind.record_fallback(cmd, frame_set),
                         other => unreachable!("pass {other} has no recorder"),

@@ -570,6 +570,12 @@ fn compute_indirect(
 ) -> Result<IndirectRef> {
     let mut s = settings.clone();
     s.indirect.enabled = true;
+    // The exact model is the thesis' physics (Eq. 2 over every texel, no visibility):
+    // visibility would multiply its cost by the march steps and is judged against the
+    // ground truth instead. The albedo view is read at float precision (f16) whatever
+    // the row's target, so the reference does not inherit an 8-bit rounding.
+    s.indirect.visibility = crate::passes::indirect::Visibility::Off;
+    s.albedo = crate::passes::gbuffer::AlbedoFormat::F16;
     s.view = View::Direct;
     let mut r = Renderer::new(ctx, scene, s)?;
     let result = (|| -> Result<IndirectRef> {

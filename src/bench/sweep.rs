@@ -2,7 +2,9 @@
 //! variations around it (never the Cartesian product), the thesis' configurations, the
 //! `--quick` preset's handful and the rows of the thesis' Table 5.1.
 
-use crate::passes::indirect::{IndirectSettings, Weights};
+use crate::passes::composite::AoTerm;
+use crate::passes::gbuffer::AlbedoFormat;
+use crate::passes::indirect::{IndirectSettings, InterpTest, Visibility, Weights};
 use crate::passes::ssao::{Blur, SsaoSettings};
 use crate::renderer::{Settings, View};
 
@@ -30,6 +32,26 @@ pub struct Config {
     pub blur: Blur,
     /// Shadow map = RSM size (square).
     pub rsm_size: u32,
+    /// Beyond the thesis (issue 13). Absent in older bench JSON: the values before them
+    /// (no visibility, no rotation or denoise, the distance test, UNORM albedo, AO on all).
+    #[serde(default)]
+    pub visibility: Visibility,
+    #[serde(default = "default_visibility_steps")]
+    pub visibility_steps: u32,
+    #[serde(default)]
+    pub rotate: bool,
+    #[serde(default)]
+    pub denoise: bool,
+    #[serde(default)]
+    pub interp_test: InterpTest,
+    #[serde(default)]
+    pub albedo: AlbedoFormat,
+    #[serde(default)]
+    pub ao_term: AoTerm,
+}
+
+fn default_visibility_steps() -> u32 {
+    IndirectSettings::default().visibility_steps
 }
 
 /// `Weights` as serialized ("Thesis" / "Unbiased").
@@ -58,6 +80,7 @@ impl Config {
     pub fn base(rsm_size: u32) -> Config {
         let ind = IndirectSettings::default();
         let ssao = SsaoSettings::default();
+        let settings = Settings::default();
         Config {
             name: "base".into(),
             axis: "base".into(),
@@ -70,12 +93,58 @@ impl Config {
             ssao_samples: ssao.samples,
             blur: ssao.blur,
             rsm_size,
+            visibility: ind.visibility,
+            visibility_steps: ind.visibility_steps,
+            rotate: ind.rotate,
+            denoise: ind.denoise,
+            interp_test: ind.interp_test,
+            albedo: settings.albedo,
+            ao_term: settings.ao_term,
+        }
+    }
+
+    /// The renderer's defaults before issue 13 ("today" in its comparison): the base with
+    /// every technique beyond the thesis off, kept in every sweep so that the new default
+    /// is compared with it in the same run.
+    pub fn before_13(rsm_size: u32) -> Config {
+        Config {
+            name: "before-13".into(),
+            axis: "before-13".into(),
+            ..Config::base(rsm_size).without_techniques()
+        }
+    }
+
+    /// This configuration with the techniques beyond the thesis off (issue 13).
+    pub fn without_techniques(&self) -> Config {
+        Config {
+            visibility: Visibility::Off,
+            rotate: false,
+            denoise: false,
+            interp_test: InterpTest::Distance,
+            albedo: AlbedoFormat::Unorm,
+            ao_term: AoTerm::All,
+            ..self.clone()
         }
     }
 
     /// The parameters that make two rows the same measurement (name and axis excluded).
-    fn key(&self) -> (bool, u32, u32, bool, Weights, u32, Blur, u32) {
+    fn key(&self) -> impl PartialEq {
+        let vis = (self.visibility != Visibility::Off).then_some(self.visibility_steps);
         (
+            (
+                self.visibility,
+                vis,
+                self.rotate,
+                // The denoise and the interpolation test act only with interpolation.
+                self.denoise && self.interpolation,
+                if self.interpolation {
+                    self.interp_test
+                } else {
+                    InterpTest::Distance
+                },
+                self.albedo,
+                self.ao_term,
+            ),
             self.indirect,
             self.rsm_samples,
             // Without interpolation the gather runs at every pixel whatever the scale.
@@ -117,8 +186,15 @@ impl Config {
                 scale: self.indirect_scale,
                 interpolation: self.interpolation,
                 weights: self.weights,
+                visibility: self.visibility,
+                visibility_steps: self.visibility_steps,
+                rotate: self.rotate,
+                denoise: self.denoise,
+                interp_test: self.interp_test,
                 ..IndirectSettings::default()
             },
+            albedo: self.albedo,
+            ao_term: self.ao_term,
             view: View::Final,
             // The sweeps measure what every pass costs in a full frame: a static camera
             // would otherwise reuse the RSM after the warm-up frame.
@@ -130,17 +206,27 @@ impl Config {
     /// This configuration with one axis set to `value` (named `axis=value`).
     pub fn with(&self, axis: Axis, value: AxisValue) -> Config {
         let mut c = self.clone();
-        match value {
-            AxisValue::Number(v) => match axis {
-                Axis::RsmSamples => c.rsm_samples = v,
-                Axis::IndirectRes => c.indirect_scale = v,
-                Axis::SsaoSamples => c.ssao_samples = v,
-                Axis::RsmSize => c.rsm_size = v,
-                _ => unreachable!("numeric value for {axis:?}"),
-            },
-            AxisValue::Flag(on) => c.interpolation = on,
-            AxisValue::Blur(b) => c.blur = b,
-            AxisValue::Weights(w) => c.weights = w,
+        match (axis, value) {
+            (Axis::RsmSamples, AxisValue::Number(v)) => c.rsm_samples = v,
+            (Axis::IndirectRes, AxisValue::Number(v)) => c.indirect_scale = v,
+            (Axis::SsaoSamples, AxisValue::Number(v)) => c.ssao_samples = v,
+            (Axis::RsmSize, AxisValue::Number(v)) => c.rsm_size = v,
+            (Axis::VisibilitySteps, AxisValue::Number(v)) => {
+                c.visibility_steps = v;
+                if c.visibility == Visibility::Off {
+                    c.visibility = Visibility::RsmCamera;
+                }
+            }
+            (Axis::Interpolation, AxisValue::Flag(on)) => c.interpolation = on,
+            (Axis::Rotate, AxisValue::Flag(on)) => c.rotate = on,
+            (Axis::Denoise, AxisValue::Flag(on)) => c.denoise = on,
+            (_, AxisValue::Blur(b)) => c.blur = b,
+            (_, AxisValue::Weights(w)) => c.weights = w,
+            (_, AxisValue::Visibility(v)) => c.visibility = v,
+            (_, AxisValue::InterpTest(t)) => c.interp_test = t,
+            (_, AxisValue::Albedo(a)) => c.albedo = a,
+            (_, AxisValue::AoTerm(t)) => c.ao_term = t,
+            (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
         }
         c.axis = axis.name().into();
         c.name = format!("{}={}", axis.name(), value.label(axis));
@@ -166,6 +252,20 @@ pub enum Axis {
     Blur,
     /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
     Weights,
+    /// Pixel-light visibility: off / rsm / rsm-camera (issue 13).
+    Visibility,
+    /// Visibility march steps: 2, 4, 8, 16 (with visibility on).
+    VisibilitySteps,
+    /// Per-pixel rotation of the Eq. 3 pattern: on / off.
+    Rotate,
+    /// Joint bilateral denoise of the low-res samples: on / off.
+    Denoise,
+    /// Interpolation position test: distance (thesis) / plane.
+    InterpTest,
+    /// G-buffer albedo precision: unorm / srgb / f16.
+    Albedo,
+    /// Terms the AO darkens: all (thesis) / ambient.
+    AoOn,
 }
 
 /// One value of an axis.
@@ -175,6 +275,10 @@ pub enum AxisValue {
     Flag(bool),
     Blur(Blur),
     Weights(Weights),
+    Visibility(Visibility),
+    InterpTest(InterpTest),
+    Albedo(AlbedoFormat),
+    AoTerm(AoTerm),
 }
 
 impl AxisValue {
@@ -191,14 +295,24 @@ impl AxisValue {
             AxisValue::Flag(on) => if on { "on" } else { "off" }.into(),
             AxisValue::Blur(Blur::Box) => "box".into(),
             AxisValue::Blur(Blur::Bilateral) => "bilateral".into(),
-            AxisValue::Weights(Weights::Thesis) => "thesis".into(),
-            AxisValue::Weights(Weights::Unbiased) => "unbiased".into(),
+            AxisValue::Weights(w) => value_name(w),
+            AxisValue::Visibility(v) => value_name(v),
+            AxisValue::InterpTest(t) => value_name(t),
+            AxisValue::Albedo(a) => value_name(a),
+            AxisValue::AoTerm(t) => value_name(t),
         }
     }
 }
 
+/// A value's name on the command line (`rsm-camera`, `srgb`, …).
+pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
 impl Axis {
-    pub const ALL: [Axis; 7] = [
+    pub const ALL: [Axis; 14] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -206,6 +320,13 @@ impl Axis {
         Axis::Interpolation,
         Axis::Blur,
         Axis::Weights,
+        Axis::Visibility,
+        Axis::VisibilitySteps,
+        Axis::Rotate,
+        Axis::Denoise,
+        Axis::InterpTest,
+        Axis::Albedo,
+        Axis::AoOn,
     ];
 
     pub fn name(self) -> &'static str {
@@ -217,6 +338,13 @@ impl Axis {
             Axis::Interpolation => "interpolation",
             Axis::Blur => "blur",
             Axis::Weights => "weights",
+            Axis::Visibility => "visibility",
+            Axis::VisibilitySteps => "visibility-steps",
+            Axis::Rotate => "rotate",
+            Axis::Denoise => "denoise",
+            Axis::InterpTest => "interp-test",
+            Axis::Albedo => "albedo",
+            Axis::AoOn => "ao-on",
         }
     }
 
@@ -234,6 +362,18 @@ impl Axis {
                 AxisValue::Weights(Weights::Thesis),
                 AxisValue::Weights(Weights::Unbiased),
             ],
+            Axis::Visibility => [Visibility::Off, Visibility::Rsm, Visibility::RsmCamera]
+                .map(AxisValue::Visibility)
+                .into(),
+            Axis::VisibilitySteps => numbers(&[2, 4, 8, 16]),
+            Axis::Rotate | Axis::Denoise => vec![AxisValue::Flag(true), AxisValue::Flag(false)],
+            Axis::InterpTest => [InterpTest::Distance, InterpTest::Plane]
+                .map(AxisValue::InterpTest)
+                .into(),
+            Axis::Albedo => [AlbedoFormat::Unorm, AlbedoFormat::Srgb, AlbedoFormat::F16]
+                .map(AxisValue::Albedo)
+                .into(),
+            Axis::AoOn => [AoTerm::All, AoTerm::Ambient].map(AxisValue::AoTerm).into(),
         }
     }
 }
@@ -254,9 +394,23 @@ pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
             weights: Weights::Thesis,
             ssao_samples: 16,
             blur: Blur::Box,
-            ..Config::base(rsm_size)
+            ..Config::base(rsm_size).without_techniques()
         })
         .collect()
+}
+
+/// The renderer before issue 13 and its RSM-sample variations: the front the new default
+/// must lie below (named `before-13`, `before-13 rsm-samples=N`).
+pub fn before_13_configs(rsm_size: u32) -> Vec<Config> {
+    let b = Config::before_13(rsm_size);
+    let mut v = vec![b.clone()];
+    for value in Axis::RsmSamples.values() {
+        let mut c = b.with(Axis::RsmSamples, value);
+        c.name = format!("before-13 {}", c.name);
+        c.axis = "before-13".into();
+        push_unique(&mut v, c);
+    }
+    v
 }
 
 /// The thesis' "DL + SSAO" column: direct light with SSAO 16 (box blur), no indirect.
@@ -277,16 +431,20 @@ fn push_unique(v: &mut Vec<Config>, c: Config) {
 }
 
 /// The base, then each axis in `axes` varied on its own around the base (the base itself
-/// is measured once), then (with `thesis`) the thesis' configurations.
-pub fn sweep(base: &Config, axes: &[Axis], thesis: bool) -> Vec<Config> {
+/// is measured once), then (with `compare`) the thesis' configurations and the renderer
+/// before issue 13 with its RSM-sample variations (`before_13_configs`).
+pub fn sweep(base: &Config, axes: &[Axis], compare: bool) -> Vec<Config> {
     let mut v = vec![base.clone()];
     for &axis in axes {
         for value in axis.values() {
             push_unique(&mut v, base.with(axis, value));
         }
     }
-    if thesis {
-        for c in thesis_configs(base.rsm_size) {
+    if compare {
+        for c in thesis_configs(base.rsm_size)
+            .into_iter()
+            .chain(before_13_configs(base.rsm_size))
+        {
             push_unique(&mut v, c);
         }
     }
@@ -310,6 +468,7 @@ pub fn quick_configs(base: &Config) -> Vec<Config> {
     for c in thesis_configs(base.rsm_size) {
         push_unique(&mut v, c);
     }
+    push_unique(&mut v, Config::before_13(base.rsm_size));
     v
 }
 

@@ -18,7 +18,43 @@ pub const DECL: PassDecl = PassDecl {
 };
 
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
-pub const ALBEDO_FORMAT: vk::Format = vk::Format::R8G8B8A8_UNORM;
+
+/// The albedo target's precision (`--albedo`). Albedo is linear reflectance; 8-bit UNORM
+/// (the thesis-era default) quantizes it in linear steps of 1/255, so dark channels
+/// (ρ ≈ 0.02–0.05, the saturated walls' minor channels) are off by up to 1/510 absolute,
+/// 1–25 % relative, and every one of them rounds the same way per material. sRGB stores
+/// perceptual steps (≈ 0.0003 at ρ = 0.02); 16-bit float is exact to 2⁻¹¹ relative.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+pub enum AlbedoFormat {
+    /// R8G8B8A8_UNORM: linear 8-bit.
+    #[default]
+    Unorm,
+    /// R8G8B8A8_SRGB: 8-bit with the sRGB curve (encoded by the attachment write, decoded
+    /// by every read).
+    Srgb,
+    /// R16G16B16A16_SFLOAT.
+    F16,
+}
+
+impl AlbedoFormat {
+    pub fn format(self) -> vk::Format {
+        match self {
+            AlbedoFormat::Unorm => vk::Format::R8G8B8A8_UNORM,
+            AlbedoFormat::Srgb => vk::Format::R8G8B8A8_SRGB,
+            AlbedoFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+        }
+    }
+}
 /// World positions stay 32-bit float: fp16 would quantize positions to ~1/1000 of their
 /// magnitude and break SSAO/interpolation distance tests at large scene scales.
 pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -58,7 +94,7 @@ fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
 }
 
 impl DeferredTargets {
-    pub fn new(ctx: &Context, extent: vk::Extent2D) -> VkResult<Self> {
+    pub fn new(ctx: &Context, extent: vk::Extent2D, albedo_format: AlbedoFormat) -> VkResult<Self> {
         let color = |name, format| {
             ctx.create_image(&ImageDesc {
                 name,
@@ -74,7 +110,7 @@ impl DeferredTargets {
         // Destroyed again if a later one fails (no leak from a part-built G-buffer).
         let ((), mut built) = ctx.build(|b| {
             b.image(color("gbuffer normal", NORMAL_FORMAT)?);
-            b.image(color("gbuffer albedo", ALBEDO_FORMAT)?);
+            b.image(color("gbuffer albedo", albedo_format.format())?);
             b.image(color("gbuffer position", POSITION_FORMAT)?);
             b.image(color("gbuffer lightpos", POSITION_FORMAT)?);
             b.image(color("direct radiance", RADIANCE_FORMAT)?);
@@ -96,7 +132,7 @@ impl DeferredTargets {
         let render_pass = ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![
                 color_attachment(NORMAL_FORMAT),
-                color_attachment(ALBEDO_FORMAT),
+                color_attachment(albedo_format.format()),
                 color_attachment(POSITION_FORMAT),
                 color_attachment(POSITION_FORMAT),
                 color_attachment(DEPTH_FORMAT),

@@ -35,6 +35,20 @@ pub const GATHER_DECL: PassDecl = PassDecl {
     reads: GATHER_READS,
     writes: &["indirect_lowres"],
 };
+/// The gather when `--denoise` follows it: into the raw low-res image.
+pub const GATHER_RAW_DECL: PassDecl = PassDecl {
+    name: "indirect_gather",
+    stage: Stage::Compute,
+    reads: GATHER_READS,
+    writes: &["indirect_lowres_raw"],
+};
+/// Joint bilateral filter of the low-res samples (`--denoise`).
+pub const DENOISE_DECL: PassDecl = PassDecl {
+    name: "indirect_denoise",
+    stage: Stage::Compute,
+    reads: &["indirect_lowres_raw", "position", "normal"],
+    writes: &["indirect_lowres"],
+};
 pub const INTERPOLATE_DECL: PassDecl = PassDecl {
     name: "indirect_interpolate",
     stage: Stage::Compute,
@@ -73,6 +87,32 @@ pub enum Weights {
     Unbiased,
 }
 
+/// Visibility of the pixel lights (beyond the thesis, issue 13; the thesis has none, so
+/// light leaks through objects).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+pub enum Visibility {
+    /// No visibility (the thesis, Eq. 1).
+    #[default]
+    Off,
+    /// March the segment from the pixel light to the receiver through the RSM: a point of
+    /// it that lies behind the surface the light sees there (by less than the thickness)
+    /// is inside an object, and the pixel light is hidden.
+    Rsm,
+    /// As `Rsm`, and the point must also lie behind the surface the camera sees at its
+    /// pixel (the G-buffer): air hidden from the light is mostly visible to the camera.
+    RsmCamera,
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct IndirectSettings {
     pub enabled: bool,
@@ -91,6 +131,44 @@ pub struct IndirectSettings {
     pub weights: Weights,
     /// Multiplier of the indirect term in the composite.
     pub intensity: f32,
+    pub visibility: Visibility,
+    /// Points tested along each pixel light's segment (`Visibility::Rsm`).
+    pub visibility_steps: u32,
+    /// How far behind the light's visible surface a point still counts as inside the
+    /// object, as a fraction of the scene's bounding-box diagonal.
+    pub visibility_thickness: f32,
+    /// Rotate (and radially jitter within its strata) the Eq. 3 pattern per pixel from a
+    /// 4×4 interleave, so neighbouring samples see different pixel lights.
+    pub rotate: bool,
+    /// Joint bilateral filter (position, normal) over the low-resolution samples before
+    /// the interpolation (only with interpolation on).
+    pub denoise: bool,
+    /// Which low-res samples the interpolation accepts by position.
+    pub interp_test: InterpTest,
+}
+
+/// The interpolation's position test (`--interp-test`).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+pub enum InterpTest {
+    /// Within `position_threshold` low-res spacings (the thesis).
+    #[default]
+    Distance,
+    /// On the pixel's tangent plane (within half that), within that widened by 1/cos of
+    /// the angle to the view ray (at most 4×), and a pixel whose accepted samples carry
+    /// less than half its bilinear weight goes to the fallback: walls seen at grazing
+    /// angles keep all four samples instead of one column (no streaks), creases still
+    /// fall back.
+    Plane,
 }
 
 impl Default for IndirectSettings {
@@ -105,6 +183,12 @@ impl Default for IndirectSettings {
             normal_threshold_deg: 25.0,
             weights: Weights::Unbiased,
             intensity: 1.0,
+            visibility: Visibility::RsmCamera,
+            visibility_steps: 8,
+            visibility_thickness: 0.3,
+            rotate: true,
+            denoise: true,
+            interp_test: InterpTest::Plane,
         }
     }
 }
@@ -142,6 +226,22 @@ impl IndirectSettings {
             return Err(format!(
                 "normal threshold = {}° must be in [0, 180]",
                 self.normal_threshold_deg
+            ));
+        }
+        if !(1..=shared::MAX_VISIBILITY_STEPS).contains(&self.visibility_steps) {
+            return Err(format!(
+                "visibility steps = {} is outside 1..={}",
+                self.visibility_steps,
+                shared::MAX_VISIBILITY_STEPS
+            ));
+        }
+        if !(self.visibility_thickness.is_finite()
+            && self.visibility_thickness > 0.0
+            && self.visibility_thickness <= 1.0)
+        {
+            return Err(format!(
+                "visibility thickness = {} must be in (0, 1] (fraction of the scene diagonal)",
+                self.visibility_thickness
             ));
         }
         if !(self.intensity.is_finite() && self.intensity >= 0.0) {
@@ -213,6 +313,8 @@ pub struct Indirect {
     /// RSM layers: 1 (spot light) or 6 cube faces (point light).
     rsm_layers: u32,
     pub lowres: Image,
+    /// The gather's output before the denoise (`--denoise`; else a 1×1 stand-in).
+    lowres_raw: Image,
     pub indirect: Image,
     pattern: Buffer,
     list: Buffer,
@@ -222,14 +324,16 @@ pub struct Indirect {
     sampler: vk::Sampler,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
-    /// [0]: output = lowres (gather); [1]: output = indirect (the rest).
-    sets: [vk::DescriptorSet; 2],
+    /// [0]: output = lowres (gather); [1]: output = indirect (the rest); [2]: output =
+    /// lowres_raw (gather before the denoise); [3]: lowres_raw -> lowres (denoise).
+    sets: [vk::DescriptorSet; 4],
     layout: vk::PipelineLayout,
     gather: vk::Pipeline,
     interpolate: vk::Pipeline,
     args_pipe: vk::Pipeline,
     fallback: vk::Pipeline,
     exact: vk::Pipeline,
+    denoise: vk::Pipeline,
     pixels: u32,
 }
 
@@ -271,7 +375,10 @@ impl Indirect {
         let (pixels, mut built) = ctx.build(|b| {
             let lo = b.image(general_image(ctx, "indirect lowres", lw, lh)?);
             let full = b.image(general_image(ctx, "indirect", extent.width, extent.height)?);
-            ctx.init_general_images(&[&b.images[lo], &b.images[full]], [0.0; 4])?;
+            let denoised = settings.denoise && settings.interpolation;
+            let (rw, rh) = if denoised { (lw, lh) } else { (1, 1) };
+            let raw = b.image(general_image(ctx, "indirect lowres raw", rw, rh)?);
+            ctx.init_general_images(&[&b.images[lo], &b.images[full], &b.images[raw]], [0.0; 4])?;
             let pat = pattern(settings, rsm.size());
             b.buffer(ctx.create_buffer_with_data(
                 "rsm pattern",
@@ -307,7 +414,7 @@ impl Indirect {
             )?);
             Ok(pixels)
         })?;
-        let [lowres, indirect] = built.take_images();
+        let [lowres, indirect, lowres_raw] = built.take_images();
         let [pattern, list, counters, counters_host, args] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
         let b = |binding, ty| DescriptorBinding {
@@ -330,8 +437,10 @@ impl Indirect {
             b(shared::BINDING_IND_COUNTERS, ssbo),
             b(shared::BINDING_IND_ARGS, ssbo),
         ])?;
-        let pool = ctx.create_descriptor_pool(2)?;
+        let pool = ctx.create_descriptor_pool(4)?;
         let sets = [
+            ctx.allocate_set(pool, set_layout)?,
+            ctx.allocate_set(pool, set_layout)?,
             ctx.allocate_set(pool, set_layout)?,
             ctx.allocate_set(pool, set_layout)?,
         ];
@@ -375,7 +484,11 @@ impl Indirect {
             ctx.write_storage_buffer(set, shared::BINDING_IND_LIST, list.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_COUNTERS, counters.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_ARGS, args.buffer);
-            let out = if k == 0 { &lowres } else { &indirect };
+            let out = match k {
+                0 | 3 => &lowres,
+                1 => &indirect,
+                _ => &lowres_raw,
+            };
             ctx.write_image(
                 set,
                 shared::BINDING_IND_OUT,
@@ -385,7 +498,11 @@ impl Indirect {
             );
             // Every binding is written in both sets (lavapipe reads the whole set at bind
             // time); the gather's set points its unused low-res input at the full-res image.
-            let low_in = if k == 1 { &lowres } else { &indirect };
+            let low_in = match k {
+                1 => &lowres,
+                3 => &lowres_raw,
+                _ => &indirect,
+            };
             ctx.write_sampled_general(set, shared::BINDING_IND_LOWRES, low_in.view, sampler);
         }
         // Push constants: the exact model's tile (4 ints).
@@ -397,11 +514,13 @@ impl Indirect {
         let args_pipe = pipe("indirect_args", shaders::INDIRECT_ARGS_COMP)?;
         let fallback = pipe("indirect_fallback", shaders::INDIRECT_FALLBACK_COMP)?;
         let exact = pipe("indirect_exact", shaders::INDIRECT_EXACT_COMP)?;
+        let denoise = pipe("indirect_denoise", shaders::INDIRECT_DENOISE_COMP)?;
         Ok(Indirect {
             settings: settings.clone(),
             rsm_size: rsm.size(),
             rsm_layers: rsm.layers(),
             lowres,
+            lowres_raw,
             indirect,
             pattern,
             list,
@@ -418,6 +537,7 @@ impl Indirect {
             args_pipe,
             fallback,
             exact,
+            denoise,
             pixels,
         })
     }
@@ -453,9 +573,27 @@ impl Indirect {
         cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
     }
 
-    /// The gather at the low-resolution samples, into `lowres`.
+    /// Whether the low-res samples are denoised before the interpolation.
+    pub fn denoises(&self) -> bool {
+        self.settings.denoise && self.settings.interpolation
+    }
+
+    /// The gather at the low-resolution samples, into `lowres` (into `lowres_raw` when
+    /// the denoise follows).
     pub fn record_gather(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        self.bind(cmd, frame_set, 0, self.gather);
+        self.bind(
+            cmd,
+            frame_set,
+            if self.denoises() { 2 } else { 0 },
+            self.gather,
+        );
+        let le = self.lowres.extent;
+        cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
+    }
+
+    /// The joint bilateral filter of the low-res samples: `lowres_raw` into `lowres`.
+    pub fn record_denoise(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        self.bind(cmd, frame_set, 3, self.denoise);
         let le = self.lowres.extent;
         cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
     }
@@ -643,6 +781,7 @@ impl Indirect {
             self.args_pipe,
             self.fallback,
             self.exact,
+            self.denoise,
         ] {
             ctx.destroy_pipeline(p);
         }
@@ -660,6 +799,7 @@ impl Indirect {
             ctx.destroy_buffer(b);
         }
         ctx.destroy_image(self.lowres);
+        ctx.destroy_image(self.lowres_raw);
         ctx.destroy_image(self.indirect);
     }
 }
