@@ -4,7 +4,8 @@
 // Runs as subpass 1 of the deferred render pass, reading the G-buffer as input attachments.
 //
 // The shadow map is a 2D array: one layer for a spot light, the six cube faces (+X -X +Y
-// -Y +Z -Z) for a point light. A point-light lookup picks the face by the major axis of
+// -Y +Z -Z) for a point light or a spot wider than WIDE_SPOT_DEG (--wide-spot cube,
+// which keeps its cone falloff below). A cube lookup picks the face by the major axis of
 // the (normal-offset) lookup point's direction from the light and projects it with that
 // face's matrix — the very matrix the face was rendered with — so the same PCF code serves
 // both kinds. (A samplerCubeShadow over a cube view would filter seamlessly across face
@@ -19,17 +20,39 @@ layout(input_attachment_index = 2, set = 1, binding = BINDING_IN_POSITION) unifo
 layout(input_attachment_index = 3, set = 1, binding = BINDING_IN_LIGHTPOS) uniform subpassInput in_lightpos;
 layout(location = 0) out vec4 out_direct; // linear outgoing radiance
 
+// Shadow bias from the texel footprint (normal offset; the shadow pass adds the
+// rasterizer's constant and slope-scaled bias, rsm.rs DEPTH_BIAS, on top).
+// The map stores the axial depth z = a.(p - l) (a = the map's axis: the spot axis, or the
+// axis of the cube face the receiver lies in) of the surface seen through each texel
+// centre; a texel at the receiver is s = z t wide across the ray (t = spot_cos.w, the
+// texel size at axial distance 1: 2 tan(h) / N, cube faces 2 / N; z = d cos(alpha), d =
+// |x - l|, alpha the ray's angle to a). Lift the lookup point y = x + delta n (n the
+// receiver's normal, r the unit ray from the light, cos(theta) = -n.r): to first order, a
+// tap whose texel centre lies a lateral distance s from y's ray sees the receiver's own
+// plane at the axial depth z(y) + delta cos(alpha) / cos(theta) + v.g, v the lateral
+// offset and g = a + cos(alpha) n / cos(theta) (g is perpendicular to r). No tap within K
+// texels sees the receiver in front of y (acne) when delta cos(alpha) / cos(theta) >=
+// K s |g|, i.e.
+//     delta = K t d |cos(theta) a + cos(alpha) n|,
+// K = spot_cos.z (Settings::shadow_normal_offset: PCF_RADIUS + 1 texels, the farthest
+// texel centre a bilinear PCF tap reads). It vanishes on a surface facing the map's axis
+// (n = -a: constant depth), is K t d sin(theta) on the axis, and at most 2 K t d at
+// grazing light. tests/wide_spot.rs grazing_floor_has_no_acne provokes it.
 float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
     if (frame.shadow.z < 0.5) return 1.0;
-    // Normal-offset bias: move the lookup point along the normal by a few shadow-map texels
-    // (the texel's world size grows linearly with the distance to the light). The offset is
-    // linear, so it is applied to the G-buffer's light-space position directly. The shadow
-    // pass adds a slope-scaled rasterizer bias on top.
-    float dist = distance(x, frame.light_pos.xyz);
-    vec3 offset = n * (frame.spot_cos.z * frame.spot_cos.w * dist);
-    bool point = is_point_light();
+    bool cube = light_uses_cube();
+    vec3 lx = x - frame.light_pos.xyz;
+    float d = length(lx);
+    // Guard: a receiver at the light has no ray; any unit vector will do (main() gives it
+    // no light anyway: n.l = 0).
+    vec3 r = d > 0.0 ? lx / d : -n;
+    vec3 axis = cube ? cube_face_axis(cube_face(lx)) : frame.light_dir.xyz;
+    float cos_alpha = max(dot(axis, r), 0.0);
+    float cos_theta = max(dot(n, -r), 0.0);
+    float delta = frame.spot_cos.z * frame.spot_cos.w * d * length(cos_theta * axis + cos_alpha * n);
+    vec3 offset = n * delta;
     float layer = 0.0;
-    if (point) {
+    if (cube) {
         // Seam guard: the face is chosen from the offset lookup point itself, not from x,
         // so the point always projects into the face it is compared against. (Chosen from
         // x, the offset carries points next to a cube edge outside that face, and the
@@ -43,12 +66,12 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
         lp += frame.light_view_proj * vec4(offset, 0.0);
     }
     // Behind the light or outside its frustum: the spot cone is inside the shadow frustum,
-    // so these points get no light anyway. (Point light: lp.w is the distance along the
+    // so these points get no light anyway. (Cube faces: lp.w is the distance along the
     // face axis, > 0 unless the lookup point is the light position itself.)
     if (lp.w <= 0.0) return 0.0;
     vec3 ndc = lp.xyz / lp.w;
     vec2 uv = ndc.xy * 0.5 + 0.5;
-    if (point) {
+    if (cube) {
         // Inside the face by construction; rounding can leave it a hair outside, which
         // must not count as unlit. (PCF taps past the face's border clamp to its edge.)
         uv = clamp(uv, vec2(0.0), vec2(1.0));

@@ -20,6 +20,12 @@ bool is_point_light() {
     return frame.light_kind.x > 0.5;
 }
 
+// The shadow map / RSM are CUBE_FACES cube faces: a point light, or a spot wider than
+// WIDE_SPOT_DEG with --wide-spot cube (whose cone falloff still applies: !is_point_light()).
+bool light_uses_cube() {
+    return frame.light_kind.y > 1.5;
+}
+
 // The cube face (0..5 = +X -X +Y -Y +Z -Z) whose frustum contains direction d from the
 // light: the axis of d's largest component (ties go to x, then y; d = 0 gives face 0,
 // whose projection then has w = 0 — callers guard that).

@@ -334,7 +334,7 @@ vec3 gather_point(vec3 x, vec3 n) {
 }
 
 vec3 gather(vec3 x, vec3 n) {
-    if (is_point_light()) return gather_point(x, n);
+    if (light_uses_cube()) return gather_point(x, n); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);

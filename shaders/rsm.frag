@@ -7,9 +7,10 @@
 // texel of a perspective map with half-angle h and N texels is (2 tan h / N)^2 cos^3(a), a
 // the angle to the map's axis. The texels' solid angles sum to the frustum's, so the
 // indirect light does not change with the RSM resolution.
-// Point light: the same with h = 45 degrees (texel (2 / N)^2), a the angle to the axis of
-// the cube face being rendered (material.face), and spot = 1; the six faces' texels sum
-// to 4 pi.
+// Cube faces (a point light, or a spot wider than WIDE_SPOT_DEG): the same with h = 45
+// degrees (texel (2 / N)^2) and a the angle to the axis of the cube face being rendered
+// (material.face); the six faces' texels sum to 4 pi. A point light has spot = 1, a wide
+// spot its cone falloff (faces wholly outside the cone are not rendered at all).
 // flux.a = the world area of the patch the texel sees (solid angle * d^2 / cos), used by
 // the gather as the guard against the 1/|x - x_p|^4 singularity.
 #include "frame.glsl"
@@ -35,11 +36,10 @@ void main() {
     // Two-sided: the normal faces the light.
     if (dot(n, l) > 0.0) n = -n;
     float cos_surface = max(dot(n, -l), 0.0);
-    bool point = is_point_light();
-    vec3 axis = point ? cube_face_axis(material.face) : frame.light_dir.xyz;
+    vec3 axis = light_uses_cube() ? cube_face_axis(material.face) : frame.light_dir.xyz;
     float cos_axis = max(dot(l, axis), 0.0);
     float spot = 1.0;
-    if (!point) {
+    if (!is_point_light()) {
         float ang = acos(clamp(dot(l, frame.light_dir.xyz), -1.0, 1.0));
         float inner = acos(frame.spot_cos.x), outer = acos(frame.spot_cos.y);
         spot = clamp((outer - ang) / max(outer - inner, 1e-6), 0.0, 1.0);

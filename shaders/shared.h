@@ -95,6 +95,12 @@
 #define LIGHT_SPOT 0
 #define LIGHT_POINT 1
 #define CUBE_FACES 6
+// Wide cones (Settings::wide_spot = cube, the default): a spot whose outer half-angle is
+// above this many degrees renders its shadow map and RSM as the point light's CUBE_FACES
+// layers (a single perspective map of such a cone is stretched towards its rim), with the
+// cone falloff applied; faces wholly outside the cone are not rendered (flux 0, no
+// occluder). light_kind.x stays LIGHT_SPOT, light_kind.y = CUBE_FACES.
+#define WIDE_SPOT_DEG 60
 
 #define PI 3.14159265358979
 
@@ -108,12 +114,12 @@
 struct FrameUniforms {
     mat4 view_proj;        // camera
     mat4 inv_view_proj;
-    mat4 light_view_proj;  // spot light (shadow map / RSM); point light: face_view_proj[0]
+    mat4 light_view_proj;  // spot light (shadow map / RSM); cube faces: face_view_proj[0]
     vec4 camera_pos;       // xyz, w = near
     vec4 light_pos;        // xyz, w = 1
     vec4 light_dir;        // xyz normalized spot axis (point light: zero), w = unused
     vec4 light_radiance;   // rgb = intensity * colour (W/sr), a = unused
-    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels), w = world texel size at distance 1 (2 tan(h) / N; point light 2 / N)
+    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
     vec4 ambient;          // rgb = ambient radiance, a = exposure
@@ -122,8 +128,8 @@ struct FrameUniforms {
     vec4 bounds_max;
     vec4 indirect;         // x = enabled (0/1), y = low-res scale (pixels per sample), z = RSM size, w = sample count
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
-    vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES), zw = unused
-    mat4 face_view_proj[CUBE_FACES]; // point light: cube face k's view-projection; spot: [0] = light_view_proj, the rest unused
+    vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), z = bit mask of the cube faces rendered (the rest lie outside the cone), w = unused
+    mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
 };
 #endif

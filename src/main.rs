@@ -226,6 +226,11 @@ struct RenderArgs {
     /// No shadow map test in the direct light.
     #[arg(long)]
     no_shadows: bool,
+    /// A spot wider than 60° (outer half-angle; shared.h WIDE_SPOT_DEG): cube = the
+    /// point light's six cube faces with the cone falloff, faces outside the cone not
+    /// rendered; single = one perspective map enclosing the cone (the thesis').
+    #[arg(long, value_enum, default_value = "cube")]
+    wide_spot: bounce::renderer::WideSpot,
     /// Ambient radiance added as albedo · ambient.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     ambient: f32,
@@ -386,6 +391,7 @@ fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
         height: a.height,
         shadow_map_size: a.rsm_size,
         shadows: !a.no_shadows,
+        wide_spot: a.wide_spot,
         ambient: a.ambient,
         exposure: a.exposure.or(display.exposure).unwrap_or(1.0),
         tonemap: a.tonemap.or(display.tonemap).unwrap_or_default(),

@@ -29,7 +29,7 @@ pub struct MemoryEstimate {
     pub screen: u64,
     pub rsm: u64,
     pub geometry: u64,
-    /// RSM layers (1 spot, 6 point).
+    /// RSM layers (1 spot, 6 point light or wide spot).
     pub layers: u32,
 }
 
@@ -42,7 +42,7 @@ impl MemoryEstimate {
 /// The estimate for `settings` rendering `scene` (textures are not counted: they are
 /// limited per image by maxImageDimension2D and uploaded one at a time).
 pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
-    let layers = crate::renderer::light_layers(scene);
+    let layers = crate::renderer::light_layers(scene, settings);
     let pixels = settings.width as u64 * settings.height as u64;
     let texels = settings.shadow_map_size as u64 * settings.shadow_map_size as u64;
     MemoryEstimate {

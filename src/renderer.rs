@@ -27,8 +27,11 @@ pub struct Settings {
     pub height: u32,
     pub shadow_map_size: u32,
     pub shadows: bool,
-    /// Shadow normal offset in shadow-map texels.
+    /// Shadow normal offset: K of the texel-footprint bias in `direct_light.frag`
+    /// (delta = K t d |cos θ a + cos α n|), in shadow-map texels.
     pub shadow_normal_offset: f32,
+    /// How a spot wider than `shared::WIDE_SPOT_DEG` renders its shadow map and RSM.
+    pub wide_spot: WideSpot,
     /// Ambient radiance (times albedo) added in the composite.
     pub ambient: f32,
     /// Multiplier of the display image before tone mapping (the HDR image is linear).
@@ -51,6 +54,29 @@ pub struct Settings {
     /// that pruning does not change the image: every pass the frame can have is then
     /// allocated and recorded, and the composite ignores what it does not show.
     pub prune: bool,
+}
+
+/// Shadow map / RSM layout of a spot light whose outer half-angle exceeds
+/// `shared::WIDE_SPOT_DEG` (`--wide-spot`; narrower spots always use one map).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+pub enum WideSpot {
+    /// The point light's six cube faces with the cone falloff; faces wholly outside the
+    /// cone are not rendered.
+    #[default]
+    Cube,
+    /// One perspective map enclosing the cone (at most 85° half-angle; the thesis'
+    /// configuration).
+    Single,
 }
 
 /// Buffers `bounce render --view` can write instead of the final image.
@@ -109,7 +135,9 @@ impl Default for Settings {
             height: 512,
             shadow_map_size: 512,
             shadows: true,
-            shadow_normal_offset: 1.5,
+            // The farthest texel centre a bilinear PCF tap reads.
+            shadow_normal_offset: (shared::PCF_RADIUS + 1) as f32,
+            wide_spot: WideSpot::Cube,
             ambient: 0.0,
             exposure: 1.0,
             tonemap: crate::output::Tonemap::None,
@@ -351,12 +379,87 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
     (proj * view, texel_world)
 }
 
-/// Shadow map / RSM layers for the scene's light: 1 (spot light, or no light) or
-/// `shared::CUBE_FACES` (point light).
-pub fn light_layers(scene: &Scene) -> u32 {
+/// Whether the scene's light renders its shadow map / RSM as `shared::CUBE_FACES` cube
+/// faces: a point light, or (with `WideSpot::Cube`) a spot whose outer half-angle is above
+/// `shared::WIDE_SPOT_DEG`.
+pub fn light_uses_cube(scene: &Scene, s: &Settings) -> bool {
     match scene.lights.first().map(|l| &l.kind) {
-        Some(LightKind::Point) => shared::CUBE_FACES,
-        _ => 1,
+        Some(LightKind::Point) => true,
+        Some(LightKind::Spot { outer_deg, .. }) => {
+            s.wide_spot == WideSpot::Cube && *outer_deg > shared::WIDE_SPOT_DEG as f32
+        }
+        None => false,
+    }
+}
+
+/// Shadow map / RSM layers for the scene's light: 1 (spot light, or no light) or
+/// `shared::CUBE_FACES` (point light, wide spot: `light_uses_cube`).
+pub fn light_layers(scene: &Scene, s: &Settings) -> u32 {
+    if light_uses_cube(scene, s) {
+        shared::CUBE_FACES
+    } else {
+        1
+    }
+}
+
+/// Angle (radians) between the unit vector `u` and the nearest direction of cube face
+/// `face`'s frustum (0 when `u` lies in it): the nearest point of the face's four edges'
+/// great-circle arcs, in f64.
+pub fn cube_face_angle(u: Vec3, face: usize) -> f64 {
+    let u = u.as_dvec3().normalize_or(glam::DVec3::NEG_Y);
+    let axis = CUBE_FACE_AXES[face].as_dvec3();
+    let (e1, e2) = axis.any_orthonormal_pair();
+    // Inside the face's frustum: the axis component is the largest (|u.e| ≤ u.axis).
+    let along = u.dot(axis);
+    if along > 0.0 && u.dot(e1).abs() <= along && u.dot(e2).abs() <= along {
+        return 0.0;
+    }
+    let corners = [
+        axis - e1 - e2,
+        axis + e1 - e2,
+        axis + e1 + e2,
+        axis - e1 + e2,
+    ]
+    .map(|c| c.normalize());
+    let angle = |a: glam::DVec3| u.dot(a).clamp(-1.0, 1.0).acos();
+    (0..4)
+        .map(|i| {
+            let (a, b) = (corners[i], corners[(i + 1) % 4]);
+            let n = a.cross(b).normalize();
+            let p = u - u.dot(n) * n;
+            // The arc's nearest point is the projection of u onto its plane when that lies
+            // between a and b (and u is not the plane's normal itself).
+            if p.length() > 1e-12 && a.cross(p).dot(n) >= 0.0 && p.cross(b).dot(n) >= 0.0 {
+                u.dot(n).abs().atan2(p.length())
+            } else {
+                angle(a).min(angle(b))
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Bit k set: cube face k is rendered (all six for a point light). A wide spot's face is
+/// skipped when every direction of its frustum is farther from the spot axis than the
+/// outer cone plus a margin: the largest normal offset (2 K t, `direct_light.frag`, as an
+/// angle) and 0.5°, so no receiver inside the cone looks its shadow up in a skipped face.
+/// Skipped faces are not rendered and hold no flux and no occluder (`Rsm::record`).
+pub fn cube_faces_rendered(scene: &Scene, s: &Settings) -> u32 {
+    let all = (1u32 << shared::CUBE_FACES) - 1;
+    match scene.lights.first().map(|l| &l.kind) {
+        Some(LightKind::Spot {
+            direction,
+            outer_deg,
+            ..
+        }) if light_uses_cube(scene, s) => {
+            let dir = direction.normalize_or(Vec3::NEG_Y);
+            let texel = 2.0 / s.shadow_map_size as f64;
+            let margin = 2.0 * s.shadow_normal_offset.max(0.0) as f64 * texel + 0.5f64.to_radians();
+            let limit = (*outer_deg as f64).to_radians() + margin;
+            (0..shared::CUBE_FACES as usize)
+                .filter(|&k| cube_face_angle(dir, k) <= limit)
+                .fold(0, |m, k| m | (1 << k))
+        }
+        _ => all,
     }
 }
 
@@ -384,9 +487,16 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             (Vec3::ZERO, Vec3::ONE)
         }
     };
-    let (light_vp, texel_world) = light_view_proj(scene, s.shadow_map_size);
+    let cube = light_uses_cube(scene, s);
+    let (mut light_vp, mut texel_world) = light_view_proj(scene, s.shadow_map_size);
     let mut face_view_proj = [Mat4::IDENTITY; 6];
     face_view_proj[0] = light_vp;
+    if let (true, Some(l)) = (cube, scene.lights.first()) {
+        // A point light or a wide spot: the six cube faces (texels 2 / N at distance 1).
+        face_view_proj = cube_face_view_projs(scene, l.position);
+        light_vp = face_view_proj[0];
+        texel_world = 2.0 / s.shadow_map_size as f32;
+    }
     let mut kind = shared::LIGHT_SPOT;
     let (light_pos, light_dir, radiance, cos_inner, cos_outer) = match scene.lights.first() {
         Some(l) => match &l.kind {
@@ -403,7 +513,6 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             ),
             LightKind::Point => {
                 kind = shared::LIGHT_POINT;
-                face_view_proj = cube_face_view_projs(scene, l.position);
                 // No axis and no cone (the shaders skip both for a point light).
                 (l.position, Vec3::ZERO, l.color * l.intensity, -1.0, -1.0)
             }
@@ -457,10 +566,19 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             2.0 * (scene.camera.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32,
             s.indirect.intensity,
         ),
-        light_kind: Vec4::new(kind as f32, light_layers(scene) as f32, 0.0, 0.0),
+        light_kind: Vec4::new(
+            kind as f32,
+            light_layers(scene, s) as f32,
+            if cube {
+                cube_faces_rendered(scene, s) as f32
+            } else {
+                1.0
+            },
+            0.0,
+        ),
         face_view_proj,
         inv_face_view_proj: std::array::from_fn(|k| {
-            if k == 0 || kind == shared::LIGHT_POINT {
+            if k == 0 || cube {
                 face_view_proj[k].as_dmat4().inverse().as_mat4()
             } else {
                 Mat4::IDENTITY
@@ -636,9 +754,23 @@ impl Renderer {
     }
 
     /// Drawn and culled triangles per view of the last recorded frame (camera; the light
-    /// or its cube faces when the shadow map / RSM was rendered).
+    /// or its cube faces when the shadow map / RSM was rendered; a wide spot's faces
+    /// outside the cone are named `light face K (outside the cone)`, nothing drawn).
     pub fn last_culling(&self) -> &[ViewCull] {
         &self.last_culling
+    }
+
+    /// Shadow map / RSM layers and the layers the light pass renders (bit k: layer k):
+    /// (1, 1) for a spot, (6, 0b111111) for a point light, a wide spot's cube faces
+    /// without those outside its cone.
+    pub fn light_faces(&self) -> (u32, u32) {
+        (self.shadow.layers(), self.uniforms.light_kind.z as u32)
+    }
+
+    /// Layers the last recorded light pass rendered geometry into (0 when it was cached
+    /// or skipped); a wide spot's faces outside the cone are not among them.
+    pub fn light_layers_rendered(&self) -> u32 {
+        self.shadow.last_rendered()
     }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
@@ -674,7 +806,7 @@ impl Renderer {
                 height: settings.height,
             };
             let material_layout = owned.scene.as_ref().unwrap().material_layout;
-            let layers = light_layers(scene);
+            let layers = light_layers(scene, &settings);
             let with_indirect = settings.indirect.enabled || !settings.prune;
             let shadow = Rsm::new(
                 ctx,
@@ -859,9 +991,11 @@ impl Renderer {
     /// Update camera/light uniforms for a changed scene (same geometry, same light kind:
     /// a spot and a point light have different shadow-map layer counts).
     pub fn update_uniforms(&mut self, scene: &Scene) -> VkResult<()> {
-        if light_layers(scene) != self.shadow.layers() {
+        if light_layers(scene, &self.settings) != self.shadow.layers() {
             return Err(crate::gpu::VkError::Unsupported(
-                "the light changed between spot and point; create a new renderer".into(),
+                "the light changed between one shadow map and cube faces (spot and point light, \
+                 or a spot's cone across --wide-spot's threshold); create a new renderer"
+                    .into(),
             ));
         }
         self.uniforms = frame_uniforms(scene, &self.settings);
@@ -914,15 +1048,26 @@ impl Renderer {
                 plan[0].status = PassStatus::Cached("light, geometry and RSM settings unchanged");
             } else {
                 let layers = self.shadow.layers() as usize;
+                let rendered = self.uniforms.light_kind.z as u32;
                 let mut drawn = 0;
                 for face in 0..layers {
+                    let on = rendered & (1 << face) != 0;
                     let name = if layers == 1 {
                         "light".to_string()
-                    } else {
+                    } else if on {
                         format!("light face {face}")
+                    } else {
+                        format!("light face {face} (outside the cone)")
                     };
                     let vp = &self.uniforms.face_view_proj[face];
-                    let (vis, st) = cull(draws, vp, cull_on, &name);
+                    let (mut vis, mut st) = cull(draws, vp, cull_on, &name);
+                    if !on {
+                        // A wide spot's face outside the cone: nothing drawn (Rsm::record
+                        // does not render it).
+                        vis.iter_mut().for_each(|v| *v = false);
+                        st.culled_triangles += st.drawn_triangles;
+                        st.drawn_triangles = 0;
+                    }
                     drawn += st.drawn_triangles;
                     culling.push(st);
                     light.push(vis);
@@ -993,6 +1138,7 @@ impl Renderer {
             sync,
             light_content,
             targets_written,
+            uniforms,
             ..
         } = self;
         let frame_set = *frame_set;
@@ -1012,7 +1158,8 @@ impl Renderer {
                     if run {
                         barrier(&[decl], sync);
                         timer.begin(cmd, name);
-                        shadow.record(cmd, scene, frame_set, &light);
+                        let faces = uniforms.light_kind.z as u32;
+                        shadow.record(cmd, scene, frame_set, &light, faces);
                         timer.end(cmd);
                         *light_content = Some(key.clone());
                     } else if let PassStatus::Skipped(why) = p.status {
@@ -1027,7 +1174,7 @@ impl Renderer {
                         if clear {
                             barrier(&[decl], sync);
                             let none = vec![vec![false; scene.draws.len()]; 6];
-                            shadow.record(cmd, scene, frame_set, &none);
+                            shadow.record(cmd, scene, frame_set, &none, u32::MAX);
                             *light_content = Some(Vec::new());
                         }
                     }

@@ -24,7 +24,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
-    /// ssao-samples, rsm-size, interpolation, blur, weights. (Not for --quick.)
+    /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot. (Not for --quick.)
     #[arg(long, value_delimiter = ',')]
     pub axes: Option<Vec<String>>,
     /// Leave out the thesis' configurations (200 / 400 samples, ξ1² weights, box blur).
@@ -163,7 +163,11 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     let rsm = a
         .rsm_size
         .unwrap_or(if preset == Preset::Quick { 128 } else { 256 });
-    let base = Config::base(rsm);
+    let mut base = Config::base(rsm);
+    if preset == Preset::Thesis {
+        // The thesis' configuration: one shadow map / RSM for every spot.
+        base.wide_spot = crate::renderer::WideSpot::Single;
+    }
     if preset == Preset::Quick {
         if a.axes.is_some() {
             bail!("--axes does not apply to --quick (its rows are fixed)");

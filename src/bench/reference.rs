@@ -309,14 +309,15 @@ impl ReferenceCache {
     /// The exact-indirect key for `scene` at `settings`' resolution, RSM size and shadows.
     pub fn indirect_key(scene: &Scene, settings: &Settings) -> String {
         format!(
-            "indirect v{REFERENCE_VERSION} scene {:016x} shaders {:016x} {}x{} rsm {} shadows {} offset {:08x}",
+            "indirect v{REFERENCE_VERSION} scene {:016x} shaders {:016x} {}x{} rsm {} shadows {} offset {:08x} layers {}",
             scene_hash(scene),
             shader_hash(),
             settings.width,
             settings.height,
             settings.shadow_map_size,
             settings.shadows,
-            settings.shadow_normal_offset.to_bits()
+            settings.shadow_normal_offset.to_bits(),
+            crate::renderer::light_layers(scene, settings)
         )
     }
 

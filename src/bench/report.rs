@@ -71,6 +71,7 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "ssao_samples",
         "blur",
         "rsm_size",
+        "wide_spot",
         "width",
         "height",
         "frames",
@@ -144,6 +145,11 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             c.ssao_samples.to_string(),
             blur_name(c.blur).into(),
             c.rsm_size.to_string(),
+            match c.wide_spot {
+                crate::renderer::WideSpot::Cube => "cube",
+                crate::renderer::WideSpot::Single => "single",
+            }
+            .into(),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),

@@ -4,7 +4,7 @@
 
 use crate::passes::indirect::{IndirectSettings, Weights};
 use crate::passes::ssao::{Blur, SsaoSettings};
-use crate::renderer::{Settings, View};
+use crate::renderer::{Settings, View, WideSpot};
 
 /// One measured configuration: the settings the thesis varies (everything else is the
 /// renderer's default).
@@ -30,6 +30,10 @@ pub struct Config {
     pub blur: Blur,
     /// Shadow map = RSM size (square).
     pub rsm_size: u32,
+    /// A spot wider than `WIDE_SPOT_DEG`: cube faces or one map (rows from before the
+    /// switch existed were single-map rows of narrow spots: the default reads them).
+    #[serde(default)]
+    pub wide_spot: WideSpot,
 }
 
 /// `Weights` as serialized ("Thesis" / "Unbiased").
@@ -70,11 +74,13 @@ impl Config {
             ssao_samples: ssao.samples,
             blur: ssao.blur,
             rsm_size,
+            wide_spot: WideSpot::default(),
         }
     }
 
     /// The parameters that make two rows the same measurement (name and axis excluded).
-    fn key(&self) -> (bool, u32, u32, bool, Weights, u32, Blur, u32) {
+    #[allow(clippy::type_complexity)]
+    fn key(&self) -> (bool, u32, u32, bool, Weights, u32, Blur, u32, WideSpot) {
         (
             self.indirect,
             self.rsm_samples,
@@ -89,6 +95,7 @@ impl Config {
             self.ssao_samples,
             self.blur,
             self.rsm_size,
+            self.wide_spot,
         )
     }
 
@@ -103,6 +110,7 @@ impl Config {
             width,
             height,
             shadow_map_size: self.rsm_size,
+            wide_spot: self.wide_spot,
             ambient,
             exposure,
             ssao: SsaoSettings {
@@ -141,6 +149,7 @@ impl Config {
             AxisValue::Flag(on) => c.interpolation = on,
             AxisValue::Blur(b) => c.blur = b,
             AxisValue::Weights(w) => c.weights = w,
+            AxisValue::WideSpot(w) => c.wide_spot = w,
         }
         c.axis = axis.name().into();
         c.name = format!("{}={}", axis.name(), value.label(axis));
@@ -166,6 +175,8 @@ pub enum Axis {
     Blur,
     /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
     Weights,
+    /// Spots wider than 60°: cube faces / one map (the same image for narrower spots).
+    WideSpot,
 }
 
 /// One value of an axis.
@@ -175,6 +186,7 @@ pub enum AxisValue {
     Flag(bool),
     Blur(Blur),
     Weights(Weights),
+    WideSpot(WideSpot),
 }
 
 impl AxisValue {
@@ -193,12 +205,14 @@ impl AxisValue {
             AxisValue::Blur(Blur::Bilateral) => "bilateral".into(),
             AxisValue::Weights(Weights::Thesis) => "thesis".into(),
             AxisValue::Weights(Weights::Unbiased) => "unbiased".into(),
+            AxisValue::WideSpot(WideSpot::Cube) => "cube".into(),
+            AxisValue::WideSpot(WideSpot::Single) => "single".into(),
         }
     }
 }
 
 impl Axis {
-    pub const ALL: [Axis; 7] = [
+    pub const ALL: [Axis; 8] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -206,6 +220,7 @@ impl Axis {
         Axis::Interpolation,
         Axis::Blur,
         Axis::Weights,
+        Axis::WideSpot,
     ];
 
     pub fn name(self) -> &'static str {
@@ -217,6 +232,7 @@ impl Axis {
             Axis::Interpolation => "interpolation",
             Axis::Blur => "blur",
             Axis::Weights => "weights",
+            Axis::WideSpot => "wide-spot",
         }
     }
 
@@ -234,13 +250,17 @@ impl Axis {
                 AxisValue::Weights(Weights::Thesis),
                 AxisValue::Weights(Weights::Unbiased),
             ],
+            Axis::WideSpot => vec![
+                AxisValue::WideSpot(WideSpot::Cube),
+                AxisValue::WideSpot(WideSpot::Single),
+            ],
         }
     }
 }
 
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
 /// 1/8 resolution with interpolation, the thesis' ξ1² weights, SSAO 16 with the thesis'
-/// box blur.
+/// box blur, one shadow map / RSM for every spot.
 pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
     [200, 400]
         .into_iter()
@@ -254,6 +274,7 @@ pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
             weights: Weights::Thesis,
             ssao_samples: 16,
             blur: Blur::Box,
+            wide_spot: WideSpot::Single,
             ..Config::base(rsm_size)
         })
         .collect()
@@ -331,9 +352,9 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 6 + 5 + 4 + 3 + 2 + 2 + 2 values, each axis contains the base once → minus 7,
-        // plus the base, plus 2 thesis configurations.
-        assert_eq!(v.len(), 24 - 7 + 1 + 2, "{:#?}", v);
+        // 6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 values, each axis contains the base once → minus
+        // 8, plus the base, plus 2 thesis configurations.
+        assert_eq!(v.len(), 26 - 8 + 1 + 2, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -350,6 +371,13 @@ mod tests {
             assert!(names.contains(&n), "{names:?}");
         }
         assert!(names.contains(&"interpolation=off") && names.contains(&"thesis-400"));
+        assert!(names.contains(&"wide-spot=single"), "{names:?}");
+        let single = v.iter().find(|c| c.name == "wide-spot=single").unwrap();
+        assert_eq!(single.settings(8, 8, 0.0, 1.0).wide_spot, WideSpot::Single);
+        assert_eq!(base.settings(8, 8, 0.0, 1.0).wide_spot, WideSpot::Cube);
+        assert!(thesis_configs(256)
+            .iter()
+            .all(|c| c.wide_spot == WideSpot::Single));
         let only = sweep(&base, &[Axis::RsmSamples], false);
         assert_eq!(only.len(), 6);
         assert!(only

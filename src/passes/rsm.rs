@@ -34,9 +34,15 @@ pub const SHADOW_ONLY_DECL: PassDecl = PassDecl {
     writes: &["shadow_depth"],
 };
 
-/// Rasterizer depth bias (constant, slope): the slope term removes acne on surfaces at
-/// grazing angles to the light; the normal offset in `direct_light.frag` does the rest.
-const DEPTH_BIAS: (f32, f32) = (1.0, 1.5);
+/// Rasterizer depth bias (constant, slope). The texel-footprint normal offset in
+/// `direct_light.frag` removes the acne of a receiver's own slope, and vanishes on
+/// surfaces facing the map's axis (constant depth); there the stored and the looked-up
+/// depth of the same plane differ only by rounding, which the constant term covers: 4
+/// units of the D32 float depth's resolution (2^(e−23), e the exponent of the largest
+/// depth: ~4 ulps near depth 1, where the light's far geometry lies). Measured: with 1
+/// unit, rows of the cornell-box short box's top (facing the −Y axis) came out shadowed.
+/// The slope term adds a margin for the first-order approximation of the offset.
+pub const DEPTH_BIAS: (f32, f32) = (4.0, 1.5);
 
 pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -62,6 +68,11 @@ pub struct Rsm {
     framebuffers: Vec<vk::Framebuffer>,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    /// Bit k: layer k holds the clear values (no occluder, no flux) — after creation no
+    /// layer does (its contents are undefined).
+    clear_layers: u32,
+    /// Layers the last `record` rendered the geometry into.
+    last_rendered: u32,
 }
 
 /// Push constants of the RSM / shadow-map pipelines: the material albedo (vec4, RSM only)
@@ -250,6 +261,8 @@ impl Rsm {
             framebuffers,
             layout,
             pipeline,
+            clear_layers: 0,
+            last_rendered: 0,
         })
     }
 
@@ -271,14 +284,23 @@ impl Rsm {
         self.depth.layers
     }
 
-    /// Record the pass: per layer (cube face), the draws that `visible[layer]` marks
-    /// (frustum culling); an empty list only clears that layer.
+    /// Layers (bit k: layer k) the last `record` rendered the geometry into.
+    pub fn last_rendered(&self) -> u32 {
+        self.last_rendered
+    }
+
+    /// Record the pass: per layer (cube face) in `layers` (bit k: layer k), the draws that
+    /// `visible[layer]` marks (frustum culling); an empty list only clears that layer.
+    /// Layers not in `layers` (a wide spot's cube faces outside its cone) are not
+    /// rendered: they are cleared (no occluder, no flux) unless they already are, so the
+    /// shadow lookups and the indirect sums read nothing from them.
     pub fn record(
-        &self,
+        &mut self,
         cmd: &Cmd,
         scene: &GpuScene,
         frame_set: vk::DescriptorSet,
         visible: &[Vec<bool>],
+        layers: u32,
     ) {
         let mut clears = vec![vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
@@ -293,8 +315,20 @@ impl Rsm {
             clears.extend([zero; 3]);
         }
         // One pass per layer (a point light's six cube faces), each over all geometry.
+        self.last_rendered = 0;
         for (face, &framebuffer) in self.framebuffers.iter().enumerate() {
+            let bit = 1u32 << face;
+            let render = layers & bit != 0;
+            if !render && self.clear_layers & bit != 0 {
+                continue; // skipped and already clear
+            }
             cmd.begin_render_pass(self.render_pass, framebuffer, self.depth.extent, &clears);
+            if !render {
+                // Skipped: the render pass's clear only.
+                cmd.end_render_pass();
+                self.clear_layers |= bit;
+                continue;
+            }
             cmd.bind_graphics(self.pipeline);
             cmd.bind_sets(
                 vk::PipelineBindPoint::GRAPHICS,
@@ -306,10 +340,12 @@ impl Rsm {
             cmd.bind_vertex_index(&scene.vertices, &scene.indices);
             let with_flux = self.targets.is_some();
             let keep = visible.get(face);
+            let mut drew = false;
             for (i, d) in scene.draws.iter().enumerate() {
                 if keep.and_then(|k| k.get(i)) == Some(&false) {
                     continue;
                 }
+                drew = true;
                 if with_flux {
                     cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
                     cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
@@ -317,6 +353,12 @@ impl Rsm {
                 cmd.draw_indexed(d.index_count, d.first_index);
             }
             cmd.end_render_pass();
+            if drew {
+                self.clear_layers &= !bit;
+                self.last_rendered |= bit;
+            } else {
+                self.clear_layers |= bit;
+            }
         }
     }
 
