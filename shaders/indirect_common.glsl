@@ -216,7 +216,7 @@ bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float
 // varies by about a footprint within a texel, and receivers and pixel lights on one
 // surface must stay visible.
 bool behind_light_surface(vec3 y, vec3 l, float thickness) {
-    int layer = is_point_light() ? cube_face(y - l) : 0;
+    int layer = light_uses_cube() ? cube_face(y - l) : 0;
     vec4 h = frame.face_view_proj[layer] * vec4(y, 1.0);
     if (!(h.w > 0.0)) return false;
     vec2 uv = h.xy / h.w * 0.5 + 0.5;
@@ -421,7 +421,7 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
 // `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate).
 vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
     vec4 rot = pattern_rotation(pixel);
-    if (is_point_light()) return gather_point(x, n, rot);
+    if (light_uses_cube()) return gather_point(x, n, rot); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);

@@ -71,6 +71,7 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "ssao_samples",
         "blur",
         "rsm_size",
+        "wide_spot",
         "visibility",
         "visibility_steps",
         "rotate",
@@ -151,6 +152,11 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             c.ssao_samples.to_string(),
             blur_name(c.blur).into(),
             c.rsm_size.to_string(),
+            match c.wide_spot {
+                crate::renderer::WideSpot::Cube => "cube",
+                crate::renderer::WideSpot::Single => "single",
+            }
+            .into(),
             super::sweep::value_name(c.visibility),
             c.visibility_steps.to_string(),
             c.rotate.to_string(),

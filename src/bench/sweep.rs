@@ -6,7 +6,7 @@ use crate::passes::composite::AoTerm;
 use crate::passes::gbuffer::AlbedoFormat;
 use crate::passes::indirect::{IndirectSettings, InterpTest, Visibility, Weights};
 use crate::passes::ssao::{Blur, SsaoSettings};
-use crate::renderer::{Settings, View};
+use crate::renderer::{Settings, View, WideSpot};
 
 /// One measured configuration: the settings the thesis varies (everything else is the
 /// renderer's default).
@@ -32,8 +32,13 @@ pub struct Config {
     pub blur: Blur,
     /// Shadow map = RSM size (square).
     pub rsm_size: u32,
+    /// A spot wider than `WIDE_SPOT_DEG`: cube faces or one map (rows from before the
+    /// switch existed were single-map rows of narrow spots: the default reads them).
+    #[serde(default)]
+    pub wide_spot: WideSpot,
     /// Beyond the thesis (issue 13). Absent in older bench JSON: the values before them
-    /// (no visibility, no rotation or denoise, the distance test, UNORM albedo, AO on all).
+    /// (no visibility, no rotation or denoise, the distance test, UNORM albedo, AO on all;
+    /// `wide_spot` above).
     #[serde(default)]
     pub visibility: Visibility,
     #[serde(default = "default_visibility_steps")]
@@ -93,6 +98,7 @@ impl Config {
             ssao_samples: ssao.samples,
             blur: ssao.blur,
             rsm_size,
+            wide_spot: settings.wide_spot,
             visibility: ind.visibility,
             visibility_steps: ind.visibility_steps,
             rotate: ind.rotate,
@@ -123,6 +129,7 @@ impl Config {
             interp_test: InterpTest::Distance,
             albedo: AlbedoFormat::Unorm,
             ao_term: AoTerm::All,
+            wide_spot: WideSpot::Single,
             ..self.clone()
         }
     }
@@ -158,6 +165,7 @@ impl Config {
             self.ssao_samples,
             self.blur,
             self.rsm_size,
+            self.wide_spot,
         )
     }
 
@@ -172,6 +180,7 @@ impl Config {
             width,
             height,
             shadow_map_size: self.rsm_size,
+            wide_spot: self.wide_spot,
             ambient,
             exposure,
             ssao: SsaoSettings {
@@ -226,6 +235,7 @@ impl Config {
             (_, AxisValue::InterpTest(t)) => c.interp_test = t,
             (_, AxisValue::Albedo(a)) => c.albedo = a,
             (_, AxisValue::AoTerm(t)) => c.ao_term = t,
+            (_, AxisValue::WideSpot(w)) => c.wide_spot = w,
             (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
         }
         c.axis = axis.name().into();
@@ -252,6 +262,8 @@ pub enum Axis {
     Blur,
     /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
     Weights,
+    /// Spots wider than 60°: cube faces / one map (the same image for narrower spots).
+    WideSpot,
     /// Pixel-light visibility: off / rsm / rsm-camera (issue 13).
     Visibility,
     /// Visibility march steps: 2, 4, 8, 16 (with visibility on).
@@ -275,6 +287,7 @@ pub enum AxisValue {
     Flag(bool),
     Blur(Blur),
     Weights(Weights),
+    WideSpot(WideSpot),
     Visibility(Visibility),
     InterpTest(InterpTest),
     Albedo(AlbedoFormat),
@@ -300,6 +313,7 @@ impl AxisValue {
             AxisValue::InterpTest(t) => value_name(t),
             AxisValue::Albedo(a) => value_name(a),
             AxisValue::AoTerm(t) => value_name(t),
+            AxisValue::WideSpot(w) => value_name(w),
         }
     }
 }
@@ -312,7 +326,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 14] = [
+    pub const ALL: [Axis; 15] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -320,6 +334,7 @@ impl Axis {
         Axis::Interpolation,
         Axis::Blur,
         Axis::Weights,
+        Axis::WideSpot,
         Axis::Visibility,
         Axis::VisibilitySteps,
         Axis::Rotate,
@@ -338,6 +353,7 @@ impl Axis {
             Axis::Interpolation => "interpolation",
             Axis::Blur => "blur",
             Axis::Weights => "weights",
+            Axis::WideSpot => "wide-spot",
             Axis::Visibility => "visibility",
             Axis::VisibilitySteps => "visibility-steps",
             Axis::Rotate => "rotate",
@@ -362,6 +378,10 @@ impl Axis {
                 AxisValue::Weights(Weights::Thesis),
                 AxisValue::Weights(Weights::Unbiased),
             ],
+            Axis::WideSpot => vec![
+                AxisValue::WideSpot(WideSpot::Cube),
+                AxisValue::WideSpot(WideSpot::Single),
+            ],
             Axis::Visibility => [Visibility::Off, Visibility::Rsm, Visibility::RsmCamera]
                 .map(AxisValue::Visibility)
                 .into(),
@@ -380,7 +400,7 @@ impl Axis {
 
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
 /// 1/8 resolution with interpolation, the thesis' ξ1² weights, SSAO 16 with the thesis'
-/// box blur.
+/// box blur, one shadow map / RSM for every spot.
 pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
     [200, 400]
         .into_iter()
@@ -490,9 +510,9 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 6 + 5 + 4 + 3 + 2 + 2 + 2 values, each axis contains the base once → minus 7,
-        // plus the base, plus 2 thesis configurations.
-        assert_eq!(v.len(), 24 - 7 + 1 + 2, "{:#?}", v);
+        // 6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 values, each axis contains the base once → minus
+        // 8, plus the base, plus 2 thesis configurations.
+        assert_eq!(v.len(), 26 - 8 + 1 + 2, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -509,6 +529,13 @@ mod tests {
             assert!(names.contains(&n), "{names:?}");
         }
         assert!(names.contains(&"interpolation=off") && names.contains(&"thesis-400"));
+        assert!(names.contains(&"wide-spot=single"), "{names:?}");
+        let single = v.iter().find(|c| c.name == "wide-spot=single").unwrap();
+        assert_eq!(single.settings(8, 8, 0.0, 1.0).wide_spot, WideSpot::Single);
+        assert_eq!(base.settings(8, 8, 0.0, 1.0).wide_spot, WideSpot::Cube);
+        assert!(thesis_configs(256)
+            .iter()
+            .all(|c| c.wide_spot == WideSpot::Single));
         let only = sweep(&base, &[Axis::RsmSamples], false);
         assert_eq!(only.len(), 6);
         assert!(only
