@@ -2,8 +2,11 @@
 #extension GL_GOOGLE_include_directive : require
 // Fallback (thesis 3.4): "if no interpolation is possible ... its indirect lighting is
 // computed later with a complete light gathering step" — the full Eq. 3 gather at full
-// resolution, only for the compacted list of failed pixels (indirect dispatch).
+// resolution, only for the compacted list of failed pixels (indirect dispatch): the
+// interpolation's list (`--fallback gather`) or what the hierarchical fallback's levels
+// left (indirect_hier.glsl).
 #include "indirect_common.glsl"
+#include "indirect_hier.glsl"
 layout(local_size_x = FALLBACK_GROUP) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
 layout(set = 1, binding = BINDING_IND_LIST, std430) readonly buffer List { uint list[]; };
@@ -11,12 +14,15 @@ layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer Counters {
     uint fallback_count;
     uint fallback_invocations;
 };
+layout(push_constant) uniform Params {
+    uint mode; // FALLBACK_MODE_GATHER or FALLBACK_MODE_HIER
+} pc;
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= fallback_count) return;
+    bool hierarchical = pc.mode == FALLBACK_MODE_HIER;
+    if (i >= (hierarchical ? hier[HC_LIST2] : fallback_count)) return;
     atomicAdd(fallback_invocations, 1u);
-    uint w = uint(frame.screen.x);
-    ivec2 p = ivec2(list[i] % w, list[i] / w);
+    ivec2 p = pixel_of(hierarchical ? hier[hier_pixel_list(2) + i] : list[i]);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
     imageStore(out_e, p, vec4(gather(x, n), 1.0));

@@ -5,8 +5,10 @@
 // `interp.x` low-res spacings of this pixel's footprint) and whose normal is similar
 // (cosine >= interp.y), and renormalizes the bilinear weights over the kept ones.
 // Pixels with no usable sample are appended to a compacted list for the fallback gather;
-// their alpha is 1 in the output (the fallback mask).
+// their alpha is 1 in the output (the fallback mask). With the hierarchical fallback
+// (indirect_hier.glsl) they also claim their 4x4 block for the 1/4-resolution level.
 #include "frame.glsl"
+#include "indirect_hier.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_GPOS) uniform sampler2D g_position;
 layout(set = 1, binding = BINDING_IND_GNORMAL) uniform sampler2D g_normal;
@@ -19,6 +21,9 @@ layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer Counters {
     uint footprint_grazing; // the exact model's (indirect_common.glsl, COUNT_GUARDS)
     uint background_worked; // background pixels interpolated (--no-background-skip)
 };
+layout(push_constant) uniform Params {
+    uint mode; // FALLBACK_MODE_GATHER or FALLBACK_MODE_HIER
+} pc;
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -67,6 +72,7 @@ void main() {
     } else {
         uint slot = atomicAdd(fallback_count, 1u);
         list[slot] = uint(p.y) * uint(size.x) + uint(p.x);
+        if (pc.mode == FALLBACK_MODE_HIER) hier_claim(0, p);
         imageStore(out_e, p, vec4(0.0, 0.0, 0.0, 1.0));
     }
 }

@@ -57,6 +57,27 @@
 // Indirect light: most RSM samples per pixel, the fallback workgroup size.
 #define MAX_RSM_SAMPLES 1024
 #define FALLBACK_GROUP 64
+// Hierarchical fallback (indirect_hier.glsl): the storage buffer's header of counters
+// (blocks claimed per level, pixels left for level 1 and for the full gather, full-gather
+// invocations) and indirect-dispatch argument triples (block gathers and resolves per
+// level, then the full gather), in uints.
+#define BINDING_IND_HIER 11
+#define HIER_HEADER 24
+// Block sizes (pixels) of the two levels.
+#define HIER_BLOCK0 4
+#define HIER_BLOCK1 2
+#define HC_BLOCKS0 0
+#define HC_BLOCKS1 1
+#define HC_LIST1 2
+#define HC_LIST2 3
+#define HA_BLOCKS0 8
+#define HA_RESOLVE0 11
+#define HA_BLOCKS1 14
+#define HA_RESOLVE1 17
+#define HA_GATHER 20
+// Fallback modes (push constants of indirect_interpolate/args/fallback.comp).
+#define FALLBACK_MODE_GATHER 0
+#define FALLBACK_MODE_HIER 1
 
 // SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
 // and the blur modes.

@@ -136,13 +136,18 @@ pub fn render_path(
     let fallback = renderer.fallback_stats();
     let plan = renderer.last_plan().to_vec();
     let culling = renderer.last_culling().to_vec();
+    // While the renderer's targets are live (the stats' memory report).
+    let memory = ctx.memory_report();
     renderer.destroy(ctx);
     let images = images?;
     let fallback = fallback?;
     let mut stats = summarize(ctx, scene, settings, &all, &plan, &culling);
     stats.frames = frames;
+    stats.memory = memory;
     stats.fallback_fraction = fallback.fraction;
     stats.fallback_pixels = fallback.pixels;
+    stats.fallback_block_gathers = fallback.block_gathers;
+    stats.fallback_full_gathers = fallback.full_gathers;
     let timed_wall = if wall.len() > 1 {
         &wall[1..]
     } else {
@@ -204,7 +209,12 @@ pub fn summarize(
         let first_frame_ms = (frames.len() > 1)
             .then(|| frames[0].iter().find(|q| q.name == name).map(|q| q.ms))
             .flatten();
+        let cpu: Vec<f64> = timed
+            .iter()
+            .filter_map(|f| f.iter().find(|q| q.name == name).and_then(|q| q.cpu_ms))
+            .collect();
         passes.push(PassStat {
+            serial_cpu_ms: (!cpu.is_empty()).then(|| median(&cpu)),
             name: name.to_string(),
             first_frame_ms,
             status: status.map_or("run", |s| s.label()).to_string(),
@@ -238,7 +248,11 @@ pub fn summarize(
         validation_messages: ctx.validation_message_count(),
         fallback_fraction: 0.0,
         fallback_pixels: 0,
+        fallback_block_gathers: [0; 2],
+        fallback_full_gathers: 0,
         frame_wall_ms: f64::NAN,
+        serialized: s.serialize_passes,
+        memory: ctx.memory_report(),
     }
 }
 

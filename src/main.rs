@@ -278,6 +278,16 @@ struct RenderArgs {
     /// indirect off, a buffer view): the reference the pruned frame must equal.
     #[arg(long)]
     no_prune: bool,
+    /// Submit and wait after every pass, so that each pass's time is its own (per-pass
+    /// times on lavapipe are otherwise not trustworthy; docs/performance.md). Adds the
+    /// CPU time of each pass's own submission to the table and the stats.
+    #[arg(long)]
+    serialize_passes: bool,
+    /// Pixels the interpolation cannot serve: `hierarchical` interpolates them from
+    /// samples gathered at 1/4, then 1/2 resolution where pixels failed, and gathers in
+    /// full only what neither level serves; `gather` (the thesis) gathers at once.
+    #[arg(long, value_enum, default_value = "hierarchical")]
+    fallback: bounce::passes::indirect::Fallback,
 }
 
 /// "1/8" → 8, "1" → 1.
@@ -406,12 +416,14 @@ fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
             normal_threshold_deg: a.interp_normal,
             weights: a.rsm_weights,
             intensity: a.indirect_intensity,
+            fallback: a.fallback,
         },
         view: a.view,
         cull: !a.no_culling,
         cache_light: !a.no_light_cache,
         skip_background: !a.no_background_skip,
         prune: !a.no_prune,
+        serialize_passes: a.serialize_passes,
         ..Settings::default()
     }
 }

@@ -359,6 +359,10 @@ pub struct PassStat {
     pub median_ms: f64,
     pub min_ms: f64,
     pub max_ms: f64,
+    /// `--serialize-passes`: median CPU wall time of the submission that ran this pass on
+    /// its own (null for `gbuffer`, whose render pass it shares with `direct_light`, which
+    /// carries the two subpasses' time, and without the flag).
+    pub serial_cpu_ms: Option<f64>,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -385,9 +389,17 @@ pub struct Stats {
     /// Fraction of pixels the indirect interpolation could not serve (last frame).
     pub fallback_fraction: f64,
     pub fallback_pixels: u32,
+    /// `--fallback hierarchical`: gathers at the 1/4- and 1/2-resolution blocks (last frame).
+    pub fallback_block_gathers: [u32; 2],
+    /// Pixels that got the full gather (last frame).
+    pub fallback_full_gathers: u32,
     /// Median CPU wall time of record + submit + wait per frame (includes readback on the
     /// last frame when it is the only one).
     pub frame_wall_ms: f64,
+    /// `--serialize-passes` was on: a submit + wait after every pass.
+    pub serialized: bool,
+    /// GPU memory (gpu-allocator's report at the end of the run).
+    pub memory: crate::gpu::MemoryReport,
 }
 
 impl Stats {
@@ -402,9 +414,19 @@ impl Stats {
             self.triangles,
             self.timed_frames
         );
+        let serial = |p: &PassStat| match (self.serialized, p.serial_cpu_ms) {
+            (false, _) => String::new(),
+            (true, Some(ms)) => format!(" {ms:>10.3}"),
+            (true, None) => format!(" {:>10}", "-"),
+        };
         s += &format!(
-            "{:<22} {:>10} {:>10} {:>10}  {}\n",
-            "pass", "median ms", "min ms", "max ms", "status"
+            "{:<22} {:>10} {:>10} {:>10}{}  {}\n",
+            "pass",
+            "median ms",
+            "min ms",
+            "max ms",
+            if self.serialized { " serial CPU" } else { "" },
+            "status"
         );
         for p in &self.passes {
             let status = match &p.reason {
@@ -417,23 +439,35 @@ impl Stats {
                     None => String::new(),
                 };
                 s += &format!(
-                    "{:<22} {:>10} {:>10} {:>10}  {status}{first}\n",
-                    p.name, "-", "-", "-"
+                    "{:<22} {:>10} {:>10} {:>10}{}  {status}{first}\n",
+                    p.name,
+                    "-",
+                    "-",
+                    "-",
+                    serial(p)
                 );
             } else {
                 s += &format!(
-                    "{:<22} {:>10.3} {:>10.3} {:>10.3}  {status}\n",
-                    p.name, p.median_ms, p.min_ms, p.max_ms
+                    "{:<22} {:>10.3} {:>10.3} {:>10.3}{}  {status}\n",
+                    p.name,
+                    p.median_ms,
+                    p.min_ms,
+                    p.max_ms,
+                    serial(p)
                 );
             }
         }
         s += &format!("{:<22} {:>10.3}\n", "frame (sum)", self.frame_ms);
         s += &format!("{:<22} {:>10.3}\n", "frame (CPU wall)", self.frame_wall_ms);
         s += &format!(
-            "indirect fallback: {} pixels ({:.2} %)\n",
+            "indirect fallback: {} pixels ({:.2} %); gathers: {} + {} blocks (1/4, 1/2), {} full\n",
             self.fallback_pixels,
-            100.0 * self.fallback_fraction
+            100.0 * self.fallback_fraction,
+            self.fallback_block_gathers[0],
+            self.fallback_block_gathers[1],
+            self.fallback_full_gathers
         );
+        s += &self.memory.table();
         for c in &self.culling {
             s += &format!(
                 "culling {:<12} drawn {:>9} triangles, culled {:>9}\n",

@@ -51,6 +51,10 @@ pub struct Settings {
     /// that pruning does not change the image: every pass the frame can have is then
     /// allocated and recorded, and the composite ignores what it does not show.
     pub prune: bool,
+    /// `--serialize-passes`: submit and wait after every pass, so each pass's time is its
+    /// own (on lavapipe the per-pass split is otherwise not trustworthy; see
+    /// docs/performance.md). Costs a submission per pass; the image is the same.
+    pub serialize_passes: bool,
 }
 
 /// Buffers `bounce render --view` can write instead of the final image.
@@ -120,6 +124,7 @@ impl Default for Settings {
             cache_light: true,
             skip_background: true,
             prune: true,
+            serialize_passes: false,
         }
     }
 }
@@ -617,6 +622,9 @@ pub struct Renderer {
     has_light: bool,
     last_plan: Vec<PlannedPass>,
     last_culling: Vec<ViewCull>,
+    /// The first error of a serialized submission inside `record` (returned by
+    /// `render_frame`).
+    serialize_error: Option<crate::gpu::VkError>,
 }
 
 impl Renderer {
@@ -752,6 +760,7 @@ impl Renderer {
                 has_light: !scene.lights.is_empty(),
                 last_plan: Vec::new(),
                 last_culling: Vec::new(),
+                serialize_error: None,
             })
         })();
         if r.is_err() {
@@ -943,7 +952,10 @@ impl Renderer {
     pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
         ctx.record_and_submit(|cmd| {
             self.record(cmd, readback);
-            Ok(())
+            match self.serialize_error.take() {
+                Some(e) => Err(e),
+                None => Ok(()),
+            }
         })?;
         if let Some(check) = &self.check {
             check.result()?;
@@ -993,9 +1005,23 @@ impl Renderer {
             sync,
             light_content,
             targets_written,
+            serialize_error,
+            settings,
             ..
         } = self;
         let frame_set = *frame_set;
+        // --serialize-passes: submit and wait after each timed pass (outside render passes).
+        let serialize = settings.serialize_passes;
+        let split = |timer: &mut GpuTimer, err: &mut Option<crate::gpu::VkError>| {
+            if !serialize || err.is_some() {
+                return;
+            }
+            match cmd.serialize_point() {
+                Ok(Some(ms)) => timer.end_segment(ms),
+                Ok(None) => {}
+                Err(e) => *err = Some(e),
+            }
+        };
         // The barrier a pass (or a render pass's subpasses) needs, from the declarations.
         let barrier = |decls: &[&PassDecl], sync: &mut SyncState| {
             if let Some(b) = sync.before_all(decls) {
@@ -1014,6 +1040,7 @@ impl Renderer {
                         timer.begin(cmd, name);
                         shadow.record(cmd, scene, frame_set, &light);
                         timer.end(cmd);
+                        split(timer, serialize_error);
                         *light_content = Some(key.clone());
                     } else if let PassStatus::Skipped(why) = p.status {
                         // Not recorded, but its targets are sampled: they must hold "no
@@ -1059,6 +1086,7 @@ impl Renderer {
                     if direct_runs {
                         timer.end(cmd);
                     }
+                    split(timer, serialize_error);
                     *targets_written = true;
                 }
                 "composite" => {
@@ -1066,6 +1094,7 @@ impl Renderer {
                     timer.begin(cmd, name);
                     composite.record(cmd, frame_set);
                     timer.end(cmd);
+                    split(timer, serialize_error);
                 }
                 _ if !run => {}
                 "direct_light" => {} // recorded with the G-buffer
@@ -1079,6 +1108,7 @@ impl Renderer {
                         ssao.record_blur(cmd, frame_set);
                     }
                     timer.end(cmd);
+                    split(timer, serialize_error);
                 }
                 _ => {
                     let Some(ind) = indirect.as_ref() else {
@@ -1096,6 +1126,7 @@ impl Renderer {
                         other => unreachable!("pass {other} has no recorder"),
                     }
                     timer.end(cmd);
+                    split(timer, serialize_error);
                 }
             }
         }

@@ -6,7 +6,7 @@ mod common;
 
 use bounce::app::{indirect_pair, render, rgb};
 use bounce::compare::compare;
-use bounce::passes::indirect::IndirectSettings;
+use bounce::passes::indirect::{Fallback, IndirectSettings};
 use bounce::renderer::{light_frustum_half_angle, project_to_pixel, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
@@ -334,6 +334,20 @@ fn sampled_and_interpolated_against_the_exact_model() {
             e.rel_rmse
         );
         assert_eq!(non_finite(&pair.sampled), 0);
+        // The thesis' fallback (a full gather at every failed pixel) against the
+        // hierarchical default: the hierarchy may not be worse than 1 % (measured at
+        // 256², 200 samples: 0.1304 against 0.1307).
+        let mut g = s.clone();
+        g.indirect.fallback = Fallback::Gather;
+        let pg = indirect_pair(&ctx, &scene, &g, 32, |_, _| {}).unwrap();
+        let eg = compare(&rgb(&pg.sampled), &rgb(&pg.exact), 3, Some(&pg.mask)).unwrap();
+        eprintln!("{samples} samples, --fallback gather vs exact: {eg}");
+        assert!(
+            e.rel_rmse <= 1.01 * eg.rel_rmse,
+            "hierarchical {} vs gather {}",
+            e.rel_rmse,
+            eg.rel_rmse
+        );
     }
     finish(ctx);
 }
@@ -343,16 +357,35 @@ fn fallback_fraction_and_skipped_fallback() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
-    let mut r = bounce::renderer::Renderer::new(&ctx, &scene, settings(256, 256, 256)).unwrap();
+    let with = |fallback| {
+        let mut s = settings(256, 256, 256);
+        s.indirect.fallback = fallback;
+        s
+    };
+    let mut r = bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Gather)).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let fb = r.fallback_stats().unwrap();
     r.destroy(&ctx);
-    eprintln!("default scene fallback: {fb:?}");
+    eprintln!("default scene fallback (gather): {fb:?}");
     assert!(fb.fraction < 0.10 && fb.pixels > 0, "{fb:?}");
     assert_eq!(
         fb.invocations, fb.pixels,
         "every failed pixel gathered exactly once"
     );
+    assert_eq!((fb.full_gathers, fb.block_gathers), (fb.pixels, [0, 0]));
+
+    // The hierarchical fallback (the default): the same failed pixels, served by far fewer
+    // gathers. Measured at 256²: 2247 failed pixels, 411 + 39 block gathers, 0 full.
+    let mut r = bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Hierarchical))
+        .unwrap();
+    r.render_frame(&ctx, false).unwrap();
+    let h = r.fallback_stats().unwrap();
+    r.destroy(&ctx);
+    eprintln!("default scene fallback (hierarchical): {h:?}");
+    assert_eq!(h.pixels, fb.pixels, "the 1/8 interpolation is the same");
+    let gathers = h.block_gathers[0] + h.block_gathers[1] + h.full_gathers;
+    assert!(h.block_gathers[0] > 0 && 4 * gathers < h.pixels, "{h:?}");
+    assert_eq!(h.invocations, h.full_gathers, "full gathers counted once each");
 
     // Looking straight at the upper back wall: every pixel interpolates, and the
     // indirect dispatch runs zero workgroups (no fallback invocation at all).

@@ -31,11 +31,44 @@ fn whole_image_copy(image: &Image) -> vk::BufferImageCopy {
 pub struct Cmd<'a> {
     pub(super) device: &'a ash::Device,
     pub(super) cb: vk::CommandBuffer,
+    /// `record_and_submit`'s context and fence, for `serialize_point`; `None` where the
+    /// caller submits itself (the window's frames).
+    pub(super) split: Option<(&'a Context, vk::Fence)>,
 }
 
 impl Cmd<'_> {
     pub fn raw(&self) -> vk::CommandBuffer {
         self.cb
+    }
+
+    /// Serialized timing (`--serialize-passes`): submit what was recorded so far, wait for
+    /// it and go on recording into the same command buffer. Returns the CPU wall time of
+    /// that submit + wait in ms, or `None` when this command buffer cannot be split (the
+    /// window's). Call outside render passes only. On lavapipe, whose timestamps land at
+    /// rasterizer flushes while compute runs in the queue thread at dispatch, a wait after
+    /// every pass is what makes the per-pass split trustworthy (docs/performance.md).
+    pub fn serialize_point(&self) -> VkResult<Option<f64>> {
+        let Some((ctx, fence)) = self.split else {
+            return Ok(None);
+        };
+        let t0 = std::time::Instant::now();
+        // SAFETY: recording state, outside any render pass (the caller's contract).
+        unsafe { self.device.end_command_buffer(self.cb) }.check("vkEndCommandBuffer")?;
+        // SAFETY: the fence is not in use by a pending submission (each split waits).
+        unsafe { self.device.reset_fences(&[fence]) }.check("vkResetFences")?;
+        let cbs = [self.cb];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
+        // SAFETY: the command buffer is executable; the fence is unsignalled.
+        unsafe { self.device.queue_submit(ctx.queue, &submit, fence) }.check("vkQueueSubmit")?;
+        ctx.wait_fences(&[fence], "a serialized pass")?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the submission completed (waited above), so the buffer is not pending;
+        // begin resets it implicitly (the pool allows resetting individual buffers).
+        unsafe { self.device.begin_command_buffer(self.cb, &begin) }
+            .check("vkBeginCommandBuffer")?;
+        Ok(Some(ms))
     }
 
     pub fn begin_render_pass(
@@ -337,6 +370,17 @@ impl Cmd<'_> {
         unsafe { self.device.cmd_dispatch_indirect(self.cb, args.buffer, 0) }
     }
 
+    /// `dispatch_indirect` with the VkDispatchIndirectCommand at byte `offset` (a multiple
+    /// of 4).
+    pub fn dispatch_indirect_at(&self, args: &Buffer, offset: u64) {
+        // SAFETY: as `dispatch_indirect`; the command lies inside the buffer (caller's
+        // contract).
+        unsafe {
+            self.device
+                .cmd_dispatch_indirect(self.cb, args.buffer, offset)
+        }
+    }
+
     /// Fill a colour image (in GENERAL layout) with one value.
     pub fn clear_color_general(&self, image: &Image, value: [f32; 4]) {
         let range = [vk::ImageSubresourceRange {
@@ -426,6 +470,7 @@ impl Context {
             let cmd = Cmd {
                 device: &self.device,
                 cb,
+                split: Some((self, fence)),
             };
             let r = f(&cmd)?;
             // SAFETY: recording state.

@@ -8,6 +8,7 @@
 mod commands;
 mod context;
 mod devices;
+mod memory;
 mod pipeline;
 mod resources;
 mod swapchain;
@@ -17,6 +18,7 @@ use ash::vk;
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};
+pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc,
     SubpassDesc, VertexLayout,

@@ -523,6 +523,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         let cmd = Cmd {
             device: &ctx.device,
             cb: f.cb,
+            split: None,
         };
         record(&cmd);
         let capture =

@@ -14,6 +14,12 @@ pub struct PassTiming {
     /// The pass's declared name (static: long runs store every frame's timings).
     pub name: &'static str,
     pub ms: f64,
+    /// Serialized timing only (`--serialize-passes`): the CPU wall time of the submit +
+    /// wait that ran this pass on its own, on the last pass of each submission (the
+    /// G-buffer and direct-light subpasses share one render pass, so one submission: its
+    /// time is on `direct_light`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cpu_ms: Option<f64>,
 }
 
 pub struct GpuTimer {
@@ -23,6 +29,8 @@ pub struct GpuTimer {
     open: Option<&'static str>,
     period_ns: f64,
     mask: u64,
+    /// Serialized timing: (number of passes timed when the submission ended, its CPU ms).
+    segments: Vec<(usize, f64)>,
 }
 
 impl GpuTimer {
@@ -54,6 +62,7 @@ impl GpuTimer {
             names: Vec::new(),
             open: None,
             period_ns: period,
+            segments: Vec::new(),
             mask: if bits >= 64 {
                 u64::MAX
             } else {
@@ -65,6 +74,7 @@ impl GpuTimer {
     /// Start a frame: resets the queries (record outside any render pass).
     pub fn reset(&mut self, cmd: &Cmd) {
         self.names.clear();
+        self.segments.clear();
         self.open = None;
         cmd.reset_queries(self.pool, self.capacity);
     }
@@ -89,6 +99,15 @@ impl GpuTimer {
             let i = self.names.len() as u32;
             cmd.write_timestamp(self.pool, 2 * i + 1);
             self.names.push(name);
+        }
+    }
+
+    /// Serialized timing: the passes ended since the last call ran in one submission that
+    /// took `cpu_ms` (CPU wall time of its submit + wait).
+    pub fn end_segment(&mut self, cpu_ms: f64) {
+        let n = self.names.len();
+        if self.segments.last().is_none_or(|&(m, _)| m < n) {
+            self.segments.push((n, cpu_ms));
         }
     }
 
@@ -125,6 +144,11 @@ impl GpuTimer {
                 PassTiming {
                     name,
                     ms: ticks as f64 * self.period_ns * 1e-6,
+                    cpu_ms: self
+                        .segments
+                        .iter()
+                        .find(|&&(m, _)| m == i + 1)
+                        .map(|&(_, ms)| ms),
                 }
             })
             .collect())

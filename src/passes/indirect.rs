@@ -39,7 +39,12 @@ pub const INTERPOLATE_DECL: PassDecl = PassDecl {
     name: "indirect_interpolate",
     stage: Stage::Compute,
     reads: &["indirect_lowres", "position", "normal"],
-    writes: &["indirect", "fallback_list", "fallback_counters"],
+    writes: &[
+        "indirect",
+        "fallback_list",
+        "fallback_counters",
+        "fallback_hier",
+    ],
 };
 pub const FALLBACK_DECL: PassDecl = PassDecl {
     name: "indirect_fallback",
@@ -47,13 +52,14 @@ pub const FALLBACK_DECL: PassDecl = PassDecl {
     reads: &[
         "fallback_list",
         "fallback_counters",
+        "fallback_hier",
         "position",
         "normal",
         "rsm_position",
         "rsm_normal",
         "rsm_flux",
     ],
-    writes: &["indirect", "fallback_args"],
+    writes: &["indirect", "fallback_args", "fallback_hier"],
 };
 /// The gather at full resolution (`--no-interpolation`).
 pub const FULL_GATHER_DECL: PassDecl = PassDecl {
@@ -71,6 +77,16 @@ pub enum Weights {
     Thesis,
     /// ξ1, the inverse of the pattern's density: an unbiased estimate of the disc's sum.
     Unbiased,
+}
+
+/// What the interpolation does for a pixel none of whose four low-res samples is usable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum Fallback {
+    /// The thesis: the full gather at that pixel.
+    Gather,
+    /// Interpolate from samples gathered at 1/4, then 1/2 resolution only where pixels
+    /// failed (`indirect_hier.glsl`); the full gather only where neither level serves.
+    Hierarchical,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -91,6 +107,8 @@ pub struct IndirectSettings {
     pub weights: Weights,
     /// Multiplier of the indirect term in the composite.
     pub intensity: f32,
+    /// Pixels the four nearest samples cannot serve (`--fallback`).
+    pub fallback: Fallback,
 }
 
 impl Default for IndirectSettings {
@@ -105,6 +123,7 @@ impl Default for IndirectSettings {
             normal_threshold_deg: 25.0,
             weights: Weights::Unbiased,
             intensity: 1.0,
+            fallback: Fallback::Hierarchical,
         }
     }
 }
@@ -202,6 +221,10 @@ pub struct FallbackStats {
     pub fraction: f64,
     /// Background pixels the interpolation worked on (0 unless --no-background-skip).
     pub background_worked: u32,
+    /// Hierarchical fallback: gathers at the 1/4- and 1/2-resolution levels' blocks.
+    pub block_gathers: [u32; 2],
+    /// Pixels that got the full gather (= `pixels` with `--fallback gather`).
+    pub full_gathers: u32,
 }
 
 /// Most RSM texels one exact-model invocation sums per dispatch.
@@ -219,6 +242,10 @@ pub struct Indirect {
     counters: Buffer,
     counters_host: Buffer,
     args: Buffer,
+    /// The hierarchical fallback's storage (indirect_hier.glsl).
+    hier: Buffer,
+    /// Bytes of `hier` cleared every frame: the header and both block tables.
+    hier_clear: u64,
     sampler: vk::Sampler,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
@@ -229,8 +256,22 @@ pub struct Indirect {
     interpolate: vk::Pipeline,
     args_pipe: vk::Pipeline,
     fallback: vk::Pipeline,
+    block_gather: vk::Pipeline,
+    resolve: vk::Pipeline,
     exact: vk::Pipeline,
     pixels: u32,
+}
+
+/// The hierarchical fallback's buffer for `w × h` pixels, in uints: the header, then
+/// per level (4×4 and 2×2 blocks) a table of 4 uints per block and a block list, then two
+/// pixel lists (indirect_hier.glsl). Returns (total, cleared prefix).
+fn hier_layout(w: u32, h: u32) -> (u64, u64) {
+    let (b0, b1) = (shared::HIER_BLOCK0, shared::HIER_BLOCK1);
+    let n0 = (w.div_ceil(b0) * h.div_ceil(b0)) as u64;
+    let n1 = (w.div_ceil(b1) * h.div_ceil(b1)) as u64;
+    let p = (w * h) as u64;
+    let clear = shared::HIER_HEADER as u64 + 4 * (n0 + n1);
+    (clear + n0 + n1 + 2 * p, clear)
 }
 
 fn general_image(ctx: &Context, name: &'static str, w: u32, h: u32) -> VkResult<Image> {
@@ -295,7 +336,7 @@ impl Indirect {
             )?);
             b.buffer(ctx.create_buffer(
                 "fallback counters readback",
-                16,
+                16 + 4 * 8,
                 vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuToCpu,
             )?);
@@ -305,10 +346,19 @@ impl Indirect {
                 vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
                 MemoryLocation::GpuOnly,
             )?);
+            b.buffer(ctx.create_buffer(
+                "fallback hierarchy",
+                hier_layout(extent.width, extent.height).0 * 4,
+                vk::BufferUsageFlags::STORAGE_BUFFER
+                    | vk::BufferUsageFlags::INDIRECT_BUFFER
+                    | vk::BufferUsageFlags::TRANSFER_DST
+                    | vk::BufferUsageFlags::TRANSFER_SRC,
+                MemoryLocation::GpuOnly,
+            )?);
             Ok(pixels)
         })?;
         let [lowres, indirect] = built.take_images();
-        let [pattern, list, counters, counters_host, args] = built.take_buffers();
+        let [pattern, list, counters, counters_host, args, hier] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
         let b = |binding, ty| DescriptorBinding {
             binding,
@@ -329,6 +379,7 @@ impl Indirect {
             b(shared::BINDING_IND_LIST, ssbo),
             b(shared::BINDING_IND_COUNTERS, ssbo),
             b(shared::BINDING_IND_ARGS, ssbo),
+            b(shared::BINDING_IND_HIER, ssbo),
         ])?;
         let pool = ctx.create_descriptor_pool(2)?;
         let sets = [
@@ -375,6 +426,7 @@ impl Indirect {
             ctx.write_storage_buffer(set, shared::BINDING_IND_LIST, list.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_COUNTERS, counters.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_ARGS, args.buffer);
+            ctx.write_storage_buffer(set, shared::BINDING_IND_HIER, hier.buffer);
             let out = if k == 0 { &lowres } else { &indirect };
             ctx.write_image(
                 set,
@@ -396,6 +448,8 @@ impl Indirect {
         let interpolate = pipe("indirect_interpolate", shaders::INDIRECT_INTERPOLATE_COMP)?;
         let args_pipe = pipe("indirect_args", shaders::INDIRECT_ARGS_COMP)?;
         let fallback = pipe("indirect_fallback", shaders::INDIRECT_FALLBACK_COMP)?;
+        let block_gather = pipe("indirect_block_gather", shaders::INDIRECT_BLOCK_GATHER_COMP)?;
+        let resolve = pipe("indirect_resolve", shaders::INDIRECT_RESOLVE_COMP)?;
         let exact = pipe("indirect_exact", shaders::INDIRECT_EXACT_COMP)?;
         Ok(Indirect {
             settings: settings.clone(),
@@ -408,6 +462,8 @@ impl Indirect {
             counters,
             counters_host,
             args,
+            hier,
+            hier_clear: hier_layout(extent.width, extent.height).1 * 4,
             sampler,
             set_layout,
             pool,
@@ -417,9 +473,18 @@ impl Indirect {
             interpolate,
             args_pipe,
             fallback,
+            block_gather,
+            resolve,
             exact,
             pixels,
         })
+    }
+
+    fn fallback_mode(&self) -> u32 {
+        match self.settings.fallback {
+            Fallback::Gather => shared::FALLBACK_MODE_GATHER,
+            Fallback::Hierarchical => shared::FALLBACK_MODE_HIER,
+        }
     }
 
     /// Whether the low-resolution gather + interpolation + fallback path is used.
@@ -464,6 +529,10 @@ impl Indirect {
     /// to the fallback list (the counters start at zero).
     pub fn record_interpolate(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         cmd.fill_buffer(&self.counters, 0);
+        if self.settings.fallback == Fallback::Hierarchical {
+            // The hierarchy's counters and block claims start at zero every frame.
+            cmd.fill_buffer_range(&self.hier, 0, self.hier_clear, 0);
+        }
         // Within the pass: the cleared counters before the shader's atomics.
         cmd.memory_barrier(
             vk::PipelineStageFlags::TRANSFER,
@@ -473,6 +542,7 @@ impl Indirect {
         );
         let ext = self.indirect.extent;
         self.bind(cmd, frame_set, 1, self.interpolate);
+        cmd.push_constants(self.layout, bytemuck::bytes_of(&self.fallback_mode()));
         cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
     }
 
@@ -480,17 +550,53 @@ impl Indirect {
     /// one-invocation shader computes from the list length on the GPU (zero groups when
     /// nothing failed); then the counters are copied for `fallback_stats`.
     pub fn record_fallback(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        self.bind(cmd, frame_set, 1, self.args_pipe);
-        cmd.dispatch(1, 1, 1);
-        // Within the pass: the arguments before the indirect dispatch reads them.
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::INDIRECT_COMMAND_READ | vk::AccessFlags::SHADER_READ,
-        );
-        self.bind(cmd, frame_set, 1, self.fallback);
-        cmd.dispatch_indirect(&self.args);
+        // Within the pass: each step's writes (arguments, lists, block samples) before the
+        // next step reads them (as indirect arguments or in the shader).
+        let step = || {
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+                vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::INDIRECT_COMMAND_READ
+                    | vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE,
+            )
+        };
+        let args = |stage: u32| {
+            self.bind(cmd, frame_set, 1, self.args_pipe);
+            cmd.push_constants(self.layout, bytemuck::bytes_of(&stage));
+            cmd.dispatch(1, 1, 1);
+            step();
+        };
+        let at = |triple: u32| triple as u64 * 4;
+        let mode = self.fallback_mode();
+        if self.settings.fallback == Fallback::Hierarchical {
+            for level in 0..2u32 {
+                args(1 + level);
+                let (blocks, resolve) = if level == 0 {
+                    (shared::HA_BLOCKS0, shared::HA_RESOLVE0)
+                } else {
+                    (shared::HA_BLOCKS1, shared::HA_RESOLVE1)
+                };
+                self.bind(cmd, frame_set, 1, self.block_gather);
+                cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
+                cmd.dispatch_indirect_at(&self.hier, at(blocks));
+                step();
+                self.bind(cmd, frame_set, 1, self.resolve);
+                cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
+                cmd.dispatch_indirect_at(&self.hier, at(resolve));
+                step();
+            }
+            args(3);
+            self.bind(cmd, frame_set, 1, self.fallback);
+            cmd.push_constants(self.layout, bytemuck::bytes_of(&mode));
+            cmd.dispatch_indirect_at(&self.hier, at(shared::HA_GATHER));
+        } else {
+            args(0);
+            self.bind(cmd, frame_set, 1, self.fallback);
+            cmd.push_constants(self.layout, bytemuck::bytes_of(&mode));
+            cmd.dispatch_indirect(&self.args);
+        }
         cmd.memory_barrier(
             vk::PipelineStageFlags::COMPUTE_SHADER,
             vk::AccessFlags::SHADER_WRITE,
@@ -498,6 +604,7 @@ impl Indirect {
             vk::AccessFlags::TRANSFER_READ,
         );
         cmd.copy_buffer(&self.counters, &self.counters_host, 16);
+        cmd.copy_buffer_region(&self.hier, 0, &self.counters_host, 16, 4 * 8);
         cmd.memory_barrier(
             vk::PipelineStageFlags::TRANSFER,
             vk::AccessFlags::TRANSFER_WRITE,
@@ -511,12 +618,16 @@ impl Indirect {
         if !self.settings.interpolation {
             return Ok(FallbackStats::default());
         }
-        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..16]);
+        let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..48]);
+        let hier = self.settings.fallback == Fallback::Hierarchical;
+        let h = |i: u32| if hier { c[4 + i as usize] } else { 0 };
         Ok(FallbackStats {
             pixels: c[0],
             invocations: c[1],
             background_worked: c[3],
             fraction: c[0] as f64 / self.pixels.max(1) as f64,
+            block_gathers: [h(shared::HC_BLOCKS0), h(shared::HC_BLOCKS1)],
+            full_gathers: if hier { h(shared::HC_LIST2) } else { c[0] },
         })
     }
 
@@ -642,6 +753,8 @@ impl Indirect {
             self.interpolate,
             self.args_pipe,
             self.fallback,
+            self.block_gather,
+            self.resolve,
             self.exact,
         ] {
             ctx.destroy_pipeline(p);
@@ -656,6 +769,7 @@ impl Indirect {
             self.counters,
             self.counters_host,
             self.args,
+            self.hier,
         ] {
             ctx.destroy_buffer(b);
         }

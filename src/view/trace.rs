@@ -168,10 +168,12 @@ mod tests {
                 PassTiming {
                     name: "rsm",
                     ms: 0.25,
+                    cpu_ms: None,
                 },
                 PassTiming {
                     name: "gbuffer",
                     ms: 0.5,
+                    cpu_ms: None,
                 },
             ],
         }
