@@ -85,6 +85,9 @@
 #define SSAO_NOISE_SIZE 4
 #define BLUR_BOX 0
 #define BLUR_BILATERAL 1
+// The bilateral blur's normal weight max(n_c . n_q, 0)^8 (computed by squaring in
+// ssao_blur.comp: keep a power of two, 8).
+#define SSAO_BLUR_NORMAL_POWER 8
 
 // Buffer views written by the composite pass (`bounce render --view`).
 #define VIEW_FINAL 0

@@ -27,7 +27,18 @@ layout(push_constant) uniform Params {
     float bias;        // fraction of the radius
     uint samples;
     float normal_sin;  // sine of the smallest elevation an occluder needs above the tangent plane
+    int scale;         // 1: every pixel; 2 (`--ssao-res half`): one pixel per 2x2 block
 } pc;
+
+// Half resolution: the estimate at the block's first pixel is written to the whole block,
+// so ao_raw stays a full-resolution image (`--view ao-raw`); the blur reads the blocks'
+// first pixels only.
+void store(ivec2 p, ivec2 size, float ao) {
+    for (int k = 0; k < pc.scale * pc.scale; ++k) {
+        ivec2 q = p + ivec2(k % pc.scale, k / pc.scale);
+        if (all(lessThan(q, size))) imageStore(ao_out, q, vec4(ao));
+    }
+}
 
 vec3 reconstruct(ivec2 p, float depth) {
     vec2 ndc = (vec2(p) + 0.5) * frame.screen.zw * 2.0 - 1.0;
@@ -36,7 +47,8 @@ vec3 reconstruct(ivec2 p, float depth) {
 }
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 ph = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 p = ph * pc.scale;
     ivec2 size = ivec2(frame.screen.xy);
     if (any(greaterThanEqual(p, size))) return;
     float d = texelFetch(depth_tex, p, 0).r;
@@ -44,7 +56,7 @@ void main() {
     // Background: nothing to occlude; AO = 1 keeps the buffer finite everywhere.
     bool bg = nrm.w < 0.5 || d <= 0.0;
     if (bg && skip_background()) {
-        imageStore(ao_out, p, vec4(1.0));
+        store(p, size, 1.0);
         return;
     }
     // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
@@ -53,7 +65,7 @@ void main() {
     vec3 eye = frame.camera_pos.xyz;
     vec3 x = reconstruct(p, d);
     vec3 n = normalize(nrm.xyz);
-    vec2 rot = texelFetch(noise_tex, p % SSAO_NOISE_SIZE, 0).xy;
+    vec2 rot = texelFetch(noise_tex, ph % SSAO_NOISE_SIZE, 0).xy;
     vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
     vec3 t0 = normalize(cross(a, n));
     vec3 b0 = cross(n, t0);
@@ -62,10 +74,22 @@ void main() {
     float R = pc.radius;
     float occlusion = 0.0;
     uint count = min(pc.samples, uint(MAX_SSAO_SAMPLES));
+    // The transforms are linear, so they are taken apart once per pixel (the same
+    // estimator, a third of the arithmetic per sample): a sample's clip position is
+    // c0 + k.x ct + k.y cb + k.z cn, and an occluder's homogeneous world position
+    // w0 + q.x wx + q.y wy + dq wz (reconstruct() written out).
+    vec4 c0 = frame.view_proj * vec4(x, 1.0);
+    vec4 ct = frame.view_proj * vec4(t * R, 0.0);
+    vec4 cb = frame.view_proj * vec4(b * R, 0.0);
+    vec4 cn = frame.view_proj * vec4(n * R, 0.0);
+    vec2 ndc_scale = 2.0 * frame.screen.zw;
+    vec4 wx = frame.inv_view_proj[0] * ndc_scale.x;
+    vec4 wy = frame.inv_view_proj[1] * ndc_scale.y;
+    vec4 wz = frame.inv_view_proj[2];
+    vec4 w0 = frame.inv_view_proj * vec4(frame.screen.zw - 1.0, 0.0, 1.0);
     for (uint i = 0u; i < count; ++i) {
         vec3 k = kernel[i].xyz;
-        vec3 s = x + (t * k.x + b * k.y + n * k.z) * R;
-        vec4 c = frame.view_proj * vec4(s, 1.0);
+        vec4 c = c0 + ct * k.x + cb * k.y + cn * k.z;
         if (c.w <= 0.0) continue;
         vec2 uv = (c.xy / c.w) * 0.5 + 0.5;
         // Off-screen samples count as unoccluded (the screen-space method cannot see there).
@@ -73,7 +97,9 @@ void main() {
         ivec2 q = clamp(ivec2(uv * frame.screen.xy), ivec2(0), size - 1);
         float dq = texelFetch(depth_tex, q, 0).r;
         if (dq <= 0.0) continue;
-        vec3 occ = reconstruct(q, dq);
+        vec4 ow = w0 + wx * float(q.x) + wy * float(q.y) + wz * dq;
+        vec3 occ = ow.xyz / ow.w;
+        vec3 s = x + (t * k.x + b * k.y + n * k.z) * R;
         // Bias relative to R so the result does not change with the scene's scale.
         if (distance(occ, eye) >= distance(s, eye) - pc.bias * R) continue;
         vec3 v = occ - x;
@@ -85,5 +111,5 @@ void main() {
         occlusion += range * normal_term;
     }
     float ao = 1.0 - occlusion / float(max(count, 1u));
-    imageStore(ao_out, p, vec4(bg ? 1.0 : clamp(ao, 0.0, 1.0)));
+    store(p, size, bg ? 1.0 : clamp(ao, 0.0, 1.0));
 }

@@ -5,6 +5,14 @@
 // BLUR_BILATERAL keeps the same footprint but only averages pixels on the same surface
 // (similar normal, close to the centre pixel's tangent plane relative to the SSAO radius),
 // so AO does not bleed across silhouettes (no halos behind foreground objects).
+// Separable (the default, `--ssao-blur-kernel separable`): the 4x4 footprint as a row of
+// four (pc.step = (1, 0)) and then a column of four (pc.step = (0, 1)), 8 taps instead of
+// 16; exact for the box blur, and for the bilateral blur the usual separable
+// approximation (each pass weighs its taps against that pass's centre pixel).
+// `2d` (pc.step = (0, 0)): the 16 taps in one pass.
+// Half resolution (pc.scale = 2): the pass works on the grid of the 2x2 blocks' first
+// pixels (G-buffer pixel = scale * p) and writes a half-resolution image; its rows pass
+// reads ao_raw at those pixels. ssao_upsample.comp then brings it to full resolution.
 #include "frame.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_BLUR_IN) uniform sampler2D ao_in;
@@ -15,49 +23,71 @@ layout(push_constant) uniform Params {
     float radius;
     uint mode;
     float plane_tolerance; // fraction of the radius
-    float normal_power;
+    int scale;             // 2 (`--ssao-res half`): blur the half-resolution estimate
+    ivec2 step;            // (0, 0): the 2D 4x4 kernel; else one axis of the separable one
 } pc;
 
+// reconstruct(p, depth) of ssao.comp, written out as a linear map of (p.x, p.y, depth).
+vec4 w0, wx, wy, wz;
 vec3 reconstruct(ivec2 p, float depth) {
-    vec2 ndc = (vec2(p) + 0.5) * frame.screen.zw * 2.0 - 1.0;
-    vec4 w = frame.inv_view_proj * vec4(ndc, depth, 1.0);
+    vec4 w = w0 + wx * float(p.x) + wy * float(p.y) + wz * depth;
     return w.xyz / w.w;
 }
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 ph = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 out_size = imageSize(ao_out);
+    if (any(greaterThanEqual(ph, out_size))) return;
     ivec2 size = ivec2(frame.screen.xy);
-    if (any(greaterThanEqual(p, size))) return;
+    ivec2 p = ph * pc.scale; // G-buffer pixel
+    // The input's pixel for G-buffer pixel g: ao_raw is full resolution; the columns pass
+    // of the half-resolution blur reads the rows pass's half-resolution image.
+    int in_scale = textureSize(ao_in, 0).x == size.x ? 1 : pc.scale;
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
     bool bg = nc.w < 0.5 || dc <= 0.0;
     if (bg && skip_background()) {
-        imageStore(ao_out, p, vec4(1.0));
+        imageStore(ao_out, ph, vec4(1.0));
         return;
     }
     // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
     dc = bg ? 0.5 : dc;
     nc = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nc;
+    vec2 ndc_scale = 2.0 * frame.screen.zw;
+    wx = frame.inv_view_proj[0] * ndc_scale.x;
+    wy = frame.inv_view_proj[1] * ndc_scale.y;
+    wz = frame.inv_view_proj[2];
+    w0 = frame.inv_view_proj * vec4(frame.screen.zw - 1.0, 0.0, 1.0);
     vec3 xc = reconstruct(p, dc);
+    bool bilateral = pc.mode == BLUR_BILATERAL;
+    float inv_tol = 1.0 / (pc.plane_tolerance * pc.radius);
+    bool separable = any(notEqual(pc.step, ivec2(0)));
+    int taps = separable ? 4 : 16;
     float sum = 0.0;
     float wsum = 0.0;
-    for (int dy = -2; dy <= 1; ++dy) {
-        for (int dx = -2; dx <= 1; ++dx) {
-            ivec2 q = clamp(p + ivec2(dx, dy), ivec2(0), size - 1);
-            float ao = texelFetch(ao_in, q, 0).r;
-            float w = 1.0;
-            if (pc.mode == BLUR_BILATERAL) {
-                vec4 nq = texelFetch(normal_tex, q, 0);
-                float dq = texelFetch(depth_tex, q, 0).r;
-                if (nq.w < 0.5 || dq <= 0.0) continue;
-                vec3 xq = reconstruct(q, dq);
-                float plane = abs(dot(nc.xyz, xq - xc)) / (pc.plane_tolerance * pc.radius);
-                w = pow(max(dot(nc.xyz, nq.xyz), 0.0), pc.normal_power) * exp(-plane * plane);
-            }
-            sum += ao * w;
-            wsum += w;
+    for (int k = 0; k < taps; ++k) {
+        // Offsets -2..1 along the pass's axis, or over the 4x4 tile.
+        ivec2 o = separable ? pc.step * (k - 2) : ivec2(k & 3, k >> 2) - 2;
+        ivec2 qh = clamp(ph + o, ivec2(0), out_size - 1);
+        ivec2 q = min(qh * pc.scale, size - 1); // G-buffer pixel
+        float ao = texelFetch(ao_in, q / in_scale, 0).r;
+        float w = 1.0;
+        if (bilateral) {
+            vec4 nq = texelFetch(normal_tex, q, 0);
+            float dq = texelFetch(depth_tex, q, 0).r;
+            if (nq.w < 0.5 || dq <= 0.0) continue;
+            vec3 xq = reconstruct(q, dq);
+            float plane = abs(dot(nc.xyz, xq - xc)) * inv_tol;
+            // max(n_c . n_q, 0)^SSAO_BLUR_NORMAL_POWER (= 8) by squaring.
+            float c = max(dot(nc.xyz, nq.xyz), 0.0);
+            c *= c;
+            c *= c;
+            c *= c;
+            w = c * exp(-plane * plane);
         }
+        sum += ao * w;
+        wsum += w;
     }
     // The centre pixel always has weight 1 in both modes, so wsum >= 1 for geometry.
-    imageStore(ao_out, p, vec4(bg ? 1.0 : sum / max(wsum, 1e-6)));
+    imageStore(ao_out, ph, vec4(bg ? 1.0 : sum / max(wsum, 1e-6)));
 }

@@ -283,6 +283,14 @@ struct RenderArgs {
     /// CPU time of each pass's own submission to the table and the stats.
     #[arg(long)]
     serialize_passes: bool,
+    /// The SSAO blur's 4×4 footprint as two separable passes of four taps (exact for
+    /// `--ssao-blur box`, an approximation of the bilateral blur) or one 2D pass of 16.
+    #[arg(long, value_enum, default_value = "separable")]
+    ssao_blur_kernel: bounce::passes::ssao::BlurKernel,
+    /// SSAO at every pixel (`full`, the thesis) or at one pixel per 2×2 block, blurred at
+    /// that resolution and upsampled depth-aware (`half`).
+    #[arg(long, value_enum, default_value = "full")]
+    ssao_res: bounce::passes::ssao::AoResolution,
     /// Pixels the interpolation cannot serve: `hierarchical` interpolates them from
     /// samples gathered at 1/4, then 1/2 resolution where pixels failed, and gathers in
     /// full only what neither level serves; `gather` (the thesis) gathers at once.
@@ -404,6 +412,8 @@ fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
             samples: a.ssao_samples,
             radius: a.ssao_radius.map(|r| r * a.scale),
             blur: a.ssao_blur,
+            blur_kernel: a.ssao_blur_kernel,
+            resolution: a.ssao_res,
             ..SsaoSettings::default()
         },
         indirect: IndirectSettings {

@@ -376,8 +376,8 @@ fn fallback_fraction_and_skipped_fallback() {
 
     // The hierarchical fallback (the default): the same failed pixels, served by far fewer
     // gathers. Measured at 256²: 2247 failed pixels, 411 + 39 block gathers, 0 full.
-    let mut r = bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Hierarchical))
-        .unwrap();
+    let mut r =
+        bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Hierarchical)).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let h = r.fallback_stats().unwrap();
     r.destroy(&ctx);
@@ -385,7 +385,10 @@ fn fallback_fraction_and_skipped_fallback() {
     assert_eq!(h.pixels, fb.pixels, "the 1/8 interpolation is the same");
     let gathers = h.block_gathers[0] + h.block_gathers[1] + h.full_gathers;
     assert!(h.block_gathers[0] > 0 && 4 * gathers < h.pixels, "{h:?}");
-    assert_eq!(h.invocations, h.full_gathers, "full gathers counted once each");
+    assert_eq!(
+        h.invocations, h.full_gathers,
+        "full gathers counted once each"
+    );
 
     // Looking straight at the upper back wall: every pixel interpolates, and the
     // indirect dispatch runs zero workgroups (no fallback invocation at all).

@@ -4,7 +4,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::passes::ssao::{Blur, SsaoSettings};
+use bounce::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
 use bounce::renderer::{project_to_pixel, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
@@ -243,5 +243,102 @@ fn ssao_against_the_ray_traced_reference() {
     eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
     // A regression bound on the measured MAE (0.0227 on geometry pixels, lavapipe).
     assert!(e.mae < regression_bound(0.0227), "MAE {}", e.mae);
+    finish(ctx);
+}
+
+/// The separable blur (the default) against the 2D one, and half-resolution SSAO, against
+/// the ray-traced reference at 128² on geometry pixels (the whole default view).
+#[test]
+fn separable_blur_and_half_resolution_against_the_reference() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let size = 128;
+    let with = |blur, kernel, resolution| {
+        let mut s = settings(size, View::Ao, blur, None);
+        s.ssao.blur_kernel = kernel;
+        s.ssao.resolution = resolution;
+        s
+    };
+    let radius = bounce::renderer::ssao_radius(
+        &scene,
+        &with(Blur::Box, BlurKernel::TwoD, AoResolution::Full),
+    );
+    let params = bounce::reference::ao::AoParams {
+        radius,
+        rays_per_pixel: 256,
+        seed: 1,
+    };
+    let reference = bounce::reference::ao::reference_ao(&scene, size, size, &params, false);
+    let mae = |ao: &[f32]| bounce::compare::compare(ao, &reference, 1, None).unwrap();
+    // The box blur is separable: rows then columns give the 2D average (up to rounding).
+    let (box2d, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(Blur::Box, BlurKernel::TwoD, AoResolution::Full),
+    );
+    let (box_sep, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(Blur::Box, BlurKernel::Separable, AoResolution::Full),
+    );
+    let max_diff = box2d
+        .iter()
+        .zip(&box_sep)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        max_diff < 1e-5,
+        "separable box differs from 2D box by {max_diff}"
+    );
+    // The bilateral blur's separable approximation: no worse than the 2D kernel (measured
+    // MAE 0.019262 for both at 128²; 0.018370 against 0.018380 at 256²).
+    let (bil2d, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(Blur::Bilateral, BlurKernel::TwoD, AoResolution::Full),
+    );
+    let (bil_sep, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(Blur::Bilateral, BlurKernel::Separable, AoResolution::Full),
+    );
+    let (e2d, esep) = (mae(&bil2d), mae(&bil_sep));
+    eprintln!("bilateral 2D: {e2d}\nbilateral separable: {esep}");
+    assert!(
+        esep.mae <= e2d.mae * 1.002,
+        "separable {} vs 2D {}",
+        esep.mae,
+        e2d.mae
+    );
+    // Half resolution: cheaper, but measurably less accurate (MAE 0.0237 at 128², 0.0210
+    // at 256², against 0.0193 / 0.0184 at full resolution), so it is not the default.
+    for kernel in [BlurKernel::TwoD, BlurKernel::Separable] {
+        let (half, _) = ao_image(
+            &ctx,
+            &scene,
+            &with(Blur::Bilateral, kernel, AoResolution::Half),
+        );
+        assert_eq!(non_finite(&half), 0);
+        let e = mae(&half);
+        eprintln!("half resolution, {kernel:?}: {e}");
+        assert!(
+            e.mae < regression_bound(0.0237),
+            "half {kernel:?}: MAE {}",
+            e.mae
+        );
+        assert!(
+            e.mae > e2d.mae,
+            "half resolution is expected to cost accuracy"
+        );
+    }
+    // Half resolution at an odd size (the last block is partly outside) stays finite and
+    // in [0, 1].
+    let mut odd = with(Blur::Bilateral, BlurKernel::Separable, AoResolution::Half);
+    odd.width = 97;
+    odd.height = 61;
+    let (ao, _) = ao_image(&ctx, &scene, &odd);
+    assert_eq!(ao.len(), 97 * 61);
+    assert!(ao.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
     finish(ctx);
 }

@@ -71,6 +71,9 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "ssao_samples",
         "blur",
         "rsm_size",
+        "fallback",
+        "blur_kernel",
+        "ssao_res",
         "width",
         "height",
         "frames",
@@ -144,6 +147,21 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             c.ssao_samples.to_string(),
             blur_name(c.blur).into(),
             c.rsm_size.to_string(),
+            match c.fallback {
+                crate::passes::indirect::Fallback::Gather => "gather",
+                crate::passes::indirect::Fallback::Hierarchical => "hierarchical",
+            }
+            .into(),
+            match c.blur_kernel {
+                crate::passes::ssao::BlurKernel::TwoD => "2d",
+                crate::passes::ssao::BlurKernel::Separable => "separable",
+            }
+            .into(),
+            match c.ssao_res {
+                crate::passes::ssao::AoResolution::Full => "full",
+                crate::passes::ssao::AoResolution::Half => "half",
+            }
+            .into(),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),

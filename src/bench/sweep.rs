@@ -2,8 +2,8 @@
 //! variations around it (never the Cartesian product), the thesis' configurations, the
 //! `--quick` preset's handful and the rows of the thesis' Table 5.1.
 
-use crate::passes::indirect::{IndirectSettings, Weights};
-use crate::passes::ssao::{Blur, SsaoSettings};
+use crate::passes::indirect::{Fallback, IndirectSettings, Weights};
+use crate::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
 use crate::renderer::{Settings, View};
 
 /// One measured configuration: the settings the thesis varies (everything else is the
@@ -30,6 +30,26 @@ pub struct Config {
     pub blur: Blur,
     /// Shadow map = RSM size (square).
     pub rsm_size: u32,
+    /// Pixels the interpolation cannot serve (absent in older bench.json: `gather`, what
+    /// those rows ran).
+    #[serde(default = "old_fallback")]
+    pub fallback: Fallback,
+    /// SSAO blur kernel (older bench.json: `2d`).
+    #[serde(default = "old_blur_kernel")]
+    pub blur_kernel: BlurKernel,
+    /// SSAO resolution (older bench.json: `full`).
+    #[serde(default = "old_ssao_res")]
+    pub ssao_res: AoResolution,
+}
+
+fn old_fallback() -> Fallback {
+    Fallback::Gather
+}
+fn old_blur_kernel() -> BlurKernel {
+    BlurKernel::TwoD
+}
+fn old_ssao_res() -> AoResolution {
+    AoResolution::Full
 }
 
 /// `Weights` as serialized ("Thesis" / "Unbiased").
@@ -70,25 +90,46 @@ impl Config {
             ssao_samples: ssao.samples,
             blur: ssao.blur,
             rsm_size,
+            fallback: ind.fallback,
+            blur_kernel: ssao.blur_kernel,
+            ssao_res: ssao.resolution,
         }
     }
 
     /// The parameters that make two rows the same measurement (name and axis excluded).
-    fn key(&self) -> (bool, u32, u32, bool, Weights, u32, Blur, u32) {
+    #[allow(clippy::type_complexity)]
+    fn key(
+        &self,
+    ) -> (
+        (bool, u32, u32, bool, Weights, u32, Blur, u32),
+        (Fallback, BlurKernel, AoResolution),
+    ) {
         (
-            self.indirect,
-            self.rsm_samples,
-            // Without interpolation the gather runs at every pixel whatever the scale.
-            if self.interpolation {
-                self.indirect_scale
-            } else {
-                1
-            },
-            self.interpolation,
-            self.weights,
-            self.ssao_samples,
-            self.blur,
-            self.rsm_size,
+            (
+                self.indirect,
+                self.rsm_samples,
+                // Without interpolation the gather runs at every pixel whatever the scale.
+                if self.interpolation {
+                    self.indirect_scale
+                } else {
+                    1
+                },
+                self.interpolation,
+                self.weights,
+                self.ssao_samples,
+                self.blur,
+                self.rsm_size,
+            ),
+            (
+                // Without interpolation there is no fallback.
+                if self.interpolation {
+                    self.fallback
+                } else {
+                    Fallback::Gather
+                },
+                self.blur_kernel,
+                self.ssao_res,
+            ),
         )
     }
 
@@ -109,6 +150,8 @@ impl Config {
                 enabled: true,
                 samples: self.ssao_samples,
                 blur: self.blur,
+                blur_kernel: self.blur_kernel,
+                resolution: self.ssao_res,
                 ..SsaoSettings::default()
             },
             indirect: IndirectSettings {
@@ -117,6 +160,7 @@ impl Config {
                 scale: self.indirect_scale,
                 interpolation: self.interpolation,
                 weights: self.weights,
+                fallback: self.fallback,
                 ..IndirectSettings::default()
             },
             view: View::Final,
@@ -141,6 +185,9 @@ impl Config {
             AxisValue::Flag(on) => c.interpolation = on,
             AxisValue::Blur(b) => c.blur = b,
             AxisValue::Weights(w) => c.weights = w,
+            AxisValue::Fallback(f) => c.fallback = f,
+            AxisValue::BlurKernel(k) => c.blur_kernel = k,
+            AxisValue::SsaoRes(r) => c.ssao_res = r,
         }
         c.axis = axis.name().into();
         c.name = format!("{}={}", axis.name(), value.label(axis));
@@ -166,6 +213,12 @@ pub enum Axis {
     Blur,
     /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
     Weights,
+    /// Fallback for pixels the interpolation cannot serve: gather (thesis) / hierarchical.
+    Fallback,
+    /// SSAO blur kernel: 2d (16 taps, thesis) / separable (4 + 4).
+    BlurKernel,
+    /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
+    SsaoRes,
 }
 
 /// One value of an axis.
@@ -175,6 +228,9 @@ pub enum AxisValue {
     Flag(bool),
     Blur(Blur),
     Weights(Weights),
+    Fallback(Fallback),
+    BlurKernel(BlurKernel),
+    SsaoRes(AoResolution),
 }
 
 impl AxisValue {
@@ -193,12 +249,18 @@ impl AxisValue {
             AxisValue::Blur(Blur::Bilateral) => "bilateral".into(),
             AxisValue::Weights(Weights::Thesis) => "thesis".into(),
             AxisValue::Weights(Weights::Unbiased) => "unbiased".into(),
+            AxisValue::Fallback(Fallback::Gather) => "gather".into(),
+            AxisValue::Fallback(Fallback::Hierarchical) => "hierarchical".into(),
+            AxisValue::BlurKernel(BlurKernel::TwoD) => "2d".into(),
+            AxisValue::BlurKernel(BlurKernel::Separable) => "separable".into(),
+            AxisValue::SsaoRes(AoResolution::Full) => "full".into(),
+            AxisValue::SsaoRes(AoResolution::Half) => "half".into(),
         }
     }
 }
 
 impl Axis {
-    pub const ALL: [Axis; 7] = [
+    pub const ALL: [Axis; 10] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -206,6 +268,9 @@ impl Axis {
         Axis::Interpolation,
         Axis::Blur,
         Axis::Weights,
+        Axis::Fallback,
+        Axis::BlurKernel,
+        Axis::SsaoRes,
     ];
 
     pub fn name(self) -> &'static str {
@@ -217,6 +282,9 @@ impl Axis {
             Axis::Interpolation => "interpolation",
             Axis::Blur => "blur",
             Axis::Weights => "weights",
+            Axis::Fallback => "fallback",
+            Axis::BlurKernel => "blur-kernel",
+            Axis::SsaoRes => "ssao-res",
         }
     }
 
@@ -234,13 +302,25 @@ impl Axis {
                 AxisValue::Weights(Weights::Thesis),
                 AxisValue::Weights(Weights::Unbiased),
             ],
+            Axis::Fallback => vec![
+                AxisValue::Fallback(Fallback::Gather),
+                AxisValue::Fallback(Fallback::Hierarchical),
+            ],
+            Axis::BlurKernel => vec![
+                AxisValue::BlurKernel(BlurKernel::TwoD),
+                AxisValue::BlurKernel(BlurKernel::Separable),
+            ],
+            Axis::SsaoRes => vec![
+                AxisValue::SsaoRes(AoResolution::Full),
+                AxisValue::SsaoRes(AoResolution::Half),
+            ],
         }
     }
 }
 
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
-/// 1/8 resolution with interpolation, the thesis' ξ1² weights, SSAO 16 with the thesis'
-/// box blur.
+/// 1/8 resolution with interpolation and the full-gather fallback, the thesis' ξ1²
+/// weights, SSAO 16 at full resolution with the thesis' 2D box blur.
 pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
     [200, 400]
         .into_iter()
@@ -254,6 +334,9 @@ pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
             weights: Weights::Thesis,
             ssao_samples: 16,
             blur: Blur::Box,
+            fallback: Fallback::Gather,
+            blur_kernel: BlurKernel::TwoD,
+            ssao_res: AoResolution::Full,
             ..Config::base(rsm_size)
         })
         .collect()
@@ -331,9 +414,9 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 6 + 5 + 4 + 3 + 2 + 2 + 2 values, each axis contains the base once → minus 7,
-        // plus the base, plus 2 thesis configurations.
-        assert_eq!(v.len(), 24 - 7 + 1 + 2, "{:#?}", v);
+        // 6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 2 + 2 values, each axis contains the base once
+        // → minus 10, plus the base, plus 2 thesis configurations.
+        assert_eq!(v.len(), 30 - 10 + 1 + 2, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -350,6 +433,19 @@ mod tests {
             assert!(names.contains(&n), "{names:?}");
         }
         assert!(names.contains(&"interpolation=off") && names.contains(&"thesis-400"));
+        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=half"] {
+            assert!(names.contains(&n), "{names:?}");
+        }
+        let g = v.iter().find(|c| c.name == "fallback=gather").unwrap();
+        let s = g.settings(64, 64, 0.0, 1.0);
+        assert_eq!(s.indirect.fallback, Fallback::Gather);
+        let t = v.iter().find(|c| c.name == "thesis-200").unwrap();
+        let s = t.settings(64, 64, 0.0, 1.0);
+        assert_eq!(
+            (s.indirect.fallback, s.ssao.blur_kernel, s.ssao.resolution),
+            (Fallback::Gather, BlurKernel::TwoD, AoResolution::Full),
+            "the thesis preset keeps the thesis' passes"
+        );
         let only = sweep(&base, &[Axis::RsmSamples], false);
         assert_eq!(only.len(), 6);
         assert!(only

@@ -80,7 +80,9 @@ pub enum Weights {
 }
 
 /// What the interpolation does for a pixel none of whose four low-res samples is usable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 pub enum Fallback {
     /// The thesis: the full gather at that pixel.
     Gather,

@@ -33,6 +33,40 @@ pub enum Blur {
     Bilateral,
 }
 
+/// How the blur's 4×4 footprint is evaluated.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+pub enum BlurKernel {
+    /// A row of four, then a column of four (8 taps; exact for the box blur, the usual
+    /// separable approximation of the bilateral one).
+    Separable,
+    /// All 16 taps in one pass (the thesis').
+    #[value(name = "2d")]
+    TwoD,
+}
+
+/// Where the SSAO estimate is computed.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+pub enum AoResolution {
+    /// Every pixel (the thesis).
+    Full,
+    /// One pixel per 2×2 block, blurred at that resolution and brought to full resolution
+    /// depth-aware (`ssao_upsample.comp`).
+    Half,
+}
+
+impl AoResolution {
+    pub fn scale(self) -> u32 {
+        match self {
+            AoResolution::Full => 1,
+            AoResolution::Half => 2,
+        }
+    }
+}
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SsaoSettings {
     pub enabled: bool,
@@ -43,6 +77,10 @@ pub struct SsaoSettings {
     pub blur: Blur,
     /// Self-occlusion bias as a fraction of the radius.
     pub bias: f32,
+    /// The blur in one 2D pass or two separable ones (`--ssao-blur-kernel`).
+    pub blur_kernel: BlurKernel,
+    /// Full or half resolution (`--ssao-res`).
+    pub resolution: AoResolution,
 }
 
 impl Default for SsaoSettings {
@@ -53,6 +91,8 @@ impl Default for SsaoSettings {
             radius: None,
             blur: Blur::Bilateral,
             bias: 0.02,
+            blur_kernel: BlurKernel::Separable,
+            resolution: AoResolution::Full,
         }
     }
 }
@@ -60,9 +100,9 @@ impl Default for SsaoSettings {
 /// Sine of the smallest elevation above the tangent plane an occluder needs to count
 /// fully (the normal term; about 6°).
 const NORMAL_SIN: f32 = 0.1;
-/// Bilateral blur: plane-distance tolerance (fraction of the radius) and normal power.
+/// Bilateral blur: plane-distance tolerance (fraction of the radius); the normal power is
+/// `shared::SSAO_BLUR_NORMAL_POWER`.
 const PLANE_TOLERANCE: f32 = 0.1;
-const NORMAL_POWER: f32 = 8.0;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -71,6 +111,8 @@ struct SsaoParams {
     bias: f32,
     samples: u32,
     normal_sin: f32,
+    /// 1, or 2 at half resolution.
+    scale: i32,
 }
 
 #[repr(C)]
@@ -79,7 +121,10 @@ struct BlurParams {
     radius: f32,
     mode: u32,
     plane_tolerance: f32,
-    normal_power: f32,
+    /// 1, or 2 at half resolution.
+    scale: i32,
+    /// (0, 0): the 2D kernel; (1, 0) / (0, 1): the separable passes.
+    step: [i32; 2],
 }
 
 fn radical_inverse(mut i: u32, base: u32) -> f32 {
@@ -126,17 +171,35 @@ pub fn noise() -> Vec<[f32; 2]> {
 pub struct Ssao {
     pub ao_raw: Image,
     pub ao: Image,
+    /// The separable blur's intermediate (after the row pass; 1×1 when unused).
+    ao_tmp: Image,
+    /// Half resolution: the blurred half-resolution AO (1×1 when unused).
+    ao_half: Image,
     noise: Image,
     kernel: Buffer,
     samplers: [vk::Sampler; 2],
     set_layouts: [vk::DescriptorSetLayout; 2],
     pool: vk::DescriptorPool,
-    sets: [vk::DescriptorSet; 2],
+    ssao_set: vk::DescriptorSet,
+    /// The blur's dispatches: 2D or rows + columns, then the upsample at half resolution.
+    stages: Vec<BlurStage>,
     layouts: [vk::PipelineLayout; 2],
-    pipelines: [vk::Pipeline; 2],
+    /// SSAO, blur, upsample.
+    pipelines: [vk::Pipeline; 3],
     params: SsaoParams,
     blur: BlurParams,
+    /// SSAO's dispatch size.
+    ssao_groups: (u32, u32),
     enabled: bool,
+}
+
+/// One dispatch of the blur pass (on the blur's pipeline layout).
+struct BlurStage {
+    set: vk::DescriptorSet,
+    /// Index into `Ssao::pipelines` (1 = blur, 2 = upsample).
+    pipeline: usize,
+    step: [i32; 2],
+    groups: (u32, u32),
 }
 
 impl Ssao {
@@ -163,8 +226,42 @@ impl Ssao {
         let ((), mut built) = ctx.build(|b| {
             let raw = b.image(ao_image("ao raw")?);
             let blurred = b.image(ao_image("ao")?);
-            // Both AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
-            ctx.init_general_images(&[&b.images[raw], &b.images[blurred]], [1.0; 4])?;
+            // The blur's grid: full or half resolution. The separable blur's intermediate
+            // and the half-resolution result are 1×1 stand-ins when unused (so every
+            // descriptor set stays complete).
+            let image = |name, (width, height)| {
+                ctx.create_image(&ImageDesc {
+                    name,
+                    width,
+                    height,
+                    format: vk::Format::R32_SFLOAT,
+                    usage: vk::ImageUsageFlags::STORAGE
+                        | vk::ImageUsageFlags::SAMPLED
+                        | vk::ImageUsageFlags::TRANSFER_DST,
+                })
+            };
+            let sc = settings.resolution.scale();
+            let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+            let tmp = b.image(if settings.blur_kernel == BlurKernel::Separable {
+                image("ao blur rows", grid)?
+            } else {
+                image("ao blur rows (unused)", (1, 1))?
+            });
+            let half = b.image(if sc > 1 {
+                image("ao half", grid)?
+            } else {
+                image("ao half (unused)", (1, 1))?
+            });
+            // The AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
+            ctx.init_general_images(
+                &[
+                    &b.images[raw],
+                    &b.images[blurred],
+                    &b.images[tmp],
+                    &b.images[half],
+                ],
+                [1.0; 4],
+            )?;
             let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
             b.image(ctx.create_image_with_data(
                 &ImageDesc {
@@ -185,7 +282,7 @@ impl Ssao {
             )?);
             Ok(())
         })?;
-        let [ao_raw, ao, noise] = built.take_images();
+        let [ao_raw, ao, ao_tmp, ao_half, noise] = built.take_images();
         let [kernel] = built.take_buffers();
         let nearest = ctx.create_sampler(false, false, false)?;
         let repeat = ctx.create_sampler(false, false, true)?;
@@ -216,9 +313,27 @@ impl Ssao {
             sampled(shared::BINDING_BLUR_NORMAL),
             storage(shared::BINDING_BLUR_OUT),
         ])?;
-        let pool = ctx.create_descriptor_pool(2)?;
+        let separable = settings.blur_kernel == BlurKernel::Separable;
+        let sc = settings.resolution.scale();
+        let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
+        let full_groups = groups(extent.width, extent.height);
+        let grid_groups = groups(extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+        // (input, output, pipeline, step, groups) of each blur dispatch.
+        type Dispatch<'a> = (&'a Image, &'a Image, usize, [i32; 2], (u32, u32));
+        let blurred = if sc > 1 { &ao_half } else { &ao };
+        let mut plan: Vec<Dispatch> = if separable {
+            vec![
+                (&ao_raw, &ao_tmp, 1, [1, 0], grid_groups),
+                (&ao_tmp, blurred, 1, [0, 1], grid_groups),
+            ]
+        } else {
+            vec![(&ao_raw, blurred, 1, [0, 0], grid_groups)]
+        };
+        if sc > 1 {
+            plan.push((&ao_half, &ao, 2, [0, 0], full_groups));
+        }
+        let pool = ctx.create_descriptor_pool(1 + plan.len() as u32)?;
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
-        let blur_set = ctx.allocate_set(pool, blur_layout)?;
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let st = vk::DescriptorType::STORAGE_IMAGE;
         ctx.write_image(
@@ -250,30 +365,46 @@ impl Ssao {
             ao_raw.view,
             vk::Sampler::null(),
         );
-        ctx.write_sampled_general(blur_set, shared::BINDING_BLUR_IN, ao_raw.view, nearest);
-        ctx.write_image(
-            blur_set,
-            shared::BINDING_BLUR_DEPTH,
-            cis,
-            targets.depth.view,
-            nearest,
-        );
-        ctx.write_image(
-            blur_set,
-            shared::BINDING_BLUR_NORMAL,
-            cis,
-            targets.normal.view,
-            nearest,
-        );
-        ctx.write_image(
-            blur_set,
-            shared::BINDING_BLUR_OUT,
-            st,
-            ao.view,
-            vk::Sampler::null(),
-        );
-        let ssao_pl = ctx.create_pipeline_layout(&[frame_layout, ssao_layout], 16)?;
-        let blur_pl = ctx.create_pipeline_layout(&[frame_layout, blur_layout], 16)?;
+        let mut stages = Vec::new();
+        for &(input, output, pipeline, step, groups) in &plan {
+            let set = ctx.allocate_set(pool, blur_layout)?;
+            stages.push(BlurStage {
+                set,
+                pipeline,
+                step,
+                groups,
+            });
+            ctx.write_sampled_general(set, shared::BINDING_BLUR_IN, input.view, nearest);
+            ctx.write_image(
+                set,
+                shared::BINDING_BLUR_DEPTH,
+                cis,
+                targets.depth.view,
+                nearest,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_BLUR_NORMAL,
+                cis,
+                targets.normal.view,
+                nearest,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_BLUR_OUT,
+                st,
+                output.view,
+                vk::Sampler::null(),
+            );
+        }
+        let ssao_pl = ctx.create_pipeline_layout(
+            &[frame_layout, ssao_layout],
+            std::mem::size_of::<SsaoParams>() as u32,
+        )?;
+        let blur_pl = ctx.create_pipeline_layout(
+            &[frame_layout, blur_layout],
+            std::mem::size_of::<BlurParams>() as u32,
+        )?;
         let ssao_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "ssao",
             spv: shaders::SSAO_COMP,
@@ -284,22 +415,31 @@ impl Ssao {
             spv: shaders::SSAO_BLUR_COMP,
             layout: blur_pl,
         })?;
+        let up_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "ssao_upsample",
+            spv: shaders::SSAO_UPSAMPLE_COMP,
+            layout: blur_pl,
+        })?;
         Ok(Ssao {
             ao_raw,
             ao,
+            ao_tmp,
+            ao_half,
             noise,
             kernel,
             samplers: [nearest, repeat],
             set_layouts: [ssao_layout, blur_layout],
             pool,
-            sets: [ssao_set, blur_set],
+            ssao_set,
+            stages,
             layouts: [ssao_pl, blur_pl],
-            pipelines: [ssao_pipe, blur_pipe],
+            pipelines: [ssao_pipe, blur_pipe, up_pipe],
             params: SsaoParams {
                 radius,
                 bias: settings.bias,
                 samples: settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES),
                 normal_sin: NORMAL_SIN,
+                scale: sc as i32,
             },
             blur: BlurParams {
                 radius,
@@ -308,19 +448,16 @@ impl Ssao {
                     Blur::Bilateral => shared::BLUR_BILATERAL,
                 },
                 plane_tolerance: PLANE_TOLERANCE,
-                normal_power: NORMAL_POWER,
+                scale: sc as i32,
+                step: [0, 0],
             },
+            ssao_groups: grid_groups,
             enabled: settings.enabled,
         })
     }
 
     pub fn enabled(&self) -> bool {
         self.enabled
-    }
-
-    fn groups(&self) -> (u32, u32) {
-        let e = self.ao.extent;
-        (e.width.div_ceil(8), e.height.div_ceil(8))
     }
 
     /// The SSAO estimate into `ao_raw`. (Barriers come from the frame plan.)
@@ -330,25 +467,40 @@ impl Ssao {
             vk::PipelineBindPoint::COMPUTE,
             self.layouts[0],
             0,
-            &[frame_set, self.sets[0]],
+            &[frame_set, self.ssao_set],
         );
         cmd.push_constants(self.layouts[0], bytemuck::bytes_of(&self.params));
-        let (gx, gy) = self.groups();
+        let (gx, gy) = self.ssao_groups;
         cmd.dispatch(gx, gy, 1);
     }
 
-    /// The 4×4 blur from `ao_raw` into `ao`.
+    /// The 4×4 blur from `ao_raw` into `ao`: one 2D pass, or rows into `ao_tmp` and then
+    /// columns; at half resolution into `ao_half`, then the upsample into `ao`.
     pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        cmd.bind_compute(self.pipelines[1]);
-        cmd.bind_sets(
-            vk::PipelineBindPoint::COMPUTE,
-            self.layouts[1],
-            0,
-            &[frame_set, self.sets[1]],
-        );
-        cmd.push_constants(self.layouts[1], bytemuck::bytes_of(&self.blur));
-        let (gx, gy) = self.groups();
-        cmd.dispatch(gx, gy, 1);
+        for (i, st) in self.stages.iter().enumerate() {
+            if i > 0 {
+                // Within the pass: the previous dispatch's writes before this one reads them.
+                cmd.memory_barrier(
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_WRITE,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::AccessFlags::SHADER_READ,
+                );
+            }
+            cmd.bind_compute(self.pipelines[st.pipeline]);
+            cmd.bind_sets(
+                vk::PipelineBindPoint::COMPUTE,
+                self.layouts[1],
+                0,
+                &[frame_set, st.set],
+            );
+            let params = BlurParams {
+                step: st.step,
+                ..self.blur
+            };
+            cmd.push_constants(self.layouts[1], bytemuck::bytes_of(&params));
+            cmd.dispatch(st.groups.0, st.groups.1, 1);
+        }
     }
 
     pub fn destroy(self, ctx: &Context) {
@@ -369,5 +521,7 @@ impl Ssao {
         ctx.destroy_image(self.noise);
         ctx.destroy_image(self.ao_raw);
         ctx.destroy_image(self.ao);
+        ctx.destroy_image(self.ao_tmp);
+        ctx.destroy_image(self.ao_half);
     }
 }

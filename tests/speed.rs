@@ -1,0 +1,159 @@
+//! Issue #15 (speed): serialized per-pass timing, the GPU memory report, and the
+//! hierarchical fallback's image against the thesis' full-gather fallback.
+
+mod common;
+
+use bounce::app::render;
+use bounce::passes::indirect::Fallback;
+use bounce::renderer::{Settings, View};
+use bounce::scene::Scene;
+use common::*;
+
+fn settings(w: u32, h: u32) -> Settings {
+    Settings {
+        width: w,
+        height: h,
+        shadow_map_size: 256,
+        cache_light: false,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn serialized_passes_render_the_same_image_with_a_cpu_time_per_pass() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let plain = render(&ctx, &scene, &settings(96, 96), 3).unwrap();
+    let serial = render(
+        &ctx,
+        &scene,
+        &Settings {
+            serialize_passes: true,
+            ..settings(96, 96)
+        },
+        3,
+    )
+    .unwrap();
+    assert_eq!(plain.images.hdr, serial.images.hdr, "same image");
+    assert!(!plain.stats.serialized && serial.stats.serialized);
+    // Without the flag no pass has a serialized time; with it every timed pass has one,
+    // except the G-buffer, whose render pass it shares with the direct light.
+    assert!(plain.stats.passes.iter().all(|p| p.serial_cpu_ms.is_none()));
+    for p in serial.stats.passes.iter().filter(|p| p.frames_run > 0) {
+        let ms = p.serial_cpu_ms;
+        if p.name == "gbuffer" {
+            assert!(ms.is_none(), "gbuffer: {ms:?}");
+        } else {
+            assert!(ms.is_some_and(|v| v > 0.0), "{}: {ms:?}", p.name);
+        }
+    }
+    // Each submission waited on, so the per-pass GPU time cannot exceed its CPU time by
+    // more than the timestamp's placement (a generous 1 ms + 50 %).
+    for p in serial
+        .stats
+        .passes
+        .iter()
+        .filter(|p| p.serial_cpu_ms.is_some())
+    {
+        let cpu = p.serial_cpu_ms.unwrap();
+        if p.name != "direct_light" {
+            assert!(
+                p.median_ms <= 1.5 * cpu + 1.0,
+                "{}: GPU {} vs CPU {cpu}",
+                p.name,
+                p.median_ms
+            );
+        }
+    }
+    finish(ctx);
+}
+
+#[test]
+fn stats_report_gpu_memory_per_target() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let (w, h) = (128, 96);
+    let r = render(&ctx, &scene, &settings(w, h), 1).unwrap();
+    let m = &r.stats.memory;
+    let sum: u64 = m.targets.iter().map(|t| t.bytes).sum();
+    assert_eq!(sum, m.total_allocated_bytes, "{m:?}");
+    assert!(m.total_reserved_bytes >= m.total_allocated_bytes);
+    assert_eq!(
+        m.targets.iter().map(|t| t.count).sum::<usize>(),
+        m.allocations
+    );
+    // Every target at least as large as its texels (alignment may add).
+    let px = (w * h) as u64;
+    for (name, bytes_per_texel) in [
+        ("gbuffer normal", 8),
+        ("gbuffer position", 16),
+        ("gbuffer depth", 4),
+        ("ao", 4),
+        ("ao raw", 4),
+        ("indirect", 16),
+    ] {
+        let b = m.bytes_of(name);
+        assert!(b >= px * bytes_per_texel, "{name}: {b} bytes");
+        assert!(b < px * bytes_per_texel * 2, "{name}: {b} bytes");
+    }
+    assert_eq!(m.bytes_of("no such target"), 0);
+    // Largest first; the table names the total.
+    assert!(m.targets.windows(2).all(|p| p[0].bytes >= p[1].bytes));
+    let table = r.stats.table();
+    assert!(
+        table.contains("GPU memory:") && table.contains("gbuffer position"),
+        "{table}"
+    );
+    let json = serde_json::to_value(&r.stats).unwrap();
+    assert!(json["memory"]["targets"].as_array().unwrap().len() > 5);
+    finish(ctx);
+}
+
+#[test]
+fn hierarchical_fallback_matches_the_full_gather_fallback() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let view = |fallback, view| {
+        let mut s = settings(128, 128);
+        s.view = view;
+        s.indirect.fallback = fallback;
+        render(&ctx, &scene, &s, 1).unwrap()
+    };
+    let g = view(Fallback::Gather, View::Indirect);
+    let h = view(Fallback::Hierarchical, View::Indirect);
+    let failed = view(Fallback::Gather, View::FallbackMask);
+    assert_eq!(non_finite(&h.images.hdr), 0);
+    // The same pixels fail the 1/8 interpolation; the hierarchy serves them with far
+    // fewer gathers.
+    assert_eq!(g.stats.fallback_pixels, h.stats.fallback_pixels);
+    assert!(g.stats.fallback_pixels > 0);
+    let gathers =
+        h.stats.fallback_block_gathers.iter().sum::<u32>() + h.stats.fallback_full_gathers;
+    assert!(3 * gathers < g.stats.fallback_pixels, "{gathers} gathers");
+    // Away from the failed pixels the two images are identical; on them the hierarchy's
+    // interpolated values stay close to the full gathers (relative RMSE < 15 %; the
+    // gathers themselves carry ~13 % sampling error against the exact model).
+    let rgb = bounce::app::rgb;
+    let mask: Vec<bool> = failed
+        .images
+        .hdr
+        .chunks_exact(4)
+        .map(|p| p[0] > 0.5)
+        .collect();
+    assert_eq!(
+        mask.iter().filter(|&&m| m).count(),
+        g.stats.fallback_pixels as usize
+    );
+    let other: Vec<bool> = mask.iter().map(|m| !m).collect();
+    let same = bounce::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&other))
+        .unwrap();
+    assert_eq!(same.max_abs, 0.0, "{same}");
+    let e =
+        bounce::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&mask)).unwrap();
+    eprintln!("hierarchical vs gather on the failed pixels: {e}");
+    assert!(e.rel_rmse < 0.15, "{e}");
+    finish(ctx);
+}
