@@ -79,6 +79,9 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "interp_test",
         "albedo",
         "ao_on",
+        "fallback",
+        "blur_kernel",
+        "ssao_res",
         "width",
         "height",
         "frames",
@@ -164,6 +167,21 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             super::sweep::value_name(c.interp_test),
             super::sweep::value_name(c.albedo),
             super::sweep::value_name(c.ao_term),
+            match c.fallback {
+                crate::passes::indirect::Fallback::Gather => "gather",
+                crate::passes::indirect::Fallback::Hierarchical => "hierarchical",
+            }
+            .into(),
+            match c.blur_kernel {
+                crate::passes::ssao::BlurKernel::TwoD => "2d",
+                crate::passes::ssao::BlurKernel::Separable => "separable",
+            }
+            .into(),
+            match c.ssao_res {
+                crate::passes::ssao::AoResolution::Full => "full",
+                crate::passes::ssao::AoResolution::Half => "half",
+            }
+            .into(),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),

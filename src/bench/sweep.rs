@@ -4,8 +4,8 @@
 
 use crate::passes::composite::AoTerm;
 use crate::passes::gbuffer::AlbedoFormat;
-use crate::passes::indirect::{IndirectSettings, InterpTest, Visibility, Weights};
-use crate::passes::ssao::{Blur, SsaoSettings};
+use crate::passes::indirect::{Fallback, IndirectSettings, InterpTest, Visibility, Weights};
+use crate::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
 use crate::renderer::{Settings, View, WideSpot};
 
 /// One measured configuration: the settings the thesis varies (everything else is the
@@ -53,10 +53,30 @@ pub struct Config {
     pub albedo: AlbedoFormat,
     #[serde(default)]
     pub ao_term: AoTerm,
+    /// Pixels the interpolation cannot serve (absent in older bench.json: `gather`, what
+    /// those rows ran).
+    #[serde(default = "old_fallback")]
+    pub fallback: Fallback,
+    /// SSAO blur kernel (older bench.json: `2d`).
+    #[serde(default = "old_blur_kernel")]
+    pub blur_kernel: BlurKernel,
+    /// SSAO resolution (older bench.json: `full`).
+    #[serde(default = "old_ssao_res")]
+    pub ssao_res: AoResolution,
 }
 
 fn default_visibility_steps() -> u32 {
     IndirectSettings::default().visibility_steps
+}
+
+fn old_fallback() -> Fallback {
+    Fallback::Gather
+}
+fn old_blur_kernel() -> BlurKernel {
+    BlurKernel::TwoD
+}
+fn old_ssao_res() -> AoResolution {
+    AoResolution::Full
 }
 
 /// `Weights` as serialized ("Thesis" / "Unbiased").
@@ -106,6 +126,9 @@ impl Config {
             interp_test: ind.interp_test,
             albedo: settings.albedo,
             ao_term: settings.ao_term,
+            fallback: ind.fallback,
+            blur_kernel: ssao.blur_kernel,
+            ssao_res: ssao.resolution,
         }
     }
 
@@ -130,6 +153,9 @@ impl Config {
             albedo: AlbedoFormat::Unorm,
             ao_term: AoTerm::All,
             wide_spot: WideSpot::Single,
+            fallback: Fallback::Gather,
+            blur_kernel: BlurKernel::TwoD,
+            ssao_res: AoResolution::Full,
             ..self.clone()
         }
     }
@@ -166,6 +192,16 @@ impl Config {
             self.blur,
             self.rsm_size,
             self.wide_spot,
+            (
+                // Without interpolation there is no fallback.
+                if self.interpolation {
+                    self.fallback
+                } else {
+                    Fallback::Gather
+                },
+                self.blur_kernel,
+                self.ssao_res,
+            ),
         )
     }
 
@@ -187,6 +223,8 @@ impl Config {
                 enabled: true,
                 samples: self.ssao_samples,
                 blur: self.blur,
+                blur_kernel: self.blur_kernel,
+                resolution: self.ssao_res,
                 ..SsaoSettings::default()
             },
             indirect: IndirectSettings {
@@ -200,6 +238,7 @@ impl Config {
                 rotate: self.rotate,
                 denoise: self.denoise,
                 interp_test: self.interp_test,
+                fallback: self.fallback,
                 ..IndirectSettings::default()
             },
             albedo: self.albedo,
@@ -236,6 +275,9 @@ impl Config {
             (_, AxisValue::Albedo(a)) => c.albedo = a,
             (_, AxisValue::AoTerm(t)) => c.ao_term = t,
             (_, AxisValue::WideSpot(w)) => c.wide_spot = w,
+            (_, AxisValue::Fallback(f)) => c.fallback = f,
+            (_, AxisValue::BlurKernel(k)) => c.blur_kernel = k,
+            (_, AxisValue::SsaoRes(r)) => c.ssao_res = r,
             (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
         }
         c.axis = axis.name().into();
@@ -278,6 +320,12 @@ pub enum Axis {
     Albedo,
     /// Terms the AO darkens: all (thesis) / ambient.
     AoOn,
+    /// Fallback for pixels the interpolation cannot serve: gather (thesis) / hierarchical.
+    Fallback,
+    /// SSAO blur kernel: 2d (16 taps, thesis) / separable (4 + 4).
+    BlurKernel,
+    /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
+    SsaoRes,
 }
 
 /// One value of an axis.
@@ -292,6 +340,9 @@ pub enum AxisValue {
     InterpTest(InterpTest),
     Albedo(AlbedoFormat),
     AoTerm(AoTerm),
+    Fallback(Fallback),
+    BlurKernel(BlurKernel),
+    SsaoRes(AoResolution),
 }
 
 impl AxisValue {
@@ -314,6 +365,12 @@ impl AxisValue {
             AxisValue::Albedo(a) => value_name(a),
             AxisValue::AoTerm(t) => value_name(t),
             AxisValue::WideSpot(w) => value_name(w),
+            AxisValue::Fallback(Fallback::Gather) => "gather".into(),
+            AxisValue::Fallback(Fallback::Hierarchical) => "hierarchical".into(),
+            AxisValue::BlurKernel(BlurKernel::TwoD) => "2d".into(),
+            AxisValue::BlurKernel(BlurKernel::Separable) => "separable".into(),
+            AxisValue::SsaoRes(AoResolution::Full) => "full".into(),
+            AxisValue::SsaoRes(AoResolution::Half) => "half".into(),
         }
     }
 }
@@ -326,7 +383,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 15] = [
+    pub const ALL: [Axis; 18] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -342,6 +399,9 @@ impl Axis {
         Axis::InterpTest,
         Axis::Albedo,
         Axis::AoOn,
+        Axis::Fallback,
+        Axis::BlurKernel,
+        Axis::SsaoRes,
     ];
 
     pub fn name(self) -> &'static str {
@@ -361,6 +421,9 @@ impl Axis {
             Axis::InterpTest => "interp-test",
             Axis::Albedo => "albedo",
             Axis::AoOn => "ao-on",
+            Axis::Fallback => "fallback",
+            Axis::BlurKernel => "blur-kernel",
+            Axis::SsaoRes => "ssao-res",
         }
     }
 
@@ -394,13 +457,26 @@ impl Axis {
                 .map(AxisValue::Albedo)
                 .into(),
             Axis::AoOn => [AoTerm::All, AoTerm::Ambient].map(AxisValue::AoTerm).into(),
+            Axis::Fallback => vec![
+                AxisValue::Fallback(Fallback::Gather),
+                AxisValue::Fallback(Fallback::Hierarchical),
+            ],
+            Axis::BlurKernel => vec![
+                AxisValue::BlurKernel(BlurKernel::TwoD),
+                AxisValue::BlurKernel(BlurKernel::Separable),
+            ],
+            Axis::SsaoRes => vec![
+                AxisValue::SsaoRes(AoResolution::Full),
+                AxisValue::SsaoRes(AoResolution::Half),
+            ],
         }
     }
 }
 
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
-/// 1/8 resolution with interpolation, the thesis' ξ1² weights, SSAO 16 with the thesis'
-/// box blur, one shadow map / RSM for every spot.
+/// 1/8 resolution with interpolation and the full-gather fallback, the thesis' ξ1²
+/// weights, SSAO 16 at full resolution with the thesis' 2D box blur, one shadow map / RSM
+/// for every spot.
 pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
     [200, 400]
         .into_iter()
@@ -510,9 +586,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 values, each axis contains the base once → minus
-        // 8, plus the base, plus 2 thesis configurations.
-        assert_eq!(v.len(), 26 - 8 + 1 + 2, "{:#?}", v);
+        // 50 values on 18 axes (6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 2 + 2), each axis contains the base once → minus 18, plus the base, plus 2
+        // thesis configurations, plus before-13 and its 5 other RSM sample counts.
+        assert_eq!(v.len(), 50 - 18 + 1 + 2 + 6, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -536,6 +613,19 @@ mod tests {
         assert!(thesis_configs(256)
             .iter()
             .all(|c| c.wide_spot == WideSpot::Single));
+        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=half"] {
+            assert!(names.contains(&n), "{names:?}");
+        }
+        let g = v.iter().find(|c| c.name == "fallback=gather").unwrap();
+        let s = g.settings(64, 64, 0.0, 1.0);
+        assert_eq!(s.indirect.fallback, Fallback::Gather);
+        let t = v.iter().find(|c| c.name == "thesis-200").unwrap();
+        let s = t.settings(64, 64, 0.0, 1.0);
+        assert_eq!(
+            (s.indirect.fallback, s.ssao.blur_kernel, s.ssao.resolution),
+            (Fallback::Gather, BlurKernel::TwoD, AoResolution::Full),
+            "the thesis preset keeps the thesis' passes"
+        );
         let only = sweep(&base, &[Axis::RsmSamples], false);
         assert_eq!(only.len(), 6);
         assert!(only
