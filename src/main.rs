@@ -225,11 +225,12 @@ struct RenderArgs {
     /// Multiplier of the indirect term.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     indirect_intensity: f32,
-    /// Visibility of the pixel lights: off (the thesis: light leaks through objects) or
-    /// rsm (march each pixel light's segment to the receiver through the RSM).
+    /// Visibility of the pixel lights: off (the thesis: light leaks through objects), rsm
+    /// (march each pixel light's segment to the receiver through the RSM) or rsm-camera
+    /// (the default: a point hidden from the light must also be hidden from the camera).
     #[arg(long, value_enum, default_value_t = IndirectSettings::default().visibility)]
     visibility: Visibility,
-    /// Points tested along each segment with --visibility rsm (1-16).
+    /// Points tested along each segment with --visibility rsm or rsm-camera (1-16).
     #[arg(long, default_value_t = IndirectSettings::default().visibility_steps, allow_negative_numbers = true)]
     visibility_steps: u32,
     /// How far behind the light's visible surface a point counts as inside an object,
@@ -315,22 +316,23 @@ struct RenderArgs {
     #[arg(long)]
     no_prune: bool,
     /// Submit and wait after every pass, so that each pass's time is its own (per-pass
-    /// times on lavapipe are otherwise not trustworthy; docs/performance.md). Adds the
+    /// times on lavapipe are otherwise not trustworthy; README, "Reading the timings"). Adds the
     /// CPU time of each pass's own submission to the table and the stats.
     #[arg(long)]
     serialize_passes: bool,
     /// The SSAO blur's 4×4 footprint as two separable passes of four taps (exact for
     /// `--ssao-blur box`, an approximation of the bilateral blur) or one 2D pass of 16.
-    #[arg(long, value_enum, default_value = "separable")]
+    #[arg(long, value_enum, default_value_t = bounce::passes::ssao::SsaoSettings::default().blur_kernel)]
     ssao_blur_kernel: bounce::passes::ssao::BlurKernel,
     /// SSAO at every pixel (`full`, the thesis) or at one pixel per 2×2 block, blurred at
     /// that resolution and upsampled depth-aware (`half`).
-    #[arg(long, value_enum, default_value = "full")]
+    #[arg(long, value_enum, default_value_t = bounce::passes::ssao::SsaoSettings::default().resolution)]
     ssao_res: bounce::passes::ssao::AoResolution,
     /// Pixels the interpolation cannot serve: `hierarchical` interpolates them from
     /// samples gathered at 1/4, then 1/2 resolution where pixels failed, and gathers in
-    /// full only what neither level serves; `gather` (the thesis) gathers at once.
-    #[arg(long, value_enum, default_value = "hierarchical")]
+    /// full only what neither level serves; `gather` (the thesis) gathers at
+    /// once.
+    #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
     fallback: bounce::passes::indirect::Fallback,
 }
 

@@ -60,7 +60,7 @@ pub struct Settings {
     pub prune: bool,
     /// `--serialize-passes`: submit and wait after every pass, so each pass's time is its
     /// own (on lavapipe the per-pass split is otherwise not trustworthy; see
-    /// docs/performance.md). Costs a submission per pass; the image is the same.
+    /// README, "Reading the timings"). Costs a submission per pass; the image is the same.
     pub serialize_passes: bool,
 }
 
@@ -164,6 +164,26 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// These settings with every technique beyond the thesis off: the thesis' model and
+    /// algorithm (no pixel-light visibility, the fixed pattern, no denoise, the distance
+    /// test, the full-gather fallback, the 2D SSAO blur at full resolution, UNORM albedo,
+    /// AO on every term, one map for every spot): what the renderer did before issues 13
+    /// and 15 (the bench's `before-13` row, with its own base settings).
+    pub fn without_techniques(self) -> Settings {
+        Settings {
+            indirect: self.indirect.clone().without_techniques(),
+            ssao: crate::passes::ssao::SsaoSettings {
+                blur_kernel: crate::passes::ssao::BlurKernel::TwoD,
+                resolution: crate::passes::ssao::AoResolution::Full,
+                ..self.ssao.clone()
+            },
+            albedo: crate::passes::gbuffer::AlbedoFormat::Unorm,
+            ao_term: crate::passes::composite::AoTerm::All,
+            wide_spot: WideSpot::Single,
+            ..self
+        }
+    }
+
     /// The final image does not use the AO: it darkens only the ambient term
     /// (`--ao-on ambient`) and there is none. SSAO is then skipped and not allocated.
     pub fn ao_unused(&self) -> bool {

@@ -206,7 +206,10 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
     o.frames = 1;
-    o.configs = bench::sweep(&Config::base(128), &[Axis::RsmSamples], false);
+    // The thesis model (no pixel-light visibility, as the exact model has none; the
+    // default's visibility would put a floor under the error against it).
+    let base = Config::base(128).without_techniques();
+    o.configs = bench::sweep(&base, &[Axis::RsmSamples], false);
     o.configs.retain(|c| c.rsm_samples <= 400);
     o.configs.sort_by_key(|c| c.rsm_samples);
     let report = bench::run(&ctx, &[Scene::default_scene()], &o).unwrap();
@@ -218,7 +221,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     eprintln!("indirect rel RMSE against the exact model by RSM samples: {e:?}");
     assert_eq!(
         e.iter().map(|x| x.0).collect::<Vec<_>>(),
-        [25, 50, 100, 200, 400]
+        [25, 50, 100, 150, 200, 400]
     );
     // Monotone within 3 % (the stratified patterns of different counts are different
     // point sets; near the interpolation-limited floor their errors may tie).
@@ -233,7 +236,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
         );
     }
     assert!(
-        e[4].1 < 0.5 * e[0].1,
+        e[5].1 < 0.5 * e[0].1,
         "400 samples must clearly beat 25: {e:?}"
     );
     finish(ctx);

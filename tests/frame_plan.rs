@@ -183,7 +183,14 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
         ),
         (
             View::IndirectLowres,
-            &["rsm", "gbuffer", "indirect_gather", "composite"],
+            // The denoise writes the low-res samples the view shows (default on).
+            &[
+                "rsm",
+                "gbuffer",
+                "indirect_gather",
+                "indirect_denoise",
+                "composite",
+            ],
         ),
         (
             View::Indirect,
@@ -191,6 +198,7 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
                 "rsm",
                 "gbuffer",
                 "indirect_gather",
+                "indirect_denoise",
                 "indirect_interpolate",
                 "indirect_fallback",
                 "composite",

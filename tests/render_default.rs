@@ -5,7 +5,6 @@
 mod common;
 
 use bounce::app::render;
-use bounce::frame_plan::PassStatus;
 use bounce::renderer::{frame_plan, project_to_pixel, Renderer, Settings};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
@@ -31,13 +30,21 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     // Every pass of the plan is listed; those that ran in the timed frames (2 and 3)
     // have a finite, positive time. The static camera reuses the RSM after frame 1.
     let names: Vec<_> = r.stats.passes.iter().map(|p| p.name.as_str()).collect();
-    let expected: Vec<_> = frame_plan(&settings(256, 256))
-        .iter()
-        .filter(|p| p.status == PassStatus::Run)
-        .map(|p| p.decl.name)
-        .collect();
+    let plan = frame_plan(&settings(256, 256));
+    let expected: Vec<_> = plan.iter().map(|p| p.decl.name).collect();
     assert_eq!(names, expected);
+    // The defaults darken only the ambient term with AO, and there is none: SSAO and its
+    // blur are skipped, with the reason.
     for p in &r.stats.passes {
+        if p.name.starts_with("ssao") {
+            assert_eq!(p.status, "skipped", "{p:?}");
+            assert!(
+                p.reason.as_deref().is_some_and(|r| r.contains("ambient")),
+                "{p:?}"
+            );
+            assert_eq!(p.frames_run, 0, "{p:?}");
+            continue;
+        }
         if p.name == "rsm" {
             assert_eq!((p.status.as_str(), p.frames_run), ("cached", 0), "{p:?}");
             assert!(p.first_frame_ms.is_some_and(|ms| ms > 0.0), "{p:?}");

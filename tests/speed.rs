@@ -75,7 +75,12 @@ fn stats_report_gpu_memory_per_target() {
     let ctx = context();
     let scene = Scene::default_scene();
     let (w, h) = (128, 96);
-    let r = render(&ctx, &scene, &settings(w, h), 1).unwrap();
+    // AO on every term, so that SSAO runs (the default skips it when there is no ambient).
+    let s = Settings {
+        ao_term: bounce::passes::composite::AoTerm::All,
+        ..settings(w, h)
+    };
+    let r = render(&ctx, &scene, &s, 1).unwrap();
     let m = &r.stats.memory;
     let sum: u64 = m.targets.iter().map(|t| t.bytes).sum();
     assert_eq!(sum, m.total_allocated_bytes, "{m:?}");
@@ -116,11 +121,24 @@ fn hierarchical_fallback_matches_the_full_gather_fallback() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
+    for (thesis, bound) in [(true, 0.15), (false, regression_bound(0.191))] {
+        hierarchical_vs_gather(&ctx, &scene, thesis, bound);
+    }
+    finish(ctx);
+}
+
+/// The hierarchical fallback against the full-gather one, with the thesis' gather
+/// (`thesis`) or today's (visibility, rotation, denoise, the plane test: per-pixel
+/// gathers with contact shadows, which 4×4 blocks interpolate less well; measured 0.191).
+fn hierarchical_vs_gather(ctx: &bounce::gpu::Context, scene: &Scene, thesis: bool, bound: f64) {
     let view = |fallback, view| {
         let mut s = settings(128, 128);
+        if thesis {
+            s.indirect = s.indirect.without_techniques();
+        }
         s.view = view;
         s.indirect.fallback = fallback;
-        render(&ctx, &scene, &s, 1).unwrap()
+        render(ctx, scene, &s, 1).unwrap()
     };
     let g = view(Fallback::Gather, View::Indirect);
     let h = view(Fallback::Hierarchical, View::Indirect);
@@ -153,7 +171,6 @@ fn hierarchical_fallback_matches_the_full_gather_fallback() {
     assert_eq!(same.max_abs, 0.0, "{same}");
     let e =
         bounce::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&mask)).unwrap();
-    eprintln!("hierarchical vs gather on the failed pixels: {e}");
-    assert!(e.rel_rmse < 0.15, "{e}");
-    finish(ctx);
+    eprintln!("hierarchical vs gather on the failed pixels (thesis gather: {thesis}): {e}");
+    assert!(e.rel_rmse < bound, "{e}");
 }

@@ -57,35 +57,7 @@ fn ground_truth(scene: &Scene, size: u32) -> groundtruth::GroundTruth {
 /// (no silhouette or crease within 2 pixels) that are fully lit with fully lit neighbours
 /// (as tests/groundtruth.rs), and the number of pixels.
 fn direct_error(gpu: &FrameImages, gt: &groundtruth::GroundTruth, size: u32) -> (f64, usize) {
-    let interior = gt.interior_mask(2);
-    let s = size as i32;
-    let lit = |x: i32, y: i32| {
-        (-2..=2).all(|dy| {
-            (-2..=2).all(|dx| {
-                let (u, v) = (x + dx, y + dy);
-                u >= 0 && v >= 0 && u < s && v < s && {
-                    let k = (v * s + u) as usize;
-                    gt.light_visibility[k] == 1.0 && gt.direct[4 * k] > 0.0
-                }
-            })
-        })
-    };
-    let (mut err, mut sig, mut n) = (0.0f64, 0.0f64, 0usize);
-    for y in 0..s {
-        for x in 0..s {
-            let k = (y * s + x) as usize;
-            if !(interior[k] && lit(x, y)) {
-                continue;
-            }
-            for c in 0..3 {
-                let (a, b) = (gpu.hdr[4 * k + c] as f64, gt.direct[4 * k + c] as f64);
-                err += (a - b) * (a - b);
-                sig += b * b;
-            }
-            n += 1;
-        }
-    }
-    ((err / sig.max(1e-30)).sqrt(), n)
+    lit_interior_direct_error(&gpu.hdr, gt, size)
 }
 
 #[test]

@@ -24,7 +24,9 @@ pub struct BenchArgs {
     #[arg(long)]
     pub quick: bool,
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
-    /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot. (Not for --quick.)
+    /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot, visibility,
+    /// visibility-steps, rotate, denoise, interp-test, albedo, ao-on, fallback,
+    /// blur-kernel, ssao-res. (Not for --quick.)
     #[arg(long, value_delimiter = ',')]
     pub axes: Option<Vec<String>>,
     /// Leave out the thesis' configurations (200 / 400 samples, ξ1² weights, box blur).

@@ -261,11 +261,14 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
         summary_markdown(report)
     };
     // Hand-written conclusions kept beside the results (`conclusions.md`) follow the
-    // error budget's numbers, so they are read, not generated.
-    if let Ok(c) = std::fs::read_to_string(dir.join("conclusions.md")) {
-        if has_table {
-            text += "\n";
-            text += &c;
+    // error budget's numbers, so they are read, not generated; `beyond-thesis.md` (issue
+    // 13's techniques, from their own bench run: scripts/technique_table.py) follows them.
+    for extra in ["conclusions.md", "beyond-thesis.md"] {
+        if let Ok(c) = std::fs::read_to_string(dir.join(extra)) {
+            if has_table {
+                text += "\n";
+                text += &c;
+            }
         }
     }
     // The frame-plan measurements (`bounce bench --plan --out DIR`) join the results.

@@ -290,7 +290,7 @@ impl Config {
 /// A swept parameter (`--axes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Axis {
-    /// RSM samples per gather: 25, 50, 100, 200, 400, 800.
+    /// RSM samples per gather: 25, 50, 100, 150, 200, 400, 800.
     RsmSamples,
     /// Indirect resolution: 1/16, 1/8, 1/4, 1/2, 1.
     IndirectRes,
@@ -431,7 +431,7 @@ impl Axis {
     pub fn values(self) -> Vec<AxisValue> {
         let numbers = |v: &[u32]| v.iter().map(|&n| AxisValue::Number(n)).collect();
         match self {
-            Axis::RsmSamples => numbers(&[25, 50, 100, 200, 400, 800]),
+            Axis::RsmSamples => numbers(&[25, 50, 100, 150, 200, 400, 800]),
             Axis::IndirectRes => numbers(&[16, 8, 4, 2, 1]),
             Axis::SsaoSamples => numbers(&[4, 8, 16, 32]),
             Axis::RsmSize => numbers(&[128, 256, 512]),
@@ -586,10 +586,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 50 values on 18 axes (6 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 51 values on 18 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
         // 2 + 2 + 2), each axis contains the base once → minus 18, plus the base, plus 2
-        // thesis configurations, plus before-13 and its 5 other RSM sample counts.
-        assert_eq!(v.len(), 50 - 18 + 1 + 2 + 6, "{:#?}", v);
+        // thesis configurations, plus before-13 and its 6 other RSM sample counts.
+        assert_eq!(v.len(), 51 - 18 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {

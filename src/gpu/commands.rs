@@ -46,7 +46,7 @@ impl Cmd<'_> {
     /// that submit + wait in ms, or `None` when this command buffer cannot be split (the
     /// window's). Call outside render passes only. On lavapipe, whose timestamps land at
     /// rasterizer flushes while compute runs in the queue thread at dispatch, a wait after
-    /// every pass is what makes the per-pass split trustworthy (docs/performance.md).
+    /// every pass is what makes the per-pass split trustworthy (README, "Reading the timings").
     pub fn serialize_point(&self) -> VkResult<Option<f64>> {
         let Some((ctx, fence)) = self.split else {
             return Ok(None);

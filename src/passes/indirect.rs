@@ -203,6 +203,14 @@ impl Default for IndirectSettings {
             normal_threshold_deg: 25.0,
             weights: Weights::Unbiased,
             intensity: 1.0,
+            // Measured on the bench fronts (docs/results.md, "Beyond the thesis"; 256², six
+            // scenes, before-13 in the same runs). Visibility and the denoise pay for
+            // themselves in error. The rotation and the plane test do not lower the RMSE at
+            // 200 samples and cost 5-25 % of the frame on lavapipe, but without them the
+            // indirect view shows the fixed pattern's 8×8 blocks and the distance test's
+            // streaks on grazing walls again (docs/strip-default.png; issue 13 asks for
+            // neither), and at 25-100 samples the rotated rows are 15-43 % lower. The
+            // hierarchical fallback pays where the plane test fails more pixels (4-8 %).
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
@@ -215,6 +223,18 @@ impl Default for IndirectSettings {
 }
 
 impl IndirectSettings {
+    /// The thesis' gather, interpolation and fallback: every technique beyond it off.
+    pub fn without_techniques(self) -> IndirectSettings {
+        IndirectSettings {
+            visibility: Visibility::Off,
+            rotate: false,
+            denoise: false,
+            interp_test: InterpTest::Distance,
+            fallback: Fallback::Gather,
+            ..self
+        }
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         if !(1..=shared::MAX_RSM_SAMPLES).contains(&self.samples) {
             return Err(format!(
@@ -788,9 +808,18 @@ impl Indirect {
         // Bands of RSM rows (the layers stacked: layers × N rows): at most
         // EXACT_LOOP_BUDGET texels per invocation and dispatch (see indirect_exact.comp
         // for why).
+        // With pixel-light visibility every texel runs the march too (up to
+        // `visibility_steps` iterations of a nested loop), and llvmpipe's limit counts
+        // those iterations as well: the band shrinks by that factor (without it the exact
+        // model lost most of its sum above RSM 128², 0.09 instead of 0.17 mean irradiance
+        // at RSM 256; tests/indirect_techniques.rs provokes it).
         let n = self.rsm_size;
         let total_rows = n * self.rsm_layers;
-        let rows = (EXACT_LOOP_BUDGET / n).max(1);
+        let per_texel = match self.settings.visibility {
+            Visibility::Off => 1,
+            _ => self.settings.visibility_steps.max(1),
+        };
+        let rows = (EXACT_LOOP_BUDGET / (n * per_texel)).max(1);
         for j in 0..ty {
             for i in 0..tx {
                 ctx.record_and_submit(|cmd| {
