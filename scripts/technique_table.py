@@ -72,3 +72,23 @@ for (scene, w, h), rs in by_scene.items():
           f"{pct(o, 'gt_indirect_rel_rmse')} → {pct(b, 'gt_indirect_rel_rmse')} (≤ {gi}) | "
           f"{f(o, 'gt_final_flip', 4)} → {f(b, 'gt_final_flip', 4)} (≤ {gf}) | "
           f"{beaten('gt_final_flip')}; {beaten('gt_indirect_rel_rmse')} |")
+
+# Each technique's cost and effect across the scenes: the row with it switched against the
+# base (time ratio row / base, indirect rel RMSE and final FLIP of the row), one column per
+# scene.
+scenes = list(by_scene.keys())
+print()
+print("| row (vs base) | " + " | ".join(f"{s} {w}×{h}" for s, w, h in scenes) + " |")
+print("|---|" + "---:|" * len(scenes))
+for name in ORDER:
+    cells = []
+    for key in scenes:
+        named = {r["config"]: r for r in by_scene[key]}
+        r, b = named.get(name), named.get("base")
+        if r is None or b is None:
+            cells.append("–")
+            continue
+        t = float(r["frame_ms"]) / float(b["frame_ms"])
+        cells.append(f"{t:.2f}× · {pct(r, 'gt_indirect_rel_rmse')} · {f(r, 'gt_final_flip', 3)}")
+    if any(c != "–" for c in cells):
+        print(f"| {name} | " + " | ".join(cells) + " |")

@@ -627,7 +627,7 @@ mod tests {
             "the thesis preset keeps the thesis' passes"
         );
         let only = sweep(&base, &[Axis::RsmSamples], false);
-        assert_eq!(only.len(), 6);
+        assert_eq!(only.len(), 7);
         assert!(only
             .iter()
             .all(|c| c.blur == base.blur && c.rsm_size == 256));
