@@ -1,4 +1,6 @@
-// Hierarchical fallback (`--fallback hierarchical`, the default; thesis 3.4 gathers at once).
+// Hierarchical fallback (`--fallback hierarchical`; the default and thesis 3.4 gather at once).
+// Not deterministic yet: the first failed pixel to reach hier_claim claims its block, so
+// which pixel a block is gathered at depends on the GPU's scheduling.
 // A pixel the 1/8-resolution interpolation cannot serve first tries samples gathered at
 // 1/4 and then at 1/2 resolution, each gathered only where pixels failed: the first failed
 // pixel of a 4x4 block (2x2 at the second level) claims the block and is gathered at; the

@@ -210,14 +210,18 @@ impl Default for IndirectSettings {
             // indirect view shows the fixed pattern's 8×8 blocks and the distance test's
             // streaks on grazing walls again (docs/strip-default.png; issue 13 asks for
             // neither), and at 25-100 samples the rotated rows are 15-43 % lower. The
-            // hierarchical fallback pays where the plane test fails more pixels (4-8 %).
+            // hierarchical fallback was within the timing noise of the full gather (run A
+            // 0.90-1.15x, same error) and is not deterministic: which failed pixel claims
+            // a block depends on the GPU's scheduling (atomicCompSwap in
+            // indirect_hier.glsl), so two renders can differ. Until that is fixed the
+            // default is the full gather.
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
             rotate: true,
             denoise: true,
             interp_test: InterpTest::Plane,
-            fallback: Fallback::Hierarchical,
+            fallback: Fallback::Gather,
         }
     }
 }
