@@ -4,6 +4,21 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
     FrameUniforms frame;
 };
 
+// The camera's view-projection read through a column index that is 0 at run time
+// (frame.technique2.w) but unknown to the compiler. Lavapipe (Mesa 22.3) inlines UBO
+// values that it finds in branch conditions into the shader and, while inlining pays,
+// re-inlines and recompiles at every dispatch after the UBO changed (the disk cache
+// hides this only while the values repeat). Read with constant offsets, the view_proj
+// loads of the indirect passes' visibility march (indirect_common.glsl,
+// behind_camera_surface) were inlined: every frame of a moving camera recompiled the
+// gather and the fallback, 1.5-2 s each (tests/stress.rs, ten_thousand_frames_...).
+// A dynamic offset is never inlined; on a GPU it is one uniform address computation.
+mat4 camera_view_proj() {
+    int k = int(frame.technique2.w);
+    return mat4(frame.view_proj[k], frame.view_proj[k + 1], frame.view_proj[k + 2],
+                frame.view_proj[k + 3]);
+}
+
 // Point light helpers (see LIGHT_POINT in shared.h).
 // Screen-space passes return at once on background pixels (frame.view.w = 1, the
 // default). With `--no-background-skip` (0) they do their work on a stand-in surface and

@@ -229,7 +229,7 @@ bool behind_light_surface(vec3 y, vec3 l, float thickness) {
 }
 
 bool behind_camera_surface(vec3 y) {
-    vec4 h = frame.view_proj * vec4(y, 1.0);
+    vec4 h = camera_view_proj() * vec4(y, 1.0);
     if (!(h.w > 0.0)) return false;
     vec2 uv = h.xy / h.w * 0.5 + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;

@@ -236,12 +236,17 @@ fn ten_thousand_frames_without_leaks() {
             "10000",
             // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
             // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
-            // the run at ~45 s.
+            // the run at ~80 s (release; it took hours while an orbit recompiled shaders,
+            // see a_moving_camera_compiles_no_new_shader_variants).
             "--orbit",
             "360",
             "--no-light-cache",
             "--rsm-size",
             "64",
+            // AO on the whole frame, so the SSAO passes run (the default darkens only the
+            // ambient term, which is 0 here, and skips them).
+            "--ao-on",
+            "all",
             "--check-leaks",
         ])
         .arg("--out")
@@ -261,14 +266,24 @@ fn ten_thousand_frames_without_leaks() {
             && stdout.contains("live Vulkan objects, constant"),
         "{stdout}"
     );
+    let passes = [
+        "rsm",
+        "gbuffer",
+        "direct_light",
+        "ssao",
+        "ssao_blur",
+        "indirect_gather",
+        "indirect_denoise",
+        "indirect_interpolate",
+        "indirect_fallback",
+        "composite",
+    ];
     let plan = stdout
         .lines()
-        .filter(|l| {
-            l.starts_with("rsm ") || l.starts_with("ssao ") || l.starts_with("indirect_gather ")
-        })
+        .filter(|l| passes.iter().any(|p| l.starts_with(&format!("{p} "))))
         .collect::<Vec<_>>();
     assert!(
-        plan.len() == 3 && plan.iter().all(|l| l.trim_end().ends_with("run")),
+        plan.len() == passes.len() && plan.iter().all(|l| l.trim_end().ends_with("run")),
         "every pass must run every frame: {plan:?}"
     );
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
@@ -405,5 +420,83 @@ fn a_10_million_face_obj_loads_within_2_5_gb() {
     if faces > 0 {
         assert!(faces >= 10_000_000);
         assert!(peak < 2_500_000_000, "{faces} faces: peak {peak} bytes");
+    }
+}
+
+/// Files in Mesa's on-disk shader cache under `dir` (one per compiled shader variant).
+fn cached_shaders(dir: &std::path::Path) -> usize {
+    fn walk(d: &std::path::Path) -> usize {
+        std::fs::read_dir(d).map_or(0, |rd| {
+            rd.flatten()
+                .map(|e| {
+                    let p = e.path();
+                    if p.is_dir() {
+                        walk(&p)
+                    } else {
+                        1
+                    }
+                })
+                .sum()
+        })
+    }
+    walk(dir)
+}
+
+/// A moving camera must not recompile shaders. Lavapipe (Mesa 22.3) inlines UBO values it
+/// finds in branch conditions and recompiles the shader whenever they change; once the
+/// visibility march's camera projection was inlined, every frame of an orbit compiled the
+/// gather and the fallback anew (1.5–2 s a frame; the 10,000-frame run took hours).
+/// Mesa stores each compiled variant in its disk cache, so a run that recompiles per frame
+/// leaves more files there after 8 frames than after 3 (the fix: `camera_view_proj` in
+/// shaders/frame.glsl). Spot, point and wide-spot (cube) lights, every pass running.
+#[test]
+fn a_moving_camera_compiles_no_new_shader_variants() {
+    let scenes = scenes_dir();
+    for scene in [
+        None,
+        Some(scenes.join("point-light-room.toml")),
+        Some(scenes.join("cornell-box.toml")),
+    ] {
+        if scene
+            .as_ref()
+            .is_some_and(|s| s.ends_with("cornell-box.toml"))
+            && !assets_dir().join("cornell-box-original").is_dir()
+        {
+            skip("the cornell-box scene needs ../shared/assets/cornell-box-original");
+            continue;
+        }
+        let counts: Vec<usize> = [3, 8]
+            .iter()
+            .map(|frames| {
+                let cache = tempfile::tempdir().unwrap();
+                let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"));
+                cmd.args(["render", "--width", "32", "--height", "32", "--orbit", "40"])
+                    .args(["--no-light-cache", "--rsm-size", "64", "--ao-on", "all"])
+                    .arg("--frames")
+                    .arg(frames.to_string())
+                    .arg("--out")
+                    .arg(cache.path().join("out.png"))
+                    .env("MESA_SHADER_CACHE_DIR", cache.path())
+                    .env_remove("MESA_SHADER_CACHE_DISABLE")
+                    .env_remove("MESA_GLSL_CACHE_DISABLE");
+                if let Some(s) = &scene {
+                    cmd.arg("--scene").arg(s).arg("--assets").arg(assets_dir());
+                }
+                let out = cmd.output().expect("run bounce");
+                assert_eq!(
+                    out.status.code(),
+                    Some(0),
+                    "{}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                cached_shaders(&cache.path().join("mesa_shader_cache"))
+            })
+            .collect();
+        eprintln!("{scene:?}: cached shader variants after 3 and 8 orbit frames: {counts:?}");
+        assert!(counts[0] > 0, "Mesa's disk cache stayed empty: {counts:?}");
+        assert_eq!(
+            counts[0], counts[1],
+            "{scene:?}: the orbit compiled new shader variants"
+        );
     }
 }
