@@ -13,7 +13,7 @@ void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= hier[HC_BLOCKS0 + pc.level]) return;
     uint at = hier_table(pc.level) + 4u * hier[hier_block_list(pc.level) + i];
-    ivec2 p = pixel_of(hier[at] - 1u);
+    ivec2 p = pixel_of(hier[at]);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
     vec3 e = gather(x, n, ivec2(0)); // the fallback's shared rotation

@@ -1,19 +1,22 @@
 // Hierarchical fallback (`--fallback hierarchical`; the default and thesis 3.4 gather at once).
-// Not deterministic yet: the first failed pixel to reach hier_claim claims its block, so
-// which pixel a block is gathered at depends on the GPU's scheduling.
 // A pixel the 1/8-resolution interpolation cannot serve first tries samples gathered at
-// 1/4 and then at 1/2 resolution, each gathered only where pixels failed: the first failed
-// pixel of a 4x4 block (2x2 at the second level) claims the block and is gathered at; the
+// 1/4 and then at 1/2 resolution, each gathered only where pixels failed: the failed pixel
+// with the lowest index in a 4x4 block (2x2 at the second level) claims the block and is
+// gathered at (atomicMin, so the result does not depend on the order in which the GPU runs
+// the pixels; a first-come claim made two renders of one frame differ); the
 // block's other failed pixels, and those of the neighbouring blocks, interpolate from it
 // with the same geometric tests as the 1/8 interpolation (thresholds scaled to the
 // level's spacing). Only pixels that no level can serve get the full gather.
 //
 // One storage buffer `hier` (uints):
 //   [0, HIER_HEADER): counters (HC_*) and five indirect-dispatch argument triples (HA_*);
-//   per level L: a block table (4 uints per block: claiming pixel index + 1, or 0 when
-//   unclaimed, then the gathered irradiance as float bits) and a list of claimed blocks;
-//   then the lists of pixels still to resolve at level 1 and left for the full gather.
-// The header and both block tables are cleared every frame (Indirect::record_interpolate).
+//   per level L: a block table (4 uints per block: the claiming pixel's index, or
+//   HIER_UNCLAIMED, then the gathered irradiance as float bits) and a list of claimed
+//   blocks; then the lists of pixels still to resolve at level 1 and left for the full
+//   gather. The order of every list depends on scheduling; nothing computed from a list
+//   entry depends on its position in it.
+// Every frame (Indirect::record_interpolate) the header is cleared to 0 and both block
+// tables to HIER_UNCLAIMED (0xffffffff: no pixel index reaches it, images are far smaller).
 // Include after frame.glsl (or indirect_common.glsl, which includes it).
 
 layout(set = 1, binding = BINDING_IND_HIER, std430) buffer Hier { uint hier[]; };
@@ -51,11 +54,12 @@ ivec2 pixel_of(uint i) {
     return ivec2(i % w, i / w);
 }
 
-// The first failed pixel of its block at `level` claims the block (and is gathered at).
+// The failed pixel of lowest index in its block at `level` claims the block (and is
+// gathered at); the first claim to arrive lists the block.
 void hier_claim(int level, ivec2 p) {
     int b = hier_block(level);
     uint k = uint(p.y / b) * hier_blocks(level).x + uint(p.x / b);
-    if (atomicCompSwap(hier[hier_table(level) + 4u * k], 0u, pixel_index(p) + 1u) == 0u) {
+    if (atomicMin(hier[hier_table(level) + 4u * k], pixel_index(p)) == HIER_UNCLAIMED) {
         uint slot = atomicAdd(hier[HC_BLOCKS0 + level], 1u);
         hier[hier_block_list(level) + slot] = k;
     }

@@ -43,8 +43,8 @@ void main() {
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, nb))) continue;
         uint at = table + 4u * (uint(q.y) * uint(nb.x) + uint(q.x));
         uint claim = hier[at];
-        if (claim == 0u) continue;
-        ivec2 sp = pixel_of(claim - 1u);
+        if (claim == HIER_UNCLAIMED) continue;
+        ivec2 sp = pixel_of(claim);
         vec3 xs = texelFetch(g_position, sp, 0).xyz;
         vec3 ns = texelFetch(g_normal, sp, 0).xyz;
         if (distance(xs, x) > max_dist || dot(ns, n) < frame.interp.y) continue;

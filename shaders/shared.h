@@ -75,6 +75,8 @@
 // level, then the full gather), in uints.
 #define BINDING_IND_HIER 11
 #define HIER_HEADER 24
+// A block table's claim word before any pixel claimed the block (indirect_hier.glsl).
+#define HIER_UNCLAIMED 0xffffffffu
 // Block sizes (pixels) of the two levels.
 #define HIER_BLOCK0 4
 #define HIER_BLOCK1 2

@@ -127,6 +127,45 @@ fn hierarchical_fallback_matches_the_full_gather_fallback() {
     finish(ctx);
 }
 
+/// Which failed pixel claims a block was first-come (atomicCompSwap), so the block was
+/// gathered at a pixel that depended on the GPU's scheduling and two renders of one frame
+/// could differ (seen once in tests/tonemap.rs, in a CI dry run). The lowest index claims
+/// it now (atomicMin, indirect_hier.glsl): renders are bit-identical, on a spot and a point
+/// light. (The race is rare on lavapipe: with the first-come claim restored, this test and
+/// 8 renders at once with LP_NUM_THREADS=8 all gave identical images; the fix makes the
+/// result independent of the order by construction.)
+#[test]
+fn hierarchical_fallback_renders_are_bit_identical() {
+    let _g = device_lock();
+    let ctx = context();
+    for scene in [
+        Scene::default_scene(),
+        bounce::scene::load_scene_file(&scenes_dir().join("point-light-room.toml"), &assets_dir())
+            .unwrap(),
+    ] {
+        let mut s = settings(128, 128);
+        s.indirect.fallback = Fallback::Hierarchical;
+        let first = render(&ctx, &scene, &s, 1).unwrap();
+        assert!(first.stats.fallback_block_gathers.iter().sum::<u32>() > 0);
+        for _ in 0..3 {
+            let again = render(&ctx, &scene, &s, 1).unwrap();
+            let d = first
+                .images
+                .hdr
+                .iter()
+                .zip(&again.images.hdr)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(
+                d, 0,
+                "{}: {d} values differ between two renders",
+                scene.name
+            );
+        }
+    }
+    finish(ctx);
+}
+
 /// The hierarchical fallback against the full-gather one, with the thesis' gather
 /// (`thesis`) or today's (visibility, rotation, denoise, the plane test: per-pixel
 /// gathers with contact shadows, which 4×4 blocks interpolate less well; measured 0.191).

@@ -210,11 +210,10 @@ impl Default for IndirectSettings {
             // indirect view shows the fixed pattern's 8×8 blocks and the distance test's
             // streaks on grazing walls again (docs/strip-default.png; issue 13 asks for
             // neither), and at 25-100 samples the rotated rows are 15-43 % lower. The
-            // hierarchical fallback was within the timing noise of the full gather (run A
-            // 0.90-1.15x, same error) and is not deterministic: which failed pixel claims
-            // a block depends on the GPU's scheduling (atomicCompSwap in
-            // indirect_hier.glsl), so two renders can differ. Until that is fixed the
-            // default is the full gather.
+            // hierarchical fallback was within the timing noise of the full gather at 256²
+            // (run A 0.90-1.15x, same error); it was also not deterministic then (a
+            // first-come block claim, fixed: atomicMin in indirect_hier.glsl). The default
+            // stays the full gather (see `bounce bench --speed`, docs/speed.md).
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
@@ -694,8 +693,16 @@ impl Indirect {
     pub fn record_interpolate(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         cmd.fill_buffer(&self.counters, 0);
         if self.settings.fallback == Fallback::Hierarchical {
-            // The hierarchy's counters and block claims start at zero every frame.
-            cmd.fill_buffer_range(&self.hier, 0, self.hier_clear, 0);
+            // The hierarchy's counters start at zero and its block tables unclaimed every
+            // frame (indirect_hier.glsl).
+            let header = 4 * shared::HIER_HEADER as u64;
+            cmd.fill_buffer_range(&self.hier, 0, header, 0);
+            cmd.fill_buffer_range(
+                &self.hier,
+                header,
+                self.hier_clear - header,
+                shared::HIER_UNCLAIMED,
+            );
         }
         // Within the pass: the cleared counters before the shader's atomics.
         cmd.memory_barrier(
