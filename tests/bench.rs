@@ -433,3 +433,75 @@ fn plan_bench_reports_every_comparison_with_finite_ratios() {
         "{md}"
     );
 }
+
+/// `bench --speed` (issue 15): every row measured, the per-pass split from the serialized
+/// runs has exactly the passes each row runs, and the goal ratios are finite.
+#[test]
+fn speed_bench_measures_every_row_with_its_own_passes() {
+    let _g = device_lock();
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(["bench", "--speed", "--scenes", "default", "--width", "48"])
+        .args(["--frames", "1", "--rounds", "1", "--out"])
+        .arg(dir.path())
+        .env("BOUNCE_VALIDATION", "1")
+        .output()
+        .expect("run bounce bench --speed");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "bounce bench --speed failed: {stderr}"
+    );
+    assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
+    let md = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
+    // The goals row of the one scene and size: six finite ratios.
+    let goals = md
+        .lines()
+        .find(|l| l.starts_with("| default | 48×48 |"))
+        .unwrap_or_else(|| panic!("{md}"));
+    let cells: Vec<&str> = goals.split('|').map(str::trim).collect();
+    for c in &cells[3..9] {
+        let v: f64 = c.parse().unwrap_or_else(|_| panic!("{c:?} in {goals}"));
+        assert!(v.is_finite() && v > 0.0, "{goals}");
+    }
+    // The per-scene table: header, then one line per row.
+    let table: Vec<&str> = md
+        .lines()
+        .skip_while(|l| !l.starts_with("| row |"))
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    let header: Vec<&str> = table[0].split('|').map(str::trim).collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let row = |name: &str| -> Vec<String> {
+        let line = table
+            .iter()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row {name}: {md}"));
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    for name in [
+        "dl+ssao",
+        "default",
+        "hierarchical",
+        "ssao-2d",
+        "ssao-half",
+        "thesis",
+        "thesis dl+ssao",
+    ] {
+        let r = row(name);
+        let frame: f64 = r[col("frame ms")].parse().unwrap();
+        assert!(frame > 0.0, "{name}: {r:?}");
+        let has = |pass: &str| r[col(pass)] != "–";
+        // Rows without indirect light run none of its passes; the others all four.
+        let indirect = !name.contains("dl+ssao");
+        for p in [
+            "indirect_gather",
+            "indirect_interpolate",
+            "indirect_fallback",
+        ] {
+            assert_eq!(has(p), indirect, "{name}: {p} in {r:?}");
+        }
+        // (At half resolution the upsample is part of the `ssao_blur` pass.)
+        assert!(has("ssao") && has("ssao_blur"), "{name}: {r:?}");
+    }
+}

@@ -96,6 +96,14 @@ pub struct BenchArgs {
     /// with tessellated panels behind the camera.
     #[arg(long)]
     pub plan: bool,
+    /// Measure issue 15's speed goals instead of a sweep: the frame with indirect light
+    /// against the DL+SSAO frame, the SSAO and fallback shares (per-pass split from
+    /// serialized runs) and the screen-space passes against face count, at 512×512 and
+    /// 1024×768 (or --width × --height), --frames timed frames (default 5), --rounds
+    /// alternating rounds (default 3); --scenes default: default,bunny,car,buddha.
+    /// Writes speed.md.
+    #[arg(long, conflicts_with = "plan")]
+    pub speed: bool,
     /// Measure nothing: redraw the plot and rewrite the CSV and markdown in --out from
     /// this bench.json (e.g. after a change to the report's layout).
     #[arg(long)]
@@ -241,6 +249,9 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     if a.plan {
         return run_plan(&a, assets);
     }
+    if a.speed {
+        return run_speed(&a, assets);
+    }
     let (opts, names) = options(&a)?;
     let needs_assets = names.iter().any(|n| n != "default");
     if needs_assets && !assets.is_dir() {
@@ -338,6 +349,45 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
         culling_scene,
         &a.out,
     )?;
+    print!("{md}");
+    crate::app::finish_validation(ctx)
+}
+
+/// `bounce bench --speed`.
+fn run_speed(a: &BenchArgs, assets: &Path) -> Result<()> {
+    let names: Vec<String> = match &a.scenes {
+        Some(v) => v.clone(),
+        None => ["default", "bunny", "car", "buddha"]
+            .map(String::from)
+            .to_vec(),
+    };
+    if names.iter().any(|n| n != "default") && !assets.is_dir() {
+        bail!(
+            "the assets directory {} does not exist (pass --assets DIR)",
+            assets.display()
+        );
+    }
+    let sizes: Vec<(u32, u32)> = match (a.width, a.height) {
+        (None, None) => super::speed::SIZES.to_vec(),
+        (w, h) => {
+            let w = w.or(h).unwrap_or(512);
+            vec![(w, h.unwrap_or(w))]
+        }
+    };
+    let frames = a.frames.unwrap_or(5);
+    let rounds = a.rounds.unwrap_or(3);
+    if frames == 0 || rounds == 0 {
+        bail!("--frames and --rounds must be at least 1");
+    }
+    let mut scenes = Vec::new();
+    for n in &names {
+        scenes.push(super::load_scene(n, assets).with_context(|| format!("scene {n}"))?);
+    }
+    let mut copts = ContextOptions::from_env_checked()?;
+    copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
+    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let md = super::speed::run(&ctx, &scenes, &sizes, frames, rounds, &a.out)?;
     print!("{md}");
     crate::app::finish_validation(ctx)
 }

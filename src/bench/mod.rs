@@ -30,6 +30,7 @@ pub mod plan;
 pub mod plot;
 pub mod reference;
 pub mod report;
+pub mod speed;
 pub mod sweep;
 
 pub use cli::{run_cli, BenchArgs};
