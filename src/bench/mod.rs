@@ -882,6 +882,20 @@ fn f64x2_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::E
     Ok(v.map(|x| x.unwrap_or(f64::NAN)))
 }
 
+/// Where a measurement comes from, for the reports' first line: "bounce VERSION, DATE) on
+/// DEVICE (TYPE, driver DRIVER), load average L" (the caller opens the parenthesis).
+pub fn provenance(ctx: &crate::gpu::Context) -> String {
+    format!(
+        "bounce {}, {}) on {} ({}, driver {}), load average {:.1}",
+        env!("VERSION_WITH_COMMIT"),
+        utc_date(),
+        ctx.info.name,
+        ctx.info.device_type,
+        ctx.info.driver,
+        load_average()
+    )
+}
+
 /// The 1-minute load average (NaN where /proc/loadavg is unavailable).
 pub fn load_average() -> f64 {
     std::fs::read_to_string("/proc/loadavg")

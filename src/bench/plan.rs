@@ -228,17 +228,12 @@ pub fn run(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "## Frame plan: what skipping saves\n\n`bounce bench --plan --out docs` (bounce {}, {}) on {} ({}, driver {}), {width}×{height}, \
-         {frames} timed frames per row after one warm-up, each row the median of 5 rounds that alternate with its baseline's, one run (load average {:.1}). \
+        "## Frame plan: what skipping saves\n\n`bounce bench --plan --out docs` ({}, {width}×{height}, \
+         {frames} timed frames per row after one warm-up, each row the median of 5 rounds that alternate with its baseline's, one run. \
          GPU = median of the per-frame sum of pass times; wall = median CPU time per frame; geometry passes = the light pass (`rsm` / `shadow_map`) plus `gbuffer`, the passes culling and the light cache act on (the full frame carries ±20 % noise from the fallback pass on this machine). \
          Every row pair renders the same image (tests/frame_plan.rs checks each bit-exactly), \
          except AO-off / indirect-off, which drop a term. The baseline of the AO-off, indirect-off and view rows re-renders the RSM every frame too (`--no-light-cache`), so they measure pruning alone.\n",
-        env!("VERSION_WITH_COMMIT"),
-        super::utc_date(),
-        ctx.info.name,
-        ctx.info.device_type,
-        ctx.info.driver,
-        super::load_average()
+        super::provenance(ctx)
     );
     md += "| comparison | GPU ms | GPU ms (baseline) | GPU ratio | wall ms | wall ms (baseline) | wall ratio | geometry passes ms | (baseline) | geometry ratio |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (what, a, b) in &pairs {

@@ -231,18 +231,13 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "## Speed (issue 15)\n\n`bounce bench --speed` (bounce {}, {}) on {} ({}, driver {}), load average {:.1}. \
+        "## Speed (issue 15)\n\n`bounce bench --speed` ({}. \
          Every row: RSM re-rendered every frame (`--no-light-cache`), ambient {AMBIENT} so the SSAO passes run, \
          {frames} timed frames after a warm-up, once per round in alternating order, median of {rounds} rounds. \
          *frame* = per-frame sum of the pass GPU times with the passes back to back; the per-pass columns come from \
          the same row run with `--serialize-passes` (each submission's CPU time; on lavapipe the only per-pass split \
          to trust). Ratios of frames use *frame*; shares of passes use the serialized split.\n",
-        env!("VERSION_WITH_COMMIT"),
-        super::utc_date(),
-        ctx.info.name,
-        ctx.info.device_type,
-        ctx.info.driver,
-        super::load_average()
+        super::provenance(ctx)
     );
     md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-half / ssao-2d | fallback / indirect: default (≤ 0.25) | hierarchical |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
     for s in all {
@@ -313,19 +308,24 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
                     }
                 }
             }
-            let order = [
-                "shadow_map",
-                "rsm",
-                "gbuffer+direct_light",
-                "ssao",
-                "ssao_blur",
-                "indirect_gather",
-                "indirect_denoise",
-                "indirect_interpolate",
-                "indirect_fallback",
-                "composite",
-            ];
-            v.sort_by_key(|n| order.iter().position(|o| o == n).unwrap_or(order.len()));
+            // In the frame's order (the unpruned plan has every pass).
+            let order: Vec<&str> = crate::renderer::frame_plan(&Settings {
+                prune: false,
+                ..Settings::default()
+            })
+            .iter()
+            .map(|p| p.decl.name)
+            .collect();
+            let at = |n: &str| {
+                // (The light pass is `rsm` with indirect light, else `shadow_map`.)
+                let n = match n {
+                    "gbuffer+direct_light" => "direct_light",
+                    "shadow_map" => "rsm",
+                    n => n,
+                };
+                order.iter().position(|o| *o == n).unwrap_or(order.len())
+            };
+            v.sort_by_key(|n| at(n));
             v
         };
         let _ = writeln!(
