@@ -170,7 +170,7 @@ struct FrameUniforms {
     mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
     vec4 technique;        // beyond the thesis (issue 13): x = visibility march steps (0: off), y = visibility thickness (world units), z = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), w = AO on the indirect term (1) or only on the ambient term (0)
-    vec4 technique2;       // x = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off), y = interpolation test: 0 = distance (thesis), 1 = tangent plane, zw = unused
+    vec4 technique2;       // x = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off), y = interpolation test: 0 = distance (thesis), 1 = tangent plane, z = unused, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
 };
 #endif
 

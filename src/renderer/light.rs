@@ -1,0 +1,234 @@
+//! Camera and light geometry: view-projections, the light's frusta and cube faces.
+
+use super::*;
+
+/// Camera view-projection for Vulkan (y down in NDC so images are upright) with reversed
+/// Z: depth 1 at the near plane, 0 at the far plane (the standard matrix with near and far
+/// swapped). Depth-precision guard: with a float depth buffer this keeps near/far ratios of
+/// 10⁶ free of z-fighting and of SSAO reconstruction banding.
+pub fn camera_view_proj(scene: &Scene, width: u32, height: u32) -> Mat4 {
+    let c = &scene.camera;
+    let view = look_at_mat4(c.eye, c.target, c.up);
+    let proj = vulkan::perspective(
+        c.fov_y_deg.to_radians(),
+        width as f32 / height as f32,
+        c.far,
+        c.near,
+    );
+    proj * view
+}
+
+/// Pixel coordinates (x right, y down, pixel centres at +0.5) of a world point, or None
+/// when it is behind the camera.
+pub fn project_to_pixel(scene: &Scene, width: u32, height: u32, p: Vec3) -> Option<(f32, f32)> {
+    let clip = camera_view_proj(scene, width, height) * p.extend(1.0);
+    if clip.w <= 0.0 {
+        return None;
+    }
+    let ndc = clip.truncate() / clip.w;
+    Some((
+        (ndc.x * 0.5 + 0.5) * width as f32,
+        (ndc.y * 0.5 + 0.5) * height as f32,
+    ))
+}
+
+/// Half-angle (radians) of the spot light's shadow/RSM frustum: the outer cone plus a
+/// margin so PCF taps at the cone's edge stay inside, at most 85°.
+pub fn light_frustum_half_angle(outer_deg: f32) -> f32 {
+    (outer_deg.to_radians() * 1.05 + 0.02).min(85f32.to_radians())
+}
+
+/// Near and far planes of the light's frusta: far just beyond the scene-bounds corner
+/// farthest from the light at `position`.
+fn light_depth_range(scene: &Scene, position: Vec3) -> (f32, f32) {
+    let (lo, hi) = scene.bounds();
+    let extent = if lo.is_finite() && hi.is_finite() {
+        // Farthest bounds corner from the light.
+        let mut far: f32 = 0.0;
+        for i in 0..8 {
+            let corner = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            far = far.max(corner.distance(position));
+        }
+        far
+    } else {
+        1.0
+    };
+    let far = (extent * 1.01).max(1e-6);
+    // Depth precision guard: near is a fixed fraction of far (ratio 1e-3), so the float
+    // depth buffer resolves the same relative depth at every scene scale.
+    let near = far * 1e-3;
+    (near, far)
+}
+
+/// Axes of a point light's cube faces, in layer order (+X −X +Y −Y +Z −Z; `cube_face`
+/// and `cube_face_axis` in shaders/frame.glsl).
+pub const CUBE_FACE_AXES: [Vec3; 6] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+];
+
+/// The cube face (index into `CUBE_FACE_AXES`) that sees direction `d` from a point
+/// light: its major axis, ties to x then y (as `cube_face` in shaders/frame.glsl).
+pub fn cube_face(d: Vec3) -> usize {
+    let a = d.abs();
+    if a.x >= a.y && a.x >= a.z {
+        if d.x >= 0.0 {
+            0
+        } else {
+            1
+        }
+    } else if a.y >= a.z {
+        if d.y >= 0.0 {
+            2
+        } else {
+            3
+        }
+    } else if d.z >= 0.0 {
+        4
+    } else {
+        5
+    }
+}
+
+/// View-projections of a point light's six cube faces: 90° square frusta along
+/// `CUBE_FACE_AXES` from the light's position (up +y for the side faces, +z / −z looking
+/// up / down), with the spot light's near/far rule.
+pub fn cube_face_view_projs(scene: &Scene, position: Vec3) -> [Mat4; 6] {
+    let (near, far) = light_depth_range(scene, position);
+    let mut proj = vulkan::perspective(std::f32::consts::FRAC_PI_2, 1.0, near, far);
+    // Exactly 90°: 1 / tan(π/4) is 1.0000001 in f32, which would leave the faces' frusta
+    // a hair narrower than their cube faces.
+    proj.x_axis.x = 1.0;
+    proj.y_axis.y = proj.y_axis.y.signum();
+    std::array::from_fn(|k| {
+        let up = match k {
+            2 => Vec3::Z,
+            3 => Vec3::NEG_Z,
+            _ => Vec3::Y,
+        };
+        proj * look_to_mat4(position, CUBE_FACE_AXES[k], up)
+    })
+}
+
+/// The light's view-projection and the world size of one shadow-map texel at distance 1
+/// from the light. Spot light: the square frustum enclosing the outer cone; point light:
+/// cube face 0 (`cube_face_view_projs` has all six) and 2 / N.
+pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
+    let Some(light) = scene.lights.first() else {
+        return (Mat4::IDENTITY, 0.0);
+    };
+    let (direction, outer_deg) = match &light.kind {
+        LightKind::Spot {
+            direction,
+            outer_deg,
+            ..
+        } => (direction, outer_deg),
+        LightKind::Point => {
+            let faces = cube_face_view_projs(scene, light.position);
+            return (faces[0], 2.0 / shadow_size as f32);
+        }
+    };
+    let dir = direction.normalize_or(Vec3::NEG_Y);
+    // Any up vector not parallel to the axis.
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    // look_to, not look_at(position + dir): far from the origin, position + dir rounds
+    // back to position in f32 and the view matrix would be NaN.
+    let view = look_to_mat4(light.position, dir, up);
+    let half = light_frustum_half_angle(*outer_deg);
+    let (near, far) = light_depth_range(scene, light.position);
+    let proj = vulkan::perspective(2.0 * half, 1.0, near, far);
+    let texel_world = 2.0 * half.tan() / shadow_size as f32;
+    (proj * view, texel_world)
+}
+
+/// Whether the scene's light renders its shadow map / RSM as `shared::CUBE_FACES` cube
+/// faces: a point light, or (with `WideSpot::Cube`) a spot whose outer half-angle is above
+/// `shared::WIDE_SPOT_DEG`.
+pub fn light_uses_cube(scene: &Scene, s: &Settings) -> bool {
+    match scene.lights.first().map(|l| &l.kind) {
+        Some(LightKind::Point) => true,
+        Some(LightKind::Spot { outer_deg, .. }) => {
+            s.wide_spot == WideSpot::Cube && *outer_deg > shared::WIDE_SPOT_DEG as f32
+        }
+        None => false,
+    }
+}
+
+/// Shadow map / RSM layers for the scene's light: 1 (spot light, or no light) or
+/// `shared::CUBE_FACES` (point light, wide spot: `light_uses_cube`).
+pub fn light_layers(scene: &Scene, s: &Settings) -> u32 {
+    if light_uses_cube(scene, s) {
+        shared::CUBE_FACES
+    } else {
+        1
+    }
+}
+
+/// Angle (radians) between the unit vector `u` and the nearest direction of cube face
+/// `face`'s frustum (0 when `u` lies in it): the nearest point of the face's four edges'
+/// great-circle arcs, in f64.
+pub fn cube_face_angle(u: Vec3, face: usize) -> f64 {
+    let u = u.as_dvec3().normalize_or(glam::DVec3::NEG_Y);
+    let axis = CUBE_FACE_AXES[face].as_dvec3();
+    let (e1, e2) = axis.any_orthonormal_pair();
+    // Inside the face's frustum: the axis component is the largest (|u.e| ≤ u.axis).
+    let along = u.dot(axis);
+    if along > 0.0 && u.dot(e1).abs() <= along && u.dot(e2).abs() <= along {
+        return 0.0;
+    }
+    let corners = [
+        axis - e1 - e2,
+        axis + e1 - e2,
+        axis + e1 + e2,
+        axis - e1 + e2,
+    ]
+    .map(|c| c.normalize());
+    let angle = |a: glam::DVec3| u.dot(a).clamp(-1.0, 1.0).acos();
+    (0..4)
+        .map(|i| {
+            let (a, b) = (corners[i], corners[(i + 1) % 4]);
+            let n = a.cross(b).normalize();
+            let p = u - u.dot(n) * n;
+            // The arc's nearest point is the projection of u onto its plane when that lies
+            // between a and b (and u is not the plane's normal itself).
+            if p.length() > 1e-12 && a.cross(p).dot(n) >= 0.0 && p.cross(b).dot(n) >= 0.0 {
+                u.dot(n).abs().atan2(p.length())
+            } else {
+                angle(a).min(angle(b))
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Bit k set: cube face k is rendered (all six for a point light). A wide spot's face is
+/// skipped when every direction of its frustum is farther from the spot axis than the
+/// outer cone plus a margin: the largest normal offset (2 K t, `direct_light.frag`, as an
+/// angle) and 0.5°, so no receiver inside the cone looks its shadow up in a skipped face.
+/// Skipped faces are not rendered and hold no flux and no occluder (`Rsm::record`).
+pub fn cube_faces_rendered(scene: &Scene, s: &Settings) -> u32 {
+    let all = (1u32 << shared::CUBE_FACES) - 1;
+    match scene.lights.first().map(|l| &l.kind) {
+        Some(LightKind::Spot {
+            direction,
+            outer_deg,
+            ..
+        }) if light_uses_cube(scene, s) => {
+            let dir = direction.normalize_or(Vec3::NEG_Y);
+            let texel = 2.0 / s.shadow_map_size as f64;
+            let margin = 2.0 * s.shadow_normal_offset.max(0.0) as f64 * texel + 0.5f64.to_radians();
+            let limit = (*outer_deg as f64).to_radians() + margin;
+            (0..shared::CUBE_FACES as usize)
+                .filter(|&k| cube_face_angle(dir, k) <= limit)
+                .fold(0, |m, k| m | (1 << k))
+        }
+        _ => all,
+    }
+}

@@ -1,0 +1,84 @@
+//! The frame plan's policy: which passes these settings run, skip or prune, and what the
+//! composite's view reads.
+
+use super::*;
+
+/// The resources the composite shows for the view (what the frame plan keeps alive).
+pub fn view_reads(s: &Settings) -> Vec<&'static str> {
+    match s.view {
+        View::Final => {
+            let mut v = vec!["direct", "albedo"];
+            if s.ao_used() {
+                v.push("ao");
+            }
+            if s.indirect.enabled {
+                v.push("indirect");
+            }
+            v
+        }
+        View::Direct => vec!["direct"],
+        View::Ao => vec!["ao"],
+        View::AoRaw => vec!["ao_raw"],
+        View::Normal => vec!["normal"],
+        View::Depth | View::Position => vec!["position"],
+        View::Albedo => vec!["albedo"],
+        View::RsmFlux => vec!["rsm_flux"],
+        View::RsmNormal => vec!["rsm_normal"],
+        View::RsmPosition => vec!["rsm_position"],
+        View::IndirectLowres => vec!["indirect_lowres"],
+        View::Indirect | View::FallbackMask => vec!["indirect"],
+    }
+}
+
+/// Every pass a frame can have, in recording order, with what these settings make of it:
+/// run, or skipped with the reason (AO off, indirect off, shadows and indirect off, a view
+/// that does not show the pass's outputs). Skipped passes are never recorded; those
+/// skipped by the settings are not allocated either. The renderer adds, per frame, the
+/// light's cache and empty-frustum decisions (`Renderer::last_plan`).
+pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
+    let pass = |decl, off: Option<&'static str>| PlannedPass {
+        decl,
+        status: match off.filter(|_| s.prune) {
+            Some(why) => PassStatus::Skipped(why),
+            None => PassStatus::Run,
+        },
+    };
+    let ind = s.indirect.enabled || !s.prune;
+    let mut v = vec![pass(
+        if ind {
+            passes::rsm::DECL
+        } else {
+            passes::rsm::SHADOW_ONLY_DECL
+        },
+        (!s.shadows && !ind).then_some("shadows and indirect light are off"),
+    )];
+    v.push(pass(passes::gbuffer::DECL, None));
+    v.push(pass(passes::direct_light::DECL, None));
+    let ao_off = if !s.ssao.enabled {
+        Some("SSAO is off")
+    } else if s.ao_unused() {
+        Some("AO darkens only the ambient term (--ao-on ambient), which is 0")
+    } else {
+        None
+    };
+    let ind_off = (!s.indirect.enabled).then_some("indirect light is off");
+    v.push(pass(passes::ssao::DECL, ao_off));
+    v.push(pass(passes::ssao::BLUR_DECL, ao_off));
+    if s.indirect.interpolation && s.indirect.denoise {
+        v.push(pass(passes::indirect::GATHER_RAW_DECL, ind_off));
+        v.push(pass(passes::indirect::DENOISE_DECL, ind_off));
+        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
+        v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
+    } else if s.indirect.interpolation {
+        v.push(pass(passes::indirect::GATHER_DECL, ind_off));
+        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
+        v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
+    } else {
+        v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
+    }
+    if s.prune {
+        prune(&mut v, &view_reads(s), "the view does not show its outputs");
+    }
+    v.push(pass(passes::composite::DECL, None));
+    v
+}

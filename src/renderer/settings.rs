@@ -1,0 +1,229 @@
+//! Render settings: what the CLI, the bench and the tests configure, with their validation.
+
+use super::*;
+
+/// Render settings (what the CLI exposes).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Settings {
+    pub width: u32,
+    pub height: u32,
+    pub shadow_map_size: u32,
+    pub shadows: bool,
+    /// Shadow normal offset: K of the texel-footprint bias in `direct_light.frag`
+    /// (delta = K t d |cos θ a + cos α n|), in shadow-map texels.
+    pub shadow_normal_offset: f32,
+    /// How a spot wider than `shared::WIDE_SPOT_DEG` renders its shadow map and RSM.
+    pub wide_spot: WideSpot,
+    /// Ambient radiance (times albedo) added in the composite.
+    pub ambient: f32,
+    /// Multiplier of the display image before tone mapping (the HDR image is linear).
+    pub exposure: f32,
+    /// Tone mapping of the display image (`bounds_min.w` in the uniforms).
+    pub tonemap: crate::output::Tonemap,
+    pub ssao: SsaoSettings,
+    pub indirect: IndirectSettings,
+    /// Precision of the G-buffer's albedo target.
+    pub albedo: crate::passes::gbuffer::AlbedoFormat,
+    /// Which terms the ambient occlusion darkens in the composite.
+    pub ao_term: crate::passes::composite::AoTerm,
+    /// Which buffer the composite writes.
+    pub view: View,
+    /// Frustum-cull submeshes per view (camera, light faces) by their bounds.
+    pub cull: bool,
+    /// Reuse the shadow map / RSM while the light, the geometry and the RSM settings are
+    /// unchanged (camera-only motion).
+    pub cache_light: bool,
+    /// Screen-space passes return at once on background pixels (off only to measure what
+    /// that saves: the work is then done and discarded, the image is the same).
+    pub skip_background: bool,
+    /// Skip (and do not allocate) passes whose outputs nobody consumes. Off only to check
+    /// that pruning does not change the image: every pass the frame can have is then
+    /// allocated and recorded, and the composite ignores what it does not show.
+    pub prune: bool,
+    /// `--serialize-passes`: submit and wait after every pass, so each pass's time is its
+    /// own (on lavapipe the per-pass split is otherwise not trustworthy; see
+    /// README, "Reading the timings"). Costs a submission per pass; the image is the same.
+    pub serialize_passes: bool,
+}
+
+/// Shadow map / RSM layout of a spot light whose outer half-angle exceeds
+/// `shared::WIDE_SPOT_DEG` (`--wide-spot`; narrower spots always use one map).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+pub enum WideSpot {
+    /// The point light's six cube faces with the cone falloff; faces wholly outside the
+    /// cone are not rendered.
+    #[default]
+    Cube,
+    /// One perspective map enclosing the cone (at most 85° half-angle; the thesis'
+    /// configuration).
+    Single,
+}
+
+/// Buffers `bounce render --view` can write instead of the final image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+pub enum View {
+    Final,
+    Direct,
+    /// Blurred AO.
+    Ao,
+    /// AO before the blur (thesis Fig. 3.4b).
+    AoRaw,
+    Normal,
+    /// Distance to the camera.
+    Depth,
+    Albedo,
+    Position,
+    /// RSM reflected flux (thesis Fig. 3.6), stretched over the image. For a point light
+    /// (this and the other RSM views) the six cube faces as a 3×2 atlas: +X −X +Y on top,
+    /// −Y +Z −Z below.
+    RsmFlux,
+    RsmNormal,
+    RsmPosition,
+    /// Indirect irradiance at the low-resolution samples (thesis Fig. 3.10a).
+    IndirectLowres,
+    /// Indirect irradiance after interpolation and fallback (thesis Fig. 3.10b).
+    Indirect,
+    /// 1 where the interpolation failed and the fallback gathered.
+    FallbackMask,
+}
+
+impl View {
+    pub(crate) fn mode(self) -> u32 {
+        match self {
+            View::Final => shared::VIEW_FINAL,
+            View::Direct => shared::VIEW_DIRECT,
+            View::Ao => shared::VIEW_AO,
+            View::AoRaw => shared::VIEW_AO_RAW,
+            View::Normal => shared::VIEW_NORMAL,
+            View::Depth => shared::VIEW_DEPTH,
+            View::Albedo => shared::VIEW_ALBEDO,
+            View::Position => shared::VIEW_POSITION,
+            View::RsmFlux => shared::VIEW_RSM_FLUX,
+            View::RsmNormal => shared::VIEW_RSM_NORMAL,
+            View::RsmPosition => shared::VIEW_RSM_POSITION,
+            View::IndirectLowres => shared::VIEW_INDIRECT_LOWRES,
+            View::Indirect => shared::VIEW_INDIRECT,
+            View::FallbackMask => shared::VIEW_FALLBACK_MASK,
+        }
+    }
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            width: 512,
+            height: 512,
+            shadow_map_size: 512,
+            shadows: true,
+            // The farthest texel centre a bilinear PCF tap reads.
+            shadow_normal_offset: (shared::PCF_RADIUS + 1) as f32,
+            wide_spot: WideSpot::Cube,
+            ambient: 0.0,
+            exposure: 1.0,
+            tonemap: crate::output::Tonemap::None,
+            ssao: SsaoSettings::default(),
+            indirect: IndirectSettings::default(),
+            albedo: crate::passes::gbuffer::AlbedoFormat::Srgb,
+            ao_term: crate::passes::composite::AoTerm::Ambient,
+            view: View::Final,
+            cull: true,
+            cache_light: true,
+            skip_background: true,
+            prune: true,
+            serialize_passes: false,
+        }
+    }
+}
+
+impl Settings {
+    /// These settings with every technique beyond the thesis off: the thesis' model and
+    /// algorithm (no pixel-light visibility, the fixed pattern, no denoise, the distance
+    /// test, the full-gather fallback, the 2D SSAO blur at full resolution, UNORM albedo,
+    /// AO on every term, one map for every spot): what the renderer did before issues 13
+    /// and 15 (the bench's `before-13` row, with its own base settings).
+    pub fn without_techniques(self) -> Settings {
+        Settings {
+            indirect: self.indirect.clone().without_techniques(),
+            ssao: crate::passes::ssao::SsaoSettings {
+                blur_kernel: crate::passes::ssao::BlurKernel::TwoD,
+                resolution: crate::passes::ssao::AoResolution::Full,
+                ..self.ssao.clone()
+            },
+            albedo: crate::passes::gbuffer::AlbedoFormat::Unorm,
+            ao_term: crate::passes::composite::AoTerm::All,
+            wide_spot: WideSpot::Single,
+            ..self
+        }
+    }
+
+    /// The final image does not use the AO: it darkens only the ambient term
+    /// (`--ao-on ambient`) and there is none. SSAO is then skipped and not allocated.
+    pub fn ao_unused(&self) -> bool {
+        self.ao_term == crate::passes::composite::AoTerm::Ambient
+            && self.ambient == 0.0
+            && self.view == View::Final
+    }
+
+    /// SSAO runs and the composite reads it.
+    pub fn ao_used(&self) -> bool {
+        self.ssao.enabled && !self.ao_unused()
+    }
+
+    /// Reject sizes the device cannot make, with the limit in the message.
+    pub fn validate(&self, ctx: &Context) -> VkResult<()> {
+        let max = ctx.limits().max_image_dimension2_d;
+        let check = |what: &str, v: u32| {
+            if v == 0 || v > max {
+                Err(crate::gpu::VkError::Unsupported(format!(
+                    "{what} = {v} is outside 1..={max} (the device's maxImageDimension2D)"
+                )))
+            } else {
+                Ok(())
+            }
+        };
+        check("width", self.width)?;
+        check("height", self.height)?;
+        check("shadow map size", self.shadow_map_size)?;
+        if !(self.exposure.is_finite() && self.exposure > 0.0) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "exposure = {} must be a positive number",
+                self.exposure
+            )));
+        }
+        let ssao = &self.ssao;
+        if !(4..=shared::MAX_SSAO_SAMPLES).contains(&ssao.samples) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "SSAO samples = {} is outside 4..={}",
+                ssao.samples,
+                shared::MAX_SSAO_SAMPLES
+            )));
+        }
+        if let Some(r) = ssao.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(crate::gpu::VkError::Unsupported(format!(
+                    "SSAO radius = {r} must be a positive number"
+                )));
+            }
+        }
+        self.indirect
+            .validate()
+            .map_err(crate::gpu::VkError::Unsupported)?;
+        if !(self.ambient.is_finite() && self.ambient >= 0.0) {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "ambient = {} must be a non-negative number",
+                self.ambient
+            )));
+        }
+        Ok(())
+    }
+}
