@@ -262,20 +262,14 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     };
     // Hand-written conclusions kept beside the results (`conclusions.md`) follow the
     // error budget's numbers, so they are read, not generated; `beyond-thesis.md` (issue
-    // 13's techniques, from their own bench run: scripts/technique_table.py) follows them.
-    for extra in ["conclusions.md", "beyond-thesis.md"] {
+    // 13's techniques, from their own bench run: scripts/technique_table.py) follows them,
+    // then the frame-plan and speed measurements (`bounce bench --plan|--speed --out DIR`).
+    for extra in ["conclusions.md", "beyond-thesis.md", "plan.md", "speed.md"] {
         if let Ok(c) = std::fs::read_to_string(dir.join(extra)) {
             if has_table {
                 text += "\n";
                 text += &c;
             }
-        }
-    }
-    // The frame-plan measurements (`bounce bench --plan --out DIR`) join the results.
-    if let Ok(plan) = std::fs::read_to_string(dir.join("plan.md")) {
-        if has_table {
-            text += "\n";
-            text += &plan;
         }
     }
     std::fs::write(&md, text).with_context(|| format!("cannot write {}", md.display()))?;
