@@ -4,17 +4,22 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
     FrameUniforms frame;
 };
 
-// The camera's view-projection read through a column index that is 0 at run time
-// (frame.technique2.w) but unknown to the compiler. Lavapipe (Mesa 22.3) inlines UBO
-// values that it finds in branch conditions into the shader and, while inlining pays,
-// re-inlines and recompiles at every dispatch after the UBO changed (the disk cache
-// hides this only while the values repeat). Read with constant offsets, the view_proj
-// loads of the indirect passes' visibility march (indirect_common.glsl,
-// behind_camera_surface) were inlined: every frame of a moving camera recompiled the
-// gather and the fallback, 1.5-2 s each (tests/stress.rs, ten_thousand_frames_...).
-// A dynamic offset is never inlined; on a GPU it is one uniform address computation.
+// frame_zero(): 0 at run time (frame.technique2.w) but unknown to the compiler, as an
+// index that keeps a load from being inlined. Lavapipe (Mesa 22.3) inlines uniform-buffer
+// and push-constant values that it finds in branch conditions and loop bounds into the
+// shader and, while inlining pays, re-inlines and recompiles at every dispatch after they
+// changed (its disk cache hides this only while the values repeat). Read with constant
+// offsets, the view_proj loads of the indirect passes' visibility march
+// (indirect_common.glsl, behind_camera_surface) were inlined: every frame of a moving
+// camera recompiled the gather and the fallback, 1.5-2 s each (tests/stress.rs,
+// a_moving_camera_compiles_no_new_shader_variants). A dynamic offset is never inlined;
+// on a GPU it is one uniform address computation.
+int frame_zero() {
+    return int(frame.technique2.w);
+}
+
 mat4 camera_view_proj() {
-    int k = int(frame.technique2.w);
+    int k = frame_zero();
     return mat4(frame.view_proj[k], frame.view_proj[k + 1], frame.view_proj[k + 2],
                 frame.view_proj[k + 3]);
 }

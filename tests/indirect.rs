@@ -212,11 +212,11 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
         }
         errors.push(worst);
     }
-    // Measured under 2 % before the merges of issue 13; since them the exact model is
-    // 2.87 % low at every test point alike (a constant factor: some flux normalisation
-    // moved; not isolated yet, noted in issue 13). The bound follows the measurement.
+    // Measured 1.10 % at every test point. (2.87 % for a while: llvmpipe's loop limit cut
+    // the exact model's bands once the visibility march was compiled into the texel sum,
+    // even with visibility off; Indirect::exact now counts it.)
     assert!(
-        errors[1] < 0.035,
+        errors[1] < 0.02,
         "RSM 256: worst relative error {}",
         errors[1]
     );
@@ -308,11 +308,8 @@ fn exact_model_is_independent_of_rsm_resolution() {
     // all-geometry figure also guards the footprint's on-the-plane tolerance: without it
     // the tall box's faces received light from their own texels (15.8 %).
     assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
-    // Since the merges of issue 13 (wide cones: bf85224) the all-geometry figure is 5.59 %
-    // (away from creases unchanged, 1.39 %): the difference sits on crease pixels. The
-    // cause is not isolated yet (candidate: the light pass's constant depth bias, 1 -> 4
-    // units); the bound follows the measurement until it is.
-    assert!(all.rel_rmse < 0.07, "all geometry: {all}");
+    // (5.59 % for a while: the loop limit of Indirect::exact, see above.)
+    assert!(all.rel_rmse < 0.03, "all geometry: {all}");
     finish(ctx);
 }
 

@@ -267,11 +267,7 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
         faces_checked += 1;
         let (fa, fb) = (mean_red(&a.exact, &m), mean_red(&b.exact, &m));
         eprintln!("  receivers in face {f} ({n} px): {fa:.5} vs {fb:.5}");
-        // Within 3 % per face: measured 0.1-1.4 % on five faces and 2.65 % on face 5
-        // since the wide-cone merge (bf85224: a constant depth bias of 4 units in the
-        // light pass, which moves crease texels at RSM 64²; not isolated further). The
-        // total above stays within 2 %.
-        assert!((fa - fb).abs() / fb < 0.03, "face {f}: {fa} vs {fb}");
+        assert!((fa - fb).abs() / fb < 0.02, "face {f}: {fa} vs {fb}");
     }
     assert!(
         faces_checked >= 4,

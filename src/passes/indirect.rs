@@ -819,14 +819,17 @@ impl Indirect {
         // Bands of RSM rows (the layers stacked: layers × N rows): at most
         // EXACT_LOOP_BUDGET texels per invocation and dispatch (see indirect_exact.comp
         // for why).
-        // With pixel-light visibility every texel runs the march too (up to
-        // `visibility_steps` iterations of a nested loop), and llvmpipe's limit counts
-        // those iterations as well: the band shrinks by that factor (without it the exact
-        // model lost most of its sum above RSM 128², 0.09 instead of 0.17 mean irradiance
-        // at RSM 256; tests/indirect_techniques.rs provokes it).
+        // llvmpipe's limit counts more than the texel loop's own iterations: the
+        // visibility march compiled into each texel's sum (vpl_irradiance) counts at
+        // least once per texel even when it does not run (visibility off: the band of
+        // 32768 texels lost 2.87 % of every sum at RSM 256, and the RSM 128 / 512 test
+        // rose from 2.61 to 5.59 %; tests/indirect.rs), and up to `visibility_steps`
+        // times when it does (without that the exact model lost most of its sum above
+        // RSM 128², 0.09 instead of 0.17 mean irradiance at RSM 256;
+        // tests/indirect_techniques.rs). The band shrinks by 1 + those iterations.
         let n = self.rsm_size;
         let total_rows = n * self.rsm_layers;
-        let per_texel = match self.settings.visibility {
+        let per_texel = 1 + match self.settings.visibility {
             Visibility::Off => 1,
             _ => self.settings.visibility_steps.max(1),
         };
