@@ -6,6 +6,27 @@
 //! `output` writes images and timing reports; `app` is the headless runner the CLI uses;
 //! `mitsuba` writes a scene for Mitsuba 3 (the cross-check of `reference`).
 
+/// An enum setting: copyable, comparable, (de)serialized, a clap value, with a `#[default]`
+/// variant (the derive list every such enum shares, in one place).
+#[macro_export]
+macro_rules! setting_enum {
+    ($(#[$meta:meta])* pub enum $name:ident $body:tt) => {
+        $(#[$meta])*
+        #[derive(
+            Clone,
+            Copy,
+            Debug,
+            Default,
+            PartialEq,
+            Eq,
+            serde::Serialize,
+            serde::Deserialize,
+            clap::ValueEnum,
+        )]
+        pub enum $name $body
+    };
+}
+
 pub mod app;
 pub mod bench;
 pub mod compare;

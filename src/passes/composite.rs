@@ -35,27 +35,18 @@ pub const DECL: PassDecl = PassDecl {
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
-/// Which terms SSAO darkens (`--ao-on`). The thesis multiplies the whole indirect term by
-/// AO: final = direct + albedo · (E/π + ambient) · AO. Once the pixel lights have
-/// visibility (`--visibility rsm`), their occlusion is already in E, and AO on it counts
-/// the same occlusion twice.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-pub enum AoTerm {
-    /// AO on the indirect and the ambient term (the thesis).
-    #[default]
-    All,
-    /// AO on the ambient term only: final = direct + albedo · (E/π + ambient · AO).
-    Ambient,
+crate::setting_enum! {
+    /// Which terms SSAO darkens (`--ao-on`). The thesis multiplies the whole indirect term by
+    /// AO: final = direct + albedo · (E/π + ambient) · AO. Once the pixel lights have
+    /// visibility (`--visibility rsm`), their occlusion is already in E, and AO on it counts
+    /// the same occlusion twice.
+    pub enum AoTerm {
+        /// AO on the indirect and the ambient term (the thesis).
+        #[default]
+        All,
+        /// AO on the ambient term only: final = direct + albedo · (E/π + ambient · AO).
+        Ambient,
+    }
 }
 
 pub struct Composite {

@@ -19,31 +19,22 @@ pub const DECL: PassDecl = PassDecl {
 
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
-/// The albedo target's precision (`--albedo`). Albedo is linear reflectance; 8-bit UNORM
-/// (the thesis-era default) quantizes it in linear steps of 1/255, so dark channels
-/// (ρ ≈ 0.02–0.05, the saturated walls' minor channels) are off by up to 1/510 absolute,
-/// 1–25 % relative, and every one of them rounds the same way per material. sRGB stores
-/// perceptual steps (≈ 0.0003 at ρ = 0.02); 16-bit float is exact to 2⁻¹¹ relative.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-pub enum AlbedoFormat {
-    /// R8G8B8A8_UNORM: linear 8-bit.
-    #[default]
-    Unorm,
-    /// R8G8B8A8_SRGB: 8-bit with the sRGB curve (encoded by the attachment write, decoded
-    /// by every read).
-    Srgb,
-    /// R16G16B16A16_SFLOAT.
-    F16,
+crate::setting_enum! {
+    /// The albedo target's precision (`--albedo`). Albedo is linear reflectance; 8-bit UNORM
+    /// (the thesis-era default) quantizes it in linear steps of 1/255, so dark channels
+    /// (ρ ≈ 0.02–0.05, the saturated walls' minor channels) are off by up to 1/510 absolute,
+    /// 1–25 % relative, and every one of them rounds the same way per material. sRGB stores
+    /// perceptual steps (≈ 0.0003 at ρ = 0.02); 16-bit float is exact to 2⁻¹¹ relative.
+    pub enum AlbedoFormat {
+        /// R8G8B8A8_UNORM: linear 8-bit.
+        #[default]
+        Unorm,
+        /// R8G8B8A8_SRGB: 8-bit with the sRGB curve (encoded by the attachment write, decoded
+        /// by every read).
+        Srgb,
+        /// R16G16B16A16_SFLOAT.
+        F16,
+    }
 }
 
 impl AlbedoFormat {

@@ -93,30 +93,21 @@ pub enum Weights {
     Unbiased,
 }
 
-/// Visibility of the pixel lights (beyond the thesis, issue 13; the thesis has none, so
-/// light leaks through objects).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-pub enum Visibility {
-    /// No visibility (the thesis, Eq. 1).
-    #[default]
-    Off,
-    /// March the segment from the pixel light to the receiver through the RSM: a point of
-    /// it that lies behind the surface the light sees there (by less than the thickness)
-    /// is inside an object, and the pixel light is hidden.
-    Rsm,
-    /// As `Rsm`, and the point must also lie behind the surface the camera sees at its
-    /// pixel (the G-buffer): air hidden from the light is mostly visible to the camera.
-    RsmCamera,
+crate::setting_enum! {
+    /// Visibility of the pixel lights (beyond the thesis, issue 13; the thesis has none, so
+    /// light leaks through objects).
+    pub enum Visibility {
+        /// No visibility (the thesis, Eq. 1).
+        #[default]
+        Off,
+        /// March the segment from the pixel light to the receiver through the RSM: a point of
+        /// it that lies behind the surface the light sees there (by less than the thickness)
+        /// is inside an object, and the pixel light is hidden.
+        Rsm,
+        /// As `Rsm`, and the point must also lie behind the surface the camera sees at its
+        /// pixel (the G-buffer): air hidden from the light is mostly visible to the camera.
+        RsmCamera,
+    }
 }
 
 /// What the interpolation does for a pixel none of whose four low-res samples is usable.
@@ -167,28 +158,19 @@ pub struct IndirectSettings {
     pub fallback: Fallback,
 }
 
-/// The interpolation's position test (`--interp-test`).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-pub enum InterpTest {
-    /// Within `position_threshold` low-res spacings (the thesis).
-    #[default]
-    Distance,
-    /// On the pixel's tangent plane (within half that), within that widened by 1/cos of
-    /// the angle to the view ray (at most 4×), and a pixel whose accepted samples carry
-    /// less than half its bilinear weight goes to the fallback: walls seen at grazing
-    /// angles keep all four samples instead of one column (no streaks), creases still
-    /// fall back.
-    Plane,
+crate::setting_enum! {
+    /// The interpolation's position test (`--interp-test`).
+    pub enum InterpTest {
+        /// Within `position_threshold` low-res spacings (the thesis).
+        #[default]
+        Distance,
+        /// On the pixel's tangent plane (within half that), within that widened by 1/cos of
+        /// the angle to the view ray (at most 4×), and a pixel whose accepted samples carry
+        /// less than half its bilinear weight goes to the fallback: walls seen at grazing
+        /// angles keep all four samples instead of one column (no streaks), creases still
+        /// fall back.
+        Plane,
+    }
 }
 
 impl Default for IndirectSettings {

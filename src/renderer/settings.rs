@@ -46,27 +46,18 @@ pub struct Settings {
     pub serialize_passes: bool,
 }
 
-/// Shadow map / RSM layout of a spot light whose outer half-angle exceeds
-/// `shared::WIDE_SPOT_DEG` (`--wide-spot`; narrower spots always use one map).
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    Default,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-pub enum WideSpot {
-    /// The point light's six cube faces with the cone falloff; faces wholly outside the
-    /// cone are not rendered.
-    #[default]
-    Cube,
-    /// One perspective map enclosing the cone (at most 85° half-angle; the thesis'
-    /// configuration).
-    Single,
+crate::setting_enum! {
+    /// Shadow map / RSM layout of a spot light whose outer half-angle exceeds
+    /// `shared::WIDE_SPOT_DEG` (`--wide-spot`; narrower spots always use one map).
+    pub enum WideSpot {
+        /// The point light's six cube faces with the cone falloff; faces wholly outside the
+        /// cone are not rendered.
+        #[default]
+        Cube,
+        /// One perspective map enclosing the cone (at most 85° half-angle; the thesis'
+        /// configuration).
+        Single,
+    }
 }
 
 /// Buffers `bounce render --view` can write instead of the final image.
