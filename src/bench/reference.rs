@@ -27,6 +27,10 @@ use std::sync::Arc;
 
 /// Bump when what a reference means changes (invalidates every cached file).
 pub const REFERENCE_VERSION: u32 = 1;
+/// Version of the exact model's banding (`Indirect::exact`), part of the exact-indirect
+/// key: 2 since the band budget counts the visibility march (before, llvmpipe's loop
+/// limit cut a few per cent of every sum, so those cached references are not reused).
+pub const EXACT_BANDS_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"BNCREF01";
 
 /// FNV-1a, 64 bit: stable across Rust versions and platforms (unlike `DefaultHasher`).
@@ -309,7 +313,7 @@ impl ReferenceCache {
     /// The exact-indirect key for `scene` at `settings`' resolution, RSM size and shadows.
     pub fn indirect_key(scene: &Scene, settings: &Settings) -> String {
         format!(
-            "indirect v{REFERENCE_VERSION} scene {:016x} shaders {:016x} {}x{} rsm {} shadows {} offset {:08x} layers {}",
+            "indirect v{REFERENCE_VERSION}.{EXACT_BANDS_VERSION} scene {:016x} shaders {:016x} {}x{} rsm {} shadows {} offset {:08x} layers {}",
             scene_hash(scene),
             shader_hash(),
             settings.width,
