@@ -460,9 +460,15 @@ impl Indirect {
                 vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
                 MemoryLocation::GpuOnly,
             )?);
+            // Only the header (whose counters the stats copy reads and ignores) unless
+            // the hierarchical fallback runs: 3.6 MiB at 512² otherwise unused.
+            let hier_uints = match settings.fallback {
+                Fallback::Hierarchical => hier_layout(extent.width, extent.height).0,
+                Fallback::Gather => shared::HIER_HEADER as u64,
+            };
             b.buffer(ctx.create_buffer(
                 "fallback hierarchy",
-                hier_layout(extent.width, extent.height).0 * 4,
+                hier_uints * 4,
                 vk::BufferUsageFlags::STORAGE_BUFFER
                     | vk::BufferUsageFlags::INDIRECT_BUFFER
                     | vk::BufferUsageFlags::TRANSFER_DST
