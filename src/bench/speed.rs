@@ -167,8 +167,8 @@ pub fn measure(
     rounds: u32,
 ) -> Result<Vec<SpeedRow>> {
     let specs = rows(width, height);
-    type Acc = (Vec<f64>, Vec<f64>, BTreeMap<String, Vec<f64>>, f64);
-    let mut acc: Vec<Acc> = vec![Default::default(); specs.len()];
+    // Per row: the rounds' medians (frame, wall, per pass) and the fallback fraction.
+    let mut acc: Vec<Timing> = vec![Default::default(); specs.len()];
     for round in 0..rounds {
         for (k, (name, _, s)) in specs.iter().enumerate() {
             eprintln!(
