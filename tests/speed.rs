@@ -48,24 +48,11 @@ fn serialized_passes_render_the_same_image_with_a_cpu_time_per_pass() {
             assert!(ms.is_some_and(|v| v > 0.0), "{}: {ms:?}", p.name);
         }
     }
-    // Each submission waited on, so the per-pass GPU time cannot exceed its CPU time by
-    // more than the timestamp's placement (a generous 1 ms + 50 %).
-    for p in serial
-        .stats
-        .passes
-        .iter()
-        .filter(|p| p.serial_cpu_ms.is_some())
-    {
-        let cpu = p.serial_cpu_ms.unwrap();
-        if p.name != "direct_light" {
-            assert!(
-                p.median_ms <= 1.5 * cpu + 1.0,
-                "{}: GPU {} vs CPU {cpu}",
-                p.name,
-                p.median_ms
-            );
-        }
-    }
+    // No comparison of the two clocks here: on lavapipe a pass's GPU time runs from the
+    // previous pass's end timestamp (see GpuTimer::results), which in serialized mode lies
+    // in the previous submission, so it includes the host's wait, recording and submit in
+    // between. Under CPU load that gap alone read 2.6 ms against a 0.8 ms pass (CI, stop
+    // 20). Which column to trust where is a benchmark matter (README "Reading the timings").
     finish(ctx);
 }
 
