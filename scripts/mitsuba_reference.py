@@ -21,7 +21,7 @@ compare: rel RMSE (RMSE / RMS of the Mitsuba image, all channels) and mean ratio
 Mitsuba images, on both masks, next to the noise of both references.
 
     python3 scripts/mitsuba_reference.py render /tmp/mi-default --spp 4096
-    bounce reference groundtruth --ambient 0 --width 256 --height 256 --spp 8192 \
+    bounce reference groundtruth --width 256 --height 256 --spp 8192 \
         --pixel-filter box --exr gt.exr > gt.log
     python3 scripts/mitsuba_reference.py compare /tmp/mi-default/mi gt.exr --gt-log gt.log
 """

@@ -16,5 +16,5 @@ $b render "${common[@]}" "${before[@]}" --view indirect --exposure 4 --out "$d/b
 $b render "${common[@]}" --out "$d/after-final.png" >/dev/null
 $b render "${common[@]}" --view indirect --exposure 4 --out "$d/after-indirect.png" >/dev/null
 [ -f "$d/gt.irradiance.exr" ] || $b reference groundtruth --scene "$scene" --width "$size" \
-    --height "$size" --spp "$spp" --exr "$d/gt.exr" --out "$d/gt.png" >/dev/null
+    --height "$size" --spp "$spp" --exr "$d/gt.exr" >/dev/null
 python3 scripts/strips.py "$d" "$scene" "docs/strip-$scene.png"

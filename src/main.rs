@@ -87,7 +87,15 @@ enum ReferenceCommand {
 #[derive(Args)]
 struct ReferenceAoArgs {
     #[command(flatten)]
-    render: RenderArgs,
+    scene: SceneArgs,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    out: OutputArgs,
+    /// World-space radius, as SSAO's `--ssao-radius` (default: 10 % of the scene's
+    /// bounding-box diagonal).
+    #[arg(long, allow_negative_numbers = true)]
+    ssao_radius: Option<f32>,
     /// Cosine-weighted rays per pixel.
     #[arg(long, default_value_t = 256)]
     rays: u32,
@@ -99,7 +107,19 @@ struct ReferenceAoArgs {
 #[derive(Args)]
 struct ReferenceIndirectArgs {
     #[command(flatten)]
-    render: RenderArgs,
+    scene: SceneArgs,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    display: DisplayArgs,
+    #[command(flatten)]
+    technique: TechniqueArgs,
+    /// The exact irradiance as OpenEXR (a .png name is written as .exr), with PNG
+    /// previews of the exact and the sampled result beside it.
+    #[arg(long, default_value = "out.exr")]
+    out: PathBuf,
+    #[command(flatten)]
+    device: DeviceArgs,
     /// Pixels per tile edge (one GPU submission per tile).
     #[arg(long, default_value_t = 32)]
     tile: u32,
@@ -108,7 +128,15 @@ struct ReferenceIndirectArgs {
 #[derive(Args)]
 struct ReferenceGtArgs {
     #[command(flatten)]
-    render: RenderArgs,
+    scene: SceneArgs,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    display: DisplayArgs,
+    /// The final radiance (OpenEXR); NAME.direct.exr, NAME.indirect.exr,
+    /// NAME.irradiance.exr and a PNG preview (exposure, tone mapping) go beside it.
+    #[arg(long, default_value = "out.exr")]
+    exr: PathBuf,
     /// Samples per pixel (bounce paths; split into two halves for the noise estimate).
     #[arg(long, default_value_t = 1024, allow_negative_numbers = true)]
     spp: u32,
@@ -139,10 +167,20 @@ struct CompareArgs {
 
 #[derive(Args)]
 struct ViewArgs {
-    /// The frame settings of `render` (--width/--height: the initial window size; the
-    /// render resolution follows the window). --out/--exr/--stats/--frames are unused.
     #[command(flatten)]
-    render: RenderArgs,
+    scene: SceneArgs,
+    // The window's initial size (the render resolution follows the window).
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    display: DisplayArgs,
+    #[command(flatten)]
+    technique: TechniqueArgs,
+    /// The buffer shown at start (V / Shift+V cycle through them).
+    #[arg(long, value_enum, default_value = "final")]
+    view: View,
+    #[command(flatten)]
+    device: DeviceArgs,
     /// Present without vsync (MAILBOX, else IMMEDIATE) for profiling; default FIFO.
     #[arg(long)]
     no_vsync: bool,
@@ -151,15 +189,19 @@ struct ViewArgs {
     script: Option<PathBuf>,
 }
 
-#[derive(Args)]
+#[derive(Args, Clone)]
 struct DeviceArgs {
-    /// Pick the first device whose name contains this (case-insensitive).
+    /// Pick the first Vulkan device whose name contains this (case-insensitive).
     #[arg(long)]
     device: Option<String>,
 }
 
+// The flags come in groups, and each verb flattens only the groups it uses, so that a flag
+// a verb would ignore is a usage error (`bounce view --out x.png` is rejected by clap).
+
+/// Which scene, where its models are, at what scale.
 #[derive(Args, Clone)]
-struct RenderArgs {
+struct SceneArgs {
     /// `default` (the built-in three-colour room), a .toml, .gltf, .glb or .obj file, or
     /// the name of a file in scenes/ (`bunny` → scenes/bunny.toml).
     #[arg(long, default_value = "default")]
@@ -167,29 +209,49 @@ struct RenderArgs {
     /// Root for `@assets/...` model paths in scene files.
     #[arg(long)]
     assets: Option<PathBuf>,
+    /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    scale: f32,
+}
+
+/// The image size.
+#[derive(Args, Clone)]
+struct SizeArgs {
     /// Image width in pixels.
     #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     width: u32,
     /// Image height in pixels.
     #[arg(long, default_value_t = 512, allow_negative_numbers = true)]
     height: u32,
-    /// The image; its extension picks the format: .png = the sRGB display image
-    /// (exposure, tone mapping), .exr = the linear HDR image.
-    #[arg(long, default_value = "out.png")]
-    out: PathBuf,
-    /// Also the linear HDR image as OpenEXR (must end in .exr).
-    #[arg(long)]
-    exr: Option<PathBuf>,
-    /// Per-pass timings and run facts as JSON (docs/stats-format.md); `-` writes it to
-    /// stdout (the timing table then goes to stderr).
-    #[arg(long)]
-    stats: Option<PathBuf>,
-    /// Frames to render; timings are medians over frames after the first.
-    #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
-    frames: u32,
-    /// Pick the first Vulkan device whose name contains this (case-insensitive).
-    #[arg(long)]
-    device: Option<String>,
+}
+
+/// How the display (PNG, window) image is made from the linear one.
+#[derive(Args, Clone)]
+struct DisplayArgs {
+    /// Exposure multiplier of the display (PNG) image, before tone mapping; the HDR
+    /// (EXR) image stays linear. Default: the scene file's `[display] exposure`, else 1.
+    #[arg(long, allow_negative_numbers = true)]
+    exposure: Option<f32>,
+    /// Tone mapping of the display image: none (clamp; for measurement), reinhard or
+    /// aces. Default: the scene file's `[display] tonemap`, else none.
+    #[arg(long, value_enum)]
+    tonemap: Option<bounce::output::Tonemap>,
+}
+
+impl DisplayArgs {
+    /// The flag, else the scene file's `[display] exposure`, else 1.
+    fn exposure_or(&self, display: bounce::scene::Display) -> f32 {
+        self.exposure.or(display.exposure).unwrap_or(1.0)
+    }
+    /// The flag, else the scene file's `[display] tonemap`, else none.
+    fn tonemap_or(&self, display: bounce::scene::Display) -> bounce::output::Tonemap {
+        self.tonemap.or(display.tonemap).unwrap_or_default()
+    }
+}
+
+/// The frame's settings: the techniques and their parameters (become `Settings`).
+#[derive(Args, Clone)]
+struct TechniqueArgs {
     /// Shadow map / reflective shadow map resolution (square).
     #[arg(
         long = "rsm-size",
@@ -266,14 +328,6 @@ struct RenderArgs {
     /// Ambient radiance added as albedo · ambient.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     ambient: f32,
-    /// Exposure multiplier of the display (PNG) image, before tone mapping; the HDR
-    /// (EXR) image stays linear. Default: the scene file's `[display] exposure`, else 1.
-    #[arg(long, allow_negative_numbers = true)]
-    exposure: Option<f32>,
-    /// Tone mapping of the display image: none (clamp; for measurement), reinhard or
-    /// aces. Default: the scene file's `[display] tonemap`, else none.
-    #[arg(long, value_enum)]
-    tonemap: Option<bounce::output::Tonemap>,
     /// SSAO samples per pixel (4-64).
     #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
     ssao_samples: u32,
@@ -286,20 +340,6 @@ struct RenderArgs {
     /// No ambient occlusion (no SSAO passes or targets).
     #[arg(long)]
     no_ssao: bool,
-    /// Write this buffer instead of the final image.
-    #[arg(long, value_enum, default_value = "final")]
-    view: View,
-    /// Long-run check: after a warm-up of min(100, frames/10) frames, resident memory and
-    /// gpu-allocator's allocations must stay flat (≤ 16 MiB growth, same allocation count).
-    #[arg(long)]
-    check_leaks: bool,
-    /// Uniform scale of the whole scene (camera, light and geometry), for stress tests.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    scale: f32,
-    /// Camera path: orbit the camera about its target by this many degrees over the
-    /// frames (camera-only motion; the shadow map and RSM are reused).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    orbit: f32,
     /// Re-render the shadow map and RSM every frame even when the light, the geometry and
     /// the RSM settings are unchanged.
     #[arg(long)]
@@ -334,6 +374,52 @@ struct RenderArgs {
     /// once.
     #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
     fallback: bounce::passes::indirect::Fallback,
+}
+
+/// The image files written.
+#[derive(Args, Clone)]
+struct OutputArgs {
+    /// The image; its extension picks the format: .png = the sRGB display image
+    /// (exposure, tone mapping), .exr = the linear HDR image.
+    #[arg(long, default_value = "out.png")]
+    out: PathBuf,
+    /// Also the linear HDR image as OpenEXR (must end in .exr).
+    #[arg(long)]
+    exr: Option<PathBuf>,
+}
+
+#[derive(Args, Clone)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[command(flatten)]
+    size: SizeArgs,
+    #[command(flatten)]
+    display: DisplayArgs,
+    #[command(flatten)]
+    technique: TechniqueArgs,
+    /// Write this buffer instead of the final image.
+    #[arg(long, value_enum, default_value = "final")]
+    view: View,
+    #[command(flatten)]
+    out: OutputArgs,
+    /// Per-pass timings and run facts as JSON (docs/stats-format.md); `-` writes it to
+    /// stdout (the timing table then goes to stderr).
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// Frames to render; timings are medians over frames after the first.
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
+    frames: u32,
+    /// Long-run check: after a warm-up of min(100, frames/10) frames, resident memory and
+    /// gpu-allocator's allocations must stay flat (≤ 16 MiB growth, same allocation count).
+    #[arg(long)]
+    check_leaks: bool,
+    /// Camera path: orbit the camera about its target by this many degrees over the
+    /// frames (camera-only motion; the shadow map and RSM are reused).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    orbit: f32,
+    #[command(flatten)]
+    device: DeviceArgs,
 }
 
 /// "1/8" → 8, "1" → 1.
@@ -410,7 +496,7 @@ fn log_plan(settings: &Settings) {
 }
 
 /// The scene and its file's display settings (`[display]`).
-fn scene_of(a: &RenderArgs) -> Result<(Scene, bounce::scene::Display)> {
+fn scene_of(a: &SceneArgs) -> Result<(Scene, bounce::scene::Display)> {
     if !(a.scale.is_finite() && a.scale > 0.0) {
         bail!("--scale = {} must be a positive number", a.scale);
     }
@@ -436,20 +522,27 @@ fn scene_of(a: &RenderArgs) -> Result<(Scene, bounce::scene::Display)> {
 }
 
 /// The settings from the flags; exposure and tone mapping fall back to the scene file's.
-fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
+fn settings_of(
+    scene: &SceneArgs,
+    size: &SizeArgs,
+    shown: &DisplayArgs,
+    a: &TechniqueArgs,
+    view: View,
+    display: bounce::scene::Display,
+) -> Settings {
     Settings {
-        width: a.width,
-        height: a.height,
+        width: size.width,
+        height: size.height,
         shadow_map_size: a.rsm_size,
         shadows: !a.no_shadows,
         wide_spot: a.wide_spot,
         ambient: a.ambient,
-        exposure: a.exposure.or(display.exposure).unwrap_or(1.0),
-        tonemap: a.tonemap.or(display.tonemap).unwrap_or_default(),
+        exposure: shown.exposure_or(display),
+        tonemap: shown.tonemap_or(display),
         ssao: SsaoSettings {
             enabled: !a.no_ssao,
             samples: a.ssao_samples,
-            radius: a.ssao_radius.map(|r| r * a.scale),
+            radius: a.ssao_radius.map(|r| r * scene.scale),
             blur: a.ssao_blur,
             blur_kernel: a.ssao_blur_kernel,
             resolution: a.ssao_res,
@@ -475,7 +568,7 @@ fn settings_of(a: &RenderArgs, display: bounce::scene::Display) -> Settings {
         },
         albedo: a.albedo,
         ao_term: a.ao_on,
-        view: a.view,
+        view,
         cull: !a.no_culling,
         cache_light: !a.no_light_cache,
         skip_background: !a.no_background_skip,
@@ -506,7 +599,7 @@ fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
 
 /// Checks the outputs of `render`-like commands before any work: formats from the
 /// extensions, writable directories, no path given twice.
-fn check_render_outputs(a: &RenderArgs) -> Result<()> {
+fn check_render_outputs(a: &OutputArgs, stats: Option<&PathBuf>) -> Result<()> {
     bounce::output::ImageFormat::of("--out", &a.out)?;
     if let Some(exr) = &a.exr {
         if bounce::output::ImageFormat::of("--exr", exr)? != bounce::output::ImageFormat::Exr {
@@ -520,24 +613,24 @@ fn check_render_outputs(a: &RenderArgs) -> Result<()> {
     if let Some(p) = &a.exr {
         outputs.push(("--exr", p));
     }
-    if let Some(p) = &a.stats {
+    if let Some(p) = stats {
         outputs.push(("--stats", p));
     }
     bounce::output::check_outputs(&outputs)
 }
 
 fn render(a: RenderArgs) -> Result<()> {
-    check_render_outputs(&a)?;
-    let (scene, display) = scene_of(&a)?;
-    let settings = settings_of(&a, display);
-    let ctx = context(a.device.clone())?;
+    check_render_outputs(&a.out, a.stats.as_ref())?;
+    let (scene, display) = scene_of(&a.scene)?;
+    let settings = settings_of(&a.scene, &a.size, &a.display, &a.technique, a.view, display);
+    let ctx = context(a.device.device.clone())?;
     settings.validate(&ctx)?;
     eprintln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,
         scene.triangle_count(),
-        a.width,
-        a.height,
+        a.size.width,
+        a.size.height,
         ctx.info.name,
         a.frames
     );
@@ -586,14 +679,14 @@ fn render(a: RenderArgs) -> Result<()> {
         r.stats.frame_wall_ms
     );
     bounce::output::write_image(
-        &a.out,
+        &a.out.out,
         r.images.width,
         r.images.height,
         &r.images.ldr,
         &r.images.hdr,
     )?;
-    eprintln!("wrote {}", a.out.display());
-    if let Some(exr) = &a.exr {
+    eprintln!("wrote {}", a.out.out.display());
+    if let Some(exr) = &a.out.exr {
         bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
         eprintln!("wrote {}", exr.display());
     }
@@ -615,7 +708,7 @@ fn render(a: RenderArgs) -> Result<()> {
 }
 
 /// The CPU references allocate per pixel on the host: the same size limit as the GPU's.
-fn check_reference_size(r: &RenderArgs) -> Result<()> {
+fn check_reference_size(r: &SizeArgs) -> Result<()> {
     if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
         bail!(
             "--width/--height = {}x{} must be within 1..=16384",
@@ -627,10 +720,11 @@ fn check_reference_size(r: &RenderArgs) -> Result<()> {
 }
 
 fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
-    let r = &a.render;
-    check_render_outputs(r)?;
-    let (scene, display) = scene_of(r)?;
-    let settings = settings_of(r, display);
+    let r = &a.size;
+    check_render_outputs(&a.out, None)?;
+    let (scene, _) = scene_of(&a.scene)?;
+    let mut settings = Settings::default();
+    settings.ssao.radius = a.ssao_radius.map(|v| v * a.scene.scale);
     let params = bounce::reference::ao::AoParams {
         radius: bounce::renderer::ssao_radius(&scene, &settings),
         rays_per_pixel: a.rays,
@@ -650,9 +744,9 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let ao = bounce::reference::ao::reference_ao(&scene, r.width, r.height, &params, true);
     eprintln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
-    bounce::compare::write_ao_images(&r.out, r.width, r.height, &ao)?;
-    eprintln!("wrote {}", r.out.display());
-    if let Some(exr) = &r.exr {
+    bounce::compare::write_ao_images(&a.out.out, r.width, r.height, &ao)?;
+    eprintln!("wrote {}", a.out.out.display());
+    if let Some(exr) = &a.out.exr {
         bounce::compare::write_ao_images(exr, r.width, r.height, &ao)?;
         eprintln!("wrote {}", exr.display());
     }
@@ -660,11 +754,25 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
 }
 
 fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
-    let r = &a.render;
-    check_render_outputs(r)?;
-    let (scene, display) = scene_of(r)?;
-    let settings = settings_of(r, display);
-    let ctx = context(r.device.clone())?;
+    let r = &a.size;
+    let out = if a.out.extension().is_some_and(|e| e == "png") {
+        a.out.with_extension("exr")
+    } else {
+        a.out.clone()
+    };
+    bounce::output::ImageFormat::of("--out", &out)?;
+    bounce::output::check_outputs(&[("--out", out.as_path())])?;
+    let (scene, display) = scene_of(&a.scene)?;
+    // The sampled result is the indirect view whatever the frame's view.
+    let settings = settings_of(
+        &a.scene,
+        r,
+        &a.display,
+        &a.technique,
+        View::Indirect,
+        display,
+    );
+    let ctx = context(a.device.device.clone())?;
     eprintln!(
         "exact indirect: {} at {}x{}, RSM {}² = {} pixel lights per pixel",
         scene.name,
@@ -681,11 +789,6 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
     })?;
     pb.finish_and_clear();
     eprintln!("evaluated in {:.2} s", t0.elapsed().as_secs_f64());
-    let out = if r.out.extension().is_some_and(|e| e == "png") {
-        r.out.with_extension("exr")
-    } else {
-        r.out.clone()
-    };
     bounce::output::write_exr(&out, pair.width, pair.height, &pair.exact)?;
     eprintln!("wrote {}", out.display());
     // Display previews (exposure, clamp, sRGB) of the exact and the sampled result.
@@ -733,8 +836,8 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
 
 fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     use bounce::reference::groundtruth::{self, GtParams};
-    let r = &a.render;
-    let (scene, display) = scene_of(r)?;
+    let r = &a.size;
+    let (scene, display) = scene_of(&a.scene)?;
     let params = GtParams {
         spp: a.spp,
         seed: a.seed,
@@ -744,7 +847,7 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     check_reference_size(r)?;
     // The final image and its parts beside it (gt.exr → gt.direct.exr, …) and a PNG
     // preview, all checked before the (long) render.
-    let exr = r.exr.clone().unwrap_or_else(|| r.out.with_extension("exr"));
+    let exr = a.exr.clone();
     if bounce::output::ImageFormat::of("--exr", &exr)? != bounce::output::ImageFormat::Exr {
         bail!(
             "--exr {}: the ground truth is written as .exr",
@@ -759,11 +862,8 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     let mut outputs: Vec<(&str, &Path)> = vec![("--exr", exr.as_path()), ("preview", &png)];
     outputs.extend(parts.iter().map(|p| ("--exr (part)", p.as_path())));
     bounce::output::check_outputs(&outputs)?;
-    let exposure = r.exposure.or(display.exposure).unwrap_or(1.0);
-    let tonemap = r.tonemap.or(display.tonemap).unwrap_or_default();
-    if r.ambient != 0.0 {
-        eprintln!("note: the ground truth has no ambient term (--ambient is ignored)");
-    }
+    let exposure = a.display.exposure_or(display);
+    let tonemap = a.display.tonemap_or(display);
     if scene.lights.is_empty() {
         eprintln!("note: the scene has no light; the ground truth is black");
     }
@@ -896,15 +996,15 @@ fn devices(a: DeviceArgs) -> Result<()> {
 }
 
 fn view(a: ViewArgs) -> Result<()> {
-    let (scene, display) = scene_of(&a.render)?;
-    let settings = settings_of(&a.render, display);
+    let (scene, display) = scene_of(&a.scene)?;
+    let settings = settings_of(&a.scene, &a.size, &a.display, &a.technique, a.view, display);
     let script = a
         .script
         .as_deref()
         .map(bounce::view::Script::load)
         .transpose()?;
     let mut context = ContextOptions::from_env_checked()?;
-    context.device_filter = a.render.device.clone();
+    context.device_filter = a.device.device.clone();
     bounce::view::run(bounce::view::ViewOptions {
         scene,
         settings,

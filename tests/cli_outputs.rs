@@ -273,6 +273,8 @@ fn every_flag_has_help_text() {
         &["render"],
         &["reference", "ao"],
         &["reference", "indirect"],
+        &["reference", "groundtruth"],
+        &["export-mitsuba"],
         &["compare"],
         &["devices"],
         &["view"],
@@ -345,5 +347,83 @@ fn rust_log_info_and_debug_say_what_happens() {
             "RUST_LOG=debug lacks {part:?}:\n{}",
             debug.stderr
         );
+    }
+}
+
+/// Issue #14: a verb accepts only the flags it uses. Each of these was accepted and ignored
+/// before (`view` took render's file and run flags; the references took every frame flag).
+#[test]
+fn each_verb_rejects_the_flags_it_would_ignore() {
+    let d = temp();
+    let rejected: &[(&[&str], &[&str])] = &[
+        (&["view"], &["--out", "x.png"]),
+        (&["view"], &["--exr", "x.exr"]),
+        (&["view"], &["--stats", "s.json"]),
+        (&["view"], &["--frames", "3"]),
+        (&["view"], &["--orbit", "10"]),
+        (&["view"], &["--check-leaks"]),
+        (&["reference", "ao"], &["--stats", "s.json"]),
+        (&["reference", "ao"], &["--frames", "2"]),
+        (&["reference", "ao"], &["--view", "ao"]),
+        (&["reference", "ao"], &["--rsm-samples", "10"]),
+        (&["reference", "ao"], &["--exposure", "2"]),
+        (&["reference", "indirect"], &["--view", "final"]),
+        (&["reference", "indirect"], &["--stats", "s.json"]),
+        (&["reference", "indirect"], &["--exr", "x.exr"]),
+        (&["reference", "groundtruth"], &["--ambient", "0"]),
+        (&["reference", "groundtruth"], &["--rsm-size", "64"]),
+        (&["reference", "groundtruth"], &["--out", "gt.png"]),
+        (&["reference", "groundtruth"], &["--device", "llvmpipe"]),
+    ];
+    for (verb, flag) in rejected {
+        let mut args = verb.to_vec();
+        args.extend_from_slice(flag);
+        let r = bounce(d.path(), &args, &[]);
+        r.exit_code(2)
+            .fails_with(&[&format!("unexpected argument '{}'", flag[0])])
+            .before_rendering();
+    }
+    // The flags each verb does use still parse (help lists them).
+    let kept: &[(&[&str], &[&str])] = &[
+        (
+            &["view"],
+            &[
+                "--view",
+                "--rsm-samples",
+                "--exposure",
+                "--device",
+                "--script",
+            ],
+        ),
+        (
+            &["reference", "ao"],
+            &["--ssao-radius", "--out", "--exr", "--scale"],
+        ),
+        (
+            &["reference", "indirect"],
+            &["--rsm-samples", "--visibility", "--out", "--tile"],
+        ),
+        (
+            &["reference", "groundtruth"],
+            &["--exr", "--tonemap", "--spp", "--scene"],
+        ),
+        (
+            &["render"],
+            &["--out", "--stats", "--orbit", "--check-leaks", "--view"],
+        ),
+    ];
+    for (verb, flags) in kept {
+        let mut args = verb.to_vec();
+        args.push("--help");
+        let r = bounce(d.path(), &args, &[]);
+        r.ok();
+        for f in *flags {
+            assert!(
+                r.stdout.contains(&format!("{f} ")) || r.stdout.contains(&format!("{f}\n")),
+                "bounce {} lacks {f}:\n{}",
+                verb.join(" "),
+                r.stdout
+            );
+        }
     }
 }
