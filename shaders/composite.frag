@@ -4,7 +4,7 @@
 // (--ao-on ambient: the first AO factor is dropped)
 // (E_indirect is irradiance, so albedo/pi turns it into reflected radiance), written as linear HDR
 // and, through an sRGB attachment, as the display image: exposure, then the tone mapping
-// (frame.bounds_min.w = TONEMAP_*; none = clamp), then the sRGB encode of the attachment.
+// (frame.modes.y = TONEMAP_*; none = clamp), then the sRGB encode of the attachment.
 // The HDR target is never tone mapped (it is what the measurements use).
 // With --view, one intermediate buffer is written instead: the HDR target gets its raw
 // values (AO in [0,1], normals in [-1,1], distance to the camera, world position), the
@@ -27,7 +27,7 @@ layout(location = 1) out vec4 out_ldr;
 
 // The display curve on exposed linear radiance; bounce::output::Tonemap::apply is its host copy.
 vec3 tonemap(vec3 x) {
-    int mode = int(frame.bounds_min.w + 0.5);
+    int mode = int(frame.modes.y);
     x = max(x, vec3(0.0));
     if (mode == TONEMAP_REINHARD) {
         return x / (1.0 + x);
@@ -40,8 +40,8 @@ vec3 tonemap(vec3 x) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    int mode = int(frame.view.x + 0.5);
-    bool ao_on = frame.view.y > 0.5;
+    int mode = int(frame.modes.x);
+    bool ao_on = frame.switches.y != 0u;
     vec3 albedo = texelFetch(albedo_tex, p, 0).rgb;
     float ao = ao_on ? texelFetch(ao_tex, p, 0).r : 1.0;
     vec3 hdr;
@@ -60,7 +60,7 @@ void main() {
         ldr = hdr * 0.5 + 0.5;
     } else if (mode == VIEW_DEPTH) {
         hdr = vec3(texelFetch(position_tex, p, 0).w);
-        ldr = hdr / frame.view.z;
+        ldr = hdr / frame.misc.x;
     } else if (mode == VIEW_ALBEDO) {
         hdr = albedo;
         ldr = hdr;
@@ -96,7 +96,7 @@ void main() {
         }
     } else if (mode == VIEW_INDIRECT_LOWRES) {
         ivec2 ls = textureSize(lowres_tex, 0);
-        ivec2 t = min(p / int(frame.indirect.y), ls - 1);
+        ivec2 t = min(p / int(frame.counts.y), ls - 1);
         hdr = texelFetch(lowres_tex, t, 0).rgb;
         ldr = tonemap(hdr * frame.ambient.a);
     } else if (mode == VIEW_INDIRECT) {
@@ -106,10 +106,10 @@ void main() {
         hdr = vec3(texelFetch(indirect_tex, p, 0).a);
         ldr = hdr;
     } else {
-        vec3 indirect = frame.indirect.x > 0.5 ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);
-        // frame.technique.w: AO on the indirect term too (the thesis, 1) or on the
+        vec3 indirect = frame.switches.w != 0u ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);
+        // frame.technique.y: AO on the indirect term too (the thesis, 1) or on the
         // ambient term only (0; bounce::passes::composite::AoTerm).
-        float ao_indirect = frame.technique.w > 0.5 ? ao : 1.0;
+        float ao_indirect = frame.technique.y != 0u ? ao : 1.0;
         hdr = texelFetch(direct_tex, p, 0).rgb
             + albedo * (indirect * (frame.interp.w / PI) * ao_indirect + frame.ambient.rgb * ao);
         ldr = tonemap(hdr * frame.ambient.a);

@@ -39,7 +39,7 @@ layout(location = 0) out vec4 out_direct; // linear outgoing radiance
 // (n = -a: constant depth), is K t d sin(theta) on the axis, and at most 2 K t d at
 // grazing light. tests/wide_spot.rs grazing_floor_has_no_acne provokes it.
 float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
-    if (frame.shadow.z < 0.5) return 1.0;
+    if (frame.switches.x == 0u) return 1.0;
     bool cube = light_uses_cube();
     vec3 lx = x - frame.light_pos.xyz;
     float d = length(lx);
@@ -78,7 +78,7 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
     } else if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) {
         return 0.0;
     }
-    float texel = frame.shadow.y;
+    float texel = frame.misc.z;
     float sum = 0.0;
     for (int y = -PCF_RADIUS; y <= PCF_RADIUS; ++y)
         for (int x = -PCF_RADIUS; x <= PCF_RADIUS; ++x)

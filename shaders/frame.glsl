@@ -4,7 +4,7 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
     FrameUniforms frame;
 };
 
-// frame_zero(): 0 at run time (frame.technique2.w) but unknown to the compiler, as an
+// frame_zero(): 0 at run time (frame.technique.w) but unknown to the compiler, as an
 // index that keeps a load from being inlined. Lavapipe (Mesa 22.3) inlines uniform-buffer
 // and push-constant values that it finds in branch conditions and loop bounds into the
 // shader and, while inlining pays, re-inlines and recompiles at every dispatch after they
@@ -15,7 +15,7 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
 // a_moving_camera_compiles_no_new_shader_variants). A dynamic offset is never inlined;
 // on a GPU it is one uniform address computation.
 int frame_zero() {
-    return int(frame.technique2.w);
+    return int(frame.technique.w);
 }
 
 mat4 camera_view_proj() {
@@ -25,7 +25,7 @@ mat4 camera_view_proj() {
 }
 
 // Point light helpers (see LIGHT_POINT in shared.h).
-// Screen-space passes return at once on background pixels (frame.view.w = 1, the
+// Screen-space passes return at once on background pixels (frame.switches.z = 1, the
 // default). With `--no-background-skip` (0) they do their work on a stand-in surface and
 // discard it, so the saving can be measured; the image is the same either way.
 // Lavapipe (Mesa 22.3): write the stand-in with selects after a single early return, not
@@ -33,17 +33,17 @@ mat4 camera_view_proj() {
 // llvmpipe spend ~65 ms per SSAO dispatch at 96x96 with the shader cache disabled
 // (MESA_SHADER_CACHE_DISABLE=true; 1.6 ms with the select form).
 bool skip_background() {
-    return frame.view.w > 0.5;
+    return frame.switches.z != 0u;
 }
 
 bool is_point_light() {
-    return frame.light_kind.x > 0.5;
+    return frame.modes.z == LIGHT_POINT;
 }
 
 // The shadow map / RSM are CUBE_FACES cube faces: a point light, or a spot wider than
 // WIDE_SPOT_DEG with --wide-spot cube (whose cone falloff still applies: !is_point_light()).
 bool light_uses_cube() {
-    return frame.light_kind.y > 1.5;
+    return frame.light_layers.x > 1u;
 }
 
 // The cube face (0..5 = +X -X +Y -Y +Z -Z) whose frustum contains direction d from the

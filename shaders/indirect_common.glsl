@@ -115,7 +115,7 @@ bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ive
     // texels with x in front; kept for any other caller.)
     vec3 d = x - xp;
     if (!(dot(np, d) > plane_tolerance(x))) return true;
-    float size = frame.indirect.z;
+    float size = float(frame.counts.x);
     // Corner rays: the inverse view-projection is linear in NDC, so the corners' homogeneous
     // points are the centre's +- half a texel (1/N in NDC) along its first two columns.
     mat4 inv = frame.inv_face_view_proj[texel.z];
@@ -177,7 +177,7 @@ vec3 vpl_point(vec3 n, vec3 np, vec4 flux, vec3 d, float dd) {
 // The texel of `layer` that x projects into, centre of its near-field window; far outside
 // the map (no window) where x is behind the layer's light plane.
 ivec2 near_centre(vec3 x, int layer) {
-    float size = frame.indirect.z;
+    float size = float(frame.counts.x);
     vec4 lp = frame.face_view_proj[layer] * vec4(x, 1.0);
     // Guard: x behind the layer's light plane (w <= 0) has no near texel in it (those
     // project with w > 0 next to x); the clamp keeps int() finite for w -> 0.
@@ -198,12 +198,12 @@ bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float
 
 // Visibility of the pixel light at xp from the receiver x (beyond the thesis, issue 13;
 // `--visibility rsm|rsm-camera`). Eq. 1 has none, so light leaks through every object
-// between them. The segment xp -> x is tested at frame.technique.x points y (t = (i +
+// between them. The segment xp -> x is tested at frame.counts.w points y (t = (i +
 // 1/2) / steps, endpoints excluded). A depth map stores only the first surface along each
 // ray, so "behind a surface" is either inside an object or in the air that the object
 // hides; the tests below tell them apart as well as one or two views can:
 // - light (VISIBILITY_RSM): the light sees a surface s in front of y along its ray, and y
-//   lies behind s by more than eps_l and less than the thickness frame.technique.y (an
+//   lies behind s by more than eps_l and less than the thickness frame.misc.y (an
 //   assumed object depth: shadowed air further behind an occluder counts as air);
 // - camera (VISIBILITY_RSM_CAMERA, in addition): the camera's G-buffer also has a surface
 //   in front of y at y's pixel (by more than eps_c). Air behind an occluder as seen from
@@ -221,7 +221,7 @@ bool behind_light_surface(vec3 y, vec3 l, float thickness) {
     if (!(h.w > 0.0)) return false;
     vec2 uv = h.xy / h.w * 0.5 + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
-    vec4 s = texelFetch(rsm_position, ivec3(ivec2(uv * frame.indirect.z), layer), 0);
+    vec4 s = texelFetch(rsm_position, ivec3(ivec2(uv * float(frame.counts.x)), layer), 0);
     if (!(s.w > 0.5)) return false;
     float ds = length(s.xyz - l);
     float behind = length(y - l) - ds;
@@ -239,9 +239,9 @@ bool behind_camera_surface(vec3 y) {
 }
 
 float vpl_visibility(vec3 x, vec3 xp) {
-    int steps = min(int(frame.technique.x), MAX_VISIBILITY_STEPS);
-    float thickness = frame.technique.y;
-    bool camera = int(frame.technique2.x + 0.5) == VISIBILITY_RSM_CAMERA;
+    int steps = min(int(frame.counts.w), MAX_VISIBILITY_STEPS);
+    float thickness = frame.misc.y;
+    bool camera = frame.modes.w == VISIBILITY_RSM_CAMERA;
     vec3 l = frame.light_pos.xyz;
     for (int i = 0; i < steps; ++i) {
         vec3 y = mix(xp, x, (float(i) + 0.5) / float(steps));
@@ -256,14 +256,14 @@ float vpl_visibility(vec3 x, vec3 xp) {
 // xi1 moved within its stratum to (i + u_k) / n, k = the 4x4 Bayer index of p and u_k =
 // ((11 k) mod 16 + 1/2) / 16 (11 is odd, so k -> 11 k mod 16 permutes the 16 cells). The
 // offset scales by f = xi1' / xi1 and the weight by f (unbiased weights: the pattern's
-// density is 1 / xi1) or f^2 (the thesis' xi1^2): frame.technique.z = that exponent, 0 =
+// density is 1 / xi1) or f^2 (the thesis' xi1^2): frame.technique.x = that exponent, 0 =
 // no rotation. Returns (sin, cos, shift, exponent) for pattern_sample.
 vec4 pattern_rotation(ivec2 p) {
     const int bayer[16] = int[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
     int k = bayer[(p.y & 3) * 4 + (p.x & 3)];
     float a = 2.0 * PI * (float(k) + 0.5) / 16.0;
     float u = (float((k * 11) & 15) + 0.5) / 16.0;
-    return vec4(sin(a), cos(a), u - 0.5, frame.technique.z);
+    return vec4(sin(a), cos(a), u - 0.5, float(frame.technique.x));
 }
 
 // Sample i of `count` of the pattern, rotated and jittered by `rot` (pattern_rotation).
@@ -291,7 +291,7 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec3 e = vpl_point(n, np, flux, d, dd);
     // Visibility only where there is light to hide (llvmpipe runs the march for the whole
     // group either way, but skips it where no lane of the group has light from this texel).
-    if (frame.technique.x > 0.5 && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, xp);
+    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, xp);
     return e;
 }
 
@@ -333,8 +333,8 @@ bool near_texel(vec3 x, ivec3 texel, ivec2 centre) {
 #error "the near-field window's mask has 32 bits"
 #endif
 vec3 near_field(vec3 x, vec3 n) {
-    int size = int(frame.indirect.z);
-    int layers = int(frame.light_kind.y);
+    int size = int(frame.counts.x);
+    int layers = int(frame.light_layers.x);
     vec3 e = vec3(0.0);
     for (int k = 0; k < layers; ++k) {
         ivec2 c = near_centre(x, k);
@@ -393,8 +393,8 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
     u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0);
     vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
     vec3 t2 = cross(u, t1);
-    int size = int(frame.indirect.z);
-    uint count = uint(frame.indirect.w);
+    int size = int(frame.counts.x);
+    uint count = frame.counts.z;
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
         vec4 s = pattern_sample(i, count, rot);
@@ -425,8 +425,8 @@ vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);
-    int size = int(frame.indirect.z);
-    uint count = uint(frame.indirect.w);
+    int size = int(frame.counts.x);
+    uint count = frame.counts.z;
     ivec2 centre = near_centre(x, layer);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {

@@ -28,7 +28,7 @@ void main() {
         imageStore(out_e, q, c);
         return;
     }
-    int scale = int(frame.indirect.y);
+    int scale = int(frame.counts.y);
     ivec2 size = ivec2(frame.screen.xy);
     ivec2 sp = min(q * scale + scale / 2, size - 1);
     vec3 x = texelFetch(g_position, sp, 0).xyz;

@@ -27,8 +27,8 @@ void main() {
         return;
     }
     vec3 x = texelFetch(g_position, p, 0).xyz;
-    int n = int(frame.indirect.z);
-    int layers = int(frame.light_kind.y);
+    int n = int(frame.counts.x);
+    int layers = int(frame.light_layers.x);
     vec3 e = tile.row0 == 0 ? vec3(0.0) : imageLoad(out_e, p).rgb;
     int end = min(tile.row0 + tile.rows, n * layers);
     for (int j = tile.row0; j < end; ++j) {

@@ -10,7 +10,7 @@ layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D ou
 void main() {
     ivec2 q = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(q, imageSize(out_e)))) return;
-    int scale = int(frame.indirect.y);
+    int scale = int(frame.counts.y);
     ivec2 size = ivec2(frame.screen.xy);
     ivec2 p = min(q * scale + scale / 2, size - 1);
     vec4 nrm = texelFetch(g_normal, p, 0);

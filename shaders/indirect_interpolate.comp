@@ -47,7 +47,7 @@ void main() {
     nrm = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nrm;
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = nrm.xyz;
-    int scale = int(frame.indirect.y);
+    int scale = int(frame.counts.y);
     ivec2 lsize = textureSize(lowres, 0);
     vec2 f = (vec2(p) + 0.5) / float(scale) - 0.5;
     ivec2 i0 = ivec2(floor(f));
@@ -65,7 +65,7 @@ void main() {
         ivec2 sp = min(q * scale + scale / 2, size - 1);
         vec3 xs = texelFetch(g_position, sp, 0).xyz;
         vec3 ns = texelFetch(g_normal, sp, 0).xyz;
-        // --interp-test plane (frame.technique2.y = 1; beyond the thesis): the spacing
+        // --interp-test plane (frame.technique.z = 1; beyond the thesis): the spacing
         // grows as 1 / cos of the angle between the surface and the view ray (a pixel's
         // footprint on a wall seen at a grazing angle is that much longer), and a sample
         // must also lie on this pixel's tangent plane (within max_dist / 2 along n). The
@@ -73,7 +73,7 @@ void main() {
         // column (or row) of samples per pixel on grazing walls: streaks.
         // Guard: cos >= 0.25 bounds the widened threshold to 4x.
         bool far = distance(xs, x) > max_dist;
-        if (frame.technique2.y > 0.5) {
+        if (frame.technique.z != 0u) {
             float c = abs(dot(n, normalize(frame.camera_pos.xyz - x)));
             far = abs(dot(n, xs - x)) > 0.5 * max_dist ||
                   distance(xs, x) > max_dist / max(c, 0.25);
@@ -86,7 +86,7 @@ void main() {
     }
     if (bg) {
         imageStore(out_e, p, vec4(0.0)); // never a fallback pixel
-    } else if (wsum > (frame.technique2.y > 0.5 ? PLANE_MIN_WEIGHT : 0.0)) {
+    } else if (wsum > (frame.technique.z != 0u ? PLANE_MIN_WEIGHT : 0.0)) {
         imageStore(out_e, p, vec4(sum / wsum, 0.0));
     } else {
         uint slot = atomicAdd(fallback_count, 1u);

@@ -59,7 +59,7 @@
 #define FALLBACK_GROUP 64
 // Most visibility march steps per pixel light (indirect_common.glsl, vpl_visibility).
 #define MAX_VISIBILITY_STEPS 16
-// Visibility tests (FrameUniforms.technique2.x; bounce::passes::indirect::Visibility).
+// Visibility tests (FrameUniforms.modes.w; bounce::passes::indirect::Visibility).
 #define VISIBILITY_RSM 1
 #define VISIBILITY_RSM_CAMERA 2
 // Low-resolution joint bilateral denoise (indirect_denoise.comp): radius and spatial
@@ -119,7 +119,7 @@
 #define VIEW_INDIRECT 12
 #define VIEW_FALLBACK_MASK 13
 
-// Tone mapping of the display image (FrameUniforms.bounds_min.w; bounce::output::Tonemap).
+// Tone mapping of the display image (FrameUniforms.modes.y; bounce::output::Tonemap).
 #define TONEMAP_NONE 0
 #define TONEMAP_REINHARD 1
 #define TONEMAP_ACES 2
@@ -127,7 +127,7 @@
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
 
-// Light kinds (FrameUniforms.light_kind.x). A spot light has one shadow map / RSM layer;
+// Light kinds (FrameUniforms.modes.z). A spot light has one shadow map / RSM layer;
 // a point light has CUBE_FACES layers, one per cube face, in the order +X -X +Y -Y +Z -Z,
 // each a 90-degree square frustum along its axis (face_view_proj[face]).
 #define LIGHT_SPOT 0
@@ -137,7 +137,7 @@
 // above this many degrees renders its shadow map and RSM as the point light's CUBE_FACES
 // layers (a single perspective map of such a cone is stretched towards its rim), with the
 // cone falloff applied; faces wholly outside the cone are not rendered (flux 0, no
-// occluder). light_kind.x stays LIGHT_SPOT, light_kind.y = CUBE_FACES.
+// occluder). modes.z stays LIGHT_SPOT, light_layers.x = CUBE_FACES.
 #define WIDE_SPOT_DEG 60
 
 #define PI 3.14159265358979
@@ -147,8 +147,11 @@
 #endif
 
 #ifdef GL_core_profile
-// All members are vec4/mat4 so std140 equals the tightly packed #[repr(C)] Rust struct
-// `bounce::renderer::FrameUniforms`.
+// Every member is 16 bytes wide (vec4, uvec4, mat4), so std140 equals the tightly packed
+// #[repr(C)] Rust struct `bounce::renderer::FrameUniforms`; a unit test there computes the
+// std140 offsets of this declaration and compares them with Rust's field by field.
+// Integers (modes, switches, counts) travel in uvec4s, never as floats; floats are
+// quantities of float math (the image size in `screen` included: exact up to 2^24).
 struct FrameUniforms {
     mat4 view_proj;        // camera
     mat4 inv_view_proj;
@@ -159,18 +162,18 @@ struct FrameUniforms {
     vec4 light_radiance;   // rgb = intensity * colour (W/sr), a = unused
     vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
-    vec4 shadow;           // x = shadow map size, y = 1/size, z = shadows enabled (0/1), w = unused
     vec4 ambient;          // rgb = ambient radiance, a = exposure
-    vec4 view;             // x = VIEW_* mode, y = AO enabled (0/1), z = camera far, w = unused
-    vec4 bounds_min;       // scene bounds (xyz), for the position view; w = TONEMAP_* of the display image
-    vec4 bounds_max;
-    vec4 indirect;         // x = enabled (0/1), y = low-res scale (pixels per sample), z = RSM size, w = sample count
+    vec4 misc;             // x = camera far, y = visibility thickness (world units), z = 1 / shadow map size, w = unused
+    vec4 bounds_min;       // scene bounds (xyz), for the position view; w = unused
+    vec4 bounds_max;       // w = unused
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
-    vec4 light_kind;       // x = LIGHT_SPOT / LIGHT_POINT, y = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), z = bit mask of the cube faces rendered (the rest lie outside the cone), w = unused
+    uvec4 modes;           // x = VIEW_* of the image, y = TONEMAP_* of the display image, z = LIGHT_SPOT / LIGHT_POINT, w = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off)
+    uvec4 switches;        // 0/1: x = shadow-map test, y = AO in use, z = skip background pixels, w = indirect light
+    uvec4 counts;          // x = RSM size (texels per side), y = low-res scale (pixels per sample; 1 without interpolation), z = Eq. 3 samples, w = visibility march steps (0: off)
+    uvec4 light_layers;    // x = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), y = bit mask of the cube faces rendered (the rest lie outside the cone), z, w = unused
     mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
-    vec4 technique;        // beyond the thesis (issue 13): x = visibility march steps (0: off), y = visibility thickness (world units), z = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), w = AO on the indirect term (1) or only on the ambient term (0)
-    vec4 technique2;       // x = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off), y = interpolation test: 0 = distance (thesis), 1 = tangent plane, z = unused, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
+    uvec4 technique;       // beyond the thesis (issue 13): x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
 };
 #endif
 

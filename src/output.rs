@@ -8,7 +8,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Tone mapping of the display (PNG) image, after exposure; the HDR (EXR) image stays
-/// linear. The numbers are `FrameUniforms.bounds_min.w` (shaders/composite.frag).
+/// linear. The numbers are `FrameUniforms.modes.y` (shaders/composite.frag).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Tonemap {

@@ -143,7 +143,7 @@ impl Renderer {
     /// (1, 1) for a spot, (6, 0b111111) for a point light, a wide spot's cube faces
     /// without those outside its cone.
     pub fn light_faces(&self) -> (u32, u32) {
-        (self.shadow.layers(), self.uniforms.light_kind.z as u32)
+        (self.shadow.layers(), self.uniforms.light_layers.y)
     }
 
     /// Layers the last recorded light pass rendered geometry into (0 when it was cached
@@ -399,15 +399,12 @@ impl Renderer {
         let u = &self.uniforms;
         let mut k = Vec::with_capacity(640);
         k.extend_from_slice(bytemuck::bytes_of(&u.light_view_proj));
-        for v in [
-            &u.light_pos,
-            &u.light_dir,
-            &u.light_radiance,
-            &u.spot_cos,
-            &u.shadow,
-            &u.light_kind,
-        ] {
+        for v in [&u.light_pos, &u.light_dir, &u.light_radiance, &u.spot_cos] {
             k.extend_from_slice(bytemuck::bytes_of(v));
+        }
+        // The light's kind, its layers and faces, and the map's size.
+        for v in [u.modes.z, u.light_layers.x, u.light_layers.y, u.counts.x] {
+            k.extend_from_slice(&v.to_le_bytes());
         }
         k.extend_from_slice(bytemuck::cast_slice(&u.face_view_proj));
         k.extend_from_slice(&self.geometry_version.to_le_bytes());
@@ -428,7 +425,7 @@ impl Renderer {
                 plan[0].status = PassStatus::Cached("light, geometry and RSM settings unchanged");
             } else {
                 let layers = self.shadow.layers() as usize;
-                let rendered = self.uniforms.light_kind.z as u32;
+                let rendered = self.uniforms.light_layers.y;
                 let mut drawn = 0;
                 for face in 0..layers {
                     let on = rendered & (1 << face) != 0;
@@ -555,7 +552,7 @@ impl Renderer {
                     if run {
                         barrier(&[decl], sync);
                         timer.begin(cmd, name);
-                        let faces = uniforms.light_kind.z as u32;
+                        let faces = uniforms.light_layers.y;
                         shadow.record(cmd, scene, frame_set, &light, faces);
                         timer.end(cmd);
                         split(timer, serialize_error);

@@ -560,26 +560,11 @@ fn receiver_at_the_point_light_stays_finite() {
 }
 
 #[test]
-fn frame_uniforms_keep_the_std140_layout() {
-    // shaders/shared.h: every member a vec4 or mat4, so std140 equals repr(C); the face
-    // matrices follow the 17 members before them (3 mat4 + 14 vec4 = 416 bytes), then
-    // their inverses.
-    use bounce::renderer::FrameUniforms;
-    assert_eq!(std::mem::offset_of!(FrameUniforms, light_kind), 400);
-    assert_eq!(std::mem::offset_of!(FrameUniforms, face_view_proj), 416);
-    assert_eq!(
-        std::mem::offset_of!(FrameUniforms, inv_face_view_proj),
-        416 + 6 * 64
-    );
-    // Then the two technique vec4s of issue 13.
-    assert_eq!(
-        std::mem::offset_of!(FrameUniforms, technique),
-        416 + 12 * 64
-    );
-    assert_eq!(std::mem::size_of::<FrameUniforms>(), 416 + 12 * 64 + 2 * 16);
+fn frame_uniforms_of_point_and_spot_lights() {
+    // The std140 offsets themselves: renderer::uniforms::tests (against shared.h).
     let u = bounce::renderer::frame_uniforms(&point_scene(), &settings(64, 64, 32));
-    assert_eq!(u.light_kind.x as u32, bounce::shared::LIGHT_POINT);
-    assert_eq!(u.light_kind.y as u32, bounce::shared::CUBE_FACES);
+    assert_eq!(u.modes.z, bounce::shared::LIGHT_POINT);
+    assert_eq!(u.light_layers.x, bounce::shared::CUBE_FACES);
     assert_eq!(
         u.spot_cos.w,
         2.0 / 32.0,
@@ -590,8 +575,8 @@ fn frame_uniforms_keep_the_std140_layout() {
         cube_face_view_projs(&point_scene(), LIGHT_POS)
     );
     let spot = bounce::renderer::frame_uniforms(&Scene::default_scene(), &settings(64, 64, 32));
-    assert_eq!(spot.light_kind.x as u32, bounce::shared::LIGHT_SPOT);
-    assert_eq!(spot.light_kind.y, 1.0);
+    assert_eq!(spot.modes.z, bounce::shared::LIGHT_SPOT);
+    assert_eq!(spot.light_layers.x, 1);
     assert_eq!(spot.face_view_proj[0], spot.light_view_proj);
     // The inverses (texel footprints in the near-field indirect term).
     for (m, inv) in u.face_view_proj.iter().zip(&u.inv_face_view_proj) {

@@ -229,14 +229,14 @@ fn single_keeps_the_one_map_uniforms() {
     let single =
         bounce::renderer::frame_uniforms(&scene, &settings(64, WideSpot::Single, View::Final));
     let (vp, texel) = bounce::renderer::light_view_proj(&scene, 512);
-    assert_eq!(single.light_kind.y, 1.0);
+    assert_eq!(single.light_layers.x, 1);
     assert_eq!(single.light_view_proj, vp);
     assert_eq!(single.face_view_proj[0], vp);
     assert_eq!(single.spot_cos.w, texel);
     let cube = bounce::renderer::frame_uniforms(&scene, &settings(64, WideSpot::Cube, View::Final));
     let faces = bounce::renderer::cube_face_view_projs(&scene, scene.lights[0].position);
-    assert_eq!(cube.light_kind.x as u32, bounce::shared::LIGHT_SPOT);
-    assert_eq!(cube.light_kind.y as u32, bounce::shared::CUBE_FACES);
+    assert_eq!(cube.modes.z, bounce::shared::LIGHT_SPOT);
+    assert_eq!(cube.light_layers.x, bounce::shared::CUBE_FACES);
     assert_eq!(cube.face_view_proj, faces);
     assert_eq!(cube.spot_cos.w, 2.0 / 512.0);
 }

@@ -193,7 +193,7 @@ impl Composite {
             targets.albedo.view,
             sampler,
         );
-        // AO off: no AO targets exist; the shader uses AO = 1 (frame.view.y = 0).
+        // AO off: no AO targets exist; the shader uses AO = 1 (frame.switches.y = 0).
         let (ao, ao_raw, al) = match ssao {
             Some(s) => (s.ao.view, s.ao_raw.view, vk::ImageLayout::GENERAL),
             None => (

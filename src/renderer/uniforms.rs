@@ -2,8 +2,12 @@
 //! scene fill it.
 
 use super::*;
+use crate::passes::indirect::{InterpTest, Visibility, Weights};
+use glam::UVec4;
 
-/// Mirrors `FrameUniforms` in shaders/shared.h (all vec4/mat4 → std140 = repr(C)).
+/// Mirrors `FrameUniforms` in shaders/shared.h, whose comments say what each lane holds.
+/// Every member is 16 bytes wide, so std140 = repr(C); `std140_layout_matches_shared_h`
+/// (below) checks every offset against the GLSL declaration.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct FrameUniforms {
@@ -16,29 +20,34 @@ pub struct FrameUniforms {
     pub light_radiance: Vec4,
     pub spot_cos: Vec4,
     pub screen: Vec4,
-    pub shadow: Vec4,
     pub ambient: Vec4,
-    pub view: Vec4,
+    /// x = camera far, y = visibility thickness (world units), z = 1 / shadow map size.
+    pub misc: Vec4,
     pub bounds_min: Vec4,
     pub bounds_max: Vec4,
-    pub indirect: Vec4,
     pub interp: Vec4,
-    /// x = `shared::LIGHT_SPOT` / `LIGHT_POINT`, y = shadow map / RSM layers.
-    pub light_kind: Vec4,
+    /// x = `VIEW_*`, y = `TONEMAP_*`, z = `LIGHT_SPOT` / `LIGHT_POINT`, w = `VISIBILITY_*`
+    /// (0: off).
+    pub modes: UVec4,
+    /// 0/1: x = shadow-map test, y = AO in use, z = skip background, w = indirect light.
+    pub switches: UVec4,
+    /// x = RSM size, y = low-res scale (1 without interpolation), z = Eq. 3 samples,
+    /// w = visibility march steps (0: off).
+    pub counts: UVec4,
+    /// x = shadow map / RSM layers (1 or `CUBE_FACES`), y = bit mask of the cube faces
+    /// rendered.
+    pub light_layers: UVec4,
     /// Point light: cube face k's view-projection (`CUBE_FACE_AXES[k]`); spot light:
     /// [0] = `light_view_proj`, the rest identity (unused).
     pub face_view_proj: [Mat4; 6],
     /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
     /// indirect term); spot light: [0] only, the rest identity.
     pub inv_face_view_proj: [Mat4; 6],
-    /// Beyond the thesis (issue 13): x = visibility march steps (0: off), y = visibility
-    /// thickness in world units, z = per-pixel pattern rotation (0/1), w = AO on the
-    /// indirect term (1) or on the ambient term only (0).
-    pub technique: Vec4,
-    /// x = `shared::VISIBILITY_RSM` / `VISIBILITY_RSM_CAMERA` (0: off), y = interpolation
-    /// test (0 distance, 1 tangent plane), z unused, w = 0 always: a zero the shader
-    /// compiler cannot see (`camera_view_proj` in shaders/frame.glsl).
-    pub technique2: Vec4,
+    /// Beyond the thesis (issue 13): x = pattern rotation (0 off, else the weight's
+    /// exponent: 1 unbiased, 2 thesis), y = AO on the indirect term (1) or on the ambient
+    /// only (0), z = interpolation test (0 distance, 1 plane), w = 0 always: a zero the
+    /// shader compiler cannot see (`camera_view_proj` in shaders/frame.glsl).
+    pub technique: UVec4,
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -97,6 +106,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         },
         None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),
     };
+    let u = |b: bool| b as u32;
     FrameUniforms {
         view_proj,
         inv_view_proj: view_proj.inverse(),
@@ -112,47 +122,60 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             1.0 / s.width as f32,
             1.0 / s.height as f32,
         ),
-        shadow: Vec4::new(
-            s.shadow_map_size as f32,
+        ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
+        misc: Vec4::new(
+            scene.camera.far,
+            s.indirect.visibility_thickness * (bounds.1 - bounds.0).length(),
             1.0 / s.shadow_map_size as f32,
-            if s.shadows { 1.0 } else { 0.0 },
             0.0,
         ),
-        ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
-        view: Vec4::new(
-            s.view.mode() as f32,
-            if s.ao_used() { 1.0 } else { 0.0 },
-            scene.camera.far,
-            if s.skip_background { 1.0 } else { 0.0 },
-        ),
-        // w: the display tone mapping (not part of the light key).
-        bounds_min: bounds.0.extend(s.tonemap.mode() as f32),
+        bounds_min: bounds.0.extend(0.0),
         bounds_max: bounds.1.extend(0.0),
-        indirect: Vec4::new(
-            if s.indirect.enabled { 1.0 } else { 0.0 },
-            if s.indirect.interpolation {
-                s.indirect.scale as f32
-            } else {
-                1.0
-            },
-            s.shadow_map_size as f32,
-            s.indirect.samples as f32,
-        ),
         interp: Vec4::new(
             s.indirect.position_threshold,
             s.indirect.normal_threshold_deg.to_radians().cos(),
             2.0 * (scene.camera.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32,
             s.indirect.intensity,
         ),
-        light_kind: Vec4::new(
-            kind as f32,
-            light_layers(scene, s) as f32,
-            if cube {
-                cube_faces_rendered(scene, s) as f32
-            } else {
-                1.0
+        modes: UVec4::new(
+            s.view.mode(),
+            // The display tone mapping (not part of the light key).
+            s.tonemap.mode(),
+            kind,
+            match s.indirect.visibility {
+                Visibility::Off => 0,
+                Visibility::Rsm => shared::VISIBILITY_RSM,
+                Visibility::RsmCamera => shared::VISIBILITY_RSM_CAMERA,
             },
-            0.0,
+        ),
+        switches: UVec4::new(
+            u(s.shadows),
+            u(s.ao_used()),
+            u(s.skip_background),
+            u(s.indirect.enabled),
+        ),
+        counts: UVec4::new(
+            s.shadow_map_size,
+            if s.indirect.interpolation {
+                s.indirect.scale
+            } else {
+                1
+            },
+            s.indirect.samples,
+            match s.indirect.visibility {
+                Visibility::Off => 0,
+                _ => s.indirect.visibility_steps,
+            },
+        ),
+        light_layers: UVec4::new(
+            light_layers(scene, s),
+            if cube {
+                cube_faces_rendered(scene, s)
+            } else {
+                1
+            },
+            0,
+            0,
         ),
         face_view_proj,
         inv_face_view_proj: std::array::from_fn(|k| {
@@ -162,36 +185,135 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
                 Mat4::IDENTITY
             }
         }),
-        technique: Vec4::new(
-            match s.indirect.visibility {
-                crate::passes::indirect::Visibility::Off => 0.0,
-                _ => s.indirect.visibility_steps as f32,
-            },
-            s.indirect.visibility_thickness * (bounds.1 - bounds.0).length(),
+        technique: UVec4::new(
             match (s.indirect.rotate, s.indirect.weights) {
-                (false, _) => 0.0,
-                (true, crate::passes::indirect::Weights::Unbiased) => 1.0,
-                (true, crate::passes::indirect::Weights::Thesis) => 2.0,
+                (false, _) => 0,
+                (true, Weights::Unbiased) => 1,
+                (true, Weights::Thesis) => 2,
             },
             match s.ao_term {
-                crate::passes::composite::AoTerm::All => 1.0,
-                crate::passes::composite::AoTerm::Ambient => 0.0,
-            },
-        ),
-        technique2: Vec4::new(
-            match s.indirect.visibility {
-                crate::passes::indirect::Visibility::Off => 0.0,
-                crate::passes::indirect::Visibility::Rsm => shared::VISIBILITY_RSM as f32,
-                crate::passes::indirect::Visibility::RsmCamera => {
-                    shared::VISIBILITY_RSM_CAMERA as f32
-                }
+                crate::passes::composite::AoTerm::All => 1,
+                crate::passes::composite::AoTerm::Ambient => 0,
             },
             match s.indirect.interp_test {
-                crate::passes::indirect::InterpTest::Distance => 0.0,
-                crate::passes::indirect::InterpTest::Plane => 1.0,
+                InterpTest::Distance => 0,
+                InterpTest::Plane => 1,
             },
-            0.0,
-            0.0,
+            0,
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{offset_of, size_of};
+
+    /// (name, std140 offset, size) of each member of `struct FrameUniforms` in shared.h.
+    fn glsl_layout() -> Vec<(String, usize, usize)> {
+        let header = include_str!("../../shaders/shared.h");
+        let start = header
+            .find("struct FrameUniforms {")
+            .expect("shared.h declares FrameUniforms");
+        let body = &header[start..];
+        let body = &body[body.find('{').unwrap() + 1..body.find("};").unwrap()];
+        let mut offset = 0;
+        let mut out = Vec::new();
+        for line in body.lines() {
+            let decl = line.split("//").next().unwrap().trim();
+            if decl.is_empty() {
+                continue;
+            }
+            let decl = decl.trim_end_matches(';');
+            let (ty, name) = decl.split_once(' ').expect("TYPE NAME;");
+            let (name, count) = match name.split_once('[') {
+                Some((n, c)) => {
+                    let c = c.trim_end_matches(']');
+                    let c = match c {
+                        "CUBE_FACES" => shared::CUBE_FACES as usize,
+                        c => c.parse().expect("array length"),
+                    };
+                    (n, Some(c))
+                }
+                None => (name, None),
+            };
+            // std140: vec4/uvec4/ivec4 align 16, size 16; mat4 = 4 column vec4s; an array's
+            // stride is its element's size rounded up to 16. Anything else is refused, so a
+            // vec3 or a float member (whose std140 packing differs from repr(C)) fails here.
+            let size = match ty {
+                "vec4" | "uvec4" | "ivec4" => 16,
+                "mat4" => 64,
+                other => panic!("FrameUniforms.{name}: {other} is not a 16-byte-wide type"),
+            };
+            let size = size * count.unwrap_or(1);
+            assert_eq!(offset % 16, 0);
+            out.push((name.to_string(), offset, size));
+            offset += size;
+        }
+        out
+    }
+
+    #[test]
+    fn std140_layout_matches_shared_h() {
+        macro_rules! rust_layout {
+            ($($f:ident),* $(,)?) => {
+                vec![$((
+                    stringify!($f).to_string(),
+                    offset_of!(FrameUniforms, $f),
+                    size_of_field(|u: &FrameUniforms| &u.$f),
+                )),*]
+            };
+        }
+        fn size_of_field<T>(_: impl Fn(&FrameUniforms) -> &T) -> usize {
+            size_of::<T>()
+        }
+        let rust = rust_layout!(
+            view_proj,
+            inv_view_proj,
+            light_view_proj,
+            camera_pos,
+            light_pos,
+            light_dir,
+            light_radiance,
+            spot_cos,
+            screen,
+            ambient,
+            misc,
+            bounds_min,
+            bounds_max,
+            interp,
+            modes,
+            switches,
+            counts,
+            light_layers,
+            face_view_proj,
+            inv_face_view_proj,
+            technique,
+        );
+        let glsl = glsl_layout();
+        assert_eq!(
+            rust, glsl,
+            "FrameUniforms: Rust (left) vs shaders/shared.h (right)"
+        );
+        let (_, last_offset, last_size) = glsl.last().unwrap();
+        // No member left out of the list above: the sizes add up to the whole struct.
+        assert_eq!(size_of::<FrameUniforms>(), last_offset + last_size);
+    }
+
+    #[test]
+    fn integers_travel_as_integers() {
+        let s = Settings {
+            shadow_map_size: 384,
+            ..Settings::default()
+        };
+        let u = frame_uniforms(&Scene::default_scene(), &s);
+        assert_eq!(u.counts.x, 384);
+        assert_eq!(u.counts.z, s.indirect.samples);
+        assert_eq!(u.counts.y, s.indirect.scale);
+        assert_eq!(u.modes.x, s.view.mode());
+        assert_eq!(u.modes.z, shared::LIGHT_SPOT);
+        assert_eq!(u.switches, UVec4::new(1, s.ao_used() as u32, 1, 1));
+        assert_eq!(u.technique.w, 0, "the run-time zero of frame.glsl");
+        assert_eq!(u.misc.z, 1.0 / 384.0);
     }
 }
