@@ -24,6 +24,37 @@ mat4 camera_view_proj() {
                 frame.view_proj[k + 3]);
 }
 
+// The previous frame's view_proj (temporal accumulation), read the same way.
+mat4 prev_view_proj() {
+    int k = frame_zero();
+    return mat4(frame.prev_view_proj[k], frame.prev_view_proj[k + 1],
+                frame.prev_view_proj[k + 2], frame.prev_view_proj[k + 3]);
+}
+
+// The G-buffer pixel that low-resolution indirect sample q shades: the centre of its
+// scale x scale block (the thesis), or with --accumulate an offset within the block that
+// moves every frame (frame f: the R2 low-discrepancy sequence, fract(f (1/rho, 1/rho^2) +
+// 1/2)), so that frames interpolate from different samples and their average loses the
+// blocks. Frame 0 gives fract(1/2) * scale = scale / 2 exactly: the thesis' centre, and
+// an image bit-identical to a renderer without accumulation.
+ivec2 lowres_offset(int scale) {
+    float f = float(frame.temporal.x & 0xffffu);
+    vec2 r = fract(vec2(f * 0.75487767, f * 0.56984029) + 0.5);
+    return min(ivec2(floor(r * float(scale))), ivec2(scale - 1));
+}
+
+ivec2 lowres_pixel(ivec2 q, int scale, ivec2 size) {
+    return min(q * scale + lowres_offset(scale), size - 1);
+}
+
+// Pixel p in low-res sample coordinates (sample q sits near q), for the bilinear weights:
+// (p + 1/2) / scale - 1/2 for centred samples, shifted with the offset (in integers, so
+// that the centred case is the same expression exactly).
+vec2 lowres_coord(ivec2 p, int scale) {
+    ivec2 pp = p - lowres_offset(scale) + scale / 2;
+    return (vec2(pp) + 0.5) / float(scale) - 0.5;
+}
+
 // Point light helpers (see LIGHT_POINT in shared.h).
 // Screen-space passes return at once on background pixels (frame.switches.z = 1, the
 // default). With `--no-background-skip` (0) they do their work on a stand-in surface and

@@ -263,6 +263,14 @@ vec4 pattern_rotation(ivec2 p) {
     int k = bayer[(p.y & 3) * 4 + (p.x & 3)];
     float a = 2.0 * PI * (float(k) + 0.5) / 16.0;
     float u = (float((k * 11) & 15) + 0.5) / 16.0;
+    // --accumulate: frame f turns the pattern on by f times the golden angle and moves the
+    // jitter by f times the plastic number's 1 / rho (low-discrepancy in f), so that frames
+    // average different patterns. f = 0 (accumulation off, or the first frame) adds exact
+    // zeros: the image is bit-identical to a renderer without accumulation. f wraps at
+    // 2^16 so float(f) * c keeps its fraction's precision.
+    float f = float(frame.temporal.x & 0xffffu);
+    a += 2.0 * PI * fract(f * 0.38196601);
+    u = fract(u + f * 0.75487767);
     return vec4(sin(a), cos(a), u - 0.5, float(frame.technique.x));
 }
 

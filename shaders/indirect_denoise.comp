@@ -30,7 +30,7 @@ void main() {
     }
     int scale = int(frame.counts.y);
     ivec2 size = ivec2(frame.screen.xy);
-    ivec2 sp = min(q * scale + scale / 2, size - 1);
+    ivec2 sp = lowres_pixel(q, scale, size);
     vec3 x = texelFetch(g_position, sp, 0).xyz;
     vec3 n = texelFetch(g_normal, sp, 0).xyz;
     float spacing = float(scale) * frame.interp.z * distance(x, frame.camera_pos.xyz);
@@ -46,7 +46,7 @@ void main() {
                 continue;
             vec4 e = texelFetch(lowres, o, 0);
             if (e.a < 0.5) continue;
-            ivec2 so = min(o * scale + scale / 2, size - 1);
+            ivec2 so = lowres_pixel(o, scale, size);
             vec3 xo = texelFetch(g_position, so, 0).xyz;
             vec3 no = texelFetch(g_normal, so, 0).xyz;
             float cn = max(dot(n, no), 0.0);

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // Indirect gather (thesis 3.3) on a grid of one sample per `scale` x `scale` pixels
 // (thesis 3.4: "compute the indirect illumination for a low-resolution camera view").
-// Sample (i, j) shades the G-buffer pixel at the centre of its block.
+// Sample (i, j) shades the G-buffer pixel at the centre of its block (lowres_pixel).
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D out_e;
@@ -12,7 +12,7 @@ void main() {
     if (any(greaterThanEqual(q, imageSize(out_e)))) return;
     int scale = int(frame.counts.y);
     ivec2 size = ivec2(frame.screen.xy);
-    ivec2 p = min(q * scale + scale / 2, size - 1);
+    ivec2 p = lowres_pixel(q, scale, size);
     vec4 nrm = texelFetch(g_normal, p, 0);
     bool bg = nrm.w < 0.5;
     if (bg && skip_background()) {

@@ -49,7 +49,7 @@ void main() {
     vec3 n = nrm.xyz;
     int scale = int(frame.counts.y);
     ivec2 lsize = textureSize(lowres, 0);
-    vec2 f = (vec2(p) + 0.5) / float(scale) - 0.5;
+    vec2 f = lowres_coord(p, scale);
     ivec2 i0 = ivec2(floor(f));
     vec2 t = f - vec2(i0);
     // World size of one low-res spacing at this pixel: footprint grows with distance.
@@ -62,7 +62,7 @@ void main() {
         ivec2 q = clamp(i0 + o, ivec2(0), lsize - 1);
         vec4 e = texelFetch(lowres, q, 0);
         if (e.a < 0.5) continue;
-        ivec2 sp = min(q * scale + scale / 2, size - 1);
+        ivec2 sp = lowres_pixel(q, scale, size);
         vec3 xs = texelFetch(g_position, sp, 0).xyz;
         vec3 ns = texelFetch(g_normal, sp, 0).xyz;
         // --interp-test plane (frame.technique.z = 1; beyond the thesis): the spacing

@@ -92,6 +92,28 @@
 // Fallback modes (push constants of indirect_interpolate/args/fallback.comp).
 #define FALLBACK_MODE_GATHER 0
 #define FALLBACK_MODE_HIER 1
+// Temporal accumulation of the indirect irradiance (indirect_temporal.comp, --accumulate
+// N; beyond the thesis, issue 13 item 5): bindings of its set, the most frames averaged,
+// and the history rejection. A pixel's history is the previous frame's pixel its world
+// position projects to; it is used only if that pixel saw the same surface: its stored
+// position lies within TEMPORAL_PLANE_TOL pixel footprints of this pixel's tangent plane
+// and within TEMPORAL_DIST_TOL footprints of the point, and the normals agree to
+// TEMPORAL_NORMAL_COS (25 degrees, as the interpolation's default). A static camera
+// reprojects every pixel onto itself (distance 0); a moving one lands within about one
+// footprint on the same surface, and on another surface (a disocclusion) far outside.
+#define BINDING_TMP_INDIRECT 0
+#define BINDING_TMP_GPOS 1
+#define BINDING_TMP_GNORMAL 2
+#define BINDING_TMP_HIST_IN 3
+#define BINDING_TMP_HPOS_IN 4
+#define BINDING_TMP_HNRM_IN 5
+#define BINDING_TMP_HIST_OUT 6
+#define BINDING_TMP_HPOS_OUT 7
+#define BINDING_TMP_HNRM_OUT 8
+#define MAX_ACCUMULATE 256
+#define TEMPORAL_PLANE_TOL 2.0
+#define TEMPORAL_DIST_TOL 8.0
+#define TEMPORAL_NORMAL_COS 0.9063
 
 // SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
 // and the blur modes.
@@ -174,6 +196,8 @@ struct FrameUniforms {
     mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
     uvec4 technique;       // beyond the thesis (issue 13): x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
+    mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
+    uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = unused
 };
 #endif
 

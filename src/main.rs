@@ -374,6 +374,11 @@ struct TechniqueArgs {
     /// once.
     #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
     fallback: bounce::passes::indirect::Fallback,
+    /// Temporal accumulation: average each pixel's indirect light over up to N frames
+    /// (reprojected; history rejected where another surface was seen; the pattern turns
+    /// every frame). 0 = off. With `render --frames F`, the image is frame F's.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    accumulate: u32,
 }
 
 /// The image files written.
@@ -565,6 +570,7 @@ fn settings_of(
             denoise: a.denoise,
             interp_test: a.interp_test,
             fallback: a.fallback,
+            accumulate: a.accumulate,
         },
         albedo: a.albedo,
         ao_term: a.ao_on,

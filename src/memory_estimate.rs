@@ -13,7 +13,8 @@ use crate::scene::Scene;
 /// light-space position (rgba32f, 2 × 16) + depth (d32, 4); direct radiance (rgba32f, 16);
 /// AO raw and blurred (r32f, 2 × 4); full-resolution indirect (rgba32f, 16) and its
 /// fallback list (u32, 4); composite HDR (rgba32f, 16) and LDR (rgba8, 4); the host
-/// readbacks of both (16 + 4).
+/// readbacks of both (16 + 4). `--accumulate` adds its history
+/// (`passes::temporal::BYTES_PER_PIXEL`).
 const SCREEN_BYTES_PER_PIXEL: u64 = 8 + 4 + 2 * 16 + 4 + 16 + 2 * 4 + 16 + 4 + 16 + 4 + 16 + 4;
 
 /// Bytes per RSM texel and layer: shadow depth (d32, 4), RSM position (rgba32f, 16),
@@ -46,7 +47,13 @@ pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
     let pixels = settings.width as u64 * settings.height as u64;
     let texels = settings.shadow_map_size as u64 * settings.shadow_map_size as u64;
     MemoryEstimate {
-        screen: pixels * SCREEN_BYTES_PER_PIXEL,
+        screen: pixels
+            * (SCREEN_BYTES_PER_PIXEL
+                + if settings.indirect.accumulate > 0 {
+                    crate::passes::temporal::BYTES_PER_PIXEL
+                } else {
+                    0
+                }),
         rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL,
         geometry: scene.vertices.len() as u64 * VERTEX_BYTES
             + scene.indices.len() as u64 * INDEX_BYTES,

@@ -24,6 +24,7 @@ use crate::passes::gbuffer::{DeferredTargets, GBuffer};
 use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
 use crate::passes::rsm::Rsm;
 use crate::passes::ssao::{Ssao, SsaoSettings};
+use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
 use crate::scene::{LightKind, Scene};
 use crate::shared;
@@ -86,6 +87,12 @@ pub struct Renderer {
     frame_ubo: Buffer,
     shadow: Rsm,
     indirect: Option<Indirect>,
+    /// `--accumulate`: the indirect light's history (None when off).
+    temporal: Option<Temporal>,
+    /// Frames recorded with accumulation (the pattern's per-frame rotation, the history
+    /// parity) and the camera they were seen from.
+    temporal_frame: u64,
+    prev_view_proj: Option<Mat4>,
     targets: DeferredTargets,
     gbuffer: GBuffer,
     direct: DirectLight,
@@ -208,6 +215,10 @@ impl Renderer {
                     frame_layout,
                     &settings.indirect,
                 )?);
+                if settings.indirect.accumulate > 0 {
+                    let ind = &owned.indirect.as_ref().unwrap().indirect;
+                    owned.temporal = Some(Temporal::new(ctx, t, ind, frame_layout)?);
+                }
             }
             let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
             owned.gbuffer = Some(gbuffer);
@@ -246,6 +257,9 @@ impl Renderer {
                 frame_ubo,
                 shadow: owned.shadow.take().unwrap(),
                 indirect: owned.indirect.take(),
+                temporal: owned.temporal.take(),
+                temporal_frame: 0,
+                prev_view_proj: None,
                 targets: owned.targets.take().unwrap(),
                 gbuffer: owned.gbuffer.take().unwrap(),
                 direct: owned.direct.take().unwrap(),
@@ -500,6 +514,19 @@ impl Renderer {
             plan.iter()
                 .any(|p| p.decl.name == name && p.status == PassStatus::Run)
         };
+        // --accumulate: this frame's index (the pattern's rotation) and the camera the
+        // history was seen from; the first frame has no history.
+        let temporal_runs = self.temporal.is_some() && runs(passes::temporal::DECL.name);
+        if temporal_runs {
+            let u = &mut self.uniforms;
+            u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
+            u.temporal.x = self.temporal_frame as u32;
+            u.temporal.z = self.prev_view_proj.is_some() as u32;
+            if let Err(e) = self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms)) {
+                self.serialize_error.get_or_insert(e);
+            }
+        }
+        let temporal_frame = self.temporal_frame;
         let direct_runs = runs(passes::direct_light::DECL.name);
         let Renderer {
             scene,
@@ -521,6 +548,7 @@ impl Renderer {
             uniforms,
             serialize_error,
             settings,
+            temporal,
             ..
         } = self;
         let frame_set = *frame_set;
@@ -639,6 +667,11 @@ impl Renderer {
                         "indirect_denoise" => ind.record_denoise(cmd, frame_set),
                         "indirect_interpolate" => ind.record_interpolate(cmd, frame_set),
                         "indirect_fallback" => ind.record_fallback(cmd, frame_set),
+                        "indirect_temporal" => {
+                            if let Some(t) = temporal.as_ref() {
+                                t.record(cmd, frame_set, temporal_frame);
+                            }
+                        }
                         other => unreachable!("pass {other} has no recorder"),
                     }
                     timer.end(cmd);
@@ -662,6 +695,10 @@ impl Renderer {
             );
         }
         self.last_plan = plan;
+        if temporal_runs {
+            self.prev_view_proj = Some(self.uniforms.view_proj);
+            self.temporal_frame += 1;
+        }
     }
 
     /// Per-pass GPU times of the last completed frame.
@@ -731,6 +768,7 @@ impl Renderer {
             buffers: vec![self.readback_hdr, self.readback_ldr, self.frame_ubo],
             shadow: Some(self.shadow),
             indirect: self.indirect,
+            temporal: self.temporal,
             targets: Some(self.targets),
             gbuffer: Some(self.gbuffer),
             direct: Some(self.direct),
@@ -751,6 +789,7 @@ struct Owned {
     buffers: Vec<Buffer>,
     shadow: Option<Rsm>,
     indirect: Option<Indirect>,
+    temporal: Option<Temporal>,
     targets: Option<DeferredTargets>,
     gbuffer: Option<GBuffer>,
     direct: Option<DirectLight>,
@@ -776,6 +815,9 @@ impl Owned {
         }
         if let Some(g) = self.gbuffer {
             g.destroy(ctx);
+        }
+        if let Some(t) = self.temporal {
+            t.destroy(ctx);
         }
         if let Some(i) = self.indirect {
             i.destroy(ctx);

@@ -472,6 +472,8 @@ fn a_moving_camera_compiles_no_new_shader_variants() {
                 let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"));
                 cmd.args(["render", "--width", "32", "--height", "32", "--orbit", "40"])
                     .args(["--no-light-cache", "--rsm-size", "64", "--ao-on", "all"])
+                    // The temporal pass too: its frame index changes every frame.
+                    .args(["--accumulate", "8"])
                     .arg("--frames")
                     .arg(frames.to_string())
                     .arg("--out")

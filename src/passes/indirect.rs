@@ -156,6 +156,9 @@ pub struct IndirectSettings {
     pub interp_test: InterpTest,
     /// Pixels the four nearest samples cannot serve (`--fallback`).
     pub fallback: Fallback,
+    /// Temporal accumulation (`--accumulate N`, passes/temporal.rs): the most frames
+    /// averaged per pixel; 0 = off (each frame stands alone, the thesis).
+    pub accumulate: u32,
 }
 
 crate::setting_enum! {
@@ -203,6 +206,7 @@ impl Default for IndirectSettings {
             denoise: true,
             interp_test: InterpTest::Plane,
             fallback: Fallback::Gather,
+            accumulate: 0,
         }
     }
 }
@@ -216,6 +220,7 @@ impl IndirectSettings {
             denoise: false,
             interp_test: InterpTest::Distance,
             fallback: Fallback::Gather,
+            accumulate: 0,
             ..self
         }
     }
@@ -270,6 +275,7 @@ impl IndirectSettings {
                 self.visibility_thickness
             ));
         }
+        crate::passes::temporal::validate(self.accumulate, self.rotate)?;
         if !(self.intensity.is_finite() && self.intensity >= 0.0) {
             return Err(format!(
                 "indirect intensity = {} must be >= 0",

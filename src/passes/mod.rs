@@ -10,6 +10,7 @@
 //! | `indirect_gather` | position, normal, RSM       | low-res indirect irradiance          |
 //! | `indirect_interpolate` | low-res indirect, position, normal | indirect, fallback list     |
 //! | `indirect_fallback` | fallback list, position, normal, RSM | indirect                  |
+//! | `indirect_temporal` | indirect, position, normal, history | indirect, history (`--accumulate`) |
 //! | `composite`    | direct, albedo, AO, indirect   | final HDR, final sRGB                |
 
 pub mod check_finite;
@@ -19,6 +20,7 @@ pub mod gbuffer;
 pub mod indirect;
 pub mod rsm;
 pub mod ssao;
+pub mod temporal;
 
 pub use crate::frame_plan::Stage;
 

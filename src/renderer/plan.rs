@@ -76,6 +76,9 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     } else {
         v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
     }
+    if s.indirect.accumulate > 0 {
+        v.push(pass(passes::temporal::DECL, ind_off));
+    }
     if s.prune {
         prune(&mut v, &view_reads(s), "the view does not show its outputs");
     }

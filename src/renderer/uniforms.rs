@@ -48,6 +48,11 @@ pub struct FrameUniforms {
     /// only (0), z = interpolation test (0 distance, 1 plane), w = 0 always: a zero the
     /// shader compiler cannot see (`camera_view_proj` in shaders/frame.glsl).
     pub technique: UVec4,
+    /// The previous frame's `view_proj` (`--accumulate`; set per frame by the renderer).
+    pub prev_view_proj: Mat4,
+    /// `--accumulate`: x = frame index (0 when off), y = most frames averaged (0: off),
+    /// z = history valid (0 in a renderer's first frame); set per frame by the renderer.
+    pub temporal: UVec4,
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -201,6 +206,8 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             },
             0,
         ),
+        prev_view_proj: view_proj,
+        temporal: UVec4::new(0, s.indirect.accumulate, 0, 0),
     }
 }
 
@@ -289,6 +296,8 @@ mod tests {
             face_view_proj,
             inv_face_view_proj,
             technique,
+            prev_view_proj,
+            temporal,
         );
         let glsl = glsl_layout();
         assert_eq!(

@@ -1,0 +1,72 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Temporal accumulation of the indirect irradiance (beyond the thesis, issue 13 item 5;
+// `--accumulate N`): after the fallback, each pixel's irradiance is averaged with its
+// history, the running mean of up to N frames at the point it shows, found by reprojecting
+// its world position with the previous frame's camera. The per-frame pattern rotation
+// (pattern_rotation, indirect_common.glsl) makes the frames' sampling errors differ, so
+// the mean converges towards the Eq. 2 sum the samples estimate. History is rejected
+// (the pixel starts over from this frame) where the previous frame's pixel saw another
+// surface: see TEMPORAL_* in shared.h. A moving light keeps the history, so its
+// irradiance follows the light with a lag of up to N frames (an exponential mean with
+// weight 1/N once N frames are averaged).
+//
+// Histories are ping-pong pairs (the renderer swaps the descriptor sets every frame):
+// this frame reads set A's images at the reprojected pixels and writes set B's at its own.
+#include "frame.glsl"
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(set = 1, binding = BINDING_TMP_INDIRECT, rgba32f) uniform image2D indirect_img;
+layout(set = 1, binding = BINDING_TMP_GPOS) uniform sampler2D g_position;
+layout(set = 1, binding = BINDING_TMP_GNORMAL) uniform sampler2D g_normal;
+// rgb = mean irradiance, a = frames in the mean
+layout(set = 1, binding = BINDING_TMP_HIST_IN, rgba32f) uniform readonly image2D hist_in;
+// xyz = world position, w = 1 on geometry (0: no history)
+layout(set = 1, binding = BINDING_TMP_HPOS_IN, rgba32f) uniform readonly image2D hpos_in;
+layout(set = 1, binding = BINDING_TMP_HNRM_IN, rgba16f) uniform readonly image2D hnrm_in;
+layout(set = 1, binding = BINDING_TMP_HIST_OUT, rgba32f) uniform writeonly image2D hist_out;
+layout(set = 1, binding = BINDING_TMP_HPOS_OUT, rgba32f) uniform writeonly image2D hpos_out;
+layout(set = 1, binding = BINDING_TMP_HNRM_OUT, rgba16f) uniform writeonly image2D hnrm_out;
+
+void main() {
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 size = ivec2(frame.screen.xy);
+    if (any(greaterThanEqual(p, size))) return;
+    vec4 nrm = texelFetch(g_normal, p, 0);
+    if (nrm.w < 0.5) {
+        // Background: no history to keep (the irradiance there is 0 and unused).
+        imageStore(hist_out, p, vec4(0.0));
+        imageStore(hpos_out, p, vec4(0.0));
+        imageStore(hnrm_out, p, vec4(0.0));
+        return;
+    }
+    vec4 x = texelFetch(g_position, p, 0);
+    vec3 n = nrm.xyz;
+    vec4 cur = imageLoad(indirect_img, p);
+    vec3 e = cur.rgb;
+    float frames = 0.0;
+    if (frame.temporal.z != 0u) {
+        vec4 c = prev_view_proj() * vec4(x.xyz, 1.0);
+        vec2 uv = c.xy / max(c.w, 1e-30) * 0.5 + 0.5;
+        // Guard: a point behind (or at) the previous camera has no previous pixel.
+        bool inside = c.w > 0.0 && all(greaterThanEqual(uv, vec2(0.0))) &&
+                      all(lessThan(uv, vec2(1.0)));
+        ivec2 q = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
+        vec4 hp = imageLoad(hpos_in, q);
+        vec3 hn = imageLoad(hnrm_in, q).xyz;
+        // One pixel's footprint at this point (x.w = distance to the camera).
+        float footprint = frame.interp.z * x.w;
+        vec3 d = hp.xyz - x.xyz;
+        bool same = inside && hp.w > 0.5 && abs(dot(d, n)) <= TEMPORAL_PLANE_TOL * footprint &&
+                    dot(d, d) <= (TEMPORAL_DIST_TOL * footprint) * (TEMPORAL_DIST_TOL * footprint) &&
+                    dot(hn, n) >= TEMPORAL_NORMAL_COS;
+        if (same) {
+            vec4 h = imageLoad(hist_in, q);
+            frames = min(h.a, float(frame.temporal.y) - 1.0);
+            e = mix(h.rgb, cur.rgb, 1.0 / (frames + 1.0));
+        }
+    }
+    imageStore(hist_out, p, vec4(e, frames + 1.0));
+    imageStore(hpos_out, p, vec4(x.xyz, 1.0));
+    imageStore(hnrm_out, p, vec4(n, 0.0));
+    imageStore(indirect_img, p, vec4(e, cur.a));
+}

@@ -1,0 +1,227 @@
+//! Temporal accumulation of the indirect irradiance (beyond the thesis, issue 13 item 5;
+//! `--accumulate N`, shaders/indirect_temporal.comp): after the fallback, every pixel's
+//! irradiance becomes the running mean of up to N frames at the surface point it shows,
+//! found by reprojection with the previous frame's camera and rejected where that pixel
+//! saw another surface (shared.h, `TEMPORAL_*`). The Eq. 3 pattern turns every frame
+//! (`pattern_rotation`), so the frames' sampling errors average out.
+//!
+//! The history is two ping-pong sets of three images (mean + frame count, world position,
+//! normal); frame k reads set k mod 2 and writes the other.
+
+use super::{PassDecl, Stage};
+use crate::gpu::{ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc, VkResult};
+use crate::passes::gbuffer::DeferredTargets;
+use crate::{shaders, shared};
+use ash::vk;
+
+pub const DECL: PassDecl = PassDecl {
+    name: "indirect_temporal",
+    stage: Stage::Compute,
+    reads: &["indirect", "position", "normal", "temporal_history"],
+    writes: &["indirect", "temporal_history"],
+};
+
+/// Bytes of history per pixel (both sets): 2 × (RGBA32F mean + RGBA32F position +
+/// RGBA16F normal). For the memory estimate.
+pub const BYTES_PER_PIXEL: u64 = 2 * (16 + 16 + 8);
+
+pub struct Temporal {
+    /// [mean, position, normal] of set A, then of set B.
+    history: [Image; 6],
+    sampler: vk::Sampler,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    /// [0]: reads A, writes B; [1]: reads B, writes A.
+    sets: [vk::DescriptorSet; 2],
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+/// `--accumulate N`: 0 (off) or 1..=MAX_ACCUMULATE frames.
+pub fn validate(frames: u32, rotate: bool) -> Result<(), String> {
+    if frames > shared::MAX_ACCUMULATE {
+        return Err(format!(
+            "--accumulate {frames}: at most {} frames are averaged",
+            shared::MAX_ACCUMULATE
+        ));
+    }
+    if frames > 0 && !rotate {
+        return Err(format!(
+            "--accumulate {frames} needs --rotate true: the pattern must change from frame \
+             to frame for the average to converge"
+        ));
+    }
+    Ok(())
+}
+
+impl Temporal {
+    pub fn new(
+        ctx: &Context,
+        targets: &DeferredTargets,
+        indirect: &Image,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Temporal> {
+        let ext = targets.extent();
+        let (_, mut built) = ctx.build(|b| {
+            for set in ["A", "B"] {
+                for (what, format) in [
+                    ("mean", vk::Format::R32G32B32A32_SFLOAT),
+                    ("position", vk::Format::R32G32B32A32_SFLOAT),
+                    ("normal", vk::Format::R16G16B16A16_SFLOAT),
+                ] {
+                    let name: &'static str = match (set, what) {
+                        ("A", "mean") => "temporal history mean A",
+                        ("A", "position") => "temporal history position A",
+                        ("A", _) => "temporal history normal A",
+                        (_, "mean") => "temporal history mean B",
+                        (_, "position") => "temporal history position B",
+                        _ => "temporal history normal B",
+                    };
+                    b.image(ctx.create_image(&ImageDesc {
+                        name,
+                        width: ext.width,
+                        height: ext.height,
+                        format,
+                        usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
+                    })?);
+                }
+            }
+            let all: Vec<&Image> = b.images.iter().collect();
+            // Zero = no history (position.w = 0) until the first frame writes one.
+            ctx.init_general_images(&all, [0.0; 4])?;
+            Ok(())
+        })?;
+        let history: [Image; 6] = built.take_images();
+        // The rest is created into a Temporal with null handles, so that a failure part-way
+        // frees exactly what was made (`destroy` skips null handles).
+        let mut t = Temporal {
+            history,
+            sampler: vk::Sampler::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            pool: vk::DescriptorPool::null(),
+            sets: [vk::DescriptorSet::null(); 2],
+            layout: vk::PipelineLayout::null(),
+            pipeline: vk::Pipeline::null(),
+        };
+        match t.create_pipeline(ctx, targets, indirect, frame_layout) {
+            Ok(()) => Ok(t),
+            Err(e) => {
+                t.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create_pipeline(
+        &mut self,
+        ctx: &Context,
+        targets: &DeferredTargets,
+        indirect: &Image,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<()> {
+        self.sampler = ctx.create_sampler(false, false, false)?;
+        let sampler = self.sampler;
+        let b = |binding, ty| DescriptorBinding {
+            binding,
+            ty,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        };
+        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let st = vk::DescriptorType::STORAGE_IMAGE;
+        self.set_layout = ctx.create_set_layout(&[
+            b(shared::BINDING_TMP_INDIRECT, st),
+            b(shared::BINDING_TMP_GPOS, cis),
+            b(shared::BINDING_TMP_GNORMAL, cis),
+            b(shared::BINDING_TMP_HIST_IN, st),
+            b(shared::BINDING_TMP_HPOS_IN, st),
+            b(shared::BINDING_TMP_HNRM_IN, st),
+            b(shared::BINDING_TMP_HIST_OUT, st),
+            b(shared::BINDING_TMP_HPOS_OUT, st),
+            b(shared::BINDING_TMP_HNRM_OUT, st),
+        ])?;
+        self.pool = ctx.create_descriptor_pool(2)?;
+        for k in 0..2 {
+            let set = ctx.allocate_set(self.pool, self.set_layout)?;
+            self.sets[k] = set;
+            // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
+            let (read, write) = if k == 0 { (0, 3) } else { (3, 0) };
+            let h = &self.history;
+            ctx.write_image(
+                set,
+                shared::BINDING_TMP_INDIRECT,
+                st,
+                indirect.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_TMP_GPOS,
+                cis,
+                targets.position.view,
+                sampler,
+            );
+            ctx.write_image(
+                set,
+                shared::BINDING_TMP_GNORMAL,
+                cis,
+                targets.normal.view,
+                sampler,
+            );
+            let ins = [
+                shared::BINDING_TMP_HIST_IN,
+                shared::BINDING_TMP_HPOS_IN,
+                shared::BINDING_TMP_HNRM_IN,
+            ];
+            let outs = [
+                shared::BINDING_TMP_HIST_OUT,
+                shared::BINDING_TMP_HPOS_OUT,
+                shared::BINDING_TMP_HNRM_OUT,
+            ];
+            for i in 0..3 {
+                ctx.write_image(set, ins[i], st, h[read + i].view, sampler);
+                ctx.write_image(set, outs[i], st, h[write + i].view, sampler);
+            }
+        }
+        self.layout = ctx.create_pipeline_layout(&[frame_layout, self.set_layout], 0)?;
+        self.pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "indirect_temporal",
+            spv: shaders::INDIRECT_TEMPORAL_COMP,
+            layout: self.layout,
+        })?;
+        Ok(())
+    }
+
+    /// Frame `frame`'s dispatch (the set alternates: reads one history, writes the other).
+    pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet, frame: u64) {
+        cmd.bind_compute(self.pipeline);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::COMPUTE,
+            self.layout,
+            0,
+            &[frame_set, self.sets[(frame & 1) as usize]],
+        );
+        let e = self.history[0].extent;
+        cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        if self.pipeline != vk::Pipeline::null() {
+            ctx.destroy_pipeline(self.pipeline);
+        }
+        if self.layout != vk::PipelineLayout::null() {
+            ctx.destroy_pipeline_layout(self.layout);
+        }
+        if self.pool != vk::DescriptorPool::null() {
+            ctx.destroy_descriptor_pool(self.pool);
+        }
+        if self.set_layout != vk::DescriptorSetLayout::null() {
+            ctx.destroy_set_layout(self.set_layout);
+        }
+        if self.sampler != vk::Sampler::null() {
+            ctx.destroy_sampler(self.sampler);
+        }
+        for img in self.history {
+            ctx.destroy_image(img);
+        }
+    }
+}

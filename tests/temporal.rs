@@ -1,0 +1,193 @@
+//! Temporal accumulation (`--accumulate N`, issue 13 item 5; passes/temporal.rs): frame 1
+//! is the unaccumulated image, a static camera converges towards the exact model, a moving
+//! camera leaves no ghosts (history rejected where another surface was seen), a moving
+//! light flickers less, and bad settings are refused.
+
+mod common;
+
+use bounce::app::rgb;
+use bounce::renderer::{Renderer, Settings, View};
+use bounce::scene::Scene;
+use common::*;
+use glam::Quat;
+
+fn settings(accumulate: u32) -> Settings {
+    let mut s = Settings {
+        width: 96,
+        height: 96,
+        shadow_map_size: 128,
+        view: View::Indirect,
+        cache_light: true,
+        ..Settings::default()
+    };
+    s.indirect.accumulate = accumulate;
+    s
+}
+
+/// Indirect irradiance (RGBA) of the last frame.
+fn frame(ctx: &bounce::gpu::Context, r: &mut Renderer) -> Vec<f32> {
+    r.render_frame(ctx, true).unwrap();
+    r.read_images().unwrap().hdr
+}
+
+/// Relative RMSE of `img` against the exact model (Eq. 2 over every RSM texel) of the
+/// renderer's last frame, on geometry pixels.
+fn error_vs_exact(ctx: &bounce::gpu::Context, r: &Renderer, img: &[f32]) -> f64 {
+    let exact = r.exact_indirect(ctx, 32, |_, _| {}).unwrap();
+    let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
+    bounce::compare::compare(&rgb(img), &rgb(&exact), 3, Some(&mask))
+        .unwrap()
+        .rel_rmse
+}
+
+#[test]
+fn frame_one_is_the_unaccumulated_image() {
+    // Frame 0's pattern rotation and low-res offset are the thesis' (exact zeros added),
+    // and a pixel without history keeps its own irradiance.
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut off = Renderer::new(&ctx, &scene, settings(0)).unwrap();
+    let mut on = Renderer::new(&ctx, &scene, settings(16)).unwrap();
+    assert!(!off.passes().iter().any(|p| p.name == "indirect_temporal"));
+    assert!(on.passes().iter().any(|p| p.name == "indirect_temporal"));
+    let (a, b) = (frame(&ctx, &mut off), frame(&ctx, &mut on));
+    assert!(
+        a == b,
+        "frame 1 with --accumulate differs from the plain frame"
+    );
+    // The second frame differs (a turned pattern, averaged in); the plain one does not.
+    let (a2, b2) = (frame(&ctx, &mut off), frame(&ctx, &mut on));
+    assert!(a2 == a && b2 != b);
+    off.destroy(&ctx);
+    on.destroy(&ctx);
+    finish(ctx);
+}
+
+#[test]
+fn a_static_camera_converges_towards_the_exact_model() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut r = Renderer::new(&ctx, &scene, settings(16)).unwrap();
+    let mut errors = Vec::new();
+    for n in 1..=16 {
+        let img = frame(&ctx, &mut r);
+        if [1, 4, 16].contains(&n) {
+            errors.push((n, error_vs_exact(&ctx, &r, &img)));
+        }
+    }
+    eprintln!("rel RMSE vs the exact model after (frames, error): {errors:?}");
+    let (e1, e4, e16) = (errors[0].1, errors[1].1, errors[2].1);
+    // Measured here: 0.230, 0.163, 0.147 (96², RSM 128, 200 samples).
+    assert!(e4 < 0.85 * e1 && e16 < e4, "{errors:?}");
+    assert!(e16 < 0.75 * e1, "{errors:?}");
+    r.destroy(&ctx);
+    finish(ctx);
+}
+
+/// The camera orbits `deg` degrees over `frames` frames; the error of the last frame.
+fn orbit_error(ctx: &bounce::gpu::Context, accumulate: u32, deg: f32, frames: u32) -> f64 {
+    let mut scene = Scene::default_scene();
+    let start = scene.camera.clone();
+    let mut r = Renderer::new(ctx, &scene, settings(accumulate)).unwrap();
+    let mut img = Vec::new();
+    for i in 0..frames {
+        let rot = Quat::from_rotation_y((deg * i as f32 / (frames - 1) as f32).to_radians());
+        scene.camera.eye = start.target + rot * (start.eye - start.target);
+        r.update_uniforms(&scene).unwrap();
+        img = frame(ctx, &mut r);
+    }
+    let e = error_vs_exact(ctx, &r, &img);
+    r.destroy(ctx);
+    e
+}
+
+#[test]
+fn a_moving_camera_leaves_no_ghosts() {
+    // History that followed the wrong surface (a disocclusion behind the boxes, the walls
+    // sliding past) carries irradiance to where it does not belong and raises the error
+    // above a frame without history (--accumulate 1: the same turning pattern, each frame
+    // alone). Measured (96², RSM 128): a 20° orbit over 8 frames, alone 0.190,
+    // accumulated 0.156; with the rejection switched off (every history accepted) 0.200,
+    // which this test fails. A 60° orbit in 4 frames (20° a frame) keeps little history
+    // and resamples what it keeps from the nearest pixel: 0.113 alone, 0.117 accumulated
+    // (the bound: at most 10 % above).
+    let _g = device_lock();
+    let ctx = context();
+    for (deg, frames, bound) in [(20.0, 8, 1.0), (60.0, 4, 1.1)] {
+        let alone = orbit_error(&ctx, 1, deg, frames);
+        let acc = orbit_error(&ctx, 16, deg, frames);
+        eprintln!("orbit {deg}° over {frames} frames: alone {alone:.4}, accumulated {acc:.4}");
+        assert!(
+            acc < bound * alone,
+            "orbit {deg}°: accumulated {acc} vs alone {alone}"
+        );
+    }
+    finish(ctx);
+}
+
+/// Mean over frames 2.. of the mean |E_k − E_(k−1)| over the image while the spot
+/// light turns about the vertical axis by `step` degrees a frame.
+fn flicker(ctx: &bounce::gpu::Context, accumulate: u32, step: f32, frames: u32) -> f64 {
+    let mut scene = Scene::default_scene();
+    let l0 = scene.lights[0].clone();
+    let mut r = Renderer::new(ctx, &scene, settings(accumulate)).unwrap();
+    let mut prev: Option<Vec<f32>> = None;
+    let mut sum = 0.0;
+    for i in 0..frames {
+        let rot = Quat::from_rotation_y((step * i as f32).to_radians());
+        scene.lights[0].position = rot * l0.position;
+        if let bounce::scene::LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
+            if let bounce::scene::LightKind::Spot { direction: d0, .. } = &l0.kind {
+                *direction = rot * *d0;
+            }
+        }
+        r.update_uniforms(&scene).unwrap();
+        let img = frame(ctx, &mut r);
+        if let Some(p) = &prev {
+            let d: f64 = rgb(&img)
+                .iter()
+                .zip(rgb(p))
+                .map(|(a, b)| (a - b).abs() as f64)
+                .sum();
+            let n = 3 * img.len() / 4;
+            sum += d / n.max(1) as f64;
+        }
+        prev = Some(img);
+    }
+    r.destroy(ctx);
+    sum / (frames - 1) as f64
+}
+
+#[test]
+fn a_moving_light_flickers_less() {
+    let _g = device_lock();
+    let ctx = context();
+    let off = flicker(&ctx, 0, 1.0, 8);
+    let acc = flicker(&ctx, 8, 1.0, 8);
+    eprintln!("flicker (mean |E_k - E_k-1|, W/m², light turning 1°/frame): off {off:.5}, --accumulate 8 {acc:.5}");
+    assert!(acc < off, "accumulated {acc} vs off {off}");
+    finish(ctx);
+}
+
+#[test]
+fn bad_accumulate_settings_are_refused() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut s = settings(bounce::shared::MAX_ACCUMULATE + 1);
+    let e = Renderer::new(&ctx, &scene, s.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("--accumulate 257") && e.contains("at most 256"),
+        "{e}"
+    );
+    s.indirect.accumulate = 4;
+    s.indirect.rotate = false;
+    let e = Renderer::new(&ctx, &scene, s).err().unwrap().to_string();
+    assert!(e.contains("needs --rotate true"), "{e}");
+    finish(ctx);
+}
