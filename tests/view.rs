@@ -342,3 +342,45 @@ fn minimize_and_restore_pause_without_errors() {
         (160, 120)
     );
 }
+
+/// `--accumulate` in the window: the camera orbits (Tab), the light moves and turns and the window
+/// is resized while the history accumulates: exit 0, no validation message, and the
+/// temporal pass is timed in the trace.
+#[test]
+fn accumulating_while_the_camera_and_light_move_is_clean() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let script = "\
+        frame 5 key Tab\n\
+        frame 12 light_move 0.1 0 0\n\
+        frame 18 resize 200 160\n\
+        frame 24 key Shift+Right\n\
+        frame 30 trace trace.json\n\
+        frame 36 quit\n";
+    let r = view(
+        dir.path(),
+        &display,
+        script,
+        &[
+            "--width",
+            "160",
+            "--height",
+            "128",
+            "--no-vsync",
+            "--accumulate",
+            "8",
+        ],
+    );
+    r.assert_clean("accumulating run");
+    let trace: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
+            .unwrap();
+    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    assert!(
+        events
+            .iter()
+            .any(|e| e["cat"] == "gpu" && e["name"] == "indirect_temporal"),
+        "no indirect_temporal pass in the trace"
+    );
+}

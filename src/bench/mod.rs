@@ -653,9 +653,18 @@ fn measure(
     let gt_ref = cache.groundtruth(scene, (ew, eh), opts.gt_spp, opts.gt_seed, progress)?;
     progress.message(&format!("{}: {}", scene.name, config.name));
     let same = (width, height) == (ew, eh);
+    // --accumulate N: the images after N frames (the timed ones included), not after the
+    // few the timing needs.
+    let converge = |r: &mut Renderer, done: u32| -> Result<()> {
+        for _ in done..config.accumulate {
+            r.render_frame(ctx, false)?;
+        }
+        Ok(())
+    };
     let (timing, images) = with_renderer(ctx, scene, &ts, |r| {
         let t = time_frames(ctx, scene, r, &ts, opts.frames)?;
         let images = if same {
+            converge(r, opts.frames + 1)?;
             Some(capture(ctx, r, scene)?)
         } else {
             None
@@ -664,7 +673,10 @@ fn measure(
     })?;
     let images = match images {
         Some(i) => i,
-        None => with_renderer(ctx, scene, &es, |r| capture(ctx, r, scene))?,
+        None => with_renderer(ctx, scene, &es, |r| {
+            converge(r, 0)?;
+            capture(ctx, r, scene)
+        })?,
     };
     let mask = &ind_ref.mask;
     let exact_indirect =

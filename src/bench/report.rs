@@ -82,6 +82,7 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "fallback",
         "blur_kernel",
         "ssao_res",
+        "accumulate",
         "width",
         "height",
         "frames",
@@ -182,6 +183,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
                 crate::passes::ssao::AoResolution::Half => "half",
             }
             .into(),
+            c.accumulate.to_string(),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),

@@ -63,6 +63,11 @@ pub struct Config {
     /// SSAO resolution (older bench.json: `full`).
     #[serde(default = "old_ssao_res")]
     pub ssao_res: AoResolution,
+    /// Temporal accumulation: the most frames averaged (0 = off; older bench.json: off).
+    /// A row with N > 0 renders N frames before its images are captured, so its errors
+    /// are those after about N frames at a static camera.
+    #[serde(default)]
+    pub accumulate: u32,
 }
 
 fn default_visibility_steps() -> u32 {
@@ -129,6 +134,7 @@ impl Config {
             fallback: ind.fallback,
             blur_kernel: ssao.blur_kernel,
             ssao_res: ssao.resolution,
+            accumulate: ind.accumulate,
         }
     }
 
@@ -156,6 +162,7 @@ impl Config {
             fallback: Fallback::Gather,
             blur_kernel: BlurKernel::TwoD,
             ssao_res: AoResolution::Full,
+            accumulate: 0,
             ..self.clone()
         }
     }
@@ -201,6 +208,7 @@ impl Config {
                 },
                 self.blur_kernel,
                 self.ssao_res,
+                self.accumulate,
             ),
         )
     }
@@ -239,6 +247,7 @@ impl Config {
                 denoise: self.denoise,
                 interp_test: self.interp_test,
                 fallback: self.fallback,
+                accumulate: self.accumulate,
                 ..IndirectSettings::default()
             },
             albedo: self.albedo,
@@ -264,6 +273,10 @@ impl Config {
                 if c.visibility == Visibility::Off {
                     c.visibility = Visibility::RsmCamera;
                 }
+            }
+            (Axis::Accumulate, AxisValue::Number(v)) => {
+                c.accumulate = v;
+                c.rotate |= v > 0;
             }
             (Axis::Interpolation, AxisValue::Flag(on)) => c.interpolation = on,
             (Axis::Rotate, AxisValue::Flag(on)) => c.rotate = on,
@@ -326,6 +339,9 @@ pub enum Axis {
     BlurKernel,
     /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
     SsaoRes,
+    /// Temporal accumulation: 0 (off), 4, 16 frames (errors after that many frames at a
+    /// static camera; times per frame).
+    Accumulate,
 }
 
 /// One value of an axis.
@@ -383,7 +399,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 18] = [
+    pub const ALL: [Axis; 19] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -402,6 +418,7 @@ impl Axis {
         Axis::Fallback,
         Axis::BlurKernel,
         Axis::SsaoRes,
+        Axis::Accumulate,
     ];
 
     pub fn name(self) -> &'static str {
@@ -424,6 +441,7 @@ impl Axis {
             Axis::Fallback => "fallback",
             Axis::BlurKernel => "blur-kernel",
             Axis::SsaoRes => "ssao-res",
+            Axis::Accumulate => "accumulate",
         }
     }
 
@@ -469,6 +487,7 @@ impl Axis {
                 AxisValue::SsaoRes(AoResolution::Full),
                 AxisValue::SsaoRes(AoResolution::Half),
             ],
+            Axis::Accumulate => numbers(&[0, 4, 16]),
         }
     }
 }
@@ -586,10 +605,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 51 values on 18 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 2 + 2), each axis contains the base once → minus 18, plus the base, plus 2
+        // 54 values on 19 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 2 + 2 + 3), each axis contains the base once → minus 19, plus the base, plus 2
         // thesis configurations, plus before-13 and its 6 other RSM sample counts.
-        assert_eq!(v.len(), 51 - 18 + 1 + 2 + 7, "{:#?}", v);
+        assert_eq!(v.len(), 54 - 19 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -643,6 +662,21 @@ mod tests {
         assert_eq!((s.width, s.height, s.shadow_map_size), (96, 64, 128));
         assert_eq!(s.indirect.scale, 2);
         assert_eq!((s.ambient, s.exposure), (0.1, 1.5));
+        // The accumulate axis: N frames averaged, the rotation on (it must turn per frame).
+        let a = Config::base(128)
+            .with(Axis::Rotate, AxisValue::Flag(false))
+            .with(Axis::Accumulate, AxisValue::Number(16));
+        assert_eq!(a.name, "accumulate=16");
+        let s = a.settings(32, 32, 0.0, 1.0);
+        assert_eq!((s.indirect.accumulate, s.indirect.rotate), (16, true));
+        assert!(!a.same_as(&Config::base(128).with(Axis::Accumulate, AxisValue::Number(4))));
+        assert_eq!(
+            Config::base(128)
+                .settings(8, 8, 0.0, 1.0)
+                .indirect
+                .accumulate,
+            0
+        );
         let t = table_configs(256);
         assert_eq!(t.len(), 3);
         assert!(!t[0].indirect && t[1].rsm_samples == 200 && t[2].rsm_samples == 400);
