@@ -167,18 +167,9 @@ struct CompareArgs {
 
 #[derive(Args)]
 struct ViewArgs {
+    // --width/--height: the window's initial size (the render resolution follows it).
     #[command(flatten)]
-    scene: SceneArgs,
-    // The window's initial size (the render resolution follows the window).
-    #[command(flatten)]
-    size: SizeArgs,
-    #[command(flatten)]
-    display: DisplayArgs,
-    #[command(flatten)]
-    technique: TechniqueArgs,
-    /// The buffer shown at start (V / Shift+V cycle through them).
-    #[arg(long, value_enum, default_value = "final")]
-    view: View,
+    frame: FrameArgs,
     #[command(flatten)]
     device: DeviceArgs,
     /// Present without vsync (MAILBOX, else IMMEDIATE) for profiling; default FIFO.
@@ -393,8 +384,9 @@ struct OutputArgs {
     exr: Option<PathBuf>,
 }
 
+/// What one frame is: the groups `render` and `view` share.
 #[derive(Args, Clone)]
-struct RenderArgs {
+struct FrameArgs {
     #[command(flatten)]
     scene: SceneArgs,
     #[command(flatten)]
@@ -403,9 +395,32 @@ struct RenderArgs {
     display: DisplayArgs,
     #[command(flatten)]
     technique: TechniqueArgs,
-    /// Write this buffer instead of the final image.
+    /// The buffer written instead of the final image (`view`: shown at start; V and
+    /// Shift+V cycle through them).
     #[arg(long, value_enum, default_value = "final")]
     view: View,
+}
+
+impl FrameArgs {
+    fn scene(&self) -> Result<(Scene, bounce::scene::Display)> {
+        scene_of(&self.scene)
+    }
+    fn settings(&self, display: bounce::scene::Display) -> Settings {
+        settings_of(
+            &self.scene,
+            &self.size,
+            &self.display,
+            &self.technique,
+            self.view,
+            display,
+        )
+    }
+}
+
+#[derive(Args, Clone)]
+struct RenderArgs {
+    #[command(flatten)]
+    frame: FrameArgs,
     #[command(flatten)]
     out: OutputArgs,
     /// Per-pass timings and run facts as JSON (docs/stats-format.md); `-` writes it to
@@ -627,16 +642,16 @@ fn check_render_outputs(a: &OutputArgs, stats: Option<&PathBuf>) -> Result<()> {
 
 fn render(a: RenderArgs) -> Result<()> {
     check_render_outputs(&a.out, a.stats.as_ref())?;
-    let (scene, display) = scene_of(&a.scene)?;
-    let settings = settings_of(&a.scene, &a.size, &a.display, &a.technique, a.view, display);
+    let (scene, display) = a.frame.scene()?;
+    let settings = a.frame.settings(display);
     let ctx = context(a.device.device.clone())?;
     settings.validate(&ctx)?;
     eprintln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,
         scene.triangle_count(),
-        a.size.width,
-        a.size.height,
+        settings.width,
+        settings.height,
         ctx.info.name,
         a.frames
     );
@@ -1002,8 +1017,8 @@ fn devices(a: DeviceArgs) -> Result<()> {
 }
 
 fn view(a: ViewArgs) -> Result<()> {
-    let (scene, display) = scene_of(&a.scene)?;
-    let settings = settings_of(&a.scene, &a.size, &a.display, &a.technique, a.view, display);
+    let (scene, display) = a.frame.scene()?;
+    let settings = a.frame.settings(display);
     let script = a
         .script
         .as_deref()
