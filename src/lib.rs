@@ -33,6 +33,8 @@ pub mod compare;
 pub mod culling;
 pub mod env;
 pub mod frame_plan;
+#[cfg(test)]
+mod glsl_layout;
 pub mod gpu;
 pub mod gpu_scene;
 pub mod memory_estimate;

@@ -525,3 +525,38 @@ impl Ssao {
         ctx.destroy_image(self.ao_half);
     }
 }
+
+#[cfg(test)]
+mod layout_tests {
+    use super::*;
+
+    /// The push-constant blocks (std430) of ssao.comp and ssao_blur.comp /
+    /// ssao_upsample.comp against their Rust mirrors, member by member.
+    #[test]
+    fn push_constants_match_the_shaders() {
+        use crate::glsl_layout::{members, Rule};
+        let ssao = members(
+            include_str!("../../shaders/ssao.comp"),
+            "uniform Params {",
+            Rule::Std430,
+            &[],
+        );
+        let rust = crate::rust_layout!(SsaoParams; radius, bias, samples, normal_sin, scale);
+        assert_eq!(rust, ssao, "ssao.comp");
+        assert_eq!(std::mem::size_of::<SsaoParams>(), 20);
+        let rust = crate::rust_layout!(BlurParams; radius, mode, plane_tolerance, scale, step);
+        for (name, src) in [
+            (
+                "ssao_blur.comp",
+                include_str!("../../shaders/ssao_blur.comp"),
+            ),
+            (
+                "ssao_upsample.comp",
+                include_str!("../../shaders/ssao_upsample.comp"),
+            ),
+        ] {
+            let glsl = members(src, "uniform Params {", Rule::Std430, &[]);
+            assert_eq!(rust, glsl, "{name}");
+        }
+    }
+}

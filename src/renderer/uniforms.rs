@@ -214,67 +214,17 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::mem::{offset_of, size_of};
-
-    /// (name, std140 offset, size) of each member of `struct FrameUniforms` in shared.h.
-    fn glsl_layout() -> Vec<(String, usize, usize)> {
-        let header = include_str!("../../shaders/shared.h");
-        let start = header
-            .find("struct FrameUniforms {")
-            .expect("shared.h declares FrameUniforms");
-        let body = &header[start..];
-        let body = &body[body.find('{').unwrap() + 1..body.find("};").unwrap()];
-        let mut offset = 0;
-        let mut out = Vec::new();
-        for line in body.lines() {
-            let decl = line.split("//").next().unwrap().trim();
-            if decl.is_empty() {
-                continue;
-            }
-            let decl = decl.trim_end_matches(';');
-            let (ty, name) = decl.split_once(' ').expect("TYPE NAME;");
-            let (name, count) = match name.split_once('[') {
-                Some((n, c)) => {
-                    let c = c.trim_end_matches(']');
-                    let c = match c {
-                        "CUBE_FACES" => shared::CUBE_FACES as usize,
-                        c => c.parse().expect("array length"),
-                    };
-                    (n, Some(c))
-                }
-                None => (name, None),
-            };
-            // std140: vec4/uvec4/ivec4 align 16, size 16; mat4 = 4 column vec4s; an array's
-            // stride is its element's size rounded up to 16. Anything else is refused, so a
-            // vec3 or a float member (whose std140 packing differs from repr(C)) fails here.
-            let size = match ty {
-                "vec4" | "uvec4" | "ivec4" => 16,
-                "mat4" => 64,
-                other => panic!("FrameUniforms.{name}: {other} is not a 16-byte-wide type"),
-            };
-            let size = size * count.unwrap_or(1);
-            assert_eq!(offset % 16, 0);
-            out.push((name.to_string(), offset, size));
-            offset += size;
-        }
-        out
-    }
+    use std::mem::size_of;
 
     #[test]
     fn std140_layout_matches_shared_h() {
-        macro_rules! rust_layout {
-            ($($f:ident),* $(,)?) => {
-                vec![$((
-                    stringify!($f).to_string(),
-                    offset_of!(FrameUniforms, $f),
-                    size_of_field(|u: &FrameUniforms| &u.$f),
-                )),*]
-            };
-        }
-        fn size_of_field<T>(_: impl Fn(&FrameUniforms) -> &T) -> usize {
-            size_of::<T>()
-        }
-        let rust = rust_layout!(
+        let glsl = crate::glsl_layout::members(
+            include_str!("../../shaders/shared.h"),
+            "struct FrameUniforms {",
+            crate::glsl_layout::Rule::Std140,
+            &[("CUBE_FACES", shared::CUBE_FACES as usize)],
+        );
+        let rust = crate::rust_layout!(FrameUniforms;
             view_proj,
             inv_view_proj,
             light_view_proj,
@@ -299,7 +249,6 @@ mod tests {
             prev_view_proj,
             temporal,
         );
-        let glsl = glsl_layout();
         assert_eq!(
             rust, glsl,
             "FrameUniforms: Rust (left) vs shaders/shared.h (right)"
