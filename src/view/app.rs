@@ -587,6 +587,13 @@ impl App {
         if el < 1.0 && self.presented > 1 {
             return;
         }
+        self.write_report(now);
+    }
+
+    /// The report of the frames since the last one, whatever the time (also at exit, so a
+    /// run shorter than a second still prints its per-pass table).
+    fn write_report(&mut self, now: Instant) {
+        let el = now.duration_since(self.window_start).as_secs_f64();
         let fps = self.window_frames as f64 / el.max(1e-9);
         let gpu = self.table.gpu_ms();
         let s = &self.settings;
@@ -721,6 +728,9 @@ impl ApplicationHandler for App {
             }
         }
         if self.quit {
+            if self.window_frames > 0 {
+                self.write_report(Instant::now());
+            }
             self.teardown();
             el.exit();
             return;
