@@ -1,4 +1,6 @@
 // Set 0 of every pass: per-frame uniforms.
+#ifndef BOUNCE_FRAME_GLSL
+#define BOUNCE_FRAME_GLSL
 #include "shared.h"
 layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
     FrameUniforms frame;
@@ -93,3 +95,4 @@ vec3 cube_face_axis(int face) {
     axis[face >> 1] = (face & 1) == 0 ? 1.0 : -1.0;
     return axis;
 }
+#endif

@@ -1,6 +1,7 @@
 // Indirect irradiance from RSM pixel lights (thesis 3.3, Eq. 1-3). Shared by the gather,
 // the fallback and the exact-model reference.
 #include "frame.glsl"
+#include "flux_sampling.glsl"
 
 layout(set = 1, binding = BINDING_IND_GPOS) uniform sampler2D g_position;
 layout(set = 1, binding = BINDING_IND_GNORMAL) uniform sampler2D g_normal;
@@ -12,6 +13,11 @@ layout(set = 1, binding = BINDING_IND_RSM_FLUX) uniform sampler2DArray rsm_flux;
 // z = the sample's weight (xi1^2 or xi1, with the disc normalization folded in).
 layout(set = 1, binding = BINDING_IND_PATTERN, std430) readonly buffer Pattern {
     vec4 pattern[];
+};
+// --flux-samples: the texels flux_draw.comp drew this frame (shared.h, FLUX_VPLS).
+layout(set = 1, binding = BINDING_IND_FLUX_VPLS, std430) readonly buffer FluxVpls {
+    uint vpl_header[FLUX_VPL_HEADER];
+    uint vpl[];
 };
 
 // Near field: texels with |x - x_p|^2 < NEAR_FIELD_K * A_p are summed as their footprint
@@ -426,9 +432,163 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
     return e + near_field(x, n);
 }
 
-// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate).
+// Flux importance sampling combined with the Eq. 3 disc (beyond the thesis, issue 13 item
+// 3; --flux-samples M, flux_pyramid.comp, flux_draw.comp). The target is the exact model's sum over every
+// RSM texel, S = sum_p f_p (f_p = vpl_irradiance of texel p), written as an integral over
+// the map's parameter domain D: the uv square of a spot's map, or the six cube faces'
+// (a, b) squares of a point light / wide spot. With c texels per unit area of D (N^2 in
+// uv, (N/2)^2 in (a, b)), S = integral of c f(y) dy. Two techniques sample D:
+// - the disc (n_d = --samples of them): density p_d(y) over D, from the pattern's 1 / (2 pi
+//   r r_max) in its offset plane (with the azimuthal map's Jacobian on the sphere);
+// - the flux (n_f = M): texel p with probability w_p / W (texel_weight, W = their sum)
+//   and a uniform point in it, p_f(y) = c w_p / W.
+// Every sample y of either adds c f(y) / (n_d p_d(y) + n_f p_f(y)) (the balance heuristic),
+// an unbiased estimate of S wherever f != 0 implies p_f > 0 (f_p needs flux, so it does):
+// texels outside the disc, outside a spot's frustum or on cube faces far from the receiver
+// converge to the exact model as M grows, and the disc keeps the near texels. With M = 0
+// the disc's weight is the pattern's unbiased one (Weights::Unbiased, which this needs).
+// Written with a = 1 / p_d: c a / (n_d + n_f p_f a), which is 0, not 0 / 0, at the disc's
+// centre (a = 0).
+
+// A receiver's flux samples: M consecutive ones of the FLUX_VPLS drawn, block
+// hash % (FLUX_VPLS / M) (an aligned block of the Sobol-ordered list is stratified over
+// the flux, flux_draw.comp; a strided subset is not: its radical inverses share their
+// leading bits), and a sub-texel point per sample, both from a hash of the pixel and the
+// frame.
+uint pcg_hash(uint v) {
+    uint s = v * 747796405u + 2891336453u;
+    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
+    return (w >> 22u) ^ w;
+}
+
+uint flux_seed(ivec2 pixel) {
+    return pcg_hash(uint(pixel.x) * 73856093u ^ uint(pixel.y) * 19349663u ^
+                    frame.temporal.x * 83492791u);
+}
+
+// Flux sample j: its texel (x, y, layer) and a point in it (texel units, in (0, 1)^2).
+ivec3 flux_texel(uint seed, uint j, out vec2 jitter) {
+    uint m = frame.flux.x;
+    uint packed = vpl[(seed % (uint(FLUX_VPLS) / m)) * m + j];
+    uint h = pcg_hash(seed + j * 2654435761u);
+    jitter = (vec2(uvec2(h & 0xffffu, h >> 16)) + 0.5) * (1.0 / 65536.0);
+    return ivec3(packed & 0xfffu, (packed >> 12) & 0xfffu, packed >> 24);
+}
+
+// p_f / c of a texel: w_p / W (inv_total = 1 / W, 0 without flux).
+float flux_probability(ivec3 texel, float inv_total) {
+    return texel_weight(texelFetch(rsm_flux, texel, 0)) * inv_total;
+}
+
+// 1 / W; 0 (and no flux samples) when the RSM holds no flux (flux_draw.comp's guard).
+float flux_inv_total() {
+    float total = uintBitsToFloat(vpl_header[0]);
+    return total > 0.0 ? 1.0 / total : 0.0;
+}
+
+// Spot light (one layer): D = the uv square, c = N^2.
+vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
+    vec2 st = rsm_coordinate(x).xy;
+    int size = int(frame.counts.x);
+    float c = float(size) * float(size);
+    float r_max = frame.misc.w;
+    uint nd = frame.counts.z;
+    float inv_total = flux_inv_total();
+    uint nf = inv_total > 0.0 ? frame.flux.x : 0u;
+    ivec2 centre = near_centre(x, 0);
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < nd; ++i) {
+        vec4 s = pattern_sample(i, nd, rot);
+        vec2 uv = st + s.xy;
+        if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
+        ivec3 t = ivec3(ivec2(uv * float(size)), 0);
+        float a = 2.0 * PI * length(s.xy) * r_max;
+        float pf = c * flux_probability(t, inv_total);
+        e += vpl_irradiance(x, n, t, centre) * (c * a / (float(nd) + float(nf) * pf * a));
+    }
+    uint seed = flux_seed(pixel);
+    for (uint j = 0u; j < nf; ++j) {
+        vec2 jitter;
+        ivec3 t = flux_texel(seed, j, jitter);
+        float pf = c * flux_probability(t, inv_total);
+        // Guard: a drawn texel has weight > 0 (the descent enters no zero node); a stale
+        // or rounded one that has not is skipped rather than divided by.
+        if (!(pf > 0.0)) continue;
+        float r = length((vec2(t.xy) + jitter) / float(size) - st);
+        float a = 2.0 * PI * r * r_max;
+        float wgt = r < r_max ? c * a / (float(nd) + float(nf) * pf * a) : c / (float(nf) * pf);
+        e += vpl_irradiance(x, n, t, centre) * wgt;
+    }
+    return e + near_field(x, n);
+}
+
+// Point light or wide spot (six layers): D = the cube faces' (a, b) squares, c = (N/2)^2.
+// The disc's density there: 1 / (2 pi |o| r_max) in its offset plane, times dA_o / dOmega
+// = rho / (pi^2 sin rho) (gather_point's map), times dOmega / dA_ab = (1 + a^2 + b^2)^-3/2.
+vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
+    vec3 l = frame.light_pos.xyz;
+    vec3 u = x - l;
+    float ul = length(u);
+    u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
+    vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
+    vec3 t2 = cross(u, t1);
+    int size = int(frame.counts.x);
+    float c = 0.25 * float(size) * float(size);
+    float r_max = frame.misc.w;
+    uint nd = frame.counts.z;
+    float inv_total = flux_inv_total();
+    uint nf = inv_total > 0.0 ? frame.flux.x : 0u;
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < nd; ++i) {
+        vec4 s = pattern_sample(i, nd, rot);
+        float o = length(s.xy);
+        float rho = PI * o;
+        if (!(rho < PI)) continue; // as in gather_point
+        vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
+        float jac = o > 0.0 ? sin(rho) / rho : 1.0;
+        int face = cube_face(dir);
+        vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
+        vec2 ab = lp.xy / lp.w;
+        ivec2 tx = clamp(ivec2((ab * 0.5 + 0.5) * float(size)), ivec2(0), ivec2(size - 1));
+        ivec3 t = ivec3(tx, face);
+        float q = 1.0 + dot(ab, ab);
+        float a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
+        float pf = c * flux_probability(t, inv_total);
+        e += vpl_irradiance(x, n, t, near_centre(x, face)) *
+             (c * a / (float(nd) + float(nf) * pf * a));
+    }
+    uint seed = flux_seed(pixel);
+    for (uint j = 0u; j < nf; ++j) {
+        vec2 jitter;
+        ivec3 t = flux_texel(seed, j, jitter);
+        float pf = c * flux_probability(t, inv_total);
+        if (!(pf > 0.0)) continue; // guard as in gather_spot_mis
+        vec2 ab = (vec2(t.xy) + jitter) * (2.0 / float(size)) - 1.0;
+        vec4 h = frame.inv_face_view_proj[t.z] * vec4(ab, 0.5, 1.0);
+        vec3 dir = normalize(h.xyz / h.w - l);
+        // Guard: the clamp keeps acos in its domain (|dir . u| can round past 1).
+        float rho = acos(clamp(dot(dir, u), -1.0, 1.0));
+        float o = rho / PI;
+        float q = 1.0 + dot(ab, ab);
+        float wgt = c / (float(nf) * pf);
+        if (o < r_max && rho < PI) {
+            float jac = rho > 0.0 ? sin(rho) / rho : 1.0;
+            float a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
+            wgt = c * a / (float(nd) + float(nf) * pf * a);
+        }
+        e += vpl_irradiance(x, n, t, near_centre(x, t.z)) * wgt;
+    }
+    return e + near_field(x, n);
+}
+
+// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
+// the flux samples (--flux-samples).
 vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
     vec4 rot = pattern_rotation(pixel);
+    if (frame.flux.x > 0u) {
+        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot)
+                                 : gather_spot_mis(x, n, pixel, rot);
+    }
     if (light_uses_cube()) return gather_point(x, n, rot); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;

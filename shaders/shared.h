@@ -114,6 +114,27 @@
 #define TEMPORAL_PLANE_TOL 2.0
 #define TEMPORAL_DIST_TOL 8.0
 #define TEMPORAL_NORMAL_COS 0.9063
+// Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3;
+// --flux-samples M, passes/flux_sampling.rs, shaders/flux_pyramid.comp, flux_draw.comp): a sum pyramid
+// of the RSM's flux (r + g + b per texel, every layer) and FLUX_VPLS texels drawn from it
+// in proportion to their flux, once per frame; each receiver gathers M of them in addition
+// to the Eq. 3 disc, and the two are combined by multiple importance sampling (balance
+// heuristic, indirect_common.glsl gather_mis). The drawn list: FLUX_VPL_HEADER uints
+// (x = the flux total's float bits, y = texels drawn), then one uint per texel: x | y <<
+// 12 | layer << 24 (RSM sizes up to 4096).
+#define BINDING_IND_FLUX_VPLS 12
+#define BINDING_FLX_RSM_FLUX 0
+#define BINDING_FLX_PYRAMID 1
+#define BINDING_FLX_VPLS 2
+#define FLUX_VPLS 4096
+// Largest RSM with flux sampling: the packed texel's 12-bit coordinates (Settings::validate
+// refuses larger ones).
+#define FLUX_MAX_RSM_SIZE 4096
+#define FLUX_VPL_HEADER 4
+#define BINDING_FLX_LEVELS 3
+#define FLUX_GROUP 64
+// The level table's "level 0 is the RSM itself" mark (flux_pyramid.glsl).
+#define FLUX_LEVEL_RSM 0xffffffffu
 
 // SSAO: most samples per pixel (kernel array size), the rotation-noise tile size,
 // and the blur modes.
@@ -185,7 +206,7 @@ struct FrameUniforms {
     vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 ambient;          // rgb = ambient radiance, a = exposure
-    vec4 misc;             // x = camera far, y = visibility thickness (world units), z = 1 / shadow map size, w = unused
+    vec4 misc;             // x = camera far, y = visibility thickness (world units), z = 1 / shadow map size, w = r_max of Eq. 3 (RSM uv units)
     vec4 bounds_min;       // scene bounds (xyz), for the position view; w = unused
     vec4 bounds_max;       // w = unused
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
@@ -198,6 +219,7 @@ struct FrameUniforms {
     uvec4 technique;       // beyond the thesis (issue 13): x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
     mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = unused
+    uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y, z, w = unused
 };
 #endif
 

@@ -370,6 +370,13 @@ struct TechniqueArgs {
     /// every frame). 0 = off. With `render --frames F`, the image is frame F's.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     accumulate: u32,
+    /// Flux importance sampling: per receiver, M RSM texels drawn over the whole map in
+    /// proportion to their flux, added to the --rsm-samples disc samples and combined
+    /// with them by multiple importance sampling (reaches texels the disc misses:
+    /// receivers outside the light's frustum, far cube faces). 0 = off (the thesis).
+    /// Needs --rsm-weights unbiased (the default).
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    flux_samples: u32,
 }
 
 /// The image files written.
@@ -586,6 +593,7 @@ fn settings_of(
             interp_test: a.interp_test,
             fallback: a.fallback,
             accumulate: a.accumulate,
+            flux_samples: a.flux_samples,
         },
         albedo: a.albedo,
         ao_term: a.ao_on,

@@ -54,7 +54,13 @@ pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
                 } else {
                     0
                 }),
-        rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL,
+        // `--flux-samples` adds the flux pyramid (about a third of a float per texel).
+        rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL
+            + if settings.indirect.flux_samples > 0 {
+                crate::passes::flux_sampling::pyramid_bytes(settings.shadow_map_size, layers)
+            } else {
+                0
+            },
         geometry: scene.vertices.len() as u64 * VERTEX_BYTES
             + scene.indices.len() as u64 * INDEX_BYTES,
         layers,

@@ -20,6 +20,7 @@ use crate::gpu_scene::GpuScene;
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
+use crate::passes::flux_sampling::FluxSampling;
 use crate::passes::gbuffer::{DeferredTargets, GBuffer};
 use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
 use crate::passes::rsm::Rsm;
@@ -89,6 +90,10 @@ pub struct Renderer {
     indirect: Option<Indirect>,
     /// `--accumulate`: the indirect light's history (None when off).
     temporal: Option<Temporal>,
+    /// `--flux-samples`: the flux pyramid and draw (None when off).
+    flux: Option<FluxSampling>,
+    /// Whether `flux` has drawn from the RSM's current content.
+    flux_drawn: bool,
     /// Frames recorded with accumulation (the pattern's per-frame rotation, the history
     /// parity) and the camera they were seen from.
     temporal_frame: u64,
@@ -219,6 +224,10 @@ impl Renderer {
                     let ind = &owned.indirect.as_ref().unwrap().indirect;
                     owned.temporal = Some(Temporal::new(ctx, t, ind, frame_layout)?);
                 }
+                if settings.indirect.flux_samples > 0 {
+                    let vpls = &owned.indirect.as_ref().unwrap().flux_vpls;
+                    owned.flux = Some(FluxSampling::new(ctx, rsm, vpls, frame_layout)?);
+                }
             }
             let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
             owned.gbuffer = Some(gbuffer);
@@ -258,6 +267,8 @@ impl Renderer {
                 shadow: owned.shadow.take().unwrap(),
                 indirect: owned.indirect.take(),
                 temporal: owned.temporal.take(),
+                flux: owned.flux.take(),
+                flux_drawn: false,
                 temporal_frame: 0,
                 prev_view_proj: None,
                 targets: owned.targets.take().unwrap(),
@@ -470,6 +481,16 @@ impl Renderer {
                 }
             }
         }
+        // --flux-samples: the drawn texels depend only on the RSM (and, with --accumulate, on
+        // the frame index): a cached RSM keeps the last draw.
+        let rsm_cached = matches!(plan[0].status, PassStatus::Cached(_));
+        if rsm_cached && self.flux_drawn && self.settings.indirect.accumulate == 0 {
+            for p in plan.iter_mut() {
+                if p.decl.name == passes::flux_sampling::DECL.name && p.status == PassStatus::Run {
+                    p.status = PassStatus::Cached("the RSM is cached, so its flux draw is too");
+                }
+            }
+        }
         self.last_culling = culling;
         (plan, camera, light)
     }
@@ -549,6 +570,8 @@ impl Renderer {
             serialize_error,
             settings,
             temporal,
+            flux,
+            flux_drawn,
             ..
         } = self;
         let frame_set = *frame_set;
@@ -672,6 +695,12 @@ impl Renderer {
                                 t.record(cmd, frame_set, temporal_frame);
                             }
                         }
+                        "flux_sampling" => {
+                            if let Some(f) = flux.as_ref() {
+                                f.record(cmd, frame_set);
+                                *flux_drawn = true;
+                            }
+                        }
                         other => unreachable!("pass {other} has no recorder"),
                     }
                     timer.end(cmd);
@@ -769,6 +798,7 @@ impl Renderer {
             shadow: Some(self.shadow),
             indirect: self.indirect,
             temporal: self.temporal,
+            flux: self.flux,
             targets: Some(self.targets),
             gbuffer: Some(self.gbuffer),
             direct: Some(self.direct),
@@ -790,6 +820,7 @@ struct Owned {
     shadow: Option<Rsm>,
     indirect: Option<Indirect>,
     temporal: Option<Temporal>,
+    flux: Option<FluxSampling>,
     targets: Option<DeferredTargets>,
     gbuffer: Option<GBuffer>,
     direct: Option<DirectLight>,
@@ -818,6 +849,9 @@ impl Owned {
         }
         if let Some(t) = self.temporal {
             t.destroy(ctx);
+        }
+        if let Some(f) = self.flux {
+            f.destroy(ctx);
         }
         if let Some(i) = self.indirect {
             i.destroy(ctx);

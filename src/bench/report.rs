@@ -83,6 +83,7 @@ pub fn csv_header(passes: &[String]) -> Vec<String> {
         "blur_kernel",
         "ssao_res",
         "accumulate",
+        "flux_samples",
         "width",
         "height",
         "frames",
@@ -184,6 +185,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             }
             .into(),
             c.accumulate.to_string(),
+            c.flux_samples.to_string(),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),

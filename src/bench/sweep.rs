@@ -68,6 +68,10 @@ pub struct Config {
     /// are those after about N frames at a static camera.
     #[serde(default)]
     pub accumulate: u32,
+    /// Flux importance samples per receiver, on top of `rsm_samples` disc samples (0 = off;
+    /// older bench.json: off).
+    #[serde(default)]
+    pub flux_samples: u32,
 }
 
 fn default_visibility_steps() -> u32 {
@@ -135,6 +139,7 @@ impl Config {
             blur_kernel: ssao.blur_kernel,
             ssao_res: ssao.resolution,
             accumulate: ind.accumulate,
+            flux_samples: ind.flux_samples,
         }
     }
 
@@ -163,6 +168,7 @@ impl Config {
             blur_kernel: BlurKernel::TwoD,
             ssao_res: AoResolution::Full,
             accumulate: 0,
+            flux_samples: 0,
             ..self.clone()
         }
     }
@@ -209,6 +215,7 @@ impl Config {
                 self.blur_kernel,
                 self.ssao_res,
                 self.accumulate,
+                self.flux_samples,
             ),
         )
     }
@@ -248,6 +255,7 @@ impl Config {
                 interp_test: self.interp_test,
                 fallback: self.fallback,
                 accumulate: self.accumulate,
+                flux_samples: self.flux_samples,
                 ..IndirectSettings::default()
             },
             albedo: self.albedo,
@@ -277,6 +285,15 @@ impl Config {
             (Axis::Accumulate, AxisValue::Number(v)) => {
                 c.accumulate = v;
                 c.rotate |= v > 0;
+            }
+            // v of the base's RSM samples come from the flux instead of the disc (the same
+            // total per receiver); MIS needs the unbiased disc weights.
+            (Axis::FluxSamples, AxisValue::Number(v)) => {
+                c.flux_samples = v.min(c.rsm_samples.saturating_sub(1));
+                c.rsm_samples -= c.flux_samples;
+                if v > 0 {
+                    c.weights = Weights::Unbiased;
+                }
             }
             (Axis::Interpolation, AxisValue::Flag(on)) => c.interpolation = on,
             (Axis::Rotate, AxisValue::Flag(on)) => c.rotate = on,
@@ -342,6 +359,9 @@ pub enum Axis {
     /// Temporal accumulation: 0 (off), 4, 16 frames (errors after that many frames at a
     /// static camera; times per frame).
     Accumulate,
+    /// Flux importance sampling: 0 (off), 25, 50, 100, 150 of the base's RSM samples drawn
+    /// in proportion to the flux over the whole map instead of from the disc.
+    FluxSamples,
 }
 
 /// One value of an axis.
@@ -399,7 +419,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 19] = [
+    pub const ALL: [Axis; 20] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -419,6 +439,7 @@ impl Axis {
         Axis::BlurKernel,
         Axis::SsaoRes,
         Axis::Accumulate,
+        Axis::FluxSamples,
     ];
 
     pub fn name(self) -> &'static str {
@@ -442,6 +463,7 @@ impl Axis {
             Axis::BlurKernel => "blur-kernel",
             Axis::SsaoRes => "ssao-res",
             Axis::Accumulate => "accumulate",
+            Axis::FluxSamples => "flux-samples",
         }
     }
 
@@ -488,6 +510,7 @@ impl Axis {
                 AxisValue::SsaoRes(AoResolution::Half),
             ],
             Axis::Accumulate => numbers(&[0, 4, 16]),
+            Axis::FluxSamples => numbers(&[0, 25, 50, 100, 150]),
         }
     }
 }
@@ -605,10 +628,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 54 values on 19 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 2 + 2 + 3), each axis contains the base once → minus 19, plus the base, plus 2
-        // thesis configurations, plus before-13 and its 6 other RSM sample counts.
-        assert_eq!(v.len(), 54 - 19 + 1 + 2 + 7, "{:#?}", v);
+        // 59 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 2 + 2 + 3 + 5), each axis contains the base once → minus 20, plus the base,
+        // plus 2 thesis configurations, plus before-13 and its 6 other RSM sample counts.
+        assert_eq!(v.len(), 59 - 20 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -677,6 +700,14 @@ mod tests {
                 .accumulate,
             0
         );
+        // The flux-samples axis: the total per receiver stays the base's.
+        let f = Config::base(128).with(Axis::FluxSamples, AxisValue::Number(50));
+        assert_eq!(f.name, "flux-samples=50");
+        let s = f.settings(32, 32, 0.0, 1.0);
+        assert_eq!((s.indirect.samples, s.indirect.flux_samples), (150, 50));
+        assert_eq!(s.indirect.weights, Weights::Unbiased);
+        assert!(s.indirect.validate().is_ok());
+        assert!(!f.same_as(&Config::base(128)));
         let t = table_configs(256);
         assert_eq!(t.len(), 3);
         assert!(!t[0].indirect && t[1].rsm_samples == 200 && t[2].rsm_samples == 400);

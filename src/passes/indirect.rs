@@ -21,12 +21,15 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 /// What every gather reads: the receiver's G-buffer and the RSM.
+/// (`flux_vpls`: the texels drawn by `flux_sampling`, read when `--flux-samples` is on;
+/// no pass writes it otherwise.)
 const GATHER_READS: &[&str] = &[
     "position",
     "normal",
     "rsm_position",
     "rsm_normal",
     "rsm_flux",
+    "flux_vpls",
 ];
 
 pub const GATHER_DECL: PassDecl = PassDecl {
@@ -72,6 +75,7 @@ pub const FALLBACK_DECL: PassDecl = PassDecl {
         "rsm_position",
         "rsm_normal",
         "rsm_flux",
+        "flux_vpls",
     ],
     writes: &["indirect", "fallback_args", "fallback_hier"],
 };
@@ -159,6 +163,10 @@ pub struct IndirectSettings {
     /// Temporal accumulation (`--accumulate N`, passes/temporal.rs): the most frames
     /// averaged per pixel; 0 = off (each frame stands alone, the thesis).
     pub accumulate: u32,
+    /// Flux importance sampling (`--flux-samples M`, passes/flux_sampling.rs): RSM texels
+    /// drawn over the whole map in proportion to their flux, per receiver, combined with
+    /// the Eq. 3 disc by multiple importance sampling; 0 = off (the disc alone, the thesis).
+    pub flux_samples: u32,
 }
 
 crate::setting_enum! {
@@ -207,6 +215,7 @@ impl Default for IndirectSettings {
             interp_test: InterpTest::Plane,
             fallback: Fallback::Gather,
             accumulate: 0,
+            flux_samples: 0,
         }
     }
 }
@@ -221,6 +230,7 @@ impl IndirectSettings {
             interp_test: InterpTest::Distance,
             fallback: Fallback::Gather,
             accumulate: 0,
+            flux_samples: 0,
             ..self
         }
     }
@@ -276,6 +286,7 @@ impl IndirectSettings {
             ));
         }
         crate::passes::temporal::validate(self.accumulate, self.rotate)?;
+        crate::passes::flux_sampling::validate(self.flux_samples, self.weights)?;
         if !(self.intensity.is_finite() && self.intensity >= 0.0) {
             return Err(format!(
                 "indirect intensity = {} must be >= 0",
@@ -361,6 +372,9 @@ pub struct Indirect {
     hier: Buffer,
     /// Bytes of `hier` cleared every frame: the header and both block tables.
     hier_clear: u64,
+    /// `--flux-samples`: the texels `flux_sampling` draws per frame (its header only, all
+    /// zero, when off).
+    pub flux_vpls: Buffer,
     sampler: vk::Sampler,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
@@ -481,10 +495,17 @@ impl Indirect {
                     | vk::BufferUsageFlags::TRANSFER_SRC,
                 MemoryLocation::GpuOnly,
             )?);
+            // Zero: no flux (total 0) until flux_sampling's first draw.
+            let vpl_bytes = super::flux_sampling::vpl_bytes(settings.flux_samples > 0);
+            b.buffer(ctx.create_buffer_with_data(
+                "flux vpls",
+                &vec![0u8; vpl_bytes as usize],
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            )?);
             Ok(pixels)
         })?;
         let [lowres, indirect, lowres_raw] = built.take_images();
-        let [pattern, list, counters, counters_host, args, hier] = built.take_buffers();
+        let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
         let b = |binding, ty| DescriptorBinding {
             binding,
@@ -506,6 +527,7 @@ impl Indirect {
             b(shared::BINDING_IND_COUNTERS, ssbo),
             b(shared::BINDING_IND_ARGS, ssbo),
             b(shared::BINDING_IND_HIER, ssbo),
+            b(shared::BINDING_IND_FLUX_VPLS, ssbo),
         ])?;
         let pool = ctx.create_descriptor_pool(4)?;
         let sets = [
@@ -555,6 +577,7 @@ impl Indirect {
             ctx.write_storage_buffer(set, shared::BINDING_IND_COUNTERS, counters.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_ARGS, args.buffer);
             ctx.write_storage_buffer(set, shared::BINDING_IND_HIER, hier.buffer);
+            ctx.write_storage_buffer(set, shared::BINDING_IND_FLUX_VPLS, flux_vpls.buffer);
             let out = match k {
                 0 | 3 => &lowres,
                 1 => &indirect,
@@ -602,6 +625,7 @@ impl Indirect {
             args,
             hier,
             hier_clear: hier_layout(extent.width, extent.height).1 * 4,
+            flux_vpls,
             sampler,
             set_layout,
             pool,
@@ -948,6 +972,7 @@ impl Indirect {
             self.counters_host,
             self.args,
             self.hier,
+            self.flux_vpls,
         ] {
             ctx.destroy_buffer(b);
         }

@@ -7,7 +7,8 @@
 //! | `direct_light` | G-buffer (input attachments), shadow depth | direct radiance          |
 //! | `ssao`         | depth, normal                  | raw AO                               |
 //! | `ssao_blur`    | raw AO, depth, normal          | AO                                   |
-//! | `indirect_gather` | position, normal, RSM       | low-res indirect irradiance          |
+//! | `flux_sampling` | RSM flux                      | flux pyramid, drawn texels (`--flux-samples`) |
+//! | `indirect_gather` | position, normal, RSM, drawn texels | low-res indirect irradiance    |
 //! | `indirect_interpolate` | low-res indirect, position, normal | indirect, fallback list     |
 //! | `indirect_fallback` | fallback list, position, normal, RSM | indirect                  |
 //! | `indirect_temporal` | indirect, position, normal, history | indirect, history (`--accumulate`) |
@@ -16,6 +17,7 @@
 pub mod check_finite;
 pub mod composite;
 pub mod direct_light;
+pub mod flux_sampling;
 pub mod gbuffer;
 pub mod indirect;
 pub mod rsm;

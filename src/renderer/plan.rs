@@ -64,6 +64,9 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     let ind_off = (!s.indirect.enabled).then_some("indirect light is off");
     v.push(pass(passes::ssao::DECL, ao_off));
     v.push(pass(passes::ssao::BLUR_DECL, ao_off));
+    if s.indirect.flux_samples > 0 {
+        v.push(pass(passes::flux_sampling::DECL, ind_off));
+    }
     if s.indirect.interpolation && s.indirect.denoise {
         v.push(pass(passes::indirect::GATHER_RAW_DECL, ind_off));
         v.push(pass(passes::indirect::DENOISE_DECL, ind_off));

@@ -185,6 +185,14 @@ impl Settings {
         check("width", self.width)?;
         check("height", self.height)?;
         check("shadow map size", self.shadow_map_size)?;
+        if self.indirect.flux_samples > 0 && self.shadow_map_size > shared::FLUX_MAX_RSM_SIZE {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "--flux-samples with a {}² RSM: flux sampling supports RSMs up to {}² (its \
+                 texel list packs 12-bit coordinates)",
+                self.shadow_map_size,
+                shared::FLUX_MAX_RSM_SIZE
+            )));
+        }
         if !(self.exposure.is_finite() && self.exposure > 0.0) {
             return Err(crate::gpu::VkError::Unsupported(format!(
                 "exposure = {} must be a positive number",

@@ -21,7 +21,8 @@ pub struct FrameUniforms {
     pub spot_cos: Vec4,
     pub screen: Vec4,
     pub ambient: Vec4,
-    /// x = camera far, y = visibility thickness (world units), z = 1 / shadow map size.
+    /// x = camera far, y = visibility thickness (world units), z = 1 / shadow map size,
+    /// w = r_max of Eq. 3 (RSM uv units).
     pub misc: Vec4,
     pub bounds_min: Vec4,
     pub bounds_max: Vec4,
@@ -53,6 +54,8 @@ pub struct FrameUniforms {
     /// `--accumulate`: x = frame index (0 when off), y = most frames averaged (0: off),
     /// z = history valid (0 in a renderer's first frame); set per frame by the renderer.
     pub temporal: UVec4,
+    /// `--flux-samples`: x = flux-importance samples per receiver (0: off).
+    pub flux: UVec4,
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -132,7 +135,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             scene.camera.far,
             s.indirect.visibility_thickness * (bounds.1 - bounds.0).length(),
             1.0 / s.shadow_map_size as f32,
-            0.0,
+            s.indirect.radius,
         ),
         bounds_min: bounds.0.extend(0.0),
         bounds_max: bounds.1.extend(0.0),
@@ -208,6 +211,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         prev_view_proj: view_proj,
         temporal: UVec4::new(0, s.indirect.accumulate, 0, 0),
+        flux: UVec4::new(s.indirect.flux_samples, 0, 0, 0),
     }
 }
 
@@ -248,6 +252,7 @@ mod tests {
             technique,
             prev_view_proj,
             temporal,
+            flux,
         );
         assert_eq!(
             rust, glsl,

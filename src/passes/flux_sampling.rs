@@ -1,0 +1,280 @@
+//! Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3; the
+//! thesis' own future work; `--flux-samples M`; shaders/flux_pyramid.comp and
+//! flux_draw.comp, flux_pyramid.glsl): a sum
+//! pyramid of the RSM's flux, then `FLUX_VPLS` texels drawn from it in proportion to
+//! their flux by hierarchical sample warping, once per frame. Each receiver's gather adds
+//! M of them to its Eq. 3 disc samples and weighs both by multiple importance sampling
+//! (indirect_common.glsl, `gather_spot_mis` / `gather_point_mis`), so texels the disc
+//! never reaches (receivers outside a spot's frustum, far cube faces of a wide cone)
+//! converge to the exact model as M grows.
+//!
+//! The drawn list is the indirect pass's buffer (`Indirect::flux_vpls`); this pass owns
+//! the pyramid, its level table and the two pipelines that fill them.
+
+use super::indirect::Weights;
+use super::rsm::Rsm;
+use super::{PassDecl, Stage};
+use crate::gpu::VkResult;
+use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, VkError};
+use crate::{shaders, shared};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+pub const DECL: PassDecl = PassDecl {
+    name: "flux_sampling",
+    stage: Stage::Compute,
+    reads: &["rsm_flux"],
+    writes: &["flux_vpls"],
+};
+
+/// `--flux-samples M`: 0 (off) or 1..=MAX_RSM_SAMPLES, with the unbiased disc weights
+/// (the MIS weights replace the pattern's; the thesis' ξ1² has no density to combine).
+pub fn validate(samples: u32, weights: Weights) -> Result<(), String> {
+    if samples > shared::MAX_RSM_SAMPLES {
+        return Err(format!(
+            "--flux-samples {samples}: at most {} per receiver",
+            shared::MAX_RSM_SAMPLES
+        ));
+    }
+    if samples > 0 && weights != Weights::Unbiased {
+        return Err(format!(
+            "--flux-samples {samples} needs --rsm-weights unbiased: multiple importance sampling \
+             combines sample densities, and the thesis' xi1^2 weights are not one"
+        ));
+    }
+    Ok(())
+}
+
+/// The pyramid's level sizes above level 0 (the RSM itself), finest first:
+/// ceil(size / 2), ... 1 (as flux_sampling.glsl's `level_size`).
+pub fn level_sizes(rsm_size: u32) -> Vec<u32> {
+    let mut v = Vec::new();
+    let mut s = rsm_size;
+    while s > 1 {
+        s = s.div_ceil(2);
+        v.push(s);
+    }
+    v
+}
+
+/// The level table of flux_pyramid.glsl: per level 0 (the RSM) ..= top, (nodes per side,
+/// start of layer 0's nodes in the pyramid or `FLUX_LEVEL_RSM`, nodes per layer, top).
+pub fn level_table(rsm_size: u32) -> Vec<[u32; 4]> {
+    let sizes = level_sizes(rsm_size);
+    let top = sizes.len() as u32;
+    let per_layer: u32 = sizes.iter().map(|s| s * s).sum();
+    let mut v = vec![[rsm_size, shared::FLUX_LEVEL_RSM, per_layer, top]];
+    let mut offset = 0;
+    for s in sizes {
+        v.push([s, offset, per_layer, top]);
+        offset += s * s;
+    }
+    v
+}
+
+/// Bytes of the pyramid for `layers` layers of `rsm_size`² (for the memory estimate).
+pub fn pyramid_bytes(rsm_size: u32, layers: u32) -> u64 {
+    let per_layer: u64 = level_sizes(rsm_size).iter().map(|&s| (s * s) as u64).sum();
+    4 * per_layer * layers as u64
+}
+
+/// Bytes of the drawn list (`Indirect::flux_vpls`): the header, and the texels when on.
+pub fn vpl_bytes(on: bool) -> u64 {
+    4 * (shared::FLUX_VPL_HEADER + if on { shared::FLUX_VPLS } else { 0 }) as u64
+}
+
+pub struct FluxSampling {
+    pyramid: Buffer,
+    /// `level_table` (host-written, read by both shaders).
+    table: Buffer,
+    levels: Vec<u32>,
+    layers: u32,
+    sampler: vk::Sampler,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    layout: vk::PipelineLayout,
+    pyramid_pipe: vk::Pipeline,
+    draw_pipe: vk::Pipeline,
+}
+
+impl FluxSampling {
+    /// The pass for `rsm`, writing its draws into `vpls` (the indirect pass's list).
+    pub fn new(
+        ctx: &Context,
+        rsm: &Rsm,
+        vpls: &Buffer,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<FluxSampling> {
+        let Some(rsm_t) = &rsm.targets else {
+            return Err(VkError::Unsupported(
+                "flux sampling needs the RSM's flux target".into(),
+            ));
+        };
+        let (_, mut built) = ctx.build(|b| {
+            b.buffer(ctx.create_buffer(
+                "flux pyramid",
+                pyramid_bytes(rsm.size(), rsm.layers()),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+            )?);
+            b.buffer(ctx.create_buffer_with_data(
+                "flux pyramid levels",
+                bytemuck::cast_slice(&level_table(rsm.size())),
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+            )?);
+            Ok(())
+        })?;
+        let [pyramid, table] = built.take_buffers();
+        // The rest is created into a FluxSampling with null handles, so that a failure
+        // part-way frees exactly what was made (`destroy` skips null handles).
+        let mut f = FluxSampling {
+            pyramid,
+            table,
+            levels: level_sizes(rsm.size()),
+            layers: rsm.layers(),
+            sampler: vk::Sampler::null(),
+            set_layout: vk::DescriptorSetLayout::null(),
+            pool: vk::DescriptorPool::null(),
+            set: vk::DescriptorSet::null(),
+            layout: vk::PipelineLayout::null(),
+            pyramid_pipe: vk::Pipeline::null(),
+            draw_pipe: vk::Pipeline::null(),
+        };
+        match f.create_pipeline(ctx, &rsm_t.flux, vpls, frame_layout) {
+            Ok(()) => Ok(f),
+            Err(e) => {
+                f.destroy(ctx);
+                Err(e)
+            }
+        }
+    }
+
+    fn create_pipeline(
+        &mut self,
+        ctx: &Context,
+        flux: &crate::gpu::Image,
+        vpls: &Buffer,
+        frame_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<()> {
+        self.sampler = ctx.create_sampler(false, false, false)?;
+        let b = |binding, ty| DescriptorBinding {
+            binding,
+            ty,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        };
+        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let ssbo = vk::DescriptorType::STORAGE_BUFFER;
+        self.set_layout = ctx.create_set_layout(&[
+            b(shared::BINDING_FLX_RSM_FLUX, cis),
+            b(shared::BINDING_FLX_PYRAMID, ssbo),
+            b(shared::BINDING_FLX_VPLS, ssbo),
+            b(shared::BINDING_FLX_LEVELS, ssbo),
+        ])?;
+        self.pool = ctx.create_descriptor_pool(1)?;
+        self.set = ctx.allocate_set(self.pool, self.set_layout)?;
+        ctx.write_image(
+            self.set,
+            shared::BINDING_FLX_RSM_FLUX,
+            cis,
+            flux.view,
+            self.sampler,
+        );
+        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_PYRAMID, self.pyramid.buffer);
+        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_VPLS, vpls.buffer);
+        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_LEVELS, self.table.buffer);
+        // Push constants: the pyramid level.
+        self.layout = ctx.create_pipeline_layout(&[frame_layout, self.set_layout], 4)?;
+        self.pyramid_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "flux_pyramid",
+            spv: shaders::FLUX_PYRAMID_COMP,
+            layout: self.layout,
+        })?;
+        self.draw_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "flux_draw",
+            spv: shaders::FLUX_DRAW_COMP,
+            layout: self.layout,
+        })?;
+        Ok(())
+    }
+
+    /// The pyramid, level by level (each reads the one below it), then the draw.
+    pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        cmd.bind_compute(self.pyramid_pipe);
+        cmd.bind_sets(
+            vk::PipelineBindPoint::COMPUTE,
+            self.layout,
+            0,
+            &[frame_set, self.set],
+        );
+        // The chain inside the pass: level l + 1 reads what level l wrote, the draw reads
+        // them all.
+        let chain = || {
+            cmd.memory_barrier(
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_WRITE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::AccessFlags::SHADER_READ,
+            )
+        };
+        for (i, &s) in self.levels.iter().enumerate() {
+            let level = i as u32 + 1;
+            cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
+            cmd.dispatch(s.div_ceil(8), s.div_ceil(8), self.layers);
+            chain();
+        }
+        cmd.bind_compute(self.draw_pipe);
+        cmd.dispatch(shared::FLUX_VPLS.div_ceil(shared::FLUX_GROUP), 1, 1);
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        for p in [self.pyramid_pipe, self.draw_pipe] {
+            if p != vk::Pipeline::null() {
+                ctx.destroy_pipeline(p);
+            }
+        }
+        if self.layout != vk::PipelineLayout::null() {
+            ctx.destroy_pipeline_layout(self.layout);
+        }
+        if self.pool != vk::DescriptorPool::null() {
+            ctx.destroy_descriptor_pool(self.pool);
+        }
+        if self.set_layout != vk::DescriptorSetLayout::null() {
+            ctx.destroy_set_layout(self.set_layout);
+        }
+        if self.sampler != vk::Sampler::null() {
+            ctx.destroy_sampler(self.sampler);
+        }
+        ctx.destroy_buffer(self.pyramid);
+        ctx.destroy_buffer(self.table);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pyramid_levels_halve_up_to_one() {
+        assert_eq!(level_sizes(256), vec![128, 64, 32, 16, 8, 4, 2, 1]);
+        // Odd sizes round up (the last node of a row has one column of children).
+        assert_eq!(level_sizes(300), vec![150, 75, 38, 19, 10, 5, 3, 2, 1]);
+        assert_eq!(level_sizes(1), Vec::<u32>::new());
+        assert_eq!(pyramid_bytes(4, 6), 4 * (4 + 1) * 6);
+        let rsm = shared::FLUX_LEVEL_RSM;
+        assert_eq!(
+            level_table(4),
+            vec![[4, rsm, 5, 2], [2, 0, 5, 2], [1, 4, 5, 2]]
+        );
+    }
+
+    #[test]
+    fn bad_settings_are_refused() {
+        assert!(validate(0, Weights::Thesis).is_ok());
+        assert!(validate(64, Weights::Unbiased).is_ok());
+        let e = validate(2000, Weights::Unbiased).unwrap_err();
+        assert!(e.contains("at most 1024"), "{e}");
+        let e = validate(64, Weights::Thesis).unwrap_err();
+        assert!(e.contains("needs --rsm-weights unbiased"), "{e}");
+    }
+}

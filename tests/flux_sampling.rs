@@ -1,0 +1,211 @@
+//! Flux importance sampling (`--flux-samples M`, issue 13 item 3; passes/flux_sampling.rs,
+//! indirect_common.glsl `gather_*_mis`): the gather with flux samples converges to the
+//! exact model (Eq. 2 over every RSM texel) as M grows, also where the Eq. 3 disc cannot
+//! reach (receivers outside a spot's frustum, a wide cone's cube faces); the draw is
+//! cached with the RSM and redrawn per frame when accumulating; a light without flux
+//! gives finite zeros; bad settings are refused.
+
+mod common;
+
+use bounce::app::rgb;
+use bounce::frame_plan::PassStatus;
+use bounce::renderer::{Renderer, Settings, View};
+use bounce::scene::{LightKind, Scene};
+use common::*;
+use glam::Vec3;
+
+/// The full-resolution gather (no interpolation, no denoise: the estimator alone) with
+/// `disc` Eq. 3 samples and `flux` flux samples.
+fn settings(disc: u32, flux: u32) -> Settings {
+    let mut s = Settings {
+        width: 64,
+        height: 64,
+        shadow_map_size: 128,
+        view: View::Indirect,
+        ..Settings::default()
+    };
+    s.indirect.samples = disc;
+    s.indirect.flux_samples = flux;
+    s.indirect.interpolation = false;
+    s
+}
+
+/// Relative RMSE of one frame against the exact model on geometry pixels.
+fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
+    let _g = device_lock();
+    let ctx = context();
+    let flux = s.indirect.flux_samples;
+    let mut r = Renderer::new(&ctx, scene, s).unwrap();
+    assert_eq!(
+        r.passes().iter().any(|p| p.name == "flux_sampling"),
+        flux > 0,
+        "the flux pass runs exactly when --flux-samples > 0"
+    );
+    r.render_frame(&ctx, true).unwrap();
+    let img = r.read_images().unwrap().hdr;
+    assert_eq!(non_finite(&img), 0, "non-finite irradiance");
+    let exact = r.exact_indirect(&ctx, 32, |_, _| {}).unwrap();
+    let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
+    let e = bounce::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
+        .unwrap()
+        .rel_rmse;
+    r.destroy(&ctx);
+    finish(ctx);
+    e
+}
+
+/// (disc, flux) → error for each pair, printed.
+fn errors(scene: &Scene, what: &str, pairs: &[(u32, u32)], radius: f32) -> Vec<f64> {
+    let v: Vec<f64> = pairs
+        .iter()
+        .map(|&(d, f)| {
+            let mut s = settings(d, f);
+            s.indirect.radius = radius;
+            error_vs_exact(scene, s)
+        })
+        .collect();
+    let rows: Vec<_> = pairs.iter().zip(&v).map(|(p, e)| (p.0, p.1, *e)).collect();
+    eprintln!("{what}: (disc, flux, rel RMSE vs the exact model) {rows:?}");
+    v
+}
+
+#[test]
+fn flux_samples_converge_to_the_exact_model() {
+    // The spot path (one layer, uv domain).
+    let scene = Scene::default_scene();
+    let e = errors(
+        &scene,
+        "default",
+        &[(16, 64), (16, 256), (16, 1024), (256, 0), (192, 64)],
+        1.0,
+    );
+    assert!(e[2] < 0.5 * e[0], "no convergence with M: {e:?}");
+    assert!(e[2] < 0.05, "16 + 1024 samples: {:.4}", e[2]);
+    // MIS at the same 256 samples per receiver beats the disc alone.
+    assert!(e[4] < e[3], "192 disc + 64 flux vs 256 disc: {e:?}");
+}
+
+#[test]
+fn flux_samples_reach_what_the_disc_cannot() {
+    // r_max = 0.3 of the map: receivers near the frustum's border and outside it (the
+    // ceiling, upper walls; their pattern centred on the border texel) miss most of the
+    // map, so the disc alone converges to the wrong sum; the flux samples do not.
+    let scene = Scene::default_scene();
+    let e = errors(&scene, "default, r_max 0.3", &[(1024, 0), (16, 1024)], 0.3);
+    assert!(e[1] < 0.5 * e[0], "flux vs a disc that misses: {e:?}");
+}
+
+#[test]
+fn a_wide_cone_converges_on_its_cube_faces() {
+    // cornell-box (outer 80°): the RSM is the cube faces inside the cone (the sphere
+    // path, (a, b) domain).
+    let path = scenes_dir().join("cornell-box.toml");
+    if !assets_dir().join("cornell-box-original").is_dir() {
+        skip("the shared assets (cornell-box-original) are missing");
+        return;
+    }
+    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("cornell-box");
+    let e = errors(&scene, "cornell-box", &[(16, 64), (16, 1024)], 1.0);
+    assert!(e[1] < 0.5 * e[0], "no convergence with M: {e:?}");
+    assert!(e[1] < 0.09, "16 + 1024 samples: {:.4}", e[1]);
+}
+
+fn flux_status(r: &Renderer) -> PassStatus {
+    r.last_plan()
+        .iter()
+        .find(|p| p.decl.name == "flux_sampling")
+        .expect("the flux pass is planned")
+        .status
+        .clone()
+}
+
+#[test]
+fn the_draw_is_cached_with_the_rsm_and_redrawn_when_accumulating() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut s = settings(16, 64);
+    s.cache_light = true;
+    let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    let frame = |r: &mut Renderer| {
+        r.render_frame(&ctx, true).unwrap();
+        r.read_images().unwrap().hdr
+    };
+    let a = frame(&mut r);
+    assert_eq!(flux_status(&r), PassStatus::Run);
+    let b = frame(&mut r);
+    assert!(matches!(flux_status(&r), PassStatus::Cached(_)));
+    assert!(a == b, "a cached draw changed the image");
+    r.destroy(&ctx);
+    // --accumulate: every frame draws a shifted set (and turns the pattern).
+    s.indirect.accumulate = 4;
+    let mut r = Renderer::new(&ctx, &scene, s).unwrap();
+    let a2 = frame(&mut r);
+    assert!(a2 == a, "frame 1 with --accumulate is the plain frame");
+    let b2 = frame(&mut r);
+    assert_eq!(flux_status(&r), PassStatus::Run);
+    assert!(b2 != a2);
+    r.destroy(&ctx);
+    finish(ctx);
+}
+
+#[test]
+fn a_light_without_flux_gives_finite_zeros() {
+    // Guard (flux_draw.comp, flux_inv_total): a light that sees no geometry leaves the RSM
+    // empty, the flux total 0; the gather then takes no flux samples (no 0 / 0).
+    let _g = device_lock();
+    let ctx = context();
+    let mut scene = Scene::default_scene();
+    scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
+    if let LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
+        *direction = Vec3::Z;
+    }
+    let mut s = settings(16, 64);
+    s.cull = false; // render the empty RSM rather than skip it
+    let mut r = Renderer::new(&ctx, &scene, s).unwrap();
+    r.render_frame(&ctx, true).unwrap();
+    let img = r.read_images().unwrap().hdr;
+    assert_eq!(flux_status(&r), PassStatus::Run);
+    assert_eq!(non_finite(&img), 0);
+    assert!(
+        rgb(&img).iter().all(|&v| v == 0.0),
+        "irradiance without flux"
+    );
+    r.destroy(&ctx);
+    finish(ctx);
+}
+
+#[test]
+fn bad_flux_settings_are_refused() {
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    type Change = Box<dyn Fn(&mut Settings)>;
+    let cases: [(Change, &str); 3] = [
+        (
+            Box::new(|s| s.indirect.flux_samples = 1025),
+            "--flux-samples 1025: at most 1024 per receiver",
+        ),
+        (
+            Box::new(|s| s.indirect.weights = bounce::passes::indirect::Weights::Thesis),
+            "needs --rsm-weights unbiased",
+        ),
+        (
+            Box::new(|s| s.shadow_map_size = 8192),
+            "flux sampling supports RSMs up to 4096²",
+        ),
+    ];
+    for (change, want) in cases {
+        let mut s = settings(16, 64);
+        change(&mut s);
+        let e = match Renderer::new(&ctx, &scene, s) {
+            Ok(r) => {
+                r.destroy(&ctx);
+                panic!("accepted; wanted {want:?}")
+            }
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(want), "{e:?} lacks {want:?}");
+    }
+    finish(ctx);
+}
