@@ -450,26 +450,35 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
 // Written with a = 1 / p_d: c a / (n_d + n_f p_f a), which is 0, not 0 / 0, at the disc's
 // centre (a = 0).
 
-// A receiver's flux samples: M consecutive ones of the FLUX_VPLS drawn, block
-// hash % (FLUX_VPLS / M) (an aligned block of the Sobol-ordered list is stratified over
-// the flux, flux_draw.comp; a strided subset is not: its radical inverses share their
-// leading bits), and a sub-texel point per sample, both from a hash of the pixel and the
-// frame.
+// A receiver's flux samples: M consecutive ones of the FLUX_VPLS drawn, one of the
+// FLUX_VPLS / M blocks (an aligned block of the Sobol-ordered list is stratified over the
+// flux, flux_draw.comp; a strided subset is not: its radical inverses share their leading
+// bits), and a sub-texel point per sample, both from the pixel's seed.
 uint pcg_hash(uint v) {
     uint s = v * 747796405u + 2891336453u;
     uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
     return (w >> 22u) ^ w;
 }
 
+// The seed's low 4 bits are the pixel's 4x4 Bayer index (as pattern_rotation's): where
+// there are at least 16 blocks, the 16 pixels of a 4x4 tile take 16 consecutive blocks,
+// whose union is again an aligned block of the list (with M a power of two, a net of 16 M
+// points), so the 3x3 denoise of the low-res samples averages complementary subsets; the
+// group of 16 is picked by a hash of the pixel and the frame.
 uint flux_seed(ivec2 pixel) {
-    return pcg_hash(uint(pixel.x) * 73856093u ^ uint(pixel.y) * 19349663u ^
-                    frame.temporal.x * 83492791u);
+    const uint bayer[16] = uint[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
+    uint h = pcg_hash(uint(pixel.x >> 2) * 73856093u ^ uint(pixel.y >> 2) * 19349663u ^
+                      frame.temporal.x * 83492791u);
+    return (h << 4) | bayer[(pixel.y & 3) * 4 + (pixel.x & 3)];
 }
 
 // Flux sample j: its texel (x, y, layer) and a point in it (texel units, in (0, 1)^2).
 ivec3 flux_texel(uint seed, uint j, out vec2 jitter) {
     uint m = frame.flux.x;
-    uint packed = vpl[(seed % (uint(FLUX_VPLS) / m)) * m + j];
+    uint blocks = uint(FLUX_VPLS) / m;
+    uint block = blocks >= 16u ? ((seed >> 4) % (blocks >> 4)) * 16u + (seed & 15u)
+                               : (seed >> 4) % blocks;
+    uint packed = vpl[block * m + j];
     uint h = pcg_hash(seed + j * 2654435761u);
     jitter = (vec2(uvec2(h & 0xffffu, h >> 16)) + 0.5) * (1.0 / 65536.0);
     return ivec3(packed & 0xfffu, (packed >> 12) & 0xfffu, packed >> 24);
@@ -581,14 +590,47 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
     return e + near_field(x, n);
 }
 
-// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
-// the flux samples (--flux-samples).
-vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
-    vec4 rot = pattern_rotation(pixel);
-    if (frame.flux.x > 0u) {
-        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot)
-                                 : gather_spot_mis(x, n, pixel, rot);
+// --flux-combine outside: the flux samples' estimate of the texels the disc does not
+// reach (beyond r_max of the receiver's projection; on the sphere for a point light or
+// wide spot, beyond the angle pi r_max from the receiver's direction): a sample inside the
+// disc adds 0 (dropped before any work), one outside f_p W / (M w_p). Added to the disc's
+// own estimate, which is then exactly the one without flux samples. With r_max >= 1 on
+// the sphere the disc covers everything and every flux sample is dropped.
+vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
+    float inv_total = flux_inv_total();
+    if (!(inv_total > 0.0)) return vec3(0.0);
+    uint nf = frame.flux.x;
+    int size = int(frame.counts.x);
+    float r_max = frame.misc.w;
+    bool cube = light_uses_cube();
+    vec3 l = frame.light_pos.xyz;
+    vec3 u = x - l;
+    float ul = length(u);
+    u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
+    vec2 st = rsm_coordinate(x).xy;
+    uint seed = flux_seed(pixel);
+    vec3 e = vec3(0.0);
+    for (uint j = 0u; j < nf; ++j) {
+        vec2 jitter;
+        ivec3 t = flux_texel(seed, j, jitter);
+        float p = flux_probability(t, inv_total);
+        if (!(p > 0.0)) continue; // guard as in gather_spot_mis
+        if (cube) {
+            vec2 ab = (vec2(t.xy) + jitter) * (2.0 / float(size)) - 1.0;
+            vec4 h = frame.inv_face_view_proj[t.z] * vec4(ab, 0.5, 1.0);
+            vec3 dir = normalize(h.xyz / h.w - l);
+            float rho = acos(clamp(dot(dir, u), -1.0, 1.0)); // guard: acos's domain
+            if (rho / PI < r_max && rho < PI) continue;
+        } else if (length((vec2(t.xy) + jitter) / float(size) - st) < r_max) {
+            continue;
+        }
+        e += vpl_irradiance(x, n, t, near_centre(x, t.z)) / (float(nf) * p);
     }
+    return e;
+}
+
+// The thesis' gather (Eq. 3 around the receiver's projection) and the near field.
+vec3 gather_disc(vec3 x, vec3 n, vec4 rot) {
     if (light_uses_cube()) return gather_point(x, n, rot); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
@@ -604,4 +646,17 @@ vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
         e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
     }
     return e + near_field(x, n);
+}
+
+// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
+// the flux samples (--flux-samples, --flux-combine).
+vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
+    vec4 rot = pattern_rotation(pixel);
+    if (frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE) {
+        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot)
+                                 : gather_spot_mis(x, n, pixel, rot);
+    }
+    vec3 e = gather_disc(x, n, rot);
+    if (frame.flux.x > 0u) e += flux_outside(x, n, pixel);
+    return e;
 }

@@ -133,6 +133,10 @@
 #define FLUX_VPL_HEADER 4
 #define BINDING_FLX_LEVELS 3
 #define FLUX_GROUP 64
+// --flux-combine (FrameUniforms.flux.y): the disc owns its disc and the flux samples the
+// rest, or the balance heuristic over the whole map.
+#define FLUX_COMBINE_OUTSIDE 0
+#define FLUX_COMBINE_BALANCE 1
 // The level table's "level 0 is the RSM itself" mark (flux_pyramid.glsl).
 #define FLUX_LEVEL_RSM 0xffffffffu
 
@@ -219,7 +223,7 @@ struct FrameUniforms {
     uvec4 technique;       // beyond the thesis (issue 13): x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
     mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = unused
-    uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y, z, w = unused
+    uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused
 };
 #endif
 

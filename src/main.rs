@@ -377,6 +377,11 @@ struct TechniqueArgs {
     /// Needs --rsm-weights unbiased (the default).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     flux_samples: u32,
+    /// How --flux-samples combine with the disc: `balance` (multiple importance sampling
+    /// over the whole map) or `outside` (the disc keeps its disc, the flux samples
+    /// estimate only the texels beyond r_max).
+    #[arg(long, value_enum, default_value_t = IndirectSettings::default().flux_combine)]
+    flux_combine: bounce::passes::indirect::FluxCombine,
 }
 
 /// The image files written.
@@ -594,6 +599,7 @@ fn settings_of(
             fallback: a.fallback,
             accumulate: a.accumulate,
             flux_samples: a.flux_samples,
+            flux_combine: a.flux_combine,
         },
         albedo: a.albedo,
         ao_term: a.ao_on,

@@ -9,13 +9,15 @@ mod common;
 
 use bounce::app::rgb;
 use bounce::frame_plan::PassStatus;
+use bounce::passes::indirect::FluxCombine;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
 use common::*;
 use glam::Vec3;
 
 /// The full-resolution gather (no interpolation, no denoise: the estimator alone) with
-/// `disc` Eq. 3 samples and `flux` flux samples.
+/// `disc` Eq. 3 samples and `flux` flux samples, combined by the balance heuristic (the
+/// flux samples estimate every texel; `--flux-combine outside` is set where a test says).
 fn settings(disc: u32, flux: u32) -> Settings {
     let mut s = Settings {
         width: 64,
@@ -26,6 +28,7 @@ fn settings(disc: u32, flux: u32) -> Settings {
     };
     s.indirect.samples = disc;
     s.indirect.flux_samples = flux;
+    s.indirect.flux_combine = FluxCombine::Balance;
     s.indirect.interpolation = false;
     s
 }
@@ -55,17 +58,24 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
 }
 
 /// (disc, flux) → error for each pair, printed.
-fn errors(scene: &Scene, what: &str, pairs: &[(u32, u32)], radius: f32) -> Vec<f64> {
+fn errors(
+    scene: &Scene,
+    what: &str,
+    pairs: &[(u32, u32)],
+    radius: f32,
+    combine: FluxCombine,
+) -> Vec<f64> {
     let v: Vec<f64> = pairs
         .iter()
         .map(|&(d, f)| {
             let mut s = settings(d, f);
             s.indirect.radius = radius;
+            s.indirect.flux_combine = combine;
             error_vs_exact(scene, s)
         })
         .collect();
     let rows: Vec<_> = pairs.iter().zip(&v).map(|(p, e)| (p.0, p.1, *e)).collect();
-    eprintln!("{what}: (disc, flux, rel RMSE vs the exact model) {rows:?}");
+    eprintln!("{what}, {combine:?}: (disc, flux, rel RMSE vs the exact model) {rows:?}");
     v
 }
 
@@ -78,7 +88,10 @@ fn flux_samples_converge_to_the_exact_model() {
         "default",
         &[(16, 64), (16, 256), (16, 1024), (256, 0), (192, 64)],
         1.0,
+        FluxCombine::Balance,
     );
+    // Measured (64², RSM 128): 16 + 64, 256, 1024 flux samples 0.203, 0.085, 0.033; 256
+    // disc samples 0.116, 192 + 64 0.083.
     assert!(e[2] < 0.5 * e[0], "no convergence with M: {e:?}");
     assert!(e[2] < 0.05, "16 + 1024 samples: {:.4}", e[2]);
     // MIS at the same 256 samples per receiver beats the disc alone.
@@ -91,8 +104,46 @@ fn flux_samples_reach_what_the_disc_cannot() {
     // ceiling, upper walls; their pattern centred on the border texel) miss most of the
     // map, so the disc alone converges to the wrong sum; the flux samples do not.
     let scene = Scene::default_scene();
-    let e = errors(&scene, "default, r_max 0.3", &[(1024, 0), (16, 1024)], 0.3);
+    let pairs = [(1024, 0), (16, 1024)];
+    let e = errors(&scene, "r_max 0.3", &pairs, 0.3, FluxCombine::Balance);
+    // Measured: 0.741 and 0.030.
     assert!(e[1] < 0.5 * e[0], "flux vs a disc that misses: {e:?}");
+    // --flux-combine outside: the flux samples estimate exactly what the disc misses, so
+    // the disc's 1024 samples plus 256 outside it converge where the disc alone cannot.
+    let e = errors(
+        &scene,
+        "r_max 0.3",
+        &[(1024, 256)],
+        0.3,
+        FluxCombine::Outside,
+    );
+    // Measured: 0.020 (the disc alone 0.74).
+    assert!(e[0] < 0.05, "outside: {e:?}");
+}
+
+#[test]
+fn outside_flux_samples_leave_a_disc_that_covers_everything_alone() {
+    // A point light's disc with r_max = 1 covers the whole sphere: --flux-combine outside
+    // drops every flux sample, and the image is the one without them, bit for bit.
+    let mut scene = Scene::default_scene();
+    scene.lights[0].kind = LightKind::Point;
+    let _g = device_lock();
+    let ctx = context();
+    let mut images = Vec::new();
+    for flux in [0, 64] {
+        let mut s = settings(64, flux);
+        s.indirect.flux_combine = FluxCombine::Outside;
+        let mut r = Renderer::new(&ctx, &scene, s).unwrap();
+        r.render_frame(&ctx, true).unwrap();
+        images.push(r.read_images().unwrap().hdr);
+        r.destroy(&ctx);
+    }
+    assert!(
+        images[0] == images[1],
+        "flux samples inside the disc were not dropped"
+    );
+    assert!(rgb(&images[0]).iter().any(|&v| v > 0.0));
+    finish(ctx);
 }
 
 #[test]
@@ -105,7 +156,9 @@ fn a_wide_cone_converges_on_its_cube_faces() {
         return;
     }
     let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("cornell-box");
-    let e = errors(&scene, "cornell-box", &[(16, 64), (16, 1024)], 1.0);
+    let pairs = [(16, 64), (16, 1024)];
+    let e = errors(&scene, "cornell-box", &pairs, 1.0, FluxCombine::Balance);
+    // Measured: 0.226 and 0.063.
     assert!(e[1] < 0.5 * e[0], "no convergence with M: {e:?}");
     assert!(e[1] < 0.09, "16 + 1024 samples: {:.4}", e[1]);
 }

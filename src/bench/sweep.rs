@@ -72,6 +72,9 @@ pub struct Config {
     /// older bench.json: off).
     #[serde(default)]
     pub flux_samples: u32,
+    /// How the flux samples combine with the disc's (older bench.json: no flux samples).
+    #[serde(default)]
+    pub flux_combine: crate::passes::indirect::FluxCombine,
 }
 
 fn default_visibility_steps() -> u32 {
@@ -140,6 +143,7 @@ impl Config {
             ssao_res: ssao.resolution,
             accumulate: ind.accumulate,
             flux_samples: ind.flux_samples,
+            flux_combine: ind.flux_combine,
         }
     }
 
@@ -216,6 +220,7 @@ impl Config {
                 self.ssao_res,
                 self.accumulate,
                 self.flux_samples,
+                (self.flux_samples > 0).then_some(self.flux_combine),
             ),
         )
     }
@@ -256,6 +261,7 @@ impl Config {
                 fallback: self.fallback,
                 accumulate: self.accumulate,
                 flux_samples: self.flux_samples,
+                flux_combine: self.flux_combine,
                 ..IndirectSettings::default()
             },
             albedo: self.albedo,
@@ -359,8 +365,8 @@ pub enum Axis {
     /// Temporal accumulation: 0 (off), 4, 16 frames (errors after that many frames at a
     /// static camera; times per frame).
     Accumulate,
-    /// Flux importance sampling: 0 (off), 25, 50, 100, 150 of the base's RSM samples drawn
-    /// in proportion to the flux over the whole map instead of from the disc.
+    /// Flux importance sampling: 0 (off), 16, 32, 64 of the base's RSM samples drawn in
+    /// proportion to the flux over the whole map instead of from the disc.
     FluxSamples,
 }
 
@@ -510,7 +516,9 @@ impl Axis {
                 AxisValue::SsaoRes(AoResolution::Half),
             ],
             Axis::Accumulate => numbers(&[0, 4, 16]),
-            Axis::FluxSamples => numbers(&[0, 25, 50, 100, 150]),
+            // Powers of two: a receiver's block of the Sobol-ordered draw is then a
+            // (0, m, 2)-net (flux_draw.comp).
+            Axis::FluxSamples => numbers(&[0, 16, 32, 64]),
         }
     }
 }
@@ -628,10 +636,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 59 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 2 + 2 + 3 + 5), each axis contains the base once → minus 20, plus the base,
+        // 58 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 2 + 2 + 3 + 4), each axis contains the base once → minus 20, plus the base,
         // plus 2 thesis configurations, plus before-13 and its 6 other RSM sample counts.
-        assert_eq!(v.len(), 59 - 20 + 1 + 2 + 7, "{:#?}", v);
+        assert_eq!(v.len(), 58 - 20 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -701,10 +709,10 @@ mod tests {
             0
         );
         // The flux-samples axis: the total per receiver stays the base's.
-        let f = Config::base(128).with(Axis::FluxSamples, AxisValue::Number(50));
-        assert_eq!(f.name, "flux-samples=50");
+        let f = Config::base(128).with(Axis::FluxSamples, AxisValue::Number(32));
+        assert_eq!(f.name, "flux-samples=32");
         let s = f.settings(32, 32, 0.0, 1.0);
-        assert_eq!((s.indirect.samples, s.indirect.flux_samples), (150, 50));
+        assert_eq!((s.indirect.samples, s.indirect.flux_samples), (168, 32));
         assert_eq!(s.indirect.weights, Weights::Unbiased);
         assert!(s.indirect.validate().is_ok());
         assert!(!f.same_as(&Config::base(128)));

@@ -167,6 +167,24 @@ pub struct IndirectSettings {
     /// drawn over the whole map in proportion to their flux, per receiver, combined with
     /// the Eq. 3 disc by multiple importance sampling; 0 = off (the disc alone, the thesis).
     pub flux_samples: u32,
+    /// How the flux samples and the disc's are combined (`--flux-combine`).
+    pub flux_combine: FluxCombine,
+}
+
+crate::setting_enum! {
+    /// How `--flux-samples` combines with the Eq. 3 disc (indirect_common.glsl,
+    /// `gather_*_mis`).
+    pub enum FluxCombine {
+        /// Multiple importance sampling, the balance heuristic over the whole map: both
+        /// techniques estimate every texel.
+        #[default]
+        Balance,
+        /// The disc owns the texels within r_max of the receiver's projection, the flux
+        /// samples the rest (a flux sample inside the disc is dropped before any work): the
+        /// disc's estimate is exactly the one without flux samples, and the flux adds only
+        /// what the disc cannot reach.
+        Outside,
+    }
 }
 
 crate::setting_enum! {
@@ -216,6 +234,7 @@ impl Default for IndirectSettings {
             fallback: Fallback::Gather,
             accumulate: 0,
             flux_samples: 0,
+            flux_combine: FluxCombine::Balance,
         }
     }
 }

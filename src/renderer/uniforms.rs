@@ -54,7 +54,8 @@ pub struct FrameUniforms {
     /// `--accumulate`: x = frame index (0 when off), y = most frames averaged (0: off),
     /// z = history valid (0 in a renderer's first frame); set per frame by the renderer.
     pub temporal: UVec4,
-    /// `--flux-samples`: x = flux-importance samples per receiver (0: off).
+    /// `--flux-samples`: x = flux-importance samples per receiver (0: off), y =
+    /// `FLUX_COMBINE_*` (`--flux-combine`).
     pub flux: UVec4,
 }
 
@@ -211,7 +212,15 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         prev_view_proj: view_proj,
         temporal: UVec4::new(0, s.indirect.accumulate, 0, 0),
-        flux: UVec4::new(s.indirect.flux_samples, 0, 0, 0),
+        flux: UVec4::new(
+            s.indirect.flux_samples,
+            match s.indirect.flux_combine {
+                crate::passes::indirect::FluxCombine::Outside => shared::FLUX_COMBINE_OUTSIDE,
+                crate::passes::indirect::FluxCombine::Balance => shared::FLUX_COMBINE_BALANCE,
+            },
+            0,
+            0,
+        ),
     }
 }
 
