@@ -81,7 +81,19 @@ fn the_validation_counter_sees_a_leak_at_device_teardown() {
 
 #[test]
 fn allocation_failures_at_every_stage_are_clean_errors_without_leaks() {
-    allocation_failures_without_leaks(&Scene::default_scene());
+    allocation_failures_without_leaks(&Scene::default_scene(), &small());
+}
+
+#[test]
+fn allocation_failures_with_the_optional_passes_are_clean_errors_without_leaks() {
+    // Flux sampling (its pyramid, level table and two pipelines), temporal accumulation
+    // (six history images) and the hierarchical fallback's buffer: each constructor frees
+    // what it made when a later allocation fails.
+    let mut s = small();
+    s.indirect.flux_samples = 16;
+    s.indirect.accumulate = 4;
+    s.indirect.fallback = bounce::passes::indirect::Fallback::Hierarchical;
+    allocation_failures_without_leaks(&Scene::default_scene(), &s);
 }
 
 #[test]
@@ -89,15 +101,15 @@ fn allocation_failures_with_a_point_light_are_clean_errors_without_leaks() {
     // Cube shadow map and RSM (6 layers, layer views and framebuffers per face).
     let mut scene = Scene::default_scene();
     scene.lights[0].kind = bounce::scene::LightKind::Point;
-    allocation_failures_without_leaks(&scene);
+    allocation_failures_without_leaks(&scene, &small());
 }
 
-fn allocation_failures_without_leaks(scene: &Scene) {
+fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
     let _g = device_lock();
     // How many allocations one renderer makes (creation + one frame).
     let ctx = context();
     let before = ctx.allocation_report().1;
-    let mut r = Renderer::new(&ctx, scene, small()).unwrap();
+    let mut r = Renderer::new(&ctx, scene, settings.clone()).unwrap();
     r.render_frame(&ctx, true).unwrap();
     let total = ctx.allocation_report().1 - before;
     r.destroy(&ctx);
@@ -110,7 +122,7 @@ fn allocation_failures_without_leaks(scene: &Scene) {
             fail_alloc_after: Some(n),
             ..Default::default()
         });
-        let r = render(&ctx, scene, &small(), 1);
+        let r = render(&ctx, scene, settings, 1);
         match r {
             Err(e) => {
                 let msg = format!("{e:#}");

@@ -20,8 +20,8 @@ pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAUL
 pub use devices::{list_devices, DeviceListing};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
-    attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, RenderPassDesc,
-    SubpassDesc, VertexLayout,
+    attachment, compute_bindings, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc,
+    PassObjects, RenderPassDesc, SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
 pub use swapchain::{

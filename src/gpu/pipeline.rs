@@ -46,6 +46,51 @@ pub struct DescriptorBinding {
     pub stages: vk::ShaderStageFlags,
 }
 
+/// Compute-stage bindings of a set layout, from (binding, type) pairs.
+pub fn compute_bindings(list: &[(u32, vk::DescriptorType)]) -> Vec<DescriptorBinding> {
+    list.iter()
+        .map(|&(binding, ty)| DescriptorBinding {
+            binding,
+            ty,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        })
+        .collect()
+}
+
+/// The Vulkan objects a compute pass owns besides its images and buffers. A constructor
+/// starts from `default()` (null handles) and fills them one by one; `destroy` skips
+/// null handles, so a constructor that fails part-way frees exactly what it made.
+#[derive(Default)]
+pub struct PassObjects {
+    pub sampler: vk::Sampler,
+    pub set_layout: vk::DescriptorSetLayout,
+    pub pool: vk::DescriptorPool,
+    pub layout: vk::PipelineLayout,
+    pub pipelines: Vec<vk::Pipeline>,
+}
+
+impl PassObjects {
+    pub fn destroy(self, ctx: &Context) {
+        for p in self.pipelines {
+            if p != vk::Pipeline::null() {
+                ctx.destroy_pipeline(p);
+            }
+        }
+        if self.layout != vk::PipelineLayout::null() {
+            ctx.destroy_pipeline_layout(self.layout);
+        }
+        if self.pool != vk::DescriptorPool::null() {
+            ctx.destroy_descriptor_pool(self.pool);
+        }
+        if self.set_layout != vk::DescriptorSetLayout::null() {
+            ctx.destroy_set_layout(self.set_layout);
+        }
+        if self.sampler != vk::Sampler::null() {
+            ctx.destroy_sampler(self.sampler);
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum VertexLayout {
     /// No vertex buffers (full-screen triangle).

@@ -2,7 +2,7 @@
 //! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
-use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image};
+use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -64,18 +64,10 @@ impl CheckFinite {
         })?;
         let [counts, counts_host] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
-        let bindings = [
-            DescriptorBinding {
-                binding: 0,
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                stages: vk::ShaderStageFlags::COMPUTE,
-            },
-            DescriptorBinding {
-                binding: 1,
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                stages: vk::ShaderStageFlags::COMPUTE,
-            },
-        ];
+        let bindings = compute_bindings(&[
+            (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            (1, vk::DescriptorType::STORAGE_BUFFER),
+        ]);
         // Same bindings; separate layouts keep the 2D and array pipelines independent.
         let set_layouts = [
             ctx.create_set_layout(&bindings)?,

@@ -14,8 +14,8 @@
 use super::indirect::Weights;
 use super::rsm::Rsm;
 use super::{PassDecl, Stage};
-use crate::gpu::VkResult;
-use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, VkError};
+use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, PassObjects};
+use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -89,13 +89,9 @@ pub struct FluxSampling {
     table: Buffer,
     levels: Vec<u32>,
     layers: u32,
-    sampler: vk::Sampler,
-    set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
+    /// Pipelines: [pyramid level, draw].
+    objects: PassObjects,
     set: vk::DescriptorSet,
-    layout: vk::PipelineLayout,
-    pyramid_pipe: vk::Pipeline,
-    draw_pipe: vk::Pipeline,
 }
 
 impl FluxSampling {
@@ -127,19 +123,14 @@ impl FluxSampling {
         })?;
         let [pyramid, table] = built.take_buffers();
         // The rest is created into a FluxSampling with null handles, so that a failure
-        // part-way frees exactly what was made (`destroy` skips null handles).
+        // part-way frees exactly what was made (`PassObjects::destroy`).
         let mut f = FluxSampling {
             pyramid,
             table,
             levels: level_sizes(rsm.size()),
             layers: rsm.layers(),
-            sampler: vk::Sampler::null(),
-            set_layout: vk::DescriptorSetLayout::null(),
-            pool: vk::DescriptorPool::null(),
+            objects: PassObjects::default(),
             set: vk::DescriptorSet::null(),
-            layout: vk::PipelineLayout::null(),
-            pyramid_pipe: vk::Pipeline::null(),
-            draw_pipe: vk::Pipeline::null(),
         };
         match f.create_pipeline(ctx, &rsm_t.flux, vpls, frame_layout) {
             Ok(()) => Ok(f),
@@ -157,53 +148,48 @@ impl FluxSampling {
         vpls: &Buffer,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<()> {
-        self.sampler = ctx.create_sampler(false, false, false)?;
-        let b = |binding, ty| DescriptorBinding {
-            binding,
-            ty,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        };
+        let o = &mut self.objects;
+        o.sampler = ctx.create_sampler(false, false, false)?;
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let ssbo = vk::DescriptorType::STORAGE_BUFFER;
-        self.set_layout = ctx.create_set_layout(&[
-            b(shared::BINDING_FLX_RSM_FLUX, cis),
-            b(shared::BINDING_FLX_PYRAMID, ssbo),
-            b(shared::BINDING_FLX_VPLS, ssbo),
-            b(shared::BINDING_FLX_LEVELS, ssbo),
-        ])?;
-        self.pool = ctx.create_descriptor_pool(1)?;
-        self.set = ctx.allocate_set(self.pool, self.set_layout)?;
+        o.set_layout = ctx.create_set_layout(&compute_bindings(&[
+            (shared::BINDING_FLX_RSM_FLUX, cis),
+            (shared::BINDING_FLX_PYRAMID, ssbo),
+            (shared::BINDING_FLX_VPLS, ssbo),
+            (shared::BINDING_FLX_LEVELS, ssbo),
+        ]))?;
+        o.pool = ctx.create_descriptor_pool(1)?;
+        self.set = ctx.allocate_set(o.pool, o.set_layout)?;
         ctx.write_image(
             self.set,
             shared::BINDING_FLX_RSM_FLUX,
             cis,
             flux.view,
-            self.sampler,
+            o.sampler,
         );
         ctx.write_storage_buffer(self.set, shared::BINDING_FLX_PYRAMID, self.pyramid.buffer);
         ctx.write_storage_buffer(self.set, shared::BINDING_FLX_VPLS, vpls.buffer);
         ctx.write_storage_buffer(self.set, shared::BINDING_FLX_LEVELS, self.table.buffer);
         // Push constants: the pyramid level.
-        self.layout = ctx.create_pipeline_layout(&[frame_layout, self.set_layout], 4)?;
-        self.pyramid_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "flux_pyramid",
-            spv: shaders::FLUX_PYRAMID_COMP,
-            layout: self.layout,
-        })?;
-        self.draw_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "flux_draw",
-            spv: shaders::FLUX_DRAW_COMP,
-            layout: self.layout,
-        })?;
+        o.layout = ctx.create_pipeline_layout(&[frame_layout, o.set_layout], 4)?;
+        for (name, spv) in [
+            ("flux_pyramid", shaders::FLUX_PYRAMID_COMP),
+            ("flux_draw", shaders::FLUX_DRAW_COMP),
+        ] {
+            let layout = o.layout;
+            let p = ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout })?;
+            o.pipelines.push(p);
+        }
         Ok(())
     }
 
     /// The pyramid, level by level (each reads the one below it), then the draw.
     pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        cmd.bind_compute(self.pyramid_pipe);
+        let o = &self.objects;
+        cmd.bind_compute(o.pipelines[0]);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
-            self.layout,
+            o.layout,
             0,
             &[frame_set, self.set],
         );
@@ -219,32 +205,16 @@ impl FluxSampling {
         };
         for (i, &s) in self.levels.iter().enumerate() {
             let level = i as u32 + 1;
-            cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
+            cmd.push_constants(o.layout, bytemuck::bytes_of(&level));
             cmd.dispatch(s.div_ceil(8), s.div_ceil(8), self.layers);
             chain();
         }
-        cmd.bind_compute(self.draw_pipe);
+        cmd.bind_compute(o.pipelines[1]);
         cmd.dispatch(shared::FLUX_VPLS.div_ceil(shared::FLUX_GROUP), 1, 1);
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [self.pyramid_pipe, self.draw_pipe] {
-            if p != vk::Pipeline::null() {
-                ctx.destroy_pipeline(p);
-            }
-        }
-        if self.layout != vk::PipelineLayout::null() {
-            ctx.destroy_pipeline_layout(self.layout);
-        }
-        if self.pool != vk::DescriptorPool::null() {
-            ctx.destroy_descriptor_pool(self.pool);
-        }
-        if self.set_layout != vk::DescriptorSetLayout::null() {
-            ctx.destroy_set_layout(self.set_layout);
-        }
-        if self.sampler != vk::Sampler::null() {
-            ctx.destroy_sampler(self.sampler);
-        }
+        self.objects.destroy(ctx);
         ctx.destroy_buffer(self.pyramid);
         ctx.destroy_buffer(self.table);
     }

@@ -13,7 +13,7 @@
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, Stage};
-use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
+use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -526,28 +526,23 @@ impl Indirect {
         let [lowres, indirect, lowres_raw] = built.take_images();
         let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
-        let b = |binding, ty| DescriptorBinding {
-            binding,
-            ty,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        };
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let ssbo = vk::DescriptorType::STORAGE_BUFFER;
-        let set_layout = ctx.create_set_layout(&[
-            b(shared::BINDING_IND_GPOS, cis),
-            b(shared::BINDING_IND_GNORMAL, cis),
-            b(shared::BINDING_IND_RSM_POS, cis),
-            b(shared::BINDING_IND_RSM_NORMAL, cis),
-            b(shared::BINDING_IND_RSM_FLUX, cis),
-            b(shared::BINDING_IND_PATTERN, ssbo),
-            b(shared::BINDING_IND_LOWRES, cis),
-            b(shared::BINDING_IND_OUT, vk::DescriptorType::STORAGE_IMAGE),
-            b(shared::BINDING_IND_LIST, ssbo),
-            b(shared::BINDING_IND_COUNTERS, ssbo),
-            b(shared::BINDING_IND_ARGS, ssbo),
-            b(shared::BINDING_IND_HIER, ssbo),
-            b(shared::BINDING_IND_FLUX_VPLS, ssbo),
-        ])?;
+        let set_layout = ctx.create_set_layout(&compute_bindings(&[
+            (shared::BINDING_IND_GPOS, cis),
+            (shared::BINDING_IND_GNORMAL, cis),
+            (shared::BINDING_IND_RSM_POS, cis),
+            (shared::BINDING_IND_RSM_NORMAL, cis),
+            (shared::BINDING_IND_RSM_FLUX, cis),
+            (shared::BINDING_IND_PATTERN, ssbo),
+            (shared::BINDING_IND_LOWRES, cis),
+            (shared::BINDING_IND_OUT, vk::DescriptorType::STORAGE_IMAGE),
+            (shared::BINDING_IND_LIST, ssbo),
+            (shared::BINDING_IND_COUNTERS, ssbo),
+            (shared::BINDING_IND_ARGS, ssbo),
+            (shared::BINDING_IND_HIER, ssbo),
+            (shared::BINDING_IND_FLUX_VPLS, ssbo),
+        ]))?;
         let pool = ctx.create_descriptor_pool(4)?;
         let sets = [
             ctx.allocate_set(pool, set_layout)?,

@@ -5,7 +5,7 @@
 use super::gbuffer::DeferredTargets;
 use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Buffer, Cmd, ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc};
+use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -286,33 +286,24 @@ impl Ssao {
         let [kernel] = built.take_buffers();
         let nearest = ctx.create_sampler(false, false, false)?;
         let repeat = ctx.create_sampler(false, false, true)?;
-        let sampled = |binding| DescriptorBinding {
-            binding,
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        };
-        let storage = |binding| DescriptorBinding {
-            binding,
-            ty: vk::DescriptorType::STORAGE_IMAGE,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        };
-        let ssao_layout = ctx.create_set_layout(&[
-            sampled(shared::BINDING_SSAO_DEPTH),
-            sampled(shared::BINDING_SSAO_NORMAL),
-            sampled(shared::BINDING_SSAO_NOISE),
-            DescriptorBinding {
-                binding: shared::BINDING_SSAO_KERNEL,
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                stages: vk::ShaderStageFlags::COMPUTE,
-            },
-            storage(shared::BINDING_SSAO_OUT),
-        ])?;
-        let blur_layout = ctx.create_set_layout(&[
-            sampled(shared::BINDING_BLUR_IN),
-            sampled(shared::BINDING_BLUR_DEPTH),
-            sampled(shared::BINDING_BLUR_NORMAL),
-            storage(shared::BINDING_BLUR_OUT),
-        ])?;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
+        let storage = vk::DescriptorType::STORAGE_IMAGE;
+        let ssao_layout = ctx.create_set_layout(&compute_bindings(&[
+            (shared::BINDING_SSAO_DEPTH, sampled),
+            (shared::BINDING_SSAO_NORMAL, sampled),
+            (shared::BINDING_SSAO_NOISE, sampled),
+            (
+                shared::BINDING_SSAO_KERNEL,
+                vk::DescriptorType::UNIFORM_BUFFER,
+            ),
+            (shared::BINDING_SSAO_OUT, storage),
+        ]))?;
+        let blur_layout = ctx.create_set_layout(&compute_bindings(&[
+            (shared::BINDING_BLUR_IN, sampled),
+            (shared::BINDING_BLUR_DEPTH, sampled),
+            (shared::BINDING_BLUR_NORMAL, sampled),
+            (shared::BINDING_BLUR_OUT, storage),
+        ]))?;
         let separable = settings.blur_kernel == BlurKernel::Separable;
         let sc = settings.resolution.scale();
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));

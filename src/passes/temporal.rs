@@ -9,7 +9,8 @@
 //! normal); frame k reads set k mod 2 and writes the other.
 
 use super::{PassDecl, Stage};
-use crate::gpu::{ComputePipelineDesc, Context, DescriptorBinding, Image, ImageDesc, VkResult};
+use crate::gpu::VkResult;
+use crate::gpu::{compute_bindings, ComputePipelineDesc, Context, Image, ImageDesc, PassObjects};
 use crate::passes::gbuffer::DeferredTargets;
 use crate::{shaders, shared};
 use ash::vk;
@@ -28,13 +29,10 @@ pub const BYTES_PER_PIXEL: u64 = 2 * (16 + 16 + 8);
 pub struct Temporal {
     /// [mean, position, normal] of set A, then of set B.
     history: [Image; 6],
-    sampler: vk::Sampler,
-    set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
+    /// One pipeline.
+    objects: PassObjects,
     /// [0]: reads A, writes B; [1]: reads B, writes A.
     sets: [vk::DescriptorSet; 2],
-    layout: vk::PipelineLayout,
-    pipeline: vk::Pipeline,
 }
 
 /// `--accumulate N`: 0 (off) or 1..=MAX_ACCUMULATE frames.
@@ -93,15 +91,11 @@ impl Temporal {
         })?;
         let history: [Image; 6] = built.take_images();
         // The rest is created into a Temporal with null handles, so that a failure part-way
-        // frees exactly what was made (`destroy` skips null handles).
+        // frees exactly what was made (`PassObjects::destroy`).
         let mut t = Temporal {
             history,
-            sampler: vk::Sampler::null(),
-            set_layout: vk::DescriptorSetLayout::null(),
-            pool: vk::DescriptorPool::null(),
+            objects: PassObjects::default(),
             sets: [vk::DescriptorSet::null(); 2],
-            layout: vk::PipelineLayout::null(),
-            pipeline: vk::Pipeline::null(),
         };
         match t.create_pipeline(ctx, targets, indirect, frame_layout) {
             Ok(()) => Ok(t),
@@ -119,29 +113,25 @@ impl Temporal {
         indirect: &Image,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<()> {
-        self.sampler = ctx.create_sampler(false, false, false)?;
-        let sampler = self.sampler;
-        let b = |binding, ty| DescriptorBinding {
-            binding,
-            ty,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        };
+        let o = &mut self.objects;
+        o.sampler = ctx.create_sampler(false, false, false)?;
+        let sampler = o.sampler;
         let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let st = vk::DescriptorType::STORAGE_IMAGE;
-        self.set_layout = ctx.create_set_layout(&[
-            b(shared::BINDING_TMP_INDIRECT, st),
-            b(shared::BINDING_TMP_GPOS, cis),
-            b(shared::BINDING_TMP_GNORMAL, cis),
-            b(shared::BINDING_TMP_HIST_IN, st),
-            b(shared::BINDING_TMP_HPOS_IN, st),
-            b(shared::BINDING_TMP_HNRM_IN, st),
-            b(shared::BINDING_TMP_HIST_OUT, st),
-            b(shared::BINDING_TMP_HPOS_OUT, st),
-            b(shared::BINDING_TMP_HNRM_OUT, st),
-        ])?;
-        self.pool = ctx.create_descriptor_pool(2)?;
+        o.set_layout = ctx.create_set_layout(&compute_bindings(&[
+            (shared::BINDING_TMP_INDIRECT, st),
+            (shared::BINDING_TMP_GPOS, cis),
+            (shared::BINDING_TMP_GNORMAL, cis),
+            (shared::BINDING_TMP_HIST_IN, st),
+            (shared::BINDING_TMP_HPOS_IN, st),
+            (shared::BINDING_TMP_HNRM_IN, st),
+            (shared::BINDING_TMP_HIST_OUT, st),
+            (shared::BINDING_TMP_HPOS_OUT, st),
+            (shared::BINDING_TMP_HNRM_OUT, st),
+        ]))?;
+        o.pool = ctx.create_descriptor_pool(2)?;
         for k in 0..2 {
-            let set = ctx.allocate_set(self.pool, self.set_layout)?;
+            let set = ctx.allocate_set(o.pool, o.set_layout)?;
             self.sets[k] = set;
             // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
             let (read, write) = if k == 0 { (0, 3) } else { (3, 0) };
@@ -182,21 +172,22 @@ impl Temporal {
                 ctx.write_image(set, outs[i], st, h[write + i].view, sampler);
             }
         }
-        self.layout = ctx.create_pipeline_layout(&[frame_layout, self.set_layout], 0)?;
-        self.pipeline = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "indirect_temporal",
-            spv: shaders::INDIRECT_TEMPORAL_COMP,
-            layout: self.layout,
-        })?;
+        o.layout = ctx.create_pipeline_layout(&[frame_layout, o.set_layout], 0)?;
+        o.pipelines
+            .push(ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name: "indirect_temporal",
+                spv: shaders::INDIRECT_TEMPORAL_COMP,
+                layout: o.layout,
+            })?);
         Ok(())
     }
 
     /// Frame `frame`'s dispatch (the set alternates: reads one history, writes the other).
     pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet, frame: u64) {
-        cmd.bind_compute(self.pipeline);
+        cmd.bind_compute(self.objects.pipelines[0]);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
-            self.layout,
+            self.objects.layout,
             0,
             &[frame_set, self.sets[(frame & 1) as usize]],
         );
@@ -205,21 +196,7 @@ impl Temporal {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        if self.pipeline != vk::Pipeline::null() {
-            ctx.destroy_pipeline(self.pipeline);
-        }
-        if self.layout != vk::PipelineLayout::null() {
-            ctx.destroy_pipeline_layout(self.layout);
-        }
-        if self.pool != vk::DescriptorPool::null() {
-            ctx.destroy_descriptor_pool(self.pool);
-        }
-        if self.set_layout != vk::DescriptorSetLayout::null() {
-            ctx.destroy_set_layout(self.set_layout);
-        }
-        if self.sampler != vk::Sampler::null() {
-            ctx.destroy_sampler(self.sampler);
-        }
+        self.objects.destroy(ctx);
         for img in self.history {
             ctx.destroy_image(img);
         }
