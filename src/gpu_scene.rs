@@ -1,8 +1,9 @@
 //! The scene on the GPU: one vertex buffer, one index buffer, the material textures and a
 //! descriptor set per texture for the G-buffer pass.
 
-use crate::gpu::{Buffer, Context, DescriptorBinding, Image, ImageDesc, VkResult};
+use crate::gpu::{Bind, Buffer, Context, Image, ImageDesc, VkResult};
 use crate::scene::Scene;
+use crate::shaders;
 use crate::shared;
 use ash::vk;
 
@@ -112,22 +113,19 @@ impl GpuScene {
         let [vertices, indices] = built.take_buffers();
         let textures = std::mem::take(&mut built.images);
         let sampler = ctx.create_sampler(true, false, true)?;
-        let material_layout = ctx.create_set_layout(&[DescriptorBinding {
-            binding: shared::BINDING_ALBEDO_TEXTURE,
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        }])?;
+        // Set 1 of the G-buffer's and the RSM's fragment shaders (their pipeline layouts
+        // are checked against both).
+        let material_layout = ctx.create_set_layout_for(&[&shaders::GBUFFER_FRAG], 1)?;
         let pool = ctx.create_descriptor_pool(textures.len() as u32)?;
         let mut texture_sets = Vec::new();
         for t in &textures {
             let set = ctx.allocate_set(pool, material_layout)?;
-            ctx.write_image(
+            ctx.write_set(
+                t.name,
+                material_layout,
                 set,
-                shared::BINDING_ALBEDO_TEXTURE,
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                t.view,
-                sampler,
-            );
+                &[(shared::BINDING_ALBEDO_TEXTURE, Bind::Sampled(t, sampler))],
+            )?;
             texture_sets.push(set);
         }
         let white = *texture_sets.last().expect("white texture set");

@@ -15,7 +15,7 @@ pub use uniforms::*;
 
 use crate::culling::{cull, ViewCull};
 use crate::frame_plan::{prune, PassStatus, PlannedPass, Stage, SyncState};
-use crate::gpu::{Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
+use crate::gpu::{Bind, Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
@@ -190,8 +190,9 @@ impl Renderer {
                 bytemuck::bytes_of(&uniforms),
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
             )?;
-            ctx.write_uniform_buffer(frame_set, shared::BINDING_FRAME_UBO, frame_ubo.buffer);
             owned.buffers.push(frame_ubo);
+            let frame_ubo_bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&owned.buffers[0]))];
+            ctx.write_set("frame", frame_layout, frame_set, &frame_ubo_bind)?;
             let extent = vk::Extent2D {
                 width: settings.width,
                 height: settings.height,

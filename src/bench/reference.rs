@@ -138,7 +138,7 @@ fn shader_hash() -> u64 {
         COMPOSITE_FRAG,
         INDIRECT_EXACT_COMP,
     ] {
-        h.u64(spv.len() as u64).bytes(spv);
+        h.u64(spv.spv.len() as u64).bytes(spv.spv);
     }
     h.finish()
 }

@@ -132,6 +132,10 @@ pub struct Context {
     pub(super) submit_slot: Mutex<Option<(vk::CommandBuffer, vk::Fence)>>,
     pub(super) limits: vk::PhysicalDeviceLimits,
     pub(super) objects: ObjectCounts,
+    /// The bindings of every live descriptor set layout (descriptor writes and pipeline
+    /// layouts are checked against them, `gpu::shader`).
+    pub(super) set_layouts:
+        Mutex<std::collections::HashMap<vk::DescriptorSetLayout, Vec<super::DescriptorBinding>>>,
     pub(super) fail_alloc_after: Option<u64>,
     pub(super) fence_timeout: Duration,
     report_on_drop: bool,
@@ -370,6 +374,7 @@ impl Context {
             submit_slot: Mutex::new(None),
             limits: props.limits,
             objects: ObjectCounts::default(),
+            set_layouts: Mutex::default(),
             fail_alloc_after: opts.fail_alloc_after,
             fence_timeout: opts.fence_timeout.unwrap_or(DEFAULT_FENCE_TIMEOUT),
             report_on_drop: opts.report_on_drop,

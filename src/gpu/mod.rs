@@ -11,6 +11,7 @@ mod devices;
 mod memory;
 mod pipeline;
 mod resources;
+mod shader;
 mod swapchain;
 mod timing;
 
@@ -20,10 +21,11 @@ pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAUL
 pub use devices::{list_devices, DeviceListing};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
-    attachment, compute_bindings, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc,
-    PassObjects, RenderPassDesc, SubpassDesc, VertexLayout,
+    attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, PassObjects,
+    RenderPassDesc, SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
+pub use shader::{Bind, Descriptor, Shader};
 pub use swapchain::{
     pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
     FRAMES_IN_FLIGHT,
@@ -57,6 +59,10 @@ pub enum VkError {
     /// A fence wait ran past `BOUNCE_FENCE_TIMEOUT_S` (or the device was lost).
     #[error("{0}")]
     Gpu(String),
+    /// A pass's set layout, descriptor writes or pipeline layout disagree with what its
+    /// shaders declare (`gpu::shader`): a programming error, found at construction.
+    #[error("shader interface mismatch: {0}")]
+    Interface(String),
     #[error("invalid SPIR-V for {name}: {source}")]
     Spirv {
         name: String,

@@ -1,7 +1,8 @@
 //! Render passes, framebuffers, samplers, descriptor sets and pipelines from small
 //! declarative descriptions.
 
-use super::{Check, Context, VkError, VkResult};
+use super::shader::{check_pipeline_layout, check_writes, set_bindings};
+use super::{Bind, Check, Context, Shader, VkError, VkResult};
 use ash::vk;
 use std::ffi::CStr;
 
@@ -44,17 +45,6 @@ pub struct DescriptorBinding {
     pub binding: u32,
     pub ty: vk::DescriptorType,
     pub stages: vk::ShaderStageFlags,
-}
-
-/// Compute-stage bindings of a set layout, from (binding, type) pairs.
-pub fn compute_bindings(list: &[(u32, vk::DescriptorType)]) -> Vec<DescriptorBinding> {
-    list.iter()
-        .map(|&(binding, ty)| DescriptorBinding {
-            binding,
-            ty,
-            stages: vk::ShaderStageFlags::COMPUTE,
-        })
-        .collect()
 }
 
 /// The Vulkan objects a compute pass owns besides its images and buffers. A constructor
@@ -104,8 +94,8 @@ pub enum VertexLayout {
 #[derive(Clone, Debug)]
 pub struct GraphicsPipelineDesc<'a> {
     pub name: &'a str,
-    pub vertex_spv: &'a [u8],
-    pub fragment_spv: Option<&'a [u8]>,
+    pub vertex: &'a Shader,
+    pub fragment: Option<&'a Shader>,
     pub vertex_layout: VertexLayout,
     pub layout: vk::PipelineLayout,
     pub render_pass: vk::RenderPass,
@@ -123,7 +113,7 @@ pub struct GraphicsPipelineDesc<'a> {
 #[derive(Clone, Debug)]
 pub struct ComputePipelineDesc<'a> {
     pub name: &'a str,
-    pub spv: &'a [u8],
+    pub shader: &'a Shader,
     pub layout: vk::PipelineLayout,
 }
 
@@ -229,6 +219,19 @@ impl Context {
         self.counted(unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler"))
     }
 
+    /// A set layout with exactly the bindings `shaders` declare in set `set` (their
+    /// union), each visible to the stages that declare it.
+    pub fn create_set_layout_for(
+        &self,
+        shaders: &[&Shader],
+        set: u32,
+    ) -> VkResult<vk::DescriptorSetLayout> {
+        self.create_set_layout(&set_bindings(shaders, set)?)
+    }
+
+    /// A set layout from an explicit binding list (sets that several unrelated
+    /// pipelines share: the frame uniforms, the materials). Pipeline layouts that use it
+    /// are still checked against their shaders.
     pub fn create_set_layout(
         &self,
         bindings: &[DescriptorBinding],
@@ -245,17 +248,38 @@ impl Context {
             .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&b);
         // SAFETY: valid device; `b` outlives the call.
-        self.counted(
+        let layout = self.counted(
             unsafe { self.device.create_descriptor_set_layout(&info, None) }
                 .check("vkCreateDescriptorSetLayout"),
-        )
+        )?;
+        self.set_layouts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(layout, bindings.to_vec());
+        Ok(layout)
     }
 
+    fn set_layout_bindings(&self, layout: vk::DescriptorSetLayout) -> Vec<DescriptorBinding> {
+        self.set_layouts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(&layout)
+            .cloned()
+            .unwrap_or_default()
+    }
+
+    /// A pipeline layout of `sets` and a push-constant range of `push_constant_bytes`,
+    /// checked against every shader that will use it (`shader::check_pipeline_layout`).
     pub fn create_pipeline_layout(
         &self,
+        shaders: &[&Shader],
         sets: &[vk::DescriptorSetLayout],
         push_constant_bytes: u32,
     ) -> VkResult<vk::PipelineLayout> {
+        let bindings: Vec<Vec<DescriptorBinding>> =
+            sets.iter().map(|&l| self.set_layout_bindings(l)).collect();
+        let refs: Vec<&[DescriptorBinding]> = bindings.iter().map(|b| &b[..]).collect();
+        check_pipeline_layout(shaders, &refs, push_constant_bytes)?;
         let ranges = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
             offset: 0,
@@ -324,96 +348,74 @@ impl Context {
         Ok(sets[0])
     }
 
-    pub fn write_uniform_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
-        self.write_buffer(set, binding, buffer, vk::DescriptorType::UNIFORM_BUFFER)
-    }
-
-    pub fn write_storage_buffer(&self, set: vk::DescriptorSet, binding: u32, buffer: vk::Buffer) {
-        self.write_buffer(set, binding, buffer, vk::DescriptorType::STORAGE_BUFFER)
-    }
-
-    fn write_buffer(
+    /// Write every binding of `set` (allocated with `layout`) in one update: `binds`
+    /// must cover the layout's bindings exactly, each with a resource of its type
+    /// (`shader::check_writes`); `what` names the set in the error.
+    pub fn write_set(
         &self,
+        what: &str,
+        layout: vk::DescriptorSetLayout,
         set: vk::DescriptorSet,
-        binding: u32,
-        buffer: vk::Buffer,
-        ty: vk::DescriptorType,
-    ) {
-        let info = [vk::DescriptorBufferInfo {
-            buffer,
-            offset: 0,
-            range: vk::WHOLE_SIZE,
-        }];
-        let w = [vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(binding)
-            .descriptor_type(ty)
-            .buffer_info(&info)];
-        // SAFETY: the set is not in use by a pending command buffer (written at setup).
-        unsafe { self.device.update_descriptor_sets(&w, &[]) };
-    }
-
-    /// Combined image sampler for an image kept in GENERAL layout (compute outputs).
-    pub fn write_sampled_general(
-        &self,
-        set: vk::DescriptorSet,
-        binding: u32,
-        view: vk::ImageView,
-        sampler: vk::Sampler,
-    ) {
-        self.write_sampled(set, binding, view, sampler, vk::ImageLayout::GENERAL)
-    }
-
-    /// Combined image sampler for an image in `layout` when it is read.
-    pub fn write_sampled(
-        &self,
-        set: vk::DescriptorSet,
-        binding: u32,
-        view: vk::ImageView,
-        sampler: vk::Sampler,
-        layout: vk::ImageLayout,
-    ) {
-        let info = [vk::DescriptorImageInfo {
-            sampler,
-            image_view: view,
-            image_layout: layout,
-        }];
-        let w = [vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(binding)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .image_info(&info)];
-        // SAFETY: the set is not in use by a pending command buffer (written at setup).
-        unsafe { self.device.update_descriptor_sets(&w, &[]) };
-    }
-
-    /// Combined image sampler (layout SHADER_READ_ONLY_OPTIMAL), input attachment
-    /// (`sampler` = null) or storage image (layout GENERAL) depending on `ty`.
-    pub fn write_image(
-        &self,
-        set: vk::DescriptorSet,
-        binding: u32,
-        ty: vk::DescriptorType,
-        view: vk::ImageView,
-        sampler: vk::Sampler,
-    ) {
-        let layout = if ty == vk::DescriptorType::STORAGE_IMAGE {
-            vk::ImageLayout::GENERAL
-        } else {
-            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL
-        };
-        let info = [vk::DescriptorImageInfo {
-            sampler,
-            image_view: view,
-            image_layout: layout,
-        }];
-        let w = [vk::WriteDescriptorSet::default()
-            .dst_set(set)
-            .dst_binding(binding)
-            .descriptor_type(ty)
-            .image_info(&info)];
-        // SAFETY: the set is not in use by a pending command buffer (written at setup).
-        unsafe { self.device.update_descriptor_sets(&w, &[]) };
+        binds: &[(u32, Bind)],
+    ) -> VkResult<()> {
+        let types: Vec<(u32, vk::DescriptorType)> =
+            binds.iter().map(|(b, r)| (*b, r.ty())).collect();
+        check_writes(what, &self.set_layout_bindings(layout), &types)?;
+        let images: Vec<[vk::DescriptorImageInfo; 1]> = binds
+            .iter()
+            .map(|(_, r)| {
+                let (image, sampler, layout) = match *r {
+                    Bind::Sampled(i, s) => (i, s, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+                    Bind::SampledGeneral(i, s) => (i, s, vk::ImageLayout::GENERAL),
+                    Bind::Storage(i) => (i, vk::Sampler::null(), vk::ImageLayout::GENERAL),
+                    Bind::Input(i) => (
+                        i,
+                        vk::Sampler::null(),
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                    Bind::StorageBuffer(_) | Bind::Uniform(_) => {
+                        return [vk::DescriptorImageInfo::default()]
+                    }
+                };
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: image.view,
+                    image_layout: layout,
+                }]
+            })
+            .collect();
+        let buffers: Vec<[vk::DescriptorBufferInfo; 1]> = binds
+            .iter()
+            .map(|(_, r)| {
+                let buffer = match *r {
+                    Bind::StorageBuffer(b) | Bind::Uniform(b) => b.buffer,
+                    _ => vk::Buffer::null(),
+                };
+                [vk::DescriptorBufferInfo {
+                    buffer,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }]
+            })
+            .collect();
+        let writes: Vec<vk::WriteDescriptorSet> = binds
+            .iter()
+            .enumerate()
+            .map(|(k, (binding, r))| {
+                let w = vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(*binding)
+                    .descriptor_type(r.ty());
+                match r {
+                    Bind::StorageBuffer(_) | Bind::Uniform(_) => w.buffer_info(&buffers[k]),
+                    _ => w.image_info(&images[k]),
+                }
+            })
+            .collect();
+        // SAFETY: the set is not in use by a pending command buffer (written at setup);
+        // the infos outlive the call.
+        unsafe { self.device.update_descriptor_sets(&writes, &[]) };
+        Ok(())
     }
 
     fn shader_module(&self, name: &str, spv: &[u8]) -> VkResult<vk::ShaderModule> {
@@ -429,9 +431,9 @@ impl Context {
     }
 
     pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> VkResult<vk::Pipeline> {
-        let vs = self.shader_module(d.name, d.vertex_spv)?;
-        let fs = match d.fragment_spv {
-            Some(spv) => match self.shader_module(d.name, spv) {
+        let vs = self.shader_module(d.name, d.vertex.spv)?;
+        let fs = match d.fragment {
+            Some(f) => match self.shader_module(d.name, f.spv) {
                 Ok(m) => Some(m),
                 Err(e) => {
                     // SAFETY: the module is unused.
@@ -560,7 +562,13 @@ impl Context {
     }
 
     pub fn create_compute_pipeline(&self, d: &ComputePipelineDesc) -> VkResult<vk::Pipeline> {
-        let module = self.shader_module(d.name, d.spv)?;
+        if d.shader.stage != vk::ShaderStageFlags::COMPUTE {
+            return Err(VkError::Interface(format!(
+                "{}: {} is not a compute shader",
+                d.name, d.shader.file
+            )));
+        }
+        let module = self.shader_module(d.name, d.shader.spv)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
@@ -601,6 +609,10 @@ impl Context {
     }
     pub fn destroy_set_layout(&self, l: vk::DescriptorSetLayout) {
         self.count_objects(-1);
+        self.set_layouts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(&l);
         // SAFETY: not in use (caller's contract).
         unsafe { self.device.destroy_descriptor_set_layout(l, None) }
     }

@@ -2,7 +2,7 @@
 //! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
-use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image};
+use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -64,29 +64,29 @@ impl CheckFinite {
         })?;
         let [counts, counts_host] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
-        let bindings = compute_bindings(&[
-            (0, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
-            (1, vk::DescriptorType::STORAGE_BUFFER),
-        ]);
-        // Same bindings; separate layouts keep the 2D and array pipelines independent.
+        let shaders = [
+            &shaders::CHECK_FINITE_COMP,
+            &shaders::CHECK_FINITE_ARRAY_COMP,
+        ];
+        // Separate layouts keep the 2D and array pipelines independent.
         let set_layouts = [
-            ctx.create_set_layout(&bindings)?,
-            ctx.create_set_layout(&bindings)?,
+            ctx.create_set_layout_for(&shaders[..1], 0)?,
+            ctx.create_set_layout_for(&shaders[1..], 0)?,
         ];
         let pool = ctx.create_descriptor_pool(images.len().max(1) as u32)?;
         let layouts = [
-            ctx.create_pipeline_layout(&[set_layouts[0]], 16)?,
-            ctx.create_pipeline_layout(&[set_layouts[1]], 16)?,
+            ctx.create_pipeline_layout(&shaders[..1], &[set_layouts[0]], 16)?,
+            ctx.create_pipeline_layout(&shaders[1..], &[set_layouts[1]], 16)?,
         ];
         let pipelines = [
             ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "check_finite",
-                spv: shaders::CHECK_FINITE_COMP,
+                shader: shaders[0],
                 layout: layouts[0],
             })?,
             ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "check_finite_array",
-                spv: shaders::CHECK_FINITE_ARRAY_COMP,
+                shader: shaders[1],
                 layout: layouts[1],
             })?,
         ];
@@ -95,9 +95,19 @@ impl CheckFinite {
         for c in images {
             let layered =
                 c.image.layers > 1 || c.image.view_type == vk::ImageViewType::TYPE_2D_ARRAY;
-            let set = ctx.allocate_set(pool, set_layouts[layered as usize])?;
-            ctx.write_sampled(set, 0, c.image.view, sampler, c.layout);
-            ctx.write_storage_buffer(set, 1, counts.buffer);
+            let set_layout = set_layouts[layered as usize];
+            let set = ctx.allocate_set(pool, set_layout)?;
+            let input = if c.layout == vk::ImageLayout::GENERAL {
+                Bind::SampledGeneral(c.image, sampler)
+            } else {
+                Bind::Sampled(c.image, sampler)
+            };
+            ctx.write_set(
+                c.name,
+                set_layout,
+                set,
+                &[(0, input), (1, Bind::StorageBuffer(&counts))],
+            )?;
             dispatches.push((set, layered, c.image.extent, c.image.layers.max(1)));
             names.push(c.name);
         }

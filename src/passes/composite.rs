@@ -7,7 +7,7 @@ use super::indirect::Indirect;
 use super::rsm::Rsm;
 use super::ssao::Ssao;
 use super::{PassDecl, Stage};
-use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, Image, ImageDesc};
+use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -157,87 +157,52 @@ impl Composite {
             ],
         })?;
         let framebuffer = ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?;
-        let sampled = |binding| DescriptorBinding {
-            binding,
-            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        };
-        let set_layout = ctx.create_set_layout(&[
-            sampled(shared::BINDING_DIRECT),
-            sampled(shared::BINDING_COMPOSITE_ALBEDO),
-            sampled(shared::BINDING_COMPOSITE_AO),
-            sampled(shared::BINDING_COMPOSITE_AO_RAW),
-            sampled(shared::BINDING_COMPOSITE_NORMAL),
-            sampled(shared::BINDING_COMPOSITE_POSITION),
-            sampled(shared::BINDING_COMPOSITE_INDIRECT),
-            sampled(shared::BINDING_COMPOSITE_LOWRES),
-            sampled(shared::BINDING_COMPOSITE_RSM_POS),
-            sampled(shared::BINDING_COMPOSITE_RSM_NORMAL),
-            sampled(shared::BINDING_COMPOSITE_RSM_FLUX),
-        ])?;
+        let shaders = [&shaders::FULLSCREEN_VERT, &shaders::COMPOSITE_FRAG];
+        let set_layout = ctx.create_set_layout_for(&shaders, 1)?;
         let pool = ctx.create_descriptor_pool(1)?;
         let set = ctx.allocate_set(pool, set_layout)?;
         let sampler = ctx.create_sampler(false, false, false)?;
-        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        ctx.write_image(
-            set,
-            shared::BINDING_DIRECT,
-            cis,
-            targets.direct.view,
-            sampler,
-        );
-        ctx.write_image(
-            set,
-            shared::BINDING_COMPOSITE_ALBEDO,
-            cis,
-            targets.albedo.view,
-            sampler,
-        );
+        let sampled = |image| Bind::Sampled(image, sampler);
+        let general = |image| Bind::SampledGeneral(image, sampler);
         // AO off: no AO targets exist; the shader uses AO = 1 (frame.switches.y = 0).
-        let (ao, ao_raw, al) = match ssao {
-            Some(s) => (s.ao.view, s.ao_raw.view, vk::ImageLayout::GENERAL),
-            None => (
-                dummy.view,
-                dummy.view,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            ),
+        let (ao, ao_raw) = match ssao {
+            Some(s) => (general(&s.ao), general(&s.ao_raw)),
+            None => (sampled(&dummy), sampled(&dummy)),
         };
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_AO, ao, sampler, al);
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_AO_RAW, ao_raw, sampler, al);
-        ctx.write_image(
-            set,
-            shared::BINDING_COMPOSITE_NORMAL,
-            cis,
-            targets.normal.view,
-            sampler,
-        );
-        ctx.write_image(
-            set,
-            shared::BINDING_COMPOSITE_POSITION,
-            cis,
-            targets.position.view,
-            sampler,
-        );
-        let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-        let general = vk::ImageLayout::GENERAL;
-        let (ind, low, il) = match indirect {
-            Some(i) => (i.indirect.view, i.lowres.view, general),
-            None => (dummy.view, dummy.view, ro),
+        let (ind, low) = match indirect {
+            Some(i) => (general(&i.indirect), general(&i.lowres)),
+            None => (sampled(&dummy), sampled(&dummy)),
         };
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_INDIRECT, ind, sampler, il);
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_LOWRES, low, sampler, il);
         let (rp, rn, rf) = match &rsm.targets {
-            Some(t) => (t.position.view, t.normal.view, t.flux.view),
-            None => (dummy_array.view, dummy_array.view, dummy_array.view),
+            Some(t) => (&t.position, &t.normal, &t.flux),
+            None => (&dummy_array, &dummy_array, &dummy_array),
         };
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_POS, rp, sampler, ro);
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_NORMAL, rn, sampler, ro);
-        ctx.write_sampled(set, shared::BINDING_COMPOSITE_RSM_FLUX, rf, sampler, ro);
-        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;
+        ctx.write_set(
+            "composite",
+            set_layout,
+            set,
+            &[
+                (shared::BINDING_DIRECT, sampled(&targets.direct)),
+                (shared::BINDING_COMPOSITE_ALBEDO, sampled(&targets.albedo)),
+                (shared::BINDING_COMPOSITE_AO, ao),
+                (shared::BINDING_COMPOSITE_AO_RAW, ao_raw),
+                (shared::BINDING_COMPOSITE_NORMAL, sampled(&targets.normal)),
+                (
+                    shared::BINDING_COMPOSITE_POSITION,
+                    sampled(&targets.position),
+                ),
+                (shared::BINDING_COMPOSITE_INDIRECT, ind),
+                (shared::BINDING_COMPOSITE_LOWRES, low),
+                (shared::BINDING_COMPOSITE_RSM_POS, sampled(rp)),
+                (shared::BINDING_COMPOSITE_RSM_NORMAL, sampled(rn)),
+                (shared::BINDING_COMPOSITE_RSM_FLUX, sampled(rf)),
+            ],
+        )?;
+        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "composite",
-            vertex_spv: shaders::FULLSCREEN_VERT,
-            fragment_spv: Some(shaders::COMPOSITE_FRAG),
+            vertex: shaders[0],
+            fragment: Some(shaders[1]),
             vertex_layout: VertexLayout::None,
             layout,
             render_pass,

@@ -6,7 +6,7 @@ use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Cmd, Context, DescriptorBinding, GraphicsPipelineDesc, VertexLayout};
+use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, VertexLayout};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -34,67 +34,31 @@ impl DirectLight {
         shadow: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
-        let input = |binding| DescriptorBinding {
-            binding,
-            ty: vk::DescriptorType::INPUT_ATTACHMENT,
-            stages: vk::ShaderStageFlags::FRAGMENT,
-        };
-        let set_layout = ctx.create_set_layout(&[
-            input(shared::BINDING_IN_NORMAL),
-            input(shared::BINDING_IN_ALBEDO),
-            input(shared::BINDING_IN_POSITION),
-            input(shared::BINDING_IN_LIGHTPOS),
-            DescriptorBinding {
-                binding: shared::BINDING_SHADOW_MAP,
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                stages: vk::ShaderStageFlags::FRAGMENT,
-            },
-        ])?;
+        let shaders = [&shaders::FULLSCREEN_VERT, &shaders::DIRECT_LIGHT_FRAG];
+        let set_layout = ctx.create_set_layout_for(&shaders, 1)?;
         let pool = ctx.create_descriptor_pool(1)?;
         let set = ctx.allocate_set(pool, set_layout)?;
-        let ia = vk::DescriptorType::INPUT_ATTACHMENT;
-        let null = vk::Sampler::null();
-        ctx.write_image(
-            set,
-            shared::BINDING_IN_NORMAL,
-            ia,
-            targets.normal.view,
-            null,
-        );
-        ctx.write_image(
-            set,
-            shared::BINDING_IN_ALBEDO,
-            ia,
-            targets.albedo.view,
-            null,
-        );
-        ctx.write_image(
-            set,
-            shared::BINDING_IN_POSITION,
-            ia,
-            targets.position.view,
-            null,
-        );
-        ctx.write_image(
-            set,
-            shared::BINDING_IN_LIGHTPOS,
-            ia,
-            targets.lightpos.view,
-            null,
-        );
         let shadow_sampler = ctx.create_sampler(true, true, false)?;
-        ctx.write_image(
+        ctx.write_set(
+            "direct_light",
+            set_layout,
             set,
-            shared::BINDING_SHADOW_MAP,
-            vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            shadow.depth.view,
-            shadow_sampler,
-        );
-        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 0)?;
+            &[
+                (shared::BINDING_IN_NORMAL, Bind::Input(&targets.normal)),
+                (shared::BINDING_IN_ALBEDO, Bind::Input(&targets.albedo)),
+                (shared::BINDING_IN_POSITION, Bind::Input(&targets.position)),
+                (shared::BINDING_IN_LIGHTPOS, Bind::Input(&targets.lightpos)),
+                (
+                    shared::BINDING_SHADOW_MAP,
+                    Bind::Sampled(&shadow.depth, shadow_sampler),
+                ),
+            ],
+        )?;
+        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "direct_light",
-            vertex_spv: shaders::FULLSCREEN_VERT,
-            fragment_spv: Some(shaders::DIRECT_LIGHT_FRAG),
+            vertex: shaders[0],
+            fragment: Some(shaders[1]),
             vertex_layout: VertexLayout::None,
             layout,
             render_pass: targets.render_pass,

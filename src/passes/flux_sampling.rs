@@ -14,7 +14,7 @@
 use super::indirect::Weights;
 use super::rsm::Rsm;
 use super::{PassDecl, Stage};
-use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, PassObjects};
+use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, PassObjects};
 use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
 use ash::vk;
@@ -150,34 +150,33 @@ impl FluxSampling {
     ) -> VkResult<()> {
         let o = &mut self.objects;
         o.sampler = ctx.create_sampler(false, false, false)?;
-        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let ssbo = vk::DescriptorType::STORAGE_BUFFER;
-        o.set_layout = ctx.create_set_layout(&compute_bindings(&[
-            (shared::BINDING_FLX_RSM_FLUX, cis),
-            (shared::BINDING_FLX_PYRAMID, ssbo),
-            (shared::BINDING_FLX_VPLS, ssbo),
-            (shared::BINDING_FLX_LEVELS, ssbo),
-        ]))?;
+        let shaders = [&shaders::FLUX_PYRAMID_COMP, &shaders::FLUX_DRAW_COMP];
+        o.set_layout = ctx.create_set_layout_for(&shaders, 1)?;
         o.pool = ctx.create_descriptor_pool(1)?;
         self.set = ctx.allocate_set(o.pool, o.set_layout)?;
-        ctx.write_image(
+        ctx.write_set(
+            "flux_sampling",
+            o.set_layout,
             self.set,
-            shared::BINDING_FLX_RSM_FLUX,
-            cis,
-            flux.view,
-            o.sampler,
-        );
-        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_PYRAMID, self.pyramid.buffer);
-        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_VPLS, vpls.buffer);
-        ctx.write_storage_buffer(self.set, shared::BINDING_FLX_LEVELS, self.table.buffer);
+            &[
+                (shared::BINDING_FLX_RSM_FLUX, Bind::Sampled(flux, o.sampler)),
+                (
+                    shared::BINDING_FLX_PYRAMID,
+                    Bind::StorageBuffer(&self.pyramid),
+                ),
+                (shared::BINDING_FLX_VPLS, Bind::StorageBuffer(vpls)),
+                (shared::BINDING_FLX_LEVELS, Bind::StorageBuffer(&self.table)),
+            ],
+        )?;
         // Push constants: the pyramid level.
-        o.layout = ctx.create_pipeline_layout(&[frame_layout, o.set_layout], 4)?;
-        for (name, spv) in [
-            ("flux_pyramid", shaders::FLUX_PYRAMID_COMP),
-            ("flux_draw", shaders::FLUX_DRAW_COMP),
-        ] {
+        o.layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, o.set_layout], 4)?;
+        for (name, shader) in [("flux_pyramid", shaders[0]), ("flux_draw", shaders[1])] {
             let layout = o.layout;
-            let p = ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout })?;
+            let p = ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name,
+                shader,
+                layout,
+            })?;
             o.pipelines.push(p);
         }
         Ok(())

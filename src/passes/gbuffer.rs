@@ -271,11 +271,12 @@ impl GBuffer {
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
-        let layout = ctx.create_pipeline_layout(&[frame_layout, material_layout], 16)?;
+        let shaders = [&shaders::GBUFFER_VERT, &shaders::GBUFFER_FRAG];
+        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, material_layout], 16)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "gbuffer",
-            vertex_spv: shaders::GBUFFER_VERT,
-            fragment_spv: Some(shaders::GBUFFER_FRAG),
+            vertex: shaders[0],
+            fragment: Some(shaders[1]),
             vertex_layout: VertexLayout::Full,
             layout,
             render_pass: targets.render_pass,

@@ -13,7 +13,7 @@
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, Stage};
-use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
+use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -526,23 +526,18 @@ impl Indirect {
         let [lowres, indirect, lowres_raw] = built.take_images();
         let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
         let sampler = ctx.create_sampler(false, false, false)?;
-        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let ssbo = vk::DescriptorType::STORAGE_BUFFER;
-        let set_layout = ctx.create_set_layout(&compute_bindings(&[
-            (shared::BINDING_IND_GPOS, cis),
-            (shared::BINDING_IND_GNORMAL, cis),
-            (shared::BINDING_IND_RSM_POS, cis),
-            (shared::BINDING_IND_RSM_NORMAL, cis),
-            (shared::BINDING_IND_RSM_FLUX, cis),
-            (shared::BINDING_IND_PATTERN, ssbo),
-            (shared::BINDING_IND_LOWRES, cis),
-            (shared::BINDING_IND_OUT, vk::DescriptorType::STORAGE_IMAGE),
-            (shared::BINDING_IND_LIST, ssbo),
-            (shared::BINDING_IND_COUNTERS, ssbo),
-            (shared::BINDING_IND_ARGS, ssbo),
-            (shared::BINDING_IND_HIER, ssbo),
-            (shared::BINDING_IND_FLUX_VPLS, ssbo),
-        ]))?;
+        // One set layout for every indirect pipeline (the union of their declarations).
+        let all = [
+            &shaders::INDIRECT_GATHER_COMP,
+            &shaders::INDIRECT_INTERPOLATE_COMP,
+            &shaders::INDIRECT_ARGS_COMP,
+            &shaders::INDIRECT_FALLBACK_COMP,
+            &shaders::INDIRECT_BLOCK_GATHER_COMP,
+            &shaders::INDIRECT_RESOLVE_COMP,
+            &shaders::INDIRECT_EXACT_COMP,
+            &shaders::INDIRECT_DENOISE_COMP,
+        ];
+        let set_layout = ctx.create_set_layout_for(&all, 1)?;
         let pool = ctx.create_descriptor_pool(4)?;
         let sets = [
             ctx.allocate_set(pool, set_layout)?,
@@ -551,80 +546,61 @@ impl Indirect {
             ctx.allocate_set(pool, set_layout)?,
         ];
         for (k, &set) in sets.iter().enumerate() {
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_GPOS,
-                cis,
-                targets.position.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_GNORMAL,
-                cis,
-                targets.normal.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_RSM_POS,
-                cis,
-                rsm_t.position.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_RSM_NORMAL,
-                cis,
-                rsm_t.normal.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_RSM_FLUX,
-                cis,
-                rsm_t.flux.view,
-                sampler,
-            );
-            ctx.write_storage_buffer(set, shared::BINDING_IND_PATTERN, pattern.buffer);
-            ctx.write_storage_buffer(set, shared::BINDING_IND_LIST, list.buffer);
-            ctx.write_storage_buffer(set, shared::BINDING_IND_COUNTERS, counters.buffer);
-            ctx.write_storage_buffer(set, shared::BINDING_IND_ARGS, args.buffer);
-            ctx.write_storage_buffer(set, shared::BINDING_IND_HIER, hier.buffer);
-            ctx.write_storage_buffer(set, shared::BINDING_IND_FLUX_VPLS, flux_vpls.buffer);
             let out = match k {
                 0 | 3 => &lowres,
                 1 => &indirect,
                 _ => &lowres_raw,
             };
-            ctx.write_image(
-                set,
-                shared::BINDING_IND_OUT,
-                vk::DescriptorType::STORAGE_IMAGE,
-                out.view,
-                vk::Sampler::null(),
-            );
-            // Every binding is written in both sets (lavapipe reads the whole set at bind
+            // Every binding is written in every set (lavapipe reads the whole set at bind
             // time); the gather's set points its unused low-res input at the full-res image.
             let low_in = match k {
                 1 => &lowres,
                 3 => &lowres_raw,
                 _ => &indirect,
             };
-            ctx.write_sampled_general(set, shared::BINDING_IND_LOWRES, low_in.view, sampler);
+            let sampled = |image| Bind::Sampled(image, sampler);
+            use Bind::StorageBuffer as Ssbo;
+            ctx.write_set(
+                "indirect",
+                set_layout,
+                set,
+                &[
+                    (shared::BINDING_IND_GPOS, sampled(&targets.position)),
+                    (shared::BINDING_IND_GNORMAL, sampled(&targets.normal)),
+                    (shared::BINDING_IND_RSM_POS, sampled(&rsm_t.position)),
+                    (shared::BINDING_IND_RSM_NORMAL, sampled(&rsm_t.normal)),
+                    (shared::BINDING_IND_RSM_FLUX, sampled(&rsm_t.flux)),
+                    (shared::BINDING_IND_PATTERN, Ssbo(&pattern)),
+                    (
+                        shared::BINDING_IND_LOWRES,
+                        Bind::SampledGeneral(low_in, sampler),
+                    ),
+                    (shared::BINDING_IND_OUT, Bind::Storage(out)),
+                    (shared::BINDING_IND_LIST, Ssbo(&list)),
+                    (shared::BINDING_IND_COUNTERS, Ssbo(&counters)),
+                    (shared::BINDING_IND_ARGS, Ssbo(&args)),
+                    (shared::BINDING_IND_HIER, Ssbo(&hier)),
+                    (shared::BINDING_IND_FLUX_VPLS, Ssbo(&flux_vpls)),
+                ],
+            )?;
         }
         // Push constants: the exact model's tile (4 ints).
-        let layout = ctx.create_pipeline_layout(&[frame_layout, set_layout], 32)?;
-        let pipe =
-            |name, spv| ctx.create_compute_pipeline(&ComputePipelineDesc { name, spv, layout });
-        let gather = pipe("indirect_gather", shaders::INDIRECT_GATHER_COMP)?;
-        let interpolate = pipe("indirect_interpolate", shaders::INDIRECT_INTERPOLATE_COMP)?;
-        let args_pipe = pipe("indirect_args", shaders::INDIRECT_ARGS_COMP)?;
-        let fallback = pipe("indirect_fallback", shaders::INDIRECT_FALLBACK_COMP)?;
-        let block_gather = pipe("indirect_block_gather", shaders::INDIRECT_BLOCK_GATHER_COMP)?;
-        let resolve = pipe("indirect_resolve", shaders::INDIRECT_RESOLVE_COMP)?;
-        let exact = pipe("indirect_exact", shaders::INDIRECT_EXACT_COMP)?;
-        let denoise = pipe("indirect_denoise", shaders::INDIRECT_DENOISE_COMP)?;
+        let layout = ctx.create_pipeline_layout(&all, &[frame_layout, set_layout], 32)?;
+        let pipe = |name, shader| {
+            ctx.create_compute_pipeline(&ComputePipelineDesc {
+                name,
+                shader,
+                layout,
+            })
+        };
+        let gather = pipe("indirect_gather", all[0])?;
+        let interpolate = pipe("indirect_interpolate", all[1])?;
+        let args_pipe = pipe("indirect_args", all[2])?;
+        let fallback = pipe("indirect_fallback", all[3])?;
+        let block_gather = pipe("indirect_block_gather", all[4])?;
+        let resolve = pipe("indirect_resolve", all[5])?;
+        let exact = pipe("indirect_exact", all[6])?;
+        let denoise = pipe("indirect_denoise", all[7])?;
         Ok(Indirect {
             settings: settings.clone(),
             rsm_size: rsm.size(),

@@ -216,12 +216,13 @@ impl Rsm {
             framebuffers.push(ctx.create_framebuffer(render_pass, &views, extent)?);
         }
         let (layout, pipeline) = if with_flux {
-            let layout =
-                ctx.create_pipeline_layout(&[frame_layout, material_layout], PUSH_BYTES)?;
+            let shaders = [&shaders::RSM_VERT, &shaders::RSM_FRAG];
+            let sets = [frame_layout, material_layout];
+            let layout = ctx.create_pipeline_layout(&shaders, &sets, PUSH_BYTES)?;
             let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
                 name: "rsm",
-                vertex_spv: shaders::RSM_VERT,
-                fragment_spv: Some(shaders::RSM_FRAG),
+                vertex: shaders[0],
+                fragment: Some(shaders[1]),
                 vertex_layout: VertexLayout::Full,
                 layout,
                 render_pass,
@@ -235,11 +236,12 @@ impl Rsm {
             })?;
             (layout, pipeline)
         } else {
-            let layout = ctx.create_pipeline_layout(&[frame_layout], PUSH_BYTES)?;
+            let shaders = [&shaders::SHADOW_MAP_VERT];
+            let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout], PUSH_BYTES)?;
             let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
                 name: "shadow_map",
-                vertex_spv: shaders::SHADOW_MAP_VERT,
-                fragment_spv: None,
+                vertex: shaders[0],
+                fragment: None,
                 vertex_layout: VertexLayout::PositionOnly,
                 layout,
                 render_pass,

@@ -5,7 +5,7 @@
 use super::gbuffer::DeferredTargets;
 use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{compute_bindings, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
+use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -286,24 +286,10 @@ impl Ssao {
         let [kernel] = built.take_buffers();
         let nearest = ctx.create_sampler(false, false, false)?;
         let repeat = ctx.create_sampler(false, false, true)?;
-        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let storage = vk::DescriptorType::STORAGE_IMAGE;
-        let ssao_layout = ctx.create_set_layout(&compute_bindings(&[
-            (shared::BINDING_SSAO_DEPTH, sampled),
-            (shared::BINDING_SSAO_NORMAL, sampled),
-            (shared::BINDING_SSAO_NOISE, sampled),
-            (
-                shared::BINDING_SSAO_KERNEL,
-                vk::DescriptorType::UNIFORM_BUFFER,
-            ),
-            (shared::BINDING_SSAO_OUT, storage),
-        ]))?;
-        let blur_layout = ctx.create_set_layout(&compute_bindings(&[
-            (shared::BINDING_BLUR_IN, sampled),
-            (shared::BINDING_BLUR_DEPTH, sampled),
-            (shared::BINDING_BLUR_NORMAL, sampled),
-            (shared::BINDING_BLUR_OUT, storage),
-        ]))?;
+        let ssao_shaders = [&shaders::SSAO_COMP];
+        let blur_shaders = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
+        let ssao_layout = ctx.create_set_layout_for(&ssao_shaders, 1)?;
+        let blur_layout = ctx.create_set_layout_for(&blur_shaders, 1)?;
         let separable = settings.blur_kernel == BlurKernel::Separable;
         let sc = settings.resolution.scale();
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
@@ -325,37 +311,24 @@ impl Ssao {
         }
         let pool = ctx.create_descriptor_pool(1 + plan.len() as u32)?;
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
-        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let st = vk::DescriptorType::STORAGE_IMAGE;
-        ctx.write_image(
+        ctx.write_set(
+            "ssao",
+            ssao_layout,
             ssao_set,
-            shared::BINDING_SSAO_DEPTH,
-            cis,
-            targets.depth.view,
-            nearest,
-        );
-        ctx.write_image(
-            ssao_set,
-            shared::BINDING_SSAO_NORMAL,
-            cis,
-            targets.normal.view,
-            nearest,
-        );
-        ctx.write_image(
-            ssao_set,
-            shared::BINDING_SSAO_NOISE,
-            cis,
-            noise.view,
-            repeat,
-        );
-        ctx.write_uniform_buffer(ssao_set, shared::BINDING_SSAO_KERNEL, kernel.buffer);
-        ctx.write_image(
-            ssao_set,
-            shared::BINDING_SSAO_OUT,
-            st,
-            ao_raw.view,
-            vk::Sampler::null(),
-        );
+            &[
+                (
+                    shared::BINDING_SSAO_DEPTH,
+                    Bind::Sampled(&targets.depth, nearest),
+                ),
+                (
+                    shared::BINDING_SSAO_NORMAL,
+                    Bind::Sampled(&targets.normal, nearest),
+                ),
+                (shared::BINDING_SSAO_NOISE, Bind::Sampled(&noise, repeat)),
+                (shared::BINDING_SSAO_KERNEL, Bind::Uniform(&kernel)),
+                (shared::BINDING_SSAO_OUT, Bind::Storage(&ao_raw)),
+            ],
+        )?;
         let mut stages = Vec::new();
         for &(input, output, pipeline, step, groups) in &plan {
             let set = ctx.allocate_set(pool, blur_layout)?;
@@ -365,50 +338,50 @@ impl Ssao {
                 step,
                 groups,
             });
-            ctx.write_sampled_general(set, shared::BINDING_BLUR_IN, input.view, nearest);
-            ctx.write_image(
+            ctx.write_set(
+                "ssao_blur",
+                blur_layout,
                 set,
-                shared::BINDING_BLUR_DEPTH,
-                cis,
-                targets.depth.view,
-                nearest,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_BLUR_NORMAL,
-                cis,
-                targets.normal.view,
-                nearest,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_BLUR_OUT,
-                st,
-                output.view,
-                vk::Sampler::null(),
-            );
+                &[
+                    (
+                        shared::BINDING_BLUR_IN,
+                        Bind::SampledGeneral(input, nearest),
+                    ),
+                    (
+                        shared::BINDING_BLUR_DEPTH,
+                        Bind::Sampled(&targets.depth, nearest),
+                    ),
+                    (
+                        shared::BINDING_BLUR_NORMAL,
+                        Bind::Sampled(&targets.normal, nearest),
+                    ),
+                    (shared::BINDING_BLUR_OUT, Bind::Storage(output)),
+                ],
+            )?;
         }
         let ssao_pl = ctx.create_pipeline_layout(
+            &ssao_shaders,
             &[frame_layout, ssao_layout],
             std::mem::size_of::<SsaoParams>() as u32,
         )?;
         let blur_pl = ctx.create_pipeline_layout(
+            &blur_shaders,
             &[frame_layout, blur_layout],
             std::mem::size_of::<BlurParams>() as u32,
         )?;
         let ssao_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "ssao",
-            spv: shaders::SSAO_COMP,
+            shader: ssao_shaders[0],
             layout: ssao_pl,
         })?;
         let blur_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "ssao_blur",
-            spv: shaders::SSAO_BLUR_COMP,
+            shader: blur_shaders[0],
             layout: blur_pl,
         })?;
         let up_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "ssao_upsample",
-            spv: shaders::SSAO_UPSAMPLE_COMP,
+            shader: blur_shaders[1],
             layout: blur_pl,
         })?;
         Ok(Ssao {

@@ -10,7 +10,7 @@
 
 use super::{PassDecl, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{compute_bindings, ComputePipelineDesc, Context, Image, ImageDesc, PassObjects};
+use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, PassObjects};
 use crate::passes::gbuffer::DeferredTargets;
 use crate::{shaders, shared};
 use ash::vk;
@@ -116,67 +116,44 @@ impl Temporal {
         let o = &mut self.objects;
         o.sampler = ctx.create_sampler(false, false, false)?;
         let sampler = o.sampler;
-        let cis = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
-        let st = vk::DescriptorType::STORAGE_IMAGE;
-        o.set_layout = ctx.create_set_layout(&compute_bindings(&[
-            (shared::BINDING_TMP_INDIRECT, st),
-            (shared::BINDING_TMP_GPOS, cis),
-            (shared::BINDING_TMP_GNORMAL, cis),
-            (shared::BINDING_TMP_HIST_IN, st),
-            (shared::BINDING_TMP_HPOS_IN, st),
-            (shared::BINDING_TMP_HNRM_IN, st),
-            (shared::BINDING_TMP_HIST_OUT, st),
-            (shared::BINDING_TMP_HPOS_OUT, st),
-            (shared::BINDING_TMP_HNRM_OUT, st),
-        ]))?;
+        let shader = [&shaders::INDIRECT_TEMPORAL_COMP];
+        o.set_layout = ctx.create_set_layout_for(&shader, 1)?;
         o.pool = ctx.create_descriptor_pool(2)?;
         for k in 0..2 {
             let set = ctx.allocate_set(o.pool, o.set_layout)?;
             self.sets[k] = set;
             // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
-            let (read, write) = if k == 0 { (0, 3) } else { (3, 0) };
+            let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
             let h = &self.history;
-            ctx.write_image(
+            use Bind::Storage;
+            ctx.write_set(
+                "indirect_temporal",
+                o.set_layout,
                 set,
-                shared::BINDING_TMP_INDIRECT,
-                st,
-                indirect.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_TMP_GPOS,
-                cis,
-                targets.position.view,
-                sampler,
-            );
-            ctx.write_image(
-                set,
-                shared::BINDING_TMP_GNORMAL,
-                cis,
-                targets.normal.view,
-                sampler,
-            );
-            let ins = [
-                shared::BINDING_TMP_HIST_IN,
-                shared::BINDING_TMP_HPOS_IN,
-                shared::BINDING_TMP_HNRM_IN,
-            ];
-            let outs = [
-                shared::BINDING_TMP_HIST_OUT,
-                shared::BINDING_TMP_HPOS_OUT,
-                shared::BINDING_TMP_HNRM_OUT,
-            ];
-            for i in 0..3 {
-                ctx.write_image(set, ins[i], st, h[read + i].view, sampler);
-                ctx.write_image(set, outs[i], st, h[write + i].view, sampler);
-            }
+                &[
+                    (shared::BINDING_TMP_INDIRECT, Storage(indirect)),
+                    (
+                        shared::BINDING_TMP_GPOS,
+                        Bind::Sampled(&targets.position, sampler),
+                    ),
+                    (
+                        shared::BINDING_TMP_GNORMAL,
+                        Bind::Sampled(&targets.normal, sampler),
+                    ),
+                    (shared::BINDING_TMP_HIST_IN, Storage(&h[r])),
+                    (shared::BINDING_TMP_HPOS_IN, Storage(&h[r + 1])),
+                    (shared::BINDING_TMP_HNRM_IN, Storage(&h[r + 2])),
+                    (shared::BINDING_TMP_HIST_OUT, Storage(&h[w])),
+                    (shared::BINDING_TMP_HPOS_OUT, Storage(&h[w + 1])),
+                    (shared::BINDING_TMP_HNRM_OUT, Storage(&h[w + 2])),
+                ],
+            )?;
         }
-        o.layout = ctx.create_pipeline_layout(&[frame_layout, o.set_layout], 0)?;
+        o.layout = ctx.create_pipeline_layout(&shader, &[frame_layout, o.set_layout], 0)?;
         o.pipelines
             .push(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "indirect_temporal",
-                spv: shaders::INDIRECT_TEMPORAL_COMP,
+                shader: shader[0],
                 layout: o.layout,
             })?);
         Ok(())

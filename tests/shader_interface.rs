@@ -1,0 +1,90 @@
+//! The shaders are the one source of their interfaces (`gpu::shader`): set layouts come
+//! from the reflected SPIR-V, and descriptor writes and pipeline layouts that disagree
+//! with the shaders are refused at construction, with a message naming the binding.
+//! These run the checks through a real device (the registry of live set layouts),
+//! under validation.
+
+mod common;
+
+use ash::vk;
+use bounce::gpu::{Bind, DescriptorBinding};
+use bounce::{shaders, shared};
+use common::*;
+
+#[test]
+fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
+    let _g = device_lock();
+    let ctx = context();
+    let blur = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
+    let layout = ctx.create_set_layout_for(&blur, 1).unwrap();
+    let frame = ctx
+        .create_set_layout(&[DescriptorBinding {
+            binding: shared::BINDING_FRAME_UBO,
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            stages: vk::ShaderStageFlags::COMPUTE,
+        }])
+        .unwrap();
+    let pool = ctx.create_descriptor_pool(1).unwrap();
+    let set = ctx.allocate_set(pool, layout).unwrap();
+    let img = ctx
+        .create_image(&bounce::gpu::ImageDesc {
+            name: "test ao",
+            width: 4,
+            height: 4,
+            format: vk::Format::R32_SFLOAT,
+            usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
+        })
+        .unwrap();
+    let sampler = ctx.create_sampler(false, false, false).unwrap();
+    // The blur's four bindings minus its output: refused, nothing written.
+    let partial = [
+        (shared::BINDING_BLUR_IN, Bind::SampledGeneral(&img, sampler)),
+        (shared::BINDING_BLUR_DEPTH, Bind::Sampled(&img, sampler)),
+        (shared::BINDING_BLUR_NORMAL, Bind::Sampled(&img, sampler)),
+    ];
+    let e = ctx
+        .write_set("ssao_blur", layout, set, &partial)
+        .unwrap_err();
+    let want = format!(
+        "shader interface mismatch: ssao_blur: binding {} (STORAGE_IMAGE) is not written",
+        shared::BINDING_BLUR_OUT
+    );
+    assert_eq!(e.to_string(), want);
+    // The output as a sampled image: the wrong kind.
+    let mut wrong = partial.to_vec();
+    wrong.push((shared::BINDING_BLUR_OUT, Bind::Sampled(&img, sampler)));
+    let e = ctx.write_set("ssao_blur", layout, set, &wrong).unwrap_err();
+    assert!(e
+        .to_string()
+        .contains("is STORAGE_IMAGE but is written as COMBINED_IMAGE_SAMPLER"));
+    // Pipeline layouts: the blur's set layout serves the blur, not SSAO (whose set 1 has
+    // the kernel's uniform buffer) nor a push-constant range shorter than its block.
+    let e = ctx
+        .create_pipeline_layout(&[&shaders::SSAO_COMP], &[frame, layout], 20)
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("shader interface mismatch: ssao.comp: set 1 binding"),
+        "{e}"
+    );
+    let e = ctx
+        .create_pipeline_layout(&blur, &[frame, layout], 8)
+        .unwrap_err();
+    assert!(e
+        .to_string()
+        .contains("ssao_blur.comp: its push-constant block is 24 bytes"));
+    // And the right ones work.
+    let mut full = partial.to_vec();
+    full.push((shared::BINDING_BLUR_OUT, Bind::Storage(&img)));
+    ctx.write_set("ssao_blur", layout, set, &full).unwrap();
+    let pl = ctx
+        .create_pipeline_layout(&blur, &[frame, layout], 24)
+        .unwrap();
+    ctx.destroy_pipeline_layout(pl);
+    ctx.destroy_sampler(sampler);
+    ctx.destroy_image(img);
+    ctx.destroy_descriptor_pool(pool);
+    ctx.destroy_set_layout(layout);
+    ctx.destroy_set_layout(frame);
+    finish(ctx);
+}
