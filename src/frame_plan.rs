@@ -23,6 +23,122 @@ use crate::passes::PassDecl;
 use ash::vk;
 use std::collections::HashMap;
 
+/// The frame's resources: what passes declare they read and write (`PassDecl`), by a
+/// typed name, so that a declaration cannot name a resource that does not exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Res {
+    /// The scene's vertex and index buffers.
+    Geometry,
+    /// The scene's albedo textures.
+    Textures,
+    /// G-buffer depth.
+    Depth,
+    /// G-buffer normal.
+    Normal,
+    /// G-buffer albedo.
+    Albedo,
+    /// G-buffer world position.
+    Position,
+    /// G-buffer light-space position.
+    Lightpos,
+    /// Direct radiance (the lighting subpass).
+    Direct,
+    /// The light's depth (shadow map, 1 or 6 layers).
+    ShadowDepth,
+    /// RSM world position.
+    RsmPosition,
+    /// RSM normal.
+    RsmNormal,
+    /// RSM flux.
+    RsmFlux,
+    /// SSAO before its blur.
+    AoRaw,
+    /// Blurred AO.
+    Ao,
+    /// Texels drawn in proportion to flux (`--flux-samples`).
+    FluxVpls,
+    /// Low-res indirect irradiance before the denoise.
+    IndirectLowresRaw,
+    /// Low-res indirect irradiance.
+    IndirectLowres,
+    /// Full-resolution indirect irradiance.
+    Indirect,
+    /// Pixels whose interpolation failed.
+    FallbackList,
+    /// The fallback's counters.
+    FallbackCounters,
+    /// The hierarchical fallback's levels.
+    FallbackHier,
+    /// The fallback's indirect-dispatch arguments.
+    FallbackArgs,
+    /// `--accumulate`'s history images.
+    TemporalHistory,
+    /// Composite: linear HDR.
+    FinalHdr,
+    /// Composite: tone-mapped sRGB.
+    FinalLdr,
+    /// Host-visible copies of the final images.
+    Readback,
+    /// BOUNCE_CHECK_FINITE's counters.
+    CheckCounts,
+}
+
+impl Res {
+    /// The resource's name in logs and plans (snake case).
+    pub fn name(self) -> &'static str {
+        match self {
+            Res::Geometry => "geometry",
+            Res::Textures => "textures",
+            Res::Depth => "depth",
+            Res::Normal => "normal",
+            Res::Albedo => "albedo",
+            Res::Position => "position",
+            Res::Lightpos => "lightpos",
+            Res::Direct => "direct",
+            Res::ShadowDepth => "shadow_depth",
+            Res::RsmPosition => "rsm_position",
+            Res::RsmNormal => "rsm_normal",
+            Res::RsmFlux => "rsm_flux",
+            Res::AoRaw => "ao_raw",
+            Res::Ao => "ao",
+            Res::FluxVpls => "flux_vpls",
+            Res::IndirectLowresRaw => "indirect_lowres_raw",
+            Res::IndirectLowres => "indirect_lowres",
+            Res::Indirect => "indirect",
+            Res::FallbackList => "fallback_list",
+            Res::FallbackCounters => "fallback_counters",
+            Res::FallbackHier => "fallback_hier",
+            Res::FallbackArgs => "fallback_args",
+            Res::TemporalHistory => "temporal_history",
+            Res::FinalHdr => "final_hdr",
+            Res::FinalLdr => "final_ldr",
+            Res::Readback => "readback",
+            Res::CheckCounts => "check_counts",
+        }
+    }
+}
+
+/// The passes a frame can record (one recorder each; several declarations may share one,
+/// such as the light pass's `rsm` and `shadow_map` or the gather's three forms).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum PassId {
+    Light,
+    Gbuffer,
+    DirectLight,
+    Ssao,
+    SsaoBlur,
+    FluxSampling,
+    IndirectGather,
+    IndirectDenoise,
+    IndirectInterpolate,
+    IndirectFallback,
+    IndirectTemporal,
+    Composite,
+    CheckFinite,
+    Readback,
+}
+
 /// The kind of work a pass records, which fixes the pipeline stages and accesses of its
 /// reads and writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -116,8 +232,8 @@ pub struct PlannedPass {
 /// resources the frame's output reads (`wanted`), a pass is live when it writes one of the
 /// wanted resources, and then what it reads is wanted too. Passes already skipped or
 /// cached keep their status (a cached pass's reads are not wanted this frame).
-pub fn prune(passes: &mut [PlannedPass], wanted: &[&'static str], reason: &'static str) {
-    let mut want: Vec<&'static str> = wanted.to_vec();
+pub fn prune(passes: &mut [PlannedPass], wanted: &[Res], reason: &'static str) {
+    let mut want: Vec<Res> = wanted.to_vec();
     for p in passes.iter_mut().rev() {
         let live = p.decl.writes.iter().any(|w| want.contains(w));
         if !live {
@@ -154,7 +270,7 @@ struct Resource {
 /// Access history of the named resources, carried from pass to pass and frame to frame.
 #[derive(Default)]
 pub struct SyncState {
-    resources: HashMap<&'static str, Resource>,
+    resources: HashMap<Res, Resource>,
 }
 
 impl SyncState {
@@ -165,7 +281,7 @@ impl SyncState {
         let (read_stage, read_access) = decl.stage.read();
         let (write_stage, write_access) = decl.stage.write();
         for r in decl.reads {
-            let res = self.resources.entry(r).or_default();
+            let res = self.resources.entry(*r).or_default();
             if let Some(w) = res.write {
                 if !res.visible.contains(read_stage) {
                     let (ws, wa) = w.write();
@@ -178,7 +294,7 @@ impl SyncState {
             }
         }
         for w in decl.writes {
-            let res = self.resources.entry(w).or_default();
+            let res = self.resources.entry(*w).or_default();
             if !res.readers.is_empty() {
                 // Write after read: an execution dependency is enough.
                 b.src_stage |= res.readers;
@@ -202,7 +318,7 @@ impl SyncState {
             // A pass that reads and writes a resource (the fallback completing `indirect`)
             // is ordered internally; after it, only its write is pending.
             self.resources.insert(
-                w,
+                *w,
                 Resource {
                     write: Some(decl.stage),
                     visible: vk::PipelineStageFlags::empty(),
@@ -236,28 +352,31 @@ mod tests {
 
     const A: PassDecl = PassDecl {
         name: "a",
+        id: PassId::Gbuffer,
         stage: Stage::Graphics,
-        reads: &["geometry"],
-        writes: &["x"],
+        reads: &[Res::Geometry],
+        writes: &[Res::Position],
     };
     const B: PassDecl = PassDecl {
         name: "b",
+        id: PassId::Ssao,
         stage: Stage::Compute,
-        reads: &["x"],
-        writes: &["y"],
+        reads: &[Res::Position],
+        writes: &[Res::Ao],
     };
     const C: PassDecl = PassDecl {
         name: "c",
+        id: PassId::Composite,
         stage: Stage::Graphics,
-        reads: &["y"],
-        writes: &["out"],
+        reads: &[Res::Ao],
+        writes: &[Res::FinalHdr],
     };
 
     #[test]
     fn read_after_write_gets_a_barrier_from_the_writer_to_the_reader() {
         let mut s = SyncState::default();
         assert_eq!(s.before(&A), None, "nothing written yet");
-        let b = s.before(&B).expect("x was written by a");
+        let b = s.before(&B).expect("position was written by a");
         assert!(b
             .src_stage
             .contains(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT));
@@ -274,9 +393,9 @@ mod tests {
         for d in [&A, &B, &C] {
             s.before(d);
         }
-        // Frame 2 with `a` cached: b reads x again, which is already visible to compute
-        // reads; but b overwrites y, which c read last frame (write after read).
-        let b = s.before(&B).expect("write after read on y");
+        // Frame 2 with `a` cached: b reads `position` again, which is already visible to
+        // compute reads; but b overwrites `ao`, which c read last frame (write after read).
+        let b = s.before(&B).expect("write after read on ao");
         assert!(b
             .src_stage
             .contains(vk::PipelineStageFlags::FRAGMENT_SHADER));
@@ -284,7 +403,7 @@ mod tests {
         assert!(
             !b.src_stage
                 .contains(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT),
-            "x is not written again, so no dependency on a: {b:?}"
+            "position is not written again, so no dependency on a: {b:?}"
         );
     }
 
@@ -297,7 +416,7 @@ mod tests {
                 status: PassStatus::Run,
             })
             .collect();
-        prune(&mut v, &["x"], "unused");
+        prune(&mut v, &[Res::Position], "unused");
         assert_eq!(v[0].status, PassStatus::Run);
         assert_eq!(v[1].status, PassStatus::Skipped("unused"));
         assert_eq!(v[2].status, PassStatus::Skipped("unused"));

@@ -14,7 +14,7 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::culling::{cull, ViewCull};
-use crate::frame_plan::{prune, PassStatus, PlannedPass, Stage, SyncState};
+use crate::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, Stage, SyncState};
 use crate::gpu::{Bind, Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::passes::check_finite::{CheckFinite, Checked};
@@ -41,32 +41,10 @@ const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 /// The readback of the final images (not timed).
 const READBACK_DECL: PassDecl = PassDecl {
     name: "readback",
+    id: PassId::Readback,
     stage: Stage::Transfer,
-    reads: &["final_hdr", "final_ldr"],
-    writes: &["readback"],
-};
-
-/// BOUNCE_CHECK_FINITE's pass over every intermediate buffer (not timed).
-const CHECK_DECL: PassDecl = PassDecl {
-    name: "check_finite",
-    stage: Stage::Compute,
-    reads: &[
-        "normal",
-        "albedo",
-        "position",
-        "lightpos",
-        "depth",
-        "direct",
-        "shadow_depth",
-        "ao_raw",
-        "ao",
-        "rsm_position",
-        "rsm_normal",
-        "rsm_flux",
-        "indirect_lowres",
-        "indirect",
-    ],
-    writes: &["check_counts"],
+    reads: &[Res::FinalHdr, Res::FinalLdr],
+    writes: &[Res::Readback],
 };
 
 /// The final images of a frame, read back from the GPU.
@@ -316,36 +294,43 @@ impl Renderer {
         let mut v = vec![
             Checked {
                 name: "gbuffer normal",
+                res: Res::Normal,
                 image: &t.normal,
                 layout: ro,
             },
             Checked {
                 name: "gbuffer albedo",
+                res: Res::Albedo,
                 image: &t.albedo,
                 layout: ro,
             },
             Checked {
                 name: "gbuffer position",
+                res: Res::Position,
                 image: &t.position,
                 layout: ro,
             },
             Checked {
                 name: "gbuffer light-space position",
+                res: Res::Lightpos,
                 image: &t.lightpos,
                 layout: ro,
             },
             Checked {
                 name: "gbuffer depth",
+                res: Res::Depth,
                 image: &t.depth,
                 layout: ro,
             },
             Checked {
                 name: "direct light",
+                res: Res::Direct,
                 image: &t.direct,
                 layout: ro,
             },
             Checked {
                 name: "shadow depth",
+                res: Res::ShadowDepth,
                 image: &self.shadow.depth,
                 layout: ro,
             },
@@ -353,11 +338,13 @@ impl Renderer {
         if let Some(ssao) = &self.ssao {
             v.push(Checked {
                 name: "ao raw",
+                res: Res::AoRaw,
                 image: &ssao.ao_raw,
                 layout: general,
             });
             v.push(Checked {
                 name: "ao",
+                res: Res::Ao,
                 image: &ssao.ao,
                 layout: general,
             });
@@ -365,16 +352,19 @@ impl Renderer {
         if let Some(r) = &self.shadow.targets {
             v.push(Checked {
                 name: "rsm position",
+                res: Res::RsmPosition,
                 image: &r.position,
                 layout: ro,
             });
             v.push(Checked {
                 name: "rsm normal",
+                res: Res::RsmNormal,
                 image: &r.normal,
                 layout: ro,
             });
             v.push(Checked {
                 name: "rsm flux",
+                res: Res::RsmFlux,
                 image: &r.flux,
                 layout: ro,
             });
@@ -382,11 +372,13 @@ impl Renderer {
         if let Some(i) = &self.indirect {
             v.push(Checked {
                 name: "indirect lowres",
+                res: Res::IndirectLowres,
                 image: &i.lowres,
                 layout: general,
             });
             v.push(Checked {
                 name: "indirect",
+                res: Res::Indirect,
                 image: &i.indirect,
                 layout: general,
             });
@@ -487,7 +479,7 @@ impl Renderer {
         let rsm_cached = matches!(plan[0].status, PassStatus::Cached(_));
         if rsm_cached && self.flux_drawn && self.settings.indirect.accumulate == 0 {
             for p in plan.iter_mut() {
-                if p.decl.name == passes::flux_sampling::DECL.name && p.status == PassStatus::Run {
+                if p.decl.id == PassId::FluxSampling && p.status == PassStatus::Run {
                     p.status = PassStatus::Cached("the RSM is cached, so its flux draw is too");
                 }
             }
@@ -532,13 +524,13 @@ impl Renderer {
     pub fn record(&mut self, cmd: &Cmd, readback: bool) {
         let key = self.light_key();
         let (plan, camera, light) = self.plan_frame(&key);
-        let runs = |name: &str| {
+        let runs = |id: PassId| {
             plan.iter()
-                .any(|p| p.decl.name == name && p.status == PassStatus::Run)
+                .any(|p| p.decl.id == id && p.status == PassStatus::Run)
         };
         // --accumulate: this frame's index (the pattern's rotation) and the camera the
         // history was seen from; the first frame has no history.
-        let temporal_runs = self.temporal.is_some() && runs(passes::temporal::DECL.name);
+        let temporal_runs = self.temporal.is_some() && runs(PassId::IndirectTemporal);
         if temporal_runs {
             let u = &mut self.uniforms;
             u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
@@ -549,7 +541,7 @@ impl Renderer {
             }
         }
         let temporal_frame = self.temporal_frame;
-        let direct_runs = runs(passes::direct_light::DECL.name);
+        let direct_runs = runs(PassId::DirectLight);
         let Renderer {
             scene,
             frame_set,
@@ -599,8 +591,8 @@ impl Renderer {
             let decl = &p.decl;
             let name = decl.name;
             let run = p.status == PassStatus::Run;
-            match name {
-                "rsm" | "shadow_map" => {
+            match decl.id {
+                PassId::Light => {
                     if run {
                         barrier(&[decl], sync);
                         timer.begin(cmd, name);
@@ -626,7 +618,7 @@ impl Renderer {
                         }
                     }
                 }
-                "gbuffer" => {
+                PassId::Gbuffer => {
                     // Subpass 0 of the deferred render pass; direct_light is subpass 1.
                     if !run && *targets_written {
                         continue;
@@ -656,7 +648,7 @@ impl Renderer {
                     split(timer, serialize_error);
                     *targets_written = true;
                 }
-                "composite" => {
+                PassId::Composite => {
                     barrier(&[decl], sync);
                     timer.begin(cmd, name);
                     composite.record(cmd, frame_set);
@@ -664,12 +656,12 @@ impl Renderer {
                     split(timer, serialize_error);
                 }
                 _ if !run => {}
-                "direct_light" => {} // recorded with the G-buffer
-                "ssao" | "ssao_blur" => {
+                PassId::DirectLight => {} // recorded with the G-buffer
+                PassId::Ssao | PassId::SsaoBlur => {
                     let Some(ssao) = ssao.as_ref() else { continue };
                     barrier(&[decl], sync);
                     timer.begin(cmd, name);
-                    if name == "ssao" {
+                    if decl.id == PassId::Ssao {
                         ssao.record(cmd, frame_set);
                     } else {
                         ssao.record_blur(cmd, frame_set);
@@ -677,32 +669,38 @@ impl Renderer {
                     timer.end(cmd);
                     split(timer, serialize_error);
                 }
-                _ => {
+                PassId::CheckFinite | PassId::Readback => {} // after the loop
+                id @ (PassId::IndirectGather
+                | PassId::IndirectDenoise
+                | PassId::IndirectInterpolate
+                | PassId::IndirectFallback
+                | PassId::IndirectTemporal
+                | PassId::FluxSampling) => {
                     let Some(ind) = indirect.as_ref() else {
                         continue;
                     };
                     barrier(&[decl], sync);
                     timer.begin(cmd, name);
-                    match name {
-                        "indirect_gather" if !ind.interpolates() => {
+                    match id {
+                        PassId::IndirectGather if !ind.interpolates() => {
                             ind.record_full_gather(cmd, frame_set)
                         }
-                        "indirect_gather" => ind.record_gather(cmd, frame_set),
-                        "indirect_denoise" => ind.record_denoise(cmd, frame_set),
-                        "indirect_interpolate" => ind.record_interpolate(cmd, frame_set),
-                        "indirect_fallback" => ind.record_fallback(cmd, frame_set),
-                        "indirect_temporal" => {
+                        PassId::IndirectGather => ind.record_gather(cmd, frame_set),
+                        PassId::IndirectDenoise => ind.record_denoise(cmd, frame_set),
+                        PassId::IndirectInterpolate => ind.record_interpolate(cmd, frame_set),
+                        PassId::IndirectFallback => ind.record_fallback(cmd, frame_set),
+                        PassId::IndirectTemporal => {
                             if let Some(t) = temporal.as_ref() {
                                 t.record(cmd, frame_set, temporal_frame);
                             }
                         }
-                        "flux_sampling" => {
+                        PassId::FluxSampling => {
                             if let Some(f) = flux.as_ref() {
                                 f.record(cmd, frame_set);
                                 *flux_drawn = true;
                             }
                         }
-                        other => unreachable!("pass {other} has no recorder"),
+                        _ => {} // the other passes have their arms above
                     }
                     timer.end(cmd);
                     split(timer, serialize_error);
@@ -710,7 +708,7 @@ impl Renderer {
             }
         }
         if let Some(check) = check.as_ref() {
-            barrier(&[&CHECK_DECL], sync);
+            barrier(&[&passes::check_finite::DECL], sync);
             check.record(cmd);
         }
         if readback {

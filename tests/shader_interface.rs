@@ -1,8 +1,9 @@
 //! The shaders are the one source of their interfaces (`gpu::shader`): set layouts come
 //! from the reflected SPIR-V, and descriptor writes and pipeline layouts that disagree
 //! with the shaders are refused at construction, with a message naming the binding.
-//! These run the checks through a real device (the registry of live set layouts),
-//! under validation.
+//! A pass's set is also checked against its declaration (`passes::PassSet`): a frame
+//! resource bound but not declared would get no barrier. These run the checks through a
+//! real device (the registry of live set layouts), under validation.
 
 mod common;
 
@@ -73,10 +74,65 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     assert!(e
         .to_string()
         .contains("ssao_blur.comp: its push-constant block is 24 bytes"));
+    // A frame resource bound but not declared by the pass: it would get no barrier.
+    use bounce::passes::{ssao, PassSet, Res};
+    let e = PassSet::new(&[&ssao::BLUR_DECL])
+        .read(
+            shared::BINDING_BLUR_IN,
+            Res::Albedo,
+            Bind::SampledGeneral(&img, sampler),
+        )
+        .commit(&ctx, layout, set)
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "shader interface mismatch: ssao_blur: binding {} reads `albedo`, which its \
+             declaration does not read (it would get no barrier)",
+            shared::BINDING_BLUR_IN
+        )
+    );
+    let e = PassSet::new(&[&ssao::BLUR_DECL])
+        .write(shared::BINDING_BLUR_OUT, Res::AoRaw, Bind::Storage(&img))
+        .commit(&ctx, layout, set)
+        .unwrap_err();
+    assert!(e
+        .to_string()
+        .contains("writes `ao_raw`, which its declaration does not write"));
+    let e = PassSet::new(&[&ssao::BLUR_DECL])
+        .write(
+            shared::BINDING_BLUR_OUT,
+            Res::Ao,
+            Bind::Sampled(&img, sampler),
+        )
+        .commit(&ctx, layout, set)
+        .unwrap_err();
+    assert!(e
+        .to_string()
+        .contains("writes `ao` through a read-only COMBINED_IMAGE_SAMPLER"));
     // And the right ones work.
     let mut full = partial.to_vec();
     full.push((shared::BINDING_BLUR_OUT, Bind::Storage(&img)));
     ctx.write_set("ssao_blur", layout, set, &full).unwrap();
+    PassSet::new(&[&ssao::BLUR_DECL])
+        .read(
+            shared::BINDING_BLUR_IN,
+            Res::AoRaw,
+            Bind::SampledGeneral(&img, sampler),
+        )
+        .read(
+            shared::BINDING_BLUR_DEPTH,
+            Res::Depth,
+            Bind::Sampled(&img, sampler),
+        )
+        .read(
+            shared::BINDING_BLUR_NORMAL,
+            Res::Normal,
+            Bind::Sampled(&img, sampler),
+        )
+        .write(shared::BINDING_BLUR_OUT, Res::Ao, Bind::Storage(&img))
+        .commit(&ctx, layout, set)
+        .unwrap();
     let pl = ctx
         .create_pipeline_layout(&blur, &[frame, layout], 24)
         .unwrap();

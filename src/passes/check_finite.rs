@@ -2,12 +2,37 @@
 //! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+
+/// BOUNCE_CHECK_FINITE's pass over every intermediate buffer (not timed).
+pub const DECL: PassDecl = PassDecl {
+    name: "check_finite",
+    id: PassId::CheckFinite,
+    stage: Stage::Compute,
+    reads: &[
+        Res::Normal,
+        Res::Albedo,
+        Res::Position,
+        Res::Lightpos,
+        Res::Depth,
+        Res::Direct,
+        Res::ShadowDepth,
+        Res::AoRaw,
+        Res::Ao,
+        Res::RsmPosition,
+        Res::RsmNormal,
+        Res::RsmFlux,
+        Res::IndirectLowres,
+        Res::Indirect,
+    ],
+    writes: &[Res::CheckCounts],
+};
 
 /// Is the check requested by the environment?
 pub fn enabled_by_env() -> bool {
@@ -17,6 +42,8 @@ pub fn enabled_by_env() -> bool {
 /// One buffer to check: its name, image, and the layout it is in after the frame.
 pub struct Checked<'a> {
     pub name: &'static str,
+    /// The frame resource it is (in `DECL`'s reads).
+    pub res: Res,
     pub image: &'a Image,
     pub layout: vk::ImageLayout,
 }
@@ -102,12 +129,10 @@ impl CheckFinite {
             } else {
                 Bind::Sampled(c.image, sampler)
             };
-            ctx.write_set(
-                c.name,
-                set_layout,
-                set,
-                &[(0, input), (1, Bind::StorageBuffer(&counts))],
-            )?;
+            PassSet::new(&[&DECL])
+                .read(0, c.res, input)
+                .write(1, Res::CheckCounts, Bind::StorageBuffer(&counts))
+                .commit(ctx, set_layout, set)?;
             dispatches.push((set, layered, c.image.extent, c.image.layers.max(1)));
             names.push(c.name);
         }

@@ -6,7 +6,7 @@ use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
 use super::indirect::Indirect;
 use super::rsm::Rsm;
 use super::ssao::Ssao;
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
 use crate::shaders;
@@ -15,22 +15,23 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "composite",
+    id: PassId::Composite,
     stage: Stage::Graphics,
     // Everything it samples (which of them a view shows: `renderer::view_reads`).
     reads: &[
-        "direct",
-        "albedo",
-        "normal",
-        "position",
-        "ao",
-        "ao_raw",
-        "indirect",
-        "indirect_lowres",
-        "rsm_position",
-        "rsm_normal",
-        "rsm_flux",
+        Res::Direct,
+        Res::Albedo,
+        Res::Normal,
+        Res::Position,
+        Res::Ao,
+        Res::AoRaw,
+        Res::Indirect,
+        Res::IndirectLowres,
+        Res::RsmPosition,
+        Res::RsmNormal,
+        Res::RsmFlux,
     ],
-    writes: &["final_hdr", "final_ldr"],
+    writes: &[Res::FinalHdr, Res::FinalLdr],
 };
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -165,39 +166,64 @@ impl Composite {
         let sampled = |image| Bind::Sampled(image, sampler);
         let general = |image| Bind::SampledGeneral(image, sampler);
         // AO off: no AO targets exist; the shader uses AO = 1 (frame.switches.y = 0).
+        // Likewise the indirect images without indirect light, the RSM's without flux.
+        let none = sampled(&dummy);
+        let none_array = sampled(&dummy_array);
+        let t = targets;
         let (ao, ao_raw) = match ssao {
-            Some(s) => (general(&s.ao), general(&s.ao_raw)),
-            None => (sampled(&dummy), sampled(&dummy)),
+            Some(s) => (
+                Some((Res::Ao, general(&s.ao))),
+                Some((Res::AoRaw, general(&s.ao_raw))),
+            ),
+            None => (None, None),
         };
         let (ind, low) = match indirect {
-            Some(i) => (general(&i.indirect), general(&i.lowres)),
-            None => (sampled(&dummy), sampled(&dummy)),
+            Some(i) => (
+                Some((Res::Indirect, general(&i.indirect))),
+                Some((Res::IndirectLowres, general(&i.lowres))),
+            ),
+            None => (None, None),
         };
-        let (rp, rn, rf) = match &rsm.targets {
-            Some(t) => (&t.position, &t.normal, &t.flux),
-            None => (&dummy_array, &dummy_array, &dummy_array),
-        };
-        ctx.write_set(
-            "composite",
-            set_layout,
-            set,
-            &[
-                (shared::BINDING_DIRECT, sampled(&targets.direct)),
-                (shared::BINDING_COMPOSITE_ALBEDO, sampled(&targets.albedo)),
-                (shared::BINDING_COMPOSITE_AO, ao),
-                (shared::BINDING_COMPOSITE_AO_RAW, ao_raw),
-                (shared::BINDING_COMPOSITE_NORMAL, sampled(&targets.normal)),
-                (
-                    shared::BINDING_COMPOSITE_POSITION,
-                    sampled(&targets.position),
-                ),
-                (shared::BINDING_COMPOSITE_INDIRECT, ind),
-                (shared::BINDING_COMPOSITE_LOWRES, low),
-                (shared::BINDING_COMPOSITE_RSM_POS, sampled(rp)),
-                (shared::BINDING_COMPOSITE_RSM_NORMAL, sampled(rn)),
-                (shared::BINDING_COMPOSITE_RSM_FLUX, sampled(rf)),
-            ],
-        )?;
+        let rsm_t = rsm.targets.as_ref();
+        let rsm_image =
+            |r, f: fn(&super::rsm::RsmTargets) -> &Image| rsm_t.map(|t| (r, sampled(f(t))));
+        PassSet::new(&[&DECL])
+            .read(shared::BINDING_DIRECT, Res::Direct, sampled(&t.direct))
+            .read(
+                shared::BINDING_COMPOSITE_ALBEDO,
+                Res::Albedo,
+                sampled(&t.albedo),
+            )
+            .read_or(shared::BINDING_COMPOSITE_AO, ao, none)
+            .read_or(shared::BINDING_COMPOSITE_AO_RAW, ao_raw, none)
+            .read(
+                shared::BINDING_COMPOSITE_NORMAL,
+                Res::Normal,
+                sampled(&t.normal),
+            )
+            .read(
+                shared::BINDING_COMPOSITE_POSITION,
+                Res::Position,
+                sampled(&t.position),
+            )
+            .read_or(shared::BINDING_COMPOSITE_INDIRECT, ind, none)
+            .read_or(shared::BINDING_COMPOSITE_LOWRES, low, none)
+            .read_or(
+                shared::BINDING_COMPOSITE_RSM_POS,
+                rsm_image(Res::RsmPosition, |t| &t.position),
+                none_array,
+            )
+            .read_or(
+                shared::BINDING_COMPOSITE_RSM_NORMAL,
+                rsm_image(Res::RsmNormal, |t| &t.normal),
+                none_array,
+            )
+            .read_or(
+                shared::BINDING_COMPOSITE_RSM_FLUX,
+                rsm_image(Res::RsmFlux, |t| &t.flux),
+                none_array,
+            )
+            .commit(ctx, set_layout, set)?;
         let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "composite",

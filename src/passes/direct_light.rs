@@ -4,7 +4,7 @@
 
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, VertexLayout};
 use crate::shaders;
@@ -13,9 +13,16 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "direct_light",
+    id: PassId::DirectLight,
     stage: Stage::Graphics,
-    reads: &["normal", "albedo", "position", "lightpos", "shadow_depth"],
-    writes: &["direct"],
+    reads: &[
+        Res::Normal,
+        Res::Albedo,
+        Res::Position,
+        Res::Lightpos,
+        Res::ShadowDepth,
+    ],
+    writes: &[Res::Direct],
 };
 
 pub struct DirectLight {
@@ -39,21 +46,33 @@ impl DirectLight {
         let pool = ctx.create_descriptor_pool(1)?;
         let set = ctx.allocate_set(pool, set_layout)?;
         let shadow_sampler = ctx.create_sampler(true, true, false)?;
-        ctx.write_set(
-            "direct_light",
-            set_layout,
-            set,
-            &[
-                (shared::BINDING_IN_NORMAL, Bind::Input(&targets.normal)),
-                (shared::BINDING_IN_ALBEDO, Bind::Input(&targets.albedo)),
-                (shared::BINDING_IN_POSITION, Bind::Input(&targets.position)),
-                (shared::BINDING_IN_LIGHTPOS, Bind::Input(&targets.lightpos)),
-                (
-                    shared::BINDING_SHADOW_MAP,
-                    Bind::Sampled(&shadow.depth, shadow_sampler),
-                ),
-            ],
-        )?;
+        PassSet::new(&[&DECL])
+            .read(
+                shared::BINDING_IN_NORMAL,
+                Res::Normal,
+                Bind::Input(&targets.normal),
+            )
+            .read(
+                shared::BINDING_IN_ALBEDO,
+                Res::Albedo,
+                Bind::Input(&targets.albedo),
+            )
+            .read(
+                shared::BINDING_IN_POSITION,
+                Res::Position,
+                Bind::Input(&targets.position),
+            )
+            .read(
+                shared::BINDING_IN_LIGHTPOS,
+                Res::Lightpos,
+                Bind::Input(&targets.lightpos),
+            )
+            .read(
+                shared::BINDING_SHADOW_MAP,
+                Res::ShadowDepth,
+                Bind::Sampled(&shadow.depth, shadow_sampler),
+            )
+            .commit(ctx, set_layout, set)?;
         let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
         let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "direct_light",

@@ -13,7 +13,7 @@
 
 use super::indirect::Weights;
 use super::rsm::Rsm;
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, PassObjects};
 use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
@@ -22,9 +22,10 @@ use gpu_allocator::MemoryLocation;
 
 pub const DECL: PassDecl = PassDecl {
     name: "flux_sampling",
+    id: PassId::FluxSampling,
     stage: Stage::Compute,
-    reads: &["rsm_flux"],
-    writes: &["flux_vpls"],
+    reads: &[Res::RsmFlux],
+    writes: &[Res::FluxVpls],
 };
 
 /// `--flux-samples M`: 0 (off) or 1..=MAX_RSM_SAMPLES, with the unbiased disc weights
@@ -154,20 +155,23 @@ impl FluxSampling {
         o.set_layout = ctx.create_set_layout_for(&shaders, 1)?;
         o.pool = ctx.create_descriptor_pool(1)?;
         self.set = ctx.allocate_set(o.pool, o.set_layout)?;
-        ctx.write_set(
-            "flux_sampling",
-            o.set_layout,
-            self.set,
-            &[
-                (shared::BINDING_FLX_RSM_FLUX, Bind::Sampled(flux, o.sampler)),
-                (
-                    shared::BINDING_FLX_PYRAMID,
-                    Bind::StorageBuffer(&self.pyramid),
-                ),
-                (shared::BINDING_FLX_VPLS, Bind::StorageBuffer(vpls)),
-                (shared::BINDING_FLX_LEVELS, Bind::StorageBuffer(&self.table)),
-            ],
-        )?;
+        PassSet::new(&[&DECL])
+            .read(
+                shared::BINDING_FLX_RSM_FLUX,
+                Res::RsmFlux,
+                Bind::Sampled(flux, o.sampler),
+            )
+            .private(
+                shared::BINDING_FLX_PYRAMID,
+                Bind::StorageBuffer(&self.pyramid),
+            )
+            .write(
+                shared::BINDING_FLX_VPLS,
+                Res::FluxVpls,
+                Bind::StorageBuffer(vpls),
+            )
+            .private(shared::BINDING_FLX_LEVELS, Bind::StorageBuffer(&self.table))
+            .commit(ctx, o.set_layout, self.set)?;
         // Push constants: the pyramid level.
         o.layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, o.set_layout], 4)?;
         for (name, shader) in [("flux_pyramid", shaders[0]), ("flux_draw", shaders[1])] {

@@ -3,7 +3,7 @@
 //! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
 //! attachments without a round trip through memory on tiled GPUs.
 
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
 use crate::gpu_scene::GpuScene;
@@ -12,9 +12,16 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "gbuffer",
+    id: PassId::Gbuffer,
     stage: Stage::Graphics,
-    reads: &["geometry", "textures"],
-    writes: &["normal", "albedo", "position", "lightpos", "depth"],
+    reads: &[Res::Geometry, Res::Textures],
+    writes: &[
+        Res::Normal,
+        Res::Albedo,
+        Res::Position,
+        Res::Lightpos,
+        Res::Depth,
+    ],
 };
 
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;

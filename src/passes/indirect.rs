@@ -12,7 +12,7 @@
 
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
@@ -23,68 +23,74 @@ use gpu_allocator::MemoryLocation;
 /// What every gather reads: the receiver's G-buffer and the RSM.
 /// (`flux_vpls`: the texels drawn by `flux_sampling`, read when `--flux-samples` is on;
 /// no pass writes it otherwise.)
-const GATHER_READS: &[&str] = &[
-    "position",
-    "normal",
-    "rsm_position",
-    "rsm_normal",
-    "rsm_flux",
-    "flux_vpls",
+const GATHER_READS: &[Res] = &[
+    Res::Position,
+    Res::Normal,
+    Res::RsmPosition,
+    Res::RsmNormal,
+    Res::RsmFlux,
+    Res::FluxVpls,
 ];
 
 pub const GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
+    id: PassId::IndirectGather,
     stage: Stage::Compute,
     reads: GATHER_READS,
-    writes: &["indirect_lowres"],
+    writes: &[Res::IndirectLowres],
 };
 /// The gather when `--denoise` follows it: into the raw low-res image.
 pub const GATHER_RAW_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
+    id: PassId::IndirectGather,
     stage: Stage::Compute,
     reads: GATHER_READS,
-    writes: &["indirect_lowres_raw"],
+    writes: &[Res::IndirectLowresRaw],
 };
 /// Joint bilateral filter of the low-res samples (`--denoise`).
 pub const DENOISE_DECL: PassDecl = PassDecl {
     name: "indirect_denoise",
+    id: PassId::IndirectDenoise,
     stage: Stage::Compute,
-    reads: &["indirect_lowres_raw", "position", "normal"],
-    writes: &["indirect_lowres"],
+    reads: &[Res::IndirectLowresRaw, Res::Position, Res::Normal],
+    writes: &[Res::IndirectLowres],
 };
 pub const INTERPOLATE_DECL: PassDecl = PassDecl {
     name: "indirect_interpolate",
+    id: PassId::IndirectInterpolate,
     stage: Stage::Compute,
-    reads: &["indirect_lowres", "position", "normal"],
+    reads: &[Res::IndirectLowres, Res::Position, Res::Normal],
     writes: &[
-        "indirect",
-        "fallback_list",
-        "fallback_counters",
-        "fallback_hier",
+        Res::Indirect,
+        Res::FallbackList,
+        Res::FallbackCounters,
+        Res::FallbackHier,
     ],
 };
 pub const FALLBACK_DECL: PassDecl = PassDecl {
     name: "indirect_fallback",
+    id: PassId::IndirectFallback,
     stage: Stage::Compute,
     reads: &[
-        "fallback_list",
-        "fallback_counters",
-        "fallback_hier",
-        "position",
-        "normal",
-        "rsm_position",
-        "rsm_normal",
-        "rsm_flux",
-        "flux_vpls",
+        Res::FallbackList,
+        Res::FallbackCounters,
+        Res::FallbackHier,
+        Res::Position,
+        Res::Normal,
+        Res::RsmPosition,
+        Res::RsmNormal,
+        Res::RsmFlux,
+        Res::FluxVpls,
     ],
-    writes: &["indirect", "fallback_args", "fallback_hier"],
+    writes: &[Res::Indirect, Res::FallbackArgs, Res::FallbackHier],
 };
 /// The gather at full resolution (`--no-interpolation`).
 pub const FULL_GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
+    id: PassId::IndirectGather,
     stage: Stage::Compute,
     reads: GATHER_READS,
-    writes: &["indirect"],
+    writes: &[Res::Indirect],
 };
 
 /// How the Eq. 3 samples are weighted.
@@ -545,44 +551,125 @@ impl Indirect {
             ctx.allocate_set(pool, set_layout)?,
             ctx.allocate_set(pool, set_layout)?,
         ];
+        // Set 0: the gather into `lowres`; 1: the full-resolution gather, the
+        // interpolation and the fallback (and the exact model) into `indirect`; 2: the
+        // gather into `lowres_raw` when the denoise follows; 3: the denoise. Every binding
+        // is written in every set (lavapipe reads the whole set at bind time): what a
+        // set's passes leave alone is `unused`.
+        let sampled = |image| Bind::Sampled(image, sampler);
+        let general = |image| Bind::SampledGeneral(image, sampler);
+        use Bind::StorageBuffer as Ssbo;
+        let decls: [&[&PassDecl]; 4] = [
+            &[&GATHER_DECL],
+            &[&FULL_GATHER_DECL, &INTERPOLATE_DECL, &FALLBACK_DECL],
+            &[&GATHER_RAW_DECL],
+            &[&DENOISE_DECL],
+        ];
         for (k, &set) in sets.iter().enumerate() {
-            let out = match k {
-                0 | 3 => &lowres,
-                1 => &indirect,
-                _ => &lowres_raw,
+            let gathers = k != 3;
+            let w = PassSet::new(decls[k])
+                .read(
+                    shared::BINDING_IND_GPOS,
+                    Res::Position,
+                    sampled(&targets.position),
+                )
+                .read(
+                    shared::BINDING_IND_GNORMAL,
+                    Res::Normal,
+                    sampled(&targets.normal),
+                );
+            let rsm_reads = [
+                (
+                    shared::BINDING_IND_RSM_POS,
+                    Res::RsmPosition,
+                    &rsm_t.position,
+                ),
+                (
+                    shared::BINDING_IND_RSM_NORMAL,
+                    Res::RsmNormal,
+                    &rsm_t.normal,
+                ),
+                (shared::BINDING_IND_RSM_FLUX, Res::RsmFlux, &rsm_t.flux),
+            ];
+            let mut w = rsm_reads.into_iter().fold(w, |w, (b, r, img)| {
+                if gathers {
+                    w.read(b, r, sampled(img))
+                } else {
+                    w.unused(b, sampled(img))
+                }
+            });
+            w = if gathers {
+                w.private(shared::BINDING_IND_PATTERN, Ssbo(&pattern)).read(
+                    shared::BINDING_IND_FLUX_VPLS,
+                    Res::FluxVpls,
+                    Ssbo(&flux_vpls),
+                )
+            } else {
+                w.unused(shared::BINDING_IND_PATTERN, Ssbo(&pattern))
+                    .unused(shared::BINDING_IND_FLUX_VPLS, Ssbo(&flux_vpls))
             };
-            // Every binding is written in every set (lavapipe reads the whole set at bind
-            // time); the gather's set points its unused low-res input at the full-res image.
-            let low_in = match k {
-                1 => &lowres,
-                3 => &lowres_raw,
-                _ => &indirect,
-            };
-            let sampled = |image| Bind::Sampled(image, sampler);
-            use Bind::StorageBuffer as Ssbo;
-            ctx.write_set(
-                "indirect",
-                set_layout,
-                set,
-                &[
-                    (shared::BINDING_IND_GPOS, sampled(&targets.position)),
-                    (shared::BINDING_IND_GNORMAL, sampled(&targets.normal)),
-                    (shared::BINDING_IND_RSM_POS, sampled(&rsm_t.position)),
-                    (shared::BINDING_IND_RSM_NORMAL, sampled(&rsm_t.normal)),
-                    (shared::BINDING_IND_RSM_FLUX, sampled(&rsm_t.flux)),
-                    (shared::BINDING_IND_PATTERN, Ssbo(&pattern)),
-                    (
+            w = match k {
+                0 => w
+                    .write(
+                        shared::BINDING_IND_OUT,
+                        Res::IndirectLowres,
+                        Bind::Storage(&lowres),
+                    )
+                    .unused(shared::BINDING_IND_LOWRES, general(&indirect)),
+                1 => w
+                    .write(
+                        shared::BINDING_IND_OUT,
+                        Res::Indirect,
+                        Bind::Storage(&indirect),
+                    )
+                    .read(
                         shared::BINDING_IND_LOWRES,
-                        Bind::SampledGeneral(low_in, sampler),
+                        Res::IndirectLowres,
+                        general(&lowres),
                     ),
-                    (shared::BINDING_IND_OUT, Bind::Storage(out)),
-                    (shared::BINDING_IND_LIST, Ssbo(&list)),
-                    (shared::BINDING_IND_COUNTERS, Ssbo(&counters)),
-                    (shared::BINDING_IND_ARGS, Ssbo(&args)),
-                    (shared::BINDING_IND_HIER, Ssbo(&hier)),
-                    (shared::BINDING_IND_FLUX_VPLS, Ssbo(&flux_vpls)),
-                ],
-            )?;
+                2 => w
+                    .write(
+                        shared::BINDING_IND_OUT,
+                        Res::IndirectLowresRaw,
+                        Bind::Storage(&lowres_raw),
+                    )
+                    .unused(shared::BINDING_IND_LOWRES, general(&indirect)),
+                _ => w
+                    .write(
+                        shared::BINDING_IND_OUT,
+                        Res::IndirectLowres,
+                        Bind::Storage(&lowres),
+                    )
+                    .read(
+                        shared::BINDING_IND_LOWRES,
+                        Res::IndirectLowresRaw,
+                        general(&lowres_raw),
+                    ),
+            };
+            // The fallback's list, counters, hierarchy and dispatch arguments: written by
+            // the interpolation, read (and the hierarchy rewritten) by the fallback.
+            let fallback = [
+                (shared::BINDING_IND_LIST, Res::FallbackList, &list),
+                (
+                    shared::BINDING_IND_COUNTERS,
+                    Res::FallbackCounters,
+                    &counters,
+                ),
+                (shared::BINDING_IND_HIER, Res::FallbackHier, &hier),
+            ];
+            w = fallback.into_iter().fold(w, |w, (b, r, buf)| {
+                if k == 1 {
+                    w.read_write(b, r, Ssbo(buf))
+                } else {
+                    w.unused(b, Ssbo(buf))
+                }
+            });
+            w = if k == 1 {
+                w.write(shared::BINDING_IND_ARGS, Res::FallbackArgs, Ssbo(&args))
+            } else {
+                w.unused(shared::BINDING_IND_ARGS, Ssbo(&args))
+            };
+            w.commit(ctx, set_layout, set)?;
         }
         // Push constants: the exact model's tile (4 ints).
         let layout = ctx.create_pipeline_layout(&all, &[frame_layout, set_layout], 32)?;

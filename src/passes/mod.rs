@@ -24,15 +24,147 @@ pub mod rsm;
 pub mod ssao;
 pub mod temporal;
 
-pub use crate::frame_plan::Stage;
+pub use crate::frame_plan::{PassId, Res, Stage};
 
 /// A pass as the frame sees it: a name, the kind of work it records (which decides the
 /// pipeline stages of its accesses) and the named resources it reads and writes. The
 /// frame plan (`frame_plan`) prunes passes and places barriers from these declarations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PassDecl {
+    /// Which recorder records it (the renderer dispatches on this, never on the name).
+    pub id: PassId,
+    /// Its name in timings, plans and logs (the light pass is `rsm`, or `shadow_map` when
+    /// it renders depth only).
     pub name: &'static str,
     pub stage: Stage,
-    pub reads: &'static [&'static str],
-    pub writes: &'static [&'static str],
+    pub reads: &'static [Res],
+    pub writes: &'static [Res],
+}
+
+/// A pass's descriptor set, written from what each binding is: a frame resource the
+/// passes read or write (`read` / `write`, by its `Res`), data private to the pass
+/// (`private`: a noise texture, a sample pattern), or a binding these passes leave alone
+/// but must fill because lavapipe reads whole sets (`unused`). `commit` checks the frame
+/// resources against the declarations of the passes that bind the set: a resource bound
+/// but not declared would get no barrier from the frame plan, so it is refused here, at
+/// construction, with the binding and the resource named. Then the set is written, and
+/// `Context::write_set` checks it against the shaders' layout.
+pub struct PassSet<'a> {
+    decls: &'a [&'a PassDecl],
+    slots: Vec<(u32, crate::gpu::Bind<'a>)>,
+    error: Option<String>,
+}
+
+impl<'a> PassSet<'a> {
+    pub fn new(decls: &'a [&'a PassDecl]) -> Self {
+        PassSet {
+            decls,
+            slots: Vec::new(),
+            error: None,
+        }
+    }
+
+    fn names(&self) -> String {
+        let mut v: Vec<&str> = self.decls.iter().map(|d| d.name).collect();
+        v.dedup();
+        v.join("/")
+    }
+
+    fn fail(&mut self, msg: String) {
+        if self.error.is_none() {
+            self.error = Some(msg);
+        }
+    }
+
+    /// A frame resource the passes read (any kind of binding).
+    pub fn read(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
+        if !self.decls.iter().any(|d| d.reads.contains(&res)) {
+            let msg = format!(
+                "{}: binding {binding} reads `{}`, which its declaration does not read \
+                 (it would get no barrier)",
+                self.names(),
+                res.name()
+            );
+            self.fail(msg);
+        }
+        self.slots.push((binding, bind));
+        self
+    }
+
+    /// A frame resource the passes write: a storage image or buffer.
+    pub fn write(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
+        use crate::gpu::Bind;
+        if !matches!(bind, Bind::Storage(_) | Bind::StorageBuffer(_)) {
+            let msg = format!(
+                "{}: binding {binding} writes `{}` through a read-only {:?} binding",
+                self.names(),
+                res.name(),
+                bind.ty()
+            );
+            self.fail(msg);
+        } else if !self.decls.iter().any(|d| d.writes.contains(&res)) {
+            let msg = format!(
+                "{}: binding {binding} writes `{}`, which its declaration does not write \
+                 (it would get no barrier)",
+                self.names(),
+                res.name()
+            );
+            self.fail(msg);
+        }
+        self.slots.push((binding, bind));
+        self
+    }
+
+    /// A frame resource the passes read and write in place (a storage binding).
+    pub fn read_write(self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
+        let mut s = self.write(binding, res, bind);
+        if !s.decls.iter().any(|d| d.reads.contains(&res)) {
+            let msg = format!(
+                "{}: binding {binding} reads `{}` in place, which its declaration does not \
+                 read (it would get no barrier)",
+                s.names(),
+                res.name()
+            );
+            s.fail(msg);
+        }
+        s
+    }
+
+    /// A frame resource the passes read when these settings allocate it (`Some`), or a
+    /// stand-in that no pass writes (a 1×1 dummy) when they do not.
+    pub fn read_or(
+        self,
+        binding: u32,
+        res: Option<(Res, crate::gpu::Bind<'a>)>,
+        stand_in: crate::gpu::Bind<'a>,
+    ) -> Self {
+        match res {
+            Some((r, b)) => self.read(binding, r, b),
+            None => self.private(binding, stand_in),
+        }
+    }
+
+    /// Data only this pass touches (uploaded once: no barrier).
+    pub fn private(mut self, binding: u32, bind: crate::gpu::Bind<'a>) -> Self {
+        self.slots.push((binding, bind));
+        self
+    }
+
+    /// A binding the shaders declare but these passes do not access.
+    pub fn unused(self, binding: u32, bind: crate::gpu::Bind<'a>) -> Self {
+        self.private(binding, bind)
+    }
+
+    /// Check and write the set.
+    pub fn commit(
+        self,
+        ctx: &crate::gpu::Context,
+        layout: ash::vk::DescriptorSetLayout,
+        set: ash::vk::DescriptorSet,
+    ) -> crate::gpu::VkResult<()> {
+        if let Some(e) = self.error {
+            return Err(crate::gpu::VkError::Interface(e));
+        }
+        ctx.write_set(&self.names(), layout, set, &self.slots)
+    }
 }

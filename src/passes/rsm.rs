@@ -12,7 +12,7 @@
 //! garbled triangles that the same face's matrix renders correctly without multiview, so
 //! the faces are separate passes.)
 
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::gpu_scene::GpuScene;
@@ -22,16 +22,23 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "rsm",
+    id: PassId::Light,
     stage: Stage::Graphics,
-    reads: &["geometry", "textures"],
-    writes: &["shadow_depth", "rsm_position", "rsm_normal", "rsm_flux"],
+    reads: &[Res::Geometry, Res::Textures],
+    writes: &[
+        Res::ShadowDepth,
+        Res::RsmPosition,
+        Res::RsmNormal,
+        Res::RsmFlux,
+    ],
 };
 
 pub const SHADOW_ONLY_DECL: PassDecl = PassDecl {
     name: "shadow_map",
+    id: PassId::Light,
     stage: Stage::Graphics,
-    reads: &["geometry"],
-    writes: &["shadow_depth"],
+    reads: &[Res::Geometry],
+    writes: &[Res::ShadowDepth],
 };
 
 /// Rasterizer depth bias (constant, slope). The texel-footprint normal offset in

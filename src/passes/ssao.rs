@@ -3,7 +3,7 @@
 //! equals the linear-falloff AO that `bounce reference ao` ray-traces).
 
 use super::gbuffer::DeferredTargets;
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
 use crate::shaders;
@@ -12,16 +12,18 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "ssao",
+    id: PassId::Ssao,
     stage: Stage::Compute,
-    reads: &["depth", "normal"],
-    writes: &["ao_raw"],
+    reads: &[Res::Depth, Res::Normal],
+    writes: &[Res::AoRaw],
 };
 
 pub const BLUR_DECL: PassDecl = PassDecl {
     name: "ssao_blur",
+    id: PassId::SsaoBlur,
     stage: Stage::Compute,
-    reads: &["ao_raw", "depth", "normal"],
-    writes: &["ao"],
+    reads: &[Res::AoRaw, Res::Depth, Res::Normal],
+    writes: &[Res::Ao],
 };
 
 /// Which blur removes the 4×4 noise pattern.
@@ -295,40 +297,45 @@ impl Ssao {
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
         let full_groups = groups(extent.width, extent.height);
         let grid_groups = groups(extent.width.div_ceil(sc), extent.height.div_ceil(sc));
-        // (input, output, pipeline, step, groups) of each blur dispatch.
-        type Dispatch<'a> = (&'a Image, &'a Image, usize, [i32; 2], (u32, u32));
-        let blurred = if sc > 1 { &ao_half } else { &ao };
+        // (input, output, pipeline, step, groups) of each blur dispatch; the images
+        // with a `Res` are the frame's, the others the blur's own intermediates.
+        type Target<'a> = (&'a Image, Option<Res>);
+        type Dispatch<'a> = (Target<'a>, Target<'a>, usize, [i32; 2], (u32, u32));
+        let (raw_t, tmp_t, half_t) = (
+            (&ao_raw, Some(Res::AoRaw)),
+            (&ao_tmp, None),
+            (&ao_half, None),
+        );
+        let ao_t = (&ao, Some(Res::Ao));
+        let blurred = if sc > 1 { half_t } else { ao_t };
         let mut plan: Vec<Dispatch> = if separable {
             vec![
-                (&ao_raw, &ao_tmp, 1, [1, 0], grid_groups),
-                (&ao_tmp, blurred, 1, [0, 1], grid_groups),
+                (raw_t, tmp_t, 1, [1, 0], grid_groups),
+                (tmp_t, blurred, 1, [0, 1], grid_groups),
             ]
         } else {
-            vec![(&ao_raw, blurred, 1, [0, 0], grid_groups)]
+            vec![(raw_t, blurred, 1, [0, 0], grid_groups)]
         };
         if sc > 1 {
-            plan.push((&ao_half, &ao, 2, [0, 0], full_groups));
+            plan.push((half_t, ao_t, 2, [0, 0], full_groups));
         }
         let pool = ctx.create_descriptor_pool(1 + plan.len() as u32)?;
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
-        ctx.write_set(
-            "ssao",
-            ssao_layout,
-            ssao_set,
-            &[
-                (
-                    shared::BINDING_SSAO_DEPTH,
-                    Bind::Sampled(&targets.depth, nearest),
-                ),
-                (
-                    shared::BINDING_SSAO_NORMAL,
-                    Bind::Sampled(&targets.normal, nearest),
-                ),
-                (shared::BINDING_SSAO_NOISE, Bind::Sampled(&noise, repeat)),
-                (shared::BINDING_SSAO_KERNEL, Bind::Uniform(&kernel)),
-                (shared::BINDING_SSAO_OUT, Bind::Storage(&ao_raw)),
-            ],
-        )?;
+        PassSet::new(&[&DECL])
+            .read(
+                shared::BINDING_SSAO_DEPTH,
+                Res::Depth,
+                Bind::Sampled(&targets.depth, nearest),
+            )
+            .read(
+                shared::BINDING_SSAO_NORMAL,
+                Res::Normal,
+                Bind::Sampled(&targets.normal, nearest),
+            )
+            .private(shared::BINDING_SSAO_NOISE, Bind::Sampled(&noise, repeat))
+            .private(shared::BINDING_SSAO_KERNEL, Bind::Uniform(&kernel))
+            .write(shared::BINDING_SSAO_OUT, Res::AoRaw, Bind::Storage(&ao_raw))
+            .commit(ctx, ssao_layout, ssao_set)?;
         let mut stages = Vec::new();
         for &(input, output, pipeline, step, groups) in &plan {
             let set = ctx.allocate_set(pool, blur_layout)?;
@@ -338,26 +345,28 @@ impl Ssao {
                 step,
                 groups,
             });
-            ctx.write_set(
-                "ssao_blur",
-                blur_layout,
-                set,
-                &[
-                    (
-                        shared::BINDING_BLUR_IN,
-                        Bind::SampledGeneral(input, nearest),
-                    ),
-                    (
-                        shared::BINDING_BLUR_DEPTH,
-                        Bind::Sampled(&targets.depth, nearest),
-                    ),
-                    (
-                        shared::BINDING_BLUR_NORMAL,
-                        Bind::Sampled(&targets.normal, nearest),
-                    ),
-                    (shared::BINDING_BLUR_OUT, Bind::Storage(output)),
-                ],
-            )?;
+            let w = PassSet::new(&[&BLUR_DECL])
+                .read(
+                    shared::BINDING_BLUR_DEPTH,
+                    Res::Depth,
+                    Bind::Sampled(&targets.depth, nearest),
+                )
+                .read(
+                    shared::BINDING_BLUR_NORMAL,
+                    Res::Normal,
+                    Bind::Sampled(&targets.normal, nearest),
+                );
+            let bin = Bind::SampledGeneral(input.0, nearest);
+            let w = match input.1 {
+                Some(r) => w.read(shared::BINDING_BLUR_IN, r, bin),
+                None => w.private(shared::BINDING_BLUR_IN, bin),
+            };
+            let bout = Bind::Storage(output.0);
+            let w = match output.1 {
+                Some(r) => w.write(shared::BINDING_BLUR_OUT, r, bout),
+                None => w.private(shared::BINDING_BLUR_OUT, bout),
+            };
+            w.commit(ctx, blur_layout, set)?;
         }
         let ssao_pl = ctx.create_pipeline_layout(
             &ssao_shaders,

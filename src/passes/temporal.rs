@@ -8,7 +8,7 @@
 //! The history is two ping-pong sets of three images (mean + frame count, world position,
 //! normal); frame k reads set k mod 2 and writes the other.
 
-use super::{PassDecl, Stage};
+use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, PassObjects};
 use crate::passes::gbuffer::DeferredTargets;
@@ -17,9 +17,15 @@ use ash::vk;
 
 pub const DECL: PassDecl = PassDecl {
     name: "indirect_temporal",
+    id: PassId::IndirectTemporal,
     stage: Stage::Compute,
-    reads: &["indirect", "position", "normal", "temporal_history"],
-    writes: &["indirect", "temporal_history"],
+    reads: &[
+        Res::Indirect,
+        Res::Position,
+        Res::Normal,
+        Res::TemporalHistory,
+    ],
+    writes: &[Res::Indirect, Res::TemporalHistory],
 };
 
 /// Bytes of history per pixel (both sets): 2 × (RGBA32F mean + RGBA32F position +
@@ -126,28 +132,30 @@ impl Temporal {
             let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
             let h = &self.history;
             use Bind::Storage;
-            ctx.write_set(
-                "indirect_temporal",
-                o.set_layout,
-                set,
-                &[
-                    (shared::BINDING_TMP_INDIRECT, Storage(indirect)),
-                    (
-                        shared::BINDING_TMP_GPOS,
-                        Bind::Sampled(&targets.position, sampler),
-                    ),
-                    (
-                        shared::BINDING_TMP_GNORMAL,
-                        Bind::Sampled(&targets.normal, sampler),
-                    ),
-                    (shared::BINDING_TMP_HIST_IN, Storage(&h[r])),
-                    (shared::BINDING_TMP_HPOS_IN, Storage(&h[r + 1])),
-                    (shared::BINDING_TMP_HNRM_IN, Storage(&h[r + 2])),
-                    (shared::BINDING_TMP_HIST_OUT, Storage(&h[w])),
-                    (shared::BINDING_TMP_HPOS_OUT, Storage(&h[w + 1])),
-                    (shared::BINDING_TMP_HNRM_OUT, Storage(&h[w + 2])),
-                ],
-            )?;
+            let hist = Res::TemporalHistory;
+            PassSet::new(&[&DECL])
+                .read_write(
+                    shared::BINDING_TMP_INDIRECT,
+                    Res::Indirect,
+                    Storage(indirect),
+                )
+                .read(
+                    shared::BINDING_TMP_GPOS,
+                    Res::Position,
+                    Bind::Sampled(&targets.position, sampler),
+                )
+                .read(
+                    shared::BINDING_TMP_GNORMAL,
+                    Res::Normal,
+                    Bind::Sampled(&targets.normal, sampler),
+                )
+                .read(shared::BINDING_TMP_HIST_IN, hist, Storage(&h[r]))
+                .read(shared::BINDING_TMP_HPOS_IN, hist, Storage(&h[r + 1]))
+                .read(shared::BINDING_TMP_HNRM_IN, hist, Storage(&h[r + 2]))
+                .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(&h[w]))
+                .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(&h[w + 1]))
+                .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(&h[w + 2]))
+                .commit(ctx, o.set_layout, set)?;
         }
         o.layout = ctx.create_pipeline_layout(&shader, &[frame_layout, o.set_layout], 0)?;
         o.pipelines

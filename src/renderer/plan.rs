@@ -4,29 +4,29 @@
 use super::*;
 
 /// The resources the composite shows for the view (what the frame plan keeps alive).
-pub fn view_reads(s: &Settings) -> Vec<&'static str> {
+pub fn view_reads(s: &Settings) -> Vec<Res> {
     match s.view {
         View::Final => {
-            let mut v = vec!["direct", "albedo"];
+            let mut v = vec![Res::Direct, Res::Albedo];
             if s.ao_used() {
-                v.push("ao");
+                v.push(Res::Ao);
             }
             if s.indirect.enabled {
-                v.push("indirect");
+                v.push(Res::Indirect);
             }
             v
         }
-        View::Direct => vec!["direct"],
-        View::Ao => vec!["ao"],
-        View::AoRaw => vec!["ao_raw"],
-        View::Normal => vec!["normal"],
-        View::Depth | View::Position => vec!["position"],
-        View::Albedo => vec!["albedo"],
-        View::RsmFlux => vec!["rsm_flux"],
-        View::RsmNormal => vec!["rsm_normal"],
-        View::RsmPosition => vec!["rsm_position"],
-        View::IndirectLowres => vec!["indirect_lowres"],
-        View::Indirect | View::FallbackMask => vec!["indirect"],
+        View::Direct => vec![Res::Direct],
+        View::Ao => vec![Res::Ao],
+        View::AoRaw => vec![Res::AoRaw],
+        View::Normal => vec![Res::Normal],
+        View::Depth | View::Position => vec![Res::Position],
+        View::Albedo => vec![Res::Albedo],
+        View::RsmFlux => vec![Res::RsmFlux],
+        View::RsmNormal => vec![Res::RsmNormal],
+        View::RsmPosition => vec![Res::RsmPosition],
+        View::IndirectLowres => vec![Res::IndirectLowres],
+        View::Indirect | View::FallbackMask => vec![Res::Indirect],
     }
 }
 
