@@ -225,22 +225,35 @@ impl Cmd<'_> {
         dst_stage: vk::PipelineStageFlags,
         dst_access: vk::AccessFlags,
     ) {
+        self.raw_image_barrier(
+            image.image,
+            layers(image.aspect, 0, image.layers),
+            (old, new),
+            (src_stage, src_access),
+            (dst_stage, dst_access),
+        )
+    }
+
+    /// `image_barrier` for a raw image handle and subresource range (swapchain images).
+    pub(super) fn raw_image_barrier(
+        &self,
+        image: vk::Image,
+        range: vk::ImageSubresourceRange,
+        (old, new): (vk::ImageLayout, vk::ImageLayout),
+        (src_stage, src_access): (vk::PipelineStageFlags, vk::AccessFlags),
+        (dst_stage, dst_access): (vk::PipelineStageFlags, vk::AccessFlags),
+    ) {
         let b = [vk::ImageMemoryBarrier::default()
-            .image(image.image)
+            .image(image)
             .old_layout(old)
             .new_layout(new)
             .src_access_mask(src_access)
             .dst_access_mask(dst_access)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .subresource_range(vk::ImageSubresourceRange {
-                aspect_mask: image.aspect,
-                base_mip_level: 0,
-                level_count: 1,
-                base_array_layer: 0,
-                layer_count: image.layers,
-            })];
-        // SAFETY: recording state outside a render pass; valid image.
+            .subresource_range(range)];
+        // SAFETY: recording state outside a render pass; a valid image (a swapchain image
+        // acquired for this frame, for the swapchain's barriers).
         unsafe {
             self.device.cmd_pipeline_barrier(
                 self.cb,
@@ -383,13 +396,7 @@ impl Cmd<'_> {
 
     /// Fill a colour image (in GENERAL layout) with one value.
     pub fn clear_color_general(&self, image: &Image, value: [f32; 4]) {
-        let range = [vk::ImageSubresourceRange {
-            aspect_mask: image.aspect,
-            base_mip_level: 0,
-            level_count: 1,
-            base_array_layer: 0,
-            layer_count: image.layers,
-        }];
+        let range = [layers(image.aspect, 0, image.layers)];
         // SAFETY: recording state outside a render pass; the image is in GENERAL layout
         // and was created with TRANSFER_DST usage.
         unsafe {
@@ -608,5 +615,20 @@ impl Context {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )
+    }
+}
+
+/// Mip 0 of `count` array layers from `first`, of one aspect.
+pub(super) fn layers(
+    aspect: vk::ImageAspectFlags,
+    first: u32,
+    count: u32,
+) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: first,
+        layer_count: count,
     }
 }

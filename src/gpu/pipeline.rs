@@ -61,22 +61,44 @@ pub struct PassObjects {
 
 impl PassObjects {
     pub fn destroy(self, ctx: &Context) {
-        for p in self.pipelines {
-            if p != vk::Pipeline::null() {
-                ctx.destroy_pipeline(p);
-            }
+        ctx.destroy_pass_objects(
+            &self.pipelines,
+            &[self.layout],
+            self.pool,
+            &[self.set_layout],
+            &[self.sampler],
+        );
+    }
+}
+
+impl Context {
+    /// Destroy a pass's pipelines, pipeline layouts, descriptor pool, set layouts and
+    /// samplers in that order, skipping null handles (a part-built pass).
+    pub fn destroy_pass_objects(
+        &self,
+        pipelines: &[vk::Pipeline],
+        layouts: &[vk::PipelineLayout],
+        pool: vk::DescriptorPool,
+        set_layouts: &[vk::DescriptorSetLayout],
+        samplers: &[vk::Sampler],
+    ) {
+        for &p in pipelines.iter().filter(|p| **p != vk::Pipeline::null()) {
+            self.destroy_pipeline(p);
         }
-        if self.layout != vk::PipelineLayout::null() {
-            ctx.destroy_pipeline_layout(self.layout);
+        for &l in layouts.iter().filter(|l| **l != vk::PipelineLayout::null()) {
+            self.destroy_pipeline_layout(l);
         }
-        if self.pool != vk::DescriptorPool::null() {
-            ctx.destroy_descriptor_pool(self.pool);
+        if pool != vk::DescriptorPool::null() {
+            self.destroy_descriptor_pool(pool);
         }
-        if self.set_layout != vk::DescriptorSetLayout::null() {
-            ctx.destroy_set_layout(self.set_layout);
+        for &l in set_layouts
+            .iter()
+            .filter(|l| **l != vk::DescriptorSetLayout::null())
+        {
+            self.destroy_set_layout(l);
         }
-        if self.sampler != vk::Sampler::null() {
-            ctx.destroy_sampler(self.sampler);
+        for &s in samplers.iter().filter(|s| **s != vk::Sampler::null()) {
+            self.destroy_sampler(s);
         }
     }
 }
@@ -108,6 +130,34 @@ pub struct GraphicsPipelineDesc<'a> {
     /// (constant factor, slope factor): rasterizer depth bias, for shadow maps.
     pub depth_bias: Option<(f32, f32)>,
     pub cull_mode: vk::CullModeFlags,
+}
+
+impl<'a> GraphicsPipelineDesc<'a> {
+    /// A full-screen pass: `fullscreen.vert`'s triangle and `fragment`, no vertex input,
+    /// depth or culling.
+    pub fn fullscreen(
+        name: &'a str,
+        fragment: &'a Shader,
+        layout: vk::PipelineLayout,
+        (render_pass, subpass): (vk::RenderPass, u32),
+        color_attachments: u32,
+    ) -> Self {
+        GraphicsPipelineDesc {
+            name,
+            vertex: &crate::shaders::FULLSCREEN_VERT,
+            fragment: Some(fragment),
+            vertex_layout: VertexLayout::None,
+            layout,
+            render_pass,
+            subpass,
+            color_attachments,
+            depth_test: false,
+            depth_write: false,
+            reversed_z: false,
+            depth_bias: None,
+            cull_mode: vk::CullModeFlags::NONE,
+        }
+    }
 }
 
 #[derive(Clone, Debug)]

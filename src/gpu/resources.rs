@@ -143,13 +143,7 @@ impl Context {
             .image(image)
             .view_type(view_type)
             .format(desc.format)
-            .subresource_range(vk::ImageSubresourceRange {
-                aspect_mask: aspect,
-                base_mip_level: 0,
-                level_count: 1,
-                base_array_layer: 0,
-                layer_count: layers,
-            });
+            .subresource_range(super::commands::layers(aspect, 0, layers));
         // SAFETY: valid image with bound memory.
         let view = match unsafe { self.device.create_image_view(&view_info, None) } {
             Ok(v) => v,
@@ -193,13 +187,7 @@ impl Context {
             .image(img.image)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(img.format)
-            .subresource_range(vk::ImageSubresourceRange {
-                aspect_mask: img.aspect,
-                base_mip_level: 0,
-                level_count: 1,
-                base_array_layer: layer,
-                layer_count: 1,
-            });
+            .subresource_range(super::commands::layers(img.aspect, layer, 1));
         // SAFETY: valid image with bound memory; `layer` is one of its layers.
         let v = unsafe { self.device.create_image_view(&view_info, None) }
             .check("vkCreateImageView")?;

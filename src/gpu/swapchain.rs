@@ -614,16 +614,6 @@ fn create_semaphore(ctx: &Context) -> VkResult<vk::Semaphore> {
     .check("vkCreateSemaphore")
 }
 
-fn color_range() -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: 0,
-        layer_count: 1,
-    }
-}
-
 #[allow(clippy::too_many_arguments)]
 fn swapchain_barrier(
     cmd: &Cmd,
@@ -635,28 +625,14 @@ fn swapchain_barrier(
     dst_stage: vk::PipelineStageFlags,
     dst_access: vk::AccessFlags,
 ) {
-    let b = [vk::ImageMemoryBarrier::default()
-        .image(image)
-        .old_layout(old)
-        .new_layout(new)
-        .src_access_mask(src_access)
-        .dst_access_mask(dst_access)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .subresource_range(color_range())];
-    // SAFETY: recording state outside a render pass; `image` is a swapchain image acquired
-    // for this frame.
-    unsafe {
-        cmd.device.cmd_pipeline_barrier(
-            cmd.cb,
-            src_stage,
-            dst_stage,
-            vk::DependencyFlags::empty(),
-            &[],
-            &[],
-            &b,
-        )
-    }
+    let color = super::commands::layers(vk::ImageAspectFlags::COLOR, 0, 1);
+    cmd.raw_image_barrier(
+        image,
+        color,
+        (old, new),
+        (src_stage, src_access),
+        (dst_stage, dst_access),
+    );
 }
 
 /// UNDEFINED → TRANSFER_DST, blit `src` over the whole image, (→ TRANSFER_SRC, copy to

@@ -213,17 +213,13 @@ impl CheckFinite {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in self.pipelines {
-            ctx.destroy_pipeline(p);
-        }
-        for l in self.layouts {
-            ctx.destroy_pipeline_layout(l);
-        }
-        ctx.destroy_descriptor_pool(self.pool);
-        for l in self.set_layouts {
-            ctx.destroy_set_layout(l);
-        }
-        ctx.destroy_sampler(self.sampler);
+        ctx.destroy_pass_objects(
+            &self.pipelines,
+            &self.layouts,
+            self.pool,
+            &self.set_layouts,
+            &[self.sampler],
+        );
         ctx.destroy_buffer(self.counts);
         ctx.destroy_buffer(self.counts_host);
     }

@@ -8,7 +8,7 @@ use super::rsm::Rsm;
 use super::ssao::Ssao;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
-use crate::gpu::{RenderPassDesc, SubpassDesc, VertexLayout, VkResult};
+use crate::gpu::{RenderPassDesc, SubpassDesc, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -225,21 +225,13 @@ impl Composite {
             )
             .commit(ctx, set_layout, set)?;
         let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-            name: "composite",
-            vertex: shaders[0],
-            fragment: Some(shaders[1]),
-            vertex_layout: VertexLayout::None,
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc::fullscreen(
+            "composite",
+            shaders[1],
             layout,
-            render_pass,
-            subpass: 0,
-            color_attachments: 2,
-            depth_test: false,
-            depth_write: false,
-            reversed_z: false,
-            depth_bias: None,
-            cull_mode: vk::CullModeFlags::NONE,
-        })?;
+            (render_pass, 0),
+            2,
+        ))?;
         Ok(Composite {
             dummy,
             dummy_array,
@@ -270,11 +262,13 @@ impl Composite {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pipeline(self.pipeline);
-        ctx.destroy_pipeline_layout(self.layout);
-        ctx.destroy_sampler(self.sampler);
-        ctx.destroy_descriptor_pool(self.pool);
-        ctx.destroy_set_layout(self.set_layout);
+        ctx.destroy_pass_objects(
+            &[self.pipeline],
+            &[self.layout],
+            self.pool,
+            &[self.set_layout],
+            &[self.sampler],
+        );
         ctx.destroy_framebuffer(self.framebuffer);
         ctx.destroy_render_pass(self.render_pass);
         ctx.destroy_image(self.dummy);

@@ -6,7 +6,7 @@ use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, VertexLayout};
+use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -74,21 +74,13 @@ impl DirectLight {
             )
             .commit(ctx, set_layout, set)?;
         let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-            name: "direct_light",
-            vertex: shaders[0],
-            fragment: Some(shaders[1]),
-            vertex_layout: VertexLayout::None,
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc::fullscreen(
+            "direct_light",
+            shaders[1],
             layout,
-            render_pass: targets.render_pass,
-            subpass: 1,
-            color_attachments: 1,
-            depth_test: false,
-            depth_write: false,
-            reversed_z: false,
-            depth_bias: None,
-            cull_mode: vk::CullModeFlags::NONE,
-        })?;
+            (targets.render_pass, 1),
+            1,
+        ))?;
         Ok(DirectLight {
             set_layout,
             pool,
@@ -112,10 +104,12 @@ impl DirectLight {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pipeline(self.pipeline);
-        ctx.destroy_pipeline_layout(self.layout);
-        ctx.destroy_sampler(self.shadow_sampler);
-        ctx.destroy_descriptor_pool(self.pool);
-        ctx.destroy_set_layout(self.set_layout);
+        ctx.destroy_pass_objects(
+            &[self.pipeline],
+            &[self.layout],
+            self.pool,
+            &[self.set_layout],
+            &[self.shadow_sampler],
+        );
     }
 }

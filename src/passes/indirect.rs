@@ -1026,22 +1026,22 @@ impl Indirect {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in [
-            self.gather,
-            self.interpolate,
-            self.args_pipe,
-            self.fallback,
-            self.block_gather,
-            self.resolve,
-            self.exact,
-            self.denoise,
-        ] {
-            ctx.destroy_pipeline(p);
-        }
-        ctx.destroy_pipeline_layout(self.layout);
-        ctx.destroy_descriptor_pool(self.pool);
-        ctx.destroy_set_layout(self.set_layout);
-        ctx.destroy_sampler(self.sampler);
+        ctx.destroy_pass_objects(
+            &[
+                self.gather,
+                self.interpolate,
+                self.args_pipe,
+                self.fallback,
+                self.block_gather,
+                self.resolve,
+                self.exact,
+                self.denoise,
+            ],
+            &[self.layout],
+            self.pool,
+            &[self.set_layout],
+            &[self.sampler],
+        );
         for b in [
             self.pattern,
             self.list,

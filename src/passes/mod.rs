@@ -70,23 +70,27 @@ impl<'a> PassSet<'a> {
         v.join("/")
     }
 
-    fn fail(&mut self, msg: String) {
-        if self.error.is_none() {
-            self.error = Some(msg);
+    /// Record the first error: `res` at `binding` is not among the declarations' reads
+    /// (`writes` false) or writes.
+    fn require(&mut self, binding: u32, res: Res, writes: bool) {
+        let declared = self.decls.iter().any(|d| {
+            let list = if writes { d.writes } else { d.reads };
+            list.contains(&res)
+        });
+        if !declared && self.error.is_none() {
+            let verb = if writes { "write" } else { "read" };
+            self.error = Some(format!(
+                "{}: binding {binding} {verb}s `{}`, which its declaration does not {verb} \
+                 (it would get no barrier)",
+                self.names(),
+                res.name()
+            ));
         }
     }
 
     /// A frame resource the passes read (any kind of binding).
     pub fn read(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
-        if !self.decls.iter().any(|d| d.reads.contains(&res)) {
-            let msg = format!(
-                "{}: binding {binding} reads `{}`, which its declaration does not read \
-                 (it would get no barrier)",
-                self.names(),
-                res.name()
-            );
-            self.fail(msg);
-        }
+        self.require(binding, res, false);
         self.slots.push((binding, bind));
         self
     }
@@ -94,23 +98,15 @@ impl<'a> PassSet<'a> {
     /// A frame resource the passes write: a storage image or buffer.
     pub fn write(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
         use crate::gpu::Bind;
-        if !matches!(bind, Bind::Storage(_) | Bind::StorageBuffer(_)) {
-            let msg = format!(
+        if !matches!(bind, Bind::Storage(_) | Bind::StorageBuffer(_)) && self.error.is_none() {
+            self.error = Some(format!(
                 "{}: binding {binding} writes `{}` through a read-only {:?} binding",
                 self.names(),
                 res.name(),
                 bind.ty()
-            );
-            self.fail(msg);
-        } else if !self.decls.iter().any(|d| d.writes.contains(&res)) {
-            let msg = format!(
-                "{}: binding {binding} writes `{}`, which its declaration does not write \
-                 (it would get no barrier)",
-                self.names(),
-                res.name()
-            );
-            self.fail(msg);
+            ));
         }
+        self.require(binding, res, true);
         self.slots.push((binding, bind));
         self
     }
@@ -118,15 +114,7 @@ impl<'a> PassSet<'a> {
     /// A frame resource the passes read and write in place (a storage binding).
     pub fn read_write(self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
         let mut s = self.write(binding, res, bind);
-        if !s.decls.iter().any(|d| d.reads.contains(&res)) {
-            let msg = format!(
-                "{}: binding {binding} reads `{}` in place, which its declaration does not \
-                 read (it would get no barrier)",
-                s.names(),
-                res.name()
-            );
-            s.fail(msg);
-        }
+        s.require(binding, res, false);
         s
     }
 

@@ -14,7 +14,7 @@
 
 use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
-use crate::gpu::{SubpassDesc, VertexLayout, VkError, VkResult};
+use crate::gpu::{Shader, SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::gpu_scene::GpuScene;
 use crate::shaders;
 use crate::shared;
@@ -222,46 +222,42 @@ impl Rsm {
             }
             framebuffers.push(ctx.create_framebuffer(render_pass, &views, extent)?);
         }
-        let (layout, pipeline) = if with_flux {
-            let shaders = [&shaders::RSM_VERT, &shaders::RSM_FRAG];
-            let sets = [frame_layout, material_layout];
-            let layout = ctx.create_pipeline_layout(&shaders, &sets, PUSH_BYTES)?;
-            let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-                name: "rsm",
-                vertex: shaders[0],
-                fragment: Some(shaders[1]),
-                vertex_layout: VertexLayout::Full,
-                layout,
-                render_pass,
-                subpass: 0,
-                color_attachments: 3,
-                depth_test: true,
-                depth_write: true,
-                reversed_z: false,
-                depth_bias: Some(DEPTH_BIAS),
-                cull_mode: vk::CullModeFlags::NONE,
-            })?;
-            (layout, pipeline)
+        // With flux: the RSM's three colour targets; without: depth only.
+        let (name, shaders, sets, colors): (_, &[&Shader], &[_], _) = if with_flux {
+            (
+                "rsm",
+                &[&shaders::RSM_VERT, &shaders::RSM_FRAG],
+                &[frame_layout, material_layout],
+                3,
+            )
         } else {
-            let shaders = [&shaders::SHADOW_MAP_VERT];
-            let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout], PUSH_BYTES)?;
-            let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
-                name: "shadow_map",
-                vertex: shaders[0],
-                fragment: None,
-                vertex_layout: VertexLayout::PositionOnly,
-                layout,
-                render_pass,
-                subpass: 0,
-                color_attachments: 0,
-                depth_test: true,
-                depth_write: true,
-                reversed_z: false,
-                depth_bias: Some(DEPTH_BIAS),
-                cull_mode: vk::CullModeFlags::NONE,
-            })?;
-            (layout, pipeline)
+            (
+                "shadow_map",
+                &[&shaders::SHADOW_MAP_VERT],
+                &[frame_layout],
+                0,
+            )
         };
+        let layout = ctx.create_pipeline_layout(shaders, sets, PUSH_BYTES)?;
+        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+            name,
+            vertex: shaders[0],
+            fragment: shaders.get(1).copied(),
+            vertex_layout: if with_flux {
+                VertexLayout::Full
+            } else {
+                VertexLayout::PositionOnly
+            },
+            layout,
+            render_pass,
+            subpass: 0,
+            color_attachments: colors,
+            depth_test: true,
+            depth_write: true,
+            reversed_z: false,
+            depth_bias: Some(DEPTH_BIAS),
+            cull_mode: vk::CullModeFlags::NONE,
+        })?;
         Ok(Rsm {
             depth,
             targets,

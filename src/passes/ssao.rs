@@ -477,19 +477,13 @@ impl Ssao {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in self.pipelines {
-            ctx.destroy_pipeline(p);
-        }
-        for l in self.layouts {
-            ctx.destroy_pipeline_layout(l);
-        }
-        ctx.destroy_descriptor_pool(self.pool);
-        for l in self.set_layouts {
-            ctx.destroy_set_layout(l);
-        }
-        for s in self.samplers {
-            ctx.destroy_sampler(s);
-        }
+        ctx.destroy_pass_objects(
+            &self.pipelines,
+            &self.layouts,
+            self.pool,
+            &self.set_layouts,
+            &self.samplers,
+        );
         ctx.destroy_buffer(self.kernel);
         ctx.destroy_image(self.noise);
         ctx.destroy_image(self.ao_raw);
