@@ -28,20 +28,13 @@ macro_rules! setting_enum {
 }
 
 pub mod app;
-pub mod bench;
-pub mod compare;
-pub mod culling;
 pub mod env;
-pub mod frame_plan;
+pub mod eval;
 #[cfg(test)]
 mod glsl_layout;
 pub mod gpu;
-pub mod gpu_scene;
-pub mod memory_estimate;
-pub mod mitsuba;
 pub mod output;
 pub mod passes;
-pub mod reference;
 pub mod renderer;
 pub mod scene;
 pub mod view;

@@ -382,7 +382,7 @@ pub struct Stats {
     pub passes_ms: serde_json::Map<String, serde_json::Value>,
     pub passes: Vec<PassStat>,
     /// Drawn and culled triangles per view in the last frame.
-    pub culling: Vec<crate::culling::ViewCull>,
+    pub culling: Vec<crate::renderer::culling::ViewCull>,
     /// Sum of the per-pass medians.
     pub frame_ms: f64,
     pub validation_messages: u64,

@@ -6,7 +6,7 @@
 
 mod common;
 
-use bounce::bench::{self, Axis, BenchOptions, Config, Preset, ProgressMode, RefKind};
+use bounce::eval::bench::{self, Axis, BenchOptions, Config, Preset, ProgressMode, RefKind};
 use bounce::scene::Scene;
 use common::*;
 use std::path::Path;

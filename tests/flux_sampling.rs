@@ -8,8 +8,8 @@
 mod common;
 
 use bounce::app::rgb;
-use bounce::frame_plan::PassStatus;
 use bounce::passes::indirect::FluxCombine;
+use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
 use common::*;
@@ -49,7 +49,7 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
     assert_eq!(non_finite(&img), 0, "non-finite irradiance");
     let exact = r.exact_indirect(&ctx, 32, |_, _| {}).unwrap();
     let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    let e = bounce::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
+    let e = bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
         .unwrap()
         .rel_rmse;
     r.destroy(&ctx);

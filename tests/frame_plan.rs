@@ -7,7 +7,7 @@
 mod common;
 
 use bounce::app::{render, RenderResult};
-use bounce::frame_plan::PassStatus;
+use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{FrameImages, Renderer, Settings, View};
 use bounce::scene::{default::*, LightKind, Scene, Submesh};
 use common::*;

@@ -418,7 +418,7 @@ fn shared_gltf_files_render_like_their_obj_originals() {
             bounce::app::rgb(&r.images.hdr)
         };
         let reference_img = render(&reference);
-        let e = bounce::compare::compare(&render(&scene), &reference_img, 3, None).unwrap();
+        let e = bounce::eval::compare::compare(&render(&scene), &reference_img, 3, None).unwrap();
         // obj2gltf splits some quads along the other diagonal than the OBJ loader's fan
         // (car, windmill): shading is then interpolated across another edge. The 1 %
         // bound is checked on the file's own triangles where they agree with the OBJ's,
@@ -458,8 +458,8 @@ fn shared_gltf_files_render_like_their_obj_originals() {
             assert_eq!(scene.vertices.len(), reference.vertices.len());
             let mut same_split = scene.clone();
             same_split.indices = reference.indices.clone();
-            let e2 =
-                bounce::compare::compare(&render(&same_split), &reference_img, 3, None).unwrap();
+            let e2 = bounce::eval::compare::compare(&render(&same_split), &reference_img, 3, None)
+                .unwrap();
             println!("{}: with the OBJ's triangulation: {e2}", glb.display());
             assert!(
                 e2.rel_rmse < 0.01,

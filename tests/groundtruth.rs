@@ -5,7 +5,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::reference::groundtruth::{self, GtParams, PixelFilter};
+use bounce::eval::reference::groundtruth::{self, GtParams, PixelFilter};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
 use common::*;

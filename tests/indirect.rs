@@ -5,7 +5,7 @@
 mod common;
 
 use bounce::app::{indirect_pair, render, rgb};
-use bounce::compare::compare;
+use bounce::eval::compare::compare;
 use bounce::passes::indirect::{Fallback, IndirectSettings};
 use bounce::renderer::{light_frustum_half_angle, project_to_pixel, Settings, View};
 use bounce::scene::default::*;

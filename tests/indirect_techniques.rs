@@ -7,11 +7,11 @@
 mod common;
 
 use bounce::app::{render, rgb};
-use bounce::compare::compare;
+use bounce::eval::compare::compare;
+use bounce::eval::reference::groundtruth::{self, GroundTruth, GtParams, PixelFilter};
 use bounce::passes::composite::AoTerm;
 use bounce::passes::gbuffer::AlbedoFormat;
 use bounce::passes::indirect::{IndirectSettings, InterpTest, Visibility};
-use bounce::reference::groundtruth::{self, GroundTruth, GtParams, PixelFilter};
 use bounce::renderer::{FrameImages, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::Scene;

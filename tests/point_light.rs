@@ -7,7 +7,7 @@
 mod common;
 
 use bounce::app::{indirect_pair, render, rgb};
-use bounce::compare::compare;
+use bounce::eval::compare::compare;
 use bounce::renderer::{
     cube_face, cube_face_view_projs, project_to_pixel, Settings, View, CUBE_FACE_AXES,
 };

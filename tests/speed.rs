@@ -192,11 +192,13 @@ fn hierarchical_vs_gather(ctx: &bounce::gpu::Context, scene: &Scene, thesis: boo
         g.stats.fallback_pixels as usize
     );
     let other: Vec<bool> = mask.iter().map(|m| !m).collect();
-    let same = bounce::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&other))
-        .unwrap();
+    let same =
+        bounce::eval::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&other))
+            .unwrap();
     assert_eq!(same.max_abs, 0.0, "{same}");
     let e =
-        bounce::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&mask)).unwrap();
+        bounce::eval::compare::compare(&rgb(&h.images.hdr), &rgb(&g.images.hdr), 3, Some(&mask))
+            .unwrap();
     eprintln!("hierarchical vs gather on the failed pixels (thesis gather: {thesis}): {e}");
     assert!(e.rel_rmse < bound, "{e}");
 }

@@ -219,12 +219,12 @@ fn ssao_against_the_ray_traced_reference() {
     let s = settings(size, View::Ao, Blur::Bilateral, None);
     let radius = bounce::renderer::ssao_radius(&scene, &s);
     let (ssao, _) = ao_image(&ctx, &scene, &s);
-    let params = bounce::reference::ao::AoParams {
+    let params = bounce::eval::reference::ao::AoParams {
         radius,
         rays_per_pixel: 256,
         seed: 1,
     };
-    let reference = bounce::reference::ao::reference_ao(&scene, size, size, &params, false);
+    let reference = bounce::eval::reference::ao::reference_ao(&scene, size, size, &params, false);
     // Geometry pixels only (both are exactly 1 on the background).
     let normals = render(
         &ctx,
@@ -239,7 +239,7 @@ fn ssao_against_the_ray_traced_reference() {
         .chunks_exact(4)
         .map(|p| p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > 0.5)
         .collect();
-    let e = bounce::compare::compare(&ssao, &reference, 1, Some(&mask)).unwrap();
+    let e = bounce::eval::compare::compare(&ssao, &reference, 1, Some(&mask)).unwrap();
     eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
     // A regression bound on the measured MAE (0.0227 on geometry pixels, lavapipe).
     assert!(e.mae < regression_bound(0.0227), "MAE {}", e.mae);
@@ -264,13 +264,13 @@ fn separable_blur_and_half_resolution_against_the_reference() {
         &scene,
         &with(Blur::Box, BlurKernel::TwoD, AoResolution::Full),
     );
-    let params = bounce::reference::ao::AoParams {
+    let params = bounce::eval::reference::ao::AoParams {
         radius,
         rays_per_pixel: 256,
         seed: 1,
     };
-    let reference = bounce::reference::ao::reference_ao(&scene, size, size, &params, false);
-    let mae = |ao: &[f32]| bounce::compare::compare(ao, &reference, 1, None).unwrap();
+    let reference = bounce::eval::reference::ao::reference_ao(&scene, size, size, &params, false);
+    let mae = |ao: &[f32]| bounce::eval::compare::compare(ao, &reference, 1, None).unwrap();
     // The box blur is separable: rows then columns give the 2D average (up to rounding).
     let (box2d, _) = ao_image(
         &ctx,

@@ -4,7 +4,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::compare::compare;
+use bounce::eval::compare::compare;
 use bounce::renderer::{Settings, View};
 use bounce::scene::{LightKind, Scene};
 use common::*;

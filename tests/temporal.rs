@@ -35,7 +35,7 @@ fn frame(ctx: &bounce::gpu::Context, r: &mut Renderer) -> Vec<f32> {
 fn error_vs_exact(ctx: &bounce::gpu::Context, r: &Renderer, img: &[f32]) -> f64 {
     let exact = r.exact_indirect(ctx, 32, |_, _| {}).unwrap();
     let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    bounce::compare::compare(&rgb(img), &rgb(&exact), 3, Some(&mask))
+    bounce::eval::compare::compare(&rgb(img), &rgb(&exact), 3, Some(&mask))
         .unwrap()
         .rel_rmse
 }

@@ -6,7 +6,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::reference::groundtruth::{self, GtParams, PixelFilter};
+use bounce::eval::reference::groundtruth::{self, GtParams, PixelFilter};
 use bounce::renderer::{FrameImages, Renderer, Settings, View, WideSpot};
 use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
 use common::*;

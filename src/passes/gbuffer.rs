@@ -6,7 +6,7 @@
 use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
-use crate::gpu_scene::GpuScene;
+use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
 use ash::vk;
 

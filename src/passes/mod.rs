@@ -24,7 +24,7 @@ pub mod rsm;
 pub mod ssao;
 pub mod temporal;
 
-pub use crate::frame_plan::{PassId, Res, Stage};
+pub use crate::renderer::frame_plan::{PassId, Res, Stage};
 
 /// A pass as the frame sees it: a name, the kind of work it records (which decides the
 /// pipeline stages of its accesses) and the named resources it reads and writes. The

@@ -15,7 +15,7 @@
 use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{Shader, SubpassDesc, VertexLayout, VkError, VkResult};
-use crate::gpu_scene::GpuScene;
+use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
 use crate::shared;
 use ash::vk;

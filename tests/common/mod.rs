@@ -246,7 +246,7 @@ pub fn floor_shadow_pair(
 #[allow(dead_code)]
 pub fn lit_interior_direct_error(
     hdr: &[f32],
-    gt: &bounce::reference::groundtruth::GroundTruth,
+    gt: &bounce::eval::reference::groundtruth::GroundTruth,
     size: u32,
 ) -> (f64, usize) {
     let interior = gt.interior_mask(2);

@@ -28,7 +28,7 @@ pub fn f64_or_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Erro
 
 /// `channels` values per pixel (1 or 3), over the pixels where `mask` is true.
 pub fn errors(test: &[f32], reference: &[f32], channels: usize, mask: &[bool]) -> Result<Errors> {
-    let e = crate::compare::compare(test, reference, channels, Some(mask))
+    let e = crate::eval::compare::compare(test, reference, channels, Some(mask))
         .map_err(anyhow::Error::msg)?;
     Ok(Errors {
         rmse: e.rmse,

@@ -3,7 +3,11 @@
 //! (`renderer/settings.rs`), the camera and light geometry (`light.rs`), the uniform block
 //! (`uniforms.rs`) and the frame plan's policy (`plan.rs`) live beside it.
 
+pub mod culling;
+pub mod frame_plan;
+pub mod gpu_scene;
 mod light;
+pub mod memory_estimate;
 mod plan;
 mod settings;
 mod uniforms;
@@ -13,10 +17,7 @@ pub use plan::*;
 pub use settings::*;
 pub use uniforms::*;
 
-use crate::culling::{cull, ViewCull};
-use crate::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, Stage, SyncState};
 use crate::gpu::{Bind, Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
-use crate::gpu_scene::GpuScene;
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -27,6 +28,9 @@ use crate::passes::rsm::Rsm;
 use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
+use crate::renderer::culling::{cull, ViewCull};
+use crate::renderer::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, Stage, SyncState};
+use crate::renderer::gpu_scene::GpuScene;
 use crate::scene::{LightKind, Scene};
 use crate::shared;
 use ash::vk;
@@ -145,7 +149,7 @@ impl Renderer {
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
         settings.validate(ctx)?;
         // Before any allocation: sizes whose targets cannot fit in the device's memory.
-        crate::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
+        crate::renderer::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
             .map_err(crate::gpu::VkError::Unsupported)?;
         let gpu_scene = GpuScene::upload(ctx, scene)?;
         let mut owned = Owned {

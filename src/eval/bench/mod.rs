@@ -306,7 +306,7 @@ pub struct Row {
     /// Against the path-traced ground truth.
     pub gt: GtErrors,
     /// The ground truth's own noise (relative RMS error, from its two halves).
-    pub gt_noise: crate::reference::groundtruth::GtNoise,
+    pub gt_noise: crate::eval::reference::groundtruth::GtNoise,
     /// Sampling + interpolation error: indirect irradiance against the exact model.
     pub exact_indirect: Errors,
     /// The final image against the one composed from the exact model.

@@ -215,7 +215,7 @@ pub struct GtRef {
     /// Centre-ray coverage, and interior pixels (`GroundTruth::interior_mask(1)`).
     pub mask: Vec<bool>,
     pub interior: Vec<bool>,
-    pub noise: crate::reference::groundtruth::GtNoise,
+    pub noise: crate::eval::reference::groundtruth::GtNoise,
 }
 
 /// Progress callbacks of a reference computation.
@@ -362,13 +362,13 @@ impl ReferenceCache {
                     "{}: ray-traced AO {w}x{h}, {rays} rays/pixel",
                     scene.name
                 ));
-                let params = crate::reference::ao::AoParams {
+                let params = crate::eval::reference::ao::AoParams {
                     radius: crate::renderer::ssao_radius(scene, settings),
                     rays_per_pixel: rays,
                     seed,
                 };
                 params.validate().map_err(anyhow::Error::msg)?;
-                let ao = crate::reference::ao::reference_ao(scene, w, h, &params, false);
+                let ao = crate::eval::reference::ao::reference_ao(scene, w, h, &params, false);
                 write_planes(&path, &key, w, h, &[("ao", 1, &ao)])?;
                 (
                     AoRef {
@@ -459,7 +459,7 @@ impl ReferenceCache {
     pub fn gt_key(scene: &Scene, width: u32, height: u32, spp: u32, seed: u64) -> String {
         format!(
             "groundtruth v{REFERENCE_VERSION}.{} scene {:016x} {width}x{height} spp {spp} seed {seed} filter center",
-            crate::reference::groundtruth::GT_VERSION,
+            crate::eval::reference::groundtruth::GT_VERSION,
             scene_hash(scene),
         )
     }
@@ -474,7 +474,7 @@ impl ReferenceCache {
         seed: u64,
         progress: &dyn RefProgress,
     ) -> Result<Arc<GtRef>> {
-        use crate::reference::groundtruth::{self as gt, GtNoise, GtParams, PixelFilter};
+        use crate::eval::reference::groundtruth::{self as gt, GtNoise, GtParams, PixelFilter};
         let key = Self::gt_key(scene, width, height, spp, seed);
         if let Some(r) = self.gt.get(&key) {
             return Ok(r.clone());

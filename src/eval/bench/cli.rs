@@ -212,10 +212,10 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     o.ao_rays = a.ao_rays;
     o.ao_seed = a.ao_seed;
     if let Some(spp) = a.gt_spp {
-        crate::reference::groundtruth::GtParams {
+        crate::eval::reference::groundtruth::GtParams {
             spp,
             seed: a.gt_seed,
-            filter: crate::reference::groundtruth::PixelFilter::Center,
+            filter: crate::eval::reference::groundtruth::PixelFilter::Center,
         }
         .validate()
         .map_err(|e| anyhow::anyhow!("{}", e.replace("--spp", "--gt-spp")))?;

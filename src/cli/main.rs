@@ -1,0 +1,550 @@
+//! `bounce`: render, measure and compare the thesis pipeline from the command line.
+
+use anyhow::{bail, Context as _, Result};
+use bounce::gpu::{Context, ContextOptions};
+use bounce::renderer::{Settings, View};
+use clap::Parser;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+mod args;
+use args::*;
+
+fn context(device: Option<String>) -> Result<Context> {
+    let mut opts = ContextOptions::from_env_checked()?;
+    opts.device_filter = device;
+    // Every exit path, failures included, reports the validation count (printed at drop,
+    // after vkDestroyDevice).
+    opts.report_on_drop = true;
+    let ctx = Context::new(&opts).context("cannot initialise Vulkan")?;
+    let i = &ctx.info;
+    log::info!(
+        "device: {} ({}, Vulkan {}, driverVersion {:#x}), timestamps {} bits × {} ns, validation {}",
+        i.name,
+        i.device_type,
+        i.api_version,
+        i.driver_version,
+        i.timestamp_valid_bits,
+        i.timestamp_period_ns,
+        if ctx.validation_enabled() { "on" } else { "off" }
+    );
+    Ok(ctx)
+}
+
+/// `RUST_LOG=info`: the settings and the frame plan before the first frame.
+fn log_plan(settings: &Settings) {
+    log::info!(
+        "settings: {}x{}, RSM {}, SSAO {} ({} samples), indirect {} ({} samples, 1/{}), exposure {}, tonemap {:?}, view {:?}",
+        settings.width,
+        settings.height,
+        settings.shadow_map_size,
+        settings.ssao.enabled,
+        settings.ssao.samples,
+        settings.indirect.enabled,
+        settings.indirect.samples,
+        settings.indirect.scale,
+        settings.exposure,
+        settings.tonemap,
+        settings.view
+    );
+    for p in bounce::renderer::frame_plan(settings) {
+        log::info!(
+            "pass plan: {:<22} {:?} reads {:?} writes {:?}",
+            p.decl.name,
+            p.status,
+            p.decl.reads.iter().map(|r| r.name()).collect::<Vec<_>>(),
+            p.decl.writes.iter().map(|r| r.name()).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// Destroy the context, then report the validation messages of the whole run, including
+/// those the layer emits at vkDestroyDevice (leaked objects).
+fn check_validation(ctx: Context) -> Result<()> {
+    bounce::app::finish_validation(ctx)
+}
+
+fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// Checks the outputs of `render`-like commands before any work: formats from the
+/// extensions, writable directories, no path given twice.
+fn check_render_outputs(a: &OutputArgs, stats: Option<&PathBuf>) -> Result<()> {
+    bounce::output::ImageFormat::of("--out", &a.out)?;
+    if let Some(exr) = &a.exr {
+        if bounce::output::ImageFormat::of("--exr", exr)? != bounce::output::ImageFormat::Exr {
+            bail!(
+                "--exr {}: the linear HDR image must be written as .exr (use --out for a PNG)",
+                exr.display()
+            );
+        }
+    }
+    let mut outputs: Vec<(&str, &Path)> = vec![("--out", a.out.as_path())];
+    if let Some(p) = &a.exr {
+        outputs.push(("--exr", p));
+    }
+    if let Some(p) = stats {
+        outputs.push(("--stats", p));
+    }
+    bounce::output::check_outputs(&outputs)
+}
+
+fn render(a: RenderArgs) -> Result<()> {
+    check_render_outputs(&a.out, a.stats.as_ref())?;
+    let (scene, display) = a.frame.scene()?;
+    let settings = a.frame.settings(display);
+    let ctx = context(a.device.device.clone())?;
+    settings.validate(&ctx)?;
+    eprintln!(
+        "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
+        scene.name,
+        scene.triangle_count(),
+        settings.width,
+        settings.height,
+        ctx.info.name,
+        a.frames
+    );
+    let mut leaks = bounce::app::LeakCheck::new(a.frames);
+    let progress = a.frames >= 1000;
+    let path = bounce::app::CameraPath { orbit_deg: a.orbit };
+    log_plan(&settings);
+    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
+        if i == 0 && log::log_enabled!(log::Level::Info) {
+            let (bytes, n) = ctx.allocation_report();
+            log::info!(
+                "allocations after frame 1: {n} ({:.1} MiB)",
+                bytes as f64 / 1048576.0
+            );
+            for name in ctx.allocation_names() {
+                log::debug!("allocation: {name}");
+            }
+        }
+        if !a.check_leaks {
+            return;
+        }
+        leaks.observe(&ctx, i);
+        if progress && (i + 1) % 1000 == 0 {
+            eprintln!(
+                "frame {}/{}: resident {} MiB",
+                i + 1,
+                a.frames,
+                bounce::app::resident_bytes().unwrap_or(0) >> 20
+            );
+        }
+    })?;
+    for (i, f) in r.frames.iter().enumerate() {
+        let total: f64 = f.iter().map(|p| p.ms).sum();
+        log::debug!(
+            "frame {}: {total:.3} ms GPU: {}",
+            i + 1,
+            f.iter()
+                .map(|p| format!("{} {:.3}", p.name, p.ms))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    log::info!(
+        "timings: frame {:.3} ms (sum of pass medians), {:.3} ms CPU wall",
+        r.stats.frame_ms,
+        r.stats.frame_wall_ms
+    );
+    bounce::output::write_image(
+        &a.out.out,
+        r.images.width,
+        r.images.height,
+        &r.images.ldr,
+        &r.images.hdr,
+    )?;
+    eprintln!("wrote {}", a.out.out.display());
+    if let Some(exr) = &a.out.exr {
+        bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
+        eprintln!("wrote {}", exr.display());
+    }
+    if a.stats.as_deref().is_some_and(bounce::output::is_stdout) {
+        eprint!("{}", r.stats.table());
+    } else {
+        bounce::output::print_stdout(&r.stats.table());
+    }
+    if let Some(path) = &a.stats {
+        r.stats.write_json(path)?;
+        if !bounce::output::is_stdout(path) {
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    if a.check_leaks {
+        bounce::output::print_stdout(&format!("{}\n", leaks.verdict()?));
+    }
+    check_validation(ctx)
+}
+
+/// The CPU references allocate per pixel on the host: the same size limit as the GPU's.
+fn check_reference_size(r: &SizeArgs) -> Result<()> {
+    if r.width == 0 || r.height == 0 || r.width > 16384 || r.height > 16384 {
+        bail!(
+            "--width/--height = {}x{} must be within 1..=16384",
+            r.width,
+            r.height
+        );
+    }
+    Ok(())
+}
+
+fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
+    let r = &a.size;
+    check_render_outputs(&a.out, None)?;
+    let (scene, _) = scene_of(&a.scene)?;
+    let mut settings = Settings::default();
+    settings.ssao.radius = a.ssao_radius.map(|v| v * a.scene.scale);
+    let params = bounce::eval::reference::ao::AoParams {
+        radius: bounce::renderer::ssao_radius(&scene, &settings),
+        rays_per_pixel: a.rays,
+        seed: a.seed,
+    };
+    params.validate().map_err(anyhow::Error::msg)?;
+    check_reference_size(r)?;
+    eprintln!(
+        "reference AO: {} ({} triangles) at {}x{}, radius {}, {} rays/pixel",
+        scene.name,
+        scene.triangle_count(),
+        r.width,
+        r.height,
+        params.radius,
+        params.rays_per_pixel
+    );
+    let t0 = std::time::Instant::now();
+    let ao = bounce::eval::reference::ao::reference_ao(&scene, r.width, r.height, &params, true);
+    eprintln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
+    bounce::eval::compare::write_ao_images(&a.out.out, r.width, r.height, &ao)?;
+    eprintln!("wrote {}", a.out.out.display());
+    if let Some(exr) = &a.out.exr {
+        bounce::eval::compare::write_ao_images(exr, r.width, r.height, &ao)?;
+        eprintln!("wrote {}", exr.display());
+    }
+    Ok(())
+}
+
+fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
+    let r = &a.size;
+    let out = if a.out.extension().is_some_and(|e| e == "png") {
+        a.out.with_extension("exr")
+    } else {
+        a.out.clone()
+    };
+    bounce::output::ImageFormat::of("--out", &out)?;
+    bounce::output::check_outputs(&[("--out", out.as_path())])?;
+    let (scene, display) = scene_of(&a.scene)?;
+    // The sampled result is the indirect view whatever the frame's view.
+    let settings = settings_of(
+        &a.scene,
+        r,
+        &a.display,
+        &a.technique,
+        View::Indirect,
+        display,
+    );
+    let ctx = context(a.device.device.clone())?;
+    eprintln!(
+        "exact indirect: {} at {}x{}, RSM {}² = {} pixel lights per pixel",
+        scene.name,
+        r.width,
+        r.height,
+        settings.shadow_map_size,
+        settings.shadow_map_size as u64 * settings.shadow_map_size as u64
+    );
+    let tiles = (r.width.div_ceil(a.tile.max(8)) * r.height.div_ceil(a.tile.max(8))) as u64;
+    let pb = progress_bar(tiles, "exact model");
+    let t0 = std::time::Instant::now();
+    let pair = bounce::app::indirect_pair(&ctx, &scene, &settings, a.tile, |done, _| {
+        pb.set_position(done as u64)
+    })?;
+    pb.finish_and_clear();
+    eprintln!("evaluated in {:.2} s", t0.elapsed().as_secs_f64());
+    bounce::output::write_exr(&out, pair.width, pair.height, &pair.exact)?;
+    eprintln!("wrote {}", out.display());
+    // Display previews (exposure, clamp, sRGB) of the exact and the sampled result.
+    for (suffix, data) in [("", &pair.exact), ("-sampled", &pair.sampled)] {
+        let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+        let png = out.with_file_name(format!("{stem}{suffix}.png"));
+        let ldr = bounce::output::to_srgb8_tonemapped(data, settings.exposure, settings.tonemap);
+        bounce::output::write_png(&png, pair.width, pair.height, &ldr)?;
+        eprintln!("wrote {}", png.display());
+    }
+    let e = bounce::eval::compare::compare(
+        &bounce::app::rgb(&pair.sampled),
+        &bounce::app::rgb(&pair.exact),
+        3,
+        Some(&pair.mask),
+    )
+    .map_err(anyhow::Error::msg)?;
+    let mean = |v: &[f32]| {
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for (p, &m) in v.chunks_exact(4).zip(&pair.mask) {
+            if m {
+                sum += (p[0] + p[1] + p[2]) as f64 / 3.0;
+                n += 1;
+            }
+        }
+        sum / n.max(1) as f64
+    };
+    bounce::output::print_stdout(&format!(
+        "mean irradiance: sampled {:.5}, exact {:.5} (W/m²)\n",
+        mean(&pair.sampled),
+        mean(&pair.exact)
+    ));
+    bounce::output::print_stdout(&format!(
+        "sampled ({} samples, 1/{} resolution, {:?} weights) vs exact: {e}\n",
+        settings.indirect.samples,
+        if settings.indirect.interpolation {
+            settings.indirect.scale
+        } else {
+            1
+        },
+        settings.indirect.weights
+    ));
+    check_validation(ctx)
+}
+
+fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
+    use bounce::eval::reference::groundtruth::{self, GtParams};
+    let r = &a.size;
+    let (scene, display) = scene_of(&a.scene)?;
+    let params = GtParams {
+        spp: a.spp,
+        seed: a.seed,
+        filter: a.pixel_filter,
+    };
+    params.validate().map_err(anyhow::Error::msg)?;
+    check_reference_size(r)?;
+    // The final image and its parts beside it (gt.exr → gt.direct.exr, …) and a PNG
+    // preview, all checked before the (long) render.
+    let exr = a.exr.clone();
+    if bounce::output::ImageFormat::of("--exr", &exr)? != bounce::output::ImageFormat::Exr {
+        bail!(
+            "--exr {}: the ground truth is written as .exr",
+            exr.display()
+        );
+    }
+    let png = exr.with_extension("png");
+    let parts: Vec<PathBuf> = ["direct", "indirect", "irradiance"]
+        .iter()
+        .map(|w| groundtruth::GroundTruth::sibling(&exr, w))
+        .collect();
+    let mut outputs: Vec<(&str, &Path)> = vec![("--exr", exr.as_path()), ("preview", &png)];
+    outputs.extend(parts.iter().map(|p| ("--exr (part)", p.as_path())));
+    bounce::output::check_outputs(&outputs)?;
+    let exposure = a.display.exposure_or(display);
+    let tonemap = a.display.tonemap_or(display);
+    if scene.lights.is_empty() {
+        eprintln!("note: the scene has no light; the ground truth is black");
+    }
+    eprintln!(
+        "ground truth: {} ({} triangles) at {}x{}, {} samples/pixel ({:?} pixel filter)",
+        scene.name,
+        scene.triangle_count(),
+        r.width,
+        r.height,
+        params.half() * 2,
+        params.filter
+    );
+    let gt = groundtruth::render(&scene, r.width, r.height, &params, true);
+    eprintln!(
+        "traced {:.3e} rays in {:.1} s ({:.2} Mrays/s)",
+        gt.rays as f64,
+        gt.seconds,
+        gt.rays_per_second() / 1e6
+    );
+    for p in gt.write_exrs(&exr)? {
+        eprintln!("wrote {}", p.display());
+    }
+    bounce::output::write_png(
+        &png,
+        gt.width,
+        gt.height,
+        &bounce::output::to_srgb8_tonemapped(&gt.final_rgba, exposure, tonemap),
+    )?;
+    eprintln!("wrote {}", png.display());
+    println!(
+        "noise (relative RMS error of the {}-sample image, from its two halves): \
+         final {:.4}, direct {:.4}, indirect {:.4}, irradiance {:.4}",
+        gt.spp, gt.noise.final_image, gt.noise.direct, gt.noise.indirect, gt.noise.irradiance
+    );
+    Ok(())
+}
+
+fn compare(a: CompareArgs) -> Result<()> {
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &a.json {
+        outputs.push(("--json", p));
+    }
+    if let Some(p) = &a.diff {
+        if bounce::output::ImageFormat::of("--diff", p)? != bounce::output::ImageFormat::Png {
+            bail!("--diff {}: the difference image is a PNG", p.display());
+        }
+        outputs.push(("--diff", p));
+    }
+    bounce::output::check_outputs(&outputs)?;
+    for (flag, p) in &outputs {
+        if [&a.a, &a.b].iter().any(|i| i.as_path() == *p) {
+            bail!("{flag} {} would overwrite an input image", p.display());
+        }
+    }
+    let (wa, ha, ca, va) = bounce::eval::compare::read_image_channels(&a.a)?;
+    let (wb, hb, _, vb) = bounce::eval::compare::read_image_channels(&a.b)?;
+    if (wa, ha) != (wb, hb) {
+        bail!(
+            "{} is {wa}x{ha} but {} is {wb}x{hb}",
+            a.a.display(),
+            a.b.display()
+        );
+    }
+    let mask = match &a.mask {
+        Some(m) => Some(bounce::eval::compare::read_mask(m, wa, ha)?),
+        None => None,
+    };
+    let e = bounce::eval::compare::compare(&va, &vb, ca, mask.as_deref())
+        .map_err(anyhow::Error::msg)?;
+    if !a.json.as_deref().is_some_and(bounce::output::is_stdout) {
+        bounce::output::print_stdout(&format!("{e}\n"));
+    }
+    if let Some(d) = &a.diff {
+        let diff: Vec<f32> = va
+            .chunks_exact(ca)
+            .zip(vb.chunks_exact(ca))
+            .map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()).sum::<f32>() / ca as f32)
+            .collect();
+        let max = diff.iter().copied().fold(0.0f32, f32::max).max(1e-30);
+        let rgba: Vec<u8> = diff
+            .iter()
+            .flat_map(|&v| {
+                let g = (v / max * 255.0 + 0.5) as u8;
+                [g, g, g, 255]
+            })
+            .collect();
+        bounce::output::write_png(d, wa, ha, &rgba)?;
+        eprintln!("wrote {} (white = {max})", d.display());
+    }
+    if let Some(j) = &a.json {
+        bounce::output::write_text(j, &(serde_json::to_string_pretty(&e)? + "\n"))?;
+    }
+    Ok(())
+}
+
+fn devices(a: DeviceArgs) -> Result<()> {
+    let mut opts = ContextOptions::from_env();
+    opts.device_filter = a.device.clone();
+    let list = bounce::gpu::list_devices(&opts).context("cannot list the Vulkan devices")?;
+    let mut text = String::new();
+    for (i, d) in list.iter().enumerate() {
+        let mark = if d.picked { "*" } else { " " };
+        let ts = if d.timestamp_valid_bits > 0 {
+            format!(
+                "timestamps: {} bits, {} ns/tick",
+                d.timestamp_valid_bits, d.timestamp_period_ns
+            )
+        } else {
+            "timestamps: none".to_owned()
+        };
+        let why = d
+            .unusable
+            .as_deref()
+            .map(|w| format!(" (unusable: {w})"))
+            .unwrap_or_default();
+        text += &format!(
+            "{mark} {i}: {} — {}, driver {}, Vulkan {}, {ts}{why}\n",
+            d.name, d.device_type, d.driver, d.api_version
+        );
+    }
+    match list.iter().find(|d| d.picked) {
+        Some(d) => text += &format!("* = picked: {}\n", d.name),
+        None => text += "no device is usable with these options\n",
+    }
+    bounce::output::print_stdout(&text);
+    if !list.iter().any(|d| d.picked) {
+        // The same error `render` would give.
+        context(a.device)?;
+    }
+    Ok(())
+}
+
+fn view(a: ViewArgs) -> Result<()> {
+    let (scene, display) = a.frame.scene()?;
+    let settings = a.frame.settings(display);
+    let script = a
+        .script
+        .as_deref()
+        .map(bounce::view::Script::load)
+        .transpose()?;
+    let mut context = ContextOptions::from_env_checked()?;
+    context.device_filter = a.device.device.clone();
+    bounce::view::run(bounce::view::ViewOptions {
+        scene,
+        settings,
+        vsync: !a.no_vsync,
+        script,
+        context,
+    })?;
+    Ok(())
+}
+
+fn export_mitsuba(a: ExportMitsubaArgs) -> Result<()> {
+    let scene = bounce::scene::load(&a.scene, &assets_root(&a.assets))?.scene;
+    let opts = bounce::eval::mitsuba::ExportOptions {
+        width: a.width,
+        height: a.height,
+        spp: a.spp,
+        max_depth: a.max_depth,
+    };
+    let s = bounce::eval::mitsuba::export(&scene, &a.out, &opts)?;
+    for w in &s.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "wrote {}: {} meshes ({} vertices, {} triangles), {} textures",
+        a.out.join(&s.xml).display(),
+        s.meshes.len(),
+        s.vertices,
+        s.triangles,
+        s.textures.len()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    if let Err(e) = bounce::env::check() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    let result = match cli.command {
+        Command::Render(a) => render(a),
+        Command::Reference(ReferenceCommand::Ao(a)) => reference_ao(a),
+        Command::Reference(ReferenceCommand::Indirect(a)) => reference_indirect(a),
+        Command::Reference(ReferenceCommand::Groundtruth(a)) => reference_groundtruth(a),
+        Command::Compare(a) => compare(a),
+        Command::Devices(a) => devices(a),
+        Command::View(a) => view(a),
+        Command::ExportMitsuba(a) => export_mitsuba(a),
+        Command::Bench(a) => {
+            let assets = assets_root(&a.assets);
+            bounce::eval::bench::run_cli(a, &assets)
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
