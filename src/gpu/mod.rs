@@ -5,6 +5,7 @@
 //! Every `unsafe` block in the crate lives under this module and carries a `// SAFETY:`
 //! line saying why the call is sound.
 
+mod chain;
 mod commands;
 mod context;
 mod devices;
@@ -16,13 +17,14 @@ mod swapchain;
 mod timing;
 
 use ash::vk;
+pub use chain::{Access, Chain, Tracked};
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
-    attachment, ComputePipelineDesc, DescriptorBinding, GraphicsPipelineDesc, PassObjects,
-    RenderPassDesc, SubpassDesc, VertexLayout,
+    attachment, ComputePipelineDesc, DescriptorBinding, External, GraphicsPipelineDesc,
+    PassObjects, RenderPassDesc, SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
 pub use shader::{Bind, Descriptor, Shader};

@@ -18,7 +18,109 @@ pub struct SubpassDesc {
 pub struct RenderPassDesc {
     pub attachments: Vec<vk::AttachmentDescription>,
     pub subpasses: Vec<SubpassDesc>,
-    pub dependencies: Vec<vk::SubpassDependency>,
+    /// Who touches the attachments outside the render pass; the subpass dependencies
+    /// are derived from it and the subpasses (`RenderPassDesc::dependencies`).
+    pub external: External,
+}
+
+/// Who uses a render pass's attachments outside it.
+#[derive(Clone, Copy, Debug)]
+pub struct External {
+    /// Stages that read the attachments before the pass (the previous frame's readers):
+    /// the pass's writes wait for them (write after read).
+    pub readers_before: vk::PipelineStageFlags,
+    /// Stages and accesses that read the attachments after the pass.
+    pub readers_after: (vk::PipelineStageFlags, vk::AccessFlags),
+}
+
+impl RenderPassDesc {
+    /// The subpass dependencies, from what each subpass writes (colour and depth
+    /// attachments) and reads (input attachments):
+    /// - external → each writing subpass: after `readers_before` (write after read);
+    /// - subpass i → a later subpass j that reads i's output as an input attachment:
+    ///   attachment writes before input-attachment reads, by region (the same pixel);
+    /// - each writing subpass → external: its writes before `readers_after`.
+    pub fn dependencies(&self) -> Vec<vk::SubpassDependency> {
+        use vk::AccessFlags as A;
+        use vk::PipelineStageFlags as S;
+        let writes = |s: &SubpassDesc| {
+            let mut w = (S::empty(), A::empty(), A::empty());
+            if !s.colors.is_empty() {
+                w.0 |= S::COLOR_ATTACHMENT_OUTPUT;
+                w.1 |= A::COLOR_ATTACHMENT_WRITE;
+            }
+            if s.depth.is_some() {
+                w.0 |= S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS;
+                w.1 |= A::DEPTH_STENCIL_ATTACHMENT_WRITE;
+                w.2 |= A::DEPTH_STENCIL_ATTACHMENT_READ;
+            }
+            w
+        };
+        let dep = |src, dst, (ss, sa), (ds, da), flags| vk::SubpassDependency {
+            src_subpass: src,
+            dst_subpass: dst,
+            src_stage_mask: ss,
+            dst_stage_mask: ds,
+            src_access_mask: sa,
+            dst_access_mask: da,
+            dependency_flags: flags,
+        };
+        let none = vk::DependencyFlags::empty();
+        let ext = vk::SUBPASS_EXTERNAL;
+        let mut v = Vec::new();
+        for (i, s) in self.subpasses.iter().enumerate() {
+            let (stages, access, test_reads) = writes(s);
+            if !stages.is_empty() {
+                let before = (self.external.readers_before, A::empty());
+                v.push(dep(
+                    ext,
+                    i as u32,
+                    before,
+                    (stages, access | test_reads),
+                    none,
+                ));
+            }
+        }
+        for (j, s) in self.subpasses.iter().enumerate() {
+            for (i, earlier) in self.subpasses[..j].iter().enumerate() {
+                // Only the kinds of attachment that j reads.
+                let read = SubpassDesc {
+                    colors: earlier
+                        .colors
+                        .iter()
+                        .copied()
+                        .filter(|a| s.inputs.contains(a))
+                        .collect(),
+                    inputs: vec![],
+                    depth: earlier.depth.filter(|a| s.inputs.contains(a)),
+                };
+                let (stages, access, _) = writes(&read);
+                if !stages.is_empty() {
+                    let reads = (S::FRAGMENT_SHADER, A::INPUT_ATTACHMENT_READ);
+                    v.push(dep(
+                        i as u32,
+                        j as u32,
+                        (stages, access),
+                        reads,
+                        vk::DependencyFlags::BY_REGION,
+                    ));
+                }
+            }
+        }
+        for (i, s) in self.subpasses.iter().enumerate() {
+            let (stages, access, _) = writes(s);
+            if !stages.is_empty() {
+                v.push(dep(
+                    i as u32,
+                    ext,
+                    (stages, access),
+                    self.external.readers_after,
+                    none,
+                ));
+            }
+        }
+        v
+    }
 }
 
 /// A single-sample attachment that starts UNDEFINED (contents discarded or cleared by
@@ -210,10 +312,11 @@ impl Context {
                 sp
             })
             .collect();
+        let dependencies = desc.dependencies();
         let info = vk::RenderPassCreateInfo::default()
             .attachments(&desc.attachments)
             .subpasses(&subpasses)
-            .dependencies(&desc.dependencies);
+            .dependencies(&dependencies);
         // SAFETY: all arrays referenced by `info` are locals alive for the call.
         self.counted(
             unsafe { self.device.create_render_pass(&info, None) }.check("vkCreateRenderPass"),
@@ -695,5 +798,97 @@ impl Context {
             self.count_objects(1);
         }
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vk::AccessFlags as A;
+    use vk::PipelineStageFlags as S;
+
+    /// The G-buffer's render pass (4 colour targets + depth, then the lighting subpass
+    /// reading them as input attachments): the derived dependencies are the five that
+    /// gbuffer.rs listed by hand before.
+    #[test]
+    fn dependencies_of_the_deferred_render_pass() {
+        let readers = S::FRAGMENT_SHADER | S::COMPUTE_SHADER;
+        let att = |f| attachment(f, vk::AttachmentLoadOp::CLEAR, vk::ImageLayout::GENERAL);
+        let desc = RenderPassDesc {
+            attachments: vec![att(vk::Format::R8G8B8A8_UNORM); 6],
+            subpasses: vec![
+                SubpassDesc {
+                    colors: vec![0, 1, 2, 3],
+                    inputs: vec![],
+                    depth: Some(4),
+                },
+                SubpassDesc {
+                    colors: vec![5],
+                    inputs: vec![0, 1, 2, 3],
+                    depth: None,
+                },
+            ],
+            external: External {
+                readers_before: readers,
+                readers_after: (readers, A::SHADER_READ),
+            },
+        };
+        let attachments =
+            S::COLOR_ATTACHMENT_OUTPUT | S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS;
+        let key = |d: &vk::SubpassDependency| {
+            (
+                d.src_subpass,
+                d.dst_subpass,
+                d.src_stage_mask,
+                d.dst_stage_mask,
+                d.src_access_mask,
+                d.dst_access_mask,
+                d.dependency_flags,
+            )
+        };
+        let got: Vec<_> = desc.dependencies().iter().map(key).collect();
+        let ext = vk::SUBPASS_EXTERNAL;
+        let none = vk::DependencyFlags::empty();
+        let writes = A::COLOR_ATTACHMENT_WRITE | A::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        let want = vec![
+            (
+                ext,
+                0,
+                readers,
+                attachments,
+                A::empty(),
+                writes | A::DEPTH_STENCIL_ATTACHMENT_READ,
+                none,
+            ),
+            (
+                ext,
+                1,
+                readers,
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::empty(),
+                A::COLOR_ATTACHMENT_WRITE,
+                none,
+            ),
+            (
+                0,
+                1,
+                S::COLOR_ATTACHMENT_OUTPUT,
+                S::FRAGMENT_SHADER,
+                A::COLOR_ATTACHMENT_WRITE,
+                A::INPUT_ATTACHMENT_READ,
+                vk::DependencyFlags::BY_REGION,
+            ),
+            (0, ext, attachments, readers, writes, A::SHADER_READ, none),
+            (
+                1,
+                ext,
+                S::COLOR_ATTACHMENT_OUTPUT,
+                readers,
+                A::COLOR_ATTACHMENT_WRITE,
+                A::SHADER_READ,
+                none,
+            ),
+        ];
+        assert_eq!(got, want);
     }
 }

@@ -3,7 +3,7 @@
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
 use super::{PassDecl, PassId, PassSet, Res, Stage};
-use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image};
+use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -152,19 +152,12 @@ impl CheckFinite {
     /// Record the checks (after every checked buffer was written and made visible to
     /// compute reads) and the copy of the counts to the host.
     pub fn record(&self, cmd: &Cmd) {
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::empty(),
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-        );
+        // (The frame plan's barrier before this pass orders it after last frame's.)
+        let mut chain = Chain::new(cmd);
+        chain.touch(&[(&self.counts, Access::TransferWrite)]);
         cmd.fill_buffer(&self.counts, 0);
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-        );
+        // One group of dispatches, each counting into its own slot.
+        chain.touch(&[(&self.counts, Access::ComputeReadWrite)]);
         for (slot, &(set, layered, extent, layers)) in self.dispatches.iter().enumerate() {
             let k = layered as usize;
             cmd.bind_compute(self.pipelines[k]);
@@ -172,23 +165,16 @@ impl CheckFinite {
             cmd.push_constants(self.layouts[k], bytemuck::bytes_of(&[slot as u32, 0, 0, 0]));
             cmd.dispatch(extent.width.div_ceil(8), extent.height.div_ceil(8), layers);
         }
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_READ,
-        );
+        chain.touch(&[
+            (&self.counts, Access::TransferRead),
+            (&self.counts_host, Access::TransferWrite),
+        ]);
         cmd.copy_buffer(
             &self.counts,
             &self.counts_host,
             4 * self.names.len().max(1) as u64,
         );
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::HOST,
-            vk::AccessFlags::HOST_READ,
-        );
+        chain.touch(&[(&self.counts_host, Access::HostRead)]);
     }
 
     /// After the frame completed: Err naming every buffer with non-finite texels.

@@ -8,7 +8,7 @@ use super::rsm::Rsm;
 use super::ssao::Ssao;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
-use crate::gpu::{RenderPassDesc, SubpassDesc, VkResult};
+use crate::gpu::{External, RenderPassDesc, SubpassDesc, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -134,28 +134,14 @@ impl Composite {
                 colors: vec![0, 1],
                 ..Default::default()
             }],
-            dependencies: vec![
-                // Last frame's readback copy finishes before we overwrite.
-                vk::SubpassDependency {
-                    src_subpass: vk::SUBPASS_EXTERNAL,
-                    dst_subpass: 0,
-                    src_stage_mask: vk::PipelineStageFlags::TRANSFER,
-                    dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                    src_access_mask: vk::AccessFlags::empty(),
-                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-                // Outputs are copied out (readback / presentation blit).
-                vk::SubpassDependency {
-                    src_subpass: 0,
-                    dst_subpass: vk::SUBPASS_EXTERNAL,
-                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                    dst_stage_mask: vk::PipelineStageFlags::TRANSFER,
-                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dst_access_mask: vk::AccessFlags::TRANSFER_READ,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-            ],
+            // The readback copy / presentation blit, last frame's and this one's.
+            external: External {
+                readers_before: vk::PipelineStageFlags::TRANSFER,
+                readers_after: (
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_READ,
+                ),
+            },
         })?;
         let framebuffer = ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?;
         let shaders = [&shaders::FULLSCREEN_VERT, &shaders::COMPOSITE_FRAG];

@@ -14,7 +14,7 @@
 use super::indirect::Weights;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
-use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, PassObjects};
+use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, PassObjects};
 use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
 use ash::vk;
@@ -196,22 +196,15 @@ impl FluxSampling {
             0,
             &[frame_set, self.set],
         );
-        // The chain inside the pass: level l + 1 reads what level l wrote, the draw reads
-        // them all.
-        let chain = || {
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_READ,
-            )
-        };
+        // Level l + 1 reads what level l wrote, the draw reads them all.
+        let mut chain = Chain::new(cmd);
         for (i, &s) in self.levels.iter().enumerate() {
             let level = i as u32 + 1;
+            chain.touch(&[(&self.pyramid, Access::ComputeReadWrite)]);
             cmd.push_constants(o.layout, bytemuck::bytes_of(&level));
             cmd.dispatch(s.div_ceil(8), s.div_ceil(8), self.layers);
-            chain();
         }
+        chain.touch(&[(&self.pyramid, Access::ComputeRead)]);
         cmd.bind_compute(o.pipelines[1]);
         cmd.dispatch(shared::FLUX_VPLS.div_ceil(shared::FLUX_GROUP), 1, 1);
     }

@@ -4,7 +4,7 @@
 //! attachments without a round trip through memory on tiled GPUs.
 
 use super::{PassDecl, PassId, Res, Stage};
-use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
@@ -124,9 +124,6 @@ impl DeferredTargets {
         let [normal, albedo, position, lightpos, direct, depth] = built.take_images();
         let all_fragment_reads =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
-        let attachment_stages = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT
-            | vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
         let render_pass = ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![
                 color_attachment(NORMAL_FORMAT),
@@ -148,59 +145,11 @@ impl DeferredTargets {
                     depth: None,
                 },
             ],
-            dependencies: vec![
-                // Reads of last frame's targets finish before this frame overwrites them.
-                vk::SubpassDependency {
-                    src_subpass: vk::SUBPASS_EXTERNAL,
-                    dst_subpass: 0,
-                    src_stage_mask: all_fragment_reads,
-                    dst_stage_mask: attachment_stages,
-                    src_access_mask: vk::AccessFlags::empty(),
-                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-                vk::SubpassDependency {
-                    src_subpass: vk::SUBPASS_EXTERNAL,
-                    dst_subpass: 1,
-                    src_stage_mask: all_fragment_reads,
-                    dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                    src_access_mask: vk::AccessFlags::empty(),
-                    dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-                // G-buffer writes → direct-light input-attachment reads (same pixel).
-                vk::SubpassDependency {
-                    src_subpass: 0,
-                    dst_subpass: 1,
-                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                    dst_stage_mask: vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dst_access_mask: vk::AccessFlags::INPUT_ATTACHMENT_READ,
-                    dependency_flags: vk::DependencyFlags::BY_REGION,
-                },
-                // Everything written here is sampled by later passes.
-                vk::SubpassDependency {
-                    src_subpass: 0,
-                    dst_subpass: vk::SUBPASS_EXTERNAL,
-                    src_stage_mask: attachment_stages,
-                    dst_stage_mask: all_fragment_reads,
-                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                    dst_access_mask: vk::AccessFlags::SHADER_READ,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-                vk::SubpassDependency {
-                    src_subpass: 1,
-                    dst_subpass: vk::SUBPASS_EXTERNAL,
-                    src_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                    dst_stage_mask: all_fragment_reads,
-                    src_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dst_access_mask: vk::AccessFlags::SHADER_READ,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-            ],
+            // Last frame's readers (SSAO, the gathers, the composite) and this frame's.
+            external: External {
+                readers_before: all_fragment_reads,
+                readers_after: (all_fragment_reads, vk::AccessFlags::SHADER_READ),
+            },
         })?;
         let views = [
             normal.view,

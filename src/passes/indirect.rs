@@ -13,7 +13,8 @@
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
-use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
+use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
+use crate::gpu::{ImageDesc, Tracked};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -786,11 +787,15 @@ impl Indirect {
     /// Geometry-aware interpolation into `indirect`, appending the pixels it cannot serve
     /// to the fallback list (the counters start at zero).
     pub fn record_interpolate(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
+        let mut chain = Chain::new(cmd);
+        let hierarchical = self.settings.fallback == Fallback::Hierarchical;
+        chain.touch(&[(&self.counters, Access::TransferWrite)]);
         cmd.fill_buffer(&self.counters, 0);
-        if self.settings.fallback == Fallback::Hierarchical {
+        if hierarchical {
             // The hierarchy's counters start at zero and its block tables unclaimed every
             // frame (indirect_hier.glsl).
             let header = 4 * shared::HIER_HEADER as u64;
+            chain.touch(&[(&self.hier, Access::TransferWrite)]);
             cmd.fill_buffer_range(&self.hier, 0, header, 0);
             cmd.fill_buffer_range(
                 &self.hier,
@@ -799,13 +804,11 @@ impl Indirect {
                 shared::HIER_UNCLAIMED,
             );
         }
-        // Within the pass: the cleared counters before the shader's atomics.
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-        );
+        // The shader's atomics on the cleared counters (and the hierarchy's).
+        chain.touch(&[
+            (&self.counters, Access::ComputeReadWrite),
+            (&self.hier, Access::ComputeReadWrite),
+        ]);
         let ext = self.indirect.extent;
         self.bind(cmd, frame_set, 1, self.interpolate);
         cmd.push_constants(self.layout, bytemuck::bytes_of(&self.fallback_mode()));
@@ -816,67 +819,73 @@ impl Indirect {
     /// one-invocation shader computes from the list length on the GPU (zero groups when
     /// nothing failed); then the counters are copied for `fallback_stats`.
     pub fn record_fallback(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        // Within the pass: each step's writes (arguments, lists, block samples) before the
-        // next step reads them (as indirect arguments or in the shader).
-        let step = || {
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::DRAW_INDIRECT | vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::INDIRECT_COMMAND_READ
-                    | vk::AccessFlags::SHADER_READ
-                    | vk::AccessFlags::SHADER_WRITE,
-            )
+        // Every step reads and writes the fallback's working set (the list, counters,
+        // hierarchy, dispatch arguments and the indirect image) and the next reads what
+        // it wrote, some of it as indirect dispatch arguments.
+        let mut chain = Chain::new(cmd);
+        let working: [&dyn Tracked; 5] = [
+            &self.list,
+            &self.counters,
+            &self.hier,
+            &self.args,
+            &self.indirect,
+        ];
+        let mut step = |args_from: Option<&Buffer>| {
+            let mut uses: Vec<(&dyn Tracked, Access)> = working
+                .iter()
+                .map(|r| (*r, Access::ComputeReadWrite))
+                .collect();
+            if let Some(b) = args_from {
+                uses.insert(0, (b, Access::IndirectArgs));
+            }
+            chain.touch(&uses);
         };
-        let args = |stage: u32| {
+        let args = |step: &mut dyn FnMut(Option<&Buffer>), stage: u32| {
+            step(None);
             self.bind(cmd, frame_set, 1, self.args_pipe);
             cmd.push_constants(self.layout, bytemuck::bytes_of(&stage));
             cmd.dispatch(1, 1, 1);
-            step();
         };
         let at = |triple: u32| triple as u64 * 4;
         let mode = self.fallback_mode();
         if self.settings.fallback == Fallback::Hierarchical {
             for level in 0..2u32 {
-                args(1 + level);
+                args(&mut step, 1 + level);
                 let (blocks, resolve) = if level == 0 {
                     (shared::HA_BLOCKS0, shared::HA_RESOLVE0)
                 } else {
                     (shared::HA_BLOCKS1, shared::HA_RESOLVE1)
                 };
+                step(Some(&self.hier));
                 self.bind(cmd, frame_set, 1, self.block_gather);
                 cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
                 cmd.dispatch_indirect_at(&self.hier, at(blocks));
-                step();
+                step(Some(&self.hier));
                 self.bind(cmd, frame_set, 1, self.resolve);
                 cmd.push_constants(self.layout, bytemuck::bytes_of(&level));
                 cmd.dispatch_indirect_at(&self.hier, at(resolve));
-                step();
             }
-            args(3);
+            args(&mut step, 3);
+            step(Some(&self.hier));
             self.bind(cmd, frame_set, 1, self.fallback);
             cmd.push_constants(self.layout, bytemuck::bytes_of(&mode));
             cmd.dispatch_indirect_at(&self.hier, at(shared::HA_GATHER));
         } else {
-            args(0);
+            args(&mut step, 0);
+            step(Some(&self.args));
             self.bind(cmd, frame_set, 1, self.fallback);
             cmd.push_constants(self.layout, bytemuck::bytes_of(&mode));
             cmd.dispatch_indirect(&self.args);
         }
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::COMPUTE_SHADER,
-            vk::AccessFlags::SHADER_WRITE,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_READ,
-        );
+        // The counters for `fallback_stats`.
+        chain.touch(&[
+            (&self.counters, Access::TransferRead),
+            (&self.hier, Access::TransferRead),
+            (&self.counters_host, Access::TransferWrite),
+        ]);
         cmd.copy_buffer(&self.counters, &self.counters_host, 16);
         cmd.copy_buffer_region(&self.hier, 0, &self.counters_host, 16, 4 * 8);
-        cmd.memory_barrier(
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::HOST,
-            vk::AccessFlags::HOST_READ,
-        );
+        chain.touch(&[(&self.counters_host, Access::HostRead)]);
     }
 
     /// Fallback counters of the last completed frame.

@@ -13,7 +13,7 @@
 //! the faces are separate passes.)
 
 use super::{PassDecl, PassId, Res, Stage};
-use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
 use crate::gpu::{Shader, SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
@@ -172,9 +172,6 @@ impl Rsm {
                 images.push(img);
             }
         }
-        let stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS
-            | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
         let readers =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
         let render_pass = ctx.create_render_pass(&RenderPassDesc {
@@ -184,31 +181,11 @@ impl Rsm {
                 inputs: vec![],
                 depth: Some(0),
             }],
-            dependencies: vec![
-                // Previous frame's reads finish before we clear.
-                vk::SubpassDependency {
-                    src_subpass: vk::SUBPASS_EXTERNAL,
-                    dst_subpass: 0,
-                    src_stage_mask: readers,
-                    dst_stage_mask: stages,
-                    src_access_mask: vk::AccessFlags::empty(),
-                    dst_access_mask: vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
-                        | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-                        | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-                // Writes are visible to the shadow lookups and the indirect gathers.
-                vk::SubpassDependency {
-                    src_subpass: 0,
-                    dst_subpass: vk::SUBPASS_EXTERNAL,
-                    src_stage_mask: stages,
-                    dst_stage_mask: readers,
-                    src_access_mask: vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
-                        | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    dst_access_mask: vk::AccessFlags::SHADER_READ,
-                    dependency_flags: vk::DependencyFlags::empty(),
-                },
-            ],
+            // The shadow lookups and the indirect gathers, last frame's and this one's.
+            external: External {
+                readers_before: readers,
+                readers_after: (readers, vk::AccessFlags::SHADER_READ),
+            },
         })?;
         let extent = depth.extent;
         let mut layer_views = Vec::new();

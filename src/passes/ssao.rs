@@ -5,7 +5,9 @@
 use super::gbuffer::DeferredTargets;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Bind, Buffer, Cmd, ComputePipelineDesc, Context, Image, ImageDesc};
+use crate::gpu::{
+    Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc,
+};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -202,6 +204,8 @@ struct BlurStage {
     pipeline: usize,
     step: [i32; 2],
     groups: (u32, u32),
+    /// The images it reads and writes (for the barriers between the stages).
+    io: (vk::Image, vk::Image),
 }
 
 impl Ssao {
@@ -344,6 +348,7 @@ impl Ssao {
                 pipeline,
                 step,
                 groups,
+                io: (input.0.image, output.0.image),
             });
             let w = PassSet::new(&[&BLUR_DECL])
                 .read(
@@ -450,16 +455,13 @@ impl Ssao {
     /// The 4×4 blur from `ao_raw` into `ao`: one 2D pass, or rows into `ao_tmp` and then
     /// columns; at half resolution into `ao_half`, then the upsample into `ao`.
     pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        for (i, st) in self.stages.iter().enumerate() {
-            if i > 0 {
-                // Within the pass: the previous dispatch's writes before this one reads them.
-                cmd.memory_barrier(
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::AccessFlags::SHADER_WRITE,
-                    vk::PipelineStageFlags::COMPUTE_SHADER,
-                    vk::AccessFlags::SHADER_READ,
-                );
-            }
+        // Each stage reads what the one before it wrote.
+        let mut chain = Chain::new(cmd);
+        for st in &self.stages {
+            chain.touch(&[
+                (&st.io.0, Access::ComputeRead),
+                (&st.io.1, Access::ComputeWrite),
+            ]);
             cmd.bind_compute(self.pipelines[st.pipeline]);
             cmd.bind_sets(
                 vk::PipelineBindPoint::COMPUTE,

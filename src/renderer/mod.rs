@@ -17,7 +17,8 @@ pub use plan::*;
 pub use settings::*;
 pub use uniforms::*;
 
-use crate::gpu::{Bind, Buffer, Cmd, Context, DescriptorBinding, GpuTimer, PassTiming, VkResult};
+use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
+use crate::gpu::{PassTiming, VkResult};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -717,14 +718,12 @@ impl Renderer {
         }
         if readback {
             barrier(&[&READBACK_DECL], sync);
+            let mut chain = Chain::new(cmd);
+            let (hdr, ldr): (&Buffer, &Buffer) = (readback_hdr, readback_ldr);
+            chain.touch(&[(hdr, Access::TransferWrite), (ldr, Access::TransferWrite)]);
             cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
             cmd.copy_image_to_buffer(&composite.ldr, readback_ldr);
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::HOST,
-                vk::AccessFlags::HOST_READ,
-            );
+            chain.touch(&[(hdr, Access::HostRead), (ldr, Access::HostRead)]);
         }
         self.last_plan = plan;
         if temporal_runs {
