@@ -24,22 +24,7 @@ pub mod rsm;
 pub mod ssao;
 pub mod temporal;
 
-pub use crate::renderer::frame_plan::{PassId, Res, Stage};
-
-/// A pass as the frame sees it: a name, the kind of work it records (which decides the
-/// pipeline stages of its accesses) and the named resources it reads and writes. The
-/// frame plan (`frame_plan`) prunes passes and places barriers from these declarations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PassDecl {
-    /// Which recorder records it (the renderer dispatches on this, never on the name).
-    pub id: PassId,
-    /// Its name in timings, plans and logs (the light pass is `rsm`, or `shadow_map` when
-    /// it renders depth only).
-    pub name: &'static str,
-    pub stage: Stage,
-    pub reads: &'static [Res],
-    pub writes: &'static [Res],
-}
+pub use crate::renderer::frame_plan::{PassDecl, PassId, Res, Stage};
 
 /// A pass's descriptor set, written from what each binding is: a frame resource the
 /// passes read or write (`read` / `write`, by its `Res`), data private to the pass

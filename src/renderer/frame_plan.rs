@@ -1,7 +1,7 @@
 //! The frame plan (after kajiya's render graph, much smaller): every pass declares its
-//! name, its kind of work and the named resources it reads and writes
-//! (`passes::PassDecl`). From the scene, the settings and what the previous frames left
-//! behind, the plan decides for each pass whether it is
+//! name, its kind of work and the resources it reads and writes (`PassDecl`, with typed
+//! `Res` names). From the scene, the settings and what the previous frames left behind,
+//! the plan decides for each pass whether it is
 //! - **run**: recorded between its timestamps;
 //! - **skipped**, with the reason: nobody consumes its outputs (AO off, indirect off, a
 //!   view that shows another buffer), or its work is empty (the light's frusta contain no
@@ -16,10 +16,10 @@
 //! across frames, so last frame's readers are waited for too, and a cached resource needs
 //! no barrier at all. Barriers are global memory barriers (no layout changes): compute
 //! targets live in GENERAL, and render-pass attachments change layout in their render
-//! pass, whose subpass dependencies Vulkan requires there (`passes::rsm`, `gbuffer`,
-//! `composite`).
+//! pass, whose subpass dependencies are derived from its subpasses
+//! (`gpu::RenderPassDesc::dependencies`). Inside a pass, `gpu::Chain` derives the
+//! barriers between its commands.
 
-use crate::passes::PassDecl;
 use ash::vk;
 use std::collections::HashMap;
 
@@ -117,6 +117,22 @@ impl Res {
             Res::CheckCounts => "check_counts",
         }
     }
+}
+
+/// A pass as the frame sees it: a name, the kind of work it records (which decides the
+/// pipeline stages of its accesses) and the named resources it reads and writes. The
+/// frame plan prunes passes and places barriers from these declarations; each pass's
+/// descriptor sets are checked against them (`passes::PassSet`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PassDecl {
+    /// Which recorder records it (the renderer dispatches on this, never on the name).
+    pub id: PassId,
+    /// Its name in timings, plans and logs (the light pass is `rsm`, or `shadow_map` when
+    /// it renders depth only).
+    pub name: &'static str,
+    pub stage: Stage,
+    pub reads: &'static [Res],
+    pub writes: &'static [Res],
 }
 
 /// The passes a frame can record (one recorder each; several declarations may share one,
