@@ -1,4 +1,5 @@
-//! Images and timing reports: sRGB PNG, linear EXR, the per-pass timing table and the
+//! Image I/O and timing reports: sRGB PNG, linear EXR, grey AO images and masks (read
+//! and written here only), the per-pass timing table and the
 //! stats JSON (docs/stats-format.md); the display transform (exposure, tone mapping);
 //! output paths checked before any work and written atomically; stdout that tolerates a
 //! closed pipe.
@@ -291,6 +292,59 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<(
         image::ImageFormat::OpenExr,
         "EXR",
     )
+}
+
+/// Read a mask image of `width × height` (any format the `image` crate reads: PNG, EXR…):
+/// a pixel is inside when its red channel, as stored (8-bit value / 255, not linearized;
+/// float value for EXR), is > 0.5. A size mismatch is an error.
+pub fn read_mask(path: &Path, width: u32, height: u32) -> Result<Vec<bool>> {
+    let img = image::open(path).with_context(|| format!("cannot read mask {}", path.display()))?;
+    if (img.width(), img.height()) != (width, height) {
+        bail!(
+            "mask {} is {}x{}, the images are {width}x{height}",
+            path.display(),
+            img.width(),
+            img.height()
+        );
+    }
+    let rgb = img.into_rgb32f();
+    Ok(rgb.pixels().map(|p| p.0[0] > 0.5).collect())
+}
+
+/// Write a grey AO image, one value per pixel (row-major, top row first). `.exr` (any case)
+/// → linear float EXR with R = G = B = AO. Anything else → 8-bit greyscale PNG with the AO
+/// value encoded LINEARLY as round(clamp(AO, 0, 1)·255), not sRGB: AO is a multiplicative
+/// factor, not a colour. (Reading such a PNG back with `read_image_channels` applies the
+/// sRGB decode; compare AO images as EXR to avoid that.)
+pub fn write_ao_images(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<()> {
+    let n = width as usize * height as usize;
+    if ao.len() != n {
+        bail!(
+            "AO buffer has {} values, {width}x{height} needs {n}",
+            ao.len()
+        );
+    }
+    let is_exr = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    if is_exr {
+        let rgba: Vec<f32> = ao.iter().flat_map(|&v| [v, v, v, 1.0]).collect();
+        write_exr(path, width, height, &rgba)
+    } else {
+        let grey: Vec<u8> = ao
+            .iter()
+            .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
+            .collect();
+        save_atomic(
+            path,
+            &grey,
+            width,
+            height,
+            image::ExtendedColorType::L8,
+            image::ImageFormat::Png,
+            "PNG",
+        )
+    }
 }
 
 /// Read a linear EXR (or an sRGB PNG, decoded to linear) as RGB f32.

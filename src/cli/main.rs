@@ -224,10 +224,10 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     let t0 = std::time::Instant::now();
     let ao = bounce::eval::reference::ao::reference_ao(&scene, r.width, r.height, &params, true);
     eprintln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
-    bounce::eval::compare::write_ao_images(&a.out.out, r.width, r.height, &ao)?;
+    bounce::output::write_ao_images(&a.out.out, r.width, r.height, &ao)?;
     eprintln!("wrote {}", a.out.out.display());
     if let Some(exr) = &a.out.exr {
-        bounce::eval::compare::write_ao_images(exr, r.width, r.height, &ao)?;
+        bounce::output::write_ao_images(exr, r.width, r.height, &ao)?;
         eprintln!("wrote {}", exr.display());
     }
     Ok(())
@@ -408,7 +408,7 @@ fn compare(a: CompareArgs) -> Result<()> {
         );
     }
     let mask = match &a.mask {
-        Some(m) => Some(bounce::eval::compare::read_mask(m, wa, ha)?),
+        Some(m) => Some(bounce::output::read_mask(m, wa, ha)?),
         None => None,
     };
     let e = bounce::eval::compare::compare(&va, &vb, ca, mask.as_deref())

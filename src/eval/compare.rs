@@ -4,7 +4,7 @@
 //! Conventions: images are per-pixel values, row-major, `channels` (1 or 3) interleaved
 //! values per pixel. `a` is the image under test, `b` the reference. All sums are in f64.
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::Result;
 use std::fmt;
 use std::path::Path;
 
@@ -144,55 +144,10 @@ pub fn read_image_channels(path: &Path) -> Result<(u32, u32, usize, Vec<f32>)> {
     Ok((w, h, 3, rgb))
 }
 
-/// Read a mask image of `width × height` (any format the `image` crate reads: PNG, EXR…):
-/// a pixel is inside when its red channel, as stored (8-bit value / 255, not linearized;
-/// float value for EXR), is > 0.5. A size mismatch is an error.
-pub fn read_mask(path: &Path, width: u32, height: u32) -> Result<Vec<bool>> {
-    let img = image::open(path).with_context(|| format!("cannot read mask {}", path.display()))?;
-    if (img.width(), img.height()) != (width, height) {
-        bail!(
-            "mask {} is {}x{}, the images are {width}x{height}",
-            path.display(),
-            img.width(),
-            img.height()
-        );
-    }
-    let rgb = img.into_rgb32f();
-    Ok(rgb.pixels().map(|p| p.0[0] > 0.5).collect())
-}
-
-/// Write a grey AO image, one value per pixel (row-major, top row first). `.exr` (any case)
-/// → linear float EXR with R = G = B = AO. Anything else → 8-bit greyscale PNG with the AO
-/// value encoded LINEARLY as round(clamp(AO, 0, 1)·255), not sRGB: AO is a multiplicative
-/// factor, not a colour. (Reading such a PNG back with `read_image_channels` applies the
-/// sRGB decode; compare AO images as EXR to avoid that.)
-pub fn write_ao_images(path: &Path, width: u32, height: u32, ao: &[f32]) -> Result<()> {
-    let n = width as usize * height as usize;
-    if ao.len() != n {
-        bail!(
-            "AO buffer has {} values, {width}x{height} needs {n}",
-            ao.len()
-        );
-    }
-    let is_exr = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    if is_exr {
-        let rgba: Vec<f32> = ao.iter().flat_map(|&v| [v, v, v, 1.0]).collect();
-        crate::output::write_exr(path, width, height, &rgba)
-    } else {
-        let grey: Vec<u8> = ao
-            .iter()
-            .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
-            .collect();
-        image::save_buffer(path, &grey, width, height, image::ExtendedColorType::L8)
-            .with_context(|| format!("cannot write PNG {}", path.display()))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::{read_mask, write_ao_images};
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-9 * (1.0 + b.abs())
