@@ -138,7 +138,7 @@ pub fn render_path(
     let culling = renderer.last_culling().to_vec();
     // While the renderer's targets are live (the stats' memory report).
     let memory = ctx.memory_report();
-    renderer.destroy(ctx);
+    drop(renderer);
     let images = images?;
     let fallback = fallback?;
     let mut stats = summarize(ctx, scene, settings, &all, &plan, &culling);
@@ -288,7 +288,7 @@ pub fn indirect_pair(
         .and_then(|_| renderer.read_images())
         .and_then(|img| Ok((img, renderer.exact_indirect(ctx, tile, progress)?)))
         .and_then(|(img, exact)| Ok((img, exact, renderer.footprint_grazing_count()?)));
-    renderer.destroy(ctx);
+    drop(renderer);
     let (img, exact, footprint_grazing) = r?;
     let mask = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
     Ok(IndirectPair {

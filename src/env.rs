@@ -28,6 +28,10 @@ pub const VALUES: &[(&str, &str)] = &[
         "fault injection: every image/buffer allocation after the first N fails as out of memory",
     ),
     (
+        "BOUNCE_FAIL_OBJECT_AFTER",
+        "fault injection: every sampler/layout/pool/pipeline/render pass/framebuffer/view/query pool after the first N fails",
+    ),
+    (
         "BOUNCE_REQUIRE_ASSETS",
         "tests only: a missing ../shared/assets or X server fails a test instead of skipping it",
     ),
@@ -111,6 +115,7 @@ mod tests {
             "BOUNCE_CHECK_FINITE",
             "BOUNCE_FENCE_TIMEOUT_S",
             "BOUNCE_FAIL_ALLOC_AFTER",
+            "BOUNCE_FAIL_OBJECT_AFTER",
             "BOUNCE_REQUIRE_ASSETS",
         ] {
             assert!(known.contains(&name), "{name}");

@@ -112,7 +112,7 @@ fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
     let mut r = Renderer::new(&ctx, scene, settings.clone()).unwrap();
     r.render_frame(&ctx, true).unwrap();
     let total = ctx.allocation_report().1 - before;
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
     assert!(total > 20, "only {total} allocations");
     // Fail the N-th for every N up to there (scene upload, light pass, G-buffer, SSAO,
@@ -138,6 +138,82 @@ fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
         }
         finish(ctx);
     }
+}
+
+#[test]
+fn object_creation_failures_at_every_stage_are_clean_errors_without_leaks() {
+    // Between the allocations: a sampler, layout, pool, pipeline, render pass,
+    // framebuffer, layer view or query pool failing half-way through a constructor. Every
+    // owner made before it is dropped on the error path (`gpu::retire`): nothing leaks,
+    // nothing is reported by validation. Point light + every optional pass, so that the
+    // cube faces' views and framebuffers and the optional constructors are crossed too.
+    let _g = device_lock();
+    let mut scene = Scene::default_scene();
+    scene.lights[0].kind = bounce::scene::LightKind::Point;
+    let mut s = small();
+    s.indirect.flux_samples = 16;
+    s.indirect.accumulate = 4;
+    let ctx = context();
+    let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    r.render_frame(&ctx, true).unwrap();
+    let total = ctx.small_objects_made();
+    drop(r);
+    finish(ctx);
+    assert!(total > 40, "only {total} objects");
+    for n in 0..=total + 2 {
+        let ctx = context_with(ContextOptions {
+            fail_object_after: Some(n),
+            ..Default::default()
+        });
+        match render(&ctx, &scene, &s, 1) {
+            Err(e) => {
+                let msg = format!("{e:#}");
+                assert!(
+                    msg.contains("failed (injected by BOUNCE_FAIL_OBJECT_AFTER=")
+                        && msg.contains(&format!("={n})")),
+                    "N = {n}: {msg}"
+                );
+            }
+            Ok(_) => assert!(n >= total, "N = {n} succeeded"),
+        }
+        finish(ctx);
+    }
+}
+
+#[test]
+fn an_owner_dropped_while_its_commands_are_recorded_outlives_the_submission() {
+    // The deletion queue's contract (`gpu::retire`): a buffer dropped after a command
+    // using it was recorded, but before the submission, is destroyed only once that
+    // submission completed. The allocation after the drop collects the queue: had the
+    // buffer been tagged with the last *completed* submission, it would be destroyed there,
+    // and the submission would reference a destroyed buffer (a validation error).
+    let _g = device_lock();
+    let ctx = context();
+    let make = |name| {
+        ctx.create_buffer(
+            name,
+            256,
+            ash::vk::BufferUsageFlags::TRANSFER_DST,
+            gpu_allocator::MemoryLocation::GpuOnly,
+        )
+    };
+    ctx.record_and_submit(|cmd| {
+        let b = make("dropped while recording")?;
+        cmd.fill_buffer(&b, 7);
+        drop(b);
+        let c = make("made after the drop")?;
+        assert_eq!(
+            ctx.retired_pending(),
+            1,
+            "the dropped buffer must still wait"
+        );
+        cmd.fill_buffer(&c, 9);
+        Ok(())
+    })
+    .unwrap();
+    // The submission completed: both were destroyed after its fence wait.
+    assert_eq!(ctx.retired_pending(), 0);
+    finish(ctx);
 }
 
 #[test]

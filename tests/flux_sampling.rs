@@ -52,7 +52,7 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
     let e = bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
         .unwrap()
         .rel_rmse;
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
     e
 }
@@ -136,7 +136,7 @@ fn outside_flux_samples_leave_a_disc_that_covers_everything_alone() {
         let mut r = Renderer::new(&ctx, &scene, s).unwrap();
         r.render_frame(&ctx, true).unwrap();
         images.push(r.read_images().unwrap().hdr);
-        r.destroy(&ctx);
+        drop(r);
     }
     assert!(
         images[0] == images[1],
@@ -189,7 +189,7 @@ fn the_draw_is_cached_with_the_rsm_and_redrawn_when_accumulating() {
     let b = frame(&mut r);
     assert!(matches!(flux_status(&r), PassStatus::Cached(_)));
     assert!(a == b, "a cached draw changed the image");
-    r.destroy(&ctx);
+    drop(r);
     // --accumulate: every frame draws a shifted set (and turns the pattern).
     s.indirect.accumulate = 4;
     let mut r = Renderer::new(&ctx, &scene, s).unwrap();
@@ -198,7 +198,7 @@ fn the_draw_is_cached_with_the_rsm_and_redrawn_when_accumulating() {
     let b2 = frame(&mut r);
     assert_eq!(flux_status(&r), PassStatus::Run);
     assert!(b2 != a2);
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 
@@ -224,7 +224,7 @@ fn a_light_without_flux_gives_finite_zeros() {
         rgb(&img).iter().all(|&v| v == 0.0),
         "irradiance without flux"
     );
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 
@@ -253,7 +253,7 @@ fn bad_flux_settings_are_refused() {
         change(&mut s);
         let e = match Renderer::new(&ctx, &scene, s) {
             Ok(r) => {
-                r.destroy(&ctx);
+                drop(r);
                 panic!("accepted; wanted {want:?}")
             }
             Err(e) => e.to_string(),

@@ -69,7 +69,7 @@ fn fresh(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> FrameImages
 fn allocations(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> Vec<String> {
     let r = Renderer::new(ctx, scene, s.clone()).unwrap();
     let names = ctx.allocation_names();
-    r.destroy(ctx);
+    drop(r);
     names
 }
 
@@ -238,7 +238,7 @@ fn camera_motion_reuses_the_rsm_and_matches_a_full_render() {
     let t = r.timings(&ctx).unwrap();
     assert!(matches!(status(&r, "rsm"), PassStatus::Cached(_)));
     assert!(!t.iter().any(|p| p.name == "rsm"), "{t:?}");
-    r.destroy(&ctx);
+    drop(r);
     let reference = fresh(
         &ctx,
         &scene,
@@ -303,7 +303,7 @@ fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
     assert_same(&img, &fresh(&ctx, &scene, &s), "moved box");
     frame(&ctx, &mut r);
     assert!(matches!(status(&r, "rsm"), PassStatus::Cached(_)));
-    r.destroy(&ctx);
+    drop(r);
     // The RSM size is fixed per renderer: a new size is a new renderer, whose first
     // frame renders the RSM.
     let mut r = Renderer::new(
@@ -317,7 +317,7 @@ fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
     .unwrap();
     frame(&ctx, &mut r);
     assert_eq!(status(&r, "rsm"), &PassStatus::Run);
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 
@@ -434,7 +434,7 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
         &PassStatus::Skipped("the light's frusta contain no geometry")
     );
     assert_same(&img, &all, "light away again");
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 
@@ -460,7 +460,7 @@ fn skipping_background_pixels_changes_nothing() {
         let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
         frame(&ctx, &mut r);
         let n = r.fallback_stats().unwrap().background_worked;
-        r.destroy(&ctx);
+        drop(r);
         n
     };
     let (on, off) = (worked(&s), worked(&work_settings));

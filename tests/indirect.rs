@@ -372,7 +372,7 @@ fn fallback_fraction_and_skipped_fallback() {
     let mut r = bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Gather)).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let fb = r.fallback_stats().unwrap();
-    r.destroy(&ctx);
+    drop(r);
     eprintln!("default scene fallback (gather): {fb:?}");
     assert!(fb.fraction < 0.10 && fb.pixels > 0, "{fb:?}");
     assert_eq!(
@@ -387,7 +387,7 @@ fn fallback_fraction_and_skipped_fallback() {
         bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Hierarchical)).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let h = r.fallback_stats().unwrap();
-    r.destroy(&ctx);
+    drop(r);
     eprintln!("default scene fallback (hierarchical): {h:?}");
     assert_eq!(h.pixels, fb.pixels, "the 1/8 interpolation is the same");
     let gathers = h.block_gathers[0] + h.block_gathers[1] + h.full_gathers;
@@ -406,7 +406,7 @@ fn fallback_fraction_and_skipped_fallback() {
     let mut r = bounce::renderer::Renderer::new(&ctx, &wall, settings(256, 256, 256)).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let fb = r.fallback_stats().unwrap();
-    r.destroy(&ctx);
+    drop(r);
     eprintln!("wall view fallback: {fb:?}");
     assert_eq!((fb.pixels, fb.invocations), (0, 0));
     finish(ctx);

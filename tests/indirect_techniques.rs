@@ -227,7 +227,7 @@ fn the_plane_test_lowers_the_indirect_error_and_creases_still_fall_back() {
     let mut r = bounce::renderer::Renderer::new(&ctx, &Scene::default_scene(), plane).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let fb = r.fallback_stats().unwrap();
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
     eprintln!("plane test fallback: {fb:?}");
     // Measured 18.8 % of the pixels at 128² (16×16 low-res samples: every crease is a

@@ -164,7 +164,7 @@ fn absurd_sizes_are_rejected_with_the_limit() {
     for (w, h) in [(0, 64), (64, 0), (max + 1, 64)] {
         let err = match Renderer::new(&ctx, &scene, settings(w, h)) {
             Ok(r) => {
-                r.destroy(&ctx);
+                drop(r);
                 panic!("{w}x{h} accepted");
             }
             Err(e) => e.to_string(),

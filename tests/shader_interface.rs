@@ -17,15 +17,18 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     let _g = device_lock();
     let ctx = context();
     let blur = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
-    let layout = ctx.create_set_layout_for(&blur, 1).unwrap();
-    let frame = ctx
-        .create_set_layout(&[DescriptorBinding {
+    // Owned by the bag, destroyed when it is dropped (and the context collects).
+    let mut o = ctx.objects();
+    let layout = o.keep(ctx.create_set_layout_for(&blur, 1).unwrap());
+    let frame = o.keep(
+        ctx.create_set_layout(&[DescriptorBinding {
             binding: shared::BINDING_FRAME_UBO,
             ty: vk::DescriptorType::UNIFORM_BUFFER,
             stages: vk::ShaderStageFlags::COMPUTE,
         }])
-        .unwrap();
-    let pool = ctx.create_descriptor_pool(1).unwrap();
+        .unwrap(),
+    );
+    let pool = o.keep(ctx.create_descriptor_pool(1).unwrap());
     let set = ctx.allocate_set(pool, layout).unwrap();
     let img = ctx
         .create_image(&bounce::gpu::ImageDesc {
@@ -36,7 +39,7 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
             usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::SAMPLED,
         })
         .unwrap();
-    let sampler = ctx.create_sampler(false, false, false).unwrap();
+    let sampler = o.keep(ctx.create_sampler(false, false, false).unwrap());
     // The blur's four bindings minus its output: refused, nothing written.
     let partial = [
         (shared::BINDING_BLUR_IN, Bind::SampledGeneral(&img, sampler)),
@@ -133,14 +136,8 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
         .write(shared::BINDING_BLUR_OUT, Res::Ao, Bind::Storage(&img))
         .commit(&ctx, layout, set)
         .unwrap();
-    let pl = ctx
-        .create_pipeline_layout(&blur, &[frame, layout], 24)
-        .unwrap();
-    ctx.destroy_pipeline_layout(pl);
-    ctx.destroy_sampler(sampler);
-    ctx.destroy_image(img);
-    ctx.destroy_descriptor_pool(pool);
-    ctx.destroy_set_layout(layout);
-    ctx.destroy_set_layout(frame);
+    let pl = ctx.create_pipeline_layout(&blur, &[frame, layout], 24);
+    drop(pl.unwrap());
+    drop((o, img));
     finish(ctx);
 }

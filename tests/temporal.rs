@@ -59,8 +59,8 @@ fn frame_one_is_the_unaccumulated_image() {
     // The second frame differs (a turned pattern, averaged in); the plain one does not.
     let (a2, b2) = (frame(&ctx, &mut off), frame(&ctx, &mut on));
     assert!(a2 == a && b2 != b);
-    off.destroy(&ctx);
-    on.destroy(&ctx);
+    drop(off);
+    drop(on);
     finish(ctx);
 }
 
@@ -82,7 +82,7 @@ fn a_static_camera_converges_towards_the_exact_model() {
     // Measured here: 0.230, 0.163, 0.147 (96², RSM 128, 200 samples).
     assert!(e4 < 0.85 * e1 && e16 < e4, "{errors:?}");
     assert!(e16 < 0.75 * e1, "{errors:?}");
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 
@@ -99,7 +99,7 @@ fn orbit_error(ctx: &bounce::gpu::Context, accumulate: u32, deg: f32, frames: u3
         img = frame(ctx, &mut r);
     }
     let e = error_vs_exact(ctx, &r, &img);
-    r.destroy(ctx);
+    drop(r);
     e
 }
 
@@ -156,7 +156,7 @@ fn flicker(ctx: &bounce::gpu::Context, accumulate: u32, step: f32, frames: u32) 
         }
         prev = Some(img);
     }
-    r.destroy(ctx);
+    drop(r);
     sum / (frames - 1) as f64
 }
 

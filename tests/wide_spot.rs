@@ -152,14 +152,14 @@ fn faces_outside_the_cone_are_not_rendered() {
     assert_eq!(skipped.len(), 1, "{:?}", r.last_culling());
     assert_eq!(skipped[0].view, "light face 2 (outside the cone)");
     assert_eq!(skipped[0].drawn_triangles, 0);
-    r.destroy(&ctx);
+    drop(r);
     // Single: one map, no cube.
     s.wide_spot = WideSpot::Single;
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     r.render_frame(&ctx, false).unwrap();
     assert_eq!(r.light_faces(), (1, 1));
     assert_eq!(r.light_layers_rendered(), 1);
-    r.destroy(&ctx);
+    drop(r);
     finish(ctx);
 }
 

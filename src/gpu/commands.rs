@@ -58,7 +58,8 @@ impl Cmd<'_> {
         unsafe { self.device.reset_fences(&[fence]) }.check("vkResetFences")?;
         let cbs = [self.cb];
         let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
-        // SAFETY: the command buffer is executable; the fence is unsignalled.
+        // SAFETY: the command buffer is executable; the fence is unsignalled. (Part of
+        // `record_and_submit`'s submission: its serial, reserved there, covers this one.)
         unsafe { self.device.queue_submit(ctx.queue, &submit, fence) }.check("vkQueueSubmit")?;
         ctx.wait_fences(&[fence], "a serialized pass")?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -467,6 +468,9 @@ impl Context {
                 (cb, fence)
             }
         };
+        // Reserved before recording: an owner dropped while this command buffer is recorded
+        // is retired with this serial, so it lives until this submission completed.
+        let serial = self.next_submission();
         let result = (|| {
             let begin = vk::CommandBufferBeginInfo::default()
                 .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
@@ -490,6 +494,7 @@ impl Context {
             unsafe { self.device.queue_submit(self.queue, &submit, fence) }
                 .check("vkQueueSubmit")?;
             self.wait_fences(&[fence], "a submission")?;
+            self.completed(serial);
             Ok(r)
         })();
         let mut slot = self.submit_slot.lock().unwrap_or_else(|p| p.into_inner());
@@ -529,19 +534,11 @@ impl Context {
         self.upload_image(image, data)
     }
 
-    /// Copy `data` into every layer of a fresh image and leave it in SHADER_READ_ONLY
-    /// (destroys the image on failure).
+    /// Copy `data` into every layer of a fresh image and leave it in SHADER_READ_ONLY.
     fn upload_image(&self, image: Image, data: &[u8]) -> VkResult<Image> {
         let staging =
-            self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC);
-        let staging = match staging {
-            Ok(s) => s,
-            Err(e) => {
-                self.destroy_image(image);
-                return Err(e);
-            }
-        };
-        let r = self.record_and_submit(|cmd| {
+            self.create_buffer_with_data("staging", data, vk::BufferUsageFlags::TRANSFER_SRC)?;
+        self.record_and_submit(|cmd| {
             cmd.image_barrier(
                 &image,
                 vk::ImageLayout::UNDEFINED,
@@ -562,15 +559,8 @@ impl Context {
                 vk::AccessFlags::SHADER_READ,
             );
             Ok(())
-        });
-        self.destroy_buffer(staging);
-        match r {
-            Ok(()) => Ok(image),
-            Err(e) => {
-                self.destroy_image(image);
-                Err(e)
-            }
-        }
+        })?;
+        Ok(image)
     }
 
     /// Move fresh colour images into GENERAL layout (where compute passes keep their

@@ -23,6 +23,11 @@ pub struct ContextOptions {
     /// Fault injection (`BOUNCE_FAIL_ALLOC_AFTER=N`): the first N image/buffer memory
     /// allocations succeed, every later one fails as if the device were out of memory.
     pub fail_alloc_after: Option<u64>,
+    /// Fault injection (`BOUNCE_FAIL_OBJECT_AFTER=N`): the first N small objects (samplers,
+    /// layouts, pools, pipelines, render passes, framebuffers, layer views, query pools)
+    /// are created, every later one fails right after creation (it is retired again), so
+    /// constructors are seen failing between allocations too.
+    pub fail_object_after: Option<u64>,
     /// How long a fence wait may take before it is an error (`BOUNCE_FENCE_TIMEOUT_S`;
     /// `None`: `DEFAULT_FENCE_TIMEOUT`).
     pub fence_timeout: Option<Duration>,
@@ -55,6 +60,13 @@ impl ContextOptions {
             o.fail_alloc_after = Some(v.trim().parse().map_err(|_| {
                 VkError::Unsupported(format!(
                     "BOUNCE_FAIL_ALLOC_AFTER = {v:?} is not a count of allocations"
+                ))
+            })?);
+        }
+        if let Ok(v) = std::env::var("BOUNCE_FAIL_OBJECT_AFTER") {
+            o.fail_object_after = Some(v.trim().parse().map_err(|_| {
+                VkError::Unsupported(format!(
+                    "BOUNCE_FAIL_OBJECT_AFTER = {v:?} is not a count of objects"
                 ))
             })?);
         }
@@ -102,6 +114,7 @@ struct MessageCounts {
 pub(super) struct ObjectCounts {
     pub(super) live: AtomicI64,
     pub(super) allocations_made: AtomicU64,
+    pub(super) objects_made: AtomicU64,
 }
 
 /// A handle on the validation counters that outlives the `Context`: messages the layer
@@ -137,7 +150,10 @@ pub struct Context {
     pub(super) set_layouts:
         Mutex<std::collections::HashMap<vk::DescriptorSetLayout, Vec<super::DescriptorBinding>>>,
     pub(super) fail_alloc_after: Option<u64>,
+    pub(super) fail_object_after: Option<u64>,
     pub(super) fence_timeout: Duration,
+    /// The deletion queue every owner retires into (`gpu::retire`).
+    pub(super) bin: super::retire::Bin,
     report_on_drop: bool,
     pub info: DeviceInfo,
 }
@@ -376,7 +392,9 @@ impl Context {
             objects: ObjectCounts::default(),
             set_layouts: Mutex::default(),
             fail_alloc_after: opts.fail_alloc_after,
+            fail_object_after: opts.fail_object_after,
             fence_timeout: opts.fence_timeout.unwrap_or(DEFAULT_FENCE_TIMEOUT),
+            bin: super::retire::Bin(Default::default()),
             report_on_drop: opts.report_on_drop,
             info,
         })
@@ -398,8 +416,8 @@ impl Context {
 
     /// Vulkan objects created through this API and not yet destroyed (images and their
     /// views, buffers, samplers, render passes, framebuffers, layouts, pools, pipelines,
-    /// query pools; not the presenter's swapchain objects). Zero once every owner tore
-    /// down.
+    /// query pools; not the presenter's swapchain objects), retired ones waiting for the
+    /// GPU included. Zero once every owner was dropped and `wait_idle` ran.
     pub fn live_object_count(&self) -> i64 {
         self.objects.live.load(Ordering::SeqCst)
     }
@@ -441,6 +459,21 @@ impl Context {
                 n,
                 name: name.to_string(),
             }),
+            _ => Ok(()),
+        }
+    }
+
+    /// Small objects (see `ContextOptions::fail_object_after`) created so far.
+    pub fn small_objects_made(&self) -> u64 {
+        self.objects.objects_made.load(Ordering::SeqCst)
+    }
+
+    /// The fault-injection hook after every small object's creation: an error once
+    /// `BOUNCE_FAIL_OBJECT_AFTER` objects were made.
+    pub(super) fn injected_object_failure(&self, what: &'static str) -> VkResult<()> {
+        let made = self.objects.objects_made.fetch_add(1, Ordering::SeqCst);
+        match self.fail_object_after {
+            Some(n) if made >= n => Err(VkError::InjectedObjectFailure { n, what }),
             _ => Ok(()),
         }
     }
@@ -494,7 +527,7 @@ impl Context {
             cmd.fill_buffer(&b, 2);
             Ok(())
         });
-        self.destroy_buffer(b);
+        drop(b);
         r
     }
 
@@ -506,10 +539,12 @@ impl Context {
         &self.device
     }
 
-    /// Wait until the device is idle (before destroying resources in use).
+    /// Wait until the device is idle; then every retired object is destroyed.
     pub fn wait_idle(&self) -> VkResult<()> {
         // SAFETY: valid device; no queue is used from another thread.
-        unsafe { self.device.device_wait_idle() }.check("vkDeviceWaitIdle")
+        unsafe { self.device.device_wait_idle() }.check("vkDeviceWaitIdle")?;
+        self.all_completed();
+        Ok(())
     }
 
     /// gpu-allocator's current totals: (allocated bytes, number of allocations).
@@ -638,12 +673,15 @@ pub(super) fn pick_device(
 
 impl Drop for Context {
     fn drop(&mut self) {
-        // SAFETY: the owner destroyed every resource made from this context before dropping
-        // it; wait for the GPU, then destroy in reverse creation order. The allocator must go
-        // before the device (gpu-allocator frees its memory blocks in Drop).
+        // SAFETY: owners are dropped before the context (their objects wait in the deletion
+        // queue, destroyed here once the device is idle); then destroy in reverse creation
+        // order. The allocator must go before the device (gpu-allocator frees its memory
+        // blocks in Drop).
         let validated = self.debug.is_some();
+        // SAFETY: valid device.
+        let _ = unsafe { self.device.device_wait_idle() };
+        self.close_bin();
         unsafe {
-            let _ = self.device.device_wait_idle();
             if let Some((cb, fence)) = self
                 .submit_slot
                 .get_mut()

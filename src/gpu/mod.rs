@@ -12,6 +12,7 @@ mod devices;
 mod memory;
 mod pipeline;
 mod resources;
+mod retire;
 mod shader;
 mod swapchain;
 mod timing;
@@ -24,9 +25,10 @@ pub use devices::{list_devices, DeviceListing};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, External, GraphicsPipelineDesc,
-    PassObjects, RenderPassDesc, SubpassDesc, VertexLayout,
+    RenderPassDesc, SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
+pub use retire::{Handle, Objects, Owned};
 pub use shader::{Bind, Descriptor, Shader};
 pub use swapchain::{
     pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
@@ -58,6 +60,9 @@ pub enum VkError {
     /// `BOUNCE_FAIL_ALLOC_AFTER=N` (fault injection): allocation N + 1 failed.
     #[error("memory allocation failed: out of device memory for {name} (injected by BOUNCE_FAIL_ALLOC_AFTER={n})")]
     InjectedAllocFailure { n: u64, name: String },
+    /// `BOUNCE_FAIL_OBJECT_AFTER=N` (fault injection): small object N + 1 failed.
+    #[error("creating a {what} failed (injected by BOUNCE_FAIL_OBJECT_AFTER={n})")]
+    InjectedObjectFailure { n: u64, what: &'static str },
     /// A fence wait ran past `BOUNCE_FENCE_TIMEOUT_S` (or the device was lost).
     #[error("{0}")]
     Gpu(String),

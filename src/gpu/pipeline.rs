@@ -1,6 +1,7 @@
 //! Render passes, framebuffers, samplers, descriptor sets and pipelines from small
 //! declarative descriptions.
 
+use super::retire::{Handle, Owned};
 use super::shader::{check_pipeline_layout, check_writes, set_bindings};
 use super::{Bind, Check, Context, Shader, VkError, VkResult};
 use ash::vk;
@@ -149,62 +150,6 @@ pub struct DescriptorBinding {
     pub stages: vk::ShaderStageFlags,
 }
 
-/// The Vulkan objects a compute pass owns besides its images and buffers. A constructor
-/// starts from `default()` (null handles) and fills them one by one; `destroy` skips
-/// null handles, so a constructor that fails part-way frees exactly what it made.
-#[derive(Default)]
-pub struct PassObjects {
-    pub sampler: vk::Sampler,
-    pub set_layout: vk::DescriptorSetLayout,
-    pub pool: vk::DescriptorPool,
-    pub layout: vk::PipelineLayout,
-    pub pipelines: Vec<vk::Pipeline>,
-}
-
-impl PassObjects {
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &self.pipelines,
-            &[self.layout],
-            self.pool,
-            &[self.set_layout],
-            &[self.sampler],
-        );
-    }
-}
-
-impl Context {
-    /// Destroy a pass's pipelines, pipeline layouts, descriptor pool, set layouts and
-    /// samplers in that order, skipping null handles (a part-built pass).
-    pub fn destroy_pass_objects(
-        &self,
-        pipelines: &[vk::Pipeline],
-        layouts: &[vk::PipelineLayout],
-        pool: vk::DescriptorPool,
-        set_layouts: &[vk::DescriptorSetLayout],
-        samplers: &[vk::Sampler],
-    ) {
-        for &p in pipelines.iter().filter(|p| **p != vk::Pipeline::null()) {
-            self.destroy_pipeline(p);
-        }
-        for &l in layouts.iter().filter(|l| **l != vk::PipelineLayout::null()) {
-            self.destroy_pipeline_layout(l);
-        }
-        if pool != vk::DescriptorPool::null() {
-            self.destroy_descriptor_pool(pool);
-        }
-        for &l in set_layouts
-            .iter()
-            .filter(|l| **l != vk::DescriptorSetLayout::null())
-        {
-            self.destroy_set_layout(l);
-        }
-        for &s in samplers.iter().filter(|s| **s != vk::Sampler::null()) {
-            self.destroy_sampler(s);
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum VertexLayout {
     /// No vertex buffers (full-screen triangle).
@@ -273,7 +218,7 @@ const MAIN: &CStr = c"main";
 const VERTEX_STRIDE: u32 = 32; // scene::Vertex: 3 + 3 + 2 floats
 
 impl Context {
-    pub fn create_render_pass(&self, desc: &RenderPassDesc) -> VkResult<vk::RenderPass> {
+    pub fn create_render_pass(&self, desc: &RenderPassDesc) -> VkResult<Owned<vk::RenderPass>> {
         let layout_of = |i: u32, depth: bool| vk::AttachmentReference {
             attachment: i,
             layout: if depth {
@@ -328,7 +273,7 @@ impl Context {
         render_pass: vk::RenderPass,
         views: &[vk::ImageView],
         extent: vk::Extent2D,
-    ) -> VkResult<vk::Framebuffer> {
+    ) -> VkResult<Owned<vk::Framebuffer>> {
         let info = vk::FramebufferCreateInfo::default()
             .render_pass(render_pass)
             .attachments(views)
@@ -347,7 +292,7 @@ impl Context {
         linear: bool,
         compare: bool,
         repeat: bool,
-    ) -> VkResult<vk::Sampler> {
+    ) -> VkResult<Owned<vk::Sampler>> {
         let filter = if linear {
             vk::Filter::LINEAR
         } else {
@@ -378,7 +323,7 @@ impl Context {
         &self,
         shaders: &[&Shader],
         set: u32,
-    ) -> VkResult<vk::DescriptorSetLayout> {
+    ) -> VkResult<Owned<vk::DescriptorSetLayout>> {
         self.create_set_layout(&set_bindings(shaders, set)?)
     }
 
@@ -388,7 +333,7 @@ impl Context {
     pub fn create_set_layout(
         &self,
         bindings: &[DescriptorBinding],
-    ) -> VkResult<vk::DescriptorSetLayout> {
+    ) -> VkResult<Owned<vk::DescriptorSetLayout>> {
         let b: Vec<_> = bindings
             .iter()
             .map(|b| {
@@ -408,7 +353,7 @@ impl Context {
         self.set_layouts
             .lock()
             .unwrap_or_else(|p| p.into_inner())
-            .insert(layout, bindings.to_vec());
+            .insert(layout.raw(), bindings.to_vec());
         Ok(layout)
     }
 
@@ -428,7 +373,7 @@ impl Context {
         shaders: &[&Shader],
         sets: &[vk::DescriptorSetLayout],
         push_constant_bytes: u32,
-    ) -> VkResult<vk::PipelineLayout> {
+    ) -> VkResult<Owned<vk::PipelineLayout>> {
         let bindings: Vec<Vec<DescriptorBinding>> =
             sets.iter().map(|&l| self.set_layout_bindings(l)).collect();
         let refs: Vec<&[DescriptorBinding]> = bindings.iter().map(|b| &b[..]).collect();
@@ -453,7 +398,7 @@ impl Context {
     }
 
     /// A descriptor pool sized for `max_sets` sets of mixed types.
-    pub fn create_descriptor_pool(&self, max_sets: u32) -> VkResult<vk::DescriptorPool> {
+    pub fn create_descriptor_pool(&self, max_sets: u32) -> VkResult<Owned<vk::DescriptorPool>> {
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER,
@@ -583,7 +528,10 @@ impl Context {
         unsafe { self.device.create_shader_module(&info, None) }.check("vkCreateShaderModule")
     }
 
-    pub fn create_graphics_pipeline(&self, d: &GraphicsPipelineDesc) -> VkResult<vk::Pipeline> {
+    pub fn create_graphics_pipeline(
+        &self,
+        d: &GraphicsPipelineDesc,
+    ) -> VkResult<Owned<vk::Pipeline>> {
         let vs = self.shader_module(d.name, d.vertex.spv)?;
         let fs = match d.fragment {
             Some(f) => match self.shader_module(d.name, f.spv) {
@@ -703,10 +651,7 @@ impl Context {
             r
         };
         match result {
-            Ok(p) => {
-                self.count_objects(1);
-                Ok(p[0])
-            }
+            Ok(p) => self.own(p[0]),
             Err((_, e)) => Err(VkError::Call {
                 call: "vkCreateGraphicsPipelines",
                 result: e,
@@ -714,7 +659,10 @@ impl Context {
         }
     }
 
-    pub fn create_compute_pipeline(&self, d: &ComputePipelineDesc) -> VkResult<vk::Pipeline> {
+    pub fn create_compute_pipeline(
+        &self,
+        d: &ComputePipelineDesc,
+    ) -> VkResult<Owned<vk::Pipeline>> {
         if d.shader.stage != vk::ShaderStageFlags::COMPUTE {
             return Err(VkError::Interface(format!(
                 "{}: {} is not a compute shader",
@@ -738,66 +686,19 @@ impl Context {
             r
         };
         match result {
-            Ok(p) => {
-                self.count_objects(1);
-                Ok(p[0])
-            }
+            Ok(p) => self.own(p[0]),
             Err((_, e)) => Err(VkError::Call {
                 call: "vkCreateComputePipelines",
                 result: e,
             }),
         }
     }
-
-    // Destruction of the small objects above. The caller guarantees the GPU is idle.
-    pub fn destroy_pipeline(&self, p: vk::Pipeline) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_pipeline(p, None) }
-    }
-    pub fn destroy_pipeline_layout(&self, p: vk::PipelineLayout) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_pipeline_layout(p, None) }
-    }
-    pub fn destroy_set_layout(&self, l: vk::DescriptorSetLayout) {
-        self.count_objects(-1);
-        self.set_layouts
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .remove(&l);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_descriptor_set_layout(l, None) }
-    }
-    pub fn destroy_descriptor_pool(&self, p: vk::DescriptorPool) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract); frees its sets too.
-        unsafe { self.device.destroy_descriptor_pool(p, None) }
-    }
-    pub fn destroy_render_pass(&self, r: vk::RenderPass) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_render_pass(r, None) }
-    }
-    pub fn destroy_framebuffer(&self, f: vk::Framebuffer) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_framebuffer(f, None) }
-    }
-    pub fn destroy_sampler(&self, s: vk::Sampler) {
-        self.count_objects(-1);
-        // SAFETY: not in use (caller's contract).
-        unsafe { self.device.destroy_sampler(s, None) }
-    }
 }
 
 impl Context {
-    /// Count a successfully created object (see `live_object_count`).
-    fn counted<T>(&self, r: VkResult<T>) -> VkResult<T> {
-        if r.is_ok() {
-            self.count_objects(1);
-        }
-        r
+    /// Own a successfully created object (counted in `live_object_count`).
+    fn counted<H: Handle>(&self, r: VkResult<H>) -> VkResult<Owned<H>> {
+        r.and_then(|h| self.own(h))
     }
 }
 

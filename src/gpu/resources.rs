@@ -1,6 +1,7 @@
-//! Images and buffers, every one backed by gpu-allocator. Owners destroy them explicitly
-//! with `Context::destroy_image` / `destroy_buffer` before the context goes away.
+//! Images and buffers, every one backed by gpu-allocator. Dropping one retires it to the
+//! context's deletion queue (`gpu::retire`), which destroys it once the GPU is done.
 
+use super::retire::{Bin, Dead, Owned};
 use super::{Check, Context, VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -29,12 +30,33 @@ pub struct Image {
     /// The type of `view`.
     pub view_type: vk::ImageViewType,
     allocation: Option<Allocation>,
+    bin: Bin,
 }
 
 pub struct Buffer {
     pub buffer: vk::Buffer,
     pub size: u64,
     allocation: Option<Allocation>,
+    bin: Bin,
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        self.bin.retire(Dead::Image {
+            image: self.image,
+            view: self.view,
+            allocation: self.allocation.take(),
+        });
+    }
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        self.bin.retire(Dead::Buffer {
+            buffer: self.buffer,
+            allocation: self.allocation.take(),
+        });
+    }
 }
 
 fn is_depth(format: vk::Format) -> bool {
@@ -97,6 +119,7 @@ impl Context {
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        self.collect();
         // SAFETY: valid device and create info.
         let image = unsafe { self.device.create_image(&info, None) }.check("vkCreateImage")?;
         // SAFETY: `image` was just created from this device.
@@ -171,12 +194,13 @@ impl Context {
             layers,
             view_type,
             allocation: Some(alloc),
+            bin: self.bin.clone(),
         })
     }
 
     /// A TYPE_2D view of array layer `layer` of `img` (a framebuffer attachment that
-    /// renders into that layer). Destroy it with `destroy_image_view` before the image.
-    pub fn create_layer_view(&self, img: &Image, layer: u32) -> VkResult<vk::ImageView> {
+    /// renders into that layer). Keep it no longer than the image.
+    pub fn create_layer_view(&self, img: &Image, layer: u32) -> VkResult<Owned<vk::ImageView>> {
         if layer >= img.layers {
             return Err(VkError::Unsupported(format!(
                 "image {}: layer {layer} of {}",
@@ -191,14 +215,7 @@ impl Context {
         // SAFETY: valid image with bound memory; `layer` is one of its layers.
         let v = unsafe { self.device.create_image_view(&view_info, None) }
             .check("vkCreateImageView")?;
-        self.count_objects(1);
-        Ok(v)
-    }
-
-    pub fn destroy_image_view(&self, view: vk::ImageView) {
-        self.count_objects(-1);
-        // SAFETY: the caller guarantees the GPU no longer uses the view.
-        unsafe { self.device.destroy_image_view(view, None) }
+        self.own(v)
     }
 
     fn free_allocation(&self, a: Allocation) {
@@ -207,23 +224,6 @@ impl Context {
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .free(a);
-    }
-
-    pub fn destroy_image(&self, mut img: Image) {
-        self.count_objects(-2);
-        // SAFETY: the caller guarantees the GPU no longer uses the image (frames are
-        // waited on before teardown).
-        unsafe {
-            self.device.destroy_image_view(img.view, None);
-            self.device.destroy_image(img.image, None);
-        }
-        if let Some(a) = img.allocation.take() {
-            let _ = self
-                .allocator
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .free(a);
-        }
     }
 
     /// A buffer; `host_visible` buffers are persistently mapped (CpuToGpu / GpuToCpu).
@@ -238,6 +238,7 @@ impl Context {
             .size(size.max(4))
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        self.collect();
         // SAFETY: valid device and create info.
         let buffer = unsafe { self.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
         // SAFETY: `buffer` was just created from this device.
@@ -280,6 +281,7 @@ impl Context {
             buffer,
             size,
             allocation: Some(alloc),
+            bin: self.bin.clone(),
         })
     }
 
@@ -291,26 +293,8 @@ impl Context {
         usage: vk::BufferUsageFlags,
     ) -> VkResult<Buffer> {
         let mut b = self.create_buffer(name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
-        match b.write(0, data) {
-            Ok(()) => Ok(b),
-            Err(e) => {
-                self.destroy_buffer(b);
-                Err(e)
-            }
-        }
-    }
-
-    pub fn destroy_buffer(&self, mut buf: Buffer) {
-        self.count_objects(-1);
-        // SAFETY: the caller guarantees the GPU no longer uses the buffer.
-        unsafe { self.device.destroy_buffer(buf.buffer, None) };
-        if let Some(a) = buf.allocation.take() {
-            let _ = self
-                .allocator
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .free(a);
-        }
+        b.write(0, data)?;
+        Ok(b)
     }
 }
 
@@ -344,9 +328,8 @@ impl Buffer {
     }
 }
 
-/// The images and buffers a constructor has made so far: `Context::build` destroys them
-/// all when the constructor fails half-way (an allocation failing, say), so a part-built
-/// pass leaks nothing.
+/// The images and buffers a constructor makes, gathered so that it can destructure them
+/// once it succeeded (if it fails half-way, dropping `Built` retires what it made).
 #[derive(Default)]
 pub struct Built {
     pub images: Vec<Image>,
@@ -383,28 +366,13 @@ impl Built {
             Err(v) => panic!("Built: {} buffers, expected {N}", v.len()),
         }
     }
-
-    pub fn destroy(self, ctx: &Context) {
-        for b in self.buffers.into_iter().rev() {
-            ctx.destroy_buffer(b);
-        }
-        for i in self.images.into_iter().rev() {
-            ctx.destroy_image(i);
-        }
-    }
 }
 
 impl Context {
-    /// Run a constructor that creates images and buffers into `Built`; if it fails,
-    /// every one it created is destroyed before the error is returned.
+    /// Run a constructor that creates images and buffers into `Built`.
     pub fn build<T>(&self, f: impl FnOnce(&mut Built) -> VkResult<T>) -> VkResult<(T, Built)> {
         let mut b = Built::default();
-        match f(&mut b) {
-            Ok(t) => Ok((t, b)),
-            Err(e) => {
-                b.destroy(self);
-                Err(e)
-            }
-        }
+        let t = f(&mut b)?;
+        Ok((t, b))
     }
 }

@@ -34,6 +34,8 @@ struct FrameSync {
     image_available: vk::Semaphore,
     in_flight: vk::Fence,
     cb: vk::CommandBuffer,
+    /// The submission serial of this slot's last frame (`gpu::retire`).
+    serial: u64,
 }
 
 /// A swapchain image acquired for one frame.
@@ -237,6 +239,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             let mut f = FrameSync {
                 image_available: vk::Semaphore::null(),
                 in_flight: vk::Fence::null(),
+                serial: 0,
                 cb,
             };
             let made = (|| -> VkResult<()> {
@@ -292,7 +295,9 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             return Ok(());
         }
         // Our own fences; each is signalled or pending on a submitted batch.
-        ctx.wait_fences(&fences, "the frames in flight")
+        ctx.wait_fences(&fences, "the frames in flight")?;
+        ctx.completed(self.frames.iter().map(|f| f.serial).max().unwrap_or(0));
+        Ok(())
     }
 
     /// (Re)create the swapchain for a window of `size` (used where the surface leaves the
@@ -418,6 +423,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         let f = &self.frames[self.slot];
         // Our own fence (signalled at creation or by this slot's last submit).
         ctx.wait_fences(&[f.in_flight], "the previous frame")?;
+        ctx.completed(f.serial);
         // SAFETY: valid swapchain; the semaphore is unsignalled (its last acquire was
         // waited on by the submit this fence guards, or the acquire failed).
         let r = unsafe {
@@ -506,6 +512,8 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         } else {
             vk::Filter::LINEAR
         };
+        // Reserved before recording (an owner dropped meanwhile outlives this frame).
+        self.frames[frame.slot].serial = ctx.next_submission();
         let f = &self.frames[frame.slot];
         let image = self.images[frame.image_index as usize];
         let signal = self.render_finished[frame.image_index as usize];

@@ -6,7 +6,7 @@
 //! `timestampValidBits` is checked (0 → no timing; < 64 → the difference is masked) and
 //! ticks are converted with `timestampPeriod` (ns per tick).
 
-use super::{Check, Cmd, Context, VkError, VkResult};
+use super::{Check, Cmd, Context, Owned, VkError, VkResult};
 use ash::vk;
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -23,7 +23,7 @@ pub struct PassTiming {
 }
 
 pub struct GpuTimer {
-    pool: vk::QueryPool,
+    pool: Owned<vk::QueryPool>,
     capacity: u32,
     names: Vec<&'static str>,
     open: Option<&'static str>,
@@ -53,9 +53,9 @@ impl GpuTimer {
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(capacity);
         // SAFETY: valid device and create info.
-        let pool =
-            unsafe { ctx.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?;
-        ctx.count_objects(1);
+        let pool = ctx.own(
+            unsafe { ctx.device.create_query_pool(&info, None) }.check("vkCreateQueryPool")?,
+        )?;
         Ok(GpuTimer {
             pool,
             capacity,
@@ -76,7 +76,7 @@ impl GpuTimer {
         self.names.clear();
         self.segments.clear();
         self.open = None;
-        cmd.reset_queries(self.pool, self.capacity);
+        cmd.reset_queries(self.pool.raw(), self.capacity);
     }
 
     pub fn begin(&mut self, cmd: &Cmd, name: &'static str) {
@@ -90,14 +90,14 @@ impl GpuTimer {
             log::warn!("GPU timer full; pass {name} not timed");
             return;
         }
-        cmd.write_timestamp(self.pool, 2 * i);
+        cmd.write_timestamp(self.pool.raw(), 2 * i);
         self.open = Some(name);
     }
 
     pub fn end(&mut self, cmd: &Cmd) {
         if let Some(name) = self.open.take() {
             let i = self.names.len() as u32;
-            cmd.write_timestamp(self.pool, 2 * i + 1);
+            cmd.write_timestamp(self.pool.raw(), 2 * i + 1);
             self.names.push(name);
         }
     }
@@ -121,7 +121,7 @@ impl GpuTimer {
         // SAFETY: the queries 0..2n were written by a completed submission.
         unsafe {
             ctx.device.get_query_pool_results(
-                self.pool,
+                self.pool.raw(),
                 0,
                 &mut data,
                 vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
@@ -152,11 +152,5 @@ impl GpuTimer {
                 }
             })
             .collect())
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.count_objects(-1);
-        // SAFETY: no pending submission uses the pool (frames are waited on).
-        unsafe { ctx.device.destroy_query_pool(self.pool, None) }
     }
 }

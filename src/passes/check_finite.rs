@@ -4,7 +4,7 @@
 
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
-use crate::gpu::{VkError, VkResult};
+use crate::gpu::{Objects, VkError, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -54,11 +54,9 @@ pub struct CheckFinite {
     dispatches: Vec<(vk::DescriptorSet, bool, vk::Extent2D, u32)>,
     counts: Buffer,
     counts_host: Buffer,
-    sampler: vk::Sampler,
-    set_layouts: [vk::DescriptorSetLayout; 2],
-    pool: vk::DescriptorPool,
     layouts: [vk::PipelineLayout; 2],
     pipelines: [vk::Pipeline; 2],
+    _objects: Objects,
 }
 
 impl CheckFinite {
@@ -90,32 +88,33 @@ impl CheckFinite {
             Ok(())
         })?;
         let [counts, counts_host] = built.take_buffers();
-        let sampler = ctx.create_sampler(false, false, false)?;
+        let mut objects = ctx.objects();
+        let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         let shaders = [
             &shaders::CHECK_FINITE_COMP,
             &shaders::CHECK_FINITE_ARRAY_COMP,
         ];
         // Separate layouts keep the 2D and array pipelines independent.
         let set_layouts = [
-            ctx.create_set_layout_for(&shaders[..1], 0)?,
-            ctx.create_set_layout_for(&shaders[1..], 0)?,
+            objects.keep(ctx.create_set_layout_for(&shaders[..1], 0)?),
+            objects.keep(ctx.create_set_layout_for(&shaders[1..], 0)?),
         ];
-        let pool = ctx.create_descriptor_pool(images.len().max(1) as u32)?;
+        let pool = objects.keep(ctx.create_descriptor_pool(images.len().max(1) as u32)?);
         let layouts = [
-            ctx.create_pipeline_layout(&shaders[..1], &[set_layouts[0]], 16)?,
-            ctx.create_pipeline_layout(&shaders[1..], &[set_layouts[1]], 16)?,
+            objects.keep(ctx.create_pipeline_layout(&shaders[..1], &[set_layouts[0]], 16)?),
+            objects.keep(ctx.create_pipeline_layout(&shaders[1..], &[set_layouts[1]], 16)?),
         ];
         let pipelines = [
-            ctx.create_compute_pipeline(&ComputePipelineDesc {
+            objects.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "check_finite",
                 shader: shaders[0],
                 layout: layouts[0],
-            })?,
-            ctx.create_compute_pipeline(&ComputePipelineDesc {
+            })?),
+            objects.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
                 name: "check_finite_array",
                 shader: shaders[1],
                 layout: layouts[1],
-            })?,
+            })?),
         ];
         let mut dispatches = Vec::new();
         let mut names = Vec::new();
@@ -141,11 +140,9 @@ impl CheckFinite {
             dispatches,
             counts,
             counts_host,
-            sampler,
-            set_layouts,
-            pool,
             layouts,
             pipelines,
+            _objects: objects,
         })
     }
 
@@ -196,17 +193,5 @@ impl CheckFinite {
         } else {
             Err(VkError::NonFinite(bad.join(", ")))
         }
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &self.pipelines,
-            &self.layouts,
-            self.pool,
-            &self.set_layouts,
-            &[self.sampler],
-        );
-        ctx.destroy_buffer(self.counts);
-        ctx.destroy_buffer(self.counts_host);
     }
 }

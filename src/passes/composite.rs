@@ -8,7 +8,7 @@ use super::rsm::Rsm;
 use super::ssao::Ssao;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
-use crate::gpu::{External, RenderPassDesc, SubpassDesc, VkResult};
+use crate::gpu::{External, Objects, RenderPassDesc, SubpassDesc, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -51,19 +51,18 @@ crate::setting_enum! {
 }
 
 pub struct Composite {
-    dummy: Image,
+    /// 1×1 stand-in for inputs this frame does not produce.
+    _dummy: Image,
     /// 1×1, one-layer 2D-array stand-in for the RSM (`sampler2DArray`) inputs.
-    dummy_array: Image,
+    _dummy_array: Image,
     pub hdr: Image,
     pub ldr: Image,
     render_pass: vk::RenderPass,
     framebuffer: vk::Framebuffer,
-    set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
-    sampler: vk::Sampler,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    _objects: Objects,
 }
 
 fn output(format: vk::Format) -> vk::AttachmentDescription {
@@ -87,7 +86,6 @@ impl Composite {
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::TRANSFER_SRC
             | vk::ImageUsageFlags::SAMPLED;
-        // Destroyed again if a later one fails (no leak from a part-built pass).
         let ((), mut built) = ctx.build(|b| {
             // Inputs that this frame does not produce are bound to a 1×1 zero image.
             b.image(ctx.create_image_with_data(
@@ -128,7 +126,8 @@ impl Composite {
             Ok(())
         })?;
         let [dummy, dummy_array, hdr, ldr] = built.take_images();
-        let render_pass = ctx.create_render_pass(&RenderPassDesc {
+        let mut objects = ctx.objects();
+        let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![output(RADIANCE_FORMAT), output(LDR_FORMAT)],
             subpasses: vec![SubpassDesc {
                 colors: vec![0, 1],
@@ -142,13 +141,14 @@ impl Composite {
                     vk::AccessFlags::TRANSFER_READ,
                 ),
             },
-        })?;
-        let framebuffer = ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?;
+        })?);
+        let framebuffer =
+            objects.keep(ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?);
         let shaders = [&shaders::FULLSCREEN_VERT, &shaders::COMPOSITE_FRAG];
-        let set_layout = ctx.create_set_layout_for(&shaders, 1)?;
-        let pool = ctx.create_descriptor_pool(1)?;
+        let set_layout = objects.keep(ctx.create_set_layout_for(&shaders, 1)?);
+        let pool = objects.keep(ctx.create_descriptor_pool(1)?);
         let set = ctx.allocate_set(pool, set_layout)?;
-        let sampler = ctx.create_sampler(false, false, false)?;
+        let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         let sampled = |image| Bind::Sampled(image, sampler);
         let general = |image| Bind::SampledGeneral(image, sampler);
         // AO off: no AO targets exist; the shader uses AO = 1 (frame.switches.y = 0).
@@ -210,27 +210,22 @@ impl Composite {
                 none_array,
             )
             .commit(ctx, set_layout, set)?;
-        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc::fullscreen(
-            "composite",
-            shaders[1],
-            layout,
-            (render_pass, 0),
-            2,
-        ))?;
+        let layout =
+            objects.keep(ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?);
+        let pipeline = objects.keep(ctx.create_graphics_pipeline(
+            &GraphicsPipelineDesc::fullscreen("composite", shaders[1], layout, (render_pass, 0), 2),
+        )?);
         Ok(Composite {
-            dummy,
-            dummy_array,
+            _dummy: dummy,
+            _dummy_array: dummy_array,
             hdr,
             ldr,
             render_pass,
             framebuffer,
-            set_layout,
-            pool,
             set,
-            sampler,
             layout,
             pipeline,
+            _objects: objects,
         })
     }
 
@@ -245,21 +240,5 @@ impl Composite {
         );
         cmd.draw(3);
         cmd.end_render_pass();
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &[self.pipeline],
-            &[self.layout],
-            self.pool,
-            &[self.set_layout],
-            &[self.sampler],
-        );
-        ctx.destroy_framebuffer(self.framebuffer);
-        ctx.destroy_render_pass(self.render_pass);
-        ctx.destroy_image(self.dummy);
-        ctx.destroy_image(self.dummy_array);
-        ctx.destroy_image(self.hdr);
-        ctx.destroy_image(self.ldr);
     }
 }

@@ -6,7 +6,7 @@ use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc};
+use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -26,12 +26,10 @@ pub const DECL: PassDecl = PassDecl {
 };
 
 pub struct DirectLight {
-    set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
     set: vk::DescriptorSet,
-    shadow_sampler: vk::Sampler,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    _objects: Objects,
 }
 
 impl DirectLight {
@@ -42,10 +40,11 @@ impl DirectLight {
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let shaders = [&shaders::FULLSCREEN_VERT, &shaders::DIRECT_LIGHT_FRAG];
-        let set_layout = ctx.create_set_layout_for(&shaders, 1)?;
-        let pool = ctx.create_descriptor_pool(1)?;
+        let mut objects = ctx.objects();
+        let set_layout = objects.keep(ctx.create_set_layout_for(&shaders, 1)?);
+        let pool = objects.keep(ctx.create_descriptor_pool(1)?);
         let set = ctx.allocate_set(pool, set_layout)?;
-        let shadow_sampler = ctx.create_sampler(true, true, false)?;
+        let shadow_sampler = objects.keep(ctx.create_sampler(true, true, false)?);
         PassSet::new(&[&DECL])
             .read(
                 shared::BINDING_IN_NORMAL,
@@ -73,21 +72,22 @@ impl DirectLight {
                 Bind::Sampled(&shadow.depth, shadow_sampler),
             )
             .commit(ctx, set_layout, set)?;
-        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc::fullscreen(
-            "direct_light",
-            shaders[1],
-            layout,
-            (targets.render_pass, 1),
-            1,
-        ))?;
+        let layout =
+            objects.keep(ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?);
+        let pipeline = objects.keep(ctx.create_graphics_pipeline(
+            &GraphicsPipelineDesc::fullscreen(
+                "direct_light",
+                shaders[1],
+                layout,
+                (targets.render_pass, 1),
+                1,
+            ),
+        )?);
         Ok(DirectLight {
-            set_layout,
-            pool,
             set,
-            shadow_sampler,
             layout,
             pipeline,
+            _objects: objects,
         })
     }
 
@@ -101,15 +101,5 @@ impl DirectLight {
             &[frame_set, self.set],
         );
         cmd.draw(3);
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &[self.pipeline],
-            &[self.layout],
-            self.pool,
-            &[self.set_layout],
-            &[self.shadow_sampler],
-        );
     }
 }

@@ -14,7 +14,7 @@
 use super::indirect::Weights;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
-use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, PassObjects};
+use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Objects};
 use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
 use ash::vk;
@@ -87,12 +87,14 @@ pub fn vpl_bytes(on: bool) -> u64 {
 pub struct FluxSampling {
     pyramid: Buffer,
     /// `level_table` (host-written, read by both shaders).
-    table: Buffer,
+    _table: Buffer,
     levels: Vec<u32>,
     layers: u32,
-    /// Pipelines: [pyramid level, draw].
-    objects: PassObjects,
+    layout: vk::PipelineLayout,
+    /// [pyramid level, draw].
+    pipelines: [vk::Pipeline; 2],
     set: vk::DescriptorSet,
+    _objects: Objects,
 }
 
 impl FluxSampling {
@@ -123,72 +125,56 @@ impl FluxSampling {
             Ok(())
         })?;
         let [pyramid, table] = built.take_buffers();
-        // The rest is created into a FluxSampling with null handles, so that a failure
-        // part-way frees exactly what was made (`PassObjects::destroy`).
-        let mut f = FluxSampling {
-            pyramid,
-            table,
-            levels: level_sizes(rsm.size()),
-            layers: rsm.layers(),
-            objects: PassObjects::default(),
-            set: vk::DescriptorSet::null(),
-        };
-        match f.create_pipeline(ctx, &rsm_t.flux, vpls, frame_layout) {
-            Ok(()) => Ok(f),
-            Err(e) => {
-                f.destroy(ctx);
-                Err(e)
-            }
-        }
-    }
-
-    fn create_pipeline(
-        &mut self,
-        ctx: &Context,
-        flux: &crate::gpu::Image,
-        vpls: &Buffer,
-        frame_layout: vk::DescriptorSetLayout,
-    ) -> VkResult<()> {
-        let o = &mut self.objects;
-        o.sampler = ctx.create_sampler(false, false, false)?;
+        let mut o = ctx.objects();
+        let sampler = o.keep(ctx.create_sampler(false, false, false)?);
         let shaders = [&shaders::FLUX_PYRAMID_COMP, &shaders::FLUX_DRAW_COMP];
-        o.set_layout = ctx.create_set_layout_for(&shaders, 1)?;
-        o.pool = ctx.create_descriptor_pool(1)?;
-        self.set = ctx.allocate_set(o.pool, o.set_layout)?;
+        let set_layout = o.keep(ctx.create_set_layout_for(&shaders, 1)?);
+        let pool = o.keep(ctx.create_descriptor_pool(1)?);
+        let set = ctx.allocate_set(pool, set_layout)?;
         PassSet::new(&[&DECL])
             .read(
                 shared::BINDING_FLX_RSM_FLUX,
                 Res::RsmFlux,
-                Bind::Sampled(flux, o.sampler),
+                Bind::Sampled(&rsm_t.flux, sampler),
             )
-            .private(
-                shared::BINDING_FLX_PYRAMID,
-                Bind::StorageBuffer(&self.pyramid),
-            )
+            .private(shared::BINDING_FLX_PYRAMID, Bind::StorageBuffer(&pyramid))
             .write(
                 shared::BINDING_FLX_VPLS,
                 Res::FluxVpls,
                 Bind::StorageBuffer(vpls),
             )
-            .private(shared::BINDING_FLX_LEVELS, Bind::StorageBuffer(&self.table))
-            .commit(ctx, o.set_layout, self.set)?;
+            .private(shared::BINDING_FLX_LEVELS, Bind::StorageBuffer(&table))
+            .commit(ctx, set_layout, set)?;
         // Push constants: the pyramid level.
-        o.layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, o.set_layout], 4)?;
-        for (name, shader) in [("flux_pyramid", shaders[0]), ("flux_draw", shaders[1])] {
-            let layout = o.layout;
-            let p = ctx.create_compute_pipeline(&ComputePipelineDesc {
+        let layout =
+            o.keep(ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 4)?);
+        let mut pipelines = [vk::Pipeline::null(); 2];
+        for (p, (name, shader)) in pipelines
+            .iter_mut()
+            .zip([("flux_pyramid", shaders[0]), ("flux_draw", shaders[1])])
+        {
+            let desc = ComputePipelineDesc {
                 name,
                 shader,
                 layout,
-            })?;
-            o.pipelines.push(p);
+            };
+            *p = o.keep(ctx.create_compute_pipeline(&desc)?);
         }
-        Ok(())
+        Ok(FluxSampling {
+            pyramid,
+            _table: table,
+            levels: level_sizes(rsm.size()),
+            layers: rsm.layers(),
+            layout,
+            pipelines,
+            set,
+            _objects: o,
+        })
     }
 
     /// The pyramid, level by level (each reads the one below it), then the draw.
     pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        let o = &self.objects;
+        let o = self;
         cmd.bind_compute(o.pipelines[0]);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
@@ -207,12 +193,6 @@ impl FluxSampling {
         chain.touch(&[(&self.pyramid, Access::ComputeRead)]);
         cmd.bind_compute(o.pipelines[1]);
         cmd.dispatch(shared::FLUX_VPLS.div_ceil(shared::FLUX_GROUP), 1, 1);
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        self.objects.destroy(ctx);
-        ctx.destroy_buffer(self.pyramid);
-        ctx.destroy_buffer(self.table);
     }
 }
 

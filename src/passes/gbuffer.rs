@@ -5,7 +5,7 @@
 
 use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
-use crate::gpu::{SubpassDesc, VertexLayout, VkResult};
+use crate::gpu::{Objects, SubpassDesc, VertexLayout, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
 use ash::vk;
@@ -81,6 +81,7 @@ pub struct DeferredTargets {
     pub direct: Image,
     pub render_pass: vk::RenderPass,
     pub framebuffer: vk::Framebuffer,
+    _objects: Objects,
 }
 
 fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
@@ -105,7 +106,6 @@ impl DeferredTargets {
                     | vk::ImageUsageFlags::TRANSFER_SRC,
             })
         };
-        // Destroyed again if a later one fails (no leak from a part-built G-buffer).
         let ((), mut built) = ctx.build(|b| {
             b.image(color("gbuffer normal", NORMAL_FORMAT)?);
             b.image(color("gbuffer albedo", albedo_format.format())?);
@@ -124,7 +124,8 @@ impl DeferredTargets {
         let [normal, albedo, position, lightpos, direct, depth] = built.take_images();
         let all_fragment_reads =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
-        let render_pass = ctx.create_render_pass(&RenderPassDesc {
+        let mut objects = ctx.objects();
+        let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![
                 color_attachment(NORMAL_FORMAT),
                 color_attachment(albedo_format.format()),
@@ -150,7 +151,7 @@ impl DeferredTargets {
                 readers_before: all_fragment_reads,
                 readers_after: (all_fragment_reads, vk::AccessFlags::SHADER_READ),
             },
-        })?;
+        })?);
         let views = [
             normal.view,
             albedo.view,
@@ -159,7 +160,7 @@ impl DeferredTargets {
             depth.view,
             direct.view,
         ];
-        let framebuffer = ctx.create_framebuffer(render_pass, &views, extent)?;
+        let framebuffer = objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?);
         Ok(DeferredTargets {
             normal,
             albedo,
@@ -169,6 +170,7 @@ impl DeferredTargets {
             direct,
             render_pass,
             framebuffer,
+            _objects: objects,
         })
     }
 
@@ -197,27 +199,13 @@ impl DeferredTargets {
         ];
         cmd.begin_render_pass(self.render_pass, self.framebuffer, self.extent(), &clears);
     }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_framebuffer(self.framebuffer);
-        ctx.destroy_render_pass(self.render_pass);
-        for img in [
-            self.normal,
-            self.albedo,
-            self.position,
-            self.lightpos,
-            self.depth,
-            self.direct,
-        ] {
-            ctx.destroy_image(img);
-        }
-    }
 }
 
 /// The G-buffer pipeline (subpass 0).
 pub struct GBuffer {
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    _objects: Objects,
 }
 
 impl GBuffer {
@@ -228,8 +216,13 @@ impl GBuffer {
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let shaders = [&shaders::GBUFFER_VERT, &shaders::GBUFFER_FRAG];
-        let layout = ctx.create_pipeline_layout(&shaders, &[frame_layout, material_layout], 16)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+        let mut objects = ctx.objects();
+        let layout = objects.keep(ctx.create_pipeline_layout(
+            &shaders,
+            &[frame_layout, material_layout],
+            16,
+        )?);
+        let pipeline = objects.keep(ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name: "gbuffer",
             vertex: shaders[0],
             fragment: Some(shaders[1]),
@@ -243,8 +236,12 @@ impl GBuffer {
             reversed_z: true,
             depth_bias: None,
             cull_mode: vk::CullModeFlags::NONE,
-        })?;
-        Ok(GBuffer { layout, pipeline })
+        })?);
+        Ok(GBuffer {
+            layout,
+            pipeline,
+            _objects: objects,
+        })
     }
 
     /// Record subpass 0 (the render pass must have been begun with `DeferredTargets::begin`).
@@ -269,10 +266,5 @@ impl GBuffer {
             cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
             cmd.draw_indexed(d.index_count, d.first_index);
         }
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pipeline(self.pipeline);
-        ctx.destroy_pipeline_layout(self.layout);
     }
 }

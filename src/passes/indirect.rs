@@ -14,7 +14,7 @@ use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
-use crate::gpu::{ImageDesc, Tracked};
+use crate::gpu::{ImageDesc, Objects, Tracked};
 use crate::gpu::{VkError, VkResult};
 use crate::shaders;
 use crate::shared;
@@ -387,9 +387,9 @@ pub struct Indirect {
     rsm_layers: u32,
     pub lowres: Image,
     /// The gather's output before the denoise (`--denoise`; else a 1×1 stand-in).
-    lowres_raw: Image,
+    _lowres_raw: Image,
     pub indirect: Image,
-    pattern: Buffer,
+    _pattern: Buffer,
     list: Buffer,
     counters: Buffer,
     counters_host: Buffer,
@@ -401,9 +401,6 @@ pub struct Indirect {
     /// `--flux-samples`: the texels `flux_sampling` draws per frame (its header only, all
     /// zero, when off).
     pub flux_vpls: Buffer,
-    sampler: vk::Sampler,
-    set_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
     /// [0]: output = lowres (gather); [1]: output = indirect (the rest); [2]: output =
     /// lowres_raw (gather before the denoise); [3]: lowres_raw -> lowres (denoise).
     sets: [vk::DescriptorSet; 4],
@@ -417,6 +414,8 @@ pub struct Indirect {
     exact: vk::Pipeline,
     denoise: vk::Pipeline,
     pixels: u32,
+    /// The sampler, set layout, pool, pipeline layout and pipelines.
+    _objects: Objects,
 }
 
 /// The hierarchical fallback's buffer for `w × h` pixels, in uints: the header, then
@@ -465,7 +464,6 @@ impl Indirect {
             1
         };
         let (lw, lh) = (extent.width.div_ceil(scale), extent.height.div_ceil(scale));
-        // Destroyed again if a later one fails (no leak from a part-built pass).
         let (pixels, mut built) = ctx.build(|b| {
             let lo = b.image(general_image(ctx, "indirect lowres", lw, lh)?);
             let full = b.image(general_image(ctx, "indirect", extent.width, extent.height)?);
@@ -532,7 +530,8 @@ impl Indirect {
         })?;
         let [lowres, indirect, lowres_raw] = built.take_images();
         let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
-        let sampler = ctx.create_sampler(false, false, false)?;
+        let mut objects = ctx.objects();
+        let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         // One set layout for every indirect pipeline (the union of their declarations).
         let all = [
             &shaders::INDIRECT_GATHER_COMP,
@@ -544,8 +543,8 @@ impl Indirect {
             &shaders::INDIRECT_EXACT_COMP,
             &shaders::INDIRECT_DENOISE_COMP,
         ];
-        let set_layout = ctx.create_set_layout_for(&all, 1)?;
-        let pool = ctx.create_descriptor_pool(4)?;
+        let set_layout = objects.keep(ctx.create_set_layout_for(&all, 1)?);
+        let pool = objects.keep(ctx.create_descriptor_pool(4)?);
         let sets = [
             ctx.allocate_set(pool, set_layout)?,
             ctx.allocate_set(pool, set_layout)?,
@@ -673,13 +672,15 @@ impl Indirect {
             w.commit(ctx, set_layout, set)?;
         }
         // Push constants: the exact model's tile (4 ints).
-        let layout = ctx.create_pipeline_layout(&all, &[frame_layout, set_layout], 32)?;
-        let pipe = |name, shader| {
-            ctx.create_compute_pipeline(&ComputePipelineDesc {
+        let layout =
+            objects.keep(ctx.create_pipeline_layout(&all, &[frame_layout, set_layout], 32)?);
+        let mut pipe = |name, shader| {
+            let desc = ComputePipelineDesc {
                 name,
                 shader,
                 layout,
-            })
+            };
+            Ok::<_, VkError>(objects.keep(ctx.create_compute_pipeline(&desc)?))
         };
         let gather = pipe("indirect_gather", all[0])?;
         let interpolate = pipe("indirect_interpolate", all[1])?;
@@ -694,9 +695,9 @@ impl Indirect {
             rsm_size: rsm.size(),
             rsm_layers: rsm.layers(),
             lowres,
-            lowres_raw,
+            _lowres_raw: lowres_raw,
             indirect,
-            pattern,
+            _pattern: pattern,
             list,
             counters,
             counters_host,
@@ -704,9 +705,6 @@ impl Indirect {
             hier,
             hier_clear: hier_layout(extent.width, extent.height).1 * 4,
             flux_vpls,
-            sampler,
-            set_layout,
-            pool,
             sets,
             layout,
             gather,
@@ -718,6 +716,7 @@ impl Indirect {
             exact,
             denoise,
             pixels,
+            _objects: objects,
         })
     }
 
@@ -1022,9 +1021,7 @@ impl Indirect {
             );
             Ok(())
         });
-        let out = r.and_then(|_| readback.read().map(bytemuck::pod_collect_to_vec));
-        ctx.destroy_buffer(readback);
-        out
+        r.and_then(|_| readback.read().map(bytemuck::pod_collect_to_vec))
     }
 
     /// How many footprint corner rays the last `exact` call rejected as grazing
@@ -1032,38 +1029,5 @@ impl Indirect {
     pub fn footprint_grazing_count(&self) -> VkResult<u32> {
         let c: Vec<u32> = bytemuck::pod_collect_to_vec(&self.counters_host.read()?[..16]);
         Ok(c[2])
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &[
-                self.gather,
-                self.interpolate,
-                self.args_pipe,
-                self.fallback,
-                self.block_gather,
-                self.resolve,
-                self.exact,
-                self.denoise,
-            ],
-            &[self.layout],
-            self.pool,
-            &[self.set_layout],
-            &[self.sampler],
-        );
-        for b in [
-            self.pattern,
-            self.list,
-            self.counters,
-            self.counters_host,
-            self.args,
-            self.hier,
-            self.flux_vpls,
-        ] {
-            ctx.destroy_buffer(b);
-        }
-        ctx.destroy_image(self.lowres);
-        ctx.destroy_image(self.lowres_raw);
-        ctx.destroy_image(self.indirect);
     }
 }

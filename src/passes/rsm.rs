@@ -14,7 +14,7 @@
 
 use super::{PassDecl, PassId, Res, Stage};
 use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
-use crate::gpu::{Shader, SubpassDesc, VertexLayout, VkError, VkResult};
+use crate::gpu::{Objects, Shader, SubpassDesc, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
 use crate::shared;
@@ -69,9 +69,7 @@ pub struct Rsm {
     pub depth: Image,
     pub targets: Option<RsmTargets>,
     render_pass: vk::RenderPass,
-    /// Per layer: the attachments' views of that layer.
-    layer_views: Vec<vk::ImageView>,
-    /// One framebuffer per layer (cube face).
+    /// One framebuffer per layer (cube face), on views of that layer.
     framebuffers: Vec<vk::Framebuffer>,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
@@ -80,6 +78,8 @@ pub struct Rsm {
     clear_layers: u32,
     /// Layers the last `record` rendered the geometry into.
     last_rendered: u32,
+    /// The render pass, layer views, framebuffers, pipeline layout and pipeline.
+    _objects: Objects,
 }
 
 /// Push constants of the RSM / shadow-map pipelines: the material albedo (vec4, RSM only)
@@ -112,7 +112,7 @@ impl Rsm {
             )));
         }
         let mut owned: Vec<Image> = Vec::new();
-        let made = (|| -> VkResult<()> {
+        {
             owned.push(ctx.create_array_image(
                 &ImageDesc {
                     name: "shadow depth",
@@ -143,13 +143,6 @@ impl Rsm {
                     )?);
                 }
             }
-            Ok(())
-        })();
-        if let Err(e) = made {
-            for img in owned {
-                ctx.destroy_image(img);
-            }
-            return Err(e);
         }
         let mut images = owned.into_iter();
         let depth = images.next().unwrap();
@@ -174,7 +167,8 @@ impl Rsm {
         }
         let readers =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
-        let render_pass = ctx.create_render_pass(&RenderPassDesc {
+        let mut objects = ctx.objects();
+        let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
             attachments,
             subpasses: vec![SubpassDesc {
                 colors,
@@ -186,18 +180,15 @@ impl Rsm {
                 readers_before: readers,
                 readers_after: (readers, vk::AccessFlags::SHADER_READ),
             },
-        })?;
+        })?);
         let extent = depth.extent;
-        let mut layer_views = Vec::new();
         let mut framebuffers = Vec::new();
         for layer in 0..layers {
             let mut views = Vec::new();
             for img in &images {
-                let v = ctx.create_layer_view(img, layer)?;
-                layer_views.push(v);
-                views.push(v);
+                views.push(objects.keep(ctx.create_layer_view(img, layer)?));
             }
-            framebuffers.push(ctx.create_framebuffer(render_pass, &views, extent)?);
+            framebuffers.push(objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?));
         }
         // With flux: the RSM's three colour targets; without: depth only.
         let (name, shaders, sets, colors): (_, &[&Shader], &[_], _) = if with_flux {
@@ -215,8 +206,8 @@ impl Rsm {
                 0,
             )
         };
-        let layout = ctx.create_pipeline_layout(shaders, sets, PUSH_BYTES)?;
-        let pipeline = ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
+        let layout = objects.keep(ctx.create_pipeline_layout(shaders, sets, PUSH_BYTES)?);
+        let pipeline = objects.keep(ctx.create_graphics_pipeline(&GraphicsPipelineDesc {
             name,
             vertex: shaders[0],
             fragment: shaders.get(1).copied(),
@@ -234,17 +225,17 @@ impl Rsm {
             reversed_z: false,
             depth_bias: Some(DEPTH_BIAS),
             cull_mode: vk::CullModeFlags::NONE,
-        })?;
+        })?);
         Ok(Rsm {
             depth,
             targets,
             render_pass,
-            layer_views,
             framebuffers,
             layout,
             pipeline,
             clear_layers: 0,
             last_rendered: 0,
+            _objects: objects,
         })
     }
 
@@ -341,24 +332,6 @@ impl Rsm {
             } else {
                 self.clear_layers |= bit;
             }
-        }
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pipeline(self.pipeline);
-        ctx.destroy_pipeline_layout(self.layout);
-        for f in self.framebuffers {
-            ctx.destroy_framebuffer(f);
-        }
-        for v in self.layer_views {
-            ctx.destroy_image_view(v);
-        }
-        ctx.destroy_render_pass(self.render_pass);
-        ctx.destroy_image(self.depth);
-        if let Some(t) = self.targets {
-            ctx.destroy_image(t.position);
-            ctx.destroy_image(t.normal);
-            ctx.destroy_image(t.flux);
         }
     }
 }

@@ -6,7 +6,7 @@ use super::gbuffer::DeferredTargets;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{
-    Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc,
+    Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc, Objects,
 };
 use crate::shaders;
 use crate::shared;
@@ -176,14 +176,13 @@ pub struct Ssao {
     pub ao_raw: Image,
     pub ao: Image,
     /// The separable blur's intermediate (after the row pass; 1×1 when unused).
-    ao_tmp: Image,
+    _ao_tmp: Image,
     /// Half resolution: the blurred half-resolution AO (1×1 when unused).
-    ao_half: Image,
-    noise: Image,
-    kernel: Buffer,
-    samplers: [vk::Sampler; 2],
-    set_layouts: [vk::DescriptorSetLayout; 2],
-    pool: vk::DescriptorPool,
+    _ao_half: Image,
+    _noise: Image,
+    _kernel: Buffer,
+    /// Samplers, set layouts, pool, pipeline layouts, pipelines.
+    _objects: Objects,
     ssao_set: vk::DescriptorSet,
     /// The blur's dispatches: 2D or rows + columns, then the upsample at half resolution.
     stages: Vec<BlurStage>,
@@ -228,7 +227,6 @@ impl Ssao {
                     | vk::ImageUsageFlags::TRANSFER_DST,
             })
         };
-        // Destroyed again if a later one fails (no leak from a part-built pass).
         let ((), mut built) = ctx.build(|b| {
             let raw = b.image(ao_image("ao raw")?);
             let blurred = b.image(ao_image("ao")?);
@@ -290,12 +288,13 @@ impl Ssao {
         })?;
         let [ao_raw, ao, ao_tmp, ao_half, noise] = built.take_images();
         let [kernel] = built.take_buffers();
-        let nearest = ctx.create_sampler(false, false, false)?;
-        let repeat = ctx.create_sampler(false, false, true)?;
+        let mut objects = ctx.objects();
+        let nearest = objects.keep(ctx.create_sampler(false, false, false)?);
+        let repeat = objects.keep(ctx.create_sampler(false, false, true)?);
         let ssao_shaders = [&shaders::SSAO_COMP];
         let blur_shaders = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
-        let ssao_layout = ctx.create_set_layout_for(&ssao_shaders, 1)?;
-        let blur_layout = ctx.create_set_layout_for(&blur_shaders, 1)?;
+        let ssao_layout = objects.keep(ctx.create_set_layout_for(&ssao_shaders, 1)?);
+        let blur_layout = objects.keep(ctx.create_set_layout_for(&blur_shaders, 1)?);
         let separable = settings.blur_kernel == BlurKernel::Separable;
         let sc = settings.resolution.scale();
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
@@ -323,7 +322,7 @@ impl Ssao {
         if sc > 1 {
             plan.push((half_t, ao_t, 2, [0, 0], full_groups));
         }
-        let pool = ctx.create_descriptor_pool(1 + plan.len() as u32)?;
+        let pool = objects.keep(ctx.create_descriptor_pool(1 + plan.len() as u32)?);
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
         PassSet::new(&[&DECL])
             .read(
@@ -373,41 +372,35 @@ impl Ssao {
             };
             w.commit(ctx, blur_layout, set)?;
         }
-        let ssao_pl = ctx.create_pipeline_layout(
+        let ssao_pl = objects.keep(ctx.create_pipeline_layout(
             &ssao_shaders,
             &[frame_layout, ssao_layout],
             std::mem::size_of::<SsaoParams>() as u32,
-        )?;
-        let blur_pl = ctx.create_pipeline_layout(
+        )?);
+        let blur_pl = objects.keep(ctx.create_pipeline_layout(
             &blur_shaders,
             &[frame_layout, blur_layout],
             std::mem::size_of::<BlurParams>() as u32,
-        )?;
-        let ssao_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "ssao",
-            shader: ssao_shaders[0],
-            layout: ssao_pl,
-        })?;
-        let blur_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "ssao_blur",
-            shader: blur_shaders[0],
-            layout: blur_pl,
-        })?;
-        let up_pipe = ctx.create_compute_pipeline(&ComputePipelineDesc {
-            name: "ssao_upsample",
-            shader: blur_shaders[1],
-            layout: blur_pl,
-        })?;
+        )?);
+        let mut compute = |name, shader, layout| {
+            let desc = ComputePipelineDesc {
+                name,
+                shader,
+                layout,
+            };
+            Ok::<_, crate::gpu::VkError>(objects.keep(ctx.create_compute_pipeline(&desc)?))
+        };
+        let ssao_pipe = compute("ssao", ssao_shaders[0], ssao_pl)?;
+        let blur_pipe = compute("ssao_blur", blur_shaders[0], blur_pl)?;
+        let up_pipe = compute("ssao_upsample", blur_shaders[1], blur_pl)?;
         Ok(Ssao {
             ao_raw,
             ao,
-            ao_tmp,
-            ao_half,
-            noise,
-            kernel,
-            samplers: [nearest, repeat],
-            set_layouts: [ssao_layout, blur_layout],
-            pool,
+            _ao_tmp: ao_tmp,
+            _ao_half: ao_half,
+            _noise: noise,
+            _kernel: kernel,
+            _objects: objects,
             ssao_set,
             stages,
             layouts: [ssao_pl, blur_pl],
@@ -476,22 +469,6 @@ impl Ssao {
             cmd.push_constants(self.layouts[1], bytemuck::bytes_of(&params));
             cmd.dispatch(st.groups.0, st.groups.1, 1);
         }
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_pass_objects(
-            &self.pipelines,
-            &self.layouts,
-            self.pool,
-            &self.set_layouts,
-            &self.samplers,
-        );
-        ctx.destroy_buffer(self.kernel);
-        ctx.destroy_image(self.noise);
-        ctx.destroy_image(self.ao_raw);
-        ctx.destroy_image(self.ao);
-        ctx.destroy_image(self.ao_tmp);
-        ctx.destroy_image(self.ao_half);
     }
 }
 

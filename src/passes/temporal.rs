@@ -10,7 +10,7 @@
 
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
-use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, PassObjects};
+use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, Objects};
 use crate::passes::gbuffer::DeferredTargets;
 use crate::{shaders, shared};
 use ash::vk;
@@ -35,8 +35,9 @@ pub const BYTES_PER_PIXEL: u64 = 2 * (16 + 16 + 8);
 pub struct Temporal {
     /// [mean, position, normal] of set A, then of set B.
     history: [Image; 6],
-    /// One pipeline.
-    objects: PassObjects,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    _objects: Objects,
     /// [0]: reads A, writes B; [1]: reads B, writes A.
     sets: [vk::DescriptorSet; 2],
 }
@@ -96,41 +97,17 @@ impl Temporal {
             Ok(())
         })?;
         let history: [Image; 6] = built.take_images();
-        // The rest is created into a Temporal with null handles, so that a failure part-way
-        // frees exactly what was made (`PassObjects::destroy`).
-        let mut t = Temporal {
-            history,
-            objects: PassObjects::default(),
-            sets: [vk::DescriptorSet::null(); 2],
-        };
-        match t.create_pipeline(ctx, targets, indirect, frame_layout) {
-            Ok(()) => Ok(t),
-            Err(e) => {
-                t.destroy(ctx);
-                Err(e)
-            }
-        }
-    }
-
-    fn create_pipeline(
-        &mut self,
-        ctx: &Context,
-        targets: &DeferredTargets,
-        indirect: &Image,
-        frame_layout: vk::DescriptorSetLayout,
-    ) -> VkResult<()> {
-        let o = &mut self.objects;
-        o.sampler = ctx.create_sampler(false, false, false)?;
-        let sampler = o.sampler;
+        let mut o = ctx.objects();
+        let sampler = o.keep(ctx.create_sampler(false, false, false)?);
         let shader = [&shaders::INDIRECT_TEMPORAL_COMP];
-        o.set_layout = ctx.create_set_layout_for(&shader, 1)?;
-        o.pool = ctx.create_descriptor_pool(2)?;
-        for k in 0..2 {
-            let set = ctx.allocate_set(o.pool, o.set_layout)?;
-            self.sets[k] = set;
+        let set_layout = o.keep(ctx.create_set_layout_for(&shader, 1)?);
+        let pool = o.keep(ctx.create_descriptor_pool(2)?);
+        let mut sets = [vk::DescriptorSet::null(); 2];
+        for (k, set) in sets.iter_mut().enumerate() {
+            *set = ctx.allocate_set(pool, set_layout)?;
             // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
             let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
-            let h = &self.history;
+            let h = &history;
             use Bind::Storage;
             let hist = Res::TemporalHistory;
             PassSet::new(&[&DECL])
@@ -155,35 +132,33 @@ impl Temporal {
                 .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(&h[w]))
                 .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(&h[w + 1]))
                 .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(&h[w + 2]))
-                .commit(ctx, o.set_layout, set)?;
+                .commit(ctx, set_layout, *set)?;
         }
-        o.layout = ctx.create_pipeline_layout(&shader, &[frame_layout, o.set_layout], 0)?;
-        o.pipelines
-            .push(ctx.create_compute_pipeline(&ComputePipelineDesc {
-                name: "indirect_temporal",
-                shader: shader[0],
-                layout: o.layout,
-            })?);
-        Ok(())
+        let layout = o.keep(ctx.create_pipeline_layout(&shader, &[frame_layout, set_layout], 0)?);
+        let pipeline = o.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "indirect_temporal",
+            shader: shader[0],
+            layout,
+        })?);
+        Ok(Temporal {
+            history,
+            layout,
+            pipeline,
+            sets,
+            _objects: o,
+        })
     }
 
     /// Frame `frame`'s dispatch (the set alternates: reads one history, writes the other).
     pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet, frame: u64) {
-        cmd.bind_compute(self.objects.pipelines[0]);
+        cmd.bind_compute(self.pipeline);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
-            self.objects.layout,
+            self.layout,
             0,
             &[frame_set, self.sets[(frame & 1) as usize]],
         );
         let e = self.history[0].extent;
         cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        self.objects.destroy(ctx);
-        for img in self.history {
-            ctx.destroy_image(img);
-        }
     }
 }

@@ -1,7 +1,7 @@
 //! The scene on the GPU: one vertex buffer, one index buffer, the material textures and a
 //! descriptor set per texture for the G-buffer pass.
 
-use crate::gpu::{Bind, Buffer, Context, Image, ImageDesc, VkResult};
+use crate::gpu::{Bind, Buffer, Context, Image, ImageDesc, Objects, VkResult};
 use crate::scene::Scene;
 use crate::shaders;
 use crate::shared;
@@ -11,14 +11,12 @@ pub struct GpuScene {
     pub vertices: Buffer,
     pub indices: Buffer,
     /// Texture images; index `scene.textures.len()` is the 1×1 white default.
-    textures: Vec<Image>,
-    pub sampler: vk::Sampler,
+    _textures: Vec<Image>,
     pub material_layout: vk::DescriptorSetLayout,
-    pool: vk::DescriptorPool,
-    /// One set per texture (last = default white).
-    texture_sets: Vec<vk::DescriptorSet>,
     /// Per submesh: (first index, index count, albedo, texture set).
     pub draws: Vec<Draw>,
+    /// The sampler, the material layout and the pool of the texture sets.
+    _objects: Objects,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -68,7 +66,6 @@ impl GpuScene {
         } else {
             bytemuck::cast_slice(&scene.indices)
         };
-        // Destroyed again if a later one fails (no leak from a part-built upload).
         let ((), mut built) = ctx.build(|b| {
             b.buffer(ctx.create_buffer_with_data(
                 "vertices",
@@ -112,11 +109,13 @@ impl GpuScene {
         })?;
         let [vertices, indices] = built.take_buffers();
         let textures = std::mem::take(&mut built.images);
-        let sampler = ctx.create_sampler(true, false, true)?;
+        let mut objects = ctx.objects();
+        let sampler = objects.keep(ctx.create_sampler(true, false, true)?);
         // Set 1 of the G-buffer's and the RSM's fragment shaders (their pipeline layouts
         // are checked against both).
-        let material_layout = ctx.create_set_layout_for(&[&shaders::GBUFFER_FRAG], 1)?;
-        let pool = ctx.create_descriptor_pool(textures.len() as u32)?;
+        let material_layout =
+            objects.keep(ctx.create_set_layout_for(&[&shaders::GBUFFER_FRAG], 1)?);
+        let pool = objects.keep(ctx.create_descriptor_pool(textures.len() as u32)?);
         let mut texture_sets = Vec::new();
         for t in &textures {
             let set = ctx.allocate_set(pool, material_layout)?;
@@ -153,12 +152,10 @@ impl GpuScene {
         Ok(GpuScene {
             vertices,
             indices,
-            textures,
-            sampler,
+            _textures: textures,
             material_layout,
-            pool,
-            texture_sets,
             draws,
+            _objects: objects,
         })
     }
 
@@ -177,24 +174,13 @@ impl GpuScene {
             bytemuck::cast_slice(&scene.vertices),
             vk::BufferUsageFlags::VERTEX_BUFFER,
         )?;
-        ctx.destroy_buffer(std::mem::replace(&mut self.vertices, fresh));
+        // The old buffer is retired: destroyed once the frames that read it completed.
+        self.vertices = fresh;
         let live = scene.submeshes.iter().filter(|s| s.index_count > 0);
         for (d, s) in self.draws.iter_mut().zip(live) {
             d.bounds_min = s.bounds_min;
             d.bounds_max = s.bounds_max;
         }
         Ok(())
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        ctx.destroy_buffer(self.vertices);
-        ctx.destroy_buffer(self.indices);
-        for t in self.textures {
-            ctx.destroy_image(t);
-        }
-        let _ = self.texture_sets;
-        ctx.destroy_descriptor_pool(self.pool);
-        ctx.destroy_set_layout(self.material_layout);
-        ctx.destroy_sampler(self.sampler);
     }
 }

@@ -18,7 +18,7 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
-use crate::gpu::{PassTiming, VkResult};
+use crate::gpu::{Objects, PassTiming, VkResult};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -65,8 +65,6 @@ pub struct FrameImages {
 pub struct Renderer {
     pub settings: Settings,
     scene: GpuScene,
-    frame_layout: vk::DescriptorSetLayout,
-    frame_pool: vk::DescriptorPool,
     frame_set: vk::DescriptorSet,
     frame_ubo: Buffer,
     shadow: Rsm,
@@ -109,6 +107,8 @@ pub struct Renderer {
     /// The first error of a serialized submission inside `record` (returned by
     /// `render_frame`).
     serialize_error: Option<crate::gpu::VkError>,
+    /// The frame set's layout and pool.
+    _objects: Objects,
 }
 
 impl Renderer {
@@ -153,140 +153,110 @@ impl Renderer {
         crate::renderer::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
             .map_err(crate::gpu::VkError::Unsupported)?;
         let gpu_scene = GpuScene::upload(ctx, scene)?;
-        let mut owned = Owned {
-            scene: Some(gpu_scene),
-            ..Owned::default()
+        // Every part is owned by a local until the renderer is assembled: a failure
+        // half-way drops (retires) what was made.
+        let mut objects = ctx.objects();
+        let frame_layout = objects.keep(ctx.create_set_layout(&[DescriptorBinding {
+            binding: shared::BINDING_FRAME_UBO,
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            stages: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
+        }])?);
+        let frame_pool = objects.keep(ctx.create_descriptor_pool(1)?);
+        let frame_set = ctx.allocate_set(frame_pool, frame_layout)?;
+        let uniforms = frame_uniforms(scene, &settings);
+        let frame_ubo = ctx.create_buffer_with_data(
+            "frame uniforms",
+            bytemuck::bytes_of(&uniforms),
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?;
+        let frame_ubo_bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&frame_ubo))];
+        ctx.write_set("frame", frame_layout, frame_set, &frame_ubo_bind)?;
+        let extent = vk::Extent2D {
+            width: settings.width,
+            height: settings.height,
         };
-        let r = (|| -> VkResult<Renderer> {
-            let frame_layout = ctx.create_set_layout(&[DescriptorBinding {
-                binding: shared::BINDING_FRAME_UBO,
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                stages: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
-            }])?;
-            owned.frame_layout = Some(frame_layout);
-            let frame_pool = ctx.create_descriptor_pool(1)?;
-            owned.frame_pool = Some(frame_pool);
-            let frame_set = ctx.allocate_set(frame_pool, frame_layout)?;
-            let uniforms = frame_uniforms(scene, &settings);
-            let frame_ubo = ctx.create_buffer_with_data(
-                "frame uniforms",
-                bytemuck::bytes_of(&uniforms),
-                vk::BufferUsageFlags::UNIFORM_BUFFER,
-            )?;
-            owned.buffers.push(frame_ubo);
-            let frame_ubo_bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&owned.buffers[0]))];
-            ctx.write_set("frame", frame_layout, frame_set, &frame_ubo_bind)?;
-            let extent = vk::Extent2D {
-                width: settings.width,
-                height: settings.height,
-            };
-            let material_layout = owned.scene.as_ref().unwrap().material_layout;
-            let layers = light_layers(scene, &settings);
-            let with_indirect = settings.indirect.enabled || !settings.prune;
-            let shadow = Rsm::new(
-                ctx,
-                settings.shadow_map_size,
-                layers,
-                with_indirect,
-                frame_layout,
-                material_layout,
-            )?;
-            owned.shadow = Some(shadow);
-            let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
-            owned.targets = Some(targets);
-            let t = owned.targets.as_ref().unwrap();
-            if with_indirect {
-                let rsm = owned.shadow.as_ref().unwrap();
-                owned.indirect = Some(Indirect::new(
+        let material_layout = gpu_scene.material_layout;
+        let layers = light_layers(scene, &settings);
+        let with_indirect = settings.indirect.enabled || !settings.prune;
+        let shadow = Rsm::new(
+            ctx,
+            settings.shadow_map_size,
+            layers,
+            with_indirect,
+            frame_layout,
+            material_layout,
+        )?;
+        let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
+        let t = &targets;
+        let (mut indirect, mut temporal, mut flux) = (None, None, None);
+        if with_indirect {
+            let ind = Indirect::new(ctx, t, &shadow, frame_layout, &settings.indirect)?;
+            if settings.indirect.accumulate > 0 {
+                temporal = Some(Temporal::new(ctx, t, &ind.indirect, frame_layout)?);
+            }
+            if settings.indirect.flux_samples > 0 {
+                flux = Some(FluxSampling::new(
                     ctx,
-                    t,
-                    rsm,
+                    &shadow,
+                    &ind.flux_vpls,
                     frame_layout,
-                    &settings.indirect,
                 )?);
-                if settings.indirect.accumulate > 0 {
-                    let ind = &owned.indirect.as_ref().unwrap().indirect;
-                    owned.temporal = Some(Temporal::new(ctx, t, ind, frame_layout)?);
-                }
-                if settings.indirect.flux_samples > 0 {
-                    let vpls = &owned.indirect.as_ref().unwrap().flux_vpls;
-                    owned.flux = Some(FluxSampling::new(ctx, rsm, vpls, frame_layout)?);
-                }
             }
-            let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
-            owned.gbuffer = Some(gbuffer);
-            let direct = DirectLight::new(ctx, t, owned.shadow.as_ref().unwrap(), frame_layout)?;
-            owned.direct = Some(direct);
-            if settings.ao_used() || !settings.prune {
-                let radius = ssao_radius(scene, &settings);
-                let ssao = Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?;
-                owned.ssao = Some(ssao);
-            }
-            let composite = Composite::new(
-                ctx,
-                t,
-                owned.ssao.as_ref(),
-                owned.shadow.as_ref().unwrap(),
-                owned.indirect.as_ref(),
-                frame_layout,
-            )?;
-            owned.composite = Some(composite);
-            let timer = GpuTimer::new(ctx, 16)?;
-            owned.timer = Some(timer);
-            let c = owned.composite.as_ref().unwrap();
-            let readback_hdr = ctx.create_readback_buffer(&c.hdr, 16)?;
-            owned.buffers.push(readback_hdr);
-            let readback_ldr = ctx.create_readback_buffer(&c.ldr, 4)?;
-            owned.buffers.push(readback_ldr);
-            let readback_ldr = owned.buffers.pop().unwrap();
-            let readback_hdr = owned.buffers.pop().unwrap();
-            let frame_ubo = owned.buffers.pop().unwrap();
-            Ok(Renderer {
-                settings: settings.clone(),
-                scene: owned.scene.take().unwrap(),
-                frame_layout: owned.frame_layout.take().unwrap(),
-                frame_pool: owned.frame_pool.take().unwrap(),
-                frame_set,
-                frame_ubo,
-                shadow: owned.shadow.take().unwrap(),
-                indirect: owned.indirect.take(),
-                temporal: owned.temporal.take(),
-                flux: owned.flux.take(),
-                flux_drawn: false,
-                temporal_frame: 0,
-                prev_view_proj: None,
-                targets: owned.targets.take().unwrap(),
-                gbuffer: owned.gbuffer.take().unwrap(),
-                direct: owned.direct.take().unwrap(),
-                ssao: owned.ssao.take(),
-                composite: owned.composite.take().unwrap(),
-                timer: owned.timer.take().unwrap(),
-                readback_hdr,
-                readback_ldr,
-                uniforms,
-                check: None,
-                sync: SyncState::default(),
-                light_content: None,
-                targets_written: false,
-                geometry_version: 0,
-                has_light: !scene.lights.is_empty(),
-                last_plan: Vec::new(),
-                last_culling: Vec::new(),
-                serialize_error: None,
-            })
-        })();
-        if r.is_err() {
-            owned.destroy(ctx);
+            indirect = Some(ind);
         }
-        let mut r = r?;
+        let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
+        let direct = DirectLight::new(ctx, t, &shadow, frame_layout)?;
+        let ssao = if settings.ao_used() || !settings.prune {
+            let radius = ssao_radius(scene, &settings);
+            Some(Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?)
+        } else {
+            None
+        };
+        let composite = Composite::new(
+            ctx,
+            t,
+            ssao.as_ref(),
+            &shadow,
+            indirect.as_ref(),
+            frame_layout,
+        )?;
+        let timer = GpuTimer::new(ctx, 16)?;
+        let readback_hdr = ctx.create_readback_buffer(&composite.hdr, 16)?;
+        let readback_ldr = ctx.create_readback_buffer(&composite.ldr, 4)?;
+        let mut r = Renderer {
+            settings: settings.clone(),
+            scene: gpu_scene,
+            frame_set,
+            frame_ubo,
+            shadow,
+            indirect,
+            temporal,
+            flux,
+            flux_drawn: false,
+            temporal_frame: 0,
+            prev_view_proj: None,
+            targets,
+            gbuffer,
+            direct,
+            ssao,
+            composite,
+            timer,
+            readback_hdr,
+            readback_ldr,
+            uniforms,
+            check: None,
+            sync: SyncState::default(),
+            light_content: None,
+            targets_written: false,
+            geometry_version: 0,
+            has_light: !scene.lights.is_empty(),
+            last_plan: Vec::new(),
+            last_culling: Vec::new(),
+            serialize_error: None,
+            _objects: objects,
+        };
         if passes::check_finite::enabled_by_env() {
-            match CheckFinite::new(ctx, &r.checked_buffers()) {
-                Ok(c) => r.check = Some(c),
-                Err(e) => {
-                    r.destroy(ctx);
-                    return Err(e);
-                }
-            }
+            r.check = Some(CheckFinite::new(ctx, &r.checked_buffers())?);
         }
         Ok(r)
     }
@@ -784,97 +754,5 @@ impl Renderer {
             hdr,
             ldr,
         })
-    }
-
-    pub fn destroy(self, ctx: &Context) {
-        let _ = ctx.wait_idle();
-        if let Some(c) = self.check {
-            c.destroy(ctx);
-        }
-        // One teardown order for a whole renderer and for a half-built one.
-        Owned {
-            scene: Some(self.scene),
-            frame_layout: Some(self.frame_layout),
-            frame_pool: Some(self.frame_pool),
-            buffers: vec![self.readback_hdr, self.readback_ldr, self.frame_ubo],
-            shadow: Some(self.shadow),
-            indirect: self.indirect,
-            temporal: self.temporal,
-            flux: self.flux,
-            targets: Some(self.targets),
-            gbuffer: Some(self.gbuffer),
-            direct: Some(self.direct),
-            ssao: self.ssao,
-            composite: Some(self.composite),
-            timer: Some(self.timer),
-        }
-        .destroy(ctx);
-    }
-}
-
-/// Partially built renderer parts, for cleanup when construction fails half-way.
-#[derive(Default)]
-struct Owned {
-    scene: Option<GpuScene>,
-    frame_layout: Option<vk::DescriptorSetLayout>,
-    frame_pool: Option<vk::DescriptorPool>,
-    buffers: Vec<Buffer>,
-    shadow: Option<Rsm>,
-    indirect: Option<Indirect>,
-    temporal: Option<Temporal>,
-    flux: Option<FluxSampling>,
-    targets: Option<DeferredTargets>,
-    gbuffer: Option<GBuffer>,
-    direct: Option<DirectLight>,
-    ssao: Option<Ssao>,
-    composite: Option<Composite>,
-    timer: Option<GpuTimer>,
-}
-
-impl Owned {
-    fn destroy(self, ctx: &Context) {
-        let _ = ctx.wait_idle();
-        if let Some(t) = self.timer {
-            t.destroy(ctx);
-        }
-        if let Some(c) = self.composite {
-            c.destroy(ctx);
-        }
-        if let Some(s) = self.ssao {
-            s.destroy(ctx);
-        }
-        if let Some(d) = self.direct {
-            d.destroy(ctx);
-        }
-        if let Some(g) = self.gbuffer {
-            g.destroy(ctx);
-        }
-        if let Some(t) = self.temporal {
-            t.destroy(ctx);
-        }
-        if let Some(f) = self.flux {
-            f.destroy(ctx);
-        }
-        if let Some(i) = self.indirect {
-            i.destroy(ctx);
-        }
-        if let Some(t) = self.targets {
-            t.destroy(ctx);
-        }
-        if let Some(s) = self.shadow {
-            s.destroy(ctx);
-        }
-        for b in self.buffers {
-            ctx.destroy_buffer(b);
-        }
-        if let Some(p) = self.frame_pool {
-            ctx.destroy_descriptor_pool(p);
-        }
-        if let Some(l) = self.frame_layout {
-            ctx.destroy_set_layout(l);
-        }
-        if let Some(s) = self.scene {
-            s.destroy(ctx);
-        }
     }
 }

@@ -140,10 +140,9 @@ impl App {
             if let Some(p) = &self.presenter {
                 let _ = p.wait_frames(ctx);
             }
+            // The renderer first: its objects are retired, then destroyed by the wait.
+            self.renderer = None;
             let _ = ctx.wait_idle();
-            if let Some(r) = self.renderer.take() {
-                r.destroy(ctx);
-            }
             if let Some(p) = self.presenter.take() {
                 p.destroy(ctx);
             }
@@ -472,9 +471,8 @@ impl App {
         };
         if stale || self.renderer_dirty {
             presenter.wait_frames(ctx)?;
-            if let Some(r) = self.renderer.take() {
-                r.destroy(ctx);
-            }
+            // Retired now, destroyed at the next allocation (the frames completed).
+            self.renderer = None;
             self.settings.width = extent.width;
             self.settings.height = extent.height;
             let t = Instant::now();
@@ -534,10 +532,7 @@ impl App {
         let presented = match presented {
             Ok(p) => p,
             Err(e) => {
-                if let Some(b) = capture {
-                    let _ = presenter.wait_frames(ctx);
-                    ctx.destroy_buffer(b);
-                }
+                drop(capture);
                 return Err(e.into());
             }
         };
@@ -562,9 +557,7 @@ impl App {
                 Some(b) => presenter.capture_rgba(b),
                 None => renderer.read_images().map(|i| i.ldr),
             };
-            if let Some(b) = capture {
-                ctx.destroy_buffer(b);
-            }
+            drop(capture);
             let rgba = rgba?;
             for p in std::mem::take(&mut self.screenshots) {
                 crate::output::write_png(&p, extent.width, extent.height, &rgba)?;

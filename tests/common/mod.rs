@@ -35,11 +35,18 @@ pub fn context() -> Context {
     Context::new(&opts).expect("Vulkan context with VK_LAYER_KHRONOS_validation")
 }
 
-/// The end of every in-process GPU test: asserts that every Vulkan object made through the
-/// backend was destroyed and gpu-allocator holds nothing, then drops the context and
+/// The end of every in-process GPU test (after every owner was dropped): asserts that every
+/// Vulkan object made through the backend was destroyed and gpu-allocator holds nothing, then drops the context and
 /// asserts zero validation messages over its whole life, including those the layer emits
 /// at vkDestroyDevice / vkDestroyInstance (leaked objects).
 pub fn finish(ctx: Context) {
+    // Owners retire their objects when dropped; the wait destroys them.
+    ctx.wait_idle().expect("vkDeviceWaitIdle");
+    assert_eq!(
+        ctx.retired_pending(),
+        0,
+        "retired objects left after wait_idle"
+    );
     assert_eq!(
         ctx.live_object_count(),
         0,

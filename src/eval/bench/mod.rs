@@ -625,7 +625,7 @@ fn with_renderer<T>(
 ) -> Result<T> {
     let mut r = Renderer::new(ctx, scene, settings.clone())?;
     let out = f(&mut r);
-    r.destroy(ctx);
+    drop(r);
     out
 }
 

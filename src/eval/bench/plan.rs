@@ -75,7 +75,7 @@ fn measure(
             culling: r.last_culling().to_vec(),
         })
     })();
-    r.destroy(ctx);
+    drop(r);
     out
 }
 

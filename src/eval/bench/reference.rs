@@ -603,7 +603,7 @@ fn compute_indirect(
             mask,
         })
     })();
-    r.destroy(ctx);
+    drop(r);
     result
 }
 

@@ -153,7 +153,7 @@ fn time_row(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) -> R
         let fraction = r.fallback_stats()?.fraction;
         Ok((gpu, wall, passes, fraction))
     })();
-    r.destroy(ctx);
+    drop(r);
     out
 }
 

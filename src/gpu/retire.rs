@@ -1,0 +1,305 @@
+//! Ownership by `Drop`: a frame-delayed deletion queue.
+//!
+//! Every object made through the backend is owned by a Rust value: `Image` and `Buffer`
+//! themselves, the small objects (samplers, layouts, pools, pipelines, render passes,
+//! framebuffers, layer views, query pools) by an `Owned<H>` that a pass usually moves into
+//! its `Objects` bag (`keep` hands back the raw handle for recording). Dropping an owner
+//! does not destroy anything on the spot, since the GPU may still be executing a command
+//! buffer that uses it: it *retires* the object, tagged with the serial of the last queue
+//! submission made so far. The context destroys retired objects once a fence wait proves
+//! that submission complete (a fence signalled by `vkQueueSubmit` covers every earlier
+//! submission to the same queue, and there is one queue), in `wait_idle`, and in its own
+//! `Drop`. So there is no `destroy()` per pass, and a constructor that fails half-way
+//! frees what it made by unwinding its locals.
+//!
+//! Contract: an owner is dropped only after the command buffers that use it were
+//! submitted (or abandoned). An object retired after its context was dropped cannot be
+//! destroyed any more: it is logged as a leak.
+
+use super::Context;
+use ash::vk;
+use gpu_allocator::vulkan::Allocation;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// A retired object, waiting for the GPU to finish with it.
+pub(super) enum Dead {
+    Image {
+        image: vk::Image,
+        view: vk::ImageView,
+        allocation: Option<Allocation>,
+    },
+    Buffer {
+        buffer: vk::Buffer,
+        allocation: Option<Allocation>,
+    },
+    ImageView(vk::ImageView),
+    Sampler(vk::Sampler),
+    SetLayout(vk::DescriptorSetLayout),
+    DescriptorPool(vk::DescriptorPool),
+    PipelineLayout(vk::PipelineLayout),
+    Pipeline(vk::Pipeline),
+    RenderPass(vk::RenderPass),
+    Framebuffer(vk::Framebuffer),
+    QueryPool(vk::QueryPool),
+}
+
+/// The deletion queue shared by a context and every owner it made.
+#[derive(Default)]
+pub(super) struct RetireQueue {
+    /// (serial of the last submission when retired, the object).
+    pending: Mutex<Vec<(u64, Dead)>>,
+    /// Queue submissions made so far (the serial of the latest).
+    submitted: AtomicU64,
+    /// The latest submission known complete.
+    completed: AtomicU64,
+    /// Set when the context is gone: nothing can be destroyed any more.
+    closed: AtomicBool,
+}
+
+/// A handle on the context's deletion queue, carried by every owner.
+#[derive(Clone)]
+pub(super) struct Bin(pub(super) Arc<RetireQueue>);
+
+impl Bin {
+    pub(super) fn retire(&self, dead: Dead) {
+        if self.0.closed.load(Ordering::SeqCst) {
+            log::error!(
+                "a Vulkan object was dropped after its context: it leaks (drop owners \
+                 before the Context)"
+            );
+            return;
+        }
+        let serial = self.0.submitted.load(Ordering::SeqCst);
+        self.0
+            .pending
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push((serial, dead));
+    }
+}
+
+/// The small Vulkan objects (`Owned<H>` holds one).
+pub trait Handle: Copy + sealed::Sealed {
+    /// What it is, for messages ("pipeline").
+    const WHAT: &'static str;
+    #[doc(hidden)]
+    fn dead(self) -> DeadHandle;
+}
+
+/// Opaque: what `Handle::dead` returns.
+pub struct DeadHandle(pub(super) Dead);
+
+mod sealed {
+    pub trait Sealed {}
+}
+
+macro_rules! handles {
+    ($($ty:ty => $variant:ident, $what:literal);* $(;)?) => {$(
+        impl sealed::Sealed for $ty {}
+        impl Handle for $ty {
+            const WHAT: &'static str = $what;
+            fn dead(self) -> DeadHandle {
+                DeadHandle(Dead::$variant(self))
+            }
+        }
+    )*};
+}
+
+handles! {
+    vk::ImageView => ImageView, "image view";
+    vk::Sampler => Sampler, "sampler";
+    vk::DescriptorSetLayout => SetLayout, "descriptor set layout";
+    vk::DescriptorPool => DescriptorPool, "descriptor pool";
+    vk::PipelineLayout => PipelineLayout, "pipeline layout";
+    vk::Pipeline => Pipeline, "pipeline";
+    vk::RenderPass => RenderPass, "render pass";
+    vk::Framebuffer => Framebuffer, "framebuffer";
+    vk::QueryPool => QueryPool, "query pool";
+}
+
+/// One small Vulkan object, retired when dropped. `raw()` is the handle for recording.
+#[must_use = "dropping an Owned retires its object at once; keep it (Objects::keep)"]
+pub struct Owned<H: Handle> {
+    raw: H,
+    /// `None` once ownership moved into an `Objects` bag.
+    bin: Option<Bin>,
+}
+
+impl<H: Handle> Owned<H> {
+    pub(super) fn new(raw: H, bin: &Bin) -> Self {
+        Owned {
+            raw,
+            bin: Some(bin.clone()),
+        }
+    }
+
+    pub fn raw(&self) -> H {
+        self.raw
+    }
+}
+
+impl<H: Handle + std::fmt::Debug> std::fmt::Debug for Owned<H> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Owned({:?})", self.raw)
+    }
+}
+
+impl<H: Handle> Drop for Owned<H> {
+    fn drop(&mut self) {
+        if let Some(bin) = self.bin.take() {
+            bin.retire(self.raw.dead().0);
+        }
+    }
+}
+
+/// A pass's small Vulkan objects, retired together (newest first) when the bag is
+/// dropped.
+pub struct Objects {
+    bin: Bin,
+    dead: Vec<Dead>,
+}
+
+impl Objects {
+    /// Take ownership of `o`; returns its raw handle, valid while the bag lives.
+    pub fn keep<H: Handle>(&mut self, mut o: Owned<H>) -> H {
+        o.bin = None;
+        self.dead.push(o.raw.dead().0);
+        o.raw
+    }
+
+    /// `keep` for each of several.
+    pub fn keep_all<H: Handle>(&mut self, os: Vec<Owned<H>>) -> Vec<H> {
+        os.into_iter().map(|o| self.keep(o)).collect()
+    }
+}
+
+impl Drop for Objects {
+    fn drop(&mut self) {
+        while let Some(d) = self.dead.pop() {
+            self.bin.retire(d);
+        }
+    }
+}
+
+impl Context {
+    /// An empty bag for a pass's small objects.
+    pub fn objects(&self) -> Objects {
+        Objects {
+            bin: self.bin.clone(),
+            dead: Vec::new(),
+        }
+    }
+
+    /// Wrap a freshly created handle (counted as live). Under `BOUNCE_FAIL_OBJECT_AFTER`
+    /// this is where creation fails: the handle is retired again and an error returned.
+    pub(super) fn own<H: Handle>(&self, raw: H) -> super::VkResult<Owned<H>> {
+        self.count_objects(1);
+        let o = Owned::new(raw, &self.bin);
+        self.injected_object_failure(H::WHAT)?;
+        Ok(o)
+    }
+
+    /// The serial of a submission about to be made (`vkQueueSubmit` follows).
+    pub(super) fn next_submission(&self) -> u64 {
+        self.bin.0.submitted.fetch_add(1, Ordering::SeqCst) + 1
+    }
+
+    /// Submission `serial` has completed (its fence was waited on): destroy every object
+    /// retired while it or an earlier one was the latest submission.
+    pub(super) fn completed(&self, serial: u64) {
+        let serial = serial.min(self.bin.0.submitted.load(Ordering::SeqCst));
+        self.bin.0.completed.fetch_max(serial, Ordering::SeqCst);
+        let done: Vec<Dead> = {
+            let mut pending = self.bin.0.pending.lock().unwrap_or_else(|p| p.into_inner());
+            let (done, keep): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(s, _)| *s <= serial);
+            *pending = keep;
+            done.into_iter().map(|(_, d)| d).collect()
+        };
+        for d in done {
+            self.destroy_now(d);
+        }
+    }
+
+    /// Destroy what was retired since the last completed submission was waited on
+    /// (called before every allocation, so memory a dropped owner held is reused at once
+    /// when nothing was submitted since).
+    pub(super) fn collect(&self) {
+        self.completed(self.bin.0.completed.load(Ordering::SeqCst));
+    }
+
+    /// Everything submitted so far has completed (after `vkDeviceWaitIdle`).
+    pub(super) fn all_completed(&self) {
+        self.completed(u64::MAX);
+    }
+
+    /// Objects retired and not yet destroyed.
+    pub fn retired_pending(&self) -> usize {
+        self.bin
+            .0
+            .pending
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .len()
+    }
+
+    /// The context is going away: destroy what is pending, refuse later retirements.
+    pub(super) fn close_bin(&self) {
+        self.all_completed();
+        self.bin.0.closed.store(true, Ordering::SeqCst);
+    }
+
+    fn destroy_now(&self, d: Dead) {
+        let free = |a: Option<Allocation>| {
+            if let Some(a) = a {
+                let _ = self
+                    .allocator
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .free(a);
+            }
+        };
+        let n = match d {
+            Dead::Image { .. } => 2,
+            _ => 1,
+        };
+        self.count_objects(-n);
+        let dev = &self.device;
+        // SAFETY: every submission that could use the object has completed (`completed`'s
+        // contract: the caller waited for its fence, or for the idle device), and its owner
+        // is gone, so nothing refers to it any more.
+        unsafe {
+            match d {
+                Dead::Image {
+                    image,
+                    view,
+                    allocation,
+                } => {
+                    dev.destroy_image_view(view, None);
+                    dev.destroy_image(image, None);
+                    free(allocation);
+                }
+                Dead::Buffer { buffer, allocation } => {
+                    dev.destroy_buffer(buffer, None);
+                    free(allocation);
+                }
+                Dead::ImageView(v) => dev.destroy_image_view(v, None),
+                Dead::Sampler(s) => dev.destroy_sampler(s, None),
+                Dead::SetLayout(l) => {
+                    self.set_layouts
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&l);
+                    dev.destroy_descriptor_set_layout(l, None)
+                }
+                // Frees its sets too.
+                Dead::DescriptorPool(p) => dev.destroy_descriptor_pool(p, None),
+                Dead::PipelineLayout(l) => dev.destroy_pipeline_layout(l, None),
+                Dead::Pipeline(p) => dev.destroy_pipeline(p, None),
+                Dead::RenderPass(r) => dev.destroy_render_pass(r, None),
+                Dead::Framebuffer(f) => dev.destroy_framebuffer(f, None),
+                Dead::QueryPool(q) => dev.destroy_query_pool(q, None),
+            }
+        }
+    }
+}
