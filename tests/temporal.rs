@@ -32,7 +32,7 @@ fn frame(ctx: &bounce::gpu::Context, r: &mut Renderer) -> Vec<f32> {
 
 /// Relative RMSE of `img` against the exact model (Eq. 2 over every RSM texel) of the
 /// renderer's last frame, on geometry pixels.
-fn error_vs_exact(ctx: &bounce::gpu::Context, r: &Renderer, img: &[f32]) -> f64 {
+fn error_vs_exact(ctx: &bounce::gpu::Context, r: &mut Renderer, img: &[f32]) -> f64 {
     let exact = r.exact_indirect(ctx, 32, |_, _| {}).unwrap();
     let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
     bounce::eval::compare::compare(&rgb(img), &rgb(&exact), 3, Some(&mask))
@@ -74,7 +74,7 @@ fn a_static_camera_converges_towards_the_exact_model() {
     for n in 1..=16 {
         let img = frame(&ctx, &mut r);
         if [1, 4, 16].contains(&n) {
-            errors.push((n, error_vs_exact(&ctx, &r, &img)));
+            errors.push((n, error_vs_exact(&ctx, &mut r, &img)));
         }
     }
     eprintln!("rel RMSE vs the exact model after (frames, error): {errors:?}");
@@ -98,7 +98,7 @@ fn orbit_error(ctx: &bounce::gpu::Context, accumulate: u32, deg: f32, frames: u3
         r.update_uniforms(&scene).unwrap();
         img = frame(ctx, &mut r);
     }
-    let e = error_vs_exact(ctx, &r, &img);
+    let e = error_vs_exact(ctx, &mut r, &img);
     drop(r);
     e
 }

@@ -431,6 +431,16 @@ impl Cmd<'_> {
 
 impl Context {
     /// Record commands with `f`, submit them to the queue and wait for completion.
+    /// `n` primary command buffers from the context's pool (RESET_COMMAND_BUFFER).
+    pub(super) fn allocate_command_buffers(&self, n: u32) -> VkResult<Vec<vk::CommandBuffer>> {
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(n);
+        // SAFETY: valid pool; used from this thread only.
+        unsafe { self.device.allocate_command_buffers(&alloc) }.check("vkAllocateCommandBuffers")
+    }
+
     pub fn record_and_submit<R>(&self, f: impl FnOnce(&Cmd) -> VkResult<R>) -> VkResult<R> {
         // One command buffer and fence are reused from submission to submission (creating
         // and freeing them every frame made the validation layer's memory grow ~13 KB per
@@ -443,13 +453,7 @@ impl Context {
         let (cb, fence) = match cached {
             Some(slot) => slot,
             None => {
-                let alloc = vk::CommandBufferAllocateInfo::default()
-                    .command_pool(self.command_pool)
-                    .level(vk::CommandBufferLevel::PRIMARY)
-                    .command_buffer_count(1);
-                // SAFETY: valid pool; used from this thread only.
-                let cb = unsafe { self.device.allocate_command_buffers(&alloc) }
-                    .check("vkAllocateCommandBuffers")?[0];
+                let cb = self.allocate_command_buffers(1)?[0];
                 // SAFETY: valid device.
                 let fence = match unsafe {
                     self.device

@@ -9,6 +9,7 @@ mod chain;
 mod commands;
 mod context;
 mod devices;
+mod frames;
 mod memory;
 mod pipeline;
 mod resources;
@@ -22,6 +23,7 @@ pub use chain::{Access, Chain, Tracked};
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};
+pub use frames::FrameRing;
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, External, GraphicsPipelineDesc,

@@ -42,6 +42,9 @@ pub(super) enum Dead {
     RenderPass(vk::RenderPass),
     Framebuffer(vk::Framebuffer),
     QueryPool(vk::QueryPool),
+    Fence(vk::Fence),
+    /// From the context's command pool.
+    CommandBuffer(vk::CommandBuffer),
 }
 
 /// The deletion queue shared by a context and every owner it made.
@@ -116,6 +119,8 @@ handles! {
     vk::RenderPass => RenderPass, "render pass";
     vk::Framebuffer => Framebuffer, "framebuffer";
     vk::QueryPool => QueryPool, "query pool";
+    vk::Fence => Fence, "fence";
+    vk::CommandBuffer => CommandBuffer, "command buffer";
 }
 
 /// One small Vulkan object, retired when dropped. `raw()` is the handle for recording.
@@ -299,6 +304,8 @@ impl Context {
                 Dead::RenderPass(r) => dev.destroy_render_pass(r, None),
                 Dead::Framebuffer(f) => dev.destroy_framebuffer(f, None),
                 Dead::QueryPool(q) => dev.destroy_query_pool(q, None),
+                Dead::Fence(f) => dev.destroy_fence(f, None),
+                Dead::CommandBuffer(cb) => dev.free_command_buffers(self.command_pool, &[cb]),
             }
         }
     }

@@ -47,6 +47,15 @@ pub struct Frame {
     pub suboptimal: bool,
 }
 
+impl Frame {
+    /// The frame-in-flight slot (0..FRAMES_IN_FLIGHT): the acquire waited until the last
+    /// frame submitted in this slot completed, so per-frame resources of this slot are
+    /// free to reuse.
+    pub fn slot(&self) -> usize {
+        self.slot
+    }
+}
+
 /// The image `Presenter::draw` blits from (in TRANSFER_SRC_OPTIMAL when the frame's
 /// commands end).
 #[derive(Clone, Copy, Debug)]
@@ -96,6 +105,9 @@ pub struct Presenter<W> {
     usage: vk::ImageUsageFlags,
     frames: Vec<FrameSync>,
     slot: usize,
+    /// Frames acquired while the previous frame was still executing (its fence
+    /// unsignalled): the evidence that frames overlap instead of waiting for each other.
+    overlapped: u64,
 }
 
 fn pick_format(formats: &[vk::SurfaceFormatKHR]) -> Option<vk::SurfaceFormatKHR> {
@@ -163,6 +175,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             usage: vk::ImageUsageFlags::empty(),
             frames: Vec::new(),
             slot: 0,
+            overlapped: 0,
         };
         match p.init(ctx, vsync) {
             Ok(()) => Ok(p),
@@ -228,13 +241,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         .check("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
         self.present_mode = pick_present_mode(&modes, vsync);
 
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(ctx.command_pool)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(FRAMES_IN_FLIGHT as u32);
-        // SAFETY: valid pool, used from this thread only.
-        let cbs = unsafe { ctx.device.allocate_command_buffers(&alloc) }
-            .check("vkAllocateCommandBuffers")?;
+        let cbs = ctx.allocate_command_buffers(FRAMES_IN_FLIGHT as u32)?;
         for cb in cbs {
             let mut f = FrameSync {
                 image_available: vk::Semaphore::null(),
@@ -281,6 +288,11 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
     /// Is there a swapchain to render into?
     pub fn is_active(&self) -> bool {
         self.swapchain != vk::SwapchainKHR::null()
+    }
+
+    /// Frames acquired while the frame before them was still executing on the GPU.
+    pub fn overlapped_frames(&self) -> u64 {
+        self.overlapped
     }
 
     /// Wait until every submitted frame completed (before touching resources they use).
@@ -420,8 +432,17 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         if !self.is_active() {
             return Ok(Acquired::Paused);
         }
+        let n = self.frames.len();
+        let prev = &self.frames[(self.slot + n - 1) % n];
+        if n > 1 && prev.serial > 0 && prev.in_flight != vk::Fence::null() {
+            // SAFETY: our own fence, valid; a status query has no side effects.
+            if let Ok(false) = unsafe { ctx.device.get_fence_status(prev.in_flight) } {
+                self.overlapped += 1;
+            }
+        }
         let f = &self.frames[self.slot];
-        // Our own fence (signalled at creation or by this slot's last submit).
+        // Our own fence (signalled at creation or by this slot's last submit): the frame
+        // submitted FRAMES_IN_FLIGHT frames ago.
         ctx.wait_fences(&[f.in_flight], "the previous frame")?;
         ctx.completed(f.serial);
         // SAFETY: valid swapchain; the semaphore is unsignalled (its last acquire was

@@ -18,7 +18,7 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
-use crate::gpu::{Objects, PassTiming, VkResult};
+use crate::gpu::{FrameRing, Objects, PassTiming, VkResult, FRAMES_IN_FLIGHT};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -65,8 +65,11 @@ pub struct FrameImages {
 pub struct Renderer {
     pub settings: Settings,
     scene: GpuScene,
-    frame_set: vk::DescriptorSet,
-    frame_ubo: Buffer,
+    /// Per frame in flight (`gpu::FRAMES_IN_FLIGHT`): the uniform buffer, its set and
+    /// the timestamp queries, so that a frame can be recorded while the last one runs.
+    slots: Vec<FrameSlot>,
+    /// The slot of the last recorded frame.
+    slot: usize,
     shadow: Rsm,
     indirect: Option<Indirect>,
     /// `--accumulate`: the indirect light's history (None when off).
@@ -85,7 +88,6 @@ pub struct Renderer {
     /// None when AO is off (no AO targets are allocated).
     ssao: Option<Ssao>,
     composite: Composite,
-    timer: GpuTimer,
     readback_hdr: Buffer,
     readback_ldr: Buffer,
     uniforms: FrameUniforms,
@@ -109,6 +111,13 @@ pub struct Renderer {
     serialize_error: Option<crate::gpu::VkError>,
     /// The frame set's layout and pool.
     _objects: Objects,
+}
+
+/// What one frame in flight owns.
+struct FrameSlot {
+    ubo: Buffer,
+    set: vk::DescriptorSet,
+    timer: GpuTimer,
 }
 
 impl Renderer {
@@ -161,16 +170,22 @@ impl Renderer {
             ty: vk::DescriptorType::UNIFORM_BUFFER,
             stages: vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
         }])?);
-        let frame_pool = objects.keep(ctx.create_descriptor_pool(1)?);
-        let frame_set = ctx.allocate_set(frame_pool, frame_layout)?;
+        let frame_pool = objects.keep(ctx.create_descriptor_pool(FRAMES_IN_FLIGHT as u32)?);
         let uniforms = frame_uniforms(scene, &settings);
-        let frame_ubo = ctx.create_buffer_with_data(
-            "frame uniforms",
-            bytemuck::bytes_of(&uniforms),
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-        )?;
-        let frame_ubo_bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&frame_ubo))];
-        ctx.write_set("frame", frame_layout, frame_set, &frame_ubo_bind)?;
+        let mut slots = Vec::new();
+        for _ in 0..FRAMES_IN_FLIGHT {
+            let set = ctx.allocate_set(frame_pool, frame_layout)?;
+            let ubo = ctx.create_buffer_with_data(
+                "frame uniforms",
+                bytemuck::bytes_of(&uniforms),
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+            )?;
+            let bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&ubo))];
+            ctx.write_set("frame", frame_layout, set, &bind)?;
+            let timer = GpuTimer::new(ctx, 16)?;
+            slots.push(FrameSlot { ubo, set, timer });
+        }
+        // Every pass's pipeline layout takes set 0 from this layout (any slot's set fits).
         let extent = vk::Extent2D {
             width: settings.width,
             height: settings.height,
@@ -220,14 +235,13 @@ impl Renderer {
             indirect.as_ref(),
             frame_layout,
         )?;
-        let timer = GpuTimer::new(ctx, 16)?;
         let readback_hdr = ctx.create_readback_buffer(&composite.hdr, 16)?;
         let readback_ldr = ctx.create_readback_buffer(&composite.ldr, 4)?;
         let mut r = Renderer {
             settings: settings.clone(),
             scene: gpu_scene,
-            frame_set,
-            frame_ubo,
+            slots,
+            slot: 0,
             shadow,
             indirect,
             temporal,
@@ -240,7 +254,6 @@ impl Renderer {
             direct,
             ssao,
             composite,
-            timer,
             readback_hdr,
             readback_ldr,
             uniforms,
@@ -373,7 +386,8 @@ impl Renderer {
         }
         self.uniforms = frame_uniforms(scene, &self.settings);
         self.has_light = !scene.lights.is_empty();
-        self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms))
+        // Written into the next frame's slot when it is recorded.
+        Ok(())
     }
 
     /// New vertex data for the same topology (an object moved, scaled or deformed): the
@@ -466,8 +480,10 @@ impl Renderer {
     /// Record, submit and wait for one frame; returns the per-pass GPU times.
     /// With `readback`, the final images are copied to host memory as part of the frame.
     pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
+        // The slots alternate as in the window (each frame is waited for here).
+        let slot = (self.slot + 1) % FRAMES_IN_FLIGHT;
         ctx.record_and_submit(|cmd| {
-            self.record(cmd, readback);
+            self.record(cmd, readback, slot);
             match self.serialize_error.take() {
                 Some(e) => Err(e),
                 None => Ok(()),
@@ -489,14 +505,31 @@ impl Renderer {
                 }
             }
         }
-        self.timer.results(ctx)
+        self.timings(ctx)
+    }
+
+    /// Record and submit one frame into `ring`'s next slot without waiting for the frame
+    /// before it (frames in flight, headless). Its timings are `slot_timings(slot)` once
+    /// the ring came back to that slot or `ring.wait_all` returned.
+    pub fn submit_frame(&mut self, ctx: &Context, ring: &mut FrameRing) -> VkResult<()> {
+        ring.submit(ctx, |cmd, slot| self.record(cmd, false, slot))?;
+        match self.serialize_error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// Record one whole frame into `cmd` (for callers that submit themselves, such as the
     /// window, which adds a blit of `display_image()` to the swapchain). After the frame,
     /// `display_image()` is in TRANSFER_SRC_OPTIMAL layout; read the timings with
     /// `timings()` once the submission completed.
-    pub fn record(&mut self, cmd: &Cmd, readback: bool) {
+    ///
+    /// `slot` (mod `FRAMES_IN_FLIGHT`) picks the uniform buffer and timestamp queries:
+    /// the frame last recorded into that slot must have completed (the window passes its
+    /// swapchain frame's slot, whose fence the acquire waited on); the other slot's frame
+    /// may still run.
+    pub fn record(&mut self, cmd: &Cmd, readback: bool, slot: usize) {
+        self.slot = slot % FRAMES_IN_FLIGHT;
         let key = self.light_key();
         let (plan, camera, light) = self.plan_frame(&key);
         let runs = |id: PassId| {
@@ -511,15 +544,17 @@ impl Renderer {
             u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
             u.temporal.x = self.temporal_frame as u32;
             u.temporal.z = self.prev_view_proj.is_some() as u32;
-            if let Err(e) = self.frame_ubo.write(0, bytemuck::bytes_of(&self.uniforms)) {
-                self.serialize_error.get_or_insert(e);
-            }
+        }
+        let slot = &mut self.slots[self.slot];
+        if let Err(e) = slot.ubo.write(0, bytemuck::bytes_of(&self.uniforms)) {
+            self.serialize_error.get_or_insert(e);
         }
         let temporal_frame = self.temporal_frame;
         let direct_runs = runs(PassId::DirectLight);
         let Renderer {
             scene,
-            frame_set,
+            slots,
+            slot,
             shadow,
             indirect,
             targets,
@@ -527,7 +562,6 @@ impl Renderer {
             direct,
             ssao,
             composite,
-            timer,
             readback_hdr,
             readback_ldr,
             check,
@@ -542,6 +576,11 @@ impl Renderer {
             flux_drawn,
             ..
         } = self;
+        let FrameSlot {
+            set: frame_set,
+            timer,
+            ..
+        } = &mut slots[*slot];
         let frame_set = *frame_set;
         // --serialize-passes: submit and wait after each timed pass (outside render passes).
         let serialize = settings.serialize_passes;
@@ -702,9 +741,14 @@ impl Renderer {
         }
     }
 
-    /// Per-pass GPU times of the last completed frame.
+    /// Per-pass GPU times of the last recorded frame (once it completed).
     pub fn timings(&self, ctx: &Context) -> VkResult<Vec<PassTiming>> {
-        self.timer.results(ctx)
+        self.slot_timings(ctx, self.slot)
+    }
+
+    /// Per-pass GPU times of the frame last recorded into `slot` (once it completed).
+    pub fn slot_timings(&self, ctx: &Context, slot: usize) -> VkResult<Vec<PassTiming>> {
+        self.slots[slot % FRAMES_IN_FLIGHT].timer.results(ctx)
     }
 
     /// The tone-mapped sRGB image of the last frame (R8G8B8A8_SRGB, TRANSFER_SRC_OPTIMAL).
@@ -731,13 +775,18 @@ impl Renderer {
     }
 
     pub fn exact_indirect(
-        &self,
+        &mut self,
         ctx: &Context,
         tile: u32,
         progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
         match &self.indirect {
-            Some(i) => i.exact(ctx, self.frame_set, tile, progress),
+            Some(i) => {
+                // The uniforms as they are now, into the last frame's slot (completed).
+                let slot = &mut self.slots[self.slot];
+                slot.ubo.write(0, bytemuck::bytes_of(&self.uniforms))?;
+                i.exact(ctx, slot.set, tile, progress)
+            }
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),
             )),

@@ -14,7 +14,7 @@ use super::input::{
 use super::script::{Command, Script};
 use super::trace::{FrameRecord, PassTable, TraceRing};
 use super::ViewOptions;
-use crate::gpu::{Acquired, BlitSource, Buffer, Context, Presented, Presenter};
+use crate::gpu::{Acquired, BlitSource, Buffer, Context, Presented, Presenter, FRAMES_IN_FLIGHT};
 use crate::renderer::{Renderer, Settings};
 use crate::scene::Scene;
 use anyhow::{Context as _, Result};
@@ -38,6 +38,9 @@ const AIM_STEP_DEG: f32 = 2.0;
 const SCRIPT_KEY_SECONDS: f32 = 1.0 / 30.0;
 /// Tick interval while paused (0×0 window).
 const PAUSED_TICK: Duration = Duration::from_millis(16);
+
+/// (presented-frame index, tick start, submit time, CPU duration, width, height).
+type PendingFrame = (u64, f64, f64, f64, u32, u32);
 
 pub(super) struct App {
     ctx: Option<Context>,
@@ -67,15 +70,18 @@ pub(super) struct App {
     tick: u64,
     last_tick: Instant,
     presented: u64,
+    /// Frames recorded while the previous one still ran (`Presenter::overlapped_frames`).
+    overlapped: u64,
     paused: bool,
     screenshots: Vec<PathBuf>,
     shot_counter: u32,
     trace_counter: u32,
     trace: TraceRing,
     table: PassTable,
-    /// (presented-frame index, tick start, submit time, CPU duration) of the frame whose
-    /// timings are still to be read.
-    pending: Option<(u64, f64, f64, f64, u32, u32)>,
+    /// Per frame-in-flight slot: (presented-frame index, tick start, submit time, CPU
+    /// duration, width, height) of the frame whose timings are still to be read (once the
+    /// slot's next acquire waited for it).
+    pending: [Option<PendingFrame>; FRAMES_IN_FLIGHT],
     t0: Instant,
     window_start: Instant,
     window_frames: u32,
@@ -111,13 +117,14 @@ impl App {
             tick: 0,
             last_tick: now,
             presented: 0,
+            overlapped: 0,
             paused: false,
             screenshots: Vec::new(),
             shot_counter: 0,
             trace_counter: 0,
             trace: TraceRing::default(),
             table: PassTable::default(),
-            pending: None,
+            pending: [None; FRAMES_IN_FLIGHT],
             t0: now,
             window_start: now,
             window_frames: 0,
@@ -128,6 +135,10 @@ impl App {
 
     pub(super) fn presented(&self) -> u64 {
         self.presented
+    }
+
+    pub(super) fn overlapped(&self) -> u64 {
+        self.overlapped
     }
 
     pub(super) fn take_error(&mut self) -> Option<anyhow::Error> {
@@ -144,6 +155,7 @@ impl App {
             self.renderer = None;
             let _ = ctx.wait_idle();
             if let Some(p) = self.presenter.take() {
+                self.overlapped += p.overlapped_frames();
                 p.destroy(ctx);
             }
         }
@@ -487,13 +499,23 @@ impl App {
             self.renderer = Some(r);
             self.renderer_dirty = false;
             self.uniforms_dirty = false;
-            self.pending = None;
+            self.pending = [None; FRAMES_IN_FLIGHT];
         }
         let renderer = self.renderer.as_mut().expect("renderer");
-        // The renderer's resources are single-buffered: its previous frame must be done.
-        presenter.wait_frames(ctx)?;
-        if let Some((index, cpu_start, submit, cpu_dur, w, h)) = self.pending.take() {
-            let passes = renderer.timings(ctx)?;
+        // Frames in flight: the acquire waits only for the frame last submitted in this
+        // slot (FRAMES_IN_FLIGHT ago); the previous frame may still run on the GPU while
+        // this one is recorded into the other slot's uniforms and queries.
+        let frame = match presenter.acquire(ctx)? {
+            Acquired::Frame(f) => f,
+            Acquired::OutOfDate => {
+                self.swapchain_dirty = true;
+                return Ok(());
+            }
+            Acquired::Paused => return Ok(()),
+        };
+        let slot = frame.slot();
+        if let Some((index, cpu_start, submit, cpu_dur, w, h)) = self.pending[slot].take() {
+            let passes = renderer.slot_timings(ctx, slot)?;
             self.table.add(&passes);
             self.trace.push(FrameRecord {
                 index,
@@ -509,14 +531,6 @@ impl App {
             renderer.update_uniforms(&self.scene)?;
             self.uniforms_dirty = false;
         }
-        let frame = match presenter.acquire(ctx)? {
-            Acquired::Frame(f) => f,
-            Acquired::OutOfDate => {
-                self.swapchain_dirty = true;
-                return Ok(());
-            }
-            Acquired::Paused => return Ok(()),
-        };
         let capture: Option<Buffer> = if self.screenshots.is_empty() {
             None
         } else {
@@ -527,7 +541,7 @@ impl App {
         let src = BlitSource::from(renderer.display_image());
         let submit = Instant::now();
         let presented = presenter.draw(ctx, frame, src, capture.as_ref(), |cmd| {
-            renderer.record(cmd, readback)
+            renderer.record(cmd, readback, slot)
         });
         let presented = match presented {
             Ok(p) => p,
@@ -540,7 +554,7 @@ impl App {
             self.swapchain_dirty = true;
         }
         let end = Instant::now();
-        self.pending = Some((
+        self.pending[slot] = Some((
             self.presented,
             start.duration_since(self.t0).as_secs_f64() * 1e6,
             submit.duration_since(self.t0).as_secs_f64() * 1e6,

@@ -61,10 +61,16 @@ pub fn run(opts: ViewOptions) -> Result<ViewSummary> {
     // Idempotent: frees every Vulkan object and the window if the loop did not.
     app.teardown();
     let frames_presented = app.presented();
+    let frames_overlapped = app.overlapped();
     let app_error = app.take_error();
     // Drops the context: device, messenger, instance (leaks are reported here).
     drop(app);
     println!("frames presented: {frames_presented}");
+    println!(
+        "frames in flight: {frames_overlapped} of {frames_presented} frames were recorded while \
+         the previous one still ran on the GPU (up to {} frames in flight)",
+        crate::gpu::FRAMES_IN_FLIGHT
+    );
     let validation_messages = if validation { counter.count() } else { 0 };
     if validation {
         eprintln!("validation: {validation_messages} message(s)");

@@ -1,0 +1,72 @@
+//! Frames in flight (issue 14 item 6): the renderer keeps a uniform buffer, a frame set
+//! and timestamp queries per slot (`gpu::FRAMES_IN_FLIGHT`), so a frame is recorded while
+//! the one before it still runs. Headless, through `gpu::FrameRing` (the window's
+//! `Presenter` rotates the same slots): the frames overlap on lavapipe, synchronization
+//! validation finds no hazard between them, and the image is the one a single waited
+//! frame gives.
+
+mod common;
+
+use bounce::renderer::{Renderer, Settings};
+use bounce::scene::Scene;
+use common::*;
+
+#[test]
+fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
+    let _g = device_lock();
+    let ctx = context();
+    let mut s = Settings {
+        width: 128,
+        height: 128,
+        shadow_map_size: 128,
+        // AO on every term, so that SSAO and its blur run too.
+        ambient: 0.1,
+        ..Settings::default()
+    };
+    s.ao_term = bounce::passes::composite::AoTerm::All;
+    let scene = Scene::default_scene();
+    let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    let mut ring = ctx.frame_ring().unwrap();
+    let frames = 12;
+    for _ in 0..frames {
+        r.submit_frame(&ctx, &mut ring).unwrap();
+    }
+    ring.wait_all(&ctx).unwrap();
+    let overlapped = ring.overlapped_frames();
+    eprintln!("{overlapped} of {frames} frames were submitted while the one before still ran");
+    assert_eq!(ring.submitted(), frames);
+    // lavapipe runs a submission on its queue thread: recording the next frame takes far
+    // less than running this one, so frames do overlap.
+    assert!(overlapped >= 1, "no frame overlapped the one before it");
+    // Both slots hold a whole frame's timings.
+    for slot in 0..bounce::gpu::FRAMES_IN_FLIGHT {
+        let t = r.slot_timings(&ctx, slot).unwrap();
+        let names: Vec<&str> = t.iter().map(|p| p.name).collect();
+        assert!(
+            names.contains(&"gbuffer") && names.contains(&"composite"),
+            "slot {slot}: {names:?}"
+        );
+        assert!(t.iter().all(|p| p.ms.is_finite() && p.ms >= 0.0));
+    }
+    let after = r
+        .render_frame(&ctx, true)
+        .and_then(|_| r.read_images())
+        .unwrap();
+    drop((r, ring));
+    let mut fresh = Renderer::new(&ctx, &scene, s).unwrap();
+    fresh.render_frame(&ctx, true).unwrap();
+    let once = fresh.read_images().unwrap();
+    drop(fresh);
+    let differ = after
+        .hdr
+        .iter()
+        .zip(&once.hdr)
+        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .count();
+    assert_eq!(
+        differ, 0,
+        "{differ} HDR values differ from a single frame's"
+    );
+    assert_eq!(after.ldr, once.ldr);
+    finish(ctx);
+}
