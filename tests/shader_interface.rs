@@ -141,3 +141,44 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     drop((o, img));
     finish(ctx);
 }
+
+#[test]
+fn compute_pipelines_are_compiled_once_per_shader_and_layout() {
+    // The second renderer on a context (a resize in the window, the next row of a bench
+    // sweep) takes every compute pipeline from the memo; settings that add a pass add
+    // only that pass's pipelines. The images are unchanged (tests/golden.rs).
+    use bounce::renderer::{Renderer, Settings};
+    use bounce::scene::Scene;
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let s = Settings {
+        width: 32,
+        height: 32,
+        shadow_map_size: 64,
+        ..Settings::default()
+    };
+    let first = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    let n = ctx.memoized_pipelines();
+    assert!(n >= 8, "{n} compute pipelines memoized");
+    let made = ctx.small_objects_made();
+    let second = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    assert_eq!(
+        ctx.memoized_pipelines(),
+        n,
+        "the second renderer compiled again"
+    );
+    let per_renderer = ctx.small_objects_made() - made;
+    drop((first, second));
+    let mut flux = s.clone();
+    flux.indirect.flux_samples = 16;
+    let third = Renderer::new(&ctx, &scene, flux).unwrap();
+    assert_eq!(
+        ctx.memoized_pipelines(),
+        n + 2,
+        "flux sampling adds its pyramid and draw pipelines only"
+    );
+    drop(third);
+    assert!(per_renderer > 0);
+    finish(ctx);
+}

@@ -149,6 +149,15 @@ pub struct Context {
     /// layouts are checked against them, `gpu::shader`).
     pub(super) set_layouts:
         Mutex<std::collections::HashMap<vk::DescriptorSetLayout, Vec<super::DescriptorBinding>>>,
+    /// What every live pipeline layout is made of (`pipeline::LayoutSignature`).
+    pub(super) pipeline_layouts:
+        Mutex<std::collections::HashMap<vk::PipelineLayout, super::pipeline::LayoutSignature>>,
+    /// Compute pipelines made so far, by shader and layout signature: a pass rebuilt with
+    /// the same shader and an identically defined layout (a resize, the next renderer of a
+    /// bench sweep) reuses the pipeline instead of compiling it again. Owned by the
+    /// context (not in `live_object_count`), destroyed with it.
+    pub(super) compute_memo:
+        Mutex<std::collections::HashMap<super::pipeline::MemoKey, vk::Pipeline>>,
     pub(super) fail_alloc_after: Option<u64>,
     pub(super) fail_object_after: Option<u64>,
     pub(super) fence_timeout: Duration,
@@ -391,6 +400,8 @@ impl Context {
             limits: props.limits,
             objects: ObjectCounts::default(),
             set_layouts: Mutex::default(),
+            pipeline_layouts: Mutex::default(),
+            compute_memo: Mutex::default(),
             fail_alloc_after: opts.fail_alloc_after,
             fail_object_after: opts.fail_object_after,
             fence_timeout: opts.fence_timeout.unwrap_or(DEFAULT_FENCE_TIMEOUT),
@@ -461,6 +472,14 @@ impl Context {
             }),
             _ => Ok(()),
         }
+    }
+
+    /// Compute pipelines held by the memo (compiled once per shader and layout signature).
+    pub fn memoized_pipelines(&self) -> usize {
+        self.compute_memo
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .len()
     }
 
     /// Small objects (see `ContextOptions::fail_object_after`) created so far.
@@ -681,7 +700,15 @@ impl Drop for Context {
         // SAFETY: valid device.
         let _ = unsafe { self.device.device_wait_idle() };
         self.close_bin();
+        let memo = std::mem::take(
+            self.compute_memo
+                .get_mut()
+                .unwrap_or_else(|p| p.into_inner()),
+        );
         unsafe {
+            for (_, p) in memo {
+                self.device.destroy_pipeline(p, None);
+            }
             if let Some((cb, fence)) = self
                 .submit_slot
                 .get_mut()

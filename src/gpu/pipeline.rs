@@ -142,6 +142,13 @@ pub fn attachment(
         .final_layout(final_layout)
 }
 
+/// An identically defined pipeline layout (Vulkan's layout compatibility): per set its
+/// (binding, descriptor type, stages), and the push-constant bytes.
+pub(super) type LayoutSignature = (Vec<Vec<(u32, i32, u32)>>, u32);
+/// A compute pipeline's memo key: its SPIR-V (address and length of the static words) and
+/// its layout's signature.
+pub(super) type MemoKey = (usize, usize, LayoutSignature);
+
 /// One descriptor-set-layout binding.
 #[derive(Clone, Copy, Debug)]
 pub struct DescriptorBinding {
@@ -391,10 +398,23 @@ impl Context {
                 &[]
             });
         // SAFETY: valid device and set layouts.
-        self.counted(
+        let layout = self.counted(
             unsafe { self.device.create_pipeline_layout(&info, None) }
                 .check("vkCreatePipelineLayout"),
-        )
+        )?;
+        let signature = bindings
+            .iter()
+            .map(|set| {
+                set.iter()
+                    .map(|b| (b.binding, b.ty.as_raw(), b.stages.as_raw()))
+                    .collect()
+            })
+            .collect();
+        self.pipeline_layouts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(layout.raw(), (signature, push_constant_bytes));
+        Ok(layout)
     }
 
     /// A descriptor pool sized for `max_sets` sets of mixed types.
@@ -669,6 +689,20 @@ impl Context {
                 d.name, d.shader.file
             )));
         }
+        let signature = self
+            .pipeline_layouts
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(&d.layout)
+            .cloned();
+        let key = signature.map(|sig| (d.shader.spv.as_ptr() as usize, d.shader.spv.len(), sig));
+        if let Some(k) = &key {
+            let memo = self.compute_memo.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(&p) = memo.get(k) {
+                // Compatible with `d.layout` (identically defined), owned by the memo.
+                return Ok(Owned::shared(p));
+            }
+        }
         let module = self.shader_module(d.name, d.shader.spv)?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
@@ -685,12 +719,32 @@ impl Context {
             self.device.destroy_shader_module(module, None);
             r
         };
-        match result {
-            Ok(p) => self.own(p[0]),
-            Err((_, e)) => Err(VkError::Call {
-                call: "vkCreateComputePipelines",
-                result: e,
-            }),
+        let p = match result {
+            Ok(p) => p[0],
+            Err((_, e)) => {
+                return Err(VkError::Call {
+                    call: "vkCreateComputePipelines",
+                    result: e,
+                })
+            }
+        };
+        match key {
+            // Into the memo (the context destroys it), unless fault injection says this
+            // creation fails: then it is an owned object, retired at once.
+            Some(k) => {
+                if let Err(e) = self.injected_object_failure(<vk::Pipeline as Handle>::WHAT) {
+                    self.count_objects(1);
+                    // Retired: destroyed at the next collection.
+                    drop(Owned::new(p, &self.bin));
+                    return Err(e);
+                }
+                self.compute_memo
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .insert(k, p);
+                Ok(Owned::shared(p))
+            }
+            None => self.own(p),
         }
     }
 }

@@ -127,7 +127,8 @@ handles! {
 #[must_use = "dropping an Owned retires its object at once; keep it (Objects::keep)"]
 pub struct Owned<H: Handle> {
     raw: H,
-    /// `None` once ownership moved into an `Objects` bag.
+    /// `None` once ownership moved into an `Objects` bag, or for an object the context
+    /// owns itself (a memoized pipeline: neither retired nor kept).
     bin: Option<Bin>,
 }
 
@@ -137,6 +138,11 @@ impl<H: Handle> Owned<H> {
             raw,
             bin: Some(bin.clone()),
         }
+    }
+
+    /// A handle the context owns and destroys itself (the compute-pipeline memo).
+    pub(super) fn shared(raw: H) -> Self {
+        Owned { raw, bin: None }
     }
 
     pub fn raw(&self) -> H {
@@ -168,8 +174,9 @@ pub struct Objects {
 impl Objects {
     /// Take ownership of `o`; returns its raw handle, valid while the bag lives.
     pub fn keep<H: Handle>(&mut self, mut o: Owned<H>) -> H {
-        o.bin = None;
-        self.dead.push(o.raw.dead().0);
+        if o.bin.take().is_some() {
+            self.dead.push(o.raw.dead().0);
+        }
         o.raw
     }
 
@@ -299,7 +306,13 @@ impl Context {
                 }
                 // Frees its sets too.
                 Dead::DescriptorPool(p) => dev.destroy_descriptor_pool(p, None),
-                Dead::PipelineLayout(l) => dev.destroy_pipeline_layout(l, None),
+                Dead::PipelineLayout(l) => {
+                    self.pipeline_layouts
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&l);
+                    dev.destroy_pipeline_layout(l, None)
+                }
                 Dead::Pipeline(p) => dev.destroy_pipeline(p, None),
                 Dead::RenderPass(r) => dev.destroy_render_pass(r, None),
                 Dead::Framebuffer(f) => dev.destroy_framebuffer(f, None),
