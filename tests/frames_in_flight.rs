@@ -1,4 +1,4 @@
-//! Frames in flight (issue 14 item 6): the renderer keeps a uniform buffer, a frame set
+//! Frames in flight and resizes (issue 14 item 6): the renderer keeps a uniform buffer, a frame set
 //! and timestamp queries per slot (`gpu::FRAMES_IN_FLIGHT`), so a frame is recorded while
 //! the one before it still runs. Headless, through `gpu::FrameRing` (the window's
 //! `Presenter` rotates the same slots): the frames overlap on lavapipe, synchronization
@@ -7,6 +7,7 @@
 
 mod common;
 
+use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{Renderer, Settings};
 use bounce::scene::Scene;
 use common::*;
@@ -68,5 +69,69 @@ fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
         "{differ} HDR values differ from a single frame's"
     );
     assert_eq!(after.ldr, once.ldr);
+    finish(ctx);
+}
+
+#[test]
+fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
+    // Renderer::resize keeps the scene upload, the RSM and its cached content and the
+    // frame slots: after it the light pass is cached (nothing drawn into the RSM), no
+    // compute pipeline is compiled, and the image equals a fresh renderer's at that size,
+    // bit for bit. Flux sampling included (it reads the kept RSM into new buffers).
+    let _g = device_lock();
+    let ctx = context();
+    let scene = Scene::default_scene();
+    let mut s = Settings {
+        width: 64,
+        height: 48,
+        shadow_map_size: 128,
+        ambient: 0.1,
+        ..Settings::default()
+    };
+    s.ao_term = bounce::passes::composite::AoTerm::All;
+    s.indirect.flux_samples = 16;
+    let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
+    r.render_frame(&ctx, false).unwrap();
+    assert!(
+        r.light_layers_rendered() > 0,
+        "the first frame renders the RSM"
+    );
+    let pipelines = ctx.memoized_pipelines();
+    r.resize(&ctx, &scene, 96, 80).unwrap();
+    r.render_frame(&ctx, true).unwrap();
+    let rsm = r
+        .last_plan()
+        .iter()
+        .find(|p| p.decl.name == "rsm")
+        .map(|p| p.status.clone());
+    assert!(
+        matches!(rsm, Some(PassStatus::Cached(_))),
+        "the RSM after a resize: {rsm:?}"
+    );
+    assert_eq!(
+        ctx.memoized_pipelines(),
+        pipelines,
+        "a resize compiled pipelines"
+    );
+    let resized = r.read_images().unwrap();
+    assert_eq!((resized.width, resized.height), (96, 80));
+    drop(r);
+    s.width = 96;
+    s.height = 80;
+    let mut fresh = Renderer::new(&ctx, &scene, s).unwrap();
+    fresh.render_frame(&ctx, true).unwrap();
+    let want = fresh.read_images().unwrap();
+    drop(fresh);
+    let differ = resized
+        .hdr
+        .iter()
+        .zip(&want.hdr)
+        .filter(|(a, b)| a.to_bits() != b.to_bits())
+        .count();
+    assert_eq!(
+        differ, 0,
+        "{differ} HDR values differ from a fresh renderer's"
+    );
+    assert_eq!(resized.ldr, want.ldr);
     finish(ctx);
 }

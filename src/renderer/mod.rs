@@ -70,6 +70,8 @@ pub struct Renderer {
     slots: Vec<FrameSlot>,
     /// The slot of the last recorded frame.
     slot: usize,
+    /// Set 0 of every pass (the frame uniforms).
+    frame_layout: vk::DescriptorSetLayout,
     shadow: Rsm,
     indirect: Option<Indirect>,
     /// `--accumulate`: the indirect light's history (None when off).
@@ -111,6 +113,87 @@ pub struct Renderer {
     serialize_error: Option<crate::gpu::VkError>,
     /// The frame set's layout and pool.
     _objects: Objects,
+}
+
+/// The size-dependent part of a renderer: the camera's targets and every pass that reads
+/// or writes them (a resize rebuilds these only; the scene upload, the shadow map / RSM
+/// and its cached content, the frame slots and the memoized compute pipelines stay).
+struct Screen {
+    targets: DeferredTargets,
+    gbuffer: GBuffer,
+    direct: DirectLight,
+    ssao: Option<Ssao>,
+    indirect: Option<Indirect>,
+    temporal: Option<Temporal>,
+    flux: Option<FluxSampling>,
+    composite: Composite,
+    readback_hdr: Buffer,
+    readback_ldr: Buffer,
+}
+
+impl Screen {
+    fn new(
+        ctx: &Context,
+        scene: &Scene,
+        settings: &Settings,
+        shadow: &Rsm,
+        frame_layout: vk::DescriptorSetLayout,
+        material_layout: vk::DescriptorSetLayout,
+    ) -> VkResult<Screen> {
+        let extent = vk::Extent2D {
+            width: settings.width,
+            height: settings.height,
+        };
+        let with_indirect = settings.indirect.enabled || !settings.prune;
+        let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
+        let t = &targets;
+        let (mut indirect, mut temporal, mut flux) = (None, None, None);
+        if with_indirect {
+            let ind = Indirect::new(ctx, t, shadow, frame_layout, &settings.indirect)?;
+            if settings.indirect.accumulate > 0 {
+                temporal = Some(Temporal::new(ctx, t, &ind.indirect, frame_layout)?);
+            }
+            if settings.indirect.flux_samples > 0 {
+                flux = Some(FluxSampling::new(
+                    ctx,
+                    shadow,
+                    &ind.flux_vpls,
+                    frame_layout,
+                )?);
+            }
+            indirect = Some(ind);
+        }
+        let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
+        let direct = DirectLight::new(ctx, t, shadow, frame_layout)?;
+        let ssao = if settings.ao_used() || !settings.prune {
+            let radius = ssao_radius(scene, settings);
+            Some(Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?)
+        } else {
+            None
+        };
+        let composite = Composite::new(
+            ctx,
+            t,
+            ssao.as_ref(),
+            shadow,
+            indirect.as_ref(),
+            frame_layout,
+        )?;
+        let readback_hdr = ctx.create_readback_buffer(&composite.hdr, 16)?;
+        let readback_ldr = ctx.create_readback_buffer(&composite.ldr, 4)?;
+        Ok(Screen {
+            targets,
+            gbuffer,
+            direct,
+            ssao,
+            indirect,
+            temporal,
+            flux,
+            composite,
+            readback_hdr,
+            readback_ldr,
+        })
+    }
 }
 
 /// What one frame in flight owns.
@@ -186,10 +269,6 @@ impl Renderer {
             slots.push(FrameSlot { ubo, set, timer });
         }
         // Every pass's pipeline layout takes set 0 from this layout (any slot's set fits).
-        let extent = vk::Extent2D {
-            width: settings.width,
-            height: settings.height,
-        };
         let material_layout = gpu_scene.material_layout;
         let layers = light_layers(scene, &settings);
         let with_indirect = settings.indirect.enabled || !settings.prune;
@@ -201,47 +280,31 @@ impl Renderer {
             frame_layout,
             material_layout,
         )?;
-        let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
-        let t = &targets;
-        let (mut indirect, mut temporal, mut flux) = (None, None, None);
-        if with_indirect {
-            let ind = Indirect::new(ctx, t, &shadow, frame_layout, &settings.indirect)?;
-            if settings.indirect.accumulate > 0 {
-                temporal = Some(Temporal::new(ctx, t, &ind.indirect, frame_layout)?);
-            }
-            if settings.indirect.flux_samples > 0 {
-                flux = Some(FluxSampling::new(
-                    ctx,
-                    &shadow,
-                    &ind.flux_vpls,
-                    frame_layout,
-                )?);
-            }
-            indirect = Some(ind);
-        }
-        let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
-        let direct = DirectLight::new(ctx, t, &shadow, frame_layout)?;
-        let ssao = if settings.ao_used() || !settings.prune {
-            let radius = ssao_radius(scene, &settings);
-            Some(Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?)
-        } else {
-            None
-        };
-        let composite = Composite::new(
+        let Screen {
+            targets,
+            gbuffer,
+            direct,
+            ssao,
+            indirect,
+            temporal,
+            flux,
+            composite,
+            readback_hdr,
+            readback_ldr,
+        } = Screen::new(
             ctx,
-            t,
-            ssao.as_ref(),
+            scene,
+            &settings,
             &shadow,
-            indirect.as_ref(),
             frame_layout,
+            material_layout,
         )?;
-        let readback_hdr = ctx.create_readback_buffer(&composite.hdr, 16)?;
-        let readback_ldr = ctx.create_readback_buffer(&composite.ldr, 4)?;
         let mut r = Renderer {
             settings: settings.clone(),
             scene: gpu_scene,
             slots,
             slot: 0,
+            frame_layout,
             shadow,
             indirect,
             temporal,
@@ -272,6 +335,59 @@ impl Renderer {
             r.check = Some(CheckFinite::new(ctx, &r.checked_buffers())?);
         }
         Ok(r)
+    }
+
+    /// A new render size: only the size-dependent targets and passes are rebuilt
+    /// (`Screen`); the scene upload, the shadow map / RSM with its cached content and the
+    /// frame slots stay, and the compute pipelines come from the context's memo. The
+    /// frames that used the old targets must have completed (the window waits for its
+    /// frames in flight first). The new targets are made before the old ones are retired,
+    /// so both are alive for a moment.
+    pub fn resize(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        width: u32,
+        height: u32,
+    ) -> VkResult<()> {
+        let mut settings = self.settings.clone();
+        settings.width = width;
+        settings.height = height;
+        settings.validate(ctx)?;
+        crate::renderer::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
+            .map_err(crate::gpu::VkError::Unsupported)?;
+        let material_layout = self.scene.material_layout;
+        let screen = Screen::new(
+            ctx,
+            scene,
+            &settings,
+            &self.shadow,
+            self.frame_layout,
+            material_layout,
+        )?;
+        // The finite check reads the old targets: it goes first.
+        self.check = None;
+        self.targets = screen.targets;
+        self.gbuffer = screen.gbuffer;
+        self.direct = screen.direct;
+        self.ssao = screen.ssao;
+        self.indirect = screen.indirect;
+        self.temporal = screen.temporal;
+        self.flux = screen.flux;
+        self.composite = screen.composite;
+        self.readback_hdr = screen.readback_hdr;
+        self.readback_ldr = screen.readback_ldr;
+        self.settings = settings;
+        self.update_uniforms(scene)?;
+        // New targets: never written, no history, no flux drawn from the RSM yet.
+        self.targets_written = false;
+        self.prev_view_proj = None;
+        self.temporal_frame = 0;
+        self.flux_drawn = false;
+        if passes::check_finite::enabled_by_env() {
+            self.check = Some(CheckFinite::new(ctx, &self.checked_buffers())?);
+        }
+        Ok(())
     }
 
     /// Every intermediate buffer, with its layout after the frame (for BOUNCE_CHECK_FINITE).

@@ -481,6 +481,29 @@ impl App {
             Some(r) => r.settings.width != extent.width || r.settings.height != extent.height,
             None => true,
         };
+        if stale && !self.renderer_dirty {
+            if let Some(r) = self.renderer.as_mut() {
+                // Only the size changed: rebuild the size-dependent targets and passes.
+                presenter.wait_frames(ctx)?;
+                self.settings.width = extent.width;
+                self.settings.height = extent.height;
+                let t = Instant::now();
+                r.resize(ctx, &self.scene, extent.width, extent.height)
+                    .context("cannot resize the renderer")?;
+                println!(
+                    "renderer resized to {}x{} in {:.0} ms",
+                    extent.width,
+                    extent.height,
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+                self.uniforms_dirty = false;
+                self.pending = [None; FRAMES_IN_FLIGHT];
+            }
+        }
+        let stale = match &self.renderer {
+            Some(r) => r.settings.width != extent.width || r.settings.height != extent.height,
+            None => true,
+        };
         if stale || self.renderer_dirty {
             presenter.wait_frames(ctx)?;
             // Retired now, destroyed at the next allocation (the frames completed).
