@@ -8,9 +8,21 @@
 mod common;
 
 use bounce::renderer::frame_plan::PassStatus;
-use bounce::renderer::{Renderer, Settings};
+use bounce::renderer::{FrameImages, Renderer, Settings};
 use bounce::scene::Scene;
 use common::*;
+
+/// Every HDR value bit-identical and the same display image.
+fn assert_same(a: &FrameImages, b: &FrameImages, what: &str) {
+    let differ = a
+        .hdr
+        .iter()
+        .zip(&b.hdr)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count();
+    assert_eq!(differ, 0, "{differ} HDR values differ from {what}");
+    assert_eq!(a.ldr, b.ldr, "the display image differs from {what}");
+}
 
 #[test]
 fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
@@ -58,17 +70,7 @@ fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
     fresh.render_frame(&ctx, true).unwrap();
     let once = fresh.read_images().unwrap();
     drop(fresh);
-    let differ = after
-        .hdr
-        .iter()
-        .zip(&once.hdr)
-        .filter(|(a, b)| a.to_bits() != b.to_bits())
-        .count();
-    assert_eq!(
-        differ, 0,
-        "{differ} HDR values differ from a single frame's"
-    );
-    assert_eq!(after.ldr, once.ldr);
+    assert_same(&after, &once, "a single frame's");
     finish(ctx);
 }
 
@@ -108,6 +110,12 @@ fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
         matches!(rsm, Some(PassStatus::Cached(_))),
         "the RSM after a resize: {rsm:?}"
     );
+    // (It reported the last rendered layers while cached until this test.)
+    assert_eq!(
+        r.light_layers_rendered(),
+        0,
+        "a cached light pass renders no layer"
+    );
     assert_eq!(
         ctx.memoized_pipelines(),
         pipelines,
@@ -122,16 +130,6 @@ fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
     fresh.render_frame(&ctx, true).unwrap();
     let want = fresh.read_images().unwrap();
     drop(fresh);
-    let differ = resized
-        .hdr
-        .iter()
-        .zip(&want.hdr)
-        .filter(|(a, b)| a.to_bits() != b.to_bits())
-        .count();
-    assert_eq!(
-        differ, 0,
-        "{differ} HDR values differ from a fresh renderer's"
-    );
-    assert_eq!(resized.ldr, want.ldr);
+    assert_same(&resized, &want, "a fresh renderer's");
     finish(ctx);
 }

@@ -12,9 +12,11 @@
 //! `Drop`. So there is no `destroy()` per pass, and a constructor that fails half-way
 //! frees what it made by unwinding its locals.
 //!
-//! Contract: an owner is dropped only after the command buffers that use it were
-//! submitted (or abandoned). An object retired after its context was dropped cannot be
-//! destroyed any more: it is logged as a leak.
+//! Contract: an owner may be dropped once the commands that use it are recorded (its
+//! command buffer's serial is reserved before recording). A submission made and waited on
+//! *while* another command buffer is being recorded completes a later serial and so frees
+//! what the recording one still uses: do not nest them. An object retired after its
+//! context was dropped cannot be destroyed any more: it is logged as a leak.
 
 use super::Context;
 use ash::vk;
@@ -178,11 +180,6 @@ impl Objects {
             self.dead.push(o.raw.dead().0);
         }
         o.raw
-    }
-
-    /// `keep` for each of several.
-    pub fn keep_all<H: Handle>(&mut self, os: Vec<Owned<H>>) -> Vec<H> {
-        os.into_iter().map(|o| self.keep(o)).collect()
     }
 }
 

@@ -236,7 +236,16 @@ impl Renderer {
     /// Layers the last recorded light pass rendered geometry into (0 when it was cached
     /// or skipped); a wide spot's faces outside the cone are not among them.
     pub fn light_layers_rendered(&self) -> u32 {
-        self.shadow.last_rendered()
+        // The RSM keeps the layers of the last frame that recorded it.
+        let ran = self
+            .last_plan
+            .iter()
+            .any(|p| p.decl.id == PassId::Light && p.status == PassStatus::Run);
+        if ran {
+            self.shadow.last_rendered()
+        } else {
+            0
+        }
     }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
