@@ -22,18 +22,6 @@ fn settings() -> Settings {
     }
 }
 
-fn assert_same(a: &FrameImages, b: &FrameImages, what: &str) {
-    assert_eq!(a.hdr.len(), b.hdr.len());
-    let diff = a
-        .hdr
-        .iter()
-        .zip(&b.hdr)
-        .filter(|(x, y)| x.to_bits() != y.to_bits())
-        .count();
-    assert_eq!(diff, 0, "{what}: {diff} HDR values differ");
-    assert_eq!(a.ldr, b.ldr, "{what}: display images differ");
-}
-
 /// Names of the passes that have timestamps in any frame of the run.
 fn timed(r: &bounce::app::RenderResult) -> Vec<&'static str> {
     let mut v: Vec<&'static str> = Vec::new();

@@ -8,21 +8,9 @@
 mod common;
 
 use bounce::renderer::frame_plan::PassStatus;
-use bounce::renderer::{FrameImages, Renderer, Settings};
+use bounce::renderer::{Renderer, Settings};
 use bounce::scene::Scene;
 use common::*;
-
-/// Every HDR value bit-identical and the same display image.
-fn assert_same(a: &FrameImages, b: &FrameImages, what: &str) {
-    let differ = a
-        .hdr
-        .iter()
-        .zip(&b.hdr)
-        .filter(|(x, y)| x.to_bits() != y.to_bits())
-        .count();
-    assert_eq!(differ, 0, "{differ} HDR values differ from {what}");
-    assert_eq!(a.ldr, b.ldr, "the display image differs from {what}");
-}
 
 #[test]
 fn frames_in_flight_overlap_without_hazards_and_change_nothing() {

@@ -73,25 +73,14 @@ pub struct Renderer {
     /// Set 0 of every pass (the frame uniforms).
     frame_layout: vk::DescriptorSetLayout,
     shadow: Rsm,
-    indirect: Option<Indirect>,
-    /// `--accumulate`: the indirect light's history (None when off).
-    temporal: Option<Temporal>,
-    /// `--flux-samples`: the flux pyramid and draw (None when off).
-    flux: Option<FluxSampling>,
-    /// Whether `flux` has drawn from the RSM's current content.
+    /// The size-dependent targets and passes (rebuilt by `resize`).
+    screen: Screen,
+    /// Whether the flux pass has drawn from the RSM's current content.
     flux_drawn: bool,
     /// Frames recorded with accumulation (the pattern's per-frame rotation, the history
     /// parity) and the camera they were seen from.
     temporal_frame: u64,
     prev_view_proj: Option<Mat4>,
-    targets: DeferredTargets,
-    gbuffer: GBuffer,
-    direct: DirectLight,
-    /// None when AO is off (no AO targets are allocated).
-    ssao: Option<Ssao>,
-    composite: Composite,
-    readback_hdr: Buffer,
-    readback_ldr: Buffer,
     uniforms: FrameUniforms,
     /// BOUNCE_CHECK_FINITE=1: NaN/Inf counting over every intermediate buffer.
     check: Option<CheckFinite>,
@@ -122,9 +111,12 @@ struct Screen {
     targets: DeferredTargets,
     gbuffer: GBuffer,
     direct: DirectLight,
+    /// None when AO is off (no AO targets are allocated).
     ssao: Option<Ssao>,
     indirect: Option<Indirect>,
+    /// `--accumulate`: the indirect light's history (None when off).
     temporal: Option<Temporal>,
+    /// `--flux-samples`: the flux pyramid and draw (None when off).
     flux: Option<FluxSampling>,
     composite: Composite,
     readback_hdr: Buffer,
@@ -289,18 +281,7 @@ impl Renderer {
             frame_layout,
             material_layout,
         )?;
-        let Screen {
-            targets,
-            gbuffer,
-            direct,
-            ssao,
-            indirect,
-            temporal,
-            flux,
-            composite,
-            readback_hdr,
-            readback_ldr,
-        } = Screen::new(
+        let screen = Screen::new(
             ctx,
             scene,
             &settings,
@@ -315,19 +296,10 @@ impl Renderer {
             slot: 0,
             frame_layout,
             shadow,
-            indirect,
-            temporal,
-            flux,
+            screen,
             flux_drawn: false,
             temporal_frame: 0,
             prev_view_proj: None,
-            targets,
-            gbuffer,
-            direct,
-            ssao,
-            composite,
-            readback_hdr,
-            readback_ldr,
             uniforms,
             check: None,
             sync: SyncState::default(),
@@ -376,16 +348,7 @@ impl Renderer {
         )?;
         // The finite check reads the old targets: it goes first.
         self.check = None;
-        self.targets = screen.targets;
-        self.gbuffer = screen.gbuffer;
-        self.direct = screen.direct;
-        self.ssao = screen.ssao;
-        self.indirect = screen.indirect;
-        self.temporal = screen.temporal;
-        self.flux = screen.flux;
-        self.composite = screen.composite;
-        self.readback_hdr = screen.readback_hdr;
-        self.readback_ldr = screen.readback_ldr;
+        self.screen = screen;
         self.settings = settings;
         self.update_uniforms(scene)?;
         // New targets: never written, no history, no flux drawn from the RSM yet.
@@ -403,7 +366,7 @@ impl Renderer {
     fn checked_buffers(&self) -> Vec<Checked<'_>> {
         let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
         let general = vk::ImageLayout::GENERAL;
-        let t = &self.targets;
+        let t = &self.screen.targets;
         let mut v = vec![
             Checked {
                 name: "gbuffer normal",
@@ -448,7 +411,7 @@ impl Renderer {
                 layout: ro,
             },
         ];
-        if let Some(ssao) = &self.ssao {
+        if let Some(ssao) = &self.screen.ssao {
             v.push(Checked {
                 name: "ao raw",
                 res: Res::AoRaw,
@@ -482,7 +445,7 @@ impl Renderer {
                 layout: ro,
             });
         }
-        if let Some(i) = &self.indirect {
+        if let Some(i) = &self.screen.indirect {
             v.push(Checked {
                 name: "indirect lowres",
                 res: Res::IndirectLowres,
@@ -618,6 +581,7 @@ impl Renderer {
             check.result()?;
             if readback {
                 let bad = self
+                    .screen
                     .readback_hdr
                     .read()?
                     .chunks_exact(4)
@@ -663,7 +627,7 @@ impl Renderer {
         };
         // --accumulate: this frame's index (the pattern's rotation) and the camera the
         // history was seen from; the first frame has no history.
-        let temporal_runs = self.temporal.is_some() && runs(PassId::IndirectTemporal);
+        let temporal_runs = self.screen.temporal.is_some() && runs(PassId::IndirectTemporal);
         if temporal_runs {
             let u = &mut self.uniforms;
             u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
@@ -681,14 +645,19 @@ impl Renderer {
             slots,
             slot,
             shadow,
-            indirect,
-            targets,
-            gbuffer,
-            direct,
-            ssao,
-            composite,
-            readback_hdr,
-            readback_ldr,
+            screen:
+                Screen {
+                    targets,
+                    gbuffer,
+                    direct,
+                    ssao,
+                    indirect,
+                    temporal,
+                    flux,
+                    composite,
+                    readback_hdr,
+                    readback_ldr,
+                },
             check,
             sync,
             light_content,
@@ -696,8 +665,6 @@ impl Renderer {
             uniforms,
             serialize_error,
             settings,
-            temporal,
-            flux,
             flux_drawn,
             ..
         } = self;
@@ -878,12 +845,12 @@ impl Renderer {
 
     /// The tone-mapped sRGB image of the last frame (R8G8B8A8_SRGB, TRANSFER_SRC_OPTIMAL).
     pub fn display_image(&self) -> &crate::gpu::Image {
-        &self.composite.ldr
+        &self.screen.composite.ldr
     }
 
     /// Fallback statistics of the last frame (zero without indirect light).
     pub fn fallback_stats(&self) -> VkResult<FallbackStats> {
-        match &self.indirect {
+        match &self.screen.indirect {
             Some(i) => i.fallback_stats(),
             None => Ok(FallbackStats::default()),
         }
@@ -894,7 +861,8 @@ impl Renderer {
     /// Footprint corner rays the last `exact_indirect` rejected as grazing (0 without
     /// indirect light).
     pub fn footprint_grazing_count(&self) -> VkResult<u32> {
-        self.indirect
+        self.screen
+            .indirect
             .as_ref()
             .map_or(Ok(0), |i| i.footprint_grazing_count())
     }
@@ -905,7 +873,7 @@ impl Renderer {
         tile: u32,
         progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
-        match &self.indirect {
+        match &self.screen.indirect {
             Some(i) => {
                 // The uniforms as they are now, into the last frame's slot (completed).
                 let slot = &mut self.slots[self.slot];
@@ -920,8 +888,8 @@ impl Renderer {
 
     /// The final images of the last frame rendered with `readback = true`.
     pub fn read_images(&self) -> VkResult<FrameImages> {
-        let hdr: Vec<f32> = bytemuck::pod_collect_to_vec(self.readback_hdr.read()?);
-        let ldr = self.readback_ldr.read()?.to_vec();
+        let hdr: Vec<f32> = bytemuck::pod_collect_to_vec(self.screen.readback_hdr.read()?);
+        let ldr = self.screen.readback_ldr.read()?.to_vec();
         Ok(FrameImages {
             width: self.settings.width,
             height: self.settings.height,

@@ -286,3 +286,16 @@ pub fn lit_interior_direct_error(
     }
     ((err / sig.max(1e-30)).sqrt(), n)
 }
+
+/// Bit-identical frames: every HDR value and the display image (`what` names the case).
+pub fn assert_same(a: &FrameImages, b: &FrameImages, what: &str) {
+    assert_eq!(a.hdr.len(), b.hdr.len());
+    let diff = a
+        .hdr
+        .iter()
+        .zip(&b.hdr)
+        .filter(|(x, y)| x.to_bits() != y.to_bits())
+        .count();
+    assert_eq!(diff, 0, "{what}: {diff} HDR values differ");
+    assert_eq!(a.ldr, b.ldr, "{what}: display images differ");
+}
