@@ -25,7 +25,7 @@ for round in $(seq "$rounds"); do
       bin=$root/target/release/bounce; [ $which = old ] && bin=$base_target/release/bounce
       (cd "$root" && "$bin" render --scene "$scene" --frames 12 \
          --no-light-cache --width 256 --height 256 --stats "$out/$which-$scene-$round.json" \
-         --out "$out/img.png" >/dev/null)
+         --out "$out/img.png" >"$out/log" 2>&1) || { cat "$out/log"; exit 1; }
     done
   done
 done
