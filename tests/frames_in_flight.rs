@@ -12,19 +12,23 @@ use bounce::renderer::{Renderer, Settings};
 use bounce::scene::Scene;
 use common::*;
 
+/// A small frame with AO on every term, so that SSAO and its blur run too.
+fn settings(width: u32, height: u32) -> Settings {
+    Settings {
+        width,
+        height,
+        shadow_map_size: 128,
+        ambient: 0.1,
+        ao_term: bounce::passes::composite::AoTerm::All,
+        ..Settings::default()
+    }
+}
+
 #[test]
 fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
     let _g = device_lock();
     let ctx = context();
-    let mut s = Settings {
-        width: 128,
-        height: 128,
-        shadow_map_size: 128,
-        // AO on every term, so that SSAO and its blur run too.
-        ambient: 0.1,
-        ..Settings::default()
-    };
-    s.ao_term = bounce::passes::composite::AoTerm::All;
+    let s = settings(128, 128);
     let scene = Scene::default_scene();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     let mut ring = ctx.frame_ring().unwrap();
@@ -71,14 +75,7 @@ fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
     let _g = device_lock();
     let ctx = context();
     let scene = Scene::default_scene();
-    let mut s = Settings {
-        width: 64,
-        height: 48,
-        shadow_map_size: 128,
-        ambient: 0.1,
-        ..Settings::default()
-    };
-    s.ao_term = bounce::passes::composite::AoTerm::All;
+    let mut s = settings(64, 48);
     s.indirect.flux_samples = 16;
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     r.render_frame(&ctx, false).unwrap();
