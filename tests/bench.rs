@@ -210,13 +210,18 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     // default's visibility would put a floor under the error against it).
     let base = Config::base(128).without_techniques();
     o.configs = bench::sweep(&base, &[Axis::RsmSamples], false);
-    o.configs.retain(|c| c.rsm_samples <= 400);
-    o.configs.sort_by_key(|c| c.rsm_samples);
+    o.configs.retain(|c| c.settings.indirect.samples <= 400);
+    o.configs.sort_by_key(|c| c.settings.indirect.samples);
     let report = bench::run(&ctx, &[Scene::default_scene()], &o).unwrap();
     let e: Vec<(u32, f64)> = report
         .rows
         .iter()
-        .map(|r| (r.config.rsm_samples, r.exact_indirect.rel_rmse))
+        .map(|r| {
+            (
+                r.config.settings.indirect.samples,
+                r.exact_indirect.rel_rmse,
+            )
+        })
         .collect();
     eprintln!("indirect rel RMSE against the exact model by RSM samples: {e:?}");
     assert_eq!(
@@ -277,7 +282,7 @@ fn one_fixed_reference_for_rows_of_every_rsm_size() {
         .iter()
         .map(|r| {
             (
-                r.config.rsm_size,
+                r.config.settings.shadow_map_size,
                 r.exact_indirect.rel_rmse,
                 r.gt.indirect.all.errors.rel_rmse,
             )

@@ -176,7 +176,7 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     let mut base = Config::base(rsm);
     if preset == Preset::Thesis {
         // The thesis' configuration: one shadow map / RSM for every spot.
-        base.wide_spot = crate::renderer::WideSpot::Single;
+        base.settings.wide_spot = crate::renderer::WideSpot::Single;
     }
     if preset == Preset::Quick {
         if a.axes.is_some() {

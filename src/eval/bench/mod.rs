@@ -28,6 +28,7 @@ mod cli;
 pub mod metrics;
 pub mod plan;
 pub mod plot;
+mod record;
 pub mod reference;
 pub mod report;
 pub mod speed;
@@ -656,7 +657,7 @@ fn measure(
     // --accumulate N: the images after N frames (the timed ones included), not after the
     // few the timing needs.
     let converge = |r: &mut Renderer, done: u32| -> Result<()> {
-        for _ in done..config.accumulate {
+        for _ in done..ts.indirect.accumulate {
             r.render_frame(ctx, false)?;
         }
         Ok(())

@@ -215,7 +215,7 @@ fn draw(
                     + Text::new(
                         r.config.name.clone(),
                         // 400 below the marker, the others above: the two often coincide.
-                        if r.config.rsm_samples >= 400 {
+                        if r.config.settings.indirect.samples >= 400 {
                             (9, 4)
                         } else {
                             (9, -18)

@@ -143,6 +143,8 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
     w.write_record(csv_header(&passes))?;
     for r in rows {
         let c = &r.config;
+        let (st, i, a) = (&c.settings, &c.settings.indirect, &c.settings.ssao);
+        use super::sweep::value_name as name;
         let mut rec: Vec<String> = vec![
             r.scene.clone(),
             r.faces.to_string(),
@@ -150,44 +152,28 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             c.name.clone(),
             c.axis.clone(),
             c.thesis.to_string(),
-            c.indirect.to_string(),
-            c.rsm_samples.to_string(),
-            res_name(c.indirect_scale, c.interpolation),
-            c.interpolation.to_string(),
-            weights_name(c.weights).into(),
-            c.ssao_samples.to_string(),
-            blur_name(c.blur).into(),
-            c.rsm_size.to_string(),
-            match c.wide_spot {
-                crate::renderer::WideSpot::Cube => "cube",
-                crate::renderer::WideSpot::Single => "single",
-            }
-            .into(),
-            super::sweep::value_name(c.visibility),
-            c.visibility_steps.to_string(),
-            c.rotate.to_string(),
-            c.denoise.to_string(),
-            super::sweep::value_name(c.interp_test),
-            super::sweep::value_name(c.albedo),
-            super::sweep::value_name(c.ao_term),
-            match c.fallback {
-                crate::passes::indirect::Fallback::Gather => "gather",
-                crate::passes::indirect::Fallback::Hierarchical => "hierarchical",
-            }
-            .into(),
-            match c.blur_kernel {
-                crate::passes::ssao::BlurKernel::TwoD => "2d",
-                crate::passes::ssao::BlurKernel::Separable => "separable",
-            }
-            .into(),
-            match c.ssao_res {
-                crate::passes::ssao::AoResolution::Full => "full",
-                crate::passes::ssao::AoResolution::Half => "half",
-            }
-            .into(),
-            c.accumulate.to_string(),
-            c.flux_samples.to_string(),
-            super::sweep::value_name(c.flux_combine),
+            i.enabled.to_string(),
+            i.samples.to_string(),
+            res_name(i.scale, i.interpolation),
+            i.interpolation.to_string(),
+            weights_name(i.weights).into(),
+            a.samples.to_string(),
+            blur_name(a.blur).into(),
+            st.shadow_map_size.to_string(),
+            name(st.wide_spot),
+            name(i.visibility),
+            i.visibility_steps.to_string(),
+            i.rotate.to_string(),
+            i.denoise.to_string(),
+            name(i.interp_test),
+            name(st.albedo),
+            name(st.ao_term),
+            name(i.fallback),
+            name(a.blur_kernel),
+            name(a.resolution),
+            i.accumulate.to_string(),
+            i.flux_samples.to_string(),
+            name(i.flux_combine),
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),
@@ -570,7 +556,7 @@ fn error_budget(report: &BenchReport) -> String {
         let base = here
             .iter()
             .find(|r| r.group == "sweep" && r.config.name == "base")
-            .or_else(|| here.iter().find(|r| r.config.indirect));
+            .or_else(|| here.iter().find(|r| r.config.settings.indirect.enabled));
         let Some(r) = base else { continue };
         let g = &r.gt;
         let _ = writeln!(
@@ -730,18 +716,22 @@ fn table51(report: &BenchReport) -> String {
         for t in &report.meta.table {
             let at = |r: &&&Row| r.scene == scene && (r.width, r.height) == (t.width, t.height);
             let here: Vec<&&Row> = rows.iter().filter(at).collect();
-            let Some(dl) = here.iter().find(|r| !r.config.indirect) else {
+            let Some(dl) = here.iter().find(|r| !r.config.settings.indirect.enabled) else {
                 continue;
             };
             let res = format!("{}x{}", t.width, t.height);
-            for (k, r) in here.iter().filter(|r| r.config.indirect).enumerate() {
+            for (k, r) in here
+                .iter()
+                .filter(|r| r.config.settings.indirect.enabled)
+                .enumerate()
+            {
                 let c = &r.config;
                 let low = format!(
                     "{}x{}",
-                    t.width.div_ceil(c.indirect_scale),
-                    t.height.div_ceil(c.indirect_scale)
+                    t.width.div_ceil(c.settings.indirect.scale),
+                    t.height.div_ceil(c.settings.indirect.scale)
                 );
-                let thesis = thesis_entry(&scene, &res, c.rsm_samples)
+                let thesis = thesis_entry(&scene, &res, c.settings.indirect.samples)
                     .map(|(a, b, p)| format!("{a} / {b} / {p}"))
                     .unwrap_or_else(|| "–".into());
                 let g = &r.gt;
@@ -750,7 +740,7 @@ fn table51(report: &BenchReport) -> String {
                         format!("{scene} ({})", r.faces),
                         res.clone(),
                         format!("{:.1} ({:.1})", dl.time_ms, 1000.0 / dl.time_ms),
-                        dl.config.ssao_samples.to_string(),
+                        dl.config.settings.ssao.samples.to_string(),
                     )
                 } else {
                     Default::default()
@@ -758,7 +748,7 @@ fn table51(report: &BenchReport) -> String {
                 let _ = writeln!(
                     s,
                     "| {scene_cell} | {res_cell} | {ssao_cell} | {dl_cell} | {} | {low} | {:.1} ({:.1}) | {:.0} | {thesis} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} |",
-                    c.rsm_samples,
+                    c.settings.indirect.samples,
                     r.time_ms,
                     1000.0 / r.time_ms,
                     fps_drop_percent(dl.time_ms, r.time_ms),
@@ -795,8 +785,8 @@ fn geometry_table(report: &BenchReport) -> String {
             .filter(|r| {
                 r.group == "table"
                     && (r.width, r.height) == (t.width, t.height)
-                    && r.config.indirect
-                    && r.config.rsm_samples == 200
+                    && r.config.settings.indirect.enabled
+                    && r.config.settings.indirect.samples == 200
             })
             .collect();
         if rows.is_empty() {
@@ -865,7 +855,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
     let table_rows: Vec<&Row> = report.rows.iter().filter(|r| r.group == "table").collect();
     let cfg = table_rows
         .iter()
-        .find(|r| r.config.indirect)
+        .find(|r| r.config.settings.indirect.enabled)
         .map(|r| &r.config);
     s += "## Table 5.1, reproduced\n\n";
     if let Some(c) = cfg {
@@ -889,11 +879,11 @@ pub fn results_markdown(report: &BenchReport) -> String {
              fps = 1000 / frame ms ({}); \"+%\" is computed as in the thesis, the fps drop \
              (fps_DL − fps_ind) / fps_DL · 100. The thesis' own numbers (GTX 295, its face counts: Ford 11,878, \
              Windmill 50,176, Bunny 130,196, Buddha 86,138) are given for comparison.\n",
-            c.rsm_size,
-            c.ssao_samples,
-            blur_name(c.blur),
-            weights_name(c.weights),
-            c.indirect_scale,
+            c.settings.shadow_map_size,
+            c.settings.ssao.samples,
+            blur_name(c.settings.ssao.blur),
+            weights_name(c.settings.indirect.weights),
+            c.settings.indirect.scale,
             errs.join(", "),
             match m.time_basis {
                 super::TimeBasis::Gpu => "sum of the per-pass median GPU times",

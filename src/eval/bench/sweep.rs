@@ -1,16 +1,23 @@
 //! The configurations a bench run measures: a base configuration, one-axis-at-a-time
 //! variations around it (never the Cartesian product), the thesis' configurations, the
 //! `--quick` preset's handful and the rows of the thesis' Table 5.1.
+//!
+//! A row's configuration is the renderer's own `Settings` with a name: an axis is a
+//! function on `Settings` (`Axis::apply`). The flat form rows take in `bench.json` is the
+//! file format of `record.rs`.
 
-use crate::passes::composite::AoTerm;
-use crate::passes::gbuffer::AlbedoFormat;
-use crate::passes::indirect::{Fallback, IndirectSettings, InterpTest, Visibility, Weights};
-use crate::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
+use crate::passes::indirect::{Fallback, InterpTest, Visibility, Weights};
+use crate::passes::ssao::{AoResolution, Blur, BlurKernel};
+use crate::passes::{composite::AoTerm, gbuffer::AlbedoFormat};
 use crate::renderer::{Settings, View, WideSpot};
 
-/// One measured configuration: the settings the thesis varies (everything else is the
-/// renderer's default).
+/// One measured configuration: a name and the renderer settings it renders with (the
+/// image size, ambient and exposure are set per scene by `settings`).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(
+    into = "super::record::ConfigRecord",
+    from = "super::record::ConfigRecord"
+)]
 pub struct Config {
     /// Row label: `base`, `rsm-samples=25`, `thesis-200`, `dl+ssao`, …
     pub name: String,
@@ -18,132 +25,24 @@ pub struct Config {
     pub axis: String,
     /// One of the thesis' own configurations (highlighted in the plot).
     pub thesis: bool,
-    /// One-bounce indirect light on (off: the thesis' "DL + SSAO" column).
-    pub indirect: bool,
-    /// Eq. 3 samples per gather.
-    pub rsm_samples: u32,
-    /// Pixels per low-resolution indirect sample along each axis (1/scale resolution).
-    pub indirect_scale: u32,
-    pub interpolation: bool,
-    #[serde(deserialize_with = "de_weights")]
-    pub weights: Weights,
-    pub ssao_samples: u32,
-    #[serde(deserialize_with = "de_blur")]
-    pub blur: Blur,
-    /// Shadow map = RSM size (square).
-    pub rsm_size: u32,
-    /// A spot wider than `WIDE_SPOT_DEG`: cube faces or one map (rows from before the
-    /// switch existed were single-map rows of narrow spots: the default reads them).
-    #[serde(default)]
-    pub wide_spot: WideSpot,
-    /// Beyond the thesis (issue 13). Absent in older bench JSON: the values before them
-    /// (no visibility, no rotation or denoise, the distance test, UNORM albedo, AO on all;
-    /// `wide_spot` above).
-    #[serde(default)]
-    pub visibility: Visibility,
-    #[serde(default = "default_visibility_steps")]
-    pub visibility_steps: u32,
-    #[serde(default)]
-    pub rotate: bool,
-    #[serde(default)]
-    pub denoise: bool,
-    #[serde(default)]
-    pub interp_test: InterpTest,
-    #[serde(default)]
-    pub albedo: AlbedoFormat,
-    #[serde(default)]
-    pub ao_term: AoTerm,
-    /// Pixels the interpolation cannot serve (absent in older bench.json: `gather`, what
-    /// those rows ran).
-    #[serde(default = "old_fallback")]
-    pub fallback: Fallback,
-    /// SSAO blur kernel (older bench.json: `2d`).
-    #[serde(default = "old_blur_kernel")]
-    pub blur_kernel: BlurKernel,
-    /// SSAO resolution (older bench.json: `full`).
-    #[serde(default = "old_ssao_res")]
-    pub ssao_res: AoResolution,
-    /// Temporal accumulation: the most frames averaged (0 = off; older bench.json: off).
-    /// A row with N > 0 renders N frames before its images are captured, so its errors
-    /// are those after about N frames at a static camera.
-    #[serde(default)]
-    pub accumulate: u32,
-    /// Flux importance samples per receiver, on top of `rsm_samples` disc samples (0 = off;
-    /// older bench.json: off).
-    #[serde(default)]
-    pub flux_samples: u32,
-    /// How the flux samples combine with the disc's (older bench.json: no flux samples).
-    #[serde(default)]
-    pub flux_combine: crate::passes::indirect::FluxCombine,
-}
-
-fn default_visibility_steps() -> u32 {
-    IndirectSettings::default().visibility_steps
-}
-
-fn old_fallback() -> Fallback {
-    Fallback::Gather
-}
-fn old_blur_kernel() -> BlurKernel {
-    BlurKernel::TwoD
-}
-fn old_ssao_res() -> AoResolution {
-    AoResolution::Full
-}
-
-/// `Weights` as serialized ("Thesis" / "Unbiased").
-fn de_weights<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Weights, D::Error> {
-    use serde::Deserialize;
-    match String::deserialize(d)?.as_str() {
-        "Thesis" => Ok(Weights::Thesis),
-        "Unbiased" => Ok(Weights::Unbiased),
-        s => Err(serde::de::Error::custom(format!("unknown weights {s:?}"))),
-    }
-}
-
-/// `Blur` as serialized ("Box" / "Bilateral").
-fn de_blur<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Blur, D::Error> {
-    use serde::Deserialize;
-    match String::deserialize(d)?.as_str() {
-        "Box" => Ok(Blur::Box),
-        "Bilateral" => Ok(Blur::Bilateral),
-        s => Err(serde::de::Error::custom(format!("unknown blur {s:?}"))),
-    }
+    pub settings: Settings,
 }
 
 impl Config {
-    /// The bench's base: the renderer's defaults (200 samples, 1/8 resolution, SSAO 16
-    /// bilateral, interpolation on, unbiased weights) with the given RSM size.
+    /// The bench's base: the renderer's defaults with the given RSM size. The sweeps
+    /// measure what every pass costs in a full frame, so the light is never cached (a
+    /// static camera would otherwise reuse the RSM after the warm-up frame).
     pub fn base(rsm_size: u32) -> Config {
-        let ind = IndirectSettings::default();
-        let ssao = SsaoSettings::default();
-        let settings = Settings::default();
         Config {
             name: "base".into(),
             axis: "base".into(),
             thesis: false,
-            indirect: true,
-            rsm_samples: ind.samples,
-            indirect_scale: ind.scale,
-            interpolation: ind.interpolation,
-            weights: ind.weights,
-            ssao_samples: ssao.samples,
-            blur: ssao.blur,
-            rsm_size,
-            wide_spot: settings.wide_spot,
-            visibility: ind.visibility,
-            visibility_steps: ind.visibility_steps,
-            rotate: ind.rotate,
-            denoise: ind.denoise,
-            interp_test: ind.interp_test,
-            albedo: settings.albedo,
-            ao_term: settings.ao_term,
-            fallback: ind.fallback,
-            blur_kernel: ssao.blur_kernel,
-            ssao_res: ssao.resolution,
-            accumulate: ind.accumulate,
-            flux_samples: ind.flux_samples,
-            flux_combine: ind.flux_combine,
+            settings: Settings {
+                shadow_map_size: rsm_size,
+                view: View::Final,
+                cache_light: false,
+                ..Settings::default()
+            },
         }
     }
 
@@ -161,66 +60,47 @@ impl Config {
     /// This configuration with the techniques beyond the thesis off (issue 13).
     pub fn without_techniques(&self) -> Config {
         Config {
-            visibility: Visibility::Off,
-            rotate: false,
-            denoise: false,
-            interp_test: InterpTest::Distance,
-            albedo: AlbedoFormat::Unorm,
-            ao_term: AoTerm::All,
-            wide_spot: WideSpot::Single,
-            fallback: Fallback::Gather,
-            blur_kernel: BlurKernel::TwoD,
-            ssao_res: AoResolution::Full,
-            accumulate: 0,
-            flux_samples: 0,
+            settings: self.settings.clone().without_techniques(),
             ..self.clone()
         }
     }
 
-    /// The parameters that make two rows the same measurement (name and axis excluded).
+    /// The settings that make two rows the same measurement (name and axis excluded;
+    /// the size, ambient and exposure are the scene's).
     fn key(&self) -> impl PartialEq {
-        let vis = (self.visibility != Visibility::Off).then_some(self.visibility_steps);
+        let s = &self.settings;
+        let (i, a) = (&s.indirect, &s.ssao);
+        let interp = i.interpolation;
         (
             (
-                self.visibility,
-                vis,
-                self.rotate,
+                i.visibility,
+                (i.visibility != Visibility::Off).then_some(i.visibility_steps),
+                i.rotate,
                 // The denoise and the interpolation test act only with interpolation.
-                self.denoise && self.interpolation,
-                if self.interpolation {
-                    self.interp_test
+                i.denoise && interp,
+                if interp {
+                    i.interp_test
                 } else {
                     InterpTest::Distance
                 },
-                self.albedo,
-                self.ao_term,
+                s.albedo,
+                s.ao_term,
             ),
-            self.indirect,
-            self.rsm_samples,
+            i.enabled,
+            i.samples,
             // Without interpolation the gather runs at every pixel whatever the scale.
-            if self.interpolation {
-                self.indirect_scale
-            } else {
-                1
-            },
-            self.interpolation,
-            self.weights,
-            self.ssao_samples,
-            self.blur,
-            self.rsm_size,
-            self.wide_spot,
+            if interp { i.scale } else { 1 },
+            interp,
+            i.weights,
+            (a.samples, a.blur, a.blur_kernel, a.resolution),
+            s.shadow_map_size,
+            s.wide_spot,
             (
                 // Without interpolation there is no fallback.
-                if self.interpolation {
-                    self.fallback
-                } else {
-                    Fallback::Gather
-                },
-                self.blur_kernel,
-                self.ssao_res,
-                self.accumulate,
-                self.flux_samples,
-                (self.flux_samples > 0).then_some(self.flux_combine),
+                if interp { i.fallback } else { Fallback::Gather },
+                i.accumulate,
+                i.flux_samples,
+                (i.flux_samples > 0).then_some(i.flux_combine),
             ),
         )
     }
@@ -235,91 +115,67 @@ impl Config {
         Settings {
             width,
             height,
-            shadow_map_size: self.rsm_size,
-            wide_spot: self.wide_spot,
             ambient,
             exposure,
-            ssao: SsaoSettings {
-                enabled: true,
-                samples: self.ssao_samples,
-                blur: self.blur,
-                blur_kernel: self.blur_kernel,
-                resolution: self.ssao_res,
-                ..SsaoSettings::default()
-            },
-            indirect: IndirectSettings {
-                enabled: self.indirect,
-                samples: self.rsm_samples,
-                scale: self.indirect_scale,
-                interpolation: self.interpolation,
-                weights: self.weights,
-                visibility: self.visibility,
-                visibility_steps: self.visibility_steps,
-                rotate: self.rotate,
-                denoise: self.denoise,
-                interp_test: self.interp_test,
-                fallback: self.fallback,
-                accumulate: self.accumulate,
-                flux_samples: self.flux_samples,
-                flux_combine: self.flux_combine,
-                ..IndirectSettings::default()
-            },
-            albedo: self.albedo,
-            ao_term: self.ao_term,
-            view: View::Final,
-            // The sweeps measure what every pass costs in a full frame: a static camera
-            // would otherwise reuse the RSM after the warm-up frame.
-            cache_light: false,
-            ..Settings::default()
+            ..self.settings.clone()
         }
     }
 
     /// This configuration with one axis set to `value` (named `axis=value`).
     pub fn with(&self, axis: Axis, value: AxisValue) -> Config {
         let mut c = self.clone();
-        match (axis, value) {
-            (Axis::RsmSamples, AxisValue::Number(v)) => c.rsm_samples = v,
-            (Axis::IndirectRes, AxisValue::Number(v)) => c.indirect_scale = v,
-            (Axis::SsaoSamples, AxisValue::Number(v)) => c.ssao_samples = v,
-            (Axis::RsmSize, AxisValue::Number(v)) => c.rsm_size = v,
-            (Axis::VisibilitySteps, AxisValue::Number(v)) => {
-                c.visibility_steps = v;
-                if c.visibility == Visibility::Off {
-                    c.visibility = Visibility::RsmCamera;
-                }
-            }
-            (Axis::Accumulate, AxisValue::Number(v)) => {
-                c.accumulate = v;
-                c.rotate |= v > 0;
-            }
-            // v of the base's RSM samples come from the flux instead of the disc (the same
-            // total per receiver); MIS needs the unbiased disc weights.
-            (Axis::FluxSamples, AxisValue::Number(v)) => {
-                c.flux_samples = v.min(c.rsm_samples.saturating_sub(1));
-                c.rsm_samples -= c.flux_samples;
-                if v > 0 {
-                    c.weights = Weights::Unbiased;
-                }
-            }
-            (Axis::Interpolation, AxisValue::Flag(on)) => c.interpolation = on,
-            (Axis::Rotate, AxisValue::Flag(on)) => c.rotate = on,
-            (Axis::Denoise, AxisValue::Flag(on)) => c.denoise = on,
-            (_, AxisValue::Blur(b)) => c.blur = b,
-            (_, AxisValue::Weights(w)) => c.weights = w,
-            (_, AxisValue::Visibility(v)) => c.visibility = v,
-            (_, AxisValue::InterpTest(t)) => c.interp_test = t,
-            (_, AxisValue::Albedo(a)) => c.albedo = a,
-            (_, AxisValue::AoTerm(t)) => c.ao_term = t,
-            (_, AxisValue::WideSpot(w)) => c.wide_spot = w,
-            (_, AxisValue::Fallback(f)) => c.fallback = f,
-            (_, AxisValue::BlurKernel(k)) => c.blur_kernel = k,
-            (_, AxisValue::SsaoRes(r)) => c.ssao_res = r,
-            (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
-        }
+        axis.apply(&mut c.settings, value);
         c.axis = axis.name().into();
         c.name = format!("{}={}", axis.name(), value.label(axis));
         c.thesis = false;
         c
+    }
+}
+
+impl Axis {
+    /// Set this axis of `s` to `value`.
+    pub fn apply(self, s: &mut Settings, value: AxisValue) {
+        let i = &mut s.indirect;
+        match (self, value) {
+            (Axis::RsmSamples, AxisValue::Number(v)) => i.samples = v,
+            (Axis::IndirectRes, AxisValue::Number(v)) => i.scale = v,
+            (Axis::SsaoSamples, AxisValue::Number(v)) => s.ssao.samples = v,
+            (Axis::RsmSize, AxisValue::Number(v)) => s.shadow_map_size = v,
+            (Axis::VisibilitySteps, AxisValue::Number(v)) => {
+                i.visibility_steps = v;
+                if i.visibility == Visibility::Off {
+                    i.visibility = Visibility::RsmCamera;
+                }
+            }
+            // The pattern must turn per frame for the average to converge.
+            (Axis::Accumulate, AxisValue::Number(v)) => {
+                i.accumulate = v;
+                i.rotate |= v > 0;
+            }
+            // v of the RSM samples come from the flux instead of the disc (the same total
+            // per receiver); MIS needs the unbiased disc weights.
+            (Axis::FluxSamples, AxisValue::Number(v)) => {
+                i.flux_samples = v.min(i.samples.saturating_sub(1));
+                i.samples -= i.flux_samples;
+                if v > 0 {
+                    i.weights = Weights::Unbiased;
+                }
+            }
+            (Axis::Interpolation, AxisValue::Flag(on)) => i.interpolation = on,
+            (Axis::Rotate, AxisValue::Flag(on)) => i.rotate = on,
+            (Axis::Denoise, AxisValue::Flag(on)) => i.denoise = on,
+            (_, AxisValue::Blur(b)) => s.ssao.blur = b,
+            (_, AxisValue::Weights(w)) => i.weights = w,
+            (_, AxisValue::Visibility(v)) => i.visibility = v,
+            (_, AxisValue::InterpTest(t)) => i.interp_test = t,
+            (_, AxisValue::Albedo(a)) => s.albedo = a,
+            (_, AxisValue::AoTerm(t)) => s.ao_term = t,
+            (_, AxisValue::WideSpot(w)) => s.wide_spot = w,
+            (_, AxisValue::Fallback(f)) => i.fallback = f,
+            (_, AxisValue::BlurKernel(k)) => s.ssao.blur_kernel = k,
+            (_, AxisValue::SsaoRes(r)) => s.ssao.resolution = r,
+            (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
+        }
     }
 }
 
@@ -399,20 +255,16 @@ impl AxisValue {
             }
             AxisValue::Number(v) => v.to_string(),
             AxisValue::Flag(on) => if on { "on" } else { "off" }.into(),
-            AxisValue::Blur(Blur::Box) => "box".into(),
-            AxisValue::Blur(Blur::Bilateral) => "bilateral".into(),
+            AxisValue::Blur(b) => value_name(b),
             AxisValue::Weights(w) => value_name(w),
             AxisValue::Visibility(v) => value_name(v),
             AxisValue::InterpTest(t) => value_name(t),
             AxisValue::Albedo(a) => value_name(a),
             AxisValue::AoTerm(t) => value_name(t),
             AxisValue::WideSpot(w) => value_name(w),
-            AxisValue::Fallback(Fallback::Gather) => "gather".into(),
-            AxisValue::Fallback(Fallback::Hierarchical) => "hierarchical".into(),
-            AxisValue::BlurKernel(BlurKernel::TwoD) => "2d".into(),
-            AxisValue::BlurKernel(BlurKernel::Separable) => "separable".into(),
-            AxisValue::SsaoRes(AoResolution::Full) => "full".into(),
-            AxisValue::SsaoRes(AoResolution::Half) => "half".into(),
+            AxisValue::Fallback(f) => value_name(f),
+            AxisValue::BlurKernel(k) => value_name(k),
+            AxisValue::SsaoRes(r) => value_name(r),
         }
     }
 }
@@ -530,17 +382,20 @@ impl Axis {
 pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
     [200, 400]
         .into_iter()
-        .map(|n| Config {
-            name: format!("thesis-{n}"),
-            axis: "thesis".into(),
-            thesis: true,
-            rsm_samples: n,
-            indirect_scale: 8,
-            interpolation: true,
-            weights: Weights::Thesis,
-            ssao_samples: 16,
-            blur: Blur::Box,
-            ..Config::base(rsm_size).without_techniques()
+        .map(|n| {
+            let mut s = Config::base(rsm_size).settings.without_techniques();
+            s.indirect.samples = n;
+            s.indirect.scale = 8;
+            s.indirect.interpolation = true;
+            s.indirect.weights = Weights::Thesis;
+            s.ssao.samples = 16;
+            s.ssao.blur = Blur::Box;
+            Config {
+                name: format!("thesis-{n}"),
+                axis: "thesis".into(),
+                thesis: true,
+                settings: s,
+            }
         })
         .collect()
 }
@@ -561,11 +416,12 @@ pub fn before_13_configs(rsm_size: u32) -> Vec<Config> {
 
 /// The thesis' "DL + SSAO" column: direct light with SSAO 16 (box blur), no indirect.
 pub fn dl_ssao_config(rsm_size: u32) -> Config {
+    let mut c = thesis_configs(rsm_size).remove(0);
+    c.settings.indirect.enabled = false;
     Config {
         name: "dl+ssao".into(),
         axis: "table".into(),
-        indirect: false,
-        ..thesis_configs(rsm_size).remove(0)
+        ..c
     }
 }
 
@@ -587,9 +443,9 @@ pub fn sweep(base: &Config, axes: &[Axis], compare: bool) -> Vec<Config> {
         }
     }
     if compare {
-        for c in thesis_configs(base.rsm_size)
+        for c in thesis_configs(base.settings.shadow_map_size)
             .into_iter()
-            .chain(before_13_configs(base.rsm_size))
+            .chain(before_13_configs(base.settings.shadow_map_size))
         {
             push_unique(&mut v, c);
         }
@@ -611,10 +467,10 @@ pub fn quick_configs(base: &Config) -> Vec<Config> {
     ] {
         push_unique(&mut v, base.with(axis, value));
     }
-    for c in thesis_configs(base.rsm_size) {
+    for c in thesis_configs(base.settings.shadow_map_size) {
         push_unique(&mut v, c);
     }
-    push_unique(&mut v, Config::before_13(base.rsm_size));
+    push_unique(&mut v, Config::before_13(base.settings.shadow_map_size));
     v
 }
 
@@ -662,7 +518,7 @@ mod tests {
         assert_eq!(base.settings(8, 8, 0.0, 1.0).wide_spot, WideSpot::Cube);
         assert!(thesis_configs(256)
             .iter()
-            .all(|c| c.wide_spot == WideSpot::Single));
+            .all(|c| c.settings.wide_spot == WideSpot::Single));
         for n in ["fallback=hierarchical", "blur-kernel=2d", "ssao-res=half"] {
             assert!(names.contains(&n), "{names:?}");
         }
@@ -683,7 +539,8 @@ mod tests {
         assert_eq!(only.len(), 7);
         assert!(only
             .iter()
-            .all(|c| c.blur == base.blur && c.rsm_size == 256));
+            .all(|c| c.settings.ssao.blur == base.settings.ssao.blur
+                && c.settings.shadow_map_size == 256));
     }
 
     #[test]
@@ -718,9 +575,10 @@ mod tests {
         assert!(!f.same_as(&Config::base(128)));
         let t = table_configs(256);
         assert_eq!(t.len(), 3);
-        assert!(!t[0].indirect && t[1].rsm_samples == 200 && t[2].rsm_samples == 400);
+        let samples = |c: &Config| c.settings.indirect.samples;
+        assert!(!t[0].settings.indirect.enabled && samples(&t[1]) == 200 && samples(&t[2]) == 400);
         assert!(t
             .iter()
-            .all(|c| c.blur == Blur::Box && c.ssao_samples == 16));
+            .all(|c| c.settings.ssao.blur == Blur::Box && c.settings.ssao.samples == 16));
     }
 }
