@@ -6,6 +6,11 @@
 //! write, write after write, and write after read (an execution dependency). Between
 //! passes the frame plan places the barriers (`renderer::frame_plan::SyncState`); a chain
 //! starts with nothing pending.
+//!
+//! Images live in GENERAL (compute passes read and write them there). A copy out of an
+//! image moves it to TRANSFER_SRC_OPTIMAL (a copy into one, TRANSFER_DST_OPTIMAL) with
+//! an image barrier that also carries that image's dependency, and the chain moves every
+//! image it moved back to GENERAL when it ends (`finish` or drop).
 
 use super::{Buffer, Cmd, Image};
 use ash::vk;
@@ -31,6 +36,15 @@ pub enum Access {
 }
 
 impl Access {
+    /// The layout an image must be in for this access.
+    fn layout(self) -> vk::ImageLayout {
+        match self {
+            Access::TransferRead => vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            Access::TransferWrite => vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            _ => vk::ImageLayout::GENERAL,
+        }
+    }
+
     fn stage(self) -> vk::PipelineStageFlags {
         match self {
             Access::TransferWrite | Access::TransferRead => vk::PipelineStageFlags::TRANSFER,
@@ -64,6 +78,11 @@ impl Access {
 /// Something a chain tracks: a buffer or an image, by its Vulkan handle.
 pub trait Tracked {
     fn key(&self) -> u64;
+    /// The image, whose layout the chain changes for copies (None: a buffer, or a raw
+    /// handle whose layout the chain must leave alone).
+    fn image(&self) -> Option<&Image> {
+        None
+    }
 }
 
 impl Tracked for Buffer {
@@ -75,6 +94,9 @@ impl Tracked for Buffer {
 impl Tracked for Image {
     fn key(&self) -> u64 {
         self.image.as_raw()
+    }
+    fn image(&self) -> Option<&Image> {
+        Some(self)
     }
 }
 
@@ -98,6 +120,8 @@ struct State {
     visible: vk::PipelineStageFlags,
     /// Stages that read since the last write.
     readers: vk::PipelineStageFlags,
+    /// An image's layout when the chain moved it out of GENERAL.
+    moved: Option<vk::ImageLayout>,
 }
 
 /// The barrier one set of accesses needs after the earlier ones (`None`: nothing to wait
@@ -115,10 +139,22 @@ pub type Dependency = (
     vk::AccessFlags,
 );
 
+/// An image layout change with the dependency of that image's access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Transition {
+    pub key: u64,
+    pub old: vk::ImageLayout,
+    pub new: vk::ImageLayout,
+    pub dependency: Dependency,
+}
+
 impl ChainState {
-    pub fn touch(&mut self, uses: &[(u64, Access)]) -> Option<Dependency> {
+    /// The memory barrier the accesses `uses` need after the earlier ones, and the layout
+    /// changes of the images among them (`is_image`) that the access needs.
+    pub fn touch(&mut self, uses: &[(u64, Access, bool)]) -> (Option<Dependency>, Vec<Transition>) {
         let mut d: Dependency = Default::default();
-        for &(key, a) in uses {
+        let mut transitions = Vec::new();
+        for &(key, a, is_image) in uses {
             let i = match self.resources.iter().position(|(k, _)| *k == key) {
                 Some(i) => i,
                 None => {
@@ -128,6 +164,36 @@ impl ChainState {
             };
             let s = &mut self.resources[i].1;
             let (stage, reads, writes) = (a.stage(), a.reads(), a.writes());
+            let (old, new) = (s.moved.unwrap_or(vk::ImageLayout::GENERAL), a.layout());
+            if is_image && old != new {
+                // A layout change writes the image: it waits for every earlier access of
+                // the chain (nothing earlier: everything before it, whose barrier the
+                // frame plan placed), and makes itself visible to this access.
+                let prior = s.readers | s.write.map_or(vk::PipelineStageFlags::empty(), |w| w.0);
+                let src = if prior.is_empty() {
+                    vk::PipelineStageFlags::ALL_COMMANDS
+                } else {
+                    prior
+                };
+                let src_access = s.write.map_or(vk::AccessFlags::empty(), |w| w.1);
+                transitions.push(Transition {
+                    key,
+                    old,
+                    new,
+                    dependency: (src, src_access, stage, reads | writes),
+                });
+                *s = State {
+                    write: Some((stage, writes)),
+                    visible: stage,
+                    readers: if reads.is_empty() {
+                        vk::PipelineStageFlags::empty()
+                    } else {
+                        stage
+                    },
+                    moved: (new != vk::ImageLayout::GENERAL).then_some(new),
+                };
+                continue;
+            }
             // Readers of earlier commands (not this command's own read).
             let readers = s.readers;
             if !reads.is_empty() {
@@ -156,12 +222,36 @@ impl ChainState {
                 }
                 *s = State {
                     write: Some((stage, writes)),
-                    visible: vk::PipelineStageFlags::empty(),
-                    readers: vk::PipelineStageFlags::empty(),
+                    moved: s.moved,
+                    ..State::default()
                 };
             }
         }
-        (!d.2.is_empty()).then_some(d)
+        ((!d.2.is_empty()).then_some(d), transitions)
+    }
+
+    /// The chain ends: every image it moved goes back to GENERAL after its accesses, and
+    /// is then visible to everything that follows (so nothing is left pending).
+    pub fn restore(&mut self) -> Vec<Transition> {
+        let mut out = Vec::new();
+        for (key, s) in &mut self.resources {
+            if let Some(old) = s.moved {
+                let prior = s.readers | s.write.map_or(vk::PipelineStageFlags::empty(), |w| w.0);
+                out.push(Transition {
+                    key: *key,
+                    old,
+                    new: vk::ImageLayout::GENERAL,
+                    dependency: (
+                        prior,
+                        s.write.map_or(vk::AccessFlags::empty(), |w| w.1),
+                        vk::PipelineStageFlags::ALL_COMMANDS,
+                        vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE,
+                    ),
+                });
+                *s = State::default();
+            }
+        }
+        out
     }
 }
 
@@ -169,24 +259,79 @@ impl ChainState {
 pub struct Chain<'c, 'd> {
     cmd: &'c Cmd<'d>,
     state: ChainState,
+    /// The images the chain moved out of GENERAL: handle and subresources, to move them
+    /// back when it ends.
+    moved: Vec<(u64, vk::Image, vk::ImageSubresourceRange)>,
 }
 
 impl<'c, 'd> Chain<'c, 'd> {
     pub fn new(cmd: &'c Cmd<'d>) -> Self {
+        Self::resume(cmd, ChainState::default())
+    }
+
+    /// Go on with a chain begun in an earlier command buffer submitted to the same queue
+    /// (`finish` gave its state): one chain over several submissions.
+    pub fn resume(cmd: &'c Cmd<'d>, state: ChainState) -> Self {
         Chain {
             cmd,
-            state: ChainState::default(),
+            state,
+            moved: Vec::new(),
         }
     }
 
+    /// End the chain (images back in GENERAL); its state, for `resume` in the next
+    /// command buffer.
+    pub fn finish(mut self) -> ChainState {
+        self.restore();
+        std::mem::take(&mut self.state)
+    }
+
     /// The next command touches `uses`: record the barrier it needs after the earlier
-    /// commands of the chain.
+    /// commands of the chain, and the layout changes of the images it copies.
     pub fn touch(&mut self, uses: &[(&dyn Tracked, Access)]) -> &'c Cmd<'d> {
-        let keys: Vec<(u64, Access)> = uses.iter().map(|(r, a)| (r.key(), *a)).collect();
-        if let Some((ss, sa, ds, da)) = self.state.touch(&keys) {
+        let keys: Vec<(u64, Access, bool)> = uses
+            .iter()
+            .map(|(r, a)| (r.key(), *a, r.image().is_some()))
+            .collect();
+        let (memory, transitions) = self.state.touch(&keys);
+        if let Some((ss, sa, ds, da)) = memory {
             self.cmd.memory_barrier(ss, sa, ds, da);
         }
+        for t in transitions {
+            let Some(image) = uses
+                .iter()
+                .find_map(|(r, _)| r.image().filter(|_| r.key() == t.key))
+            else {
+                continue;
+            };
+            let range = super::commands::layers(image.aspect, 0, image.layers);
+            if !self.moved.iter().any(|m| m.0 == t.key) {
+                self.moved.push((t.key, image.image, range));
+            }
+            self.record(t, image.image, range);
+        }
         self.cmd
+    }
+
+    fn record(&self, t: Transition, image: vk::Image, range: vk::ImageSubresourceRange) {
+        let (ss, sa, ds, da) = t.dependency;
+        self.cmd
+            .raw_image_barrier(image, range, (t.old, t.new), (ss, sa), (ds, da));
+    }
+
+    fn restore(&mut self) {
+        for t in self.state.restore() {
+            if let Some(&(_, image, range)) = self.moved.iter().find(|m| m.0 == t.key) {
+                self.record(t, image, range);
+            }
+        }
+    }
+}
+
+impl Drop for Chain<'_, '_> {
+    /// A chain that ends without `finish` still leaves its images in GENERAL.
+    fn drop(&mut self) {
+        self.restore();
     }
 }
 
@@ -203,11 +348,11 @@ mod tests {
     fn a_fill_dispatch_copy_chain_gets_each_dependency_once() {
         let mut c = ChainState::default();
         assert_eq!(
-            c.touch(&[(1, Access::TransferWrite)]),
+            c.touch(&[(1, Access::TransferWrite, false)]).0,
             None,
             "nothing before"
         );
-        let d = c.touch(&[(1, Access::ComputeReadWrite)]).unwrap();
+        let d = c.touch(&[(1, Access::ComputeReadWrite, false)]).0.unwrap();
         assert_eq!(
             d,
             (
@@ -217,7 +362,7 @@ mod tests {
                 A::SHADER_WRITE | A::SHADER_READ
             )
         );
-        let d = c.touch(&[(1, Access::IndirectArgs)]).unwrap();
+        let d = c.touch(&[(1, Access::IndirectArgs, false)]).0.unwrap();
         assert_eq!(
             d,
             (
@@ -228,11 +373,11 @@ mod tests {
             )
         );
         assert_eq!(
-            c.touch(&[(1, Access::IndirectArgs)]),
+            c.touch(&[(1, Access::IndirectArgs, false)]).0,
             None,
             "already visible"
         );
-        let d = c.touch(&[(1, Access::TransferRead)]).unwrap();
+        let d = c.touch(&[(1, Access::TransferRead, false)]).0.unwrap();
         assert_eq!(
             d,
             (
@@ -243,8 +388,8 @@ mod tests {
             )
         );
         // Another resource written by a copy, then read by the host.
-        assert_eq!(c.touch(&[(2, Access::TransferWrite)]), None);
-        let d = c.touch(&[(2, Access::HostRead)]).unwrap();
+        assert_eq!(c.touch(&[(2, Access::TransferWrite, false)]).0, None);
+        let d = c.touch(&[(2, Access::HostRead, false)]).0.unwrap();
         assert_eq!(d, (S::TRANSFER, A::TRANSFER_WRITE, S::HOST, A::HOST_READ));
     }
 
@@ -253,10 +398,10 @@ mod tests {
     #[test]
     fn write_after_read_and_write_after_write() {
         let mut c = ChainState::default();
-        c.touch(&[(1, Access::TransferRead)]);
-        let d = c.touch(&[(1, Access::ComputeWrite)]).unwrap();
+        c.touch(&[(1, Access::TransferRead, false)]);
+        let d = c.touch(&[(1, Access::ComputeWrite, false)]).0.unwrap();
         assert_eq!(d, (S::TRANSFER, A::empty(), S::COMPUTE_SHADER, A::empty()));
-        let d = c.touch(&[(1, Access::TransferWrite)]).unwrap();
+        let d = c.touch(&[(1, Access::TransferWrite, false)]).0.unwrap();
         assert_eq!(
             d,
             (
@@ -268,11 +413,62 @@ mod tests {
         );
         // One dispatch reads what the next overwrites in the same stage.
         let mut c = ChainState::default();
-        c.touch(&[(3, Access::ComputeRead)]);
-        let d = c.touch(&[(3, Access::ComputeWrite)]).unwrap();
+        c.touch(&[(3, Access::ComputeRead, false)]);
+        let d = c.touch(&[(3, Access::ComputeWrite, false)]).0.unwrap();
         assert_eq!(
             d,
             (S::COMPUTE_SHADER, A::empty(), S::COMPUTE_SHADER, A::empty())
         );
+    }
+
+    /// A copy out of an image written by compute moves it to TRANSFER_SRC_OPTIMAL with that
+    /// write's dependency, a second copy needs nothing, and the end of the chain moves it
+    /// back to GENERAL after the copies; buffers beside it keep their memory barrier.
+    #[test]
+    fn a_copy_out_of_an_image_changes_its_layout_there_and_back() {
+        let mut c = ChainState::default();
+        c.touch(&[(1, Access::ComputeWrite, true)]);
+        let (m, t) = c.touch(&[
+            (1, Access::TransferRead, true),
+            (2, Access::TransferWrite, false),
+        ]);
+        assert_eq!(m, None, "the buffer was not touched before");
+        assert_eq!(
+            t,
+            [Transition {
+                key: 1,
+                old: vk::ImageLayout::GENERAL,
+                new: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                dependency: (
+                    S::COMPUTE_SHADER,
+                    A::SHADER_WRITE,
+                    S::TRANSFER,
+                    A::TRANSFER_READ
+                ),
+            }]
+        );
+        assert_eq!(c.touch(&[(1, Access::TransferRead, true)]), (None, vec![]));
+        let back = c.restore();
+        assert_eq!(back.len(), 1);
+        assert_eq!(
+            (back[0].old, back[0].new, back[0].dependency.0),
+            (
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                vk::ImageLayout::GENERAL,
+                S::TRANSFER
+            )
+        );
+        assert!(c.restore().is_empty(), "restored once");
+        // An image first touched by a copy waits for everything before the chain.
+        let mut c = ChainState::default();
+        let (_, t) = c.touch(&[(5, Access::TransferRead, true)]);
+        assert_eq!(t[0].dependency.0, S::ALL_COMMANDS);
+        // A compute access after the copy moves it back within the chain.
+        let (_, t) = c.touch(&[(5, Access::ComputeWrite, true)]);
+        assert_eq!(
+            (t[0].new, t[0].dependency.0),
+            (vk::ImageLayout::GENERAL, S::TRANSFER)
+        );
+        assert!(c.restore().is_empty(), "already in GENERAL");
     }
 }

@@ -13,9 +13,12 @@
 use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
-use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
+use crate::gpu::{
+    Access, Bind, Buffer, Chain, ChainState, Cmd, ComputePipelineDesc, Context, Image,
+};
 use crate::gpu::{ImageDesc, Objects, Tracked};
 use crate::gpu::{VkError, VkResult};
+use crate::renderer::frame_plan::Barrier;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -92,6 +95,16 @@ pub const FULL_GATHER_DECL: PassDecl = PassDecl {
     stage: Stage::Compute,
     reads: GATHER_READS,
     writes: &[Res::Indirect],
+};
+
+/// The exact model (`exact`, `bounce reference indirect`): Eq. 2 over every RSM texel at
+/// every pixel, into `indirect`, with its guard counter among the fallback's counters.
+pub const EXACT_DECL: PassDecl = PassDecl {
+    name: "indirect_exact",
+    id: PassId::IndirectExact,
+    stage: Stage::Compute,
+    reads: GATHER_READS,
+    writes: &[Res::Indirect, Res::FallbackCounters],
 };
 
 /// How the Eq. 3 samples are weighted.
@@ -561,7 +574,12 @@ impl Indirect {
         use Bind::StorageBuffer as Ssbo;
         let decls: [&[&PassDecl]; 4] = [
             &[&GATHER_DECL],
-            &[&FULL_GATHER_DECL, &INTERPOLATE_DECL, &FALLBACK_DECL],
+            &[
+                &FULL_GATHER_DECL,
+                &INTERPOLATE_DECL,
+                &FALLBACK_DECL,
+                &EXACT_DECL,
+            ],
             &[&GATHER_RAW_DECL],
             &[&DENOISE_DECL],
         ];
@@ -907,12 +925,14 @@ impl Indirect {
 
     /// Exact-model indirect irradiance over every RSM texel (all six cube faces for a
     /// point light), tile by tile (one submission per tile), into the `indirect` image;
-    /// returns it as RGBA f32. Needs a rendered frame (G-buffer and RSM) first.
-    /// `progress(done, total)` is called after each tile.
+    /// returns it as RGBA f32. Needs a rendered frame (G-buffer and RSM) first; `before`
+    /// is the frame plan's barrier after that frame (for `EXACT_DECL`). `progress(done,
+    /// total)` is called after each tile.
     pub fn exact(
         &self,
         ctx: &Context,
         frame_set: vk::DescriptorSet,
+        before: Option<Barrier>,
         tile: u32,
         mut progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
@@ -937,37 +957,29 @@ impl Indirect {
             _ => self.settings.visibility_steps.max(1),
         };
         let rows = (EXACT_LOOP_BUDGET / (n * per_texel)).max(1);
+        // One chain over every submission: each band accumulates into `indirect` (read
+        // and write), each tile's first band follows the tile before it, and the copies
+        // follow the last.
+        let mut state = ChainState::default();
         for j in 0..ty {
             for i in 0..tx {
                 ctx.record_and_submit(|cmd| {
+                    let mut chain = Chain::resume(cmd, std::mem::take(&mut state));
                     if i == 0 && j == 0 {
-                        // The guard counter (slot 2) starts at zero, after the last
-                        // frame's accesses to the counters.
-                        cmd.memory_barrier(
-                            vk::PipelineStageFlags::COMPUTE_SHADER
-                                | vk::PipelineStageFlags::TRANSFER,
-                            vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-                            vk::PipelineStageFlags::TRANSFER,
-                            vk::AccessFlags::TRANSFER_WRITE,
-                        );
+                        // After the frame's accesses (the frame plan's barrier), the guard
+                        // counter (slot 2) starts at zero.
+                        if let Some(b) = before {
+                            b.record(cmd);
+                        }
+                        chain.touch(&[(&self.counters, Access::TransferWrite)]);
                         cmd.fill_buffer_range(&self.counters, 8, 4, 0);
-                        cmd.memory_barrier(
-                            vk::PipelineStageFlags::TRANSFER,
-                            vk::AccessFlags::TRANSFER_WRITE,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-                        );
                     }
                     let mut row0 = 0;
                     while row0 < total_rows {
-                        cmd.memory_barrier(
-                            vk::PipelineStageFlags::FRAGMENT_SHADER
-                                | vk::PipelineStageFlags::COMPUTE_SHADER
-                                | vk::PipelineStageFlags::TRANSFER,
-                            vk::AccessFlags::SHADER_WRITE,
-                            vk::PipelineStageFlags::COMPUTE_SHADER,
-                            vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-                        );
+                        chain.touch(&[
+                            (&self.indirect, Access::ComputeReadWrite),
+                            (&self.counters, Access::ComputeReadWrite),
+                        ]);
                         self.bind(cmd, frame_set, 1, self.exact);
                         let pc = [
                             (i * tile) as i32,
@@ -979,6 +991,7 @@ impl Indirect {
                         cmd.dispatch(tile.div_ceil(8), tile.div_ceil(8), 1);
                         row0 += rows;
                     }
+                    state = chain.finish();
                     Ok(())
                 })?;
                 progress(j * tx + i + 1, tx * ty);
@@ -986,39 +999,21 @@ impl Indirect {
         }
         let readback = ctx.create_readback_buffer(&self.indirect, 16)?;
         let r = ctx.record_and_submit(|cmd| {
-            cmd.image_barrier(
-                &self.indirect,
-                vk::ImageLayout::GENERAL,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_WRITE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_READ,
-            );
+            let mut chain = Chain::resume(cmd, std::mem::take(&mut state));
+            // The image, and the exact model's guard counter (slot 2) for
+            // `footprint_grazing_count`.
+            chain.touch(&[
+                (&self.indirect, Access::TransferRead),
+                (&readback, Access::TransferWrite),
+                (&self.counters, Access::TransferRead),
+                (&self.counters_host, Access::TransferWrite),
+            ]);
             cmd.copy_image_to_buffer(&self.indirect, &readback);
-            // The guard counter of the exact model (slot 2) for `footprint_grazing_count`.
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_READ | vk::AccessFlags::TRANSFER_WRITE,
-            );
             cmd.copy_buffer_region(&self.counters, 8, &self.counters_host, 8, 4);
-            cmd.image_barrier(
-                &self.indirect,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                vk::ImageLayout::GENERAL,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::empty(),
-                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
-            );
-            cmd.memory_barrier(
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::HOST,
-                vk::AccessFlags::HOST_READ,
-            );
+            chain.touch(&[
+                (&readback, Access::HostRead),
+                (&self.counters_host, Access::HostRead),
+            ]);
             Ok(())
         });
         r.and_then(|_| readback.read().map(bytemuck::pod_collect_to_vec))

@@ -150,6 +150,8 @@ pub enum PassId {
     IndirectInterpolate,
     IndirectFallback,
     IndirectTemporal,
+    /// The exact model, recorded on its own (`Renderer::exact_indirect`), never in a frame.
+    IndirectExact,
     Composite,
     CheckFinite,
     Readback,
@@ -271,6 +273,17 @@ pub struct Barrier {
     pub src_access: vk::AccessFlags,
     pub dst_stage: vk::PipelineStageFlags,
     pub dst_access: vk::AccessFlags,
+}
+
+impl Barrier {
+    pub fn record(&self, cmd: &crate::gpu::Cmd) {
+        cmd.memory_barrier(
+            self.src_stage,
+            self.src_access,
+            self.dst_stage,
+            self.dst_access,
+        );
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default)]

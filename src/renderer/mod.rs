@@ -689,7 +689,7 @@ impl Renderer {
         // The barrier a pass (or a render pass's subpasses) needs, from the declarations.
         let barrier = |decls: &[&PassDecl], sync: &mut SyncState| {
             if let Some(b) = sync.before_all(decls) {
-                cmd.memory_barrier(b.src_stage, b.src_access, b.dst_stage, b.dst_access);
+                b.record(cmd);
             }
         };
         timer.reset(cmd);
@@ -776,6 +776,7 @@ impl Renderer {
                     split(timer, serialize_error);
                 }
                 PassId::CheckFinite | PassId::Readback => {} // after the loop
+                PassId::IndirectExact => {}                  // never in a frame (exact_indirect)
                 id @ (PassId::IndirectGather
                 | PassId::IndirectDenoise
                 | PassId::IndirectInterpolate
@@ -878,7 +879,8 @@ impl Renderer {
                 // The uniforms as they are now, into the last frame's slot (completed).
                 let slot = &mut self.slots[self.slot];
                 slot.ubo.write(0, bytemuck::bytes_of(&self.uniforms))?;
-                i.exact(ctx, slot.set, tile, progress)
+                let before = self.sync.before(&passes::indirect::EXACT_DECL);
+                i.exact(ctx, slot.set, before, tile, progress)
             }
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),
