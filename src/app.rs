@@ -62,7 +62,7 @@ impl CameraPath {
     }
 }
 
-/// `render`, calling `after_frame(i)` after frame `i` completed (used by the leak check).
+/// `render`, calling `after_frame(i)` after frame `i` was submitted (used by the leak check).
 pub fn render_observed(
     ctx: &Context,
     scene: &Scene,
@@ -99,6 +99,15 @@ pub fn render_path(
         );
     }
     let mut renderer = Renderer::new(ctx, scene, settings.clone())?;
+    // Frames in flight (`gpu::FrameRing`, as in the window) unless a frame must be waited
+    // for: --serialize-passes submits inside a frame, and BOUNCE_CHECK_FINITE reads each
+    // frame's counters. In flight, a frame's timings arrive when its slot comes round again
+    // (or after the last frame), and the wall time per frame is throughput: the time from
+    // one frame's start to the next, including the wait for the slot.
+    let mut ring = match renderer.waits_each_frame() {
+        true => None,
+        false => Some(ctx.frame_ring()?),
+    };
     // The moving camera's scene (only the camera changes; cloned once).
     let mut moving = (!path.is_static()).then(|| scene.clone());
     let mut all = Vec::new();
@@ -113,24 +122,31 @@ pub fn render_path(
                 break;
             }
         }
-        let r = renderer.render_frame(ctx, i + 1 == frames);
-        wall.push(t0.elapsed().as_secs_f64() * 1e3);
+        let readback = i + 1 == frames;
+        let r = match ring.as_mut() {
+            Some(ring) => renderer
+                .frame(ctx, ring, readback)
+                .map(|f| f.and_then(|f| f.completed)),
+            None => renderer.render_frame(ctx, readback).map(Some),
+        };
+        keep(&mut wall, t0.elapsed().as_secs_f64() * 1e3);
         match r {
-            Ok(t) => {
-                // Long runs keep the first frame and the most recent MAX_KEPT_FRAMES (so a
-                // 10,000-frame leak check holds a bounded record); medians use those.
-                if all.len() > MAX_KEPT_FRAMES {
-                    all.remove(1);
-                    wall.remove(1);
-                }
-                all.push(t)
-            }
+            Ok(t) => t.into_iter().for_each(|t| keep(&mut all, t)),
             Err(e) => {
                 result = Err(e);
                 break;
             }
         }
         after_frame(i);
+    }
+    if let Some(ring) = &ring {
+        // Also after an error: the renderer's resources outlive the frames using them.
+        let waited = ring.wait_all(ctx);
+        result = result.and(waited).and_then(|_| {
+            let rest = renderer.remaining_timings(ctx)?;
+            rest.into_iter().for_each(|t| keep(&mut all, t));
+            Ok(())
+        });
     }
     let images = result.and_then(|_| renderer.read_images());
     let fallback = renderer.fallback_stats();
@@ -159,6 +175,15 @@ pub fn render_path(
         stats,
         frames: all,
     })
+}
+
+/// Long runs keep the first frame and the most recent MAX_KEPT_FRAMES (so a 10,000-frame
+/// leak check holds a bounded record); medians use those.
+fn keep<T>(v: &mut Vec<T>, x: T) {
+    if v.len() > MAX_KEPT_FRAMES {
+        v.remove(1);
+    }
+    v.push(x)
 }
 
 /// Medians over frames after the first (the first is 2-5× slower on lavapipe). `plan` is

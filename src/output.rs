@@ -447,8 +447,10 @@ pub struct Stats {
     pub fallback_block_gathers: [u32; 2],
     /// Pixels that got the full gather (last frame).
     pub fallback_full_gathers: u32,
-    /// Median CPU wall time of record + submit + wait per frame (includes readback on the
-    /// last frame when it is the only one).
+    /// Median CPU wall time per frame: with frames in flight (`bounce render`), from one
+    /// frame's start to the next (wait for its slot + record + submit: throughput); with
+    /// frames waited one by one, record + submit + wait. Includes readback on the last
+    /// frame when it is the only one.
     pub frame_wall_ms: f64,
     /// `--serialize-passes` was on: a submit + wait after every pass.
     pub serialized: bool,

@@ -33,23 +33,30 @@ fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     let mut ring = ctx.frame_ring().unwrap();
     let frames = 12;
+    // Renderer::frame returns the timings of the frame its slot held before; the rest
+    // come from remaining_timings once the ring is idle: every frame's, exactly once.
+    let mut timings = Vec::new();
     for _ in 0..frames {
-        r.submit_frame(&ctx, &mut ring).unwrap();
+        let f = r
+            .frame(&ctx, &mut ring, false)
+            .unwrap()
+            .expect("a ring always makes a frame");
+        timings.extend(f.completed);
     }
     ring.wait_all(&ctx).unwrap();
+    timings.extend(r.remaining_timings(&ctx).unwrap());
     let overlapped = ring.overlapped_frames();
     eprintln!("{overlapped} of {frames} frames were submitted while the one before still ran");
     assert_eq!(ring.submitted(), frames);
+    assert_eq!(timings.len() as u64, frames, "one set of timings per frame");
     // lavapipe runs a submission on its queue thread: recording the next frame takes far
     // less than running this one, so frames do overlap.
     assert!(overlapped >= 1, "no frame overlapped the one before it");
-    // Both slots hold a whole frame's timings.
-    for slot in 0..bounce::gpu::FRAMES_IN_FLIGHT {
-        let t = r.slot_timings(&ctx, slot).unwrap();
+    for t in &timings {
         let names: Vec<&str> = t.iter().map(|p| p.name).collect();
         assert!(
             names.contains(&"gbuffer") && names.contains(&"composite"),
-            "slot {slot}: {names:?}"
+            "{names:?}"
         );
         assert!(t.iter().all(|p| p.ms.is_finite() && p.ms >= 0.0));
     }

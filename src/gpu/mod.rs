@@ -23,7 +23,7 @@ pub use chain::{Access, Chain, ChainState, Tracked};
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};
-pub use frames::FrameRing;
+pub use frames::{FrameRing, FrameTarget, WaitedFrames};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
     attachment, ComputePipelineDesc, DescriptorBinding, External, GraphicsPipelineDesc,
@@ -34,7 +34,7 @@ pub use retire::{Handle, Objects, Owned};
 pub use shader::{Bind, Descriptor, Shader};
 pub use swapchain::{
     pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
-    FRAMES_IN_FLIGHT,
+    WindowFrame, WindowOutcome, FRAMES_IN_FLIGHT,
 };
 pub use timing::{GpuTimer, PassTiming};
 

@@ -45,6 +45,7 @@ pub(super) enum Dead {
     Framebuffer(vk::Framebuffer),
     QueryPool(vk::QueryPool),
     Fence(vk::Fence),
+    Semaphore(vk::Semaphore),
     /// From the context's command pool.
     CommandBuffer(vk::CommandBuffer),
 }
@@ -67,8 +68,13 @@ pub(super) struct RetireQueue {
 pub(super) struct Bin(pub(super) Arc<RetireQueue>);
 
 impl Bin {
+    /// The context is gone: nothing can be destroyed any more.
+    pub(super) fn is_closed(&self) -> bool {
+        self.0.closed.load(Ordering::SeqCst)
+    }
+
     pub(super) fn retire(&self, dead: Dead) {
-        if self.0.closed.load(Ordering::SeqCst) {
+        if self.is_closed() {
             log::error!(
                 "a Vulkan object was dropped after its context: it leaks (drop owners \
                  before the Context)"
@@ -122,6 +128,7 @@ handles! {
     vk::Framebuffer => Framebuffer, "framebuffer";
     vk::QueryPool => QueryPool, "query pool";
     vk::Fence => Fence, "fence";
+    vk::Semaphore => Semaphore, "semaphore";
     vk::CommandBuffer => CommandBuffer, "command buffer";
 }
 
@@ -315,6 +322,7 @@ impl Context {
                 Dead::Framebuffer(f) => dev.destroy_framebuffer(f, None),
                 Dead::QueryPool(q) => dev.destroy_query_pool(q, None),
                 Dead::Fence(f) => dev.destroy_fence(f, None),
+                Dead::Semaphore(s) => dev.destroy_semaphore(s, None),
                 Dead::CommandBuffer(cb) => dev.free_command_buffers(self.command_pool, &[cb]),
             }
         }

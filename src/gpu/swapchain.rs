@@ -1,7 +1,8 @@
 //! Presentation to a window: an ash-window surface, a swapchain (recreated on resize,
-//! `VK_ERROR_OUT_OF_DATE_KHR` and suboptimal results), and frames in flight (per frame:
-//! an acquire semaphore, a fence and a command buffer; per swapchain image: a
-//! render-finished semaphore).
+//! `VK_ERROR_OUT_OF_DATE_KHR` and suboptimal results), and frames in flight: the headless
+//! `FrameRing`'s slots (a fence and a command buffer each) with an acquire semaphore per
+//! slot, and a render-finished semaphore per swapchain image. A window is the ring plus
+//! a surface: both drive `Renderer::frame` through `FrameTarget`.
 //!
 //! The caller records its frame into the command buffer `Presenter::draw` hands it; `draw`
 //! then blits a colour image (the renderer's R8G8B8A8 display image) into the acquired
@@ -12,7 +13,8 @@
 //! The surface holds an `Arc` of the window, so the window cannot be dropped before the
 //! surface is destroyed.
 
-use super::{Buffer, Check, Cmd, Context, Image, VkError, VkResult};
+use super::retire::Owned;
+use super::{Buffer, Check, Cmd, Context, FrameRing, Image, VkError, VkResult};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle, RawDisplayHandle};
@@ -28,14 +30,6 @@ pub fn surface_extensions(display: RawDisplayHandle) -> VkResult<Vec<*const c_ch
     ash_window::enumerate_required_extensions(display)
         .map(|e| e.to_vec())
         .check("vkEnumerateInstanceExtensionProperties (surface extensions)")
-}
-
-struct FrameSync {
-    image_available: vk::Semaphore,
-    in_flight: vk::Fence,
-    cb: vk::CommandBuffer,
-    /// The submission serial of this slot's last frame (`gpu::retire`).
-    serial: u64,
 }
 
 /// A swapchain image acquired for one frame.
@@ -90,7 +84,13 @@ pub enum Presented {
     NeedsRecreate,
 }
 
+/// A window's surface, swapchain and frame slots, freed by `Drop` (which waits for the
+/// device first); drop it before the window's `Context`.
 pub struct Presenter<W> {
+    /// For `Drop`: the device the swapchain belongs to, and the context's deletion queue
+    /// (closed once the context is gone).
+    device: ash::Device,
+    bin: super::retire::Bin,
     window: Arc<W>,
     surface_loader: ash::khr::surface::Instance,
     surface: vk::SurfaceKHR,
@@ -98,16 +98,15 @@ pub struct Presenter<W> {
     swapchain: vk::SwapchainKHR,
     images: Vec<vk::Image>,
     /// One per swapchain image (signalled by the submit, waited by the present).
-    render_finished: Vec<vk::Semaphore>,
+    render_finished: Vec<Owned<vk::Semaphore>>,
     format: vk::SurfaceFormatKHR,
     present_mode: vk::PresentModeKHR,
     extent: vk::Extent2D,
     usage: vk::ImageUsageFlags,
-    frames: Vec<FrameSync>,
-    slot: usize,
-    /// Frames acquired while the previous frame was still executing (its fence
-    /// unsignalled): the evidence that frames overlap instead of waiting for each other.
-    overlapped: u64,
+    /// The frame slots (command buffer and fence each).
+    ring: FrameRing,
+    /// One per slot: signalled by the acquire, waited by the slot's submit.
+    image_available: Vec<Owned<vk::Semaphore>>,
 }
 
 fn pick_format(formats: &[vk::SurfaceFormatKHR]) -> Option<vk::SurfaceFormatKHR> {
@@ -154,6 +153,11 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             .window_handle()
             .map_err(|e| VkError::Unsupported(format!("no window handle: {e}")))?
             .as_raw();
+        // The frame slots first: they free themselves if anything after them fails.
+        let ring = ctx.frame_ring()?;
+        let image_available = (0..FRAMES_IN_FLIGHT)
+            .map(|_| ctx.create_semaphore())
+            .collect::<VkResult<Vec<_>>>()?;
         // SAFETY: the handles are valid for the window, and the `Arc` stored in the
         // presenter keeps the window alive until the surface is destroyed in `destroy`.
         let surface =
@@ -162,6 +166,8 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         let surface_loader = ash::khr::surface::Instance::new(&ctx.entry, &ctx.instance);
         let loader = ash::khr::swapchain::Device::new(&ctx.instance, &ctx.device);
         let mut p = Presenter {
+            device: ctx.device.clone(),
+            bin: ctx.bin.clone(),
             window,
             surface_loader,
             surface,
@@ -173,17 +179,12 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             present_mode: vk::PresentModeKHR::FIFO,
             extent: vk::Extent2D::default(),
             usage: vk::ImageUsageFlags::empty(),
-            frames: Vec::new(),
-            slot: 0,
-            overlapped: 0,
+            ring,
+            image_available,
         };
-        match p.init(ctx, vsync) {
-            Ok(()) => Ok(p),
-            Err(e) => {
-                p.destroy(ctx);
-                Err(e)
-            }
-        }
+        // On failure, dropping `p` frees the surface.
+        p.init(ctx, vsync)?;
+        Ok(p)
     }
 
     fn init(&mut self, ctx: &Context, vsync: bool) -> VkResult<()> {
@@ -241,26 +242,6 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         .check("vkGetPhysicalDeviceSurfacePresentModesKHR")?;
         self.present_mode = pick_present_mode(&modes, vsync);
 
-        let cbs = ctx.allocate_command_buffers(FRAMES_IN_FLIGHT as u32)?;
-        for cb in cbs {
-            let mut f = FrameSync {
-                image_available: vk::Semaphore::null(),
-                in_flight: vk::Fence::null(),
-                serial: 0,
-                cb,
-            };
-            let made = (|| -> VkResult<()> {
-                f.image_available = create_semaphore(ctx)?;
-                let info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-                // SAFETY: valid device and create info.
-                f.in_flight =
-                    unsafe { ctx.device.create_fence(&info, None) }.check("vkCreateFence")?;
-                Ok(())
-            })();
-            // Pushed even when half made: `destroy` skips null handles.
-            self.frames.push(f);
-            made?;
-        }
         Ok(())
     }
 
@@ -292,24 +273,12 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
 
     /// Frames acquired while the frame before them was still executing on the GPU.
     pub fn overlapped_frames(&self) -> u64 {
-        self.overlapped
+        self.ring.overlapped_frames()
     }
 
     /// Wait until every submitted frame completed (before touching resources they use).
     pub fn wait_frames(&self, ctx: &Context) -> VkResult<()> {
-        let fences: Vec<vk::Fence> = self
-            .frames
-            .iter()
-            .map(|f| f.in_flight)
-            .filter(|f| *f != vk::Fence::null())
-            .collect();
-        if fences.is_empty() {
-            return Ok(());
-        }
-        // Our own fences; each is signalled or pending on a submitted batch.
-        ctx.wait_fences(&fences, "the frames in flight")?;
-        ctx.completed(self.frames.iter().map(|f| f.serial).max().unwrap_or(0));
-        Ok(())
+        self.ring.wait_all(ctx)
     }
 
     /// (Re)create the swapchain for a window of `size` (used where the surface leaves the
@@ -319,7 +288,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         self.wait_frames(ctx)?;
         ctx.wait_idle()?;
         if size.width == 0 || size.height == 0 {
-            self.drop_swapchain(ctx);
+            self.drop_swapchain();
             return Ok(false);
         }
         // SAFETY: valid physical device and surface.
@@ -341,7 +310,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             }
         };
         if extent.width == 0 || extent.height == 0 {
-            self.drop_swapchain(ctx);
+            self.drop_swapchain();
             return Ok(false);
         }
         let mut count = caps.min_image_count + 1;
@@ -390,14 +359,13 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         let swapchain =
             unsafe { self.loader.create_swapchain(&info, None) }.check("vkCreateSwapchainKHR");
         // The old swapchain is retired either way.
-        self.drop_swapchain(ctx);
+        self.drop_swapchain();
         self.swapchain = swapchain?;
         // SAFETY: the swapchain was just created.
         self.images = unsafe { self.loader.get_swapchain_images(self.swapchain) }
             .check("vkGetSwapchainImagesKHR")?;
         for _ in 0..self.images.len() {
-            let s = create_semaphore(ctx)?;
-            self.render_finished.push(s);
+            self.render_finished.push(ctx.create_semaphore()?);
         }
         self.extent = extent;
         self.usage = usage;
@@ -412,52 +380,26 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         Ok(true)
     }
 
-    /// Destroy the swapchain and its per-image semaphores (the device must be idle).
-    fn drop_swapchain(&mut self, ctx: &Context) {
-        for s in self.render_finished.drain(..) {
-            // SAFETY: the device is idle: no submission or present waits on it any more.
-            unsafe { ctx.device.destroy_semaphore(s, None) };
-        }
-        if self.swapchain != vk::SwapchainKHR::null() {
-            // SAFETY: the device is idle; no image of this swapchain is in use.
-            unsafe { self.loader.destroy_swapchain(self.swapchain, None) };
-        }
-        self.swapchain = vk::SwapchainKHR::null();
-        self.images.clear();
-        self.extent = vk::Extent2D::default();
-    }
-
     /// Wait for this slot's previous frame, then acquire the next swapchain image.
     pub fn acquire(&mut self, ctx: &Context) -> VkResult<Acquired> {
         if !self.is_active() {
             return Ok(Acquired::Paused);
         }
-        let n = self.frames.len();
-        let prev = &self.frames[(self.slot + n - 1) % n];
-        if n > 1 && prev.serial > 0 && prev.in_flight != vk::Fence::null() {
-            // SAFETY: our own fence, valid; a status query has no side effects.
-            if let Ok(false) = unsafe { ctx.device.get_fence_status(prev.in_flight) } {
-                self.overlapped += 1;
-            }
-        }
-        let f = &self.frames[self.slot];
-        // Our own fence (signalled at creation or by this slot's last submit): the frame
-        // submitted FRAMES_IN_FLIGHT frames ago.
-        ctx.wait_fences(&[f.in_flight], "the previous frame")?;
-        ctx.completed(f.serial);
+        // The frame submitted FRAMES_IN_FLIGHT frames ago in this slot has completed.
+        let slot = self.ring.begin(ctx)?;
         // SAFETY: valid swapchain; the semaphore is unsignalled (its last acquire was
         // waited on by the submit this fence guards, or the acquire failed).
         let r = unsafe {
             self.loader.acquire_next_image(
                 self.swapchain,
                 u64::MAX,
-                f.image_available,
+                self.image_available[slot].raw(),
                 vk::Fence::null(),
             )
         };
         match r {
             Ok((image_index, suboptimal)) => Ok(Acquired::Frame(Frame {
-                slot: self.slot,
+                slot,
                 image_index,
                 suboptimal,
             })),
@@ -533,64 +475,21 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         } else {
             vk::Filter::LINEAR
         };
-        // Reserved before recording (an owner dropped meanwhile outlives this frame).
-        self.frames[frame.slot].serial = ctx.next_submission();
-        let f = &self.frames[frame.slot];
         let image = self.images[frame.image_index as usize];
-        let signal = self.render_finished[frame.image_index as usize];
-        // SAFETY: the fence wait in `acquire` guarantees the command buffer is not pending;
-        // the pool has RESET_COMMAND_BUFFER.
-        unsafe {
-            ctx.device
-                .reset_command_buffer(f.cb, vk::CommandBufferResetFlags::empty())
-        }
-        .check("vkResetCommandBuffer")?;
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: the command buffer is in the initial state.
-        unsafe { ctx.device.begin_command_buffer(f.cb, &begin) }.check("vkBeginCommandBuffer")?;
-        let cmd = Cmd {
-            device: &ctx.device,
-            cb: f.cb,
-            split: None,
-        };
-        record(&cmd);
-        let capture =
-            capture.filter(|b| b.size >= self.extent.width as u64 * self.extent.height as u64 * 4);
-        record_blit(&cmd, src, image, self.extent, filter, capture);
-        // SAFETY: recording state.
-        unsafe { ctx.device.end_command_buffer(f.cb) }.check("vkEndCommandBuffer")?;
+        let signal = self.render_finished[frame.image_index as usize].raw();
+        let extent = self.extent;
+        let capture = capture.filter(|b| b.size >= extent.width as u64 * extent.height as u64 * 4);
+        // The blit waits for the acquire; the present waits for the submit.
+        let waits = [(
+            self.image_available[frame.slot].raw(),
+            vk::PipelineStageFlags::TRANSFER,
+        )];
+        self.ring.end(ctx, &waits, &[signal], |cmd, _| {
+            record(cmd);
+            record_blit(cmd, src, image, extent, filter, capture);
+        })?;
 
-        let waits = [f.image_available];
-        let stages = [vk::PipelineStageFlags::TRANSFER];
-        let cbs = [f.cb];
         let signals = [signal];
-        let submit = [vk::SubmitInfo::default()
-            .wait_semaphores(&waits)
-            .wait_dst_stage_mask(&stages)
-            .command_buffers(&cbs)
-            .signal_semaphores(&signals)];
-        // SAFETY: the fence is signalled and not waited on by anyone else.
-        unsafe { ctx.device.reset_fences(&[f.in_flight]) }.check("vkResetFences")?;
-        // SAFETY: the command buffer is executable; the acquire semaphore will be signalled
-        // by the acquire; the render-finished semaphore of this image is unsignalled (its
-        // last present consumed it); the fence was just reset.
-        let submitted = unsafe { ctx.device.queue_submit(ctx.queue, &submit, f.in_flight) }
-            .check("vkQueueSubmit");
-        if let Err(e) = submitted {
-            // Nothing will signal the reset fence: replace it by a signalled one so later
-            // waits (teardown) do not block forever.
-            let info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-            // SAFETY: the failed submit left the fence unused; valid device and create info.
-            unsafe {
-                ctx.device.destroy_fence(f.in_flight, None);
-                self.frames[frame.slot].in_flight =
-                    ctx.device.create_fence(&info, None).unwrap_or_default();
-            }
-            return Err(e);
-        }
-        self.slot = (self.slot + 1) % self.frames.len();
-
         let swapchains = [self.swapchain];
         let indices = [frame.image_index];
         let present = vk::PresentInfoKHR::default()
@@ -609,38 +508,125 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             }),
         }
     }
+}
 
-    /// Wait for the GPU, destroy the swapchain, the synchronisation objects and the
-    /// surface; the window may be dropped afterwards.
-    pub fn destroy(mut self, ctx: &Context) {
-        let _ = self.wait_frames(ctx);
-        let _ = ctx.wait_idle();
-        self.drop_swapchain(ctx);
-        for f in self.frames.drain(..) {
-            // SAFETY: the device is idle; these objects are ours and unused.
-            unsafe {
-                if f.image_available != vk::Semaphore::null() {
-                    ctx.device.destroy_semaphore(f.image_available, None);
-                }
-                if f.in_flight != vk::Fence::null() {
-                    ctx.device.destroy_fence(f.in_flight, None);
-                }
-                ctx.device.free_command_buffers(ctx.command_pool, &[f.cb]);
-            }
+impl<W> Presenter<W> {
+    /// Destroy the swapchain and its per-image semaphores (the device must be idle).
+    fn drop_swapchain(&mut self) {
+        // Retired: destroyed once the submissions so far completed.
+        self.render_finished.clear();
+        if self.swapchain != vk::SwapchainKHR::null() {
+            // SAFETY: the device is idle; no image of this swapchain is in use.
+            unsafe { self.loader.destroy_swapchain(self.swapchain, None) };
         }
+        self.swapchain = vk::SwapchainKHR::null();
+        self.images.clear();
+        self.extent = vk::Extent2D::default();
+    }
+}
+
+impl<W> Drop for Presenter<W> {
+    /// Wait for the GPU, destroy the swapchain, its semaphores and the surface (the slots
+    /// and the acquire semaphores are retired by their owners); the window may be dropped
+    /// afterwards.
+    fn drop(&mut self) {
+        if self.bin.is_closed() {
+            log::error!(
+                "a presenter was dropped after its context: its swapchain and surface leak \
+                 (drop the presenter before the Context)"
+            );
+            return;
+        }
+        // SAFETY: the device is alive (its context is not closed); waiting for idle covers
+        // every submission and present that uses the swapchain.
+        let _ = unsafe { self.device.device_wait_idle() };
+        self.drop_swapchain();
         // SAFETY: the swapchain made from the surface is destroyed; the window (kept alive
         // by `self.window`) still exists.
         unsafe { self.surface_loader.destroy_surface(self.surface, None) };
     }
 }
 
-fn create_semaphore(ctx: &Context) -> VkResult<vk::Semaphore> {
-    // SAFETY: valid device and create info.
-    unsafe {
-        ctx.device
-            .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+/// One window frame as a `FrameTarget`: `begin_frame` acquires a swapchain image, and
+/// `end_frame` records the renderer's commands, then the blit of `src` into that image (and
+/// the copy into `capture`), submits and presents. `outcome` says what happened.
+pub struct WindowFrame<'a, W> {
+    presenter: &'a mut Presenter<W>,
+    src: BlitSource,
+    capture: Option<&'a Buffer>,
+    frame: Option<Frame>,
+    outcome: WindowOutcome,
+}
+
+#[derive(Debug, PartialEq, Eq)]
+pub enum WindowOutcome {
+    /// `begin_frame` was not called, or no frame was submitted.
+    None,
+    /// The acquire reported `VK_ERROR_OUT_OF_DATE_KHR`: recreate the swapchain.
+    OutOfDate,
+    /// No swapchain (the window is 0×0).
+    Paused,
+    Presented(Presented),
+}
+
+impl<'a, W> WindowFrame<'a, W> {
+    pub fn new(
+        presenter: &'a mut Presenter<W>,
+        src: BlitSource,
+        capture: Option<&'a Buffer>,
+    ) -> Self {
+        WindowFrame {
+            presenter,
+            src,
+            capture,
+            frame: None,
+            outcome: WindowOutcome::None,
+        }
     }
-    .check("vkCreateSemaphore")
+
+    /// What the frame did (after `Renderer::frame`).
+    pub fn into_outcome(self) -> WindowOutcome {
+        self.outcome
+    }
+}
+
+impl<W: HasDisplayHandle + HasWindowHandle> super::FrameTarget for WindowFrame<'_, W> {
+    fn begin_frame(&mut self, ctx: &Context) -> VkResult<Option<usize>> {
+        match self.presenter.acquire(ctx)? {
+            Acquired::Frame(f) => {
+                let slot = f.slot();
+                self.frame = Some(f);
+                Ok(Some(slot))
+            }
+            Acquired::OutOfDate => {
+                self.outcome = WindowOutcome::OutOfDate;
+                Ok(None)
+            }
+            Acquired::Paused => {
+                self.outcome = WindowOutcome::Paused;
+                Ok(None)
+            }
+        }
+    }
+
+    fn end_frame(
+        &mut self,
+        ctx: &Context,
+        record: &mut dyn FnMut(&Cmd) -> VkResult<()>,
+    ) -> VkResult<()> {
+        let frame = self
+            .frame
+            .take()
+            .ok_or_else(|| VkError::Unsupported("a window frame ended before it began".into()))?;
+        let mut recorded = Ok(());
+        let presented = self
+            .presenter
+            .draw(ctx, frame, self.src, self.capture, |cmd| {
+                recorded = record(cmd)
+            })?;
+        self.outcome = WindowOutcome::Presented(presented);
+        recorded
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -18,7 +18,7 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
-use crate::gpu::{FrameRing, Objects, PassTiming, VkResult, FRAMES_IN_FLIGHT};
+use crate::gpu::{FrameTarget, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
@@ -193,6 +193,18 @@ struct FrameSlot {
     ubo: Buffer,
     set: vk::DescriptorSet,
     timer: GpuTimer,
+    /// A frame was submitted in this slot and its timings not yet taken (`frame`).
+    pending: bool,
+}
+
+/// What `Renderer::frame` submitted.
+#[derive(Debug)]
+pub struct FrameSubmitted {
+    /// The frame slot it went into.
+    pub slot: usize,
+    /// The per-pass times of the frame this slot held before (it completed before this
+    /// one was recorded), if its times were not taken yet.
+    pub completed: Option<Vec<PassTiming>>,
 }
 
 impl Renderer {
@@ -267,7 +279,12 @@ impl Renderer {
             let bind = [(shared::BINDING_FRAME_UBO, Bind::Uniform(&ubo))];
             ctx.write_set("frame", frame_layout, set, &bind)?;
             let timer = GpuTimer::new(ctx, 16)?;
-            slots.push(FrameSlot { ubo, set, timer });
+            slots.push(FrameSlot {
+                ubo,
+                set,
+                timer,
+                pending: false,
+            });
         }
         // Every pass's pipeline layout takes set 0 from this layout (any slot's set fits).
         let material_layout = gpu_scene.material_layout;
@@ -565,18 +582,74 @@ impl Renderer {
         (plan, camera, light)
     }
 
-    /// Record, submit and wait for one frame; returns the per-pass GPU times.
-    /// With `readback`, the final images are copied to host memory as part of the frame.
-    pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
-        // The slots alternate as in the window (each frame is waited for here).
-        let slot = (self.slot + 1) % FRAMES_IN_FLIGHT;
-        ctx.record_and_submit(|cmd| {
+    /// One frame into `target`: the one frame loop of the window (`gpu::WindowFrame`) and
+    /// of headless rendering (`gpu::FrameRing`, `gpu::WaitedFrames`). Waits until the
+    /// target's next slot is free, takes the timings of the frame that slot held, records
+    /// this frame into the slot and submits it. `None`: the target made no frame now (a
+    /// window out of date or minimised).
+    pub fn frame(
+        &mut self,
+        ctx: &Context,
+        target: &mut dyn FrameTarget,
+        readback: bool,
+    ) -> VkResult<Option<FrameSubmitted>> {
+        let Some(slot) = target.begin_frame(ctx)? else {
+            return Ok(None);
+        };
+        let slot = slot % FRAMES_IN_FLIGHT;
+        let completed = if std::mem::take(&mut self.slots[slot].pending) {
+            Some(self.slot_timings(ctx, slot)?)
+        } else {
+            None
+        };
+        target.end_frame(ctx, &mut |cmd| {
             self.record(cmd, readback, slot);
             match self.serialize_error.take() {
                 Some(e) => Err(e),
                 None => Ok(()),
             }
         })?;
+        self.slots[slot].pending = true;
+        Ok(Some(FrameSubmitted { slot, completed }))
+    }
+
+    /// Each frame must be submitted through `render_frame` and waited for: with
+    /// --serialize-passes (submissions inside a frame) or BOUNCE_CHECK_FINITE (each
+    /// frame's counters are read).
+    pub fn waits_each_frame(&self) -> bool {
+        self.settings.serialize_passes || self.check.is_some()
+    }
+
+    /// Once the target's frames completed (`FrameRing::wait_all`): the timings of the
+    /// frames `frame` has not returned yet, oldest first.
+    pub fn remaining_timings(&mut self, ctx: &Context) -> VkResult<Vec<Vec<PassTiming>>> {
+        let mut out = Vec::new();
+        for k in 1..=FRAMES_IN_FLIGHT {
+            let slot = (self.slot + k) % FRAMES_IN_FLIGHT;
+            if std::mem::take(&mut self.slots[slot].pending) {
+                out.push(self.slot_timings(ctx, slot)?);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Record, submit and wait for one frame (`WaitedFrames`); returns the per-pass GPU
+    /// times. With `readback`, the final images are copied to host memory as part of the
+    /// frame.
+    pub fn render_frame(&mut self, ctx: &Context, readback: bool) -> VkResult<Vec<PassTiming>> {
+        let mut waited = WaitedFrames::after(self.slot);
+        let slot = match self.frame(ctx, &mut waited, readback)? {
+            Some(f) => f.slot,
+            None => unreachable!("a waited frame is always made"),
+        };
+        self.slots[slot].pending = false;
+        self.check_frame(readback)?;
+        self.slot_timings(ctx, slot)
+    }
+
+    /// BOUNCE_CHECK_FINITE: the counters of the last completed frame, and its read-back
+    /// final image.
+    pub fn check_frame(&self, readback: bool) -> VkResult<()> {
         if let Some(check) = &self.check {
             check.result()?;
             if readback {
@@ -594,18 +667,7 @@ impl Renderer {
                 }
             }
         }
-        self.timings(ctx)
-    }
-
-    /// Record and submit one frame into `ring`'s next slot without waiting for the frame
-    /// before it (frames in flight, headless). Its timings are `slot_timings(slot)` once
-    /// the ring came back to that slot or `ring.wait_all` returned.
-    pub fn submit_frame(&mut self, ctx: &Context, ring: &mut FrameRing) -> VkResult<()> {
-        ring.submit(ctx, |cmd, slot| self.record(cmd, false, slot))?;
-        match self.serialize_error.take() {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     /// Record one whole frame into `cmd` (for callers that submit themselves, such as the

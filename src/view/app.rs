@@ -14,7 +14,9 @@ use super::input::{
 use super::script::{Command, Script};
 use super::trace::{FrameRecord, PassTable, TraceRing};
 use super::ViewOptions;
-use crate::gpu::{Acquired, BlitSource, Buffer, Context, Presented, Presenter, FRAMES_IN_FLIGHT};
+use crate::gpu::{
+    BlitSource, Buffer, Context, Presented, Presenter, WindowFrame, WindowOutcome, FRAMES_IN_FLIGHT,
+};
 use crate::renderer::{Renderer, Settings};
 use crate::scene::Scene;
 use anyhow::{Context as _, Result};
@@ -156,7 +158,6 @@ impl App {
             let _ = ctx.wait_idle();
             if let Some(p) = self.presenter.take() {
                 self.overlapped += p.overlapped_frames();
-                p.destroy(ctx);
             }
         }
         self.window = None;
@@ -525,31 +526,6 @@ impl App {
             self.pending = [None; FRAMES_IN_FLIGHT];
         }
         let renderer = self.renderer.as_mut().expect("renderer");
-        // Frames in flight: the acquire waits only for the frame last submitted in this
-        // slot (FRAMES_IN_FLIGHT ago); the previous frame may still run on the GPU while
-        // this one is recorded into the other slot's uniforms and queries.
-        let frame = match presenter.acquire(ctx)? {
-            Acquired::Frame(f) => f,
-            Acquired::OutOfDate => {
-                self.swapchain_dirty = true;
-                return Ok(());
-            }
-            Acquired::Paused => return Ok(()),
-        };
-        let slot = frame.slot();
-        if let Some((index, cpu_start, submit, cpu_dur, w, h)) = self.pending[slot].take() {
-            let passes = renderer.slot_timings(ctx, slot)?;
-            self.table.add(&passes);
-            self.trace.push(FrameRecord {
-                index,
-                width: w,
-                height: h,
-                cpu_start_us: cpu_start,
-                cpu_dur_us: cpu_dur,
-                submit_us: submit,
-                passes,
-            });
-        }
         if self.uniforms_dirty {
             renderer.update_uniforms(&self.scene)?;
             self.uniforms_dirty = false;
@@ -563,18 +539,42 @@ impl App {
         let readback = !self.screenshots.is_empty() && capture.is_none();
         let src = BlitSource::from(renderer.display_image());
         let submit = Instant::now();
-        let presented = presenter.draw(ctx, frame, src, capture.as_ref(), |cmd| {
-            renderer.record(cmd, readback, slot)
-        });
-        let presented = match presented {
-            Ok(p) => p,
+        // Frames in flight: the acquire waits only for the frame last submitted in this
+        // slot (FRAMES_IN_FLIGHT ago); the previous frame may still run on the GPU while
+        // this one is recorded into the other slot's uniforms and queries.
+        let mut target = WindowFrame::new(presenter, src, capture.as_ref());
+        let submitted = renderer.frame(ctx, &mut target, readback);
+        let outcome = target.into_outcome();
+        let submitted = match submitted {
+            Ok(Some(f)) => f,
+            Ok(None) => {
+                if outcome == WindowOutcome::OutOfDate {
+                    self.swapchain_dirty = true;
+                }
+                return Ok(());
+            }
             Err(e) => {
                 drop(capture);
                 return Err(e.into());
             }
         };
-        if presented == Presented::NeedsRecreate {
+        if outcome == WindowOutcome::Presented(Presented::NeedsRecreate) {
             self.swapchain_dirty = true;
+        }
+        let slot = submitted.slot;
+        if let (Some(passes), Some((index, cpu_start, submit, cpu_dur, w, h))) =
+            (submitted.completed, self.pending[slot].take())
+        {
+            self.table.add(&passes);
+            self.trace.push(FrameRecord {
+                index,
+                width: w,
+                height: h,
+                cpu_start_us: cpu_start,
+                cpu_dur_us: cpu_dur,
+                submit_us: submit,
+                passes,
+            });
         }
         let end = Instant::now();
         self.pending[slot] = Some((
