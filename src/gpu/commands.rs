@@ -3,6 +3,7 @@
 
 use super::{Buffer, Check, Context, Image, VkResult};
 use ash::vk;
+use ash::vk::{AccessFlags as Access, ImageLayout as Layout, PipelineStageFlags as Stage};
 use gpu_allocator::MemoryLocation;
 
 /// A tightly packed buffer ↔ whole-image copy region (every array layer, one after the
@@ -215,24 +216,16 @@ impl Cmd<'_> {
     }
 
     /// An image layout transition / memory dependency (synchronization2-free classic form).
-    #[allow(clippy::too_many_arguments)]
+    /// `layouts` is (old, new); `src` and `dst` are (stage, access).
     pub fn image_barrier(
         &self,
         image: &Image,
-        old: vk::ImageLayout,
-        new: vk::ImageLayout,
-        src_stage: vk::PipelineStageFlags,
-        src_access: vk::AccessFlags,
-        dst_stage: vk::PipelineStageFlags,
-        dst_access: vk::AccessFlags,
+        layouts: (vk::ImageLayout, vk::ImageLayout),
+        src: (vk::PipelineStageFlags, vk::AccessFlags),
+        dst: (vk::PipelineStageFlags, vk::AccessFlags),
     ) {
-        self.raw_image_barrier(
-            image.image,
-            layers(image.aspect, 0, image.layers),
-            (old, new),
-            (src_stage, src_access),
-            (dst_stage, dst_access),
-        )
+        let range = layers(image.aspect, 0, image.layers);
+        self.raw_image_barrier(image.image, range, layouts, src, dst)
     }
 
     /// `image_barrier` for a raw image handle and subresource range (swapchain images).
@@ -301,7 +294,7 @@ impl Cmd<'_> {
             self.device.cmd_copy_image_to_buffer(
                 self.cb,
                 image.image,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                Layout::TRANSFER_SRC_OPTIMAL,
                 buffer.buffer,
                 &region,
             )
@@ -317,7 +310,7 @@ impl Cmd<'_> {
                 self.cb,
                 buffer.buffer,
                 image.image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                Layout::TRANSFER_DST_OPTIMAL,
                 &region,
             )
         }
@@ -404,7 +397,7 @@ impl Cmd<'_> {
             self.device.cmd_clear_color_image(
                 self.cb,
                 image.image,
-                vk::ImageLayout::GENERAL,
+                Layout::GENERAL,
                 &vk::ClearColorValue { float32: value },
                 &range,
             )
@@ -414,12 +407,8 @@ impl Cmd<'_> {
     pub fn write_timestamp(&self, pool: vk::QueryPool, query: u32) {
         // SAFETY: recording state; the query was reset in this command buffer.
         unsafe {
-            self.device.cmd_write_timestamp(
-                self.cb,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                pool,
-                query,
-            )
+            self.device
+                .cmd_write_timestamp(self.cb, Stage::BOTTOM_OF_PIPE, pool, query)
         }
     }
 
@@ -545,22 +534,22 @@ impl Context {
         self.record_and_submit(|cmd| {
             cmd.image_barrier(
                 &image,
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::AccessFlags::empty(),
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
+                (Layout::UNDEFINED, Layout::TRANSFER_DST_OPTIMAL),
+                (Stage::TOP_OF_PIPE, Access::empty()),
+                (Stage::TRANSFER, Access::TRANSFER_WRITE),
             );
             cmd.copy_buffer_to_image(&staging, &image);
             cmd.image_barrier(
                 &image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-                vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::AccessFlags::SHADER_READ,
+                (
+                    Layout::TRANSFER_DST_OPTIMAL,
+                    Layout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+                (Stage::TRANSFER, Access::TRANSFER_WRITE),
+                (
+                    Stage::FRAGMENT_SHADER | Stage::COMPUTE_SHADER,
+                    Access::SHADER_READ,
+                ),
             );
             Ok(())
         })?;
@@ -574,23 +563,19 @@ impl Context {
             for img in images {
                 cmd.image_barrier(
                     img,
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::AccessFlags::empty(),
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
+                    (Layout::UNDEFINED, Layout::GENERAL),
+                    (Stage::TOP_OF_PIPE, Access::empty()),
+                    (Stage::TRANSFER, Access::TRANSFER_WRITE),
                 );
                 cmd.clear_color_general(img, value);
                 cmd.image_barrier(
                     img,
-                    vk::ImageLayout::GENERAL,
-                    vk::ImageLayout::GENERAL,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::PipelineStageFlags::COMPUTE_SHADER
-                        | vk::PipelineStageFlags::FRAGMENT_SHADER,
-                    vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE,
+                    (Layout::GENERAL, Layout::GENERAL),
+                    (Stage::TRANSFER, Access::TRANSFER_WRITE),
+                    (
+                        Stage::COMPUTE_SHADER | Stage::FRAGMENT_SHADER,
+                        Access::SHADER_READ | Access::SHADER_WRITE,
+                    ),
                 );
             }
             Ok(())

@@ -16,6 +16,7 @@
 use super::retire::Owned;
 use super::{Buffer, Check, Cmd, Context, FrameRing, Image, VkError, VkResult};
 use ash::vk;
+use ash::vk::{AccessFlags as Access, ImageLayout as Layout, PipelineStageFlags as Stage};
 use gpu_allocator::MemoryLocation;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle, RawDisplayHandle};
 use std::ffi::c_char;
@@ -480,10 +481,7 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         let extent = self.extent;
         let capture = capture.filter(|b| b.size >= extent.width as u64 * extent.height as u64 * 4);
         // The blit waits for the acquire; the present waits for the submit.
-        let waits = [(
-            self.image_available[frame.slot].raw(),
-            vk::PipelineStageFlags::TRANSFER,
-        )];
+        let waits = [(self.image_available[frame.slot].raw(), Stage::TRANSFER)];
         self.ring.end(ctx, &waits, &[signal], |cmd, _| {
             record(cmd);
             record_blit(cmd, src, image, extent, filter, capture);
@@ -629,25 +627,17 @@ impl<W: HasDisplayHandle + HasWindowHandle> super::FrameTarget for WindowFrame<'
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// A barrier on a swapchain image's colour: `layouts` is (old, new); `src` and `dst` are
+/// (stage, access).
 fn swapchain_barrier(
     cmd: &Cmd,
     image: vk::Image,
-    old: vk::ImageLayout,
-    new: vk::ImageLayout,
-    src_stage: vk::PipelineStageFlags,
-    src_access: vk::AccessFlags,
-    dst_stage: vk::PipelineStageFlags,
-    dst_access: vk::AccessFlags,
+    layouts: (vk::ImageLayout, vk::ImageLayout),
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
 ) {
     let color = super::commands::layers(vk::ImageAspectFlags::COLOR, 0, 1);
-    cmd.raw_image_barrier(
-        image,
-        color,
-        (old, new),
-        (src_stage, src_access),
-        (dst_stage, dst_access),
-    );
+    cmd.raw_image_barrier(image, color, layouts, src, dst);
 }
 
 /// UNDEFINED → TRANSFER_DST, blit `src` over the whole image, (→ TRANSFER_SRC, copy to
@@ -664,12 +654,9 @@ fn record_blit(
     swapchain_barrier(
         cmd,
         image,
-        vk::ImageLayout::UNDEFINED,
-        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::empty(),
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::TRANSFER_WRITE,
+        (Layout::UNDEFINED, Layout::TRANSFER_DST_OPTIMAL),
+        (Stage::TRANSFER, Access::empty()),
+        (Stage::TRANSFER, Access::TRANSFER_WRITE),
     );
     let layers = vk::ImageSubresourceLayers {
         aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -696,9 +683,9 @@ fn record_blit(
         cmd.device.cmd_blit_image(
             cmd.cb,
             src.image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            Layout::TRANSFER_SRC_OPTIMAL,
             image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            Layout::TRANSFER_DST_OPTIMAL,
             &region,
             filter,
         )
@@ -707,24 +694,18 @@ fn record_blit(
         swapchain_barrier(
             cmd,
             image,
-            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            vk::ImageLayout::PRESENT_SRC_KHR,
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-            vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-            vk::AccessFlags::empty(),
+            (Layout::TRANSFER_DST_OPTIMAL, Layout::PRESENT_SRC_KHR),
+            (Stage::TRANSFER, Access::TRANSFER_WRITE),
+            (Stage::BOTTOM_OF_PIPE, Access::empty()),
         );
         return;
     };
     swapchain_barrier(
         cmd,
         image,
-        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::TRANSFER_WRITE,
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::TRANSFER_READ,
+        (Layout::TRANSFER_DST_OPTIMAL, Layout::TRANSFER_SRC_OPTIMAL),
+        (Stage::TRANSFER, Access::TRANSFER_WRITE),
+        (Stage::TRANSFER, Access::TRANSFER_READ),
     );
     let copy = [vk::BufferImageCopy {
         buffer_offset: 0,
@@ -744,7 +725,7 @@ fn record_blit(
         cmd.device.cmd_copy_image_to_buffer(
             cmd.cb,
             image,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            Layout::TRANSFER_SRC_OPTIMAL,
             buffer.buffer,
             &copy,
         )
@@ -752,17 +733,14 @@ fn record_blit(
     swapchain_barrier(
         cmd,
         image,
-        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        vk::ImageLayout::PRESENT_SRC_KHR,
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::empty(),
-        vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-        vk::AccessFlags::empty(),
+        (Layout::TRANSFER_SRC_OPTIMAL, Layout::PRESENT_SRC_KHR),
+        (Stage::TRANSFER, Access::empty()),
+        (Stage::BOTTOM_OF_PIPE, Access::empty()),
     );
     cmd.memory_barrier(
-        vk::PipelineStageFlags::TRANSFER,
-        vk::AccessFlags::TRANSFER_WRITE,
-        vk::PipelineStageFlags::HOST,
-        vk::AccessFlags::HOST_READ,
+        Stage::TRANSFER,
+        Access::TRANSFER_WRITE,
+        Stage::HOST,
+        Access::HOST_READ,
     );
 }
