@@ -201,8 +201,7 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
 
 #[test]
 fn more_rsm_samples_never_increase_the_indirect_error() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
     o.frames = 1;
@@ -244,7 +243,6 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
         e[5].1 < 0.5 * e[0].1,
         "400 samples must clearly beat 25: {e:?}"
     );
-    finish(ctx);
 }
 
 /// One ground truth and one exact model per scene and resolution, whatever the rows'
@@ -253,8 +251,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
 /// itself and always Pareto-optimal). The front ranks by the ground-truth FLIP.
 #[test]
 fn one_fixed_reference_for_rows_of_every_rsm_size() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
     (o.frames, o.width, o.height, o.rounds) = (1, 64, 64, 2);
@@ -308,13 +305,11 @@ fn one_fixed_reference_for_rows_of_every_rsm_size() {
             assert!(!report.rows.iter().any(|q| key(q).0 < t && key(q).1 < f));
         }
     }
-    finish(ctx);
 }
 
 #[test]
 fn references_are_reused_then_invalidated_when_the_scene_changes() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
     o.frames = 1;
@@ -373,7 +368,6 @@ fn references_are_reused_then_invalidated_when_the_scene_changes() {
         kinds(&fourth, true),
         [RefKind::Ao, RefKind::Indirect, RefKind::GroundTruth]
     );
-    finish(ctx);
 }
 
 #[test]
@@ -388,8 +382,7 @@ fn named_scene_files_load_and_measure() {
     }
     let scene = bench::load_scene("car", &assets).unwrap();
     assert!(scene.triangle_count() > 2_000, "{}", scene.triangle_count());
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
     (o.width, o.height, o.frames, o.ao_rays) = (48, 32, 1, 64);
@@ -398,7 +391,6 @@ fn named_scene_files_load_and_measure() {
     let row = &r.rows[0];
     assert_eq!((row.scene.as_str(), row.faces > 2_000), ("car", true));
     assert!(row.gt.final_image.all.flip.is_finite() && row.exact_indirect.rel_rmse.is_finite());
-    finish(ctx);
 }
 
 #[test]

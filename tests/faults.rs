@@ -187,8 +187,7 @@ fn an_owner_dropped_while_its_commands_are_recorded_outlives_the_submission() {
     // submission completed. The allocation after the drop collects the queue: had the
     // buffer been tagged with the last *completed* submission, it would be destroyed there,
     // and the submission would reference a destroyed buffer (a validation error).
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let make = |name| {
         ctx.create_buffer(
             name,
@@ -213,7 +212,6 @@ fn an_owner_dropped_while_its_commands_are_recorded_outlives_the_submission() {
     .unwrap();
     // The submission completed: both were destroyed after its fence wait.
     assert_eq!(ctx.retired_pending(), 0);
-    finish(ctx);
 }
 
 #[test]
@@ -236,8 +234,7 @@ fn a_fence_wait_past_its_timeout_is_an_error() {
 
 #[test]
 fn sizes_beyond_the_heap_fail_before_any_allocation() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let heap = ctx.device_local_heap_bytes();
     assert!(heap > 0);
     let mut point = Scene::default_scene();
@@ -272,7 +269,6 @@ fn sizes_beyond_the_heap_fail_before_any_allocation() {
             "allocated before failing"
         );
     }
-    finish(ctx);
 }
 
 const SCENE: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n\

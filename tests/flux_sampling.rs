@@ -35,8 +35,7 @@ fn settings(disc: u32, flux: u32) -> Settings {
 
 /// Relative RMSE of one frame against the exact model on geometry pixels.
 fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let flux = s.indirect.flux_samples;
     let mut r = Renderer::new(&ctx, scene, s).unwrap();
     assert_eq!(
@@ -52,8 +51,6 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
     let e = bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
         .unwrap()
         .rel_rmse;
-    drop(r);
-    finish(ctx);
     e
 }
 
@@ -127,8 +124,7 @@ fn outside_flux_samples_leave_a_disc_that_covers_everything_alone() {
     // drops every flux sample, and the image is the one without them, bit for bit.
     let mut scene = Scene::default_scene();
     scene.lights[0].kind = LightKind::Point;
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut images = Vec::new();
     for flux in [0, 64] {
         let mut s = settings(64, flux);
@@ -143,7 +139,6 @@ fn outside_flux_samples_leave_a_disc_that_covers_everything_alone() {
         "flux samples inside the disc were not dropped"
     );
     assert!(rgb(&images[0]).iter().any(|&v| v > 0.0));
-    finish(ctx);
 }
 
 #[test]
@@ -174,8 +169,7 @@ fn flux_status(r: &Renderer) -> PassStatus {
 
 #[test]
 fn the_draw_is_cached_with_the_rsm_and_redrawn_when_accumulating() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut s = settings(16, 64);
     s.cache_light = true;
@@ -198,16 +192,13 @@ fn the_draw_is_cached_with_the_rsm_and_redrawn_when_accumulating() {
     let b2 = frame(&mut r);
     assert_eq!(flux_status(&r), PassStatus::Run);
     assert!(b2 != a2);
-    drop(r);
-    finish(ctx);
 }
 
 #[test]
 fn a_light_without_flux_gives_finite_zeros() {
     // Guard (flux_draw.comp, flux_inv_total): a light that sees no geometry leaves the RSM
     // empty, the flux total 0; the gather then takes no flux samples (no 0 / 0).
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = Scene::default_scene();
     scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
     if let LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
@@ -224,14 +215,11 @@ fn a_light_without_flux_gives_finite_zeros() {
         rgb(&img).iter().all(|&v| v == 0.0),
         "irradiance without flux"
     );
-    drop(r);
-    finish(ctx);
 }
 
 #[test]
 fn bad_flux_settings_are_refused() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     type Change = Box<dyn Fn(&mut Settings)>;
     let cases: [(Change, &str); 3] = [
@@ -260,5 +248,4 @@ fn bad_flux_settings_are_refused() {
         };
         assert!(e.contains(want), "{e:?} lacks {want:?}");
     }
-    finish(ctx);
 }

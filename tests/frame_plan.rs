@@ -98,8 +98,7 @@ fn pruned_and_unpruned(
 
 #[test]
 fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut s = settings();
     s.ssao.enabled = false;
@@ -124,13 +123,11 @@ fn ao_off_skips_ssao_allocates_no_ao_targets_and_changes_nothing() {
     );
     let unpruned = allocations(&ctx, &scene, &Settings { prune: false, ..s });
     assert!(unpruned.iter().any(|n| n == "ao raw"), "{unpruned:?}");
-    finish(ctx);
 }
 
 #[test]
 fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut s = settings();
     s.indirect.enabled = false;
@@ -153,13 +150,11 @@ fn indirect_off_renders_a_depth_only_light_pass_and_no_indirect_targets() {
         );
     }
     assert!(names.iter().any(|n| n == "shadow depth"));
-    finish(ctx);
 }
 
 #[test]
 fn a_view_records_only_the_passes_its_buffer_needs() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let cases: [(View, &[&str]); 6] = [
         (View::Normal, &["gbuffer", "composite"]),
@@ -207,13 +202,11 @@ fn a_view_records_only_the_passes_its_buffer_needs() {
             }
         }
     }
-    finish(ctx);
 }
 
 #[test]
 fn camera_motion_reuses_the_rsm_and_matches_a_full_render() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = Scene::default_scene();
     let s = settings();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
@@ -236,7 +229,6 @@ fn camera_motion_reuses_the_rsm_and_matches_a_full_render() {
         },
     );
     assert_same(&moved, &reference, "cached RSM vs full re-render");
-    finish(ctx);
 }
 
 /// Translate the vertices of submesh `name` by `d` (and its bounds).
@@ -256,8 +248,7 @@ fn translate(scene: &mut Scene, name: &str, d: Vec3) {
 
 #[test]
 fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = Scene::default_scene();
     let s = settings();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
@@ -305,8 +296,6 @@ fn moving_the_light_changing_geometry_or_the_rsm_size_invalidate_the_cache() {
     .unwrap();
     frame(&ctx, &mut r);
     assert_eq!(status(&r, "rsm"), &PassStatus::Run);
-    drop(r);
-    finish(ctx);
 }
 
 /// The default scene plus a copy of the short box 3 m behind the camera.
@@ -339,8 +328,7 @@ fn scene_with_box_behind_the_camera() -> Scene {
 
 #[test]
 fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = scene_with_box_behind_the_camera();
     let s = settings();
     let culled = render(&ctx, &scene, &s, 1).unwrap();
@@ -371,13 +359,11 @@ fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing()
         .unwrap();
     assert!(light.culled_triangles >= BOX_TRIANGLES as u64, "{light:?}");
     assert_same(&culled.images, &all.images, "culled vs unculled");
-    finish(ctx);
 }
 
 #[test]
 fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = Scene::default_scene();
     // In front of the open room, aimed away from it.
     scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
@@ -422,14 +408,11 @@ fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
         &PassStatus::Skipped("the light's frusta contain no geometry")
     );
     assert_same(&img, &all, "light away again");
-    drop(r);
-    finish(ctx);
 }
 
 #[test]
 fn skipping_background_pixels_changes_nothing() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = Scene::default_scene();
     // Far back: most of the image is sky.
     scene.camera.eye = Vec3::new(0.0, 1.0, 9.0);
@@ -464,5 +447,4 @@ fn skipping_background_pixels_changes_nothing() {
         (0, sky),
         "background pixels interpolated"
     );
-    finish(ctx);
 }

@@ -26,8 +26,7 @@ fn settings(width: u32, height: u32) -> Settings {
 
 #[test]
 fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let s = settings(128, 128);
     let scene = Scene::default_scene();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
@@ -70,7 +69,6 @@ fn frames_in_flight_overlap_without_hazards_and_change_nothing() {
     let once = fresh.read_images().unwrap();
     drop(fresh);
     assert_same(&after, &once, "a single frame's");
-    finish(ctx);
 }
 
 #[test]
@@ -79,8 +77,7 @@ fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
     // frame slots: after it the light pass is cached (nothing drawn into the RSM), no
     // compute pipeline is compiled, and the image equals a fresh renderer's at that size,
     // bit for bit. Flux sampling included (it reads the kept RSM into new buffers).
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut s = settings(64, 48);
     s.indirect.flux_samples = 16;
@@ -123,5 +120,4 @@ fn a_resize_rebuilds_only_the_screen_and_matches_a_fresh_renderer() {
     let want = fresh.read_images().unwrap();
     drop(fresh);
     assert_same(&resized, &want, "a fresh renderer's");
-    finish(ctx);
 }

@@ -82,8 +82,7 @@ fn every_scene_and_view_matches_the_golden_hashes() {
         write.is_some() || check.is_some(),
         "set BOUNCE_GOLDEN_WRITE=FILE or BOUNCE_GOLDEN_CHECK=FILE (scripts/golden.sh)"
     );
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut hashes = BTreeMap::new();
     for name in scenes() {
         let scene = match bounce::scene::load(&name, &assets_dir()) {
@@ -107,7 +106,6 @@ fn every_scene_and_view_matches_the_golden_hashes() {
         }
         eprintln!("golden: {short} done");
     }
-    finish(ctx);
     let text: String = hashes.iter().map(|(k, v)| format!("{v} {k}\n")).collect();
     if let Some(path) = write {
         std::fs::write(&path, &text).unwrap();

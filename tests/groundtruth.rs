@@ -15,8 +15,7 @@ use common::*;
 /// neighbours (no shadow edge, where PCF and a shadow ray differ) and inside the inner
 /// cone's neighbourhood (direct > 0).
 fn direct_error(scene: &Scene, size: u32) -> (f64, usize) {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let settings = Settings {
         width: size,
         height: size,
@@ -27,7 +26,6 @@ fn direct_error(scene: &Scene, size: u32) -> (f64, usize) {
         .expect("render")
         .images
         .hdr;
-    finish(ctx);
     let gt = groundtruth::render(
         scene,
         size,

@@ -27,8 +27,7 @@ fn settings(w: u32, h: u32, rsm: u32) -> Settings {
 
 #[test]
 fn colour_bleeding_from_the_red_and_green_walls() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let s = Settings {
         view: View::Indirect,
@@ -47,7 +46,6 @@ fn colour_bleeding_from_the_red_and_green_walls() {
         near_green.y > 1.5 * near_green.x,
         "near the green wall: {near_green}"
     );
-    finish(ctx);
 }
 
 /// Two-triangle quad with corners a, b, c, d (counter-clockwise seen from `n`).
@@ -81,8 +79,7 @@ fn patch_form_factor(a: f64, h: f64, ox: f64, oz: f64) -> f64 {
 
 #[test]
 fn exact_model_matches_the_analytic_patch_form_factor() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     // A 4 cm white square on the floor, lit from 0.3 m above by a narrow spot; a large
     // ceiling 0.6 m above it (behind the light, so neither lit nor in the RSM) receives.
     let (half, light_h, ceiling_h, albedo, intensity) = (0.02f32, 0.3f32, 0.6f32, 0.8f32, 2.0f32);
@@ -224,7 +221,6 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
         errors[1] < errors[0],
         "error does not shrink with RSM resolution: {errors:?}"
     );
-    finish(ctx);
 }
 
 /// Distance from `p` to the nearest surface of the default scene other than the one `p`
@@ -257,8 +253,7 @@ fn crease_distance(p: Vec3) -> f32 {
 
 #[test]
 fn exact_model_is_independent_of_rsm_resolution() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 64;
     let a = indirect_pair(&ctx, &scene, &settings(size, size, 128), 32, |_, _| {}).unwrap();
@@ -310,13 +305,11 @@ fn exact_model_is_independent_of_rsm_resolution() {
     assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
     // (5.59 % for a while: the loop limit of Indirect::exact, see above.)
     assert!(all.rel_rmse < 0.03, "all geometry: {all}");
-    finish(ctx);
 }
 
 #[test]
 fn sampled_and_interpolated_against_the_exact_model() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
     // r_max = 1: relative RMSE 0.192 at 200 samples and 0.172 at 400 (0.194 and 0.172
@@ -356,13 +349,11 @@ fn sampled_and_interpolated_against_the_exact_model() {
             eg.rel_rmse
         );
     }
-    finish(ctx);
 }
 
 #[test]
 fn fallback_fraction_and_skipped_fallback() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let with = |fallback| {
         let mut s = settings(256, 256, 256);
@@ -409,13 +400,11 @@ fn fallback_fraction_and_skipped_fallback() {
     drop(r);
     eprintln!("wall view fallback: {fb:?}");
     assert_eq!((fb.pixels, fb.invocations), (0, 0));
-    finish(ctx);
 }
 
 #[test]
 fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     // The camera is the light: same position, direction, frustum and resolution as the
     // RSM, so every lit pixel's position equals its RSM texel's position (|x − x_p| = 0),
     // and the map's border texels see no geometry (zero flux, zero area). Guards provoked
@@ -474,5 +463,4 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
     assert_eq!(non_finite(&pair.exact), 0, "exact model, grazing");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled, grazing");
     assert!(pair.exact.iter().chain(&pair.sampled).all(|&v| v >= 0.0));
-    finish(ctx);
 }

@@ -52,12 +52,10 @@ fn ground_truth() -> &'static GroundTruth {
 }
 
 fn frame(s: &Settings) -> FrameImages {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let img = render(&ctx, &Scene::default_scene(), s, 1)
         .expect("render")
         .images;
-    finish(ctx);
     img
 }
 
@@ -222,13 +220,10 @@ fn the_plane_test_lowers_the_indirect_error_and_creases_still_fall_back() {
     // own noise 0.088), so only the error is asserted here; the images are in docs/.
     assert!(e_plane < e_dist, "plane {e_plane} vs distance {e_dist}");
     // Creases still fall back (PLANE_MIN_WEIGHT): the fallback still serves pixels.
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut r = bounce::renderer::Renderer::new(&ctx, &Scene::default_scene(), plane).unwrap();
     r.render_frame(&ctx, false).unwrap();
     let fb = r.fallback_stats().unwrap();
-    drop(r);
-    finish(ctx);
     eprintln!("plane test fallback: {fb:?}");
     // Measured 18.8 % of the pixels at 128² (16×16 low-res samples: every crease is a
     // wide band); 3.9 % at 256² (`bounce render --width 256 --height 256`).
@@ -329,8 +324,7 @@ fn guards_of_the_new_techniques_stay_finite_at_grazing_and_near_views() {
     let mut scene = Scene::default_scene();
     scene.camera.eye = Vec3::new(ROOM_MIN.x + 0.02, 1.95, 0.8);
     scene.camera.target = Vec3::new(ROOM_MAX.x, 0.2, -1.0);
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     for view in [View::Indirect, View::Final] {
         let s = Settings {
             width: 96,
@@ -343,7 +337,6 @@ fn guards_of_the_new_techniques_stay_finite_at_grazing_and_near_views() {
         assert_eq!(non_finite(&img.hdr), 0, "{view:?}");
         assert_not_blank(&img, &format!("{view:?}"));
     }
-    finish(ctx);
 }
 
 /// The exact model (`bounce reference indirect`) with pixel-light visibility: every texel
@@ -353,8 +346,7 @@ fn guards_of_the_new_techniques_stay_finite_at_grazing_and_near_views() {
 /// was 0.090 against the gather's 0.174 (0.167 at RSM 128, where it still fitted).
 #[test]
 fn the_exact_model_with_visibility_sums_every_texel() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let s = Settings {
         width: 64,
         height: 64,
@@ -364,7 +356,6 @@ fn the_exact_model_with_visibility_sums_every_texel() {
     assert_ne!(s.indirect.visibility, Visibility::Off);
     let pair =
         bounce::app::indirect_pair(&ctx, &Scene::default_scene(), &s, 32, |_, _| {}).unwrap();
-    finish(ctx);
     let mean = |v: &[f32]| {
         let (sum, n) = v
             .chunks_exact(4)

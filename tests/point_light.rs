@@ -83,8 +83,7 @@ fn positions(ctx: &bounce::gpu::Context, scene: &Scene, s: &Settings) -> (Vec<Ve
 
 #[test]
 fn room_is_lit_on_every_wall_and_the_tall_box_casts_a_shadow() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = point_scene();
     let s = settings(256, 256, 256);
     let direct = render(
@@ -175,13 +174,11 @@ fn room_is_lit_on_every_wall_and_the_tall_box_casts_a_shadow() {
     eprintln!("tall box shadow on the floor at {p}: {dark:.5}, lit floor at {q}: {lit:.5}");
     assert!(lit > 0.01, "lit floor at {q} is dark: {lit}");
     assert!(lit >= 3.0 * dark, "shadowed {p}: {dark}, lit {q}: {lit}");
-    finish(ctx);
 }
 
 #[test]
 fn colour_bleeding_with_the_point_light() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = point_scene();
     let s = Settings {
         view: View::Indirect,
@@ -220,7 +217,6 @@ fn colour_bleeding_with_the_point_light() {
         gr(near_green) > 1.03 * gr(middle),
         "near the green wall {near_green} vs the middle {middle}"
     );
-    finish(ctx);
 }
 
 /// Mean red irradiance over the masked pixels.
@@ -236,10 +232,9 @@ fn mean_red(v: &[f32], m: &[bool]) -> f64 {
 
 #[test]
 fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
-    let _g = device_lock();
     let scene = point_scene();
     let size = 64;
-    let ctx = context();
+    let ctx = gpu();
     // The cube face each pixel's receiver projects into (its major axis from the light).
     let (pos, geo) = positions(&ctx, &scene, &settings(size, size, 64));
     let face: Vec<usize> = pos.iter().map(|&p| cube_face(p - LIGHT_POS)).collect();
@@ -299,7 +294,6 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
     assert!(e.rel_rmse < regression_bound(0.118), "vs exact: {e}");
     eprintln!("mean irradiance: sampled {ms:.5}, exact {me:.5}");
     assert!((ms / me - 1.0).abs() < 0.05, "mean {ms} vs exact {me}");
-    finish(ctx);
 }
 
 /// Adds a closed axis-aligned box (12 triangles, outward normals, CCW from outside) as
@@ -344,8 +338,7 @@ fn add_box(scene: &mut Scene, center: Vec3, half: f32, albedo: Vec3) {
 
 #[test]
 fn point_light_inside_a_closed_box_lights_nothing_outside() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut scene = point_scene();
     add_box(&mut scene, LIGHT_POS, 0.1, WHITE);
     let s = settings(128, 128, 128);
@@ -407,7 +400,6 @@ fn point_light_inside_a_closed_box_lights_nothing_outside() {
         "indirect light through the closed box (no RSM visibility): {leak} of {} pixels",
         128 * 128
     );
-    finish(ctx);
 }
 
 /// Direct radiance of a Lambertian receiver at `x` (normal `n`, albedo `a`) from the
@@ -428,10 +420,9 @@ fn no_seams_at_cube_face_edges() {
     // wall crosses the -X / -Y face edge at y = 0.5 and the ceiling the +Y / ±X edges at
     // x = ±0.5: every unoccluded pixel along them must match the analytic direct light
     // (measured: within 0.84 %).
-    let _g = device_lock();
     let scene = point_scene();
     let s = settings(256, 256, 256);
-    let ctx = context();
+    let ctx = gpu();
     let (pos, geo) = positions(&ctx, &scene, &s);
     let direct = render(
         &ctx,
@@ -512,7 +503,6 @@ fn no_seams_at_cube_face_edges() {
         "{checked} / {edge_pixels}"
     );
     assert!(worst < 0.02, "direct light off by {worst} (seam?)");
-    finish(ctx);
 }
 
 #[test]
@@ -524,10 +514,9 @@ fn receiver_at_the_point_light_stays_finite() {
     // closer than the near plane. Put the light exactly at the G-buffer
     // position of a floor pixel (the G-buffer does not depend on the light, so that pixel
     // is then exactly at the light).
-    let _g = device_lock();
     let mut scene = point_scene();
     let s = settings(64, 64, 64);
-    let ctx = context();
+    let ctx = gpu();
     let (pos, _) = positions(&ctx, &scene, &s);
     let (x, y) = project_to_pixel(&scene, 64, 64, Vec3::new(-0.3, 0.0, 0.75)).unwrap();
     let p = pos[y as usize * 64 + x as usize];
@@ -556,7 +545,6 @@ fn receiver_at_the_point_light_stays_finite() {
     let pair = indirect_pair(&ctx, &scene, &s, 16, |_, _| {}).unwrap();
     assert_eq!(non_finite(&pair.exact), 0, "exact model");
     assert_eq!(non_finite(&pair.sampled), 0, "sampled");
-    finish(ctx);
 }
 
 #[test]

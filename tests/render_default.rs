@@ -21,8 +21,7 @@ fn settings(w: u32, h: u32) -> Settings {
 
 #[test]
 fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let r = render(&ctx, &scene, &settings(256, 256), 3).expect("render");
     assert_eq!(r.images.hdr.len(), 256 * 256 * 4);
@@ -61,14 +60,11 @@ fn default_scene_renders_with_zero_validation_messages_and_finite_output() {
     }
     assert_eq!(r.stats.triangles, DEFAULT_SCENE_TRIANGLES);
     assert!(r.stats.timestamp_valid_bits > 0);
-    drop(r);
-    finish(ctx);
 }
 
 #[test]
 fn walls_shadows_and_spot_cone_in_named_regions() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     // The direct-light buffer: the foundation's shading (indirect light, which reaches the
     // ceiling and fills shadows, is tested in tests/indirect.rs).
@@ -120,13 +116,11 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
         lit >= 3.0 * dark,
         "shadowed floor {p}: {dark}, lit floor {q}: {lit}"
     );
-    finish(ctx);
 }
 
 #[test]
 fn two_renders_are_bit_identical() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let a = render(&ctx, &scene, &settings(128, 96), 2)
         .expect("render a")
@@ -140,7 +134,6 @@ fn two_renders_are_bit_identical() {
         .zip(&b.hdr)
         .all(|(x, y)| x.to_bits() == y.to_bits()));
     assert_eq!(a.ldr, b.ldr);
-    finish(ctx);
 }
 
 #[test]
@@ -157,8 +150,7 @@ fn non_square_image_keeps_the_room_centred() {
 
 #[test]
 fn absurd_sizes_are_rejected_with_the_limit() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let max = ctx.limits().max_image_dimension2_d;
     for (w, h) in [(0, 64), (64, 0), (max + 1, 64)] {
@@ -171,7 +163,6 @@ fn absurd_sizes_are_rejected_with_the_limit() {
         };
         assert!(err.contains("maxImageDimension2D"), "{err}");
     }
-    finish(ctx);
 }
 
 #[test]
@@ -185,8 +176,7 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
         ));
         return;
     }
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
     let text = std::fs::read_to_string(&obj).unwrap();
     let faces = text.lines().filter(|l| l.starts_with("f ")).count();
@@ -198,5 +188,4 @@ fn bunny_scene_renders_and_reports_the_files_triangle_count() {
     );
     assert_eq!(non_finite(&r.images.hdr), 0);
     assert_not_blank(&r.images, "bunny");
-    finish(ctx);
 }

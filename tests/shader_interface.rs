@@ -14,8 +14,7 @@ use common::*;
 
 #[test]
 fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let blur = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
     // Owned by the bag, destroyed when it is dropped (and the context collects).
     let mut o = ctx.objects();
@@ -139,7 +138,6 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     let pl = ctx.create_pipeline_layout(&blur, &[frame, layout], 24);
     drop(pl.unwrap());
     drop((o, img));
-    finish(ctx);
 }
 
 #[test]
@@ -149,8 +147,7 @@ fn compute_pipelines_are_compiled_once_per_shader_and_layout() {
     // only that pass's pipelines. The images are unchanged (tests/golden.rs).
     use bounce::renderer::{Renderer, Settings};
     use bounce::scene::Scene;
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let s = Settings {
         width: 32,
@@ -180,5 +177,4 @@ fn compute_pipelines_are_compiled_once_per_shader_and_layout() {
     );
     drop(third);
     assert!(per_renderer > 0);
-    finish(ctx);
 }

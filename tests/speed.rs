@@ -21,8 +21,7 @@ fn settings(w: u32, h: u32) -> Settings {
 
 #[test]
 fn serialized_passes_render_the_same_image_with_a_cpu_time_per_pass() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let plain = render(&ctx, &scene, &settings(96, 96), 3).unwrap();
     let serial = render(
@@ -53,13 +52,11 @@ fn serialized_passes_render_the_same_image_with_a_cpu_time_per_pass() {
     // in the previous submission, so it includes the host's wait, recording and submit in
     // between. Under CPU load that gap alone read 2.6 ms against a 0.8 ms pass (CI, stop
     // 20). Which column to trust where is a benchmark matter (README "Reading the timings").
-    finish(ctx);
 }
 
 #[test]
 fn stats_report_gpu_memory_per_target() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let (w, h) = (128, 96);
     // AO on every term, so that SSAO runs (the default skips it when there is no ambient).
@@ -100,18 +97,15 @@ fn stats_report_gpu_memory_per_target() {
     );
     let json = serde_json::to_value(&r.stats).unwrap();
     assert!(json["memory"]["targets"].as_array().unwrap().len() > 5);
-    finish(ctx);
 }
 
 #[test]
 fn hierarchical_fallback_matches_the_full_gather_fallback() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     for (thesis, bound) in [(true, 0.15), (false, regression_bound(0.191))] {
         hierarchical_vs_gather(&ctx, &scene, thesis, bound);
     }
-    finish(ctx);
 }
 
 /// Which failed pixel claims a block was first-come (atomicCompSwap), so the block was
@@ -123,8 +117,7 @@ fn hierarchical_fallback_matches_the_full_gather_fallback() {
 /// result independent of the order by construction.)
 #[test]
 fn hierarchical_fallback_renders_are_bit_identical() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     for scene in [
         Scene::default_scene(),
         bounce::scene::load_scene_file(&scenes_dir().join("point-light-room.toml"), &assets_dir())
@@ -150,7 +143,6 @@ fn hierarchical_fallback_renders_are_bit_identical() {
             );
         }
     }
-    finish(ctx);
 }
 
 /// The hierarchical fallback against the full-gather one, with the thesis' gather

@@ -55,8 +55,7 @@ fn short_box_base(gap: f32) -> Vec3 {
 
 #[test]
 fn open_floor_corners_and_box_bases() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 256;
     let (ao, _) = ao_image(
@@ -93,13 +92,11 @@ fn open_floor_corners_and_box_bases() {
             "{name} AO {v} not clearly below open floor {open}"
         );
     }
-    finish(ctx);
 }
 
 #[test]
 fn no_halo_on_the_back_wall_behind_the_short_box() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 256;
     // Find the first back-wall pixel above the short box's silhouette in the column of
@@ -156,13 +153,11 @@ fn no_halo_on_the_back_wall_behind_the_short_box() {
         max_diff > 0.05 && differing > 100,
         "box {max_diff} / {differing}"
     );
-    finish(ctx);
 }
 
 #[test]
 fn scale_invariance_by_100() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 128;
     let r = 0.3;
@@ -180,13 +175,11 @@ fn scale_invariance_by_100() {
     let mad: f32 = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum::<f32>() / a.len() as f32;
     eprintln!("mean |AO(1) - AO(100)| = {mad:.5}");
     assert!(mad < 0.01, "mean absolute difference {mad}");
-    finish(ctx);
 }
 
 #[test]
 fn ao_is_finite_everywhere_and_one_on_background() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 96; // not a multiple of the 8×8 workgroup or the 4×4 noise tile: border paths
     for view in [View::AoRaw, View::Ao] {
@@ -207,13 +200,11 @@ fn ao_is_finite_everywhere_and_one_on_background() {
             assert_eq!(ao[0], 1.0);
         }
     }
-    finish(ctx);
 }
 
 #[test]
 fn ssao_against_the_ray_traced_reference() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 128;
     let s = settings(size, View::Ao, Blur::Bilateral, None);
@@ -243,15 +234,13 @@ fn ssao_against_the_ray_traced_reference() {
     eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
     // A regression bound on the measured MAE (0.0227 on geometry pixels, lavapipe).
     assert!(e.mae < regression_bound(0.0227), "MAE {}", e.mae);
-    finish(ctx);
 }
 
 /// The separable blur (the default) against the 2D one, and half-resolution SSAO, against
 /// the ray-traced reference at 128² on geometry pixels (the whole default view).
 #[test]
 fn separable_blur_and_half_resolution_against_the_reference() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let size = 128;
     let with = |blur, kernel, resolution| {
@@ -340,5 +329,4 @@ fn separable_blur_and_half_resolution_against_the_reference() {
     let (ao, _) = ao_image(&ctx, &scene, &odd);
     assert_eq!(ao.len(), 97 * 61);
     assert!(ao.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
-    finish(ctx);
 }

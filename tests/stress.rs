@@ -63,8 +63,7 @@ fn scale_sweep(ctx: &bounce::gpu::Context, scene: &Scene, size: u32, scales: &[f
 
 #[test]
 fn default_scene_is_the_same_at_every_scale() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     // Measured: relative RMSE ≤ 0.0017 from 10⁻³ to 10⁴ (0.018 at 10⁶; 10⁸ fails).
     scale_sweep(
         &ctx,
@@ -73,7 +72,6 @@ fn default_scene_is_the_same_at_every_scale() {
         &[1e-3, 1e-1, 1e2, 1e4],
         0.01,
     );
-    finish(ctx);
 }
 
 #[test]
@@ -86,17 +84,14 @@ fn bunny_scene_is_the_same_at_every_scale() {
         ));
         return;
     }
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
     scale_sweep(&ctx, &scene, 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
-    finish(ctx);
 }
 
 #[test]
 fn singular_lights_and_cameras_stay_finite() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let base = Scene::default_scene();
     let mut cases: Vec<(&str, Scene)> = Vec::new();
     // Light inside the tall box (closed): nothing outside it is lit.
@@ -162,13 +157,11 @@ fn singular_lights_and_cameras_stay_finite() {
         lit <= 8,
         "direct light leaks out of the closed box at {lit} pixels"
     );
-    finish(ctx);
 }
 
 #[test]
 fn depth_range_up_to_a_million() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let base = Scene::default_scene();
     let with_ratio = |ratio: f32| {
         let mut s = base.clone();
@@ -192,13 +185,11 @@ fn depth_range_up_to_a_million() {
             assert!(e.rel_rmse < 0.05, "{view:?} at 1:{ratio}: {e}");
         }
     }
-    finish(ctx);
 }
 
 #[test]
 fn the_finite_check_names_the_buffer_that_went_bad() {
-    let _g = device_lock();
-    let ctx = context(); // sets BOUNCE_CHECK_FINITE=1
+    let ctx = gpu(); // sets BOUNCE_CHECK_FINITE=1
     let mut scene = Scene::default_scene();
     scene.lights[0].intensity = f32::INFINITY; // bypasses the loader's checks on purpose
     let err = match render(&ctx, &scene, &settings(32, View::Final), 1) {
@@ -213,7 +204,6 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
     );
     // The same frame with a finite light passes the check.
     render(&ctx, &Scene::default_scene(), &settings(32, View::Final), 1).expect("finite frame");
-    finish(ctx);
 }
 
 /// The 10,000-frame run (`bounce render --frames 10000 --orbit 360 --no-light-cache
@@ -291,8 +281,7 @@ fn ten_thousand_frames_without_leaks() {
 
 #[test]
 fn degenerate_geometry_renders_finite() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     // Zero-area triangles (repeated and collinear vertices), duplicate vertices, a face
     // with missing normals, zero-length normals, inverted winding, and a lone triangle.
@@ -324,7 +313,6 @@ fn degenerate_geometry_renders_finite() {
             assert_eq!(non_finite(&img.hdr), 0, "{model} {view:?}");
         }
     }
-    finish(ctx);
 }
 
 /// A flat grid OBJ of `n` × `n` quads (2 n² faces, (n + 1)² vertices) in the floor plane.

@@ -44,8 +44,7 @@ fn error_vs_exact(ctx: &bounce::gpu::Context, r: &mut Renderer, img: &[f32]) -> 
 fn frame_one_is_the_unaccumulated_image() {
     // Frame 0's pattern rotation and low-res offset are the thesis' (exact zeros added),
     // and a pixel without history keeps its own irradiance.
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut off = Renderer::new(&ctx, &scene, settings(0)).unwrap();
     let mut on = Renderer::new(&ctx, &scene, settings(16)).unwrap();
@@ -60,14 +59,11 @@ fn frame_one_is_the_unaccumulated_image() {
     let (a2, b2) = (frame(&ctx, &mut off), frame(&ctx, &mut on));
     assert!(a2 == a && b2 != b);
     drop(off);
-    drop(on);
-    finish(ctx);
 }
 
 #[test]
 fn a_static_camera_converges_towards_the_exact_model() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut r = Renderer::new(&ctx, &scene, settings(16)).unwrap();
     let mut errors = Vec::new();
@@ -82,8 +78,6 @@ fn a_static_camera_converges_towards_the_exact_model() {
     // Measured here: 0.230, 0.163, 0.147 (96², RSM 128, 200 samples).
     assert!(e4 < 0.85 * e1 && e16 < e4, "{errors:?}");
     assert!(e16 < 0.75 * e1, "{errors:?}");
-    drop(r);
-    finish(ctx);
 }
 
 /// The camera orbits `deg` degrees over `frames` frames; the error of the last frame.
@@ -113,8 +107,7 @@ fn a_moving_camera_leaves_no_ghosts() {
     // which this test fails. A 60° orbit in 4 frames (20° a frame) keeps little history
     // and resamples what it keeps from the nearest pixel: 0.113 alone, 0.117 accumulated
     // (the bound: at most 10 % above).
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     for (deg, frames, bound) in [(20.0, 8, 1.0), (60.0, 4, 1.1)] {
         let alone = orbit_error(&ctx, 1, deg, frames);
         let acc = orbit_error(&ctx, 16, deg, frames);
@@ -124,7 +117,6 @@ fn a_moving_camera_leaves_no_ghosts() {
             "orbit {deg}°: accumulated {acc} vs alone {alone}"
         );
     }
-    finish(ctx);
 }
 
 /// Mean over frames 2.. of the mean |E_k − E_(k−1)| over the image while the spot
@@ -162,19 +154,16 @@ fn flicker(ctx: &bounce::gpu::Context, accumulate: u32, step: f32, frames: u32) 
 
 #[test]
 fn a_moving_light_flickers_less() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let off = flicker(&ctx, 0, 1.0, 8);
     let acc = flicker(&ctx, 8, 1.0, 8);
     eprintln!("flicker (mean |E_k - E_k-1|, W/m², light turning 1°/frame): off {off:.5}, --accumulate 8 {acc:.5}");
     assert!(acc < off, "accumulated {acc} vs off {off}");
-    finish(ctx);
 }
 
 #[test]
 fn bad_accumulate_settings_are_refused() {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let scene = Scene::default_scene();
     let mut s = settings(bounce::shared::MAX_ACCUMULATE + 1);
     let e = Renderer::new(&ctx, &scene, s.clone())
@@ -189,5 +178,4 @@ fn bad_accumulate_settings_are_refused() {
     s.indirect.rotate = false;
     let e = Renderer::new(&ctx, &scene, s).err().unwrap().to_string();
     assert!(e.contains("needs --rotate true"), "{e}");
-    finish(ctx);
 }

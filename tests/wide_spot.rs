@@ -32,10 +32,8 @@ fn settings(size: u32, wide_spot: WideSpot, view: View) -> Settings {
 }
 
 fn render_one(scene: &Scene, s: &Settings) -> FrameImages {
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let img = render(&ctx, scene, s, 1).expect("render").images;
-    finish(ctx);
     img
 }
 
@@ -134,8 +132,7 @@ fn cornell_box_shadows_are_present_with_cube_faces() {
 #[test]
 fn faces_outside_the_cone_are_not_rendered() {
     let Some(scene) = cornell() else { return };
-    let _g = device_lock();
-    let ctx = context();
+    let ctx = gpu();
     let mut s = settings(64, WideSpot::Cube, View::Final);
     s.cache_light = false;
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
@@ -159,8 +156,6 @@ fn faces_outside_the_cone_are_not_rendered() {
     r.render_frame(&ctx, false).unwrap();
     assert_eq!(r.light_faces(), (1, 1));
     assert_eq!(r.light_layers_rendered(), 1);
-    drop(r);
-    finish(ctx);
 }
 
 #[test]

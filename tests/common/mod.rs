@@ -67,6 +67,41 @@ pub fn finish(ctx: Context) {
     );
 }
 
+/// The device lock and a validated context for one test, checked when the test ends:
+/// dropped after everything the test made from it (declared first, dropped last), it runs
+/// `finish` (no live object, no allocation, zero validation messages). When the test is
+/// already failing, it only releases the device (a second panic would abort the run).
+pub struct Gpu {
+    ctx: Option<Context>,
+    _lock: MutexGuard<'static, ()>,
+}
+
+/// Lock the device and make a validated context (see `Gpu`).
+pub fn gpu() -> Gpu {
+    let lock = device_lock();
+    Gpu {
+        ctx: Some(context()),
+        _lock: lock,
+    }
+}
+
+impl std::ops::Deref for Gpu {
+    type Target = Context;
+    fn deref(&self) -> &Context {
+        self.ctx.as_ref().expect("context taken")
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        if let Some(ctx) = self.ctx.take() {
+            if !std::thread::panicking() {
+                finish(ctx);
+            }
+        }
+    }
+}
+
 /// `BOUNCE_REQUIRE_ASSETS=1` (set by `.ci/run`) turns every skip for a missing asset or
 /// a missing X server into a failure.
 pub fn assets_required() -> bool {
