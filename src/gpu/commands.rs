@@ -210,6 +210,18 @@ impl Cmd<'_> {
         unsafe { self.device.cmd_draw(self.cb, vertex_count, 1, 0, 0) }
     }
 
+    /// A fullscreen pass (`fullscreen.vert`'s one triangle) with `sets` bound from set 0.
+    pub fn draw_fullscreen(
+        &self,
+        pipeline: vk::Pipeline,
+        layout: vk::PipelineLayout,
+        sets: &[vk::DescriptorSet],
+    ) {
+        self.bind_graphics(pipeline);
+        self.bind_sets(vk::PipelineBindPoint::GRAPHICS, layout, 0, sets);
+        self.draw(3);
+    }
+
     pub fn dispatch(&self, x: u32, y: u32, z: u32) {
         // SAFETY: recording state outside a render pass with a bound compute pipeline.
         unsafe { self.device.cmd_dispatch(self.cb, x, y, z) }

@@ -2,13 +2,13 @@
 //! and as an sRGB display image (exposure, clamp, sRGB encode by the attachment format).
 //! Also writes the buffer views of `bounce render --view`.
 
-use super::gbuffer::{DeferredTargets, RADIANCE_FORMAT};
+use super::gbuffer::RADIANCE_FORMAT;
 use super::indirect::Indirect;
 use super::rsm::Rsm;
-use super::ssao::Ssao;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{External, Objects, RenderPassDesc, SubpassDesc, VkResult};
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -55,8 +55,7 @@ pub struct Composite {
     _dummy: Image,
     /// 1×1, one-layer 2D-array stand-in for the RSM (`sampler2DArray`) inputs.
     _dummy_array: Image,
-    pub hdr: Image,
-    pub ldr: Image,
+    extent: vk::Extent2D,
     render_pass: vk::RenderPass,
     framebuffer: vk::Framebuffer,
     set: vk::DescriptorSet,
@@ -76,56 +75,28 @@ fn output(format: vk::Format) -> vk::AttachmentDescription {
 impl Composite {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
-        ssao: Option<&Ssao>,
+        targets: &Targets,
         rsm: &Rsm,
         indirect: Option<&Indirect>,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let extent = targets.extent();
-        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
-            | vk::ImageUsageFlags::TRANSFER_SRC
-            | vk::ImageUsageFlags::SAMPLED;
+        let (hdr, ldr) = (targets.get(Res::FinalHdr)?, targets.get(Res::FinalLdr)?);
         let ((), mut built) = ctx.build(|b| {
             // Inputs that this frame does not produce are bound to a 1×1 zero image.
-            b.image(ctx.create_image_with_data(
-                &ImageDesc {
-                    name: "composite dummy",
-                    width: 1,
-                    height: 1,
-                    format: RADIANCE_FORMAT,
-                    usage: vk::ImageUsageFlags::SAMPLED,
-                },
-                &[0u8; 16],
-            )?);
-            b.image(ctx.create_array_image_with_data(
-                &ImageDesc {
-                    name: "composite dummy array",
-                    width: 1,
-                    height: 1,
-                    format: RADIANCE_FORMAT,
-                    usage: vk::ImageUsageFlags::SAMPLED,
-                },
-                1,
-                &[0u8; 16],
-            )?);
-            b.image(ctx.create_image(&ImageDesc {
-                name: "final hdr",
-                width: extent.width,
-                height: extent.height,
+            let one = |name| ImageDesc {
+                name,
+                width: 1,
+                height: 1,
                 format: RADIANCE_FORMAT,
-                usage,
-            })?);
-            b.image(ctx.create_image(&ImageDesc {
-                name: "final ldr",
-                width: extent.width,
-                height: extent.height,
-                format: LDR_FORMAT,
-                usage,
-            })?);
+                usage: vk::ImageUsageFlags::SAMPLED,
+            };
+            let zero = [0u8; 16];
+            b.image(ctx.create_image_with_data(&one("composite dummy"), &zero)?);
+            b.image(ctx.create_array_image_with_data(&one("composite dummy array"), 1, &zero)?);
             Ok(())
         })?;
-        let [dummy, dummy_array, hdr, ldr] = built.take_images();
+        let [dummy, dummy_array] = built.take_images();
         let mut objects = ctx.objects();
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
             attachments: vec![output(RADIANCE_FORMAT), output(LDR_FORMAT)],
@@ -156,13 +127,6 @@ impl Composite {
         let none = sampled(&dummy);
         let none_array = sampled(&dummy_array);
         let t = targets;
-        let (ao, ao_raw) = match ssao {
-            Some(s) => (
-                Some((Res::Ao, general(&s.ao))),
-                Some((Res::AoRaw, general(&s.ao_raw))),
-            ),
-            None => (None, None),
-        };
         let (ind, low) = match indirect {
             Some(i) => (
                 Some((Res::Indirect, general(&i.indirect))),
@@ -174,23 +138,22 @@ impl Composite {
         let rsm_image =
             |r, f: fn(&super::rsm::RsmTargets) -> &Image| rsm_t.map(|t| (r, sampled(f(t))));
         PassSet::new(&[&DECL])
-            .read(shared::BINDING_DIRECT, Res::Direct, sampled(&t.direct))
-            .read(
-                shared::BINDING_COMPOSITE_ALBEDO,
-                Res::Albedo,
-                sampled(&t.albedo),
+            .read_target(shared::BINDING_DIRECT, Res::Direct, t, sampled)
+            .read_target(shared::BINDING_COMPOSITE_ALBEDO, Res::Albedo, t, sampled)
+            .read_target_or(shared::BINDING_COMPOSITE_AO, Res::Ao, t, general, none)
+            .read_target_or(
+                shared::BINDING_COMPOSITE_AO_RAW,
+                Res::AoRaw,
+                t,
+                general,
+                none,
             )
-            .read_or(shared::BINDING_COMPOSITE_AO, ao, none)
-            .read_or(shared::BINDING_COMPOSITE_AO_RAW, ao_raw, none)
-            .read(
-                shared::BINDING_COMPOSITE_NORMAL,
-                Res::Normal,
-                sampled(&t.normal),
-            )
-            .read(
+            .read_target(shared::BINDING_COMPOSITE_NORMAL, Res::Normal, t, sampled)
+            .read_target(
                 shared::BINDING_COMPOSITE_POSITION,
                 Res::Position,
-                sampled(&t.position),
+                t,
+                sampled,
             )
             .read_or(shared::BINDING_COMPOSITE_INDIRECT, ind, none)
             .read_or(shared::BINDING_COMPOSITE_LOWRES, low, none)
@@ -218,8 +181,7 @@ impl Composite {
         Ok(Composite {
             _dummy: dummy,
             _dummy_array: dummy_array,
-            hdr,
-            ldr,
+            extent,
             render_pass,
             framebuffer,
             set,
@@ -230,15 +192,8 @@ impl Composite {
     }
 
     pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        cmd.begin_render_pass(self.render_pass, self.framebuffer, self.hdr.extent, &[]);
-        cmd.bind_graphics(self.pipeline);
-        cmd.bind_sets(
-            vk::PipelineBindPoint::GRAPHICS,
-            self.layout,
-            0,
-            &[frame_set, self.set],
-        );
-        cmd.draw(3);
+        cmd.begin_render_pass(self.render_pass, self.framebuffer, self.extent, &[]);
+        cmd.draw_fullscreen(self.pipeline, self.layout, &[frame_set, self.set]);
         cmd.end_render_pass();
     }
 }

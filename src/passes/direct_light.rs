@@ -2,11 +2,12 @@
 //! light with cone falloff and a PCF shadow test. Subpass 1 of the deferred render pass:
 //! reads the G-buffer as input attachments and the shadow map as a compare sampler.
 
-use super::gbuffer::DeferredTargets;
+use super::gbuffer::DeferredPass;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -35,7 +36,8 @@ pub struct DirectLight {
 impl DirectLight {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
+        targets: &Targets,
+        deferred: &DeferredPass,
         shadow: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
@@ -46,25 +48,19 @@ impl DirectLight {
         let set = ctx.allocate_set(pool, set_layout)?;
         let shadow_sampler = objects.keep(ctx.create_sampler(true, true, false)?);
         PassSet::new(&[&DECL])
-            .read(
-                shared::BINDING_IN_NORMAL,
-                Res::Normal,
-                Bind::Input(&targets.normal),
-            )
-            .read(
-                shared::BINDING_IN_ALBEDO,
-                Res::Albedo,
-                Bind::Input(&targets.albedo),
-            )
-            .read(
+            .read_target(shared::BINDING_IN_NORMAL, Res::Normal, targets, Bind::Input)
+            .read_target(shared::BINDING_IN_ALBEDO, Res::Albedo, targets, Bind::Input)
+            .read_target(
                 shared::BINDING_IN_POSITION,
                 Res::Position,
-                Bind::Input(&targets.position),
+                targets,
+                Bind::Input,
             )
-            .read(
+            .read_target(
                 shared::BINDING_IN_LIGHTPOS,
                 Res::Lightpos,
-                Bind::Input(&targets.lightpos),
+                targets,
+                Bind::Input,
             )
             .read(
                 shared::BINDING_SHADOW_MAP,
@@ -79,7 +75,7 @@ impl DirectLight {
                 "direct_light",
                 shaders[1],
                 layout,
-                (targets.render_pass, 1),
+                (deferred.render_pass, 1),
                 1,
             ),
         )?);
@@ -93,13 +89,6 @@ impl DirectLight {
 
     /// Record subpass 1 (call after `Cmd::next_subpass`).
     pub fn record(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        cmd.bind_graphics(self.pipeline);
-        cmd.bind_sets(
-            vk::PipelineBindPoint::GRAPHICS,
-            self.layout,
-            0,
-            &[frame_set, self.set],
-        );
-        cmd.draw(3);
+        cmd.draw_fullscreen(self.pipeline, self.layout, &[frame_set, self.set]);
     }
 }

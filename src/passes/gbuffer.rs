@@ -4,9 +4,10 @@
 //! attachments without a round trip through memory on tiled GPUs.
 
 use super::{PassDecl, PassId, Res, Stage};
-use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, RenderPassDesc};
 use crate::gpu::{Objects, SubpassDesc, VertexLayout, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use ash::vk;
 
@@ -71,16 +72,12 @@ pub const ATT_LIGHTPOS: u32 = 3;
 pub const ATT_DEPTH: u32 = 4;
 pub const ATT_DIRECT: u32 = 5;
 
-/// The G-buffer targets plus the direct-light output, all sampled by later passes.
-pub struct DeferredTargets {
-    pub normal: Image,
-    pub albedo: Image,
-    pub position: Image,
-    pub lightpos: Image,
-    pub depth: Image,
-    pub direct: Image,
+/// The deferred render pass: the G-buffer (subpass 0) and the direct light (subpass 1)
+/// over the frame's targets (`renderer::targets`), whose framebuffer it owns.
+pub struct DeferredPass {
     pub render_pass: vk::RenderPass,
     pub framebuffer: vk::Framebuffer,
+    extent: vk::Extent2D,
     _objects: Objects,
 }
 
@@ -92,48 +89,22 @@ fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
     )
 }
 
-impl DeferredTargets {
-    pub fn new(ctx: &Context, extent: vk::Extent2D, albedo_format: AlbedoFormat) -> VkResult<Self> {
-        let color = |name, format| {
-            ctx.create_image(&ImageDesc {
-                name,
-                width: extent.width,
-                height: extent.height,
-                format,
-                usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                    | vk::ImageUsageFlags::INPUT_ATTACHMENT
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_SRC,
-            })
-        };
-        let ((), mut built) = ctx.build(|b| {
-            b.image(color("gbuffer normal", NORMAL_FORMAT)?);
-            b.image(color("gbuffer albedo", albedo_format.format())?);
-            b.image(color("gbuffer position", POSITION_FORMAT)?);
-            b.image(color("gbuffer lightpos", POSITION_FORMAT)?);
-            b.image(color("direct radiance", RADIANCE_FORMAT)?);
-            b.image(ctx.create_image(&ImageDesc {
-                name: "gbuffer depth",
-                width: extent.width,
-                height: extent.height,
-                format: DEPTH_FORMAT,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            })?);
-            Ok(())
-        })?;
-        let [normal, albedo, position, lightpos, direct, depth] = built.take_images();
+impl DeferredPass {
+    pub fn new(ctx: &Context, targets: &Targets) -> VkResult<Self> {
+        // The attachments: what the G-buffer writes, then what the direct light writes
+        // (the order of ATT_*).
+        let images = DECL
+            .writes
+            .iter()
+            .chain(super::direct_light::DECL.writes)
+            .map(|&r| targets.get(r))
+            .collect::<VkResult<Vec<&Image>>>()?;
+        let extent = targets.extent();
         let all_fragment_reads =
             vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
         let mut objects = ctx.objects();
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments: vec![
-                color_attachment(NORMAL_FORMAT),
-                color_attachment(albedo_format.format()),
-                color_attachment(POSITION_FORMAT),
-                color_attachment(POSITION_FORMAT),
-                color_attachment(DEPTH_FORMAT),
-                color_attachment(RADIANCE_FORMAT),
-            ],
+            attachments: images.iter().map(|i| color_attachment(i.format)).collect(),
             subpasses: vec![
                 SubpassDesc {
                     colors: vec![ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS],
@@ -152,30 +123,18 @@ impl DeferredTargets {
                 readers_after: (all_fragment_reads, vk::AccessFlags::SHADER_READ),
             },
         })?);
-        let views = [
-            normal.view,
-            albedo.view,
-            position.view,
-            lightpos.view,
-            depth.view,
-            direct.view,
-        ];
+        let views: Vec<vk::ImageView> = images.iter().map(|i| i.view).collect();
         let framebuffer = objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?);
-        Ok(DeferredTargets {
-            normal,
-            albedo,
-            position,
-            lightpos,
-            depth,
-            direct,
+        Ok(DeferredPass {
             render_pass,
             framebuffer,
+            extent,
             _objects: objects,
         })
     }
 
     pub fn extent(&self) -> vk::Extent2D {
-        self.normal.extent
+        self.extent
     }
 
     /// Begin the deferred render pass (subpass 0 = G-buffer).
@@ -211,7 +170,7 @@ pub struct GBuffer {
 impl GBuffer {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
+        deferred: &DeferredPass,
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
@@ -228,7 +187,7 @@ impl GBuffer {
             fragment: Some(shaders[1]),
             vertex_layout: VertexLayout::Full,
             layout,
-            render_pass: targets.render_pass,
+            render_pass: deferred.render_pass,
             subpass: 0,
             color_attachments: 4,
             depth_test: true,
@@ -244,7 +203,7 @@ impl GBuffer {
         })
     }
 
-    /// Record subpass 0 (the render pass must have been begun with `DeferredTargets::begin`).
+    /// Record subpass 0 (the render pass must have been begun with `DeferredPass::begin`).
     /// Only the draws that `visible` marks (frustum culling) are recorded.
     pub fn record(
         &self,
@@ -265,6 +224,34 @@ impl GBuffer {
             cmd.bind_sets(vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[d.set]);
             cmd.push_constants(self.layout, bytemuck::bytes_of(&d.albedo));
             cmd.draw_indexed(d.index_count, d.first_index);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn attachment_indices_follow_the_declarations() {
+        // DeferredPass binds its attachments in the order of the declared writes.
+        let order: Vec<Res> = DECL
+            .writes
+            .iter()
+            .chain(super::super::direct_light::DECL.writes)
+            .copied()
+            .collect();
+        let expected = [
+            (ATT_NORMAL, Res::Normal),
+            (ATT_ALBEDO, Res::Albedo),
+            (ATT_POSITION, Res::Position),
+            (ATT_LIGHTPOS, Res::Lightpos),
+            (ATT_DEPTH, Res::Depth),
+            (ATT_DIRECT, Res::Direct),
+        ];
+        assert_eq!(order.len(), expected.len());
+        for (att, res) in expected {
+            assert_eq!(order[att as usize], res, "attachment {att}");
         }
     }
 }

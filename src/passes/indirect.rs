@@ -10,7 +10,6 @@
 //! `indirect_interpolate.comp`, `indirect_args.comp`, `indirect_fallback.comp`,
 //! `indirect_exact.comp`.
 
-use super::gbuffer::DeferredTargets;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{
@@ -19,6 +18,7 @@ use crate::gpu::{
 use crate::gpu::{ImageDesc, Objects, Tracked};
 use crate::gpu::{VkError, VkResult};
 use crate::renderer::frame_plan::Barrier;
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -459,7 +459,7 @@ fn general_image(ctx: &Context, name: &'static str, w: u32, h: u32) -> VkResult<
 impl Indirect {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
+        targets: &Targets,
         rsm: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
         settings: &IndirectSettings,
@@ -586,16 +586,8 @@ impl Indirect {
         for (k, &set) in sets.iter().enumerate() {
             let gathers = k != 3;
             let w = PassSet::new(decls[k])
-                .read(
-                    shared::BINDING_IND_GPOS,
-                    Res::Position,
-                    sampled(&targets.position),
-                )
-                .read(
-                    shared::BINDING_IND_GNORMAL,
-                    Res::Normal,
-                    sampled(&targets.normal),
-                );
+                .read_target(shared::BINDING_IND_GPOS, Res::Position, targets, sampled)
+                .read_target(shared::BINDING_IND_GNORMAL, Res::Normal, targets, sampled);
             let rsm_reads = [
                 (
                     shared::BINDING_IND_RSM_POS,

@@ -25,6 +25,7 @@ pub mod ssao;
 pub mod temporal;
 
 pub use crate::renderer::frame_plan::{PassDecl, PassId, Res, Stage};
+use crate::renderer::targets::Targets;
 
 /// A pass's descriptor set, written from what each binding is: a frame resource the
 /// passes read or write (`read` / `write`, by its `Res`), data private to the pass
@@ -101,6 +102,45 @@ impl<'a> PassSet<'a> {
         let mut s = self.write(binding, res, bind);
         s.require(binding, res, false);
         s
+    }
+
+    /// A frame target the passes read, bound from the frame's `Targets` (an error naming
+    /// it when these settings allocate no such target).
+    pub fn read_target(
+        self,
+        binding: u32,
+        res: Res,
+        targets: &'a Targets,
+        bind: impl FnOnce(&'a crate::gpu::Image) -> crate::gpu::Bind<'a>,
+    ) -> Self {
+        match targets.get(res) {
+            Ok(image) => self.read(binding, res, bind(image)),
+            Err(e) => self.fail(e.to_string()),
+        }
+    }
+
+    /// A frame target the passes read when these settings allocate it, or a stand-in
+    /// that no pass writes (a 1×1 dummy) when they do not.
+    pub fn read_target_or(
+        self,
+        binding: u32,
+        res: Res,
+        targets: &'a Targets,
+        bind: impl FnOnce(&'a crate::gpu::Image) -> crate::gpu::Bind<'a>,
+        stand_in: crate::gpu::Bind<'a>,
+    ) -> Self {
+        self.read_or(
+            binding,
+            targets.image(res).map(|i| (res, bind(i))),
+            stand_in,
+        )
+    }
+
+    fn fail(mut self, e: String) -> Self {
+        if self.error.is_none() {
+            self.error = Some(format!("{}: {e}", self.names()));
+        }
+        self
     }
 
     /// A frame resource the passes read when these settings allocate it (`Some`), or a

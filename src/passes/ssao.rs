@@ -2,12 +2,12 @@
 //! `ssao_blur.comp` (the shader headers explain the estimator and why its expectation
 //! equals the linear-falloff AO that `bounce reference ao` ray-traces).
 
-use super::gbuffer::DeferredTargets;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{
     Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc, Objects,
 };
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -172,9 +172,8 @@ pub fn noise() -> Vec<[f32; 2]> {
         .collect()
 }
 
+/// SSAO and its blur, writing the frame's `ao_raw` and `ao` targets.
 pub struct Ssao {
-    pub ao_raw: Image,
-    pub ao: Image,
     /// The separable blur's intermediate (after the row pass; 1×1 when unused).
     _ao_tmp: Image,
     /// Half resolution: the blurred half-resolution AO (1×1 when unused).
@@ -210,26 +209,14 @@ struct BlurStage {
 impl Ssao {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
+        targets: &Targets,
         frame_layout: vk::DescriptorSetLayout,
         settings: &SsaoSettings,
         radius: f32,
     ) -> VkResult<Self> {
         let extent = targets.extent();
-        let ao_image = |name| {
-            ctx.create_image(&ImageDesc {
-                name,
-                width: extent.width,
-                height: extent.height,
-                format: vk::Format::R32_SFLOAT,
-                usage: vk::ImageUsageFlags::STORAGE
-                    | vk::ImageUsageFlags::SAMPLED
-                    | vk::ImageUsageFlags::TRANSFER_DST,
-            })
-        };
+        let (ao_raw, ao) = (targets.get(Res::AoRaw)?, targets.get(Res::Ao)?);
         let ((), mut built) = ctx.build(|b| {
-            let raw = b.image(ao_image("ao raw")?);
-            let blurred = b.image(ao_image("ao")?);
             // The blur's grid: full or half resolution. The separable blur's intermediate
             // and the half-resolution result are 1×1 stand-ins when unused (so every
             // descriptor set stays complete).
@@ -256,16 +243,9 @@ impl Ssao {
             } else {
                 image("ao half (unused)", (1, 1))?
             });
-            // The AO images live in GENERAL (storage writes, sampled reads); start at AO = 1.
-            ctx.init_general_images(
-                &[
-                    &b.images[raw],
-                    &b.images[blurred],
-                    &b.images[tmp],
-                    &b.images[half],
-                ],
-                [1.0; 4],
-            )?;
+            // The AO images live in GENERAL (storage writes, sampled reads); start at AO = 1
+            // (the frame's targets start so too: `renderer::targets`).
+            ctx.init_general_images(&[&b.images[tmp], &b.images[half]], [1.0; 4])?;
             let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
             b.image(ctx.create_image_with_data(
                 &ImageDesc {
@@ -286,7 +266,7 @@ impl Ssao {
             )?);
             Ok(())
         })?;
-        let [ao_raw, ao, ao_tmp, ao_half, noise] = built.take_images();
+        let [ao_tmp, ao_half, noise] = built.take_images();
         let [kernel] = built.take_buffers();
         let mut objects = ctx.objects();
         let nearest = objects.keep(ctx.create_sampler(false, false, false)?);
@@ -305,11 +285,11 @@ impl Ssao {
         type Target<'a> = (&'a Image, Option<Res>);
         type Dispatch<'a> = (Target<'a>, Target<'a>, usize, [i32; 2], (u32, u32));
         let (raw_t, tmp_t, half_t) = (
-            (&ao_raw, Some(Res::AoRaw)),
+            (ao_raw, Some(Res::AoRaw)),
             (&ao_tmp, None),
             (&ao_half, None),
         );
-        let ao_t = (&ao, Some(Res::Ao));
+        let ao_t = (ao, Some(Res::Ao));
         let blurred = if sc > 1 { half_t } else { ao_t };
         let mut plan: Vec<Dispatch> = if separable {
             vec![
@@ -322,22 +302,15 @@ impl Ssao {
         if sc > 1 {
             plan.push((half_t, ao_t, 2, [0, 0], full_groups));
         }
+        let sampled = |image| Bind::Sampled(image, nearest);
         let pool = objects.keep(ctx.create_descriptor_pool(1 + plan.len() as u32)?);
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
         PassSet::new(&[&DECL])
-            .read(
-                shared::BINDING_SSAO_DEPTH,
-                Res::Depth,
-                Bind::Sampled(&targets.depth, nearest),
-            )
-            .read(
-                shared::BINDING_SSAO_NORMAL,
-                Res::Normal,
-                Bind::Sampled(&targets.normal, nearest),
-            )
+            .read_target(shared::BINDING_SSAO_DEPTH, Res::Depth, targets, sampled)
+            .read_target(shared::BINDING_SSAO_NORMAL, Res::Normal, targets, sampled)
             .private(shared::BINDING_SSAO_NOISE, Bind::Sampled(&noise, repeat))
             .private(shared::BINDING_SSAO_KERNEL, Bind::Uniform(&kernel))
-            .write(shared::BINDING_SSAO_OUT, Res::AoRaw, Bind::Storage(&ao_raw))
+            .write(shared::BINDING_SSAO_OUT, Res::AoRaw, Bind::Storage(ao_raw))
             .commit(ctx, ssao_layout, ssao_set)?;
         let mut stages = Vec::new();
         for &(input, output, pipeline, step, groups) in &plan {
@@ -350,16 +323,8 @@ impl Ssao {
                 io: (input.0.image, output.0.image),
             });
             let w = PassSet::new(&[&BLUR_DECL])
-                .read(
-                    shared::BINDING_BLUR_DEPTH,
-                    Res::Depth,
-                    Bind::Sampled(&targets.depth, nearest),
-                )
-                .read(
-                    shared::BINDING_BLUR_NORMAL,
-                    Res::Normal,
-                    Bind::Sampled(&targets.normal, nearest),
-                );
+                .read_target(shared::BINDING_BLUR_DEPTH, Res::Depth, targets, sampled)
+                .read_target(shared::BINDING_BLUR_NORMAL, Res::Normal, targets, sampled);
             let bin = Bind::SampledGeneral(input.0, nearest);
             let w = match input.1 {
                 Some(r) => w.read(shared::BINDING_BLUR_IN, r, bin),
@@ -394,8 +359,6 @@ impl Ssao {
         let blur_pipe = compute("ssao_blur", blur_shaders[0], blur_pl)?;
         let up_pipe = compute("ssao_upsample", blur_shaders[1], blur_pl)?;
         Ok(Ssao {
-            ao_raw,
-            ao,
             _ao_tmp: ao_tmp,
             _ao_half: ao_half,
             _noise: noise,

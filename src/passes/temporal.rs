@@ -11,7 +11,7 @@
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, Objects};
-use crate::passes::gbuffer::DeferredTargets;
+use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
 
@@ -62,7 +62,7 @@ pub fn validate(frames: u32, rotate: bool) -> Result<(), String> {
 impl Temporal {
     pub fn new(
         ctx: &Context,
-        targets: &DeferredTargets,
+        targets: &Targets,
         indirect: &Image,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Temporal> {
@@ -99,6 +99,7 @@ impl Temporal {
         let history: [Image; 6] = built.take_images();
         let mut o = ctx.objects();
         let sampler = o.keep(ctx.create_sampler(false, false, false)?);
+        let sampled = |image| Bind::Sampled(image, sampler);
         let shader = [&shaders::INDIRECT_TEMPORAL_COMP];
         let set_layout = o.keep(ctx.create_set_layout_for(&shader, 1)?);
         let pool = o.keep(ctx.create_descriptor_pool(2)?);
@@ -116,16 +117,8 @@ impl Temporal {
                     Res::Indirect,
                     Storage(indirect),
                 )
-                .read(
-                    shared::BINDING_TMP_GPOS,
-                    Res::Position,
-                    Bind::Sampled(&targets.position, sampler),
-                )
-                .read(
-                    shared::BINDING_TMP_GNORMAL,
-                    Res::Normal,
-                    Bind::Sampled(&targets.normal, sampler),
-                )
+                .read_target(shared::BINDING_TMP_GPOS, Res::Position, targets, sampled)
+                .read_target(shared::BINDING_TMP_GNORMAL, Res::Normal, targets, sampled)
                 .read(shared::BINDING_TMP_HIST_IN, hist, Storage(&h[r]))
                 .read(shared::BINDING_TMP_HPOS_IN, hist, Storage(&h[r + 1]))
                 .read(shared::BINDING_TMP_HNRM_IN, hist, Storage(&h[r + 2]))

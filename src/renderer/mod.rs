@@ -10,6 +10,7 @@ mod light;
 pub mod memory_estimate;
 mod plan;
 mod settings;
+pub mod targets;
 mod uniforms;
 
 pub use light::*;
@@ -23,7 +24,7 @@ use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::flux_sampling::FluxSampling;
-use crate::passes::gbuffer::{DeferredTargets, GBuffer};
+use crate::passes::gbuffer::{DeferredPass, GBuffer};
 use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
 use crate::passes::rsm::Rsm;
 use crate::passes::ssao::{Ssao, SsaoSettings};
@@ -108,7 +109,8 @@ pub struct Renderer {
 /// or writes them (a resize rebuilds these only; the scene upload, the shadow map / RSM
 /// and its cached content, the frame slots and the memoized compute pipelines stay).
 struct Screen {
-    targets: DeferredTargets,
+    targets: targets::Targets,
+    deferred: DeferredPass,
     gbuffer: GBuffer,
     direct: DirectLight,
     /// None when AO is off (no AO targets are allocated).
@@ -132,13 +134,11 @@ impl Screen {
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Screen> {
-        let extent = vk::Extent2D {
-            width: settings.width,
-            height: settings.height,
-        };
         let with_indirect = settings.indirect.enabled || !settings.prune;
-        let targets = DeferredTargets::new(ctx, extent, settings.albedo)?;
+        // The screen targets the settings' passes write; then the passes, which bind them.
+        let targets = targets::Targets::new(ctx, settings)?;
         let t = &targets;
+        let deferred = DeferredPass::new(ctx, t)?;
         let (mut indirect, mut temporal, mut flux) = (None, None, None);
         if with_indirect {
             let ind = Indirect::new(ctx, t, shadow, frame_layout, &settings.indirect)?;
@@ -155,26 +155,21 @@ impl Screen {
             }
             indirect = Some(ind);
         }
-        let gbuffer = GBuffer::new(ctx, t, frame_layout, material_layout)?;
-        let direct = DirectLight::new(ctx, t, shadow, frame_layout)?;
-        let ssao = if settings.ao_used() || !settings.prune {
+        let gbuffer = GBuffer::new(ctx, &deferred, frame_layout, material_layout)?;
+        let direct = DirectLight::new(ctx, t, &deferred, shadow, frame_layout)?;
+        // SSAO exists when its targets do (the passes these settings run write them).
+        let ssao = if t.image(Res::Ao).is_some() {
             let radius = ssao_radius(scene, settings);
             Some(Ssao::new(ctx, t, frame_layout, &settings.ssao, radius)?)
         } else {
             None
         };
-        let composite = Composite::new(
-            ctx,
-            t,
-            ssao.as_ref(),
-            shadow,
-            indirect.as_ref(),
-            frame_layout,
-        )?;
-        let readback_hdr = ctx.create_readback_buffer(&composite.hdr, 16)?;
-        let readback_ldr = ctx.create_readback_buffer(&composite.ldr, 4)?;
+        let composite = Composite::new(ctx, t, shadow, indirect.as_ref(), frame_layout)?;
+        let readback_hdr = ctx.create_readback_buffer(t.get(Res::FinalHdr)?, 16)?;
+        let readback_ldr = ctx.create_readback_buffer(t.get(Res::FinalLdr)?, 4)?;
         Ok(Screen {
             targets,
+            deferred,
             gbuffer,
             direct,
             ssao,
@@ -379,104 +374,54 @@ impl Renderer {
         Ok(())
     }
 
-    /// Every intermediate buffer, with its layout after the frame (for BOUNCE_CHECK_FINITE).
+    /// Every intermediate buffer that exists, with its name in the check's error and its
+    /// layout after the frame (for BOUNCE_CHECK_FINITE; the check's declaration reads them).
     fn checked_buffers(&self) -> Vec<Checked<'_>> {
         let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
         let general = vk::ImageLayout::GENERAL;
-        let t = &self.screen.targets;
-        let mut v = vec![
-            Checked {
-                name: "gbuffer normal",
-                res: Res::Normal,
-                image: &t.normal,
-                layout: ro,
-            },
-            Checked {
-                name: "gbuffer albedo",
-                res: Res::Albedo,
-                image: &t.albedo,
-                layout: ro,
-            },
-            Checked {
-                name: "gbuffer position",
-                res: Res::Position,
-                image: &t.position,
-                layout: ro,
-            },
-            Checked {
-                name: "gbuffer light-space position",
-                res: Res::Lightpos,
-                image: &t.lightpos,
-                layout: ro,
-            },
-            Checked {
-                name: "gbuffer depth",
-                res: Res::Depth,
-                image: &t.depth,
-                layout: ro,
-            },
-            Checked {
-                name: "direct light",
-                res: Res::Direct,
-                image: &t.direct,
-                layout: ro,
-            },
-            Checked {
-                name: "shadow depth",
-                res: Res::ShadowDepth,
-                image: &self.shadow.depth,
-                layout: ro,
-            },
+        let t = |res| (res, self.screen.targets.image(res));
+        let rsm = self.shadow.targets.as_ref();
+        let ind = self.screen.indirect.as_ref();
+        let shadow = (Res::ShadowDepth, Some(&self.shadow.depth));
+        let table = [
+            ("gbuffer normal", t(Res::Normal), ro),
+            ("gbuffer albedo", t(Res::Albedo), ro),
+            ("gbuffer position", t(Res::Position), ro),
+            ("gbuffer light-space position", t(Res::Lightpos), ro),
+            ("gbuffer depth", t(Res::Depth), ro),
+            ("direct light", t(Res::Direct), ro),
+            ("shadow depth", shadow, ro),
+            ("ao raw", t(Res::AoRaw), general),
+            ("ao", t(Res::Ao), general),
+            (
+                "rsm position",
+                (Res::RsmPosition, rsm.map(|r| &r.position)),
+                ro,
+            ),
+            ("rsm normal", (Res::RsmNormal, rsm.map(|r| &r.normal)), ro),
+            ("rsm flux", (Res::RsmFlux, rsm.map(|r| &r.flux)), ro),
+            (
+                "indirect lowres",
+                (Res::IndirectLowres, ind.map(|i| &i.lowres)),
+                general,
+            ),
+            (
+                "indirect",
+                (Res::Indirect, ind.map(|i| &i.indirect)),
+                general,
+            ),
         ];
-        if let Some(ssao) = &self.screen.ssao {
-            v.push(Checked {
-                name: "ao raw",
-                res: Res::AoRaw,
-                image: &ssao.ao_raw,
-                layout: general,
-            });
-            v.push(Checked {
-                name: "ao",
-                res: Res::Ao,
-                image: &ssao.ao,
-                layout: general,
-            });
-        }
-        if let Some(r) = &self.shadow.targets {
-            v.push(Checked {
-                name: "rsm position",
-                res: Res::RsmPosition,
-                image: &r.position,
-                layout: ro,
-            });
-            v.push(Checked {
-                name: "rsm normal",
-                res: Res::RsmNormal,
-                image: &r.normal,
-                layout: ro,
-            });
-            v.push(Checked {
-                name: "rsm flux",
-                res: Res::RsmFlux,
-                image: &r.flux,
-                layout: ro,
-            });
-        }
-        if let Some(i) = &self.screen.indirect {
-            v.push(Checked {
-                name: "indirect lowres",
-                res: Res::IndirectLowres,
-                image: &i.lowres,
-                layout: general,
-            });
-            v.push(Checked {
-                name: "indirect",
-                res: Res::Indirect,
-                image: &i.indirect,
-                layout: general,
-            });
-        }
-        v
+        table
+            .into_iter()
+            .filter_map(|(name, (res, image), layout)| {
+                Some(Checked {
+                    name,
+                    res,
+                    image: image?,
+                    layout,
+                })
+            })
+            .collect()
     }
 
     /// Update camera/light uniforms for a changed scene (same geometry, same light kind:
@@ -710,6 +655,7 @@ impl Renderer {
             screen:
                 Screen {
                     targets,
+                    deferred,
                     gbuffer,
                     direct,
                     ssao,
@@ -799,7 +745,7 @@ impl Renderer {
                     if run {
                         timer.begin(cmd, name);
                     }
-                    targets.begin(cmd);
+                    deferred.begin(cmd);
                     if run {
                         gbuffer.record(cmd, scene, frame_set, &camera);
                         timer.end(cmd);
@@ -885,8 +831,12 @@ impl Renderer {
             let mut chain = Chain::new(cmd);
             let (hdr, ldr): (&Buffer, &Buffer) = (readback_hdr, readback_ldr);
             chain.touch(&[(hdr, Access::TransferWrite), (ldr, Access::TransferWrite)]);
-            cmd.copy_image_to_buffer(&composite.hdr, readback_hdr);
-            cmd.copy_image_to_buffer(&composite.ldr, readback_ldr);
+            // Allocated whenever the renderer exists (the composite writes them).
+            if let (Some(h), Some(l)) = (targets.image(Res::FinalHdr), targets.image(Res::FinalLdr))
+            {
+                cmd.copy_image_to_buffer(h, readback_hdr);
+                cmd.copy_image_to_buffer(l, readback_ldr);
+            }
             chain.touch(&[(hdr, Access::HostRead), (ldr, Access::HostRead)]);
         }
         self.last_plan = plan;
@@ -908,7 +858,10 @@ impl Renderer {
 
     /// The tone-mapped sRGB image of the last frame (R8G8B8A8_SRGB, TRANSFER_SRC_OPTIMAL).
     pub fn display_image(&self) -> &crate::gpu::Image {
-        &self.screen.composite.ldr
+        self.screen
+            .targets
+            .image(Res::FinalLdr)
+            .expect("the composite's output is always allocated")
     }
 
     /// Fallback statistics of the last frame (zero without indirect light).

@@ -36,6 +36,17 @@ pub fn view_reads(s: &Settings) -> Vec<Res> {
 /// skipped by the settings are not allocated either. The renderer adds, per frame, the
 /// light's cache and empty-frustum decisions (`Renderer::last_plan`).
 pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
+    planned(s, true)
+}
+
+/// The passes these settings run whatever the view shows (the frame plan without the
+/// view's pruning): what the renderer allocates (`Targets`), since the view may change
+/// between frames.
+pub fn allocation_plan(s: &Settings) -> Vec<PlannedPass> {
+    planned(s, false)
+}
+
+fn planned(s: &Settings, prune_view: bool) -> Vec<PlannedPass> {
     let pass = |decl, off: Option<&'static str>| PlannedPass {
         decl,
         status: match off.filter(|_| s.prune) {
@@ -82,7 +93,7 @@ pub fn frame_plan(s: &Settings) -> Vec<PlannedPass> {
     if s.indirect.accumulate > 0 {
         v.push(pass(passes::temporal::DECL, ind_off));
     }
-    if s.prune {
+    if s.prune && prune_view {
         prune(&mut v, &view_reads(s), "the view does not show its outputs");
     }
     v.push(pass(passes::composite::DECL, None));
