@@ -48,10 +48,9 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
     assert_eq!(non_finite(&img), 0, "non-finite irradiance");
     let exact = r.exact_indirect(&ctx, 32, |_, _| {}).unwrap();
     let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    let e = bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
+    bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
         .unwrap()
-        .rel_rmse;
-    e
+        .rel_rmse
 }
 
 /// (disc, flux) → error for each pair, printed.

@@ -5,7 +5,6 @@
 mod common;
 
 use bounce::app::render;
-use bounce::eval::reference::groundtruth::{self, GtParams, PixelFilter};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
 use common::*;
@@ -26,17 +25,7 @@ fn direct_error(scene: &Scene, size: u32) -> (f64, usize) {
         .expect("render")
         .images
         .hdr;
-    let gt = groundtruth::render(
-        scene,
-        size,
-        size,
-        &GtParams {
-            spp: 2,
-            seed: 1,
-            filter: PixelFilter::Center,
-        },
-        false,
-    );
+    let gt = ground_truth(scene, size);
     lit_interior_direct_error(&gpu, &gt, size)
 }
 

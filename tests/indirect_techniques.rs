@@ -53,10 +53,9 @@ fn ground_truth() -> &'static GroundTruth {
 
 fn frame(s: &Settings) -> FrameImages {
     let ctx = gpu();
-    let img = render(&ctx, &Scene::default_scene(), s, 1)
+    render(&ctx, &Scene::default_scene(), s, 1)
         .expect("render")
-        .images;
-    img
+        .images
 }
 
 /// Relative RMSE of the indirect irradiance against the ground truth's, and the ratio of

@@ -300,15 +300,7 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
 /// its own submesh and material.
 fn add_box(scene: &mut Scene, center: Vec3, half: f32, albedo: Vec3) {
     let first = scene.indices.len() as u32;
-    let faces = [
-        (Vec3::X, Vec3::NEG_Z, Vec3::Y),
-        (Vec3::NEG_X, Vec3::Z, Vec3::Y),
-        (Vec3::Y, Vec3::X, Vec3::NEG_Z),
-        (Vec3::NEG_Y, Vec3::X, Vec3::Z),
-        (Vec3::Z, Vec3::X, Vec3::Y),
-        (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
-    ];
-    for (n, u, v) in faces {
+    for (n, u, v) in bounce::scene::default::BOX_FACES {
         let base = scene.vertices.len() as u32;
         for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
             scene.vertices.push(Vertex {

@@ -6,7 +6,7 @@
 mod common;
 
 use bounce::app::render;
-use bounce::eval::reference::groundtruth::{self, GtParams, PixelFilter};
+use bounce::eval::reference::groundtruth;
 use bounce::renderer::{FrameImages, Renderer, Settings, View, WideSpot};
 use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
 use common::*;
@@ -33,22 +33,7 @@ fn settings(size: u32, wide_spot: WideSpot, view: View) -> Settings {
 
 fn render_one(scene: &Scene, s: &Settings) -> FrameImages {
     let ctx = gpu();
-    let img = render(&ctx, scene, s, 1).expect("render").images;
-    img
-}
-
-fn ground_truth(scene: &Scene, size: u32) -> groundtruth::GroundTruth {
-    groundtruth::render(
-        scene,
-        size,
-        size,
-        &GtParams {
-            spp: 2,
-            seed: 1,
-            filter: PixelFilter::Center,
-        },
-        false,
-    )
+    render(&ctx, scene, s, 1).expect("render").images
 }
 
 /// Relative RMSE of the GPU direct light against the ground truth's on interior pixels

@@ -82,6 +82,17 @@ struct Builder {
     materials: Vec<Material>,
 }
 
+/// The six faces of a box as (outward normal, u, v) with u × v = normal; u, v span the
+/// face (CCW from outside).
+pub const BOX_FACES: [(Vec3, Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Z, Vec3::Y),
+    (Vec3::NEG_X, Vec3::Z, Vec3::Y),
+    (Vec3::Y, Vec3::X, Vec3::NEG_Z),
+    (Vec3::NEG_Y, Vec3::X, Vec3::Z),
+    (Vec3::Z, Vec3::X, Vec3::Y),
+    (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
+];
+
 impl Builder {
     /// Adds a parallelogram `origin + s*u + t*v` (s, t in [0, 1]) split into `n`×`n` quads
     /// to the submesh being built. `u × v` must point along `normal`, which makes the
@@ -145,16 +156,7 @@ impl Builder {
         let (fi, fv) = (self.indices.len(), self.vertices.len());
         let rot = Mat3::from_rotation_y(yaw_deg.to_radians());
         let h = size * 0.5;
-        // (outward normal, u, v) in box space with u × v = normal; u, v span the face.
-        let faces = [
-            (Vec3::X, Vec3::NEG_Z, Vec3::Y),
-            (Vec3::NEG_X, Vec3::Z, Vec3::Y),
-            (Vec3::Y, Vec3::X, Vec3::NEG_Z),
-            (Vec3::NEG_Y, Vec3::X, Vec3::Z),
-            (Vec3::Z, Vec3::X, Vec3::Y),
-            (Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y),
-        ];
-        for (n, u, v) in faces {
+        for (n, u, v) in BOX_FACES {
             let (n_l, u_l, v_l) = (n * h, u * h, v * h);
             let origin = center + rot * (n_l - u_l - v_l);
             self.grid(origin, rot * (2.0 * u_l), rot * (2.0 * v_l), rot * n, 1);

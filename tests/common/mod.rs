@@ -102,6 +102,22 @@ impl Drop for Gpu {
     }
 }
 
+/// The ground truth the direct-light comparisons use: 2 paths per pixel through each
+/// pixel's centre (no pixel filter, so that edges match the rasterizer's coverage), seed 1.
+pub fn ground_truth(scene: &Scene, size: u32) -> bounce::eval::reference::groundtruth::GroundTruth {
+    bounce::eval::reference::groundtruth::render(
+        scene,
+        size,
+        size,
+        &bounce::eval::reference::groundtruth::GtParams {
+            spp: 2,
+            seed: 1,
+            filter: bounce::eval::reference::groundtruth::PixelFilter::Center,
+        },
+        false,
+    )
+}
+
 /// `BOUNCE_REQUIRE_ASSETS=1` (set by `.ci/run`) turns every skip for a missing asset or
 /// a missing X server into a failure.
 pub fn assets_required() -> bool {
