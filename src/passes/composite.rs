@@ -3,7 +3,6 @@
 //! Also writes the buffer views of `bounce render --view`.
 
 use super::gbuffer::RADIANCE_FORMAT;
-use super::indirect::Indirect;
 use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res, Stage};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
@@ -77,7 +76,6 @@ impl Composite {
         ctx: &Context,
         targets: &Targets,
         rsm: &Rsm,
-        indirect: Option<&Indirect>,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let extent = targets.extent();
@@ -127,13 +125,6 @@ impl Composite {
         let none = sampled(&dummy);
         let none_array = sampled(&dummy_array);
         let t = targets;
-        let (ind, low) = match indirect {
-            Some(i) => (
-                Some((Res::Indirect, general(&i.indirect))),
-                Some((Res::IndirectLowres, general(&i.lowres))),
-            ),
-            None => (None, None),
-        };
         let rsm_t = rsm.targets.as_ref();
         let rsm_image =
             |r, f: fn(&super::rsm::RsmTargets) -> &Image| rsm_t.map(|t| (r, sampled(f(t))));
@@ -155,8 +146,20 @@ impl Composite {
                 t,
                 sampled,
             )
-            .read_or(shared::BINDING_COMPOSITE_INDIRECT, ind, none)
-            .read_or(shared::BINDING_COMPOSITE_LOWRES, low, none)
+            .read_target_or(
+                shared::BINDING_COMPOSITE_INDIRECT,
+                Res::Indirect,
+                t,
+                general,
+                none,
+            )
+            .read_target_or(
+                shared::BINDING_COMPOSITE_LOWRES,
+                Res::IndirectLowres,
+                t,
+                general,
+                none,
+            )
             .read_or(
                 shared::BINDING_COMPOSITE_RSM_POS,
                 rsm_image(Res::RsmPosition, |t| &t.position),

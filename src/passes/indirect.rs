@@ -260,6 +260,16 @@ impl Default for IndirectSettings {
 }
 
 impl IndirectSettings {
+    /// The low-resolution grid's step in pixels (1 without the interpolation: the gather
+    /// runs at every pixel).
+    pub fn lowres_scale(&self) -> u32 {
+        if self.interpolation {
+            self.scale
+        } else {
+            1
+        }
+    }
+
     /// The thesis' gather, interpolation and fallback: every technique beyond it off.
     pub fn without_techniques(self) -> IndirectSettings {
         IndirectSettings {
@@ -398,10 +408,14 @@ pub struct Indirect {
     rsm_size: u32,
     /// RSM layers: 1 (spot light) or 6 cube faces (point light).
     rsm_layers: u32,
-    pub lowres: Image,
-    /// The gather's output before the denoise (`--denoise`; else a 1×1 stand-in).
-    _lowres_raw: Image,
-    pub indirect: Image,
+    /// The frame's `indirect` target (tracked by the fallback's chain) and the extents of
+    /// it and `indirect_lowres` (the images are the frame's: `renderer::targets`).
+    indirect: vk::Image,
+    full: vk::Extent2D,
+    low: vk::Extent2D,
+    /// A 1×1 stand-in for `indirect_lowres` / `indirect_lowres_raw` when the passes
+    /// writing them do not run.
+    _stand_in: Option<Image>,
     _pattern: Buffer,
     list: Buffer,
     counters: Buffer,
@@ -471,19 +485,19 @@ impl Indirect {
             ));
         };
         let extent = targets.extent();
-        let scale = if settings.interpolation {
-            settings.scale
-        } else {
-            1
-        };
-        let (lw, lh) = (extent.width.div_ceil(scale), extent.height.div_ceil(scale));
+        let indirect = targets.get(Res::Indirect)?;
+        // The low-res samples exist with the interpolation, the raw ones with the denoise
+        // too; the sets' bindings of a missing one get a 1×1 stand-in no running pass uses.
+        let (low_target, raw_target) = (
+            targets.image(Res::IndirectLowres),
+            targets.image(Res::IndirectLowresRaw),
+        );
+        let missing = low_target.is_none() || raw_target.is_none();
         let (pixels, mut built) = ctx.build(|b| {
-            let lo = b.image(general_image(ctx, "indirect lowres", lw, lh)?);
-            let full = b.image(general_image(ctx, "indirect", extent.width, extent.height)?);
-            let denoised = settings.denoise && settings.interpolation;
-            let (rw, rh) = if denoised { (lw, lh) } else { (1, 1) };
-            let raw = b.image(general_image(ctx, "indirect lowres raw", rw, rh)?);
-            ctx.init_general_images(&[&b.images[lo], &b.images[full], &b.images[raw]], [0.0; 4])?;
+            if missing {
+                let unused = b.image(general_image(ctx, "indirect lowres (unused)", 1, 1)?);
+                ctx.init_general_images(&[&b.images[unused]], [0.0; 4])?;
+            }
             let pat = pattern(settings, rsm.size());
             b.buffer(ctx.create_buffer_with_data(
                 "rsm pattern",
@@ -541,7 +555,13 @@ impl Indirect {
             )?);
             Ok(pixels)
         })?;
-        let [lowres, indirect, lowres_raw] = built.take_images();
+        let stand_in = missing.then(|| built.images.remove(0));
+        let (Some(lowres), Some(lowres_raw)) = (
+            low_target.or(stand_in.as_ref()),
+            raw_target.or(stand_in.as_ref()),
+        ) else {
+            return Err(VkError::Interface("indirect: no low-res stand-in".into()));
+        };
         let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
         let mut objects = ctx.objects();
         let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
@@ -623,37 +643,37 @@ impl Indirect {
                     .write(
                         shared::BINDING_IND_OUT,
                         Res::IndirectLowres,
-                        Bind::Storage(&lowres),
+                        Bind::Storage(lowres),
                     )
-                    .unused(shared::BINDING_IND_LOWRES, general(&indirect)),
+                    .unused(shared::BINDING_IND_LOWRES, general(indirect)),
                 1 => w
                     .write(
                         shared::BINDING_IND_OUT,
                         Res::Indirect,
-                        Bind::Storage(&indirect),
+                        Bind::Storage(indirect),
                     )
                     .read(
                         shared::BINDING_IND_LOWRES,
                         Res::IndirectLowres,
-                        general(&lowres),
+                        general(lowres),
                     ),
                 2 => w
                     .write(
                         shared::BINDING_IND_OUT,
                         Res::IndirectLowresRaw,
-                        Bind::Storage(&lowres_raw),
+                        Bind::Storage(lowres_raw),
                     )
-                    .unused(shared::BINDING_IND_LOWRES, general(&indirect)),
+                    .unused(shared::BINDING_IND_LOWRES, general(indirect)),
                 _ => w
                     .write(
                         shared::BINDING_IND_OUT,
                         Res::IndirectLowres,
-                        Bind::Storage(&lowres),
+                        Bind::Storage(lowres),
                     )
                     .read(
                         shared::BINDING_IND_LOWRES,
                         Res::IndirectLowresRaw,
-                        general(&lowres_raw),
+                        general(lowres_raw),
                     ),
             };
             // The fallback's list, counters, hierarchy and dispatch arguments: written by
@@ -704,9 +724,10 @@ impl Indirect {
             settings: settings.clone(),
             rsm_size: rsm.size(),
             rsm_layers: rsm.layers(),
-            lowres,
-            _lowres_raw: lowres_raw,
-            indirect,
+            indirect: indirect.image,
+            full: indirect.extent,
+            low: lowres.extent,
+            _stand_in: stand_in,
             _pattern: pattern,
             list,
             counters,
@@ -763,7 +784,7 @@ impl Indirect {
 
     /// `--no-interpolation`: the gather at every pixel, into `indirect`.
     pub fn record_full_gather(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
-        let ext = self.indirect.extent;
+        let ext = self.full;
         self.bind(cmd, frame_set, 1, self.gather);
         cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
     }
@@ -782,14 +803,14 @@ impl Indirect {
             if self.denoises() { 2 } else { 0 },
             self.gather,
         );
-        let le = self.lowres.extent;
+        let le = self.low;
         cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
     }
 
     /// The joint bilateral filter of the low-res samples: `lowres_raw` into `lowres`.
     pub fn record_denoise(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         self.bind(cmd, frame_set, 3, self.denoise);
-        let le = self.lowres.extent;
+        let le = self.low;
         cmd.dispatch(le.width.div_ceil(8), le.height.div_ceil(8), 1);
     }
 
@@ -818,7 +839,7 @@ impl Indirect {
             (&self.counters, Access::ComputeReadWrite),
             (&self.hier, Access::ComputeReadWrite),
         ]);
-        let ext = self.indirect.extent;
+        let ext = self.full;
         self.bind(cmd, frame_set, 1, self.interpolate);
         cmd.push_constants(self.layout, bytemuck::bytes_of(&self.fallback_mode()));
         cmd.dispatch(ext.width.div_ceil(8), ext.height.div_ceil(8), 1);
@@ -919,16 +940,17 @@ impl Indirect {
     /// point light), tile by tile (one submission per tile), into the `indirect` image;
     /// returns it as RGBA f32. Needs a rendered frame (G-buffer and RSM) first; `before`
     /// is the frame plan's barrier after that frame (for `EXACT_DECL`). `progress(done,
-    /// total)` is called after each tile.
+    /// total)` is called after each tile. `indirect` is the frame's `indirect` target.
     pub fn exact(
         &self,
         ctx: &Context,
+        indirect: &Image,
         frame_set: vk::DescriptorSet,
         before: Option<Barrier>,
         tile: u32,
         mut progress: impl FnMut(u32, u32),
     ) -> VkResult<Vec<f32>> {
-        let ext = self.indirect.extent;
+        let ext = self.full;
         let tile = tile.max(8);
         let (tx, ty) = (ext.width.div_ceil(tile), ext.height.div_ceil(tile));
         // Bands of RSM rows (the layers stacked: layers × N rows): at most
@@ -969,7 +991,7 @@ impl Indirect {
                     let mut row0 = 0;
                     while row0 < total_rows {
                         chain.touch(&[
-                            (&self.indirect, Access::ComputeReadWrite),
+                            (indirect, Access::ComputeReadWrite),
                             (&self.counters, Access::ComputeReadWrite),
                         ]);
                         self.bind(cmd, frame_set, 1, self.exact);
@@ -989,18 +1011,18 @@ impl Indirect {
                 progress(j * tx + i + 1, tx * ty);
             }
         }
-        let readback = ctx.create_readback_buffer(&self.indirect, 16)?;
+        let readback = ctx.create_readback_buffer(indirect, 16)?;
         let r = ctx.record_and_submit(|cmd| {
             let mut chain = Chain::resume(cmd, std::mem::take(&mut state));
             // The image, and the exact model's guard counter (slot 2) for
             // `footprint_grazing_count`.
             chain.touch(&[
-                (&self.indirect, Access::TransferRead),
+                (indirect, Access::TransferRead),
                 (&readback, Access::TransferWrite),
                 (&self.counters, Access::TransferRead),
                 (&self.counters_host, Access::TransferWrite),
             ]);
-            cmd.copy_image_to_buffer(&self.indirect, &readback);
+            cmd.copy_image_to_buffer(indirect, &readback);
             cmd.copy_buffer_region(&self.counters, 8, &self.counters_host, 8, 4);
             chain.touch(&[
                 (&readback, Access::HostRead),

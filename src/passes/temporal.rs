@@ -63,10 +63,10 @@ impl Temporal {
     pub fn new(
         ctx: &Context,
         targets: &Targets,
-        indirect: &Image,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Temporal> {
         let ext = targets.extent();
+        let indirect = targets.get(Res::Indirect)?;
         let (_, mut built) = ctx.build(|b| {
             for set in ["A", "B"] {
                 for (what, format) in [

@@ -19,14 +19,16 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
-use crate::gpu::{FrameTarget, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT};
+use crate::gpu::{
+    FrameTarget, Image, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT,
+};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::flux_sampling::FluxSampling;
 use crate::passes::gbuffer::{DeferredPass, GBuffer};
 use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
-use crate::passes::rsm::Rsm;
+use crate::passes::rsm::{Rsm, RsmTargets};
 use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
@@ -134,16 +136,17 @@ impl Screen {
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Screen> {
-        let with_indirect = settings.indirect.enabled || !settings.prune;
         // The screen targets the settings' passes write; then the passes, which bind them.
         let targets = targets::Targets::new(ctx, settings)?;
         let t = &targets;
         let deferred = DeferredPass::new(ctx, t)?;
+        // Indirect light exists when its targets do.
+        let with_indirect = t.image(Res::Indirect).is_some();
         let (mut indirect, mut temporal, mut flux) = (None, None, None);
         if with_indirect {
             let ind = Indirect::new(ctx, t, shadow, frame_layout, &settings.indirect)?;
             if settings.indirect.accumulate > 0 {
-                temporal = Some(Temporal::new(ctx, t, &ind.indirect, frame_layout)?);
+                temporal = Some(Temporal::new(ctx, t, frame_layout)?);
             }
             if settings.indirect.flux_samples > 0 {
                 flux = Some(FluxSampling::new(
@@ -164,7 +167,7 @@ impl Screen {
         } else {
             None
         };
-        let composite = Composite::new(ctx, t, shadow, indirect.as_ref(), frame_layout)?;
+        let composite = Composite::new(ctx, t, shadow, frame_layout)?;
         let readback_hdr = ctx.create_readback_buffer(t.get(Res::FinalHdr)?, 16)?;
         let readback_ldr = ctx.create_readback_buffer(t.get(Res::FinalLdr)?, 4)?;
         Ok(Screen {
@@ -381,7 +384,7 @@ impl Renderer {
         let general = vk::ImageLayout::GENERAL;
         let t = |res| (res, self.screen.targets.image(res));
         let rsm = self.shadow.targets.as_ref();
-        let ind = self.screen.indirect.as_ref();
+        let rsm = |res, f: fn(&RsmTargets) -> &Image| (res, rsm.map(f));
         let shadow = (Res::ShadowDepth, Some(&self.shadow.depth));
         let table = [
             ("gbuffer normal", t(Res::Normal), ro),
@@ -393,23 +396,11 @@ impl Renderer {
             ("shadow depth", shadow, ro),
             ("ao raw", t(Res::AoRaw), general),
             ("ao", t(Res::Ao), general),
-            (
-                "rsm position",
-                (Res::RsmPosition, rsm.map(|r| &r.position)),
-                ro,
-            ),
-            ("rsm normal", (Res::RsmNormal, rsm.map(|r| &r.normal)), ro),
-            ("rsm flux", (Res::RsmFlux, rsm.map(|r| &r.flux)), ro),
-            (
-                "indirect lowres",
-                (Res::IndirectLowres, ind.map(|i| &i.lowres)),
-                general,
-            ),
-            (
-                "indirect",
-                (Res::Indirect, ind.map(|i| &i.indirect)),
-                general,
-            ),
+            ("rsm position", rsm(Res::RsmPosition, |r| &r.position), ro),
+            ("rsm normal", rsm(Res::RsmNormal, |r| &r.normal), ro),
+            ("rsm flux", rsm(Res::RsmFlux, |r| &r.flux), ro),
+            ("indirect lowres", t(Res::IndirectLowres), general),
+            ("indirect", t(Res::Indirect), general),
         ];
         table
             .into_iter()
@@ -895,7 +886,8 @@ impl Renderer {
                 let slot = &mut self.slots[self.slot];
                 slot.ubo.write(0, bytemuck::bytes_of(&self.uniforms))?;
                 let before = self.sync.before(&passes::indirect::EXACT_DECL);
-                i.exact(ctx, slot.set, before, tile, progress)
+                let image = self.screen.targets.get(Res::Indirect)?;
+                i.exact(ctx, image, slot.set, before, tile, progress)
             }
             None => Err(crate::gpu::VkError::Unsupported(
                 "the exact indirect reference needs indirect light enabled".into(),

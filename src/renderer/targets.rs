@@ -9,8 +9,8 @@
 //! view can change between frames of one renderer (the bench reads the AO and indirect
 //! views after the final image), so every view must find its targets.
 //!
-//! Not here yet: the indirect light's images, the temporal history and the RSM (their
-//! passes still make them), and the readback buffers.
+//! Not here yet: the temporal history, the fallback's buffers and the RSM (their passes
+//! still make them; the RSM outlives a resize), and the readback buffers.
 
 use super::{allocation_plan, PassStatus, Res, Settings};
 use crate::gpu::{Context, Image, ImageDesc, VkError, VkResult};
@@ -28,12 +28,22 @@ pub enum Init {
     General([f32; 4]),
 }
 
+/// A target's size.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Size {
+    /// The render size.
+    Screen,
+    /// The indirect light's low-resolution grid (`IndirectSettings::lowres_scale`).
+    Lowres,
+}
+
 /// One screen-sized target.
 #[derive(Clone, Copy, Debug)]
 pub struct TargetDesc {
     pub res: Res,
     /// The image's name (in allocation reports and validation messages).
     pub name: &'static str,
+    pub size: Size,
     pub format: vk::Format,
     pub usage: vk::ImageUsageFlags,
     pub init: Init,
@@ -48,6 +58,7 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
     let color = |res, name, format| TargetDesc {
         res,
         name,
+        size: Size::Screen,
         format,
         usage: gbuffer,
         init: Init::Attachment,
@@ -56,14 +67,26 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
     let ao = |res, name| TargetDesc {
         res,
         name,
+        size: Size::Screen,
         format: vk::Format::R32_SFLOAT,
         usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST,
         init: Init::General([1.0; 4]),
+    };
+    // The indirect light's images: storage writes, sampled reads, copied by the exact
+    // model's readback; zero irradiance until written.
+    let indirect = |res, name, size| TargetDesc {
+        res,
+        name,
+        size,
+        format: vk::Format::R32G32B32A32_SFLOAT,
+        usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST | U::TRANSFER_SRC,
+        init: Init::General([0.0; 4]),
     };
     // The composite's outputs: copied to the readback buffers or blitted to the window.
     let output = |res, name, format| TargetDesc {
         res,
         name,
+        size: Size::Screen,
         format,
         usage: U::COLOR_ATTACHMENT | U::TRANSFER_SRC | U::SAMPLED,
         init: Init::Attachment,
@@ -77,12 +100,16 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
         TargetDesc {
             res: Res::Depth,
             name: "gbuffer depth",
+            size: Size::Screen,
             format: DEPTH_FORMAT,
             usage: U::DEPTH_STENCIL_ATTACHMENT | U::SAMPLED,
             init: Init::Attachment,
         },
         ao(Res::AoRaw, "ao raw"),
         ao(Res::Ao, "ao"),
+        indirect(Res::IndirectLowres, "indirect lowres", Size::Lowres),
+        indirect(Res::Indirect, "indirect", Size::Screen),
+        indirect(Res::IndirectLowresRaw, "indirect lowres raw", Size::Lowres),
         output(Res::FinalHdr, "final hdr", RADIANCE_FORMAT),
         output(Res::FinalLdr, "final ldr", LDR_FORMAT),
     ]
@@ -119,11 +146,16 @@ impl Targets {
             images: Vec::new(),
         };
         let mut general: Vec<([f32; 4], usize)> = Vec::new();
+        let scale = settings.indirect.lowres_scale();
         for d in planned_targets(settings) {
+            let (width, height) = match d.size {
+                Size::Screen => (extent.width, extent.height),
+                Size::Lowres => (extent.width.div_ceil(scale), extent.height.div_ceil(scale)),
+            };
             let image = ctx.create_image(&ImageDesc {
                 name: d.name,
-                width: extent.width,
-                height: extent.height,
+                width,
+                height,
                 format: d.format,
                 usage: d.usage,
             })?;
@@ -211,6 +243,17 @@ mod tests {
         let without = allocated(&off);
         assert!(!without.contains(&Res::Ao) && !without.contains(&Res::AoRaw));
         assert!(without.contains(&Res::Normal) && without.contains(&Res::FinalHdr));
+        // Indirect light: its images; the raw low-res samples only with the denoise.
+        let mut ind = s.clone();
+        ind.indirect.enabled = true;
+        ind.indirect.denoise = false;
+        let with = allocated(&ind);
+        assert!(with.contains(&Res::Indirect) && with.contains(&Res::IndirectLowres));
+        assert!(!with.contains(&Res::IndirectLowresRaw), "{with:?}");
+        ind.indirect.denoise = true;
+        assert!(allocated(&ind).contains(&Res::IndirectLowresRaw));
+        ind.indirect.enabled = false;
+        assert!(!allocated(&ind).contains(&Res::Indirect));
         // Without pruning every pass runs, so every target exists.
         off.prune = false;
         assert_eq!(allocated(&off), all);
