@@ -263,15 +263,19 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()
         .chunks_exact(4)
         .flat_map(|p| [p[0], p[1], p[2]])
         .collect();
-    save_atomic(
-        path,
-        &rgb,
-        width,
-        height,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-        "PNG",
-    )
+    save_png(path, &rgb, width, height, image::ExtendedColorType::Rgb8)
+}
+
+/// Encodes 8-bit pixels of `color` as PNG and writes them atomically.
+fn save_png(
+    path: &Path,
+    pixels: &[u8],
+    width: u32,
+    height: u32,
+    color: image::ExtendedColorType,
+) -> Result<()> {
+    let png = image::ImageFormat::Png;
+    save_atomic(path, pixels, width, height, color, png, "PNG")
 }
 
 /// Write linear RGBA32F as an RGB OpenEXR file.
@@ -335,15 +339,7 @@ pub fn write_ao_images(path: &Path, width: u32, height: u32, ao: &[f32]) -> Resu
             .iter()
             .map(|&v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
             .collect();
-        save_atomic(
-            path,
-            &grey,
-            width,
-            height,
-            image::ExtendedColorType::L8,
-            image::ImageFormat::Png,
-            "PNG",
-        )
+        save_png(path, &grey, width, height, image::ExtendedColorType::L8)
     }
 }
 

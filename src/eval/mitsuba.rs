@@ -522,6 +522,23 @@ impl Mesh {
     }
 }
 
+/// The vertex and face counts of a PLY file's header (`element vertex N`, `element face
+/// N`) and the header's length in bytes, or None without a complete header: an export read
+/// back (for checking it).
+pub fn ply_header_counts(bytes: &[u8]) -> Option<(usize, usize, usize)> {
+    const END: &[u8] = b"end_header\n";
+    let end = bytes.windows(END.len()).position(|w| w == END)? + END.len();
+    let h = std::str::from_utf8(&bytes[..end]).ok()?;
+    let count = |el: &str| -> Option<usize> {
+        let prefix = format!("element {el} ");
+        h.lines()
+            .find_map(|l| l.strip_prefix(&prefix))?
+            .parse()
+            .ok()
+    };
+    Some((count("vertex")?, count("face")?, end))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -690,11 +707,7 @@ mod tests {
 
     /// (vertex count, face count) from a PLY header; checks the layout we write.
     fn ply_header(bytes: &[u8]) -> (usize, usize, usize) {
-        let end = bytes
-            .windows(11)
-            .position(|w| w == b"end_header\n")
-            .expect("end_header")
-            + 11;
+        let (nv, nf, end) = ply_header_counts(bytes).expect("a PLY header with both counts");
         let h = std::str::from_utf8(&bytes[..end]).expect("ascii header");
         assert!(
             h.starts_with("ply\nformat binary_little_endian 1.0\n"),
@@ -704,14 +717,6 @@ mod tests {
             assert!(h.contains(&format!("property float {p}\n")), "{p} in {h}");
         }
         assert!(h.contains("property list uchar uint vertex_indices\n"));
-        let count = |el: &str| -> usize {
-            h.lines()
-                .find_map(|l| l.strip_prefix(&format!("element {el} ")))
-                .expect(el)
-                .parse()
-                .expect("count")
-        };
-        let (nv, nf) = (count("vertex"), count("face"));
         assert_eq!(bytes.len(), end + nv * 32 + nf * 13, "body size");
         (nv, nf, end)
     }

@@ -159,17 +159,9 @@ impl Cmd<'_> {
         }
     }
 
+    /// Push constants from byte 0 (the layout's range covers `data`).
     pub fn push_constants(&self, layout: vk::PipelineLayout, data: &[u8]) {
-        // SAFETY: recording state; the layout declares a range covering `data` for all stages.
-        unsafe {
-            self.device.cmd_push_constants(
-                self.cb,
-                layout,
-                vk::ShaderStageFlags::ALL_GRAPHICS | vk::ShaderStageFlags::COMPUTE,
-                0,
-                data,
-            )
-        }
+        self.push_constants_at(layout, 0, data);
     }
 
     /// Push constants at byte `offset` (a multiple of 4; the layout's range covers it).

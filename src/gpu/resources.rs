@@ -227,6 +227,15 @@ impl Context {
     }
 
     /// A buffer; `host_visible` buffers are persistently mapped (CpuToGpu / GpuToCpu).
+    /// A device-local storage buffer of counters: cleared by a fill, counted into by
+    /// shader atomics, copied out for the host.
+    pub fn create_counter_buffer(&self, name: &'static str, size: u64) -> VkResult<Buffer> {
+        let usage = vk::BufferUsageFlags::STORAGE_BUFFER
+            | vk::BufferUsageFlags::TRANSFER_DST
+            | vk::BufferUsageFlags::TRANSFER_SRC;
+        self.create_buffer(name, size, usage, MemoryLocation::GpuOnly)
+    }
+
     pub fn create_buffer(
         &self,
         name: &'static str,

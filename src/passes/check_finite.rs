@@ -71,14 +71,7 @@ impl CheckFinite {
         let bytes = 4 * shared::MAX_CHECKED_BUFFERS as u64;
         // Destroyed again if the second fails (no leak from a part-built pass).
         let ((), mut built) = ctx.build(|b| {
-            b.buffer(ctx.create_buffer(
-                "finite-check counts",
-                bytes,
-                vk::BufferUsageFlags::STORAGE_BUFFER
-                    | vk::BufferUsageFlags::TRANSFER_DST
-                    | vk::BufferUsageFlags::TRANSFER_SRC,
-                MemoryLocation::GpuOnly,
-            )?);
+            b.buffer(ctx.create_counter_buffer("finite-check counts", bytes)?);
             b.buffer(ctx.create_buffer(
                 "finite-check counts readback",
                 bytes,

@@ -511,14 +511,7 @@ impl Indirect {
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 MemoryLocation::GpuOnly,
             )?);
-            b.buffer(ctx.create_buffer(
-                "fallback counters",
-                16,
-                vk::BufferUsageFlags::STORAGE_BUFFER
-                    | vk::BufferUsageFlags::TRANSFER_DST
-                    | vk::BufferUsageFlags::TRANSFER_SRC,
-                MemoryLocation::GpuOnly,
-            )?);
+            b.buffer(ctx.create_counter_buffer("fallback counters", 16)?);
             b.buffer(ctx.create_buffer(
                 "fallback counters readback",
                 16 + 4 * 8,

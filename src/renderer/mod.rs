@@ -643,20 +643,7 @@ impl Renderer {
             slots,
             slot,
             shadow,
-            screen:
-                Screen {
-                    targets,
-                    deferred,
-                    gbuffer,
-                    direct,
-                    ssao,
-                    indirect,
-                    temporal,
-                    flux,
-                    composite,
-                    readback_hdr,
-                    readback_ldr,
-                },
+            screen,
             check,
             sync,
             light_content,
@@ -736,15 +723,15 @@ impl Renderer {
                     if run {
                         timer.begin(cmd, name);
                     }
-                    deferred.begin(cmd);
+                    screen.deferred.begin(cmd);
                     if run {
-                        gbuffer.record(cmd, scene, frame_set, &camera);
+                        screen.gbuffer.record(cmd, scene, frame_set, &camera);
                         timer.end(cmd);
                     }
                     cmd.next_subpass();
                     if direct_runs {
                         timer.begin(cmd, passes::direct_light::DECL.name);
-                        direct.record(cmd, frame_set);
+                        screen.direct.record(cmd, frame_set);
                     }
                     cmd.end_render_pass();
                     if direct_runs {
@@ -756,14 +743,16 @@ impl Renderer {
                 PassId::Composite => {
                     barrier(&[decl], sync);
                     timer.begin(cmd, name);
-                    composite.record(cmd, frame_set);
+                    screen.composite.record(cmd, frame_set);
                     timer.end(cmd);
                     split(timer, serialize_error);
                 }
                 _ if !run => {}
                 PassId::DirectLight => {} // recorded with the G-buffer
                 PassId::Ssao | PassId::SsaoBlur => {
-                    let Some(ssao) = ssao.as_ref() else { continue };
+                    let Some(ssao) = screen.ssao.as_ref() else {
+                        continue;
+                    };
                     barrier(&[decl], sync);
                     timer.begin(cmd, name);
                     if decl.id == PassId::Ssao {
@@ -782,7 +771,7 @@ impl Renderer {
                 | PassId::IndirectFallback
                 | PassId::IndirectTemporal
                 | PassId::FluxSampling) => {
-                    let Some(ind) = indirect.as_ref() else {
+                    let Some(ind) = screen.indirect.as_ref() else {
                         continue;
                     };
                     barrier(&[decl], sync);
@@ -796,12 +785,12 @@ impl Renderer {
                         PassId::IndirectInterpolate => ind.record_interpolate(cmd, frame_set),
                         PassId::IndirectFallback => ind.record_fallback(cmd, frame_set),
                         PassId::IndirectTemporal => {
-                            if let Some(t) = temporal.as_ref() {
+                            if let Some(t) = screen.temporal.as_ref() {
                                 t.record(cmd, frame_set, temporal_frame);
                             }
                         }
                         PassId::FluxSampling => {
-                            if let Some(f) = flux.as_ref() {
+                            if let Some(f) = screen.flux.as_ref() {
                                 f.record(cmd, frame_set);
                                 *flux_drawn = true;
                             }
@@ -820,13 +809,15 @@ impl Renderer {
         if readback {
             barrier(&[&READBACK_DECL], sync);
             let mut chain = Chain::new(cmd);
-            let (hdr, ldr): (&Buffer, &Buffer) = (readback_hdr, readback_ldr);
+            let (hdr, ldr): (&Buffer, &Buffer) = (&screen.readback_hdr, &screen.readback_ldr);
             chain.touch(&[(hdr, Access::TransferWrite), (ldr, Access::TransferWrite)]);
             // Allocated whenever the renderer exists (the composite writes them).
-            if let (Some(h), Some(l)) = (targets.image(Res::FinalHdr), targets.image(Res::FinalLdr))
-            {
-                cmd.copy_image_to_buffer(h, readback_hdr);
-                cmd.copy_image_to_buffer(l, readback_ldr);
+            if let (Some(h), Some(l)) = (
+                screen.targets.image(Res::FinalHdr),
+                screen.targets.image(Res::FinalLdr),
+            ) {
+                cmd.copy_image_to_buffer(h, hdr);
+                cmd.copy_image_to_buffer(l, ldr);
             }
             chain.touch(&[(hdr, Access::HostRead), (ldr, Access::HostRead)]);
         }

@@ -108,12 +108,11 @@ pub fn scene_hash(scene: &Scene) -> u64 {
             .f32s(&[l.intensity]);
         match &l.kind {
             LightKind::Spot {
-                direction,
-                inner_deg,
-                outer_deg,
+                direction: axis,
+                inner_deg: inner,
+                outer_deg: outer,
             } => {
-                h.f32s(&direction.to_array())
-                    .f32s(&[*inner_deg, *outer_deg]);
+                h.f32s(&axis.to_array()).f32s(&[*inner, *outer]);
             }
             LightKind::Point => {
                 h.u64(u64::MAX);
