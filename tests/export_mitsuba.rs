@@ -38,19 +38,8 @@ fn filenames(xml: &str) -> Vec<String> {
 
 /// (vertex, face) counts of a PLY header.
 fn ply_counts(bytes: &[u8]) -> (usize, usize) {
-    let end = bytes
-        .windows(10)
-        .position(|w| w == b"end_header")
-        .expect("end_header");
-    let h = std::str::from_utf8(&bytes[..end]).expect("ascii header");
-    let count = |el: &str| -> usize {
-        h.lines()
-            .find_map(|l| l.strip_prefix(&format!("element {el} ")))
-            .expect(el)
-            .parse()
-            .expect("count")
-    };
-    (count("vertex"), count("face"))
+    let (nv, nf, _) = bounce::eval::mitsuba::ply_header_counts(bytes).expect("PLY header");
+    (nv, nf)
 }
 
 #[test]

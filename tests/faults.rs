@@ -13,12 +13,7 @@ use common::*;
 use std::time::Duration;
 
 fn small() -> Settings {
-    Settings {
-        width: 32,
-        height: 32,
-        shadow_map_size: 64,
-        ..Settings::default()
-    }
+    sized(32, 32, 64)
 }
 
 fn context_with(opts: ContextOptions) -> Context {

@@ -14,12 +14,7 @@ use common::*;
 use glam::Vec3;
 
 fn settings() -> Settings {
-    Settings {
-        width: 128,
-        height: 128,
-        shadow_map_size: 128,
-        ..Settings::default()
-    }
+    sized(128, 128, 128)
 }
 
 /// Names of the passes that have timestamps in any frame of the run.

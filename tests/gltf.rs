@@ -204,19 +204,18 @@ fn perspective_camera_and_spot_light_from_nodes() {
     assert!(close(l.position, Vec3::new(0.0, 3.0, 0.0)));
     assert_eq!(l.intensity, 12.0, "1 cd = 1 W/sr");
     assert_eq!(l.color, Vec3::new(1.0, 0.5, 0.25));
-    match &l.kind {
-        LightKind::Spot {
-            direction,
-            inner_deg,
-            outer_deg,
-        } => {
-            assert!(close(*direction, Vec3::NEG_Y), "{direction}");
-            assert!((*outer_deg - 0.5f32.to_degrees()).abs() < 1e-4);
-            // A zero inner angle becomes the smallest the renderer takes.
-            assert!(*inner_deg > 0.0 && *inner_deg <= 0.011, "{inner_deg}");
-        }
-        k => panic!("expected a spot light, got {k:?}"),
-    }
+    let LightKind::Spot {
+        direction: axis,
+        inner_deg: inner,
+        outer_deg: outer,
+    } = l.kind
+    else {
+        panic!("expected a spot light, got {:?}", l.kind);
+    };
+    assert!(close(axis, Vec3::NEG_Y), "{axis}");
+    assert!((outer - 0.5f32.to_degrees()).abs() < 1e-4);
+    // A zero inner angle becomes the smallest the renderer takes.
+    assert!(inner > 0.0 && inner <= 0.011, "{inner}");
 }
 
 #[test]

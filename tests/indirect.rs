@@ -13,17 +13,7 @@ use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
 use common::*;
 use glam::{Vec3, Vec4Swizzles};
 
-fn settings(w: u32, h: u32, rsm: u32) -> Settings {
-    Settings {
-        width: w,
-        height: h,
-        shadow_map_size: rsm,
-        // The thesis' model and algorithm: these tests measure Eq. 1-3, the exact model
-        // and the interpolation as the thesis has them (the techniques beyond it:
-        // tests/indirect_techniques.rs).
-        ..Settings::default().without_techniques()
-    }
-}
+use common::thesis_settings as settings;
 
 #[test]
 fn colour_bleeding_from_the_red_and_green_walls() {
@@ -284,16 +274,7 @@ fn exact_model_is_independent_of_rsm_resolution() {
         bulk.pixels
     );
     // The mean irradiance (total power) agrees closely everywhere.
-    let mean = |v: &[f32], m: &[bool]| {
-        let s: f64 = v
-            .chunks_exact(4)
-            .zip(m)
-            .filter(|(_, &k)| k)
-            .map(|(p, _)| p[0] as f64)
-            .sum();
-        s / m.iter().filter(|&&k| k).count() as f64
-    };
-    let (ma, mb) = (mean(&a.exact, &b.mask), mean(&b.exact, &b.mask));
+    let (ma, mb) = (mean_red(&a.exact, &b.mask), mean_red(&b.exact, &b.mask));
     assert!((ma - mb).abs() / mb < 0.01, "mean irradiance {ma} vs {mb}");
     // Measured: 2.61 % over all geometry, 1.39 % away from creases (with the point form
     // alone at every texel: 4.99 % and 1.39 %, the difference all crease pixels, where a

@@ -28,16 +28,8 @@ fn point_scene() -> Scene {
     scene
 }
 
-fn settings(w: u32, h: u32, rsm: u32) -> Settings {
-    Settings {
-        width: w,
-        height: h,
-        shadow_map_size: rsm,
-        // The thesis' model: these tests measure Eq. 1-3 for a point light (the
-        // techniques beyond it: tests/indirect_techniques.rs).
-        ..Settings::default().without_techniques()
-    }
-}
+// The thesis' model: these tests measure Eq. 1-3 for a point light.
+use common::thesis_settings as settings;
 
 fn tall_box() -> Obb {
     default_boxes()[1]
@@ -86,17 +78,7 @@ fn room_is_lit_on_every_wall_and_the_tall_box_casts_a_shadow() {
     let ctx = gpu();
     let scene = point_scene();
     let s = settings(256, 256, 256);
-    let direct = render(
-        &ctx,
-        &scene,
-        &Settings {
-            view: View::Direct,
-            ..s.clone()
-        },
-        1,
-    )
-    .unwrap()
-    .images;
+    let direct = render_view(&ctx, &scene, &s, View::Direct);
     let final_ = render(&ctx, &scene, &s, 2).unwrap();
     assert_eq!(non_finite(&direct.hdr), 0, "NaN/Inf in the direct light");
     assert_eq!(
@@ -219,17 +201,6 @@ fn colour_bleeding_with_the_point_light() {
     );
 }
 
-/// Mean red irradiance over the masked pixels.
-fn mean_red(v: &[f32], m: &[bool]) -> f64 {
-    let s: f64 = v
-        .chunks_exact(4)
-        .zip(m)
-        .filter(|(_, &k)| k)
-        .map(|(p, _)| p[0] as f64)
-        .sum();
-    s / m.iter().filter(|&&k| k).count().max(1) as f64
-}
-
 #[test]
 fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
     let scene = point_scene();
@@ -349,17 +320,7 @@ fn point_light_inside_a_closed_box_lights_nothing_outside() {
     }
     // Direct light: every pixel black (the room is in the box's shadow on all six faces,
     // across every cube edge, and the box's outside faces away from the light).
-    let direct = render(
-        &ctx,
-        &scene,
-        &Settings {
-            view: View::Direct,
-            ..s.clone()
-        },
-        1,
-    )
-    .unwrap()
-    .images;
+    let direct = render_view(&ctx, &scene, &s, View::Direct);
     let lit = direct
         .hdr
         .chunks_exact(4)
@@ -416,17 +377,7 @@ fn no_seams_at_cube_face_edges() {
     let s = settings(256, 256, 256);
     let ctx = gpu();
     let (pos, geo) = positions(&ctx, &scene, &s);
-    let direct = render(
-        &ctx,
-        &scene,
-        &Settings {
-            view: View::Direct,
-            ..s.clone()
-        },
-        1,
-    )
-    .unwrap()
-    .images;
+    let direct = render_view(&ctx, &scene, &s, View::Direct);
     let boxes = default_boxes();
     let mut worst: f32 = 0.0;
     let mut checked = 0;

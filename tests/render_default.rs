@@ -12,11 +12,7 @@ use common::*;
 use glam::Vec3;
 
 fn settings(w: u32, h: u32) -> Settings {
-    Settings {
-        width: w,
-        height: h,
-        ..Settings::default()
-    }
+    sized(w, h, Settings::default().shadow_map_size)
 }
 
 #[test]

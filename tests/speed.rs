@@ -11,11 +11,8 @@ use common::*;
 
 fn settings(w: u32, h: u32) -> Settings {
     Settings {
-        width: w,
-        height: h,
-        shadow_map_size: 256,
         cache_light: false,
-        ..Settings::default()
+        ..sized(w, h, 256)
     }
 }
 

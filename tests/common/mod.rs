@@ -118,6 +118,23 @@ pub fn ground_truth(scene: &Scene, size: u32) -> bounce::eval::reference::ground
     )
 }
 
+/// The thesis' model and algorithm at `w × h` with an `rsm`² RSM: the tests that measure
+/// Eq. 1-3, the exact model and the interpolation as the thesis has them (the techniques
+/// beyond it: tests/indirect_techniques.rs).
+pub fn thesis_settings(w: u32, h: u32, rsm: u32) -> bounce::renderer::Settings {
+    sized(w, h, rsm).without_techniques()
+}
+
+/// The default settings at `w × h` with an `rsm`² shadow map / RSM.
+pub fn sized(w: u32, h: u32, rsm: u32) -> bounce::renderer::Settings {
+    bounce::renderer::Settings {
+        width: w,
+        height: h,
+        shadow_map_size: rsm,
+        ..Default::default()
+    }
+}
+
 /// `BOUNCE_REQUIRE_ASSETS=1` (set by `.ci/run`) turns every skip for a missing asset or
 /// a missing X server into a failure.
 pub fn assets_required() -> bool {
@@ -147,6 +164,30 @@ pub fn assets_dir() -> PathBuf {
 
 pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
+/// One frame of `s` showing `view`.
+pub fn render_view(
+    ctx: &bounce::gpu::Context,
+    scene: &Scene,
+    s: &bounce::renderer::Settings,
+    view: bounce::renderer::View,
+) -> FrameImages {
+    let s = bounce::renderer::Settings { view, ..s.clone() };
+    bounce::app::render(ctx, scene, &s, 1)
+        .expect("render")
+        .images
+}
+
+/// Mean red channel of the RGBA pixels `v` where `m` is true.
+pub fn mean_red(v: &[f32], m: &[bool]) -> f64 {
+    let s: f64 = v
+        .chunks_exact(4)
+        .zip(m)
+        .filter(|(_, &k)| k)
+        .map(|(p, _)| p[0] as f64)
+        .sum();
+    s / m.iter().filter(|&&k| k).count().max(1) as f64
 }
 
 /// Mean linear RGB of the (2r+1)² window around pixel (x, y).
