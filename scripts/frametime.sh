@@ -2,7 +2,7 @@
 # Frame-time check for refactors (issue #14: new/old >= 0.97): builds commit BASE beside
 # the repository, then renders each scene with the BASE binary and the working tree's,
 # alternating old/new in every round, and prints the median frame_wall_ms of each and
-# old/new (> 1: the working tree is faster).
+# old/new (> 1: the working tree is faster), also as the median of each round's old/new.
 #   bash scripts/frametime.sh [BASE] [ROUNDS] [SCENE...]   (defaults: HEAD~1, 5, default bunny)
 set -euo pipefail
 base=${1:-HEAD~1}
@@ -36,7 +36,10 @@ for s in scenes:
     m = {w: [json.load(open(f"{out}/{w}-{s}-{r}.json"))["frame_wall_ms"] for r in range(1, rounds + 1)]
          for w in ("old", "new")}
     o, n = statistics.median(m["old"]), statistics.median(m["new"])
-    print(f"{s:10} old {o:8.1f} ms  new {n:8.1f} ms  old/new {o / n:.3f}  "
+    # Each round runs old then new back to back: the median of the rounds' own ratios is
+    # robust to the machine's load drifting between rounds.
+    paired = statistics.median(a / b for a, b in zip(m["old"], m["new"]))
+    print(f"{s:10} old {o:8.1f} ms  new {n:8.1f} ms  old/new {o / n:.3f}  paired {paired:.3f}  "
           f"(old {min(m['old']):.1f}-{max(m['old']):.1f}, new {min(m['new']):.1f}-{max(m['new']):.1f})")
 PY
 rm -rf "$out"
