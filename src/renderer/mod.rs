@@ -839,11 +839,9 @@ impl Renderer {
     }
 
     /// The tone-mapped sRGB image of the last frame (R8G8B8A8_SRGB, TRANSFER_SRC_OPTIMAL).
-    pub fn display_image(&self) -> &crate::gpu::Image {
-        self.screen
-            .targets
-            .image(Res::FinalLdr)
-            .expect("the composite's output is always allocated")
+    /// (The composite always runs, so its outputs exist: `Screen::new` fails otherwise.)
+    pub fn display_image(&self) -> VkResult<&crate::gpu::Image> {
+        self.screen.targets.get(Res::FinalLdr)
     }
 
     /// Fallback statistics of the last frame (zero without indirect light).

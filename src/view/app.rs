@@ -537,7 +537,7 @@ impl App {
         };
         // Without a capturable swapchain, screenshots read the renderer's image back.
         let readback = !self.screenshots.is_empty() && capture.is_none();
-        let src = BlitSource::from(renderer.display_image());
+        let src = BlitSource::from(renderer.display_image()?);
         let submit = Instant::now();
         // Frames in flight: the acquire waits only for the frame last submitted in this
         // slot (FRAMES_IN_FLIGHT ago); the previous frame may still run on the GPU while
