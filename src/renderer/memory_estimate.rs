@@ -9,13 +9,11 @@
 use crate::renderer::Settings;
 use crate::scene::Scene;
 
-/// Bytes per screen pixel: G-buffer normal (rgba16f, 8) + albedo (rgba8, 4) + world and
-/// light-space position (rgba32f, 2 × 16) + depth (d32, 4); direct radiance (rgba32f, 16);
-/// AO raw and blurred (r32f, 2 × 4); full-resolution indirect (rgba32f, 16) and its
-/// fallback list (u32, 4); composite HDR (rgba32f, 16) and LDR (rgba8, 4); the host
-/// readbacks of both (16 + 4). `--accumulate` adds its history
-/// (`passes::temporal::BYTES_PER_PIXEL`).
-const SCREEN_BYTES_PER_PIXEL: u64 = 8 + 4 + 2 * 16 + 4 + 16 + 2 * 4 + 16 + 4 + 16 + 4 + 16 + 4;
+/// Bytes per screen pixel beside the frame's targets (whose bytes come from their table,
+/// `renderer::targets`, for the targets these settings allocate): the fallback list (u32,
+/// 4) and the host readbacks of the final images (16 + 4). `--accumulate` adds its
+/// history (`passes::temporal::BYTES_PER_PIXEL`).
+const OTHER_SCREEN_BYTES_PER_PIXEL: u64 = 4 + 16 + 4;
 
 /// Bytes per RSM texel and layer: shadow depth (d32, 4), RSM position (rgba32f, 16),
 /// normal (rgba16f, 8), flux (rgba32f, 16).
@@ -47,13 +45,17 @@ pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
     let pixels = settings.width as u64 * settings.height as u64;
     let texels = settings.shadow_map_size as u64 * settings.shadow_map_size as u64;
     MemoryEstimate {
-        screen: pixels
-            * (SCREEN_BYTES_PER_PIXEL
-                + if settings.indirect.accumulate > 0 {
-                    crate::passes::temporal::BYTES_PER_PIXEL
-                } else {
-                    0
-                }),
+        screen: crate::renderer::targets::planned_targets(settings)
+            .iter()
+            .map(|t| t.bytes(settings))
+            .sum::<u64>()
+            + pixels
+                * (OTHER_SCREEN_BYTES_PER_PIXEL
+                    + if settings.indirect.accumulate > 0 {
+                        crate::passes::temporal::BYTES_PER_PIXEL
+                    } else {
+                        0
+                    }),
         // `--flux-samples` adds the flux pyramid (about a third of a float per texel).
         rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL
             + if settings.indirect.flux_samples > 0 {
@@ -129,5 +131,30 @@ mod tests {
         );
         let d = check(&scene, &Settings::default(), 1 << 30).unwrap();
         assert!(d.total() < 1 << 30, "{d:?}");
+    }
+
+    #[test]
+    fn the_screen_estimate_counts_only_the_targets_the_settings_allocate() {
+        let scene = Scene::default_scene();
+        let s = Settings {
+            ao_term: crate::passes::composite::AoTerm::All,
+            ..Settings::default()
+        };
+        let with_ao = estimate(&scene, &s).screen;
+        let mut off = s.clone();
+        off.ssao.enabled = false;
+        let pixels = (s.width * s.height) as u64;
+        // Raw and blurred AO: R32F each.
+        assert_eq!(with_ao - estimate(&scene, &off).screen, 2 * 4 * pixels);
+        // Indirect off: the full-resolution and low-resolution irradiance (RGBA32F).
+        off.indirect.enabled = false;
+        let low = (s.width.div_ceil(s.indirect.scale) * s.height.div_ceil(s.indirect.scale)) as u64;
+        let no_ind = estimate(&scene, &off).screen;
+        let raw = if s.indirect.denoise { low } else { 0 };
+        assert_eq!(
+            with_ao - 8 * pixels - no_ind,
+            16 * (pixels + low + raw),
+            "{with_ao} {no_ind}"
+        );
     }
 }

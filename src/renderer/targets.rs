@@ -49,6 +49,28 @@ pub struct TargetDesc {
     pub init: Init,
 }
 
+impl TargetDesc {
+    /// Bytes of texel data at `settings`' size (what `memory_estimate` adds up).
+    pub fn bytes(&self, settings: &Settings) -> u64 {
+        let scale = match self.size {
+            Size::Screen => 1,
+            Size::Lowres => settings.indirect.lowres_scale(),
+        };
+        let texels = settings.width.div_ceil(scale) as u64 * settings.height.div_ceil(scale) as u64;
+        texels * texel_bytes(self.format)
+    }
+}
+
+/// Bytes per texel of the targets' formats (16, the widest, for any other).
+fn texel_bytes(format: vk::Format) -> u64 {
+    match format {
+        vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => 4,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        _ => 16,
+    }
+}
+
 /// Every screen-sized target a pass can write, in allocation order.
 pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
     use vk::ImageUsageFlags as U;
