@@ -52,12 +52,20 @@ pub struct TargetDesc {
 impl TargetDesc {
     /// Bytes of texel data at `settings`' size (what `memory_estimate` adds up).
     pub fn bytes(&self, settings: &Settings) -> u64 {
+        let (w, h) = self.extent(settings);
+        w as u64 * h as u64 * texel_bytes(self.format)
+    }
+
+    /// Its width and height at `settings`' render size.
+    pub fn extent(&self, settings: &Settings) -> (u32, u32) {
         let scale = match self.size {
             Size::Screen => 1,
             Size::Lowres => settings.indirect.lowres_scale(),
         };
-        let texels = settings.width.div_ceil(scale) as u64 * settings.height.div_ceil(scale) as u64;
-        texels * texel_bytes(self.format)
+        (
+            settings.width.div_ceil(scale),
+            settings.height.div_ceil(scale),
+        )
     }
 }
 
@@ -168,12 +176,8 @@ impl Targets {
             images: Vec::new(),
         };
         let mut general: Vec<([f32; 4], usize)> = Vec::new();
-        let scale = settings.indirect.lowres_scale();
         for d in planned_targets(settings) {
-            let (width, height) = match d.size {
-                Size::Screen => (extent.width, extent.height),
-                Size::Lowres => (extent.width.div_ceil(scale), extent.height.div_ceil(scale)),
-            };
+            let (width, height) = d.extent(settings);
             let image = ctx.create_image(&ImageDesc {
                 name: d.name,
                 width,
@@ -187,8 +191,12 @@ impl Targets {
             targets.images.push((d.res, image));
         }
         // One submission per fill value.
-        let mut values: Vec<[f32; 4]> = general.iter().map(|g| g.0).collect();
-        values.dedup();
+        let mut values: Vec<[f32; 4]> = Vec::new();
+        for (v, _) in &general {
+            if !values.contains(v) {
+                values.push(*v);
+            }
+        }
         for v in values {
             let imgs: Vec<&Image> = general
                 .iter()
