@@ -101,6 +101,31 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     assert!(e
         .to_string()
         .contains("writes `ao_raw`, which its declaration does not write"));
+    // Declared, but as another kind of access: the barriers would be for other stages.
+    let e = PassSet::new(&[&ssao::BLUR_DECL])
+        .read(shared::BINDING_BLUR_DEPTH, Res::Depth, Bind::Input(&img))
+        .commit(&ctx, layout, set)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains(
+            "reads `depth` through a INPUT_ATTACHMENT binding, but its declaration uses it \
+             as [ComputeRead]"
+        ),
+        "{e}"
+    );
+    let e = PassSet::new(&[&bounce::passes::direct_light::DECL])
+        .read(
+            shared::BINDING_IN_NORMAL,
+            Res::Normal,
+            Bind::Sampled(&img, sampler),
+        )
+        .commit(&ctx, layout, set)
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("but its declaration uses it as [InputAttachment]"),
+        "{e}"
+    );
     let e = PassSet::new(&[&ssao::BLUR_DECL])
         .write(
             shared::BINDING_BLUR_OUT,

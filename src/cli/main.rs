@@ -52,8 +52,8 @@ fn log_plan(settings: &Settings) {
             "pass plan: {:<22} {:?} reads {:?} writes {:?}",
             p.decl.name,
             p.status,
-            p.decl.reads.iter().map(|r| r.name()).collect::<Vec<_>>(),
-            p.decl.writes.iter().map(|r| r.name()).collect::<Vec<_>>()
+            p.decl.reads().iter().map(|r| r.name()).collect::<Vec<_>>(),
+            p.decl.writes().iter().map(|r| r.name()).collect::<Vec<_>>()
         );
     }
 }

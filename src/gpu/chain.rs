@@ -16,7 +16,9 @@ use super::{Buffer, Cmd, Image};
 use ash::vk;
 use ash::vk::Handle as _;
 
-/// How a command touches a buffer or image.
+/// How a command (or, in a frame plan declaration, a pass) touches a buffer or image.
+/// The same kinds serve the barriers inside a pass (`Chain::touch`) and those between
+/// passes (`renderer::frame_plan::SyncState`, from `PassDecl::uses`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Access {
     /// A fill or copy destination.
@@ -33,45 +35,102 @@ pub enum Access {
     IndirectArgs,
     /// Read by the host once the submission completed.
     HostRead,
+    /// Vertex and index buffers of draws.
+    VertexInput,
+    /// Read by a fragment shader (sampled or storage).
+    FragmentRead,
+    /// Read as an input attachment of the render pass that wrote it.
+    InputAttachment,
+    /// Written as a colour attachment (cleared at the render pass's start).
+    ColorAttachment,
+    /// A depth attachment: cleared, tested and written.
+    DepthAttachment,
+}
+
+/// The stages and access flags of one or more accesses of a resource (their union, for a
+/// pass that touches a resource several ways: cleared, updated by atomics, copied).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Usage {
+    pub stage: vk::PipelineStageFlags,
+    pub reads: vk::AccessFlags,
+    pub writes: vk::AccessFlags,
+}
+
+impl Usage {
+    pub fn union(self, o: Usage) -> Usage {
+        Usage {
+            stage: self.stage | o.stage,
+            reads: self.reads | o.reads,
+            writes: self.writes | o.writes,
+        }
+    }
 }
 
 impl Access {
-    /// The layout an image must be in for this access.
-    fn layout(self) -> vk::ImageLayout {
+    /// The layout an image must be in for this access inside a chain (None: the
+    /// graphics kinds, whose layouts their render pass sets; a chain leaves them alone).
+    fn layout(self) -> Option<vk::ImageLayout> {
         match self {
-            Access::TransferRead => vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            Access::TransferWrite => vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-            _ => vk::ImageLayout::GENERAL,
+            Access::TransferRead => Some(vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            Access::TransferWrite => Some(vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+            Access::ComputeRead
+            | Access::ComputeWrite
+            | Access::ComputeReadWrite
+            | Access::IndirectArgs
+            | Access::HostRead => Some(vk::ImageLayout::GENERAL),
+            Access::VertexInput
+            | Access::FragmentRead
+            | Access::InputAttachment
+            | Access::ColorAttachment
+            | Access::DepthAttachment => None,
         }
     }
 
-    fn stage(self) -> vk::PipelineStageFlags {
-        match self {
-            Access::TransferWrite | Access::TransferRead => vk::PipelineStageFlags::TRANSFER,
-            Access::ComputeRead | Access::ComputeWrite | Access::ComputeReadWrite => {
-                vk::PipelineStageFlags::COMPUTE_SHADER
-            }
-            Access::IndirectArgs => vk::PipelineStageFlags::DRAW_INDIRECT,
-            Access::HostRead => vk::PipelineStageFlags::HOST,
+    /// Its pipeline stages and access flags.
+    pub fn usage(self) -> Usage {
+        use vk::AccessFlags as A;
+        use vk::PipelineStageFlags as S;
+        let (stage, reads, writes) = match self {
+            Access::TransferWrite => (S::TRANSFER, A::empty(), A::TRANSFER_WRITE),
+            Access::TransferRead => (S::TRANSFER, A::TRANSFER_READ, A::empty()),
+            Access::ComputeRead => (S::COMPUTE_SHADER, A::SHADER_READ, A::empty()),
+            Access::ComputeWrite => (S::COMPUTE_SHADER, A::empty(), A::SHADER_WRITE),
+            Access::ComputeReadWrite => (S::COMPUTE_SHADER, A::SHADER_READ, A::SHADER_WRITE),
+            Access::IndirectArgs => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, A::empty()),
+            Access::HostRead => (S::HOST, A::HOST_READ, A::empty()),
+            Access::VertexInput => (
+                S::VERTEX_INPUT,
+                A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ,
+                A::empty(),
+            ),
+            Access::FragmentRead => (S::FRAGMENT_SHADER, A::SHADER_READ, A::empty()),
+            Access::InputAttachment => (S::FRAGMENT_SHADER, A::INPUT_ATTACHMENT_READ, A::empty()),
+            Access::ColorAttachment => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::empty(),
+                A::COLOR_ATTACHMENT_WRITE,
+            ),
+            Access::DepthAttachment => (
+                S::EARLY_FRAGMENT_TESTS | S::LATE_FRAGMENT_TESTS,
+                A::DEPTH_STENCIL_ATTACHMENT_READ,
+                A::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            ),
+        };
+        Usage {
+            stage,
+            reads,
+            writes,
         }
     }
 
-    fn reads(self) -> vk::AccessFlags {
-        match self {
-            Access::TransferRead => vk::AccessFlags::TRANSFER_READ,
-            Access::ComputeRead | Access::ComputeReadWrite => vk::AccessFlags::SHADER_READ,
-            Access::IndirectArgs => vk::AccessFlags::INDIRECT_COMMAND_READ,
-            Access::HostRead => vk::AccessFlags::HOST_READ,
-            Access::TransferWrite | Access::ComputeWrite => vk::AccessFlags::empty(),
-        }
+    /// Whether it reads the resource (a depth test does).
+    pub fn is_read(self) -> bool {
+        !self.usage().reads.is_empty()
     }
 
-    fn writes(self) -> vk::AccessFlags {
-        match self {
-            Access::TransferWrite => vk::AccessFlags::TRANSFER_WRITE,
-            Access::ComputeWrite | Access::ComputeReadWrite => vk::AccessFlags::SHADER_WRITE,
-            _ => vk::AccessFlags::empty(),
-        }
+    /// Whether it writes the resource.
+    pub fn is_write(self) -> bool {
+        !self.usage().writes.is_empty()
     }
 }
 
@@ -152,9 +211,22 @@ impl ChainState {
     /// The memory barrier the accesses `uses` need after the earlier ones, and the layout
     /// changes of the images among them (`is_image`) that the access needs.
     pub fn touch(&mut self, uses: &[(u64, Access, bool)]) -> (Option<Dependency>, Vec<Transition>) {
+        let uses: Vec<(u64, Usage, Option<vk::ImageLayout>)> = uses
+            .iter()
+            .map(|&(key, a, is_image)| (key, a.usage(), a.layout().filter(|_| is_image)))
+            .collect();
+        self.touch_usage(&uses)
+    }
+
+    /// `touch` with the accesses given as stages and flags (a union of several), and the
+    /// layout each image needs (None: a buffer, or an image whose layout stays).
+    pub fn touch_usage(
+        &mut self,
+        uses: &[(u64, Usage, Option<vk::ImageLayout>)],
+    ) -> (Option<Dependency>, Vec<Transition>) {
         let mut d: Dependency = Default::default();
         let mut transitions = Vec::new();
-        for &(key, a, is_image) in uses {
+        for &(key, usage, layout) in uses {
             let i = match self.resources.iter().position(|(k, _)| *k == key) {
                 Some(i) => i,
                 None => {
@@ -163,9 +235,9 @@ impl ChainState {
                 }
             };
             let s = &mut self.resources[i].1;
-            let (stage, reads, writes) = (a.stage(), a.reads(), a.writes());
-            let (old, new) = (s.moved.unwrap_or(vk::ImageLayout::GENERAL), a.layout());
-            if is_image && old != new {
+            let (stage, reads, writes) = (usage.stage, usage.reads, usage.writes);
+            let old = s.moved.unwrap_or(vk::ImageLayout::GENERAL);
+            if let Some(new) = layout.filter(|&new| new != old) {
                 // A layout change writes the image: it waits for every earlier access of
                 // the chain (nothing earlier: everything before it, whose barrier the
                 // frame plan placed), and makes itself visible to this access.

@@ -19,7 +19,7 @@ mod swapchain;
 mod timing;
 
 use ash::vk;
-pub use chain::{Access, Chain, ChainState, Tracked};
+pub use chain::{Access, Chain, ChainState, Tracked, Usage};
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};

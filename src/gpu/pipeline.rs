@@ -8,7 +8,7 @@ use ash::vk;
 use std::ffi::CStr;
 
 /// One subpass: which attachments (indices into the render pass) it writes and reads.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SubpassDesc {
     pub colors: Vec<u32>,
     pub inputs: Vec<u32>,

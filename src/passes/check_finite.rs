@@ -2,7 +2,7 @@
 //! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{PassDecl, PassId, PassSet, Res};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{Objects, VkError, VkResult};
 use crate::shaders;
@@ -14,24 +14,26 @@ use gpu_allocator::MemoryLocation;
 pub const DECL: PassDecl = PassDecl {
     name: "check_finite",
     id: PassId::CheckFinite,
-    stage: Stage::Compute,
-    reads: &[
-        Res::Normal,
-        Res::Albedo,
-        Res::Position,
-        Res::Lightpos,
-        Res::Depth,
-        Res::Direct,
-        Res::ShadowDepth,
-        Res::AoRaw,
-        Res::Ao,
-        Res::RsmPosition,
-        Res::RsmNormal,
-        Res::RsmFlux,
-        Res::IndirectLowres,
-        Res::Indirect,
+    uses: &[
+        (Res::Normal, Access::ComputeRead),
+        (Res::Albedo, Access::ComputeRead),
+        (Res::Position, Access::ComputeRead),
+        (Res::Lightpos, Access::ComputeRead),
+        (Res::Depth, Access::ComputeRead),
+        (Res::Direct, Access::ComputeRead),
+        (Res::ShadowDepth, Access::ComputeRead),
+        (Res::AoRaw, Access::ComputeRead),
+        (Res::Ao, Access::ComputeRead),
+        (Res::RsmPosition, Access::ComputeRead),
+        (Res::RsmNormal, Access::ComputeRead),
+        (Res::RsmFlux, Access::ComputeRead),
+        (Res::IndirectLowres, Access::ComputeRead),
+        (Res::Indirect, Access::ComputeRead),
+        // Cleared, counted by atomics, copied to the host.
+        (Res::CheckCounts, Access::TransferWrite),
+        (Res::CheckCounts, Access::ComputeReadWrite),
+        (Res::CheckCounts, Access::TransferRead),
     ],
-    writes: &[Res::CheckCounts],
 };
 
 /// Is the check requested by the environment?

@@ -4,9 +4,9 @@
 
 use super::gbuffer::RADIANCE_FORMAT;
 use super::rsm::Rsm;
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
-use crate::gpu::{External, Objects, RenderPassDesc, SubpassDesc, VkResult};
+use crate::gpu::{Objects, RenderPassDesc, VkError, VkResult};
 use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
@@ -15,22 +15,23 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "composite",
     id: PassId::Composite,
-    stage: Stage::Graphics,
-    // Everything it samples (which of them a view shows: `renderer::view_reads`).
-    reads: &[
-        Res::Direct,
-        Res::Albedo,
-        Res::Normal,
-        Res::Position,
-        Res::Ao,
-        Res::AoRaw,
-        Res::Indirect,
-        Res::IndirectLowres,
-        Res::RsmPosition,
-        Res::RsmNormal,
-        Res::RsmFlux,
+    // Everything it samples (which of them a view shows: `renderer::view_reads`), and
+    // its two colour attachments.
+    uses: &[
+        (Res::Direct, Access::FragmentRead),
+        (Res::Albedo, Access::FragmentRead),
+        (Res::Normal, Access::FragmentRead),
+        (Res::Position, Access::FragmentRead),
+        (Res::Ao, Access::FragmentRead),
+        (Res::AoRaw, Access::FragmentRead),
+        (Res::Indirect, Access::FragmentRead),
+        (Res::IndirectLowres, Access::FragmentRead),
+        (Res::RsmPosition, Access::FragmentRead),
+        (Res::RsmNormal, Access::FragmentRead),
+        (Res::RsmFlux, Access::FragmentRead),
+        (Res::FinalHdr, Access::ColorAttachment),
+        (Res::FinalLdr, Access::ColorAttachment),
     ],
-    writes: &[Res::FinalHdr, Res::FinalLdr],
 };
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
@@ -96,20 +97,14 @@ impl Composite {
         })?;
         let [dummy, dummy_array] = built.take_images();
         let mut objects = ctx.objects();
+        // Its two colour attachments, and who reads them after it: the readback copy (and
+        // the presentation blit, also a transfer read), last frame's and this one's.
+        let layout = super::render_pass_layout(&[&DECL]).map_err(VkError::Interface)?;
+        debug_assert_eq!(layout.attachments, [Res::FinalHdr, Res::FinalLdr]);
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments: vec![output(RADIANCE_FORMAT), output(LDR_FORMAT)],
-            subpasses: vec![SubpassDesc {
-                colors: vec![0, 1],
-                ..Default::default()
-            }],
-            // The readback copy / presentation blit, last frame's and this one's.
-            external: External {
-                readers_before: vk::PipelineStageFlags::TRANSFER,
-                readers_after: (
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_READ,
-                ),
-            },
+            attachments: vec![output(hdr.format), output(ldr.format)],
+            subpasses: layout.subpasses,
+            external: layout.external,
         })?);
         let framebuffer =
             objects.keep(ctx.create_framebuffer(render_pass, &[hdr.view, ldr.view], extent)?);

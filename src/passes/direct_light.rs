@@ -4,7 +4,7 @@
 
 use super::gbuffer::DeferredPass;
 use super::rsm::Rsm;
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
 use crate::renderer::targets::Targets;
@@ -15,15 +15,14 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "direct_light",
     id: PassId::DirectLight,
-    stage: Stage::Graphics,
-    reads: &[
-        Res::Normal,
-        Res::Albedo,
-        Res::Position,
-        Res::Lightpos,
-        Res::ShadowDepth,
+    uses: &[
+        (Res::Normal, Access::InputAttachment),
+        (Res::Albedo, Access::InputAttachment),
+        (Res::Position, Access::InputAttachment),
+        (Res::Lightpos, Access::InputAttachment),
+        (Res::ShadowDepth, Access::FragmentRead),
+        (Res::Direct, Access::ColorAttachment),
     ],
-    writes: &[Res::Direct],
 };
 
 pub struct DirectLight {

@@ -13,7 +13,7 @@
 
 use super::indirect::Weights;
 use super::rsm::Rsm;
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{PassDecl, PassId, PassSet, Res};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Objects};
 use crate::gpu::{VkError, VkResult};
 use crate::{shaders, shared};
@@ -23,9 +23,10 @@ use gpu_allocator::MemoryLocation;
 pub const DECL: PassDecl = PassDecl {
     name: "flux_sampling",
     id: PassId::FluxSampling,
-    stage: Stage::Compute,
-    reads: &[Res::RsmFlux],
-    writes: &[Res::FluxVpls],
+    uses: &[
+        (Res::RsmFlux, Access::ComputeRead),
+        (Res::FluxVpls, Access::ComputeWrite),
+    ],
 };
 
 /// `--flux-samples M`: 0 (off) or 1..=MAX_RSM_SAMPLES, with the unbiased disc weights

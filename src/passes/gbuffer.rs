@@ -3,9 +3,9 @@
 //! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
 //! attachments without a round trip through memory on tiled GPUs.
 
-use super::{PassDecl, PassId, Res, Stage};
-use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, RenderPassDesc};
-use crate::gpu::{Objects, SubpassDesc, VertexLayout, VkResult};
+use super::{Access, PassDecl, PassId, Res};
+use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
+use crate::gpu::{Objects, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::renderer::targets::Targets;
 use crate::shaders;
@@ -14,14 +14,14 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "gbuffer",
     id: PassId::Gbuffer,
-    stage: Stage::Graphics,
-    reads: &[Res::Geometry, Res::Textures],
-    writes: &[
-        Res::Normal,
-        Res::Albedo,
-        Res::Position,
-        Res::Lightpos,
-        Res::Depth,
+    uses: &[
+        (Res::Geometry, Access::VertexInput),
+        (Res::Textures, Access::FragmentRead),
+        (Res::Normal, Access::ColorAttachment),
+        (Res::Albedo, Access::ColorAttachment),
+        (Res::Position, Access::ColorAttachment),
+        (Res::Lightpos, Access::ColorAttachment),
+        (Res::Depth, Access::DepthAttachment),
     ],
 };
 
@@ -91,37 +91,23 @@ fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
 
 impl DeferredPass {
     pub fn new(ctx: &Context, targets: &Targets) -> VkResult<Self> {
-        // The attachments: what the G-buffer writes, then what the direct light writes
-        // (the order of ATT_*).
-        let images = DECL
-            .writes
+        // The attachments and subpasses from the declarations: what the G-buffer writes,
+        // then what the direct light writes (the order of ATT_*); the direct light reads
+        // the G-buffer as input attachments.
+        let layout = super::render_pass_layout(&[&DECL, &super::direct_light::DECL])
+            .map_err(VkError::Interface)?;
+        let images = layout
+            .attachments
             .iter()
-            .chain(super::direct_light::DECL.writes)
             .map(|&r| targets.get(r))
             .collect::<VkResult<Vec<&Image>>>()?;
         let extent = targets.extent();
-        let all_fragment_reads =
-            vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
         let mut objects = ctx.objects();
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
             attachments: images.iter().map(|i| color_attachment(i.format)).collect(),
-            subpasses: vec![
-                SubpassDesc {
-                    colors: vec![ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS],
-                    inputs: vec![],
-                    depth: Some(ATT_DEPTH),
-                },
-                SubpassDesc {
-                    colors: vec![ATT_DIRECT],
-                    inputs: vec![ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS],
-                    depth: None,
-                },
-            ],
+            subpasses: layout.subpasses,
             // Last frame's readers (SSAO, the gathers, the composite) and this frame's.
-            external: External {
-                readers_before: all_fragment_reads,
-                readers_after: (all_fragment_reads, vk::AccessFlags::SHADER_READ),
-            },
+            external: layout.external,
         })?);
         let views: Vec<vk::ImageView> = images.iter().map(|i| i.view).collect();
         let framebuffer = objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?);
@@ -231,16 +217,13 @@ impl GBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gpu::SubpassDesc;
 
     #[test]
     fn attachment_indices_follow_the_declarations() {
-        // DeferredPass binds its attachments in the order of the declared writes.
-        let order: Vec<Res> = DECL
-            .writes
-            .iter()
-            .chain(super::super::direct_light::DECL.writes)
-            .copied()
-            .collect();
+        // DeferredPass takes its attachments and subpasses from the declarations.
+        let layout = super::super::render_pass_layout(&[&DECL, &super::super::direct_light::DECL])
+            .expect("the deferred pass's declarations make a render pass");
         let expected = [
             (ATT_NORMAL, Res::Normal),
             (ATT_ALBEDO, Res::Albedo),
@@ -249,9 +232,39 @@ mod tests {
             (ATT_DEPTH, Res::Depth),
             (ATT_DIRECT, Res::Direct),
         ];
-        assert_eq!(order.len(), expected.len());
+        assert_eq!(layout.attachments.len(), expected.len());
         for (att, res) in expected {
-            assert_eq!(order[att as usize], res, "attachment {att}");
+            assert_eq!(layout.attachments[att as usize], res, "attachment {att}");
         }
+        let gbuffer = [ATT_NORMAL, ATT_ALBEDO, ATT_POSITION, ATT_LIGHTPOS];
+        assert_eq!(
+            layout.subpasses,
+            vec![
+                SubpassDesc {
+                    colors: gbuffer.to_vec(),
+                    inputs: vec![],
+                    depth: Some(ATT_DEPTH),
+                },
+                SubpassDesc {
+                    colors: vec![ATT_DIRECT],
+                    inputs: gbuffer.to_vec(),
+                    depth: None,
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn a_render_pass_layout_refuses_inputs_no_earlier_subpass_wrote() {
+        // The direct light alone: its G-buffer inputs have no writer in the render pass.
+        let e = super::super::render_pass_layout(&[&super::super::direct_light::DECL])
+            .expect_err("inputs without a writer");
+        assert!(
+            e.contains("input attachment `normal` is written by no earlier subpass"),
+            "{e}"
+        );
+        // The G-buffer twice: its attachments would be written by two subpasses.
+        let e = super::super::render_pass_layout(&[&DECL, &DECL]).expect_err("twice");
+        assert!(e.contains("already an attachment"), "{e}");
     }
 }

@@ -11,7 +11,7 @@
 //! `indirect_exact.comp`.
 
 use super::rsm::Rsm;
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{PassDecl, PassId, PassSet, Res};
 use crate::gpu::{
     Access, Bind, Buffer, Chain, ChainState, Cmd, ComputePipelineDesc, Context, Image,
 };
@@ -27,84 +27,96 @@ use gpu_allocator::MemoryLocation;
 /// What every gather reads: the receiver's G-buffer and the RSM.
 /// (`flux_vpls`: the texels drawn by `flux_sampling`, read when `--flux-samples` is on;
 /// no pass writes it otherwise.)
-const GATHER_READS: &[Res] = &[
-    Res::Position,
-    Res::Normal,
-    Res::RsmPosition,
-    Res::RsmNormal,
-    Res::RsmFlux,
-    Res::FluxVpls,
-];
+macro_rules! gather_uses {
+    ($($more:expr),* $(,)?) => {
+        &[
+            (Res::Position, Access::ComputeRead),
+            (Res::Normal, Access::ComputeRead),
+            (Res::RsmPosition, Access::ComputeRead),
+            (Res::RsmNormal, Access::ComputeRead),
+            (Res::RsmFlux, Access::ComputeRead),
+            (Res::FluxVpls, Access::ComputeRead),
+            $($more),*
+        ]
+    };
+}
 
 pub const GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
     id: PassId::IndirectGather,
-    stage: Stage::Compute,
-    reads: GATHER_READS,
-    writes: &[Res::IndirectLowres],
+    uses: gather_uses![(Res::IndirectLowres, Access::ComputeWrite)],
 };
 /// The gather when `--denoise` follows it: into the raw low-res image.
 pub const GATHER_RAW_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
     id: PassId::IndirectGather,
-    stage: Stage::Compute,
-    reads: GATHER_READS,
-    writes: &[Res::IndirectLowresRaw],
+    uses: gather_uses![(Res::IndirectLowresRaw, Access::ComputeWrite)],
 };
 /// Joint bilateral filter of the low-res samples (`--denoise`).
 pub const DENOISE_DECL: PassDecl = PassDecl {
     name: "indirect_denoise",
     id: PassId::IndirectDenoise,
-    stage: Stage::Compute,
-    reads: &[Res::IndirectLowresRaw, Res::Position, Res::Normal],
-    writes: &[Res::IndirectLowres],
+    uses: &[
+        (Res::IndirectLowresRaw, Access::ComputeRead),
+        (Res::Position, Access::ComputeRead),
+        (Res::Normal, Access::ComputeRead),
+        (Res::IndirectLowres, Access::ComputeWrite),
+    ],
 };
 pub const INTERPOLATE_DECL: PassDecl = PassDecl {
     name: "indirect_interpolate",
     id: PassId::IndirectInterpolate,
-    stage: Stage::Compute,
-    reads: &[Res::IndirectLowres, Res::Position, Res::Normal],
-    writes: &[
-        Res::Indirect,
-        Res::FallbackList,
-        Res::FallbackCounters,
-        Res::FallbackHier,
+    uses: &[
+        (Res::IndirectLowres, Access::ComputeRead),
+        (Res::Position, Access::ComputeRead),
+        (Res::Normal, Access::ComputeRead),
+        (Res::Indirect, Access::ComputeWrite),
+        (Res::FallbackList, Access::ComputeWrite),
+        // Cleared (the hierarchy's block tables too), then appended to by atomics.
+        (Res::FallbackCounters, Access::TransferWrite),
+        (Res::FallbackCounters, Access::ComputeReadWrite),
+        (Res::FallbackHier, Access::TransferWrite),
+        (Res::FallbackHier, Access::ComputeReadWrite),
     ],
 };
 pub const FALLBACK_DECL: PassDecl = PassDecl {
     name: "indirect_fallback",
     id: PassId::IndirectFallback,
-    stage: Stage::Compute,
-    reads: &[
-        Res::FallbackList,
-        Res::FallbackCounters,
-        Res::FallbackHier,
-        Res::Position,
-        Res::Normal,
-        Res::RsmPosition,
-        Res::RsmNormal,
-        Res::RsmFlux,
-        Res::FluxVpls,
+    uses: gather_uses![
+        (Res::FallbackList, Access::ComputeRead),
+        // Read by the argument shaders, copied for `fallback_stats`.
+        (Res::FallbackCounters, Access::ComputeRead),
+        (Res::FallbackCounters, Access::TransferRead),
+        // Rewritten level by level, its triples the dispatch arguments, its counters
+        // copied.
+        (Res::FallbackHier, Access::ComputeReadWrite),
+        (Res::FallbackHier, Access::IndirectArgs),
+        (Res::FallbackHier, Access::TransferRead),
+        (Res::FallbackArgs, Access::ComputeWrite),
+        (Res::FallbackArgs, Access::IndirectArgs),
+        (Res::Indirect, Access::ComputeWrite),
     ],
-    writes: &[Res::Indirect, Res::FallbackArgs, Res::FallbackHier],
 };
 /// The gather at full resolution (`--no-interpolation`).
 pub const FULL_GATHER_DECL: PassDecl = PassDecl {
     name: "indirect_gather",
     id: PassId::IndirectGather,
-    stage: Stage::Compute,
-    reads: GATHER_READS,
-    writes: &[Res::Indirect],
+    uses: gather_uses![(Res::Indirect, Access::ComputeWrite)],
 };
 
 /// The exact model (`exact`, `bounce reference indirect`): Eq. 2 over every RSM texel at
-/// every pixel, into `indirect`, with its guard counter among the fallback's counters.
+/// every pixel, into `indirect`, with its guard counter among the fallback's counters;
+/// both copied out at the end.
 pub const EXACT_DECL: PassDecl = PassDecl {
     name: "indirect_exact",
     id: PassId::IndirectExact,
-    stage: Stage::Compute,
-    reads: GATHER_READS,
-    writes: &[Res::Indirect, Res::FallbackCounters],
+    uses: gather_uses![
+        (Res::Indirect, Access::ComputeReadWrite),
+        (Res::Indirect, Access::TransferRead),
+        (Res::FallbackCounters, Access::TransferWrite),
+        (Res::FallbackCounters, Access::ComputeReadWrite),
+        (Res::FallbackCounters, Access::TransferRead),
+    ],
 };
 
 /// How the Eq. 3 samples are weighted.

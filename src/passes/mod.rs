@@ -24,8 +24,103 @@ pub mod rsm;
 pub mod ssao;
 pub mod temporal;
 
-pub use crate::renderer::frame_plan::{PassDecl, PassId, Res, Stage};
+pub use crate::renderer::frame_plan::{Access, PassDecl, PassId, Res};
 use crate::renderer::targets::Targets;
+
+/// A render pass's attachments and subpasses, generated from the declarations of its
+/// subpasses (in order): the attachments are the resources they write as colour or depth
+/// attachments, in declaration order; each subpass draws into its own, and reads as input
+/// attachments (`Access::InputAttachment`) what an earlier subpass of the same render
+/// pass wrote.
+#[derive(Clone, Debug)]
+pub struct RenderPassLayout {
+    pub attachments: Vec<Res>,
+    pub subpasses: Vec<crate::gpu::SubpassDesc>,
+    /// Who reads the attachments outside the render pass: every other declared read of
+    /// them (`ALL_DECLS`), before it (last frame's) and after it.
+    pub external: crate::gpu::External,
+}
+
+/// Every pass declaration a frame (or the exact model) can record: what the render
+/// passes' external dependencies are derived from.
+pub const ALL_DECLS: &[&PassDecl] = &[
+    &rsm::DECL,
+    &rsm::SHADOW_ONLY_DECL,
+    &gbuffer::DECL,
+    &direct_light::DECL,
+    &ssao::DECL,
+    &ssao::BLUR_DECL,
+    &flux_sampling::DECL,
+    &indirect::GATHER_DECL,
+    &indirect::GATHER_RAW_DECL,
+    &indirect::DENOISE_DECL,
+    &indirect::INTERPOLATE_DECL,
+    &indirect::FALLBACK_DECL,
+    &indirect::FULL_GATHER_DECL,
+    &indirect::EXACT_DECL,
+    &temporal::DECL,
+    &composite::DECL,
+    &check_finite::DECL,
+    &crate::renderer::READBACK_DECL,
+];
+
+pub fn render_pass_layout(decls: &[&PassDecl]) -> Result<RenderPassLayout, String> {
+    let mut attachments: Vec<Res> = Vec::new();
+    let mut subpasses = Vec::new();
+    for d in decls {
+        let mut sub = crate::gpu::SubpassDesc::default();
+        for &(r, a) in d.uses {
+            let index = |attachments: &mut Vec<Res>| -> Result<u32, String> {
+                if attachments.contains(&r) {
+                    return Err(format!(
+                        "{}: `{}` is already an attachment of an earlier subpass",
+                        d.name,
+                        r.name()
+                    ));
+                }
+                attachments.push(r);
+                Ok(attachments.len() as u32 - 1)
+            };
+            match a {
+                Access::ColorAttachment => sub.colors.push(index(&mut attachments)?),
+                Access::DepthAttachment => {
+                    if sub.depth.is_some() {
+                        return Err(format!("{}: two depth attachments", d.name));
+                    }
+                    sub.depth = Some(index(&mut attachments)?);
+                }
+                Access::InputAttachment => match attachments.iter().position(|&x| x == r) {
+                    Some(i) => sub.inputs.push(i as u32),
+                    None => {
+                        return Err(format!(
+                            "{}: input attachment `{}` is written by no earlier subpass",
+                            d.name,
+                            r.name()
+                        ))
+                    }
+                },
+                _ => {}
+            }
+        }
+        subpasses.push(sub);
+    }
+    let mut readers = crate::gpu::Usage::default();
+    for d in ALL_DECLS.iter().filter(|d| !decls.contains(d)) {
+        for &(r, a) in d.uses {
+            if a.is_read() && attachments.contains(&r) {
+                readers = readers.union(a.usage());
+            }
+        }
+    }
+    Ok(RenderPassLayout {
+        attachments,
+        subpasses,
+        external: crate::gpu::External {
+            readers_before: readers.stage,
+            readers_after: (readers.stage, readers.reads),
+        },
+    })
+}
 
 /// A pass's descriptor set, written from what each binding is: a frame resource the
 /// passes read or write (`read` / `write`, by its `Res`), data private to the pass
@@ -56,27 +151,57 @@ impl<'a> PassSet<'a> {
         v.join("/")
     }
 
-    /// Record the first error: `res` at `binding` is not among the declarations' reads
-    /// (`writes` false) or writes.
-    fn require(&mut self, binding: u32, res: Res, writes: bool) {
-        let declared = self.decls.iter().any(|d| {
-            let list = if writes { d.writes } else { d.reads };
-            list.contains(&res)
-        });
-        if !declared && self.error.is_none() {
-            let verb = if writes { "write" } else { "read" };
-            self.error = Some(format!(
+    /// Record the first error: no declaration uses `res` in a way that fits the
+    /// binding `bind` at `binding` (`writes`: written through it, else read).
+    fn require(&mut self, binding: u32, res: Res, writes: bool, bind: &crate::gpu::Bind) {
+        use crate::gpu::Bind;
+        // The access kinds a binding of this type can be.
+        let fits = |a: Access| match bind {
+            Bind::Input(_) => a == Access::InputAttachment && !writes,
+            Bind::Storage(_) | Bind::StorageBuffer(_) if writes => {
+                matches!(a, Access::ComputeWrite | Access::ComputeReadWrite)
+            }
+            _ => {
+                !writes
+                    && matches!(
+                        a,
+                        Access::ComputeRead | Access::ComputeReadWrite | Access::FragmentRead
+                    )
+            }
+        };
+        let uses: Vec<Access> = self
+            .decls
+            .iter()
+            .flat_map(|d| d.uses.iter())
+            .filter(|(r, _)| *r == res)
+            .map(|&(_, a)| a)
+            .collect();
+        if uses.iter().any(|&a| fits(a)) || self.error.is_some() {
+            return;
+        }
+        let verb = if writes { "write" } else { "read" };
+        let direction = |a: &Access| if writes { a.is_write() } else { a.is_read() };
+        self.error = Some(if !uses.iter().any(direction) {
+            format!(
                 "{}: binding {binding} {verb}s `{}`, which its declaration does not {verb} \
                  (it would get no barrier)",
                 self.names(),
                 res.name()
-            ));
-        }
+            )
+        } else {
+            format!(
+                "{}: binding {binding} {verb}s `{}` through a {:?} binding, but its \
+                 declaration uses it as {uses:?} (its barriers would be for other stages)",
+                self.names(),
+                res.name(),
+                bind.ty()
+            )
+        });
     }
 
     /// A frame resource the passes read (any kind of binding).
     pub fn read(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
-        self.require(binding, res, false);
+        self.require(binding, res, false, &bind);
         self.slots.push((binding, bind));
         self
     }
@@ -92,16 +217,15 @@ impl<'a> PassSet<'a> {
                 bind.ty()
             ));
         }
-        self.require(binding, res, true);
+        self.require(binding, res, true, &bind);
         self.slots.push((binding, bind));
         self
     }
 
     /// A frame resource the passes read and write in place (a storage binding).
-    pub fn read_write(self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
-        let mut s = self.write(binding, res, bind);
-        s.require(binding, res, false);
-        s
+    pub fn read_write(mut self, binding: u32, res: Res, bind: crate::gpu::Bind<'a>) -> Self {
+        self.require(binding, res, false, &bind);
+        self.write(binding, res, bind)
     }
 
     /// A frame target the passes read, bound from the frame's `Targets` (an error naming

@@ -12,9 +12,9 @@
 //! garbled triangles that the same face's matrix renders correctly without multiview, so
 //! the faces are separate passes.)
 
-use super::{PassDecl, PassId, Res, Stage};
-use crate::gpu::{Cmd, Context, External, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
-use crate::gpu::{Objects, Shader, SubpassDesc, VertexLayout, VkError, VkResult};
+use super::{Access, PassDecl, PassId, Res};
+use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::shaders;
 use crate::shared;
@@ -23,22 +23,23 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "rsm",
     id: PassId::Light,
-    stage: Stage::Graphics,
-    reads: &[Res::Geometry, Res::Textures],
-    writes: &[
-        Res::ShadowDepth,
-        Res::RsmPosition,
-        Res::RsmNormal,
-        Res::RsmFlux,
+    uses: &[
+        (Res::Geometry, Access::VertexInput),
+        (Res::Textures, Access::FragmentRead),
+        (Res::ShadowDepth, Access::DepthAttachment),
+        (Res::RsmPosition, Access::ColorAttachment),
+        (Res::RsmNormal, Access::ColorAttachment),
+        (Res::RsmFlux, Access::ColorAttachment),
     ],
 };
 
 pub const SHADOW_ONLY_DECL: PassDecl = PassDecl {
     name: "shadow_map",
     id: PassId::Light,
-    stage: Stage::Graphics,
-    reads: &[Res::Geometry],
-    writes: &[Res::ShadowDepth],
+    uses: &[
+        (Res::Geometry, Access::VertexInput),
+        (Res::ShadowDepth, Access::DepthAttachment),
+    ],
 };
 
 /// Rasterizer depth bias (constant, slope). The texel-footprint normal offset in
@@ -155,31 +156,32 @@ impl Rsm {
         } else {
             None
         };
-        let mut attachments = vec![attachment(vk::Format::D32_SFLOAT)];
-        let mut colors = Vec::new();
-        let mut images = vec![&depth];
-        if let Some(t) = &targets {
-            for (i, img) in [&t.position, &t.normal, &t.flux].into_iter().enumerate() {
-                attachments.push(attachment(img.format));
-                colors.push(i as u32 + 1);
-                images.push(img);
-            }
-        }
-        let readers =
-            vk::PipelineStageFlags::FRAGMENT_SHADER | vk::PipelineStageFlags::COMPUTE_SHADER;
+        // The attachments and the subpass from the declaration: the depth, then the
+        // three colour targets with flux.
+        let decl = if with_flux { DECL } else { SHADOW_ONLY_DECL };
+        let layout = super::render_pass_layout(&[&decl]).map_err(VkError::Interface)?;
+        let image_of = |r: Res| match (r, &targets) {
+            (Res::ShadowDepth, _) => Ok(&depth),
+            (Res::RsmPosition, Some(t)) => Ok(&t.position),
+            (Res::RsmNormal, Some(t)) => Ok(&t.normal),
+            (Res::RsmFlux, Some(t)) => Ok(&t.flux),
+            _ => Err(VkError::Interface(format!(
+                "{}: the light pass has no `{}` target",
+                decl.name,
+                r.name()
+            ))),
+        };
+        let images = layout
+            .attachments
+            .iter()
+            .map(|&r| image_of(r))
+            .collect::<VkResult<Vec<&Image>>>()?;
         let mut objects = ctx.objects();
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments,
-            subpasses: vec![SubpassDesc {
-                colors,
-                inputs: vec![],
-                depth: Some(0),
-            }],
+            attachments: images.iter().map(|i| attachment(i.format)).collect(),
+            subpasses: layout.subpasses,
             // The shadow lookups and the indirect gathers, last frame's and this one's.
-            external: External {
-                readers_before: readers,
-                readers_after: (readers, vk::AccessFlags::SHADER_READ),
-            },
+            external: layout.external,
         })?);
         let extent = depth.extent;
         let mut framebuffers = Vec::new();

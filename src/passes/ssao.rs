@@ -2,7 +2,7 @@
 //! `ssao_blur.comp` (the shader headers explain the estimator and why its expectation
 //! equals the linear-falloff AO that `bounce reference ao` ray-traces).
 
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{PassDecl, PassId, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{
     Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc, Objects,
@@ -15,17 +15,22 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "ssao",
     id: PassId::Ssao,
-    stage: Stage::Compute,
-    reads: &[Res::Depth, Res::Normal],
-    writes: &[Res::AoRaw],
+    uses: &[
+        (Res::Depth, Access::ComputeRead),
+        (Res::Normal, Access::ComputeRead),
+        (Res::AoRaw, Access::ComputeWrite),
+    ],
 };
 
 pub const BLUR_DECL: PassDecl = PassDecl {
     name: "ssao_blur",
     id: PassId::SsaoBlur,
-    stage: Stage::Compute,
-    reads: &[Res::AoRaw, Res::Depth, Res::Normal],
-    writes: &[Res::Ao],
+    uses: &[
+        (Res::AoRaw, Access::ComputeRead),
+        (Res::Depth, Access::ComputeRead),
+        (Res::Normal, Access::ComputeRead),
+        (Res::Ao, Access::ComputeWrite),
+    ],
 };
 
 /// Which blur removes the 4×4 noise pattern.

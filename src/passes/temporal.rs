@@ -8,7 +8,7 @@
 //! The history is two ping-pong sets of three images (mean + frame count, world position,
 //! normal); frame k reads set k mod 2 and writes the other.
 
-use super::{PassDecl, PassId, PassSet, Res, Stage};
+use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, Objects};
 use crate::renderer::targets::Targets;
@@ -18,14 +18,14 @@ use ash::vk;
 pub const DECL: PassDecl = PassDecl {
     name: "indirect_temporal",
     id: PassId::IndirectTemporal,
-    stage: Stage::Compute,
-    reads: &[
-        Res::Indirect,
-        Res::Position,
-        Res::Normal,
-        Res::TemporalHistory,
+    uses: &[
+        // Blended in place.
+        (Res::Indirect, Access::ComputeReadWrite),
+        (Res::Position, Access::ComputeRead),
+        (Res::Normal, Access::ComputeRead),
+        // One half read, the other written (they swap every frame).
+        (Res::TemporalHistory, Access::ComputeReadWrite),
     ],
-    writes: &[Res::Indirect, Res::TemporalHistory],
 };
 
 /// Bytes of history per pixel (both sets): 2 × (RGBA32F mean + RGBA32F position +

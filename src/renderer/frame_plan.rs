@@ -1,6 +1,8 @@
 //! The frame plan (after kajiya's render graph, much smaller): every pass declares its
-//! name, its kind of work and the resources it reads and writes (`PassDecl`, with typed
-//! `Res` names). From the scene, the settings and what the previous frames left behind,
+//! name and each resource it touches with the kind of access (`PassDecl::uses`: typed
+//! `Res` names and `gpu::Access` kinds — sampled or storage in a compute or fragment
+//! shader, colour, depth or input attachment, vertex input, indirect arguments,
+//! transfer). From the scene, the settings and what the previous frames left behind,
 //! the plan decides for each pass whether it is
 //! - **run**: recorded between its timestamps;
 //! - **skipped**, with the reason: nobody consumes its outputs (AO off, indirect off, a
@@ -10,18 +12,21 @@
 //!   RSM when only the camera moved).
 //!
 //! `SyncState` then derives the barriers between the passes that run from the same
-//! declarations: before a pass, every resource it reads that an earlier pass wrote gets
-//! a read-after-write dependency, and every resource it writes that was read or written
-//! before gets a write-after-read / write-after-write dependency. The state persists
+//! declarations, per resource and for the stages of its declared access: before a pass,
+//! every resource it reads that an earlier pass wrote gets a read-after-write dependency,
+//! and every resource it writes that was read or written before gets a write-after-read /
+//! write-after-write dependency. The state persists
 //! across frames, so last frame's readers are waited for too, and a cached resource needs
 //! no barrier at all. Barriers are global memory barriers (no layout changes): compute
 //! targets live in GENERAL, and render-pass attachments change layout in their render
-//! pass, whose subpass dependencies are derived from its subpasses
+//! pass, whose attachments, subpasses and external readers are generated from the
+//! declarations (`passes::render_pass_layout`) and its subpass dependencies from those
 //! (`gpu::RenderPassDesc::dependencies`). Inside a pass, `gpu::Chain` derives the
 //! barriers between its commands.
 
+pub use crate::gpu::Access;
+use crate::gpu::{ChainState, Usage};
 use ash::vk;
-use std::collections::HashMap;
 
 /// The frame's resources: what passes declare they read and write (`PassDecl`), by a
 /// typed name, so that a declaration cannot name a resource that does not exist.
@@ -119,10 +124,14 @@ impl Res {
     }
 }
 
-/// A pass as the frame sees it: a name, the kind of work it records (which decides the
-/// pipeline stages of its accesses) and the named resources it reads and writes. The
-/// frame plan prunes passes and places barriers from these declarations; each pass's
-/// descriptor sets are checked against them (`passes::PassSet`).
+/// A pass as the frame sees it: a name, and every resource it touches with how it
+/// touches it (`uses`: sampled or storage in a compute or fragment shader, colour, depth
+/// or input attachment, vertex input, indirect arguments, transfer). The frame plan
+/// prunes passes and places barriers from these declarations, the targets are allocated
+/// for what they write (`renderer::targets`), the render passes take their attachments
+/// and subpasses from them (`passes::render_pass_layout`), and each pass's descriptor
+/// sets are checked against them (`passes::PassSet`: a binding must match a declared
+/// use, of a kind that fits the binding).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PassDecl {
     /// Which recorder records it (the renderer dispatches on this, never on the name).
@@ -130,9 +139,58 @@ pub struct PassDecl {
     /// Its name in timings, plans and logs (the light pass is `rsm`, or `shadow_map` when
     /// it renders depth only).
     pub name: &'static str,
-    pub stage: Stage,
-    pub reads: &'static [Res],
-    pub writes: &'static [Res],
+    /// The resources it touches and how. A resource touched several ways (cleared by a
+    /// fill, updated by atomics, read as dispatch arguments, copied) is listed once per
+    /// way; the barrier before the pass covers all of them, and the commands inside the
+    /// pass are ordered by its `gpu::Chain`.
+    pub uses: &'static [(Res, Access)],
+}
+
+impl PassDecl {
+    /// The resources it reads, each once, in declaration order (a depth test reads).
+    pub fn reads(&self) -> Vec<Res> {
+        self.filtered(Access::is_read)
+    }
+
+    /// The resources it writes, each once, in declaration order.
+    pub fn writes(&self) -> Vec<Res> {
+        self.filtered(Access::is_write)
+    }
+
+    pub fn reads_res(&self, r: Res) -> bool {
+        self.uses.iter().any(|&(u, a)| u == r && a.is_read())
+    }
+
+    pub fn writes_res(&self, r: Res) -> bool {
+        self.uses.iter().any(|&(u, a)| u == r && a.is_write())
+    }
+
+    /// The resources it touches with `access`, in declaration order.
+    pub fn with(&self, access: Access) -> Vec<Res> {
+        self.filtered(|a| a == access)
+    }
+
+    fn filtered(&self, keep: impl Fn(Access) -> bool) -> Vec<Res> {
+        let mut v: Vec<Res> = Vec::new();
+        for &(r, a) in self.uses {
+            if keep(a) && !v.contains(&r) {
+                v.push(r);
+            }
+        }
+        v
+    }
+
+    /// The union of its accesses of each resource it touches, in declaration order.
+    pub fn usages(&self) -> Vec<(Res, Usage)> {
+        let mut v: Vec<(Res, Usage)> = Vec::new();
+        for &(r, a) in self.uses {
+            match v.iter_mut().find(|(u, _)| *u == r) {
+                Some((_, u)) => *u = u.union(a.usage()),
+                None => v.push((r, a.usage())),
+            }
+        }
+        v
+    }
 }
 
 /// The passes a frame can record (one recorder each; several declarations may share one,
@@ -155,62 +213,6 @@ pub enum PassId {
     Composite,
     CheckFinite,
     Readback,
-}
-
-/// The kind of work a pass records, which fixes the pipeline stages and accesses of its
-/// reads and writes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub enum Stage {
-    /// A render pass: sampled reads in fragment shaders, attachment writes.
-    Graphics,
-    /// Compute dispatches, with the buffer fills/copies and indirect-argument reads that
-    /// go with them.
-    Compute,
-    /// Copies (the readback of the final images).
-    Transfer,
-}
-
-impl Stage {
-    fn read(self) -> (vk::PipelineStageFlags, vk::AccessFlags) {
-        match self {
-            Stage::Graphics => (
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::AccessFlags::SHADER_READ | vk::AccessFlags::INPUT_ATTACHMENT_READ,
-            ),
-            Stage::Compute => (
-                vk::PipelineStageFlags::COMPUTE_SHADER
-                    | vk::PipelineStageFlags::TRANSFER
-                    | vk::PipelineStageFlags::DRAW_INDIRECT,
-                vk::AccessFlags::SHADER_READ
-                    | vk::AccessFlags::TRANSFER_READ
-                    | vk::AccessFlags::INDIRECT_COMMAND_READ,
-            ),
-            Stage::Transfer => (
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_READ,
-            ),
-        }
-    }
-
-    fn write(self) -> (vk::PipelineStageFlags, vk::AccessFlags) {
-        match self {
-            Stage::Graphics => (
-                vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS
-                    | vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
-            ),
-            Stage::Compute => (
-                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE,
-            ),
-            Stage::Transfer => (
-                vk::PipelineStageFlags::TRANSFER,
-                vk::AccessFlags::TRANSFER_WRITE,
-            ),
-        }
-    }
 }
 
 /// What the plan decided for a pass this frame.
@@ -253,7 +255,7 @@ pub struct PlannedPass {
 pub fn prune(passes: &mut [PlannedPass], wanted: &[Res], reason: &'static str) {
     let mut want: Vec<Res> = wanted.to_vec();
     for p in passes.iter_mut().rev() {
-        let live = p.decl.writes.iter().any(|w| want.contains(w));
+        let live = p.decl.writes().iter().any(|w| want.contains(w));
         if !live {
             if p.status == PassStatus::Run {
                 p.status = PassStatus::Skipped(reason);
@@ -261,7 +263,7 @@ pub fn prune(passes: &mut [PlannedPass], wanted: &[Res], reason: &'static str) {
             continue;
         }
         if p.status == PassStatus::Run {
-            want.extend(p.decl.reads.iter().copied());
+            want.extend(p.decl.reads());
         }
     }
 }
@@ -286,76 +288,35 @@ impl Barrier {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default)]
-struct Resource {
-    /// The stages and accesses of the last write (empty: never written by a frame).
-    write: Option<Stage>,
-    /// Stages the last write has been made visible to.
-    visible: vk::PipelineStageFlags,
-    /// Stages that read the resource since its last write.
-    readers: vk::PipelineStageFlags,
-}
-
-/// Access history of the named resources, carried from pass to pass and frame to frame.
+/// Access history of the named resources, carried from pass to pass and frame to frame:
+/// the bookkeeping of `gpu::Chain` (read after write, write after write, write after
+/// read), keyed by `Res`, over each pass's declared uses. The state persists across
+/// frames, so last frame's readers are waited for too, and a cached pass's resources need
+/// no barrier at all. Layouts are not tracked here: compute targets stay in GENERAL, and
+/// render passes change their attachments' layouts themselves.
 #[derive(Default)]
 pub struct SyncState {
-    resources: HashMap<Res, Resource>,
+    state: ChainState,
 }
 
 impl SyncState {
     /// The barrier a pass needs before it runs (None when nothing it touches is
-    /// pending), and the state after it ran.
+    /// pending), and the state after it ran. A pass that reads and writes a resource (the
+    /// fallback completing `indirect`) is ordered internally; after it, only its write is
+    /// pending.
     pub fn before(&mut self, decl: &PassDecl) -> Option<Barrier> {
-        let mut b = Barrier::default();
-        let (read_stage, read_access) = decl.stage.read();
-        let (write_stage, write_access) = decl.stage.write();
-        for r in decl.reads {
-            let res = self.resources.entry(*r).or_default();
-            if let Some(w) = res.write {
-                if !res.visible.contains(read_stage) {
-                    let (ws, wa) = w.write();
-                    b.src_stage |= ws;
-                    b.src_access |= wa;
-                    b.dst_stage |= read_stage;
-                    b.dst_access |= read_access;
-                    res.visible |= read_stage;
-                }
-            }
-        }
-        for w in decl.writes {
-            let res = self.resources.entry(*w).or_default();
-            if !res.readers.is_empty() {
-                // Write after read: an execution dependency is enough.
-                b.src_stage |= res.readers;
-                b.dst_stage |= write_stage;
-            }
-            if let Some(prev) = res.write {
-                // Write after write.
-                let (ws, wa) = prev.write();
-                b.src_stage |= ws;
-                b.src_access |= wa;
-                b.dst_stage |= write_stage;
-                b.dst_access |= write_access;
-            }
-        }
-        for r in decl.reads {
-            if let Some(res) = self.resources.get_mut(r) {
-                res.readers |= read_stage;
-            }
-        }
-        for w in decl.writes {
-            // A pass that reads and writes a resource (the fallback completing `indirect`)
-            // is ordered internally; after it, only its write is pending.
-            self.resources.insert(
-                *w,
-                Resource {
-                    write: Some(decl.stage),
-                    visible: vk::PipelineStageFlags::empty(),
-                    readers: vk::PipelineStageFlags::empty(),
-                },
-            );
-        }
-        (!b.dst_stage.is_empty()).then_some(b)
+        let uses: Vec<(u64, Usage, Option<vk::ImageLayout>)> = decl
+            .usages()
+            .into_iter()
+            .map(|(r, u)| (r as u64, u, None))
+            .collect();
+        let (d, _) = self.state.touch_usage(&uses);
+        d.map(|(src_stage, src_access, dst_stage, dst_access)| Barrier {
+            src_stage,
+            src_access,
+            dst_stage,
+            dst_access,
+        })
     }
 
     /// Barriers for passes recorded together (a render pass's subpasses): one barrier
@@ -382,23 +343,26 @@ mod tests {
     const A: PassDecl = PassDecl {
         name: "a",
         id: PassId::Gbuffer,
-        stage: Stage::Graphics,
-        reads: &[Res::Geometry],
-        writes: &[Res::Position],
+        uses: &[
+            (Res::Geometry, Access::VertexInput),
+            (Res::Position, Access::ColorAttachment),
+        ],
     };
     const B: PassDecl = PassDecl {
         name: "b",
         id: PassId::Ssao,
-        stage: Stage::Compute,
-        reads: &[Res::Position],
-        writes: &[Res::Ao],
+        uses: &[
+            (Res::Position, Access::ComputeRead),
+            (Res::Ao, Access::ComputeWrite),
+        ],
     };
     const C: PassDecl = PassDecl {
         name: "c",
         id: PassId::Composite,
-        stage: Stage::Graphics,
-        reads: &[Res::Ao],
-        writes: &[Res::FinalHdr],
+        uses: &[
+            (Res::Ao, Access::FragmentRead),
+            (Res::FinalHdr, Access::ColorAttachment),
+        ],
     };
 
     #[test]
@@ -434,6 +398,91 @@ mod tests {
                 .contains(vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT),
             "position is not written again, so no dependency on a: {b:?}"
         );
+    }
+
+    /// Each resource's barrier is for the stages its pass declares for it: a compute pass
+    /// that samples waits in the compute stage only (not in transfer or indirect); a
+    /// resource cleared by a fill and updated by atomics is waited for in both stages by
+    /// the pass that reads it as dispatch arguments, and that reader is waited for by the
+    /// next frame's fill.
+    #[test]
+    fn barriers_follow_each_resources_declared_access() {
+        use vk::AccessFlags as Af;
+        use vk::PipelineStageFlags as S;
+        let mut s = SyncState::default();
+        s.before(&A);
+        let b = s.before(&B).expect("position was written by a");
+        assert_eq!(
+            b,
+            Barrier {
+                src_stage: S::COLOR_ATTACHMENT_OUTPUT,
+                src_access: Af::COLOR_ATTACHMENT_WRITE,
+                dst_stage: S::COMPUTE_SHADER,
+                dst_access: Af::SHADER_READ,
+            }
+        );
+        const FILL: PassDecl = PassDecl {
+            name: "fill",
+            id: PassId::IndirectInterpolate,
+            uses: &[
+                (Res::FallbackCounters, Access::TransferWrite),
+                (Res::FallbackCounters, Access::ComputeReadWrite),
+            ],
+        };
+        const ARGS: PassDecl = PassDecl {
+            name: "args",
+            id: PassId::IndirectFallback,
+            uses: &[
+                (Res::FallbackCounters, Access::IndirectArgs),
+                (Res::Indirect, Access::ComputeWrite),
+            ],
+        };
+        assert_eq!(s.before(&FILL), None, "the counters' first use");
+        let b = s.before(&ARGS).expect("the fill's and the atomics' writes");
+        assert_eq!(
+            b,
+            Barrier {
+                src_stage: S::TRANSFER | S::COMPUTE_SHADER,
+                src_access: Af::TRANSFER_WRITE | Af::SHADER_WRITE,
+                dst_stage: S::DRAW_INDIRECT,
+                dst_access: Af::INDIRECT_COMMAND_READ,
+            }
+        );
+        // Next frame: the fill overwrites what the dispatch read (write after read, an
+        // execution dependency) and what the atomics wrote (write after write).
+        let b = s.before(&FILL).expect("write after read and after write");
+        assert!(b.src_stage.contains(S::DRAW_INDIRECT), "{b:?}");
+        assert_eq!(b.dst_stage, S::TRANSFER | S::COMPUTE_SHADER);
+        assert!(!b.src_stage.contains(S::FRAGMENT_SHADER), "{b:?}");
+    }
+
+    /// Every declaration the frame can record reads and writes through kinds that fit it:
+    /// a render pass's passes touch no resource in a compute stage, a compute pass none
+    /// as an attachment or vertex input.
+    #[test]
+    fn every_declaration_keeps_to_one_kind_of_work() {
+        let graphics = [
+            Access::VertexInput,
+            Access::FragmentRead,
+            Access::InputAttachment,
+            Access::ColorAttachment,
+            Access::DepthAttachment,
+        ];
+        for d in crate::passes::ALL_DECLS {
+            let in_render_pass = d
+                .uses
+                .iter()
+                .any(|(_, a)| matches!(a, Access::ColorAttachment | Access::DepthAttachment));
+            for &(r, a) in d.uses {
+                assert_eq!(
+                    graphics.contains(&a),
+                    in_render_pass,
+                    "{}: `{}` as {a:?}",
+                    d.name,
+                    r.name()
+                );
+            }
+        }
     }
 
     #[test]

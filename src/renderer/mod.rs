@@ -33,7 +33,7 @@ use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
 use crate::renderer::culling::{cull, ViewCull};
-use crate::renderer::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, Stage, SyncState};
+use crate::renderer::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, SyncState};
 use crate::renderer::gpu_scene::GpuScene;
 use crate::scene::{LightKind, Scene};
 use crate::shared;
@@ -46,13 +46,15 @@ use glam::{Mat4, Vec3, Vec4};
 const NO_LIGHT: &str = "the scene has no light";
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
-/// The readback of the final images (not timed).
-const READBACK_DECL: PassDecl = PassDecl {
+/// The readback of the final images (not timed): the copy of the final images to host-visible buffers (`render_frame`'s `readback`).
+pub const READBACK_DECL: PassDecl = PassDecl {
     name: "readback",
     id: PassId::Readback,
-    stage: Stage::Transfer,
-    reads: &[Res::FinalHdr, Res::FinalLdr],
-    writes: &[Res::Readback],
+    uses: &[
+        (Res::FinalHdr, Access::TransferRead),
+        (Res::FinalLdr, Access::TransferRead),
+        (Res::Readback, Access::TransferWrite),
+    ],
 };
 
 /// The final images of a frame, read back from the GPU.

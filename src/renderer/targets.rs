@@ -150,7 +150,7 @@ pub fn planned_targets(s: &Settings) -> Vec<TargetDesc> {
     let plan = allocation_plan(s);
     let written = |r: Res| {
         plan.iter()
-            .any(|p| p.status == PassStatus::Run && p.decl.writes.contains(&r))
+            .any(|p| p.status == PassStatus::Run && p.decl.writes_res(r))
     };
     target_descs(s)
         .into_iter()
