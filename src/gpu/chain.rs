@@ -159,6 +159,16 @@ impl Tracked for Image {
     }
 }
 
+/// A shared resource (the frame's targets and buffers, held by several passes).
+impl<T: Tracked> Tracked for std::rc::Rc<T> {
+    fn key(&self) -> u64 {
+        (**self).key()
+    }
+    fn image(&self) -> Option<&Image> {
+        (**self).image()
+    }
+}
+
 impl Tracked for vk::Image {
     fn key(&self) -> u64 {
         self.as_raw()

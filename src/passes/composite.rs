@@ -3,7 +3,6 @@
 //! Also writes the buffer views of `bounce render --view`.
 
 use super::gbuffer::RADIANCE_FORMAT;
-use super::rsm::Rsm;
 use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{Objects, RenderPassDesc, VkError, VkResult};
@@ -76,7 +75,6 @@ impl Composite {
     pub fn new(
         ctx: &Context,
         targets: &Targets,
-        rsm: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let extent = targets.extent();
@@ -120,9 +118,6 @@ impl Composite {
         let none = sampled(&dummy);
         let none_array = sampled(&dummy_array);
         let t = targets;
-        let rsm_t = rsm.targets.as_ref();
-        let rsm_image =
-            |r, f: fn(&super::rsm::RsmTargets) -> &Image| rsm_t.map(|t| (r, sampled(f(t))));
         PassSet::new(&[&DECL])
             .read_target(shared::BINDING_DIRECT, Res::Direct, t, sampled)
             .read_target(shared::BINDING_COMPOSITE_ALBEDO, Res::Albedo, t, sampled)
@@ -155,19 +150,25 @@ impl Composite {
                 general,
                 none,
             )
-            .read_or(
+            .read_target_or(
                 shared::BINDING_COMPOSITE_RSM_POS,
-                rsm_image(Res::RsmPosition, |t| &t.position),
+                Res::RsmPosition,
+                t,
+                sampled,
                 none_array,
             )
-            .read_or(
+            .read_target_or(
                 shared::BINDING_COMPOSITE_RSM_NORMAL,
-                rsm_image(Res::RsmNormal, |t| &t.normal),
+                Res::RsmNormal,
+                t,
+                sampled,
                 none_array,
             )
-            .read_or(
+            .read_target_or(
                 shared::BINDING_COMPOSITE_RSM_FLUX,
-                rsm_image(Res::RsmFlux, |t| &t.flux),
+                Res::RsmFlux,
+                t,
+                sampled,
                 none_array,
             )
             .commit(ctx, set_layout, set)?;

@@ -3,7 +3,6 @@
 //! reads the G-buffer as input attachments and the shadow map as a compare sampler.
 
 use super::gbuffer::DeferredPass;
-use super::rsm::Rsm;
 use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
@@ -37,7 +36,6 @@ impl DirectLight {
         ctx: &Context,
         targets: &Targets,
         deferred: &DeferredPass,
-        shadow: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let shaders = [&shaders::FULLSCREEN_VERT, &shaders::DIRECT_LIGHT_FRAG];
@@ -61,11 +59,9 @@ impl DirectLight {
                 targets,
                 Bind::Input,
             )
-            .read(
-                shared::BINDING_SHADOW_MAP,
-                Res::ShadowDepth,
-                Bind::Sampled(&shadow.depth, shadow_sampler),
-            )
+            .read_target(shared::BINDING_SHADOW_MAP, Res::ShadowDepth, targets, |i| {
+                Bind::Sampled(i, shadow_sampler)
+            })
             .commit(ctx, set_layout, set)?;
         let layout =
             objects.keep(ctx.create_pipeline_layout(&shaders, &[frame_layout, set_layout], 0)?);

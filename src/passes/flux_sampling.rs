@@ -12,10 +12,10 @@
 //! the pyramid, its level table and the two pipelines that fill them.
 
 use super::indirect::Weights;
-use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res};
+use crate::gpu::VkResult;
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Objects};
-use crate::gpu::{VkError, VkResult};
+use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -99,28 +99,26 @@ pub struct FluxSampling {
 }
 
 impl FluxSampling {
-    /// The pass for `rsm`, writing its draws into `vpls` (the indirect pass's list).
+    /// The pass over the RSM's flux among `targets`, writing its draws into `vpls` (the
+    /// indirect pass's list).
     pub fn new(
         ctx: &Context,
-        rsm: &Rsm,
+        targets: &Targets,
         vpls: &Buffer,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<FluxSampling> {
-        let Some(rsm_t) = &rsm.targets else {
-            return Err(VkError::Unsupported(
-                "flux sampling needs the RSM's flux target".into(),
-            ));
-        };
+        let flux = targets.get(Res::RsmFlux)?;
+        let (size, layers) = (flux.extent.width, flux.layers);
         let (_, mut built) = ctx.build(|b| {
             b.buffer(ctx.create_buffer(
                 "flux pyramid",
-                pyramid_bytes(rsm.size(), rsm.layers()),
+                pyramid_bytes(size, layers),
                 vk::BufferUsageFlags::STORAGE_BUFFER,
                 MemoryLocation::GpuOnly,
             )?);
             b.buffer(ctx.create_buffer_with_data(
                 "flux pyramid levels",
-                bytemuck::cast_slice(&level_table(rsm.size())),
+                bytemuck::cast_slice(&level_table(size)),
                 vk::BufferUsageFlags::STORAGE_BUFFER,
             )?);
             Ok(())
@@ -133,11 +131,9 @@ impl FluxSampling {
         let pool = o.keep(ctx.create_descriptor_pool(1)?);
         let set = ctx.allocate_set(pool, set_layout)?;
         PassSet::new(&[&DECL])
-            .read(
-                shared::BINDING_FLX_RSM_FLUX,
-                Res::RsmFlux,
-                Bind::Sampled(&rsm_t.flux, sampler),
-            )
+            .read_target(shared::BINDING_FLX_RSM_FLUX, Res::RsmFlux, targets, |i| {
+                Bind::Sampled(i, sampler)
+            })
             .private(shared::BINDING_FLX_PYRAMID, Bind::StorageBuffer(&pyramid))
             .write(
                 shared::BINDING_FLX_VPLS,
@@ -164,8 +160,8 @@ impl FluxSampling {
         Ok(FluxSampling {
             pyramid,
             _table: table,
-            levels: level_sizes(rsm.size()),
-            layers: rsm.layers(),
+            levels: level_sizes(size),
+            layers,
             layout,
             pipelines,
             set,

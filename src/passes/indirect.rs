@@ -10,7 +10,6 @@
 //! `indirect_interpolate.comp`, `indirect_args.comp`, `indirect_fallback.comp`,
 //! `indirect_exact.comp`.
 
-use super::rsm::Rsm;
 use super::{PassDecl, PassId, PassSet, Res};
 use crate::gpu::{
     Access, Bind, Buffer, Chain, ChainState, Cmd, ComputePipelineDesc, Context, Image,
@@ -23,6 +22,7 @@ use crate::shaders;
 use crate::shared;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+use std::rc::Rc;
 
 /// What every gather reads: the receiver's G-buffer and the RSM.
 /// (`flux_vpls`: the texels drawn by `flux_sampling`, read when `--flux-samples` is on;
@@ -429,17 +429,18 @@ pub struct Indirect {
     /// writing them do not run.
     _stand_in: Option<Image>,
     _pattern: Buffer,
-    list: Buffer,
-    counters: Buffer,
+    /// The frame's buffers (`renderer::targets`), or stand-ins where not allocated.
+    list: Rc<Buffer>,
+    counters: Rc<Buffer>,
     counters_host: Buffer,
-    args: Buffer,
+    args: Rc<Buffer>,
     /// The hierarchical fallback's storage (indirect_hier.glsl).
-    hier: Buffer,
+    hier: Rc<Buffer>,
     /// Bytes of `hier` cleared every frame: the header and both block tables.
     hier_clear: u64,
     /// `--flux-samples`: the texels `flux_sampling` draws per frame (its header only, all
     /// zero, when off).
-    pub flux_vpls: Buffer,
+    pub flux_vpls: Rc<Buffer>,
     /// [0]: output = lowres (gather); [1]: output = indirect (the rest); [2]: output =
     /// lowres_raw (gather before the denoise); [3]: lowres_raw -> lowres (denoise).
     sets: [vk::DescriptorSet; 4],
@@ -469,6 +470,16 @@ fn hier_layout(w: u32, h: u32) -> (u64, u64) {
     (clear + n0 + n1 + 2 * p, clear)
 }
 
+/// Bytes of the fallback's hierarchy buffer at `s`' render size: only the header (whose
+/// counters the stats copy reads and ignores) unless the hierarchical fallback runs
+/// (3.6 MiB at 512², otherwise unused).
+pub fn hier_bytes(s: &crate::renderer::Settings) -> u64 {
+    4 * match s.indirect.fallback {
+        Fallback::Hierarchical => hier_layout(s.width, s.height).0,
+        Fallback::Gather => shared::HIER_HEADER as u64,
+    }
+}
+
 fn general_image(ctx: &Context, name: &'static str, w: u32, h: u32) -> VkResult<Image> {
     ctx.create_image(&ImageDesc {
         name,
@@ -486,16 +497,18 @@ impl Indirect {
     pub fn new(
         ctx: &Context,
         targets: &Targets,
-        rsm: &Rsm,
         frame_layout: vk::DescriptorSetLayout,
         settings: &IndirectSettings,
     ) -> VkResult<Self> {
         settings.validate().map_err(VkError::Unsupported)?;
-        let Some(rsm_t) = &rsm.targets else {
-            return Err(VkError::Unsupported(
-                "indirect light needs the RSM's flux targets".into(),
-            ));
-        };
+        // The light's targets (shared into the screen's): the RSM, whose size and layers
+        // the pattern and the exact model's bands follow.
+        let shadow = targets.get(Res::ShadowDepth)?;
+        let (rsm_size, rsm_layers) = (shadow.extent.width, shadow.layers);
+        let rsm_t = [Res::RsmPosition, Res::RsmNormal, Res::RsmFlux]
+            .map(|r| targets.get(r))
+            .into_iter()
+            .collect::<VkResult<Vec<&Image>>>()?;
         let extent = targets.extent();
         let indirect = targets.get(Res::Indirect)?;
         // The low-res samples exist with the interpolation, the raw ones with the denoise
@@ -510,7 +523,7 @@ impl Indirect {
                 let unused = b.image(general_image(ctx, "indirect lowres (unused)", 1, 1)?);
                 ctx.init_general_images(&[&b.images[unused]], [0.0; 4])?;
             }
-            let pat = pattern(settings, rsm.size());
+            let pat = pattern(settings, rsm_size);
             b.buffer(ctx.create_buffer_with_data(
                 "rsm pattern",
                 bytemuck::cast_slice(&pat),
@@ -518,45 +531,10 @@ impl Indirect {
             )?);
             let pixels = extent.width * extent.height;
             b.buffer(ctx.create_buffer(
-                "fallback list",
-                pixels as u64 * 4,
-                vk::BufferUsageFlags::STORAGE_BUFFER,
-                MemoryLocation::GpuOnly,
-            )?);
-            b.buffer(ctx.create_counter_buffer("fallback counters", 16)?);
-            b.buffer(ctx.create_buffer(
                 "fallback counters readback",
                 16 + 4 * 8,
                 vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuToCpu,
-            )?);
-            b.buffer(ctx.create_buffer(
-                "fallback dispatch args",
-                16,
-                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::INDIRECT_BUFFER,
-                MemoryLocation::GpuOnly,
-            )?);
-            // Only the header (whose counters the stats copy reads and ignores) unless
-            // the hierarchical fallback runs: 3.6 MiB at 512² otherwise unused.
-            let hier_uints = match settings.fallback {
-                Fallback::Hierarchical => hier_layout(extent.width, extent.height).0,
-                Fallback::Gather => shared::HIER_HEADER as u64,
-            };
-            b.buffer(ctx.create_buffer(
-                "fallback hierarchy",
-                hier_uints * 4,
-                vk::BufferUsageFlags::STORAGE_BUFFER
-                    | vk::BufferUsageFlags::INDIRECT_BUFFER
-                    | vk::BufferUsageFlags::TRANSFER_DST
-                    | vk::BufferUsageFlags::TRANSFER_SRC,
-                MemoryLocation::GpuOnly,
-            )?);
-            // Zero: no flux (total 0) until flux_sampling's first draw.
-            let vpl_bytes = super::flux_sampling::vpl_bytes(settings.flux_samples > 0);
-            b.buffer(ctx.create_buffer_with_data(
-                "flux vpls",
-                &vec![0u8; vpl_bytes as usize],
-                vk::BufferUsageFlags::STORAGE_BUFFER,
             )?);
             Ok(pixels)
         })?;
@@ -567,7 +545,23 @@ impl Indirect {
         ) else {
             return Err(VkError::Interface("indirect: no low-res stand-in".into()));
         };
-        let [pattern, list, counters, counters_host, args, hier, flux_vpls] = built.take_buffers();
+        let [pattern, counters_host] = built.take_buffers();
+        // The frame's buffers (`renderer::targets::buffer_descs`); those these settings
+        // do not allocate (the fallback's without the interpolation) are bound to a
+        // stand-in that no running pass uses.
+        let buffer = |r: Res| -> VkResult<Rc<Buffer>> {
+            match targets.buffer(r) {
+                Some(b) => Ok(b),
+                None => Ok(Rc::new(ctx.create_counter_buffer("indirect (unused)", 16)?)),
+            }
+        };
+        let list = buffer(Res::FallbackList)?;
+        let counters = buffer(Res::FallbackCounters)?;
+        let args = buffer(Res::FallbackArgs)?;
+        let hier = buffer(Res::FallbackHier)?;
+        let flux_vpls = targets
+            .buffer(Res::FluxVpls)
+            .ok_or_else(|| VkError::Interface("indirect: `flux_vpls` is not allocated".into()))?;
         let mut objects = ctx.objects();
         let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         // One set layout for every indirect pipeline (the union of their declarations).
@@ -614,17 +608,9 @@ impl Indirect {
                 .read_target(shared::BINDING_IND_GPOS, Res::Position, targets, sampled)
                 .read_target(shared::BINDING_IND_GNORMAL, Res::Normal, targets, sampled);
             let rsm_reads = [
-                (
-                    shared::BINDING_IND_RSM_POS,
-                    Res::RsmPosition,
-                    &rsm_t.position,
-                ),
-                (
-                    shared::BINDING_IND_RSM_NORMAL,
-                    Res::RsmNormal,
-                    &rsm_t.normal,
-                ),
-                (shared::BINDING_IND_RSM_FLUX, Res::RsmFlux, &rsm_t.flux),
+                (shared::BINDING_IND_RSM_POS, Res::RsmPosition, rsm_t[0]),
+                (shared::BINDING_IND_RSM_NORMAL, Res::RsmNormal, rsm_t[1]),
+                (shared::BINDING_IND_RSM_FLUX, Res::RsmFlux, rsm_t[2]),
             ];
             let mut w = rsm_reads.into_iter().fold(w, |w, (b, r, img)| {
                 if gathers {
@@ -727,8 +713,8 @@ impl Indirect {
         let denoise = pipe("indirect_denoise", all[7])?;
         Ok(Indirect {
             settings: settings.clone(),
-            rsm_size: rsm.size(),
-            rsm_layers: rsm.layers(),
+            rsm_size,
+            rsm_layers,
             indirect: indirect.image,
             full: indirect.extent,
             low: lowres.extent,

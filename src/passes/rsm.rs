@@ -13,9 +13,10 @@
 //! the faces are separate passes.)
 
 use super::{Access, PassDecl, PassId, Res};
-use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc, RenderPassDesc};
+use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
 use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
+use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -58,17 +59,15 @@ pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 /// (alpha) span many orders of magnitude across scene scales — beyond fp16's range.
 pub const FLUX_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
-/// The RSM's colour targets (absent in shadow-only mode).
-pub struct RsmTargets {
-    pub position: Image,
-    pub normal: Image,
-    pub flux: Image,
-}
-
+/// The light pass over the light's targets (`renderer::targets::Targets::light`, owned
+/// by the renderer): its render pass, one framebuffer per layer and the pipeline.
 pub struct Rsm {
-    /// The shadow map (`layers` layers).
-    pub depth: Image,
-    pub targets: Option<RsmTargets>,
+    /// Texels per side of each layer.
+    extent: vk::Extent2D,
+    /// 1 (spot light) or `shared::CUBE_FACES`.
+    layers: u32,
+    /// The RSM's colour targets are rendered (else the shadow depth only).
+    with_flux: bool,
     render_pass: vk::RenderPass,
     /// One framebuffer per layer (cube face), on views of that layer.
     framebuffers: Vec<vk::Framebuffer>,
@@ -97,84 +96,31 @@ fn attachment(format: vk::Format) -> vk::AttachmentDescription {
 }
 
 impl Rsm {
-    /// `layers`: 1 (spot light) or `shared::CUBE_FACES` (point light).
+    /// The pass over `targets`, the light's: with the RSM's colour targets when they are
+    /// allocated (indirect light), else the shadow depth only.
     pub fn new(
         ctx: &Context,
-        size: u32,
-        layers: u32,
-        with_flux: bool,
+        targets: &Targets,
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
+        let depth = targets.get(Res::ShadowDepth)?;
+        let layers = depth.layers;
         if layers != 1 && layers != shared::CUBE_FACES {
             return Err(VkError::Unsupported(format!(
                 "RSM layers = {layers}: must be 1 (spot light) or {} (point light)",
                 shared::CUBE_FACES
             )));
         }
-        let mut owned: Vec<Image> = Vec::new();
-        {
-            owned.push(ctx.create_array_image(
-                &ImageDesc {
-                    name: "shadow depth",
-                    width: size,
-                    height: size,
-                    format: vk::Format::D32_SFLOAT,
-                    usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                        | vk::ImageUsageFlags::SAMPLED,
-                },
-                layers,
-            )?);
-            if with_flux {
-                for (name, format) in [
-                    ("rsm position", POSITION_FORMAT),
-                    ("rsm normal", NORMAL_FORMAT),
-                    ("rsm flux", FLUX_FORMAT),
-                ] {
-                    owned.push(ctx.create_array_image(
-                        &ImageDesc {
-                            name,
-                            width: size,
-                            height: size,
-                            format,
-                            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT
-                                | vk::ImageUsageFlags::SAMPLED,
-                        },
-                        layers,
-                    )?);
-                }
-            }
-        }
-        let mut images = owned.into_iter();
-        let depth = images.next().unwrap();
-        let targets = if with_flux {
-            Some(RsmTargets {
-                position: images.next().unwrap(),
-                normal: images.next().unwrap(),
-                flux: images.next().unwrap(),
-            })
-        } else {
-            None
-        };
+        let with_flux = targets.image(Res::RsmFlux).is_some();
         // The attachments and the subpass from the declaration: the depth, then the
         // three colour targets with flux.
         let decl = if with_flux { DECL } else { SHADOW_ONLY_DECL };
         let layout = super::render_pass_layout(&[&decl]).map_err(VkError::Interface)?;
-        let image_of = |r: Res| match (r, &targets) {
-            (Res::ShadowDepth, _) => Ok(&depth),
-            (Res::RsmPosition, Some(t)) => Ok(&t.position),
-            (Res::RsmNormal, Some(t)) => Ok(&t.normal),
-            (Res::RsmFlux, Some(t)) => Ok(&t.flux),
-            _ => Err(VkError::Interface(format!(
-                "{}: the light pass has no `{}` target",
-                decl.name,
-                r.name()
-            ))),
-        };
         let images = layout
             .attachments
             .iter()
-            .map(|&r| image_of(r))
+            .map(|&r| targets.get(r))
             .collect::<VkResult<Vec<&Image>>>()?;
         let mut objects = ctx.objects();
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
@@ -229,8 +175,9 @@ impl Rsm {
             cull_mode: vk::CullModeFlags::NONE,
         })?);
         Ok(Rsm {
-            depth,
-            targets,
+            extent,
+            layers,
+            with_flux,
             render_pass,
             framebuffers,
             layout,
@@ -242,7 +189,7 @@ impl Rsm {
     }
 
     pub fn decl(&self) -> PassDecl {
-        if self.targets.is_some() {
+        if self.with_flux {
             DECL
         } else {
             SHADOW_ONLY_DECL
@@ -251,12 +198,12 @@ impl Rsm {
 
     /// Texels per side (of each cube face for a point light).
     pub fn size(&self) -> u32 {
-        self.depth.extent.width
+        self.extent.width
     }
 
     /// 1 (spot light) or `shared::CUBE_FACES` (point light).
     pub fn layers(&self) -> u32 {
-        self.depth.layers
+        self.layers
     }
 
     /// Layers (bit k: layer k) the last `record` rendered the geometry into.
@@ -283,7 +230,7 @@ impl Rsm {
                 stencil: 0,
             },
         }];
-        if self.targets.is_some() {
+        if self.with_flux {
             let zero = vk::ClearValue {
                 color: vk::ClearColorValue { float32: [0.0; 4] },
             };
@@ -297,7 +244,7 @@ impl Rsm {
             if !render && self.clear_layers & bit != 0 {
                 continue; // skipped and already clear
             }
-            cmd.begin_render_pass(self.render_pass, framebuffer, self.depth.extent, &clears);
+            cmd.begin_render_pass(self.render_pass, framebuffer, self.extent, &clears);
             if !render {
                 // Skipped: the render pass's clear only.
                 cmd.end_render_pass();
@@ -313,7 +260,7 @@ impl Rsm {
             );
             cmd.push_constants_at(self.layout, FACE_OFFSET, bytemuck::bytes_of(&(face as i32)));
             cmd.bind_vertex_index(&scene.vertices, &scene.indices);
-            let with_flux = self.targets.is_some();
+            let with_flux = self.with_flux;
             let keep = visible.get(face);
             let mut drew = false;
             for (i, d) in scene.draws.iter().enumerate() {

@@ -10,7 +10,7 @@
 
 use super::{Access, PassDecl, PassId, PassSet, Res};
 use crate::gpu::VkResult;
-use crate::gpu::{Bind, ComputePipelineDesc, Context, Image, ImageDesc, Objects};
+use crate::gpu::{Bind, ComputePipelineDesc, Context, Objects};
 use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
@@ -28,13 +28,26 @@ pub const DECL: PassDecl = PassDecl {
     ],
 };
 
-/// Bytes of history per pixel (both sets): 2 × (RGBA32F mean + RGBA32F position +
-/// RGBA16F normal). For the memory estimate.
-pub const BYTES_PER_PIXEL: u64 = 2 * (16 + 16 + 8);
+/// The history's images (`renderer::targets`): per set, A then B, the mean and frame
+/// count, the world position and the normal.
+pub const HISTORY: [(&str, vk::Format); 6] = [
+    ("temporal history mean A", vk::Format::R32G32B32A32_SFLOAT),
+    (
+        "temporal history position A",
+        vk::Format::R32G32B32A32_SFLOAT,
+    ),
+    ("temporal history normal A", vk::Format::R16G16B16A16_SFLOAT),
+    ("temporal history mean B", vk::Format::R32G32B32A32_SFLOAT),
+    (
+        "temporal history position B",
+        vk::Format::R32G32B32A32_SFLOAT,
+    ),
+    ("temporal history normal B", vk::Format::R16G16B16A16_SFLOAT),
+];
 
 pub struct Temporal {
-    /// [mean, position, normal] of set A, then of set B.
-    history: [Image; 6],
+    /// The history's size (the screen's).
+    extent: vk::Extent2D,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
     _objects: Objects,
@@ -65,38 +78,17 @@ impl Temporal {
         targets: &Targets,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Temporal> {
-        let ext = targets.extent();
         let indirect = targets.get(Res::Indirect)?;
-        let (_, mut built) = ctx.build(|b| {
-            for set in ["A", "B"] {
-                for (what, format) in [
-                    ("mean", vk::Format::R32G32B32A32_SFLOAT),
-                    ("position", vk::Format::R32G32B32A32_SFLOAT),
-                    ("normal", vk::Format::R16G16B16A16_SFLOAT),
-                ] {
-                    let name: &'static str = match (set, what) {
-                        ("A", "mean") => "temporal history mean A",
-                        ("A", "position") => "temporal history position A",
-                        ("A", _) => "temporal history normal A",
-                        (_, "mean") => "temporal history mean B",
-                        (_, "position") => "temporal history position B",
-                        _ => "temporal history normal B",
-                    };
-                    b.image(ctx.create_image(&ImageDesc {
-                        name,
-                        width: ext.width,
-                        height: ext.height,
-                        format,
-                        usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
-                    })?);
-                }
-            }
-            let all: Vec<&Image> = b.images.iter().collect();
-            // Zero = no history (position.w = 0) until the first frame writes one.
-            ctx.init_general_images(&all, [0.0; 4])?;
-            Ok(())
-        })?;
-        let history: [Image; 6] = built.take_images();
+        // The history's six images, from the targets (`renderer::targets`: mean,
+        // position, normal of set A, then of set B; zero = no history, position.w = 0).
+        let h = targets.get_all(Res::TemporalHistory);
+        if h.len() != 6 {
+            return Err(crate::gpu::VkError::Interface(format!(
+                "indirect_temporal: {} history images allocated, 6 needed",
+                h.len()
+            )));
+        }
+        let extent = h[0].extent;
         let mut o = ctx.objects();
         let sampler = o.keep(ctx.create_sampler(false, false, false)?);
         let sampled = |image| Bind::Sampled(image, sampler);
@@ -108,7 +100,6 @@ impl Temporal {
             *set = ctx.allocate_set(pool, set_layout)?;
             // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
             let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
-            let h = &history;
             use Bind::Storage;
             let hist = Res::TemporalHistory;
             PassSet::new(&[&DECL])
@@ -119,12 +110,12 @@ impl Temporal {
                 )
                 .read_target(shared::BINDING_TMP_GPOS, Res::Position, targets, sampled)
                 .read_target(shared::BINDING_TMP_GNORMAL, Res::Normal, targets, sampled)
-                .read(shared::BINDING_TMP_HIST_IN, hist, Storage(&h[r]))
-                .read(shared::BINDING_TMP_HPOS_IN, hist, Storage(&h[r + 1]))
-                .read(shared::BINDING_TMP_HNRM_IN, hist, Storage(&h[r + 2]))
-                .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(&h[w]))
-                .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(&h[w + 1]))
-                .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(&h[w + 2]))
+                .read(shared::BINDING_TMP_HIST_IN, hist, Storage(h[r]))
+                .read(shared::BINDING_TMP_HPOS_IN, hist, Storage(h[r + 1]))
+                .read(shared::BINDING_TMP_HNRM_IN, hist, Storage(h[r + 2]))
+                .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(h[w]))
+                .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(h[w + 1]))
+                .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(h[w + 2]))
                 .commit(ctx, set_layout, *set)?;
         }
         let layout = o.keep(ctx.create_pipeline_layout(&shader, &[frame_layout, set_layout], 0)?);
@@ -134,7 +125,7 @@ impl Temporal {
             layout,
         })?);
         Ok(Temporal {
-            history,
+            extent,
             layout,
             pipeline,
             sets,
@@ -151,7 +142,7 @@ impl Temporal {
             0,
             &[frame_set, self.sets[(frame & 1) as usize]],
         );
-        let e = self.history[0].extent;
+        let e = self.extent;
         cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
     }
 }

@@ -9,15 +9,10 @@
 use crate::renderer::Settings;
 use crate::scene::Scene;
 
-/// Bytes per screen pixel beside the frame's targets (whose bytes come from their table,
-/// `renderer::targets`, for the targets these settings allocate): the fallback list (u32,
-/// 4) and the host readbacks of the final images (16 + 4). `--accumulate` adds its
-/// history (`passes::temporal::BYTES_PER_PIXEL`).
-const OTHER_SCREEN_BYTES_PER_PIXEL: u64 = 4 + 16 + 4;
-
-/// Bytes per RSM texel and layer: shadow depth (d32, 4), RSM position (rgba32f, 16),
-/// normal (rgba16f, 8), flux (rgba32f, 16).
-const RSM_BYTES_PER_TEXEL: u64 = 4 + 16 + 8 + 16;
+/// Bytes per screen pixel beside the frame's targets and buffers (whose bytes come from
+/// their tables, `renderer::targets`, for those these settings allocate): the host
+/// readbacks of the final images (16 + 4).
+const OTHER_SCREEN_BYTES_PER_PIXEL: u64 = 16 + 4;
 
 /// Bytes per scene vertex (position, normal, uv: 32) and per index (4).
 const VERTEX_BYTES: u64 = 32;
@@ -43,21 +38,25 @@ impl MemoryEstimate {
 pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
     let layers = crate::renderer::light_layers(scene, settings);
     let pixels = settings.width as u64 * settings.height as u64;
-    let texels = settings.shadow_map_size as u64 * settings.shadow_map_size as u64;
     MemoryEstimate {
         screen: crate::renderer::targets::planned_targets(settings)
             .iter()
             .map(|t| t.bytes(settings))
             .sum::<u64>()
-            + pixels
-                * (OTHER_SCREEN_BYTES_PER_PIXEL
-                    + if settings.indirect.accumulate > 0 {
-                        crate::passes::temporal::BYTES_PER_PIXEL
-                    } else {
-                        0
-                    }),
-        // `--flux-samples` adds the flux pyramid (about a third of a float per texel).
-        rsm: texels * layers as u64 * RSM_BYTES_PER_TEXEL
+            + crate::renderer::targets::planned_buffers(settings)
+                .iter()
+                .map(|b| b.bytes)
+                .sum::<u64>()
+            + pixels * OTHER_SCREEN_BYTES_PER_PIXEL,
+        // The light's targets, per layer, for those these settings allocate (the shadow
+        // depth, d32, 4 B/texel; with indirect light also the RSM's position rgba32f 16,
+        // normal rgba16f 8 and flux rgba32f 16); `--flux-samples` adds the flux pyramid
+        // (about a third of a float per texel).
+        rsm: crate::renderer::targets::planned_light_targets(settings)
+            .iter()
+            .map(|t| t.bytes(settings))
+            .sum::<u64>()
+            * layers as u64
             + if settings.indirect.flux_samples > 0 {
                 crate::passes::flux_sampling::pyramid_bytes(settings.shadow_map_size, layers)
             } else {
@@ -146,15 +145,26 @@ mod tests {
         let pixels = (s.width * s.height) as u64;
         // Raw and blurred AO: R32F each.
         assert_eq!(with_ao - estimate(&scene, &off).screen, 2 * 4 * pixels);
-        // Indirect off: the full-resolution and low-resolution irradiance (RGBA32F).
+        // Indirect off: the full-resolution and low-resolution irradiance (RGBA32F), and
+        // the buffers: the fallback list (u32 per pixel), its counters and dispatch
+        // arguments (16 B each), the hierarchy and the drawn flux texels.
         off.indirect.enabled = false;
         let low = (s.width.div_ceil(s.indirect.scale) * s.height.div_ceil(s.indirect.scale)) as u64;
         let no_ind = estimate(&scene, &off).screen;
         let raw = if s.indirect.denoise { low } else { 0 };
+        let buffers = 4 * pixels
+            + 16
+            + 16
+            + crate::passes::indirect::hier_bytes(&s)
+            + crate::passes::flux_sampling::vpl_bytes(false);
         assert_eq!(
             with_ao - 8 * pixels - no_ind,
-            16 * (pixels + low + raw),
+            16 * (pixels + low + raw) + buffers,
             "{with_ao} {no_ind}"
         );
+        // The light's maps: 44 B per texel with the RSM, the shadow depth's 4 without.
+        let texels = (s.shadow_map_size * s.shadow_map_size) as u64;
+        assert_eq!(estimate(&scene, &s).rsm, 44 * texels);
+        assert_eq!(estimate(&scene, &off).rsm, 4 * texels);
     }
 }

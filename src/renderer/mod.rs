@@ -19,16 +19,14 @@ pub use settings::*;
 pub use uniforms::*;
 
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
-use crate::gpu::{
-    FrameTarget, Image, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT,
-};
+use crate::gpu::{FrameTarget, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::flux_sampling::FluxSampling;
 use crate::passes::gbuffer::{DeferredPass, GBuffer};
 use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
-use crate::passes::rsm::{Rsm, RsmTargets};
+use crate::passes::rsm::Rsm;
 use crate::passes::ssao::{Ssao, SsaoSettings};
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
@@ -80,6 +78,9 @@ pub struct Renderer {
     shadow: Rsm,
     /// The size-dependent targets and passes (rebuilt by `resize`).
     screen: Screen,
+    /// The light's targets (shadow depth, RSM): they outlive a resize, and the screen's
+    /// targets share them. (After the passes that view them, so it drops last.)
+    light_targets: targets::Targets,
     /// Whether the flux pass has drawn from the RSM's current content.
     flux_drawn: bool,
     /// Frames recorded with accumulation (the pattern's per-frame rotation, the history
@@ -134,34 +135,31 @@ impl Screen {
         ctx: &Context,
         scene: &Scene,
         settings: &Settings,
-        shadow: &Rsm,
+        light: &targets::Targets,
         frame_layout: vk::DescriptorSetLayout,
         material_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Screen> {
-        // The screen targets the settings' passes write; then the passes, which bind them.
-        let targets = targets::Targets::new(ctx, settings)?;
+        // The screen targets the settings' passes write, and the light's; then the
+        // passes, which bind them.
+        let mut targets = targets::Targets::new(ctx, settings)?;
+        targets.share(light);
         let t = &targets;
         let deferred = DeferredPass::new(ctx, t)?;
         // Indirect light exists when its targets do.
         let with_indirect = t.image(Res::Indirect).is_some();
         let (mut indirect, mut temporal, mut flux) = (None, None, None);
         if with_indirect {
-            let ind = Indirect::new(ctx, t, shadow, frame_layout, &settings.indirect)?;
+            let ind = Indirect::new(ctx, t, frame_layout, &settings.indirect)?;
             if settings.indirect.accumulate > 0 {
                 temporal = Some(Temporal::new(ctx, t, frame_layout)?);
             }
             if settings.indirect.flux_samples > 0 {
-                flux = Some(FluxSampling::new(
-                    ctx,
-                    shadow,
-                    &ind.flux_vpls,
-                    frame_layout,
-                )?);
+                flux = Some(FluxSampling::new(ctx, t, &ind.flux_vpls, frame_layout)?);
             }
             indirect = Some(ind);
         }
         let gbuffer = GBuffer::new(ctx, &deferred, frame_layout, material_layout)?;
-        let direct = DirectLight::new(ctx, t, &deferred, shadow, frame_layout)?;
+        let direct = DirectLight::new(ctx, t, &deferred, frame_layout)?;
         // SSAO exists when its targets do (the passes these settings run write them).
         let ssao = if t.image(Res::Ao).is_some() {
             let radius = ssao_radius(scene, settings);
@@ -169,7 +167,7 @@ impl Screen {
         } else {
             None
         };
-        let composite = Composite::new(ctx, t, shadow, frame_layout)?;
+        let composite = Composite::new(ctx, t, frame_layout)?;
         let readback_hdr = ctx.create_readback_buffer(t.get(Res::FinalHdr)?, 16)?;
         let readback_ldr = ctx.create_readback_buffer(t.get(Res::FinalLdr)?, 4)?;
         Ok(Screen {
@@ -289,20 +287,13 @@ impl Renderer {
         // Every pass's pipeline layout takes set 0 from this layout (any slot's set fits).
         let material_layout = gpu_scene.material_layout;
         let layers = light_layers(scene, &settings);
-        let with_indirect = settings.indirect.enabled || !settings.prune;
-        let shadow = Rsm::new(
-            ctx,
-            settings.shadow_map_size,
-            layers,
-            with_indirect,
-            frame_layout,
-            material_layout,
-        )?;
+        let light_targets = targets::Targets::light(ctx, &settings, layers)?;
+        let shadow = Rsm::new(ctx, &light_targets, frame_layout, material_layout)?;
         let screen = Screen::new(
             ctx,
             scene,
             &settings,
-            &shadow,
+            &light_targets,
             frame_layout,
             material_layout,
         )?;
@@ -314,6 +305,7 @@ impl Renderer {
             frame_layout,
             shadow,
             screen,
+            light_targets,
             flux_drawn: false,
             temporal_frame: 0,
             prev_view_proj: None,
@@ -359,7 +351,7 @@ impl Renderer {
             ctx,
             scene,
             &settings,
-            &self.shadow,
+            &self.light_targets,
             self.frame_layout,
             material_layout,
         )?;
@@ -385,9 +377,6 @@ impl Renderer {
         let ro = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
         let general = vk::ImageLayout::GENERAL;
         let t = |res| (res, self.screen.targets.image(res));
-        let rsm = self.shadow.targets.as_ref();
-        let rsm = |res, f: fn(&RsmTargets) -> &Image| (res, rsm.map(f));
-        let shadow = (Res::ShadowDepth, Some(&self.shadow.depth));
         let table = [
             ("gbuffer normal", t(Res::Normal), ro),
             ("gbuffer albedo", t(Res::Albedo), ro),
@@ -395,12 +384,12 @@ impl Renderer {
             ("gbuffer light-space position", t(Res::Lightpos), ro),
             ("gbuffer depth", t(Res::Depth), ro),
             ("direct light", t(Res::Direct), ro),
-            ("shadow depth", shadow, ro),
+            ("shadow depth", t(Res::ShadowDepth), ro),
             ("ao raw", t(Res::AoRaw), general),
             ("ao", t(Res::Ao), general),
-            ("rsm position", rsm(Res::RsmPosition, |r| &r.position), ro),
-            ("rsm normal", rsm(Res::RsmNormal, |r| &r.normal), ro),
-            ("rsm flux", rsm(Res::RsmFlux, |r| &r.flux), ro),
+            ("rsm position", t(Res::RsmPosition), ro),
+            ("rsm normal", t(Res::RsmNormal), ro),
+            ("rsm flux", t(Res::RsmFlux), ro),
             ("indirect lowres", t(Res::IndirectLowres), general),
             ("indirect", t(Res::Indirect), general),
         ];

@@ -9,14 +9,26 @@
 //! view can change between frames of one renderer (the bench reads the AO and indirect
 //! views after the final image), so every view must find its targets.
 //!
-//! Not here yet: the temporal history, the fallback's buffers and the RSM (their passes
-//! still make them; the RSM outlives a resize), and the readback buffers.
+//! The light's targets (the shadow depth and the RSM: `Size::Light`, 1 or 6 layers) come
+//! from the same table but are allocated apart (`Targets::light`), by the renderer, since
+//! they outlive a resize; the screen's `Targets` then holds them too (`Targets::share`),
+//! so that a pass finds every target it reads in one place.
+//!
+//! The frame's buffers come from a second table (`buffer_descs`: the fallback's list,
+//! counters, hierarchy and dispatch arguments, the drawn flux texels), allocated when a
+//! pass these settings run (or the exact model, with indirect light) touches them; a
+//! pass whose shared set binds one that is not allocated binds a stand-in no running pass
+//! uses. Not here: the passes' private data (noise, kernels, patterns, the flux
+//! pyramid), the host readbacks, and BOUNCE_CHECK_FINITE's counters.
 
-use super::{allocation_plan, PassStatus, Res, Settings};
-use crate::gpu::{Context, Image, ImageDesc, VkError, VkResult};
+use super::{allocation_plan, PassId, PassStatus, Res, Settings};
+use crate::gpu::{Buffer, Context, Image, ImageDesc, VkError, VkResult};
 use crate::passes::composite::LDR_FORMAT;
 use crate::passes::gbuffer::{DEPTH_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, RADIANCE_FORMAT};
+use crate::passes::rsm;
 use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::rc::Rc;
 
 /// A target's contents before its first writer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,9 +47,12 @@ pub enum Size {
     Screen,
     /// The indirect light's low-resolution grid (`IndirectSettings::lowres_scale`).
     Lowres,
+    /// The light's maps: `shadow_map_size` square, one layer per cube face (1 for a
+    /// spot, 6 for a point light or a wide spot: `renderer::light_layers`).
+    Light,
 }
 
-/// One screen-sized target.
+/// One target.
 #[derive(Clone, Copy, Debug)]
 pub struct TargetDesc {
     pub res: Res,
@@ -56,11 +71,12 @@ impl TargetDesc {
         w as u64 * h as u64 * texel_bytes(self.format)
     }
 
-    /// Its width and height at `settings`' render size.
+    /// Its width and height at `settings`' render size (of each layer for the light's).
     pub fn extent(&self, settings: &Settings) -> (u32, u32) {
         let scale = match self.size {
             Size::Screen => 1,
             Size::Lowres => settings.indirect.lowres_scale(),
+            Size::Light => return (settings.shadow_map_size, settings.shadow_map_size),
         };
         (
             settings.width.div_ceil(scale),
@@ -79,7 +95,7 @@ fn texel_bytes(format: vk::Format) -> u64 {
     }
 }
 
-/// Every screen-sized target a pass can write, in allocation order.
+/// Every target a pass can write, in allocation order.
 pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
     use vk::ImageUsageFlags as U;
     // The G-buffer and the direct light: attachments of the deferred render pass, read
@@ -121,7 +137,41 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
         usage: U::COLOR_ATTACHMENT | U::TRANSFER_SRC | U::SAMPLED,
         init: Init::Attachment,
     };
-    vec![
+    // The light's maps: attachments of the light pass, sampled by the direct light, the
+    // gathers, the flux pyramid and the composite's RSM views.
+    let light = |res, name, format, usage| TargetDesc {
+        res,
+        name,
+        size: Size::Light,
+        format,
+        usage: usage | U::SAMPLED,
+        init: Init::Attachment,
+    };
+    let mut v = vec![
+        light(
+            Res::ShadowDepth,
+            "shadow depth",
+            vk::Format::D32_SFLOAT,
+            U::DEPTH_STENCIL_ATTACHMENT,
+        ),
+        light(
+            Res::RsmPosition,
+            "rsm position",
+            rsm::POSITION_FORMAT,
+            U::COLOR_ATTACHMENT,
+        ),
+        light(
+            Res::RsmNormal,
+            "rsm normal",
+            rsm::NORMAL_FORMAT,
+            U::COLOR_ATTACHMENT,
+        ),
+        light(
+            Res::RsmFlux,
+            "rsm flux",
+            rsm::FLUX_FORMAT,
+            U::COLOR_ATTACHMENT,
+        ),
         color(Res::Normal, "gbuffer normal", NORMAL_FORMAT),
         color(Res::Albedo, "gbuffer albedo", s.albedo.format()),
         color(Res::Position, "gbuffer position", POSITION_FORMAT),
@@ -142,10 +192,103 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
         indirect(Res::IndirectLowresRaw, "indirect lowres raw", Size::Lowres),
         output(Res::FinalHdr, "final hdr", RADIANCE_FORMAT),
         output(Res::FinalLdr, "final ldr", LDR_FORMAT),
+    ];
+    // `--accumulate`'s history: six storage images under one resource (two sets of
+    // three; the pass reads one set and writes the other); zero = no history.
+    v.extend(
+        crate::passes::temporal::HISTORY.map(|(name, format)| TargetDesc {
+            res: Res::TemporalHistory,
+            name,
+            size: Size::Screen,
+            format,
+            usage: U::STORAGE | U::TRANSFER_DST,
+            init: Init::General([0.0; 4]),
+        }),
+    );
+    v
+}
+
+/// One buffer of the frame.
+#[derive(Clone, Copy, Debug)]
+pub struct BufferDesc {
+    pub res: Res,
+    pub name: &'static str,
+    pub bytes: u64,
+    pub usage: vk::BufferUsageFlags,
+    /// Read before any pass writes it (the drawn flux texels without `--flux-samples`):
+    /// host-visible and zero-filled. Otherwise device-local, its contents written by its
+    /// passes before they are read.
+    pub zeroed: bool,
+}
+
+/// Every buffer a pass can touch, at `s`' render size.
+pub fn buffer_descs(s: &Settings) -> Vec<BufferDesc> {
+    use vk::BufferUsageFlags as U;
+    let pixels = s.width as u64 * s.height as u64;
+    let gpu = |res, name, bytes, usage| BufferDesc {
+        res,
+        name,
+        bytes,
+        usage,
+        zeroed: false,
+    };
+    vec![
+        gpu(
+            Res::FallbackList,
+            "fallback list",
+            pixels * 4,
+            U::STORAGE_BUFFER,
+        ),
+        // Cleared by fills, copied out for the statistics.
+        gpu(
+            Res::FallbackCounters,
+            "fallback counters",
+            16,
+            U::STORAGE_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC,
+        ),
+        gpu(
+            Res::FallbackArgs,
+            "fallback dispatch args",
+            16,
+            U::STORAGE_BUFFER | U::INDIRECT_BUFFER,
+        ),
+        gpu(
+            Res::FallbackHier,
+            "fallback hierarchy",
+            crate::passes::indirect::hier_bytes(s),
+            U::STORAGE_BUFFER | U::INDIRECT_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC,
+        ),
+        // Zero: no flux (total 0) until flux_sampling's first draw.
+        BufferDesc {
+            res: Res::FluxVpls,
+            name: "flux vpls",
+            bytes: crate::passes::flux_sampling::vpl_bytes(s.indirect.flux_samples > 0),
+            usage: U::STORAGE_BUFFER,
+            zeroed: true,
+        },
     ]
 }
 
-/// The targets these settings allocate: those a pass they run writes, whatever the view.
+/// The buffers these settings allocate: those a pass they run touches (reads or writes:
+/// the drawn flux texels are read by every gather, written only with `--flux-samples`),
+/// and the exact model's (`Renderer::exact_indirect`) when indirect light is on.
+pub fn planned_buffers(s: &Settings) -> Vec<BufferDesc> {
+    let mut plan: Vec<_> = allocation_plan(s)
+        .into_iter()
+        .filter(|p| p.status == PassStatus::Run)
+        .map(|p| p.decl)
+        .collect();
+    if s.indirect.enabled {
+        plan.push(crate::passes::indirect::EXACT_DECL);
+    }
+    buffer_descs(s)
+        .into_iter()
+        .filter(|d| plan.iter().any(|p| p.uses.iter().any(|u| u.0 == d.res)))
+        .collect()
+}
+
+/// The screen targets these settings allocate: those a pass they run writes, whatever the
+/// view.
 pub fn planned_targets(s: &Settings) -> Vec<TargetDesc> {
     let plan = allocation_plan(s);
     let written = |r: Res| {
@@ -154,41 +297,99 @@ pub fn planned_targets(s: &Settings) -> Vec<TargetDesc> {
     };
     target_descs(s)
         .into_iter()
-        .filter(|d| written(d.res))
+        .filter(|d| d.size != Size::Light && written(d.res))
         .collect()
 }
 
-/// The screen targets these settings' passes write, owned here (freed on drop, also when
-/// a later allocation failed).
+/// The light's targets these settings allocate: what their light pass writes (the shadow
+/// depth; the RSM too with indirect light), also when the plan skips the pass (its
+/// targets are sampled all the same, cleared: no occluder, no flux).
+pub fn planned_light_targets(s: &Settings) -> Vec<TargetDesc> {
+    let plan = allocation_plan(s);
+    let written = |r: Res| {
+        plan.iter()
+            .any(|p| p.decl.id == PassId::Light && p.decl.writes_res(r))
+    };
+    target_descs(s)
+        .into_iter()
+        .filter(|d| d.size == Size::Light && written(d.res))
+        .collect()
+}
+
+/// Targets, owned here (freed on drop, also when a later allocation failed; shared ones
+/// when their last holder drops).
 pub struct Targets {
     extent: vk::Extent2D,
-    images: Vec<(Res, Image)>,
+    images: Vec<(Res, Rc<Image>)>,
+    buffers: Vec<(Res, Rc<Buffer>)>,
 }
 
 impl Targets {
+    /// The screen targets.
     pub fn new(ctx: &Context, settings: &Settings) -> VkResult<Targets> {
         let extent = vk::Extent2D {
             width: settings.width,
             height: settings.height,
         };
+        let mut t = Self::allocate(ctx, settings, extent, 1, planned_targets(settings))?;
+        for d in planned_buffers(settings) {
+            let buffer = if d.zeroed {
+                ctx.create_buffer_with_data(d.name, &vec![0u8; d.bytes as usize], d.usage)?
+            } else {
+                ctx.create_buffer(d.name, d.bytes, d.usage, MemoryLocation::GpuOnly)?
+            };
+            t.buffers.push((d.res, Rc::new(buffer)));
+        }
+        Ok(t)
+    }
+
+    /// The light's targets, `layers` layers each.
+    pub fn light(ctx: &Context, settings: &Settings, layers: u32) -> VkResult<Targets> {
+        let n = settings.shadow_map_size;
+        let extent = vk::Extent2D {
+            width: n,
+            height: n,
+        };
+        Self::allocate(
+            ctx,
+            settings,
+            extent,
+            layers,
+            planned_light_targets(settings),
+        )
+    }
+
+    fn allocate(
+        ctx: &Context,
+        settings: &Settings,
+        extent: vk::Extent2D,
+        layers: u32,
+        descs: Vec<TargetDesc>,
+    ) -> VkResult<Targets> {
         let mut targets = Targets {
             extent,
             images: Vec::new(),
+            buffers: Vec::new(),
         };
         let mut general: Vec<([f32; 4], usize)> = Vec::new();
-        for d in planned_targets(settings) {
+        for d in descs {
             let (width, height) = d.extent(settings);
-            let image = ctx.create_image(&ImageDesc {
+            let desc = ImageDesc {
                 name: d.name,
                 width,
                 height,
                 format: d.format,
                 usage: d.usage,
-            })?;
+            };
+            let image = if d.size == Size::Light {
+                ctx.create_array_image(&desc, layers)?
+            } else {
+                ctx.create_image(&desc)?
+            };
             if let Init::General(v) = d.init {
                 general.push((v, targets.images.len()));
             }
-            targets.images.push((d.res, image));
+            targets.images.push((d.res, Rc::new(image)));
         }
         // One submission per fill value.
         let mut values: Vec<[f32; 4]> = Vec::new();
@@ -201,11 +402,21 @@ impl Targets {
             let imgs: Vec<&Image> = general
                 .iter()
                 .filter(|g| g.0 == v)
-                .map(|g| &targets.images[g.1].1)
+                .map(|g| &*targets.images[g.1].1)
                 .collect();
             ctx.init_general_images(&imgs, v)?;
         }
         Ok(targets)
+    }
+
+    /// Hold `other`'s targets too (the light's, in the screen's), so that lookups find
+    /// them here; they are freed when both have dropped them.
+    pub fn share(&mut self, other: &Targets) {
+        for (r, i) in &other.images {
+            if self.image(*r).is_none() {
+                self.images.push((*r, Rc::clone(i)));
+            }
+        }
     }
 
     pub fn extent(&self) -> vk::Extent2D {
@@ -214,7 +425,10 @@ impl Targets {
 
     /// The target of `res`, if these settings allocate it.
     pub fn image(&self, res: Res) -> Option<&Image> {
-        self.images.iter().find(|(r, _)| *r == res).map(|(_, i)| i)
+        self.images
+            .iter()
+            .find(|(r, _)| *r == res)
+            .map(|(_, i)| &**i)
     }
 
     /// The target of `res`; an error naming it when no pass these settings run writes it.
@@ -225,6 +439,23 @@ impl Targets {
                 res.name()
             ))
         })
+    }
+
+    /// The buffer of `res`, if these settings allocate it (shared: a pass keeps a clone).
+    pub fn buffer(&self, res: Res) -> Option<Rc<Buffer>> {
+        self.buffers
+            .iter()
+            .find(|(r, _)| *r == res)
+            .map(|(_, b)| Rc::clone(b))
+    }
+
+    /// Every image of `res` in allocation order (the temporal history has six).
+    pub fn get_all(&self, res: Res) -> Vec<&Image> {
+        self.images
+            .iter()
+            .filter(|(r, _)| *r == res)
+            .map(|(_, i)| &**i)
+            .collect()
     }
 
     /// The resources allocated, in allocation order.
@@ -290,6 +521,85 @@ mod tests {
     }
 
     #[test]
+    fn the_light_targets_are_the_shadow_depth_and_the_rsm_with_indirect_light() {
+        let light =
+            |s: &Settings| -> Vec<Res> { planned_light_targets(s).iter().map(|d| d.res).collect() };
+        let mut s = Settings::default();
+        s.indirect.enabled = true;
+        let rsm = [
+            Res::ShadowDepth,
+            Res::RsmPosition,
+            Res::RsmNormal,
+            Res::RsmFlux,
+        ];
+        assert_eq!(light(&s), rsm);
+        // The screen's targets never include them (they outlive a resize).
+        assert!(allocated(&s).iter().all(|r| !rsm.contains(r)));
+        // Indirect light off: the shadow map only, also with shadows off (the light pass
+        // is skipped, but the direct light samples its cleared depth).
+        s.indirect.enabled = false;
+        assert_eq!(light(&s), [Res::ShadowDepth]);
+        s.shadows = false;
+        assert_eq!(light(&s), [Res::ShadowDepth]);
+        // Without pruning the RSM is rendered whatever the settings.
+        s.prune = false;
+        assert_eq!(light(&s), rsm);
+        let d = planned_light_targets(&s);
+        assert!(d
+            .iter()
+            .all(|d| d.extent(&s) == (s.shadow_map_size, s.shadow_map_size)));
+    }
+
+    #[test]
+    fn the_temporal_history_is_six_images_allocated_only_with_accumulation() {
+        let history = |s: &Settings| {
+            planned_targets(s)
+                .iter()
+                .filter(|d| d.res == Res::TemporalHistory)
+                .count()
+        };
+        let mut s = Settings::default();
+        s.indirect.enabled = true;
+        assert_eq!(history(&s), 0, "--accumulate 0");
+        s.indirect.accumulate = 4;
+        assert_eq!(history(&s), 6);
+        // 2 sets × (RGBA32F mean + RGBA32F position + RGBA16F normal) per pixel.
+        let bytes: u64 = planned_targets(&s)
+            .iter()
+            .filter(|d| d.res == Res::TemporalHistory)
+            .map(|d| d.bytes(&s))
+            .sum();
+        assert_eq!(bytes, 2 * (16 + 16 + 8) * (s.width * s.height) as u64);
+        s.indirect.enabled = false;
+        assert_eq!(history(&s), 0, "no indirect light to accumulate");
+    }
+
+    #[test]
+    fn buffers_exist_for_the_passes_that_touch_them() {
+        let buffers =
+            |s: &Settings| -> Vec<Res> { planned_buffers(s).iter().map(|d| d.res).collect() };
+        let mut s = Settings::default();
+        s.indirect.enabled = true;
+        s.indirect.interpolation = true;
+        let all = [
+            Res::FallbackList,
+            Res::FallbackCounters,
+            Res::FallbackArgs,
+            Res::FallbackHier,
+            Res::FluxVpls,
+        ];
+        assert_eq!(buffers(&s), all);
+        // The full gather: no fallback, but the exact model's guard counter, and the
+        // drawn texels every gather reads (zero without --flux-samples).
+        s.indirect.interpolation = false;
+        assert_eq!(buffers(&s), [Res::FallbackCounters, Res::FluxVpls]);
+        let vpls = planned_buffers(&s)[1];
+        assert!(vpls.zeroed);
+        s.indirect.enabled = false;
+        assert_eq!(buffers(&s), []);
+    }
+
+    #[test]
     fn a_missing_target_is_an_error_naming_it() {
         let t = Targets {
             extent: vk::Extent2D {
@@ -297,6 +607,7 @@ mod tests {
                 height: 1,
             },
             images: Vec::new(),
+            buffers: Vec::new(),
         };
         let e = t.get(Res::Ao).err().expect("no targets").to_string();
         assert!(e.contains("`ao` is not allocated"), "{e}");
