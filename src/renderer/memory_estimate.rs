@@ -9,11 +9,6 @@
 use crate::renderer::Settings;
 use crate::scene::Scene;
 
-/// Bytes per screen pixel beside the frame's targets and buffers (whose bytes come from
-/// their tables, `renderer::targets`, for those these settings allocate): the host
-/// readbacks of the final images (16 + 4).
-const OTHER_SCREEN_BYTES_PER_PIXEL: u64 = 16 + 4;
-
 /// Bytes per scene vertex (position, normal, uv: 32) and per index (4).
 const VERTEX_BYTES: u64 = 32;
 const INDEX_BYTES: u64 = 4;
@@ -37,7 +32,6 @@ impl MemoryEstimate {
 /// limited per image by maxImageDimension2D and uploaded one at a time).
 pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
     let layers = crate::renderer::light_layers(scene, settings);
-    let pixels = settings.width as u64 * settings.height as u64;
     MemoryEstimate {
         screen: crate::renderer::targets::planned_targets(settings)
             .iter()
@@ -46,8 +40,7 @@ pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
             + crate::renderer::targets::planned_buffers(settings)
                 .iter()
                 .map(|b| b.bytes)
-                .sum::<u64>()
-            + pixels * OTHER_SCREEN_BYTES_PER_PIXEL,
+                .sum::<u64>(),
         // The light's targets, per layer, for those these settings allocate (the shadow
         // depth, d32, 4 B/texel; with indirect light also the RSM's position rgba32f 16,
         // normal rgba16f 8 and flux rgba32f 16); `--flux-samples` adds the flux pyramid

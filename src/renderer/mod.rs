@@ -126,8 +126,6 @@ struct Screen {
     /// `--flux-samples`: the flux pyramid and draw (None when off).
     flux: Option<FluxSampling>,
     composite: Composite,
-    readback_hdr: Buffer,
-    readback_ldr: Buffer,
 }
 
 impl Screen {
@@ -168,8 +166,6 @@ impl Screen {
             None
         };
         let composite = Composite::new(ctx, t, frame_layout)?;
-        let readback_hdr = ctx.create_readback_buffer(t.get(Res::FinalHdr)?, 16)?;
-        let readback_ldr = ctx.create_readback_buffer(t.get(Res::FinalLdr)?, 4)?;
         Ok(Screen {
             targets,
             deferred,
@@ -180,9 +176,19 @@ impl Screen {
             temporal,
             flux,
             composite,
-            readback_hdr,
-            readback_ldr,
         })
+    }
+}
+
+impl Screen {
+    /// The host copies of the final HDR and LDR images.
+    fn readbacks(&self) -> VkResult<(&Buffer, &Buffer)> {
+        match self.targets.buffers(Res::Readback)[..] {
+            [hdr, ldr] => Ok((hdr, ldr)),
+            _ => Err(crate::gpu::VkError::Interface(
+                "the final images' readbacks are not allocated".into(),
+            )),
+        }
     }
 }
 
@@ -580,9 +586,8 @@ impl Renderer {
         if let Some(check) = &self.check {
             check.result()?;
             if readback {
-                let bad = self
-                    .screen
-                    .readback_hdr
+                let (hdr, _) = self.screen.readbacks()?;
+                let bad = hdr
                     .read()?
                     .chunks_exact(4)
                     .filter(|b| !f32::from_ne_bytes([b[0], b[1], b[2], b[3]]).is_finite());
@@ -799,18 +804,19 @@ impl Renderer {
         }
         if readback {
             barrier(&[&READBACK_DECL], sync);
-            let mut chain = Chain::new(cmd);
-            let (hdr, ldr): (&Buffer, &Buffer) = (&screen.readback_hdr, &screen.readback_ldr);
-            chain.touch(&[(hdr, Access::TransferWrite), (ldr, Access::TransferWrite)]);
-            // Allocated whenever the renderer exists (the composite writes them).
-            if let (Some(h), Some(l)) = (
+            // Allocated whenever the renderer exists (the composite writes the images;
+            // the readbacks are always in the buffer table).
+            if let (Ok((hdr, ldr)), Some(h), Some(l)) = (
+                screen.readbacks(),
                 screen.targets.image(Res::FinalHdr),
                 screen.targets.image(Res::FinalLdr),
             ) {
+                let mut chain = Chain::new(cmd);
+                chain.touch(&[(hdr, Access::TransferWrite), (ldr, Access::TransferWrite)]);
                 cmd.copy_image_to_buffer(h, hdr);
                 cmd.copy_image_to_buffer(l, ldr);
+                chain.touch(&[(hdr, Access::HostRead), (ldr, Access::HostRead)]);
             }
-            chain.touch(&[(hdr, Access::HostRead), (ldr, Access::HostRead)]);
         }
         self.last_plan = plan;
         if temporal_runs {
@@ -877,8 +883,9 @@ impl Renderer {
 
     /// The final images of the last frame rendered with `readback = true`.
     pub fn read_images(&self) -> VkResult<FrameImages> {
-        let hdr: Vec<f32> = bytemuck::pod_collect_to_vec(self.screen.readback_hdr.read()?);
-        let ldr = self.screen.readback_ldr.read()?.to_vec();
+        let (hdr, ldr) = self.screen.readbacks()?;
+        let hdr: Vec<f32> = bytemuck::pod_collect_to_vec(hdr.read()?);
+        let ldr = ldr.read()?.to_vec();
         Ok(FrameImages {
             width: self.settings.width,
             height: self.settings.height,

@@ -18,8 +18,9 @@
 //! counters, hierarchy and dispatch arguments, the drawn flux texels), allocated when a
 //! pass these settings run (or the exact model, with indirect light) touches them; a
 //! pass whose shared set binds one that is not allocated binds a stand-in no running pass
-//! uses. Not here: the passes' private data (noise, kernels, patterns, the flux
-//! pyramid), the host readbacks, and BOUNCE_CHECK_FINITE's counters.
+//! uses; the host readbacks of the final images are among them. Not here: the passes'
+//! private data (noise, kernels, patterns, the flux pyramid) and BOUNCE_CHECK_FINITE's
+//! counters (made by the check, which only the environment turns on).
 
 use super::{allocation_plan, PassId, PassStatus, Res, Settings};
 use crate::gpu::{Buffer, Context, Image, ImageDesc, VkError, VkResult};
@@ -215,10 +216,19 @@ pub struct BufferDesc {
     pub name: &'static str,
     pub bytes: u64,
     pub usage: vk::BufferUsageFlags,
+    pub memory: BufferMemory,
+}
+
+/// Where a buffer lives and what it holds before its first writer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BufferMemory {
+    /// Device-local; its passes write it before they read it.
+    Device,
     /// Read before any pass writes it (the drawn flux texels without `--flux-samples`):
-    /// host-visible and zero-filled. Otherwise device-local, its contents written by its
-    /// passes before they are read.
-    pub zeroed: bool,
+    /// host-visible, zero-filled.
+    Zeroed,
+    /// Host-readable: a copy destination the host reads once the frame completed.
+    Readback,
 }
 
 /// Every buffer a pass can touch, at `s`' render size.
@@ -230,7 +240,14 @@ pub fn buffer_descs(s: &Settings) -> Vec<BufferDesc> {
         name,
         bytes,
         usage,
-        zeroed: false,
+        memory: BufferMemory::Device,
+    };
+    let readback = |name, bytes_per_pixel| BufferDesc {
+        res: Res::Readback,
+        name,
+        bytes: pixels * bytes_per_pixel,
+        usage: U::TRANSFER_DST,
+        memory: BufferMemory::Readback,
     };
     vec![
         gpu(
@@ -264,14 +281,18 @@ pub fn buffer_descs(s: &Settings) -> Vec<BufferDesc> {
             name: "flux vpls",
             bytes: crate::passes::flux_sampling::vpl_bytes(s.indirect.flux_samples > 0),
             usage: U::STORAGE_BUFFER,
-            zeroed: true,
+            memory: BufferMemory::Zeroed,
         },
+        // The final images' copies (RGBA32F, RGBA8), for `Renderer::read_images`.
+        readback("readback hdr", 16),
+        readback("readback ldr", 4),
     ]
 }
 
 /// The buffers these settings allocate: those a pass they run touches (reads or writes:
 /// the drawn flux texels are read by every gather, written only with `--flux-samples`),
-/// and the exact model's (`Renderer::exact_indirect`) when indirect light is on.
+/// the exact model's (`Renderer::exact_indirect`) when indirect light is on, and the
+/// readbacks (any frame may be read back).
 pub fn planned_buffers(s: &Settings) -> Vec<BufferDesc> {
     let mut plan: Vec<_> = allocation_plan(s)
         .into_iter()
@@ -281,6 +302,7 @@ pub fn planned_buffers(s: &Settings) -> Vec<BufferDesc> {
     if s.indirect.enabled {
         plan.push(crate::passes::indirect::EXACT_DECL);
     }
+    plan.push(crate::renderer::READBACK_DECL);
     buffer_descs(s)
         .into_iter()
         .filter(|d| plan.iter().any(|p| p.uses.iter().any(|u| u.0 == d.res)))
@@ -333,10 +355,16 @@ impl Targets {
         };
         let mut t = Self::allocate(ctx, settings, extent, 1, planned_targets(settings))?;
         for d in planned_buffers(settings) {
-            let buffer = if d.zeroed {
-                ctx.create_buffer_with_data(d.name, &vec![0u8; d.bytes as usize], d.usage)?
-            } else {
-                ctx.create_buffer(d.name, d.bytes, d.usage, MemoryLocation::GpuOnly)?
+            let buffer = match d.memory {
+                BufferMemory::Zeroed => {
+                    ctx.create_buffer_with_data(d.name, &vec![0u8; d.bytes as usize], d.usage)?
+                }
+                BufferMemory::Device => {
+                    ctx.create_buffer(d.name, d.bytes, d.usage, MemoryLocation::GpuOnly)?
+                }
+                BufferMemory::Readback => {
+                    ctx.create_buffer(d.name, d.bytes, d.usage, MemoryLocation::GpuToCpu)?
+                }
             };
             t.buffers.push((d.res, Rc::new(buffer)));
         }
@@ -447,6 +475,15 @@ impl Targets {
             .iter()
             .find(|(r, _)| *r == res)
             .map(|(_, b)| Rc::clone(b))
+    }
+
+    /// Every buffer of `res` in allocation order (the readbacks: HDR, then LDR).
+    pub fn buffers(&self, res: Res) -> Vec<&Buffer> {
+        self.buffers
+            .iter()
+            .filter(|(r, _)| *r == res)
+            .map(|(_, b)| &**b)
+            .collect()
     }
 
     /// Every image of `res` in allocation order (the temporal history has six).
@@ -588,15 +625,24 @@ mod tests {
             Res::FallbackHier,
             Res::FluxVpls,
         ];
-        assert_eq!(buffers(&s), all);
+        assert_eq!(buffers(&s)[..5], all);
+        assert_eq!(buffers(&s)[5..], [Res::Readback, Res::Readback]);
         // The full gather: no fallback, but the exact model's guard counter, and the
         // drawn texels every gather reads (zero without --flux-samples).
         s.indirect.interpolation = false;
-        assert_eq!(buffers(&s), [Res::FallbackCounters, Res::FluxVpls]);
+        assert_eq!(
+            buffers(&s),
+            [
+                Res::FallbackCounters,
+                Res::FluxVpls,
+                Res::Readback,
+                Res::Readback
+            ]
+        );
         let vpls = planned_buffers(&s)[1];
-        assert!(vpls.zeroed);
+        assert_eq!(vpls.memory, BufferMemory::Zeroed);
         s.indirect.enabled = false;
-        assert_eq!(buffers(&s), []);
+        assert_eq!(buffers(&s), [Res::Readback, Res::Readback]);
     }
 
     #[test]
