@@ -76,67 +76,45 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
     assert!(e
         .to_string()
         .contains("ssao_blur.comp: its push-constant block is 24 bytes"));
-    // A frame resource bound but not declared by the pass: it would get no barrier.
-    use bounce::passes::{ssao, PassSet, Res};
-    let e = PassSet::new(&[&ssao::BLUR_DECL])
-        .read(
-            shared::BINDING_BLUR_IN,
-            Res::Albedo,
-            Bind::SampledGeneral(&img, sampler),
-        )
-        .commit(&ctx, layout, set)
-        .unwrap_err();
-    assert_eq!(
-        e.to_string(),
-        format!(
+    // Sets the declarations refuse, each with its reason named: a frame resource bound but
+    // not declared by the pass (it would get no barrier), declared as another kind of
+    // access (its barriers would be for other stages), or written through a read-only
+    // binding.
+    use bounce::passes::{direct_light, ssao, PassSet, Res};
+    let refused = |w: PassSet, want: &str| {
+        let e = w.commit(&ctx, layout, set).unwrap_err().to_string();
+        assert!(e.contains(want), "{e}\nwanted: {want}");
+    };
+    let (blur_decl, direct_decl) = ([&ssao::BLUR_DECL], [&direct_light::DECL]);
+    let blur_in = Bind::SampledGeneral(&img, sampler);
+    refused(
+        PassSet::new(&blur_decl).read(shared::BINDING_BLUR_IN, Res::Albedo, blur_in),
+        &format!(
             "shader interface mismatch: ssao_blur: binding {} reads `albedo`, which its \
              declaration does not read (it would get no barrier)",
             shared::BINDING_BLUR_IN
-        )
-    );
-    let e = PassSet::new(&[&ssao::BLUR_DECL])
-        .write(shared::BINDING_BLUR_OUT, Res::AoRaw, Bind::Storage(&img))
-        .commit(&ctx, layout, set)
-        .unwrap_err();
-    assert!(e
-        .to_string()
-        .contains("writes `ao_raw`, which its declaration does not write"));
-    // Declared, but as another kind of access: the barriers would be for other stages.
-    let e = PassSet::new(&[&ssao::BLUR_DECL])
-        .read(shared::BINDING_BLUR_DEPTH, Res::Depth, Bind::Input(&img))
-        .commit(&ctx, layout, set)
-        .unwrap_err();
-    assert!(
-        e.to_string().contains(
-            "reads `depth` through a INPUT_ATTACHMENT binding, but its declaration uses it \
-             as [ComputeRead]"
         ),
-        "{e}"
     );
-    let e = PassSet::new(&[&bounce::passes::direct_light::DECL])
-        .read(
-            shared::BINDING_IN_NORMAL,
-            Res::Normal,
-            Bind::Sampled(&img, sampler),
-        )
-        .commit(&ctx, layout, set)
-        .unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("but its declaration uses it as [InputAttachment]"),
-        "{e}"
+    let out = Bind::Storage(&img);
+    refused(
+        PassSet::new(&blur_decl).write(shared::BINDING_BLUR_OUT, Res::AoRaw, out),
+        "writes `ao_raw`, which its declaration does not write",
     );
-    let e = PassSet::new(&[&ssao::BLUR_DECL])
-        .write(
-            shared::BINDING_BLUR_OUT,
-            Res::Ao,
-            Bind::Sampled(&img, sampler),
-        )
-        .commit(&ctx, layout, set)
-        .unwrap_err();
-    assert!(e
-        .to_string()
-        .contains("writes `ao` through a read-only COMBINED_IMAGE_SAMPLER"));
+    let input = Bind::Input(&img);
+    refused(
+        PassSet::new(&blur_decl).read(shared::BINDING_BLUR_DEPTH, Res::Depth, input),
+        "reads `depth` through a INPUT_ATTACHMENT binding, but its declaration uses it as \
+         [ComputeRead]",
+    );
+    let sampled = Bind::Sampled(&img, sampler);
+    refused(
+        PassSet::new(&direct_decl).read(shared::BINDING_IN_NORMAL, Res::Normal, sampled),
+        "but its declaration uses it as [InputAttachment]",
+    );
+    refused(
+        PassSet::new(&blur_decl).write(shared::BINDING_BLUR_OUT, Res::Ao, sampled),
+        "writes `ao` through a read-only COMBINED_IMAGE_SAMPLER",
+    );
     // And the right ones work.
     let mut full = partial.to_vec();
     full.push((shared::BINDING_BLUR_OUT, Bind::Storage(&img)));

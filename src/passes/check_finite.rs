@@ -2,7 +2,7 @@
 //! intermediate buffer that hold NaN or Inf; the frame then fails with the names of the
 //! buffers that had any. The final HDR image is checked on the host when it is read back.
 
-use super::{PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image};
 use crate::gpu::{Objects, VkError, VkResult};
 use crate::shaders;
@@ -10,31 +10,16 @@ use crate::shared;
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-/// BOUNCE_CHECK_FINITE's pass over every intermediate buffer (not timed).
-pub const DECL: PassDecl = PassDecl {
-    name: "check_finite",
-    id: PassId::CheckFinite,
-    uses: &[
-        (Res::Normal, Access::ComputeRead),
-        (Res::Albedo, Access::ComputeRead),
-        (Res::Position, Access::ComputeRead),
-        (Res::Lightpos, Access::ComputeRead),
-        (Res::Depth, Access::ComputeRead),
-        (Res::Direct, Access::ComputeRead),
-        (Res::ShadowDepth, Access::ComputeRead),
-        (Res::AoRaw, Access::ComputeRead),
-        (Res::Ao, Access::ComputeRead),
-        (Res::RsmPosition, Access::ComputeRead),
-        (Res::RsmNormal, Access::ComputeRead),
-        (Res::RsmFlux, Access::ComputeRead),
-        (Res::IndirectLowres, Access::ComputeRead),
-        (Res::Indirect, Access::ComputeRead),
-        // Cleared, counted by atomics, copied to the host.
-        (Res::CheckCounts, Access::TransferWrite),
-        (Res::CheckCounts, Access::ComputeReadWrite),
-        (Res::CheckCounts, Access::TransferRead),
-    ],
-};
+/// BOUNCE_CHECK_FINITE's pass over every intermediate image (not timed); its counts are
+/// cleared, counted by atomics and copied to the host.
+pub const DECL: PassDecl = crate::decl!(
+    "check_finite", CheckFinite;
+    ComputeRead: Normal, Albedo, Position, Lightpos, Depth, Direct, ShadowDepth, AoRaw, Ao,
+        RsmPosition, RsmNormal, RsmFlux, IndirectLowres, Indirect;
+    TransferWrite: CheckCounts;
+    ComputeReadWrite: CheckCounts;
+    TransferRead: CheckCounts
+);
 
 /// Is the check requested by the environment?
 pub fn enabled_by_env() -> bool {

@@ -3,7 +3,7 @@
 //! Also writes the buffer views of `bounce render --view`.
 
 use super::gbuffer::RADIANCE_FORMAT;
-use super::{Access, PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{Objects, RenderPassDesc, VkError, VkResult};
 use crate::renderer::targets::Targets;
@@ -11,27 +11,14 @@ use crate::shaders;
 use crate::shared;
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "composite",
-    id: PassId::Composite,
-    // Everything it samples (which of them a view shows: `renderer::view_reads`), and
-    // its two colour attachments.
-    uses: &[
-        (Res::Direct, Access::FragmentRead),
-        (Res::Albedo, Access::FragmentRead),
-        (Res::Normal, Access::FragmentRead),
-        (Res::Position, Access::FragmentRead),
-        (Res::Ao, Access::FragmentRead),
-        (Res::AoRaw, Access::FragmentRead),
-        (Res::Indirect, Access::FragmentRead),
-        (Res::IndirectLowres, Access::FragmentRead),
-        (Res::RsmPosition, Access::FragmentRead),
-        (Res::RsmNormal, Access::FragmentRead),
-        (Res::RsmFlux, Access::FragmentRead),
-        (Res::FinalHdr, Access::ColorAttachment),
-        (Res::FinalLdr, Access::ColorAttachment),
-    ],
-};
+/// Everything it samples (which of them a view shows: `renderer::view_reads`), and its
+/// two colour attachments.
+pub const DECL: PassDecl = crate::decl!(
+    "composite", Composite;
+    FragmentRead: Direct, Albedo, Normal, Position, Ao, AoRaw, Indirect, IndirectLowres,
+        RsmPosition, RsmNormal, RsmFlux;
+    ColorAttachment: FinalHdr, FinalLdr
+);
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 

@@ -3,7 +3,7 @@
 //! reads the G-buffer as input attachments and the shadow map as a compare sampler.
 
 use super::gbuffer::DeferredPass;
-use super::{Access, PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
 use crate::renderer::targets::Targets;
@@ -11,18 +11,12 @@ use crate::shaders;
 use crate::shared;
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "direct_light",
-    id: PassId::DirectLight,
-    uses: &[
-        (Res::Normal, Access::InputAttachment),
-        (Res::Albedo, Access::InputAttachment),
-        (Res::Position, Access::InputAttachment),
-        (Res::Lightpos, Access::InputAttachment),
-        (Res::ShadowDepth, Access::FragmentRead),
-        (Res::Direct, Access::ColorAttachment),
-    ],
-};
+pub const DECL: PassDecl = crate::decl!(
+    "direct_light", DirectLight;
+    InputAttachment: Normal, Albedo, Position, Lightpos;
+    FragmentRead: ShadowDepth;
+    ColorAttachment: Direct
+);
 
 pub struct DirectLight {
     set: vk::DescriptorSet,

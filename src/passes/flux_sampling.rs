@@ -12,7 +12,7 @@
 //! the pyramid, its level table and the two pipelines that fill them.
 
 use super::indirect::Weights;
-use super::{PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Objects};
 use crate::renderer::targets::Targets;
@@ -20,14 +20,11 @@ use crate::{shaders, shared};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "flux_sampling",
-    id: PassId::FluxSampling,
-    uses: &[
-        (Res::RsmFlux, Access::ComputeRead),
-        (Res::FluxVpls, Access::ComputeWrite),
-    ],
-};
+pub const DECL: PassDecl = crate::decl!(
+    "flux_sampling", FluxSampling;
+    ComputeRead: RsmFlux;
+    ComputeWrite: FluxVpls
+);
 
 /// `--flux-samples M`: 0 (off) or 1..=MAX_RSM_SAMPLES, with the unbiased disc weights
 /// (the MIS weights replace the pattern's; the thesis' ξ1² has no density to combine).

@@ -3,7 +3,7 @@
 //! deferred render pass; subpass 1 is `direct_light`, which reads these targets as input
 //! attachments without a round trip through memory on tiled GPUs.
 
-use super::{Access, PassDecl, PassId, Res};
+use super::PassDecl;
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
 use crate::gpu::{Objects, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
@@ -11,19 +11,13 @@ use crate::renderer::targets::Targets;
 use crate::shaders;
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "gbuffer",
-    id: PassId::Gbuffer,
-    uses: &[
-        (Res::Geometry, Access::VertexInput),
-        (Res::Textures, Access::FragmentRead),
-        (Res::Normal, Access::ColorAttachment),
-        (Res::Albedo, Access::ColorAttachment),
-        (Res::Position, Access::ColorAttachment),
-        (Res::Lightpos, Access::ColorAttachment),
-        (Res::Depth, Access::DepthAttachment),
-    ],
-};
+pub const DECL: PassDecl = crate::decl!(
+    "gbuffer", Gbuffer;
+    VertexInput: Geometry;
+    FragmentRead: Textures;
+    ColorAttachment: Normal, Albedo, Position, Lightpos;
+    DepthAttachment: Depth
+);
 
 pub const NORMAL_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 
@@ -218,6 +212,7 @@ impl GBuffer {
 mod tests {
     use super::*;
     use crate::gpu::SubpassDesc;
+    use crate::renderer::frame_plan::Res;
 
     #[test]
     fn attachment_indices_follow_the_declarations() {

@@ -10,7 +10,7 @@
 //! `indirect_interpolate.comp`, `indirect_args.comp`, `indirect_fallback.comp`,
 //! `indirect_exact.comp`.
 
-use super::{PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::{
     Access, Bind, Buffer, Chain, ChainState, Cmd, ComputePipelineDesc, Context, Image,
 };
@@ -24,100 +24,69 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::rc::Rc;
 
-/// What every gather reads: the receiver's G-buffer and the RSM.
-/// (`flux_vpls`: the texels drawn by `flux_sampling`, read when `--flux-samples` is on;
-/// no pass writes it otherwise.)
-macro_rules! gather_uses {
-    ($($more:expr),* $(,)?) => {
-        &[
-            (Res::Position, Access::ComputeRead),
-            (Res::Normal, Access::ComputeRead),
-            (Res::RsmPosition, Access::ComputeRead),
-            (Res::RsmNormal, Access::ComputeRead),
-            (Res::RsmFlux, Access::ComputeRead),
-            (Res::FluxVpls, Access::ComputeRead),
-            $($more),*
-        ]
+/// A gather's declaration: what every gather reads (the receiver's G-buffer and the RSM),
+/// and the rest of its uses (in `decl!`'s form). (`flux_vpls`: the texels drawn by
+/// `flux_sampling`, read when `--flux-samples` is on; zero otherwise.)
+macro_rules! gather_decl {
+    ($name:literal, $id:ident; $($more:tt)*) => {
+        crate::decl!(
+            $name, $id;
+            ComputeRead: Position, Normal, RsmPosition, RsmNormal, RsmFlux, FluxVpls;
+            $($more)*
+        )
     };
 }
 
-pub const GATHER_DECL: PassDecl = PassDecl {
-    name: "indirect_gather",
-    id: PassId::IndirectGather,
-    uses: gather_uses![(Res::IndirectLowres, Access::ComputeWrite)],
-};
+pub const GATHER_DECL: PassDecl = gather_decl!(
+    "indirect_gather", IndirectGather;
+    ComputeWrite: IndirectLowres
+);
 /// The gather when `--denoise` follows it: into the raw low-res image.
-pub const GATHER_RAW_DECL: PassDecl = PassDecl {
-    name: "indirect_gather",
-    id: PassId::IndirectGather,
-    uses: gather_uses![(Res::IndirectLowresRaw, Access::ComputeWrite)],
-};
+pub const GATHER_RAW_DECL: PassDecl = gather_decl!(
+    "indirect_gather", IndirectGather;
+    ComputeWrite: IndirectLowresRaw
+);
 /// Joint bilateral filter of the low-res samples (`--denoise`).
-pub const DENOISE_DECL: PassDecl = PassDecl {
-    name: "indirect_denoise",
-    id: PassId::IndirectDenoise,
-    uses: &[
-        (Res::IndirectLowresRaw, Access::ComputeRead),
-        (Res::Position, Access::ComputeRead),
-        (Res::Normal, Access::ComputeRead),
-        (Res::IndirectLowres, Access::ComputeWrite),
-    ],
-};
-pub const INTERPOLATE_DECL: PassDecl = PassDecl {
-    name: "indirect_interpolate",
-    id: PassId::IndirectInterpolate,
-    uses: &[
-        (Res::IndirectLowres, Access::ComputeRead),
-        (Res::Position, Access::ComputeRead),
-        (Res::Normal, Access::ComputeRead),
-        (Res::Indirect, Access::ComputeWrite),
-        (Res::FallbackList, Access::ComputeWrite),
-        // Cleared (the hierarchy's block tables too), then appended to by atomics.
-        (Res::FallbackCounters, Access::TransferWrite),
-        (Res::FallbackCounters, Access::ComputeReadWrite),
-        (Res::FallbackHier, Access::TransferWrite),
-        (Res::FallbackHier, Access::ComputeReadWrite),
-    ],
-};
-pub const FALLBACK_DECL: PassDecl = PassDecl {
-    name: "indirect_fallback",
-    id: PassId::IndirectFallback,
-    uses: gather_uses![
-        (Res::FallbackList, Access::ComputeRead),
-        // Read by the argument shaders, copied for `fallback_stats`.
-        (Res::FallbackCounters, Access::ComputeRead),
-        (Res::FallbackCounters, Access::TransferRead),
-        // Rewritten level by level, its triples the dispatch arguments, its counters
-        // copied.
-        (Res::FallbackHier, Access::ComputeReadWrite),
-        (Res::FallbackHier, Access::IndirectArgs),
-        (Res::FallbackHier, Access::TransferRead),
-        (Res::FallbackArgs, Access::ComputeWrite),
-        (Res::FallbackArgs, Access::IndirectArgs),
-        (Res::Indirect, Access::ComputeWrite),
-    ],
-};
+pub const DENOISE_DECL: PassDecl = crate::decl!(
+    "indirect_denoise", IndirectDenoise;
+    ComputeRead: IndirectLowresRaw, Position, Normal;
+    ComputeWrite: IndirectLowres
+);
+/// The counters (and the hierarchy's block tables) are cleared, then appended to by
+/// atomics.
+pub const INTERPOLATE_DECL: PassDecl = crate::decl!(
+    "indirect_interpolate", IndirectInterpolate;
+    ComputeRead: IndirectLowres, Position, Normal;
+    ComputeWrite: Indirect, FallbackList;
+    TransferWrite: FallbackCounters, FallbackHier;
+    ComputeReadWrite: FallbackCounters, FallbackHier
+);
+/// The counters are read by the argument shaders and copied for `fallback_stats`; the
+/// hierarchy is rewritten level by level, its triples are the dispatch arguments, and its
+/// counters are copied.
+pub const FALLBACK_DECL: PassDecl = gather_decl!(
+    "indirect_fallback", IndirectFallback;
+    ComputeRead: FallbackList, FallbackCounters;
+    ComputeReadWrite: FallbackHier;
+    ComputeWrite: FallbackArgs, Indirect;
+    IndirectArgs: FallbackHier, FallbackArgs;
+    TransferRead: FallbackCounters, FallbackHier
+);
 /// The gather at full resolution (`--no-interpolation`).
-pub const FULL_GATHER_DECL: PassDecl = PassDecl {
-    name: "indirect_gather",
-    id: PassId::IndirectGather,
-    uses: gather_uses![(Res::Indirect, Access::ComputeWrite)],
-};
+pub const FULL_GATHER_DECL: PassDecl = gather_decl!(
+    "indirect_gather", IndirectGather;
+    ComputeWrite: Indirect
+);
 
 /// The exact model (`exact`, `bounce reference indirect`): Eq. 2 over every RSM texel at
 /// every pixel, into `indirect`, with its guard counter among the fallback's counters;
 /// both copied out at the end.
-pub const EXACT_DECL: PassDecl = PassDecl {
-    name: "indirect_exact",
-    id: PassId::IndirectExact,
-    uses: gather_uses![
-        (Res::Indirect, Access::ComputeReadWrite),
-        (Res::Indirect, Access::TransferRead),
-        (Res::FallbackCounters, Access::TransferWrite),
-        (Res::FallbackCounters, Access::ComputeReadWrite),
-        (Res::FallbackCounters, Access::TransferRead),
-    ],
-};
+pub const EXACT_DECL: PassDecl = gather_decl!(
+    "indirect_exact", IndirectExact;
+    ComputeReadWrite: Indirect, FallbackCounters;
+    TransferWrite: FallbackCounters;
+    TransferRead: Indirect, FallbackCounters
+);
 
 /// How the Eq. 3 samples are weighted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]

@@ -12,7 +12,7 @@
 //! garbled triangles that the same face's matrix renders correctly without multiview, so
 //! the faces are separate passes.)
 
-use super::{Access, PassDecl, PassId, Res};
+use super::{PassDecl, Res};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
 use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::renderer::gpu_scene::GpuScene;
@@ -21,27 +21,19 @@ use crate::shaders;
 use crate::shared;
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "rsm",
-    id: PassId::Light,
-    uses: &[
-        (Res::Geometry, Access::VertexInput),
-        (Res::Textures, Access::FragmentRead),
-        (Res::ShadowDepth, Access::DepthAttachment),
-        (Res::RsmPosition, Access::ColorAttachment),
-        (Res::RsmNormal, Access::ColorAttachment),
-        (Res::RsmFlux, Access::ColorAttachment),
-    ],
-};
+pub const DECL: PassDecl = crate::decl!(
+    "rsm", Light;
+    VertexInput: Geometry;
+    FragmentRead: Textures;
+    DepthAttachment: ShadowDepth;
+    ColorAttachment: RsmPosition, RsmNormal, RsmFlux
+);
 
-pub const SHADOW_ONLY_DECL: PassDecl = PassDecl {
-    name: "shadow_map",
-    id: PassId::Light,
-    uses: &[
-        (Res::Geometry, Access::VertexInput),
-        (Res::ShadowDepth, Access::DepthAttachment),
-    ],
-};
+pub const SHADOW_ONLY_DECL: PassDecl = crate::decl!(
+    "shadow_map", Light;
+    VertexInput: Geometry;
+    DepthAttachment: ShadowDepth
+);
 
 /// Rasterizer depth bias (constant, slope). The texel-footprint normal offset in
 /// `direct_light.frag` removes the acne of a receiver's own slope, and vanishes on

@@ -2,7 +2,7 @@
 //! `ssao_blur.comp` (the shader headers explain the estimator and why its expectation
 //! equals the linear-falloff AO that `bounce reference ao` ray-traces).
 
-use super::{PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{
     Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Image, ImageDesc, Objects,
@@ -12,26 +12,17 @@ use crate::shaders;
 use crate::shared;
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "ssao",
-    id: PassId::Ssao,
-    uses: &[
-        (Res::Depth, Access::ComputeRead),
-        (Res::Normal, Access::ComputeRead),
-        (Res::AoRaw, Access::ComputeWrite),
-    ],
-};
+pub const DECL: PassDecl = crate::decl!(
+    "ssao", Ssao;
+    ComputeRead: Depth, Normal;
+    ComputeWrite: AoRaw
+);
 
-pub const BLUR_DECL: PassDecl = PassDecl {
-    name: "ssao_blur",
-    id: PassId::SsaoBlur,
-    uses: &[
-        (Res::AoRaw, Access::ComputeRead),
-        (Res::Depth, Access::ComputeRead),
-        (Res::Normal, Access::ComputeRead),
-        (Res::Ao, Access::ComputeWrite),
-    ],
-};
+pub const BLUR_DECL: PassDecl = crate::decl!(
+    "ssao_blur", SsaoBlur;
+    ComputeRead: AoRaw, Depth, Normal;
+    ComputeWrite: Ao
+);
 
 /// Which blur removes the 4×4 noise pattern.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]

@@ -8,25 +8,21 @@
 //! The history is two ping-pong sets of three images (mean + frame count, world position,
 //! normal); frame k reads set k mod 2 and writes the other.
 
-use super::{Access, PassDecl, PassId, PassSet, Res};
+use super::{PassDecl, PassSet, Res};
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Objects};
 use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
 
-pub const DECL: PassDecl = PassDecl {
-    name: "indirect_temporal",
-    id: PassId::IndirectTemporal,
-    uses: &[
-        // Blended in place.
-        (Res::Indirect, Access::ComputeReadWrite),
-        (Res::Position, Access::ComputeRead),
-        (Res::Normal, Access::ComputeRead),
-        // One half read, the other written (they swap every frame).
-        (Res::TemporalHistory, Access::ComputeReadWrite),
-    ],
-};
+/// `indirect` is blended in place; of the history one half is read, the other written
+/// (they swap every frame).
+pub const DECL: PassDecl = crate::decl!(
+    "indirect_temporal", IndirectTemporal;
+    ComputeReadWrite: Indirect;
+    ComputeRead: Position, Normal;
+    ComputeReadWrite: TemporalHistory
+);
 
 /// The history's images (`renderer::targets`): per set, A then B, the mean and frame
 /// count, the world position and the normal.

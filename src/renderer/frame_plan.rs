@@ -124,6 +124,32 @@ impl Res {
     }
 }
 
+/// A pass's uses (`PassDecl::uses`), grouped by access kind:
+/// `uses![ComputeRead: Position, Normal; ComputeWrite: Ao]` lists `(Res::Position,
+/// Access::ComputeRead)`, `(Res::Normal, Access::ComputeRead)`, `(Res::Ao,
+/// Access::ComputeWrite)`, in that order (a render pass's attachments follow it).
+#[macro_export]
+macro_rules! uses {
+    ($($access:ident: $($res:ident),+);* $(;)?) => {
+        &[$($(
+            ($crate::renderer::frame_plan::Res::$res, $crate::gpu::Access::$access)
+        ),+),*]
+    };
+}
+
+/// A pass declaration: its name, its `PassId` and its uses in `uses!`'s form:
+/// `decl!("ssao", Ssao; ComputeRead: Depth, Normal; ComputeWrite: AoRaw)`.
+#[macro_export]
+macro_rules! decl {
+    ($name:literal, $id:ident; $($uses:tt)*) => {
+        $crate::renderer::frame_plan::PassDecl::new(
+            $name,
+            $crate::renderer::frame_plan::PassId::$id,
+            $crate::uses![$($uses)*],
+        )
+    };
+}
+
 /// A pass as the frame sees it: a name, and every resource it touches with how it
 /// touches it (`uses`: sampled or storage in a compute or fragment shader, colour, depth
 /// or input attachment, vertex input, indirect arguments, transfer). The frame plan
@@ -147,6 +173,10 @@ pub struct PassDecl {
 }
 
 impl PassDecl {
+    pub const fn new(name: &'static str, id: PassId, uses: &'static [(Res, Access)]) -> Self {
+        PassDecl { name, id, uses }
+    }
+
     /// The resources it reads, each once, in declaration order (a depth test reads).
     pub fn reads(&self) -> Vec<Res> {
         self.filtered(Access::is_read)
@@ -340,30 +370,18 @@ impl SyncState {
 mod tests {
     use super::*;
 
-    const A: PassDecl = PassDecl {
-        name: "a",
-        id: PassId::Gbuffer,
-        uses: &[
-            (Res::Geometry, Access::VertexInput),
-            (Res::Position, Access::ColorAttachment),
-        ],
-    };
-    const B: PassDecl = PassDecl {
-        name: "b",
-        id: PassId::Ssao,
-        uses: &[
-            (Res::Position, Access::ComputeRead),
-            (Res::Ao, Access::ComputeWrite),
-        ],
-    };
-    const C: PassDecl = PassDecl {
-        name: "c",
-        id: PassId::Composite,
-        uses: &[
-            (Res::Ao, Access::FragmentRead),
-            (Res::FinalHdr, Access::ColorAttachment),
-        ],
-    };
+    /// A declaration for the barrier tests (which recorder is beside the point).
+    const fn decl(name: &'static str, uses: &'static [(Res, Access)]) -> PassDecl {
+        PassDecl {
+            name,
+            id: PassId::Composite,
+            uses,
+        }
+    }
+
+    const A: PassDecl = decl("a", uses![VertexInput: Geometry; ColorAttachment: Position]);
+    const B: PassDecl = decl("b", uses![ComputeRead: Position; ComputeWrite: Ao]);
+    const C: PassDecl = decl("c", uses![FragmentRead: Ao; ColorAttachment: FinalHdr]);
 
     #[test]
     fn read_after_write_gets_a_barrier_from_the_writer_to_the_reader() {
@@ -421,22 +439,14 @@ mod tests {
                 dst_access: Af::SHADER_READ,
             }
         );
-        const FILL: PassDecl = PassDecl {
-            name: "fill",
-            id: PassId::IndirectInterpolate,
-            uses: &[
-                (Res::FallbackCounters, Access::TransferWrite),
-                (Res::FallbackCounters, Access::ComputeReadWrite),
-            ],
-        };
-        const ARGS: PassDecl = PassDecl {
-            name: "args",
-            id: PassId::IndirectFallback,
-            uses: &[
-                (Res::FallbackCounters, Access::IndirectArgs),
-                (Res::Indirect, Access::ComputeWrite),
-            ],
-        };
+        const FILL: PassDecl = decl(
+            "fill",
+            uses![TransferWrite: FallbackCounters; ComputeReadWrite: FallbackCounters],
+        );
+        const ARGS: PassDecl = decl(
+            "args",
+            uses![IndirectArgs: FallbackCounters; ComputeWrite: Indirect],
+        );
         assert_eq!(s.before(&FILL), None, "the counters' first use");
         let b = s.before(&ARGS).expect("the fill's and the atomics' writes");
         assert_eq!(

@@ -45,15 +45,11 @@ const NO_LIGHT: &str = "the scene has no light";
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
 /// The readback of the final images (not timed): the copy of the final images to host-visible buffers (`render_frame`'s `readback`).
-pub const READBACK_DECL: PassDecl = PassDecl {
-    name: "readback",
-    id: PassId::Readback,
-    uses: &[
-        (Res::FinalHdr, Access::TransferRead),
-        (Res::FinalLdr, Access::TransferRead),
-        (Res::Readback, Access::TransferWrite),
-    ],
-};
+pub const READBACK_DECL: PassDecl = crate::decl!(
+    "readback", Readback;
+    TransferRead: FinalHdr, FinalLdr;
+    TransferWrite: Readback
+);
 
 /// The final images of a frame, read back from the GPU.
 pub struct FrameImages {

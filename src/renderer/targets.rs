@@ -479,26 +479,26 @@ impl Targets {
 
     /// Every buffer of `res` in allocation order (the readbacks: HDR, then LDR).
     pub fn buffers(&self, res: Res) -> Vec<&Buffer> {
-        self.buffers
-            .iter()
-            .filter(|(r, _)| *r == res)
-            .map(|(_, b)| &**b)
-            .collect()
+        all_of(&self.buffers, res)
     }
 
     /// Every image of `res` in allocation order (the temporal history has six).
     pub fn get_all(&self, res: Res) -> Vec<&Image> {
-        self.images
-            .iter()
-            .filter(|(r, _)| *r == res)
-            .map(|(_, i)| &**i)
-            .collect()
+        all_of(&self.images, res)
     }
 
     /// The resources allocated, in allocation order.
     pub fn allocated(&self) -> impl Iterator<Item = Res> + '_ {
         self.images.iter().map(|(r, _)| *r)
     }
+}
+
+/// The entries of `res` in `v`, in order.
+fn all_of<T>(v: &[(Res, Rc<T>)], res: Res) -> Vec<&T> {
+    v.iter()
+        .filter(|(r, _)| *r == res)
+        .map(|(_, x)| &**x)
+        .collect()
 }
 
 #[cfg(test)]
@@ -559,8 +559,8 @@ mod tests {
 
     #[test]
     fn the_light_targets_are_the_shadow_depth_and_the_rsm_with_indirect_light() {
-        let light =
-            |s: &Settings| -> Vec<Res> { planned_light_targets(s).iter().map(|d| d.res).collect() };
+        let light = |s: &Settings| planned_light_targets(s).iter().map(|d| d.res).collect();
+        let light: fn(&Settings) -> Vec<Res> = light;
         let mut s = Settings::default();
         s.indirect.enabled = true;
         let rsm = [
@@ -613,11 +613,11 @@ mod tests {
 
     #[test]
     fn buffers_exist_for_the_passes_that_touch_them() {
-        let buffers =
-            |s: &Settings| -> Vec<Res> { planned_buffers(s).iter().map(|d| d.res).collect() };
         let mut s = Settings::default();
         s.indirect.enabled = true;
         s.indirect.interpolation = true;
+        let buffers =
+            |s: &Settings| -> Vec<Res> { planned_buffers(s).iter().map(|d| d.res).collect() };
         let all = [
             Res::FallbackList,
             Res::FallbackCounters,

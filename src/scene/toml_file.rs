@@ -953,44 +953,62 @@ mod tests {
         let cam = |eye: &str, target: &str, extra: &str| {
             format!("[camera]\neye = {eye}\ntarget = {target}\nfov = 40\n{extra}\n{LIGHT}")
         };
-        // Far apart: target - eye overflows f32 (was "must differ from camera.eye").
-        invalid(
-            &cam("[3e38, 1, 3]", "[-3e38, 1, 0]", ""),
-            "camera.eye",
-            &["too far from the origin"],
-        );
-        // Close together but huge: the f32 length of target - eye overflowed.
-        invalid(
-            &cam("[3e38, 3e38, 3e38]", "[3e38, 3e38, 2.9e38]", ""),
-            "camera.eye",
-            &["too far from the origin", "1e18"],
-        );
-        invalid(
-            &cam("[0, 1, 3]", "[0, 1, 1e19]", ""),
-            "camera.target",
-            &["too far"],
-        );
-        invalid(
-            &cam("[0, 0, 0]", "[1e-30, 0, 0]", ""),
-            "camera.target",
-            &["too close"],
-        );
+        // (eye, target, extra lines, the field the error names, words its message has)
+        let cases: [(&str, &str, &str, &str, &[&str]); 6] = [
+            // Far apart: target - eye overflows f32 (was "must differ from camera.eye").
+            (
+                "[3e38, 1, 3]",
+                "[-3e38, 1, 0]",
+                "",
+                "camera.eye",
+                &["too far from the origin"],
+            ),
+            // Close together but huge: the f32 length of target - eye overflowed.
+            (
+                "[3e38, 3e38, 3e38]",
+                "[3e38, 3e38, 2.9e38]",
+                "",
+                "camera.eye",
+                &["too far from the origin", "1e18"],
+            ),
+            (
+                "[0, 1, 3]",
+                "[0, 1, 1e19]",
+                "",
+                "camera.target",
+                &["too far"],
+            ),
+            (
+                "[0, 0, 0]",
+                "[1e-30, 0, 0]",
+                "",
+                "camera.target",
+                &["too close"],
+            ),
+            // near · far / (far - near) overflows.
+            (
+                "[0, 1, 3]",
+                "[0, 1, 0]",
+                "near = 3e38\nfar = 3.4e38",
+                "camera.far",
+                &["not finite"],
+            ),
+            (
+                "[0, 1, 3]",
+                "[0, 1, 0]",
+                "near = 1e30\nfar = 1.0000001e30",
+                "camera.far",
+                &["not finite"],
+            ),
+        ];
+        for (eye, target, extra, field, words) in cases {
+            invalid(&cam(eye, target, extra), field, words);
+        }
         // A tiny fov gives an infinite projection (used to render NaN silently).
         invalid(
             &format!("[camera]\neye = [0, 1, 3]\ntarget = [0, 1, 0]\nfov = 1e-40\n{LIGHT}"),
             "camera.fov",
             &["too small"],
-        );
-        // near · far / (far - near) overflows.
-        invalid(
-            &cam("[0, 1, 3]", "[0, 1, 0]", "near = 3e38\nfar = 3.4e38"),
-            "camera.far",
-            &["not finite"],
-        );
-        invalid(
-            &cam("[0, 1, 3]", "[0, 1, 0]", "near = 1e30\nfar = 1.0000001e30"),
-            "camera.far",
-            &["not finite"],
         );
         // Huge or tiny components of a direction normalize fine.
         let s = ok(&cam("[0, 1, 3]", "[0, 1, 0]", "up = [0, 1e30, 0]"), &[]);
@@ -1032,49 +1050,33 @@ mod tests {
             )
         };
         invalid(CAMERA, "light", &["at least one"]);
-        invalid(
-            &full(&[("type", "\"area\"")]),
-            "light[0].type",
-            &["area", "spot", "point"],
-        );
-        invalid(
-            &full(&[("direction", "[0, 0, 0]")]),
-            "light[0].direction",
-            &["zero"],
-        );
-        invalid(
-            &full(&[("direction", "[0, -1]")]),
-            "light[0].direction",
-            &["3"],
-        );
-        invalid(&full(&[("inner", "0")]), "light[0].inner", &["> 0"]);
-        invalid(&full(&[("inner", "50")]), "light[0].inner", &["outer"]);
-        invalid(&full(&[("outer", "91")]), "light[0].outer", &["90"]);
-        invalid(
-            &full(&[("intensity", "-1")]),
-            "light[0].intensity",
-            &[">= 0"],
-        );
-        invalid(
-            &full(&[("intensity", "inf")]),
-            "light[0].intensity",
-            &["finite"],
-        );
-        invalid(
-            &full(&[("color", "[1, -1, 1]")]),
-            "light[0].color",
-            &[">= 0"],
-        );
-        invalid(
-            &full(&[("position", "[0, 1, nan]")]),
-            "light[0].position",
-            &["finite"],
-        );
-        invalid(
-            &full(&[("position", "[0, 3e38, 3e38]")]),
-            "light[0].position",
-            &["too far from the origin"],
-        );
+        // (key, value, the field the error names, words its message contains)
+        let cases: [(&str, &str, &str, &[&str]); 11] = [
+            (
+                "type",
+                "\"area\"",
+                "light[0].type",
+                &["area", "spot", "point"],
+            ),
+            ("direction", "[0, 0, 0]", "light[0].direction", &["zero"]),
+            ("direction", "[0, -1]", "light[0].direction", &["3"]),
+            ("inner", "0", "light[0].inner", &["> 0"]),
+            ("inner", "50", "light[0].inner", &["outer"]),
+            ("outer", "91", "light[0].outer", &["90"]),
+            ("intensity", "-1", "light[0].intensity", &[">= 0"]),
+            ("intensity", "inf", "light[0].intensity", &["finite"]),
+            ("color", "[1, -1, 1]", "light[0].color", &[">= 0"]),
+            ("position", "[0, 1, nan]", "light[0].position", &["finite"]),
+            (
+                "position",
+                "[0, 3e38, 3e38]",
+                "light[0].position",
+                &["too far from the origin"],
+            ),
+        ];
+        for (key, value, field, words) in cases {
+            invalid(&full(&[(key, value)]), field, words);
+        }
         // Was "must not be zero": the f32 length overflowed / underflowed.
         for d in ["[1e30, -1e30, 0]", "[0, -1e-40, 0]"] {
             let s = ok(&full(&[("direction", d)]), &[]);
