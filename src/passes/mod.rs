@@ -305,3 +305,75 @@ impl<'a> PassSet<'a> {
         ctx.write_set(&self.names(), layout, set, &self.slots)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The render passes' external readers come from `ALL_DECLS`: a pass missing there
+    /// would read an attachment with no dependency on its render pass. Every recorder has a
+    /// declaration in it (the match is exhaustive, so a new `PassId` must be listed here).
+    #[test]
+    fn every_pass_id_has_a_declaration_in_all_decls() {
+        let ids = [
+            PassId::Light,
+            PassId::Gbuffer,
+            PassId::DirectLight,
+            PassId::Ssao,
+            PassId::SsaoBlur,
+            PassId::FluxSampling,
+            PassId::IndirectGather,
+            PassId::IndirectDenoise,
+            PassId::IndirectInterpolate,
+            PassId::IndirectFallback,
+            PassId::IndirectTemporal,
+            PassId::IndirectExact,
+            PassId::Composite,
+            PassId::CheckFinite,
+            PassId::Readback,
+        ];
+        for id in ids {
+            // Exhaustive: a new variant fails to compile until it is added above.
+            match id {
+                PassId::Light
+                | PassId::Gbuffer
+                | PassId::DirectLight
+                | PassId::Ssao
+                | PassId::SsaoBlur
+                | PassId::FluxSampling
+                | PassId::IndirectGather
+                | PassId::IndirectDenoise
+                | PassId::IndirectInterpolate
+                | PassId::IndirectFallback
+                | PassId::IndirectTemporal
+                | PassId::IndirectExact
+                | PassId::Composite
+                | PassId::CheckFinite
+                | PassId::Readback => {}
+            }
+            assert!(
+                ALL_DECLS.iter().any(|d| d.id == id),
+                "{id:?} has no declaration in ALL_DECLS"
+            );
+        }
+        // The G-buffer's readers outside the deferred pass: SSAO, the gathers and the
+        // check in compute, the composite in fragment shaders; sampled reads only.
+        let l = render_pass_layout(&[&gbuffer::DECL, &direct_light::DECL]).unwrap();
+        let s = ash::vk::PipelineStageFlags::FRAGMENT_SHADER
+            | ash::vk::PipelineStageFlags::COMPUTE_SHADER;
+        assert_eq!(l.external.readers_before, s);
+        assert_eq!(
+            l.external.readers_after,
+            (s, ash::vk::AccessFlags::SHADER_READ)
+        );
+        // The composite's: the readback copy.
+        let l = render_pass_layout(&[&composite::DECL]).unwrap();
+        assert_eq!(
+            l.external.readers_after,
+            (
+                ash::vk::PipelineStageFlags::TRANSFER,
+                ash::vk::AccessFlags::TRANSFER_READ
+            )
+        );
+    }
+}
