@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Frame-time check for refactors (issue #14: new/old >= 0.97): builds commit BASE beside
 # the repository, then renders each scene with the BASE binary and the working tree's,
-# alternating old/new in every round, and prints the median frame_wall_ms of each and
-# old/new (> 1: the working tree is faster), also as the median of each round's old/new.
+# alternating old/new in every round (and which goes first), and prints the median
+# frame_wall_ms of each and old/new (> 1: the working tree is faster), also as the median
+# of each round's old/new, and per pass the median of each round's GPU-time ratio.
 #   bash scripts/frametime.sh [BASE] [ROUNDS] [SCENE...]   (defaults: HEAD~1, 5, default bunny)
 set -euo pipefail
 base=${1:-HEAD~1}
@@ -21,7 +22,9 @@ base_target=$root/target/frametime-base
 out=$(mktemp -d)
 for round in $(seq "$rounds"); do
   for scene in "${scenes[@]}"; do
-    for which in old new; do
+    # Old first in odd rounds, new first in even ones (no order bias).
+    order="old new"; [ $((round % 2)) -eq 0 ] && order="new old"
+    for which in $order; do
       bin=$root/target/release/bounce; [ $which = old ] && bin=$base_target/release/bounce
       (cd "$root" && "$bin" render --scene "$scene" --frames 12 \
          --no-light-cache --width 256 --height 256 --stats "$out/$which-$scene-$round.json" \
@@ -41,6 +44,15 @@ for s in scenes:
     paired = statistics.median(a / b for a, b in zip(m["old"], m["new"]))
     print(f"{s:10} old {o:8.1f} ms  new {n:8.1f} ms  old/new {o / n:.3f}  paired {paired:.3f}  "
           f"(old {min(m['old']):.1f}-{max(m['old']):.1f}, new {min(m['new']):.1f}-{max(m['new']):.1f})")
+    # Per pass: the median of each round's old/new GPU time (where to look if it moved).
+    per = {w: [json.load(open(f"{out}/{w}-{s}-{r}.json"))["passes_ms"] for r in range(1, rounds + 1)]
+           for w in ("old", "new")}
+    names = [k for k in per["new"][0] if all(k in d for d in per["old"] + per["new"])]
+    cells = []
+    for k in names:
+        r = statistics.median(a[k] / b[k] for a, b in zip(per["old"], per["new"]) if b[k] > 0)
+        cells.append(f"{k} {statistics.median(d[k] for d in per['new']):.1f} ms {r:.2f}")
+    print(f"{'':10} per pass (new median, paired old/new): " + ", ".join(cells))
 PY
 rm -rf "$out"
 git -C "$root" worktree remove --force "$wt"
