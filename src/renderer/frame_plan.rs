@@ -187,17 +187,8 @@ impl PassDecl {
         self.filtered(Access::is_write)
     }
 
-    pub fn reads_res(&self, r: Res) -> bool {
-        self.uses.iter().any(|&(u, a)| u == r && a.is_read())
-    }
-
     pub fn writes_res(&self, r: Res) -> bool {
         self.uses.iter().any(|&(u, a)| u == r && a.is_write())
-    }
-
-    /// The resources it touches with `access`, in declaration order.
-    pub fn with(&self, access: Access) -> Vec<Res> {
-        self.filtered(|a| a == access)
     }
 
     fn filtered(&self, keep: impl Fn(Access) -> bool) -> Vec<Res> {

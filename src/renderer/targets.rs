@@ -486,11 +486,6 @@ impl Targets {
     pub fn get_all(&self, res: Res) -> Vec<&Image> {
         all_of(&self.images, res)
     }
-
-    /// The resources allocated, in allocation order.
-    pub fn allocated(&self) -> impl Iterator<Item = Res> + '_ {
-        self.images.iter().map(|(r, _)| *r)
-    }
 }
 
 /// The entries of `res` in `v`, in order.
