@@ -44,7 +44,8 @@ use glam::{Mat4, Vec3, Vec4};
 const NO_LIGHT: &str = "the scene has no light";
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
-/// The readback of the final images (not timed): the copy of the final images to host-visible buffers (`render_frame`'s `readback`).
+/// The copy of the final images into host-visible buffers (`render_frame`'s `readback`;
+/// not timed).
 pub const READBACK_DECL: PassDecl = crate::decl!(
     "readback", Readback;
     TransferRead: FinalHdr, FinalLdr;
@@ -174,9 +175,7 @@ impl Screen {
             composite,
         })
     }
-}
 
-impl Screen {
     /// The host copies of the final HDR and LDR images.
     fn readbacks(&self) -> VkResult<(&Buffer, &Buffer)> {
         match self.targets.buffers(Res::Readback)[..] {
