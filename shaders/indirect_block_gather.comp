@@ -2,7 +2,11 @@
 #extension GL_GOOGLE_include_directive : require
 // Hierarchical fallback (indirect_hier.glsl): the full Eq. 3 gather at the pixel that
 // claimed each block of `level`, stored in the block table (indirect dispatch over the
-// list of claimed blocks).
+// list of claimed blocks). With the claiming pixel's own rotation of the pattern (as the
+// low-res gather's, --rotate): the resolve averages up to nine blocks, whose errors then
+// average out instead of repeating one shared rotation's (with a shared one the hierarchy
+// was 0.4 points of indirect RMSE worse than the full gather on the default scene; with
+// its own, 0.4 better).
 #include "indirect_common.glsl"
 #include "indirect_hier.glsl"
 layout(local_size_x = FALLBACK_GROUP) in;
@@ -16,7 +20,7 @@ void main() {
     ivec2 p = pixel_of(hier[at]);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
-    vec3 e = gather(x, n, ivec2(0)); // the fallback's shared rotation
+    vec3 e = gather(x, n, p);
     hier[at + 1u] = floatBitsToUint(e.r);
     hier[at + 2u] = floatBitsToUint(e.g);
     hier[at + 3u] = floatBitsToUint(e.b);

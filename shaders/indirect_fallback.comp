@@ -25,8 +25,9 @@ void main() {
     ivec2 p = pixel_of(hierarchical ? hier[hier_pixel_list(2) + i] : list[i]);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
-    // One rotation for every fallback pixel (not its own): the fallback is not denoised, and
-    // a per-pixel rotation would leave its thin edge lines speckled; a shared one keeps their
-    // error smooth along the line, as without --rotate.
-    imageStore(out_e, p, vec4(gather(x, n, ivec2(0)), 1.0));
+    // The pixel's own rotation of the pattern (--rotate), as the low-res gather's. A shared
+    // one kept the error of the fallback's thin edge lines smooth along the line, but the
+    // same along all of them: measured at 256² against the ground truth, the own rotation
+    // has lower indirect RMSE (0.1-0.8 points) and FLIP on six scenes (bunny's RMSE +0.01).
+    imageStore(out_e, p, vec4(gather(x, n, p), 1.0));
 }

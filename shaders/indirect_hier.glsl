@@ -1,7 +1,8 @@
-// Hierarchical fallback (`--fallback hierarchical`; the default and thesis 3.4 gather at once).
-// A pixel the 1/8-resolution interpolation cannot serve first tries samples gathered at
-// 1/4 and then at 1/2 resolution, each gathered only where pixels failed: the failed pixel
-// with the lowest index in a 4x4 block (2x2 at the second level) claims the block and is
+// Hierarchical fallback (`--fallback hierarchical`, the default; `gather` is thesis 3.4's
+// full gather at once). A pixel the 1/8-resolution interpolation cannot serve first tries
+// samples gathered at 1/2 resolution (HIER_BLOCK0) and then at its own pixel
+// (HIER_BLOCK1 = 1), each gathered only where pixels failed: the failed pixel with the
+// lowest index in a block of the level claims the block and is
 // gathered at (atomicMin, so the result does not depend on the order in which the GPU runs
 // the pixels; a first-come claim made two renders of one frame differ); the
 // block's other failed pixels, and those of the neighbouring blocks, interpolate from it

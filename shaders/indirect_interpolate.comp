@@ -6,7 +6,7 @@
 // (cosine >= interp.y), and renormalizes the bilinear weights over the kept ones.
 // Pixels with no usable sample are appended to a compacted list for the fallback gather;
 // their alpha is 1 in the output (the fallback mask). With the hierarchical fallback
-// (indirect_hier.glsl) they also claim their 4x4 block for the 1/4-resolution level.
+// (indirect_hier.glsl) they also claim their block (HIER_BLOCK0) for the first level.
 #include "frame.glsl"
 #include "indirect_hier.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;

@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Hierarchical fallback (indirect_hier.glsl): every pixel still to serve at `level`
 // (level 0: the interpolation's failed pixels; level 1: those level 0 could not serve)
-// interpolates from the gathered blocks of the 3x3 blocks around its own, keeping those
+// interpolates from the gathered blocks of the 3x3 blocks around its own (at 1x1 blocks:
+// the gathers at the 3x3 pixels around it, its own always among them), keeping those
 // whose gathered pixel is near (within `interp.x` of this level's spacings) and whose normal
 // is similar, as the 1/8 interpolation does; tent weights over the distance in blocks
 // (2 - |d| per axis, |d| < 2). A pixel's own block always has a sample (it or another

@@ -439,7 +439,7 @@ pub struct Stats {
     /// Fraction of pixels the indirect interpolation could not serve (last frame).
     pub fallback_fraction: f64,
     pub fallback_pixels: u32,
-    /// `--fallback hierarchical`: gathers at the 1/4- and 1/2-resolution blocks (last frame).
+    /// `--fallback hierarchical`: gathers at the 2×2 blocks and at single pixels (last frame).
     pub fallback_block_gathers: [u32; 2],
     /// Pixels that got the full gather (last frame).
     pub fallback_full_gathers: u32,
@@ -512,7 +512,7 @@ impl Stats {
         s += &format!("{:<22} {:>10.3}\n", "frame (sum)", self.frame_ms);
         s += &format!("{:<22} {:>10.3}\n", "frame (CPU wall)", self.frame_wall_ms);
         s += &format!(
-            "indirect fallback: {} pixels ({:.2} %); gathers: {} + {} blocks (1/4, 1/2), {} full\n",
+            "indirect fallback: {} pixels ({:.2} %); gathers: {} + {} blocks (2×2, 1×1), {} full\n",
             self.fallback_pixels,
             100.0 * self.fallback_fraction,
             self.fallback_block_gathers[0],

@@ -479,7 +479,7 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
     for name in [
         "dl+ssao",
         "default",
-        "hierarchical",
+        "gather",
         "ssao-2d",
         "ssao-half",
         "thesis",

@@ -1,6 +1,6 @@
 //! Golden check for refactors that must not change a pixel (issue #14): every scene in
 //! scenes/ (and the built-in default) × every `--view`, plus the final image with SSAO on
-//! every term and with the hierarchical fallback, at 96×80, two frames (the second reuses
+//! every term and with the full-gather fallback, at 96×80, two frames (the second reuses
 //! the cached RSM). Each image's HDR floats and LDR bytes are hashed (FNV-1a 64).
 //!
 //! Ignored by default (~2-4 min, every asset scene): run it through `scripts/golden.sh BASE`,
@@ -67,9 +67,9 @@ fn configs() -> Vec<(String, Settings)> {
             ..base.clone()
         },
     ));
-    let mut hier = base.clone();
-    hier.indirect.fallback = Fallback::Hierarchical;
-    v.push(("final fallback=hierarchical".into(), hier));
+    let mut gather = base.clone();
+    gather.indirect.fallback = Fallback::Gather;
+    v.push(("final fallback=gather".into(), gather));
     v
 }
 

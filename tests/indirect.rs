@@ -315,19 +315,20 @@ fn sampled_and_interpolated_against_the_exact_model() {
             e.rel_rmse
         );
         assert_eq!(non_finite(&pair.sampled), 0);
-        // The thesis' fallback (a full gather at every failed pixel) against the
-        // hierarchical default: the hierarchy may not be worse than 1 % (measured at
-        // 256², 200 samples: 0.1304 against 0.1307).
-        let mut g = s.clone();
-        g.indirect.fallback = Fallback::Gather;
-        let pg = indirect_pair(&ctx, &scene, &g, 32, |_, _| {}).unwrap();
-        let eg = compare(&rgb(&pg.sampled), &rgb(&pg.exact), 3, Some(&pg.mask)).unwrap();
-        eprintln!("{samples} samples, --fallback gather vs exact: {eg}");
+        // The thesis' fallback (a full gather at every failed pixel, `s`) against the
+        // hierarchical one (the default), with the thesis' gather: the hierarchy may not
+        // be worse than 1 % (measured 0.1908 against 0.1917 at 200 samples, 0.1718 against
+        // 0.1719 at 400).
+        let mut h = s.clone();
+        h.indirect.fallback = Fallback::Hierarchical;
+        let ph = indirect_pair(&ctx, &scene, &h, 32, |_, _| {}).unwrap();
+        let eh = compare(&rgb(&ph.sampled), &rgb(&ph.exact), 3, Some(&ph.mask)).unwrap();
+        eprintln!("{samples} samples, --fallback hierarchical vs exact: {eh}");
         assert!(
-            e.rel_rmse <= 1.01 * eg.rel_rmse,
+            eh.rel_rmse <= 1.01 * e.rel_rmse,
             "hierarchical {} vs gather {}",
-            e.rel_rmse,
-            eg.rel_rmse
+            eh.rel_rmse,
+            e.rel_rmse
         );
     }
 }
@@ -353,8 +354,9 @@ fn fallback_fraction_and_skipped_fallback() {
     );
     assert_eq!((fb.full_gathers, fb.block_gathers), (fb.pixels, [0, 0]));
 
-    // The hierarchical fallback (the default): the same failed pixels, served by far fewer
-    // gathers. Measured at 256²: 2247 failed pixels, 411 + 39 block gathers, 0 full.
+    // The hierarchical fallback (the default): the same failed pixels, served by fewer
+    // gathers, and none of them full: level 1's 1×1 blocks gather every pixel level 0
+    // left. Measured at 256²: 2247 failed pixels, 825 + 619 block gathers (64 %), 0 full.
     let mut r =
         bounce::renderer::Renderer::new(&ctx, &scene, with(Fallback::Hierarchical)).unwrap();
     r.render_frame(&ctx, false).unwrap();
@@ -363,7 +365,11 @@ fn fallback_fraction_and_skipped_fallback() {
     eprintln!("default scene fallback (hierarchical): {h:?}");
     assert_eq!(h.pixels, fb.pixels, "the 1/8 interpolation is the same");
     let gathers = h.block_gathers[0] + h.block_gathers[1] + h.full_gathers;
-    assert!(h.block_gathers[0] > 0 && 4 * gathers < h.pixels, "{h:?}");
+    assert!(
+        h.block_gathers[0] > 0 && 5 * gathers < 4 * h.pixels,
+        "{h:?}"
+    );
+    assert!(h.block_gathers[1] > 0 && h.full_gathers == 0, "{h:?}");
     assert_eq!(
         h.invocations, h.full_gathers,
         "full gathers counted once each"

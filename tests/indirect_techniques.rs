@@ -11,7 +11,7 @@ use bounce::eval::compare::compare;
 use bounce::eval::reference::groundtruth::{self, GroundTruth, GtParams, PixelFilter};
 use bounce::passes::composite::AoTerm;
 use bounce::passes::gbuffer::AlbedoFormat;
-use bounce::passes::indirect::{IndirectSettings, InterpTest, Visibility};
+use bounce::passes::indirect::{Fallback, IndirectSettings, InterpTest, Visibility};
 use bounce::renderer::{FrameImages, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
@@ -227,6 +227,38 @@ fn the_plane_test_lowers_the_indirect_error_and_creases_still_fall_back() {
     // Measured 18.8 % of the pixels at 128² (16×16 low-res samples: every crease is a
     // wide band); 3.9 % at 256² (`bounce render --width 256 --height 256`).
     assert!(fb.pixels > 0 && fb.fraction < 0.25, "{fb:?}");
+}
+
+/// The hierarchical fallback (the default: 2×2 blocks, then each remaining pixel's gather
+/// averaged with its neighbours') against the thesis' full gather at every failed pixel,
+/// every other default on: fewer gathers, and no more indirect error.
+#[test]
+fn the_hierarchical_fallback_is_no_less_accurate_than_the_full_gather() {
+    let hier = Settings {
+        width: SIZE,
+        height: SIZE,
+        shadow_map_size: 256,
+        view: View::Indirect,
+        ..Settings::default()
+    };
+    assert_eq!(hier.indirect.fallback, Fallback::Hierarchical);
+    let gather = Settings {
+        indirect: IndirectSettings {
+            fallback: Fallback::Gather,
+            ..hier.indirect.clone()
+        },
+        ..hier.clone()
+    };
+    let (e_h, m_h) = irradiance_error(&hier);
+    let (e_g, m_g) = irradiance_error(&gather);
+    eprintln!(
+        "indirect vs ground truth: hierarchical fallback {e_h:.4} (×{m_h:.3}), full gather \
+         {e_g:.4} (×{m_g:.3})"
+    );
+    // Measured at 128²: 0.2028 (×0.983) against 0.2067 (×0.985); at 256² on six scenes
+    // 0.2-3.1 points lower (docs/results.md, "Speed (issue 15)").
+    assert!(e_h <= e_g, "hierarchical {e_h} vs gather {e_g}");
+    assert!((m_h - m_g).abs() < 0.01, "means ×{m_h} vs ×{m_g}");
 }
 
 #[test]

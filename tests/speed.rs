@@ -100,7 +100,7 @@ fn stats_report_gpu_memory_per_target() {
 fn hierarchical_fallback_matches_the_full_gather_fallback() {
     let ctx = gpu();
     let scene = Scene::default_scene();
-    for (thesis, bound) in [(true, 0.15), (false, regression_bound(0.191))] {
+    for (thesis, bound) in [(true, 0.15), (false, regression_bound(0.222))] {
         hierarchical_vs_gather(&ctx, &scene, thesis, bound);
     }
 }
@@ -144,7 +144,10 @@ fn hierarchical_fallback_renders_are_bit_identical() {
 
 /// The hierarchical fallback against the full-gather one, with the thesis' gather
 /// (`thesis`) or today's (visibility, rotation, denoise, the plane test: per-pixel
-/// gathers with contact shadows, which 4×4 blocks interpolate less well; measured 0.191).
+/// gathers with contact shadows and each pixel's own rotation, whose noise the hierarchy
+/// averages and the full gather keeps; measured 0.222, 0.093 with the thesis' gather).
+/// This is the difference between the two, not an error: against the ground truth the
+/// hierarchy is the more accurate (tests/indirect_techniques.rs).
 fn hierarchical_vs_gather(ctx: &bounce::gpu::Context, scene: &Scene, thesis: bool, bound: f64) {
     let view = |fallback, view| {
         let mut s = settings(128, 128);
@@ -159,13 +162,16 @@ fn hierarchical_vs_gather(ctx: &bounce::gpu::Context, scene: &Scene, thesis: boo
     let h = view(Fallback::Hierarchical, View::Indirect);
     let failed = view(Fallback::Gather, View::FallbackMask);
     assert_eq!(non_finite(&h.images.hdr), 0);
-    // The same pixels fail the 1/8 interpolation; the hierarchy serves them with far
+    // The same pixels fail the 1/8 interpolation; the hierarchy serves them with
     // fewer gathers.
     assert_eq!(g.stats.fallback_pixels, h.stats.fallback_pixels);
     assert!(g.stats.fallback_pixels > 0);
     let gathers =
         h.stats.fallback_block_gathers.iter().sum::<u32>() + h.stats.fallback_full_gathers;
-    assert!(3 * gathers < g.stats.fallback_pixels, "{gathers} gathers");
+    assert!(
+        5 * gathers < 4 * g.stats.fallback_pixels,
+        "{gathers} gathers"
+    );
     // Away from the failed pixels the two images are identical; on them the hierarchy's
     // interpolated values stay close to the full gathers (relative RMSE < 15 %; the
     // gathers themselves carry ~13 % sampling error against the exact model).

@@ -359,10 +359,10 @@ pub(crate) struct TechniqueArgs {
     /// that resolution and upsampled depth-aware (`half`).
     #[arg(long, value_enum, default_value_t = bounce::passes::ssao::SsaoSettings::default().resolution)]
     pub(crate) ssao_res: bounce::passes::ssao::AoResolution,
-    /// Pixels the interpolation cannot serve: `hierarchical` interpolates them from
-    /// samples gathered at 1/4, then 1/2 resolution where pixels failed, and gathers in
-    /// full only what neither level serves; `gather` (the thesis) gathers at
-    /// once.
+    /// Pixels the interpolation cannot serve: `hierarchical` (the default) interpolates
+    /// them from samples gathered at 1/2 resolution where pixels failed, then gathers each
+    /// remaining pixel and averages it with its neighbours' gathers on the same surface;
+    /// `gather` (the thesis) gathers at every failed pixel at once.
     #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
     pub(crate) fallback: bounce::passes::indirect::Fallback,
     /// Temporal accumulation: average each pixel's indirect light over up to N frames

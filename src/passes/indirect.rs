@@ -122,8 +122,9 @@ crate::setting_enum! {
 pub enum Fallback {
     /// The thesis: the full gather at that pixel.
     Gather,
-    /// Interpolate from samples gathered at 1/4, then 1/2 resolution only where pixels
-    /// failed (`indirect_hier.glsl`); the full gather only where neither level serves.
+    /// Interpolate from samples gathered at 1/2 resolution only where pixels failed, then
+    /// gather each remaining pixel and average it with its neighbours' gathers on the same
+    /// surface (`indirect_hier.glsl`); the full gather only where neither level serves.
     Hierarchical,
 }
 
@@ -222,17 +223,17 @@ impl Default for IndirectSettings {
             // indirect view shows the fixed pattern's 8×8 blocks and the distance test's
             // streaks on grazing walls again (docs/strip-default.png; issue 13 asks for
             // neither), and at 25-100 samples the rotated rows are 15-43 % lower. The
-            // hierarchical fallback was within the timing noise of the full gather at 256²
-            // (run A 0.90-1.15x, same error); it was also not deterministic then (a
-            // first-come block claim, fixed: atomicMin in indirect_hier.glsl). The default
-            // stays the full gather (see `bounce bench --speed`, docs/speed.md).
+            // hierarchical fallback (2x2 blocks, then each pixel's gather averaged over its
+            // neighbours; shared.h, HIER_BLOCK0) has 0.2-3.1 points less indirect RMSE than
+            // the full gather on the six bench scenes at 256², FLIP within 0.0002, and
+            // costs 0.6x its fallback time at 512² (docs/results.md, "Speed (issue 15)").
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
             rotate: true,
             denoise: true,
             interp_test: InterpTest::Plane,
-            fallback: Fallback::Gather,
+            fallback: Fallback::Hierarchical,
             accumulate: 0,
             flux_samples: 0,
             flux_combine: FluxCombine::Balance,
@@ -375,7 +376,7 @@ pub struct FallbackStats {
     pub fraction: f64,
     /// Background pixels the interpolation worked on (0 unless --no-background-skip).
     pub background_worked: u32,
-    /// Hierarchical fallback: gathers at the 1/4- and 1/2-resolution levels' blocks.
+    /// Hierarchical fallback: gathers at the two levels' blocks (2×2, then single pixels).
     pub block_gathers: [u32; 2],
     /// Pixels that got the full gather (= `pixels` with `--fallback gather`).
     pub full_gathers: u32,
@@ -428,8 +429,10 @@ pub struct Indirect {
 }
 
 /// The hierarchical fallback's buffer for `w × h` pixels, in uints: the header, then
-/// per level (4×4 and 2×2 blocks) a table of 4 uints per block and a block list, then two
-/// pixel lists (indirect_hier.glsl). Returns (total, cleared prefix).
+/// per level (HIER_BLOCK0² and HIER_BLOCK1² pixel blocks: 2×2 and 1×1) a table of 4 uints
+/// per block and a block list, then two pixel lists (indirect_hier.glsl). Returns (total,
+/// cleared prefix): 26 B per pixel, 20 of them cleared every frame (5 MiB at 512², 40 MiB
+/// at 1920×1080).
 fn hier_layout(w: u32, h: u32) -> (u64, u64) {
     let (b0, b1) = (shared::HIER_BLOCK0, shared::HIER_BLOCK1);
     let n0 = (w.div_ceil(b0) * h.div_ceil(b0)) as u64;
@@ -441,7 +444,7 @@ fn hier_layout(w: u32, h: u32) -> (u64, u64) {
 
 /// Bytes of the fallback's hierarchy buffer at `s`' render size: only the header (whose
 /// counters the stats copy reads and ignores) unless the hierarchical fallback runs
-/// (3.6 MiB at 512², otherwise unused).
+/// (8.3 MiB at 512², otherwise unused).
 pub fn hier_bytes(s: &crate::renderer::Settings) -> u64 {
     4 * match s.indirect.fallback {
         Fallback::Hierarchical => hier_layout(s.width, s.height).0,

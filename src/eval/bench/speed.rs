@@ -53,9 +53,9 @@ pub fn rows(width: u32, height: u32) -> Vec<(&'static str, &'static str, Setting
         ),
         ("default", "the shipped defaults", base.clone()),
         (
-            "hierarchical",
-            "default, `--fallback hierarchical`",
-            with(&|s| s.indirect.fallback = Fallback::Hierarchical),
+            "gather",
+            "default, `--fallback gather` (the thesis' full gather at every failed pixel)",
+            with(&|s| s.indirect.fallback = Fallback::Gather),
         ),
         (
             "ssao-2d",
@@ -239,7 +239,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
          to trust). Ratios of frames use *frame*; shares of passes use the serialized split.\n",
         super::provenance(ctx)
     );
-    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-half / ssao-2d | fallback / indirect: default (≤ 0.25) | hierarchical |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-half / ssao-2d | fallback / indirect: default (≤ 0.25) | gather |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
     for s in all {
         let f = |n: &str| s.row(n).map(|r| r.frame_ms);
         let ssao = |n: &str| s.row(n).map(|r| r.ssao_ms());
@@ -258,7 +258,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
             ratio(ssao("default"), ssao("ssao-2d")),
             ratio(ssao("ssao-half"), ssao("ssao-2d")),
             share("default").map_or("–".into(), |v| format!("{v:.2}")),
-            share("hierarchical").map_or("–".into(), |v| format!("{v:.2}")),
+            share("gather").map_or("–".into(), |v| format!("{v:.2}")),
         );
     }
     // Flatness in face count: the same size, the scenes with the fewest and the most
@@ -277,7 +277,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
         if lo.triangles == hi.triangles {
             continue;
         }
-        for row in ["default", "hierarchical"] {
+        for row in ["default", "gather"] {
             let ss = |s: &SceneSpeed| s.row(row).map(|r| r.screen_space_ms());
             let _ = writeln!(
                 md,

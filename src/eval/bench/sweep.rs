@@ -519,15 +519,12 @@ mod tests {
         assert!(thesis_configs(256)
             .iter()
             .all(|c| c.settings.wide_spot == WideSpot::Single));
-        for n in ["fallback=hierarchical", "blur-kernel=2d", "ssao-res=half"] {
+        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=half"] {
             assert!(names.contains(&n), "{names:?}");
         }
-        let g = v
-            .iter()
-            .find(|c| c.name == "fallback=hierarchical")
-            .unwrap();
+        let g = v.iter().find(|c| c.name == "fallback=gather").unwrap();
         let s = g.settings(64, 64, 0.0, 1.0);
-        assert_eq!(s.indirect.fallback, Fallback::Hierarchical);
+        assert_eq!(s.indirect.fallback, Fallback::Gather);
         let t = v.iter().find(|c| c.name == "thesis-200").unwrap();
         let s = t.settings(64, 64, 0.0, 1.0);
         assert_eq!(
