@@ -80,7 +80,7 @@
 // Block sizes (pixels) of the two levels. Level 1 at 1x1 gathers every pixel level 0
 // left at the pixel itself, and its resolve averages those gathers over the 3x3 pixels of
 // the same surface; so no pixel reaches the full gather. Measured at 256² on six scenes
-// against the ground truth (docs/results.md, "Speed (issue 15)"): 4x4 / 2x2 blocks
+// against the ground truth (docs/results.md, run E): 4x4 / 2x2 blocks
 // gathered at 16 % of the failed pixels and were up to 0.5 points of indirect RMSE worse
 // than the full gather; 2x2 / 1x1 gather at about half of them and are 0.2-3.1 points
 // better on all six (the full gather with each pixel's own rotation), FLIP within 0.0002.

@@ -242,13 +242,8 @@ fn the_hierarchical_fallback_is_no_less_accurate_than_the_full_gather() {
         ..Settings::default()
     };
     assert_eq!(hier.indirect.fallback, Fallback::Hierarchical);
-    let gather = Settings {
-        indirect: IndirectSettings {
-            fallback: Fallback::Gather,
-            ..hier.indirect.clone()
-        },
-        ..hier.clone()
-    };
+    let mut gather = hier.clone();
+    gather.indirect.fallback = Fallback::Gather;
     let (e_h, m_h) = irradiance_error(&hier);
     let (e_g, m_g) = irradiance_error(&gather);
     eprintln!(
@@ -256,7 +251,7 @@ fn the_hierarchical_fallback_is_no_less_accurate_than_the_full_gather() {
          {e_g:.4} (×{m_g:.3})"
     );
     // Measured at 128²: 0.2028 (×0.983) against 0.2067 (×0.985); at 256² on six scenes
-    // 0.2-3.1 points lower (docs/results.md, "Speed (issue 15)").
+    // 0.2-3.1 points lower (docs/results.md, run E).
     assert!(e_h <= e_g, "hierarchical {e_h} vs gather {e_g}");
     assert!((m_h - m_g).abs() < 0.01, "means ×{m_h} vs ×{m_g}");
 }

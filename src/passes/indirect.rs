@@ -226,7 +226,7 @@ impl Default for IndirectSettings {
             // hierarchical fallback (2x2 blocks, then each pixel's gather averaged over its
             // neighbours; shared.h, HIER_BLOCK0) has 0.2-3.1 points less indirect RMSE than
             // the full gather on the six bench scenes at 256², FLIP within 0.0002, and
-            // costs 0.6x its fallback time at 512² (docs/results.md, "Speed (issue 15)").
+            // costs 0.6x its fallback time at 512² (docs/results.md, run E).
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
