@@ -6,6 +6,7 @@
 mod common;
 
 use bounce::app::rgb;
+use bounce::passes::indirect::Fallback;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::Scene;
 use common::*;
@@ -81,10 +82,18 @@ fn a_static_camera_converges_towards_the_exact_model() {
 }
 
 /// The camera orbits `deg` degrees over `frames` frames; the error of the last frame.
-fn orbit_error(ctx: &bounce::gpu::Context, accumulate: u32, deg: f32, frames: u32) -> f64 {
+fn orbit_error(
+    ctx: &bounce::gpu::Context,
+    accumulate: u32,
+    fallback: Fallback,
+    deg: f32,
+    frames: u32,
+) -> f64 {
     let mut scene = Scene::default_scene();
     let start = scene.camera.clone();
-    let mut r = Renderer::new(ctx, &scene, settings(accumulate)).unwrap();
+    let mut s = settings(accumulate);
+    s.indirect.fallback = fallback;
+    let mut r = Renderer::new(ctx, &scene, s).unwrap();
     let mut img = Vec::new();
     for i in 0..frames {
         let rot = Quat::from_rotation_y((deg * i as f32 / (frames - 1) as f32).to_radians());
@@ -106,15 +115,28 @@ fn a_moving_camera_leaves_no_ghosts() {
     // accumulated 0.156; with the rejection switched off (every history accepted) 0.200,
     // which this test fails. A 60° orbit in 4 frames (20° a frame) keeps little history
     // and resamples what it keeps from the nearest pixel: 0.113 alone, 0.117 accumulated
-    // (the bound: at most 10 % above).
+    // (the bound: at most 10 % above). Those figures are with the full-gather fallback,
+    // which this check keeps (now 0.190 / 0.156 and 0.120 / 0.119).
+    // The hierarchical fallback (the default) makes a frame alone much smoother at 96²
+    // (18 % of the pixels fall back: 0.106 alone at 60°), and accumulating then gains
+    // nothing at 20° a frame (0.121, 14 % above the frame alone): its error stays within
+    // 5 % of the full gather's accumulated one (measured +0.8 % at 20°, +1.8 % at 60°).
     let ctx = gpu();
     for (deg, frames, bound) in [(20.0, 8, 1.0), (60.0, 4, 1.1)] {
-        let alone = orbit_error(&ctx, 1, deg, frames);
-        let acc = orbit_error(&ctx, 16, deg, frames);
-        eprintln!("orbit {deg}° over {frames} frames: alone {alone:.4}, accumulated {acc:.4}");
+        let alone = orbit_error(&ctx, 1, Fallback::Gather, deg, frames);
+        let acc = orbit_error(&ctx, 16, Fallback::Gather, deg, frames);
+        let hier = orbit_error(&ctx, 16, Fallback::Hierarchical, deg, frames);
+        eprintln!(
+            "orbit {deg}° over {frames} frames: alone {alone:.4}, accumulated {acc:.4}, \
+             accumulated with the hierarchical fallback {hier:.4}"
+        );
         assert!(
             acc < bound * alone,
             "orbit {deg}°: accumulated {acc} vs alone {alone}"
+        );
+        assert!(
+            hier < 1.05 * acc,
+            "orbit {deg}°: hierarchical {hier} vs gather {acc}"
         );
     }
 }
