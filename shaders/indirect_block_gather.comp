@@ -4,9 +4,9 @@
 // claimed each block of `level`, stored in the block table (indirect dispatch over the
 // list of claimed blocks). With the claiming pixel's own rotation of the pattern (as the
 // low-res gather's, --rotate): the resolve averages up to nine blocks, whose errors then
-// average out instead of repeating one shared rotation's (with a shared one the hierarchy
-// was 0.4 points of indirect RMSE worse than the full gather on the default scene; with
-// its own, 0.4 better).
+// average out instead of repeating one shared rotation's (measured with the earlier 4x4 /
+// 2x2 blocks on the default scene at 256²: 0.47 points of indirect RMSE worse than the
+// full gather with a shared rotation, 0.44 better with each pixel's own).
 #include "indirect_common.glsl"
 #include "indirect_hier.glsl"
 layout(local_size_x = FALLBACK_GROUP) in;

@@ -28,6 +28,7 @@ void main() {
     // The pixel's own rotation of the pattern (--rotate), as the low-res gather's. A shared
     // one kept the error of the fallback's thin edge lines smooth along the line, but the
     // same along all of them: measured at 256² against the ground truth, the own rotation
-    // has lower indirect RMSE (0.1-0.8 points) and FLIP on six scenes (bunny's RMSE +0.01).
+    // has 0.4-0.8 points lower indirect RMSE on four scenes (room-side and bunny within
+    // 0.01) and lower FLIP on all six (docs/results.md, run E).
     imageStore(out_e, p, vec4(gather(x, n, p), 1.0));
 }
