@@ -31,6 +31,8 @@
 #define BINDING_BLUR_DEPTH 1
 #define BINDING_BLUR_NORMAL 2
 #define BINDING_BLUR_OUT 3
+#define BINDING_BLUR_NOISE 4
+#define BINDING_BLUR_KERNEL 5
 
 // Descriptor set 1 (indirect light, thesis 3.3-3.4): inputs shared by every indirect pass.
 #define BINDING_IND_GPOS 0

@@ -3,33 +3,70 @@
 // Half-resolution SSAO (`--ssao-res half`): the blurred half-resolution AO (one value per
 // 2x2 block, estimated at the block's first pixel) to full resolution, depth-aware: each
 // pixel takes the four nearest blocks with bilinear weights times the bilateral blur's
-// surface weight (normal^8 and the distance to the pixel's tangent plane relative to the
-// SSAO radius, as in ssao_blur.comp), so AO does not bleed across silhouettes. A pixel
-// none of whose four blocks is on its surface (a sliver thinner than a block) takes its
-// own block's value.
+// surface weight (ssao_surface_weight), so AO does not bleed across silhouettes.
+//
+// Edge refinement (pc.refine_below > 0): a pixel with fewer than refine_below of its four
+// blocks on its own surface (surface weight > 1/2) sits at a crease or a silhouette, where
+// the blocks it can use lie farther from the edge than it does: interpolating them
+// brightens contact shadows. Such a pixel estimates its AO itself instead, with the
+// SSAO kernel at each of the four rotations of the half-resolution noise period (4x the
+// samples, the rotations its tent blur would have averaged), unblurred. About 6 % of the
+// default view's geometry pixels (cornell-box creases, box bases).
+// Without refinement, a pixel none of whose four blocks is on its surface (a sliver thinner
+// than a block) takes its own block's value.
+// Tiled as ssao_blur_tiled.comp: a 16x16 workgroup first loads the 9x9 blocks its pixels
+// interpolate from (AO, position, normal, geometry or not) into shared memory, 0.3 loads
+// per pixel instead of 4.
 #include "frame.glsl"
-layout(local_size_x = 8, local_size_y = 8) in;
+#include "ssao_common.glsl"
+#define GROUP 16
+#define BLOCKS (GROUP / 2 + 1)
+layout(local_size_x = GROUP, local_size_y = GROUP) in;
 layout(set = 1, binding = BINDING_BLUR_IN) uniform sampler2D ao_half;
 layout(set = 1, binding = BINDING_BLUR_DEPTH) uniform sampler2D depth_tex;
 layout(set = 1, binding = BINDING_BLUR_NORMAL) uniform sampler2D normal_tex;
 layout(set = 1, binding = BINDING_BLUR_OUT, r32f) uniform writeonly image2D ao_out;
+layout(set = 1, binding = BINDING_BLUR_NOISE) uniform sampler2D noise_tex;
+layout(set = 1, binding = BINDING_BLUR_KERNEL, std140) uniform Kernel {
+    vec4 kernel[MAX_SSAO_SAMPLES];
+};
+#include "ssao_estimate.glsl"
 layout(push_constant) uniform Params {
     float radius;
     uint mode;
     float plane_tolerance; // fraction of the radius
     int scale;             // 2
     ivec2 step;
+    float bias;            // the SSAO estimator's (fraction of the radius)
+    uint samples;          // the SSAO kernel's size
+    float normal_sin;
+    uint refine_below;     // 0: no refinement
 } pc;
 
-vec4 w0, wx, wy, wz;
-vec3 reconstruct(ivec2 p, float depth) {
-    vec4 w = w0 + wx * float(p.x) + wy * float(p.y) + wz * depth;
-    return w.xyz / w.w;
-}
+// xyz: the block's position, w: its AO.
+shared vec4 block_pos_ao[BLOCKS * BLOCKS];
+// xyz: the block's normal, w: 1 for geometry, 0 for background.
+shared vec4 block_normal[BLOCKS * BLOCKS];
 
 void main() {
-    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     ivec2 size = ivec2(frame.screen.xy);
+    ivec2 hsize = textureSize(ao_half, 0);
+    ssao_setup_reconstruct();
+    // Load: the blocks from the group's first pixel's block on (pc.scale = 2, so
+    // BLOCKS = 9 cover floor(p / 2) + {0, 1} of the group's 16 pixels).
+    ivec2 origin = ivec2(gl_WorkGroupID.xy) * (GROUP / 2);
+    for (uint i = gl_LocalInvocationIndex; i < uint(BLOCKS * BLOCKS); i += uint(GROUP * GROUP)) {
+        ivec2 h = clamp(origin + ivec2(int(i) % BLOCKS, int(i) / BLOCKS), ivec2(0), hsize - 1);
+        ivec2 q = min(h * pc.scale, size - 1);
+        vec4 nq = texelFetch(normal_tex, q, 0);
+        float dq = texelFetch(depth_tex, q, 0).r;
+        bool geometry = !(nq.w < 0.5 || dq <= 0.0);
+        vec3 xq = geometry ? reconstruct(q, dq) : vec3(0.0);
+        block_pos_ao[i] = vec4(xq, texelFetch(ao_half, h, 0).r);
+        block_normal[i] = vec4(nq.xyz, geometry ? 1.0 : 0.0);
+    }
+    barrier();
+    ivec2 p = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(p, size))) return;
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
@@ -41,39 +78,45 @@ void main() {
     // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
     dc = bg ? 0.5 : dc;
     nc = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nc;
-    vec2 ndc_scale = 2.0 * frame.screen.zw;
-    wx = frame.inv_view_proj[0] * ndc_scale.x;
-    wy = frame.inv_view_proj[1] * ndc_scale.y;
-    wz = frame.inv_view_proj[2];
-    w0 = frame.inv_view_proj * vec4(frame.screen.zw - 1.0, 0.0, 1.0);
     vec3 xc = reconstruct(p, dc);
     float inv_tol = 1.0 / (pc.plane_tolerance * pc.radius);
-    ivec2 hsize = textureSize(ao_half, 0);
     // Block centres sit at the blocks' first pixels: block h estimates pixel scale * h.
     vec2 f = vec2(p) / float(pc.scale);
     ivec2 i0 = ivec2(floor(f));
     vec2 t = f - vec2(i0);
     float sum = 0.0;
     float wsum = 0.0;
+    uint on_surface = 0u;
     for (int k = 0; k < 4; ++k) {
         ivec2 o = ivec2(k & 1, k >> 1);
-        ivec2 h = clamp(i0 + o, ivec2(0), hsize - 1);
-        ivec2 q = min(h * pc.scale, size - 1);
-        vec4 nq = texelFetch(normal_tex, q, 0);
-        float dq = texelFetch(depth_tex, q, 0).r;
-        if (nq.w < 0.5 || dq <= 0.0) continue;
-        float plane = abs(dot(nc.xyz, reconstruct(q, dq) - xc)) * inv_tol;
-        float c = max(dot(nc.xyz, nq.xyz), 0.0);
-        c *= c;
-        c *= c;
-        c *= c;
+        // The same block as clamp(i0 + o, 0, hsize - 1): the load clamped it.
+        ivec2 l = i0 + o - origin;
+        int j = l.y * BLOCKS + l.x;
+        vec4 nq = block_normal[j];
+        if (nq.w < 0.5) continue;
+        vec4 pa = block_pos_ao[j];
+        float s = ssao_surface_weight(nc.xyz, xc, nq.xyz, pa.xyz, inv_tol);
+        on_surface += s > 0.5 ? 1u : 0u;
         float bil = (o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y);
-        float w = bil * c * exp(-plane * plane);
-        sum += w * texelFetch(ao_half, h, 0).r;
+        float w = bil * s;
+        sum += w * pa.w;
         wsum += w;
     }
-    // Guard: no block on this surface (or weights underflowing): the own block's value.
-    float own = texelFetch(ao_half, min(p / pc.scale, hsize - 1), 0).r;
-    float ao = wsum > 1e-6 ? sum / wsum : own;
+    float ao;
+    if (!bg && on_surface < pc.refine_below) {
+        uint count = min(pc.samples, uint(MAX_SSAO_SAMPLES));
+        vec3 n = normalize(nc.xyz);
+        float occlusion = 0.0;
+        int period = ssao_noise_period(pc.scale);
+        for (int j = 0; j < period * period; ++j) {
+            vec2 rot = texelFetch(noise_tex, ivec2(j % period, j / period), 0).xy;
+            occlusion += ssao_occlusion(xc, n, rot, pc.radius, pc.bias, pc.normal_sin, count);
+        }
+        ao = clamp(1.0 - occlusion / float(max(count, 1u) * uint(period * period)), 0.0, 1.0);
+    } else {
+        // Guard: no block on this surface (or weights underflowing): the own block's value.
+        float own = texelFetch(ao_half, min(p / pc.scale, hsize - 1), 0).r;
+        ao = wsum > 1e-6 ? sum / wsum : own;
+    }
     imageStore(ao_out, p, vec4(bg ? 1.0 : ao));
 }

@@ -481,7 +481,7 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
         "default",
         "gather",
         "ssao-2d",
-        "ssao-half",
+        "ssao-full",
         "thesis",
         "thesis dl+ssao",
     ] {

@@ -39,7 +39,8 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
         })
         .unwrap();
     let sampler = o.keep(ctx.create_sampler(false, false, false).unwrap());
-    // The blur's four bindings minus its output: refused, nothing written.
+    // The blur's inputs without its output (nor the upsample's noise and kernel):
+    // refused, the first missing binding named, nothing written.
     let partial = [
         (shared::BINDING_BLUR_IN, Bind::SampledGeneral(&img, sampler)),
         (shared::BINDING_BLUR_DEPTH, Bind::Sampled(&img, sampler)),
@@ -75,7 +76,7 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
         .unwrap_err();
     assert!(e
         .to_string()
-        .contains("ssao_blur.comp: its push-constant block is 24 bytes"));
+        .contains("ssao_blur.comp: its push-constant block is 40 bytes"));
     // Sets the declarations refuse, each with its reason named: a frame resource bound but
     // not declared by the pass (it would get no barrier), declared as another kind of
     // access (its barriers would be for other stages), or written through a read-only
@@ -116,8 +117,17 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
         "writes `ao` through a read-only COMBINED_IMAGE_SAMPLER",
     );
     // And the right ones work.
+    let kernel = ctx
+        .create_buffer_with_data(
+            "test kernel",
+            &[0u8; 16 * shared::MAX_SSAO_SAMPLES as usize],
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )
+        .unwrap();
     let mut full = partial.to_vec();
     full.push((shared::BINDING_BLUR_OUT, Bind::Storage(&img)));
+    full.push((shared::BINDING_BLUR_NOISE, Bind::Sampled(&img, sampler)));
+    full.push((shared::BINDING_BLUR_KERNEL, Bind::Uniform(&kernel)));
     ctx.write_set("ssao_blur", layout, set, &full).unwrap();
     PassSet::new(&[&ssao::BLUR_DECL])
         .read(
@@ -136,11 +146,13 @@ fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {
             Bind::Sampled(&img, sampler),
         )
         .write(shared::BINDING_BLUR_OUT, Res::Ao, Bind::Storage(&img))
+        .private(shared::BINDING_BLUR_NOISE, Bind::Sampled(&img, sampler))
+        .private(shared::BINDING_BLUR_KERNEL, Bind::Uniform(&kernel))
         .commit(&ctx, layout, set)
         .unwrap();
-    let pl = ctx.create_pipeline_layout(&blur, &[frame, layout], 24);
+    let pl = ctx.create_pipeline_layout(&blur, &[frame, layout], 40);
     drop(pl.unwrap());
-    drop((o, img));
+    drop((o, img, kernel));
 }
 
 #[test]

@@ -231,13 +231,15 @@ fn ssao_against_the_ray_traced_reference() {
         .map(|p| p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > 0.5)
         .collect();
     let e = bounce::eval::compare::compare(&ssao, &reference, 1, Some(&mask)).unwrap();
-    eprintln!("SSAO (16 samples, bilateral) vs ray-traced AO at {size}²: {e}");
-    // A regression bound on the measured MAE (0.0227 on geometry pixels, lavapipe).
-    assert!(e.mae < regression_bound(0.0227), "MAE {}", e.mae);
+    eprintln!("SSAO (16 samples, bilateral, half resolution) vs ray-traced AO at {size}²: {e}");
+    // A regression bound on the measured MAE on geometry pixels (lavapipe): 0.0199 with
+    // the half-resolution default, 0.0227 at full resolution.
+    assert!(e.mae < regression_bound(0.0199), "MAE {}", e.mae);
 }
 
-/// The separable blur (the default) against the 2D one, and half-resolution SSAO, against
-/// the ray-traced reference at 128² on geometry pixels (the whole default view).
+/// The blur kernels against each other, and half-resolution SSAO (the default) against
+/// full resolution, against the ray-traced reference at 128² on geometry pixels (the whole
+/// default view).
 #[test]
 fn separable_blur_and_half_resolution_against_the_reference() {
     let ctx = gpu();
@@ -260,6 +262,12 @@ fn separable_blur_and_half_resolution_against_the_reference() {
     };
     let reference = bounce::eval::reference::ao::reference_ao(&scene, size, size, &params, false);
     let mae = |ao: &[f32]| bounce::eval::compare::compare(ao, &reference, 1, None).unwrap();
+    let max_diff = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max)
+    };
     // The box blur is separable: rows then columns give the 2D average (up to rounding).
     let (box2d, _) = ao_image(
         &ctx,
@@ -271,15 +279,8 @@ fn separable_blur_and_half_resolution_against_the_reference() {
         &scene,
         &with(Blur::Box, BlurKernel::Separable, AoResolution::Full),
     );
-    let max_diff = box2d
-        .iter()
-        .zip(&box_sep)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
-    assert!(
-        max_diff < 1e-5,
-        "separable box differs from 2D box by {max_diff}"
-    );
+    let d = max_diff(&box2d, &box_sep);
+    assert!(d < 1e-5, "separable box differs from 2D box by {d}");
     // The bilateral blur's separable approximation: no worse than the 2D kernel (measured
     // MAE 0.019262 for both at 128²; 0.018370 against 0.018380 at 256²).
     let (bil2d, _) = ao_image(
@@ -300,30 +301,47 @@ fn separable_blur_and_half_resolution_against_the_reference() {
         esep.mae,
         e2d.mae
     );
-    // Half resolution: cheaper, but measurably less accurate (MAE 0.0237 at 128², 0.0210
-    // at 256², against 0.0193 / 0.0184 at full resolution), so it is not the default.
-    for kernel in [BlurKernel::TwoD, BlurKernel::Separable] {
-        let (half, _) = ao_image(
-            &ctx,
-            &scene,
-            &with(Blur::Bilateral, kernel, AoResolution::Half),
-        );
-        assert_eq!(non_finite(&half), 0);
-        let e = mae(&half);
-        eprintln!("half resolution, {kernel:?}: {e}");
-        assert!(
-            e.mae < regression_bound(0.0237),
-            "half {kernel:?}: MAE {}",
-            e.mae
-        );
-        assert!(
-            e.mae > e2d.mae,
-            "half resolution is expected to cost accuracy"
-        );
+    // The tiled kernel reads the 2D kernel's taps from shared memory in the same order: the
+    // same image, bit for bit, for both blurs at both resolutions (measured: 0 difference).
+    for blur in [Blur::Box, Blur::Bilateral] {
+        for res in [AoResolution::Full, AoResolution::Half] {
+            let (a, _) = ao_image(&ctx, &scene, &with(blur, BlurKernel::TwoD, res));
+            let (b, _) = ao_image(&ctx, &scene, &with(blur, BlurKernel::Tiled, res));
+            assert_eq!(max_diff(&a, &b), 0.0, "tiled vs 2D, {blur:?} {res:?}");
+        }
     }
+    // Half resolution (the default): the 3x3 tent over blocks plus the edge refinement is
+    // more accurate than full resolution (MAE 0.01695 against 0.01926 at 128², 0.01777
+    // against 0.01838 at 256²); without the refinement it is less accurate (0.01975), as
+    // the 4x4 blur over blocks before it was (0.0237).
+    let (half, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(Blur::Bilateral, BlurKernel::Tiled, AoResolution::Half),
+    );
+    let (unrefined, _) = ao_image(
+        &ctx,
+        &scene,
+        &with(
+            Blur::Bilateral,
+            BlurKernel::Tiled,
+            AoResolution::HalfUnrefined,
+        ),
+    );
+    assert_eq!(non_finite(&half), 0);
+    let (eh, eu) = (mae(&half), mae(&unrefined));
+    eprintln!("half resolution: {eh}\nhalf resolution, unrefined: {eu}");
+    assert!(eh.mae < e2d.mae, "half {} vs full {}", eh.mae, e2d.mae);
+    assert!(eh.mae < regression_bound(0.01695), "half: MAE {}", eh.mae);
+    assert!(
+        eu.mae > eh.mae && eu.mae < regression_bound(0.01975),
+        "unrefined {} vs refined {}",
+        eu.mae,
+        eh.mae
+    );
     // Half resolution at an odd size (the last block is partly outside) stays finite and
     // in [0, 1].
-    let mut odd = with(Blur::Bilateral, BlurKernel::Separable, AoResolution::Half);
+    let mut odd = with(Blur::Bilateral, BlurKernel::Tiled, AoResolution::Half);
     odd.width = 97;
     odd.height = 61;
     let (ao, _) = ao_image(&ctx, &scene, &odd);

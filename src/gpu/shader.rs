@@ -252,12 +252,13 @@ mod tests {
     }
 
     /// The reflected push-constant sizes of the SSAO shaders are the Rust blocks' sizes
-    /// (20 and 24 bytes, std430); the exact model's tile is 4 ints.
+    /// (20 and 40 bytes, std430); the exact model's tile is 4 ints.
     #[test]
     fn reflected_push_constant_sizes() {
         assert_eq!(shaders::SSAO_COMP.push_constant_bytes, 20);
-        assert_eq!(shaders::SSAO_BLUR_COMP.push_constant_bytes, 24);
-        assert_eq!(shaders::SSAO_UPSAMPLE_COMP.push_constant_bytes, 24);
+        assert_eq!(shaders::SSAO_BLUR_COMP.push_constant_bytes, 40);
+        assert_eq!(shaders::SSAO_UPSAMPLE_COMP.push_constant_bytes, 40);
+        assert_eq!(shaders::SSAO_BLUR_TILED_COMP.push_constant_bytes, 40);
         assert_eq!(shaders::FULLSCREEN_VERT.push_constant_bytes, 0);
         assert_eq!(shaders::INDIRECT_EXACT_COMP.push_constant_bytes, 16);
     }

@@ -44,6 +44,10 @@ pub enum BlurKernel {
     /// All 16 taps in one pass (the thesis').
     #[value(name = "2d")]
     TwoD,
+    /// The 2D kernel's 16 taps (the same result), read from workgroup shared memory that
+    /// each 16×16 group fills once with its footprint's AO, positions and normals
+    /// (`ssao_blur_tiled.comp`): about 1.4 loads per pixel and input instead of 16.
+    Tiled,
 }
 
 /// Where the SSAO estimate is computed.
@@ -53,19 +57,37 @@ pub enum BlurKernel {
 pub enum AoResolution {
     /// Every pixel (the thesis).
     Full,
-    /// One pixel per 2×2 block, blurred at that resolution and brought to full resolution
-    /// depth-aware (`ssao_upsample.comp`).
+    /// One pixel per 2×2 block (the 2×2 period of the rotation noise), blurred at that
+    /// resolution by a 3×3 tent and brought to full resolution depth-aware
+    /// (`ssao_upsample.comp`); pixels at creases and silhouettes, where fewer than three
+    /// of their four blocks lie on their surface, estimate their AO themselves.
     Half,
+    /// `half` without the edge refinement: every pixel interpolates its blocks.
+    HalfUnrefined,
 }
 
 impl AoResolution {
     pub fn scale(self) -> u32 {
         match self {
             AoResolution::Full => 1,
-            AoResolution::Half => 2,
+            AoResolution::Half | AoResolution::HalfUnrefined => 2,
+        }
+    }
+
+    /// The upsample re-estimates a pixel with fewer than this many of its four blocks on
+    /// its surface (0: never).
+    fn refine_below(self) -> u32 {
+        match self {
+            AoResolution::Half => HALF_REFINE_BELOW,
+            AoResolution::Full | AoResolution::HalfUnrefined => 0,
         }
     }
 }
+
+/// `--ssao-res half`: pixels with fewer than 3 of their 4 blocks on their surface are
+/// re-estimated (6 % of the default view at 256²; with `< 2`, 0.3 %, the error is that of
+/// `half-unrefined`).
+const HALF_REFINE_BELOW: u32 = 3;
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SsaoSettings {
@@ -91,8 +113,8 @@ impl Default for SsaoSettings {
             radius: None,
             blur: Blur::Bilateral,
             bias: 0.02,
-            blur_kernel: BlurKernel::Separable,
-            resolution: AoResolution::Full,
+            blur_kernel: BlurKernel::Tiled,
+            resolution: AoResolution::Half,
         }
     }
 }
@@ -125,6 +147,12 @@ struct BlurParams {
     scale: i32,
     /// (0, 0): the 2D kernel; (1, 0) / (0, 1): the separable passes.
     step: [i32; 2],
+    /// The SSAO estimator's, for the upsample's edge refinement.
+    bias: f32,
+    samples: u32,
+    normal_sin: f32,
+    /// The upsample re-estimates pixels with fewer of their four blocks on their surface.
+    refine_below: u32,
 }
 
 fn radical_inverse(mut i: u32, base: u32) -> f32 {
@@ -182,8 +210,8 @@ pub struct Ssao {
     /// The blur's dispatches: 2D or rows + columns, then the upsample at half resolution.
     stages: Vec<BlurStage>,
     layouts: [vk::PipelineLayout; 2],
-    /// SSAO, blur, upsample.
-    pipelines: [vk::Pipeline; 3],
+    /// SSAO, blur, upsample, tiled blur.
+    pipelines: [vk::Pipeline; 4],
     params: SsaoParams,
     blur: BlurParams,
     /// SSAO's dispatch size.
@@ -194,7 +222,7 @@ pub struct Ssao {
 /// One dispatch of the blur pass (on the blur's pipeline layout).
 struct BlurStage {
     set: vk::DescriptorSet,
-    /// Index into `Ssao::pipelines` (1 = blur, 2 = upsample).
+    /// Index into `Ssao::pipelines` (1 = blur, 2 = upsample, 3 = tiled blur).
     pipeline: usize,
     step: [i32; 2],
     groups: (u32, u32),
@@ -268,14 +296,19 @@ impl Ssao {
         let nearest = objects.keep(ctx.create_sampler(false, false, false)?);
         let repeat = objects.keep(ctx.create_sampler(false, false, true)?);
         let ssao_shaders = [&shaders::SSAO_COMP];
-        let blur_shaders = [&shaders::SSAO_BLUR_COMP, &shaders::SSAO_UPSAMPLE_COMP];
+        let blur_shaders = [
+            &shaders::SSAO_BLUR_COMP,
+            &shaders::SSAO_UPSAMPLE_COMP,
+            &shaders::SSAO_BLUR_TILED_COMP,
+        ];
         let ssao_layout = objects.keep(ctx.create_set_layout_for(&ssao_shaders, 1)?);
         let blur_layout = objects.keep(ctx.create_set_layout_for(&blur_shaders, 1)?);
-        let separable = settings.blur_kernel == BlurKernel::Separable;
         let sc = settings.resolution.scale();
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
-        let full_groups = groups(extent.width, extent.height);
-        let grid_groups = groups(extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+        // The tiled shaders' 16×16 workgroups.
+        let groups16 = |w: u32, h: u32| (w.div_ceil(16), h.div_ceil(16));
+        let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+        let grid_groups = groups(grid.0, grid.1);
         // (input, output, pipeline, step, groups) of each blur dispatch; the images
         // with a `Res` are the frame's, the others the blur's own intermediates.
         type Target<'a> = (&'a Image, Option<Res>);
@@ -287,16 +320,22 @@ impl Ssao {
         );
         let ao_t = (ao, Some(Res::Ao));
         let blurred = if sc > 1 { half_t } else { ao_t };
-        let mut plan: Vec<Dispatch> = if separable {
-            vec![
+        let mut plan: Vec<Dispatch> = match settings.blur_kernel {
+            BlurKernel::Separable => vec![
                 (raw_t, tmp_t, 1, [1, 0], grid_groups),
                 (tmp_t, blurred, 1, [0, 1], grid_groups),
-            ]
-        } else {
-            vec![(raw_t, blurred, 1, [0, 0], grid_groups)]
+            ],
+            BlurKernel::TwoD => vec![(raw_t, blurred, 1, [0, 0], grid_groups)],
+            BlurKernel::Tiled => vec![(raw_t, blurred, 3, [0, 0], groups16(grid.0, grid.1))],
         };
         if sc > 1 {
-            plan.push((half_t, ao_t, 2, [0, 0], full_groups));
+            plan.push((
+                half_t,
+                ao_t,
+                2,
+                [0, 0],
+                groups16(extent.width, extent.height),
+            ));
         }
         let sampled = |image| Bind::Sampled(image, nearest);
         let pool = objects.keep(ctx.create_descriptor_pool(1 + plan.len() as u32)?);
@@ -320,7 +359,9 @@ impl Ssao {
             });
             let w = PassSet::new(&[&BLUR_DECL])
                 .read_target(shared::BINDING_BLUR_DEPTH, Res::Depth, targets, sampled)
-                .read_target(shared::BINDING_BLUR_NORMAL, Res::Normal, targets, sampled);
+                .read_target(shared::BINDING_BLUR_NORMAL, Res::Normal, targets, sampled)
+                .private(shared::BINDING_BLUR_NOISE, Bind::Sampled(&noise, repeat))
+                .private(shared::BINDING_BLUR_KERNEL, Bind::Uniform(&kernel));
             let bin = Bind::SampledGeneral(input.0, nearest);
             let w = match input.1 {
                 Some(r) => w.read(shared::BINDING_BLUR_IN, r, bin),
@@ -354,6 +395,8 @@ impl Ssao {
         let ssao_pipe = compute("ssao", ssao_shaders[0], ssao_pl)?;
         let blur_pipe = compute("ssao_blur", blur_shaders[0], blur_pl)?;
         let up_pipe = compute("ssao_upsample", blur_shaders[1], blur_pl)?;
+        let tiled_pipe = compute("ssao_blur_tiled", blur_shaders[2], blur_pl)?;
+        let samples = settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES);
         Ok(Ssao {
             _ao_tmp: ao_tmp,
             _ao_half: ao_half,
@@ -363,11 +406,11 @@ impl Ssao {
             ssao_set,
             stages,
             layouts: [ssao_pl, blur_pl],
-            pipelines: [ssao_pipe, blur_pipe, up_pipe],
+            pipelines: [ssao_pipe, blur_pipe, up_pipe, tiled_pipe],
             params: SsaoParams {
                 radius,
                 bias: settings.bias,
-                samples: settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES),
+                samples,
                 normal_sin: NORMAL_SIN,
                 scale: sc as i32,
             },
@@ -380,6 +423,10 @@ impl Ssao {
                 plane_tolerance: PLANE_TOLERANCE,
                 scale: sc as i32,
                 step: [0, 0],
+                bias: settings.bias,
+                samples,
+                normal_sin: NORMAL_SIN,
+                refine_below: settings.resolution.refine_below(),
             },
             ssao_groups: grid_groups,
             enabled: settings.enabled,
@@ -449,7 +496,18 @@ mod layout_tests {
         let rust = crate::rust_layout!(SsaoParams; radius, bias, samples, normal_sin, scale);
         assert_eq!(rust, ssao, "ssao.comp");
         assert_eq!(std::mem::size_of::<SsaoParams>(), 20);
-        let rust = crate::rust_layout!(BlurParams; radius, mode, plane_tolerance, scale, step);
+        let rust = crate::rust_layout!(
+            BlurParams;
+            radius,
+            mode,
+            plane_tolerance,
+            scale,
+            step,
+            bias,
+            samples,
+            normal_sin,
+            refine_below
+        );
         for (name, src) in [
             (
                 "ssao_blur.comp",
@@ -458,6 +516,10 @@ mod layout_tests {
             (
                 "ssao_upsample.comp",
                 include_str!("../../shaders/ssao_upsample.comp"),
+            ),
+            (
+                "ssao_blur_tiled.comp",
+                include_str!("../../shaders/ssao_blur_tiled.comp"),
             ),
         ] {
             let glsl = members(src, "uniform Params {", Rule::Std430, &[]);

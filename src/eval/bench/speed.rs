@@ -59,13 +59,19 @@ pub fn rows(width: u32, height: u32) -> Vec<(&'static str, &'static str, Setting
         ),
         (
             "ssao-2d",
-            "default, `--ssao-blur-kernel 2d` (the SSAO before issue 15)",
-            with(&|s| s.ssao.blur_kernel = BlurKernel::TwoD),
+            "default, `--ssao-res full --ssao-blur-kernel 2d` (the SSAO before issue 15)",
+            with(&|s| {
+                s.ssao.resolution = AoResolution::Full;
+                s.ssao.blur_kernel = BlurKernel::TwoD;
+            }),
         ),
         (
-            "ssao-half",
-            "default, `--ssao-res half`",
-            with(&|s| s.ssao.resolution = AoResolution::Half),
+            "ssao-full",
+            "default, `--ssao-res full --ssao-blur-kernel separable` (the SSAO default before the half-resolution one)",
+            with(&|s| {
+                s.ssao.resolution = AoResolution::Full;
+                s.ssao.blur_kernel = BlurKernel::Separable;
+            }),
         ),
         (
             "thesis",
@@ -239,7 +245,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
          to trust). Ratios of frames use *frame*; shares of passes use the serialized split.\n",
         super::provenance(ctx)
     );
-    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-half / ssao-2d | fallback / indirect: default (≤ 0.25) | gather |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-full / ssao-2d | fallback / indirect: default (≤ 0.25) | gather |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
     for s in all {
         let f = |n: &str| s.row(n).map(|r| r.frame_ms);
         let ssao = |n: &str| s.row(n).map(|r| r.ssao_ms());
@@ -256,7 +262,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
             ratio(f("default"), f("dl+ssao")),
             ratio(f("thesis"), f("thesis dl+ssao")),
             ratio(ssao("default"), ssao("ssao-2d")),
-            ratio(ssao("ssao-half"), ssao("ssao-2d")),
+            ratio(ssao("ssao-full"), ssao("ssao-2d")),
             share("default").map_or("–".into(), |v| format!("{v:.2}")),
             share("gather").map_or("–".into(), |v| format!("{v:.2}")),
         );

@@ -362,10 +362,12 @@ impl Axis {
             Axis::BlurKernel => vec![
                 AxisValue::BlurKernel(BlurKernel::TwoD),
                 AxisValue::BlurKernel(BlurKernel::Separable),
+                AxisValue::BlurKernel(BlurKernel::Tiled),
             ],
             Axis::SsaoRes => vec![
                 AxisValue::SsaoRes(AoResolution::Full),
                 AxisValue::SsaoRes(AoResolution::Half),
+                AxisValue::SsaoRes(AoResolution::HalfUnrefined),
             ],
             Axis::Accumulate => numbers(&[0, 4, 16]),
             // Powers of two: a receiver's block of the Sobol-ordered draw is then a
@@ -492,10 +494,10 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 58 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 2 + 2 + 3 + 4), each axis contains the base once → minus 20, plus the base,
+        // 60 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 3 + 3 + 3 + 4), each axis contains the base once → minus 20, plus the base,
         // plus 2 thesis configurations, plus before-13 and its 6 other RSM sample counts.
-        assert_eq!(v.len(), 58 - 20 + 1 + 2 + 7, "{:#?}", v);
+        assert_eq!(v.len(), 60 - 20 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -519,7 +521,7 @@ mod tests {
         assert!(thesis_configs(256)
             .iter()
             .all(|c| c.settings.wide_spot == WideSpot::Single));
-        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=half"] {
+        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=full"] {
             assert!(names.contains(&n), "{names:?}");
         }
         let g = v.iter().find(|c| c.name == "fallback=gather").unwrap();
