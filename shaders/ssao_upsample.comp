@@ -11,7 +11,10 @@
 // brightens contact shadows. Such a pixel estimates its AO itself instead, with the
 // SSAO kernel at each of the four rotations of the half-resolution noise period (4x the
 // samples, the rotations its tent blur would have averaged), unblurred. About 6 % of the
-// default view's geometry pixels (cornell-box creases, box bases).
+// default view's geometry pixels (the room's creases, the box bases). The work is packed
+// per workgroup: the pixels to refine are listed in shared memory and every invocation
+// of the group then takes one (pixel, rotation) pair of the list, so a few edge pixels
+// do not hold a whole SIMD row (or warp) for 4x the samples while the others idle.
 // Without refinement, a pixel none of whose four blocks is on its surface (a sliver thinner
 // than a block) takes its own block's value.
 // Tiled as ssao_blur_tiled.comp: a 16x16 workgroup first loads the 9x9 blocks its pixels
@@ -47,11 +50,28 @@ layout(push_constant) uniform Params {
 shared vec4 block_pos_ao[BLOCKS * BLOCKS];
 // xyz: the block's normal, w: 1 for geometry, 0 for background.
 shared vec4 block_normal[BLOCKS * BLOCKS];
+// The group's pixels to refine (local invocation indices) and, per (pixel, rotation)
+// pair, the rotation's summed occlusion.
+shared uint refine_count;
+shared uint refine_pixel[GROUP * GROUP];
+shared float refine_occlusion[GROUP * GROUP * 4];
+
+// The pixel's position and normal (the stand-in surface for background in measurement
+// mode, --no-background-skip); `bg`: background.
+void surface(ivec2 p, out vec3 x, out vec3 n, out bool bg) {
+    vec4 nc = texelFetch(normal_tex, p, 0);
+    float dc = texelFetch(depth_tex, p, 0).r;
+    bg = nc.w < 0.5 || dc <= 0.0;
+    dc = bg ? 0.5 : dc;
+    n = bg ? vec3(0.0, 0.0, 1.0) : nc.xyz;
+    x = reconstruct(p, dc);
+}
 
 void main() {
     ivec2 size = ivec2(frame.screen.xy);
     ivec2 hsize = textureSize(ao_half, 0);
     ssao_setup_reconstruct();
+    if (gl_LocalInvocationIndex == 0u) refine_count = 0u;
     // Load: the blocks from the group's first pixel's block on (pc.scale = 2, so
     // BLOCKS = 9 cover floor(p / 2) + {0, 1} of the group's 16 pixels).
     ivec2 origin = ivec2(gl_WorkGroupID.xy) * (GROUP / 2);
@@ -66,57 +86,73 @@ void main() {
         block_normal[i] = vec4(nq.xyz, geometry ? 1.0 : 0.0);
     }
     barrier();
+    // Every invocation reaches the barriers below (no early return): a pixel outside the
+    // image or stored already just has nothing left to do.
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(p, size))) return;
-    vec4 nc = texelFetch(normal_tex, p, 0);
-    float dc = texelFetch(depth_tex, p, 0).r;
-    bool bg = nc.w < 0.5 || dc <= 0.0;
-    if (bg && skip_background()) {
+    bool inside = all(lessThan(p, size));
+    vec3 xc, nc;
+    bool bg;
+    surface(min(p, size - 1), xc, nc, bg);
+    bool refine = false;
+    uint slot = 0u;
+    if (inside && bg && skip_background()) {
         imageStore(ao_out, p, vec4(1.0));
-        return;
-    }
-    // Measurement mode (--no-background-skip): a stand-in surface, result discarded below.
-    dc = bg ? 0.5 : dc;
-    nc = bg ? vec4(0.0, 0.0, 1.0, 1.0) : nc;
-    vec3 xc = reconstruct(p, dc);
-    float inv_tol = 1.0 / (pc.plane_tolerance * pc.radius);
-    // Block centres sit at the blocks' first pixels: block h estimates pixel scale * h.
-    vec2 f = vec2(p) / float(pc.scale);
-    ivec2 i0 = ivec2(floor(f));
-    vec2 t = f - vec2(i0);
-    float sum = 0.0;
-    float wsum = 0.0;
-    uint on_surface = 0u;
-    for (int k = 0; k < 4; ++k) {
-        ivec2 o = ivec2(k & 1, k >> 1);
-        // The same block as clamp(i0 + o, 0, hsize - 1): the load clamped it.
-        ivec2 l = i0 + o - origin;
-        int j = l.y * BLOCKS + l.x;
-        vec4 nq = block_normal[j];
-        if (nq.w < 0.5) continue;
-        vec4 pa = block_pos_ao[j];
-        float s = ssao_surface_weight(nc.xyz, xc, nq.xyz, pa.xyz, inv_tol);
-        on_surface += s > 0.5 ? 1u : 0u;
-        float bil = (o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y);
-        float w = bil * s;
-        sum += w * pa.w;
-        wsum += w;
-    }
-    float ao;
-    if (!bg && on_surface < pc.refine_below) {
-        uint count = min(pc.samples, uint(MAX_SSAO_SAMPLES));
-        vec3 n = normalize(nc.xyz);
-        float occlusion = 0.0;
-        int period = ssao_noise_period(pc.scale);
-        for (int j = 0; j < period * period; ++j) {
-            vec2 rot = texelFetch(noise_tex, ivec2(j % period, j / period), 0).xy;
-            occlusion += ssao_occlusion(xc, n, rot, pc.radius, pc.bias, pc.normal_sin, count);
+    } else if (inside) {
+        float inv_tol = 1.0 / (pc.plane_tolerance * pc.radius);
+        // Block centres sit at the blocks' first pixels: block h estimates pixel scale * h.
+        vec2 f = vec2(p) / float(pc.scale);
+        ivec2 i0 = ivec2(floor(f));
+        vec2 t = f - vec2(i0);
+        float sum = 0.0;
+        float wsum = 0.0;
+        uint on_surface = 0u;
+        for (int k = 0; k < 4; ++k) {
+            ivec2 o = ivec2(k & 1, k >> 1);
+            // The same block as clamp(i0 + o, 0, hsize - 1): the load clamped it.
+            ivec2 l = i0 + o - origin;
+            int j = l.y * BLOCKS + l.x;
+            vec4 nq = block_normal[j];
+            if (nq.w < 0.5) continue;
+            vec4 pa = block_pos_ao[j];
+            float s = ssao_surface_weight(nc, xc, nq.xyz, pa.xyz, inv_tol);
+            on_surface += s > 0.5 ? 1u : 0u;
+            float bil = (o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y);
+            float w = bil * s;
+            sum += w * pa.w;
+            wsum += w;
         }
-        ao = clamp(1.0 - occlusion / float(max(count, 1u) * uint(period * period)), 0.0, 1.0);
-    } else {
-        // Guard: no block on this surface (or weights underflowing): the own block's value.
-        float own = texelFetch(ao_half, min(p / pc.scale, hsize - 1), 0).r;
-        ao = wsum > 1e-6 ? sum / wsum : own;
+        refine = !bg && on_surface < pc.refine_below;
+        if (refine) {
+            slot = atomicAdd(refine_count, 1u);
+            refine_pixel[slot] = gl_LocalInvocationIndex;
+        } else {
+            // Guard: no block on this surface (or weights underflowing): the own block's
+            // value.
+            float own = texelFetch(ao_half, min(p / pc.scale, hsize - 1), 0).r;
+            imageStore(ao_out, p, vec4(bg ? 1.0 : (wsum > 1e-6 ? sum / wsum : own)));
+        }
     }
-    imageStore(ao_out, p, vec4(bg ? 1.0 : ao));
+    barrier();
+    // The packed refinement: (pixel, rotation) pair w of the list.
+    int period = ssao_noise_period(pc.scale);
+    uint rotations = uint(period * period); // 4
+    uint count = min(pc.samples, uint(MAX_SSAO_SAMPLES));
+    for (uint w = gl_LocalInvocationIndex; w < refine_count * rotations; w += uint(GROUP * GROUP)) {
+        uint l = refine_pixel[w / rotations];
+        ivec2 q = ivec2(gl_WorkGroupID.xy) * GROUP + ivec2(l % uint(GROUP), l / uint(GROUP));
+        vec3 x, n;
+        bool qbg;
+        surface(q, x, n, qbg);
+        int j = int(w % rotations);
+        vec2 rot = texelFetch(noise_tex, ivec2(j % period, j / period), 0).xy;
+        refine_occlusion[w] = ssao_occlusion(x, normalize(n), rot, pc.radius, pc.bias,
+                                             pc.normal_sin, count);
+    }
+    barrier();
+    if (refine) {
+        float occlusion = 0.0;
+        for (uint j = 0u; j < rotations; ++j) occlusion += refine_occlusion[slot * rotations + j];
+        float ao = 1.0 - occlusion / float(max(count, 1u) * rotations);
+        imageStore(ao_out, p, vec4(clamp(ao, 0.0, 1.0)));
+    }
 }
