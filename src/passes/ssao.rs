@@ -47,6 +47,7 @@ pub enum BlurKernel {
     /// The 2D kernel's 16 taps (the same result), read from workgroup shared memory that
     /// each 16×16 group fills once with its footprint's AO, positions and normals
     /// (`ssao_blur_tiled.comp`): about 1.4 loads per pixel and input instead of 16.
+    /// (At `--ssao-res half` the blur is the upsample's own 3×3 tent, whatever the kernel.)
     Tiled,
 }
 
@@ -200,14 +201,13 @@ pub fn noise() -> Vec<[f32; 2]> {
 pub struct Ssao {
     /// The separable blur's intermediate (after the row pass; 1×1 when unused).
     _ao_tmp: Image,
-    /// Half resolution: the blurred half-resolution AO (1×1 when unused).
-    _ao_half: Image,
     _noise: Image,
     _kernel: Buffer,
     /// Samplers, set layouts, pool, pipeline layouts, pipelines.
     _objects: Objects,
     ssao_set: vk::DescriptorSet,
-    /// The blur's dispatches: 2D or rows + columns, then the upsample at half resolution.
+    /// The blur's dispatches: 2D, tiled or rows + columns; at half resolution the fused
+    /// blur and upsample.
     stages: Vec<BlurStage>,
     layouts: [vk::PipelineLayout; 2],
     /// SSAO, blur, upsample, tiled blur.
@@ -241,8 +241,7 @@ impl Ssao {
         let extent = targets.extent();
         let (ao_raw, ao) = (targets.get(Res::AoRaw)?, targets.get(Res::Ao)?);
         let ((), mut built) = ctx.build(|b| {
-            // The blur's grid: full or half resolution. The separable blur's intermediate
-            // and the half-resolution result are 1×1 stand-ins when unused (so every
+            // The separable blur's intermediate is a 1×1 stand-in when unused (so every
             // descriptor set stays complete).
             let image = |name, (width, height)| {
                 ctx.create_image(&ImageDesc {
@@ -255,21 +254,16 @@ impl Ssao {
                         | vk::ImageUsageFlags::TRANSFER_DST,
                 })
             };
-            let sc = settings.resolution.scale();
-            let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
-            let tmp = b.image(if settings.blur_kernel == BlurKernel::Separable {
-                image("ao blur rows", grid)?
+            let separable = settings.blur_kernel == BlurKernel::Separable
+                && settings.resolution == AoResolution::Full;
+            let tmp = b.image(if separable {
+                image("ao blur rows", (extent.width, extent.height))?
             } else {
                 image("ao blur rows (unused)", (1, 1))?
             });
-            let half = b.image(if sc > 1 {
-                image("ao half", grid)?
-            } else {
-                image("ao half (unused)", (1, 1))?
-            });
             // The AO images live in GENERAL (storage writes, sampled reads); start at AO = 1
             // (the frame's targets start so too: `renderer::targets`).
-            ctx.init_general_images(&[&b.images[tmp], &b.images[half]], [1.0; 4])?;
+            ctx.init_general_images(&[&b.images[tmp]], [1.0; 4])?;
             let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
             b.image(ctx.create_image_with_data(
                 &ImageDesc {
@@ -290,7 +284,7 @@ impl Ssao {
             )?);
             Ok(())
         })?;
-        let [ao_tmp, ao_half, noise] = built.take_images();
+        let [ao_tmp, noise] = built.take_images();
         let [kernel] = built.take_buffers();
         let mut objects = ctx.objects();
         let nearest = objects.keep(ctx.create_sampler(false, false, false)?);
@@ -307,36 +301,26 @@ impl Ssao {
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
         // The tiled shaders' 16×16 workgroups.
         let groups16 = |w: u32, h: u32| (w.div_ceil(16), h.div_ceil(16));
-        let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
-        let grid_groups = groups(grid.0, grid.1);
+        let grid_groups = groups(extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+        let full_groups = groups(extent.width, extent.height);
+        let full_groups16 = groups16(extent.width, extent.height);
         // (input, output, pipeline, step, groups) of each blur dispatch; the images
         // with a `Res` are the frame's, the others the blur's own intermediates.
         type Target<'a> = (&'a Image, Option<Res>);
         type Dispatch<'a> = (Target<'a>, Target<'a>, usize, [i32; 2], (u32, u32));
-        let (raw_t, tmp_t, half_t) = (
-            (ao_raw, Some(Res::AoRaw)),
-            (&ao_tmp, None),
-            (&ao_half, None),
-        );
+        let (raw_t, tmp_t) = ((ao_raw, Some(Res::AoRaw)), (&ao_tmp, None));
         let ao_t = (ao, Some(Res::Ao));
-        let blurred = if sc > 1 { half_t } else { ao_t };
-        let mut plan: Vec<Dispatch> = match settings.blur_kernel {
-            BlurKernel::Separable => vec![
-                (raw_t, tmp_t, 1, [1, 0], grid_groups),
-                (tmp_t, blurred, 1, [0, 1], grid_groups),
+        let plan: Vec<Dispatch> = match (sc, settings.blur_kernel) {
+            // Half resolution: the tent blur over blocks and the upsample in one pass
+            // (ssao_upsample.comp); the blur kernel applies at full resolution only.
+            (2.., _) => vec![(raw_t, ao_t, 2, [0, 0], full_groups16)],
+            (_, BlurKernel::Separable) => vec![
+                (raw_t, tmp_t, 1, [1, 0], full_groups),
+                (tmp_t, ao_t, 1, [0, 1], full_groups),
             ],
-            BlurKernel::TwoD => vec![(raw_t, blurred, 1, [0, 0], grid_groups)],
-            BlurKernel::Tiled => vec![(raw_t, blurred, 3, [0, 0], groups16(grid.0, grid.1))],
+            (_, BlurKernel::TwoD) => vec![(raw_t, ao_t, 1, [0, 0], full_groups)],
+            (_, BlurKernel::Tiled) => vec![(raw_t, ao_t, 3, [0, 0], full_groups16)],
         };
-        if sc > 1 {
-            plan.push((
-                half_t,
-                ao_t,
-                2,
-                [0, 0],
-                groups16(extent.width, extent.height),
-            ));
-        }
         let sampled = |image| Bind::Sampled(image, nearest);
         let pool = objects.keep(ctx.create_descriptor_pool(1 + plan.len() as u32)?);
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
@@ -399,7 +383,6 @@ impl Ssao {
         let samples = settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES);
         Ok(Ssao {
             _ao_tmp: ao_tmp,
-            _ao_half: ao_half,
             _noise: noise,
             _kernel: kernel,
             _objects: objects,
@@ -451,8 +434,8 @@ impl Ssao {
         cmd.dispatch(gx, gy, 1);
     }
 
-    /// The 4×4 blur from `ao_raw` into `ao`: one 2D pass, or rows into `ao_tmp` and then
-    /// columns; at half resolution into `ao_half`, then the upsample into `ao`.
+    /// The 4×4 blur from `ao_raw` into `ao`: one 2D or tiled pass, or rows into `ao_tmp`
+    /// and then columns; at half resolution the tent blur and the upsample in one pass.
     pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         // Each stage reads what the one before it wrote.
         let mut chain = Chain::new(cmd);
