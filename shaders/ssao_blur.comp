@@ -6,15 +6,16 @@
 // BLUR_BILATERAL keeps the same footprint but only averages pixels on the same surface
 // (similar normal, close to the centre pixel's tangent plane relative to the SSAO radius),
 // so AO does not bleed across silhouettes (no halos behind foreground objects).
-// Separable (the default, `--ssao-blur-kernel separable`): the 4x4 footprint as a row of
+// Separable (the default at `--ssao-res full`, `--ssao-blur-kernel separable`): the 4x4 footprint as a row of
 // four (pc.step = (1, 0)) and then a column of four (pc.step = (0, 1)), 8 taps instead of
 // 16; exact for the box blur, and for the bilateral blur the usual separable
 // approximation (each pass weighs its taps against that pass's centre pixel).
 // `2d` (pc.step = (0, 0)): the 16 taps in one pass (ssao_blur_tiled.comp: the same taps
 // from shared memory).
-// Half resolution (pc.scale = 2): the pass works on the grid of the 2x2 blocks' first
-// pixels (G-buffer pixel = scale * p) and writes a half-resolution image; its rows pass
-// reads ao_raw at those pixels. ssao_upsample.comp then brings it to full resolution.
+// Half resolution (pc.scale = 2, the default `--ssao-res half`): the pass works on the
+// grid of the 2x2 blocks' first pixels (G-buffer pixel = scale * p), always with the 2D
+// 3x3 tent, and writes a half-resolution image. ssao_upsample.comp then brings it to full
+// resolution.
 #include "frame.glsl"
 #include "ssao_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;

@@ -7,7 +7,10 @@
 // tent's -1..1 fits inside) into shared memory: AO, the reconstructed position, the normal
 // and whether the pixel is geometry. Each pixel then reads its taps from there: per pixel
 // about 1.4 loads of each input instead of one per tap, and 1.4 position reconstructions.
-// Half resolution (pc.scale = 2) works on the blocks' first pixels, as in ssao_blur.comp.
+// Half resolution (pc.scale = 2) would work on the blocks' first pixels, as in
+// ssao_blur.comp; the renderer runs the tent at half resolution with ssao_blur.comp.
+// On lavapipe this pass is no faster than ssao_blur.comp's 2D kernel: there, a shader
+// with a barrier runs its invocations as coroutines (ssao_upsample.comp has the figures).
 #include "frame.glsl"
 #include "ssao_common.glsl"
 #define GROUP 16

@@ -302,12 +302,24 @@ fn separable_blur_and_half_resolution_against_the_reference() {
         e2d.mae
     );
     // The tiled kernel reads the 2D kernel's taps from shared memory in the same order: the
-    // same image, bit for bit, for both blurs at both resolutions (measured: 0 difference).
+    // same image, bit for bit, for both blurs (measured: 0 difference; also at half
+    // resolution, which no longer runs it). At half resolution every kernel is the tent.
     for blur in [Blur::Box, Blur::Bilateral] {
-        for res in [AoResolution::Full, AoResolution::Half] {
-            let (a, _) = ao_image(&ctx, &scene, &with(blur, BlurKernel::TwoD, res));
-            let (b, _) = ao_image(&ctx, &scene, &with(blur, BlurKernel::Tiled, res));
-            assert_eq!(max_diff(&a, &b), 0.0, "tiled vs 2D, {blur:?} {res:?}");
+        let (a, _) = ao_image(
+            &ctx,
+            &scene,
+            &with(blur, BlurKernel::TwoD, AoResolution::Full),
+        );
+        let (b, _) = ao_image(
+            &ctx,
+            &scene,
+            &with(blur, BlurKernel::Tiled, AoResolution::Full),
+        );
+        assert_eq!(max_diff(&a, &b), 0.0, "tiled vs 2D, {blur:?}");
+        let half = |k| ao_image(&ctx, &scene, &with(blur, k, AoResolution::Half)).0;
+        let h2d = half(BlurKernel::TwoD);
+        for k in [BlurKernel::Separable, BlurKernel::Tiled] {
+            assert_eq!(max_diff(&h2d, &half(k)), 0.0, "half, {k:?} vs 2D, {blur:?}");
         }
     }
     // Half resolution (the default): the 3x3 tent over blocks plus the edge refinement is

@@ -33,7 +33,8 @@ pub enum Blur {
     Bilateral,
 }
 
-/// How the blur's 4×4 footprint is evaluated.
+/// How the blur's 4×4 footprint is evaluated at full resolution (at `--ssao-res half` the
+/// blur is a 3×3 tent over blocks in one pass, whatever the kernel).
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
 )]
@@ -46,8 +47,9 @@ pub enum BlurKernel {
     TwoD,
     /// The 2D kernel's 16 taps (the same result), read from workgroup shared memory that
     /// each 16×16 group fills once with its footprint's AO, positions and normals
-    /// (`ssao_blur_tiled.comp`): about 1.4 loads per pixel and input instead of 16.
-    /// (At `--ssao-res half` the blur is the upsample's own 3×3 tent, whatever the kernel.)
+    /// (`ssao_blur_tiled.comp`): about 1.4 loads per pixel and input instead of 16. On
+    /// lavapipe no faster than `2d`: a shader with a barrier runs its invocations as
+    /// coroutines there (measured: a store-only pass 3.3 ms without, 80 ms with, 1024×768).
     Tiled,
 }
 
@@ -114,7 +116,7 @@ impl Default for SsaoSettings {
             radius: None,
             blur: Blur::Bilateral,
             bias: 0.02,
-            blur_kernel: BlurKernel::Tiled,
+            blur_kernel: BlurKernel::Separable,
             resolution: AoResolution::Half,
         }
     }
@@ -201,13 +203,14 @@ pub fn noise() -> Vec<[f32; 2]> {
 pub struct Ssao {
     /// The separable blur's intermediate (after the row pass; 1×1 when unused).
     _ao_tmp: Image,
+    /// Half resolution: the blurred half-resolution AO (1×1 when unused).
+    _ao_half: Image,
     _noise: Image,
     _kernel: Buffer,
     /// Samplers, set layouts, pool, pipeline layouts, pipelines.
     _objects: Objects,
     ssao_set: vk::DescriptorSet,
-    /// The blur's dispatches: 2D, tiled or rows + columns; at half resolution the fused
-    /// blur and upsample.
+    /// The blur's dispatches: 2D or rows + columns, then the upsample at half resolution.
     stages: Vec<BlurStage>,
     layouts: [vk::PipelineLayout; 2],
     /// SSAO, blur, upsample, tiled blur.
@@ -241,7 +244,8 @@ impl Ssao {
         let extent = targets.extent();
         let (ao_raw, ao) = (targets.get(Res::AoRaw)?, targets.get(Res::Ao)?);
         let ((), mut built) = ctx.build(|b| {
-            // The separable blur's intermediate is a 1×1 stand-in when unused (so every
+            // The blur's grid: full or half resolution. The separable blur's intermediate
+            // and the half-resolution result are 1×1 stand-ins when unused (so every
             // descriptor set stays complete).
             let image = |name, (width, height)| {
                 ctx.create_image(&ImageDesc {
@@ -254,16 +258,23 @@ impl Ssao {
                         | vk::ImageUsageFlags::TRANSFER_DST,
                 })
             };
-            let separable = settings.blur_kernel == BlurKernel::Separable
-                && settings.resolution == AoResolution::Full;
-            let tmp = b.image(if separable {
-                image("ao blur rows", (extent.width, extent.height))?
+            let sc = settings.resolution.scale();
+            let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+            let tmp = b.image(
+                if settings.blur_kernel == BlurKernel::Separable && sc == 1 {
+                    image("ao blur rows", grid)?
+                } else {
+                    image("ao blur rows (unused)", (1, 1))?
+                },
+            );
+            let half = b.image(if sc > 1 {
+                image("ao half", grid)?
             } else {
-                image("ao blur rows (unused)", (1, 1))?
+                image("ao half (unused)", (1, 1))?
             });
             // The AO images live in GENERAL (storage writes, sampled reads); start at AO = 1
             // (the frame's targets start so too: `renderer::targets`).
-            ctx.init_general_images(&[&b.images[tmp]], [1.0; 4])?;
+            ctx.init_general_images(&[&b.images[tmp], &b.images[half]], [1.0; 4])?;
             let noise_data: Vec<f32> = noise().into_iter().flatten().collect();
             b.image(ctx.create_image_with_data(
                 &ImageDesc {
@@ -284,7 +295,7 @@ impl Ssao {
             )?);
             Ok(())
         })?;
-        let [ao_tmp, noise] = built.take_images();
+        let [ao_tmp, ao_half, noise] = built.take_images();
         let [kernel] = built.take_buffers();
         let mut objects = ctx.objects();
         let nearest = objects.keep(ctx.create_sampler(false, false, false)?);
@@ -301,26 +312,32 @@ impl Ssao {
         let groups = |w: u32, h: u32| (w.div_ceil(8), h.div_ceil(8));
         // The tiled shaders' 16×16 workgroups.
         let groups16 = |w: u32, h: u32| (w.div_ceil(16), h.div_ceil(16));
-        let grid_groups = groups(extent.width.div_ceil(sc), extent.height.div_ceil(sc));
-        let full_groups = groups(extent.width, extent.height);
-        let full_groups16 = groups16(extent.width, extent.height);
+        let grid = (extent.width.div_ceil(sc), extent.height.div_ceil(sc));
+        let grid_groups = groups(grid.0, grid.1);
         // (input, output, pipeline, step, groups) of each blur dispatch; the images
         // with a `Res` are the frame's, the others the blur's own intermediates.
         type Target<'a> = (&'a Image, Option<Res>);
         type Dispatch<'a> = (Target<'a>, Target<'a>, usize, [i32; 2], (u32, u32));
-        let (raw_t, tmp_t) = ((ao_raw, Some(Res::AoRaw)), (&ao_tmp, None));
+        let (raw_t, tmp_t, half_t) = (
+            (ao_raw, Some(Res::AoRaw)),
+            (&ao_tmp, None),
+            (&ao_half, None),
+        );
         let ao_t = (ao, Some(Res::Ao));
-        let plan: Vec<Dispatch> = match (sc, settings.blur_kernel) {
-            // Half resolution: the tent blur over blocks and the upsample in one pass
-            // (ssao_upsample.comp); the blur kernel applies at full resolution only.
-            (2.., _) => vec![(raw_t, ao_t, 2, [0, 0], full_groups16)],
+        let blurred = if sc > 1 { half_t } else { ao_t };
+        let mut plan: Vec<Dispatch> = match (sc, settings.blur_kernel) {
+            // Half resolution: the 3×3 tent over blocks, whatever the kernel (the kernels
+            // differ in how they evaluate the 4×4 footprint at full resolution).
+            (2.., _) | (_, BlurKernel::TwoD) => vec![(raw_t, blurred, 1, [0, 0], grid_groups)],
             (_, BlurKernel::Separable) => vec![
-                (raw_t, tmp_t, 1, [1, 0], full_groups),
-                (tmp_t, ao_t, 1, [0, 1], full_groups),
+                (raw_t, tmp_t, 1, [1, 0], grid_groups),
+                (tmp_t, blurred, 1, [0, 1], grid_groups),
             ],
-            (_, BlurKernel::TwoD) => vec![(raw_t, ao_t, 1, [0, 0], full_groups)],
-            (_, BlurKernel::Tiled) => vec![(raw_t, ao_t, 3, [0, 0], full_groups16)],
+            (_, BlurKernel::Tiled) => vec![(raw_t, blurred, 3, [0, 0], groups16(grid.0, grid.1))],
         };
+        if sc > 1 {
+            plan.push((half_t, ao_t, 2, [0, 0], groups(extent.width, extent.height)));
+        }
         let sampled = |image| Bind::Sampled(image, nearest);
         let pool = objects.keep(ctx.create_descriptor_pool(1 + plan.len() as u32)?);
         let ssao_set = ctx.allocate_set(pool, ssao_layout)?;
@@ -383,6 +400,7 @@ impl Ssao {
         let samples = settings.samples.clamp(1, shared::MAX_SSAO_SAMPLES);
         Ok(Ssao {
             _ao_tmp: ao_tmp,
+            _ao_half: ao_half,
             _noise: noise,
             _kernel: kernel,
             _objects: objects,
@@ -434,8 +452,8 @@ impl Ssao {
         cmd.dispatch(gx, gy, 1);
     }
 
-    /// The 4×4 blur from `ao_raw` into `ao`: one 2D or tiled pass, or rows into `ao_tmp`
-    /// and then columns; at half resolution the tent blur and the upsample in one pass.
+    /// The 4×4 blur from `ao_raw` into `ao`: one 2D pass, or rows into `ao_tmp` and then
+    /// columns; at half resolution into `ao_half`, then the upsample into `ao`.
     pub fn record_blur(&self, cmd: &Cmd, frame_set: vk::DescriptorSet) {
         // Each stage reads what the one before it wrote.
         let mut chain = Chain::new(cmd);
