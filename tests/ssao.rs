@@ -360,3 +360,62 @@ fn separable_blur_and_half_resolution_against_the_reference() {
     assert_eq!(ao.len(), 97 * 61);
     assert!(ao.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
 }
+
+/// Half resolution (the default) against the full-resolution 2D blur (the SSAO before issue
+/// 15) and the separable one, on the five bench scenes at 128² and 256², against the
+/// ray-traced reference (256 rays per pixel, all pixels). Measured MAE (2D / half):
+/// default 0.01926 / 0.01695 and 0.01838 / 0.01777, bunny 0.01938 / 0.01714 and
+/// 0.01730 / 0.01666, buddha 0.03068 / 0.02796 and 0.02819 / 0.02725, car 0.02609 /
+/// 0.02417 and 0.02465 / 0.02398, cornell-box 0.02263 / 0.02162 and 0.02058 / 0.02060
+/// (the one tie, within 0.1 %). Without the edge refinement half resolution is worse than
+/// full on all but car (e.g. default 0.01975 and 0.01956).
+#[test]
+fn half_resolution_is_no_less_accurate_on_the_bench_scenes() {
+    if !assets_dir().exists() {
+        return skip("../shared/assets is absent (bunny, buddha, car, cornell-box)");
+    }
+    assert_eq!(SsaoSettings::default().resolution, AoResolution::Half);
+    let ctx = gpu();
+    for name in ["default", "bunny", "buddha", "car", "cornell-box"] {
+        let scene = bounce::scene::load(name, &assets_dir()).unwrap().scene;
+        for size in [128u32, 256] {
+            let with = |resolution, blur_kernel| Settings {
+                width: size,
+                height: size,
+                view: View::Ao,
+                ssao: SsaoSettings {
+                    resolution,
+                    blur_kernel,
+                    ..SsaoSettings::default()
+                },
+                ..Settings::default()
+            };
+            let full_2d = with(AoResolution::Full, BlurKernel::TwoD);
+            let radius = bounce::renderer::ssao_radius(&scene, &full_2d);
+            let params = bounce::eval::reference::ao::AoParams {
+                radius,
+                rays_per_pixel: 256,
+                seed: 1,
+            };
+            let reference =
+                bounce::eval::reference::ao::reference_ao(&scene, size, size, &params, false);
+            let mae = |s: &Settings| {
+                let (ao, _) = ao_image(&ctx, &scene, s);
+                assert_eq!(non_finite(&ao), 0, "{name} {size}²");
+                bounce::eval::compare::compare(&ao, &reference, 1, None)
+                    .unwrap()
+                    .mae
+            };
+            let e2d = mae(&full_2d);
+            let esep = mae(&with(AoResolution::Full, BlurKernel::Separable));
+            let ehalf = mae(&with(AoResolution::Half, BlurKernel::Separable));
+            eprintln!(
+                "{name} {size}²: MAE full 2D {e2d:.5}, full separable {esep:.5}, half {ehalf:.5}"
+            );
+            assert!(
+                ehalf <= e2d * 1.005 && ehalf <= esep * 1.005,
+                "{name} {size}²: half {ehalf} against full 2D {e2d}, separable {esep}"
+            );
+        }
+    }
+}
