@@ -268,31 +268,16 @@ fn separable_blur_and_half_resolution_against_the_reference() {
             .map(|(x, y)| (x - y).abs())
             .fold(0.0f32, f32::max)
     };
+    let image = |blur, kernel, res| ao_image(&ctx, &scene, &with(blur, kernel, res)).0;
     // The box blur is separable: rows then columns give the 2D average (up to rounding).
-    let (box2d, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(Blur::Box, BlurKernel::TwoD, AoResolution::Full),
-    );
-    let (box_sep, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(Blur::Box, BlurKernel::Separable, AoResolution::Full),
-    );
+    let box2d = image(Blur::Box, BlurKernel::TwoD, AoResolution::Full);
+    let box_sep = image(Blur::Box, BlurKernel::Separable, AoResolution::Full);
     let d = max_diff(&box2d, &box_sep);
     assert!(d < 1e-5, "separable box differs from 2D box by {d}");
     // The bilateral blur's separable approximation: no worse than the 2D kernel (measured
     // MAE 0.019262 for both at 128²; 0.018370 against 0.018380 at 256²).
-    let (bil2d, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(Blur::Bilateral, BlurKernel::TwoD, AoResolution::Full),
-    );
-    let (bil_sep, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(Blur::Bilateral, BlurKernel::Separable, AoResolution::Full),
-    );
+    let bil2d = image(Blur::Bilateral, BlurKernel::TwoD, AoResolution::Full);
+    let bil_sep = image(Blur::Bilateral, BlurKernel::Separable, AoResolution::Full);
     let (e2d, esep) = (mae(&bil2d), mae(&bil_sep));
     eprintln!("bilateral 2D: {e2d}\nbilateral separable: {esep}");
     assert!(
@@ -305,18 +290,10 @@ fn separable_blur_and_half_resolution_against_the_reference() {
     // same image, bit for bit, for both blurs (measured: 0 difference; also at half
     // resolution, which no longer runs it). At half resolution every kernel is the tent.
     for blur in [Blur::Box, Blur::Bilateral] {
-        let (a, _) = ao_image(
-            &ctx,
-            &scene,
-            &with(blur, BlurKernel::TwoD, AoResolution::Full),
-        );
-        let (b, _) = ao_image(
-            &ctx,
-            &scene,
-            &with(blur, BlurKernel::Tiled, AoResolution::Full),
-        );
+        let a = image(blur, BlurKernel::TwoD, AoResolution::Full);
+        let b = image(blur, BlurKernel::Tiled, AoResolution::Full);
         assert_eq!(max_diff(&a, &b), 0.0, "tiled vs 2D, {blur:?}");
-        let half = |k| ao_image(&ctx, &scene, &with(blur, k, AoResolution::Half)).0;
+        let half = |k| image(blur, k, AoResolution::Half);
         let h2d = half(BlurKernel::TwoD);
         for k in [BlurKernel::Separable, BlurKernel::Tiled] {
             assert_eq!(max_diff(&h2d, &half(k)), 0.0, "half, {k:?} vs 2D, {blur:?}");
@@ -326,19 +303,11 @@ fn separable_blur_and_half_resolution_against_the_reference() {
     // more accurate than full resolution (MAE 0.01695 against 0.01926 at 128², 0.01777
     // against 0.01838 at 256²); without the refinement it is less accurate (0.01975), as
     // the 4x4 blur over blocks before it was (0.0237).
-    let (half, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(Blur::Bilateral, BlurKernel::Tiled, AoResolution::Half),
-    );
-    let (unrefined, _) = ao_image(
-        &ctx,
-        &scene,
-        &with(
-            Blur::Bilateral,
-            BlurKernel::Tiled,
-            AoResolution::HalfUnrefined,
-        ),
+    let half = image(Blur::Bilateral, BlurKernel::Tiled, AoResolution::Half);
+    let unrefined = image(
+        Blur::Bilateral,
+        BlurKernel::Tiled,
+        AoResolution::HalfUnrefined,
     );
     assert_eq!(non_finite(&half), 0);
     let (eh, eu) = (mae(&half), mae(&unrefined));
