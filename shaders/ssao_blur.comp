@@ -19,6 +19,7 @@
 #include "frame.glsl"
 #include "ssao_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
+// A full-resolution image: ao_raw, or the rows pass's output for the columns pass.
 layout(set = 1, binding = BINDING_BLUR_IN) uniform sampler2D ao_in;
 layout(set = 1, binding = BINDING_BLUR_DEPTH) uniform sampler2D depth_tex;
 layout(set = 1, binding = BINDING_BLUR_NORMAL) uniform sampler2D normal_tex;
@@ -41,9 +42,6 @@ void main() {
     if (any(greaterThanEqual(ph, out_size))) return;
     ivec2 size = ivec2(frame.screen.xy);
     ivec2 p = ph * pc.scale; // G-buffer pixel
-    // The input's pixel for G-buffer pixel g: ao_raw is full resolution; the columns pass
-    // of the half-resolution blur reads the rows pass's half-resolution image.
-    int in_scale = textureSize(ao_in, 0).x == size.x ? 1 : pc.scale;
     vec4 nc = texelFetch(normal_tex, p, 0);
     float dc = texelFetch(depth_tex, p, 0).r;
     bool bg = nc.w < 0.5 || dc <= 0.0;
@@ -72,7 +70,7 @@ void main() {
                             : ssao_blur_weight(pc.scale, i.x) * ssao_blur_weight(pc.scale, i.y);
         ivec2 qh = clamp(ph + o, ivec2(0), out_size - 1);
         ivec2 q = min(qh * pc.scale, size - 1); // G-buffer pixel
-        float ao = texelFetch(ao_in, q / in_scale, 0).r;
+        float ao = texelFetch(ao_in, q, 0).r;
         if (bilateral) {
             vec4 nq = texelFetch(normal_tex, q, 0);
             float dq = texelFetch(depth_tex, q, 0).r;

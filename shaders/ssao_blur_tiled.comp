@@ -42,7 +42,6 @@ shared vec4 tile_normal[TILE * TILE];
 void main() {
     ivec2 out_size = imageSize(ao_out);
     ivec2 size = ivec2(frame.screen.xy);
-    int in_scale = textureSize(ao_in, 0).x == size.x ? 1 : pc.scale;
     ssao_setup_reconstruct();
     // Load: tile pixel t is grid pixel origin + t, clamped to the grid as ssao_blur.comp
     // clamps its taps.
@@ -51,7 +50,7 @@ void main() {
         ivec2 t = ivec2(int(i) % TILE, int(i) / TILE);
         ivec2 qh = clamp(origin + t, ivec2(0), out_size - 1);
         ivec2 q = min(qh * pc.scale, size - 1); // G-buffer pixel
-        float ao = texelFetch(ao_in, q / in_scale, 0).r;
+        float ao = texelFetch(ao_in, q, 0).r;
         vec4 nq = texelFetch(normal_tex, q, 0);
         float dq = texelFetch(depth_tex, q, 0).r;
         bool geometry = !(nq.w < 0.5 || dq <= 0.0);
