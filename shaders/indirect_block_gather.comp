@@ -20,7 +20,7 @@ void main() {
     ivec2 p = pixel_of(hier[at]);
     vec3 x = texelFetch(g_position, p, 0).xyz;
     vec3 n = texelFetch(g_normal, p, 0).xyz;
-    vec3 e = gather(x, n, p);
+    vec3 e = gather(x, n, p, fallback_pattern());
     hier[at + 1u] = floatBitsToUint(e.r);
     hier[at + 2u] = floatBitsToUint(e.g);
     hier[at + 3u] = floatBitsToUint(e.b);

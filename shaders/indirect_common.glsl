@@ -280,10 +280,22 @@ vec4 pattern_rotation(ivec2 p) {
     return vec4(sin(a), cos(a), u - 0.5, float(frame.technique.x));
 }
 
-// Sample i of `count` of the pattern, rotated and jittered by `rot` (pattern_rotation).
-// xi1 = s.w = (i + 1/2) / count > 0, so f is finite; xi1' stays in its stratum (0, 1].
-vec4 pattern_sample(uint i, uint count, vec4 rot) {
-    vec4 s = pattern[i];
+// Which Eq. 3 pattern a gather uses: (its first sample in `pattern`, its samples). The
+// low-res gather's, and the fallback's own (--fallback-samples; the same one unless the
+// counts differ, Indirect::pattern_ranges).
+uvec2 gather_pattern() {
+    return uvec2(0u, frame.counts.z);
+}
+uvec2 fallback_pattern() {
+    return frame.fallback.xy;
+}
+
+// Sample i of pattern `pat` (gather_pattern), rotated and jittered by `rot`
+// (pattern_rotation). xi1 = s.w = (i + 1/2) / count > 0, so f is finite; xi1' stays in its
+// stratum (0, 1].
+vec4 pattern_sample(uint i, uvec2 pat, vec4 rot) {
+    uint count = pat.y;
+    vec4 s = pattern[pat.x + i];
     if (!(rot.w > 0.5)) return s;
     float xi1 = s.w + rot.z / float(count);
     float f = xi1 / s.w;
@@ -399,7 +411,7 @@ vec3 rsm_coordinate(vec3 x) {
 // s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
 // coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
 //   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
-vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
+vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
     vec3 l = frame.light_pos.xyz;
     vec3 u = x - l;
     float ul = length(u);
@@ -408,10 +420,10 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot) {
     vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
     vec3 t2 = cross(u, t1);
     int size = int(frame.counts.x);
-    uint count = frame.counts.z;
+    uint count = pat.y;
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
-        vec4 s = pattern_sample(i, count, rot);
+        vec4 s = pattern_sample(i, pat, rot);
         float o = length(s.xy);
         float rho = PI * o;
         // Guard: offsets at or past the antipode (r_max > 1) are skipped: |o| = 1 already
@@ -496,18 +508,18 @@ float flux_inv_total() {
 }
 
 // Spot light (one layer): D = the uv square, c = N^2.
-vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
+vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec2 pat) {
     vec2 st = rsm_coordinate(x).xy;
     int size = int(frame.counts.x);
     float c = float(size) * float(size);
     float r_max = frame.misc.w;
-    uint nd = frame.counts.z;
+    uint nd = pat.y;
     float inv_total = flux_inv_total();
     uint nf = inv_total > 0.0 ? frame.flux.x : 0u;
     ivec2 centre = near_centre(x, 0);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < nd; ++i) {
-        vec4 s = pattern_sample(i, nd, rot);
+        vec4 s = pattern_sample(i, pat, rot);
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         ivec3 t = ivec3(ivec2(uv * float(size)), 0);
@@ -534,7 +546,7 @@ vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
 // Point light or wide spot (six layers): D = the cube faces' (a, b) squares, c = (N/2)^2.
 // The disc's density there: 1 / (2 pi |o| r_max) in its offset plane, times dA_o / dOmega
 // = rho / (pi^2 sin rho) (gather_point's map), times dOmega / dA_ab = (1 + a^2 + b^2)^-3/2.
-vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
+vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec2 pat) {
     vec3 l = frame.light_pos.xyz;
     vec3 u = x - l;
     float ul = length(u);
@@ -544,12 +556,12 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot) {
     int size = int(frame.counts.x);
     float c = 0.25 * float(size) * float(size);
     float r_max = frame.misc.w;
-    uint nd = frame.counts.z;
+    uint nd = pat.y;
     float inv_total = flux_inv_total();
     uint nf = inv_total > 0.0 ? frame.flux.x : 0u;
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < nd; ++i) {
-        vec4 s = pattern_sample(i, nd, rot);
+        vec4 s = pattern_sample(i, pat, rot);
         float o = length(s.xy);
         float rho = PI * o;
         if (!(rho < PI)) continue; // as in gather_point
@@ -630,17 +642,17 @@ vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
 }
 
 // The thesis' gather (Eq. 3 around the receiver's projection) and the near field.
-vec3 gather_disc(vec3 x, vec3 n, vec4 rot) {
-    if (light_uses_cube()) return gather_point(x, n, rot); // a point light or a wide spot
+vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
+    if (light_uses_cube()) return gather_point(x, n, rot, pat); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
     int layer = int(c.z);
     int size = int(frame.counts.x);
-    uint count = frame.counts.z;
+    uint count = pat.y;
     ivec2 centre = near_centre(x, layer);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
-        vec4 s = pattern_sample(i, count, rot);
+        vec4 s = pattern_sample(i, pat, rot);
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
@@ -649,14 +661,15 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot) {
 }
 
 // `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
-// the flux samples (--flux-samples, --flux-combine).
-vec3 gather(vec3 x, vec3 n, ivec2 pixel) {
+// the flux samples (--flux-samples, --flux-combine); `pat` the Eq. 3 pattern
+// (gather_pattern or fallback_pattern).
+vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec2 pat) {
     vec4 rot = pattern_rotation(pixel);
     if (frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE) {
-        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot)
-                                 : gather_spot_mis(x, n, pixel, rot);
+        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot, pat)
+                                 : gather_spot_mis(x, n, pixel, rot, pat);
     }
-    vec3 e = gather_disc(x, n, rot);
+    vec3 e = gather_disc(x, n, rot, pat);
     if (frame.flux.x > 0u) e += flux_outside(x, n, pixel);
     return e;
 }

@@ -30,5 +30,5 @@ void main() {
     // same along all of them: measured at 256² against the ground truth, the own rotation
     // has 0.4-0.8 points lower indirect RMSE on four scenes (room-side and bunny within
     // 0.01) and lower FLIP on all six (docs/results.md, run E).
-    imageStore(out_e, p, vec4(gather(x, n, p), 1.0));
+    imageStore(out_e, p, vec4(gather(x, n, p, fallback_pattern()), 1.0));
 }

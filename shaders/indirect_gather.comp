@@ -20,7 +20,7 @@ void main() {
         return;
     }
     vec3 x = texelFetch(g_position, p, 0).xyz;
-    vec3 e = gather(x, bg ? vec3(0.0, 0.0, 1.0) : nrm.xyz, q);
+    vec3 e = gather(x, bg ? vec3(0.0, 0.0, 1.0) : nrm.xyz, q, gather_pattern());
     // Measurement mode computes the background too and discards it.
     imageStore(out_e, q, bg ? vec4(0.0) : vec4(e, 1.0));
 }

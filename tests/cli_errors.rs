@@ -461,6 +461,14 @@ fn rsm_samples_too_many() {
 }
 
 #[test]
+fn fallback_samples_too_many() {
+    let d = Dir::new(&[]);
+    d.render(&["--fallback-samples", "5000"])
+        .fails_with(&["fallback samples = 5000", "1..=1024", "0 = the RSM samples"])
+        .exit_code(1);
+}
+
+#[test]
 fn indirect_scale_not_a_power_of_two() {
     let d = Dir::new(&[]);
     d.render(&["--indirect-scale", "1/3"])

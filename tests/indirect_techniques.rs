@@ -256,6 +256,61 @@ fn the_hierarchical_fallback_is_no_less_accurate_than_the_full_gather() {
     assert!((m_h - m_g).abs() < 0.01, "means ×{m_h} vs ×{m_g}");
 }
 
+/// `--fallback-samples`: the fallback's own pattern changes the fallback's pixels and no
+/// other (the low-res gather keeps its pattern), the same count as `--rsm-samples` is the
+/// default bit for bit, and fewer samples there cost indirect error against the ground
+/// truth (measured at 256² on six scenes: docs/results.md, "The fallback's samples").
+#[test]
+fn fallback_samples_change_only_the_fallbacks_pixels() {
+    let base = Settings {
+        width: SIZE,
+        height: SIZE,
+        shadow_map_size: 256,
+        view: View::Indirect,
+        ..Settings::default()
+    };
+    let with = |n: u32| {
+        let mut s = base.clone();
+        s.indirect.fallback_samples = n;
+        s
+    };
+    // The GPU lock is held only for this block (frame() takes it again).
+    let failed = {
+        let ctx = gpu();
+        let mut r =
+            bounce::renderer::Renderer::new(&ctx, &Scene::default_scene(), base.clone()).unwrap();
+        r.render_frame(&ctx, false).unwrap();
+        r.fallback_stats().unwrap().pixels as usize
+    };
+    let img = frame(&base);
+    let same = frame(&with(base.indirect.samples));
+    assert_eq!(
+        same.hdr, img.hdr,
+        "--fallback-samples = --rsm-samples is the default"
+    );
+    let few = frame(&with(25));
+    let differ = img
+        .hdr
+        .chunks_exact(4)
+        .zip(few.hdr.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    eprintln!("fallback samples 25: {differ} pixels differ, {failed} failed the interpolation");
+    // Measured at 128²: 3085 pixels differ, all 3085 that failed the interpolation.
+    assert!(
+        differ > 0 && differ <= failed,
+        "{differ} pixels differ, {failed} failed"
+    );
+    let (e_base, _) = irradiance_error(&base);
+    let (e_few, _) = irradiance_error(&with(25));
+    eprintln!("indirect vs ground truth: fallback samples 200 {e_base:.4}, 25 {e_few:.4}");
+    // Measured at 128²: 0.2028 (200) against 0.2632 (25).
+    assert!(
+        e_few > e_base,
+        "25 fallback samples {e_few} vs 200 {e_base}"
+    );
+}
+
 #[test]
 fn albedo_precision_of_the_dark_channels() {
     // The red wall's albedo is (0.63, 0.065, 0.05): its green and blue channels are the

@@ -365,6 +365,12 @@ pub(crate) struct TechniqueArgs {
     /// `gather` (the thesis) gathers at every failed pixel at once.
     #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
     pub(crate) fallback: bounce::passes::indirect::Fallback,
+    /// Eq. 3 samples of each fallback gather (1-1024; 0, the default, = --rsm-samples). The
+    /// fallback's pixels sit at creases and silhouettes; the hierarchical fallback averages
+    /// each gather with its neighbours', so fewer samples there cost less error than in
+    /// the low-res gather.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub(crate) fallback_samples: u32,
     /// Temporal accumulation: average each pixel's indirect light over up to N frames
     /// (reprojected; history rejected where another surface was seen; the pattern turns
     /// every frame). 0 = off. With `render --frames F`, the image is frame F's.
@@ -549,6 +555,7 @@ pub(crate) fn settings_of(
             denoise: a.denoise,
             interp_test: a.interp_test,
             fallback: a.fallback,
+            fallback_samples: a.fallback_samples,
             accumulate: a.accumulate,
             flux_samples: a.flux_samples,
             flux_combine: a.flux_combine,

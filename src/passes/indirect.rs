@@ -162,6 +162,10 @@ pub struct IndirectSettings {
     pub interp_test: InterpTest,
     /// Pixels the four nearest samples cannot serve (`--fallback`).
     pub fallback: Fallback,
+    /// Eq. 3 samples of every fallback gather (`--fallback-samples`; 0 = `samples`): its
+    /// own pattern of this many samples, stratified like the low-res gather's, after that
+    /// one in the pattern buffer.
+    pub fallback_samples: u32,
     /// Temporal accumulation (`--accumulate N`, passes/temporal.rs): the most frames
     /// averaged per pixel; 0 = off (each frame stands alone, the thesis).
     pub accumulate: u32,
@@ -234,6 +238,7 @@ impl Default for IndirectSettings {
             denoise: true,
             interp_test: InterpTest::Plane,
             fallback: Fallback::Hierarchical,
+            fallback_samples: 0,
             accumulate: 0,
             flux_samples: 0,
             flux_combine: FluxCombine::Balance,
@@ -252,6 +257,14 @@ impl IndirectSettings {
         }
     }
 
+    /// Eq. 3 samples per fallback gather (`fallback_samples`, or `samples` when 0).
+    pub fn fallback_sample_count(&self) -> u32 {
+        match self.fallback_samples {
+            0 => self.samples,
+            n => n,
+        }
+    }
+
     /// The thesis' gather, interpolation and fallback: every technique beyond it off.
     pub fn without_techniques(self) -> IndirectSettings {
         IndirectSettings {
@@ -260,6 +273,7 @@ impl IndirectSettings {
             denoise: false,
             interp_test: InterpTest::Distance,
             fallback: Fallback::Gather,
+            fallback_samples: 0,
             accumulate: 0,
             flux_samples: 0,
             ..self
@@ -271,6 +285,13 @@ impl IndirectSettings {
             return Err(format!(
                 "RSM samples = {} is outside 1..={}",
                 self.samples,
+                shared::MAX_RSM_SAMPLES
+            ));
+        }
+        if self.fallback_samples > shared::MAX_RSM_SAMPLES {
+            return Err(format!(
+                "fallback samples = {} is outside 1..={} (0 = the RSM samples)",
+                self.fallback_samples,
                 shared::MAX_RSM_SAMPLES
             ));
         }
@@ -335,9 +356,25 @@ fn radical_inverse2(mut i: u32) -> f32 {
 
 /// The Eq. 3 pattern for an RSM of `rsm_size`² texels: (offset.x, offset.y, weight, ξ1),
 /// ξ1 stratified and ξ2 a radical inverse (Hammersley), weights with the normalization
-/// folded in (see `Weights`).
+/// folded in (see `Weights`). The low-res gather's `samples`, then the fallback's own
+/// `fallback_samples` where they differ (`pattern_ranges`).
 pub fn pattern(s: &IndirectSettings, rsm_size: u32) -> Vec<[f32; 4]> {
-    let n = s.samples.max(1);
+    let [main, fallback] = pattern_ranges(s);
+    let mut p = disc_pattern(s, main[1], rsm_size);
+    if fallback[0] != 0 {
+        p.extend(disc_pattern(s, fallback[1], rsm_size));
+    }
+    p
+}
+
+/// (first sample, count) in the pattern buffer of the low-res gather's pattern and of the
+/// fallback's (`FrameUniforms.counts.z`, `.fallback.xy`): one pattern when the counts agree.
+pub fn pattern_ranges(s: &IndirectSettings) -> [[u32; 2]; 2] {
+    let (n, m) = (s.samples.max(1), s.fallback_sample_count().max(1));
+    [[0, n], [if m == n { 0 } else { n }, m]]
+}
+
+fn disc_pattern(s: &IndirectSettings, n: u32, rsm_size: u32) -> Vec<[f32; 4]> {
     let texels_per_uv2 = (rsm_size as f64) * (rsm_size as f64);
     let r = s.radius as f64;
     (0..n)

@@ -57,6 +57,8 @@ pub struct FrameUniforms {
     /// `--flux-samples`: x = flux-importance samples per receiver (0: off), y =
     /// `FLUX_COMBINE_*` (`--flux-combine`).
     pub flux: UVec4,
+    /// The fallback gathers' pattern (`--fallback-samples`): x = first sample, y = count.
+    pub fallback: UVec4,
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -221,6 +223,10 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             0,
             0,
         ),
+        fallback: {
+            let [_, [first, count]] = crate::passes::indirect::pattern_ranges(&s.indirect);
+            UVec4::new(first, count, 0, 0)
+        },
     }
 }
 
@@ -262,6 +268,7 @@ mod tests {
             prev_view_proj,
             temporal,
             flux,
+            fallback,
         );
         assert_eq!(
             rust, glsl,

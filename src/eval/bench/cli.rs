@@ -26,9 +26,16 @@ pub struct BenchArgs {
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
     /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot, visibility,
     /// visibility-steps, rotate, denoise, interp-test, albedo, ao-on, fallback,
-    /// blur-kernel, ssao-res. (Not for --quick.)
+    /// fallback-samples, blur-kernel, ssao-res, accumulate, flux-samples. (Not for
+    /// --quick.)
     #[arg(long, value_delimiter = ',')]
     pub axes: Option<Vec<String>>,
+    /// Change the base configuration before the sweep, comma-separated AXIS=VALUE, each
+    /// one of the axis' values as `--axes` names them (a number axis takes any number):
+    /// e.g. `--base rsm-samples=150 --axes fallback-samples` sweeps the fallback's samples
+    /// around 150 low-res samples. The row keeps the name `base`. (Not for --quick.)
+    #[arg(long, value_delimiter = ',')]
+    pub base: Vec<String>,
     /// Leave out the thesis' configurations (200 / 400 samples, ξ1² weights, box blur).
     #[arg(long)]
     pub no_thesis_configs: bool,
@@ -136,6 +143,41 @@ fn parse_axes(list: &[String]) -> Result<Vec<Axis>> {
     Ok(v)
 }
 
+/// `--base`: each AXIS=VALUE applied to `base` (its settings; the name stays `base`).
+fn apply_base(base: &mut Config, list: &[String]) -> Result<()> {
+    use clap::ValueEnum;
+    for item in list {
+        let Some((name, value)) = item.split_once('=') else {
+            bail!("--base: {item:?} is not AXIS=VALUE");
+        };
+        let axis = Axis::from_str(name.trim(), true).map_err(|_| {
+            let names: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
+            anyhow::anyhow!(
+                "--base: unknown axis {name:?} (expected one of {})",
+                names.join(", ")
+            )
+        })?;
+        let values = axis.values();
+        let value = value.trim();
+        let v = match values.iter().find(|v| v.label(axis) == value) {
+            Some(&v) => v,
+            None => match (values[0], value.parse::<u32>()) {
+                (super::sweep::AxisValue::Number(_), Ok(n)) => super::sweep::AxisValue::Number(n),
+                _ => {
+                    let names: Vec<String> = values.iter().map(|v| v.label(axis)).collect();
+                    bail!(
+                        "--base: {value:?} is not a value of {} (expected {})",
+                        axis.name(),
+                        names.join(", ")
+                    )
+                }
+            },
+        };
+        axis.apply(&mut base.settings, v);
+    }
+    Ok(())
+}
+
 /// Options for `a` (without touching the device or the scenes).
 pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     let preset = if a.quick { Preset::Quick } else { a.preset };
@@ -178,9 +220,13 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
         // The thesis' configuration: one shadow map / RSM for every spot.
         base.settings.wide_spot = crate::renderer::WideSpot::Single;
     }
+    apply_base(&mut base, &a.base)?;
     if preset == Preset::Quick {
         if a.axes.is_some() {
             bail!("--axes does not apply to --quick (its rows are fixed)");
+        }
+        if !a.base.is_empty() {
+            bail!("--base does not apply to --quick (its rows are fixed)");
         }
         o.configs = super::quick_configs(&base);
         if a.no_thesis_configs {
@@ -390,4 +436,58 @@ fn run_speed(a: &BenchArgs, assets: &Path) -> Result<()> {
     let md = super::speed::run(&ctx, &scenes, &sizes, frames, rounds, &a.out)?;
     print!("{md}");
     crate::app::finish_validation(ctx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        bench: BenchArgs,
+    }
+
+    fn configs(args: &[&str]) -> Result<Vec<Config>> {
+        let cli = Cli::try_parse_from(std::iter::once("bench").chain(args.iter().copied()))?;
+        Ok(options(&cli.bench)?.0.configs)
+    }
+
+    #[test]
+    fn base_changes_the_sweeps_centre() {
+        let v = configs(&[
+            "--base",
+            "rsm-samples=150,fallback=gather",
+            "--axes",
+            "fallback-samples",
+            "--no-thesis-configs",
+        ])
+        .unwrap();
+        let base = v.iter().find(|c| c.name == "base").unwrap();
+        let i = &base.settings.indirect;
+        assert_eq!(
+            (i.samples, i.fallback_sample_count(), i.fallback),
+            (150, 150, crate::passes::indirect::Fallback::Gather)
+        );
+        let f = v.iter().find(|c| c.name == "fallback-samples=400").unwrap();
+        let i = &f.settings.indirect;
+        assert_eq!((i.samples, i.fallback_sample_count()), (150, 400));
+        // A number axis takes any number.
+        let v = configs(&["--base", "rsm-samples=300", "--axes", "none"]).unwrap();
+        assert_eq!(v[0].settings.indirect.samples, 300);
+    }
+
+    #[test]
+    fn base_errors_name_the_problem() {
+        let err = |args: &[&str]| configs(args).unwrap_err().to_string();
+        assert!(err(&["--base", "rsm-samples"]).contains("is not AXIS=VALUE"));
+        assert!(err(&["--base", "nonsense=1"]).contains("unknown axis \"nonsense\""));
+        let e = err(&["--base", "fallback=sometimes"]);
+        assert!(
+            e.contains("\"sometimes\" is not a value of fallback") && e.contains("hierarchical"),
+            "{e}"
+        );
+        assert!(err(&["--quick", "--base", "rsm-samples=100"]).contains("does not apply"));
+    }
 }

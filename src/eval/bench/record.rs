@@ -50,6 +50,9 @@ pub struct ConfigRecord {
     /// Absent in older files: `gather`, what those rows ran.
     #[serde(default = "old_fallback")]
     fallback: Fallback,
+    /// Absent in older files: 0 (the RSM samples).
+    #[serde(default)]
+    fallback_samples: u32,
     /// Absent in older files: `2d`.
     #[serde(default = "old_blur_kernel")]
     blur_kernel: BlurKernel,
@@ -124,6 +127,7 @@ impl From<Config> for ConfigRecord {
             albedo: s.albedo,
             ao_term: s.ao_term,
             fallback: i.fallback,
+            fallback_samples: i.fallback_samples,
             blur_kernel: a.blur_kernel,
             ssao_res: a.resolution,
             accumulate: i.accumulate,
@@ -165,6 +169,7 @@ impl From<ConfigRecord> for Config {
                     denoise: r.denoise,
                     interp_test: r.interp_test,
                     fallback: r.fallback,
+                    fallback_samples: r.fallback_samples,
                     accumulate: r.accumulate,
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,

@@ -98,6 +98,8 @@ impl Config {
             (
                 // Without interpolation there is no fallback.
                 if interp { i.fallback } else { Fallback::Gather },
+                // Without interpolation there is no fallback gather.
+                interp.then_some(i.fallback_sample_count()),
                 i.accumulate,
                 i.flux_samples,
                 (i.flux_samples > 0).then_some(i.flux_combine),
@@ -138,6 +140,7 @@ impl Axis {
         let i = &mut s.indirect;
         match (self, value) {
             (Axis::RsmSamples, AxisValue::Number(v)) => i.samples = v,
+            (Axis::FallbackSamples, AxisValue::Number(v)) => i.fallback_samples = v,
             (Axis::IndirectRes, AxisValue::Number(v)) => i.scale = v,
             (Axis::SsaoSamples, AxisValue::Number(v)) => s.ssao.samples = v,
             (Axis::RsmSize, AxisValue::Number(v)) => s.shadow_map_size = v,
@@ -214,6 +217,8 @@ pub enum Axis {
     AoOn,
     /// Fallback for pixels the interpolation cannot serve: gather (thesis) / hierarchical.
     Fallback,
+    /// Eq. 3 samples of each fallback gather: 25, 50, 100, 200, 400, 800.
+    FallbackSamples,
     /// SSAO blur kernel: 2d (16 taps, thesis) / separable (4 + 4).
     BlurKernel,
     /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
@@ -244,7 +249,7 @@ pub enum AxisValue {
 }
 
 impl AxisValue {
-    fn label(self, axis: Axis) -> String {
+    pub(crate) fn label(self, axis: Axis) -> String {
         match self {
             AxisValue::Number(v) if axis == Axis::IndirectRes => {
                 if v == 1 {
@@ -277,7 +282,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 20] = [
+    pub const ALL: [Axis; 21] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -294,6 +299,7 @@ impl Axis {
         Axis::Albedo,
         Axis::AoOn,
         Axis::Fallback,
+        Axis::FallbackSamples,
         Axis::BlurKernel,
         Axis::SsaoRes,
         Axis::Accumulate,
@@ -318,6 +324,7 @@ impl Axis {
             Axis::Albedo => "albedo",
             Axis::AoOn => "ao-on",
             Axis::Fallback => "fallback",
+            Axis::FallbackSamples => "fallback-samples",
             Axis::BlurKernel => "blur-kernel",
             Axis::SsaoRes => "ssao-res",
             Axis::Accumulate => "accumulate",
@@ -330,6 +337,7 @@ impl Axis {
         let numbers = |v: &[u32]| v.iter().map(|&n| AxisValue::Number(n)).collect();
         match self {
             Axis::RsmSamples => numbers(&[25, 50, 100, 150, 200, 400, 800]),
+            Axis::FallbackSamples => numbers(&[25, 50, 100, 200, 400, 800]),
             Axis::IndirectRes => numbers(&[16, 8, 4, 2, 1]),
             Axis::SsaoSamples => numbers(&[4, 8, 16, 32]),
             Axis::RsmSize => numbers(&[128, 256, 512]),
@@ -494,10 +502,11 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 60 values on 20 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 3 + 3 + 3 + 4), each axis contains the base once → minus 20, plus the base,
-        // plus 2 thesis configurations, plus before-13 and its 6 other RSM sample counts.
-        assert_eq!(v.len(), 60 - 20 + 1 + 2 + 7, "{:#?}", v);
+        // 66 values on 21 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 6 + 3 + 3 + 3 + 4), each axis contains the base once → minus 21, plus the
+        // base, plus 2 thesis configurations, plus before-13 and its 6 other RSM sample
+        // counts.
+        assert_eq!(v.len(), 66 - 21 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
@@ -521,12 +530,20 @@ mod tests {
         assert!(thesis_configs(256)
             .iter()
             .all(|c| c.settings.wide_spot == WideSpot::Single));
-        for n in ["fallback=gather", "blur-kernel=2d", "ssao-res=full"] {
+        for n in [
+            "fallback=gather",
+            "fallback-samples=50",
+            "blur-kernel=2d",
+            "ssao-res=full",
+        ] {
             assert!(names.contains(&n), "{names:?}");
         }
         let g = v.iter().find(|c| c.name == "fallback=gather").unwrap();
         let s = g.settings(64, 64, 0.0, 1.0);
         assert_eq!(s.indirect.fallback, Fallback::Gather);
+        let f = v.iter().find(|c| c.name == "fallback-samples=50").unwrap();
+        let s = f.settings(64, 64, 0.0, 1.0).indirect;
+        assert_eq!((s.samples, s.fallback_sample_count()), (200, 50));
         let t = v.iter().find(|c| c.name == "thesis-200").unwrap();
         let s = t.settings(64, 64, 0.0, 1.0);
         assert_eq!(
