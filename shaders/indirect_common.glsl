@@ -280,20 +280,21 @@ vec4 pattern_rotation(ivec2 p) {
     return vec4(sin(a), cos(a), u - 0.5, float(frame.technique.x));
 }
 
-// Which Eq. 3 pattern a gather uses: (its first sample in `pattern`, its samples). The
-// low-res gather's, and the fallback's own (--fallback-samples; the same one unless the
-// counts differ, Indirect::pattern_ranges).
-uvec2 gather_pattern() {
-    return uvec2(0u, frame.counts.z);
+// Which Eq. 3 pattern a gather uses: (its first sample in `pattern`, its samples, the
+// mid-field window W, 1 if that window is on). The low-res gather's, and the fallback's
+// own (--fallback-samples; the same samples unless the counts differ,
+// indirect::pattern_ranges; --fallback-window W).
+uvec4 gather_pattern() {
+    return uvec4(0u, frame.counts.z, 0u, 0u);
 }
-uvec2 fallback_pattern() {
-    return frame.fallback.xy;
+uvec4 fallback_pattern() {
+    return frame.fallback;
 }
 
 // Sample i of pattern `pat` (gather_pattern), rotated and jittered by `rot`
 // (pattern_rotation). xi1 = s.w = (i + 1/2) / count > 0, so f is finite; xi1' stays in its
 // stratum (0, 1].
-vec4 pattern_sample(uint i, uvec2 pat, vec4 rot) {
+vec4 pattern_sample(uint i, uvec4 pat, vec4 rot) {
     uint count = pat.y;
     vec4 s = pattern[pat.x + i];
     if (!(rot.w > 0.5)) return s;
@@ -411,7 +412,7 @@ vec3 rsm_coordinate(vec3 x) {
 // s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
 // coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
 //   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
-vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
+vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
     vec3 l = frame.light_pos.xyz;
     vec3 u = x - l;
     float ul = length(u);
@@ -508,7 +509,7 @@ float flux_inv_total() {
 }
 
 // Spot light (one layer): D = the uv square, c = N^2.
-vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec2 pat) {
+vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
     vec2 st = rsm_coordinate(x).xy;
     int size = int(frame.counts.x);
     float c = float(size) * float(size);
@@ -546,7 +547,7 @@ vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec2 pat) {
 // Point light or wide spot (six layers): D = the cube faces' (a, b) squares, c = (N/2)^2.
 // The disc's density there: 1 / (2 pi |o| r_max) in its offset plane, times dA_o / dOmega
 // = rho / (pi^2 sin rho) (gather_point's map), times dOmega / dA_ab = (1 + a^2 + b^2)^-3/2.
-vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec2 pat) {
+vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
     vec3 l = frame.light_pos.xyz;
     vec3 u = x - l;
     float ul = length(u);
@@ -642,7 +643,7 @@ vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
 }
 
 // The thesis' gather (Eq. 3 around the receiver's projection) and the near field.
-vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
+vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
     if (light_uses_cube()) return gather_point(x, n, rot, pat); // a point light or a wide spot
     vec3 c = rsm_coordinate(x);
     vec2 st = c.xy;
@@ -650,12 +651,33 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
     int size = int(frame.counts.x);
     uint count = pat.y;
     ivec2 centre = near_centre(x, layer);
+    // --fallback-window W (beyond the thesis; the fallback's gathers): the (2W + 1)^2 texels
+    // around x's projection are summed exactly (as points; the near field's footprints as
+    // always) and the pattern's samples that fall among them are skipped, so the pattern
+    // estimates only the texels outside the window and the sum stays unbiased. At creases
+    // these mid-field pixel lights, a few texels off, have the largest 1/|x - x_p|^4
+    // weights, and a handful of samples carry them (docs/results.md, run G). w = -1: off.
+    // Guards: the window is clamped to the map; a centre far outside the map (x behind the
+    // light, near_centre) has an empty window and skips no sample. The window's texels are
+    // summed whether or not the disc of radius r_max reaches them (it does whenever
+    // W < r_max N: always at the default r_max = 1). Only here, the spot's single map:
+    // gather_point (cube faces) and the MIS gathers (--flux-samples) take no window.
+    int w = pat.w != 0u ? int(pat.z) : -1;
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
         vec4 s = pattern_sample(i, pat, rot);
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        e += s.z * vpl_irradiance(x, n, ivec3(ivec2(uv * float(size)), layer), centre);
+        ivec2 t = ivec2(uv * float(size));
+        if (all(lessThanEqual(abs(t - centre), ivec2(w)))) continue;
+        e += s.z * vpl_irradiance(x, n, ivec3(t, layer), centre);
+    }
+    if (w >= 0) {
+        ivec2 lo = max(centre - w, ivec2(0));
+        ivec2 hi = min(centre + w, ivec2(size - 1));
+        for (int j = lo.y; j <= hi.y; ++j)
+            for (int i = lo.x; i <= hi.x; ++i)
+                e += vpl_irradiance(x, n, ivec3(i, j, layer), centre);
     }
     return e + near_field(x, n);
 }
@@ -663,7 +685,7 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec2 pat) {
 // `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
 // the flux samples (--flux-samples, --flux-combine); `pat` the Eq. 3 pattern
 // (gather_pattern or fallback_pattern).
-vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec2 pat) {
+vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
     vec4 rot = pattern_rotation(pixel);
     if (frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE) {
         return light_uses_cube() ? gather_point_mis(x, n, pixel, rot, pat)

@@ -469,6 +469,14 @@ fn fallback_samples_too_many() {
 }
 
 #[test]
+fn fallback_window_too_wide() {
+    let d = Dir::new(&[]);
+    d.render(&["--fallback-window", "9"])
+        .fails_with(&["fallback window = 9", "0..=8"])
+        .exit_code(1);
+}
+
+#[test]
 fn indirect_scale_not_a_power_of_two() {
     let d = Dir::new(&[]);
     d.render(&["--indirect-scale", "1/3"])

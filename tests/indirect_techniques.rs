@@ -256,45 +256,57 @@ fn the_hierarchical_fallback_is_no_less_accurate_than_the_full_gather() {
     assert!((m_h - m_g).abs() < 0.01, "means ×{m_h} vs ×{m_g}");
 }
 
+/// The default at SIZE², the indirect view, RSM 256 (the fallback tests' base).
+fn fallback_base() -> Settings {
+    Settings {
+        width: SIZE,
+        height: SIZE,
+        shadow_map_size: 256,
+        view: View::Indirect,
+        ..Settings::default()
+    }
+}
+
+/// Pixels that failed the interpolation under `s`, and how many pixels of `s`'s indirect
+/// image `other`'s changes (the fallback switches must change those and no others).
+fn fallback_and_changed(s: &Settings, other: &Settings) -> (usize, usize) {
+    // The GPU lock is held only for this block (frame() takes it again).
+    let failed = {
+        let ctx = gpu();
+        let mut r =
+            bounce::renderer::Renderer::new(&ctx, &Scene::default_scene(), s.clone()).unwrap();
+        r.render_frame(&ctx, false).unwrap();
+        r.fallback_stats().unwrap().pixels as usize
+    };
+    let (a, b) = (frame(s), frame(other));
+    assert_eq!(non_finite(&b.hdr), 0);
+    let changed = a
+        .hdr
+        .chunks_exact(4)
+        .zip(b.hdr.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    (failed, changed)
+}
+
 /// `--fallback-samples`: the fallback's own pattern changes the fallback's pixels and no
 /// other (the low-res gather keeps its pattern), the same count as `--rsm-samples` is the
 /// default bit for bit, and fewer samples there cost indirect error against the ground
 /// truth (measured at 256² on six scenes: docs/results.md, "The fallback's samples").
 #[test]
 fn fallback_samples_change_only_the_fallbacks_pixels() {
-    let base = Settings {
-        width: SIZE,
-        height: SIZE,
-        shadow_map_size: 256,
-        view: View::Indirect,
-        ..Settings::default()
-    };
+    let base = fallback_base();
     let with = |n: u32| {
         let mut s = base.clone();
         s.indirect.fallback_samples = n;
         s
     };
-    // The GPU lock is held only for this block (frame() takes it again).
-    let failed = {
-        let ctx = gpu();
-        let mut r =
-            bounce::renderer::Renderer::new(&ctx, &Scene::default_scene(), base.clone()).unwrap();
-        r.render_frame(&ctx, false).unwrap();
-        r.fallback_stats().unwrap().pixels as usize
-    };
-    let img = frame(&base);
-    let same = frame(&with(base.indirect.samples));
     assert_eq!(
-        same.hdr, img.hdr,
+        frame(&with(base.indirect.samples)).hdr,
+        frame(&base).hdr,
         "--fallback-samples = --rsm-samples is the default"
     );
-    let few = frame(&with(25));
-    let differ = img
-        .hdr
-        .chunks_exact(4)
-        .zip(few.hdr.chunks_exact(4))
-        .filter(|(a, b)| a != b)
-        .count();
+    let (failed, differ) = fallback_and_changed(&base, &with(25));
     eprintln!("fallback samples 25: {differ} pixels differ, {failed} failed the interpolation");
     // Measured at 128²: 3085 pixels differ, all 3085 that failed the interpolation.
     assert!(
@@ -309,6 +321,53 @@ fn fallback_samples_change_only_the_fallbacks_pixels() {
         e_few > e_base,
         "25 fallback samples {e_few} vs 200 {e_base}"
     );
+}
+
+/// `--fallback-window W`: the fallback gathers sum the (2W + 1)² texels around the
+/// receiver's projection exactly and sample only outside them. Only the fallback's pixels
+/// change, the indirect error against the ground truth drops (run G: up to 1.2 points at
+/// 256²), and the guards hold where the window meets the map's border or the receiver
+/// lies outside the spot's frustum (the corner view of the guards test below, W = 8).
+#[test]
+fn the_fallback_window_changes_only_the_fallback_and_lowers_the_error() {
+    let base = fallback_base();
+    let mut window = base.clone();
+    window.indirect.fallback_window = 6;
+    let (failed, differ) = fallback_and_changed(&base, &window);
+    eprintln!("fallback window 6: {differ} pixels differ, {failed} failed the interpolation");
+    // Measured at 128²: 882 pixels differ of the 3085 that failed (the rest see no light
+    // within the window).
+    assert!(
+        differ > 0 && differ <= failed,
+        "{differ} pixels differ, {failed} failed"
+    );
+    let (e_base, m_base) = irradiance_error(&base);
+    let (e_w, m_w) = irradiance_error(&window);
+    eprintln!("indirect vs ground truth: no window {e_base:.4} (×{m_base:.3}), W = 6 {e_w:.4} (×{m_w:.3})");
+    // Measured at 128²: 0.2028 (×0.983) without the window, 0.1971 (×0.984) with W = 6.
+    assert!(e_w < e_base, "window {e_w} vs none {e_base}");
+    assert!(
+        (m_w - m_base).abs() < 0.01,
+        "means ×{m_w} vs ×{m_base}: no bias"
+    );
+    let mut scene = Scene::default_scene();
+    scene.camera.eye = Vec3::new(ROOM_MIN.x + 0.02, 1.95, 0.8);
+    scene.camera.target = Vec3::new(ROOM_MAX.x, 0.2, -1.0);
+    let s = Settings {
+        width: 96,
+        height: 96,
+        shadow_map_size: 128,
+        view: View::Indirect,
+        indirect: IndirectSettings {
+            fallback_window: bounce::passes::indirect::MAX_FALLBACK_WINDOW,
+            ..IndirectSettings::default()
+        },
+        ..Settings::default()
+    };
+    let ctx = gpu();
+    let img = render(&ctx, &scene, &s, 1).unwrap().images;
+    assert_eq!(non_finite(&img.hdr), 0);
+    assert_not_blank(&img, "corner view, fallback window 8");
 }
 
 #[test]

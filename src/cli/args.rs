@@ -371,6 +371,11 @@ pub(crate) struct TechniqueArgs {
     /// the low-res gather.
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub(crate) fallback_samples: u32,
+    /// The fallback gathers sum the (2W+1)² RSM texels around the receiver's projection
+    /// exactly and sample only outside them (0-8; 0, the default, = off). Spot lights' single
+    /// map only: point lights, wide spots' cube faces and --flux-samples ignore it.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    pub(crate) fallback_window: u32,
     /// Temporal accumulation: average each pixel's indirect light over up to N frames
     /// (reprojected; history rejected where another surface was seen; the pattern turns
     /// every frame). 0 = off. With `render --frames F`, the image is frame F's.
@@ -556,6 +561,7 @@ pub(crate) fn settings_of(
             interp_test: a.interp_test,
             fallback: a.fallback,
             fallback_samples: a.fallback_samples,
+            fallback_window: a.fallback_window,
             accumulate: a.accumulate,
             flux_samples: a.flux_samples,
             flux_combine: a.flux_combine,

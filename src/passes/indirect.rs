@@ -166,6 +166,10 @@ pub struct IndirectSettings {
     /// own pattern of this many samples, stratified like the low-res gather's, after that
     /// one in the pattern buffer.
     pub fallback_samples: u32,
+    /// The fallback gathers sum the (2W + 1)² RSM texels around the receiver's projection
+    /// exactly and sample only outside them (`--fallback-window W`, 0 = off; spot lights'
+    /// single map only: cube faces and `--flux-samples`' MIS gathers ignore it).
+    pub fallback_window: u32,
     /// Temporal accumulation (`--accumulate N`, passes/temporal.rs): the most frames
     /// averaged per pixel; 0 = off (each frame stands alone, the thesis).
     pub accumulate: u32,
@@ -239,6 +243,7 @@ impl Default for IndirectSettings {
             interp_test: InterpTest::Plane,
             fallback: Fallback::Hierarchical,
             fallback_samples: 0,
+            fallback_window: 0,
             accumulate: 0,
             flux_samples: 0,
             flux_combine: FluxCombine::Balance,
@@ -274,6 +279,7 @@ impl IndirectSettings {
             interp_test: InterpTest::Distance,
             fallback: Fallback::Gather,
             fallback_samples: 0,
+            fallback_window: 0,
             accumulate: 0,
             flux_samples: 0,
             ..self
@@ -293,6 +299,12 @@ impl IndirectSettings {
                 "fallback samples = {} is outside 1..={} (0 = the RSM samples)",
                 self.fallback_samples,
                 shared::MAX_RSM_SAMPLES
+            ));
+        }
+        if self.fallback_window > MAX_FALLBACK_WINDOW {
+            return Err(format!(
+                "fallback window = {} is outside 0..={MAX_FALLBACK_WINDOW} (texels each side)",
+                self.fallback_window
             ));
         }
         if !(self.radius.is_finite() && self.radius > 0.0 && self.radius <= 1.5) {
@@ -401,6 +413,10 @@ fn disc_pattern(s: &IndirectSettings, n: u32, rsm_size: u32) -> Vec<[f32; 4]> {
         })
         .collect()
 }
+
+/// Largest `--fallback-window`: 17² = 289 texels summed per fallback gather, more than
+/// the default 200 samples (the gain levels off by W = 6, docs/results.md, run G).
+pub const MAX_FALLBACK_WINDOW: u32 = 8;
 
 /// Fallback statistics of the last frame.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize)]

@@ -225,7 +225,8 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         ),
         fallback: {
             let [_, [first, count]] = crate::passes::indirect::pattern_ranges(&s.indirect);
-            UVec4::new(first, count, 0, 0)
+            let w = s.indirect.fallback_window;
+            UVec4::new(first, count, w, u32::from(w > 0))
         },
     }
 }

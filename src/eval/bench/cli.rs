@@ -26,8 +26,8 @@ pub struct BenchArgs {
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
     /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot, visibility,
     /// visibility-steps, rotate, denoise, interp-test, albedo, ao-on, fallback,
-    /// fallback-samples, blur-kernel, ssao-res, accumulate, flux-samples. (Not for
-    /// --quick.)
+    /// fallback-samples, fallback-window, blur-kernel, ssao-res, accumulate, flux-samples.
+    /// (Not for --quick.)
     #[arg(long, value_delimiter = ',')]
     pub axes: Option<Vec<String>>,
     /// Change the base configuration before the sweep, comma-separated AXIS=VALUE, each

@@ -53,6 +53,9 @@ pub struct ConfigRecord {
     /// Absent in older files: 0 (the RSM samples).
     #[serde(default)]
     fallback_samples: u32,
+    /// Absent in older files: 0 (off).
+    #[serde(default)]
+    fallback_window: u32,
     /// Absent in older files: `2d`.
     #[serde(default = "old_blur_kernel")]
     blur_kernel: BlurKernel,
@@ -128,6 +131,7 @@ impl From<Config> for ConfigRecord {
             ao_term: s.ao_term,
             fallback: i.fallback,
             fallback_samples: i.fallback_samples,
+            fallback_window: i.fallback_window,
             blur_kernel: a.blur_kernel,
             ssao_res: a.resolution,
             accumulate: i.accumulate,
@@ -170,6 +174,7 @@ impl From<ConfigRecord> for Config {
                     interp_test: r.interp_test,
                     fallback: r.fallback,
                     fallback_samples: r.fallback_samples,
+                    fallback_window: r.fallback_window,
                     accumulate: r.accumulate,
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,

@@ -99,7 +99,7 @@ impl Config {
                 // Without interpolation there is no fallback.
                 if interp { i.fallback } else { Fallback::Gather },
                 // Without interpolation there is no fallback gather.
-                interp.then_some(i.fallback_sample_count()),
+                interp.then_some((i.fallback_sample_count(), i.fallback_window)),
                 i.accumulate,
                 i.flux_samples,
                 (i.flux_samples > 0).then_some(i.flux_combine),
@@ -141,6 +141,7 @@ impl Axis {
         match (self, value) {
             (Axis::RsmSamples, AxisValue::Number(v)) => i.samples = v,
             (Axis::FallbackSamples, AxisValue::Number(v)) => i.fallback_samples = v,
+            (Axis::FallbackWindow, AxisValue::Number(v)) => i.fallback_window = v,
             (Axis::IndirectRes, AxisValue::Number(v)) => i.scale = v,
             (Axis::SsaoSamples, AxisValue::Number(v)) => s.ssao.samples = v,
             (Axis::RsmSize, AxisValue::Number(v)) => s.shadow_map_size = v,
@@ -219,6 +220,8 @@ pub enum Axis {
     Fallback,
     /// Eq. 3 samples of each fallback gather: 25, 50, 100, 200, 400, 800.
     FallbackSamples,
+    /// Texels each side of the fallback gathers' exactly summed window: 0 (off), 3, 6.
+    FallbackWindow,
     /// SSAO blur kernel: 2d (16 taps, thesis) / separable (4 + 4).
     BlurKernel,
     /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
@@ -282,7 +285,7 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 impl Axis {
-    pub const ALL: [Axis; 21] = [
+    pub const ALL: [Axis; 22] = [
         Axis::RsmSamples,
         Axis::IndirectRes,
         Axis::SsaoSamples,
@@ -300,6 +303,7 @@ impl Axis {
         Axis::AoOn,
         Axis::Fallback,
         Axis::FallbackSamples,
+        Axis::FallbackWindow,
         Axis::BlurKernel,
         Axis::SsaoRes,
         Axis::Accumulate,
@@ -325,6 +329,7 @@ impl Axis {
             Axis::AoOn => "ao-on",
             Axis::Fallback => "fallback",
             Axis::FallbackSamples => "fallback-samples",
+            Axis::FallbackWindow => "fallback-window",
             Axis::BlurKernel => "blur-kernel",
             Axis::SsaoRes => "ssao-res",
             Axis::Accumulate => "accumulate",
@@ -338,6 +343,7 @@ impl Axis {
         match self {
             Axis::RsmSamples => numbers(&[25, 50, 100, 150, 200, 400, 800]),
             Axis::FallbackSamples => numbers(&[25, 50, 100, 200, 400, 800]),
+            Axis::FallbackWindow => numbers(&[0, 3, 6]),
             Axis::IndirectRes => numbers(&[16, 8, 4, 2, 1]),
             Axis::SsaoSamples => numbers(&[4, 8, 16, 32]),
             Axis::RsmSize => numbers(&[128, 256, 512]),
@@ -502,11 +508,11 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::ALL, true);
-        // 66 values on 21 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 6 + 3 + 3 + 3 + 4), each axis contains the base once → minus 21, plus the
+        // 69 values on 22 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
+        // 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 22, plus the
         // base, plus 2 thesis configurations, plus before-13 and its 6 other RSM sample
         // counts.
-        assert_eq!(v.len(), 66 - 21 + 1 + 2 + 7, "{:#?}", v);
+        assert_eq!(v.len(), 69 - 22 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {
