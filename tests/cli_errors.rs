@@ -461,19 +461,20 @@ fn rsm_samples_too_many() {
 }
 
 #[test]
-fn fallback_samples_too_many() {
+fn fallback_samples_and_window_out_of_range() {
     let d = Dir::new(&[]);
-    d.render(&["--fallback-samples", "5000"])
-        .fails_with(&["fallback samples = 5000", "1..=1024", "0 = the RSM samples"])
-        .exit_code(1);
-}
-
-#[test]
-fn fallback_window_too_wide() {
-    let d = Dir::new(&[]);
-    d.render(&["--fallback-window", "9"])
-        .fails_with(&["fallback window = 9", "0..=8"])
-        .exit_code(1);
+    for (args, words) in [
+        (
+            ["--fallback-samples", "5000"],
+            &["fallback samples = 5000", "1..=1024", "0 = the RSM samples"][..],
+        ),
+        (
+            ["--fallback-window", "9"],
+            &["fallback window = 9", "0..=8"][..],
+        ),
+    ] {
+        d.render(&args).fails_with(words).exit_code(1);
+    }
 }
 
 #[test]
