@@ -139,6 +139,32 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
         md.contains("- bounce 0.") && md.contains("driver") && md.contains("Error budget"),
         "{md}"
     );
+    // The AO column: the base (AO on the ambient term only, ambient 0) runs no SSAO, so
+    // its AO image is the constant 1 and the column says "–" instead of an "error" of 1;
+    // the thesis rows (AO on every term) run it and get a number.
+    let ssao_ran = |name: &str| {
+        let r = records.iter().find(|r| &r[col("config")] == name).unwrap();
+        !r[col("ssao_ms")].is_empty()
+    };
+    assert!(!ssao_ran("base") && ssao_ran("thesis-200"));
+    let table_header = md
+        .lines()
+        .find(|l| l.starts_with("| config |"))
+        .expect("a sweep table");
+    let ao_col = table_header
+        .split('|')
+        .position(|c| c.trim() == "AO rel RMSE")
+        .expect("an AO column");
+    let ao_cell = |name: &str| {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row {name} in {md}"));
+        line.split('|').nth(ao_col).unwrap().trim().to_string()
+    };
+    assert_eq!(ao_cell("base"), "–", "{md}");
+    let thesis_ao: f64 = ao_cell("**thesis-200**").parse().expect("a number");
+    assert!(thesis_ao > 0.0 && thesis_ao < 0.9, "{thesis_ao}");
 
     // The plot is not blank: many colours, a fair share of non-white pixels, and the
     // scene's series colour.

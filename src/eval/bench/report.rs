@@ -259,8 +259,15 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
     // Hand-written conclusions kept beside the results (`conclusions.md`) follow the
     // error budget's numbers, so they are read, not generated; `beyond-thesis.md` (issue
     // 13's techniques, from their own bench run: scripts/technique_table.py) follows them,
-    // then the frame-plan and speed measurements (`bounce bench --plan|--speed --out DIR`).
-    for extra in ["conclusions.md", "beyond-thesis.md", "plan.md", "speed.md"] {
+    // then the frame-plan and speed measurements (`bounce bench --plan|--speed --out DIR`)
+    // and the SSAO notes (`ssao.md`, hand-written from A/B renders).
+    for extra in [
+        "conclusions.md",
+        "beyond-thesis.md",
+        "plan.md",
+        "speed.md",
+        "ssao.md",
+    ] {
         if let Ok(c) = std::fs::read_to_string(dir.join(extra)) {
             if has_table {
                 text += "\n";
@@ -294,6 +301,17 @@ fn sum_passes(r: &Row, names: &[&str]) -> Option<f64> {
 
 fn ssao_ms(r: &Row) -> Option<f64> {
     sum_passes(r, &["ssao", "ssao_blur"])
+}
+
+/// The AO's rel RMSE against the ray-traced AO, or "–" for a row whose plan ran no SSAO
+/// (the default AO darkens only the ambient term, so with ambient 0 it is pruned and the
+/// AO image is the constant 1 its target starts as: an "error" of 1 that measures nothing).
+fn ao_cell(r: &Row) -> String {
+    if ssao_ms(r).is_some() {
+        format!("{:.4}", r.gt.ao.all.errors.rel_rmse)
+    } else {
+        "–".into()
+    }
 }
 
 fn indirect_ms(r: &Row) -> Option<f64> {
@@ -375,7 +393,7 @@ fn sweep_table(rows: &[&Row]) -> String {
         };
         let _ = writeln!(
             s,
-            "| {name} | {:.2} | {:.2} | {:.2}–{:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} | {:.4} | {} |",
+            "| {name} | {:.2} | {:.2} | {:.2}–{:.2} | {} | {} | {:.2} | {:.4} | {:.4} ({:.4}) | {:.4} ({:.4}) | {:.4} ({:.4}) | {} | {:.4} | {} |",
             r.frame_ms,
             r.frame_wall_ms,
             r.time_min_ms,
@@ -390,7 +408,7 @@ fn sweep_table(rows: &[&Row]) -> String {
             g.indirect.interior.errors.rel_rmse,
             g.direct.all.errors.rel_rmse,
             g.direct.interior.errors.rel_rmse,
-            g.ao.all.errors.rel_rmse,
+            ao_cell(r),
             r.exact_indirect.rel_rmse,
             if r.pareto { "●" } else { "" }
         );
@@ -542,7 +560,7 @@ silhouette, crease or depth step within one pixel), where a pixel-centre rasteri
 comparable pixel for pixel. **Sampling error** (`exact_*`): the indirect irradiance against the exact model, Eq. 2 \
 summed over every texel of an RSM of one fixed size for all rows, i.e. the error of sampling (Eq. 3) and \
 interpolation against the model they approximate, blind to the model's own bias (no visibility for pixel \
-lights). RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over the \
+lights; for a row with `--visibility` the column also holds the leaks its visibility removes). RMSE, relative RMSE (RMSE / RMS of the reference) and PSNR (peak max(1, reference maximum)) are over the \
 pixels named; FLIP is NVIDIA's FLIP (`nv-flip`, 67 pixels per degree) of the tone-mapped sRGB images, averaged \
 over the same pixels.\n";
 
@@ -551,7 +569,7 @@ over the same pixels.\n";
 fn error_budget(report: &BenchReport) -> String {
     let mut s = String::from(
         "| scene | at | config | GT noise (indirect) | model bias: exact vs GT, indirect rel RMSE (interior) | \
-         exact / GT light | sampling + interpolation: row vs exact | total: row vs GT, indirect rel RMSE (interior) | \
+         exact / GT light | row vs exact (sampling, interpolation, visibility) | total: row vs GT, indirect rel RMSE (interior) | \
          row / GT light | shadow map: direct vs GT (interior) | AO vs ray-traced | final vs GT: rel RMSE (interior), FLIP |\n\
          |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
@@ -565,7 +583,7 @@ fn error_budget(report: &BenchReport) -> String {
         let g = &r.gt;
         let _ = writeln!(
             s,
-            "| {scene} | {}x{} | {} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.4} | {:.4} ({:.4}), {:.4} |",
+            "| {scene} | {}x{} | {} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {} | {:.4} ({:.4}), {:.4} |",
             r.error_width,
             r.error_height,
             r.config.name,
@@ -579,7 +597,7 @@ fn error_budget(report: &BenchReport) -> String {
             r.indirect_ratio,
             g.direct.all.errors.rel_rmse,
             g.direct.interior.errors.rel_rmse,
-            g.ao.all.errors.rel_rmse,
+            ao_cell(r),
             g.final_image.all.errors.rel_rmse,
             g.final_image.interior.errors.rel_rmse,
             g.final_image.all.flip,
@@ -589,12 +607,14 @@ fn error_budget(report: &BenchReport) -> String {
 }
 
 const BUDGET_NOTE: &str = "What each scene's indirect-light error against the path-traced ground truth is made of, \
-for its base configuration: the **model bias** (the exact RSM model — Eq. 2 over every texel, pixel lights without \
-visibility — against the ground truth: no sample count gets below it), the **sampling and interpolation** error \
-(the row against the exact model), and their **total** (the row against the ground truth); beside them the \
-**shadow-map** error of the direct light and the **AO** error. \"light\" columns: mean indirect irradiance over the \
-geometry relative to the ground truth's (above 1: light leaks through occluders). The ground truth's own noise is \
-the first column: differences below it are not significant.\n\n";
+for its base configuration: the **model bias** (the exact RSM model — the thesis' Eq. 2 over every texel, pixel \
+lights without visibility — against the ground truth: no sample count of the thesis' gather gets below it), the \
+**row against the exact model**, and the **total** (the row against the ground truth); beside them the \
+**shadow-map** error of the direct light and the **AO** error. For a row without pixel-light visibility the middle \
+column is its sampling and interpolation error; for a row with it (`--visibility`, the default since issue 13) it \
+is that error plus the light the visibility removes, so such a row can lie below the model bias. \"light\" \
+columns: mean indirect irradiance over the geometry relative to the ground truth's (above 1: light leaks through \
+occluders). The ground truth's own noise is the first column: differences below it are not significant.\n\n";
 
 /// `summary.md`: header and one sweep table per scene.
 pub fn summary_markdown(report: &BenchReport) -> String {
@@ -911,9 +931,12 @@ pub fn results_markdown(report: &BenchReport) -> String {
             "## Frame time against final-image error (sweep at {}x{})\n",
             m.sweep_width, m.sweep_height
         );
-        s += "One axis at a time around the base configuration (200 RSM samples, 1/8 resolution with \
-              interpolation, unbiased weights, SSAO 16 with the bilateral blur, RSM 256²), plus the thesis' \
-              configurations (**bold**; ξ1² weights, box blur). Filled markers: Pareto-optimal (no other \
+        s += "One axis at a time around the base configuration (the renderer's defaults: 200 RSM samples \
+              at 1/8 resolution with interpolation, unbiased weights, pixel-light visibility through the RSM \
+              and camera depth, per-pixel rotation, the low-res denoise, the plane test, the hierarchical \
+              fallback, sRGB albedo, AO on the ambient term only (so with ambient 0 no SSAO runs and its \
+              axes change nothing), RSM 256²), plus the thesis' configurations (**bold**; ξ1² weights, \
+              box blur) and the renderer before issue 13 (`before-13`). Filled markers: Pareto-optimal (no other \
               configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
               ![Pareto plot: frame time against final-image FLIP vs the ground truth](pareto.png)\n\n";
         s += &noise_text(report);
