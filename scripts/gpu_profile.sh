@@ -7,7 +7,7 @@
 #
 #   bash scripts/gpu_profile.sh pack        # here, after `cargo build --release`:
 #       copies the binary, the bunny model and the Vulkan loader's .deb into .gpu/
-#       (ignored through .git/info/exclude; about 18 MiB)
+#       (git-ignored; about 17 MiB)
 #   bash scripts/gpu_profile.sh run DIR     # there (device run, carry [".gpu"]):
 #       unpacks the loader, prints the device, writes DIR/speed-1080p.md,
 #       DIR/speed-768.md and DIR/vulkan.txt
@@ -24,7 +24,6 @@ pack)
   [ -x "$bin" ] || { echo "gpu_profile: no $bin (run cargo build --release first)" >&2; exit 1; }
   assets=$root/../shared/assets
   [ -d "$assets/stanford-bunny" ] || { echo "gpu_profile: no $assets/stanford-bunny" >&2; exit 1; }
-  grep -qxF '/.gpu/' "$root/.git/info/exclude" 2>/dev/null || echo '/.gpu/' >>"$root/.git/info/exclude"
   rm -rf "$pack" && mkdir -p "$pack/assets" "$pack/deb" /tmp/gpu-apt/partial
   cp "$bin" "$pack/bounce"
   cp -r "$assets/stanford-bunny" "$pack/assets/"
