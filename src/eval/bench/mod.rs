@@ -308,12 +308,14 @@ pub struct Row {
     pub gt: GtErrors,
     /// The ground truth's own noise (relative RMS error, from its two halves).
     pub gt_noise: crate::eval::reference::groundtruth::GtNoise,
-    /// Sampling + interpolation error: indirect irradiance against the exact model.
+    /// Indirect irradiance against the exact model: the sampling and interpolation error,
+    /// plus, for a row with pixel-light visibility, the leaks its visibility removes.
     pub exact_indirect: Errors,
     /// The final image against the one composed from the exact model.
     pub exact_final: FinalErrors,
     /// Model bias: the exact model's irradiance (the RSM sum without visibility) against
-    /// the ground truth's — the floor no sampling setting can get below.
+    /// the ground truth's — the floor of the thesis' gather (a row with pixel-light
+    /// visibility can lie below it).
     pub model_bias: GtPair,
     /// Mean indirect irradiance over the geometry pixels, relative to the ground truth's:
     /// this row's, and the exact model's (1 = the right amount of bounced light).
