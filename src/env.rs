@@ -21,7 +21,7 @@ pub const SWITCHES: &[(&str, &str)] = &[
 pub const VALUES: &[(&str, &str)] = &[
     (
         "BOUNCE_FENCE_TIMEOUT_S",
-        "seconds a GPU submission may take before the run fails as hung (default 60)",
+        "seconds a GPU submission or a swapchain acquire may take before the run fails as hung (default 60)",
     ),
     (
         "BOUNCE_FAIL_ALLOC_AFTER",
@@ -29,7 +29,11 @@ pub const VALUES: &[(&str, &str)] = &[
     ),
     (
         "BOUNCE_FAIL_OBJECT_AFTER",
-        "fault injection: every sampler/layout/pool/pipeline/render pass/framebuffer/view/query pool after the first N fails",
+        "fault injection: every small object (pipeline, shader module, layout, render pass, framebuffer, image view, sampler, descriptor pool/set, semaphore, fence, command buffer, query pool) after the first N fails",
+    ),
+    (
+        "BOUNCE_FAULT",
+        "fault injection, comma-separated EFFECT@CALL:N (the N-th call) or EFFECT@CALL:%N (every N-th): device-lost@submit|wait|acquire|present, out-of-date@acquire|present, suboptimal@acquire|present, no-image (no acquire ever returns an image)",
     ),
     (
         "BOUNCE_REQUIRE_ASSETS",
@@ -116,6 +120,7 @@ mod tests {
             "BOUNCE_FENCE_TIMEOUT_S",
             "BOUNCE_FAIL_ALLOC_AFTER",
             "BOUNCE_FAIL_OBJECT_AFTER",
+            "BOUNCE_FAULT",
             "BOUNCE_REQUIRE_ASSETS",
         ] {
             assert!(known.contains(&name), "{name}");

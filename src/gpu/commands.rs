@@ -61,7 +61,7 @@ impl Cmd<'_> {
         let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
         // SAFETY: the command buffer is executable; the fence is unsignalled. (Part of
         // `record_and_submit`'s submission: its serial, reserved there, covers this one.)
-        unsafe { self.device.queue_submit(ctx.queue, &submit, fence) }.check("vkQueueSubmit")?;
+        unsafe { ctx.queue_submit(&submit, fence) }?;
         ctx.wait_fences(&[fence], "a serialized pass")?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
         let begin = vk::CommandBufferBeginInfo::default()
@@ -447,22 +447,34 @@ impl Context {
             Some(slot) => slot,
             None => {
                 let cb = self.allocate_command_buffers(1)?[0];
-                // SAFETY: valid device.
-                let fence = match unsafe {
-                    self.device
-                        .create_fence(&vk::FenceCreateInfo::default(), None)
-                } {
-                    Ok(f) => f,
+                // The slot is the context's own (not a counted owner), but its creation
+                // fails under BOUNCE_FAIL_OBJECT_AFTER like any other object's.
+                let fence = self
+                    .injected_object_failure("command buffer")
+                    .and_then(|()| {
+                        // SAFETY: valid device.
+                        unsafe {
+                            self.device
+                                .create_fence(&vk::FenceCreateInfo::default(), None)
+                        }
+                        .check("vkCreateFence")
+                    })
+                    .and_then(|f| match self.injected_object_failure("fence") {
+                        Ok(()) => Ok(f),
+                        Err(e) => {
+                            // SAFETY: the fence was never used.
+                            unsafe { self.device.destroy_fence(f, None) };
+                            Err(e)
+                        }
+                    });
+                match fence {
+                    Ok(f) => (cb, f),
                     Err(e) => {
                         // SAFETY: the command buffer was never used.
                         unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
-                        return Err(super::VkError::Call {
-                            call: "vkCreateFence",
-                            result: e,
-                        });
+                        return Err(e);
                     }
-                };
-                (cb, fence)
+                }
             }
         };
         // Reserved before recording: an owner dropped while this command buffer is recorded
@@ -488,8 +500,7 @@ impl Context {
             let cbs = [cb];
             let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
             // SAFETY: the command buffer is executable; the fence is unsignalled.
-            unsafe { self.device.queue_submit(self.queue, &submit, fence) }
-                .check("vkQueueSubmit")?;
+            unsafe { self.queue_submit(&submit, fence) }?;
             self.wait_fences(&[fence], "a submission")?;
             self.completed(serial);
             Ok(r)

@@ -1,12 +1,14 @@
 //! Instance, physical-device selection, logical device, queue, allocator and the
 //! validation-layer debug messenger (which counts the messages it logs).
 
+use super::fault::{Call, Effect, Faults};
 use super::{Check, VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_void, CStr};
+use std::io::Write as _;
 use std::mem::ManuallyDrop;
-use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI64, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -23,14 +25,20 @@ pub struct ContextOptions {
     /// Fault injection (`BOUNCE_FAIL_ALLOC_AFTER=N`): the first N image/buffer memory
     /// allocations succeed, every later one fails as if the device were out of memory.
     pub fail_alloc_after: Option<u64>,
-    /// Fault injection (`BOUNCE_FAIL_OBJECT_AFTER=N`): the first N small objects (samplers,
-    /// layouts, pools, pipelines, render passes, framebuffers, layer views, query pools)
-    /// are created, every later one fails right after creation (it is retired again), so
-    /// constructors are seen failing between allocations too.
+    /// Fault injection (`BOUNCE_FAIL_OBJECT_AFTER=N`): the first N small objects (every
+    /// object that is not an image or buffer allocation: pipelines, shader modules,
+    /// layouts, render passes, framebuffers, image views, samplers, descriptor pools and
+    /// sets, semaphores, fences, command buffers, query pools) are created, every later one
+    /// fails right after creation (it is destroyed again), so constructors are seen
+    /// failing between allocations too.
     pub fail_object_after: Option<u64>,
-    /// How long a fence wait may take before it is an error (`BOUNCE_FENCE_TIMEOUT_S`;
-    /// `None`: `DEFAULT_FENCE_TIMEOUT`).
+    /// How long a fence wait or a swapchain acquire may take before it is an error
+    /// (`BOUNCE_FENCE_TIMEOUT_S`; `None`: `DEFAULT_FENCE_TIMEOUT`).
     pub fence_timeout: Option<Duration>,
+    /// Fault injection (`BOUNCE_FAULT`, `gpu::fault`): a lost device, a swapchain that
+    /// hands out no image, out-of-date / suboptimal results. Shared, so that a test can
+    /// read when the first fault fired after the context is gone.
+    pub faults: Option<Arc<Faults>>,
     /// Print `validation: N message(s)` to stderr when the context is dropped (after the
     /// device and instance are destroyed), on every exit path of the CLI.
     pub report_on_drop: bool,
@@ -70,6 +78,9 @@ impl ContextOptions {
                 ))
             })?);
         }
+        if let Ok(v) = std::env::var("BOUNCE_FAULT") {
+            o.faults = Some(Arc::new(Faults::parse(&v).map_err(VkError::Unsupported)?));
+        }
         if let Ok(v) = std::env::var("BOUNCE_FENCE_TIMEOUT_S") {
             let s: f64 = v.trim().parse().unwrap_or(f64::NAN);
             // Guard: a positive, finite number of seconds that Duration can hold.
@@ -104,6 +115,22 @@ struct MessageCounts {
     errors: AtomicU64,
     warnings: AtomicU64,
     infos: AtomicU64,
+}
+
+/// A fault-injection threshold: of the creations counted from `from` on, the first `n`
+/// succeed and every later one fails.
+#[derive(Clone, Copy, Debug)]
+struct FailAfter {
+    from: u64,
+    n: u64,
+}
+
+impl FailAfter {
+    /// Whether creation number `made` (counted from the context's start) fails.
+    fn fails(slot: &Mutex<Option<FailAfter>>, made: u64) -> Option<u64> {
+        let f = (*slot.lock().unwrap_or_else(|p| p.into_inner()))?;
+        (made >= f.from.saturating_add(f.n)).then_some(f.n)
+    }
 }
 
 /// Counters of the backend's own bookkeeping: live Vulkan objects created through this
@@ -158,9 +185,15 @@ pub struct Context {
     /// context (not in `live_object_count`), destroyed with it.
     pub(super) compute_memo:
         Mutex<std::collections::HashMap<super::pipeline::MemoKey, vk::Pipeline>>,
-    pub(super) fail_alloc_after: Option<u64>,
-    pub(super) fail_object_after: Option<u64>,
+    /// `BOUNCE_FAIL_ALLOC_AFTER` / `fail_allocations_after`.
+    fail_alloc: Mutex<Option<FailAfter>>,
+    /// `BOUNCE_FAIL_OBJECT_AFTER` / `fail_objects_after`.
+    fail_object: Mutex<Option<FailAfter>>,
     pub(super) fence_timeout: Duration,
+    pub(super) faults: Arc<Faults>,
+    /// The device was lost (for real or injected): every later submit, wait, acquire and
+    /// present fails at once instead of waiting for work that will never finish.
+    lost: AtomicBool,
     /// The deletion queue every owner retires into (`gpu::retire`).
     pub(super) bin: super::retire::Bin,
     report_on_drop: bool,
@@ -402,9 +435,11 @@ impl Context {
             set_layouts: Mutex::default(),
             pipeline_layouts: Mutex::default(),
             compute_memo: Mutex::default(),
-            fail_alloc_after: opts.fail_alloc_after,
-            fail_object_after: opts.fail_object_after,
+            fail_alloc: Mutex::new(opts.fail_alloc_after.map(|n| FailAfter { from: 0, n })),
+            fail_object: Mutex::new(opts.fail_object_after.map(|n| FailAfter { from: 0, n })),
             fence_timeout: opts.fence_timeout.unwrap_or(DEFAULT_FENCE_TIMEOUT),
+            faults: opts.faults.clone().unwrap_or_default(),
+            lost: AtomicBool::new(false),
             bin: super::retire::Bin(Default::default()),
             report_on_drop: opts.report_on_drop,
             info,
@@ -436,24 +471,102 @@ impl Context {
     /// Wait for `fences`, at most the fence timeout (`BOUNCE_FENCE_TIMEOUT_S`, default
     /// `DEFAULT_FENCE_TIMEOUT`): a hung GPU or a lost device is a clear error, not a hang.
     pub(super) fn wait_fences(&self, fences: &[vk::Fence], what: &str) -> VkResult<()> {
+        let at = || format!("while waiting for {what}");
+        self.check_not_lost(&at())?;
         let ns = u64::try_from(self.fence_timeout.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the caller's own fences, each signalled or pending on a submitted batch.
         match unsafe { self.device.wait_for_fences(fences, true, ns) } {
-            Ok(()) => Ok(()),
-            Err(vk::Result::TIMEOUT) => Err(VkError::Gpu(format!(
-                "the GPU did not finish {what} within {:?} (BOUNCE_FENCE_TIMEOUT_S); the \
-                 device may be hung",
-                self.fence_timeout
-            ))),
-            Err(vk::Result::ERROR_DEVICE_LOST) => Err(VkError::Gpu(format!(
-                "the Vulkan device was lost while waiting for {what} (driver crash, GPU \
-                 reset or hang)"
-            ))),
-            Err(result) => Err(VkError::Call {
-                call: "vkWaitForFences",
-                result,
-            }),
+            Ok(()) => {}
+            Err(vk::Result::TIMEOUT) => {
+                return Err(VkError::Gpu(format!(
+                    "the GPU did not finish {what} within {:?} (BOUNCE_FENCE_TIMEOUT_S); the \
+                     device may be hung",
+                    self.fence_timeout
+                )))
+            }
+            Err(vk::Result::ERROR_DEVICE_LOST) => return Err(self.device_lost(&at(), None)),
+            Err(result) => {
+                return Err(VkError::Call {
+                    call: "vkWaitForFences",
+                    result,
+                })
+            }
         }
+        match self.injected(Call::Wait) {
+            Some((Effect::DeviceLost, rule)) => Err(self.device_lost(&at(), Some(rule))),
+            _ => Ok(()),
+        }
+    }
+
+    /// `vkQueueSubmit` on the context's queue: a lost device (reported by the driver,
+    /// injected, or lost before) is `VkError::DeviceLost`. An injected loss comes after
+    /// the real submission, so its fence still signals and teardown waits for nothing
+    /// that never runs.
+    ///
+    /// # Safety
+    /// As `vkQueueSubmit`: the command buffers are executable, `fence` is unsignalled and
+    /// not pending, the semaphores are in the states the submission expects.
+    pub(super) unsafe fn queue_submit(
+        &self,
+        submits: &[vk::SubmitInfo],
+        fence: vk::Fence,
+    ) -> VkResult<()> {
+        self.check_not_lost("at vkQueueSubmit")?;
+        // SAFETY: the caller's contract.
+        match unsafe { self.device.queue_submit(self.queue, submits, fence) } {
+            Ok(()) => {}
+            Err(vk::Result::ERROR_DEVICE_LOST) => {
+                return Err(self.device_lost("at vkQueueSubmit", None))
+            }
+            Err(result) => {
+                return Err(VkError::Call {
+                    call: "vkQueueSubmit",
+                    result,
+                })
+            }
+        }
+        match self.injected(Call::Submit) {
+            Some((Effect::DeviceLost, rule)) => {
+                Err(self.device_lost("at vkQueueSubmit", Some(rule)))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// The fault `BOUNCE_FAULT` injects into this `call`, if any, with its rule's text.
+    pub(super) fn injected(&self, call: Call) -> Option<(Effect, String)> {
+        self.faults
+            .fire(call)
+            .map(|(effect, rule)| (effect, rule.to_string()))
+    }
+
+    /// Mark the device lost and describe it: `rule` is the `BOUNCE_FAULT` rule that
+    /// injected the loss, `None` for a loss the driver reported.
+    pub(super) fn device_lost(&self, at: &str, rule: Option<String>) -> VkError {
+        self.lost.store(true, Ordering::SeqCst);
+        VkError::DeviceLost {
+            at: at.to_string(),
+            cause: match rule {
+                Some(r) => format!("injected by BOUNCE_FAULT={r}"),
+                None => "a driver crash, GPU reset or hang".into(),
+            },
+        }
+    }
+
+    /// `VkError::DeviceLost` when the device was lost earlier in the run.
+    pub(super) fn check_not_lost(&self, at: &str) -> VkResult<()> {
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(VkError::DeviceLost {
+                at: at.to_string(),
+                cause: "lost earlier in this run".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The fault-injection rules this context runs with (`BOUNCE_FAULT`; empty: none).
+    pub fn faults(&self) -> Arc<Faults> {
+        Arc::clone(&self.faults)
     }
 
     /// Count `n` objects created (negative: destroyed).
@@ -465,13 +578,56 @@ impl Context {
     /// `BOUNCE_FAIL_ALLOC_AFTER` allocations were made.
     pub(super) fn injected_alloc_failure(&self, name: &str) -> VkResult<()> {
         let made = self.objects.allocations_made.fetch_add(1, Ordering::SeqCst);
-        match self.fail_alloc_after {
-            Some(n) if made >= n => Err(VkError::InjectedAllocFailure {
+        match FailAfter::fails(&self.fail_alloc, made) {
+            Some(n) => Err(VkError::InjectedAllocFailure {
                 n,
                 name: name.to_string(),
             }),
-            _ => Ok(()),
+            None => Ok(()),
         }
+    }
+
+    /// Fault injection from now on, as `BOUNCE_FAIL_ALLOC_AFTER=n` does from the start:
+    /// the next `n` image/buffer allocations succeed, every later one fails (`None`: none
+    /// fails). A sweep over `n` can so reuse one context.
+    #[doc(hidden)]
+    pub fn fail_allocations_after(&self, n: Option<u64>) {
+        let from = self.objects.allocations_made.load(Ordering::SeqCst);
+        *self.fail_alloc.lock().unwrap_or_else(|p| p.into_inner()) =
+            n.map(|n| FailAfter { from, n });
+    }
+
+    /// As `fail_allocations_after`, for the small objects (`BOUNCE_FAIL_OBJECT_AFTER`).
+    /// A compute pipeline found in the memo counts as the two objects (shader module and
+    /// pipeline) a fresh context would create there, so that the N-th object of a
+    /// renderer's creation is the same object on a fresh context and on a reused one
+    /// (after `forget_submission_slot`).
+    #[doc(hidden)]
+    pub fn fail_objects_after(&self, n: Option<u64>) {
+        let from = self.objects.objects_made.load(Ordering::SeqCst);
+        *self.fail_object.lock().unwrap_or_else(|p| p.into_inner()) =
+            n.map(|n| FailAfter { from, n });
+    }
+
+    /// Drop the submission slot `record_and_submit` keeps, so that the next submission
+    /// creates its command buffer and fence as on a fresh context (for fault-injection
+    /// sweeps that reuse one context). Waits for the device first.
+    #[doc(hidden)]
+    pub fn forget_submission_slot(&self) -> VkResult<()> {
+        self.wait_idle()?;
+        let slot = self
+            .submit_slot
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take();
+        if let Some((cb, fence)) = slot {
+            // SAFETY: the device is idle; the slot belongs to no submission in flight.
+            unsafe {
+                self.device.destroy_fence(fence, None);
+                self.device.free_command_buffers(self.command_pool, &[cb]);
+            }
+        }
+        Ok(())
     }
 
     /// Compute pipelines held by the memo (compiled once per shader and layout signature).
@@ -482,7 +638,8 @@ impl Context {
             .len()
     }
 
-    /// Small objects (see `ContextOptions::fail_object_after`) created so far.
+    /// Small objects (see `ContextOptions::fail_object_after`) created so far; a compute
+    /// pipeline found in the memo counts as the two it stands for.
     pub fn small_objects_made(&self) -> u64 {
         self.objects.objects_made.load(Ordering::SeqCst)
     }
@@ -491,10 +648,16 @@ impl Context {
     /// `BOUNCE_FAIL_OBJECT_AFTER` objects were made.
     pub(super) fn injected_object_failure(&self, what: &'static str) -> VkResult<()> {
         let made = self.objects.objects_made.fetch_add(1, Ordering::SeqCst);
-        match self.fail_object_after {
-            Some(n) if made >= n => Err(VkError::InjectedObjectFailure { n, what }),
-            _ => Ok(()),
+        match FailAfter::fails(&self.fail_object, made) {
+            Some(n) => Err(VkError::InjectedObjectFailure { n, what }),
+            None => Ok(()),
         }
+    }
+
+    /// A compute pipeline came from the memo: count the shader module and pipeline a
+    /// fresh context would have created (see `fail_objects_after`); they cannot fail.
+    pub(super) fn count_memoized_pipeline(&self) {
+        self.objects.objects_made.fetch_add(2, Ordering::SeqCst);
     }
 
     /// The largest DEVICE_LOCAL memory heap, in bytes (what `Renderer::new` checks its
@@ -727,7 +890,9 @@ impl Drop for Context {
             self.instance.destroy_instance(None);
         }
         if self.report_on_drop && validated {
-            eprintln!(
+            // Not `eprintln!`, which panics when stderr is a closed pipe.
+            let _ = writeln!(
+                std::io::stderr(),
                 "validation: {} message(s)",
                 self.counts.errors.load(Ordering::SeqCst)
                     + self.counts.warnings.load(Ordering::SeqCst)

@@ -138,14 +138,11 @@ impl FrameRing {
             .signal_semaphores(signals)];
         // SAFETY: the command buffer is executable; the fence was just reset; the caller's
         // semaphores are signalled by earlier operations (waits) and unsignalled (signals).
-        let r = unsafe {
-            ctx.device
-                .queue_submit(ctx.queue, &submit, slot.fence.raw())
-        }
-        .check("vkQueueSubmit");
+        let r = unsafe { ctx.queue_submit(&submit, slot.fence.raw()) };
         if r.is_err() {
-            // Nothing will signal the fence: wait for the device instead, then leave the
-            // slot with a signalled fence so that later waits do not block.
+            // The fence may never signal (nothing was submitted, or the device is lost):
+            // wait for the device instead, then leave the slot with a signalled fence so
+            // that later waits do not block.
             let _ = ctx.wait_idle();
             if let Ok(f) = ctx.create_fence(true) {
                 slot.fence = f;

@@ -9,6 +9,7 @@ mod chain;
 mod commands;
 mod context;
 mod devices;
+mod fault;
 mod frames;
 mod memory;
 mod pipeline;
@@ -23,6 +24,7 @@ pub use chain::{Access, Chain, ChainState, Tracked, Usage};
 pub use commands::Cmd;
 pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
 pub use devices::{list_devices, DeviceListing};
+pub use fault::Faults;
 pub use frames::{FrameRing, FrameTarget, WaitedFrames};
 pub use memory::{MemoryReport, MemoryTarget};
 pub use pipeline::{
@@ -65,9 +67,12 @@ pub enum VkError {
     /// `BOUNCE_FAIL_OBJECT_AFTER=N` (fault injection): small object N + 1 failed.
     #[error("creating a {what} failed (injected by BOUNCE_FAIL_OBJECT_AFTER={n})")]
     InjectedObjectFailure { n: u64, what: &'static str },
-    /// A fence wait ran past `BOUNCE_FENCE_TIMEOUT_S` (or the device was lost).
+    /// A fence wait or an acquire ran past `BOUNCE_FENCE_TIMEOUT_S`.
     #[error("{0}")]
     Gpu(String),
+    /// `VK_ERROR_DEVICE_LOST`, from the driver or injected (`BOUNCE_FAULT`).
+    #[error("the Vulkan device was lost {at} (VK_ERROR_DEVICE_LOST: {cause})")]
+    DeviceLost { at: String, cause: String },
     /// A pass's set layout, descriptor writes or pipeline layout disagree with what its
     /// shaders declare (`gpu::shader`): a programming error, found at construction.
     #[error("shader interface mismatch: {0}")]

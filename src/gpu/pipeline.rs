@@ -463,6 +463,9 @@ impl Context {
         // SAFETY: valid pool and layout.
         let sets = unsafe { self.device.allocate_descriptor_sets(&info) }
             .check("vkAllocateDescriptorSets")?;
+        // A set is freed with its pool (owned by the caller), also after an injected
+        // failure.
+        self.injected_object_failure("descriptor set")?;
         Ok(sets[0])
     }
 
@@ -545,7 +548,16 @@ impl Context {
         })?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by glslang in build.rs.
-        unsafe { self.device.create_shader_module(&info, None) }.check("vkCreateShaderModule")
+        let module = unsafe { self.device.create_shader_module(&info, None) }
+            .check("vkCreateShaderModule")?;
+        // Modules live only until their pipeline exists, so they are not owners; an
+        // injected failure destroys this one again.
+        if let Err(e) = self.injected_object_failure("shader module") {
+            // SAFETY: the module was never used.
+            unsafe { self.device.destroy_shader_module(module, None) };
+            return Err(e);
+        }
+        Ok(module)
     }
 
     pub fn create_graphics_pipeline(
@@ -700,6 +712,7 @@ impl Context {
             let memo = self.compute_memo.lock().unwrap_or_else(|p| p.into_inner());
             if let Some(&p) = memo.get(k) {
                 // Compatible with `d.layout` (identically defined), owned by the memo.
+                self.count_memoized_pipeline();
                 return Ok(Owned::shared(p));
             }
         }

@@ -13,6 +13,7 @@
 //! The surface holds an `Arc` of the window, so the window cannot be dropped before the
 //! surface is destroyed.
 
+use super::fault::{Call, Effect};
 use super::retire::Owned;
 use super::{Buffer, Check, Cmd, Context, FrameRing, Image, VkError, VkResult};
 use ash::vk;
@@ -388,12 +389,33 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
         }
         // The frame submitted FRAMES_IN_FLIGHT frames ago in this slot has completed.
         let slot = self.ring.begin(ctx)?;
+        const AT: &str = "at vkAcquireNextImageKHR";
+        ctx.check_not_lost(AT)?;
+        let mut injected_suboptimal = false;
+        match ctx.injected(Call::Acquire) {
+            Some((Effect::DeviceLost, rule)) => return Err(ctx.device_lost(AT, Some(rule))),
+            Some((Effect::NoImage, rule)) => {
+                // What a window system that never releases an image looks like: the
+                // bounded wait runs out.
+                std::thread::sleep(ctx.fence_timeout);
+                return Err(no_image(
+                    ctx,
+                    &format!(" (injected by BOUNCE_FAULT={rule})"),
+                ));
+            }
+            Some((Effect::OutOfDate, _)) => return Ok(Acquired::OutOfDate),
+            Some((Effect::Suboptimal, _)) => injected_suboptimal = true,
+            None => {}
+        }
+        // Bounded like a fence wait: a swapchain that never hands out an image is an
+        // error, not a hung window.
+        let timeout = u64::try_from(ctx.fence_timeout.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: valid swapchain; the semaphore is unsignalled (its last acquire was
         // waited on by the submit this fence guards, or the acquire failed).
         let r = unsafe {
             self.loader.acquire_next_image(
                 self.swapchain,
-                u64::MAX,
+                timeout,
                 self.image_available[slot].raw(),
                 vk::Fence::null(),
             )
@@ -402,9 +424,11 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             Ok((image_index, suboptimal)) => Ok(Acquired::Frame(Frame {
                 slot,
                 image_index,
-                suboptimal,
+                suboptimal: suboptimal || injected_suboptimal,
             })),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::OutOfDate),
+            Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => Err(no_image(ctx, "")),
+            Err(vk::Result::ERROR_DEVICE_LOST) => Err(ctx.device_lost(AT, None)),
             Err(result) => Err(VkError::Call {
                 call: "vkAcquireNextImageKHR",
                 result,
@@ -494,18 +518,33 @@ impl<W: HasWindowHandle + HasDisplayHandle> Presenter<W> {
             .wait_semaphores(&signals)
             .swapchains(&swapchains)
             .image_indices(&indices);
+        const AT: &str = "at vkQueuePresentKHR";
+        ctx.check_not_lost(AT)?;
         // SAFETY: the image was acquired and transitioned to PRESENT_SRC_KHR by the submit
         // that signals the waited semaphore.
         let r = unsafe { self.loader.queue_present(ctx.queue, &present) };
-        match r {
-            Ok(false) if !frame.suboptimal => Ok(Presented::Ok),
-            Ok(_) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Presented::NeedsRecreate),
-            Err(result) => Err(VkError::Call {
+        // Injected after the real present, which releases the image either way.
+        let injected = ctx.injected(Call::Present);
+        match (r, injected) {
+            (Err(vk::Result::ERROR_DEVICE_LOST), _) => Err(ctx.device_lost(AT, None)),
+            (_, Some((Effect::DeviceLost, rule))) => Err(ctx.device_lost(AT, Some(rule))),
+            (Ok(false), None) if !frame.suboptimal => Ok(Presented::Ok),
+            (Ok(_) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR), _) => Ok(Presented::NeedsRecreate),
+            (Err(result), _) => Err(VkError::Call {
                 call: "vkQueuePresentKHR",
                 result,
             }),
         }
     }
+}
+
+/// The error of an acquire that got no image within the wait timeout.
+fn no_image(ctx: &Context, injected: &str) -> VkError {
+    VkError::Gpu(format!(
+        "the swapchain handed out no image within {:?} (BOUNCE_FENCE_TIMEOUT_S); the window \
+         system or the device may be hung{injected}",
+        ctx.fence_timeout
+    ))
 }
 
 impl<W> Presenter<W> {
