@@ -200,7 +200,8 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Prints to stdout; a closed pipe (`bounce devices | head -1`) silently drops the rest,
-/// so the command finishes its work and exits with its usual status.
+/// so the command finishes its work and exits with its usual status. (`println!` would
+/// panic there.) The `outln!` macro formats into this.
 pub fn print_stdout(text: &str) {
     use std::sync::atomic::{AtomicBool, Ordering};
     static CLOSED: AtomicBool = AtomicBool::new(false);
@@ -212,9 +213,42 @@ pub fn print_stdout(text: &str) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             CLOSED.store(true, Ordering::Relaxed);
         } else {
-            eprintln!("warning: cannot write to stdout: {e}");
+            print_stderr(&format!("warning: cannot write to stdout: {e}\n"));
         }
     }
+}
+
+/// Prints to stderr; a closed stderr (`bounce bench 2>&1 | head -1`) drops the message
+/// instead of panicking as `eprintln!` would. The `errln!` macro formats into this.
+pub fn print_stderr(text: &str) {
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// `println!` that never panics (`output::print_stdout`).
+#[macro_export]
+macro_rules! outln {
+    () => {
+        $crate::output::print_stdout("\n")
+    };
+    ($($arg:tt)*) => {
+        $crate::output::print_stdout(&format!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` that never panics (`output::print_stdout`).
+#[macro_export]
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::output::print_stdout(&format!($($arg)*))
+    };
+}
+
+/// `eprintln!` that never panics (`output::print_stderr`).
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::output::print_stderr(&format!("{}\n", format_args!($($arg)*)))
+    };
 }
 
 /// Writes an image in the format `path`'s extension names: the sRGB `ldr` (RGBA8) to a

@@ -105,7 +105,7 @@ fn render(a: RenderArgs) -> Result<()> {
     let settings = a.frame.settings(display);
     let ctx = context(a.device.device.clone())?;
     settings.validate(&ctx)?;
-    eprintln!(
+    bounce::errln!(
         "rendering {} ({} triangles) at {}x{} on {}, {} frame(s)",
         scene.name,
         scene.triangle_count(),
@@ -134,7 +134,7 @@ fn render(a: RenderArgs) -> Result<()> {
         }
         leaks.observe(&ctx, i);
         if progress && (i + 1) % 1000 == 0 {
-            eprintln!(
+            bounce::errln!(
                 "frame {}/{}: resident {} MiB",
                 i + 1,
                 a.frames,
@@ -165,10 +165,10 @@ fn render(a: RenderArgs) -> Result<()> {
         &r.images.ldr,
         &r.images.hdr,
     )?;
-    eprintln!("wrote {}", a.out.out.display());
+    bounce::errln!("wrote {}", a.out.out.display());
     if let Some(exr) = &a.out.exr {
         bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
-        eprintln!("wrote {}", exr.display());
+        bounce::errln!("wrote {}", exr.display());
     }
     if a.stats.as_deref().is_some_and(bounce::output::is_stdout) {
         eprint!("{}", r.stats.table());
@@ -178,7 +178,7 @@ fn render(a: RenderArgs) -> Result<()> {
     if let Some(path) = &a.stats {
         r.stats.write_json(path)?;
         if !bounce::output::is_stdout(path) {
-            eprintln!("wrote {}", path.display());
+            bounce::errln!("wrote {}", path.display());
         }
     }
     if a.check_leaks {
@@ -212,7 +212,7 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     };
     params.validate().map_err(anyhow::Error::msg)?;
     check_reference_size(r)?;
-    eprintln!(
+    bounce::errln!(
         "reference AO: {} ({} triangles) at {}x{}, radius {}, {} rays/pixel",
         scene.name,
         scene.triangle_count(),
@@ -223,12 +223,12 @@ fn reference_ao(a: ReferenceAoArgs) -> Result<()> {
     );
     let t0 = std::time::Instant::now();
     let ao = bounce::eval::reference::ao::reference_ao(&scene, r.width, r.height, &params, true);
-    eprintln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
+    bounce::errln!("traced in {:.2} s", t0.elapsed().as_secs_f64());
     bounce::output::write_ao_images(&a.out.out, r.width, r.height, &ao)?;
-    eprintln!("wrote {}", a.out.out.display());
+    bounce::errln!("wrote {}", a.out.out.display());
     if let Some(exr) = &a.out.exr {
         bounce::output::write_ao_images(exr, r.width, r.height, &ao)?;
-        eprintln!("wrote {}", exr.display());
+        bounce::errln!("wrote {}", exr.display());
     }
     Ok(())
 }
@@ -253,7 +253,7 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
         display,
     );
     let ctx = context(a.device.device.clone())?;
-    eprintln!(
+    bounce::errln!(
         "exact indirect: {} at {}x{}, RSM {}² = {} pixel lights per pixel",
         scene.name,
         r.width,
@@ -268,16 +268,16 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
         pb.set_position(done as u64)
     })?;
     pb.finish_and_clear();
-    eprintln!("evaluated in {:.2} s", t0.elapsed().as_secs_f64());
+    bounce::errln!("evaluated in {:.2} s", t0.elapsed().as_secs_f64());
     bounce::output::write_exr(&out, pair.width, pair.height, &pair.exact)?;
-    eprintln!("wrote {}", out.display());
+    bounce::errln!("wrote {}", out.display());
     // Display previews (exposure, clamp, sRGB) of the exact and the sampled result.
     for (suffix, data) in [("", &pair.exact), ("-sampled", &pair.sampled)] {
         let stem = out.file_stem().unwrap_or_default().to_string_lossy();
         let png = out.with_file_name(format!("{stem}{suffix}.png"));
         let ldr = bounce::output::to_srgb8_tonemapped(data, settings.exposure, settings.tonemap);
         bounce::output::write_png(&png, pair.width, pair.height, &ldr)?;
-        eprintln!("wrote {}", png.display());
+        bounce::errln!("wrote {}", png.display());
     }
     let e = bounce::eval::compare::compare(
         &bounce::app::rgb(&pair.sampled),
@@ -345,9 +345,9 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     let exposure = a.display.exposure_or(display);
     let tonemap = a.display.tonemap_or(display);
     if scene.lights.is_empty() {
-        eprintln!("note: the scene has no light; the ground truth is black");
+        bounce::errln!("note: the scene has no light; the ground truth is black");
     }
-    eprintln!(
+    bounce::errln!(
         "ground truth: {} ({} triangles) at {}x{}, {} samples/pixel ({:?} pixel filter)",
         scene.name,
         scene.triangle_count(),
@@ -357,14 +357,14 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
         params.filter
     );
     let gt = groundtruth::render(&scene, r.width, r.height, &params, true);
-    eprintln!(
+    bounce::errln!(
         "traced {:.3e} rays in {:.1} s ({:.2} Mrays/s)",
         gt.rays as f64,
         gt.seconds,
         gt.rays_per_second() / 1e6
     );
     for p in gt.write_exrs(&exr)? {
-        eprintln!("wrote {}", p.display());
+        bounce::errln!("wrote {}", p.display());
     }
     bounce::output::write_png(
         &png,
@@ -372,11 +372,15 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
         gt.height,
         &bounce::output::to_srgb8_tonemapped(&gt.final_rgba, exposure, tonemap),
     )?;
-    eprintln!("wrote {}", png.display());
-    println!(
+    bounce::errln!("wrote {}", png.display());
+    bounce::outln!(
         "noise (relative RMS error of the {}-sample image, from its two halves): \
          final {:.4}, direct {:.4}, indirect {:.4}, irradiance {:.4}",
-        gt.spp, gt.noise.final_image, gt.noise.direct, gt.noise.indirect, gt.noise.irradiance
+        gt.spp,
+        gt.noise.final_image,
+        gt.noise.direct,
+        gt.noise.indirect,
+        gt.noise.irradiance
     );
     Ok(())
 }
@@ -431,7 +435,7 @@ fn compare(a: CompareArgs) -> Result<()> {
             })
             .collect();
         bounce::output::write_png(d, wa, ha, &rgba)?;
-        eprintln!("wrote {} (white = {max})", d.display());
+        bounce::errln!("wrote {} (white = {max})", d.display());
     }
     if let Some(j) = &a.json {
         bounce::output::write_text(j, &(serde_json::to_string_pretty(&e)? + "\n"))?;
@@ -506,9 +510,9 @@ fn export_mitsuba(a: ExportMitsubaArgs) -> Result<()> {
     };
     let s = bounce::eval::mitsuba::export(&scene, &a.out, &opts)?;
     for w in &s.warnings {
-        eprintln!("warning: {w}");
+        bounce::errln!("warning: {w}");
     }
-    println!(
+    bounce::outln!(
         "wrote {}: {} meshes ({} vertices, {} triangles), {} textures",
         a.out.join(&s.xml).display(),
         s.meshes.len(),
@@ -523,7 +527,7 @@ fn main() -> ExitCode {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     if let Err(e) = bounce::env::check() {
-        eprintln!("error: {e}");
+        bounce::errln!("error: {e}");
         return ExitCode::FAILURE;
     }
     let result = match cli.command {
@@ -543,7 +547,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            bounce::errln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }

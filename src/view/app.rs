@@ -190,8 +190,8 @@ impl App {
         let presenter = Presenter::new(ctx, Arc::clone(&window), self.vsync)
             .context("cannot present to the window")?;
         self.size = window.inner_size();
-        println!("{HELP}");
-        println!(
+        crate::outln!("{HELP}");
+        crate::outln!(
             "device: {} ({}), {} {:?}, vsync {}",
             ctx.info.name,
             ctx.info.device_type,
@@ -306,7 +306,7 @@ impl App {
                 return self.write_trace(&p);
             }
             Action::Help => {
-                println!("{HELP}\nnow: {}", self.status());
+                crate::outln!("{HELP}\nnow: {}", self.status());
                 return Ok(());
             }
             Action::Quit => {
@@ -317,7 +317,7 @@ impl App {
         if rebuild {
             self.renderer_dirty = true;
         }
-        println!("{}", self.status());
+        crate::outln!("{}", self.status());
         Ok(())
     }
 
@@ -349,7 +349,7 @@ impl App {
         let json = self.trace.chrome_trace(&device);
         std::fs::write(path, serde_json::to_string(&json)? + "\n")
             .with_context(|| format!("cannot write {}", path.display()))?;
-        println!(
+        crate::outln!(
             "wrote {} ({} frames of per-pass timings)",
             path.display(),
             self.trace.len()
@@ -410,7 +410,7 @@ impl App {
             Command::View(v) => {
                 self.settings.view = v;
                 self.renderer_dirty = true;
-                println!("{}", self.status());
+                crate::outln!("{}", self.status());
             }
             Command::Screenshot(p) => self.screenshots.push(p),
             Command::Trace(p) => self.write_trace(&p)?,
@@ -456,7 +456,7 @@ impl App {
             if presenter.is_active() {
                 // Same path as any resize: no swapchain while 0×0.
                 presenter.recreate(ctx, ash::vk::Extent2D::default())?;
-                println!("paused (window is 0x0)");
+                crate::outln!("paused (window is 0x0)");
             }
             self.paused = true;
             return Ok(());
@@ -473,7 +473,7 @@ impl App {
                 return Ok(());
             }
             if self.paused {
-                println!("resumed");
+                crate::outln!("resumed");
             }
         }
         self.paused = false;
@@ -491,7 +491,7 @@ impl App {
                 let t = Instant::now();
                 r.resize(ctx, &self.scene, extent.width, extent.height)
                     .context("cannot resize the renderer")?;
-                println!(
+                crate::outln!(
                     "renderer resized to {}x{} in {:.0} ms",
                     extent.width,
                     extent.height,
@@ -514,7 +514,7 @@ impl App {
             let t = Instant::now();
             let r = Renderer::new(ctx, &self.scene, self.settings.clone())
                 .context("cannot create the renderer")?;
-            println!(
+            crate::outln!(
                 "renderer {}x{} built in {:.0} ms",
                 extent.width,
                 extent.height,
@@ -598,7 +598,7 @@ impl App {
             let rgba = rgba?;
             for p in std::mem::take(&mut self.screenshots) {
                 crate::output::write_png(&p, extent.width, extent.height, &rgba)?;
-                println!(
+                crate::outln!(
                     "wrote {} ({}x{}, {:?})",
                     p.display(),
                     extent.width,
@@ -644,13 +644,13 @@ impl App {
                 s.view,
                 self.table.frames()
             );
-            print!("{}", self.table.take_table(&header));
+            crate::out!("{}", self.table.take_table(&header));
             // Passes the plan did not run in the last frame (skipped, or cached: the RSM
             // while only the camera moves).
             if let Some(r) = &self.renderer {
                 for p in r.last_plan().iter().filter(|p| p.status.reason().is_some()) {
                     let why = p.status.reason().unwrap_or_default();
-                    println!("  {:<22} {} ({why})", p.decl.name, p.status.label());
+                    crate::outln!("  {:<22} {} ({why})", p.decl.name, p.status.label());
                 }
             }
         }

@@ -65,15 +65,15 @@ pub fn run(opts: ViewOptions) -> Result<ViewSummary> {
     let app_error = app.take_error();
     // Drops the context: device, messenger, instance (leaks are reported here).
     drop(app);
-    println!("frames presented: {frames_presented}");
-    println!(
+    crate::outln!("frames presented: {frames_presented}");
+    crate::outln!(
         "frames in flight: {frames_overlapped} of {frames_presented} frames were recorded while \
          the previous one still ran on the GPU (up to {} frames in flight)",
         crate::gpu::FRAMES_IN_FLIGHT
     );
     let validation_messages = if validation { counter.count() } else { 0 };
     if validation {
-        eprintln!("validation: {validation_messages} message(s)");
+        crate::errln!("validation: {validation_messages} message(s)");
     }
     if let Some(e) = app_error {
         return Err(e);

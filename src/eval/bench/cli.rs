@@ -288,7 +288,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         let mut report = super::report::read_json(json)?;
         super::mark_pareto(&mut report.rows, report.meta.pareto_metric);
         for p in super::report::write_all(&report, &a.out)? {
-            eprintln!("wrote {}", p.display());
+            crate::errln!("wrote {}", p.display());
         }
         return Ok(());
     }
@@ -310,7 +310,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     for n in &names {
         let t0 = std::time::Instant::now();
         let s = super::load_scene(n, assets).with_context(|| format!("scene {n}"))?;
-        eprintln!(
+        crate::errln!(
             "loaded {} ({} triangles) in {:.1} s",
             s.name,
             s.triangle_count(),
@@ -322,7 +322,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     copts.device_filter = a.device.clone();
     copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
-    eprintln!(
+    crate::errln!(
         "bench ({:?}): {} scene(s) × {} row(s) = {} rows on {}, {} timed frame(s) each; cache {}",
         opts.preset,
         scenes.len(),
@@ -334,7 +334,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     );
     let report = run(&ctx, &scenes, &opts)?;
     for r in &report.rows {
-        println!(
+        crate::outln!(
             "{:<10} {:<6} {:<22} {:>5}x{:<4} frame {:>9.2} ms  fallback {:>6.2} %  vs ground truth: AO {:.4}  indirect {:.4}  final {:.4}  FLIP {:.4}{}",
             r.scene,
             r.group,
@@ -350,7 +350,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
             if r.pareto { "  pareto" } else { "" }
         );
     }
-    eprintln!(
+    crate::errln!(
         "{} rows in {:.1} s; references: {} computed, {} read from the cache",
         report.rows.len(),
         report.meta.seconds,
@@ -358,7 +358,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         report.references.len() - report.references_computed()
     );
     for p in &report.outputs {
-        eprintln!("wrote {}", p.display());
+        crate::errln!("wrote {}", p.display());
     }
     // Counted after the device is destroyed, so leaked objects count too.
     crate::app::finish_validation(ctx)
@@ -395,7 +395,7 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
         culling_scene,
         &a.out,
     )?;
-    print!("{md}");
+    crate::out!("{md}");
     crate::app::finish_validation(ctx)
 }
 
@@ -434,7 +434,7 @@ fn run_speed(a: &BenchArgs, assets: &Path) -> Result<()> {
     copts.report_on_drop = true;
     let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
     let md = super::speed::run(&ctx, &scenes, &sizes, frames, rounds, &a.out)?;
-    print!("{md}");
+    crate::out!("{md}");
     crate::app::finish_validation(ctx)
 }
 

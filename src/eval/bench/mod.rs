@@ -489,7 +489,7 @@ impl Progress {
         if let Some(b) = &self.bar {
             b.println(line);
         } else if self.lines {
-            eprintln!("{line}");
+            crate::errln!("{line}");
         }
     }
 
@@ -529,7 +529,7 @@ impl reference::RefProgress for Progress {
     fn reference_started(&self, what: &str) {
         self.message(what);
         if self.lines {
-            eprintln!("computing reference: {what}");
+            crate::errln!("computing reference: {what}");
         }
     }
     fn reference_tiles(&self, done: u32, total: u32) {

@@ -203,7 +203,7 @@ pub fn run(
     const ROUNDS: usize = 5;
     let mut rows: Vec<(String, PlanRow, PlanRow)> = Vec::new();
     for (what, a, b) in &pairs {
-        eprintln!("bench --plan: {what}");
+        crate::errln!("bench --plan: {what}");
         let mut ra: Vec<PlanRow> = Vec::new();
         let mut rb: Vec<PlanRow> = Vec::new();
         for _ in 0..ROUNDS {
@@ -266,6 +266,6 @@ pub fn run(
     std::fs::create_dir_all(out)?;
     let path = out.join("plan.md");
     std::fs::write(&path, &md)?;
-    eprintln!("wrote {}", path.display());
+    crate::errln!("wrote {}", path.display());
     Ok(md)
 }

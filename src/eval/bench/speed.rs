@@ -177,7 +177,7 @@ pub fn measure(
     let mut acc: Vec<Timing> = vec![Default::default(); specs.len()];
     for round in 0..rounds {
         for (k, (name, _, s)) in specs.iter().enumerate() {
-            eprintln!(
+            crate::errln!(
                 "bench --speed: {} {width}×{height} round {}/{rounds}: {name}",
                 scene.name,
                 round + 1
@@ -394,6 +394,6 @@ pub fn run(
     std::fs::create_dir_all(out)?;
     let path = out.join("speed.md");
     std::fs::write(&path, &md)?;
-    eprintln!("wrote {}", path.display());
+    crate::errln!("wrote {}", path.display());
     Ok(md)
 }
