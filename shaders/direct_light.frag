@@ -37,7 +37,7 @@ layout(location = 0) out vec4 out_direct; // linear outgoing radiance
 // K = spot_cos.z (Settings::shadow_normal_offset: PCF_RADIUS + 1 texels, the farthest
 // texel centre a bilinear PCF tap reads). It vanishes on a surface facing the map's axis
 // (n = -a: constant depth), is K t d sin(theta) on the axis, and at most 2 K t d at
-// grazing light. tests/wide_spot.rs grazing_floor_has_no_acne provokes it.
+// grazing light. tests/suite/wide_spot.rs grazing_floor_has_no_acne provokes it.
 float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
     if (frame.switches.x == 0u) return 1.0;
     bool cube = light_uses_cube();
@@ -57,7 +57,7 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
         // so the point always projects into the face it is compared against. (Chosen from
         // x, the offset carries points next to a cube edge outside that face, and the
         // spot's "outside the frustum = unlit" rule turned them black: a dark line along
-        // every cube edge; tests/point_light.rs no_seams_at_cube_face_edges.)
+        // every cube edge; tests/suite/point_light.rs no_seams_at_cube_face_edges.)
         vec3 xo = x + offset;
         int face = cube_face(xo - frame.light_pos.xyz);
         lp = frame.face_view_proj[face] * vec4(xo, 1.0);

@@ -13,7 +13,7 @@ layout(set = 0, binding = BINDING_FRAME_UBO, std140) uniform FrameBlock {
 // changed (its disk cache hides this only while the values repeat). Read with constant
 // offsets, the view_proj loads of the indirect passes' visibility march
 // (indirect_common.glsl, behind_camera_surface) were inlined: every frame of a moving
-// camera recompiled the gather and the fallback, 1.5-2 s each (tests/stress.rs,
+// camera recompiled the gather and the fallback, 1.5-2 s each (tests/suite/stress.rs,
 // a_moving_camera_compiles_no_new_shader_variants). A dynamic offset is never inlined;
 // on a GPU it is one uniform address computation.
 int frame_zero() {

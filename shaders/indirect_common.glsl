@@ -21,7 +21,7 @@ layout(set = 1, binding = BINDING_IND_FLUX_VPLS, std430) readonly buffer FluxVpl
 };
 
 // Near field: texels with |x - x_p|^2 < NEAR_FIELD_K * A_p are summed as their footprint
-// polygon (texel_footprint_irradiance) instead of as a point. Measured in tests/indirect.rs
+// polygon (texel_footprint_irradiance) instead of as a point. Measured in tests/suite/indirect.rs
 // (exact_model_is_independent_of_rsm_resolution, RSM 128 vs 512 over all geometry):
 // k = 4, 16, 36 give 2.61, 2.55, 2.53 % (point form only: 4.99 %); 4 is the cheapest.
 #define NEAR_FIELD_K 4.0

@@ -1,7 +1,8 @@
-//! What the fuzz targets run, shared with `tests/fuzz_regressions.rs` (which includes this
-//! file with `#[path]`): load the input the way `bounce render` would, next to the
-//! fixture files in `fuzz/fixtures/`, and check that whatever loads is something the
-//! renderer can draw. Any result is fine; a panic (in the loader or in a check) is a bug.
+//! What the fuzz targets run, shared with `tests/suite/fuzz_regressions.rs` (the test
+//! suite's main.rs includes this file with `#[path]`): load the input the way `bounce
+//! render` would, next to the fixture files in `fuzz/fixtures/`, and check that whatever
+//! loads is something the renderer can draw. Any result is fine; a panic (in the loader
+//! or in a check) is a bug.
 
 use bounce::scene::{
     load_obj_bytes, load_scene_str, parse_mtl_bytes, LightKind, LoadedModel, Material, Scene,

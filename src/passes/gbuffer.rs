@@ -53,7 +53,7 @@ impl AlbedoFormat {
 pub const POSITION_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// Float depth with reversed Z (near = 1, far = 0; see `renderer::camera_view_proj`): the
 /// float's exponent then spends its precision where perspective depth needs it, so
-/// near/far ratios up to 10⁶ reconstruct positions without banding (tests/stress.rs).
+/// near/far ratios up to 10⁶ reconstruct positions without banding (tests/suite/stress.rs).
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 /// Linear radiance. 32-bit float: fp16's 65504 limit is reachable with bright lights.
 pub const RADIANCE_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;

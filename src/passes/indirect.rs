@@ -976,10 +976,10 @@ impl Indirect {
         // visibility march compiled into each texel's sum (vpl_irradiance) counts at
         // least once per texel even when it does not run (visibility off: the band of
         // 32768 texels lost 2.87 % of every sum at RSM 256, and the RSM 128 / 512 test
-        // rose from 2.61 to 5.59 %; tests/indirect.rs), and up to `visibility_steps`
+        // rose from 2.61 to 5.59 %; tests/suite/indirect.rs), and up to `visibility_steps`
         // times when it does (without that the exact model lost most of its sum above
         // RSM 128², 0.09 instead of 0.17 mean irradiance at RSM 256;
-        // tests/indirect_techniques.rs). The band shrinks by 1 + those iterations.
+        // tests/suite/indirect_techniques.rs). The band shrinks by 1 + those iterations.
         let n = self.rsm_size;
         let total_rows = n * self.rsm_layers;
         let per_texel = 1 + match self.settings.visibility {

@@ -4,7 +4,7 @@
 //! The test is conservative: a box is culled only when all eight corners lie outside the
 //! same clip plane (in homogeneous clip space, so corners behind the eye need no
 //! division). A culled submesh cannot produce a fragment in that view, so the image is
-//! bit-identical with and without culling (tests/frame_plan.rs).
+//! bit-identical with and without culling (tests/suite/frame_plan.rs).
 
 use crate::renderer::gpu_scene::Draw;
 use glam::{Mat4, Vec3, Vec4};

@@ -1,13 +1,15 @@
-//! Golden check for refactors that must not change a pixel (issue #14): every scene in
+//! Golden check for refactors that must not change a pixel: every scene in
 //! scenes/ (and the built-in default) × every `--view`, plus the final image with SSAO on
 //! every term and with the full-gather fallback, at 96×80, two frames (the second reuses
 //! the cached RSM). Each image's HDR floats and LDR bytes are hashed (FNV-1a 64).
 //!
-//! Ignored by default (~2-4 min, every asset scene): run it through `scripts/golden.sh BASE`,
-//! which writes the hashes of commit BASE and then checks the working tree against them.
+//! Not part of `cargo test` (`test = false` in Cargo.toml; ~1 min in release, every asset
+//! scene): run it through `scripts/golden.sh BASE`, which writes the hashes of commit BASE
+//! and then checks the working tree against them.
 //! - `BOUNCE_GOLDEN_WRITE=FILE`: write the hashes to FILE;
 //! - `BOUNCE_GOLDEN_CHECK=FILE`: fail, listing every differing image, unless all match.
 
+#[path = "../suite/common/mod.rs"]
 mod common;
 
 use bounce::app::render;
@@ -74,7 +76,6 @@ fn configs() -> Vec<(String, Settings)> {
 }
 
 #[test]
-#[ignore = "golden hashes for refactors: scripts/golden.sh"]
 fn every_scene_and_view_matches_the_golden_hashes() {
     let write = std::env::var_os("BOUNCE_GOLDEN_WRITE");
     let check = std::env::var_os("BOUNCE_GOLDEN_CHECK");

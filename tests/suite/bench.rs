@@ -4,11 +4,9 @@
 //! every RSM size, and the reference cache (reused, then invalidated by a changed scene).
 //! Vulkan use is serialized (`common::device_lock`) and validated.
 
-mod common;
-
+use crate::common::*;
 use bounce::eval::bench::{self, Axis, BenchOptions, Config, Preset, ProgressMode, RefKind};
 use bounce::scene::Scene;
-use common::*;
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
@@ -18,7 +16,7 @@ fn options(dir: &Path) -> BenchOptions {
     o.cache_dir = dir.join("cache");
     o.out_dir = None;
     o.progress = ProgressMode::Hidden;
-    o.command_line = "tests/bench.rs".into();
+    o.command_line = "tests/suite/bench.rs".into();
     o
 }
 
@@ -40,16 +38,27 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let t0 = Instant::now();
-    let status = Command::new(env!("CARGO_BIN_EXE_bounce"))
+    let run = Command::new(env!("CARGO_BIN_EXE_bounce"))
         .args(["bench", "--quick", "--out"])
         .arg(&out)
         .arg("--cache")
         .arg(dir.path().join("cache"))
         .env("BOUNCE_VALIDATION", "1")
-        .status()
+        .output()
         .expect("run bounce bench");
     eprintln!("bounce bench --quick: {:.1} s", t0.elapsed().as_secs_f64());
-    assert!(status.success(), "bounce bench --quick failed: {status}");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        run.status.success(),
+        "bounce bench --quick failed: {}\n{stderr}",
+        run.status
+    );
+    // The count the report records is taken while the device lives; this one is printed
+    // after it was destroyed, so leaked objects (reported by the layer then) count too.
+    assert!(
+        stderr.lines().any(|l| l == "validation: 0 message(s)"),
+        "no clean validation count after teardown:\n{stderr}"
+    );
 
     // CSV: one row per configuration, every time finite and > 0, every error finite.
     let configs = BenchOptions::preset(Preset::Quick).configs;
@@ -340,6 +349,8 @@ fn references_are_reused_then_invalidated_when_the_scene_changes() {
     let mut o = options(dir.path());
     o.frames = 1;
     o.configs = vec![Config::base(128)];
+    // What is cached and when, not how accurate: the smallest references do.
+    (o.width, o.height, o.gt_spp, o.ao_rays, o.exact_rsm) = (32, 32, 8, 16, 64);
     let scene = Scene::default_scene();
     let kinds = |r: &bench::BenchReport, computed: bool| -> Vec<RefKind> {
         r.references
@@ -411,7 +422,7 @@ fn named_scene_files_load_and_measure() {
     let ctx = gpu();
     let dir = tempfile::tempdir().unwrap();
     let mut o = options(dir.path());
-    (o.width, o.height, o.frames, o.ao_rays) = (48, 32, 1, 64);
+    (o.width, o.height, o.frames, o.ao_rays, o.gt_spp) = (48, 32, 1, 16, 16);
     o.configs = vec![Config::base(128)];
     let r = bench::run(&ctx, &[scene], &o).unwrap();
     let row = &r.rows[0];

@@ -11,9 +11,7 @@ const LIGHT: &str = "[[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n
                      inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
 const TRI: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
 
-mod common;
-
-use common::cli::Run as Output;
+use crate::common::cli::Run as Output;
 
 /// A temp dir with files in it, where the binary runs.
 struct Dir(tempfile::TempDir);
@@ -76,7 +74,7 @@ impl Dir {
 }
 
 fn run_env(cwd: &Path, args: &[String], env: &[(&str, &str)]) -> Output {
-    common::cli::run(cwd, args, env)
+    crate::common::cli::run(cwd, args, env)
 }
 
 fn base() -> String {

@@ -11,12 +11,10 @@ const SCENE: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0
                      [[light]]\nposition = [0, 1.9, 0]\ndirection = [0, -1, 0]\n\
                      inner = 30.0\nouter = 40.0\nintensity = 10.0\n";
 
-mod common;
-
-use common::cli::Run;
+use crate::common::cli::Run;
 
 fn bounce(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> Run {
-    common::cli::run(cwd, args, env)
+    crate::common::cli::run(cwd, args, env)
 }
 
 fn render(dir: &Path, args: &[&str]) -> Run {
@@ -103,6 +101,23 @@ fn stats_dash_writes_json_to_stdout_and_the_table_to_stderr() {
     assert!(!d.path().join("-").exists());
 }
 
+/// Runs with stdout and stderr pipes whose reading ends are closed before the child
+/// writes: the exit status.
+fn closed_pipes(dir: &Path, args: &[&str]) -> i32 {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("RUST_LOG")
+        .env("BOUNCE_VALIDATION", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().unwrap().code().unwrap_or(-1)
+}
+
 /// Runs with stdout a pipe whose reading end is closed before the child writes.
 fn closed_pipe(dir: &Path, args: &[&str]) -> (i32, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
@@ -146,6 +161,106 @@ fn a_closed_stdout_ends_quietly_with_the_usual_status() {
     let (code, err) = closed_pipe(d.path(), &["compare", &out, &out]);
     assert_eq!(code, 0, "compare: {err}");
     assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn closed_stdout_and_stderr_end_render_and_bench_quietly() {
+    // `bounce … 2>&1 | head -1` with the reader gone: every message to either stream is
+    // dropped, the work is done, the status is the usual one (a panic would be 101).
+    let d = temp();
+    let out = s(&d.path().join("o.png"));
+    let bench_out = s(&d.path().join("bench"));
+    for args in [
+        vec![
+            "render", "--width", "16", "--height", "16", "--frames", "2", "--out", &out,
+        ],
+        vec![
+            "bench", "--speed", "--scenes", "default", "--width", "32", "--height", "32",
+            "--frames", "1", "--rounds", "1", "--out", &bench_out,
+        ],
+        vec!["devices"],
+    ] {
+        assert_eq!(closed_pipes(d.path(), &args), 0, "{args:?}");
+    }
+    assert!(Path::new(&out).is_file(), "render wrote its image");
+    assert!(
+        Path::new(&bench_out).join("speed.md").is_file(),
+        "bench wrote its table"
+    );
+    // A failure's message is dropped too, its status kept.
+    let code = closed_pipes(d.path(), &["render", "--width", "0"]);
+    assert!(code == 1 || code == 2, "exit {code}");
+}
+
+#[test]
+fn a_lost_device_leaves_whole_outputs_or_none() {
+    // VK_ERROR_DEVICE_LOST at the first frame's submission, at a wait in the second
+    // frame and at the readback's wait: exit 1 with the error naming the fault, every
+    // object destroyed (validation counts leaks at teardown: 0), and each output either
+    // absent or a whole file that decodes; no temporary file is left beside them.
+    let d = temp();
+    let base = render(d.path(), &["--out", &s(&d.path().join("clean.png"))]);
+    base.ok();
+    for rule in [
+        "device-lost@submit:2",
+        "device-lost@wait:4",
+        "device-lost@wait:6",
+        "device-lost@submit:%1",
+    ] {
+        let dir = temp();
+        let (png, exr, json) = (
+            dir.path().join("o.png"),
+            dir.path().join("o.exr"),
+            dir.path().join("o.json"),
+        );
+        let r = bounce(
+            dir.path(),
+            &[
+                "render",
+                "--width",
+                "16",
+                "--height",
+                "16",
+                "--frames",
+                "2",
+                "--out",
+                &s(&png),
+                "--exr",
+                &s(&exr),
+                "--stats",
+                &s(&json),
+            ],
+            &[("BOUNCE_FAULT", rule)],
+        );
+        r.fails_with(&[
+            "the Vulkan device was lost",
+            &format!("injected by BOUNCE_FAULT={rule}"),
+        ])
+        .validated();
+        assert!(
+            r.elapsed < base.elapsed + std::time::Duration::from_secs(2),
+            "{rule}: {:?} against {:?} for a whole clean run",
+            r.elapsed,
+            base.elapsed
+        );
+        if png.exists() {
+            image::open(&png).expect("a whole PNG");
+        }
+        if exr.exists() {
+            image::open(&exr).expect("a whole EXR");
+        }
+        if json.exists() {
+            serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&json).unwrap())
+                .expect("whole JSON");
+        }
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .filter(|n| !["o.png", "o.exr", "o.json"].contains(&n.to_str().unwrap_or("")))
+            .collect();
+        assert!(left.is_empty(), "{rule}: left behind {left:?}");
+    }
 }
 
 #[test]

@@ -3,13 +3,12 @@
 //! every stage of renderer creation, fence timeouts, impossible memory sizes, textures
 //! over the device limit, non-UTF-8 paths.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
-use bounce::gpu::{Context, ContextOptions};
+use bounce::gpu::{Context, ContextOptions, Faults};
 use bounce::renderer::{Renderer, Settings};
 use bounce::scene::Scene;
-use common::*;
+use std::sync::Arc;
 use std::time::Duration;
 
 fn small() -> Settings {
@@ -99,25 +98,26 @@ fn allocation_failures_with_a_point_light_are_clean_errors_without_leaks() {
     allocation_failures_without_leaks(&scene, &small());
 }
 
+/// One renderer's creation and first frame failing at its N-th allocation, for every N:
+/// a clean error naming the injection, and every object destroyed (checked after each N)
+/// with no validation message over the whole sweep (leaks included, reported when the
+/// device is destroyed). One context serves every N (`Context::fail_allocations_after`):
+/// a fresh one per N costs ~0.6 s, as a new lavapipe device compiles its shaders again.
 fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
-    let _g = device_lock();
+    let ctx = gpu();
     // How many allocations one renderer makes (creation + one frame).
-    let ctx = context();
     let before = ctx.allocation_report().1;
     let mut r = Renderer::new(&ctx, scene, settings.clone()).unwrap();
     r.render_frame(&ctx, true).unwrap();
     let total = ctx.allocation_report().1 - before;
     drop(r);
-    finish(ctx);
     assert!(total > 20, "only {total} allocations");
     // Fail the N-th for every N up to there (scene upload, light pass, G-buffer, SSAO,
     // indirect, composite, finite check, readback; staging buffers inside uploads).
     for n in 0..=total as u64 + 4 {
-        let ctx = context_with(ContextOptions {
-            fail_alloc_after: Some(n),
-            ..Default::default()
-        });
+        ctx.fail_allocations_after(Some(n));
         let r = render(&ctx, scene, settings, 1);
+        ctx.fail_allocations_after(None);
         match r {
             Err(e) => {
                 let msg = format!("{e:#}");
@@ -131,36 +131,52 @@ fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
             // are made once, at creation).
             Ok(_) => assert!(n >= total as u64, "N = {n} succeeded"),
         }
-        finish(ctx);
+        assert_nothing_alive(&ctx, &format!("N = {n}"));
     }
+}
+
+/// After a failure: every object and allocation of the failed renderer is destroyed.
+fn assert_nothing_alive(ctx: &Context, what: &str) {
+    ctx.wait_idle().unwrap();
+    assert_eq!(ctx.live_object_count(), 0, "{what}: Vulkan objects left");
+    assert_eq!(
+        ctx.allocation_report().1,
+        0,
+        "{what}: allocations left: {:?}",
+        ctx.allocation_names()
+    );
 }
 
 #[test]
 fn object_creation_failures_at_every_stage_are_clean_errors_without_leaks() {
-    // Between the allocations: a sampler, layout, pool, pipeline, render pass,
-    // framebuffer, layer view or query pool failing half-way through a constructor. Every
-    // owner made before it is dropped on the error path (`gpu::retire`): nothing leaks,
-    // nothing is reported by validation. Point light + every optional pass, so that the
-    // cube faces' views and framebuffers and the optional constructors are crossed too.
-    let _g = device_lock();
+    // Between the allocations: a sampler, layout, pool, pipeline, shader module, render
+    // pass, framebuffer, layer view, descriptor set, fence, command buffer or query pool
+    // failing half-way through a constructor. Every owner made before it is dropped on the
+    // error path (`gpu::retire`): nothing leaks, nothing is reported by validation. Point
+    // light + every optional pass, so that the cube faces' views and framebuffers and the
+    // optional constructors are crossed too. One context for every N, as above; its
+    // submission slot is dropped before each N so that it is created again, as on a fresh
+    // context, and memoized compute pipelines count as the objects they stand for.
     let mut scene = Scene::default_scene();
     scene.lights[0].kind = bounce::scene::LightKind::Point;
     let mut s = small();
     s.indirect.flux_samples = 16;
     s.indirect.accumulate = 4;
-    let ctx = context();
+    let ctx = gpu();
+    ctx.forget_submission_slot().unwrap();
+    let before = ctx.small_objects_made();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     r.render_frame(&ctx, true).unwrap();
-    let total = ctx.small_objects_made();
+    let total = ctx.small_objects_made() - before;
     drop(r);
-    finish(ctx);
     assert!(total > 40, "only {total} objects");
+    let mut kinds = std::collections::BTreeSet::new();
     for n in 0..=total + 2 {
-        let ctx = context_with(ContextOptions {
-            fail_object_after: Some(n),
-            ..Default::default()
-        });
-        match render(&ctx, &scene, &s, 1) {
+        ctx.forget_submission_slot().unwrap();
+        ctx.fail_objects_after(Some(n));
+        let r = render(&ctx, &scene, &s, 1);
+        ctx.fail_objects_after(None);
+        match r {
             Err(e) => {
                 let msg = format!("{e:#}");
                 assert!(
@@ -168,10 +184,95 @@ fn object_creation_failures_at_every_stage_are_clean_errors_without_leaks() {
                         && msg.contains(&format!("={n})")),
                     "N = {n}: {msg}"
                 );
+                // "creating a KIND failed (injected …)"
+                if let Some(kind) = msg
+                    .split("creating a ")
+                    .nth(1)
+                    .and_then(|m| m.split(" failed").next())
+                {
+                    kinds.insert(kind.to_string());
+                }
             }
             Ok(_) => assert!(n >= total, "N = {n} succeeded"),
         }
-        finish(ctx);
+        assert_nothing_alive(&ctx, &format!("N = {n}"));
+    }
+    // Every kind of object the headless renderer makes failed at some N (the window's
+    // semaphores: view::the_windows_object_creation_failures_are_clean_errors).
+    for kind in [
+        "pipeline",
+        "shader module",
+        "pipeline layout",
+        "descriptor set layout",
+        "render pass",
+        "framebuffer",
+        "image view",
+        "sampler",
+        "descriptor pool",
+        "descriptor set",
+        "fence",
+        "command buffer",
+        "query pool",
+    ] {
+        assert!(
+            kinds.contains(kind),
+            "no injected {kind} failure among {kinds:?}"
+        );
+    }
+}
+
+/// `BOUNCE_FAULT`'s rules, parsed as the CLI does.
+fn faults(rule: &str) -> Arc<Faults> {
+    Arc::new(Faults::parse(rule).expect("a valid BOUNCE_FAULT rule"))
+}
+
+#[test]
+fn a_lost_device_at_any_submission_or_wait_is_a_clear_error_within_two_seconds() {
+    // Every queue submission and every fence wait of a two-frame render (scene upload,
+    // light pass, frames in flight, readback): VK_ERROR_DEVICE_LOST there is an error that
+    // names the fault, the render stops (every later call fails at once instead of waiting
+    // for work that will never run), every object is destroyed and the validation layer
+    // reports nothing at teardown, all within 2 s of the fault.
+    let _g = device_lock();
+    let scene = Scene::default_scene();
+    let s = small();
+    // How many submissions and waits the render makes (a rule that never fires counts them).
+    let probe = faults("device-lost@present:1");
+    let ctx = context_with(ContextOptions {
+        faults: Some(Arc::clone(&probe)),
+        ..Default::default()
+    });
+    render(&ctx, &scene, &s, 2).expect("no present headless: nothing fires");
+    finish(ctx);
+    let [submits, waits, ..] = probe.calls_seen();
+    assert!(
+        submits >= 3 && waits >= 3,
+        "{submits} submits, {waits} waits"
+    );
+    for (call, count) in [("submit", submits), ("wait", waits)] {
+        for n in 1..=count {
+            let rule = format!("device-lost@{call}:{n}");
+            let f = faults(&rule);
+            let ctx = context_with(ContextOptions {
+                faults: Some(Arc::clone(&f)),
+                ..Default::default()
+            });
+            let msg = match render(&ctx, &scene, &s, 2) {
+                Ok(_) => panic!("{rule}: rendered on a lost device"),
+                Err(e) => format!("{e:#}"),
+            };
+            assert!(
+                msg.contains("the Vulkan device was lost")
+                    && msg.contains(&format!("injected by BOUNCE_FAULT={rule}")),
+                "{rule}: {msg}"
+            );
+            finish(ctx);
+            let since = f.first_fired().expect("the fault fired").elapsed();
+            assert!(
+                since < Duration::from_secs(2),
+                "{rule}: {since:?} from the fault to the context destroyed"
+            );
+        }
     }
 }
 

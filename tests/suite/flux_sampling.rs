@@ -5,14 +5,12 @@
 //! cached with the RSM and redrawn per frame when accumulating; a light without flux
 //! gives finite zeros; bad settings are refused.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::rgb;
 use bounce::passes::indirect::FluxCombine;
 use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
-use common::*;
 use glam::Vec3;
 
 /// The full-resolution gather (no interpolation, no denoise: the estimator alone) with
@@ -33,8 +31,9 @@ fn settings(disc: u32, flux: u32) -> Settings {
     s
 }
 
-/// Relative RMSE of one frame against the exact model on geometry pixels.
-fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
+/// One frame's indirect irradiance (RGBA) with `s`, and the exact model of that frame
+/// when `exact` is set.
+fn frame(scene: &Scene, s: Settings, exact: bool) -> (Vec<f32>, Option<Vec<f32>>) {
     let ctx = gpu();
     let flux = s.indirect.flux_samples;
     let mut r = Renderer::new(&ctx, scene, s).unwrap();
@@ -46,28 +45,33 @@ fn error_vs_exact(scene: &Scene, s: Settings) -> f64 {
     r.render_frame(&ctx, true).unwrap();
     let img = r.read_images().unwrap().hdr;
     assert_eq!(non_finite(&img), 0, "non-finite irradiance");
-    let exact = r.exact_indirect(&ctx, 32, |_, _| {}).unwrap();
-    let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    bounce::eval::compare::compare(&rgb(&img), &rgb(&exact), 3, Some(&mask))
-        .unwrap()
-        .rel_rmse
+    let exact = exact.then(|| r.exact_indirect(&ctx, 32, |_, _| {}).unwrap());
+    (img, exact)
 }
 
-/// (disc, flux) → error for each pair, printed.
+/// (disc, flux) → relative RMSE against the exact model on geometry pixels, for each
+/// pair at `size`², printed. The exact model depends on the scene, the size and the RSM
+/// only, so it is evaluated once, with the first frame that finds `exact` empty.
 fn errors(
     scene: &Scene,
     what: &str,
     pairs: &[(u32, u32)],
-    radius: f32,
-    combine: FluxCombine,
+    (size, radius, combine): (u32, f32, FluxCombine),
+    exact: &mut Option<Vec<f32>>,
 ) -> Vec<f64> {
     let v: Vec<f64> = pairs
         .iter()
         .map(|&(d, f)| {
             let mut s = settings(d, f);
+            (s.width, s.height) = (size, size);
             s.indirect.radius = radius;
             s.indirect.flux_combine = combine;
-            error_vs_exact(scene, s)
+            let (img, e) = frame(scene, s, exact.is_none());
+            let exact: &Vec<f32> = exact.get_or_insert_with(|| e.unwrap());
+            let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
+            bounce::eval::compare::compare(&rgb(&img), &rgb(exact), 3, Some(&mask))
+                .unwrap()
+                .rel_rmse
         })
         .collect();
     let rows: Vec<_> = pairs.iter().zip(&v).map(|(p, e)| (p.0, p.1, *e)).collect();
@@ -77,32 +81,67 @@ fn errors(
 
 #[test]
 fn flux_samples_converge_to_the_exact_model() {
-    // The spot path (one layer, uv domain).
+    // Measured (32², RSM 128): 16 + 64, 256, 1024 flux samples 0.177, 0.088, 0.0338; 256
+    // disc samples 0.117, 192 + 64 0.081.
+    flux_convergence(32, regression_bound(0.0338));
+}
+
+#[test]
+#[ignore = "long tier: 64²"]
+fn flux_samples_converge_to_the_exact_model_at_64() {
+    // Measured (64², RSM 128): 16 + 64, 256, 1024 flux samples 0.203, 0.085, 0.033; 256
+    // disc samples 0.116, 192 + 64 0.083.
+    flux_convergence(64, 0.05);
+}
+
+/// The spot path (one layer, uv domain) at `size`²: the error against the exact model
+/// halves from 64 to 1024 flux samples and ends below `bound`; MIS at 256 samples per
+/// receiver beats the disc alone.
+fn flux_convergence(size: u32, bound: f64) {
     let scene = Scene::default_scene();
     let e = errors(
         &scene,
         "default",
         &[(16, 64), (16, 256), (16, 1024), (256, 0), (192, 64)],
-        1.0,
-        FluxCombine::Balance,
+        (size, 1.0, FluxCombine::Balance),
+        &mut None,
     );
-    // Measured (64², RSM 128): 16 + 64, 256, 1024 flux samples 0.203, 0.085, 0.033; 256
-    // disc samples 0.116, 192 + 64 0.083.
     assert!(e[2] < 0.5 * e[0], "no convergence with M: {e:?}");
-    assert!(e[2] < 0.05, "16 + 1024 samples: {:.4}", e[2]);
+    assert!(e[2] < bound, "16 + 1024 samples: {:.4}", e[2]);
     // MIS at the same 256 samples per receiver beats the disc alone.
     assert!(e[4] < e[3], "192 disc + 64 flux vs 256 disc: {e:?}");
 }
 
 #[test]
 fn flux_samples_reach_what_the_disc_cannot() {
-    // r_max = 0.3 of the map: receivers near the frustum's border and outside it (the
-    // ceiling, upper walls; their pattern centred on the border texel) miss most of the
-    // map, so the disc alone converges to the wrong sum; the flux samples do not.
+    // Measured (32², RSM 128): the disc alone 0.752, with 1024 flux samples 0.0277, and
+    // --flux-combine outside 0.0199.
+    flux_reach(32, regression_bound(0.0199));
+}
+
+#[test]
+#[ignore = "long tier: 64²"]
+fn flux_samples_reach_what_the_disc_cannot_at_64() {
+    // Measured (64², RSM 128): the disc alone 0.741, with 1024 flux samples 0.030, and
+    // --flux-combine outside 0.020.
+    flux_reach(64, 0.05);
+}
+
+/// At `size`²: r_max = 0.3 of the map: receivers near the frustum's border and outside it
+/// (the ceiling, upper walls; their pattern centred on the border texel) miss most of the
+/// map, so the disc alone converges to the wrong sum; the flux samples do not, and with
+/// `--flux-combine outside` the disc plus flux samples outside it end below `bound`.
+fn flux_reach(size: u32, bound: f64) {
     let scene = Scene::default_scene();
     let pairs = [(1024, 0), (16, 1024)];
-    let e = errors(&scene, "r_max 0.3", &pairs, 0.3, FluxCombine::Balance);
-    // Measured: 0.741 and 0.030.
+    let mut exact = None;
+    let e = errors(
+        &scene,
+        "r_max 0.3",
+        &pairs,
+        (size, 0.3, FluxCombine::Balance),
+        &mut exact,
+    );
     assert!(e[1] < 0.5 * e[0], "flux vs a disc that misses: {e:?}");
     // --flux-combine outside: the flux samples estimate exactly what the disc misses, so
     // the disc's 1024 samples plus 256 outside it converge where the disc alone cannot.
@@ -110,11 +149,10 @@ fn flux_samples_reach_what_the_disc_cannot() {
         &scene,
         "r_max 0.3",
         &[(1024, 256)],
-        0.3,
-        FluxCombine::Outside,
+        (size, 0.3, FluxCombine::Outside),
+        &mut exact,
     );
-    // Measured: 0.020 (the disc alone 0.74).
-    assert!(e[0] < 0.05, "outside: {e:?}");
+    assert!(e[0] < bound, "outside: {e:?}");
 }
 
 #[test]
@@ -142,8 +180,21 @@ fn outside_flux_samples_leave_a_disc_that_covers_everything_alone() {
 
 #[test]
 fn a_wide_cone_converges_on_its_cube_faces() {
-    // cornell-box (outer 80°): the RSM is the cube faces inside the cone (the sphere
-    // path, (a, b) domain).
+    // Measured at 32²: 0.203 and 0.0433.
+    wide_cone_convergence(32, regression_bound(0.0433));
+}
+
+#[test]
+#[ignore = "long tier: 64²"]
+fn a_wide_cone_converges_on_its_cube_faces_at_64() {
+    // Measured at 64²: 0.226 and 0.063.
+    wide_cone_convergence(64, 0.09);
+}
+
+/// cornell-box (outer 80°): the RSM is the cube faces inside the cone (the sphere path,
+/// (a, b) domain). At `size`², 16 disc + 1024 flux samples halve the error of 16 + 64
+/// and stay below `bound`.
+fn wide_cone_convergence(size: u32, bound: f64) {
     let path = scenes_dir().join("cornell-box.toml");
     if !assets_dir().join("cornell-box-original").is_dir() {
         skip("the shared assets (cornell-box-original) are missing");
@@ -151,10 +202,15 @@ fn a_wide_cone_converges_on_its_cube_faces() {
     }
     let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("cornell-box");
     let pairs = [(16, 64), (16, 1024)];
-    let e = errors(&scene, "cornell-box", &pairs, 1.0, FluxCombine::Balance);
-    // Measured: 0.226 and 0.063.
+    let e = errors(
+        &scene,
+        "cornell-box",
+        &pairs,
+        (size, 1.0, FluxCombine::Balance),
+        &mut None,
+    );
     assert!(e[1] < 0.5 * e[0], "no convergence with M: {e:?}");
-    assert!(e[1] < 0.09, "16 + 1024 samples: {:.4}", e[1]);
+    assert!(e[1] < bound, "16 + 1024 samples: {:.4}", e[1]);
 }
 
 fn flux_status(r: &Renderer) -> PassStatus {

@@ -4,13 +4,11 @@
 //! background skip — each bit-exact, with zero validation messages, and with no
 //! timestamps (and, for settings, no allocations) for what was skipped.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::{render, RenderResult};
 use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{FrameImages, Renderer, Settings, View};
 use bounce::scene::{default::*, LightKind, Scene, Submesh};
-use common::*;
 use glam::Vec3;
 
 fn settings() -> Settings {

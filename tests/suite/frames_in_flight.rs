@@ -5,12 +5,10 @@
 //! validation finds no hazard between them, and the image is the one a single waited
 //! frame gives.
 
-mod common;
-
+use crate::common::*;
 use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{Renderer, Settings};
 use bounce::scene::Scene;
-use common::*;
 
 /// A small frame with AO on every term, so that SSAO and its blur run too.
 fn settings(width: u32, height: u32) -> Settings {

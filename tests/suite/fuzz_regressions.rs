@@ -7,8 +7,7 @@
 //! File names: `<target>-<what>.<ext>` for the targets `obj`, `mtl`, `scene`,
 //! `scene_values` (binary input: the numbers of a generated scene file) and `gltf`.
 
-#[path = "../fuzz/src/lib.rs"]
-mod fuzz;
+use crate::fuzz;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;

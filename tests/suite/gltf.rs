@@ -2,10 +2,8 @@
 //! and external buffers, .glb), bad files, and the shared obj2gltf conversions rendered
 //! against their OBJ originals (within 1 % relative RMSE under the same camera and light).
 
-mod common;
-
+use crate::common::*;
 use bounce::scene::{load, load_gltf, load_gltf_scene, LightKind, SceneError};
-use common::*;
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 

@@ -2,12 +2,10 @@
 //! two must agree (direct light away from shadow edges and silhouettes), and its CLI: the
 //! four EXRs, the noise line, and bad input.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
-use common::*;
 
 /// Relative RMSE of the GPU's direct light against the ground truth's on pixels that are
 /// interior (no silhouette or crease within 2 pixels), fully lit with fully lit
@@ -53,7 +51,7 @@ fn point_light_direct_light_matches_too() {
 #[test]
 fn cli_writes_four_exrs_and_states_its_noise() {
     let dir = tempfile::tempdir().unwrap();
-    let out = common::cli::run(
+    let out = crate::common::cli::run(
         dir.path(),
         &[
             "reference",
@@ -120,7 +118,7 @@ fn cli_rejects_bad_sample_counts_and_missing_directories() {
     ] {
         let mut all = vec!["reference", "groundtruth", "--height", "8"];
         all.extend(args.iter());
-        common::cli::run(dir.path(), &all, &[])
+        crate::common::cli::run(dir.path(), &all, &[])
             .fails_with(&[expect])
             .before_rendering();
     }

@@ -2,18 +2,16 @@
 //! an analytic point-to-patch form factor, RSM-resolution independence, the sampled +
 //! interpolated result against the exact model, the fallback, and the singular cases.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::{indirect_pair, render, rgb};
 use bounce::eval::compare::compare;
 use bounce::passes::indirect::{Fallback, IndirectSettings};
 use bounce::renderer::{light_frustum_half_angle, project_to_pixel, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
-use common::*;
 use glam::{Vec3, Vec4Swizzles};
 
-use common::thesis_settings as settings;
+use crate::common::thesis_settings as settings;
 
 #[test]
 fn colour_bleeding_from_the_red_and_green_walls() {
@@ -151,7 +149,9 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
         let cos = light_h as f64 / d2.sqrt();
         albedo as f64 * intensity as f64 * cos / d2
     };
-    let size = 64;
+    // The comparison is at each test pixel's own ceiling point, so the image size only
+    // sets which points those are: 32² keeps the exact model's cost down.
+    let size = 32;
     let mut errors = Vec::new();
     for rsm in [32u32, 256] {
         let pair = indirect_pair(&ctx, &scene, &settings(size, size, rsm), 16, |_, _| {}).unwrap();
@@ -243,11 +243,40 @@ fn crease_distance(p: Vec3) -> f32 {
 
 #[test]
 fn exact_model_is_independent_of_rsm_resolution() {
+    // Measured at 32², RSM 64 against 256: 3.79 % over all geometry, 2.15 % away from
+    // creases (texels of ~10 cm on the floor, so "away" is 20 cm). Regression bounds on
+    // those.
+    exact_model_across_rsm_sizes(
+        32,
+        [64, 256],
+        0.2,
+        [regression_bound(0.0379), regression_bound(0.0215)],
+    );
+}
+
+#[test]
+#[ignore = "long tier: RSM 128 against 512"]
+fn exact_model_is_independent_of_rsm_resolution_at_128_and_512() {
+    // Measured: 2.61 % over all geometry, 1.39 % away from creases (with the point form
+    // alone at every texel: 4.99 % and 1.39 %, the difference all crease pixels, where a
+    // texel-sized pixel light sits next to the receiver; the near-field footprint in
+    // indirect_common.glsl removes it). NEAR_FIELD_K = 4, 16, 36 gave 2.61, 2.55, 2.53 %.
+    // What is left is texels straddling a crease (their flux sits on one surface). The
+    // all-geometry figure also guards the footprint's on-the-plane tolerance: without it
+    // the tall box's faces received light from their own texels (15.8 %).
+    // (5.59 % for a while: the loop limit of Indirect::exact, see above.)
+    exact_model_across_rsm_sizes(64, [128, 512], 0.1, [0.03, 0.03]);
+}
+
+/// The exact model at `size`² with the two RSM sizes `rsm`: the mean irradiance (total
+/// power) within 1 %, and the per-pixel relative RMSE below `bounds` over all geometry
+/// and more than `away` (m) from creases, where a texel-sized pixel light next to the
+/// receiver dominates (two texels of the coarser map on the floor).
+fn exact_model_across_rsm_sizes(size: u32, rsm: [u32; 2], away: f32, bounds: [f64; 2]) {
     let ctx = gpu();
     let scene = Scene::default_scene();
-    let size = 64;
-    let a = indirect_pair(&ctx, &scene, &settings(size, size, 128), 32, |_, _| {}).unwrap();
-    let b = indirect_pair(&ctx, &scene, &settings(size, size, 512), 32, |_, _| {}).unwrap();
+    let a = indirect_pair(&ctx, &scene, &settings(size, size, rsm[0]), 32, |_, _| {}).unwrap();
+    let b = indirect_pair(&ctx, &scene, &settings(size, size, rsm[1]), 32, |_, _| {}).unwrap();
     let all = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&b.mask)).unwrap();
     // Away from creases: more than two RSM-128 texels (≈ 5 cm each on the floor) from
     // another surface, where a texel-sized pixel light next to the receiver dominates.
@@ -256,81 +285,93 @@ fn exact_model_is_independent_of_rsm_resolution() {
         &scene,
         &Settings {
             view: View::Position,
-            ..settings(size, size, 128)
+            ..settings(size, size, rsm[0])
         },
         1,
     )
     .unwrap()
     .images;
-    let away: Vec<bool> = pos
+    let away_mask: Vec<bool> = pos
         .hdr
         .chunks_exact(4)
         .zip(&b.mask)
-        .map(|(p, &m)| m && crease_distance(Vec3::new(p[0], p[1], p[2])) > 0.1)
+        .map(|(p, &m)| m && crease_distance(Vec3::new(p[0], p[1], p[2])) > away)
         .collect();
-    let bulk = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&away)).unwrap();
+    let bulk = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&away_mask)).unwrap();
     eprintln!(
-        "RSM 128 vs 512, all geometry: {all}\nRSM 128 vs 512, > 10 cm from creases ({} px): {bulk}",
-        bulk.pixels
+        "RSM {} vs {}, all geometry: {all}\nRSM {} vs {}, > {away} m from creases ({} px): {bulk}",
+        rsm[0], rsm[1], rsm[0], rsm[1], bulk.pixels
     );
     // The mean irradiance (total power) agrees closely everywhere.
     let (ma, mb) = (mean_red(&a.exact, &b.mask), mean_red(&b.exact, &b.mask));
     assert!((ma - mb).abs() / mb < 0.01, "mean irradiance {ma} vs {mb}");
-    // Measured: 2.61 % over all geometry, 1.39 % away from creases (with the point form
-    // alone at every texel: 4.99 % and 1.39 %, the difference all crease pixels, where a
-    // texel-sized pixel light sits next to the receiver; the near-field footprint in
-    // indirect_common.glsl removes it). NEAR_FIELD_K = 4, 16, 36 gave 2.61, 2.55, 2.53 %.
-    // What is left is texels straddling a crease (their flux sits on one surface). The
-    // all-geometry figure also guards the footprint's on-the-plane tolerance: without it
-    // the tall box's faces received light from their own texels (15.8 %).
-    assert!(bulk.rel_rmse < 0.03, "away from creases: {bulk}");
-    // (5.59 % for a while: the loop limit of Indirect::exact, see above.)
-    assert!(all.rel_rmse < 0.03, "all geometry: {all}");
+    assert!(bulk.rel_rmse < bounds[1], "away from creases: {bulk}");
+    assert!(all.rel_rmse < bounds[0], "all geometry: {all}");
+}
+
+/// The thesis' gather (Eq. 3 samples, 1/8 resolution, interpolation and the full-gather
+/// fallback, unbiased weights, r_max = 1) against the exact model at `size`² with an
+/// `rsm`² RSM, at 200 and 400 samples (`bounds`: regression bounds on the errors measured
+/// there); and the hierarchical fallback (the default) with the same gather, which may
+/// not be worse than 1 %.
+fn sampled_vs_exact(size: u32, rsm: u32, bounds: [f64; 2]) {
+    let ctx = gpu();
+    let scene = Scene::default_scene();
+    let variants: Vec<Settings> = [200u32, 400]
+        .iter()
+        .flat_map(|&samples| {
+            let s = Settings {
+                indirect: IndirectSettings {
+                    samples,
+                    ..IndirectSettings::default().without_techniques()
+                },
+                ..settings(size, size, rsm)
+            };
+            let mut h = s.clone();
+            h.indirect.fallback = Fallback::Hierarchical;
+            [s, h]
+        })
+        .collect();
+    let (pair, rest) = exact_and_sampled(&ctx, &scene, &variants);
+    let images: Vec<&[f32]> = std::iter::once(pair.sampled.as_slice())
+        .chain(rest.iter().map(|v| v.as_slice()))
+        .collect();
+    for (k, (samples, bound)) in [(200u32, bounds[0]), (400, bounds[1])]
+        .into_iter()
+        .enumerate()
+    {
+        let (gather, hier) = (images[2 * k], images[2 * k + 1]);
+        assert_eq!(non_finite(gather) + non_finite(hier), 0);
+        let e = rel_vs_exact(gather, &pair);
+        let eh = rel_vs_exact(hier, &pair);
+        eprintln!(
+            "{size}², RSM {rsm}, {samples} samples vs exact: full-gather fallback {e:.4}, \
+             hierarchical {eh:.4}"
+        );
+        assert!(e < bound, "{samples} samples: rel. RMSE {e} ≥ {bound}");
+        assert!(eh <= 1.01 * e, "hierarchical {eh} vs gather {e}");
+    }
 }
 
 #[test]
 fn sampled_and_interpolated_against_the_exact_model() {
-    let ctx = gpu();
-    let scene = Scene::default_scene();
+    // Measured at 64×64, RSM 128 (8×8 gathers): relative RMSE 0.2143 at 200 samples and
+    // 0.2079 at 400; the hierarchy 0.2146 and 0.2084.
+    sampled_vs_exact(
+        64,
+        128,
+        [regression_bound(0.2143), regression_bound(0.2079)],
+    );
+}
+
+#[test]
+#[ignore = "long tier: 128², RSM 256"]
+fn sampled_and_interpolated_against_the_exact_model_at_128() {
     // Measured at 128×128, RSM 256, 1/8 resolution (16×16 gathers), unbiased weights,
     // r_max = 1: relative RMSE 0.192 at 200 samples and 0.172 at 400 (0.194 and 0.172
-    // before the near-field footprint). Regression bounds on those measurements.
-    for (samples, bound) in [
-        (200u32, regression_bound(0.192)),
-        (400, regression_bound(0.172)),
-    ] {
-        let s = Settings {
-            indirect: IndirectSettings {
-                samples,
-                ..IndirectSettings::default().without_techniques()
-            },
-            ..settings(128, 128, 256)
-        };
-        let pair = indirect_pair(&ctx, &scene, &s, 32, |_, _| {}).unwrap();
-        let e = compare(&rgb(&pair.sampled), &rgb(&pair.exact), 3, Some(&pair.mask)).unwrap();
-        eprintln!("{samples} samples vs exact: {e}");
-        assert!(
-            e.rel_rmse < bound,
-            "{samples} samples: rel. RMSE {} ≥ {bound}",
-            e.rel_rmse
-        );
-        assert_eq!(non_finite(&pair.sampled), 0);
-        // The thesis' fallback (a full gather at every failed pixel, `s`) against the
-        // hierarchical one (the default), with the thesis' gather: the hierarchy may not
-        // be worse than 1 % (measured 0.1908 against 0.1917 at 200 samples, 0.1718 against
-        // 0.1719 at 400).
-        let mut h = s.clone();
-        h.indirect.fallback = Fallback::Hierarchical;
-        let ph = indirect_pair(&ctx, &scene, &h, 32, |_, _| {}).unwrap();
-        let eh = compare(&rgb(&ph.sampled), &rgb(&ph.exact), 3, Some(&ph.mask)).unwrap();
-        eprintln!("{samples} samples, --fallback hierarchical vs exact: {eh}");
-        assert!(
-            eh.rel_rmse <= 1.01 * e.rel_rmse,
-            "hierarchical {} vs gather {}",
-            eh.rel_rmse,
-            e.rel_rmse
-        );
-    }
+    // before the near-field footprint); the hierarchy 0.1908 and 0.1718 (against 0.1917
+    // and 0.1719 with the full gather).
+    sampled_vs_exact(128, 256, [regression_bound(0.192), regression_bound(0.172)]);
 }
 
 #[test]
@@ -424,6 +465,18 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         lit > size as usize * size as usize / 2,
         "the view should be mostly geometry"
     );
+    drop(ctx);
+    grazing_footprints_stay_finite(96);
+}
+
+#[test]
+#[ignore = "long tier: 192²"]
+fn grazing_footprints_stay_finite_at_192() {
+    grazing_footprints_stay_finite(192);
+}
+
+fn grazing_footprints_stay_finite(size: u32) {
+    let ctx = gpu();
 
     // Grazing footprints: a spot light 1 cm above the floor, shining along it at the back
     // wall, so the floor next to the wall is lit at a cosine of ~0.005. Receivers on the
@@ -438,9 +491,9 @@ fn receivers_at_pixel_lights_and_empty_texels_stay_finite() {
         inner_deg: 25.0,
         outer_deg: 30.0,
     };
-    let pair = indirect_pair(&ctx, &scene, &settings(192, 192, 128), 32, |_, _| {}).unwrap();
+    let pair = indirect_pair(&ctx, &scene, &settings(size, size, 128), 32, |_, _| {}).unwrap();
     eprintln!(
-        "grazing footprint corner rays rejected: {}",
+        "{size}²: grazing footprint corner rays rejected: {}",
         pair.footprint_grazing
     );
     assert!(

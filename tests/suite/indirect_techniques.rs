@@ -4,8 +4,7 @@
 //! interpolation test (`--interp-test`), the albedo precision (`--albedo`) and AO on the
 //! ambient term only (`--ao-on`).
 
-mod common;
-
+use crate::common::*;
 use bounce::app::{render, rgb};
 use bounce::eval::compare::compare;
 use bounce::eval::reference::groundtruth::{self, GroundTruth, GtParams, PixelFilter};
@@ -15,7 +14,6 @@ use bounce::passes::indirect::{Fallback, IndirectSettings, InterpTest, Visibilit
 use bounce::renderer::{FrameImages, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
-use common::*;
 use glam::Vec3;
 use std::sync::OnceLock;
 
@@ -486,11 +484,24 @@ fn guards_of_the_new_techniques_stay_finite_at_grazing_and_near_views() {
 /// was 0.090 against the gather's 0.174 (0.167 at RSM 128, where it still fitted).
 #[test]
 fn the_exact_model_with_visibility_sums_every_texel() {
+    // Measured with RSM 128: the gather's mean 0.935 of the exact model's (6.5 % low).
+    exact_with_visibility_against_the_gather(128, regression_bound(0.065));
+}
+
+#[test]
+#[ignore = "long tier: RSM 256"]
+fn the_exact_model_with_visibility_sums_every_texel_at_256() {
+    exact_with_visibility_against_the_gather(256, 0.08);
+}
+
+/// The exact model with visibility (every texel marched) at 64² and an `rsm`² RSM: the
+/// default gather's mean irradiance within `tol` of it, every value finite.
+fn exact_with_visibility_against_the_gather(rsm: u32, tol: f64) {
     let ctx = gpu();
     let s = Settings {
         width: 64,
         height: 64,
-        shadow_map_size: 256,
+        shadow_map_size: rsm,
         ..Settings::default()
     };
     assert_ne!(s.indirect.visibility, Visibility::Off);
@@ -507,7 +518,7 @@ fn the_exact_model_with_visibility_sums_every_texel() {
     let (sampled, exact) = (mean(&pair.sampled), mean(&pair.exact));
     eprintln!("mean irradiance with visibility: gather {sampled:.4}, exact {exact:.4}");
     assert!(
-        (sampled / exact - 1.0).abs() < 0.08,
+        (sampled / exact - 1.0).abs() < tol,
         "gather {sampled} vs exact {exact}"
     );
     assert_eq!(non_finite(&pair.exact), 0);

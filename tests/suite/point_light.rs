@@ -4,8 +4,7 @@
 //! face) against it, a light inside a closed box, and the numerical
 //! guards (face seams, a receiver at the light, exact 90° faces).
 
-mod common;
-
+use crate::common::*;
 use bounce::app::{indirect_pair, render, rgb};
 use bounce::eval::compare::compare;
 use bounce::renderer::{
@@ -13,7 +12,6 @@ use bounce::renderer::{
 };
 use bounce::scene::default::*;
 use bounce::scene::{LightKind, Material, Scene, Submesh, Vertex};
-use common::*;
 use glam::{Vec3, Vec4Swizzles};
 
 /// The point light of these tests: the middle of the default room, 2 W/sr.
@@ -29,7 +27,7 @@ fn point_scene() -> Scene {
 }
 
 // The thesis' model: these tests measure Eq. 1-3 for a point light.
-use common::thesis_settings as settings;
+use crate::common::thesis_settings as settings;
 
 fn tall_box() -> Obb {
     default_boxes()[1]
@@ -203,20 +201,55 @@ fn colour_bleeding_with_the_point_light() {
 
 #[test]
 fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
+    // RSM 6×32² against 6×64². Measured: mean irradiance 0.45750 against 0.45587, every
+    // face's within 0.7 %.
+    let (b, ctx) = exact_model_across_cube_sizes([32, 64]);
+    // The gather at 64², RSM 64 per face, against its exact model (the pair `b`).
+    // Measured: rel. RMSE 0.186, mean 0.952 of the exact model's (8×8 gathers: the
+    // interpolation carries more of the image than at 128², where the mean is 1.006).
+    point_gather_vs_exact(&b, regression_bound(0.186), regression_bound(0.0485));
+    drop(ctx);
+}
+
+#[test]
+#[ignore = "long tier: RSM 6×64² against 6×128², the gather at 128²"]
+fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it_at_128() {
+    // Measured: mean irradiance 0.45587 against 0.45734.
+    let (_, ctx) = exact_model_across_cube_sizes([64, 128]);
+    // Sampled (200 samples, 1/8 resolution, interpolation + fallback) against the exact
+    // model at 128×128, RSM 128 per face. Measured: rel. RMSE 0.118 against the full exact
+    // model, mean 1.006 of it.
+    let pair = indirect_pair(
+        &ctx,
+        &point_scene(),
+        &settings(128, 128, 128),
+        32,
+        |_, _| {},
+    )
+    .unwrap();
+    point_gather_vs_exact(&pair, regression_bound(0.118), 0.05);
+}
+
+/// The exact model at 64² with cube maps of the two face sizes `rsm`: the total power
+/// (mean irradiance over all geometry) and the mean over the receivers of each cube face
+/// (every face with at least 100 pixels, at least 4 faces) agree within 2 %. Returns the
+/// finer map's pair and the context.
+fn exact_model_across_cube_sizes(rsm: [u32; 2]) -> (bounce::app::IndirectPair, Gpu) {
     let scene = point_scene();
     let size = 64;
     let ctx = gpu();
     // The cube face each pixel's receiver projects into (its major axis from the light).
-    let (pos, geo) = positions(&ctx, &scene, &settings(size, size, 64));
+    let (pos, geo) = positions(&ctx, &scene, &settings(size, size, rsm[0]));
     let face: Vec<usize> = pos.iter().map(|&p| cube_face(p - LIGHT_POS)).collect();
-    let a = indirect_pair(&ctx, &scene, &settings(size, size, 64), 32, |_, _| {}).unwrap();
-    let b = indirect_pair(&ctx, &scene, &settings(size, size, 128), 32, |_, _| {}).unwrap();
+    let a = indirect_pair(&ctx, &scene, &settings(size, size, rsm[0]), 32, |_, _| {}).unwrap();
+    let b = indirect_pair(&ctx, &scene, &settings(size, size, rsm[1]), 32, |_, _| {}).unwrap();
     assert_eq!(a.mask, geo);
     assert_eq!(non_finite(&a.exact) + non_finite(&b.exact), 0);
-    // Total power: the mean irradiance over all geometry, and over the receivers of each
-    // cube face (every face with at least 100 pixels), agree within 2 %.
     let (ma, mb) = (mean_red(&a.exact, &b.mask), mean_red(&b.exact, &b.mask));
-    eprintln!("exact mean irradiance: RSM 6×64² {ma:.5}, RSM 6×128² {mb:.5}");
+    eprintln!(
+        "exact mean irradiance: RSM 6×{}² {ma:.5}, RSM 6×{}² {mb:.5}",
+        rsm[0], rsm[1]
+    );
     assert!((ma - mb).abs() / mb < 0.02, "mean irradiance {ma} vs {mb}");
     let mut faces_checked = 0;
     for f in 0..6 {
@@ -240,31 +273,37 @@ fn exact_model_is_rsm_resolution_independent_and_the_gather_is_close_to_it() {
         "only {faces_checked} faces have receivers"
     );
     let all = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&b.mask)).unwrap();
-    eprintln!("exact RSM 64 vs 128 (per face), per pixel: {all}");
+    eprintln!(
+        "exact RSM {} vs {} (per face), per pixel: {all}",
+        rsm[0], rsm[1]
+    );
+    (b, ctx)
+}
 
-    // Sampled (200 samples, 1/8 resolution, interpolation + fallback) against the exact
-    // model at 128×128, RSM 128 per face.
-    let s = settings(128, 128, 128);
-    let pair = indirect_pair(&ctx, &scene, &s, 32, |_, _| {}).unwrap();
+/// The point light's gather (200 samples, 1/8 resolution, interpolation + fallback)
+/// against the exact model of the same frame: rel. RMSE below `bound` (a regression bound
+/// on the error measured at that size), the mean within `mean_tol` of the exact model's.
+fn point_gather_vs_exact(pair: &bounce::app::IndirectPair, bound: f64, mean_tol: f64) {
     assert_eq!(non_finite(&pair.sampled), 0);
     let e = compare(&rgb(&pair.sampled), &rgb(&pair.exact), 3, Some(&pair.mask)).unwrap();
-    eprintln!("point light, 200 samples + interpolation vs exact: {e}");
-
     let (ms, me) = (
         mean_red(&pair.sampled, &pair.mask),
         mean_red(&pair.exact, &pair.mask),
     );
+    eprintln!(
+        "point light {}², 200 samples + interpolation vs exact: {e}; mean irradiance: \
+         sampled {ms:.5}, exact {me:.5}",
+        pair.width
+    );
     // The gather lays its pattern on the sphere of directions around the receiver's and
     // fetches from whichever cube face each sample falls in (indirect_common.glsl,
-    // gather_point), so it estimates the sum over all six faces. Measured: rel. RMSE
-    // 0.118 against the full exact model, mean 1.006 of it (before, centred in the
-    // receiver's own face and skipping samples outside it: 0.828 and 0.196 — in a closed
-    // room a receiver's own face sees mostly its own surface, which sends it nothing, while
-    // the walls that light it lie in the other faces). Asserted: a regression bound on the
-    // measured error (0.118), and the mean within 5 % of the exact model's.
-    assert!(e.rel_rmse < regression_bound(0.118), "vs exact: {e}");
-    eprintln!("mean irradiance: sampled {ms:.5}, exact {me:.5}");
-    assert!((ms / me - 1.0).abs() < 0.05, "mean {ms} vs exact {me}");
+    // gather_point), so it estimates the sum over all six faces (before, centred in the
+    // receiver's own face and skipping samples outside it, it measured 0.828 and a mean
+    // of 0.196 at 128²: in a closed room a receiver's own face sees mostly its own
+    // surface, which sends it nothing, while the walls that light it lie in the other
+    // faces).
+    assert!(e.rel_rmse < bound, "vs exact: {e}");
+    assert!((ms / me - 1.0).abs() < mean_tol, "mean {ms} vs exact {me}");
 }
 
 /// Adds a closed axis-aligned box (12 triangles, outward normals, CCW from outside) as

@@ -2,13 +2,11 @@
 //! messages, finite output, the expected colours, shadows and spot cone, deterministic
 //! images and a positive time for every pass.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::renderer::{frame_plan, project_to_pixel, Renderer, Settings};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
-use common::*;
 use glam::Vec3;
 
 fn settings(w: u32, h: u32) -> Settings {
@@ -63,7 +61,7 @@ fn walls_shadows_and_spot_cone_in_named_regions() {
     let ctx = gpu();
     let scene = Scene::default_scene();
     // The direct-light buffer: the foundation's shading (indirect light, which reaches the
-    // ceiling and fills shadows, is tested in tests/indirect.rs).
+    // ceiling and fills shadows, is tested in tests/suite/indirect.rs).
     let s = Settings {
         view: bounce::renderer::View::Direct,
         ..settings(256, 256)

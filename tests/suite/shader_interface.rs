@@ -5,12 +5,10 @@
 //! resource bound but not declared would get no barrier. These run the checks through a
 //! real device (the registry of live set layouts), under validation.
 
-mod common;
-
+use crate::common::*;
 use ash::vk;
 use bounce::gpu::{Bind, DescriptorBinding};
 use bounce::{shaders, shared};
-use common::*;
 
 #[test]
 fn descriptor_writes_and_pipeline_layouts_are_checked_against_the_shaders() {

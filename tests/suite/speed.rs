@@ -1,13 +1,11 @@
 //! Issue #15 (speed): serialized per-pass timing, the GPU memory report, and the
 //! hierarchical fallback's image against the thesis' full-gather fallback.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::passes::indirect::Fallback;
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
-use common::*;
 
 fn settings(w: u32, h: u32) -> Settings {
     Settings {
@@ -107,7 +105,7 @@ fn hierarchical_fallback_matches_the_full_gather_fallback() {
 
 /// Which failed pixel claims a block was first-come (atomicCompSwap), so the block was
 /// gathered at a pixel that depended on the GPU's scheduling and two renders of one frame
-/// could differ (seen once in tests/tonemap.rs, in a CI dry run). The lowest index claims
+/// could differ (seen once in tests/suite/tonemap.rs, in a CI dry run). The lowest index claims
 /// it now (atomicMin, indirect_hier.glsl): renders are bit-identical, on a spot and a point
 /// light. (The race is rare on lavapipe: with the first-come claim restored, this test and
 /// 8 renders at once with LP_NUM_THREADS=8 all gave identical images; the fix makes the
@@ -147,7 +145,7 @@ fn hierarchical_fallback_renders_are_bit_identical() {
 /// gathers with contact shadows and each pixel's own rotation, whose noise the hierarchy
 /// averages and the full gather keeps; measured 0.222, 0.093 with the thesis' gather).
 /// This is the difference between the two, not an error: against the ground truth the
-/// hierarchy is the more accurate (tests/indirect_techniques.rs).
+/// hierarchy is the more accurate (tests/suite/indirect_techniques.rs).
 fn hierarchical_vs_gather(ctx: &bounce::gpu::Context, scene: &Scene, thesis: bool, bound: f64) {
     let view = |fallback, view| {
         let mut s = settings(128, 128);

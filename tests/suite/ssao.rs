@@ -1,14 +1,12 @@
 //! SSAO (thesis §3.1) on the built-in scene: open floor unoccluded, corners and box bases
 //! occluded, no halo behind a box with the bilateral blur, scale invariance, finite values.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
 use bounce::renderer::{project_to_pixel, Settings, View};
 use bounce::scene::default::*;
 use bounce::scene::Scene;
-use common::*;
 use glam::{Mat3, Vec3};
 
 fn settings(size: u32, view: View, blur: Blur, radius: Option<f32>) -> Settings {
@@ -340,6 +338,16 @@ fn separable_blur_and_half_resolution_against_the_reference() {
 /// full on all but car (e.g. default 0.01975 and 0.01956).
 #[test]
 fn half_resolution_is_no_less_accurate_on_the_bench_scenes() {
+    half_resolution_against_full(&[128]);
+}
+
+#[test]
+#[ignore = "long tier: 256²"]
+fn half_resolution_is_no_less_accurate_on_the_bench_scenes_at_256() {
+    half_resolution_against_full(&[256]);
+}
+
+fn half_resolution_against_full(sizes: &[u32]) {
     if !assets_dir().exists() {
         return skip("../shared/assets is absent (bunny, buddha, car, cornell-box)");
     }
@@ -347,7 +355,7 @@ fn half_resolution_is_no_less_accurate_on_the_bench_scenes() {
     let ctx = gpu();
     for name in ["default", "bunny", "buddha", "car", "cornell-box"] {
         let scene = bounce::scene::load(name, &assets_dir()).unwrap().scene;
-        for size in [128u32, 256] {
+        for &size in sizes {
             let with = |resolution, blur_kernel| Settings {
                 width: size,
                 height: size,

@@ -1,13 +1,11 @@
 //! Numerical stress: the same image at every scene scale, finite values in every buffer,
 //! depth ranges up to 10⁶, and singular light/camera configurations.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::eval::compare::compare;
 use bounce::renderer::{Settings, View};
 use bounce::scene::{LightKind, Scene};
-use common::*;
 use glam::Vec3;
 
 const VIEWS: [View; 12] = [
@@ -210,11 +208,21 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
 /// --check-leaks`): after warm-up, the least-squares slope of resident memory is at most
 /// 16 bytes/frame and gpu-allocator's allocations and the live Vulkan objects are the same
 /// in every frame; zero validation messages including the leak reports at device teardown.
-/// About 45 s at 32×32 on lavapipe, so `.ci/run` runs it explicitly (`cargo test --test
-/// stress -- --ignored`).
+/// About 45 s at 32×32 on lavapipe: the long tier.
 #[test]
-#[ignore]
+#[ignore = "long tier: 10,000 frames"]
 fn ten_thousand_frames_without_leaks() {
+    frames_without_leaks(10_000);
+}
+
+/// The same check over 1,000 frames (~5 s): frames 100.. sampled, so one 4 KiB step of
+/// resident memory moves the slope by ~7 bytes/frame, under the 16 allowed.
+#[test]
+fn a_thousand_frames_without_leaks() {
+    frames_without_leaks(1_000);
+}
+
+fn frames_without_leaks(frames: u32) {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"))
         .args([
             "render",
@@ -223,7 +231,7 @@ fn ten_thousand_frames_without_leaks() {
             "--height",
             "32",
             "--frames",
-            "10000",
+            &frames.to_string(),
             // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
             // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
             // the run at ~80 s (release; it took hours while an orbit recompiled shaders,
@@ -251,7 +259,7 @@ fn ten_thousand_frames_without_leaks() {
     // The verdict line: least-squares slope of resident memory <= 16 bytes/frame, and
     // gpu-allocator's allocations and the live Vulkan objects the same in every frame.
     assert!(
-        stdout.contains("leak check over frames 100..10000")
+        stdout.contains(&format!("leak check over frames 100..{frames}"))
             && stdout.contains("least-squares slope")
             && stdout.contains("live Vulkan objects, constant"),
         "{stdout}"
@@ -399,10 +407,10 @@ fn a_100k_face_obj_loads_within_its_memory_bound() {
 }
 
 /// The README's figure: a 10-million-face OBJ (359 MB, 5 M vertices) loads and renders
-/// within 2.5 GB peak resident memory (measured 1.98 GB, 29 s in the test profile).
-/// `.ci/run` runs it with the other ignored tests.
+/// within 2.5 GB peak resident memory (measured 1.98 GB, 29 s in the test profile): the
+/// long tier (a 100k-face version runs in the default tier).
 #[test]
-#[ignore]
+#[ignore = "long tier: a 359 MB OBJ"]
 fn a_10_million_face_obj_loads_within_2_5_gb() {
     let (faces, peak) = render_grid_peak(2237);
     if faces > 0 {
@@ -439,12 +447,29 @@ fn cached_shaders(dir: &std::path::Path) -> usize {
 /// shaders/frame.glsl). Spot, point and wide-spot (cube) lights, every pass running.
 #[test]
 fn a_moving_camera_compiles_no_new_shader_variants() {
+    // The spot light's passes (the camera projection the bug was in is shared by all).
+    orbit_compiles_no_new_variants(&[None]);
+}
+
+#[test]
+#[ignore = "long tier: the point light's and the wide spot's cube faces too"]
+fn a_moving_camera_compiles_no_new_shader_variants_with_every_light() {
     let scenes = scenes_dir();
-    for scene in [
+    orbit_compiles_no_new_variants(&[
         None,
         Some(scenes.join("point-light-room.toml")),
         Some(scenes.join("cornell-box.toml")),
-    ] {
+    ]);
+}
+
+/// Each scene (None: the default) renders a 3-frame and an 8-frame orbit into one Mesa
+/// disk cache: the second run may not add a file (a compiled variant).
+fn orbit_compiles_no_new_variants(scenes: &[Option<std::path::PathBuf>]) {
+    // One cache for every run: the 8-frame run finds the variants of the 3-frame run's
+    // (the same first three frames) in it, so only a variant compiled for a later frame
+    // adds a file; each scene's first run compiles only what is new to it.
+    let cache = tempfile::tempdir().unwrap();
+    for scene in scenes {
         if scene
             .as_ref()
             .is_some_and(|s| s.ends_with("cornell-box.toml"))
@@ -456,7 +481,6 @@ fn a_moving_camera_compiles_no_new_shader_variants() {
         let counts: Vec<usize> = [3, 8]
             .iter()
             .map(|frames| {
-                let cache = tempfile::tempdir().unwrap();
                 let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"));
                 cmd.args(["render", "--width", "32", "--height", "32", "--orbit", "40"])
                     .args(["--no-light-cache", "--rsm-size", "64", "--ao-on", "all"])

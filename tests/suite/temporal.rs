@@ -3,19 +3,21 @@
 //! camera leaves no ghosts (history rejected where another surface was seen), a moving
 //! light flickers less, and bad settings are refused.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::rgb;
 use bounce::passes::indirect::Fallback;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::Scene;
-use common::*;
 use glam::Quat;
 
 fn settings(accumulate: u32) -> Settings {
+    sized_settings(accumulate, 96)
+}
+
+fn sized_settings(accumulate: u32, size: u32) -> Settings {
     let mut s = Settings {
-        width: 96,
-        height: 96,
+        width: size,
+        height: size,
         shadow_map_size: 128,
         view: View::Indirect,
         cache_light: true,
@@ -31,12 +33,15 @@ fn frame(ctx: &bounce::gpu::Context, r: &mut Renderer) -> Vec<f32> {
     r.read_images().unwrap().hdr
 }
 
-/// Relative RMSE of `img` against the exact model (Eq. 2 over every RSM texel) of the
-/// renderer's last frame, on geometry pixels.
-fn error_vs_exact(ctx: &bounce::gpu::Context, r: &mut Renderer, img: &[f32]) -> f64 {
-    let exact = r.exact_indirect(ctx, 32, |_, _| {}).unwrap();
+/// The exact model (Eq. 2 over every RSM texel) of the renderer's last frame.
+fn exact_of(ctx: &bounce::gpu::Context, r: &mut Renderer) -> Vec<f32> {
+    r.exact_indirect(ctx, 32, |_, _| {}).unwrap()
+}
+
+/// Relative RMSE of `img` against `exact`, on geometry pixels.
+fn error_against(img: &[f32], exact: &[f32]) -> f64 {
     let mask: Vec<bool> = exact.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    bounce::eval::compare::compare(&rgb(img), &rgb(&exact), 3, Some(&mask))
+    bounce::eval::compare::compare(&rgb(img), &rgb(exact), 3, Some(&mask))
         .unwrap()
         .rel_rmse
 }
@@ -64,34 +69,54 @@ fn frame_one_is_the_unaccumulated_image() {
 
 #[test]
 fn a_static_camera_converges_towards_the_exact_model() {
+    // Measured at 64², RSM 128, 200 samples: 0.225, 0.167, 0.159.
+    static_convergence(64);
+}
+
+#[test]
+#[ignore = "long tier: 96²"]
+fn a_static_camera_converges_towards_the_exact_model_at_96() {
+    // Measured at 96², RSM 128, 200 samples: 0.230, 0.163, 0.147.
+    static_convergence(96);
+}
+
+/// 16 accumulated frames of a still camera at `size`²: the error against the exact model
+/// falls from frame 1 to 4 (by 15 %) and to 16 (by 25 % of frame 1's).
+fn static_convergence(size: u32) {
     let ctx = gpu();
     let scene = Scene::default_scene();
-    let mut r = Renderer::new(&ctx, &scene, settings(16)).unwrap();
-    let mut errors = Vec::new();
+    let mut r = Renderer::new(&ctx, &scene, sized_settings(16, size)).unwrap();
+    let mut images = Vec::new();
     for n in 1..=16 {
         let img = frame(&ctx, &mut r);
         if [1, 4, 16].contains(&n) {
-            errors.push((n, error_vs_exact(&ctx, &mut r, &img)));
+            images.push((n, img));
         }
     }
-    eprintln!("rel RMSE vs the exact model after (frames, error): {errors:?}");
+    // The camera and light stand still: one exact model for every frame.
+    let exact = exact_of(&ctx, &mut r);
+    let errors: Vec<(u32, f64)> = images
+        .iter()
+        .map(|(n, img)| (*n, error_against(img, &exact)))
+        .collect();
+    eprintln!("{size}²: rel RMSE vs the exact model after (frames, error): {errors:?}");
     let (e1, e4, e16) = (errors[0].1, errors[1].1, errors[2].1);
-    // Measured here: 0.230, 0.163, 0.147 (96², RSM 128, 200 samples).
     assert!(e4 < 0.85 * e1 && e16 < e4, "{errors:?}");
     assert!(e16 < 0.75 * e1, "{errors:?}");
 }
 
-/// The camera orbits `deg` degrees over `frames` frames; the error of the last frame.
-fn orbit_error(
+/// The camera orbits `deg` degrees over `frames` frames; the last frame, and the exact
+/// model there when `exact` is set.
+fn orbit(
     ctx: &bounce::gpu::Context,
-    accumulate: u32,
-    fallback: Fallback,
+    (accumulate, fallback, size): (u32, Fallback, u32),
     deg: f32,
     frames: u32,
-) -> f64 {
+    exact: bool,
+) -> (Vec<f32>, Option<Vec<f32>>) {
     let mut scene = Scene::default_scene();
     let start = scene.camera.clone();
-    let mut s = settings(accumulate);
+    let mut s = sized_settings(accumulate, size);
     s.indirect.fallback = fallback;
     let mut r = Renderer::new(ctx, &scene, s).unwrap();
     let mut img = Vec::new();
@@ -101,13 +126,27 @@ fn orbit_error(
         r.update_uniforms(&scene).unwrap();
         img = frame(ctx, &mut r);
     }
-    let e = error_vs_exact(ctx, &mut r, &img);
+    let e = exact.then(|| exact_of(ctx, &mut r));
     drop(r);
-    e
+    (img, e)
 }
 
 #[test]
 fn a_moving_camera_leaves_no_ghosts() {
+    // Measured at 64²: 20° over 8 frames, alone 0.210, accumulated 0.188, hierarchical
+    // 0.191; 60° over 4 frames, 0.200, 0.185 and 0.188. With the rejection switched off
+    // (every history accepted) the 20° orbit accumulates 0.262, which this test fails
+    // (as the 96² one does, at 0.200 against 0.190).
+    orbit_leaves_no_ghosts(64);
+}
+
+#[test]
+#[ignore = "long tier: 96²"]
+fn a_moving_camera_leaves_no_ghosts_at_96() {
+    orbit_leaves_no_ghosts(96);
+}
+
+fn orbit_leaves_no_ghosts(size: u32) {
     // History that followed the wrong surface (a disocclusion behind the boxes, the walls
     // sliding past) carries irradiance to where it does not belong and raises the error
     // above a frame without history (--accumulate 1: the same turning pattern, each frame
@@ -123,11 +162,15 @@ fn a_moving_camera_leaves_no_ghosts() {
     // 5 % of the full gather's accumulated one (measured +0.8 % at 20°, +1.8 % at 60°).
     let ctx = gpu();
     for (deg, frames, bound) in [(20.0, 8, 1.0), (60.0, 4, 1.1)] {
-        let alone = orbit_error(&ctx, 1, Fallback::Gather, deg, frames);
-        let acc = orbit_error(&ctx, 16, Fallback::Gather, deg, frames);
-        let hier = orbit_error(&ctx, 16, Fallback::Hierarchical, deg, frames);
+        // The three runs end at the same camera: one exact model.
+        let (alone, exact) = orbit(&ctx, (1, Fallback::Gather, size), deg, frames, true);
+        let exact = exact.unwrap();
+        let alone = error_against(&alone, &exact);
+        let run = |acc, fallback| orbit(&ctx, (acc, fallback, size), deg, frames, false).0;
+        let acc = error_against(&run(16, Fallback::Gather), &exact);
+        let hier = error_against(&run(16, Fallback::Hierarchical), &exact);
         eprintln!(
-            "orbit {deg}° over {frames} frames: alone {alone:.4}, accumulated {acc:.4}, \
+            "{size}², orbit {deg}° over {frames} frames: alone {alone:.4}, accumulated {acc:.4}, \
              accumulated with the hierarchical fallback {hier:.4}"
         );
         assert!(

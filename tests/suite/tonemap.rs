@@ -2,12 +2,10 @@
 //! `--tonemap`, and the display image equals the host copy of the curve
 //! (`Tonemap::apply` then sRGB) applied to the HDR image, within one 8-bit step.
 
-mod common;
-
+use crate::common::*;
 use bounce::output::{to_srgb8_tonemapped, Tonemap};
 use bounce::renderer::Settings;
 use bounce::scene::Scene;
-use common::*;
 
 #[test]
 fn tonemap_changes_only_the_display_image_and_matches_the_host_curve() {

@@ -3,8 +3,6 @@
 //! skipped with a printed reason, or fail with BOUNCE_REQUIRE_ASSETS=1), on lavapipe
 //! with `BOUNCE_VALIDATION=1`, driven by `--script`. Runs one child at a time (the validation layer and two cores).
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -45,7 +43,7 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     let mut child = match child {
         Ok(c) => c,
         Err(e) => {
-            common::skip(&format!(
+            crate::common::skip(&format!(
                 "DISPLAY is unset and Xvfb cannot be started ({e}); \
                  install it with scripts/deps.sh (package xvfb)"
             ));
@@ -59,7 +57,7 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     if n.is_empty() || n.parse::<u32>().is_err() {
         let _ = child.kill();
         let _ = child.wait();
-        common::skip(&format!("Xvfb did not report a display number ({line:?})"));
+        crate::common::skip(&format!("Xvfb did not report a display number ({line:?})"));
         return None;
     }
     Some((format!(":{n}"), Some(Xvfb(child))))
@@ -99,6 +97,11 @@ impl Run {
 }
 
 fn bounce(dir: &Path, display: &str, args: &[&str]) -> Run {
+    bounce_env(dir, display, args, &[])
+}
+
+/// `bounce ARGS` with `env` added (fault injection, timeouts).
+fn bounce_env(dir: &Path, display: &str, args: &[&str], env: &[(&str, &str)]) -> Run {
     let t0 = Instant::now();
     let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
         .args(args)
@@ -107,6 +110,7 @@ fn bounce(dir: &Path, display: &str, args: &[&str]) -> Run {
         .env("BOUNCE_VALIDATION", "1")
         .env_remove("WAYLAND_DISPLAY")
         .env_remove("RUST_LOG")
+        .envs(env.iter().copied())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -152,13 +156,55 @@ fn bounce(dir: &Path, display: &str, args: &[&str]) -> Run {
 }
 
 fn view(dir: &Path, display: &str, script: &str, extra: &[&str]) -> Run {
+    view_env(dir, display, script, extra, &[])
+}
+
+fn view_env(dir: &Path, display: &str, script: &str, extra: &[&str], env: &[(&str, &str)]) -> Run {
     let path = dir.join("script.txt");
     std::fs::write(&path, script).unwrap();
     let mut args = vec!["view", "--script", path.to_str().unwrap()];
     args.extend_from_slice(extra);
-    let run = bounce(dir, display, &args);
-    eprintln!("bounce view {extra:?}: {:.1} s", run.secs);
+    let run = bounce_env(dir, display, &args, env);
+    eprintln!("bounce view {extra:?} {env:?}: {:.1} s", run.secs);
     run
+}
+
+/// Mean and max |difference| of two same-sized RGB images, in 8-bit code values.
+fn image_difference(a: &image::RgbImage, b: &image::RgbImage) -> (f64, u8) {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let (mut sum, mut max) = (0u64, 0u8);
+    for (p, q) in a.as_raw().iter().zip(b.as_raw()) {
+        let d = p.abs_diff(*q);
+        sum += d as u64;
+        max = max.max(d);
+    }
+    (sum as f64 / a.as_raw().len() as f64, max)
+}
+
+impl Run {
+    /// A clean failure: exit 1, `error: …` with every part of `parts`, no panic, and the
+    /// validation count printed after teardown is 0 (no leaked object).
+    fn assert_fails_cleanly(&self, what: &str, parts: &[&str]) {
+        assert_eq!(
+            self.code,
+            Some(1),
+            "{what}: exit status\nstderr:\n{}",
+            self.stderr
+        );
+        assert!(!self.stderr.contains("panicked"), "{what}: {}", self.stderr);
+        assert!(
+            self.stderr.contains("validation: 0 message(s)"),
+            "{what}: validation not clean\nstderr:\n{}",
+            self.stderr
+        );
+        for p in parts {
+            assert!(
+                self.stderr.contains(p),
+                "{what}: no {p:?} in\nstderr:\n{}",
+                self.stderr
+            );
+        }
+    }
 }
 
 fn rgb(path: &Path) -> image::RgbImage {
@@ -295,14 +341,7 @@ fn screenshot_equals_offscreen_render() {
     assert_eq!(off.code, Some(0), "{}", off.stderr);
     let a = rgb(&dir.path().join("view.png"));
     let b = rgb(&dir.path().join("render.png"));
-    assert_eq!(a.dimensions(), b.dimensions());
-    let (mut sum, mut max) = (0u64, 0u8);
-    for (p, q) in a.as_raw().iter().zip(b.as_raw()) {
-        let d = p.abs_diff(*q);
-        sum += d as u64;
-        max = max.max(d);
-    }
-    let mean = sum as f64 / a.as_raw().len() as f64;
+    let (mean, max) = image_difference(&a, &b);
     eprintln!("view vs render: mean |diff| {mean:.4}/255, max {max}/255");
     assert!(mean < 1.0, "mean |diff| {mean}/255");
     assert!(max < 8, "max |diff| {max}/255");
@@ -382,5 +421,175 @@ fn accumulating_while_the_camera_and_light_move_is_clean() {
             .iter()
             .any(|e| e["cat"] == "gpu" && e["name"] == "indirect_temporal"),
         "no indirect_temporal pass in the trace"
+    );
+}
+
+/// A storm: 100 real resizes on consecutive ticks, every third acquire out of date and
+/// every fourth present suboptimal (`BOUNCE_FAULT`), each one recreating the swapchain.
+/// Exit 0, no validation message (no leaked swapchain object at teardown), and the last
+/// screenshot has the last size and equals `bounce render` of it.
+#[test]
+fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let mut script = String::new();
+    for k in 0..100 {
+        let (w, h) = (96 + 8 * (k % 7), 64 + 8 * (k % 5));
+        script += &format!("frame {} resize {w} {h}\n", 2 + k);
+    }
+    script += "frame 104 resize 128 96\nframe 112 screenshot last.png\nframe 113 quit\n";
+    let r = view_env(
+        dir.path(),
+        &display,
+        &script,
+        &["--width", "128", "--height", "96", "--no-vsync"],
+        &[(
+            "BOUNCE_FAULT",
+            "out-of-date@acquire:%3,suboptimal@present:%4",
+        )],
+    );
+    r.assert_clean("storm");
+    let shot = rgb(&dir.path().join("last.png"));
+    assert_eq!(shot.dimensions(), (128, 96), "the last size");
+    let off = bounce(
+        dir.path(),
+        &display,
+        &[
+            "render",
+            "--frames",
+            "2",
+            "--out",
+            "render.png",
+            "--width",
+            "128",
+            "--height",
+            "96",
+        ],
+    );
+    assert_eq!(off.code, Some(0), "{}", off.stderr);
+    let (mean, max) = image_difference(&shot, &rgb(&dir.path().join("render.png")));
+    eprintln!("storm's last frame vs render: mean |diff| {mean:.4}/255, max {max}/255");
+    assert!(mean < 1.0 && max < 8, "mean {mean}, max {max}");
+}
+
+/// A lost device at a present, and at the acquire after it: a clear error naming the
+/// injected fault, exit 1, no validation message; well within a second or two of the
+/// fault (the window's frames take milliseconds here).
+#[test]
+fn a_lost_device_in_the_window_is_a_clear_error() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    for (rule, at) in [
+        ("device-lost@present:5", "at vkQueuePresentKHR"),
+        ("device-lost@acquire:3", "at vkAcquireNextImageKHR"),
+        ("device-lost@submit:9", "at vkQueueSubmit"),
+    ] {
+        let r = view_env(
+            dir.path(),
+            &display,
+            "frame 50 quit\n",
+            &["--width", "96", "--height", "64", "--no-vsync"],
+            &[("BOUNCE_FAULT", rule)],
+        );
+        r.assert_fails_cleanly(
+            rule,
+            &[
+                "device was lost",
+                at,
+                &format!("injected by BOUNCE_FAULT={rule}"),
+            ],
+        );
+    }
+}
+
+/// A swapchain that never hands out an image: the acquire's wait is bounded by
+/// BOUNCE_FENCE_TIMEOUT_S, so the window fails with a clear error instead of hanging.
+#[test]
+fn a_swapchain_that_hands_out_no_image_is_an_error_after_the_timeout() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let r = view_env(
+        dir.path(),
+        &display,
+        "frame 50 quit\n",
+        &["--width", "96", "--height", "64"],
+        &[
+            ("BOUNCE_FAULT", "no-image"),
+            ("BOUNCE_FENCE_TIMEOUT_S", "1"),
+        ],
+    );
+    r.assert_fails_cleanly(
+        "no image",
+        &["handed out no image within 1s", "BOUNCE_FAULT=no-image"],
+    );
+    // 1 s of waiting plus start-up and teardown; a hang would be the 120 s test limit.
+    assert!(r.secs < 30.0, "{:.1} s", r.secs);
+}
+
+/// The window's own objects failing to be created (its fences, command buffers and
+/// semaphores come first, then the swapchain's per-image semaphores, then the renderer's):
+/// every N up to the first semaphore failures gives a clean error and no leak.
+#[test]
+fn the_windows_object_creation_failures_are_clean_errors() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let mut kinds = Vec::new();
+    for n in 0..12 {
+        let n = n.to_string();
+        let r = view_env(
+            dir.path(),
+            &display,
+            "frame 5 quit\n",
+            &["--width", "96", "--height", "64"],
+            &[("BOUNCE_FAIL_OBJECT_AFTER", &n)],
+        );
+        let marker = format!("failed (injected by BOUNCE_FAIL_OBJECT_AFTER={n})");
+        r.assert_fails_cleanly(&format!("N = {n}"), &[&marker]);
+        let kind = r
+            .stderr
+            .lines()
+            .find_map(|l| l.split("creating a ").nth(1))
+            .and_then(|l| l.split(" failed").next())
+            .unwrap_or("?")
+            .to_string();
+        kinds.push(kind);
+    }
+    eprintln!("first objects of a window: {kinds:?}");
+    for k in ["fence", "command buffer", "semaphore"] {
+        assert!(kinds.iter().any(|x| x == k), "no {k} among {kinds:?}");
+    }
+}
+
+/// `bounce view … | head -1`: stdout closed before the window prints its tables; the
+/// run finishes and exits 0 without a panic.
+#[test]
+fn a_closed_stdout_ends_the_window_quietly() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let script = dir.path().join("script.txt");
+    std::fs::write(&script, "frame 20 quit\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(["view", "--width", "96", "--height", "64", "--script"])
+        .arg(&script)
+        .current_dir(dir.path())
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("RUST_LOG")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let status = child.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        Some(0),
+        "bounce view with stdout and stderr closed"
     );
 }

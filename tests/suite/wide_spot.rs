@@ -3,13 +3,11 @@
 //! cone falloff, skipping the faces outside the cone; and the shadow bias taken from the
 //! texel footprint (`direct_light.frag`). cornell-box (inner 55°, outer 80°) is the scene.
 
-mod common;
-
+use crate::common::*;
 use bounce::app::render;
 use bounce::eval::reference::groundtruth;
 use bounce::renderer::{FrameImages, Renderer, Settings, View, WideSpot};
 use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
-use common::*;
 use glam::Vec3;
 
 fn cornell() -> Option<Scene> {
@@ -38,7 +36,7 @@ fn render_one(scene: &Scene, s: &Settings) -> FrameImages {
 
 /// Relative RMSE of the GPU direct light against the ground truth's on interior pixels
 /// (no silhouette or crease within 2 pixels) that are fully lit with fully lit neighbours
-/// (as tests/groundtruth.rs), and the number of pixels.
+/// (as tests/suite/groundtruth.rs), and the number of pixels.
 fn direct_error(gpu: &FrameImages, gt: &groundtruth::GroundTruth, size: u32) -> (f64, usize) {
     lit_interior_direct_error(&gpu.hdr, gt, size)
 }

@@ -231,7 +231,7 @@ pub fn run(
         "## Frame plan: what skipping saves\n\n`bounce bench --plan --out docs` ({}, {width}×{height}, \
          {frames} timed frames per row after one warm-up, each row the median of 5 rounds that alternate with its baseline's, one run. \
          GPU = median of the per-frame sum of pass times; wall = median CPU time per frame; geometry passes = the light pass (`rsm` / `shadow_map`) plus `gbuffer`, the passes culling and the light cache act on (the full frame carries ±20 % noise from the fallback pass on this machine). \
-         Every row pair renders the same image (tests/frame_plan.rs checks each bit-exactly), \
+         Every row pair renders the same image (tests/suite/frame_plan.rs checks each bit-exactly), \
          except AO-off / indirect-off, which drop a term. The baseline of the AO-off, indirect-off and view rows re-renders the RSM every frame too (`--no-light-cache`), so they measure pruning alone.\n",
         super::provenance(ctx)
     );

@@ -658,24 +658,4 @@ mod tests {
         let mean = (0..100_000).map(|_| r.next_f64()).sum::<f64>() / 100_000.0;
         assert!((mean - 0.5).abs() < 0.005, "{mean}");
     }
-
-    /// Timing sanity check (run with `--ignored --nocapture`).
-    #[test]
-    #[ignore]
-    fn ao_perf_default_scene_128() {
-        let scene = Scene::default_scene();
-        let p = AoParams {
-            radius: 0.5,
-            rays_per_pixel: 256,
-            seed: 1,
-        };
-        let start = std::time::Instant::now();
-        let ao = reference_ao(&scene, 128, 128, &p, true);
-        let secs = start.elapsed().as_secs_f64();
-        eprintln!(
-            "reference AO, default scene 128x128, 256 rays/pixel, {} threads: {secs:.2} s",
-            rayon::current_num_threads()
-        );
-        assert_eq!(ao.len(), 128 * 128);
-    }
 }

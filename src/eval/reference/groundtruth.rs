@@ -837,7 +837,7 @@ mod tests {
     /// A white square patch on the floor lit by a spot from above, a large ceiling above
     /// the light receiving: the irradiance there is the patch's exitance integrated with
     /// the point-to-area kernel (numerically, 400² cells), the same case as the exact
-    /// model's analytic test in tests/indirect.rs but with a larger patch (form factor
+    /// model's analytic test in tests/suite/indirect.rs but with a larger patch (form factor
     /// ~0.03) so a few hundred thousand samples settle it.
     #[test]
     fn patch_form_factor() {

@@ -120,7 +120,7 @@ pub fn ground_truth(scene: &Scene, size: u32) -> bounce::eval::reference::ground
 
 /// The thesis' model and algorithm at `w × h` with an `rsm`² RSM: the tests that measure
 /// Eq. 1-3, the exact model and the interpolation as the thesis has them (the techniques
-/// beyond it: tests/indirect_techniques.rs).
+/// beyond it: tests/suite/indirect_techniques.rs).
 pub fn thesis_settings(w: u32, h: u32, rsm: u32) -> bounce::renderer::Settings {
     sized(w, h, rsm).without_techniques()
 }
@@ -390,4 +390,47 @@ pub fn assert_same(a: &FrameImages, b: &FrameImages, what: &str) {
         .count();
     assert_eq!(diff, 0, "{what}: {diff} HDR values differ");
     assert_eq!(a.ldr, b.ldr, "{what}: display images differ");
+}
+
+/// The exact model and the sampled images of several settings that share it: the first
+/// setting's `indirect_pair`, then the indirect irradiance of every other setting. For
+/// tests that compare variants of how the gather samples (sample counts, fallback,
+/// rotation, denoise) against one exact model: it depends on the scene, the size, the RSM
+/// and visibility, not on those, so it is evaluated once instead of once per variant.
+pub fn exact_and_sampled(
+    ctx: &bounce::gpu::Context,
+    scene: &Scene,
+    variants: &[bounce::renderer::Settings],
+) -> (bounce::app::IndirectPair, Vec<Vec<f32>>) {
+    let first = &variants[0];
+    for v in &variants[1..] {
+        assert_eq!(
+            (v.width, v.height, v.shadow_map_size, v.indirect.visibility),
+            (
+                first.width,
+                first.height,
+                first.shadow_map_size,
+                first.indirect.visibility
+            ),
+            "variants of one exact model share its size, RSM and visibility"
+        );
+    }
+    let pair = bounce::app::indirect_pair(ctx, scene, first, 32, |_, _| {}).expect("indirect pair");
+    let rest = variants[1..]
+        .iter()
+        .map(|v| render_view(ctx, scene, v, bounce::renderer::View::Indirect).hdr)
+        .collect();
+    (pair, rest)
+}
+
+/// Relative RMSE (RGB) of `img` against the exact model of `pair`, on its geometry mask.
+pub fn rel_vs_exact(img: &[f32], pair: &bounce::app::IndirectPair) -> f64 {
+    bounce::eval::compare::compare(
+        &bounce::app::rgb(img),
+        &bounce::app::rgb(&pair.exact),
+        3,
+        Some(&pair.mask),
+    )
+    .expect("compare")
+    .rel_rmse
 }
