@@ -1,7 +1,7 @@
 //! Instance, physical-device selection, logical device, queue, allocator and the
 //! validation-layer debug messenger (which counts the messages it logs).
 
-use super::fault::{Call, Effect, Faults};
+use super::fault::{Call, Effect, FailAfter, Faults};
 use super::{Check, VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
@@ -117,22 +117,6 @@ struct MessageCounts {
     infos: AtomicU64,
 }
 
-/// A fault-injection threshold: of the creations counted from `from` on, the first `n`
-/// succeed and every later one fails.
-#[derive(Clone, Copy, Debug)]
-struct FailAfter {
-    from: u64,
-    n: u64,
-}
-
-impl FailAfter {
-    /// Whether creation number `made` (counted from the context's start) fails.
-    fn fails(slot: &Mutex<Option<FailAfter>>, made: u64) -> Option<u64> {
-        let f = (*slot.lock().unwrap_or_else(|p| p.into_inner()))?;
-        (made >= f.from.saturating_add(f.n)).then_some(f.n)
-    }
-}
-
 /// Counters of the backend's own bookkeeping: live Vulkan objects created through this
 /// API (every `create_*` adds one per handle, every `destroy_*` removes it; the context's
 /// internal command pool and submission slot are not counted) and memory allocations
@@ -186,14 +170,14 @@ pub struct Context {
     pub(super) compute_memo:
         Mutex<std::collections::HashMap<super::pipeline::MemoKey, vk::Pipeline>>,
     /// `BOUNCE_FAIL_ALLOC_AFTER` / `fail_allocations_after`.
-    fail_alloc: Mutex<Option<FailAfter>>,
+    pub(super) fail_alloc: Mutex<Option<FailAfter>>,
     /// `BOUNCE_FAIL_OBJECT_AFTER` / `fail_objects_after`.
-    fail_object: Mutex<Option<FailAfter>>,
+    pub(super) fail_object: Mutex<Option<FailAfter>>,
     pub(super) fence_timeout: Duration,
     pub(super) faults: Arc<Faults>,
     /// The device was lost (for real or injected): every later submit, wait, acquire and
     /// present fails at once instead of waiting for work that will never finish.
-    lost: AtomicBool,
+    pub(super) lost: AtomicBool,
     /// The deletion queue every owner retires into (`gpu::retire`).
     pub(super) bin: super::retire::Bin,
     report_on_drop: bool,
@@ -533,101 +517,9 @@ impl Context {
         }
     }
 
-    /// The fault `BOUNCE_FAULT` injects into this `call`, if any, with its rule's text.
-    pub(super) fn injected(&self, call: Call) -> Option<(Effect, String)> {
-        self.faults
-            .fire(call)
-            .map(|(effect, rule)| (effect, rule.to_string()))
-    }
-
-    /// Mark the device lost and describe it: `rule` is the `BOUNCE_FAULT` rule that
-    /// injected the loss, `None` for a loss the driver reported.
-    pub(super) fn device_lost(&self, at: &str, rule: Option<String>) -> VkError {
-        self.lost.store(true, Ordering::SeqCst);
-        VkError::DeviceLost {
-            at: at.to_string(),
-            cause: match rule {
-                Some(r) => format!("injected by BOUNCE_FAULT={r}"),
-                None => "a driver crash, GPU reset or hang".into(),
-            },
-        }
-    }
-
-    /// `VkError::DeviceLost` when the device was lost earlier in the run.
-    pub(super) fn check_not_lost(&self, at: &str) -> VkResult<()> {
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(VkError::DeviceLost {
-                at: at.to_string(),
-                cause: "lost earlier in this run".into(),
-            });
-        }
-        Ok(())
-    }
-
-    /// The fault-injection rules this context runs with (`BOUNCE_FAULT`; empty: none).
-    pub fn faults(&self) -> Arc<Faults> {
-        Arc::clone(&self.faults)
-    }
-
     /// Count `n` objects created (negative: destroyed).
     pub(super) fn count_objects(&self, n: i64) {
         self.objects.live.fetch_add(n, Ordering::SeqCst);
-    }
-
-    /// The fault-injection hook, called before every memory allocation: an error once
-    /// `BOUNCE_FAIL_ALLOC_AFTER` allocations were made.
-    pub(super) fn injected_alloc_failure(&self, name: &str) -> VkResult<()> {
-        let made = self.objects.allocations_made.fetch_add(1, Ordering::SeqCst);
-        match FailAfter::fails(&self.fail_alloc, made) {
-            Some(n) => Err(VkError::InjectedAllocFailure {
-                n,
-                name: name.to_string(),
-            }),
-            None => Ok(()),
-        }
-    }
-
-    /// Fault injection from now on, as `BOUNCE_FAIL_ALLOC_AFTER=n` does from the start:
-    /// the next `n` image/buffer allocations succeed, every later one fails (`None`: none
-    /// fails). A sweep over `n` can so reuse one context.
-    #[doc(hidden)]
-    pub fn fail_allocations_after(&self, n: Option<u64>) {
-        let from = self.objects.allocations_made.load(Ordering::SeqCst);
-        *self.fail_alloc.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
-    }
-
-    /// As `fail_allocations_after`, for the small objects (`BOUNCE_FAIL_OBJECT_AFTER`).
-    /// A compute pipeline found in the memo counts as the two objects (shader module and
-    /// pipeline) a fresh context would create there, so that the N-th object of a
-    /// renderer's creation is the same object on a fresh context and on a reused one
-    /// (after `forget_submission_slot`).
-    #[doc(hidden)]
-    pub fn fail_objects_after(&self, n: Option<u64>) {
-        let from = self.objects.objects_made.load(Ordering::SeqCst);
-        *self.fail_object.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
-    }
-
-    /// Drop the submission slot `record_and_submit` keeps, so that the next submission
-    /// creates its command buffer and fence as on a fresh context (for fault-injection
-    /// sweeps that reuse one context). Waits for the device first.
-    #[doc(hidden)]
-    pub fn forget_submission_slot(&self) -> VkResult<()> {
-        self.wait_idle()?;
-        let slot = self
-            .submit_slot
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
-        if let Some((cb, fence)) = slot {
-            // SAFETY: the device is idle; the slot belongs to no submission in flight.
-            unsafe {
-                self.device.destroy_fence(fence, None);
-                self.device.free_command_buffers(self.command_pool, &[cb]);
-            }
-        }
-        Ok(())
     }
 
     /// Compute pipelines held by the memo (compiled once per shader and layout signature).
@@ -644,22 +536,6 @@ impl Context {
         self.objects.objects_made.load(Ordering::SeqCst)
     }
 
-    /// The fault-injection hook after every small object's creation: an error once
-    /// `BOUNCE_FAIL_OBJECT_AFTER` objects were made.
-    pub(super) fn injected_object_failure(&self, what: &'static str) -> VkResult<()> {
-        let made = self.objects.objects_made.fetch_add(1, Ordering::SeqCst);
-        match FailAfter::fails(&self.fail_object, made) {
-            Some(n) => Err(VkError::InjectedObjectFailure { n, what }),
-            None => Ok(()),
-        }
-    }
-
-    /// A compute pipeline came from the memo: count the shader module and pipeline a
-    /// fresh context would have created (see `fail_objects_after`); they cannot fail.
-    pub(super) fn count_memoized_pipeline(&self) {
-        self.objects.objects_made.fetch_add(2, Ordering::SeqCst);
-    }
-
     /// The largest DEVICE_LOCAL memory heap, in bytes (what `Renderer::new` checks its
     /// memory estimate against).
     pub fn device_local_heap_bytes(&self) -> u64 {
@@ -674,43 +550,6 @@ impl Context {
             .map(|h| h.size)
             .max()
             .unwrap_or(0)
-    }
-
-    /// Positive control for the validation counter: one deliberately invalid call (a
-    /// sampler with anisotropy enabled although the `samplerAnisotropy` feature was not
-    /// enabled, VUID-VkSamplerCreateInfo-anisotropyEnable-01070). Harmless to the driver;
-    /// the sampler is destroyed again. Test-only.
-    #[doc(hidden)]
-    pub fn provoke_invalid_call(&self) -> VkResult<()> {
-        let info = vk::SamplerCreateInfo::default()
-            .anisotropy_enable(true)
-            .max_anisotropy(2.0)
-            .max_lod(0.0);
-        // SAFETY: a valid create info apart from the feature it needs (the point of the
-        // call); lavapipe supports anisotropy, so the driver creates the sampler.
-        let s = unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler")?;
-        // SAFETY: the sampler was never used.
-        unsafe { self.device.destroy_sampler(s, None) };
-        Ok(())
-    }
-
-    /// Positive control for synchronization validation: two transfer writes to the same
-    /// buffer with no barrier between them (SYNC-HAZARD-WRITE-AFTER-WRITE). Test-only.
-    #[doc(hidden)]
-    pub fn provoke_write_after_write(&self) -> VkResult<()> {
-        let b = self.create_buffer(
-            "waw control",
-            256,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            gpu_allocator::MemoryLocation::GpuOnly,
-        )?;
-        let r = self.record_and_submit(|cmd| {
-            cmd.fill_buffer(&b, 1);
-            cmd.fill_buffer(&b, 2);
-            Ok(())
-        });
-        drop(b);
-        r
     }
 
     pub fn limits(&self) -> &vk::PhysicalDeviceLimits {

@@ -101,21 +101,8 @@ fn stats_dash_writes_json_to_stdout_and_the_table_to_stderr() {
     assert!(!d.path().join("-").exists());
 }
 
-/// Runs with stdout and stderr pipes whose reading ends are closed before the child
-/// writes: the exit status.
 fn closed_pipes(dir: &Path, args: &[&str]) -> i32 {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args(args)
-        .current_dir(dir)
-        .env_remove("RUST_LOG")
-        .env("BOUNCE_VALIDATION", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    drop(child.stderr.take());
-    child.wait().unwrap().code().unwrap_or(-1)
+    crate::common::cli::run_with_closed_pipes(dir, args, &[])
 }
 
 /// Runs with stdout a pipe whose reading end is closed before the child writes.

@@ -573,23 +573,9 @@ fn a_closed_stdout_ends_the_window_quietly() {
     };
     let script = dir.path().join("script.txt");
     std::fs::write(&script, "frame 20 quit\n").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args(["view", "--width", "96", "--height", "64", "--script"])
-        .arg(&script)
-        .current_dir(dir.path())
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env_remove("RUST_LOG")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    drop(child.stderr.take());
-    let status = child.wait().unwrap();
-    assert_eq!(
-        status.code(),
-        Some(0),
-        "bounce view with stdout and stderr closed"
-    );
+    let args = ["view", "--width", "96", "--height", "64", "--script"];
+    let args = [&args[..], &[script.to_str().unwrap()]].concat();
+    let code =
+        crate::common::cli::run_with_closed_pipes(dir.path(), &args, &[("DISPLAY", &display)]);
+    assert_eq!(code, 0, "bounce view with stdout and stderr closed");
 }

@@ -7,6 +7,25 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+/// Run `bounce ARGS` in `cwd` (with `env` added) with stdout and stderr pipes whose
+/// reading ends are closed before the child writes, as `bounce … 2>&1 | head -1` leaves
+/// them once `head` is done: the exit status (101 for a panic, -1 for a signal).
+pub fn run_with_closed_pipes(cwd: &Path, args: &[&str], env: &[(&str, &str)]) -> i32 {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bounce"))
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("RUST_LOG")
+        .env("BOUNCE_VALIDATION", "1")
+        .envs(env.iter().copied())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn bounce");
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    child.wait().expect("wait").code().unwrap_or(-1)
+}
+
 /// What one run of the binary produced.
 pub struct Run {
     pub code: i32,
