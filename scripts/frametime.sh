@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Frame-time check for refactors (issue #14: new/old >= 0.97): builds commit BASE beside
+# Frame-time check for refactors (new/old >= 0.97): builds commit BASE beside
 # the repository, then renders each scene with the BASE binary and the working tree's,
 # alternating old/new in every round (and which goes first), and prints the median
 # frame_wall_ms of each and old/new (> 1: the working tree is faster), also as the median

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 15's GPU profile: one prepared run of `bounce bench --speed` (per pass, validation
+# The GPU profile: one prepared run of `bounce bench --speed` (per pass, validation
 # off) on default and bunny at 1920×1080 and 1024×768, for a machine with a discrete GPU.
 # The project never depends on one: the `device` tool lends a GPU machine to some sessions
 # only, and that machine reaches nothing outside it (no crates.io, no ../shared), so

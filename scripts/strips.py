@@ -1,5 +1,5 @@
 """Assemble scripts/strips.sh's renders into one labelled strip (rows: final image,
-indirect irradiance at 4x exposure; columns: before issue 13, after, ground truth)."""
+indirect irradiance at 4x exposure; columns: techniques off, today's default, ground truth)."""
 import sys
 import numpy as np
 import OpenEXR
@@ -35,7 +35,7 @@ rows = [
     ("final", [f"{d}/before-final.png", f"{d}/after-final.png", f"{d}/gt.png"]),
     ("indirect x4", [f"{d}/before-indirect.png", f"{d}/after-indirect.png", gt_ind]),
 ]
-cols = ["before issue 13", "today's default", "ground truth"]
+cols = ["techniques off", "today's default", "ground truth"]
 tiles = [[Image.open(p).convert("RGB") if isinstance(p, str) else p for p in r] for _, r in rows]
 w, h = tiles[0][0].size
 top, left = 18, 78

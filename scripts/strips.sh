@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Before/after image strips of issue 13 (docs/strip-<scene>.png): the renderer before the
-# techniques beyond the thesis (the `before-13` bench row), today's defaults, and the
+# Before/after image strips of the techniques beyond the thesis (docs/strip-<scene>.png):
+# the renderer with them off (the `techniques-off` bench row), today's defaults, and the
 # path-traced ground truth; the final image and the indirect irradiance at 4x exposure.
 # Usage: bash scripts/strips.sh SCENE [SIZE] [SPP]   (needs: pip install numpy OpenEXR pillow)
 set -euo pipefail

@@ -1,7 +1,8 @@
-"""Issue 13's tables from a `bounce bench` CSV (scripts/strips.sh's companion): per scene,
-today's default ("base"), the renderer before issue 13 ("before-13") and every technique
+"""The techniques' tables from a `bounce bench` CSV (scripts/strips.sh's companion): per
+scene, today's default ("base"), the renderer with the techniques beyond the thesis off
+("techniques-off") and every technique
 switched off one at a time, with frame time and error against the path-traced ground
-truth; then the goals and the Pareto comparison (does some row beat every before-13 row at
+truth; then the goals and the Pareto comparison (does some row beat every techniques-off row at
 no more frame time?). Usage: python3 scripts/technique_table.py bench.csv"""
 import csv
 import sys
@@ -12,12 +13,12 @@ by_scene = defaultdict(list)
 for r in rows:
     by_scene[(r["scene"], r["width"], r["height"])].append(r)
 
-ORDER = ["base", "before-13", "thesis-200", "visibility=off", "visibility=rsm",
+ORDER = ["base", "techniques-off", "thesis-200", "visibility=off", "visibility=rsm",
          "visibility-steps=2", "visibility-steps=4", "rotate=off", "rotate=on",
          "denoise=off", "interp-test=distance", "interp-test=plane", "albedo=unorm",
          "albedo=f16", "ao-on=all", "wide-spot=single", "fallback=gather",
          "blur-kernel=2d", "rsm-samples=50", "rsm-samples=100", "rsm-samples=150",
-         "rsm-samples=400", "before-13 rsm-samples=400"]
+         "rsm-samples=400", "techniques-off rsm-samples=400"]
 ROOM = {"default", "room-side", "bunny", "buddha", "car"}
 
 
@@ -40,23 +41,23 @@ for (scene, w, h), rs in by_scene.items():
         r = named.get(name)
         if r is None:
             continue
-        label = f"**{name}**" if name in ("base", "before-13") else name
+        label = f"**{name}**" if name in ("base", "techniques-off") else name
         print(f"| {scene + f' {w}×{h}' if first else ''} | {label} | {f(r, 'frame_ms', 1)} | {f(r, 'frame_wall_ms', 1)} | "
               f"{pct(r, 'gt_indirect_rel_rmse')} ({pct(r, 'gt_indirect_rel_rmse_interior')}) | "
               f"{pct(r, 'gt_final_rel_rmse')} | {f(r, 'gt_final_flip', 4)} | {pct(r, 'fallback_fraction')} |")
         first = False
 print()
-print("| scene | time: base / before-13 (GPU median, fastest round, wall) | indirect rel RMSE: before-13 → base (goal) | final FLIP: before-13 → base (goal) | before-13 rows beaten at ≤ their time (FLIP; indirect) |")
+print("| scene | time: base / techniques-off (GPU median, fastest round, wall) | indirect rel RMSE: techniques-off → base (goal) | final FLIP: techniques-off → base (goal) | techniques-off rows beaten at ≤ their time (FLIP; indirect) |")
 print("|---|---:|---:|---:|---:|")
 for (scene, w, h), rs in by_scene.items():
     named = {r["config"]: r for r in rs}
-    b, o = named.get("base"), named.get("before-13")
+    b, o = named.get("base"), named.get("techniques-off")
     if not (b and o):
         continue
     room = scene in ROOM
     gi, gf = ("10 %", "0.05") if room else ("20 %", "0.10")
-    old = [r for r in rs if r["config"].startswith("before-13")]
-    new = [r for r in rs if not r["config"].startswith("before-13")]
+    old = [r for r in rs if r["config"].startswith("techniques-off")]
+    new = [r for r in rs if not r["config"].startswith("techniques-off")]
 
     def beaten(key):
         n = 0

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3;
+// Flux importance sampling over the whole RSM (beyond the thesis;
 // --flux-samples M), stage 2 of 2: FLUX_VPLS texels drawn in proportion to their weight
 // in the pyramid of flux_pyramid.comp by hierarchical sample warping (Clarberg et al.
 // 2005): a 2D Sobol point picks the layer with its first coordinate, then descends the

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3; the
+// Flux importance sampling over the whole RSM (beyond the thesis; the
 // thesis' own future work; --flux-samples M), stage 1 of 2: level `level` >= 1 of a sum
 // pyramid of the RSM's flux, one pyramid per layer: each node sums its (up to) four
 // children of the level below; level 0 is the RSM itself, a texel weighing r + g + b of

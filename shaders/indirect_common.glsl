@@ -202,7 +202,7 @@ bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float
            all(lessThanEqual(abs(texel.xy - centre), ivec2(NEAR_FIELD_WINDOW)));
 }
 
-// Visibility of the pixel light at xp from the receiver x (beyond the thesis, issue 13;
+// Visibility of the pixel light at xp from the receiver x (beyond the thesis;
 // `--visibility rsm|rsm-camera`). Eq. 1 has none, so light leaks through every object
 // between them. The segment xp -> x is tested at frame.counts.w points y (t = (i +
 // 1/2) / steps, endpoints excluded). A depth map stores only the first surface along each
@@ -257,7 +257,7 @@ float vpl_visibility(vec3 x, vec3 xp) {
     return 1.0;
 }
 
-// Per-pixel decorrelation of the Eq. 3 pattern (beyond the thesis, issue 13;
+// Per-pixel decorrelation of the Eq. 3 pattern (beyond the thesis;
 // `--rotate`): pixel p uses the pattern rotated by 2 pi (k + 1/2) / 16 and each sample's
 // xi1 moved within its stratum to (i + u_k) / n, k = the 4x4 Bayer index of p and u_k =
 // ((11 k) mod 16 + 1/2) / 16 (11 is odd, so k -> 11 k mod 16 permutes the 16 cells). The
@@ -445,8 +445,8 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
     return e + near_field(x, n);
 }
 
-// Flux importance sampling combined with the Eq. 3 disc (beyond the thesis, issue 13 item
-// 3; --flux-samples M, flux_pyramid.comp, flux_draw.comp). The target is the exact model's sum over every
+// Flux importance sampling combined with the Eq. 3 disc (beyond the thesis;
+// --flux-samples M, flux_pyramid.comp, flux_draw.comp). The target is the exact model's sum over every
 // RSM texel, S = sum_p f_p (f_p = vpl_irradiance of texel p), written as an integral over
 // the map's parameter domain D: the uv square of a spot's map, or the six cube faces'
 // (a, b) squares of a point light / wide spot. With c texels per unit area of D (N^2 in

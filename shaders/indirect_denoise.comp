@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Joint bilateral denoise of the low-resolution indirect samples (beyond the thesis,
-// issue 13; `--denoise`), between the gather and the interpolation. With --rotate each
+// Joint bilateral denoise of the low-resolution indirect samples (beyond the thesis;
+// `--denoise`), between the gather and the interpolation. With --rotate each
 // sample of a 4x4 block sees a different rotation of the Eq. 3 pattern, so their noise
 // is decorrelated; this filter averages the (2 DENOISE_RADIUS + 1)^2 neighbours that lie
 // on the same surface: weight = Gaussian in low-res samples (sigma DENOISE_SIGMA)

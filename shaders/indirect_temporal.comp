@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Temporal accumulation of the indirect irradiance (beyond the thesis, issue 13 item 5;
+// Temporal accumulation of the indirect irradiance (beyond the thesis;
 // `--accumulate N`): after the fallback, each pixel's irradiance is averaged with its
 // history, the running mean of up to N frames at the point it shows, found by reprojecting
 // its world position with the previous frame's camera. The per-frame pattern rotation

@@ -101,7 +101,7 @@
 #define FALLBACK_MODE_GATHER 0
 #define FALLBACK_MODE_HIER 1
 // Temporal accumulation of the indirect irradiance (indirect_temporal.comp, --accumulate
-// N; beyond the thesis, issue 13 item 5): bindings of its set, the most frames averaged,
+// N; beyond the thesis): bindings of its set, the most frames averaged,
 // and the history rejection. A pixel's history is the previous frame's pixel its world
 // position projects to; it is used only if that pixel saw the same surface: its stored
 // position lies within TEMPORAL_PLANE_TOL pixel footprints of this pixel's tangent plane
@@ -122,7 +122,7 @@
 #define TEMPORAL_PLANE_TOL 2.0
 #define TEMPORAL_DIST_TOL 8.0
 #define TEMPORAL_NORMAL_COS 0.9063
-// Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3;
+// Flux importance sampling over the whole RSM (beyond the thesis;
 // --flux-samples M, passes/flux_sampling.rs, shaders/flux_pyramid.comp, flux_draw.comp): a sum pyramid
 // of the RSM's flux (r + g + b per texel, every layer) and FLUX_VPLS texels drawn from it
 // in proportion to their flux, once per frame; each receiver gathers M of them in addition
@@ -228,7 +228,7 @@ struct FrameUniforms {
     uvec4 light_layers;    // x = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), y = bit mask of the cube faces rendered (the rest lie outside the cone), z, w = unused
     mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
-    uvec4 technique;       // beyond the thesis (issue 13): x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
+    uvec4 technique;       // beyond the thesis: x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
     mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = unused
     uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused

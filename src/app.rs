@@ -1,10 +1,10 @@
 //! The headless runner: scene + settings → N frames → final images + per-pass statistics.
 //! Used by `bounce render` and by the tests.
 
+use crate::frame::culling::ViewCull;
+use crate::frame::{PassStatus, PlannedPass};
 use crate::gpu::{Context, PassTiming};
 use crate::output::{median, PassStat, Stats};
-use crate::renderer::culling::ViewCull;
-use crate::renderer::frame_plan::{PassStatus, PlannedPass};
 use crate::renderer::{FrameImages, Renderer, Settings};
 use crate::scene::Scene;
 use anyhow::{bail, Result};

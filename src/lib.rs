@@ -30,6 +30,7 @@ macro_rules! setting_enum {
 pub mod app;
 pub mod env;
 pub mod eval;
+pub mod frame;
 #[cfg(test)]
 mod glsl_layout;
 pub mod gpu;
@@ -37,6 +38,7 @@ pub mod output;
 pub mod passes;
 pub mod renderer;
 pub mod scene;
+pub mod settings;
 pub mod view;
 
 /// SPIR-V of every shader under `shaders/`, compiled by build.rs.

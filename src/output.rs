@@ -8,56 +8,7 @@ use anyhow::{bail, Context as _, Result};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Tone mapping of the display (PNG) image, after exposure; the HDR (EXR) image stays
-/// linear. The numbers are `FrameUniforms.modes.y` (shaders/composite.frag).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Tonemap {
-    /// Linear: clamp to [0, 1] (for measurement).
-    #[default]
-    None,
-    /// x / (1 + x) per channel.
-    Reinhard,
-    /// Narkowicz's fit of the ACES filmic curve.
-    Aces,
-}
-
-impl Tonemap {
-    /// The shader's mode number.
-    pub fn mode(self) -> u32 {
-        match self {
-            Tonemap::None => 0,
-            Tonemap::Reinhard => 1,
-            Tonemap::Aces => 2,
-        }
-    }
-
-    /// The curve on one linear channel (host copy of shaders/composite.frag's, for
-    /// tests and CPU previews); the result is clamped to [0, 1].
-    pub fn apply(self, x: f32) -> f32 {
-        let x = x.max(0.0);
-        let y = match self {
-            Tonemap::None => x,
-            Tonemap::Reinhard => x / (1.0 + x),
-            Tonemap::Aces => (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14),
-        };
-        y.clamp(0.0, 1.0)
-    }
-}
-
-impl std::str::FromStr for Tonemap {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "none" => Ok(Tonemap::None),
-            "reinhard" => Ok(Tonemap::Reinhard),
-            "aces" => Ok(Tonemap::Aces),
-            _ => Err(format!(
-                "unknown tone mapping \"{s}\" (supported: \"none\", \"reinhard\", \"aces\")"
-            )),
-        }
-    }
-}
+pub use crate::settings::Tonemap;
 
 /// What an output path holds, from its extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -466,7 +417,7 @@ pub struct Stats {
     pub passes_ms: serde_json::Map<String, serde_json::Value>,
     pub passes: Vec<PassStat>,
     /// Drawn and culled triangles per view in the last frame.
-    pub culling: Vec<crate::renderer::culling::ViewCull>,
+    pub culling: Vec<crate::frame::culling::ViewCull>,
     /// Sum of the per-pass medians.
     pub frame_ms: f64,
     pub validation_messages: u64,

@@ -386,7 +386,7 @@ impl<'c, 'd> Chain<'c, 'd> {
             else {
                 continue;
             };
-            let range = super::commands::layers(image.aspect, 0, image.layers);
+            let range = super::resources::layers(image.aspect, 0, image.layers);
             if !self.moved.iter().any(|m| m.0 == t.key) {
                 self.moved.push((t.key, image.image, range));
             }

@@ -1,6 +1,7 @@
 //! Command recording through a small safe wrapper, one-shot submission, uploads and
 //! image readback.
 
+use super::resources::layers;
 use super::{Buffer, Check, Context, Image, VkResult};
 use ash::vk;
 use ash::vk::{AccessFlags as Access, ImageLayout as Layout, PipelineStageFlags as Stage};
@@ -609,20 +610,5 @@ impl Context {
             vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuToCpu,
         )
-    }
-}
-
-/// Mip 0 of `count` array layers from `first`, of one aspect.
-pub(super) fn layers(
-    aspect: vk::ImageAspectFlags,
-    first: u32,
-    count: u32,
-) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange {
-        aspect_mask: aspect,
-        base_mip_level: 0,
-        level_count: 1,
-        base_array_layer: first,
-        layer_count: count,
     }
 }

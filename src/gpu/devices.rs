@@ -1,8 +1,8 @@
 //! `bounce devices`: every physical device the Vulkan loader reports, with what device
 //! selection looks at, and which one `Context::new` would pick.
 
-use super::context::{device_type_name, pick_device};
-use super::{Check, ContextOptions, VkError, VkResult};
+use super::options::ContextOptions;
+use super::{Check, VkError, VkResult};
 use ash::vk;
 
 /// One physical device as `bounce devices` lists it.
@@ -113,4 +113,79 @@ fn listings(instance: &ash::Instance, opts: &ContextOptions) -> VkResult<Vec<Dev
         });
     }
     Ok(out)
+}
+
+pub(super) fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+        vk::PhysicalDeviceType::CPU => "CPU",
+        _ => "other",
+    }
+}
+
+pub(super) fn pick_device(
+    instance: &ash::Instance,
+    opts: &ContextOptions,
+) -> VkResult<(vk::PhysicalDevice, vk::PhysicalDeviceProperties, u32)> {
+    // SAFETY: valid instance.
+    let devices =
+        unsafe { instance.enumerate_physical_devices() }.check("vkEnumeratePhysicalDevices")?;
+    if devices.is_empty() {
+        return Err(VkError::NoDevice(
+            " (install mesa-vulkan-drivers for the lavapipe CPU device)".into(),
+        ));
+    }
+    let mut candidates = Vec::new();
+    let mut names = Vec::new();
+    for pd in devices {
+        // SAFETY: `pd` was enumerated from this instance.
+        let props = unsafe { instance.get_physical_device_properties(pd) };
+        let name = props
+            .device_name_as_c_str()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        names.push(name.clone());
+        if vk::api_version_minor(props.api_version) < 2
+            && vk::api_version_major(props.api_version) == 1
+        {
+            continue;
+        }
+        if let Some(f) = &opts.device_filter {
+            if !name.to_lowercase().contains(&f.to_lowercase()) {
+                continue;
+            }
+        }
+        // SAFETY: valid physical device.
+        let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
+        let family = families.iter().position(|f| {
+            f.queue_flags
+                .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
+                && f.timestamp_valid_bits > 0
+        });
+        let Some(family) = family else { continue };
+        let rank = match props.device_type {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        };
+        candidates.push((rank, pd, props, family as u32));
+    }
+    candidates.sort_by_key(|c| c.0);
+    match candidates.into_iter().next() {
+        Some((_, pd, props, family)) => Ok((pd, props, family)),
+        None => Err(VkError::NoDevice(match &opts.device_filter {
+            Some(f) => format!(
+                " matching --device {f:?} with Vulkan 1.2, a graphics+compute queue and timestamps; devices present: {}",
+                names.join(", ")
+            ),
+            None => format!(
+                " with Vulkan 1.2, a graphics+compute queue and timestamps; devices present: {}",
+                names.join(", ")
+            ),
+        })),
+    }
 }

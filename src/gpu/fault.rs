@@ -18,10 +18,8 @@
 //! effect the GPU relies on (a submission's fence is signalled, a presented image is
 //! released), so a run that fails on an injected fault tears down like any other.
 
-use super::{Check, Context, VkError, VkResult};
-use ash::vk;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// The Vulkan calls a fault can be attached to.
@@ -213,156 +211,6 @@ fn parse_rule(text: &str) -> Result<Rule, String> {
     })
 }
 
-/// The context's side of fault injection: the hooks the backend calls at each injectable
-/// point, the lost-device state, the switches tests set on a live context, and the
-/// validation layer's positive controls.
-impl Context {
-    /// The fault `BOUNCE_FAULT` injects into this `call`, if any, with its rule's text.
-    pub(super) fn injected(&self, call: Call) -> Option<(Effect, String)> {
-        self.faults
-            .fire(call)
-            .map(|(effect, rule)| (effect, rule.to_string()))
-    }
-
-    /// Mark the device lost and describe it: `rule` is the `BOUNCE_FAULT` rule that
-    /// injected the loss, `None` for a loss the driver reported.
-    pub(super) fn device_lost(&self, at: &str, rule: Option<String>) -> VkError {
-        self.lost.store(true, Ordering::SeqCst);
-        VkError::DeviceLost {
-            at: at.to_string(),
-            cause: match rule {
-                Some(r) => format!("injected by BOUNCE_FAULT={r}"),
-                None => "a driver crash, GPU reset or hang".into(),
-            },
-        }
-    }
-
-    /// `VkError::DeviceLost` when the device was lost earlier in the run.
-    pub(super) fn check_not_lost(&self, at: &str) -> VkResult<()> {
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(VkError::DeviceLost {
-                at: at.to_string(),
-                cause: "lost earlier in this run".into(),
-            });
-        }
-        Ok(())
-    }
-
-    /// The fault-injection rules this context runs with (`BOUNCE_FAULT`; empty: none).
-    pub fn faults(&self) -> Arc<Faults> {
-        Arc::clone(&self.faults)
-    }
-
-    /// The fault-injection hook, called before every memory allocation: an error once
-    /// `BOUNCE_FAIL_ALLOC_AFTER` allocations were made.
-    pub(super) fn injected_alloc_failure(&self, name: &str) -> VkResult<()> {
-        let made = self.objects.allocations_made.fetch_add(1, Ordering::SeqCst);
-        match FailAfter::fails(&self.fail_alloc, made) {
-            Some(n) => Err(VkError::InjectedAllocFailure {
-                n,
-                name: name.to_string(),
-            }),
-            None => Ok(()),
-        }
-    }
-
-    /// Fault injection from now on, as `BOUNCE_FAIL_ALLOC_AFTER=n` does from the start:
-    /// the next `n` image/buffer allocations succeed, every later one fails (`None`: none
-    /// fails). A sweep over `n` can so reuse one context.
-    #[doc(hidden)]
-    pub fn fail_allocations_after(&self, n: Option<u64>) {
-        let from = self.objects.allocations_made.load(Ordering::SeqCst);
-        *self.fail_alloc.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
-    }
-
-    /// As `fail_allocations_after`, for the small objects (`BOUNCE_FAIL_OBJECT_AFTER`).
-    /// A compute pipeline found in the memo counts as the two objects (shader module and
-    /// pipeline) a fresh context would create there, so that the N-th object of a
-    /// renderer's creation is the same object on a fresh context and on a reused one
-    /// (after `forget_submission_slot`).
-    #[doc(hidden)]
-    pub fn fail_objects_after(&self, n: Option<u64>) {
-        let from = self.objects.objects_made.load(Ordering::SeqCst);
-        *self.fail_object.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
-    }
-
-    /// Drop the submission slot `record_and_submit` keeps, so that the next submission
-    /// creates its command buffer and fence as on a fresh context (for fault-injection
-    /// sweeps that reuse one context). Waits for the device first.
-    #[doc(hidden)]
-    pub fn forget_submission_slot(&self) -> VkResult<()> {
-        self.wait_idle()?;
-        let slot = self
-            .submit_slot
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
-        if let Some((cb, fence)) = slot {
-            // SAFETY: the device is idle; the slot belongs to no submission in flight.
-            unsafe {
-                self.device.destroy_fence(fence, None);
-                self.device.free_command_buffers(self.command_pool, &[cb]);
-            }
-        }
-        Ok(())
-    }
-
-    /// The fault-injection hook after every small object's creation: an error once
-    /// `BOUNCE_FAIL_OBJECT_AFTER` objects were made.
-    pub(super) fn injected_object_failure(&self, what: &'static str) -> VkResult<()> {
-        let made = self.objects.objects_made.fetch_add(1, Ordering::SeqCst);
-        match FailAfter::fails(&self.fail_object, made) {
-            Some(n) => Err(VkError::InjectedObjectFailure { n, what }),
-            None => Ok(()),
-        }
-    }
-
-    /// A compute pipeline came from the memo: count the shader module and pipeline a
-    /// fresh context would have created (see `fail_objects_after`); they cannot fail.
-    pub(super) fn count_memoized_pipeline(&self) {
-        self.objects.objects_made.fetch_add(2, Ordering::SeqCst);
-    }
-
-    /// Positive control for the validation counter: one deliberately invalid call (a
-    /// sampler with anisotropy enabled although the `samplerAnisotropy` feature was not
-    /// enabled, VUID-VkSamplerCreateInfo-anisotropyEnable-01070). Harmless to the driver;
-    /// the sampler is destroyed again. Test-only.
-    #[doc(hidden)]
-    pub fn provoke_invalid_call(&self) -> VkResult<()> {
-        let info = vk::SamplerCreateInfo::default()
-            .anisotropy_enable(true)
-            .max_anisotropy(2.0)
-            .max_lod(0.0);
-        // SAFETY: a valid create info apart from the feature it needs (the point of the
-        // call); lavapipe supports anisotropy, so the driver creates the sampler.
-        let s = unsafe { self.device.create_sampler(&info, None) }.check("vkCreateSampler")?;
-        // SAFETY: the sampler was never used.
-        unsafe { self.device.destroy_sampler(s, None) };
-        Ok(())
-    }
-
-    /// Positive control for synchronization validation: two transfer writes to the same
-    /// buffer with no barrier between them (SYNC-HAZARD-WRITE-AFTER-WRITE). Test-only.
-    #[doc(hidden)]
-    pub fn provoke_write_after_write(&self) -> VkResult<()> {
-        let b = self.create_buffer(
-            "waw control",
-            256,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            gpu_allocator::MemoryLocation::GpuOnly,
-        )?;
-        let r = self.record_and_submit(|cmd| {
-            cmd.fill_buffer(&b, 1);
-            cmd.fill_buffer(&b, 2);
-            Ok(())
-        });
-        drop(b);
-        r
-    }
-}
-
 /// A fault-injection threshold: of the creations counted from `from` on, the first `n`
 /// succeed and every later one fails.
 #[derive(Clone, Copy, Debug)]
@@ -373,7 +221,7 @@ pub(super) struct FailAfter {
 
 impl FailAfter {
     /// Whether creation number `made` (counted from the context's start) fails.
-    fn fails(slot: &Mutex<Option<FailAfter>>, made: u64) -> Option<u64> {
+    pub(super) fn fails(slot: &Mutex<Option<FailAfter>>, made: u64) -> Option<u64> {
         let f = (*slot.lock().unwrap_or_else(|p| p.into_inner()))?;
         (made >= f.from.saturating_add(f.n)).then_some(f.n)
     }

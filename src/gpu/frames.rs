@@ -5,9 +5,12 @@
 //! its per-frame resources with it (`Renderer::record`).
 
 use super::retire::Owned;
-use super::swapchain::FRAMES_IN_FLIGHT;
 use super::{Check, Cmd, Context, VkResult};
 use ash::vk;
+
+/// Frames the CPU may record ahead of the presentation engine (acquire semaphores,
+/// fences and command buffers rotate through this many slots).
+pub const FRAMES_IN_FLIGHT: usize = 2;
 
 struct Slot {
     cb: Owned<vk::CommandBuffer>,

@@ -8,35 +8,42 @@
 mod chain;
 mod commands;
 mod context;
+mod create;
 mod devices;
 mod fault;
 mod frames;
+mod injection;
+mod layout;
 mod memory;
+mod options;
 mod pipeline;
 mod resources;
 mod retire;
 mod shader;
+mod submit;
 mod swapchain;
 mod timing;
 
 use ash::vk;
 pub use chain::{Access, Chain, ChainState, Tracked, Usage};
 pub use commands::Cmd;
-pub use context::{Context, ContextOptions, DeviceInfo, ValidationCounter, DEFAULT_FENCE_TIMEOUT};
+pub use context::{Context, DeviceInfo, ValidationCounter};
 pub use devices::{list_devices, DeviceListing};
 pub use fault::Faults;
-pub use frames::{FrameRing, FrameTarget, WaitedFrames};
+pub use frames::{FrameRing, FrameTarget, WaitedFrames, FRAMES_IN_FLIGHT};
+pub use layout::DescriptorBinding;
 pub use memory::{MemoryReport, MemoryTarget};
+pub use options::{ContextOptions, DEFAULT_FENCE_TIMEOUT};
 pub use pipeline::{
-    attachment, ComputePipelineDesc, DescriptorBinding, External, GraphicsPipelineDesc,
-    RenderPassDesc, SubpassDesc, VertexLayout,
+    attachment, ComputePipelineDesc, External, GraphicsPipelineDesc, RenderPassDesc, SubpassDesc,
+    VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
 pub use retire::{Handle, Objects, Owned};
 pub use shader::{Bind, Descriptor, Shader};
 pub use swapchain::{
     pick_present_mode, surface_extensions, Acquired, BlitSource, Frame, Presented, Presenter,
-    WindowFrame, WindowOutcome, FRAMES_IN_FLIGHT,
+    WindowFrame, WindowOutcome,
 };
 pub use timing::{GpuTimer, PassTiming};
 

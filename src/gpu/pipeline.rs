@@ -1,6 +1,7 @@
 //! Render passes, framebuffers, samplers, descriptor sets and pipelines from small
 //! declarative descriptions.
 
+use super::layout::DescriptorBinding;
 use super::retire::{Handle, Owned};
 use super::shader::{check_pipeline_layout, check_writes, set_bindings};
 use super::{Bind, Check, Context, Shader, VkError, VkResult};
@@ -140,21 +141,6 @@ pub fn attachment(
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
         .initial_layout(vk::ImageLayout::UNDEFINED)
         .final_layout(final_layout)
-}
-
-/// An identically defined pipeline layout (Vulkan's layout compatibility): per set its
-/// (binding, descriptor type, stages), and the push-constant bytes.
-pub(super) type LayoutSignature = (Vec<Vec<(u32, i32, u32)>>, u32);
-/// A compute pipeline's memo key: its SPIR-V (address and length of the static words) and
-/// its layout's signature.
-pub(super) type MemoKey = (usize, usize, LayoutSignature);
-
-/// One descriptor-set-layout binding.
-#[derive(Clone, Copy, Debug)]
-pub struct DescriptorBinding {
-    pub binding: u32,
-    pub ty: vk::DescriptorType,
-    pub stages: vk::ShaderStageFlags,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -166,7 +166,7 @@ impl Context {
             .image(image)
             .view_type(view_type)
             .format(desc.format)
-            .subresource_range(super::commands::layers(aspect, 0, layers));
+            .subresource_range(self::layers(aspect, 0, layers));
         // SAFETY: valid image with bound memory.
         let view = match unsafe { self.device.create_image_view(&view_info, None) } {
             Ok(v) => v,
@@ -211,7 +211,7 @@ impl Context {
             .image(img.image)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(img.format)
-            .subresource_range(super::commands::layers(img.aspect, layer, 1));
+            .subresource_range(layers(img.aspect, layer, 1));
         // SAFETY: valid image with bound memory; `layer` is one of its layers.
         let v = unsafe { self.device.create_image_view(&view_info, None) }
             .check("vkCreateImageView")?;
@@ -383,5 +383,20 @@ impl Context {
         let mut b = Built::default();
         let t = f(&mut b)?;
         Ok((t, b))
+    }
+}
+
+/// Mip 0 of `count` array layers from `first`, of one aspect.
+pub(super) fn layers(
+    aspect: vk::ImageAspectFlags,
+    first: u32,
+    count: u32,
+) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: first,
+        layer_count: count,
     }
 }

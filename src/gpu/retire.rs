@@ -18,7 +18,6 @@
 //! what the recording one still uses: do not nest them. An object retired after its
 //! context was dropped cannot be destroyed any more: it is logged as a leak.
 
-use super::Context;
 use ash::vk;
 use gpu_allocator::vulkan::Allocation;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -54,13 +53,13 @@ pub(super) enum Dead {
 #[derive(Default)]
 pub(super) struct RetireQueue {
     /// (serial of the last submission when retired, the object).
-    pending: Mutex<Vec<(u64, Dead)>>,
+    pub(super) pending: Mutex<Vec<(u64, Dead)>>,
     /// Queue submissions made so far (the serial of the latest).
-    submitted: AtomicU64,
+    pub(super) submitted: AtomicU64,
     /// The latest submission known complete.
-    completed: AtomicU64,
+    pub(super) completed: AtomicU64,
     /// Set when the context is gone: nothing can be destroyed any more.
-    closed: AtomicBool,
+    pub(super) closed: AtomicBool,
 }
 
 /// A handle on the context's deletion queue, carried by every owner.
@@ -176,8 +175,8 @@ impl<H: Handle> Drop for Owned<H> {
 /// A pass's small Vulkan objects, retired together (newest first) when the bag is
 /// dropped.
 pub struct Objects {
-    bin: Bin,
-    dead: Vec<Dead>,
+    pub(super) bin: Bin,
+    pub(super) dead: Vec<Dead>,
 }
 
 impl Objects {
@@ -194,137 +193,6 @@ impl Drop for Objects {
     fn drop(&mut self) {
         while let Some(d) = self.dead.pop() {
             self.bin.retire(d);
-        }
-    }
-}
-
-impl Context {
-    /// An empty bag for a pass's small objects.
-    pub fn objects(&self) -> Objects {
-        Objects {
-            bin: self.bin.clone(),
-            dead: Vec::new(),
-        }
-    }
-
-    /// Wrap a freshly created handle (counted as live). Under `BOUNCE_FAIL_OBJECT_AFTER`
-    /// this is where creation fails: the handle is retired again and an error returned.
-    pub(super) fn own<H: Handle>(&self, raw: H) -> super::VkResult<Owned<H>> {
-        self.count_objects(1);
-        let o = Owned::new(raw, &self.bin);
-        self.injected_object_failure(H::WHAT)?;
-        Ok(o)
-    }
-
-    /// The serial of a submission about to be made (`vkQueueSubmit` follows).
-    pub(super) fn next_submission(&self) -> u64 {
-        self.bin.0.submitted.fetch_add(1, Ordering::SeqCst) + 1
-    }
-
-    /// Submission `serial` has completed (its fence was waited on): destroy every object
-    /// retired while it or an earlier one was the latest submission.
-    pub(super) fn completed(&self, serial: u64) {
-        let serial = serial.min(self.bin.0.submitted.load(Ordering::SeqCst));
-        self.bin.0.completed.fetch_max(serial, Ordering::SeqCst);
-        let done: Vec<Dead> = {
-            let mut pending = self.bin.0.pending.lock().unwrap_or_else(|p| p.into_inner());
-            let (done, keep): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(s, _)| *s <= serial);
-            *pending = keep;
-            done.into_iter().map(|(_, d)| d).collect()
-        };
-        for d in done {
-            self.destroy_now(d);
-        }
-    }
-
-    /// Destroy what was retired since the last completed submission was waited on
-    /// (called before every allocation, so memory a dropped owner held is reused at once
-    /// when nothing was submitted since).
-    pub(super) fn collect(&self) {
-        self.completed(self.bin.0.completed.load(Ordering::SeqCst));
-    }
-
-    /// Everything submitted so far has completed (after `vkDeviceWaitIdle`).
-    pub(super) fn all_completed(&self) {
-        self.completed(u64::MAX);
-    }
-
-    /// Objects retired and not yet destroyed.
-    pub fn retired_pending(&self) -> usize {
-        self.bin
-            .0
-            .pending
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .len()
-    }
-
-    /// The context is going away: destroy what is pending, refuse later retirements.
-    pub(super) fn close_bin(&self) {
-        self.all_completed();
-        self.bin.0.closed.store(true, Ordering::SeqCst);
-    }
-
-    fn destroy_now(&self, d: Dead) {
-        let free = |a: Option<Allocation>| {
-            if let Some(a) = a {
-                let _ = self
-                    .allocator
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .free(a);
-            }
-        };
-        let n = match d {
-            Dead::Image { .. } => 2,
-            _ => 1,
-        };
-        self.count_objects(-n);
-        let dev = &self.device;
-        // SAFETY: every submission that could use the object has completed (`completed`'s
-        // contract: the caller waited for its fence, or for the idle device), and its owner
-        // is gone, so nothing refers to it any more.
-        unsafe {
-            match d {
-                Dead::Image {
-                    image,
-                    view,
-                    allocation,
-                } => {
-                    dev.destroy_image_view(view, None);
-                    dev.destroy_image(image, None);
-                    free(allocation);
-                }
-                Dead::Buffer { buffer, allocation } => {
-                    dev.destroy_buffer(buffer, None);
-                    free(allocation);
-                }
-                Dead::ImageView(v) => dev.destroy_image_view(v, None),
-                Dead::Sampler(s) => dev.destroy_sampler(s, None),
-                Dead::SetLayout(l) => {
-                    self.set_layouts
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .remove(&l);
-                    dev.destroy_descriptor_set_layout(l, None)
-                }
-                // Frees its sets too.
-                Dead::DescriptorPool(p) => dev.destroy_descriptor_pool(p, None),
-                Dead::PipelineLayout(l) => {
-                    self.pipeline_layouts
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .remove(&l);
-                    dev.destroy_pipeline_layout(l, None)
-                }
-                Dead::Pipeline(p) => dev.destroy_pipeline(p, None),
-                Dead::RenderPass(r) => dev.destroy_render_pass(r, None),
-                Dead::Framebuffer(f) => dev.destroy_framebuffer(f, None),
-                Dead::QueryPool(q) => dev.destroy_query_pool(q, None),
-                Dead::Fence(f) => dev.destroy_fence(f, None),
-                Dead::Semaphore(s) => dev.destroy_semaphore(s, None),
-                Dead::CommandBuffer(cb) => dev.free_command_buffers(self.command_pool, &[cb]),
-            }
         }
     }
 }

@@ -14,6 +14,7 @@
 //! surface is destroyed.
 
 use super::fault::{Call, Effect};
+use super::frames::FRAMES_IN_FLIGHT;
 use super::retire::Owned;
 use super::{Buffer, Check, Cmd, Context, FrameRing, Image, VkError, VkResult};
 use ash::vk;
@@ -22,10 +23,6 @@ use gpu_allocator::MemoryLocation;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle, RawDisplayHandle};
 use std::ffi::c_char;
 use std::sync::Arc;
-
-/// Frames the CPU may record ahead of the presentation engine (acquire semaphores,
-/// fences and command buffers rotate through this many slots).
-pub const FRAMES_IN_FLIGHT: usize = 2;
 
 /// Instance extensions a surface on this display needs (for `ContextOptions`).
 pub fn surface_extensions(display: RawDisplayHandle) -> VkResult<Vec<*const c_char>> {
@@ -675,7 +672,7 @@ fn swapchain_barrier(
     src: (vk::PipelineStageFlags, vk::AccessFlags),
     dst: (vk::PipelineStageFlags, vk::AccessFlags),
 ) {
-    let color = super::commands::layers(vk::ImageAspectFlags::COLOR, 0, 1);
+    let color = super::resources::layers(vk::ImageAspectFlags::COLOR, 0, 1);
     cmd.raw_image_barrier(image, color, layouts, src, dst);
 }
 

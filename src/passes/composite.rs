@@ -4,9 +4,9 @@
 
 use super::gbuffer::RADIANCE_FORMAT;
 use super::{PassDecl, PassSet, Res};
+use crate::frame::targets::Targets;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Image, ImageDesc};
 use crate::gpu::{Objects, RenderPassDesc, VkError, VkResult};
-use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -22,19 +22,7 @@ pub const DECL: PassDecl = crate::decl!(
 
 pub const LDR_FORMAT: vk::Format = vk::Format::R8G8B8A8_SRGB;
 
-crate::setting_enum! {
-    /// Which terms SSAO darkens (`--ao-on`). The thesis multiplies the whole indirect term by
-    /// AO: final = direct + albedo · (E/π + ambient) · AO. Once the pixel lights have
-    /// visibility (`--visibility rsm`), their occlusion is already in E, and AO on it counts
-    /// the same occlusion twice.
-    pub enum AoTerm {
-        /// AO on the indirect and the ambient term (the thesis).
-        #[default]
-        All,
-        /// AO on the ambient term only: final = direct + albedo · (E/π + ambient · AO).
-        Ambient,
-    }
-}
+pub use crate::settings::AoTerm;
 
 pub struct Composite {
     /// 1×1 stand-in for inputs this frame does not produce.

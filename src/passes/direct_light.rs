@@ -2,11 +2,10 @@
 //! light with cone falloff and a PCF shadow test. Subpass 1 of the deferred render pass:
 //! reads the G-buffer as input attachments and the shadow map as a compare sampler.
 
-use super::gbuffer::DeferredPass;
 use super::{PassDecl, PassSet, Res};
+use crate::frame::targets::Targets;
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, Cmd, Context, GraphicsPipelineDesc, Objects};
-use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -29,7 +28,7 @@ impl DirectLight {
     pub fn new(
         ctx: &Context,
         targets: &Targets,
-        deferred: &DeferredPass,
+        render_pass: vk::RenderPass,
         frame_layout: vk::DescriptorSetLayout,
     ) -> VkResult<Self> {
         let shaders = [&shaders::FULLSCREEN_VERT, &shaders::DIRECT_LIGHT_FRAG];
@@ -64,7 +63,7 @@ impl DirectLight {
                 "direct_light",
                 shaders[1],
                 layout,
-                (deferred.render_pass, 1),
+                (render_pass, 1),
                 1,
             ),
         )?);

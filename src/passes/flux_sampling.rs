@@ -1,4 +1,4 @@
-//! Flux importance sampling over the whole RSM (beyond the thesis, issue 13 item 3; the
+//! Flux importance sampling over the whole RSM (beyond the thesis; the
 //! thesis' own future work; `--flux-samples M`; shaders/flux_pyramid.comp and
 //! flux_draw.comp, flux_pyramid.glsl): a sum
 //! pyramid of the RSM's flux, then `FLUX_VPLS` texels drawn from it in proportion to
@@ -11,11 +11,10 @@
 //! The drawn list is the indirect pass's buffer (`Indirect::flux_vpls`); this pass owns
 //! the pyramid, its level table and the two pipelines that fill them.
 
-use super::indirect::Weights;
 use super::{PassDecl, PassSet, Res};
+use crate::frame::targets::Targets;
 use crate::gpu::VkResult;
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, ComputePipelineDesc, Context, Objects};
-use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -25,24 +24,6 @@ pub const DECL: PassDecl = crate::decl!(
     ComputeRead: RsmFlux;
     ComputeWrite: FluxVpls
 );
-
-/// `--flux-samples M`: 0 (off) or 1..=MAX_RSM_SAMPLES, with the unbiased disc weights
-/// (the MIS weights replace the pattern's; the thesis' ξ1² has no density to combine).
-pub fn validate(samples: u32, weights: Weights) -> Result<(), String> {
-    if samples > shared::MAX_RSM_SAMPLES {
-        return Err(format!(
-            "--flux-samples {samples}: at most {} per receiver",
-            shared::MAX_RSM_SAMPLES
-        ));
-    }
-    if samples > 0 && weights != Weights::Unbiased {
-        return Err(format!(
-            "--flux-samples {samples} needs --rsm-weights unbiased: multiple importance sampling \
-             combines sample densities, and the thesis' xi1^2 weights are not one"
-        ));
-    }
-    Ok(())
-}
 
 /// The pyramid's level sizes above level 0 (the RSM itself), finest first:
 /// ceil(size / 2), ... 1 (as flux_sampling.glsl's `level_size`).
@@ -206,15 +187,5 @@ mod tests {
             level_table(4),
             vec![[4, rsm, 5, 2], [2, 0, 5, 2], [1, 4, 5, 2]]
         );
-    }
-
-    #[test]
-    fn bad_settings_are_refused() {
-        assert!(validate(0, Weights::Thesis).is_ok());
-        assert!(validate(64, Weights::Unbiased).is_ok());
-        let e = validate(2000, Weights::Unbiased).unwrap_err();
-        assert!(e.contains("at most 1024"), "{e}");
-        let e = validate(64, Weights::Thesis).unwrap_err();
-        assert!(e.contains("needs --rsm-weights unbiased"), "{e}");
     }
 }

@@ -16,6 +16,7 @@
 
 pub mod check_finite;
 pub mod composite;
+pub mod deferred;
 pub mod direct_light;
 pub mod flux_sampling;
 pub mod gbuffer;
@@ -24,8 +25,8 @@ pub mod rsm;
 pub mod ssao;
 pub mod temporal;
 
-pub use crate::renderer::frame_plan::{Access, PassDecl, PassId, Res};
-use crate::renderer::targets::Targets;
+use crate::frame::targets::Targets;
+pub use crate::frame::{Access, PassDecl, PassId, Res};
 
 /// A render pass's attachments and subpasses, generated from the declarations of its
 /// subpasses (in order): the attachments are the resources they write as colour or depth
@@ -40,6 +41,14 @@ pub struct RenderPassLayout {
     /// them (`ALL_DECLS`), before it (last frame's) and after it.
     pub external: crate::gpu::External,
 }
+
+/// The copy of the final images into host-visible buffers (`render_frame`'s `readback`;
+/// not timed).
+pub const READBACK_DECL: PassDecl = crate::decl!(
+    "readback", Readback;
+    TransferRead: FinalHdr, FinalLdr;
+    TransferWrite: Readback
+);
 
 /// Every pass declaration a frame (or the exact model) can record: what the render
 /// passes' external dependencies are derived from.
@@ -61,7 +70,7 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &temporal::DECL,
     &composite::DECL,
     &check_finite::DECL,
-    &crate::renderer::READBACK_DECL,
+    &READBACK_DECL,
 ];
 
 pub fn render_pass_layout(decls: &[&PassDecl]) -> Result<RenderPassLayout, String> {

@@ -13,10 +13,10 @@
 //! the faces are separate passes.)
 
 use super::{PassDecl, Res};
+use crate::frame::gpu_scene::GpuScene;
+use crate::frame::targets::Targets;
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
 use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
-use crate::renderer::gpu_scene::GpuScene;
-use crate::renderer::targets::Targets;
 use crate::shaders;
 use crate::shared;
 use ash::vk;

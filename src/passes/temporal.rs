@@ -1,4 +1,4 @@
-//! Temporal accumulation of the indirect irradiance (beyond the thesis, issue 13 item 5;
+//! Temporal accumulation of the indirect irradiance (beyond the thesis;
 //! `--accumulate N`, shaders/indirect_temporal.comp): after the fallback, every pixel's
 //! irradiance becomes the running mean of up to N frames at the surface point it shows,
 //! found by reprojection with the previous frame's camera and rejected where that pixel
@@ -9,9 +9,9 @@
 //! normal); frame k reads set k mod 2 and writes the other.
 
 use super::{PassDecl, PassSet, Res};
+use crate::frame::targets::Targets;
 use crate::gpu::VkResult;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Objects};
-use crate::renderer::targets::Targets;
 use crate::{shaders, shared};
 use ash::vk;
 
@@ -49,23 +49,6 @@ pub struct Temporal {
     _objects: Objects,
     /// [0]: reads A, writes B; [1]: reads B, writes A.
     sets: [vk::DescriptorSet; 2],
-}
-
-/// `--accumulate N`: 0 (off) or 1..=MAX_ACCUMULATE frames.
-pub fn validate(frames: u32, rotate: bool) -> Result<(), String> {
-    if frames > shared::MAX_ACCUMULATE {
-        return Err(format!(
-            "--accumulate {frames}: at most {} frames are averaged",
-            shared::MAX_ACCUMULATE
-        ));
-    }
-    if frames > 0 && !rotate {
-        return Err(format!(
-            "--accumulate {frames} needs --rotate true: the pattern must change from frame \
-             to frame for the average to converge"
-        ));
-    }
-    Ok(())
 }
 
 impl Temporal {

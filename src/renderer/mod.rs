@@ -3,36 +3,35 @@
 //! (`renderer/settings.rs`), the camera and light geometry (`light.rs`), the uniform block
 //! (`uniforms.rs`) and the frame plan's policy (`plan.rs`) live beside it.
 
-pub mod culling;
-pub mod frame_plan;
-pub mod gpu_scene;
 mod light;
 pub mod memory_estimate;
 mod plan;
-mod settings;
 pub mod targets;
 mod uniforms;
 
+pub use crate::frame as frame_plan;
+pub use crate::frame::{culling, gpu_scene};
+pub use crate::settings::{Settings, View, WideSpot};
 pub use light::*;
 pub use plan::*;
-pub use settings::*;
 pub use uniforms::*;
 
+use crate::frame::culling::{cull, ViewCull};
+use crate::frame::gpu_scene::GpuScene;
+use crate::frame::{prune, PassId, PassStatus, PlannedPass, Res, SyncState};
 use crate::gpu::{Access, Bind, Buffer, Chain, Cmd, Context, DescriptorBinding, GpuTimer};
 use crate::gpu::{FrameTarget, Objects, PassTiming, VkResult, WaitedFrames, FRAMES_IN_FLIGHT};
 use crate::passes::check_finite::{CheckFinite, Checked};
 use crate::passes::composite::Composite;
+use crate::passes::deferred::DeferredPass;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::flux_sampling::FluxSampling;
-use crate::passes::gbuffer::{DeferredPass, GBuffer};
-use crate::passes::indirect::{FallbackStats, Indirect, IndirectSettings};
+use crate::passes::gbuffer::GBuffer;
+use crate::passes::indirect::{FallbackStats, Indirect};
 use crate::passes::rsm::Rsm;
-use crate::passes::ssao::{Ssao, SsaoSettings};
+use crate::passes::ssao::Ssao;
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
-use crate::renderer::culling::{cull, ViewCull};
-use crate::renderer::frame_plan::{prune, PassId, PassStatus, PlannedPass, Res, SyncState};
-use crate::renderer::gpu_scene::GpuScene;
 use crate::scene::{LightKind, Scene};
 use crate::shared;
 use ash::vk;
@@ -44,13 +43,7 @@ use glam::{Mat4, Vec3, Vec4};
 const NO_LIGHT: &str = "the scene has no light";
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
-/// The copy of the final images into host-visible buffers (`render_frame`'s `readback`;
-/// not timed).
-pub const READBACK_DECL: PassDecl = crate::decl!(
-    "readback", Readback;
-    TransferRead: FinalHdr, FinalLdr;
-    TransferWrite: Readback
-);
+pub use crate::passes::READBACK_DECL;
 
 /// The final images of a frame, read back from the GPU.
 pub struct FrameImages {
@@ -153,8 +146,8 @@ impl Screen {
             }
             indirect = Some(ind);
         }
-        let gbuffer = GBuffer::new(ctx, &deferred, frame_layout, material_layout)?;
-        let direct = DirectLight::new(ctx, t, &deferred, frame_layout)?;
+        let gbuffer = GBuffer::new(ctx, deferred.render_pass, frame_layout, material_layout)?;
+        let direct = DirectLight::new(ctx, t, deferred.render_pass, frame_layout)?;
         // SSAO exists when its targets do (the passes these settings run write them).
         let ssao = if t.image(Res::Ao).is_some() {
             let radius = ssao_radius(scene, settings);

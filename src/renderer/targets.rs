@@ -23,7 +23,8 @@
 //! counters (made by the check, which only the environment turns on).
 
 use super::{allocation_plan, PassId, PassStatus, Res, Settings};
-use crate::gpu::{Buffer, Context, Image, ImageDesc, VkError, VkResult};
+pub use crate::frame::targets::Targets;
+use crate::gpu::{Context, Image, ImageDesc, VkResult};
 use crate::passes::composite::LDR_FORMAT;
 use crate::passes::gbuffer::{DEPTH_FORMAT, NORMAL_FORMAT, POSITION_FORMAT, RADIANCE_FORMAT};
 use crate::passes::rsm;
@@ -302,7 +303,7 @@ pub fn planned_buffers(s: &Settings) -> Vec<BufferDesc> {
     if s.indirect.enabled {
         plan.push(crate::passes::indirect::EXACT_DECL);
     }
-    plan.push(crate::renderer::READBACK_DECL);
+    plan.push(crate::passes::READBACK_DECL);
     buffer_descs(s)
         .into_iter()
         .filter(|d| plan.iter().any(|p| p.uses.iter().any(|u| u.0 == d.res)))
@@ -336,14 +337,6 @@ pub fn planned_light_targets(s: &Settings) -> Vec<TargetDesc> {
         .into_iter()
         .filter(|d| d.size == Size::Light && written(d.res))
         .collect()
-}
-
-/// Targets, owned here (freed on drop, also when a later allocation failed; shared ones
-/// when their last holder drops).
-pub struct Targets {
-    extent: vk::Extent2D,
-    images: Vec<(Res, Rc<Image>)>,
-    buffers: Vec<(Res, Rc<Buffer>)>,
 }
 
 impl Targets {
@@ -436,64 +429,6 @@ impl Targets {
         }
         Ok(targets)
     }
-
-    /// Hold `other`'s targets too (the light's, in the screen's), so that lookups find
-    /// them here; they are freed when both have dropped them.
-    pub fn share(&mut self, other: &Targets) {
-        for (r, i) in &other.images {
-            if self.image(*r).is_none() {
-                self.images.push((*r, Rc::clone(i)));
-            }
-        }
-    }
-
-    pub fn extent(&self) -> vk::Extent2D {
-        self.extent
-    }
-
-    /// The target of `res`, if these settings allocate it.
-    pub fn image(&self, res: Res) -> Option<&Image> {
-        self.images
-            .iter()
-            .find(|(r, _)| *r == res)
-            .map(|(_, i)| &**i)
-    }
-
-    /// The target of `res`; an error naming it when no pass these settings run writes it.
-    pub fn get(&self, res: Res) -> VkResult<&Image> {
-        self.image(res).ok_or_else(|| {
-            VkError::Interface(format!(
-                "`{}` is not allocated: no pass these settings run writes it",
-                res.name()
-            ))
-        })
-    }
-
-    /// The buffer of `res`, if these settings allocate it (shared: a pass keeps a clone).
-    pub fn buffer(&self, res: Res) -> Option<Rc<Buffer>> {
-        self.buffers
-            .iter()
-            .find(|(r, _)| *r == res)
-            .map(|(_, b)| Rc::clone(b))
-    }
-
-    /// Every buffer of `res` in allocation order (the readbacks: HDR, then LDR).
-    pub fn buffers(&self, res: Res) -> Vec<&Buffer> {
-        all_of(&self.buffers, res)
-    }
-
-    /// Every image of `res` in allocation order (the temporal history has six).
-    pub fn get_all(&self, res: Res) -> Vec<&Image> {
-        all_of(&self.images, res)
-    }
-}
-
-/// The entries of `res` in `v`, in order.
-fn all_of<T>(v: &[(Res, Rc<T>)], res: Res) -> Vec<&T> {
-    v.iter()
-        .filter(|(r, _)| *r == res)
-        .map(|(_, x)| &**x)
-        .collect()
 }
 
 #[cfg(test)]

@@ -44,7 +44,7 @@ pub struct FrameUniforms {
     /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
     /// indirect term); spot light: [0] only, the rest identity.
     pub inv_face_view_proj: [Mat4; 6],
-    /// Beyond the thesis (issue 13): x = pattern rotation (0 off, else the weight's
+    /// Beyond the thesis: x = pattern rotation (0 off, else the weight's
     /// exponent: 1 unbiased, 2 thesis), y = AO on the indirect term (1) or on the ambient
     /// only (0), z = interpolation test (0 distance, 1 plane), w = 0 always: a zero the
     /// shader compiler cannot see (`camera_view_proj` in shaders/frame.glsl).

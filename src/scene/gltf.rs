@@ -352,7 +352,7 @@ impl Loader<'_> {
     ) -> Result<(), SceneError> {
         use gltf::khr_lights_punctual::Kind;
         let position = world.transform_point3(glam::DVec3::ZERO).as_vec3();
-        if let Err(why) = super::toml_file::check_position(position) {
+        if let Err(why) = super::check_position(position) {
             return Err(self.err(format!(
                 "/extensions/KHR_lights_punctual/lights/{}: position {why}",
                 l.index()
@@ -586,7 +586,7 @@ impl Loader<'_> {
             let p = world
                 .transform_point3(Vec3::from(positions[i]).as_dvec3())
                 .as_vec3();
-            if let Err(why) = super::toml_file::check_position(p) {
+            if let Err(why) = super::check_position(p) {
                 return Err(self.err(format!(
                     "mesh {} ({}): vertex {i}: {why}",
                     mesh.index(),

@@ -21,14 +21,32 @@ pub use resolve::{
     auto_camera, auto_light, load, load_gltf_scene, load_gltf_scene_bytes, load_obj_scene,
     scene_path, LoadedScene, SCENE_EXTENSIONS,
 };
-pub use toml_file::{load_scene_file, load_scene_str, MAX_COORDINATE};
+pub use toml_file::{load_scene_file, load_scene_str};
+
+/// Largest distance from the origin of any position in a scene (1e18; squared lengths of
+/// vectors up to twice this are still finite in `f32`).
+pub const MAX_COORDINATE: f32 = 1e18;
+
+/// `Err(message)` unless `p` is finite and at most `MAX_COORDINATE` from the origin.
+pub(crate) fn check_position(p: Vec3) -> Result<(), String> {
+    // In f64: the f32 length of a finite vector can overflow.
+    if p.is_finite() && p.as_dvec3().length() <= MAX_COORDINATE as f64 {
+        Ok(())
+    } else {
+        // Debug: large and small numbers in exponent notation.
+        Err(format!(
+            "{:?} is too far from the origin (at most {MAX_COORDINATE:e} allowed)",
+            p.to_array()
+        ))
+    }
+}
 
 /// What a scene file asks of the display image (`[display]` in TOML); the command line
 /// overrides it. `None`: not set (exposure 1, no tone mapping).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Display {
     pub exposure: Option<f32>,
-    pub tonemap: Option<crate::output::Tonemap>,
+    pub tonemap: Option<crate::settings::Tonemap>,
 }
 
 /// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).

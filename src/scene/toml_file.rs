@@ -44,8 +44,9 @@
 //! the eye to the farthest bounding-box corner (near uses the diagonal alone).
 
 use super::obj::{load_obj, unit, LoadedModel};
-use super::{default, Camera, Display, Light, LightKind, Scene, SceneError, Submesh, Vertex};
-use crate::output::Tonemap;
+use super::{check_position, default, Camera, Display, Light, LightKind, Scene, SceneError};
+use super::{Submesh, Vertex};
+use crate::settings::Tonemap;
 use glam::camera::rh::proj::vulkan;
 use glam::{DMat3, Mat3, Vec3};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -56,10 +57,6 @@ use std::path::{Path, PathBuf};
 
 /// Prefix of model paths that are relative to the assets root instead of the scene file.
 pub const ASSETS_PREFIX: &str = "@assets/";
-
-/// Largest distance from the origin of any position in a scene (1e18; squared lengths of
-/// vectors up to twice this are still finite in `f32`).
-pub const MAX_COORDINATE: f32 = 1e18;
 
 /// Widest image aspect ratio the renderer may be asked for (maxImageDimension2D × 1).
 const MAX_ASPECT: f32 = 16384.0;
@@ -335,20 +332,6 @@ pub(crate) fn finish_camera(
 /// placed itself.
 pub(crate) fn default_near_far(path: &Path, scene: &Scene) -> Result<(f32, f32), SceneError> {
     Validator { path }.near_far(None, None, scene)
-}
-
-/// `Err(message)` unless `p` is finite and at most `MAX_COORDINATE` from the origin.
-pub(crate) fn check_position(p: Vec3) -> Result<(), String> {
-    // In f64: the f32 length of a finite vector can overflow.
-    if p.is_finite() && p.as_dvec3().length() <= MAX_COORDINATE as f64 {
-        Ok(())
-    } else {
-        // Debug: large and small numbers in exponent notation.
-        Err(format!(
-            "{:?} is too far from the origin (at most {MAX_COORDINATE:e} allowed)",
-            p.to_array()
-        ))
-    }
 }
 
 /// `@assets/x` → `assets_root/x`; anything else relative to the scene file's directory

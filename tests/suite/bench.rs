@@ -468,7 +468,7 @@ fn plan_bench_reports_every_comparison_with_finite_ratios() {
     );
 }
 
-/// `bench --speed` (issue 15): every row measured, the per-pass split from the serialized
+/// `bench --speed`: every row measured, the per-pass split from the serialized
 /// runs has exactly the passes each row runs, and the goal ratios are finite.
 #[test]
 fn speed_bench_measures_every_row_with_its_own_passes() {

@@ -452,7 +452,7 @@ fn rust_log_info_and_debug_say_what_happens() {
     }
 }
 
-/// Issue #14: a verb accepts only the flags it uses. Each of these was accepted and ignored
+/// A verb accepts only the flags it uses. Each of these was accepted and ignored
 /// before (`view` took render's file and run flags; the references took every frame flag).
 #[test]
 fn each_verb_rejects_the_flags_it_would_ignore() {

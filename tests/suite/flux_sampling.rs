@@ -1,4 +1,4 @@
-//! Flux importance sampling (`--flux-samples M`, issue 13 item 3; passes/flux_sampling.rs,
+//! Flux importance sampling (`--flux-samples M`; passes/flux_sampling.rs,
 //! indirect_common.glsl `gather_*_mis`): the gather with flux samples converges to the
 //! exact model (Eq. 2 over every RSM texel) as M grows, also where the Eq. 3 disc cannot
 //! reach (receivers outside a spot's frustum, a wide cone's cube faces); the draw is

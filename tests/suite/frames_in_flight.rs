@@ -1,4 +1,4 @@
-//! Frames in flight and resizes (issue 14 item 6): the renderer keeps a uniform buffer, a frame set
+//! Frames in flight and resizes: the renderer keeps a uniform buffer, a frame set
 //! and timestamp queries per slot (`gpu::FRAMES_IN_FLIGHT`), so a frame is recorded while
 //! the one before it still runs. Headless, through `gpu::FrameRing` (the window's
 //! `Presenter` rotates the same slots): the frames overlap on lavapipe, synchronization

@@ -1,4 +1,4 @@
-//! The techniques beyond the thesis (issue 13), each switch against the path-traced ground
+//! The techniques beyond the thesis, each switch against the path-traced ground
 //! truth or a property it must have: pixel-light visibility (`--visibility`), per-pixel
 //! pattern rotation and the low-res denoise (`--rotate`, `--denoise`), the tangent-plane
 //! interpolation test (`--interp-test`), the albedo precision (`--albedo`) and AO on the
@@ -19,7 +19,7 @@ use std::sync::OnceLock;
 
 const SIZE: u32 = 128;
 
-/// The renderer before issue 13: every technique off (the full-gather fallback too).
+/// The renderer before the techniques beyond the thesis: every technique off (the full-gather fallback too).
 fn thesis_model(view: View) -> Settings {
     Settings {
         width: SIZE,

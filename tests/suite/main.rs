@@ -25,6 +25,7 @@ mod gltf;
 mod groundtruth;
 mod indirect;
 mod indirect_techniques;
+mod layers;
 mod point_light;
 mod render_default;
 mod shader_interface;

@@ -1,4 +1,4 @@
-//! Issue #15 (speed): serialized per-pass timing, the GPU memory report, and the
+//! Speed measurement: serialized per-pass timing, the GPU memory report, and the
 //! hierarchical fallback's image against the thesis' full-gather fallback.
 
 use crate::common::*;

@@ -1,4 +1,4 @@
-//! Temporal accumulation (`--accumulate N`, issue 13 item 5; passes/temporal.rs): frame 1
+//! Temporal accumulation (`--accumulate N`; passes/temporal.rs): frame 1
 //! is the unaccumulated image, a static camera converges towards the exact model, a moving
 //! camera leaves no ghosts (history rejected where another surface was seen), a moving
 //! light flickers less, and bad settings are refused.

@@ -103,7 +103,7 @@ pub struct BenchArgs {
     /// with tessellated panels behind the camera.
     #[arg(long)]
     pub plan: bool,
-    /// Measure issue 15's speed goals instead of a sweep: the frame with indirect light
+    /// Measure what indirect light costs instead of a sweep: the frame with indirect light
     /// against the DL+SSAO frame, the SSAO and fallback shares (per-pass split from
     /// serialized runs) and the screen-space passes against face count, at 512×512 and
     /// 1024×768 (or --width × --height), --frames timed frames (default 5), --rounds

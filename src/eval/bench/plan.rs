@@ -5,9 +5,9 @@
 //! (and prints it).
 
 use crate::app::CameraPath;
+use crate::frame::culling::ViewCull;
 use crate::gpu::Context;
 use crate::output::median;
-use crate::renderer::culling::ViewCull;
 use crate::renderer::{Renderer, Settings};
 use crate::scene::Scene;
 use anyhow::Result;
@@ -69,7 +69,7 @@ fn measure(
             passes: r
                 .last_plan()
                 .iter()
-                .filter(|p| p.status == crate::renderer::frame_plan::PassStatus::Run)
+                .filter(|p| p.status == crate::frame::PassStatus::Run)
                 .map(|p| p.decl.name.to_string())
                 .collect(),
             culling: r.last_culling().to_vec(),

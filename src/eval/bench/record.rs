@@ -3,7 +3,6 @@
 //! missing field takes the value those rows ran with). The bench itself works on
 //! `Config`, whose settings are the renderer's `Settings`; this is only their form on disk.
 
-use super::sweep::Config;
 use crate::passes::composite::AoTerm;
 use crate::passes::gbuffer::AlbedoFormat;
 use crate::passes::indirect::{
@@ -11,6 +10,20 @@ use crate::passes::indirect::{
 };
 use crate::passes::ssao::{AoResolution, Blur, BlurKernel, SsaoSettings};
 use crate::renderer::{Settings, WideSpot};
+
+/// One measured configuration: a name and the renderer settings it renders with (the
+/// image size, ambient and exposure are set per scene by `settings`).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(into = "ConfigRecord", from = "ConfigRecord")]
+pub struct Config {
+    /// Row label: `base`, `rsm-samples=25`, `thesis-200`, `dl+ssao`, …
+    pub name: String,
+    /// The axis this row varies (`base`, `thesis`, `table` or an [`Axis`] name).
+    pub axis: String,
+    /// One of the thesis' own configurations (highlighted in the plot).
+    pub thesis: bool,
+    pub settings: Settings,
+}
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ConfigRecord {
@@ -31,7 +44,7 @@ pub struct ConfigRecord {
     /// default reads them.
     #[serde(default)]
     wide_spot: WideSpot,
-    /// Beyond the thesis (issue 13). Absent in older files: the values before them (no
+    /// Beyond the thesis. Absent in older files: the values before them (no
     /// visibility, no rotation or denoise, the distance test, UNORM albedo, AO on all).
     #[serde(default)]
     visibility: Visibility,

@@ -257,8 +257,8 @@ pub fn write_all(report: &BenchReport, dir: &Path) -> Result<Vec<PathBuf>> {
         summary_markdown(report)
     };
     // Hand-written conclusions kept beside the results (`conclusions.md`) follow the
-    // error budget's numbers, so they are read, not generated; `beyond-thesis.md` (issue
-    // 13's techniques, from their own bench run: scripts/technique_table.py) follows them,
+    // error budget's numbers, so they are read, not generated; `beyond-thesis.md` (the
+    // techniques beyond the thesis, from their own bench run: scripts/technique_table.py) follows them,
     // then the frame-plan and speed measurements (`bounce bench --plan|--speed --out DIR`)
     // and the SSAO notes (`ssao.md`, hand-written from A/B renders).
     for extra in [
@@ -611,7 +611,7 @@ for its base configuration: the **model bias** (the exact RSM model — the thes
 lights without visibility — against the ground truth: no sample count of the thesis' gather gets below it), the \
 **row against the exact model**, and the **total** (the row against the ground truth); beside them the \
 **shadow-map** error of the direct light and the **AO** error. For a row without pixel-light visibility the middle \
-column is its sampling and interpolation error; for a row with it (`--visibility`, the default since issue 13) it \
+column is its sampling and interpolation error; for a row with it (`--visibility`, the default) it \
 is that error plus the light the visibility removes, so such a row can lie below the model bias. \"light\" \
 columns: mean indirect irradiance over the geometry relative to the ground truth's (above 1: light leaks through \
 occluders). The ground truth's own noise is the first column: differences below it are not significant.\n\n";
@@ -936,7 +936,7 @@ pub fn results_markdown(report: &BenchReport) -> String {
               and camera depth, per-pixel rotation, the low-res denoise, the plane test, the hierarchical \
               fallback, sRGB albedo, AO on the ambient term only (so with ambient 0 no SSAO runs and its \
               axes change nothing), RSM 256²), plus the thesis' configurations (**bold**; ξ1² weights, \
-              box blur) and the renderer before issue 13 (`before-13`). Filled markers: Pareto-optimal (no other \
+              box blur) and the renderer with the techniques beyond the thesis off (`techniques-off`). Filled markers: Pareto-optimal (no other \
               configuration of the scene is both faster and more accurate). Squares: the thesis' configurations.\n\n\
               ![Pareto plot: frame time against final-image FLIP vs the ground truth](pareto.png)\n\n";
         s += &noise_text(report);

@@ -1,4 +1,4 @@
-//! `bounce bench --speed` (issue 15): what indirect light adds to the DL+SSAO frame, the
+//! `bounce bench --speed`: what indirect light adds to the DL+SSAO frame, the
 //! SSAO and fallback shares, and the screen-space passes against face count — measured in
 //! one run, every row once per round in alternating order, each row the median of its
 //! rounds. Writes `speed.md` (and prints it).
@@ -22,12 +22,12 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The resolutions issue 15 asks for.
+/// The resolutions of the speed goals (512² and 1024×768).
 pub const SIZES: [(u32, u32); 2] = [(512, 512), (1024, 768)];
 
 /// Ambient radiance of every row: with none, the default composite (AO on the ambient
-/// term only) needs no AO and the SSAO passes would be skipped; the DL+SSAO frame of the
-/// issue has them.
+/// term only) needs no AO and the SSAO passes would be skipped; the DL+SSAO frame the
+/// ratios divide by has them.
 pub const AMBIENT: f32 = 0.05;
 
 /// The measured configurations: (name, what it is, settings).
@@ -59,7 +59,7 @@ pub fn rows(width: u32, height: u32) -> Vec<(&'static str, &'static str, Setting
         ),
         (
             "ssao-2d",
-            "default, `--ssao-res full --ssao-blur-kernel 2d` (the SSAO before issue 15)",
+            "default, `--ssao-res full --ssao-blur-kernel 2d` (the SSAO before half resolution)",
             with(&|s| {
                 s.ssao.resolution = AoResolution::Full;
                 s.ssao.blur_kernel = BlurKernel::TwoD;
@@ -237,7 +237,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "## Speed (issue 15)\n\n`bounce bench --speed` ({}. \
+        "## Speed\n\n`bounce bench --speed` ({}. \
          Every row: RSM re-rendered every frame (`--no-light-cache`), ambient {AMBIENT} so the SSAO passes run, \
          {frames} timed frames after a warm-up, once per round in alternating order, median of {rounds} rounds. \
          *frame* = per-frame sum of the pass GPU times with the passes back to back; the per-pass columns come from \

@@ -11,22 +11,7 @@ use crate::passes::ssao::{AoResolution, Blur, BlurKernel};
 use crate::passes::{composite::AoTerm, gbuffer::AlbedoFormat};
 use crate::renderer::{Settings, View, WideSpot};
 
-/// One measured configuration: a name and the renderer settings it renders with (the
-/// image size, ambient and exposure are set per scene by `settings`).
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-#[serde(
-    into = "super::record::ConfigRecord",
-    from = "super::record::ConfigRecord"
-)]
-pub struct Config {
-    /// Row label: `base`, `rsm-samples=25`, `thesis-200`, `dl+ssao`, …
-    pub name: String,
-    /// The axis this row varies (`base`, `thesis`, `table` or an [`Axis`] name).
-    pub axis: String,
-    /// One of the thesis' own configurations (highlighted in the plot).
-    pub thesis: bool,
-    pub settings: Settings,
-}
+pub use super::record::Config;
 
 impl Config {
     /// The bench's base: the renderer's defaults with the given RSM size. The sweeps
@@ -46,18 +31,18 @@ impl Config {
         }
     }
 
-    /// The renderer's defaults before issue 13 ("today" in its comparison): the base with
-    /// every technique beyond the thesis off, kept in every sweep so that the new default
-    /// is compared with it in the same run.
-    pub fn before_13(rsm_size: u32) -> Config {
+    /// The base with every technique beyond the thesis off (the renderer's defaults before
+    /// they came), kept in every sweep so that the default is compared with it in the same
+    /// run.
+    pub fn techniques_off(rsm_size: u32) -> Config {
         Config {
-            name: "before-13".into(),
-            axis: "before-13".into(),
+            name: "techniques-off".into(),
+            axis: "techniques-off".into(),
             ..Config::base(rsm_size).without_techniques()
         }
     }
 
-    /// This configuration with the techniques beyond the thesis off (issue 13).
+    /// This configuration with the techniques beyond the thesis off.
     pub fn without_techniques(&self) -> Config {
         Config {
             settings: self.settings.clone().without_techniques(),
@@ -202,7 +187,7 @@ pub enum Axis {
     Weights,
     /// Spots wider than 60°: cube faces / one map (the same image for narrower spots).
     WideSpot,
-    /// Pixel-light visibility: off / rsm / rsm-camera (issue 13).
+    /// Pixel-light visibility: off / rsm / rsm-camera.
     Visibility,
     /// Visibility march steps: 2, 4, 8, 16 (with visibility on).
     VisibilitySteps,
@@ -416,15 +401,16 @@ pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
         .collect()
 }
 
-/// The renderer before issue 13 and its RSM-sample variations: the front the new default
-/// must lie below (named `before-13`, `before-13 rsm-samples=N`).
-pub fn before_13_configs(rsm_size: u32) -> Vec<Config> {
-    let b = Config::before_13(rsm_size);
+/// The renderer with the techniques beyond the thesis off and its RSM-sample variations:
+/// the front the default must lie below (named `techniques-off`, `techniques-off
+/// rsm-samples=N`).
+pub fn techniques_off_configs(rsm_size: u32) -> Vec<Config> {
+    let b = Config::techniques_off(rsm_size);
     let mut v = vec![b.clone()];
     for value in Axis::RsmSamples.values() {
         let mut c = b.with(Axis::RsmSamples, value);
-        c.name = format!("before-13 {}", c.name);
-        c.axis = "before-13".into();
+        c.name = format!("techniques-off {}", c.name);
+        c.axis = "techniques-off".into();
         push_unique(&mut v, c);
     }
     v
@@ -450,7 +436,8 @@ fn push_unique(v: &mut Vec<Config>, c: Config) {
 
 /// The base, then each axis in `axes` varied on its own around the base (the base itself
 /// is measured once), then (with `compare`) the thesis' configurations and the renderer
-/// before issue 13 with its RSM-sample variations (`before_13_configs`).
+/// with the techniques beyond the thesis off, with its RSM-sample variations
+/// (`techniques_off_configs`).
 pub fn sweep(base: &Config, axes: &[Axis], compare: bool) -> Vec<Config> {
     let mut v = vec![base.clone()];
     for &axis in axes {
@@ -461,7 +448,7 @@ pub fn sweep(base: &Config, axes: &[Axis], compare: bool) -> Vec<Config> {
     if compare {
         for c in thesis_configs(base.settings.shadow_map_size)
             .into_iter()
-            .chain(before_13_configs(base.settings.shadow_map_size))
+            .chain(techniques_off_configs(base.settings.shadow_map_size))
         {
             push_unique(&mut v, c);
         }
@@ -486,7 +473,10 @@ pub fn quick_configs(base: &Config) -> Vec<Config> {
     for c in thesis_configs(base.settings.shadow_map_size) {
         push_unique(&mut v, c);
     }
-    push_unique(&mut v, Config::before_13(base.settings.shadow_map_size));
+    push_unique(
+        &mut v,
+        Config::techniques_off(base.settings.shadow_map_size),
+    );
     v
 }
 
@@ -510,7 +500,7 @@ mod tests {
         let v = sweep(&base, &Axis::ALL, true);
         // 69 values on 22 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
         // 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 22, plus the
-        // base, plus 2 thesis configurations, plus before-13 and its 6 other RSM sample
+        // base, plus 2 thesis configurations, plus techniques-off and its 6 other RSM sample
         // counts.
         assert_eq!(v.len(), 69 - 22 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);

@@ -6,7 +6,7 @@
 //! division). A culled submesh cannot produce a fragment in that view, so the image is
 //! bit-identical with and without culling (tests/suite/frame_plan.rs).
 
-use crate::renderer::gpu_scene::Draw;
+use crate::frame::gpu_scene::Draw;
 use glam::{Mat4, Vec3, Vec4};
 
 /// Whether the box [lo, hi] may intersect the frustum of `view_proj` (Vulkan clip space:

@@ -1,3 +1,8 @@
+//! What a frame is made of, below the passes that record it (docs/architecture.md): the
+//! render graph's declarations, plan statuses and derived barriers (this file), the
+//! frame's targets as the passes look them up (`targets`), and the scene's GPU buffers
+//! they draw with their culling (`gpu_scene`, `culling`).
+//!
 //! The frame plan (after kajiya's render graph, much smaller): every pass declares its
 //! name and each resource it touches with the kind of access (`PassDecl::uses`: typed
 //! `Res` names and `gpu::Access` kinds — sampled or storage in a compute or fragment
@@ -23,6 +28,10 @@
 //! declarations (`passes::render_pass_layout`) and its subpass dependencies from those
 //! (`gpu::RenderPassDesc::dependencies`). Inside a pass, `gpu::Chain` derives the
 //! barriers between its commands.
+
+pub mod culling;
+pub mod gpu_scene;
+pub mod targets;
 
 pub use crate::gpu::Access;
 use crate::gpu::{ChainState, Usage};
@@ -132,7 +141,7 @@ impl Res {
 macro_rules! uses {
     ($($access:ident: $($res:ident),+);* $(;)?) => {
         &[$($(
-            ($crate::renderer::frame_plan::Res::$res, $crate::gpu::Access::$access)
+            ($crate::frame::Res::$res, $crate::gpu::Access::$access)
         ),+),*]
     };
 }
@@ -142,9 +151,9 @@ macro_rules! uses {
 #[macro_export]
 macro_rules! decl {
     ($name:literal, $id:ident; $($uses:tt)*) => {
-        $crate::renderer::frame_plan::PassDecl::new(
+        $crate::frame::PassDecl::new(
             $name,
-            $crate::renderer::frame_plan::PassId::$id,
+            $crate::frame::PassId::$id,
             $crate::uses![$($uses)*],
         )
     };

@@ -1,6 +1,15 @@
-//! Render settings: what the CLI, the bench and the tests configure, with their validation.
+//! Render settings: what the CLI, the scene files, the bench and the tests configure,
+//! with their validation. The lowest layer above the backend (docs/architecture.md): the
+//! passes, the frame's resources and the renderer read them; they read nothing above.
 
-use super::*;
+pub mod indirect;
+pub mod ssao;
+
+use crate::gpu::{Context, VkResult};
+use crate::shared;
+use ash::vk;
+pub use indirect::IndirectSettings;
+pub use ssao::SsaoSettings;
 
 /// Render settings (what the CLI exposes).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -19,13 +28,13 @@ pub struct Settings {
     /// Multiplier of the display image before tone mapping (the HDR image is linear).
     pub exposure: f32,
     /// Tone mapping of the display image (`bounds_min.w` in the uniforms).
-    pub tonemap: crate::output::Tonemap,
+    pub tonemap: Tonemap,
     pub ssao: SsaoSettings,
     pub indirect: IndirectSettings,
     /// Precision of the G-buffer's albedo target.
-    pub albedo: crate::passes::gbuffer::AlbedoFormat,
+    pub albedo: AlbedoFormat,
     /// Which terms the ambient occlusion darkens in the composite.
-    pub ao_term: crate::passes::composite::AoTerm,
+    pub ao_term: AoTerm,
     /// Which buffer the composite writes.
     pub view: View,
     /// Frustum-cull submeshes per view (camera, light faces) by their bounds.
@@ -121,11 +130,11 @@ impl Default for Settings {
             wide_spot: WideSpot::Cube,
             ambient: 0.0,
             exposure: 1.0,
-            tonemap: crate::output::Tonemap::None,
+            tonemap: Tonemap::None,
             ssao: SsaoSettings::default(),
             indirect: IndirectSettings::default(),
-            albedo: crate::passes::gbuffer::AlbedoFormat::Srgb,
-            ao_term: crate::passes::composite::AoTerm::Ambient,
+            albedo: AlbedoFormat::Srgb,
+            ao_term: AoTerm::Ambient,
             view: View::Final,
             cull: true,
             cache_light: true,
@@ -140,18 +149,18 @@ impl Settings {
     /// These settings with every technique beyond the thesis off: the thesis' model and
     /// algorithm (no pixel-light visibility, the fixed pattern, no denoise, the distance
     /// test, the full-gather fallback, the 2D SSAO blur at full resolution, UNORM albedo,
-    /// AO on every term, one map for every spot): what the renderer did before issues 13
-    /// and 15 (the bench's `before-13` row, with its own base settings).
+    /// AO on every term, one map for every spot): the renderer before the techniques beyond
+    /// the thesis (the bench's `techniques-off` row, with its own base settings).
     pub fn without_techniques(self) -> Settings {
         Settings {
             indirect: self.indirect.clone().without_techniques(),
-            ssao: crate::passes::ssao::SsaoSettings {
-                blur_kernel: crate::passes::ssao::BlurKernel::TwoD,
-                resolution: crate::passes::ssao::AoResolution::Full,
+            ssao: ssao::SsaoSettings {
+                blur_kernel: ssao::BlurKernel::TwoD,
+                resolution: ssao::AoResolution::Full,
                 ..self.ssao.clone()
             },
-            albedo: crate::passes::gbuffer::AlbedoFormat::Unorm,
-            ao_term: crate::passes::composite::AoTerm::All,
+            albedo: AlbedoFormat::Unorm,
+            ao_term: AoTerm::All,
             wide_spot: WideSpot::Single,
             ..self
         }
@@ -160,9 +169,7 @@ impl Settings {
     /// The final image does not use the AO: it darkens only the ambient term
     /// (`--ao-on ambient`) and there is none. SSAO is then skipped and not allocated.
     pub fn ao_unused(&self) -> bool {
-        self.ao_term == crate::passes::composite::AoTerm::Ambient
-            && self.ambient == 0.0
-            && self.view == View::Final
+        self.ao_term == AoTerm::Ambient && self.ambient == 0.0 && self.view == View::Final
     }
 
     /// SSAO runs and the composite reads it.
@@ -224,5 +231,98 @@ impl Settings {
             )));
         }
         Ok(())
+    }
+}
+
+crate::setting_enum! {
+    /// Which terms SSAO darkens (`--ao-on`). The thesis multiplies the whole indirect term by
+    /// AO: final = direct + albedo · (E/π + ambient) · AO. Once the pixel lights have
+    /// visibility (`--visibility rsm`), their occlusion is already in E, and AO on it counts
+    /// the same occlusion twice.
+    pub enum AoTerm {
+        /// AO on the indirect and the ambient term (the thesis).
+        #[default]
+        All,
+        /// AO on the ambient term only: final = direct + albedo · (E/π + ambient · AO).
+        Ambient,
+    }
+}
+
+crate::setting_enum! {
+    /// The albedo target's precision (`--albedo`). Albedo is linear reflectance; 8-bit UNORM
+    /// (the thesis-era default) quantizes it in linear steps of 1/255, so dark channels
+    /// (ρ ≈ 0.02–0.05, the saturated walls' minor channels) are off by up to 1/510 absolute,
+    /// 1–25 % relative, and every one of them rounds the same way per material. sRGB stores
+    /// perceptual steps (≈ 0.0003 at ρ = 0.02); 16-bit float is exact to 2⁻¹¹ relative.
+    pub enum AlbedoFormat {
+        /// R8G8B8A8_UNORM: linear 8-bit.
+        #[default]
+        Unorm,
+        /// R8G8B8A8_SRGB: 8-bit with the sRGB curve (encoded by the attachment write, decoded
+        /// by every read).
+        Srgb,
+        /// R16G16B16A16_SFLOAT.
+        F16,
+    }
+}
+
+impl AlbedoFormat {
+    pub fn format(self) -> vk::Format {
+        match self {
+            AlbedoFormat::Unorm => vk::Format::R8G8B8A8_UNORM,
+            AlbedoFormat::Srgb => vk::Format::R8G8B8A8_SRGB,
+            AlbedoFormat::F16 => vk::Format::R16G16B16A16_SFLOAT,
+        }
+    }
+}
+
+/// Tone mapping of the display (PNG) image, after exposure; the HDR (EXR) image stays
+/// linear. The numbers are `FrameUniforms.modes.y` (shaders/composite.frag).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Tonemap {
+    /// Linear: clamp to [0, 1] (for measurement).
+    #[default]
+    None,
+    /// x / (1 + x) per channel.
+    Reinhard,
+    /// Narkowicz's fit of the ACES filmic curve.
+    Aces,
+}
+
+impl Tonemap {
+    /// The shader's mode number.
+    pub fn mode(self) -> u32 {
+        match self {
+            Tonemap::None => 0,
+            Tonemap::Reinhard => 1,
+            Tonemap::Aces => 2,
+        }
+    }
+
+    /// The curve on one linear channel (host copy of shaders/composite.frag's, for
+    /// tests and CPU previews); the result is clamped to [0, 1].
+    pub fn apply(self, x: f32) -> f32 {
+        let x = x.max(0.0);
+        let y = match self {
+            Tonemap::None => x,
+            Tonemap::Reinhard => x / (1.0 + x),
+            Tonemap::Aces => (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14),
+        };
+        y.clamp(0.0, 1.0)
+    }
+}
+
+impl std::str::FromStr for Tonemap {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Tonemap::None),
+            "reinhard" => Ok(Tonemap::Reinhard),
+            "aces" => Ok(Tonemap::Aces),
+            _ => Err(format!(
+                "unknown tone mapping \"{s}\" (supported: \"none\", \"reinhard\", \"aces\")"
+            )),
+        }
     }
 }
