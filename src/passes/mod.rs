@@ -73,6 +73,51 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &READBACK_DECL,
 ];
 
+/// The frame's data flow as a Mermaid flowchart (docs/architecture.md): every pass of
+/// `ALL_DECLS` once (its variants merged: the gathers at low and full resolution are one
+/// `indirect_gather`) and each resource it reads (an arrow into it) and writes (out of it).
+pub fn data_flow_mermaid() -> String {
+    let mut passes: Vec<(&str, Vec<Res>, Vec<Res>)> = Vec::new();
+    for d in ALL_DECLS {
+        let k = match passes.iter().position(|p| p.0 == d.name) {
+            Some(k) => k,
+            None => {
+                passes.push((d.name, Vec::new(), Vec::new()));
+                passes.len() - 1
+            }
+        };
+        for r in d.reads() {
+            if !passes[k].1.contains(&r) {
+                passes[k].1.push(r);
+            }
+        }
+        for r in d.writes() {
+            if !passes[k].2.contains(&r) {
+                passes[k].2.push(r);
+            }
+        }
+    }
+    let mut s = String::from("```mermaid\nflowchart LR\n");
+    let mut declared: Vec<Res> = Vec::new();
+    for (name, reads, writes) in &passes {
+        s += &format!("  pass_{name}[\"{name}\"]\n");
+        for &r in reads.iter().chain(writes) {
+            if !declared.contains(&r) {
+                declared.push(r);
+                s += &format!("  res_{0}([\"{0}\"])\n", r.name());
+            }
+        }
+        for r in reads {
+            s += &format!("  res_{} --> pass_{name}\n", r.name());
+        }
+        for r in writes {
+            s += &format!("  pass_{name} --> res_{}\n", r.name());
+        }
+    }
+    s += "```\n";
+    s
+}
+
 pub fn render_pass_layout(decls: &[&PassDecl]) -> Result<RenderPassLayout, String> {
     let mut attachments: Vec<Res> = Vec::new();
     let mut subpasses = Vec::new();
@@ -322,6 +367,29 @@ mod tests {
     /// The render passes' external readers come from `ALL_DECLS`: a pass missing there
     /// would read an attachment with no dependency on its render pass. Every recorder has a
     /// declaration in it (the match is exhaustive, so a new `PassId` must be listed here).
+    #[test]
+    fn the_architecture_doc_shows_the_declared_data_flow() {
+        // docs/architecture.md's diagram is generated from the declarations; with
+        // UPDATE_DOCS=1 this rewrites it, else it fails when the two differ.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/architecture.md");
+        let doc = std::fs::read_to_string(&path).unwrap();
+        let (begin, end) = ("<!-- data-flow begin -->\n", "<!-- data-flow end -->");
+        let a = doc.find(begin).expect("data-flow begin marker") + begin.len();
+        let b = doc.find(end).expect("data-flow end marker");
+        let want = data_flow_mermaid();
+        if doc[a..b] != want {
+            if std::env::var_os("UPDATE_DOCS").is_some() {
+                std::fs::write(&path, format!("{}{want}{}", &doc[..a], &doc[b..])).unwrap();
+            } else {
+                panic!("docs/architecture.md's data flow is stale: run with UPDATE_DOCS=1");
+            }
+        }
+        assert!(
+            want.contains("pass_indirect_gather --> res_indirect_lowres"),
+            "{want}"
+        );
+    }
+
     #[test]
     fn every_pass_id_has_a_declaration_in_all_decls() {
         let ids = [
