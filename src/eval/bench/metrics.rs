@@ -51,34 +51,6 @@ pub fn tone_map(rgb: &[f32], exposure: f32) -> Vec<u8> {
         .collect()
 }
 
-/// Errors of `test` against `reference` on every pixel of `mask` and on those of
-/// `interior`, FLIP included (a 1-channel image is compared as grey RGB).
-pub fn gt_pair(
-    test: &[f32],
-    reference: &[f32],
-    channels: usize,
-    (width, height): (u32, u32),
-    exposure: f32,
-    (mask, interior): (&[bool], &[bool]),
-) -> Result<super::GtPair> {
-    let grey = |v: &[f32]| -> Vec<f32> { v.iter().flat_map(|&x| [x, x, x]).collect() };
-    let (t3, r3) = if channels == 1 {
-        (grey(test), grey(reference))
-    } else {
-        (test.to_vec(), reference.to_vec())
-    };
-    let flips = flip_means(&t3, &r3, width, height, exposure, &[mask, interior]);
-    Ok(super::GtPair {
-        all: super::FinalErrors {
-            errors: errors(test, reference, channels, mask)?,
-            flip: flips[0],
-        },
-        interior: super::FinalErrors {
-            errors: errors(test, reference, channels, interior)?,
-            flip: flips[1],
-        },
-    })
-}
 
 /// Mean FLIP error (0 = identical, 1 = maximal) of the tone-mapped `test` against the
 /// tone-mapped `reference` (both linear RGB, `width × height`), averaged over the pixels
