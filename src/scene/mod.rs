@@ -11,12 +11,15 @@ use std::path::PathBuf;
 
 pub mod default;
 mod gltf;
+mod mtl;
 mod obj;
+mod obj_scan;
 mod resolve;
 mod toml_file;
 
 pub use self::gltf::{load_gltf, load_gltf_bytes, GltfCamera, GltfFile, GltfLight};
-pub use obj::{load_obj_bytes, parse_mtl_bytes, LoadedModel};
+pub use mtl::parse_mtl_bytes;
+pub use obj::{load_obj_bytes, LoadedModel};
 pub use resolve::{
     auto_camera, auto_light, load, load_gltf_scene, load_gltf_scene_bytes, load_obj_scene,
     scene_path, LoadedScene, SCENE_EXTENSIONS,

@@ -386,3 +386,36 @@ fn the_import_scanner_sees_paths_groups_and_reexports() {
     );
     assert_eq!(strip("a // crate::x\n#[cfg(test)]\nuse crate::y;"), "a \n");
 }
+
+#[test]
+fn no_library_file_is_over_800_lines_before_its_tests() {
+    // Split by concern before a file grows past this (docs/architecture.md).
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    walk(&src, &mut files);
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let text = std::fs::read_to_string(f).unwrap();
+            let n = text
+                .lines()
+                .take_while(|l| !l.trim_start().starts_with("#[cfg(test)]"))
+                .count();
+            (n > 800).then(|| format!("{} ({n} lines)", f.display()))
+        })
+        .collect();
+    assert!(
+        long.is_empty(),
+        "files over 800 lines before their tests: {long:?}"
+    );
+}

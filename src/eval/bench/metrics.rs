@@ -51,7 +51,6 @@ pub fn tone_map(rgb: &[f32], exposure: f32) -> Vec<u8> {
         .collect()
 }
 
-
 /// Mean FLIP error (0 = identical, 1 = maximal) of the tone-mapped `test` against the
 /// tone-mapped `reference` (both linear RGB, `width × height`), averaged over the pixels
 /// inside `mask` (FLIP itself sees the whole image, so edges against the background
