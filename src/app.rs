@@ -76,17 +76,21 @@ pub fn render_observed(
         settings,
         frames,
         CameraPath::default(),
+        MAX_KEPT_FRAMES,
         after_frame,
     )
 }
 
-/// `render_observed` with the camera moving along `path`.
+/// `render_observed` with the camera moving along `path`, keeping the timings of the
+/// first and the latest `kept_frames` frames (`MAX_KEPT_FRAMES` unless a leak check
+/// needs the record full before it starts watching memory).
 pub fn render_path(
     ctx: &Context,
     scene: &Scene,
     settings: &Settings,
     frames: u32,
     path: CameraPath,
+    kept_frames: usize,
     mut after_frame: impl FnMut(u32),
 ) -> Result<RenderResult> {
     if frames == 0 {
@@ -129,9 +133,9 @@ pub fn render_path(
                 .map(|f| f.and_then(|f| f.completed)),
             None => renderer.render_frame(ctx, readback).map(Some),
         };
-        keep(&mut wall, t0.elapsed().as_secs_f64() * 1e3);
+        keep(&mut wall, t0.elapsed().as_secs_f64() * 1e3, kept_frames);
         match r {
-            Ok(t) => t.into_iter().for_each(|t| keep(&mut all, t)),
+            Ok(t) => t.into_iter().for_each(|t| keep(&mut all, t, kept_frames)),
             Err(e) => {
                 result = Err(e);
                 break;
@@ -144,7 +148,8 @@ pub fn render_path(
         let waited = ring.wait_all(ctx);
         result = result.and(waited).and_then(|_| {
             let rest = renderer.remaining_timings(ctx)?;
-            rest.into_iter().for_each(|t| keep(&mut all, t));
+            rest.into_iter()
+                .for_each(|t| keep(&mut all, t, kept_frames));
             Ok(())
         });
     }
@@ -177,10 +182,10 @@ pub fn render_path(
     })
 }
 
-/// Long runs keep the first frame and the most recent MAX_KEPT_FRAMES (so a 10,000-frame
-/// leak check holds a bounded record); medians use those.
-fn keep<T>(v: &mut Vec<T>, x: T) {
-    if v.len() > MAX_KEPT_FRAMES {
+/// Long runs keep the first frame and the most recent `limit` (so a 10,000-frame run
+/// holds a bounded record); medians use those.
+fn keep<T>(v: &mut Vec<T>, x: T, limit: usize) {
+    if v.len() > limit.max(1) {
         v.remove(1);
     }
     v.push(x)
@@ -340,38 +345,87 @@ pub fn resident_bytes() -> Option<u64> {
     Some(pages * 4096)
 }
 
+/// Bytes of heap memory the process's `malloc` has handed out and not taken back (glibc
+/// `mallinfo2`: `uordblks` in the arenas plus `hblkhd` in mmap'd chunks), if this is a
+/// glibc build. Everything that calls `malloc` counts: Rust, the Vulkan loader, the
+/// driver and the validation layer.
+pub fn heap_bytes_in_use() -> Option<u64> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallinfo2 only reads the allocator's counters (it takes the arenas'
+        // locks); it has no preconditions.
+        let m = unsafe { libc::mallinfo2() };
+        Some((m.uordblks + m.hblkhd) as u64)
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        None
+    }
+}
+
 /// `bounce render --check-leaks`: after a warm-up (a tenth of the frames, 1 to 100), every
-/// frame's resident memory, gpu-allocator allocations (count and bytes) and live Vulkan
-/// objects (`Context::live_object_count`) are recorded. The run leaks if the
-/// least-squares slope of resident memory exceeds `MAX_RSS_SLOPE` bytes per frame, or if
-/// the allocations or the live objects are not the same in every frame.
+/// frame's heap bytes in use (`heap_bytes_in_use`), resident memory, gpu-allocator
+/// allocations (count and bytes) and live Vulkan objects (`Context::live_object_count`)
+/// are recorded. The watched frames are cut into thirds; memory leaks if the median of the
+/// heap bytes in use grows by more than `MAX_HEAP_GROWTH` bytes per frame from the first
+/// third to the second *and* from the second to the third. The allocations and the live
+/// objects must be the same in every frame.
+///
+/// Guards, all measured at 32² with validation on:
+/// - Resident memory is reported, not judged. It moves in 4 KiB pages, grows once when an
+///   arena touches new pages (in CI: ~100 KiB at one point of a 1,000-frame run, a
+///   least-squares slope of +62.6 bytes/frame, no leak) and hides a leak that malloc
+///   serves from pages already resident (a 4 KiB/frame leak, 3.6 MB over 900 frames,
+///   moved it by nothing). The heap in use counts a leak of N bytes per frame as N bytes
+///   per frame plus malloc's header.
+/// - The heap in use is bimodal frame to frame (lavapipe holds a ~310 KiB buffer in some
+///   frames and not others) and the validation layer's own records drift by ~40
+///   bytes/frame and are trimmed now and then. Medians of thirds step over the modes; a
+///   one-off growth or a flip of the median between modes shows in one step only, a leak
+///   in both. Clean runs: the smaller of the two steps at most 50 bytes/frame (6 runs);
+///   the positive control (`BOUNCE_LEAK_BYTES_PER_FRAME=1024`) 1,040-1,180.
+/// - The run's own record of pass timings (~400 bytes a frame) must be full before the
+///   watch starts, or it reads as a leak (+400-500 bytes/frame over a 1,000-frame run that
+///   kept every frame): the run keeps `kept_frames()` frames, half the warm-up. The
+///   samples' own storage is reserved up front.
+///
+/// Where `mallinfo2` is missing (not glibc), resident memory is judged instead, by the
+/// same rule.
 pub struct LeakCheck {
     pub warm: u32,
     frames: u32,
-    /// Running least-squares sums over (frame, resident bytes − the first sample): O(1)
-    /// memory, so the check itself does not grow (a Vec of samples grew RSS by exactly
-    /// 16 bytes per frame).
-    rss: SlopeSums,
-    rss_first_last: Option<(u64, u64)>,
+    /// The judged bytes of every watched frame (reserved for all of them up front).
+    samples: Vec<u64>,
+    judged_name: &'static str,
+    resident_first_last: Option<(u64, u64)>,
     /// (allocations, bytes, live objects) of the first sampled frame and the frames that differ.
     first: Option<(usize, u64, i64)>,
     changed: Vec<(u32, usize, u64, i64)>,
 }
 
-/// Resident-memory growth allowed per frame (least-squares slope). 16 bytes × 10,000
-/// frames = 160 KB, against the 4 KiB page granularity of the samples.
-pub const MAX_RSS_SLOPE: f64 = 16.0;
+/// Growth of the heap in use allowed per frame between the medians of consecutive thirds
+/// of the watched frames (in both steps; see the guards on `LeakCheck`): above the
+/// validation layer's drift and the clean runs' 50, below the positive control's 1,024.
+pub const MAX_HEAP_GROWTH: f64 = 128.0;
 
 impl LeakCheck {
     pub fn new(frames: u32) -> Self {
+        let warm = (frames / 10).clamp(1, 100);
         LeakCheck {
-            warm: (frames / 10).clamp(1, 100),
+            warm,
             frames,
-            rss: SlopeSums::default(),
-            rss_first_last: None,
+            samples: Vec::with_capacity((frames + 1 - warm) as usize),
+            judged_name: "heap in use",
+            resident_first_last: None,
             first: None,
-            changed: Vec::new(),
+            changed: Vec::with_capacity(10),
         }
+    }
+
+    /// How many frames' timings the run may keep (`render_path`'s `kept_frames`): the
+    /// record is full, so constant, before the first frame watched.
+    pub fn kept_frames(&self) -> usize {
+        (self.warm as usize / 2).max(1)
     }
 
     /// Call after frame `i` (0-based) completed.
@@ -379,10 +433,19 @@ impl LeakCheck {
         if i + 1 < self.warm {
             return;
         }
-        if let Some(r) = resident_bytes() {
-            let first = self.rss_first_last.map_or(r, |f| f.0);
-            self.rss_first_last = Some((first, r));
-            self.rss.add(i as f64, r as f64 - first as f64);
+        let resident = resident_bytes();
+        if let Some(r) = resident {
+            let first = self.resident_first_last.map_or(r, |f| f.0);
+            self.resident_first_last = Some((first, r));
+        }
+        match heap_bytes_in_use() {
+            Some(h) => self.observe_bytes(h),
+            None => {
+                self.judged_name = "resident";
+                if let Some(r) = resident {
+                    self.observe_bytes(r);
+                }
+            }
         }
         let (bytes, n) = ctx.allocation_report();
         let now = (n, bytes, ctx.live_object_count());
@@ -395,9 +458,35 @@ impl LeakCheck {
         }
     }
 
-    /// Least-squares slope of resident bytes per frame over the sampled frames.
-    pub fn rss_slope(&self) -> f64 {
-        self.rss.slope()
+    /// Record the next watched frame's judged bytes.
+    pub fn observe_bytes(&mut self, b: u64) {
+        self.samples.push(b);
+    }
+
+    /// The growth per frame from the first third's median to the second's, and from the
+    /// second's to the third's (zeros for fewer than three samples).
+    pub fn growth(&self) -> [f64; 2] {
+        let t = self.samples.len() / 3;
+        if t == 0 {
+            return [0.0; 2];
+        }
+        let m: Vec<f64> = self
+            .samples
+            .chunks_exact(t)
+            .take(3)
+            .map(|c| {
+                let mut c = c.to_vec();
+                c.sort_unstable();
+                c[c.len() / 2] as f64
+            })
+            .collect();
+        [(m[1] - m[0]) / t as f64, (m[2] - m[1]) / t as f64]
+    }
+
+    /// Whether memory grew by more than `MAX_HEAP_GROWTH` bytes per frame in both steps
+    /// (see the guards on `LeakCheck`).
+    pub fn memory_leaks(&self) -> bool {
+        self.growth().iter().all(|&g| g > MAX_HEAP_GROWTH)
     }
 
     /// The report line; an error when something grew.
@@ -405,18 +494,28 @@ impl LeakCheck {
         let Some((n0, b0, o0)) = self.first else {
             bail!("--check-leaks needs more than {} frames", self.warm);
         };
-        let Some((r0, r1)) = self.rss_first_last.map(|(a, b)| (a as f64, b as f64)) else {
-            bail!("--check-leaks: resident memory is not readable (/proc/self/statm)");
+        let (Some(j0), Some(j1)) = (self.samples.first(), self.samples.last()) else {
+            bail!(
+                "--check-leaks: neither the heap in use (mallinfo2) nor resident memory \
+                 (/proc/self/statm) is readable"
+            );
         };
-        let slope = self.rss_slope();
+        let mib = |b: u64| b as f64 / 1048576.0;
+        let [g0, g1] = self.growth();
+        let resident = match self.resident_first_last {
+            Some((r0, r1)) => format!("; resident {:.1} → {:.1} MiB", mib(r0), mib(r1)),
+            None => String::new(),
+        };
         let line = format!(
-            "leak check over frames {}..{}: resident {:.1} → {:.1} MiB, least-squares slope \
-             {slope:+.2} bytes/frame (limit {MAX_RSS_SLOPE}); gpu-allocator {n0} allocations, \
-             {b0} bytes; {o0} live Vulkan objects{}",
+            "leak check over frames {}..{}: {} {:.2} → {:.2} MiB, growth between the \
+             medians of thirds {g0:+.1}, {g1:+.1} bytes/frame (limit {MAX_HEAP_GROWTH} in \
+             both){resident}; gpu-allocator {n0} allocations, {b0} bytes; {o0} live Vulkan \
+             objects{}",
             self.warm,
             self.frames,
-            r0 / 1048576.0,
-            r1 / 1048576.0,
+            self.judged_name,
+            mib(*j0),
+            mib(*j1),
             if self.changed.is_empty() {
                 ", constant".to_string()
             } else {
@@ -426,52 +525,11 @@ impl LeakCheck {
                 )
             }
         );
-        if slope > MAX_RSS_SLOPE || !self.changed.is_empty() {
+        if self.memory_leaks() || !self.changed.is_empty() {
             bail!("{line}\nmemory or Vulkan objects grew during the run");
         }
         Ok(line)
     }
-}
-
-/// Running sums for the least-squares slope of y over x.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct SlopeSums {
-    n: f64,
-    x: f64,
-    y: f64,
-    xy: f64,
-    xx: f64,
-}
-
-impl SlopeSums {
-    pub fn add(&mut self, x: f64, y: f64) {
-        self.n += 1.0;
-        self.x += x;
-        self.y += y;
-        self.xy += x * y;
-        self.xx += x * x;
-    }
-
-    /// The slope (0 for fewer than two distinct x).
-    pub fn slope(&self) -> f64 {
-        let sxx = self.xx - self.x * self.x / self.n;
-        let sxy = self.xy - self.x * self.y / self.n;
-        // Guard: no points, or every x equal, has no slope.
-        if self.n >= 2.0 && sxx > 0.0 {
-            sxy / sxx
-        } else {
-            0.0
-        }
-    }
-}
-
-/// Slope of the least-squares line through `(x, y)` points (0 for fewer than two).
-pub fn least_squares_slope(p: &[(f64, f64)]) -> f64 {
-    let mut s = SlopeSums::default();
-    for &(x, y) in p {
-        s.add(x, y);
-    }
-    s.slope()
 }
 
 /// Destroy the context, then fail if the validation layer reported anything during the
@@ -492,17 +550,46 @@ pub fn finish_validation(ctx: crate::gpu::Context) -> Result<()> {
 
 #[cfg(test)]
 mod leak_tests {
-    use super::least_squares_slope;
+    use super::{LeakCheck, MAX_HEAP_GROWTH};
+
+    /// The heap of a run as measured: a 138 MiB base, a ~310 KiB buffer held in every
+    /// third frame, growth of `per_frame` bytes per frame and a one-off `step` at `at`.
+    fn run(frames: u32, per_frame: f64, step: (u32, u64)) -> LeakCheck {
+        let mut c = LeakCheck::new(frames);
+        for i in c.warm - 1..frames {
+            let bimodal = if i % 3 == 0 { 310 << 10 } else { 0 };
+            let grown = (per_frame * i as f64) as u64;
+            let stepped = if i >= step.0 { step.1 } else { 0 };
+            c.observe_bytes((138 << 20) + bimodal + grown + stepped);
+        }
+        c
+    }
 
     #[test]
-    fn slope_of_a_line_with_page_steps() {
-        // 4 KiB steps every 256 frames: 16 bytes/frame.
-        let p: Vec<(f64, f64)> = (0..10_000)
-            .map(|i| (i as f64, (i / 256 * 4096) as f64))
-            .collect();
-        assert!((least_squares_slope(&p) - 16.0).abs() < 0.5);
-        let flat: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, 7.0)).collect();
-        assert_eq!(least_squares_slope(&flat), 0.0);
-        assert_eq!(least_squares_slope(&[(1.0, 2.0)]), 0.0);
+    fn a_one_off_growth_is_not_a_leak_but_steady_growth_is() {
+        // The CI measurement: ~100 KiB once in a 1,000-frame run. Anywhere in the run, it
+        // shows in one step only.
+        for at in [150, 400, 399, 400, 401, 700, 990] {
+            let c = run(1000, 0.0, (at, 100 << 10));
+            assert!(!c.memory_leaks(), "at {at}: growth {:?}", c.growth());
+        }
+        // A steady leak at twice the limit shows in both steps, with or without the step,
+        // over 1,000 frames and over 10,000; so does the positive control's 1 KiB.
+        for frames in [1000, 10_000] {
+            for step in [(0, 0), (500, 100 << 10)] {
+                for leak in [2.0 * MAX_HEAP_GROWTH, 1024.0] {
+                    let c = run(frames, leak, step);
+                    assert!(c.memory_leaks(), "{frames}: growth {:?}", c.growth());
+                    let g = c.growth();
+                    assert!(g.iter().any(|g| (g - leak).abs() < 0.05 * leak), "{g:?}");
+                }
+            }
+        }
+        // Flat memory: no leak, and no growth measured.
+        let flat = run(1000, 0.0, (0, 0));
+        assert!(!flat.memory_leaks());
+        assert_eq!(flat.growth(), [0.0, 0.0]);
+        // Too few samples: no growth rather than a panic.
+        assert_eq!(LeakCheck::new(2).growth(), [0.0, 0.0]);
     }
 }

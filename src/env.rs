@@ -36,6 +36,10 @@ pub const VALUES: &[(&str, &str)] = &[
         "fault injection, comma-separated EFFECT@CALL:N (the N-th call) or EFFECT@CALL:%N (every N-th): device-lost@submit|wait|acquire|present, out-of-date@acquire|present, suboptimal@acquire|present, no-image (no acquire ever returns an image)",
     ),
     (
+        "BOUNCE_LEAK_BYTES_PER_FRAME",
+        "positive control of render --check-leaks: the render loop leaks this many bytes of host memory per frame",
+    ),
+    (
         "BOUNCE_REQUIRE_ASSETS",
         "tests only: a missing ../shared/assets or X server fails a test instead of skipping it",
     ),
@@ -121,6 +125,7 @@ mod tests {
             "BOUNCE_FAIL_ALLOC_AFTER",
             "BOUNCE_FAIL_OBJECT_AFTER",
             "BOUNCE_FAULT",
+            "BOUNCE_LEAK_BYTES_PER_FRAME",
             "BOUNCE_REQUIRE_ASSETS",
         ] {
             assert!(known.contains(&name), "{name}");

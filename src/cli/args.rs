@@ -453,8 +453,10 @@ pub(crate) struct RenderArgs {
     /// Frames to render; timings are medians over frames after the first.
     #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
     pub(crate) frames: u32,
-    /// Long-run check: after a warm-up of min(100, frames/10) frames, resident memory and
-    /// gpu-allocator's allocations must stay flat (≤ 16 MiB growth, same allocation count).
+    /// Long-run check: after a warm-up of min(100, frames/10) frames, the heap in use must
+    /// not grow by more than 128 bytes/frame (between the medians of both pairs of
+    /// consecutive thirds), and gpu-allocator's allocations and the live Vulkan objects
+    /// must stay the same in every frame.
     #[arg(long)]
     pub(crate) check_leaks: bool,
     /// Camera path: orbit the camera about its target by this many degrees over the

@@ -99,6 +99,16 @@ fn check_render_outputs(a: &OutputArgs, stats: Option<&PathBuf>) -> Result<()> {
     bounce::output::check_outputs(&outputs)
 }
 
+/// `BOUNCE_LEAK_BYTES_PER_FRAME` (0 when unset): the leak check's positive control.
+fn leak_bytes_per_frame() -> Result<usize> {
+    match std::env::var("BOUNCE_LEAK_BYTES_PER_FRAME") {
+        Err(_) => Ok(0),
+        Ok(v) => v.trim().parse().map_err(|_| {
+            anyhow::anyhow!("BOUNCE_LEAK_BYTES_PER_FRAME={v:?} is not a whole number of bytes")
+        }),
+    }
+}
+
 fn render(a: RenderArgs) -> Result<()> {
     check_render_outputs(&a.out, a.stats.as_ref())?;
     let (scene, display) = a.frame.scene()?;
@@ -115,10 +125,15 @@ fn render(a: RenderArgs) -> Result<()> {
         a.frames
     );
     let mut leaks = bounce::app::LeakCheck::new(a.frames);
+    let leak_per_frame = leak_bytes_per_frame()?;
     let progress = a.frames >= 1000;
     let path = bounce::app::CameraPath { orbit_deg: a.orbit };
     log_plan(&settings);
-    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, |i| {
+    let kept = match a.check_leaks {
+        true => leaks.kept_frames(),
+        false => bounce::app::MAX_KEPT_FRAMES,
+    };
+    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, kept, |i| {
         if i == 0 && log::log_enabled!(log::Level::Info) {
             let (bytes, n) = ctx.allocation_report();
             log::info!(
@@ -131,6 +146,10 @@ fn render(a: RenderArgs) -> Result<()> {
         }
         if !a.check_leaks {
             return;
+        }
+        if leak_per_frame > 0 {
+            // The positive control: memory written (so resident) and never freed.
+            std::hint::black_box(vec![1u8; leak_per_frame].leak());
         }
         leaks.observe(&ctx, i);
         if progress && (i + 1) % 1000 == 0 {

@@ -205,9 +205,11 @@ fn the_finite_check_names_the_buffer_that_went_bad() {
 }
 
 /// The 10,000-frame run (`bounce render --frames 10000 --orbit 360 --no-light-cache
-/// --check-leaks`): after warm-up, the least-squares slope of resident memory is at most
-/// 16 bytes/frame and gpu-allocator's allocations and the live Vulkan objects are the same
-/// in every frame; zero validation messages including the leak reports at device teardown.
+/// --check-leaks`): after warm-up, the heap in use does not grow by more than 128
+/// bytes/frame between the medians of both pairs of consecutive thirds
+/// (`app::LeakCheck`), and gpu-allocator's allocations and the live Vulkan objects are the
+/// same in every frame; zero validation messages including the leak reports at device
+/// teardown.
 /// About 45 s at 32×32 on lavapipe: the long tier.
 #[test]
 #[ignore = "long tier: 10,000 frames"]
@@ -215,52 +217,75 @@ fn ten_thousand_frames_without_leaks() {
     frames_without_leaks(10_000);
 }
 
-/// The same check over 1,000 frames (~5 s): frames 100.. sampled, so one 4 KiB step of
-/// resident memory moves the slope by ~7 bytes/frame, under the 16 allowed.
+/// The same check over 1,000 frames (~5 s): frames 100.. watched, in thirds of 300.
 #[test]
 fn a_thousand_frames_without_leaks() {
     frames_without_leaks(1_000);
 }
 
+/// The positive control: the same run leaking 1 KiB per frame
+/// (`BOUNCE_LEAK_BYTES_PER_FRAME`, eight times the limit; measured 1,030-1,130
+/// bytes/frame) fails the check, naming it.
+#[test]
+fn a_leak_of_a_kibibyte_per_frame_fails_the_check() {
+    let out = leak_check_run(1_000, Some(1024));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("leak check over frames 100..1000")
+            && stderr.contains("memory or Vulkan objects grew during the run"),
+        "{stderr}"
+    );
+}
+
+/// `bounce render --check-leaks` at 32² over `frames`, with validation, optionally
+/// leaking `leak` bytes per frame.
+fn leak_check_run(frames: u32, leak: Option<usize>) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"));
+    if let Some(bytes) = leak {
+        cmd.env("BOUNCE_LEAK_BYTES_PER_FRAME", bytes.to_string());
+    }
+    cmd.args([
+        "render",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--frames",
+        &frames.to_string(),
+        // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
+        // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
+        // the run at ~80 s (release; it took hours while an orbit recompiled shaders,
+        // see a_moving_camera_compiles_no_new_shader_variants).
+        "--orbit",
+        "360",
+        "--no-light-cache",
+        "--rsm-size",
+        "64",
+        // AO on the whole frame, so the SSAO passes run (the default darkens only the
+        // ambient term, which is 0 here, and skips them).
+        "--ao-on",
+        "all",
+        "--check-leaks",
+    ])
+    .arg("--out")
+    .arg(std::env::temp_dir().join("bounce-long-run.png"))
+    .env("BOUNCE_VALIDATION", "1")
+    .output()
+    .expect("run bounce")
+}
+
 fn frames_without_leaks(frames: u32) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bounce"))
-        .args([
-            "render",
-            "--width",
-            "32",
-            "--height",
-            "32",
-            "--frames",
-            &frames.to_string(),
-            // Every pass every frame: the camera orbits (SSAO, indirect, composite see a
-            // new view) and the light cache is off (the RSM re-renders); a 64² RSM keeps
-            // the run at ~80 s (release; it took hours while an orbit recompiled shaders,
-            // see a_moving_camera_compiles_no_new_shader_variants).
-            "--orbit",
-            "360",
-            "--no-light-cache",
-            "--rsm-size",
-            "64",
-            // AO on the whole frame, so the SSAO passes run (the default darkens only the
-            // ambient term, which is 0 here, and skips them).
-            "--ao-on",
-            "all",
-            "--check-leaks",
-        ])
-        .arg("--out")
-        .arg(std::env::temp_dir().join("bounce-long-run.png"))
-        .env("BOUNCE_VALIDATION", "1")
-        .output()
-        .expect("run bounce");
+    let out = leak_check_run(frames, None);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("{stdout}{stderr}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
-    // The verdict line: least-squares slope of resident memory <= 16 bytes/frame, and
+    // The verdict line: the heap in use grew by at most 128 bytes/frame, and
     // gpu-allocator's allocations and the live Vulkan objects the same in every frame.
     assert!(
         stdout.contains(&format!("leak check over frames 100..{frames}"))
-            && stdout.contains("least-squares slope")
+            && stdout.contains("medians of thirds")
             && stdout.contains("live Vulkan objects, constant"),
         "{stdout}"
     );
