@@ -283,6 +283,10 @@ pub fn summarize(
         frame_wall_ms: f64::NAN,
         serialized: s.serialize_passes,
         memory: ctx.memory_report(),
+        settings: crate::settings::table::SETTINGS
+            .iter()
+            .map(|v| (v.name.to_string(), v.show(&v.get(s)).into()))
+            .collect(),
     }
 }
 

@@ -437,6 +437,9 @@ pub struct Stats {
     pub serialized: bool,
     /// GPU memory (gpu-allocator's report at the end of the run).
     pub memory: crate::gpu::MemoryReport,
+    /// Every setting of the vocabulary (`settings::vocabulary`) as the command line writes
+    /// it: flag name → value.
+    pub settings: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Stats {

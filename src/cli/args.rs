@@ -3,12 +3,10 @@
 //! (`settings_of`, `scene_of`: the one place CLI arguments become settings).
 
 use anyhow::{bail, Result};
-use bounce::passes::composite::AoTerm;
-use bounce::passes::gbuffer::AlbedoFormat;
-use bounce::passes::indirect::{IndirectSettings, InterpTest, Visibility, Weights};
-use bounce::passes::ssao::{Blur, SsaoSettings};
 use bounce::renderer::{Settings, View};
 use bounce::scene::Scene;
+use bounce::settings::table;
+use bounce::settings::vocabulary::{Kind, Setting, Value};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -231,168 +229,83 @@ pub(crate) struct DisplayArgs {
 
 impl DisplayArgs {
     /// The flag, else the scene file's `[display] exposure`, else 1.
-    pub(crate) fn exposure_or(&self, display: bounce::scene::Display) -> f32 {
+    pub(crate) fn exposure_or(&self, display: &bounce::scene::Display) -> f32 {
         self.exposure.or(display.exposure).unwrap_or(1.0)
     }
     /// The flag, else the scene file's `[display] tonemap`, else none.
-    pub(crate) fn tonemap_or(&self, display: bounce::scene::Display) -> bounce::output::Tonemap {
+    pub(crate) fn tonemap_or(&self, display: &bounce::scene::Display) -> bounce::output::Tonemap {
         self.tonemap.or(display.tonemap).unwrap_or_default()
     }
 }
 
-/// The frame's settings: the techniques and their parameters (become `Settings`).
-#[derive(Args, Clone)]
+/// The frame's settings: one flag per entry of the settings vocabulary
+/// (`bounce::settings::vocabulary`), with its range, unit and default in the help; only
+/// the flags given are kept, and they override the scene file's `[settings]`.
+#[derive(Clone, Debug, Default)]
 pub(crate) struct TechniqueArgs {
-    /// Shadow map / reflective shadow map resolution (square).
-    #[arg(
-        long = "rsm-size",
-        alias = "shadow-size",
-        default_value_t = 512,
-        allow_negative_numbers = true
-    )]
-    pub(crate) rsm_size: u32,
-    /// Eq. 3 samples per indirect gather.
-    #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
-    pub(crate) rsm_samples: u32,
-    /// r_max of Eq. 3 in RSM texture units (fraction of the map).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub(crate) rsm_radius: f32,
-    /// Sample weights: the thesis' ξ1² or the unbiased ξ1 (default; 3-4× less error).
-    #[arg(long, value_enum, default_value = "unbiased")]
-    pub(crate) rsm_weights: Weights,
-    /// Indirect resolution: 1/16, 1/8, 1/4, 1/2 or 1 (samples per pixel along each axis).
-    #[arg(long, default_value = "1/8", value_parser = parse_scale)]
-    pub(crate) indirect_scale: u32,
-    /// No indirect light (no RSM colour targets, no indirect passes).
-    #[arg(long)]
-    pub(crate) no_indirect: bool,
-    /// Gather at every pixel instead of interpolating from the low-resolution samples.
-    #[arg(long)]
-    pub(crate) no_interpolation: bool,
-    /// Interpolation: largest distance to a low-res sample, in low-res spacings.
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    pub(crate) interp_position: f32,
-    /// Interpolation: largest normal difference to a low-res sample, degrees.
-    #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
-    pub(crate) interp_normal: f32,
-    /// Multiplier of the indirect term.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub(crate) indirect_intensity: f32,
-    /// Visibility of the pixel lights: off (the thesis: light leaks through objects), rsm
-    /// (march each pixel light's segment to the receiver through the RSM) or rsm-camera
-    /// (the default: a point hidden from the light must also be hidden from the camera).
-    #[arg(long, value_enum, default_value_t = IndirectSettings::default().visibility)]
-    pub(crate) visibility: Visibility,
-    /// Points tested along each segment with --visibility rsm or rsm-camera (1-16).
-    #[arg(long, default_value_t = IndirectSettings::default().visibility_steps, allow_negative_numbers = true)]
-    pub(crate) visibility_steps: u32,
-    /// How far behind the light's visible surface a point counts as inside an object,
-    /// as a fraction of the scene's bounding-box diagonal (0-1].
-    #[arg(long, default_value_t = IndirectSettings::default().visibility_thickness, allow_negative_numbers = true)]
-    pub(crate) visibility_thickness: f32,
-    /// Rotate the Eq. 3 pattern per pixel (4×4 interleave), decorrelating neighbours'
-    /// noise: true or false.
-    #[arg(long, default_value_t = IndirectSettings::default().rotate, action = clap::ArgAction::Set)]
-    pub(crate) rotate: bool,
-    /// Joint bilateral filter (position, normal) of the low-resolution indirect samples
-    /// before the interpolation: true or false.
-    #[arg(long, default_value_t = IndirectSettings::default().denoise, action = clap::ArgAction::Set)]
-    pub(crate) denoise: bool,
-    /// Interpolation's position test: distance (the thesis) or plane (tangent plane; no
-    /// streaks on walls seen at grazing angles).
-    #[arg(long, value_enum, default_value_t = IndirectSettings::default().interp_test)]
-    pub(crate) interp_test: InterpTest,
-    /// Precision of the G-buffer albedo: unorm (8-bit linear), srgb (8-bit sRGB) or f16.
-    #[arg(long, value_enum, default_value_t = Settings::default().albedo)]
-    pub(crate) albedo: AlbedoFormat,
-    /// Which terms the AO darkens: all (indirect and ambient, the thesis) or ambient.
-    #[arg(long, value_enum, default_value_t = Settings::default().ao_term)]
-    pub(crate) ao_on: AoTerm,
-    /// No shadow map test in the direct light.
-    #[arg(long)]
-    pub(crate) no_shadows: bool,
-    /// A spot wider than 60° (outer half-angle; shared.h WIDE_SPOT_DEG): cube = the
-    /// point light's six cube faces with the cone falloff, faces outside the cone not
-    /// rendered; single = one perspective map enclosing the cone (the thesis').
-    #[arg(long, value_enum, default_value = "cube")]
-    pub(crate) wide_spot: bounce::renderer::WideSpot,
-    /// Ambient radiance added as albedo · ambient.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub(crate) ambient: f32,
-    /// SSAO samples per pixel (4-64).
-    #[arg(long, default_value_t = 16, allow_negative_numbers = true)]
-    pub(crate) ssao_samples: u32,
-    /// SSAO world-space radius (default: 10 % of the scene's bounding-box diagonal).
-    #[arg(long, allow_negative_numbers = true)]
-    pub(crate) ssao_radius: Option<f32>,
-    /// Blur removing the 4×4 noise pattern: the thesis' box or the edge-aware bilateral.
-    #[arg(long, value_enum, default_value = "bilateral")]
-    pub(crate) ssao_blur: Blur,
-    /// No ambient occlusion (no SSAO passes or targets).
-    #[arg(long)]
-    pub(crate) no_ssao: bool,
-    /// Re-render the shadow map and RSM every frame even when the light, the geometry and
-    /// the RSM settings are unchanged.
-    #[arg(long)]
-    pub(crate) no_light_cache: bool,
-    /// Draw every submesh in every view (no frustum culling).
-    #[arg(long)]
-    pub(crate) no_culling: bool,
-    /// Let the screen-space passes do (and discard) their work on background pixels; for
-    /// measuring what skipping them saves.
-    #[arg(long)]
-    pub(crate) no_background_skip: bool,
-    /// Record and allocate every pass even when nothing consumes its outputs (AO off,
-    /// indirect off, a buffer view): the reference the pruned frame must equal.
-    #[arg(long)]
-    pub(crate) no_prune: bool,
-    /// Submit and wait after every pass, so that each pass's time is its own (per-pass
-    /// times on lavapipe are otherwise not trustworthy; README, "Reading the timings"). Adds the
-    /// CPU time of each pass's own submission to the table and the stats.
-    #[arg(long)]
-    pub(crate) serialize_passes: bool,
-    /// The SSAO blur's 4×4 footprint as two separable passes of four taps (exact for
-    /// `--ssao-blur box`, an approximation of the bilateral blur) or one 2D pass of 16.
-    #[arg(long, value_enum, default_value_t = bounce::passes::ssao::SsaoSettings::default().blur_kernel)]
-    pub(crate) ssao_blur_kernel: bounce::passes::ssao::BlurKernel,
-    /// SSAO at every pixel (`full`, the thesis) or at one pixel per 2×2 block, blurred at
-    /// that resolution and upsampled depth-aware (`half`).
-    #[arg(long, value_enum, default_value_t = bounce::passes::ssao::SsaoSettings::default().resolution)]
-    pub(crate) ssao_res: bounce::passes::ssao::AoResolution,
-    /// Pixels the interpolation cannot serve: `hierarchical` (the default) interpolates
-    /// them from samples gathered at 1/2 resolution where pixels failed, then gathers each
-    /// remaining pixel and averages it with its neighbours' gathers on the same surface;
-    /// `gather` (the thesis) gathers at every failed pixel at once.
-    #[arg(long, value_enum, default_value_t = IndirectSettings::default().fallback)]
-    pub(crate) fallback: bounce::passes::indirect::Fallback,
-    /// Eq. 3 samples of each fallback gather (1-1024; 0, the default, = --rsm-samples). The
-    /// fallback's pixels sit at creases and silhouettes; the hierarchical fallback averages
-    /// each gather with its neighbours', so fewer samples there cost less error than in
-    /// the low-res gather.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub(crate) fallback_samples: u32,
-    /// The fallback gathers sum the (2W+1)² RSM texels around the receiver's projection
-    /// exactly and sample only outside them (0-8; 0, the default, = off). Spot lights' single
-    /// map only: point lights, wide spots' cube faces and --flux-samples ignore it.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub(crate) fallback_window: u32,
-    /// Temporal accumulation: average each pixel's indirect light over up to N frames
-    /// (reprojected; history rejected where another surface was seen; the pattern turns
-    /// every frame). 0 = off. With `render --frames F`, the image is frame F's.
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub(crate) accumulate: u32,
-    /// Flux importance sampling: per receiver, M RSM texels drawn over the whole map in
-    /// proportion to their flux, added to the --rsm-samples disc samples and combined
-    /// with them by multiple importance sampling (reaches texels the disc misses:
-    /// receivers outside the light's frustum, far cube faces). 0 = off (the thesis).
-    /// Needs --rsm-weights unbiased (the default).
-    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-    pub(crate) flux_samples: u32,
-    /// How --flux-samples combine with the disc: `balance` (multiple importance sampling
-    /// over the whole map) or `outside` (the disc keeps its disc, the flux samples
-    /// estimate only the texels beyond r_max).
-    #[arg(long, value_enum, default_value_t = IndirectSettings::default().flux_combine)]
-    pub(crate) flux_combine: bounce::passes::indirect::FluxCombine,
+    pub(crate) given: Vec<(&'static Setting, Value)>,
+}
+
+impl clap::FromArgMatches for TechniqueArgs {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let mut t = TechniqueArgs::default();
+        t.update_from_arg_matches(m)?;
+        Ok(t)
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        for s in table::SETTINGS.iter() {
+            let v = match s.kind {
+                Kind::Switch => m.get_flag(s.name).then_some(Value::Bool(false)),
+                Kind::Flag => m.get_flag(s.name).then_some(Value::Bool(true)),
+                _ => m.get_one::<Value>(s.name).cloned(),
+            };
+            if let Some(v) = v {
+                self.given.retain(|(g, _)| g.name != s.name);
+                self.given.push((s, v));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl clap::Args for TechniqueArgs {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        table::SETTINGS.iter().fold(cmd, |cmd, s| {
+            let unit = match s.unit {
+                "" => String::new(),
+                u => format!(", {u}"),
+            };
+            let range = match s.kind {
+                Kind::Switch => "on unless this flag is given".to_string(),
+                Kind::Flag => "off unless this flag is given".to_string(),
+                _ => format!("{}{unit}; default {}", s.accepts(), s.default_text()),
+            };
+            let arg = clap::Arg::new(s.name).help(format!("{} [{range}]", s.help));
+            let arg = match s.kind {
+                Kind::Switch => arg.long(leak(s.flag())).action(clap::ArgAction::SetTrue),
+                Kind::Flag => arg.long(s.name).action(clap::ArgAction::SetTrue),
+                _ => arg
+                    .long(s.name)
+                    .aliases(s.aliases.iter().copied())
+                    .value_name("V")
+                    .allow_negative_numbers(true)
+                    .value_parser(clap::builder::ValueParser::new(
+                        move |text: &str| -> Result<Value, String> { s.parse(text) },
+                    )),
+            };
+            cmd.arg(arg)
+        })
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+/// A switch's `no-NAME` flag, made once per setting for clap's `&'static str`.
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
 }
 
 /// The image files written.
@@ -428,7 +341,7 @@ impl FrameArgs {
     pub(crate) fn scene(&self) -> Result<(Scene, bounce::scene::Display)> {
         scene_of(&self.scene)
     }
-    pub(crate) fn settings(&self, display: bounce::scene::Display) -> Settings {
+    pub(crate) fn settings(&self, display: &bounce::scene::Display) -> Settings {
         settings_of(
             &self.scene,
             &self.size,
@@ -465,19 +378,6 @@ pub(crate) struct RenderArgs {
     pub(crate) orbit: f32,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,
-}
-
-/// "1/8" → 8, "1" → 1.
-pub(crate) fn parse_scale(s: &str) -> Result<u32, String> {
-    let d = match s.trim().split_once('/') {
-        Some((n, d)) if n.trim() == "1" => d.trim(),
-        Some(_) => return Err(format!("{s:?}: expected 1/N")),
-        None => s.trim(),
-    };
-    match d.parse::<u32>() {
-        Ok(v @ (1 | 2 | 4 | 8 | 16)) => Ok(v),
-        _ => Err(format!("{s:?}: expected one of 1/16, 1/8, 1/4, 1/2, 1")),
-    }
 }
 
 /// `--assets` or `../shared/assets` (from the working directory, then from the source tree).
@@ -518,64 +418,27 @@ pub(crate) fn scene_of(a: &SceneArgs) -> Result<(Scene, bounce::scene::Display)>
     Ok((scene, display))
 }
 
-/// The settings from the flags; exposure and tone mapping fall back to the scene file's.
+/// The settings: the defaults, then the scene file's `[settings]`, then the flags;
+/// exposure and tone mapping fall back to the scene file's `[display]`. An SSAO radius is
+/// in the scene's units, so `--scale` scales it.
 pub(crate) fn settings_of(
     scene: &SceneArgs,
     size: &SizeArgs,
     shown: &DisplayArgs,
     a: &TechniqueArgs,
     view: View,
-    display: bounce::scene::Display,
+    display: &bounce::scene::Display,
 ) -> Settings {
-    Settings {
+    let mut s = Settings {
         width: size.width,
         height: size.height,
-        shadow_map_size: a.rsm_size,
-        shadows: !a.no_shadows,
-        wide_spot: a.wide_spot,
-        ambient: a.ambient,
         exposure: shown.exposure_or(display),
         tonemap: shown.tonemap_or(display),
-        ssao: SsaoSettings {
-            enabled: !a.no_ssao,
-            samples: a.ssao_samples,
-            radius: a.ssao_radius.map(|r| r * scene.scale),
-            blur: a.ssao_blur,
-            blur_kernel: a.ssao_blur_kernel,
-            resolution: a.ssao_res,
-            ..SsaoSettings::default()
-        },
-        indirect: IndirectSettings {
-            enabled: !a.no_indirect,
-            samples: a.rsm_samples,
-            radius: a.rsm_radius,
-            scale: a.indirect_scale,
-            interpolation: !a.no_interpolation,
-            position_threshold: a.interp_position,
-            normal_threshold_deg: a.interp_normal,
-            weights: a.rsm_weights,
-            intensity: a.indirect_intensity,
-            visibility: a.visibility,
-            visibility_steps: a.visibility_steps,
-            visibility_thickness: a.visibility_thickness,
-            rotate: a.rotate,
-            denoise: a.denoise,
-            interp_test: a.interp_test,
-            fallback: a.fallback,
-            fallback_samples: a.fallback_samples,
-            fallback_window: a.fallback_window,
-            accumulate: a.accumulate,
-            flux_samples: a.flux_samples,
-            flux_combine: a.flux_combine,
-        },
-        albedo: a.albedo,
-        ao_term: a.ao_on,
         view,
-        cull: !a.no_culling,
-        cache_light: !a.no_light_cache,
-        skip_background: !a.no_background_skip,
-        prune: !a.no_prune,
-        serialize_passes: a.serialize_passes,
         ..Settings::default()
-    }
+    };
+    table::apply(&mut s, &display.settings);
+    table::apply(&mut s, &a.given);
+    s.ssao.radius = s.ssao.radius.map(|r| r * scene.scale);
+    s
 }

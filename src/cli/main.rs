@@ -112,7 +112,7 @@ fn leak_bytes_per_frame() -> Result<usize> {
 fn render(a: RenderArgs) -> Result<()> {
     check_render_outputs(&a.out, a.stats.as_ref())?;
     let (scene, display) = a.frame.scene()?;
-    let settings = a.frame.settings(display);
+    let settings = a.frame.settings(&display);
     let ctx = context(a.device.device.clone())?;
     settings.validate(&ctx)?;
     bounce::errln!(
@@ -269,7 +269,7 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
         &a.display,
         &a.technique,
         View::Indirect,
-        display,
+        &display,
     );
     let ctx = context(a.device.device.clone())?;
     bounce::errln!(
@@ -361,8 +361,8 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     let mut outputs: Vec<(&str, &Path)> = vec![("--exr", exr.as_path()), ("preview", &png)];
     outputs.extend(parts.iter().map(|p| ("--exr (part)", p.as_path())));
     bounce::output::check_outputs(&outputs)?;
-    let exposure = a.display.exposure_or(display);
-    let tonemap = a.display.tonemap_or(display);
+    let exposure = a.display.exposure_or(&display);
+    let tonemap = a.display.tonemap_or(&display);
     if scene.lights.is_empty() {
         bounce::errln!("note: the scene has no light; the ground truth is black");
     }
@@ -501,7 +501,7 @@ fn devices(a: DeviceArgs) -> Result<()> {
 
 fn view(a: ViewArgs) -> Result<()> {
     let (scene, display) = a.frame.scene()?;
-    let settings = a.frame.settings(display);
+    let settings = a.frame.settings(&display);
     let script = a
         .script
         .as_deref()

@@ -44,12 +44,18 @@ pub(crate) fn check_position(p: Vec3) -> Result<(), String> {
     }
 }
 
-/// What a scene file asks of the display image (`[display]` in TOML); the command line
-/// overrides it. `None`: not set (exposure 1, no tone mapping).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// What a scene file asks of the image: the display image's exposure and tone mapping
+/// (`[display]` in TOML; `None`: not set, exposure 1, no tone mapping) and render
+/// settings (`[settings]`, keys of `settings::vocabulary`); the command line overrides
+/// both.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Display {
     pub exposure: Option<f32>,
     pub tonemap: Option<crate::settings::Tonemap>,
+    pub settings: Vec<(
+        &'static crate::settings::vocabulary::Setting,
+        crate::settings::vocabulary::Value,
+    )>,
 }
 
 /// One vertex as uploaded to the GPU (location 0 = pos, 1 = normal, 2 = uv).

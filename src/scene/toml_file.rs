@@ -32,6 +32,11 @@
 //! [display]                        # optional: the display (PNG) image only
 //! exposure = 1.0                   # > 0
 //! tonemap = "aces"                 # "none", "reinhard" or "aces"
+//!
+//! [settings]                       # optional: render settings (docs/settings.md), each
+//! rsm_samples = 400                # a flag's name with _ for -; the flags override them
+//! visibility = "rsm"
+//! ssao = false                     # a switch: its flag is --no-ssao
 //! ```
 //!
 //! Positions (camera eye and target, light positions, transformed vertices) must be
@@ -47,6 +52,7 @@ use super::obj::{load_obj, unit, LoadedModel};
 use super::{check_position, default, Camera, Display, Light, LightKind, Scene, SceneError};
 use super::{Submesh, Vertex};
 use crate::settings::Tonemap;
+use crate::settings::{table, vocabulary};
 use glam::camera::rh::proj::vulkan;
 use glam::{DMat3, Mat3, Vec3};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -73,6 +79,7 @@ struct SceneDef {
     #[serde(default)]
     model: Vec<ModelDef>,
     display: Option<DisplayDef>,
+    settings: Option<toml::Table>,
 }
 
 /// `[display]`: how the display (PNG) image is made from the linear HDR one.
@@ -212,7 +219,8 @@ fn load_scene_str_display(
     if lights.len() > 1 {
         return Err(too_many_lights(path, "light", lights.len()));
     }
-    let display = v.display(def.display.as_ref())?;
+    let mut display = v.display(def.display.as_ref())?;
+    display.settings = v.settings(def.settings.as_ref())?;
 
     let mut scene = Scene {
         name: def.name.clone().unwrap_or_else(|| {
@@ -548,7 +556,36 @@ impl Validator<'_> {
                     .map_err(|m| self.invalid("display.tonemap", m))?,
             ),
         };
-        Ok(Display { exposure, tonemap })
+        Ok(Display {
+            exposure,
+            tonemap,
+            settings: Vec::new(),
+        })
+    }
+
+    /// `[settings]`: each key a setting of the vocabulary, its value in range.
+    fn settings(
+        &self,
+        t: Option<&toml::Table>,
+    ) -> Result<Vec<(&'static vocabulary::Setting, vocabulary::Value)>, SceneError> {
+        let Some(t) = t else {
+            return Ok(Vec::new());
+        };
+        t.iter()
+            .map(|(key, value)| {
+                let field = format!("settings.{key}");
+                let Some(setting) = table::find(key).filter(|s| s.key() == *key) else {
+                    let known: Vec<String> = table::SETTINGS.iter().map(|s| s.key()).collect();
+                    return Err(self.invalid(
+                        &field,
+                        format!("is not a setting (known: {})", known.join(", ")),
+                    ));
+                };
+                vocabulary::from_toml(setting, value)
+                    .map(|v| (setting, v))
+                    .map_err(|m| self.invalid(&field, format!("{m}, got {value}")))
+            })
+            .collect()
     }
 
     fn light(&self, i: usize, l: &LightDef) -> Result<Light, SceneError> {
@@ -782,6 +819,62 @@ mod tests {
         all.extend_from_slice(files);
         let dir = temp_files(&all);
         load_scene_file(&dir.path().join("scene.toml"), &dir.path().join("assets"))
+    }
+
+    /// The `[settings]` table: keys of the vocabulary in range; a bad key or value names
+    /// the file and `settings.KEY`.
+    #[test]
+    fn the_settings_table_takes_the_vocabularys_keys() {
+        let model = "[[model]]\npath = \"t.obj\"\n";
+        let text = format!(
+            "{CAMERA}{LIGHT}{model}[settings]\nrsm_samples = 64\nindirect_scale = \"1/4\"\n\
+             visibility = \"rsm\"\nssao = false\nssao_radius = 2\n"
+        );
+        let dir = temp_files(&[("scene.toml", text.as_bytes()), ("t.obj", TRI.as_bytes())]);
+        let (_, display) = load_scene_file_display(&dir.path().join("scene.toml"), dir.path())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mut s = crate::settings::Settings::default();
+        table::apply(&mut s, &display.settings);
+        assert_eq!((s.indirect.samples, s.indirect.scale), (64, 4));
+        assert_eq!(
+            s.indirect.visibility,
+            crate::settings::indirect::Visibility::Rsm
+        );
+        assert_eq!((s.ssao.enabled, s.ssao.radius), (false, Some(2.0)));
+        for (table, field, words) in [
+            (
+                "rsm_sample = 64",
+                "settings.rsm_sample",
+                &["is not a setting", "rsm_samples"][..],
+            ),
+            (
+                "rsm-samples = 64",
+                "settings.rsm-samples",
+                &["is not a setting"],
+            ),
+            (
+                "rsm_samples = 0",
+                "settings.rsm_samples",
+                &["1..=1024", "got 0"],
+            ),
+            (
+                "rsm_samples = 2.5",
+                "settings.rsm_samples",
+                &["a whole number"],
+            ),
+            (
+                "visibility = \"yes\"",
+                "settings.visibility",
+                &["one of off, rsm, rsm-camera"],
+            ),
+            ("ssao = \"off\"", "settings.ssao", &["true or false"]),
+        ] {
+            invalid(
+                &format!("{CAMERA}{LIGHT}{model}[settings]\n{table}\n"),
+                field,
+                words,
+            );
+        }
     }
 
     fn ok(toml: &str, files: &[(&str, &[u8])]) -> Scene {

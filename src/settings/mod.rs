@@ -4,6 +4,8 @@
 
 pub mod indirect;
 pub mod ssao;
+pub mod table;
+pub mod vocabulary;
 
 use crate::gpu::{Context, VkResult};
 use crate::shared;

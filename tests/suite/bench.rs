@@ -243,7 +243,7 @@ fn more_rsm_samples_never_increase_the_indirect_error() {
     // The thesis model (no pixel-light visibility, as the exact model has none; the
     // default's visibility would put a floor under the error against it).
     let base = Config::base(128).without_techniques();
-    o.configs = bench::sweep(&base, &[Axis::RsmSamples], false);
+    o.configs = bench::sweep(&base, &[Axis::named("rsm-samples").unwrap()], false);
     o.configs.retain(|c| c.settings.indirect.samples <= 400);
     o.configs.sort_by_key(|c| c.settings.indirect.samples);
     let report = bench::run(&ctx, &[Scene::default_scene()], &o).unwrap();

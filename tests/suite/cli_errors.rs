@@ -263,41 +263,42 @@ fn width_above_the_device_limit() {
         .exit_code(1);
 }
 
-// ---- 6b: settings checked against the device (each after the context exists, so each
-// also reports a clean validation count) ----
+// ---- 6b: render settings out of range ----
+
+// Render settings out of their range are usage errors (exit 2) before anything starts:
+// the settings vocabulary (src/settings/table.rs) parses every flag against its range and
+// names the flag, the value and what it takes.
+fn refused(d: &Dir, flag: &str, value: &str, takes: &str) {
+    d.render(&[&format!("--{flag}={value}")])
+        .fails_with(&[&format!("--{flag} \"{value}\""), takes])
+        .exit_code(2)
+        .before_rendering();
+}
 
 #[test]
 fn rsm_size_zero() {
-    let d = Dir::new(&[]);
-    d.render(&["--rsm-size", "0"])
-        .fails_with(&["shadow map size = 0", "maxImageDimension2D"])
-        .validated()
-        .exit_code(1);
+    refused(
+        &Dir::new(&[]),
+        "rsm-size",
+        "0",
+        "a whole number in 1..=16384",
+    );
 }
 
 #[test]
 fn ssao_samples_below_four_and_rsm_samples_zero() {
     let d = Dir::new(&[]);
     for n in ["0", "3"] {
-        d.render(&["--ssao-samples", n])
-            .fails_with(&[&format!("SSAO samples = {n}"), "4..=64"])
-            .validated()
-            .exit_code(1);
+        refused(&d, "ssao-samples", n, "a whole number in 4..=64");
     }
-    d.render(&["--rsm-samples", "0"])
-        .fails_with(&["RSM samples = 0", "1..="])
-        .validated()
-        .exit_code(1);
+    refused(&d, "rsm-samples", "0", "a whole number in 1..=1024");
 }
 
 #[test]
 fn rsm_radius_out_of_range() {
     let d = Dir::new(&[]);
     for r in ["0", "-0.5", "2", "nan", "inf"] {
-        d.render(&[&format!("--rsm-radius={r}")])
-            .fails_with(&["RSM radius", "(0, 1.5]"])
-            .validated()
-            .exit_code(1);
+        refused(&d, "rsm-radius", r, "a number in (0, 1.5]");
     }
 }
 
@@ -305,16 +306,10 @@ fn rsm_radius_out_of_range() {
 fn interpolation_thresholds_out_of_range() {
     let d = Dir::new(&[]);
     for t in ["0", "-1", "nan"] {
-        d.render(&[&format!("--interp-position={t}")])
-            .fails_with(&["position threshold", "must be positive"])
-            .validated()
-            .exit_code(1);
+        refused(&d, "interp-position", t, "a number in (0, ∞]");
     }
     for t in ["-1", "181", "nan"] {
-        d.render(&[&format!("--interp-normal={t}")])
-            .fails_with(&["normal threshold", "[0, 180]"])
-            .validated()
-            .exit_code(1);
+        refused(&d, "interp-normal", t, "a number in [0, 180]");
     }
 }
 
@@ -328,10 +323,7 @@ fn exposure_and_ambient_out_of_range() {
             .exit_code(1);
     }
     for a in ["-0.1", "nan", "inf"] {
-        d.render(&[&format!("--ambient={a}")])
-            .fails_with(&["ambient", "must be a non-negative number"])
-            .validated()
-            .exit_code(1);
+        refused(&d, "ambient", a, "a number in [0, ∞]");
     }
 }
 
@@ -444,35 +436,19 @@ fn orbit_not_a_number() {
 
 #[test]
 fn ssao_samples_too_many() {
-    let d = Dir::new(&[]);
-    d.render(&["--ssao-samples", "1000"])
-        .fails_with(&["SSAO samples", "1000", "4..=64"])
-        .exit_code(1);
+    refused(&Dir::new(&[]), "ssao-samples", "1000", "4..=64");
 }
 
 #[test]
 fn rsm_samples_too_many() {
-    let d = Dir::new(&[]);
-    d.render(&["--rsm-samples", "100000"])
-        .fails_with(&["RSM samples", "100000"])
-        .exit_code(1);
+    refused(&Dir::new(&[]), "rsm-samples", "100000", "1..=1024");
 }
 
 #[test]
 fn fallback_samples_and_window_out_of_range() {
     let d = Dir::new(&[]);
-    for (args, words) in [
-        (
-            ["--fallback-samples", "5000"],
-            &["fallback samples = 5000", "1..=1024", "0 = the RSM samples"][..],
-        ),
-        (
-            ["--fallback-window", "9"],
-            &["fallback window = 9", "0..=8"][..],
-        ),
-    ] {
-        d.render(&args).fails_with(words).exit_code(1);
-    }
+    refused(&d, "fallback-samples", "5000", "a whole number in 0..=1024");
+    refused(&d, "fallback-window", "9", "a whole number in 0..=8");
 }
 
 #[test]

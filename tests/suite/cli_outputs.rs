@@ -311,6 +311,64 @@ fn display_settings_from_flags_and_scene_files() {
     render(d.path(), &["--scene", &s(&p)]).fails_with(&["gamma"]);
 }
 
+/// The settings vocabulary: a scene file's `[settings]` sets what the flags set, a flag
+/// overrides the file, the stats JSON lists every setting, and a bad key or value is an
+/// error naming the file and the key before anything renders.
+#[test]
+fn render_settings_from_scene_files_and_flags() {
+    let d = temp();
+    let p = d.path().join("t.toml");
+    std::fs::write(
+        &p,
+        format!("{SCENE}[settings]\nrsm_samples = 64\nindirect_scale = \"1/4\"\nssao = false\n"),
+    )
+    .unwrap();
+    let stats = |extra: &[&str]| {
+        let mut args = vec!["--scene", p.to_str().unwrap(), "--stats", "-"];
+        args.extend_from_slice(extra);
+        let r = render(d.path(), &args);
+        r.ok();
+        let v: serde_json::Value = serde_json::from_str(&r.stdout).expect("stats JSON");
+        v
+    };
+    let v = stats(&[]);
+    let setting = |v: &serde_json::Value, k: &str| v["settings"][k].as_str().unwrap().to_string();
+    assert_eq!(setting(&v, "rsm-samples"), "64");
+    assert_eq!(setting(&v, "indirect-scale"), "1/4");
+    assert_eq!(setting(&v, "ssao"), "false");
+    assert_eq!(setting(&v, "visibility"), "rsm-camera", "a default");
+    let ssao = v["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "ssao");
+    assert_eq!(ssao.unwrap()["status"], "skipped");
+    let v = stats(&["--rsm-samples", "32"]);
+    assert_eq!(setting(&v, "rsm-samples"), "32", "the flag wins");
+    assert_eq!(
+        setting(&v, "indirect-scale"),
+        "1/4",
+        "the file's other keys stay"
+    );
+    std::fs::write(&p, format!("{SCENE}[settings]\nrsm_samples = 5000\n")).unwrap();
+    render(d.path(), &["--scene", &s(&p)])
+        .fails_with(&["t.toml", "settings.rsm_samples", "1..=1024", "5000"])
+        .before_rendering();
+    std::fs::write(&p, format!("{SCENE}[settings]\nsamples = 64\n")).unwrap();
+    render(d.path(), &["--scene", &s(&p)])
+        .fails_with(&[
+            "t.toml",
+            "settings.samples",
+            "is not a setting",
+            "rsm_samples",
+        ])
+        .before_rendering();
+    // The same ranges on the command line, before anything renders.
+    render(d.path(), &["--rsm-samples", "5000"])
+        .fails_with(&["--rsm-samples", "1..=1024"])
+        .before_rendering();
+}
+
 #[test]
 fn environment_switches_are_booleans() {
     let d = temp();

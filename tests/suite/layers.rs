@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 
 type Module = Vec<String>;
 
-/// Every library file's module path and its text without comments and test modules.
-fn sources(src: &Path) -> BTreeMap<Module, String> {
+/// Every `.rs` file under `dir`.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         for e in std::fs::read_dir(dir).unwrap().flatten() {
             let p = e.path();
@@ -27,7 +27,13 @@ fn sources(src: &Path) -> BTreeMap<Module, String> {
         }
     }
     let mut files = Vec::new();
-    walk(src, &mut files);
+    walk(dir, &mut files);
+    files
+}
+
+/// Every library file's module path and its text without comments and test modules.
+fn sources(src: &Path) -> BTreeMap<Module, String> {
+    let files = rust_files(src);
     let mut m = BTreeMap::new();
     for f in files {
         let rel = f.strip_prefix(src).unwrap();
@@ -391,18 +397,7 @@ fn the_import_scanner_sees_paths_groups_and_reexports() {
 fn no_library_file_is_over_800_lines_before_its_tests() {
     // Split by concern before a file grows past this (docs/architecture.md).
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let mut files = Vec::new();
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "rs") {
-                out.push(p);
-            }
-        }
-    }
-    walk(&src, &mut files);
+    let files = rust_files(&src);
     let long: Vec<String> = files
         .iter()
         .filter_map(|f| {

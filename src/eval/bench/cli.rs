@@ -118,62 +118,50 @@ pub struct BenchArgs {
 }
 
 fn parse_axes(list: &[String]) -> Result<Vec<Axis>> {
-    use clap::ValueEnum;
     let mut v = Vec::new();
     for a in list {
         match a.trim() {
-            "all" => v.extend(Axis::ALL),
+            "all" => v.extend(Axis::all()),
             "none" | "" => {}
-            s => match Axis::from_str(s, true) {
-                Ok(x) => {
+            s => match Axis::named(s) {
+                Some(x) => {
                     if !v.contains(&x) {
                         v.push(x)
                     }
                 }
-                Err(_) => {
-                    let names: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
-                    bail!(
-                        "--axes: unknown axis {s:?} (expected all, none or {})",
-                        names.join(", ")
-                    )
-                }
+                None => bail!(
+                    "--axes: unknown axis {s:?} (expected all, none or {})",
+                    axis_names()
+                ),
             },
         }
     }
     Ok(v)
 }
 
+/// Every axis's name, comma-separated.
+fn axis_names() -> String {
+    let names: Vec<&str> = Axis::all().iter().map(|a| a.name()).collect();
+    names.join(", ")
+}
+
 /// `--base`: each AXIS=VALUE applied to `base` (its settings; the name stays `base`).
+/// A value need not be one the sweep visits, only one the setting takes.
 fn apply_base(base: &mut Config, list: &[String]) -> Result<()> {
-    use clap::ValueEnum;
     for item in list {
         let Some((name, value)) = item.split_once('=') else {
             bail!("--base: {item:?} is not AXIS=VALUE");
         };
-        let axis = Axis::from_str(name.trim(), true).map_err(|_| {
-            let names: Vec<&str> = Axis::ALL.iter().map(|a| a.name()).collect();
+        let axis = Axis::named(name.trim()).ok_or_else(|| {
             anyhow::anyhow!(
                 "--base: unknown axis {name:?} (expected one of {})",
-                names.join(", ")
+                axis_names()
             )
         })?;
-        let values = axis.values();
-        let value = value.trim();
-        let v = match values.iter().find(|v| v.label(axis) == value) {
-            Some(&v) => v,
-            None => match (values[0], value.parse::<u32>()) {
-                (super::sweep::AxisValue::Number(_), Ok(n)) => super::sweep::AxisValue::Number(n),
-                _ => {
-                    let names: Vec<String> = values.iter().map(|v| v.label(axis)).collect();
-                    bail!(
-                        "--base: {value:?} is not a value of {} (expected {})",
-                        axis.name(),
-                        names.join(", ")
-                    )
-                }
-            },
-        };
-        axis.apply(&mut base.settings, v);
+        let v = axis.parse(value).map_err(|e| {
+            anyhow::anyhow!("--base: {value:?} is not a value of {}: {e}", axis.name())
+        })?;
+        axis.apply(&mut base.settings, &v);
     }
     Ok(())
 }
@@ -235,7 +223,7 @@ pub fn options(a: &BenchArgs) -> Result<(BenchOptions, Vec<String>)> {
     } else {
         let axes = match &a.axes {
             Some(list) => parse_axes(list)?,
-            None => Axis::ALL.to_vec(),
+            None => Axis::all(),
         };
         o.configs = super::sweep(&base, &axes, !a.no_thesis_configs);
         if axes.is_empty() && a.axes.is_some() && preset == Preset::Thesis {

@@ -154,7 +154,7 @@ impl BenchOptions {
             height: 512,
             frames: 5,
             rounds: 3,
-            configs: sweep(&Config::base(256), &Axis::ALL, true),
+            configs: sweep(&Config::base(256), &Axis::all(), true),
             table: Vec::new(),
             table_configs: Vec::new(),
             ao_rays: 256,

@@ -206,7 +206,7 @@ mod tests {
 
     #[test]
     fn every_swept_configuration_survives_the_file_format() {
-        for c in sweep(&Config::base(256), &Axis::ALL, true) {
+        for c in sweep(&Config::base(256), &Axis::all(), true) {
             let text = serde_json::to_string(&c).unwrap();
             let back: Config = serde_json::from_str(&text).unwrap();
             assert!(

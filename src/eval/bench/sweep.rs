@@ -3,13 +3,14 @@
 //! `--quick` preset's handful and the rows of the thesis' Table 5.1.
 //!
 //! A row's configuration is the renderer's own `Settings` with a name: an axis is a
-//! function on `Settings` (`Axis::apply`). The flat form rows take in `bench.json` is the
-//! file format of `record.rs`.
+//! setting of the vocabulary with the values it visits (`Axis::apply`). The flat form rows
+//! take in `bench.json` is the file format of `record.rs`.
 
 use crate::passes::indirect::{Fallback, InterpTest, Visibility, Weights};
-use crate::passes::ssao::{AoResolution, Blur, BlurKernel};
-use crate::passes::{composite::AoTerm, gbuffer::AlbedoFormat};
-use crate::renderer::{Settings, View, WideSpot};
+use crate::passes::ssao::Blur;
+use crate::renderer::{Settings, View};
+use crate::settings::table;
+use crate::settings::vocabulary::{Setting, Value};
 
 pub use super::record::Config;
 
@@ -111,153 +112,78 @@ impl Config {
     /// This configuration with one axis set to `value` (named `axis=value`).
     pub fn with(&self, axis: Axis, value: AxisValue) -> Config {
         let mut c = self.clone();
-        axis.apply(&mut c.settings, value);
+        axis.apply(&mut c.settings, &value);
         c.axis = axis.name().into();
-        c.name = format!("{}={}", axis.name(), value.label(axis));
+        c.name = format!("{}={}", axis.name(), value.label);
         c.thesis = false;
         c
     }
-}
 
-impl Axis {
-    /// Set this axis of `s` to `value`.
-    pub fn apply(self, s: &mut Settings, value: AxisValue) {
-        let i = &mut s.indirect;
-        match (self, value) {
-            (Axis::RsmSamples, AxisValue::Number(v)) => i.samples = v,
-            (Axis::FallbackSamples, AxisValue::Number(v)) => i.fallback_samples = v,
-            (Axis::FallbackWindow, AxisValue::Number(v)) => i.fallback_window = v,
-            (Axis::IndirectRes, AxisValue::Number(v)) => i.scale = v,
-            (Axis::SsaoSamples, AxisValue::Number(v)) => s.ssao.samples = v,
-            (Axis::RsmSize, AxisValue::Number(v)) => s.shadow_map_size = v,
-            (Axis::VisibilitySteps, AxisValue::Number(v)) => {
-                i.visibility_steps = v;
-                if i.visibility == Visibility::Off {
-                    i.visibility = Visibility::RsmCamera;
-                }
-            }
-            // The pattern must turn per frame for the average to converge.
-            (Axis::Accumulate, AxisValue::Number(v)) => {
-                i.accumulate = v;
-                i.rotate |= v > 0;
-            }
-            // v of the RSM samples come from the flux instead of the disc (the same total
-            // per receiver); MIS needs the unbiased disc weights.
-            (Axis::FluxSamples, AxisValue::Number(v)) => {
-                i.flux_samples = v.min(i.samples.saturating_sub(1));
-                i.samples -= i.flux_samples;
-                if v > 0 {
-                    i.weights = Weights::Unbiased;
-                }
-            }
-            (Axis::Interpolation, AxisValue::Flag(on)) => i.interpolation = on,
-            (Axis::Rotate, AxisValue::Flag(on)) => i.rotate = on,
-            (Axis::Denoise, AxisValue::Flag(on)) => i.denoise = on,
-            (_, AxisValue::Blur(b)) => s.ssao.blur = b,
-            (_, AxisValue::Weights(w)) => i.weights = w,
-            (_, AxisValue::Visibility(v)) => i.visibility = v,
-            (_, AxisValue::InterpTest(t)) => i.interp_test = t,
-            (_, AxisValue::Albedo(a)) => s.albedo = a,
-            (_, AxisValue::AoTerm(t)) => s.ao_term = t,
-            (_, AxisValue::WideSpot(w)) => s.wide_spot = w,
-            (_, AxisValue::Fallback(f)) => i.fallback = f,
-            (_, AxisValue::BlurKernel(k)) => s.ssao.blur_kernel = k,
-            (_, AxisValue::SsaoRes(r)) => s.ssao.resolution = r,
-            (axis, value) => unreachable!("{value:?} is not a value of {axis:?}"),
-        }
+    /// `with` for an axis and a value by name, both known to exist (the presets').
+    fn with_named(&self, axis: &str, value: &str) -> Config {
+        let axis = Axis::named(axis).unwrap_or_else(|| panic!("no axis {axis}"));
+        let value = axis.parse(value).unwrap_or_else(|e| panic!("{e}"));
+        self.with(axis, value)
     }
 }
 
-/// A swept parameter (`--axes`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Axis {
-    /// RSM samples per gather: 25, 50, 100, 150, 200, 400, 800.
-    RsmSamples,
-    /// Indirect resolution: 1/16, 1/8, 1/4, 1/2, 1.
-    IndirectRes,
-    /// SSAO samples: 4, 8, 16, 32.
-    SsaoSamples,
-    /// RSM (= shadow map) size: 128, 256, 512.
-    RsmSize,
-    /// Screen-space interpolation on / off (off = gather at every pixel).
-    Interpolation,
-    /// SSAO blur: box (thesis) / bilateral.
-    Blur,
-    /// Eq. 3 sample weights: thesis (ξ1²) / unbiased (ξ1).
-    Weights,
-    /// Spots wider than 60°: cube faces / one map (the same image for narrower spots).
-    WideSpot,
-    /// Pixel-light visibility: off / rsm / rsm-camera.
-    Visibility,
-    /// Visibility march steps: 2, 4, 8, 16 (with visibility on).
-    VisibilitySteps,
-    /// Per-pixel rotation of the Eq. 3 pattern: on / off.
-    Rotate,
-    /// Joint bilateral denoise of the low-res samples: on / off.
-    Denoise,
-    /// Interpolation position test: distance (thesis) / plane.
-    InterpTest,
-    /// G-buffer albedo precision: unorm / srgb / f16.
-    Albedo,
-    /// Terms the AO darkens: all (thesis) / ambient.
-    AoOn,
-    /// Fallback for pixels the interpolation cannot serve: gather (thesis) / hierarchical.
-    Fallback,
-    /// Eq. 3 samples of each fallback gather: 25, 50, 100, 200, 400, 800.
-    FallbackSamples,
-    /// Texels each side of the fallback gathers' exactly summed window: 0 (off), 3, 6.
-    FallbackWindow,
-    /// SSAO blur kernel: 2d (16 taps, thesis) / separable (4 + 4).
-    BlurKernel,
-    /// SSAO resolution: full (thesis) / half (depth-aware upsampling).
-    SsaoRes,
-    /// Temporal accumulation: 0 (off), 4, 16 frames (errors after that many frames at a
-    /// static camera; times per frame).
-    Accumulate,
-    /// Flux importance sampling: 0 (off), 16, 32, 64 of the base's RSM samples drawn in
-    /// proportion to the flux over the whole map instead of from the disc.
-    FluxSamples,
+/// A swept parameter (`--axes`): a setting of the vocabulary that names a bench axis
+/// and the values it visits (`settings::vocabulary`, `Setting::axis`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Axis(pub &'static Setting);
+
+/// One value of an axis, with its label in row names (`indirect-res=1/8`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisValue {
+    pub label: String,
+    pub value: Value,
 }
 
-/// One value of an axis.
-#[derive(Clone, Copy, Debug)]
-pub enum AxisValue {
-    Number(u32),
-    Flag(bool),
-    Blur(Blur),
-    Weights(Weights),
-    WideSpot(WideSpot),
-    Visibility(Visibility),
-    InterpTest(InterpTest),
-    Albedo(AlbedoFormat),
-    AoTerm(AoTerm),
-    Fallback(Fallback),
-    BlurKernel(BlurKernel),
-    SsaoRes(AoResolution),
-}
+impl Axis {
+    /// Every axis, in the vocabulary's order.
+    pub fn all() -> Vec<Axis> {
+        table::SETTINGS
+            .iter()
+            .filter(|s| s.axis.is_some())
+            .map(Axis)
+            .collect()
+    }
 
-impl AxisValue {
-    pub(crate) fn label(self, axis: Axis) -> String {
-        match self {
-            AxisValue::Number(v) if axis == Axis::IndirectRes => {
-                if v == 1 {
-                    "1".into()
-                } else {
-                    format!("1/{v}")
-                }
-            }
-            AxisValue::Number(v) => v.to_string(),
-            AxisValue::Flag(on) => if on { "on" } else { "off" }.into(),
-            AxisValue::Blur(b) => value_name(b),
-            AxisValue::Weights(w) => value_name(w),
-            AxisValue::Visibility(v) => value_name(v),
-            AxisValue::InterpTest(t) => value_name(t),
-            AxisValue::Albedo(a) => value_name(a),
-            AxisValue::AoTerm(t) => value_name(t),
-            AxisValue::WideSpot(w) => value_name(w),
-            AxisValue::Fallback(f) => value_name(f),
-            AxisValue::BlurKernel(k) => value_name(k),
-            AxisValue::SsaoRes(r) => value_name(r),
+    /// The axis named `name` (case-insensitive).
+    pub fn named(name: &str) -> Option<Axis> {
+        table::find_axis(&name.to_ascii_lowercase()).map(Axis)
+    }
+
+    pub fn name(self) -> &'static str {
+        self.0.axis.map_or(self.0.name, |(a, _)| a)
+    }
+
+    /// The values the sweep visits, in order.
+    pub fn values(self) -> Vec<AxisValue> {
+        let texts = self.0.axis.map_or(&[][..], |(_, v)| v);
+        texts
+            .iter()
+            .map(|t| self.parse(t).unwrap_or_else(|e| panic!("{e}")))
+            .collect()
+    }
+
+    /// A value written as on the command line (or `on`/`off` for a switch).
+    pub fn parse(self, text: &str) -> Result<AxisValue, String> {
+        let value = self.0.parse(text).map_err(|e| {
+            let values = self.0.axis.map_or(&[][..], |(_, v)| v).join(", ");
+            format!("{e} (the sweep visits {values})")
+        })?;
+        Ok(AxisValue {
+            label: text.trim().to_string(),
+            value,
+        })
+    }
+
+    /// Set this axis of `s` to `value`, and what the row needs with it (`Setting::couple`).
+    pub fn apply(self, s: &mut Settings, value: &AxisValue) {
+        self.0.set(s, &value.value);
+        if let Some(couple) = self.0.couple {
+            couple(s);
         }
     }
 }
@@ -267,113 +193,6 @@ pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
     v.to_possible_value()
         .map(|p| p.get_name().to_string())
         .unwrap_or_default()
-}
-
-impl Axis {
-    pub const ALL: [Axis; 22] = [
-        Axis::RsmSamples,
-        Axis::IndirectRes,
-        Axis::SsaoSamples,
-        Axis::RsmSize,
-        Axis::Interpolation,
-        Axis::Blur,
-        Axis::Weights,
-        Axis::WideSpot,
-        Axis::Visibility,
-        Axis::VisibilitySteps,
-        Axis::Rotate,
-        Axis::Denoise,
-        Axis::InterpTest,
-        Axis::Albedo,
-        Axis::AoOn,
-        Axis::Fallback,
-        Axis::FallbackSamples,
-        Axis::FallbackWindow,
-        Axis::BlurKernel,
-        Axis::SsaoRes,
-        Axis::Accumulate,
-        Axis::FluxSamples,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Axis::RsmSamples => "rsm-samples",
-            Axis::IndirectRes => "indirect-res",
-            Axis::SsaoSamples => "ssao-samples",
-            Axis::RsmSize => "rsm-size",
-            Axis::Interpolation => "interpolation",
-            Axis::Blur => "blur",
-            Axis::Weights => "weights",
-            Axis::WideSpot => "wide-spot",
-            Axis::Visibility => "visibility",
-            Axis::VisibilitySteps => "visibility-steps",
-            Axis::Rotate => "rotate",
-            Axis::Denoise => "denoise",
-            Axis::InterpTest => "interp-test",
-            Axis::Albedo => "albedo",
-            Axis::AoOn => "ao-on",
-            Axis::Fallback => "fallback",
-            Axis::FallbackSamples => "fallback-samples",
-            Axis::FallbackWindow => "fallback-window",
-            Axis::BlurKernel => "blur-kernel",
-            Axis::SsaoRes => "ssao-res",
-            Axis::Accumulate => "accumulate",
-            Axis::FluxSamples => "flux-samples",
-        }
-    }
-
-    /// The values the sweep visits, in order.
-    pub fn values(self) -> Vec<AxisValue> {
-        let numbers = |v: &[u32]| v.iter().map(|&n| AxisValue::Number(n)).collect();
-        match self {
-            Axis::RsmSamples => numbers(&[25, 50, 100, 150, 200, 400, 800]),
-            Axis::FallbackSamples => numbers(&[25, 50, 100, 200, 400, 800]),
-            Axis::FallbackWindow => numbers(&[0, 3, 6]),
-            Axis::IndirectRes => numbers(&[16, 8, 4, 2, 1]),
-            Axis::SsaoSamples => numbers(&[4, 8, 16, 32]),
-            Axis::RsmSize => numbers(&[128, 256, 512]),
-            Axis::Interpolation => vec![AxisValue::Flag(true), AxisValue::Flag(false)],
-            Axis::Blur => vec![AxisValue::Blur(Blur::Box), AxisValue::Blur(Blur::Bilateral)],
-            Axis::Weights => vec![
-                AxisValue::Weights(Weights::Thesis),
-                AxisValue::Weights(Weights::Unbiased),
-            ],
-            Axis::WideSpot => vec![
-                AxisValue::WideSpot(WideSpot::Cube),
-                AxisValue::WideSpot(WideSpot::Single),
-            ],
-            Axis::Visibility => [Visibility::Off, Visibility::Rsm, Visibility::RsmCamera]
-                .map(AxisValue::Visibility)
-                .into(),
-            Axis::VisibilitySteps => numbers(&[2, 4, 8, 16]),
-            Axis::Rotate | Axis::Denoise => vec![AxisValue::Flag(true), AxisValue::Flag(false)],
-            Axis::InterpTest => [InterpTest::Distance, InterpTest::Plane]
-                .map(AxisValue::InterpTest)
-                .into(),
-            Axis::Albedo => [AlbedoFormat::Unorm, AlbedoFormat::Srgb, AlbedoFormat::F16]
-                .map(AxisValue::Albedo)
-                .into(),
-            Axis::AoOn => [AoTerm::All, AoTerm::Ambient].map(AxisValue::AoTerm).into(),
-            Axis::Fallback => vec![
-                AxisValue::Fallback(Fallback::Gather),
-                AxisValue::Fallback(Fallback::Hierarchical),
-            ],
-            Axis::BlurKernel => vec![
-                AxisValue::BlurKernel(BlurKernel::TwoD),
-                AxisValue::BlurKernel(BlurKernel::Separable),
-                AxisValue::BlurKernel(BlurKernel::Tiled),
-            ],
-            Axis::SsaoRes => vec![
-                AxisValue::SsaoRes(AoResolution::Full),
-                AxisValue::SsaoRes(AoResolution::Half),
-                AxisValue::SsaoRes(AoResolution::HalfUnrefined),
-            ],
-            Axis::Accumulate => numbers(&[0, 4, 16]),
-            // Powers of two: a receiver's block of the Sobol-ordered draw is then a
-            // (0, m, 2)-net (flux_draw.comp).
-            Axis::FluxSamples => numbers(&[0, 16, 32, 64]),
-        }
-    }
 }
 
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
@@ -407,8 +226,9 @@ pub fn thesis_configs(rsm_size: u32) -> Vec<Config> {
 pub fn techniques_off_configs(rsm_size: u32) -> Vec<Config> {
     let b = Config::techniques_off(rsm_size);
     let mut v = vec![b.clone()];
-    for value in Axis::RsmSamples.values() {
-        let mut c = b.with(Axis::RsmSamples, value);
+    let samples = Axis::named("rsm-samples").expect("the rsm-samples axis");
+    for value in samples.values() {
+        let mut c = b.with(samples, value);
         c.name = format!("techniques-off {}", c.name);
         c.axis = "techniques-off".into();
         push_unique(&mut v, c);
@@ -461,14 +281,14 @@ pub fn sweep(base: &Config, axes: &[Axis], compare: bool) -> Vec<Config> {
 pub fn quick_configs(base: &Config) -> Vec<Config> {
     let mut v = vec![base.clone()];
     for (axis, value) in [
-        (Axis::RsmSamples, AxisValue::Number(25)),
-        (Axis::RsmSamples, AxisValue::Number(800)),
-        (Axis::IndirectRes, AxisValue::Number(2)),
-        (Axis::Interpolation, AxisValue::Flag(false)),
-        (Axis::SsaoSamples, AxisValue::Number(4)),
-        (Axis::Blur, AxisValue::Blur(Blur::Box)),
+        ("rsm-samples", "25"),
+        ("rsm-samples", "800"),
+        ("indirect-res", "1/2"),
+        ("interpolation", "off"),
+        ("ssao-samples", "4"),
+        ("blur", "box"),
     ] {
-        push_unique(&mut v, base.with(axis, value));
+        push_unique(&mut v, base.with_named(axis, value));
     }
     for c in thesis_configs(base.settings.shadow_map_size) {
         push_unique(&mut v, c);
@@ -493,11 +313,13 @@ pub fn table_configs(rsm_size: u32) -> Vec<Config> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::passes::ssao::{AoResolution, BlurKernel};
+    use crate::renderer::WideSpot;
 
     #[test]
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
-        let v = sweep(&base, &Axis::ALL, true);
+        let v = sweep(&base, &Axis::all(), true);
         // 69 values on 22 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
         // 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 22, plus the
         // base, plus 2 thesis configurations, plus techniques-off and its 6 other RSM sample
@@ -547,7 +369,7 @@ mod tests {
             (Fallback::Gather, BlurKernel::TwoD, AoResolution::Full),
             "the thesis preset keeps the thesis' passes"
         );
-        let only = sweep(&base, &[Axis::RsmSamples], false);
+        let only = sweep(&base, &[Axis::named("rsm-samples").unwrap()], false);
         assert_eq!(only.len(), 7);
         assert!(only
             .iter()
@@ -557,19 +379,19 @@ mod tests {
 
     #[test]
     fn settings_follow_the_config() {
-        let c = Config::base(128).with(Axis::IndirectRes, AxisValue::Number(2));
+        let c = Config::base(128).with_named("indirect-res", "1/2");
         let s = c.settings(96, 64, 0.1, 1.5);
         assert_eq!((s.width, s.height, s.shadow_map_size), (96, 64, 128));
         assert_eq!(s.indirect.scale, 2);
         assert_eq!((s.ambient, s.exposure), (0.1, 1.5));
         // The accumulate axis: N frames averaged, the rotation on (it must turn per frame).
         let a = Config::base(128)
-            .with(Axis::Rotate, AxisValue::Flag(false))
-            .with(Axis::Accumulate, AxisValue::Number(16));
+            .with_named("rotate", "off")
+            .with_named("accumulate", "16");
         assert_eq!(a.name, "accumulate=16");
         let s = a.settings(32, 32, 0.0, 1.0);
         assert_eq!((s.indirect.accumulate, s.indirect.rotate), (16, true));
-        assert!(!a.same_as(&Config::base(128).with(Axis::Accumulate, AxisValue::Number(4))));
+        assert!(!a.same_as(&Config::base(128).with_named("accumulate", "4")));
         assert_eq!(
             Config::base(128)
                 .settings(8, 8, 0.0, 1.0)
@@ -578,7 +400,7 @@ mod tests {
             0
         );
         // The flux-samples axis: the total per receiver stays the base's.
-        let f = Config::base(128).with(Axis::FluxSamples, AxisValue::Number(32));
+        let f = Config::base(128).with_named("flux-samples", "32");
         assert_eq!(f.name, "flux-samples=32");
         let s = f.settings(32, 32, 0.0, 1.0);
         assert_eq!((s.indirect.samples, s.indirect.flux_samples), (168, 32));
