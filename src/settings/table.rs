@@ -236,6 +236,20 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             ..base
         },
         Setting {
+            name: "shadow-normal-offset",
+            kind: Kind::Float {
+                min: 0.0,
+                max: 16.0,
+                open_min: false,
+            },
+            unit: "shadow-map texels",
+            help: "K of the direct light's shadow bias: the receiver moves K texel footprints \
+                   along its normal and towards the light before the shadow-map test (0: no \
+                   offset, acne on grazing surfaces).",
+            field: Field::Float(|s| &mut s.shadow_normal_offset),
+            ..base
+        },
+        Setting {
             name: "wide-spot",
             kind: Kind::Choice(names::<WideSpot>),
             help: "A spot wider than 60° (outer half-angle; shared.h WIDE_SPOT_DEG): cube = \
