@@ -70,6 +70,14 @@ fn quick_preset_writes_one_row_per_configuration_and_a_plot() {
     let names: Vec<&str> = records.iter().map(|r| &r[col("config")]).collect();
     let expected: Vec<&str> = configs.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, expected);
+    // A column per setting of the settings table, with the row's value.
+    for s in bounce::settings::table::SETTINGS.iter() {
+        assert!(header.contains(&s.key()), "no {} in {header:?}", s.key());
+    }
+    let row = |name: &str| records.iter().find(|r| &r[col("config")] == name).unwrap();
+    assert_eq!(&row("rsm-samples=25")[col("rsm_samples")], "25");
+    assert_eq!(&row("indirect-res=1/2")[col("indirect_scale")], "1/2");
+    assert_eq!(&row("base")[col("visibility")], "rsm-camera");
     assert!(
         header.iter().any(|h| h == "indirect_gather_ms"),
         "{header:?}"

@@ -4,57 +4,35 @@
 //! Pareto plot and the sweep tables).
 
 use super::markdown::{results_markdown, summary_markdown};
-use super::row::{blur_name, pass_names, res_name, weights_name};
+use super::row::pass_names;
 use super::{BenchReport, FinalErrors, Row};
+use crate::settings::table;
 use anyhow::{Context as _, Result};
 use std::path::{Path, PathBuf};
 
 /// The CSV header.
 pub fn csv_header(passes: &[String]) -> Vec<String> {
-    let mut h: Vec<String> = [
-        "scene",
-        "faces",
-        "group",
-        "config",
-        "axis",
-        "thesis",
-        "indirect",
-        "rsm_samples",
-        "indirect_res",
-        "interpolation",
-        "weights",
-        "ssao_samples",
-        "blur",
-        "rsm_size",
-        "wide_spot",
-        "visibility",
-        "visibility_steps",
-        "rotate",
-        "denoise",
-        "interp_test",
-        "albedo",
-        "ao_on",
-        "fallback",
-        "fallback_samples",
-        "fallback_window",
-        "blur_kernel",
-        "ssao_res",
-        "accumulate",
-        "flux_samples",
-        "flux_combine",
-        "width",
-        "height",
-        "frames",
-        "time_ms",
-        "time_min_ms",
-        "time_max_ms",
-        "rounds",
-        "frame_ms",
-        "frame_wall_ms",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let mut h: Vec<String> = ["scene", "faces", "group", "config", "axis", "thesis"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    // One column per setting of the settings table, named by its file key.
+    h.extend(table::SETTINGS.iter().map(|s| s.key()));
+    h.extend(
+        [
+            "width",
+            "height",
+            "frames",
+            "time_ms",
+            "time_min_ms",
+            "time_max_ms",
+            "rounds",
+            "frame_ms",
+            "frame_wall_ms",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
     h.extend(passes.iter().map(|p| format!("{p}_ms")));
     for s in ["fallback_fraction", "error_width", "error_height"] {
         h.push(s.into());
@@ -100,8 +78,6 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
     w.write_record(csv_header(&passes))?;
     for r in rows {
         let c = &r.config;
-        let (st, i, a) = (&c.settings, &c.settings.indirect, &c.settings.ssao);
-        use super::sweep::value_name as name;
         let mut rec: Vec<String> = vec![
             r.scene.clone(),
             r.faces.to_string(),
@@ -109,30 +85,9 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             c.name.clone(),
             c.axis.clone(),
             c.thesis.to_string(),
-            i.enabled.to_string(),
-            i.samples.to_string(),
-            res_name(i.scale, i.interpolation),
-            i.interpolation.to_string(),
-            weights_name(i.weights).into(),
-            a.samples.to_string(),
-            blur_name(a.blur).into(),
-            st.shadow_map_size.to_string(),
-            name(st.wide_spot),
-            name(i.visibility),
-            i.visibility_steps.to_string(),
-            i.rotate.to_string(),
-            i.denoise.to_string(),
-            name(i.interp_test),
-            name(st.albedo),
-            name(st.ao_term),
-            name(i.fallback),
-            i.fallback_sample_count().to_string(),
-            i.fallback_window.to_string(),
-            name(a.blur_kernel),
-            name(a.resolution),
-            i.accumulate.to_string(),
-            i.flux_samples.to_string(),
-            name(i.flux_combine),
+        ];
+        rec.extend(table::SETTINGS.iter().map(|s| s.show(&s.get(&c.settings))));
+        rec.extend([
             r.width.to_string(),
             r.height.to_string(),
             r.frames.to_string(),
@@ -142,7 +97,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             r.round_ms.len().to_string(),
             r.frame_ms.to_string(),
             r.frame_wall_ms.to_string(),
-        ];
+        ]);
         for p in &passes {
             rec.push(r.pass_ms(p).map(|v| v.to_string()).unwrap_or_default());
         }

@@ -256,14 +256,6 @@ pub(super) fn blur_name(b: Blur) -> &'static str {
     }
 }
 
-pub(super) fn res_name(scale: u32, interpolation: bool) -> String {
-    if !interpolation || scale == 1 {
-        "1".into()
-    } else {
-        format!("1/{scale}")
-    }
-}
-
 /// Errors of `test` against `reference` on every pixel of `mask` and on those of
 /// `interior`, FLIP included (a 1-channel image is compared as grey RGB).
 pub fn gt_pair(

@@ -188,13 +188,6 @@ impl Axis {
     }
 }
 
-/// A value's name on the command line (`rsm-camera`, `srgb`, …).
-pub(crate) fn value_name(v: impl clap::ValueEnum) -> String {
-    v.to_possible_value()
-        .map(|p| p.get_name().to_string())
-        .unwrap_or_default()
-}
-
 /// The thesis' configurations (Table 5.1 and Fig. 5.1-5.4): 200 and 400 RSM samples at
 /// 1/8 resolution with interpolation and the full-gather fallback, the thesis' ξ1²
 /// weights, SSAO 16 at full resolution with the thesis' 2D box blur, one shadow map / RSM
