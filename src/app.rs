@@ -29,38 +29,8 @@ pub fn render(
 /// Frames whose timings a run keeps (after the first); longer runs keep the latest ones.
 pub const MAX_KEPT_FRAMES: usize = 1000;
 
-/// A camera path for `bounce render --frames N`: the camera orbits its target about its
-/// up vector by `orbit_deg` over the run (frame i at orbit_deg · i / (N − 1)). Only the
-/// camera moves, so the shadow map and RSM are reused (see `Settings::cache_light`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct CameraPath {
-    pub orbit_deg: f32,
-}
-
-impl CameraPath {
-    pub fn is_static(&self) -> bool {
-        self.orbit_deg == 0.0
-    }
-
-    /// The camera of frame `i` of `frames`.
-    pub fn camera(
-        &self,
-        start: &crate::scene::Camera,
-        i: u32,
-        frames: u32,
-    ) -> crate::scene::Camera {
-        let t = if frames > 1 {
-            i as f32 / (frames - 1) as f32
-        } else {
-            0.0
-        };
-        let axis = start.up.normalize_or(glam::Vec3::Y);
-        let rot = glam::Quat::from_axis_angle(axis, (self.orbit_deg * t).to_radians());
-        let mut c = start.clone();
-        c.eye = start.target + rot * (start.eye - start.target);
-        c
-    }
-}
+pub mod motion;
+pub use motion::MotionPath;
 
 /// `render`, calling `after_frame(i)` after frame `i` was submitted (used by the leak check).
 pub fn render_observed(
@@ -75,24 +45,51 @@ pub fn render_observed(
         scene,
         settings,
         frames,
-        CameraPath::default(),
-        MAX_KEPT_FRAMES,
+        RunOptions::default(),
         after_frame,
     )
 }
 
-/// `render_observed` with the camera moving along `path`, keeping the timings of the
-/// first and the latest `kept_frames` frames (`MAX_KEPT_FRAMES` unless a leak check
-/// needs the record full before it starts watching memory).
+/// Called with every frame's images (`render --path`): frame index, images.
+pub type FrameSink<'a> = &'a mut dyn FnMut(u32, &FrameImages) -> Result<()>;
+
+/// How `render_path` runs its frames.
+pub struct RunOptions<'a> {
+    /// The camera's and the light's motion.
+    pub path: MotionPath,
+    /// The timings kept: the first frame's and the latest this many
+    /// (`MAX_KEPT_FRAMES` unless a leak check needs the record full before it starts
+    /// watching memory).
+    pub kept_frames: usize,
+    /// Each frame read back and handed to it (the frames are then waited for one by one).
+    pub every_frame: Option<FrameSink<'a>>,
+}
+
+impl Default for RunOptions<'_> {
+    fn default() -> Self {
+        RunOptions {
+            path: MotionPath::default(),
+            kept_frames: MAX_KEPT_FRAMES,
+            every_frame: None,
+        }
+    }
+}
+
+/// `render_observed` with the camera and the light moving along `run.path`, keeping
+/// `run.kept_frames` frames' timings and handing every frame to `run.every_frame`.
 pub fn render_path(
     ctx: &Context,
     scene: &Scene,
     settings: &Settings,
     frames: u32,
-    path: CameraPath,
-    kept_frames: usize,
+    run: RunOptions,
     mut after_frame: impl FnMut(u32),
 ) -> Result<RenderResult> {
+    let RunOptions {
+        path,
+        kept_frames,
+        mut every_frame,
+    } = run;
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
@@ -102,13 +99,14 @@ pub fn render_path(
             path.orbit_deg
         );
     }
+    path.check(scene, frames).map_err(anyhow::Error::msg)?;
     let mut renderer = Renderer::new(ctx, scene, settings.clone())?;
     // Frames in flight (`gpu::FrameRing`, as in the window) unless a frame must be waited
     // for: --serialize-passes submits inside a frame, and BOUNCE_CHECK_FINITE reads each
     // frame's counters. In flight, a frame's timings arrive when its slot comes round again
     // (or after the last frame), and the wall time per frame is throughput: the time from
     // one frame's start to the next, including the wait for the slot.
-    let mut ring = match renderer.waits_each_frame() {
+    let mut ring = match renderer.waits_each_frame() || every_frame.is_some() {
         true => None,
         false => Some(ctx.frame_ring()?),
     };
@@ -121,12 +119,15 @@ pub fn render_path(
         let t0 = std::time::Instant::now();
         if let Some(m) = moving.as_mut() {
             m.camera = path.camera(&scene.camera, i, frames);
+            if let (Some(l), Some(start)) = (m.lights.first_mut(), scene.lights.first()) {
+                *l = path.light(scene, start, i, frames);
+            }
             if let Err(e) = renderer.update_uniforms(m) {
                 result = Err(e);
                 break;
             }
         }
-        let readback = i + 1 == frames;
+        let readback = i + 1 == frames || every_frame.is_some();
         let r = match ring.as_mut() {
             Some(ring) => renderer
                 .frame(ctx, ring, readback)
@@ -139,6 +140,17 @@ pub fn render_path(
             Err(e) => {
                 result = Err(e);
                 break;
+            }
+        }
+        if let Some(sink) = every_frame.as_mut() {
+            // Waited frames: this frame's images are in the read-back buffers now.
+            let written = renderer
+                .read_images()
+                .map_err(anyhow::Error::from)
+                .and_then(|img| sink(i, &img));
+            if let Err(e) = written {
+                drop(renderer);
+                return Err(e);
             }
         }
         after_frame(i);

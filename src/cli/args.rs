@@ -373,9 +373,17 @@ pub(crate) struct RenderArgs {
     #[arg(long)]
     pub(crate) check_leaks: bool,
     /// Camera path: orbit the camera about its target by this many degrees over the
-    /// frames (camera-only motion; the shadow map and RSM are reused).
+    /// frames (camera-only motion; the shadow map and RSM are reused). Writes the last
+    /// frame only; `--path orbit:DEG` writes every frame.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub(crate) orbit: f32,
+    /// The camera's and the light's motion over the --frames, comma-separated:
+    /// orbit:DEG, dolly:D (scene units towards the target), light-sweep:DEG (about the
+    /// vertical through the scene's centre), light-jump:K:DEG (at once at frame K). Every
+    /// frame is written: --out NAME.png becomes NAME_0000.png, NAME_0001.png, … (or put
+    /// {frame} in the name where the number goes); --exr likewise.
+    #[arg(long, value_parser = bounce::app::MotionPath::parse, conflicts_with = "orbit")]
+    pub(crate) path: Option<bounce::app::MotionPath>,
     #[command(flatten)]
     pub(crate) device: DeviceArgs,
 }

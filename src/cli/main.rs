@@ -109,6 +109,24 @@ fn leak_bytes_per_frame() -> Result<usize> {
     }
 }
 
+/// Frame `i`'s file of `--out`/`--exr` with `--path`: `{frame}` in the name replaced by
+/// the 4-digit frame number, else `_NNNN` before the extension.
+fn frame_file(out: &std::path::Path, i: u32) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let named = if name.contains("{frame}") {
+        name.replace("{frame}", &format!("{i:04}"))
+    } else {
+        match name.rsplit_once('.') {
+            Some((stem, ext)) => format!("{stem}_{i:04}.{ext}"),
+            None => format!("{name}_{i:04}"),
+        }
+    };
+    out.with_file_name(named)
+}
+
 fn render(a: RenderArgs) -> Result<()> {
     check_render_outputs(&a.out, a.stats.as_ref())?;
     let (scene, display) = a.frame.scene()?;
@@ -127,13 +145,32 @@ fn render(a: RenderArgs) -> Result<()> {
     let mut leaks = bounce::app::LeakCheck::new(a.frames);
     let leak_per_frame = leak_bytes_per_frame()?;
     let progress = a.frames >= 1000;
-    let path = bounce::app::CameraPath { orbit_deg: a.orbit };
+    let path = a
+        .path
+        .unwrap_or_else(|| bounce::app::MotionPath::orbit(a.orbit));
+    let mut write_frame = |i: u32, img: &bounce::renderer::FrameImages| -> Result<()> {
+        let out = frame_file(&a.out.out, i);
+        bounce::output::write_image(&out, img.width, img.height, &img.ldr, &img.hdr)?;
+        if let Some(exr) = &a.out.exr {
+            bounce::output::write_exr(&frame_file(exr, i), img.width, img.height, &img.hdr)?;
+        }
+        Ok(())
+    };
+    let every_frame: Option<bounce::app::FrameSink> = match a.path {
+        Some(_) => Some(&mut write_frame),
+        None => None,
+    };
     log_plan(&settings);
     let kept = match a.check_leaks {
         true => leaks.kept_frames(),
         false => bounce::app::MAX_KEPT_FRAMES,
     };
-    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, path, kept, |i| {
+    let run = bounce::app::RunOptions {
+        path,
+        kept_frames: kept,
+        every_frame,
+    };
+    let r = bounce::app::render_path(&ctx, &scene, &settings, a.frames, run, |i| {
         if i == 0 && log::log_enabled!(log::Level::Info) {
             let (bytes, n) = ctx.allocation_report();
             log::info!(
@@ -177,17 +214,28 @@ fn render(a: RenderArgs) -> Result<()> {
         r.stats.frame_ms,
         r.stats.frame_wall_ms
     );
-    bounce::output::write_image(
-        &a.out.out,
-        r.images.width,
-        r.images.height,
-        &r.images.ldr,
-        &r.images.hdr,
-    )?;
-    bounce::errln!("wrote {}", a.out.out.display());
-    if let Some(exr) = &a.out.exr {
-        bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
-        bounce::errln!("wrote {}", exr.display());
+    if a.path.is_some() {
+        for out in std::iter::once(&a.out.out).chain(&a.out.exr) {
+            bounce::errln!(
+                "wrote {} frames: {} … {}",
+                a.frames,
+                frame_file(out, 0).display(),
+                frame_file(out, a.frames - 1).display()
+            );
+        }
+    } else {
+        bounce::output::write_image(
+            &a.out.out,
+            r.images.width,
+            r.images.height,
+            &r.images.ldr,
+            &r.images.hdr,
+        )?;
+        bounce::errln!("wrote {}", a.out.out.display());
+        if let Some(exr) = &a.out.exr {
+            bounce::output::write_exr(exr, r.images.width, r.images.height, &r.images.hdr)?;
+            bounce::errln!("wrote {}", exr.display());
+        }
     }
     if a.stats.as_deref().is_some_and(bounce::output::is_stdout) {
         eprint!("{}", r.stats.table());

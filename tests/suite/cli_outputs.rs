@@ -369,6 +369,66 @@ fn render_settings_from_scene_files_and_flags() {
         .before_rendering();
 }
 
+/// `render --path`: every frame written (NAME_NNNN or a {frame} pattern), the light jump
+/// changes the image at its frame and nowhere else, `--path orbit:DEG`'s last frame is
+/// `--orbit DEG`'s image, and bad paths are refused naming the motion.
+#[test]
+fn a_path_renders_and_writes_every_frame() {
+    let d = temp();
+    let f = |name: &str| std::fs::read(d.path().join(name)).unwrap();
+    // `render` without its --frames 1.
+    let frames = |args: &[&str]| {
+        let mut all = vec!["render", "--width", "16", "--height", "16"];
+        all.extend_from_slice(args);
+        bounce(d.path(), &all, &[])
+    };
+    frames(&[
+        "--frames",
+        "4",
+        "--path",
+        "light-jump:2:90",
+        "--out",
+        "j.png",
+    ])
+    .validated()
+    .mentions(&["wrote 4 frames", "j_0000.png", "j_0003.png"]);
+    assert_eq!(
+        f("j_0000.png"),
+        f("j_0001.png"),
+        "the light has not moved yet"
+    );
+    assert_ne!(
+        f("j_0001.png"),
+        f("j_0002.png"),
+        "the light jumped at frame 2"
+    );
+    assert_eq!(f("j_0002.png"), f("j_0003.png"), "and stays");
+    frames(&[
+        "--frames",
+        "3",
+        "--path",
+        "orbit:30",
+        "--out",
+        "o_{frame}.png",
+    ])
+    .validated();
+    frames(&["--frames", "3", "--orbit", "30", "--out", "last.png"]).validated();
+    assert_ne!(f("o_0000.png"), f("o_0001.png"), "the camera moves");
+    assert_eq!(
+        f("o_0002.png"),
+        f("last.png"),
+        "--orbit writes the last frame"
+    );
+    render(d.path(), &["--path", "spin:3"])
+        .exit_code(2)
+        .fails_with(&["unknown motion \"spin\"", "orbit:DEG", "light-jump:K:DEG"])
+        .before_rendering();
+    frames(&["--frames", "3", "--path", "light-jump:5:30"])
+        .exit_code(1)
+        .fails_with(&["light-jump:5", "frames 0..2"]);
+    render(d.path(), &["--path", "orbit:3", "--orbit", "3"]).exit_code(2);
+}
+
 #[test]
 fn environment_switches_are_booleans() {
     let d = temp();

@@ -4,7 +4,7 @@
 //! off-screen geometry; background skip on and off on a scene with sky. Writes `plan.md`
 //! (and prints it).
 
-use crate::app::CameraPath;
+use crate::app::MotionPath;
 use crate::frame::culling::ViewCull;
 use crate::gpu::Context;
 use crate::output::median;
@@ -36,7 +36,7 @@ fn measure(
     scene: &Scene,
     settings: &Settings,
     frames: u32,
-    path: CameraPath,
+    path: MotionPath,
     name: &str,
 ) -> Result<PlanRow> {
     let mut r = Renderer::new(ctx, scene, settings.clone())?;
@@ -108,8 +108,8 @@ pub fn run(
         ..Settings::default()
     };
     let scene = Scene::default_scene();
-    let orbit = CameraPath { orbit_deg: 30.0 };
-    let stat = CameraPath::default();
+    let orbit = MotionPath::orbit(30.0);
+    let stat = MotionPath::default();
     let (cname, cscene) = culling_scene.unwrap_or_else(|| {
         (
             "default + 20 tessellated panels behind the camera".into(),
@@ -125,7 +125,7 @@ pub fn run(
     };
     // (comparison, (row name, scene, settings, camera path) for the measured row and its
     // baseline).
-    type Spec<'a> = (&'a str, &'a Scene, Settings, CameraPath);
+    type Spec<'a> = (&'a str, &'a Scene, Settings, MotionPath);
     let full = ("full plan", &scene, base.clone(), stat);
     let pairs: Vec<(String, Spec, Spec)> = vec![
         (

@@ -1,0 +1,258 @@
+//! Motion over a run of N frames (`--path`, `--orbit`): how the camera and the light move
+//! from frame to frame, so that what keeps history across frames is measured in motion.
+//!
+//! `--path` is a comma-separated list of motions, each `KIND:ARGS`:
+//!
+//! | motion | what moves |
+//! |---|---|
+//! | `orbit:DEG` | the camera orbits its target about its up vector by DEG over the run |
+//! | `dolly:D` | the eye moves D scene units towards its target over the run (D < 0: away) |
+//! | `light-sweep:DEG` | the light turns by DEG over the run about the vertical (the camera's up) through the scene's centre; a spot's axis turns with it |
+//! | `light-jump:K:DEG` | at frame K (0-based) the light turns by DEG at once, about the same axis |
+//!
+//! Frame i of N is at t = i / (N − 1) of the path (t = 0 for one frame); every motion
+//! is linear in t (a constant angular or linear speed), so consecutive frames differ by
+//! the same step.
+
+use crate::scene::{Camera, Light, LightKind, Scene};
+use glam::{Quat, Vec3};
+
+/// The camera's and the light's motion over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotionPath {
+    /// Degrees the camera orbits its target about its up vector over the run.
+    pub orbit_deg: f32,
+    /// Scene units the eye moves towards its target over the run.
+    pub dolly: f32,
+    /// Degrees the light turns about the vertical through the scene's centre over the run.
+    pub light_sweep_deg: f32,
+    /// (frame, degrees): the light turns by that much at once at that frame.
+    pub light_jump: Option<(u32, f32)>,
+}
+
+impl MotionPath {
+    /// The camera orbiting by `deg` (`--orbit DEG`).
+    pub fn orbit(deg: f32) -> MotionPath {
+        MotionPath {
+            orbit_deg: deg,
+            ..MotionPath::default()
+        }
+    }
+
+    /// Parse `--path`'s value; the error names the motion and what it takes.
+    pub fn parse(text: &str) -> Result<MotionPath, String> {
+        let kinds = "orbit:DEG, dolly:D, light-sweep:DEG, light-jump:K:DEG";
+        let mut p = MotionPath::default();
+        let mut seen = Vec::new();
+        for item in text.split(',').map(str::trim) {
+            let mut parts = item.split(':').map(str::trim);
+            let kind = parts.next().unwrap_or("");
+            let args: Vec<&str> = parts.collect();
+            let number = |s: &str| -> Result<f32, String> {
+                match s.parse::<f32>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => Err(format!("--path {item:?}: {s:?} is not a finite number")),
+                }
+            };
+            let want = |n: usize, form: &str| -> Result<(), String> {
+                match args.len() == n {
+                    true => Ok(()),
+                    false => Err(format!("--path {item:?}: write {form}")),
+                }
+            };
+            if seen.contains(&kind) {
+                return Err(format!("--path {text:?}: {kind} is given twice"));
+            }
+            match kind {
+                "orbit" => {
+                    want(1, "orbit:DEG")?;
+                    p.orbit_deg = number(args[0])?;
+                }
+                "dolly" => {
+                    want(1, "dolly:D")?;
+                    p.dolly = number(args[0])?;
+                }
+                "light-sweep" => {
+                    want(1, "light-sweep:DEG")?;
+                    p.light_sweep_deg = number(args[0])?;
+                }
+                "light-jump" => {
+                    want(2, "light-jump:K:DEG (K: the frame, from 0)")?;
+                    let k = args[0].parse::<u32>().map_err(|_| {
+                        format!(
+                            "--path {item:?}: the frame {:?} is not a whole number",
+                            args[0]
+                        )
+                    })?;
+                    p.light_jump = Some((k, number(args[1])?));
+                }
+                "" => {
+                    return Err(format!(
+                        "--path {text:?}: an empty motion (motions: {kinds})"
+                    ))
+                }
+                other => {
+                    return Err(format!(
+                        "--path {text:?}: unknown motion {other:?} (motions: {kinds})"
+                    ))
+                }
+            }
+            seen.push(kind);
+        }
+        Ok(p)
+    }
+
+    /// Whether nothing moves.
+    pub fn is_static(&self) -> bool {
+        self.orbit_deg == 0.0
+            && self.dolly == 0.0
+            && self.light_sweep_deg == 0.0
+            && self.light_jump.is_none_or(|(_, d)| d == 0.0)
+    }
+
+    /// Whether the light moves.
+    pub fn moves_light(&self) -> bool {
+        self.light_sweep_deg != 0.0 || self.light_jump.is_some_and(|(_, d)| d != 0.0)
+    }
+
+    /// The path is possible for `scene` over `frames`: finite numbers, a dolly that stops
+    /// short of the target, a jump within the run.
+    pub fn check(&self, scene: &Scene, frames: u32) -> Result<(), String> {
+        let finite = [self.orbit_deg, self.dolly, self.light_sweep_deg]
+            .iter()
+            .chain(self.light_jump.as_ref().map(|(_, d)| d))
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err("the path's numbers must be finite".into());
+        }
+        let distance = (scene.camera.target - scene.camera.eye).length();
+        // Guard: the eye must stay in front of the target (the view matrix of an eye at
+        // the target has no direction); 1 % of the distance is kept.
+        if self.dolly >= 0.99 * distance {
+            return Err(format!(
+                "--path dolly:{} would move the eye onto or past its target ({distance} away)",
+                self.dolly
+            ));
+        }
+        if let Some((k, _)) = self.light_jump {
+            if k >= frames {
+                return Err(format!(
+                    "--path light-jump:{k}: the run has frames 0..{} (--frames {frames})",
+                    frames.saturating_sub(1)
+                ));
+            }
+        }
+        if self.moves_light() && scene.lights.is_empty() {
+            return Err("--path moves the light, and the scene has none".into());
+        }
+        Ok(())
+    }
+
+    /// The fraction of the path at frame `i` of `frames`.
+    fn t(i: u32, frames: u32) -> f32 {
+        if frames > 1 {
+            i as f32 / (frames - 1) as f32
+        } else {
+            0.0
+        }
+    }
+
+    /// The camera of frame `i` of `frames`.
+    pub fn camera(&self, start: &Camera, i: u32, frames: u32) -> Camera {
+        let t = Self::t(i, frames);
+        let axis = start.up.normalize_or(Vec3::Y);
+        let rot = Quat::from_axis_angle(axis, (self.orbit_deg * t).to_radians());
+        let mut c = start.clone();
+        let to_eye = start.eye - start.target;
+        let d = to_eye.length();
+        let dollied = if d > 0.0 {
+            to_eye * ((d - self.dolly * t) / d)
+        } else {
+            to_eye
+        };
+        c.eye = start.target + rot * dollied;
+        c
+    }
+
+    /// The light of frame `i` of `frames` in `scene` (whose first light is the start).
+    pub fn light(&self, scene: &Scene, start: &Light, i: u32, frames: u32) -> Light {
+        let mut deg = self.light_sweep_deg * Self::t(i, frames);
+        if let Some((k, d)) = self.light_jump {
+            if i >= k {
+                deg += d;
+            }
+        }
+        let mut l = start.clone();
+        if deg == 0.0 {
+            return l;
+        }
+        let (lo, hi) = scene.bounds();
+        let centre = if lo.is_finite() && hi.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            scene.camera.target
+        };
+        let rot = Quat::from_axis_angle(scene.camera.up.normalize_or(Vec3::Y), deg.to_radians());
+        l.position = centre + rot * (start.position - centre);
+        if let LightKind::Spot { direction, .. } = &mut l.kind {
+            *direction = rot * *direction;
+        }
+        l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse_and_bad_ones_say_why() {
+        let p = MotionPath::parse("orbit:30, light-jump:4:90").unwrap();
+        assert_eq!((p.orbit_deg, p.light_jump), (30.0, Some((4, 90.0))));
+        assert!(p.moves_light() && !p.is_static());
+        assert!(MotionPath::parse("orbit:0").unwrap().is_static());
+        for (text, words) in [
+            ("spin:3", &["unknown motion", "orbit:DEG"][..]),
+            ("orbit", &["write orbit:DEG"]),
+            ("orbit:nan", &["not a finite number"]),
+            ("dolly:1,dolly:2", &["dolly is given twice"]),
+            ("light-jump:x:30", &["not a whole number"]),
+            ("light-jump:3", &["light-jump:K:DEG"]),
+            ("orbit:10,", &["an empty motion"]),
+        ] {
+            let e = MotionPath::parse(text).unwrap_err();
+            assert!(words.iter().all(|w| e.contains(w)), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn motions_move_what_they_say_at_a_constant_rate() {
+        let scene = Scene::default_scene();
+        let c0 = &scene.camera;
+        let d0 = (c0.eye - c0.target).length();
+        // Dolly: the distance to the target shrinks linearly; orbit keeps it.
+        let p = MotionPath::parse("dolly:1").unwrap();
+        let d = |i| (p.camera(c0, i, 5).eye - c0.target).length();
+        assert!((d(0) - d0).abs() < 1e-5 && (d(4) - (d0 - 1.0)).abs() < 1e-4);
+        assert!(((d(1) - d(2)) - (d(3) - d(4))).abs() < 1e-4);
+        let o = MotionPath::orbit(90.0);
+        let e = o.camera(c0, 4, 5).eye;
+        assert!(((e - c0.target).length() - d0).abs() < 1e-4);
+        // The light jump: unchanged before frame K, turned from K on; a spot's axis turns
+        // with its position.
+        let l0 = &scene.lights[0];
+        let j = MotionPath::parse("light-jump:2:90").unwrap();
+        assert_eq!(j.light(&scene, l0, 1, 4).position, l0.position);
+        let l2 = j.light(&scene, l0, 2, 4);
+        assert_eq!(l2.position, j.light(&scene, l0, 3, 4).position);
+        assert!((l2.position - l0.position).length() > 0.1, "{l2:?}");
+        // Checks: a dolly onto the target, a jump after the last frame, finite numbers.
+        let far = MotionPath::parse(&format!("dolly:{d0}")).unwrap();
+        assert!(far
+            .check(&scene, 4)
+            .unwrap_err()
+            .contains("past its target"));
+        assert!(j.check(&scene, 2).unwrap_err().contains("frames 0..1"));
+        assert!(j.check(&scene, 3).is_ok());
+    }
+}
