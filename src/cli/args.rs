@@ -144,6 +144,24 @@ pub(crate) struct ReferenceGtArgs {
     /// over each pixel (an anti-aliased image, to compare with a box-filtered renderer).
     #[arg(long, value_enum, default_value = "center")]
     pub(crate) pixel_filter: bounce::eval::reference::groundtruth::PixelFilter,
+    /// The truth of every frame of a motion (`render --path`'s syntax), with --frames:
+    /// NAME_NNNN.exr (and its parts and preview) per frame, each cached on disk (--cache)
+    /// under a key of everything that changes it, so a second run costs nothing. Every
+    /// frame traces each pixel with the same random sequence (the seed and the pixel),
+    /// so the truth's own noise does not show as change between frames.
+    #[arg(long, value_parser = bounce::app::MotionPath::parse)]
+    pub(crate) path: Option<bounce::app::MotionPath>,
+    /// Frames of --path.
+    #[arg(
+        long,
+        default_value_t = 1,
+        requires = "path",
+        allow_negative_numbers = true
+    )]
+    pub(crate) frames: u32,
+    /// The per-frame truths' cache (the bench's, by default).
+    #[arg(long, default_value = "target/bounce-cache", requires = "path")]
+    pub(crate) cache: PathBuf,
 }
 
 #[derive(Args)]

@@ -381,6 +381,80 @@ fn reference_indirect(a: ReferenceIndirectArgs) -> Result<()> {
     check_validation(ctx)
 }
 
+/// The truth's progress on stderr.
+struct TruthProgress;
+
+impl bounce::eval::bench::reference::RefProgress for TruthProgress {
+    fn reference_started(&self, what: &str) {
+        bounce::errln!("tracing {what}");
+    }
+    fn reference_tiles(&self, _done: u32, _total: u32) {}
+}
+
+/// `reference groundtruth --path P --frames N`: each frame's truth from the cache or
+/// traced into it, written as NAME_NNNN.exr with its parts and a preview.
+fn groundtruth_frames(
+    a: &ReferenceGtArgs,
+    scene: &bounce::scene::Scene,
+    path: bounce::app::MotionPath,
+    (exposure, tonemap): (f32, bounce::output::Tonemap),
+) -> Result<()> {
+    use bounce::eval::reference::groundtruth::{GroundTruth, PixelFilter};
+    if a.pixel_filter != PixelFilter::Center {
+        bail!("--path traces through pixel centres (the cache's filter): drop --pixel-filter");
+    }
+    if a.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    path.check(scene, a.frames).map_err(anyhow::Error::msg)?;
+    let mut cache = bounce::eval::bench::ReferenceCache::new(&a.cache)?;
+    let (w, h) = (a.size.width, a.size.height);
+    let rgba = |rgb: &[f32]| -> Vec<f32> {
+        rgb.chunks_exact(3)
+            .flat_map(|c| [c[0], c[1], c[2], 1.0])
+            .collect()
+    };
+    let mut moving = scene.clone();
+    for i in 0..a.frames {
+        moving.camera = path.camera(&scene.camera, i, a.frames);
+        if let (Some(l), Some(start)) = (moving.lights.first_mut(), scene.lights.first()) {
+            *l = path.light(scene, start, i, a.frames);
+        }
+        let t0 = std::time::Instant::now();
+        let before = cache.events.len();
+        let gt = cache.groundtruth(&moving, (w, h), a.spp, a.seed, &TruthProgress)?;
+        let how = match cache.events.get(before) {
+            Some(e) if e.computed => "traced",
+            Some(_) => "from the cache",
+            None => "the same as an earlier frame",
+        };
+        let exr = frame_file(&a.exr, i);
+        bounce::output::write_exr(&exr, w, h, &rgba(&gt.final_rgb))?;
+        for (what, data) in [
+            ("direct", &gt.direct),
+            ("indirect", &gt.indirect),
+            ("irradiance", &gt.irradiance),
+        ] {
+            bounce::output::write_exr(&GroundTruth::sibling(&exr, what), w, h, &rgba(data))?;
+        }
+        let png = exr.with_extension("png");
+        let ldr = bounce::output::to_srgb8_tonemapped(&rgba(&gt.final_rgb), exposure, tonemap);
+        bounce::output::write_png(&png, w, h, &ldr)?;
+        bounce::errln!(
+            "frame {}/{}: {} in {:.1} s, indirect noise {:.4}: wrote {} (+ parts, {})",
+            i + 1,
+            a.frames,
+            how,
+            t0.elapsed().as_secs_f64(),
+            gt.noise.indirect,
+            exr.display(),
+            png.display()
+        );
+    }
+    bounce::errln!("cache: {}", a.cache.display());
+    Ok(())
+}
+
 fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     use bounce::eval::reference::groundtruth::{self, GtParams};
     let r = &a.size;
@@ -411,6 +485,9 @@ fn reference_groundtruth(a: ReferenceGtArgs) -> Result<()> {
     bounce::output::check_outputs(&outputs)?;
     let exposure = a.display.exposure_or(&display);
     let tonemap = a.display.tonemap_or(&display);
+    if let Some(path) = a.path {
+        return groundtruth_frames(&a, &scene, path, (exposure, tonemap));
+    }
     if scene.lights.is_empty() {
         bounce::errln!("note: the scene has no light; the ground truth is black");
     }

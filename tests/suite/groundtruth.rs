@@ -123,3 +123,116 @@ fn cli_rejects_bad_sample_counts_and_missing_directories() {
             .before_rendering();
     }
 }
+
+/// `reference groundtruth --path … --frames N`: every frame's truth written, cached on disk
+/// (a second run traces nothing), the frames follow the motion, and every frame traces
+/// each pixel with the same random sequence: a camera moved by a hair changes the truth by
+/// far less than its own noise (with independent sequences the change would be about
+/// √2 × the noise).
+#[test]
+fn cli_traces_every_frame_of_a_path_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |path: &str, exr: &str| {
+        crate::common::cli::run(
+            dir.path(),
+            &[
+                "reference",
+                "groundtruth",
+                "--width",
+                "24",
+                "--height",
+                "24",
+                "--spp",
+                "16",
+                "--path",
+                path,
+                "--frames",
+                "3",
+                "--cache",
+                "cache",
+                "--exr",
+                exr,
+            ],
+            &[],
+        )
+    };
+    let first = run("orbit:20,light-jump:2:45", "t.exr");
+    first.ok();
+    assert_eq!(
+        first.stderr.matches("traced in").count(),
+        3,
+        "{}",
+        first.stderr
+    );
+    let again = run("orbit:20,light-jump:2:45", "t.exr");
+    again.ok();
+    assert_eq!(
+        again.stderr.matches("from the cache").count(),
+        3,
+        "{}",
+        again.stderr
+    );
+    let read = |f: &str| {
+        bounce::output::read_linear_rgb(&dir.path().join(f))
+            .unwrap()
+            .2
+    };
+    for f in [
+        "t_0002.exr",
+        "t_0002.direct.exr",
+        "t_0002.indirect.exr",
+        "t_0002.png",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    assert_ne!(read("t_0000.exr"), read("t_0001.exr"), "the camera orbits");
+    // The same random sequence per pixel: indirect radiance of two frames 0.0005 apart.
+    run("dolly:0.001", "d.exr").ok();
+    let (a, b) = (read("d_0000.indirect.exr"), read("d_0001.indirect.exr"));
+    let rms = |v: &mut dyn Iterator<Item = f64>| {
+        let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+        (s / n.max(1) as f64).sqrt()
+    };
+    let change = rms(&mut a.iter().zip(&b).map(|(x, y)| (*x - *y) as f64));
+    let level = rms(&mut a.iter().map(|&x| x as f64));
+    let noise: f64 = first
+        .stderr
+        .split("indirect noise ")
+        .nth(1)
+        .and_then(|t| t.split(':').next())
+        .and_then(|t| t.trim().parse().ok())
+        .expect("the noise on the frame line");
+    eprintln!(
+        "frame-to-frame change {:.4} of the level, noise {noise:.4}",
+        change / level
+    );
+    assert!(
+        change / level < 0.25 * noise,
+        "change {:.4} of the level against the truth's noise {noise:.4}",
+        change / level
+    );
+    // The control: the same frame with another seed differs by about √2 × the noise.
+    let other = crate::common::cli::run(
+        dir.path(),
+        &[
+            "reference",
+            "groundtruth",
+            "--width",
+            "24",
+            "--height",
+            "24",
+            "--spp",
+            "16",
+            "--seed",
+            "2",
+            "--exr",
+            "s.exr",
+        ],
+        &[],
+    );
+    other.ok();
+    let c = read("s.indirect.exr");
+    let reseeded = rms(&mut a.iter().zip(&c).map(|(x, y)| (*x - *y) as f64)) / level;
+    eprintln!("another seed: {reseeded:.4}");
+    assert!(reseeded > 0.7 * noise, "{reseeded} against {noise}");
+}
