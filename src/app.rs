@@ -118,10 +118,7 @@ pub fn render_path(
     for i in 0..frames {
         let t0 = std::time::Instant::now();
         if let Some(m) = moving.as_mut() {
-            m.camera = path.camera(&scene.camera, i, frames);
-            if let (Some(l), Some(start)) = (m.lights.first_mut(), scene.lights.first()) {
-                *l = path.light(scene, start, i, frames);
-            }
+            path.place(scene, m, i, frames);
             if let Err(e) = renderer.update_uniforms(m) {
                 result = Err(e);
                 break;

@@ -174,6 +174,15 @@ impl MotionPath {
         c
     }
 
+    /// Put `scene`'s camera and first light where they are at frame `i` of `frames`,
+    /// starting from `start`'s.
+    pub fn place(&self, start: &Scene, scene: &mut Scene, i: u32, frames: u32) {
+        scene.camera = self.camera(&start.camera, i, frames);
+        if let (Some(l), Some(s)) = (scene.lights.first_mut(), start.lights.first()) {
+            *l = self.light(start, s, i, frames);
+        }
+    }
+
     /// The light of frame `i` of `frames` in `scene` (whose first light is the start).
     pub fn light(&self, scene: &Scene, start: &Light, i: u32, frames: u32) -> Light {
         let mut deg = self.light_sweep_deg * Self::t(i, frames);

@@ -194,6 +194,18 @@ pub(crate) struct ViewArgs {
     /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
     #[arg(long)]
     pub(crate) script: Option<PathBuf>,
+    /// Play a motion of the camera and the light (`render --path`'s syntax) over --frames
+    /// frames, then again from the start; it overrides the keys that move them.
+    #[arg(long, value_parser = bounce::app::MotionPath::parse)]
+    pub(crate) path: Option<bounce::app::MotionPath>,
+    /// Frames of --path.
+    #[arg(
+        long,
+        default_value_t = 120,
+        requires = "path",
+        allow_negative_numbers = true
+    )]
+    pub(crate) frames: u32,
 }
 
 #[derive(Args, Clone)]

@@ -416,10 +416,7 @@ fn groundtruth_frames(
     };
     let mut moving = scene.clone();
     for i in 0..a.frames {
-        moving.camera = path.camera(&scene.camera, i, a.frames);
-        if let (Some(l), Some(start)) = (moving.lights.first_mut(), scene.lights.first()) {
-            *l = path.light(scene, start, i, a.frames);
-        }
+        path.place(scene, &mut moving, i, a.frames);
         let t0 = std::time::Instant::now();
         let before = cache.events.len();
         let gt = cache.groundtruth(&moving, (w, h), a.spp, a.seed, &TruthProgress)?;
@@ -632,6 +629,9 @@ fn view(a: ViewArgs) -> Result<()> {
         .as_deref()
         .map(bounce::view::Script::load)
         .transpose()?;
+    if let Some(p) = &a.path {
+        p.check(&scene, a.frames).map_err(anyhow::Error::msg)?;
+    }
     let mut context = ContextOptions::from_env_checked()?;
     context.device_filter = a.device.device.clone();
     bounce::view::run(bounce::view::ViewOptions {
@@ -640,6 +640,7 @@ fn view(a: ViewArgs) -> Result<()> {
         vsync: !a.no_vsync,
         script,
         context,
+        path: a.path.map(|p| (p, a.frames)),
     })?;
     Ok(())
 }

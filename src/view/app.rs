@@ -69,6 +69,7 @@ pub(super) struct App {
     dragging: bool,
     cursor: Option<(f64, f64)>,
     script: Option<Script>,
+    path: Option<(crate::app::MotionPath, u32)>,
     tick: u64,
     last_tick: Instant,
     presented: u64,
@@ -116,6 +117,7 @@ impl App {
             dragging: false,
             cursor: None,
             script: opts.script,
+            path: opts.path,
             tick: 0,
             last_tick: now,
             presented: 0,
@@ -433,6 +435,11 @@ impl App {
         self.tick += 1;
         if self.quit {
             return Ok(());
+        }
+        if let Some((p, n)) = self.path {
+            let i = ((self.tick - 1) % n.max(1) as u64) as u32;
+            p.place(&self.initial_scene, &mut self.scene, i, n);
+            self.uniforms_dirty = true;
         }
         let axis: Vec3 = self.held.iter().filter_map(|k| fly_axis(*k)).sum();
         if axis != Vec3::ZERO {

@@ -26,6 +26,8 @@ pub struct ViewOptions {
     pub script: Option<Script>,
     /// Validation and device choice; the surface extensions are added here.
     pub context: ContextOptions,
+    /// A motion played over this many frames, then again (`view --path`).
+    pub path: Option<(crate::app::MotionPath, u32)>,
 }
 
 #[derive(Debug)]

@@ -347,6 +347,49 @@ fn screenshot_equals_offscreen_render() {
     assert!(max < 8, "max |diff| {max}/255");
 }
 
+/// `view --path`: the window plays the motion frame by frame, as `render --path` renders
+/// it: the screenshots before and after a light jump equal those frames of the offscreen
+/// run, and differ from each other.
+#[test]
+fn a_path_plays_in_the_window_as_it_renders_offscreen() {
+    let Some((_g, dir, display, _x)) = setup() else {
+        return;
+    };
+    let size = ["--width", "128", "--height", "96"];
+    let path = ["--path", "orbit:20,light-jump:3:90", "--frames", "6"];
+    let mut args = size.to_vec();
+    args.extend_from_slice(&path);
+    let r = view(
+        dir.path(),
+        &display,
+        "frame 2 screenshot a.png\nframe 4 screenshot b.png\nframe 5 quit\n",
+        &args,
+    );
+    r.assert_clean("path run");
+    let mut args = vec!["render", "--out", "r.png"];
+    args.extend_from_slice(&size);
+    args.extend_from_slice(&path);
+    let off = bounce(dir.path(), &display, &args);
+    assert_eq!(off.code, Some(0), "{}", off.stderr);
+    for (shot, frame) in [("a.png", "r_0002.png"), ("b.png", "r_0004.png")] {
+        let (mean, max) =
+            image_difference(&rgb(&dir.path().join(shot)), &rgb(&dir.path().join(frame)));
+        eprintln!("{shot} vs {frame}: mean |diff| {mean:.4}/255, max {max}/255");
+        assert!(
+            mean < 1.0 && max < 8,
+            "{shot} vs {frame}: mean {mean}, max {max}"
+        );
+    }
+    let (mean, _) = image_difference(
+        &rgb(&dir.path().join("a.png")),
+        &rgb(&dir.path().join("b.png")),
+    );
+    assert!(
+        mean > 2.0,
+        "the light jumped between the screenshots: mean |diff| {mean}"
+    );
+}
+
 /// `minimize` (a 0×0 resize through the real resize handler) pauses rendering; `restore`
 /// resumes it; no error, no validation message; the frames of the paused ticks are not
 /// presented.
