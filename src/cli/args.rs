@@ -480,3 +480,17 @@ pub(crate) fn settings_of(
     s.ssao.radius = s.ssao.radius.map(|r| r * scene.scale);
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// clap's own consistency checks (unique ids and flags, valid defaults, `requires` and
+    /// `conflicts_with` that name real arguments) over every verb, the settings
+    /// vocabulary's generated flags included; release builds skip them at run time.
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+}
