@@ -579,7 +579,6 @@ fn each_verb_rejects_the_flags_it_would_ignore() {
         (&["view"], &["--out", "x.png"]),
         (&["view"], &["--exr", "x.exr"]),
         (&["view"], &["--stats", "s.json"]),
-        (&["view"], &["--frames", "3"]),
         (&["view"], &["--orbit", "10"]),
         (&["view"], &["--check-leaks"]),
         (&["reference", "ao"], &["--stats", "s.json"]),
@@ -601,6 +600,15 @@ fn each_verb_rejects_the_flags_it_would_ignore() {
         let r = bounce(d.path(), &args, &[]);
         r.exit_code(2)
             .fails_with(&[&format!("unexpected argument '{}'", flag[0])])
+            .before_rendering();
+    }
+    // --frames belongs to a path in the window (and in the truth).
+    for verb in [&["view"][..], &["reference", "groundtruth"]] {
+        let mut args = verb.to_vec();
+        args.extend_from_slice(&["--frames", "3"]);
+        bounce(d.path(), &args, &[])
+            .exit_code(2)
+            .fails_with(&["--path"])
             .before_rendering();
     }
     // The flags each verb does use still parse (help lists them).
