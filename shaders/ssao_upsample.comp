@@ -16,7 +16,7 @@
 // blocks once per workgroup and fusing the tent blur in (both give the same image), was
 // slower on lavapipe, which runs every invocation of a shader with a barrier as a
 // coroutine (measured at 1024x768: a store-only pass 3.3 ms without a barrier in the
-// shader, 80 ms with one; the fused, packed pass 0.65x the SSAO-before-issue-15's time,
+// shader, 80 ms with one; the fused, packed pass 0.65x the full-resolution SSAO's time,
 // this one 0.58x). On a GPU the packed form would be the one to measure.
 // Without refinement, a pixel none of whose four blocks is on its surface (a sliver thinner
 // than a block) takes its own block's value.
