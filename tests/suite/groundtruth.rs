@@ -132,29 +132,25 @@ fn cli_rejects_bad_sample_counts_and_missing_directories() {
 #[test]
 fn cli_traces_every_frame_of_a_path_once() {
     let dir = tempfile::tempdir().unwrap();
+    // `reference groundtruth` at 24², 16 spp, with `extra` arguments.
+    let truth = |extra: &[&str]| {
+        let mut all = vec![
+            "reference",
+            "groundtruth",
+            "--width",
+            "24",
+            "--height",
+            "24",
+            "--spp",
+            "16",
+        ];
+        all.extend_from_slice(extra);
+        crate::common::cli::run(dir.path(), &all, &[])
+    };
     let run = |path: &str, exr: &str| {
-        crate::common::cli::run(
-            dir.path(),
-            &[
-                "reference",
-                "groundtruth",
-                "--width",
-                "24",
-                "--height",
-                "24",
-                "--spp",
-                "16",
-                "--path",
-                path,
-                "--frames",
-                "3",
-                "--cache",
-                "cache",
-                "--exr",
-                exr,
-            ],
-            &[],
-        )
+        truth(&[
+            "--path", path, "--frames", "3", "--cache", "cache", "--exr", exr,
+        ])
     };
     let first = run("orbit:20,light-jump:2:45", "t.exr");
     first.ok();
@@ -212,24 +208,7 @@ fn cli_traces_every_frame_of_a_path_once() {
         change / level
     );
     // The control: the same frame with another seed differs by about √2 × the noise.
-    let other = crate::common::cli::run(
-        dir.path(),
-        &[
-            "reference",
-            "groundtruth",
-            "--width",
-            "24",
-            "--height",
-            "24",
-            "--spp",
-            "16",
-            "--seed",
-            "2",
-            "--exr",
-            "s.exr",
-        ],
-        &[],
-    );
+    let other = truth(&["--seed", "2", "--exr", "s.exr"]);
     other.ok();
     let c = read("s.indirect.exr");
     let reseeded = rms(&mut a.iter().zip(&c).map(|(x, y)| (*x - *y) as f64)) / level;
