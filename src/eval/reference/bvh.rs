@@ -477,12 +477,40 @@ fn partition(range: &mut [Prim], pred: impl Fn(&Prim) -> bool) -> usize {
 }
 
 /// Entry distance of the ray into the node's box if it overlaps (t_min, t_max).
+///
+/// Per axis the entry plane is the box's low one for a positive direction and its high
+/// one for a negative direction, so the planes need no sorting, and the comparisons are
+/// plain ones (single instructions) rather than NaN-aware `min`/`max`: no NaN can arise,
+/// because `inv` is finite (the callers replace zero direction components) and the boxes
+/// are built from finite vertices only.
 #[inline]
 fn slab(node: &Node, origin: Vec3, inv: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
-    let t1 = (node.min - origin) * inv;
-    let t2 = (node.max - origin) * inv;
-    let near = t1.min(t2).max_element().max(t_min);
-    let far = t1.max(t2).min_element().min(t_max);
+    #[inline(always)]
+    fn axis(lo: f32, hi: f32, o: f32, inv: f32) -> (f32, f32) {
+        let (enter, exit) = if inv >= 0.0 { (lo, hi) } else { (hi, lo) };
+        ((enter - o) * inv, (exit - o) * inv)
+    }
+    #[inline(always)]
+    fn max(a: f32, b: f32) -> f32 {
+        if a > b {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn min(a: f32, b: f32) -> f32 {
+        if a < b {
+            a
+        } else {
+            b
+        }
+    }
+    let (nx, fx) = axis(node.min.x, node.max.x, origin.x, inv.x);
+    let (ny, fy) = axis(node.min.y, node.max.y, origin.y, inv.y);
+    let (nz, fz) = axis(node.min.z, node.max.z, origin.z, inv.z);
+    let near = max(max(nx, ny), max(nz, t_min));
+    let far = min(min(fx, fy), min(fz, t_max));
     (near <= far).then_some(near)
 }
 

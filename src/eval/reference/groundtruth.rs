@@ -205,6 +205,9 @@ struct GtLight {
     radiance: Vec3,
     /// Spot: (unit axis, inner, outer half-angle in radians).
     spot: Option<(Vec3, f32, f32)>,
+    /// Spot: the cosines of (inner, outer) less and more a margin, beyond which the
+    /// factor is 1 or 0 without an arccosine (most directions are outside the cone).
+    cos_bounds: (f32, f32),
 }
 
 impl GtLight {
@@ -222,10 +225,16 @@ impl GtLight {
             )),
             LightKind::Point => None,
         };
+        // The margin (1e-5 in cosine) is far wider than acos's rounding, so a direction
+        // decided by the cosine gets exactly what the angle formula would give.
+        let cos_bounds = spot.map_or((-2.0, -2.0), |(_, inner, outer)| {
+            (inner.cos() + 1e-5, outer.cos() - 1e-5)
+        });
         Some(GtLight {
             position: l.position,
             radiance: l.color * l.intensity,
             spot,
+            cos_bounds,
         })
     }
 
@@ -235,7 +244,14 @@ impl GtLight {
         match self.spot {
             None => 1.0,
             Some((axis, inner, outer)) => {
-                let ang = l.dot(axis).clamp(-1.0, 1.0).acos();
+                let c = l.dot(axis);
+                if c < self.cos_bounds.1 {
+                    return 0.0;
+                }
+                if c > self.cos_bounds.0 && inner > 0.0 {
+                    return 1.0;
+                }
+                let ang = c.clamp(-1.0, 1.0).acos();
                 // Guard: inner = outer (a hard-edged cone) divides by at least 1e-6 rad.
                 ((outer - ang) / (outer - inner).max(1e-6)).clamp(0.0, 1.0)
             }
@@ -310,7 +326,15 @@ pub struct Tracer<'a> {
     textures: Vec<LinearTexture>,
     light: Option<GtLight>,
     eps: f32,
+    /// Rays traced, summed from each worker's [`RAYS_HERE`] once per row (a counter
+    /// shared by the workers and bumped per ray cost a fifth of the run: its cache line,
+    /// which the tracer's other fields share, bounced between the cores).
     rays: AtomicU64,
+}
+
+thread_local! {
+    /// Rays traced on this thread since the last [`Tracer::flush_rays`].
+    static RAYS_HERE: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
 }
 
 impl<'a> Tracer<'a> {
@@ -358,7 +382,13 @@ impl<'a> Tracer<'a> {
     }
 
     fn count(&self, n: u64) {
-        self.rays.fetch_add(n, Ordering::Relaxed);
+        RAYS_HERE.with(|c| c.set(c.get() + n));
+    }
+
+    /// Add this thread's rays since the last flush to the tracer's total.
+    fn flush_rays(&self) {
+        self.rays
+            .fetch_add(RAYS_HERE.with(|c| c.replace(0)), Ordering::Relaxed);
     }
 
     /// The first surface along the ray, shaded for a viewer at `viewer`.
@@ -458,6 +488,7 @@ impl<'a> Tracer<'a> {
         for k in 0..samples {
             sum += self.bounce(&x, lattice2(shift, k));
         }
+        self.flush_rays();
         sum / samples.max(1) as f32
     }
 }
@@ -528,10 +559,13 @@ pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bo
         .par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(j, row)| {
+            // (Rays another tracer left on this thread are not this one's.)
+            RAYS_HERE.with(|c| c.set(0));
             for (i, out) in row.iter_mut().enumerate() {
                 let mut rng = Pcg32::for_pixel(p.seed, (j * w + i) as u64);
                 *out = pixel(&tracer, &camera, eye, i, j, half, p.filter, &mut rng);
             }
+            tracer.flush_rays();
             if let Some(bar) = &bar {
                 bar.inc(1);
             }
