@@ -62,7 +62,8 @@ void main() {
         if (same) {
             vec4 h = imageLoad(hist_in, q);
             frames = min(h.a, float(frame.temporal.y) - 1.0);
-            e = mix(h.rgb, cur.rgb, 1.0 / (frames + 1.0));
+            // (temporal.w: the frozen-history positive control keeps the history as is.)
+            e = mix(h.rgb, cur.rgb, frame.temporal.w != 0u ? 0.0 : 1.0 / (frames + 1.0));
         }
     }
     imageStore(hist_out, p, vec4(e, frames + 1.0));

@@ -10,6 +10,10 @@ pub const SWITCHES: &[(&str, &str)] = &[
         "VK_LAYER_KHRONOS_validation with synchronization validation; prints the message count at exit and fails the run when it is not zero",
     ),
     (
+        "BOUNCE_FREEZE_HISTORY",
+        "tests only: temporal accumulation (--accumulate) ignores every new frame where it has history, so a moving light is never followed (the positive control of bench --path's lag)",
+    ),
+    (
         "BOUNCE_CHECK_FINITE",
         "after every frame, count NaN/Inf texels in every intermediate buffer and fail the frame naming them",
     ),

@@ -10,7 +10,10 @@
 //!   truth against itself is 0; a renderer that does not move while the truth does scores
 //!   the truth's own change.
 //! - **Lag.** After a light jump at frame k, the frames until the error is back within
-//!   1.1× its value before the jump (`None`: never within the run).
+//!   1.1× its value before the jump (`None`: never within the run) — or within 1.1× the
+//!   error of a renderer with no history at frame k, when that is larger: the new light
+//!   can be harder (or easier) for the technique itself, and a renderer without history
+//!   must not read as lagging because its error in the new light is 15 % higher.
 
 /// Relative RMSE with the truth's relative noise `noise` (its relative RMS error, as
 /// `GtNoise` gives it) removed in quadrature; `rel_rmse` as measured against the noisy
@@ -50,11 +53,14 @@ pub fn flicker(test: &[Vec<f32>], truth: &[Vec<f32>], channels: usize, mask: &[b
     sum / (test.len() - 1) as f64
 }
 
-/// Frames after the jump at `jump` until `errors[i]` is within 1.1× the error of the
-/// frame before it; `None` when it never is within the run (or there is no frame before).
-pub fn lag(errors: &[f64], jump: usize) -> Option<usize> {
+/// Frames after the jump at `jump` until `errors[i]` is within 1.1× the larger of the
+/// error of the frame before it and `fresh`, the error at frame `jump` of a renderer
+/// without history (0 to compare with the frame before only); `None` when it never is
+/// within the run (or there is no frame before).
+pub fn lag(errors: &[f64], jump: usize, fresh: f64) -> Option<usize> {
     let before = *errors.get(jump.checked_sub(1)?)?;
-    errors[jump..].iter().position(|&e| e <= 1.1 * before)
+    let settled = before.max(fresh);
+    errors[jump..].iter().position(|&e| e <= 1.1 * settled)
 }
 
 #[cfg(test)]
@@ -110,14 +116,22 @@ mod tests {
     fn lag_counts_the_frames_until_the_error_recovers() {
         // Error 0.1 before the jump at frame 3, 0.5 at it, halving each frame.
         let e = [0.1, 0.1, 0.1, 0.5, 0.25, 0.125, 0.105, 0.1];
-        assert_eq!(lag(&e, 3), Some(3));
+        assert_eq!(lag(&e, 3, 0.0), Some(3));
         // History that never lets go of the old light: never back.
         let frozen = [0.1, 0.1, 0.5, 0.5, 0.5, 0.5];
-        assert_eq!(lag(&frozen, 2), None);
+        assert_eq!(lag(&frozen, 2, 0.0), None);
+        assert_eq!(lag(&frozen, 2, 0.12), None);
         // An error that does not rise: no lag.
-        assert_eq!(lag(&[0.1, 0.1, 0.1], 1), Some(0));
+        assert_eq!(lag(&[0.1, 0.1, 0.1], 1, 0.0), Some(0));
+        // A light the technique itself handles worse: a renderer without history (its
+        // error at the jump is the fresh one) has no lag; one whose history recovers
+        // towards it has the frames it takes.
+        let harder = [0.1, 0.1, 0.13, 0.13, 0.13];
+        assert_eq!(lag(&harder, 2, 0.0), None);
+        assert_eq!(lag(&harder, 2, 0.13), Some(0));
+        assert_eq!(lag(&[0.1, 0.1, 0.4, 0.2, 0.14], 2, 0.13), Some(2));
         // No frame before the jump.
-        assert_eq!(lag(&[0.3, 0.1], 0), None);
+        assert_eq!(lag(&[0.3, 0.1], 0, 0.0), None);
     }
 
     #[test]

@@ -75,6 +75,15 @@ pub fn ssao_radius(scene: &Scene, s: &Settings) -> f32 {
     })
 }
 
+/// `BOUNCE_FREEZE_HISTORY` (tests only): temporal accumulation keeps the history it has
+/// and ignores every new frame where history exists, the positive control of the lag
+/// that `bench --path` measures after a light jump. Read once per process.
+fn history_frozen() -> bool {
+    static FROZEN: std::sync::LazyLock<bool> =
+        std::sync::LazyLock::new(|| crate::env::flag("BOUNCE_FREEZE_HISTORY"));
+    *FROZEN
+}
+
 pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
     let view_proj = camera_view_proj(scene, s.width, s.height);
     let bounds = {
@@ -213,7 +222,7 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             0,
         ),
         prev_view_proj: view_proj,
-        temporal: UVec4::new(0, s.indirect.accumulate, 0, 0),
+        temporal: UVec4::new(0, s.indirect.accumulate, 0, history_frozen() as u32),
         flux: UVec4::new(
             s.indirect.flux_samples,
             match s.indirect.flux_combine {

@@ -26,6 +26,7 @@ mod groundtruth;
 mod indirect;
 mod indirect_techniques;
 mod layers;
+mod motion_bench;
 mod point_light;
 mod render_default;
 mod shader_interface;

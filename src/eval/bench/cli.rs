@@ -111,10 +111,28 @@ pub struct BenchArgs {
     /// Writes speed.md.
     #[arg(long, conflicts_with = "plan")]
     pub speed: bool,
+    /// Measure error in motion instead of a sweep: every row renders the --frames frames
+    /// (default 16) of this path in one renderer, with the history its settings keep, at
+    /// --width × --height (default 256×256), against each frame's own ground truth
+    /// (--gt-spp, default 512, cached under --cache). Reports per row: ms (median GPU
+    /// frame time), indirect rel RMSE (final − direct against the truth's indirect light,
+    /// the truth's own noise removed), final FLIP, flicker (the indirect light's change
+    /// between frames that the truth does not have, over its mean) and lag (frames after a
+    /// light-jump until the indirect error is back within 1.1× its value before). Rows:
+    /// the default, --accumulate 16 and the thesis' configurations, or --base/--axes.
+    /// Writes motion.csv, motion-frames.csv, motion.json, motion.md, motion-SCENE.png
+    /// (error against frame). Path syntax: as `render --path`.
+    #[arg(long, value_parser = path_text, conflicts_with_all = ["plan", "speed", "quick"])]
+    pub path: Option<String>,
     /// Measure nothing: redraw the plot and rewrite the CSV and markdown in --out from
     /// this bench.json (e.g. after a change to the report's layout).
     #[arg(long)]
     pub replot: Option<PathBuf>,
+}
+
+/// `--path`'s text once it parses (kept as given, for the reports).
+fn path_text(text: &str) -> Result<String, String> {
+    crate::app::MotionPath::parse(text).map(|_| text.to_string())
 }
 
 fn parse_axes(list: &[String]) -> Result<Vec<Axis>> {
@@ -286,6 +304,10 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     if a.speed {
         return run_speed(&a, assets);
     }
+    if let Some(text) = &a.path {
+        let path = crate::app::MotionPath::parse(text).map_err(anyhow::Error::msg)?;
+        return run_motion(&a, path, text, assets);
+    }
     let (opts, names) = options(&a)?;
     let needs_assets = names.iter().any(|n| n != "default");
     if needs_assets && !assets.is_dir() {
@@ -384,6 +406,77 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
         &a.out,
     )?;
     crate::out!("{md}");
+    crate::app::finish_validation(ctx)
+}
+
+/// `bounce bench --path`.
+fn run_motion(
+    a: &BenchArgs,
+    path: crate::app::MotionPath,
+    path_text: &str,
+    assets: &Path,
+) -> Result<()> {
+    if a.preset != Preset::Sweep {
+        bail!("--path measures its own rows: drop --preset");
+    }
+    let frames = a.frames.unwrap_or(16);
+    if frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let (mut sweep_opts, names) = options(a)?;
+    if a.axes.is_none() {
+        let rsm = a.rsm_size.unwrap_or(256);
+        let mut base = Config::base(rsm);
+        apply_base(&mut base, &a.base)?;
+        sweep_opts.configs = super::sweep::motion_configs(&base, !a.no_thesis_configs);
+    }
+    let gt_spp = a.gt_spp.unwrap_or(512);
+    let o = super::motion::MotionOptions {
+        path,
+        path_text: path_text.to_string(),
+        frames,
+        width: a.width.or(a.height).unwrap_or(256),
+        height: a.height.or(a.width).unwrap_or(256),
+        configs: sweep_opts.configs,
+        gt_spp,
+        gt_seed: a.gt_seed,
+        ambient: a.ambient,
+        exposure: a.exposure,
+        cache_dir: a.cache.clone(),
+        out_dir: Some(a.out.clone()),
+        progress: ProgressMode::Auto,
+        command_line: sweep_opts.command_line,
+    };
+    if names.iter().any(|n| n != "default") && !assets.is_dir() {
+        bail!(
+            "the assets directory {} does not exist (pass --assets DIR)",
+            assets.display()
+        );
+    }
+    let mut scenes = Vec::new();
+    for n in &names {
+        scenes.push(super::load_scene(n, assets).with_context(|| format!("scene {n}"))?);
+    }
+    let mut copts = ContextOptions::from_env_checked()?;
+    copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
+    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    crate::errln!(
+        "bench --path: {} scene(s) × {} row(s), {} frames each at {}x{}; truth {} samples/pixel, cache {}",
+        scenes.len(),
+        o.configs.len(),
+        o.frames,
+        o.width,
+        o.height,
+        o.gt_spp,
+        o.cache_dir.display()
+    );
+    let rows = super::motion::run(&ctx, &scenes, &o)?;
+    let provenance = super::provenance(&ctx);
+    crate::out!("{}", super::motion::markdown(&rows, &o, &provenance));
+    for p in super::motion::write_all(&rows, &o, &provenance, &a.out)? {
+        crate::errln!("wrote {}", p.display());
+    }
     crate::app::finish_validation(ctx)
 }
 

@@ -28,6 +28,7 @@ mod cli;
 mod markdown;
 mod measure;
 pub mod metrics;
+pub mod motion;
 pub mod plan;
 pub mod plot;
 mod record;
@@ -261,12 +262,18 @@ impl Progress {
         }
     }
 
-    fn row_done(&self, row: &Row) {
+    /// Count one configuration done; returns how many are.
+    fn done_one(&self) -> u64 {
         let done = self.done.get() + 1;
         self.done.set(done);
         if let Some(b) = &self.bar {
             b.inc(1);
         }
+        done
+    }
+
+    fn row_done(&self, row: &Row) {
+        let done = self.done_one();
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = elapsed / done as f64 * (self.total - done) as f64;
         self.println(&format!(

@@ -107,7 +107,9 @@ fn tick_label(v: f64) -> String {
 }
 
 fn flip_label(v: f64) -> String {
-    if v >= 0.1 {
+    if v == 0.0 {
+        "0".into()
+    } else if v >= 0.1 {
         format!("{v:.2}")
     } else if v >= 0.01 {
         format!("{v:.3}")
@@ -236,6 +238,94 @@ fn draw(
         .map_err(|x| e(&x))?
         .label("thesis configuration (ξ1² weights, box blur)")
         .legend(|(x, y)| Rectangle::new([(x + 3, y - 7), (x + 17, y + 7)], BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// A line per series of `y` against its index (frame 0, 1, …) to `path`, linear axes,
+/// with the legend top right. Non-finite values are left out of the line.
+pub fn series_plot(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<f64>)],
+) -> Result<()> {
+    register_font();
+    let mut buf = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    draw_series(&mut buf, title, x_desc, y_desc, series)
+        .map_err(|e| anyhow!("cannot draw {}: {e}", path.display()))?;
+    image::save_buffer(path, &buf, WIDTH, HEIGHT, image::ExtendedColorType::Rgb8)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn draw_series(
+    buf: &mut [u8],
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<f64>)],
+) -> Result<(), String> {
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let root = BitMapBackend::with_buffer(buf, (WIDTH, HEIGHT)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let n = series
+        .iter()
+        .map(|(_, v)| v.len())
+        .max()
+        .unwrap_or(0)
+        .max(2);
+    let ymax = series
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-6);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 24))
+        .margin(18)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(0.0..(n - 1) as f64, 0.0..ymax * 1.35)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| flip_label(*v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+    for (i, (name, v)) in series.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let pts: Vec<(f64, f64)> = v
+            .iter()
+            .enumerate()
+            .filter(|(_, y)| y.is_finite())
+            .map(|(k, &y)| (k as f64, y))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
+            });
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+            .map_err(|x| e(&x))?;
+    }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)

@@ -235,7 +235,7 @@ pub struct ReferenceCache {
     pub events: Vec<RefEvent>,
 }
 
-fn sanitize(name: &str) -> String {
+pub(super) fn sanitize(name: &str) -> String {
     name.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || c == '-' || c == '_' {

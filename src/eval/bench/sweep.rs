@@ -293,6 +293,19 @@ pub fn quick_configs(base: &Config) -> Vec<Config> {
     v
 }
 
+/// `bench --path`'s rows without `--axes`: the base (today's default), the base with
+/// `--accumulate 16` (history across frames) and, with `thesis`, the thesis'
+/// configurations.
+pub fn motion_configs(base: &Config, thesis: bool) -> Vec<Config> {
+    let mut v = vec![base.clone(), base.with_named("accumulate", "16")];
+    if thesis {
+        for c in thesis_configs(base.settings.shadow_map_size) {
+            push_unique(&mut v, c);
+        }
+    }
+    v
+}
+
 /// Table 5.1's rows for one resolution: DL + SSAO, then 200 and 400 RSM samples.
 pub fn table_configs(rsm_size: u32) -> Vec<Config> {
     let mut v = vec![dl_ssao_config(rsm_size)];
