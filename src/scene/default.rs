@@ -247,6 +247,7 @@ pub(crate) fn build() -> Scene {
         textures: Vec::new(),
         camera: camera(),
         lights: vec![light()],
+        keyframes: Default::default(),
     }
 }
 

@@ -11,13 +11,17 @@ use std::path::PathBuf;
 
 pub mod default;
 mod gltf;
+mod keyframes;
 mod mtl;
 mod obj;
 mod obj_scan;
 mod resolve;
+mod toml_fields;
 mod toml_file;
+mod toml_keyframes;
 
 pub use self::gltf::{load_gltf, load_gltf_bytes, GltfCamera, GltfFile, GltfLight};
+pub use keyframes::{CameraKey, Keyframes, LightKey};
 pub use mtl::parse_mtl_bytes;
 pub use obj::{load_obj_bytes, LoadedModel};
 pub use resolve::{
@@ -143,6 +147,9 @@ pub struct Scene {
     pub textures: Vec<Texture>,
     pub camera: Camera,
     pub lights: Vec<Light>,
+    /// The camera's and the first light's keyframes (`[[path.camera]]`, `[[path.light]]`
+    /// in a TOML file), played by `--path keys`; none by default.
+    pub keyframes: Keyframes,
 }
 
 /// Every way loading a scene can fail. Messages name the file (and line / field).
@@ -179,6 +186,7 @@ impl Scene {
             textures: Vec::new(),
             camera,
             lights: Vec::new(),
+            keyframes: Keyframes::default(),
         }
     }
 
@@ -204,7 +212,7 @@ impl Scene {
     }
 
     /// The same scene uniformly scaled about the origin by `s`: geometry, camera (eye,
-    /// target, near, far) and light position. Light intensity is scaled by `s²` so the
+    /// target, near, far), light position and the keyframes' positions. Light intensity is scaled by `s²` so the
     /// irradiance at corresponding points is unchanged.
     pub fn scaled(&self, s: f32) -> Scene {
         let mut out = self.clone();
@@ -223,6 +231,7 @@ impl Scene {
             l.position *= s;
             l.intensity *= s * s;
         }
+        out.keyframes = self.keyframes.scaled(s);
         out
     }
 }

@@ -169,6 +169,7 @@ fn empty_scene(path: &Path, model: super::LoadedModel) -> Scene {
             far: 100.0,
         },
         lights: Vec::new(),
+        keyframes: Default::default(),
     }
 }
 

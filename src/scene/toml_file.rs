@@ -37,7 +37,19 @@
 //! rsm_samples = 400                # a flag's name with _ for -; the flags override them
 //! visibility = "rsm"
 //! ssao = false                     # a switch: its flag is --no-ssao
+//!
+//! [[path.camera]]                  # optional: camera keys for `--path keys`, at least 2
+//! t = 0.0                          # fraction of the run in [0, 1], strictly increasing
+//! eye = [0, 1, 4]                  # eye != target; target - eye not parallel to up
+//! target = [0, 1, 0]
+//! fov = 60                         # optional, default camera.fov
+//! [[path.light]]                   # optional: keys of the first light, at least 2
+//! t = 0.0
+//! position = [0, 1.9, 0]
+//! direction = [0, -1, 0]           # optional, spot only; default the light's direction
 //! ```
+//!
+//! The keys' interpolation is documented in src/scene/keyframes.rs.
 //!
 //! Positions (camera eye and target, light positions, transformed vertices) must be
 //! within `MAX_COORDINATE` of the origin, so that every distance and matrix the renderer
@@ -49,6 +61,8 @@
 //! the eye to the farthest bounding-box corner (near uses the diagonal alone).
 
 use super::obj::{load_obj, unit, LoadedModel};
+use super::toml_fields::{Validator, MAX_ASPECT};
+use super::toml_keyframes::PathDef;
 use super::{check_position, default, Camera, Display, Light, LightKind, Scene, SceneError};
 use super::{Submesh, Vertex};
 use crate::settings::Tonemap;
@@ -64,9 +78,6 @@ use std::path::{Path, PathBuf};
 /// Prefix of model paths that are relative to the assets root instead of the scene file.
 pub const ASSETS_PREFIX: &str = "@assets/";
 
-/// Widest image aspect ratio the renderer may be asked for (maxImageDimension2D × 1).
-const MAX_ASPECT: f32 = 16384.0;
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SceneDef {
@@ -80,6 +91,7 @@ struct SceneDef {
     model: Vec<ModelDef>,
     display: Option<DisplayDef>,
     settings: Option<toml::Table>,
+    path: Option<PathDef>,
 }
 
 /// `[display]`: how the display (PNG) image is made from the linear HDR one.
@@ -207,15 +219,16 @@ fn load_scene_str_display(
     let v = Validator { path };
 
     let camera = v.camera(&def.camera)?;
-    if def.light.is_empty() {
-        return Err(v.invalid("light", "at least one [[light]] is required".to_owned()));
-    }
     let lights = def
         .light
         .iter()
         .enumerate()
         .map(|(i, l)| v.light(i, l))
         .collect::<Result<Vec<_>, _>>()?;
+    let keyframes = v.keyframes(def.path.as_ref(), camera.up, lights.first())?;
+    if lights.is_empty() {
+        return Err(v.invalid("light", "at least one [[light]] is required".to_owned()));
+    }
     if lights.len() > 1 {
         return Err(too_many_lights(path, "light", lights.len()));
     }
@@ -242,6 +255,7 @@ fn load_scene_str_display(
             far: 0.0,
         },
         lights,
+        keyframes,
     };
     if def.include_default_room {
         let (vertices, indices, submeshes, materials) = default::room();
@@ -370,70 +384,7 @@ struct CameraParts {
     fov_y_deg: f32,
 }
 
-struct Validator<'a> {
-    path: &'a Path,
-}
-
 impl Validator<'_> {
-    fn invalid(&self, field: &str, message: String) -> SceneError {
-        SceneError::Invalid {
-            path: self.path.to_owned(),
-            field: field.to_owned(),
-            message,
-        }
-    }
-
-    fn number(&self, field: &str, x: f64) -> Result<f32, SceneError> {
-        let f = x as f32;
-        if f.is_finite() {
-            Ok(f)
-        } else {
-            Err(self.invalid(field, format!("must be a finite number, got {x}")))
-        }
-    }
-
-    fn vec3(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
-        if v.len() != 3 {
-            return Err(self.invalid(
-                field,
-                format!("expected exactly 3 numbers [x, y, z], got {}", v.len()),
-            ));
-        }
-        let mut out = [0.0f32; 3];
-        for (o, &x) in out.iter_mut().zip(v) {
-            *o = x as f32;
-        }
-        if out.iter().all(|x| x.is_finite()) {
-            Ok(Vec3::from(out))
-        } else {
-            Err(self.invalid(field, format!("all components must be finite, got {v:?}")))
-        }
-    }
-
-    /// A point: 3 finite components, at most `MAX_COORDINATE` from the origin.
-    fn position(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
-        let p = self.vec3(field, v)?;
-        check_position(p).map_err(|m| self.invalid(field, m))?;
-        Ok(p)
-    }
-
-    /// A direction: 3 finite components, not all zero; normalized (in f64, so that huge
-    /// or tiny components normalize too).
-    fn direction(&self, field: &str, v: &[f64]) -> Result<Vec3, SceneError> {
-        let d = self.vec3(field, v)?;
-        unit(d.as_dvec3()).ok_or_else(|| self.invalid(field, "must not be zero".to_owned()))
-    }
-
-    /// A colour / albedo: 3 finite components >= 0 (and <= 1 when `at_most_one`).
-    fn color(&self, field: &str, v: &[f64], at_most_one: bool) -> Result<Vec3, SceneError> {
-        let c = self.vec3(field, v)?;
-        if c.min_element() < 0.0 || (at_most_one && c.max_element() > 1.0) {
-            let range = if at_most_one { "in [0, 1]" } else { ">= 0" };
-            return Err(self.invalid(field, format!("components must be {range}, got {v:?}")));
-        }
-        Ok(c)
-    }
-
     fn camera(&self, c: &CameraDef) -> Result<CameraParts, SceneError> {
         let eye = self.position("camera.eye", &c.eye)?;
         let target = self.position("camera.target", &c.target)?;
@@ -454,13 +405,7 @@ impl Validator<'_> {
                 "is parallel to the view direction (target - eye)".to_owned(),
             ));
         }
-        let fov = self.number("camera.fov", c.fov)?;
-        if !(fov > 0.0 && fov < 180.0) {
-            return Err(self.invalid(
-                "camera.fov",
-                format!("must be in (0, 180) degrees exclusive, got {}", c.fov),
-            ));
-        }
+        let fov = self.fov("camera.fov", c.fov)?;
         Ok(CameraParts {
             eye,
             target,
@@ -798,6 +743,7 @@ fn append_model(scene: &mut Scene, m: LoadedModel, p: &Placement) -> Result<(), 
 #[cfg(test)]
 mod tests {
     use super::super::obj::tests::{capture_warnings, temp_files};
+    use super::super::CameraKey;
     use super::*;
 
     const CAMERA: &str = "[camera]\neye = [0, 1, 3.4]\ntarget = [0, 1, 0]\nfov = 40.0\n";
@@ -1254,6 +1200,232 @@ mod tests {
             base()
         );
         invalid(&two, "light[1].outer", &["point light"]);
+    }
+
+    const CAMERA_KEYS: &str = "[[path.camera]]\nt = 0.0\neye = [0, 1, 4]\ntarget = [0, 1, 0]\n\
+                               fov = 60\n[[path.camera]]\nt = 1\neye = [1, 1, 3]\n\
+                               target = [0, 1, 0]\n";
+    const LIGHT_KEYS: &str = "[[path.light]]\nt = 0.25\nposition = [0, 1.9, 0]\n\
+                              [[path.light]]\nt = 0.75\nposition = [0.5, 1.8, 0]\n\
+                              direction = [0, -2, 0.1]\n";
+
+    /// `[[path.camera]]`, `[[path.light]]`: the keys as given, their optional fields
+    /// left to the scene (`None`), directions normalised; none without `[path]`.
+    #[test]
+    fn path_keys_load_as_given() {
+        assert!(ok(&base(), &[]).keyframes.is_empty());
+        let s = ok(&format!("{}{CAMERA_KEYS}{LIGHT_KEYS}", base()), &[]);
+        let k = &s.keyframes;
+        assert_eq!(
+            k.camera,
+            vec![
+                CameraKey {
+                    t: 0.0,
+                    eye: Vec3::new(0.0, 1.0, 4.0),
+                    target: Vec3::new(0.0, 1.0, 0.0),
+                    fov_y_deg: Some(60.0),
+                },
+                CameraKey {
+                    t: 1.0,
+                    eye: Vec3::new(1.0, 1.0, 3.0),
+                    target: Vec3::new(0.0, 1.0, 0.0),
+                    fov_y_deg: None,
+                },
+            ]
+        );
+        assert_eq!(k.light.len(), 2);
+        assert_eq!((k.light[0].t, k.light[0].direction), (0.25, None));
+        assert_eq!(k.light[1].position, Vec3::new(0.5, 1.8, 0.0));
+        let d = k.light[1].direction.unwrap();
+        assert!(
+            (d - Vec3::new(0.0, -2.0, 0.1).normalize()).length() < 1e-6,
+            "{d}"
+        );
+        // Either list alone.
+        let s = ok(&format!("{}{LIGHT_KEYS}", base()), &[]);
+        assert!(s.keyframes.camera.is_empty() && s.keyframes.light.len() == 2);
+        // Scaling the scene scales the keys' positions.
+        let scaled = ok(&format!("{}{CAMERA_KEYS}", base()), &[]).scaled(2.0);
+        assert_eq!(scaled.keyframes.camera[1].eye, Vec3::new(2.0, 2.0, 6.0));
+    }
+
+    /// Every bad key names the file and its field (`path.camera[1].t`, …).
+    #[test]
+    fn bad_path_keys_name_the_field() {
+        let cam =
+            |a: &str, b: &str| format!("{}[[path.camera]]\n{a}\n[[path.camera]]\n{b}\n", base());
+        let key =
+            |t: &str, eye: &str, target: &str| format!("t = {t}\neye = {eye}\ntarget = {target}");
+        let good0 = key("0", "[0, 1, 4]", "[0, 1, 0]");
+        let good1 = key("1", "[1, 1, 4]", "[0, 1, 0]");
+        let cases: Vec<(String, &str, &[&str])> = vec![
+            (
+                format!("{}[[path.camera]]\n{good0}\n", base()),
+                "path.camera",
+                &["at least 2 keys", "got 1"],
+            ),
+            (
+                format!("{}[path]\ncamera = []\n", base()),
+                "path.camera",
+                &["at least 2 keys", "got 0"],
+            ),
+            (
+                cam(&good0, &key("0", "[1, 1, 4]", "[0, 1, 0]")),
+                "path.camera[1].t",
+                &["greater than path.camera[0].t", "got 0"],
+            ),
+            (
+                cam(
+                    &key("0.5", "[0, 1, 4]", "[0, 1, 0]"),
+                    &key("0.25", "[1, 1, 4]", "[0, 1, 0]"),
+                ),
+                "path.camera[1].t",
+                &["greater than path.camera[0].t (0.5)"],
+            ),
+            (
+                cam(&good0, &key("1.5", "[1, 1, 4]", "[0, 1, 0]")),
+                "path.camera[1].t",
+                &["[0, 1]", "got 1.5"],
+            ),
+            (
+                cam(&key("-0.1", "[0, 1, 4]", "[0, 1, 0]"), &good1),
+                "path.camera[0].t",
+                &["[0, 1]"],
+            ),
+            (
+                cam(&key("nan", "[0, 1, 4]", "[0, 1, 0]"), &good1),
+                "path.camera[0].t",
+                &["finite"],
+            ),
+            (
+                cam(&good0, &key("1", "[0, 1, 0]", "[0, 1, 0]")),
+                "path.camera[1].target",
+                &["must differ from path.camera[1].eye"],
+            ),
+            (
+                cam(&good0, &key("1", "[0, 3, 0]", "[0, 1, 0]")),
+                "path.camera[1].target",
+                &["parallel to camera.up"],
+            ),
+            (
+                cam(&good0, &key("1", "[1, 1]", "[0, 1, 0]")),
+                "path.camera[1].eye",
+                &["exactly 3 numbers"],
+            ),
+            (
+                cam(&good0, &key("1", "[1, 1, 4]", "[0, inf, 0]")),
+                "path.camera[1].target",
+                &["finite"],
+            ),
+            (
+                cam(&good0, &format!("{good1}\nfov = 180")),
+                "path.camera[1].fov",
+                &["(0, 180)"],
+            ),
+            (
+                cam(&format!("{good0}\nfov = 1e-40"), &good1),
+                "path.camera[0].fov",
+                &["too small"],
+            ),
+            (
+                format!(
+                    "{}[[path.light]]\nt = 0\nposition = [0, 1, 0]\ndirection = [0, 0, 0]\n\
+                     [[path.light]]\nt = 1\nposition = [0, 1, 0]\n",
+                    base()
+                ),
+                "path.light[0].direction",
+                &["must not be zero"],
+            ),
+            (
+                format!(
+                    "{}[[path.light]]\nt = 0\nposition = [0, 1, 0]\n[[path.light]]\nt = 0\n\
+                     position = [0, 1, 0]\n",
+                    base()
+                ),
+                "path.light[1].t",
+                &["greater than path.light[0].t"],
+            ),
+            (
+                format!(
+                    "{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, 1.9, 0]\n\
+                     intensity = 1\n[[path.light]]\nt = 0\nposition = [0, 1, 0]\n\
+                     [[path.light]]\nt = 1\nposition = [0, 1, 0]\ndirection = [0, -1, 0]\n"
+                ),
+                "path.light[1].direction",
+                &["not allowed for a point light"],
+            ),
+            (
+                format!("{CAMERA}{LIGHT_KEYS}"),
+                "path.light",
+                &["no [[light]]"],
+            ),
+        ];
+        for (text, field, words) in &cases {
+            invalid(text, field, words);
+        }
+        // Missing and unknown fields: toml's own errors, naming the field and the line.
+        toml_err(
+            &format!(
+                "{}[[path.camera]]\nt = 0\neye = [0, 1, 4]\n{CAMERA_KEYS}",
+                base()
+            ),
+            &["missing field `target`", "path.camera", "line"],
+        );
+        toml_err(
+            &format!(
+                "{}[[path.light]]\nposition = [0, 1, 0]\n{LIGHT_KEYS}",
+                base()
+            ),
+            &["missing field `t`", "line"],
+        );
+        toml_err(
+            &format!("{}{CAMERA_KEYS}up = [0, 1, 0]\n", base()),
+            &["unknown field `up`", "line"],
+        );
+        toml_err(
+            &format!("{}{LIGHT_KEYS}intensity = 2\n", base()),
+            &["unknown field `intensity`"],
+        );
+        toml_err(
+            &format!("{}[[path.lamp]]\nt = 0\n", base()),
+            &["unknown field `lamp`"],
+        );
+    }
+
+    /// `scenes/room-walk.toml`: a 4-key camera walk and a 3-key light path whose first
+    /// keys are the scene's own camera and light (so `--path keys` starts from the plain
+    /// render's image).
+    #[test]
+    fn room_walk_scene_file() {
+        let path = manifest().join("scenes/room-walk.toml");
+        let s = load_scene_file(&path, &assets()).unwrap_or_else(|e| panic!("{e}"));
+        let k = &s.keyframes;
+        assert_eq!((k.camera.len(), k.light.len()), (4, 3));
+        assert_eq!((k.camera[0].t, k.light[0].t), (0.0, 0.0));
+        assert_eq!(
+            (k.camera[0].eye, k.camera[0].target),
+            (s.camera.eye, s.camera.target)
+        );
+        assert_eq!(
+            k.camera[0].fov_y_deg.unwrap_or(s.camera.fov_y_deg),
+            s.camera.fov_y_deg
+        );
+        assert_eq!(k.light[0].position, s.lights[0].position);
+        assert!(k.light[0].direction.is_none());
+        // The light stays in the room; the camera looks into it from its open side.
+        let (lo, hi) = s.bounds();
+        let inside = |p: Vec3| p.cmpgt(lo).all() && p.cmplt(hi).all();
+        for p in k
+            .light
+            .iter()
+            .map(|l| l.position)
+            .chain(k.camera.iter().map(|c| c.target))
+        {
+            assert!(inside(p), "{p} outside {lo} .. {hi}");
+        }
+        for c in &k.camera {
+            assert!(inside(c.eye.with_z(0.0)) && c.eye.z > hi.z, "{c:?}");
+        }
     }
 
     #[test]

@@ -140,6 +140,7 @@ fn exact_model_matches_the_analytic_patch_form_factor() {
             intensity,
             color: Vec3::ONE,
         }],
+        keyframes: Default::default(),
     };
     // Exitance of the patch: albedo · I · cos³ / h² (spot = 1 inside the inner cone; the
     // patch spans ±5.4°, so cos³ varies < 1.3 % across it — the numeric integral below
