@@ -9,10 +9,14 @@
 //! | `dolly:D` | the eye moves D scene units towards its target over the run (D < 0: away) |
 //! | `light-sweep:DEG` | the light turns by DEG over the run about the vertical (the camera's up) through the scene's centre; a spot's axis turns with it |
 //! | `light-jump:K:DEG` | at frame K (0-based) the light turns by DEG at once, about the same axis |
+//! | `keys` | the scene file's keyframes (`[[path.camera]]`, `[[path.light]]`): the camera, the light, or both, whichever has keys |
 //!
-//! Frame i of N is at t = i / (N − 1) of the path (t = 0 for one frame); every motion
-//! is linear in t (a constant angular or linear speed), so consecutive frames differ by
-//! the same step.
+//! Frame i of N is at t = i / (N − 1) of the path (t = 0 for one frame); every built-in
+//! motion is linear in t (a constant angular or linear speed), so consecutive frames
+//! differ by the same step. `keys` follows a smooth curve through the keys
+//! (`scene::Keyframes`, src/scene/keyframes.rs). Motions combine where they move
+//! different things: `keys` with camera keys and `orbit`/`dolly`, or with light keys and
+//! `light-sweep`/`light-jump`, are refused by `check`.
 
 use crate::scene::{Camera, Light, LightKind, Scene};
 use glam::{Quat, Vec3};
@@ -28,6 +32,8 @@ pub struct MotionPath {
     pub light_sweep_deg: f32,
     /// (frame, degrees): the light turns by that much at once at that frame.
     pub light_jump: Option<(u32, f32)>,
+    /// The scene's keyframes move the camera and/or the light (`Scene::keyframes`).
+    pub keys: bool,
 }
 
 impl MotionPath {
@@ -41,7 +47,7 @@ impl MotionPath {
 
     /// Parse `--path`'s value; the error names the motion and what it takes.
     pub fn parse(text: &str) -> Result<MotionPath, String> {
-        let kinds = "orbit:DEG, dolly:D, light-sweep:DEG, light-jump:K:DEG";
+        let kinds = "orbit:DEG, dolly:D, light-sweep:DEG, light-jump:K:DEG, keys";
         let mut p = MotionPath::default();
         let mut seen = Vec::new();
         for item in text.split(',').map(str::trim) {
@@ -86,6 +92,13 @@ impl MotionPath {
                     })?;
                     p.light_jump = Some((k, number(args[1])?));
                 }
+                "keys" => {
+                    want(
+                        0,
+                        "keys (the scene file's [[path.camera]] and [[path.light]])",
+                    )?;
+                    p.keys = true;
+                }
                 "" => {
                     return Err(format!(
                         "--path {text:?}: an empty motion (motions: {kinds})"
@@ -102,21 +115,25 @@ impl MotionPath {
         Ok(p)
     }
 
-    /// Whether nothing moves.
+    /// Whether nothing moves (with `keys`, the scene's keys may move things).
     pub fn is_static(&self) -> bool {
-        self.orbit_deg == 0.0
+        !self.keys
+            && self.orbit_deg == 0.0
             && self.dolly == 0.0
             && self.light_sweep_deg == 0.0
             && self.light_jump.is_none_or(|(_, d)| d == 0.0)
     }
 
-    /// Whether the light moves.
+    /// Whether a built-in motion moves the light (`light-sweep`, `light-jump`; the
+    /// scene's light keys are not counted).
     pub fn moves_light(&self) -> bool {
         self.light_sweep_deg != 0.0 || self.light_jump.is_some_and(|(_, d)| d != 0.0)
     }
 
     /// The path is possible for `scene` over `frames`: finite numbers, a dolly that stops
-    /// short of the target, a jump within the run.
+    /// short of the target, a jump within the run; `keys` with keys in the scene, not
+    /// moving what another motion moves, and a camera with a view direction at every
+    /// frame.
     pub fn check(&self, scene: &Scene, frames: u32) -> Result<(), String> {
         let finite = [self.orbit_deg, self.dolly, self.light_sweep_deg]
             .iter()
@@ -144,6 +161,72 @@ impl MotionPath {
         }
         if self.moves_light() && scene.lights.is_empty() {
             return Err("--path moves the light, and the scene has none".into());
+        }
+        if self.keys {
+            self.check_keys(scene, frames)?;
+        }
+        Ok(())
+    }
+
+    /// `check` of `keys`.
+    fn check_keys(&self, scene: &Scene, frames: u32) -> Result<(), String> {
+        let keys = &scene.keyframes;
+        if keys.is_empty() {
+            return Err(format!(
+                "--path keys: the scene {:?} has no keyframes (give [[path.camera]] or \
+                 [[path.light]] in its TOML file; docs/scene-format.md)",
+                scene.name
+            ));
+        }
+        let given = |motions: &[(&str, bool)]| -> Vec<String> {
+            motions
+                .iter()
+                .filter(|(_, on)| *on)
+                .map(|(m, _)| m.to_string())
+                .collect()
+        };
+        let clash = |keys: &str, what: &str, others: Vec<String>| {
+            format!(
+                "--path keys and {} both move the {what} (the scene has {keys} keys); \
+                 drop one of them",
+                others.join(" and ")
+            )
+        };
+        let camera_motions = given(&[
+            (&format!("orbit:{}", self.orbit_deg), self.orbit_deg != 0.0),
+            (&format!("dolly:{}", self.dolly), self.dolly != 0.0),
+        ]);
+        if !keys.camera.is_empty() && !camera_motions.is_empty() {
+            return Err(clash("[[path.camera]]", "camera", camera_motions));
+        }
+        let jump = self.light_jump.unwrap_or((0, 0.0));
+        let light_motions = given(&[
+            (
+                &format!("light-sweep:{}", self.light_sweep_deg),
+                self.light_sweep_deg != 0.0,
+            ),
+            (&format!("light-jump:{}:{}", jump.0, jump.1), jump.1 != 0.0),
+        ]);
+        if !keys.light.is_empty() && !light_motions.is_empty() {
+            return Err(clash("[[path.light]]", "light", light_motions));
+        }
+        if !keys.light.is_empty() && scene.lights.is_empty() {
+            return Err("--path keys: the scene has [[path.light]] keys and no light".into());
+        }
+        // Between keys the curve may pass where the camera has no view direction (the
+        // eye on the target, or looking along the up vector).
+        for i in 0..frames {
+            let t = Self::t(i, frames);
+            if let Some(c) = keys.camera_at(&scene.camera, t) {
+                let view = (c.target - c.eye).normalize_or_zero();
+                if view.cross(c.up.normalize_or_zero()).length() < 1e-4 {
+                    return Err(format!(
+                        "--path keys: at frame {i} (t = {t}) the camera's eye {} and target \
+                         {} give no view direction apart from its up vector {}",
+                        c.eye, c.target, c.up
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -177,9 +260,17 @@ impl MotionPath {
     /// Put `scene`'s camera and first light where they are at frame `i` of `frames`,
     /// starting from `start`'s.
     pub fn place(&self, start: &Scene, scene: &mut Scene, i: u32, frames: u32) {
-        scene.camera = self.camera(&start.camera, i, frames);
+        let t = Self::t(i, frames);
+        let keys = self.keys.then_some(&start.keyframes);
+        scene.camera = match keys.and_then(|k| k.camera_at(&start.camera, t)) {
+            Some(c) => c,
+            None => self.camera(&start.camera, i, frames),
+        };
         if let (Some(l), Some(s)) = (scene.lights.first_mut(), start.lights.first()) {
-            *l = self.light(start, s, i, frames);
+            *l = match keys.and_then(|k| k.light_at(s, t)) {
+                Some(keyed) => keyed,
+                None => self.light(start, s, i, frames),
+            };
         }
     }
 
@@ -263,5 +354,140 @@ mod tests {
             .contains("past its target"));
         assert!(j.check(&scene, 2).unwrap_err().contains("frames 0..1"));
         assert!(j.check(&scene, 3).is_ok());
+    }
+
+    fn camera_key(t: f32, eye: Vec3, target: Vec3) -> crate::scene::CameraKey {
+        crate::scene::CameraKey {
+            t,
+            eye,
+            target,
+            fov_y_deg: None,
+        }
+    }
+
+    #[test]
+    fn keys_parse_and_a_scene_without_keys_is_refused() {
+        let keys = MotionPath::parse("keys").unwrap();
+        assert!(keys.keys && !keys.is_static() && !keys.moves_light());
+        assert_eq!(
+            keys,
+            MotionPath {
+                keys: true,
+                ..MotionPath::default()
+            }
+        );
+        let both = MotionPath::parse("keys, light-jump:8:90").unwrap();
+        assert_eq!((both.keys, both.light_jump), (true, Some((8, 90.0))));
+        for (text, words) in [
+            ("keys:2", &["write keys"][..]),
+            ("keys,keys", &["keys is given twice"]),
+            ("key", &["unknown motion \"key\"", "keys"]),
+        ] {
+            let e = MotionPath::parse(text).unwrap_err();
+            assert!(words.iter().all(|w| e.contains(w)), "{text}: {e}");
+        }
+        let e = keys.check(&Scene::default_scene(), 3).unwrap_err();
+        assert!(
+            e.contains("--path keys") && e.contains("no keyframes"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn keys_move_what_has_keys_and_refuse_a_second_motion_of_the_same_thing() {
+        let mut scene = Scene::default_scene();
+        let (eye, target) = (scene.camera.eye, scene.camera.target);
+        let end = eye + Vec3::new(0.6, 0.2, -0.5);
+        scene.keyframes.camera = vec![
+            camera_key(0.0, eye, target),
+            camera_key(1.0, end, target + Vec3::X * 0.1),
+        ];
+        let path = |text: &str| MotionPath::parse(text).unwrap();
+        assert!(path("keys").check(&scene, 3).is_ok());
+        // Camera keys and a camera motion: an error naming both.
+        for (text, other) in [
+            ("keys,orbit:30", "orbit:30"),
+            ("dolly:0.5,keys", "dolly:0.5"),
+        ] {
+            let e = path(text).check(&scene, 3).unwrap_err();
+            assert!(
+                e.contains("--path keys") && e.contains(other) && e.contains("camera"),
+                "{text}: {e}"
+            );
+        }
+        // The camera follows its keys while a light motion moves the light.
+        let p = path("keys,light-jump:1:90");
+        p.check(&scene, 3).unwrap();
+        let mut moving = scene.clone();
+        p.place(&scene, &mut moving, 0, 3);
+        assert_eq!(
+            (moving.camera.eye, moving.lights[0].position),
+            (eye, scene.lights[0].position)
+        );
+        p.place(&scene, &mut moving, 2, 3);
+        assert_eq!(moving.camera.eye, end);
+        assert_eq!(moving.camera.up, scene.camera.up);
+        assert!((moving.lights[0].position - scene.lights[0].position).length() > 0.1);
+        // Without `keys` the keys are not played.
+        MotionPath::default().place(&scene, &mut moving, 2, 3);
+        assert_eq!(moving.camera, scene.camera);
+
+        // Light keys: a light motion now clashes; the camera motions do not.
+        let light_end = scene.lights[0].position + Vec3::new(0.3, -0.2, 0.1);
+        scene.keyframes.light = vec![
+            crate::scene::LightKey {
+                t: 0.0,
+                position: scene.lights[0].position,
+                direction: None,
+            },
+            crate::scene::LightKey {
+                t: 1.0,
+                position: light_end,
+                direction: None,
+            },
+        ];
+        for (text, other) in [
+            ("keys,light-sweep:20", "light-sweep:20"),
+            ("keys,light-jump:1:90", "light-jump:1:90"),
+        ] {
+            let e = path(text).check(&scene, 3).unwrap_err();
+            assert!(e.contains(other) && e.contains("light"), "{text}: {e}");
+        }
+        scene.keyframes.camera.clear();
+        let p = path("keys,orbit:30");
+        p.check(&scene, 3).unwrap();
+        p.place(&scene, &mut moving, 2, 3);
+        assert_eq!(moving.lights[0].position, light_end);
+        assert_eq!(
+            moving.camera,
+            MotionPath::orbit(30.0).camera(&scene.camera, 2, 3)
+        );
+        // Light keys need a light.
+        let mut dark = scene.clone();
+        dark.lights.clear();
+        assert!(path("keys")
+            .check(&dark, 3)
+            .unwrap_err()
+            .contains("no light"));
+    }
+
+    #[test]
+    fn keys_that_pass_where_the_camera_has_no_view_direction_are_refused() {
+        let mut scene = Scene::default_scene();
+        let target = scene.camera.target;
+        // The last key looks straight down the up vector (a scene built in code; a scene
+        // file refuses such a key on load).
+        scene.keyframes.camera = vec![
+            camera_key(0.0, scene.camera.eye, target),
+            camera_key(1.0, target + Vec3::Y * 2.0, target),
+        ];
+        let keys = MotionPath::parse("keys").unwrap();
+        let e = keys.check(&scene, 5).unwrap_err();
+        assert!(
+            e.contains("frame 4") && e.contains("no view direction"),
+            "{e}"
+        );
+        // One frame is at t = 0 only: the first key, which has one.
+        assert!(keys.check(&scene, 1).is_ok());
     }
 }

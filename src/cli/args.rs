@@ -144,9 +144,10 @@ pub(crate) struct ReferenceGtArgs {
     /// over each pixel (an anti-aliased image, to compare with a box-filtered renderer).
     #[arg(long, value_enum, default_value = "center")]
     pub(crate) pixel_filter: bounce::eval::reference::groundtruth::PixelFilter,
-    /// The truth of every frame of a motion (`render --path`'s syntax), with --frames:
-    /// NAME_NNNN.exr (and its parts and preview) per frame, each cached on disk (--cache)
-    /// under a key of everything that changes it, so a second run costs nothing. Every
+    /// The truth of every frame of a motion (`render --path`'s syntax, `keys`: the scene
+    /// file's keyframes), with --frames: NAME_NNNN.exr (and its parts and preview) per
+    /// frame, each cached on disk (--cache) under a key of everything that changes it,
+    /// so a second run costs nothing. Every
     /// frame traces each pixel with the same random sequence (the seed and the pixel),
     /// so the truth's own noise does not show as change between frames.
     #[arg(long, value_parser = bounce::app::MotionPath::parse)]
@@ -194,8 +195,9 @@ pub(crate) struct ViewArgs {
     /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
     #[arg(long)]
     pub(crate) script: Option<PathBuf>,
-    /// Play a motion of the camera and the light (`render --path`'s syntax) over --frames
-    /// frames, then again from the start; it overrides the keys that move them.
+    /// Play a motion of the camera and the light (`render --path`'s syntax, `keys`: the
+    /// scene file's keyframes) over --frames frames, then again from the start; it
+    /// overrides the keys that move them.
     #[arg(long, value_parser = bounce::app::MotionPath::parse)]
     pub(crate) path: Option<bounce::app::MotionPath>,
     /// Frames of --path.
@@ -409,7 +411,9 @@ pub(crate) struct RenderArgs {
     pub(crate) orbit: f32,
     /// The camera's and the light's motion over the --frames, comma-separated:
     /// orbit:DEG, dolly:D (scene units towards the target), light-sweep:DEG (about the
-    /// vertical through the scene's centre), light-jump:K:DEG (at once at frame K). Every
+    /// vertical through the scene's centre), light-jump:K:DEG (at once at frame K), keys
+    /// (the scene file's [[path.camera]] / [[path.light]] keyframes; docs/scene-format.md;
+    /// not with a motion of the same camera or light). Every
     /// frame is written: --out NAME.png becomes NAME_0000.png, NAME_0001.png, … (or put
     /// {frame} in the name where the number goes); --exr likewise.
     #[arg(long, value_parser = bounce::app::MotionPath::parse, conflicts_with = "orbit")]

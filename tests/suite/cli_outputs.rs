@@ -429,6 +429,52 @@ fn a_path_renders_and_writes_every_frame() {
     render(d.path(), &["--path", "orbit:3", "--orbit", "3"]).exit_code(2);
 }
 
+/// `render --path keys` plays the scene file's keyframes (`scenes/room-walk.toml`: the
+/// camera walks and the spot rises): every frame differs from the others, frame 0 is the
+/// plain render (the first keys are the scene's camera and light), and `keys` is refused
+/// on a scene without keys and beside a motion of what the keys already move.
+#[test]
+fn a_keyframe_path_plays_the_scene_files_keys() {
+    let d = temp();
+    let f = |name: &str| std::fs::read(d.path().join(name)).unwrap();
+    let walk = s(&crate::common::scenes_dir().join("room-walk.toml"));
+    let size = ["--width", "32", "--height", "32"];
+    let run = |args: &[&str]| {
+        let mut all = vec!["render", "--scene", &walk];
+        all.extend_from_slice(&size);
+        all.extend_from_slice(args);
+        bounce(d.path(), &all, &[])
+    };
+    run(&["--path", "keys", "--frames", "3", "--out", "k.png"])
+        .validated()
+        .mentions(&["wrote 3 frames", "k_0000.png", "k_0002.png"]);
+    run(&["--frames", "1", "--out", "plain.png"]).validated();
+    let frames = [f("k_0000.png"), f("k_0001.png"), f("k_0002.png")];
+    assert_ne!(frames[0], frames[1], "frame 1 moved");
+    assert_ne!(frames[1], frames[2], "frame 2 moved on");
+    assert_ne!(frames[0], frames[2], "and is not back at the start");
+    assert_eq!(
+        frames[0],
+        f("plain.png"),
+        "frame 0 is at the first keys: the scene's camera and light"
+    );
+    // Camera keys and a camera motion: refused, naming both.
+    run(&["--path", "keys,orbit:30", "--frames", "3"])
+        .exit_code(1)
+        .fails_with(&["--path keys and orbit:30", "camera"]);
+    // A scene without keys.
+    std::fs::write(d.path().join("t.toml"), SCENE).unwrap();
+    bounce(
+        d.path(),
+        &[
+            "render", "--scene", "t.toml", "--path", "keys", "--frames", "3",
+        ],
+        &[],
+    )
+    .exit_code(1)
+    .fails_with(&["--path keys", "no keyframes"]);
+}
+
 #[test]
 fn environment_switches_are_booleans() {
     let d = temp();
