@@ -328,10 +328,7 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
         );
         scenes.push(s);
     }
-    let mut copts = ContextOptions::from_env_checked()?;
-    copts.device_filter = a.device.clone();
-    copts.report_on_drop = true;
-    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let ctx = open_device(&a)?;
     crate::errln!(
         "bench ({:?}): {} scene(s) × {} row(s) = {} rows on {}, {} timed frame(s) each; cache {}",
         opts.preset,
@@ -374,6 +371,30 @@ pub fn run_cli(a: BenchArgs, assets: &Path) -> Result<()> {
     crate::app::finish_validation(ctx)
 }
 
+/// The named scenes (`load_scene`), after checking that the assets directory exists when
+/// one of them is not the built-in one.
+fn load_scenes(names: &[String], assets: &Path) -> Result<Vec<crate::scene::Scene>> {
+    if names.iter().any(|n| n != "default") && !assets.is_dir() {
+        bail!(
+            "the assets directory {} does not exist (pass --assets DIR)",
+            assets.display()
+        );
+    }
+    names
+        .iter()
+        .map(|n| super::load_scene(n, assets).with_context(|| format!("scene {n}")))
+        .collect()
+}
+
+/// The Vulkan device for `a` (`--device`, the `BOUNCE_*` switches), reporting what is
+/// left alive when it is dropped.
+fn open_device(a: &BenchArgs) -> Result<Context> {
+    let mut copts = ContextOptions::from_env_checked()?;
+    copts.device_filter = a.device.clone();
+    copts.report_on_drop = true;
+    Context::new(&copts).context("cannot initialise Vulkan")
+}
+
 /// `bounce bench --plan`.
 fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
     let culling_scene = match a.scenes.as_ref().and_then(|v| v.first()) {
@@ -393,10 +414,7 @@ fn run_plan(a: &BenchArgs, assets: &Path) -> Result<()> {
     if frames == 0 {
         bail!("--frames must be at least 1");
     }
-    let mut copts = ContextOptions::from_env_checked()?;
-    copts.device_filter = a.device.clone();
-    copts.report_on_drop = true;
-    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let ctx = open_device(a)?;
     let md = super::plan::run(
         &ctx,
         a.width.unwrap_or(512),
@@ -447,20 +465,8 @@ fn run_motion(
         progress: ProgressMode::Auto,
         command_line: sweep_opts.command_line,
     };
-    if names.iter().any(|n| n != "default") && !assets.is_dir() {
-        bail!(
-            "the assets directory {} does not exist (pass --assets DIR)",
-            assets.display()
-        );
-    }
-    let mut scenes = Vec::new();
-    for n in &names {
-        scenes.push(super::load_scene(n, assets).with_context(|| format!("scene {n}"))?);
-    }
-    let mut copts = ContextOptions::from_env_checked()?;
-    copts.device_filter = a.device.clone();
-    copts.report_on_drop = true;
-    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let scenes = load_scenes(&names, assets)?;
+    let ctx = open_device(a)?;
     crate::errln!(
         "bench --path: {} scene(s) × {} row(s), {} frames each at {}x{}; truth {} samples/pixel, cache {}",
         scenes.len(),
@@ -488,12 +494,6 @@ fn run_speed(a: &BenchArgs, assets: &Path) -> Result<()> {
             .map(String::from)
             .to_vec(),
     };
-    if names.iter().any(|n| n != "default") && !assets.is_dir() {
-        bail!(
-            "the assets directory {} does not exist (pass --assets DIR)",
-            assets.display()
-        );
-    }
     let sizes: Vec<(u32, u32)> = match (a.width, a.height) {
         (None, None) => super::speed::SIZES.to_vec(),
         (w, h) => {
@@ -506,14 +506,8 @@ fn run_speed(a: &BenchArgs, assets: &Path) -> Result<()> {
     if frames == 0 || rounds == 0 {
         bail!("--frames and --rounds must be at least 1");
     }
-    let mut scenes = Vec::new();
-    for n in &names {
-        scenes.push(super::load_scene(n, assets).with_context(|| format!("scene {n}"))?);
-    }
-    let mut copts = ContextOptions::from_env_checked()?;
-    copts.device_filter = a.device.clone();
-    copts.report_on_drop = true;
-    let ctx = Context::new(&copts).context("cannot initialise Vulkan")?;
+    let scenes = load_scenes(&names, assets)?;
+    let ctx = open_device(a)?;
     let md = super::speed::run(&ctx, &scenes, &sizes, frames, rounds, &a.out)?;
     crate::out!("{md}");
     crate::app::finish_validation(ctx)

@@ -273,8 +273,10 @@ pub fn markdown(rows: &[MotionRow], o: &MotionOptions, provenance: &str) -> Stri
          Per-frame truth: {} samples/pixel. Errors are medians over the frames; the \
          indirect error has the truth's noise removed; flicker is the indirect light's \
          change between frames that the truth does not have, relative to its mean; lag is \
-         the frames after the light jump until the indirect error is back within 1.1× its \
-         value before.\n",
+         the frames after the light jump until the indirect error is back within 1.1× the \
+         larger of its value before and a fresh renderer's (no history) at the jump; ms is \
+         the median of the frames' summed pass GPU times with every frame read back \
+         (`bench --speed` is the place for timings).\n",
         o.path_text, o.frames, o.width, o.height, o.command_line, o.gt_spp
     );
     s += "| scene | configuration | ms | indirect rel RMSE | final FLIP | flicker | lag (frames) | truth noise |\n";

@@ -238,6 +238,17 @@ fn draw(
         .map_err(|x| e(&x))?
         .label("thesis configuration (ξ1² weights, box blur)")
         .legend(|(x, y)| Rectangle::new([(x + 3, y - 7), (x + 17, y + 7)], BLACK.stroke_width(2)));
+    finish(chart, &root)
+}
+
+/// Draw the legend (top right) and write the drawing to its buffer.
+fn finish<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    mut chart: ChartContext<'a, DB, CT>,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
@@ -245,9 +256,8 @@ fn draw(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+        .map_err(|x| x.to_string())?;
+    root.present().map_err(|x| x.to_string())
 }
 
 /// A line per series of `y` against its index (frame 0, 1, …) to `path`, linear axes,
@@ -326,14 +336,5 @@ fn draw_series(
             .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
             .map_err(|x| e(&x))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    finish(chart, &root)
 }
