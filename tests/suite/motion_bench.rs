@@ -227,3 +227,31 @@ fn bench_help_names_the_motion_metrics() {
         assert!(r.stdout.contains(word), "{word}: {}", r.stdout);
     }
 }
+
+#[test]
+fn a_path_a_scene_cannot_follow_fails_before_the_device() {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().to_str().unwrap();
+    for (args, words) in [
+        (
+            &["--path", "light-jump:20:90", "--frames", "8"][..],
+            &["scene default", "the run has frames 0..7"][..],
+        ),
+        (&["--path", "keys"], &["has no keyframes"]),
+        (
+            &["--path", "orbit:10", "--preset", "thesis"],
+            &["drop --preset"],
+        ),
+    ] {
+        let all: Vec<&str> = ["bench", "--out", out]
+            .iter()
+            .chain(args)
+            .copied()
+            .collect();
+        let r = cli::run(here, &all, &[]);
+        r.fails_with(words).before_rendering();
+        assert!(!r.stderr.contains("bench --path:"), "{}", r.stderr);
+    }
+    cli::run(here, &["bench", "--path", "spin:3"], &[]).fails_with(&["unknown motion \"spin\""]);
+}

@@ -466,6 +466,11 @@ fn run_motion(
         command_line: sweep_opts.command_line,
     };
     let scenes = load_scenes(&names, assets)?;
+    // Before the device: a path a scene cannot follow fails at once.
+    for s in &scenes {
+        path.check(s, frames)
+            .map_err(|e| anyhow::anyhow!("scene {}: {e}", s.name))?;
+    }
     let ctx = open_device(a)?;
     crate::errln!(
         "bench --path: {} scene(s) × {} row(s), {} frames each at {}x{}; truth {} samples/pixel, cache {}",
