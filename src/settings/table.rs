@@ -35,7 +35,12 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
         field: Field::Bool(|s| &mut s.shadows),
         axis: NO_AXIS,
         couple: None,
+        acts: None,
     };
+    // What acts only with another setting on (`Setting::acts`).
+    let with_interpolation: Option<fn(&Settings) -> bool> = Some(|s| s.indirect.interpolation);
+    let with_visibility: Option<fn(&Settings) -> bool> =
+        Some(|s| s.indirect.visibility != Visibility::Off);
     vec![
         Setting {
             name: "rsm-size",
@@ -89,6 +94,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "Indirect resolution: low-resolution samples per pixel along each axis.",
             field: Field::Uint(|s| &mut s.indirect.scale),
             axis: Some(("indirect-res", &["1/16", "1/8", "1/4", "1/2", "1"])),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -116,6 +122,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             unit: "low-res spacings",
             help: "Interpolation: largest distance to a low-res sample.",
             field: Field::Float(|s| &mut s.indirect.position_threshold),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -128,6 +135,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             unit: "degrees",
             help: "Interpolation: largest normal difference to a low-res sample.",
             field: Field::Float(|s| &mut s.indirect.normal_threshold_deg),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -168,6 +176,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                     s.indirect.visibility = Visibility::RsmCamera;
                 }
             }),
+            acts: with_visibility,
             ..base
         },
         Setting {
@@ -181,6 +190,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "How far behind the light's visible surface a point counts as inside an \
                    object, as a fraction of the scene's bounding-box diagonal.",
             field: Field::Float(|s| &mut s.indirect.visibility_thickness),
+            acts: with_visibility,
             ..base
         },
         Setting {
@@ -199,6 +209,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    samples before the interpolation.",
             field: Field::Bool(|s| &mut s.indirect.denoise),
             axis: Some(("denoise", ON_OFF)),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -208,6 +219,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    plane; no streaks on walls seen at grazing angles).",
             field: choice!(InterpTest, indirect.interp_test),
             axis: Some(("interp-test", &["distance", "plane"])),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -391,6 +403,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    surface; gather (the thesis) gathers at every failed pixel at once.",
             field: choice!(Fallback, indirect.fallback),
             axis: Some(("fallback", &["gather", "hierarchical"])),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -406,6 +419,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                 "fallback-samples",
                 &["25", "50", "100", "200", "400", "800"],
             )),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -420,6 +434,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    only: point lights, wide spots' cube faces and --flux-samples ignore it.",
             field: Field::Uint(|s| &mut s.indirect.fallback_window),
             axis: Some(("fallback-window", &["0", "3", "6"])),
+            acts: with_interpolation,
             ..base
         },
         Setting {
@@ -472,6 +487,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    sampling over the whole map) or outside (the disc keeps its disc, the flux \
                    samples estimate only the texels beyond r_max).",
             field: choice!(FluxCombine, indirect.flux_combine),
+            acts: Some(|s| s.indirect.flux_samples > 0),
             ..base
         },
     ]

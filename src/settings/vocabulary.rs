@@ -75,6 +75,10 @@ pub struct Setting {
     /// What a sweep changes with the value so that the row measures something
     /// (`visibility-steps` needs visibility on), applied after the value.
     pub couple: Option<fn(&mut Settings)>,
+    /// Whether the setting changes the image given the others (`None`: always): the
+    /// fallback acts only with interpolation. Two bench rows that differ only in
+    /// settings that do not act are one measurement (`Config::same_as`).
+    pub acts: Option<fn(&Settings) -> bool>,
 }
 
 impl std::fmt::Debug for Setting {
@@ -197,6 +201,11 @@ impl Setting {
             Kind::Bool | Kind::Switch | Kind::Flag => "true or false".into(),
             Kind::Choice(names) => format!("one of {}", names().join(", ")),
         }
+    }
+
+    /// The setting's value in `s` where it acts (`acts`), else `None`.
+    pub fn acting_value(&self, s: &Settings) -> Option<Value> {
+        self.acts.is_none_or(|acts| acts(s)).then(|| self.get(s))
     }
 
     /// The setting's value in `s`.

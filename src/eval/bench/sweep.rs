@@ -6,7 +6,7 @@
 //! setting of the vocabulary with the values it visits (`Axis::apply`). The flat form rows
 //! take in `bench.json` is the file format of `record.rs`.
 
-use crate::passes::indirect::{Fallback, InterpTest, Visibility, Weights};
+use crate::passes::indirect::Weights;
 use crate::passes::ssao::Blur;
 use crate::renderer::{Settings, View};
 use crate::settings::table;
@@ -51,46 +51,13 @@ impl Config {
         }
     }
 
-    /// The settings that make two rows the same measurement (name and axis excluded;
-    /// the size, ambient and exposure are the scene's).
-    fn key(&self) -> impl PartialEq {
-        let s = &self.settings;
-        let (i, a) = (&s.indirect, &s.ssao);
-        let interp = i.interpolation;
-        (
-            (
-                i.visibility,
-                (i.visibility != Visibility::Off).then_some(i.visibility_steps),
-                i.rotate,
-                // The denoise and the interpolation test act only with interpolation.
-                i.denoise && interp,
-                if interp {
-                    i.interp_test
-                } else {
-                    InterpTest::Distance
-                },
-                s.albedo,
-                s.ao_term,
-            ),
-            i.enabled,
-            i.samples,
-            // Without interpolation the gather runs at every pixel whatever the scale.
-            if interp { i.scale } else { 1 },
-            interp,
-            i.weights,
-            (a.samples, a.blur, a.blur_kernel, a.resolution),
-            s.shadow_map_size,
-            s.wide_spot,
-            (
-                // Without interpolation there is no fallback.
-                if interp { i.fallback } else { Fallback::Gather },
-                // Without interpolation there is no fallback gather.
-                interp.then_some((i.fallback_sample_count(), i.fallback_window)),
-                i.accumulate,
-                i.flux_samples,
-                (i.flux_samples > 0).then_some(i.flux_combine),
-            ),
-        )
+    /// The settings that make two rows the same measurement (name and axis excluded):
+    /// every setting of the table where it acts (`Setting::acts`), with what the
+    /// renderer derives resolved (fallback samples 0 = the gather's count).
+    fn key(&self) -> Vec<Option<Value>> {
+        let mut s = self.settings.clone();
+        s.indirect.fallback_samples = s.indirect.fallback_sample_count();
+        table::SETTINGS.iter().map(|x| x.acting_value(&s)).collect()
     }
 
     /// Same measurement as `other` (ignoring names).
@@ -319,6 +286,7 @@ pub fn table_configs(rsm_size: u32) -> Vec<Config> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::passes::indirect::Fallback;
     use crate::passes::ssao::{AoResolution, BlurKernel};
     use crate::renderer::WideSpot;
 
@@ -420,5 +388,32 @@ mod tests {
         assert!(t
             .iter()
             .all(|c| c.settings.ssao.blur == Blur::Box && c.settings.ssao.samples == 16));
+    }
+
+    #[test]
+    fn settings_that_do_not_act_leave_the_row_the_same() {
+        let base = Config::base(128);
+        let mut off = base.clone();
+        off.settings.indirect.interpolation = false;
+        // Without interpolation the fallback, its samples and the scale do not act.
+        let mut other = off.clone();
+        other.settings.indirect.fallback = match base.settings.indirect.fallback {
+            Fallback::Gather => Fallback::Hierarchical,
+            _ => Fallback::Gather,
+        };
+        other.settings.indirect.fallback_samples = 77;
+        other.settings.indirect.scale = 4;
+        assert!(other.same_as(&off));
+        // With it they do, and so does every setting of the table, e.g. the RSM radius.
+        other.settings.indirect.interpolation = true;
+        assert!(!other.same_as(&base));
+        let mut radius = base.clone();
+        radius.settings.indirect.radius *= 2.0;
+        assert!(!radius.same_as(&base));
+        // Fallback samples 0 is the gather's own count: the same row as that count.
+        let mut explicit = base.clone();
+        explicit.settings.indirect.fallback_samples =
+            base.settings.indirect.fallback_sample_count();
+        assert!(explicit.same_as(&base));
     }
 }
