@@ -1,8 +1,11 @@
 //! The per-frame uniform block (`FrameUniforms`, shaders/shared.h) and how settings and
-//! scene fill it.
+//! scene fill it: a setting the shaders read as it is (or as a function of the settings)
+//! declares its lane in the settings table (`Setting::lane`); this file derives the rest
+//! (matrices, the light, lanes scaled by the scene) and writes the table's lanes over it.
 
 use super::*;
-use crate::passes::indirect::{InterpTest, Visibility, Weights};
+use crate::settings::table::SETTINGS;
+use crate::settings::vocabulary::{LaneValue, Setting};
 use glam::UVec4;
 
 /// Mirrors `FrameUniforms` in shaders/shared.h, whose comments say what each lane holds.
@@ -85,6 +88,14 @@ fn history_frozen() -> bool {
 }
 
 pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
+    let mut u = derived_uniforms(scene, s);
+    write_setting_lanes(&mut u, s);
+    u
+}
+
+/// The scene's lanes and those derived from several settings and the scene; zero where
+/// a setting of the table has its lane (`Setting::lane`, `write_setting_lanes`).
+fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
     let view_proj = camera_view_proj(scene, s.width, s.height);
     let bounds = {
         let (lo, hi) = scene.bounds();
@@ -126,7 +137,6 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         },
         None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),
     };
-    let u = |b: bool| b as u32;
     FrameUniforms {
         view_proj,
         inv_view_proj: view_proj.inverse(),
@@ -135,58 +145,32 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         light_pos: light_pos.extend(1.0),
         light_dir: light_dir.extend(0.0),
         light_radiance: radiance.extend(0.0),
-        spot_cos: Vec4::new(cos_inner, cos_outer, s.shadow_normal_offset, texel_world),
+        spot_cos: Vec4::new(cos_inner, cos_outer, 0.0, texel_world),
         screen: Vec4::new(
             s.width as f32,
             s.height as f32,
             1.0 / s.width as f32,
             1.0 / s.height as f32,
         ),
-        ambient: Vec4::new(s.ambient, s.ambient, s.ambient, s.exposure),
+        ambient: Vec4::new(0.0, 0.0, 0.0, s.exposure),
         misc: Vec4::new(
             scene.camera.far,
             s.indirect.visibility_thickness * (bounds.1 - bounds.0).length(),
             1.0 / s.shadow_map_size as f32,
-            s.indirect.radius,
+            0.0,
         ),
         bounds_min: bounds.0.extend(0.0),
         bounds_max: bounds.1.extend(0.0),
         interp: Vec4::new(
-            s.indirect.position_threshold,
-            s.indirect.normal_threshold_deg.to_radians().cos(),
+            0.0,
+            0.0,
             2.0 * (scene.camera.fov_y_deg.to_radians() * 0.5).tan() / s.height as f32,
-            s.indirect.intensity,
+            0.0,
         ),
-        modes: UVec4::new(
-            s.view.mode(),
-            // The display tone mapping (not part of the light key).
-            s.tonemap.mode(),
-            kind,
-            match s.indirect.visibility {
-                Visibility::Off => 0,
-                Visibility::Rsm => shared::VISIBILITY_RSM,
-                Visibility::RsmCamera => shared::VISIBILITY_RSM_CAMERA,
-            },
-        ),
-        switches: UVec4::new(
-            u(s.shadows),
-            u(s.ao_used()),
-            u(s.skip_background),
-            u(s.indirect.enabled),
-        ),
-        counts: UVec4::new(
-            s.shadow_map_size,
-            if s.indirect.interpolation {
-                s.indirect.scale
-            } else {
-                1
-            },
-            s.indirect.samples,
-            match s.indirect.visibility {
-                Visibility::Off => 0,
-                _ => s.indirect.visibility_steps,
-            },
-        ),
+        // The display tone mapping is not part of the light key.
+        modes: UVec4::new(s.view.mode(), s.tonemap.mode(), kind, 0),
+        switches: UVec4::ZERO,
+        counts: UVec4::ZERO,
         light_layers: UVec4::new(
             light_layers(scene, s),
             if cube {
@@ -205,44 +189,90 @@ pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
                 Mat4::IDENTITY
             }
         }),
-        technique: UVec4::new(
-            match (s.indirect.rotate, s.indirect.weights) {
-                (false, _) => 0,
-                (true, Weights::Unbiased) => 1,
-                (true, Weights::Thesis) => 2,
-            },
-            match s.ao_term {
-                crate::passes::composite::AoTerm::All => 1,
-                crate::passes::composite::AoTerm::Ambient => 0,
-            },
-            match s.indirect.interp_test {
-                InterpTest::Distance => 0,
-                InterpTest::Plane => 1,
-            },
-            0,
-        ),
+        technique: UVec4::ZERO,
         prev_view_proj: view_proj,
-        temporal: UVec4::new(0, s.indirect.accumulate, 0, history_frozen() as u32),
-        flux: UVec4::new(
-            s.indirect.flux_samples,
-            match s.indirect.flux_combine {
-                crate::passes::indirect::FluxCombine::Outside => shared::FLUX_COMBINE_OUTSIDE,
-                crate::passes::indirect::FluxCombine::Balance => shared::FLUX_COMBINE_BALANCE,
-            },
-            0,
-            0,
-        ),
+        temporal: UVec4::new(0, 0, 0, history_frozen() as u32),
+        flux: UVec4::ZERO,
         fallback: {
             let [_, [first, count]] = crate::passes::indirect::pattern_ranges(&s.indirect);
-            let w = s.indirect.fallback_window;
-            UVec4::new(first, count, w, u32::from(w > 0))
+            UVec4::new(first, count, 0, u32::from(s.indirect.fallback_window > 0))
         },
+    }
+}
+
+/// A `vec4` or `uvec4` member of the block, by its name in shaders/shared.h (`None` for
+/// the matrices and the names the block does not have).
+enum Member<'a> {
+    Float(&'a mut Vec4),
+    Uint(&'a mut UVec4),
+}
+
+fn member<'a>(u: &'a mut FrameUniforms, name: &str) -> Option<Member<'a>> {
+    macro_rules! members {
+        ($($kind:ident: $($m:ident),+;)+) => {
+            match name {
+                $($(stringify!($m) => Some(Member::$kind(&mut u.$m)),)+)+
+                _ => None,
+            }
+        };
+    }
+    members! {
+        Float: camera_pos, light_pos, light_dir, light_radiance, spot_cos, screen, ambient,
+            misc, bounds_min, bounds_max, interp;
+        Uint: modes, switches, counts, light_layers, technique, temporal, flux, fallback;
+    }
+}
+
+/// Why a setting's lane cannot be written (a mistake in the settings table, which
+/// `every_lane_is_a_component_of_its_type` catches).
+fn lane_error(setting: &Setting, why: &str) -> String {
+    let at = setting.lane.map_or("", |l| l.at);
+    format!("--{}'s lane {at:?}: {why}", setting.name)
+}
+
+/// Write one setting's lane; the error names the setting and the lane.
+fn write_lane(u: &mut FrameUniforms, setting: &Setting, s: &Settings) -> Result<(), String> {
+    let Some(lane) = setting.lane else {
+        return Ok(());
+    };
+    let (name, components) = lane
+        .member_and_components()
+        .ok_or_else(|| lane_error(setting, "not MEMBER.xyzw"))?;
+    match (member(u, name), lane.value) {
+        (Some(Member::Float(v)), LaneValue::Float(f)) => {
+            components.iter().for_each(|&c| v[c] = f(s))
+        }
+        (Some(Member::Uint(v)), LaneValue::Uint(f)) => components.iter().for_each(|&c| v[c] = f(s)),
+        (None, _) => {
+            return Err(lane_error(
+                setting,
+                "no vec4 or uvec4 member of FrameUniforms",
+            ))
+        }
+        _ => {
+            return Err(lane_error(
+                setting,
+                "a member of the other type (vec4 / uvec4)",
+            ))
+        }
+    }
+    Ok(())
+}
+
+/// Every setting's lane (`Setting::lane`), over the lanes `frame_uniforms` derives.
+fn write_setting_lanes(u: &mut FrameUniforms, s: &Settings) {
+    for setting in SETTINGS.iter() {
+        if let Err(e) = write_lane(u, setting, s) {
+            // A mistake in the table, not in the input: the unit tests write every lane.
+            panic!("{e}");
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::vocabulary::{Kind, Lane, Value};
     use std::mem::size_of;
 
     #[test]
@@ -287,6 +317,123 @@ mod tests {
         let (_, last_offset, last_size) = glsl.last().unwrap();
         // No member left out of the list above: the sizes add up to the whole struct.
         assert_eq!(size_of::<FrameUniforms>(), last_offset + last_size);
+    }
+
+    /// Values of `setting` to try besides the default: its axis's, its range's ends and
+    /// middle, both truth values, every choice.
+    fn values_to_try(setting: &Setting) -> Vec<Value> {
+        let mut v: Vec<Value> = setting
+            .axis
+            .iter()
+            .flat_map(|(_, values)| values.iter().filter_map(|x| setting.parse(x).ok()))
+            .collect();
+        match setting.kind {
+            Kind::Uint { min, max } => v.extend([min, max, (min + max) / 2].map(Value::Uint)),
+            Kind::Float { min, max, .. } | Kind::FloatOrAuto { min, max } => {
+                let max = if max.is_finite() { max } else { min + 10.0 };
+                v.extend([min, max, 0.5 * (min + max)].map(Value::Float));
+            }
+            Kind::Fraction(list) => v.extend(list.iter().map(|&d| Value::Uint(d))),
+            Kind::Bool | Kind::Switch | Kind::Flag => v.extend([true, false].map(Value::Bool)),
+            Kind::Choice(names) => v.extend(names().into_iter().map(|n| Value::Choice(n.into()))),
+        }
+        v.retain(|x| setting.checked(x.clone()).is_ok());
+        v
+    }
+
+    /// The lanes' components as (member, component index).
+    fn lane_components(setting: &Setting) -> Vec<(&'static str, usize)> {
+        let (m, c) = setting.lane.unwrap().member_and_components().unwrap();
+        c.into_iter().map(|c| (m, c)).collect()
+    }
+
+    /// The bits of one component of the block.
+    fn component(u: &mut FrameUniforms, (m, c): (&str, usize)) -> u32 {
+        match member(u, m).unwrap() {
+            Member::Float(v) => v[c].to_bits(),
+            Member::Uint(v) => v[c],
+        }
+    }
+
+    #[test]
+    fn every_lane_is_a_component_of_its_type() {
+        let mut u = frame_uniforms(&Scene::default_scene(), &Settings::default());
+        let with_lanes: Vec<_> = SETTINGS.iter().filter(|s| s.lane.is_some()).collect();
+        assert!(with_lanes.len() >= 20, "{} lanes", with_lanes.len());
+        for setting in with_lanes {
+            write_lane(&mut u, setting, &Settings::default()).unwrap();
+        }
+        // The errors name the setting and the lane.
+        let mut bad = *crate::settings::table::find("rsm-samples").unwrap();
+        bad.lane = Lane::float("counts.z", |_| 1.0);
+        let e = write_lane(&mut u, &bad, &Settings::default()).unwrap_err();
+        assert!(
+            e.contains("--rsm-samples's lane \"counts.z\"") && e.contains("other type"),
+            "{e}"
+        );
+        bad.lane = Lane::uint("view_proj.x", |_| 1);
+        let e = write_lane(&mut u, &bad, &Settings::default()).unwrap_err();
+        assert!(e.contains("no vec4 or uvec4 member"), "{e}");
+        bad.lane = Lane::uint("counts.q", |_| 1);
+        let e = write_lane(&mut u, &bad, &Settings::default()).unwrap_err();
+        assert!(e.contains("not MEMBER.xyzw"), "{e}");
+    }
+
+    #[test]
+    fn each_component_has_one_writer() {
+        // No two settings share a component, and the renderer's derived lanes leave the
+        // table's at zero (a component written twice would hide one of the writers).
+        let mut seen = std::collections::HashMap::new();
+        let scene = Scene::default_scene();
+        let s = Settings::default();
+        // The block with the table's components zeroed is the derived lanes alone.
+        let mut zero = frame_uniforms(&scene, &s);
+        for setting in SETTINGS.iter().filter(|x| x.lane.is_some()) {
+            for at in lane_components(setting) {
+                if let Some(other) = seen.insert(at, setting.name) {
+                    panic!("{at:?} is both --{other}'s and --{}'s", setting.name);
+                }
+                match member(&mut zero, at.0).unwrap() {
+                    Member::Float(v) => v[at.1] = 0.0,
+                    Member::Uint(v) => v[at.1] = 0,
+                }
+            }
+        }
+        let mut derived_only = derived_uniforms(&scene, &s);
+        assert_eq!(bytemuck::bytes_of(&derived_only), bytemuck::bytes_of(&zero));
+        for &at in seen.keys() {
+            assert_eq!(
+                component(&mut derived_only, at),
+                0,
+                "{at:?} is also derived"
+            );
+        }
+    }
+
+    #[test]
+    fn each_lane_follows_its_setting() {
+        // A positive control per lane: from the defaults, or from defaults whose AO is
+        // in use (by default it darkens only an ambient term of 0, so SSAO is skipped),
+        // some value of the setting changes its component.
+        let scene = Scene::default_scene();
+        let ao_in_use = Settings {
+            ambient: 0.1,
+            ..Settings::default()
+        };
+        assert!(ao_in_use.ao_used());
+        for setting in SETTINGS.iter().filter(|x| x.lane.is_some()) {
+            let at = lane_components(setting)[0];
+            let changed = [Settings::default(), ao_in_use.clone()].iter().any(|base| {
+                let before = component(&mut frame_uniforms(&scene, base), at);
+                values_to_try(setting).iter().any(|v| {
+                    let mut s = base.clone();
+                    setting.set(&mut s, v);
+                    component(&mut frame_uniforms(&scene, &s), at) != before
+                })
+            });
+            let at = setting.lane.unwrap().at;
+            assert!(changed, "no value of --{} changes {at:?}", setting.name);
+        }
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! Every render setting, declared once (docs/architecture.md, "Adding a setting"): the
 //! words are `vocabulary.rs`'s. From this table come the command-line flags
 //! (`cli/args.rs`' `TechniqueArgs`), the scene file's `[settings]` keys, the bench's sweep
-//! axes (`eval/bench/sweep.rs`' `Axis`), the stats' `settings` and docs/settings.md.
+//! axes (`eval/bench/sweep.rs`' `Axis`), the shaders' uniform lanes (`renderer/uniforms.rs`),
+//! the stats' `settings` and docs/settings.md.
 
 use super::indirect::{Fallback, FluxCombine, InterpTest, Visibility, Weights};
 use super::ssao::{AoResolution, Blur, BlurKernel};
-use super::vocabulary::{name_of, names, parse_choice, Field, Kind, Setting, Value};
+use super::vocabulary::{name_of, names, parse_choice, Field, Kind, Lane, Setting, Value};
 use super::{AlbedoFormat, AoTerm, Settings, WideSpot};
 use crate::shared;
 use std::sync::LazyLock;
@@ -36,6 +37,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
         axis: NO_AXIS,
         couple: None,
         acts: None,
+        lane: None,
     };
     // What acts only with another setting on (`Setting::acts`).
     let with_interpolation: Option<fn(&Settings) -> bool> = Some(|s| s.indirect.interpolation);
@@ -50,6 +52,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "Shadow map / reflective shadow map resolution (square).",
             field: Field::Uint(|s| &mut s.shadow_map_size),
             axis: Some(("rsm-size", &["128", "256", "512"])),
+            lane: Lane::uint("counts.x", |s| s.shadow_map_size),
             ..base
         },
         Setting {
@@ -65,6 +68,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                 "rsm-samples",
                 &["25", "50", "100", "150", "200", "400", "800"],
             )),
+            lane: Lane::uint("counts.z", |s| s.indirect.samples),
             ..base
         },
         Setting {
@@ -77,6 +81,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             unit: "RSM widths",
             help: "r_max of Eq. 3 in RSM texture units (fraction of the map).",
             field: Field::Float(|s| &mut s.indirect.radius),
+            lane: Lane::float("misc.w", |s| s.indirect.radius),
             ..base
         },
         Setting {
@@ -95,6 +100,13 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             field: Field::Uint(|s| &mut s.indirect.scale),
             axis: Some(("indirect-res", &["1/16", "1/8", "1/4", "1/2", "1"])),
             acts: with_interpolation,
+            lane: Lane::uint("counts.y", |s| {
+                if s.indirect.interpolation {
+                    s.indirect.scale
+                } else {
+                    1
+                }
+            }),
             ..base
         },
         Setting {
@@ -102,6 +114,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             kind: Kind::Switch,
             help: "Indirect light (off: no RSM colour targets, no indirect passes).",
             field: Field::Bool(|s| &mut s.indirect.enabled),
+            lane: Lane::uint("switches.w", |s| s.indirect.enabled.into()),
             ..base
         },
         Setting {
@@ -123,6 +136,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "Interpolation: largest distance to a low-res sample.",
             field: Field::Float(|s| &mut s.indirect.position_threshold),
             acts: with_interpolation,
+            lane: Lane::float("interp.x", |s| s.indirect.position_threshold),
             ..base
         },
         Setting {
@@ -136,6 +150,9 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "Interpolation: largest normal difference to a low-res sample.",
             field: Field::Float(|s| &mut s.indirect.normal_threshold_deg),
             acts: with_interpolation,
+            lane: Lane::float("interp.y", |s| {
+                s.indirect.normal_threshold_deg.to_radians().cos()
+            }),
             ..base
         },
         Setting {
@@ -147,6 +164,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             },
             help: "Multiplier of the indirect term.",
             field: Field::Float(|s| &mut s.indirect.intensity),
+            lane: Lane::float("interp.w", |s| s.indirect.intensity),
             ..base
         },
         Setting {
@@ -158,6 +176,11 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    from the camera).",
             field: choice!(Visibility, indirect.visibility),
             axis: Some(("visibility", &["off", "rsm", "rsm-camera"])),
+            lane: Lane::uint("modes.w", |s| match s.indirect.visibility {
+                Visibility::Off => 0,
+                Visibility::Rsm => shared::VISIBILITY_RSM,
+                Visibility::RsmCamera => shared::VISIBILITY_RSM_CAMERA,
+            }),
             ..base
         },
         Setting {
@@ -177,6 +200,10 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                 }
             }),
             acts: with_visibility,
+            lane: Lane::uint("counts.w", |s| match s.indirect.visibility {
+                Visibility::Off => 0,
+                _ => s.indirect.visibility_steps,
+            }),
             ..base
         },
         Setting {
@@ -200,6 +227,13 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    neighbours' noise.",
             field: Field::Bool(|s| &mut s.indirect.rotate),
             axis: Some(("rotate", ON_OFF)),
+            lane: Lane::uint("technique.x", |s| {
+                match (s.indirect.rotate, s.indirect.weights) {
+                    (false, _) => 0,
+                    (true, Weights::Unbiased) => 1,
+                    (true, Weights::Thesis) => 2,
+                }
+            }),
             ..base
         },
         Setting {
@@ -220,6 +254,10 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             field: choice!(InterpTest, indirect.interp_test),
             axis: Some(("interp-test", &["distance", "plane"])),
             acts: with_interpolation,
+            lane: Lane::uint("technique.z", |s| match s.indirect.interp_test {
+                InterpTest::Distance => 0,
+                InterpTest::Plane => 1,
+            }),
             ..base
         },
         Setting {
@@ -238,6 +276,10 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    ambient.",
             field: choice!(AoTerm, ao_term),
             axis: Some(("ao-on", &["all", "ambient"])),
+            lane: Lane::uint("technique.y", |s| match s.ao_term {
+                AoTerm::All => 1,
+                AoTerm::Ambient => 0,
+            }),
             ..base
         },
         Setting {
@@ -245,6 +287,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             kind: Kind::Switch,
             help: "The shadow map test in the direct light.",
             field: Field::Bool(|s| &mut s.shadows),
+            lane: Lane::uint("switches.x", |s| s.shadows.into()),
             ..base
         },
         Setting {
@@ -259,6 +302,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    along its normal and towards the light before the shadow-map test (0: no \
                    offset, acne on grazing surfaces).",
             field: Field::Float(|s| &mut s.shadow_normal_offset),
+            lane: Lane::float("spot_cos.z", |s| s.shadow_normal_offset),
             ..base
         },
         Setting {
@@ -282,6 +326,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             unit: "radiance",
             help: "Ambient radiance added as albedo · ambient.",
             field: Field::Float(|s| &mut s.ambient),
+            lane: Lane::float("ambient.xyz", |s| s.ambient),
             ..base
         },
         Setting {
@@ -331,6 +376,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             kind: Kind::Switch,
             help: "Ambient occlusion (off: no SSAO passes or targets).",
             field: Field::Bool(|s| &mut s.ssao.enabled),
+            lane: Lane::uint("switches.y", |s| s.ao_used().into()),
             ..base
         },
         Setting {
@@ -354,6 +400,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             help: "Screen-space passes return at once on background pixels (off: they do and \
                    discard the work, for measuring what skipping saves).",
             field: Field::Bool(|s| &mut s.skip_background),
+            lane: Lane::uint("switches.z", |s| s.skip_background.into()),
             ..base
         },
         Setting {
@@ -435,6 +482,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             field: Field::Uint(|s| &mut s.indirect.fallback_window),
             axis: Some(("fallback-window", &["0", "3", "6"])),
             acts: with_interpolation,
+            lane: Lane::uint("fallback.z", |s| s.indirect.fallback_window),
             ..base
         },
         Setting {
@@ -451,6 +499,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             axis: Some(("accumulate", &["0", "4", "16"])),
             // The pattern must turn per frame for the average to converge.
             couple: Some(|s| s.indirect.rotate |= s.indirect.accumulate > 0),
+            lane: Lane::uint("temporal.y", |s| s.indirect.accumulate),
             ..base
         },
         Setting {
@@ -478,6 +527,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                     i.weights = Weights::Unbiased;
                 }
             }),
+            lane: Lane::uint("flux.x", |s| s.indirect.flux_samples),
             ..base
         },
         Setting {
@@ -488,6 +538,10 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    samples estimate only the texels beyond r_max).",
             field: choice!(FluxCombine, indirect.flux_combine),
             acts: Some(|s| s.indirect.flux_samples > 0),
+            lane: Lane::uint("flux.y", |s| match s.indirect.flux_combine {
+                FluxCombine::Outside => shared::FLUX_COMBINE_OUTSIDE,
+                FluxCombine::Balance => shared::FLUX_COMBINE_BALANCE,
+            }),
             ..base
         },
     ]
@@ -523,9 +577,12 @@ pub fn markdown_table() -> String {
          --lib settings_doc` rewrites it, the test fails when it is stale. Every setting is a flag of \
          `render`, `view` and `reference indirect`, a key of a scene file's `[settings]` table (its \
          name with `_` for `-`; the command line overrides the file) and, where the last \
-         column names one, an axis of `bounce bench --axes`.\n\n\
-         | flag | file key | takes | unit | default | bench axis: values | what it does |\n\
-         |---|---|---|---|---|---|---|\n",
+         column but one names one, an axis of `bounce bench --axes`. The last column is \
+         where the shaders read it: a component of `FrameUniforms` (shaders/shared.h), \
+         written from this table by `renderer/uniforms.rs` (empty: used on the host, or \
+         a lane the renderer derives with the scene).\n\n\
+         | flag | file key | takes | unit | default | bench axis: values | what it does | shader lane |\n\
+         |---|---|---|---|---|---|---|---|\n",
     );
     for s in SETTINGS.iter() {
         let flag = match s.kind {
@@ -536,8 +593,9 @@ pub fn markdown_table() -> String {
             Some((a, v)) => format!("`{a}`: {}", v.join(", ")),
             None => String::new(),
         };
+        let lane = s.lane.map_or(String::new(), |l| format!("`{}`", l.at));
         md += &format!(
-            "| {flag} | `{}` | {} | {} | `{}` | {axis} | {} |\n",
+            "| {flag} | `{}` | {} | {} | `{}` | {axis} | {} | {lane} |\n",
             s.key(),
             s.accepts().replace('|', "\\|"),
             s.unit,

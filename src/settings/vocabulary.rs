@@ -79,6 +79,52 @@ pub struct Setting {
     /// fallback acts only with interpolation. Two bench rows that differ only in
     /// settings that do not act are one measurement (`Config::same_as`).
     pub acts: Option<fn(&Settings) -> bool>,
+    /// Where the shaders read the setting (`None`: on the host only, or a lane the
+    /// renderer derives with the scene, such as the visibility thickness in world units).
+    pub lane: Option<Lane>,
+}
+
+/// A setting's place in the per-frame uniform block: a member of `FrameUniforms`
+/// (shaders/shared.h) and its components, `"counts.z"` or `"ambient.xyz"` (each gets the
+/// value), and the value the setting puts there given the others (`visibility-steps`
+/// puts 0 with visibility off). `renderer::uniforms` writes every lane after the lanes it
+/// derives from the scene; its tests check that each names a member of the right type
+/// and that no two settings share a component.
+#[derive(Clone, Copy)]
+pub struct Lane {
+    pub at: &'static str,
+    pub value: LaneValue,
+}
+
+/// What a lane holds: a `uvec4` component (counts, modes, 0/1 switches) or a `vec4` one.
+#[derive(Clone, Copy)]
+pub enum LaneValue {
+    Uint(fn(&Settings) -> u32),
+    Float(fn(&Settings) -> f32),
+}
+
+impl Lane {
+    pub const fn uint(at: &'static str, value: fn(&Settings) -> u32) -> Option<Lane> {
+        Some(Lane {
+            at,
+            value: LaneValue::Uint(value),
+        })
+    }
+
+    pub const fn float(at: &'static str, value: fn(&Settings) -> f32) -> Option<Lane> {
+        Some(Lane {
+            at,
+            value: LaneValue::Float(value),
+        })
+    }
+
+    /// The member's name and the components' indices (`"counts.z"` → `("counts", [2])`);
+    /// `None` for a name without a `.xyzw` swizzle.
+    pub fn member_and_components(&self) -> Option<(&'static str, Vec<usize>)> {
+        let (member, swizzle) = self.at.split_once('.')?;
+        let components: Option<Vec<usize>> = swizzle.chars().map(|c| "xyzw".find(c)).collect();
+        components.filter(|c| !c.is_empty()).map(|c| (member, c))
+    }
 }
 
 impl std::fmt::Debug for Setting {
