@@ -524,3 +524,15 @@ impl Stats {
             .with_context(|| format!("cannot write stats {}", path.display()))
     }
 }
+
+/// A progress bar on stderr with `template` (indicatif's; the plain bar if it does not
+/// parse) and `=> ` for its bar.
+pub fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(template)
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    pb
+}

@@ -2,6 +2,7 @@
 //! image readback.
 
 use super::resources::layers;
+use super::Locked;
 use super::{Buffer, Check, Context, Image, VkResult};
 use ash::vk;
 use ash::vk::{AccessFlags as Access, ImageLayout as Layout, PipelineStageFlags as Stage};
@@ -439,11 +440,7 @@ impl Context {
         // One command buffer and fence are reused from submission to submission (creating
         // and freeing them every frame made the validation layer's memory grow ~13 KB per
         // frame in 10,000-frame runs). A nested call finds the slot empty and makes its own.
-        let cached = self
-            .submit_slot
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
+        let cached = self.submit_slot.locked().take();
         let (cb, fence) = match cached {
             Some(slot) => slot,
             None => {
@@ -506,7 +503,7 @@ impl Context {
             self.completed(serial);
             Ok(r)
         })();
-        let mut slot = self.submit_slot.lock().unwrap_or_else(|p| p.into_inner());
+        let mut slot = self.submit_slot.locked();
         if result.is_ok() && slot.is_none() {
             *slot = Some((cb, fence));
         } else {

@@ -3,6 +3,7 @@
 
 use super::fault::{FailAfter, Faults};
 use super::retire::{Dead, Handle, Objects, Owned};
+use super::Locked;
 use super::{Check, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, Allocator};
@@ -134,10 +135,7 @@ impl Context {
 
     /// Compute pipelines held by the memo (compiled once per shader and layout signature).
     pub fn memoized_pipelines(&self) -> usize {
-        self.compute_memo
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .len()
+        self.compute_memo.locked().len()
     }
 
     /// Small objects (see `ContextOptions::fail_object_after`) created so far; a compute
@@ -180,14 +178,14 @@ impl Context {
 
     /// gpu-allocator's current totals: (allocated bytes, number of allocations).
     pub fn allocation_report(&self) -> (u64, usize) {
-        let alloc = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        let alloc = self.allocator.locked();
         let report = alloc.generate_report();
         (report.total_allocated_bytes, report.allocations.len())
     }
 
     /// Names of gpu-allocator's live allocations (images and buffers, named at creation).
     pub fn allocation_names(&self) -> Vec<String> {
-        let alloc = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        let alloc = self.allocator.locked();
         let report = alloc.generate_report();
         report.allocations.into_iter().map(|a| a.name).collect()
     }
@@ -236,7 +234,7 @@ impl Context {
         let serial = serial.min(self.bin.0.submitted.load(Ordering::SeqCst));
         self.bin.0.completed.fetch_max(serial, Ordering::SeqCst);
         let done: Vec<Dead> = {
-            let mut pending = self.bin.0.pending.lock().unwrap_or_else(|p| p.into_inner());
+            let mut pending = self.bin.0.pending.locked();
             let (done, keep): (Vec<_>, Vec<_>) = pending.drain(..).partition(|(s, _)| *s <= serial);
             *pending = keep;
             done.into_iter().map(|(_, d)| d).collect()
@@ -260,12 +258,7 @@ impl Context {
 
     /// Objects retired and not yet destroyed.
     pub fn retired_pending(&self) -> usize {
-        self.bin
-            .0
-            .pending
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .len()
+        self.bin.0.pending.locked().len()
     }
 
     /// The context is going away: destroy what is pending, refuse later retirements.
@@ -277,11 +270,7 @@ impl Context {
     fn destroy_now(&self, d: Dead) {
         let free = |a: Option<Allocation>| {
             if let Some(a) = a {
-                let _ = self
-                    .allocator
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .free(a);
+                let _ = self.allocator.locked().free(a);
             }
         };
         let n = match d {
@@ -311,19 +300,13 @@ impl Context {
                 Dead::ImageView(v) => dev.destroy_image_view(v, None),
                 Dead::Sampler(s) => dev.destroy_sampler(s, None),
                 Dead::SetLayout(l) => {
-                    self.set_layouts
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .remove(&l);
+                    self.set_layouts.locked().remove(&l);
                     dev.destroy_descriptor_set_layout(l, None)
                 }
                 // Frees its sets too.
                 Dead::DescriptorPool(p) => dev.destroy_descriptor_pool(p, None),
                 Dead::PipelineLayout(l) => {
-                    self.pipeline_layouts
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .remove(&l);
+                    self.pipeline_layouts.locked().remove(&l);
                     dev.destroy_pipeline_layout(l, None)
                 }
                 Dead::Pipeline(p) => dev.destroy_pipeline(p, None),

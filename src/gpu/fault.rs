@@ -18,6 +18,7 @@
 //! effect the GPU relies on (a submission's fence is signalled, a presented image is
 //! released), so a run that fails on an injected fault tears down like any other.
 
+use super::Locked;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -144,14 +145,14 @@ impl Faults {
                     When::Every(k) => n.is_multiple_of(k),
                 }
         })?;
-        let mut first = self.first_fired.lock().unwrap_or_else(|p| p.into_inner());
+        let mut first = self.first_fired.locked();
         first.get_or_insert_with(Instant::now);
         Some((rule.effect, &rule.text))
     }
 
     /// When the first fault was injected, if one was.
     pub fn first_fired(&self) -> Option<Instant> {
-        *self.first_fired.lock().unwrap_or_else(|p| p.into_inner())
+        *self.first_fired.locked()
     }
 
     /// Calls of each kind counted so far: (submit, wait, acquire, present).
@@ -222,7 +223,7 @@ pub(super) struct FailAfter {
 impl FailAfter {
     /// Whether creation number `made` (counted from the context's start) fails.
     pub(super) fn fails(slot: &Mutex<Option<FailAfter>>, made: u64) -> Option<u64> {
-        let f = (*slot.lock().unwrap_or_else(|p| p.into_inner()))?;
+        let f = (*slot.locked())?;
         (made >= f.from.saturating_add(f.n)).then_some(f.n)
     }
 }

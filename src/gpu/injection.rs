@@ -4,6 +4,7 @@
 //! `BOUNCE_FAULT` are `fault.rs`; a lost device is `submit.rs`.
 
 use super::fault::FailAfter;
+use super::Locked;
 use super::{Check, Context, VkError, VkResult};
 use ash::vk;
 use std::sync::atomic::Ordering;
@@ -28,8 +29,7 @@ impl Context {
     #[doc(hidden)]
     pub fn fail_allocations_after(&self, n: Option<u64>) {
         let from = self.objects.allocations_made.load(Ordering::SeqCst);
-        *self.fail_alloc.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
+        *self.fail_alloc.locked() = n.map(|n| FailAfter { from, n });
     }
 
     /// As `fail_allocations_after`, for the small objects (`BOUNCE_FAIL_OBJECT_AFTER`).
@@ -40,8 +40,7 @@ impl Context {
     #[doc(hidden)]
     pub fn fail_objects_after(&self, n: Option<u64>) {
         let from = self.objects.objects_made.load(Ordering::SeqCst);
-        *self.fail_object.lock().unwrap_or_else(|p| p.into_inner()) =
-            n.map(|n| FailAfter { from, n });
+        *self.fail_object.locked() = n.map(|n| FailAfter { from, n });
     }
 
     /// Drop the submission slot `record_and_submit` keeps, so that the next submission
@@ -50,11 +49,7 @@ impl Context {
     #[doc(hidden)]
     pub fn forget_submission_slot(&self) -> VkResult<()> {
         self.wait_idle()?;
-        let slot = self
-            .submit_slot
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take();
+        let slot = self.submit_slot.locked().take();
         if let Some((cb, fence)) = slot {
             // SAFETY: the device is idle; the slot belongs to no submission in flight.
             unsafe {

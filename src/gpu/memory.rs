@@ -1,6 +1,7 @@
 //! GPU memory per named allocation (`--stats`), from gpu-allocator's report.
 
 use super::Context;
+use super::Locked;
 
 /// One named allocation (an image target or a buffer); allocations that share a name
 /// (per-mesh buffers) are summed.
@@ -69,7 +70,7 @@ impl MemoryReport {
 impl Context {
     /// Every live allocation by name with the totals (gpu-allocator's report).
     pub fn memory_report(&self) -> MemoryReport {
-        let alloc = self.allocator.lock().unwrap_or_else(|p| p.into_inner());
+        let alloc = self.allocator.locked();
         let report = alloc.generate_report();
         let mut targets: Vec<MemoryTarget> = Vec::new();
         for a in &report.allocations {

@@ -35,8 +35,8 @@ pub use layout::DescriptorBinding;
 pub use memory::{MemoryReport, MemoryTarget};
 pub use options::{ContextOptions, DEFAULT_FENCE_TIMEOUT};
 pub use pipeline::{
-    attachment, ComputePipelineDesc, External, GraphicsPipelineDesc, RenderPassDesc, SubpassDesc,
-    VertexLayout,
+    attachment, cleared_for_sampling, written_for_copy, ComputePipelineDesc, External,
+    GraphicsPipelineDesc, RenderPassDesc, SubpassDesc, VertexLayout,
 };
 pub use resources::{Buffer, Built, Image, ImageDesc};
 pub use retire::{Handle, Objects, Owned};
@@ -46,6 +46,19 @@ pub use swapchain::{
     WindowFrame, WindowOutcome,
 };
 pub use timing::{GpuTimer, PassTiming};
+
+/// A mutex's contents even when a thread panicked while holding it: the backend's
+/// registries (allocator, layouts, pending deletions) stay usable for the teardown that
+/// follows a panic, which must still free every object.
+trait Locked<T> {
+    fn locked(&self) -> std::sync::MutexGuard<'_, T>;
+}
+
+impl<T> Locked<T> for std::sync::Mutex<T> {
+    fn locked(&self) -> std::sync::MutexGuard<'_, T> {
+        self.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
 
 /// Errors from the backend, with the Vulkan call that failed.
 #[derive(Debug, thiserror::Error)]

@@ -4,6 +4,7 @@
 use super::layout::DescriptorBinding;
 use super::retire::{Handle, Owned};
 use super::shader::{check_pipeline_layout, check_writes, set_bindings};
+use super::Locked;
 use super::{Bind, Check, Context, Shader, VkError, VkResult};
 use ash::vk;
 use std::ffi::CStr;
@@ -123,6 +124,25 @@ impl RenderPassDesc {
         }
         v
     }
+}
+
+/// A colour target cleared when the pass begins and left for shaders to sample (the
+/// G-buffer's and the RSM's).
+pub fn cleared_for_sampling(format: vk::Format) -> vk::AttachmentDescription {
+    attachment(
+        format,
+        vk::AttachmentLoadOp::CLEAR,
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+    )
+}
+
+/// A target whose every pixel the pass writes, left to be copied out (the composite's).
+pub fn written_for_copy(format: vk::Format) -> vk::AttachmentDescription {
+    attachment(
+        format,
+        vk::AttachmentLoadOp::DONT_CARE,
+        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+    )
 }
 
 /// A single-sample attachment that starts UNDEFINED (contents discarded or cleared by
@@ -344,16 +364,14 @@ impl Context {
                 .check("vkCreateDescriptorSetLayout"),
         )?;
         self.set_layouts
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
+            .locked()
             .insert(layout.raw(), bindings.to_vec());
         Ok(layout)
     }
 
     fn set_layout_bindings(&self, layout: vk::DescriptorSetLayout) -> Vec<DescriptorBinding> {
         self.set_layouts
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
+            .locked()
             .get(&layout)
             .cloned()
             .unwrap_or_default()
@@ -397,8 +415,7 @@ impl Context {
             })
             .collect();
         self.pipeline_layouts
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
+            .locked()
             .insert(layout.raw(), (signature, push_constant_bytes));
         Ok(layout)
     }
@@ -687,15 +704,10 @@ impl Context {
                 d.name, d.shader.file
             )));
         }
-        let signature = self
-            .pipeline_layouts
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .get(&d.layout)
-            .cloned();
+        let signature = self.pipeline_layouts.locked().get(&d.layout).cloned();
         let key = signature.map(|sig| (d.shader.spv.as_ptr() as usize, d.shader.spv.len(), sig));
         if let Some(k) = &key {
-            let memo = self.compute_memo.lock().unwrap_or_else(|p| p.into_inner());
+            let memo = self.compute_memo.locked();
             if let Some(&p) = memo.get(k) {
                 // Compatible with `d.layout` (identically defined), owned by the memo.
                 self.count_memoized_pipeline();
@@ -737,10 +749,7 @@ impl Context {
                     drop(Owned::new(p, &self.bin));
                     return Err(e);
                 }
-                self.compute_memo
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .insert(k, p);
+                self.compute_memo.locked().insert(k, p);
                 Ok(Owned::shared(p))
             }
             None => self.own(p),

@@ -2,6 +2,7 @@
 //! context's deletion queue (`gpu::retire`), which destroys it once the GPU is done.
 
 use super::retire::{Bin, Dead, Owned};
+use super::Locked;
 use super::{Check, Context, VkError, VkResult};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -124,39 +125,17 @@ impl Context {
         let image = unsafe { self.device.create_image(&info, None) }.check("vkCreateImage")?;
         // SAFETY: `image` was just created from this device.
         let reqs = unsafe { self.device.get_image_memory_requirements(image) };
-        let alloc = self.injected_alloc_failure(desc.name).and_then(|()| {
-            self.allocator
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .allocate(&AllocationCreateDesc {
-                    name: desc.name,
-                    requirements: reqs,
-                    location: MemoryLocation::GpuOnly,
-                    linear: false,
-                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-                })
-                .map_err(VkError::from)
-        });
-        let alloc = match alloc {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: the image is unused and unbound.
-                unsafe { self.device.destroy_image(image, None) };
-                return Err(e);
-            }
-        };
-        // SAFETY: memory satisfies `reqs`; the image is not yet bound.
-        let bound = unsafe {
-            self.device
-                .bind_image_memory(image, alloc.memory(), alloc.offset())
-        }
-        .check("vkBindImageMemory");
-        if let Err(e) = bound {
-            // SAFETY: the image is unused.
-            unsafe { self.device.destroy_image(image, None) };
-            self.free_allocation(alloc);
-            return Err(e);
-        }
+        let alloc = self.allocate_and_bind(
+            desc.name,
+            reqs,
+            MemoryLocation::GpuOnly,
+            false,
+            // SAFETY: memory satisfies `reqs`; the image is not yet bound.
+            |memory, offset| unsafe { self.device.bind_image_memory(image, memory, offset) },
+            "vkBindImageMemory",
+            // SAFETY: the image is unused (and unbound, or its binding failed).
+            || unsafe { self.device.destroy_image(image, None) },
+        )?;
         let aspect = if is_depth(desc.format) {
             vk::ImageAspectFlags::DEPTH
         } else {
@@ -219,11 +198,51 @@ impl Context {
     }
 
     fn free_allocation(&self, a: Allocation) {
-        let _ = self
-            .allocator
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .free(a);
+        let _ = self.allocator.locked().free(a);
+    }
+
+    /// Memory for a new image or buffer (`linear`), bound to it by `bind`. On failure
+    /// (an injected one included) `destroy` frees the object, the memory is given back and
+    /// the error returned, so nothing is left behind.
+    #[allow(clippy::too_many_arguments)]
+    fn allocate_and_bind(
+        &self,
+        name: &'static str,
+        requirements: vk::MemoryRequirements,
+        location: MemoryLocation,
+        linear: bool,
+        bind: impl FnOnce(vk::DeviceMemory, u64) -> Result<(), vk::Result>,
+        bind_call: &'static str,
+        destroy: impl FnOnce(),
+    ) -> VkResult<Allocation> {
+        let alloc = self.injected_alloc_failure(name).and_then(|()| {
+            self.allocator
+                .locked()
+                .allocate(&AllocationCreateDesc {
+                    name,
+                    requirements,
+                    location,
+                    linear,
+                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+                })
+                .map_err(VkError::from)
+        });
+        let alloc = match alloc {
+            Ok(a) => a,
+            Err(e) => {
+                destroy();
+                return Err(e);
+            }
+        };
+        // SAFETY: the handle of a live allocation, bound once and freed only with it (the
+        // caller's `bind` states why binding is sound).
+        let memory = unsafe { alloc.memory() };
+        if let Err(e) = bind(memory, alloc.offset()).check(bind_call) {
+            destroy();
+            self.free_allocation(alloc);
+            return Err(e);
+        }
+        Ok(alloc)
     }
 
     /// A buffer; `host_visible` buffers are persistently mapped (CpuToGpu / GpuToCpu).
@@ -252,39 +271,17 @@ impl Context {
         let buffer = unsafe { self.device.create_buffer(&info, None) }.check("vkCreateBuffer")?;
         // SAFETY: `buffer` was just created from this device.
         let reqs = unsafe { self.device.get_buffer_memory_requirements(buffer) };
-        let alloc = self.injected_alloc_failure(name).and_then(|()| {
-            self.allocator
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .allocate(&AllocationCreateDesc {
-                    name,
-                    requirements: reqs,
-                    location,
-                    linear: true,
-                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-                })
-                .map_err(VkError::from)
-        });
-        let alloc = match alloc {
-            Ok(a) => a,
-            Err(e) => {
-                // SAFETY: the buffer is unused and unbound.
-                unsafe { self.device.destroy_buffer(buffer, None) };
-                return Err(e);
-            }
-        };
-        // SAFETY: memory satisfies `reqs`; the buffer is not yet bound.
-        let bound = unsafe {
-            self.device
-                .bind_buffer_memory(buffer, alloc.memory(), alloc.offset())
-        }
-        .check("vkBindBufferMemory");
-        if let Err(e) = bound {
-            // SAFETY: the buffer is unused.
-            unsafe { self.device.destroy_buffer(buffer, None) };
-            self.free_allocation(alloc);
-            return Err(e);
-        }
+        let alloc = self.allocate_and_bind(
+            name,
+            reqs,
+            location,
+            true,
+            // SAFETY: memory satisfies `reqs`; the buffer is not yet bound.
+            |memory, offset| unsafe { self.device.bind_buffer_memory(buffer, memory, offset) },
+            "vkBindBufferMemory",
+            // SAFETY: the buffer is unused (and unbound, or its binding failed).
+            || unsafe { self.device.destroy_buffer(buffer, None) },
+        )?;
         self.count_objects(1);
         Ok(Buffer {
             buffer,

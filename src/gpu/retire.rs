@@ -18,6 +18,7 @@
 //! what the recording one still uses: do not nest them. An object retired after its
 //! context was dropped cannot be destroyed any more: it is logged as a leak.
 
+use super::Locked;
 use ash::vk;
 use gpu_allocator::vulkan::Allocation;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -81,11 +82,7 @@ impl Bin {
             return;
         }
         let serial = self.0.submitted.load(Ordering::SeqCst);
-        self.0
-            .pending
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push((serial, dead));
+        self.0.pending.locked().push((serial, dead));
     }
 }
 

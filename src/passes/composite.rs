@@ -38,14 +38,6 @@ pub struct Composite {
     _objects: Objects,
 }
 
-fn output(format: vk::Format) -> vk::AttachmentDescription {
-    crate::gpu::attachment(
-        format,
-        vk::AttachmentLoadOp::DONT_CARE,
-        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-    )
-}
-
 impl Composite {
     pub fn new(
         ctx: &Context,
@@ -75,7 +67,10 @@ impl Composite {
         let layout = super::render_pass_layout(&[&DECL]).map_err(VkError::Interface)?;
         debug_assert_eq!(layout.attachments, [Res::FinalHdr, Res::FinalLdr]);
         let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments: vec![output(hdr.format), output(ldr.format)],
+            attachments: vec![
+                crate::gpu::written_for_copy(hdr.format),
+                crate::gpu::written_for_copy(ldr.format),
+            ],
             subpasses: layout.subpasses,
             external: layout.external,
         })?);

@@ -3,7 +3,8 @@
 //! generated from the two passes' declarations (`render_pass_layout`).
 
 use crate::frame::targets::Targets;
-use crate::gpu::{Cmd, Context, Image, Objects, RenderPassDesc, VkError, VkResult};
+use crate::gpu::{cleared_for_sampling, Cmd, Context, Image, Objects, RenderPassDesc};
+use crate::gpu::{VkError, VkResult};
 use ash::vk;
 
 /// Attachment indices of the deferred render pass.
@@ -23,14 +24,6 @@ pub struct DeferredPass {
     _objects: Objects,
 }
 
-fn color_attachment(format: vk::Format) -> vk::AttachmentDescription {
-    crate::gpu::attachment(
-        format,
-        vk::AttachmentLoadOp::CLEAR,
-        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-    )
-}
-
 impl DeferredPass {
     pub fn new(ctx: &Context, targets: &Targets) -> VkResult<Self> {
         // The attachments and subpasses from the declarations: what the G-buffer writes,
@@ -46,12 +39,17 @@ impl DeferredPass {
             .collect::<VkResult<Vec<&Image>>>()?;
         let extent = targets.extent();
         let mut objects = ctx.objects();
-        let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments: images.iter().map(|i| color_attachment(i.format)).collect(),
-            subpasses: layout.subpasses,
-            // Last frame's readers (SSAO, the gathers, the composite) and this frame's.
-            external: layout.external,
-        })?);
+        let render_pass = objects.keep(
+            ctx.create_render_pass(&RenderPassDesc {
+                attachments: images
+                    .iter()
+                    .map(|i| cleared_for_sampling(i.format))
+                    .collect(),
+                subpasses: layout.subpasses,
+                // Last frame's readers (SSAO, the gathers, the composite) and this frame's.
+                external: layout.external,
+            })?,
+        );
         let views: Vec<vk::ImageView> = images.iter().map(|i| i.view).collect();
         let framebuffer = objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?);
         Ok(DeferredPass {

@@ -15,8 +15,8 @@
 use super::{PassDecl, Res};
 use crate::frame::gpu_scene::GpuScene;
 use crate::frame::targets::Targets;
+use crate::gpu::{cleared_for_sampling, Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
-use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -79,14 +79,6 @@ pub struct Rsm {
 const PUSH_BYTES: u32 = 32;
 const FACE_OFFSET: u32 = 16;
 
-fn attachment(format: vk::Format) -> vk::AttachmentDescription {
-    crate::gpu::attachment(
-        format,
-        vk::AttachmentLoadOp::CLEAR,
-        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-    )
-}
-
 impl Rsm {
     /// The pass over `targets`, the light's: with the RSM's colour targets when they are
     /// allocated (indirect light), else the shadow depth only.
@@ -115,12 +107,17 @@ impl Rsm {
             .map(|&r| targets.get(r))
             .collect::<VkResult<Vec<&Image>>>()?;
         let mut objects = ctx.objects();
-        let render_pass = objects.keep(ctx.create_render_pass(&RenderPassDesc {
-            attachments: images.iter().map(|i| attachment(i.format)).collect(),
-            subpasses: layout.subpasses,
-            // The shadow lookups and the indirect gathers, last frame's and this one's.
-            external: layout.external,
-        })?);
+        let render_pass = objects.keep(
+            ctx.create_render_pass(&RenderPassDesc {
+                attachments: images
+                    .iter()
+                    .map(|i| cleared_for_sampling(i.format))
+                    .collect(),
+                subpasses: layout.subpasses,
+                // The shadow lookups and the indirect gathers, last frame's and this one's.
+                external: layout.external,
+            })?,
+        );
         let extent = depth.extent;
         let mut framebuffers = Vec::new();
         for layer in 0..layers {

@@ -63,10 +63,7 @@ pub struct GltfFile {
 /// Loads a `.gltf` or `.glb` file; external buffers and images are resolved against its
 /// directory.
 pub fn load_gltf(path: &Path) -> Result<GltfFile, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::Model {
-        path: path.to_owned(),
-        message: format!("cannot read file: {e}"),
-    })?;
+    let bytes = super::read_model_file(path)?;
     load_gltf_bytes(path, &bytes)
 }
 

@@ -174,6 +174,14 @@ pub enum SceneError {
     Model { path: PathBuf, message: String },
 }
 
+/// The bytes of a model file (OBJ, glTF); the error names it.
+pub(crate) fn read_model_file(path: &std::path::Path) -> Result<Vec<u8>, SceneError> {
+    std::fs::read(path).map_err(|e| SceneError::Model {
+        path: path.to_owned(),
+        message: format!("cannot read file: {e}"),
+    })
+}
+
 impl Scene {
     /// A scene with `camera`, no geometry and no light (for building scenes in code).
     pub fn empty(camera: Camera) -> Scene {

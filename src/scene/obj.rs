@@ -46,10 +46,7 @@ pub struct LoadedModel {
 /// (relative) before the first element, a malformed or non-finite vertex coordinate.
 /// Messages name the offending line.
 pub(crate) fn load_obj(path: &Path) -> Result<LoadedModel, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::Model {
-        path: path.to_owned(),
-        message: format!("cannot read file: {e}"),
-    })?;
+    let bytes = super::read_model_file(path)?;
     load_obj_bytes(path, &bytes)
 }
 

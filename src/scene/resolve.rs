@@ -176,10 +176,7 @@ fn empty_scene(path: &Path, model: super::LoadedModel) -> Scene {
 /// A glTF file as a whole scene: its geometry, its first perspective camera (else
 /// `auto_camera`) and its one light (else `auto_light`; more than one is an error).
 pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
-    let bytes = std::fs::read(path).map_err(|e| SceneError::Model {
-        path: path.to_owned(),
-        message: format!("cannot read file: {e}"),
-    })?;
+    let bytes = super::read_model_file(path)?;
     load_gltf_scene_bytes(path, &bytes)
 }
 

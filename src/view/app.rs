@@ -257,22 +257,8 @@ impl App {
             Action::ToggleInterpolation => s.indirect.interpolation = !s.indirect.interpolation,
             Action::ToggleShadows => s.shadows = !s.shadows,
             Action::CycleView(step) => s.view = cycle_view(s.view, step),
-            Action::SsaoSamples(up) => {
-                let max = crate::shared::MAX_SSAO_SAMPLES;
-                s.ssao.samples = if up {
-                    (s.ssao.samples * 2).min(max)
-                } else {
-                    (s.ssao.samples / 2).max(4)
-                };
-            }
-            Action::RsmSamples(up) => {
-                let max = crate::shared::MAX_RSM_SAMPLES;
-                s.indirect.samples = if up {
-                    (s.indirect.samples * 2).min(max)
-                } else {
-                    (s.indirect.samples / 2).max(1)
-                };
-            }
+            Action::SsaoSamples(up) => double_or_halve(s, "ssao-samples", up),
+            Action::RsmSamples(up) => double_or_halve(s, "rsm-samples", up),
             Action::ToggleOrbit => {
                 self.rig.toggle_mode();
                 rebuild = false;
@@ -781,5 +767,21 @@ impl ApplicationHandler for App {
 
     fn exiting(&mut self, _el: &ActiveEventLoop) {
         self.teardown();
+    }
+}
+
+/// Double (`up`) or halve a whole-number setting, within its range in the settings table.
+fn double_or_halve(s: &mut Settings, name: &str, up: bool) {
+    use crate::settings::vocabulary::{Kind, Value};
+    let Some(setting) = crate::settings::table::find(name) else {
+        return;
+    };
+    if let (Value::Uint(v), Kind::Uint { min, max }) = (setting.get(s), setting.kind) {
+        let v = if up {
+            v.saturating_mul(2).min(max)
+        } else {
+            (v / 2).max(min)
+        };
+        setting.set(s, &Value::Uint(v));
     }
 }

@@ -228,13 +228,9 @@ impl Progress {
     pub fn new(total: u64, mode: ProgressMode) -> Progress {
         let tty = std::io::stderr().is_terminal();
         let bar = (mode == ProgressMode::Auto && tty).then(|| {
-            let pb = indicatif::ProgressBar::new(total);
-            pb.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{spinner} [{bar:30}] {pos}/{len} configs, {elapsed} elapsed, ETA {eta}  {wide_msg}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            let pb = crate::output::progress_bar(
+                total,
+                "{spinner} [{bar:30}] {pos}/{len} configs, {elapsed} elapsed, ETA {eta}  {wide_msg}",
             );
             pb.enable_steady_tick(std::time::Duration::from_millis(250));
             pb

@@ -251,16 +251,25 @@ fn lag_text(r: &MotionRow, path: &MotionPath) -> String {
     }
 }
 
+/// The measured columns as printed: scene, configuration, ms, indirect error, final FLIP,
+/// flicker.
+fn cells(r: &MotionRow) -> [String; 6] {
+    [
+        r.scene.clone(),
+        r.config.clone(),
+        format!("{:.2}", r.ms),
+        format!("{:.4}", r.indirect_rel_rmse),
+        format!("{:.4}", r.final_flip),
+        format!("{:.4}", r.flicker),
+    ]
+}
+
 fn row_line(r: &MotionRow) -> String {
+    let [scene, config, ms, error, flip, flicker] = cells(r);
+    let lag = r.lag.map(|l| format!(", lag {l}")).unwrap_or_default();
     format!(
-        "{} {}: {:.2} ms, indirect rel RMSE {:.4}, final FLIP {:.4}, flicker {:.4}{}",
-        r.scene,
-        r.config,
-        r.ms,
-        r.indirect_rel_rmse,
-        r.final_flip,
-        r.flicker,
-        r.lag.map(|l| format!(", lag {l}")).unwrap_or_default()
+        "{scene} {config}: {ms} ms, indirect rel RMSE {error}, final FLIP {flip}, \
+         flicker {flicker}{lag}"
     )
 }
 
@@ -284,13 +293,8 @@ pub fn markdown(rows: &[MotionRow], o: &MotionOptions, provenance: &str) -> Stri
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {:.4} | {:.4} | {:.4} | {} | {:.4} |",
-            r.scene,
-            r.config,
-            r.ms,
-            r.indirect_rel_rmse,
-            r.final_flip,
-            r.flicker,
+            "| {} | {} | {:.4} |",
+            cells(r).join(" | "),
             lag_text(r, &o.path),
             r.truth_noise
         );

@@ -33,10 +33,9 @@
 //!   (unbiased), while the N directions of one pixel are stratified.
 //! - The sum is accumulated in f64; an unoccluded pixel gives exactly 1.0.
 
-use super::bvh::Bvh;
-use crate::scene::Scene;
+use super::bvh::{Bvh, Hit};
+use crate::scene::{Scene, Vertex};
 use glam::{DVec3, Vec3};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 
 /// Parameters of the reference AO.
@@ -96,13 +95,10 @@ pub fn reference_ao(
     let camera = PrimaryRays::new(scene, width, height);
 
     let bar = progress.then(|| {
-        let bar = ProgressBar::with_draw_target(Some(height as u64), ProgressDrawTarget::stderr());
-        let style = ProgressStyle::with_template(
+        crate::output::progress_bar(
+            height as u64,
             "reference AO [{elapsed_precise}] {wide_bar} {pos}/{len} rows  ETA {eta}",
         )
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-        bar.set_style(style);
-        bar
     });
 
     out.par_chunks_mut(w).enumerate().for_each(|(j, row)| {
@@ -174,15 +170,46 @@ impl PrimaryRays {
     fn hit(&self, scene: &Scene, bvh: &Bvh, i: u32, j: u32) -> Option<(Vec3, Vec3)> {
         let (o, d, t_max) = self.ray(i, j)?;
         let hit = bvh.intersect(o, d, 0.0, t_max)?;
+        let h = HitTriangle::new(&scene.vertices, &scene.indices, &hit);
+        Some((h.p, h.shading_normal(self.eye)))
+    }
+}
+
+/// The triangle a ray hit and the hit point's barycentric interpolation of its vertices.
+pub(crate) struct HitTriangle<'a> {
+    pub vertices: [&'a Vertex; 3],
+    /// The barycentric weights of the three vertices.
+    pub w: Vec3,
+    pub corners: [Vec3; 3],
+    pub p: Vec3,
+    /// The interpolated vertex normal (not normalized).
+    pub normal: Vec3,
+}
+
+impl<'a> HitTriangle<'a> {
+    /// `hit`'s triangle in the index list `indices` (three per triangle) of `vertices`.
+    pub fn new(vertices: &'a [Vertex], indices: &[u32], hit: &Hit) -> Self {
         let k = hit.triangle as usize * 3;
-        let vtx = |c: usize| &scene.vertices[scene.indices[k + c] as usize];
+        let vtx = |c: usize| &vertices[indices[k + c] as usize];
         let (a, b, c) = (vtx(0), vtx(1), vtx(2));
         let w0 = 1.0 - hit.u - hit.v;
         let (pa, pb, pc) = (Vec3::from(a.pos), Vec3::from(b.pos), Vec3::from(c.pos));
-        let x = pa * w0 + pb * hit.u + pc * hit.v;
-        let n =
+        let p = pa * w0 + pb * hit.u + pc * hit.v;
+        let normal =
             Vec3::from(a.normal) * w0 + Vec3::from(b.normal) * hit.u + Vec3::from(c.normal) * hit.v;
-        Some((x, shading_normal(n, pa, pb, pc, x, self.eye)))
+        HitTriangle {
+            vertices: [a, b, c],
+            w: Vec3::new(w0, hit.u, hit.v),
+            corners: [pa, pb, pc],
+            p,
+            normal,
+        }
+    }
+
+    /// The G-buffer's normal at the hit, facing `eye` (`shading_normal`).
+    pub fn shading_normal(&self, eye: Vec3) -> Vec3 {
+        let [pa, pb, pc] = self.corners;
+        shading_normal(self.normal, pa, pb, pc, self.p, eye)
     }
 }
 

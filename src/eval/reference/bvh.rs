@@ -194,13 +194,14 @@ impl Bvh {
         self.nodes.len()
     }
 
-    /// Closest hit with `t_min < t < t_max` (t in units of `|dir|`), or None.
-    pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
+    /// 1 / `dir` per component for the slab test, or `None` when no hit is possible (an
+    /// empty tree, a NaN or empty interval). Zero direction components become tiny ones
+    /// of the same sign, so the slab test never computes 0 · ∞ (NaN) for rays lying in a
+    /// box face.
+    fn inverse_direction(&self, dir: Vec3, t_min: f32, t_max: f32) -> Option<Vec3> {
         if self.tris.is_empty() || t_max.is_nan() || t_min.is_nan() || t_max <= t_min {
             return None;
         }
-        // Zero direction components become tiny ones of the same sign so the slab test
-        // never computes 0 · ∞ (NaN) for rays lying in a box face.
         let safe = |d: f32| {
             if d.abs() < 1e-30 {
                 1e-30f32.copysign(d)
@@ -208,7 +209,16 @@ impl Bvh {
                 d
             }
         };
-        let inv = Vec3::new(1.0 / safe(dir.x), 1.0 / safe(dir.y), 1.0 / safe(dir.z));
+        Some(Vec3::new(
+            1.0 / safe(dir.x),
+            1.0 / safe(dir.y),
+            1.0 / safe(dir.z),
+        ))
+    }
+
+    /// Closest hit with `t_min < t < t_max` (t in units of `|dir|`), or None.
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Option<Hit> {
+        let inv = self.inverse_direction(dir, t_min, t_max)?;
         let mut best: Option<Hit> = None;
         let mut t_far = t_max;
         let mut stack = [0u32; 64];
@@ -331,17 +341,9 @@ impl Bvh {
     /// stops at the first hit found, in no particular order, so it is cheaper than
     /// [`Bvh::intersect`].
     pub fn any_hit(&self, origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> bool {
-        if self.tris.is_empty() || t_max.is_nan() || t_min.is_nan() || t_max <= t_min {
+        let Some(inv) = self.inverse_direction(dir, t_min, t_max) else {
             return false;
-        }
-        let safe = |d: f32| {
-            if d.abs() < 1e-30 {
-                1e-30f32.copysign(d)
-            } else {
-                d
-            }
         };
-        let inv = Vec3::new(1.0 / safe(dir.x), 1.0 / safe(dir.y), 1.0 / safe(dir.z));
         // An explicit stack; a tree deeper than it (pathological) falls back to the
         // closest-hit query, which handles any depth.
         let mut stack = [0u32; 64];

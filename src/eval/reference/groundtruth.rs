@@ -31,7 +31,7 @@
 //! difference gives the noise estimate that every comparison quotes. Per-pixel random
 //! streams make the result deterministic for a seed, whatever the thread count.
 
-use super::ao::{onb, shading_normal, Pcg32, PrimaryRays};
+use super::ao::{onb, HitTriangle, Pcg32, PrimaryRays};
 use super::bvh::Bvh;
 use crate::scene::{LightKind, Scene};
 use glam::{Vec2, Vec3};
@@ -395,15 +395,9 @@ impl<'a> Tracer<'a> {
     fn trace(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32, viewer: Vec3) -> Option<Surface> {
         self.count(1);
         let hit = self.bvh.intersect(o, d, t_min, t_max)?;
-        let k = hit.triangle as usize * 3;
-        let vtx = |c: usize| &self.scene.vertices[self.drawn[k + c] as usize];
-        let (a, b, c) = (vtx(0), vtx(1), vtx(2));
-        let w0 = 1.0 - hit.u - hit.v;
-        let (pa, pb, pc) = (Vec3::from(a.pos), Vec3::from(b.pos), Vec3::from(c.pos));
-        let p = pa * w0 + pb * hit.u + pc * hit.v;
-        let interp =
-            Vec3::from(a.normal) * w0 + Vec3::from(b.normal) * hit.u + Vec3::from(c.normal) * hit.v;
-        let n = shading_normal(interp, pa, pb, pc, p, viewer);
+        let h = HitTriangle::new(&self.scene.vertices, &self.drawn, &hit);
+        let ([a, b, c], [pa, pb, pc], p) = (h.vertices, h.corners, h.p);
+        let (w0, n) = (h.w.x, h.shading_normal(viewer));
         let mut ng = (pb - pa).cross(pc - pa).normalize_or(n);
         if ng.dot(viewer - p) < 0.0 {
             ng = -ng;
@@ -541,17 +535,10 @@ pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bo
     let (w, h) = (width as usize, height as usize);
     let half = p.half();
     let bar = progress.then(|| {
-        let bar = indicatif::ProgressBar::with_draw_target(
-            Some(height as u64),
-            indicatif::ProgressDrawTarget::stderr(),
-        );
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "ground truth [{elapsed_precise}] {wide_bar} {pos}/{len} rows  ETA {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        bar
+        crate::output::progress_bar(
+            height as u64,
+            "ground truth [{elapsed_precise}] {wide_bar} {pos}/{len} rows  ETA {eta}",
+        )
     });
     let eye = scene.camera.eye;
     let mut pixels = vec![PixelResult::default(); w * h];
