@@ -153,21 +153,10 @@ fn cli_traces_every_frame_of_a_path_once() {
         ])
     };
     let first = run("orbit:20,light-jump:2:45", "t.exr");
-    first.ok();
-    assert_eq!(
-        first.stderr.matches("traced in").count(),
-        3,
-        "{}",
-        first.stderr
-    );
-    let again = run("orbit:20,light-jump:2:45", "t.exr");
-    again.ok();
-    assert_eq!(
-        again.stderr.matches("from the cache").count(),
-        3,
-        "{}",
-        again.stderr
-    );
+    first.ok().mentions_times("traced in", 3);
+    run("orbit:20,light-jump:2:45", "t.exr")
+        .ok()
+        .mentions_times("from the cache", 3);
     let read = |f: &str| {
         bounce::output::read_linear_rgb(&dir.path().join(f))
             .unwrap()

@@ -77,12 +77,7 @@ impl Run {
     /// Exit 0 with a clean validation count, and stderr has every part.
     pub fn succeeds_with(&self, parts: &[&str]) -> &Self {
         self.ok();
-        assert!(
-            self.stderr.contains("validation: 0 message(s)"),
-            "{}: validation did not run clean\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
+        self.stderr_has("validation: 0 message(s)", "validation did not run clean");
         self.mentions(parts)
     }
 
@@ -99,25 +94,36 @@ impl Run {
             self.code,
             self.stderr
         );
-        assert!(
-            self.stderr.contains("error: "),
-            "{}: no 'error: ' line\nstderr:\n{}",
-            self.what,
-            self.stderr
-        );
+        self.stderr_has("error: ", "no 'error: ' line");
         self.mentions(parts)
     }
 
     pub fn mentions(&self, parts: &[&str]) -> &Self {
         for p in parts {
-            assert!(
-                self.stderr.contains(p),
-                "{}: stderr lacks {p:?}\nstderr:\n{}",
-                self.what,
-                self.stderr
-            );
+            self.stderr_has(p, &format!("stderr lacks {p:?}"));
         }
         self
+    }
+
+    /// stderr has `part` exactly `times` times.
+    pub fn mentions_times(&self, part: &str, times: usize) -> &Self {
+        let n = self.stderr.matches(part).count();
+        assert_eq!(
+            n, times,
+            "{}: stderr has {part:?} {n} times, not {times}\nstderr:\n{}",
+            self.what, self.stderr
+        );
+        self
+    }
+
+    /// Fails with `why` (after the command line, before stderr) unless stderr has `part`.
+    fn stderr_has(&self, part: &str, why: &str) {
+        assert!(
+            self.stderr.contains(part),
+            "{}: {why}\nstderr:\n{}",
+            self.what,
+            self.stderr
+        );
     }
 
     /// No `[vulkan ...]` message was logged and any `validation: N message(s)` line says 0.
@@ -142,11 +148,9 @@ impl Run {
 
     /// A failure after the Vulkan device was created: it reports a clean validation count.
     pub fn validated(&self) -> &Self {
-        assert!(
-            self.stderr.contains("validation: 0 message(s)"),
-            "{}: no validation count on the failure path\nstderr:\n{}",
-            self.what,
-            self.stderr
+        self.stderr_has(
+            "validation: 0 message(s)",
+            "no validation count on the failure path",
         );
         self
     }
