@@ -71,6 +71,22 @@ impl Dir {
         all.extend_from_slice(args);
         self.render(&all)
     }
+
+    /// `render ARGS` is a clean failure with exit `code` naming every part.
+    fn render_fails(&self, args: &[&str], parts: &[&str], code: i32) {
+        self.render(args).fails_with(parts).exit_code(code);
+    }
+
+    /// `render ARGS` fails once the device is open (exit 1) naming every part, and still
+    /// reports a clean validation count.
+    fn render_fails_on_the_device(&self, args: &[&str], parts: &[&str]) {
+        self.render(args).fails_with(parts).validated().exit_code(1);
+    }
+
+    /// The scene file `toml` is refused (exit 1) with an error naming every part.
+    fn scene_fails(&self, toml: &str, parts: &[&str]) {
+        self.render_scene(toml, &[]).fails_with(parts).exit_code(1);
+    }
 }
 
 fn run_env(cwd: &Path, args: &[String], env: &[(&str, &str)]) -> Output {
@@ -117,14 +133,14 @@ fn missing_scene_file_names_the_path() {
 fn scene_file_that_is_not_text_names_the_path() {
     let d = Dir::new(&[("bin.toml", b"\x89PNG\r\n\x1a\n\xff\xfe")]);
     let bin = d.path("bin.toml").display().to_string();
-    d.render(&["--scene", &bin])
-        .fails_with(&["cannot read scene file", &bin, "UTF-8"])
-        .exit_code(1);
+    d.render_fails(
+        &["--scene", &bin],
+        &["cannot read scene file", &bin, "UTF-8"],
+        1,
+    );
     // A directory.
     let dir = d.path("").display().to_string();
-    d.render(&["--scene", &dir])
-        .fails_with(&["cannot read scene file", &dir])
-        .exit_code(1);
+    d.render_fails(&["--scene", &dir], &["cannot read scene file", &dir], 1);
 }
 
 #[test]
@@ -132,13 +148,11 @@ fn missing_obj_names_the_obj_path() {
     let d = Dir::new(&[]);
     let toml = format!("{}[[model]]\npath = \"models/missing.obj\"\n", base());
     let obj = d.path("models/missing.obj").display().to_string();
-    d.render_scene(&toml, &[])
-        .fails_with(&[&obj, "cannot read file"])
-        .exit_code(1);
+    d.scene_fails(&toml, &[&obj, "cannot read file"]);
     // `@assets/` paths are resolved against --assets and named resolved.
     let toml = format!("{}[[model]]\npath = \"@assets/gone/x.obj\"\n", base());
     let obj = d.path("gone/x.obj").display().to_string();
-    d.render_scene(&toml, &[]).fails_with(&[&obj]).exit_code(1);
+    d.scene_fails(&toml, &[&obj]);
 }
 
 // ---- 3: malformed OBJ ----
@@ -201,66 +215,54 @@ fn obj_nan_vertex() {
 
 #[test]
 fn unknown_top_level_key() {
-    let d = Dir::new(&[]);
-    d.render_scene(&format!("bogus_key = 1\n{}", base()), &[])
-        .fails_with(&["scene.toml", "line 1", "unknown field `bogus_key`"])
-        .exit_code(1);
+    Dir::new(&[]).scene_fails(
+        &format!("bogus_key = 1\n{}", base()),
+        &["scene.toml", "line 1", "unknown field `bogus_key`"],
+    );
 }
 
 #[test]
 fn unknown_camera_key() {
-    let d = Dir::new(&[]);
-    d.render_scene(&format!("{CAMERA}fovy = 40\n{LIGHT}"), &[])
-        .fails_with(&["scene.toml", "line 5", "unknown field `fovy`"])
-        .exit_code(1);
+    Dir::new(&[]).scene_fails(
+        &format!("{CAMERA}fovy = 40\n{LIGHT}"),
+        &["scene.toml", "line 5", "unknown field `fovy`"],
+    );
 }
 
 #[test]
 fn toml_syntax_error() {
-    let d = Dir::new(&[]);
-    d.render_scene(&format!("{}[[model]\npath = \"x.obj\"\n", base()), &[])
-        .fails_with(&["scene.toml", "line 11"])
-        .exit_code(1);
+    Dir::new(&[]).scene_fails(
+        &format!("{}[[model]\npath = \"x.obj\"\n", base()),
+        &["scene.toml", "line 11"],
+    );
 }
 
 #[test]
 fn toml_wrong_type() {
-    let d = Dir::new(&[]);
-    d.render_scene(&with_fov("\"wide\""), &[])
-        .fails_with(&["scene.toml", "line 4", "fov = \"wide\"", "invalid type"])
-        .exit_code(1);
+    Dir::new(&[]).scene_fails(
+        &with_fov("\"wide\""),
+        &["scene.toml", "line 4", "fov = \"wide\"", "invalid type"],
+    );
 }
 
 // ---- 6: invalid numbers ----
 
 #[test]
 fn width_negative_is_a_usage_error() {
-    let d = Dir::new(&[]);
-    d.render(&["--width", "-5"])
-        .fails_with(&["-5"])
-        .exit_code(2);
+    Dir::new(&[]).render_fails(&["--width", "-5"], &["-5"], 2);
 }
 
 #[test]
 fn width_or_height_zero() {
     let d = Dir::new(&[]);
-    d.render(&["--width", "0"])
-        .fails_with(&["width = 0"])
-        .validated()
-        .exit_code(1);
-    d.render(&["--height", "0"])
-        .fails_with(&["height = 0"])
-        .validated()
-        .exit_code(1);
+    d.render_fails_on_the_device(&["--width", "0"], &["width = 0"]);
+    d.render_fails_on_the_device(&["--height", "0"], &["height = 0"]);
 }
 
 #[test]
 fn width_above_the_device_limit() {
-    let d = Dir::new(&[]);
-    d.render(&["--width", "100000"])
-        .fails_with(&["100000", "maxImageDimension2D"])
-        .validated()
-        .exit_code(1);
+    Dir::new(&[])
+        .render_fails_on_the_device(&["--width", "100000"], &["100000", "maxImageDimension2D"]);
 }
 
 // ---- 6b: render settings out of range ----
@@ -317,10 +319,10 @@ fn interpolation_thresholds_out_of_range() {
 fn exposure_and_ambient_out_of_range() {
     let d = Dir::new(&[]);
     for e in ["0", "-1", "nan", "inf"] {
-        d.render(&[&format!("--exposure={e}")])
-            .fails_with(&["exposure", "must be a positive number"])
-            .validated()
-            .exit_code(1);
+        d.render_fails_on_the_device(
+            &[&format!("--exposure={e}")],
+            &["exposure", "must be a positive number"],
+        );
     }
     for a in ["-0.1", "nan", "inf"] {
         refused(&d, "ambient", a, "a number in [0, ∞]");
@@ -329,10 +331,11 @@ fn exposure_and_ambient_out_of_range() {
 
 #[test]
 fn device_matching_nothing_lists_the_devices() {
-    let d = Dir::new(&[]);
-    d.render(&["--device", "no-such-gpu-xyz"])
-        .fails_with(&["no Vulkan device", "no-such-gpu-xyz", "devices present"])
-        .exit_code(1);
+    Dir::new(&[]).render_fails(
+        &["--device", "no-such-gpu-xyz"],
+        &["no Vulkan device", "no-such-gpu-xyz", "devices present"],
+        1,
+    );
 }
 
 // ---- 6c: faults ----
@@ -341,10 +344,10 @@ fn device_matching_nothing_lists_the_devices() {
 fn sizes_that_cannot_fit_in_gpu_memory_fail_before_allocating() {
     let d = Dir::new(&[]);
     // 16384² screen targets: ~35 GB; a point light's cube RSM at 16384: ~70 GB.
-    d.render(&["--width", "16384", "--height", "16384"])
-        .fails_with(&["GPU memory", "GiB", "heap"])
-        .validated()
-        .exit_code(1);
+    d.render_fails_on_the_device(
+        &["--width", "16384", "--height", "16384"],
+        &["GPU memory", "GiB", "heap"],
+    );
     let toml =
         format!("{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, 1.5, 0]\nintensity = 10.0\n");
     d.render_scene(&toml, &["--rsm-size", "16384"])
@@ -401,9 +404,7 @@ fn fence_timeout_is_a_clear_error() {
 fn fov_zero_and_180() {
     let d = Dir::new(&[]);
     for fov in ["0", "180", "0.0", "-10", "200"] {
-        d.render_scene(&with_fov(fov), &[])
-            .fails_with(&["scene.toml", "camera.fov", "(0, 180)"])
-            .exit_code(1);
+        d.scene_fails(&with_fov(fov), &["scene.toml", "camera.fov", "(0, 180)"]);
     }
 }
 
@@ -412,26 +413,22 @@ fn model_scale_zero_or_negative() {
     let d = Dir::new(&[("t.obj", TRI.as_bytes())]);
     for scale in ["0", "-1", "[1, 0, 1]", "[1, -2, 1]"] {
         let toml = format!("{}[[model]]\npath = \"t.obj\"\nscale = {scale}\n", base());
-        d.render_scene(&toml, &[])
-            .fails_with(&["scene.toml", "model[0].scale", "> 0"])
-            .exit_code(1);
+        d.scene_fails(&toml, &["scene.toml", "model[0].scale", "> 0"]);
     }
 }
 
 #[test]
 fn frames_zero() {
-    let d = Dir::new(&[]);
-    d.render(&["--frames", "0"])
-        .fails_with(&["--frames"])
-        .exit_code(1);
+    Dir::new(&[]).render_fails(&["--frames", "0"], &["--frames"], 1);
 }
 
 #[test]
 fn orbit_not_a_number() {
-    let d = Dir::new(&[]);
-    d.render(&["--orbit", "nan", "--frames", "2"])
-        .fails_with(&["--orbit", "finite"])
-        .exit_code(1);
+    Dir::new(&[]).render_fails(
+        &["--orbit", "nan", "--frames", "2"],
+        &["--orbit", "finite"],
+        1,
+    );
 }
 
 #[test]
@@ -453,10 +450,11 @@ fn fallback_samples_and_window_out_of_range() {
 
 #[test]
 fn indirect_scale_not_a_power_of_two() {
-    let d = Dir::new(&[]);
-    d.render(&["--indirect-scale", "1/3"])
-        .fails_with(&["--indirect-scale", "1/3", "1/16, 1/8, 1/4, 1/2, 1"])
-        .exit_code(2);
+    Dir::new(&[]).render_fails(
+        &["--indirect-scale", "1/3"],
+        &["--indirect-scale", "1/3", "1/16, 1/8, 1/4, 1/2, 1"],
+        2,
+    );
 }
 
 #[test]
@@ -464,9 +462,11 @@ fn scale_nan() {
     let d = Dir::new(&[]);
     for s in ["nan", "0", "-2", "inf"] {
         // `--scale=-2`: as a separate word, clap takes "-2" for an unknown flag.
-        d.render(&[&format!("--scale={s}")])
-            .fails_with(&["--scale", "must be a positive number"])
-            .exit_code(1);
+        d.render_fails(
+            &[&format!("--scale={s}")],
+            &["--scale", "must be a positive number"],
+            1,
+        );
     }
 }
 
