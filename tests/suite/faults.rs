@@ -24,26 +24,30 @@ fn context_with(opts: ContextOptions) -> Context {
     .expect("validated context")
 }
 
-#[test]
-fn the_validation_counter_sees_an_invalid_call() {
+/// The validation messages a fresh validated context has counted once `provoke` ran on
+/// it (counted before the context is destroyed).
+fn messages_after(provoke: impl FnOnce(&Context)) -> u64 {
     let _g = device_lock();
     let ctx = context();
     let counter = ctx.validation_counter();
-    ctx.provoke_invalid_call().unwrap();
+    provoke(&ctx);
     let n = counter.count();
     drop(ctx);
+    n
+}
+
+#[test]
+fn the_validation_counter_sees_an_invalid_call() {
+    let n = messages_after(|ctx| ctx.provoke_invalid_call().unwrap());
     assert!(n >= 1, "an invalid vkCreateSampler went unreported");
 }
 
 #[test]
 fn the_validation_counter_sees_a_write_after_write_hazard() {
-    let _g = device_lock();
-    let ctx = context();
-    let counter = ctx.validation_counter();
-    assert_eq!(counter.count(), 0);
-    ctx.provoke_write_after_write().unwrap();
-    let n = counter.count();
-    drop(ctx);
+    let n = messages_after(|ctx| {
+        assert_eq!(ctx.validation_counter().count(), 0);
+        ctx.provoke_write_after_write().unwrap();
+    });
     assert!(n >= 1, "two unsynchronized vkCmdFillBuffer went unreported");
 }
 
@@ -115,12 +119,8 @@ fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
     // Fail the N-th for every N up to there (scene upload, light pass, G-buffer, SSAO,
     // indirect, composite, finite check, readback; staging buffers inside uploads).
     for n in 0..=total as u64 + 4 {
-        ctx.fail_allocations_after(Some(n));
-        let r = render(&ctx, scene, settings, 1);
-        ctx.fail_allocations_after(None);
-        match r {
-            Err(e) => {
-                let msg = format!("{e:#}");
+        match render_failing_after(&ctx, scene, settings, n, Context::fail_allocations_after) {
+            Err(msg) => {
                 assert!(
                     msg.contains("out of device memory")
                         && msg.contains(&format!("BOUNCE_FAIL_ALLOC_AFTER={n}")),
@@ -133,6 +133,21 @@ fn allocation_failures_without_leaks(scene: &Scene, settings: &Settings) {
         }
         assert_nothing_alive(&ctx, &format!("N = {n}"));
     }
+}
+
+/// One frame of `s` with a failure injected at the `n`-th step by `inject` (called with
+/// `Some(n)` before the render and `None` after it): Ok, or the error with its causes.
+fn render_failing_after(
+    ctx: &Context,
+    scene: &Scene,
+    s: &Settings,
+    n: u64,
+    inject: impl Fn(&Context, Option<u64>),
+) -> Result<(), String> {
+    inject(ctx, Some(n));
+    let r = render(ctx, scene, s, 1);
+    inject(ctx, None);
+    r.map(|_| ()).map_err(|e| format!("{e:#}"))
 }
 
 /// After a failure: every object and allocation of the failed renderer is destroyed.
@@ -173,12 +188,8 @@ fn object_creation_failures_at_every_stage_are_clean_errors_without_leaks() {
     let mut kinds = std::collections::BTreeSet::new();
     for n in 0..=total + 2 {
         ctx.forget_submission_slot().unwrap();
-        ctx.fail_objects_after(Some(n));
-        let r = render(&ctx, &scene, &s, 1);
-        ctx.fail_objects_after(None);
-        match r {
-            Err(e) => {
-                let msg = format!("{e:#}");
+        match render_failing_after(&ctx, &scene, &s, n, Context::fail_objects_after) {
+            Err(msg) => {
                 assert!(
                     msg.contains("failed (injected by BOUNCE_FAIL_OBJECT_AFTER=")
                         && msg.contains(&format!("={n})")),
