@@ -11,7 +11,6 @@ use bounce::passes::indirect::FluxCombine;
 use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
-use glam::Vec3;
 
 /// The full-resolution gather (no interpolation, no denoise: the estimator alone) with
 /// `disc` Eq. 3 samples and `flux` flux samples, combined by the balance heuristic (the
@@ -195,12 +194,9 @@ fn a_wide_cone_converges_on_its_cube_faces_at_64() {
 /// (a, b) domain). At `size`², 16 disc + 1024 flux samples halve the error of 16 + 64
 /// and stay below `bound`.
 fn wide_cone_convergence(size: u32, bound: f64) {
-    let path = scenes_dir().join("cornell-box.toml");
-    if !assets_dir().join("cornell-box-original").is_dir() {
-        skip("the shared assets (cornell-box-original) are missing");
+    let Some(scene) = scene_with_shared_assets("cornell-box.toml", "cornell-box-original") else {
         return;
-    }
-    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("cornell-box");
+    };
     let pairs = [(16, 64), (16, 1024)];
     let e = errors(
         &scene,
@@ -254,11 +250,7 @@ fn a_light_without_flux_gives_finite_zeros() {
     // Guard (flux_draw.comp, flux_inv_total): a light that sees no geometry leaves the RSM
     // empty, the flux total 0; the gather then takes no flux samples (no 0 / 0).
     let ctx = gpu();
-    let mut scene = Scene::default_scene();
-    scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
-    if let LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
-        *direction = Vec3::Z;
-    }
+    let scene = default_scene_with_the_light_aimed_away();
     let mut s = settings(16, 64);
     s.cull = false; // render the empty RSM rather than skip it
     let mut r = Renderer::new(&ctx, &scene, s).unwrap();

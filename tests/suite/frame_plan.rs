@@ -8,7 +8,7 @@ use crate::common::*;
 use bounce::app::{render, RenderResult};
 use bounce::renderer::frame_plan::PassStatus;
 use bounce::renderer::{FrameImages, Renderer, Settings, View};
-use bounce::scene::{default::*, LightKind, Scene, Submesh};
+use bounce::scene::{default::*, Scene, Submesh};
 use glam::Vec3;
 
 fn settings() -> Settings {
@@ -357,12 +357,7 @@ fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing()
 #[test]
 fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
     let ctx = gpu();
-    let mut scene = Scene::default_scene();
-    // In front of the open room, aimed away from it.
-    scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
-    if let LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
-        *direction = Vec3::Z;
-    }
+    let scene = default_scene_with_the_light_aimed_away();
     let s = settings();
     let mut r = Renderer::new(&ctx, &scene, s.clone()).unwrap();
     let img = frame(&ctx, &mut r);

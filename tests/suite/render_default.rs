@@ -161,18 +161,12 @@ fn absurd_sizes_are_rejected_with_the_limit() {
 
 #[test]
 fn bunny_scene_renders_and_reports_the_files_triangle_count() {
-    let assets = assets_dir();
-    let obj = assets.join("stanford-bunny/stanford-bunny.obj");
-    if !obj.is_file() {
-        skip(&format!(
-            "{} not found (the shared assets are absent)",
-            obj.display()
-        ));
+    let obj = "stanford-bunny/stanford-bunny.obj";
+    let Some(scene) = scene_with_shared_assets("bunny.toml", obj) else {
         return;
-    }
+    };
     let ctx = gpu();
-    let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
-    let text = std::fs::read_to_string(&obj).unwrap();
+    let text = std::fs::read_to_string(assets_dir().join(obj)).unwrap();
     let faces = text.lines().filter(|l| l.starts_with("f ")).count();
     let r = render(&ctx, &scene, &settings(128, 128), 2).expect("render the bunny");
     assert_eq!(

@@ -74,16 +74,10 @@ fn default_scene_is_the_same_at_every_scale() {
 
 #[test]
 fn bunny_scene_is_the_same_at_every_scale() {
-    let assets = assets_dir();
-    if !assets.join("stanford-bunny").is_dir() {
-        skip(&format!(
-            "{} not found (the shared assets are absent)",
-            assets.display()
-        ));
+    let Some(scene) = scene_with_shared_assets("bunny.toml", "stanford-bunny") else {
         return;
-    }
+    };
     let ctx = gpu();
-    let scene = bounce::scene::load_scene_file(&scenes_dir().join("bunny.toml"), &assets).unwrap();
     scale_sweep(&ctx, &scene, 96, &[1e-3, 1e-1, 1e2, 1e4], 0.01);
 }
 

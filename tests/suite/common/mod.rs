@@ -166,6 +166,33 @@ pub fn scenes_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
 
+/// The scene file `scenes/<toml>` loaded against the shared assets, or None (after
+/// `skip`) when `needs`, a path under the shared assets, is absent.
+pub fn scene_with_shared_assets(toml: &str, needs: &str) -> Option<Scene> {
+    let needed = assets_dir().join(needs);
+    if !needed.exists() {
+        skip(&format!(
+            "{} not found (the shared assets are absent)",
+            needed.display()
+        ));
+        return None;
+    }
+    let scene = bounce::scene::load_scene_file(&scenes_dir().join(toml), &assets_dir())
+        .unwrap_or_else(|e| panic!("{toml}: {e}"));
+    Some(scene)
+}
+
+/// The default scene with its spot light in front of the open room, aimed away from it:
+/// the light's frustum holds no geometry.
+pub fn default_scene_with_the_light_aimed_away() -> Scene {
+    let mut scene = Scene::default_scene();
+    scene.lights[0].position = Vec3::new(0.0, 1.0, 3.0);
+    if let bounce::scene::LightKind::Spot { direction, .. } = &mut scene.lights[0].kind {
+        *direction = Vec3::Z;
+    }
+    scene
+}
+
 /// One frame of `s` showing `view`.
 pub fn render_view(
     ctx: &bounce::gpu::Context,
