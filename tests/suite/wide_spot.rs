@@ -11,12 +11,7 @@ use bounce::scene::{Camera, Light, LightKind, Material, Scene, Submesh, Vertex};
 use glam::Vec3;
 
 fn cornell() -> Option<Scene> {
-    let path = scenes_dir().join("cornell-box.toml");
-    if !assets_dir().join("cornell-box-original").is_dir() {
-        skip("the shared assets (cornell-box-original) are missing");
-        return None;
-    }
-    Some(bounce::scene::load_scene_file(&path, &assets_dir()).expect("cornell-box"))
+    scene_with_shared_assets("cornell-box.toml", "cornell-box-original")
 }
 
 fn settings(size: u32, wide_spot: WideSpot, view: View) -> Settings {
@@ -292,6 +287,27 @@ fn acne(scene: &Scene, s: &Settings) -> (usize, usize) {
     (bad, lit)
 }
 
+/// Direct light alone (no SSAO, no indirect) at 96² with cube faces: the acne tests' view.
+fn direct_only() -> Settings {
+    let mut s = settings(96, WideSpot::Cube, View::Direct);
+    s.ssao.enabled = false;
+    s.indirect.enabled = false;
+    s
+}
+
+/// Asserts that `scene` with `s` lights more than `min_lit` floor pixels and that none of
+/// them has shadow acne (`what` names the case); the number of lit pixels.
+fn assert_no_acne(scene: &Scene, s: &Settings, what: &str, min_lit: usize) -> usize {
+    let (bad, lit) = acne(scene, s);
+    eprintln!("{what}: {bad} acne pixels of {lit} lit");
+    assert!(lit > min_lit, "{what}: too few lit pixels ({lit})");
+    assert!(
+        bad == 0,
+        "{what}: {bad} of {lit} lit pixels have shadow acne"
+    );
+    lit
+}
+
 #[test]
 fn grazing_floor_has_no_acne() {
     // The light 0.6 m above the floor, 12 m from the camera's target: the floor is lit at
@@ -321,16 +337,8 @@ fn grazing_floor_has_no_acne() {
     ];
     for (what, kind) in kinds {
         let scene = floor_scene(kind, Vec3::new(-12.0, 0.6, 0.0));
-        let mut s = settings(96, WideSpot::Cube, View::Direct);
-        s.ssao.enabled = false;
-        s.indirect.enabled = false;
-        let (bad, lit) = acne(&scene, &s);
-        eprintln!("{what}: {bad} acne pixels of {lit} lit");
-        assert!(lit > 96 * 96 / 3, "{what}: too few lit pixels ({lit})");
-        assert!(
-            bad == 0,
-            "{what}: {bad} of {lit} lit pixels have shadow acne"
-        );
+        let mut s = direct_only();
+        let lit = assert_no_acne(&scene, &s, what, 96 * 96 / 3);
         // Provoked: without the normal offset (K = 0) the same floor has acne, so the
         // bias is what removes it.
         s.shadow_normal_offset = 0.0;
@@ -356,15 +364,7 @@ fn a_floor_facing_the_axis_has_no_acne() {
             outer_deg: outer,
         };
         let scene = floor_scene(kind, Vec3::new(0.0, 3.0, 0.0));
-        let mut s = settings(96, WideSpot::Cube, View::Direct);
-        s.ssao.enabled = false;
-        s.indirect.enabled = false;
-        let (bad, lit) = acne(&scene, &s);
-        eprintln!("overhead spot, outer {outer}°: {bad} acne pixels of {lit} lit");
-        assert!(lit > 96 * 96 / 4, "too few lit pixels ({lit})");
-        assert!(
-            bad == 0,
-            "outer {outer}°: {bad} of {lit} lit pixels have shadow acne"
-        );
+        let what = format!("overhead spot, outer {outer}°");
+        assert_no_acne(&scene, &direct_only(), &what, 96 * 96 / 4);
     }
 }
