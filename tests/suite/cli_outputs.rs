@@ -23,6 +23,13 @@ fn render(dir: &Path, args: &[&str]) -> Run {
     bounce(dir, &all, &[])
 }
 
+/// `render` at 16² for `frames` frames, writing `out`.
+fn render_args<'a>(frames: &'a str, out: &'a str) -> [&'a str; 9] {
+    [
+        "render", "--width", "16", "--height", "16", "--frames", frames, "--out", out,
+    ]
+}
+
 fn temp() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
 }
@@ -131,12 +138,7 @@ fn closed_pipe(dir: &Path, args: &[&str]) -> (i32, String) {
 fn a_closed_stdout_ends_quietly_with_the_usual_status() {
     let d = temp();
     let out = s(&d.path().join("o.png"));
-    for args in [
-        vec!["devices"],
-        vec![
-            "render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out,
-        ],
-    ] {
+    for args in [vec!["devices"], render_args("1", &out).to_vec()] {
         let (code, err) = closed_pipe(d.path(), &args);
         assert_eq!(code, 0, "{args:?}: {err}");
         assert!(
@@ -158,9 +160,7 @@ fn closed_stdout_and_stderr_end_render_and_bench_quietly() {
     let out = s(&d.path().join("o.png"));
     let bench_out = s(&d.path().join("bench"));
     for args in [
-        vec![
-            "render", "--width", "16", "--height", "16", "--frames", "2", "--out", &out,
-        ],
+        render_args("2", &out).to_vec(),
         vec![
             "bench", "--speed", "--scenes", "default", "--width", "32", "--height", "32",
             "--frames", "1", "--rounds", "1", "--out", &bench_out,
@@ -479,9 +479,7 @@ fn a_keyframe_path_plays_the_scene_files_keys() {
 fn environment_switches_are_booleans() {
     let d = temp();
     let out = s(&d.path().join("o.png"));
-    let args = [
-        "render", "--width", "16", "--height", "16", "--frames", "1", "--out", &out,
-    ];
+    let args = render_args("1", &out);
     bounce(d.path(), &args, &[("BOUNCE_VALIDATION", "maybe")])
         .fails_with(&["BOUNCE_VALIDATION", "\"maybe\"", "not a boolean"])
         .before_rendering();
@@ -583,9 +581,7 @@ fn every_flag_has_help_text() {
 fn rust_log_info_and_debug_say_what_happens() {
     let d = temp();
     let out = s(&d.path().join("o.png"));
-    let args = [
-        "render", "--width", "16", "--height", "16", "--frames", "2", "--out", &out,
-    ];
+    let args = render_args("2", &out);
     let quiet = bounce(d.path(), &args, &[]);
     quiet.ok();
     assert!(!quiet.stderr.contains(" INFO "), "{}", quiet.stderr);
