@@ -10,7 +10,17 @@
 use crate::fuzz;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The entries of directory `dir` (`what` names it when it cannot be read), sorted.
+fn sorted_entries(dir: &Path, what: &str) -> Vec<PathBuf> {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect(what)
+        .map(|e| e.expect("entry").path())
+        .collect();
+    entries.sort();
+    entries
+}
 
 /// The expected outcome: loads, or fails with this substring in the error message.
 enum Expect {
@@ -91,11 +101,10 @@ fn run(name: &str, data: &[u8]) -> Result<(), String> {
 fn fuzz_regressions_load_without_panicking() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_regressions");
     let mut failures = Vec::new();
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
-        .expect("tests/fuzz_regressions")
-        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+    let files: Vec<String> = sorted_entries(&dir, "tests/fuzz_regressions")
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
         .collect();
-    files.sort();
     for f in &files {
         if !CASES.iter().any(|(n, _)| n == f) {
             failures.push(format!("{f}: not listed in CASES"));
@@ -137,19 +146,9 @@ fn fuzz_seeds_load_without_panicking() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
     let mut failures = Vec::new();
     let mut count = 0;
-    let mut targets: Vec<_> = std::fs::read_dir(&root)
-        .expect("fuzz/seeds")
-        .map(|e| e.expect("entry").path())
-        .collect();
-    targets.sort();
-    for dir in targets {
+    for dir in sorted_entries(&root, "fuzz/seeds") {
         let target = dir.file_name().unwrap().to_string_lossy().into_owned();
-        let mut seeds: Vec<_> = std::fs::read_dir(&dir)
-            .expect("seed dir")
-            .map(|e| e.expect("entry").path())
-            .collect();
-        seeds.sort();
-        for seed in seeds {
+        for seed in sorted_entries(&dir, "seed dir") {
             let data = std::fs::read(&seed).expect("seed");
             let name = format!("{target}-{}", seed.file_name().unwrap().to_string_lossy());
             count += 1;
