@@ -465,11 +465,8 @@ fn guards_of_the_new_techniques_stay_finite_at_grazing_and_near_views() {
     let ctx = gpu();
     for view in [View::Indirect, View::Final] {
         let s = Settings {
-            width: 96,
-            height: 96,
-            shadow_map_size: 128,
             view,
-            ..Settings::default()
+            ..sized(96, 96, 128)
         };
         let img = render(&ctx, &scene, &s, 1).unwrap().images;
         assert_eq!(non_finite(&img.hdr), 0, "{view:?}");
@@ -498,12 +495,7 @@ fn the_exact_model_with_visibility_sums_every_texel_at_256() {
 /// default gather's mean irradiance within `tol` of it, every value finite.
 fn exact_with_visibility_against_the_gather(rsm: u32, tol: f64) {
     let ctx = gpu();
-    let s = Settings {
-        width: 64,
-        height: 64,
-        shadow_map_size: rsm,
-        ..Settings::default()
-    };
+    let s = sized(64, 64, rsm);
     assert_ne!(s.indirect.visibility, Visibility::Off);
     let pair =
         bounce::app::indirect_pair(&ctx, &Scene::default_scene(), &s, 32, |_, _| {}).unwrap();

@@ -338,6 +338,13 @@ fn add_box(scene: &mut Scene, center: Vec3, half: f32, albedo: Vec3) {
     });
 }
 
+/// Pixels of the HDR image `hdr` (RGBA) with any light.
+fn lit_pixels(hdr: &[f32]) -> usize {
+    hdr.chunks_exact(4)
+        .filter(|p| p[0] + p[1] + p[2] > 0.0)
+        .count()
+}
+
 #[test]
 fn point_light_inside_a_closed_box_lights_nothing_outside() {
     let ctx = gpu();
@@ -360,11 +367,7 @@ fn point_light_inside_a_closed_box_lights_nothing_outside() {
     // Direct light: every pixel black (the room is in the box's shadow on all six faces,
     // across every cube edge, and the box's outside faces away from the light).
     let direct = render_view(&ctx, &scene, &s, View::Direct);
-    let lit = direct
-        .hdr
-        .chunks_exact(4)
-        .filter(|p| p[0] + p[1] + p[2] > 0.0)
-        .count();
+    let lit = lit_pixels(&direct.hdr);
     assert_eq!(
         lit, 0,
         "direct light leaks out of the closed box at {lit} pixels"
@@ -383,11 +386,7 @@ fn point_light_inside_a_closed_box_lights_nothing_outside() {
     // With it, the RSM's pixel lights (the box's inside) shine through the box: RSM
     // indirect light has no visibility (thesis §3.2, Fig. 3.8). Reported, not asserted.
     let img = render(&ctx, &scene, &s, 1).unwrap().images;
-    let leak = img
-        .hdr
-        .chunks_exact(4)
-        .filter(|p| p[0] + p[1] + p[2] > 0.0)
-        .count();
+    let leak = lit_pixels(&img.hdr);
     eprintln!(
         "indirect light through the closed box (no RSM visibility): {leak} of {} pixels",
         128 * 128

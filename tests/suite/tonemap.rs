@@ -7,6 +7,13 @@ use bounce::output::{to_srgb8_tonemapped, Tonemap};
 use bounce::renderer::Settings;
 use bounce::scene::Scene;
 
+/// Pixels of the display image `ldr` (RGBA8) with a channel at 255.
+fn clipped_pixels(ldr: &[u8]) -> usize {
+    ldr.chunks_exact(4)
+        .filter(|p| p[..3].contains(&255))
+        .count()
+}
+
 #[test]
 fn tonemap_changes_only_the_display_image_and_matches_the_host_curve() {
     let _g = device_lock();
@@ -24,11 +31,7 @@ fn tonemap_changes_only_the_display_image_and_matches_the_host_curve() {
     };
     let none = run(Tonemap::None);
     // At exposure 4 the lit floor clips without tone mapping.
-    let clipped = none
-        .ldr
-        .chunks_exact(4)
-        .filter(|p| p[..3].contains(&255))
-        .count();
+    let clipped = clipped_pixels(&none.ldr);
     assert!(
         clipped > 48 * 48 / 20,
         "only {clipped} clipped pixels at exposure 4"
@@ -48,11 +51,7 @@ fn tonemap_changes_only_the_display_image_and_matches_the_host_curve() {
             "{t:?}: display image differs from the host curve by {worst}"
         );
         if t != Tonemap::None {
-            let c = img
-                .ldr
-                .chunks_exact(4)
-                .filter(|p| p[..3].contains(&255))
-                .count();
+            let c = clipped_pixels(&img.ldr);
             assert!(
                 c < clipped / 4,
                 "{t:?}: still {c} clipped pixels (none: {clipped})"
