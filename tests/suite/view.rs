@@ -155,10 +155,6 @@ fn bounce_env(dir: &Path, display: &str, args: &[&str], env: &[(&str, &str)]) ->
     run
 }
 
-fn view(dir: &Path, display: &str, script: &str, extra: &[&str]) -> Run {
-    view_env(dir, display, script, extra, &[])
-}
-
 fn view_env(dir: &Path, display: &str, script: &str, extra: &[&str], env: &[(&str, &str)]) -> Run {
     let path = dir.join("script.txt");
     std::fs::write(&path, script).unwrap();
@@ -213,16 +209,64 @@ fn rgb(path: &Path) -> image::RgbImage {
         .into_rgb8()
 }
 
-fn setup() -> Option<(
-    std::sync::MutexGuard<'static, ()>,
-    tempfile::TempDir,
-    String,
-    Option<Xvfb>,
-)> {
-    let guard = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+/// One test's runs of the binary: under the serial lock, in a temp dir, on a display (and
+/// the Xvfb the test started for it, if any). Dropped in field order: the lock last.
+struct Session {
+    _xvfb: Option<Xvfb>,
+    display: String,
+    dir: tempfile::TempDir,
+    _serial: std::sync::MutexGuard<'static, ()>,
+}
+
+/// The session of one test, or None (after printing why) without a display.
+fn setup() -> Option<Session> {
+    let serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
     let (display, xvfb) = display()?;
-    let dir = tempfile::tempdir().unwrap();
-    Some((guard, dir, display, xvfb))
+    Some(Session {
+        _xvfb: xvfb,
+        display,
+        dir: tempfile::tempdir().unwrap(),
+        _serial: serial,
+    })
+}
+
+impl Session {
+    fn path(&self, name: &str) -> std::path::PathBuf {
+        self.dir.path().join(name)
+    }
+
+    /// The image file `name` in the session's dir.
+    fn image(&self, name: &str) -> image::RgbImage {
+        rgb(&self.path(name))
+    }
+
+    /// `bounce view --script SCRIPT EXTRA`.
+    fn view(&self, script: &str, extra: &[&str]) -> Run {
+        self.view_env(script, extra, &[])
+    }
+
+    /// `view` with `env` added.
+    fn view_env(&self, script: &str, extra: &[&str], env: &[(&str, &str)]) -> Run {
+        view_env(self.dir.path(), &self.display, script, extra, env)
+    }
+
+    /// `bounce render ARGS`, asserted to exit 0.
+    fn render(&self, args: &[&str]) {
+        let mut all = vec!["render"];
+        all.extend_from_slice(args);
+        let off = bounce(self.dir.path(), &self.display, &all);
+        assert_eq!(off.code, Some(0), "{}", off.stderr);
+    }
+
+    /// The events of the Chrome trace `name` the window wrote.
+    fn trace_events(&self, name: &str) -> Vec<serde_json::Value> {
+        let text = std::fs::read_to_string(self.path(name)).unwrap();
+        let trace: serde_json::Value = serde_json::from_str(&text).unwrap();
+        trace["traceEvents"]
+            .as_array()
+            .expect("traceEvents")
+            .clone()
+    }
 }
 
 /// ~60 frames with a real resize midway, a light move, an indirect toggle and a trace:
@@ -230,9 +274,7 @@ fn setup() -> Option<(
 /// post-resize screenshot has the new size, the trace is Chrome's format.
 #[test]
 fn scripted_run_with_resize_and_light_move_is_clean() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let script = "\
         frame 10 key I\n\
         frame 20 resize 320 200\n\
@@ -241,12 +283,7 @@ fn scripted_run_with_resize_and_light_move_is_clean() {
         frame 40 screenshot after-resize.png\n\
         frame 50 trace trace.json\n\
         frame 60 quit\n";
-    let r = view(
-        dir.path(),
-        &display,
-        script,
-        &["--width", "256", "--height", "192", "--no-vsync"],
-    );
+    let r = session.view(script, &["--width", "256", "--height", "192", "--no-vsync"]);
     r.assert_clean("scripted run");
     let n = r.frames_presented();
     // 60 ticks render; a resize may cost a tick or two (out-of-date swapchain).
@@ -256,16 +293,13 @@ fn scripted_run_with_resize_and_light_move_is_clean() {
         r.stdout
     );
     assert!(r.stdout.contains("per-pass GPU ms"), "{}", r.stdout);
-    let shot = rgb(&dir.path().join("after-resize.png"));
+    let shot = session.image("after-resize.png");
     assert_eq!(
         shot.dimensions(),
         (320, 200),
         "render size follows the window"
     );
-    let trace: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
-            .unwrap();
-    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    let events = session.trace_events("trace.json");
     let gpu: Vec<&serde_json::Value> = events
         .iter()
         .filter(|e| e["ph"] == "X" && e["cat"] == "gpu")
@@ -288,25 +322,15 @@ fn scripted_run_with_resize_and_light_move_is_clean() {
 /// no `rsm` pass; the light move after them re-renders it exactly once.
 #[test]
 fn orbiting_the_camera_reuses_the_rsm_until_the_light_moves() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let mut script = String::new();
     for f in 5..25 {
         script += &format!("frame {f} orbit 3 0\n");
     }
     script += "frame 30 light_move 0.1 0 0\nframe 36 trace trace.json\nframe 37 quit\n";
-    let r = view(
-        dir.path(),
-        &display,
-        &script,
-        &["--width", "128", "--height", "96", "--no-vsync"],
-    );
+    let r = session.view(&script, &["--width", "128", "--height", "96", "--no-vsync"]);
     r.assert_clean("orbit run");
-    let trace: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
-            .unwrap();
-    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    let events = session.trace_events("trace.json");
     let count = |name: &str| {
         events
             .iter()
@@ -324,23 +348,15 @@ fn orbiting_the_camera_reuses_the_rsm_until_the_light_moves() {
 /// scene: per RGB channel in 8-bit sRGB code values, mean |diff| < 1 and max < 8.
 #[test]
 fn screenshot_equals_offscreen_render() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let size = ["--width", "256", "--height", "192"];
-    let r = view(
-        dir.path(),
-        &display,
-        "frame 3 screenshot view.png\nframe 4 quit\n",
-        &size,
-    );
+    let r = session.view("frame 3 screenshot view.png\nframe 4 quit\n", &size);
     r.assert_clean("screenshot run");
-    let mut args = vec!["render", "--frames", "2", "--out", "render.png"];
+    let mut args = vec!["--frames", "2", "--out", "render.png"];
     args.extend_from_slice(&size);
-    let off = bounce(dir.path(), &display, &args);
-    assert_eq!(off.code, Some(0), "{}", off.stderr);
-    let a = rgb(&dir.path().join("view.png"));
-    let b = rgb(&dir.path().join("render.png"));
+    session.render(&args);
+    let a = session.image("view.png");
+    let b = session.image("render.png");
     let (mean, max) = image_difference(&a, &b);
     eprintln!("view vs render: mean |diff| {mean:.4}/255, max {max}/255");
     assert!(mean < 1.0, "mean |diff| {mean}/255");
@@ -352,38 +368,29 @@ fn screenshot_equals_offscreen_render() {
 /// run, and differ from each other.
 #[test]
 fn a_path_plays_in_the_window_as_it_renders_offscreen() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let size = ["--width", "128", "--height", "96"];
     let path = ["--path", "orbit:20,light-jump:3:90", "--frames", "6"];
     let mut args = size.to_vec();
     args.extend_from_slice(&path);
-    let r = view(
-        dir.path(),
-        &display,
+    let r = session.view(
         "frame 2 screenshot a.png\nframe 4 screenshot b.png\nframe 5 quit\n",
         &args,
     );
     r.assert_clean("path run");
-    let mut args = vec!["render", "--out", "r.png"];
+    let mut args = vec!["--out", "r.png"];
     args.extend_from_slice(&size);
     args.extend_from_slice(&path);
-    let off = bounce(dir.path(), &display, &args);
-    assert_eq!(off.code, Some(0), "{}", off.stderr);
+    session.render(&args);
     for (shot, frame) in [("a.png", "r_0002.png"), ("b.png", "r_0004.png")] {
-        let (mean, max) =
-            image_difference(&rgb(&dir.path().join(shot)), &rgb(&dir.path().join(frame)));
+        let (mean, max) = image_difference(&session.image(shot), &session.image(frame));
         eprintln!("{shot} vs {frame}: mean |diff| {mean:.4}/255, max {max}/255");
         assert!(
             mean < 1.0 && max < 8,
             "{shot} vs {frame}: mean {mean}, max {max}"
         );
     }
-    let (mean, _) = image_difference(
-        &rgb(&dir.path().join("a.png")),
-        &rgb(&dir.path().join("b.png")),
-    );
+    let (mean, _) = image_difference(&session.image("a.png"), &session.image("b.png"));
     assert!(
         mean > 2.0,
         "the light jumped between the screenshots: mean |diff| {mean}"
@@ -395,20 +402,13 @@ fn a_path_plays_in_the_window_as_it_renders_offscreen() {
 /// presented.
 #[test]
 fn minimize_and_restore_pause_without_errors() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let script = "\
         frame 5 minimize\n\
         frame 15 restore\n\
         frame 25 screenshot restored.png\n\
         frame 30 quit\n";
-    let r = view(
-        dir.path(),
-        &display,
-        script,
-        &["--width", "160", "--height", "120"],
-    );
+    let r = session.view(script, &["--width", "160", "--height", "120"]);
     r.assert_clean("minimize/restore");
     assert!(r.stdout.contains("paused (window is 0x0)"), "{}", r.stdout);
     assert!(r.stdout.contains("resumed"), "{}", r.stdout);
@@ -419,10 +419,7 @@ fn minimize_and_restore_pause_without_errors() {
         "frames presented: {n}\n{}",
         r.stdout
     );
-    assert_eq!(
-        rgb(&dir.path().join("restored.png")).dimensions(),
-        (160, 120)
-    );
+    assert_eq!(session.image("restored.png").dimensions(), (160, 120));
 }
 
 /// `--accumulate` in the window: the camera orbits (Tab), the light moves and turns and the window
@@ -430,9 +427,7 @@ fn minimize_and_restore_pause_without_errors() {
 /// temporal pass is timed in the trace.
 #[test]
 fn accumulating_while_the_camera_and_light_move_is_clean() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let script = "\
         frame 5 key Tab\n\
         frame 12 light_move 0.1 0 0\n\
@@ -440,9 +435,7 @@ fn accumulating_while_the_camera_and_light_move_is_clean() {
         frame 24 key Shift+Right\n\
         frame 30 trace trace.json\n\
         frame 36 quit\n";
-    let r = view(
-        dir.path(),
-        &display,
+    let r = session.view(
         script,
         &[
             "--width",
@@ -455,10 +448,7 @@ fn accumulating_while_the_camera_and_light_move_is_clean() {
         ],
     );
     r.assert_clean("accumulating run");
-    let trace: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("trace.json")).unwrap())
-            .unwrap();
-    let events = trace["traceEvents"].as_array().expect("traceEvents");
+    let events = session.trace_events("trace.json");
     assert!(
         events
             .iter()
@@ -473,18 +463,14 @@ fn accumulating_while_the_camera_and_light_move_is_clean() {
 /// screenshot has the last size and equals `bounce render` of it.
 #[test]
 fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let mut script = String::new();
     for k in 0..100 {
         let (w, h) = (96 + 8 * (k % 7), 64 + 8 * (k % 5));
         script += &format!("frame {} resize {w} {h}\n", 2 + k);
     }
     script += "frame 104 resize 128 96\nframe 112 screenshot last.png\nframe 113 quit\n";
-    let r = view_env(
-        dir.path(),
-        &display,
+    let r = session.view_env(
         &script,
         &["--width", "128", "--height", "96", "--no-vsync"],
         &[(
@@ -493,25 +479,19 @@ fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
         )],
     );
     r.assert_clean("storm");
-    let shot = rgb(&dir.path().join("last.png"));
+    let shot = session.image("last.png");
     assert_eq!(shot.dimensions(), (128, 96), "the last size");
-    let off = bounce(
-        dir.path(),
-        &display,
-        &[
-            "render",
-            "--frames",
-            "2",
-            "--out",
-            "render.png",
-            "--width",
-            "128",
-            "--height",
-            "96",
-        ],
-    );
-    assert_eq!(off.code, Some(0), "{}", off.stderr);
-    let (mean, max) = image_difference(&shot, &rgb(&dir.path().join("render.png")));
+    session.render(&[
+        "--frames",
+        "2",
+        "--out",
+        "render.png",
+        "--width",
+        "128",
+        "--height",
+        "96",
+    ]);
+    let (mean, max) = image_difference(&shot, &session.image("render.png"));
     eprintln!("storm's last frame vs render: mean |diff| {mean:.4}/255, max {max}/255");
     assert!(mean < 1.0 && max < 8, "mean {mean}, max {max}");
 }
@@ -521,17 +501,13 @@ fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
 /// fault (the window's frames take milliseconds here).
 #[test]
 fn a_lost_device_in_the_window_is_a_clear_error() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     for (rule, at) in [
         ("device-lost@present:5", "at vkQueuePresentKHR"),
         ("device-lost@acquire:3", "at vkAcquireNextImageKHR"),
         ("device-lost@submit:9", "at vkQueueSubmit"),
     ] {
-        let r = view_env(
-            dir.path(),
-            &display,
+        let r = session.view_env(
             "frame 50 quit\n",
             &["--width", "96", "--height", "64", "--no-vsync"],
             &[("BOUNCE_FAULT", rule)],
@@ -551,12 +527,8 @@ fn a_lost_device_in_the_window_is_a_clear_error() {
 /// BOUNCE_FENCE_TIMEOUT_S, so the window fails with a clear error instead of hanging.
 #[test]
 fn a_swapchain_that_hands_out_no_image_is_an_error_after_the_timeout() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
-    let r = view_env(
-        dir.path(),
-        &display,
+    let Some(session) = setup() else { return };
+    let r = session.view_env(
         "frame 50 quit\n",
         &["--width", "96", "--height", "64"],
         &[
@@ -577,15 +549,11 @@ fn a_swapchain_that_hands_out_no_image_is_an_error_after_the_timeout() {
 /// every N up to the first semaphore failures gives a clean error and no leak.
 #[test]
 fn the_windows_object_creation_failures_are_clean_errors() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
+    let Some(session) = setup() else { return };
     let mut kinds = Vec::new();
     for n in 0..12 {
         let n = n.to_string();
-        let r = view_env(
-            dir.path(),
-            &display,
+        let r = session.view_env(
             "frame 5 quit\n",
             &["--width", "96", "--height", "64"],
             &[("BOUNCE_FAIL_OBJECT_AFTER", &n)],
@@ -611,14 +579,15 @@ fn the_windows_object_creation_failures_are_clean_errors() {
 /// run finishes and exits 0 without a panic.
 #[test]
 fn a_closed_stdout_ends_the_window_quietly() {
-    let Some((_g, dir, display, _x)) = setup() else {
-        return;
-    };
-    let script = dir.path().join("script.txt");
+    let Some(session) = setup() else { return };
+    let script = session.path("script.txt");
     std::fs::write(&script, "frame 20 quit\n").unwrap();
     let args = ["view", "--width", "96", "--height", "64", "--script"];
     let args = [&args[..], &[script.to_str().unwrap()]].concat();
-    let code =
-        crate::common::cli::run_with_closed_pipes(dir.path(), &args, &[("DISPLAY", &display)]);
+    let code = crate::common::cli::run_with_closed_pipes(
+        session.dir.path(),
+        &args,
+        &[("DISPLAY", &session.display)],
+    );
     assert_eq!(code, 0, "bounce view with stdout and stderr closed");
 }
