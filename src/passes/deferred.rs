@@ -3,8 +3,7 @@
 //! generated from the two passes' declarations (`render_pass_layout`).
 
 use crate::frame::targets::Targets;
-use crate::gpu::{cleared_for_sampling, Cmd, Context, Image, Objects, RenderPassDesc};
-use crate::gpu::{VkError, VkResult};
+use crate::gpu::{Cmd, Context, Objects, VkResult};
 use ash::vk;
 
 /// Attachment indices of the deferred render pass.
@@ -29,27 +28,10 @@ impl DeferredPass {
         // The attachments and subpasses from the declarations: what the G-buffer writes,
         // then what the direct light writes (the order of ATT_*); the direct light reads
         // the G-buffer as input attachments.
-        let layout =
-            super::render_pass_layout(&[&super::gbuffer::DECL, &super::direct_light::DECL])
-                .map_err(VkError::Interface)?;
-        let images = layout
-            .attachments
-            .iter()
-            .map(|&r| targets.get(r))
-            .collect::<VkResult<Vec<&Image>>>()?;
-        let extent = targets.extent();
         let mut objects = ctx.objects();
-        let render_pass = objects.keep(
-            ctx.create_render_pass(&RenderPassDesc {
-                attachments: images
-                    .iter()
-                    .map(|i| cleared_for_sampling(i.format))
-                    .collect(),
-                subpasses: layout.subpasses,
-                // Last frame's readers (SSAO, the gathers, the composite) and this frame's.
-                external: layout.external,
-            })?,
-        );
+        let decls = [&super::gbuffer::DECL, &super::direct_light::DECL];
+        let (render_pass, images) = super::cleared_render_pass(ctx, &mut objects, targets, &decls)?;
+        let extent = targets.extent();
         let views: Vec<vk::ImageView> = images.iter().map(|i| i.view).collect();
         let framebuffer = objects.keep(ctx.create_framebuffer(render_pass, &views, extent)?);
         Ok(DeferredPass {

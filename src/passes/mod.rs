@@ -176,6 +176,34 @@ pub fn render_pass_layout(decls: &[&PassDecl]) -> Result<RenderPassLayout, Strin
     })
 }
 
+/// The render pass of `decls` (`render_pass_layout`) over their attachments in
+/// `targets`, each cleared when it begins and left for the passes after it to sample
+/// (`gpu::cleared_for_sampling`; its external dependencies are those readers, last
+/// frame's and this frame's); kept in `objects`, with the attachments' images in order.
+pub fn cleared_render_pass<'t>(
+    ctx: &crate::gpu::Context,
+    objects: &mut crate::gpu::Objects,
+    targets: &'t Targets,
+    decls: &[&PassDecl],
+) -> crate::gpu::VkResult<(ash::vk::RenderPass, Vec<&'t crate::gpu::Image>)> {
+    let layout = render_pass_layout(decls).map_err(crate::gpu::VkError::Interface)?;
+    let images = layout
+        .attachments
+        .iter()
+        .map(|&r| targets.get(r))
+        .collect::<crate::gpu::VkResult<Vec<_>>>()?;
+    let attachments = images
+        .iter()
+        .map(|i| crate::gpu::cleared_for_sampling(i.format))
+        .collect();
+    let render_pass = objects.keep(ctx.create_render_pass(&crate::gpu::RenderPassDesc {
+        attachments,
+        subpasses: layout.subpasses,
+        external: layout.external,
+    })?);
+    Ok((render_pass, images))
+}
+
 /// A pass's descriptor set, written from what each binding is: a frame resource the
 /// passes read or write (`read` / `write`, by its `Res`), data private to the pass
 /// (`private`: a noise texture, a sample pattern), or a binding these passes leave alone

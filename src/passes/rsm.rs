@@ -15,8 +15,8 @@
 use super::{PassDecl, Res};
 use crate::frame::gpu_scene::GpuScene;
 use crate::frame::targets::Targets;
-use crate::gpu::{cleared_for_sampling, Objects, Shader, VertexLayout, VkError, VkResult};
-use crate::gpu::{Cmd, Context, GraphicsPipelineDesc, Image, RenderPassDesc};
+use crate::gpu::{Cmd, Context, GraphicsPipelineDesc};
+use crate::gpu::{Objects, Shader, VertexLayout, VkError, VkResult};
 use crate::shaders;
 use crate::shared;
 use ash::vk;
@@ -100,24 +100,9 @@ impl Rsm {
         // The attachments and the subpass from the declaration: the depth, then the
         // three colour targets with flux.
         let decl = if with_flux { DECL } else { SHADOW_ONLY_DECL };
-        let layout = super::render_pass_layout(&[&decl]).map_err(VkError::Interface)?;
-        let images = layout
-            .attachments
-            .iter()
-            .map(|&r| targets.get(r))
-            .collect::<VkResult<Vec<&Image>>>()?;
         let mut objects = ctx.objects();
-        let render_pass = objects.keep(
-            ctx.create_render_pass(&RenderPassDesc {
-                attachments: images
-                    .iter()
-                    .map(|i| cleared_for_sampling(i.format))
-                    .collect(),
-                subpasses: layout.subpasses,
-                // The shadow lookups and the indirect gathers, last frame's and this one's.
-                external: layout.external,
-            })?,
-        );
+        let (render_pass, images) =
+            super::cleared_render_pass(ctx, &mut objects, targets, &[&decl])?;
         let extent = depth.extent;
         let mut framebuffers = Vec::new();
         for layer in 0..layers {

@@ -245,43 +245,24 @@ impl Indirect {
                 w.unused(shared::BINDING_IND_PATTERN, Ssbo(&pattern))
                     .unused(shared::BINDING_IND_FLUX_VPLS, Ssbo(&flux_vpls))
             };
-            w = match k {
-                0 => w
-                    .write(
-                        shared::BINDING_IND_OUT,
-                        Res::IndirectLowres,
-                        Bind::Storage(lowres),
-                    )
-                    .unused(shared::BINDING_IND_LOWRES, general(indirect)),
-                1 => w
-                    .write(
-                        shared::BINDING_IND_OUT,
-                        Res::Indirect,
-                        Bind::Storage(indirect),
-                    )
-                    .read(
-                        shared::BINDING_IND_LOWRES,
-                        Res::IndirectLowres,
-                        general(lowres),
-                    ),
-                2 => w
-                    .write(
-                        shared::BINDING_IND_OUT,
-                        Res::IndirectLowresRaw,
-                        Bind::Storage(lowres_raw),
-                    )
-                    .unused(shared::BINDING_IND_LOWRES, general(indirect)),
-                _ => w
-                    .write(
-                        shared::BINDING_IND_OUT,
-                        Res::IndirectLowres,
-                        Bind::Storage(lowres),
-                    )
-                    .read(
-                        shared::BINDING_IND_LOWRES,
-                        Res::IndirectLowresRaw,
-                        general(lowres_raw),
-                    ),
+            // What each set writes, and the low-resolution samples it reads (None:
+            // nothing, bound unused).
+            let (out, lowres_in) = match k {
+                0 => ((Res::IndirectLowres, lowres), None),
+                1 => (
+                    (Res::Indirect, indirect),
+                    Some((Res::IndirectLowres, lowres)),
+                ),
+                2 => ((Res::IndirectLowresRaw, lowres_raw), None),
+                _ => (
+                    (Res::IndirectLowres, lowres),
+                    Some((Res::IndirectLowresRaw, lowres_raw)),
+                ),
+            };
+            w = w.write(shared::BINDING_IND_OUT, out.0, Bind::Storage(out.1));
+            w = match lowres_in {
+                Some((r, img)) => w.read(shared::BINDING_IND_LOWRES, r, general(img)),
+                None => w.unused(shared::BINDING_IND_LOWRES, general(indirect)),
             };
             // The fallback's list, counters, hierarchy and dispatch arguments: written by
             // the interpolation, read (and the hierarchy rewritten) by the fallback.
