@@ -251,38 +251,50 @@ vec4 pattern_sample(uint i, uvec4 pat, vec4 rot) {
     return vec4(o, s.z * (rot.w > 1.5 ? f * f : f), xi1);
 }
 
+// An RSM texel as the receiver x sees it: its flux, position xp and normal np, d = x - xp
+// and dd = |d|^2. False for the texels that contribute nothing: empty ones (no geometry,
+// flux.a = 0; their position and normal are not read) and |d| = 0 exactly, so 0/0 never
+// happens in the forms that divide by dd.
+struct RsmTexel {
+    vec4 flux;
+    vec3 xp;
+    vec3 np;
+    vec3 d;
+    float dd;
+};
+bool rsm_texel(vec3 x, ivec3 texel, out RsmTexel t) {
+    t.flux = texelFetch(rsm_flux, texel, 0);
+    if (!(t.flux.a > 0.0)) return false;
+    t.xp = texelFetch(rsm_position, texel, 0).xyz;
+    t.np = texelFetch(rsm_normal, texel, 0).xyz;
+    t.d = x - t.xp;
+    t.dd = dot(t.d, t.d);
+    return t.dd > 0.0;
+}
+
 // Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
-// near_centre(x, texel.z)). |d| = 0 exactly and empty texels (no geometry, flux.a = 0)
-// contribute nothing, so 0/0 never happens.
+// near_centre(x, texel.z)) and for the texels rsm_texel refuses.
 vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
-    vec4 flux = texelFetch(rsm_flux, texel, 0);
-    if (!(flux.a > 0.0)) return vec3(0.0);
-    vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
-    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
-    vec3 d = x - xp;
-    float dd = dot(d, d);
-    if (!(dd > 0.0) || is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
-    vec3 e = vpl_point(n, np, flux, d, dd);
+    RsmTexel t;
+    if (!rsm_texel(x, texel, t) || is_near(texel, centre, x, t.np, t.d, t.dd, t.flux.a))
+        return vec3(0.0);
+    vec3 e = vpl_point(n, t.np, t.flux, t.d, t.dd);
     // Visibility only where there is light to hide (llvmpipe runs the march for the whole
     // group either way, but skips it where no lane of the group has light from this texel).
-    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, xp);
+    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, t.xp);
     return e;
 }
 
 // A near texel's irradiance: its footprint's (texel_footprint_irradiance), or the point
-// form where the footprint is unusable; 0 for every other texel (same guards as
-// vpl_irradiance).
+// form where the footprint is unusable; 0 for every other texel (and those rsm_texel
+// refuses).
 vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
-    vec4 flux = texelFetch(rsm_flux, texel, 0);
-    if (!(flux.a > 0.0)) return vec3(0.0);
-    vec3 xp = texelFetch(rsm_position, texel, 0).xyz;
-    vec3 np = texelFetch(rsm_normal, texel, 0).xyz;
-    vec3 d = x - xp;
-    float dd = dot(d, d);
-    if (!(dd > 0.0) || !is_near(texel, centre, x, np, d, dd, flux.a)) return vec3(0.0);
+    RsmTexel t;
+    if (!rsm_texel(x, texel, t) || !is_near(texel, centre, x, t.np, t.d, t.dd, t.flux.a))
+        return vec3(0.0);
     vec3 e;
-    if (texel_footprint_irradiance(x, n, xp, np, flux, texel, e)) return e;
-    return vpl_point(n, np, flux, d, dd);
+    if (texel_footprint_irradiance(x, n, t.xp, t.np, t.flux, texel, e)) return e;
+    return vpl_point(n, t.np, t.flux, t.d, t.dd);
 }
 
 // Is `texel` near x (near_irradiance's tests without the footprint)?
