@@ -43,6 +43,17 @@ void main() {
     vec3 n = nrm.xyz;
     vec4 cur = imageLoad(indirect_img, p);
     vec3 e = cur.rgb;
+    // BOUNCE_POISON_INDIRECT (tests only): the guard's positive control. In frames 0 and 2
+    // every fourth pixel of every fourth row arrives as NaN, as if a pass before had made it.
+    if ((frame.temporal.w & uint(TEMPORAL_POISON)) != 0u && (frame.temporal.x == 0u ||
+        frame.temporal.x == 2u) && all(equal(p % ivec2(4), ivec2(0))))
+        e = vec3(uintBitsToFloat(0x7fc00000u));
+    // Guard: a non-finite irradiance (NaN or Inf from any pass before) never enters the
+    // history. The pixel keeps its history as it is (this frame does not count), or without
+    // one shows 0 and has no frames yet; so the history holds finite values only.
+    bool finite = !any(isnan(e)) && !any(isinf(e));
+    if (!finite) e = vec3(0.0);
+    float counted = finite ? 1.0 : 0.0;
     float frames = 0.0;
     if (frame.temporal.z != 0u) {
         vec4 c = prev_view_proj() * vec4(x.xyz, 1.0);
@@ -62,11 +73,13 @@ void main() {
         if (same) {
             vec4 h = imageLoad(hist_in, q);
             frames = min(h.a, float(frame.temporal.y) - 1.0);
-            // (temporal.w: the frozen-history positive control keeps the history as is.)
-            e = mix(h.rgb, cur.rgb, frame.temporal.w != 0u ? 0.0 : 1.0 / (frames + 1.0));
+            // (TEMPORAL_FROZEN: the frozen-history positive control keeps the history as is.)
+            bool keep = (frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u || !finite;
+            e = mix(h.rgb, e, keep ? 0.0 : 1.0 / (frames + 1.0));
+            if ((frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u) counted = 1.0;
         }
     }
-    imageStore(hist_out, p, vec4(e, frames + 1.0));
+    imageStore(hist_out, p, vec4(e, frames + counted));
     imageStore(hpos_out, p, vec4(x.xyz, 1.0));
     imageStore(hnrm_out, p, vec4(n, 0.0));
     imageStore(indirect_img, p, vec4(e, cur.a));

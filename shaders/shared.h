@@ -122,6 +122,11 @@
 #define TEMPORAL_PLANE_TOL 2.0
 #define TEMPORAL_DIST_TOL 8.0
 #define TEMPORAL_NORMAL_COS 0.9063
+// Bits of FrameUniforms.temporal.w, both tests only: FROZEN keeps the history as it is
+// (BOUNCE_FREEZE_HISTORY), POISON makes some pixels' irradiance NaN before the
+// accumulation (BOUNCE_POISON_INDIRECT, the positive control of its finite guard).
+#define TEMPORAL_FROZEN 1
+#define TEMPORAL_POISON 2
 // Flux importance sampling over the whole RSM (beyond the thesis;
 // --flux-samples M, passes/flux_sampling.rs, shaders/flux_pyramid.comp, flux_draw.comp): a sum pyramid
 // of the RSM's flux (r + g + b per texel, every layer) and FLUX_VPLS texels drawn from it
@@ -230,7 +235,7 @@ struct FrameUniforms {
     mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
     uvec4 technique;       // beyond the thesis: x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
     mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
-    uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = history frozen (tests only, BOUNCE_FREEZE_HISTORY: the new frame's weight is 0 where history exists)
+    uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = TEMPORAL_FROZEN | TEMPORAL_POISON bits (tests only)
     uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused
     uvec4 fallback;        // the fallback gathers' Eq. 3 pattern (--fallback-samples): x = its first sample in the pattern buffer, y = its samples, z = --fallback-window W, w = 1 when W > 0
 };

@@ -14,6 +14,10 @@ pub const SWITCHES: &[(&str, &str)] = &[
         "tests only: temporal accumulation (--accumulate) ignores every new frame where it has history, so a moving light is never followed (the positive control of bench --path's lag)",
     ),
     (
+        "BOUNCE_POISON_INDIRECT",
+        "tests only: temporal accumulation (--accumulate) sees NaN irradiance at every fourth pixel of every fourth row in its frames 0 and 2 (the positive control of the guard that keeps NaN/Inf out of the history)",
+    ),
+    (
         "BOUNCE_CHECK_FINITE",
         "after every frame, count NaN/Inf texels in every intermediate buffer and fail the frame naming them",
     ),
@@ -131,6 +135,7 @@ mod tests {
             "BOUNCE_FAULT",
             "BOUNCE_LEAK_BYTES_PER_FRAME",
             "BOUNCE_REQUIRE_ASSETS",
+            "BOUNCE_POISON_INDIRECT",
         ] {
             assert!(known.contains(&name), "{name}");
             assert!(help().contains(name), "{name} missing from --help");

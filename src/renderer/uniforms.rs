@@ -55,7 +55,8 @@ pub struct FrameUniforms {
     /// The previous frame's `view_proj` (`--accumulate`; set per frame by the renderer).
     pub prev_view_proj: Mat4,
     /// `--accumulate`: x = frame index (0 when off), y = most frames averaged (0: off),
-    /// z = history valid (0 in a renderer's first frame); set per frame by the renderer.
+    /// z = history valid (0 in a renderer's first frame); set per frame by the renderer;
+    /// w = the test-only `TEMPORAL_*` bits.
     pub temporal: UVec4,
     /// `--flux-samples`: x = flux-importance samples per receiver (0: off), y =
     /// `FLUX_COMBINE_*` (`--flux-combine`).
@@ -78,13 +79,18 @@ pub fn ssao_radius(scene: &Scene, s: &Settings) -> f32 {
     })
 }
 
-/// `BOUNCE_FREEZE_HISTORY` (tests only): temporal accumulation keeps the history it has
-/// and ignores every new frame where history exists, the positive control of the lag
-/// that `bench --path` measures after a light jump. Read once per process.
-fn history_frozen() -> bool {
-    static FROZEN: std::sync::LazyLock<bool> =
-        std::sync::LazyLock::new(|| crate::env::flag("BOUNCE_FREEZE_HISTORY"));
-    *FROZEN
+/// The test-only bits of temporal accumulation (`temporal.w`), read once per process:
+/// `BOUNCE_FREEZE_HISTORY` keeps the history it has and ignores every new frame where
+/// history exists (the positive control of the lag that `bench --path` measures after a
+/// light jump); `BOUNCE_POISON_INDIRECT` makes some pixels' irradiance NaN before the
+/// accumulation (the positive control of its finite guard, indirect_temporal.comp).
+fn temporal_test_bits() -> u32 {
+    static BITS: std::sync::LazyLock<u32> = std::sync::LazyLock::new(|| {
+        let bit = |name, b: u32| if crate::env::flag(name) { b } else { 0 };
+        bit("BOUNCE_FREEZE_HISTORY", shared::TEMPORAL_FROZEN)
+            | bit("BOUNCE_POISON_INDIRECT", shared::TEMPORAL_POISON)
+    });
+    *BITS
 }
 
 pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
@@ -191,7 +197,7 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         }),
         technique: UVec4::ZERO,
         prev_view_proj: view_proj,
-        temporal: UVec4::new(0, 0, 0, history_frozen() as u32),
+        temporal: UVec4::new(0, 0, 0, temporal_test_bits()),
         flux: UVec4::ZERO,
         fallback: {
             let [_, [first, count]] = crate::passes::indirect::pattern_ranges(&s.indirect);

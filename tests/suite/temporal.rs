@@ -244,3 +244,91 @@ fn bad_accumulate_settings_are_refused() {
     let e = Renderer::new(&ctx, &scene, s).err().unwrap().to_string();
     assert!(e.contains("needs --rotate true"), "{e}");
 }
+
+/// The history's finite guard (indirect_temporal.comp), through the command line: the
+/// test-only `BOUNCE_POISON_INDIRECT` is read once per process. It makes every fourth
+/// pixel of every fourth row NaN as the accumulation's frames 0 and 2 arrive. Frame 1 (no
+/// history yet) shows 0 there, which proves the poison arrived; frame 3 keeps those
+/// pixels' history (frame 2's sample, from frame 1), close to their neighbours; and no
+/// NaN reaches a buffer (`BOUNCE_CHECK_FINITE` would fail the frame) or the image.
+#[test]
+fn nan_never_enters_the_history() {
+    let _g = device_lock();
+    let tmp = tempfile::tempdir().unwrap();
+    let size = 32;
+    let frame = |frames: u32| -> Vec<f32> {
+        let exr = tmp.path().join(format!("frame{frames}.exr"));
+        let (n, s) = (frames.to_string(), size.to_string());
+        let args = [
+            "render",
+            "--width",
+            &s,
+            "--height",
+            &s,
+            "--rsm-size",
+            "128",
+            "--accumulate",
+            "4",
+            "--frames",
+            &n,
+            "--view",
+            "indirect",
+            "--out",
+            exr.to_str().unwrap(),
+        ];
+        let env = [
+            ("BOUNCE_POISON_INDIRECT", "1"),
+            ("BOUNCE_CHECK_FINITE", "1"),
+        ];
+        cli::run(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")),
+            &args,
+            &env,
+        )
+        .ok();
+        let (w, h, rgb) = bounce::output::read_linear_rgb(&exr).unwrap();
+        assert_eq!((w, h), (size as u32, size as u32));
+        assert_eq!(
+            non_finite(&rgb),
+            0,
+            "frame {frames}: NaN or Inf in the image"
+        );
+        rgb
+    };
+    let value = |img: &[f32], x: usize, y: usize| img[3 * (y * size + x)];
+    // The poisoned pixels whose four neighbours all see indirect light, with the
+    // neighbours' mean (red channel).
+    let lit_poisoned = |img: &[f32]| -> Vec<(usize, usize, f32)> {
+        let mut v = Vec::new();
+        for y in (4..size - 1).step_by(4) {
+            for x in (4..size - 1).step_by(4) {
+                let n =
+                    [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)].map(|(i, j)| value(img, i, j));
+                if n.iter().all(|&e| e > 1e-4) {
+                    v.push((x, y, n.iter().sum::<f32>() / 4.0));
+                }
+            }
+        }
+        v
+    };
+    let first = frame(1);
+    let lit = lit_poisoned(&first);
+    assert!(lit.len() >= 12, "only {} lit poisoned pixels", lit.len());
+    for &(x, y, _) in &lit {
+        assert_eq!(
+            value(&first, x, y),
+            0.0,
+            "frame 1 at ({x}, {y}): the poison did not arrive"
+        );
+    }
+    let third = frame(3);
+    let kept: Vec<f32> = lit_poisoned(&third)
+        .iter()
+        .map(|&(x, y, mean)| value(&third, x, y) / mean)
+        .collect();
+    let close = kept.iter().filter(|r| (0.5..=2.0).contains(*r)).count();
+    assert!(
+        close * 10 >= kept.len() * 9,
+        "frame 3: the poisoned pixels' value / their neighbours' mean {kept:?}"
+    );
+}
