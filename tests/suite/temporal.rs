@@ -1,7 +1,8 @@
 //! Temporal accumulation (`--accumulate N`; passes/temporal.rs): frame 1
 //! is the unaccumulated image, a static camera converges towards the exact model, a moving
 //! camera leaves no ghosts (history rejected where another surface was seen), a moving
-//! light flickers less, and bad settings are refused.
+//! light flickers less, bad settings are refused, no NaN enters the history and a resize
+//! starts it over.
 
 use crate::common::*;
 use bounce::app::rgb;
@@ -330,5 +331,37 @@ fn nan_never_enters_the_history() {
     assert!(
         close * 10 >= kept.len() * 9,
         "frame 3: the poisoned pixels' value / their neighbours' mean {kept:?}"
+    );
+}
+
+/// A resize starts the history over: the frame after it is a fresh renderer's first frame
+/// at that size, bit for bit (a kept history would average in frames of the old size,
+/// reprojected onto the new pixels), and so is the frame after resizing back. The frames
+/// before the resize differ from a first frame (the history was in use).
+#[test]
+fn a_resize_starts_the_history_over() {
+    let ctx = gpu();
+    let scene = Scene::default_scene();
+    let first_frame = |size: u32| {
+        let mut fresh = Renderer::new(&ctx, &scene, sized_settings(16, size)).unwrap();
+        frame(&ctx, &mut fresh)
+    };
+    let (big, small) = (first_frame(48), first_frame(32));
+    let mut r = Renderer::new(&ctx, &scene, sized_settings(16, 48)).unwrap();
+    let mut last = Vec::new();
+    for _ in 0..4 {
+        last = frame(&ctx, &mut r);
+    }
+    assert!(last != big, "four accumulated frames equal the first");
+    r.resize(&ctx, &scene, 32, 32).unwrap();
+    assert!(
+        frame(&ctx, &mut r) == small,
+        "after the resize to 32²: history kept"
+    );
+    frame(&ctx, &mut r);
+    r.resize(&ctx, &scene, 48, 48).unwrap();
+    assert!(
+        frame(&ctx, &mut r) == big,
+        "after the resize back to 48²: history kept"
     );
 }
