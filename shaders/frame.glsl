@@ -39,8 +39,16 @@ mat4 prev_view_proj() {
 // 1/2)), so that frames interpolate from different samples and their average loses the
 // blocks. Frame 0 gives fract(1/2) * scale = scale / 2 exactly: the thesis' centre, and
 // an image bit-identical to a renderer without accumulation.
+//
+// GATHER_FRAME is the frame whose offsets and patterns (pattern_rotation, flux_seed in
+// indirect_common.glsl) a pass uses: this frame's, except in the temporal gradient, which
+// gathers a sample of the previous frame again as that frame did and defines it before
+// including this file (indirect_gradient.comp).
+#ifndef GATHER_FRAME
+#define GATHER_FRAME frame.temporal.x
+#endif
 ivec2 lowres_offset(int scale) {
-    float f = float(frame.temporal.x & 0xffffu);
+    float f = float(GATHER_FRAME & 0xffffu);
     vec2 r = fract(vec2(f * 0.75487767, f * 0.56984029) + 0.5);
     return min(ivec2(floor(r * float(scale))), ivec2(scale - 1));
 }

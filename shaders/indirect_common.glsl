@@ -221,7 +221,7 @@ vec4 pattern_rotation(ivec2 p) {
     // average different patterns. f = 0 (accumulation off, or the first frame) adds exact
     // zeros: the image is bit-identical to a renderer without accumulation. f wraps at
     // 2^16 so float(f) * c keeps its fraction's precision.
-    float f = float(frame.temporal.x & 0xffffu);
+    float f = float(GATHER_FRAME & 0xffffu);
     a += 2.0 * PI * fract(f * 0.38196601);
     u = fract(u + f * 0.75487767);
     return vec4(sin(a), cos(a), u - 0.5, float(frame.technique.x));
@@ -440,7 +440,7 @@ uint pcg_hash(uint v) {
 uint flux_seed(ivec2 pixel) {
     const uint bayer[16] = uint[16](0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5);
     uint h = pcg_hash(uint(pixel.x >> 2) * 73856093u ^ uint(pixel.y >> 2) * 19349663u ^
-                      frame.temporal.x * 83492791u);
+                      GATHER_FRAME * 83492791u);
     return (h << 4) | bayer[(pixel.y & 3) * 4 + (pixel.x & 3)];
 }
 

@@ -7,9 +7,11 @@
 // (pattern_rotation, indirect_common.glsl) makes the frames' sampling errors differ, so
 // the mean converges towards the Eq. 2 sum the samples estimate. History is rejected
 // (the pixel starts over from this frame) where the previous frame's pixel saw another
-// surface: see TEMPORAL_* in shared.h. A moving light keeps the history, so its
-// irradiance follows the light with a lag of up to N frames (an exponential mean with
-// weight 1/N once N frames are averaged).
+// surface: see TEMPORAL_* in shared.h. Where the light changed the irradiance, the
+// temporal gradient (--gradient-strata, indirect_gradient.comp) drops that share of the
+// history; without gradients a moving light keeps the history, and its irradiance follows
+// the light with a lag of up to N frames (an exponential mean with weight 1/N once N
+// frames are averaged).
 //
 // Histories are ping-pong pairs (the renderer swaps the descriptor sets every frame):
 // this frame reads set A's images at the reprojected pixels and writes set B's at its own.
@@ -26,6 +28,29 @@ layout(set = 1, binding = BINDING_TMP_HNRM_IN, rgba16f) uniform readonly image2D
 layout(set = 1, binding = BINDING_TMP_HIST_OUT, rgba32f) uniform writeonly image2D hist_out;
 layout(set = 1, binding = BINDING_TMP_HPOS_OUT, rgba32f) uniform writeonly image2D hpos_out;
 layout(set = 1, binding = BINDING_TMP_HNRM_OUT, rgba16f) uniform writeonly image2D hnrm_out;
+// --gradient-strata: per stratum of the previous frame's low-res grid (change, max);
+// indirect_gradient.comp. A 1x1 stand-in of zeros without gradients.
+layout(set = 1, binding = BINDING_TMP_GRADIENT, rgba32f) uniform readonly image2D gradient;
+
+// The share of the history to drop at previous pixel q: the light's relative change of the
+// irradiance over the strata around q's (|sum of changes| over the sum of maxima, so that
+// one dark stratum cannot blow it up, and the RSM's resampling noise cancels: shared.h),
+// times GRADIENT_GAIN, in [0, 1]; 0 without gradients.
+float history_drop(ivec2 q) {
+    int strata = int(frame.history.x);
+    if (strata == 0) return 0.0;
+    ivec2 t = q / (int(frame.counts.y) * strata);
+    ivec2 last = imageSize(gradient) - 1;
+    vec2 sum = vec2(0.0);
+    for (int dy = -GRADIENT_RADIUS; dy <= GRADIENT_RADIUS; dy++)
+        for (int dx = -GRADIENT_RADIUS; dx <= GRADIENT_RADIUS; dx++)
+            sum += imageLoad(gradient, clamp(t + ivec2(dx, dy), ivec2(0), last)).xy;
+    // Guard: no light before or after anywhere around (max 0), as in every frame of a
+    // still light (the gradient writes 0s), is no change, never 0/0 (whose clamp GLSL
+    // leaves undefined; lavapipe happens to return 0). Provoked by
+    // temporal::a_still_light_leaves_the_gradient_at_zero.
+    return sum.y > 0.0 ? clamp(GRADIENT_GAIN * abs(sum.x) / sum.y, 0.0, 1.0) : 0.0;
+}
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -72,7 +97,9 @@ void main() {
                     dot(hn, n) >= TEMPORAL_NORMAL_COS;
         if (same) {
             vec4 h = imageLoad(hist_in, q);
-            frames = min(h.a, float(frame.temporal.y) - 1.0);
+            // The light's change drops that share of the history's frames (their weight
+            // in the mean), so that where the light changed the new frame counts more.
+            frames = min(h.a, float(frame.temporal.y) - 1.0) * (1.0 - history_drop(q));
             // (TEMPORAL_FROZEN: the frozen-history positive control keeps the history as is.)
             bool keep = (frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u || !finite;
             e = mix(h.rgb, e, keep ? 0.0 : 1.0 / (frames + 1.0));

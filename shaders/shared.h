@@ -127,6 +127,37 @@
 // accumulation (BOUNCE_POISON_INDIRECT, the positive control of its finite guard).
 #define TEMPORAL_FROZEN 1
 #define TEMPORAL_POISON 2
+// The history's gradient (indirect_gradient.comp, --gradient-strata S with --accumulate;
+// beyond the thesis, after A-SVGF's temporal gradients): the low-res samples are cut into
+// strata of S x S; each frame one sample per stratum is kept (its irradiance's luminance
+// and its low-res coordinate), and in a frame whose light differs from the previous
+// frame's, that sample is gathered again at the same surface point with the same pattern
+// (the previous frame's rotation) against this frame's RSM. |sum(now - before)| /
+// sum(max(now, before)) over the 3 x 3 strata around (GRADIENT_RADIUS), times
+// GRADIENT_GAIN and clamped to [0, 1], is the share of the history the temporal pass drops
+// there. The sum is signed because a moved RSM resamples the scene: each stratum's
+// estimate changes by a zero-mean amount even where the light's effect does not, which
+// cancels in the sum, while a real change is coherent over the strata. An unchanged light
+// re-gathers nothing and drops nothing (gradient 0 exactly). Measured with `bench --path`
+// at 128², 16 frames, --accumulate 16, S = 3, indirect rel RMSE of room-side / default /
+// bunny (flicker of the default room's sweep):
+//   30° light sweep: no gradient 21.5 / 13.5 / 11.4 % (0.032); gain 1: 21.1 / 13.5 /
+//   11.4 % (0.035); gain 2: 20.7 / 13.5 / 11.4 % (0.039); gain 4: 20.0 / 13.7 / 11.5 %
+//   (0.052);
+//   90° light jump: no gradient 48.8 / 16.6 / 15.0 %, lag > 11 / 1 / 2; gain 1: 30.5 /
+//   16.3 / 14.6 %, lag 3 / 1 / 2; gain 2: 27.8 / 16.0 / 14.2 %, lag 0 / 1 / 1; gain 4:
+//   27.8 / 15.8 / 13.5 %, lag 0 / 0 / 0.
+// The unsigned sum (sum |now - before|) at gain 2: 19.8 / 13.6 / 11.4 % on the sweep with
+// flicker 0.047, and 27.7 / 15.1 % on the jump; it sees the resampling as change.
+#define BINDING_TMP_GRADIENT 9
+#define BINDING_GRD_LOWRES 0
+#define BINDING_GRD_HPOS 1
+#define BINDING_GRD_HNRM 2
+#define BINDING_GRD_SAMPLES 3
+#define BINDING_GRD_OUT 4
+#define GRADIENT_RADIUS 1
+#define MAX_GRADIENT_STRATA 8
+#define GRADIENT_GAIN 2.0
 // Flux importance sampling over the whole RSM (beyond the thesis;
 // --flux-samples M, passes/flux_sampling.rs, shaders/flux_pyramid.comp, flux_draw.comp): a sum pyramid
 // of the RSM's flux (r + g + b per texel, every layer) and FLUX_VPLS texels drawn from it
@@ -238,6 +269,7 @@ struct FrameUniforms {
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = TEMPORAL_FROZEN | TEMPORAL_POISON bits (tests only)
     uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused
     uvec4 fallback;        // the fallback gathers' Eq. 3 pattern (--fallback-samples): x = its first sample in the pattern buffer, y = its samples, z = --fallback-window W, w = 1 when W > 0
+    uvec4 history;         // --gradient-strata (with --accumulate): x = low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z, w = unused
 };
 #endif
 

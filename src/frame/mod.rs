@@ -88,6 +88,8 @@ pub enum Res {
     FallbackArgs,
     /// `--accumulate`'s history images.
     TemporalHistory,
+    /// `--gradient-strata`: the kept samples per stratum and the light's change there.
+    TemporalGradient,
     /// Composite: linear HDR.
     FinalHdr,
     /// Composite: tone-mapped sRGB.
@@ -125,6 +127,7 @@ impl Res {
             Res::FallbackHier => "fallback_hier",
             Res::FallbackArgs => "fallback_args",
             Res::TemporalHistory => "temporal_history",
+            Res::TemporalGradient => "temporal_gradient",
             Res::FinalHdr => "final_hdr",
             Res::FinalLdr => "final_ldr",
             Res::Readback => "readback",
@@ -237,6 +240,7 @@ pub enum PassId {
     IndirectDenoise,
     IndirectInterpolate,
     IndirectFallback,
+    IndirectGradient,
     IndirectTemporal,
     /// The exact model, recorded on its own (`Renderer::exact_indirect`), never in a frame.
     IndirectExact,

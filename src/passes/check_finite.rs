@@ -15,7 +15,8 @@ use gpu_allocator::MemoryLocation;
 pub const DECL: PassDecl = crate::decl!(
     "check_finite", CheckFinite;
     ComputeRead: Normal, Albedo, Position, Lightpos, Depth, Direct, ShadowDepth, AoRaw, Ao,
-        RsmPosition, RsmNormal, RsmFlux, IndirectLowres, Indirect;
+        RsmPosition, RsmNormal, RsmFlux, IndirectLowres, IndirectLowresRaw, Indirect,
+        TemporalHistory, TemporalGradient;
     TransferWrite: CheckCounts;
     ComputeReadWrite: CheckCounts;
     TransferRead: CheckCounts

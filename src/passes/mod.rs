@@ -11,7 +11,8 @@
 //! | `indirect_gather` | position, normal, RSM, drawn texels | low-res indirect irradiance    |
 //! | `indirect_interpolate` | low-res indirect, position, normal | indirect, fallback list     |
 //! | `indirect_fallback` | fallback list, position, normal, RSM | indirect                  |
-//! | `indirect_temporal` | indirect, position, normal, history | indirect, history (`--accumulate`) |
+//! | `indirect_gradient` | low-res indirect, RSM, history, gradient samples | gradient (`--gradient-strata`) |
+//! | `indirect_temporal` | indirect, position, normal, history, gradient | indirect, history (`--accumulate`) |
 //! | `composite`    | direct, albedo, AO, indirect   | final HDR, final sRGB                |
 
 pub mod check_finite;
@@ -20,6 +21,7 @@ pub mod deferred;
 pub mod direct_light;
 pub mod flux_sampling;
 pub mod gbuffer;
+pub mod gradient;
 pub mod indirect;
 pub mod rsm;
 pub mod ssao;
@@ -67,7 +69,10 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &indirect::FALLBACK_DECL,
     &indirect::FULL_GATHER_DECL,
     &indirect::EXACT_DECL,
+    &gradient::DECL,
+    &gradient::RAW_DECL,
     &temporal::DECL,
+    &temporal::GRADIENT_DECL,
     &composite::DECL,
     &check_finite::DECL,
     &READBACK_DECL,
@@ -431,6 +436,7 @@ mod tests {
             PassId::IndirectDenoise,
             PassId::IndirectInterpolate,
             PassId::IndirectFallback,
+            PassId::IndirectGradient,
             PassId::IndirectTemporal,
             PassId::IndirectExact,
             PassId::Composite,
@@ -450,6 +456,7 @@ mod tests {
                 | PassId::IndirectDenoise
                 | PassId::IndirectInterpolate
                 | PassId::IndirectFallback
+                | PassId::IndirectGradient
                 | PassId::IndirectTemporal
                 | PassId::IndirectExact
                 | PassId::Composite

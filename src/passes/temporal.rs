@@ -24,6 +24,14 @@ pub const DECL: PassDecl = crate::decl!(
     ComputeReadWrite: TemporalHistory
 );
 
+/// With `--gradient-strata`: the light's change per stratum too (`passes::gradient`).
+pub const GRADIENT_DECL: PassDecl = crate::decl!(
+    "indirect_temporal", IndirectTemporal;
+    ComputeReadWrite: Indirect;
+    ComputeRead: Position, Normal, TemporalGradient;
+    ComputeReadWrite: TemporalHistory
+);
+
 /// The history's images (`renderer::targets`): per set, A then B, the mean and frame
 /// count, the world position and the normal.
 pub const HISTORY: [(&str, vk::Format); 6] = [
@@ -47,6 +55,8 @@ pub struct Temporal {
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
     _objects: Objects,
+    /// A 1×1 zero stand-in for the gradient without `--gradient-strata`.
+    _no_gradient: Option<crate::gpu::Image>,
     /// [0]: reads A, writes B; [1]: reads B, writes A.
     sets: [vk::DescriptorSet; 2],
 }
@@ -68,6 +78,27 @@ impl Temporal {
             )));
         }
         let extent = h[0].extent;
+        // The light's change per stratum (its second image), or zeros without gradients.
+        let gradient = targets.get_all(Res::TemporalGradient).get(1).copied();
+        let no_gradient = match gradient {
+            Some(_) => None,
+            None => {
+                let i = ctx.create_image(&crate::gpu::ImageDesc {
+                    name: "temporal gradient (none)",
+                    width: 1,
+                    height: 1,
+                    format: vk::Format::R32G32B32A32_SFLOAT,
+                    usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
+                })?;
+                ctx.init_general_images(&[&i], [0.0; 4])?;
+                Some(i)
+            }
+        };
+        let decl = if gradient.is_some() {
+            &GRADIENT_DECL
+        } else {
+            &DECL
+        };
         let mut o = ctx.objects();
         let sampler = o.keep(ctx.create_sampler(false, false, false)?);
         let sampled = |image| Bind::Sampled(image, sampler);
@@ -81,7 +112,7 @@ impl Temporal {
             let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
             use Bind::Storage;
             let hist = Res::TemporalHistory;
-            PassSet::new(&[&DECL])
+            PassSet::new(std::slice::from_ref(&decl))
                 .read_write(
                     shared::BINDING_TMP_INDIRECT,
                     Res::Indirect,
@@ -95,6 +126,11 @@ impl Temporal {
                 .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(h[w]))
                 .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(h[w + 1]))
                 .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(h[w + 2]))
+                .read_or(
+                    shared::BINDING_TMP_GRADIENT,
+                    gradient.map(|g| (Res::TemporalGradient, Storage(g))),
+                    Storage(no_gradient.as_ref().unwrap_or(h[0])),
+                )
                 .commit(ctx, set_layout, *set)?;
         }
         let layout = o.keep(ctx.create_pipeline_layout(&shader, &[frame_layout, set_layout], 0)?);
@@ -108,6 +144,7 @@ impl Temporal {
             layout,
             pipeline,
             sets,
+            _no_gradient: no_gradient,
             _objects: o,
         })
     }

@@ -29,6 +29,7 @@ use crate::passes::deferred::DeferredPass;
 use crate::passes::direct_light::DirectLight;
 use crate::passes::flux_sampling::FluxSampling;
 use crate::passes::gbuffer::GBuffer;
+use crate::passes::gradient::Gradient;
 use crate::passes::indirect::{FallbackStats, Indirect};
 use crate::passes::rsm::Rsm;
 use crate::passes::ssao::Ssao;
@@ -80,6 +81,8 @@ pub struct Renderer {
     /// parity) and the camera they were seen from.
     temporal_frame: u64,
     prev_view_proj: Option<Mat4>,
+    /// The previous frame's `light_key` (the temporal gradient runs when it changed).
+    prev_light_key: Option<Vec<u8>>,
     uniforms: FrameUniforms,
     /// BOUNCE_CHECK_FINITE=1: NaN/Inf counting over every intermediate buffer.
     check: Option<CheckFinite>,
@@ -226,6 +229,7 @@ impl Renderer {
             flux_drawn: false,
             temporal_frame: 0,
             prev_view_proj: None,
+            prev_light_key: None,
             uniforms,
             check: None,
             sync: SyncState::default(),
@@ -280,6 +284,7 @@ impl Renderer {
         // New targets: never written, no history, no flux drawn from the RSM yet.
         self.targets_written = false;
         self.prev_view_proj = None;
+        self.prev_light_key = None;
         self.temporal_frame = 0;
         self.flux_drawn = false;
         if passes::check_finite::enabled_by_env() {
@@ -308,9 +313,10 @@ impl Renderer {
             ("rsm normal", t(Res::RsmNormal), ro),
             ("rsm flux", t(Res::RsmFlux), ro),
             ("indirect lowres", t(Res::IndirectLowres), general),
+            ("indirect lowres raw", t(Res::IndirectLowresRaw), general),
             ("indirect", t(Res::Indirect), general),
         ];
-        table
+        let mut v: Vec<Checked> = table
             .into_iter()
             .filter_map(|(name, (res, image), layout)| {
                 Some(Checked {
@@ -320,7 +326,27 @@ impl Renderer {
                     layout,
                 })
             })
-            .collect()
+            .collect();
+        // The resources of several images: the temporal history and gradient.
+        let names = passes::temporal::HISTORY.map(|(n, _)| n);
+        let several = [
+            (Res::TemporalHistory, &names[..]),
+            (
+                Res::TemporalGradient,
+                &passes::gradient::IMAGES.map(|(n, _)| n)[..],
+            ),
+        ];
+        for (res, names) in several {
+            for (image, &name) in self.screen.targets.get_all(res).into_iter().zip(names) {
+                v.push(Checked {
+                    name,
+                    res,
+                    image,
+                    layout: general,
+                });
+            }
+        }
+        v
     }
 
     /// Update camera/light uniforms for a changed scene (same geometry, same light kind:

@@ -91,7 +91,19 @@ fn planned(s: &Settings, prune_view: bool) -> Vec<PlannedPass> {
         v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
     }
     if s.indirect.accumulate > 0 {
-        v.push(pass(passes::temporal::DECL, ind_off));
+        if s.indirect.gradient_runs() {
+            v.push(pass(
+                if s.indirect.denoise {
+                    passes::gradient::RAW_DECL
+                } else {
+                    passes::gradient::DECL
+                },
+                ind_off,
+            ));
+            v.push(pass(passes::temporal::GRADIENT_DECL, ind_off));
+        } else {
+            v.push(pass(passes::temporal::DECL, ind_off));
+        }
     }
     if s.prune && prune_view {
         prune(&mut v, &view_reads(s), "the view does not show its outputs");

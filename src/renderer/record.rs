@@ -110,7 +110,10 @@ impl Renderer {
             u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
             u.temporal.x = self.temporal_frame as u32;
             u.temporal.z = self.prev_view_proj.is_some() as u32;
+            // The gradient re-gathers only when the light differs from last frame's.
+            u.history.y = (self.prev_light_key.as_deref() != Some(&key[..])) as u32;
         }
+        self.prev_light_key = Some(key.clone());
         let slot = &mut self.slots[self.slot];
         if let Err(e) = slot.ubo.write(0, bytemuck::bytes_of(&self.uniforms)) {
             self.serialize_error.get_or_insert(e);
@@ -248,6 +251,7 @@ impl Renderer {
                 | PassId::IndirectDenoise
                 | PassId::IndirectInterpolate
                 | PassId::IndirectFallback
+                | PassId::IndirectGradient
                 | PassId::IndirectTemporal
                 | PassId::FluxSampling) => {
                     let Some(ind) = screen.indirect.as_ref() else {
@@ -263,6 +267,11 @@ impl Renderer {
                         PassId::IndirectDenoise => ind.record_denoise(cmd, frame_set),
                         PassId::IndirectInterpolate => ind.record_interpolate(cmd, frame_set),
                         PassId::IndirectFallback => ind.record_fallback(cmd, frame_set),
+                        PassId::IndirectGradient => {
+                            if let Some(g) = screen.gradient.as_ref() {
+                                g.record(cmd, frame_set, temporal_frame);
+                            }
+                        }
                         PassId::IndirectTemporal => {
                             if let Some(t) = screen.temporal.as_ref() {
                                 t.record(cmd, frame_set, temporal_frame);

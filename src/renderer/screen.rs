@@ -17,6 +17,8 @@ pub(super) struct Screen {
     pub(super) indirect: Option<Indirect>,
     /// `--accumulate`: the indirect light's history (None when off).
     pub(super) temporal: Option<Temporal>,
+    /// `--gradient-strata`: the history's temporal gradient (None when it does not run).
+    pub(super) gradient: Option<Gradient>,
     /// `--flux-samples`: the flux pyramid and draw (None when off).
     pub(super) flux: Option<FluxSampling>,
     pub(super) composite: Composite,
@@ -39,11 +41,14 @@ impl Screen {
         let deferred = DeferredPass::new(ctx, t)?;
         // Indirect light exists when its targets do.
         let with_indirect = t.image(Res::Indirect).is_some();
-        let (mut indirect, mut temporal, mut flux) = (None, None, None);
+        let (mut indirect, mut temporal, mut gradient, mut flux) = (None, None, None, None);
         if with_indirect {
             let ind = Indirect::new(ctx, t, frame_layout, &settings.indirect)?;
             if settings.indirect.accumulate > 0 {
                 temporal = Some(Temporal::new(ctx, t, frame_layout)?);
+            }
+            if !t.get_all(Res::TemporalGradient).is_empty() {
+                gradient = Some(Gradient::new(ctx, t, frame_layout, &ind)?);
             }
             if settings.indirect.flux_samples > 0 {
                 flux = Some(FluxSampling::new(ctx, t, &ind.flux_vpls, frame_layout)?);
@@ -68,6 +73,7 @@ impl Screen {
             ssao,
             indirect,
             temporal,
+            gradient,
             flux,
             composite,
         })

@@ -52,6 +52,9 @@ pub enum Size {
     /// The light's maps: `shadow_map_size` square, one layer per cube face (1 for a
     /// spot, 6 for a point light or a wide spot: `renderer::light_layers`).
     Light,
+    /// One texel per temporal-gradient stratum of the low-resolution grid
+    /// (`passes::gradient::strata`).
+    Strata,
 }
 
 /// One target.
@@ -79,6 +82,17 @@ impl TargetDesc {
             Size::Screen => 1,
             Size::Lowres => settings.indirect.lowres_scale(),
             Size::Light => return (settings.shadow_map_size, settings.shadow_map_size),
+            Size::Strata => {
+                let (s, low) = (
+                    settings.indirect.gradient_strata,
+                    settings.indirect.lowres_scale(),
+                );
+                let strata = crate::passes::gradient::strata;
+                return (
+                    strata(settings.width.div_ceil(low), s),
+                    strata(settings.height.div_ceil(low), s),
+                );
+            }
         };
         (
             settings.width.div_ceil(scale),
@@ -203,7 +217,19 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
             name,
             size: Size::Screen,
             format,
-            usage: U::STORAGE | U::TRANSFER_DST,
+            // (Sampled by BOUNCE_CHECK_FINITE's check.)
+            usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST,
+            init: Init::General([0.0; 4]),
+        }),
+    );
+    // `--gradient-strata`: the kept samples and the change per stratum; zero = none kept.
+    v.extend(
+        crate::passes::gradient::IMAGES.map(|(name, format)| TargetDesc {
+            res: Res::TemporalGradient,
+            name,
+            size: Size::Strata,
+            format,
+            usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST,
             init: Init::General([0.0; 4]),
         }),
     );
@@ -539,6 +565,36 @@ mod tests {
         assert_eq!(bytes, 2 * (16 + 16 + 8) * (s.width * s.height) as u64);
         s.indirect.enabled = false;
         assert_eq!(history(&s), 0, "no indirect light to accumulate");
+    }
+
+    #[test]
+    fn the_temporal_gradient_is_two_images_per_stratum_only_when_it_runs() {
+        let gradient = |s: &Settings| -> Vec<(u32, u32)> {
+            planned_targets(s)
+                .iter()
+                .filter(|d| d.res == Res::TemporalGradient)
+                .map(|d| d.extent(s))
+                .collect()
+        };
+        let mut s = Settings {
+            width: 1920,
+            height: 1080,
+            ..Settings::default()
+        };
+        assert!(gradient(&s).is_empty(), "--accumulate 0");
+        s.indirect.accumulate = 16;
+        // 1/8: 240 × 135 low-res samples; strata of 3 × 3: 80 × 45.
+        assert_eq!(gradient(&s), vec![(80, 45); 2]);
+        s.indirect.gradient_strata = 4;
+        assert_eq!(gradient(&s), vec![(60, 34); 2]);
+        s.indirect.gradient_strata = 0;
+        assert!(gradient(&s).is_empty(), "--gradient-strata 0");
+        s.indirect.gradient_strata = 3;
+        s.indirect.interpolation = false;
+        assert!(
+            gradient(&s).is_empty(),
+            "no low-res samples to gather again"
+        );
     }
 
     #[test]

@@ -63,6 +63,10 @@ pub struct FrameUniforms {
     pub flux: UVec4,
     /// The fallback gathers' pattern (`--fallback-samples`): x = first sample, y = count.
     pub fallback: UVec4,
+    /// `--gradient-strata`: x = low-res samples per side of a gradient stratum (0: off),
+    /// y = 1 when the light differs from the previous frame's (set per frame by the
+    /// renderer).
+    pub history: UVec4,
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -203,6 +207,7 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             let [_, [first, count]] = crate::passes::indirect::pattern_ranges(&s.indirect);
             UVec4::new(first, count, 0, u32::from(s.indirect.fallback_window > 0))
         },
+        history: UVec4::ZERO,
     }
 }
 
@@ -225,7 +230,8 @@ fn member<'a>(u: &'a mut FrameUniforms, name: &str) -> Option<Member<'a>> {
     members! {
         Float: camera_pos, light_pos, light_dir, light_radiance, spot_cos, screen, ambient,
             misc, bounds_min, bounds_max, interp;
-        Uint: modes, switches, counts, light_layers, technique, temporal, flux, fallback;
+        Uint: modes, switches, counts, light_layers, technique, temporal, flux, fallback,
+            history;
     }
 }
 
@@ -315,6 +321,7 @@ mod tests {
             temporal,
             flux,
             fallback,
+            history,
         );
         assert_eq!(
             rust, glsl,
@@ -427,9 +434,13 @@ mod tests {
             ..Settings::default()
         };
         assert!(ao_in_use.ao_used());
+        // (And from defaults that accumulate: the temporal gradient acts only then.)
+        let mut accumulating = Settings::default();
+        accumulating.indirect.accumulate = 16;
+        let bases = [Settings::default(), ao_in_use, accumulating];
         for setting in SETTINGS.iter().filter(|x| x.lane.is_some()) {
             let at = lane_components(setting)[0];
-            let changed = [Settings::default(), ao_in_use.clone()].iter().any(|base| {
+            let changed = bases.iter().any(|base| {
                 let before = component(&mut frame_uniforms(&scene, base), at);
                 values_to_try(setting).iter().any(|v| {
                     let mut s = base.clone();

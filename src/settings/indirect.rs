@@ -92,6 +92,11 @@ pub struct IndirectSettings {
     /// Temporal accumulation (`--accumulate N`, passes/temporal.rs): the most frames
     /// averaged per pixel; 0 = off (each frame stands alone, the thesis).
     pub accumulate: u32,
+    /// The history's temporal gradient (`--gradient-strata S`, passes/gradient.rs, with
+    /// `accumulate` and the interpolation): one low-res sample per S×S is gathered again
+    /// against each new light, and the history is dropped where its light changed; 0 = off
+    /// (history rejected only where another surface is seen).
+    pub gradient_strata: u32,
     /// Flux importance sampling (`--flux-samples M`, passes/flux_sampling.rs): RSM texels
     /// drawn over the whole map in proportion to their flux, per receiver, combined with
     /// the Eq. 3 disc by multiple importance sampling; 0 = off (the disc alone, the thesis).
@@ -164,6 +169,7 @@ impl Default for IndirectSettings {
             fallback_samples: 0,
             fallback_window: 0,
             accumulate: 0,
+            gradient_strata: 3,
             flux_samples: 0,
             flux_combine: FluxCombine::Balance,
         }
@@ -179,6 +185,12 @@ impl IndirectSettings {
         } else {
             1
         }
+    }
+
+    /// Whether the history's temporal gradient runs: with accumulation and the
+    /// interpolation (it re-gathers low-res samples), `gradient_strata` > 0.
+    pub fn gradient_runs(&self) -> bool {
+        self.accumulate > 0 && self.interpolation && self.gradient_strata > 0
     }
 
     /// Eq. 3 samples per fallback gather (`fallback_samples`, or `samples` when 0).
@@ -200,6 +212,7 @@ impl IndirectSettings {
             fallback_samples: 0,
             fallback_window: 0,
             accumulate: 0,
+            gradient_strata: 0,
             flux_samples: 0,
             ..self
         }

@@ -503,6 +503,29 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             ..base
         },
         Setting {
+            name: "gradient-strata",
+            kind: Kind::Uint {
+                min: 0,
+                max: shared::MAX_GRADIENT_STRATA,
+            },
+            unit: "low-res samples per side (0: off)",
+            help: "Temporal gradients of --accumulate's history: one low-res sample in every \
+                   S×S is gathered again, with the same pattern, whenever the light moved, and \
+                   the history is dropped in proportion to how much its irradiance changed \
+                   (0: off; history then follows a moving light only by its 1/N weight).",
+            field: Field::Uint(|s| &mut s.indirect.gradient_strata),
+            axis: Some(("gradient-strata", &["0", "2", "3", "4"])),
+            acts: Some(|s| s.indirect.accumulate > 0 && s.indirect.interpolation),
+            lane: Lane::uint("history.x", |s| {
+                if s.indirect.gradient_runs() {
+                    s.indirect.gradient_strata
+                } else {
+                    0
+                }
+            }),
+            ..base
+        },
+        Setting {
             name: "flux-samples",
             kind: Kind::Uint {
                 min: 0,

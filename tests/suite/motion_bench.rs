@@ -43,6 +43,19 @@ fn bench(
     spp: &str,
     env: &[(&str, &str)],
 ) {
+    bench_with(dir, cache, (scene, "32"), path, (frames, spp), &[], env)
+}
+
+/// `bench` at `size`² with more arguments (`--base`, `--axes`).
+fn bench_with(
+    dir: &Path,
+    cache: &Path,
+    (scene, size): (&str, &str),
+    path: &str,
+    (frames, spp): (&str, &str),
+    more: &[&str],
+    env: &[(&str, &str)],
+) {
     let args = [
         "bench",
         "--scenes",
@@ -52,14 +65,14 @@ fn bench(
         "--frames",
         frames,
         "--width",
-        "32",
+        size,
         "--height",
-        "32",
+        size,
         "--gt-spp",
         spp,
         "--no-thesis-configs",
     ];
-    let mut all: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+    let mut all: Vec<std::ffi::OsString> = args.iter().chain(more).map(Into::into).collect();
     all.extend(["--out".into(), dir.into(), "--cache".into(), cache.into()]);
     cli::run(Path::new(env!("CARGO_MANIFEST_DIR")), &all, env).ok();
 }
@@ -131,10 +144,10 @@ fn a_frozen_history_lags_and_the_default_does_not() {
     assert!(el < 0.5 * ef, "live {el} against frozen {ef}");
     // Every output: one line per row and frame, the JSON, a plot that is not blank.
     let frames = std::fs::read_to_string(live.join("motion-frames.csv")).unwrap();
-    assert_eq!(frames.lines().count(), 1 + 2 * 16, "{frames}");
+    assert_eq!(frames.lines().count(), 1 + 3 * 16, "{frames}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(live.join("motion.json")).unwrap()).unwrap();
-    assert_eq!(json["rows"].as_array().unwrap().len(), 2);
+    assert_eq!(json["rows"].as_array().unwrap().len(), 3);
     let png = image::open(live.join("motion-room-side.png"))
         .unwrap()
         .to_rgb8();
@@ -143,6 +156,45 @@ fn a_frozen_history_lags_and_the_default_does_not() {
         .filter(|p| p[0] != p[1] || p[1] != p[2])
         .count();
     assert!(coloured > 500, "{coloured} coloured pixels in the plot");
+}
+
+#[test]
+fn the_temporal_gradient_follows_a_light_jump() {
+    // room-side's spot turned by 90° at frame 2. --accumulate 16 with the gradient (S = 3,
+    // the default) drops the history where the light changed; without it (S = 0, the
+    // positive control) the history keeps the old light for many frames. Measured at 48²,
+    // 16 frames, truth 64 spp: lag 0 with S = 2, 3 and 4 and 9 with S = 0; at the jump
+    // frame 0.315 against 0.800.
+    let _g = device_lock();
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, cache) = (tmp.path().join("g"), tmp.path().join("c"));
+    let more = ["--base", "accumulate=16", "--axes", "gradient-strata"];
+    let (scene, frames) = (("room-side", "48"), ("16", "64"));
+    bench_with(&out, &cache, scene, "light-jump:2:90", frames, &more, &[]);
+    let r = rows(&out);
+    let lag = &r["gradient-strata=0"]["lag_frames"];
+    assert!(
+        lag.is_empty() || lag.parse::<f64>().unwrap() >= 6.0,
+        "{r:?}"
+    );
+    for config in ["base", "gradient-strata=2", "gradient-strata=4"] {
+        let row = &r[config];
+        assert!(number(row, "lag_frames") <= 3.0, "{config}: {row:?}");
+    }
+    // The error at the jump frame (motion-frames.csv: scene, config, frame, ..., error).
+    let csv = std::fs::read_to_string(out.join("motion-frames.csv")).unwrap();
+    let at_jump = |config: &str| -> f64 {
+        let line = csv
+            .lines()
+            .find(|l| l.starts_with(&format!("room-side,{config},2,")))
+            .unwrap();
+        line.split(',').nth(4).unwrap().parse().unwrap()
+    };
+    let (with, without) = (at_jump("base"), at_jump("gradient-strata=0"));
+    assert!(
+        with < 0.5 * without,
+        "at the jump: with the gradient {with}, without {without}"
+    );
 }
 
 #[test]

@@ -187,10 +187,17 @@ fn orbit_leaves_no_ghosts(size: u32) {
 
 /// Mean over frames 2.. of the mean |E_k − E_(k−1)| over the image while the spot
 /// light turns about the vertical axis by `step` degrees a frame.
-fn flicker(ctx: &bounce::gpu::Context, accumulate: u32, step: f32, frames: u32) -> f64 {
+fn flicker(
+    ctx: &bounce::gpu::Context,
+    (accumulate, strata): (u32, u32),
+    step: f32,
+    frames: u32,
+) -> f64 {
     let mut scene = Scene::default_scene();
     let l0 = scene.lights[0].clone();
-    let mut r = Renderer::new(ctx, &scene, settings(accumulate)).unwrap();
+    let mut s = settings(accumulate);
+    s.indirect.gradient_strata = strata;
+    let mut r = Renderer::new(ctx, &scene, s).unwrap();
     let mut prev: Option<Vec<f32>> = None;
     let mut sum = 0.0;
     for i in 0..frames {
@@ -220,11 +227,68 @@ fn flicker(ctx: &bounce::gpu::Context, accumulate: u32, step: f32, frames: u32) 
 
 #[test]
 fn a_moving_light_flickers_less() {
+    // Without the temporal gradient the history is kept whatever the light does, and the
+    // frames flicker less than frames without history. The gradient drops history where
+    // the light changed the irradiance (a 1° turn changes it a little everywhere) and
+    // trades some of that back for lag; it must not flicker more than 10 % above frames
+    // without history. Measured at 96²: off 0.00615, accumulated 0.00558, with the
+    // gradient 0.00628 (the unsigned sum of shared.h, GRADIENT_GAIN: 0.00671).
     let ctx = gpu();
-    let off = flicker(&ctx, 0, 1.0, 8);
-    let acc = flicker(&ctx, 8, 1.0, 8);
-    eprintln!("flicker (mean |E_k - E_k-1|, W/m², light turning 1°/frame): off {off:.5}, --accumulate 8 {acc:.5}");
+    let off = flicker(&ctx, (0, 0), 1.0, 8);
+    let acc = flicker(&ctx, (8, 0), 1.0, 8);
+    let gradient = flicker(&ctx, (8, 3), 1.0, 8);
+    eprintln!(
+        "flicker (mean |E_k - E_k-1|, W/m², light turning 1°/frame): off {off:.5}, \
+         --accumulate 8 {acc:.5}, with the gradient {gradient:.5}"
+    );
     assert!(acc < off, "accumulated {acc} vs off {off}");
+    assert!(
+        gradient < 1.1 * off,
+        "with the gradient {gradient} vs off {off}"
+    );
+}
+
+/// The last of `frames` frames with --accumulate 16 and gradient strata `strata`, the
+/// camera orbiting 20° and the light turning `light_deg` degrees over them.
+fn moving(ctx: &bounce::gpu::Context, strata: u32, light_deg: f32, frames: u32) -> Vec<f32> {
+    let mut scene = Scene::default_scene();
+    let (start, l0) = (scene.camera.clone(), scene.lights[0].clone());
+    let mut s = sized_settings(16, 48);
+    s.indirect.gradient_strata = strata;
+    let mut r = Renderer::new(ctx, &scene, s).unwrap();
+    let runs = r.passes().iter().any(|p| p.name == "indirect_gradient");
+    assert_eq!(runs, strata > 0, "the gradient pass with S = {strata}");
+    let mut img = Vec::new();
+    for i in 0..frames {
+        let t = i as f32 / (frames - 1) as f32;
+        let rot = Quat::from_rotation_y((20.0 * t).to_radians());
+        scene.camera.eye = start.target + rot * (start.eye - start.target);
+        let turn = Quat::from_rotation_y((light_deg * t).to_radians());
+        scene.lights[0].position = turn * l0.position;
+        r.update_uniforms(&scene).unwrap();
+        img = frame(ctx, &mut r);
+    }
+    drop(r);
+    img
+}
+
+#[test]
+fn a_still_light_leaves_the_gradient_at_zero() {
+    // The gradient re-gathers only in frames whose light moved: along a camera orbit under
+    // a still light every frame is bit-identical to one without gradients. The positive
+    // control: with the light turning too, the gradient drops history and the frames
+    // differ.
+    let ctx = gpu();
+    let (with, without) = (moving(&ctx, 3, 0.0, 6), moving(&ctx, 0, 0.0, 6));
+    assert!(
+        with == without,
+        "a still light: the gradient changed the image"
+    );
+    let (with, without) = (moving(&ctx, 3, 30.0, 6), moving(&ctx, 0, 30.0, 6));
+    assert!(
+        with != without,
+        "a moving light: the gradient changed nothing"
+    );
 }
 
 #[test]
@@ -332,6 +396,58 @@ fn nan_never_enters_the_history() {
         close * 10 >= kept.len() * 9,
         "frame 3: the poisoned pixels' value / their neighbours' mean {kept:?}"
     );
+}
+
+/// The gradient's guards: with `BOUNCE_POISON_INDIRECT` the gradient keeps a NaN sample in
+/// every other stratum in frames 0 and 2 and its re-gather is NaN in the other strata in
+/// frames 1 and 3, while the light turns every frame (so the gradient gathers). Neither
+/// reaches the gradient's images, the history or the image: `BOUNCE_CHECK_FINITE` checks
+/// all of them after every frame. Removing either guard fails the check, naming `temporal gradient
+/// samples` or `temporal gradient`.
+#[test]
+fn nan_never_enters_the_gradient() {
+    let _g = device_lock();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out.exr");
+    let args = [
+        "render",
+        "--width",
+        "48",
+        "--height",
+        "48",
+        "--rsm-size",
+        "128",
+        "--accumulate",
+        "4",
+        "--frames",
+        "5",
+        "--path",
+        "light-sweep:20",
+        "--view",
+        "indirect",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let env = [
+        ("BOUNCE_POISON_INDIRECT", "1"),
+        ("BOUNCE_CHECK_FINITE", "1"),
+    ];
+    let r = cli::run(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")),
+        &args,
+        &env,
+    );
+    r.ok();
+    let ran = r
+        .stdout
+        .lines()
+        .any(|l| l.starts_with("indirect_gradient") && l.ends_with(" run"));
+    assert!(ran, "the gradient did not run: {}", r.stdout);
+    for k in 0..5 {
+        let f = tmp.path().join(format!("out_{k:04}.exr"));
+        let (_, _, rgb) = bounce::output::read_linear_rgb(&f).unwrap();
+        assert_eq!(non_finite(&rgb), 0, "frame {k}: NaN or Inf in the image");
+    }
 }
 
 /// A resize starts the history over: the frame after it is a fresh renderer's first frame

@@ -26,7 +26,8 @@ pub struct BenchArgs {
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
     /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot, visibility,
     /// visibility-steps, rotate, denoise, interp-test, albedo, ao-on, fallback,
-    /// fallback-samples, fallback-window, blur-kernel, ssao-res, accumulate, flux-samples.
+    /// fallback-samples, fallback-window, blur-kernel, ssao-res, accumulate,
+    /// gradient-strata, flux-samples.
     /// (Not for --quick.)
     #[arg(long, value_delimiter = ',')]
     pub axes: Option<Vec<String>>,
@@ -119,7 +120,8 @@ pub struct BenchArgs {
     /// the truth's own noise removed), final FLIP, flicker (the indirect light's change
     /// between frames that the truth does not have, over its mean) and lag (frames after a
     /// light-jump until the indirect error is back within 1.1× its value before). Rows:
-    /// the default, --accumulate 16 and the thesis' configurations, or --base/--axes.
+    /// the default, --accumulate 16 (its temporal gradient on), --accumulate 16
+    /// --gradient-strata 0 and the thesis' configurations, or --base/--axes.
     /// Writes motion.csv, motion-frames.csv, motion.json, motion.md, motion-SCENE.png
     /// (error against frame). Path syntax: as `render --path`.
     #[arg(long, value_parser = path_text, conflicts_with_all = ["plan", "speed", "quick"])]

@@ -78,6 +78,9 @@ pub struct ConfigRecord {
     /// Temporal accumulation, 0 = off (absent in older files: off).
     #[serde(default)]
     accumulate: u32,
+    /// The temporal gradient's strata, 0 = off (absent in older files: off, what they ran).
+    #[serde(default)]
+    gradient_strata: u32,
     /// Flux importance samples per receiver, 0 = off (absent in older files: off).
     #[serde(default)]
     flux_samples: u32,
@@ -148,6 +151,7 @@ impl From<Config> for ConfigRecord {
             blur_kernel: a.blur_kernel,
             ssao_res: a.resolution,
             accumulate: i.accumulate,
+            gradient_strata: i.gradient_strata,
             flux_samples: i.flux_samples,
             flux_combine: i.flux_combine,
         }
@@ -189,6 +193,7 @@ impl From<ConfigRecord> for Config {
                     fallback_samples: r.fallback_samples,
                     fallback_window: r.fallback_window,
                     accumulate: r.accumulate,
+                    gradient_strata: r.gradient_strata,
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,
                     ..base.indirect.clone()
@@ -206,7 +211,17 @@ mod tests {
 
     #[test]
     fn every_swept_configuration_survives_the_file_format() {
-        for c in sweep(&Config::base(256), &Axis::all(), true) {
+        // Around the base, and around a base that accumulates (where the temporal
+        // gradient's rows act), and the motion rows.
+        let mut accumulating = Config::base(256);
+        accumulating.settings.indirect.accumulate = 16;
+        let mut all = sweep(&Config::base(256), &Axis::all(), true);
+        all.extend(sweep(&accumulating, &Axis::all(), false));
+        all.extend(crate::eval::bench::sweep::motion_configs(
+            &Config::base(256),
+            true,
+        ));
+        for c in all {
             let text = serde_json::to_string(&c).unwrap();
             let back: Config = serde_json::from_str(&text).unwrap();
             assert!(
@@ -230,6 +245,10 @@ mod tests {
             (Fallback::Gather, BlurKernel::TwoD, AoResolution::Full)
         );
         assert_eq!((s.indirect.accumulate, s.indirect.flux_samples), (0, 0));
+        assert_eq!(
+            s.indirect.gradient_strata, 0,
+            "no gradient before it existed"
+        );
         assert_eq!(
             (s.shadow_map_size, s.indirect.weights),
             (256, Weights::Thesis)

@@ -82,6 +82,8 @@ pub struct Indirect {
     /// [0]: output = lowres (gather); [1]: output = indirect (the rest); [2]: output =
     /// lowres_raw (gather before the denoise); [3]: lowres_raw -> lowres (denoise).
     sets: [vk::DescriptorSet; 4],
+    /// The layout of `sets` (set 1 of every gather's pipeline, the gradient's too).
+    set_layout: vk::DescriptorSetLayout,
     layout: vk::PipelineLayout,
     gather: vk::Pipeline,
     interpolate: vk::Pipeline,
@@ -325,6 +327,7 @@ impl Indirect {
             hier_clear: fallback::hier_layout(extent.width, extent.height).1 * 4,
             flux_vpls,
             sets,
+            set_layout,
             layout,
             gather,
             interpolate,
@@ -351,6 +354,13 @@ impl Indirect {
         } else {
             1
         }
+    }
+
+    /// What a gather outside these passes binds as its set 1 (`passes::gradient`): the
+    /// layout and the low-res gather's set (its G-buffer, RSM, pattern and drawn flux
+    /// texels; the output binding that set also holds is not the other pass's to touch).
+    pub fn gather_reads(&self) -> (vk::DescriptorSetLayout, vk::DescriptorSet) {
+        (self.set_layout, self.sets[0])
     }
 
     fn bind(&self, cmd: &Cmd, frame_set: vk::DescriptorSet, set: usize, pipeline: vk::Pipeline) {
