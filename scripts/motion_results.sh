@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the figures of docs/results.md's "In motion" section: `bounce bench --path`
-# on default, room-side and bunny, for today's default, --accumulate 16 and the thesis'
+# on default, room-side and bunny, for today's default, --accumulate 16 (with its temporal
+# gradient and history fill), --accumulate 16 without them and the thesis'
 # configurations, along an orbit, a light sweep and a light jump. The per-frame truths are
 # cached under target/bounce-cache, so a second run only renders.
 #   bash scripts/motion_results.sh [OUT_DIR]   (default target/motion-results)

@@ -103,7 +103,10 @@ void main() {
         hdr = texelFetch(indirect_tex, p, 0).rgb;
         ldr = tonemap(hdr * frame.ambient.a);
     } else if (mode == VIEW_FALLBACK_MASK) {
-        hdr = vec3(texelFetch(indirect_tex, p, 0).a);
+        // 1: the fallback gathered here; HISTORY_FILLED (--fallback-history): the pixel
+        // took its history instead (grey).
+        float a = texelFetch(indirect_tex, p, 0).a;
+        hdr = vec3(a > 1.5 ? 0.5 : a);
         ldr = hdr;
     } else {
         vec3 indirect = frame.switches.w != 0u ? texelFetch(indirect_tex, p, 0).rgb : vec3(0.0);

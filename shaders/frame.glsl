@@ -20,6 +20,14 @@ int frame_zero() {
     return int(frame.technique.w);
 }
 
+// A 32-bit hash: the PCG generator's step and output permutation (the receivers' flux
+// samples, the gradient's strata, the history fill's refresh phase).
+uint pcg_hash(uint v) {
+    uint s = v * 747796405u + 2891336453u;
+    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
+    return (w >> 22u) ^ w;
+}
+
 mat4 camera_view_proj() {
     int k = frame_zero();
     return mat4(frame.view_proj[k], frame.view_proj[k + 1], frame.view_proj[k + 2],

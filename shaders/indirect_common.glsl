@@ -426,11 +426,6 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
 // FLUX_VPLS / M blocks (an aligned block of the Sobol-ordered list is stratified over the
 // flux, flux_draw.comp; a strided subset is not: its radical inverses share their leading
 // bits), and a sub-texel point per sample, both from the pixel's seed.
-uint pcg_hash(uint v) {
-    uint s = v * 747796405u + 2891336453u;
-    uint w = ((s >> ((s >> 28u) + 4u)) ^ s) * 277803737u;
-    return (w >> 22u) ^ w;
-}
 
 // The seed's low 4 bits are the pixel's 4x4 Bayer index (as pattern_rotation's): where
 // there are at least 16 blocks, the 16 pixels of a 4x4 tile take 16 consecutive blocks,

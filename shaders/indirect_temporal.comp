@@ -32,25 +32,7 @@ layout(set = 1, binding = BINDING_TMP_HNRM_OUT, rgba16f) uniform writeonly image
 // indirect_gradient.comp. A 1x1 stand-in of zeros without gradients.
 layout(set = 1, binding = BINDING_TMP_GRADIENT, rgba32f) uniform readonly image2D gradient;
 
-// The share of the history to drop at previous pixel q: the light's relative change of the
-// irradiance over the strata around q's (|sum of changes| over the sum of maxima, so that
-// one dark stratum cannot blow it up, and the RSM's resampling noise cancels: shared.h),
-// times GRADIENT_GAIN, in [0, 1]; 0 without gradients.
-float history_drop(ivec2 q) {
-    int strata = int(frame.history.x);
-    if (strata == 0) return 0.0;
-    ivec2 t = q / (int(frame.counts.y) * strata);
-    ivec2 last = imageSize(gradient) - 1;
-    vec2 sum = vec2(0.0);
-    for (int dy = -GRADIENT_RADIUS; dy <= GRADIENT_RADIUS; dy++)
-        for (int dx = -GRADIENT_RADIUS; dx <= GRADIENT_RADIUS; dx++)
-            sum += imageLoad(gradient, clamp(t + ivec2(dx, dy), ivec2(0), last)).xy;
-    // Guard: no light before or after anywhere around (max 0), as in every frame of a
-    // still light (the gradient writes 0s), is no change, never 0/0 (whose clamp GLSL
-    // leaves undefined; lavapipe happens to return 0). Provoked by
-    // temporal::a_still_light_leaves_the_gradient_at_zero.
-    return sum.y > 0.0 ? clamp(GRADIENT_GAIN * abs(sum.x) / sum.y, 0.0, 1.0) : 0.0;
-}
+#include "temporal_history.glsl"
 
 void main() {
     ivec2 p = ivec2(gl_GlobalInvocationID.xy);
@@ -80,31 +62,26 @@ void main() {
     if (!finite) e = vec3(0.0);
     float counted = finite ? 1.0 : 0.0;
     float frames = 0.0;
-    if (frame.temporal.z != 0u) {
-        vec4 c = prev_view_proj() * vec4(x.xyz, 1.0);
-        vec2 uv = c.xy / max(c.w, 1e-30) * 0.5 + 0.5;
-        // Guard: a point behind (or at) the previous camera has no previous pixel.
-        bool inside = c.w > 0.0 && all(greaterThanEqual(uv, vec2(0.0))) &&
-                      all(lessThan(uv, vec2(1.0)));
-        ivec2 q = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
-        vec4 hp = imageLoad(hpos_in, q);
-        vec3 hn = imageLoad(hnrm_in, q).xyz;
-        // One pixel's footprint at this point (x.w = distance to the camera).
-        float footprint = frame.interp.z * x.w;
-        vec3 d = hp.xyz - x.xyz;
-        bool same = inside && hp.w > 0.5 && abs(dot(d, n)) <= TEMPORAL_PLANE_TOL * footprint &&
-                    dot(d, d) <= (TEMPORAL_DIST_TOL * footprint) * (TEMPORAL_DIST_TOL * footprint) &&
-                    dot(hn, n) >= TEMPORAL_NORMAL_COS;
-        if (same) {
-            vec4 h = imageLoad(hist_in, q);
-            // The light's change drops that share of the history's frames (their weight
-            // in the mean), so that where the light changed the new frame counts more.
-            frames = min(h.a, float(frame.temporal.y) - 1.0) * (1.0 - history_drop(q));
-            // (TEMPORAL_FROZEN: the frozen-history positive control keeps the history as is.)
-            bool keep = (frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u || !finite;
-            e = mix(h.rgb, e, keep ? 0.0 : 1.0 / (frames + 1.0));
-            if ((frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u) counted = 1.0;
-        }
+    // HISTORY_FILLED (indirect_interpolate_history.comp): the interpolation failed here and
+    // the pixel took its history instead of a fallback gather; this frame adds nothing.
+    bool filled = cur.a > 1.5;
+    if (filled) {
+        e = vec3(0.0);
+        counted = 0.0;
+    }
+    ivec2 q;
+    if (history_pixel(x, n, size, q)) {
+        vec4 h = imageLoad(hist_in, q);
+        // The light's change drops that share of the history's frames (their weight in the
+        // mean), so that where the light changed the new frame counts more.
+        // (A pixel that took its history keeps its count: the next frame adds none, so
+        // the history stays as mature as it was for the fill's test.)
+        float kept = filled ? h.a : min(h.a, float(frame.temporal.y) - 1.0);
+        frames = kept * (1.0 - history_drop(q));
+        // (TEMPORAL_FROZEN: the frozen-history positive control keeps the history as is.)
+        bool keep = (frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u || !finite || filled;
+        e = mix(h.rgb, e, keep ? 0.0 : 1.0 / (frames + 1.0));
+        if ((frame.temporal.w & uint(TEMPORAL_FROZEN)) != 0u) counted = 1.0;
     }
     imageStore(hist_out, p, vec4(e, frames + counted));
     imageStore(hpos_out, p, vec4(x.xyz, 1.0));

@@ -156,6 +156,23 @@
 #define BINDING_GRD_SAMPLES 3
 #define BINDING_GRD_OUT 4
 #define GRADIENT_RADIUS 1
+// The history fill (indirect_interpolate_history.comp, --fallback-history R with
+// --accumulate): a pixel the interpolation cannot serve takes its valid history instead of
+// a fallback gather, unless the history averages fewer than HISTORY_FILL_MATURE of the N
+// frames --accumulate N averages or the temporal gradient drops more than
+// HISTORY_FILL_MAX_DROP of it, and gathers again every R-th frame. Measured at 64²,
+// --accumulate 16, still camera, error against the exact model after 16 frames: a
+// threshold of 0.5 with R = 4 gave 0.169 against 0.159 without the fill (the pixels
+// gathered 10 times instead of 16); at 1.0 the first N frames are those without it. Its indirect alpha is then HISTORY_FILLED (0:
+// interpolated, 1: the fallback gathered).
+#define BINDING_FILL_HIST_IN 0
+#define BINDING_FILL_HPOS_IN 1
+#define BINDING_FILL_HNRM_IN 2
+#define BINDING_FILL_GRADIENT 3
+#define HISTORY_FILLED 2.0
+#define HISTORY_FILL_MAX_DROP 0.25
+#define HISTORY_FILL_MATURE 1.0
+#define MAX_FALLBACK_HISTORY 64
 #define MAX_GRADIENT_STRATA 8
 #define GRADIENT_GAIN 2.0
 // Flux importance sampling over the whole RSM (beyond the thesis;
@@ -269,7 +286,7 @@ struct FrameUniforms {
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = TEMPORAL_FROZEN | TEMPORAL_POISON bits (tests only)
     uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused
     uvec4 fallback;        // the fallback gathers' Eq. 3 pattern (--fallback-samples): x = its first sample in the pattern buffer, y = its samples, z = --fallback-window W, w = 1 when W > 0
-    uvec4 history;         // --gradient-strata (with --accumulate): x = low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z, w = unused
+    uvec4 history;         // with --accumulate: x = --gradient-strata, low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z = --fallback-history R (0: off), w = unused
 };
 #endif
 

@@ -66,6 +66,8 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &indirect::GATHER_RAW_DECL,
     &indirect::DENOISE_DECL,
     &indirect::INTERPOLATE_DECL,
+    &indirect::INTERPOLATE_HISTORY_DECL,
+    &indirect::INTERPOLATE_HISTORY_GRADIENT_DECL,
     &indirect::FALLBACK_DECL,
     &indirect::FULL_GATHER_DECL,
     &indirect::EXACT_DECL,

@@ -8,6 +8,7 @@
 //! The history is two ping-pong sets of three images (mean + frame count, world position,
 //! normal); frame k reads set k mod 2 and writes the other.
 
+use super::indirect::{HistoryFillBinding, Indirect};
 use super::{PassDecl, PassSet, Res};
 use crate::frame::targets::Targets;
 use crate::gpu::VkResult;
@@ -59,6 +60,17 @@ pub struct Temporal {
     _no_gradient: Option<crate::gpu::Image>,
     /// [0]: reads A, writes B; [1]: reads B, writes A.
     sets: [vk::DescriptorSet; 2],
+    /// `--fallback-history`: the interpolation whose failed pixels take their history.
+    fill: Option<HistoryFill>,
+}
+
+/// The history fill (`--fallback-history`, shaders/indirect_interpolate_history.comp): the
+/// interpolation's pipeline with the history's read half (and the gradient) as set 2.
+struct HistoryFill {
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    /// [0]: history A; [1]: history B (as `Temporal::sets` read them).
+    sets: [vk::DescriptorSet; 2],
 }
 
 impl Temporal {
@@ -66,6 +78,7 @@ impl Temporal {
         ctx: &Context,
         targets: &Targets,
         frame_layout: vk::DescriptorSetLayout,
+        ind: &Indirect,
     ) -> VkResult<Temporal> {
         let indirect = targets.get(Res::Indirect)?;
         // The history's six images, from the targets (`renderer::targets`: mean,
@@ -133,6 +146,13 @@ impl Temporal {
                 )
                 .commit(ctx, set_layout, *set)?;
         }
+        let fill = if ind.settings.history_fill_runs() {
+            let stand_in = no_gradient.as_ref().unwrap_or(h[0]);
+            let fill_images = (&h[..], gradient, stand_in);
+            Some(history_fill(ctx, &mut o, frame_layout, ind, fill_images)?)
+        } else {
+            None
+        };
         let layout = o.keep(ctx.create_pipeline_layout(&shader, &[frame_layout, set_layout], 0)?);
         let pipeline = o.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
             name: "indirect_temporal",
@@ -145,7 +165,18 @@ impl Temporal {
             pipeline,
             sets,
             _no_gradient: no_gradient,
+            fill,
             _objects: o,
+        })
+    }
+
+    /// Frame `frame`'s history fill for the interpolation (None without
+    /// `--fallback-history`).
+    pub fn fill_binding(&self, frame: u64) -> Option<HistoryFillBinding> {
+        self.fill.as_ref().map(|f| HistoryFillBinding {
+            pipeline: f.pipeline,
+            layout: f.layout,
+            set: f.sets[(frame & 1) as usize],
         })
     }
 
@@ -161,4 +192,62 @@ impl Temporal {
         let e = self.extent;
         cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
     }
+}
+
+/// The history fill's pipeline and sets: the interpolation's shader variant, set 1 the
+/// indirect passes' (their layout), set 2 the history's read half (mean, position, normal)
+/// and the gradient (`stand_in` without it).
+fn history_fill(
+    ctx: &Context,
+    o: &mut Objects,
+    frame_layout: vk::DescriptorSetLayout,
+    indirect: &Indirect,
+    (h, gradient, stand_in): (
+        &[&crate::gpu::Image],
+        Option<&crate::gpu::Image>,
+        &crate::gpu::Image,
+    ),
+) -> VkResult<HistoryFill> {
+    use crate::passes::indirect::{INTERPOLATE_HISTORY_DECL, INTERPOLATE_HISTORY_GRADIENT_DECL};
+    let shader = [&shaders::INDIRECT_INTERPOLATE_HISTORY_COMP];
+    let set_layout = o.keep(ctx.create_set_layout_for(&shader, 2)?);
+    let pool = o.keep(ctx.create_descriptor_pool(2)?);
+    let decl = if gradient.is_some() {
+        &INTERPOLATE_HISTORY_GRADIENT_DECL
+    } else {
+        &INTERPOLATE_HISTORY_DECL
+    };
+    let mut sets = [vk::DescriptorSet::null(); 2];
+    for (k, set) in sets.iter_mut().enumerate() {
+        *set = ctx.allocate_set(pool, set_layout)?;
+        let r = 3 * k;
+        let hist = Res::TemporalHistory;
+        use Bind::Storage;
+        PassSet::new(std::slice::from_ref(&decl))
+            .read(shared::BINDING_FILL_HIST_IN, hist, Storage(h[r]))
+            .read(shared::BINDING_FILL_HPOS_IN, hist, Storage(h[r + 1]))
+            .read(shared::BINDING_FILL_HNRM_IN, hist, Storage(h[r + 2]))
+            .read_or(
+                shared::BINDING_FILL_GRADIENT,
+                gradient.map(|g| (Res::TemporalGradient, Storage(g))),
+                Storage(stand_in),
+            )
+            .commit(ctx, set_layout, *set)?;
+    }
+    // The interpolation's push constant (the fallback mode) in the indirect passes' range.
+    let layout = o.keep(ctx.create_pipeline_layout(
+        &shader,
+        &[frame_layout, indirect.set_layout(), set_layout],
+        32,
+    )?);
+    let pipeline = o.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
+        name: "indirect_interpolate",
+        shader: shader[0],
+        layout,
+    })?);
+    Ok(HistoryFill {
+        layout,
+        pipeline,
+        sets,
+    })
 }

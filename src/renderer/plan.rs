@@ -78,32 +78,46 @@ fn planned(s: &Settings, prune_view: bool) -> Vec<PlannedPass> {
     if s.indirect.flux_samples > 0 {
         v.push(pass(passes::flux_sampling::DECL, ind_off));
     }
-    if s.indirect.interpolation && s.indirect.denoise {
-        v.push(pass(passes::indirect::GATHER_RAW_DECL, ind_off));
-        v.push(pass(passes::indirect::DENOISE_DECL, ind_off));
-        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
-        v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
-    } else if s.indirect.interpolation {
-        v.push(pass(passes::indirect::GATHER_DECL, ind_off));
-        v.push(pass(passes::indirect::INTERPOLATE_DECL, ind_off));
+    let i = &s.indirect;
+    if i.interpolation {
+        v.push(pass(
+            if i.denoise {
+                passes::indirect::GATHER_RAW_DECL
+            } else {
+                passes::indirect::GATHER_DECL
+            },
+            ind_off,
+        ));
+        // The temporal gradient gathers last frame's samples again as soon as this
+        // frame's are gathered: the history fill reads it.
+        if i.gradient_runs() {
+            let decl = if i.denoise {
+                passes::gradient::RAW_DECL
+            } else {
+                passes::gradient::DECL
+            };
+            v.push(pass(decl, ind_off));
+        }
+        if i.denoise {
+            v.push(pass(passes::indirect::DENOISE_DECL, ind_off));
+        }
+        let interpolate = match (i.history_fill_runs(), i.gradient_runs()) {
+            (false, _) => passes::indirect::INTERPOLATE_DECL,
+            (true, false) => passes::indirect::INTERPOLATE_HISTORY_DECL,
+            (true, true) => passes::indirect::INTERPOLATE_HISTORY_GRADIENT_DECL,
+        };
+        v.push(pass(interpolate, ind_off));
         v.push(pass(passes::indirect::FALLBACK_DECL, ind_off));
     } else {
         v.push(pass(passes::indirect::FULL_GATHER_DECL, ind_off));
     }
-    if s.indirect.accumulate > 0 {
-        if s.indirect.gradient_runs() {
-            v.push(pass(
-                if s.indirect.denoise {
-                    passes::gradient::RAW_DECL
-                } else {
-                    passes::gradient::DECL
-                },
-                ind_off,
-            ));
-            v.push(pass(passes::temporal::GRADIENT_DECL, ind_off));
+    if i.accumulate > 0 {
+        let decl = if i.gradient_runs() {
+            passes::temporal::GRADIENT_DECL
         } else {
-            v.push(pass(passes::temporal::DECL, ind_off));
-        }
+            passes::temporal::DECL
+        };
+        v.push(pass(decl, ind_off));
     }
     if s.prune && prune_view {
         prune(&mut v, &view_reads(s), "the view does not show its outputs");

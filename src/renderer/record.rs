@@ -265,7 +265,11 @@ impl Renderer {
                         }
                         PassId::IndirectGather => ind.record_gather(cmd, frame_set),
                         PassId::IndirectDenoise => ind.record_denoise(cmd, frame_set),
-                        PassId::IndirectInterpolate => ind.record_interpolate(cmd, frame_set),
+                        PassId::IndirectInterpolate => {
+                            let fill = screen.temporal.as_ref();
+                            let fill = fill.and_then(|t| t.fill_binding(temporal_frame));
+                            ind.record_interpolate(cmd, frame_set, fill)
+                        }
                         PassId::IndirectFallback => ind.record_fallback(cmd, frame_set),
                         PassId::IndirectGradient => {
                             if let Some(g) = screen.gradient.as_ref() {

@@ -45,7 +45,7 @@ impl Screen {
         if with_indirect {
             let ind = Indirect::new(ctx, t, frame_layout, &settings.indirect)?;
             if settings.indirect.accumulate > 0 {
-                temporal = Some(Temporal::new(ctx, t, frame_layout)?);
+                temporal = Some(Temporal::new(ctx, t, frame_layout, &ind)?);
             }
             if !t.get_all(Res::TemporalGradient).is_empty() {
                 gradient = Some(Gradient::new(ctx, t, frame_layout, &ind)?);

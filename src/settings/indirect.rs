@@ -97,6 +97,11 @@ pub struct IndirectSettings {
     /// against each new light, and the history is dropped where its light changed; 0 = off
     /// (history rejected only where another surface is seen).
     pub gradient_strata: u32,
+    /// The history fill (`--fallback-history R`, with `accumulate` and the
+    /// interpolation; passes/temporal.rs): a pixel the interpolation cannot serve takes its
+    /// valid history instead of a fallback gather, and gathers again every R-th frame;
+    /// 0 = off (every such pixel gathers every frame).
+    pub fallback_history: u32,
     /// Flux importance sampling (`--flux-samples M`, passes/flux_sampling.rs): RSM texels
     /// drawn over the whole map in proportion to their flux, per receiver, combined with
     /// the Eq. 3 disc by multiple importance sampling; 0 = off (the disc alone, the thesis).
@@ -170,6 +175,7 @@ impl Default for IndirectSettings {
             fallback_window: 0,
             accumulate: 0,
             gradient_strata: 3,
+            fallback_history: 4,
             flux_samples: 0,
             flux_combine: FluxCombine::Balance,
         }
@@ -193,6 +199,12 @@ impl IndirectSettings {
         self.accumulate > 0 && self.interpolation && self.gradient_strata > 0
     }
 
+    /// Whether failed pixels take their history (`fallback_history` > 0, with
+    /// accumulation and the interpolation).
+    pub fn history_fill_runs(&self) -> bool {
+        self.accumulate > 0 && self.interpolation && self.fallback_history > 0
+    }
+
     /// Eq. 3 samples per fallback gather (`fallback_samples`, or `samples` when 0).
     pub fn fallback_sample_count(&self) -> u32 {
         match self.fallback_samples {
@@ -213,6 +225,7 @@ impl IndirectSettings {
             fallback_window: 0,
             accumulate: 0,
             gradient_strata: 0,
+            fallback_history: 0,
             flux_samples: 0,
             ..self
         }

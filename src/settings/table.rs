@@ -526,6 +526,30 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             ..base
         },
         Setting {
+            name: "fallback-history",
+            kind: Kind::Uint {
+                min: 0,
+                max: shared::MAX_FALLBACK_HISTORY,
+            },
+            unit: "frames (0: off)",
+            help: "With --accumulate: a pixel the interpolation cannot serve takes its \
+                   reprojected history instead of a fallback gather (unless the light changed \
+                   it), and gathers again only every R-th frame, staggered by pixel; so the \
+                   fallback gathers where the view is new (0: every such pixel gathers every \
+                   frame).",
+            field: Field::Uint(|s| &mut s.indirect.fallback_history),
+            axis: Some(("fallback-history", &["0", "2", "4", "8"])),
+            acts: Some(|s| s.indirect.accumulate > 0 && s.indirect.interpolation),
+            lane: Lane::uint("history.z", |s| {
+                if s.indirect.history_fill_runs() {
+                    s.indirect.fallback_history
+                } else {
+                    0
+                }
+            }),
+            ..base
+        },
+        Setting {
             name: "flux-samples",
             kind: Kind::Uint {
                 min: 0,

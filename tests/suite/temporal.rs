@@ -292,6 +292,55 @@ fn a_still_light_leaves_the_gradient_at_zero() {
 }
 
 #[test]
+fn failed_pixels_take_their_history_and_gather_every_rth_frame() {
+    // --fallback-history R: at a still camera the interpolation's failed pixels take their
+    // history instead of gathering once it averages the 16 frames --accumulate 16 does,
+    // except every R-th frame; before that the same pixels gather as without the fill.
+    // The error against the exact model stays close to gathering every frame. Measured at
+    // 64², RSM 128, frames 19-24 against R = 0: R = 2 gathers at 0.5 of the pixels, R = 4
+    // at 0.24; error after 24 frames 0.158 (R = 0), 0.161 (R = 2), 0.163 (R = 4).
+    let ctx = gpu();
+    let scene = Scene::default_scene();
+    let run = |refresh: u32| {
+        let mut s = sized_settings(16, 64);
+        s.indirect.fallback_history = refresh;
+        let mut r = Renderer::new(&ctx, &scene, s).unwrap();
+        let mut pixels = Vec::new();
+        for _ in 0..23 {
+            frame(&ctx, &mut r);
+            pixels.push(r.fallback_stats().unwrap().pixels);
+        }
+        let (img, exact) = (frame(&ctx, &mut r), exact_of(&ctx, &mut r));
+        (pixels, error_against(&img, &exact))
+    };
+    let ((all, e0), (half, e2), (quarter, e4)) = (run(0), run(2), run(4));
+    eprintln!(
+        "fallback pixels per frame: R = 0 {all:?}, R = 2 {half:?}, R = 4 {quarter:?}; \
+         error {e0:.4} / {e2:.4} / {e4:.4}"
+    );
+    assert!(
+        all[..16] == half[..16] && all[..16] == quarter[..16],
+        "a young history gathers"
+    );
+    let share =
+        |v: &[u32]| v[18..].iter().sum::<u32>() as f64 / all[18..].iter().sum::<u32>() as f64;
+    let (s2, s4) = (share(&half), share(&quarter));
+    assert!(all[22] > 50, "{all:?}");
+    assert!(
+        (0.35..0.65).contains(&s2),
+        "R = 2 gathers at {s2} of the pixels"
+    );
+    assert!(
+        (0.15..0.35).contains(&s4),
+        "R = 4 gathers at {s4} of the pixels"
+    );
+    assert!(
+        e2 < 1.05 * e0 && e4 < 1.05 * e0,
+        "errors {e0} / {e2} / {e4}"
+    );
+}
+
+#[test]
 fn bad_accumulate_settings_are_refused() {
     let ctx = gpu();
     let scene = Scene::default_scene();

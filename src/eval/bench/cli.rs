@@ -120,8 +120,9 @@ pub struct BenchArgs {
     /// the truth's own noise removed), final FLIP, flicker (the indirect light's change
     /// between frames that the truth does not have, over its mean) and lag (frames after a
     /// light-jump until the indirect error is back within 1.1× its value before). Rows:
-    /// the default, --accumulate 16 (its temporal gradient on), --accumulate 16
-    /// --gradient-strata 0 and the thesis' configurations, or --base/--axes.
+    /// the default, --accumulate 16 (its temporal gradient and history fill on),
+    /// --accumulate 16 --gradient-strata 0 --fallback-history 0 and the thesis'
+    /// configurations, or --base/--axes.
     /// Writes motion.csv, motion-frames.csv, motion.json, motion.md, motion-SCENE.png
     /// (error against frame). Path syntax: as `render --path`.
     #[arg(long, value_parser = path_text, conflicts_with_all = ["plan", "speed", "quick"])]

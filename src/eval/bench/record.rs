@@ -81,6 +81,9 @@ pub struct ConfigRecord {
     /// The temporal gradient's strata, 0 = off (absent in older files: off, what they ran).
     #[serde(default)]
     gradient_strata: u32,
+    /// The history fill's refresh period, 0 = off (absent in older files: off).
+    #[serde(default)]
+    fallback_history: u32,
     /// Flux importance samples per receiver, 0 = off (absent in older files: off).
     #[serde(default)]
     flux_samples: u32,
@@ -152,6 +155,7 @@ impl From<Config> for ConfigRecord {
             ssao_res: a.resolution,
             accumulate: i.accumulate,
             gradient_strata: i.gradient_strata,
+            fallback_history: i.fallback_history,
             flux_samples: i.flux_samples,
             flux_combine: i.flux_combine,
         }
@@ -194,6 +198,7 @@ impl From<ConfigRecord> for Config {
                     fallback_window: r.fallback_window,
                     accumulate: r.accumulate,
                     gradient_strata: r.gradient_strata,
+                    fallback_history: r.fallback_history,
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,
                     ..base.indirect.clone()

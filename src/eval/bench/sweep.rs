@@ -261,15 +261,18 @@ pub fn quick_configs(base: &Config) -> Vec<Config> {
 }
 
 /// `bench --path`'s rows without `--axes`: the base (today's default), the base with
-/// `--accumulate 16` (history across frames, dropped where the light changed: the
-/// temporal gradient), the same without the gradient and, with `thesis`, the thesis'
+/// `--accumulate 16` (history across frames, dropped where the light changed by the
+/// temporal gradient, serving the fallback's pixels), the same without the gradient and
+/// the history fill (the accumulation before them) and, with `thesis`, the thesis'
 /// configurations.
 pub fn motion_configs(base: &Config, thesis: bool) -> Vec<Config> {
     let accumulate = base.with_named("accumulate", "16");
-    let mut no_gradient = accumulate.with_named("gradient-strata", "0");
-    no_gradient.name = "accumulate=16+gradient-strata=0".into();
+    let mut plain = accumulate
+        .with_named("gradient-strata", "0")
+        .with_named("fallback-history", "0");
+    plain.name = "accumulate=16+gradient-strata=0+fallback-history=0".into();
     let mut v = vec![base.clone(), accumulate];
-    push_unique(&mut v, no_gradient);
+    push_unique(&mut v, plain);
     if thesis {
         for c in thesis_configs(base.settings.shadow_map_size) {
             push_unique(&mut v, c);

@@ -51,7 +51,10 @@ pub use denoise::DENOISE_DECL;
 pub use exact::EXACT_DECL;
 pub use fallback::{hier_bytes, FallbackStats, FALLBACK_DECL};
 pub use gather::{pattern, pattern_ranges, FULL_GATHER_DECL, GATHER_DECL, GATHER_RAW_DECL};
-pub use interpolate::INTERPOLATE_DECL;
+pub use interpolate::{
+    HistoryFillBinding, INTERPOLATE_DECL, INTERPOLATE_HISTORY_DECL,
+    INTERPOLATE_HISTORY_GRADIENT_DECL,
+};
 
 pub struct Indirect {
     pub settings: IndirectSettings,
@@ -361,6 +364,12 @@ impl Indirect {
     /// texels; the output binding that set also holds is not the other pass's to touch).
     pub fn gather_reads(&self) -> (vk::DescriptorSetLayout, vk::DescriptorSet) {
         (self.set_layout, self.sets[0])
+    }
+
+    /// The indirect passes' set layout (set 1 of their pipelines; the history fill's
+    /// interpolation pipeline shares it, `passes::temporal`).
+    pub fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout
     }
 
     fn bind(&self, cmd: &Cmd, frame_set: vk::DescriptorSet, set: usize, pipeline: vk::Pipeline) {
