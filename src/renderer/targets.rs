@@ -209,30 +209,25 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
         output(Res::FinalHdr, "final hdr", RADIANCE_FORMAT),
         output(Res::FinalLdr, "final ldr", LDR_FORMAT),
     ];
-    // `--accumulate`'s history: six storage images under one resource (two sets of
-    // three; the pass reads one set and writes the other); zero = no history.
-    v.extend(
-        crate::passes::temporal::HISTORY.map(|(name, format)| TargetDesc {
-            res: Res::TemporalHistory,
+    // Storage images several to a resource, zero until written (sampled too, by
+    // BOUNCE_CHECK_FINITE's check): `--accumulate`'s history, six images (two sets of
+    // three; the pass reads one set and writes the other; zero = no history), and
+    // `--gradient-strata`'s kept samples and change per stratum (zero = none kept).
+    let storage = |res, size, images: &[(&'static str, vk::Format)]| -> Vec<TargetDesc> {
+        let desc = |&(name, format): &(&'static str, vk::Format)| TargetDesc {
+            res,
             name,
-            size: Size::Screen,
-            format,
-            // (Sampled by BOUNCE_CHECK_FINITE's check.)
-            usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST,
-            init: Init::General([0.0; 4]),
-        }),
-    );
-    // `--gradient-strata`: the kept samples and the change per stratum; zero = none kept.
-    v.extend(
-        crate::passes::gradient::IMAGES.map(|(name, format)| TargetDesc {
-            res: Res::TemporalGradient,
-            name,
-            size: Size::Strata,
+            size,
             format,
             usage: U::STORAGE | U::SAMPLED | U::TRANSFER_DST,
             init: Init::General([0.0; 4]),
-        }),
-    );
+        };
+        images.iter().map(desc).collect()
+    };
+    let history = &crate::passes::temporal::HISTORY;
+    v.extend(storage(Res::TemporalHistory, Size::Screen, history));
+    let gradient = &crate::passes::gradient::IMAGES;
+    v.extend(storage(Res::TemporalGradient, Size::Strata, gradient));
     v
 }
 
