@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Direct light from the spot or point light: Lambert, spot cone falloff, shadow map with PCF.
+// Direct light from the spot, point or directional light: Lambert, spot cone falloff, shadow map with PCF.
 // Runs as subpass 1 of the deferred render pass, reading the G-buffer as input attachments.
 //
 // The shadow map is a 2D array: one layer for a spot light, the six cube faces (+X -X +Y
@@ -46,6 +46,12 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
     // Guard: a receiver at the light has no ray; any unit vector will do (main() gives it
     // no light anyway: n.l = 0).
     vec3 r = d > 0.0 ? lx / d : -n;
+    // A directional light: every ray is light_dir, and a texel is t wide everywhere
+    // (d = 1 in the offset below).
+    if (is_directional_light()) {
+        r = frame.light_dir.xyz;
+        d = 1.0;
+    }
     vec3 axis = cube ? cube_face_axis(cube_face(lx)) : frame.light_dir.xyz;
     float cos_alpha = max(dot(axis, r), 0.0);
     float cos_theta = max(dot(n, -r), 0.0);
@@ -105,13 +111,18 @@ void main() {
     // Guard: a receiver at the light position has no direction; d2 is clamped away from 0.
     float d2 = max(dot(to_light, to_light), 1e-20);
     vec3 l = to_light * inversesqrt(d2);
+    // A directional light: light_radiance is the irradiance on a facing surface.
+    if (is_directional_light()) {
+        l = -frame.light_dir.xyz;
+        d2 = 1.0;
+    }
     float n_dot_l = dot(n, l);
     if (n_dot_l <= 0.0) {
         out_direct = vec4(0.0);
         return;
     }
     float spot = 1.0; // a point light has the same intensity in every direction
-    if (!is_point_light()) {
+    if (frame.modes.z == LIGHT_SPOT) {
         float cos_axis = dot(-l, frame.light_dir.xyz);
         // Linear falloff in angle between inner and outer cone (as Mitsuba's spot emitter).
         float ang = acos(clamp(cos_axis, -1.0, 1.0));

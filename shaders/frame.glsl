@@ -89,6 +89,24 @@ bool is_point_light() {
     return frame.modes.z == LIGHT_POINT;
 }
 
+bool is_directional_light() {
+    return frame.modes.z == LIGHT_DIRECTIONAL;
+}
+
+// Distance from the light to x along the ray that reaches x: |x - l| for a spot or point
+// light; a directional light's distance from the box's near face (light_pos) along
+// light_dir. The texel's world size at x is spot_cos.w times light_scale(x).
+float light_depth(vec3 x) {
+    vec3 d = x - frame.light_pos.xyz;
+    return is_directional_light() ? dot(d, frame.light_dir.xyz) : length(d);
+}
+
+// What a texel's size at distance 1 (spot_cos.w) is multiplied by at x: its distance from
+// the light, or 1 for a directional light, whose texels are the same size everywhere.
+float light_scale(float dist) {
+    return is_directional_light() ? 1.0 : dist;
+}
+
 // The shadow map / RSM are CUBE_FACES cube faces: a point light, or a spot wider than
 // WIDE_SPOT_DEG with --wide-spot cube (whose cone falloff still applies: !is_point_light()).
 bool light_uses_cube() {

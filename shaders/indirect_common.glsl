@@ -60,13 +60,21 @@ float plane_tolerance(vec3 x) {
 }
 
 // One corner of the footprint (relative to x_p): where the ray from the light through the
-// homogeneous point h meets the plane np.(y - l) = plane. False where unusable.
+// homogeneous point h meets the plane np.(y - l) = plane (the plane through x_p). False
+// where unusable.
 bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
     y = vec3(0.0);
     // Guard: w > 0 for every point strictly between the near and far planes (NDC depth
     // 0.5); w <= 0 would be a matrix that is not a light's projection.
     if (!(h.w > 0.0)) return false;
     vec3 dir = h.xyz / h.w - l;
+    // A directional light: the corner's ray is parallel to light_dir and passes through
+    // the corner's point h itself; the plane is then measured from that point.
+    if (is_directional_light()) {
+        plane = dot(np, xp - h.xyz / h.w);
+        l = h.xyz / h.w;
+        dir = frame.light_dir.xyz;
+    }
     float nd = dot(np, dir);
     // Guard (FOOTPRINT_MIN_COS): the ray meets the plane in front of the light and not at a
     // grazing angle, so t = plane / nd is finite and at most 20x the centre's; this also

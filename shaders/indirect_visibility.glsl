@@ -27,9 +27,9 @@ bool behind_light_surface(vec3 y, vec3 l, float thickness) {
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
     vec4 s = texelFetch(rsm_position, ivec3(ivec2(uv * float(frame.counts.x)), layer), 0);
     if (!(s.w > 0.5)) return false;
-    float ds = length(s.xyz - l);
-    float behind = length(y - l) - ds;
-    return behind > 2.0 * frame.spot_cos.w * ds && behind < thickness;
+    float ds = light_depth(s.xyz);
+    float behind = light_depth(y) - ds;
+    return behind > 2.0 * frame.spot_cos.w * light_scale(ds) && behind < thickness;
 }
 
 bool behind_camera_surface(vec3 y) {

@@ -11,6 +11,9 @@
 // degrees (texel (2 / N)^2) and a the angle to the axis of the cube face being rendered
 // (material.face); the six faces' texels sum to 4 pi. A point light has spot = 1, a wide
 // spot its cone falloff (faces wholly outside the cone are not rendered at all).
+// A directional light: the texel is a square of t = spot_cos.w world units across the
+// light, so it intercepts E t^2 of the irradiance E (light_radiance), and flux = albedo * E
+// * t^2, whatever the surface's angle (its area is t^2 / cos).
 // flux.a = the world area of the patch the texel sees (solid angle * d^2 / cos), used by
 // the gather as the guard against the 1/|x - x_p|^4 singularity.
 #include "frame.glsl"
@@ -30,6 +33,11 @@ void main() {
     vec3 d = in_world - frame.light_pos.xyz;
     float dist2 = max(dot(d, d), 1e-30);
     vec3 l = d * inversesqrt(dist2);
+    bool directional = is_directional_light();
+    if (directional) {
+        l = frame.light_dir.xyz;
+        dist2 = 1.0; // omega below is then the texel's area t^2
+    }
     vec3 n = in_normal;
     float len2 = dot(n, n);
     n = len2 > 1e-12 ? n * inversesqrt(len2) : -l;
@@ -37,9 +45,9 @@ void main() {
     if (dot(n, l) > 0.0) n = -n;
     float cos_surface = max(dot(n, -l), 0.0);
     vec3 axis = light_uses_cube() ? cube_face_axis(material.face) : frame.light_dir.xyz;
-    float cos_axis = max(dot(l, axis), 0.0);
+    float cos_axis = directional ? 1.0 : max(dot(l, axis), 0.0);
     float spot = 1.0;
-    if (!is_point_light()) {
+    if (frame.modes.z == LIGHT_SPOT) {
         float ang = acos(clamp(dot(l, frame.light_dir.xyz), -1.0, 1.0));
         float inner = acos(frame.spot_cos.x), outer = acos(frame.spot_cos.y);
         spot = clamp((outer - ang) / max(outer - inner, 1e-6), 0.0, 1.0);

@@ -238,8 +238,13 @@
 // Light kinds (FrameUniforms.modes.z). A spot light has one shadow map / RSM layer;
 // a point light has CUBE_FACES layers, one per cube face, in the order +X -X +Y -Y +Z -Z,
 // each a 90-degree square frustum along its axis (face_view_proj[face]).
+// A directional light (a sun) has one orthographic layer: its rays all travel along
+// light_dir, light_radiance is the irradiance (W/m^2) on a surface facing them, light_pos
+// the middle of the box's near face (distances along the light start there: light_depth
+// in frame.glsl) and spot_cos.w the world size of a texel.
 #define LIGHT_SPOT 0
 #define LIGHT_POINT 1
+#define LIGHT_DIRECTIONAL 2
 #define CUBE_FACES 6
 // Wide cones (Settings::wide_spot = cube, the default): a spot whose outer half-angle is
 // above this many degrees renders its shadow map and RSM as the point light's CUBE_FACES
@@ -266,16 +271,16 @@ struct FrameUniforms {
     mat4 light_view_proj;  // spot light (shadow map / RSM); cube faces: face_view_proj[0]
     vec4 camera_pos;       // xyz, w = near
     vec4 light_pos;        // xyz, w = 1
-    vec4 light_dir;        // xyz normalized spot axis (point light: zero), w = unused
-    vec4 light_radiance;   // rgb = intensity * colour (W/sr), a = unused
-    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N)
+    vec4 light_dir;        // xyz normalized spot axis or directional light's travel direction (point light: zero), w = unused
+    vec4 light_radiance;   // rgb = intensity * colour (W/sr; directional: irradiance, W/m^2), a = unused
+    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point, directional light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N; directional: the texel's world size)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 ambient;          // rgb = ambient radiance, a = exposure
     vec4 misc;             // x = camera far, y = visibility thickness (world units), z = 1 / shadow map size, w = r_max of Eq. 3 (RSM uv units)
     vec4 bounds_min;       // scene bounds (xyz), for the position view; w = unused
     vec4 bounds_max;       // w = unused
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
-    uvec4 modes;           // x = VIEW_* of the image, y = TONEMAP_* of the display image, z = LIGHT_SPOT / LIGHT_POINT, w = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off)
+    uvec4 modes;           // x = VIEW_* of the image, y = TONEMAP_* of the display image, z = LIGHT_SPOT / LIGHT_POINT / LIGHT_DIRECTIONAL, w = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off)
     uvec4 switches;        // 0/1: x = shadow-map test, y = AO in use, z = skip background pixels, w = indirect light
     uvec4 counts;          // x = RSM size (texels per side), y = low-res scale (pixels per sample; 1 without interpolation), z = Eq. 3 samples, w = visibility march steps (0: off)
     uvec4 light_layers;    // x = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), y = bit mask of the cube faces rendered (the rest lie outside the cone), z, w = unused

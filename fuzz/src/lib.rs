@@ -316,7 +316,7 @@ pub fn check_scene(s: &Scene) {
             "camera view-projection at {w}x{h}: {m} for {c:?}"
         );
     }
-    let (m, texel) = bounce::renderer::light_view_proj(s, 512);
+    let (m, texel) = bounce::renderer::light_view_proj(s, 1.0, 512);
     assert!(
         m.is_finite() && texel.is_finite(),
         "light view-projection {m}, texel {texel}"

@@ -18,7 +18,7 @@
 //! different things: `keys` with camera keys and `orbit`/`dolly`, or with light keys and
 //! `light-sweep`/`light-jump`, are refused by `check`.
 
-use crate::scene::{Camera, Light, LightKind, Scene};
+use crate::scene::{Camera, Light, Scene};
 use glam::{Quat, Vec3};
 
 /// The camera's and the light's motion over a run.
@@ -294,7 +294,7 @@ impl MotionPath {
         };
         let rot = Quat::from_axis_angle(scene.camera.up.normalize_or(Vec3::Y), deg.to_radians());
         l.position = centre + rot * (start.position - centre);
-        if let LightKind::Spot { direction, .. } = &mut l.kind {
+        if let Some(direction) = l.direction_mut() {
             *direction = rot * *direction;
         }
         l

@@ -297,6 +297,16 @@ fn emitter_xml(l: &crate::scene::Light) -> String {
              </emitter>\n",
             vec3_str(l.position)
         ),
+        LightKind::Directional { direction } => format!(
+            "    <!-- directional: irradiance in W/m² on a surface facing the light, \
+             travelling along `direction` -->\n    \
+             <emitter type=\"directional\">\n        \
+             <vector name=\"direction\" value=\"{}\"/>\n        \
+             {}\n    \
+             </emitter>\n",
+            vec3_str(direction.normalize_or(Vec3::NEG_Y)),
+            rgb_element("irradiance", l.color * l.intensity)
+        ),
     }
 }
 
@@ -888,6 +898,25 @@ mod tests {
             s.warnings.iter().any(|w| w.contains("2 lights")),
             "{:?}",
             s.warnings
+        );
+    }
+
+    #[test]
+    fn directional_light_exports_a_directional_emitter() {
+        let mut scene = Scene::default_scene();
+        scene.lights[0].kind = LightKind::Directional {
+            direction: Vec3::new(0.0, -2.0, 0.0),
+        };
+        scene.lights[0].intensity = 2.0;
+        scene.lights[0].color = Vec3::new(1.0, 0.5, 0.25);
+        let (_dir, _s, root) = export_to_temp(&scene);
+        let em = root.find_all("emitter");
+        assert_eq!(em.len(), 1);
+        assert_eq!(em[0].attr("type"), Some("directional"));
+        assert_eq!(vec3(em[0].param("vector", "direction")), Vec3::NEG_Y);
+        assert_eq!(
+            vec3(em[0].param("rgb", "irradiance")),
+            Vec3::new(2.0, 1.0, 0.5)
         );
     }
 

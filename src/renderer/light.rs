@@ -120,8 +120,10 @@ pub fn cube_face_view_projs(scene: &Scene, position: Vec3) -> [Mat4; 6] {
 
 /// The light's view-projection and the world size of one shadow-map texel at distance 1
 /// from the light. Spot light: the square frustum enclosing the outer cone; point light:
-/// cube face 0 (`cube_face_view_projs` has all six) and 2 / N.
-pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
+/// cube face 0 (`cube_face_view_projs` has all six) and 2 / N; directional light: the
+/// orthographic box of `directional_view_proj` for a camera image of `aspect` (width /
+/// height), and its texel's world size.
+pub fn light_view_proj(scene: &Scene, aspect: f32, shadow_size: u32) -> (Mat4, f32) {
     let Some(light) = scene.lights.first() else {
         return (Mat4::IDENTITY, 0.0);
     };
@@ -134,6 +136,9 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
         LightKind::Point => {
             let faces = cube_face_view_projs(scene, light.position);
             return (faces[0], 2.0 / shadow_size as f32);
+        }
+        LightKind::Directional { direction } => {
+            return directional_view_proj(scene, *direction, aspect, shadow_size);
         }
     };
     let dir = direction.normalize_or(Vec3::NEG_Y);
@@ -149,6 +154,138 @@ pub fn light_view_proj(scene: &Scene, shadow_size: u32) -> (Mat4, f32) {
     (proj * view, texel_world)
 }
 
+/// The steps of a directional light's window: its side is the scene's extent across the
+/// light divided by √2 up to this many times.
+pub const DIRECTIONAL_WINDOW_STEPS: i32 = 16;
+
+/// How far (a fraction of the scene's extent across the light) the directional light's
+/// window reaches beyond what the camera sees: the RSM's pixel lights there still light
+/// the visible surfaces, and the casters just outside still shadow them.
+pub const DIRECTIONAL_MARGIN: f32 = 0.15;
+
+/// A directional light's orthographic view-projection and the world size of its texel.
+///
+/// - **Axes:** the light space is the world rotated to look along `direction` (origin
+///   kept), so a window edge at a whole number of texels is a fixed grid in the world.
+/// - **Depth:** the whole scene's extent along the light (plus 1 %), so every caster is
+///   in the map, whatever the camera sees.
+/// - **Window:** what the camera sees of the scene's box (where the frustum's corner rays,
+///   cut at the box corner farthest from the eye, run inside it, and the box corners
+///   inside the frustum) across the light, widened by `DIRECTIONAL_MARGIN` of the scene's
+///   extent, clipped to that extent;
+///   the square's side is the scene's extent / √2^k, the smallest step that covers it.
+///   The texel size therefore changes only when the view crosses a step.
+/// - **Texel snapping:** the window's centre lies on the texel grid, so as the camera moves
+///   the texels move by whole texels and each one keeps seeing the same part of the
+///   world: shadows and RSM samples do not swim.
+///
+/// An empty scene or a camera that sees none of it gets the scene's whole extent.
+pub fn directional_view_proj(
+    scene: &Scene,
+    direction: Vec3,
+    aspect: f32,
+    shadow_size: u32,
+) -> (Mat4, f32) {
+    let dir = direction.normalize_or(Vec3::NEG_Y);
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    let rot = look_to_mat4(Vec3::ZERO, dir, up);
+    let (mut lo, mut hi) = scene.bounds();
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
+    }
+    let box_corner = |i: usize| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    };
+    let rect = |points: &mut dyn Iterator<Item = Vec3>| {
+        points.fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(a, b), p| {
+                let q = rot.transform_point3(p);
+                (a.min(q), b.max(q))
+            },
+        )
+    };
+    let (s_lo, s_hi) = rect(&mut (0..8).map(box_corner));
+    // Guard: a flat or point-like scene still gets a window and a depth range.
+    let full = ((s_hi - s_lo).truncate().max_element() * 1.02).max(1e-6);
+    let scene_mid = (s_lo + s_hi).truncate() * 0.5;
+    // What the camera sees of the scene: where its four corner rays (up to the farthest
+    // scene corner) run inside the scene's box, and the box corners inside its frustum.
+    let c = &scene.camera;
+    let farthest = (0..8)
+        .map(|i| box_corner(i).distance(c.eye))
+        .fold(0.0f32, f32::max);
+    let cut = c.far.min(farthest.max(c.near * 2.0));
+    let fwd = (c.target - c.eye).normalize_or(Vec3::NEG_Z);
+    let right = fwd.cross(c.up).normalize_or(Vec3::X);
+    let cam_up = right.cross(fwd);
+    let ty = (c.fov_y_deg.to_radians() * 0.5).tan();
+    let tx = ty * aspect.max(1e-6);
+    let mut seen = Vec::with_capacity(16);
+    for i in 0..4 {
+        let sx = if i & 1 == 0 { -tx } else { tx };
+        let sy = if i & 2 == 0 { -ty } else { ty };
+        // Points eye + ray t, t the distance along the view axis.
+        let ray = fwd + right * sx + cam_up * sy;
+        let (mut t0, mut t1) = (c.near, cut);
+        for k in 0..3 {
+            let (o, d) = (c.eye[k], ray[k]);
+            if d.abs() < 1e-12 {
+                if o < lo[k] || o > hi[k] {
+                    t1 = f32::NEG_INFINITY;
+                }
+            } else {
+                let (a, b) = ((lo[k] - o) / d, (hi[k] - o) / d);
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+        }
+        if t0 <= t1 {
+            seen.push(c.eye + ray * t0);
+            seen.push(c.eye + ray * t1);
+        }
+    }
+    let view = look_to_mat4(c.eye, fwd, cam_up);
+    let proj = vulkan::perspective(c.fov_y_deg.to_radians(), aspect.max(1e-6), c.near, cut);
+    for i in 0..8 {
+        let h = proj * view * box_corner(i).extend(1.0);
+        if h.w > 0.0 && h.x.abs() <= h.w && h.y.abs() <= h.w && (0.0..=h.w).contains(&h.z) {
+            seen.push(box_corner(i));
+        }
+    }
+    let (v_lo, v_hi) = rect(&mut seen.into_iter());
+    let margin = DIRECTIONAL_MARGIN * full;
+    let r_lo = (v_lo.truncate() - margin).max(s_lo.truncate());
+    let r_hi = (v_hi.truncate() + margin).min(s_hi.truncate());
+    let (centre, need) = if r_lo.cmplt(r_hi).all() && r_lo.is_finite() && r_hi.is_finite() {
+        ((r_lo + r_hi) * 0.5, (r_hi - r_lo).max_element())
+    } else {
+        (scene_mid, full)
+    };
+    let k = ((full / need.max(1e-12)).log2() * 2.0)
+        .floor()
+        .clamp(0.0, DIRECTIONAL_WINDOW_STEPS as f32);
+    let side = full * 0.5f32.powf(k * 0.5);
+    let texel = side / shadow_size.max(1) as f32;
+    let centre = (centre / texel).round() * texel;
+    // View space looks down -z: the distance along the light is -z.
+    let (d_near, d_far) = (-s_hi.z, -s_lo.z);
+    let pad = 0.01 * (d_far - d_near) + 1e-6 * full;
+    let proj = vulkan::orthographic(
+        centre.x - 0.5 * side,
+        centre.x + 0.5 * side,
+        centre.y - 0.5 * side,
+        centre.y + 0.5 * side,
+        d_near - pad,
+        d_far + pad,
+    );
+    (proj * rot, texel)
+}
+
 /// Whether the scene's light renders its shadow map / RSM as `shared::CUBE_FACES` cube
 /// faces: a point light, or (with `WideSpot::Cube`) a spot whose outer half-angle is above
 /// `shared::WIDE_SPOT_DEG`.
@@ -158,7 +295,7 @@ pub fn light_uses_cube(scene: &Scene, s: &Settings) -> bool {
         Some(LightKind::Spot { outer_deg, .. }) => {
             s.wide_spot == WideSpot::Cube && *outer_deg > shared::WIDE_SPOT_DEG as f32
         }
-        None => false,
+        Some(LightKind::Directional { .. }) | None => false,
     }
 }
 

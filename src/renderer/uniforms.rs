@@ -116,7 +116,8 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         }
     };
     let cube = light_uses_cube(scene, s);
-    let (mut light_vp, mut texel_world) = light_view_proj(scene, s.shadow_map_size);
+    let aspect = s.width as f32 / s.height.max(1) as f32;
+    let (mut light_vp, mut texel_world) = light_view_proj(scene, aspect, s.shadow_map_size);
     let mut face_view_proj = [Mat4::IDENTITY; 6];
     face_view_proj[0] = light_vp;
     if let (true, Some(l)) = (cube, scene.lights.first()) {
@@ -143,6 +144,15 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
                 kind = shared::LIGHT_POINT;
                 // No axis and no cone (the shaders skip both for a point light).
                 (l.position, Vec3::ZERO, l.color * l.intensity, -1.0, -1.0)
+            }
+            LightKind::Directional { direction } => {
+                kind = shared::LIGHT_DIRECTIONAL;
+                // light_pos: the middle of the orthographic box's near face, upstream of
+                // every surface, from which the shaders measure distances along the light
+                // (light_depth in frame.glsl). No cone; radiance is the irradiance.
+                let origin = light_vp.inverse().project_point3(Vec3::ZERO);
+                let dir = direction.normalize_or(Vec3::NEG_Y);
+                (origin, dir, l.color * l.intensity, -1.0, -1.0)
             }
         },
         None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),

@@ -11,7 +11,7 @@
 //! * the first perspective camera, `KHR_lights_punctual` spot and point lights.
 //!
 //! Unsupported features (skins, morph targets, primitive modes other than triangles,
-//! sparse accessors, orthographic cameras, directional lights, …) are skipped with one
+//! sparse accessors, orthographic cameras, …) are skipped with one
 //! warning per kind. A file the JSON schema rejects is an error naming the JSON pointer
 //! (`/materials/1/emissiveFactor/0`); an `emissiveFactor` that is not three numbers in
 //! [0, 1] (as obj2gltf writes for some MTL files) is ignored with a warning instead, as
@@ -357,8 +357,19 @@ impl Loader<'_> {
         }
         let kind = match l.kind() {
             Kind::Directional => {
-                self.skipped.add("directional lights");
-                return Ok(());
+                // The light shines along the node's -z, like a spot light.
+                let direction = world
+                    .transform_vector3(glam::DVec3::NEG_Z)
+                    .try_normalize()
+                    .ok_or_else(|| {
+                        self.err(format!(
+                            "/extensions/KHR_lights_punctual/lights/{}: the directional light's \
+                             node transform has no direction (zero scale)",
+                            l.index()
+                        ))
+                    })?
+                    .as_vec3();
+                LightKind::Directional { direction }
             }
             Kind::Point => LightKind::Point,
             Kind::Spot {
@@ -411,9 +422,15 @@ impl Loader<'_> {
         }
         self.out.lights.push(GltfLight {
             light: super::Light {
-                position,
+                // A directional light has no position (unused; zero like the TOML's).
+                position: if matches!(kind, LightKind::Directional { .. }) {
+                    Vec3::ZERO
+                } else {
+                    position
+                },
                 kind,
-                // 1 cd (lm/sr) ↦ 1 W/sr: see docs/scene-format.md.
+                // 1 cd (lm/sr) ↦ 1 W/sr, and for a directional light 1 lx (lm/m²) ↦
+                // 1 W/m²: see docs/scene-format.md.
                 intensity,
                 color,
             },

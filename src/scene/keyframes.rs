@@ -21,7 +21,7 @@
 //! name stays the scene's: the camera's up vector, near and far planes, the light's kind,
 //! cone, intensity and colour.
 
-use super::{Camera, Light, LightKind};
+use super::{Camera, Light};
 use glam::Vec3;
 
 /// Where the camera is at time `t` of the run.
@@ -97,7 +97,7 @@ impl Keyframes {
         let times: Vec<f32> = keys.iter().map(|k| k.t).collect();
         let mut l = first.clone();
         l.position = spline(&times, |k| keys[k].position, t);
-        if let LightKind::Spot { direction, .. } = &mut l.kind {
+        if let Some(direction) = l.direction_mut() {
             let start = *direction;
             let dir = |k: usize| keys[k].direction.unwrap_or(start);
             *direction = match span(&times, t) {
@@ -172,6 +172,7 @@ fn linear(times: &[f32], values: &[f32], t: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::LightKind;
 
     fn camera() -> Camera {
         Camera {
@@ -200,7 +201,7 @@ mod tests {
     fn direction(l: &Light) -> Vec3 {
         match l.kind {
             LightKind::Spot { direction, .. } => direction,
-            LightKind::Point => panic!("a point light"),
+            _ => panic!("not a spot light"),
         }
     }
 

@@ -125,16 +125,40 @@ pub enum LightKind {
     /// Point light: the same radiant intensity in every direction (omnidirectional; shadow
     /// map and RSM are cube maps, six 90° faces).
     Point,
+    /// Directional light (a sun): parallel rays travelling along `direction` (unit), with
+    /// `Light::intensity` the irradiance in W/m² on a surface facing them; `position` is
+    /// unused. Shadow map and RSM are one orthographic layer fitted to the view
+    /// (`renderer::directional_view_proj`).
+    Directional { direction: Vec3 },
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
+    /// Spot and point lights; unused (zero) for a directional light.
     pub position: Vec3,
     pub kind: LightKind,
     /// Radiant intensity in W/sr (times `color`): along the axis for a spot light, in
-    /// every direction for a point light.
+    /// every direction for a point light. A directional light: irradiance in W/m² on a
+    /// surface facing it.
     pub intensity: f32,
     pub color: Vec3,
+}
+
+impl Light {
+    pub fn is_directional(&self) -> bool {
+        matches!(self.kind, LightKind::Directional { .. })
+    }
+
+    /// The axis of a spot light or the travel direction of a directional light (both
+    /// turn with the window's light keys and the motion paths); None for a point light.
+    pub fn direction_mut(&mut self) -> Option<&mut Vec3> {
+        match &mut self.kind {
+            LightKind::Spot { direction, .. } | LightKind::Directional { direction } => {
+                Some(direction)
+            }
+            LightKind::Point => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -237,7 +261,10 @@ impl Scene {
         out.camera.far *= s;
         for l in &mut out.lights {
             l.position *= s;
-            l.intensity *= s * s;
+            // A directional light's irradiance does not fall off with distance.
+            if !l.is_directional() {
+                l.intensity *= s * s;
+            }
         }
         out.keyframes = self.keyframes.scaled(s);
         out

@@ -13,12 +13,15 @@
 //! far = 50.0                       # optional, default 10 × scene size
 //!
 //! [[light]]                        # exactly one (a second is an error)
-//! type = "spot"                    # optional: "spot" (default) or "point"
-//! position = [-0.4, 1.9, 0.6]
-//! direction = [0.3, -1, -0.4]      # spot only: normalized on load; must not be zero
+//! type = "spot"                    # optional: "spot" (default), "point" or "directional"
+//! position = [-0.4, 1.9, 0.6]      # spot and point only
+//! direction = [0.3, -1, -0.4]      # spot and directional: normalized on load; not zero
+//!                                  # (directional: the way the light travels)
 //! inner = 28.0                     # spot only: half-angles in degrees,
 //! outer = 38.0                     #   0 < inner <= outer <= 90
-//! intensity = 6.0                  # W/sr (a point light's in every direction), >= 0
+//! intensity = 6.0                  # spot and point: W/sr (a point light's in every
+//!                                  # direction), >= 0
+//! irradiance = 3.0                 # directional only: W/m² on a surface facing it, >= 0
 //! color = [1, 1, 1]                # optional, default white
 //!
 //! [[model]]                        # any number (zero is fine)
@@ -118,12 +121,13 @@ struct CameraDef {
 struct LightDef {
     #[serde(rename = "type")]
     kind: Option<String>,
-    position: Vec<f64>,
-    // Required for a spot light, rejected for a point light (checked in `Validator::light`).
+    // Which of these a light needs depends on its type (checked in `Validator::light`).
+    position: Option<Vec<f64>>,
     direction: Option<Vec<f64>>,
     inner: Option<f64>,
     outer: Option<f64>,
-    intensity: f64,
+    intensity: Option<f64>,
+    irradiance: Option<f64>,
     color: Option<Vec<f64>>,
 }
 
@@ -536,34 +540,61 @@ impl Validator<'_> {
     fn light(&self, i: usize, l: &LightDef) -> Result<Light, SceneError> {
         let f = |name: &str| format!("light[{i}].{name}");
         let kind = l.kind.as_deref().unwrap_or("spot");
-        if kind != "spot" && kind != "point" {
-            return Err(self.invalid(
-                &f("type"),
-                format!("unknown light type \"{kind}\" (supported: \"spot\", \"point\")"),
-            ));
-        }
-        let position = self.position(&f("position"), &l.position)?;
-        let kind = if kind == "point" {
-            let cone = [
-                ("direction", l.direction.is_some()),
-                ("inner", l.inner.is_some()),
-                ("outer", l.outer.is_some()),
-            ];
-            if let Some((name, _)) = cone.iter().find(|(_, given)| *given) {
+        // The keys each type takes; the others are refused, naming the first one given.
+        let (takes, what): (&[&str], &str) = match kind {
+            "spot" => (&["position", "direction", "inner", "outer", "intensity"], "a spot light"),
+            "point" => (&["position", "intensity"], "a point light (it shines in every direction)"),
+            "directional" => (
+                &["direction", "irradiance"],
+                "a directional light (it has no position, no cone and no intensity in W/sr; \
+                 its strength is `irradiance` in W/m²)",
+            ),
+            _ => {
                 return Err(self.invalid(
-                    &f(name),
-                    "is not allowed for a point light (it shines in every direction; \
-                     direction, inner and outer are spot-light settings)"
-                        .to_owned(),
-                ));
+                    &f("type"),
+                    format!(
+                        "unknown light type \"{kind}\" (supported: \"spot\", \"point\", \"directional\")"
+                    ),
+                ))
             }
-            LightKind::Point
-        } else {
-            self.spot(&f, l)?
         };
-        let intensity = self.number(&f("intensity"), l.intensity)?;
+        let given = [
+            ("position", l.position.is_some()),
+            ("direction", l.direction.is_some()),
+            ("inner", l.inner.is_some()),
+            ("outer", l.outer.is_some()),
+            ("intensity", l.intensity.is_some()),
+            ("irradiance", l.irradiance.is_some()),
+        ];
+        if let Some((name, _)) = given.iter().find(|(n, g)| *g && !takes.contains(n)) {
+            return Err(self.invalid(&f(name), format!("is not allowed for {what}")));
+        }
+        if let Some((name, _)) = given.iter().find(|(n, g)| !*g && takes.contains(n)) {
+            let hint = match kind {
+                "spot" => " (or set type = \"point\")",
+                _ => "",
+            };
+            return Err(self.invalid(&f(name), format!("is required for {what}{hint}")));
+        }
+        let position = match &l.position {
+            Some(p) => self.position(&f("position"), p)?,
+            None => Vec3::ZERO,
+        };
+        let (kind, strength, strength_key) = match kind {
+            "point" => (LightKind::Point, l.intensity, "intensity"),
+            "directional" => (
+                LightKind::Directional {
+                    direction: self
+                        .direction(&f("direction"), l.direction.as_deref().unwrap_or(&[]))?,
+                },
+                l.irradiance,
+                "irradiance",
+            ),
+            _ => (self.spot(&f, l)?, l.intensity, "intensity"),
+        };
+        let intensity = self.number(&f(strength_key), strength.unwrap_or(0.0))?;
         if intensity < 0.0 {
-            return Err(self.invalid(&f("intensity"), format!("must be >= 0, got {intensity}")));
+            return Err(self.invalid(&f(strength_key), format!("must be >= 0, got {intensity}")));
         }
         let color = match &l.color {
             Some(c) => self.color(&f("color"), c, false)?,
@@ -1185,7 +1216,11 @@ mod tests {
             "light[0].color",
             &[">= 0"],
         );
-        toml_err(&point(""), &["intensity"]);
+        invalid(
+            &point(""),
+            "light[0].intensity",
+            &["required", "point light"],
+        );
         toml_err(&point("intensity = 1\nradius = 2"), &["radius"]);
         invalid(
             &format!(
@@ -1200,6 +1235,78 @@ mod tests {
             base()
         );
         invalid(&two, "light[1].outer", &["point light"]);
+    }
+
+    #[test]
+    fn directional_light_checks() {
+        let sun = |body: &str| format!("{CAMERA}[[light]]\ntype = \"directional\"\n{body}\n");
+        let s = ok(&sun("direction = [0, -2, 0]\nirradiance = 3"), &[]);
+        assert_eq!(
+            s.lights[0],
+            Light {
+                position: Vec3::ZERO,
+                kind: LightKind::Directional {
+                    direction: Vec3::NEG_Y
+                },
+                intensity: 3.0,
+                color: Vec3::ONE,
+            }
+        );
+        // A sun keeps its irradiance when the scene is scaled (a spot's intensity goes as s²).
+        assert_eq!(s.scaled(10.0).lights[0].intensity, 3.0);
+        invalid(
+            &sun("direction = [0, 0, 0]\nirradiance = 1"),
+            "light[0].direction",
+            &["zero"],
+        );
+        invalid(
+            &sun("direction = [0, -1, 0]\nirradiance = -1"),
+            "light[0].irradiance",
+            &[">= 0"],
+        );
+        invalid(
+            &sun("direction = [0, -1, 0]\nirradiance = nan"),
+            "light[0].irradiance",
+            &["finite"],
+        );
+        invalid(
+            &sun("irradiance = 1"),
+            "light[0].direction",
+            &["required", "directional"],
+        );
+        invalid(
+            &sun("direction = [0, -1, 0]"),
+            "light[0].irradiance",
+            &["required", "directional"],
+        );
+        // Position, cone and intensity belong to spot and point lights.
+        for (field, value) in [
+            ("position", "[0, 5, 0]"),
+            ("inner", "30"),
+            ("outer", "40"),
+            ("intensity", "2"),
+        ] {
+            invalid(
+                &sun(&format!(
+                    "direction = [0, -1, 0]\nirradiance = 1\n{field} = {value}"
+                )),
+                &format!("light[0].{field}"),
+                &["not allowed", "directional light"],
+            );
+        }
+        // Irradiance is a directional light's.
+        invalid(
+            &format!(
+                "{CAMERA}[[light]]\ntype = \"point\"\nposition = [0, 1, 0]\nintensity = 1\nirradiance = 1\n"
+            ),
+            "light[0].irradiance",
+            &["not allowed", "point light"],
+        );
+        invalid(
+            &format!("{CAMERA}[[light]]\ntype = \"sun\"\n"),
+            "light[0].type",
+            &["unknown", "directional"],
+        );
     }
 
     const CAMERA_KEYS: &str = "[[path.camera]]\nt = 0.0\neye = [0, 1, 4]\ntarget = [0, 1, 0]\n\
@@ -1506,7 +1613,7 @@ mod tests {
         );
         assert!(s.vertices.iter().all(|v| v.normal == [0.0, 0.0, 1.0]));
         let s = ok(&model("scale = 1e17"), &[("t.obj", TRI.as_bytes())]);
-        assert!(crate::renderer::light_view_proj(&s, 512).0.is_finite());
+        assert!(crate::renderer::light_view_proj(&s, 1.0, 512).0.is_finite());
     }
 
     #[test]
@@ -1750,7 +1857,12 @@ mod tests {
 
     #[test]
     fn other_scenes() {
-        for name in ["cornell-box.toml", "windmill.toml", "sponza.toml"] {
+        for name in [
+            "cornell-box.toml",
+            "windmill.toml",
+            "sponza.toml",
+            "sponza-sun.toml",
+        ] {
             let Some(s) = scene_file(name) else { return };
             assert!(s.triangle_count() > 0);
             assert!(!s.lights.is_empty());
@@ -1761,11 +1873,12 @@ mod tests {
             }
             let (wide, square) = visible_fraction(&model, 0);
             println!("  {name}: visible fraction 16:9 {wide:.3}, 1:1 {square:.3}");
-            if name != "sponza.toml" {
+            if !name.starts_with("sponza") {
                 assert!(wide > 0.99 && square > 0.95, "{name} framed");
             }
-            // Lights of the enclosed scenes sit inside the geometry's bounds.
-            if name != "windmill.toml" {
+            // Lights of the enclosed scenes sit inside the geometry's bounds (a sun has no
+            // position).
+            if name != "windmill.toml" && name != "sponza-sun.toml" {
                 let (lo, hi) = s.bounds();
                 for l in &s.lights {
                     assert!(

@@ -110,7 +110,9 @@ impl Validator<'_> {
                 let position = self.position(&f("position"), &k.position)?;
                 let direction = match (&k.direction, &light.kind) {
                     (None, _) => None,
-                    (Some(d), LightKind::Spot { .. }) => Some(self.direction(&f("direction"), d)?),
+                    (Some(d), LightKind::Spot { .. } | LightKind::Directional { .. }) => {
+                        Some(self.direction(&f("direction"), d)?)
+                    }
                     (Some(_), LightKind::Point) => {
                         return Err(self.invalid(
                             &f("direction"),

@@ -2,7 +2,7 @@
 //! logic on `Scene` data (no window, no GPU), so it is unit-tested.
 
 use crate::renderer::View;
-use crate::scene::{Camera, LightKind, Scene};
+use crate::scene::{Camera, Scene};
 use glam::Vec3;
 use winit::keyboard::KeyCode;
 
@@ -371,12 +371,12 @@ pub fn light_translate(scene: &mut Scene, d: Vec3) -> bool {
     }
 }
 
-/// Turn the first (spot) light's axis by degrees of yaw (right) and pitch (up).
+/// Turn the first (spot or directional) light's axis by degrees of yaw (right) and pitch (up).
 pub fn light_aim(scene: &mut Scene, yaw_deg: f32, pitch_deg: f32) -> bool {
     let Some(l) = scene.lights.first_mut() else {
         return false;
     };
-    if let LightKind::Spot { direction: dir, .. } = &mut l.kind {
+    if let Some(dir) = l.direction_mut() {
         let (y, p) = yaw_pitch(*dir);
         let p = (p + pitch_deg.to_radians()).clamp(-MAX_PITCH, MAX_PITCH);
         *dir = direction(y + yaw_deg.to_radians(), p);
@@ -395,6 +395,7 @@ pub fn light_offset(rig: &CameraRig, local: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::LightKind;
 
     fn cam() -> Camera {
         Camera {

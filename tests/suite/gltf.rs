@@ -217,6 +217,35 @@ fn perspective_camera_and_spot_light_from_nodes() {
 }
 
 #[test]
+fn directional_light_from_a_node_in_lux() {
+    let dir = tempfile::tempdir().unwrap();
+    // Rotated -90° about x: the node's -z, the way the light travels, points down.
+    let s = std::f32::consts::FRAC_1_SQRT_2;
+    let nodes = format!(
+        r#"{{"mesh": 0, "children": [1]}},
+           {{"translation": [4, 9, 1], "rotation": [{neg}, 0, 0, {s}],
+             "extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}"#,
+        neg = -s
+    );
+    let extra = r#",
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {"KHR_lights_punctual": {"lights": [
+    {"type": "directional", "color": [1, 0.9, 0.8], "intensity": 2.5}]}}"#;
+    let p = write(dir.path(), "sun.gltf", embedded(&nodes, extra).as_bytes());
+    let scene = load_gltf_scene(&p).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scene.lights.len(), 1, "loaded, not skipped");
+    let l = &scene.lights[0];
+    let LightKind::Directional { direction } = l.kind else {
+        panic!("expected a directional light, got {:?}", l.kind);
+    };
+    assert!(close(direction, Vec3::NEG_Y), "{direction}");
+    assert_eq!(l.intensity, 2.5, "1 lx = 1 W/m²");
+    assert_eq!(l.color, Vec3::new(1.0, 0.9, 0.8));
+    // The node's position means nothing for a sun.
+    assert_eq!(l.position, Vec3::ZERO);
+}
+
+#[test]
 fn point_light_and_defaults_without_camera() {
     let dir = tempfile::tempdir().unwrap();
     let nodes = r#"{"mesh": 0, "children": [1]},

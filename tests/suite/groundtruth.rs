@@ -49,6 +49,18 @@ fn point_light_direct_light_matches_too() {
 }
 
 #[test]
+fn directional_light_direct_light_matches_too() {
+    let path = scenes_dir().join("room-sun.toml");
+    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("room-sun");
+    let (rel, n) = direct_error(&scene, 96);
+    eprintln!("room-sun: direct rel RMSE {rel:.5} over {n} pixels");
+    // The sunlit floor, box fronts and red wall away from their edges: 877 pixels (9.5 %)
+    // when measured.
+    assert!(n > 96 * 96 / 16, "too few pixels compared ({n})");
+    assert!(rel < 0.01, "direct light rel RMSE {rel}");
+}
+
+#[test]
 fn cli_writes_four_exrs_and_states_its_noise() {
     let dir = tempfile::tempdir().unwrap();
     let out = crate::common::cli::run(

@@ -15,6 +15,7 @@ mod fuzz;
 mod bench;
 mod cli_errors;
 mod cli_outputs;
+mod directional_light;
 mod export_mitsuba;
 mod faults;
 mod flux_sampling;

@@ -201,7 +201,7 @@ fn single_keeps_the_one_map_uniforms() {
     let Some(scene) = cornell() else { return };
     let single =
         bounce::renderer::frame_uniforms(&scene, &settings(64, WideSpot::Single, View::Final));
-    let (vp, texel) = bounce::renderer::light_view_proj(&scene, 512);
+    let (vp, texel) = bounce::renderer::light_view_proj(&scene, 1.0, 512);
     assert_eq!(single.light_layers.x, 1);
     assert_eq!(single.light_view_proj, vp);
     assert_eq!(single.face_view_proj[0], vp);
@@ -334,6 +334,11 @@ fn grazing_floor_has_no_acne() {
             },
         ),
         ("point light", LightKind::Point),
+        // A sun at 3° from grazing: orthographic, every ray along `down`.
+        (
+            "directional light",
+            LightKind::Directional { direction: down },
+        ),
     ];
     for (what, kind) in kinds {
         let scene = floor_scene(kind, Vec3::new(-12.0, 0.6, 0.0));
@@ -367,4 +372,14 @@ fn a_floor_facing_the_axis_has_no_acne() {
         let what = format!("overhead spot, outer {outer}°");
         assert_no_acne(&scene, &direct_only(), &what, 96 * 96 / 4);
     }
+    // A sun straight above: the orthographic map's depth is constant over the floor.
+    let sun = LightKind::Directional {
+        direction: Vec3::NEG_Y,
+    };
+    assert_no_acne(
+        &floor_scene(sun, Vec3::ZERO),
+        &direct_only(),
+        "overhead sun",
+        96 * 96 / 2,
+    );
 }

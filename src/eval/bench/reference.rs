@@ -117,6 +117,9 @@ pub fn scene_hash(scene: &Scene) -> u64 {
             LightKind::Point => {
                 h.u64(u64::MAX);
             }
+            LightKind::Directional { direction } => {
+                h.u64(u64::MAX - 1).f32s(&direction.to_array());
+            }
         }
     }
     h.finish()

@@ -208,6 +208,10 @@ struct GtLight {
     /// Spot: the cosines of (inner, outer) less and more a margin, beyond which the
     /// factor is 1 or 0 without an arccosine (most directions are outside the cone).
     cos_bounds: (f32, f32),
+    /// Directional light: the unit direction its rays travel (`radiance` is then the
+    /// irradiance in W/m² on a surface facing them; a delta light: the shadow ray goes
+    /// to infinity against it).
+    directional: Option<Vec3>,
 }
 
 impl GtLight {
@@ -223,7 +227,11 @@ impl GtLight {
                 inner_deg.to_radians(),
                 outer_deg.to_radians(),
             )),
-            LightKind::Point => None,
+            LightKind::Point | LightKind::Directional { .. } => None,
+        };
+        let directional = match &l.kind {
+            LightKind::Directional { direction } => Some(direction.normalize_or(Vec3::NEG_Y)),
+            _ => None,
         };
         // The margin (1e-5 in cosine) is far wider than acos's rounding, so a direction
         // decided by the cosine gets exactly what the angle formula would give.
@@ -235,6 +243,7 @@ impl GtLight {
             radiance: l.color * l.intensity,
             spot,
             cos_bounds,
+            directional,
         })
     }
 
@@ -420,6 +429,19 @@ impl<'a> Tracer<'a> {
         let Some(light) = &self.light else {
             return (Vec3::ZERO, None);
         };
+        if let Some(dir) = light.directional {
+            let l = -dir;
+            let cos = s.n.dot(l);
+            if cos.is_nan() || cos <= 0.0 {
+                return (Vec3::ZERO, None);
+            }
+            let origin = s.p + s.ng * self.eps;
+            self.count(1);
+            if self.bvh.any_hit(origin, l, self.eps, f32::INFINITY) {
+                return (Vec3::ZERO, Some(false));
+            }
+            return (light.radiance * cos, Some(true));
+        }
         let to = light.position - s.p;
         // Guard: a receiver at the light position has no direction (the GPU clamps d² to
         // 1e-20 the same way).
@@ -776,6 +798,103 @@ mod tests {
             .acos();
         let (a, b) = (inner_deg.to_radians(), outer_deg.to_radians());
         ((b - ang) / (b - a)).clamp(0.0, 1.0)
+    }
+
+    /// A directional light over a floor with a square plate above it: every lit point
+    /// that faces up gets E cos θ (no distance falloff), the plate's shadow none, with the
+    /// shadow ray running to infinity (an occluder far up the light's way shadows too).
+    #[test]
+    fn directional_light_gives_e_cos_theta_and_a_shadow() {
+        let (albedo, e) = (0.5f32, 2.0f32);
+        let dir = Vec3::new(1.0, -2.0, 0.0).normalize();
+        let cos = -dir.y;
+        let mut s = scene(
+            Camera {
+                eye: Vec3::new(0.0, 4.0, 0.01),
+                target: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y_deg: 30.0,
+                near: 0.01,
+                far: 100.0,
+            },
+            Light {
+                position: Vec3::ZERO,
+                kind: LightKind::Directional { direction: dir },
+                intensity: e,
+                color: Vec3::ONE,
+            },
+        );
+        let a = Vec3::splat(albedo);
+        add_plate(
+            &mut s,
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::Z * 2.0,
+            Vec3::X * 2.0,
+            4,
+            a,
+        );
+        add_plate(
+            &mut s,
+            Vec3::new(-0.25, 0.5, -0.25),
+            Vec3::Z * 0.5,
+            Vec3::X * 0.5,
+            1,
+            a,
+        );
+        // A plate far up the light's way, outside the camera's view, shadows the floor's
+        // corner x, z < -0.6 (its shadow: x in [-1.6, -0.6], z in [-1.6, -0.6]).
+        let far_up = -dir * 100.0;
+        add_plate(
+            &mut s,
+            Vec3::new(-1.6, 0.0, -1.6) + far_up,
+            Vec3::Z,
+            Vec3::X,
+            1,
+            a,
+        );
+        let p = GtParams {
+            spp: 2,
+            seed: 1,
+            filter: PixelFilter::Center,
+        };
+        let size = 64;
+        let gt = render(&s, size, size, &p, false);
+        let lit = albedo / std::f32::consts::PI * e * cos;
+        let (mut dark, mut bright, mut n) = (0, 0, 0);
+        for k in 0..(size * size) as usize {
+            if !gt.mask[k] {
+                continue;
+            }
+            n += 1;
+            let d = gt.direct[4 * k];
+            if d == 0.0 {
+                dark += 1;
+            } else {
+                assert!(
+                    (d / lit - 1.0).abs() < 1e-3,
+                    "pixel {k}: direct {d}, expected {lit}"
+                );
+                bright += 1;
+            }
+        }
+        // The near plate's visible shadow (1/8 of the floor seen from above) and the far
+        // plate's corner (0.16 of the floor): about 3 % + 4 % of the view.
+        let f = dark as f64 / n as f64;
+        assert!(
+            bright > 0 && (0.04..0.12).contains(&f),
+            "shadowed fraction {f}"
+        );
+        // The far plate alone: without it the shadow is smaller.
+        s.indices.truncate(s.indices.len() - 6);
+        s.submeshes.pop();
+        let gt2 = render(&s, size, size, &p, false);
+        let dark2 = (0..(size * size) as usize)
+            .filter(|&k| gt2.mask[k] && gt2.direct[4 * k] == 0.0)
+            .count();
+        assert!(
+            dark2 < dark * 3 / 4,
+            "far plate's shadow: {dark} vs {dark2} pixels"
+        );
     }
 
     /// A closed diffuse sphere with a point light at its centre: the one-bounce irradiance
