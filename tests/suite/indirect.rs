@@ -248,10 +248,31 @@ fn exact_model_is_independent_of_rsm_resolution() {
     // creases (texels of ~10 cm on the floor, so "away" is 20 cm). Regression bounds on
     // those.
     exact_model_across_rsm_sizes(
+        &Scene::default_scene(),
         32,
         [64, 256],
         0.2,
         [regression_bound(0.0379), regression_bound(0.0215)],
+    );
+}
+
+#[test]
+fn a_suns_exact_model_is_independent_of_rsm_resolution() {
+    // The same room under a directional light (scenes/room-sun.toml): orthographic texels
+    // of one size, whose footprints' corner rays are parallel (indirect_common.glsl,
+    // footprint_corner). Measured at 32², RSM 64 against 256: 9.25 % over all geometry,
+    // 2.50 % away from creases (the spot: 3.79 %, 2.15 %). The sun lights more creases than
+    // the spot (the floor's edges along the red wall and the boxes), and there a texel of
+    // the coarser map straddling the crease puts its flux on one surface. (With the point
+    // form at every texel instead of the near-field footprints: 10.3 % and 2.49 %.)
+    let scene = bounce::scene::load_scene_file(&scenes_dir().join("room-sun.toml"), &assets_dir())
+        .expect("room-sun");
+    exact_model_across_rsm_sizes(
+        &scene,
+        32,
+        [64, 256],
+        0.2,
+        [regression_bound(0.0925), regression_bound(0.0250)],
     );
 }
 
@@ -266,24 +287,29 @@ fn exact_model_is_independent_of_rsm_resolution_at_128_and_512() {
     // all-geometry figure also guards the footprint's on-the-plane tolerance: without it
     // the tall box's faces received light from their own texels (15.8 %).
     // (5.59 % for a while: the loop limit of Indirect::exact, see above.)
-    exact_model_across_rsm_sizes(64, [128, 512], 0.1, [0.03, 0.03]);
+    exact_model_across_rsm_sizes(&Scene::default_scene(), 64, [128, 512], 0.1, [0.03, 0.03]);
 }
 
 /// The exact model at `size`² with the two RSM sizes `rsm`: the mean irradiance (total
 /// power) within 1 %, and the per-pixel relative RMSE below `bounds` over all geometry
 /// and more than `away` (m) from creases, where a texel-sized pixel light next to the
 /// receiver dominates (two texels of the coarser map on the floor).
-fn exact_model_across_rsm_sizes(size: u32, rsm: [u32; 2], away: f32, bounds: [f64; 2]) {
+fn exact_model_across_rsm_sizes(
+    scene: &Scene,
+    size: u32,
+    rsm: [u32; 2],
+    away: f32,
+    bounds: [f64; 2],
+) {
     let ctx = gpu();
-    let scene = Scene::default_scene();
-    let a = indirect_pair(&ctx, &scene, &settings(size, size, rsm[0]), 32, |_, _| {}).unwrap();
-    let b = indirect_pair(&ctx, &scene, &settings(size, size, rsm[1]), 32, |_, _| {}).unwrap();
+    let a = indirect_pair(&ctx, scene, &settings(size, size, rsm[0]), 32, |_, _| {}).unwrap();
+    let b = indirect_pair(&ctx, scene, &settings(size, size, rsm[1]), 32, |_, _| {}).unwrap();
     let all = compare(&rgb(&a.exact), &rgb(&b.exact), 3, Some(&b.mask)).unwrap();
     // Away from creases: more than two RSM-128 texels (≈ 5 cm each on the floor) from
     // another surface, where a texel-sized pixel light next to the receiver dominates.
     let pos = render(
         &ctx,
-        &scene,
+        scene,
         &Settings {
             view: View::Position,
             ..settings(size, size, rsm[0])

@@ -471,13 +471,15 @@ fn a_moving_camera_compiles_no_new_shader_variants() {
 }
 
 #[test]
-#[ignore = "long tier: the point light's and the wide spot's cube faces too"]
+#[ignore = "long tier: the point light's and the wide spot's cube faces and the sun too"]
 fn a_moving_camera_compiles_no_new_shader_variants_with_every_light() {
     let scenes = scenes_dir();
     orbit_compiles_no_new_variants(&[
         None,
         Some(scenes.join("point-light-room.toml")),
         Some(scenes.join("cornell-box.toml")),
+        // The sun's window follows the camera, so its matrices change every frame.
+        Some(scenes.join("room-sun.toml")),
     ]);
 }
 
