@@ -44,7 +44,16 @@ use glam::{Mat4, Vec3, Vec4};
 use screen::Screen;
 
 /// Why the light pass is skipped when there is nothing for it to do.
-const NO_LIGHT: &str = "the scene has no light";
+const NO_LIGHT: &str = "the scene has no light, or its light has zero intensity or irradiance";
+
+/// Whether the scene's light sends any light: it exists and its intensity (irradiance)
+/// times its colour is not zero. A zero light's shadow map and RSM are not rendered.
+fn shines(scene: &Scene) -> bool {
+    scene
+        .lights
+        .first()
+        .is_some_and(|l| l.intensity > 0.0 && l.color.max_element() > 0.0)
+}
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
 pub use crate::passes::READBACK_DECL;
@@ -236,7 +245,7 @@ impl Renderer {
             light_content: None,
             targets_written: false,
             geometry_version: 0,
-            has_light: !scene.lights.is_empty(),
+            has_light: shines(scene),
             last_plan: Vec::new(),
             last_culling: Vec::new(),
             serialize_error: None,
@@ -360,7 +369,7 @@ impl Renderer {
             ));
         }
         self.uniforms = frame_uniforms(scene, &self.settings);
-        self.has_light = !scene.lights.is_empty();
+        self.has_light = shines(scene);
         // Written into the next frame's slot when it is recorded.
         Ok(())
     }

@@ -360,9 +360,11 @@ impl CameraRig {
     }
 }
 
-/// Move the first light by a world offset.
+/// Move the first light by a world offset (false for a directional light, which has no
+/// position: its aim keys turn it instead).
 pub fn light_translate(scene: &mut Scene, d: Vec3) -> bool {
     match scene.lights.first_mut() {
+        Some(l) if l.is_directional() => false,
         Some(l) => {
             l.position += d;
             true
@@ -474,6 +476,14 @@ mod tests {
         };
         assert!((d1.length() - 1.0).abs() < 1e-5);
         assert!(d1.normalize().y > d0.normalize().y + 0.01, "{d0} -> {d1}");
+        // A sun does not move, but it turns.
+        s.lights[0].kind = LightKind::Directional { direction: d1 };
+        assert!(!light_translate(&mut s, Vec3::X));
+        assert!(light_aim(&mut s, 0.0, 10.0));
+        let LightKind::Directional { direction: d2 } = s.lights[0].kind else {
+            unreachable!()
+        };
+        assert!(d2.dot(d1) < 0.99, "{d1} -> {d2}");
     }
 
     #[test]

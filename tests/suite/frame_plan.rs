@@ -355,6 +355,34 @@ fn culling_a_model_behind_the_camera_draws_fewer_triangles_and_changes_nothing()
 }
 
 #[test]
+fn a_light_with_zero_irradiance_skips_its_pass() {
+    // A sun of irradiance 0 sends no light: its shadow map and RSM are not rendered (the
+    // plan says why) and the image is black. Turned up, the pass runs.
+    let ctx = gpu();
+    let mut scene =
+        bounce::scene::load_scene_file(&scenes_dir().join("room-sun.toml"), &assets_dir())
+            .expect("room-sun");
+    scene.lights[0].intensity = 0.0;
+    let mut r = Renderer::new(&ctx, &scene, settings()).unwrap();
+    let img = frame(&ctx, &mut r);
+    assert_eq!(
+        status(&r, "rsm"),
+        &PassStatus::Skipped(
+            "the scene has no light, or its light has zero intensity or irradiance"
+        )
+    );
+    assert!(
+        img.hdr.chunks_exact(4).all(|p| p[..3] == [0.0; 3]),
+        "a zero light leaves the image black"
+    );
+    scene.lights[0].intensity = 2.5;
+    r.update_uniforms(&scene).unwrap();
+    let img = frame(&ctx, &mut r);
+    assert_eq!(status(&r, "rsm"), &PassStatus::Run);
+    assert_not_blank(&img, "the sun turned up");
+}
+
+#[test]
 fn a_light_whose_frustum_holds_no_geometry_skips_its_pass() {
     let ctx = gpu();
     let scene = default_scene_with_the_light_aimed_away();
