@@ -13,8 +13,8 @@ bounce view controls
            left-drag: look (fly) / orbit around the target (orbit mode)
            scroll: fly speed (fly) / distance to the target (orbit)
            Tab: fly <-> orbit mode     Home: reset camera and light
-  light    arrows: move (camera-relative, horizontal)   PageUp/PageDown: up/down
-           Shift+arrows: aim the spot light
+  light    arrows: move (camera-relative, horizontal)   PageUp/PageDown: up/down (not a sun)
+           Shift+arrows: aim the spot light or turn the sun
   toggles  O: SSAO   I: indirect light   N: interpolation   M: shadows
   views    V / B (or Shift+V): next / previous buffer view
            (final, albedo, normal, depth, ao-raw, ao, rsm-flux, indirect-lowres,
