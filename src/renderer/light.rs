@@ -210,8 +210,14 @@ pub fn directional_view_proj(
         )
     };
     let (s_lo, s_hi) = rect(&mut (0..8).map(box_corner));
-    // Guard: a flat or point-like scene still gets a window and a depth range.
-    let full = ((s_hi - s_lo).truncate().max_element() * 1.02).max(1e-6);
+    // Guard: a scene that is a point across the light (one point, or a line along it)
+    // still gets a window and a depth range that f32 can tell apart at its coordinates:
+    // at least 1e-5 of their magnitude (and 1e-12 at the origin), here and in `pad` below
+    // (directional_light::degenerate_scenes_get_a_finite_window).
+    let magnitude = s_lo.abs().max(s_hi.abs());
+    let full = ((s_hi - s_lo).truncate().max_element() * 1.02)
+        .max(1e-5 * magnitude.truncate().max_element())
+        .max(1e-12);
     let scene_mid = (s_lo + s_hi).truncate() * 0.5;
     // What the camera sees of the scene: where its four corner rays (up to the farthest
     // scene corner) run inside the scene's box, and the box corners inside its frustum.
@@ -224,25 +230,21 @@ pub fn directional_view_proj(
     let right = fwd.cross(c.up).normalize_or(Vec3::X);
     let cam_up = right.cross(fwd);
     let ty = (c.fov_y_deg.to_radians() * 0.5).tan();
-    let tx = ty * aspect.max(1e-6);
+    let tx = ty * aspect;
     let mut seen = Vec::with_capacity(16);
     for i in 0..4 {
         let sx = if i & 1 == 0 { -tx } else { tx };
         let sy = if i & 2 == 0 { -ty } else { ty };
         // Points eye + ray t, t the distance along the view axis.
         let ray = fwd + right * sx + cam_up * sy;
+        // Slab test. A ray parallel to a slab divides by zero: ±inf keeps it when the eye
+        // is between the slab's planes and excludes it otherwise, as it should.
         let (mut t0, mut t1) = (c.near, cut);
         for k in 0..3 {
             let (o, d) = (c.eye[k], ray[k]);
-            if d.abs() < 1e-12 {
-                if o < lo[k] || o > hi[k] {
-                    t1 = f32::NEG_INFINITY;
-                }
-            } else {
-                let (a, b) = ((lo[k] - o) / d, (hi[k] - o) / d);
-                t0 = t0.max(a.min(b));
-                t1 = t1.min(a.max(b));
-            }
+            let (a, b) = ((lo[k] - o) / d, (hi[k] - o) / d);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
         }
         if t0 <= t1 {
             seen.push(c.eye + ray * t0);
@@ -250,7 +252,7 @@ pub fn directional_view_proj(
         }
     }
     let view = look_to_mat4(c.eye, fwd, cam_up);
-    let proj = vulkan::perspective(c.fov_y_deg.to_radians(), aspect.max(1e-6), c.near, cut);
+    let proj = vulkan::perspective(c.fov_y_deg.to_radians(), aspect, c.near, cut);
     for i in 0..8 {
         let h = proj * view * box_corner(i).extend(1.0);
         if h.w > 0.0 && h.x.abs() <= h.w && h.y.abs() <= h.w && (0.0..=h.w).contains(&h.z) {
@@ -266,15 +268,15 @@ pub fn directional_view_proj(
     } else {
         (scene_mid, full)
     };
-    let k = ((full / need.max(1e-12)).log2() * 2.0)
+    let k = ((full / need).log2() * 2.0)
         .floor()
         .clamp(0.0, DIRECTIONAL_WINDOW_STEPS as f32);
     let side = full * 0.5f32.powf(k * 0.5);
-    let texel = side / shadow_size.max(1) as f32;
+    let texel = side / shadow_size as f32;
     let centre = (centre / texel).round() * texel;
     // View space looks down -z: the distance along the light is -z.
     let (d_near, d_far) = (-s_hi.z, -s_lo.z);
-    let pad = 0.01 * (d_far - d_near) + 1e-6 * full;
+    let pad = 0.01 * (d_far - d_near) + 1e-5 * magnitude.z + 1e-12;
     let proj = vulkan::orthographic(
         centre.x - 0.5 * side,
         centre.x + 0.5 * side,

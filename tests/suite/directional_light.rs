@@ -41,6 +41,12 @@ fn quad(scene: &mut Scene, o: Vec3, e1: Vec3, e2: Vec3, albedo: f32) {
     });
 }
 
+/// A floor of albedo 0.5 at y = 0 from -h to h in x and z, facing up.
+fn floor(scene: &mut Scene, h: f32) {
+    let o = Vec3::new(-h, 0.0, -h);
+    quad(scene, o, Vec3::Z * 2.0 * h, Vec3::X * 2.0 * h, 0.5);
+}
+
 /// A box of size `s` standing on the floor at `c` (five faces: no bottom).
 fn pillar(scene: &mut Scene, c: Vec3, s: Vec3, albedo: f32) {
     let lo = c - Vec3::new(s.x, 0.0, s.z) * 0.5;
@@ -87,13 +93,7 @@ fn rsm_flux_sums_to_what_the_floor_intercepts() {
             Vec3::new(0.0, 14.0, 0.5),
             Vec3::new(th.sin(), -th.cos(), 0.0),
         );
-        quad(
-            &mut scene,
-            Vec3::new(-2.0, 0.0, -2.0),
-            Vec3::Z * 4.0,
-            Vec3::X * 4.0,
-            0.5,
-        );
+        floor(&mut scene, 2.0);
         let s = Settings {
             view: View::RsmFlux,
             ..sized(256, 256, 256)
@@ -125,13 +125,7 @@ fn the_sun_window_moves_by_whole_texels() {
     let dir = Vec3::new(0.3, -1.0, 0.2).normalize();
     let size = 512;
     let mut scene = sunlit(Vec3::new(0.0, 6.0, 4.0), dir);
-    quad(
-        &mut scene,
-        Vec3::new(-20.0, 0.0, -20.0),
-        Vec3::Z * 40.0,
-        Vec3::X * 40.0,
-        0.5,
-    );
+    floor(&mut scene, 20.0);
     let points = [
         Vec3::ZERO,
         Vec3::new(1.3, 0.0, -0.7),
@@ -248,13 +242,7 @@ fn shadows_do_not_swim_as_the_camera_orbits() {
     // image changes from frame to frame no more than the truth's does.
     let dir = Vec3::new(0.5, -0.8, 0.3).normalize();
     let mut scene = sunlit(Vec3::new(0.0, 4.0, 6.0), dir);
-    quad(
-        &mut scene,
-        Vec3::new(-20.0, 0.0, -20.0),
-        Vec3::Z * 40.0,
-        Vec3::X * 40.0,
-        0.5,
-    );
+    floor(&mut scene, 20.0);
     for i in -2..=2 {
         for j in -2..=2 {
             let c = Vec3::new(i as f32 * 1.3, 0.0, j as f32 * 1.3);
@@ -295,4 +283,40 @@ fn sponza_sun_shadows_do_not_swim() {
         ratio < 1.2,
         "the direct image changes {ratio:.3}× the truth's"
     );
+}
+
+#[test]
+fn degenerate_scenes_get_a_finite_window() {
+    let dir = Vec3::new(0.2, -1.0, 0.1).normalize();
+    let finite = |s: &Scene, what: &str| {
+        let (m, texel) = directional_view_proj(s, dir, 1.5, 256);
+        assert!(
+            m.is_finite() && texel.is_finite() && texel > 0.0,
+            "{what}: {m} {texel}"
+        );
+        texel
+    };
+    // No geometry: the unit box stands in.
+    finite(&sunlit(Vec3::new(0.0, 2.0, 3.0), dir), "empty scene");
+    // All geometry at one point: the window's floor, 1e-5 of the coordinates (1e-12 at
+    // the origin), so that f32 tells its edges and its depth range apart.
+    for at in [Vec3::splat(0.5), Vec3::ZERO, Vec3::splat(3e4)] {
+        let mut point = sunlit(Vec3::new(0.0, 2.0, 3.0), dir);
+        quad(&mut point, at, Vec3::ZERO, Vec3::ZERO, 0.5);
+        let t = finite(&point, &format!("a point at {at}"));
+        let bound = 2e-5 * at.max_element().max(1e-7);
+        assert!(t * 256.0 <= bound, "a point at {at}: texel {t}");
+    }
+    // A camera that sees none of the scene gets the scene's whole extent, as a camera that
+    // sees all of it does; a camera of almost no field of view (corner rays parallel to
+    // the box's slabs in f32) sees a sliver.
+    let mut ground = sunlit(Vec3::new(0.0, 30.0, 0.1), dir);
+    floor(&mut ground, 2.0);
+    let whole = finite(&ground, "the whole floor in view");
+    let mut away = ground.clone();
+    away.camera.target = Vec3::new(0.0, 60.0, 0.2);
+    assert_eq!(finite(&away, "looking away"), whole);
+    let mut narrow = ground.clone();
+    narrow.camera.fov_y_deg = 1e-10;
+    assert!(finite(&narrow, "no field of view") < whole);
 }

@@ -61,6 +61,26 @@ fn directional_light_direct_light_matches_too() {
 }
 
 #[test]
+#[ignore = "long tier: the sun's direct light at 256²"]
+fn directional_light_direct_light_matches_at_256() {
+    let room = bounce::scene::load_scene_file(&scenes_dir().join("room-sun.toml"), &assets_dir())
+        .expect("room-sun");
+    // Measured: room-sun 0.387 % over 18,269 pixels; sponza-sun 0.266 % over 1,358 (its
+    // sunlit floor and walls away from pillar shadows and creases).
+    let mut scenes = vec![("room-sun", room, 10_000)];
+    // Sponza when the shared assets are there (skipped, and said so, otherwise).
+    if let Some(s) = scene_with_shared_assets("sponza-sun.toml", "sponza-dabrovic") {
+        scenes.push(("sponza-sun", s, 1_000));
+    }
+    for (name, scene, min) in scenes {
+        let (rel, n) = direct_error(&scene, 256);
+        eprintln!("{name} at 256²: direct rel RMSE {rel:.5} over {n} pixels");
+        assert!(n > min, "{name}: too few pixels compared ({n})");
+        assert!(rel < 0.01, "{name}: direct light rel RMSE {rel}");
+    }
+}
+
+#[test]
 fn cli_writes_four_exrs_and_states_its_noise() {
     let dir = tempfile::tempdir().unwrap();
     let out = crate::common::cli::run(
