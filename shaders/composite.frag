@@ -69,12 +69,12 @@ void main() {
         vec3 extent = max(frame.bounds_max.xyz - frame.bounds_min.xyz, vec3(1e-30));
         ldr = (hdr - frame.bounds_min.xyz) / extent;
     } else if (mode == VIEW_RSM_FLUX || mode == VIEW_RSM_NORMAL || mode == VIEW_RSM_POSITION) {
-        // The RSM stretched over the image (nearest texel). A point light's six faces
-        // are shown as a 3 x 2 atlas: +X -X +Y in the top row, -Y +Z -Z below.
+        // The first light's RSM stretched over the image (nearest texel). A point light's
+        // six faces are shown as a 3 x 2 atlas: +X -X +Y in the top row, -Y +Z -Z below.
         ivec3 size = textureSize(rsm_flux_tex, 0);
         ivec2 rs = size.xy;
         ivec3 t;
-        if (size.z == CUBE_FACES) {
+        if (light_uses_cube(0)) {
             vec2 a = (vec2(p) + 0.5) * frame.screen.zw * vec2(3.0, 2.0);
             ivec2 cell = min(ivec2(a), ivec2(2, 1));
             ivec2 local = min(ivec2((a - vec2(cell)) * vec2(rs)), rs - 1);
@@ -85,7 +85,7 @@ void main() {
         if (mode == VIEW_RSM_FLUX) {
             hdr = texelFetch(rsm_flux_tex, t, 0).rgb;
             // Normalized for display by the brightest possible texel flux scale.
-            ldr = hdr / max(frame.light_radiance.rgb * frame.spot_cos.w * frame.spot_cos.w, vec3(1e-30));
+            ldr = hdr / max(frame.light_radiance[0].rgb * frame.spot_cos[0].w * frame.spot_cos[0].w, vec3(1e-30));
         } else if (mode == VIEW_RSM_NORMAL) {
             hdr = texelFetch(rsm_normal_tex, t, 0).xyz;
             ldr = hdr * 0.5 + 0.5;

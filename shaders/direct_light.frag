@@ -1,10 +1,11 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Direct light from the spot, point or directional light: Lambert, spot cone falloff, shadow map with PCF.
+// Direct light from the scene's lights (spot, point or directional; their sum): Lambert,
+// spot cone falloff, shadow map with PCF.
 // Runs as subpass 1 of the deferred render pass, reading the G-buffer as input attachments.
 //
-// The shadow map is a 2D array: one layer for a spot light, the six cube faces (+X -X +Y
-// -Y +Z -Z) for a point light or a spot wider than WIDE_SPOT_DEG (--wide-spot cube,
+// The shadow map is a 2D array, each light's layers consecutive (light_info[li].y on): one
+// layer for a spot light, the six cube faces (+X -X +Y -Y +Z -Z) for a point light or a spot wider than WIDE_SPOT_DEG (--wide-spot cube,
 // which keeps its cone falloff below). A cube lookup picks the face by the major axis of
 // the (normal-offset) lookup point's direction from the light and projects it with that
 // face's matrix — the very matrix the face was rendered with — so the same PCF code serves
@@ -38,26 +39,28 @@ layout(location = 0) out vec4 out_direct; // linear outgoing radiance
 // texel centre a bilinear PCF tap reads). It vanishes on a surface facing the map's axis
 // (n = -a: constant depth), is K t d sin(theta) on the axis, and at most 2 K t d at
 // grazing light. tests/suite/wide_spot.rs grazing_floor_has_no_acne provokes it.
-float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
+// lp: x in light li's (non-cube) map's clip space (the first light's from the G-buffer).
+float shadow_visibility(int li, vec4 lp, vec3 x, vec3 n) {
     if (frame.switches.x == 0u) return 1.0;
-    bool cube = light_uses_cube();
-    vec3 lx = x - frame.light_pos.xyz;
+    bool cube = light_uses_cube(li);
+    int first = light_first_layer(li);
+    vec3 lx = x - frame.light_pos[li].xyz;
     float d = length(lx);
     // Guard: a receiver at the light has no ray; any unit vector will do (main() gives it
     // no light anyway: n.l = 0).
     vec3 r = d > 0.0 ? lx / d : -n;
     // A directional light: every ray is light_dir, and a texel is t wide everywhere
     // (d = 1 in the offset below).
-    if (is_directional_light()) {
-        r = frame.light_dir.xyz;
+    if (is_directional_light(li)) {
+        r = frame.light_dir[li].xyz;
         d = 1.0;
     }
-    vec3 axis = cube ? cube_face_axis(cube_face(lx)) : frame.light_dir.xyz;
+    vec3 axis = cube ? cube_face_axis(cube_face(lx)) : frame.light_dir[li].xyz;
     float cos_alpha = max(dot(axis, r), 0.0);
     float cos_theta = max(dot(n, -r), 0.0);
-    float delta = frame.spot_cos.z * frame.spot_cos.w * d * length(cos_theta * axis + cos_alpha * n);
+    float delta = frame.spot_cos[0].z * frame.spot_cos[li].w * d * length(cos_theta * axis + cos_alpha * n);
     vec3 offset = n * delta;
-    float layer = 0.0;
+    float layer = float(first);
     if (cube) {
         // Seam guard: the face is chosen from the offset lookup point itself, not from x,
         // so the point always projects into the face it is compared against. (Chosen from
@@ -65,11 +68,11 @@ float shadow_visibility(vec4 lp, vec3 x, vec3 n) {
         // spot's "outside the frustum = unlit" rule turned them black: a dark line along
         // every cube edge; tests/suite/point_light.rs no_seams_at_cube_face_edges.)
         vec3 xo = x + offset;
-        int face = cube_face(xo - frame.light_pos.xyz);
+        int face = first + cube_face(xo - frame.light_pos[li].xyz);
         lp = frame.face_view_proj[face] * vec4(xo, 1.0);
         layer = float(face);
     } else {
-        lp += frame.light_view_proj * vec4(offset, 0.0);
+        lp += frame.face_view_proj[first] * vec4(offset, 0.0);
     }
     // Behind the light or outside its frustum: the spot cone is inside the shadow frustum,
     // so these points get no light anyway. (Cube faces: lp.w is the distance along the
@@ -105,35 +108,38 @@ void main() {
     vec3 n = nrm.xyz;
     vec3 albedo = subpassLoad(in_albedo).rgb;
     vec3 x = subpassLoad(in_position).xyz;
-    vec4 lp = subpassLoad(in_lightpos);
+    vec4 lp0 = subpassLoad(in_lightpos);
 
-    vec3 to_light = frame.light_pos.xyz - x;
-    // Guard: a receiver at the light position has no direction; d2 is clamped away from 0.
-    float d2 = max(dot(to_light, to_light), 1e-20);
-    vec3 l = to_light * inversesqrt(d2);
-    // A directional light: light_radiance is the irradiance on a facing surface.
-    if (is_directional_light()) {
-        l = -frame.light_dir.xyz;
-        d2 = 1.0;
-    }
-    float n_dot_l = dot(n, l);
-    if (n_dot_l <= 0.0) {
-        out_direct = vec4(0.0);
-        return;
-    }
-    float spot = 1.0; // a point light has the same intensity in every direction
-    if (frame.modes.z == LIGHT_SPOT) {
-        float cos_axis = dot(-l, frame.light_dir.xyz);
-        // Linear falloff in angle between inner and outer cone (as Mitsuba's spot emitter).
-        float ang = acos(clamp(cos_axis, -1.0, 1.0));
-        float inner = acos(frame.spot_cos.x), outer = acos(frame.spot_cos.y);
-        spot = clamp((outer - ang) / max(outer - inner, 1e-6), 0.0, 1.0);
-        if (spot <= 0.0) {
-            out_direct = vec4(0.0);
-            return;
+    vec3 radiance = vec3(0.0);
+    for (int li = 0; li < light_count(); ++li) {
+        vec3 to_light = frame.light_pos[li].xyz - x;
+        // Guard: a receiver at the light position has no direction; d2 is clamped away
+        // from 0.
+        float d2 = max(dot(to_light, to_light), 1e-20);
+        vec3 l = to_light * inversesqrt(d2);
+        // A directional light: light_radiance is the irradiance on a facing surface.
+        if (is_directional_light(li)) {
+            l = -frame.light_dir[li].xyz;
+            d2 = 1.0;
         }
+        float n_dot_l = dot(n, l);
+        if (n_dot_l <= 0.0) continue;
+        float spot = 1.0; // a point light has the same intensity in every direction
+        if (frame.light_info[li].x == LIGHT_SPOT) {
+            float cos_axis = dot(-l, frame.light_dir[li].xyz);
+            // Linear falloff in angle between inner and outer cone (as Mitsuba's spot
+            // emitter).
+            float ang = acos(clamp(cos_axis, -1.0, 1.0));
+            float inner = acos(frame.spot_cos[li].x), outer = acos(frame.spot_cos[li].y);
+            spot = clamp((outer - ang) / max(outer - inner, 1e-6), 0.0, 1.0);
+            if (spot <= 0.0) continue;
+        }
+        // The first light's light-space position is the G-buffer's (thesis 3.1); the
+        // others' are computed here.
+        vec4 lp = li == 0 ? lp0 : frame.face_view_proj[light_first_layer(li)] * vec4(x, 1.0);
+        float vis = shadow_visibility(li, lp, x, n);
+        vec3 irradiance = frame.light_radiance[li].rgb * spot * n_dot_l / d2;
+        radiance += albedo / PI * irradiance * vis;
     }
-    float vis = shadow_visibility(lp, x, n);
-    vec3 irradiance = frame.light_radiance.rgb * spot * n_dot_l / d2;
-    out_direct = bg ? vec4(0.0) : vec4(albedo / PI * irradiance * vis, 1.0);
+    out_direct = bg ? vec4(0.0) : vec4(radiance, 1.0);
 }

@@ -54,6 +54,17 @@ void draw(uint k) {
         vpl_header[1] = uint(FLUX_VPLS);
         vpl_header[2] = 0u;
         vpl_header[3] = 0u;
+        // Each light's total over its layers (several lights: the gather's light
+        // selection, indirect_common.glsl pick_light); 0 for the slots of no light.
+        for (uint li = 0u; li < uint(MAX_LIGHTS); ++li) {
+            float t = 0.0;
+            if (li < frame.light_layers.y) {
+                uint first = frame.light_info[li].y;
+                for (uint z = first; z < first + frame.light_info[li].z; ++z)
+                    t += node(top, ivec2(0), z);
+            }
+            vpl_header[4u + li] = floatBitsToUint(t);
+        }
     }
     // Guard: no flux anywhere (a light that sees nothing): the gather reads total = 0 and
     // takes no flux samples; the list is left as it is.

@@ -85,32 +85,49 @@ bool skip_background() {
     return frame.switches.z != 0u;
 }
 
-bool is_point_light() {
-    return frame.modes.z == LIGHT_POINT;
+// The scene's lights (light_layers.y of them, MAX_LIGHTS at most; shared.h). Light li's
+// kind, layers and parameters: light_info[li], light_pos[li], ...
+int light_count() {
+    return int(frame.light_layers.y);
 }
 
-bool is_directional_light() {
-    return frame.modes.z == LIGHT_DIRECTIONAL;
+bool is_point_light(int li) {
+    return frame.light_info[li].x == LIGHT_POINT;
 }
 
-// Distance from the light to x along the ray that reaches x: |x - l| for a spot or point
+bool is_directional_light(int li) {
+    return frame.light_info[li].x == LIGHT_DIRECTIONAL;
+}
+
+// Light li's first layer in the shadow map / RSM array and its layers.
+int light_first_layer(int li) {
+    return int(frame.light_info[li].y);
+}
+
+// The light whose map `layer` is.
+int layer_light(int layer) {
+    return int(frame.layer_light[layer >> 2][layer & 3]);
+}
+
+// Distance from light li to x along the ray that reaches x: |x - l| for a spot or point
 // light; a directional light's distance from the box's near face (light_pos) along
 // light_dir. The texel's world size at x is spot_cos.w times light_scale(x).
-float light_depth(vec3 x) {
-    vec3 d = x - frame.light_pos.xyz;
-    return is_directional_light() ? dot(d, frame.light_dir.xyz) : length(d);
+float light_depth(int li, vec3 x) {
+    vec3 d = x - frame.light_pos[li].xyz;
+    return is_directional_light(li) ? dot(d, frame.light_dir[li].xyz) : length(d);
 }
 
-// What a texel's size at distance 1 (spot_cos.w) is multiplied by at x: its distance from
-// the light, or 1 for a directional light, whose texels are the same size everywhere.
-float light_scale(float dist) {
-    return is_directional_light() ? 1.0 : dist;
+// What a texel's size at distance 1 (spot_cos[li].w) is multiplied by at x: its distance
+// from the light, or 1 for a directional light, whose texels are the same size everywhere.
+float light_scale(int li, float dist) {
+    return is_directional_light(li) ? 1.0 : dist;
 }
 
-// The shadow map / RSM are CUBE_FACES cube faces: a point light, or a spot wider than
-// WIDE_SPOT_DEG with --wide-spot cube (whose cone falloff still applies: !is_point_light()).
-bool light_uses_cube() {
-    return frame.light_layers.x > 1u;
+// Light li's shadow map / RSM are CUBE_FACES cube faces: a point light, or a spot wider
+// than WIDE_SPOT_DEG with --wide-spot cube (whose cone falloff still applies:
+// !is_point_light()).
+bool light_uses_cube(int li) {
+    return frame.light_info[li].z > 1u;
 }
 
 // The cube face (0..5 = +X -X +Y -Y +Z -Z) whose frustum contains direction d from the

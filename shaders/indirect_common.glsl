@@ -5,7 +5,8 @@
 
 layout(set = 1, binding = BINDING_IND_GPOS) uniform sampler2D g_position;
 layout(set = 1, binding = BINDING_IND_GNORMAL) uniform sampler2D g_normal;
-// The RSM: one layer for a spot light, the six cube faces for a point light.
+// The RSM: every light's layers (one for a spot or directional light, the six cube faces
+// for a point light; light_info[li].y on).
 layout(set = 1, binding = BINDING_IND_RSM_POS) uniform sampler2DArray rsm_position;
 layout(set = 1, binding = BINDING_IND_RSM_NORMAL) uniform sampler2DArray rsm_normal;
 layout(set = 1, binding = BINDING_IND_RSM_FLUX) uniform sampler2DArray rsm_flux;
@@ -54,15 +55,15 @@ layout(set = 1, binding = BINDING_IND_COUNTERS, std430) buffer GuardCounters {
 // quad, every r_i x r_i+1 is parallel to n_p and the clipped polygon's angles sum to pi or
 // 2 pi (E ~ Phi / (2A) instead of ~0; measured on the tall box's faces at RSM 512, 15.8 %
 // rel. RMSE in exact_model_is_independent_of_rsm_resolution).
-float plane_tolerance(vec3 x) {
+float plane_tolerance(vec3 x, int li) {
     vec3 ax = abs(x);
-    return 1e-5 * max(length(x - frame.light_pos.xyz), max(ax.x, max(ax.y, ax.z)));
+    return 1e-5 * max(length(x - frame.light_pos[li].xyz), max(ax.x, max(ax.y, ax.z)));
 }
 
 // One corner of the footprint (relative to x_p): where the ray from the light through the
-// homogeneous point h meets the plane np.(y - l) = plane (the plane through x_p). False
-// where unusable.
-bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
+// homogeneous point h meets the plane np.(y - l) = plane (the plane through x_p); l is
+// light li's position. False where unusable.
+bool footprint_corner(int li, vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y) {
     y = vec3(0.0);
     // Guard: w > 0 for every point strictly between the near and far planes (NDC depth
     // 0.5); w <= 0 would be a matrix that is not a light's projection.
@@ -70,10 +71,10 @@ bool footprint_corner(vec4 h, vec3 l, vec3 xp, vec3 np, float plane, out vec3 y)
     vec3 dir = h.xyz / h.w - l;
     // A directional light: the corner's ray is parallel to light_dir and passes through
     // the corner's point h itself; the plane is then measured from that point.
-    if (is_directional_light()) {
+    if (is_directional_light(li)) {
         plane = dot(np, xp - h.xyz / h.w);
         l = h.xyz / h.w;
-        dir = frame.light_dir.xyz;
+        dir = frame.light_dir[li].xyz;
     }
     float nd = dot(np, dir);
     // Guard (FOOTPRINT_MIN_COS): the ray meets the plane in front of the light and not at a
@@ -123,12 +124,13 @@ float contour_edge(vec3 n, vec3 a, vec3 b) {
 bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ivec3 texel,
                                 out vec3 e) {
     e = vec3(0.0);
-    vec3 l = frame.light_pos.xyz;
+    int li = layer_light(texel.z);
+    vec3 l = frame.light_pos[li].xyz;
     // x behind (or on, within plane_tolerance) the emitter's plane receives nothing; this
     // also keeps x off the polygon, so no corner below is at x. (near_field passes only
     // texels with x in front; kept for any other caller.)
     vec3 d = x - xp;
-    if (!(dot(np, d) > plane_tolerance(x))) return true;
+    if (!(dot(np, d) > plane_tolerance(x, li))) return true;
     float size = float(frame.counts.x);
     // Corner rays: the inverse view-projection is linear in NDC, so the corners' homogeneous
     // points are the centre's +- half a texel (1/N in NDC) along its first two columns.
@@ -140,10 +142,10 @@ bool texel_footprint_irradiance(vec3 x, vec3 n, vec3 xp, vec3 np, vec4 flux, ive
     // The plane: np.(y - l) = plane, negative (the RSM's normal faces the light).
     float plane = dot(np, xp - l);
     vec3 y0, y1, y2, y3;
-    if (!(footprint_corner(hc - hx - hy, l, xp, np, plane, y0) &&
-          footprint_corner(hc + hx - hy, l, xp, np, plane, y1) &&
-          footprint_corner(hc + hx + hy, l, xp, np, plane, y2) &&
-          footprint_corner(hc - hx + hy, l, xp, np, plane, y3)))
+    if (!(footprint_corner(li, hc - hx - hy, l, xp, np, plane, y0) &&
+          footprint_corner(li, hc + hx - hy, l, xp, np, plane, y1) &&
+          footprint_corner(li, hc + hx + hy, l, xp, np, plane, y2) &&
+          footprint_corner(li, hc - hx + hy, l, xp, np, plane, y3)))
         return false;
     // Guard: a quad of zero area (degenerate matrix) has no exitance.
     float area = 0.5 * length(cross(y2 - y0, y3 - y1));
@@ -206,7 +208,7 @@ ivec2 near_centre(vec3 x, int layer) {
 // Summed by near_field (as its footprint), skipped by the sums of vpl_irradiance, so every
 // texel is counted once and every sum stays >= 0.
 bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float area) {
-    return dd < NEAR_FIELD_K * area && dot(np, d) > plane_tolerance(x) &&
+    return dd < NEAR_FIELD_K * area && dot(np, d) > plane_tolerance(x, layer_light(texel.z)) &&
            all(lessThanEqual(abs(texel.xy - centre), ivec2(NEAR_FIELD_WINDOW)));
 }
 
@@ -289,7 +291,8 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     vec3 e = vpl_point(n, t.np, t.flux, t.d, t.dd);
     // Visibility only where there is light to hide (llvmpipe runs the march for the whole
     // group either way, but skips it where no lane of the group has light from this texel).
-    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) e *= vpl_visibility(x, t.xp);
+    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0))))
+        e *= vpl_visibility(x, t.xp, layer_light(texel.z));
     return e;
 }
 
@@ -351,14 +354,15 @@ vec3 near_field(vec3 x, vec3 n) {
 }
 
 // Eq. 2 approximated by the Eq. 3 pattern around the projection (s, t) of x into the
-// spot light's RSM; returns (s, t, layer 0).
+// RSM of light li (a spot or directional light: one layer); returns (s, t, its layer).
 // Receivers outside the light's frustum (upper walls, the ceiling behind a downward spot)
 // have no projection in the map; the thesis would give them no indirect light. We centre
 // the pattern on the map's border texel nearest to them instead: clamped (s, t) in front
 // of the light, and the border point in the direction of x around the light's axis behind
 // it (lp.xy is that direction when lp.w <= 0).
-vec3 rsm_coordinate(vec3 x) {
-    vec4 lp = frame.light_view_proj * vec4(x, 1.0);
+vec3 rsm_coordinate(vec3 x, int li) {
+    int first = light_first_layer(li);
+    vec4 lp = frame.face_view_proj[first] * vec4(x, 1.0);
     vec2 st;
     if (lp.w > 0.0) {
         st = (lp.xy / lp.w) * 0.5 + 0.5;
@@ -366,7 +370,7 @@ vec3 rsm_coordinate(vec3 x) {
         vec2 d = lp.xy;
         st = 0.5 + 0.5 * d / max(max(abs(d.x), abs(d.y)), 1e-30);
     }
-    return vec3(clamp(st, vec2(0.0), vec2(1.0)), 0.0);
+    return vec3(clamp(st, vec2(0.0), vec2(1.0)), float(first));
 }
 
 // Point light: the Eq. 3 pattern laid on the sphere of directions around u, the
@@ -379,8 +383,9 @@ vec3 rsm_coordinate(vec3 x) {
 // s.z / N^2, the map's dOmega / dA_uv = pi^2 sin(rho) / rho, and the texel at face
 // coordinates (a, b) spans (2/N)^2 / (1 + a^2 + b^2)^{3/2}; together
 //   w = s.z (pi^2 / 4) (sin(rho) / rho) (1 + a^2 + b^2)^{3/2}.
-vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
-    vec3 l = frame.light_pos.xyz;
+vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat, int li) {
+    vec3 l = frame.light_pos[li].xyz;
+    int first = light_first_layer(li);
     vec3 u = x - l;
     float ul = length(u);
     // Guard: a receiver at the light has no direction; any will do (+x).
@@ -399,7 +404,7 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
         if (!(rho < PI)) continue;
         vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
         float jac = o > 0.0 ? sin(rho) / rho : 1.0;
-        int face = cube_face(dir);
+        int face = first + cube_face(dir);
         // w = dir's component along the face axis, its largest: >= |dir| / sqrt(3) > 0.
         vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
         ivec2 t = clamp(ivec2((lp.xy / lp.w * 0.5 + 0.5) * float(size)), ivec2(0),
@@ -471,21 +476,23 @@ float flux_inv_total() {
 }
 
 // Spot light (one layer): D = the uv square, c = N^2.
-vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
-    vec2 st = rsm_coordinate(x).xy;
+vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) {
+    vec3 sc = rsm_coordinate(x, li);
+    vec2 st = sc.xy;
+    int first = int(sc.z);
     int size = int(frame.counts.x);
     float c = float(size) * float(size);
     float r_max = frame.misc.w;
     uint nd = pat.y;
     float inv_total = flux_inv_total();
     uint nf = inv_total > 0.0 ? frame.flux.x : 0u;
-    ivec2 centre = near_centre(x, 0);
+    ivec2 centre = near_centre(x, first);
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < nd; ++i) {
         vec4 s = pattern_sample(i, pat, rot);
         vec2 uv = st + s.xy;
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
-        ivec3 t = ivec3(ivec2(uv * float(size)), 0);
+        ivec3 t = ivec3(ivec2(uv * float(size)), first);
         float a = 2.0 * PI * length(s.xy) * r_max;
         float pf = c * flux_probability(t, inv_total);
         e += vpl_irradiance(x, n, t, centre) * (c * a / (float(nd) + float(nf) * pf * a));
@@ -509,8 +516,9 @@ vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
 // Point light or wide spot (six layers): D = the cube faces' (a, b) squares, c = (N/2)^2.
 // The disc's density there: 1 / (2 pi |o| r_max) in its offset plane, times dA_o / dOmega
 // = rho / (pi^2 sin rho) (gather_point's map), times dOmega / dA_ab = (1 + a^2 + b^2)^-3/2.
-vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
-    vec3 l = frame.light_pos.xyz;
+vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) {
+    vec3 l = frame.light_pos[li].xyz;
+    int first = light_first_layer(li);
     vec3 u = x - l;
     float ul = length(u);
     u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
@@ -530,7 +538,7 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
         if (!(rho < PI)) continue; // as in gather_point
         vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
         float jac = o > 0.0 ? sin(rho) / rho : 1.0;
-        int face = cube_face(dir);
+        int face = first + cube_face(dir);
         vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
         vec2 ab = lp.xy / lp.w;
         ivec2 tx = clamp(ivec2((ab * 0.5 + 0.5) * float(size)), ivec2(0), ivec2(size - 1));
@@ -565,24 +573,48 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
     return e + near_field(x, n);
 }
 
-// --flux-combine outside: the flux samples' estimate of the texels the disc does not
-// reach (beyond r_max of the receiver's projection; on the sphere for a point light or
-// wide spot, beyond the angle pi r_max from the receiver's direction): a sample inside the
-// disc adds 0 (dropped before any work), one outside f_p W / (M w_p). Added to the disc's
-// own estimate, which is then exactly the one without flux samples. With r_max >= 1 on
-// the sphere the disc covers everything and every flux sample is dropped.
+// The Eq. 3 disc of light li as the flux samples see it (--flux-samples): for the point
+// (texel t, sub-texel `jitter`) of a drawn texel, false where the disc around the
+// receiver x does not reach it (beyond r_max of x's projection; on the sphere of a point
+// light or wide spot, beyond the angle pi r_max from x's direction), else true with a =
+// 1 / p_d there (the disc's inverse density in the map's parameter domain, as in
+// gather_spot_mis and gather_point_mis).
+bool light_disc_reaches(int li, vec3 x, ivec3 t, vec2 jitter, out float a) {
+    a = 0.0;
+    int size = int(frame.counts.x);
+    float r_max = frame.misc.w;
+    if (light_uses_cube(li)) {
+        vec3 l = frame.light_pos[li].xyz;
+        vec3 u = x - l;
+        float ul = length(u);
+        u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
+        vec2 ab = (vec2(t.xy) + jitter) * (2.0 / float(size)) - 1.0;
+        vec4 h = frame.inv_face_view_proj[t.z] * vec4(ab, 0.5, 1.0);
+        vec3 dir = normalize(h.xyz / h.w - l);
+        float rho = acos(clamp(dot(dir, u), -1.0, 1.0)); // guard: acos's domain
+        float o = rho / PI;
+        if (!(o < r_max && rho < PI)) return false;
+        float jac = rho > 0.0 ? sin(rho) / rho : 1.0;
+        float q = 1.0 + dot(ab, ab);
+        a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
+        return true;
+    }
+    vec2 st = rsm_coordinate(x, li).xy;
+    float r = length((vec2(t.xy) + jitter) / float(size) - st);
+    if (!(r < r_max)) return false;
+    a = 2.0 * PI * r * r_max;
+    return true;
+}
+
+// --flux-combine outside: the flux samples' estimate of the texels the disc of their
+// light does not reach (light_disc_reaches): a sample inside the disc adds 0 (dropped
+// before any work), one outside f_p W / (M w_p). Added to the disc's own estimate, which
+// is then exactly the one without flux samples. With r_max >= 1 on the sphere the disc
+// covers everything and every flux sample is dropped.
 vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
     float inv_total = flux_inv_total();
     if (!(inv_total > 0.0)) return vec3(0.0);
     uint nf = frame.flux.x;
-    int size = int(frame.counts.x);
-    float r_max = frame.misc.w;
-    bool cube = light_uses_cube();
-    vec3 l = frame.light_pos.xyz;
-    vec3 u = x - l;
-    float ul = length(u);
-    u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
-    vec2 st = rsm_coordinate(x).xy;
     uint seed = flux_seed(pixel);
     vec3 e = vec3(0.0);
     for (uint j = 0u; j < nf; ++j) {
@@ -590,24 +622,18 @@ vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
         ivec3 t = flux_texel(seed, j, jitter);
         float p = flux_probability(t, inv_total);
         if (!(p > 0.0)) continue; // guard as in gather_spot_mis
-        if (cube) {
-            vec2 ab = (vec2(t.xy) + jitter) * (2.0 / float(size)) - 1.0;
-            vec4 h = frame.inv_face_view_proj[t.z] * vec4(ab, 0.5, 1.0);
-            vec3 dir = normalize(h.xyz / h.w - l);
-            float rho = acos(clamp(dot(dir, u), -1.0, 1.0)); // guard: acos's domain
-            if (rho / PI < r_max && rho < PI) continue;
-        } else if (length((vec2(t.xy) + jitter) / float(size) - st) < r_max) {
-            continue;
-        }
+        float a;
+        if (light_disc_reaches(layer_light(t.z), x, t, jitter, a)) continue;
         e += vpl_irradiance(x, n, t, near_centre(x, t.z)) / (float(nf) * p);
     }
     return e;
 }
 
-// The thesis' gather (Eq. 3 around the receiver's projection) and the near field.
-vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
-    if (light_uses_cube()) return gather_point(x, n, rot, pat); // a point light or a wide spot
-    vec3 c = rsm_coordinate(x);
+// The thesis' gather (Eq. 3 around the receiver's projection) and the near field, for
+// light li (the scene's one light).
+vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat, int li) {
+    if (light_uses_cube(li)) return gather_point(x, n, rot, pat, li); // a point light or a wide spot
+    vec3 c = rsm_coordinate(x, li);
     vec2 st = c.xy;
     int layer = int(c.z);
     int size = int(frame.counts.x);
@@ -623,7 +649,8 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
     // light, near_centre) has an empty window and skips no sample. The window's texels are
     // summed whether or not the disc of radius r_max reaches them (it does whenever
     // W < r_max N: always at the default r_max = 1). Only here, the spot's single map:
-    // gather_point (cube faces) and the MIS gathers (--flux-samples) take no window.
+    // gather_point (cube faces), the MIS gathers (--flux-samples) and several lights
+    // (gather_lights) take no window.
     int w = pat.w != 0u ? int(pat.z) : -1;
     vec3 e = vec3(0.0);
     for (uint i = 0u; i < count; ++i) {
@@ -644,16 +671,151 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat) {
     return e + near_field(x, n);
 }
 
-// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate) and
-// the flux samples (--flux-samples, --flux-combine); `pat` the Eq. 3 pattern
-// (gather_pattern or fallback_pattern).
+// Sample s (pattern_sample) of light li's Eq. 3 disc for the receiver x: its texel t, the
+// weight w of the plain disc estimate (gather_disc; gather_point's on the sphere of
+// directions) and a = 1 / p_d, the disc's inverse density (gather_spot_mis,
+// gather_point_mis). False where the sample falls outside the map (a spot or sun) or past
+// the antipode (cube faces).
+bool light_disc_sample(int li, vec3 x, vec4 s, out ivec3 t, out float w, out float a) {
+    t = ivec3(0);
+    w = 0.0;
+    a = 0.0;
+    int size = int(frame.counts.x);
+    float r_max = frame.misc.w;
+    int first = light_first_layer(li);
+    if (light_uses_cube(li)) {
+        vec3 l = frame.light_pos[li].xyz;
+        vec3 u = x - l;
+        float ul = length(u);
+        u = ul > 0.0 ? u / ul : vec3(1.0, 0.0, 0.0); // guard as in gather_point
+        vec3 t1 = normalize(cross(abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0), u));
+        vec3 t2 = cross(u, t1);
+        float o = length(s.xy);
+        float rho = PI * o;
+        if (!(rho < PI)) return false; // as in gather_point
+        vec3 dir = o > 0.0 ? cos(rho) * u + sin(rho) * (s.x * t1 + s.y * t2) / o : u;
+        float jac = o > 0.0 ? sin(rho) / rho : 1.0;
+        int face = first + cube_face(dir);
+        vec4 lp = frame.face_view_proj[face] * vec4(l + dir, 1.0);
+        vec2 ab = lp.xy / lp.w;
+        t = ivec3(clamp(ivec2((ab * 0.5 + 0.5) * float(size)), ivec2(0), ivec2(size - 1)), face);
+        float q = 1.0 + dot(ab, ab);
+        w = s.z * (PI * PI / 4.0) * jac * q * sqrt(q);
+        a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
+        return true;
+    }
+    vec2 uv = rsm_coordinate(x, li).xy + s.xy;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
+    t = ivec3(ivec2(uv * float(size)), first);
+    w = s.z;
+    a = 2.0 * PI * length(s.xy) * r_max;
+    return true;
+}
+
+// Texels per unit area of light li's parameter domain (c of the MIS gathers): N^2 in a
+// map's uv square, (N / 2)^2 in a cube face's (a, b) square.
+float light_domain_density(int li) {
+    float size = float(frame.counts.x);
+    return (light_uses_cube(li) ? 0.25 : 1.0) * size * size;
+}
+
+// Light k's share of the RSM's flux, P_k = Phi_k / Phi (the flux pyramid's per-light
+// totals, FLUX_VPL_HEADER; inv_total = 1 / Phi).
+float light_share(int k, float inv_total) {
+    return uintBitsToFloat(vpl_header[4 + k]) * inv_total;
+}
+
+// The light of a sample with uniform u in [0, 1): along the lights' cumulative shares,
+// skipping lights without flux; p = its share. Guard: rounding that leaves u past the
+// last boundary picks the last light with flux; -1 (p = 0) only when no light has any.
+int pick_light(float u, float inv_total, out float p) {
+    int pick = -1;
+    p = 0.0;
+    float acc = 0.0;
+    for (int k = 0; k < light_count(); ++k) {
+        float w = light_share(k, inv_total);
+        if (!(w > 0.0)) continue;
+        pick = k;
+        p = w;
+        acc += w;
+        if (u < acc) break;
+    }
+    return pick;
+}
+
+// Several lights (beyond the thesis, which has one): ONE gather of pat.y Eq. 3 samples
+// for all of them, not one per light. Sample i goes to light k with probability P_k =
+// Phi_k / Phi, the lights' shares of the RSM's flux (pick_light), picked by u_i = fract(h +
+// (i + 1/2) g) (h the pixel's hash, g = 0.618..., the golden ratio's fraction: a pixel's
+// samples are split among the lights close to their shares, and over pixels each
+// sample's light has exactly the distribution P), and is light k's own disc sample
+// (light_disc_sample) weighted by 1 / P_k; its expectation over h is the sum of the
+// lights' one-light estimates. With --flux-samples and the balance heuristic, light k's
+// disc has density n_d P_k p_d,k and the flux samples span every light's layers:
+//   c a / (n_d P_k + n_f p_f a). The near field (near_field) covers every light's layers.
+// --fallback-window is not applied (gather_disc's one map only).
+vec3 gather_lights(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
+    float inv_total = flux_inv_total();
+    // Guard: no light has flux (all cleared or black): no pixel light anywhere.
+    if (!(inv_total > 0.0)) return near_field(x, n);
+    bool balance = frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE;
+    uint nd = pat.y;
+    uint nf = balance ? frame.flux.x : 0u;
+    uint h = pcg_hash(uint(pixel.x) * 73856093u ^ uint(pixel.y) * 19349663u ^
+                      GATHER_FRAME * 83492791u);
+    float h01 = float(h >> 8) * (1.0 / 16777216.0);
+    vec3 e = vec3(0.0);
+    for (uint i = 0u; i < nd; ++i) {
+        float p;
+        int li = pick_light(fract(h01 + (float(i) + 0.5) * 0.61803399), inv_total, p);
+        if (li < 0) continue;
+        vec4 s = pattern_sample(i, pat, rot);
+        ivec3 t;
+        float w, a;
+        if (!light_disc_sample(li, x, s, t, w, a)) continue;
+        vec3 f = vpl_irradiance(x, n, t, near_centre(x, t.z));
+        if (balance) {
+            float c = light_domain_density(li);
+            float pf = c * flux_probability(t, inv_total);
+            e += f * (c * a / (float(nd) * p + float(nf) * pf * a));
+        } else {
+            e += f * (w / p);
+        }
+    }
+    if (balance) {
+        uint seed = flux_seed(pixel);
+        for (uint j = 0u; j < nf; ++j) {
+            vec2 jitter;
+            ivec3 t = flux_texel(seed, j, jitter);
+            float pt = flux_probability(t, inv_total);
+            if (!(pt > 0.0)) continue; // guard as in gather_spot_mis
+            int li = layer_light(t.z);
+            float c = light_domain_density(li);
+            float pf = c * pt;
+            float a;
+            float wgt = c / (float(nf) * pf);
+            if (light_disc_reaches(li, x, t, jitter, a))
+                wgt = c * a / (float(nd) * light_share(li, inv_total) + float(nf) * pf * a);
+            e += vpl_irradiance(x, n, t, near_centre(x, t.z)) * wgt;
+        }
+    } else if (frame.flux.x > 0u) {
+        e += flux_outside(x, n, pixel);
+    }
+    return e + near_field(x, n);
+}
+
+// `pixel` picks the pattern's rotation (pattern_rotation; unused without --rotate), the
+// flux samples (--flux-samples, --flux-combine) and, with several lights, the lights of
+// the samples (gather_lights); `pat` the Eq. 3 pattern (gather_pattern or
+// fallback_pattern).
 vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
     vec4 rot = pattern_rotation(pixel);
+    if (light_count() > 1) return gather_lights(x, n, pixel, rot, pat);
     if (frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE) {
-        return light_uses_cube() ? gather_point_mis(x, n, pixel, rot, pat)
-                                 : gather_spot_mis(x, n, pixel, rot, pat);
+        return light_uses_cube(0) ? gather_point_mis(x, n, pixel, rot, pat, 0)
+                                  : gather_spot_mis(x, n, pixel, rot, pat, 0);
     }
-    vec3 e = gather_disc(x, n, rot, pat);
+    vec3 e = gather_disc(x, n, rot, pat, 0);
     if (frame.flux.x > 0u) e += flux_outside(x, n, pixel);
     return e;
 }

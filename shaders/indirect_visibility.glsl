@@ -19,17 +19,20 @@
 // surface's distance: each map is sampled at texel centres, so a sloped surface's depth
 // varies by about a footprint within a texel, and receivers and pixel lights on one
 // surface must stay visible.
-bool behind_light_surface(vec3 y, vec3 l, float thickness) {
-    int layer = light_uses_cube() ? cube_face(y - l) : 0;
+// Light li's maps (the pixel light's own light: a surface another light sees tells
+// nothing about this one's rays).
+bool behind_light_surface(vec3 y, int li, float thickness) {
+    vec3 l = frame.light_pos[li].xyz;
+    int layer = light_first_layer(li) + (light_uses_cube(li) ? cube_face(y - l) : 0);
     vec4 h = frame.face_view_proj[layer] * vec4(y, 1.0);
     if (!(h.w > 0.0)) return false;
     vec2 uv = h.xy / h.w * 0.5 + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) return false;
     vec4 s = texelFetch(rsm_position, ivec3(ivec2(uv * float(frame.counts.x)), layer), 0);
     if (!(s.w > 0.5)) return false;
-    float ds = light_depth(s.xyz);
-    float behind = light_depth(y) - ds;
-    return behind > 2.0 * frame.spot_cos.w * light_scale(ds) && behind < thickness;
+    float ds = light_depth(li, s.xyz);
+    float behind = light_depth(li, y) - ds;
+    return behind > 2.0 * frame.spot_cos[li].w * light_scale(li, ds) && behind < thickness;
 }
 
 bool behind_camera_surface(vec3 y) {
@@ -42,14 +45,14 @@ bool behind_camera_surface(vec3 y) {
     return length(y - frame.camera_pos.xyz) - g.w > 2.0 * frame.interp.z * g.w;
 }
 
-float vpl_visibility(vec3 x, vec3 xp) {
+// li: the light whose RSM holds the pixel light at xp.
+float vpl_visibility(vec3 x, vec3 xp, int li) {
     int steps = min(int(frame.counts.w), MAX_VISIBILITY_STEPS);
     float thickness = frame.misc.y;
     bool camera = frame.modes.w == VISIBILITY_RSM_CAMERA;
-    vec3 l = frame.light_pos.xyz;
     for (int i = 0; i < steps; ++i) {
         vec3 y = mix(xp, x, (float(i) + 0.5) / float(steps));
-        if (behind_light_surface(y, l, thickness) && (!camera || behind_camera_surface(y)))
+        if (behind_light_surface(y, li, thickness) && (!camera || behind_camera_surface(y)))
             return 0.0;
     }
     return 1.0;

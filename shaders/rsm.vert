@@ -1,12 +1,12 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Reflective shadow map (thesis 3.2): the scene from the light. A spot light renders one
-// pass (face 0, face_view_proj[0] = light_view_proj); a point light one pass per cube
-// face, into array layer `face`.
+// Reflective shadow map (thesis 3.2): the scene from the light. One pass per layer of the
+// array (a spot or directional light's one map, a point light's cube faces; every light's
+// layers), into array layer `face`.
 #include "frame.glsl"
 layout(push_constant) uniform Push {
     vec4 albedo; // the fragment shader's material albedo
-    int face;    // cube face / array layer being rendered
+    int face;    // array layer being rendered
 } pc;
 layout(location = 0) in vec3 in_pos;
 layout(location = 1) in vec3 in_normal;

@@ -1,10 +1,10 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Depth-only rendering from the light (shadow map): one pass for a spot light, one per
-// cube face (array layer `face`) for a point light.
+// Depth-only rendering from the lights (shadow map): one pass per array layer `face` (a
+// spot or directional light's one map, a point light's cube faces; every light's layers).
 #include "frame.glsl"
 layout(push_constant) uniform Push {
-    layout(offset = 16) int face; // cube face / array layer being rendered
+    layout(offset = 16) int face; // array layer being rendered
 } pc;
 layout(location = 0) in vec3 in_pos;
 void main() {

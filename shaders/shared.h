@@ -182,7 +182,8 @@
 // to the Eq. 3 disc, and the two are combined by multiple importance sampling (balance
 // heuristic, indirect_common.glsl gather_mis). The drawn list: FLUX_VPL_HEADER uints
 // (x = the flux total's float bits, y = texels drawn), then one uint per texel: x | y <<
-// 12 | layer << 24 (RSM sizes up to 4096).
+// 12 | layer << 24 (RSM sizes up to 4096). Header [4 + k]: light k's flux total's float
+// bits (the gather's light selection; several lights, gather_lights).
 #define BINDING_IND_FLUX_VPLS 12
 #define BINDING_FLX_RSM_FLUX 0
 #define BINDING_FLX_PYRAMID 1
@@ -191,7 +192,7 @@
 // Largest RSM with flux sampling: the packed texel's 12-bit coordinates (Settings::validate
 // refuses larger ones).
 #define FLUX_MAX_RSM_SIZE 4096
-#define FLUX_VPL_HEADER 4
+#define FLUX_VPL_HEADER 12
 #define BINDING_FLX_LEVELS 3
 #define FLUX_GROUP 64
 // --flux-combine (FrameUniforms.flux.y): the disc owns its disc and the flux samples the
@@ -235,7 +236,7 @@
 // Shadow-map filtering: PCF kernel radius in texels ((2r+1)^2 hardware-compare taps).
 #define PCF_RADIUS 1
 
-// Light kinds (FrameUniforms.modes.z). A spot light has one shadow map / RSM layer;
+// Light kinds (FrameUniforms.light_info[k].x). A spot light has one shadow map / RSM layer;
 // a point light has CUBE_FACES layers, one per cube face, in the order +X -X +Y -Y +Z -Z,
 // each a 90-degree square frustum along its axis (face_view_proj[face]).
 // A directional light (a sun) has one orthographic layer: its rays all travel along
@@ -246,11 +247,19 @@
 #define LIGHT_POINT 1
 #define LIGHT_DIRECTIONAL 2
 #define CUBE_FACES 6
+// Several lights (any mix of the kinds): at most MAX_LIGHTS per scene (scene::MAX_LIGHTS),
+// their shadow map / RSM layers consecutive in one array of at most MAX_LIGHT_LAYERS
+// (= MAX_LIGHTS * CUBE_FACES: every light a point light). Direct light sums them; the
+// indirect gather draws each Eq. 3 sample from one light, picked in proportion to the
+// light's RSM flux (the flux pyramid's per-light totals, FLUX_VPL_HEADER), so several
+// lights cost one gather (indirect_common.glsl, gather_lights).
+#define MAX_LIGHTS 8
+#define MAX_LIGHT_LAYERS 48
 // Wide cones (Settings::wide_spot = cube, the default): a spot whose outer half-angle is
 // above this many degrees renders its shadow map and RSM as the point light's CUBE_FACES
 // layers (a single perspective map of such a cone is stretched towards its rim), with the
 // cone falloff applied; faces wholly outside the cone are not rendered (flux 0, no
-// occluder). modes.z stays LIGHT_SPOT, light_layers.x = CUBE_FACES.
+// occluder). Its kind stays LIGHT_SPOT, its layers (light_info[k].z) are CUBE_FACES.
 #define WIDE_SPOT_DEG 60
 
 #define PI 3.14159265358979
@@ -268,24 +277,26 @@
 struct FrameUniforms {
     mat4 view_proj;        // camera
     mat4 inv_view_proj;
-    mat4 light_view_proj;  // spot light (shadow map / RSM); cube faces: face_view_proj[0]
+    mat4 light_view_proj;  // the first light's first layer (the G-buffer's light-space position, thesis 3.1)
     vec4 camera_pos;       // xyz, w = near
-    vec4 light_pos;        // xyz, w = 1
-    vec4 light_dir;        // xyz normalized spot axis or directional light's travel direction (point light: zero), w = unused
-    vec4 light_radiance;   // rgb = intensity * colour (W/sr; directional: irradiance, W/m^2), a = unused
-    vec4 spot_cos;         // x = cos(inner), y = cos(outer) (point, directional light: -1, -1), z = normal offset (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N; directional: the texel's world size)
+    vec4 light_pos[MAX_LIGHTS];      // per light (light k: [k]; light_layers.y of them): xyz, w = 1
+    vec4 light_dir[MAX_LIGHTS];      // xyz normalized spot axis or directional light's travel direction (point light: zero), w = unused
+    vec4 light_radiance[MAX_LIGHTS]; // rgb = intensity * colour (W/sr; directional: irradiance, W/m^2), a = unused
+    vec4 spot_cos[MAX_LIGHTS];       // x = cos(inner), y = cos(outer) (point, directional light: -1, -1), z = [0] only: the normal offset of every light (texels, direct_light.frag), w = texel size at axial distance 1 (2 tan(h) / N; cube faces 2 / N; directional: the texel's world size)
     vec4 screen;           // x = width, y = height, z = 1/width, w = 1/height
     vec4 ambient;          // rgb = ambient radiance, a = exposure
     vec4 misc;             // x = camera far, y = visibility thickness (world units), z = 1 / shadow map size, w = r_max of Eq. 3 (RSM uv units)
     vec4 bounds_min;       // scene bounds (xyz), for the position view; w = unused
     vec4 bounds_max;       // w = unused
     vec4 interp;           // x = position threshold (low-res spacings), y = cos(normal threshold), z = pixel footprint at distance 1, w = intensity scale
-    uvec4 modes;           // x = VIEW_* of the image, y = TONEMAP_* of the display image, z = LIGHT_SPOT / LIGHT_POINT / LIGHT_DIRECTIONAL, w = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off)
+    uvec4 modes;           // x = VIEW_* of the image, y = TONEMAP_* of the display image, z = the first light's LIGHT_* (each light's: light_info[k].x), w = VISIBILITY_RSM / VISIBILITY_RSM_CAMERA (0: off)
     uvec4 switches;        // 0/1: x = shadow-map test, y = AO in use, z = skip background pixels, w = indirect light
     uvec4 counts;          // x = RSM size (texels per side), y = low-res scale (pixels per sample; 1 without interpolation), z = Eq. 3 samples, w = visibility march steps (0: off)
-    uvec4 light_layers;    // x = shadow map / RSM layers (1 or CUBE_FACES: a point light or a wide spot), y = bit mask of the cube faces rendered (the rest lie outside the cone), z, w = unused
-    mat4 face_view_proj[CUBE_FACES]; // cube faces (point light, wide spot): face k's view-projection; spot: [0] = light_view_proj, the rest unused
-    mat4 inv_face_view_proj[CUBE_FACES]; // their inverses (texel footprints, indirect_common.glsl); spot: [0], the rest unused
+    uvec4 light_layers;    // x = shadow map / RSM layers of all lights, y = lights (0 ..= MAX_LIGHTS), z, w = unused
+    uvec4 light_info[MAX_LIGHTS];    // per light: x = LIGHT_*, y = its first layer, z = its layers (1 or CUBE_FACES: a point light or a wide spot), w = bit mask of its layers rendered (a wide spot's faces outside the cone and a light without flux are not)
+    uvec4 layer_light[MAX_LIGHT_LAYERS / 4]; // the light of layer k: layer_light[k / 4][k % 4]
+    mat4 face_view_proj[MAX_LIGHT_LAYERS]; // layer k's view-projection (a light's layers are consecutive: its cube faces in CUBE_FACES order, or its one map); the rest unused
+    mat4 inv_face_view_proj[MAX_LIGHT_LAYERS]; // their inverses (texel footprints, indirect_common.glsl)
     uvec4 technique;       // beyond the thesis: x = per-pixel pattern rotation: 0 = off, else the weight's exponent (1 unbiased, 2 thesis), y = AO on the indirect term (1) or only on the ambient term (0), z = interpolation test: 0 = distance (thesis), 1 = tangent plane, w = 0 always (a run-time zero: camera_view_proj in frame.glsl)
     mat4 prev_view_proj;   // the previous frame's view_proj (--accumulate; else view_proj)
     uvec4 temporal;        // --accumulate: x = frame index (the pattern's per-frame rotation; 0 when off), y = most frames averaged (0: off), z = history valid (0 in a renderer's first frame), w = TEMPORAL_FROZEN | TEMPORAL_POISON bits (tests only)

@@ -3,9 +3,10 @@
 //! map. When indirect light is off only the depth is rendered (a plain shadow map).
 //! Shaders: `rsm.vert`/`rsm.frag`, depth-only `shadow_map.vert`.
 //!
-//! Every target is a 2D-array image: one layer for a spot light; for a point light six
-//! layers, the cube faces +X −X +Y −Y +Z −Z (`renderer::CUBE_FACE_AXES`), each N×N with a
-//! 90° square frustum. The faces are rendered in six passes over the geometry, one
+//! Every target is a 2D-array image of all the scene's lights' layers, each light's
+//! consecutive: one layer for a spot or directional light; for a point light six layers,
+//! the cube faces +X −X +Y −Y +Z −Z (`renderer::CUBE_FACE_AXES`), each N×N with a 90°
+//! square frustum. The faces are rendered in six passes over the geometry, one
 //! framebuffer of per-layer views each, the face index in a push constant selecting
 //! `face_view_proj[face]`. (Lavapipe offers multiview with 6 views, which would draw all
 //! faces in one pass, but with Mesa 22.3's lavapipe a multiview cube pass lost and
@@ -56,7 +57,7 @@ pub const FLUX_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 pub struct Rsm {
     /// Texels per side of each layer.
     extent: vk::Extent2D,
-    /// 1 (spot light) or `shared::CUBE_FACES`.
+    /// All lights' layers (1 ..= `shared::MAX_LIGHT_LAYERS`).
     layers: u32,
     /// The RSM's colour targets are rendered (else the shadow depth only).
     with_flux: bool,
@@ -67,9 +68,9 @@ pub struct Rsm {
     pipeline: vk::Pipeline,
     /// Bit k: layer k holds the clear values (no occluder, no flux) — after creation no
     /// layer does (its contents are undefined).
-    clear_layers: u32,
+    clear_layers: u64,
     /// Layers the last `record` rendered the geometry into.
-    last_rendered: u32,
+    last_rendered: u64,
     /// The render pass, layer views, framebuffers, pipeline layout and pipeline.
     _objects: Objects,
 }
@@ -90,10 +91,10 @@ impl Rsm {
     ) -> VkResult<Self> {
         let depth = targets.get(Res::ShadowDepth)?;
         let layers = depth.layers;
-        if layers != 1 && layers != shared::CUBE_FACES {
+        if !(1..=shared::MAX_LIGHT_LAYERS).contains(&layers) {
             return Err(VkError::Unsupported(format!(
-                "RSM layers = {layers}: must be 1 (spot light) or {} (point light)",
-                shared::CUBE_FACES
+                "RSM layers = {layers}: must be 1 ..= {} (every light's)",
+                shared::MAX_LIGHT_LAYERS
             )));
         }
         let with_flux = targets.image(Res::RsmFlux).is_some();
@@ -175,13 +176,13 @@ impl Rsm {
         self.extent.width
     }
 
-    /// 1 (spot light) or `shared::CUBE_FACES` (point light).
+    /// All lights' layers (1 for a spot light, `shared::CUBE_FACES` for a point light).
     pub fn layers(&self) -> u32 {
         self.layers
     }
 
     /// Layers (bit k: layer k) the last `record` rendered the geometry into.
-    pub fn last_rendered(&self) -> u32 {
+    pub fn last_rendered(&self) -> u64 {
         self.last_rendered
     }
 
@@ -196,7 +197,7 @@ impl Rsm {
         scene: &GpuScene,
         frame_set: vk::DescriptorSet,
         visible: &[Vec<bool>],
-        layers: u32,
+        layers: u64,
     ) {
         let mut clears = vec![vk::ClearValue {
             depth_stencil: vk::ClearDepthStencilValue {
@@ -210,10 +211,11 @@ impl Rsm {
             };
             clears.extend([zero; 3]);
         }
-        // One pass per layer (a point light's six cube faces), each over all geometry.
+        // One pass per layer (every light's; a point light's six cube faces), each over all
+        // geometry.
         self.last_rendered = 0;
         for (face, &framebuffer) in self.framebuffers.iter().enumerate() {
-            let bit = 1u32 << face;
+            let bit = 1u64 << face;
             let render = layers & bit != 0;
             if !render && self.clear_layers & bit != 0 {
                 continue; // skipped and already clear

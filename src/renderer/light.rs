@@ -123,10 +123,21 @@ pub fn cube_face_view_projs(scene: &Scene, position: Vec3) -> [Mat4; 6] {
 /// cube face 0 (`cube_face_view_projs` has all six) and 2 / N; directional light: the
 /// orthographic box of `directional_view_proj` for a camera image of `aspect` (width /
 /// height), and its texel's world size.
+/// (The scene's first light; `light_view_proj_of` takes any.)
 pub fn light_view_proj(scene: &Scene, aspect: f32, shadow_size: u32) -> (Mat4, f32) {
-    let Some(light) = scene.lights.first() else {
-        return (Mat4::IDENTITY, 0.0);
-    };
+    match scene.lights.first() {
+        Some(light) => light_view_proj_of(scene, light, aspect, shadow_size),
+        None => (Mat4::IDENTITY, 0.0),
+    }
+}
+
+/// `light_view_proj` of one of the scene's lights.
+pub fn light_view_proj_of(
+    scene: &Scene,
+    light: &Light,
+    aspect: f32,
+    shadow_size: u32,
+) -> (Mat4, f32) {
     let (direction, outer_deg) = match &light.kind {
         LightKind::Spot {
             direction,
@@ -291,24 +302,46 @@ pub fn directional_view_proj(
 /// Whether the scene's light renders its shadow map / RSM as `shared::CUBE_FACES` cube
 /// faces: a point light, or (with `WideSpot::Cube`) a spot whose outer half-angle is above
 /// `shared::WIDE_SPOT_DEG`.
+/// (The scene's first light; `light_uses_cube_of` takes any.)
 pub fn light_uses_cube(scene: &Scene, s: &Settings) -> bool {
-    match scene.lights.first().map(|l| &l.kind) {
-        Some(LightKind::Point) => true,
-        Some(LightKind::Spot { outer_deg, .. }) => {
+    scene
+        .lights
+        .first()
+        .is_some_and(|l| light_uses_cube_of(l, s))
+}
+
+/// `light_uses_cube` of one light.
+pub fn light_uses_cube_of(light: &Light, s: &Settings) -> bool {
+    match &light.kind {
+        LightKind::Point => true,
+        LightKind::Spot { outer_deg, .. } => {
             s.wide_spot == WideSpot::Cube && *outer_deg > shared::WIDE_SPOT_DEG as f32
         }
-        Some(LightKind::Directional { .. }) | None => false,
+        LightKind::Directional { .. } => false,
     }
 }
 
-/// Shadow map / RSM layers for the scene's light: 1 (spot light, or no light) or
-/// `shared::CUBE_FACES` (point light, wide spot: `light_uses_cube`).
-pub fn light_layers(scene: &Scene, s: &Settings) -> u32 {
-    if light_uses_cube(scene, s) {
+/// Shadow map / RSM layers of one light: 1 (a spot or directional light) or
+/// `shared::CUBE_FACES` (point light, wide spot: `light_uses_cube_of`).
+pub fn light_layers_of(light: &Light, s: &Settings) -> u32 {
+    if light_uses_cube_of(light, s) {
         shared::CUBE_FACES
     } else {
         1
     }
+}
+
+/// Shadow map / RSM layers of all the scene's lights (each light's consecutive, in the
+/// scene's order; 1 for a scene without light, whose map stays empty).
+pub fn light_layers(scene: &Scene, s: &Settings) -> u32 {
+    let n: u32 = scene.lights.iter().map(|l| light_layers_of(l, s)).sum();
+    n.max(1)
+}
+
+/// Each light's layers (`light_layers_of`): the shape of the shadow map / RSM array, which
+/// a renderer keeps (`Renderer::update_uniforms` refuses a scene of another shape).
+pub fn light_layer_shape(scene: &Scene, s: &Settings) -> Vec<u32> {
+    scene.lights.iter().map(|l| light_layers_of(l, s)).collect()
 }
 
 /// Angle (radians) between the unit vector `u` and the nearest direction of cube face
@@ -352,14 +385,25 @@ pub fn cube_face_angle(u: Vec3, face: usize) -> f64 {
 /// outer cone plus a margin: the largest normal offset (2 K t, `direct_light.frag`, as an
 /// angle) and 0.5°, so no receiver inside the cone looks its shadow up in a skipped face.
 /// Skipped faces are not rendered and hold no flux and no occluder (`Rsm::record`).
+/// (The scene's first light; `cube_faces_rendered_of` takes any.)
 pub fn cube_faces_rendered(scene: &Scene, s: &Settings) -> u32 {
-    let all = (1u32 << shared::CUBE_FACES) - 1;
-    match scene.lights.first().map(|l| &l.kind) {
-        Some(LightKind::Spot {
+    scene
+        .lights
+        .first()
+        .map_or((1u32 << shared::CUBE_FACES) - 1, |l| {
+            cube_faces_rendered_of(l, s)
+        })
+}
+
+/// `cube_faces_rendered` of one light (1 for a light of one layer).
+pub fn cube_faces_rendered_of(light: &Light, s: &Settings) -> u32 {
+    let all = (1u32 << light_layers_of(light, s)) - 1;
+    match &light.kind {
+        LightKind::Spot {
             direction,
             outer_deg,
             ..
-        }) if light_uses_cube(scene, s) => {
+        } if light_uses_cube_of(light, s) => {
             let dir = direction.normalize_or(Vec3::NEG_Y);
             let texel = 2.0 / s.shadow_map_size as f64;
             let margin = 2.0 * s.shadow_normal_offset.max(0.0) as f64 * texel + 0.5f64.to_radians();

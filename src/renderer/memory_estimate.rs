@@ -31,6 +31,7 @@ impl MemoryEstimate {
 /// The estimate for `settings` rendering `scene` (textures are not counted: they are
 /// limited per image by maxImageDimension2D and uploaded one at a time).
 pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
+    let settings = &settings.clone().for_scene(scene);
     let layers = crate::renderer::light_layers(scene, settings);
     MemoryEstimate {
         screen: crate::renderer::targets::planned_targets(settings)
@@ -44,13 +45,14 @@ pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
         // The light's targets, per layer, for those these settings allocate (the shadow
         // depth, d32, 4 B/texel; with indirect light also the RSM's position rgba32f 16,
         // normal rgba16f 8 and flux rgba32f 16); `--flux-samples` adds the flux pyramid
-        // (about a third of a float per texel).
+        // (about a third of a float per texel), and so do several lights (the gather's
+        // light selection reads its per-light totals).
         rsm: crate::renderer::targets::planned_light_targets(settings)
             .iter()
             .map(|t| t.bytes(settings))
             .sum::<u64>()
             * layers as u64
-            + if settings.indirect.flux_samples > 0 {
+            + if settings.flux_pyramid_runs() {
                 crate::passes::flux_sampling::pyramid_bytes(settings.shadow_map_size, layers)
             } else {
                 0

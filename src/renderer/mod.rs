@@ -35,7 +35,7 @@ use crate::passes::rsm::Rsm;
 use crate::passes::ssao::Ssao;
 use crate::passes::temporal::Temporal;
 use crate::passes::{self, PassDecl};
-use crate::scene::{LightKind, Scene};
+use crate::scene::{Light, LightKind, Scene};
 use crate::shared;
 use ash::vk;
 use glam::camera::rh::proj::vulkan;
@@ -49,10 +49,13 @@ const NO_LIGHT: &str = "the scene has no light, or its light has zero intensity 
 /// Whether the scene's light sends any light: it exists and its intensity (irradiance)
 /// times its colour is not zero. A zero light's shadow map and RSM are not rendered.
 fn shines(scene: &Scene) -> bool {
-    scene
-        .lights
-        .first()
-        .is_some_and(|l| l.intensity > 0.0 && l.color.max_element() > 0.0)
+    scene.lights.iter().any(light_shines)
+}
+
+/// Whether one light gives any light (its intensity or irradiance and its colour are
+/// above 0); one that does not renders no shadow map or RSM layer.
+pub fn light_shines(l: &Light) -> bool {
+    l.intensity > 0.0 && l.color.max_element() > 0.0
 }
 const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
@@ -106,6 +109,8 @@ pub struct Renderer {
     /// Bumped by `update_geometry`; part of the light key.
     geometry_version: u64,
     has_light: bool,
+    /// Each light's layers (`light_layer_shape`), fixed for the renderer's targets.
+    light_shape: Vec<u32>,
     last_plan: Vec<PlannedPass>,
     last_culling: Vec<ViewCull>,
     /// The first error of a serialized submission inside `record` (returned by
@@ -160,13 +165,15 @@ impl Renderer {
     /// Shadow map / RSM layers and the layers the light pass renders (bit k: layer k):
     /// (1, 1) for a spot, (6, 0b111111) for a point light, a wide spot's cube faces
     /// without those outside its cone.
-    pub fn light_faces(&self) -> (u32, u32) {
-        (self.shadow.layers(), self.uniforms.light_layers.y)
+    /// Several lights: all lights' layers, and every light's rendered faces at its first
+    /// layer.
+    pub fn light_faces(&self) -> (u32, u64) {
+        (self.shadow.layers(), self.uniforms.layers_rendered())
     }
 
     /// Layers the last recorded light pass rendered geometry into (0 when it was cached
     /// or skipped); a wide spot's faces outside the cone are not among them.
-    pub fn light_layers_rendered(&self) -> u32 {
+    pub fn light_layers_rendered(&self) -> u64 {
         // The RSM keeps the layers of the last frame that recorded it.
         let ran = self
             .last_plan
@@ -180,6 +187,7 @@ impl Renderer {
     }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
+        let settings = settings.for_scene(scene);
         settings.validate(ctx)?;
         // Before any allocation: sizes whose targets cannot fit in the device's memory.
         crate::renderer::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())
@@ -246,6 +254,7 @@ impl Renderer {
             targets_written: false,
             geometry_version: 0,
             has_light: shines(scene),
+            light_shape: light_layer_shape(scene, &settings),
             last_plan: Vec::new(),
             last_culling: Vec::new(),
             serialize_error: None,
@@ -361,10 +370,11 @@ impl Renderer {
     /// Update camera/light uniforms for a changed scene (same geometry, same light kind:
     /// a spot and a point light have different shadow-map layer counts).
     pub fn update_uniforms(&mut self, scene: &Scene) -> VkResult<()> {
-        if light_layers(scene, &self.settings) != self.shadow.layers() {
+        if light_layer_shape(scene, &self.settings) != self.light_shape {
             return Err(crate::gpu::VkError::Unsupported(
-                "the light changed between one shadow map and cube faces (spot and point light, \
-                 or a spot's cone across --wide-spot's threshold); create a new renderer"
+                "the lights changed their number, or one changed between one shadow map and cube \
+                 faces (spot and point light, or a spot's cone across --wide-spot's threshold); \
+                 create a new renderer"
                     .into(),
             ));
         }

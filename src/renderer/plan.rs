@@ -75,7 +75,7 @@ fn planned(s: &Settings, prune_view: bool) -> Vec<PlannedPass> {
     let ind_off = (!s.indirect.enabled).then_some("indirect light is off");
     v.push(pass(passes::ssao::DECL, ao_off));
     v.push(pass(passes::ssao::BLUR_DECL, ao_off));
-    if s.indirect.flux_samples > 0 {
+    if s.flux_pyramid_runs() {
         v.push(pass(passes::flux_sampling::DECL, ind_off));
     }
     let i = &s.indirect;

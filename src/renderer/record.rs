@@ -12,10 +12,11 @@ impl Renderer {
         let mut k = Vec::with_capacity(640);
         k.extend_from_slice(bytemuck::bytes_of(&u.light_view_proj));
         for v in [&u.light_pos, &u.light_dir, &u.light_radiance, &u.spot_cos] {
-            k.extend_from_slice(bytemuck::bytes_of(v));
+            k.extend_from_slice(bytemuck::cast_slice(v));
         }
-        // The light's kind, its layers and faces, and the map's size.
-        for v in [u.modes.z, u.light_layers.x, u.light_layers.y, u.counts.x] {
+        // The lights' kinds, layers and faces, and the map's size.
+        k.extend_from_slice(bytemuck::cast_slice(&u.light_info));
+        for v in [u.light_layers.x, u.light_layers.y, u.counts.x] {
             k.extend_from_slice(&v.to_le_bytes());
         }
         k.extend_from_slice(bytemuck::cast_slice(&u.face_view_proj));
@@ -40,17 +41,32 @@ impl Renderer {
                 plan[0].status = PassStatus::Cached("light, geometry and RSM settings unchanged");
             } else {
                 let layers = self.shadow.layers() as usize;
-                let rendered = self.uniforms.light_layers.y;
+                let rendered = self.uniforms.layers_rendered();
+                let lights = self.uniforms.light_layers.y as usize;
                 let mut drawn = 0;
                 for face in 0..layers {
                     let on = rendered & (1 << face) != 0;
-                    let name = if layers == 1 {
-                        "light".to_string()
-                    } else if on {
-                        format!("light face {face}")
+                    // One light: "light", "light face F"; several: "light K", "light K
+                    // face F". A layer not rendered: a wide spot's face outside the cone,
+                    // or a light without flux.
+                    let (k, f) = self.uniforms.layer_light_face(face);
+                    let label = if lights > 1 {
+                        format!("light {k}")
                     } else {
-                        format!("light face {face} (outside the cone)")
+                        "light".to_string()
                     };
+                    let of_light = self.uniforms.light_info[k].z;
+                    let dark = self.uniforms.light_info[k].w == 0 && lights > 1;
+                    let mut name = if of_light == 1 {
+                        label
+                    } else {
+                        format!("{label} face {f}")
+                    };
+                    if dark {
+                        name += " (no flux: skipped)";
+                    } else if !on {
+                        name += " (outside the cone)";
+                    }
                     let vp = &self.uniforms.face_view_proj[face];
                     let (mut vis, mut st) = cull(draws, vp, cull_on, &name);
                     if !on {
@@ -170,7 +186,7 @@ impl Renderer {
                     if run {
                         barrier(&[decl], sync);
                         timer.begin(cmd, name);
-                        let faces = uniforms.light_layers.y;
+                        let faces = uniforms.layers_rendered();
                         shadow.record(cmd, scene, frame_set, &light, faces);
                         timer.end(cmd);
                         split(timer, serialize_error);
@@ -186,8 +202,9 @@ impl Renderer {
                         };
                         if clear {
                             barrier(&[decl], sync);
-                            let none = vec![vec![false; scene.draws.len()]; 6];
-                            shadow.record(cmd, scene, frame_set, &none, u32::MAX);
+                            let none =
+                                vec![vec![false; scene.draws.len()]; shadow.layers() as usize];
+                            shadow.record(cmd, scene, frame_set, &none, u64::MAX);
                             *light_content = Some(Vec::new());
                         }
                     }

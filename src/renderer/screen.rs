@@ -50,7 +50,7 @@ impl Screen {
             if !t.get_all(Res::TemporalGradient).is_empty() {
                 gradient = Some(Gradient::new(ctx, t, frame_layout, &ind)?);
             }
-            if settings.indirect.flux_samples > 0 {
+            if settings.flux_pyramid_runs() {
                 flux = Some(FluxSampling::new(ctx, t, &ind.flux_vpls, frame_layout)?);
             }
             indirect = Some(ind);

@@ -301,7 +301,7 @@ pub fn buffer_descs(s: &Settings) -> Vec<BufferDesc> {
         BufferDesc {
             res: Res::FluxVpls,
             name: "flux vpls",
-            bytes: crate::passes::flux_sampling::vpl_bytes(s.indirect.flux_samples > 0),
+            bytes: crate::passes::flux_sampling::vpl_bytes(s.flux_pyramid_runs()),
             usage: U::STORAGE_BUFFER,
             memory: BufferMemory::Zeroed,
         },

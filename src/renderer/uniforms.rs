@@ -18,10 +18,12 @@ pub struct FrameUniforms {
     pub inv_view_proj: Mat4,
     pub light_view_proj: Mat4,
     pub camera_pos: Vec4,
-    pub light_pos: Vec4,
-    pub light_dir: Vec4,
-    pub light_radiance: Vec4,
-    pub spot_cos: Vec4,
+    pub light_pos: [Vec4; MAX_LIGHTS],
+    pub light_dir: [Vec4; MAX_LIGHTS],
+    pub light_radiance: [Vec4; MAX_LIGHTS],
+    /// x, y = cos(inner), cos(outer); z of [0] = the normal offset (every light's);
+    /// w = the texel size at distance 1.
+    pub spot_cos: [Vec4; MAX_LIGHTS],
     pub screen: Vec4,
     pub ambient: Vec4,
     /// x = camera far, y = visibility thickness (world units), z = 1 / shadow map size,
@@ -30,23 +32,27 @@ pub struct FrameUniforms {
     pub bounds_min: Vec4,
     pub bounds_max: Vec4,
     pub interp: Vec4,
-    /// x = `VIEW_*`, y = `TONEMAP_*`, z = `LIGHT_SPOT` / `LIGHT_POINT`, w = `VISIBILITY_*`
-    /// (0: off).
+    /// x = `VIEW_*`, y = `TONEMAP_*`, z = the first light's `LIGHT_*` (each light's:
+    /// `light_info[k].x`), w = `VISIBILITY_*` (0: off).
     pub modes: UVec4,
     /// 0/1: x = shadow-map test, y = AO in use, z = skip background, w = indirect light.
     pub switches: UVec4,
     /// x = RSM size, y = low-res scale (1 without interpolation), z = Eq. 3 samples,
     /// w = visibility march steps (0: off).
     pub counts: UVec4,
-    /// x = shadow map / RSM layers (1 or `CUBE_FACES`), y = bit mask of the cube faces
-    /// rendered.
+    /// x = shadow map / RSM layers of all lights, y = lights.
     pub light_layers: UVec4,
-    /// Point light: cube face k's view-projection (`CUBE_FACE_AXES[k]`); spot light:
-    /// [0] = `light_view_proj`, the rest identity (unused).
-    pub face_view_proj: [Mat4; 6],
+    /// Per light: x = `LIGHT_*`, y = its first layer, z = its layers (1 or `CUBE_FACES`),
+    /// w = bit mask of its layers rendered.
+    pub light_info: [UVec4; MAX_LIGHTS],
+    /// The light of layer k: `[k / 4][k % 4]`.
+    pub layer_light: [UVec4; MAX_LIGHT_LAYERS / 4],
+    /// Layer k's view-projection: a point light's cube face f (`CUBE_FACE_AXES[f]`) at its
+    /// first layer + f, a spot or sun's one map at its first layer; identity past the last.
+    pub face_view_proj: [Mat4; MAX_LIGHT_LAYERS],
     /// The inverses of `face_view_proj` (the RSM texels' footprints in the near-field
-    /// indirect term); spot light: [0] only, the rest identity.
-    pub inv_face_view_proj: [Mat4; 6],
+    /// indirect term); identity past the last layer.
+    pub inv_face_view_proj: [Mat4; MAX_LIGHT_LAYERS],
     /// Beyond the thesis: x = pattern rotation (0 off, else the weight's
     /// exponent: 1 unbiased, 2 thesis), y = AO on the indirect term (1) or on the ambient
     /// only (0), z = interpolation test (0 distance, 1 plane), w = 0 always: a zero the
@@ -67,6 +73,25 @@ pub struct FrameUniforms {
     /// y = 1 when the light differs from the previous frame's (set per frame by the
     /// renderer).
     pub history: UVec4,
+}
+
+const _: () = assert!(MAX_LIGHT_LAYERS == MAX_LIGHTS * shared::CUBE_FACES as usize);
+
+impl FrameUniforms {
+    /// Bit k: layer k of the shadow map / RSM array is rendered (every light's rendered
+    /// faces, `light_info[i].w`, at its first layer).
+    pub fn layers_rendered(&self) -> u64 {
+        let lights = self.light_layers.y as usize;
+        self.light_info[..lights.min(MAX_LIGHTS)]
+            .iter()
+            .fold(0, |m, i| m | (u64::from(i.w) << i.y))
+    }
+
+    /// The light of layer `layer` and its face among that light's layers.
+    pub fn layer_light_face(&self, layer: usize) -> (usize, usize) {
+        let light = self.layer_light[layer / 4][layer % 4] as usize;
+        (light, layer - self.light_info[light].y as usize)
+    }
 }
 
 /// The SSAO radius in world units: the setting, or 10 % of the scene's bounding-box
@@ -97,6 +122,106 @@ fn temporal_test_bits() -> u32 {
     *BITS
 }
 
+const MAX_LIGHTS: usize = shared::MAX_LIGHTS as usize;
+const MAX_LIGHT_LAYERS: usize = shared::MAX_LIGHT_LAYERS as usize;
+
+/// The lights' lanes of the block: each light's parameters and its layers' matrices, the
+/// layers of light k following those of lights 0..k (`light_info[k].y`).
+struct LightTable {
+    pos: [Vec4; MAX_LIGHTS],
+    dir: [Vec4; MAX_LIGHTS],
+    radiance: [Vec4; MAX_LIGHTS],
+    cone: [Vec4; MAX_LIGHTS],
+    info: [UVec4; MAX_LIGHTS],
+    layer_light: [UVec4; MAX_LIGHT_LAYERS / 4],
+    face_view_proj: [Mat4; MAX_LIGHT_LAYERS],
+    /// All lights' layers (at least 1: a scene without light has one empty map).
+    layers: u32,
+    /// The lights in the table.
+    count: u32,
+}
+
+impl LightTable {
+    /// The scene's lights (at most `MAX_LIGHTS`; the scene loaders refuse more, and any
+    /// beyond are left out here). A light without flux (`light_shines`) keeps its layers
+    /// but renders none of them (mask 0): they stay cleared, no occluder and no flux.
+    fn new(scene: &Scene, s: &Settings, aspect: f32) -> LightTable {
+        let mut t = LightTable {
+            pos: [Vec4::ZERO; MAX_LIGHTS],
+            dir: [Vec4::ZERO; MAX_LIGHTS],
+            radiance: [Vec4::ZERO; MAX_LIGHTS],
+            cone: [Vec4::new(1.0, 1.0, 0.0, 0.0); MAX_LIGHTS],
+            info: [UVec4::ZERO; MAX_LIGHTS],
+            layer_light: [UVec4::ZERO; MAX_LIGHT_LAYERS / 4],
+            face_view_proj: [Mat4::IDENTITY; MAX_LIGHT_LAYERS],
+            layers: 0,
+            count: 0,
+        };
+        // No light: the block of a spot pointing down with no radiance (as before several
+        // lights).
+        t.dir[0] = Vec3::NEG_Y.extend(0.0);
+        let mut first = 0usize;
+        for (k, l) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
+            let n = light_layers_of(l, s) as usize;
+            if first + n > MAX_LIGHT_LAYERS {
+                break;
+            }
+            let (vp, mut texel_world) = light_view_proj_of(scene, l, aspect, s.shadow_map_size);
+            if light_uses_cube_of(l, s) {
+                // A point light or a wide spot: the six cube faces (texels 2 / N at
+                // distance 1).
+                let faces = cube_face_view_projs(scene, l.position);
+                t.face_view_proj[first..first + n].copy_from_slice(&faces);
+                texel_world = 2.0 / s.shadow_map_size as f32;
+            } else {
+                t.face_view_proj[first] = vp;
+            }
+            let (kind, pos, dir, cos_inner, cos_outer) = match &l.kind {
+                LightKind::Spot {
+                    direction,
+                    inner_deg,
+                    outer_deg,
+                } => (
+                    shared::LIGHT_SPOT,
+                    l.position,
+                    direction.normalize_or(Vec3::NEG_Y),
+                    inner_deg.to_radians().cos(),
+                    outer_deg.to_radians().cos(),
+                ),
+                // No axis and no cone (the shaders skip both for a point light).
+                LightKind::Point => (shared::LIGHT_POINT, l.position, Vec3::ZERO, -1.0, -1.0),
+                // light_pos: the middle of the orthographic box's near face, upstream of
+                // every surface, from which the shaders measure distances along the light
+                // (light_depth in frame.glsl). No cone; radiance is the irradiance.
+                LightKind::Directional { direction } => (
+                    shared::LIGHT_DIRECTIONAL,
+                    vp.inverse().project_point3(Vec3::ZERO),
+                    direction.normalize_or(Vec3::NEG_Y),
+                    -1.0,
+                    -1.0,
+                ),
+            };
+            t.pos[k] = pos.extend(1.0);
+            t.dir[k] = dir.extend(0.0);
+            t.radiance[k] = (l.color * l.intensity).extend(0.0);
+            t.cone[k] = Vec4::new(cos_inner, cos_outer, 0.0, texel_world);
+            let rendered = if light_shines(l) {
+                cube_faces_rendered_of(l, s)
+            } else {
+                0
+            };
+            t.info[k] = UVec4::new(kind, first as u32, n as u32, rendered);
+            for layer in first..first + n {
+                t.layer_light[layer / 4][layer % 4] = k as u32;
+            }
+            first += n;
+            t.count = k as u32 + 1;
+        }
+        t.layers = (first as u32).max(1);
+        t
+    }
+}
+
 pub fn frame_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
     let mut u = derived_uniforms(scene, s);
     write_setting_lanes(&mut u, s);
@@ -115,57 +240,17 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             (Vec3::ZERO, Vec3::ONE)
         }
     };
-    let cube = light_uses_cube(scene, s);
     let aspect = s.width as f32 / s.height.max(1) as f32;
-    let (mut light_vp, mut texel_world) = light_view_proj(scene, aspect, s.shadow_map_size);
-    let mut face_view_proj = [Mat4::IDENTITY; 6];
-    face_view_proj[0] = light_vp;
-    if let (true, Some(l)) = (cube, scene.lights.first()) {
-        // A point light or a wide spot: the six cube faces (texels 2 / N at distance 1).
-        face_view_proj = cube_face_view_projs(scene, l.position);
-        light_vp = face_view_proj[0];
-        texel_world = 2.0 / s.shadow_map_size as f32;
-    }
-    let mut kind = shared::LIGHT_SPOT;
-    let (light_pos, light_dir, radiance, cos_inner, cos_outer) = match scene.lights.first() {
-        Some(l) => match &l.kind {
-            LightKind::Spot {
-                direction,
-                inner_deg,
-                outer_deg,
-            } => (
-                l.position,
-                direction.normalize_or(Vec3::NEG_Y),
-                l.color * l.intensity,
-                inner_deg.to_radians().cos(),
-                outer_deg.to_radians().cos(),
-            ),
-            LightKind::Point => {
-                kind = shared::LIGHT_POINT;
-                // No axis and no cone (the shaders skip both for a point light).
-                (l.position, Vec3::ZERO, l.color * l.intensity, -1.0, -1.0)
-            }
-            LightKind::Directional { direction } => {
-                kind = shared::LIGHT_DIRECTIONAL;
-                // light_pos: the middle of the orthographic box's near face, upstream of
-                // every surface, from which the shaders measure distances along the light
-                // (light_depth in frame.glsl). No cone; radiance is the irradiance.
-                let origin = light_vp.inverse().project_point3(Vec3::ZERO);
-                let dir = direction.normalize_or(Vec3::NEG_Y);
-                (origin, dir, l.color * l.intensity, -1.0, -1.0)
-            }
-        },
-        None => (Vec3::ZERO, Vec3::NEG_Y, Vec3::ZERO, 1.0, 1.0),
-    };
+    let lights = LightTable::new(scene, s, aspect);
     FrameUniforms {
         view_proj,
         inv_view_proj: view_proj.inverse(),
-        light_view_proj: light_vp,
+        light_view_proj: lights.face_view_proj[0],
         camera_pos: scene.camera.eye.extend(scene.camera.near),
-        light_pos: light_pos.extend(1.0),
-        light_dir: light_dir.extend(0.0),
-        light_radiance: radiance.extend(0.0),
-        spot_cos: Vec4::new(cos_inner, cos_outer, 0.0, texel_world),
+        light_pos: lights.pos,
+        light_dir: lights.dir,
+        light_radiance: lights.radiance,
+        spot_cos: lights.cone,
         screen: Vec4::new(
             s.width as f32,
             s.height as f32,
@@ -188,25 +273,18 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             0.0,
         ),
         // The display tone mapping is not part of the light key.
-        modes: UVec4::new(s.view.mode(), s.tonemap.mode(), kind, 0),
+        modes: UVec4::new(s.view.mode(), s.tonemap.mode(), lights.info[0].x, 0),
         switches: UVec4::ZERO,
         counts: UVec4::ZERO,
-        light_layers: UVec4::new(
-            light_layers(scene, s),
-            if cube {
-                cube_faces_rendered(scene, s)
+        light_layers: UVec4::new(lights.layers, lights.count, 0, 0),
+        light_info: lights.info,
+        layer_light: lights.layer_light,
+        face_view_proj: lights.face_view_proj,
+        inv_face_view_proj: lights.face_view_proj.map(|m| {
+            if m == Mat4::IDENTITY {
+                m
             } else {
-                1
-            },
-            0,
-            0,
-        ),
-        face_view_proj,
-        inv_face_view_proj: std::array::from_fn(|k| {
-            if k == 0 || cube {
-                face_view_proj[k].as_dmat4().inverse().as_mat4()
-            } else {
-                Mat4::IDENTITY
+                m.as_dmat4().inverse().as_mat4()
             }
         }),
         technique: UVec4::ZERO,
@@ -233,13 +311,14 @@ fn member<'a>(u: &'a mut FrameUniforms, name: &str) -> Option<Member<'a>> {
         ($($kind:ident: $($m:ident),+;)+) => {
             match name {
                 $($(stringify!($m) => Some(Member::$kind(&mut u.$m)),)+)+
+                // The normal offset of every light lives in the first light's cone.
+                "spot_cos" => Some(Member::Float(&mut u.spot_cos[0])),
                 _ => None,
             }
         };
     }
     members! {
-        Float: camera_pos, light_pos, light_dir, light_radiance, spot_cos, screen, ambient,
-            misc, bounds_min, bounds_max, interp;
+        Float: camera_pos, screen, ambient, misc, bounds_min, bounds_max, interp;
         Uint: modes, switches, counts, light_layers, technique, temporal, flux, fallback,
             history;
     }
@@ -303,7 +382,12 @@ mod tests {
             include_str!("../../shaders/shared.h"),
             "struct FrameUniforms {",
             crate::glsl_layout::Rule::Std140,
-            &[("CUBE_FACES", shared::CUBE_FACES as usize)],
+            &[
+                ("CUBE_FACES", shared::CUBE_FACES as usize),
+                ("MAX_LIGHTS", MAX_LIGHTS),
+                ("MAX_LIGHT_LAYERS", MAX_LIGHT_LAYERS),
+                ("MAX_LIGHT_LAYERS / 4", MAX_LIGHT_LAYERS / 4),
+            ],
         );
         let rust = crate::rust_layout!(FrameUniforms;
             view_proj,
@@ -324,6 +408,8 @@ mod tests {
             switches,
             counts,
             light_layers,
+            light_info,
+            layer_light,
             face_view_proj,
             inv_face_view_proj,
             technique,

@@ -55,6 +55,11 @@ pub struct Settings {
     /// own (on lavapipe the per-pass split is otherwise not trustworthy; see
     /// README, "Reading the timings"). Costs a submission per pass; the image is the same.
     pub serialize_passes: bool,
+    /// Not a setting: the scene has several lights (set by the renderer from its scene,
+    /// `Settings::for_scene`), so the flux pyramid runs for the gather's light selection
+    /// even without `--flux-samples`.
+    #[serde(skip)]
+    pub several_lights: bool,
 }
 
 crate::setting_enum! {
@@ -143,11 +148,24 @@ impl Default for Settings {
             skip_background: true,
             prune: true,
             serialize_passes: false,
+            several_lights: false,
         }
     }
 }
 
 impl Settings {
+    /// These settings for rendering `scene`: with `several_lights` from its lights.
+    pub fn for_scene(mut self, scene: &crate::scene::Scene) -> Settings {
+        self.several_lights = scene.lights.len() > 1;
+        self
+    }
+
+    /// The flux pyramid and its draw run: for `--flux-samples`, and for the light
+    /// selection of a scene with several lights (its per-light flux totals).
+    pub fn flux_pyramid_runs(&self) -> bool {
+        self.indirect.flux_samples > 0 || self.several_lights
+    }
+
     /// These settings with every technique beyond the thesis off: the thesis' model and
     /// algorithm (no pixel-light visibility, the fixed pattern, no denoise, the distance
     /// test, the full-gather fallback, the 2D SSAO blur at full resolution, UNORM albedo,

@@ -535,20 +535,24 @@ fn frame_uniforms_of_point_and_spot_lights() {
     assert_eq!(u.modes.z, bounce::shared::LIGHT_POINT);
     assert_eq!(u.light_layers.x, bounce::shared::CUBE_FACES);
     assert_eq!(
-        u.spot_cos.w,
+        u.spot_cos[0].w,
         2.0 / 32.0,
         "texel size at distance 1 of a 90° face"
     );
     assert_eq!(
-        u.face_view_proj,
+        u.face_view_proj[..6],
         cube_face_view_projs(&point_scene(), LIGHT_POS)
+    );
+    assert_eq!(
+        u.light_info[0],
+        glam::UVec4::new(bounce::shared::LIGHT_POINT, 0, 6, 0b111111)
     );
     let spot = bounce::renderer::frame_uniforms(&Scene::default_scene(), &settings(64, 64, 32));
     assert_eq!(spot.modes.z, bounce::shared::LIGHT_SPOT);
     assert_eq!(spot.light_layers.x, 1);
     assert_eq!(spot.face_view_proj[0], spot.light_view_proj);
     // The inverses (texel footprints in the near-field indirect term).
-    for (m, inv) in u.face_view_proj.iter().zip(&u.inv_face_view_proj) {
+    for (m, inv) in u.face_view_proj.iter().zip(&u.inv_face_view_proj).take(6) {
         assert!((*m * *inv).abs_diff_eq(glam::Mat4::IDENTITY, 1e-4));
     }
     assert!((spot.face_view_proj[0] * spot.inv_face_view_proj[0])

@@ -205,13 +205,13 @@ fn single_keeps_the_one_map_uniforms() {
     assert_eq!(single.light_layers.x, 1);
     assert_eq!(single.light_view_proj, vp);
     assert_eq!(single.face_view_proj[0], vp);
-    assert_eq!(single.spot_cos.w, texel);
+    assert_eq!(single.spot_cos[0].w, texel);
     let cube = bounce::renderer::frame_uniforms(&scene, &settings(64, WideSpot::Cube, View::Final));
     let faces = bounce::renderer::cube_face_view_projs(&scene, scene.lights[0].position);
     assert_eq!(cube.modes.z, bounce::shared::LIGHT_SPOT);
     assert_eq!(cube.light_layers.x, bounce::shared::CUBE_FACES);
-    assert_eq!(cube.face_view_proj, faces);
-    assert_eq!(cube.spot_cos.w, 2.0 / 512.0);
+    assert_eq!(cube.face_view_proj[..6], faces);
+    assert_eq!(cube.spot_cos[0].w, 2.0 / 512.0);
 }
 
 /// A 40 × 40 m floor (albedo 0.5) lit by a light at `position`; the camera looks down at
