@@ -8,7 +8,8 @@
 //! * indexed or non-indexed primitives; `NORMAL` where given, otherwise area-weighted
 //!   per-vertex normals (the OBJ loader's `fix_normals`); `TEXCOORD_0`;
 //! * `baseColorFactor` (linear RGB, alpha ignored) and `baseColorTexture` (sRGB);
-//! * the first perspective camera, `KHR_lights_punctual` spot and point lights.
+//! * the first perspective camera, and every `KHR_lights_punctual` light (spot, point,
+//!   directional) placed on a node (a whole-scene load takes up to `MAX_LIGHTS`).
 //!
 //! Unsupported features (skins, morph targets, primitive modes other than triangles,
 //! sparse accessors, orthographic cameras, …) are skipped with one
@@ -56,7 +57,8 @@ pub struct GltfFile {
     pub model: LoadedModel,
     /// The first perspective camera in traversal order.
     pub camera: Option<GltfCamera>,
-    /// Every supported (spot, point) light instance, in traversal order.
+    /// Every light instance (spot, point, directional: one per node that places a
+    /// light), in traversal order.
     pub lights: Vec<GltfLight>,
 }
 

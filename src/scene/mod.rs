@@ -1,5 +1,5 @@
 //! Scene description: geometry (triangles with per-vertex normals and UVs), materials,
-//! the camera and the light. Loaded from a TOML scene file that references OBJ/MTL or
+//! the camera and the lights (1 to `MAX_LIGHTS`). Loaded from a TOML scene file that references OBJ/MTL or
 //! glTF models, from a glTF or OBJ file alone, or built in (`Scene::default_scene`, needs
 //! no file). `load` (src/scene/resolve.rs) turns a `--scene` argument into a scene.
 //! The file format is documented in docs/scene-format.md.
@@ -29,6 +29,10 @@ pub use resolve::{
     scene_path, LoadedScene, SCENE_EXTENSIONS,
 };
 pub use toml_file::{load_scene_file, load_scene_str};
+
+/// The most lights a scene may have: a TOML file or glTF file with more is refused on
+/// load. The renderer's light table holds this many.
+pub const MAX_LIGHTS: usize = 8;
 
 /// Largest distance from the origin of any position in a scene (1e18; squared lengths of
 /// vectors up to twice this are still finite in `f32`).
@@ -170,6 +174,8 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub textures: Vec<Texture>,
     pub camera: Camera,
+    /// Every light, in file order (a loaded scene has 1 to `MAX_LIGHTS`); the renderer
+    /// sums their direct light.
     pub lights: Vec<Light>,
     /// The camera's and the first light's keyframes (`[[path.camera]]`, `[[path.light]]`
     /// in a TOML file), played by `--path keys`; none by default.
@@ -244,8 +250,9 @@ impl Scene {
     }
 
     /// The same scene uniformly scaled about the origin by `s`: geometry, camera (eye,
-    /// target, near, far), light position and the keyframes' positions. Light intensity is scaled by `s²` so the
-    /// irradiance at corresponding points is unchanged.
+    /// target, near, far), the lights' positions and the keyframes' positions. The
+    /// intensity of every spot and point light is scaled by `s²` so the irradiance at
+    /// corresponding points is unchanged.
     pub fn scaled(&self, s: f32) -> Scene {
         let mut out = self.clone();
         for v in &mut out.vertices {

@@ -7,7 +7,7 @@
 //! one without a light gets a spot light near the camera (see `auto_camera` and
 //! `auto_light`).
 
-use super::{Camera, Display, Light, LightKind, Scene, SceneError};
+use super::{Camera, Display, Light, LightKind, Scene, SceneError, MAX_LIGHTS};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 
@@ -174,7 +174,8 @@ fn empty_scene(path: &Path, model: super::LoadedModel) -> Scene {
 }
 
 /// A glTF file as a whole scene: its geometry, its first perspective camera (else
-/// `auto_camera`) and its one light (else `auto_light`; more than one is an error).
+/// `auto_camera`) and its `KHR_lights_punctual` lights, every placed instance in traversal
+/// order (none: `auto_light`; more than `MAX_LIGHTS` is an error).
 pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
     let bytes = super::read_model_file(path)?;
     load_gltf_scene_bytes(path, &bytes)
@@ -183,7 +184,7 @@ pub fn load_gltf_scene(path: &Path) -> Result<Scene, SceneError> {
 /// `load_gltf_scene` on the contents `bytes` of a file at `path`.
 pub fn load_gltf_scene_bytes(path: &Path, bytes: &[u8]) -> Result<Scene, SceneError> {
     let g = super::gltf::load_gltf_bytes(path, bytes)?;
-    if g.lights.len() > 1 {
+    if g.lights.len() > MAX_LIGHTS {
         let names: Vec<&str> = g.lights.iter().map(|l| l.name.as_str()).collect();
         return Err(super::toml_file::too_many_lights(
             path,
@@ -202,16 +203,14 @@ pub fn load_gltf_scene_bytes(path: &Path, bytes: &[u8]) -> Result<Scene, SceneEr
             auto_frame(path, &mut scene)?;
         }
     }
-    scene.lights = match g.lights.into_iter().next() {
-        Some(l) => vec![l.light],
-        None => {
-            log::info!(
-                "{}: no light; adding a spot light at the camera",
-                path.display()
-            );
-            vec![auto_light(&scene)]
-        }
-    };
+    scene.lights = g.lights.into_iter().map(|l| l.light).collect();
+    if scene.lights.is_empty() {
+        log::info!(
+            "{}: no light; adding a spot light at the camera",
+            path.display()
+        );
+        scene.lights = vec![auto_light(&scene)];
+    }
     Ok(scene)
 }
 
@@ -292,5 +291,158 @@ pub fn auto_light(scene: &Scene) -> Light {
         },
         intensity: std::f32::consts::PI * to_target.length_squared(),
         color: Vec3::ONE,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One triangle (positions, then u16 indices and padding) as a `data:` URI.
+    const TRIANGLE_URI: &str = "data:application/octet-stream;base64,\
+        AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIAAAA=";
+
+    /// A glTF file whose root node 0 draws the triangle and has `light_nodes` (JSON node
+    /// objects, nodes 1, 2, …) as children; `lights` is the `KHR_lights_punctual` array.
+    fn gltf_with_lights(light_nodes: &[String], lights: &str) -> String {
+        let children: Vec<String> = (1..=light_nodes.len()).map(|k| k.to_string()).collect();
+        let mut nodes = vec![format!(
+            r#"{{"mesh": 0, "children": [{}]}}"#,
+            children.join(", ")
+        )];
+        nodes.extend(light_nodes.iter().cloned());
+        format!(
+            r#"{{
+  "asset": {{"version": "2.0"}},
+  "buffers": [{{"byteLength": 44, "uri": "{TRIANGLE_URI}"}}],
+  "bufferViews": [
+    {{"buffer": 0, "byteOffset": 0, "byteLength": 36}},
+    {{"buffer": 0, "byteOffset": 36, "byteLength": 6}}
+  ],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+      "min": [0, 0, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}}
+  ],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+  "nodes": [{}],
+  "scenes": [{{"nodes": [0]}}],
+  "scene": 0,
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {{"KHR_lights_punctual": {{"lights": [{lights}]}}}}
+}}"#,
+            nodes.join(",\n")
+        )
+    }
+
+    /// A node placing light `light` at `translation`, turned by the unit quaternion
+    /// `rotation` (x, y, z, w).
+    fn light_node(light: usize, translation: [f32; 3], rotation: [f32; 4]) -> String {
+        format!(
+            r#"{{"translation": {translation:?}, "rotation": {rotation:?},
+               "extensions": {{"KHR_lights_punctual": {{"light": {light}}}}}}}"#
+        )
+    }
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-5
+    }
+
+    /// A sun and two spots load as three lights in traversal order, each aimed along its
+    /// node's −Z, with 1 lx ↦ 1 W/m² and 1 cd ↦ 1 W/sr.
+    #[test]
+    fn a_directional_light_and_two_spots_load_as_three_lights() {
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        let nodes = [
+            // −90° about x: −Z points down.
+            light_node(0, [4.0, 9.0, 1.0], [-s, 0.0, 0.0, s]),
+            // Unrotated: aimed along −Z.
+            light_node(1, [0.0, 3.0, 0.0], [0.0, 0.0, 0.0, 1.0]),
+            // +90° about y: −Z turns to −X.
+            light_node(2, [1.0, 2.0, 0.5], [0.0, s, 0.0, s]),
+        ];
+        let lights = r#"
+            {"type": "directional", "color": [1, 0.9, 0.8], "intensity": 2.5},
+            {"type": "spot", "intensity": 12, "spot": {"innerConeAngle": 0.2, "outerConeAngle": 0.5}},
+            {"type": "spot", "color": [0.5, 0.5, 1], "intensity": 0.5, "spot": {"outerConeAngle": 0.7}}"#;
+        let json = gltf_with_lights(&nodes, lights);
+        let scene = load_gltf_scene_bytes(Path::new("three.gltf"), json.as_bytes())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.lights.len(), 3);
+        let [sun, a, b] = &scene.lights[..] else {
+            unreachable!()
+        };
+        let LightKind::Directional { direction } = sun.kind else {
+            panic!("light 0: expected a directional light, got {:?}", sun.kind);
+        };
+        assert!(close(direction, Vec3::NEG_Y), "{direction}");
+        assert_eq!(
+            (sun.intensity, sun.position),
+            (2.5, Vec3::ZERO),
+            "1 lx = 1 W/m²"
+        );
+        assert_eq!(sun.color, Vec3::new(1.0, 0.9, 0.8));
+        for (l, position, axis, intensity, inner, outer) in [
+            (
+                a,
+                Vec3::new(0.0, 3.0, 0.0),
+                Vec3::NEG_Z,
+                12.0,
+                0.2f32,
+                0.5f32,
+            ),
+            (b, Vec3::new(1.0, 2.0, 0.5), Vec3::NEG_X, 0.5, 0.0, 0.7),
+        ] {
+            let LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+            } = l.kind
+            else {
+                panic!("expected a spot light, got {:?}", l.kind);
+            };
+            assert!(close(l.position, position), "{}", l.position);
+            assert!(close(direction, axis), "{direction} vs {axis}");
+            assert_eq!(l.intensity, intensity, "1 cd = 1 W/sr");
+            assert!((outer_deg - outer.to_degrees()).abs() < 1e-4, "{outer_deg}");
+            // A zero inner angle becomes the smallest the renderer takes.
+            assert!(
+                (inner_deg - inner.to_degrees().max(0.01)).abs() < 1e-4,
+                "{inner_deg}"
+            );
+        }
+        assert_eq!(b.color, Vec3::new(0.5, 0.5, 1.0));
+    }
+
+    /// Every node that places a light is one instance: `MAX_LIGHTS` of them load, one
+    /// more is refused naming the file, the extension, the lights and the count.
+    #[test]
+    fn more_light_instances_than_the_maximum_are_refused() {
+        let lights = r#"{"type": "point", "intensity": 1, "name": "lamp"}"#;
+        let nodes = |n: usize| -> Vec<String> {
+            (0..n)
+                .map(|k| light_node(0, [k as f32, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]))
+                .collect()
+        };
+        let json = gltf_with_lights(&nodes(MAX_LIGHTS), lights);
+        let scene = load_gltf_scene_bytes(Path::new("eight.gltf"), json.as_bytes())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.lights.len(), MAX_LIGHTS);
+        for (k, l) in scene.lights.iter().enumerate() {
+            assert_eq!(l.kind, LightKind::Point);
+            assert!(close(l.position, Vec3::new(k as f32, 1.0, 0.0)), "{k}");
+        }
+        let json = gltf_with_lights(&nodes(MAX_LIGHTS + 1), lights);
+        let e = load_gltf_scene_bytes(Path::new("nine.gltf"), json.as_bytes())
+            .expect_err("nine lights");
+        assert!(matches!(e, SceneError::Invalid { .. }), "{e:?}");
+        let text = e.to_string();
+        for part in [
+            "nine.gltf",
+            "KHR_lights_punctual (lamp, ",
+            "the scene has 9 lights, but at most 8 are supported; remove 1",
+        ] {
+            assert!(text.contains(part), "{text:?} lacks {part:?}");
+        }
     }
 }

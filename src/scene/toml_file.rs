@@ -12,7 +12,8 @@
 //! near = 0.05                      # optional, default 0.01 × scene size
 //! far = 50.0                       # optional, default 10 × scene size
 //!
-//! [[light]]                        # exactly one (a second is an error)
+//! [[light]]                        # 1 to MAX_LIGHTS (8), any mix of types; a 9th is an
+//!                                  # error
 //! type = "spot"                    # optional: "spot" (default), "point" or "directional"
 //! position = [-0.4, 1.9, 0.6]      # spot and point only
 //! direction = [0.3, -1, -0.4]      # spot and directional: normalized on load; not zero
@@ -46,7 +47,8 @@
 //! eye = [0, 1, 4]                  # eye != target; target - eye not parallel to up
 //! target = [0, 1, 0]
 //! fov = 60                         # optional, default camera.fov
-//! [[path.light]]                   # optional: keys of the first light, at least 2
+//! [[path.light]]                   # optional: keys of the first light (the others stay
+//!                                  # put), at least 2
 //! t = 0.0
 //! position = [0, 1.9, 0]
 //! direction = [0, -1, 0]           # optional, spot only; default the light's direction
@@ -66,6 +68,7 @@
 use super::obj::{load_obj, unit, LoadedModel};
 use super::toml_fields::{Validator, MAX_ASPECT};
 use super::toml_keyframes::PathDef;
+use super::MAX_LIGHTS;
 use super::{check_position, default, Camera, Display, Light, LightKind, Scene, SceneError};
 use super::{Submesh, Vertex};
 use crate::settings::Tonemap;
@@ -229,11 +232,12 @@ fn load_scene_str_display(
         .enumerate()
         .map(|(i, l)| v.light(i, l))
         .collect::<Result<Vec<_>, _>>()?;
+    // The keys move the first light only.
     let keyframes = v.keyframes(def.path.as_ref(), camera.up, lights.first())?;
     if lights.is_empty() {
         return Err(v.invalid("light", "at least one [[light]] is required".to_owned()));
     }
-    if lights.len() > 1 {
+    if lights.len() > MAX_LIGHTS {
         return Err(too_many_lights(path, "light", lights.len()));
     }
     let mut display = v.display(def.display.as_ref())?;
@@ -309,14 +313,14 @@ fn load_scene_str_display(
     Ok((scene, display))
 }
 
-/// The error for a scene with more than one light (`field` names where they are).
+/// The error for a scene with `n` > `MAX_LIGHTS` lights (`field` names where they are).
 pub(crate) fn too_many_lights(path: &Path, field: &str, n: usize) -> SceneError {
     SceneError::Invalid {
         path: path.to_owned(),
         field: field.to_owned(),
         message: format!(
-            "the scene has {n} lights, but the renderer draws exactly one light per scene \
-             (it would silently use the first); remove all but one"
+            "the scene has {n} lights, but at most {MAX_LIGHTS} are supported; remove {}",
+            n.saturating_sub(MAX_LIGHTS)
         ),
     }
 }
@@ -1235,6 +1239,131 @@ mod tests {
             base()
         );
         invalid(&two, "light[1].outer", &["point light"]);
+    }
+
+    /// `[[light]]` entry `i` of a mixed set: a spot, a point light and a sun in turn, each
+    /// with values that tell it apart (position and strength grow with `i`).
+    fn mixed_light(i: usize) -> String {
+        let x = i as f32 * 0.1 - 0.4;
+        match i % 3 {
+            0 => format!(
+                "[[light]]\ntype = \"spot\"\nposition = [{x}, 1.9, 0]\ndirection = [0, -1, 0]\n\
+                 inner = 20\nouter = 30\nintensity = {}\n",
+                i + 1
+            ),
+            1 => format!(
+                "[[light]]\ntype = \"point\"\nposition = [{x}, 1.5, 0]\nintensity = {}\n",
+                i + 1
+            ),
+            _ => format!(
+                "[[light]]\ntype = \"directional\"\ndirection = [{x}, -1, 0]\nirradiance = {}\n",
+                i + 1
+            ),
+        }
+    }
+
+    /// Up to `MAX_LIGHTS` lights of any mix of types load in the file's order, each checked
+    /// as the first is (errors name `light[i]`); one more is refused, naming the file, the
+    /// field `light` and the count.
+    #[test]
+    fn several_lights_up_to_the_maximum() {
+        let lights = |n: usize| (0..n).map(mixed_light).collect::<String>();
+        // Two: a spot and a point light, in order.
+        let s = ok(&format!("{CAMERA}{}", lights(2)), &[]);
+        assert_eq!(s.lights.len(), 2);
+        assert!(matches!(s.lights[0].kind, LightKind::Spot { .. }));
+        assert_eq!(
+            s.lights[1],
+            Light {
+                position: Vec3::new(-0.3, 1.5, 0.0),
+                kind: LightKind::Point,
+                intensity: 2.0,
+                color: Vec3::ONE,
+            }
+        );
+        // The most: eight of three types, each with its own values.
+        let s = ok(&format!("{CAMERA}{}", lights(MAX_LIGHTS)), &[]);
+        assert_eq!(s.lights.len(), MAX_LIGHTS);
+        for (i, l) in s.lights.iter().enumerate() {
+            assert_eq!(l.intensity, (i + 1) as f32, "light[{i}]");
+            let x = i as f32 * 0.1 - 0.4;
+            match (i % 3, &l.kind) {
+                (0, LightKind::Spot { direction, .. }) => {
+                    assert_eq!((l.position.x, *direction), (x, Vec3::NEG_Y), "light[{i}]")
+                }
+                (1, LightKind::Point) => assert_eq!(l.position.x, x, "light[{i}]"),
+                (2, LightKind::Directional { direction }) => {
+                    assert!((*direction - Vec3::new(x, -1.0, 0.0).normalize()).length() < 1e-6)
+                }
+                (_, kind) => panic!("light[{i}]: unexpected {kind:?}"),
+            }
+        }
+        // One more is refused, however valid each light is.
+        match load(&format!("{CAMERA}{}", lights(MAX_LIGHTS + 1)), &[]) {
+            Err(e @ SceneError::Invalid { .. }) => {
+                let text = e.to_string();
+                for part in [
+                    "scene.toml",
+                    ": light: ",
+                    "the scene has 9 lights",
+                    "at most 8 are supported",
+                    "remove 1",
+                ] {
+                    assert!(text.contains(part), "{text:?} lacks {part:?}");
+                }
+            }
+            other => panic!("expected Invalid light, got {other:?}"),
+        }
+        invalid(
+            &format!("{CAMERA}{}", lights(12)),
+            "light",
+            &["12 lights", "remove 4"],
+        );
+        // Each light is checked with its type's keys, named by its index.
+        invalid(
+            &format!("{CAMERA}{}{}inner = 10\n", lights(4), mixed_light(4)),
+            "light[4].inner",
+            &["not allowed", "point light"],
+        );
+        invalid(
+            &format!(
+                "{CAMERA}{}{}position = [0, 1, 0]\n",
+                lights(5),
+                mixed_light(5)
+            ),
+            "light[5].position",
+            &["not allowed", "directional light"],
+        );
+        invalid(
+            &format!(
+                "{CAMERA}{}[[light]]\nintensity = 1\nposition = [0, 1, 0]\n",
+                lights(7)
+            ),
+            "light[7].direction",
+            &["required", "spot light"],
+        );
+    }
+
+    /// `[[path.light]]` keys move the first light: they are checked against its type (a
+    /// direction is refused on a point light even when a later light is a spot).
+    #[test]
+    fn light_keys_belong_to_the_first_light() {
+        let keys = "[[path.light]]\nt = 0\nposition = [0, 1, 0]\n\
+                    [[path.light]]\nt = 1\nposition = [0, 1.5, 0]\ndirection = [0, -1, 0]\n";
+        invalid(
+            &format!("{CAMERA}{}{}{keys}", mixed_light(1), mixed_light(0)),
+            "path.light[1].direction",
+            &["not allowed for a point light"],
+        );
+        let s = ok(
+            &format!("{CAMERA}{}{}{keys}", mixed_light(0), mixed_light(1)),
+            &[],
+        );
+        assert_eq!(s.keyframes.light.len(), 2);
+        assert_eq!(s.keyframes.light[1].direction, Some(Vec3::NEG_Y));
+        let moved = s.keyframes.light_at(&s.lights[0], 1.0).unwrap();
+        assert_eq!(moved.position, Vec3::new(0.0, 1.5, 0.0));
+        assert!(matches!(moved.kind, LightKind::Spot { .. }));
     }
 
     #[test]

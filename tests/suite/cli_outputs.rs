@@ -280,20 +280,18 @@ fn scene_names_resolve_like_bench() {
 }
 
 #[test]
-fn more_than_one_light_is_refused_naming_the_file_and_the_count() {
+fn more_than_eight_lights_are_refused_naming_the_file_and_the_count() {
     let d = temp();
-    let toml = format!(
-        "{SCENE}{}",
-        SCENE
-            .split("[[light]]")
-            .nth(1)
-            .map(|l| format!("[[light]]{l}"))
-            .unwrap()
-    );
-    let p = d.path().join("two.toml");
+    let light = SCENE
+        .split("[[light]]")
+        .nth(1)
+        .map(|l| format!("[[light]]{l}"))
+        .unwrap();
+    let toml = format!("{SCENE}{}", light.repeat(bounce::scene::MAX_LIGHTS));
+    let p = d.path().join("nine.toml");
     std::fs::write(&p, toml).unwrap();
     render(d.path(), &["--scene", &s(&p)])
-        .fails_with(&["two.toml", "light", "2 lights", "exactly one"])
+        .fails_with(&["nine.toml", "light", "9 lights", "at most 8", "remove 1"])
         .before_rendering();
 }
 

@@ -263,19 +263,23 @@ fn point_light_and_defaults_without_camera() {
 }
 
 #[test]
-fn two_lights_are_refused_naming_the_file_and_the_count() {
+fn two_lights_load_in_traversal_order() {
     let dir = tempfile::tempdir().unwrap();
     let nodes = r#"{"mesh": 0, "children": [1, 2]},
-           {"translation": [0, 1, 0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
-           {"translation": [0, 2, 0], "extensions": {"KHR_lights_punctual": {"light": 1}}}"#;
+           {"translation": [0, 1, 0], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+           {"translation": [0, 2, 0], "extensions": {"KHR_lights_punctual": {"light": 0}}}"#;
     let extra = r#",
   "extensions": {"KHR_lights_punctual": {"lights": [
     {"type": "point", "intensity": 3, "name": "key"}, {"type": "point", "intensity": 1}]}}"#;
     let p = write(dir.path(), "two.gltf", embedded(nodes, extra).as_bytes());
-    let e = load_gltf_scene(&p).unwrap_err().to_string();
-    for part in ["two.gltf", "2 lights", "exactly one", "key"] {
-        assert!(e.contains(part), "{e:?} lacks {part:?}");
-    }
+    let scene = load_gltf_scene(&p).unwrap_or_else(|e| panic!("{e}"));
+    // Node order, not the order of the extension's light array.
+    let got: Vec<(f32, f32)> = scene
+        .lights
+        .iter()
+        .map(|l| (l.position.y, l.intensity))
+        .collect();
+    assert_eq!(got, [(1.0, 1.0), (2.0, 3.0)]);
 }
 
 #[test]
