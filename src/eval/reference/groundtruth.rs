@@ -1,17 +1,23 @@
 //! Physical ground truth: a CPU path tracer for direct light plus exactly one diffuse
 //! bounce, with full visibility — the reference the whole pipeline (shadow map, RSM
 //! gather, interpolation, SSAO) is measured against. It shares no code with the GPU path:
-//! only the scene data, the camera matrix and the light's definition.
+//! only the scene data, the camera matrix and the lights' definitions.
 //!
 //! What it computes, per pixel (x the surface seen through the pixel, n its normal):
-//! - **direct** radiance `ρ(x)/π · E_d(x)`, with `E_d(x) = I·c · spot(x) · max(0, n·l) /
-//!   d² · V(x, light)`: the renderer's light exactly (intensity `I` in W/sr times the
-//!   colour `c`; the spot's factor is linear in the angle from full at the inner half-angle
-//!   to zero at the outer one; a point light has factor 1), and visibility `V` by a shadow
-//!   ray instead of a shadow map.
+//! - **direct** radiance `ρ(x)/π · E_d(x)`, with `E_d(x) = Σ_k I_k·c_k · spot_k(x) ·
+//!   max(0, n·l_k) / d_k² · V(x, light k)` over every light k of the scene, in the
+//!   scene's order: each light exactly as the renderer evaluates it (intensity `I` in
+//!   W/sr times the colour `c`; the spot's factor is linear in the angle from full at the
+//!   inner half-angle to zero at the outer one; a point light has factor 1; a directional
+//!   light gives its irradiance times max(0, n·l), no falloff), and visibility `V` by one
+//!   shadow ray per light instead of a shadow map. Every light is a delta light, so this
+//!   is next-event estimation without light sampling: a deterministic sum, one shadow ray
+//!   for each light that would light x unshadowed (at most `MAX_LIGHTS` for a loaded
+//!   scene).
 //! - **irradiance** `E_i(x) = ∫ L(y → x) cos θ dω` over the hemisphere around n, where y is
 //!   the first surface along ω and `L(y → x) = ρ(y)/π · E_d(y)` is its directly lit
-//!   radiance (one bounce: next-event estimation at y, with its own shadow ray). Sampled
+//!   radiance (one bounce: next-event estimation at y over every light, each with its own
+//!   shadow ray, as at x). Sampled
 //!   with cosine-weighted directions, so each sample contributes `ρ(y) · E_d(y)`.
 //!   This is the `E_indirect` that `bounce render --view indirect` shows.
 //! - **indirect** radiance `ρ(x)/π · E_i(x)`, and **final** = direct + indirect (no
@@ -24,7 +30,7 @@
 //! surface (the camera, or x for a bounce vertex y), as the G-buffer and the RSM do;
 //! albedo = material albedo × texture, the texture sampled bilinearly with REPEAT wrap in
 //! linear space (sRGB decoded per texel before filtering, as the GPU's sRGB sampler does),
-//! at float precision. Only the scene's first light is used, like the renderer.
+//! at float precision. Every light of the scene is summed, like the renderer.
 //!
 //! Sampling: each pixel's samples come in two independent halves (each an unbiased
 //! estimate with its own random shift of a rank-1 lattice, the R2/R4 sequence); their
@@ -33,7 +39,7 @@
 
 use super::ao::{onb, HitTriangle, Pcg32, PrimaryRays};
 use super::bvh::Bvh;
-use crate::scene::{LightKind, Scene};
+use crate::scene::{Light, LightKind, Scene};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -127,8 +133,11 @@ pub struct GroundTruth {
     /// eye, for masks (0 where the ray misses).
     pub normal: Vec<Vec3>,
     pub distance: Vec<f32>,
-    /// Fraction of a pixel's direct-light shadow rays that reached the light, among
-    /// surfaces facing it and inside the cone (1 where no shadow ray was needed).
+    /// Fraction of a pixel's direct-light shadow rays that reached their light: a ray is
+    /// cast to each light whose unshadowed contribution at the surface is > 0 (it faces
+    /// the light, inside a spot's cone, and the light is not black), so 1 is fully lit by
+    /// every light that can reach it, 0.5 shadowed from one of two such lights (1 where
+    /// no shadow ray was needed).
     pub light_visibility: Vec<f32>,
     pub noise: GtNoise,
     /// Rays traced (camera, bounce and shadow rays).
@@ -198,7 +207,7 @@ impl GroundTruth {
     }
 }
 
-/// The scene's first light as the renderer evaluates it.
+/// One light of the scene as the renderer evaluates it.
 struct GtLight {
     position: Vec3,
     /// Radiant intensity × colour (W/sr).
@@ -215,8 +224,7 @@ struct GtLight {
 }
 
 impl GtLight {
-    fn of(scene: &Scene) -> Option<GtLight> {
-        let l = scene.lights.first()?;
+    fn of(l: &Light) -> GtLight {
         let spot = match &l.kind {
             LightKind::Spot {
                 direction,
@@ -238,13 +246,13 @@ impl GtLight {
         let cos_bounds = spot.map_or((-2.0, -2.0), |(_, inner, outer)| {
             (inner.cos() + 1e-5, outer.cos() - 1e-5)
         });
-        Some(GtLight {
+        GtLight {
             position: l.position,
             radiance: l.color * l.intensity,
             spot,
             cos_bounds,
             directional,
-        })
+        }
     }
 
     /// The cone factor towards unit direction `l` (from the light): linear in the angle,
@@ -323,7 +331,7 @@ struct Surface {
 }
 
 /// The scene prepared for tracing: the BVH over the drawn triangles, their materials, the
-/// light.
+/// lights.
 pub struct Tracer<'a> {
     scene: &'a Scene,
     bvh: Bvh,
@@ -333,7 +341,8 @@ pub struct Tracer<'a> {
     /// Albedo and texture of drawn triangle k.
     tri_material: Vec<(Vec3, Option<u32>)>,
     textures: Vec<LinearTexture>,
-    light: Option<GtLight>,
+    /// Every light of the scene, in its order.
+    lights: Vec<GtLight>,
     eps: f32,
     /// Rays traced, summed from each worker's [`RAYS_HERE`] once per row (a counter
     /// shared by the workers and bumped per ray cost a fifth of the run: its cache line,
@@ -384,7 +393,7 @@ impl<'a> Tracer<'a> {
             drawn,
             tri_material,
             textures: scene.textures.iter().map(LinearTexture::new).collect(),
-            light: GtLight::of(scene),
+            lights: scene.lights.iter().map(GtLight::of).collect(),
             eps,
             rays: AtomicU64::new(0),
         }
@@ -423,16 +432,34 @@ impl<'a> Tracer<'a> {
         Some(Surface { p, n, ng, albedo })
     }
 
-    /// Direct irradiance at `s` with its shadow ray: (E_d, whether a shadow ray was cast and
-    /// reached the light).
-    fn direct_irradiance(&self, s: &Surface) -> (Vec3, Option<bool>) {
-        let Some(light) = &self.light else {
-            return (Vec3::ZERO, None);
-        };
+    /// Direct irradiance at `s` from every light, each with its own shadow ray, summed in
+    /// the scene's order: (E_d, the shadow rays cast and how many reached their light).
+    fn direct_irradiance(&self, s: &Surface) -> (Vec3, ShadowRays) {
+        let mut e = Vec3::ZERO;
+        let mut rays = ShadowRays::default();
+        for light in &self.lights {
+            let (e_light, reached) = self.light_irradiance(light, s);
+            e += e_light;
+            if let Some(reached) = reached {
+                rays.cast += 1;
+                rays.reached += reached as u32;
+            }
+        }
+        (e, rays)
+    }
+
+    /// Direct irradiance at `s` from `light` with its shadow ray: (E, whether the ray
+    /// reached the light; `None` where none was cast, the light's unshadowed contribution
+    /// being zero).
+    fn light_irradiance(&self, light: &GtLight, s: &Surface) -> (Vec3, Option<bool>) {
         if let Some(dir) = light.directional {
             let l = -dir;
             let cos = s.n.dot(l);
             if cos.is_nan() || cos <= 0.0 {
+                return (Vec3::ZERO, None);
+            }
+            let e = light.radiance * cos;
+            if e.max_element() <= 0.0 {
                 return (Vec3::ZERO, None);
             }
             let origin = s.p + s.ng * self.eps;
@@ -440,7 +467,7 @@ impl<'a> Tracer<'a> {
             if self.bvh.any_hit(origin, l, self.eps, f32::INFINITY) {
                 return (Vec3::ZERO, Some(false));
             }
-            return (light.radiance * cos, Some(true));
+            return (e, Some(true));
         }
         let to = light.position - s.p;
         // Guard: a receiver at the light position has no direction (the GPU clamps d² to
@@ -458,13 +485,17 @@ impl<'a> Tracer<'a> {
         if f <= 0.0 {
             return (Vec3::ZERO, None);
         }
+        let e = light.radiance * (f * cos / d2);
+        if e.max_element() <= 0.0 {
+            return (Vec3::ZERO, None);
+        }
         let origin = s.p + s.ng * self.eps;
         let t_max = (to - s.ng * self.eps).length() - self.eps;
         self.count(1);
         if t_max > self.eps && self.bvh.any_hit(origin, l, self.eps, t_max) {
             return (Vec3::ZERO, Some(false));
         }
-        (light.radiance * (f * cos / d2), Some(true))
+        (e, Some(true))
     }
 
     /// One cosine-weighted bounce sample of the irradiance at `x` from direction sample
@@ -507,6 +538,14 @@ impl<'a> Tracer<'a> {
         self.flush_rays();
         sum / samples.max(1) as f32
     }
+}
+
+/// The direct-light shadow rays at one surface point: how many were cast (one per light
+/// that would light it unshadowed) and how many reached their light.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct ShadowRays {
+    cast: u32,
+    reached: u32,
 }
 
 const R2: [f64; 2] = [0.754_877_666_246_692_7, 0.569_840_290_998_053_3];
@@ -663,11 +702,9 @@ fn pixel(
         out.distance = c.p.distance(eye);
     }
     let (mut shadow_rays, mut lit) = (0u32, 0u32);
-    let mut visible = |v: Option<bool>| {
-        if let Some(v) = v {
-            shadow_rays += 1;
-            lit += v as u32;
-        }
+    let mut visible = |v: ShadowRays| {
+        shadow_rays += v.cast;
+        lit += v.reached;
     };
     match filter {
         PixelFilter::Center => {
@@ -895,6 +932,190 @@ mod tests {
             dark2 < dark * 3 / 4,
             "far plate's shadow: {dark} vs {dark2} pixels"
         );
+    }
+
+    /// Largest relative difference `|a − b| / max(|a|, |b|)` over the colour channels of
+    /// the RGBA images `a` and `b` where either is above `floor` (alpha is skipped), and
+    /// how many such values there were.
+    fn max_rel_diff(a: &[f32], b: &[f32], floor: f32) -> (f32, usize) {
+        let (mut worst, mut n) = (0.0f32, 0);
+        let rgb = |v: &[f32]| -> Vec<f32> {
+            v.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+        };
+        for (x, y) in rgb(a).iter().zip(&rgb(b)) {
+            let m = x.abs().max(y.abs());
+            if m > floor {
+                worst = worst.max((x - y).abs() / m);
+                n += 1;
+            }
+        }
+        (worst, n)
+    }
+
+    /// Two lights (a spot and a coloured point light at different places) over a floor with
+    /// a wall: every pixel's direct light and one-bounce irradiance is the sum of the two
+    /// one-light renders. With the same seed each pixel traces the same camera and bounce
+    /// rays whatever the lights, and a delta light's contribution is deterministic, so
+    /// the sums agree to float rounding: measured ≤ 2e-7 relative, asserted < 1e-5 on
+    /// every channel above 1e-6 (the two renders differ from either light alone by far
+    /// more).
+    #[test]
+    fn two_lights_give_the_sum_of_their_one_light_renders() {
+        let spot_light = spot(
+            Vec3::new(0.4, 1.5, 0.3),
+            Vec3::new(-0.8, -1.5, -0.3),
+            25.0,
+            40.0,
+            2.0,
+        );
+        let point_light = Light {
+            position: Vec3::new(-0.3, 1.1, -0.5),
+            kind: LightKind::Point,
+            intensity: 0.8,
+            color: Vec3::new(1.0, 0.5, 0.25),
+        };
+        let mut both = scene(
+            Camera {
+                eye: Vec3::new(0.3, 1.6, 2.6),
+                target: Vec3::new(-0.2, 0.3, 0.0),
+                up: Vec3::Y,
+                fov_y_deg: 50.0,
+                near: 0.01,
+                far: 100.0,
+            },
+            spot_light.clone(),
+        );
+        both.lights.push(point_light.clone());
+        // Floor y = 0 and a wall x = −1, both x/z ∈ [−1, 1]: each lights the other.
+        add_plate(
+            &mut both,
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::Z * 2.0,
+            Vec3::X * 2.0,
+            4,
+            Vec3::splat(0.6),
+        );
+        add_plate(
+            &mut both,
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::Y * 2.0,
+            Vec3::Z * 2.0,
+            4,
+            Vec3::new(0.7, 0.4, 0.2),
+        );
+        let only = |l: &Light| Scene {
+            lights: vec![l.clone()],
+            ..both.clone()
+        };
+        let p = GtParams {
+            spp: 16,
+            seed: 7,
+            filter: PixelFilter::Center,
+        };
+        let size = 32;
+        let two = render(&both, size, size, &p, false);
+        let a = render(&only(&spot_light), size, size, &p, false);
+        let b = render(&only(&point_light), size, size, &p, false);
+        let sum =
+            |x: &[f32], y: &[f32]| -> Vec<f32> { x.iter().zip(y).map(|(p, q)| p + q).collect() };
+        for (what, got, one, other) in [
+            ("direct", &two.direct, &a.direct, &b.direct),
+            ("irradiance", &two.irradiance, &a.irradiance, &b.irradiance),
+        ] {
+            let (rel, n) = max_rel_diff(got, &sum(one, other), 1e-6);
+            eprintln!("{what}: max relative difference {rel:e} over {n} channels");
+            assert!(n > 1000, "{what}: only {n} lit channels");
+            assert!(
+                rel < 1e-5,
+                "{what}: two lights vs the sum of one each: {rel}"
+            );
+            // Each light adds a share of its own: neither render alone is the sum.
+            for single in [one, other] {
+                let (rel, _) = max_rel_diff(got, single, 1e-6);
+                assert!(rel > 0.1, "{what}: one light alone is within {rel} of both");
+            }
+        }
+        // Where both lights reach a pixel, it casts both shadow rays.
+        assert!(two.rays > a.rays.max(b.rays), "{} rays", two.rays);
+    }
+
+    /// Two equal point lights left and right above a floor, a small plate shadowing the
+    /// floor's centre from the right one only: the centre pixel's light visibility is 0.5
+    /// and its direct light the left light's alone; a pixel off to the side, reached by
+    /// both, has visibility 1 and the sum of both.
+    #[test]
+    fn light_visibility_counts_the_shadow_rays_of_every_light() {
+        let (albedo, intensity) = (0.5f32, 1.0f32);
+        let point = |x: f32| Light {
+            position: Vec3::new(x, 1.0, 0.0),
+            kind: LightKind::Point,
+            intensity,
+            color: Vec3::ONE,
+        };
+        let mut s = scene(
+            Camera {
+                eye: Vec3::new(0.0, 3.0, 0.0),
+                target: Vec3::ZERO,
+                up: Vec3::NEG_Z,
+                fov_y_deg: 40.0,
+                near: 0.01,
+                far: 100.0,
+            },
+            point(-1.0),
+        );
+        s.lights.push(point(1.0));
+        let a = Vec3::splat(albedo);
+        // Floor y = 0, x/z ∈ [−2, 2] (5 × 5 cells: the centre is inside a cell).
+        add_plate(
+            &mut s,
+            Vec3::new(-2.0, 0.0, -2.0),
+            Vec3::Z * 4.0,
+            Vec3::X * 4.0,
+            5,
+            a,
+        );
+        // Across the segment from the floor's centre to the right light, (0.5, 0.5, 0);
+        // from the camera it covers floor x ∈ [0.48, 0.72] only.
+        add_plate(
+            &mut s,
+            Vec3::new(0.4, 0.5, -0.1),
+            Vec3::Z * 0.2,
+            Vec3::X * 0.2,
+            1,
+            a,
+        );
+        let p = GtParams {
+            spp: 2,
+            seed: 1,
+            filter: PixelFilter::Center,
+        };
+        let size = 33;
+        let gt = render(&s, size, size, &p, false);
+        // The floor point at world (x, 0, 0) lit by a point light at (lx, 1, 0).
+        let direct = |x: f32, lx: f32| {
+            let d2 = (lx - x).powi(2) + 1.0;
+            albedo / std::f32::consts::PI * intensity * (1.0 / d2.sqrt()) / d2
+        };
+        let centre = (16 * size + 16) as usize;
+        assert!(gt.mask[centre]);
+        assert_eq!(gt.light_visibility[centre], 0.5);
+        let want = direct(0.0, -1.0);
+        let got = gt.direct[4 * centre];
+        assert!((got / want - 1.0).abs() < 1e-3, "centre: {got} vs {want}");
+        // Column 4 sees the floor at x ≈ ±0.79 (either way the camera's right points):
+        // both lights reach it.
+        let side = (16 * size + 4) as usize;
+        assert_eq!(gt.light_visibility[side], 1.0);
+        let x = -(16.5 - 4.5) / 16.5 * 3.0 * 20f32.to_radians().tan();
+        let want = direct(x, -1.0) + direct(x, 1.0);
+        let got = gt.direct[4 * side];
+        assert!((got / want - 1.0).abs() < 1e-3, "side: {got} vs {want}");
+        // Only fractions of the two rays occur, and the right light's shadow is there.
+        assert!(gt
+            .light_visibility
+            .iter()
+            .all(|&v| v == 0.0 || v == 0.5 || v == 1.0));
+        assert!(gt.light_visibility.iter().filter(|&&v| v == 0.5).count() > 4);
     }
 
     /// A closed diffuse sphere with a point light at its centre: the one-bounce irradiance
@@ -1142,7 +1363,7 @@ mod tests {
             Vec3::ONE,
         );
         let t = Tracer::new(&s);
-        let light = t.light.as_ref().unwrap();
+        let light = &t.lights[0];
         assert_eq!(light.factor(Vec3::Y), 1.0);
         assert_eq!(light.factor(Vec3::new(1.0, 0.1, 0.0).normalize()), 0.0);
         let edge = Vec3::new(30f32.to_radians().sin(), 30f32.to_radians().cos(), 0.0);
