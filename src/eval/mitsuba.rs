@@ -2,8 +2,8 @@
 //! path tracer can cross-check `bounce reference groundtruth` (docs/ground-truth.md).
 //!
 //! What is written into the output folder:
-//! - `scene.xml`: camera, film, sampler, integrator, the light and one `twosided` diffuse
-//!   BSDF per material. `spp`, `max_depth`, `resx` and `resy` are `<default>`s, so they
+//! - `scene.xml`: camera, film, sampler, integrator, one emitter per light (in the scene's
+//!   order) and one `twosided` diffuse BSDF per material. `spp`, `max_depth`, `resx` and `resy` are `<default>`s, so they
 //!   can be overridden (`mitsuba -D max_depth=2 scene.xml`, or
 //!   `mi.load_file("scene.xml", max_depth=2)`). `max_depth = 3` (the default) is direct
 //!   light plus exactly one diffuse bounce; `max_depth = 2` is direct light only.
@@ -28,8 +28,8 @@
 //!   stores 8-bit images as half floats).
 //! - Pixel filter: `hdrfilm` with a `box` rfilter (an area average over each pixel), to
 //!   compare with `reference groundtruth --pixel-filter box`.
-//!
-//! Only the first light is exported: the renderer lights the scene with the first one.
+//! - Several lights: every light is its own emitter; Mitsuba sums them, as the renderer
+//!   and the ground truth sum the lights' direct light.
 
 use crate::output::{srgb_to_linear, write_exr, write_png};
 use crate::scene::{LightKind, Scene, Vertex};
@@ -69,7 +69,7 @@ pub struct ExportSummary {
     /// Vertices and triangles written over all PLY files.
     pub vertices: usize,
     pub triangles: usize,
-    /// Things a user should know (ignored lights, repaired normals).
+    /// Things a user should know (repaired normals).
     pub warnings: Vec<String>,
 }
 
@@ -103,12 +103,6 @@ pub fn export(scene: &Scene, out_dir: &Path, opts: &ExportOptions) -> Result<Exp
         xml: PathBuf::from("scene.xml"),
         ..Default::default()
     };
-    if scene.lights.len() > 1 {
-        summary.warnings.push(format!(
-            "the scene has {} lights; only the first is exported (the renderer uses only the first)",
-            scene.lights.len()
-        ));
-    }
 
     // BSDFs: one per material, plus a grey one for out-of-range material indices.
     let mut textures = TextureWriter {
@@ -246,7 +240,7 @@ fn scene_xml(scene: &Scene, opts: &ExportOptions, bsdfs: &str, shapes: &str) -> 
         target = vec3_str(c.target),
         up = vec3_str(c.up),
     );
-    if let Some(l) = scene.lights.first() {
+    for l in &scene.lights {
         x.push_str(&emitter_xml(l));
         x.push('\n');
     }
@@ -553,7 +547,7 @@ pub fn ply_header_counts(bytes: &[u8]) -> Option<(usize, usize, usize)> {
 mod tests {
     use super::*;
     use crate::scene::default as d;
-    use crate::scene::{Material, Submesh, Texture};
+    use crate::scene::{Light, Material, Submesh, Texture};
 
     /// A parsed XML element (enough of XML for what `scene_xml` writes).
     #[derive(Debug)]
@@ -884,7 +878,7 @@ mod tests {
         scene.lights.push(d::light());
         let (_dir, s, root) = export_to_temp(&scene);
         let em = root.find_all("emitter");
-        assert_eq!(em.len(), 1, "only the first light");
+        assert_eq!(em.len(), 2, "both lights, in order");
         assert_eq!(em[0].attr("type"), Some("point"));
         assert_eq!(
             vec3(em[0].param("point", "position")),
@@ -894,11 +888,95 @@ mod tests {
             vec3(em[0].param("rgb", "intensity")),
             Vec3::new(3.0, 1.5, 0.75)
         );
-        assert!(
-            s.warnings.iter().any(|w| w.contains("2 lights")),
-            "{:?}",
-            s.warnings
+        assert_eq!(em[1].attr("type"), Some("spot"));
+        assert_eq!(
+            vec3(
+                em[1]
+                    .child("transform")
+                    .child("lookat")
+                    .attr("origin")
+                    .unwrap()
+            ),
+            d::LIGHT_POSITION
         );
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    }
+
+    /// A sun and two spots: three emitters in the scene's order, each with its own type,
+    /// placement and strength.
+    #[test]
+    fn every_light_exports_its_own_emitter() {
+        let mut scene = Scene::default_scene();
+        let spot = |position: Vec3, direction: Vec3, inner, outer, intensity, color| Light {
+            position,
+            kind: LightKind::Spot {
+                direction,
+                inner_deg: inner,
+                outer_deg: outer,
+            },
+            intensity,
+            color,
+        };
+        scene.lights = vec![
+            Light {
+                position: Vec3::ZERO,
+                kind: LightKind::Directional {
+                    direction: Vec3::new(0.0, -3.0, -4.0),
+                },
+                intensity: 2.0,
+                color: Vec3::new(1.0, 0.9, 0.8),
+            },
+            spot(
+                Vec3::new(-0.6, 1.9, 0.5),
+                Vec3::NEG_Y,
+                20.0,
+                35.0,
+                4.0,
+                Vec3::ONE,
+            ),
+            spot(
+                Vec3::new(0.7, 1.2, -0.4),
+                Vec3::new(-1.0, 0.0, 0.0),
+                10.0,
+                60.0,
+                1.5,
+                Vec3::new(0.2, 0.4, 1.0),
+            ),
+        ];
+        let (_dir, s, root) = export_to_temp(&scene);
+        let em = root.find_all("emitter");
+        let types: Vec<_> = em.iter().map(|e| e.attr("type").unwrap()).collect();
+        assert_eq!(types, ["directional", "spot", "spot"]);
+        let d = vec3(em[0].param("vector", "direction"));
+        assert!((d - Vec3::new(0.0, -0.6, -0.8)).length() < 1e-6, "{d}");
+        assert_eq!(
+            vec3(em[0].param("rgb", "irradiance")),
+            Vec3::new(2.0, 1.8, 1.6)
+        );
+        for (e, l) in em[1..].iter().zip(&scene.lights[1..]) {
+            let LightKind::Spot {
+                direction,
+                inner_deg,
+                outer_deg,
+            } = l.kind
+            else {
+                unreachable!()
+            };
+            let look = e.child("transform").child("lookat");
+            let o = vec3(look.attr("origin").unwrap());
+            assert_eq!(o, l.position);
+            let axis = (vec3(look.attr("target").unwrap()) - o).normalize();
+            assert!(axis.dot(direction.normalize()) > 0.999_999, "{axis}");
+            assert_eq!(e.param("float", "beam_width").parse::<f32>(), Ok(inner_deg));
+            assert_eq!(
+                e.param("float", "cutoff_angle").parse::<f32>(),
+                Ok(outer_deg)
+            );
+            assert_eq!(vec3(e.param("rgb", "intensity")), l.color * l.intensity);
+        }
+        let i = vec3(em[2].param("rgb", "intensity"));
+        assert!((i - Vec3::new(0.3, 0.6, 1.5)).length() < 1e-6, "{i}");
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     }
 
     #[test]
