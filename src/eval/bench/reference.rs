@@ -5,7 +5,7 @@
 //!   RSM do not change it);
 //! - the exact-model indirect irradiance (Eq. 2 over every RSM texel, GPU) together with
 //!   the direct light and the albedo of the same view, keyed by the scene's geometry,
-//!   materials, camera and light, the resolution, the RSM size, the shadow settings and the
+//!   materials, camera and every light, the resolution, the RSM size, the shadow settings and the
 //!   SPIR-V of the shaders that produce them.
 //!
 //! - the physical ground truth (`reference::groundtruth`, CPU path tracer: direct light and
@@ -708,6 +708,7 @@ impl Reader<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     #[test]
     fn planes_roundtrip_and_reject_another_key() {
@@ -746,5 +747,44 @@ mod tests {
         red.materials[0].albedo.x *= 0.5;
         assert_eq!(geometry_camera_hash(&red), g);
         assert_ne!(scene_hash(&red), f);
+    }
+
+    /// Every light enters the scene hash (and so every rasterized and ground-truth key):
+    /// scenes that differ only in a second light, or in their lights' order, get their own
+    /// references.
+    #[test]
+    fn every_light_enters_the_scene_hash() {
+        let s = Scene::default_scene();
+        let point = |x: f32, intensity: f32| {
+            crate::scene::default::point_light(Vec3::new(x, 1.5, 0.0), intensity)
+        };
+        let with = |second: crate::scene::Light| {
+            let mut t = s.clone();
+            t.lights.push(second);
+            t
+        };
+        let hashes = [
+            scene_hash(&s),
+            scene_hash(&with(point(0.5, 1.0))),
+            scene_hash(&with(point(-0.5, 1.0))),
+            scene_hash(&with(point(0.5, 2.0))),
+            scene_hash(&{
+                let mut t = with(point(0.5, 1.0));
+                t.lights.swap(0, 1);
+                t
+            }),
+        ];
+        for i in 0..hashes.len() {
+            for j in 0..i {
+                assert_ne!(hashes[i], hashes[j], "scenes {i} and {j}");
+            }
+        }
+        let key = |t: &Scene| ReferenceCache::gt_key(t, 64, 64, 256, 1);
+        assert_ne!(key(&with(point(0.5, 1.0))), key(&with(point(-0.5, 1.0))));
+        // The AO reference does not see lights.
+        assert_eq!(
+            geometry_camera_hash(&with(point(0.5, 1.0))),
+            geometry_camera_hash(&s)
+        );
     }
 }
