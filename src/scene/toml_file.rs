@@ -1691,6 +1691,41 @@ mod tests {
         assert_eq!(s.camera.target, d.camera.target);
     }
 
+    /// `scenes/room-lamps.toml`: the room with the built-in boxes under a spot (left
+    /// front, aimed at the floor) and a point light (right back), both inside the room.
+    #[test]
+    fn room_lamps_scene_file() {
+        let path = manifest().join("scenes/room-lamps.toml");
+        let (s, display) =
+            load_scene_file_display(&path, &assets()).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.triangle_count(), default::DEFAULT_SCENE_TRIANGLES);
+        assert_eq!(s.camera.eye, default::CAMERA_EYE);
+        assert_eq!(
+            (display.exposure, display.tonemap),
+            (Some(1.0), Some(Tonemap::Aces))
+        );
+        let [spot, point] = &s.lights[..] else {
+            panic!("expected two lights, got {:?}", s.lights);
+        };
+        assert_eq!(point.kind, LightKind::Point);
+        let LightKind::Spot { direction, .. } = spot.kind else {
+            panic!("light[0]: expected a spot light, got {:?}", spot.kind);
+        };
+        let inside = |p: Vec3| p.cmpgt(default::ROOM_MIN).all() && p.cmplt(default::ROOM_MAX).all();
+        assert!(inside(spot.position) && inside(point.position));
+        assert!(spot.position.x < 0.0 && spot.position.z > 0.0, "left front");
+        assert!(
+            point.position.x > 0.0 && point.position.z < 0.0,
+            "right back"
+        );
+        // The spot's axis meets the floor inside the room.
+        let floor = spot.position + direction * (spot.position.y / -direction.y);
+        assert!(
+            direction.y < 0.0 && floor.x.abs() < 1.0 && floor.z.abs() < 1.0,
+            "{floor}"
+        );
+    }
+
     #[test]
     fn model_checks() {
         let model = |extra: &str| format!("{}[[model]]\npath = \"t.obj\"\n{extra}\n", base());
