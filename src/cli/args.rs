@@ -75,8 +75,8 @@ pub(crate) enum ReferenceCommand {
     /// Eq. 2 over every RSM texel at every pixel (GPU, tile by tile). Writes the exact
     /// indirect irradiance as EXR and prints the sampled + interpolated result's error.
     Indirect(ReferenceIndirectArgs),
-    /// Physical ground truth (CPU path tracer, all cores): direct light and exactly one
-    /// diffuse bounce, both with shadow rays. Writes the final radiance to --exr and,
+    /// Physical ground truth (CPU path tracer, all cores): direct light from every light
+    /// and exactly one diffuse bounce, both with shadow rays (one per light). Writes the final radiance to --exr and,
     /// beside it, NAME.direct.exr, NAME.indirect.exr (radiance) and NAME.irradiance.exr
     /// (the E_indirect of `--view indirect`), and prints its own noise estimate.
     Groundtruth(ReferenceGtArgs),
@@ -195,8 +195,8 @@ pub(crate) struct ViewArgs {
     /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
     #[arg(long)]
     pub(crate) script: Option<PathBuf>,
-    /// Play a motion of the camera and the light (`render --path`'s syntax, `keys`: the
-    /// scene file's keyframes) over --frames frames, then again from the start; it
+    /// Play a motion of the camera and the first light (`render --path`'s syntax, `keys`:
+    /// the scene file's keyframes) over --frames frames, then again from the start; it
     /// overrides the keys that move them.
     #[arg(long, value_parser = bounce::app::MotionPath::parse)]
     pub(crate) path: Option<bounce::app::MotionPath>,
@@ -409,7 +409,7 @@ pub(crate) struct RenderArgs {
     /// frame only; `--path orbit:DEG` writes every frame.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub(crate) orbit: f32,
-    /// The camera's and the light's motion over the --frames, comma-separated:
+    /// The camera's and the first light's motion over the --frames, comma-separated:
     /// orbit:DEG, dolly:D (scene units towards the target), light-sweep:DEG (about the
     /// vertical through the scene's centre), light-jump:K:DEG (at once at frame K), keys
     /// (the scene file's [[path.camera]] / [[path.light]] keyframes; docs/scene-format.md;

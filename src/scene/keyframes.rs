@@ -1,6 +1,7 @@
-//! Keyframes of the camera and the light from a scene file (`[[path.camera]]`,
-//! `[[path.light]]`, played by `--path keys`), and where they put the camera and the
-//! light at a fraction t ∈ [0, 1] of a run.
+//! Keyframes of the camera and the first light from a scene file (`[[path.camera]]`,
+//! `[[path.light]]`, played by `--path keys`), and where they put the camera and that
+//! light at a fraction t ∈ [0, 1] of a run. A scene's other lights have no keys: they stay
+//! where the scene puts them.
 //!
 //! Each key has a time t (strictly increasing from key to key). Between keys:
 //!
@@ -18,8 +19,8 @@
 //!   zero (opposite directions on neighbouring keys), the nearer key's direction is kept.
 //!
 //! Before the first key and after the last, the end key holds. Everything the keys do not
-//! name stays the scene's: the camera's up vector, near and far planes, the light's kind,
-//! cone, intensity and colour.
+//! name stays the scene's: the camera's up vector, near and far planes, the first light's
+//! kind, cone, intensity and colour.
 
 use super::{Camera, Light};
 use glam::Vec3;
@@ -87,8 +88,8 @@ impl Keyframes {
         })
     }
 
-    /// The light at time `t` (`first` is the scene's first light, which gives what the
-    /// keys leave out); `None` without light keys.
+    /// The first light at time `t` (`first` is the scene's first light, which gives what
+    /// the keys leave out; the keys move no other light); `None` without light keys.
     pub fn light_at(&self, first: &Light, t: f32) -> Option<Light> {
         let keys = &self.light;
         if keys.is_empty() {

@@ -5,8 +5,8 @@
 //!   RSM do not change it);
 //! - the exact-model indirect irradiance (Eq. 2 over every RSM texel, GPU) together with
 //!   the direct light and the albedo of the same view, keyed by the scene's geometry,
-//!   materials, camera and every light, the resolution, the RSM size, the shadow settings and the
-//!   SPIR-V of the shaders that produce them.
+//!   materials, camera and every light, the resolution, the RSM size, the shadow settings
+//!   and the SPIR-V of the shaders that produce them.
 //!
 //! - the physical ground truth (`reference::groundtruth`, CPU path tracer: direct light and
 //!   one diffuse bounce with visibility), keyed by the scene, the resolution and its fixed
