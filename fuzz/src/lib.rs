@@ -29,7 +29,7 @@ pub fn obj(data: &[u8]) -> Result<LoadedModel, SceneError> {
 }
 
 /// Fuzz target `gltf`: the bytes as the glTF file `fixtures/fuzz.glb` (JSON or binary;
-/// external URIs resolve in `fixtures/`), loaded as a whole scene (camera and light
+/// external URIs resolve in `fixtures/`), loaded as a whole scene (camera and lights
 /// from the file or placed by the loader).
 pub fn gltf(data: &[u8]) -> Result<Scene, SceneError> {
     let s = bounce::scene::load_gltf_scene_bytes(&fixtures().join("fuzz.glb"), data)?;
@@ -316,12 +316,20 @@ pub fn check_scene(s: &Scene) {
             "camera view-projection at {w}x{h}: {m} for {c:?}"
         );
     }
-    let (m, texel) = bounce::renderer::light_view_proj(s, 1.0, 512);
-    assert!(
-        m.is_finite() && texel.is_finite(),
-        "light view-projection {m}, texel {texel}"
-    );
-    assert!(!s.lights.is_empty());
+    // Every light's matrices (`light_view_proj` reads a scene's first light).
+    assert!(!s.lights.is_empty() && s.lights.len() <= bounce::scene::MAX_LIGHTS);
+    let mut one = Scene {
+        lights: Vec::new(),
+        ..s.clone()
+    };
+    for (i, l) in s.lights.iter().enumerate() {
+        one.lights = vec![l.clone()];
+        let (m, texel) = bounce::renderer::light_view_proj(&one, 1.0, 512);
+        assert!(
+            m.is_finite() && texel.is_finite(),
+            "light {i}'s view-projection {m}, texel {texel}"
+        );
+    }
     for l in &s.lights {
         assert!(l.position.is_finite() && l.color.is_finite());
         assert!(l.intensity.is_finite() && l.intensity >= 0.0);
