@@ -308,13 +308,15 @@ vec3 near_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
     return vpl_point(n, t.np, t.flux, t.d, t.dd);
 }
 
-// Is `texel` near x (near_irradiance's tests without the footprint)?
+// Is `texel` near x (near_irradiance's tests without the footprint)? The normal is
+// fetched only for a texel within the near distance (llvmpipe then skips that fetch for a
+// group none of whose lanes is that close: most of them, at every layer of every light).
 bool near_texel(vec3 x, ivec3 texel, ivec2 centre) {
     vec4 flux = texelFetch(rsm_flux, texel, 0);
     vec3 d = x - texelFetch(rsm_position, texel, 0).xyz;
     float dd = dot(d, d);
-    return flux.a > 0.0 && dd > 0.0 &&
-           is_near(texel, centre, x, texelFetch(rsm_normal, texel, 0).xyz, d, dd, flux.a);
+    if (!(flux.a > 0.0 && dd > 0.0 && dd < NEAR_FIELD_K * flux.a)) return false;
+    return is_near(texel, centre, x, texelFetch(rsm_normal, texel, 0).xyz, d, dd, flux.a);
 }
 
 // The near-field term added to every sum of vpl_irradiance (exact model, gather,

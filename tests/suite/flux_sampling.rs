@@ -38,8 +38,8 @@ fn frame(scene: &Scene, s: Settings, exact: bool) -> (Vec<f32>, Option<Vec<f32>>
     let mut r = Renderer::new(&ctx, scene, s).unwrap();
     assert_eq!(
         r.passes().iter().any(|p| p.name == "flux_sampling"),
-        flux > 0,
-        "the flux pass runs exactly when --flux-samples > 0"
+        flux > 0 || scene.lights.len() > 1,
+        "the flux pass runs exactly when --flux-samples > 0 or the scene has several lights"
     );
     r.render_frame(&ctx, true).unwrap();
     let img = r.read_images().unwrap().hdr;
@@ -109,6 +109,40 @@ fn flux_convergence(size: u32, bound: f64) {
     assert!(e[2] < bound, "16 + 1024 samples: {:.4}", e[2]);
     // MIS at the same 256 samples per receiver beats the disc alone.
     assert!(e[4] < e[3], "192 disc + 64 flux vs 256 disc: {e:?}");
+}
+
+#[test]
+fn several_lights_converge_to_their_exact_model() {
+    // A spot and a point light (one layer and six cube faces): the flux samples span every
+    // light's layers and the disc's density is its light's share times its own, so the
+    // one gather (balance heuristic) converges to the exact model of both lights as M
+    // grows. Measured (32², RSM 128): 16 + 64, 16 + 1024 flux samples 0.341, 0.0840; the
+    // disc alone (256) 0.202.
+    let mut scene = Scene::default_scene();
+    let mut point = scene.lights[0].clone();
+    point.kind = LightKind::Point;
+    point.position = glam::Vec3::new(0.55, 1.55, -0.45);
+    point.intensity = 0.8;
+    scene.lights.push(point);
+    let balance = errors(
+        &scene,
+        "spot + point",
+        &[(16, 64), (16, 1024), (256, 0)],
+        (32, 1.0, FluxCombine::Balance),
+        &mut None,
+    );
+    assert!(
+        balance[1] < 0.5 * balance[0],
+        "no convergence with M: {balance:?}"
+    );
+    assert!(
+        balance[1] < regression_bound(0.0840),
+        "16 + 1024: {balance:?}"
+    );
+    assert!(
+        balance[1] < balance[2],
+        "16 + 1024 vs the disc's 256 alone: {balance:?}"
+    );
 }
 
 #[test]

@@ -505,3 +505,58 @@ fn shared_gltf_files_render_like_their_obj_originals() {
     }
     assert_eq!(ctx.validation_message_count(), 0);
 }
+
+/// A glTF file with a directional light and two spots renders with all three: the direct
+/// light of the triangle (z = 0, facing +z) drops when any one of them is turned off.
+#[test]
+fn a_sun_and_two_spots_from_gltf_all_light_the_image() {
+    let dir = tempfile::tempdir().unwrap();
+    // No rotation: every light travels along its node's -z, towards the triangle.
+    let nodes = r#"{"mesh": 0, "children": [1, 2, 3]},
+           {"translation": [0, 0, 2], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+           {"translation": [0.2, 0.2, 1], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+           {"translation": [0.6, 0.2, 1], "extensions": {"KHR_lights_punctual": {"light": 1}}}"#;
+    let extra = r#",
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {"KHR_lights_punctual": {"lights": [
+    {"type": "directional", "intensity": 0.5},
+    {"type": "spot", "intensity": 1.0, "color": [1, 0.6, 0.3],
+     "spot": {"innerConeAngle": 0.1, "outerConeAngle": 0.2}}]}}"#;
+    let p = write(dir.path(), "three.gltf", embedded(nodes, extra).as_bytes());
+    let scene = load_gltf_scene(&p).unwrap_or_else(|e| panic!("{e}"));
+    let kinds: Vec<_> = scene
+        .lights
+        .iter()
+        .map(|l| std::mem::discriminant(&l.kind))
+        .collect();
+    assert_eq!(scene.lights.len(), 3, "{:?}", scene.lights);
+    assert_ne!(kinds[0], kinds[1], "a sun and spots");
+    let ctx = gpu();
+    let s = bounce::renderer::Settings {
+        width: 48,
+        height: 48,
+        shadow_map_size: 64,
+        view: bounce::renderer::View::Direct,
+        ..Default::default()
+    };
+    let energy = |scene: &bounce::scene::Scene| -> f64 {
+        let img = bounce::app::render(&ctx, scene, &s, 1)
+            .expect("render")
+            .images;
+        img.hdr
+            .chunks_exact(4)
+            .map(|p| (p[0] + p[1] + p[2]) as f64)
+            .sum()
+    };
+    let all = energy(&scene);
+    for k in 0..3 {
+        let mut off = scene.clone();
+        off.lights[k].intensity = 0.0;
+        let without = energy(&off);
+        eprintln!("light {k} off: {:.3} of the direct light", without / all);
+        assert!(
+            without < 0.97 * all,
+            "light {k} lights nothing: {without} of {all}"
+        );
+    }
+}

@@ -61,6 +61,30 @@ fn directional_light_direct_light_matches_too() {
 }
 
 #[test]
+fn a_spot_and_a_point_light_together_match_too() {
+    // room-lamps: a spot and a point light at once; "fully lit" = every light that reaches
+    // the pixel reaches it unshadowed (GroundTruth::light_visibility).
+    let path = scenes_dir().join("room-lamps.toml");
+    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("room-lamps");
+    assert_eq!(scene.lights.len(), 2);
+    let (rel, n) = direct_error(&scene, 96);
+    eprintln!("room-lamps: direct rel RMSE {rel:.5} over {n} pixels");
+    assert!(n > 96 * 96 / 16, "too few pixels compared ({n})");
+    assert!(rel < 0.01, "direct light rel RMSE {rel}");
+}
+
+#[test]
+#[ignore = "long tier: two lights' direct light at 256²"]
+fn a_spot_and_a_point_light_together_match_at_256() {
+    let path = scenes_dir().join("room-lamps.toml");
+    let scene = bounce::scene::load_scene_file(&path, &assets_dir()).expect("room-lamps");
+    let (rel, n) = direct_error(&scene, 256);
+    eprintln!("room-lamps at 256²: direct rel RMSE {rel:.5} over {n} pixels");
+    assert!(n > 5_000, "too few pixels compared ({n})");
+    assert!(rel < 0.01, "direct light rel RMSE {rel}");
+}
+
+#[test]
 #[ignore = "long tier: the sun's direct light at 256²"]
 fn directional_light_direct_light_matches_at_256() {
     let room = bounce::scene::load_scene_file(&scenes_dir().join("room-sun.toml"), &assets_dir())

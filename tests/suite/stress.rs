@@ -480,6 +480,8 @@ fn a_moving_camera_compiles_no_new_shader_variants_with_every_light() {
         Some(scenes.join("cornell-box.toml")),
         // The sun's window follows the camera, so its matrices change every frame.
         Some(scenes.join("room-sun.toml")),
+        // Several lights: the one gather over both lights' maps (gather_lights).
+        Some(scenes.join("room-lamps.toml")),
     ]);
 }
 

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Clone, Debug)]
 pub struct BenchArgs {
     /// Scenes, comma-separated: `default` (the built-in room), a scene file, or a name in
-    /// scenes/ (car, windmill, bunny, buddha, cornell-box, sponza, sponza-sun, room-sun). Default: `default`;
+    /// scenes/ (car, windmill, bunny, buddha, cornell-box, sponza, sponza-sun, room-sun, room-lamps). Default: `default`;
     /// for --preset thesis: car,windmill,bunny,buddha.
     #[arg(long, value_delimiter = ',')]
     pub scenes: Option<Vec<String>>,
