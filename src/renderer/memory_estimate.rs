@@ -31,7 +31,7 @@ impl MemoryEstimate {
 /// The estimate for `settings` rendering `scene` (textures are not counted: they are
 /// limited per image by maxImageDimension2D and uploaded one at a time).
 pub fn estimate(scene: &Scene, settings: &Settings) -> MemoryEstimate {
-    let settings = &settings.clone().for_scene(scene);
+    let settings = &settings.clone().with_lights(scene.lights.len());
     let layers = crate::renderer::light_layers(scene, settings);
     MemoryEstimate {
         screen: crate::renderer::targets::planned_targets(settings)

@@ -187,7 +187,7 @@ impl Renderer {
     }
 
     pub fn new(ctx: &Context, scene: &Scene, settings: Settings) -> VkResult<Renderer> {
-        let settings = settings.for_scene(scene);
+        let settings = settings.with_lights(scene.lights.len());
         settings.validate(ctx)?;
         // Before any allocation: sizes whose targets cannot fit in the device's memory.
         crate::renderer::memory_estimate::check(scene, &settings, ctx.device_local_heap_bytes())

@@ -56,7 +56,7 @@ pub struct Settings {
     /// README, "Reading the timings"). Costs a submission per pass; the image is the same.
     pub serialize_passes: bool,
     /// Not a setting: the scene has several lights (set by the renderer from its scene,
-    /// `Settings::for_scene`), so the flux pyramid runs for the gather's light selection
+    /// `Settings::with_lights`), so the flux pyramid runs for the gather's light selection
     /// even without `--flux-samples`.
     #[serde(skip)]
     pub several_lights: bool,
@@ -154,9 +154,9 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// These settings for rendering `scene`: with `several_lights` from its lights.
-    pub fn for_scene(mut self, scene: &crate::scene::Scene) -> Settings {
-        self.several_lights = scene.lights.len() > 1;
+    /// These settings for rendering a scene of `lights` lights (`several_lights`).
+    pub fn with_lights(mut self, lights: usize) -> Settings {
+        self.several_lights = lights > 1;
         self
     }
 
