@@ -1,5 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
+// variant: ONE_LIGHT
 // Direct light from the scene's lights (spot, point or directional; their sum): Lambert,
 // spot cone falloff, shadow map with PCF.
 // Runs as subpass 1 of the deferred render pass, reading the G-buffer as input attachments.

@@ -87,8 +87,17 @@ bool skip_background() {
 
 // The scene's lights (light_layers.y of them, MAX_LIGHTS at most; shared.h). Light li's
 // kind, layers and parameters: light_info[li], light_pos[li], ...
+// ONE_LIGHT (a stage's `// variant: ONE_LIGHT`, built by build.rs and picked by
+// shaders::for_lights for one-light scenes): the constant 1, so the several-lights code
+// (gather_lights, pick_light, direct light's loop) folds away before llvmpipe's LLVM sees
+// it. With the count read from the frame, lavapipe took 2.2x as long to compile the gathers
+// (a 32x32 one-frame render with MESA_SHADER_CACHE_DISABLE=true: 53 s against 24 s).
 int light_count() {
+#ifdef ONE_LIGHT
+    return 1;
+#else
     return int(frame.light_layers.y);
+#endif
 }
 
 bool is_point_light(int li) {

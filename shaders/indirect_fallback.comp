@@ -1,5 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+// One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
+// variant: ONE_LIGHT
 // Fallback (thesis 3.4): "if no interpolation is possible ... its indirect lighting is
 // computed later with a complete light gathering step" — the full Eq. 3 gather at full
 // resolution, only for the compacted list of failed pixels (indirect dispatch): the

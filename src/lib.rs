@@ -44,6 +44,23 @@ pub mod view;
 /// SPIR-V of every shader under `shaders/`, compiled by build.rs.
 pub mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
+
+    /// The stage to run for a scene of one light (`several_lights` false) or several:
+    /// `s`'s ONE_LIGHT variant where it has one (`light_count()` is the constant 1 there,
+    /// so the several-lights code compiles away: lavapipe compiles the gathers in half the
+    /// time), else `s`, which serves any number of lights.
+    pub fn for_lights(
+        s: &'static crate::gpu::Shader,
+        several_lights: bool,
+    ) -> &'static crate::gpu::Shader {
+        if several_lights {
+            return s;
+        }
+        VARIANTS
+            .iter()
+            .find(|(base, v)| base.file == s.file && v.file.ends_with("+ONE_LIGHT"))
+            .map_or(s, |&(_, v)| v)
+    }
 }
 
 /// Constants shared with GLSL (`shaders/shared.h`).

@@ -30,8 +30,12 @@ impl DirectLight {
         targets: &Targets,
         render_pass: vk::RenderPass,
         frame_layout: vk::DescriptorSetLayout,
+        several_lights: bool,
     ) -> VkResult<Self> {
-        let shaders = [&shaders::FULLSCREEN_VERT, &shaders::DIRECT_LIGHT_FRAG];
+        let shaders = [
+            &shaders::FULLSCREEN_VERT,
+            shaders::for_lights(&shaders::DIRECT_LIGHT_FRAG, several_lights),
+        ];
         let mut objects = ctx.objects();
         let set_layout = objects.keep(ctx.create_set_layout_for(&shaders, 1)?);
         let pool = objects.keep(ctx.create_descriptor_pool(1)?);

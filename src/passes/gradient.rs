@@ -84,7 +84,10 @@ impl Gradient {
         }
         let extent = g[1].extent;
         let mut o = ctx.objects();
-        let shader = [&shaders::INDIRECT_GRADIENT_COMP];
+        let shader = [shaders::for_lights(
+            &shaders::INDIRECT_GRADIENT_COMP,
+            indirect.several_lights,
+        )];
         let set_layout = o.keep(ctx.create_set_layout_for(&shader, 2)?);
         let pool = o.keep(ctx.create_descriptor_pool(2)?);
         let mut sets = [vk::DescriptorSet::null(); 2];

@@ -43,7 +43,13 @@ impl Screen {
         let with_indirect = t.image(Res::Indirect).is_some();
         let (mut indirect, mut temporal, mut gradient, mut flux) = (None, None, None, None);
         if with_indirect {
-            let ind = Indirect::new(ctx, t, frame_layout, &settings.indirect)?;
+            let ind = Indirect::new(
+                ctx,
+                t,
+                frame_layout,
+                &settings.indirect,
+                settings.several_lights,
+            )?;
             if settings.indirect.accumulate > 0 {
                 temporal = Some(Temporal::new(ctx, t, frame_layout, &ind)?);
             }
@@ -56,7 +62,13 @@ impl Screen {
             indirect = Some(ind);
         }
         let gbuffer = GBuffer::new(ctx, deferred.render_pass, frame_layout, material_layout)?;
-        let direct = DirectLight::new(ctx, t, deferred.render_pass, frame_layout)?;
+        let direct = DirectLight::new(
+            ctx,
+            t,
+            deferred.render_pass,
+            frame_layout,
+            settings.several_lights,
+        )?;
         // SSAO exists when its targets do (the passes these settings run write them).
         let ssao = if t.image(Res::Ao).is_some() {
             let radius = ssao_radius(scene, settings);

@@ -58,6 +58,9 @@ pub use interpolate::{
 
 pub struct Indirect {
     pub settings: IndirectSettings,
+    /// The scene has several lights: the gathers are the stages that serve them all
+    /// (`shaders::for_lights`).
+    pub several_lights: bool,
     rsm_size: u32,
     /// RSM layers: 1 (spot light) or 6 cube faces (point light).
     rsm_layers: u32,
@@ -120,6 +123,7 @@ impl Indirect {
         targets: &Targets,
         frame_layout: vk::DescriptorSetLayout,
         settings: &IndirectSettings,
+        several_lights: bool,
     ) -> VkResult<Self> {
         settings.validate().map_err(VkError::Unsupported)?;
         // The light's targets (shared into the screen's): the RSM, whose size and layers
@@ -186,12 +190,13 @@ impl Indirect {
         let mut objects = ctx.objects();
         let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         // One set layout for every indirect pipeline (the union of their declarations).
+        let lights = |s| shaders::for_lights(s, several_lights);
         let all = [
-            &shaders::INDIRECT_GATHER_COMP,
+            lights(&shaders::INDIRECT_GATHER_COMP),
             &shaders::INDIRECT_INTERPOLATE_COMP,
             &shaders::INDIRECT_ARGS_COMP,
-            &shaders::INDIRECT_FALLBACK_COMP,
-            &shaders::INDIRECT_BLOCK_GATHER_COMP,
+            lights(&shaders::INDIRECT_FALLBACK_COMP),
+            lights(&shaders::INDIRECT_BLOCK_GATHER_COMP),
             &shaders::INDIRECT_RESOLVE_COMP,
             &shaders::INDIRECT_EXACT_COMP,
             &shaders::INDIRECT_DENOISE_COMP,
@@ -315,6 +320,7 @@ impl Indirect {
         let denoise = pipe("indirect_denoise", all[7])?;
         Ok(Indirect {
             settings: settings.clone(),
+            several_lights,
             rsm_size,
             rsm_layers,
             indirect: indirect.image,
