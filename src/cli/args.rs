@@ -192,6 +192,11 @@ pub(crate) struct ViewArgs {
     /// Present without vsync (MAILBOX, else IMMEDIATE) for profiling; default FIFO.
     #[arg(long)]
     pub(crate) no_vsync: bool,
+    /// Start without the overlay: the panel (top left) with the profiler (per-pass GPU
+    /// times, their median and p95, frame and CPU time, memory, the frame plan) and every
+    /// render setting. U shows and hides it; screenshots include it unless it is hidden.
+    #[arg(long)]
+    pub(crate) no_ui: bool,
     /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
     #[arg(long)]
     pub(crate) script: Option<PathBuf>,

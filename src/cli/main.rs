@@ -634,6 +634,7 @@ fn view(a: ViewArgs) -> Result<()> {
         scene,
         settings,
         vsync: !a.no_vsync,
+        ui: !a.no_ui,
         script,
         context,
         path: a.path.map(|p| (p, a.frames)),

@@ -245,6 +245,9 @@ pub enum PassId {
     /// The exact model, recorded on its own (`Renderer::exact_indirect`), never in a frame.
     IndirectExact,
     Composite,
+    /// The window's overlay over the final image (`renderer::Overlay`); only in `bounce
+    /// view`, after the composite.
+    Ui,
     CheckFinite,
     Readback,
 }
@@ -480,13 +483,16 @@ mod tests {
             Access::FragmentRead,
             Access::InputAttachment,
             Access::ColorAttachment,
+            Access::ColorAttachmentLoad,
             Access::DepthAttachment,
         ];
         for d in crate::passes::ALL_DECLS {
-            let in_render_pass = d
-                .uses
-                .iter()
-                .any(|(_, a)| matches!(a, Access::ColorAttachment | Access::DepthAttachment));
+            let in_render_pass = d.uses.iter().any(|(_, a)| {
+                matches!(
+                    a,
+                    Access::ColorAttachment | Access::ColorAttachmentLoad | Access::DepthAttachment
+                )
+            });
             for &(r, a) in d.uses {
                 assert_eq!(
                     graphics.contains(&a),

@@ -43,6 +43,9 @@ pub enum Access {
     InputAttachment,
     /// Written as a colour attachment (cleared at the render pass's start).
     ColorAttachment,
+    /// Drawn over as a colour attachment whose content is kept (load op LOAD: the
+    /// window's overlay over the composite): read and written.
+    ColorAttachmentLoad,
     /// A depth attachment: cleared, tested and written.
     DepthAttachment,
 }
@@ -82,6 +85,7 @@ impl Access {
             | Access::FragmentRead
             | Access::InputAttachment
             | Access::ColorAttachment
+            | Access::ColorAttachmentLoad
             | Access::DepthAttachment => None,
         }
     }
@@ -108,6 +112,11 @@ impl Access {
             Access::ColorAttachment => (
                 S::COLOR_ATTACHMENT_OUTPUT,
                 A::empty(),
+                A::COLOR_ATTACHMENT_WRITE,
+            ),
+            Access::ColorAttachmentLoad => (
+                S::COLOR_ATTACHMENT_OUTPUT,
+                A::COLOR_ATTACHMENT_READ,
                 A::COLOR_ATTACHMENT_WRITE,
             ),
             Access::DepthAttachment => (

@@ -16,6 +16,7 @@ mod injection;
 mod layout;
 mod memory;
 mod options;
+mod overlay;
 mod pipeline;
 mod resources;
 mod retire;
@@ -34,6 +35,7 @@ pub use frames::{FrameRing, FrameTarget, WaitedFrames, FRAMES_IN_FLIGHT};
 pub use layout::DescriptorBinding;
 pub use memory::{MemoryReport, MemoryTarget};
 pub use options::{ContextOptions, DEFAULT_FENCE_TIMEOUT};
+pub use overlay::OverlayPainter;
 pub use pipeline::{
     attachment, cleared_for_sampling, written_for_copy, ComputePipelineDesc, External,
     GraphicsPipelineDesc, RenderPassDesc, SubpassDesc, VertexLayout,

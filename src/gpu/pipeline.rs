@@ -34,12 +34,17 @@ pub struct External {
     pub readers_before: vk::PipelineStageFlags,
     /// Stages and accesses that read the attachments after the pass.
     pub readers_after: (vk::PipelineStageFlags, vk::AccessFlags),
+    /// Earlier writes of attachments the pass loads (load op LOAD: the overlay drawn over
+    /// the composite): the pass's attachment reads and writes wait for them. Empty for
+    /// passes that clear or overwrite their attachments.
+    pub writers_before: (vk::PipelineStageFlags, vk::AccessFlags),
 }
 
 impl RenderPassDesc {
     /// The subpass dependencies, from what each subpass writes (colour and depth
     /// attachments) and reads (input attachments):
-    /// - external → each writing subpass: after `readers_before` (write after read);
+    /// - external → each writing subpass: after `readers_before` (write after read) and
+    ///   `writers_before` (a loaded attachment: its reads too wait for those writes);
     /// - subpass i → a later subpass j that reads i's output as an input attachment:
     ///   attachment writes before input-attachment reads, by region (the same pixel);
     /// - each writing subpass → external: its writes before `readers_after`.
@@ -74,12 +79,18 @@ impl RenderPassDesc {
         for (i, s) in self.subpasses.iter().enumerate() {
             let (stages, access, test_reads) = writes(s);
             if !stages.is_empty() {
-                let before = (self.external.readers_before, A::empty());
+                let (wstages, waccess) = self.external.writers_before;
+                let before = (self.external.readers_before | wstages, waccess);
+                let loads = if waccess.is_empty() || s.colors.is_empty() {
+                    A::empty()
+                } else {
+                    A::COLOR_ATTACHMENT_READ
+                };
                 v.push(dep(
                     ext,
                     i as u32,
                     before,
-                    (stages, access | test_reads),
+                    (stages, access | test_reads | loads),
                     none,
                 ));
             }
@@ -673,12 +684,18 @@ impl Context {
             .layout(d.layout)
             .render_pass(d.render_pass)
             .subpass(d.subpass);
+        let started = std::time::Instant::now();
         // SAFETY: every state struct referenced by `info` is a local alive for the call;
         // modules are destroyed after creation (allowed once the pipeline exists).
         let result = unsafe {
             let r = self
                 .device
                 .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None);
+            log::debug!(
+                "pipeline {}: created in {:.1} ms",
+                d.name,
+                started.elapsed().as_secs_f64() * 1e3
+            );
             self.device.destroy_shader_module(vs, None);
             if let Some(fs) = fs {
                 self.device.destroy_shader_module(fs, None);
@@ -722,11 +739,18 @@ impl Context {
         let info = vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(d.layout);
+        let started = std::time::Instant::now();
         // SAFETY: valid module and layout; the module is destroyed after creation.
         let result = unsafe {
             let r = self
                 .device
                 .create_compute_pipelines(vk::PipelineCache::null(), &[info], None);
+            log::debug!(
+                "pipeline {} ({}): created in {:.1} ms",
+                d.name,
+                d.shader.file,
+                started.elapsed().as_secs_f64() * 1e3
+            );
             self.device.destroy_shader_module(module, None);
             r
         };
@@ -794,6 +818,7 @@ mod tests {
             external: External {
                 readers_before: readers,
                 readers_after: (readers, A::SHADER_READ),
+                writers_before: (S::empty(), A::empty()),
             },
         };
         let attachments =

@@ -251,6 +251,48 @@ mod tests {
         }
     }
 
+    /// Each `// variant:` stage has the interface of its base (one set layout serves
+    /// both), and `for_lights` picks the ONE_LIGHT variant of the gathers and of direct
+    /// light for one light and the base for several.
+    #[test]
+    fn one_light_variants_share_their_base_interface() {
+        assert!(
+            shaders::VARIANTS.len() >= 5,
+            "{} variants",
+            shaders::VARIANTS.len()
+        );
+        for (base, v) in shaders::VARIANTS {
+            assert_eq!(v.file, format!("{}+ONE_LIGHT", base.file));
+            assert_eq!(v.stage, base.stage, "{}", v.file);
+            assert_eq!(
+                v.push_constant_bytes, base.push_constant_bytes,
+                "{}",
+                v.file
+            );
+            let key = |d: &Descriptor| (d.set, d.binding, d.ty, d.count);
+            let a: Vec<_> = base.descriptors.iter().map(key).collect();
+            let b: Vec<_> = v.descriptors.iter().map(key).collect();
+            assert_eq!(a, b, "{}", v.file);
+            assert_ne!(v.spv, base.spv, "{}: the define changed nothing", v.file);
+        }
+        for s in [
+            &shaders::INDIRECT_GATHER_COMP,
+            &shaders::INDIRECT_FALLBACK_COMP,
+            &shaders::INDIRECT_BLOCK_GATHER_COMP,
+            &shaders::INDIRECT_GRADIENT_COMP,
+            &shaders::DIRECT_LIGHT_FRAG,
+        ] {
+            let one = shaders::for_lights(s, false);
+            assert_eq!(one.file, format!("{}+ONE_LIGHT", s.file));
+            assert_eq!(shaders::for_lights(s, true).file, s.file);
+        }
+        // A stage without a variant serves any number of lights.
+        assert_eq!(
+            shaders::for_lights(&shaders::SSAO_COMP, false).file,
+            "ssao.comp"
+        );
+    }
+
     /// The reflected push-constant sizes of the SSAO shaders are the Rust blocks' sizes
     /// (20 and 40 bytes, std430); the exact model's tile is 4 ints.
     #[test]

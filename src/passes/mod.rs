@@ -52,6 +52,13 @@ pub const READBACK_DECL: PassDecl = crate::decl!(
     TransferWrite: Readback
 );
 
+/// The window's overlay (egui: the profiler and settings panel), drawn over the display
+/// image after the composite (`renderer::Overlay`; `bounce view` only, `--no-ui` off).
+pub const UI_DECL: PassDecl = crate::decl!(
+    "ui", Ui;
+    ColorAttachmentLoad: FinalLdr
+);
+
 /// Every pass declaration a frame (or the exact model) can record: what the render
 /// passes' external dependencies are derived from.
 pub const ALL_DECLS: &[&PassDecl] = &[
@@ -76,6 +83,7 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &temporal::DECL,
     &temporal::GRADIENT_DECL,
     &composite::DECL,
+    &UI_DECL,
     &check_finite::DECL,
     &READBACK_DECL,
 ];
@@ -179,6 +187,7 @@ pub fn render_pass_layout(decls: &[&PassDecl]) -> Result<RenderPassLayout, Strin
         external: crate::gpu::External {
             readers_before: readers.stage,
             readers_after: (readers.stage, readers.reads),
+            writers_before: Default::default(),
         },
     })
 }
@@ -442,6 +451,7 @@ mod tests {
             PassId::IndirectTemporal,
             PassId::IndirectExact,
             PassId::Composite,
+            PassId::Ui,
             PassId::CheckFinite,
             PassId::Readback,
         ];
@@ -462,6 +472,7 @@ mod tests {
                 | PassId::IndirectTemporal
                 | PassId::IndirectExact
                 | PassId::Composite
+                | PassId::Ui
                 | PassId::CheckFinite
                 | PassId::Readback => {}
             }
@@ -480,13 +491,14 @@ mod tests {
             l.external.readers_after,
             (s, ash::vk::AccessFlags::SHADER_READ)
         );
-        // The composite's: the readback copy.
+        // The composite's: the readback copy and the overlay, which loads the final image.
         let l = render_pass_layout(&[&composite::DECL]).unwrap();
         assert_eq!(
             l.external.readers_after,
             (
-                ash::vk::PipelineStageFlags::TRANSFER,
-                ash::vk::AccessFlags::TRANSFER_READ
+                ash::vk::PipelineStageFlags::TRANSFER
+                    | ash::vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                ash::vk::AccessFlags::TRANSFER_READ | ash::vk::AccessFlags::COLOR_ATTACHMENT_READ
             )
         );
     }

@@ -61,6 +61,17 @@ const EMPTY_LIGHT: &str = "the light's frusta contain no geometry";
 
 pub use crate::passes::READBACK_DECL;
 
+/// What the window draws over the display image (its egui overlay), as the frame's `ui`
+/// pass: after the composite, with the barrier its declaration (`passes::UI_DECL`) gets
+/// from the frame plan, between timestamps like every pass. Screenshots and the blit to
+/// the window read the image after it.
+pub trait Overlay {
+    /// Before recording (outside the command buffer): framebuffers for `target`.
+    fn prepare(&mut self, ctx: &Context, target: &crate::gpu::Image) -> VkResult<()>;
+    /// Record the overlay over `target` (TRANSFER_SRC_OPTIMAL before and after).
+    fn record(&mut self, cmd: &crate::gpu::Cmd, target: &crate::gpu::Image) -> VkResult<()>;
+}
+
 /// The final images of a frame, read back from the GPU.
 pub struct FrameImages {
     pub width: u32,
@@ -405,6 +416,17 @@ impl Renderer {
         target: &mut dyn FrameTarget,
         readback: bool,
     ) -> VkResult<Option<FrameSubmitted>> {
+        self.frame_with(ctx, target, readback, None)
+    }
+
+    /// `frame` with the window's overlay drawn over the display image (the `ui` pass).
+    pub fn frame_with(
+        &mut self,
+        ctx: &Context,
+        target: &mut dyn FrameTarget,
+        readback: bool,
+        mut overlay: Option<&mut dyn Overlay>,
+    ) -> VkResult<Option<FrameSubmitted>> {
         let Some(slot) = target.begin_frame(ctx)? else {
             return Ok(None);
         };
@@ -414,8 +436,13 @@ impl Renderer {
         } else {
             None
         };
+        if let (Some(o), Ok(ldr)) = (overlay.as_deref_mut(), self.display_image()) {
+            o.prepare(ctx, ldr)?;
+        }
         target.end_frame(ctx, &mut |cmd| {
-            self.record(cmd, readback, slot);
+            // (Reborrowed for this call only: the closure runs once.)
+            let o = overlay.as_mut().map(|o| -> &mut dyn Overlay { &mut **o });
+            self.record_with(cmd, readback, slot, o);
             match self.serialize_error.take() {
                 Some(e) => Err(e),
                 None => Ok(()),

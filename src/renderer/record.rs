@@ -111,6 +111,18 @@ impl Renderer {
     /// swapchain frame's slot, whose fence the acquire waited on); the other slot's frame
     /// may still run.
     pub fn record(&mut self, cmd: &Cmd, readback: bool, slot: usize) {
+        self.record_with(cmd, readback, slot, None)
+    }
+
+    /// `record`, with the window's overlay drawn over the display image after the
+    /// composite (the `ui` pass, timed like the others).
+    pub fn record_with(
+        &mut self,
+        cmd: &Cmd,
+        readback: bool,
+        slot: usize,
+        overlay: Option<&mut dyn Overlay>,
+    ) {
         self.slot = slot % FRAMES_IN_FLIGHT;
         let key = self.light_key();
         let (plan, camera, light) = self.plan_frame(&key);
@@ -262,8 +274,8 @@ impl Renderer {
                     timer.end(cmd);
                     split(timer, serialize_error);
                 }
-                PassId::CheckFinite | PassId::Readback => {} // after the loop
-                PassId::IndirectExact => {}                  // never in a frame (exact_indirect)
+                PassId::Ui | PassId::CheckFinite | PassId::Readback => {} // after the loop
+                PassId::IndirectExact => {} // never in a frame (exact_indirect)
                 id @ (PassId::IndirectGather
                 | PassId::IndirectDenoise
                 | PassId::IndirectInterpolate
@@ -310,6 +322,15 @@ impl Renderer {
                     split(timer, serialize_error);
                 }
             }
+        }
+        if let (Some(o), Some(ldr)) = (overlay, screen.targets.image(Res::FinalLdr)) {
+            barrier(&[&passes::UI_DECL], sync);
+            timer.begin(cmd, passes::UI_DECL.name);
+            if let Err(e) = o.record(cmd, ldr) {
+                serialize_error.get_or_insert(e);
+            }
+            timer.end(cmd);
+            split(timer, serialize_error);
         }
         if let Some(check) = check.as_ref() {
             barrier(&[&passes::check_finite::DECL], sync);

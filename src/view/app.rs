@@ -11,6 +11,7 @@ use super::input::{
     action_for, cycle_view, fly_axis, light_aim, light_offset, light_translate, scene_size, Action,
     CameraMode, CameraRig, HELP,
 };
+use super::overlay::{Overlay, Status};
 use super::script::{Command, Script};
 use super::trace::{FrameRecord, PassTable, TraceRing};
 use super::ViewOptions;
@@ -31,6 +32,9 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
+
+mod commands;
+mod report;
 
 /// Light move step: this fraction of the scene's diagonal per key press.
 const LIGHT_STEP: f32 = 0.02;
@@ -53,6 +57,13 @@ pub(super) struct App {
     settings: Settings,
     window: Option<Arc<Window>>,
     presenter: Option<Presenter<Window>>,
+    /// The panel (egui), made with the window; shown while `visible`.
+    overlay: Option<Overlay>,
+    /// `--no-ui`: the overlay starts hidden.
+    ui_at_start: bool,
+    /// What the panel shows beside the timings (the memory report is refreshed with the
+    /// once-a-second report).
+    ui_status: Status,
     renderer: Option<Renderer>,
     renderer_dirty: bool,
     uniforms_dirty: bool,
@@ -104,6 +115,9 @@ impl App {
             settings: opts.settings,
             window: None,
             presenter: None,
+            overlay: None,
+            ui_at_start: opts.ui,
+            ui_status: Status::default(),
             renderer: None,
             renderer_dirty: true,
             uniforms_dirty: false,
@@ -158,6 +172,8 @@ impl App {
             // The renderer first: its objects are retired, then destroyed by the wait.
             self.renderer = None;
             let _ = ctx.wait_idle();
+            // No frame uses the overlay's buffers and textures any more.
+            self.overlay = None;
             if let Some(p) = self.presenter.take() {
                 self.overlapped += p.overlapped_frames();
             }
@@ -192,6 +208,11 @@ impl App {
         let presenter = Presenter::new(ctx, Arc::clone(&window), self.vsync)
             .context("cannot present to the window")?;
         self.size = window.inner_size();
+        let mut overlay = Overlay::new(ctx, &window, crate::passes::composite::LDR_FORMAT)
+            .context("cannot create the overlay")?;
+        overlay.visible = self.ui_at_start;
+        self.overlay = Some(overlay);
+        self.ui_status.device = ctx.info.name.clone();
         crate::outln!("{HELP}");
         crate::outln!(
             "device: {} ({}), {} {:?}, vsync {}",
@@ -223,29 +244,6 @@ impl App {
     fn camera_changed(&mut self) {
         self.rig.write(&mut self.scene.camera);
         self.uniforms_dirty = true;
-    }
-
-    fn set_title(&self, text: &str) {
-        if let Some(w) = &self.window {
-            w.set_title(text);
-        }
-    }
-
-    fn status(&self) -> String {
-        let s = &self.settings;
-        format!(
-            "{}x{} view {:?}, SSAO {} ({} samples), indirect {} ({} samples, interpolation {}), shadows {}, camera {:?}",
-            s.width,
-            s.height,
-            s.view,
-            on_off(s.ssao.enabled),
-            s.ssao.samples,
-            on_off(s.indirect.enabled),
-            s.indirect.samples,
-            on_off(s.indirect.interpolation),
-            on_off(s.shadows),
-            self.rig.mode
-        )
     }
 
     fn action(&mut self, a: Action) -> Result<()> {
@@ -293,6 +291,10 @@ impl App {
                 let p = PathBuf::from(format!("bounce-trace-{:03}.json", self.trace_counter));
                 return self.write_trace(&p);
             }
+            Action::ToggleUi => {
+                self.set_ui(None);
+                return Ok(());
+            }
             Action::Help => {
                 crate::outln!("{HELP}\nnow: {}", self.status());
                 return Ok(());
@@ -307,6 +309,14 @@ impl App {
         }
         crate::outln!("{}", self.status());
         Ok(())
+    }
+
+    /// Show (`Some(true)`), hide or toggle (`None`) the overlay.
+    fn set_ui(&mut self, on: Option<bool>) {
+        if let Some(o) = self.overlay.as_mut() {
+            o.visible = on.unwrap_or(!o.visible);
+            crate::outln!("ui {}", on_off(o.visible));
+        }
     }
 
     /// A key press, from the keyboard or a script.
@@ -326,85 +336,6 @@ impl App {
             Some(a) if !repeat => self.action(a),
             _ => Ok(()),
         }
-    }
-
-    fn write_trace(&self, path: &std::path::Path) -> Result<()> {
-        let device = self
-            .ctx
-            .as_ref()
-            .map(|c| c.info.name.clone())
-            .unwrap_or_default();
-        let json = self.trace.chrome_trace(&device);
-        std::fs::write(path, serde_json::to_string(&json)? + "\n")
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        crate::outln!(
-            "wrote {} ({} frames of per-pass timings)",
-            path.display(),
-            self.trace.len()
-        );
-        Ok(())
-    }
-
-    fn command(&mut self, c: Command) -> Result<()> {
-        match c {
-            Command::Key { key, shift } => self.key(key, shift, false, true)?,
-            Command::Resize(w, h) => {
-                if let Some(win) = &self.window {
-                    let size = PhysicalSize::new(w, h);
-                    if let Some(now) = win.request_inner_size(size) {
-                        self.on_resize(now);
-                    }
-                }
-            }
-            Command::Minimize => {
-                self.script_minimized = true;
-                self.on_resize(PhysicalSize::new(0, 0));
-            }
-            Command::Restore => {
-                self.script_minimized = false;
-                if let Some(win) = &self.window {
-                    let size = win.inner_size();
-                    self.on_resize(size);
-                }
-            }
-            Command::CameraMove(d) => {
-                self.rig.translate(d);
-                self.camera_changed();
-            }
-            Command::CameraTurn(y, p) => {
-                self.rig.turn(y, p);
-                self.camera_changed();
-            }
-            Command::Orbit(y, p) => {
-                self.rig.orbit(y, p);
-                self.camera_changed();
-            }
-            Command::Drag(dx, dy) => {
-                self.rig.drag(dx, dy);
-                self.camera_changed();
-            }
-            Command::Scroll(lines) => {
-                self.rig.scroll(lines);
-                if self.rig.mode == CameraMode::Orbit {
-                    self.camera_changed();
-                }
-            }
-            Command::LightMove(d) => {
-                self.uniforms_dirty |= light_translate(&mut self.scene, d);
-            }
-            Command::LightAim(y, p) => {
-                self.uniforms_dirty |= light_aim(&mut self.scene, y, p);
-            }
-            Command::View(v) => {
-                self.settings.view = v;
-                self.renderer_dirty = true;
-                crate::outln!("{}", self.status());
-            }
-            Command::Screenshot(p) => self.screenshots.push(p),
-            Command::Trace(p) => self.write_trace(&p)?,
-            Command::Quit => self.quit = true,
-        }
-        Ok(())
     }
 
     fn tick(&mut self) -> Result<()> {
@@ -518,7 +449,22 @@ impl App {
             self.uniforms_dirty = false;
             self.pending = [None; FRAMES_IN_FLIGHT];
         }
+        // Textures egui freed last frame: once no frame in flight samples them.
+        if let Some(o) = self.overlay.as_mut().filter(|o| o.textures_to_free()) {
+            presenter.wait_frames(ctx)?;
+            o.free_textures()?;
+        }
         let renderer = self.renderer.as_mut().expect("renderer");
+        // The panel over this frame; a setting it changed rebuilds the renderer at the
+        // next frame (as the CLI flag would make it).
+        let mut overlay = self.overlay.as_mut().filter(|o| o.visible);
+        if let (Some(o), Some(w)) = (overlay.as_deref_mut(), self.window.as_ref()) {
+            self.ui_status.plan = renderer.last_plan().to_vec();
+            if o.run(w, &mut self.settings, &self.ui_status)? {
+                self.renderer_dirty = true;
+                crate::outln!("{}", super::overlay::command_line(&self.settings));
+            }
+        }
         if self.uniforms_dirty {
             renderer.update_uniforms(&self.scene)?;
             self.uniforms_dirty = false;
@@ -536,7 +482,15 @@ impl App {
         // slot (FRAMES_IN_FLIGHT ago); the previous frame may still run on the GPU while
         // this one is recorded into the other slot's uniforms and queries.
         let mut target = WindowFrame::new(presenter, src, capture.as_ref());
-        let submitted = renderer.frame(ctx, &mut target, readback);
+        let mut pass = overlay.map(|o| o.pass());
+        let submitted = renderer.frame_with(
+            ctx,
+            &mut target,
+            readback,
+            pass.as_mut()
+                .map(|p| p as &mut dyn crate::renderer::Overlay),
+        );
+        drop(pass);
         let outcome = target.into_outcome();
         let submitted = match submitted {
             Ok(Some(f)) => f,
@@ -559,6 +513,9 @@ impl App {
             (submitted.completed, self.pending[slot].take())
         {
             self.table.add(&passes);
+            if let Some(o) = self.overlay.as_mut() {
+                o.add_frame(&passes, cpu_dur * 1e-3);
+            }
             self.trace.push(FrameRecord {
                 index,
                 width: w,
@@ -603,53 +560,6 @@ impl App {
         self.report(end);
         Ok(())
     }
-
-    /// Window title (fps, frame ms, GPU ms) and the per-pass table, once a second.
-    fn report(&mut self, now: Instant) {
-        let el = now.duration_since(self.window_start).as_secs_f64();
-        if el < 1.0 && self.presented > 1 {
-            return;
-        }
-        self.write_report(now);
-    }
-
-    /// The report of the frames since the last one, whatever the time (also at exit, so a
-    /// run shorter than a second still prints its per-pass table).
-    fn write_report(&mut self, now: Instant) {
-        let el = now.duration_since(self.window_start).as_secs_f64();
-        let fps = self.window_frames as f64 / el.max(1e-9);
-        let gpu = self.table.gpu_ms();
-        let s = &self.settings;
-        self.set_title(&format!(
-            "bounce view - {fps:.1} fps, {:.1} ms/frame (GPU {gpu:.1} ms) - {}x{} {:?}",
-            1e3 / fps.max(1e-9),
-            s.width,
-            s.height,
-            s.view
-        ));
-        if self.table.frames() > 0 {
-            let header = format!(
-                "[{:.1} s] {fps:.1} fps, {:.2} ms/frame, {}x{}, view {:?}; per-pass GPU ms (mean of {} frames):",
-                self.us(now) * 1e-6,
-                1e3 / fps.max(1e-9),
-                s.width,
-                s.height,
-                s.view,
-                self.table.frames()
-            );
-            crate::out!("{}", self.table.take_table(&header));
-            // Passes the plan did not run in the last frame (skipped, or cached: the RSM
-            // while only the camera moves).
-            if let Some(r) = &self.renderer {
-                for p in r.last_plan().iter().filter(|p| p.status.reason().is_some()) {
-                    let why = p.status.reason().unwrap_or_default();
-                    crate::outln!("  {:<22} {} ({why})", p.decl.name, p.status.label());
-                }
-            }
-        }
-        self.window_start = now;
-        self.window_frames = 0;
-    }
 }
 
 fn on_off(b: bool) -> &'static str {
@@ -671,6 +581,22 @@ impl ApplicationHandler for App {
     }
 
     fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        // The panel sees every event first; what it takes (a click or drag on it, keys
+        // while a field has focus) does not reach the camera or the key actions.
+        let taken = match (self.overlay.as_mut(), self.window.as_ref()) {
+            (Some(o), Some(w)) => o.on_window_event(w, &event),
+            _ => false,
+        };
+        let over_panel = self.overlay.as_ref().is_some_and(|o| o.wants_pointer());
+        let input = matches!(
+            event,
+            WindowEvent::KeyboardInput { .. }
+                | WindowEvent::MouseInput { .. }
+                | WindowEvent::MouseWheel { .. }
+        );
+        if taken && input {
+            return;
+        }
         let r = match event {
             WindowEvent::CloseRequested => {
                 self.quit = true;
@@ -710,7 +636,7 @@ impl ApplicationHandler for App {
                 button: MouseButton::Left,
                 ..
             } => {
-                self.dragging = state == ElementState::Pressed;
+                self.dragging = state == ElementState::Pressed && !over_panel;
                 Ok(())
             }
             WindowEvent::CursorMoved { position, .. } => {

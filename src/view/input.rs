@@ -22,6 +22,8 @@ bounce view controls
   samples  X / Z: SSAO samples x2 / /2 (4..64)   R / F: RSM samples x2 / /2 (1..1024)
   output   P: screenshot PNG of the presented image   T: Chrome trace JSON of the
            last 120 frames' per-pass GPU timings (chrome://tracing, ui.perfetto.dev)
+  panel    U: show / hide the panel (top left): per-pass GPU times (graph, median,
+           p95), frame plan, memory, and a widget for every render setting
   other    H: this help   Esc: quit";
 
 /// The buffer views in cycling order (the issue's list first, then the rest).
@@ -62,6 +64,8 @@ pub enum Action {
     SsaoSamples(bool),
     RsmSamples(bool),
     ToggleOrbit,
+    /// Show or hide the overlay (the panel).
+    ToggleUi,
     Reset,
     /// Move the light along (right, up, forward) of the camera's horizontal frame, in steps.
     LightMove(Vec3),
@@ -88,6 +92,7 @@ pub fn action_for(key: KeyCode, shift: bool) -> Option<Action> {
         (K::KeyR, _) => Action::RsmSamples(true),
         (K::KeyF, _) => Action::RsmSamples(false),
         (K::Tab, _) => Action::ToggleOrbit,
+        (K::KeyU, _) => Action::ToggleUi,
         (K::Home, _) => Action::Reset,
         (K::ArrowUp, false) => Action::LightMove(Vec3::Z),
         (K::ArrowDown, false) => Action::LightMove(Vec3::NEG_Z),

@@ -5,6 +5,7 @@
 
 mod app;
 pub mod input;
+pub mod overlay;
 pub mod script;
 pub mod trace;
 
@@ -23,6 +24,8 @@ pub struct ViewOptions {
     pub settings: Settings,
     /// FIFO presentation (on) or MAILBOX/IMMEDIATE (off, for profiling).
     pub vsync: bool,
+    /// The overlay (profiler and settings panel) is shown at the start (`--no-ui`: not).
+    pub ui: bool,
     pub script: Option<Script>,
     /// Validation and device choice; the surface extensions are added here.
     pub context: ContextOptions,

@@ -21,6 +21,8 @@
 //! | `view NAME` | show a buffer (`final`, `albedo`, `ao-raw`, … as `bounce render --view`) |
 //! | `screenshot PATH` | PNG of the next presented frame |
 //! | `trace PATH` | Chrome trace JSON of the last 120 frames |
+//! | `ui on` / `ui off` | show / hide the overlay (the panel; as the U key) |
+//! | `set NAME VALUE` | set a render setting as its flag would (`set rsm-samples 64`, `set ssao false`); the renderer is rebuilt as when the panel changes it |
 //! | `quit` | close the window and exit |
 
 use super::input::parse_key;
@@ -32,7 +34,10 @@ use winit::keyboard::KeyCode;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
-    Key { key: KeyCode, shift: bool },
+    Key {
+        key: KeyCode,
+        shift: bool,
+    },
     Resize(u32, u32),
     Minimize,
     Restore,
@@ -46,6 +51,9 @@ pub enum Command {
     View(View),
     Screenshot(PathBuf),
     Trace(PathBuf),
+    Ui(bool),
+    /// A setting of the vocabulary (its name) and its value, checked when parsed.
+    Set(&'static str, crate::settings::vocabulary::Value),
     Quit,
 }
 
@@ -184,6 +192,22 @@ fn parse_line(line: &str) -> Result<(u64, Command), String> {
             let (a, b) = pair()?;
             Command::LightAim(a, b)
         }
+        "ui" => {
+            want(1)?;
+            match args[0] {
+                "on" => Command::Ui(true),
+                "off" => Command::Ui(false),
+                other => return Err(format!("`ui` takes on or off, got {other:?}")),
+            }
+        }
+        "set" => {
+            want(2)?;
+            let name = args[0].trim_start_matches("--");
+            let setting = crate::settings::table::find(name).ok_or_else(|| {
+                format!("unknown setting {name:?} (bounce view --help lists them)")
+            })?;
+            Command::Set(setting.name, setting.parse(args[1])?)
+        }
         "view" => {
             want(1)?;
             Command::View(
@@ -262,6 +286,24 @@ mod tests {
         assert_eq!(s.commands()[1].line, 3);
     }
 
+    /// `ui on|off` and `set NAME VALUE` (a setting's name, with or without its dashes,
+    /// and its value parsed as the flag's).
+    #[test]
+    fn parses_the_panel_commands() {
+        let s = Script::parse(
+            "frame 1 ui off\nframe 2 ui on\nframe 3 set rsm-samples 64\n\
+             frame 4 set --ssao false\nframe 5 set indirect-scale 1/4\n",
+        )
+        .unwrap();
+        let c: Vec<&Command> = s.commands().iter().map(|t| &t.command).collect();
+        use crate::settings::vocabulary::Value;
+        assert_eq!(c[0], &Command::Ui(false));
+        assert_eq!(c[1], &Command::Ui(true));
+        assert_eq!(c[2], &Command::Set("rsm-samples", Value::Uint(64)));
+        assert_eq!(c[3], &Command::Set("ssao", Value::Bool(false)));
+        assert_eq!(c[4], &Command::Set("indirect-scale", Value::Uint(4)));
+    }
+
     #[test]
     fn runs_due_commands_in_order() {
         let mut s = Script::parse("frame 5 quit\nframe 2 minimize\nframe 2 restore\n").unwrap();
@@ -286,6 +328,17 @@ mod tests {
             ("frame 1 screenshot", "takes a path"),
             ("key I", "expected `frame N"),
             ("frame 1 light_move 1 nan 0", "not a number"),
+            ("frame 1 ui maybe", "`ui` takes on or off, got \"maybe\""),
+            ("frame 1 set nope 3", "unknown setting \"nope\""),
+            ("frame 1 set rsm-samples", "takes 2 argument(s), got 1"),
+            (
+                "frame 1 set rsm-samples lots",
+                "--rsm-samples \"lots\": expected",
+            ),
+            (
+                "frame 1 set indirect-scale 1/3",
+                "--indirect-scale \"1/3\": expected",
+            ),
         ] {
             let e = Script::parse(text).unwrap_err();
             assert!(e.contains(part), "{text:?}: {e}");

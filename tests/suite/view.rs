@@ -344,13 +344,16 @@ fn orbiting_the_camera_reuses_the_rsm_until_the_light_moves() {
     assert_eq!(rsm, 2, "RSM passes in {gbuffer} frames");
 }
 
-/// A screenshot of the start view equals `bounce render` of the same view, size and
-/// scene: per RGB channel in 8-bit sRGB code values, mean |diff| < 1 and max < 8.
+/// A screenshot of the start view (`--no-ui`: no panel over it) equals `bounce render` of
+/// the same view, size and scene: per RGB channel in 8-bit sRGB code values, mean
+/// |diff| < 1 and max < 8.
 #[test]
 fn screenshot_equals_offscreen_render() {
     let Some(session) = setup() else { return };
     let size = ["--width", "256", "--height", "192"];
-    let r = session.view("frame 3 screenshot view.png\nframe 4 quit\n", &size);
+    let mut args = size.to_vec();
+    args.push("--no-ui");
+    let r = session.view("frame 3 screenshot view.png\nframe 4 quit\n", &args);
     r.assert_clean("screenshot run");
     let mut args = vec!["--frames", "2", "--out", "render.png"];
     args.extend_from_slice(&size);
@@ -373,6 +376,7 @@ fn a_path_plays_in_the_window_as_it_renders_offscreen() {
     let path = ["--path", "orbit:20,light-jump:3:90", "--frames", "6"];
     let mut args = size.to_vec();
     args.extend_from_slice(&path);
+    args.push("--no-ui");
     let r = session.view(
         "frame 2 screenshot a.png\nframe 4 screenshot b.png\nframe 5 quit\n",
         &args,
@@ -460,7 +464,9 @@ fn accumulating_while_the_camera_and_light_move_is_clean() {
 /// A storm: 100 real resizes on consecutive ticks, every third acquire out of date and
 /// every fourth present suboptimal (`BOUNCE_FAULT`), each one recreating the swapchain.
 /// Exit 0, no validation message (no leaked swapchain object at teardown), and the last
-/// screenshot has the last size and equals `bounce render` of it.
+/// screenshot has the last size and equals `bounce render` of it. The panel is drawn over
+/// every frame of the storm (its framebuffer follows each size) and hidden (`ui off`)
+/// before the screenshot.
 #[test]
 fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
     let Some(session) = setup() else { return };
@@ -469,7 +475,8 @@ fn a_storm_of_resizes_and_out_of_date_swapchains_ends_with_a_correct_frame() {
         let (w, h) = (96 + 8 * (k % 7), 64 + 8 * (k % 5));
         script += &format!("frame {} resize {w} {h}\n", 2 + k);
     }
-    script += "frame 104 resize 128 96\nframe 112 screenshot last.png\nframe 113 quit\n";
+    script += "frame 104 resize 128 96\nframe 105 ui off\n";
+    script += "frame 112 screenshot last.png\nframe 113 quit\n";
     let r = session.view_env(
         &script,
         &["--width", "128", "--height", "96", "--no-vsync"],
@@ -590,4 +597,78 @@ fn a_closed_stdout_ends_the_window_quietly() {
         &[("DISPLAY", &session.display)],
     );
     assert_eq!(code, 0, "bounce view with stdout and stderr closed");
+}
+
+/// The panel (egui overlay, on by default): a scripted session that changes three
+/// settings through `set`, one of them on every frame for 20 frames, hides and shows
+/// the panel and screenshots with it on and off. Exit 0, no validation message; the
+/// panel covers its area (top left) and nothing else: with the UI on the screenshot
+/// differs there from the one with `ui off` by a mean of more than 20/255 and matches
+/// it to < 1/255 right of the panel (x ≥ 520 of 640); the `ui` pass is timed in the trace only while the
+/// panel shows; each `set` rebuilt the renderer with the new value.
+#[test]
+fn the_panel_draws_over_its_area_and_settings_change_from_the_script() {
+    let Some(session) = setup() else { return };
+    let mut script = String::from(
+        "frame 3 screenshot on.png\n\
+         frame 4 ui off\n\
+         frame 6 screenshot off.png\n\
+         frame 7 trace hidden.json\n\
+         frame 8 ui on\n\
+         frame 9 set rsm-samples 64\n\
+         frame 10 set ssao false\n\
+         frame 11 set indirect-scale 1/4\n",
+    );
+    for f in 12..32 {
+        let n = if f % 2 == 0 { 32 } else { 48 };
+        script += &format!("frame {f} set ssao-samples {n}\n");
+    }
+    // Frames are timed from the last rebuild on (a rebuild drops the frames in flight's
+    // timings): 25 frames with the panel after it.
+    script += "frame 34 screenshot changed.png\nframe 58 trace shown.json\nframe 59 quit\n";
+    let r = session.view(
+        &script,
+        &["--width", "640", "--height", "400", "--no-vsync"],
+    );
+    r.assert_clean("panel session");
+    for line in [
+        "ui off",
+        "ui on",
+        "set rsm-samples 64",
+        "set ssao false",
+        "set indirect-scale 1/4",
+        "set ssao-samples 48",
+    ] {
+        assert!(r.stdout.contains(line), "no {line:?} in\n{}", r.stdout);
+    }
+    let (on, off) = (session.image("on.png"), session.image("off.png"));
+    let region = |img: &image::RgbImage, x0: u32, x1: u32, y0: u32, y1: u32| {
+        image::imageops::crop_imm(img, x0, y0, x1 - x0, y1 - y0).to_image()
+    };
+    let (panel, _) = image_difference(
+        &region(&on, 10, 300, 10, 200),
+        &region(&off, 10, 300, 10, 200),
+    );
+    let (right, _) = image_difference(
+        &region(&on, 520, 640, 0, 400),
+        &region(&off, 520, 640, 0, 400),
+    );
+    eprintln!(
+        "ui on vs off: mean |diff| {panel:.2}/255 over the panel, {right:.3}/255 right of it"
+    );
+    assert!(panel > 20.0, "the panel does not cover its area: {panel}");
+    assert!(
+        right < 1.0,
+        "the panel changed the image right of it: {right}"
+    );
+    let ui_passes = |name: &str| {
+        session
+            .trace_events(name)
+            .iter()
+            .filter(|e| e["ph"] == "X" && e["cat"] == "gpu" && e["name"] == "ui")
+            .count()
+    };
+    // The hidden trace's 120 frames include the 3 with the panel at the start.
+    assert!(ui_passes("hidden.json") <= 4, "ui passes while hidden");
+    assert!(ui_passes("shown.json") >= 20, "ui passes while shown");
 }

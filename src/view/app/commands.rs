@@ -1,0 +1,83 @@
+//! The script's commands (`--script`, `view::script`), applied to the window.
+
+use super::*;
+
+impl App {
+    pub(super) fn command(&mut self, c: Command) -> Result<()> {
+        match c {
+            Command::Key { key, shift } => self.key(key, shift, false, true)?,
+            Command::Resize(w, h) => {
+                if let Some(win) = &self.window {
+                    let size = PhysicalSize::new(w, h);
+                    if let Some(now) = win.request_inner_size(size) {
+                        self.on_resize(now);
+                    }
+                }
+            }
+            Command::Minimize => {
+                self.script_minimized = true;
+                self.on_resize(PhysicalSize::new(0, 0));
+            }
+            Command::Restore => {
+                self.script_minimized = false;
+                if let Some(win) = &self.window {
+                    let size = win.inner_size();
+                    self.on_resize(size);
+                }
+            }
+            Command::CameraMove(d) => {
+                self.rig.translate(d);
+                self.camera_changed();
+            }
+            Command::CameraTurn(y, p) => {
+                self.rig.turn(y, p);
+                self.camera_changed();
+            }
+            Command::Orbit(y, p) => {
+                self.rig.orbit(y, p);
+                self.camera_changed();
+            }
+            Command::Drag(dx, dy) => {
+                self.rig.drag(dx, dy);
+                self.camera_changed();
+            }
+            Command::Scroll(lines) => {
+                self.rig.scroll(lines);
+                if self.rig.mode == CameraMode::Orbit {
+                    self.camera_changed();
+                }
+            }
+            Command::LightMove(d) => {
+                self.uniforms_dirty |= light_translate(&mut self.scene, d);
+            }
+            Command::LightAim(y, p) => {
+                self.uniforms_dirty |= light_aim(&mut self.scene, y, p);
+            }
+            Command::View(v) => {
+                self.settings.view = v;
+                self.renderer_dirty = true;
+                crate::outln!("{}", self.status());
+            }
+            Command::Screenshot(p) => self.screenshots.push(p),
+            Command::Ui(on) => self.set_ui(Some(on)),
+            Command::Set(name, value) => {
+                let setting = crate::settings::table::find(name)
+                    .ok_or_else(|| anyhow::anyhow!("unknown setting {name:?}"))?;
+                let mut next = self.settings.clone();
+                setting.set(&mut next, &value);
+                if let Some(couple) = setting.couple {
+                    couple(&mut next);
+                }
+                next.indirect
+                    .validate()
+                    .map_err(|e| anyhow::anyhow!("set {name} {}: {e}", setting.show(&value)))?;
+                self.settings = next;
+                self.renderer_dirty = true;
+                crate::outln!("set {name} {}", setting.show(&value));
+            }
+            Command::Trace(p) => self.write_trace(&p)?,
+            Command::Quit => self.quit = true,
+        }
+        Ok(())
+    }
+}
