@@ -440,7 +440,9 @@ impl Renderer {
             o.prepare(ctx, ldr)?;
         }
         target.end_frame(ctx, &mut |cmd| {
-            // (Reborrowed for this call only: the closure runs once.)
+            // Reborrowed for this call only, with the trait object's lifetime shortened to
+            // the reborrow's: `as_deref_mut` keeps the outer one, which escapes the closure.
+            #[allow(clippy::option_as_ref_deref)]
             let o = overlay.as_mut().map(|o| -> &mut dyn Overlay { &mut **o });
             self.record_with(cmd, readback, slot, o);
             match self.serialize_error.take() {

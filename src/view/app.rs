@@ -490,7 +490,6 @@ impl App {
             pass.as_mut()
                 .map(|p| p as &mut dyn crate::renderer::Overlay),
         );
-        drop(pass);
         let outcome = target.into_outcome();
         let submitted = match submitted {
             Ok(Some(f)) => f,
