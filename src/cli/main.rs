@@ -635,6 +635,8 @@ fn view(a: ViewArgs) -> Result<()> {
         settings,
         vsync: !a.no_vsync,
         ui: !a.no_ui,
+        scene_name: a.frame.scene.scene.to_string_lossy().into_owned(),
+        assets: assets_root(&a.frame.scene.assets),
         script,
         context,
         path: a.path.map(|p| (p, a.frames)),

@@ -26,7 +26,7 @@ pub use mtl::parse_mtl_bytes;
 pub use obj::{load_obj_bytes, LoadedModel};
 pub use resolve::{
     auto_camera, auto_light, load, load_gltf_scene, load_gltf_scene_bytes, load_obj_scene,
-    scene_path, LoadedScene, SCENE_EXTENSIONS,
+    scene_path, shipped_names, LoadedScene, SCENE_EXTENSIONS,
 };
 pub use toml_file::{load_scene_file, load_scene_str};
 

@@ -48,8 +48,9 @@ pub fn scene_path(name: impl AsRef<Path>) -> Option<PathBuf> {
     )
 }
 
-/// Names of the scene files shipped in `scenes/` (for messages).
-fn shipped_names() -> Vec<String> {
+/// Names of the scene files shipped in `scenes/` (for messages and the window's scene
+/// list), sorted.
+pub fn shipped_names() -> Vec<String> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .map(|it| {

@@ -64,6 +64,10 @@ pub(super) struct App {
     /// What the panel shows beside the timings (the memory report is refreshed with the
     /// once-a-second report).
     ui_status: Status,
+    /// Root of `@assets/` paths for the scenes the panel or the script load.
+    assets: PathBuf,
+    /// A scene picked in the panel, loaded at the next tick.
+    scene_to_load: Option<String>,
     renderer: Option<Renderer>,
     renderer_dirty: bool,
     uniforms_dirty: bool,
@@ -117,7 +121,15 @@ impl App {
             presenter: None,
             overlay: None,
             ui_at_start: opts.ui,
-            ui_status: Status::default(),
+            ui_status: Status {
+                scenes: std::iter::once("default".to_string())
+                    .chain(crate::scene::shipped_names())
+                    .collect(),
+                scene: opts.scene_name.clone(),
+                ..Status::default()
+            },
+            assets: opts.assets.clone(),
+            scene_to_load: None,
             renderer: None,
             renderer_dirty: true,
             uniforms_dirty: false,
@@ -319,6 +331,25 @@ impl App {
         }
     }
 
+    /// Load `name` (`default`, scenes/NAME.toml or a file) in place of the scene shown:
+    /// camera and lights from the file, and its `[display]` and `[settings]` over the
+    /// settings (as `--scene NAME` gives them, less the flags); the renderer is rebuilt.
+    fn load_scene(&mut self, name: &str) -> Result<()> {
+        let loaded = crate::scene::load(name, &self.assets)
+            .with_context(|| format!("cannot load the scene {name:?}"))?;
+        let d = &loaded.display;
+        self.settings.exposure = d.exposure.unwrap_or(1.0);
+        self.settings.tonemap = d.tonemap.unwrap_or_default();
+        crate::settings::table::apply(&mut self.settings, &d.settings);
+        self.scene = loaded.scene;
+        self.initial_scene = self.scene.clone();
+        self.rig = CameraRig::new(&self.scene.camera, scene_size(&self.scene));
+        self.ui_status.scene = name.to_string();
+        self.renderer_dirty = true;
+        crate::outln!("scene {name}: {} triangles", self.scene.triangle_count());
+        Ok(())
+    }
+
     /// A key press, from the keyboard or a script.
     fn key(&mut self, key: KeyCode, shift: bool, repeat: bool, scripted: bool) -> Result<()> {
         if let Some(axis) = fly_axis(key) {
@@ -352,6 +383,12 @@ impl App {
         self.tick += 1;
         if self.quit {
             return Ok(());
+        }
+        // A scene picked in the panel: an error (a model missing) is shown, not fatal.
+        if let Some(name) = self.scene_to_load.take() {
+            if let Err(e) = self.load_scene(&name) {
+                crate::errln!("{e:#}");
+            }
         }
         if let Some((p, n)) = self.path {
             let i = ((self.tick - 1) % n.max(1) as u64) as u32;
@@ -460,9 +497,18 @@ impl App {
         let mut overlay = self.overlay.as_mut().filter(|o| o.visible);
         if let (Some(o), Some(w)) = (overlay.as_deref_mut(), self.window.as_ref()) {
             self.ui_status.plan = renderer.last_plan().to_vec();
-            if o.run(w, &mut self.settings, &self.ui_status)? {
+            let c = o.run(w, &mut self.settings, &mut self.scene, &self.ui_status)?;
+            if c.settings {
                 self.renderer_dirty = true;
                 crate::outln!("{}", super::overlay::command_line(&self.settings));
+            }
+            self.uniforms_dirty |= c.lights;
+            self.scene_to_load = c.scene;
+            if c.light_kinds {
+                // Its layers changed: this renderer cannot draw the light any more; the
+                // next tick builds the one that can.
+                self.renderer_dirty = true;
+                return Ok(());
             }
         }
         if self.uniforms_dirty {

@@ -26,6 +26,10 @@ pub struct ViewOptions {
     pub vsync: bool,
     /// The overlay (profiler and settings panel) is shown at the start (`--no-ui`: not).
     pub ui: bool,
+    /// The `--scene` argument (the panel's scene list starts there) and the root of
+    /// `@assets/` paths for the scenes the panel loads.
+    pub scene_name: String,
+    pub assets: std::path::PathBuf,
     pub script: Option<Script>,
     /// Validation and device choice; the surface extensions are added here.
     pub context: ContextOptions,

@@ -13,8 +13,10 @@
 use crate::frame::PlannedPass;
 use crate::gpu::{Cmd, Context, Image, OverlayPainter, PassTiming, VkResult};
 use crate::renderer::Settings;
+use crate::scene::{Light, LightKind, Scene};
 use crate::settings::table::SETTINGS;
 use crate::settings::vocabulary::{Kind, Setting, Value};
+use glam::Vec3;
 use std::collections::VecDeque;
 use winit::window::Window;
 
@@ -23,6 +25,19 @@ pub const HISTORY: usize = 300;
 /// The panel's place and width (points): the top-left corner of the window.
 pub const PANEL_POS: [f32; 2] = [8.0, 8.0];
 pub const PANEL_WIDTH: f32 = 340.0;
+
+/// What the panel changed this frame.
+#[derive(Debug, Default, PartialEq)]
+pub struct Changes {
+    /// A render setting (the renderer is rebuilt, as the flag would make it).
+    pub settings: bool,
+    /// A light's intensity or direction (the uniforms are rewritten).
+    pub lights: bool,
+    /// A light's type (its shadow-map layers change: the renderer is rebuilt).
+    pub light_kinds: bool,
+    /// A scene picked from the list (loaded by the window).
+    pub scene: Option<String>,
+}
 
 /// One completed frame, as the profiler keeps it.
 struct Sample {
@@ -34,6 +49,10 @@ struct Sample {
 /// frame).
 #[derive(Default)]
 pub struct Status {
+    /// The scene list: `default`, then the shipped scenes/NAME.toml (`scene::shipped_names`).
+    pub scenes: Vec<String>,
+    /// The scene shown (a name of the list, or the `--scene` argument).
+    pub scene: String,
     pub fps: f64,
     pub frame_ms: f64,
     pub plan: Vec<PlannedPass>,
@@ -112,20 +131,27 @@ impl Overlay {
         self.painter.free_textures(&ids)
     }
 
-    /// Build this frame's panel over `settings` (changed in place: true when a setting
-    /// changed, so the renderer is rebuilt) and tessellate it for the `ui` pass.
+    /// Build this frame's panel over `settings` and `scene` (changed in place; `Changes`
+    /// says what changed) and tessellate it for the `ui` pass.
     pub fn run(
         &mut self,
         window: &Window,
         settings: &mut Settings,
+        scene: &mut Scene,
         status: &Status,
-    ) -> VkResult<bool> {
+    ) -> VkResult<Changes> {
         let input = self.winit.take_egui_input(window);
-        let mut changed = false;
+        let mut changes = Changes::default();
         let history = &self.history;
         let refused = &mut self.refused;
         let out = self.egui.run_ui(input, |ui| {
-            changed |= panel(ui.ctx(), settings, status, history, refused);
+            let c = panel(ui.ctx(), settings, scene, status, history, refused);
+            changes.settings |= c.settings;
+            changes.lights |= c.lights;
+            changes.light_kinds |= c.light_kinds;
+            if c.scene.is_some() {
+                changes.scene = c.scene;
+            }
         });
         self.winit
             .handle_platform_output(window, out.platform_output.clone());
@@ -133,7 +159,7 @@ impl Overlay {
         self.to_free.extend(out.textures_delta.free.iter().copied());
         self.pixels_per_point = out.pixels_per_point;
         self.primitives = self.egui.tessellate(out.shapes, out.pixels_per_point);
-        Ok(changed)
+        Ok(changes)
     }
 
     /// The `ui` pass of this frame (what `Renderer::frame_with` records).
@@ -164,16 +190,17 @@ impl crate::renderer::Overlay for UiPass<'_> {
     }
 }
 
-/// The panel: one window with the profiler, the frame plan, the memory report and the
-/// settings. True when a setting changed.
+/// The panel: one window with the profiler, the frame plan, the memory report, the
+/// scene and its lights, and the settings.
 fn panel(
     ctx: &egui::Context,
     settings: &mut Settings,
+    scene: &mut Scene,
     status: &Status,
     history: &VecDeque<Sample>,
     refused: &mut Option<String>,
-) -> bool {
-    let mut changed = false;
+) -> Changes {
+    let mut changes = Changes::default();
     egui::Window::new("bounce")
         .default_pos(PANEL_POS)
         .default_width(PANEL_WIDTH)
@@ -205,13 +232,146 @@ fn panel(
                 .show(ui, |ui| {
                     ui.monospace(&status.memory);
                 });
+            egui::CollapsingHeader::new("Scene and lights")
+                .default_open(false)
+                .show(ui, |ui| {
+                    let c = scene_panel(ui, scene, &status.scenes, &status.scene);
+                    changes.lights = c.lights;
+                    changes.light_kinds = c.light_kinds;
+                    changes.scene = c.scene;
+                });
             egui::CollapsingHeader::new("Settings")
                 .default_open(true)
                 .show(ui, |ui| {
-                    changed |= settings_panel(ui, settings, refused).changed;
+                    changes.settings = settings_panel(ui, settings, refused).changed;
                 });
         });
-    changed
+    changes
+}
+
+/// The light kinds the panel offers, by name.
+pub const LIGHT_KINDS: [&str; 3] = ["spot", "point", "directional"];
+
+fn light_kind_name(k: &LightKind) -> &'static str {
+    match k {
+        LightKind::Spot { .. } => "spot",
+        LightKind::Point => "point",
+        LightKind::Directional { .. } => "directional",
+    }
+}
+
+/// Yaw (degrees, about +y, 0 along -z) and pitch (degrees, up) of a direction; a zero
+/// or non-finite direction reads as straight down.
+pub fn yaw_pitch(d: Vec3) -> (f32, f32) {
+    let d = d.normalize_or(Vec3::NEG_Y);
+    (
+        // (+ 0.0: -0 becomes +0, so straight down has yaw 0, not 180.)
+        (d.x + 0.0).atan2(-d.z + 0.0).to_degrees(),
+        d.y.clamp(-1.0, 1.0).asin().to_degrees(),
+    )
+}
+
+/// The unit direction of a yaw and pitch (`yaw_pitch`'s inverse).
+pub fn direction_of(yaw_deg: f32, pitch_deg: f32) -> Vec3 {
+    let (y, p) = (yaw_deg.to_radians(), pitch_deg.to_radians());
+    Vec3::new(p.cos() * y.sin(), p.sin(), -p.cos() * y.cos())
+}
+
+/// Make `l` a light of `kind` (a `LIGHT_KINDS` name), keeping what carries over: the
+/// direction between a spot and a sun, the position between a spot and a point light. A
+/// sun becoming a spot or point light is placed at `above` (over the scene's centre); a
+/// point light becoming a spot or sun points down.
+pub fn set_light_kind(l: &mut Light, kind: &str, above: Vec3) {
+    let dir = match &l.kind {
+        LightKind::Spot { direction, .. } | LightKind::Directional { direction } => *direction,
+        LightKind::Point => Vec3::NEG_Y,
+    };
+    if l.is_directional() && kind != "directional" {
+        l.position = above;
+    }
+    l.kind = match kind {
+        "point" => LightKind::Point,
+        "directional" => LightKind::Directional { direction: dir },
+        _ => LightKind::Spot {
+            direction: dir,
+            inner_deg: 30.0,
+            outer_deg: 45.0,
+        },
+    };
+}
+
+/// Where a sun turned spot or point light goes: over the scene's centre, 45 % of its
+/// height up.
+pub fn above_centre(scene: &Scene) -> Vec3 {
+    let (lo, hi) = scene.bounds();
+    (lo + hi) * 0.5 + Vec3::Y * (hi - lo).y.abs() * 0.45
+}
+
+/// The scene list, then per light its type, intensity and (spot, sun) direction.
+fn scene_panel(ui: &mut egui::Ui, scene: &mut Scene, names: &[String], current: &str) -> Changes {
+    let mut out = Changes::default();
+    egui::ComboBox::from_label("scene")
+        .selected_text(current)
+        .show_ui(ui, |ui| {
+            for n in names {
+                if ui.selectable_label(n == current, n).clicked() && n != current {
+                    out.scene = Some(n.clone());
+                }
+            }
+        })
+        .response
+        .on_hover_text(
+            "scenes/NAME.toml (models from ../shared/assets or --assets), with its [display] \
+             and [settings]",
+        );
+    let above = above_centre(scene);
+    for (i, l) in scene.lights.iter_mut().enumerate() {
+        ui.separator();
+        ui.label(format!("light {i}"));
+        let mut kind = light_kind_name(&l.kind);
+        egui::ComboBox::from_id_salt(("light kind", i))
+            .selected_text(kind)
+            .show_ui(ui, |ui| {
+                for k in LIGHT_KINDS {
+                    ui.selectable_value(&mut kind, k, k);
+                }
+            });
+        if kind != light_kind_name(&l.kind) {
+            set_light_kind(l, kind, above);
+            out.light_kinds = true;
+        }
+        let unit = if l.is_directional() {
+            " W/m²"
+        } else {
+            " W/sr"
+        };
+        out.lights |= ui
+            .add(
+                egui::Slider::new(&mut l.intensity, 0.0..=1000.0)
+                    .logarithmic(true)
+                    .suffix(unit)
+                    .text("intensity"),
+            )
+            .changed();
+        if let Some(d) = l.direction_mut() {
+            let (mut yaw, mut pitch) = yaw_pitch(*d);
+            let a = ui.add(
+                egui::Slider::new(&mut yaw, -180.0..=180.0)
+                    .suffix("°")
+                    .text("yaw"),
+            );
+            let b = ui.add(
+                egui::Slider::new(&mut pitch, -90.0..=90.0)
+                    .suffix("°")
+                    .text("pitch"),
+            );
+            if a.changed() || b.changed() {
+                *d = direction_of(yaw, pitch);
+                out.lights = true;
+            }
+        }
+    }
+    out
 }
 
 /// Distinct colours for the passes of the stacked graph, by position in the frame.
@@ -566,6 +726,36 @@ mod tests {
         }
         back.view = s.view;
         assert_eq!(command_line(&back), line);
+    }
+
+    /// Yaw and pitch round-trip a direction; the kinds keep what carries over (a spot's
+    /// axis to a sun and back; a sun turned spot is placed above the scene).
+    #[test]
+    fn light_controls_round_trip() {
+        for d in [
+            Vec3::new(0.3, -0.8, 0.2),
+            Vec3::NEG_Y * 0.999,
+            Vec3::new(-1.0, 0.2, 0.5),
+        ] {
+            let (y, p) = yaw_pitch(d);
+            let back = direction_of(y, p);
+            assert!(
+                (back - d.normalize()).length() < 1e-5,
+                "{d} -> ({y}, {p}) -> {back}"
+            );
+        }
+        assert_eq!(yaw_pitch(Vec3::ZERO), (0.0, -90.0));
+        let mut l = Scene::default_scene().lights[0].clone();
+        let axis = l.direction_mut().map(|d| *d).unwrap();
+        set_light_kind(&mut l, "directional", Vec3::ONE);
+        assert_eq!(l.kind, LightKind::Directional { direction: axis });
+        set_light_kind(&mut l, "spot", Vec3::ONE);
+        assert_eq!(l.position, Vec3::ONE);
+        assert!(matches!(l.kind, LightKind::Spot { direction, .. } if direction == axis));
+        set_light_kind(&mut l, "point", Vec3::ZERO);
+        assert_eq!((l.kind.clone(), l.position), (LightKind::Point, Vec3::ONE));
+        set_light_kind(&mut l, "spot", Vec3::ZERO);
+        assert!(matches!(l.kind, LightKind::Spot { direction, .. } if direction == Vec3::NEG_Y));
     }
 
     /// Nearest-rank median and 95th percentile; empty gives zeros.

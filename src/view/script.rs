@@ -22,6 +22,8 @@
 //! | `screenshot PATH` | PNG of the next presented frame |
 //! | `trace PATH` | Chrome trace JSON of the last 120 frames |
 //! | `ui on` / `ui off` | show / hide the overlay (the panel; as the U key) |
+//! | `light K kind spot\|point\|directional` / `light K intensity X` | light K's type or intensity, as the panel's light controls set them |
+//! | `scene NAME` | load a scene (`default`, scenes/NAME.toml or a file) as the panel's scene list does: its camera, lights, `[display]` and `[settings]` |
 //! | `set NAME VALUE` | set a render setting as its flag would (`set rsm-samples 64`, `set ssao false`); the renderer is rebuilt as when the panel changes it |
 //! | `quit` | close the window and exit |
 
@@ -52,6 +54,11 @@ pub enum Command {
     Screenshot(PathBuf),
     Trace(PathBuf),
     Ui(bool),
+    Scene(String),
+    /// Light K's type (a `overlay::LIGHT_KINDS` name).
+    LightKind(usize, &'static str),
+    /// Light K's intensity (W/sr, or W/m² for a sun).
+    LightIntensity(usize, f32),
     /// A setting of the vocabulary (its name) and its value, checked when parsed.
     Set(&'static str, crate::settings::vocabulary::Value),
     Quit,
@@ -200,6 +207,38 @@ fn parse_line(line: &str) -> Result<(u64, Command), String> {
                 other => return Err(format!("`ui` takes on or off, got {other:?}")),
             }
         }
+        "light" => {
+            want(3)?;
+            let k: usize = args[0]
+                .parse()
+                .map_err(|_| format!("light index {:?} is not a non-negative integer", args[0]))?;
+            match args[1] {
+                "kind" => {
+                    let kind = super::overlay::LIGHT_KINDS
+                        .into_iter()
+                        .find(|n| *n == args[2])
+                        .ok_or_else(|| {
+                            format!(
+                                "light kind {:?}: expected spot, point or directional",
+                                args[2]
+                            )
+                        })?;
+                    Command::LightKind(k, kind)
+                }
+                "intensity" => {
+                    let x = num(args[2])?;
+                    if x < 0.0 {
+                        return Err(format!("light intensity {x} is negative"));
+                    }
+                    Command::LightIntensity(k, x)
+                }
+                other => return Err(format!("`light K` takes kind or intensity, got {other:?}")),
+            }
+        }
+        "scene" => {
+            want(1)?;
+            Command::Scene(args[0].to_string())
+        }
         "set" => {
             want(2)?;
             let name = args[0].trim_start_matches("--");
@@ -292,7 +331,8 @@ mod tests {
     fn parses_the_panel_commands() {
         let s = Script::parse(
             "frame 1 ui off\nframe 2 ui on\nframe 3 set rsm-samples 64\n\
-             frame 4 set --ssao false\nframe 5 set indirect-scale 1/4\n",
+             frame 4 set --ssao false\nframe 5 set indirect-scale 1/4\nframe 6 scene bunny\n\
+             frame 7 light 0 kind point\nframe 8 light 1 intensity 2.5\n",
         )
         .unwrap();
         let c: Vec<&Command> = s.commands().iter().map(|t| &t.command).collect();
@@ -302,6 +342,9 @@ mod tests {
         assert_eq!(c[2], &Command::Set("rsm-samples", Value::Uint(64)));
         assert_eq!(c[3], &Command::Set("ssao", Value::Bool(false)));
         assert_eq!(c[4], &Command::Set("indirect-scale", Value::Uint(4)));
+        assert_eq!(c[5], &Command::Scene("bunny".into()));
+        assert_eq!(c[6], &Command::LightKind(0, "point"));
+        assert_eq!(c[7], &Command::LightIntensity(1, 2.5));
     }
 
     #[test]
@@ -329,6 +372,15 @@ mod tests {
             ("key I", "expected `frame N"),
             ("frame 1 light_move 1 nan 0", "not a number"),
             ("frame 1 ui maybe", "`ui` takes on or off, got \"maybe\""),
+            (
+                "frame 1 light 0 kind area",
+                "light kind \"area\": expected spot",
+            ),
+            (
+                "frame 1 light 0 intensity -1",
+                "light intensity -1 is negative",
+            ),
+            ("frame 1 light x kind spot", "light index \"x\""),
             ("frame 1 set nope 3", "unknown setting \"nope\""),
             ("frame 1 set rsm-samples", "takes 2 argument(s), got 1"),
             (

@@ -672,3 +672,45 @@ fn the_panel_draws_over_its_area_and_settings_change_from_the_script() {
     assert!(ui_passes("hidden.json") <= 4, "ui passes while hidden");
     assert!(ui_passes("shown.json") >= 20, "ui passes while shown");
 }
+
+/// `scene NAME` (the panel's scene list, from the script): the window switches to the
+/// shipped room-sun (its camera, sun and `[display]`), and its screenshot equals `bounce
+/// render --scene room-sun` (mean |diff| < 1/255, max < 8/255); the sun made a spot, then
+/// a point light (`light 0 kind …`, the panel's light type) changes the image and
+/// stays clean under validation; a scene that does not
+/// exist is an error naming it and the script line, exit 1, no validation message.
+#[test]
+fn a_scene_picked_in_the_window_renders_as_offscreen() {
+    let Some(session) = setup() else { return };
+    let size = ["--width", "160", "--height", "120", "--no-ui"];
+    let r = session.view(
+        "frame 2 scene room-sun\nframe 8 screenshot sun.png\n\
+         frame 9 light 0 kind spot\nframe 12 light 0 intensity 3\nframe 14 light 0 kind point\n\
+         frame 18 screenshot point.png\nframe 19 quit\n",
+        &size,
+    );
+    r.assert_clean("scene switch");
+    for line in [
+        "scene room-sun: ",
+        "light 0 kind spot",
+        "light 0 intensity 3",
+        "light 0 kind point",
+    ] {
+        assert!(r.stdout.contains(line), "no {line:?} in\n{}", r.stdout);
+    }
+    // The sun turned spot, then point light: another image.
+    let (changed, _) = image_difference(&session.image("sun.png"), &session.image("point.png"));
+    assert!(changed > 2.0, "the light's type changed nothing: {changed}");
+    session.render(&[
+        "--scene", "room-sun", "--frames", "2", "--out", "r.png", "--width", "160", "--height",
+        "120",
+    ]);
+    let (mean, max) = image_difference(&session.image("sun.png"), &session.image("r.png"));
+    eprintln!("room-sun in the window vs render: mean |diff| {mean:.4}/255, max {max}/255");
+    assert!(mean < 1.0 && max < 8, "mean {mean}, max {max}");
+    let bad = session.view("frame 2 scene no-such-scene\nframe 5 quit\n", &size);
+    bad.assert_fails_cleanly(
+        "missing scene",
+        &["script line 1", "cannot load the scene \"no-such-scene\""],
+    );
+}

@@ -60,6 +60,30 @@ impl App {
             }
             Command::Screenshot(p) => self.screenshots.push(p),
             Command::Ui(on) => self.set_ui(Some(on)),
+            Command::Scene(name) => self.load_scene(&name)?,
+            Command::LightKind(k, kind) => {
+                let n = self.scene.lights.len();
+                let above = super::super::overlay::above_centre(&self.scene);
+                let l = self
+                    .scene
+                    .lights
+                    .get_mut(k)
+                    .ok_or_else(|| anyhow::anyhow!("light {k}: the scene has {n} light(s)"))?;
+                super::super::overlay::set_light_kind(l, kind, above);
+                self.renderer_dirty = true;
+                crate::outln!("light {k} kind {kind}");
+            }
+            Command::LightIntensity(k, x) => {
+                let n = self.scene.lights.len();
+                let l = self
+                    .scene
+                    .lights
+                    .get_mut(k)
+                    .ok_or_else(|| anyhow::anyhow!("light {k}: the scene has {n} light(s)"))?;
+                l.intensity = x;
+                self.uniforms_dirty = true;
+                crate::outln!("light {k} intensity {x}");
+            }
             Command::Set(name, value) => {
                 let setting = crate::settings::table::find(name)
                     .ok_or_else(|| anyhow::anyhow!("unknown setting {name:?}"))?;
