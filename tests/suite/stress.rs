@@ -513,6 +513,10 @@ fn orbit_compiles_no_new_variants(scenes: &[Option<std::path::PathBuf>]) {
                     .arg(frames.to_string())
                     .arg("--out")
                     .arg(cache.path().join("out.png"))
+                    // A cold cache: lavapipe compiles every stage inside the first
+                    // submission, and the several-lights gathers with --accumulate (room-lamps)
+                    // took close to the 60 s default fence timeout on 2 cores (over it once).
+                    .env("BOUNCE_FENCE_TIMEOUT_S", "300")
                     .env("MESA_SHADER_CACHE_DIR", cache.path())
                     .env_remove("MESA_SHADER_CACHE_DISABLE")
                     .env_remove("MESA_GLSL_CACHE_DISABLE");
