@@ -546,13 +546,8 @@ pub fn settings_panel(
                 .on_hover_text(s.help);
             ui.end_row();
             if v != before {
-                let mut next = settings.clone();
-                s.set(&mut next, &v);
-                if let Some(couple) = s.couple {
-                    couple(&mut next);
-                }
-                match next.indirect.validate() {
-                    Ok(()) => {
+                match with_setting(settings, s, &v) {
+                    Ok(next) => {
                         *settings = next;
                         *refused = None;
                         out.changed = true;
@@ -569,6 +564,23 @@ pub fn settings_panel(
     ui.label("the same from the command line:");
     ui.add(egui::Label::new(egui::RichText::new(command_line(settings)).monospace()).wrap());
     out
+}
+
+/// `settings` with `setting` set to `value` and its coupled settings following (as the
+/// flag would set them), or why the settings refuse the combination (the panel and the
+/// script's `set`).
+pub fn with_setting(
+    settings: &Settings,
+    setting: &Setting,
+    value: &Value,
+) -> Result<Settings, String> {
+    let mut next = settings.clone();
+    setting.set(&mut next, value);
+    if let Some(couple) = setting.couple {
+        couple(&mut next);
+    }
+    next.indirect.validate()?;
+    Ok(next)
 }
 
 /// `bounce view` with the flags of every setting that differs from its default.

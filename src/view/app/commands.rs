@@ -87,15 +87,9 @@ impl App {
             Command::Set(name, value) => {
                 let setting = crate::settings::table::find(name)
                     .ok_or_else(|| anyhow::anyhow!("unknown setting {name:?}"))?;
-                let mut next = self.settings.clone();
-                setting.set(&mut next, &value);
-                if let Some(couple) = setting.couple {
-                    couple(&mut next);
-                }
-                next.indirect
-                    .validate()
-                    .map_err(|e| anyhow::anyhow!("set {name} {}: {e}", setting.show(&value)))?;
-                self.settings = next;
+                self.settings =
+                    super::super::overlay::with_setting(&self.settings, setting, &value)
+                        .map_err(|e| anyhow::anyhow!("set {name} {}: {e}", setting.show(&value)))?;
                 self.renderer_dirty = true;
                 crate::outln!("set {name} {}", setting.show(&value));
             }
