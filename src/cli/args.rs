@@ -192,11 +192,18 @@ pub(crate) struct ViewArgs {
     /// Present without vsync (MAILBOX, else IMMEDIATE) for profiling; default FIFO.
     #[arg(long)]
     pub(crate) no_vsync: bool,
-    /// Start without the overlay: the panel (top left) with the profiler (per-pass GPU
-    /// times, their median and p95, frame and CPU time, memory, the frame plan) and every
-    /// render setting. U shows and hides it; screenshots include it unless it is hidden.
+    /// Start without the overlay: the panel (top left) with "Measure this view" (this
+    /// view's errors against its path-traced truth), the profiler (per-pass GPU times,
+    /// their median and p95, frame and CPU time, memory, the frame plan) and every render
+    /// setting. U shows and hides it; screenshots include it unless it is hidden.
     #[arg(long)]
     pub(crate) no_ui: bool,
+    /// A frame budget in milliseconds: the window picks the RSM samples per pixel that
+    /// fill it on this device (the lowest error within T along the bench's Pareto front),
+    /// measured from the frames' GPU times, and adapts again when the frame time drifts
+    /// more than 10 % (a resize, another setting). The panel shows the choice.
+    #[arg(long, value_name = "T", value_parser = parse_target_ms)]
+    pub(crate) target_ms: Option<f64>,
     /// Timed commands (`frame N key I`, `frame 20 resize 320 200`, ...; see src/view/script.rs).
     #[arg(long)]
     pub(crate) script: Option<PathBuf>,
@@ -488,6 +495,15 @@ pub(crate) fn settings_of(
     table::apply(&mut s, &a.given);
     s.ssao.radius = s.ssao.radius.map(|r| r * scene.scale);
     s
+}
+
+/// `--target-ms`: a finite budget of 0.1 ms to one minute.
+fn parse_target_ms(s: &str) -> Result<f64, String> {
+    let t: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !(0.1..=60_000.0).contains(&t) {
+        return Err(format!("{t} ms is not a frame budget (0.1 to 60000 ms)"));
+    }
+    Ok(t)
 }
 
 #[cfg(test)]

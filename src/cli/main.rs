@@ -635,6 +635,7 @@ fn view(a: ViewArgs) -> Result<()> {
         settings,
         vsync: !a.no_vsync,
         ui: !a.no_ui,
+        target_ms: a.target_ms,
         scene_name: a.frame.scene.scene.to_string_lossy().into_owned(),
         assets: assets_root(&a.frame.scene.assets),
         script,

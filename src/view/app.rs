@@ -34,6 +34,7 @@ use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
 
 mod commands;
+mod measuring;
 mod report;
 
 /// Light move step: this fraction of the scene's diagonal per key press.
@@ -84,6 +85,18 @@ pub(super) struct App {
     dragging: bool,
     cursor: Option<(f64, f64)>,
     script: Option<Script>,
+    /// The script's frame count: it stands still while the script waits for its
+    /// measurement or a click under way (`script_held`).
+    script_tick: u64,
+    script_waits_for_measure: bool,
+    /// "Measure this view" and the buffer viewer; `measure_asked`: the panel's button,
+    /// started at the next tick.
+    tools: super::overlay::Tools,
+    measure_asked: bool,
+    /// The script's `pointer`: print the next value under the cursor.
+    print_probe: bool,
+    /// `--target-ms`: the frame budget's controller.
+    budget: Option<super::budget::Budget>,
     path: Option<(crate::app::MotionPath, u32)>,
     tick: u64,
     last_tick: Instant,
@@ -143,6 +156,14 @@ impl App {
             dragging: false,
             cursor: None,
             script: opts.script,
+            script_tick: 0,
+            script_waits_for_measure: false,
+            tools: super::overlay::Tools::default(),
+            measure_asked: false,
+            print_probe: false,
+            budget: opts
+                .target_ms
+                .map(|t| super::budget::Budget::new(t, measuring::knob_range())),
             path: opts.path,
             tick: 0,
             last_tick: now,
@@ -184,6 +205,7 @@ impl App {
             // The renderer first: its objects are retired, then destroyed by the wait.
             self.renderer = None;
             let _ = ctx.wait_idle();
+            self.tools.measure.cancel();
             // No frame uses the overlay's buffers and textures any more.
             self.overlay = None;
             if let Some(p) = self.presenter.take() {
@@ -267,8 +289,8 @@ impl App {
             Action::ToggleInterpolation => s.indirect.interpolation = !s.indirect.interpolation,
             Action::ToggleShadows => s.shadows = !s.shadows,
             Action::CycleView(step) => s.view = cycle_view(s.view, step),
-            Action::SsaoSamples(up) => double_or_halve(s, "ssao-samples", up),
-            Action::RsmSamples(up) => double_or_halve(s, "rsm-samples", up),
+            Action::SsaoSamples(up) => commands::double_or_halve(s, "ssao-samples", up),
+            Action::RsmSamples(up) => commands::double_or_halve(s, "rsm-samples", up),
             Action::ToggleOrbit => {
                 self.rig.toggle_mode();
                 rebuild = false;
@@ -373,8 +395,14 @@ impl App {
         let start = Instant::now();
         let dt = start.duration_since(self.last_tick).as_secs_f32().min(0.1);
         self.last_tick = start;
-        if let Some(script) = &mut self.script {
-            let due = script.take_due(self.tick);
+        self.poll_measure()?;
+        self.poll_thumbnails();
+        if self.script.is_some() && !self.script_held() {
+            let due = self
+                .script
+                .as_mut()
+                .map_or(Vec::new(), |s| s.take_due(self.script_tick));
+            self.script_tick += 1;
             for t in due {
                 self.command(t.command)
                     .with_context(|| format!("script line {}", t.line))?;
@@ -485,6 +513,9 @@ impl App {
             self.renderer_dirty = false;
             self.uniforms_dirty = false;
             self.pending = [None; FRAMES_IN_FLIGHT];
+            if let Some(b) = self.budget.as_mut() {
+                b.restart();
+            }
         }
         // Textures egui freed last frame: once no frame in flight samples them.
         if let Some(o) = self.overlay.as_mut().filter(|o| o.textures_to_free()) {
@@ -497,7 +528,15 @@ impl App {
         let mut overlay = self.overlay.as_mut().filter(|o| o.visible);
         if let (Some(o), Some(w)) = (overlay.as_deref_mut(), self.window.as_ref()) {
             self.ui_status.plan = renderer.last_plan().to_vec();
-            let c = o.run(w, &mut self.settings, &mut self.scene, &self.ui_status)?;
+            self.ui_status.budget = measuring::budget_line(&self.budget, &self.settings);
+            let c = o.run(
+                w,
+                &mut self.settings,
+                &mut self.scene,
+                &self.ui_status,
+                &mut self.tools,
+            )?;
+            self.measure_asked |= c.measure;
             if c.settings {
                 self.renderer_dirty = true;
                 crate::outln!("{}", super::overlay::command_line(&self.settings));
@@ -520,8 +559,11 @@ impl App {
         } else {
             presenter.create_capture_buffer(ctx)?
         };
-        // Without a capturable swapchain, screenshots read the renderer's image back.
-        let readback = !self.screenshots.is_empty() && capture.is_none();
+        // Without a capturable swapchain, screenshots read the renderer's image back; so
+        // does the value under the cursor, every PROBE_EVERY frames.
+        let probe = measuring::probe_at(self.cursor, self.size, self.print_probe, self.presented)
+            .filter(|_| !overlay.as_ref().is_some_and(|o| o.wants_pointer()));
+        let readback = (!self.screenshots.is_empty() && capture.is_none()) || probe.is_some();
         let src = BlitSource::from(renderer.display_image()?);
         let submit = Instant::now();
         // Frames in flight: the acquire waits only for the frame last submitted in this
@@ -561,6 +603,12 @@ impl App {
             if let Some(o) = self.overlay.as_mut() {
                 o.add_frame(&passes, cpu_dur * 1e-3);
             }
+            measuring::budget_frame(
+                &mut self.budget,
+                &mut self.settings,
+                &mut self.renderer_dirty,
+                &passes,
+            );
             self.trace.push(FrameRecord {
                 index,
                 width: w,
@@ -582,6 +630,10 @@ impl App {
         ));
         self.presented += 1;
         self.window_frames += 1;
+        if let Some(at) = probe {
+            presenter.wait_frames(ctx)?;
+            self.tools.buffers.probe = measuring::read_probe(renderer, at, &mut self.print_probe)?;
+        }
 
         if !self.screenshots.is_empty() {
             presenter.wait_frames(ctx)?;
@@ -738,21 +790,5 @@ impl ApplicationHandler for App {
 
     fn exiting(&mut self, _el: &ActiveEventLoop) {
         self.teardown();
-    }
-}
-
-/// Double (`up`) or halve a whole-number setting, within its range in the settings table.
-fn double_or_halve(s: &mut Settings, name: &str, up: bool) {
-    use crate::settings::vocabulary::{Kind, Value};
-    let Some(setting) = crate::settings::table::find(name) else {
-        return;
-    };
-    if let (Value::Uint(v), Kind::Uint { min, max }) = (setting.get(s), setting.kind) {
-        let v = if up {
-            v.saturating_mul(2).min(max)
-        } else {
-            (v / 2).max(min)
-        };
-        setting.set(s, &Value::Uint(v));
     }
 }

@@ -4,7 +4,11 @@
 //! input (`input`), scripted input (`script`) and live timings (`trace`).
 
 mod app;
+pub mod budget;
+pub mod buffers;
+pub mod click;
 pub mod input;
+pub mod measure;
 pub mod overlay;
 pub mod script;
 pub mod trace;
@@ -26,6 +30,8 @@ pub struct ViewOptions {
     pub vsync: bool,
     /// The overlay (profiler and settings panel) is shown at the start (`--no-ui`: not).
     pub ui: bool,
+    /// `--target-ms`: a frame budget the RSM samples are fitted to (`budget`).
+    pub target_ms: Option<f64>,
     /// The `--scene` argument (the panel's scene list starts there) and the root of
     /// `@assets/` paths for the scenes the panel loads.
     pub scene_name: String,

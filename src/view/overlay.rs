@@ -9,7 +9,14 @@
 //! - Settings: one widget per setting of the vocabulary (`settings::table::SETTINGS`:
 //!   a toggle, a slider with its range and unit, or a choice; its help text as tooltip),
 //!   the buffer view, and the command line that renders the same.
+//! - Measure this view (`measure`): this view's errors against its path-traced truth.
+//! - Buffers (`buffers`): every buffer as a thumbnail (a click shows it full screen) and
+//!   the value under the cursor.
+//! - The script's `click LABEL` clicks the widgets registered by `click`.
 
+use super::buffers::Buffers;
+use super::click::{clickable, Clicker};
+use super::measure::Measure;
 use crate::frame::PlannedPass;
 use crate::gpu::{Cmd, Context, Image, OverlayPainter, PassTiming, VkResult};
 use crate::renderer::Settings;
@@ -37,6 +44,16 @@ pub struct Changes {
     pub light_kinds: bool,
     /// A scene picked from the list (loaded by the window).
     pub scene: Option<String>,
+    /// "Measure this view" clicked.
+    pub measure: bool,
+}
+
+/// The panel's tools the window keeps across frames: "Measure this view" and the buffer
+/// viewer.
+#[derive(Default)]
+pub struct Tools {
+    pub measure: Measure,
+    pub buffers: Buffers,
 }
 
 /// One completed frame, as the profiler keeps it.
@@ -58,6 +75,8 @@ pub struct Status {
     pub plan: Vec<PlannedPass>,
     pub memory: String,
     pub device: String,
+    /// `--target-ms`: the budget, the samples chosen and the last measurement.
+    pub budget: Option<String>,
 }
 
 pub struct Overlay {
@@ -72,6 +91,7 @@ pub struct Overlay {
     to_free: Vec<egui::TextureId>,
     /// The last setting the panel refused, and why.
     refused: Option<String>,
+    clicker: Clicker,
 }
 
 impl Overlay {
@@ -96,6 +116,7 @@ impl Overlay {
             pixels_per_point: 1.0,
             to_free: Vec::new(),
             refused: None,
+            clicker: Clicker::default(),
         })
     }
 
@@ -108,6 +129,21 @@ impl Overlay {
     /// The pointer is over the panel (a drag there is not a camera drag).
     pub fn wants_pointer(&self) -> bool {
         self.visible && (self.egui.is_pointer_over_egui() || self.egui.egui_wants_pointer_input())
+    }
+
+    /// Click the widget labelled `label` (over the next two frames), or say why not.
+    pub fn click(&mut self, label: &str) -> Result<(), String> {
+        if !self.visible {
+            return Err(format!(
+                "click {label}: the panel is hidden (ui on shows it)"
+            ));
+        }
+        self.clicker.click(&self.egui, label)
+    }
+
+    /// A click asked for is still under way.
+    pub fn clicking(&self) -> bool {
+        !self.clicker.idle()
     }
 
     /// A completed frame's timings.
@@ -139,16 +175,19 @@ impl Overlay {
         settings: &mut Settings,
         scene: &mut Scene,
         status: &Status,
+        tools: &mut Tools,
     ) -> VkResult<Changes> {
-        let input = self.winit.take_egui_input(window);
+        let mut input = self.winit.take_egui_input(window);
+        self.clicker.begin_frame(&self.egui, &mut input);
         let mut changes = Changes::default();
         let history = &self.history;
         let refused = &mut self.refused;
         let out = self.egui.run_ui(input, |ui| {
-            let c = panel(ui.ctx(), settings, scene, status, history, refused);
+            let c = panel(ui.ctx(), settings, scene, status, history, refused, tools);
             changes.settings |= c.settings;
             changes.lights |= c.lights;
             changes.light_kinds |= c.light_kinds;
+            changes.measure |= c.measure;
             if c.scene.is_some() {
                 changes.scene = c.scene;
             }
@@ -199,8 +238,17 @@ fn panel(
     status: &Status,
     history: &VecDeque<Sample>,
     refused: &mut Option<String>,
+    tools: &mut Tools,
 ) -> Changes {
     let mut changes = Changes::default();
+    // A section header, registered for `click` under its title.
+    let section =
+        |ui: &mut egui::Ui, title: &str, open: bool, body: &mut dyn FnMut(&mut egui::Ui)| {
+            let r = egui::CollapsingHeader::new(title)
+                .default_open(open)
+                .show(ui, |ui| body(ui));
+            clickable(ui, title, &r.header_response);
+        };
     egui::Window::new("bounce")
         .default_pos(PANEL_POS)
         .default_width(PANEL_WIDTH)
@@ -219,32 +267,31 @@ fn panel(
                     .map_or(0.0, |s| s.passes.iter().map(|p| p.1).sum()),
                 history.back().map_or(0.0, |s| s.cpu_ms),
             ));
+            if let Some(b) = &status.budget {
+                ui.label(b);
+            }
             ui.small(&status.device);
             ui.small("U hides this panel; H prints the keys");
-            egui::CollapsingHeader::new("Profiler")
-                .default_open(true)
-                .show(ui, |ui| profiler(ui, history));
-            egui::CollapsingHeader::new("Frame plan")
-                .default_open(false)
-                .show(ui, |ui| plan(ui, &status.plan));
-            egui::CollapsingHeader::new("Memory")
-                .default_open(false)
-                .show(ui, |ui| {
-                    ui.monospace(&status.memory);
-                });
-            egui::CollapsingHeader::new("Scene and lights")
-                .default_open(false)
-                .show(ui, |ui| {
-                    let c = scene_panel(ui, scene, &status.scenes, &status.scene);
-                    changes.lights = c.lights;
-                    changes.light_kinds = c.light_kinds;
-                    changes.scene = c.scene;
-                });
-            egui::CollapsingHeader::new("Settings")
-                .default_open(true)
-                .show(ui, |ui| {
-                    changes.settings = settings_panel(ui, settings, refused).changed;
-                });
+            section(ui, "Measure", true, &mut |ui| {
+                changes.measure = tools.measure.panel(ui);
+            });
+            section(ui, "Buffers", false, &mut |ui| {
+                changes.settings |= tools.buffers.panel(ui, &mut settings.view);
+            });
+            section(ui, "Profiler", true, &mut |ui| profiler(ui, history));
+            section(ui, "Frame plan", false, &mut |ui| plan(ui, &status.plan));
+            section(ui, "Memory", false, &mut |ui| {
+                ui.monospace(&status.memory);
+            });
+            section(ui, "Scene and lights", false, &mut |ui| {
+                let c = scene_panel(ui, scene, &status.scenes, &status.scene);
+                changes.lights = c.lights;
+                changes.light_kinds = c.light_kinds;
+                changes.scene = c.scene;
+            });
+            section(ui, "Settings", true, &mut |ui| {
+                changes.settings |= settings_panel(ui, settings, refused).changed;
+            });
         });
     changes
 }
@@ -616,7 +663,8 @@ fn widget(ui: &mut egui::Ui, s: &Setting, v: &mut Value) {
     };
     match (s.kind, v) {
         (Kind::Bool | Kind::Switch | Kind::Flag, Value::Bool(b)) => {
-            ui.checkbox(b, "");
+            let r = ui.checkbox(b, "");
+            clickable(ui, s.name, &r);
         }
         (Kind::Uint { min, max }, Value::Uint(n)) => {
             // Ranges up to 16384: a logarithmic slider keeps the small values reachable.

@@ -25,6 +25,9 @@
 //! | `light K kind spot\|point\|directional` / `light K intensity X` | light K's type or intensity, as the panel's light controls set them |
 //! | `scene NAME` | load a scene (`default`, scenes/NAME.toml or a file) as the panel's scene list does: its camera, lights, `[display]` and `[settings]` |
 //! | `set NAME VALUE` | set a render setting as its flag would (`set rsm-samples 64`, `set ssao false`); the renderer is rebuilt as when the panel changes it |
+//! | `measure [SIZE [SPP]]` | measure this view as the panel's button does (the longer side SIZE px, its truth SPP samples per pixel; without them the panel's, 128 and 256 at the start) and print its errors; the script waits until the truth is traced (the window goes on drawing) |
+//! | `click LABEL` | click the panel's widget of that label: its buttons (`Measure this view`, `cancel`), section headers (`Memory`, `Frame plan`, …), on/off settings (`ssao`, `visibility`, …) and the measurement's `image` / `truth` / `error`; the script waits for the click (pressed one frame, released the next). An unknown label is an error listing those on screen |
+//! | `pointer X Y` | put the pointer at window pixel (X, Y), as a mouse move would, and print the value under it (`under the cursor: VIEW at (X, Y): R G B A`, the shown buffer's linear values, as the panel's Buffers section shows it) |
 //! | `quit` | close the window and exit |
 
 use super::input::parse_key;
@@ -61,6 +64,15 @@ pub enum Command {
     LightIntensity(usize, f32),
     /// A setting of the vocabulary (its name) and its value, checked when parsed.
     Set(&'static str, crate::settings::vocabulary::Value),
+    /// Measure this view (its size and samples, or the panel's); the script waits for it.
+    Measure {
+        side: Option<u32>,
+        spp: Option<u32>,
+    },
+    /// Click the panel's widget of this label.
+    Click(String),
+    /// Put the pointer at window pixel (x, y) and print the value under it.
+    Pointer(u32, u32),
     Quit,
 }
 
@@ -265,6 +277,44 @@ fn parse_line(line: &str) -> Result<(u64, Command), String> {
                 Command::Screenshot(path)
             }
         }
+        "measure" => {
+            if args.len() > 2 {
+                return Err(format!(
+                    "`measure` takes at most 2 arguments, got {}",
+                    args.len()
+                ));
+            }
+            let int = |s: &str, what: &str, lo: u32, hi: u32| -> Result<u32, String> {
+                s.parse::<u32>()
+                    .ok()
+                    .filter(|v| (lo..=hi).contains(v))
+                    .ok_or_else(|| format!("{what} {s:?} is not in {lo}..={hi}"))
+            };
+            let side = args
+                .first()
+                .map(|a| int(a, "measure size", 8, crate::eval::measure_view::MAX_SIDE))
+                .transpose()?;
+            let spp = args
+                .get(1)
+                .map(|a| int(a, "samples per pixel", 2, 4096))
+                .transpose()?;
+            Command::Measure { side, spp }
+        }
+        "pointer" => {
+            want(2)?;
+            let px = |s: &str| -> Result<u32, String> {
+                s.parse::<u32>()
+                    .map_err(|_| format!("pixel {s:?} is not a non-negative integer"))
+            };
+            Command::Pointer(px(args[0])?, px(args[1])?)
+        }
+        "click" => {
+            if args.is_empty() {
+                return Err("`click` takes a widget's label".into());
+            }
+            // Labels may contain spaces: the rest of the line.
+            Command::Click(args.join(" "))
+        }
         "quit" => {
             want(0)?;
             Command::Quit
@@ -332,7 +382,8 @@ mod tests {
         let s = Script::parse(
             "frame 1 ui off\nframe 2 ui on\nframe 3 set rsm-samples 64\n\
              frame 4 set --ssao false\nframe 5 set indirect-scale 1/4\nframe 6 scene bunny\n\
-             frame 7 light 0 kind point\nframe 8 light 1 intensity 2.5\n",
+             frame 7 light 0 kind point\nframe 8 light 1 intensity 2.5\nframe 9 measure\n\
+             frame 10 measure 64 16\nframe 11 click Measure this view\nframe 12 pointer 3 4\n",
         )
         .unwrap();
         let c: Vec<&Command> = s.commands().iter().map(|t| &t.command).collect();
@@ -345,6 +396,22 @@ mod tests {
         assert_eq!(c[5], &Command::Scene("bunny".into()));
         assert_eq!(c[6], &Command::LightKind(0, "point"));
         assert_eq!(c[7], &Command::LightIntensity(1, 2.5));
+        assert_eq!(
+            c[8],
+            &Command::Measure {
+                side: None,
+                spp: None
+            }
+        );
+        assert_eq!(
+            c[9],
+            &Command::Measure {
+                side: Some(64),
+                spp: Some(16)
+            }
+        );
+        assert_eq!(c[10], &Command::Click("Measure this view".into()));
+        assert_eq!(c[11], &Command::Pointer(3, 4));
     }
 
     #[test]
@@ -382,6 +449,17 @@ mod tests {
             ),
             ("frame 1 light x kind spot", "light index \"x\""),
             ("frame 1 set nope 3", "unknown setting \"nope\""),
+            ("frame 1 measure 4", "measure size \"4\" is not in 8..=512"),
+            (
+                "frame 1 measure 64 1",
+                "samples per pixel \"1\" is not in 2..=4096",
+            ),
+            ("frame 1 measure 64 8 2", "at most 2 arguments"),
+            ("frame 1 click", "takes a widget's label"),
+            (
+                "frame 1 pointer -1 2",
+                "pixel \"-1\" is not a non-negative integer",
+            ),
             ("frame 1 set rsm-samples", "takes 2 argument(s), got 1"),
             (
                 "frame 1 set rsm-samples lots",

@@ -714,3 +714,236 @@ fn a_scene_picked_in_the_window_renders_as_offscreen() {
         &["script line 1", "cannot load the scene \"no-such-scene\""],
     );
 }
+
+/// The number after `what` in `line` (`… indirect rel RMSE 12.3 %, …` → 12.3).
+fn number_after(line: &str, what: &str) -> f64 {
+    let rest = &line[line
+        .find(what)
+        .unwrap_or_else(|| panic!("no {what:?} in {line:?}"))
+        + what.len()..];
+    rest.split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .find(|w| !w.is_empty())
+        .and_then(|w| w.parse().ok())
+        .unwrap_or_else(|| panic!("no number after {what:?} in {line:?}"))
+}
+
+/// "Measure this view" from the script: `measure 32 16` traces the truth of the view
+/// (32 px on the longer side, 16 samples/pixel) while the window goes on, and the script
+/// waits for it (its screenshot comes after the result line); the indirect error is a
+/// real one (between 1 % and 60 % at this size and noise) and, as the positive control,
+/// 100 % with indirect light switched off (`set indirect false`); FLIP
+/// is in (0, 0.5). `click truth` / `click error` switch the panel's image: the three
+/// screenshots differ where the panel shows it (mean > 2/255) and match right of the
+/// panel (< 1/255). An unknown label is an error listing the labels on screen.
+#[test]
+fn measuring_the_view_from_the_script_reports_its_errors_and_shows_the_truth() {
+    let Some(session) = setup() else { return };
+    let r = session.view(
+        "frame 3 measure 32 16\nframe 4 screenshot image.png\nframe 5 click truth\n\
+         frame 7 screenshot truth.png\nframe 8 click error\nframe 10 screenshot error.png\n\
+         frame 11 set indirect false\nframe 13 measure\nframe 14 quit\n",
+        &["--width", "480", "--height", "320", "--no-vsync"],
+    );
+    r.assert_clean("measure session");
+    let results: Vec<&str> = r
+        .stdout
+        .lines()
+        .filter(|l| l.starts_with("measure: 32x21, 16 samples/pixel: "))
+        .collect();
+    assert_eq!(results.len(), 2, "two measurements in\n{}", r.stdout);
+    let (rmse, flip) = (
+        number_after(results[0], "indirect rel RMSE"),
+        number_after(results[0], "FLIP"),
+    );
+    eprintln!("measured: indirect rel RMSE {rmse} %, FLIP {flip}");
+    assert!((1.0..60.0).contains(&rmse), "{}", results[0]);
+    assert!(flip > 0.0 && flip < 0.5, "{}", results[0]);
+    let off = number_after(results[1], "indirect rel RMSE");
+    assert!((off - 100.0).abs() < 0.05, "indirect off: {}", results[1]);
+    let at = |s: &str| r.stdout.find(s).unwrap_or_else(|| panic!("no {s:?}"));
+    assert!(at(results[0]) < at("image.png"), "the script did not wait");
+    for line in [
+        "click truth",
+        "measure: showing the truth",
+        "measure: showing the error",
+    ] {
+        assert!(r.stdout.contains(line), "no {line:?} in\n{}", r.stdout);
+    }
+    let region = |img: &image::RgbImage, (x0, x1): (u32, u32), (y0, y1): (u32, u32)| {
+        image::imageops::crop_imm(img, x0, y0, x1 - x0, y1 - y0).to_image()
+    };
+    // The measured image's place in the panel (below the section's text and toggles),
+    // and the view right of the panel.
+    let (picture, right) = (((60, 300), (220, 310)), ((400, 480), (0, 320)));
+    let shots = ["image.png", "truth.png", "error.png"].map(|n| session.image(n));
+    for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+        let d = |(x, y)| image_difference(&region(&shots[a], x, y), &region(&shots[b], x, y)).0;
+        let (p, q) = (d(picture), d(right));
+        eprintln!(
+            "shots {a} vs {b}: {p:.2}/255 over the measured image, {q:.3}/255 right of the panel"
+        );
+        assert!(p > 2.0, "the panel's image did not change ({a} vs {b})");
+        assert!(q < 1.0, "the view changed right of the panel ({a} vs {b})");
+    }
+    let r = session.view(
+        "frame 2 click nope\n",
+        &["--width", "480", "--height", "320"],
+    );
+    r.assert_fails_cleanly(
+        "click on no widget",
+        &[
+            "script line 1",
+            "no widget labelled \"nope\" is on the panel (on screen now: ",
+            "Measure this view",
+        ],
+    );
+}
+
+/// Median GPU frame time (the sum of a frame's passes) of the last `n` frames of a trace.
+fn last_frames_median_ms(events: &[serde_json::Value], n: usize) -> f64 {
+    let mut frames: std::collections::BTreeMap<u64, f64> = Default::default();
+    for e in events
+        .iter()
+        .filter(|e| e["ph"] == "X" && e["cat"] == "gpu")
+    {
+        *frames
+            .entry(e["args"]["frame"].as_u64().unwrap())
+            .or_default() += e["args"]["ms"].as_f64().unwrap();
+    }
+    let mut last: Vec<f64> = frames.values().rev().take(n).copied().collect();
+    assert_eq!(last.len(), n, "fewer than {n} frames in the trace");
+    last.sort_by(f64::total_cmp);
+    last[n / 2]
+}
+
+/// `--target-ms T`: the budget is taken from a first run's frame time at the default
+/// samples (T = that time less half its indirect passes, a budget the samples can fill);
+/// the second run settles within 5 % of T, and the 24 frames before its trace have a
+/// median GPU frame time within 10 % of T; a resize to 0.75× the size then drifts it and
+/// it settles again within 10 %. The panel shows the budget; validation stays clean. A
+/// budget that is not one is refused by the argument parser.
+#[test]
+fn a_frame_budget_is_met_within_ten_percent_and_kept_after_a_resize() {
+    let Some(session) = setup() else { return };
+    let size = ["--width", "256", "--height", "192", "--no-vsync"];
+    let first = session.view(
+        "frame 20 quit\n",
+        &[&size[..], &["--target-ms", "60000"]].concat(),
+    );
+    first.assert_clean("budget probe");
+    let probe = first
+        .stdout
+        .lines()
+        .find(|l| l.starts_with("target-ms: median "))
+        .unwrap_or_else(|| panic!("no measurement in\n{}", first.stdout));
+    let (t0, ind) = (
+        number_after(probe, "median"),
+        number_after(probe, "(indirect"),
+    );
+    let target = t0 - 0.5 * ind;
+    eprintln!("probe: {t0:.2} ms, indirect {ind:.2} ms: budget {target:.2} ms");
+    let t = format!("{target:.2}");
+    let r = session.view(
+        "frame 100 trace before.json\nframe 101 screenshot budget.png\n\
+         frame 102 resize 192 144\nframe 200 trace after.json\nframe 201 quit\n",
+        &[&size[..], &["--target-ms", &t]].concat(),
+    );
+    r.assert_clean("budget run");
+    let settled: Vec<&str> = r
+        .stdout
+        .lines()
+        .filter(|l| l.starts_with("target-ms: settled at rsm-samples "))
+        .collect();
+    eprintln!("{}", settled.join("\n"));
+    assert!(settled.len() >= 2, "did not settle twice:\n{}", r.stdout);
+    let off = number_after(settled[0].split(", ").nth(1).unwrap(), "");
+    assert!(off.abs() <= 5.0, "{}", settled[0]);
+    let at = |s: &str| r.stdout.find(s).unwrap();
+    assert!(
+        at(settled[0]) < at("before.json"),
+        "settled after the trace"
+    );
+    for (trace, what) in [
+        ("before.json", "before the resize"),
+        ("after.json", "after it"),
+    ] {
+        let m = last_frames_median_ms(&session.trace_events(trace), 24);
+        eprintln!("{what}: median {m:.2} ms for a budget of {target:.2} ms");
+        assert!(
+            (m / target - 1.0).abs() <= 0.10,
+            "{what}: median {m:.2} ms is not within 10 % of {target:.2} ms"
+        );
+    }
+    let bad = bounce(
+        session.dir.path(),
+        &session.display,
+        &["view", "--target-ms", "0"],
+    );
+    assert_eq!(bad.code, Some(2), "{}", bad.stderr);
+    assert!(
+        bad.stderr
+            .contains("0 ms is not a frame budget (0.1 to 60000 ms)"),
+        "{}",
+        bad.stderr
+    );
+}
+
+/// The buffer viewer, driven from the script: `click Buffers` opens the section, `click
+/// refresh thumbnails` renders every buffer small (`thumbnails: 14 buffers at 96x60`), a
+/// click on the albedo thumbnail shows it full screen (with the panel hidden the
+/// screenshot equals `bounce render --view albedo`: mean |diff| < 1/255), and `pointer X
+/// Y` prints the value under the cursor, which is that render's pixel there, linear
+/// (within 0.01).
+#[test]
+fn the_buffer_viewer_shows_a_thumbnail_full_screen_and_the_value_under_the_cursor() {
+    let Some(session) = setup() else { return };
+    let r = session.view(
+        "frame 3 click Buffers\nframe 5 click refresh thumbnails\nframe 8 click view albedo\n\
+         frame 10 ui off\nframe 12 pointer 320 200\nframe 14 screenshot albedo.png\nframe 15 quit\n",
+        &["--width", "640", "--height", "400", "--no-vsync"],
+    );
+    r.assert_clean("buffer viewer");
+    for line in ["thumbnails: 14 buffers at 96x60", "click view albedo"] {
+        assert!(r.stdout.contains(line), "no {line:?} in\n{}", r.stdout);
+    }
+    let probe = r
+        .stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("under the cursor: albedo at (320, 200): "))
+        .unwrap_or_else(|| panic!("no albedo value under the cursor in\n{}", r.stdout));
+    let value: Vec<f64> = probe
+        .split_whitespace()
+        .map(|w| w.parse().unwrap())
+        .collect();
+    session.render(&[
+        "--width",
+        "640",
+        "--height",
+        "400",
+        "--view",
+        "albedo",
+        "--out",
+        "offscreen.png",
+    ]);
+    let offscreen = session.image("offscreen.png");
+    let linear = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let px = offscreen.get_pixel(320, 200).0;
+    eprintln!("under the cursor {value:?}, offscreen sRGB {px:?}");
+    for k in 0..3 {
+        assert!(
+            (value[k] - linear(px[k])).abs() < 0.01,
+            "channel {k}: {} under the cursor, {} offscreen",
+            value[k],
+            linear(px[k])
+        );
+    }
+    let (mean, _) = image_difference(&session.image("albedo.png"), &offscreen);
+    assert!(mean < 1.0, "the albedo is not full screen: {mean}/255 off");
+}

@@ -11,20 +11,20 @@ use anyhow::{Context as _, Result};
 use std::time::Instant;
 
 /// The images a row is measured by (at the error resolution).
-struct RowImages {
+pub(crate) struct RowImages {
     /// Final linear RGB.
-    final_rgb: Vec<f32>,
+    pub(crate) final_rgb: Vec<f32>,
     /// Direct light RGB.
-    direct: Vec<f32>,
+    pub(crate) direct: Vec<f32>,
     /// Blurred AO, one value per pixel.
-    ao: Vec<f32>,
+    pub(crate) ao: Vec<f32>,
     /// Indirect irradiance RGB (zeros without indirect light).
-    indirect: Vec<f32>,
+    pub(crate) indirect: Vec<f32>,
 }
 
 /// Read back the final image, then the AO and indirect views, from `r` (left on the
 /// last view).
-fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> {
+pub(crate) fn capture(ctx: &Context, r: &mut Renderer, scene: &Scene) -> Result<RowImages> {
     let indirect_on = r.settings.indirect.enabled;
     let mut view = |v: View| -> Result<Vec<f32>> {
         r.settings.view = v;

@@ -39,10 +39,11 @@ pub mod speed;
 pub mod sweep;
 
 pub use cli::{run_cli, BenchArgs};
+pub(crate) use measure::capture;
 pub use measure::{mark_pareto, run};
 pub use metrics::Errors;
 pub use reference::{GtRef, RefEvent, RefKind, ReferenceCache};
-pub use row::{BenchReport, FinalErrors, GtErrors, GtPair, Meta, PassTime, Row};
+pub use row::{gt_pair, BenchReport, FinalErrors, GtErrors, GtPair, Meta, PassTime, Row};
 pub use sweep::{quick_configs, sweep, table_configs, thesis_configs, Axis, Config};
 
 use crate::scene::Scene;

@@ -43,7 +43,7 @@ use crate::scene::{Light, LightKind, Scene};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Bump when what the ground truth computes changes (invalidates cached references).
@@ -587,6 +587,29 @@ struct PixelResult {
 /// # Panics
 /// When `p` fails [`GtParams::validate`].
 pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bool) -> GroundTruth {
+    render_with(scene, width, height, p, progress, &Rows::default())
+}
+
+/// What a ground-truth render run elsewhere (a background thread) shares with its
+/// caller: rows finished so far (for a progress bar drawn by the caller) and a flag that
+/// stops it.
+#[derive(Debug, Default)]
+pub struct Rows {
+    pub done: AtomicU32,
+    /// Set: the rows not started yet are skipped (their pixels stay empty) and the render
+    /// returns early; its images are then not a ground truth.
+    pub cancel: AtomicBool,
+}
+
+/// [`render`] counting its rows in `rows` and stopping when `rows.cancel` is set.
+pub fn render_with(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    p: &GtParams,
+    progress: bool,
+    rows: &Rows,
+) -> GroundTruth {
     if let Err(e) = p.validate() {
         panic!("groundtruth::render: {e}");
     }
@@ -607,6 +630,9 @@ pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bo
         .par_chunks_mut(w.max(1))
         .enumerate()
         .for_each(|(j, row)| {
+            if rows.cancel.load(Ordering::Relaxed) {
+                return;
+            }
             // (Rays another tracer left on this thread are not this one's.)
             RAYS_HERE.with(|c| c.set(0));
             for (i, out) in row.iter_mut().enumerate() {
@@ -614,6 +640,7 @@ pub fn render(scene: &Scene, width: u32, height: u32, p: &GtParams, progress: bo
                 *out = pixel(&tracer, &camera, eye, i, j, half, p.filter, &mut rng);
             }
             tracer.flush_rays();
+            rows.done.fetch_add(1, Ordering::Relaxed);
             if let Some(bar) = &bar {
                 bar.inc(1);
             }
@@ -1419,6 +1446,27 @@ mod tests {
         assert!((lt.sample(Vec2::new(1.25, 7.5)).x).abs() < 1e-6);
         // Guard: NaN coordinates read texel (0, 0)'s neighbourhood, finite.
         assert!(lt.sample(Vec2::new(f32::NAN, 0.5)).is_finite());
+    }
+
+    /// `render_with` counts every row, gives `render`'s image, and a cancelled render
+    /// traces no row (its pixels stay empty).
+    #[test]
+    fn rows_are_counted_and_a_cancelled_render_stops() {
+        let s = Scene::default_scene();
+        let p = GtParams {
+            spp: 4,
+            seed: 1,
+            filter: PixelFilter::Center,
+        };
+        let rows = Rows::default();
+        let a = render_with(&s, 12, 9, &p, false, &rows);
+        assert_eq!(rows.done.load(Ordering::Relaxed), 9);
+        assert_eq!(a.irradiance, render(&s, 12, 9, &p, false).irradiance);
+        let cancelled = Rows::default();
+        cancelled.cancel.store(true, Ordering::Relaxed);
+        let b = render_with(&s, 12, 9, &p, false, &cancelled);
+        assert_eq!(cancelled.done.load(Ordering::Relaxed), 0);
+        assert!(b.mask.iter().all(|&m| !m) && b.rays == 0);
     }
 
     #[test]

@@ -93,9 +93,42 @@ impl App {
                 self.renderer_dirty = true;
                 crate::outln!("set {name} {}", setting.show(&value));
             }
+            Command::Measure { side, spp } => {
+                self.tools.measure.side = side.unwrap_or(self.tools.measure.side);
+                self.tools.measure.spp = spp.unwrap_or(self.tools.measure.spp);
+                self.start_measure()?;
+                self.script_waits_for_measure = true;
+            }
+            Command::Click(label) => self
+                .overlay
+                .as_mut()
+                .ok_or_else(|| anyhow::anyhow!("click {label}: the window has no panel yet"))?
+                .click(&label)
+                .map_err(anyhow::Error::msg)
+                .map(|()| crate::outln!("click {label}"))?,
+            Command::Pointer(x, y) => {
+                self.cursor = Some((x as f64, y as f64));
+                self.print_probe = true;
+            }
             Command::Trace(p) => self.write_trace(&p)?,
             Command::Quit => self.quit = true,
         }
         Ok(())
+    }
+}
+
+/// Double (`up`) or halve a whole-number setting, within its range in the settings table.
+pub(super) fn double_or_halve(s: &mut Settings, name: &str, up: bool) {
+    use crate::settings::vocabulary::{Kind, Value};
+    let Some(setting) = crate::settings::table::find(name) else {
+        return;
+    };
+    if let (Value::Uint(v), Kind::Uint { min, max }) = (setting.get(s), setting.kind) {
+        let v = if up {
+            v.saturating_mul(2).min(max)
+        } else {
+            (v / 2).max(min)
+        };
+        setting.set(s, &Value::Uint(v));
     }
 }
