@@ -6,24 +6,46 @@
 //! error falls steadily while its cost rises smoothly (bunny at 256²: 57 → 183 ms, indirect
 //! rel RMSE 32 → 11 %), so the lowest error within T is the most samples that fit in T.
 //!
-//! The controller measures, it does not predict from a table: the median GPU frame time of
+//! The controller measures, it does not predict from a table. A *window* is at least
 //! `WINDOW` frames (after `SKIP` frames following a change: lavapipe compiles at the first
-//! dispatch), split into the `indirect_*` passes (which scale with the samples) and the
-//! rest, gives the samples that would fill T; it steps there (at most ×4 or ÷4 at a time)
-//! and measures again. It is *settled* once a window lands within `HOLD` of T; a settled
-//! budget adapts again when a window drifts more than `DRIFT` away (a resize, a heavier
-//! view, another setting changed, the machine's load).
+//! dispatch), and grows up to `MAX_WINDOW` while its median is too uncertain to tell
+//! `HOLD` apart: on lavapipe at 1280×720 single frames spread ±30 % around the median.
+//! The window's median GPU frame time is one point of the cost line `t = a + b·samples`.
+//! With one point, `b` comes from the `indirect_*` passes taken as proportional to the
+//! samples; with two or more (the steps since the last outside change), `b` is their
+//! least-squares slope, which also counts the indirect work that does not scale (the
+//! interpolation, the fallback) in `a`. The controller steps to the samples that put the
+//! line on T (at most ×4 or ÷4 at a time) and measures again. It is *settled* once a
+//! window lands within `HOLD` of T, or within `DRIFT` when the next step would move the
+//! knob by less than its resolution; a settled budget adapts again when a window drifts
+//! more than `DRIFT` away (a resize, a heavier view, another setting changed, the
+//! machine's load).
 
 use crate::gpu::PassTiming;
 
-/// Frames measured per step.
+/// Frames measured per step, at least.
 pub const WINDOW: usize = 8;
+/// Frames measured per step, at most (a noisy device).
+pub const MAX_WINDOW: usize = 32;
 /// Frames skipped after a change before measuring.
 pub const SKIP: u32 = 2;
 /// Settled: a window within this fraction of the target.
 pub const HOLD: f64 = 0.05;
 /// A settled budget adapts again past this fraction.
 pub const DRIFT: f64 = 0.10;
+/// A step smaller than this fraction of the samples is not taken: the knob's resolution
+/// against the window's noise.
+pub const RESOLUTION: f64 = 0.04;
+/// Points of the cost line kept (the latest steps).
+const POINTS: usize = 4;
+
+/// A measured window: the samples it ran at, its median frame and indirect times, ms.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    samples: f64,
+    total: f64,
+    indirect: f64,
+}
 
 pub struct Budget {
     pub target_ms: f64,
@@ -42,6 +64,24 @@ pub struct Budget {
     pub last_ms: Option<f64>,
     /// The knob is at an end the budget is beyond (said once).
     stuck: bool,
+    /// The cost line's points since the last change from outside.
+    points: Vec<Point>,
+    /// The next rebuild is the controller's own step (its points stay valid).
+    own_step: bool,
+    /// A settled budget's last window was past `DRIFT`.
+    drifting: bool,
+}
+
+/// The median's relative standard error (σ from the median absolute deviation, × √(π/2)
+/// for the median of n normal samples).
+fn median_uncertainty(xs: &[f64]) -> f64 {
+    let m = crate::output::median(xs);
+    if m <= 0.0 || xs.len() < 2 {
+        return 0.0;
+    }
+    let dev: Vec<f64> = xs.iter().map(|x| (x - m).abs()).collect();
+    let sigma = 1.4826 * crate::output::median(&dev);
+    1.2533 * sigma / (xs.len() as f64).sqrt() / m
 }
 
 impl Budget {
@@ -58,14 +98,21 @@ impl Budget {
             changed_at: 0,
             last_ms: None,
             stuck: false,
+            points: Vec::new(),
+            own_step: false,
+            drifting: false,
         }
     }
 
-    /// The renderer was rebuilt (by this or anything else): measure afresh.
+    /// The renderer was rebuilt: measure afresh. After a change from outside (a resize,
+    /// another setting) the cost line is measured afresh too.
     pub fn restart(&mut self) {
         self.total.clear();
         self.indirect.clear();
         self.skip = SKIP;
+        if !std::mem::take(&mut self.own_step) {
+            self.points.clear();
+        }
     }
 
     pub fn settled(&self) -> bool {
@@ -88,14 +135,38 @@ impl Budget {
                 .map(|p| p.ms)
                 .sum(),
         );
-        if self.total.len() < WINDOW {
+        let n = self.total.len();
+        if n < WINDOW || (n < MAX_WINDOW && median_uncertainty(&self.total) > HOLD / 3.0) {
             return None;
         }
         let t = crate::output::median(&std::mem::take(&mut self.total));
         let ind = crate::output::median(&std::mem::take(&mut self.indirect));
         self.last_ms = Some(t);
+        self.points.push(Point {
+            samples: samples as f64,
+            total: t,
+            indirect: ind,
+        });
+        if self.points.len() > POINTS {
+            self.points.remove(0);
+        }
         let off = t / self.target_ms - 1.0;
-        let tolerance = if self.settled() { DRIFT } else { HOLD };
+        if self.settled() {
+            // A settled budget moves on two windows in a row past `DRIFT` (one is noise
+            // as often as not at 1280×720), then measures its cost line afresh from here.
+            if off.abs() <= DRIFT {
+                self.drifting = false;
+                return None;
+            }
+            if !std::mem::replace(&mut self.drifting, true) {
+                return None;
+            }
+            self.drifting = false;
+            self.points.drain(..self.points.len() - 1);
+        }
+        let next = self.samples_for(samples);
+        let small_step = (next as f64 - samples as f64).abs() < RESOLUTION * samples as f64;
+        let tolerance = if small_step { DRIFT } else { HOLD };
         if off.abs() <= tolerance {
             if self.settled_at.is_none() {
                 self.settled_at = Some(self.frames);
@@ -109,7 +180,6 @@ impl Budget {
             }
             return None;
         }
-        let next = self.samples_for(t, ind, samples);
         self.settled_at = None;
         if next == samples {
             // At the knob's end, or no indirect pass to turn: the budget cannot be met;
@@ -138,23 +208,57 @@ impl Budget {
         );
         self.changed_at = self.frames;
         self.restart();
+        self.own_step = true;
         Some(next)
     }
 
-    /// The samples that fill the target, from a window's frame time `t` and its indirect
-    /// share `ind` at `samples` (the indirect share taken as proportional to them), at
-    /// most a factor 4 away and within the setting's range.
-    fn samples_for(&self, t: f64, ind: f64, samples: u32) -> u32 {
-        if ind <= 0.0 {
+    /// The samples that put the cost line on the target, from the points measured, at
+    /// most a factor 4 away from `samples` and within the setting's range.
+    fn samples_for(&self, samples: u32) -> u32 {
+        let Some(last) = self.points.last().copied() else {
+            return samples;
+        };
+        if last.indirect <= 0.0 {
             // No indirect pass ran (indirect light off): the knob moves nothing.
             return samples;
         }
-        let per = (ind / samples.max(1) as f64).max(1e-6);
-        let fixed = (t - ind).max(0.0);
-        let want = ((self.target_ms - fixed) / per).max(0.0);
+        // The slope from the indirect passes, proportional to the samples: an upper bound
+        // on the true slope (part of the indirect work does not scale with the samples).
+        let proportional = (last.indirect / last.samples.max(1.0)).max(1e-6);
+        // Through the points' mean where they give a slope (it averages their noise),
+        // else through the last point.
+        let want = match self.fitted_line() {
+            Some((ms, mt, b)) => ms + (self.target_ms - mt) / b,
+            None => last.samples + (self.target_ms - last.total) / proportional,
+        };
         let s = samples as f64;
-        let want = want.clamp(s / 4.0, s * 4.0).round() as u32;
+        let want = want.clamp(s / 4.0, s * 4.0).round().max(0.0) as u32;
         want.clamp(self.min, self.max)
+    }
+
+    /// The least-squares line of frame time over samples through the points, as their
+    /// mean samples, mean time and slope, when they span at least two sample counts and
+    /// the slope is positive (noise can make it otherwise; then the last point and the
+    /// proportional slope stand).
+    fn fitted_line(&self) -> Option<(f64, f64, f64)> {
+        let n = self.points.len() as f64;
+        if self.points.len() < 2 {
+            return None;
+        }
+        let ms = self.points.iter().map(|p| p.samples).sum::<f64>() / n;
+        let mt = self.points.iter().map(|p| p.total).sum::<f64>() / n;
+        let sxx: f64 = self.points.iter().map(|p| (p.samples - ms).powi(2)).sum();
+        let sxy: f64 = self
+            .points
+            .iter()
+            .map(|p| (p.samples - ms) * (p.total - mt))
+            .sum();
+        // Sample counts within the knob's resolution of each other say nothing of the slope.
+        if sxx < (RESOLUTION * ms).powi(2) {
+            return None;
+        }
+        let b = sxy / sxx;
+        (b > 0.0).then_some((ms, mt, b))
     }
 
     /// The panel's line.
@@ -226,5 +330,59 @@ mod tests {
         // Without indirect passes (indirect light off) the knob moves nothing: it stays.
         let mut b = Budget::new(5.0, (8, 4096));
         assert_eq!(run(&mut b, 200, (30.0, 0.0), 200), 200);
+    }
+
+    /// Frames as lavapipe gives them at 1280×720: each frame up to ±20 % off its mean
+    /// (deterministic), and indirect passes of which a fixed part (the interpolation and
+    /// the fallback) does not scale with the samples, so the proportional slope is too
+    /// steep. The budget still settles, and the mean frame at the settled samples is
+    /// within 10 % of the target.
+    #[test]
+    fn it_lands_within_ten_percent_on_noisy_frames_whose_indirect_part_does_not_all_scale() {
+        let mut seed = 0x2545_f491_u32;
+        let mut noise = move || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            1.0 + 0.4 * ((seed >> 8) as f64 / (1u32 << 24) as f64 - 0.5)
+        };
+        // 500 ms of other passes, 250 ms of indirect that does not scale, 3 ms per sample.
+        let mean = |samples: u32| 500.0 + 250.0 + 3.0 * samples as f64;
+        for target in [900.0, 1100.0, 1600.0] {
+            let mut b = Budget::new(target, (1, 4096));
+            let mut samples = 200;
+            for _ in 0..300 {
+                let k = noise();
+                let passes = vec![
+                    PassTiming {
+                        name: "gbuffer",
+                        ms: 500.0 * k,
+                        cpu_ms: None,
+                    },
+                    PassTiming {
+                        name: "indirect_gather",
+                        ms: (250.0 + 3.0 * samples as f64) * k,
+                        cpu_ms: None,
+                    },
+                ];
+                if let Some(n) = b.add_frame(&passes, samples) {
+                    samples = n;
+                }
+            }
+            let t = mean(samples);
+            assert!(b.settled(), "{target} ms: not settled at {samples}");
+            assert!(
+                (t / target - 1.0).abs() <= DRIFT,
+                "{target} ms: {t} ms at {samples}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_median_uncertainty_grows_with_the_spread_and_falls_with_the_frames() {
+        let tight = [100.0, 101.0, 99.0, 100.5, 99.5, 100.0, 100.2, 99.8];
+        let wide = [70.0, 130.0, 90.0, 110.0, 80.0, 120.0, 100.0, 95.0];
+        assert!(median_uncertainty(&tight) < 0.005);
+        assert!(median_uncertainty(&wide) > HOLD / 3.0);
+        let wider: Vec<f64> = wide.iter().cycle().take(32).copied().collect();
+        assert!(median_uncertainty(&wider) < median_uncertainty(&wide) / 1.9);
     }
 }

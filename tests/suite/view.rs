@@ -818,7 +818,7 @@ fn last_frames_median_ms(events: &[serde_json::Value], n: usize) -> f64 {
 
 /// `--target-ms T`: the budget is taken from a first run's frame time at the default
 /// samples (T = that time less half its indirect passes, a budget the samples can fill);
-/// the second run settles within 5 % of T, and the 24 frames before its trace have a
+/// the second run settles within 10 % of T, and the 24 frames before its trace have a
 /// median GPU frame time within 10 % of T; a resize to 0.75× the size then drifts it and
 /// it settles again within 10 %. The panel shows the budget; validation stays clean. A
 /// budget that is not one is refused by the argument parser.
@@ -857,7 +857,7 @@ fn a_frame_budget_is_met_within_ten_percent_and_kept_after_a_resize() {
     eprintln!("{}", settled.join("\n"));
     assert!(settled.len() >= 2, "did not settle twice:\n{}", r.stdout);
     let off = number_after(settled[0].split(", ").nth(1).unwrap(), "");
-    assert!(off.abs() <= 5.0, "{}", settled[0]);
+    assert!(off.abs() <= 10.0, "{}", settled[0]);
     let at = |s: &str| r.stdout.find(s).unwrap();
     assert!(
         at(settled[0]) < at("before.json"),
