@@ -827,7 +827,8 @@ fn a_frame_budget_is_met_within_ten_percent_and_kept_after_a_resize() {
     let Some(session) = setup() else { return };
     let size = ["--width", "256", "--height", "192", "--no-vsync"];
     let first = session.view(
-        "frame 20 quit\n",
+        // A window is 8 to 32 frames after 2 skipped (view::budget): 40 frames hold one.
+        "frame 40 quit\n",
         &[&size[..], &["--target-ms", "60000"]].concat(),
     );
     first.assert_clean("budget probe");
@@ -844,8 +845,9 @@ fn a_frame_budget_is_met_within_ten_percent_and_kept_after_a_resize() {
     eprintln!("probe: {t0:.2} ms, indirect {ind:.2} ms: budget {target:.2} ms");
     let t = format!("{target:.2}");
     let r = session.view(
-        "frame 100 trace before.json\nframe 101 screenshot budget.png\n\
-         frame 102 resize 192 144\nframe 200 trace after.json\nframe 201 quit\n",
+        // Up to four steps of up to 34 frames each way (a noisy window grows to 32 frames).
+        "frame 160 trace before.json\nframe 161 screenshot budget.png\n\
+         frame 162 resize 192 144\nframe 360 trace after.json\nframe 361 quit\n",
         &[&size[..], &["--target-ms", &t]].concat(),
     );
     r.assert_clean("budget run");
