@@ -9,7 +9,7 @@
 //! The controller measures, it does not predict from a table. A *window* is at least
 //! `WINDOW` frames (after `SKIP` frames following a change: lavapipe compiles at the first
 //! dispatch), and grows up to `MAX_WINDOW` while its median is too uncertain to tell
-//! `HOLD` apart: on lavapipe at 1280×720 single frames spread ±30 % around the median.
+//! `HOLD` apart: on lavapipe at 1280×720 single frames spread ±20–30 % around the median.
 //! The window's median GPU frame time is one point of the cost line `t = a + b·samples`.
 //! With one point, `b` comes from the `indirect_*` passes taken as proportional to the
 //! samples; with two or more (the steps since the last outside change), `b` is their
@@ -17,9 +17,9 @@
 //! interpolation, the fallback) in `a`. The controller steps to the samples that put the
 //! line on T (at most ×4 or ÷4 at a time) and measures again. It is *settled* once a
 //! window lands within `HOLD` of T, or within `DRIFT` when the next step would move the
-//! knob by less than its resolution; a settled budget adapts again when a window drifts
-//! more than `DRIFT` away (a resize, a heavier view, another setting changed, the
-//! machine's load).
+//! knob by less than its resolution; a settled budget adapts again when two windows in a
+//! row drift more than `DRIFT` away (a resize, a heavier view, another setting changed,
+//! the machine's load).
 
 use crate::gpu::PassTiming;
 
