@@ -28,9 +28,9 @@ uint gradient_frame;
 layout(local_size_x = 8, local_size_y = 8) in;
 // This frame's low-res samples as gathered (before the denoise): rgb, a = 1 on geometry.
 layout(set = 2, binding = BINDING_GRD_LOWRES, rgba32f) uniform readonly image2D lowres_now;
-// The previous frame's G-buffer, as the temporal history keeps it.
-layout(set = 2, binding = BINDING_GRD_HPOS, rgba32f) uniform readonly image2D hpos_in;
-layout(set = 2, binding = BINDING_GRD_HNRM, rgba16f) uniform readonly image2D hnrm_in;
+// What the previous frame's pixels saw, as the temporal history keeps it.
+layout(set = 2, binding = BINDING_GRD_HGEOM, rgba16ui) uniform readonly uimage2D hgeom;
+#include "history_geometry.glsl"
 // Per stratum: x = the kept sample's luminance, yz = its low-res coordinate, w = 1 when
 // kept (0: background or none). Read (last frame's) and rewritten (this frame's) in place,
 // each texel by its own invocation.
@@ -65,10 +65,9 @@ void main() {
         gradient_frame = frame.temporal.x - 1u;
         ivec2 q = ivec2(before.yz);
         ivec2 p = lowres_pixel(q, scale, size);
-        vec4 x = imageLoad(hpos_in, p);
-        if (x.w > 0.5) {
-            vec3 n = imageLoad(hnrm_in, p).xyz;
-            float now = luminance(gather(x.xyz, n, q, gather_pattern()));
+        vec3 x, n;
+        if (history_geometry(p, size, x, n)) {
+            float now = luminance(gather(x, n, q, gather_pattern()));
             // BOUNCE_POISON_INDIRECT (tests only): the guard's positive control, a NaN
             // gather in every other stratum of frames 1 and 3.
             if (poisoned(t, 1u)) now = uintBitsToFloat(0x7fc00000u);

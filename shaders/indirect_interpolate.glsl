@@ -34,9 +34,8 @@ layout(push_constant) uniform Params {
 #ifdef HISTORY_FILL
 // The temporal history's read half (as indirect_temporal.comp reads it this frame) and
 // the temporal gradient (a 1x1 zero stand-in without it).
-layout(set = 2, binding = BINDING_FILL_HIST_IN, rgba32f) uniform readonly image2D hist_in;
-layout(set = 2, binding = BINDING_FILL_HPOS_IN, rgba32f) uniform readonly image2D hpos_in;
-layout(set = 2, binding = BINDING_FILL_HNRM_IN, rgba16f) uniform readonly image2D hnrm_in;
+layout(set = 2, binding = BINDING_FILL_HIST_IN, rgba16f) uniform readonly image2D hist_in;
+layout(set = 2, binding = BINDING_FILL_HGEOM, rgba16ui) uniform readonly uimage2D hgeom;
 layout(set = 2, binding = BINDING_FILL_GRADIENT, rgba32f) uniform readonly image2D gradient;
 #include "temporal_history.glsl"
 

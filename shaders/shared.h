@@ -113,12 +113,12 @@
 #define BINDING_TMP_GPOS 1
 #define BINDING_TMP_GNORMAL 2
 #define BINDING_TMP_HIST_IN 3
-#define BINDING_TMP_HPOS_IN 4
-#define BINDING_TMP_HNRM_IN 5
+#define BINDING_TMP_HGEOM 4
 #define BINDING_TMP_HIST_OUT 6
-#define BINDING_TMP_HPOS_OUT 7
-#define BINDING_TMP_HNRM_OUT 8
 #define MAX_ACCUMULATE 256
+// The largest finite fp16 value: the history's means are clamped to it
+// (indirect_temporal.comp). Frame counts up to MAX_ACCUMULATE are exact in fp16 (≤ 2048).
+#define HISTORY_HALF_MAX 65504.0
 #define TEMPORAL_PLANE_TOL 2.0
 #define TEMPORAL_DIST_TOL 8.0
 #define TEMPORAL_NORMAL_COS 0.9063
@@ -151,8 +151,7 @@
 // flicker 0.047, and 27.7 / 15.1 % on the jump; it sees the resampling as change.
 #define BINDING_TMP_GRADIENT 9
 #define BINDING_GRD_LOWRES 0
-#define BINDING_GRD_HPOS 1
-#define BINDING_GRD_HNRM 2
+#define BINDING_GRD_HGEOM 1
 #define BINDING_GRD_SAMPLES 3
 #define BINDING_GRD_OUT 4
 #define GRADIENT_RADIUS 1
@@ -166,8 +165,7 @@
 // gathered 10 times instead of 16); at 1.0 the first N frames are those without it. Its indirect alpha is then HISTORY_FILLED (0:
 // interpolated, 1: the fallback gathered).
 #define BINDING_FILL_HIST_IN 0
-#define BINDING_FILL_HPOS_IN 1
-#define BINDING_FILL_HNRM_IN 2
+#define BINDING_FILL_HGEOM 1
 #define BINDING_FILL_GRADIENT 3
 #define HISTORY_FILLED 2.0
 #define HISTORY_FILL_MAX_DROP 0.25
@@ -303,6 +301,8 @@ struct FrameUniforms {
     uvec4 flux;            // --flux-samples: x = flux-importance samples per receiver (0: off), y = FLUX_COMBINE_*, z, w = unused
     uvec4 fallback;        // the fallback gathers' Eq. 3 pattern (--fallback-samples): x = its first sample in the pattern buffer, y = its samples, z = --fallback-window W, w = 1 when W > 0
     uvec4 history;         // with --accumulate: x = --gradient-strata, low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z = --fallback-history R (0: off), w = unused
+    mat4 prev_inv_view_proj; // the previous frame's inv_view_proj (--accumulate: the history's positions from its distances, history_geometry.glsl; else inv_view_proj)
+    vec4 prev_camera_pos;  // the previous frame's camera_pos (likewise)
 };
 #endif
 

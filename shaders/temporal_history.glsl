@@ -1,10 +1,11 @@
 // The temporal history as a pass other than the accumulation reads it (indirect_temporal.comp
 // and, with --fallback-history, indirect_interpolate.comp): which previous pixel holds a
 // point's history, and how much of it the light's change drops. The includer declares
-// hpos_in, hnrm_in (the history's world positions and normals) and gradient (the
+// hgeom (what the previous frame's pixels saw: history_geometry.glsl) and gradient (the
 // temporal gradient per stratum, indirect_gradient.comp).
 #ifndef BOUNCE_TEMPORAL_HISTORY_GLSL
 #define BOUNCE_TEMPORAL_HISTORY_GLSL
+#include "history_geometry.glsl"
 
 // The previous frame's pixel q that saw this point x (xyz; w = distance to the camera)
 // with normal n on the same surface: see TEMPORAL_* in shared.h. False without history
@@ -18,12 +19,12 @@ bool history_pixel(vec4 x, vec3 n, ivec2 size, out ivec2 q) {
     bool inside = c.w > 0.0 && all(greaterThanEqual(uv, vec2(0.0))) &&
                   all(lessThan(uv, vec2(1.0)));
     q = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
-    vec4 hp = imageLoad(hpos_in, q);
-    vec3 hn = imageLoad(hnrm_in, q).xyz;
+    vec3 hp, hn;
+    bool seen = history_geometry(q, size, hp, hn);
     // One pixel's footprint at this point (x.w = distance to the camera).
     float footprint = frame.interp.z * x.w;
-    vec3 d = hp.xyz - x.xyz;
-    return inside && hp.w > 0.5 && abs(dot(d, n)) <= TEMPORAL_PLANE_TOL * footprint &&
+    vec3 d = hp - x.xyz;
+    return inside && seen && abs(dot(d, n)) <= TEMPORAL_PLANE_TOL * footprint &&
            dot(d, d) <= (TEMPORAL_DIST_TOL * footprint) * (TEMPORAL_DIST_TOL * footprint) &&
            dot(hn, n) >= TEMPORAL_NORMAL_COS;
 }

@@ -15,7 +15,7 @@ pub const SWITCHES: &[(&str, &str)] = &[
     ),
     (
         "BOUNCE_POISON_INDIRECT",
-        "tests only: temporal accumulation (--accumulate) sees NaN irradiance at every fourth pixel of every fourth row in its frames 0 and 2, and its temporal gradient (--gradient-strata) keeps a NaN sample in every other stratum in frames 0 and 2 and gathers NaN in the other strata in frames 1 and 3 (the positive controls of the guards that keep NaN/Inf out of the history and the gradient)",
+        "tests only: temporal accumulation (--accumulate) sees NaN irradiance at every fourth pixel of every fourth row in its frames 0 and 2 and 1e6 (beyond fp16) at the pixels (2, 2) off them in frame 1, and its temporal gradient (--gradient-strata) keeps a NaN sample in every other stratum in frames 0 and 2 and gathers NaN in the other strata in frames 1 and 3 (the positive controls of the guards that keep NaN/Inf out of the history and the gradient)",
     ),
     (
         "BOUNCE_CHECK_FINITE",

@@ -61,7 +61,7 @@ impl Targets {
         all_of(&self.buffers, res)
     }
 
-    /// Every image of `res` in allocation order (the temporal history has six).
+    /// Every image of `res` in allocation order (the temporal history has three).
     pub fn get_all(&self, res: Res) -> Vec<&Image> {
         all_of(&self.images, res)
     }

@@ -6,18 +6,19 @@
 //! `indirect_temporal` drops that share of it. A still light gathers nothing.
 //!
 //! Two images under `temporal_gradient`: the kept samples (rewritten in place every
-//! frame) and the change per stratum. The history's position and normal are read from
-//! the half `indirect_temporal` reads this frame (the sets alternate as its do).
+//! frame) and the change per stratum. What the previous frame's pixels saw is read from
+//! the history's geometry (shaders/history_geometry.glsl).
 
 use super::indirect::Indirect;
+use super::temporal::GEOMETRY;
 use super::{PassDecl, PassSet, Res};
 use crate::frame::targets::Targets;
 use crate::gpu::{Bind, ComputePipelineDesc, Context, Objects, VkError, VkResult};
 use crate::{shaders, shared};
 use ash::vk;
 
-/// What every gather reads, this frame's low-res samples, the history's positions and
-/// normals, and the gradient's own images.
+/// What every gather reads, this frame's low-res samples, the history's geometry, and the
+/// gradient's own images.
 macro_rules! gradient_decl {
     ($lowres:ident) => {
         crate::decl!(
@@ -53,9 +54,7 @@ pub struct Gradient {
     _objects: Objects,
     /// The indirect passes' set that the gathers read (set 1).
     gather_set: vk::DescriptorSet,
-    /// [0]: reads history A's position and normal; [1]: history B's (as
-    /// `indirect_temporal`'s sets of the same frame).
-    sets: [vk::DescriptorSet; 2],
+    set: vk::DescriptorSet,
 }
 
 impl Gradient {
@@ -74,9 +73,9 @@ impl Gradient {
         let lowres = targets.get(lowres_res)?;
         let h = targets.get_all(Res::TemporalHistory);
         let g = targets.get_all(Res::TemporalGradient);
-        if h.len() != 6 || g.len() != 2 {
+        if h.len() != 3 || g.len() != 2 {
             return Err(VkError::Interface(format!(
-                "indirect_gradient: {} history and {} gradient images allocated, 6 and 2 \
+                "indirect_gradient: {} history and {} gradient images allocated, 3 and 2 \
                  needed",
                 h.len(),
                 g.len()
@@ -89,22 +88,16 @@ impl Gradient {
             indirect.several_lights,
         )];
         let set_layout = o.keep(ctx.create_set_layout_for(&shader, 2)?);
-        let pool = o.keep(ctx.create_descriptor_pool(2)?);
-        let mut sets = [vk::DescriptorSet::null(); 2];
-        for (k, set) in sets.iter_mut().enumerate() {
-            *set = ctx.allocate_set(pool, set_layout)?;
-            // The history's position and normal of half A (images 1, 2) or B (4, 5).
-            let r = 3 * k;
-            use Bind::Storage;
-            let (hist, grad) = (Res::TemporalHistory, Res::TemporalGradient);
-            PassSet::new(std::slice::from_ref(&decl))
-                .read(shared::BINDING_GRD_LOWRES, lowres_res, Storage(lowres))
-                .read(shared::BINDING_GRD_HPOS, hist, Storage(h[r + 1]))
-                .read(shared::BINDING_GRD_HNRM, hist, Storage(h[r + 2]))
-                .read_write(shared::BINDING_GRD_SAMPLES, grad, Storage(g[0]))
-                .write(shared::BINDING_GRD_OUT, grad, Storage(g[1]))
-                .commit(ctx, set_layout, *set)?;
-        }
+        let pool = o.keep(ctx.create_descriptor_pool(1)?);
+        let set = ctx.allocate_set(pool, set_layout)?;
+        use Bind::Storage;
+        let (hist, grad) = (Res::TemporalHistory, Res::TemporalGradient);
+        PassSet::new(std::slice::from_ref(&decl))
+            .read(shared::BINDING_GRD_LOWRES, lowres_res, Storage(lowres))
+            .read(shared::BINDING_GRD_HGEOM, hist, Storage(h[GEOMETRY]))
+            .read_write(shared::BINDING_GRD_SAMPLES, grad, Storage(g[0]))
+            .write(shared::BINDING_GRD_OUT, grad, Storage(g[1]))
+            .commit(ctx, set_layout, set)?;
         let (gather_layout, gather_set) = indirect.gather_reads();
         let layout = o.keep(ctx.create_pipeline_layout(
             &shader,
@@ -121,19 +114,19 @@ impl Gradient {
             layout,
             pipeline,
             gather_set,
-            sets,
+            set,
             _objects: o,
         })
     }
 
-    /// Frame `frame`'s dispatch, one invocation per stratum.
-    pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet, frame: u64) {
+    /// The frame's dispatch, one invocation per stratum.
+    pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet) {
         cmd.bind_compute(self.pipeline);
         cmd.bind_sets(
             vk::PipelineBindPoint::COMPUTE,
             self.layout,
             0,
-            &[frame_set, self.gather_set, self.sets[(frame & 1) as usize]],
+            &[frame_set, self.gather_set, self.set],
         );
         let e = self.extent;
         cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);

@@ -5,8 +5,11 @@
 //! saw another surface (shared.h, `TEMPORAL_*`). The Eq. 3 pattern turns every frame
 //! (`pattern_rotation`), so the frames' sampling errors average out.
 //!
-//! The history is two ping-pong sets of three images (mean + frame count, world position,
-//! normal); frame k reads set k mod 2 and writes the other.
+//! The history is two ping-pong means (irradiance + frame count, fp16; frame k reads mean
+//! k mod 2 and writes the other) and one image of what each pixel saw
+//! (shaders/history_geometry.glsl): 24 bytes per pixel. The pass's second dispatch
+//! (shaders/temporal_geometry.comp) rewrites the geometry once the accumulation has read
+//! it.
 
 use super::indirect::{HistoryFillBinding, Indirect};
 use super::{PassDecl, PassSet, Res};
@@ -33,28 +36,24 @@ pub const GRADIENT_DECL: PassDecl = crate::decl!(
     ComputeReadWrite: TemporalHistory
 );
 
-/// The history's images (`renderer::targets`): per set, A then B, the mean and frame
-/// count, the world position and the normal.
-pub const HISTORY: [(&str, vk::Format); 6] = [
-    ("temporal history mean A", vk::Format::R32G32B32A32_SFLOAT),
-    (
-        "temporal history position A",
-        vk::Format::R32G32B32A32_SFLOAT,
-    ),
-    ("temporal history normal A", vk::Format::R16G16B16A16_SFLOAT),
-    ("temporal history mean B", vk::Format::R32G32B32A32_SFLOAT),
-    (
-        "temporal history position B",
-        vk::Format::R32G32B32A32_SFLOAT,
-    ),
-    ("temporal history normal B", vk::Format::R16G16B16A16_SFLOAT),
+/// The history's images (`renderer::targets`): the means (irradiance and frame count) A
+/// and B, then the geometry.
+pub const HISTORY: [(&str, vk::Format); 3] = [
+    ("temporal history mean A", vk::Format::R16G16B16A16_SFLOAT),
+    ("temporal history mean B", vk::Format::R16G16B16A16_SFLOAT),
+    ("temporal history geometry", vk::Format::R16G16B16A16_UINT),
 ];
+
+/// The geometry's index in `HISTORY`.
+pub const GEOMETRY: usize = 2;
 
 pub struct Temporal {
     /// The history's size (the screen's).
     extent: vk::Extent2D,
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
+    /// The second dispatch: the geometry from this frame's G-buffer.
+    geometry_pipeline: vk::Pipeline,
     _objects: Objects,
     /// A 1×1 zero stand-in for the gradient without `--gradient-strata`.
     _no_gradient: Option<crate::gpu::Image>,
@@ -69,7 +68,7 @@ pub struct Temporal {
 struct HistoryFill {
     layout: vk::PipelineLayout,
     pipeline: vk::Pipeline,
-    /// [0]: history A; [1]: history B (as `Temporal::sets` read them).
+    /// [0]: mean A; [1]: mean B (as `Temporal::sets` read them).
     sets: [vk::DescriptorSet; 2],
 }
 
@@ -81,12 +80,12 @@ impl Temporal {
         ind: &Indirect,
     ) -> VkResult<Temporal> {
         let indirect = targets.get(Res::Indirect)?;
-        // The history's six images, from the targets (`renderer::targets`: mean,
-        // position, normal of set A, then of set B; zero = no history, position.w = 0).
+        // The history's three images, from the targets (`renderer::targets`: means A and
+        // B, the geometry; zero = no history).
         let h = targets.get_all(Res::TemporalHistory);
-        if h.len() != 6 {
+        if h.len() != HISTORY.len() {
             return Err(crate::gpu::VkError::Interface(format!(
-                "indirect_temporal: {} history images allocated, 6 needed",
+                "indirect_temporal: {} history images allocated, 3 needed",
                 h.len()
             )));
         }
@@ -115,14 +114,17 @@ impl Temporal {
         let mut o = ctx.objects();
         let sampler = o.keep(ctx.create_sampler(false, false, false)?);
         let sampled = |image| Bind::Sampled(image, sampler);
-        let shader = [&shaders::INDIRECT_TEMPORAL_COMP];
+        let shader = [
+            &shaders::INDIRECT_TEMPORAL_COMP,
+            &shaders::TEMPORAL_GEOMETRY_COMP,
+        ];
         let set_layout = o.keep(ctx.create_set_layout_for(&shader, 1)?);
         let pool = o.keep(ctx.create_descriptor_pool(2)?);
         let mut sets = [vk::DescriptorSet::null(); 2];
         for (k, set) in sets.iter_mut().enumerate() {
             *set = ctx.allocate_set(pool, set_layout)?;
-            // Set 0 reads history A (images 0..3) and writes B (3..6); set 1 the reverse.
-            let (r, w) = if k == 0 { (0, 3) } else { (3, 0) };
+            // Set 0 reads mean A (image 0) and writes B (1); set 1 the reverse.
+            let (r, w) = if k == 0 { (0, 1) } else { (1, 0) };
             use Bind::Storage;
             let hist = Res::TemporalHistory;
             PassSet::new(std::slice::from_ref(&decl))
@@ -134,11 +136,8 @@ impl Temporal {
                 .read_target(shared::BINDING_TMP_GPOS, Res::Position, targets, sampled)
                 .read_target(shared::BINDING_TMP_GNORMAL, Res::Normal, targets, sampled)
                 .read(shared::BINDING_TMP_HIST_IN, hist, Storage(h[r]))
-                .read(shared::BINDING_TMP_HPOS_IN, hist, Storage(h[r + 1]))
-                .read(shared::BINDING_TMP_HNRM_IN, hist, Storage(h[r + 2]))
                 .write(shared::BINDING_TMP_HIST_OUT, hist, Storage(h[w]))
-                .write(shared::BINDING_TMP_HPOS_OUT, hist, Storage(h[w + 1]))
-                .write(shared::BINDING_TMP_HNRM_OUT, hist, Storage(h[w + 2]))
+                .read_write(shared::BINDING_TMP_HGEOM, hist, Storage(h[GEOMETRY]))
                 .read_or(
                     shared::BINDING_TMP_GRADIENT,
                     gradient.map(|g| (Res::TemporalGradient, Storage(g))),
@@ -159,10 +158,16 @@ impl Temporal {
             shader: shader[0],
             layout,
         })?);
+        let geometry_pipeline = o.keep(ctx.create_compute_pipeline(&ComputePipelineDesc {
+            name: "temporal_geometry",
+            shader: shader[1],
+            layout,
+        })?);
         Ok(Temporal {
             extent,
             layout,
             pipeline,
+            geometry_pipeline,
             sets,
             _no_gradient: no_gradient,
             fill,
@@ -180,7 +185,9 @@ impl Temporal {
         })
     }
 
-    /// Frame `frame`'s dispatch (the set alternates: reads one history, writes the other).
+    /// Frame `frame`'s dispatches (the set alternates: reads one mean, writes the other):
+    /// the accumulation, then, once every invocation has read the geometry at its
+    /// reprojected pixel, the geometry's rewrite.
     pub fn record(&self, cmd: &crate::gpu::Cmd, frame_set: vk::DescriptorSet, frame: u64) {
         cmd.bind_compute(self.pipeline);
         cmd.bind_sets(
@@ -190,13 +197,20 @@ impl Temporal {
             &[frame_set, self.sets[(frame & 1) as usize]],
         );
         let e = self.extent;
-        cmd.dispatch(e.width.div_ceil(8), e.height.div_ceil(8), 1);
+        let groups = (e.width.div_ceil(8), e.height.div_ceil(8));
+        cmd.dispatch(groups.0, groups.1, 1);
+        // The accumulation's reads of the geometry before its rewrite (write after read).
+        let compute = vk::PipelineStageFlags::COMPUTE_SHADER;
+        let rw = vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE;
+        cmd.memory_barrier(compute, rw, compute, rw);
+        cmd.bind_compute(self.geometry_pipeline);
+        cmd.dispatch(groups.0, groups.1, 1);
     }
 }
 
 /// The history fill's pipeline and sets: the interpolation's shader variant, set 1 the
-/// indirect passes' (their layout), set 2 the history's read half (mean, position, normal)
-/// and the gradient (`stand_in` without it).
+/// indirect passes' (their layout), set 2 the history's read half (mean), its geometry and
+/// the gradient (`stand_in` without it).
 fn history_fill(
     ctx: &Context,
     o: &mut Objects,
@@ -220,13 +234,11 @@ fn history_fill(
     let mut sets = [vk::DescriptorSet::null(); 2];
     for (k, set) in sets.iter_mut().enumerate() {
         *set = ctx.allocate_set(pool, set_layout)?;
-        let r = 3 * k;
         let hist = Res::TemporalHistory;
         use Bind::Storage;
         PassSet::new(std::slice::from_ref(&decl))
-            .read(shared::BINDING_FILL_HIST_IN, hist, Storage(h[r]))
-            .read(shared::BINDING_FILL_HPOS_IN, hist, Storage(h[r + 1]))
-            .read(shared::BINDING_FILL_HNRM_IN, hist, Storage(h[r + 2]))
+            .read(shared::BINDING_FILL_HIST_IN, hist, Storage(h[k]))
+            .read(shared::BINDING_FILL_HGEOM, hist, Storage(h[GEOMETRY]))
             .read_or(
                 shared::BINDING_FILL_GRADIENT,
                 gradient.map(|g| (Res::TemporalGradient, Storage(g))),

@@ -103,7 +103,7 @@ pub struct Renderer {
     /// Frames recorded with accumulation (the pattern's per-frame rotation, the history
     /// parity) and the camera they were seen from.
     temporal_frame: u64,
-    prev_view_proj: Option<Mat4>,
+    prev_camera: Option<PrevCamera>,
     /// The previous frame's `light_key` (the temporal gradient runs when it changed).
     prev_light_key: Option<Vec<u8>>,
     uniforms: FrameUniforms,
@@ -148,6 +148,15 @@ pub struct FrameSubmitted {
     /// The per-pass times of the frame this slot held before (it completed before this
     /// one was recorded), if its times were not taken yet.
     pub completed: Option<Vec<PassTiming>>,
+}
+
+/// The camera of the previous frame with accumulation, as the history saw it
+/// (`FrameUniforms::prev_*`).
+#[derive(Clone, Copy)]
+struct PrevCamera {
+    view_proj: Mat4,
+    inv_view_proj: Mat4,
+    pos: glam::Vec4,
 }
 
 impl Renderer {
@@ -256,7 +265,7 @@ impl Renderer {
             light_targets,
             flux_drawn: false,
             temporal_frame: 0,
-            prev_view_proj: None,
+            prev_camera: None,
             prev_light_key: None,
             uniforms,
             check: None,
@@ -312,7 +321,7 @@ impl Renderer {
         self.update_uniforms(scene)?;
         // New targets: never written, no history, no flux drawn from the RSM yet.
         self.targets_written = false;
-        self.prev_view_proj = None;
+        self.prev_camera = None;
         self.prev_light_key = None;
         self.temporal_frame = 0;
         self.flux_drawn = false;
@@ -356,10 +365,12 @@ impl Renderer {
                 })
             })
             .collect();
-        // The resources of several images: the temporal history and gradient.
+        // The resources of several images: the temporal history and gradient. (The
+        // history's geometry holds integers, never NaN: it is not checked.)
         let names = passes::temporal::HISTORY.map(|(n, _)| n);
+        let names = &names[..passes::temporal::GEOMETRY];
         let several = [
-            (Res::TemporalHistory, &names[..]),
+            (Res::TemporalHistory, names),
             (
                 Res::TemporalGradient,
                 &passes::gradient::IMAGES.map(|(n, _)| n)[..],

@@ -135,9 +135,16 @@ impl Renderer {
         let temporal_runs = self.screen.temporal.is_some() && runs(PassId::IndirectTemporal);
         if temporal_runs {
             let u = &mut self.uniforms;
-            u.prev_view_proj = self.prev_view_proj.unwrap_or(u.view_proj);
+            let prev = self.prev_camera.unwrap_or(PrevCamera {
+                view_proj: u.view_proj,
+                inv_view_proj: u.inv_view_proj,
+                pos: u.camera_pos,
+            });
+            u.prev_view_proj = prev.view_proj;
+            u.prev_inv_view_proj = prev.inv_view_proj;
+            u.prev_camera_pos = prev.pos;
             u.temporal.x = self.temporal_frame as u32;
-            u.temporal.z = self.prev_view_proj.is_some() as u32;
+            u.temporal.z = self.prev_camera.is_some() as u32;
             // The gradient re-gathers only when the light differs from last frame's.
             u.history.y = (self.prev_light_key.as_deref() != Some(&key[..])) as u32;
         }
@@ -302,7 +309,7 @@ impl Renderer {
                         PassId::IndirectFallback => ind.record_fallback(cmd, frame_set),
                         PassId::IndirectGradient => {
                             if let Some(g) = screen.gradient.as_ref() {
-                                g.record(cmd, frame_set, temporal_frame);
+                                g.record(cmd, frame_set);
                             }
                         }
                         PassId::IndirectTemporal => {
@@ -354,7 +361,12 @@ impl Renderer {
         }
         self.last_plan = plan;
         if temporal_runs {
-            self.prev_view_proj = Some(self.uniforms.view_proj);
+            let u = &self.uniforms;
+            self.prev_camera = Some(PrevCamera {
+                view_proj: u.view_proj,
+                inv_view_proj: u.inv_view_proj,
+                pos: u.camera_pos,
+            });
             self.temporal_frame += 1;
         }
     }

@@ -106,7 +106,7 @@ fn texel_bytes(format: vk::Format) -> u64 {
     match format {
         vk::Format::R32_SFLOAT | vk::Format::D32_SFLOAT => 4,
         vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => 4,
-        vk::Format::R16G16B16A16_SFLOAT => 8,
+        vk::Format::R16G16B16A16_SFLOAT | vk::Format::R16G16B16A16_UINT => 8,
         _ => 16,
     }
 }
@@ -210,8 +210,8 @@ pub fn target_descs(s: &Settings) -> Vec<TargetDesc> {
         output(Res::FinalLdr, "final ldr", LDR_FORMAT),
     ];
     // Storage images several to a resource, zero until written (sampled too, by
-    // BOUNCE_CHECK_FINITE's check): `--accumulate`'s history, six images (two sets of
-    // three; the pass reads one set and writes the other; zero = no history), and
+    // BOUNCE_CHECK_FINITE's check): `--accumulate`'s history, three images (two means,
+    // the pass reads one and writes the other, and the geometry; zero = no history), and
     // `--gradient-strata`'s kept samples and change per stratum (zero = none kept).
     let storage = |res, size, images: &[(&'static str, vk::Format)]| -> Vec<TargetDesc> {
         let desc = |&(name, format): &(&'static str, vk::Format)| TargetDesc {
@@ -539,7 +539,7 @@ mod tests {
     }
 
     #[test]
-    fn the_temporal_history_is_six_images_allocated_only_with_accumulation() {
+    fn the_temporal_history_is_three_images_allocated_only_with_accumulation() {
         let history = |s: &Settings| {
             planned_targets(s)
                 .iter()
@@ -550,14 +550,14 @@ mod tests {
         s.indirect.enabled = true;
         assert_eq!(history(&s), 0, "--accumulate 0");
         s.indirect.accumulate = 4;
-        assert_eq!(history(&s), 6);
-        // 2 sets × (RGBA32F mean + RGBA32F position + RGBA16F normal) per pixel.
+        assert_eq!(history(&s), 3);
+        // 2 × RGBA16F mean + RGBA16UI geometry per pixel: 24 bytes, 47.5 MiB at 1920×1080.
         let bytes: u64 = planned_targets(&s)
             .iter()
             .filter(|d| d.res == Res::TemporalHistory)
             .map(|d| d.bytes(&s))
             .sum();
-        assert_eq!(bytes, 2 * (16 + 16 + 8) * (s.width * s.height) as u64);
+        assert_eq!(bytes, (8 + 8 + 8) * (s.width * s.height) as u64);
         s.indirect.enabled = false;
         assert_eq!(history(&s), 0, "no indirect light to accumulate");
     }

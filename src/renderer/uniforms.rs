@@ -73,6 +73,11 @@ pub struct FrameUniforms {
     /// y = 1 when the light differs from the previous frame's (set per frame by the
     /// renderer).
     pub history: UVec4,
+    /// The previous frame's `inv_view_proj` and `camera_pos` (`--accumulate`: the
+    /// history's positions from its distances, shaders/history_geometry.glsl; set per
+    /// frame by the renderer).
+    pub prev_inv_view_proj: Mat4,
+    pub prev_camera_pos: Vec4,
 }
 
 const _: () = assert!(MAX_LIGHT_LAYERS == MAX_LIGHTS * shared::CUBE_FACES as usize);
@@ -296,6 +301,8 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
             UVec4::new(first, count, 0, u32::from(s.indirect.fallback_window > 0))
         },
         history: UVec4::ZERO,
+        prev_inv_view_proj: view_proj.inverse(),
+        prev_camera_pos: scene.camera.eye.extend(scene.camera.near),
     }
 }
 
@@ -418,6 +425,8 @@ mod tests {
             flux,
             fallback,
             history,
+            prev_inv_view_proj,
+            prev_camera_pos,
         );
         assert_eq!(
             rust, glsl,

@@ -366,8 +366,16 @@ fn bad_accumulate_settings_are_refused() {
 /// history yet) shows 0 there, which proves the poison arrived; frame 3 keeps those
 /// pixels' history (frame 2's sample, from frame 1), close to their neighbours; and no
 /// NaN reaches a buffer (`BOUNCE_CHECK_FINITE` would fail the frame) or the image.
+///
+/// The fp16 guard: in the accumulation's frame 1 the pixels at (2, 2) off the poisoned
+/// ones arrive as 1e6, beyond fp16's largest finite value. Frame 2 shows their mean as
+/// computed (above 65504); the history keeps it clamped to 65504, so frame 3 shows a
+/// finite mean of at most 65504 there. Where a device's fp16 conversion gives Inf (Vulkan
+/// allows it), the history would hold Inf without the clamp and `BOUNCE_CHECK_FINITE`
+/// would fail frame 3; lavapipe's conversion saturates by itself (the test passes there
+/// without the clamp: measured).
 #[test]
-fn nan_never_enters_the_history() {
+fn non_finite_irradiance_never_enters_the_history() {
     let _g = device_lock();
     let tmp = tempfile::tempdir().unwrap();
     let size = 32;
@@ -446,6 +454,28 @@ fn nan_never_enters_the_history() {
         close * 10 >= kept.len() * 9,
         "frame 3: the poisoned pixels' value / their neighbours' mean {kept:?}"
     );
+    // The fp16 guard, on every pixel that the 1e6 frame reached.
+    let huge: Vec<(usize, usize)> = (0..size / 4)
+        .flat_map(|j| (0..size / 4).map(move |i| (4 * i + 2, 4 * j + 2)))
+        .collect();
+    let second = frame(2);
+    let beyond: Vec<_> = huge
+        .iter()
+        .filter(|&&(x, y)| value(&second, x, y) > 65504.0)
+        .collect();
+    assert!(
+        beyond.len() * 2 >= huge.len(),
+        "frame 2: only {} of {} pixels show a mean beyond fp16's range",
+        beyond.len(),
+        huge.len()
+    );
+    for &&(x, y) in &beyond {
+        let v = value(&third, x, y);
+        assert!(
+            (1e3..=65504.0).contains(&v),
+            "frame 3 at ({x}, {y}): {v}, not the history clamped to 65504 and averaged"
+        );
+    }
 }
 
 /// The gradient's guards: with `BOUNCE_POISON_INDIRECT` the gradient keeps a NaN sample in
