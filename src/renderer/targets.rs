@@ -551,13 +551,19 @@ mod tests {
         assert_eq!(history(&s), 0, "--accumulate 0");
         s.indirect.accumulate = 4;
         assert_eq!(history(&s), 3);
-        // 2 × RGBA16F mean + RGBA16UI geometry per pixel: 24 bytes, 47.5 MiB at 1920×1080.
-        let bytes: u64 = planned_targets(&s)
-            .iter()
-            .filter(|d| d.res == Res::TemporalHistory)
-            .map(|d| d.bytes(&s))
-            .sum();
-        assert_eq!(bytes, (8 + 8 + 8) * (s.width * s.height) as u64);
+        let bytes = |s: &Settings| -> u64 {
+            planned_targets(s)
+                .iter()
+                .filter(|d| d.res == Res::TemporalHistory)
+                .map(|d| d.bytes(s))
+                .sum()
+        };
+        // 2 × RGBA16F mean + RGBA16UI geometry per pixel: 24 bytes.
+        assert_eq!(bytes(&s), (8 + 8 + 8) * (s.width * s.height) as u64);
+        // The goal at 1920×1080: at most 48 MiB (47.5).
+        (s.width, s.height) = (1920, 1080);
+        let mib = bytes(&s) as f64 / f64::from(1 << 20);
+        assert!(mib <= 48.0, "{mib:.1} MiB");
         s.indirect.enabled = false;
         assert_eq!(history(&s), 0, "no indirect light to accumulate");
     }
