@@ -496,13 +496,13 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
     );
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
     let md = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
-    // The goals row of the one scene and size: six finite ratios.
+    // The goals row of the one scene and size: nine finite ratios.
     let goals = md
         .lines()
         .find(|l| l.starts_with("| default | 48×48 |"))
         .unwrap_or_else(|| panic!("{md}"));
     let cells: Vec<&str> = goals.split('|').map(str::trim).collect();
-    for c in &cells[3..9] {
+    for c in &cells[3..12] {
         let v: f64 = c.parse().unwrap_or_else(|_| panic!("{c:?} in {goals}"));
         assert!(v.is_finite() && v > 0.0, "{goals}");
     }
@@ -524,6 +524,8 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
     for name in [
         "dl+ssao",
         "default",
+        "accumulate",
+        "accumulate-150",
         "gather",
         "ssao-2d",
         "ssao-full",
@@ -543,6 +545,9 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
         ] {
             assert_eq!(has(p), indirect, "{name}: {p} in {r:?}");
         }
+        // Only the accumulating rows run the temporal pass.
+        let temporal = name.starts_with("accumulate");
+        assert_eq!(has("indirect_temporal"), temporal, "{name}: {r:?}");
         // (At half resolution the upsample is part of the `ssao_blur` pass.)
         assert!(has("ssao") && has("ssao_blur"), "{name}: {r:?}");
     }

@@ -53,6 +53,19 @@ pub fn rows(width: u32, height: u32) -> Vec<(&'static str, &'static str, Setting
         ),
         ("default", "the shipped defaults", base.clone()),
         (
+            "accumulate",
+            "default, `--accumulate 16` (its temporal gradient and history fill on), timed once the history is full",
+            with(&|s| s.indirect.accumulate = 16),
+        ),
+        (
+            "accumulate-150",
+            "`accumulate` with `--rsm-samples 150` (the cut budget along the orbit, docs/results.md \"In motion\")",
+            with(&|s| {
+                s.indirect.accumulate = 16;
+                s.indirect.samples = 150;
+            }),
+        ),
+        (
             "gather",
             "default, `--fallback gather` (the thesis' full gather at every failed pixel)",
             with(&|s| s.indirect.fallback = Fallback::Gather),
@@ -110,9 +123,11 @@ impl SpeedRow {
     pub fn indirect_ms(&self) -> f64 {
         self.sum(&[
             "indirect_gather",
+            "indirect_gradient",
             "indirect_denoise",
             "indirect_interpolate",
             "indirect_fallback",
+            "indirect_temporal",
         ])
     }
     pub fn fallback_ms(&self) -> f64 {
@@ -125,8 +140,10 @@ impl SpeedRow {
     }
 }
 
-/// One timing of `frames` frames after a warm-up frame: (frame GPU sums, wall times,
-/// per-pass CPU times of the serialized submissions, fallback fraction).
+/// One timing of `frames` frames after the warm-up (one frame; with `--accumulate N`,
+/// 2N + 1, so that the history is full and the history fill serves the fallback's
+/// pixels): (frame GPU sums, wall times, per-pass CPU times of the serialized
+/// submissions, fallback fraction).
 type Timing = (Vec<f64>, Vec<f64>, BTreeMap<String, Vec<f64>>, f64);
 
 fn time_row(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) -> Result<Timing> {
@@ -134,10 +151,11 @@ fn time_row(ctx: &Context, scene: &Scene, settings: &Settings, frames: u32) -> R
     let out = (|| -> Result<Timing> {
         r.update_uniforms(scene)?;
         let (mut gpu, mut wall, mut passes) = (Vec::new(), Vec::new(), BTreeMap::new());
-        for i in 0..=frames {
+        let warm_up = 1 + 2 * settings.indirect.accumulate;
+        for i in 0..warm_up + frames {
             let t0 = std::time::Instant::now();
             let t = r.render_frame(ctx, false)?;
-            if i == 0 {
+            if i < warm_up {
                 continue;
             }
             wall.push(t0.elapsed().as_secs_f64() * 1e3);
@@ -245,7 +263,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
          to trust). Ratios of frames use *frame*; shares of passes use the serialized split.\n",
         super::provenance(ctx)
     );
-    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-full / ssao-2d | fallback / indirect: default (≤ 0.25) | gather |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | accumulate / dl+ssao | accumulate-150 / dl+ssao | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-full / ssao-2d | fallback / indirect: default (≤ 0.25) | accumulate | gather |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for s in all {
         let f = |n: &str| s.row(n).map(|r| r.frame_ms);
         let ssao = |n: &str| s.row(n).map(|r| r.ssao_ms());
@@ -255,15 +273,18 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
         };
         let _ = writeln!(
             md,
-            "| {} | {}×{} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {}×{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.scene,
             s.width,
             s.height,
             ratio(f("default"), f("dl+ssao")),
+            ratio(f("accumulate"), f("dl+ssao")),
+            ratio(f("accumulate-150"), f("dl+ssao")),
             ratio(f("thesis"), f("thesis dl+ssao")),
             ratio(ssao("default"), ssao("ssao-2d")),
             ratio(ssao("ssao-full"), ssao("ssao-2d")),
             share("default").map_or("–".into(), |v| format!("{v:.2}")),
+            share("accumulate").map_or("–".into(), |v| format!("{v:.2}")),
             share("gather").map_or("–".into(), |v| format!("{v:.2}")),
         );
     }
@@ -314,14 +335,17 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
                     }
                 }
             }
-            // In the frame's order (the unpruned plan has every pass).
-            let order: Vec<&str> = crate::renderer::frame_plan(&Settings {
+            // In the frame's order (the unpruned plan of an accumulating frame has every
+            // pass).
+            let mut every = Settings {
                 prune: false,
                 ..Settings::default()
-            })
-            .iter()
-            .map(|p| p.decl.name)
-            .collect();
+            };
+            every.indirect.accumulate = 16;
+            let order: Vec<&str> = crate::renderer::frame_plan(&every)
+                .iter()
+                .map(|p| p.decl.name)
+                .collect();
             let at = |n: &str| {
                 // (The light pass is `rsm` with indirect light, else `shadow_map`.)
                 let n = match n {
