@@ -845,9 +845,11 @@ fn a_frame_budget_is_met_within_ten_percent_and_kept_after_a_resize() {
     eprintln!("probe: {t0:.2} ms, indirect {ind:.2} ms: budget {target:.2} ms");
     let t = format!("{target:.2}");
     let r = session.view(
-        // Up to four steps of up to 34 frames each way (a noisy window grows to 32 frames).
-        "frame 160 trace before.json\nframe 161 screenshot budget.png\n\
-         frame 162 resize 192 144\nframe 360 trace after.json\nframe 361 quit\n",
+        // Up to seven steps of up to 34 frames each way (a noisy window grows to 32
+        // frames; in a CI run a window slowed by the machine sent a step the wrong way
+        // and the first 160 frames did not settle).
+        "frame 240 trace before.json\nframe 241 screenshot budget.png\n\
+         frame 242 resize 192 144\nframe 480 trace after.json\nframe 481 quit\n",
         &[&size[..], &["--target-ms", &t]].concat(),
     );
     r.assert_clean("budget run");
