@@ -159,6 +159,17 @@ struct PrevCamera {
     pos: glam::Vec4,
 }
 
+impl PrevCamera {
+    /// The camera of the frame `u` describes.
+    fn of(u: &FrameUniforms) -> PrevCamera {
+        PrevCamera {
+            view_proj: u.view_proj,
+            inv_view_proj: u.inv_view_proj,
+            pos: u.camera_pos,
+        }
+    }
+}
+
 impl Renderer {
     /// The passes this renderer's settings run, in order (before the per-frame cache and
     /// empty-light decisions; see `last_plan`).

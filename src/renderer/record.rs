@@ -135,11 +135,7 @@ impl Renderer {
         let temporal_runs = self.screen.temporal.is_some() && runs(PassId::IndirectTemporal);
         if temporal_runs {
             let u = &mut self.uniforms;
-            let prev = self.prev_camera.unwrap_or(PrevCamera {
-                view_proj: u.view_proj,
-                inv_view_proj: u.inv_view_proj,
-                pos: u.camera_pos,
-            });
+            let prev = self.prev_camera.unwrap_or(PrevCamera::of(u));
             u.prev_view_proj = prev.view_proj;
             u.prev_inv_view_proj = prev.inv_view_proj;
             u.prev_camera_pos = prev.pos;
@@ -361,12 +357,7 @@ impl Renderer {
         }
         self.last_plan = plan;
         if temporal_runs {
-            let u = &self.uniforms;
-            self.prev_camera = Some(PrevCamera {
-                view_proj: u.view_proj,
-                inv_view_proj: u.inv_view_proj,
-                pos: u.camera_pos,
-            });
+            self.prev_camera = Some(PrevCamera::of(&self.uniforms));
             self.temporal_frame += 1;
         }
     }
