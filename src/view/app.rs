@@ -488,6 +488,9 @@ impl App {
                 );
                 self.uniforms_dirty = false;
                 self.pending = [None; FRAMES_IN_FLIGHT];
+                if let Some(b) = self.budget.as_mut() {
+                    b.restart();
+                }
             }
         }
         let stale = match &self.renderer {

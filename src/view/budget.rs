@@ -17,9 +17,9 @@
 //! interpolation, the fallback) in `a`. The controller steps to the samples that put the
 //! line on T (at most ×4 or ÷4 at a time) and measures again. It is *settled* once a
 //! window lands within `HOLD` of T, or within `DRIFT` when the next step would move the
-//! knob by less than its resolution; a settled budget adapts again when two windows in a
-//! row drift more than `DRIFT` away (a resize, a heavier view, another setting changed,
-//! the machine's load).
+//! knob by less than its resolution. A change from outside (a resize, another setting)
+//! starts it afresh; a settled budget adapts again when two windows in a row drift more
+//! than `DRIFT` away (a heavier view, the machine's load).
 
 use crate::gpu::PassTiming;
 
@@ -105,14 +105,25 @@ impl Budget {
     }
 
     /// The renderer was rebuilt: measure afresh. After a change from outside (a resize,
-    /// another setting) the cost line is measured afresh too.
+    /// another setting) the cost line is measured afresh too, and the budget is no longer
+    /// settled: its next window settles it again (and says so) or steps, as at the start.
+    /// Waiting for two drifting windows instead would keep a frame that the change moved
+    /// by less than `DRIFT` (often, on a noisy machine) off by up to 10 % for good.
     pub fn restart(&mut self) {
+        self.new_window();
+        if !std::mem::take(&mut self.own_step) {
+            self.points.clear();
+            self.settled_at = None;
+            self.drifting = false;
+            self.stuck = false;
+            self.changed_at = self.frames;
+        }
+    }
+
+    fn new_window(&mut self) {
         self.total.clear();
         self.indirect.clear();
         self.skip = SKIP;
-        if !std::mem::take(&mut self.own_step) {
-            self.points.clear();
-        }
     }
 
     pub fn settled(&self) -> bool {
@@ -207,7 +218,9 @@ impl Budget {
             self.target_ms
         );
         self.changed_at = self.frames;
-        self.restart();
+        // The rebuild this step causes keeps the cost line's points: they were measured
+        // at other samples of the same frame.
+        self.new_window();
         self.own_step = true;
         Some(next)
     }
@@ -304,6 +317,8 @@ mod tests {
         for _ in 0..frames {
             if let Some(n) = b.add_frame(&frame(fixed, per, samples), samples) {
                 samples = n;
+                // The view rebuilds the renderer with the new samples.
+                b.restart();
             }
         }
         samples
@@ -365,6 +380,7 @@ mod tests {
                 ];
                 if let Some(n) = b.add_frame(&passes, samples) {
                     samples = n;
+                    b.restart();
                 }
             }
             let t = mean(samples);
@@ -374,6 +390,55 @@ mod tests {
                 "{target} ms: {t} ms at {samples}"
             );
         }
+    }
+
+    /// The controller's own steps keep the cost line's points: with indirect work that
+    /// does not scale (20 ms here), the proportional slope (0.3 ms per sample at 200)
+    /// steps to 167 (63.4 ms, 5.7 % off), and the line through both points (0.2 ms per
+    /// sample) lands on 150, exactly 60 ms. From the last point alone it would be 156.
+    #[test]
+    fn the_second_step_follows_the_line_through_the_measured_points() {
+        let mut b = Budget::new(60.0, (1, 4096));
+        let mut samples = 200;
+        for _ in 0..200 {
+            let passes = vec![
+                PassTiming {
+                    name: "gbuffer",
+                    ms: 10.0,
+                    cpu_ms: None,
+                },
+                PassTiming {
+                    name: "indirect_gather",
+                    ms: 20.0 + 0.2 * samples as f64,
+                    cpu_ms: None,
+                },
+            ];
+            if let Some(n) = b.add_frame(&passes, samples) {
+                samples = n;
+                b.restart();
+            }
+        }
+        assert!(b.settled());
+        assert_eq!(samples, 150);
+    }
+
+    /// A resize that moves the frame by less than `DRIFT` still measures afresh: the
+    /// budget is adapting until a window settles it again, which it says.
+    #[test]
+    fn a_change_from_outside_settles_afresh_even_within_the_drift() {
+        let mut b = Budget::new(40.0, (1, 4096));
+        let samples = run(&mut b, 200, (10.0, 0.2), 200);
+        assert!(b.settled(), "not settled at {samples}");
+        // The fixed part grows by 3 ms: 7.5 % off, within DRIFT.
+        b.restart();
+        assert!(!b.settled());
+        let after = run(&mut b, samples, (13.0, 0.2), 200);
+        let t = 13.0 + 0.2 * after as f64;
+        assert!(
+            b.settled() && (t / 40.0 - 1.0).abs() <= HOLD,
+            "{t} ms at {after}"
+        );
+        assert!(after < samples, "{after} samples, {samples} before");
     }
 
     #[test]
