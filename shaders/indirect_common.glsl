@@ -213,6 +213,7 @@ bool is_near(ivec3 texel, ivec2 centre, vec3 x, vec3 np, vec3 d, float dd, float
 }
 
 #include "indirect_visibility.glsl"
+#include "indirect_resample.glsl"
 
 // Per-pixel decorrelation of the Eq. 3 pattern (beyond the thesis;
 // `--rotate`): pixel p uses the pattern rotated by 2 pi (k + 1/2) / 16 and each sample's
@@ -282,17 +283,23 @@ bool rsm_texel(vec3 x, ivec3 texel, out RsmTexel t) {
     return t.dd > 0.0;
 }
 
-// Eq. 1 for one RSM texel, the point form, 0 for a near texel (see is_near; `centre` =
-// near_centre(x, texel.z)) and for the texels rsm_texel refuses.
-vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre) {
+// Eq. 1 for one RSM texel, the point form, times the sample's weight w; 0 for a near
+// texel (see is_near; `centre` = near_centre(x, texel.z)) and for the texels rsm_texel
+// refuses. With --visibility-samples the sample goes to the reservoirs instead
+// (indirect_resample.glsl) and adds 0 here; gather() adds their estimate.
+vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre, float w) {
     RsmTexel t;
     if (!rsm_texel(x, texel, t) || is_near(texel, centre, x, t.np, t.d, t.dd, t.flux.a))
         return vec3(0.0);
-    vec3 e = vpl_point(n, t.np, t.flux, t.d, t.dd);
+    vec3 e = w * vpl_point(n, t.np, t.flux, t.d, t.dd);
     // Visibility only where there is light to hide (llvmpipe runs the march for the whole
     // group either way, but skips it where no lane of the group has light from this texel).
-    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0))))
+    if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) {
+#ifndef EVERY_SAMPLE_VISIBILITY
+        if (resample_candidate(e, t.xp, layer_light(texel.z))) return vec3(0.0);
+#endif
         e *= vpl_visibility(x, t.xp, layer_light(texel.z));
+    }
     return e;
 }
 
@@ -414,7 +421,7 @@ vec3 gather_point(vec3 x, vec3 n, vec4 rot, uvec4 pat, int li) {
         vec2 ab = (vec2(t) + 0.5) * (2.0 / float(size)) - 1.0;
         float q = 1.0 + dot(ab, ab);
         float w = s.z * (PI * PI / 4.0) * jac * q * sqrt(q);
-        e += w * vpl_irradiance(x, n, ivec3(t, face), near_centre(x, face));
+        e += vpl_irradiance(x, n, ivec3(t, face), near_centre(x, face), w);
     }
     return e + near_field(x, n);
 }
@@ -497,7 +504,7 @@ vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) {
         ivec3 t = ivec3(ivec2(uv * float(size)), first);
         float a = 2.0 * PI * length(s.xy) * r_max;
         float pf = c * flux_probability(t, inv_total);
-        e += vpl_irradiance(x, n, t, centre) * (c * a / (float(nd) + float(nf) * pf * a));
+        e += vpl_irradiance(x, n, t, centre, c * a / (float(nd) + float(nf) * pf * a));
     }
     uint seed = flux_seed(pixel);
     for (uint j = 0u; j < nf; ++j) {
@@ -510,7 +517,7 @@ vec3 gather_spot_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) {
         float r = length((vec2(t.xy) + jitter) / float(size) - st);
         float a = 2.0 * PI * r * r_max;
         float wgt = r < r_max ? c * a / (float(nd) + float(nf) * pf * a) : c / (float(nf) * pf);
-        e += vpl_irradiance(x, n, t, centre) * wgt;
+        e += vpl_irradiance(x, n, t, centre, wgt);
     }
     return e + near_field(x, n);
 }
@@ -548,8 +555,8 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) 
         float q = 1.0 + dot(ab, ab);
         float a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
         float pf = c * flux_probability(t, inv_total);
-        e += vpl_irradiance(x, n, t, near_centre(x, face)) *
-             (c * a / (float(nd) + float(nf) * pf * a));
+        e += vpl_irradiance(x, n, t, near_centre(x, face),
+                            c * a / (float(nd) + float(nf) * pf * a));
     }
     uint seed = flux_seed(pixel);
     for (uint j = 0u; j < nf; ++j) {
@@ -570,7 +577,7 @@ vec3 gather_point_mis(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat, int li) 
             float a = 2.0 * PI * o * r_max * PI * PI * jac * q * sqrt(q);
             wgt = c * a / (float(nd) + float(nf) * pf * a);
         }
-        e += vpl_irradiance(x, n, t, near_centre(x, t.z)) * wgt;
+        e += vpl_irradiance(x, n, t, near_centre(x, t.z), wgt);
     }
     return e + near_field(x, n);
 }
@@ -626,7 +633,7 @@ vec3 flux_outside(vec3 x, vec3 n, ivec2 pixel) {
         if (!(p > 0.0)) continue; // guard as in gather_spot_mis
         float a;
         if (light_disc_reaches(layer_light(t.z), x, t, jitter, a)) continue;
-        e += vpl_irradiance(x, n, t, near_centre(x, t.z)) / (float(nf) * p);
+        e += vpl_irradiance(x, n, t, near_centre(x, t.z), 1.0 / (float(nf) * p));
     }
     return e;
 }
@@ -661,14 +668,14 @@ vec3 gather_disc(vec3 x, vec3 n, vec4 rot, uvec4 pat, int li) {
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         ivec2 t = ivec2(uv * float(size));
         if (all(lessThanEqual(abs(t - centre), ivec2(w)))) continue;
-        e += s.z * vpl_irradiance(x, n, ivec3(t, layer), centre);
+        e += vpl_irradiance(x, n, ivec3(t, layer), centre, s.z);
     }
     if (w >= 0) {
         ivec2 lo = max(centre - w, ivec2(0));
         ivec2 hi = min(centre + w, ivec2(size - 1));
         for (int j = lo.y; j <= hi.y; ++j)
             for (int i = lo.x; i <= hi.x; ++i)
-                e += vpl_irradiance(x, n, ivec3(i, j, layer), centre);
+                e += vpl_irradiance(x, n, ivec3(i, j, layer), centre, 1.0);
     }
     return e + near_field(x, n);
 }
@@ -775,14 +782,13 @@ vec3 gather_lights(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
         ivec3 t;
         float w, a;
         if (!light_disc_sample(li, x, s, t, w, a)) continue;
-        vec3 f = vpl_irradiance(x, n, t, near_centre(x, t.z));
+        float wgt = w / p;
         if (balance) {
             float c = light_domain_density(li);
             float pf = c * flux_probability(t, inv_total);
-            e += f * (c * a / (float(nd) * p + float(nf) * pf * a));
-        } else {
-            e += f * (w / p);
+            wgt = c * a / (float(nd) * p + float(nf) * pf * a);
         }
+        e += vpl_irradiance(x, n, t, near_centre(x, t.z), wgt);
     }
     if (balance) {
         uint seed = flux_seed(pixel);
@@ -798,7 +804,7 @@ vec3 gather_lights(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
             float wgt = c / (float(nf) * pf);
             if (light_disc_reaches(li, x, t, jitter, a))
                 wgt = c * a / (float(nd) * light_share(li, inv_total) + float(nf) * pf * a);
-            e += vpl_irradiance(x, n, t, near_centre(x, t.z)) * wgt;
+            e += vpl_irradiance(x, n, t, near_centre(x, t.z), wgt);
         }
     } else if (frame.flux.x > 0u) {
         e += flux_outside(x, n, pixel);
@@ -810,7 +816,7 @@ vec3 gather_lights(vec3 x, vec3 n, ivec2 pixel, vec4 rot, uvec4 pat) {
 // flux samples (--flux-samples, --flux-combine) and, with several lights, the lights of
 // the samples (gather_lights); `pat` the Eq. 3 pattern (gather_pattern or
 // fallback_pattern).
-vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
+vec3 gather_samples(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
     vec4 rot = pattern_rotation(pixel);
     if (light_count() > 1) return gather_lights(x, n, pixel, rot, pat);
     if (frame.flux.x > 0u && frame.flux.y == FLUX_COMBINE_BALANCE) {
@@ -820,4 +826,16 @@ vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
     vec3 e = gather_disc(x, n, rot, pat, 0);
     if (frame.flux.x > 0u) e += flux_outside(x, n, pixel);
     return e;
+}
+
+// The gather: its samples' sum, with --visibility-samples the resampled estimate of
+// their shadowed part added (indirect_resample.glsl).
+vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
+#ifdef EVERY_SAMPLE_VISIBILITY
+    return gather_samples(x, n, pixel, pat);
+#else
+    resample_begin(x, pixel);
+    vec3 e = gather_samples(x, n, pixel, pat);
+    return e + resample_end();
+#endif
 }

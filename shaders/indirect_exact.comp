@@ -9,6 +9,8 @@
 // A point light's six cube faces are summed as one map of 6N rows (row j = row j % N of
 // layer j / N), banded the same way.
 #define COUNT_GUARDS
+// The reference tests every texel's visibility (indirect_resample.glsl).
+#define EVERY_SAMPLE_VISIBILITY
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform image2D out_e;
@@ -35,7 +37,7 @@ void main() {
         int layer = j / n;
         ivec2 centre = near_centre(x, layer);
         for (int i = 0; i < n; ++i)
-            e += vpl_irradiance(x, nrm.xyz, ivec3(i, j - layer * n, layer), centre);
+            e += vpl_irradiance(x, nrm.xyz, ivec3(i, j - layer * n, layer), centre, 1.0);
     }
     // The near texels (skipped above, indirect_common.glsl), once, with the first band.
     if (tile.row0 == 0) e += near_field(x, nrm.xyz);

@@ -61,6 +61,8 @@
 #define FALLBACK_GROUP 64
 // Most visibility march steps per pixel light (indirect_common.glsl, vpl_visibility).
 #define MAX_VISIBILITY_STEPS 16
+// Most visibility tests per receiver with --visibility-samples (indirect_resample.glsl).
+#define MAX_VISIBILITY_SAMPLES 8
 // Visibility tests (FrameUniforms.modes.w; bounce::passes::indirect::Visibility).
 #define VISIBILITY_RSM 1
 #define VISIBILITY_RSM_CAMERA 2
@@ -303,6 +305,7 @@ struct FrameUniforms {
     uvec4 history;         // with --accumulate: x = --gradient-strata, low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z = --fallback-history R (0: off), w = unused
     mat4 prev_inv_view_proj; // the previous frame's inv_view_proj (--accumulate: the history's positions from its distances, history_geometry.glsl; else inv_view_proj)
     vec4 prev_camera_pos;  // the previous frame's camera_pos (likewise)
+    uvec4 resample;        // x = --visibility-samples K: the visibility tests per receiver, of samples resampled by their unshadowed irradiance (0: every sample is tested; indirect_resample.glsl), y, z, w = unused
 };
 #endif
 

@@ -78,6 +78,9 @@ pub struct FrameUniforms {
     /// frame by the renderer).
     pub prev_inv_view_proj: Mat4,
     pub prev_camera_pos: Vec4,
+    /// `--visibility-samples`: x = visibility tests per receiver of resampled samples (0:
+    /// every sample is tested).
+    pub resample: UVec4,
 }
 
 const _: () = assert!(MAX_LIGHT_LAYERS == MAX_LIGHTS * shared::CUBE_FACES as usize);
@@ -303,6 +306,7 @@ fn derived_uniforms(scene: &Scene, s: &Settings) -> FrameUniforms {
         history: UVec4::ZERO,
         prev_inv_view_proj: view_proj.inverse(),
         prev_camera_pos: scene.camera.eye.extend(scene.camera.near),
+        resample: UVec4::ZERO,
     }
 }
 
@@ -327,7 +331,7 @@ fn member<'a>(u: &'a mut FrameUniforms, name: &str) -> Option<Member<'a>> {
     members! {
         Float: camera_pos, screen, ambient, misc, bounds_min, bounds_max, interp;
         Uint: modes, switches, counts, light_layers, technique, temporal, flux, fallback,
-            history;
+            history, resample;
     }
 }
 
@@ -427,6 +431,7 @@ mod tests {
             history,
             prev_inv_view_proj,
             prev_camera_pos,
+            resample,
         );
         assert_eq!(
             rust, glsl,

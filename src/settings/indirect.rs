@@ -71,6 +71,10 @@ pub struct IndirectSettings {
     /// How far behind the light's visible surface a point still counts as inside the
     /// object, as a fraction of the scene's bounding-box diagonal.
     pub visibility_thickness: f32,
+    /// Visibility tests per receiver: 0 tests every sample; K > 0 tests K samples drawn
+    /// from the receiver's samples in proportion to their unshadowed irradiance
+    /// (resampled importance sampling, shaders/indirect_resample.glsl).
+    pub visibility_samples: u32,
     /// Rotate (and radially jitter within its strata) the Eq. 3 pattern per pixel from a
     /// 4×4 interleave, so neighbouring samples see different pixel lights.
     pub rotate: bool,
@@ -167,6 +171,7 @@ impl Default for IndirectSettings {
             visibility: Visibility::RsmCamera,
             visibility_steps: 8,
             visibility_thickness: 0.3,
+            visibility_samples: 0,
             rotate: true,
             denoise: true,
             interp_test: InterpTest::Plane,
@@ -227,6 +232,7 @@ impl IndirectSettings {
             gradient_strata: 0,
             fallback_history: 0,
             flux_samples: 0,
+            visibility_samples: 0,
             ..self
         }
     }
@@ -292,6 +298,13 @@ impl IndirectSettings {
             return Err(format!(
                 "visibility thickness = {} must be in (0, 1] (fraction of the scene diagonal)",
                 self.visibility_thickness
+            ));
+        }
+        if self.visibility_samples > shared::MAX_VISIBILITY_SAMPLES {
+            return Err(format!(
+                "visibility samples = {} is outside 0..={}",
+                self.visibility_samples,
+                shared::MAX_VISIBILITY_SAMPLES
             ));
         }
         validate_accumulate(self.accumulate, self.rotate)?;

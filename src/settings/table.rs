@@ -207,6 +207,31 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             ..base
         },
         Setting {
+            name: "visibility-samples",
+            kind: Kind::Uint {
+                min: 0,
+                max: shared::MAX_VISIBILITY_SAMPLES,
+            },
+            unit: "tests per receiver (0: every sample)",
+            help: "Resampled visibility: of a receiver's RSM samples, K drawn in proportion \
+                   to their unshadowed irradiance are tested for visibility, and their \
+                   estimate stands for the sum (unbiased for the visibility of the \
+                   receiver's samples). 0 tests every sample.",
+            field: Field::Uint(|s| &mut s.indirect.visibility_samples),
+            axis: Some(("visibility-samples", &["0", "1", "2", "4", "8"])),
+            couple: Some(|s| {
+                if s.indirect.visibility == Visibility::Off {
+                    s.indirect.visibility = Visibility::RsmCamera;
+                }
+            }),
+            acts: with_visibility,
+            lane: Lane::uint("resample.x", |s| match s.indirect.visibility {
+                Visibility::Off => 0,
+                _ => s.indirect.visibility_samples,
+            }),
+            ..base
+        },
+        Setting {
             name: "visibility-thickness",
             kind: Kind::Float {
                 min: 0.0,

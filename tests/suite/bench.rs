@@ -496,13 +496,13 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
     );
     assert!(stderr.contains("validation: 0 message(s)"), "{stderr}");
     let md = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
-    // The goals row of the one scene and size: nine finite ratios.
+    // The goals row of the one scene and size: ten finite ratios.
     let goals = md
         .lines()
         .find(|l| l.starts_with("| default | 48×48 |"))
         .unwrap_or_else(|| panic!("{md}"));
     let cells: Vec<&str> = goals.split('|').map(str::trim).collect();
-    for c in &cells[3..12] {
+    for c in &cells[3..13] {
         let v: f64 = c.parse().unwrap_or_else(|_| panic!("{c:?} in {goals}"));
         assert!(v.is_finite() && v > 0.0, "{goals}");
     }
@@ -526,6 +526,7 @@ fn speed_bench_measures_every_row_with_its_own_passes() {
         "default",
         "accumulate",
         "accumulate-150",
+        "accumulate-resampled",
         "gather",
         "ssao-2d",
         "ssao-full",

@@ -30,6 +30,7 @@ mod layers;
 mod motion_bench;
 mod point_light;
 mod render_default;
+mod resampled_visibility;
 mod several_lights;
 mod shader_interface;
 mod speed;

@@ -89,6 +89,10 @@ pub struct ConfigRecord {
     flux_samples: u32,
     #[serde(default)]
     flux_combine: FluxCombine,
+    /// Resampled visibility tests per receiver, 0 = every sample (absent in older files:
+    /// every sample, what they ran).
+    #[serde(default)]
+    visibility_samples: u32,
 }
 
 fn default_visibility_steps() -> u32 {
@@ -158,6 +162,7 @@ impl From<Config> for ConfigRecord {
             fallback_history: i.fallback_history,
             flux_samples: i.flux_samples,
             flux_combine: i.flux_combine,
+            visibility_samples: i.visibility_samples,
         }
     }
 }
@@ -201,6 +206,7 @@ impl From<ConfigRecord> for Config {
                     fallback_history: r.fallback_history,
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,
+                    visibility_samples: r.visibility_samples,
                     ..base.indirect.clone()
                 },
                 ..base

@@ -66,6 +66,14 @@ pub fn rows(width: u32, height: u32) -> Vec<(&'static str, &'static str, Setting
             }),
         ),
         (
+            "accumulate-resampled",
+            "`accumulate` with `--visibility-samples 2` (two resampled visibility tests per receiver instead of one per sample)",
+            with(&|s| {
+                s.indirect.accumulate = 16;
+                s.indirect.visibility_samples = 2;
+            }),
+        ),
+        (
             "gather",
             "default, `--fallback gather` (the thesis' full gather at every failed pixel)",
             with(&|s| s.indirect.fallback = Fallback::Gather),
@@ -263,7 +271,7 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
          to trust). Ratios of frames use *frame*; shares of passes use the serialized split.\n",
         super::provenance(ctx)
     );
-    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | accumulate / dl+ssao | accumulate-150 / dl+ssao | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-full / ssao-2d | fallback / indirect: default (≤ 0.25) | accumulate | gather |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    md += "### Goals\n\n| scene | size | indirect: default / dl+ssao (≤ 1.25) | accumulate / dl+ssao | accumulate-150 / dl+ssao | accumulate-resampled / dl+ssao | thesis / thesis dl+ssao | SSAO+blur: default / ssao-2d (≤ 0.50) | ssao-full / ssao-2d | fallback / indirect: default (≤ 0.25) | accumulate | gather |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for s in all {
         let f = |n: &str| s.row(n).map(|r| r.frame_ms);
         let ssao = |n: &str| s.row(n).map(|r| r.ssao_ms());
@@ -273,13 +281,14 @@ pub fn report(ctx: &Context, all: &[SceneSpeed], frames: u32, rounds: u32) -> St
         };
         let _ = writeln!(
             md,
-            "| {} | {}×{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {}×{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             s.scene,
             s.width,
             s.height,
             ratio(f("default"), f("dl+ssao")),
             ratio(f("accumulate"), f("dl+ssao")),
             ratio(f("accumulate-150"), f("dl+ssao")),
+            ratio(f("accumulate-resampled"), f("dl+ssao")),
             ratio(f("thesis"), f("thesis dl+ssao")),
             ratio(ssao("default"), ssao("ssao-2d")),
             ratio(ssao("ssao-full"), ssao("ssao-2d")),

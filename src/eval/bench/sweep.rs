@@ -302,11 +302,11 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::all(), true);
-        // 69 values on 22 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 2 + 2 + 2 + 3 + 2 +
-        // 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 22, plus the
-        // base, plus 2 thesis configurations, plus techniques-off and its 6 other RSM sample
-        // counts.
-        assert_eq!(v.len(), 69 - 22 + 1 + 2 + 7, "{:#?}", v);
+        // 74 values on 23 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 5 + 2 + 2 + 2 + 3 +
+        // 2 + 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 23, plus
+        // the base, plus 2 thesis configurations, plus techniques-off and its 6 other RSM
+        // sample counts.
+        assert_eq!(v.len(), 74 - 23 + 1 + 2 + 7, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {

@@ -461,3 +461,55 @@ pub fn rel_vs_exact(img: &[f32], pair: &bounce::app::IndirectPair) -> f64 {
     .expect("compare")
     .rel_rmse
 }
+
+/// A 40 × 40 m floor (albedo 0.5) lit by a light at `position`; the camera looks down at
+/// the origin.
+pub fn floor_scene(kind: bounce::scene::LightKind, position: glam::Vec3) -> bounce::scene::Scene {
+    use bounce::scene::{Camera, Light, Material, Scene, Submesh, Vertex};
+    use glam::Vec3;
+    let camera = Camera {
+        eye: Vec3::new(0.0, 6.0, 4.0),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y_deg: 40.0,
+        near: 0.05,
+        far: 100.0,
+    };
+    let mut s = Scene {
+        lights: vec![Light {
+            position,
+            kind,
+            intensity: 200.0,
+            color: Vec3::ONE,
+        }],
+        ..Scene::empty(camera)
+    };
+    let h = 20.0;
+    for p in [
+        Vec3::new(-h, 0.0, -h),
+        Vec3::new(h, 0.0, -h),
+        Vec3::new(h, 0.0, h),
+        Vec3::new(-h, 0.0, h),
+    ] {
+        s.vertices.push(Vertex {
+            pos: p.into(),
+            normal: [0.0, 1.0, 0.0],
+            uv: [0.0, 0.0],
+        });
+    }
+    s.indices = vec![0, 2, 1, 0, 3, 2];
+    s.materials.push(Material {
+        name: "floor".into(),
+        albedo: Vec3::splat(0.5),
+        texture: None,
+    });
+    s.submeshes.push(Submesh {
+        name: "floor".into(),
+        first_index: 0,
+        index_count: 6,
+        material: 0,
+        bounds_min: Vec3::new(-h, 0.0, -h),
+        bounds_max: Vec3::new(h, 0.0, h),
+    });
+    s
+}
