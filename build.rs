@@ -7,8 +7,9 @@
 //!   push-constant block. Set layouts are built from this table and descriptor writes and
 //!   pipeline layouts are checked against it (`gpu::shader`), so the shader is the one
 //!   source of its interface;
-//!   A file with a line `// variant: DEFINE` is compiled once more with `-DDEFINE`, into
-//!   `NAME_STAGE_DEFINE` (file `name.stage+DEFINE`), listed in `VARIANTS` beside its base;
+//!   A file with a line `// variant: DEFINE …` is compiled once more with `-DDEFINE` for
+//!   each of the line's defines, into `NAME_STAGE_DEFINE_…` (file `name.stage+DEFINE+…`),
+//!   listed in `VARIANTS` beside its base;
 //! - `$OUT_DIR/shared_consts.rs`: every `#define NAME <integer or float>` of
 //!   `shaders/shared.h` as a Rust constant, so host and GLSL share one header.
 //!
@@ -53,17 +54,20 @@ fn main() {
         let defines = source
             .lines()
             .filter_map(|l| l.trim().strip_prefix("// variant:"))
-            .map(|d| d.trim().to_string());
+            .map(|d| d.split_whitespace().map(str::to_string).collect::<Vec<_>>());
         let base_ident = name.replace(['.', '-'], "_").to_uppercase();
         for define in std::iter::once(None).chain(defines.map(Some)) {
             let (file, ident) = match &define {
                 None => (name.clone(), base_ident.clone()),
-                Some(d) => (format!("{name}+{d}"), format!("{base_ident}_{d}")),
+                Some(d) => (
+                    format!("{name}+{}", d.join("+")),
+                    format!("{base_ident}_{}", d.join("_")),
+                ),
             };
             let spv = out.join(format!("{file}.spv"));
             let mut cmd = Command::new(&glslang);
             cmd.arg("-V").arg("--target-env").arg("vulkan1.2");
-            if let Some(d) = &define {
+            for d in define.iter().flatten() {
                 cmd.arg(format!("-D{d}"));
             }
             let result = cmd

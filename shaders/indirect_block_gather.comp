@@ -2,6 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
 // variant: ONE_LIGHT
+// variant: RESAMPLED_VISIBILITY
+// variant: ONE_LIGHT RESAMPLED_VISIBILITY
 // Hierarchical fallback (indirect_hier.glsl): the full Eq. 3 gather at the pixel that
 // claimed each block of `level`, stored in the block table (indirect dispatch over the
 // list of claimed blocks). With the claiming pixel's own rotation of the pattern (as the

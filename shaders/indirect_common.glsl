@@ -295,7 +295,7 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre, float w) {
     // Visibility only where there is light to hide (llvmpipe runs the march for the whole
     // group either way, but skips it where no lane of the group has light from this texel).
     if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) {
-#ifndef EVERY_SAMPLE_VISIBILITY
+#ifdef RESAMPLED_VISIBILITY
         if (resample_candidate(e, t.xp, layer_light(texel.z))) return vec3(0.0);
 #endif
         e *= vpl_visibility(x, t.xp, layer_light(texel.z));
@@ -831,11 +831,11 @@ vec3 gather_samples(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
 // The gather: its samples' sum, with --visibility-samples the resampled estimate of
 // their shadowed part added (indirect_resample.glsl).
 vec3 gather(vec3 x, vec3 n, ivec2 pixel, uvec4 pat) {
-#ifdef EVERY_SAMPLE_VISIBILITY
-    return gather_samples(x, n, pixel, pat);
-#else
+#ifdef RESAMPLED_VISIBILITY
     resample_begin(x, pixel);
     vec3 e = gather_samples(x, n, pixel, pat);
     return e + resample_end();
+#else
+    return gather_samples(x, n, pixel, pat);
 #endif
 }

@@ -9,8 +9,6 @@
 // A point light's six cube faces are summed as one map of 6N rows (row j = row j % N of
 // layer j / N), banded the same way.
 #define COUNT_GUARDS
-// The reference tests every texel's visibility (indirect_resample.glsl).
-#define EVERY_SAMPLE_VISIBILITY
 #include "indirect_common.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform image2D out_e;

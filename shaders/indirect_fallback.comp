@@ -2,6 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
 // variant: ONE_LIGHT
+// variant: RESAMPLED_VISIBILITY
+// variant: ONE_LIGHT RESAMPLED_VISIBILITY
 // Fallback (thesis 3.4): "if no interpolation is possible ... its indirect lighting is
 // computed later with a complete light gathering step" — the full Eq. 3 gather at full
 // resolution, only for the compacted list of failed pixels (indirect dispatch): the

@@ -2,6 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
 // variant: ONE_LIGHT
+// variant: RESAMPLED_VISIBILITY
+// variant: ONE_LIGHT RESAMPLED_VISIBILITY
 // Indirect gather (thesis 3.3) on a grid of one sample per `scale` x `scale` pixels
 // (thesis 3.4: "compute the indirect illumination for a low-resolution camera view").
 // Sample (i, j) shades the G-buffer pixel at the centre of its block (lowres_pixel).

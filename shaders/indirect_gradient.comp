@@ -2,6 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // One-light scenes run this stage compiled with ONE_LIGHT (frame.glsl, light_count).
 // variant: ONE_LIGHT
+// variant: RESAMPLED_VISIBILITY
+// variant: ONE_LIGHT RESAMPLED_VISIBILITY
 // Temporal gradient of the indirect history (beyond the thesis; --gradient-strata S with
 // --accumulate; after A-SVGF, Schied et al. 2018): where has the light changed the
 // irradiance that the history holds?

@@ -19,10 +19,13 @@
 // `!(p > 0)` is true for NaN) is never kept and adds nothing to P, so P > 0 exactly when
 // some sample was kept, and a kept sample's p > 0 makes g / p finite (g / p <= 1 per
 // channel). With P = 0 (no sample has light) the estimate is 0, not 0 / 0.
-// The exact model (indirect_exact.comp) defines EVERY_SAMPLE_VISIBILITY: the reference
-// tests every texel whatever the setting.
+// Compiled only in the gathers' RESAMPLED_VISIBILITY variants (shaders::for_gather picks
+// them when the setting acts): inlined at each of the gathers' call sites of
+// vpl_irradiance, the reservoirs' loops made lavapipe's compile of the several-lights
+// gather run past the 60 s fence timeout. The exact model (indirect_exact.comp) has no
+// such variant: the reference tests every texel whatever the setting.
 
-#ifndef EVERY_SAMPLE_VISIBILITY
+#ifdef RESAMPLED_VISIBILITY
 uint resample_tests;
 vec3 resample_receiver;
 float resample_total;

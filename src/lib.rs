@@ -53,13 +53,31 @@ pub mod shaders {
         s: &'static crate::gpu::Shader,
         several_lights: bool,
     ) -> &'static crate::gpu::Shader {
-        if several_lights {
-            return s;
-        }
-        VARIANTS
-            .iter()
-            .find(|(base, v)| base.file == s.file && v.file.ends_with("+ONE_LIGHT"))
-            .map_or(s, |&(_, v)| v)
+        for_gather(s, several_lights, false)
+    }
+
+    /// `for_lights`, and with `resampled` (`--visibility-samples`) the stage's
+    /// RESAMPLED_VISIBILITY variant where it has one: the reservoirs' code
+    /// (indirect_resample.glsl) is compiled only there, because inlined at each of the
+    /// gathers' call sites it made lavapipe's compile of the several-lights gather run
+    /// past the 60 s fence timeout.
+    pub fn for_gather(
+        s: &'static crate::gpu::Shader,
+        several_lights: bool,
+        resampled: bool,
+    ) -> &'static crate::gpu::Shader {
+        let lights = if several_lights { "" } else { "+ONE_LIGHT" };
+        let find = |suffix: String| {
+            VARIANTS
+                .iter()
+                .find(|(base, v)| base.file == s.file && v.file == format!("{}{suffix}", s.file))
+                .map(|&(_, v)| v)
+        };
+        resampled
+            .then(|| find(format!("{lights}+RESAMPLED_VISIBILITY")))
+            .flatten()
+            .or_else(|| find(lights.to_string()))
+            .unwrap_or(s)
     }
 }
 

@@ -252,8 +252,9 @@ mod tests {
     }
 
     /// Each `// variant:` stage has the interface of its base (one set layout serves
-    /// both), and `for_lights` picks the ONE_LIGHT variant of the gathers and of direct
-    /// light for one light and the base for several.
+    /// both), `for_lights` picks the ONE_LIGHT variant of the gathers and of direct
+    /// light for one light and the base for several, and `for_gather` the gathers'
+    /// RESAMPLED_VISIBILITY variants (of either) with resampled visibility.
     #[test]
     fn one_light_variants_share_their_base_interface() {
         assert!(
@@ -262,7 +263,12 @@ mod tests {
             shaders::VARIANTS.len()
         );
         for (base, v) in shaders::VARIANTS {
-            assert_eq!(v.file, format!("{}+ONE_LIGHT", base.file));
+            assert!(
+                v.file.starts_with(&format!("{}+", base.file)),
+                "{} beside {}",
+                v.file,
+                base.file
+            );
             assert_eq!(v.stage, base.stage, "{}", v.file);
             assert_eq!(
                 v.push_constant_bytes, base.push_constant_bytes,
@@ -286,6 +292,25 @@ mod tests {
             assert_eq!(one.file, format!("{}+ONE_LIGHT", s.file));
             assert_eq!(shaders::for_lights(s, true).file, s.file);
         }
+        for s in [
+            &shaders::INDIRECT_GATHER_COMP,
+            &shaders::INDIRECT_FALLBACK_COMP,
+            &shaders::INDIRECT_BLOCK_GATHER_COMP,
+            &shaders::INDIRECT_GRADIENT_COMP,
+        ] {
+            let file = |several, resampled| shaders::for_gather(s, several, resampled).file;
+            assert_eq!(
+                file(false, true),
+                format!("{}+ONE_LIGHT+RESAMPLED_VISIBILITY", s.file)
+            );
+            assert_eq!(file(true, true), format!("{}+RESAMPLED_VISIBILITY", s.file));
+            assert_eq!(file(false, false), format!("{}+ONE_LIGHT", s.file));
+        }
+        // Direct light has no resampled variant: its one-light one serves.
+        assert_eq!(
+            shaders::for_gather(&shaders::DIRECT_LIGHT_FRAG, false, true).file,
+            "direct_light.frag+ONE_LIGHT"
+        );
         // A stage without a variant serves any number of lights.
         assert_eq!(
             shaders::for_lights(&shaders::SSAO_COMP, false).file,

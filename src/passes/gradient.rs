@@ -83,9 +83,10 @@ impl Gradient {
         }
         let extent = g[1].extent;
         let mut o = ctx.objects();
-        let shader = [shaders::for_lights(
+        let shader = [shaders::for_gather(
             &shaders::INDIRECT_GRADIENT_COMP,
             indirect.several_lights,
+            indirect.settings.resampled_visibility(),
         )];
         let set_layout = o.keep(ctx.create_set_layout_for(&shader, 2)?);
         let pool = o.keep(ctx.create_descriptor_pool(1)?);

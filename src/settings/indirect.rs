@@ -218,6 +218,12 @@ impl IndirectSettings {
         }
     }
 
+    /// `--visibility-samples` acts: the gathers resample their visibility tests
+    /// (shaders/indirect_resample.glsl; its lane is 0 without visibility).
+    pub fn resampled_visibility(&self) -> bool {
+        self.visibility_samples > 0 && self.visibility != Visibility::Off
+    }
+
     /// The thesis' gather, interpolation and fallback: every technique beyond it off.
     pub fn without_techniques(self) -> IndirectSettings {
         IndirectSettings {

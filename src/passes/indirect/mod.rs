@@ -190,7 +190,8 @@ impl Indirect {
         let mut objects = ctx.objects();
         let sampler = objects.keep(ctx.create_sampler(false, false, false)?);
         // One set layout for every indirect pipeline (the union of their declarations).
-        let lights = |s| shaders::for_lights(s, several_lights);
+        let resampled = settings.resampled_visibility();
+        let lights = |s| shaders::for_gather(s, several_lights, resampled);
         let all = [
             lights(&shaders::INDIRECT_GATHER_COMP),
             &shaders::INDIRECT_INTERPOLATE_COMP,
