@@ -43,6 +43,12 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
     let with_interpolation: Option<fn(&Settings) -> bool> = Some(|s| s.indirect.interpolation);
     let with_visibility: Option<fn(&Settings) -> bool> =
         Some(|s| s.indirect.visibility != Visibility::Off);
+    // A march setting swept from the thesis' base (no visibility) turns visibility on.
+    let visibility_on: Option<fn(&mut Settings)> = Some(|s| {
+        if s.indirect.visibility == Visibility::Off {
+            s.indirect.visibility = Visibility::RsmCamera;
+        }
+    });
     vec![
         Setting {
             name: "rsm-size",
@@ -194,11 +200,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    rsm-camera.",
             field: Field::Uint(|s| &mut s.indirect.visibility_steps),
             axis: Some(("visibility-steps", &["2", "4", "8", "16"])),
-            couple: Some(|s| {
-                if s.indirect.visibility == Visibility::Off {
-                    s.indirect.visibility = Visibility::RsmCamera;
-                }
-            }),
+            couple: visibility_on,
             acts: with_visibility,
             lane: Lane::uint("counts.w", |s| match s.indirect.visibility {
                 Visibility::Off => 0,
@@ -219,11 +221,7 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                    receiver's samples). 0 tests every sample.",
             field: Field::Uint(|s| &mut s.indirect.visibility_samples),
             axis: Some(("visibility-samples", &["0", "1", "2", "4", "8"])),
-            couple: Some(|s| {
-                if s.indirect.visibility == Visibility::Off {
-                    s.indirect.visibility = Visibility::RsmCamera;
-                }
-            }),
+            couple: visibility_on,
             acts: with_visibility,
             lane: Lane::uint("resample.x", |s| match s.indirect.visibility {
                 Visibility::Off => 0,
