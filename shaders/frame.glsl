@@ -55,10 +55,14 @@ mat4 prev_view_proj() {
 #ifndef GATHER_FRAME
 #define GATHER_FRAME frame.temporal.x
 #endif
-ivec2 lowres_offset(int scale) {
-    float f = float(GATHER_FRAME & 0xffffu);
+// The offset of frame `gather_frame` (lowres_offset: this one's).
+ivec2 lowres_offset_of(uint gather_frame, int scale) {
+    float f = float(gather_frame & 0xffffu);
     vec2 r = fract(vec2(f * 0.75487767, f * 0.56984029) + 0.5);
     return min(ivec2(floor(r * float(scale))), ivec2(scale - 1));
+}
+ivec2 lowres_offset(int scale) {
+    return lowres_offset_of(GATHER_FRAME, scale);
 }
 
 ivec2 lowres_pixel(ivec2 q, int scale, ivec2 size) {

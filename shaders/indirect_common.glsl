@@ -296,7 +296,7 @@ vec3 vpl_irradiance(vec3 x, vec3 n, ivec3 texel, ivec2 centre, float w) {
     // group either way, but skips it where no lane of the group has light from this texel).
     if (frame.counts.w != 0u && any(greaterThan(e, vec3(0.0)))) {
 #ifdef RESAMPLED_VISIBILITY
-        if (resample_candidate(e, t.xp, layer_light(texel.z))) return vec3(0.0);
+        if (resample_candidate(e, w, texel, t.xp, layer_light(texel.z))) return vec3(0.0);
 #endif
         e *= vpl_visibility(x, t.xp, layer_light(texel.z));
     }

@@ -33,19 +33,28 @@ uint resample_state;
 vec3 resample_g[MAX_VISIBILITY_SAMPLES];
 vec3 resample_xp[MAX_VISIBILITY_SAMPLES];
 int resample_light[MAX_VISIBILITY_SAMPLES];
+// The kept sample's texel and its weight w (g = w f, f its Eq. 1 irradiance), which
+// --reservoir-history keeps (indirect_reservoirs.glsl); and with that reuse, each
+// reservoir's total weight per frame (the frames' mean of P), set by reservoir_reuse.
+ivec3 resample_texel[MAX_VISIBILITY_SAMPLES];
+float resample_weight[MAX_VISIBILITY_SAMPLES];
+float resample_sum[MAX_VISIBILITY_SAMPLES];
+bool resample_reused;
 
 // Starts the reservoirs of the receiver x at `pixel` (gather).
 void resample_begin(vec3 x, ivec2 pixel) {
     resample_tests = min(frame.resample.x, uint(MAX_VISIBILITY_SAMPLES));
     resample_receiver = x;
     resample_total = 0.0;
+    resample_reused = false;
     resample_state = pcg_hash(uint(pixel.x) * 73856093u ^ uint(pixel.y) * 19349663u ^
                               GATHER_FRAME * 83492791u ^ 0x9e3779b9u);
 }
 
-// Sample g (weighted, unshadowed) of the pixel light at xp of light li: streamed through
-// the reservoirs. True when resampling is on (the sample then adds nothing by itself).
-bool resample_candidate(vec3 g, vec3 xp, int li) {
+// Sample g = w f (weighted, unshadowed) of the pixel light at xp (RSM texel `texel`) of
+// light li: streamed through the reservoirs. True when resampling is on (the sample then
+// adds nothing by itself).
+bool resample_candidate(vec3 g, float w, ivec3 texel, vec3 xp, int li) {
     if (resample_tests == 0u) return false;
     float p = g.r + g.g + g.b;
     if (!(p > 0.0)) return true;
@@ -58,21 +67,27 @@ bool resample_candidate(vec3 g, vec3 xp, int li) {
             resample_g[k] = g;
             resample_xp[k] = xp;
             resample_light[k] = li;
+            resample_texel[k] = texel;
+            resample_weight[k] = w;
         }
     }
     return true;
 }
 
-// The reservoirs' estimate of the streamed samples' shadowed sum (0 when off).
+// The reservoirs' estimate of the streamed samples' shadowed sum (0 when off): each
+// reservoir's kept sample, V g / p times the total P (with --reservoir-history its own
+// mean total over its frames, resample_sum; a reservoir with total 0 kept nothing).
 vec3 resample_end() {
-    if (resample_tests == 0u || !(resample_total > 0.0)) return vec3(0.0);
+    if (resample_tests == 0u) return vec3(0.0);
     vec3 e = vec3(0.0);
     for (uint k = 0u; k < uint(MAX_VISIBILITY_SAMPLES); ++k) {
         if (k >= resample_tests) break;
+        float total = resample_reused ? resample_sum[k] : resample_total;
+        if (!(total > 0.0)) continue;
         vec3 g = resample_g[k];
         float v = vpl_visibility(resample_receiver, resample_xp[k], resample_light[k]);
-        e += v * g / (g.r + g.g + g.b);
+        e += v * g * (total / (g.r + g.g + g.b));
     }
-    return e * (resample_total / float(resample_tests));
+    return e / float(resample_tests);
 }
 #endif

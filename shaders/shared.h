@@ -63,6 +63,12 @@
 #define MAX_VISIBILITY_STEPS 16
 // Most visibility tests per receiver with --visibility-samples (indirect_resample.glsl).
 #define MAX_VISIBILITY_SAMPLES 8
+// --reservoir-history H (indirect_resample.glsl): at most this many frames of candidates
+// per kept reservoir, and the largest RSM whose texels a kept reservoir can name (13 bits
+// per coordinate, 6 bits of layer: RESERVOIR_NONE is no texel).
+#define MAX_RESERVOIR_HISTORY 64
+#define RESERVOIR_MAX_RSM_SIZE 8192
+#define RESERVOIR_NONE 0xffffffffu
 // Visibility tests (FrameUniforms.modes.w; bounce::passes::indirect::Visibility).
 #define VISIBILITY_RSM 1
 #define VISIBILITY_RSM_CAMERA 2
@@ -185,6 +191,10 @@
 // 12 | layer << 24 (RSM sizes up to 4096). Header [4 + k]: light k's flux total's float
 // bits (the gather's light selection; several lights, gather_lights).
 #define BINDING_IND_FLUX_VPLS 12
+// --reservoir-history: the low-res gather's kept reservoirs (two halves, this frame's and
+// the last's), and the temporal history's geometry (what the last frame's pixels saw).
+#define BINDING_IND_RESERVOIRS 13
+#define BINDING_IND_HGEOM 14
 #define BINDING_FLX_RSM_FLUX 0
 #define BINDING_FLX_PYRAMID 1
 #define BINDING_FLX_VPLS 2
@@ -305,7 +315,7 @@ struct FrameUniforms {
     uvec4 history;         // with --accumulate: x = --gradient-strata, low-res samples per side of a gradient stratum (0: off), y = 1 when the light differs from the previous frame's (the gradient re-gathers), z = --fallback-history R (0: off), w = unused
     mat4 prev_inv_view_proj; // the previous frame's inv_view_proj (--accumulate: the history's positions from its distances, history_geometry.glsl; else inv_view_proj)
     vec4 prev_camera_pos;  // the previous frame's camera_pos (likewise)
-    uvec4 resample;        // x = --visibility-samples K: the visibility tests per receiver, of samples resampled by their unshadowed irradiance (0: every sample is tested; indirect_resample.glsl), y, z, w = unused
+    uvec4 resample;        // x = --visibility-samples K: the visibility tests per receiver, of samples resampled by their unshadowed irradiance (0: every sample is tested; indirect_resample.glsl), y = --reservoir-history H: frames of candidates a low-res gather's reservoir keeps (0: off), z, w = unused
 };
 #endif
 

@@ -90,6 +90,9 @@ pub enum Res {
     TemporalHistory,
     /// `--gradient-strata`: the kept samples per stratum and the light's change there.
     TemporalGradient,
+    /// `--reservoir-history`: the low-res gather's kept reservoirs (this frame's and the
+    /// last's).
+    GatherReservoirs,
     /// Composite: linear HDR.
     FinalHdr,
     /// Composite: tone-mapped sRGB.
@@ -128,6 +131,7 @@ impl Res {
             Res::FallbackArgs => "fallback_args",
             Res::TemporalHistory => "temporal_history",
             Res::TemporalGradient => "temporal_gradient",
+            Res::GatherReservoirs => "gather_reservoirs",
             Res::FinalHdr => "final_hdr",
             Res::FinalLdr => "final_ldr",
             Res::Readback => "readback",

@@ -71,6 +71,8 @@ pub const ALL_DECLS: &[&PassDecl] = &[
     &flux_sampling::DECL,
     &indirect::GATHER_DECL,
     &indirect::GATHER_RAW_DECL,
+    &indirect::GATHER_RESERVOIRS_DECL,
+    &indirect::GATHER_RAW_RESERVOIRS_DECL,
     &indirect::DENOISE_DECL,
     &indirect::INTERPOLATE_DECL,
     &indirect::INTERPOLATE_HISTORY_DECL,

@@ -80,14 +80,7 @@ fn planned(s: &Settings, prune_view: bool) -> Vec<PlannedPass> {
     }
     let i = &s.indirect;
     if i.interpolation {
-        v.push(pass(
-            if i.denoise {
-                passes::indirect::GATHER_RAW_DECL
-            } else {
-                passes::indirect::GATHER_DECL
-            },
-            ind_off,
-        ));
+        v.push(pass(passes::indirect::lowres_gather_decl(i), ind_off));
         // The temporal gradient gathers last frame's samples again as soon as this
         // frame's are gathered: the history fill reads it.
         if i.gradient_runs() {

@@ -297,6 +297,14 @@ pub fn buffer_descs(s: &Settings) -> Vec<BufferDesc> {
             crate::passes::indirect::hier_bytes(s),
             U::STORAGE_BUFFER | U::INDIRECT_BUFFER | U::TRANSFER_DST | U::TRANSFER_SRC,
         ),
+        // Zero: no reservoir kept (M = 0) until the gather's first frame.
+        BufferDesc {
+            res: Res::GatherReservoirs,
+            name: "gather reservoirs",
+            bytes: crate::passes::indirect::reservoir_bytes(s),
+            usage: U::STORAGE_BUFFER,
+            memory: BufferMemory::Zeroed,
+        },
         // Zero: no flux (total 0) until flux_sampling's first draw.
         BufferDesc {
             res: Res::FluxVpls,
@@ -566,6 +574,46 @@ mod tests {
         assert!(mib <= 48.0, "{mib:.1} MiB");
         s.indirect.enabled = false;
         assert_eq!(history(&s), 0, "no indirect light to accumulate");
+    }
+
+    #[test]
+    fn the_kept_reservoirs_are_allocated_only_with_their_reuse_and_fit_the_history_budget() {
+        let reservoirs = |s: &Settings| -> Option<u64> {
+            planned_buffers(s)
+                .iter()
+                .find(|d| d.res == Res::GatherReservoirs)
+                .map(|d| d.bytes)
+        };
+        let history = |s: &Settings| -> u64 {
+            planned_targets(s)
+                .iter()
+                .filter(|d| d.res == Res::TemporalHistory)
+                .map(|d| d.bytes(s))
+                .sum()
+        };
+        let mut s = Settings {
+            width: 1920,
+            height: 1080,
+            ..Settings::default()
+        };
+        s.indirect.accumulate = 16;
+        s.indirect.visibility_samples = 1;
+        assert_eq!(reservoirs(&s), None, "--reservoir-history 0");
+        s.indirect.reservoir_history = 8;
+        // 1/8: 240 × 135 low-res samples, one 8-byte record per reservoir, two frames'.
+        assert_eq!(reservoirs(&s), Some(2 * 240 * 135 * 8));
+        // The goal at 1920×1080: history plus reservoirs at most 48 MiB (47.95 with one
+        // reservoir; each more adds 0.49).
+        let mib = (history(&s) + reservoirs(&s).unwrap()) as f64 / f64::from(1 << 20);
+        assert!(mib <= 48.0, "{mib:.2} MiB");
+        s.indirect.visibility_samples = 2;
+        assert_eq!(reservoirs(&s), Some(2 * 2 * 240 * 135 * 8));
+        s.indirect.accumulate = 0;
+        assert_eq!(
+            reservoirs(&s),
+            None,
+            "no history geometry to find the last frame's"
+        );
     }
 
     #[test]

@@ -547,7 +547,11 @@ mod tests {
         // (And from defaults that accumulate: the temporal gradient acts only then.)
         let mut accumulating = Settings::default();
         accumulating.indirect.accumulate = 16;
-        let bases = [Settings::default(), ao_in_use, accumulating];
+        // (And from defaults that accumulate with resampled visibility: the reservoirs'
+        // reuse acts only then.)
+        let mut resampling = accumulating.clone();
+        resampling.indirect.visibility_samples = 1;
+        let bases = [Settings::default(), ao_in_use, accumulating, resampling];
         for setting in SETTINGS.iter().filter(|x| x.lane.is_some()) {
             let at = lane_components(setting)[0];
             let changed = bases.iter().any(|base| {

@@ -75,6 +75,12 @@ pub struct IndirectSettings {
     /// from the receiver's samples in proportion to their unshadowed irradiance
     /// (resampled importance sampling, shaders/indirect_resample.glsl).
     pub visibility_samples: u32,
+    /// Temporal reuse of the visibility reservoirs (`--reservoir-history H`, with
+    /// `visibility_samples`, `accumulate` and the interpolation; shaders/indirect_resample.glsl):
+    /// each low-res sample's reservoirs take in the reservoirs its surface point had in the
+    /// previous frame, which stand for up to H − 1 frames of candidates; 0 = off (each
+    /// frame's reservoirs see that frame's samples only).
+    pub reservoir_history: u32,
     /// Rotate (and radially jitter within its strata) the Eq. 3 pattern per pixel from a
     /// 4×4 interleave, so neighbouring samples see different pixel lights.
     pub rotate: bool,
@@ -172,6 +178,7 @@ impl Default for IndirectSettings {
             visibility_steps: 8,
             visibility_thickness: 0.3,
             visibility_samples: 0,
+            reservoir_history: 0,
             rotate: true,
             denoise: true,
             interp_test: InterpTest::Plane,
@@ -224,6 +231,16 @@ impl IndirectSettings {
         self.visibility_samples > 0 && self.visibility != Visibility::Off
     }
 
+    /// `--reservoir-history` acts: the low-res gather's reservoirs are kept from frame to
+    /// frame (resampled visibility, with accumulation's history geometry and the
+    /// interpolation's low-res grid).
+    pub fn temporal_reservoirs(&self) -> bool {
+        self.reservoir_history > 0
+            && self.resampled_visibility()
+            && self.accumulate > 0
+            && self.interpolation
+    }
+
     /// The thesis' gather, interpolation and fallback: every technique beyond it off.
     pub fn without_techniques(self) -> IndirectSettings {
         IndirectSettings {
@@ -239,6 +256,7 @@ impl IndirectSettings {
             fallback_history: 0,
             flux_samples: 0,
             visibility_samples: 0,
+            reservoir_history: 0,
             ..self
         }
     }
@@ -311,6 +329,13 @@ impl IndirectSettings {
                 "visibility samples = {} is outside 0..={}",
                 self.visibility_samples,
                 shared::MAX_VISIBILITY_SAMPLES
+            ));
+        }
+        if self.reservoir_history > shared::MAX_RESERVOIR_HISTORY {
+            return Err(format!(
+                "reservoir history = {} is outside 0..={} frames",
+                self.reservoir_history,
+                shared::MAX_RESERVOIR_HISTORY
             ));
         }
         validate_accumulate(self.accumulate, self.rotate)?;

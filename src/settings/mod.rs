@@ -220,6 +220,16 @@ impl Settings {
                 shared::FLUX_MAX_RSM_SIZE
             )));
         }
+        if self.indirect.temporal_reservoirs()
+            && self.shadow_map_size > shared::RESERVOIR_MAX_RSM_SIZE
+        {
+            return Err(crate::gpu::VkError::Unsupported(format!(
+                "--reservoir-history with a {}² RSM: the kept reservoirs support RSMs up to {}² \
+                 (a kept sample packs 13-bit texel coordinates)",
+                self.shadow_map_size,
+                shared::RESERVOIR_MAX_RSM_SIZE
+            )));
+        }
         if !(self.exposure.is_finite() && self.exposure > 0.0) {
             return Err(crate::gpu::VkError::Unsupported(format!(
                 "exposure = {} must be a positive number",

@@ -230,6 +230,41 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
             ..base
         },
         Setting {
+            name: "reservoir-history",
+            kind: Kind::Uint {
+                min: 0,
+                max: shared::MAX_RESERVOIR_HISTORY,
+            },
+            unit: "frames (0: off)",
+            help: "Temporal reuse of --visibility-samples' reservoirs (with --accumulate): each \
+                   low-res sample's reservoirs also draw from the ones its surface point had \
+                   in the previous frame, re-weighted at this receiver, standing for up to \
+                   H - 1 frames of samples (0: each frame's samples only).",
+            field: Field::Uint(|s| &mut s.indirect.reservoir_history),
+            axis: Some(("reservoir-history", &["0", "4", "8", "20"])),
+            couple: Some(|s| {
+                if s.indirect.reservoir_history > 0 {
+                    if s.indirect.visibility == Visibility::Off {
+                        s.indirect.visibility = Visibility::RsmCamera;
+                    }
+                    s.indirect.visibility_samples = s.indirect.visibility_samples.max(1);
+                }
+            }),
+            acts: Some(|s| {
+                s.indirect.resampled_visibility()
+                    && s.indirect.accumulate > 0
+                    && s.indirect.interpolation
+            }),
+            lane: Lane::uint("resample.y", |s| {
+                if s.indirect.temporal_reservoirs() {
+                    s.indirect.reservoir_history
+                } else {
+                    0
+                }
+            }),
+            ..base
+        },
+        Setting {
             name: "visibility-thickness",
             kind: Kind::Float {
                 min: 0.0,

@@ -31,6 +31,7 @@ mod motion_bench;
 mod point_light;
 mod render_default;
 mod resampled_visibility;
+mod reservoirs;
 mod several_lights;
 mod shader_interface;
 mod speed;

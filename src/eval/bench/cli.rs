@@ -25,7 +25,7 @@ pub struct BenchArgs {
     pub quick: bool,
     /// Axes to sweep, comma-separated, or `all` / `none`: rsm-samples, indirect-res,
     /// ssao-samples, rsm-size, interpolation, blur, weights, wide-spot, visibility,
-    /// visibility-steps, visibility-samples, rotate, denoise, interp-test, albedo, ao-on,
+    /// visibility-steps, visibility-samples, reservoir-history, rotate, denoise, interp-test, albedo, ao-on,
     /// fallback, fallback-samples, fallback-window, blur-kernel, ssao-res, accumulate,
     /// gradient-strata, flux-samples.
     /// (Not for --quick.)

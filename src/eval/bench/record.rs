@@ -93,6 +93,9 @@ pub struct ConfigRecord {
     /// every sample, what they ran).
     #[serde(default)]
     visibility_samples: u32,
+    /// Frames a kept reservoir stands for, 0 = off (absent in older files: off).
+    #[serde(default)]
+    reservoir_history: u32,
 }
 
 fn default_visibility_steps() -> u32 {
@@ -163,6 +166,7 @@ impl From<Config> for ConfigRecord {
             flux_samples: i.flux_samples,
             flux_combine: i.flux_combine,
             visibility_samples: i.visibility_samples,
+            reservoir_history: i.reservoir_history,
         }
     }
 }
@@ -207,6 +211,7 @@ impl From<ConfigRecord> for Config {
                     flux_samples: r.flux_samples,
                     flux_combine: r.flux_combine,
                     visibility_samples: r.visibility_samples,
+                    reservoir_history: r.reservoir_history,
                     ..base.indirect.clone()
                 },
                 ..base

@@ -302,11 +302,12 @@ mod tests {
     fn sweep_varies_one_axis_at_a_time_and_measures_the_base_once() {
         let base = Config::base(256);
         let v = sweep(&base, &Axis::all(), true);
-        // 74 values on 23 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 5 + 2 + 2 + 2 + 3 +
-        // 2 + 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 23, plus
-        // the base, plus 2 thesis configurations, plus techniques-off and its 6 other RSM
-        // sample counts.
-        assert_eq!(v.len(), 74 - 23 + 1 + 2 + 7, "{:#?}", v);
+        // 78 values on 24 axes (7 + 5 + 4 + 3 + 2 + 2 + 2 + 2 + 3 + 4 + 5 + 4 + 2 + 2 + 2 +
+        // 3 + 2 + 2 + 6 + 3 + 3 + 3 + 3 + 4), each axis contains the base once → minus 24,
+        // plus the base, plus 2 thesis configurations, plus techniques-off and its 6 other
+        // RSM sample counts; reservoir-history's 3 other values do not act at the base (it
+        // does not accumulate), so they are the base again.
+        assert_eq!(v.len(), 78 - 24 + 1 + 2 + 7 - 3, "{:#?}", v);
         assert_eq!(v.iter().filter(|c| c.same_as(&base)).count(), 1);
         for (i, a) in v.iter().enumerate() {
             for b in &v[i + 1..] {

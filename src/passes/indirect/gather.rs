@@ -19,6 +19,45 @@ pub const GATHER_RAW_DECL: PassDecl = gather_decl!(
     ComputeWrite: IndirectLowresRaw
 );
 
+/// The gather with `--reservoir-history`: its reservoirs kept from frame to frame
+/// (shaders/indirect_reservoirs.glsl), found through the history's geometry.
+pub const GATHER_RESERVOIRS_DECL: PassDecl = gather_decl!(
+    "indirect_gather", IndirectGather;
+    ComputeWrite: IndirectLowres;
+    ComputeRead: TemporalHistory;
+    ComputeReadWrite: GatherReservoirs
+);
+
+/// The same when `--denoise` follows it.
+pub const GATHER_RAW_RESERVOIRS_DECL: PassDecl = gather_decl!(
+    "indirect_gather", IndirectGather;
+    ComputeWrite: IndirectLowresRaw;
+    ComputeRead: TemporalHistory;
+    ComputeReadWrite: GatherReservoirs
+);
+
+/// The low-res gather's declaration for these settings.
+pub fn lowres_gather_decl(s: &IndirectSettings) -> PassDecl {
+    match (s.denoise, s.temporal_reservoirs()) {
+        (false, false) => GATHER_DECL,
+        (true, false) => GATHER_RAW_DECL,
+        (false, true) => GATHER_RESERVOIRS_DECL,
+        (true, true) => GATHER_RAW_RESERVOIRS_DECL,
+    }
+}
+
+/// Bytes of the kept reservoirs (`Res::GatherReservoirs`): per low-res sample one record
+/// of 8 bytes per reservoir (`--visibility-samples`), two frames'
+/// (shaders/indirect_reservoirs.glsl); 16 without the reuse (a buffer no pass reads).
+pub fn reservoir_bytes(s: &crate::settings::Settings) -> u64 {
+    if !s.indirect.temporal_reservoirs() {
+        return 16;
+    }
+    let scale = s.indirect.lowres_scale();
+    let cells = s.width.div_ceil(scale) as u64 * s.height.div_ceil(scale) as u64;
+    2 * cells * s.indirect.visibility_samples as u64 * 8
+}
+
 /// The gather at full resolution (`--no-interpolation`).
 pub const FULL_GATHER_DECL: PassDecl = gather_decl!(
     "indirect_gather", IndirectGather;

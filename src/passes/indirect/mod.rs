@@ -50,7 +50,10 @@ pub use crate::settings::indirect::{
 pub use denoise::DENOISE_DECL;
 pub use exact::EXACT_DECL;
 pub use fallback::{hier_bytes, FallbackStats, FALLBACK_DECL};
-pub use gather::{pattern, pattern_ranges, FULL_GATHER_DECL, GATHER_DECL, GATHER_RAW_DECL};
+pub use gather::{
+    lowres_gather_decl, pattern, pattern_ranges, reservoir_bytes, FULL_GATHER_DECL, GATHER_DECL,
+    GATHER_RAW_DECL, GATHER_RAW_RESERVOIRS_DECL, GATHER_RESERVOIRS_DECL,
+};
 pub use interpolate::{
     HistoryFillBinding, INTERPOLATE_DECL, INTERPOLATE_HISTORY_DECL,
     INTERPOLATE_HISTORY_GRADIENT_DECL,
@@ -72,6 +75,10 @@ pub struct Indirect {
     /// A 1×1 stand-in for `indirect_lowres` / `indirect_lowres_raw` when the passes
     /// writing them do not run.
     _stand_in: Option<Image>,
+    /// Stand-ins for the kept reservoirs and the history's geometry without
+    /// `--reservoir-history` (bound, never read).
+    _no_reservoirs: Rc<Buffer>,
+    _no_geometry: Image,
     _pattern: Buffer,
     /// The frame's buffers (`renderer::targets`), or stand-ins where not allocated.
     list: Rc<Buffer>,
@@ -218,15 +225,46 @@ impl Indirect {
         let sampled = |image| Bind::Sampled(image, sampler);
         let general = |image| Bind::SampledGeneral(image, sampler);
         use Bind::StorageBuffer as Ssbo;
+        // --reservoir-history: the low-res gathers keep their reservoirs and find the last
+        // frame's through the history's geometry; the gather declares both bindings in
+        // every variant, bound to stand-ins when the reuse is off.
+        let reuse = settings.temporal_reservoirs();
+        let (gather_decl, gather_raw_decl) = if reuse {
+            (&GATHER_RESERVOIRS_DECL, &GATHER_RAW_RESERVOIRS_DECL)
+        } else {
+            (&GATHER_DECL, &GATHER_RAW_DECL)
+        };
+        let reservoirs = match targets.buffer(Res::GatherReservoirs) {
+            Some(b) if reuse => Some(b),
+            _ => None,
+        };
+        let history_geometry = targets
+            .get_all(Res::TemporalHistory)
+            .get(crate::passes::temporal::GEOMETRY)
+            .copied();
+        if reuse && (reservoirs.is_none() || history_geometry.is_none()) {
+            return Err(VkError::Interface(
+                "indirect: --reservoir-history without its reservoirs or the history".into(),
+            ));
+        }
+        let no_reservoirs = Rc::new(ctx.create_counter_buffer("gather reservoirs (unused)", 16)?);
+        let no_geometry = ctx.create_image(&ImageDesc {
+            name: "history geometry (unused)",
+            width: 1,
+            height: 1,
+            format: vk::Format::R16G16B16A16_UINT,
+            usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST,
+        })?;
+        ctx.init_general_images(&[&no_geometry], [0.0; 4])?;
         let decls: [&[&PassDecl]; 4] = [
-            &[&GATHER_DECL],
+            &[gather_decl],
             &[
                 &FULL_GATHER_DECL,
                 &INTERPOLATE_DECL,
                 &FALLBACK_DECL,
                 &EXACT_DECL,
             ],
-            &[&GATHER_RAW_DECL],
+            &[gather_raw_decl],
             &[&DENOISE_DECL],
         ];
         for (k, &set) in sets.iter().enumerate() {
@@ -298,6 +336,17 @@ impl Indirect {
             } else {
                 w.unused(shared::BINDING_IND_ARGS, Ssbo(&args))
             };
+            {
+                let (b, g) = (shared::BINDING_IND_RESERVOIRS, shared::BINDING_IND_HGEOM);
+                w = match (&reservoirs, history_geometry) {
+                    (Some(r), Some(h)) if k == 0 || k == 2 => w
+                        .read_write(b, Res::GatherReservoirs, Ssbo(r))
+                        .read(g, Res::TemporalHistory, Bind::Storage(h)),
+                    _ => w
+                        .unused(b, Ssbo(&no_reservoirs))
+                        .unused(g, Bind::Storage(&no_geometry)),
+                };
+            }
             w.commit(ctx, set_layout, set)?;
         }
         // Push constants: the exact model's tile (4 ints).
@@ -328,6 +377,8 @@ impl Indirect {
             full: indirect.extent,
             low: lowres.extent,
             _stand_in: stand_in,
+            _no_reservoirs: no_reservoirs,
+            _no_geometry: no_geometry,
             _pattern: pattern,
             list,
             counters,
