@@ -4,18 +4,21 @@
 // variant: ONE_LIGHT
 // variant: RESAMPLED_VISIBILITY
 // variant: ONE_LIGHT RESAMPLED_VISIBILITY
+// variant: RESAMPLED_VISIBILITY KEPT_RESERVOIRS
+// variant: ONE_LIGHT RESAMPLED_VISIBILITY KEPT_RESERVOIRS
 // Indirect gather (thesis 3.3) on a grid of one sample per `scale` x `scale` pixels
 // (thesis 3.4: "compute the indirect illumination for a low-resolution camera view").
 // Sample (i, j) shades the G-buffer pixel at the centre of its block (lowres_pixel).
 #include "indirect_common.glsl"
 // --reservoir-history (indirect_reservoirs.glsl): the kept reservoirs and what the previous
 // frame's pixels saw (the temporal history's geometry). Declared in every variant, so that
-// the variants share one interface; only the RESAMPLED_VISIBILITY ones use them.
+// the variants share one interface; only the KEPT_RESERVOIRS ones use them (the reuse's
+// code in every resampled variant made lavapipe's cold compile pass the fence timeout).
 layout(std430, set = 1, binding = BINDING_IND_RESERVOIRS) buffer KeptReservoirs {
     uvec2 kept_reservoirs[];
 };
 layout(set = 1, binding = BINDING_IND_HGEOM, rgba16ui) uniform readonly uimage2D hgeom;
-#ifdef RESAMPLED_VISIBILITY
+#ifdef KEPT_RESERVOIRS
 #include "indirect_reservoirs.glsl"
 #endif
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -24,7 +27,7 @@ layout(set = 1, binding = BINDING_IND_OUT, rgba32f) uniform writeonly image2D ou
 // The gather of low-res sample q; with --reservoir-history its reservoirs are kept for
 // the next frame and take in the last frame's (indirect_reservoirs.glsl).
 vec3 gather_lowres(vec4 x, vec3 n, ivec2 q, int scale, ivec2 size) {
-#ifdef RESAMPLED_VISIBILITY
+#ifdef KEPT_RESERVOIRS
     ivec2 low = imageSize(out_e);
     resample_begin(x.xyz, q);
     vec3 e = gather_samples(x.xyz, n, q, gather_pattern());

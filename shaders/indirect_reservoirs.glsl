@@ -1,6 +1,7 @@
 // Temporal reuse of the visibility reservoirs (beyond the thesis; --reservoir-history H,
 // with --visibility-samples K and --accumulate): included by the low-res gather
-// (indirect_gather.comp) after indirect_common.glsl, in its RESAMPLED_VISIBILITY variants.
+// (indirect_gather.comp) after indirect_common.glsl, in its KEPT_RESERVOIRS variants
+// (shaders::for_lowres_gather).
 //
 // Each frame's K reservoirs (indirect_resample.glsl) see that frame's candidates only.
 // Written as resampled importance sampling (Talbot et al. 2005), reservoir k keeps sample
@@ -46,6 +47,13 @@ uint reservoir_slot(uint half_index, ivec2 q, ivec2 low, uint k) {
     uint cells = uint(low.x * low.y);
     uint cell = uint(q.y * low.x + q.x);
     return (half_index * cells + cell) * resample_tests + k;
+}
+
+// The reservoirs, K, for the loops below: read at a run-time index (frame.glsl's
+// frame_zero), so that lavapipe neither inlines the uniform nor unrolls the loops over K
+// (unrolled, the reuse's code made the gather's cold compile pass the 60 s fence timeout).
+uint kept_count() {
+    return min(frame.resample[frame_zero()], uint(MAX_VISIBILITY_SAMPLES));
 }
 
 uint reservoir_history() {
@@ -106,8 +114,8 @@ void reservoir_reuse(vec3 x, vec3 n, float footprint, ivec2 q, ivec2 low, int sc
     if (!(m > 0.0)) return;
     resample_reused = true;
     resample_frames = 1.0 + m;
-    for (uint k = 0u; k < uint(MAX_VISIBILITY_SAMPLES); ++k) {
-        if (k >= resample_tests) break;
+    uint count = kept_count();
+    for (uint k = 0u; k < count; ++k) {
         uvec2 r = kept_reservoirs[reservoir_slot(last, qp, low, k)];
         float total = resample_total;
         bool reused = false;
@@ -150,8 +158,8 @@ void reservoir_reuse(vec3 x, vec3 n, float footprint, ivec2 q, ivec2 low, int sc
 void reservoir_store(ivec2 q, ivec2 low) {
     if (reservoir_history() < 2u) return;
     uint now = frame.temporal.x & 1u;
-    for (uint k = 0u; k < uint(MAX_VISIBILITY_SAMPLES); ++k) {
-        if (k >= resample_tests) break;
+    uint count = kept_count();
+    for (uint k = 0u; k < count; ++k) {
         float total = resample_reused ? resample_sum[k] : resample_total;
         vec3 g = resample_g[k];
         float p = g.r + g.g + g.b;

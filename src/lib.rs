@@ -79,6 +79,25 @@ pub mod shaders {
             .or_else(|| find(lights.to_string()))
             .unwrap_or(s)
     }
+
+    /// `for_gather` for the low-res gather, and with `kept` (`--reservoir-history`) its
+    /// KEPT_RESERVOIRS variant: the reuse's code (indirect_reservoirs.glsl) compiled into
+    /// every resampled gather made lavapipe's cold compile of it, with the 33 warm-up
+    /// frames of `bench --speed`'s accumulate rows, pass the 60 s fence timeout.
+    pub fn for_lowres_gather(
+        s: &'static crate::gpu::Shader,
+        several_lights: bool,
+        resampled: bool,
+        kept: bool,
+    ) -> &'static crate::gpu::Shader {
+        let lights = if several_lights { "" } else { "+ONE_LIGHT" };
+        let name = format!("{}{lights}+RESAMPLED_VISIBILITY+KEPT_RESERVOIRS", s.file);
+        VARIANTS
+            .iter()
+            .find(|(base, v)| kept && resampled && base.file == s.file && v.file == name)
+            .map(|&(_, v)| v)
+            .unwrap_or_else(|| for_gather(s, several_lights, resampled))
+    }
 }
 
 /// Constants shared with GLSL (`shaders/shared.h`).

@@ -235,10 +235,13 @@ impl IndirectSettings {
     /// frame (resampled visibility, with accumulation's history geometry and the
     /// interpolation's low-res grid).
     pub fn temporal_reservoirs(&self) -> bool {
-        self.reservoir_history > 0
-            && self.resampled_visibility()
-            && self.accumulate > 0
-            && self.interpolation
+        self.reservoir_history > 0 && self.reservoirs_can_persist()
+    }
+
+    /// What `--reservoir-history` needs to act: resampled visibility, accumulation (the
+    /// history's geometry and the previous camera) and the interpolation (the low-res grid).
+    pub fn reservoirs_can_persist(&self) -> bool {
+        self.resampled_visibility() && self.accumulate > 0 && self.interpolation
     }
 
     /// The thesis' gather, interpolation and fallback: every technique beyond it off.

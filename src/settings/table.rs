@@ -250,17 +250,9 @@ pub static SETTINGS: LazyLock<Vec<Setting>> = LazyLock::new(|| {
                     s.indirect.visibility_samples = s.indirect.visibility_samples.max(1);
                 }
             }),
-            acts: Some(|s| {
-                s.indirect.resampled_visibility()
-                    && s.indirect.accumulate > 0
-                    && s.indirect.interpolation
-            }),
+            acts: Some(|s| s.indirect.reservoirs_can_persist()),
             lane: Lane::uint("resample.y", |s| {
-                if s.indirect.temporal_reservoirs() {
-                    s.indirect.reservoir_history
-                } else {
-                    0
-                }
+                s.indirect.reservoir_history * u32::from(s.indirect.temporal_reservoirs())
             }),
             ..base
         },

@@ -200,7 +200,12 @@ impl Indirect {
         let resampled = settings.resampled_visibility();
         let lights = |s| shaders::for_gather(s, several_lights, resampled);
         let all = [
-            lights(&shaders::INDIRECT_GATHER_COMP),
+            shaders::for_lowres_gather(
+                &shaders::INDIRECT_GATHER_COMP,
+                several_lights,
+                resampled,
+                settings.temporal_reservoirs(),
+            ),
             &shaders::INDIRECT_INTERPOLATE_COMP,
             &shaders::INDIRECT_ARGS_COMP,
             lights(&shaders::INDIRECT_FALLBACK_COMP),
