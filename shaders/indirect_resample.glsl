@@ -36,8 +36,13 @@ int resample_light[MAX_VISIBILITY_SAMPLES];
 // The kept sample's texel and its weight w (g = w f, f its Eq. 1 irradiance), which
 // --reservoir-history keeps (indirect_reservoirs.glsl); and with that reuse, each
 // reservoir's total weight per frame (the frames' mean of P), set by reservoir_reuse.
+// (texel and weight only in the KEPT_RESERVOIRS variants: stored at every call site in
+// all of them, they made the cold compile of the other resampled gathers pass the fence
+// timeout.)
+#ifdef KEPT_RESERVOIRS
 ivec3 resample_texel[MAX_VISIBILITY_SAMPLES];
 float resample_weight[MAX_VISIBILITY_SAMPLES];
+#endif
 float resample_sum[MAX_VISIBILITY_SAMPLES];
 bool resample_reused;
 
@@ -67,8 +72,10 @@ bool resample_candidate(vec3 g, float w, ivec3 texel, vec3 xp, int li) {
             resample_g[k] = g;
             resample_xp[k] = xp;
             resample_light[k] = li;
+#ifdef KEPT_RESERVOIRS
             resample_texel[k] = texel;
             resample_weight[k] = w;
+#endif
         }
     }
     return true;

@@ -243,10 +243,12 @@ impl Indirect {
             Some(b) if reuse => Some(b),
             _ => None,
         };
+        // The history's geometry: its one RGBA16UI image (passes::temporal::HISTORY; not
+        // imported, the temporal pass builds on this one).
         let history_geometry = targets
             .get_all(Res::TemporalHistory)
-            .get(crate::passes::temporal::GEOMETRY)
-            .copied();
+            .into_iter()
+            .find(|i| i.format == vk::Format::R16G16B16A16_UINT);
         if reuse && (reservoirs.is_none() || history_geometry.is_none()) {
             return Err(VkError::Interface(
                 "indirect: --reservoir-history without its reservoirs or the history".into(),
