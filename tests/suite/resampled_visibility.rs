@@ -4,8 +4,6 @@
 //! visibility; a receiver none of whose samples has light gets 0, not 0 / 0.
 
 use crate::common::*;
-use bounce::app::rgb;
-use bounce::eval::compare::compare;
 use bounce::passes::indirect::Visibility;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
@@ -36,20 +34,6 @@ fn frames_1_and_16(scene: &Scene, s: Settings) -> (Vec<f32>, Vec<f32>) {
     (first, r.read_images().unwrap().hdr)
 }
 
-/// Relative RMSE of `a` against `b` and the ratio of their means, on geometry pixels.
-fn against(a: &[f32], b: &[f32]) -> (f64, f64) {
-    let mask: Vec<bool> = b.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    let e = compare(&rgb(a), &rgb(b), 3, Some(&mask)).unwrap().rel_rmse;
-    let sum = |v: &[f32]| -> f64 {
-        v.chunks_exact(4)
-            .zip(&mask)
-            .filter(|(_, &m)| m)
-            .map(|(p, _)| (p[0] + p[1] + p[2]) as f64)
-            .sum()
-    };
-    (e, sum(a) / sum(b))
-}
-
 /// Two tests per receiver against every sample tested, on the default room at 64² (RSM
 /// 128, 200 samples, `--accumulate 16`, the same patterns each frame for both): frame 1
 /// is noisier than the every-sample gather, and 16 frames average that noise away, so
@@ -62,8 +46,8 @@ fn two_tests_per_receiver_converge_to_the_every_sample_gather() {
     let (every_1, every_16) = frames_1_and_16(&scene, settings(0));
     let (two_1, two_16) = frames_1_and_16(&scene, settings(2));
     assert_eq!(non_finite(&two_1) + non_finite(&two_16), 0);
-    let (d1, m1) = against(&two_1, &every_1);
-    let (d16, m16) = against(&two_16, &every_16);
+    let (d1, m1) = against_on_geometry(&two_1, &every_1);
+    let (d16, m16) = against_on_geometry(&two_16, &every_16);
     eprintln!(
         "K = 2 against every sample: frame 1 {:.2} % (mean {m1:.4}), frame 16 {:.2} % (mean {m16:.4})",
         100.0 * d1,

@@ -6,8 +6,6 @@
 //! NaN, with nothing kept.
 
 use crate::common::*;
-use bounce::app::rgb;
-use bounce::eval::compare::compare;
 use bounce::renderer::{Renderer, Settings, View};
 use bounce::scene::{LightKind, Scene};
 use glam::Vec3;
@@ -41,20 +39,6 @@ fn frames(scene: &Scene, s: Settings, last: usize) -> [Vec<f32>; 3] {
     out
 }
 
-/// Relative RMSE of `a` against `b` and the ratio of their means, on geometry pixels.
-fn against(a: &[f32], b: &[f32]) -> (f64, f64) {
-    let mask: Vec<bool> = b.chunks_exact(4).map(|p| p[3] > 0.5).collect();
-    let e = compare(&rgb(a), &rgb(b), 3, Some(&mask)).unwrap().rel_rmse;
-    let sum = |v: &[f32]| -> f64 {
-        v.chunks_exact(4)
-            .zip(&mask)
-            .filter(|(_, &m)| m)
-            .map(|(p, _)| (p[0] + p[1] + p[2]) as f64)
-            .sum()
-    };
-    (e, sum(a) / sum(b))
-}
-
 /// On the default room at 64² (RSM 128, 200 samples, `--accumulate 16`, one resampled
 /// test per receiver): the first frame has no history, so it is the frame without reuse
 /// bit for bit; from the second frame on the reservoirs are reused (the images differ),
@@ -72,8 +56,8 @@ fn the_reuse_acts_from_the_second_frame_and_stays_near_the_every_sample_gather()
     assert!(one[0] == reused[0], "frame 1 has no history to reuse");
     assert!(one[1] != reused[1], "frame 2 reused nothing");
     assert_eq!(non_finite(&reused[2]), 0);
-    let (d0, m0) = against(&one[2], &every[2]);
-    let (d, m) = against(&reused[2], &every[2]);
+    let (d0, m0) = against_on_geometry(&one[2], &every[2]);
+    let (d, m) = against_on_geometry(&reused[2], &every[2]);
     eprintln!(
         "frame 16 against every sample: K = 1 {:.2} % (mean {m0:.4}), with H = 8 {:.2} % (mean {m:.4})",
         100.0 * d0,

@@ -513,3 +513,21 @@ pub fn floor_scene(kind: bounce::scene::LightKind, position: glam::Vec3) -> boun
     });
     s
 }
+
+/// Relative RMSE of the RGBA image `a` against `b` and the ratio of their means, on the
+/// pixels where `b` has geometry (alpha > 1/2).
+pub fn against_on_geometry(a: &[f32], b: &[f32]) -> (f64, f64) {
+    let mask: Vec<bool> = b.chunks_exact(4).map(|p| p[3] > 0.5).collect();
+    let rgb = bounce::app::rgb;
+    let e = bounce::eval::compare::compare(&rgb(a), &rgb(b), 3, Some(&mask))
+        .unwrap()
+        .rel_rmse;
+    let sum = |v: &[f32]| -> f64 {
+        v.chunks_exact(4)
+            .zip(&mask)
+            .filter(|(_, &m)| m)
+            .map(|(p, _)| (p[0] + p[1] + p[2]) as f64)
+            .sum()
+    };
+    (e, sum(a) / sum(b))
+}
