@@ -6,8 +6,7 @@
 use crate::common::*;
 use bounce::passes::indirect::Visibility;
 use bounce::renderer::{Renderer, Settings, View};
-use bounce::scene::{LightKind, Scene};
-use glam::Vec3;
+use bounce::scene::Scene;
 
 fn settings(k: u32) -> Settings {
     let mut s = Settings {
@@ -80,25 +79,12 @@ fn without_visibility_the_setting_changes_nothing() {
 /// every-sample gather's; dividing by the kept sample's p would be 0 / 0.
 #[test]
 fn receivers_without_light_get_zero_not_nan() {
-    let kind = LightKind::Spot {
-        direction: Vec3::NEG_Y,
-        inner_deg: 30.0,
-        outer_deg: 40.0,
-    };
-    let scene = floor_scene(kind, Vec3::new(0.0, 3.0, 0.0));
+    let scene = edge_on_floor_scene();
     let ctx = gpu();
     for k in [0, 4] {
         let mut s = settings(k);
         s.indirect.accumulate = 0;
         let img = bounce::app::render(&ctx, &scene, &s, 1).unwrap().images;
-        let geometry = img.hdr.chunks_exact(4).filter(|p| p[3] > 0.5).count();
-        assert!(geometry > 64 * 64 / 2, "the floor covers {geometry} pixels");
-        assert_eq!(non_finite(&img.hdr), 0, "K = {k}");
-        let lit = img
-            .hdr
-            .chunks_exact(4)
-            .filter(|p| p[0] + p[1] + p[2] != 0.0)
-            .count();
-        assert_eq!(lit, 0, "K = {k}: {lit} pixels with indirect light");
+        assert_finite_and_unlit(&img.hdr, 64 * 64, &format!("K = {k}"));
     }
 }

@@ -7,8 +7,7 @@
 
 use crate::common::*;
 use bounce::renderer::{Renderer, Settings, View};
-use bounce::scene::{LightKind, Scene};
-use glam::Vec3;
+use bounce::scene::Scene;
 
 fn settings(k: u32, history: u32) -> Settings {
     let mut s = Settings {
@@ -92,22 +91,9 @@ fn off_it_changes_nothing_and_on_it_is_deterministic() {
 /// the estimate stays 0, never 0 / 0, over frames that reuse.
 #[test]
 fn receivers_without_light_get_zero_not_nan() {
-    let kind = LightKind::Spot {
-        direction: Vec3::NEG_Y,
-        inner_deg: 30.0,
-        outer_deg: 40.0,
-    };
-    let scene = floor_scene(kind, Vec3::new(0.0, 3.0, 0.0));
-    let f = frames(&scene, settings(2, 8), 4);
+    let f = frames(&edge_on_floor_scene(), settings(2, 8), 4);
     for (i, img) in f.iter().enumerate() {
-        let geometry = img.chunks_exact(4).filter(|p| p[3] > 0.5).count();
-        assert!(geometry > 64 * 64 / 2, "the floor covers {geometry} pixels");
-        assert_eq!(non_finite(img), 0, "image {i}");
-        let lit = img
-            .chunks_exact(4)
-            .filter(|p| p[0] + p[1] + p[2] != 0.0)
-            .count();
-        assert_eq!(lit, 0, "image {i}: {lit} pixels with indirect light");
+        assert_finite_and_unlit(img, 64 * 64, &format!("image {i}"));
     }
 }
 

@@ -531,3 +531,27 @@ pub fn against_on_geometry(a: &[f32], b: &[f32]) -> (f64, f64) {
     };
     (e, sum(a) / sum(b))
 }
+
+/// A spot straight above a bare floor: every receiver (on the floor) sees every pixel
+/// light edge-on (n_p.(x - x_p) = 0), so no RSM sample carries indirect light.
+pub fn edge_on_floor_scene() -> bounce::scene::Scene {
+    let kind = bounce::scene::LightKind::Spot {
+        direction: glam::Vec3::NEG_Y,
+        inner_deg: 30.0,
+        outer_deg: 40.0,
+    };
+    floor_scene(kind, glam::Vec3::new(0.0, 3.0, 0.0))
+}
+
+/// `edge_on_floor_scene`'s indirect image (RGBA, `pixels` in all): the floor covers more
+/// than half of it, and every pixel is exactly 0, finite (`what` names the image).
+pub fn assert_finite_and_unlit(img: &[f32], pixels: usize, what: &str) {
+    let geometry = img.chunks_exact(4).filter(|p| p[3] > 0.5).count();
+    assert!(geometry > pixels / 2, "the floor covers {geometry} pixels");
+    assert_eq!(non_finite(img), 0, "{what}");
+    let lit = img
+        .chunks_exact(4)
+        .filter(|p| p[0] + p[1] + p[2] != 0.0)
+        .count();
+    assert_eq!(lit, 0, "{what}: {lit} pixels with indirect light");
+}
